@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.25)
+project(utcell VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(UTCELL_WERROR "Treat compiler warnings as errors" OFF)
+option(UTCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(UTCELL_BUILD_TESTS "Build the unit and integration tests" ON)
+option(UTCELL_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Utcell.cmake)
+
+add_subdirectory(engine)
+add_subdirectory(hw)
+add_subdirectory(storage)
+add_subdirectory(api)
+add_subdirectory(server)
+
+if(UTCELL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

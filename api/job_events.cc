@@ -1,0 +1,35 @@
+#include "api/job_events.h"
+
+#include <chrono>
+
+namespace utcell::api {
+
+std::string JobEvents::MakeEpoch() {
+  auto now = std::chrono::system_clock::now().time_since_epoch();
+  return std::to_string(
+      std::chrono::duration_cast<std::chrono::milliseconds>(now).count());
+}
+
+void JobEvents::Publish(const std::string& job_id, nlohmann::json snapshot) {
+  std::lock_guard lock(mutex_);
+  auto it = latest_.find(job_id);
+  if (it != latest_.end()) order_.erase(it->second.seq);
+  uint64_t seq = next_seq_++;
+  latest_[job_id] = Event{seq, std::move(snapshot)};
+  order_[seq] = job_id;
+  while (latest_.size() > max_jobs_) {
+    auto oldest = order_.begin();
+    latest_.erase(oldest->second);
+    order_.erase(oldest);
+  }
+}
+
+std::optional<JobEvents::Event> JobEvents::Latest(const std::string& job_id,
+                                                  uint64_t after_seq) const {
+  std::lock_guard lock(mutex_);
+  auto it = latest_.find(job_id);
+  if (it == latest_.end() || it->second.seq <= after_seq) return std::nullopt;
+  return it->second;
+}
+
+}  // namespace utcell::api

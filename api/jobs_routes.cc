@@ -1,0 +1,328 @@
+// The job queue over HTTP: submit, list, status, events (SSE), cancel, delete, and the
+// artifact helper used by the result endpoints.
+#include <algorithm>
+
+#include "api/job_json.h"
+#include "api/routes.h"
+#include "api/validate.h"
+#include "storage/artifact_repository.h"
+#include "storage/database.h"
+#include "storage/ids.h"
+#include "storage/job_repository.h"
+
+namespace utcell::api {
+
+namespace {
+
+const nlohmann::json kJobSchema = {
+    {"type", "object"},
+    {"required", {"id", "state", "progress"}},
+    {"properties",
+     {{"id", {{"type", "string"}}},
+      {"mode", {{"type", "string"}}},
+      {"state",
+       {{"enum",
+         {"queued", "planning", "scanning", "imaging", "completed", "failed",
+          "cancelled"}}}},
+      {"progress",
+       {{"type", "object"},
+        {"properties",
+         {{"fraction", {{"type", "number"}}},
+          {"points_done", {{"type", "integer"}}},
+          {"points_total", {{"type", "integer"}}}}}}},
+      {"error", {{"type", {"object", "null"}}}},
+      {"created_at", {{"type", "string"}}},
+      {"started_at", {{"type", {"string", "null"}}}},
+      {"finished_at", {{"type", {"string", "null"}}}},
+      {"links", {{"type", "object"}}}}}};
+
+storage::JobRecord RequireJob(ApiContext& context, const Request& request) {
+  const std::string& id = request.path_params.at("id");
+  storage::JobRepository jobs(context.database());
+  auto job = jobs.Get(id);
+  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
+  return *job;
+}
+
+/// SSE source: the job's snapshot now, then each newer one the runner publishes, until
+/// a terminal state. Event ids are "<epoch>-<seq>"; a Last-Event-ID of this process
+/// that is already current suppresses the initial snapshot.
+class JobEventStream : public StreamSource {
+ public:
+  JobEventStream(JobEvents& events, std::string id, nlohmann::json initial,
+                 uint64_t seen_seq)
+      : events_(events), id_(std::move(id)), seen_(seen_seq) {
+    if (seen_seq == 0 || !events_.Latest(id_, 0)) Emit(initial, 0);
+    terminal_ = IsTerminal(initial);
+  }
+
+  State Poll(std::string& out) override {
+    if (!buffer_.empty()) {
+      out += std::move(buffer_);
+      buffer_.clear();
+      return terminal_ ? State::kEnd : State::kData;
+    }
+    if (terminal_) return State::kEnd;
+    auto event = events_.Latest(id_, seen_);
+    if (!event) return State::kIdle;
+    seen_ = event->seq;
+    Emit(event->snapshot, event->seq);
+    terminal_ = IsTerminal(event->snapshot);
+    out += std::move(buffer_);
+    buffer_.clear();
+    return terminal_ ? State::kEnd : State::kData;
+  }
+
+ private:
+  static bool IsTerminal(const nlohmann::json& snapshot) {
+    auto state = storage::ParseJobState(snapshot.value("state", ""));
+    return state && storage::IsTerminal(*state);
+  }
+  void Emit(const nlohmann::json& snapshot, uint64_t seq) {
+    std::string state = snapshot.value("state", "");
+    bool state_changed = state != last_state_;
+    last_state_ = state;
+    buffer_ += "id: " + events_.epoch() + "-" + std::to_string(seq) + "\n";
+    buffer_ += state_changed ? "event: state\n" : "event: progress\n";
+    buffer_ += "data: " + snapshot.dump() + "\n\n";
+  }
+
+  JobEvents& events_;
+  std::string id_;
+  uint64_t seen_;
+  std::string buffer_;
+  std::string last_state_;
+  bool terminal_ = false;
+};
+
+}  // namespace
+
+Response ArtifactResponse(ApiContext& context, const Request& request,
+                          const std::string& job_id, const std::string& name) {
+  storage::ArtifactRepository artifacts(context.database());
+  auto info = artifacts.Stat(job_id, name);
+  if (!info) throw ApiError::NotFound("job '" + job_id + "' has no " + name);
+  if (request.Header("If-None-Match") == info->etag) {
+    Response r;
+    r.status = 304;
+    r.content_type = info->content_type;
+    r.With("ETag", info->etag).With("Cache-Control", "private, max-age=3600");
+    return r;
+  }
+  auto artifact = artifacts.Get(job_id, name);
+  if (!artifact) throw ApiError::NotFound("job '" + job_id + "' has no " + name);
+  std::string body(reinterpret_cast<const char*>(artifact->data.data()),
+                   artifact->data.size());
+  Response r = Response::Bytes(200, artifact->content_type, std::move(body));
+  r.With("ETag", artifact->etag).With("Cache-Control", "private, max-age=3600");
+  return r;
+}
+
+void RegisterJobRoutes(Router& router, ApiContext& context) {
+  router.Add(
+      "POST", "/api/v1/jobs",
+      {.summary = "Queue a job (scan, plan, ...); validated and sized first",
+       .tag = "jobs",
+       .request = {{"application/json",
+                    {{"type", "object"},
+                     {"required", {"mode"}},
+                     {"properties",
+                      {{"mode", {{"type", "string"}}},
+                       {"part_id", {{"type", "string"}}},
+                       {"scan", {{"type", "object"}}},
+                       {"cell", {{"type", "object"}}},
+                       {"ultrasound", {{"type", "object"}}},
+                       {"emulation", {{"type", "object"}}}}}}}},
+       .responses = {{202, "Queued; Location names the job", "application/json",
+                      {{"type", "object"},
+                       {"properties",
+                        {{"id", {{"type", "string"}}},
+                         {"state", {{"const", "queued"}}},
+                         {"estimate", {{"type", "object"}}}}}}},
+                     {422, "Invalid, infeasible or over the limits (with the estimate)",
+                      "application/problem+json"},
+                     {503, "The queue is full; see Retry-After",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        nlohmann::json body = ParseJsonBody(request);
+        if (!body.is_object()) {
+          throw ApiError::Unprocessable("", "the job must be a JSON object");
+        }
+        Validator v(body);
+        auto mode = v.String("/mode");
+        if (!mode) v.ThrowIfErrors();
+        auto it = context.job_modes.find(*mode);
+        if (it == context.job_modes.end()) {
+          std::string known;
+          for (const auto& [name, unused] : context.job_modes) {
+            if (name == "diagnostic" && !context.diagnostics) continue;
+            known += (known.empty() ? "" : ", ") + name;
+          }
+          throw ApiError::Unprocessable(
+              "/mode", "mode '" + *mode + "' is not available in this server (" +
+                           (known.empty() ? std::string("none") : known) + ")");
+        }
+        std::string part_id;
+        nlohmann::json estimate = it->second.validate(v, body, context, &part_id);
+        v.ThrowIfErrors();
+
+        storage::JobRepository jobs(context.database());
+        if (static_cast<size_t>(jobs.CountQueued()) >= context.limits.max_queued_jobs) {
+          ApiError full(503, "Service Unavailable",
+                        "the job queue is full (" +
+                            std::to_string(context.limits.max_queued_jobs) +
+                            " queued); retry later");
+          full.WithHeader("Retry-After", "5");
+          throw full;
+        }
+        storage::NewJob job;
+        job.mode = *mode;
+        job.request_json = body.dump();
+        if (!part_id.empty()) job.part_id = part_id;
+        job.points_total = estimate.value("points", int64_t{0});
+        storage::JobRecord record = jobs.Insert(job);
+        context.events->Publish(record.id, JobJson(record));
+        if (context.wake_workers) context.wake_workers();
+        Response r = Response::Json(
+            202, {{"id", record.id}, {"state", "queued"}, {"estimate", estimate}});
+        r.With("Location", "/api/v1/jobs/" + record.id);
+        return r;
+      });
+
+  router.Add(
+      "GET", "/api/v1/jobs",
+      {.summary = "List jobs, newest first",
+       .tag = "jobs",
+       .query = {{"state", "string", "only jobs in this state"},
+                 {"limit", "integer", "page size, 1–1000 (default 50)"},
+                 {"cursor", "string", "next_cursor of the previous page"}},
+       .responses = {{200, "A page of jobs", "application/json",
+                      {{"type", "object"},
+                       {"properties",
+                        {{"items", {{"type", "array"}, {"items", kJobSchema}}},
+                         {"next_cursor", {{"type", {"string", "null"}}}}}}}}}},
+      [&context](Request& request) {
+        std::optional<storage::JobState> state;
+        if (auto s = request.Query("state")) {
+          state = storage::ParseJobState(*s);
+          if (!state) {
+            throw ApiError::Unprocessable(
+                "/query/state", "unknown state '" + *s +
+                                    "' (queued, planning, scanning, imaging, "
+                                    "completed, failed, cancelled)");
+          }
+        }
+        int limit = static_cast<int>(
+            QueryNumber(request, "limit", {.min = 1, .max = 1000, .integer = true})
+                .value_or(50));
+        auto cursor = request.Query("cursor");
+        if (cursor && !storage::DecodeCursor(*cursor)) {
+          throw ApiError::Unprocessable("/query/cursor", "is not a cursor of this list");
+        }
+        storage::JobRepository jobs(context.database());
+        auto page = jobs.List(state, limit, cursor);
+        nlohmann::json items = nlohmann::json::array();
+        for (const auto& job : page.items) items.push_back(JobJson(job));
+        return Response::Json(
+            200, {{"items", items},
+                  {"next_cursor", page.next_cursor ? nlohmann::json(*page.next_cursor)
+                                                   : nlohmann::json(nullptr)}});
+      });
+
+  router.Add("GET", "/api/v1/jobs/{id}",
+             {.summary = "A job's state, progress and error",
+              .tag = "jobs",
+              .responses = {{200, "The job", "application/json", kJobSchema}}},
+             [&context](Request& request) {
+               return Response::Json(200, JobJson(RequireJob(context, request)));
+             });
+
+  router.Add(
+      "DELETE", "/api/v1/jobs/{id}",
+      {.summary = "Delete a finished job and all its data",
+       .tag = "jobs",
+       .responses = {{204, "Deleted", ""},
+                     {409, "The job is still queued or running; cancel it first",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        auto job = RequireJob(context, request);
+        if (!storage::IsTerminal(job.state)) {
+          throw ApiError::Conflict("job '" + job.id + "' is " +
+                                   std::string(storage::ToString(job.state)) +
+                                   "; cancel it and wait until it ends");
+        }
+        storage::JobRepository jobs(context.database());
+        jobs.Delete(job.id);
+        context.database().IncrementalVacuum();
+        Response r;
+        r.status = 204;
+        r.content_type = "application/json";
+        return r;
+      });
+
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/events",
+      {.summary = "Server-Sent Events: the job's state and progress until it ends",
+       .tag = "jobs",
+       .responses = {{200,
+                      "text/event-stream; events 'state' and 'progress' carry the job "
+                      "resource; heartbeat comments keep the connection open",
+                      "text/event-stream",
+                      {{"type", "string"}}}}},
+      [&context](Request& request) {
+        auto job = RequireJob(context, request);
+        uint64_t seen = 0;
+        std::string_view last = request.Header("Last-Event-ID");
+        std::string prefix = context.events->epoch() + "-";
+        if (last.starts_with(prefix)) {
+          seen = std::strtoull(std::string(last.substr(prefix.size())).c_str(),
+                               nullptr, 10);
+        }
+        Response r;
+        r.status = 200;
+        r.content_type = "text/event-stream";
+        r.body = "retry: 2000\n\n";
+        r.stream = std::make_shared<JobEventStream>(*context.events, job.id,
+                                                    JobJson(job), seen);
+        return r;
+      });
+
+  router.Add(
+      "POST", "/api/v1/jobs/{id}/cancel",
+      {.summary = "Cancel a queued or running job (it stops at its next checkpoint)",
+       .tag = "jobs",
+       .no_request_body = true,
+       .responses = {{202, "Cancelled, or the running job was asked to stop",
+                      "application/json", kJobSchema},
+                     {409, "The job has already finished", "application/problem+json"}}},
+      [&context](Request& request) {
+        const std::string& id = request.path_params.at("id");
+        storage::JobRepository jobs(context.database());
+        auto result = jobs.RequestCancel(id);
+        if (result == storage::CancelResult::kNotFound) {
+          throw ApiError::NotFound("no job with id '" + id + "'");
+        }
+        auto job = jobs.Get(id);
+        if (result == storage::CancelResult::kNotCancellable) {
+          throw ApiError::Conflict("job '" + id + "' has already ended (" +
+                                   std::string(storage::ToString(job->state)) + ")");
+        }
+        context.events->Publish(id, JobJson(*job));
+        if (context.wake_workers) context.wake_workers();
+        return Response::Json(202, JobJson(*job));
+      });
+
+  router.Add("GET", "/api/v1/jobs/{id}/artifacts/{name}",
+             {.summary = "A stored result of a job by name (ETag, If-None-Match)",
+              .tag = "jobs",
+              .responses = {{200, "The artifact's bytes", "application/octet-stream",
+                             {{"type", "string"}}},
+                            {304, "Not modified", ""}}},
+             [&context](Request& request) {
+               auto job = RequireJob(context, request);
+               return ArtifactResponse(context, request, job.id,
+                                       request.path_params.at("name"));
+             });
+}
+
+}  // namespace utcell::api

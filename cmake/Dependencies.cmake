@@ -1,0 +1,27 @@
+# Every dependency is a Debian package; scripts/install-deps.sh installs them.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.81 REQUIRED CONFIG)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(prometheus-cpp REQUIRED CONFIG COMPONENTS core)
+find_package(zstd REQUIRED CONFIG)
+
+# Debian ships OpenCV's CMake package only with the meta package libopencv-dev; the
+# build uses just core, imgproc and imgcodecs, so it finds those modules directly.
+find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs)
+  find_library(OpenCV_${module}_LIBRARY opencv_${module} REQUIRED)
+endforeach()
+add_library(utcell_opencv INTERFACE)
+target_include_directories(utcell_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
+target_link_libraries(utcell_opencv INTERFACE ${OpenCV_imgcodecs_LIBRARY}
+                      ${OpenCV_imgproc_LIBRARY} ${OpenCV_core_LIBRARY})
+
+if(UTCELL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(UTCELL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

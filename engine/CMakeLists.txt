@@ -1,0 +1,20 @@
+# engine/: pure computation. One static library per folder; utcell_engine is all of them.
+utcell_module(utcell_engine_geometry DIR engine/geometry DEPS Eigen3::Eigen)
+utcell_module(utcell_engine_ultrasound DIR engine/ultrasound DEPS utcell_engine_geometry)
+utcell_module(utcell_engine_parts DIR engine/parts
+              DEPS utcell_engine_geometry utcell_engine_ultrasound)
+utcell_module(utcell_engine_planning DIR engine/planning
+              DEPS utcell_engine_geometry utcell_engine_parts)
+utcell_module(utcell_engine_kinematics DIR engine/kinematics DEPS utcell_engine_geometry)
+utcell_module(utcell_engine_welds DIR engine/welds
+              DEPS utcell_engine_kinematics utcell_engine_geometry)
+utcell_module(utcell_engine_cell DIR engine/cell
+              DEPS utcell_engine_kinematics utcell_engine_planning utcell_engine_parts)
+utcell_module(utcell_engine_imaging DIR engine/imaging
+              DEPS utcell_engine_parts utcell_engine_ultrasound utcell_opencv)
+
+add_library(utcell_engine INTERFACE)
+target_link_libraries(utcell_engine INTERFACE
+  utcell_engine_geometry utcell_engine_ultrasound utcell_engine_parts
+  utcell_engine_planning utcell_engine_kinematics utcell_engine_welds
+  utcell_engine_cell utcell_engine_imaging)

@@ -1,0 +1,1 @@
+utcell_module(utcell_hw DIR hw DEPS Threads::Threads)

@@ -1,0 +1,149 @@
+#include "server/config.h"
+
+#include <charconv>
+#include <functional>
+#include <map>
+
+#include <boost/asio/ip/address.hpp>
+
+namespace utcell::server {
+
+std::string Usage() {
+  return R"(usage: utcell-server [options]
+  --bind ADDR             address to listen on (default 127.0.0.1)
+  --port N                TCP port, 0 for any free port (default 8080)
+  --db PATH               SQLite database file (default var/utcell.db)
+  --workers N             job worker threads (default 1)
+  --io-threads N          socket threads (default 2)
+  --handler-threads N     request handler threads (default 2)
+  --token TOKEN           API bearer token; repeat for several. With tokens set every
+                          non-GET request needs "Authorization: Bearer TOKEN"
+  --auth-reads            require the token for GET requests too
+  --allow-insecure-bind   allow a non-loopback --bind without --token
+  --max-body-bytes N      request body limit (default 67108864)
+  --max-queued-jobs N     queued jobs before POST /jobs answers 503 (default 64)
+  --header-timeout-ms N   time allowed to send the request header (default 10000)
+  --body-timeout-ms N     time allowed to send the request body (default 60000)
+  --idle-timeout-ms N     keep-alive idle time (default 30000)
+  --sse-heartbeat-ms N    heartbeat comment interval of event streams (default 15000)
+  --diagnostics           accept "mode": "diagnostic" jobs (queue self-test)
+  --help                  this text
+)";
+}
+
+bool IsLoopback(const std::string& address) {
+  if (address == "localhost") return true;
+  boost::system::error_code ec;
+  auto parsed = boost::asio::ip::make_address(address, ec);
+  return !ec && parsed.is_loopback();
+}
+
+namespace {
+template <typename T>
+bool ParseNumber(const std::string& s, T& out, T min, T max) {
+  T value{};
+  auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (ec != std::errc() || ptr != s.data() + s.size()) return false;
+  if (value < min || value > max) return false;
+  out = value;
+  return true;
+}
+}  // namespace
+
+std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
+                                       std::string& error, bool& help) {
+  Config c;
+  help = false;
+  using Setter = std::function<bool(const std::string&)>;
+  auto ms = [](std::chrono::milliseconds& field) {
+    return Setter([&field](const std::string& v) {
+      long long n = 0;
+      if (!ParseNumber<long long>(v, n, 1, 86'400'000)) return false;
+      field = std::chrono::milliseconds(n);
+      return true;
+    });
+  };
+  auto size = [](size_t& field, size_t min, size_t max) {
+    return Setter([&field, min, max](const std::string& v) {
+      return ParseNumber<size_t>(v, field, min, max);
+    });
+  };
+  auto integer = [](int& field, int min, int max) {
+    return Setter([&field, min, max](const std::string& v) {
+      return ParseNumber<int>(v, field, min, max);
+    });
+  };
+  std::map<std::string, Setter> with_value = {
+      {"--bind", [&](const std::string& v) { c.bind = v; return !v.empty(); }},
+      {"--port",
+       [&](const std::string& v) {
+         return ParseNumber<uint16_t>(v, c.port, 0, 65535);
+       }},
+      {"--db", [&](const std::string& v) { c.db_path = v; return !v.empty(); }},
+      {"--workers", integer(c.workers, 1, 64)},
+      {"--io-threads", integer(c.io_threads, 1, 64)},
+      {"--handler-threads", integer(c.handler_threads, 1, 64)},
+      {"--token",
+       [&](const std::string& v) {
+         if (v.size() < 8) return false;
+         c.tokens.push_back(v);
+         return true;
+       }},
+      {"--max-body-bytes", size(c.max_body_bytes, 1024, size_t{4} << 30)},
+      {"--max-queued-jobs", size(c.max_queued_jobs, 1, 1'000'000)},
+      {"--header-timeout-ms", ms(c.header_timeout)},
+      {"--body-timeout-ms", ms(c.body_timeout)},
+      {"--idle-timeout-ms", ms(c.idle_timeout)},
+      {"--sse-heartbeat-ms", ms(c.sse_heartbeat)},
+  };
+  std::map<std::string, bool*> flags = {
+      {"--auth-reads", &c.auth_reads},
+      {"--allow-insecure-bind", &c.allow_insecure_bind},
+      {"--diagnostics", &c.diagnostics},
+  };
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    std::string value;
+    bool has_inline = false;
+    if (auto eq = arg.find('='); arg.starts_with("--") && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      has_inline = true;
+    }
+    if (arg == "--help" || arg == "-h") {
+      help = true;
+      error = Usage();
+      return std::nullopt;
+    }
+    if (auto f = flags.find(arg); f != flags.end()) {
+      *f->second = true;
+      continue;
+    }
+    auto s = with_value.find(arg);
+    if (s == with_value.end()) {
+      error = "unknown option '" + arg + "'\n" + Usage();
+      return std::nullopt;
+    }
+    if (!has_inline) {
+      if (i + 1 >= argc) {
+        error = "option " + arg + " needs a value";
+        return std::nullopt;
+      }
+      value = argv[++i];
+    }
+    if (!s->second(value)) {
+      error = "invalid value '" + (arg == "--token" ? std::string("***") : value) +
+              "' for " + arg +
+              (arg == "--token" ? " (tokens have at least 8 characters)" : "");
+      return std::nullopt;
+    }
+  }
+  if (!c.tokens.empty() || c.allow_insecure_bind || IsLoopback(c.bind)) {
+    return c;
+  }
+  error = "refusing to bind to non-loopback address " + c.bind +
+          " without --token (pass --allow-insecure-bind to override)";
+  return std::nullopt;
+}
+
+}  // namespace utcell::server

@@ -1,0 +1,46 @@
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace utcell::server {
+
+/// The server's command line (shared/API.md): everything that can be set at start-up.
+struct Config {
+  std::string bind = "127.0.0.1";
+  uint16_t port = 8080;
+  std::string db_path = "var/utcell.db";
+  int workers = 1;       ///< job worker threads
+  int io_threads = 2;    ///< threads running the sockets
+  int handler_threads = 2;  ///< threads running request handlers
+  std::vector<std::string> tokens;
+  bool auth_reads = false;        ///< tokens also required for GET
+  bool allow_insecure_bind = false;  ///< non-loopback bind without a token
+  bool diagnostics = false;       ///< accept "mode": "diagnostic" jobs
+  size_t max_body_bytes = 64u << 20;
+  size_t max_header_bytes = 16u << 10;
+  size_t max_pipelined = 16;      ///< requests read ahead on one connection
+  size_t max_connections = 1024;
+  size_t max_queued_jobs = 64;
+  std::chrono::milliseconds header_timeout{10000};
+  std::chrono::milliseconds body_timeout{60000};
+  std::chrono::milliseconds idle_timeout{30000};
+  std::chrono::milliseconds sse_heartbeat{15000};
+  std::chrono::milliseconds shutdown_grace{10000};
+};
+
+/// Parses argv. Returns the config, or nullopt with `error` set (the message names the
+/// option); `--help` sets `error` to the usage text and `help` to true.
+std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
+                                       std::string& error, bool& help);
+
+/// The usage text.
+std::string Usage();
+
+/// True when `address` is a loopback address (127.0.0.0/8, ::1, "localhost").
+bool IsLoopback(const std::string& address);
+
+}  // namespace utcell::server

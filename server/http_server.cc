@@ -1,0 +1,501 @@
+#include "server/http_server.h"
+
+#include <chrono>
+#include <deque>
+#include <iostream>
+#include <optional>
+
+#include <boost/asio/bind_executor.hpp>
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "api/problem.h"
+
+namespace utcell::server {
+
+namespace net = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = net::ip::tcp;
+
+bool ConstantTimeEquals(std::string_view a, std::string_view b) {
+  // Compare over the longer length so the time depends only on the lengths.
+  size_t n = std::max(a.size(), b.size());
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (size_t i = 0; i < n; ++i) {
+    unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= x ^ y;
+  }
+  return diff == 0;
+}
+
+/// One connection. All its members are touched on its strand only; handler work runs
+/// on the server's handler pool and posts its result back to the strand.
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(tcp::socket&& socket, HttpServer& server)
+      : stream_(std::move(socket)), server_(server), timer_(stream_.get_executor()) {}
+
+  void Start() {
+    net::dispatch(stream_.get_executor(),
+                  beast::bind_front_handler(&Session::DoRead, shared_from_this()));
+  }
+
+  /// Closes the connection from any thread.
+  void Close() {
+    net::post(stream_.get_executor(), [self = shared_from_this()] {
+      self->closing_ = true;
+      beast::error_code ec;
+      self->timer_.cancel();
+      self->stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+      self->stream_.close();
+    });
+  }
+
+  ~Session() { server_.Unregister(this); }
+
+ private:
+  struct Slot {
+    bool ready = false;
+    bool keep_alive = true;
+    bool head = false;
+    api::Response response;
+    std::string method;
+    std::string route = "unmatched";
+    std::chrono::steady_clock::time_point started;
+  };
+
+  const Config& config() const { return server_.config(); }
+
+  void DoRead() {
+    if (closing_ || reading_) return;
+    if (queue_.size() >= config().max_pipelined) return;  // resumed after a write
+    reading_ = true;
+    parser_.emplace();
+    parser_->header_limit(static_cast<std::uint32_t>(config().max_header_bytes));
+    parser_->body_limit(config().max_body_bytes);
+    stream_.expires_after(queue_.empty() && !first_ ? config().idle_timeout
+                                                    : config().header_timeout);
+    first_ = false;
+    http::async_read_header(
+        stream_, buffer_, *parser_,
+        beast::bind_front_handler(&Session::OnHeader, shared_from_this()));
+  }
+
+  void OnHeader(beast::error_code ec, size_t) {
+    if (ec) return OnReadError(ec);
+    auto& header = parser_->get();
+    if (auto length = parser_->content_length();
+        length && *length > config().max_body_bytes) {
+      reading_ = false;
+      return Reject(413, "the request body of " + std::to_string(*length) +
+                             " bytes exceeds the limit of " +
+                             std::to_string(config().max_body_bytes) + " bytes");
+    }
+    stream_.expires_after(config().body_timeout);
+    auto expect = header[http::field::expect];
+    if (beast::iequals(expect, "100-continue") && queue_.empty() && !writing_ &&
+        !parser_->is_done()) {
+      auto cont = std::make_shared<http::response<http::empty_body>>(
+          http::status::continue_, header.version());
+      writing_ = true;
+      http::async_write(
+          stream_, *cont,
+          [self = shared_from_this(), cont](beast::error_code wec, size_t) {
+            self->writing_ = false;
+            if (wec) return self->OnReadError(wec);
+            self->ReadBody();
+          });
+      return;
+    }
+    ReadBody();
+  }
+
+  void ReadBody() {
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&Session::OnRead, shared_from_this()));
+  }
+
+  void OnReadError(beast::error_code ec) {
+    reading_ = false;
+    if (ec == http::error::end_of_stream || ec == net::error::eof ||
+        ec == net::error::operation_aborted || ec == net::error::connection_reset) {
+      return CloseWhenDrained();
+    }
+    if (ec == beast::error::timeout) {
+      // Nothing or only part of a request arrived in time: say so if the connection
+      // is otherwise idle, then close.
+      if (queue_.empty() && parser_ && parser_->got_some()) {
+        return Reject(408, "the request was not received in time");
+      }
+      return CloseWhenDrained();
+    }
+    if (ec == http::error::header_limit) {
+      return Reject(431, "the request header exceeds " +
+                             std::to_string(config().max_header_bytes) + " bytes");
+    }
+    if (ec == http::error::body_limit) {
+      return Reject(413, "the request body exceeds the limit of " +
+                             std::to_string(config().max_body_bytes) + " bytes");
+    }
+    if (ec == http::error::partial_message) return CloseWhenDrained();
+    return Reject(400, "malformed HTTP request: " + ec.message());
+  }
+
+  /// Queues an error response and closes the connection after it.
+  void Reject(int status, std::string detail) {
+    auto slot = std::make_shared<Slot>();
+    slot->ready = true;
+    slot->keep_alive = false;
+    slot->method = "-";
+    slot->started = std::chrono::steady_clock::now();
+    slot->response = api::ProblemResponse(status, std::move(detail));
+    queue_.push_back(slot);
+    closing_after_queue_ = true;
+    DoWrite();
+  }
+
+  void OnRead(beast::error_code ec, size_t) {
+    if (ec) return OnReadError(ec);
+    reading_ = false;
+    http::request<http::string_body> msg = parser_->release();
+    auto slot = std::make_shared<Slot>();
+    slot->started = std::chrono::steady_clock::now();
+    slot->keep_alive = msg.keep_alive();
+    slot->head = msg.method() == http::verb::head;
+    slot->method = std::string(msg.method_string());
+
+    auto request = std::make_shared<api::Request>();
+    request->method = slot->method;
+    request->target = std::string(msg.target());
+    for (const auto& field : msg) {
+      request->headers.insert_or_assign(std::string(field.name_string()),
+                                        std::string(field.value()));
+    }
+    request->body = std::move(msg.body());
+    queue_.push_back(slot);
+
+    bool target_ok = api::ParseTarget(request->target, request->path, request->query);
+    auto self = shared_from_this();
+    net::post(server_.handler_pool(), [self, slot, request, target_ok] {
+      api::Response response;
+      if (!target_ok) {
+        response = api::ProblemResponse(
+            400, "the request target is malformed: " + request->target);
+      } else if (!self->server_.Authorized(*request)) {
+        response = api::ProblemResponse(
+            401, "this request needs a valid 'Authorization: Bearer TOKEN' header",
+            request->path);
+        response.With("WWW-Authenticate", "Bearer realm=\"utcell\"");
+      } else {
+        response = self->server_.router().Dispatch(*request, &slot->route);
+      }
+      net::post(self->stream_.get_executor(),
+                [self, slot, response = std::move(response)]() mutable {
+                  slot->response = std::move(response);
+                  slot->ready = true;
+                  self->DoWrite();
+                });
+    });
+
+    if (slot->keep_alive) {
+      DoRead();
+    } else {
+      closing_after_queue_ = true;
+    }
+  }
+
+  void ObserveMetrics(const Slot& slot) {
+    server_.metrics().ObserveRequest(
+        slot.method, slot.route, slot.response.status,
+        std::chrono::steady_clock::now() - slot.started);
+  }
+
+  http::response<http::string_body> MakeMessage(Slot& slot) {
+    const api::Response& r = slot.response;
+    http::response<http::string_body> res;
+    res.version(11);
+    res.result(static_cast<unsigned>(r.status));
+    res.set(http::field::server, "utcell");
+    res.set(http::field::content_type, r.content_type);
+    for (const auto& [name, value] : r.headers) res.insert(name, value);
+    res.keep_alive(slot.keep_alive && !closing_after_queue_is_for(slot));
+    if (slot.head) {
+      res.content_length(r.body.size());
+    } else {
+      res.body() = std::move(slot.response.body);
+      res.prepare_payload();
+    }
+    return res;
+  }
+
+  bool closing_after_queue_is_for(const Slot& slot) const {
+    return closing_after_queue_ && queue_.size() == 1 && queue_.front().get() == &slot;
+  }
+
+  void DoWrite() {
+    if (writing_ || queue_.empty() || !queue_.front()->ready || closing_) return;
+    writing_ = true;
+    auto slot = queue_.front();
+    if (slot->response.stream && !slot->head) return StartStream(slot);
+    auto msg = std::make_shared<http::response<http::string_body>>(MakeMessage(*slot));
+    if (!reading_) stream_.expires_after(config().body_timeout);
+    http::async_write(stream_, *msg,
+                      [self = shared_from_this(), msg, slot](beast::error_code ec,
+                                                             size_t) {
+                        self->ObserveMetrics(*slot);
+                        self->OnWrite(ec, msg->keep_alive());
+                      });
+  }
+
+  void OnWrite(beast::error_code ec, bool keep_alive) {
+    writing_ = false;
+    queue_.pop_front();
+    if (ec || !keep_alive) return Shutdown();
+    if (queue_.empty() && closing_after_queue_) return Shutdown();
+    DoWrite();
+    DoRead();
+  }
+
+  // --- streamed responses (Server-Sent Events): chunked, polled every 100 ms -------
+  void StartStream(std::shared_ptr<Slot> slot) {
+    // A stream is the last response on its connection: nothing after it is read.
+    closing_after_queue_ = true;
+    stream_res_.emplace();
+    auto& res = *stream_res_;
+    res.version(11);
+    res.result(static_cast<unsigned>(slot->response.status));
+    res.set(http::field::server, "utcell");
+    res.set(http::field::content_type, slot->response.content_type);
+    res.set(http::field::cache_control, "no-cache");
+    for (const auto& [name, value] : slot->response.headers) res.insert(name, value);
+    res.keep_alive(false);
+    res.chunked(true);
+    stream_sr_.emplace(res);
+    stream_slot_ = slot;
+    stream_.expires_never();
+    http::async_write_header(stream_, *stream_sr_,
+                             [self = shared_from_this()](beast::error_code ec, size_t) {
+                               if (ec) return self->EndStream(ec);
+                               self->ObserveMetrics(*self->stream_slot_);
+                               self->pending_ = std::move(self->stream_slot_->response.body);
+                               self->last_data_ = std::chrono::steady_clock::now();
+                               self->PumpStream();
+                             });
+  }
+
+  void PumpStream() {
+    if (closing_ || server_.shutting_down()) return EndStream({});
+    bool ended = false;
+    if (pending_.empty()) {
+      auto state = stream_slot_->response.stream->Poll(pending_);
+      ended = state == api::StreamSource::State::kEnd;
+    }
+    auto now = std::chrono::steady_clock::now();
+    if (pending_.empty() && !ended && now - last_data_ >= config().sse_heartbeat) {
+      pending_ = ": heartbeat\n\n";
+    }
+    if (!pending_.empty()) {
+      last_data_ = now;
+      auto data = std::make_shared<std::string>(std::move(pending_));
+      pending_.clear();
+      stream_.expires_after(config().body_timeout);
+      net::async_write(stream_, http::make_chunk(net::buffer(*data)),
+                       [self = shared_from_this(), data, ended](beast::error_code ec,
+                                                               size_t) {
+                         if (ec) return self->EndStream(ec);
+                         if (ended) return self->FinishStream();
+                         self->ScheduleStream();
+                       });
+      return;
+    }
+    if (ended) return FinishStream();
+    ScheduleStream();
+  }
+
+  void ScheduleStream() {
+    timer_.expires_after(std::chrono::milliseconds(100));
+    timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec) return self->EndStream(ec);
+      self->PumpStream();
+    });
+  }
+
+  void FinishStream() {
+    net::async_write(stream_, http::make_chunk_last(),
+                     [self = shared_from_this()](beast::error_code ec, size_t) {
+                       self->EndStream(ec);
+                     });
+  }
+
+  void EndStream(beast::error_code) {
+    writing_ = false;
+    stream_slot_.reset();
+    queue_.clear();
+    Shutdown();
+  }
+
+  void CloseWhenDrained() {
+    closing_after_queue_ = true;
+    if (queue_.empty()) Shutdown();
+  }
+
+  void Shutdown() {
+    if (closing_) return;
+    closing_ = true;
+    beast::error_code ec;
+    timer_.cancel();
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.close();
+  }
+
+  beast::tcp_stream stream_;
+  HttpServer& server_;
+  net::steady_timer timer_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::deque<std::shared_ptr<Slot>> queue_;
+  bool reading_ = false;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool closing_after_queue_ = false;
+  bool first_ = true;
+  // Streaming state.
+  std::optional<http::response<http::empty_body>> stream_res_;
+  std::optional<http::response_serializer<http::empty_body>> stream_sr_;
+  std::shared_ptr<Slot> stream_slot_;
+  std::string pending_;
+  std::chrono::steady_clock::time_point last_data_;
+};
+
+HttpServer::HttpServer(const Config& config, const api::Router& router,
+                       api::Metrics& metrics)
+    : config_(config),
+      router_(router),
+      metrics_(metrics),
+      ioc_(config.io_threads),
+      acceptor_(net::make_strand(ioc_)),
+      handler_pool_(static_cast<size_t>(config.handler_threads)) {}
+
+HttpServer::~HttpServer() { Shutdown(); }
+
+tcp::endpoint HttpServer::Listen() {
+  beast::error_code ec;
+  std::string bind = config_.bind == "localhost" ? "127.0.0.1" : config_.bind;
+  auto address = net::ip::make_address(bind, ec);
+  if (ec) throw std::runtime_error("invalid --bind address '" + config_.bind + "'");
+  tcp::endpoint endpoint(address, config_.port);
+  acceptor_.open(endpoint.protocol(), ec);
+  if (!ec) acceptor_.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) acceptor_.bind(endpoint, ec);
+  if (!ec) acceptor_.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    throw std::runtime_error("cannot listen on " + bind + ":" +
+                             std::to_string(config_.port) + ": " + ec.message());
+  }
+  return acceptor_.local_endpoint();
+}
+
+void HttpServer::Start() {
+  DoAccept();
+  for (int i = 0; i < config_.io_threads; ++i) {
+    threads_.emplace_back([this] { ioc_.run(); });
+  }
+}
+
+void HttpServer::DoAccept() {
+  acceptor_.async_accept(net::make_strand(ioc_), [this](beast::error_code ec,
+                                                        tcp::socket socket) {
+    if (ec) {
+      if (ec == net::error::operation_aborted || !acceptor_.is_open()) return;
+      // Out of descriptors and the like: keep accepting.
+      return DoAccept();
+    }
+    if (open_sessions_.load() >= config_.max_connections) {
+      // Too many connections: answer 503 and close, without a session.
+      auto res = std::make_shared<std::string>(
+          "HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\nConnection: "
+          "close\r\nContent-Length: 0\r\n\r\n");
+      auto sock = std::make_shared<tcp::socket>(std::move(socket));
+      net::async_write(*sock, net::buffer(*res),
+                       [sock, res](beast::error_code, size_t) {
+                         beast::error_code ignored;
+                         sock->shutdown(tcp::socket::shutdown_both, ignored);
+                       });
+      return DoAccept();
+    }
+    auto session = std::make_shared<Session>(std::move(socket), *this);
+    Register(session);
+    session->Start();
+    DoAccept();
+  });
+}
+
+void HttpServer::Register(const std::shared_ptr<Session>& session) {
+  std::lock_guard lock(sessions_mutex_);
+  sessions_.insert(session);
+  ++open_sessions_;
+  metrics_.ConnectionOpened();
+}
+
+void HttpServer::Unregister(Session*) {
+  --open_sessions_;
+  metrics_.ConnectionClosed();
+  std::lock_guard lock(sessions_mutex_);
+  for (auto it = sessions_.begin(); it != sessions_.end();) {
+    it = it->expired() ? sessions_.erase(it) : std::next(it);
+  }
+}
+
+void HttpServer::StopAccepting() {
+  net::post(acceptor_.get_executor(), [this] {
+    beast::error_code ec;
+    acceptor_.close(ec);
+  });
+}
+
+void HttpServer::Shutdown() {
+  if (shut_down_) return;
+  shut_down_ = true;
+  shutting_down_ = true;
+  StopAccepting();
+  {
+    std::lock_guard lock(sessions_mutex_);
+    for (const auto& weak : sessions_) {
+      if (auto s = weak.lock()) s->Close();
+    }
+  }
+  handler_pool_.join();
+  // Sessions close on their strands; give them a moment, then stop the loop.
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (open_sessions_.load() > 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ioc_.stop();
+  for (auto& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+}
+
+bool HttpServer::Authorized(const api::Request& request) const {
+  if (config_.tokens.empty()) return true;
+  bool read = request.method == "GET" || request.method == "HEAD";
+  if (read && (!config_.auth_reads || request.path == "/healthz")) return true;
+  std::string_view auth = request.Header("Authorization");
+  constexpr std::string_view kBearer = "Bearer ";
+  if (auth.size() <= kBearer.size() ||
+      !beast::iequals(auth.substr(0, kBearer.size()), kBearer)) {
+    return false;
+  }
+  std::string_view token = auth.substr(kBearer.size());
+  bool ok = false;
+  for (const auto& t : config_.tokens) ok |= ConstantTimeEquals(token, t);
+  return ok;
+}
+
+}  // namespace utcell::server

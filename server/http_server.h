@@ -1,0 +1,80 @@
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/thread_pool.hpp>
+
+#include "api/metrics.h"
+#include "api/router.h"
+#include "server/config.h"
+
+namespace utcell::server {
+
+class Session;
+
+/// The HTTP/1.1 front end: an Asio acceptor and sessions on `io_threads` threads,
+/// request handlers on a separate pool of `handler_threads` (so a slow engine call does
+/// not stall other connections' I/O). Per connection: keep-alive, up to `max_pipelined`
+/// requests read ahead and answered in order, a header limit (431), a body limit (413,
+/// decided from Content-Length before the body is read, with 100-continue honoured),
+/// header/body/idle timeouts, bearer-token checks, and streamed (SSE) responses.
+class HttpServer {
+ public:
+  HttpServer(const Config& config, const api::Router& router,
+             api::Metrics& metrics);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  /// Binds and listens; throws std::runtime_error naming the address on failure.
+  /// Returns the bound endpoint (the real port when config.port is 0).
+  boost::asio::ip::tcp::endpoint Listen();
+  /// Starts the I/O threads; returns at once.
+  void Start();
+  /// Stops accepting new connections; open connections keep being served.
+  void StopAccepting();
+  /// Closes every connection and joins all threads. Idempotent.
+  void Shutdown();
+
+  // Used by sessions.
+  const Config& config() const { return config_; }
+  const api::Router& router() const { return router_; }
+  api::Metrics& metrics() { return metrics_; }
+  boost::asio::thread_pool& handler_pool() { return handler_pool_; }
+  void Register(const std::shared_ptr<Session>& session);
+  void Unregister(Session* session);
+  bool shutting_down() const { return shutting_down_; }
+  /// Checks a request's bearer token; true when it may proceed.
+  bool Authorized(const api::Request& request) const;
+
+ private:
+  void DoAccept();
+
+  Config config_;
+  const api::Router& router_;
+  api::Metrics& metrics_;
+  boost::asio::io_context ioc_;
+  boost::asio::ip::tcp::acceptor acceptor_;
+  boost::asio::thread_pool handler_pool_;
+  std::vector<std::thread> threads_;
+  std::mutex sessions_mutex_;
+  std::set<std::weak_ptr<Session>, std::owner_less<std::weak_ptr<Session>>>
+      sessions_;
+  std::atomic<size_t> open_sessions_{0};
+  std::atomic<bool> shutting_down_{false};
+  bool shut_down_ = false;
+};
+
+/// Constant-time comparison of two byte strings (for tokens): the time does not depend
+/// on where they differ.
+bool ConstantTimeEquals(std::string_view a, std::string_view b);
+
+}  // namespace utcell::server

@@ -1,0 +1,167 @@
+#include "server/job_runner.h"
+
+#include <iostream>
+
+#include "api/job_json.h"
+#include "storage/database.h"
+
+namespace utcell::server {
+
+using storage::JobState;
+
+JobRunner::JobRunner(DatabaseProvider& databases, api::JobEvents& events,
+                     api::Metrics& metrics, int workers)
+    : databases_(databases), events_(events), metrics_(metrics), worker_count_(workers) {}
+
+JobRunner::~JobRunner() { Stop(); }
+
+void JobRunner::Register(const std::string& mode, std::unique_ptr<Pipeline> pipeline,
+                         bool resumable) {
+  modes_[mode] = Mode{std::move(pipeline), resumable};
+}
+
+bool JobRunner::Resumable(const std::string& mode) const {
+  auto it = modes_.find(mode);
+  return it != modes_.end() && it->second.resumable;
+}
+
+std::string JobRunner::Recover() {
+  storage::JobRepository jobs(databases_.ThisThread());
+  auto report = jobs.RecoverInterrupted(
+      [this](std::string_view mode) { return Resumable(std::string(mode)); });
+  return "recovered interrupted jobs: " + std::to_string(report.requeued.size()) +
+         " resumed, " + std::to_string(report.failed.size()) + " failed, " +
+         std::to_string(report.cancelled.size()) + " cancelled";
+}
+
+void JobRunner::Start() {
+  for (int i = 0; i < worker_count_; ++i) {
+    workers_.emplace_back([this] { WorkerLoop(); });
+  }
+}
+
+void JobRunner::Wake() {
+  {
+    std::lock_guard lock(mutex_);
+    ++wake_count_;
+  }
+  wake_.notify_all();
+}
+
+void JobRunner::Stop() {
+  if (stopping_.exchange(true)) return;
+  wake_.notify_all();
+  for (auto& t : workers_) {
+    if (t.joinable()) t.join();
+  }
+}
+
+void JobRunner::Publish(const storage::JobRecord& job) {
+  events_.Publish(job.id, api::JobJson(job));
+}
+
+void JobRunner::UpdateGauges(storage::Database& db) {
+  storage::JobRepository jobs(db);
+  auto counts = jobs.CountByState();
+  double running = static_cast<double>(counts[JobState::kPlanning] +
+                                       counts[JobState::kScanning] +
+                                       counts[JobState::kImaging]);
+  metrics_.SetQueueDepth(static_cast<double>(counts[JobState::kQueued]), running);
+}
+
+void JobRunner::WorkerLoop() {
+  storage::Database& db = databases_.ThisThread();
+  storage::JobRepository jobs(db);
+  while (!stopping_) {
+    std::optional<storage::JobRecord> job;
+    try {
+      job = jobs.ClaimNext();
+      UpdateGauges(db);
+    } catch (const std::exception& e) {
+      std::cerr << "job queue: cannot claim a job: " << e.what() << "\n";
+    }
+    if (job) {
+      RunOne(db, *job);
+      continue;
+    }
+    // Nothing queued: sleep until woken, with a periodic look in case a job was
+    // queued by another process sharing the database.
+    std::unique_lock lock(mutex_);
+    uint64_t seen = wake_count_;
+    wake_.wait_for(lock, std::chrono::seconds(1),
+                   [&] { return stopping_ || wake_count_ != seen; });
+  }
+}
+
+void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed) {
+  storage::JobRepository jobs(db);
+  storage::JobRecord job = claimed;
+  Publish(job);
+  auto finish = [&](JobState state, std::optional<nlohmann::json> error) {
+    std::optional<std::string> error_text;
+    if (error) error_text = error->dump();
+    try {
+      jobs.SetState(job.id, state, error_text);
+      if (auto fresh = jobs.Get(job.id)) job = *fresh;
+    } catch (const std::exception& e) {
+      std::cerr << "job " << job.id << ": cannot record its end: " << e.what() << "\n";
+    }
+    Publish(job);
+    metrics_.JobFinished(job.mode, std::string(storage::ToString(job.state)));
+  };
+  auto problem = [](std::string stage, std::string detail, nlohmann::json extra) {
+    nlohmann::json p = extra.is_object() ? extra : nlohmann::json::object();
+    p["type"] = "about:blank";
+    p["title"] = stage + " failed";
+    p["stage"] = stage;
+    p["detail"] = std::move(detail);
+    return p;
+  };
+
+  auto mode = modes_.find(job.mode);
+  if (mode == modes_.end()) {
+    finish(JobState::kFailed,
+           problem("queue", "no pipeline for mode '" + job.mode + "' in this server",
+                   {}));
+    return;
+  }
+  nlohmann::json request = nlohmann::json::parse(job.request_json, nullptr, false);
+  if (request.is_discarded()) {
+    finish(JobState::kFailed, problem("queue", "stored request is not JSON", {}));
+    return;
+  }
+  JobContext context(
+      job, std::move(request), db, [this] { return stopping_.load(); },
+      [this](const storage::JobRecord& r) { Publish(r); });
+  try {
+    mode->second.pipeline->Run(context);
+    finish(JobState::kCompleted, std::nullopt);
+  } catch (const Stopped&) {
+    bool user_cancel = false;
+    try {
+      user_cancel = jobs.IsCancelRequested(job.id);
+    } catch (const std::exception&) {
+    }
+    if (user_cancel || !stopping_) {
+      finish(JobState::kCancelled, std::nullopt);
+    } else if (mode->second.resumable) {
+      // Server shutdown: leave it for the next start (RecoverInterrupted requeues it).
+      job = context.job();
+      Publish(job);
+    } else {
+      finish(JobState::kFailed,
+             problem("queue", "interrupted: the server stopped during the job",
+                     {{"reason", "interrupted"}}));
+    }
+  } catch (const StageError& e) {
+    finish(JobState::kFailed, problem(e.stage(), e.what(), e.extra()));
+  } catch (const storage::Error& e) {
+    std::string detail = e.is_full() ? "the database disk is full: " : "storage error: ";
+    finish(JobState::kFailed, problem("storage", detail + e.what(), {}));
+  } catch (const std::exception& e) {
+    std::string stage(storage::ToString(context.job().state));
+    finish(JobState::kFailed, problem(stage, e.what(), {}));
+  }
+}
+
+}  // namespace utcell::server

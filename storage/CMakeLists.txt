@@ -1,0 +1,1 @@
+utcell_module(utcell_storage DIR storage DEPS SQLite::SQLite3 nlohmann_json::nlohmann_json)

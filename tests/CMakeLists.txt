@@ -1,0 +1,19 @@
+# Unit tests mirror the source folders; each *_test.cc tests the source file of its name
+# and builds into its own executable (see utcell_tests in cmake/Utcell.cmake).
+foreach(module geometry ultrasound parts planning kinematics welds cell imaging)
+  utcell_tests(engine_${module} DIR engine/${module} LIBS utcell_engine_${module})
+endforeach()
+utcell_tests(hw DIR hw LIBS utcell_hw)
+utcell_tests(storage DIR storage LIBS utcell_storage)
+utcell_tests(api DIR api LIBS utcell_api)
+utcell_tests(server DIR server LIBS utcell_server)
+utcell_tests(integration DIR integration LIBS utcell_server LABEL integration)
+foreach(target ${UTCELL_TEST_TARGETS_integration})
+  add_dependencies(${target} utcell-server)
+  target_compile_definitions(${target} PRIVATE
+    UTCELL_SERVER_BINARY="$<TARGET_FILE:utcell-server>")
+endforeach()
+
+if(UTCELL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

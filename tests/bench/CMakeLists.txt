@@ -1,0 +1,7 @@
+# Google Benchmark executables, one per bench_*.cc; they are built, not run, by ctest.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cc)
+foreach(source ${bench_sources})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE utcell_server benchmark::benchmark)
+endforeach()
