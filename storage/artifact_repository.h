@@ -1,0 +1,68 @@
+#pragma once
+
+// Results of a job (trajectory JSON, feasibility report, C-scan PNG/JSON/CSV,
+// meshes), stored whole as blobs and served with an entity-tag.
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "storage/clock.h"
+#include "storage/database.h"
+
+namespace utcell::storage {
+
+/// One artifact with its bytes.
+struct Artifact {
+  std::string job_id;
+  std::string name;  ///< e.g. "cscan.png", "trajectory.json"
+  std::string content_type;
+  std::string etag;  ///< strong entity-tag, quotes included (ContentEtag)
+  std::vector<std::byte> data;
+  std::string created_at;  ///< time of the last Put
+};
+
+/// An artifact without its bytes (for listings and If-None-Match checks).
+struct ArtifactInfo {
+  std::string name;
+  std::string content_type;
+  std::string etag;
+  std::int64_t size_bytes = 0;
+  std::string created_at;
+};
+
+/// Artifacts in one Database (same thread rules as Database). Methods throw
+/// Error.
+class ArtifactRepository {
+ public:
+  explicit ArtifactRepository(Database& db, Clock clock = SystemClock());
+
+  /// Stores (or replaces) `name` of `job_id` and returns its etag, which
+  /// depends only on the bytes. Throws Error kConstraint if the job does not
+  /// exist.
+  std::string Put(std::string_view job_id, std::string_view name,
+                  std::string_view content_type,
+                  std::span<const std::byte> data);
+  /// Same, for text content (JSON, CSV).
+  std::string Put(std::string_view job_id, std::string_view name,
+                  std::string_view content_type, std::string_view data);
+
+  std::optional<Artifact> Get(std::string_view job_id, std::string_view name);
+  /// Metadata only; does not read the blob.
+  std::optional<ArtifactInfo> Stat(std::string_view job_id,
+                                   std::string_view name);
+  /// The artifacts of a job, sorted by name (empty for an unknown job).
+  std::vector<ArtifactInfo> List(std::string_view job_id);
+  /// Returns false if there was no such artifact.
+  bool Delete(std::string_view job_id, std::string_view name);
+
+ private:
+  Database& db_;
+  Clock clock_;
+};
+
+}  // namespace utcell::storage

@@ -1,0 +1,74 @@
+#include "storage/ids.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <random>
+
+namespace utcell::storage {
+namespace {
+
+// Cursors carry this prefix so that a cursor from another list or a typo is
+// recognised as foreign rather than read as a number.
+constexpr std::string_view kCursorPrefix = "c1.";
+
+}  // namespace
+
+std::string NewId() {
+  thread_local std::random_device device;
+  const std::uint64_t hi = device();
+  const std::uint64_t lo = device();
+  const std::uint64_t value = (hi << 32) ^ lo;
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx",
+                static_cast<unsigned long long>(value));
+  return buffer;
+}
+
+std::string EncodeCursor(std::int64_t seq) {
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%llx",
+                static_cast<unsigned long long>(seq));
+  return std::string(kCursorPrefix) + buffer;
+}
+
+std::optional<std::int64_t> DecodeCursor(std::string_view cursor) {
+  if (cursor.substr(0, kCursorPrefix.size()) != kCursorPrefix) {
+    return std::nullopt;
+  }
+  std::string_view digits = cursor.substr(kCursorPrefix.size());
+  if (digits.empty() || digits.size() > 16) return std::nullopt;
+  std::int64_t value = 0;
+  for (char c : digits) {
+    int digit;
+    if (c >= '0' && c <= '9') {
+      digit = c - '0';
+    } else if (c >= 'a' && c <= 'f') {
+      digit = c - 'a' + 10;
+    } else {
+      return std::nullopt;
+    }
+    if (value > (INT64_MAX >> 4)) return std::nullopt;
+    value = value * 16 + digit;
+  }
+  if (value <= 0) return std::nullopt;
+  return value;
+}
+
+std::uint64_t Fnv1a64(std::span<const std::byte> data) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (std::byte b : data) {
+    hash ^= static_cast<std::uint64_t>(b);
+    hash *= 0x100000001b3ULL;
+  }
+  return hash;
+}
+
+std::string ContentEtag(std::span<const std::byte> data) {
+  char buffer[48];
+  std::snprintf(buffer, sizeof buffer, "\"%016llx-%llx\"",
+                static_cast<unsigned long long>(Fnv1a64(data)),
+                static_cast<unsigned long long>(data.size()));
+  return buffer;
+}
+
+}  // namespace utcell::storage

@@ -1,0 +1,143 @@
+#include "storage/migrations.h"
+
+#include <sqlite3.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace utcell::storage {
+namespace {
+
+// Version 1: parts and jobs. A job keeps its request and progress; part_id is
+// set to NULL when a part is deleted (only allowed once its jobs have finished;
+// see PartRepository::Delete), so finished jobs outlive their part.
+constexpr std::string_view kV1 = R"sql(
+CREATE TABLE parts (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  name TEXT NOT NULL,
+  shape_type TEXT NOT NULL,
+  spec_json TEXT NOT NULL,
+  mesh BLOB NULL,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE jobs (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  mode TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('queued', 'planning', 'scanning',
+      'imaging', 'completed', 'failed', 'cancelled')),
+  request_json TEXT NOT NULL,
+  part_id TEXT NULL REFERENCES parts(id) ON DELETE SET NULL,
+  points_done INTEGER NOT NULL DEFAULT 0,
+  points_total INTEGER NOT NULL DEFAULT 0,
+  progress_fraction REAL NOT NULL DEFAULT 0,
+  error_json TEXT NULL,
+  checkpoint_json TEXT NULL,
+  cancel_requested INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL,
+  started_at TEXT NULL,
+  finished_at TEXT NULL
+);
+CREATE INDEX jobs_by_state ON jobs (state, seq);
+CREATE INDEX jobs_by_part ON jobs (part_id);
+)sql";
+
+// Version 2: results of a job (trajectory, report, images), deleted with the
+// job.
+constexpr std::string_view kV2 = R"sql(
+CREATE TABLE job_artifacts (
+  job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  content_type TEXT NOT NULL,
+  etag TEXT NOT NULL,
+  data BLOB NOT NULL,
+  created_at TEXT NOT NULL,
+  PRIMARY KEY (job_id, name)
+);
+)sql";
+
+// Version 3: the rows written by diagnostic (queue self-test) jobs, one per step, in
+// the step's checkpoint transaction, so a test can prove no step ran twice or was lost.
+constexpr std::string_view kV3 = R"sql(
+CREATE TABLE diagnostic_steps (
+  job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  step INTEGER NOT NULL,
+  PRIMARY KEY (job_id, step)
+);
+)sql";
+
+constexpr Migration kMigrations[] = {
+    {1, kV1},
+    {2, kV2},
+    {3, kV3},
+};
+
+void CheckOrder(std::span<const Migration> migrations) {
+  int expected = 1;
+  for (const Migration& m : migrations) {
+    if (m.version != expected) {
+      throw std::invalid_argument(
+          "migrations must have versions 1, 2, 3, ... in order; found " +
+          std::to_string(m.version) + " where " + std::to_string(expected) +
+          " was expected");
+    }
+    ++expected;
+  }
+}
+
+}  // namespace
+
+std::span<const Migration> SchemaMigrations() { return kMigrations; }
+
+int LatestSchemaVersion() {
+  return kMigrations[std::size(kMigrations) - 1].version;
+}
+
+MigrationResult Migrate(Database& db, std::span<const Migration> migrations) {
+  CheckOrder(migrations);
+  const int latest = migrations.empty() ? 0 : migrations.back().version;
+  const int from = db.UserVersion();
+  int current = from;
+  if (current > latest) {
+    throw Error(ErrorKind::kSchemaTooNew, SQLITE_ERROR,
+                "database schema version " + std::to_string(current) +
+                    " is newer than this server supports (" +
+                    std::to_string(latest) +
+                    "); upgrade utcell or use another --db");
+  }
+  for (const Migration& m : migrations) {
+    if (m.version <= current) continue;
+    Transaction tx(db);
+    // Another process may have migrated while this one waited for the lock.
+    const int now = db.UserVersion();
+    if (now >= m.version) {
+      current = now;
+      continue;
+    }
+    try {
+      db.Execute(m.sql);
+    } catch (const Error& e) {
+      throw Error(e.kind(), e.extended_code(),
+                  "migration to schema version " + std::to_string(m.version) +
+                      " failed: " + e.message(),
+                  e.sql());
+    }
+    db.SetUserVersion(m.version);
+    tx.Commit();
+    current = m.version;
+  }
+  return {from, current};
+}
+
+MigrationResult Migrate(Database& db) {
+  return Migrate(db, SchemaMigrations());
+}
+
+Database OpenAndMigrate(const std::string& path, OpenOptions options) {
+  Database db(path, options);
+  Migrate(db);
+  return db;
+}
+
+}  // namespace utcell::storage

@@ -1,0 +1,130 @@
+// Storage throughput: 64 KiB blob inserts (one transaction per 256, as the
+// runner writes A-scan chunks) and the latency of claiming the next queued job.
+
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "storage/artifact_repository.h"
+#include "storage/database.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+
+namespace utcell::storage {
+namespace {
+
+constexpr std::size_t kBlobBytes = 64 * 1024;
+constexpr int kPerTransaction = 256;
+
+class ScratchFile {
+ public:
+  ScratchFile() {
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "utcell_bench_XXXXXX")
+            .string();
+    if (mkdtemp(pattern.data()) == nullptr) std::abort();
+    dir_ = pattern;
+  }
+  ~ScratchFile() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  std::string path() const { return (dir_ / "bench.db").string(); }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+std::vector<std::byte> RandomBlob() {
+  std::vector<std::byte> blob(kBlobBytes);
+  std::mt19937 rng(1);
+  for (std::byte& b : blob) b = static_cast<std::byte>(rng());
+  return blob;
+}
+
+// Artifacts through the repository (hash + upsert), 256 per transaction.
+void BM_ArtifactPut64KiB(benchmark::State& state) {
+  ScratchFile file;
+  Database db = OpenAndMigrate(file.path());
+  JobRepository jobs(db);
+  ArtifactRepository artifacts(db);
+  const std::string job =
+      jobs.Insert({.mode = "plan", .request_json = "{}"}).id;
+  const std::vector<std::byte> blob = RandomBlob();
+  std::int64_t n = 0;
+  for (auto _ : state) {
+    Transaction tx(db);
+    for (int i = 0; i < kPerTransaction; ++i) {
+      artifacts.Put(job, "chunk" + std::to_string(n++),
+                    "application/octet-stream", blob);
+    }
+    tx.Commit();
+  }
+  state.SetItemsProcessed(state.iterations() * kPerTransaction);
+  state.SetBytesProcessed(state.iterations() * kPerTransaction * kBlobBytes);
+}
+BENCHMARK(BM_ArtifactPut64KiB)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Plain prepared INSERT of a 64 KiB blob, 256 per transaction: the floor the
+// A-scan chunk writer can reach.
+void BM_RawBlobInsert64KiB(benchmark::State& state) {
+  ScratchFile file;
+  Database db(file.path());
+  db.Execute(
+      "CREATE TABLE chunks (seq INTEGER PRIMARY KEY, data BLOB NOT NULL)");
+  const std::vector<std::byte> blob = RandomBlob();
+  for (auto _ : state) {
+    Transaction tx(db);
+    for (int i = 0; i < kPerTransaction; ++i) {
+      auto s = db.Cached("INSERT INTO chunks (data) VALUES (:data)");
+      s->BindBlob(":data", blob);
+      s->Run();
+    }
+    tx.Commit();
+  }
+  state.SetItemsProcessed(state.iterations() * kPerTransaction);
+  state.SetBytesProcessed(state.iterations() * kPerTransaction * kBlobBytes);
+}
+BENCHMARK(BM_RawBlobInsert64KiB)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One ClaimNext (its own IMMEDIATE transaction and commit) on a file in WAL
+// mode, with range(0) jobs already finished in the table.
+void BM_ClaimNext(benchmark::State& state) {
+  ScratchFile file;
+  Database db = OpenAndMigrate(file.path());
+  JobRepository jobs(db);
+  constexpr int kRefill = 1000;
+  auto refill = [&](int count, JobState final_state) {
+    Transaction tx(db);
+    for (int i = 0; i < count; ++i) {
+      JobRecord j =
+          jobs.Insert({.mode = "through_transmission", .request_json = "{}"});
+      if (final_state != JobState::kQueued) jobs.SetState(j.id, final_state);
+    }
+    tx.Commit();
+  };
+  refill(static_cast<int>(state.range(0)), JobState::kCompleted);
+  refill(kRefill, JobState::kQueued);
+  int left = kRefill;
+  for (auto _ : state) {
+    if (left == 0) {
+      state.PauseTiming();
+      refill(kRefill, JobState::kQueued);
+      left = kRefill;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(jobs.ClaimNext());
+    --left;
+  }
+}
+BENCHMARK(BM_ClaimNext)->Arg(0)->Arg(100000)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace utcell::storage
+
+BENCHMARK_MAIN();

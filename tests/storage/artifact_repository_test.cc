@@ -1,0 +1,150 @@
+#include "storage/artifact_repository.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "storage/ids.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+#include "tests/storage/fake_clock.h"
+#include "tests/storage/temp_dir.h"
+
+namespace utcell::storage {
+namespace {
+
+using std::chrono::milliseconds;
+using testing::FakeClock;
+using testing::TempDir;
+
+class ArtifactRepositoryTest : public ::testing::Test {
+ protected:
+  ArtifactRepositoryTest()
+      : db_(OpenAndMigrate(":memory:")),
+        jobs_(db_, clock_.clock()),
+        artifacts_(db_, clock_.clock()),
+        job_(jobs_.Insert({.mode = "plan", .request_json = "{}"})) {}
+
+  FakeClock clock_;
+  Database db_;
+  JobRepository jobs_;
+  ArtifactRepository artifacts_;
+  JobRecord job_;
+};
+
+TEST_F(ArtifactRepositoryTest, PutThenGetReturnsTypeEtagAndBytes) {
+  std::vector<std::byte> png = {std::byte{0x89}, std::byte{'P'}, std::byte{0},
+                                std::byte{0}, std::byte{'G'}};
+  const std::string etag =
+      artifacts_.Put(job_.id, "cscan.png", "image/png", png);
+  EXPECT_EQ(etag, ContentEtag(png));
+  std::optional<Artifact> got = artifacts_.Get(job_.id, "cscan.png");
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->job_id, job_.id);
+  EXPECT_EQ(got->name, "cscan.png");
+  EXPECT_EQ(got->content_type, "image/png");
+  EXPECT_EQ(got->etag, etag);
+  EXPECT_EQ(got->data, png);
+  EXPECT_EQ(got->created_at, "2024-05-01T12:00:00.000Z");
+  EXPECT_EQ(artifacts_.Get(job_.id, "cscan.json"), std::nullopt);
+  EXPECT_EQ(artifacts_.Get("other", "cscan.png"), std::nullopt);
+}
+
+TEST_F(ArtifactRepositoryTest, ReplaceChangesContentAndEtag) {
+  const std::string first =
+      artifacts_.Put(job_.id, "report.json", "application/json", R"({"ok":1})");
+  clock_.Advance(milliseconds(10));
+  const std::string second = artifacts_.Put(
+      job_.id, "report.json", "application/problem+json", R"({"ok":2})");
+  EXPECT_NE(first, second);
+  Artifact got = *artifacts_.Get(job_.id, "report.json");
+  EXPECT_EQ(got.etag, second);
+  EXPECT_EQ(got.content_type, "application/problem+json");
+  EXPECT_EQ(got.created_at, "2024-05-01T12:00:00.010Z");
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(got.data.data()),
+                        got.data.size()),
+            R"({"ok":2})");
+  EXPECT_EQ(artifacts_.List(job_.id).size(), 1u);
+  // The etag depends on the bytes only: the same content gives the same tag
+  // back.
+  EXPECT_EQ(
+      artifacts_.Put(job_.id, "report.json", "application/json", R"({"ok":1})"),
+      first);
+}
+
+TEST_F(ArtifactRepositoryTest, ListAndStatDoNotNeedTheBytes) {
+  artifacts_.Put(job_.id, "trajectory.json", "application/json", "[]");
+  artifacts_.Put(job_.id, "cscan.png", "image/png", std::string(1000, 'x'));
+  std::vector<ArtifactInfo> list = artifacts_.List(job_.id);
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].name, "cscan.png");  // sorted by name
+  EXPECT_EQ(list[0].size_bytes, 1000);
+  EXPECT_EQ(list[0].content_type, "image/png");
+  EXPECT_EQ(list[1].name, "trajectory.json");
+  std::optional<ArtifactInfo> stat = artifacts_.Stat(job_.id, "cscan.png");
+  ASSERT_TRUE(stat);
+  EXPECT_EQ(stat->etag, artifacts_.Get(job_.id, "cscan.png")->etag);
+  EXPECT_EQ(stat->size_bytes, 1000);
+  EXPECT_EQ(artifacts_.Stat(job_.id, "nope"), std::nullopt);
+  EXPECT_TRUE(artifacts_.List("unknown-job").empty());
+}
+
+TEST_F(ArtifactRepositoryTest, EmptyArtifactIsStored) {
+  artifacts_.Put(job_.id, "empty.csv", "text/csv", std::string_view());
+  Artifact got = *artifacts_.Get(job_.id, "empty.csv");
+  EXPECT_TRUE(got.data.empty());
+  EXPECT_EQ(got.etag, ContentEtag({}));
+}
+
+TEST_F(ArtifactRepositoryTest, PutForAnUnknownJobIsAConstraintError) {
+  try {
+    artifacts_.Put("no-such-job", "x", "text/plain", "x");
+    FAIL() << "expected Error";
+  } catch (const Error& e) {
+    EXPECT_TRUE(e.is_constraint());
+  }
+}
+
+TEST_F(ArtifactRepositoryTest, DeleteRemovesOne) {
+  artifacts_.Put(job_.id, "a", "text/plain", "1");
+  artifacts_.Put(job_.id, "b", "text/plain", "2");
+  EXPECT_TRUE(artifacts_.Delete(job_.id, "a"));
+  EXPECT_FALSE(artifacts_.Delete(job_.id, "a"));
+  EXPECT_EQ(artifacts_.List(job_.id).size(), 1u);
+}
+
+TEST_F(ArtifactRepositoryTest, DeletingTheJobCascades) {
+  artifacts_.Put(job_.id, "a", "text/plain", "1");
+  ASSERT_TRUE(jobs_.Delete(job_.id));
+  EXPECT_EQ(artifacts_.Get(job_.id, "a"), std::nullopt);
+  EXPECT_EQ(db_.QueryInt64("SELECT COUNT(*) FROM job_artifacts"), 0);
+}
+
+TEST(ArtifactVacuumTest, DeletingABigArtifactShrinksTheFileAfterVacuum) {
+  TempDir dir;
+  const std::string path = dir.File("artifacts.db");
+  Database db = OpenAndMigrate(path);
+  JobRepository jobs(db);
+  ArtifactRepository artifacts(db);
+  JobRecord job = jobs.Insert({.mode = "plan", .request_json = "{}"});
+  std::vector<std::byte> big(8 << 20);
+  std::mt19937 rng(7);
+  for (std::byte& b : big) b = static_cast<std::byte>(rng());
+  artifacts.Put(job.id, "ascans.bin", "application/octet-stream", big);
+  db.Checkpoint();
+  const auto with_blob = std::filesystem::file_size(path);
+  EXPECT_GT(with_blob, 8u << 20);
+  ASSERT_TRUE(jobs.Delete(job.id));
+  db.Checkpoint();
+  // Without the vacuum the pages are only free-listed: the file keeps its size.
+  EXPECT_EQ(std::filesystem::file_size(path), with_blob);
+  EXPECT_GT(db.IncrementalVacuum(), 2000);
+  db.Checkpoint();
+  EXPECT_LT(std::filesystem::file_size(path), 1u << 20);
+}
+
+}  // namespace
+}  // namespace utcell::storage

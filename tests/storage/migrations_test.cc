@@ -1,0 +1,163 @@
+#include "storage/migrations.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tests/storage/temp_dir.h"
+
+namespace utcell::storage {
+namespace {
+
+using testing::TempDir;
+
+bool HasTable(Database& db, const std::string& name) {
+  Statement s = db.Prepare(
+      "SELECT COUNT(*) FROM sqlite_schema WHERE type = 'table' "
+      "AND name = :name");
+  s.BindText(":name", name);
+  s.Step();
+  return s.ColumnInt64(0) == 1;
+}
+
+TEST(MigrationsTest, SchemaHistoryIsContiguousFromOne) {
+  std::span<const Migration> all = SchemaMigrations();
+  ASSERT_FALSE(all.empty());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].version, static_cast<int>(i) + 1);
+  }
+  EXPECT_EQ(LatestSchemaVersion(), all.back().version);
+}
+
+TEST(MigrationsTest, FreshDatabaseEndsAtTheLatestVersion) {
+  TempDir dir;
+  Database db(dir.File("fresh.db"));
+  MigrationResult result = Migrate(db);
+  EXPECT_EQ(result.from_version, 0);
+  EXPECT_EQ(result.to_version, LatestSchemaVersion());
+  EXPECT_EQ(db.UserVersion(), LatestSchemaVersion());
+  EXPECT_TRUE(HasTable(db, "parts"));
+  EXPECT_TRUE(HasTable(db, "jobs"));
+  EXPECT_TRUE(HasTable(db, "job_artifacts"));
+  // auto_vacuum was set before the first table, so it took effect.
+  EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);
+  // A second run is a no-op.
+  result = Migrate(db);
+  EXPECT_EQ(result.from_version, LatestSchemaVersion());
+  EXPECT_EQ(result.to_version, LatestSchemaVersion());
+}
+
+TEST(MigrationsTest, OpenAndMigrateReturnsAMigratedConnection) {
+  TempDir dir;
+  Database db = OpenAndMigrate(dir.File("x.db"));
+  EXPECT_EQ(db.UserVersion(), LatestSchemaVersion());
+}
+
+// A database written by the version-1 server: built by hand from the version-1
+// SQL (as that release would have), with data in it.
+TEST(MigrationsTest, VersionOneDatabaseIsMigratedAndKeepsItsData) {
+  TempDir dir;
+  const std::string path = dir.File("v1.db");
+  {
+    Database db(path);
+    db.Execute(SchemaMigrations()[0].sql);
+    db.Execute(
+        "INSERT INTO parts (id, name, shape_type, spec_json, created_at) "
+        "VALUES ('p1', 'plate', 'plate', '{}', '2024-01-01T00:00:00.000Z');"
+        "INSERT INTO jobs (id, mode, state, request_json, part_id, "
+        "created_at) VALUES ('j1', 'plan', 'completed', '{}', 'p1', "
+        "'2024-01-01T00:00:01.000Z');");
+    db.SetUserVersion(1);
+    EXPECT_FALSE(HasTable(db, "job_artifacts"));
+  }
+  Database db(path);
+  MigrationResult result = Migrate(db);
+  EXPECT_EQ(result.from_version, 1);
+  EXPECT_EQ(result.to_version, LatestSchemaVersion());
+  EXPECT_TRUE(HasTable(db, "job_artifacts"));
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM jobs WHERE part_id = 'p1'"), 1);
+  db.Execute(
+      "INSERT INTO job_artifacts VALUES ('j1', 'report.json', "
+      "'application/json', '\"e\"', x'00', '2024-01-01T00:00:02.000Z')");
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM job_artifacts"), 1);
+}
+
+TEST(MigrationsTest, NewerDatabaseIsRefusedWithAClearMessage) {
+  Database db(":memory:");
+  db.SetUserVersion(7);
+  const Migration three[] = {{1, "CREATE TABLE a (x)"},
+                             {2, "CREATE TABLE b (x)"},
+                             {3, "CREATE TABLE c (x)"}};
+  try {
+    Migrate(db, three);
+    FAIL() << "expected Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kSchemaTooNew);
+    EXPECT_EQ(e.message(),
+              "database schema version 7 is newer than this server supports "
+              "(3); upgrade utcell or use another --db");
+  }
+  EXPECT_EQ(db.UserVersion(), 7);
+  EXPECT_FALSE(HasTable(db, "a"));
+}
+
+TEST(MigrationsTest, NewerThanTheRealSchemaIsRefused) {
+  Database db(":memory:");
+  db.SetUserVersion(LatestSchemaVersion() + 1);
+  EXPECT_THROW(Migrate(db), Error);
+}
+
+TEST(MigrationsTest, FailingStepRollsBackToThePreviousVersion) {
+  Database db(":memory:");
+  const Migration steps[] = {
+      {1, "CREATE TABLE a (x)"},
+      // The first statement succeeds, the second fails: both must vanish.
+      {2, "CREATE TABLE b (x); INSERT INTO no_such_table VALUES (1)"},
+      {3, "CREATE TABLE c (x)"},
+  };
+  try {
+    Migrate(db, steps);
+    FAIL() << "expected Error";
+  } catch (const Error& e) {
+    EXPECT_NE(e.message().find("migration to schema version 2 failed"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(e.sql().find("no_such_table"), std::string::npos);
+  }
+  EXPECT_EQ(db.UserVersion(), 1);
+  EXPECT_TRUE(HasTable(db, "a"));
+  EXPECT_FALSE(HasTable(db, "b"));
+  EXPECT_FALSE(HasTable(db, "c"));
+  EXPECT_FALSE(db.InTransaction());
+}
+
+TEST(MigrationsTest, StepsRunInOrderFromTheCurrentVersion) {
+  Database db(":memory:");
+  const Migration first[] = {{1, "CREATE TABLE log (v INTEGER)"},
+                             {2, "INSERT INTO log VALUES (2)"}};
+  EXPECT_EQ(Migrate(db, first).to_version, 2);
+  const Migration more[] = {{1, "CREATE TABLE log (v INTEGER)"},
+                            {2, "INSERT INTO log VALUES (2)"},
+                            {3, "INSERT INTO log VALUES (3)"},
+                            {4, "INSERT INTO log VALUES (4)"}};
+  MigrationResult result = Migrate(db, more);
+  EXPECT_EQ(result.from_version, 2);
+  EXPECT_EQ(result.to_version, 4);
+  Statement s = db.Prepare("SELECT group_concat(v) FROM log");
+  ASSERT_TRUE(s.Step());
+  EXPECT_EQ(s.ColumnText(0), "2,3,4");  // step 2 ran once
+}
+
+TEST(MigrationsTest, MisorderedMigrationsAreAProgrammingError) {
+  Database db(":memory:");
+  const Migration gap[] = {{1, "SELECT 1"}, {3, "SELECT 1"}};
+  EXPECT_THROW(Migrate(db, gap), std::invalid_argument);
+  const Migration backwards[] = {{2, "SELECT 1"}, {1, "SELECT 1"}};
+  EXPECT_THROW(Migrate(db, backwards), std::invalid_argument);
+  EXPECT_EQ(db.UserVersion(), 0);
+}
+
+}  // namespace
+}  // namespace utcell::storage
