@@ -1,0 +1,292 @@
+#include "engine/ultrasound/through_transmission.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::ultrasound {
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kPi = 3.14159265358979323846;
+
+// Gauss–Legendre nodes and weights on [−1, 1] by Newton iteration on P_n.
+void GaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
+  x.resize(n);
+  w.resize(n);
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(kPi * (i + 0.75) / (n + 0.5));
+    double dp = 1.0;
+    for (int iter = 0; iter < 100; ++iter) {
+      double p0 = 1.0, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      if (n == 1) p0 = 1.0, p1 = z;
+      dp = n * (z * p1 - p0) / (z * z - 1.0);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-15) break;
+    }
+    x[i] = z;
+    w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+  }
+}
+
+void CheckCount(const char* field, int value, int lo, int hi) {
+  if (value < lo || value > hi) {
+    std::ostringstream msg;
+    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
+        << "]";
+    throw InvalidArgument(field, msg.str());
+  }
+}
+
+// Splits a nominal path length measured from one probe into water/wall/water
+// segments.
+std::array<PathSegment, 3> Segments(const Material* water, const Material* wall,
+                                    double near_water_mm, double thickness_mm,
+                                    double distance_mm) {
+  const double first = std::min(distance_mm, near_water_mm);
+  const double inside =
+      std::clamp(distance_mm - near_water_mm, 0.0, thickness_mm);
+  const double beyond =
+      std::max(distance_mm - near_water_mm - thickness_mm, 0.0);
+  return {{{water, first}, {wall, inside}, {water, beyond}}};
+}
+
+}  // namespace
+
+ThroughTransmissionModel::ThroughTransmissionModel(
+    ThroughTransmissionSetup setup)
+    : setup_(std::move(setup)),
+      tx_beam_(setup_.transmitter, setup_.water, setup_.mgb_set),
+      rx_beam_(setup_.receiver, setup_.water, setup_.mgb_set) {
+  ValidateMaterial(setup_.wall.material);
+  const WallSpec& wall = setup_.wall;
+  if (!(wall.thickness_mm > 0.0) || !std::isfinite(wall.thickness_mm)) {
+    std::ostringstream msg;
+    msg << "wall.thickness_mm = " << wall.thickness_mm << " must be > 0";
+    throw InvalidArgument("wall.thickness_mm", msg.str());
+  }
+  if (!wall.n_W.allFinite() || std::abs(wall.n_W.norm() - 1.0) > 1e-6 ||
+      !wall.p_W_entry.allFinite()) {
+    throw InvalidArgument("wall.n_W",
+                          "wall normal must be a finite unit vector");
+  }
+  CheckCount("reverberations", setup_.reverberations, 0, kMaxArrivals - 1);
+  CheckCount("radial_nodes", setup_.radial_nodes, 1, 32);
+  CheckCount("angular_nodes", setup_.angular_nodes, 1, 128);
+  wt_ = ComputeWallTransmission(setup_.water, wall.material,
+                                setup_.transmitter.frequency_mhz);
+
+  // Receiver-face quadrature on the unit disc: ∫0^1 ∫ f r dr dφ.
+  std::vector<double> x, w;
+  GaussLegendre(setup_.radial_nodes, x, w);
+  for (int i = 0; i < setup_.radial_nodes; ++i) {
+    const double r = 0.5 * (x[i] + 1.0);
+    radial_r_.push_back(r);
+    radial_w_.push_back(0.5 * w[i] * r);
+  }
+  for (int j = 0; j < setup_.angular_nodes; ++j) {
+    const double phi = 2.0 * kPi * (j + 0.5) / setup_.angular_nodes;
+    angle_cos_.push_back(std::cos(phi));
+    angle_sin_.push_back(std::sin(phi));
+  }
+
+  const double z1 = setup_.nominal_water_path_tx_mm;
+  const double z2 = setup_.nominal_water_path_rx_mm;
+  if (!(z1 >= 0.0) || !(z2 >= 0.0)) {
+    throw InvalidArgument("nominal_water_path_tx_mm",
+                          "nominal water paths must be >= 0 mm");
+  }
+  const double total = z1 + wall.thickness_mm + z2;
+  for (std::size_t i = 0; i < setup_.defect_planes_mm.size(); ++i) {
+    const double z = setup_.defect_planes_mm[i];
+    if (!(z > 0.0 && z < total)) {
+      std::ostringstream msg;
+      msg << "defect_planes_mm[" << i << "] = " << z
+          << " mm must lie between the probes (0, " << total << ") mm";
+      throw InvalidArgument("defect_planes_mm[" + std::to_string(i) + "]",
+                            msg.str());
+    }
+    const auto tx_path =
+        Segments(&setup_.water, &wall.material, z1, wall.thickness_mm, z);
+    const auto rx_path = Segments(&setup_.water, &wall.material, z2,
+                                  wall.thickness_mm, total - z);
+    kernels_.emplace_back(tx_beam_, tx_beam_.PlaneAfter(tx_path),
+                          rx_beam_.PlaneAfter(rx_path), z,
+                          setup_.kernel_options);
+  }
+}
+
+double ThroughTransmissionModel::NominalTimeOfFlightUs() const {
+  return TimeOfFlightUs(
+      {setup_.nominal_water_path_tx_mm, setup_.wall.thickness_mm,
+       setup_.nominal_water_path_rx_mm},
+      setup_.water, setup_.wall.material);
+}
+
+ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
+    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    std::span<const BeamDefect> defects) const {
+  ThroughTransmissionResult out;
+  const WallSpec& wall = setup_.wall;
+  const double cw = setup_.water.velocity_mm_per_us();
+  const double cm = wall.material.velocity_mm_per_us();
+  const Eigen::Vector3d p_WT = X_WT.translation();
+  const Eigen::Vector3d u = X_WT.linear().col(2).normalized();
+  const Eigen::Vector3d ex = X_WT.linear().col(0).normalized();
+  const Eigen::Vector3d ey = u.cross(ex);
+
+  // Entry: the transmitter axis meets the wall's entry face.
+  const double cos1 = u.dot(wall.n_W);
+  if (!(cos1 > 1e-6)) {
+    throw Infeasible("X_WT",
+                     "the transmitter axis does not point into the wall");
+  }
+  const double z1 = wall.n_W.dot(wall.p_W_entry - p_WT) / cos1;
+  if (!(z1 >= 0.0)) {
+    std::ostringstream msg;
+    msg << "the transmitter face lies " << -z1
+        << " mm inside or behind the wall; move it to the water side";
+    throw Infeasible("X_WT", msg.str());
+  }
+  const double sin1 = std::sqrt(std::max(0.0, 1.0 - cos1 * cos1));
+  const double sin2 = sin1 * cm / cw;
+  if (sin2 >= 1.0) {
+    std::ostringstream msg;
+    msg << "incidence " << std::acos(cos1) * 180.0 / kPi
+        << " deg is past the critical angle; align the probe with the wall "
+           "normal";
+    throw Infeasible("X_WT", msg.str());
+  }
+  const double cos2 = std::sqrt(1.0 - sin2 * sin2);
+  const double wall_path = wall.thickness_mm / cos2;
+  const Eigen::Vector3d v = (cm / cw) * (u - cos1 * wall.n_W) + cos2 * wall.n_W;
+  const Eigen::Vector3d p_exit = p_WT + z1 * u + wall_path * v;
+
+  // Receiver side: the beam continues along u from the exit point.
+  const Eigen::Vector3d p_WR = X_WR.translation();
+  const Eigen::Vector3d w = X_WR.linear().col(2).normalized();
+  const Eigen::Vector3d rx_x = X_WR.linear().col(0).normalized();
+  const Eigen::Vector3d rx_y = w.cross(rx_x);
+  const Eigen::Vector3d d_R = p_WR - p_exit;
+  const double s_R = d_R.dot(u);
+  if (!(s_R > 0.0) || !(w.dot(u) < 0.0) ||
+      wall.n_W.dot(p_WR - wall.p_W_entry) < wall.thickness_mm) {
+    throw Infeasible(
+        "X_WR",
+        "the receiver must lie beyond the wall, facing the transmitter");
+  }
+
+  out.water_path_tx_mm = z1;
+  out.wall_path_mm = wall_path;
+  out.water_path_rx_mm = s_R;
+  out.incidence_angle_rad = std::atan2(sin1, cos1);
+  out.lateral_offset_mm = (d_R - s_R * u).norm();
+  out.tilt_rad = std::acos(std::clamp(-w.dot(u), -1.0, 1.0));
+  out.time_of_flight_us = (z1 + s_R) / cw + wall_path / cm;
+  out.transmission = wt_.product;
+  out.attenuation = std::exp(-wt_.water_np_per_mm * (z1 + s_R) -
+                             wt_.wall_np_per_mm * wall_path);
+
+  const double z_eq = z1 + (cm / cw) * wall_path + s_R;
+  const double k = tx_beam_.wavenumber_per_mm();
+  const double a_rx = 0.5 * setup_.receiver.element_diameter_mm;
+  const bool coaxial_face = std::abs(w.dot(u) + 1.0) < 1e-12;
+
+  // Mean of the transmitter's field over the receiver face, at an extra
+  // equivalent distance (reverberations travel 2 L more inside the wall).
+  auto face_average = [&](double extra_mm) {
+    cd sum = 0.0;
+    double weight = 0.0;
+    const BeamPlane centre_plane =
+        tx_beam_.PlaneAtEquivalent(z_eq + extra_mm, 0.0);
+    for (std::size_t i = 0; i < radial_r_.size(); ++i) {
+      const double r = a_rx * radial_r_[i];
+      for (std::size_t j = 0; j < angle_cos_.size(); ++j) {
+        const Eigen::Vector3d q =
+            d_R + r * (angle_cos_[j] * rx_x + angle_sin_[j] * rx_y);
+        const double x = q.dot(ex), y = q.dot(ey);
+        const double r2 = x * x + y * y;
+        cd value;
+        if (coaxial_face) {
+          value = MgbBeam::Sum(centre_plane, r2);
+        } else {
+          const double ds = q.dot(u) - s_R;
+          const BeamPlane plane =
+              tx_beam_.PlaneAtEquivalent(z_eq + extra_mm + ds, 0.0);
+          value = MgbBeam::Sum(plane, r2) * std::polar(1.0, k * ds);
+        }
+        sum += radial_w_[i] * value;
+        weight += radial_w_[i];
+      }
+    }
+    return sum / weight;
+  };
+  out.diffraction = face_average(0.0);
+  {
+    // Coaxial receiver at the same distance: radial quadrature only.
+    const BeamPlane plane = tx_beam_.PlaneAtEquivalent(z_eq, 0.0);
+    cd sum = 0.0;
+    double weight = 0.0;
+    for (std::size_t i = 0; i < radial_r_.size(); ++i) {
+      const double r = a_rx * radial_r_[i];
+      sum += radial_w_[i] * MgbBeam::Sum(plane, r * r);
+      weight += radial_w_[i];
+    }
+    const double coaxial = std::abs(sum / weight);
+    out.misalignment =
+        coaxial > 0.0 ? std::abs(out.diffraction) / coaxial : 0.0;
+  }
+
+  cd shadow = 1.0;
+  for (std::size_t i = 0; i < defects.size(); ++i) {
+    const BeamDefect& defect = defects[i];
+    const std::string field = "defects[" + std::to_string(i) + "]";
+    try {
+      ValidateBeamDefect(defect);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(field + "." + e.field(), e.what());
+    }
+    const ShadowKernel* best = nullptr;
+    for (const ShadowKernel& kernel : kernels_) {
+      if (best == nullptr || std::abs(kernel.z_mm() - defect.z_mm) <
+                                 std::abs(best->z_mm() - defect.z_mm)) {
+        best = &kernel;
+      }
+    }
+    if (best == nullptr || std::abs(best->z_mm() - defect.z_mm) >
+                               setup_.defect_plane_tolerance_mm) {
+      std::ostringstream msg;
+      msg << field << ".z_mm = " << defect.z_mm
+          << " mm is on no prepared defect plane; add it to defect_planes_mm";
+      throw InvalidArgument(field + ".z_mm", msg.str());
+    }
+    shadow *= best->ShadowFactor(defect);
+  }
+  out.shadow = shadow;
+
+  const double amplitude = out.transmission * out.attenuation;
+  out.arrival_count = 1 + setup_.reverberations;
+  const double round_trip_us = 2.0 * wall_path / cm;
+  const double per_trip = wt_.r_inner * wt_.r_inner *
+                          std::exp(-2.0 * wt_.wall_np_per_mm * wall_path);
+  double echo = 1.0;
+  for (int n = 0; n < out.arrival_count; ++n) {
+    const cd diffraction = n == 0
+                               ? out.diffraction
+                               : face_average(2.0 * n * (cm / cw) * wall_path);
+    out.arrivals[n].time_us = out.time_of_flight_us + n * round_trip_us;
+    out.arrivals[n].amplitude = amplitude * echo * diffraction * shadow;
+    echo *= per_trip;
+  }
+  return out;
+}
+
+}  // namespace utcell::ultrasound

@@ -1,0 +1,168 @@
+#include "engine/imaging/plot.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::imaging {
+namespace {
+
+bool HasNonWhite(const cv::Mat& img, cv::Rect roi) {
+  roi &= cv::Rect(0, 0, img.cols, img.rows);
+  const cv::Mat part = img(roi);
+  for (int y = 0; y < part.rows; ++y) {
+    for (int x = 0; x < part.cols; ++x) {
+      if (part.at<cv::Vec3b>(y, x) != cv::Vec3b(255, 255, 255)) return true;
+    }
+  }
+  return false;
+}
+
+TEST(PlotTest, PalettesRunTheRightWay) {
+  // Paper: strong (high) = blue, weak (low) = red, in BGR.
+  const cv::Vec3b high = PaletteColor(Palette::kPaper, 1.0);
+  const cv::Vec3b low = PaletteColor(Palette::kPaper, 0.0);
+  EXPECT_GT(high[0], high[2]);
+  EXPECT_GT(low[2], low[0]);
+  EXPECT_EQ(PaletteColor(Palette::kGrey, 0.0), cv::Vec3b(0, 0, 0));
+  EXPECT_EQ(PaletteColor(Palette::kGrey, 1.0), cv::Vec3b(255, 255, 255));
+  EXPECT_EQ(PaletteColor(Palette::kViridis, 0.0), cv::Vec3b(84, 1, 68));
+  EXPECT_EQ(PaletteColor(Palette::kViridis, std::nan("")), kNoDataColor);
+  EXPECT_EQ(ParsePalette("paper"), Palette::kPaper);
+  EXPECT_EQ(ParsePalette("gray"), Palette::kGrey);
+  EXPECT_THROW(ParsePalette("rainbow"), InvalidArgument);
+}
+
+TEST(PlotTest, NiceTicks) {
+  const auto t = NiceTicks(0.0, 200.0, 5);
+  ASSERT_FALSE(t.empty());
+  EXPECT_DOUBLE_EQ(t.front(), 0.0);
+  EXPECT_DOUBLE_EQ(t.back(), 200.0);
+  EXPECT_DOUBLE_EQ(t[1] - t[0], 50.0);
+  const auto u = NiceTicks(-0.33, 0.71, 5);
+  for (double v : u) {
+    EXPECT_GE(v, -0.33);
+    EXPECT_LE(v, 0.71);
+  }
+  EXPECT_TRUE(NiceTicks(1.0, 1.0).empty());
+}
+
+TEST(PlotTest, HeatMapDecodesWithTrueAspectAndDecorations) {
+  // 200 × 100 mm box like the paper's, 0.5 mm pitch, with a NaN hole.
+  const int rows = 200, cols = 400;
+  std::vector<double> values(rows * cols);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      values[r * cols + c] =
+          (r > 80 && r < 120 && c > 180 && c < 220)
+              ? std::nan("")
+              : -12.0 * std::hypot(r - 100.0, c - 200.0) / 220.0;
+    }
+  }
+  HeatMap map;
+  map.rows = rows;
+  map.cols = cols;
+  map.values = values;
+  map.x_min_mm = 0.0;
+  map.x_max_mm = 200.0;
+  map.y_min_mm = 0.0;
+  map.y_max_mm = 100.0;
+  map.value_min = -12.0;
+  map.value_max = 0.0;
+  map.title = "C-scan";
+  map.unit_label = "dB";
+  map.data_width_px = 600;
+  const cv::Mat img = RenderHeatMap(map);
+  const std::vector<std::uint8_t> png = EncodePng(img);
+  const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_COLOR);
+  ASSERT_FALSE(decoded.empty());
+  EXPECT_EQ(decoded.cols, img.cols);
+  EXPECT_EQ(decoded.rows, img.rows);
+  EXPECT_EQ(decoded.cols, 80 + 600 + 110);
+  EXPECT_GT(decoded.rows, 300);
+  // Data region 600 × 300 px at (80, 50): 2:1 like 200 × 100 mm. Its corners
+  // are data.
+  EXPECT_NE(decoded.at<cv::Vec3b>(51, 81), cv::Vec3b(255, 255, 255));
+  EXPECT_NE(decoded.at<cv::Vec3b>(50 + 298, 80 + 598),
+            cv::Vec3b(255, 255, 255));
+  // Just below the data region the ticks start; further down the background is
+  // white in the data column (there is no data beyond 300 px).
+  EXPECT_EQ(decoded.at<cv::Vec3b>(50 + 300 + 2, 80 + 300 + 7),
+            cv::Vec3b(255, 255, 255));
+  // The NaN hole is drawn in the no-data colour (centre of the data region).
+  EXPECT_EQ(decoded.at<cv::Vec3b>(50 + 150, 80 + 300), kNoDataColor);
+  // Axis labels (left, bottom), title (top) and colour bar (right) are drawn.
+  EXPECT_TRUE(HasNonWhite(decoded, cv::Rect(0, 50, 78, 300)));
+  EXPECT_TRUE(HasNonWhite(decoded, cv::Rect(80, 352, 600, 50)));
+  EXPECT_TRUE(HasNonWhite(decoded, cv::Rect(80, 0, 600, 45)));
+  EXPECT_TRUE(HasNonWhite(decoded, cv::Rect(80 + 600 + 20, 50, 90, 300)));
+  // The colour bar runs from red (weak, bottom) to blue (strong, top) for
+  // "paper".
+  const cv::Vec3b bar_top = decoded.at<cv::Vec3b>(52, 80 + 600 + 34);
+  const cv::Vec3b bar_bottom = decoded.at<cv::Vec3b>(50 + 297, 80 + 600 + 34);
+  EXPECT_GT(bar_top[0], bar_top[2]);
+  EXPECT_GT(bar_bottom[2], bar_bottom[0]);
+  EXPECT_FALSE(EncodePngString(img).empty());
+}
+
+TEST(PlotTest, HeatMapRejectsBadInput) {
+  std::vector<double> values(6, 0.0);
+  HeatMap map;
+  map.rows = 2;
+  map.cols = 3;
+  map.values = values;
+  EXPECT_NO_THROW(RenderHeatMap(map));
+  map.cols = 4;
+  EXPECT_THROW(RenderHeatMap(map), InvalidArgument);
+  map.cols = 3;
+  map.x_max_mm = map.x_min_mm;
+  EXPECT_THROW(RenderHeatMap(map), InvalidArgument);
+  map.x_max_mm = 1.0;
+  map.value_max = map.value_min;
+  EXPECT_THROW(RenderHeatMap(map), InvalidArgument);
+  EXPECT_THROW(EncodePng(cv::Mat()), InvalidArgument);
+}
+
+TEST(PlotTest, LinePlotDrawsCurvesAxesAndLegend) {
+  LinePlot plot;
+  plot.title = "Joint angles";
+  plot.x_label = "point index";
+  plot.y_label = "angle (deg)";
+  for (int k = 0; k < 3; ++k) {
+    Curve c;
+    c.name = "joint " + std::to_string(k + 1);
+    for (int i = 0; i <= 100; ++i) {
+      c.x.push_back(i);
+      c.y.push_back(30.0 * std::sin(0.05 * i + k));
+    }
+    plot.curves.push_back(c);
+  }
+  const cv::Mat img = RenderLinePlot(plot);
+  const cv::Mat decoded = cv::imdecode(EncodePng(img), cv::IMREAD_COLOR);
+  ASSERT_FALSE(decoded.empty());
+  EXPECT_EQ(decoded.cols, 900);
+  EXPECT_EQ(decoded.rows, 500);
+  // Curve colours appear inside the axes (the first curve's blue, BGR
+  // (180,119,31)).
+  int blue = 0;
+  for (int y = 40; y < 440; ++y) {
+    for (int x = 80; x < 880; ++x) {
+      if (decoded.at<cv::Vec3b>(y, x) == cv::Vec3b(180, 119, 31)) ++blue;
+    }
+  }
+  EXPECT_GT(blue, 100);
+  EXPECT_TRUE(
+      HasNonWhite(decoded, cv::Rect(0, 40, 78, 400)));  // y ticks, label
+  EXPECT_TRUE(
+      HasNonWhite(decoded, cv::Rect(80, 442, 800, 58)));  // x ticks, label
+  plot.curves[0].y.pop_back();
+  EXPECT_THROW(RenderLinePlot(plot), InvalidArgument);
+  EXPECT_THROW(RenderLinePlot(LinePlot{}), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace utcell::imaging

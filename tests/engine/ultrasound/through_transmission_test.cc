@@ -1,0 +1,188 @@
+#include "engine/ultrasound/through_transmission.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::ultrasound {
+namespace {
+
+// The paper's cell: wall normal to W's z axis at z = 0, thickness d;
+// transmitter 61 mm in front looking along +z, receiver 61 mm behind looking
+// back along −z.
+ThroughTransmissionSetup PaperSetup(const char* wall, double thickness) {
+  ThroughTransmissionSetup s;
+  s.transmitter = {2.25, 12.7};
+  s.receiver = {2.25, 12.7};
+  s.water = *FindMaterial("water");
+  s.wall.material = *FindMaterial(wall);
+  s.wall.thickness_mm = thickness;
+  s.nominal_water_path_tx_mm = 61.0;
+  s.nominal_water_path_rx_mm = 61.0;
+  return s;
+}
+
+Eigen::Isometry3d Transmitter(double z1) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(0, 0, -z1);
+  return X;
+}
+
+// Looking back along −z: rotation of π about x.
+Eigen::Isometry3d Receiver(double thickness, double z2, double dx = 0.0,
+                           double tilt_rad = 0.0) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = (Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  X.translation() = Eigen::Vector3d(dx, 0, thickness + z2);
+  return X;
+}
+
+TEST(ThroughTransmissionTest, PmmaWallFactors) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  const auto r = model.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0));
+  EXPECT_NEAR(r.water_path_tx_mm, 61.0, 1e-9);
+  EXPECT_NEAR(r.wall_path_mm, 12.0, 1e-9);
+  EXPECT_NEAR(r.water_path_rx_mm, 61.0, 1e-9);
+  EXPECT_NEAR(r.transmission, 0.87, 0.005);
+  EXPECT_NEAR(r.time_of_flight_us, 122.0 / 1.48 + 12.0 / 2.70, 1e-9);
+  EXPECT_NEAR(r.time_of_flight_us, model.NominalTimeOfFlightUs(), 1e-9);
+  EXPECT_NEAR(r.attenuation,
+              AttenuationFactor(*FindMaterial("water"), 122.0, 2.25) *
+                  AttenuationFactor(*FindMaterial("pmma"), 12.0, 2.25),
+              1e-12);
+  EXPECT_NEAR(r.misalignment, 1.0, 1e-9);
+  EXPECT_EQ(r.shadow, std::complex<double>(1.0));
+  ASSERT_EQ(r.arrival_count, 3);
+  EXPECT_NEAR(r.arrivals[1].time_us - r.arrivals[0].time_us, 24.0 / 2.70, 1e-9);
+  // Echo: R² and two more wall passes, diffraction at a longer distance.
+  const double ratio =
+      std::abs(r.arrivals[1].amplitude / r.arrivals[0].amplitude);
+  const double plane_wave =
+      0.1337 * AttenuationFactor(*FindMaterial("pmma"), 24.0, 2.25);
+  EXPECT_NEAR(ratio / plane_wave, 1.0, 0.15);
+  EXPECT_LT(std::abs(r.arrivals[2].amplitude),
+            std::abs(r.arrivals[1].amplitude));
+}
+
+TEST(ThroughTransmissionTest, DiffractionMatchesFinerQuadrature) {
+  ThroughTransmissionSetup coarse = PaperSetup("pmma", 12.0);
+  ThroughTransmissionSetup fine = coarse;
+  fine.radial_nodes = 24;
+  fine.angular_nodes = 96;
+  const ThroughTransmissionModel a(coarse), b(fine);
+  for (double dx : {0.0, 1.5, 3.0}) {
+    for (double tilt : {0.0, 0.02}) {
+      const auto ra =
+          a.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0, dx, tilt));
+      const auto rb =
+          b.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0, dx, tilt));
+      EXPECT_NEAR(std::abs(ra.diffraction - rb.diffraction), 0.0,
+                  2e-3 * std::abs(rb.diffraction))
+          << dx << " " << tilt;
+    }
+  }
+}
+
+TEST(ThroughTransmissionTest, MisalignmentReducesAmplitudeMonotonically) {
+  const ThroughTransmissionModel model(PaperSetup("gfrp", 25.0));
+  double previous = 1.0 + 1e-9;
+  for (double dx = 0.0; dx <= 8.0; dx += 0.5) {
+    const auto r = model.Evaluate(Transmitter(61.0), Receiver(25.0, 61.0, dx));
+    EXPECT_NEAR(r.lateral_offset_mm, dx, 1e-9);
+    EXPECT_LT(r.misalignment, previous) << dx;
+    previous = r.misalignment;
+  }
+  previous = 1.0 + 1e-9;
+  for (double tilt_deg = 0.0; tilt_deg <= 4.0; tilt_deg += 0.5) {
+    const auto r = model.Evaluate(
+        Transmitter(61.0), Receiver(25.0, 61.0, 0.0, tilt_deg * M_PI / 180.0));
+    EXPECT_NEAR(r.tilt_rad, tilt_deg * M_PI / 180.0, 1e-9);
+    EXPECT_LT(r.misalignment, previous) << tilt_deg;
+    previous = r.misalignment;
+  }
+  // Tolerance of about 3 mm reported for twin-robot work (reference §6): 3 mm
+  // offset costs a few dB, not the whole signal.
+  const auto r3 = model.Evaluate(Transmitter(61.0), Receiver(25.0, 61.0, 3.0));
+  EXPECT_GT(20 * std::log10(r3.misalignment), -6.0);
+  EXPECT_LT(20 * std::log10(r3.misalignment), -0.5);
+}
+
+TEST(ThroughTransmissionTest, GfrpTimeOfFlight) {
+  const ThroughTransmissionModel model(PaperSetup("gfrp", 25.0));
+  const auto r = model.Evaluate(Transmitter(61.0), Receiver(25.0, 61.0));
+  EXPECT_NEAR(r.time_of_flight_us, 122.0 / 1.48 + 25.0 / 3.2, 1e-9);
+}
+
+TEST(ThroughTransmissionTest, TiltedIncidenceRefracts) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  const double theta = 5.0 * M_PI / 180.0;
+  X_WT.linear() =
+      Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  X_WT.translation() = -61.0 * X_WT.linear().col(2);
+  const double sin2 = std::sin(theta) * 2.70 / 1.48;
+  Eigen::Isometry3d X_WR = Receiver(12.0, 61.0);
+  X_WR.linear() =
+      X_WT.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+  const double shift = 12.0 * sin2 / std::sqrt(1 - sin2 * sin2);
+  X_WR.translation() =
+      Eigen::Vector3d(shift, 0, 12.0) + 61.0 * X_WT.linear().col(2);
+  const auto r = model.Evaluate(X_WT, X_WR);
+  EXPECT_NEAR(r.water_path_tx_mm, 61.0, 1e-9);
+  EXPECT_NEAR(r.incidence_angle_rad, theta, 1e-12);
+  EXPECT_NEAR(r.wall_path_mm, 12.0 / std::sqrt(1 - sin2 * sin2), 1e-9);
+  EXPECT_NEAR(r.water_path_rx_mm, 61.0, 1e-9);
+  EXPECT_NEAR(r.lateral_offset_mm, 0.0, 1e-9);
+}
+
+TEST(ThroughTransmissionTest, DefectShadowing) {
+  ThroughTransmissionSetup setup = PaperSetup("pmma", 12.0);
+  setup.defect_planes_mm = {67.0};  // 6 mm deep in the wall
+  const ThroughTransmissionModel model(setup);
+  ASSERT_EQ(model.kernels().size(), 1u);
+  BeamDefect defect;
+  defect.z_mm = 67.0;
+  double previous = 1.0 + 1e-9;
+  for (double d : {1.0, 2.0, 4.0, 6.0, 10.0}) {
+    defect.diameter_mm = d;
+    const BeamDefect list[] = {defect};
+    const auto r =
+        model.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0), list);
+    EXPECT_LT(std::abs(r.shadow), previous);
+    previous = std::abs(r.shadow);
+    EXPECT_NEAR(std::abs(r.arrivals[0].amplitude),
+                std::abs(r.shadow) * r.transmission * r.attenuation *
+                    std::abs(r.diffraction),
+                1e-12);
+  }
+  defect.center_x_mm = 100.0;
+  const BeamDefect outside[] = {defect};
+  EXPECT_EQ(
+      model.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0), outside).shadow,
+      std::complex<double>(1.0));
+  defect.z_mm = 30.0;
+  const BeamDefect off_plane[] = {defect};
+  EXPECT_THROW(
+      model.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0), off_plane),
+      InvalidArgument);
+}
+
+TEST(ThroughTransmissionTest, RejectsImpossibleGeometry) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  // Transmitter looking away from the wall.
+  Eigen::Isometry3d away = Receiver(0.0, -61.0);
+  EXPECT_THROW(model.Evaluate(away, Receiver(12.0, 61.0)), Infeasible);
+  // Receiver facing the same way as the transmitter.
+  Eigen::Isometry3d same = Transmitter(61.0);
+  same.translation().z() = 80.0;
+  EXPECT_THROW(model.Evaluate(Transmitter(61.0), same), Infeasible);
+  ThroughTransmissionSetup bad = PaperSetup("pmma", 0.0);
+  EXPECT_THROW(ThroughTransmissionModel{bad}, InvalidArgument);
+}
+
+}  // namespace
+}  // namespace utcell::ultrasound
