@@ -1,0 +1,473 @@
+#include "engine/kinematics/opw.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::kinematics {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
+// Below these the direction that defines q1 (wrist centre on the J1 axis) or q4
+// (θ5 = 0 or π) is rounding noise, so the hint decides instead.
+constexpr double kAxisTolMm = 1e-9;
+constexpr double kWristTol = 1e-12;
+
+// (−π, π]. The IK's angles are within one turn of that range, so the branches
+// come first and std::remainder (slow) only serves the rest.
+double NormalizeAngle(double a) {
+  if (a > kPi) {
+    a -= kTwoPi;
+  } else if (a <= -kPi) {
+    a += kTwoPi;
+  }
+  if (a > kPi || a <= -kPi) {
+    a = std::remainder(a, kTwoPi);
+    if (a <= -kPi) a += kTwoPi;
+  }
+  return a;
+}
+
+Joints ToModel(const OpwModel& m, const Joints& q) {
+  return m.sign.cwiseProduct(q) + m.offset_rad;
+}
+
+// sign is ±1, so dividing by it is multiplying.
+double ToControllerJoint(const OpwModel& m, int i, double theta) {
+  return (theta - m.offset_rad[i]) * m.sign[i];
+}
+
+double ToModelJoint(const OpwModel& m, int i, double q) {
+  return m.sign[i] * q + m.offset_rad[i];
+}
+
+// Rz(a)·Ry(b).
+Eigen::Matrix3d RzRy(double a, double b) {
+  const double ca = std::cos(a), sa = std::sin(a);
+  const double cb = std::cos(b), sb = std::sin(b);
+  Eigen::Matrix3d r;
+  r << ca * cb, -sa, ca * sb,  //
+      sa * cb, ca, sa * sb,    //
+      -sb, 0.0, cb;
+  return r;
+}
+
+// Rz(a)·Ry(b)·Rz(c).
+Eigen::Matrix3d Zyz(double a, double b, double c) {
+  const double ca = std::cos(a), sa = std::sin(a);
+  const double cb = std::cos(b), sb = std::sin(b);
+  const double cc = std::cos(c), sc = std::sin(c);
+  Eigen::Matrix3d r;
+  r << ca * cb * cc - sa * sc, -ca * cb * sc - sa * cc, ca * sb,  //
+      sa * cb * cc + ca * sc, -sa * cb * sc + ca * cc, sa * sb,   //
+      -sb * cc, sb * sc, cb;
+  return r;
+}
+
+// θ6 such that Rz(θ6) is the z-rotation nearest Ry(θ5)ᵀ·Rz(θ4)ᵀ·M, from the
+// cosines and sines of θ4 and θ5. Exact whenever M = Rz(θ4)·Ry(θ5)·Rz(θ6) has a
+// solution for these θ4, θ5, which makes it the robust way to get θ6 near θ5 =
+// 0, where M's own entries for θ6 are rounding noise.
+double Theta6(const Eigen::Matrix3d& M, double c4, double s4, double c5,
+              double s5) {
+  // A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A (the upper-left 2×2 block is
+  // enough).
+  const double a00 = c4 * M(0, 0) + s4 * M(1, 0);
+  const double a01 = c4 * M(0, 1) + s4 * M(1, 1);
+  const double a10 = -s4 * M(0, 0) + c4 * M(1, 0);
+  const double a11 = -s4 * M(0, 1) + c4 * M(1, 1);
+  const double n00 = c5 * a00 - s5 * M(2, 0);
+  const double n01 = c5 * a01 - s5 * M(2, 1);
+  return std::atan2(a10 - n01, n00 + a11);
+}
+
+// θ5, θ6 given θ4 (cos c4, sin s4): θ5 tilts ẑ within the plane that θ4 allows
+// toward M's ẑ column, θ6 is Theta6. `along` = c4·M02 + s4·M12.
+void WristFromAlong(const Eigen::Matrix3d& M, double c4, double s4,
+                    double along, double* t5, double* t6) {
+  *t5 = std::atan2(along, M(2, 2));
+  const double n = std::sqrt(along * along + M(2, 2) * M(2, 2));
+  const double c5 = n > 0 ? M(2, 2) / n : 1.0;
+  const double s5 = n > 0 ? along / n : 0.0;
+  *t6 = Theta6(M, c4, s4, c5, s5);
+}
+
+// The best θ5, θ6 for a given θ4 (exact when M admits that θ4).
+void WristGivenQ4(const Eigen::Matrix3d& M, double t4, double* t5, double* t6) {
+  const double c4 = std::cos(t4), s4 = std::sin(t4);
+  WristFromAlong(M, c4, s4, c4 * M(0, 2) + s4 * M(1, 2), t5, t6);
+}
+
+// Distance from the nearest multiple of π.
+double DistanceFromMultipleOfPi(double a) {
+  return std::abs(std::remainder(a, kPi));
+}
+
+}  // namespace
+
+void ValidateModel(const OpwModel& m) {
+  if (m.name.empty()) throw InvalidArgument("name", "OpwModel.name is empty");
+  const double lengths[] = {m.a1_mm, m.a2_mm, m.b_mm, m.c1_mm,
+                            m.c2_mm, m.c3_mm, m.c4_mm};
+  const char* names[] = {"a1_mm", "a2_mm", "b_mm", "c1_mm",
+                         "c2_mm", "c3_mm", "c4_mm"};
+  for (int i = 0; i < 7; ++i) {
+    if (!std::isfinite(lengths[i])) {
+      throw InvalidArgument(
+          names[i], "OpwModel " + m.name + ": " + names[i] + " is not finite");
+    }
+  }
+  if (!(m.c2_mm > 0)) {
+    throw InvalidArgument("c2_mm", "OpwModel " + m.name +
+                                       ": c2_mm = " + std::to_string(m.c2_mm) +
+                                       " must be > 0 (upper-arm length)");
+  }
+  if (!(std::hypot(m.a2_mm, m.c3_mm) > 0)) {
+    throw InvalidArgument(
+        "c3_mm",
+        "OpwModel " + m.name + ": a2_mm and c3_mm are both 0 (no forearm)");
+  }
+  for (int i = 0; i < 6; ++i) {
+    std::string j =
+        "[";  // built stepwise: g++ 12 -Wrestrict misfires on "[" + s
+    j += std::to_string(i);
+    j += ']';
+    if (m.sign[i] != 1.0 && m.sign[i] != -1.0) {
+      throw InvalidArgument("sign" + j, "OpwModel " + m.name + ": sign" + j +
+                                            " = " + std::to_string(m.sign[i]) +
+                                            " must be +1 or -1");
+    }
+    if (!std::isfinite(m.offset_rad[i])) {
+      throw InvalidArgument(
+          "offset_rad" + j,
+          "OpwModel " + m.name + ": offset_rad" + j + " is not finite");
+    }
+    if (!std::isfinite(m.q_min_rad[i]) || !std::isfinite(m.q_max_rad[i]) ||
+        !(m.q_min_rad[i] < m.q_max_rad[i])) {
+      throw InvalidArgument("q_min_rad" + j,
+                            "OpwModel " + m.name + ": joint " +
+                                std::to_string(i + 1) + " limits [" +
+                                std::to_string(m.q_min_rad[i]) + ", " +
+                                std::to_string(m.q_max_rad[i]) +
+                                "] rad must be finite with min < max");
+    }
+    if (!std::isfinite(m.max_speed_rad_per_s[i]) ||
+        !(m.max_speed_rad_per_s[i] > 0)) {
+      throw InvalidArgument("max_speed_rad_per_s" + j,
+                            "OpwModel " + m.name + ": joint " +
+                                std::to_string(i + 1) + " max speed " +
+                                std::to_string(m.max_speed_rad_per_s[i]) +
+                                " rad/s must be finite and > 0");
+    }
+  }
+}
+
+Eigen::Vector3d WristCentre(const OpwModel& m, const Joints& q) {
+  const Joints t = ToModel(m, q);
+  const double t23 = t[1] + t[2];
+  const double s23 = std::sin(t23), c23 = std::cos(t23);
+  const double x =
+      m.a1_mm + m.c2_mm * std::sin(t[1]) + m.c3_mm * s23 + m.a2_mm * c23;
+  const double z =
+      m.c1_mm + m.c2_mm * std::cos(t[1]) + m.c3_mm * c23 - m.a2_mm * s23;
+  const double c1 = std::cos(t[0]), s1 = std::sin(t[0]);
+  return {c1 * x - s1 * m.b_mm, s1 * x + c1 * m.b_mm, z};
+}
+
+Eigen::Isometry3d ForwardKinematics(const OpwModel& m, const Joints& q) {
+  const Joints t = ToModel(m, q);
+  const Eigen::Matrix3d R = RzRy(t[0], t[1] + t[2]) * Zyz(t[3], t[4], t[5]);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = WristCentre(m, q) + m.c4_mm * R.col(2);
+  return X;
+}
+
+Configuration ConfigurationOf(const OpwModel& m, const Joints& q) {
+  const Joints t = ToModel(m, q);
+  const double t23 = t[1] + t[2];
+  const double x = m.a1_mm + m.c2_mm * std::sin(t[1]) +
+                   m.c3_mm * std::sin(t23) + m.a2_mm * std::cos(t23);
+  const double beta = NormalizeAngle(t[2] + std::atan2(m.a2_mm, m.c3_mm));
+  Configuration c;
+  c.shoulder = x >= 0 ? Shoulder::kFront : Shoulder::kBack;
+  const bool up = c.shoulder == Shoulder::kFront ? beta >= 0 : beta <= 0;
+  c.elbow = up ? Elbow::kUp : Elbow::kDown;
+  c.wrist = NormalizeAngle(t[4]) >= 0 ? Wrist::kNoFlip : Wrist::kFlip;
+  return c;
+}
+
+std::string ToString(const Configuration& c) {
+  std::string s = c.shoulder == Shoulder::kFront ? "front" : "back";
+  s += c.elbow == Elbow::kUp ? "/up" : "/down";
+  s += c.wrist == Wrist::kNoFlip ? "/noflip" : "/flip";
+  return s;
+}
+
+bool WithinLimits(const OpwModel& m, const Joints& q) {
+  for (int i = 0; i < 6; ++i) {
+    if (!(q[i] >= m.q_min_rad[i] - kLimitToleranceRad &&
+          q[i] <= m.q_max_rad[i] + kLimitToleranceRad)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool WrapIntoLimits(const OpwModel& m, const Joints& q_ref, Joints* q) {
+  for (int i = 0; i < 6; ++i) {
+    const double v = (*q)[i];
+    const double lo = m.q_min_rad[i] - kLimitToleranceRad;
+    const double hi = m.q_max_rad[i] + kLimitToleranceRad;
+    // Common case: in limits and within π of q_ref, so no other variant is
+    // nearer.
+    if (v >= lo && v <= hi && std::abs(q_ref[i] - v) <= kPi) continue;
+    if (!std::isfinite(v)) return false;
+    const double k_min = std::ceil((lo - v) / kTwoPi);
+    const double k_max = std::floor((hi - v) / kTwoPi);
+    if (k_min > k_max) return false;
+    // The distance to q_ref is 2π·|k − t|, so the nearest allowed k is round(t)
+    // clamped into the allowed range.
+    const double k =
+        std::clamp(std::round((q_ref[i] - v) / kTwoPi), k_min, k_max);
+    (*q)[i] = v + kTwoPi * k;
+  }
+  return true;
+}
+
+double MinMoveTimeS(const OpwModel& m, const Joints& q_from,
+                    const Joints& q_to) {
+  return ((q_to - q_from).cwiseAbs().cwiseQuotient(m.max_speed_rad_per_s))
+      .maxCoeff();
+}
+
+int IkSolutions::num_valid() const {
+  int n = 0;
+  for (const IkSolution& s : branch) n += s.valid() ? 1 : 0;
+  return n;
+}
+
+int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
+                      IkSolutions* out, const Joints& hint) {
+  if (!X_BF.matrix().allFinite()) {
+    throw InvalidArgument("X_BF",
+                          "InverseKinematics(" + m.name +
+                              "): the flange pose has a non-finite entry");
+  }
+  const Eigen::Matrix3d R = X_BF.linear();
+  const Eigen::Vector3d p_BC = X_BF.translation() - m.c4_mm * R.col(2);
+
+  const double k = std::hypot(m.a2_mm, m.c3_mm);
+  const double psi3 = std::atan2(m.a2_mm, m.c3_mm);
+  const double rho = std::sqrt(p_BC.x() * p_BC.x() + p_BC.y() * p_BC.y());
+  const double b = m.b_mm;
+  // The wrist centre must lie outside the cylinder of radius |b| about J1.
+  const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
+  const double s = std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
+  const double phi = std::atan2(p_BC.y(), p_BC.x());
+  const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
+  const double pz = p_BC.z() - m.c1_mm;
+  const double c2 = m.c2_mm;
+
+  for (int sh = 0; sh < 2; ++sh) {
+    const bool front = sh == 0;
+    const double x = front ? s : -s;
+    const double t1 = on_axis
+                          ? ToModelJoint(m, 0, hint[0]) + (front ? 0.0 : kPi)
+                          : phi - std::atan2(b, x);
+    const double c1 = std::cos(t1), s1 = std::sin(t1);
+    const double px = (on_axis ? 0.0 : x) - m.a1_mm;
+    const double d2 = px * px + pz * pz;
+    const double d = std::sqrt(d2);
+    const bool reach = shoulder_ok && d <= c2 + k + kReachToleranceMm &&
+                       d >= std::abs(c2 - k) - kReachToleranceMm;
+    const double cos_beta =
+        std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
+    const double beta = std::acos(cos_beta);
+    const double sin_beta = std::sqrt((1.0 - cos_beta) * (1.0 + cos_beta));
+    const double phi2 = std::atan2(px, pz);
+
+    for (int el = 0; el < 2; ++el) {
+      const bool up = el == 0;
+      // Up is θ3 + ψ3 ≥ 0 in front and mirrored behind (see Elbow).
+      const bool positive = up == front;
+      const double be = positive ? beta : -beta;
+      const double t3 = be - psi3;
+      const double t2 = phi2 - std::atan2(k * (positive ? sin_beta : -sin_beta),
+                                          c2 + k * cos_beta);
+      const double c23 = std::cos(t2 + t3), s23 = std::sin(t2 + t3);
+      Eigen::Matrix3d R_c;
+      R_c << c1 * c23, -s1, c1 * s23,  //
+          s1 * c23, c1, s1 * s23,      //
+          -s23, 0.0, c23;
+      const Eigen::Matrix3d M = R_c.transpose() * R;
+      const double r = std::sqrt(M(0, 2) * M(0, 2) + M(1, 2) * M(1, 2));
+      double t4, t5, t6;
+      const bool wrist_singular = r <= kWristTol;
+      if (wrist_singular) {
+        t4 = ToModelJoint(m, 3, hint[3]);
+        WristGivenQ4(M, t4, &t5, &t6);
+      } else {
+        t4 = std::atan2(M(1, 2), M(0, 2));
+        WristFromAlong(M, M(0, 2) / r, M(1, 2) / r, r, &t5, &t6);
+      }
+
+      for (int wr = 0; wr < 2; ++wr) {
+        const Configuration config{front ? Shoulder::kFront : Shoulder::kBack,
+                                   up ? Elbow::kUp : Elbow::kDown,
+                                   wr == 0 ? Wrist::kNoFlip : Wrist::kFlip};
+        IkSolution& sol = out->branch[BranchIndex(config)];
+        Joints theta;
+        if (wr == 0 || wrist_singular) {
+          // At the singularity both wrist branches coincide; keep q4 = hint in
+          // both.
+          theta << t1, t2, t3, t4, t5, t6;
+        } else {
+          theta << t1, t2, t3, t4 + kPi, -t5, t6 + kPi;
+        }
+        for (int i = 0; i < 6; ++i) {
+          sol.q[i] = NormalizeAngle(ToControllerJoint(m, i, theta[i]));
+        }
+        sol.config = config;
+        sol.reachable = reach;
+        sol.in_limits = WrapIntoLimits(m, Joints::Zero(), &sol.q);
+      }
+    }
+  }
+  return out->num_valid();
+}
+
+bool SelectNearest(const OpwModel& m, const IkSolutions& solutions,
+                   const Joints& q_prev, const SelectOptions& options,
+                   Selection* out) {
+  if (!q_prev.allFinite()) {
+    throw InvalidArgument("q_prev",
+                          "SelectNearest(" + m.name +
+                              "): the previous joint vector is not finite");
+  }
+  if (!options.weight.allFinite() || (options.weight.array() < 0).any()) {
+    throw InvalidArgument(
+        "weight",
+        "SelectNearest(" + m.name + "): joint weights must be finite and >= 0");
+  }
+  if (!(options.wrist_hold_rad >= 0)) {
+    throw InvalidArgument("wrist_hold_rad",
+                          "SelectNearest(" + m.name + "): wrist_hold_rad = " +
+                              std::to_string(options.wrist_hold_rad) +
+                              " must be >= 0");
+  }
+  out->branch = -1;
+  out->wrist_held = false;
+  out->distance = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 8; ++i) {
+    const IkSolution& sol = solutions.branch[i];
+    if (!sol.valid()) continue;
+    Joints q = sol.q;
+    const double t5 = ToModelJoint(m, 4, q[4]);
+    const bool in_band = DistanceFromMultipleOfPi(t5) < options.wrist_hold_rad;
+    if (options.config) {
+      const Configuration& want = *options.config;
+      if (sol.config.shoulder != want.shoulder ||
+          sol.config.elbow != want.elbow) {
+        continue;
+      }
+      if (sol.config.wrist != want.wrist && !in_band) continue;
+    }
+    if (in_band) {
+      const Eigen::Matrix3d M =
+          Zyz(ToModelJoint(m, 3, q[3]), t5, ToModelJoint(m, 5, q[5]));
+      double t5_held, t6_held;
+      WristGivenQ4(M, ToModelJoint(m, 3, q_prev[3]), &t5_held, &t6_held);
+      q[3] = q_prev[3];
+      q[4] = NormalizeAngle(ToControllerJoint(m, 4, t5_held));
+      q[5] = ToControllerJoint(m, 5, t6_held);
+    }
+    if (!WrapIntoLimits(m, q_prev, &q)) continue;
+    const double dist = options.weight.dot((q - q_prev).cwiseAbs2());
+    if (dist < out->distance) {
+      out->branch = i;
+      out->q = q;
+      out->config = sol.config;
+      out->wrist_held = in_band;
+      out->distance = dist;
+    }
+  }
+  if (out->branch < 0) out->distance = 0;
+  return out->branch >= 0;
+}
+
+bool InverseKinematicsNearest(const OpwModel& m, const Eigen::Isometry3d& X_BF,
+                              const Joints& q_prev,
+                              const SelectOptions& options,
+                              IkSolutions* workspace, Selection* out) {
+  InverseKinematics(m, X_BF, workspace, q_prev);
+  return SelectNearest(m, *workspace, q_prev, options, out);
+}
+
+void GeometricJacobian(const OpwModel& m, const Joints& q, Jacobian* J) {
+  const Joints t = ToModel(m, q);
+  const double c1 = std::cos(t[0]), s1 = std::sin(t[0]);
+  const Eigen::Matrix3d R_c = RzRy(t[0], t[1] + t[2]);
+  const Eigen::Matrix3d R = R_c * Zyz(t[3], t[4], t[5]);
+  const Eigen::Vector3d p_BC = WristCentre(m, q);
+  const Eigen::Vector3d p_BF = p_BC + m.c4_mm * R.col(2);
+
+  const Eigen::Vector3d y_arm(-s1, c1, 0.0);
+  const Eigen::Vector3d x_arm(c1, s1, 0.0);
+  const Eigen::Vector3d o2 = m.a1_mm * x_arm + Eigen::Vector3d(0, 0, m.c1_mm);
+  const Eigen::Vector3d o3 =
+      o2 + m.c2_mm *
+               (std::sin(t[1]) * x_arm + Eigen::Vector3d(0, 0, std::cos(t[1])));
+  const Eigen::Vector3d axis[6] = {
+      Eigen::Vector3d::UnitZ(),
+      y_arm,
+      y_arm,
+      R_c.col(2),
+      R_c * Eigen::Vector3d(-std::sin(t[3]), std::cos(t[3]), 0.0),
+      R.col(2)};
+  const Eigen::Vector3d origin[6] = {
+      Eigen::Vector3d::Zero(), o2, o3, p_BC, p_BC, p_BC};
+  for (int i = 0; i < 6; ++i) {
+    J->block<3, 1>(0, i) = m.sign[i] * axis[i].cross(p_BF - origin[i]);
+    J->block<3, 1>(3, i) = m.sign[i] * axis[i];
+  }
+}
+
+SingularityMeasures MeasureSingularity(const OpwModel& m, const Joints& q) {
+  const Joints t = ToModel(m, q);
+  const double t23 = t[1] + t[2];
+  const double x = m.a1_mm + m.c2_mm * std::sin(t[1]) +
+                   m.c3_mm * std::sin(t23) + m.a2_mm * std::cos(t23);
+  const double beta = t[2] + std::atan2(m.a2_mm, m.c3_mm);
+  SingularityMeasures s;
+  s.wrist_rad = DistanceFromMultipleOfPi(t[4]);
+  s.elbow_rad = DistanceFromMultipleOfPi(beta);
+  s.shoulder_radius_mm = std::hypot(x, m.b_mm);
+  s.shoulder_plane_mm = std::abs(x);
+  s.manipulability = m.c2_mm * std::hypot(m.a2_mm, m.c3_mm) *
+                     std::abs(std::sin(beta)) * std::abs(x) *
+                     std::abs(std::sin(t[4]));
+  return s;
+}
+
+double InverseConditionNumber(const Jacobian& J, double length_scale_mm) {
+  if (!(length_scale_mm > 0) || !std::isfinite(length_scale_mm)) {
+    throw InvalidArgument("length_scale_mm",
+                          "InverseConditionNumber: length_scale_mm = " +
+                              std::to_string(length_scale_mm) +
+                              " must be finite and > 0");
+  }
+  Jacobian scaled = J;
+  scaled.topRows<3>() /= length_scale_mm;
+  const Eigen::JacobiSVD<Jacobian> svd(scaled);
+  // JacobiSVD sorts the singular values in decreasing order.
+  const double s_max = svd.singularValues()[0];
+  const double s_min = svd.singularValues()[5];
+  return s_max > 0 ? s_min / s_max : 0.0;
+}
+
+}  // namespace utcell::kinematics
