@@ -52,8 +52,17 @@ class JobEventStream : public StreamSource {
   JobEventStream(JobEvents& events, std::string id, nlohmann::json initial,
                  uint64_t seen_seq)
       : events_(events), id_(std::move(id)), seen_(seen_seq) {
-    if (seen_seq == 0 || !events_.Latest(id_, 0)) Emit(initial, 0);
-    terminal_ = IsTerminal(initial);
+    // The runner's latest snapshot is at least as fresh as the database row; without
+    // one (e.g. a job finished before a restart) the row is the news, unless the
+    // client already has an id from this process.
+    if (auto latest = events_.Latest(id_, seen_seq)) {
+      seen_ = latest->seq;
+      Emit(latest->snapshot, latest->seq);
+      terminal_ = IsTerminal(latest->snapshot);
+    } else {
+      if (seen_seq == 0) Emit(initial, 0);
+      terminal_ = IsTerminal(initial);
+    }
   }
 
   State Poll(std::string& out) override {

@@ -178,8 +178,15 @@ Response MapException(std::exception_ptr error, std::string_view instance,
       busy.WithHeader("Retry-After", "1");
       return ProblemResponse(busy, instance);
     }
+    if (e.is_constraint()) {
+      return ProblemResponse(
+          409, "the request conflicts with stored data (" + e.message() + ")", instance);
+    }
     std::cerr << "storage error on " << instance << ": " << e.what() << "\n";
     return ProblemResponse(500, "internal storage error", instance);
+  } catch (const std::invalid_argument& e) {
+    // Raised by library code for caller input (e.g. a list limit out of range).
+    return ProblemResponse(400, e.what(), instance);
   } catch (const std::bad_alloc&) {
     ApiError oom(503, "Service Unavailable",
                  "the server ran out of memory for this request");

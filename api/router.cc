@@ -7,19 +7,20 @@
 namespace utcell::api {
 
 std::vector<std::string> SplitPath(std::string_view path) {
+  // Empty segments are kept ("/a//b/" is a, "", b, ""): a path that differs from a
+  // route only by extra slashes is not that route.
   std::vector<std::string> out;
-  size_t i = 0;
-  while (i < path.size()) {
-    if (path[i] == '/') {
-      ++i;
-      continue;
-    }
+  if (path.empty() || path == "/") return out;
+  size_t i = path.front() == '/' ? 1 : 0;
+  while (true) {
     size_t j = path.find('/', i);
-    if (j == std::string_view::npos) j = path.size();
+    if (j == std::string_view::npos) {
+      out.emplace_back(path.substr(i));
+      return out;
+    }
     out.emplace_back(path.substr(i, j - i));
-    i = j;
+    i = j + 1;
   }
-  return out;
 }
 
 void Router::Add(std::string method, std::string pattern, RouteDoc doc,

@@ -38,10 +38,6 @@ void DiagnosticPipeline::Run(JobContext& context) {
   if (context.checkpoint()) next = context.checkpoint()->value("next_step", int64_t{0});
 
   storage::Database& db = context.db();
-  db.Execute(
-      "CREATE TABLE IF NOT EXISTS diagnostic_steps("
-      "job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE, "
-      "step INTEGER NOT NULL, PRIMARY KEY(job_id, step))");
   context.SetState(storage::JobState::kScanning);
   for (int64_t step = next; step < steps; ++step) {
     if (context.ShouldStop()) throw Stopped();

@@ -128,11 +128,8 @@ class Session : public std::enable_shared_from_this<Session> {
       return CloseWhenDrained();
     }
     if (ec == beast::error::timeout) {
-      // Nothing or only part of a request arrived in time: say so if the connection
-      // is otherwise idle, then close.
-      if (queue_.empty() && parser_ && parser_->got_some()) {
-        return Reject(408, "the request was not received in time");
-      }
+      // Nothing, or only part of a request, arrived in time. beast::tcp_stream has
+      // already closed the socket, so there is no 408 to send: the connection ends.
       return CloseWhenDrained();
     }
     if (ec == http::error::header_limit) {
@@ -464,12 +461,17 @@ void HttpServer::Shutdown() {
   shut_down_ = true;
   shutting_down_ = true;
   StopAccepting();
+  // Take the sessions out under the lock, close them outside it: the last reference
+  // to a session may be ours, and its destructor takes the lock (Unregister).
+  std::vector<std::shared_ptr<Session>> open;
   {
     std::lock_guard lock(sessions_mutex_);
     for (const auto& weak : sessions_) {
-      if (auto s = weak.lock()) s->Close();
+      if (auto s = weak.lock()) open.push_back(std::move(s));
     }
   }
+  for (const auto& s : open) s->Close();
+  open.clear();
   handler_pool_.join();
   // Sessions close on their strands; give them a moment, then stop the loop.
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);

@@ -3,5 +3,5 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cc
 foreach(source ${bench_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE utcell_server benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE utcell_server utcell_engine benchmark::benchmark)
 endforeach()

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs the Debian packages utcell needs, and only those that are missing.
+#   scripts/install-deps.sh            build + run (compiler, libraries)
+#   scripts/install-deps.sh --test     also what the tests and checks use
+#   scripts/install-deps.sh --bench    also what the benchmark scripts use (nginx, wrk)
+#   scripts/install-deps.sh --runtime  only the shared libraries the server needs
+set -euo pipefail
+
+build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev
+       libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+       libsqlite3-dev prometheus-cpp-dev libzstd-dev
+       googletest libgtest-dev libgmock-dev libbenchmark-dev)
+test_extra=(clang-format sqlite3 curl)
+bench_extra=(nginx-light wrk procps)
+runtime=(libsqlite3-0 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
+         libprometheus-cpp-core1.0 libzstd1 ca-certificates curl)
+
+want=()
+case "${1:-}" in
+  --runtime) want=("${runtime[@]}") ;;
+  --test) want=("${build[@]}" "${test_extra[@]}") ;;
+  --bench) want=("${build[@]}" "${test_extra[@]}" "${bench_extra[@]}") ;;
+  "") want=("${build[@]}") ;;
+  *) echo "usage: $0 [--test|--bench|--runtime]" >&2; exit 2 ;;
+esac
+
+missing=()
+for p in "${want[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
+    missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#want[@]} packages present"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+  "${missing[@]}" >/dev/null
+echo "install-deps: done"

@@ -1,0 +1,84 @@
+#include "server/config.h"
+
+#include <gtest/gtest.h>
+
+namespace utcell::server {
+namespace {
+
+std::optional<Config> Parse(std::vector<std::string> args, std::string* error = nullptr) {
+  std::vector<const char*> argv = {"utcell-server"};
+  for (auto& a : args) argv.push_back(a.c_str());
+  std::string e;
+  bool help = false;
+  auto c = ParseCommandLine(static_cast<int>(argv.size()), argv.data(), e, help);
+  if (error) *error = e;
+  return c;
+}
+
+TEST(Config, DefaultsMatchTheApiContract) {
+  auto c = Parse({});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->bind, "127.0.0.1");
+  EXPECT_EQ(c->port, 8080);
+  EXPECT_EQ(c->db_path, "var/utcell.db");
+  EXPECT_TRUE(c->tokens.empty());
+}
+
+TEST(Config, ParsesOptionsInBothSpellings) {
+  auto c = Parse({"--port", "0", "--db=/tmp/x.db", "--workers", "3", "--token",
+                  "abcdefgh1", "--token=ijklmnop2", "--diagnostics"});
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->port, 0);
+  EXPECT_EQ(c->db_path, "/tmp/x.db");
+  EXPECT_EQ(c->workers, 3);
+  EXPECT_EQ(c->tokens, (std::vector<std::string>{"abcdefgh1", "ijklmnop2"}));
+  EXPECT_TRUE(c->diagnostics);
+}
+
+TEST(Config, RejectsBadValuesNamingTheOption) {
+  std::string e;
+  EXPECT_FALSE(Parse({"--port", "70000"}, &e));
+  EXPECT_NE(e.find("--port"), std::string::npos);
+  EXPECT_FALSE(Parse({"--workers", "0"}, &e));
+  EXPECT_FALSE(Parse({"--port"}, &e));
+  EXPECT_NE(e.find("needs a value"), std::string::npos);
+  EXPECT_FALSE(Parse({"--frobnicate"}, &e));
+  EXPECT_NE(e.find("unknown option"), std::string::npos);
+}
+
+TEST(Config, ShortTokensAreRefusedWithoutEchoingThem) {
+  std::string e;
+  EXPECT_FALSE(Parse({"--token", "abc"}, &e));
+  EXPECT_EQ(e.find("abc"), std::string::npos);
+}
+
+TEST(Config, NonLoopbackBindNeedsATokenOrOverride) {
+  std::string e;
+  EXPECT_FALSE(Parse({"--bind", "0.0.0.0"}, &e));
+  EXPECT_NE(e.find("--allow-insecure-bind"), std::string::npos);
+  EXPECT_TRUE(Parse({"--bind", "0.0.0.0", "--token", "abcdefgh1"}));
+  EXPECT_TRUE(Parse({"--bind", "0.0.0.0", "--allow-insecure-bind"}));
+  EXPECT_TRUE(Parse({"--bind", "::1"}));
+}
+
+TEST(Config, HelpIsNotAnError) {
+  std::vector<const char*> argv = {"utcell-server", "--help"};
+  std::string text;
+  bool help = false;
+  EXPECT_FALSE(ParseCommandLine(2, argv.data(), text, help));
+  EXPECT_TRUE(help);
+  EXPECT_NE(text.find("--bind"), std::string::npos);
+}
+
+TEST(IsLoopback, Addresses) {
+  EXPECT_TRUE(IsLoopback("127.0.0.1"));
+  EXPECT_TRUE(IsLoopback("127.1.2.3"));
+  EXPECT_TRUE(IsLoopback("::1"));
+  EXPECT_TRUE(IsLoopback("localhost"));
+  EXPECT_FALSE(IsLoopback("0.0.0.0"));
+  EXPECT_FALSE(IsLoopback("10.0.0.1"));
+  EXPECT_FALSE(IsLoopback("not-an-address"));
+}
+
+}  // namespace
+}  // namespace utcell::server

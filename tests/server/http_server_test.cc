@@ -1,0 +1,106 @@
+#include "server/http_server.h"
+
+#include <gtest/gtest.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/beast/core.hpp>
+
+namespace utcell::server {
+namespace {
+
+TEST(ConstantTimeEquals, ComparesWholeStrings) {
+  EXPECT_TRUE(ConstantTimeEquals("secret-token", "secret-token"));
+  EXPECT_FALSE(ConstantTimeEquals("secret-token", "secret-tokem"));
+  EXPECT_FALSE(ConstantTimeEquals("secret", "secret-token"));
+  EXPECT_FALSE(ConstantTimeEquals("", "x"));
+  EXPECT_TRUE(ConstantTimeEquals("", ""));
+}
+
+// An in-process server with a router of its own, to look at the front end alone.
+class FrontEnd : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    router_.Add("GET", "/slow", {.summary = "s", .responses = {{200, "ok"}}},
+                [](api::Request&) {
+                  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+                  return api::Response::Json(200, {{"slow", true}});
+                });
+    router_.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
+                [](api::Request&) { return api::Response::Json(200, {{"fast", true}}); });
+    config_.port = 0;
+    config_.max_pipelined = 4;
+    server_ = std::make_unique<HttpServer>(config_, router_, metrics_);
+    port_ = server_->Listen().port();
+    server_->Start();
+  }
+  void TearDown() override { server_->Shutdown(); }
+
+  std::string Exchange(const std::string& bytes) {
+    boost::asio::io_context ioc;
+    boost::beast::tcp_stream s(ioc);
+    s.connect({boost::asio::ip::make_address("127.0.0.1"), port_});
+    s.expires_after(std::chrono::seconds(10));
+    boost::asio::write(s, boost::asio::buffer(bytes));
+    std::string out;
+    char buf[4096];
+    boost::beast::error_code ec;
+    while (true) {
+      size_t n = s.read_some(boost::asio::buffer(buf), ec);
+      if (ec) break;
+      out.append(buf, n);
+    }
+    return out;
+  }
+
+  Config config_;
+  api::Router router_;
+  api::Metrics metrics_;
+  std::unique_ptr<HttpServer> server_;
+  unsigned short port_ = 0;
+};
+
+TEST_F(FrontEnd, PipelinedResponsesKeepRequestOrderBehindASlowHandler) {
+  std::string req = "GET /slow HTTP/1.1\r\nHost: x\r\n\r\n"
+                    "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n"
+                    "GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  std::string out = Exchange(req);
+  size_t slow = out.find("{\"slow\":true}");
+  size_t fast = out.find("{\"fast\":true}");
+  ASSERT_NE(slow, std::string::npos) << out;
+  ASSERT_NE(fast, std::string::npos);
+  EXPECT_LT(slow, fast);
+  EXPECT_NE(out.find("{\"fast\":true}", fast + 1), std::string::npos);
+}
+
+TEST_F(FrontEnd, MoreThanThePipelineLimitIsStillServedInOrder) {
+  std::string req;
+  for (int i = 0; i < 12; ++i) req += "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n";
+  req += "GET /slow HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  std::string out = Exchange(req);
+  size_t count = 0;
+  for (size_t p = out.find("HTTP/1.1 200"); p != std::string::npos;
+       p = out.find("HTTP/1.1 200", p + 1)) {
+    ++count;
+  }
+  EXPECT_EQ(count, 13u);
+  EXPECT_GT(out.rfind("{\"slow\":true}"), out.rfind("{\"fast\":true}"));
+}
+
+TEST_F(FrontEnd, MetricsCountRequestsByRoute) {
+  Exchange("GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  Exchange("GET /missing HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  std::string text = metrics_.Serialize();
+  EXPECT_NE(text.find(R"(route="/fast",status="200"} 1)"), std::string::npos) << text;
+  EXPECT_NE(text.find(R"(route="unmatched",status="404"} 1)"), std::string::npos);
+}
+
+TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
+  std::string out = Exchange(
+      "GET /fast HTTP/1.1\r\nHost: x\r\nExpect: 100-continue\r\nContent-Length: 2\r\n"
+      "Connection: close\r\n\r\n{}");
+  EXPECT_NE(out.find("HTTP/1.1 100 Continue"), std::string::npos) << out;
+  EXPECT_NE(out.find("HTTP/1.1 200"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace utcell::server

@@ -1,0 +1,171 @@
+#include "server/job_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "storage/job_repository.h"
+
+namespace utcell::server {
+namespace {
+
+// The tests' own pipeline: counts its points, checkpointing each, and can fail or
+// wait for a stop.
+class CountingPipeline : public Pipeline {
+ public:
+  std::atomic<int> runs{0};
+  void Run(JobContext& context) override {
+    ++runs;
+    const auto& r = context.request();
+    if (r.value("fail", false)) throw StageError("planning", "told to fail");
+    if (r.value("throw", false)) throw std::runtime_error("unexpected");
+    int n = r.value("n", 1);
+    int start = context.checkpoint() ? context.checkpoint()->value("next", 0) : 0;
+    context.SetState(storage::JobState::kScanning);
+    for (int i = start; i < n; ++i) {
+      if (context.ShouldStop()) throw Stopped();
+      std::this_thread::sleep_for(std::chrono::milliseconds(r.value("ms", 0)));
+      storage::Transaction tx(context.db());
+      context.SaveCheckpoint({{"next", i + 1}});
+      tx.Commit();
+      context.Progress(i + 1, n);
+    }
+  }
+};
+
+class JobRunnerTest : public ::testing::Test {
+ protected:
+  JobRunnerTest()
+      : path_(std::filesystem::temp_directory_path() /
+              ("runner-" + std::to_string(std::random_device()()) + ".db")),
+        databases_(path_.string()) {}
+  ~JobRunnerTest() override {
+    for (const char* suffix : {"", "-wal", "-shm"}) {
+      std::filesystem::remove(path_.string() + suffix);
+    }
+  }
+  std::string Submit(const nlohmann::json& request) {
+    storage::JobRepository jobs(databases_.ThisThread());
+    return jobs.Insert({.mode = "count", .request_json = request.dump()}).id;
+  }
+  storage::JobRecord WaitEnd(const std::string& id) {
+    storage::JobRepository jobs(databases_.ThisThread());
+    for (int i = 0; i < 2000; ++i) {
+      auto job = jobs.Get(id);
+      if (storage::IsTerminal(job->state)) return *job;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return *jobs.Get(id);
+  }
+
+  std::filesystem::path path_;
+  DatabaseProvider databases_;
+  api::JobEvents events_;
+  api::Metrics metrics_;
+};
+
+TEST_F(JobRunnerTest, RunsJobsInOrderAndRecordsTheOutcome) {
+  JobRunner runner(databases_, events_, metrics_, 1);
+  auto pipeline = std::make_unique<CountingPipeline>();
+  auto* counting = pipeline.get();
+  runner.Register("count", std::move(pipeline), true);
+  std::string ok = Submit({{"n", 3}});
+  std::string bad = Submit({{"fail", true}});
+  std::string bug = Submit({{"throw", true}});
+  runner.Start();
+  runner.Wake();
+  auto done = WaitEnd(ok);
+  EXPECT_EQ(done.state, storage::JobState::kCompleted);
+  EXPECT_EQ(done.points_done, 3);
+  auto failed = WaitEnd(bad);
+  EXPECT_EQ(failed.state, storage::JobState::kFailed);
+  auto error = nlohmann::json::parse(*failed.error_json);
+  EXPECT_EQ(error["stage"], "planning");
+  EXPECT_EQ(error["detail"], "told to fail");
+  auto crashed = WaitEnd(bug);
+  EXPECT_EQ(crashed.state, storage::JobState::kFailed);
+  EXPECT_EQ(nlohmann::json::parse(*crashed.error_json)["detail"], "unexpected");
+  EXPECT_EQ(counting->runs.load(), 3);
+  auto event = events_.Latest(ok, 0);
+  ASSERT_TRUE(event);
+  EXPECT_EQ(event->snapshot["state"], "completed");
+  runner.Stop();
+}
+
+TEST_F(JobRunnerTest, UnknownModeFailsTheJob) {
+  JobRunner runner(databases_, events_, metrics_, 1);
+  storage::JobRepository jobs(databases_.ThisThread());
+  std::string id = jobs.Insert({.mode = "nonesuch", .request_json = "{}"}).id;
+  runner.Start();
+  auto job = WaitEnd(id);
+  EXPECT_EQ(job.state, storage::JobState::kFailed);
+  EXPECT_NE(job.error_json->find("no pipeline"), std::string::npos);
+}
+
+TEST_F(JobRunnerTest, CancelStopsAtTheNextCheck) {
+  JobRunner runner(databases_, events_, metrics_, 1);
+  runner.Register("count", std::make_unique<CountingPipeline>(), true);
+  std::string id = Submit({{"n", 100000}, {"ms", 1}});
+  runner.Start();
+  storage::JobRepository jobs(databases_.ThisThread());
+  while (jobs.Get(id)->points_done < 3) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  EXPECT_EQ(jobs.RequestCancel(id), storage::CancelResult::kRequested);
+  auto job = WaitEnd(id);
+  EXPECT_EQ(job.state, storage::JobState::kCancelled);
+  EXPECT_LT(job.points_done, 100000);
+}
+
+TEST_F(JobRunnerTest, StopLeavesResumableJobsToRecoverAndResume) {
+  std::string id = Submit({{"n", 200}, {"ms", 1}});
+  {
+    JobRunner runner(databases_, events_, metrics_, 1);
+    runner.Register("count", std::make_unique<CountingPipeline>(), true);
+    runner.Start();
+    storage::JobRepository jobs(databases_.ThisThread());
+    while (jobs.Get(id)->points_done < 5) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    runner.Stop();
+    EXPECT_FALSE(storage::IsTerminal(jobs.Get(id)->state));
+  }
+  JobRunner runner(databases_, events_, metrics_, 1);
+  auto pipeline = std::make_unique<CountingPipeline>();
+  runner.Register("count", std::move(pipeline), true);
+  EXPECT_NE(runner.Recover().find("1 resumed"), std::string::npos);
+  runner.Start();
+  auto job = WaitEnd(id);
+  EXPECT_EQ(job.state, storage::JobState::kCompleted);
+  EXPECT_EQ(job.points_done, 200);
+}
+
+TEST_F(JobRunnerTest, NonResumableInterruptedJobFailsWithReason) {
+  std::string id = Submit({{"n", 100000}, {"ms", 1}});
+  {
+    JobRunner runner(databases_, events_, metrics_, 1);
+    runner.Register("count", std::make_unique<CountingPipeline>(), false);
+    runner.Start();
+    storage::JobRepository jobs(databases_.ThisThread());
+    while (jobs.Get(id)->points_done < 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    runner.Stop();
+  }
+  storage::JobRepository jobs(databases_.ThisThread());
+  auto job = jobs.Get(id);
+  EXPECT_EQ(job->state, storage::JobState::kFailed);
+  EXPECT_NE(job->error_json->find("interrupted"), std::string::npos);
+}
+
+TEST_F(JobRunnerTest, TwoWorkersShareTheQueueWithoutDoubleRuns) {
+  JobRunner runner(databases_, events_, metrics_, 2);
+  auto pipeline = std::make_unique<CountingPipeline>();
+  auto* counting = pipeline.get();
+  runner.Register("count", std::move(pipeline), true);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 20; ++i) ids.push_back(Submit({{"n", 2}}));
+  runner.Start();
+  for (const auto& id : ids) EXPECT_EQ(WaitEnd(id).state, storage::JobState::kCompleted);
+  EXPECT_EQ(counting->runs.load(), 20);
+}
+
+}  // namespace
+}  // namespace utcell::server
