@@ -1,1 +1,1 @@
-utcell_module(utcell_hw DIR hw DEPS Threads::Threads)
+utcell_module(utcell_hw DIR hw DEPS utcell_engine Threads::Threads)
