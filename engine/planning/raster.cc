@@ -1,0 +1,212 @@
+#include "engine/planning/raster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <string>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::planning {
+namespace {
+
+using parts::LineSample;
+using parts::Surface;
+using parts::UvBounds;
+
+constexpr double kTol = 1e-9;
+constexpr std::int64_t kMaxLines = 10'000'000;
+
+std::string Num(double x) { return std::to_string(x); }
+
+void RequirePitch(double pitch, const char* field) {
+  if (!std::isfinite(pitch) || pitch <= 0.0) {
+    throw InvalidArgument(field, std::string(field) + " = " + Num(pitch) +
+                                     " must be a finite length > 0 mm");
+  }
+}
+
+void RequireLead(double lead, const char* field) {
+  if (!std::isfinite(lead) || lead < 0.0) {
+    throw InvalidArgument(field, std::string(field) + " = " + Num(lead) +
+                                     " must be a finite length >= 0 mm");
+  }
+}
+
+// Checks [lo, hi] against [b_lo, b_hi] and clamps the 1e-9 tolerance away.
+void CheckRange(double& lo, double& hi, double b_lo, double b_hi,
+                const char* field) {
+  if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
+    throw InvalidArgument(field, std::string(field) + " = [" + Num(lo) + ", " +
+                                     Num(hi) +
+                                     "] mm must be finite with min <= max");
+  }
+  if (lo < b_lo - kTol || hi > b_hi + kTol) {
+    throw InvalidArgument(field, std::string(field) + " = [" + Num(lo) + ", " +
+                                     Num(hi) + "] mm leaves the surface's [" +
+                                     Num(b_lo) + ", " + Num(b_hi) + "] mm");
+  }
+  lo = std::clamp(lo, b_lo, b_hi);
+  hi = std::clamp(hi, b_lo, b_hi);
+}
+
+double Spacing(double length, std::int64_t n, bool closed) {
+  if (closed) return length / static_cast<double>(n);
+  return n > 1 ? length / static_cast<double>(n - 1) : 0.0;
+}
+
+std::int64_t LeadPoints(double lead_mm, double spacing) {
+  if (lead_mm <= 0.0 || spacing <= 0.0) return 0;
+  return static_cast<std::int64_t>(std::ceil(lead_mm / spacing - kTol));
+}
+
+RasterPoint MakePoint(const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+                      double u, double v, std::int32_t line, bool trigger) {
+  return RasterPoint{p.x(), p.y(), p.z(), n.x(), n.y(),
+                     n.z(), u,     v,     line,  trigger};
+}
+
+}  // namespace
+
+std::size_t RasterPath::scan_point_count() const {
+  std::size_t n = 0;
+  for (const RasterLine& l : lines) n += l.scan_points;
+  return n;
+}
+
+double RasterLayout::LineFixed(std::int64_t k) const {
+  if (!steps_closed && k + 1 == line_count && k > 0) return fixed_to_mm;
+  return fixed_from_mm + step_pitch_mm * static_cast<double>(k);
+}
+
+std::int64_t PointsOnLine(double length_mm, double pitch_mm, bool closed) {
+  const double ratio = std::floor(length_mm / pitch_mm + kTol);
+  if (closed)
+    return std::max<std::int64_t>(1, static_cast<std::int64_t>(ratio));
+  return static_cast<std::int64_t>(ratio) + 1;
+}
+
+RasterLayout ResolveRaster(const Surface& surface, const RasterSpec& spec) {
+  RequirePitch(spec.step_pitch_mm, "step_pitch_mm");
+  RequirePitch(spec.sampling_pitch_mm, "sampling_pitch_mm");
+  RequireLead(spec.lead_in_mm, "lead_in_mm");
+  RequireLead(spec.lead_out_mm, "lead_out_mm");
+  const UvBounds b = surface.bounds();
+  RasterLayout layout;
+  layout.scan_axis = spec.scan_axis;
+  UvRegion r = spec.region_mm.value_or(
+      UvRegion{b.u_min_mm, b.u_max_mm, b.v_min_mm, b.v_max_mm});
+  CheckRange(r.u_min_mm, r.u_max_mm, b.u_min_mm, b.u_max_mm, "region_mm.u");
+  CheckRange(r.v_min_mm, r.v_max_mm, b.v_min_mm, b.v_max_mm, "region_mm.v");
+  layout.region_mm = r;
+  const bool v_all_round = b.v_periodic && r.v_max_mm - r.v_min_mm >=
+                                               (b.v_max_mm - b.v_min_mm) - kTol;
+  const bool along_u = spec.scan_axis == ScanAxis::kU;
+  layout.fixed_from_mm = along_u ? r.v_min_mm : r.u_min_mm;
+  layout.fixed_to_mm = along_u ? r.v_max_mm : r.u_max_mm;
+  layout.scan_from_mm = along_u ? r.u_min_mm : r.v_min_mm;
+  layout.scan_to_mm = along_u ? r.u_max_mm : r.v_max_mm;
+  layout.steps_closed = along_u && v_all_round;
+  layout.lines_closed = !along_u && v_all_round;
+  const double extent = layout.fixed_to_mm - layout.fixed_from_mm;
+  if (extent / spec.step_pitch_mm > static_cast<double>(kMaxLines)) {
+    throw InvalidArgument(
+        "step_pitch_mm", "step_pitch_mm = " + Num(spec.step_pitch_mm) +
+                             " gives more than 10^7 lines over " + Num(extent) +
+                             " mm; use a larger step");
+  }
+  layout.line_count =
+      PointsOnLine(extent, spec.step_pitch_mm, layout.steps_closed);
+  layout.step_pitch_mm =
+      Spacing(extent, layout.line_count, layout.steps_closed);
+  return layout;
+}
+
+RasterPath PlanRaster(const Surface& surface, const RasterSpec& spec,
+                      std::int64_t max_points) {
+  const RasterLayout layout = ResolveRaster(surface, spec);
+  RasterPath path;
+  path.scan_axis = layout.scan_axis;
+  path.region_mm = layout.region_mm;
+  path.step_pitch_mm = layout.step_pitch_mm;
+  path.lines.resize(static_cast<std::size_t>(layout.line_count));
+
+  // Pass 1: counts, so that the points are allocated once.
+  std::int64_t total = 0;
+  std::int64_t longest = 0;
+  for (std::int64_t k = 0; k < layout.line_count; ++k) {
+    RasterLine& line = path.lines[static_cast<std::size_t>(k)];
+    line.fixed_mm = layout.LineFixed(k);
+    line.length_mm = surface.LineLength(layout.scan_axis, line.fixed_mm,
+                                        layout.scan_from_mm, layout.scan_to_mm);
+    if (line.length_mm / spec.sampling_pitch_mm >
+        static_cast<double>(max_points)) {
+      throw InvalidArgument(
+          "sampling_pitch_mm",
+          "sampling_pitch_mm = " + Num(spec.sampling_pitch_mm) +
+              " gives more than the limit of " + std::to_string(max_points) +
+              " points");
+    }
+    const std::int64_t n = PointsOnLine(line.length_mm, spec.sampling_pitch_mm,
+                                        layout.lines_closed);
+    line.scan_points = static_cast<std::size_t>(n);
+    line.sampling_pitch_mm = Spacing(line.length_mm, n, layout.lines_closed);
+    line.reversed = spec.pattern == RasterPattern::kZigzag && (k % 2 == 1);
+    const std::int64_t leads =
+        n > 1 ? LeadPoints(spec.lead_in_mm, line.sampling_pitch_mm) +
+                    LeadPoints(spec.lead_out_mm, line.sampling_pitch_mm)
+              : 0;
+    line.count = static_cast<std::size_t>(n + leads);
+    line.first = static_cast<std::size_t>(total);
+    total += n + leads;
+    longest = std::max(longest, n);
+    if (total > max_points) {
+      throw InvalidArgument(
+          "sampling_pitch_mm",
+          "the raster has more than the limit of " +
+              std::to_string(max_points) +
+              " points; use larger pitches or a smaller region");
+    }
+  }
+
+  // Pass 2: sample each line into one reused buffer and emit in travel order.
+  path.points.reserve(static_cast<std::size_t>(total));
+  std::vector<LineSample> buffer(static_cast<std::size_t>(longest));
+  const bool along_u = layout.scan_axis == ScanAxis::kU;
+  for (std::int64_t k = 0; k < layout.line_count; ++k) {
+    const RasterLine& line = path.lines[static_cast<std::size_t>(k)];
+    const std::span<LineSample> samples(buffer.data(), line.scan_points);
+    surface.SampleLine(layout.scan_axis, line.fixed_mm, layout.scan_from_mm,
+                       layout.scan_to_mm, layout.lines_closed, samples);
+    const auto at = [&](std::size_t i) -> const LineSample& {
+      return samples[line.reversed ? samples.size() - 1 - i : i];
+    };
+    const auto id = static_cast<std::int32_t>(k);
+    const double h = line.sampling_pitch_mm;
+    const double sign = line.reversed ? -1.0 : 1.0;  // travel in scan parameter
+    const auto lead = [&](const LineSample& end, const LineSample& inner,
+                          std::int64_t count, double direction) {
+      // direction -1: before `end` (lead-in), +1: after it (lead-out).
+      const Eigen::Vector3d t = (end.p_W - inner.p_W).normalized();
+      for (std::int64_t j = 0; j < count; ++j) {
+        const double d = direction < 0 ? h * static_cast<double>(count - j)
+                                       : h * static_cast<double>(j + 1);
+        const double ds = -direction * sign * d;  // parameter offset (approx.)
+        const Eigen::Vector3d p = end.p_W + d * t;
+        path.points.push_back(
+            MakePoint(p, end.n_W, end.u_mm + (along_u ? -ds : 0.0),
+                      end.v_mm + (along_u ? 0.0 : -ds), id, false));
+      }
+    };
+    const std::size_t n = samples.size();
+    if (n > 1) lead(at(0), at(1), LeadPoints(spec.lead_in_mm, h), -1.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const LineSample& s = at(i);
+      path.points.push_back(MakePoint(s.p_W, s.n_W, s.u_mm, s.v_mm, id, true));
+    }
+    if (n > 1) lead(at(n - 1), at(n - 2), LeadPoints(spec.lead_out_mm, h), 1.0);
+  }
+  return path;
+}
+
+}  // namespace utcell::planning
