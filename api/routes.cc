@@ -1,6 +1,10 @@
 #include "api/routes.h"
 
-#include "api/openapi.h"
+#include "api/geometry_routes.h"
+#include "api/parts_routes.h"
+#include "api/probe_routes.h"
+#include "api/result_routes.h"
+#include "api/weld_routes.h"
 
 namespace utcell::api {
 
@@ -8,6 +12,11 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   auto router = std::make_unique<Router>();
   RegisterMetaRoutes(*router, context);
   RegisterJobRoutes(*router, context);
+  RegisterResultRoutes(*router, context);
+  RegisterPartRoutes(*router, context);
+  RegisterGeometryRoutes(*router, context);
+  RegisterProbeRoutes(*router, context);
+  RegisterWeldRoutes(*router, context);
   return router;
 }
 

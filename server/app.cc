@@ -4,6 +4,7 @@
 
 #include "api/routes.h"
 #include "server/diagnostic_pipeline.h"
+#include "server/plan_pipeline.h"
 
 namespace utcell::server {
 
@@ -41,6 +42,9 @@ App::App(const Config& config)
   context_.job_modes["diagnostic"] = DiagnosticJobMode();
   runner_.Register("diagnostic", std::make_unique<DiagnosticPipeline>(),
                    context_.job_modes["diagnostic"].resumable);
+  context_.job_modes["plan"] = PlanJobMode();
+  runner_.Register("plan", std::make_unique<PlanPipeline>(),
+                   context_.job_modes["plan"].resumable);
 
   router_ = api::BuildRouter(context_);
   recovery_summary_ = runner_.Recover();

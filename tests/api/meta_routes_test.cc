@@ -14,7 +14,8 @@ TEST(MetaRoutes, HealthzAnswersOkAfterQueryingTheDatabase) {
 
 TEST(MetaRoutes, MetricsIsPrometheusText) {
   testing::TestApi api;
-  api.metrics.ObserveRequest("GET", "/healthz", 200, std::chrono::milliseconds(1));
+  api.metrics.ObserveRequest("GET", "/healthz", 200,
+                             std::chrono::milliseconds(1));
   auto r = api.Call("GET", "/metrics");
   EXPECT_EQ(r.status, 200);
   EXPECT_TRUE(r.content_type.starts_with("text/plain; version=0.0.4"));

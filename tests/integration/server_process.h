@@ -11,6 +11,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -169,24 +170,23 @@ class HttpClient {
       req.prepare_payload();
     }
     for (auto& [k, v] : headers) req.set(k, v);
-    http::response_parser<http::string_body> parser;
-    parser.body_limit(1u << 30);
-    try {
+    std::optional<http::response_parser<http::string_body>> parser;
+    auto exchange = [&] {
+      parser.emplace();
+      parser->body_limit(1u << 30);
       stream_->expires_after(std::chrono::seconds(60));
       http::write(*stream_, req);
-      http::read(*stream_, buffer_, parser);
+      http::read(*stream_, buffer_, *parser);
+    };
+    try {
+      exchange();
     } catch (const boost::system::system_error&) {
       // The server may have closed an idle keep-alive connection (its header timeout):
       // like a browser, send the request once more on a new connection.
       Reconnect();
-      parser.~response_parser();
-      new (&parser) http::response_parser<http::string_body>();
-      parser.body_limit(1u << 30);
-      stream_->expires_after(std::chrono::seconds(60));
-      http::write(*stream_, req);
-      http::read(*stream_, buffer_, parser);
+      exchange();
     }
-    auto res = parser.release();
+    auto res = parser->release();
     HttpResult out;
     out.status = static_cast<int>(res.result_int());
     out.body = std::move(res.body());

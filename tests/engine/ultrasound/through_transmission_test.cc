@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "engine/geometry/errors.h"
 
@@ -182,6 +183,80 @@ TEST(ThroughTransmissionTest, RejectsImpossibleGeometry) {
   EXPECT_THROW(model.Evaluate(Transmitter(61.0), same), Infeasible);
   ThroughTransmissionSetup bad = PaperSetup("pmma", 0.0);
   EXPECT_THROW(ThroughTransmissionModel{bad}, InvalidArgument);
+}
+
+// Fast path: the tabulated face average against the quadrature over random
+// misalignments (offset, tilt, azimuth, water-path changes).
+TEST(ThroughTransmissionTest, DiffractionCacheMatchesQuadrature) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  DiffractionCache cache(model);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> off(0.0, 5.0), tilt(0.0, 0.08),
+      ang(-M_PI, M_PI), dz(-2.0, 2.0);
+  double worst = 0.0;
+  for (int i = 0; i < 60; ++i) {
+    Eigen::Isometry3d X_WR = Receiver(12.0, 61.0 + dz(rng), 0.0, tilt(rng));
+    const double a = ang(rng), o = off(rng);
+    X_WR.translation().x() += o * std::cos(a);
+    X_WR.translation().y() += o * std::sin(a);
+    X_WR.linear() =
+        Eigen::AngleAxisd(ang(rng), Eigen::Vector3d::UnitZ()).matrix() *
+        X_WR.linear();
+    const Eigen::Isometry3d X_WT = Transmitter(61.0 + dz(rng));
+    const auto fast = model.Evaluate(X_WT, X_WR, {}, &cache);
+    const auto exact2 = model.Evaluate(X_WT, X_WR);
+    // The direct arrival of a coaxial receiver at the same distance.
+    const double coaxial =
+        std::abs(exact2.arrivals[0].amplitude) / exact2.misalignment;
+    ASSERT_EQ(fast.arrival_count, exact2.arrival_count);
+    for (int n = 0; n < fast.arrival_count; ++n) {
+      const double err =
+          std::abs(fast.arrivals[n].amplitude - exact2.arrivals[n].amplitude) /
+          coaxial;
+      worst = std::max(worst, err);
+      EXPECT_EQ(fast.arrivals[n].time_us, exact2.arrivals[n].time_us);
+    }
+    EXPECT_NEAR(fast.misalignment, exact2.misalignment, 0.003);
+    EXPECT_EQ(fast.lateral_offset_mm, exact2.lateral_offset_mm);
+  }
+  EXPECT_LT(worst, 0.003);  // of the coaxial amplitude
+  EXPECT_GT(cache.nodes_computed(), 0u);
+  EXPECT_EQ(cache.exact_fallbacks(), 0u);
+}
+
+// The canonical face average is Evaluate's diffraction for that geometry, and
+// exact at the table nodes.
+TEST(ThroughTransmissionTest, FaceAverageCanonicalGeometry) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  const double tilt = 0.02;
+  const auto r =
+      model.Evaluate(Transmitter(61.0), Receiver(12.0, 61.0, 1.2, tilt));
+  const double cw = model.setup().water.velocity_mm_per_us();
+  const double cm = model.setup().wall.material.velocity_mm_per_us();
+  const double z =
+      r.water_path_tx_mm + (cm / cw) * r.wall_path_mm + r.water_path_rx_mm;
+  // Receiver offset along +x, its axis Ry(tilt)·(−z): −w leans towards +x,
+  // so the tilt's azimuth from the offset direction is 0.
+  const std::complex<double> d =
+      model.FaceAverage(z, r.lateral_offset_mm, r.tilt_rad, 0.0);
+  const std::complex<double> d_opposite =
+      model.FaceAverage(z, r.lateral_offset_mm, r.tilt_rad, M_PI);
+  EXPECT_GT(std::abs(d_opposite - d), 1e-3);
+  EXPECT_NEAR(std::abs(d - r.diffraction), 0.0, 1e-9 * std::abs(d));
+  DiffractionGrid grid;
+  DiffractionCache cache(model, grid);
+  const double zn = 100 * grid.z_step_mm, on = 5 * grid.offset_step_mm,
+               tn = 3 * grid.tilt_step_rad, an = 4 * M_PI / grid.azimuth_steps;
+  EXPECT_NEAR(std::abs(cache.FaceAverage(zn, on, tn, an) -
+                       model.FaceAverage(zn, on, tn, an)),
+              0.0, 1e-12);
+  EXPECT_THROW(DiffractionCache(model, DiffractionGrid{.z_step_mm = 0.0}),
+               InvalidArgument);
+  DiffractionCache other(model);
+  const ThroughTransmissionModel model2(PaperSetup("pmma", 10.0));
+  EXPECT_THROW(
+      model2.Evaluate(Transmitter(61.0), Receiver(10.0, 61.0), {}, &other),
+      InvalidArgument);
 }
 
 }  // namespace

@@ -1,0 +1,289 @@
+#include "api/result_routes.h"
+
+#include <cstdio>
+
+#include "api/pose_json.h"
+#include "api/routes.h"
+#include "api/trajectory_codec.h"
+#include "api/validate.h"
+#include "engine/geometry/euler.h"
+#include "engine/imaging/plot.h"
+#include "engine/kinematics/opw.h"
+#include "engine/kinematics/staubli.h"
+#include "storage/artifact_repository.h"
+#include "storage/job_repository.h"
+
+namespace utcell::api {
+
+namespace {
+
+/// The job, which must have completed (or failed after storing its results) for
+/// `artifact` to be served. 404 when the job does not exist, 409 when not there
+/// yet.
+storage::JobRecord RequireResult(ApiContext& context, const Request& request,
+                                 const std::string& artifact) {
+  const std::string& id = request.path_params.at("id");
+  storage::JobRepository jobs(context.database());
+  auto job = jobs.Get(id);
+  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
+  storage::ArtifactRepository artifacts(context.database());
+  bool stored = artifacts.Stat(id, artifact).has_value();
+  if (!stored) {
+    if (!storage::IsTerminal(job->state)) {
+      throw ApiError::Conflict("job '" + id + "' is " +
+                               std::string(storage::ToString(job->state)) +
+                               "; its results are not there yet");
+    }
+    throw ApiError::NotFound("job '" + id + "' (" +
+                             std::string(storage::ToString(job->state)) +
+                             ") has no " + artifact);
+  }
+  return *job;
+}
+
+StoredTrajectory LoadTrajectory(ApiContext& context, const std::string& id) {
+  storage::ArtifactRepository artifacts(context.database());
+  auto a = artifacts.Get(id, "trajectory.bin");
+  if (!a) throw ApiError::NotFound("job '" + id + "' has no trajectory");
+  return DecodeTrajectory(std::string_view(
+      reinterpret_cast<const char*>(a->data.data()), a->data.size()));
+}
+
+kinematics::OpwModel ModelByName(const std::string& name) {
+  if (name == "RX160") return kinematics::Rx160();
+  if (name == "TX90XL") return kinematics::Tx90Xl();
+  throw std::runtime_error("unknown robot model " + name);
+}
+
+struct PoseRow {
+  double p[3];
+  double e[3];
+};
+
+PoseRow Row(const Eigen::Isometry3d& X) {
+  auto e = geometry::EulerXyzFromRotation(X.linear());
+  return {{X.translation().x(), X.translation().y(), X.translation().z()},
+          {Degrees(e.alpha_rad), Degrees(e.beta_rad), Degrees(e.gamma_rad)}};
+}
+
+void AppendPoseJson(std::string& out, const char* name, const PoseRow& r) {
+  char buf[256];
+  int n = std::snprintf(
+      buf, sizeof buf,
+      ",\"%s\":{\"position_mm\":[%.10g,%.10g,%.10g],\"euler_xyz_deg\":[%."
+      "10g,%.10g,%.10g]}",
+      name, r.p[0], r.p[1], r.p[2], r.e[0], r.e[1], r.e[2]);
+  out.append(buf, static_cast<size_t>(n));
+}
+
+void AppendPoseCsv(std::string& out, const PoseRow& r) {
+  char buf[256];
+  int n = std::snprintf(buf, sizeof buf, ",%.10g,%.10g,%.10g,%.10g,%.10g,%.10g",
+                        r.p[0], r.p[1], r.p[2], r.e[0], r.e[1], r.e[2]);
+  out.append(buf, static_cast<size_t>(n));
+}
+
+}  // namespace
+
+void RegisterResultRoutes(Router& router, ApiContext& context) {
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/trajectory",
+      {.summary = "The planned trajectory of a plan or scan job, per robot",
+       .tag = "results",
+       .query = {{"robot", "string", "master (default) or slave"},
+                 {"format", "string", "json (default) or csv"},
+                 {"offset", "integer", "first point index (default 0)"},
+                 {"limit", "integer", "points at most (default all)"}},
+       .responses =
+           {{200,
+             "Points with X_W_point, X_W_tool, X_base_tool, X_base_flange, "
+             "joints_deg",
+             "application/json",
+             {{"type", "object"}}},
+            {409, "The job has not planned yet", "application/problem+json"}}},
+      [&context](Request& request) {
+        auto job = RequireResult(context, request, "trajectory.bin");
+        std::string robot_role = request.Query("robot").value_or("master");
+        std::string format = request.Query("format").value_or("json");
+        if (robot_role != "master" && robot_role != "slave") {
+          throw ApiError::Unprocessable("/query/robot",
+                                        "must be master or slave");
+        }
+        if (format != "json" && format != "csv") {
+          throw ApiError::Unprocessable("/query/format", "must be json or csv");
+        }
+        auto offset = static_cast<size_t>(
+            QueryNumber(request, "offset", {.min = 0, .integer = true})
+                .value_or(0));
+        auto limit = static_cast<size_t>(
+            QueryNumber(request, "limit",
+                        {.min = 1, .max = 1e7, .integer = true})
+                .value_or(1e7));
+        StoredTrajectory t = LoadTrajectory(context, job.id);
+        const StoredTrajectory::Robot* robot = nullptr;
+        for (const auto& r : t.robots) {
+          if (r.role == robot_role) robot = &r;
+        }
+        std::optional<kinematics::OpwModel> model;
+        if (robot) model = ModelByName(robot->model);
+        const size_t end =
+            std::min(t.size(), offset + std::min(limit, t.size()));
+        std::string out;
+        out.reserve((end > offset ? end - offset : 0) * (robot ? 560 : 160) +
+                    256);
+        if (format == "csv") {
+          out +=
+              "index,line,u_mm,v_mm,point_x_mm,point_y_mm,point_z_mm,point_"
+              "alpha_deg,"
+              "point_beta_deg,point_gamma_deg";
+          if (robot) {
+            for (const char* p : {"W_tool", "base_tool", "base_flange"}) {
+              for (const char* c : {"x_mm", "y_mm", "z_mm", "alpha_deg",
+                                    "beta_deg", "gamma_deg"}) {
+                out += std::string(",") + p + "_" + c;
+              }
+            }
+            for (int j = 1; j <= 6; ++j)
+              out += ",j" + std::to_string(j) + "_deg";
+          }
+          out += "\n";
+        } else {
+          nlohmann::json head = {
+              {"job_id", job.id},
+              {"robot", robot ? nlohmann::json(robot_role) : nullptr},
+              {"model", robot ? nlohmann::json(robot->model) : nullptr},
+              {"surface", t.surface},
+              {"count", t.size()},
+              {"offset", offset}};
+          std::string h = head.dump();
+          h.pop_back();
+          out += h + ",\"points\":[";
+        }
+        char buf[256];
+        for (size_t i = offset; i < end; ++i) {
+          PoseRow point = Row(t.X_W_point[i]);
+          PoseRow w_tool{}, base_tool{}, base_flange{};
+          double joints_deg[6] = {};
+          if (robot) {
+            kinematics::Joints q;
+            for (int j = 0; j < 6; ++j) {
+              q[j] = robot->joints_rad[i][j];
+              joints_deg[j] = Degrees(q[j]);
+            }
+            Eigen::Isometry3d X_BF = kinematics::ForwardKinematics(*model, q);
+            Eigen::Isometry3d X_BT = X_BF * robot->X_flange_tool;
+            base_flange = Row(X_BF);
+            base_tool = Row(X_BT);
+            w_tool = Row(robot->X_W_base * X_BT);
+          }
+          if (format == "csv") {
+            int n = std::snprintf(buf, sizeof buf, "%zu,%d,%.10g,%.10g", i,
+                                  t.line[i], t.u_mm[i], t.v_mm[i]);
+            out.append(buf, static_cast<size_t>(n));
+            AppendPoseCsv(out, point);
+            if (robot) {
+              AppendPoseCsv(out, w_tool);
+              AppendPoseCsv(out, base_tool);
+              AppendPoseCsv(out, base_flange);
+              for (double a : joints_deg) {
+                n = std::snprintf(buf, sizeof buf, ",%.10g", a);
+                out.append(buf, static_cast<size_t>(n));
+              }
+            }
+            out += "\n";
+          } else {
+            int n = std::snprintf(
+                buf, sizeof buf,
+                "%s{\"index\":%zu,\"line\":%d,\"u_mm\":%.10g,\"v_mm\":%.10g",
+                i > offset ? "," : "", i, t.line[i], t.u_mm[i], t.v_mm[i]);
+            out.append(buf, static_cast<size_t>(n));
+            AppendPoseJson(out, "X_W_point", point);
+            if (robot) {
+              AppendPoseJson(out, "X_W_tool", w_tool);
+              AppendPoseJson(out, "X_base_tool", base_tool);
+              AppendPoseJson(out, "X_base_flange", base_flange);
+              n = std::snprintf(
+                  buf, sizeof buf,
+                  ",\"joints_deg\":[%.10g,%.10g,%.10g,%.10g,%.10g,%.10g]",
+                  joints_deg[0], joints_deg[1], joints_deg[2], joints_deg[3],
+                  joints_deg[4], joints_deg[5]);
+              out.append(buf, static_cast<size_t>(n));
+            }
+            out += "}";
+          }
+        }
+        if (format == "json") out += "]}";
+        return Response::Bytes(
+            200, format == "csv" ? "text/csv" : "application/json",
+            std::move(out));
+      });
+
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/report",
+      {.summary = "The feasibility report of a plan or scan job",
+       .tag = "results",
+       .responses = {{200,
+                      "Checks with robot, first index, count and worst value",
+                      "application/json",
+                      {{"type", "object"}}},
+                     {409, "The job has not planned yet",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        auto job = RequireResult(context, request, "report.json");
+        return ArtifactResponse(context, request, job.id, "report.json");
+      });
+
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/joints.png",
+      {.summary = "Joint angles of both robots over the point index (seed 000 "
+                  "Fig. 9, 11)",
+       .tag = "results",
+       .responses = {{200,
+                      "PNG, one curve per joint",
+                      "image/png",
+                      {{"type", "string"}}},
+                     {409, "The job has not planned yet",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        auto job = RequireResult(context, request, "trajectory.bin");
+        storage::ArtifactRepository artifacts(context.database());
+        if (artifacts.Stat(job.id, "joints.png")) {
+          return ArtifactResponse(context, request, job.id, "joints.png");
+        }
+        StoredTrajectory t = LoadTrajectory(context, job.id);
+        if (t.robots.empty()) {
+          throw ApiError::NotFound("job '" + job.id +
+                                   "' has no joint trajectories");
+        }
+        // Rendered once, stored with the job; later requests get the stored
+        // bytes.
+        std::vector<uint8_t> png;
+        {
+          imaging::LinePlot plot;
+          plot.title = "Joint angles, job " + job.id;
+          plot.x_label = "point index";
+          plot.y_label = "joint angle (deg)";
+          const size_t n = t.size();
+          const size_t stride = std::max<size_t>(1, n / 4000);
+          for (const auto& r : t.robots) {
+            for (int j = 0; j < 6; ++j) {
+              imaging::Curve c;
+              c.name = r.role + " J" + std::to_string(j + 1);
+              for (size_t i = 0; i < n; i += stride) {
+                c.x.push_back(static_cast<double>(i));
+                c.y.push_back(Degrees(r.joints_rad[i][j]));
+              }
+              plot.curves.push_back(std::move(c));
+            }
+          }
+          png = imaging::EncodePng(imaging::RenderLinePlot(plot));
+        }
+        artifacts.Put(
+            job.id, "joints.png", "image/png",
+            std::span<const std::byte>(
+                reinterpret_cast<const std::byte*>(png.data()), png.size()));
+        return ArtifactResponse(context, request, job.id, "joints.png");
+      });
+}
+
+}  // namespace utcell::api

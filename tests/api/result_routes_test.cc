@@ -1,0 +1,137 @@
+#include "api/result_routes.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "api/trajectory_codec.h"
+#include "api_test_support.h"
+#include "engine/kinematics/opw.h"
+#include "engine/kinematics/staubli.h"
+#include "storage/artifact_repository.h"
+#include "storage/job_repository.h"
+
+namespace utcell::api {
+namespace {
+
+using testing::Body;
+
+class ResultRoutes : public ::testing::Test {
+ protected:
+  std::string Job(bool finished, bool robots) {
+    storage::JobRepository jobs(api_.db);
+    auto job = jobs.Insert({.mode = "plan", .request_json = "{}"});
+    if (finished) {
+      StoredTrajectory t;
+      t.surface = "top";
+      for (int i = 0; i < 4; ++i) {
+        t.line.push_back(i / 2);
+        t.u_mm.push_back(i);
+        t.v_mm.push_back(0);
+        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+        X.translation() = Eigen::Vector3d(i, 0, 0);
+        t.X_W_point.push_back(X);
+      }
+      if (robots) {
+        StoredTrajectory::Robot r;
+        r.role = "master";
+        r.model = "RX160";
+        r.X_W_base.translation() = Eigen::Vector3d(1000, 0, 0);
+        r.X_flange_tool.translation() = Eigen::Vector3d(0, 0, 100);
+        for (int i = 0; i < 4; ++i)
+          r.joints_rad.push_back({0.1 * i, 0.2, 0.3, 0.4, 0.5, 0.6});
+        t.robots.push_back(r);
+      }
+      storage::ArtifactRepository artifacts(api_.db);
+      artifacts.Put(job.id, "trajectory.bin", "application/octet-stream",
+                    EncodeTrajectory(t));
+      artifacts.Put(job.id, "report.json", "application/json",
+                    R"({"feasible":true})");
+      jobs.ClaimNext();
+      jobs.SetState(job.id, storage::JobState::kCompleted);
+    }
+    return job.id;
+  }
+  testing::TestApi api_;
+};
+
+TEST_F(ResultRoutes, TrajectoryJsonHasThePosesAndJoints) {
+  std::string id = Job(true, true);
+  auto r = api_.Call("GET", "/api/v1/jobs/" + id + "/trajectory");
+  ASSERT_EQ(r.status, 200) << r.body;
+  auto b = Body(r);
+  EXPECT_EQ(b["robot"], "master");
+  EXPECT_EQ(b["model"], "RX160");
+  ASSERT_EQ(b["points"].size(), 4u);
+  auto p = b["points"][2];
+  EXPECT_EQ(p["index"], 2);
+  EXPECT_EQ(p["line"], 1);
+  EXPECT_EQ(p["X_W_point"]["position_mm"][0], 2.0);
+  EXPECT_NEAR(p["joints_deg"][0].get<double>(), 0.2 * 57.29577951308232, 1e-6);
+  // The flange pose is the arm's forward kinematics of those joints.
+  kinematics::Joints q;
+  q << 0.2, 0.2, 0.3, 0.4, 0.5, 0.6;
+  auto X = kinematics::ForwardKinematics(kinematics::Rx160(), q);
+  EXPECT_NEAR(p["X_base_flange"]["position_mm"][2].get<double>(),
+              X.translation().z(), 1e-6);
+  Eigen::Vector3d tool_W =
+      Eigen::Vector3d(1000, 0, 0) + (X * Eigen::Vector3d(0, 0, 100));
+  EXPECT_NEAR(p["X_W_tool"]["position_mm"][0].get<double>(), tool_W.x(), 1e-6);
+  auto page = Body(
+      api_.Call("GET", "/api/v1/jobs/" + id + "/trajectory?offset=1&limit=2"));
+  ASSERT_EQ(page["points"].size(), 2u);
+  EXPECT_EQ(page["points"][0]["index"], 1);
+}
+
+TEST_F(ResultRoutes, TrajectoryCsvHasAHeaderAndOneRowPerPoint) {
+  std::string id = Job(true, true);
+  auto r = api_.Call("GET", "/api/v1/jobs/" + id + "/trajectory?format=csv");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.content_type, "text/csv");
+  EXPECT_EQ(std::count(r.body.begin(), r.body.end(), '\n'), 5);
+  EXPECT_TRUE(r.body.starts_with("index,line,u_mm,v_mm,point_x_mm"));
+  EXPECT_NE(r.body.find("j6_deg"), std::string::npos);
+}
+
+TEST_F(ResultRoutes, UnfinishedIs409UnknownIs404BadQueryIs422) {
+  std::string running = Job(false, false);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/" + running + "/trajectory").status,
+            409);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/" + running + "/report").status,
+            409);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/nope/trajectory").status, 404);
+  std::string done = Job(true, false);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/" + done + "/trajectory?robot=third")
+                .status,
+            422);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/" + done + "/trajectory?format=xml")
+                .status,
+            422);
+  EXPECT_EQ(
+      api_.Call("GET", "/api/v1/jobs/" + done + "/trajectory?limit=0").status,
+      422);
+  EXPECT_EQ(api_.Call("GET", "/api/v1/jobs/" + done + "/joints.png").status,
+            404);
+  EXPECT_EQ(
+      Body(api_.Call("GET", "/api/v1/jobs/" + done + "/report"))["feasible"],
+      true);
+}
+
+TEST_F(ResultRoutes, JointsPngIsRenderedOnceAndCached) {
+  std::string id = Job(true, true);
+  auto r = api_.Call("GET", "/api/v1/jobs/" + id + "/joints.png");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.content_type, "image/png");
+  std::vector<uchar> bytes(r.body.begin(), r.body.end());
+  cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  EXPECT_GT(image.cols, 200);
+  std::string etag(r.Header("ETag"));
+  Request again;
+  again.method = "GET";
+  again.path = "/api/v1/jobs/" + id + "/joints.png";
+  again.headers.insert_or_assign("If-None-Match", etag);
+  EXPECT_EQ(api_.router->Dispatch(again).status, 304);
+}
+
+}  // namespace
+}  // namespace utcell::api

@@ -1,0 +1,65 @@
+#include "api/trajectory_codec.h"
+
+#include <gtest/gtest.h>
+
+namespace utcell::api {
+namespace {
+
+StoredTrajectory Sample(size_t n, bool robots) {
+  StoredTrajectory t;
+  t.surface = "x+";
+  t.meta = {{"lines", 2}};
+  for (size_t i = 0; i < n; ++i) {
+    t.line.push_back(static_cast<int32_t>(i / 3));
+    t.u_mm.push_back(0.5 * i);
+    t.v_mm.push_back(100 + i);
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    X.translation() = Eigen::Vector3d(i, 2.0 * i, -1.0);
+    t.X_W_point.push_back(X);
+  }
+  if (robots) {
+    for (const char* role : {"master", "slave"}) {
+      StoredTrajectory::Robot r;
+      r.role = role;
+      r.model = role == std::string("master") ? "RX160" : "TX90XL";
+      r.X_W_base.translation() = Eigen::Vector3d(-1000, 250, 0);
+      r.X_flange_tool.translation() = Eigen::Vector3d(0, 0, 150);
+      for (size_t i = 0; i < n; ++i) r.joints_rad.push_back({0.1, 0.2, 0.3, 0.4, 0.5, 0.01 * i});
+      t.robots.push_back(r);
+    }
+  }
+  return t;
+}
+
+TEST(TrajectoryCodec, RoundTripIsExact) {
+  for (bool robots : {false, true}) {
+    StoredTrajectory t = Sample(7, robots);
+    StoredTrajectory back = DecodeTrajectory(EncodeTrajectory(t));
+    ASSERT_EQ(back.size(), 7u);
+    EXPECT_EQ(back.surface, "x+");
+    EXPECT_EQ(back.meta["lines"], 2);
+    EXPECT_EQ(back.line, t.line);
+    EXPECT_EQ(back.u_mm, t.u_mm);
+    for (size_t i = 0; i < 7; ++i) {
+      EXPECT_TRUE(back.X_W_point[i].isApprox(t.X_W_point[i], 0));
+    }
+    ASSERT_EQ(back.robots.size(), robots ? 2u : 0u);
+    if (robots) {
+      EXPECT_EQ(back.robots[1].model, "TX90XL");
+      EXPECT_EQ(back.robots[0].joints_rad, t.robots[0].joints_rad);
+      EXPECT_TRUE(back.robots[0].X_flange_tool.isApprox(t.robots[0].X_flange_tool, 0));
+    }
+  }
+}
+
+TEST(TrajectoryCodec, RefusesForeignAndTruncatedBytes) {
+  EXPECT_THROW(DecodeTrajectory("not a trajectory at all"), std::runtime_error);
+  std::string bytes = EncodeTrajectory(Sample(5, true));
+  EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, bytes.size() - 9)),
+               std::runtime_error);
+  EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, 20)), std::exception);
+}
+
+}  // namespace
+}  // namespace utcell::api

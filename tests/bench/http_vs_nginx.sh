@@ -1,0 +1,199 @@
+#!/usr/bin/env bash
+# GET /healthz on utcell-server against nginx serving the same 15-byte body, both loaded
+# by wrk (2 threads, 64 keep-alive connections) in one run. Prints req/s, p50 and p99
+# latency, and the ratios utcell/nginx. Only 127.0.0.1; both servers are stopped on exit.
+#   tests/bench/http_vs_nginx.sh [-d SECONDS] [-w SECONDS] [UTCELL_BINARY]
+#     -d  measured duration per server (default 10)
+#     -w  warm-up duration per server, not measured (default 2)
+#     UTCELL_BINARY  default build/release/server/utcell-server
+# Needs nginx (package nginx-light), wrk and curl: scripts/install-deps.sh --bench.
+set -euo pipefail
+
+duration=10
+warmup=2
+usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+while getopts "d:w:h" opt; do
+  case "$opt" in
+    d) duration=$OPTARG ;;
+    w) warmup=$OPTARG ;;
+    *) usage ;;
+  esac
+done
+shift $((OPTIND - 1))
+[ $# -le 1 ] || usage
+[[ "$duration" =~ ^[1-9][0-9]*$ && "$duration" -le 600 ]] ||
+  { echo "http_vs_nginx: -d wants 1..600 seconds, got '$duration'" >&2; exit 2; }
+[[ "$warmup" =~ ^[0-9]+$ && "$warmup" -le 60 ]] ||
+  { echo "http_vs_nginx: -w wants 0..60 seconds, got '$warmup'" >&2; exit 2; }
+
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+binary=${1:-$repo/build/release/server/utcell-server}
+[ -x "$binary" ] || { echo "http_vs_nginx: no executable at $binary (build it first)" >&2; exit 1; }
+for tool in nginx wrk curl; do
+  command -v "$tool" >/dev/null || [ -x "/usr/sbin/$tool" ] ||
+    { echo "http_vs_nginx: $tool not found (scripts/install-deps.sh --bench)" >&2; exit 1; }
+done
+nginx_bin=$(command -v nginx || echo /usr/sbin/nginx)
+
+threads=2
+connections=64
+body='{"status":"ok"}'
+
+tmp=$(mktemp -d /tmp/http_vs_nginx.XXXXXX)
+utcell_pid=""
+nginx_pid=""
+stop() {  # stop PID: SIGTERM, then SIGKILL after 5 s
+  local pid=$1
+  [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || return 0
+  kill -TERM "$pid" 2>/dev/null || true
+  for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  kill -KILL "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+}
+cleanup() {
+  stop "$utcell_pid"
+  stop "$nginx_pid"
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+# --- utcell: --port 0, the port comes from its "listening on" line --------------------
+"$binary" --bind 127.0.0.1 --port 0 --db "$tmp/utcell.db" >"$tmp/utcell.out" \
+  2>"$tmp/utcell.err" &
+utcell_pid=$!
+utcell_port=""
+for _ in $(seq 100); do
+  utcell_port=$(sed -n 's#^listening on http://127\.0\.0\.1:\([0-9][0-9]*\)$#\1#p' \
+    "$tmp/utcell.out")
+  [ -n "$utcell_port" ] && break
+  kill -0 "$utcell_pid" 2>/dev/null || break
+  sleep 0.1
+done
+if [ -z "$utcell_port" ]; then
+  echo "http_vs_nginx: utcell-server did not start within 10 s:" >&2
+  cat "$tmp/utcell.err" >&2
+  exit 1
+fi
+
+# --- nginx: own config and prefix in $tmp, master in the foreground -------------------
+# The workers drop to "nobody" when run as root, so the document root is world-readable.
+mkdir -p "$tmp/www" "$tmp/nginx"
+printf '%s' "$body" >"$tmp/www/healthz"
+chmod 755 "$tmp" "$tmp/www"
+chmod 644 "$tmp/www/healthz"
+start_nginx() {  # start_nginx PORT: 0 when it serves, 1 when the port is taken
+  local port=$1
+  cat >"$tmp/nginx/nginx.conf" <<EOF
+daemon off;
+master_process on;
+worker_processes $threads;
+pid $tmp/nginx/nginx.pid;
+error_log $tmp/nginx/error.log warn;
+events { worker_connections 1024; }
+http {
+  access_log off;
+  server_tokens off;
+  etag off;
+  keepalive_requests 100000000;
+  keepalive_timeout 75s;
+  client_body_temp_path $tmp/nginx/body;
+  proxy_temp_path $tmp/nginx/proxy;
+  fastcgi_temp_path $tmp/nginx/fastcgi;
+  uwsgi_temp_path $tmp/nginx/uwsgi;
+  scgi_temp_path $tmp/nginx/scgi;
+  types { }
+  server {
+    listen 127.0.0.1:$port;
+    root $tmp/www;
+    location = /healthz { default_type application/json; }
+  }
+}
+EOF
+  "$nginx_bin" -p "$tmp/nginx" -e "$tmp/nginx/error.log" -c "$tmp/nginx/nginx.conf" \
+    >"$tmp/nginx/stdout" 2>&1 &
+  nginx_pid=$!
+  for _ in $(seq 50); do
+    if curl -fsS -o /dev/null "http://127.0.0.1:$port/healthz" 2>/dev/null; then return 0; fi
+    kill -0 "$nginx_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  stop "$nginx_pid"
+  nginx_pid=""
+  return 1
+}
+nginx_port=""
+for port in $((20000 + RANDOM % 20000)) $((20000 + RANDOM % 20000)) \
+  $((20000 + RANDOM % 20000)); do
+  if start_nginx "$port"; then nginx_port=$port; break; fi
+done
+if [ -z "$nginx_port" ]; then
+  echo "http_vs_nginx: nginx did not start:" >&2
+  cat "$tmp/nginx/error.log" "$tmp/nginx/stdout" >&2 2>/dev/null || true
+  exit 1
+fi
+
+# --- same answer from both ---------------------------------------------------------------
+for port in "$utcell_port" "$nginx_port"; do
+  got=$(curl -fsS -D "$tmp/headers" "http://127.0.0.1:$port/healthz")
+  ctype=$(tr -d '\r' <"$tmp/headers" | sed -n 's/^[Cc]ontent-[Tt]ype: *//p')
+  if [ "$got" != "$body" ] || [ "$ctype" != "application/json" ]; then
+    echo "http_vs_nginx: port $port answered '$got' as '$ctype'" >&2
+    exit 1
+  fi
+done
+
+# --- load ----------------------------------------------------------------------------------
+# to_ms VALUE: wrk prints latencies as 812.00us, 1.53ms, 2.01s or 1.00m.
+to_ms() {
+  awk -v v="$1" 'BEGIN {
+    n = v + 0; u = v; sub(/^[0-9.]+/, "", u)
+    if (u == "us") n /= 1000; else if (u == "s") n *= 1000; else if (u == "m") n *= 60000;
+    else if (u != "ms") { print "nan"; exit 1 }
+    printf "%.3f", n }'
+}
+run_wrk() {  # run_wrk NAME PORT: sets rps_NAME p50_NAME p99_NAME errors_NAME
+  local name=$1 port=$2 out="$tmp/wrk.$1"
+  local url="http://127.0.0.1:$port/healthz"
+  if [ "$warmup" -gt 0 ]; then
+    timeout $((warmup + 30)) wrk -t "$threads" -c "$connections" -d "${warmup}s" "$url" \
+      >/dev/null
+  fi
+  timeout $((duration + 30)) wrk -t "$threads" -c "$connections" -d "${duration}s" \
+    --latency "$url" >"$out"
+  local rps p50 p99 non2xx sock
+  rps=$(awk '/^Requests\/sec:/ {print $2}' "$out")
+  p50=$(awk '/^ +50% / {print $2}' "$out")
+  p99=$(awk '/^ +99% / {print $2}' "$out")
+  non2xx=$(awk '/Non-2xx or 3xx responses:/ {print $NF}' "$out")
+  sock=$(awk '/Socket errors:/ {sub(/^ *Socket errors: */, ""); print}' "$out")
+  if [ -z "$rps" ] || [ -z "$p99" ] || [ -z "$p50" ]; then
+    echo "http_vs_nginx: could not parse wrk output for $name:" >&2
+    cat "$out" >&2
+    exit 1
+  fi
+  printf -v "rps_$name" '%s' "$rps"
+  printf -v "p50_$name" '%s' "$(to_ms "$p50")"
+  printf -v "p99_$name" '%s' "$(to_ms "$p99")"
+  printf -v "errors_$name" '%s' \
+    "${non2xx:+non-2xx $non2xx}${non2xx:+${sock:+; }}${sock:+socket $sock}"
+}
+
+echo "GET /healthz, wrk -t$threads -c$connections -d${duration}s --latency" \
+  "(warm-up ${warmup}s), 127.0.0.1, $(nproc) cores shared by servers and wrk"
+echo "utcell: $binary (port $utcell_port; default io/handler threads)"
+echo "nginx:  $("$nginx_bin" -v 2>&1 | sed 's/^nginx version: //') (port $nginx_port;" \
+  "$threads workers, static file)"
+run_wrk utcell "$utcell_port"
+run_wrk nginx "$nginx_port"
+
+echo
+printf '%-8s %12s %10s %10s  %s\n' server "req/s" "p50 ms" "p99 ms" errors
+printf '%-8s %12.0f %10.3f %10.3f  %s\n' utcell "$rps_utcell" "$p50_utcell" "$p99_utcell" \
+  "${errors_utcell:-none}"
+printf '%-8s %12.0f %10.3f %10.3f  %s\n' nginx "$rps_nginx" "$p50_nginx" "$p99_nginx" \
+  "${errors_nginx:-none}"
+awk -v ru="$rps_utcell" -v rn="$rps_nginx" -v pu="$p99_utcell" -v pn="$p99_nginx" 'BEGIN {
+  printf "utcell/nginx: req/s %.2f, p99 %.2f (higher req/s and lower p99 are better)\n",
+    ru / rn, pu / pn }'
+if [ -n "${errors_utcell}${errors_nginx}" ]; then exit 3; fi

@@ -1,0 +1,273 @@
+#include "engine/cell/checks.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "engine/geometry/errors.h"
+#include "tests/engine/cell/scan_fixtures.h"
+
+namespace utcell::cell {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180;
+using testing::BoxWallRaster;
+using testing::Frames;
+using testing::PlateRaster;
+using testing::RawPoint;
+using testing::TubeRaster;
+
+PairingOptions Paper() {
+  PairingOptions o;
+  o.master_water_path_mm = 64;
+  o.slave_water_path_mm = 64;
+  return o;
+}
+
+// Largest joint change between neighbours on a line and across line steps.
+struct Steps {
+  double on_line = 0, across = 0;
+};
+Steps JointSteps(const DualTrajectory& tr) {
+  Steps s;
+  for (std::size_t i = 1; i < tr.points.size(); ++i) {
+    const auto& a = tr.points[i - 1];
+    const auto& b = tr.points[i];
+    const double d = std::max((b.master.q - a.master.q).cwiseAbs().maxCoeff(),
+                              (b.slave.q - a.slave.q).cwiseAbs().maxCoeff());
+    (a.point.line == b.point.line ? s.on_line : s.across) =
+        std::max(a.point.line == b.point.line ? s.on_line : s.across, d);
+  }
+  return s;
+}
+
+// Seed 000 §4.1 (Fig. 8–9): 100 × 200 mm on a side wall, 10 mm step, 0.75 mm
+// sampling; smooth joint curves, no collision.
+TEST(CheckTrajectory, Section41BoxRasterIsSmoothAndFeasible) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const auto raw = BoxWallRaster(box, "y-", 210, 310, 100, 300, 10, 0.75);
+  // 21 lines of 134 points; the paper reports "about 1360" collected points.
+  ASSERT_EQ(raw.size(), 21u * 134u);
+  const DualTrajectory tr = PairAndSolve(cell, Frames(raw, 12, true), Paper());
+  const FeasibilityReport r = CheckTrajectory(cell, tr);
+  EXPECT_TRUE(r.feasible()) << r.violations[0].message;
+  const Steps s = JointSteps(tr);
+  EXPECT_LT(s.on_line, 0.2 * kDeg);  // per 0.75 mm
+  EXPECT_LT(s.across, 2.0 * kDeg);   // per 10 mm line step
+  EXPECT_LT(r.master.max_speed_ratio, 0.1);
+}
+
+// Seed 000 §4.2 (Fig. 10–11): the tube, 15 mm step, 2 mm sampling, all round.
+TEST(CheckTrajectory, Section42TubeRasterIsSmoothAndFeasible) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  const auto raw = TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 2);
+  ASSERT_EQ(raw.size(), 52u * 126u);
+  const DualTrajectory tr = PairAndSolve(cell, Frames(raw, 25, true), Paper());
+  const FeasibilityReport r = CheckTrajectory(cell, tr);
+  EXPECT_TRUE(r.feasible()) << r.violations[0].message;
+  const Steps s = JointSteps(tr);
+  EXPECT_LT(s.on_line, 0.5 * kDeg);  // per 2 mm
+  EXPECT_LT(s.across, 1.0 * kDeg);   // the positioner takes the 15 mm step
+  EXPECT_LT(r.max_positioner_speed_ratio, 1.0);
+  EXPECT_GE(r.min_clearance_mm, 25);
+}
+
+std::set<std::size_t> LineStarts(const std::vector<RawPoint>& raw) {
+  std::set<std::size_t> s;
+  for (std::size_t i = 1; i < raw.size(); ++i) {
+    if (raw[i].line != raw[i - 1].line) s.insert(i);
+  }
+  return s;
+}
+
+// Without the X-axis constraint X flips on every return line: the tool turns
+// about its axis at every reversal (for the slave's probe on the flange, J6
+// swings by ~180°; the master's extension arm would have to swing round the
+// probe axis). With the constraint, nothing of the kind. Plate, both faces
+// free, so only the turning shows.
+TEST(CheckTrajectory, WithoutXAxisConstraintTheWristSwingsAtEveryReversal) {
+  const PartDimensions plate = PlateDimensions(300, 200, 10);
+  const CellModel cell = DualStaubliPreset(plate);
+  const auto raw = PlateRaster(plate, false, 20, 2);
+  const std::set<std::size_t> starts = LineStarts(raw);
+  ASSERT_EQ(starts.size(), 10u);
+
+  const DualTrajectory off =
+      PairAndSolve(cell, Frames(raw, 10, false), Paper());
+  const FeasibilityReport r = CheckTrajectory(cell, off);
+  EXPECT_FALSE(r.feasible());
+  const Violation* v = r.Find("orientation_jump", "slave");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->count, starts.size());
+  EXPECT_EQ(v->first_index, *starts.begin());
+  EXPECT_NEAR(v->worst_value, kPi, 10 * kDeg);
+  EXPECT_EQ(v->unit, "rad");
+  EXPECT_NE(v->message.find("J6"), std::string::npos) << v->message;
+  for (std::size_t i = 1; i < off.points.size(); ++i) {
+    const kinematics::Joints dq =
+        (off.points[i].slave.q - off.points[i - 1].slave.q).cwiseAbs();
+    int j = 0;
+    const double step = dq.maxCoeff(&j);
+    if (starts.count(i) != 0) {
+      EXPECT_GT(step, 150 * kDeg) << i;
+      EXPECT_TRUE(j == 3 || j == 5) << "joint " << j + 1;
+    } else {
+      EXPECT_LT(step, 5 * kDeg) << i;
+    }
+  }
+  // The master fails from the first reversal on, not before.
+  std::size_t first_master = raw.size();
+  for (const Violation& m : r.violations) {
+    if (m.robot == "master")
+      first_master = std::min(first_master, m.first_index);
+  }
+  EXPECT_EQ(first_master, *starts.begin());
+
+  const DualTrajectory on = PairAndSolve(cell, Frames(raw, 10, true), Paper());
+  const FeasibilityReport r_on = CheckTrajectory(cell, on);
+  EXPECT_EQ(r_on.Find("orientation_jump"), nullptr);
+  EXPECT_TRUE(r_on.feasible());
+  EXPECT_LT(r_on.master.max_joint_step_rad, 2 * kDeg);
+  EXPECT_LT(r_on.slave.max_joint_step_rad, 2 * kDeg);
+}
+
+// In the box, a flipping X turns the extension arm about the probe axis: the
+// plan fails at the first return line.
+TEST(CheckTrajectory, WithoutXAxisConstraintTheBoxPlanFails) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const auto raw = BoxWallRaster(box, "x-", 150, 350, 150, 250, 10, 2);
+  const std::size_t first_return = *LineStarts(raw).begin();
+  const FeasibilityReport off = CheckTrajectory(
+      cell, PairAndSolve(cell, Frames(raw, 12, false), Paper()));
+  EXPECT_FALSE(off.feasible());
+  std::size_t first = raw.size();
+  for (const Violation& v : off.violations) {
+    if (v.robot == "master") first = std::min(first, v.first_index);
+  }
+  EXPECT_EQ(first, first_return);
+  const FeasibilityReport on =
+      CheckTrajectory(cell, PairAndSolve(cell, Frames(raw, 12, true), Paper()));
+  EXPECT_TRUE(on.feasible());
+}
+
+TEST(CheckTrajectory, ReachNamesTheRobotAndTheFirstPoint) {
+  const PartDimensions box = PaperBoxDimensions();
+  CellLayout far = DualStaubliLayout();
+  far.slave_x_mm = -4000;
+  const CellModel cell = DualStaubliPreset(box, MasterTool::kExtensionArm, far);
+  const auto pts =
+      Frames(BoxWallRaster(box, "x-", 200, 300, 150, 250, 50, 25), 12, true);
+  const FeasibilityReport r =
+      CheckTrajectory(cell, PairAndSolve(cell, pts, Paper()));
+  const Violation* v = r.Find("reach", "slave");
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->first_index, 0u);
+  EXPECT_EQ(v->count, pts.size());
+  // The wrist centre is ~2.7 m from the slave's shoulder: ~1.4 m too far.
+  EXPECT_GT(v->worst_value, 1000);
+  EXPECT_LT(v->worst_value, 2000);
+  EXPECT_EQ(r.Find("reach", "master"), nullptr);
+}
+
+TEST(CheckTrajectory, JointSpeedAtTheCommandedScanSpeed) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const DualTrajectory tr = PairAndSolve(
+      cell,
+      Frames(BoxWallRaster(box, "x-", 200, 300, 150, 250, 10, 2), 12, true),
+      Paper());
+  CheckOptions slow;
+  slow.speed_mm_per_s = 50;
+  const FeasibilityReport ok = CheckTrajectory(cell, tr, slow);
+  EXPECT_EQ(ok.Find("joint_speed"), nullptr);
+  CheckOptions fast = slow;
+  fast.speed_mm_per_s = 50 * 2 / ok.master.max_speed_ratio;
+  const FeasibilityReport r = CheckTrajectory(cell, tr, fast);
+  const Violation* v = r.Find("joint_speed", "master");
+  ASSERT_NE(v, nullptr);
+  // The ratio scales with the speed.
+  EXPECT_NEAR(v->worst_value, 2.0, 1e-9);
+  EXPECT_EQ(v->unit, "ratio");
+}
+
+// Hand-made one-point trajectories for the joint-space checks.
+DualTrajectory OnePoint(const kinematics::Joints& qm,
+                        const kinematics::Joints& qs) {
+  DualTrajectory tr;
+  tr.points.resize(1);
+  tr.points[0].master.q = qm;
+  tr.points[0].slave.q = qs;
+  tr.points[0].master.solved = tr.points[0].slave.solved = true;
+  tr.points[0].master.reachable = tr.points[0].slave.reachable = true;
+  return tr;
+}
+
+TEST(CheckTrajectory, SingularitiesAndLimitMargins) {
+  const CellModel cell = DualStaubliPreset(PaperBoxDimensions());
+  kinematics::Joints qm, qs;
+  qm << 0, 0.3, 1.0, 0, 0.01, 0;            // wrist almost singular
+  qs << 179.5 * kDeg, 0.2, 1.2, 0, 0.8, 0;  // J1 within 0.5° of +180°
+  CheckOptions o;
+  o.check_collisions = false;
+  const FeasibilityReport r = CheckTrajectory(cell, OnePoint(qm, qs), o);
+  const Violation* w = r.Find("singularity_wrist", "master");
+  ASSERT_NE(w, nullptr);
+  EXPECT_NEAR(w->worst_value, 0.01, 1e-12);
+  EXPECT_NEAR(w->limit, 5 * kDeg, 1e-12);
+  const Violation* l = r.Find("joint_limits", "slave");
+  ASSERT_NE(l, nullptr);
+  EXPECT_NEAR(l->worst_value, 0.5 * kDeg, 1e-9);
+  EXPECT_NE(l->message.find("J1"), std::string::npos);
+  qm << 0, 0.3, 0.02, 0, 0.8, 0;  // stretched elbow
+  const FeasibilityReport e = CheckTrajectory(cell, OnePoint(qm, qm), o);
+  ASSERT_NE(e.Find("singularity_elbow", "master"), nullptr);
+  EXPECT_NEAR(e.Find("singularity_elbow", "master")->worst_value, 0.02, 1e-12);
+}
+
+TEST(CheckTrajectory, ArmsCollideWithEachOther) {
+  CellModel cell = DualStaubliPreset(PaperBoxDimensions());
+  // Slave base 300 mm from the master's: the base columns overlap by 100 mm.
+  cell.X_CS = cell.X_CM * Eigen::Translation3d(300, 0, 0);
+  const FeasibilityReport r = CheckTrajectory(
+      cell, OnePoint(kinematics::Joints::Zero(), kinematics::Joints::Zero()));
+  const Violation* v = r.Find("collision_robots", "both");
+  ASSERT_NE(v, nullptr);
+  EXPECT_LE(v->worst_value, -100 + 1e-9);
+  EXPECT_LT(r.min_clearance_mm, -100 + 1e-9);
+  EXPECT_FALSE(r.min_clearance_pair.empty());
+}
+
+TEST(CheckTrajectory, RejectsANonPositiveSpeed) {
+  const CellModel cell = DualStaubliPreset(PaperBoxDimensions());
+  CheckOptions o;
+  o.speed_mm_per_s = 0;
+  EXPECT_THROW(
+      CheckTrajectory(
+          cell,
+          OnePoint(kinematics::Joints::Zero(), kinematics::Joints::Zero()), o),
+      InvalidArgument);
+}
+
+TEST(CheckTrajectory, ClearancePerPointAndMinimumAgree) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const DualTrajectory tr = PairAndSolve(
+      cell,
+      Frames(BoxWallRaster(box, "y+", 200, 300, 150, 250, 20, 5), 12, true),
+      Paper());
+  std::vector<double> per_point;
+  const FeasibilityReport r = CheckTrajectory(cell, tr, {}, &per_point);
+  ASSERT_EQ(per_point.size(), tr.points.size());
+  EXPECT_DOUBLE_EQ(*std::min_element(per_point.begin(), per_point.end()),
+                   r.min_clearance_mm);
+  // The probes sit at their water paths: nothing comes closer than 64 mm.
+  EXPECT_NEAR(r.min_clearance_mm, 64, 1e-6);
+}
+
+}  // namespace
+}  // namespace utcell::cell

@@ -1,0 +1,132 @@
+#include "engine/cell/collision.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace utcell::cell {
+namespace {
+
+// Brute force: the minimum over a fine sampling of both segments.
+double BruteSegSeg(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                   const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+  double best = 1e300;
+  const int n = 400;
+  for (int i = 0; i <= n; ++i) {
+    const Eigen::Vector3d p = p0 + (p1 - p0) * (double(i) / n);
+    // For a fixed p the nearest point on q is a clamped projection.
+    const Eigen::Vector3d d = q1 - q0;
+    const double t =
+        d.squaredNorm() > 0
+            ? std::clamp((p - q0).dot(d) / d.squaredNorm(), 0.0, 1.0)
+            : 0.0;
+    best = std::min(best, (p - (q0 + t * d)).norm());
+  }
+  return best;
+}
+
+TEST(SegmentSegmentDistance, KnownCases) {
+  const Eigen::Vector3d o(0, 0, 0), x(1, 0, 0);
+  // Crossing at right angles, 2 apart in z.
+  EXPECT_NEAR(
+      SegmentSegmentDistance({-1, 0, 0}, {1, 0, 0}, {0, -1, 2}, {0, 1, 2}), 2.0,
+      1e-12);
+  // Parallel, overlapping: the gap.
+  EXPECT_NEAR(SegmentSegmentDistance(o, x, {0.5, 3, 0}, {2, 3, 0}), 3.0, 1e-12);
+  // Parallel, disjoint along the axis: endpoint to endpoint.
+  EXPECT_NEAR(SegmentSegmentDistance(o, x, {4, 4, 0}, {6, 4, 0}), 5.0, 1e-12);
+  // Degenerate segments (points).
+  EXPECT_NEAR(SegmentSegmentDistance(o, o, {3, 4, 0}, {3, 4, 0}), 5.0, 1e-12);
+  EXPECT_NEAR(SegmentSegmentDistance(o, o, {-1, 2, 0}, {1, 2, 0}), 2.0, 1e-12);
+}
+
+TEST(SegmentSegmentDistance, MatchesBruteForceOnRandomSegments) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-100, 100);
+  auto pt = [&] { return Eigen::Vector3d(u(rng), u(rng), u(rng)); };
+  for (int k = 0; k < 300; ++k) {
+    const Eigen::Vector3d p0 = pt(), p1 = pt(), q0 = pt(), q1 = pt();
+    const double d = SegmentSegmentDistance(p0, p1, q0, q1);
+    const double b = BruteSegSeg(p0, p1, q0, q1);
+    EXPECT_LE(d, b + 1e-9);
+    EXPECT_NEAR(d, b, 0.5) << k;  // sampling step 0.5 mm along ≤ 350 mm
+  }
+}
+
+TEST(PointAabbSignedDistance, InsideOutsideAndCorner) {
+  Aabb box{{0, 0, 0}, {10, 20, 30}};
+  EXPECT_NEAR(PointAabbSignedDistance({5, 10, 15}, box), -5.0, 1e-12);
+  EXPECT_NEAR(PointAabbSignedDistance({5, 10, 32}, box), 2.0, 1e-12);
+  EXPECT_NEAR(PointAabbSignedDistance({13, 24, 15}, box), 5.0, 1e-12);
+  EXPECT_NEAR(PointAabbSignedDistance({5, 1, 15}, box), -1.0, 1e-12);
+}
+
+TEST(CapsuleAabbClearance, MatchesSampling) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-200, 200);
+  const Aabb box{{-50, -30, -20}, {50, 30, 20}};
+  for (int k = 0; k < 300; ++k) {
+    Capsule c{{u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, 10.0};
+    double brute = 1e300;
+    for (int i = 0; i <= 2000; ++i) {
+      brute = std::min(brute, PointAabbSignedDistance(
+                                  c.a + (c.b - c.a) * (i / 2000.0), box));
+    }
+    brute -= c.radius_mm;
+    const double d = CapsuleAabbClearance(c, box);
+    EXPECT_NEAR(d, brute, 0.35) << k;
+    EXPECT_LE(CapsuleAabbLowerBound(c, box), d + 1e-9);
+  }
+}
+
+TEST(CapsuleCapsuleClearance, SubtractsRadiiAndBoundHolds) {
+  Capsule a{{0, 0, 0}, {100, 0, 0}, 10};
+  Capsule b{{50, 50, -40}, {50, 50, 40}, 15};
+  EXPECT_NEAR(CapsuleCapsuleClearance(a, b), 25.0, 1e-12);
+  EXPECT_LE(CapsuleCapsuleLowerBound(a, b), 25.0);
+  Capsule c{{50, 20, -40}, {50, 20, 40}, 15};
+  EXPECT_NEAR(CapsuleCapsuleClearance(a, c), -5.0, 1e-12);
+}
+
+TEST(TubeShell, PointDistances) {
+  TubeShell t{100, 125, 1500, true, 25};
+  EXPECT_NEAR(PointTubeSignedDistance({200, 0, 700}, t), 75.0, 1e-12);
+  EXPECT_NEAR(PointTubeSignedDistance({40, 0, 700}, t), 60.0, 1e-12);  // bore
+  EXPECT_NEAR(PointTubeSignedDistance({0, 112.5, 700}, t), -12.5, 1e-12);
+  EXPECT_NEAR(PointTubeSignedDistance({0, 0, 1600}, t),
+              std::hypot(100.0, 100.0),
+              1e-9);  // beyond the open end: to the rim
+  EXPECT_NEAR(PointTubeSignedDistance({0, 0, 125}, t), 100.0, 1e-12);  // cap
+  EXPECT_NEAR(PointTubeSignedDistance({0, 0, -10}, t), 10.0, 1e-12);
+  EXPECT_NEAR(PointTubeSignedDistance({0, 0, 10}, t), -10.0, 1e-12);
+  TubeShell open{100, 125, 1500, false, 25};
+  EXPECT_NEAR(PointTubeSignedDistance({0, 0, 10}, open), 100.0, 1e-9);
+}
+
+TEST(TubeShell, CapsuleMatchesSampling) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-300, 300), z(-200, 1700);
+  const TubeShell t{100, 125, 1500, true, 25};
+  for (int k = 0; k < 200; ++k) {
+    Capsule c{{u(rng), u(rng), z(rng)}, {u(rng), u(rng), z(rng)}, 20.0};
+    double brute = 1e300;
+    for (int i = 0; i <= 4000; ++i) {
+      brute = std::min(
+          brute, PointTubeSignedDistance(c.a + (c.b - c.a) * (i / 4000.0), t));
+    }
+    brute -= c.radius_mm;
+    EXPECT_NEAR(CapsuleTubeClearance(c, t, 10.0), brute, 1.0) << k;
+  }
+}
+
+TEST(TubeShell, BarInsideTheBoreKeepsItsGap) {
+  const TubeShell t{100, 125, 1500, true, 25};
+  // A bar along the axis, 44 mm off it, radius 20: 36 mm from the bore.
+  Capsule bar{{44, 0, 1200}, {44, 0, 1900}, 20};
+  EXPECT_NEAR(CapsuleTubeClearance(bar, t), 36.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace utcell::cell

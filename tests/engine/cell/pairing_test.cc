@@ -1,0 +1,213 @@
+#include "engine/cell/pairing.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "engine/cell/checks.h"
+#include "engine/geometry/errors.h"
+#include "tests/engine/cell/scan_fixtures.h"
+
+namespace utcell::cell {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+using testing::BoxWallMiddle;
+using testing::Frames;
+using testing::TubeRaster;
+
+Eigen::Isometry3d RandomPose(std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Quaterniond q(u(*rng), u(*rng), u(*rng), u(*rng));
+  q.normalize();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = q.toRotationMatrix();
+  X.translation() = 500 * Eigen::Vector3d(u(*rng), u(*rng), u(*rng));
+  return X;
+}
+
+TEST(ProbePoses, CoaxialFacingAtTheWaterPathsAndTiedToX) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> len(1, 100), roll(-kPi, kPi);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Isometry3d X_WP = RandomPose(&rng);
+    const double t = len(rng), z1 = len(rng), z2 = len(rng), r = roll(rng);
+    Eigen::Isometry3d X_WTM, X_WTS;
+    ProbePoses(X_WP, t, z1, z2, r, 0.0, &X_WTM, &X_WTS);
+    const Eigen::Vector3d z = X_WP.linear().col(2);
+    const Eigen::Vector3d p = X_WP.translation();
+    // Slave outside at z2 looking back at the part, master inside at t + z1.
+    EXPECT_TRUE(X_WTS.translation().isApprox(p + z2 * z, 1e-12));
+    EXPECT_TRUE(X_WTM.translation().isApprox(p - (t + z1) * z, 1e-12));
+    EXPECT_TRUE(X_WTS.linear().col(2).isApprox(-z, 1e-12));
+    EXPECT_TRUE(X_WTM.linear().col(2).isApprox(z, 1e-12));
+    EXPECT_NEAR((X_WTS.translation() - X_WTM.translation()).norm(), z1 + t + z2,
+                1e-9);
+    // Tool X axes: the slave's is P's X, the master's P's X turned by r.
+    EXPECT_TRUE(X_WTS.linear().col(0).isApprox(X_WP.linear().col(0), 1e-12));
+    const Eigen::Vector3d x_m =
+        std::cos(r) * X_WP.linear().col(0) + std::sin(r) * X_WP.linear().col(1);
+    EXPECT_TRUE(X_WTM.linear().col(0).isApprox(x_m, 1e-12));
+  }
+}
+
+PairingOptions Paper() {
+  PairingOptions o;
+  o.master_water_path_mm = 64;
+  o.slave_water_path_mm = 60;
+  return o;
+}
+
+TEST(PairAndSolve, ForwardKinematicsReproducesTheFlangePoses) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const auto points = Frames(BoxWallMiddle(box, "y-", 10, 2), 12, true);
+  const DualTrajectory tr = PairAndSolve(cell, points, Paper());
+  ASSERT_EQ(tr.points.size(), points.size());
+  double worst = 0;
+  for (const PairedPoint& pp : tr.points) {
+    ASSERT_TRUE(pp.master.solved && pp.slave.solved);
+    EXPECT_FALSE(pp.master.config_changed || pp.slave.config_changed);
+    EXPECT_EQ(pp.master.config, tr.master_config);
+    for (int r = 0; r < 2; ++r) {
+      const RobotPoint& rp = r == 0 ? pp.master : pp.slave;
+      const kinematics::OpwModel& m = r == 0 ? cell.master : cell.slave;
+      const Eigen::Matrix4d d =
+          kinematics::ForwardKinematics(m, rp.q).matrix() - rp.X_B_F.matrix();
+      worst = std::max(worst, d.cwiseAbs().maxCoeff());
+    }
+    // The chain closes in the cell: base · tool = placement · tool-in-W.
+    const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
+    EXPECT_TRUE(
+        (cell.X_CM * pp.master.X_B_T).isApprox(X_CW * pp.master.X_W_T, 1e-12));
+    EXPECT_TRUE((pp.master.X_B_F * cell.master_tool.X_F_T)
+                    .isApprox(pp.master.X_B_T, 1e-12));
+    // The probes from the solved joints: coaxial and facing, z1 + t + z2.
+    const Eigen::Isometry3d X_CTM =
+        cell.X_CM * kinematics::ForwardKinematics(cell.master, pp.master.q) *
+        cell.master_tool.X_F_T;
+    const Eigen::Isometry3d X_CTS =
+        cell.X_CS * kinematics::ForwardKinematics(cell.slave, pp.slave.q) *
+        cell.slave_tool.X_F_T;
+    const Eigen::Vector3d axis = X_CTM.linear().col(2);
+    EXPECT_NEAR(axis.dot(X_CTS.linear().col(2)), -1.0, 1e-12);
+    const Eigen::Vector3d gap = X_CTS.translation() - X_CTM.translation();
+    EXPECT_NEAR(gap.dot(axis), 64 + 12 + 60, 1e-9);
+    EXPECT_NEAR((gap - gap.dot(axis) * axis).norm(), 0, 1e-9);
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
+TEST(PairAndSolve, BarPointsOutOfTheOpenTopOfTheBox) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const DualTrajectory tr = PairAndSolve(
+      cell, Frames(BoxWallMiddle(box, "x+", 10, 5), 12, true), Paper());
+  for (const PairedPoint& pp : tr.points) {
+    const Eigen::Vector3d bar_W =
+        pp.master.X_W_T.linear() * cell.master_tool.bar_direction_T;
+    EXPECT_NEAR(bar_W.dot(Eigen::Vector3d::UnitZ()), 1.0, 1e-12);
+  }
+}
+
+// Seed 000 §4.2: the X-axis constraint keeps the extension arm parallel to
+// the tube axis. Checked on the joints as solved, through FK.
+TEST(PairAndSolve, ExtensionArmStaysParallelToTheTubeAxis) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  const auto points =
+      Frames(TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 2), 25, true);
+  const DualTrajectory tr = PairAndSolve(cell, points, Paper());
+  double worst_rad = 0;
+  for (const PairedPoint& pp : tr.points) {
+    ASSERT_TRUE(pp.master.solved);
+    const Eigen::Isometry3d X_CT =
+        cell.X_CM * kinematics::ForwardKinematics(cell.master, pp.master.q) *
+        cell.master_tool.X_F_T;
+    const Eigen::Vector3d bar_C =
+        X_CT.linear() * cell.master_tool.bar_direction_T;
+    const Eigen::Vector3d axis_C =
+        PartPlacement(cell, pp.positioner_rad).linear() *
+        Eigen::Vector3d::UnitZ();
+    worst_rad = std::max(worst_rad,
+                         std::acos(std::clamp(bar_C.dot(axis_C), -1.0, 1.0)));
+    // The positioner turned the patch to face the slave.
+    const Eigen::Vector3d n_C =
+        PartPlacement(cell, pp.positioner_rad).linear() *
+        pp.point.X_WP.linear().col(2);
+    EXPECT_TRUE(n_C.isApprox(-Eigen::Vector3d::UnitX(), 1e-9));
+  }
+  EXPECT_LT(worst_rad, 1.0 * kPi / 180);
+}
+
+TEST(PairAndSolve, PositionerAngleIsContinuousAllRound) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  const auto points =
+      Frames(TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 25), 25, true);
+  const DualTrajectory tr = PairAndSolve(cell, points, Paper());
+  for (std::size_t i = 1; i < tr.points.size(); ++i) {
+    EXPECT_LT(
+        std::abs(tr.points[i].positioner_rad - tr.points[i - 1].positioner_rad),
+        15.0 / 125 + 1e-9);
+  }
+  EXPECT_NEAR(std::abs(tr.points.back().positioner_rad -
+                       tr.points.front().positioner_rad),
+              (kPi * 250 - 15 - 5) / 125, 0.1);
+}
+
+TEST(PairAndSolve, RejectsBadInputNamingTheField) {
+  const CellModel cell = DualStaubliPreset(PaperBoxDimensions());
+  EXPECT_THROW(PairAndSolve(cell, {}, Paper()), InvalidArgument);
+  std::vector<ScanPoint> pts(3);
+  for (auto& p : pts) p.thickness_mm = 12;
+  pts[2].thickness_mm = 0;
+  try {
+    PairAndSolve(cell, pts, Paper());
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "points[2].thickness_mm");
+  }
+  pts[2].thickness_mm = 12;
+  PairingOptions bad = Paper();
+  bad.slave_water_path_mm = -1;
+  try {
+    PairAndSolve(cell, pts, bad);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "slave_water_path_mm");
+  }
+}
+
+TEST(PairAndSolve, UnreachablePointsAreFlaggedNotThrown) {
+  const PartDimensions box = PaperBoxDimensions();
+  CellLayout far = DualStaubliLayout();
+  far.slave_x_mm = -4000;
+  const CellModel cell = DualStaubliPreset(box, MasterTool::kExtensionArm, far);
+  const DualTrajectory tr = PairAndSolve(
+      cell, Frames(BoxWallMiddle(box, "x-", 50, 50), 12, true), Paper());
+  for (const PairedPoint& pp : tr.points) {
+    EXPECT_FALSE(pp.slave.solved);
+    EXPECT_FALSE(pp.slave.reachable);
+    EXPECT_TRUE(pp.master.solved);
+  }
+}
+
+TEST(MakeJointCurves, DegreesPerRobotPerJoint) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const DualTrajectory tr = PairAndSolve(
+      cell, Frames(BoxWallMiddle(box, "x-", 20, 10), 12, true), Paper());
+  const JointCurves c = MakeJointCurves(tr);
+  ASSERT_EQ(c.index.size(), tr.points.size());
+  for (int j = 0; j < 6; ++j) {
+    ASSERT_EQ(c.master_deg[j].size(), tr.points.size());
+    EXPECT_NEAR(c.master_deg[j][7], tr.points[7].master.q[j] * 180 / kPi,
+                1e-12);
+    EXPECT_NEAR(c.slave_deg[j][3], tr.points[3].slave.q[j] * 180 / kPi, 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace utcell::cell

@@ -1,0 +1,234 @@
+#include "hw/acquisition.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/geometry/errors.h"
+#include "tests/hw/test_cell.h"
+
+namespace utcell::hw {
+namespace {
+
+using testing::MakeConfig;
+using testing::ScanSpec;
+using testing::VectorSink;
+
+void ExpectSameRecord(const Record& a, const Record& b) {
+  EXPECT_EQ(a.index, b.index);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.line, b.line);
+  EXPECT_EQ(a.u_mm, b.u_mm);
+  EXPECT_EQ(a.v_mm, b.v_mm);
+  EXPECT_TRUE(a.X_W_TM.matrix() == b.X_W_TM.matrix());
+  EXPECT_TRUE(a.X_W_TS.matrix() == b.X_W_TS.matrix());
+  EXPECT_TRUE(a.q_master == b.q_master);
+  EXPECT_TRUE(a.q_slave == b.q_slave);
+  EXPECT_EQ(a.flags, b.flags);
+}
+
+EmulationOptions Faulty() {
+  EmulationOptions e;
+  e.seed = 11;
+  e.sync_offset_ms = 3.0;
+  e.sync_jitter_ms = 0.5;
+  e.position_noise_mm = 0.05;
+  e.missed_trigger_rate = 0.05;
+  e.noise_db = -60.0;
+  return e;
+}
+
+TEST(AcquisitionTest, RealtimeClockGivesTheSameRecordsAsFast) {
+  ScanSpec spec;
+  spec.length_u_mm = 4.0;
+  spec.length_v_mm = 0.0;
+  VectorSink fast_sink, real_sink;
+  FastClock fast;
+  RealtimeClock real;
+  AcquisitionOptions options;
+  options.chunk_records = 3;
+  const auto r1 =
+      EmulatedCell(MakeConfig(spec, Faulty())).Run(fast, fast_sink, options);
+  const auto r2 =
+      EmulatedCell(MakeConfig(spec, Faulty())).Run(real, real_sink, options);
+  ASSERT_TRUE(r1.completed && r2.completed);
+  // The realtime run waited for the scan's duration.
+  EXPECT_GE(real.NowS(), r2.cell_time_s - 0.06);
+  ASSERT_EQ(fast_sink.records.size(), 9u);
+  ASSERT_EQ(fast_sink.records.size(), real_sink.records.size());
+  for (std::size_t i = 0; i < fast_sink.records.size(); ++i)
+    ExpectSameRecord(fast_sink.records[i], real_sink.records[i]);
+  EXPECT_EQ(fast_sink.samples, real_sink.samples);
+}
+
+TEST(AcquisitionTest, ResumeFromIndexReproducesLaterRecords) {
+  ScanSpec spec;
+  spec.length_u_mm = 10.0;
+  spec.length_v_mm = 1.0;
+  FastClock clock;
+  VectorSink full, resumed;
+  AcquisitionOptions options;
+  options.chunk_records = 7;
+  ASSERT_TRUE(EmulatedCell(MakeConfig(spec, Faulty()))
+                  .Run(clock, full, options)
+                  .completed);
+  options.start_record = 29;
+  const auto r =
+      EmulatedCell(MakeConfig(spec, Faulty())).Run(clock, resumed, options);
+  ASSERT_TRUE(r.completed);
+  ASSERT_EQ(resumed.records.size(), full.records.size() - 29);
+  EXPECT_EQ(r.records_delivered, resumed.records.size());
+  EXPECT_EQ(r.triggers, full.records.size());
+  for (std::size_t i = 0; i < resumed.records.size(); ++i)
+    ExpectSameRecord(resumed.records[i], full.records[i + 29]);
+  const std::size_t n = static_cast<std::size_t>(r.samples_per_record);
+  EXPECT_TRUE(std::equal(resumed.samples.begin(), resumed.samples.end(),
+                         full.samples.begin() + 29 * n));
+}
+
+// Sleeps in every call and checks the records arrive complete and in order.
+class SlowSink : public RecordSink {
+ public:
+  void Consume(std::span<const Record> records,
+               std::span<const std::int16_t> samples) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
+    EXPECT_EQ(samples.size(), records.size() * 1000u);
+    for (const Record& r : records) {
+      EXPECT_EQ(r.index, next);
+      ++next;
+    }
+  }
+  std::uint64_t next = 0;
+};
+
+TEST(AcquisitionTest, MemoryStaysBoundedWithASlowSink) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 1.0;
+  FastClock clock;
+  SlowSink sink;
+  AcquisitionOptions options;
+  options.chunk_records = 4;
+  options.queue_chunks = 2;
+  EmulatedCell cell(MakeConfig(spec));
+  const auto r = cell.Run(clock, sink, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_EQ(sink.next, cell.expected_records());
+  EXPECT_EQ(r.records_delivered, cell.expected_records());
+  // 123 records in chunks of 4 went through at most queue_chunks + 2 buffers.
+  EXPECT_LE(r.chunk_buffers, options.queue_chunks + 2);
+}
+
+TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
+  ScanSpec spec;
+  spec.length_u_mm = 10.0;
+  spec.length_v_mm = 1.0;
+  EmulationOptions e;
+  e.controller_stop_at_point = 30;
+  EmulatedCell cell(MakeConfig(spec, e));
+  FastClock clock;
+  VectorSink sink;
+  const auto r = cell.Run(clock, sink);
+  EXPECT_FALSE(r.completed);
+  EXPECT_NE(r.error.find("emergency stop at program point 30"),
+            std::string::npos)
+      << r.error;
+  // Points 0..29 were acquired (point 30 is where the arm stopped, the
+  // trigger for it may or may not have fired).
+  ASSERT_GE(sink.records.size(), 30u);
+  ASSERT_LE(sink.records.size(), 31u);
+  EXPECT_EQ(r.records_delivered, sink.records.size());
+  const auto& pts = cell.config().motion.points;
+  for (std::size_t i = 0; i < sink.records.size(); ++i) {
+    EXPECT_NEAR(sink.records[i].u_mm, pts[i].u_mm, 0.011);
+    EXPECT_EQ(sink.records[i].line, pts[i].line);
+  }
+  EXPECT_EQ(cell.master().Status(r.cell_time_s).state,
+            ControllerState::kFaulted);
+  EXPECT_EQ(cell.slave().Status(r.cell_time_s).state,
+            ControllerState::kStopped);
+}
+
+class ThrowingSink : public RecordSink {
+ public:
+  void Consume(std::span<const Record>,
+               std::span<const std::int16_t>) override {
+    if (++calls == 3) throw std::runtime_error("disk full");
+  }
+  int calls = 0;
+};
+
+TEST(AcquisitionTest, SinkErrorEndsTheScan) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 2.0;
+  FastClock clock;
+  ThrowingSink sink;
+  AcquisitionOptions options;
+  options.chunk_records = 5;
+  EmulatedCell cell(MakeConfig(spec));
+  const auto r = cell.Run(clock, sink, options);
+  EXPECT_FALSE(r.completed);
+  EXPECT_EQ(r.error, "record sink: disk full");
+  EXPECT_EQ(r.records_delivered, 10u);
+  EXPECT_LT(r.triggers, cell.expected_records());
+}
+
+TEST(AcquisitionTest, CancelStopsBothControllers) {
+  std::atomic<bool> cancel{true};
+  FastClock clock;
+  VectorSink sink;
+  AcquisitionOptions options;
+  options.cancel = &cancel;
+  EmulatedCell cell(MakeConfig(ScanSpec{}));
+  const auto r = cell.Run(clock, sink, options);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_FALSE(r.completed);
+  EXPECT_TRUE(sink.records.empty());
+  EXPECT_EQ(cell.master().Status(1.0).state, ControllerState::kStopped);
+}
+
+TEST(AcquisitionTest, DeterministicForASeedAndSeedSensitive) {
+  ScanSpec spec;
+  spec.length_u_mm = 5.0;
+  spec.length_v_mm = 0.5;
+  FastClock clock;
+  VectorSink a, b, c;
+  EmulatedCell(MakeConfig(spec, Faulty())).Run(clock, a);
+  EmulatedCell(MakeConfig(spec, Faulty())).Run(clock, b);
+  EmulationOptions other = Faulty();
+  other.seed = 12;
+  EmulatedCell(MakeConfig(spec, other)).Run(clock, c);
+  ASSERT_EQ(a.records.size(), b.records.size());
+  EXPECT_EQ(a.samples, b.samples);
+  EXPECT_NE(a.samples, c.samples);
+}
+
+TEST(AcquisitionTest, RejectsBadOptions) {
+  FastClock clock;
+  VectorSink sink;
+  EmulatedCell cell(MakeConfig(ScanSpec{}));
+  AcquisitionOptions o;
+  o.chunk_records = 0;
+  EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
+  CellDevices none;
+  EXPECT_THROW(RunAcquisition(none, cell.job(), clock, sink), InvalidArgument);
+}
+
+TEST(AcquisitionTest, PlannedSurfacePositionInterpolates) {
+  PlannedMotion m;
+  m.points.resize(2);
+  m.points[0].u_mm = 1.0;
+  m.points[1].u_mm = 2.0;
+  m.points[0].line = m.points[1].line = 4;
+  int line = -1;
+  double u = 0, v = 0;
+  PlannedSurfacePosition(m, ProgramPosition{0.0, 0, 0.25}, &line, &u, &v);
+  EXPECT_EQ(line, 4);
+  EXPECT_DOUBLE_EQ(u, 1.25);
+}
+
+}  // namespace
+}  // namespace utcell::hw

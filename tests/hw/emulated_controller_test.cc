@@ -1,0 +1,106 @@
+#include "hw/emulated_controller.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/geometry/errors.h"
+#include "engine/kinematics/staubli.h"
+#include "tests/hw/test_cell.h"
+
+namespace utcell::hw {
+namespace {
+
+ProgramPair Programs() {
+  testing::ScanSpec spec;
+  spec.length_u_mm = 10.0;
+  spec.length_v_mm = 0.5;
+  return BuildPrograms(testing::MakePlan(spec));
+}
+
+TEST(EmulatedControllerTest, FollowsTheTimingLawOnItsCycle) {
+  const ProgramPair p = Programs();
+  EmulatedStaubliController c("master", kinematics::Rx160());
+  EXPECT_EQ(c.Status(0.0).state, ControllerState::kIdle);
+  c.Load(p.master);
+  EXPECT_EQ(c.Status(0.0).state, ControllerState::kLoaded);
+  c.Start(1.0);
+  const TimingLaw& law = c.timing();
+  // At a cycle instant the setpoint is the timing law's.
+  EXPECT_NEAR(c.PathAtTime(1.0 + 0.1), law.PathAt(0.1), 1e-12);
+  // Between cycles: linear in the path parameter.
+  EXPECT_NEAR(c.PathAtTime(1.102), 0.5 * (law.PathAt(0.1) + law.PathAt(0.104)),
+              1e-12);
+  EXPECT_TRUE(c.EncoderJoints(1.102).isApprox(
+      law.JointsAtPath(c.program(), c.PathAtTime(1.102))));
+  EXPECT_EQ(c.Status(1.1).state, ControllerState::kRunning);
+  EXPECT_EQ(c.LineOutput(1.1), 0);
+  EXPECT_EQ(c.Status(1.0 + law.duration_s() + 0.01).state,
+            ControllerState::kFinished);
+  EXPECT_TRUE(c.EncoderJoints(100.0).isApprox(p.master.q.back()));
+}
+
+TEST(EmulatedControllerTest, StartLatencyDelaysTheProgram) {
+  const ProgramPair p = Programs();
+  EmulatedStaubliController master("m", kinematics::Tx90Xl());
+  ControllerEmulation e;
+  e.start_latency_s = 0.008;  // two cycles
+  EmulatedStaubliController slave("s", kinematics::Tx90Xl(), e);
+  master.Load(p.slave);
+  slave.Load(p.slave);
+  master.Start(0.0);
+  slave.Start(0.0);
+  for (double t : {0.05, 0.1234, 0.2}) {
+    EXPECT_NEAR(slave.PathAtTime(t), master.PathAtTime(t - 0.008), 1e-12);
+  }
+}
+
+TEST(EmulatedControllerTest, StopAtWaypointFaultsAndHolds) {
+  const ProgramPair p = Programs();
+  ControllerEmulation e;
+  e.stop_at_waypoint = 7;
+  EmulatedStaubliController c("master", kinematics::Rx160(), e);
+  c.Load(p.master);
+  c.Start(0.0);
+  const double t_stop = c.timing().TimeAtWaypoint(7);
+  EXPECT_EQ(c.Status(t_stop - 0.01).state, ControllerState::kRunning);
+  const ControllerStatus st = c.Status(t_stop + 0.01);
+  EXPECT_EQ(st.state, ControllerState::kFaulted);
+  EXPECT_NE(st.fault.find("point 7"), std::string::npos);
+  EXPECT_NEAR(st.fault_time_s, t_stop, 0.004 + 1e-9);
+  EXPECT_NEAR(c.PathAtTime(t_stop + 5.0), p.master.s_mm[7], 1e-9);
+  EXPECT_TRUE(c.EncoderJoints(t_stop + 5.0).isApprox(p.master.q[7]));
+}
+
+TEST(EmulatedControllerTest, PauseFreezesAndStopHolds) {
+  const ProgramPair p = Programs();
+  EmulatedStaubliController c("master", kinematics::Rx160());
+  c.Load(p.master);
+  c.Start(0.0);
+  c.Pause(0.1);
+  EXPECT_EQ(c.Status(0.2).state, ControllerState::kPaused);
+  EXPECT_NEAR(c.PathAtTime(0.3), c.PathAtTime(0.104), 1e-12);
+  c.Resume(0.5);
+  EXPECT_NEAR(c.PathAtTime(0.6), c.timing().PathAt(0.2), 1e-9);
+  c.Stop(0.7);
+  EXPECT_EQ(c.Status(0.8).state, ControllerState::kStopped);
+  EXPECT_NEAR(c.PathAtTime(2.0), c.PathAtTime(0.704), 1e-12);
+}
+
+TEST(EmulatedControllerTest, LoadChecksTheArmsLimits) {
+  ProgramPair p = Programs();
+  EmulatedStaubliController c("master", kinematics::Rx160());
+  EXPECT_THROW(c.Start(0.0), Infeasible);
+  p.master.q[2][1] = 3.0;
+  EXPECT_THROW(c.Load(p.master), Infeasible);
+  p = Programs();
+  p.master.segment_speed_mm_per_s[3] = 1e6;
+  EXPECT_THROW(c.Load(p.master), Infeasible);
+  p = Programs();
+  p.master.s_mm[4] = p.master.s_mm[3];
+  EXPECT_THROW(c.Load(p.master), InvalidArgument);
+  EXPECT_THROW(EmulatedStaubliController("x", kinematics::Rx160(),
+                                         ControllerEmulation{.cycle_s = 0.0}),
+               InvalidArgument);
+}
+
+}  // namespace
+}  // namespace utcell::hw

@@ -1,0 +1,165 @@
+#include "hw/emulated_ultrasound.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "engine/geometry/errors.h"
+#include "tests/hw/test_cell.h"
+
+namespace utcell::hw {
+namespace {
+
+TEST(EmulatedUltrasoundTest, PulserRefusesTriggersAbovePrf) {
+  EmulatedPulser p;
+  PulserSettings s;
+  s.prf_hz = 1000.0;
+  p.Configure(s);
+  EXPECT_TRUE(p.Fire(0.0));
+  EXPECT_FALSE(p.Fire(0.0005));
+  EXPECT_TRUE(p.Fire(0.001));
+  EXPECT_EQ(p.pulses(), 2u);
+  EXPECT_EQ(p.refused(), 1u);
+  s.prf_hz = 6000.0;
+  EXPECT_THROW(p.Configure(s), InvalidArgument);
+  s.prf_hz = 1000.0;
+  s.voltage_v = 50.0;
+  EXPECT_THROW(p.Configure(s), InvalidArgument);
+}
+
+struct Bench {
+  EmulatedPulser pulser;
+  PlannedMotion plan = testing::MakePlan(testing::ScanSpec{});
+  std::unique_ptr<EmulatedDigitizer> digitizer;
+  explicit Bench(bool fast = true, double gain_db = 10.0,
+                 DigitizerEmulation emu = {},
+                 std::vector<SceneDefect> defects = {}) {
+    PulserSettings ps;
+    ps.gain_db = gain_db;
+    pulser.Configure(ps);
+    AcousticScene scene;
+    scene.model = testing::PaperModel();
+    scene.fast_diffraction = fast;
+    scene.defects = std::move(defects);
+    digitizer = std::make_unique<EmulatedDigitizer>(
+        &pulser,
+        ProbeKinematics{plan.master_model, plan.slave_model, plan.X_WM,
+                        plan.X_WS, plan.X_FMTM, plan.X_FSTS},
+        scene, emu);
+    DigitizerSettings ds;
+    ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
+    digitizer->Configure(ds);
+  }
+  // Master at plan point i, slave at plan point j (same line).
+  AcquisitionInfo At(int i, int j, std::vector<std::int16_t>* out) {
+    TriggerEvent e;
+    e.sequence = 17;
+    e.q_master = plan.points[i].q_master;
+    e.q_slave = plan.points[j].q_slave;
+    out->assign(digitizer->record_samples(), 0);
+    return digitizer->Acquire(e, *out);
+  }
+};
+
+int Peak(const std::vector<std::int16_t>& v) {
+  int m = 0;
+  for (auto x : v) m = std::max(m, std::abs(static_cast<int>(x)));
+  return m;
+}
+
+TEST(EmulatedUltrasoundTest, MisalignedProbesLoseAmplitude) {
+  Bench b;
+  EXPECT_EQ(b.digitizer->record_samples(), 1000);  // 50 MHz × 20 µs
+  std::vector<std::int16_t> coaxial, off1, off3;
+  b.At(4, 4, &coaxial);
+  EXPECT_NEAR(b.digitizer->last_truth().lateral_offset_mm, 0.0, 1e-3);
+  EXPECT_NEAR(b.digitizer->last_truth().misalignment, 1.0, 1e-3);
+  b.At(4, 6, &off1);  // slave 1 mm further along the line
+  EXPECT_NEAR(b.digitizer->last_truth().lateral_offset_mm, 1.0, 1e-3);
+  const double m1 = b.digitizer->last_truth().misalignment;
+  b.At(4, 10, &off3);
+  EXPECT_NEAR(b.digitizer->last_truth().lateral_offset_mm, 3.0, 1e-3);
+  const double m3 = b.digitizer->last_truth().misalignment;
+  EXPECT_LT(m1, 1.0);
+  EXPECT_LT(m3, m1);
+  EXPECT_GT(Peak(coaxial), Peak(off1));
+  EXPECT_GT(Peak(off1), Peak(off3));
+  EXPECT_NEAR(Peak(off3) / static_cast<double>(Peak(coaxial)), m3, 0.02);
+}
+
+TEST(EmulatedUltrasoundTest, FastDiffractionMatchesTheQuadrature) {
+  Bench fast(true), exact(false);
+  for (int j : {4, 5, 7, 12}) {
+    std::vector<std::int16_t> a, b;
+    fast.At(4, j, &a);
+    exact.At(4, j, &b);
+    int worst = 0;
+    for (std::size_t k = 0; k < a.size(); ++k)
+      worst = std::max(worst, std::abs(a[k] - b[k]));
+    EXPECT_LE(worst, 2) << "slave at point " << j;
+  }
+  EXPECT_GT(fast.digitizer->cache()->nodes_computed(), 0u);
+  EXPECT_EQ(exact.digitizer->cache(), nullptr);
+}
+
+TEST(EmulatedUltrasoundTest, SaturatesAtHighGain) {
+  Bench b(true, 45.0);
+  std::vector<std::int16_t> out;
+  const AcquisitionInfo info = b.At(4, 4, &out);
+  EXPECT_TRUE(info.saturated);
+  EXPECT_GT(info.saturated_samples, 0);
+  EXPECT_EQ(info.max_count, 2047);
+}
+
+TEST(EmulatedUltrasoundTest, PositionNoiseMovesTheTrueProbePoses) {
+  DigitizerEmulation emu;
+  emu.position_noise_mm = 0.2;
+  emu.seed = 9;
+  Bench b(true, 10.0, emu);
+  std::vector<std::int16_t> out;
+  double sum2 = 0.0;
+  const int n = 200;
+  for (int k = 0; k < n; ++k) {
+    TriggerEvent e;
+    e.sequence = static_cast<std::uint64_t>(k);
+    e.q_master = b.plan.points[4].q_master;
+    e.q_slave = b.plan.points[4].q_slave;
+    out.assign(1000, 0);
+    b.digitizer->Acquire(e, out);
+    const Eigen::Vector3d d =
+        b.digitizer->last_truth().X_W_transmitter.translation() -
+        MasterToolPose(b.plan, e.q_master).translation();
+    sum2 += d.squaredNorm();
+  }
+  // Three axes of σ = 0.2 mm.
+  EXPECT_NEAR(std::sqrt(sum2 / n), std::sqrt(3.0) * 0.2, 0.05);
+}
+
+TEST(EmulatedUltrasoundTest, DefectInTheBeamShadowsTheSignal) {
+  const Eigen::Vector3d centre =
+      MasterToolPose(testing::MakePlan(testing::ScanSpec{}),
+                     testing::MakePlan(testing::ScanSpec{}).points[4].q_master)
+          .translation();
+  SceneDefect disc;
+  disc.center_W = Eigen::Vector3d(centre.x(), centre.y(), 6.0);  // mid-wall
+  disc.diameter_mm = 6.0;
+  Bench clear, shadowed(true, 10.0, {}, {disc});
+  std::vector<std::int16_t> a, b;
+  clear.At(4, 4, &a);
+  shadowed.At(4, 4, &b);
+  // The W defect reaches the model as the centred 6 mm disc 67 mm from the
+  // transmitter: the A-scan drops by the model's shadow factor.
+  ultrasound::BeamDefect beam;
+  beam.z_mm = testing::kWaterMm + 6.0;
+  beam.diameter_mm = 6.0;
+  const ultrasound::BeamDefect list[] = {beam};
+  const auto r = testing::PaperModel()->Evaluate(
+      testing::TransmitterPose(0, 0), testing::ReceiverPose(0, 0), list);
+  const double expected_db = 20.0 * std::log10(std::abs(r.shadow));
+  EXPECT_LT(expected_db, -4.0);
+  const double db = 20.0 * std::log10(static_cast<double>(Peak(b)) / Peak(a));
+  EXPECT_NEAR(db, expected_db, 0.2);
+}
+
+}  // namespace
+}  // namespace utcell::hw
