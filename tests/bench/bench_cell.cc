@@ -123,3 +123,5 @@ void BM_TubePathTotal(benchmark::State& state) {
 BENCHMARK(BM_TubePathTotal)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
+
+BENCHMARK_MAIN();

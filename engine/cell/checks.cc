@@ -1,0 +1,490 @@
+#include "engine/cell/checks.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::cell {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kBig = 1e300;
+
+enum CheckId {
+  kReach,
+  kJointLimits,
+  kJointSpeed,
+  kWrist,
+  kElbow,
+  kShoulder,
+  kJump,
+  kPositionerSpeed,
+  kCollisionPart,
+  kCollisionRobots,
+  kCollisionSelf,
+  kCollisionFloor,
+  kNumChecks
+};
+constexpr const char* kCheckNames[kNumChecks] = {"reach",
+                                                 "joint_limits",
+                                                 "joint_speed",
+                                                 "singularity_wrist",
+                                                 "singularity_elbow",
+                                                 "singularity_shoulder",
+                                                 "orientation_jump",
+                                                 "positioner_speed",
+                                                 "collision_part",
+                                                 "collision_robots",
+                                                 "collision_self",
+                                                 "collision_floor"};
+constexpr const char* kCheckUnits[kNumChecks] = {"mm",  "rad", "ratio", "rad",
+                                                 "rad", "mm",  "rad",   "ratio",
+                                                 "mm",  "mm",  "mm",    "mm"};
+// true: the worst value is the largest (exceeding a maximum).
+constexpr bool kWorstIsMax[kNumChecks] = {true,  false, true,  false,
+                                          false, false, true,  true,
+                                          false, false, false, false};
+constexpr const char* kRobotNames[4] = {"master", "slave", "both",
+                                        "positioner"};
+constexpr const char* kLinkNames[kArmCapsules] = {
+    "base", "shoulder", "upper_arm", "forearm", "wrist"};
+
+struct Accumulator {
+  std::size_t first = 0;
+  std::size_t count = 0;
+  double worst = 0;
+  double limit = 0;
+  int detail = -1;  // a joint index for joint checks
+};
+
+struct Accumulators {
+  Accumulator a[kNumChecks][4];
+  void Add(CheckId check, int robot, std::size_t index, double value,
+           double limit, int detail = -1) {
+    Accumulator& acc = a[check][robot];
+    const bool worse =
+        acc.count == 0 ||
+        (kWorstIsMax[check] ? value > acc.worst : value < acc.worst);
+    if (acc.count == 0) acc.first = index;
+    ++acc.count;
+    acc.limit = limit;
+    if (worse) {
+      acc.worst = value;
+      acc.detail = detail;
+    }
+  }
+};
+
+std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::string DescribeValue(CheckId check, double v) {
+  if (std::string(kCheckUnits[check]) == "rad") {
+    return Fmt(v * 180 / kPi) + "°";
+  }
+  if (std::string(kCheckUnits[check]) == "mm") return Fmt(v) + " mm";
+  return Fmt(v);
+}
+
+std::string Message(CheckId check, int robot, const Accumulator& acc) {
+  const std::string who = kRobotNames[robot];
+  const std::string where = " at " + std::to_string(acc.count) +
+                            " point(s), first at point " +
+                            std::to_string(acc.first);
+  const std::string joint =
+      acc.detail >= 0 ? " (J" + std::to_string(acc.detail + 1) + ")" : "";
+  const std::string worst = DescribeValue(check, acc.worst);
+  const std::string limit = DescribeValue(check, acc.limit);
+  switch (check) {
+    case kReach:
+      return who + " cannot reach the tool pose" + where + ": up to " + worst +
+             " beyond its reach; move the part or the robot";
+    case kJointLimits:
+      if (acc.worst < 0) {
+        return who + " joint" + joint + " exceeds its limit by " +
+               DescribeValue(check, -acc.worst) + where +
+               "; no IK branch stays within the limits";
+      }
+      return who + " joint" + joint + " comes within " + worst +
+             " of its limit (margin " + limit + ")" + where;
+    case kJointSpeed:
+      return who + " joint" + joint + " needs " + worst +
+             "× its maximum speed" + where + "; lower speed_mm_per_s";
+    case kWrist:
+      return who + " passes near the wrist singularity: |q5| = " + worst +
+             " < " + limit + where;
+    case kElbow:
+      return who + " passes near the elbow singularity: |q3| = " + worst +
+             " < " + limit + where;
+    case kShoulder:
+      return who + " wrist centre comes within " + worst +
+             " of the J1 axis (margin " + limit + ")" + where;
+    case kJump:
+      return who + " joint" + joint + " jumps by " + worst +
+             " between neighbouring points (limit " + limit + ")" + where +
+             "; the tool turns about its axis (is the X-axis constraint on?)";
+    case kPositionerSpeed:
+      return "positioner needs " + worst + "× its maximum speed" + where;
+    case kCollisionPart:
+      return who + " collides with the part: clearance " + worst + " < " +
+             limit + where;
+    case kCollisionRobots:
+      return "master and slave collide: clearance " + worst + " < " + limit +
+             where;
+    case kCollisionSelf:
+      return who + " tool hits its own arm: clearance " + worst + " < " +
+             limit + where;
+    case kCollisionFloor:
+      return who + " goes below the floor: clearance " + worst + " < " + limit +
+             where;
+    case kNumChecks:
+      break;
+  }
+  return "";
+}
+
+double LimitMarginJoint(const kinematics::OpwModel& m,
+                        const kinematics::Joints& q, int* joint) {
+  double best = kBig;
+  for (int j = 0; j < 6; ++j) {
+    const double d = std::min(q[j] - m.q_min_rad[j], m.q_max_rad[j] - q[j]);
+    if (d < best) {
+      best = d;
+      *joint = j;
+    }
+  }
+  return best;
+}
+
+// How far (mm) the wrist centre of a flange pose lies outside the shell the
+// arm can reach (≤ 0: inside).
+double BeyondReach(const kinematics::OpwModel& m,
+                   const Eigen::Isometry3d& X_BF) {
+  const Eigen::Vector3d c = X_BF.translation() - m.c4_mm * X_BF.linear().col(2);
+  const double r = std::hypot(c.x(), c.y());
+  const double k = std::hypot(m.a2_mm, m.c3_mm);
+  const double d = std::hypot(r - m.a1_mm, c.z() - m.c1_mm);
+  return std::max(d - (m.c2_mm + k), std::abs(m.c2_mm - k) - d);
+}
+
+struct PartInW {
+  const PartGeometry* geom;
+  double tube_sample_mm;
+};
+
+// Clearance of one capsule (in W) to the part, skipping what cannot beat
+// `best`.
+double CapsulePart(const Capsule& c, const PartInW& part, double best) {
+  const PartGeometry& g = *part.geom;
+  if (CapsuleAabbLowerBound(c, g.bounds_W) >= best) return best;
+  double d = best;
+  for (const Aabb& box : g.boxes_W) {
+    if (CapsuleAabbLowerBound(c, box) >= d) continue;
+    d = std::min(d, CapsuleAabbClearance(c, box));
+  }
+  if (g.has_tube) {
+    d = std::min(d, CapsuleTubeClearance(c, g.tube_W, part.tube_sample_mm));
+  }
+  return d;
+}
+
+Capsule Transformed(const Eigen::Isometry3d& X, const Capsule& c) {
+  return {X * c.a, X * c.b, c.radius_mm};
+}
+
+}  // namespace
+
+const Violation* FeasibilityReport::Find(const std::string& check,
+                                         const std::string& robot) const {
+  for (const Violation& v : violations) {
+    if (v.check == check && (robot.empty() || v.robot == robot)) return &v;
+  }
+  return nullptr;
+}
+
+int RobotCapsules(const CellModel& cell, Robot robot,
+                  const kinematics::Joints& q,
+                  std::array<Capsule, kMaxRobotCapsules>* out) {
+  const bool master = robot == Robot::kMaster;
+  const kinematics::OpwModel& m = master ? cell.master : cell.slave;
+  const ToolModel& tool = master ? cell.master_tool : cell.slave_tool;
+  const Eigen::Isometry3d& X_CB = master ? cell.X_CM : cell.X_CS;
+  std::array<Capsule, kArmCapsules> links;
+  ArmCapsules(m, master ? cell.master_geometry : cell.slave_geometry, X_CB, q,
+              &links);
+  for (int i = 0; i < kArmCapsules; ++i) (*out)[i] = links[i];
+  const Eigen::Isometry3d X_CF = X_CB * kinematics::ForwardKinematics(m, q);
+  const int nt =
+      std::min<int>(kMaxToolCapsules, static_cast<int>(tool.capsules_F.size()));
+  assert(static_cast<int>(tool.capsules_F.size()) <= kMaxToolCapsules);
+  for (int i = 0; i < nt; ++i) {
+    (*out)[kArmCapsules + i] = Transformed(X_CF, tool.capsules_F[i]);
+  }
+  return kArmCapsules + nt;
+}
+
+double RobotPartClearance(const CellModel& cell, Robot robot,
+                          const Eigen::Isometry3d& X_CW,
+                          const kinematics::Joints& q, double tube_sample_mm) {
+  std::array<Capsule, kMaxRobotCapsules> caps;
+  const int n = RobotCapsules(cell, robot, q, &caps);
+  const Eigen::Isometry3d X_WC = X_CW.inverse();
+  const PartInW part{&cell.part_geometry, tube_sample_mm};
+  double best = kBig;
+  for (int i = 0; i < n; ++i) {
+    best = CapsulePart(Transformed(X_WC, caps[i]), part, best);
+  }
+  return best;
+}
+
+FeasibilityReport CheckTrajectory(const CellModel& cell,
+                                  const DualTrajectory& traj,
+                                  const CheckOptions& opt,
+                                  std::vector<double>* clearance_per_point) {
+  if (!(opt.speed_mm_per_s > 0) || !std::isfinite(opt.speed_mm_per_s)) {
+    throw InvalidArgument("speed_mm_per_s",
+                          "scan speed " + std::to_string(opt.speed_mm_per_s) +
+                              " mm/s must be finite and > 0");
+  }
+  if (opt.joint_limit_margin_rad < 0 || opt.wrist_margin_rad < 0 ||
+      opt.elbow_margin_rad < 0 || opt.shoulder_margin_mm < 0 ||
+      opt.max_joint_step_rad <= 0 || opt.max_speed_ratio <= 0) {
+    throw InvalidArgument("check_options",
+                          "margins must be ≥ 0 and the step and speed "
+                          "bounds > 0");
+  }
+  FeasibilityReport rep;
+  const std::size_t n = traj.points.size();
+  rep.points = n;
+  if (clearance_per_point != nullptr) clearance_per_point->assign(n, kBig);
+  Accumulators acc;
+  const PartInW part{&cell.part_geometry, opt.tube_sample_mm};
+
+  std::array<Capsule, kMaxRobotCapsules> caps[2];
+  int ncaps[2] = {0, 0};
+  int min_pair_a = -1, min_pair_b = -1;  // capsule ids; b = −1: the part
+  int min_pair_robot = 0;
+  int min_pair_kind = 0;  // 0 part, 1 robots, 2 self, 3 floor
+
+  for (std::size_t i = 0; i < n; ++i) {
+    const PairedPoint& pp = traj.points[i];
+    const PairedPoint* prev = i > 0 ? &traj.points[i - 1] : nullptr;
+    double dt = 0;
+    if (prev != nullptr) {
+      dt = (pp.point.X_WP.translation() - prev->point.X_WP.translation())
+               .norm() /
+           opt.speed_mm_per_s;
+      if (dt > 0) {
+        const double ratio =
+            std::abs(pp.positioner_rad - prev->positioner_rad) / dt /
+            cell.positioner.max_speed_rad_per_s;
+        rep.max_positioner_speed_ratio =
+            std::max(rep.max_positioner_speed_ratio, ratio);
+        if (ratio > opt.max_speed_ratio) {
+          acc.Add(kPositionerSpeed, 3, i, ratio, opt.max_speed_ratio);
+        }
+      }
+    }
+    for (int r = 0; r < 2; ++r) {
+      const bool master = r == 0;
+      const RobotPoint& rp = master ? pp.master : pp.slave;
+      const kinematics::OpwModel& m = master ? cell.master : cell.slave;
+      RobotStats& st = master ? rep.master : rep.slave;
+      if (!rp.solved) {
+        ++st.unsolved;
+        if (!rp.reachable) {
+          acc.Add(kReach, r, i, BeyondReach(m, rp.X_B_F), 0.0);
+        } else {
+          int j = -1;
+          const double margin = LimitMarginJoint(m, rp.q, &j);
+          acc.Add(kJointLimits, r, i, margin, opt.joint_limit_margin_rad, j);
+        }
+      } else {
+        int j = -1;
+        const double margin = LimitMarginJoint(m, rp.q, &j);
+        st.min_limit_margin_rad = std::min(st.min_limit_margin_rad, margin);
+        if (margin < opt.joint_limit_margin_rad) {
+          acc.Add(kJointLimits, r, i, margin, opt.joint_limit_margin_rad, j);
+        }
+        const kinematics::SingularityMeasures s =
+            kinematics::MeasureSingularity(m, rp.q);
+        st.min_wrist_rad = std::min(st.min_wrist_rad, s.wrist_rad);
+        st.min_elbow_rad = std::min(st.min_elbow_rad, s.elbow_rad);
+        st.min_shoulder_mm = std::min(st.min_shoulder_mm, s.shoulder_radius_mm);
+        if (s.wrist_rad < opt.wrist_margin_rad) {
+          acc.Add(kWrist, r, i, s.wrist_rad, opt.wrist_margin_rad);
+        }
+        if (s.elbow_rad < opt.elbow_margin_rad) {
+          acc.Add(kElbow, r, i, s.elbow_rad, opt.elbow_margin_rad);
+        }
+        if (s.shoulder_radius_mm < opt.shoulder_margin_mm) {
+          acc.Add(kShoulder, r, i, s.shoulder_radius_mm,
+                  opt.shoulder_margin_mm);
+        }
+      }
+      if (prev != nullptr && rp.solved &&
+          (master ? prev->master.solved : prev->slave.solved)) {
+        const kinematics::Joints dq =
+            (rp.q - (master ? prev->master.q : prev->slave.q)).cwiseAbs();
+        int jmax = 0;
+        const double step = dq.maxCoeff(&jmax);
+        if (step > st.max_joint_step_rad) {
+          st.max_joint_step_rad = step;
+          st.max_step_joint = jmax;
+          st.max_step_index = i;
+        }
+        if (step > opt.max_joint_step_rad) {
+          acc.Add(kJump, r, i, step, opt.max_joint_step_rad, jmax);
+        }
+        if (dt > 0) {
+          int js = 0;
+          const double ratio =
+              (dq.array() / m.max_speed_rad_per_s.array()).maxCoeff(&js) / dt;
+          st.max_speed_ratio = std::max(st.max_speed_ratio, ratio);
+          if (ratio > opt.max_speed_ratio) {
+            acc.Add(kJointSpeed, r, i, ratio, opt.max_speed_ratio, js);
+          }
+        }
+      }
+    }
+    if (!opt.check_collisions) continue;
+
+    // Collisions, with the joints as solved (held joints at unsolved points).
+    ncaps[0] = RobotCapsules(cell, Robot::kMaster, pp.master.q, &caps[0]);
+    ncaps[1] = RobotCapsules(cell, Robot::kSlave, pp.slave.q, &caps[1]);
+    const Eigen::Isometry3d X_WC =
+        PartPlacement(cell, pp.positioner_rad).inverse();
+    double point_min = kBig;
+    auto note = [&](double d, int kind, int robot, int a, int b) {
+      if (d < point_min) point_min = d;
+      if (d < rep.min_clearance_mm) {
+        rep.min_clearance_mm = d;
+        rep.min_clearance_index = i;
+        min_pair_kind = kind;
+        min_pair_robot = robot;
+        min_pair_a = a;
+        min_pair_b = b;
+      }
+    };
+    for (int r = 0; r < 2; ++r) {
+      RobotStats& st = r == 0 ? rep.master : rep.slave;
+      double robot_min = kBig;
+      int worst_capsule = -1;
+      for (int c = 0; c < ncaps[r]; ++c) {
+        // Exact where it can lower the minimum, a skipped bound elsewhere.
+        const double d =
+            CapsulePart(Transformed(X_WC, caps[r][c]), part, robot_min);
+        if (d < robot_min) {
+          robot_min = d;
+          worst_capsule = c;
+        }
+      }
+      if (robot_min < kBig) {
+        st.min_part_clearance_mm =
+            std::min(st.min_part_clearance_mm, robot_min);
+        note(robot_min, 0, r, worst_capsule, -1);
+        if (robot_min < opt.min_clearance_mm) {
+          acc.Add(kCollisionPart, r, i, robot_min, opt.min_clearance_mm);
+        }
+      }
+      // The floor, for everything but the base column.
+      double floor_min = kBig;
+      for (int c = 1; c < ncaps[r]; ++c) {
+        floor_min =
+            std::min(floor_min, std::min(caps[r][c].a.z(), caps[r][c].b.z()) -
+                                    caps[r][c].radius_mm);
+      }
+      if (floor_min < opt.min_clearance_mm) {
+        acc.Add(kCollisionFloor, r, i, floor_min, opt.min_clearance_mm);
+      }
+      // The tool against the robot's own base, shoulder and upper arm.
+      for (int t = kArmCapsules; t < ncaps[r]; ++t) {
+        for (int l = 0; l < 3; ++l) {
+          if (CapsuleCapsuleLowerBound(caps[r][t], caps[r][l]) >=
+              opt.min_clearance_mm) {
+            continue;
+          }
+          const double d = CapsuleCapsuleClearance(caps[r][t], caps[r][l]);
+          if (d < opt.min_clearance_mm) {
+            acc.Add(kCollisionSelf, r, i, d, opt.min_clearance_mm);
+            note(d, 2, r, t, l);
+          }
+        }
+      }
+    }
+    double robots_min = kBig;
+    int ra = -1, rb = -1;
+    for (int a = 0; a < ncaps[0]; ++a) {
+      for (int b = 0; b < ncaps[1]; ++b) {
+        if (CapsuleCapsuleLowerBound(caps[0][a], caps[1][b]) >=
+            std::min(robots_min, point_min)) {
+          continue;
+        }
+        const double d = CapsuleCapsuleClearance(caps[0][a], caps[1][b]);
+        if (d < robots_min) {
+          robots_min = d;
+          ra = a;
+          rb = b;
+        }
+      }
+    }
+    if (ra >= 0) {
+      note(robots_min, 1, 2, ra, rb);
+      if (robots_min < opt.min_clearance_mm) {
+        acc.Add(kCollisionRobots, 2, i, robots_min, opt.min_clearance_mm);
+      }
+    }
+    if (clearance_per_point != nullptr) (*clearance_per_point)[i] = point_min;
+  }
+
+  auto capsule_name = [&](int robot, int c) -> std::string {
+    const std::string who = kRobotNames[robot];
+    if (c < kArmCapsules) return who + "." + kLinkNames[c];
+    return who + "." +
+           (robot == 0 ? cell.master_tool.name : cell.slave_tool.name) + "[" +
+           std::to_string(c - kArmCapsules) + "]";
+  };
+  if (min_pair_a >= 0) {
+    switch (min_pair_kind) {
+      case 0:
+        rep.min_clearance_pair =
+            capsule_name(min_pair_robot, min_pair_a) + "/part";
+        break;
+      case 1:
+        rep.min_clearance_pair =
+            capsule_name(0, min_pair_a) + "/" + capsule_name(1, min_pair_b);
+        break;
+      default:
+        rep.min_clearance_pair = capsule_name(min_pair_robot, min_pair_a) +
+                                 "/" + capsule_name(min_pair_robot, min_pair_b);
+        break;
+    }
+  }
+
+  for (int c = 0; c < kNumChecks; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      const Accumulator& a = acc.a[c][r];
+      if (a.count == 0) continue;
+      Violation v;
+      v.check = kCheckNames[c];
+      v.robot = kRobotNames[r];
+      v.first_index = a.first;
+      v.count = a.count;
+      v.worst_value = a.worst;
+      v.unit = kCheckUnits[c];
+      v.limit = a.limit;
+      v.message = Message(static_cast<CheckId>(c), r, a);
+      rep.violations.push_back(std::move(v));
+    }
+  }
+  return rep;
+}
+
+}  // namespace utcell::cell

@@ -1,0 +1,109 @@
+#pragma once
+
+// Feasibility checks of a paired dual-robot path: reach, joint limits with a
+// margin, joint speeds at the commanded scan speed, singularity margins,
+// orientation jumps between neighbouring points, the positioner's speed, and
+// collisions (each arm's links, the extension arm and the probes as capsules,
+// against the part, the floor and the other arm). Each failing check is
+// reported once, as {check, robot, first_index, count, worst_value, unit,
+// limit, message}.
+//
+// Units in the report: angles in rad, lengths in mm, speed ratios
+// dimensionless (1 = the joint's maximum speed); api/ converts to degrees.
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "engine/cell/cell.h"
+#include "engine/cell/pairing.h"
+
+namespace utcell::cell {
+
+struct CheckOptions {
+  double speed_mm_per_s = 50;  ///< scan speed along the surface, > 0
+  /// Closest allowed approach to a joint limit (rad).
+  double joint_limit_margin_rad = 2.0 * 3.14159265358979323846 / 180;
+  /// Largest allowed |Δq|/Δt divided by the joint's maximum speed.
+  double max_speed_ratio = 1.0;
+  double wrist_margin_rad = 5.0 * 3.14159265358979323846 / 180;  ///< |θ5|
+  double elbow_margin_rad = 5.0 * 3.14159265358979323846 / 180;  ///< |θ3|
+  double shoulder_margin_mm = 100;  ///< wrist centre off the J1 axis
+  /// Largest allowed change of any joint between neighbouring points (rad).
+  double max_joint_step_rad = 5.0 * 3.14159265358979323846 / 180;
+  /// Below this clearance (mm) two solids count as colliding: the capsules
+  /// are envelopes within ~10 mm of the real links, plus calibration
+  /// (robots.md §2: ~0.3 mm) and path-following errors and a safety gap.
+  double min_clearance_mm = 25;
+  bool check_collisions = true;
+  double tube_sample_mm = 10;
+};
+
+struct Violation {
+  std::string check;  ///< reach, joint_limits, joint_speed,
+                      ///< singularity_wrist|elbow|shoulder, orientation_jump,
+                      ///< positioner_speed, collision_part, collision_robots,
+                      ///< collision_self, collision_floor
+  std::string robot;  ///< master, slave, both, positioner
+  std::size_t first_index = 0;
+  std::size_t count = 0;
+  double worst_value = 0;
+  std::string unit;  ///< rad, mm, ratio
+  double limit = 0;
+  std::string message;
+};
+
+struct RobotStats {
+  std::size_t unsolved = 0;
+  double min_limit_margin_rad = 1e300;
+  double min_wrist_rad = 1e300;
+  double min_elbow_rad = 1e300;
+  double min_shoulder_mm = 1e300;
+  double max_speed_ratio = 0;
+  double max_joint_step_rad = 0;
+  int max_step_joint = -1;  ///< 0-based joint of max_joint_step_rad
+  std::size_t max_step_index = 0;
+  double min_part_clearance_mm = 1e300;
+};
+
+struct FeasibilityReport {
+  std::vector<Violation> violations;
+  std::size_t points = 0;
+  double min_clearance_mm = 1e300;  ///< over every pair checked
+  std::size_t min_clearance_index = 0;
+  std::string min_clearance_pair;  ///< e.g. "master.forearm/part"
+  RobotStats master;
+  RobotStats slave;
+  double max_positioner_speed_ratio = 0;
+  bool feasible() const { return violations.empty(); }
+  /// The violation of `check` (and robot, when not empty), or nullptr.
+  const Violation* Find(const std::string& check,
+                        const std::string& robot = "") const;
+};
+
+enum class Robot { kMaster, kSlave };
+
+/// Capsules of one robot (links then tool) in C at joints q. Never throws.
+inline constexpr int kMaxToolCapsules = 4;
+inline constexpr int kMaxRobotCapsules = kArmCapsules + kMaxToolCapsules;
+int RobotCapsules(const CellModel& cell, Robot robot,
+                  const kinematics::Joints& q,
+                  std::array<Capsule, kMaxRobotCapsules>* out);
+
+/// Smallest clearance (mm) between a robot (links and tool) and the part
+/// placed at X_CW. Never throws.
+double RobotPartClearance(const CellModel& cell, Robot robot,
+                          const Eigen::Isometry3d& X_CW,
+                          const kinematics::Joints& q,
+                          double tube_sample_mm = 10);
+
+/// Runs every check over the path. `clearance_per_point` (optional) receives
+/// each point's smallest clearance. Throws InvalidArgument("speed_mm_per_s",
+/// ...) unless the speed is > 0, and for negative margins.
+FeasibilityReport CheckTrajectory(
+    const CellModel& cell, const DualTrajectory& trajectory,
+    const CheckOptions& options = {},
+    std::vector<double>* clearance_per_point = nullptr);
+
+}  // namespace utcell::cell

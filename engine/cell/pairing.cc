@@ -1,0 +1,290 @@
+#include "engine/cell/pairing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "engine/cell/checks.h"
+#include "engine/geometry/errors.h"
+
+namespace utcell::cell {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRadPerDeg = kPi / 180;
+
+double NearestMultiple(double angle, double near) {
+  return angle + 2 * kPi * std::round((near - angle) / (2 * kPi));
+}
+
+// The joints' smallest distance to a limit (rad).
+double LimitMargin(const kinematics::OpwModel& m, const kinematics::Joints& q) {
+  return std::min((q - m.q_min_rad).minCoeff(), (m.q_max_rad - q).minCoeff());
+}
+
+// A margin score of one posture: the smallest of the margins, each divided
+// by a scale at which it stops mattering; collisions dominate.
+double PostureScore(const CellModel& cell, Robot robot,
+                    const kinematics::OpwModel& m, const kinematics::Joints& q,
+                    const Eigen::Isometry3d& X_CW) {
+  const kinematics::SingularityMeasures s =
+      kinematics::MeasureSingularity(m, q);
+  double score =
+      std::min({s.wrist_rad / (20 * kRadPerDeg),
+                s.elbow_rad / (20 * kRadPerDeg), s.shoulder_radius_mm / 200.0,
+                LimitMargin(m, q) / (10 * kRadPerDeg), 1.0});
+  const double clearance = RobotPartClearance(cell, robot, X_CW, q);
+  score = std::min(score, clearance / 50.0);
+  return score;
+}
+
+struct RobotSetup {
+  Robot robot;
+  const kinematics::OpwModel* model;
+  const ToolModel* tool;
+  Eigen::Isometry3d X_BC;
+  Eigen::Isometry3d X_TF;
+};
+
+void ToolAndFlange(const RobotSetup& r, const Eigen::Isometry3d& X_CW,
+                   RobotPoint* p) {
+  p->X_B_T = r.X_BC * X_CW * p->X_W_T;
+  p->X_B_F = p->X_B_T * r.X_TF;
+}
+
+// Picks the starting configuration: the branch whose worst posture score over
+// points sampled along the path is largest (unsolvable samples count −1).
+kinematics::Configuration ChooseStartConfig(const CellModel& cell,
+                                            const RobotSetup& r,
+                                            const std::vector<PairedPoint>& pts,
+                                            bool master, int samples) {
+  const std::size_t n = pts.size();
+  const int k = std::max(1, std::min<int>(samples, static_cast<int>(n)));
+  std::array<double, 8> worst;
+  worst.fill(std::numeric_limits<double>::infinity());
+  kinematics::IkSolutions sol;
+  for (int s = 0; s < k; ++s) {
+    const std::size_t i = k == 1 ? 0 : (n - 1) * s / (k - 1);
+    const PairedPoint& pp = pts[i];
+    const RobotPoint& rp = master ? pp.master : pp.slave;
+    const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
+    kinematics::InverseKinematics(*r.model, rp.X_B_F, &sol);
+    for (int b = 0; b < 8; ++b) {
+      const double score =
+          sol.branch[b].valid()
+              ? PostureScore(cell, r.robot, *r.model, sol.branch[b].q, X_CW)
+              : -1.0;
+      worst[b] = std::min(worst[b], score);
+    }
+  }
+  int best = 0;
+  for (int b = 1; b < 8; ++b) {
+    if (worst[b] > worst[best]) best = b;
+  }
+  return sol.branch[best].config;
+}
+
+void SolvePath(const CellModel& cell, const RobotSetup& r,
+               std::vector<PairedPoint>* pts, bool master,
+               const PairingOptions& options,
+               kinematics::Configuration* config_out) {
+  const kinematics::Configuration config =
+      ChooseStartConfig(cell, r, *pts, master, options.branch_samples);
+  *config_out = config;
+  kinematics::SelectOptions with_config = options.select;
+  with_config.config = config;
+  kinematics::SelectOptions any = options.select;
+  any.config.reset();
+  kinematics::IkSolutions sol;
+  kinematics::Selection sel;
+  kinematics::Joints q_prev = kinematics::Joints::Zero();
+  bool have_prev = false;
+  for (PairedPoint& pp : *pts) {
+    RobotPoint& rp = master ? pp.master : pp.slave;
+    kinematics::InverseKinematics(*r.model, rp.X_B_F, &sol, q_prev);
+    rp.reachable = false;
+    for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;
+    bool ok = false;
+    if (!have_prev) {
+      // First point: the chosen configuration, else the best-scoring one.
+      const auto& b = sol.branch[kinematics::BranchIndex(config)];
+      if (b.valid()) {
+        ok = kinematics::SelectNearest(*r.model, sol, b.q, with_config, &sel);
+      }
+      if (!ok) {
+        int best = -1;
+        double best_score = -std::numeric_limits<double>::infinity();
+        const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
+        for (int i = 0; i < 8; ++i) {
+          if (!sol.branch[i].valid()) continue;
+          const double s =
+              PostureScore(cell, r.robot, *r.model, sol.branch[i].q, X_CW);
+          if (s > best_score) {
+            best_score = s;
+            best = i;
+          }
+        }
+        if (best >= 0) {
+          ok = kinematics::SelectNearest(*r.model, sol, sol.branch[best].q, any,
+                                         &sel);
+          rp.config_changed = ok;
+        }
+      }
+    } else {
+      ok = kinematics::SelectNearest(*r.model, sol, q_prev, with_config, &sel);
+      if (!ok) {
+        ok = kinematics::SelectNearest(*r.model, sol, q_prev, any, &sel);
+        rp.config_changed = ok;
+      }
+    }
+    rp.solved = ok;
+    if (ok) {
+      rp.q = sel.q;
+      rp.config = sel.config;
+      rp.wrist_held = sel.wrist_held;
+      q_prev = sel.q;
+      have_prev = true;
+    } else {
+      // Hold the previous joints so the curves stay readable; the checks
+      // report the point.
+      rp.q = have_prev ? q_prev : sol.branch[0].q;
+      rp.config = kinematics::ConfigurationOf(*r.model, rp.q);
+    }
+  }
+}
+
+}  // namespace
+
+void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
+                double master_water_path_mm, double slave_water_path_mm,
+                double master_roll_rad, double slave_roll_rad,
+                Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS) {
+  *X_W_TS = X_WP * Eigen::Translation3d(0, 0, slave_water_path_mm) *
+            Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
+            Eigen::AngleAxisd(slave_roll_rad, Eigen::Vector3d::UnitZ());
+  *X_W_TM = X_WP *
+            Eigen::Translation3d(0, 0, -(thickness_mm + master_water_path_mm)) *
+            Eigen::AngleAxisd(master_roll_rad, Eigen::Vector3d::UnitZ());
+}
+
+double ChooseMasterRoll(const CellModel& cell, const Eigen::Isometry3d& X_WP) {
+  Eigen::Vector3d bar_T = cell.master_tool.bar_direction_T;
+  if (bar_T.squaredNorm() == 0) bar_T = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d e_P = X_WP.linear().transpose() * cell.exit_direction_W;
+  if (std::hypot(e_P.x(), e_P.y()) < 1e-9) return 0.0;
+  // Rz(roll) turns the bar's in-plane angle onto the exit's.
+  return std::atan2(e_P.y(), e_P.x()) - std::atan2(bar_T.y(), bar_T.x());
+}
+
+double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
+                          double near_rad) {
+  const Eigen::Vector3d a = cell.positioner.X_RW.linear() * n_W;
+  const Eigen::Vector3d t =
+      cell.positioner.X_CR.linear().transpose() * cell.patch_normal_C;
+  if (std::hypot(a.x(), a.y()) < 1e-9 || std::hypot(t.x(), t.y()) < 1e-9) {
+    return near_rad;
+  }
+  const double angle = std::atan2(t.y(), t.x()) - std::atan2(a.y(), a.x());
+  return NearestMultiple(angle, near_rad);
+}
+
+DualTrajectory PairAndSolve(const CellModel& cell,
+                            std::span<const ScanPoint> points,
+                            const PairingOptions& options) {
+  if (points.empty()) {
+    throw InvalidArgument("points",
+                          "the path has no points; plan a raster "
+                          "with at least one point");
+  }
+  if (!(options.master_water_path_mm > 0) ||
+      !std::isfinite(options.master_water_path_mm)) {
+    throw InvalidArgument("master_water_path_mm",
+                          "master water path " +
+                              std::to_string(options.master_water_path_mm) +
+                              " mm must be finite and > 0");
+  }
+  if (!(options.slave_water_path_mm > 0) ||
+      !std::isfinite(options.slave_water_path_mm)) {
+    throw InvalidArgument("slave_water_path_mm",
+                          "slave water path " +
+                              std::to_string(options.slave_water_path_mm) +
+                              " mm must be finite and > 0");
+  }
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!(points[i].thickness_mm > 0) ||
+        !std::isfinite(points[i].thickness_mm)) {
+      throw InvalidArgument(
+          "points[" + std::to_string(i) + "].thickness_mm",
+          "wall thickness " + std::to_string(points[i].thickness_mm) +
+              " mm at point " + std::to_string(i) + " must be finite and > 0");
+    }
+  }
+
+  DualTrajectory traj;
+  traj.master_roll_rad = options.master_roll_rad.has_value()
+                             ? *options.master_roll_rad
+                             : ChooseMasterRoll(cell, points[0].X_WP);
+  traj.slave_roll_rad = options.slave_roll_rad;
+
+  // Positioner: per point (tracking) or one angle from the mean normal.
+  double fixed_angle = 0;
+  if (!cell.positioner.track_each_point) {
+    if (options.positioner_rad.has_value()) {
+      fixed_angle = *options.positioner_rad;
+    } else {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const ScanPoint& p : points) mean += p.X_WP.linear().col(2);
+      fixed_angle = PositionerAngleFor(cell, mean, 0.0);
+    }
+  }
+
+  const RobotSetup master{Robot::kMaster, &cell.master, &cell.master_tool,
+                          cell.X_CM.inverse(),
+                          cell.master_tool.X_F_T.inverse()};
+  const RobotSetup slave{Robot::kSlave, &cell.slave, &cell.slave_tool,
+                         cell.X_CS.inverse(), cell.slave_tool.X_F_T.inverse()};
+
+  traj.points.resize(points.size());
+  double angle = options.positioner_rad.value_or(0.0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    PairedPoint& pp = traj.points[i];
+    pp.point = points[i];
+    if (cell.positioner.track_each_point) {
+      angle = PositionerAngleFor(cell, points[i].X_WP.linear().col(2), angle);
+    } else {
+      angle = fixed_angle;
+    }
+    pp.positioner_rad = angle;
+    ProbePoses(points[i].X_WP, points[i].thickness_mm,
+               options.master_water_path_mm, options.slave_water_path_mm,
+               traj.master_roll_rad, traj.slave_roll_rad, &pp.master.X_W_T,
+               &pp.slave.X_W_T);
+    const Eigen::Isometry3d X_CW = PartPlacement(cell, angle);
+    ToolAndFlange(master, X_CW, &pp.master);
+    ToolAndFlange(slave, X_CW, &pp.slave);
+  }
+  SolvePath(cell, master, &traj.points, true, options, &traj.master_config);
+  SolvePath(cell, slave, &traj.points, false, options, &traj.slave_config);
+  return traj;
+}
+
+JointCurves MakeJointCurves(const DualTrajectory& trajectory) {
+  JointCurves c;
+  const std::size_t n = trajectory.points.size();
+  c.index.resize(n);
+  for (int j = 0; j < 6; ++j) {
+    c.master_deg[j].resize(n);
+    c.slave_deg[j].resize(n);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    c.index[i] = static_cast<double>(i);
+    for (int j = 0; j < 6; ++j) {
+      c.master_deg[j][i] = trajectory.points[i].master.q[j] / kRadPerDeg;
+      c.slave_deg[j][i] = trajectory.points[i].slave.q[j] / kRadPerDeg;
+    }
+  }
+  return c;
+}
+
+}  // namespace utcell::cell

@@ -1,0 +1,120 @@
+#pragma once
+
+// Pairing of the master and slave probe poses along a scan path (seed 000
+// §2.2, §3): both probes on the surface normal of each point, facing each
+// other, the slave outside at its water path z2, the master inside beyond the
+// wall at thickness + z1; then each robot's tool and flange poses in its own
+// base (through the cell placement and the positioner angle) and the inverse
+// kinematics along the path with configuration continuity.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "engine/cell/cell.h"
+#include "engine/kinematics/opw.h"
+
+namespace utcell::cell {
+
+/// One scan point as the planner hands it over.
+struct ScanPoint {
+  /// The post-processed point frame {P_i} in W: origin on the scanned outer
+  /// surface, Z = outward normal, X = the (constrained) scan direction.
+  Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
+  /// Wall thickness along −Z (mm), > 0.
+  double thickness_mm = 0;
+  int line = 0;  ///< raster line number (for reports and the API)
+  double u_mm = 0;
+  double v_mm = 0;
+};
+
+struct PairingOptions {
+  double slave_water_path_mm = 64;   ///< z2, outside, > 0
+  double master_water_path_mm = 64;  ///< z1, inside, > 0
+  /// Rotation (rad) of both tools about the probe axis relative to P (TM x =
+  /// Rz(roll)·P x): constant along the path so that the tools keep the
+  /// X-axis constraint. nullopt: chosen at the first point so that the
+  /// extension arm's bar points along CellModel::exit_direction_W.
+  std::optional<double> master_roll_rad;
+  double slave_roll_rad = 0;
+  /// Positioner angle for a non-tracking positioner; nullopt: the angle that
+  /// turns the mean point normal to CellModel::patch_normal_C.
+  std::optional<double> positioner_rad;
+  /// Branch selection along the path (the config member is set internally).
+  kinematics::SelectOptions select;
+  /// Points sampled along the path to choose the starting branch.
+  int branch_samples = 64;
+};
+
+/// One robot at one point.
+struct RobotPoint {
+  Eigen::Isometry3d X_W_T = Eigen::Isometry3d::Identity();  ///< tool in W
+  Eigen::Isometry3d X_B_T = Eigen::Isometry3d::Identity();  ///< tool in base
+  Eigen::Isometry3d X_B_F = Eigen::Isometry3d::Identity();  ///< flange in base
+  kinematics::Joints q = kinematics::Joints::Zero();        ///< rad
+  kinematics::Configuration config;
+  /// A valid IK branch was selected; when false q holds the previous point's
+  /// joints (or the clamped attempt at the first point).
+  bool solved = false;
+  bool reachable = false;  ///< some branch reaches the pose (maybe off limits)
+  bool wrist_held = false;
+  bool config_changed = false;  ///< had to leave the path's configuration
+};
+
+struct PairedPoint {
+  ScanPoint point;
+  double positioner_rad = 0;
+  RobotPoint master;
+  RobotPoint slave;
+};
+
+struct DualTrajectory {
+  std::vector<PairedPoint> points;
+  double master_roll_rad = 0;
+  double slave_roll_rad = 0;
+  kinematics::Configuration master_config;  ///< the chosen starting branch
+  kinematics::Configuration slave_config;
+};
+
+/// The two probe poses in W for one point: slave at X_WP·Trans(0, 0, z2)·
+/// Rx(π)·Rz(slave_roll) (axis −Z, towards the part), master at X_WP·Trans(0,
+/// 0, −(t + z1))·Rz(master_roll) (axis +Z, towards the wall from inside).
+/// No checks.
+void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
+                double master_water_path_mm, double slave_water_path_mm,
+                double master_roll_rad, double slave_roll_rad,
+                Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS);
+
+/// The roll about P's Z that points the master tool's bar (ToolModel::
+/// bar_direction_T, or T x for a plain probe) closest to the exit direction.
+double ChooseMasterRoll(const CellModel& cell, const Eigen::Isometry3d& X_WP);
+
+/// The positioner angle (rad) that turns the normal n_W (in W) to
+/// cell.patch_normal_C, taken as the 2π-multiple nearest `near_rad`. A normal
+/// along the rotation axis gives near_rad.
+double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
+                          double near_rad);
+
+/// Pairs and solves the whole path. Throws InvalidArgument("points", ...)
+/// for an empty path or a non-positive or non-finite thickness
+/// ("points[i].thickness_mm"), InvalidArgument("master_water_path_mm" /
+/// "slave_water_path_mm", ...) for a non-positive water path. Unreachable
+/// points are not errors: they are flagged (RobotPoint::solved) for the
+/// checks to report.
+DualTrajectory PairAndSolve(const CellModel& cell,
+                            std::span<const ScanPoint> points,
+                            const PairingOptions& options = {});
+
+/// Data of the joint-angle figure (seed 000 Fig. 9 and 11): per robot, per
+/// joint, the joints (deg) at every point.
+struct JointCurves {
+  std::vector<double> index;
+  std::array<std::vector<double>, 6> master_deg;
+  std::array<std::vector<double>, 6> slave_deg;
+};
+JointCurves MakeJointCurves(const DualTrajectory& trajectory);
+
+}  // namespace utcell::cell
