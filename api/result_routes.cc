@@ -174,7 +174,8 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
             Eigen::Isometry3d X_BT = X_BF * robot->X_flange_tool;
             base_flange = Row(X_BF);
             base_tool = Row(X_BT);
-            w_tool = Row(robot->X_W_base * X_BT);
+            w_tool = Row(robot->X_W_tool.empty() ? robot->X_W_base * X_BT
+                                                 : robot->X_W_tool[i]);
           }
           if (format == "csv") {
             int n = std::snprintf(buf, sizeof buf, "%zu,%d,%.10g,%.10g", i,
@@ -202,6 +203,11 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
               AppendPoseJson(out, "X_W_tool", w_tool);
               AppendPoseJson(out, "X_base_tool", base_tool);
               AppendPoseJson(out, "X_base_flange", base_flange);
+              if (!t.positioner_rad.empty()) {
+                n = std::snprintf(buf, sizeof buf, ",\"positioner_deg\":%.10g",
+                                  Degrees(t.positioner_rad[i]));
+                out.append(buf, static_cast<size_t>(n));
+              }
               n = std::snprintf(
                   buf, sizeof buf,
                   ",\"joints_deg\":[%.10g,%.10g,%.10g,%.10g,%.10g,%.10g]",

@@ -75,6 +75,10 @@ std::string EncodeTrajectory(const StoredTrajectory& t) {
     Put(out, t.v_mm[i]);
     PutPose(out, t.X_W_point[i]);
   }
+  if (!t.positioner_rad.empty()) {
+    if (t.positioner_rad.size() != n) throw std::logic_error("positioner per point expected");
+    for (double a : t.positioner_rad) Put(out, a);
+  }
   for (const auto& r : t.robots) {
     PutPose(out, r.X_W_base);
     PutPose(out, r.X_flange_tool);
@@ -82,6 +86,10 @@ std::string EncodeTrajectory(const StoredTrajectory& t) {
       throw std::logic_error("joints per point expected");
     for (const auto& q : r.joints_rad) {
       for (double a : q) Put(out, a);
+    }
+    if (!r.X_W_tool.empty()) {
+      if (r.X_W_tool.size() != n) throw std::logic_error("tool pose per point expected");
+      for (const auto& X : r.X_W_tool) PutPose(out, X);
     }
   }
   return out;
@@ -110,6 +118,11 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     t.v_mm[i] = in.Get<double>();
     t.X_W_point[i] = in.Pose();
   }
+  if (header.value("positioner", false)) {
+    if (n > in.remaining() / 8) throw std::runtime_error("trajectory truncated");
+    t.positioner_rad.resize(n);
+    for (double& a : t.positioner_rad) a = in.Get<double>();
+  }
   for (const auto& r : header.value("robots", nlohmann::json::array())) {
     StoredTrajectory::Robot robot;
     robot.role = r.value("role", "");
@@ -121,6 +134,11 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     robot.joints_rad.resize(n);
     for (auto& q : robot.joints_rad) {
       for (double& a : q) a = in.Get<double>();
+    }
+    if (r.value("tool_poses", false)) {
+      if (n > in.remaining() / 96) throw std::runtime_error("trajectory truncated");
+      robot.X_W_tool.resize(n);
+      for (auto& X : robot.X_W_tool) X = in.Pose();
     }
     t.robots.push_back(std::move(robot));
   }

@@ -23,11 +23,15 @@ struct StoredTrajectory {
     Eigen::Isometry3d X_W_base = Eigen::Isometry3d::Identity();
     Eigen::Isometry3d X_flange_tool = Eigen::Isometry3d::Identity();
     std::vector<std::array<double, 6>> joints_rad;  ///< one per point
+    /// The tool in W per point. With a positioner turning the part, the base moves
+    /// in W from point to point, so X_W_base alone does not give it.
+    std::vector<Eigen::Isometry3d> X_W_tool;
   };
   std::string surface;
   std::vector<int32_t> line;
   std::vector<double> u_mm, v_mm;
   std::vector<Eigen::Isometry3d> X_W_point;
+  std::vector<double> positioner_rad;  ///< per point; empty without a positioner
   std::vector<Robot> robots;
   nlohmann::json meta = nlohmann::json::object();  ///< anything else worth keeping
 

@@ -3,7 +3,12 @@
 #include "api/part_json.h"
 #include "api/scan_json.h"
 #include "api/trajectory_codec.h"
+#include "engine/cell/cell.h"
+#include "engine/cell/checks.h"
+#include "engine/cell/pairing.h"
 #include "engine/planning/postprocess.h"
+#include "engine/ultrasound/beam.h"
+#include "engine/ultrasound/materials.h"
 #include "storage/artifact_repository.h"
 
 namespace utcell::server {
@@ -16,10 +21,94 @@ planning::EstimateLimits Limits(const api::ApiContext& context) {
 }
 
 void ValidateCell(api::Validator& v) {
-  if (!v.Object("/cell", false)) return;
-  v.RejectUnknown("/cell", {"preset", "master_tool"});
-  v.Enum("/cell/preset", {"dual_staubli"}, false);
-  v.Enum("/cell/master_tool", {"extension_arm", "probe"}, false);
+  if (v.Object("/cell", false)) {
+    v.RejectUnknown("/cell", {"preset", "master_tool"});
+    v.Enum("/cell/preset", {"dual_staubli"}, false);
+    v.Enum("/cell/master_tool", {"extension_arm", "probe"}, false);
+  }
+  if (v.Object("/ultrasound", false)) {
+    v.RejectUnknown("/ultrasound", {"probe", "water_path_mm", "gain_db", "sample_rate_mhz",
+                                    "record_length_us"});
+    if (v.Object("/ultrasound/probe", false)) {
+      v.RejectUnknown("/ultrasound/probe",
+                      {"frequency_mhz", "element_diameter_mm", "bandwidth"});
+      v.Number("/ultrasound/probe/frequency_mhz", {.min = 0.1, .max = 50}, false);
+      v.Number("/ultrasound/probe/element_diameter_mm", {.min = 1, .max = 100}, false);
+      v.Number("/ultrasound/probe/bandwidth", {.max = 2, .exclusive_min = 0}, false);
+    }
+    const nlohmann::json* path = v.Find("/ultrasound/water_path_mm", false);
+    if (path && !(path->is_string() && *path == "optimal")) {
+      v.Number("/ultrasound/water_path_mm", {.max = 500, .exclusive_min = 0});
+    }
+  }
+}
+
+/// The cell preset's view of the part: plates, boxes and tubes (the shapes the
+/// dual_staubli cell has fixtures and a positioner for).
+cell::PartDimensions CellDimensions(const parts::Part& part) {
+  cell::PartDimensions d;
+  if (auto* plate = std::get_if<parts::PlateShape>(&part.shape())) {
+    d.kind = cell::PartKind::kPlate;
+    d.length_mm = plate->length_mm;
+    d.width_mm = plate->width_mm;
+    d.thickness_mm = plate->thickness_mm;
+  } else if (auto* box = std::get_if<parts::SemiEnclosedBoxShape>(&part.shape())) {
+    d.kind = cell::PartKind::kSemiEnclosedBox;
+    d.length_mm = box->length_mm;
+    d.width_mm = box->width_mm;
+    d.height_mm = box->height_mm;
+    d.thickness_mm = box->thickness_mm;
+  } else if (auto* tube = std::get_if<parts::TubeShape>(&part.shape())) {
+    d.kind = cell::PartKind::kTube;
+    d.outer_diameter_mm = tube->outer_diameter_mm;
+    d.thickness_mm = tube->thickness_mm;
+    d.length_mm = tube->length_mm;
+    d.open_ends = tube->open_ends;
+  } else {
+    throw StageError("cell",
+                     "the dual_staubli cell has fixtures for plates, semi-enclosed boxes "
+                     "and tubes only; mesh parts cannot be placed in it yet");
+  }
+  return d;
+}
+
+/// Water path on each side: a number, or "optimal" = the beam model's last on-axis
+/// maximum for the job's probe in water (seed 000 §5.1: 58-70 mm for 2.25 MHz, 12.7 mm).
+double WaterPathMm(const nlohmann::json& request) {
+  const nlohmann::json us = request.value("ultrasound", nlohmann::json::object());
+  const nlohmann::json path = us.value("water_path_mm", nlohmann::json("optimal"));
+  if (path.is_number()) return path.get<double>();
+  const nlohmann::json probe = us.value("probe", nlohmann::json::object());
+  ultrasound::Probe p{probe.value("frequency_mhz", 2.25),
+                      probe.value("element_diameter_mm", 12.7)};
+  return ultrasound::OptimalWaterPath(p, *ultrasound::FindMaterial("water")).peak_mm;
+}
+
+double Deg(double rad) { return rad * 57.29577951308232; }
+
+nlohmann::json ViolationJson(const cell::Violation& v) {
+  const bool angle = v.unit == "rad";
+  return {{"check", v.check},
+          {"robot", v.robot},
+          {"first_index", v.first_index},
+          {"count", v.count},
+          {"worst_value", angle ? Deg(v.worst_value) : v.worst_value},
+          {"limit", angle ? Deg(v.limit) : v.limit},
+          {"unit", angle ? "deg" : v.unit},
+          {"message", v.message}};
+}
+
+nlohmann::json StatsJson(const cell::RobotStats& s) {
+  return {{"unsolved_points", s.unsolved},
+          {"min_joint_limit_margin_deg", Deg(s.min_limit_margin_rad)},
+          {"min_wrist_deg", Deg(s.min_wrist_rad)},
+          {"min_elbow_deg", Deg(s.min_elbow_rad)},
+          {"min_shoulder_radius_mm", s.min_shoulder_mm},
+          {"max_joint_speed_ratio", s.max_speed_ratio},
+          {"max_joint_step_deg", Deg(s.max_joint_step_rad)},
+          {"max_step_joint", s.max_step_joint + 1},
+          {"max_step_index", s.max_step_index},
+          {"min_part_clearance_mm", s.min_part_clearance_mm}};
 }
 
 }  // namespace
@@ -86,15 +175,67 @@ void PlanPipeline::Run(JobContext& context) {
   trajectory.meta = {{"x_axis_constraint", scan->x_axis_constraint},
                      {"lines", raster.lines.size()},
                      {"euler_singular_count", summary.euler_singular_count}};
+  if (context.ShouldStop()) throw Stopped();
+
+  // The cell: pair the probes on each point frame, solve both arms, check the path.
+  const nlohmann::json cell_request = request.value("cell", nlohmann::json::object());
+  const cell::MasterTool tool =
+      cell::ParseMasterTool(cell_request.value("master_tool", "extension_arm"));
+  const cell::CellModel model = cell::DualStaubliPreset(CellDimensions(*part), tool);
+  const double water_path_mm = WaterPathMm(request);
+  std::vector<cell::ScanPoint> scan_points(n);
+  for (size_t i = 0; i < n; ++i) {
+    scan_points[i] = {trajectory.X_W_point[i], surface.wall_thickness_mm(),
+                      trajectory.line[i], trajectory.u_mm[i], trajectory.v_mm[i]};
+  }
+  cell::DualTrajectory dual = cell::PairAndSolve(
+      model, scan_points,
+      {.slave_water_path_mm = water_path_mm, .master_water_path_mm = water_path_mm});
+  if (context.ShouldStop()) throw Stopped();
+  cell::FeasibilityReport checks =
+      cell::CheckTrajectory(model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
+
+  trajectory.positioner_rad.resize(n);
+  for (const bool master : {true, false}) {
+    api::StoredTrajectory::Robot robot;
+    robot.role = master ? "master" : "slave";
+    robot.model = master ? model.master.name : model.slave.name;
+    robot.X_flange_tool = master ? model.master_tool.X_F_T : model.slave_tool.X_F_T;
+    robot.joints_rad.resize(n);
+    robot.X_W_tool.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const cell::RobotPoint& r = master ? dual.points[i].master : dual.points[i].slave;
+      for (int j = 0; j < 6; ++j) robot.joints_rad[i][j] = r.q[j];
+      robot.X_W_tool[i] = r.X_W_T;
+      trajectory.positioner_rad[i] = dual.points[i].positioner_rad;
+    }
+    trajectory.robots.push_back(std::move(robot));
+  }
   context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
 
-  nlohmann::json report = {{"points", n},
-                           {"lines", raster.lines.size()},
-                           {"surface", scan->surface},
-                           {"postprocess",
-                            {{"x_axis_constraint", scan->x_axis_constraint},
-                             {"fallback_count", summary.fallback_count},
-                             {"euler_singular_count", summary.euler_singular_count}}}};
+  nlohmann::json violations = nlohmann::json::array();
+  for (const auto& v : checks.violations) violations.push_back(ViolationJson(v));
+  nlohmann::json report = {
+      {"feasible", checks.feasible()},
+      {"points", n},
+      {"lines", raster.lines.size()},
+      {"surface", scan->surface},
+      {"cell",
+       {{"preset", model.preset},
+        {"master", model.master.name},
+        {"slave", model.slave.name},
+        {"master_tool", std::string(cell::ToString(tool))},
+        {"water_path_mm", water_path_mm}}},
+      {"postprocess",
+       {{"x_axis_constraint", scan->x_axis_constraint},
+        {"fallback_count", summary.fallback_count},
+        {"euler_singular_count", summary.euler_singular_count}}},
+      {"checks", violations},
+      {"min_clearance_mm", checks.min_clearance_mm},
+      {"min_clearance_index", checks.min_clearance_index},
+      {"min_clearance_pair", checks.min_clearance_pair},
+      {"master", StatsJson(checks.master)},
+      {"slave", StatsJson(checks.slave)}};
 
   storage::Transaction tx(context.db());
   storage::ArtifactRepository artifacts(context.db());
@@ -102,6 +243,12 @@ void PlanPipeline::Run(JobContext& context) {
                 api::EncodeTrajectory(trajectory));
   artifacts.Put(context.job().id, "report.json", "application/json", report.dump());
   tx.Commit();
+  if (!checks.feasible()) {
+    // The plan is kept for inspection, but it must not go to the controllers.
+    const cell::Violation& first = checks.violations.front();
+    throw StageError("cell", first.message, {{"violation", ViolationJson(first)},
+                                             {"violations", checks.violations.size()}});
+  }
 }
 
 }  // namespace utcell::server

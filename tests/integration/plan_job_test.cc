@@ -58,6 +58,44 @@ TEST(PlanJob, PartThenPlanThenTrajectory) {
   EXPECT_EQ(client.Request("DELETE", "/api/v1/parts/" + part_id).status, 204);
 }
 
+// Seed 000 Fig. 2: inside the box the probe on the master's flange collides with the
+// part; the extension arm reaches the wall from inside.
+TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "p.db");
+  HttpClient client(server.port());
+  std::string part_id = client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
+  auto plan = [&](const std::string& tool) {
+    nlohmann::json job = {{"mode", "plan"},
+                          {"part_id", part_id},
+                          {"scan",
+                           {{"surface", "x-"},
+                            {"region_mm", {{"u", {150, 350}}, {"v", {150, 250}}}},
+                            {"step_pitch_mm", 10},
+                            {"sampling_pitch_mm", 2}}},
+                          {"cell", {{"preset", "dual_staubli"}, {"master_tool", tool}}}};
+    std::string id = client.Post("/api/v1/jobs", job).Json()["id"];
+    return std::make_pair(id, WaitForJob(client, id, IsTerminal));
+  };
+  auto [probe_id, probe] = plan("probe");
+  ASSERT_EQ(probe["state"], "failed") << probe.dump();
+  EXPECT_EQ(probe["error"]["stage"], "cell");
+  EXPECT_EQ(probe["error"]["violation"]["check"], "collision_part") << probe.dump();
+  auto report = client.Get("/api/v1/jobs/" + probe_id + "/report").Json();
+  EXPECT_FALSE(report["feasible"].get<bool>());
+  auto [arm_id, arm] = plan("extension_arm");
+  ASSERT_EQ(arm["state"], "completed") << arm.dump();
+  auto ok = client.Get("/api/v1/jobs/" + arm_id + "/report").Json();
+  EXPECT_TRUE(ok["feasible"].get<bool>());
+  EXPECT_GT(ok["min_clearance_mm"].get<double>(), 25.0);
+  auto slave = client.Get("/api/v1/jobs/" + arm_id + "/trajectory?robot=slave&limit=1").Json();
+  EXPECT_EQ(slave["model"], "TX90XL");
+  EXPECT_EQ(slave["points"][0]["joints_deg"].size(), 6u);
+  auto png = client.Get("/api/v1/jobs/" + arm_id + "/joints.png");
+  EXPECT_EQ(png.status, 200);
+  EXPECT_EQ(png.Header("content-type"), "image/png");
+}
+
 TEST(PlanJob, InvalidAndOversizedPlansAreRefusedBeforeAnyWork) {
   TempDir dir;
   ServerProcess server(dir.path() / "p.db");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -138,6 +139,46 @@ TEST(AscanTest, Validation) {
   const AscanSynthesizer synth(Settings(), kPulse);
   std::vector<std::int16_t> wrong(10);
   EXPECT_THROW(synth.Synthesize({}, 0, wrong), InvalidArgument);
+}
+
+// The single-pass synthesis against the direct sum Σ scale |A| s(t − t_k)
+// at every sample (noise off, so the comparison is exact), with few arrivals
+// (prepared path) and many (general path).
+TEST(AscanTest, SinglePassEqualsDirectSum) {
+  AscanSettings s;
+  s.gain_db = 12.0;
+  s.sample_rate_mhz = 50.0;
+  s.record_length_us = 20.0;
+  s.start_delay_us = 80.0;
+  s.noise_rms_counts = 0.0;
+  const PulseSpec pulse{2.25, 0.6};
+  const AscanSynthesizer synth(s, pulse);
+  const PulseTemplate tmpl(pulse, std::min(1.0 / (16.0 * s.sample_rate_mhz),
+                                           0.015 / pulse.center_frequency_mhz));
+  const double scale = s.reference_fraction * std::pow(10.0, s.gain_db / 20.0) *
+                       synth.full_scale_counts();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> time(78.0, 102.0), amp(-0.5, 0.5);
+  for (int count : {1, 3, 8, 40}) {
+    std::vector<Arrival> arrivals;
+    for (int k = 0; k < count; ++k)
+      arrivals.push_back({time(rng), {amp(rng), amp(rng)}});
+    std::vector<std::int16_t> out(synth.samples());
+    synth.Synthesize(arrivals, 5, out);
+    for (int j = 0; j < synth.samples(); ++j) {
+      const double t = s.start_delay_us + j / s.sample_rate_mhz;
+      double v = 0.0;
+      for (const Arrival& a : arrivals) {
+        const double m = std::abs(a.amplitude);
+        v += scale * m *
+             tmpl.Evaluate(t - a.time_us, a.amplitude.real() / m,
+                           a.amplitude.imag() / m);
+      }
+      v = std::clamp(std::floor(v + 0.5), -2048.0, 2047.0);
+      ASSERT_EQ(out[j], static_cast<std::int16_t>(v))
+          << count << " arrivals, sample " << j;
+    }
+  }
 }
 
 }  // namespace
