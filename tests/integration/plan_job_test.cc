@@ -80,9 +80,13 @@ TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
   auto [probe_id, probe] = plan("probe");
   ASSERT_EQ(probe["state"], "failed") << probe.dump();
   EXPECT_EQ(probe["error"]["stage"], "cell");
-  EXPECT_EQ(probe["error"]["violation"]["check"], "collision_part") << probe.dump();
   auto report = client.Get("/api/v1/jobs/" + probe_id + "/report").Json();
   EXPECT_FALSE(report["feasible"].get<bool>());
+  bool collides = false;
+  for (const auto& check : report["checks"]) {
+    collides = collides || (check["check"] == "collision_part" && check["robot"] == "master");
+  }
+  EXPECT_TRUE(collides) << report["checks"].dump();
   auto [arm_id, arm] = plan("extension_arm");
   ASSERT_EQ(arm["state"], "completed") << arm.dump();
   auto ok = client.Get("/api/v1/jobs/" + arm_id + "/report").Json();
