@@ -4,9 +4,8 @@
 #include <cstdint>
 #include <functional>
 #include <map>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "api/job_events.h"
 #include "api/metrics.h"
@@ -18,24 +17,25 @@ class Database;
 
 namespace utcell::api {
 
-/// Limits checked before any work starts. Defaults are sized for this class of machine
-/// (2 cores, 24 GiB): the paper's largest scan (349 k A-scans of 1000 samples, ~0.7 GB)
-/// fits with room to spare.
+/// Limits checked before any work starts. Defaults are sized for this class of
+/// machine (2 cores, 24 GiB): the paper's largest scan (349 k A-scans of 1000
+/// samples, ~0.7 GB) fits with room to spare.
 struct Limits {
-  size_t max_body_bytes = 64u << 20;          ///< request body (mesh uploads)
-  size_t max_trajectory_points = 2'000'000;   ///< postprocess / CAM import
-  size_t max_scan_points = 5'000'000;         ///< raster points of one job
-  uint64_t max_ascan_bytes = 16ull << 30;     ///< A-scan samples of one job
-  size_t max_queued_jobs = 64;                ///< beyond this POST /jobs answers 503
+  size_t max_body_bytes = 64u << 20;         ///< request body (mesh uploads)
+  size_t max_trajectory_points = 2'000'000;  ///< postprocess / CAM import
+  size_t max_scan_points = 5'000'000;        ///< raster points of one job
+  uint64_t max_ascan_bytes = 16ull << 30;    ///< A-scan samples of one job
+  size_t max_queued_jobs = 64;  ///< beyond this POST /jobs answers 503
 };
 
 struct ApiContext;
 
-/// A job mode the server can run ("plan", "through_transmission", ...): how POST /jobs
-/// validates its request and estimates its size. `validate` records field errors in the
-/// Validator and returns the estimate {"points", "ascan_bytes", "cell_time_s"}; it
-/// throws ApiError (422 with the estimate) when the job exceeds the limits. The part
-/// the job uses, if any, is returned in `part_id`.
+/// A job mode the server can run ("plan", "through_transmission", ...): how
+/// POST /jobs validates its request and estimates its size. `validate` records
+/// field errors in the Validator and returns the estimate {"points",
+/// "ascan_bytes", "cell_time_s"}; it throws ApiError (422 with the estimate)
+/// when the job exceeds the limits. The part the job uses, if any, is returned
+/// in `part_id`.
 struct JobMode {
   bool resumable = false;
   std::function<nlohmann::json(Validator& v, const nlohmann::json& request,
@@ -47,15 +47,16 @@ struct JobMode {
 struct ApiContext {
   Limits limits;
   Metrics* metrics = nullptr;
-  /// This thread's database connection (SQLite connections are not shared by threads).
+  /// This thread's database connection (SQLite connections are not shared by
+  /// threads).
   std::function<storage::Database&()> database;
   JobEvents* events = nullptr;
   /// Wakes the job workers after a job was queued or a cancel was requested.
   std::function<void()> wake_workers;
   std::map<std::string, JobMode> job_modes;
   std::chrono::milliseconds sse_heartbeat{15000};
-  /// Jobs of mode "diagnostic" exercise the queue (steps, checkpoints, cancel) without
-  /// the cell; only accepted when the server runs with --diagnostics.
+  /// Jobs of mode "diagnostic" exercise the queue (steps, checkpoints, cancel)
+  /// without the cell; only accepted when the server runs with --diagnostics.
   bool diagnostics = false;
 };
 

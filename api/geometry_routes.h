@@ -9,8 +9,8 @@ namespace utcell::api {
 /// POST /api/v1/calibrations/workpiece (seed 000 §2.3–§3).
 void RegisterGeometryRoutes(Router& router, ApiContext& context);
 
-/// Points accepted by the synchronous post-processing endpoint (its JSON answer is
-/// about 200 bytes a point).
+/// Points accepted by the synchronous post-processing endpoint (its JSON answer
+/// is about 200 bytes a point).
 inline constexpr size_t kMaxSyncTrajectoryPoints = 500'000;
 
 }  // namespace utcell::api

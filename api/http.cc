@@ -16,7 +16,8 @@ bool HeaderLess::operator()(std::string_view a,
 
 std::string_view Request::Header(std::string_view name) const {
   auto it = headers.find(name);
-  return it == headers.end() ? std::string_view() : std::string_view(it->second);
+  return it == headers.end() ? std::string_view()
+                             : std::string_view(it->second);
 }
 
 std::string Request::MediaType() const {

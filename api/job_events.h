@@ -3,18 +3,18 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 namespace utcell::api {
 
-/// In-memory fan-out of job snapshots (state and progress) from the runner to the SSE
-/// streams. Each publish gets a sequence number, per process and increasing; a reader
-/// asks for the latest snapshot newer than what it has seen, so a slow reader skips
-/// intermediate progress (each snapshot is complete) but never misses the final state.
-/// Thread-safe; bounded: entries of finished jobs are dropped oldest first.
+/// In-memory fan-out of job snapshots (state and progress) from the runner to
+/// the SSE streams. Each publish gets a sequence number, per process and
+/// increasing; a reader asks for the latest snapshot newer than what it has
+/// seen, so a slow reader skips intermediate progress (each snapshot is
+/// complete) but never misses the final state. Thread-safe; bounded: entries of
+/// finished jobs are dropped oldest first.
 class JobEvents {
  public:
   explicit JobEvents(size_t max_jobs = 4096) : max_jobs_(max_jobs) {}
@@ -26,9 +26,10 @@ class JobEvents {
 
   void Publish(const std::string& job_id, nlohmann::json snapshot);
   /// The latest snapshot of the job if its seq is greater than `after_seq`.
-  std::optional<Event> Latest(const std::string& job_id, uint64_t after_seq) const;
-  /// The process epoch that prefixes SSE event ids, so an id from before a restart is
-  /// recognised as stale.
+  std::optional<Event> Latest(const std::string& job_id,
+                              uint64_t after_seq) const;
+  /// The process epoch that prefixes SSE event ids, so an id from before a
+  /// restart is recognised as stale.
   const std::string& epoch() const { return epoch_; }
 
  private:

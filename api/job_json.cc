@@ -23,19 +23,18 @@ nlohmann::json JobJson(const storage::JobRecord& job) {
   auto optional = [](const std::optional<std::string>& s) -> nlohmann::json {
     return s ? nlohmann::json(*s) : nlohmann::json(nullptr);
   };
-  nlohmann::json out = {
-      {"id", job.id},
-      {"mode", job.mode},
-      {"state", std::string(storage::ToString(job.state))},
-      {"progress",
-       {{"fraction", job.progress_fraction},
-        {"points_done", job.points_done},
-        {"points_total", job.points_total}}},
-      {"error", error},
-      {"created_at", job.created_at},
-      {"started_at", optional(job.started_at)},
-      {"finished_at", optional(job.finished_at)},
-      {"links", links}};
+  nlohmann::json out = {{"id", job.id},
+                        {"mode", job.mode},
+                        {"state", std::string(storage::ToString(job.state))},
+                        {"progress",
+                         {{"fraction", job.progress_fraction},
+                          {"points_done", job.points_done},
+                          {"points_total", job.points_total}}},
+                        {"error", error},
+                        {"created_at", job.created_at},
+                        {"started_at", optional(job.started_at)},
+                        {"finished_at", optional(job.finished_at)},
+                        {"links", links}};
   if (job.part_id) out["part_id"] = *job.part_id;
   return out;
 }

@@ -6,8 +6,8 @@
 
 namespace utcell::api {
 
-/// The job resource of shared/API.md: id, mode, state, progress, error, timestamps and
-/// links to its sub-resources.
+/// The job resource of shared/API.md: id, mode, state, progress, error,
+/// timestamps and links to its sub-resources.
 nlohmann::json JobJson(const storage::JobRecord& job);
 
 }  // namespace utcell::api

@@ -1,5 +1,5 @@
-// The job queue over HTTP: submit, list, status, events (SSE), cancel, delete, and the
-// artifact helper used by the result endpoints.
+// The job queue over HTTP: submit, list, status, events (SSE), cancel, delete,
+// and the artifact helper used by the result endpoints.
 #include <algorithm>
 
 #include "api/job_json.h"
@@ -44,17 +44,18 @@ storage::JobRecord RequireJob(ApiContext& context, const Request& request) {
   return *job;
 }
 
-/// SSE source: the job's snapshot now, then each newer one the runner publishes, until
-/// a terminal state. Event ids are "<epoch>-<seq>"; a Last-Event-ID of this process
-/// that is already current suppresses the initial snapshot.
+/// SSE source: the job's snapshot now, then each newer one the runner
+/// publishes, until a terminal state. Event ids are "<epoch>-<seq>"; a
+/// Last-Event-ID of this process that is already current suppresses the initial
+/// snapshot.
 class JobEventStream : public StreamSource {
  public:
   JobEventStream(JobEvents& events, std::string id, nlohmann::json initial,
                  uint64_t seen_seq)
       : events_(events), id_(std::move(id)), seen_(seen_seq) {
-    // The runner's latest snapshot is at least as fresh as the database row; without
-    // one (e.g. a job finished before a restart) the row is the news, unless the
-    // client already has an id from this process.
+    // The runner's latest snapshot is at least as fresh as the database row;
+    // without one (e.g. a job finished before a restart) the row is the news,
+    // unless the client already has an id from this process.
     if (auto latest = events_.Latest(id_, seen_seq)) {
       seen_ = latest->seq;
       Emit(latest->snapshot, latest->seq);
@@ -119,7 +120,8 @@ Response ArtifactResponse(ApiContext& context, const Request& request,
     return r;
   }
   auto artifact = artifacts.Get(job_id, name);
-  if (!artifact) throw ApiError::NotFound("job '" + job_id + "' has no " + name);
+  if (!artifact)
+    throw ApiError::NotFound("job '" + job_id + "' has no " + name);
   std::string body(reinterpret_cast<const char*>(artifact->data.data()),
                    artifact->data.size());
   Response r = Response::Bytes(200, artifact->content_type, std::move(body));
@@ -142,16 +144,19 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
                        {"cell", {{"type", "object"}}},
                        {"ultrasound", {{"type", "object"}}},
                        {"emulation", {{"type", "object"}}}}}}}},
-       .responses = {{202, "Queued; Location names the job", "application/json",
-                      {{"type", "object"},
-                       {"properties",
-                        {{"id", {{"type", "string"}}},
-                         {"state", {{"const", "queued"}}},
-                         {"estimate", {{"type", "object"}}}}}}},
-                     {422, "Invalid, infeasible or over the limits (with the estimate)",
-                      "application/problem+json"},
-                     {503, "The queue is full; see Retry-After",
-                      "application/problem+json"}}},
+       .responses =
+           {{202,
+             "Queued; Location names the job",
+             "application/json",
+             {{"type", "object"},
+              {"properties",
+               {{"id", {{"type", "string"}}},
+                {"state", {{"const", "queued"}}},
+                {"estimate", {{"type", "object"}}}}}}},
+            {422, "Invalid, infeasible or over the limits (with the estimate)",
+             "application/problem+json"},
+            {503, "The queue is full; see Retry-After",
+             "application/problem+json"}}},
       [&context](Request& request) {
         nlohmann::json body = ParseJsonBody(request);
         if (!body.is_object()) {
@@ -168,15 +173,18 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
             known += (known.empty() ? "" : ", ") + name;
           }
           throw ApiError::Unprocessable(
-              "/mode", "mode '" + *mode + "' is not available in this server (" +
+              "/mode", "mode '" + *mode +
+                           "' is not available in this server (" +
                            (known.empty() ? std::string("none") : known) + ")");
         }
         std::string part_id;
-        nlohmann::json estimate = it->second.validate(v, body, context, &part_id);
+        nlohmann::json estimate =
+            it->second.validate(v, body, context, &part_id);
         v.ThrowIfErrors();
 
         storage::JobRepository jobs(context.database());
-        if (static_cast<size_t>(jobs.CountQueued()) >= context.limits.max_queued_jobs) {
+        if (static_cast<size_t>(jobs.CountQueued()) >=
+            context.limits.max_queued_jobs) {
           ApiError full(503, "Service Unavailable",
                         "the job queue is full (" +
                             std::to_string(context.limits.max_queued_jobs) +
@@ -193,7 +201,8 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         context.events->Publish(record.id, JobJson(record));
         if (context.wake_workers) context.wake_workers();
         Response r = Response::Json(
-            202, {{"id", record.id}, {"state", "queued"}, {"estimate", estimate}});
+            202,
+            {{"id", record.id}, {"state", "queued"}, {"estimate", estimate}});
         r.With("Location", "/api/v1/jobs/" + record.id);
         return r;
       });
@@ -205,7 +214,9 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
        .query = {{"state", "string", "only jobs in this state"},
                  {"limit", "integer", "page size, 1–1000 (default 50)"},
                  {"cursor", "string", "next_cursor of the previous page"}},
-       .responses = {{200, "A page of jobs", "application/json",
+       .responses = {{200,
+                      "A page of jobs",
+                      "application/json",
                       {{"type", "object"},
                        {"properties",
                         {{"items", {{"type", "array"}, {"items", kJobSchema}}},
@@ -222,11 +233,13 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
           }
         }
         int limit = static_cast<int>(
-            QueryNumber(request, "limit", {.min = 1, .max = 1000, .integer = true})
+            QueryNumber(request, "limit",
+                        {.min = 1, .max = 1000, .integer = true})
                 .value_or(50));
         auto cursor = request.Query("cursor");
         if (cursor && !storage::DecodeCursor(*cursor)) {
-          throw ApiError::Unprocessable("/query/cursor", "is not a cursor of this list");
+          throw ApiError::Unprocessable("/query/cursor",
+                                        "is not a cursor of this list");
         }
         storage::JobRepository jobs(context.database());
         auto page = jobs.List(state, limit, cursor);
@@ -234,8 +247,9 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         for (const auto& job : page.items) items.push_back(JobJson(job));
         return Response::Json(
             200, {{"items", items},
-                  {"next_cursor", page.next_cursor ? nlohmann::json(*page.next_cursor)
-                                                   : nlohmann::json(nullptr)}});
+                  {"next_cursor", page.next_cursor
+                                      ? nlohmann::json(*page.next_cursor)
+                                      : nlohmann::json(nullptr)}});
       });
 
   router.Add("GET", "/api/v1/jobs/{id}",
@@ -243,7 +257,8 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
               .tag = "jobs",
               .responses = {{200, "The job", "application/json", kJobSchema}}},
              [&context](Request& request) {
-               return Response::Json(200, JobJson(RequireJob(context, request)));
+               return Response::Json(200,
+                                     JobJson(RequireJob(context, request)));
              });
 
   router.Add(
@@ -251,7 +266,8 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
       {.summary = "Delete a finished job and all its data",
        .tag = "jobs",
        .responses = {{204, "Deleted", ""},
-                     {409, "The job is still queued or running; cancel it first",
+                     {409,
+                      "The job is still queued or running; cancel it first",
                       "application/problem+json"}}},
       [&context](Request& request) {
         auto job = RequireJob(context, request);
@@ -271,13 +287,15 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
 
   router.Add(
       "GET", "/api/v1/jobs/{id}/events",
-      {.summary = "Server-Sent Events: the job's state and progress until it ends",
+      {.summary =
+           "Server-Sent Events: the job's state and progress until it ends",
        .tag = "jobs",
-       .responses = {{200,
-                      "text/event-stream; events 'state' and 'progress' carry the job "
-                      "resource; heartbeat comments keep the connection open",
-                      "text/event-stream",
-                      {{"type", "string"}}}}},
+       .responses =
+           {{200,
+             "text/event-stream; events 'state' and 'progress' carry the job "
+             "resource; heartbeat comments keep the connection open",
+             "text/event-stream",
+             {{"type", "string"}}}}},
       [&context](Request& request) {
         auto job = RequireJob(context, request);
         uint64_t seen = 0;
@@ -298,12 +316,14 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
 
   router.Add(
       "POST", "/api/v1/jobs/{id}/cancel",
-      {.summary = "Cancel a queued or running job (it stops at its next checkpoint)",
+      {.summary =
+           "Cancel a queued or running job (it stops at its next checkpoint)",
        .tag = "jobs",
        .no_request_body = true,
        .responses = {{202, "Cancelled, or the running job was asked to stop",
                       "application/json", kJobSchema},
-                     {409, "The job has already finished", "application/problem+json"}}},
+                     {409, "The job has already finished",
+                      "application/problem+json"}}},
       [&context](Request& request) {
         const std::string& id = request.path_params.at("id");
         storage::JobRepository jobs(context.database());
@@ -314,24 +334,28 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         auto job = jobs.Get(id);
         if (result == storage::CancelResult::kNotCancellable) {
           throw ApiError::Conflict("job '" + id + "' has already ended (" +
-                                   std::string(storage::ToString(job->state)) + ")");
+                                   std::string(storage::ToString(job->state)) +
+                                   ")");
         }
         context.events->Publish(id, JobJson(*job));
         if (context.wake_workers) context.wake_workers();
         return Response::Json(202, JobJson(*job));
       });
 
-  router.Add("GET", "/api/v1/jobs/{id}/artifacts/{name}",
-             {.summary = "A stored result of a job by name (ETag, If-None-Match)",
-              .tag = "jobs",
-              .responses = {{200, "The artifact's bytes", "application/octet-stream",
-                             {{"type", "string"}}},
-                            {304, "Not modified", ""}}},
-             [&context](Request& request) {
-               auto job = RequireJob(context, request);
-               return ArtifactResponse(context, request, job.id,
-                                       request.path_params.at("name"));
-             });
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/artifacts/{name}",
+      {.summary = "A stored result of a job by name (ETag, If-None-Match)",
+       .tag = "jobs",
+       .responses = {{200,
+                      "The artifact's bytes",
+                      "application/octet-stream",
+                      {{"type", "string"}}},
+                     {304, "Not modified", ""}}},
+      [&context](Request& request) {
+        auto job = RequireJob(context, request);
+        return ArtifactResponse(context, request, job.id,
+                                request.path_params.at("name"));
+      });
 }
 
 }  // namespace utcell::api

@@ -11,7 +11,8 @@ void RegisterMetaRoutes(Router& router, ApiContext& context) {
   router.Add("GET", "/healthz",
              {.summary = "Liveness and database check",
               .tag = "meta",
-              .responses = {{200, "The server and its database answer",
+              .responses = {{200,
+                             "The server and its database answer",
                              "application/json",
                              {{"type", "object"},
                               {"properties", {{"status", {{"const", "ok"}}}}}}},
@@ -25,24 +26,29 @@ void RegisterMetaRoutes(Router& router, ApiContext& context) {
   router.Add("GET", "/metrics",
              {.summary = "Prometheus metrics (text exposition format 0.0.4)",
               .tag = "meta",
-              .responses = {{200, "Request counters and latency histograms by route",
+              .responses = {{200,
+                             "Request counters and latency histograms by route",
                              "text/plain; version=0.0.4",
                              {{"type", "string"}}}}},
              [&context](Request&) {
-               return Response::Bytes(200, "text/plain; version=0.0.4; charset=utf-8",
-                                      context.metrics->Serialize());
+               return Response::Bytes(
+                   200, "text/plain; version=0.0.4; charset=utf-8",
+                   context.metrics->Serialize());
              });
-  // The document describes the router it is served by; built once, on first use,
-  // when every route is registered.
+  // The document describes the router it is served by; built once, on first
+  // use, when every route is registered.
   auto cached = std::make_shared<std::string>();
   auto once = std::make_shared<std::once_flag>();
   router.Add("GET", "/api/v1/openapi.json",
              {.summary = "This API as an OpenAPI 3.1 document",
               .tag = "meta",
-              .responses = {{200, "The OpenAPI document", "application/json",
+              .responses = {{200,
+                             "The OpenAPI document",
+                             "application/json",
                              {{"type", "object"}}}}},
              [&router, cached, once](Request&) {
-               std::call_once(*once, [&] { *cached = BuildOpenApi(router).dump(1); });
+               std::call_once(*once,
+                              [&] { *cached = BuildOpenApi(router).dump(1); });
                return Response::Bytes(200, "application/json", *cached);
              });
 }

@@ -10,10 +10,11 @@ Metrics::Metrics()
                     .Name("utcell_http_requests_total")
                     .Help("HTTP requests by method, route pattern and status")
                     .Register(*registry_)),
-      latency_(prometheus::BuildHistogram()
-                   .Name("utcell_http_request_duration_seconds")
-                   .Help("Time from a complete request to its response, by route")
-                   .Register(*registry_)),
+      latency_(
+          prometheus::BuildHistogram()
+              .Name("utcell_http_request_duration_seconds")
+              .Help("Time from a complete request to its response, by route")
+              .Register(*registry_)),
       jobs_(prometheus::BuildCounter()
                 .Name("utcell_jobs_finished_total")
                 .Help("Jobs that reached a terminal state, by mode and state")
@@ -42,8 +43,8 @@ void Metrics::ObserveRequest(const std::string& method,
             {"route", route},
             {"status", std::to_string(status)}})
       .Increment();
-  // Buckets from 50 µs to 10 s: a cached image is served in well under a millisecond,
-  // a synchronous engine call may take seconds.
+  // Buckets from 50 µs to 10 s: a cached image is served in well under a
+  // millisecond, a synchronous engine call may take seconds.
   static const prometheus::Histogram::BucketBoundaries kBuckets = {
       0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01,
       0.025,   0.05,   0.1,     0.25,   0.5,   1.0,    2.5,   10.0};

@@ -27,7 +27,8 @@ const nlohmann::json& ProblemSchema() {
 
 namespace {
 std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (char& c : s)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
 
@@ -87,17 +88,17 @@ nlohmann::json BuildOpenApi(const Router& router) {
     op["responses"] = responses;
     paths[route.pattern][Lower(route.method)] = op;
   }
-  return {
-      {"openapi", "3.1.0"},
-      {"info",
-       {{"title", "utcell"},
-        {"version", "1.0.0"},
-        {"description",
-         "Robotic ultrasonic inspection server: parts, scan jobs, trajectories, "
-         "A-scans and C-scans. Units are carried in field names."}}},
-      {"servers", {{{"url", "/"}}}},
-      {"paths", paths},
-      {"components", {{"schemas", {{"Problem", ProblemSchema()}}}}}};
+  return {{"openapi", "3.1.0"},
+          {"info",
+           {{"title", "utcell"},
+            {"version", "1.0.0"},
+            {"description",
+             "Robotic ultrasonic inspection server: parts, scan jobs, "
+             "trajectories, "
+             "A-scans and C-scans. Units are carried in field names."}}},
+          {"servers", {{{"url", "/"}}}},
+          {"paths", paths},
+          {"components", {{"schemas", {{"Problem", ProblemSchema()}}}}}};
 }
 
 std::vector<std::string> UndocumentedRoutes(const Router& router) {

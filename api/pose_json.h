@@ -5,8 +5,9 @@
 
 namespace utcell::api {
 
-/// A pose P of shared/API.md: {"position_mm": [x, y, z], "euler_xyz_deg": [α, β, γ]}
-/// with X-Y-Z Euler angles as in seed 000 Eq. 15 (R = Rx(α)·Ry(β)·Rz(γ)).
+/// A pose P of shared/API.md: {"position_mm": [x, y, z], "euler_xyz_deg": [α,
+/// β, γ]} with X-Y-Z Euler angles as in seed 000 Eq. 15 (R =
+/// Rx(α)·Ry(β)·Rz(γ)).
 nlohmann::json PoseJson(const Eigen::Isometry3d& X);
 
 /// The pose as {"matrix": 4×4 rows, "translation_mm", "euler_xyz_deg"}.

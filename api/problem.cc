@@ -42,8 +42,9 @@ ApiError ApiError::Unprocessable(std::vector<FieldError> errors) {
   std::string detail;
   for (size_t i = 0; i < errors.size() && i < 3; ++i) {
     if (i) detail += "; ";
-    detail += errors[i].pointer.empty() ? errors[i].message
-                                        : errors[i].pointer + ": " + errors[i].message;
+    detail += errors[i].pointer.empty()
+                  ? errors[i].message
+                  : errors[i].pointer + ": " + errors[i].message;
   }
   if (errors.size() > 3) {
     detail += "; and " + std::to_string(errors.size() - 3) + " more";
@@ -67,24 +68,42 @@ ApiError ApiError::PayloadTooLarge(std::string detail) {
 
 std::string_view StatusTitle(int status) {
   switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 408: return "Request Timeout";
-    case 409: return "Conflict";
-    case 411: return "Length Required";
-    case 413: return "Content Too Large";
-    case 414: return "URI Too Long";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 431: return "Request Header Fields Too Large";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    case 505: return "HTTP Version Not Supported";
-    case 507: return "Insufficient Storage";
-    default: return "Error";
+    case 400:
+      return "Bad Request";
+    case 401:
+      return "Unauthorized";
+    case 403:
+      return "Forbidden";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 408:
+      return "Request Timeout";
+    case 409:
+      return "Conflict";
+    case 411:
+      return "Length Required";
+    case 413:
+      return "Content Too Large";
+    case 414:
+      return "URI Too Long";
+    case 415:
+      return "Unsupported Media Type";
+    case 422:
+      return "Unprocessable Content";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 503:
+      return "Service Unavailable";
+    case 505:
+      return "HTTP Version Not Supported";
+    case 507:
+      return "Insufficient Storage";
+    default:
+      return "Error";
   }
 }
 
@@ -153,7 +172,8 @@ Response MapException(std::exception_ptr error, std::string_view instance,
     return ProblemResponse(e, instance);
   } catch (const utcell::InvalidArgument& e) {
     return ProblemResponse(
-        ApiError::Unprocessable(FieldToPointer(pointer_prefix, e.field()), e.what()),
+        ApiError::Unprocessable(FieldToPointer(pointer_prefix, e.field()),
+                                e.what()),
         instance);
   } catch (const utcell::Infeasible& e) {
     ApiError api = ApiError::Unprocessable(
@@ -168,9 +188,8 @@ Response MapException(std::exception_ptr error, std::string_view instance,
         instance);
   } catch (const storage::Error& e) {
     if (e.is_full()) {
-      return ProblemResponse(507, "the database disk is full: " +
-                                      std::string(e.what()),
-                             instance);
+      return ProblemResponse(
+          507, "the database disk is full: " + std::string(e.what()), instance);
     }
     if (e.is_busy()) {
       ApiError busy(503, "Service Unavailable",
@@ -180,7 +199,8 @@ Response MapException(std::exception_ptr error, std::string_view instance,
     }
     if (e.is_constraint()) {
       return ProblemResponse(
-          409, "the request conflicts with stored data (" + e.message() + ")", instance);
+          409, "the request conflicts with stored data (" + e.message() + ")",
+          instance);
     }
     std::cerr << "storage error on " << instance << ": " << e.what() << "\n";
     return ProblemResponse(500, "internal storage error", instance);

@@ -1,25 +1,25 @@
 #pragma once
 
 #include <exception>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "api/http.h"
 
 namespace utcell::api {
 
-/// One validation failure: a JSON Pointer into the request and what is wrong there.
+/// One validation failure: a JSON Pointer into the request and what is wrong
+/// there.
 struct FieldError {
   std::string pointer;
   std::string message;
 };
 
-/// An error a handler reports to the client; turned into RFC 9457 problem+json by
-/// ProblemResponse. Throw it from handlers; anything else that escapes a handler is
-/// mapped by MapException.
+/// An error a handler reports to the client; turned into RFC 9457 problem+json
+/// by ProblemResponse. Throw it from handlers; anything else that escapes a
+/// handler is mapped by MapException.
 class ApiError : public std::exception {
  public:
   ApiError(int status, std::string title, std::string detail,
@@ -31,7 +31,8 @@ class ApiError : public std::exception {
   const std::vector<FieldError>& errors() const noexcept { return errors_; }
   const char* what() const noexcept override { return detail_.c_str(); }
 
-  /// Extra members of the problem object (e.g. "estimate" for an oversized job).
+  /// Extra members of the problem object (e.g. "estimate" for an oversized
+  /// job).
   ApiError& WithMember(std::string name, nlohmann::json value);
   /// Extra response headers (e.g. Allow, Retry-After).
   ApiError& WithHeader(std::string name, std::string value);
@@ -69,15 +70,17 @@ Response ProblemResponse(const ApiError& error, std::string_view instance = {});
 Response ProblemResponse(int status, std::string detail,
                          std::string_view instance = {});
 
-/// The one place that turns exceptions escaping a handler into responses: ApiError as
-/// it is; utcell::InvalidArgument / Infeasible → 422 with the field as a pointer under
-/// `pointer_prefix`; nlohmann parse errors → 400 with the byte position; storage errors
-/// for a full disk or a locked database → 507 / 503; anything else → 500 (a bug, logged).
+/// The one place that turns exceptions escaping a handler into responses:
+/// ApiError as it is; utcell::InvalidArgument / Infeasible → 422 with the field
+/// as a pointer under `pointer_prefix`; nlohmann parse errors → 400 with the
+/// byte position; storage errors for a full disk or a locked database → 507 /
+/// 503; anything else → 500 (a bug, logged).
 Response MapException(std::exception_ptr error, std::string_view instance,
                       std::string_view pointer_prefix = {});
 
-/// Converts an engine field name such as "defects[2].diameter_mm" or "points[3]" into a
-/// JSON Pointer ("/defects/2/diameter_mm"), under `prefix` ("/scan").
+/// Converts an engine field name such as "defects[2].diameter_mm" or
+/// "points[3]" into a JSON Pointer ("/defects/2/diameter_mm"), under `prefix`
+/// ("/scan").
 std::string FieldToPointer(std::string_view prefix, std::string_view field);
 
 }  // namespace utcell::api

@@ -7,8 +7,8 @@
 namespace utcell::api {
 
 std::vector<std::string> SplitPath(std::string_view path) {
-  // Empty segments are kept ("/a//b/" is a, "", b, ""): a path that differs from a
-  // route only by extra slashes is not that route.
+  // Empty segments are kept ("/a//b/" is a, "", b, ""): a path that differs
+  // from a route only by extra slashes is not that route.
   std::vector<std::string> out;
   if (path.empty() || path == "/") return out;
   size_t i = path.front() == '/' ? 1 : 0;
@@ -59,8 +59,8 @@ bool MatchSegments(const Route& route, const std::vector<std::string>& parts,
 const Route* Router::Match(Request& request,
                            std::vector<std::string>* allowed) const {
   std::vector<std::string> parts = SplitPath(request.path);
-  // A literal segment beats a parameter: "/jobs/{id}" must not swallow a literal route
-  // of the same length, so literal-only matches are tried first.
+  // A literal segment beats a parameter: "/jobs/{id}" must not swallow a
+  // literal route of the same length, so literal-only matches are tried first.
   const Route* best = nullptr;
   int best_params = 1 << 30;
   for (const Route& route : routes_) {
@@ -109,8 +109,7 @@ Response Router::Dispatch(Request& request, std::string* route_label) const {
       e.WithHeader("Allow", allow);
       return ProblemResponse(e, request.path);
     }
-    return ProblemResponse(404, "no resource at " + request.path,
-                           request.path);
+    return ProblemResponse(404, "no resource at " + request.path, request.path);
   }
   if (route_label) *route_label = route->metric_name;
   try {

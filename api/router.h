@@ -1,11 +1,10 @@
 #pragma once
 
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "api/http.h"
 
@@ -21,15 +20,17 @@ struct QueryParam {
   bool required = false;
 };
 
-/// What the OpenAPI document says about a route. Every route carries one, and a test
-/// fails when a route lacks its summary, responses or (for bodies) its request types.
+/// What the OpenAPI document says about a route. Every route carries one, and a
+/// test fails when a route lacks its summary, responses or (for bodies) its
+/// request types.
 struct RouteDoc {
   std::string summary;
   std::string tag;
   std::vector<QueryParam> query;
   /// Accepted request media types → JSON Schema of the body (empty = no body).
   std::vector<std::pair<std::string, nlohmann::json>> request;
-  /// A POST that takes no body (e.g. cancel) says so instead of listing media types.
+  /// A POST that takes no body (e.g. cancel) says so instead of listing media
+  /// types.
   bool no_request_body = false;
   /// Status → {description, media type, JSON Schema}.
   struct Reply {
@@ -46,25 +47,28 @@ struct Route {
   std::string pattern;  ///< "/api/v1/jobs/{id}/cancel"
   Handler handler;
   RouteDoc doc;
-  std::string metric_name;  ///< pattern with parameters, used as a metrics label
+  std::string
+      metric_name;  ///< pattern with parameters, used as a metrics label
   std::vector<std::string> segments;
 };
 
 /// Method + path pattern → handler. Patterns are literal segments and `{name}`
 /// parameters that match one non-empty segment. Dispatch never throws: handler
-/// exceptions go through MapException, unknown paths give 404, known paths with another
-/// method give 405 with Allow.
+/// exceptions go through MapException, unknown paths give 404, known paths with
+/// another method give 405 with Allow.
 class Router {
  public:
   void Add(std::string method, std::string pattern, RouteDoc doc,
            Handler handler);
 
-  /// Finds the route for `request` and fills request.path_params. Returns nullptr and
-  /// sets `allowed` (for a 405) when the path matches under other methods only.
+  /// Finds the route for `request` and fills request.path_params. Returns
+  /// nullptr and sets `allowed` (for a 405) when the path matches under other
+  /// methods only.
   const Route* Match(Request& request, std::vector<std::string>* allowed) const;
 
-  /// Runs the request through the matching route's handler; errors become problem+json.
-  /// `route_label` gets the matched route's label (or "unmatched") for metrics.
+  /// Runs the request through the matching route's handler; errors become
+  /// problem+json. `route_label` gets the matched route's label (or
+  /// "unmatched") for metrics.
   Response Dispatch(Request& request, std::string* route_label = nullptr) const;
 
   const std::vector<Route>& routes() const { return routes_; }

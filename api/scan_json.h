@@ -1,10 +1,9 @@
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "api/validate.h"
 #include "engine/parts/part.h"
@@ -13,8 +12,8 @@
 
 namespace utcell::api {
 
-/// The "scan" and "ultrasound" blocks of a job request (shared/API.md "Scan jobs"),
-/// decoded against the part they scan.
+/// The "scan" and "ultrasound" blocks of a job request (shared/API.md "Scan
+/// jobs"), decoded against the part they scan.
 struct ScanRequest {
   std::string surface;
   planning::RasterSpec raster;
@@ -23,19 +22,21 @@ struct ScanRequest {
   bool x_axis_constraint = true;
 };
 
-/// Decodes and checks the scan of `request` on `part`: every field with its pointer
-/// (unknown members refused), the surface named among the part's, the region inside the
-/// surface. Returns nullopt after recording errors in `v`.
-std::optional<ScanRequest> DecodeScan(Validator& v, const nlohmann::json& request,
+/// Decodes and checks the scan of `request` on `part`: every field with its
+/// pointer (unknown members refused), the surface named among the part's, the
+/// region inside the surface. Returns nullopt after recording errors in `v`.
+std::optional<ScanRequest> DecodeScan(Validator& v,
+                                      const nlohmann::json& request,
                                       const parts::Part& part);
 
 /// The estimate as the API reports it: {"points", "lines", "ascan_bytes",
 /// "cell_time_s", "path_length_mm", ...}.
 nlohmann::json EstimateJson(const planning::RasterEstimate& estimate);
 
-/// Estimates the scan and checks it against the limits; throws ApiError 422 with the
-/// estimate as a member when it exceeds them. Returns the estimate.
-planning::RasterEstimate EstimateAndCheck(const ScanRequest& scan, const parts::Part& part,
-                                          const planning::EstimateLimits& limits);
+/// Estimates the scan and checks it against the limits; throws ApiError 422
+/// with the estimate as a member when it exceeds them. Returns the estimate.
+planning::RasterEstimate EstimateAndCheck(
+    const ScanRequest& scan, const parts::Part& part,
+    const planning::EstimateLimits& limits);
 
 }  // namespace utcell::api

@@ -76,7 +76,8 @@ std::string EncodeTrajectory(const StoredTrajectory& t) {
     PutPose(out, t.X_W_point[i]);
   }
   if (!t.positioner_rad.empty()) {
-    if (t.positioner_rad.size() != n) throw std::logic_error("positioner per point expected");
+    if (t.positioner_rad.size() != n)
+      throw std::logic_error("positioner per point expected");
     for (double a : t.positioner_rad) Put(out, a);
   }
   for (const auto& r : t.robots) {
@@ -88,7 +89,8 @@ std::string EncodeTrajectory(const StoredTrajectory& t) {
       for (double a : q) Put(out, a);
     }
     if (!r.X_W_tool.empty()) {
-      if (r.X_W_tool.size() != n) throw std::logic_error("tool pose per point expected");
+      if (r.X_W_tool.size() != n)
+        throw std::logic_error("tool pose per point expected");
       for (const auto& X : r.X_W_tool) PutPose(out, X);
     }
   }
@@ -119,7 +121,8 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     t.X_W_point[i] = in.Pose();
   }
   if (header.value("positioner", false)) {
-    if (n > in.remaining() / 8) throw std::runtime_error("trajectory truncated");
+    if (n > in.remaining() / 8)
+      throw std::runtime_error("trajectory truncated");
     t.positioner_rad.resize(n);
     for (double& a : t.positioner_rad) a = in.Get<double>();
   }
@@ -136,7 +139,8 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
       for (double& a : q) a = in.Get<double>();
     }
     if (r.value("tool_poses", false)) {
-      if (n > in.remaining() / 96) throw std::runtime_error("trajectory truncated");
+      if (n > in.remaining() / 96)
+        throw std::runtime_error("trajectory truncated");
       robot.X_W_tool.resize(n);
       for (auto& X : robot.X_W_tool) X = in.Pose();
     }

@@ -1,21 +1,21 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
-
 namespace utcell::api {
 
-/// A planned trajectory as a job stores it: per point the line, (u, v), the point
-/// frame {P_i} in W and, once the cell has planned it, each robot's joints. Every other
-/// column of GET /trajectory (X_W_tool, X_base_tool, X_base_flange) follows from these
-/// and the fixed transforms in `robots`, so it is computed when served, not stored.
+/// A planned trajectory as a job stores it: per point the line, (u, v), the
+/// point frame {P_i} in W and, once the cell has planned it, each robot's
+/// joints. Every other column of GET /trajectory (X_W_tool, X_base_tool,
+/// X_base_flange) follows from these and the fixed transforms in `robots`, so
+/// it is computed when served, not stored.
 struct StoredTrajectory {
   struct Robot {
     std::string role;   ///< "master" or "slave"
@@ -23,22 +23,25 @@ struct StoredTrajectory {
     Eigen::Isometry3d X_W_base = Eigen::Isometry3d::Identity();
     Eigen::Isometry3d X_flange_tool = Eigen::Isometry3d::Identity();
     std::vector<std::array<double, 6>> joints_rad;  ///< one per point
-    /// The tool in W per point. With a positioner turning the part, the base moves
-    /// in W from point to point, so X_W_base alone does not give it.
+    /// The tool in W per point. With a positioner turning the part, the base
+    /// moves in W from point to point, so X_W_base alone does not give it.
     std::vector<Eigen::Isometry3d> X_W_tool;
   };
   std::string surface;
   std::vector<int32_t> line;
   std::vector<double> u_mm, v_mm;
   std::vector<Eigen::Isometry3d> X_W_point;
-  std::vector<double> positioner_rad;  ///< per point; empty without a positioner
+  std::vector<double>
+      positioner_rad;  ///< per point; empty without a positioner
   std::vector<Robot> robots;
-  nlohmann::json meta = nlohmann::json::object();  ///< anything else worth keeping
+  nlohmann::json meta =
+      nlohmann::json::object();  ///< anything else worth keeping
 
   size_t size() const { return line.size(); }
 };
 
-/// Compact binary form (little-endian doubles, ~200 bytes a point with both robots).
+/// Compact binary form (little-endian doubles, ~200 bytes a point with both
+/// robots).
 std::string EncodeTrajectory(const StoredTrajectory& t);
 /// Throws std::runtime_error when the bytes are not an encoded trajectory.
 StoredTrajectory DecodeTrajectory(std::string_view bytes);

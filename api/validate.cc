@@ -9,15 +9,22 @@ namespace utcell::api {
 
 std::string_view JsonTypeName(const nlohmann::json& value) {
   switch (value.type()) {
-    case nlohmann::json::value_t::null: return "null";
-    case nlohmann::json::value_t::object: return "object";
-    case nlohmann::json::value_t::array: return "array";
-    case nlohmann::json::value_t::string: return "string";
-    case nlohmann::json::value_t::boolean: return "boolean";
+    case nlohmann::json::value_t::null:
+      return "null";
+    case nlohmann::json::value_t::object:
+      return "object";
+    case nlohmann::json::value_t::array:
+      return "array";
+    case nlohmann::json::value_t::string:
+      return "string";
+    case nlohmann::json::value_t::boolean:
+      return "boolean";
     case nlohmann::json::value_t::number_integer:
     case nlohmann::json::value_t::number_unsigned:
-    case nlohmann::json::value_t::number_float: return "number";
-    default: return "value";
+    case nlohmann::json::value_t::number_float:
+      return "number";
+    default:
+      return "value";
   }
 }
 
@@ -29,20 +36,23 @@ nlohmann::json ParseJsonBody(const Request& request) {
   if (request.body.empty()) {
     throw ApiError::BadRequest("the request body is empty; send a JSON object");
   }
-  // nlohmann rejects invalid UTF-8 in strings with a parse_error (its byte is reported).
+  // nlohmann rejects invalid UTF-8 in strings with a parse_error (its byte is
+  // reported).
   try {
     return nlohmann::json::parse(request.body);
   } catch (const nlohmann::json::parse_error& e) {
     std::string what = e.what();
-    ApiError err(400, "Bad Request",
-                 "malformed JSON at byte " + std::to_string(e.byte) + ": " + what);
+    ApiError err(
+        400, "Bad Request",
+        "malformed JSON at byte " + std::to_string(e.byte) + ": " + what);
     err.WithMember("position", e.byte);
     throw err;
   }
 }
 
 namespace {
-// Resolves an RFC 6901 pointer without throwing; nullptr when any step is missing.
+// Resolves an RFC 6901 pointer without throwing; nullptr when any step is
+// missing.
 const nlohmann::json* Resolve(const nlohmann::json& root,
                               std::string_view pointer, std::string* failed) {
   const nlohmann::json* node = &root;
@@ -107,9 +117,9 @@ const nlohmann::json* Validator::Array(std::string_view pointer, bool required,
     return nullptr;
   }
   if (node->size() > max_items) {
-    Error(std::string(pointer), "has " + std::to_string(node->size()) +
-                                    " items; at most " +
-                                    std::to_string(max_items) + " are accepted");
+    Error(std::string(pointer),
+          "has " + std::to_string(node->size()) + " items; at most " +
+              std::to_string(max_items) + " are accepted");
     return nullptr;
   }
   return node;
@@ -159,8 +169,7 @@ std::optional<double> Validator::Number(std::string_view pointer,
 }
 
 std::optional<std::string> Validator::String(std::string_view pointer,
-                                             bool required,
-                                             size_t max_length) {
+                                             bool required, size_t max_length) {
   const nlohmann::json* node = Find(pointer, required);
   if (!node) return std::nullopt;
   if (!node->is_string()) {
@@ -261,8 +270,8 @@ std::optional<double> QueryNumber(const Request& request, std::string_view name,
   errno = 0;
   double v = std::strtod(raw->c_str(), &end);
   if (raw->empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
-    throw ApiError::Unprocessable(pointer,
-                                  "must be a finite number, got '" + *raw + "'");
+    throw ApiError::Unprocessable(
+        pointer, "must be a finite number, got '" + *raw + "'");
   }
   nlohmann::json root = {{"v", v}};
   Validator check(root);

@@ -13,7 +13,7 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
 test_extra=(clang-format sqlite3 curl)
 bench_extra=(nginx-light wrk procps)
 runtime=(libsqlite3-0 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
-         libprometheus-cpp-core1.0 libzstd1 ca-certificates curl)
+         libprometheus-cpp-core1.0 curl)
 
 want=()
 case "${1:-}" in

@@ -16,8 +16,8 @@ std::string PrepareDatabasePath(const std::string& path) {
     std::error_code ec;
     std::filesystem::create_directories(p.parent_path(), ec);
     if (ec) {
-      throw std::runtime_error("cannot create the directory of --db " + path + ": " +
-                               ec.message());
+      throw std::runtime_error("cannot create the directory of --db " + path +
+                               ": " + ec.message());
     }
   }
   return path;
@@ -32,13 +32,15 @@ App::App(const Config& config)
   context_.limits.max_queued_jobs = config.max_queued_jobs;
   context_.metrics = &metrics_;
   context_.events = &events_;
-  context_.database = [this]() -> storage::Database& { return databases_.ThisThread(); };
+  context_.database = [this]() -> storage::Database& {
+    return databases_.ThisThread();
+  };
   context_.wake_workers = [this] { runner_.Wake(); };
   context_.sse_heartbeat = config.sse_heartbeat;
   context_.diagnostics = config.diagnostics;
 
-  // Modes: each has a validator (api) and a pipeline (runner); one without the other
-  // is not registered.
+  // Modes: each has a validator (api) and a pipeline (runner); one without the
+  // other is not registered.
   context_.job_modes["diagnostic"] = DiagnosticJobMode();
   runner_.Register("diagnostic", std::make_unique<DiagnosticPipeline>(),
                    context_.job_modes["diagnostic"].resumable);
@@ -70,8 +72,8 @@ void App::Stop() {
 
 std::string EndpointUrl(const boost::asio::ip::tcp::endpoint& endpoint) {
   auto address = endpoint.address();
-  std::string host = address.is_v6() ? "[" + address.to_string() + "]"
-                                     : address.to_string();
+  std::string host =
+      address.is_v6() ? "[" + address.to_string() + "]" : address.to_string();
   return "http://" + host + ":" + std::to_string(endpoint.port());
 }
 

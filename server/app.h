@@ -1,9 +1,8 @@
 #pragma once
 
+#include <boost/asio/ip/tcp.hpp>
 #include <memory>
 #include <string>
-
-#include <boost/asio/ip/tcp.hpp>
 
 #include "api/context.h"
 #include "api/job_events.h"
@@ -16,8 +15,9 @@
 
 namespace utcell::server {
 
-/// The whole server, wired: database, job runner and its pipelines, API context,
-/// router and HTTP front end. main() and the in-process tests use it the same way.
+/// The whole server, wired: database, job runner and its pipelines, API
+/// context, router and HTTP front end. main() and the in-process tests use it
+/// the same way.
 class App {
  public:
   /// Opens (and migrates) the database and recovers interrupted jobs. Throws
@@ -25,9 +25,11 @@ class App {
   explicit App(const Config& config);
   ~App();
 
-  /// Listens and starts the workers and I/O threads; returns the bound endpoint.
+  /// Listens and starts the workers and I/O threads; returns the bound
+  /// endpoint.
   boost::asio::ip::tcp::endpoint Start();
-  /// Graceful stop: no new connections, running jobs checkpoint, connections close.
+  /// Graceful stop: no new connections, running jobs checkpoint, connections
+  /// close.
   void Stop();
 
   const std::string& recovery_summary() const { return recovery_summary_; }

@@ -1,10 +1,9 @@
 #include "server/config.h"
 
+#include <boost/asio/ip/address.hpp>
 #include <charconv>
 #include <functional>
 #include <map>
-
-#include <boost/asio/ip/address.hpp>
 
 namespace utcell::server {
 
@@ -74,12 +73,20 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
     });
   };
   std::map<std::string, Setter> with_value = {
-      {"--bind", [&](const std::string& v) { c.bind = v; return !v.empty(); }},
+      {"--bind",
+       [&](const std::string& v) {
+         c.bind = v;
+         return !v.empty();
+       }},
       {"--port",
        [&](const std::string& v) {
          return ParseNumber<uint16_t>(v, c.port, 0, 65535);
        }},
-      {"--db", [&](const std::string& v) { c.db_path = v; return !v.empty(); }},
+      {"--db",
+       [&](const std::string& v) {
+         c.db_path = v;
+         return !v.empty();
+       }},
       {"--workers", integer(c.workers, 1, 64)},
       {"--io-threads", integer(c.io_threads, 1, 64)},
       {"--handler-threads", integer(c.handler_threads, 1, 64)},
@@ -105,7 +112,8 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
     std::string arg = argv[i];
     std::string value;
     bool has_inline = false;
-    if (auto eq = arg.find('='); arg.starts_with("--") && eq != std::string::npos) {
+    if (auto eq = arg.find('=');
+        arg.starts_with("--") && eq != std::string::npos) {
       value = arg.substr(eq + 1);
       arg = arg.substr(0, eq);
       has_inline = true;
@@ -132,8 +140,8 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
       value = argv[++i];
     }
     if (!s->second(value)) {
-      error = "invalid value '" + (arg == "--token" ? std::string("***") : value) +
-              "' for " + arg +
+      error = "invalid value '" +
+              (arg == "--token" ? std::string("***") : value) + "' for " + arg +
               (arg == "--token" ? " (tokens have at least 8 characters)" : "");
       return std::nullopt;
     }

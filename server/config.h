@@ -8,21 +8,22 @@
 
 namespace utcell::server {
 
-/// The server's command line (shared/API.md): everything that can be set at start-up.
+/// The server's command line (shared/API.md): everything that can be set at
+/// start-up.
 struct Config {
   std::string bind = "127.0.0.1";
   uint16_t port = 8080;
   std::string db_path = "var/utcell.db";
-  int workers = 1;       ///< job worker threads
-  int io_threads = 2;    ///< threads running the sockets
+  int workers = 1;          ///< job worker threads
+  int io_threads = 2;       ///< threads running the sockets
   int handler_threads = 2;  ///< threads running request handlers
   std::vector<std::string> tokens;
-  bool auth_reads = false;        ///< tokens also required for GET
+  bool auth_reads = false;           ///< tokens also required for GET
   bool allow_insecure_bind = false;  ///< non-loopback bind without a token
-  bool diagnostics = false;       ///< accept "mode": "diagnostic" jobs
+  bool diagnostics = false;          ///< accept "mode": "diagnostic" jobs
   size_t max_body_bytes = 64u << 20;
   size_t max_header_bytes = 16u << 10;
-  size_t max_pipelined = 16;      ///< requests read ahead on one connection
+  size_t max_pipelined = 16;  ///< requests read ahead on one connection
   size_t max_connections = 1024;
   size_t max_queued_jobs = 64;
   std::chrono::milliseconds header_timeout{10000};
@@ -32,8 +33,9 @@ struct Config {
   std::chrono::milliseconds shutdown_grace{10000};
 };
 
-/// Parses argv. Returns the config, or nullopt with `error` set (the message names the
-/// option); `--help` sets `error` to the usage text and `help` to true.
+/// Parses argv. Returns the config, or nullopt with `error` set (the message
+/// names the option); `--help` sets `error` to the usage text and `help` to
+/// true.
 std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
                                        std::string& error, bool& help);
 

@@ -9,14 +9,16 @@ namespace utcell::server {
 
 namespace {
 std::atomic<uint64_t> next_provider_id{1};
-// Per thread: provider id → that thread's connection. Weak, so a connection closed by
-// its provider's destructor is not used again by a thread that outlives it.
+// Per thread: provider id → that thread's connection. Weak, so a connection
+// closed by its provider's destructor is not used again by a thread that
+// outlives it.
 thread_local std::map<uint64_t, std::weak_ptr<storage::Database>> connections;
 }  // namespace
 
 DatabaseProvider::DatabaseProvider(std::string path)
     : path_(std::move(path)), id_(next_provider_id++) {
-  auto first = std::make_shared<storage::Database>(storage::OpenAndMigrate(path_));
+  auto first =
+      std::make_shared<storage::Database>(storage::OpenAndMigrate(path_));
   all_.push_back(first);
   connections[id_] = first;
 }

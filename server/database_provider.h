@@ -9,9 +9,10 @@
 
 namespace utcell::server {
 
-/// One SQLite connection per thread and per provider: SQLite connections are not shared
-/// between threads (storage/database.h), and WAL lets them read while one writes. The
-/// schema is migrated once, by the first connection, before any other opens.
+/// One SQLite connection per thread and per provider: SQLite connections are
+/// not shared between threads (storage/database.h), and WAL lets them read
+/// while one writes. The schema is migrated once, by the first connection,
+/// before any other opens.
 class DatabaseProvider {
  public:
   /// Opens the first connection and migrates the schema; throws storage::Error.
@@ -26,7 +27,8 @@ class DatabaseProvider {
   std::string path_;
   uint64_t id_;
   std::mutex mutex_;
-  std::vector<std::shared_ptr<storage::Database>> all_;  // closed with the provider
+  std::vector<std::shared_ptr<storage::Database>>
+      all_;  // closed with the provider
 };
 
 }  // namespace utcell::server

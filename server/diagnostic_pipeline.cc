@@ -13,13 +13,15 @@ api::JobMode DiagnosticJobMode() {
   mode.validate = [](api::Validator& v, const nlohmann::json&,
                      const api::ApiContext& context, std::string*) {
     if (!context.diagnostics) {
-      v.Error("/mode",
-              "mode 'diagnostic' is disabled; start the server with --diagnostics");
+      v.Error(
+          "/mode",
+          "mode 'diagnostic' is disabled; start the server with --diagnostics");
       return nlohmann::json::object();
     }
     v.Object("/diagnostic");
     v.RejectUnknown("/diagnostic", {"steps", "step_ms", "fail_at_step"});
-    auto steps = v.Number("/diagnostic/steps", {.min = 1, .max = 100000, .integer = true});
+    auto steps = v.Number("/diagnostic/steps",
+                          {.min = 1, .max = 100000, .integer = true});
     v.Number("/diagnostic/step_ms", {.min = 0, .max = 10000}, false);
     v.Number("/diagnostic/fail_at_step", {.min = 0, .integer = true}, false);
     return nlohmann::json{{"points", steps ? static_cast<int64_t>(*steps) : 0},
@@ -35,7 +37,8 @@ void DiagnosticPipeline::Run(JobContext& context) {
   const double step_ms = spec.value("step_ms", 0.0);
   const int64_t fail_at = spec.value("fail_at_step", int64_t{-1});
   int64_t next = 0;
-  if (context.checkpoint()) next = context.checkpoint()->value("next_step", int64_t{0});
+  if (context.checkpoint())
+    next = context.checkpoint()->value("next_step", int64_t{0});
 
   storage::Database& db = context.db();
   context.SetState(storage::JobState::kScanning);
@@ -46,10 +49,12 @@ void DiagnosticPipeline::Run(JobContext& context) {
                                        std::to_string(step));
     }
     if (step_ms > 0) {
-      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(step_ms));
+      std::this_thread::sleep_for(
+          std::chrono::duration<double, std::milli>(step_ms));
     }
     storage::Transaction tx(db);
-    auto insert = db.Cached("INSERT INTO diagnostic_steps(job_id, step) VALUES(?, ?)");
+    auto insert =
+        db.Cached("INSERT INTO diagnostic_steps(job_id, step) VALUES(?, ?)");
     insert->BindText(1, context.job().id);
     insert->BindInt64(2, step);
     insert->Run();
@@ -60,8 +65,8 @@ void DiagnosticPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kImaging);
   // The result: the steps as stored, so a test can see each ran exactly once.
   nlohmann::json done = nlohmann::json::array();
-  auto select =
-      db.Cached("SELECT step FROM diagnostic_steps WHERE job_id = ? ORDER BY step");
+  auto select = db.Cached(
+      "SELECT step FROM diagnostic_steps WHERE job_id = ? ORDER BY step");
   select->BindText(1, context.job().id);
   while (select->Step()) done.push_back(select->ColumnInt64(0));
   select->Reset();

@@ -1,10 +1,5 @@
 #include "server/http_server.h"
 
-#include <chrono>
-#include <deque>
-#include <iostream>
-#include <optional>
-
 #include <boost/asio/bind_executor.hpp>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
@@ -12,6 +7,10 @@
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <chrono>
+#include <deque>
+#include <iostream>
+#include <optional>
 
 #include "api/problem.h"
 
@@ -34,16 +33,19 @@ bool ConstantTimeEquals(std::string_view a, std::string_view b) {
   return diff == 0;
 }
 
-/// One connection. All its members are touched on its strand only; handler work runs
-/// on the server's handler pool and posts its result back to the strand.
+/// One connection. All its members are touched on its strand only; handler work
+/// runs on the server's handler pool and posts its result back to the strand.
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket&& socket, HttpServer& server)
-      : stream_(std::move(socket)), server_(server), timer_(stream_.get_executor()) {}
+      : stream_(std::move(socket)),
+        server_(server),
+        timer_(stream_.get_executor()) {}
 
   void Start() {
-    net::dispatch(stream_.get_executor(),
-                  beast::bind_front_handler(&Session::DoRead, shared_from_this()));
+    net::dispatch(
+        stream_.get_executor(),
+        beast::bind_front_handler(&Session::DoRead, shared_from_this()));
   }
 
   /// Closes the connection from any thread.
@@ -74,10 +76,12 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void DoRead() {
     if (closing_ || reading_) return;
-    if (queue_.size() >= config().max_pipelined) return;  // resumed after a write
+    if (queue_.size() >= config().max_pipelined)
+      return;  // resumed after a write
     reading_ = true;
     parser_.emplace();
-    parser_->header_limit(static_cast<std::uint32_t>(config().max_header_bytes));
+    parser_->header_limit(
+        static_cast<std::uint32_t>(config().max_header_bytes));
     parser_->body_limit(config().max_body_bytes);
     stream_.expires_after(queue_.empty() && !first_ ? config().idle_timeout
                                                     : config().header_timeout);
@@ -95,7 +99,8 @@ class Session : public std::enable_shared_from_this<Session> {
       reading_ = false;
       return Reject(413, "the request body of " + std::to_string(*length) +
                              " bytes exceeds the limit of " +
-                             std::to_string(config().max_body_bytes) + " bytes");
+                             std::to_string(config().max_body_bytes) +
+                             " bytes");
     }
     stream_.expires_after(config().body_timeout);
     auto expect = header[http::field::expect];
@@ -117,28 +122,33 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void ReadBody() {
-    http::async_read(stream_, buffer_, *parser_,
-                     beast::bind_front_handler(&Session::OnRead, shared_from_this()));
+    http::async_read(
+        stream_, buffer_, *parser_,
+        beast::bind_front_handler(&Session::OnRead, shared_from_this()));
   }
 
   void OnReadError(beast::error_code ec) {
     reading_ = false;
     if (ec == http::error::end_of_stream || ec == net::error::eof ||
-        ec == net::error::operation_aborted || ec == net::error::connection_reset) {
+        ec == net::error::operation_aborted ||
+        ec == net::error::connection_reset) {
       return CloseWhenDrained();
     }
     if (ec == beast::error::timeout) {
-      // Nothing, or only part of a request, arrived in time. beast::tcp_stream has
-      // already closed the socket, so there is no 408 to send: the connection ends.
+      // Nothing, or only part of a request, arrived in time. beast::tcp_stream
+      // has already closed the socket, so there is no 408 to send: the
+      // connection ends.
       return CloseWhenDrained();
     }
     if (ec == http::error::header_limit) {
       return Reject(431, "the request header exceeds " +
-                             std::to_string(config().max_header_bytes) + " bytes");
+                             std::to_string(config().max_header_bytes) +
+                             " bytes");
     }
     if (ec == http::error::body_limit) {
       return Reject(413, "the request body exceeds the limit of " +
-                             std::to_string(config().max_body_bytes) + " bytes");
+                             std::to_string(config().max_body_bytes) +
+                             " bytes");
     }
     if (ec == http::error::partial_message) return CloseWhenDrained();
     return Reject(400, "malformed HTTP request: " + ec.message());
@@ -177,7 +187,8 @@ class Session : public std::enable_shared_from_this<Session> {
     request->body = std::move(msg.body());
     queue_.push_back(slot);
 
-    bool target_ok = api::ParseTarget(request->target, request->path, request->query);
+    bool target_ok =
+        api::ParseTarget(request->target, request->path, request->query);
     auto self = shared_from_this();
     net::post(server_.handler_pool(), [self, slot, request, target_ok] {
       api::Response response;
@@ -186,7 +197,8 @@ class Session : public std::enable_shared_from_this<Session> {
             400, "the request target is malformed: " + request->target);
       } else if (!self->server_.Authorized(*request)) {
         response = api::ProblemResponse(
-            401, "this request needs a valid 'Authorization: Bearer TOKEN' header",
+            401,
+            "this request needs a valid 'Authorization: Bearer TOKEN' header",
             request->path);
         response.With("WWW-Authenticate", "Bearer realm=\"utcell\"");
       } else {
@@ -232,22 +244,25 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   bool closing_after_queue_is_for(const Slot& slot) const {
-    return closing_after_queue_ && queue_.size() == 1 && queue_.front().get() == &slot;
+    return closing_after_queue_ && queue_.size() == 1 &&
+           queue_.front().get() == &slot;
   }
 
   void DoWrite() {
-    if (writing_ || queue_.empty() || !queue_.front()->ready || closing_) return;
+    if (writing_ || queue_.empty() || !queue_.front()->ready || closing_)
+      return;
     writing_ = true;
     auto slot = queue_.front();
     if (slot->response.stream && !slot->head) return StartStream(slot);
-    auto msg = std::make_shared<http::response<http::string_body>>(MakeMessage(*slot));
+    auto msg =
+        std::make_shared<http::response<http::string_body>>(MakeMessage(*slot));
     if (!reading_) stream_.expires_after(config().body_timeout);
-    http::async_write(stream_, *msg,
-                      [self = shared_from_this(), msg, slot](beast::error_code ec,
-                                                             size_t) {
-                        self->ObserveMetrics(*slot);
-                        self->OnWrite(ec, msg->keep_alive());
-                      });
+    http::async_write(
+        stream_, *msg,
+        [self = shared_from_this(), msg, slot](beast::error_code ec, size_t) {
+          self->ObserveMetrics(*slot);
+          self->OnWrite(ec, msg->keep_alive());
+        });
   }
 
   void OnWrite(beast::error_code ec, bool keep_alive) {
@@ -259,9 +274,11 @@ class Session : public std::enable_shared_from_this<Session> {
     DoRead();
   }
 
-  // --- streamed responses (Server-Sent Events): chunked, polled every 100 ms -------
+  // --- streamed responses (Server-Sent Events): chunked, polled every 100 ms
+  // -------
   void StartStream(std::shared_ptr<Slot> slot) {
-    // A stream is the last response on its connection: nothing after it is read.
+    // A stream is the last response on its connection: nothing after it is
+    // read.
     closing_after_queue_ = true;
     stream_res_.emplace();
     auto& res = *stream_res_;
@@ -270,20 +287,22 @@ class Session : public std::enable_shared_from_this<Session> {
     res.set(http::field::server, "utcell");
     res.set(http::field::content_type, slot->response.content_type);
     res.set(http::field::cache_control, "no-cache");
-    for (const auto& [name, value] : slot->response.headers) res.insert(name, value);
+    for (const auto& [name, value] : slot->response.headers)
+      res.insert(name, value);
     res.keep_alive(false);
     res.chunked(true);
     stream_sr_.emplace(res);
     stream_slot_ = slot;
     stream_.expires_never();
-    http::async_write_header(stream_, *stream_sr_,
-                             [self = shared_from_this()](beast::error_code ec, size_t) {
-                               if (ec) return self->EndStream(ec);
-                               self->ObserveMetrics(*self->stream_slot_);
-                               self->pending_ = std::move(self->stream_slot_->response.body);
-                               self->last_data_ = std::chrono::steady_clock::now();
-                               self->PumpStream();
-                             });
+    http::async_write_header(
+        stream_, *stream_sr_,
+        [self = shared_from_this()](beast::error_code ec, size_t) {
+          if (ec) return self->EndStream(ec);
+          self->ObserveMetrics(*self->stream_slot_);
+          self->pending_ = std::move(self->stream_slot_->response.body);
+          self->last_data_ = std::chrono::steady_clock::now();
+          self->PumpStream();
+        });
   }
 
   void PumpStream() {
@@ -294,7 +313,8 @@ class Session : public std::enable_shared_from_this<Session> {
       ended = state == api::StreamSource::State::kEnd;
     }
     auto now = std::chrono::steady_clock::now();
-    if (pending_.empty() && !ended && now - last_data_ >= config().sse_heartbeat) {
+    if (pending_.empty() && !ended &&
+        now - last_data_ >= config().sse_heartbeat) {
       pending_ = ": heartbeat\n\n";
     }
     if (!pending_.empty()) {
@@ -303,8 +323,8 @@ class Session : public std::enable_shared_from_this<Session> {
       pending_.clear();
       stream_.expires_after(config().body_timeout);
       net::async_write(stream_, http::make_chunk(net::buffer(*data)),
-                       [self = shared_from_this(), data, ended](beast::error_code ec,
-                                                               size_t) {
+                       [self = shared_from_this(), data, ended](
+                           beast::error_code ec, size_t) {
                          if (ec) return self->EndStream(ec);
                          if (ended) return self->FinishStream();
                          self->ScheduleStream();
@@ -385,7 +405,8 @@ tcp::endpoint HttpServer::Listen() {
   beast::error_code ec;
   std::string bind = config_.bind == "localhost" ? "127.0.0.1" : config_.bind;
   auto address = net::ip::make_address(bind, ec);
-  if (ec) throw std::runtime_error("invalid --bind address '" + config_.bind + "'");
+  if (ec)
+    throw std::runtime_error("invalid --bind address '" + config_.bind + "'");
   tcp::endpoint endpoint(address, config_.port);
   acceptor_.open(endpoint.protocol(), ec);
   if (!ec) acceptor_.set_option(net::socket_base::reuse_address(true), ec);
@@ -393,7 +414,8 @@ tcp::endpoint HttpServer::Listen() {
   if (!ec) acceptor_.listen(net::socket_base::max_listen_connections, ec);
   if (ec) {
     throw std::runtime_error("cannot listen on " + bind + ":" +
-                             std::to_string(config_.port) + ": " + ec.message());
+                             std::to_string(config_.port) + ": " +
+                             ec.message());
   }
   return acceptor_.local_endpoint();
 }
@@ -461,8 +483,9 @@ void HttpServer::Shutdown() {
   shut_down_ = true;
   shutting_down_ = true;
   StopAccepting();
-  // Take the sessions out under the lock, close them outside it: the last reference
-  // to a session may be ours, and its destructor takes the lock (Unregister).
+  // Take the sessions out under the lock, close them outside it: the last
+  // reference to a session may be ours, and its destructor takes the lock
+  // (Unregister).
   std::vector<std::shared_ptr<Session>> open;
   {
     std::lock_guard lock(sessions_mutex_);
@@ -475,7 +498,8 @@ void HttpServer::Shutdown() {
   handler_pool_.join();
   // Sessions close on their strands; give them a moment, then stop the loop.
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  while (open_sessions_.load() > 0 && std::chrono::steady_clock::now() < deadline) {
+  while (open_sessions_.load() > 0 &&
+         std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ioc_.stop();

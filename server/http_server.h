@@ -1,16 +1,15 @@
 #pragma once
 
 #include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <boost/asio/io_context.hpp>
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/asio/thread_pool.hpp>
 
 #include "api/metrics.h"
 #include "api/router.h"
@@ -20,12 +19,13 @@ namespace utcell::server {
 
 class Session;
 
-/// The HTTP/1.1 front end: an Asio acceptor and sessions on `io_threads` threads,
-/// request handlers on a separate pool of `handler_threads` (so a slow engine call does
-/// not stall other connections' I/O). Per connection: keep-alive, up to `max_pipelined`
-/// requests read ahead and answered in order, a header limit (431), a body limit (413,
-/// decided from Content-Length before the body is read, with 100-continue honoured),
-/// header/body/idle timeouts, bearer-token checks, and streamed (SSE) responses.
+/// The HTTP/1.1 front end: an Asio acceptor and sessions on `io_threads`
+/// threads, request handlers on a separate pool of `handler_threads` (so a slow
+/// engine call does not stall other connections' I/O). Per connection:
+/// keep-alive, up to `max_pipelined` requests read ahead and answered in order,
+/// a header limit (431), a body limit (413, decided from Content-Length before
+/// the body is read, with 100-continue honoured), header/body/idle timeouts,
+/// bearer-token checks, and streamed (SSE) responses.
 class HttpServer {
  public:
   HttpServer(const Config& config, const api::Router& router,
@@ -34,8 +34,8 @@ class HttpServer {
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
 
-  /// Binds and listens; throws std::runtime_error naming the address on failure.
-  /// Returns the bound endpoint (the real port when config.port is 0).
+  /// Binds and listens; throws std::runtime_error naming the address on
+  /// failure. Returns the bound endpoint (the real port when config.port is 0).
   boost::asio::ip::tcp::endpoint Listen();
   /// Starts the I/O threads; returns at once.
   void Start();
@@ -73,8 +73,8 @@ class HttpServer {
   bool shut_down_ = false;
 };
 
-/// Constant-time comparison of two byte strings (for tokens): the time does not depend
-/// on where they differ.
+/// Constant-time comparison of two byte strings (for tokens): the time does not
+/// depend on where they differ.
 bool ConstantTimeEquals(std::string_view a, std::string_view b);
 
 }  // namespace utcell::server

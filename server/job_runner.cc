@@ -11,12 +11,15 @@ using storage::JobState;
 
 JobRunner::JobRunner(DatabaseProvider& databases, api::JobEvents& events,
                      api::Metrics& metrics, int workers)
-    : databases_(databases), events_(events), metrics_(metrics), worker_count_(workers) {}
+    : databases_(databases),
+      events_(events),
+      metrics_(metrics),
+      worker_count_(workers) {}
 
 JobRunner::~JobRunner() { Stop(); }
 
-void JobRunner::Register(const std::string& mode, std::unique_ptr<Pipeline> pipeline,
-                         bool resumable) {
+void JobRunner::Register(const std::string& mode,
+                         std::unique_ptr<Pipeline> pipeline, bool resumable) {
   modes_[mode] = Mode{std::move(pipeline), resumable};
 }
 
@@ -29,8 +32,9 @@ std::string JobRunner::Recover() {
   storage::JobRepository jobs(databases_.ThisThread());
   auto report = jobs.RecoverInterrupted(
       [this](std::string_view mode) { return Resumable(std::string(mode)); });
-  return "recovered interrupted jobs: " + std::to_string(report.requeued.size()) +
-         " resumed, " + std::to_string(report.failed.size()) + " failed, " +
+  return "recovered interrupted jobs: " +
+         std::to_string(report.requeued.size()) + " resumed, " +
+         std::to_string(report.failed.size()) + " failed, " +
          std::to_string(report.cancelled.size()) + " cancelled";
 }
 
@@ -66,7 +70,8 @@ void JobRunner::UpdateGauges(storage::Database& db) {
   double running = static_cast<double>(counts[JobState::kPlanning] +
                                        counts[JobState::kScanning] +
                                        counts[JobState::kImaging]);
-  metrics_.SetQueueDepth(static_cast<double>(counts[JobState::kQueued]), running);
+  metrics_.SetQueueDepth(static_cast<double>(counts[JobState::kQueued]),
+                         running);
 }
 
 void JobRunner::WorkerLoop() {
@@ -93,7 +98,8 @@ void JobRunner::WorkerLoop() {
   }
 }
 
-void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed) {
+void JobRunner::RunOne(storage::Database& db,
+                       const storage::JobRecord& claimed) {
   storage::JobRepository jobs(db);
   storage::JobRecord job = claimed;
   Publish(job);
@@ -104,12 +110,14 @@ void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed)
       jobs.SetState(job.id, state, error_text);
       if (auto fresh = jobs.Get(job.id)) job = *fresh;
     } catch (const std::exception& e) {
-      std::cerr << "job " << job.id << ": cannot record its end: " << e.what() << "\n";
+      std::cerr << "job " << job.id << ": cannot record its end: " << e.what()
+                << "\n";
     }
     Publish(job);
     metrics_.JobFinished(job.mode, std::string(storage::ToString(job.state)));
   };
-  auto problem = [](std::string stage, std::string detail, nlohmann::json extra) {
+  auto problem = [](std::string stage, std::string detail,
+                    nlohmann::json extra) {
     nlohmann::json p = extra.is_object() ? extra : nlohmann::json::object();
     p["type"] = "about:blank";
     p["title"] = stage + " failed";
@@ -120,14 +128,17 @@ void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed)
 
   auto mode = modes_.find(job.mode);
   if (mode == modes_.end()) {
-    finish(JobState::kFailed,
-           problem("queue", "no pipeline for mode '" + job.mode + "' in this server",
-                   {}));
+    finish(
+        JobState::kFailed,
+        problem("queue",
+                "no pipeline for mode '" + job.mode + "' in this server", {}));
     return;
   }
-  nlohmann::json request = nlohmann::json::parse(job.request_json, nullptr, false);
+  nlohmann::json request =
+      nlohmann::json::parse(job.request_json, nullptr, false);
   if (request.is_discarded()) {
-    finish(JobState::kFailed, problem("queue", "stored request is not JSON", {}));
+    finish(JobState::kFailed,
+           problem("queue", "stored request is not JSON", {}));
     return;
   }
   JobContext context(
@@ -145,7 +156,8 @@ void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed)
     if (user_cancel || !stopping_) {
       finish(JobState::kCancelled, std::nullopt);
     } else if (mode->second.resumable) {
-      // Server shutdown: leave it for the next start (RecoverInterrupted requeues it).
+      // Server shutdown: leave it for the next start (RecoverInterrupted
+      // requeues it).
       job = context.job();
       Publish(job);
     } else {
@@ -156,7 +168,8 @@ void JobRunner::RunOne(storage::Database& db, const storage::JobRecord& claimed)
   } catch (const StageError& e) {
     finish(JobState::kFailed, problem(e.stage(), e.what(), e.extra()));
   } catch (const storage::Error& e) {
-    std::string detail = e.is_full() ? "the database disk is full: " : "storage error: ";
+    std::string detail =
+        e.is_full() ? "the database disk is full: " : "storage error: ";
     finish(JobState::kFailed, problem("storage", detail + e.what(), {}));
   } catch (const std::exception& e) {
     std::string stage(storage::ToString(context.job().state));

@@ -16,12 +16,12 @@
 
 namespace utcell::server {
 
-/// The worker side of the job queue. The jobs table is the queue: workers claim the
-/// oldest queued job (an atomic UPDATE … RETURNING), run its mode's pipeline on their
-/// own connection, and record the outcome. Progress and state go to the database and to
-/// JobEvents. Stop() asks running pipelines to stop at their next chunk boundary;
-/// resumable jobs are then left `queued` with their checkpoint, others fail with reason
-/// "interrupted".
+/// The worker side of the job queue. The jobs table is the queue: workers claim
+/// the oldest queued job (an atomic UPDATE … RETURNING), run its mode's
+/// pipeline on their own connection, and record the outcome. Progress and state
+/// go to the database and to JobEvents. Stop() asks running pipelines to stop
+/// at their next chunk boundary; resumable jobs are then left `queued` with
+/// their checkpoint, others fail with reason "interrupted".
 class JobRunner {
  public:
   JobRunner(DatabaseProvider& databases, api::JobEvents& events,
@@ -34,7 +34,8 @@ class JobRunner {
   bool Resumable(const std::string& mode) const;
 
   /// Start-up recovery: no job stays in a running state after a crash (see
-  /// JobRepository::RecoverInterrupted). Returns a one-line summary for the log.
+  /// JobRepository::RecoverInterrupted). Returns a one-line summary for the
+  /// log.
   std::string Recover();
   void Start();
   /// Wakes idle workers (a job was queued or a cancel requested).

@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
     (help ? std::cout : std::cerr) << error << (help ? "" : "\n");
     return help ? 0 : 2;
   }
-  // Block the stop signals in every thread; the main thread waits for them below.
+  // Block the stop signals in every thread; the main thread waits for them
+  // below.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
     utcell::server::App app(*config);
     std::cerr << app.recovery_summary() << "\n";
     auto endpoint = app.Start();
-    std::cout << "listening on " << utcell::server::EndpointUrl(endpoint) << std::endl;
+    std::cout << "listening on " << utcell::server::EndpointUrl(endpoint)
+              << std::endl;
     int received = 0;
     sigwait(&signals, &received);
     std::cerr << "signal " << received << ": stopping\n";

@@ -3,7 +3,8 @@
 namespace utcell::server {
 
 JobContext::JobContext(const storage::JobRecord& job, nlohmann::json request,
-                       storage::Database& db, std::function<bool()> stop_requested,
+                       storage::Database& db,
+                       std::function<bool()> stop_requested,
                        std::function<void(const storage::JobRecord&)> publish)
     : job_(job),
       request_(std::move(request)),
@@ -34,7 +35,8 @@ void JobContext::Progress(int64_t points_done, int64_t points_total) {
     return;
   }
   last_progress_ = now;
-  jobs_.UpdateProgress(job_.id, points_done, points_total, job_.progress_fraction);
+  jobs_.UpdateProgress(job_.id, points_done, points_total,
+                       job_.progress_fraction);
   publish_(job_);
 }
 

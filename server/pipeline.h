@@ -2,23 +2,25 @@
 
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "storage/database.h"
 #include "storage/job_repository.h"
 
 namespace utcell::server {
 
-/// A stage failed: the job ends `failed` with a problem object naming the stage.
+/// A stage failed: the job ends `failed` with a problem object naming the
+/// stage.
 class StageError : public std::runtime_error {
  public:
   StageError(std::string stage, const std::string& detail,
              nlohmann::json extra = nlohmann::json::object())
-      : std::runtime_error(detail), stage_(std::move(stage)), extra_(std::move(extra)) {}
+      : std::runtime_error(detail),
+        stage_(std::move(stage)),
+        extra_(std::move(extra)) {}
   const std::string& stage() const { return stage_; }
   const nlohmann::json& extra() const { return extra_; }
 
@@ -27,14 +29,16 @@ class StageError : public std::runtime_error {
   nlohmann::json extra_;
 };
 
-/// Thrown by a pipeline that saw JobContext::ShouldStop(): the runner then marks the job
-/// cancelled (a user's cancel) or leaves it to resume (server shutdown).
+/// Thrown by a pipeline that saw JobContext::ShouldStop(): the runner then
+/// marks the job cancelled (a user's cancel) or leaves it to resume (server
+/// shutdown).
 class Stopped : public std::exception {
  public:
   const char* what() const noexcept override { return "stopped"; }
 };
 
-/// What a pipeline sees of its job and of the runner. Belongs to one worker thread.
+/// What a pipeline sees of its job and of the runner. Belongs to one worker
+/// thread.
 class JobContext {
  public:
   JobContext(const storage::JobRecord& job, nlohmann::json request,
@@ -45,17 +49,21 @@ class JobContext {
   const nlohmann::json& request() const { return request_; }
   /// The worker's own connection; a pipeline's chunk writes go through it.
   storage::Database& db() { return db_; }
-  /// The checkpoint of an earlier, interrupted attempt (nullopt on a first run).
-  const std::optional<nlohmann::json>& checkpoint() const { return checkpoint_; }
+  /// The checkpoint of an earlier, interrupted attempt (nullopt on a first
+  /// run).
+  const std::optional<nlohmann::json>& checkpoint() const {
+    return checkpoint_;
+  }
 
   /// Moves the job to `state` (planning, scanning, imaging) and publishes it.
   void SetState(storage::JobState state);
   /// Records progress (throttled: at most every 100 ms or on the last point).
   void Progress(int64_t points_done, int64_t points_total);
-  /// Saves a checkpoint; call inside the transaction that stores what it covers.
+  /// Saves a checkpoint; call inside the transaction that stores what it
+  /// covers.
   void SaveCheckpoint(const nlohmann::json& checkpoint);
-  /// True when the user cancelled the job or the server is stopping. Cheap; call it at
-  /// chunk boundaries. Throw Stopped after saving what is done.
+  /// True when the user cancelled the job or the server is stopping. Cheap;
+  /// call it at chunk boundaries. Throw Stopped after saving what is done.
   bool ShouldStop();
 
  private:
@@ -70,9 +78,10 @@ class JobContext {
   std::chrono::steady_clock::time_point last_cancel_check_{};
 };
 
-/// One mode's work ("plan", "through_transmission", "diagnostic"). Run either returns
-/// (the job completed), throws Stopped, or throws (StageError or anything else: the job
-/// failed). Results are stored through the context's database.
+/// One mode's work ("plan", "through_transmission", "diagnostic"). Run either
+/// returns (the job completed), throws Stopped, or throws (StageError or
+/// anything else: the job failed). Results are stored through the context's
+/// database.
 class Pipeline {
  public:
   virtual ~Pipeline() = default;

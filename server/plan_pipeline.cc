@@ -16,8 +16,9 @@ namespace utcell::server {
 namespace {
 
 planning::EstimateLimits Limits(const api::ApiContext& context) {
-  return {.max_points = static_cast<int64_t>(context.limits.max_scan_points),
-          .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
+  return {
+      .max_points = static_cast<int64_t>(context.limits.max_scan_points),
+      .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
 }
 
 void ValidateCell(api::Validator& v) {
@@ -27,14 +28,17 @@ void ValidateCell(api::Validator& v) {
     v.Enum("/cell/master_tool", {"extension_arm", "probe"}, false);
   }
   if (v.Object("/ultrasound", false)) {
-    v.RejectUnknown("/ultrasound", {"probe", "water_path_mm", "gain_db", "sample_rate_mhz",
-                                    "record_length_us"});
+    v.RejectUnknown("/ultrasound", {"probe", "water_path_mm", "gain_db",
+                                    "sample_rate_mhz", "record_length_us"});
     if (v.Object("/ultrasound/probe", false)) {
       v.RejectUnknown("/ultrasound/probe",
                       {"frequency_mhz", "element_diameter_mm", "bandwidth"});
-      v.Number("/ultrasound/probe/frequency_mhz", {.min = 0.1, .max = 50}, false);
-      v.Number("/ultrasound/probe/element_diameter_mm", {.min = 1, .max = 100}, false);
-      v.Number("/ultrasound/probe/bandwidth", {.max = 2, .exclusive_min = 0}, false);
+      v.Number("/ultrasound/probe/frequency_mhz", {.min = 0.1, .max = 50},
+               false);
+      v.Number("/ultrasound/probe/element_diameter_mm", {.min = 1, .max = 100},
+               false);
+      v.Number("/ultrasound/probe/bandwidth", {.max = 2, .exclusive_min = 0},
+               false);
     }
     const nlohmann::json* path = v.Find("/ultrasound/water_path_mm", false);
     if (path && !(path->is_string() && *path == "optimal")) {
@@ -52,7 +56,8 @@ cell::PartDimensions CellDimensions(const parts::Part& part) {
     d.length_mm = plate->length_mm;
     d.width_mm = plate->width_mm;
     d.thickness_mm = plate->thickness_mm;
-  } else if (auto* box = std::get_if<parts::SemiEnclosedBoxShape>(&part.shape())) {
+  } else if (auto* box =
+                 std::get_if<parts::SemiEnclosedBoxShape>(&part.shape())) {
     d.kind = cell::PartKind::kSemiEnclosedBox;
     d.length_mm = box->length_mm;
     d.width_mm = box->width_mm;
@@ -65,23 +70,28 @@ cell::PartDimensions CellDimensions(const parts::Part& part) {
     d.length_mm = tube->length_mm;
     d.open_ends = tube->open_ends;
   } else {
-    throw StageError("cell",
-                     "the dual_staubli cell has fixtures for plates, semi-enclosed boxes "
-                     "and tubes only; mesh parts cannot be placed in it yet");
+    throw StageError(
+        "cell",
+        "the dual_staubli cell has fixtures for plates, semi-enclosed boxes "
+        "and tubes only; mesh parts cannot be placed in it yet");
   }
   return d;
 }
 
-/// Water path on each side: a number, or "optimal" = the beam model's last on-axis
-/// maximum for the job's probe in water (seed 000 §5.1: 58-70 mm for 2.25 MHz, 12.7 mm).
+/// Water path on each side: a number, or "optimal" = the beam model's last
+/// on-axis maximum for the job's probe in water (seed 000 §5.1: 58-70 mm
+/// for 2.25 MHz, 12.7 mm).
 double WaterPathMm(const nlohmann::json& request) {
-  const nlohmann::json us = request.value("ultrasound", nlohmann::json::object());
-  const nlohmann::json path = us.value("water_path_mm", nlohmann::json("optimal"));
+  const nlohmann::json us =
+      request.value("ultrasound", nlohmann::json::object());
+  const nlohmann::json path =
+      us.value("water_path_mm", nlohmann::json("optimal"));
   if (path.is_number()) return path.get<double>();
   const nlohmann::json probe = us.value("probe", nlohmann::json::object());
   ultrasound::Probe p{probe.value("frequency_mhz", 2.25),
                       probe.value("element_diameter_mm", 12.7)};
-  return ultrasound::OptimalWaterPath(p, *ultrasound::FindMaterial("water")).peak_mm;
+  return ultrasound::OptimalWaterPath(p, *ultrasound::FindMaterial("water"))
+      .peak_mm;
 }
 
 double Deg(double rad) { return rad * 57.29577951308232; }
@@ -115,11 +125,13 @@ nlohmann::json StatsJson(const cell::RobotStats& s) {
 
 api::JobMode PlanJobMode() {
   api::JobMode mode;
-  // Planning is recomputed from the request in a second or two: nothing to resume.
+  // Planning is recomputed from the request in a second or two: nothing to
+  // resume.
   mode.resumable = false;
   mode.validate = [](api::Validator& v, const nlohmann::json& request,
                      const api::ApiContext& context, std::string* part_id) {
-    v.RejectUnknown("", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
+    v.RejectUnknown(
+        "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
     auto id = v.String("/part_id");
     ValidateCell(v);
     if (!id) return nlohmann::json::object();
@@ -136,10 +148,12 @@ api::JobMode PlanJobMode() {
 void PlanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kPlanning);
   const nlohmann::json& request = context.request();
-  auto part = api::LoadPart(context.db(), request.at("part_id").get<std::string>());
+  auto part =
+      api::LoadPart(context.db(), request.at("part_id").get<std::string>());
   api::Validator v(request);
   auto scan = api::DecodeScan(v, request, *part);
-  if (!scan) throw StageError("planning", "the stored request no longer validates");
+  if (!scan)
+    throw StageError("planning", "the stored request no longer validates");
 
   const parts::Surface& surface = part->GetSurface(scan->surface);
   planning::RasterPath raster = planning::PlanRaster(surface, scan->raster);
@@ -177,34 +191,41 @@ void PlanPipeline::Run(JobContext& context) {
                      {"euler_singular_count", summary.euler_singular_count}};
   if (context.ShouldStop()) throw Stopped();
 
-  // The cell: pair the probes on each point frame, solve both arms, check the path.
-  const nlohmann::json cell_request = request.value("cell", nlohmann::json::object());
+  // The cell: pair the probes on each point frame, solve both arms, check the
+  // path.
+  const nlohmann::json cell_request =
+      request.value("cell", nlohmann::json::object());
   const cell::MasterTool tool =
       cell::ParseMasterTool(cell_request.value("master_tool", "extension_arm"));
-  const cell::CellModel model = cell::DualStaubliPreset(CellDimensions(*part), tool);
+  const cell::CellModel model =
+      cell::DualStaubliPreset(CellDimensions(*part), tool);
   const double water_path_mm = WaterPathMm(request);
   std::vector<cell::ScanPoint> scan_points(n);
   for (size_t i = 0; i < n; ++i) {
     scan_points[i] = {trajectory.X_W_point[i], surface.wall_thickness_mm(),
-                      trajectory.line[i], trajectory.u_mm[i], trajectory.v_mm[i]};
+                      trajectory.line[i], trajectory.u_mm[i],
+                      trajectory.v_mm[i]};
   }
-  cell::DualTrajectory dual = cell::PairAndSolve(
-      model, scan_points,
-      {.slave_water_path_mm = water_path_mm, .master_water_path_mm = water_path_mm});
+  cell::DualTrajectory dual =
+      cell::PairAndSolve(model, scan_points,
+                         {.slave_water_path_mm = water_path_mm,
+                          .master_water_path_mm = water_path_mm});
   if (context.ShouldStop()) throw Stopped();
-  cell::FeasibilityReport checks =
-      cell::CheckTrajectory(model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
+  cell::FeasibilityReport checks = cell::CheckTrajectory(
+      model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
 
   trajectory.positioner_rad.resize(n);
   for (const bool master : {true, false}) {
     api::StoredTrajectory::Robot robot;
     robot.role = master ? "master" : "slave";
     robot.model = master ? model.master.name : model.slave.name;
-    robot.X_flange_tool = master ? model.master_tool.X_F_T : model.slave_tool.X_F_T;
+    robot.X_flange_tool =
+        master ? model.master_tool.X_F_T : model.slave_tool.X_F_T;
     robot.joints_rad.resize(n);
     robot.X_W_tool.resize(n);
     for (size_t i = 0; i < n; ++i) {
-      const cell::RobotPoint& r = master ? dual.points[i].master : dual.points[i].slave;
+      const cell::RobotPoint& r =
+          master ? dual.points[i].master : dual.points[i].slave;
       for (int j = 0; j < 6; ++j) robot.joints_rad[i][j] = r.q[j];
       robot.X_W_tool[i] = r.X_W_T;
       trajectory.positioner_rad[i] = dual.points[i].positioner_rad;
@@ -214,7 +235,8 @@ void PlanPipeline::Run(JobContext& context) {
   context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
 
   nlohmann::json violations = nlohmann::json::array();
-  for (const auto& v : checks.violations) violations.push_back(ViolationJson(v));
+  for (const auto& v : checks.violations)
+    violations.push_back(ViolationJson(v));
   nlohmann::json report = {
       {"feasible", checks.feasible()},
       {"points", n},
@@ -241,13 +263,15 @@ void PlanPipeline::Run(JobContext& context) {
   storage::ArtifactRepository artifacts(context.db());
   artifacts.Put(context.job().id, "trajectory.bin", "application/octet-stream",
                 api::EncodeTrajectory(trajectory));
-  artifacts.Put(context.job().id, "report.json", "application/json", report.dump());
+  artifacts.Put(context.job().id, "report.json", "application/json",
+                report.dump());
   tx.Commit();
   if (!checks.feasible()) {
     // The plan is kept for inspection, but it must not go to the controllers.
     const cell::Violation& first = checks.violations.front();
-    throw StageError("cell", first.message, {{"violation", ViolationJson(first)},
-                                             {"violations", checks.violations.size()}});
+    throw StageError("cell", first.message,
+                     {{"violation", ViolationJson(first)},
+                      {"violations", checks.violations.size()}});
   }
 }
 

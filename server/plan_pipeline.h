@@ -5,11 +5,12 @@
 
 namespace utcell::server {
 
-/// Mode "plan": the raster on the part's surface (the CAM step), the X-axis-constraint
-/// post-processing, and the dual-robot cell (pairing, IK, checks). Its results are the
-/// artifacts "trajectory.bin" (GET /trajectory) and "report.json" (GET /report); a plan
-/// that fails a cell check ends `failed` with the report's first violation as its error,
-/// the report still stored.
+/// Mode "plan": the raster on the part's surface (the CAM step), the
+/// X-axis-constraint post-processing, and the dual-robot cell (pairing, IK,
+/// checks). Its results are the artifacts "trajectory.bin" (GET /trajectory)
+/// and "report.json" (GET /report); a plan that fails a cell check ends
+/// `failed` with the report's first violation as its error, the report still
+/// stored.
 class PlanPipeline : public Pipeline {
  public:
   void Run(JobContext& context) override;

@@ -57,8 +57,9 @@ CREATE TABLE job_artifacts (
 );
 )sql";
 
-// Version 3: the rows written by diagnostic (queue self-test) jobs, one per step, in
-// the step's checkpoint transaction, so a test can prove no step ran twice or was lost.
+// Version 3: the rows written by diagnostic (queue self-test) jobs, one per
+// step, in the step's checkpoint transaction, so a test can prove no step ran
+// twice or was lost.
 constexpr std::string_view kV3 = R"sql(
 CREATE TABLE diagnostic_steps (
   job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,

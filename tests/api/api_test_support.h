@@ -1,5 +1,6 @@
 #pragma once
-// A real ApiContext over an in-memory, migrated SQLite database, for handler tests.
+// A real ApiContext over an in-memory, migrated SQLite database, for handler
+// tests.
 
 #include <memory>
 
@@ -40,6 +41,8 @@ struct TestApi {
   }
 };
 
-inline nlohmann::json Body(const Response& r) { return nlohmann::json::parse(r.body); }
+inline nlohmann::json Body(const Response& r) {
+  return nlohmann::json::parse(r.body);
+}
 
 }  // namespace utcell::api::testing

@@ -21,7 +21,8 @@ TEST(PercentDecode, RejectsMalformedEscapes) {
 TEST(ParseTarget, SplitsPathAndQuery) {
   std::string path;
   std::map<std::string, std::string> query;
-  ASSERT_TRUE(ParseTarget("/api/v1/jobs?state=queued&limit=5&x=a%26b", path, query));
+  ASSERT_TRUE(
+      ParseTarget("/api/v1/jobs?state=queued&limit=5&x=a%26b", path, query));
   EXPECT_EQ(path, "/api/v1/jobs");
   EXPECT_EQ(query.at("state"), "queued");
   EXPECT_EQ(query.at("limit"), "5");

@@ -40,7 +40,8 @@ TEST(JobEvents, ConcurrentPublishersKeepSequenceIncreasing) {
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&events, t] {
-      for (int i = 0; i < 1000; ++i) events.Publish("job" + std::to_string(t), {{"i", i}});
+      for (int i = 0; i < 1000; ++i)
+        events.Publish("job" + std::to_string(t), {{"i", i}});
     });
   }
   for (auto& t : threads) t.join();

@@ -11,7 +11,8 @@ namespace {
 nlohmann::json Body(const Response& r) { return nlohmann::json::parse(r.body); }
 
 TEST(Problem, HasRfc9457Members) {
-  Response r = ProblemResponse(ApiError::Conflict("job is running"), "/api/v1/x");
+  Response r =
+      ProblemResponse(ApiError::Conflict("job is running"), "/api/v1/x");
   EXPECT_EQ(r.status, 409);
   EXPECT_EQ(r.content_type, "application/problem+json");
   auto b = Body(r);
@@ -42,7 +43,8 @@ TEST(Problem, ExtraMembersAndHeaders) {
 
 TEST(FieldToPointer, ConvertsEngineFieldNames) {
   EXPECT_EQ(FieldToPointer("/scan", "step_pitch_mm"), "/scan/step_pitch_mm");
-  EXPECT_EQ(FieldToPointer("", "defects[2].diameter_mm"), "/defects/2/diameter_mm");
+  EXPECT_EQ(FieldToPointer("", "defects[2].diameter_mm"),
+            "/defects/2/diameter_mm");
   EXPECT_EQ(FieldToPointer("", "points[12]"), "/points/12");
   EXPECT_EQ(FieldToPointer("/x", ""), "/x");
   EXPECT_EQ(FieldToPointer("", "a/b~c"), "/a~1b~0c");
@@ -51,8 +53,8 @@ TEST(FieldToPointer, ConvertsEngineFieldNames) {
 Response Map(std::exception_ptr p) { return MapException(p, "/i", "/scan"); }
 
 TEST(MapException, EngineErrorsAre422WithPointer) {
-  auto r = Map(std::make_exception_ptr(
-      utcell::InvalidArgument("step_pitch_mm", "step_pitch_mm must be > 0, got -1")));
+  auto r = Map(std::make_exception_ptr(utcell::InvalidArgument(
+      "step_pitch_mm", "step_pitch_mm must be > 0, got -1")));
   EXPECT_EQ(r.status, 422);
   EXPECT_EQ(Body(r)["errors"][0]["pointer"], "/scan/step_pitch_mm");
   auto inf = Map(std::make_exception_ptr(utcell::Infeasible("out of reach")));
@@ -72,8 +74,8 @@ TEST(MapException, JsonParseErrorIs400WithPosition) {
 }
 
 TEST(MapException, StorageFullAndBusy) {
-  auto full = Map(std::make_exception_ptr(
-      storage::Error(storage::ErrorKind::kFull, 13, "database or disk is full")));
+  auto full = Map(std::make_exception_ptr(storage::Error(
+      storage::ErrorKind::kFull, 13, "database or disk is full")));
   EXPECT_EQ(full.status, 507);
   auto busy = Map(std::make_exception_ptr(
       storage::Error(storage::ErrorKind::kBusy, 5, "database is locked")));

@@ -10,15 +10,19 @@ namespace {
 Router MakeRouter() {
   Router router;
   RouteDoc doc{.summary = "s", .responses = {{200, "ok"}}};
-  router.Add("GET", "/api/v1/jobs", doc,
-             [](Request&) { return Response::Json(200, {{"route", "list"}}); });
-  router.Add("GET", "/api/v1/jobs/{id}", doc, [](Request& r) {
-    return Response::Json(200, {{"route", "get"}, {"id", r.path_params.at("id")}});
+  router.Add("GET", "/api/v1/jobs", doc, [](Request&) {
+    return Response::Json(200, {{"route", "list"}});
   });
-  router.Add("POST", "/api/v1/jobs/{id}/cancel", doc,
-             [](Request&) { return Response::Json(202, {{"route", "cancel"}}); });
-  router.Add("GET", "/api/v1/jobs/special", doc,
-             [](Request&) { return Response::Json(200, {{"route", "literal"}}); });
+  router.Add("GET", "/api/v1/jobs/{id}", doc, [](Request& r) {
+    return Response::Json(200,
+                          {{"route", "get"}, {"id", r.path_params.at("id")}});
+  });
+  router.Add("POST", "/api/v1/jobs/{id}/cancel", doc, [](Request&) {
+    return Response::Json(202, {{"route", "cancel"}});
+  });
+  router.Add("GET", "/api/v1/jobs/special", doc, [](Request&) {
+    return Response::Json(200, {{"route", "literal"}});
+  });
   router.Add("GET", "/boom", doc,
              [](Request&) -> Response { throw std::runtime_error("bug"); });
   router.Add("GET", "/bad", doc, [](Request&) -> Response {

@@ -47,9 +47,9 @@ TEST(ScanJson, ErrorsNameTheirFields) {
   EXPECT_FALSE(DecodeScan(v, request, *part));
   std::vector<std::string> pointers;
   for (const auto& e : v.errors()) pointers.push_back(e.pointer);
-  EXPECT_THAT(pointers, ::testing::UnorderedElementsAre("/scan/patern", "/scan/surface",
-                                                        "/scan/step_pitch_mm",
-                                                        "/scan/sampling_pitch_mm"));
+  EXPECT_THAT(pointers, ::testing::UnorderedElementsAre(
+                            "/scan/patern", "/scan/surface",
+                            "/scan/step_pitch_mm", "/scan/sampling_pitch_mm"));
   auto outside = Job({{"surface", "x+"},
                       {"region_mm", {{"u", {-10, 100}}, {"v", {0, 100}}}},
                       {"step_pitch_mm", 1},
@@ -61,7 +61,9 @@ TEST(ScanJson, ErrorsNameTheirFields) {
 
 TEST(ScanJson, BillionsOfPointsAreRefusedWithTheEstimate) {
   auto part = PaperBox();
-  auto request = Job({{"surface", "x+"}, {"step_pitch_mm", 0.001}, {"sampling_pitch_mm", 0.001}});
+  auto request = Job({{"surface", "x+"},
+                      {"step_pitch_mm", 0.001},
+                      {"sampling_pitch_mm", 0.001}});
   Validator v(request);
   auto scan = DecodeScan(v, request, *part);
   ASSERT_TRUE(scan);
@@ -70,7 +72,8 @@ TEST(ScanJson, BillionsOfPointsAreRefusedWithTheEstimate) {
     FAIL();
   } catch (const ApiError& e) {
     EXPECT_EQ(e.status(), 422);
-    EXPECT_GT(e.members()["estimate"]["points"].get<int64_t>(), 100'000'000'000LL);
+    EXPECT_GT(e.members()["estimate"]["points"].get<int64_t>(),
+              100'000'000'000LL);
   }
 }
 

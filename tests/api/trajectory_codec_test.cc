@@ -14,7 +14,8 @@ StoredTrajectory Sample(size_t n, bool robots) {
     t.u_mm.push_back(0.5 * i);
     t.v_mm.push_back(100 + i);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    X.linear() = Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
     X.translation() = Eigen::Vector3d(i, 2.0 * i, -1.0);
     t.X_W_point.push_back(X);
   }
@@ -25,7 +26,8 @@ StoredTrajectory Sample(size_t n, bool robots) {
       r.model = role == std::string("master") ? "RX160" : "TX90XL";
       r.X_W_base.translation() = Eigen::Vector3d(-1000, 250, 0);
       r.X_flange_tool.translation() = Eigen::Vector3d(0, 0, 150);
-      for (size_t i = 0; i < n; ++i) r.joints_rad.push_back({0.1, 0.2, 0.3, 0.4, 0.5, 0.01 * i});
+      for (size_t i = 0; i < n; ++i)
+        r.joints_rad.push_back({0.1, 0.2, 0.3, 0.4, 0.5, 0.01 * i});
       t.robots.push_back(r);
     }
   }
@@ -48,7 +50,8 @@ TEST(TrajectoryCodec, RoundTripIsExact) {
     if (robots) {
       EXPECT_EQ(back.robots[1].model, "TX90XL");
       EXPECT_EQ(back.robots[0].joints_rad, t.robots[0].joints_rad);
-      EXPECT_TRUE(back.robots[0].X_flange_tool.isApprox(t.robots[0].X_flange_tool, 0));
+      EXPECT_TRUE(
+          back.robots[0].X_flange_tool.isApprox(t.robots[0].X_flange_tool, 0));
     }
   }
 }
@@ -56,9 +59,11 @@ TEST(TrajectoryCodec, RoundTripIsExact) {
 TEST(TrajectoryCodec, RefusesForeignAndTruncatedBytes) {
   EXPECT_THROW(DecodeTrajectory("not a trajectory at all"), std::runtime_error);
   std::string bytes = EncodeTrajectory(Sample(5, true));
-  EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, bytes.size() - 9)),
-               std::runtime_error);
-  EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, 20)), std::exception);
+  EXPECT_THROW(
+      DecodeTrajectory(std::string_view(bytes).substr(0, bytes.size() - 9)),
+      std::runtime_error);
+  EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, 20)),
+               std::exception);
 }
 
 }  // namespace

@@ -15,8 +15,9 @@ Request JsonRequest(std::string body, std::string type = "application/json") {
 
 TEST(ParseJsonBody, AcceptsJsonAndPlusJson) {
   EXPECT_EQ(ParseJsonBody(JsonRequest(R"({"a":1})"))["a"], 1);
-  EXPECT_EQ(ParseJsonBody(JsonRequest(R"([1])", "application/merge-patch+json"))[0],
-            1);
+  EXPECT_EQ(
+      ParseJsonBody(JsonRequest(R"([1])", "application/merge-patch+json"))[0],
+      1);
 }
 
 TEST(ParseJsonBody, WrongMediaTypeIs415) {
@@ -74,7 +75,8 @@ TEST(Validator, CollectsEveryErrorWithItsPointer) {
 }
 
 TEST(Validator, NumbersRespectBoundsAndIntegers) {
-  auto root = nlohmann::json::parse(R"({"a":1e308,"b":2.5,"c":10,"d":[1,2,"x"]})");
+  auto root =
+      nlohmann::json::parse(R"({"a":1e308,"b":2.5,"c":10,"d":[1,2,"x"]})");
   Validator v(root);
   EXPECT_FALSE(v.Number("/a", {.max = 1e6}));
   EXPECT_FALSE(v.Number("/b", {.integer = true}));

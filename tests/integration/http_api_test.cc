@@ -1,5 +1,5 @@
-// The real utcell-server on a loopback port with a temporary database: meta endpoints,
-// error mapping and the HTTP front end's limits.
+// The real utcell-server on a loopback port with a temporary database: meta
+// endpoints, error mapping and the HTTP front end's limits.
 #include <gtest/gtest.h>
 
 #include "server_process.h"
@@ -12,8 +12,9 @@ class HttpApi : public ::testing::Test {
   void SetUp() override {
     server_ = std::make_unique<ServerProcess>(
         dir_.path() / "utcell.db",
-        std::vector<std::string>{"--max-body-bytes", "65536", "--header-timeout-ms",
-                                 "1000", "--body-timeout-ms", "1000"});
+        std::vector<std::string>{"--max-body-bytes", "65536",
+                                 "--header-timeout-ms", "1000",
+                                 "--body-timeout-ms", "1000"});
     client_ = std::make_unique<HttpClient>(server_->port());
   }
   TempDir dir_;
@@ -27,9 +28,10 @@ TEST_F(HttpApi, HealthzMetricsAndOpenApi) {
   EXPECT_EQ(health.Json()["status"], "ok");
   auto metrics = client_->Get("/metrics");
   EXPECT_EQ(metrics.status, 200);
-  EXPECT_NE(metrics.body.find(
-                R"(utcell_http_requests_total{method="GET",route="/healthz",status="200"} 1)"),
-            std::string::npos)
+  EXPECT_NE(
+      metrics.body.find(
+          R"(utcell_http_requests_total{method="GET",route="/healthz",status="200"} 1)"),
+      std::string::npos)
       << metrics.body;
   auto doc = client_->Get("/api/v1/openapi.json");
   ASSERT_EQ(doc.status, 200);
@@ -63,7 +65,8 @@ TEST_F(HttpApi, BodyOverTheLimitIs413) {
   EXPECT_EQ(r.status, 413);
   // Decided from Content-Length, before any body byte is sent.
   std::string raw = client_->Raw(
-      "POST /api/v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "POST /api/v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: "
+      "application/json\r\n"
       "Content-Length: 100000000\r\n\r\n");
   EXPECT_NE(raw.find("HTTP/1.1 413"), std::string::npos) << raw;
   EXPECT_EQ(HttpClient(server_->port()).Get("/healthz").status, 200);
@@ -79,8 +82,8 @@ TEST_F(HttpApi, HugeHeaderIs431AndGarbageIs400) {
 }
 
 TEST_F(HttpApi, SlowHeaderIsTimedOut) {
-  // Half a request line, then silence: the server closes the connection after its
-  // 1 s header timeout instead of holding it (our own deadline is 10 s).
+  // Half a request line, then silence: the server closes the connection after
+  // its 1 s header timeout instead of holding it (our own deadline is 10 s).
   auto start = std::chrono::steady_clock::now();
   std::string raw = client_->Raw("GET /heal", std::chrono::seconds(10));
   auto elapsed = std::chrono::steady_clock::now() - start;
@@ -92,7 +95,8 @@ TEST_F(HttpApi, SlowHeaderIsTimedOut) {
 TEST_F(HttpApi, SlowBodyIsTimedOut) {
   auto start = std::chrono::steady_clock::now();
   std::string raw = client_->Raw(
-      "POST /api/v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "POST /api/v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: "
+      "application/json\r\n"
       "Content-Length: 1000\r\n\r\n{\"mode\":",
       std::chrono::seconds(10));
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(9));
@@ -101,7 +105,8 @@ TEST_F(HttpApi, SlowBodyIsTimedOut) {
 
 TEST_F(HttpApi, PipelinedRequestsAreAnsweredInOrder) {
   std::string one = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
-  std::string last = "GET /nope HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  std::string last =
+      "GET /nope HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
   std::string raw = client_->Raw(one + one + one + last);
   size_t first = raw.find("HTTP/1.1 200");
   size_t second = raw.find("HTTP/1.1 200", first + 1);
@@ -140,13 +145,14 @@ TEST(HttpApiAuth, TokensGuardWrites) {
   auto no = client.Request("POST", "/api/v1/jobs", R"({"mode":"diagnostic"})");
   EXPECT_EQ(no.status, 401);
   EXPECT_EQ(no.Header("www-authenticate"), "Bearer realm=\"utcell\"");
-  auto wrong = client.Request("POST", "/api/v1/jobs", R"({"mode":"diagnostic"})",
-                              "application/json",
-                              {{"Authorization", "Bearer correct-horse-batterz"}});
+  auto wrong = client.Request(
+      "POST", "/api/v1/jobs", R"({"mode":"diagnostic"})", "application/json",
+      {{"Authorization", "Bearer correct-horse-batterz"}});
   EXPECT_EQ(wrong.status, 401);
-  auto ok = client.Request(
-      "POST", "/api/v1/jobs", R"({"mode":"diagnostic","diagnostic":{"steps":1}})",
-      "application/json", {{"Authorization", "Bearer correct-horse-battery"}});
+  auto ok = client.Request("POST", "/api/v1/jobs",
+                           R"({"mode":"diagnostic","diagnostic":{"steps":1}})",
+                           "application/json",
+                           {{"Authorization", "Bearer correct-horse-battery"}});
   EXPECT_EQ(ok.status, 202) << ok.body;
   EXPECT_EQ(server.Log().find("correct-horse"), std::string::npos);
 }

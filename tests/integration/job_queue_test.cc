@@ -1,7 +1,6 @@
-// The job queue end to end, on the real server: submission, listing, cancel, the SSE
-// stream, persistence across a restart, and recovery after kill -9.
+// The job queue end to end, on the real server: submission, listing, cancel,
+// the SSE stream, persistence across a restart, and recovery after kill -9.
 #include <gtest/gtest.h>
-
 #include <sqlite3.h>
 
 #include "server_process.h"
@@ -19,9 +18,10 @@ std::string IntegrityCheck(const std::filesystem::path& db) {
   sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(handle, "PRAGMA integrity_check", -1, &stmt, nullptr);
-  std::string result = sqlite3_step(stmt) == SQLITE_ROW
-                           ? reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))
-                           : "no result";
+  std::string result =
+      sqlite3_step(stmt) == SQLITE_ROW
+          ? reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))
+          : "no result";
   sqlite3_finalize(stmt);
   sqlite3_close(handle);
   return result;
@@ -45,13 +45,16 @@ TEST(JobQueue, SubmitRunListAndResult) {
   ASSERT_EQ(result.status, 200);
   EXPECT_EQ(result.Json()["steps"], nlohmann::json({0, 1, 2, 3, 4}));
   // Conditional GET of an artifact.
-  auto again = client.Request("GET", "/api/v1/jobs/" + id + "/artifacts/diagnostic", "",
-                              "", {{"If-None-Match", result.Header("etag")}});
+  auto again =
+      client.Request("GET", "/api/v1/jobs/" + id + "/artifacts/diagnostic", "",
+                     "", {{"If-None-Match", result.Header("etag")}});
   EXPECT_EQ(again.status, 304);
   auto list = client.Get("/api/v1/jobs?state=completed").Json();
   ASSERT_EQ(list["items"].size(), 1u);
   EXPECT_EQ(list["items"][0]["id"], id);
-  EXPECT_EQ(client.Post("/api/v1/jobs/" + id + "/cancel", nlohmann::json()).status, 409);
+  EXPECT_EQ(
+      client.Post("/api/v1/jobs/" + id + "/cancel", nlohmann::json()).status,
+      409);
 }
 
 TEST(JobQueue, DiagnosticModeNeedsTheFlag) {
@@ -67,7 +70,8 @@ TEST(JobQueue, CancelStopsARunningJobAtACheckpoint) {
   TempDir dir;
   ServerProcess server(dir.path() / "q.db", {"--diagnostics"});
   HttpClient client(server.port());
-  std::string id = client.Post("/api/v1/jobs", Diagnostic(10000, 2)).Json()["id"];
+  std::string id =
+      client.Post("/api/v1/jobs", Diagnostic(10000, 2)).Json()["id"];
   WaitForJob(client, id, [](const nlohmann::json& j) {
     return j["progress"]["points_done"].get<int>() > 5;
   });
@@ -80,11 +84,14 @@ TEST(JobQueue, CancelStopsARunningJobAtACheckpoint) {
 
 TEST(JobQueue, FullQueueAnswers503) {
   TempDir dir;
-  ServerProcess server(dir.path() / "q.db", {"--diagnostics", "--max-queued-jobs", "2"});
+  ServerProcess server(dir.path() / "q.db",
+                       {"--diagnostics", "--max-queued-jobs", "2"});
   HttpClient client(server.port());
   // One runs (long), two wait, the next is refused.
-  std::string running = client.Post("/api/v1/jobs", Diagnostic(100000, 1)).Json()["id"];
-  WaitForJob(client, running, [](const nlohmann::json& j) { return j["state"] != "queued"; });
+  std::string running =
+      client.Post("/api/v1/jobs", Diagnostic(100000, 1)).Json()["id"];
+  WaitForJob(client, running,
+             [](const nlohmann::json& j) { return j["state"] != "queued"; });
   EXPECT_EQ(client.Post("/api/v1/jobs", Diagnostic(1, 0)).status, 202);
   EXPECT_EQ(client.Post("/api/v1/jobs", Diagnostic(1, 0)).status, 202);
   auto full = client.Post("/api/v1/jobs", Diagnostic(1, 0));
@@ -95,13 +102,15 @@ TEST(JobQueue, FullQueueAnswers503) {
 
 TEST(JobQueue, EventStreamCarriesProgressToTheEnd) {
   TempDir dir;
-  ServerProcess server(dir.path() / "q.db", {"--diagnostics", "--sse-heartbeat-ms", "200"});
+  ServerProcess server(dir.path() / "q.db",
+                       {"--diagnostics", "--sse-heartbeat-ms", "200"});
   HttpClient client(server.port());
   std::string id = client.Post("/api/v1/jobs", Diagnostic(20, 40)).Json()["id"];
-  std::string raw = client.Raw("GET /api/v1/jobs/" + id +
-                                   "/events HTTP/1.1\r\nHost: x\r\n\r\n",
-                               std::chrono::seconds(30));
-  EXPECT_NE(raw.find("Content-Type: text/event-stream"), std::string::npos) << raw;
+  std::string raw = client.Raw(
+      "GET /api/v1/jobs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n",
+      std::chrono::seconds(30));
+  EXPECT_NE(raw.find("Content-Type: text/event-stream"), std::string::npos)
+      << raw;
   EXPECT_NE(raw.find("Transfer-Encoding: chunked"), std::string::npos);
   EXPECT_NE(raw.find("event: state"), std::string::npos);
   EXPECT_NE(raw.find("event: progress"), std::string::npos);
@@ -125,7 +134,8 @@ TEST(JobQueue, JobsSurviveARestart) {
   auto job = client.Get("/api/v1/jobs/" + id);
   ASSERT_EQ(job.status, 200);
   EXPECT_EQ(job.Json()["state"], "completed");
-  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic").status, 200);
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic").status,
+            200);
 }
 
 TEST(JobQueue, KillDashNineDuringAJobThenRestartResumesIt) {
@@ -146,8 +156,10 @@ TEST(JobQueue, KillDashNineDuringAJobThenRestartResumesIt) {
   HttpClient client(server.port());
   auto job = WaitForJob(client, id, IsTerminal);
   ASSERT_EQ(job["state"], "completed") << job.dump() << server.Log();
-  auto steps_run = client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic").Json()["steps"];
-  ASSERT_EQ(steps_run.size(), static_cast<size_t>(steps));  // none lost, none twice
+  auto steps_run = client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic")
+                       .Json()["steps"];
+  ASSERT_EQ(steps_run.size(),
+            static_cast<size_t>(steps));  // none lost, none twice
   for (int i = 0; i < steps; ++i) EXPECT_EQ(steps_run[i], i);
   EXPECT_NE(server.Log().find("1 resumed"), std::string::npos) << server.Log();
 }
@@ -169,7 +181,9 @@ TEST(JobQueue, GracefulStopLeavesAResumableJobToFinishLater) {
   HttpClient client(server.port());
   auto job = WaitForJob(client, id, IsTerminal);
   EXPECT_EQ(job["state"], "completed") << job.dump();
-  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic").Json()["steps"].size(),
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/artifacts/diagnostic")
+                .Json()["steps"]
+                .size(),
             300u);
 }
 

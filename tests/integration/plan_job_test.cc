@@ -1,5 +1,5 @@
-// Parts and plan-only jobs over HTTP: the paper's box, a plan on its x+ wall, the
-// trajectory as JSON and CSV, and the failures a user would hit.
+// Parts and plan-only jobs over HTTP: the paper's box, a plan on its x+ wall,
+// the trajectory as JSON and CSV, and the failures a user would hit.
 #include <gtest/gtest.h>
 
 #include "server_process.h"
@@ -54,26 +54,29 @@ TEST(PlanJob, PartThenPlanThenTrajectory) {
   EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 11 * 267 + 1);
   EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/report").status, 200);
 
-  // The part is in use while a job that names it waits; a finished job does not hold it.
+  // The part is in use while a job that names it waits; a finished job does not
+  // hold it.
   EXPECT_EQ(client.Request("DELETE", "/api/v1/parts/" + part_id).status, 204);
 }
 
-// Seed 000 Fig. 2: inside the box the probe on the master's flange collides with the
-// part; the extension arm reaches the wall from inside.
+// Seed 000 Fig. 2: inside the box the probe on the master's flange collides
+// with the part; the extension arm reaches the wall from inside.
 TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
   TempDir dir;
   ServerProcess server(dir.path() / "p.db");
   HttpClient client(server.port());
-  std::string part_id = client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
+  std::string part_id =
+      client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
   auto plan = [&](const std::string& tool) {
-    nlohmann::json job = {{"mode", "plan"},
-                          {"part_id", part_id},
-                          {"scan",
-                           {{"surface", "x-"},
-                            {"region_mm", {{"u", {150, 350}}, {"v", {150, 250}}}},
-                            {"step_pitch_mm", 10},
-                            {"sampling_pitch_mm", 2}}},
-                          {"cell", {{"preset", "dual_staubli"}, {"master_tool", tool}}}};
+    nlohmann::json job = {
+        {"mode", "plan"},
+        {"part_id", part_id},
+        {"scan",
+         {{"surface", "x-"},
+          {"region_mm", {{"u", {150, 350}}, {"v", {150, 250}}}},
+          {"step_pitch_mm", 10},
+          {"sampling_pitch_mm", 2}}},
+        {"cell", {{"preset", "dual_staubli"}, {"master_tool", tool}}}};
     std::string id = client.Post("/api/v1/jobs", job).Json()["id"];
     return std::make_pair(id, WaitForJob(client, id, IsTerminal));
   };
@@ -84,7 +87,8 @@ TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
   EXPECT_FALSE(report["feasible"].get<bool>());
   bool collides = false;
   for (const auto& check : report["checks"]) {
-    collides = collides || (check["check"] == "collision_part" && check["robot"] == "master");
+    collides = collides || (check["check"] == "collision_part" &&
+                            check["robot"] == "master");
   }
   EXPECT_TRUE(collides) << report["checks"].dump();
   auto [arm_id, arm] = plan("extension_arm");
@@ -92,7 +96,9 @@ TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
   auto ok = client.Get("/api/v1/jobs/" + arm_id + "/report").Json();
   EXPECT_TRUE(ok["feasible"].get<bool>());
   EXPECT_GT(ok["min_clearance_mm"].get<double>(), 25.0);
-  auto slave = client.Get("/api/v1/jobs/" + arm_id + "/trajectory?robot=slave&limit=1").Json();
+  auto slave =
+      client.Get("/api/v1/jobs/" + arm_id + "/trajectory?robot=slave&limit=1")
+          .Json();
   EXPECT_EQ(slave["model"], "TX90XL");
   EXPECT_EQ(slave["points"][0]["joints_deg"].size(), 6u);
   auto png = client.Get("/api/v1/jobs/" + arm_id + "/joints.png");
@@ -104,21 +110,28 @@ TEST(PlanJob, InvalidAndOversizedPlansAreRefusedBeforeAnyWork) {
   TempDir dir;
   ServerProcess server(dir.path() / "p.db");
   HttpClient client(server.port());
-  std::string part_id = client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
+  std::string part_id =
+      client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
   nlohmann::json huge = {{"mode", "plan"},
                          {"part_id", part_id},
                          {"scan",
-                          {{"surface", "x+"}, {"step_pitch_mm", 1e-4}, {"sampling_pitch_mm", 1e-4}}}};
+                          {{"surface", "x+"},
+                           {"step_pitch_mm", 1e-4},
+                           {"sampling_pitch_mm", 1e-4}}}};
   auto r = client.Post("/api/v1/jobs", huge);
   EXPECT_EQ(r.status, 422);
   EXPECT_GT(r.Json()["estimate"]["points"].get<double>(), 1e9) << r.body;
-  nlohmann::json wrong = {{"mode", "plan"}, {"part_id", part_id},
-                          {"scan", {{"surface", "roof"}, {"step_pitch_mm", 0}, {"sampling_pitch_mm", 1}}}};
+  nlohmann::json wrong = {
+      {"mode", "plan"},
+      {"part_id", part_id},
+      {"scan",
+       {{"surface", "roof"}, {"step_pitch_mm", 0}, {"sampling_pitch_mm", 1}}}};
   auto w = client.Post("/api/v1/jobs", wrong);
   EXPECT_EQ(w.status, 422);
   EXPECT_EQ(w.Json()["errors"].size(), 2u) << w.body;
-  auto none = client.Post("/api/v1/jobs", {{"mode", "plan"}, {"part_id", "ffffffffffffffff"},
-                                          {"scan", {{"surface", "x+"}}}});
+  auto none = client.Post("/api/v1/jobs", {{"mode", "plan"},
+                                           {"part_id", "ffffffffffffffff"},
+                                           {"scan", {{"surface", "x+"}}}});
   EXPECT_EQ(none.status, 404);
   EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
 }

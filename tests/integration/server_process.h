@@ -1,6 +1,7 @@
 #pragma once
-// Test support: the real utcell-server binary in a child process, and a small HTTP/1.1
-// client over loopback. Header-only so every integration test executable can use it.
+// Test support: the real utcell-server binary in a child process, and a small
+// HTTP/1.1 client over loopback. Header-only so every integration test
+// executable can use it.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -8,21 +9,20 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <boost/asio/connect.hpp>
-#include <boost/asio/ip/tcp.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-#include <nlohmann/json.hpp>
 
 namespace utcell::testing {
 
@@ -32,7 +32,8 @@ class TempDir {
   TempDir() {
     std::random_device rd;
     path_ = std::filesystem::temp_directory_path() /
-            ("utcell-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+            ("utcell-test-" + std::to_string(::getpid()) + "-" +
+             std::to_string(rd()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -45,10 +46,12 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-/// utcell-server started with --port 0 on 127.0.0.1; waits for its "listening on" line.
+/// utcell-server started with --port 0 on 127.0.0.1; waits for its "listening
+/// on" line.
 class ServerProcess {
  public:
-  ServerProcess(const std::filesystem::path& db, std::vector<std::string> extra = {}) {
+  ServerProcess(const std::filesystem::path& db,
+                std::vector<std::string> extra = {}) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe");
     log_ = db.string() + ".log";
@@ -58,8 +61,9 @@ class ServerProcess {
       int err = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       if (err >= 0) dup2(err, STDERR_FILENO);
       close(out[0]);
-      std::vector<std::string> args = {UTCELL_SERVER_BINARY, "--bind", "127.0.0.1",
-                                        "--port", "0", "--db", db.string()};
+      std::vector<std::string> args = {
+          UTCELL_SERVER_BINARY, "--bind", "127.0.0.1", "--port", "0", "--db",
+          db.string()};
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
@@ -68,7 +72,8 @@ class ServerProcess {
       _exit(127);
     }
     close(out[1]);
-    // Read the first line, with a deadline (the server prints it once it listens).
+    // Read the first line, with a deadline (the server prints it once it
+    // listens).
     std::string line;
     auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     char c;
@@ -99,7 +104,8 @@ class ServerProcess {
   unsigned short port() const { return port_; }
   pid_t pid() const { return pid_; }
 
-  /// SIGTERM and wait; returns the exit status (as from waitpid), -1 on timeout.
+  /// SIGTERM and wait; returns the exit status (as from waitpid), -1 on
+  /// timeout.
   int Terminate(std::chrono::seconds timeout = std::chrono::seconds(30)) {
     ::kill(pid_, SIGTERM);
     return Wait(timeout);
@@ -146,7 +152,8 @@ struct HttpResult {
   }
 };
 
-/// A keep-alive HTTP/1.1 client on one loopback connection, with a per-call deadline.
+/// A keep-alive HTTP/1.1 client on one loopback connection, with a per-call
+/// deadline.
 class HttpClient {
  public:
   explicit HttpClient(unsigned short port)
@@ -181,8 +188,9 @@ class HttpClient {
     try {
       exchange();
     } catch (const boost::system::system_error&) {
-      // The server may have closed an idle keep-alive connection (its header timeout):
-      // like a browser, send the request once more on a new connection.
+      // The server may have closed an idle keep-alive connection (its header
+      // timeout): like a browser, send the request once more on a new
+      // connection.
       Reconnect();
       exchange();
     }
@@ -202,10 +210,10 @@ class HttpClient {
   HttpResult Post(const std::string& target, const nlohmann::json& body) {
     return Request("POST", target, body.dump());
   }
-  /// Raw bytes on a new connection; returns what the server sent until it closed or
-  /// the deadline passed.
-  std::string Raw(const std::string& bytes,
-                  std::chrono::milliseconds deadline = std::chrono::seconds(10)) {
+  /// Raw bytes on a new connection; returns what the server sent until it
+  /// closed or the deadline passed.
+  std::string Raw(const std::string& bytes, std::chrono::milliseconds deadline =
+                                                std::chrono::seconds(10)) {
     boost::beast::tcp_stream s(ioc_);
     s.connect(Endpoint());
     s.expires_after(deadline);
@@ -240,10 +248,12 @@ class HttpClient {
   boost::beast::flat_buffer buffer_;
 };
 
-/// Polls GET /api/v1/jobs/{id} until `done(job)` or the deadline; returns the last job.
+/// Polls GET /api/v1/jobs/{id} until `done(job)` or the deadline; returns the
+/// last job.
 template <typename Pred>
-nlohmann::json WaitForJob(HttpClient& client, const std::string& id, Pred done,
-                          std::chrono::seconds deadline = std::chrono::seconds(60)) {
+nlohmann::json WaitForJob(
+    HttpClient& client, const std::string& id, Pred done,
+    std::chrono::seconds deadline = std::chrono::seconds(60)) {
   auto end = std::chrono::steady_clock::now() + deadline;
   nlohmann::json job;
   while (std::chrono::steady_clock::now() < end) {

@@ -10,7 +10,8 @@ namespace {
 
 TEST(EndpointUrl, FormatsV4AndV6) {
   using boost::asio::ip::make_address;
-  EXPECT_EQ(EndpointUrl({make_address("127.0.0.1"), 8080}), "http://127.0.0.1:8080");
+  EXPECT_EQ(EndpointUrl({make_address("127.0.0.1"), 8080}),
+            "http://127.0.0.1:8080");
   EXPECT_EQ(EndpointUrl({make_address("::1"), 9}), "http://[::1]:9");
 }
 

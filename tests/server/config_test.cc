@@ -5,12 +5,14 @@
 namespace utcell::server {
 namespace {
 
-std::optional<Config> Parse(std::vector<std::string> args, std::string* error = nullptr) {
+std::optional<Config> Parse(std::vector<std::string> args,
+                            std::string* error = nullptr) {
   std::vector<const char*> argv = {"utcell-server"};
   for (auto& a : args) argv.push_back(a.c_str());
   std::string e;
   bool help = false;
-  auto c = ParseCommandLine(static_cast<int>(argv.size()), argv.data(), e, help);
+  auto c =
+      ParseCommandLine(static_cast<int>(argv.size()), argv.data(), e, help);
   if (error) *error = e;
   return c;
 }

@@ -16,7 +16,8 @@ TEST(ConstantTimeEquals, ComparesWholeStrings) {
   EXPECT_TRUE(ConstantTimeEquals("", ""));
 }
 
-// An in-process server with a router of its own, to look at the front end alone.
+// An in-process server with a router of its own, to look at the front end
+// alone.
 class FrontEnd : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -26,7 +27,9 @@ class FrontEnd : public ::testing::Test {
                   return api::Response::Json(200, {{"slow", true}});
                 });
     router_.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
-                [](api::Request&) { return api::Response::Json(200, {{"fast", true}}); });
+                [](api::Request&) {
+                  return api::Response::Json(200, {{"fast", true}});
+                });
     config_.port = 0;
     config_.max_pipelined = 4;
     server_ = std::make_unique<HttpServer>(config_, router_, metrics_);
@@ -60,9 +63,10 @@ class FrontEnd : public ::testing::Test {
 };
 
 TEST_F(FrontEnd, PipelinedResponsesKeepRequestOrderBehindASlowHandler) {
-  std::string req = "GET /slow HTTP/1.1\r\nHost: x\r\n\r\n"
-                    "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n"
-                    "GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  std::string req =
+      "GET /slow HTTP/1.1\r\nHost: x\r\n\r\n"
+      "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n"
+      "GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
   std::string out = Exchange(req);
   size_t slow = out.find("{\"slow\":true}");
   size_t fast = out.find("{\"fast\":true}");
@@ -90,13 +94,16 @@ TEST_F(FrontEnd, MetricsCountRequestsByRoute) {
   Exchange("GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   Exchange("GET /missing HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   std::string text = metrics_.Serialize();
-  EXPECT_NE(text.find(R"(route="/fast",status="200"} 1)"), std::string::npos) << text;
-  EXPECT_NE(text.find(R"(route="unmatched",status="404"} 1)"), std::string::npos);
+  EXPECT_NE(text.find(R"(route="/fast",status="200"} 1)"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find(R"(route="unmatched",status="404"} 1)"),
+            std::string::npos);
 }
 
 TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
   std::string out = Exchange(
-      "GET /fast HTTP/1.1\r\nHost: x\r\nExpect: 100-continue\r\nContent-Length: 2\r\n"
+      "GET /fast HTTP/1.1\r\nHost: x\r\nExpect: "
+      "100-continue\r\nContent-Length: 2\r\n"
       "Connection: close\r\n\r\n{}");
   EXPECT_NE(out.find("HTTP/1.1 100 Continue"), std::string::npos) << out;
   EXPECT_NE(out.find("HTTP/1.1 200"), std::string::npos);

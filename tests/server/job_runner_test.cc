@@ -12,8 +12,8 @@
 namespace utcell::server {
 namespace {
 
-// The tests' own pipeline: counts its points, checkpointing each, and can fail or
-// wait for a stop.
+// The tests' own pipeline: counts its points, checkpointing each, and can fail
+// or wait for a stop.
 class CountingPipeline : public Pipeline {
  public:
   std::atomic<int> runs{0};
@@ -23,7 +23,8 @@ class CountingPipeline : public Pipeline {
     if (r.value("fail", false)) throw StageError("planning", "told to fail");
     if (r.value("throw", false)) throw std::runtime_error("unexpected");
     int n = r.value("n", 1);
-    int start = context.checkpoint() ? context.checkpoint()->value("next", 0) : 0;
+    int start =
+        context.checkpoint() ? context.checkpoint()->value("next", 0) : 0;
     context.SetState(storage::JobState::kScanning);
     for (int i = start; i < n; ++i) {
       if (context.ShouldStop()) throw Stopped();
@@ -111,7 +112,8 @@ TEST_F(JobRunnerTest, CancelStopsAtTheNextCheck) {
   std::string id = Submit({{"n", 100000}, {"ms", 1}});
   runner.Start();
   storage::JobRepository jobs(databases_.ThisThread());
-  while (jobs.Get(id)->points_done < 3) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  while (jobs.Get(id)->points_done < 3)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   EXPECT_EQ(jobs.RequestCancel(id), storage::CancelResult::kRequested);
   auto job = WaitEnd(id);
   EXPECT_EQ(job.state, storage::JobState::kCancelled);
@@ -125,7 +127,8 @@ TEST_F(JobRunnerTest, StopLeavesResumableJobsToRecoverAndResume) {
     runner.Register("count", std::make_unique<CountingPipeline>(), true);
     runner.Start();
     storage::JobRepository jobs(databases_.ThisThread());
-    while (jobs.Get(id)->points_done < 5) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    while (jobs.Get(id)->points_done < 5)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     runner.Stop();
     EXPECT_FALSE(storage::IsTerminal(jobs.Get(id)->state));
   }
@@ -146,7 +149,8 @@ TEST_F(JobRunnerTest, NonResumableInterruptedJobFailsWithReason) {
     runner.Register("count", std::make_unique<CountingPipeline>(), false);
     runner.Start();
     storage::JobRepository jobs(databases_.ThisThread());
-    while (jobs.Get(id)->points_done < 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    while (jobs.Get(id)->points_done < 2)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     runner.Stop();
   }
   storage::JobRepository jobs(databases_.ThisThread());
@@ -163,7 +167,8 @@ TEST_F(JobRunnerTest, TwoWorkersShareTheQueueWithoutDoubleRuns) {
   std::vector<std::string> ids;
   for (int i = 0; i < 20; ++i) ids.push_back(Submit({{"n", 2}}));
   runner.Start();
-  for (const auto& id : ids) EXPECT_EQ(WaitEnd(id).state, storage::JobState::kCompleted);
+  for (const auto& id : ids)
+    EXPECT_EQ(WaitEnd(id).state, storage::JobState::kCompleted);
   EXPECT_EQ(counting->runs.load(), 20);
 }
 

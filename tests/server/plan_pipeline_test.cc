@@ -52,23 +52,27 @@ TEST_F(PlanPipelineTest, ValidatesAndEstimates) {
   api::Validator w(bad);
   mode.validate(w, bad, context_, &part);
   EXPECT_EQ(w.errors()[0].pointer, "/scan/surface");
-  nlohmann::json missing = {{"mode", "plan"}, {"part_id", "0123456789abcdef"}, {"scan", {}}};
+  nlohmann::json missing = {
+      {"mode", "plan"}, {"part_id", "0123456789abcdef"}, {"scan", {}}};
   api::Validator m(missing);
-  EXPECT_THROW(mode.validate(m, missing, context_, &part), api::ApiError);  // 404 part
+  EXPECT_THROW(mode.validate(m, missing, context_, &part),
+               api::ApiError);  // 404 part
 }
 
 TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
   storage::JobRepository jobs(db_);
   auto request = Request(10);
-  auto job = jobs.Insert({.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
-  JobContext context(*jobs.ClaimNext(), request, db_, [] { return false; },
-                     [](const storage::JobRecord&) {});
+  auto job = jobs.Insert(
+      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
+  JobContext context(
+      *jobs.ClaimNext(), request, db_, [] { return false; },
+      [](const storage::JobRecord&) {});
   PlanPipeline().Run(context);
   storage::ArtifactRepository artifacts(db_);
   auto blob = artifacts.Get(job.id, "trajectory.bin");
   ASSERT_TRUE(blob);
-  auto t = api::DecodeTrajectory(
-      std::string_view(reinterpret_cast<const char*>(blob->data.data()), blob->data.size()));
+  auto t = api::DecodeTrajectory(std::string_view(
+      reinterpret_cast<const char*>(blob->data.data()), blob->data.size()));
   ASSERT_EQ(t.size(), 21u * 134u);
   for (size_t i = 0; i < t.size(); ++i) {
     // On the x+ wall: x = 520, outward normal +x = the frame's Z axis.
