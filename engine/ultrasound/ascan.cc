@@ -1,6 +1,7 @@
 #include "engine/ultrasound/ascan.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -108,10 +109,12 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
   AscanInfo info;
   info.samples = samples_;
 
-  // Noise and quantisation first over the whole record, then each arrival's
-  // support. Both passes write each sample's final value, so a sample is
-  // computed as (noise + Σ pulses) exactly once: the support loop recomputes
-  // the noise term.
+  // One pass: each sample is (noise + Σ pulses), rounded once. The arrivals'
+  // constants are computed once per record, and an arrival is evaluated only
+  // on the samples of its own support (widened by one sample for rounding;
+  // outside it the template is exactly 0), within the union of the supports
+  // (outside it no pulse is added). This gives the same samples as adding
+  // every arrival at every sample of the union, at a fraction of the cost.
   auto finish = [&](int j, double value) {
     double v = std::floor(value + 0.5);
     if (v > hi || v < lo) {
@@ -124,11 +127,16 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
                ? 0.0
                : noise * Gaussian(Mix(key + static_cast<std::uint64_t>(j)));
   };
-  for (int j = 0; j < samples_; ++j) finish(j, noise_at(j));
-
-  // Union of the arrivals' supports, as sample ranges (they may overlap).
+  struct Prepared {
+    double time_us, scaled, c, s;
+    int begin, end;
+  };
+  constexpr std::size_t kMaxPrepared = 32;
+  std::array<Prepared, kMaxPrepared> prepared;
+  std::size_t count = 0;
   const double half = pulse_.half_width_us();
   int j_begin = samples_, j_end = 0;
+  bool general = arrivals.size() > kMaxPrepared;
   for (const Arrival& a : arrivals) {
     const int b =
         std::max(0, static_cast<int>(std::ceil((a.time_us - half - t0) / dt)));
@@ -139,16 +147,38 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
       j_begin = std::min(j_begin, b);
       j_end = std::max(j_end, e);
     }
+    const double magnitude = std::abs(a.amplitude);
+    if (general || magnitude == 0.0) continue;
+    prepared[count++] = {a.time_us,
+                         scale_ * magnitude,
+                         a.amplitude.real() / magnitude,
+                         a.amplitude.imag() / magnitude,
+                         std::max(b - 1, 0),
+                         std::min(e + 1, samples_)};
   }
-  for (int j = j_begin; j < j_end; ++j) {
-    const double t = t0 + j * dt;
+  for (std::size_t k = 0; k < count; ++k) {
+    prepared[k].begin = std::max(prepared[k].begin, j_begin);
+    prepared[k].end = std::min(prepared[k].end, j_end);
+  }
+  for (int j = 0; j < samples_; ++j) {
     double value = noise_at(j);
-    for (const Arrival& a : arrivals) {
-      const double magnitude = std::abs(a.amplitude);
-      if (magnitude == 0.0) continue;
-      const double c = a.amplitude.real() / magnitude;
-      const double s = a.amplitude.imag() / magnitude;
-      value += scale_ * magnitude * pulse_.Evaluate(t - a.time_us, c, s);
+    if (j >= j_begin && j < j_end) {
+      const double t = t0 + j * dt;
+      if (general) {
+        for (const Arrival& a : arrivals) {
+          const double magnitude = std::abs(a.amplitude);
+          if (magnitude == 0.0) continue;
+          const double c = a.amplitude.real() / magnitude;
+          const double s = a.amplitude.imag() / magnitude;
+          value += scale_ * magnitude * pulse_.Evaluate(t - a.time_us, c, s);
+        }
+      } else {
+        for (std::size_t k = 0; k < count; ++k) {
+          const Prepared& p = prepared[k];
+          if (j < p.begin || j >= p.end) continue;
+          value += p.scaled * pulse_.Evaluate(t - p.time_us, p.c, p.s);
+        }
+      }
     }
     finish(j, value);
   }

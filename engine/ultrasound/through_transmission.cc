@@ -131,9 +131,74 @@ double ThroughTransmissionModel::NominalTimeOfFlightUs() const {
       setup_.water, setup_.wall.material);
 }
 
+std::complex<double> ThroughTransmissionModel::FaceAverageAt(
+    double z_eq_mm, const Eigen::Vector3d& d_R, double s_R,
+    const Eigen::Vector3d& u, const Eigen::Vector3d& ex,
+    const Eigen::Vector3d& ey, const Eigen::Vector3d& rx_x,
+    const Eigen::Vector3d& rx_y, bool coaxial_face) const {
+  // Mean of the transmitter's field over the receiver face.
+  const double k = tx_beam_.wavenumber_per_mm();
+  const double a_rx = 0.5 * setup_.receiver.element_diameter_mm;
+  cd sum = 0.0;
+  double weight = 0.0;
+  const BeamPlane centre_plane =
+      tx_beam_.PlaneAtEquivalent(std::max(z_eq_mm, 0.0), 0.0);
+  for (std::size_t i = 0; i < radial_r_.size(); ++i) {
+    const double r = a_rx * radial_r_[i];
+    for (std::size_t j = 0; j < angle_cos_.size(); ++j) {
+      const Eigen::Vector3d q =
+          d_R + r * (angle_cos_[j] * rx_x + angle_sin_[j] * rx_y);
+      const double x = q.dot(ex), y = q.dot(ey);
+      const double r2 = x * x + y * y;
+      cd value;
+      if (coaxial_face) {
+        value = MgbBeam::Sum(centre_plane, r2);
+      } else {
+        const double ds = q.dot(u) - s_R;
+        const BeamPlane plane =
+            tx_beam_.PlaneAtEquivalent(std::max(z_eq_mm + ds, 0.0), 0.0);
+        value = MgbBeam::Sum(plane, r2) * std::polar(1.0, k * ds);
+      }
+      sum += radial_w_[i] * value;
+      weight += radial_w_[i];
+    }
+  }
+  return sum / weight;
+}
+
+std::complex<double> ThroughTransmissionModel::FaceAverage(
+    double z_eq_mm, double offset_mm, double tilt_rad,
+    double azimuth_rad) const {
+  const double st = std::sin(tilt_rad), ct = std::cos(tilt_rad);
+  const double sa = std::sin(azimuth_rad), ca = std::cos(azimuth_rad);
+  const Eigen::Vector3d u = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d w(-st * ca, -st * sa, -ct);
+  const Eigen::Vector3d rx_x(ct * ca, ct * sa, -st);
+  const Eigen::Vector3d rx_y = w.cross(rx_x);
+  return FaceAverageAt(z_eq_mm, Eigen::Vector3d(offset_mm, 0.0, 0.0), 0.0, u,
+                       Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), rx_x,
+                       rx_y, std::abs(w.dot(u) + 1.0) < 1e-12);
+}
+
 ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
     const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
     std::span<const BeamDefect> defects) const {
+  return EvaluateImpl(X_WT, X_WR, defects, nullptr);
+}
+
+ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
+    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    std::span<const BeamDefect> defects, DiffractionCache* cache) const {
+  if (cache == nullptr || &cache->model() != this) {
+    throw InvalidArgument(
+        "cache", "the diffraction cache must be built from this model");
+  }
+  return EvaluateImpl(X_WT, X_WR, defects, cache);
+}
+
+ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
+    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    std::span<const BeamDefect> defects, DiffractionCache* cache) const {
   ThroughTransmissionResult out;
   const WallSpec& wall = setup_.wall;
   const double cw = setup_.water.velocity_mm_per_us();
@@ -196,42 +261,36 @@ ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
                              wt_.wall_np_per_mm * wall_path);
 
   const double z_eq = z1 + (cm / cw) * wall_path + s_R;
-  const double k = tx_beam_.wavenumber_per_mm();
-  const double a_rx = 0.5 * setup_.receiver.element_diameter_mm;
   const bool coaxial_face = std::abs(w.dot(u) + 1.0) < 1e-12;
 
+  // Fast path: offset, tilt and the tilt's azimuth from the offset direction.
+  double offset = 0.0, azimuth = 0.0;
+  if (cache != nullptr) {
+    const Eigen::Vector3d lateral = d_R - s_R * u;
+    offset = lateral.norm();
+    const Eigen::Vector3d e_r =
+        offset > 1e-12 ? Eigen::Vector3d(lateral / offset) : ex;
+    const Eigen::Vector3d t = -(w - w.dot(u) * u);
+    azimuth =
+        t.norm() > 1e-15 ? std::atan2(e_r.cross(t).norm(), e_r.dot(t)) : 0.0;
+  }
   // Mean of the transmitter's field over the receiver face, at an extra
   // equivalent distance (reverberations travel 2 L more inside the wall).
   auto face_average = [&](double extra_mm) {
-    cd sum = 0.0;
-    double weight = 0.0;
-    const BeamPlane centre_plane =
-        tx_beam_.PlaneAtEquivalent(z_eq + extra_mm, 0.0);
-    for (std::size_t i = 0; i < radial_r_.size(); ++i) {
-      const double r = a_rx * radial_r_[i];
-      for (std::size_t j = 0; j < angle_cos_.size(); ++j) {
-        const Eigen::Vector3d q =
-            d_R + r * (angle_cos_[j] * rx_x + angle_sin_[j] * rx_y);
-        const double x = q.dot(ex), y = q.dot(ey);
-        const double r2 = x * x + y * y;
-        cd value;
-        if (coaxial_face) {
-          value = MgbBeam::Sum(centre_plane, r2);
-        } else {
-          const double ds = q.dot(u) - s_R;
-          const BeamPlane plane =
-              tx_beam_.PlaneAtEquivalent(z_eq + extra_mm + ds, 0.0);
-          value = MgbBeam::Sum(plane, r2) * std::polar(1.0, k * ds);
-        }
-        sum += radial_w_[i] * value;
-        weight += radial_w_[i];
-      }
+    if (cache != nullptr) {
+      return cache->FaceAverage(z_eq + extra_mm, offset, out.tilt_rad, azimuth);
     }
-    return sum / weight;
+    return FaceAverageAt(z_eq + extra_mm, d_R, s_R, u, ex, ey, rx_x, rx_y,
+                         coaxial_face);
   };
   out.diffraction = face_average(0.0);
-  {
+  if (cache != nullptr) {
+    const double coaxial = std::abs(cache->FaceAverage(z_eq, 0.0, 0.0, 0.0));
+    out.misalignment =
+        coaxial > 0.0 ? std::abs(out.diffraction) / coaxial : 0.0;
+  } else {
     // Coaxial receiver at the same distance: radial quadrature only.
+    const double a_rx = 0.5 * setup_.receiver.element_diameter_mm;
     const BeamPlane plane = tx_beam_.PlaneAtEquivalent(z_eq, 0.0);
     cd sum = 0.0;
     double weight = 0.0;
@@ -248,11 +307,11 @@ ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
   cd shadow = 1.0;
   for (std::size_t i = 0; i < defects.size(); ++i) {
     const BeamDefect& defect = defects[i];
-    const std::string field = "defects[" + std::to_string(i) + "]";
+    auto field_name = [i] { return "defects[" + std::to_string(i) + "]"; };
     try {
       ValidateBeamDefect(defect);
     } catch (const InvalidArgument& e) {
-      throw InvalidArgument(field + "." + e.field(), e.what());
+      throw InvalidArgument(field_name() + "." + e.field(), e.what());
     }
     const ShadowKernel* best = nullptr;
     for (const ShadowKernel& kernel : kernels_) {
@@ -263,6 +322,7 @@ ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
     }
     if (best == nullptr || std::abs(best->z_mm() - defect.z_mm) >
                                setup_.defect_plane_tolerance_mm) {
+      const std::string field = field_name();
       std::ostringstream msg;
       msg << field << ".z_mm = " << defect.z_mm
           << " mm is on no prepared defect plane; add it to defect_planes_mm";
@@ -287,6 +347,88 @@ ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
     echo *= per_trip;
   }
   return out;
+}
+
+DiffractionCache::DiffractionCache(const ThroughTransmissionModel& model,
+                                   DiffractionGrid grid)
+    : model_(&model), grid_(grid) {
+  auto positive = [](const char* field, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      std::ostringstream msg;
+      msg << field << " = " << v << " must be a finite number > 0";
+      throw InvalidArgument(field, msg.str());
+    }
+  };
+  positive("z_step_mm", grid_.z_step_mm);
+  positive("offset_step_mm", grid_.offset_step_mm);
+  positive("tilt_step_rad", grid_.tilt_step_rad);
+  positive("max_offset_mm", grid_.max_offset_mm);
+  positive("max_tilt_rad", grid_.max_tilt_rad);
+  CheckCount("azimuth_steps", grid_.azimuth_steps, 1, 360);
+  if (grid_.max_offset_mm / grid_.offset_step_mm > 4000.0 ||
+      grid_.max_tilt_rad / grid_.tilt_step_rad > 4000.0) {
+    throw InvalidArgument("offset_step_mm",
+                          "the diffraction grid needs fewer than 4000 nodes "
+                          "per axis; use larger steps");
+  }
+}
+
+std::complex<double> DiffractionCache::Node(std::int64_t iz, std::int64_t ir,
+                                            std::int64_t it, std::int64_t ia) {
+  if (ir == 0 || it == 0) ia = 0;  // the average does not depend on azimuth
+  const std::uint64_t key = (static_cast<std::uint64_t>(iz) << 40) |
+                            (static_cast<std::uint64_t>(ir) << 28) |
+                            (static_cast<std::uint64_t>(it) << 16) |
+                            static_cast<std::uint64_t>(ia);
+  const auto found = nodes_.find(key);
+  if (found != nodes_.end()) return found->second;
+  const double da = kPi / grid_.azimuth_steps;
+  const cd value =
+      model_->FaceAverage(static_cast<double>(iz) * grid_.z_step_mm,
+                          static_cast<double>(ir) * grid_.offset_step_mm,
+                          static_cast<double>(it) * grid_.tilt_step_rad,
+                          static_cast<double>(ia) * da);
+  nodes_.emplace(key, value);
+  return value;
+}
+
+std::complex<double> DiffractionCache::FaceAverage(double z_eq_mm,
+                                                   double offset_mm,
+                                                   double tilt_rad,
+                                                   double azimuth_rad) {
+  double a = std::fmod(std::abs(azimuth_rad), 2.0 * kPi);
+  if (a > kPi) a = 2.0 * kPi - a;
+  z_eq_mm = std::max(z_eq_mm, 0.0);
+  offset_mm = std::abs(offset_mm);
+  tilt_rad = std::abs(tilt_rad);
+  if (offset_mm > grid_.max_offset_mm || tilt_rad > grid_.max_tilt_rad ||
+      z_eq_mm / grid_.z_step_mm > 1e6 || !std::isfinite(a)) {
+    ++fallbacks_;
+    return model_->FaceAverage(z_eq_mm, offset_mm, tilt_rad, a);
+  }
+  const double xs[4] = {
+      z_eq_mm / grid_.z_step_mm, offset_mm / grid_.offset_step_mm,
+      tilt_rad / grid_.tilt_step_rad, a / (kPi / grid_.azimuth_steps)};
+  std::int64_t i0[4];
+  double f[4];
+  for (int d = 0; d < 4; ++d) {
+    i0[d] = static_cast<std::int64_t>(std::floor(xs[d]));
+    f[d] = xs[d] - static_cast<double>(i0[d]);
+  }
+  constexpr double kNegligible = 1e-12;
+  cd sum = 0.0;
+  for (int corner = 0; corner < 16; ++corner) {
+    double w = 1.0;
+    std::int64_t idx[4];
+    for (int d = 0; d < 4; ++d) {
+      const bool up = (corner >> d) & 1;
+      w *= up ? f[d] : 1.0 - f[d];
+      idx[d] = i0[d] + (up ? 1 : 0);
+    }
+    if (w < kNegligible) continue;
+    sum += w * Node(idx[0], idx[1], idx[2], idx[3]);
+  }
+  return sum;
 }
 
 }  // namespace utcell::ultrasound

@@ -3,7 +3,9 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <complex>
+#include <cstdint>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "engine/ultrasound/beam.h"
@@ -80,6 +82,8 @@ struct ThroughTransmissionResult {
   }
 };
 
+class DiffractionCache;
+
 /// The through-transmission forward model: water paths on both sides, interface
 /// transmission, attenuation at the centre frequency, reverberation in the
 /// wall, MGB diffraction averaged over the receiver face (which also yields the
@@ -116,7 +120,39 @@ class ThroughTransmissionModel {
       const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
       std::span<const BeamDefect> defects = {}) const;
 
+  /// Fast path: the same result, with the receiver-face averages (the cost of
+  /// Evaluate: radial × angular nodes × MGB terms per arrival) interpolated
+  /// in `cache` instead of integrated. Agrees with Evaluate within the
+  /// cache's interpolation error (see DiffractionGrid). `cache` must have been
+  /// built from this model; it is filled as geometries are met, so it is
+  /// per-thread workspace. Throws as Evaluate.
+  ThroughTransmissionResult Evaluate(const Eigen::Isometry3d& X_WT,
+                                     const Eigen::Isometry3d& X_WR,
+                                     std::span<const BeamDefect> defects,
+                                     DiffractionCache* cache) const;
+
+  /// The receiver-face average of the transmitter's MGB sum (no propagation
+  /// phase), by the model's quadrature, for a receiver whose centre lies at
+  /// equivalent distance z_eq_mm along the beam and offset_mm off its axis,
+  /// with its axis tilted by tilt_rad from the beam axis, in the direction at
+  /// azimuth_rad (about the beam axis) from the offset direction. This is the
+  /// `diffraction` of Evaluate for that geometry. Never throws (z_eq_mm < 0 is
+  /// clamped to 0).
+  std::complex<double> FaceAverage(double z_eq_mm, double offset_mm,
+                                   double tilt_rad, double azimuth_rad) const;
+
  private:
+  ThroughTransmissionResult EvaluateImpl(const Eigen::Isometry3d& X_WT,
+                                         const Eigen::Isometry3d& X_WR,
+                                         std::span<const BeamDefect> defects,
+                                         DiffractionCache* cache) const;
+  std::complex<double> FaceAverageAt(double z_eq_mm, const Eigen::Vector3d& d_R,
+                                     double s_R, const Eigen::Vector3d& u,
+                                     const Eigen::Vector3d& ex,
+                                     const Eigen::Vector3d& ey,
+                                     const Eigen::Vector3d& rx_x,
+                                     const Eigen::Vector3d& rx_y,
+                                     bool coaxial_face) const;
   ThroughTransmissionSetup setup_;
   MgbBeam tx_beam_;
   MgbBeam rx_beam_;
@@ -125,6 +161,55 @@ class ThroughTransmissionModel {
   std::vector<double> radial_r_,
       radial_w_;  // nodes, weights (w r dr), on the unit disc
   std::vector<double> angle_cos_, angle_sin_;
+};
+
+/// Node spacing of the diffraction table. The face average varies on the
+/// scale of the beam width in offset (≈ 5 mm at 61 mm for the paper's probe),
+/// of λ/a in tilt (the receiver's directivity, first zero near 0.06 rad) and
+/// slowly in distance; at these defaults multilinear interpolation stays
+/// within about 0.2 % (of the coaxial amplitude) of the quadrature (checked in
+/// the tests).
+struct DiffractionGrid {
+  double z_step_mm = 0.5;
+  double offset_step_mm = 0.2;
+  double tilt_step_rad = 0.002;
+  int azimuth_steps = 24;  ///< over [0, π] (the average is mirror-symmetric)
+  /// Beyond these the cache integrates exactly (no table entry).
+  double max_offset_mm = 25.0;
+  double max_tilt_rad = 0.35;
+};
+
+/// Per-job (per-thread) workspace of the fast path: the face average of
+/// ThroughTransmissionModel::FaceAverage on a 4-D grid (distance, offset,
+/// tilt, azimuth), filled lazily (a node is integrated the first time an
+/// interpolation needs it) and interpolated multilinearly. A scan visits few
+/// distinct geometries, so few nodes are ever computed. Not thread-safe.
+class DiffractionCache {
+ public:
+  /// Keeps a pointer to `model`, which must outlive the cache. Throws
+  /// InvalidArgument("z_step_mm" / "offset_step_mm" / "tilt_step_rad" /
+  /// "azimuth_steps" / "max_offset_mm" / "max_tilt_rad") for non-positive
+  /// values (azimuth_steps 1–360).
+  explicit DiffractionCache(const ThroughTransmissionModel& model,
+                            DiffractionGrid grid = {});
+
+  const ThroughTransmissionModel& model() const { return *model_; }
+  const DiffractionGrid& grid() const { return grid_; }
+  /// Interpolated face average (arguments as ThroughTransmissionModel::
+  /// FaceAverage; azimuth folded into [0, π]).
+  std::complex<double> FaceAverage(double z_eq_mm, double offset_mm,
+                                   double tilt_rad, double azimuth_rad);
+  /// Table nodes integrated so far, and lookups outside the table.
+  std::size_t nodes_computed() const { return nodes_.size(); }
+  std::uint64_t exact_fallbacks() const { return fallbacks_; }
+
+ private:
+  std::complex<double> Node(std::int64_t iz, std::int64_t ir, std::int64_t it,
+                            std::int64_t ia);
+  const ThroughTransmissionModel* model_;
+  DiffractionGrid grid_;
+  std::unordered_map<std::uint64_t, std::complex<double>> nodes_;
+  std::uint64_t fallbacks_ = 0;
 };
 
 }  // namespace utcell::ultrasound

@@ -1,0 +1,131 @@
+#pragma once
+
+// The upper computer's acquisition loop (seed 000 §2.1): downloads the two
+// programs, starts motion and acquisition together, and on every board
+// trigger fires the pulser and records the A-scan with the position data.
+// Records stream to a RecordSink in chunks through a bounded queue (the sink
+// runs on its own thread and may be slow: the loop then waits), so memory is
+// bounded however long the scan. Everything is computed on the cell timeline,
+// so the records are the same for any clock and any sink speed.
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cstdint>
+#include <span>
+#include <string>
+
+#include "hw/clock.h"
+#include "hw/devices.h"
+
+namespace utcell::hw {
+
+/// Record flags (bits of Record::flags).
+enum RecordFlag : std::uint32_t {
+  kRecordMissedTrigger = 1u << 0,     ///< pulse lost: no A-scan (samples 0)
+  kRecordMergedIncrements = 1u << 1,  ///< increments merged (board rate)
+  kRecordPrfLimited = 1u << 2,        ///< pulser refused (PRF): samples 0
+  kRecordSaturated = 1u << 3,         ///< some samples at a rail
+  kRecordNoSignal = 1u << 4,          ///< no transmitted beam: noise only
+};
+
+/// One position-tagged acquisition. Poses are what the encoders say
+/// (FK of the joints at the board's time stamp), in W.
+struct Record {
+  std::uint64_t index = 0;  ///< trigger number from the scan start, 0-based
+  double time_s = 0.0;      ///< board time stamp since the common start
+  int line = -1;
+  double u_mm = 0.0;  ///< planned (u, v) at the master's program position
+  double v_mm = 0.0;
+  ProgramPosition master_position;
+  Eigen::Isometry3d X_W_TM = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_W_TS = Eigen::Isometry3d::Identity();
+  Joints q_master = Joints::Zero();
+  Joints q_slave = Joints::Zero();
+  std::uint32_t flags = 0;
+  int merged_increments = 0;
+  int saturated_samples = 0;
+  std::int16_t min_count = 0;
+  std::int16_t max_count = 0;
+  bool has_ascan() const {
+    return (flags & (kRecordMissedTrigger | kRecordPrfLimited)) == 0;
+  }
+};
+
+/// Receives the records: `samples` holds records.size() × samples_per_record
+/// int16 values, record i at [i·n, (i+1)·n). Called from the loop's sink
+/// thread, one call at a time, records in index order. An exception ends the
+/// acquisition (failed, with its message).
+class RecordSink {
+ public:
+  virtual ~RecordSink() = default;
+  virtual void Consume(std::span<const Record> records,
+                       std::span<const std::int16_t> samples) = 0;
+};
+
+/// The devices of one cell (not owned).
+struct CellDevices {
+  RobotController* master = nullptr;
+  RobotController* slave = nullptr;
+  PositionBoard* board = nullptr;
+  Pulser* pulser = nullptr;
+  Digitizer* digitizer = nullptr;
+};
+
+/// What the upper computer needs about the job (not owned).
+struct ScanJob {
+  const PlannedMotion* motion = nullptr;  ///< kinematics and the points' (u,v)
+  const ProgramPair* programs = nullptr;  ///< from BuildPrograms
+  BoardSettings board;
+  PulserSettings pulser;
+  DigitizerSettings digitizer;
+};
+
+struct AcquisitionOptions {
+  std::size_t chunk_records = 1024;  ///< records per Consume call, ≥ 1
+  std::size_t queue_chunks = 4;      ///< chunks waiting for the sink, ≥ 1
+  /// Resume: records before this index are not acquired (no A-scan is
+  /// computed, nothing is delivered); later ones are identical to a full run.
+  std::uint64_t start_record = 0;
+  double slice_s = 0.05;  ///< cell time per board poll / clock pacing step
+  /// Set (from any thread) to cancel; checked every slice.
+  const std::atomic<bool>* cancel = nullptr;
+  /// Safety limit on the cell time (s); the run fails beyond it.
+  double max_cell_time_s = 1e6;
+};
+
+struct AcquisitionResult {
+  bool completed = false;  ///< the scan ran to its end
+  bool cancelled = false;
+  std::string error;                    ///< why it did not complete
+  std::uint64_t triggers = 0;           ///< records of the whole scan so far
+  std::uint64_t records_delivered = 0;  ///< passed to the sink
+  std::uint64_t missed_triggers = 0;
+  std::uint64_t merged_increments = 0;
+  std::uint64_t prf_limited = 0;
+  std::uint64_t saturated = 0;
+  std::uint64_t no_signal = 0;
+  double cell_time_s = 0.0;  ///< cell time at the end
+  int samples_per_record = 0;
+  /// Chunk buffers ever allocated (≤ queue_chunks + 2: the memory bound).
+  std::size_t chunk_buffers = 0;
+};
+
+/// Runs one scan on `devices`: configures the board, pulser and digitizer
+/// from `job`, loads both programs, arms the board and starts both
+/// controllers at the same instant, then polls the board slice by slice
+/// (pacing with `clock`), turning every trigger into a Record and an A-scan.
+/// Ends when both controllers have finished (completed), a controller faults
+/// (failed: the records up to the fault are delivered), the sink throws, or
+/// `cancel` is set (both controllers are stopped). Throws
+/// utcell::InvalidArgument for invalid options or job settings (before any
+/// motion), and what the devices' Configure/Load throw.
+AcquisitionResult RunAcquisition(const CellDevices& devices, const ScanJob& job,
+                                 Clock& clock, RecordSink& sink,
+                                 const AcquisitionOptions& options = {});
+
+/// Planned (line, u, v) at a program position (linear between points).
+void PlannedSurfacePosition(const PlannedMotion& motion,
+                            const ProgramPosition& pos, int* line, double* u_mm,
+                            double* v_mm);
+
+}  // namespace utcell::hw

@@ -1,0 +1,231 @@
+#include "hw/emulated_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "engine/geometry/errors.h"
+#include "hw/noise.h"
+
+namespace utcell::hw {
+
+std::string_view ToString(ControllerState state) {
+  switch (state) {
+    case ControllerState::kIdle:
+      return "idle";
+    case ControllerState::kLoaded:
+      return "loaded";
+    case ControllerState::kRunning:
+      return "running";
+    case ControllerState::kPaused:
+      return "paused";
+    case ControllerState::kFinished:
+      return "finished";
+    case ControllerState::kStopped:
+      return "stopped";
+    case ControllerState::kFaulted:
+      return "faulted";
+  }
+  return "?";
+}
+
+namespace {
+constexpr double kMaxJitterSigmas = 6.0;
+}  // namespace
+
+EmulatedStaubliController::EmulatedStaubliController(
+    std::string name, kinematics::OpwModel model, ControllerEmulation emulation)
+    : name_(std::move(name)), model_(std::move(model)), emu_(emulation) {
+  kinematics::ValidateModel(model_);
+  if (!(emu_.cycle_s > 0.0 && emu_.cycle_s <= 1.0))
+    throw InvalidArgument("cycle_s", "cycle_s must lie in (0, 1] s");
+  if (!(emu_.start_latency_s >= 0.0) || !std::isfinite(emu_.start_latency_s))
+    throw InvalidArgument("start_latency_s", "start_latency_s must be >= 0");
+  if (!(emu_.cycle_jitter_s >= 0.0) || !std::isfinite(emu_.cycle_jitter_s))
+    throw InvalidArgument("cycle_jitter_s", "cycle_jitter_s must be >= 0");
+}
+
+void EmulatedStaubliController::Load(const MotionProgram& program) {
+  ValidateProgram(program);
+  const std::size_t n = program.q.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!kinematics::WithinLimits(model_, program.q[i])) {
+      const std::string field = "q[" + std::to_string(i) + "]";
+      throw Infeasible(field, name_ + ": waypoint " + std::to_string(i) +
+                                  " is outside the " + model_.name +
+                                  " joint limits");
+    }
+  }
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double len = program.s_mm[i + 1] - program.s_mm[i];
+    for (int j = 0; j < 6; ++j) {
+      const double w = std::abs(program.q[i + 1][j] - program.q[i][j]) / len *
+                       program.segment_speed_mm_per_s[i];
+      if (w > model_.max_speed_rad_per_s[j] * (1.0 + 1e-9)) {
+        std::ostringstream msg;
+        msg << name_ << ": segment " << i << " needs J" << j + 1 << " at "
+            << w * 180.0 / M_PI << " deg/s, above its "
+            << model_.max_speed_rad_per_s[j] * 180.0 / M_PI
+            << " deg/s; lower the segment speed";
+        throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
+                         msg.str());
+      }
+    }
+  }
+  program_ = program;
+  timing_ = TimingLaw(program_);
+  loaded_ = true;
+  started_ = stopped_ = false;
+  pauses_.clear();
+  fault_cycle_ = -1;
+  if (emu_.stop_at_waypoint >= 0) {
+    if (emu_.stop_at_waypoint >= static_cast<int>(n))
+      throw InvalidArgument(
+          "stop_at_waypoint",
+          "stop_at_waypoint " + std::to_string(emu_.stop_at_waypoint) +
+              " is beyond the program's " + std::to_string(n) + " waypoints");
+    tau_fault_ = timing_.TimeAtWaypoint(emu_.stop_at_waypoint);
+  }
+}
+
+void EmulatedStaubliController::Start(double t_s) {
+  if (!loaded_) throw Infeasible("program", name_ + ": no program loaded");
+  started_ = true;
+  t_start_ = t_s;
+  stopped_ = false;
+  pauses_.clear();
+  fault_cycle_ = FaultCycle();
+}
+
+void EmulatedStaubliController::Pause(double t_s) {
+  if (!started_ || (!pauses_.empty() && std::isinf(pauses_.back().second)))
+    return;
+  pauses_.emplace_back(t_s, std::numeric_limits<double>::infinity());
+}
+
+void EmulatedStaubliController::Resume(double t_s) {
+  if (pauses_.empty() || !std::isinf(pauses_.back().second)) return;
+  pauses_.back().second = std::max(t_s, pauses_.back().first);
+  fault_cycle_ = FaultCycle();
+}
+
+void EmulatedStaubliController::Stop(double t_s) {
+  if (!started_ || stopped_) return;
+  stopped_ = true;
+  t_stop_ = t_s;
+}
+
+double EmulatedStaubliController::ProgramTime(std::int64_t k) const {
+  if (k < 0) return 0.0;
+  const double t_k = t_start_ + static_cast<double>(k) * emu_.cycle_s;
+  double paused = 0.0;
+  for (const auto& [b, e] : pauses_) {
+    if (t_k > b) paused += std::min(t_k, e) - b;
+  }
+  double jitter = 0.0;
+  if (emu_.cycle_jitter_s > 0.0) {
+    const double z = std::abs(StandardNormal(NoiseKey(
+        emu_.seed, kStreamCycleJitter, static_cast<std::uint64_t>(k))));
+    jitter = std::min(z, kMaxJitterSigmas) * emu_.cycle_jitter_s;
+  }
+  const double tau = static_cast<double>(k) * emu_.cycle_s -
+                     emu_.start_latency_s - jitter - paused;
+  return std::clamp(tau, 0.0, timing_.duration_s());
+}
+
+std::int64_t EmulatedStaubliController::FaultCycle() const {
+  if (emu_.stop_at_waypoint < 0) return -1;
+  double closed = 0.0;
+  for (const auto& [b, e] : pauses_) {
+    if (std::isinf(e)) return -1;
+    closed += e - b;
+  }
+  std::int64_t k = std::max<std::int64_t>(
+      0, static_cast<std::int64_t>(std::floor(
+             (tau_fault_ + emu_.start_latency_s + closed) / emu_.cycle_s)) -
+             2);
+  while (ProgramTime(k) < tau_fault_) ++k;
+  return k;
+}
+
+double EmulatedStaubliController::SetpointPath(std::int64_t k) const {
+  if (stopped_) {
+    const auto k_stop = static_cast<std::int64_t>(
+        std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
+    k = std::min(k, std::max<std::int64_t>(k_stop, 0));
+  }
+  if (fault_cycle_ >= 0 && k >= fault_cycle_) return timing_.PathAt(tau_fault_);
+  return timing_.PathAt(ProgramTime(k));
+}
+
+double EmulatedStaubliController::PathAtTime(double t_s) const {
+  if (!loaded_) return 0.0;
+  if (!started_ || t_s <= t_start_) return program_.s_mm.front();
+  const double x = (t_s - t_start_) / emu_.cycle_s;
+  const auto k = static_cast<std::int64_t>(std::floor(x));
+  const double f = x - static_cast<double>(k);
+  const double a = SetpointPath(k);
+  return f == 0.0 ? a : a + f * (SetpointPath(k + 1) - a);
+}
+
+Joints EmulatedStaubliController::EncoderJoints(double t_s) const {
+  if (!loaded_) return Joints::Zero();
+  return timing_.JointsAtPath(program_, PathAtTime(t_s));
+}
+
+int EmulatedStaubliController::LineOutput(double t_s) const {
+  if (!loaded_) return -1;
+  const double s = PathAtTime(t_s);
+  if (s >= program_.s_mm.back()) return -1;
+  return program_.line_output[timing_.PositionAtPath(s).segment];
+}
+
+double EmulatedStaubliController::MotionEndS() const {
+  if (!started_) return std::numeric_limits<double>::infinity();
+  if (fault_cycle_ >= 0)
+    return t_start_ + static_cast<double>(fault_cycle_) * emu_.cycle_s;
+  if (stopped_) return t_stop_ + emu_.cycle_s;
+  double closed = 0.0;
+  for (const auto& [b, e] : pauses_) {
+    if (std::isinf(e)) return std::numeric_limits<double>::infinity();
+    closed += e - b;
+  }
+  const double lag =
+      emu_.start_latency_s + closed + kMaxJitterSigmas * emu_.cycle_jitter_s;
+  return t_start_ +
+         std::ceil((timing_.duration_s() + lag) / emu_.cycle_s) * emu_.cycle_s;
+}
+
+ControllerStatus EmulatedStaubliController::Status(double t_s) const {
+  ControllerStatus st;
+  if (!loaded_) return st;
+  st.state = ControllerState::kLoaded;
+  st.position = timing_.PositionAtPath(PathAtTime(t_s));
+  if (!started_ || t_s < t_start_) return st;
+  const auto k =
+      static_cast<std::int64_t>(std::floor((t_s - t_start_) / emu_.cycle_s));
+  if (fault_cycle_ >= 0 && k >= fault_cycle_) {
+    st.state = ControllerState::kFaulted;
+    st.fault_time_s =
+        t_start_ + static_cast<double>(fault_cycle_) * emu_.cycle_s;
+    st.fault = name_ + ": emergency stop at program point " +
+               std::to_string(emu_.stop_at_waypoint);
+    return st;
+  }
+  if (stopped_ && t_s >= t_stop_) {
+    st.state = ControllerState::kStopped;
+    return st;
+  }
+  for (const auto& [b, e] : pauses_) {
+    if (t_s >= b && t_s < e) {
+      st.state = ControllerState::kPaused;
+      return st;
+    }
+  }
+  st.state = t_s >= MotionEndS() ? ControllerState::kFinished
+                                 : ControllerState::kRunning;
+  return st;
+}
+
+}  // namespace utcell::hw

@@ -1,0 +1,84 @@
+#pragma once
+
+// Emulated Stäubli controller (CS8-class): executes a downloaded joint program
+// on its 4 ms interpolation cycle along the TimingLaw (trapezoidal profile at
+// the commanded speed, the arm's joint speed limits, blending at corners).
+// Between two cycles the servo moves the arm linearly in the path parameter
+// from one setpoint to the next, so it passes every waypoint (an ideal servo);
+// that is what the encoders read. Faults and synchronisation errors are
+// injected from ControllerEmulation.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/kinematics/opw.h"
+#include "hw/devices.h"
+
+namespace utcell::hw {
+
+struct ControllerEmulation {
+  double cycle_s = 0.004;  ///< Stäubli system cycle
+  /// The controller starts its program this late after Start (the slave
+  /// behind the master: sync_offset_ms).
+  double start_latency_s = 0.0;
+  /// Each cycle's setpoint lags by a further |N(0, σ)| (sync_jitter_ms),
+  /// drawn per cycle from (seed, cycle).
+  double cycle_jitter_s = 0.0;
+  std::uint64_t seed = 0;
+  /// Emergency stop when the program reaches this waypoint (−1: never). The
+  /// arm holds at the waypoint; the status becomes kFaulted.
+  int stop_at_waypoint = -1;
+};
+
+class EmulatedStaubliController final : public RobotController {
+ public:
+  /// Throws utcell::InvalidArgument for an invalid model (ValidateModel),
+  /// cycle_s ∉ (0, 1], negative latency or jitter.
+  EmulatedStaubliController(std::string name, kinematics::OpwModel model,
+                            ControllerEmulation emulation = {});
+
+  std::string_view name() const override { return name_; }
+  double cycle_s() const override { return emu_.cycle_s; }
+  /// Also throws utcell::Infeasible("q[i]") for a waypoint outside the joint
+  /// limits and Infeasible("segment_speed_mm_per_s[i]") when a segment would
+  /// need more than an axis's maximum speed.
+  void Load(const MotionProgram& program) override;
+  void Start(double t_s) override;
+  void Pause(double t_s) override;
+  void Resume(double t_s) override;
+  void Stop(double t_s) override;
+  ControllerStatus Status(double t_s) const override;
+  Joints EncoderJoints(double t_s) const override;
+  int LineOutput(double t_s) const override;
+
+  const kinematics::OpwModel& model() const { return model_; }
+  const MotionProgram& program() const { return program_; }
+  const TimingLaw& timing() const { return timing_; }
+  /// Setpoint path parameter at cycle k after the start.
+  double SetpointPath(std::int64_t k) const;
+  /// Path parameter at time t_s (linear between cycle setpoints).
+  double PathAtTime(double t_s) const;
+  /// Time the controller's motion ends (finished, stopped or faulted; +∞
+  /// while it may still move).
+  double MotionEndS() const;
+
+ private:
+  double ProgramTime(std::int64_t k) const;
+  std::int64_t FaultCycle() const;
+  std::string name_;
+  kinematics::OpwModel model_;
+  ControllerEmulation emu_;
+  MotionProgram program_;
+  TimingLaw timing_;
+  bool loaded_ = false;
+  bool started_ = false;
+  double t_start_ = 0.0;
+  double t_stop_ = 0.0;
+  bool stopped_ = false;
+  double tau_fault_ = 0.0;
+  std::int64_t fault_cycle_ = -1;
+  std::vector<std::pair<double, double>> pauses_;  // [begin, end)
+};
+
+}  // namespace utcell::hw

@@ -1,0 +1,213 @@
+#include "hw/emulated_ultrasound.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+
+#include "engine/geometry/errors.h"
+#include "hw/noise.h"
+
+namespace utcell::hw {
+namespace {
+
+void CheckRange(const char* field, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    std::ostringstream msg;
+    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
+        << "]";
+    throw InvalidArgument(field, msg.str());
+  }
+}
+
+Eigen::Isometry3d Tool(const kinematics::OpwModel& model,
+                       const Eigen::Isometry3d& X_W_base,
+                       const Eigen::Isometry3d& X_flange_tool,
+                       const Joints& q) {
+  return X_W_base * kinematics::ForwardKinematics(model, q) * X_flange_tool;
+}
+
+}  // namespace
+
+void EmulatedPulser::Configure(const PulserSettings& s) {
+  CheckRange("voltage_v", s.voltage_v, 100.0, 400.0);
+  CheckRange("damping_ohm", s.damping_ohm, 50.0, 500.0);
+  CheckRange("gain_db", s.gain_db, -20.0, 100.0);
+  if (!(s.prf_hz > 0.0 && s.prf_hz <= kPulserMaxPrfHz)) {
+    std::ostringstream msg;
+    msg << "prf_hz = " << s.prf_hz << " must lie in (0, " << kPulserMaxPrfHz
+        << "] Hz";
+    throw InvalidArgument("prf_hz", msg.str());
+  }
+  settings_ = s;
+  fired_ = false;
+}
+
+bool EmulatedPulser::Fire(double t_s) {
+  // A trigger inside the recovery time 1/PRF of the last pulse is ignored
+  // (1 ns of slack for the board's sample-time rounding).
+  if (fired_ && t_s - last_s_ < 1.0 / settings_.prf_hz - 1e-9) {
+    ++refused_;
+    return false;
+  }
+  fired_ = true;
+  last_s_ = t_s;
+  ++pulses_;
+  return true;
+}
+
+EmulatedDigitizer::EmulatedDigitizer(const EmulatedPulser* pulser,
+                                     ProbeKinematics kinematics,
+                                     AcousticScene scene,
+                                     DigitizerEmulation emulation)
+    : pulser_(pulser),
+      kin_(std::move(kinematics)),
+      scene_(std::move(scene)),
+      emu_(emulation) {
+  if (scene_.model == nullptr)
+    throw InvalidArgument("scene.model", "the acoustic scene needs a model");
+  if (!(emu_.position_noise_mm >= 0.0) ||
+      !std::isfinite(emu_.position_noise_mm))
+    throw InvalidArgument("position_noise_mm",
+                          "position_noise_mm must be >= 0");
+  if (!std::isfinite(emu_.gain_drift_db))
+    throw InvalidArgument("gain_drift_db", "gain_drift_db must be finite");
+  if (emu_.noise_db && !(*emu_.noise_db <= 0.0 && *emu_.noise_db >= -120.0))
+    throw InvalidArgument("noise_db",
+                          "noise_db (relative to full scale) must lie in "
+                          "[-120, 0] dB");
+  if (!(emu_.drift_duration_s > 0.0))
+    throw InvalidArgument("drift_duration_s", "drift_duration_s must be > 0");
+  if (scene_.fast_diffraction)
+    cache_ = std::make_unique<ultrasound::DiffractionCache>(*scene_.model);
+  beam_defects_.resize(scene_.defects.size());
+}
+
+void EmulatedDigitizer::Configure(const DigitizerSettings& s) {
+  if (!(s.sample_rate_mhz >= 1.0 &&
+        s.sample_rate_mhz <= kDigitizerMaxSampleRateMhz)) {
+    std::ostringstream msg;
+    msg << "sample_rate_mhz = " << s.sample_rate_mhz << " must lie in [1, "
+        << kDigitizerMaxSampleRateMhz << "] MHz";
+    throw InvalidArgument("sample_rate_mhz", msg.str());
+  }
+  ultrasound::AscanSettings a;
+  a.gain_db = pulser_->settings().gain_db;
+  a.sample_rate_mhz = s.sample_rate_mhz;
+  a.record_length_us = s.record_length_us;
+  a.start_delay_us = s.delay_us;
+  a.reference_fraction = scene_.reference_fraction;
+  a.bits = kDigitizerBits;
+  a.seed = NoiseKey(emu_.seed, kStreamAscanNoise, 0);
+  const double full_scale = (1 << (kDigitizerBits - 1)) - 1;
+  a.noise_rms_counts =
+      emu_.noise_db ? full_scale * std::pow(10.0, *emu_.noise_db / 20.0) : 1.0;
+  // The model's transmitter is whichever probe transmits.
+  const ultrasound::Probe& tx = scene_.model->setup().transmitter;
+  synth_ = std::make_unique<ultrasound::AscanSynthesizer>(
+      a, ultrasound::PulseSpec{tx.frequency_mhz, scene_.fractional_bandwidth});
+  settings_ = s;
+}
+
+int EmulatedDigitizer::record_samples() const {
+  return synth_ ? synth_->samples() : 0;
+}
+
+AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
+                                           std::span<std::int16_t> out) {
+  if (!synth_)
+    throw InvalidArgument("digitizer", "configure the digitizer first");
+  Eigen::Isometry3d X_WTM =
+      Tool(kin_.master_model, kin_.X_WM, kin_.X_FMTM, trigger.q_master);
+  Eigen::Isometry3d X_WTS =
+      Tool(kin_.slave_model, kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
+  if (emu_.position_noise_mm > 0.0) {
+    for (int axis = 0; axis < 3; ++axis) {
+      X_WTM.translation()[axis] +=
+          emu_.position_noise_mm *
+          StandardNormal(NoiseKey(emu_.seed, kStreamPositionNoise + axis,
+                                  trigger.sequence));
+      X_WTS.translation()[axis] +=
+          emu_.position_noise_mm *
+          StandardNormal(NoiseKey(emu_.seed, kStreamPositionNoise + 3 + axis,
+                                  trigger.sequence));
+    }
+  }
+  const Eigen::Isometry3d& X_WT = scene_.master_transmits ? X_WTM : X_WTS;
+  const Eigen::Isometry3d& X_WR = scene_.master_transmits ? X_WTS : X_WTM;
+  truth_ = AcousticTruth{};
+  truth_.X_W_transmitter = X_WT;
+  truth_.X_W_receiver = X_WR;
+
+  // Defects near the beam, in the transmitter's beam-plane coordinates.
+  std::size_t n_defects = 0;
+  if (!scene_.defects.empty()) {
+    const Eigen::Isometry3d X_TW = X_WT.inverse();
+    const double reach =
+        4.0 * scene_.model->setup().transmitter.element_diameter_mm;
+    for (const SceneDefect& d : scene_.defects) {
+      ultrasound::BeamDefect& b = beam_defects_[n_defects];
+      b.shape = d.shape;
+      b.transmission = d.transmission;
+      if (d.shape == ultrasound::BeamDefect::Shape::kDisc) {
+        const Eigen::Vector3d p = X_TW * d.center_W;
+        if (std::hypot(p.x(), p.y()) - 0.5 * d.diameter_mm > reach) continue;
+        b.z_mm = p.z();
+        b.center_x_mm = p.x();
+        b.center_y_mm = p.y();
+        b.diameter_mm = d.diameter_mm;
+      } else {
+        b.vertices_xy_mm.resize(2 * d.vertices_W.size());
+        double z = 0.0;
+        for (std::size_t i = 0; i < d.vertices_W.size(); ++i) {
+          const Eigen::Vector3d p = X_TW * d.vertices_W[i];
+          b.vertices_xy_mm[2 * i] = p.x();
+          b.vertices_xy_mm[2 * i + 1] = p.y();
+          z += p.z();
+        }
+        b.z_mm = d.vertices_W.empty() ? 0.0 : z / d.vertices_W.size();
+      }
+      ++n_defects;
+    }
+  }
+  const std::span<const ultrasound::BeamDefect> defects(beam_defects_.data(),
+                                                        n_defects);
+  ultrasound::ThroughTransmissionResult r;
+  bool signal = true;
+  try {
+    r = cache_ ? scene_.model->Evaluate(X_WT, X_WR, defects, cache_.get())
+               : scene_.model->Evaluate(X_WT, X_WR, defects);
+  } catch (const Infeasible&) {
+    signal = false;  // the receiver sees no transmitted beam: noise only
+  }
+  const double drift_db =
+      emu_.gain_drift_db *
+      std::min(1.0, std::max(0.0, trigger.time_s) / emu_.drift_duration_s);
+  const double factor =
+      pulser_->amplitude_factor() * std::pow(10.0, drift_db / 20.0);
+  std::array<ultrasound::Arrival, ultrasound::kMaxArrivals> arrivals;
+  int count = 0;
+  if (signal) {
+    for (int i = 0; i < r.arrival_count; ++i) {
+      arrivals[i] = r.arrivals[i];
+      arrivals[i].amplitude *= factor;
+    }
+    count = r.arrival_count;
+    truth_.lateral_offset_mm = r.lateral_offset_mm;
+    truth_.tilt_rad = r.tilt_rad;
+    truth_.misalignment = r.misalignment;
+    truth_.peak_amplitude = count > 0 ? std::abs(arrivals[0].amplitude) : 0.0;
+  }
+  const ultrasound::AscanInfo a = synth_->Synthesize(
+      std::span<const ultrasound::Arrival>(arrivals.data(), count),
+      trigger.sequence, out);
+  AcquisitionInfo info;
+  info.saturated = a.saturated;
+  info.saturated_samples = a.saturated_samples;
+  info.min_count = a.min_count;
+  info.max_count = a.max_count;
+  info.signal = signal;
+  return info;
+}
+
+}  // namespace utcell::hw

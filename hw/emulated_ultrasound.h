@@ -1,0 +1,136 @@
+#pragma once
+
+// Emulated pulser-receiver (OLYMPUS 5077PR class) and digitizer (Acquisition
+// Logic AL12250 class). On each trigger the digitizer records the A-scan the
+// ultrasound model gives for the two probe poses actually reached at that
+// instant (encoder joints → FK → tool poses, plus the unmeasured position
+// error), so a synchronisation error shows as misalignment and amplitude loss.
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "engine/ultrasound/ascan.h"
+#include "engine/ultrasound/through_transmission.h"
+#include "hw/devices.h"
+
+namespace utcell::hw {
+
+inline constexpr double kPulserMaxPrfHz = 5000.0;
+inline constexpr double kPulserReferenceVoltageV = 200.0;
+inline constexpr double kDigitizerMaxSampleRateMhz = 250.0;
+inline constexpr int kDigitizerBits = 12;
+
+class EmulatedPulser final : public Pulser {
+ public:
+  EmulatedPulser() = default;
+  double max_prf_hz() const override { return kPulserMaxPrfHz; }
+  /// voltage 100–400 V, damping 50–500 Ω, gain −20..100 dB, 0 < prf ≤ 5 kHz.
+  void Configure(const PulserSettings& settings) override;
+  const PulserSettings& settings() const override { return settings_; }
+  bool Fire(double t_s) override;
+  /// Received-amplitude factor of the transmit voltage (linear, 1 at 200 V).
+  /// Damping is accepted and validated but does not change the pulse.
+  double amplitude_factor() const {
+    return settings_.voltage_v / kPulserReferenceVoltageV;
+  }
+  std::uint64_t pulses() const { return pulses_; }
+  std::uint64_t refused() const { return refused_; }
+
+ private:
+  PulserSettings settings_;
+  bool fired_ = false;
+  double last_s_ = 0.0;
+  std::uint64_t pulses_ = 0;
+  std::uint64_t refused_ = 0;
+};
+
+/// A flat defect of the part, in W, normal to the wall (for the beam).
+struct SceneDefect {
+  ultrasound::BeamDefect::Shape shape = ultrasound::BeamDefect::Shape::kDisc;
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();  ///< disc centre
+  double diameter_mm = 0.0;
+  std::vector<Eigen::Vector3d> vertices_W;  ///< polygon
+  double transmission = 0.0;
+};
+
+/// The physics behind the digitizer input.
+struct AcousticScene {
+  std::shared_ptr<const ultrasound::ThroughTransmissionModel> model;
+  std::vector<SceneDefect> defects;
+  bool master_transmits = true;  ///< else the slave's probe transmits
+  double fractional_bandwidth = 0.6;
+  double reference_fraction = 0.1;  ///< see ultrasound::AscanSettings
+  /// Use the DiffractionCache fast path (else the full quadrature).
+  bool fast_diffraction = true;
+};
+
+struct DigitizerEmulation {
+  std::uint64_t seed = 0;
+  /// σ (mm, per axis) of the probes' true position about the pose the
+  /// encoders give (arm and extension-arm deflection the encoders do not
+  /// see), independently per robot and trigger.
+  double position_noise_mm = 0.0;
+  /// Receiver gain drift, linear from 0 at t = 0 to this at drift_duration_s.
+  double gain_drift_db = 0.0;
+  double drift_duration_s = 1.0;
+  /// Electronic noise rms relative to full scale (dB); nullopt: 1 count.
+  std::optional<double> noise_db;
+};
+
+/// Everything the digitizer knows about the cell to compute the probe poses.
+struct ProbeKinematics {
+  kinematics::OpwModel master_model;
+  kinematics::OpwModel slave_model;
+  Eigen::Isometry3d X_WM = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_FMTM = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_FSTS = Eigen::Isometry3d::Identity();
+};
+
+/// Ground truth of the last acquisition (emulator diagnostics).
+struct AcousticTruth {
+  Eigen::Isometry3d X_W_transmitter = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_W_receiver = Eigen::Isometry3d::Identity();
+  double lateral_offset_mm = 0.0;
+  double tilt_rad = 0.0;
+  double misalignment = 0.0;    ///< amplitude ratio to a coaxial receiver
+  double peak_amplitude = 0.0;  ///< |direct arrival| after gain drift
+};
+
+class EmulatedDigitizer final : public Digitizer {
+ public:
+  /// `pulser` must outlive the digitizer. Throws utcell::InvalidArgument
+  /// ("scene.model" when null, "position_noise_mm" < 0, "noise_db" > 0).
+  EmulatedDigitizer(const EmulatedPulser* pulser, ProbeKinematics kinematics,
+                    AcousticScene scene, DigitizerEmulation emulation = {});
+
+  double max_sample_rate_mhz() const override {
+    return kDigitizerMaxSampleRateMhz;
+  }
+  int bits() const override { return kDigitizerBits; }
+  /// sample rate 1–250 MHz, record 1..1,000,000 samples, delay ≥ 0. The
+  /// pulser's gain at this call is the receiver gain (configure the pulser
+  /// first).
+  void Configure(const DigitizerSettings& settings) override;
+  int record_samples() const override;
+  AcquisitionInfo Acquire(const TriggerEvent& trigger,
+                          std::span<std::int16_t> out) override;
+
+  const AcousticTruth& last_truth() const { return truth_; }
+  const ultrasound::DiffractionCache* cache() const { return cache_.get(); }
+
+ private:
+  const EmulatedPulser* pulser_;
+  ProbeKinematics kin_;
+  AcousticScene scene_;
+  DigitizerEmulation emu_;
+  DigitizerSettings settings_;
+  std::unique_ptr<ultrasound::AscanSynthesizer> synth_;
+  std::unique_ptr<ultrasound::DiffractionCache> cache_;
+  std::vector<ultrasound::BeamDefect> beam_defects_;  // per-trigger workspace
+  AcousticTruth truth_;
+};
+
+}  // namespace utcell::hw

@@ -1,0 +1,136 @@
+#include "hw/emulation.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::hw {
+namespace {
+
+void NonNegative(const char* field, double v) {
+  if (!(v >= 0.0) || !std::isfinite(v)) {
+    std::ostringstream msg;
+    msg << field << " = " << v << " must be a finite number >= 0";
+    throw InvalidArgument(field, msg.str());
+  }
+}
+
+}  // namespace
+
+void ValidateEmulationOptions(const EmulationOptions& o) {
+  NonNegative("sync_offset_ms", o.sync_offset_ms);
+  NonNegative("sync_jitter_ms", o.sync_jitter_ms);
+  NonNegative("position_noise_mm", o.position_noise_mm);
+  if (!(o.missed_trigger_rate >= 0.0 && o.missed_trigger_rate <= 1.0)) {
+    std::ostringstream msg;
+    msg << "missed_trigger_rate = " << o.missed_trigger_rate
+        << " must lie in [0, 1]";
+    throw InvalidArgument("missed_trigger_rate", msg.str());
+  }
+  if (!std::isfinite(o.gain_drift_db))
+    throw InvalidArgument("gain_drift_db", "gain_drift_db must be finite");
+  if (o.controller_stop_at_point && *o.controller_stop_at_point < 0)
+    throw InvalidArgument("controller_stop_at_point",
+                          "controller_stop_at_point must be >= 0");
+  if (o.noise_db && !(*o.noise_db <= 0.0 && *o.noise_db >= -120.0))
+    throw InvalidArgument("noise_db",
+                          "noise_db is relative to full scale and must lie "
+                          "in [-120, 0] dB");
+}
+
+std::unique_ptr<Clock> MakeClock(ClockKind kind) {
+  if (kind == ClockKind::kRealtime) return std::make_unique<RealtimeClock>();
+  return std::make_unique<FastClock>();
+}
+
+EmulatedCell::EmulatedCell(EmulatedCellConfig config)
+    : config_(std::move(config)) {
+  const EmulationOptions& e = config_.emulation;
+  ValidateEmulationOptions(e);
+  programs_ = BuildPrograms(config_.motion, config_.limits);
+  if (e.controller_stop_at_point &&
+      *e.controller_stop_at_point >=
+          static_cast<int>(config_.motion.points.size())) {
+    throw InvalidArgument("controller_stop_at_point",
+                          "controller_stop_at_point " +
+                              std::to_string(*e.controller_stop_at_point) +
+                              " is beyond the plan's " +
+                              std::to_string(config_.motion.points.size()) +
+                              " points");
+  }
+  ControllerEmulation me;
+  me.seed = e.seed;
+  me.stop_at_waypoint = e.controller_stop_at_point.value_or(-1);
+  ControllerEmulation se;
+  se.seed = e.seed ^ 0x51a7e5ULL;
+  se.start_latency_s = 1e-3 * e.sync_offset_ms;
+  se.cycle_jitter_s = 1e-3 * e.sync_jitter_ms;
+  master_ = std::make_unique<EmulatedStaubliController>(
+      "master", config_.motion.master_model, me);
+  slave_ = std::make_unique<EmulatedStaubliController>(
+      "slave", config_.motion.slave_model, se);
+  board_ = std::make_unique<EmulatedPositionBoard>(
+      master_.get(), slave_.get(),
+      BoardKinematics{config_.motion.master_model, config_.motion.X_WM,
+                      config_.motion.X_FMTM},
+      BoardEmulation{e.seed, e.missed_trigger_rate});
+  pulser_ = std::make_unique<EmulatedPulser>();
+  DigitizerEmulation de;
+  de.seed = e.seed;
+  de.position_noise_mm = e.position_noise_mm;
+  de.gain_drift_db = e.gain_drift_db;
+  de.drift_duration_s = std::max(planned_duration_s(), 1e-3);
+  de.noise_db = e.noise_db;
+  const PlannedMotion& m = config_.motion;
+  digitizer_ = std::make_unique<EmulatedDigitizer>(
+      pulser_.get(),
+      ProbeKinematics{m.master_model, m.slave_model, m.X_WM, m.X_WS, m.X_FMTM,
+                      m.X_FSTS},
+      config_.scene, de);
+  job_.motion = &config_.motion;
+  job_.programs = &programs_;
+  job_.board = config_.board;
+  job_.pulser = config_.pulser;
+  job_.digitizer = config_.digitizer;
+  // Reject bad device settings now rather than at Run.
+  board_->Configure(config_.board);
+  pulser_->Configure(config_.pulser);
+  digitizer_->Configure(config_.digitizer);
+}
+
+CellDevices EmulatedCell::devices() {
+  return {master_.get(), slave_.get(), board_.get(), pulser_.get(),
+          digitizer_.get()};
+}
+
+double EmulatedCell::planned_duration_s() const {
+  return TimingLaw(programs_.master).duration_s();
+}
+
+std::uint64_t EmulatedCell::expected_records() const {
+  const auto& pts = config_.motion.points;
+  std::uint64_t n = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (!pts[i].acquire || pts[i].line < 0) continue;
+    const bool prev =
+        i > 0 && pts[i - 1].acquire && pts[i - 1].line == pts[i].line;
+    const bool next = i + 1 < pts.size() && pts[i + 1].acquire &&
+                      pts[i + 1].line == pts[i].line;
+    if (prev || next) ++n;
+  }
+  return n;
+}
+
+TriggerRateCheck EmulatedCell::rate_check() const {
+  return CheckTriggerRate(config_.motion.speed_mm_per_s,
+                          config_.board.increment_mm,
+                          config_.board.sample_rate_hz, config_.pulser.prf_hz);
+}
+
+AcquisitionResult EmulatedCell::Run(Clock& clock, RecordSink& sink,
+                                    const AcquisitionOptions& options) {
+  return RunAcquisition(devices(), job_, clock, sink, options);
+}
+
+}  // namespace utcell::hw

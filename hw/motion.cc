@@ -1,0 +1,252 @@
+#include "hw/motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::hw {
+namespace {
+
+constexpr double kMinSegmentMm = 1e-3;
+
+void Require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw InvalidArgument(field, field + ": " + what);
+}
+
+// Speed limit of a segment from one arm's joint speeds: |Δq_j| / L · v ≤
+// vmax_j.
+double JointSpeedLimit(const kinematics::OpwModel& model, const Joints& a,
+                       const Joints& b, double length_mm) {
+  double v = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < 6; ++j) {
+    const double dq = std::abs(b[j] - a[j]);
+    if (dq > 0.0)
+      v = std::min(v, model.max_speed_rad_per_s[j] * length_mm / dq);
+  }
+  return v;
+}
+
+}  // namespace
+
+void ValidateProgram(const MotionProgram& p) {
+  const std::size_t n = p.q.size();
+  Require(n >= 2, "q", "a program needs at least 2 waypoints");
+  Require(p.s_mm.size() == n, "s_mm", "must have one value per waypoint");
+  Require(p.pass_speed_mm_per_s.size() == n, "pass_speed_mm_per_s",
+          "must have one value per waypoint");
+  Require(p.segment_speed_mm_per_s.size() == n - 1, "segment_speed_mm_per_s",
+          "must have one value per segment");
+  Require(p.line_output.size() == n - 1, "line_output",
+          "must have one value per segment");
+  Require(p.accel_mm_per_s2 > 0.0 && std::isfinite(p.accel_mm_per_s2),
+          "accel_mm_per_s2", "must be > 0");
+  for (std::size_t i = 0; i < n; ++i) {
+    Require(p.q[i].allFinite(), "q", "non-finite joint value");
+    Require(std::isfinite(p.s_mm[i]) && (i == 0 || p.s_mm[i] > p.s_mm[i - 1]),
+            "s_mm", "must be finite and strictly increasing");
+    Require(p.pass_speed_mm_per_s[i] >= 0.0, "pass_speed_mm_per_s",
+            "must be >= 0");
+    if (i + 1 < n) {
+      Require(p.segment_speed_mm_per_s[i] > 0.0 &&
+                  std::isfinite(p.segment_speed_mm_per_s[i]),
+              "segment_speed_mm_per_s", "must be finite and > 0");
+    }
+  }
+}
+
+Eigen::Isometry3d MasterToolPose(const PlannedMotion& m, const Joints& q) {
+  return m.X_WM * kinematics::ForwardKinematics(m.master_model, q) * m.X_FMTM;
+}
+
+Eigen::Isometry3d SlaveToolPose(const PlannedMotion& m, const Joints& q) {
+  return m.X_WS * kinematics::ForwardKinematics(m.slave_model, q) * m.X_FSTS;
+}
+
+ProgramPair BuildPrograms(const PlannedMotion& motion,
+                          const MotionLimits& limits) {
+  const auto& pts = motion.points;
+  const std::size_t n = pts.size();
+  if (n < 2) throw InvalidArgument("points", "a scan needs at least 2 points");
+  if (!(motion.speed_mm_per_s > 0.0) || !std::isfinite(motion.speed_mm_per_s)) {
+    std::ostringstream msg;
+    msg << "speed_mm_per_s = " << motion.speed_mm_per_s << " must be > 0";
+    throw InvalidArgument("speed_mm_per_s", msg.str());
+  }
+  if (!(limits.accel_mm_per_s2 > 0.0) || !std::isfinite(limits.accel_mm_per_s2))
+    throw InvalidArgument("accel_mm_per_s2", "accel_mm_per_s2 must be > 0");
+  if (!(limits.blend_mm >= 0.0) || !std::isfinite(limits.blend_mm))
+    throw InvalidArgument("blend_mm", "blend_mm must be >= 0");
+  kinematics::ValidateModel(motion.master_model);
+  kinematics::ValidateModel(motion.slave_model);
+
+  ProgramPair out;
+  std::vector<Eigen::Vector3d> p(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string field = "points[" + std::to_string(i) + "]";
+    if (!pts[i].q_master.allFinite() || !pts[i].q_slave.allFinite())
+      throw InvalidArgument(field, field + " has a non-finite joint value");
+    if (!kinematics::WithinLimits(motion.master_model, pts[i].q_master))
+      throw Infeasible(field, field + ": master joints outside the " +
+                                  motion.master_model.name + " limits");
+    if (!kinematics::WithinLimits(motion.slave_model, pts[i].q_slave))
+      throw Infeasible(field, field + ": slave joints outside the " +
+                                  motion.slave_model.name + " limits");
+    p[i] = MasterToolPose(motion, pts[i].q_master).translation();
+  }
+  for (MotionProgram* prog : {&out.master, &out.slave}) {
+    prog->q.resize(n);
+    prog->s_mm.resize(n);
+    prog->segment_speed_mm_per_s.resize(n - 1);
+    prog->pass_speed_mm_per_s.resize(n);
+    prog->line_output.resize(n - 1);
+    prog->accel_mm_per_s2 = limits.accel_mm_per_s2;
+  }
+  std::vector<double> length(n - 1);
+  double s = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    out.master.q[i] = pts[i].q_master;
+    out.slave.q[i] = pts[i].q_slave;
+    if (i > 0) {
+      length[i - 1] = std::max((p[i] - p[i - 1]).norm(), kMinSegmentMm);
+      s += length[i - 1];
+    }
+    out.master.s_mm[i] = s;
+  }
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double v_joint =
+        std::min(JointSpeedLimit(motion.master_model, pts[i].q_master,
+                                 pts[i + 1].q_master, length[i]),
+                 JointSpeedLimit(motion.slave_model, pts[i].q_slave,
+                                 pts[i + 1].q_slave, length[i]));
+    if (v_joint < motion.speed_mm_per_s) ++out.speed_limited_segments;
+    out.master.segment_speed_mm_per_s[i] =
+        std::min(motion.speed_mm_per_s, v_joint);
+    const bool on_line = pts[i].acquire && pts[i + 1].acquire &&
+                         pts[i].line == pts[i + 1].line && pts[i].line >= 0;
+    out.master.line_output[i] = on_line ? pts[i].line : -1;
+  }
+  const double a = limits.accel_mm_per_s2;
+  for (std::size_t i = 0; i < n; ++i) {
+    double v = motion.speed_mm_per_s;
+    if (i == 0 || i + 1 == n) {
+      v = 0.0;
+    } else {
+      const Eigen::Vector3d d_in = p[i] - p[i - 1], d_out = p[i + 1] - p[i];
+      if (d_in.norm() > 0.0 && d_out.norm() > 0.0) {
+        const double c = std::clamp(
+            d_in.dot(d_out) / (d_in.norm() * d_out.norm()), -1.0, 1.0);
+        const double turn = std::acos(c);
+        if (turn > 1e-9) {
+          const double d =
+              std::min({limits.blend_mm, 0.5 * length[i - 1], 0.5 * length[i]});
+          const double r = d / std::tan(0.5 * turn);
+          v = std::min(v, std::sqrt(a * r));
+        }
+      }
+    }
+    out.master.pass_speed_mm_per_s[i] = v;
+  }
+  out.slave.s_mm = out.master.s_mm;
+  out.slave.segment_speed_mm_per_s = out.master.segment_speed_mm_per_s;
+  out.slave.pass_speed_mm_per_s = out.master.pass_speed_mm_per_s;
+  out.slave.line_output = out.master.line_output;
+  return out;
+}
+
+TimingLaw::TimingLaw(const MotionProgram& program) {
+  ValidateProgram(program);
+  const std::size_t n = program.q.size();
+  accel_ = program.accel_mm_per_s2;
+  s_ = program.s_mm;
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    double lim = program.pass_speed_mm_per_s[i];
+    if (i > 0) lim = std::min(lim, program.segment_speed_mm_per_s[i - 1]);
+    if (i + 1 < n) lim = std::min(lim, program.segment_speed_mm_per_s[i]);
+    v[i] = (i == 0 || i + 1 == n) ? 0.0 : lim;
+  }
+  for (std::size_t i = 1; i < n; ++i)
+    v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] +
+                                    2.0 * accel_ * (s_[i] - s_[i - 1])));
+  for (std::size_t i = n - 1; i-- > 0;)
+    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] +
+                                    2.0 * accel_ * (s_[i + 1] - s_[i])));
+  seg_.resize(n - 1);
+  t_.resize(n);
+  t_[0] = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    Segment& g = seg_[i];
+    g.t0 = t_[i];
+    g.s0 = s_[i];
+    g.length = s_[i + 1] - s_[i];
+    g.va = v[i];
+    const double vb = v[i + 1];
+    const double vc = program.segment_speed_mm_per_s[i];
+    g.vp = std::min(
+        vc, std::sqrt(accel_ * g.length + 0.5 * (g.va * g.va + vb * vb)));
+    g.vp = std::max({g.vp, g.va, vb});
+    g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * accel_);
+    const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * accel_);
+    g.dc = std::max(0.0, g.length - g.d1 - d3);
+    g.t1 = (g.vp - g.va) / accel_;
+    g.tc = g.dc / g.vp;
+    g.t3 = (g.vp - vb) / accel_;
+    t_[i + 1] = g.t0 + g.t1 + g.tc + g.t3;
+  }
+}
+
+int TimingLaw::SegmentAtTime(double tau) const {
+  const auto it = std::upper_bound(t_.begin(), t_.end(), tau);
+  const int i = static_cast<int>(it - t_.begin()) - 1;
+  return std::clamp(i, 0, static_cast<int>(seg_.size()) - 1);
+}
+
+double TimingLaw::PathAt(double tau) const {
+  if (seg_.empty()) return 0.0;
+  if (tau <= 0.0) return s_.front();
+  if (tau >= t_.back()) return s_.back();
+  const Segment& g = seg_[SegmentAtTime(tau)];
+  double x = tau - g.t0;
+  double ds;
+  if (x < g.t1) {
+    ds = g.va * x + 0.5 * accel_ * x * x;
+  } else if ((x -= g.t1) < g.tc) {
+    ds = g.d1 + g.vp * x;
+  } else {
+    x = std::min(x - g.tc, g.t3);
+    ds = g.d1 + g.dc + g.vp * x - 0.5 * accel_ * x * x;
+  }
+  return g.s0 + std::min(ds, g.length);
+}
+
+double TimingLaw::SpeedAt(double tau) const {
+  if (seg_.empty() || tau <= 0.0 || tau >= t_.back()) return 0.0;
+  const Segment& g = seg_[SegmentAtTime(tau)];
+  double x = tau - g.t0;
+  if (x < g.t1) return g.va + accel_ * x;
+  if ((x -= g.t1) < g.tc) return g.vp;
+  return std::max(0.0, g.vp - accel_ * (x - g.tc));
+}
+
+ProgramPosition TimingLaw::PositionAtPath(double s) const {
+  ProgramPosition pos;
+  pos.s_mm = std::clamp(s, s_.front(), s_.back());
+  const auto it = std::upper_bound(s_.begin(), s_.end(), pos.s_mm);
+  pos.segment = std::clamp(static_cast<int>(it - s_.begin()) - 1, 0,
+                           static_cast<int>(s_.size()) - 2);
+  const double len = s_[pos.segment + 1] - s_[pos.segment];
+  pos.fraction = std::clamp((pos.s_mm - s_[pos.segment]) / len, 0.0, 1.0);
+  return pos;
+}
+
+Joints TimingLaw::JointsAtPath(const MotionProgram& program, double s) const {
+  const ProgramPosition pos = PositionAtPath(s);
+  return program.q[pos.segment] +
+         pos.fraction * (program.q[pos.segment + 1] - program.q[pos.segment]);
+}
+
+}  // namespace utcell::hw
