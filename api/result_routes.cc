@@ -102,6 +102,14 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
              {{"type", "object"}}},
             {409, "The job has not planned yet", "application/problem+json"}}},
       [&context](Request& request) {
+        {
+          // A pipe-weld plan (RRPR manipulator) is served as it was stored.
+          storage::ArtifactRepository artifacts(context.database());
+          const std::string& id = request.path_params.at("id");
+          if (artifacts.Stat(id, "weld_plan.json")) {
+            return ArtifactResponse(context, request, id, "weld_plan.json");
+          }
+        }
         auto job = RequireResult(context, request, "trajectory.bin");
         std::string robot_role = request.Query("robot").value_or("master");
         std::string format = request.Query("format").value_or("json");

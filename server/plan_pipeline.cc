@@ -3,13 +3,16 @@
 #include "api/part_json.h"
 #include "api/scan_json.h"
 #include "api/trajectory_codec.h"
+#include "api/weld_routes.h"
 #include "engine/cell/cell.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/planning/postprocess.h"
 #include "engine/ultrasound/beam.h"
 #include "engine/ultrasound/materials.h"
+#include "engine/welds/trajectory.h"
 #include "storage/artifact_repository.h"
+#include "storage/part_repository.h"
 
 namespace utcell::server {
 
@@ -96,6 +99,24 @@ double WaterPathMm(const nlohmann::json& request) {
 
 double Deg(double rad) { return rad * 57.29577951308232; }
 
+/// A plan job on a weld geometry part is a pipe-weld plan for the RRPR
+/// manipulator (seed 001): the body of POST /welds/plan with the part's
+/// geometry as its weld.
+std::optional<nlohmann::json> WeldPlanBody(storage::Database& db,
+                                           const std::string& id,
+                                           const nlohmann::json& request) {
+  storage::PartRepository parts(db);
+  auto record = parts.Get(id, /*with_mesh=*/false);
+  if (!record || !api::IsWeldShapeType(record->shape_type)) return std::nullopt;
+  nlohmann::json spec = nlohmann::json::parse(record->spec_json);
+  nlohmann::json body = {{"weld", spec.at("shape")}};
+  for (const char* key : {"motion", "reparametrization", "manipulator",
+                          "max_points", "singularity_margin_mm"}) {
+    if (request.contains(key)) body[key] = request[key];
+  }
+  return body;
+}
+
 nlohmann::json ViolationJson(const cell::Violation& v) {
   const bool angle = v.unit == "rad";
   return {{"check", v.check},
@@ -130,9 +151,25 @@ api::JobMode PlanJobMode() {
   mode.resumable = false;
   mode.validate = [](api::Validator& v, const nlohmann::json& request,
                      const api::ApiContext& context, std::string* part_id) {
+    auto id = v.String("/part_id");
+    if (id) {
+      if (auto weld = WeldPlanBody(context.database(), *id, request)) {
+        v.RejectUnknown("",
+                        {"mode", "part_id", "motion", "reparametrization",
+                         "manipulator", "max_points", "singularity_margin_mm"});
+        v.ThrowIfErrors();
+        *part_id = *id;
+        auto plan = api::ParseWeldPlanRequest(
+            *weld, context.limits.max_trajectory_points);
+        auto points = welds::EstimatePointCount(
+            plan.weld, plan.range.value_or(welds::DefaultWeldRange(plan.weld)),
+            plan.motion);
+        return nlohmann::json{
+            {"points", points}, {"ascan_bytes", 0}, {"cell_time_s", 0.0}};
+      }
+    }
     v.RejectUnknown(
         "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
-    auto id = v.String("/part_id");
     ValidateCell(v);
     if (!id) return nlohmann::json::object();
     auto part = api::LoadPart(context.database(), *id);
@@ -145,9 +182,42 @@ api::JobMode PlanJobMode() {
   return mode;
 }
 
+namespace {
+void RunWeldPlan(JobContext& context, const nlohmann::json& body) {
+  welds::WeldPlanRequest request =
+      api::ParseWeldPlanRequest(body, size_t{10} << 20);
+  welds::WeldPlan plan;
+  try {
+    plan = welds::PlanWeld(request);
+  } catch (const utcell::Infeasible& e) {
+    throw StageError("planning", e.what(), {{"field", e.field()}});
+  }
+  nlohmann::json result = api::WeldPlanJson(plan, request);
+  const auto n = static_cast<int64_t>(plan.plan.size());
+  nlohmann::json report = {
+      {"feasible", true},
+      {"manipulator", "rrpr"},
+      {"points", n},
+      {"arc_length_error", result.value("arc_length_error", nlohmann::json())},
+      {"singularity", result.value("singularity", nlohmann::json())}};
+  context.Progress(n, n);
+  storage::Transaction tx(context.db());
+  storage::ArtifactRepository artifacts(context.db());
+  artifacts.Put(context.job().id, "weld_plan.json", "application/json",
+                result.dump());
+  artifacts.Put(context.job().id, "report.json", "application/json",
+                report.dump());
+  tx.Commit();
+}
+}  // namespace
+
 void PlanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kPlanning);
   const nlohmann::json& request = context.request();
+  if (auto weld = WeldPlanBody(
+          context.db(), request.at("part_id").get<std::string>(), request)) {
+    return RunWeldPlan(context, *weld);
+  }
   auto part =
       api::LoadPart(context.db(), request.at("part_id").get<std::string>());
   api::Validator v(request);

@@ -106,6 +106,46 @@ TEST(PlanJob, ProbeOnTheFlangeCollidesInsideTheBoxTheExtensionArmDoesNot) {
   EXPECT_EQ(png.Header("content-type"), "image/png");
 }
 
+// Seed 001: a plan job on a branch-weld part plans the RRPR manipulator's
+// meander.
+TEST(PlanJob, BranchWeldPartIsPlannedForTheRrprManipulator) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "p.db");
+  HttpClient client(server.port());
+  auto part = client.Request("POST", "/api/v1/parts", R"({
+    "name": "branch weld of seed 001", "material": "steel",
+    "shape": {"type": "branch_weld", "r1_mm": 300, "r2_mm": 350, "z0k_mm": -800,
+              "gamma_deg": 0}})");
+  ASSERT_EQ(part.status, 201) << part.body;
+  nlohmann::json job = {{"mode", "plan"},
+                        {"part_id", part.Json()["id"]},
+                        {"motion",
+                         {{"type", "meander"},
+                          {"sweep_spacing_mm", 30},
+                          {"sweep_length_mm", 60},
+                          {"sweep_offset_mm", 10},
+                          {"resolution_mm", 6},
+                          {"speed_mm_per_s", 20}}},
+                        {"reparametrization", "taylor"}};
+  auto submitted = client.Post("/api/v1/jobs", job);
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  std::string id = submitted.Json()["id"];
+  auto done = WaitForJob(client, id, IsTerminal);
+  ASSERT_EQ(done["state"], "completed") << done.dump();
+  auto plan = client.Get("/api/v1/jobs/" + id + "/trajectory").Json();
+  EXPECT_GT(plan["points"].size(), 1000u);
+  EXPECT_EQ(plan["joints"].size(), plan["points"].size());
+  EXPECT_LT(plan["arc_length_error"]["spacing"]["max_abs_mm"].get<double>(),
+            0.01)
+      << plan["arc_length_error"].dump();
+  auto report = client.Get("/api/v1/jobs/" + id + "/report").Json();
+  EXPECT_TRUE(report["feasible"].get<bool>());
+  auto bad = client.Post("/api/v1/jobs", {{"mode", "plan"},
+                                          {"part_id", part.Json()["id"]},
+                                          {"motion", {{"type", "zigzag"}}}});
+  EXPECT_EQ(bad.status, 422);
+}
+
 TEST(PlanJob, InvalidAndOversizedPlansAreRefusedBeforeAnyWork) {
   TempDir dir;
   ServerProcess server(dir.path() / "p.db");
