@@ -83,8 +83,16 @@ class Session : public std::enable_shared_from_this<Session> {
     parser_->header_limit(
         static_cast<std::uint32_t>(config().max_header_bytes));
     parser_->body_limit(config().max_body_bytes);
-    stream_.expires_after(queue_.empty() && !first_ ? config().idle_timeout
-                                                    : config().header_timeout);
+    if (queue_.empty()) {
+      stream_.expires_after(first_ ? config().header_timeout
+                                   : config().idle_timeout);
+    } else {
+      // Read-ahead while responses are pending: a handler may run longer than
+      // any read timeout, and a pending read's deadline cannot be moved later,
+      // so it gets none now; ArmIdleTimer bounds it once the pending responses
+      // are out.
+      stream_.expires_never();
+    }
     first_ = false;
     http::async_read_header(
         stream_, buffer_, *parser_,
@@ -92,6 +100,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void OnHeader(beast::error_code ec, size_t) {
+    timer_.cancel();
     if (ec) return OnReadError(ec);
     auto& header = parser_->get();
     if (auto length = parser_->content_length();
@@ -270,8 +279,20 @@ class Session : public std::enable_shared_from_this<Session> {
     queue_.pop_front();
     if (ec || !keep_alive) return Shutdown();
     if (queue_.empty() && closing_after_queue_) return Shutdown();
+    if (queue_.empty() && reading_) ArmIdleTimer();
     DoWrite();
     DoRead();
+  }
+
+  /// Bounds a read-ahead that was started without a deadline: once nothing is
+  /// pending, the connection must send its next request header within the idle
+  /// timeout.
+  void ArmIdleTimer() {
+    timer_.expires_after(config().idle_timeout);
+    timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || !self->reading_ || !self->queue_.empty()) return;
+      self->Shutdown();
+    });
   }
 
   // --- streamed responses (Server-Sent Events): chunked, polled every 100 ms

@@ -32,6 +32,10 @@ class FrontEnd : public ::testing::Test {
                 });
     config_.port = 0;
     config_.max_pipelined = 4;
+    // Shorter than the slow handler: a read-ahead must not cut its response
+    // off.
+    config_.header_timeout = std::chrono::milliseconds(100);
+    config_.idle_timeout = std::chrono::milliseconds(1000);
     server_ = std::make_unique<HttpServer>(config_, router_, metrics_);
     port_ = server_->Listen().port();
     server_->Start();
@@ -88,6 +92,14 @@ TEST_F(FrontEnd, MoreThanThePipelineLimitIsStillServedInOrder) {
   }
   EXPECT_EQ(count, 13u);
   EXPECT_GT(out.rfind("{\"slow\":true}"), out.rfind("{\"fast\":true}"));
+}
+
+TEST_F(FrontEnd, AHandlerSlowerThanTheHeaderTimeoutStillAnswersOnKeepAlive) {
+  auto start = std::chrono::steady_clock::now();
+  std::string out = Exchange("GET /slow HTTP/1.1\r\nHost: x\r\n\r\n");
+  EXPECT_NE(out.find("{\"slow\":true}"), std::string::npos) << out;
+  // Then the idle connection is closed by the server's idle timeout.
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 TEST_F(FrontEnd, MetricsCountRequestsByRoute) {
