@@ -14,6 +14,18 @@ option(UTCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(UTCELL_BUILD_TESTS "Build the unit and integration tests" ON)
 option(UTCELL_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
 
+option(UTCELL_CCACHE "Compile through ccache when it is installed" ON)
+if(UTCELL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(UTCELL_CCACHE_PROGRAM ccache)
+  if(UTCELL_CCACHE_PROGRAM)
+    # The sloppiness lets ccache cache translation units built with the tests'
+    # precompiled header.
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+        CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+        ${UTCELL_CCACHE_PROGRAM})
+  endif()
+endif()
+
 include(cmake/Dependencies.cmake)
 include(cmake/Utcell.cmake)
 

@@ -36,26 +36,29 @@ function(utcell_module target)
 endfunction()
 
 # utcell_tests(<name> DIR <folder under tests/> LIBS <targets>... [LABEL <label>])
-# One GoogleTest executable per *_test.cc in the folder, test_<name>_<file>, so that a
-# test that does not build holds back only itself.
+# One GoogleTest executable per folder, test_<name>, built from every *_test.cc in it
+# (one test file per source file). One link per folder instead of one per file keeps a
+# clean two-preset build inside the CI budget; the heavy headers every test includes
+# (GoogleTest, Eigen, nlohmann-json) are precompiled once per executable. ctest still
+# lists each test case on its own (gtest_discover_tests).
 function(utcell_tests name)
   cmake_parse_arguments(T "" "DIR;LABEL" "LIBS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${T_DIR}/*_test.cc)
   if(NOT T_LABEL)
     set(T_LABEL unit)
   endif()
-  set(targets)
-  foreach(source ${sources})
-    get_filename_component(stem ${source} NAME_WE)
-    string(REGEX REPLACE "_test$" "" stem ${stem})
-    set(target test_${name}_${stem})
-    add_executable(${target} ${source})
-    target_link_libraries(${target} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock
-                          GTest::gtest_main Threads::Threads)
-    gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
-                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                         PROPERTIES LABELS ${T_LABEL} TIMEOUT 900)
-    list(APPEND targets ${target})
-  endforeach()
-  set(UTCELL_TEST_TARGETS_${name} ${targets} PARENT_SCOPE)
+  if(NOT sources)
+    return()
+  endif()
+  set(target test_${name})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock
+                        GTest::gtest_main Threads::Threads Eigen3::Eigen
+                        nlohmann_json::nlohmann_json)
+  target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <gmock/gmock.h>
+                            <Eigen/Geometry> <nlohmann/json.hpp>)
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       PROPERTIES LABELS ${T_LABEL} TIMEOUT 900)
+  set(UTCELL_TEST_TARGETS_${name} ${target} PARENT_SCOPE)
 endfunction()

@@ -1,5 +1,5 @@
 # Unit tests mirror the source folders; each *_test.cc tests the source file of its name
-# and builds into its own executable (see utcell_tests in cmake/Utcell.cmake).
+# and each folder builds into one executable (see utcell_tests in cmake/Utcell.cmake).
 foreach(module geometry ultrasound parts planning kinematics welds cell imaging)
   utcell_tests(engine_${module} DIR engine/${module} LIBS utcell_engine_${module})
 endforeach()
