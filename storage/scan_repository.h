@@ -1,0 +1,155 @@
+#pragma once
+
+// Position-tagged A-scans of a scan job (DESIGN.md "Storage").
+//
+// One `scans` row per job holds what is needed to interpret an A-scan alone
+// (the acquisition settings as JSON, the samples per record) and the count of
+// records stored. Records arrive in chunks; each chunk is one `scan_chunks`
+// row (the records' metadata packed in a fixed little-endian layout, and the
+// chunk's (u, v) bounding box for nearest-position queries) and one
+// `scan_samples` row (the int16 samples of all its records, optionally zstd
+// compressed). A chunk must start exactly where the stored records end, so a
+// record can be neither lost nor stored twice; the caller writes a chunk and
+// the job's checkpoint in one transaction. Deleting the job cascades to all of
+// it.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "storage/clock.h"
+#include "storage/database.h"
+
+namespace utcell::storage {
+
+/// How the samples of a chunk are stored.
+enum class SampleCompression {
+  kNone,  ///< int16 little-endian, records back to back
+  kZstd,  ///< the same bytes, zstd-compressed (one frame per chunk)
+};
+std::string_view ToString(SampleCompression compression);
+/// "none" | "zstd"; throws std::invalid_argument otherwise.
+SampleCompression ParseSampleCompression(std::string_view text);
+
+/// One record's metadata as stored (frames as in hw/acquisition.h: W the
+/// workpiece; TM / TS the master / slave probe tools; poses from the encoders).
+/// Quaternions are (w, x, y, z), unit.
+struct ScanRecord {
+  double time_s = 0.0;
+  std::int32_t line = -1;
+  std::uint32_t flags = 0;  ///< hw::RecordFlag bits
+  double u_mm = 0.0;
+  double v_mm = 0.0;
+  double positioner_rad = 0.0;
+  std::array<double, 3> p_W_TM{};
+  std::array<double, 4> q_W_TM{1, 0, 0, 0};
+  std::array<double, 3> p_W_TS{};
+  std::array<double, 4> q_W_TS{1, 0, 0, 0};
+  std::array<double, 6> joints_master_rad{};
+  std::array<double, 6> joints_slave_rad{};
+  std::int32_t merged_increments = 0;
+  std::int32_t saturated_samples = 0;
+  std::int16_t min_count = 0;
+  std::int16_t max_count = 0;
+};
+
+/// Bytes of one packed ScanRecord.
+inline constexpr std::size_t kScanRecordBytes = 260;
+/// Version of the packed layout (stored per scan).
+inline constexpr int kScanRecordLayout = 1;
+
+/// Packs / unpacks the fixed layout (little-endian, no padding).
+void PackScanRecord(const ScanRecord& record, std::byte* out);
+ScanRecord UnpackScanRecord(const std::byte* in);
+
+struct ScanInfo {
+  std::string job_id;
+  std::string settings_json;  ///< acquisition settings (see the pipeline)
+  int samples_per_record = 0;
+  SampleCompression compression = SampleCompression::kNone;
+  std::int64_t records_expected = 0;  ///< of the whole scan, as planned
+  std::int64_t records_stored = 0;
+  std::int64_t chunks = 0;
+  std::int64_t sample_bytes_stored = 0;  ///< after compression
+  std::int64_t sample_bytes_raw = 0;
+  std::string created_at;
+};
+
+/// One A-scan with its record.
+struct StoredAscan {
+  std::int64_t index = 0;
+  ScanRecord record;
+  std::vector<std::int16_t> samples;
+};
+
+/// A chunk as read back, for whole-scan passes (imaging).
+struct ScanChunkView {
+  std::int64_t first_record = 0;
+  std::span<const ScanRecord> records;
+  std::span<const std::int16_t> samples;  ///< records.size() × samples/record
+};
+
+/// Scans in one Database (same thread rules as Database). Methods throw Error
+/// (SQLite) and std::invalid_argument for misuse (wrong sizes, a chunk out of
+/// order).
+class ScanRepository {
+ public:
+  explicit ScanRepository(Database& db, Clock clock = SystemClock());
+  ~ScanRepository();
+  ScanRepository(const ScanRepository&) = delete;
+  ScanRepository& operator=(const ScanRepository&) = delete;
+
+  /// Creates the scan of `job_id`. Throws Error kConstraint when the job does
+  /// not exist or already has a scan; std::invalid_argument for
+  /// samples_per_record < 1 or records_expected < 0.
+  void Create(std::string_view job_id, std::string_view settings_json,
+              int samples_per_record, std::int64_t records_expected,
+              SampleCompression compression,
+              int zstd_level = kDefaultZstdLevel);
+  std::optional<ScanInfo> Info(std::string_view job_id);
+
+  /// Appends records first_record … first_record + records.size() − 1 with
+  /// their samples (records.size() × samples_per_record values). Throws
+  /// std::invalid_argument unless first_record equals the records stored so
+  /// far (no gap, no duplicate), records is not empty and the sample count
+  /// matches; Error kConstraint when the scan does not exist. Call inside the
+  /// caller's transaction together with the job's checkpoint.
+  void AppendChunk(std::string_view job_id, std::int64_t first_record,
+                   std::span<const ScanRecord> records,
+                   std::span<const std::int16_t> samples);
+
+  /// The A-scan of record `index`, reading one chunk; nullopt when the job
+  /// has no scan or no such record (yet).
+  std::optional<StoredAscan> Get(std::string_view job_id, std::int64_t index);
+  /// The record nearest to (u, v) in the surface's coordinates (Euclidean in
+  /// mm; ties: the lower index). Reads the chunks in order of their bounding
+  /// box's distance and stops when no nearer record can follow, so it touches
+  /// a few chunks, not the scan. nullopt when no record is stored.
+  std::optional<StoredAscan> Nearest(std::string_view job_id, double u_mm,
+                                     double v_mm);
+  /// Calls `visit` for every stored chunk in record order (one chunk in
+  /// memory at a time). Returns the records visited.
+  std::int64_t ForEachChunk(
+      std::string_view job_id,
+      const std::function<void(const ScanChunkView&)>& visit);
+
+  static constexpr int kDefaultZstdLevel = 1;
+
+ private:
+  struct Codec;
+  std::vector<std::int16_t> ReadSamples(std::int64_t chunk_id,
+                                        SampleCompression compression,
+                                        std::size_t expected_values);
+  Database& db_;
+  Clock clock_;
+  std::unique_ptr<Codec> codec_;
+};
+
+}  // namespace utcell::storage

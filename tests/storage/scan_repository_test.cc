@@ -1,0 +1,298 @@
+#include "storage/scan_repository.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+#include "tests/storage/fake_clock.h"
+#include "tests/storage/temp_dir.h"
+
+namespace utcell::storage {
+namespace {
+
+using testing::FakeClock;
+using testing::TempDir;
+
+constexpr int kSamples = 50;
+
+/// A raster of `lines` lines of `per_line` records at 0.5 mm, zigzag.
+ScanRecord RasterRecord(std::int64_t index, int per_line) {
+  ScanRecord r;
+  const int line = static_cast<int>(index / per_line);
+  const int k = static_cast<int>(index % per_line);
+  const int i = line % 2 == 0 ? k : per_line - 1 - k;
+  r.line = line;
+  r.u_mm = 10.0 + 0.5 * i;
+  r.v_mm = 20.0 + 0.5 * line;
+  r.time_s = 0.01 * static_cast<double>(index);
+  r.flags = static_cast<std::uint32_t>(index % 3);
+  r.p_W_TM = {r.u_mm, r.v_mm, -61.0};
+  r.p_W_TS = {r.u_mm, r.v_mm, 73.0};
+  r.q_W_TS = {0, 1, 0, 0};
+  for (int j = 0; j < 6; ++j) {
+    r.joints_master_rad[j] = 0.1 * j + 1e-3 * static_cast<double>(index);
+    r.joints_slave_rad[j] = -0.1 * j;
+  }
+  r.positioner_rad = 0.25;
+  r.merged_increments = static_cast<int>(index % 2);
+  r.saturated_samples = static_cast<int>(index % 5);
+  r.min_count = static_cast<std::int16_t>(-100 - index % 7);
+  r.max_count = static_cast<std::int16_t>(100 + index % 11);
+  return r;
+}
+
+std::int16_t SampleValue(std::int64_t index, int j) {
+  return static_cast<std::int16_t>(
+      std::lround(500.0 * std::sin(0.3 * j + 0.01 * index)) + (j % 3) - 1);
+}
+
+void Chunk(std::int64_t first, std::int64_t n, int per_line,
+           std::vector<ScanRecord>* records,
+           std::vector<std::int16_t>* samples) {
+  records->clear();
+  samples->clear();
+  for (std::int64_t i = first; i < first + n; ++i) {
+    records->push_back(RasterRecord(i, per_line));
+    for (int j = 0; j < kSamples; ++j) samples->push_back(SampleValue(i, j));
+  }
+}
+
+class ScanRepositoryTest : public ::testing::TestWithParam<SampleCompression> {
+ protected:
+  ScanRepositoryTest()
+      : db_(OpenAndMigrate(":memory:")),
+        jobs_(db_, clock_.clock()),
+        scans_(db_, clock_.clock()),
+        job_(jobs_.Insert(
+            {.mode = "through_transmission", .request_json = "{}"})) {}
+
+  /// Stores `total` records of a raster with `per_line` per line in chunks.
+  void Fill(std::int64_t total, int per_line, std::int64_t chunk) {
+    scans_.Create(job_.id, R"({"sample_rate_mhz":50})", kSamples, total,
+                  GetParam());
+    std::vector<ScanRecord> records;
+    std::vector<std::int16_t> samples;
+    for (std::int64_t first = 0; first < total; first += chunk) {
+      Chunk(first, std::min(chunk, total - first), per_line, &records,
+            &samples);
+      scans_.AppendChunk(job_.id, first, records, samples);
+    }
+  }
+
+  FakeClock clock_;
+  Database db_;
+  JobRepository jobs_;
+  ScanRepository scans_;
+  JobRecord job_;
+};
+
+TEST(ScanRecordLayoutTest, PackUnpackRoundTripsEveryField) {
+  const ScanRecord r = RasterRecord(12345, 41);
+  std::vector<std::byte> bytes(kScanRecordBytes);
+  PackScanRecord(r, bytes.data());
+  const ScanRecord back = UnpackScanRecord(bytes.data());
+  EXPECT_EQ(back.time_s, r.time_s);
+  EXPECT_EQ(back.line, r.line);
+  EXPECT_EQ(back.flags, r.flags);
+  EXPECT_EQ(back.u_mm, r.u_mm);
+  EXPECT_EQ(back.v_mm, r.v_mm);
+  EXPECT_EQ(back.positioner_rad, r.positioner_rad);
+  EXPECT_EQ(back.p_W_TM, r.p_W_TM);
+  EXPECT_EQ(back.q_W_TM, r.q_W_TM);
+  EXPECT_EQ(back.p_W_TS, r.p_W_TS);
+  EXPECT_EQ(back.q_W_TS, r.q_W_TS);
+  EXPECT_EQ(back.joints_master_rad, r.joints_master_rad);
+  EXPECT_EQ(back.joints_slave_rad, r.joints_slave_rad);
+  EXPECT_EQ(back.merged_increments, r.merged_increments);
+  EXPECT_EQ(back.saturated_samples, r.saturated_samples);
+  EXPECT_EQ(back.min_count, r.min_count);
+  EXPECT_EQ(back.max_count, r.max_count);
+}
+
+TEST(ScanRecordLayoutTest, UAndVSitAtTheOffsetsNearestReads) {
+  ScanRecord r;
+  r.u_mm = 123.25;
+  r.v_mm = -7.5;
+  std::vector<std::byte> bytes(kScanRecordBytes);
+  PackScanRecord(r, bytes.data());
+  double u = 0, v = 0;
+  std::memcpy(&u, bytes.data() + 16, sizeof u);
+  std::memcpy(&v, bytes.data() + 24, sizeof v);
+  EXPECT_EQ(u, 123.25);
+  EXPECT_EQ(v, -7.5);
+}
+
+TEST_P(ScanRepositoryTest, EveryRecordReadsBackByIndex) {
+  const std::int64_t total = 1000;
+  Fill(total, 37, 128);
+  auto info = scans_.Info(job_.id);
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->records_stored, total);
+  EXPECT_EQ(info->records_expected, total);
+  EXPECT_EQ(info->chunks, 8);
+  EXPECT_EQ(info->samples_per_record, kSamples);
+  EXPECT_EQ(info->compression, GetParam());
+  EXPECT_EQ(info->sample_bytes_raw, total * kSamples * 2);
+  EXPECT_EQ(info->settings_json, R"({"sample_rate_mhz":50})");
+  if (GetParam() == SampleCompression::kNone)
+    EXPECT_EQ(info->sample_bytes_stored, info->sample_bytes_raw);
+  else
+    EXPECT_LT(info->sample_bytes_stored, info->sample_bytes_raw);
+  for (std::int64_t i : {0L, 1L, 127L, 128L, 129L, 500L, 998L, 999L}) {
+    auto a = scans_.Get(job_.id, i);
+    ASSERT_TRUE(a) << i;
+    EXPECT_EQ(a->index, i);
+    const ScanRecord want = RasterRecord(i, 37);
+    EXPECT_EQ(a->record.u_mm, want.u_mm);
+    EXPECT_EQ(a->record.v_mm, want.v_mm);
+    EXPECT_EQ(a->record.joints_master_rad, want.joints_master_rad);
+    ASSERT_EQ(a->samples.size(), static_cast<std::size_t>(kSamples));
+    for (int j = 0; j < kSamples; ++j)
+      ASSERT_EQ(a->samples[j], SampleValue(i, j)) << i << " " << j;
+  }
+  EXPECT_FALSE(scans_.Get(job_.id, total));
+  EXPECT_FALSE(scans_.Get(job_.id, -1));
+  EXPECT_FALSE(scans_.Get("no-such-job", 0));
+}
+
+TEST_P(ScanRepositoryTest, ChunksMustBeContiguous) {
+  scans_.Create(job_.id, "{}", kSamples, 100, GetParam());
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  Chunk(0, 10, 10, &records, &samples);
+  scans_.AppendChunk(job_.id, 0, records, samples);
+  // A duplicate and a gap are refused; nothing is stored by either.
+  EXPECT_THROW(scans_.AppendChunk(job_.id, 0, records, samples),
+               std::invalid_argument);
+  Chunk(20, 10, 10, &records, &samples);
+  EXPECT_THROW(scans_.AppendChunk(job_.id, 20, records, samples),
+               std::invalid_argument);
+  Chunk(10, 10, 10, &records, &samples);
+  samples.pop_back();
+  EXPECT_THROW(scans_.AppendChunk(job_.id, 10, records, samples),
+               std::invalid_argument);
+  EXPECT_EQ(scans_.Info(job_.id)->records_stored, 10);
+  EXPECT_THROW(scans_.AppendChunk("no-such-job", 0, records, samples), Error);
+  EXPECT_THROW(scans_.Create(job_.id, "{}", kSamples, 100, GetParam()), Error);
+  EXPECT_THROW(scans_.Create("no-such-job", "{}", kSamples, 1, GetParam()),
+               Error);
+}
+
+TEST_P(ScanRepositoryTest, AChunkRolledBackWithItsTransactionLeavesNoTrace) {
+  scans_.Create(job_.id, "{}", kSamples, 100, GetParam());
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  Chunk(0, 10, 10, &records, &samples);
+  {
+    Transaction tx(db_);
+    scans_.AppendChunk(job_.id, 0, records, samples);
+    // No commit: as if the process died before the checkpoint was written.
+  }
+  EXPECT_EQ(scans_.Info(job_.id)->records_stored, 0);
+  EXPECT_FALSE(scans_.Get(job_.id, 0));
+  scans_.AppendChunk(job_.id, 0, records, samples);
+  EXPECT_EQ(scans_.Info(job_.id)->records_stored, 10);
+}
+
+TEST_P(ScanRepositoryTest, NearestMatchesABruteForceSearch) {
+  const int per_line = 41;
+  const std::int64_t total = 41 * 25;
+  Fill(total, per_line, 100);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(5.0, 35.0), v(15.0, 37.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double qu = u(rng), qv = v(rng);
+    double best = 1e300;
+    std::int64_t want = -1;
+    for (std::int64_t i = 0; i < total; ++i) {
+      const ScanRecord r = RasterRecord(i, per_line);
+      const double d = std::hypot(r.u_mm - qu, r.v_mm - qv);
+      if (d < best) {
+        best = d;
+        want = i;
+      }
+    }
+    auto got = scans_.Nearest(job_.id, qu, qv);
+    ASSERT_TRUE(got);
+    const double d = std::hypot(got->record.u_mm - qu, got->record.v_mm - qv);
+    EXPECT_DOUBLE_EQ(d, best) << qu << ", " << qv;
+    EXPECT_EQ(got->index, want);
+    EXPECT_EQ(got->samples[3], SampleValue(want, 3));
+  }
+  EXPECT_FALSE(scans_.Nearest("no-such-job", 0, 0));
+  EXPECT_THROW(scans_.Nearest(job_.id, NAN, 0), std::invalid_argument);
+}
+
+TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
+  Fill(777, 30, 64);
+  std::int64_t next = 0;
+  const std::int64_t visited =
+      scans_.ForEachChunk(job_.id, [&](const ScanChunkView& chunk) {
+        EXPECT_EQ(chunk.first_record, next);
+        ASSERT_EQ(chunk.samples.size(), chunk.records.size() * kSamples);
+        for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+          EXPECT_EQ(chunk.records[i].u_mm,
+                    RasterRecord(next + static_cast<std::int64_t>(i), 30).u_mm);
+          EXPECT_EQ(chunk.samples[i * kSamples + 7],
+                    SampleValue(next + static_cast<std::int64_t>(i), 7));
+        }
+        next += static_cast<std::int64_t>(chunk.records.size());
+      });
+  EXPECT_EQ(visited, 777);
+  EXPECT_EQ(next, 777);
+}
+
+TEST_P(ScanRepositoryTest, DeletingTheJobDeletesTheScan) {
+  Fill(300, 30, 100);
+  ASSERT_TRUE(jobs_.Delete(job_.id));
+  EXPECT_FALSE(scans_.Info(job_.id));
+  EXPECT_EQ(db_.QueryInt64("SELECT COUNT(*) FROM scan_chunks"), 0);
+  EXPECT_EQ(db_.QueryInt64("SELECT COUNT(*) FROM scan_samples"), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Compression, ScanRepositoryTest,
+                         ::testing::Values(SampleCompression::kNone,
+                                           SampleCompression::kZstd),
+                         [](const auto& info) {
+                           return std::string(ToString(info.param));
+                         });
+
+TEST(ScanRepositoryFileTest, RepeatedScansDoNotGrowTheFileWithoutBound) {
+  TempDir dir;
+  const std::string path = dir.File("scans.db");
+  Database db = OpenAndMigrate(path);
+  JobRepository jobs(db);
+  ScanRepository scans(db);
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  std::vector<std::int64_t> sizes;
+  for (int round = 0; round < 6; ++round) {
+    JobRecord job =
+        jobs.Insert({.mode = "through_transmission", .request_json = "{}"});
+    scans.Create(job.id, "{}", kSamples, 2000, SampleCompression::kNone);
+    for (std::int64_t first = 0; first < 2000; first += 250) {
+      Chunk(first, 250, 50, &records, &samples);
+      scans.AppendChunk(job.id, first, records, samples);
+    }
+    ASSERT_TRUE(jobs.Delete(job.id));
+    db.IncrementalVacuum();
+    db.Checkpoint();
+    sizes.push_back(
+        static_cast<std::int64_t>(std::filesystem::file_size(path)));
+  }
+  // After the first round the file returns to the same size: freed pages go
+  // back to the file system (auto_vacuum = INCREMENTAL).
+  for (std::size_t i = 1; i < sizes.size(); ++i)
+    EXPECT_LE(sizes[i], sizes[0]) << "round " << i;
+  EXPECT_EQ(db.QueryInt64("PRAGMA freelist_count"), 0);
+}
+
+}  // namespace
+}  // namespace utcell::storage
