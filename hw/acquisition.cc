@@ -224,8 +224,9 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
       r.line = e.line;
       r.q_master = e.q_master;
       r.q_slave = e.q_slave;
-      r.X_W_TM = MasterToolPose(*job.motion, e.q_master);
-      r.X_W_TS = SlaveToolPose(*job.motion, e.q_slave);
+      r.positioner_rad = e.positioner_rad;
+      r.X_W_TM = MasterToolPose(*job.motion, e.q_master, e.positioner_rad);
+      r.X_W_TS = SlaveToolPose(*job.motion, e.q_slave, e.positioner_rad);
       r.merged_increments = e.merged_increments;
       if (e.merged_increments > 0) {
         r.flags |= kRecordMergedIncrements;

@@ -28,8 +28,8 @@ enum RecordFlag : std::uint32_t {
   kRecordNoSignal = 1u << 4,          ///< no transmitted beam: noise only
 };
 
-/// One position-tagged acquisition. Poses are what the encoders say
-/// (FK of the joints at the board's time stamp), in W.
+/// One position-tagged acquisition. Poses are what the encoders say (FK of
+/// the joints and the positioner angle at the board's time stamp), in W.
 struct Record {
   std::uint64_t index = 0;  ///< trigger number from the scan start, 0-based
   double time_s = 0.0;      ///< board time stamp since the common start
@@ -41,6 +41,7 @@ struct Record {
   Eigen::Isometry3d X_W_TS = Eigen::Isometry3d::Identity();
   Joints q_master = Joints::Zero();
   Joints q_slave = Joints::Zero();
+  double positioner_rad = 0.0;  ///< positioner encoder at time_s (rad)
   std::uint32_t flags = 0;
   int merged_increments = 0;
   int saturated_samples = 0;

@@ -58,6 +58,9 @@ class RobotController {
   virtual ControllerStatus Status(double t_s) const = 0;
   /// Joint encoder readout at time t_s (rad).
   virtual Joints EncoderJoints(double t_s) const = 0;
+  /// Encoder readout of the external (7th) axis at time t_s (rad): the
+  /// positioner on the master; 0 for a controller without one.
+  virtual double EncoderExternal(double t_s) const = 0;
   /// The program's digital output word at t_s (MotionProgram::line_output).
   virtual int LineOutput(double t_s) const = 0;
 };
@@ -65,7 +68,8 @@ class RobotController {
 // --- position acquisition board ---------------------------------------------
 
 struct BoardSettings {
-  double increment_mm = 0.5;        ///< trigger every this much TCP path
+  /// Trigger every this much master TCP path relative to the part (in W).
+  double increment_mm = 0.5;
   double sample_rate_hz = 10000.0;  ///< position sampling rate
 };
 
@@ -75,6 +79,8 @@ struct TriggerEvent {
   double time_s = 0.0;               ///< board time stamp (a sample instant)
   Joints q_master = Joints::Zero();  ///< encoder readings at time_s
   Joints q_slave = Joints::Zero();
+  /// The positioner (master external axis) encoder at time_s (rad).
+  double positioner_rad = 0.0;
   ProgramPosition master_position;  ///< the master's program position
   int line = -1;                    ///< gate (line output word) value
   /// Increments that fell between two board samples and were merged into this
@@ -85,9 +91,10 @@ struct TriggerEvent {
   bool pulse_delivered = true;
 };
 
-/// The position-triggered acquisition board: samples the master's encoders,
-/// computes the TCP path length, and triggers at every increment while the
-/// gate (the master's line output) is on.
+/// The position-triggered acquisition board: samples the master's encoders
+/// (joints and the positioner axis), computes the TCP path length relative to
+/// the part, and triggers at every increment while the gate (the master's
+/// line output) is on.
 class PositionBoard {
  public:
   virtual ~PositionBoard() = default;

@@ -40,6 +40,7 @@ EmulatedPositionBoard::EmulatedPositionBoard(
     BoardKinematics kin, BoardEmulation emulation)
     : master_(master), slave_(slave), kin_(std::move(kin)), emu_(emulation) {
   kinematics::ValidateModel(kin_.model);
+  if (kin_.positioner) ValidatePositionerAxis(*kin_.positioner);
   if (!(emu_.missed_trigger_rate >= 0.0 && emu_.missed_trigger_rate <= 1.0)) {
     std::ostringstream msg;
     msg << "missed_trigger_rate = " << emu_.missed_trigger_rate
@@ -67,9 +68,14 @@ void EmulatedPositionBoard::Configure(const BoardSettings& s) {
 }
 
 Eigen::Vector3d EmulatedPositionBoard::Tcp(double t_s) const {
-  return (kin_.X_W_base *
-          kinematics::ForwardKinematics(kin_.model,
-                                        master_->EncoderJoints(t_s)) *
+  const Joints q = master_->EncoderJoints(t_s);
+  if (!kin_.positioner) {
+    return (kin_.X_W_base * kinematics::ForwardKinematics(kin_.model, q) *
+            kin_.X_flange_tool)
+        .translation();
+  }
+  return (PositionerMotion(kin_.positioner, master_->EncoderExternal(t_s)) *
+          kin_.X_W_base * kinematics::ForwardKinematics(kin_.model, q) *
           kin_.X_flange_tool)
       .translation();
 }
@@ -138,6 +144,8 @@ void EmulatedPositionBoard::Emit(std::int64_t n, int line, int merged,
   e.time_s = SampleTime(n);
   e.q_master = master_->EncoderJoints(e.time_s);
   e.q_slave = slave_->EncoderJoints(e.time_s);
+  if (master_->external_axis())
+    e.positioner_rad = master_->EncoderExternal(e.time_s);
   e.master_position = master_->Status(e.time_s).position;
   e.line = line;
   e.merged_increments = merged;

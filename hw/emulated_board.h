@@ -18,14 +18,23 @@
 // Thresholds advance by whole increments (no drift from the sampling), so a
 // trigger lies at most one sample's travel past its planned point.
 //
+// The path is the master TCP's relative to the part, in W: with a positioner
+// (the master's external axis) the board reads the axis encoder with the
+// joints and turns the TCP into W at the axis angle, so a part turning under
+// a still probe triggers at every increment of arc length.
+//
 // Between knots — the controller's 4 ms cycle instants and the instants it
 // passes a waypoint — the arm moves linearly in joints along one program
 // segment, so the TCP moves on a straight line to within nanometres; the
 // emulator therefore evaluates FK at the knots and finds the sample at which
-// each threshold or gate change falls, rather than running FK at 10 kHz.
+// each threshold or gate change falls, rather than running FK at 10 kHz. A
+// turning positioner bends the TCP's path in W into an arc between knots: at
+// its 90°/s the part turns at most 6.3 mrad in a cycle, where the chord is
+// shorter than the arc by a relative 1.6e-6.
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "engine/kinematics/opw.h"
@@ -37,11 +46,14 @@ namespace utcell::hw {
 inline constexpr double kBoardMaxSampleRateHz = 10000.0;
 inline constexpr double kBoardMinIncrementMm = 0.1;
 
-/// What the board needs to compute the master TCP from its encoders.
+/// What the board needs to compute the master TCP in W from its encoders.
 struct BoardKinematics {
   kinematics::OpwModel model;
+  /// The master base in W (at positioner angle 0 when `positioner` is set).
   Eigen::Isometry3d X_W_base = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_flange_tool = Eigen::Isometry3d::Identity();
+  /// The master's external axis turning the part (see hw/motion.h).
+  std::optional<PositionerAxis> positioner;
 };
 
 struct BoardEmulation {
@@ -70,7 +82,7 @@ class EmulatedPositionBoard final : public PositionBoard {
   /// controller, whose program gives the knots); the master's cycle grid is
   /// assumed to start at the Arm time (the upper computer starts both
   /// together). Throws utcell::InvalidArgument("missed_trigger_rate") outside
-  /// [0, 1] and from ValidateModel.
+  /// [0, 1] and from ValidateModel and ValidatePositionerAxis.
   EmulatedPositionBoard(const EmulatedStaubliController* master,
                         const RobotController* slave, BoardKinematics kin,
                         BoardEmulation emulation = {});
@@ -83,7 +95,7 @@ class EmulatedPositionBoard final : public PositionBoard {
   int Poll(double until_s, std::vector<TriggerEvent>* out) override;
 
   const BoardSettings& settings() const { return settings_; }
-  /// Path length of the master TCP since Arm up to the last knot (mm).
+  /// Path length of the master TCP in W since Arm up to the last knot (mm).
   double path_mm() const { return p_knot0_; }
   /// Triggers emitted so far and increments merged into them.
   std::uint64_t triggers() const { return sequence_; }

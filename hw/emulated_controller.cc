@@ -35,9 +35,14 @@ constexpr double kMaxJitterSigmas = 6.0;
 }  // namespace
 
 EmulatedStaubliController::EmulatedStaubliController(
-    std::string name, kinematics::OpwModel model, ControllerEmulation emulation)
-    : name_(std::move(name)), model_(std::move(model)), emu_(emulation) {
+    std::string name, kinematics::OpwModel model, ControllerEmulation emulation,
+    std::optional<PositionerAxis> external_axis)
+    : name_(std::move(name)),
+      model_(std::move(model)),
+      emu_(emulation),
+      axis_(std::move(external_axis)) {
   kinematics::ValidateModel(model_);
+  if (axis_) ValidatePositionerAxis(*axis_);
   if (!(emu_.cycle_s > 0.0 && emu_.cycle_s <= 1.0))
     throw InvalidArgument("cycle_s", "cycle_s must lie in (0, 1] s");
   if (!(emu_.start_latency_s >= 0.0) || !std::isfinite(emu_.start_latency_s))
@@ -49,6 +54,25 @@ EmulatedStaubliController::EmulatedStaubliController(
 void EmulatedStaubliController::Load(const MotionProgram& program) {
   ValidateProgram(program);
   const std::size_t n = program.q.size();
+  const bool external = !program.external_rad.empty();
+  if (external != axis_.has_value())
+    throw InvalidArgument(
+        "external_rad",
+        name_ + (external ? ": the program drives an external axis the "
+                            "controller does not have"
+                          : ": the program must carry the controller's "
+                            "external axis (external_rad)"));
+  for (std::size_t i = 0; i < n && external; ++i) {
+    const double x = program.external_rad[i];
+    if (!(x >= axis_->min_rad - kinematics::kLimitToleranceRad &&
+          x <= axis_->max_rad + kinematics::kLimitToleranceRad)) {
+      std::ostringstream msg;
+      msg << name_ << ": waypoint " << i << " puts the external axis at " << x
+          << " rad, outside its limits [" << axis_->min_rad << ", "
+          << axis_->max_rad << "] rad";
+      throw Infeasible("external_rad[" + std::to_string(i) + "]", msg.str());
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (!kinematics::WithinLimits(model_, program.q[i])) {
       const std::string field = "q[" + std::to_string(i) + "]";
@@ -67,6 +91,20 @@ void EmulatedStaubliController::Load(const MotionProgram& program) {
         msg << name_ << ": segment " << i << " needs J" << j + 1 << " at "
             << w * 180.0 / M_PI << " deg/s, above its "
             << model_.max_speed_rad_per_s[j] * 180.0 / M_PI
+            << " deg/s; lower the segment speed";
+        throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
+                         msg.str());
+      }
+    }
+    if (external) {
+      const double w =
+          std::abs(program.external_rad[i + 1] - program.external_rad[i]) /
+          len * program.segment_speed_mm_per_s[i];
+      if (w > axis_->max_speed_rad_per_s * (1.0 + 1e-9)) {
+        std::ostringstream msg;
+        msg << name_ << ": segment " << i << " needs the external axis at "
+            << w * 180.0 / M_PI << " deg/s, above its "
+            << axis_->max_speed_rad_per_s * 180.0 / M_PI
             << " deg/s; lower the segment speed";
         throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
                          msg.str());
@@ -172,6 +210,11 @@ double EmulatedStaubliController::PathAtTime(double t_s) const {
 Joints EmulatedStaubliController::EncoderJoints(double t_s) const {
   if (!loaded_) return Joints::Zero();
   return timing_.JointsAtPath(program_, PathAtTime(t_s));
+}
+
+double EmulatedStaubliController::EncoderExternal(double t_s) const {
+  if (!loaded_) return 0.0;
+  return timing_.ExternalAtPath(program_, PathAtTime(t_s));
 }
 
 int EmulatedStaubliController::LineOutput(double t_s) const {

@@ -5,10 +5,12 @@
 // the commanded speed, the arm's joint speed limits, blending at corners).
 // Between two cycles the servo moves the arm linearly in the path parameter
 // from one setpoint to the next, so it passes every waypoint (an ideal servo);
-// that is what the encoders read. Faults and synchronisation errors are
-// injected from ControllerEmulation.
+// that is what the encoders read. An external axis (the positioner, on the
+// master) moves the same way, interpolated along the path parameter. Faults
+// and synchronisation errors are injected from ControllerEmulation.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,16 +35,23 @@ struct ControllerEmulation {
 
 class EmulatedStaubliController final : public RobotController {
  public:
-  /// Throws utcell::InvalidArgument for an invalid model (ValidateModel),
-  /// cycle_s ∉ (0, 1], negative latency or jitter.
-  EmulatedStaubliController(std::string name, kinematics::OpwModel model,
-                            ControllerEmulation emulation = {});
+  /// `external_axis`: the external axis the controller drives (its limits
+  /// and max speed; X_WR is not used here), nullopt for none. Throws
+  /// utcell::InvalidArgument for an invalid model (ValidateModel) or axis
+  /// (ValidatePositionerAxis), cycle_s ∉ (0, 1], negative latency or jitter.
+  EmulatedStaubliController(
+      std::string name, kinematics::OpwModel model,
+      ControllerEmulation emulation = {},
+      std::optional<PositionerAxis> external_axis = std::nullopt);
 
   std::string_view name() const override { return name_; }
   double cycle_s() const override { return emu_.cycle_s; }
   /// Also throws utcell::Infeasible("q[i]") for a waypoint outside the joint
   /// limits and Infeasible("segment_speed_mm_per_s[i]") when a segment would
-  /// need more than an axis's maximum speed.
+  /// need more than an axis's maximum speed, the external axis included;
+  /// InvalidArgument("external_rad") when the program carries an external
+  /// axis the controller does not have, or lacks the one it has;
+  /// Infeasible("external_rad[i]") for a value outside the axis limits.
   void Load(const MotionProgram& program) override;
   void Start(double t_s) override;
   void Pause(double t_s) override;
@@ -50,9 +59,11 @@ class EmulatedStaubliController final : public RobotController {
   void Stop(double t_s) override;
   ControllerStatus Status(double t_s) const override;
   Joints EncoderJoints(double t_s) const override;
+  double EncoderExternal(double t_s) const override;
   int LineOutput(double t_s) const override;
 
   const kinematics::OpwModel& model() const { return model_; }
+  const std::optional<PositionerAxis>& external_axis() const { return axis_; }
   const MotionProgram& program() const { return program_; }
   const TimingLaw& timing() const { return timing_; }
   /// Setpoint path parameter at cycle k after the start.
@@ -69,6 +80,7 @@ class EmulatedStaubliController final : public RobotController {
   std::string name_;
   kinematics::OpwModel model_;
   ControllerEmulation emu_;
+  std::optional<PositionerAxis> axis_;
   MotionProgram program_;
   TimingLaw timing_;
   bool loaded_ = false;

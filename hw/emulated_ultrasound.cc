@@ -66,6 +66,7 @@ EmulatedDigitizer::EmulatedDigitizer(const EmulatedPulser* pulser,
       emu_(emulation) {
   if (scene_.model == nullptr)
     throw InvalidArgument("scene.model", "the acoustic scene needs a model");
+  if (kin_.positioner) ValidatePositionerAxis(*kin_.positioner);
   if (!(emu_.position_noise_mm >= 0.0) ||
       !std::isfinite(emu_.position_noise_mm))
     throw InvalidArgument("position_noise_mm",
@@ -117,10 +118,18 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
                                            std::span<std::int16_t> out) {
   if (!synth_)
     throw InvalidArgument("digitizer", "configure the digitizer first");
-  Eigen::Isometry3d X_WTM =
-      Tool(kin_.master_model, kin_.X_WM, kin_.X_FMTM, trigger.q_master);
-  Eigen::Isometry3d X_WTS =
-      Tool(kin_.slave_model, kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
+  Eigen::Isometry3d X_WTM, X_WTS;
+  if (kin_.positioner) {
+    const Eigen::Isometry3d turn =
+        PositionerMotion(kin_.positioner, trigger.positioner_rad);
+    X_WTM = Tool(kin_.master_model, turn * kin_.X_WM, kin_.X_FMTM,
+                 trigger.q_master);
+    X_WTS =
+        Tool(kin_.slave_model, turn * kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
+  } else {
+    X_WTM = Tool(kin_.master_model, kin_.X_WM, kin_.X_FMTM, trigger.q_master);
+    X_WTS = Tool(kin_.slave_model, kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
+  }
   if (emu_.position_noise_mm > 0.0) {
     for (int axis = 0; axis < 3; ++axis) {
       X_WTM.translation()[axis] +=
@@ -175,8 +184,16 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
   ultrasound::ThroughTransmissionResult r;
   bool signal = true;
   try {
-    r = cache_ ? scene_.model->Evaluate(X_WT, X_WR, defects, cache_.get())
-               : scene_.model->Evaluate(X_WT, X_WR, defects);
+    if (scene_.wall_in_cell_frame && kin_.positioner) {
+      const Eigen::Isometry3d back =
+          PositionerMotion(kin_.positioner, -trigger.positioner_rad);
+      const Eigen::Isometry3d X_W0T = back * X_WT, X_W0R = back * X_WR;
+      r = cache_ ? scene_.model->Evaluate(X_W0T, X_W0R, defects, cache_.get())
+                 : scene_.model->Evaluate(X_W0T, X_W0R, defects);
+    } else {
+      r = cache_ ? scene_.model->Evaluate(X_WT, X_WR, defects, cache_.get())
+                 : scene_.model->Evaluate(X_WT, X_WR, defects);
+    }
   } catch (const Infeasible&) {
     signal = false;  // the receiver sees no transmitted beam: noise only
   }

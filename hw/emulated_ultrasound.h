@@ -3,8 +3,9 @@
 // Emulated pulser-receiver (OLYMPUS 5077PR class) and digitizer (Acquisition
 // Logic AL12250 class). On each trigger the digitizer records the A-scan the
 // ultrasound model gives for the two probe poses actually reached at that
-// instant (encoder joints → FK → tool poses, plus the unmeasured position
-// error), so a synchronisation error shows as misalignment and amplitude loss.
+// instant (encoder joints and positioner angle → FK → tool poses in W, plus
+// the unmeasured position error), so a synchronisation error shows as
+// misalignment and amplitude loss.
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -64,6 +65,15 @@ struct AcousticScene {
   double reference_fraction = 0.1;  ///< see ultrasound::AscanSettings
   /// Use the DiffractionCache fast path (else the full quadrature).
   bool fast_diffraction = true;
+  /// Where the model's flat wall (ThroughTransmissionSetup::wall) is fixed.
+  /// false: on the part, in W (a plate or a box wall). true: relative to the
+  /// robots, given in W as it sits at positioner angle 0: the tangent plane
+  /// of the patch a tracking positioner presents (a tube turned about its
+  /// own axis keeps the wall at the beam in that plane); the probe poses are
+  /// turned back by the positioner angle before the model sees them.
+  /// Defects stay on the part either way (their beam-plane coordinates do
+  /// not depend on the frame).
+  bool wall_in_cell_frame = false;
 };
 
 struct DigitizerEmulation {
@@ -79,14 +89,18 @@ struct DigitizerEmulation {
   std::optional<double> noise_db;
 };
 
-/// Everything the digitizer knows about the cell to compute the probe poses.
+/// Everything the digitizer knows about the cell to compute the probe poses
+/// in W at a trigger (joints and positioner angle as the board read them).
 struct ProbeKinematics {
   kinematics::OpwModel master_model;
   kinematics::OpwModel slave_model;
+  /// Bases in W (at positioner angle 0 when `positioner` is set).
   Eigen::Isometry3d X_WM = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FMTM = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FSTS = Eigen::Isometry3d::Identity();
+  /// The positioner turning the part (see hw/motion.h); nullopt: fixed.
+  std::optional<PositionerAxis> positioner;
 };
 
 /// Ground truth of the last acquisition (emulator diagnostics).
@@ -102,7 +116,8 @@ struct AcousticTruth {
 class EmulatedDigitizer final : public Digitizer {
  public:
   /// `pulser` must outlive the digitizer. Throws utcell::InvalidArgument
-  /// ("scene.model" when null, "position_noise_mm" < 0, "noise_db" > 0).
+  /// ("scene.model" when null, "position_noise_mm" < 0, "noise_db" > 0, and
+  /// as ValidatePositionerAxis).
   EmulatedDigitizer(const EmulatedPulser* pulser, ProbeKinematics kinematics,
                     AcousticScene scene, DigitizerEmulation emulation = {});
 

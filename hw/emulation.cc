@@ -67,13 +67,13 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
   se.start_latency_s = 1e-3 * e.sync_offset_ms;
   se.cycle_jitter_s = 1e-3 * e.sync_jitter_ms;
   master_ = std::make_unique<EmulatedStaubliController>(
-      "master", config_.motion.master_model, me);
+      "master", config_.motion.master_model, me, config_.motion.positioner);
   slave_ = std::make_unique<EmulatedStaubliController>(
       "slave", config_.motion.slave_model, se);
   board_ = std::make_unique<EmulatedPositionBoard>(
       master_.get(), slave_.get(),
       BoardKinematics{config_.motion.master_model, config_.motion.X_WM,
-                      config_.motion.X_FMTM},
+                      config_.motion.X_FMTM, config_.motion.positioner},
       BoardEmulation{e.seed, e.missed_trigger_rate});
   pulser_ = std::make_unique<EmulatedPulser>();
   DigitizerEmulation de;
@@ -86,7 +86,7 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
   digitizer_ = std::make_unique<EmulatedDigitizer>(
       pulser_.get(),
       ProbeKinematics{m.master_model, m.slave_model, m.X_WM, m.X_WS, m.X_FMTM,
-                      m.X_FSTS},
+                      m.X_FSTS, m.positioner},
       config_.scene, de);
   job_.motion = &config_.motion;
   job_.programs = &programs_;

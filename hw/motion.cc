@@ -17,6 +17,10 @@ void Require(bool ok, const std::string& field, const std::string& what) {
   if (!ok) throw InvalidArgument(field, field + ": " + what);
 }
 
+std::string PointField(std::size_t i) {
+  return "points[" + std::to_string(i) + "]";
+}
+
 // Speed limit of a segment from one arm's joint speeds: |Δq_j| / L · v ≤
 // vmax_j.
 double JointSpeedLimit(const kinematics::OpwModel& model, const Joints& a,
@@ -32,6 +36,48 @@ double JointSpeedLimit(const kinematics::OpwModel& model, const Joints& a,
 
 }  // namespace
 
+void ValidatePositionerAxis(const PositionerAxis& axis) {
+  const Eigen::Matrix3d R = axis.X_WR.linear();
+  if (!axis.X_WR.matrix().allFinite() ||
+      !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
+      !(R.determinant() > 0.0))
+    throw InvalidArgument("positioner.X_WR",
+                          "positioner.X_WR must be a finite rigid transform "
+                          "(orthonormal, right-handed rotation)");
+  if (!std::isfinite(axis.min_rad) || !std::isfinite(axis.max_rad) ||
+      !(axis.min_rad < axis.max_rad)) {
+    std::ostringstream msg;
+    msg << "positioner limits [" << axis.min_rad << ", " << axis.max_rad
+        << "] rad must be finite with min_rad < max_rad";
+    throw InvalidArgument("positioner.min_rad", msg.str());
+  }
+  if (!(axis.max_speed_rad_per_s > 0.0) ||
+      !std::isfinite(axis.max_speed_rad_per_s)) {
+    std::ostringstream msg;
+    msg << "positioner.max_speed_rad_per_s = " << axis.max_speed_rad_per_s
+        << " must be finite and > 0";
+    throw InvalidArgument("positioner.max_speed_rad_per_s", msg.str());
+  }
+}
+
+Eigen::Isometry3d PositionerMotion(const std::optional<PositionerAxis>& axis,
+                                   double positioner_rad) {
+  if (!axis) return Eigen::Isometry3d::Identity();
+  return axis->X_WR *
+         Eigen::AngleAxisd(-positioner_rad, Eigen::Vector3d::UnitZ()) *
+         axis->X_WR.inverse();
+}
+
+Eigen::Isometry3d MasterBase(const PlannedMotion& m, double positioner_rad) {
+  if (!m.positioner) return m.X_WM;
+  return PositionerMotion(m.positioner, positioner_rad) * m.X_WM;
+}
+
+Eigen::Isometry3d SlaveBase(const PlannedMotion& m, double positioner_rad) {
+  if (!m.positioner) return m.X_WS;
+  return PositionerMotion(m.positioner, positioner_rad) * m.X_WS;
+}
+
 void ValidateProgram(const MotionProgram& p) {
   const std::size_t n = p.q.size();
   Require(n >= 2, "q", "a program needs at least 2 waypoints");
@@ -42,10 +88,14 @@ void ValidateProgram(const MotionProgram& p) {
           "must have one value per segment");
   Require(p.line_output.size() == n - 1, "line_output",
           "must have one value per segment");
+  Require(p.external_rad.empty() || p.external_rad.size() == n, "external_rad",
+          "must be empty or have one value per waypoint");
   Require(p.accel_mm_per_s2 > 0.0 && std::isfinite(p.accel_mm_per_s2),
           "accel_mm_per_s2", "must be > 0");
   for (std::size_t i = 0; i < n; ++i) {
     Require(p.q[i].allFinite(), "q", "non-finite joint value");
+    Require(p.external_rad.empty() || std::isfinite(p.external_rad[i]),
+            "external_rad", "non-finite external axis value");
     Require(std::isfinite(p.s_mm[i]) && (i == 0 || p.s_mm[i] > p.s_mm[i - 1]),
             "s_mm", "must be finite and strictly increasing");
     Require(p.pass_speed_mm_per_s[i] >= 0.0, "pass_speed_mm_per_s",
@@ -58,12 +108,16 @@ void ValidateProgram(const MotionProgram& p) {
   }
 }
 
-Eigen::Isometry3d MasterToolPose(const PlannedMotion& m, const Joints& q) {
-  return m.X_WM * kinematics::ForwardKinematics(m.master_model, q) * m.X_FMTM;
+Eigen::Isometry3d MasterToolPose(const PlannedMotion& m, const Joints& q,
+                                 double positioner_rad) {
+  return MasterBase(m, positioner_rad) *
+         kinematics::ForwardKinematics(m.master_model, q) * m.X_FMTM;
 }
 
-Eigen::Isometry3d SlaveToolPose(const PlannedMotion& m, const Joints& q) {
-  return m.X_WS * kinematics::ForwardKinematics(m.slave_model, q) * m.X_FSTS;
+Eigen::Isometry3d SlaveToolPose(const PlannedMotion& m, const Joints& q,
+                                double positioner_rad) {
+  return SlaveBase(m, positioner_rad) *
+         kinematics::ForwardKinematics(m.slave_model, q) * m.X_FSTS;
 }
 
 ProgramPair BuildPrograms(const PlannedMotion& motion,
@@ -82,20 +136,39 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
     throw InvalidArgument("blend_mm", "blend_mm must be >= 0");
   kinematics::ValidateModel(motion.master_model);
   kinematics::ValidateModel(motion.slave_model);
+  const std::optional<PositionerAxis>& axis = motion.positioner;
+  if (axis) ValidatePositionerAxis(*axis);
 
   ProgramPair out;
   std::vector<Eigen::Vector3d> p(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string field = "points[" + std::to_string(i) + "]";
+    const std::string field = PointField(i);
     if (!pts[i].q_master.allFinite() || !pts[i].q_slave.allFinite())
       throw InvalidArgument(field, field + " has a non-finite joint value");
+    const double theta = pts[i].positioner_rad;
+    if (!std::isfinite(theta) || (!axis && theta != 0.0)) {
+      std::ostringstream msg;
+      msg << field << ".positioner_rad = " << theta
+          << (axis ? " must be finite"
+                   : " needs a positioner axis (PlannedMotion::positioner); "
+                     "fold a fixed angle into X_WM / X_WS instead");
+      throw InvalidArgument(field + ".positioner_rad", msg.str());
+    }
+    if (axis && !(theta >= axis->min_rad - kinematics::kLimitToleranceRad &&
+                  theta <= axis->max_rad + kinematics::kLimitToleranceRad)) {
+      std::ostringstream msg;
+      msg << field << ": positioner angle " << theta
+          << " rad is outside the axis limits [" << axis->min_rad << ", "
+          << axis->max_rad << "] rad";
+      throw Infeasible(field, msg.str());
+    }
     if (!kinematics::WithinLimits(motion.master_model, pts[i].q_master))
       throw Infeasible(field, field + ": master joints outside the " +
                                   motion.master_model.name + " limits");
     if (!kinematics::WithinLimits(motion.slave_model, pts[i].q_slave))
       throw Infeasible(field, field + ": slave joints outside the " +
                                   motion.slave_model.name + " limits");
-    p[i] = MasterToolPose(motion, pts[i].q_master).translation();
+    p[i] = MasterToolPose(motion, pts[i].q_master, theta).translation();
   }
   for (MotionProgram* prog : {&out.master, &out.slave}) {
     prog->q.resize(n);
@@ -105,11 +178,13 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
     prog->line_output.resize(n - 1);
     prog->accel_mm_per_s2 = limits.accel_mm_per_s2;
   }
+  if (axis) out.master.external_rad.resize(n);
   std::vector<double> length(n - 1);
   double s = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     out.master.q[i] = pts[i].q_master;
     out.slave.q[i] = pts[i].q_slave;
+    if (axis) out.master.external_rad[i] = pts[i].positioner_rad;
     if (i > 0) {
       length[i - 1] = std::max((p[i] - p[i - 1]).norm(), kMinSegmentMm);
       s += length[i - 1];
@@ -117,11 +192,18 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
     out.master.s_mm[i] = s;
   }
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double v_joint =
+    double v_joint =
         std::min(JointSpeedLimit(motion.master_model, pts[i].q_master,
                                  pts[i + 1].q_master, length[i]),
                  JointSpeedLimit(motion.slave_model, pts[i].q_slave,
                                  pts[i + 1].q_slave, length[i]));
+    if (axis) {
+      const double dtheta =
+          std::abs(pts[i + 1].positioner_rad - pts[i].positioner_rad);
+      if (dtheta > 0.0)
+        v_joint =
+            std::min(v_joint, axis->max_speed_rad_per_s * length[i] / dtheta);
+    }
     if (v_joint < motion.speed_mm_per_s) ++out.speed_limited_segments;
     out.master.segment_speed_mm_per_s[i] =
         std::min(motion.speed_mm_per_s, v_joint);
@@ -247,6 +329,13 @@ Joints TimingLaw::JointsAtPath(const MotionProgram& program, double s) const {
   const ProgramPosition pos = PositionAtPath(s);
   return program.q[pos.segment] +
          pos.fraction * (program.q[pos.segment + 1] - program.q[pos.segment]);
+}
+
+double TimingLaw::ExternalAtPath(const MotionProgram& program, double s) const {
+  if (program.external_rad.empty()) return 0.0;
+  const ProgramPosition pos = PositionAtPath(s);
+  const double a = program.external_rad[pos.segment];
+  return a + pos.fraction * (program.external_rad[pos.segment + 1] - a);
 }
 
 }  // namespace utcell::hw

@@ -5,11 +5,27 @@
 // path, with blending at corners).
 //
 // Frames (engine/geometry/frames.h): W workpiece, M / S robot bases, FM / FS
-// flanges, TM / TS tools (probes). A probe's beam axis is its tool frame's +Z,
-// pointing from the face into the beam.
+// flanges, TM / TS tools (probes), R the positioner's rotary-axis frame. A
+// probe's beam axis is its tool frame's +Z, pointing from the face into the
+// beam.
+//
+// The positioner. Everything here is expressed in W, the part frame, because
+// the part is what is inspected: the board's increment is path length
+// relative to the part, records carry probe poses on the part. When a
+// positioner turns the part during the scan (a tube on its rotary axis), the
+// robot bases move in W. The positioner is then the master controller's
+// external (7th) axis, as a Stäubli CS8 drives one: the master program carries
+// the axis angle per waypoint, interpolated along the path parameter like the
+// joints, and the master's encoders read it. With the cell's convention
+// X_CW(θ) = X_CR·Rz(θ)·X_RW (engine/cell/cell.h), the bases in W are
+//   X_WB(θ) = X_WR·Rz(−θ)·X_WR⁻¹·X_WB(0),   B = M or S,  X_WR = X_RW⁻¹,
+// i.e. turning the part by +θ about the axis turns the (fixed) robots by −θ
+// as seen from the part. X_WR is the axis frame R carried by the part (its
+// pose in W does not depend on θ).
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "engine/kinematics/opw.h"
@@ -26,19 +42,53 @@ struct PlannedPoint {
   double u_mm = 0.0;                 ///< surface coordinates of the point
   double v_mm = 0.0;
   bool acquire = false;  ///< part of a scan line (the board triggers there)
+  /// Positioner angle θ (rad); 0 unless PlannedMotion::positioner is set.
+  double positioner_rad = 0.0;
 };
+
+/// A positioner that turns the part during the scan: the master controller's
+/// external axis.
+struct PositionerAxis {
+  /// The rotary-axis frame in W; its z is the rotation axis (right-handed:
+  /// +θ turns the part counter-clockwise about +z_R as seen in the cell).
+  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
+  double min_rad = -2.0 * 3.14159265358979323846;  ///< axis limits
+  double max_rad = 2.0 * 3.14159265358979323846;
+  double max_speed_rad_per_s = 0.5 * 3.14159265358979323846;  ///< 90°/s
+};
+
+/// Throws utcell::InvalidArgument("positioner.<member>") for a non-finite or
+/// non-rigid X_WR, min_rad ≥ max_rad, a non-positive or non-finite speed.
+void ValidatePositionerAxis(const PositionerAxis& axis);
 
 /// The fixed description of the cell plus the planned points.
 struct PlannedMotion {
   std::vector<PlannedPoint> points;
   kinematics::OpwModel master_model;  ///< e.g. kinematics::Rx160()
   kinematics::OpwModel slave_model;   ///< e.g. kinematics::Tx90Xl()
-  Eigen::Isometry3d X_WM = Eigen::Isometry3d::Identity();    ///< master base
-  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();    ///< slave base
+  /// Robot bases in W at positioner angle 0 (the bases, when there is no
+  /// positioner axis: a fixed positioner angle is folded in here).
+  Eigen::Isometry3d X_WM = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WS = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_FMTM = Eigen::Isometry3d::Identity();  ///< master tool
   Eigen::Isometry3d X_FSTS = Eigen::Isometry3d::Identity();  ///< slave tool
-  double speed_mm_per_s = 50.0;  ///< commanded scan speed of the master TCP
+  /// Commanded scan speed of the master TCP relative to the part (in W).
+  double speed_mm_per_s = 50.0;
+  /// The positioner as the master's external axis; nullopt: the part is
+  /// fixed relative to the bases and every PlannedPoint::positioner_rad is 0.
+  std::optional<PositionerAxis> positioner;
 };
+
+/// X_WB(θ)·X_WB(0)⁻¹ = X_WR·Rz(−θ)·X_WR⁻¹: how the positioner at θ (rad)
+/// moves anything fixed in the cell, as seen in W. Identity without an axis.
+/// Never throws.
+Eigen::Isometry3d PositionerMotion(const std::optional<PositionerAxis>& axis,
+                                   double positioner_rad);
+/// The robot bases in W at positioner angle θ (rad); X_WM / X_WS when the
+/// motion has no positioner axis (the angle is then ignored). Never throws.
+Eigen::Isometry3d MasterBase(const PlannedMotion& motion,
+                             double positioner_rad);
+Eigen::Isometry3d SlaveBase(const PlannedMotion& motion, double positioner_rad);
 
 /// Motion limits the controllers apply (not in the API; documented defaults).
 /// 1000 mm/s² along the path brings the TCP to 50 mm/s in 50 ms over 1.25 mm,
@@ -64,12 +114,16 @@ struct MotionProgram {
   /// Digital output word per segment (size − 1): the scan line whose points
   /// the segment joins, −1 off a line. The acquisition board's gate.
   std::vector<int> line_output;
+  /// The external axis (the positioner) per waypoint (rad), interpolated
+  /// along s_mm like the joints; empty: the controller drives no external
+  /// axis.
+  std::vector<double> external_rad;
   double accel_mm_per_s2 = 1000.0;
 };
 
-/// Throws utcell::InvalidArgument(field) for inconsistent sizes, a
-/// non-increasing s_mm, non-positive speeds or acceleration, non-finite
-/// values.
+/// Throws utcell::InvalidArgument(field) for inconsistent sizes (external_rad
+/// empty or one per waypoint), a non-increasing s_mm, non-positive speeds or
+/// acceleration, non-finite values.
 void ValidateProgram(const MotionProgram& program);
 
 /// The two programs built from a plan, and what building them found.
@@ -77,24 +131,33 @@ struct ProgramPair {
   MotionProgram master;
   MotionProgram slave;
   /// Segments whose speed was lowered below the commanded scan speed by a
-  /// joint speed limit of either arm.
+  /// joint speed limit of either arm or by the positioner axis' speed.
   int speed_limited_segments = 0;
 };
 
 /// The upper computer's post-processing: path parameter = cumulative master
-/// TCP chord length in W (a zero-length segment counts as 1 µm so that a pure
-/// reorientation still gets time), segment speeds = min(commanded, each
-/// joint's max speed of both arms), pass speeds from the blend rule (0 at the
-/// ends). Throws utcell::InvalidArgument("points" / "speed_mm_per_s" /
-/// "accel_mm_per_s2" / "blend_mm") for < 2 points, non-finite joints or
-/// non-positive values, Infeasible("points[i]") for a point outside an arm's
-/// joint limits.
+/// TCP chord length in W, i.e. relative to the part, positioner included (a
+/// zero-length segment counts as 1 µm so that a pure reorientation still gets
+/// time), segment speeds = min(commanded, each joint's max speed of both arms,
+/// the positioner axis' max speed), pass speeds from the blend rule (0 at the
+/// ends). The master program carries the positioner angles as its external
+/// axis (MotionProgram::external_rad); the slave program has none. Throws
+/// utcell::InvalidArgument("points" / "speed_mm_per_s" / "accel_mm_per_s2" /
+/// "blend_mm") for < 2 points, non-finite joints or non-positive values,
+/// InvalidArgument("positioner.<member>") as ValidatePositionerAxis,
+/// InvalidArgument("points[i].positioner_rad") for a non-finite angle or a
+/// non-zero one without an axis, Infeasible("points[i]") for a point outside
+/// an arm's joint limits or the axis limits.
 ProgramPair BuildPrograms(const PlannedMotion& motion,
                           const MotionLimits& limits = {});
 
-/// Tool poses in W from joints: X_WM·FK(q)·X_FMTM. Never throws.
-Eigen::Isometry3d MasterToolPose(const PlannedMotion& motion, const Joints& q);
-Eigen::Isometry3d SlaveToolPose(const PlannedMotion& motion, const Joints& q);
+/// Tool poses in W from joints and the positioner angle (rad):
+/// MasterBase(θ)·FK(q)·X_FMTM. The angle is ignored without a positioner
+/// axis. Never throws.
+Eigen::Isometry3d MasterToolPose(const PlannedMotion& motion, const Joints& q,
+                                 double positioner_rad);
+Eigen::Isometry3d SlaveToolPose(const PlannedMotion& motion, const Joints& q,
+                                double positioner_rad);
 
 /// Where a controller is along its program: segment i (waypoint i → i + 1)
 /// and the fraction in [0, 1] along it (by path parameter).
@@ -126,6 +189,9 @@ class TimingLaw {
   ProgramPosition PositionAtPath(double s_mm) const;
   /// Joints at a path parameter: linear between waypoints.
   Joints JointsAtPath(const MotionProgram& program, double s_mm) const;
+  /// External axis at a path parameter (rad): linear between waypoints; 0
+  /// for a program without an external axis.
+  double ExternalAtPath(const MotionProgram& program, double s_mm) const;
 
  private:
   struct Segment {

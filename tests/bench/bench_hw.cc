@@ -4,7 +4,7 @@
 // a flat 200 × 100 mm patch of the 12 mm PMMA wall at 0.5 mm pitch, water
 // paths 61 mm, 2.25 MHz probes, 50 MHz × 20 µs records, 50 mm/s. The
 // counters compare the rate with the board's 10 kHz ceiling and with real
-// time.
+// time. BM_TubeLine runs a tube line with the positioner turning the part.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -102,6 +102,17 @@ BENCHMARK(BM_SmallScan)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// Seed 000's tube on the dual_staubli cell: one circumferential line of
+// 200 mm on the outer surface (92°, 2 mm sampling), the positioner turning
+// the part under the still robots as the master's external axis; the board
+// triggers every 0.5 mm of master-probe arc (58 mm on its 36 mm circle).
+void BM_TubeLine(benchmark::State& state) {
+  static const EmulatedCellConfig config =
+      testing::MakeTubeConfig(0.0, 200.0, 2.0, 50.0, 0.5);
+  RunCell(state, config);
+}
+BENCHMARK(BM_TubeLine)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 // Motion and triggering alone (controllers + board, no A-scans).
 void BM_BoxScanBoardOnly(benchmark::State& state) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "engine/geometry/errors.h"
 #include "tests/hw/test_cell.h"
 
@@ -156,6 +158,40 @@ TEST(EmulatedBoardTest, MissedTriggersAtTheRequestedRate) {
   for (const Record& r : run->sink.records) {
     if (r.flags & kRecordMissedTrigger) {
       EXPECT_EQ(r.max_count, 0);
+    }
+  }
+}
+
+TEST(EmulatedBoardTest, TurningPartTriggersEveryIncrementOfArc) {
+  // The robots stand still; the positioner turns the part so that the master
+  // probe travels 20 mm of arc on the part (radius 40 mm): the board reads
+  // the axis with the joints and triggers on the path relative to the part.
+  const double r = 40.0, step = 0.5 / r;
+  EmulatedCellConfig config = MakeConfig(ScanSpec{});
+  config.motion = testing::MakeTurningPlan(r, step, 41);
+  auto run = RunScan(config);
+  ASSERT_TRUE(run->result.completed) << run->result.error;
+  const auto& rec = run->sink.records;
+  ASSERT_EQ(rec.size(), 41u);
+  EXPECT_EQ(run->cell->expected_records(), 41u);
+  // 20 mm of arc; the board sums chords of 4 ms cycles (0.2 mm), shorter by
+  // a relative (0.2 / 40)² / 24 = 1e-6.
+  EXPECT_NEAR(run->cell->board().path_mm(), 20.0, 1e-4);
+  const double resolution = 50.0 / 10000.0;
+  const Eigen::Vector3d centre = config.motion.positioner->X_WR.translation();
+  for (std::size_t i = 0; i < rec.size(); ++i) {
+    const Eigen::Vector3d d = rec[i].X_W_TM.translation() - centre;
+    EXPECT_NEAR(d.head<2>().norm(), r, 1e-6) << i;
+    // The probe is where the encoder angle puts it: at −θ about the axis.
+    EXPECT_NEAR(std::atan2(d.y(), d.x()), -rec[i].positioner_rad, 1e-8) << i;
+    EXPECT_NEAR(rec[i].positioner_rad, i * step, 2 * resolution / r) << i;
+    EXPECT_NEAR(rec[i].u_mm, i * 0.5, 2 * resolution + 1e-6) << i;
+    if (i > 0) {
+      EXPECT_NEAR(
+          (rec[i].X_W_TM.translation() - rec[i - 1].X_W_TM.translation())
+              .norm(),
+          0.5, resolution + 1e-6)
+          << i;
     }
   }
 }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <string>
+
 #include "engine/geometry/errors.h"
 #include "engine/kinematics/staubli.h"
 #include "tests/hw/test_cell.h"
@@ -99,6 +102,73 @@ TEST(EmulatedControllerTest, LoadChecksTheArmsLimits) {
   EXPECT_THROW(c.Load(p.master), InvalidArgument);
   EXPECT_THROW(EmulatedStaubliController("x", kinematics::Rx160(),
                                          ControllerEmulation{.cycle_s = 0.0}),
+               InvalidArgument);
+}
+
+TEST(EmulatedControllerTest, DrivesTheExternalAxisAlongThePath) {
+  const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.0125, 21);
+  const ProgramPair p = BuildPrograms(plan);
+  EmulatedStaubliController c("master", kinematics::Rx160(), {},
+                              plan.positioner);
+  EXPECT_EQ(c.EncoderExternal(0.0), 0.0);  // nothing loaded
+  c.Load(p.master);
+  c.Start(0.0);
+  const TimingLaw& law = c.timing();
+  for (double t : {0.0, 0.05, 0.1, 0.1234, 0.2}) {
+    const double s = c.PathAtTime(t);
+    EXPECT_NEAR(c.EncoderExternal(t), law.ExternalAtPath(c.program(), s),
+                1e-15);
+    // Linear in the path parameter: θ = s / chord · step.
+    const double chord = 2.0 * 40.0 * std::sin(0.5 * 0.0125);
+    EXPECT_NEAR(c.EncoderExternal(t), s / chord * 0.0125, 1e-12);
+  }
+  EXPECT_NEAR(c.EncoderExternal(100.0), 20 * 0.0125, 1e-15);
+  // Without an axis the readout is 0.
+  EmulatedStaubliController slave("slave", kinematics::Tx90Xl());
+  slave.Load(p.slave);
+  slave.Start(0.0);
+  EXPECT_EQ(slave.EncoderExternal(0.1), 0.0);
+}
+
+TEST(EmulatedControllerTest, LoadChecksTheExternalAxis) {
+  const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.0125, 21);
+  const ProgramPair p = BuildPrograms(plan);
+  EmulatedStaubliController with_axis("master", kinematics::Rx160(), {},
+                                      plan.positioner);
+  EmulatedStaubliController without("master", kinematics::Rx160());
+  // The program and the controller must agree on the axis.
+  try {
+    without.Load(p.master);
+    ADD_FAILURE();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "external_rad");
+  }
+  MotionProgram bare = p.master;
+  bare.external_rad.clear();
+  EXPECT_THROW(with_axis.Load(bare), InvalidArgument);
+  // Beyond the axis limits.
+  MotionProgram far = p.master;
+  far.external_rad[6] = 7.0;
+  try {
+    with_axis.Load(far);
+    ADD_FAILURE();
+  } catch (const Infeasible& e) {
+    EXPECT_EQ(e.field(), "external_rad[6]");
+  }
+  // Faster than the axis: 0.0125 rad over a 0.5 mm chord at 100 mm/s is
+  // 2.5 rad/s, above 90°/s.
+  MotionProgram fast = p.master;
+  fast.segment_speed_mm_per_s[4] = 100.0;
+  try {
+    with_axis.Load(fast);
+    ADD_FAILURE();
+  } catch (const Infeasible& e) {
+    EXPECT_EQ(e.field(), "segment_speed_mm_per_s[4]");
+    EXPECT_NE(std::string(e.what()).find("external axis"), std::string::npos);
+  }
+  PositionerAxis bad;
+  bad.max_speed_rad_per_s = -1.0;
+  EXPECT_THROW(EmulatedStaubliController("x", kinematics::Rx160(), {}, bad),
                InvalidArgument);
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -128,7 +129,7 @@ TEST(EmulatedUltrasoundTest, PositionNoiseMovesTheTrueProbePoses) {
     b.digitizer->Acquire(e, out);
     const Eigen::Vector3d d =
         b.digitizer->last_truth().X_W_transmitter.translation() -
-        MasterToolPose(b.plan, e.q_master).translation();
+        MasterToolPose(b.plan, e.q_master, 0.0).translation();
     sum2 += d.squaredNorm();
   }
   // Three axes of σ = 0.2 mm.
@@ -138,7 +139,8 @@ TEST(EmulatedUltrasoundTest, PositionNoiseMovesTheTrueProbePoses) {
 TEST(EmulatedUltrasoundTest, DefectInTheBeamShadowsTheSignal) {
   const Eigen::Vector3d centre =
       MasterToolPose(testing::MakePlan(testing::ScanSpec{}),
-                     testing::MakePlan(testing::ScanSpec{}).points[4].q_master)
+                     testing::MakePlan(testing::ScanSpec{}).points[4].q_master,
+                     0.0)
           .translation();
   SceneDefect disc;
   disc.center_W = Eigen::Vector3d(centre.x(), centre.y(), 6.0);  // mid-wall
@@ -159,6 +161,47 @@ TEST(EmulatedUltrasoundTest, DefectInTheBeamShadowsTheSignal) {
   EXPECT_LT(expected_db, -4.0);
   const double db = 20.0 * std::log10(static_cast<double>(Peak(b)) / Peak(a));
   EXPECT_NEAR(db, expected_db, 0.2);
+}
+
+TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
+  const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.01, 2);
+  EmulatedPulser pulser;
+  PulserSettings ps;
+  ps.gain_db = 10.0;
+  pulser.Configure(ps);
+  AcousticScene scene;
+  scene.model = testing::PaperModel();
+  EmulatedDigitizer digitizer(
+      &pulser,
+      ProbeKinematics{plan.master_model, plan.slave_model, plan.X_WM, plan.X_WS,
+                      plan.X_FMTM, plan.X_FSTS, plan.positioner},
+      scene);
+  DigitizerSettings ds;
+  ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
+  digitizer.Configure(ds);
+  std::vector<std::int16_t> out(digitizer.record_samples());
+  int first_peak = 0;
+  for (double theta : {0.0, 0.3, -1.1}) {
+    TriggerEvent e;
+    e.q_master = plan.points[0].q_master;
+    e.q_slave = plan.points[0].q_slave;
+    e.positioner_rad = theta;
+    digitizer.Acquire(e, out);
+    const AcousticTruth& t = digitizer.last_truth();
+    EXPECT_TRUE(t.X_W_transmitter.isApprox(
+        MasterToolPose(plan, e.q_master, theta), 1e-12));
+    EXPECT_TRUE(
+        t.X_W_receiver.isApprox(SlaveToolPose(plan, e.q_slave, theta), 1e-12));
+    // Both probes turn with the cell about an axis parallel to the beam:
+    // still coaxial, the same A-scan (same sequence, same noise).
+    EXPECT_NEAR(t.misalignment, 1.0, 1e-6);
+    if (theta == 0.0) first_peak = Peak(out);
+    EXPECT_NEAR(Peak(out), first_peak, 1);
+  }
+  const Eigen::Vector3d moved =
+      digitizer.last_truth().X_W_transmitter.translation() -
+      MasterToolPose(plan, plan.points[0].q_master, 0.0).translation();
+  EXPECT_NEAR(moved.norm(), 2.0 * 40.0 * std::sin(0.55), 1e-9);
 }
 
 }  // namespace

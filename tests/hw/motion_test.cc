@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "engine/geometry/errors.h"
@@ -113,6 +114,121 @@ TEST(MotionTest, BuildProgramsRejectsBadInput) {
   }
   plan.speed_mm_per_s = 0.0;
   EXPECT_THROW(BuildPrograms(plan), InvalidArgument);
+}
+
+TEST(MotionTest, PositionerMotionTurnsTheCellAboutTheAxisByMinusTheta) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> mm(-300.0, 300.0), rad(-3.0, 3.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::optional<PositionerAxis> axis = PositionerAxis{};
+    axis->X_WR =
+        Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
+        Eigen::AngleAxisd(
+            rad(rng), Eigen::Vector3d(mm(rng), mm(rng), mm(rng)).normalized());
+    const double a = rad(rng), b = rad(rng);
+    const Eigen::Isometry3d T = PositionerMotion(axis, a);
+    // Points on the axis stay; others turn by −θ about it (seen from W).
+    const Eigen::Vector3d on_axis = axis->X_WR * Eigen::Vector3d(0, 0, mm(rng));
+    EXPECT_LT((T * on_axis - on_axis).norm(), 1e-9);
+    const Eigen::Vector3d off = axis->X_WR * Eigen::Vector3d(100, 0, 5);
+    const Eigen::Vector3d turned =
+        axis->X_WR * Eigen::Vector3d(100 * std::cos(a), -100 * std::sin(a), 5);
+    EXPECT_LT((T * off - turned).norm(), 1e-9);
+    EXPECT_TRUE((PositionerMotion(axis, a) * PositionerMotion(axis, b))
+                    .isApprox(PositionerMotion(axis, a + b), 1e-12));
+  }
+  EXPECT_TRUE(PositionerMotion(std::nullopt, 1.0)
+                  .isApprox(Eigen::Isometry3d::Identity()));
+  // Without an axis the bases are fixed whatever the angle.
+  const PlannedMotion fixed = testing::MakePlan(testing::ScanSpec{});
+  EXPECT_TRUE(MasterBase(fixed, 2.0).isApprox(fixed.X_WM));
+  EXPECT_TRUE(SlaveBase(fixed, 2.0).isApprox(fixed.X_WS));
+  const PlannedMotion turning = testing::MakeTurningPlan(40.0, 0.01, 3);
+  EXPECT_TRUE(MasterBase(turning, 0.0).isApprox(turning.X_WM));
+  EXPECT_TRUE(
+      MasterBase(turning, 0.5)
+          .isApprox(PositionerMotion(turning.positioner, 0.5) * turning.X_WM));
+  EXPECT_TRUE(
+      SlaveBase(turning, 0.5)
+          .isApprox(PositionerMotion(turning.positioner, 0.5) * turning.X_WS));
+}
+
+TEST(MotionTest, BuildProgramsCarriesThePositionerAsTheMastersExternalAxis) {
+  // Still robots, the part turning 0.5 mm of probe arc per point at 40 mm.
+  const double r = 40.0, step = 0.5 / r;
+  const PlannedMotion plan = testing::MakeTurningPlan(r, step, 21);
+  const ProgramPair progs = BuildPrograms(plan);
+  ASSERT_EQ(progs.master.external_rad.size(), 21u);
+  EXPECT_TRUE(progs.slave.external_rad.empty());
+  EXPECT_DOUBLE_EQ(progs.master.external_rad[7], 7 * step);
+  // The path parameter is the probe's path on the part: chords of its circle.
+  const double chord = 2.0 * r * std::sin(0.5 * step);
+  EXPECT_NEAR(progs.master.s_mm[20], 20 * chord, 1e-9);
+  EXPECT_EQ(progs.master.s_mm, progs.slave.s_mm);
+  EXPECT_EQ(progs.speed_limited_segments, 0);
+  // The probe poses on the part follow the angle.
+  const Eigen::Vector3d p0 =
+      MasterToolPose(plan, plan.points[0].q_master, 0.0).translation();
+  const Eigen::Vector3d p1 =
+      MasterToolPose(plan, plan.points[0].q_master, 0.3).translation();
+  EXPECT_NEAR((p1 - p0).norm(), 2.0 * r * std::sin(0.15), 1e-9);
+  // The 0.7° turn between two chords blends at full speed.
+  EXPECT_NEAR(progs.master.pass_speed_mm_per_s[10], 50.0, 1e-9);
+  // The interpolation along the path, like the joints.
+  const TimingLaw law(progs.master);
+  EXPECT_NEAR(law.ExternalAtPath(progs.master, 2.5 * chord), 2.5 * step, 1e-12);
+  EXPECT_EQ(law.ExternalAtPath(progs.slave, 2.5 * chord), 0.0);
+
+  // 90°/s at 40 mm is 62.8 mm/s: the axis limits 100 mm/s on every segment.
+  PlannedMotion fast = plan;
+  fast.speed_mm_per_s = 100.0;
+  const ProgramPair limited = BuildPrograms(fast);
+  EXPECT_EQ(limited.speed_limited_segments, 20);
+  EXPECT_NEAR(limited.master.segment_speed_mm_per_s[5],
+              0.5 * M_PI * chord / step, 1e-9);
+  fast.positioner->max_speed_rad_per_s = 10.0;
+  EXPECT_EQ(BuildPrograms(fast).speed_limited_segments, 0);
+}
+
+TEST(MotionTest, BuildProgramsChecksThePositioner) {
+  const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.01, 5);
+  PlannedMotion no_axis = plan;
+  no_axis.positioner.reset();
+  try {
+    BuildPrograms(no_axis);
+    ADD_FAILURE();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "points[1].positioner_rad");
+  }
+  PlannedMotion beyond = plan;
+  beyond.positioner->max_rad = 0.025;
+  try {
+    BuildPrograms(beyond);
+    ADD_FAILURE();
+  } catch (const Infeasible& e) {
+    EXPECT_EQ(e.field(), "points[3]");
+  }
+  PlannedMotion nan = plan;
+  nan.points[2].positioner_rad = std::nan("");
+  EXPECT_THROW(BuildPrograms(nan), InvalidArgument);
+  PlannedMotion bad = plan;
+  bad.positioner->max_speed_rad_per_s = 0.0;
+  try {
+    BuildPrograms(bad);
+    ADD_FAILURE();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "positioner.max_speed_rad_per_s");
+  }
+  bad = plan;
+  bad.positioner->X_WR.linear() *= 2.0;
+  EXPECT_THROW(BuildPrograms(bad), InvalidArgument);
+  bad = plan;
+  bad.positioner->min_rad = bad.positioner->max_rad;
+  EXPECT_THROW(BuildPrograms(bad), InvalidArgument);
+  // A program's external axis needs one value per waypoint.
+  MotionProgram p = BuildPrograms(plan).master;
+  p.external_rad.pop_back();
+  EXPECT_THROW(ValidateProgram(p), InvalidArgument);
 }
 
 }  // namespace

@@ -1,0 +1,106 @@
+#include "hw/cell_plan.h"
+
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::hw {
+
+PositionerAxis PositionerAxisOf(const cell::CellModel& cell) {
+  PositionerAxis axis;
+  axis.X_WR = cell.positioner.X_RW.inverse();
+  axis.min_rad = cell.positioner.min_rad;
+  axis.max_rad = cell.positioner.max_rad;
+  axis.max_speed_rad_per_s = cell.positioner.max_speed_rad_per_s;
+  return axis;
+}
+
+PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
+                                 const cell::DualTrajectory& plan,
+                                 double speed_mm_per_s) {
+  const auto& pts = plan.points;
+  if (pts.empty())
+    throw InvalidArgument("plan.points",
+                          "the cell plan has no points; plan a raster first");
+  if (!(speed_mm_per_s > 0.0) || !std::isfinite(speed_mm_per_s)) {
+    std::ostringstream msg;
+    msg << "speed_mm_per_s = " << speed_mm_per_s
+        << " must be a finite number > 0";
+    throw InvalidArgument("speed_mm_per_s", msg.str());
+  }
+  const bool tracking = cell.positioner.track_each_point;
+  const double theta0 = pts.front().positioner_rad;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const std::string field = "plan.points[" + std::to_string(i) + "]";
+    const double theta = pts[i].positioner_rad;
+    if (!std::isfinite(theta) || (!tracking && theta != theta0)) {
+      std::ostringstream msg;
+      msg << field << ".positioner_rad = " << theta;
+      if (std::isfinite(theta))
+        msg << " differs from the first point's " << theta0 << " rad, but the "
+            << cell.positioner.name
+            << " holds one angle per scan; plan with a constant angle";
+      else
+        msg << " must be finite";
+      throw InvalidArgument(field + ".positioner_rad", msg.str());
+    }
+    if (!pts[i].master.solved || !pts[i].slave.solved) {
+      throw Infeasible(field, field + ": the " +
+                                  (pts[i].master.solved ? "slave" : "master") +
+                                  " arm has no joint solution there; check "
+                                  "the plan before running it");
+    }
+  }
+
+  PlannedMotion m;
+  m.master_model = cell.master;
+  m.slave_model = cell.slave;
+  m.X_FMTM = cell.master_tool.X_F_T;
+  m.X_FSTS = cell.slave_tool.X_F_T;
+  m.speed_mm_per_s = speed_mm_per_s;
+  // The bases at the angle the motion's θ = 0 stands for: θ = 0 itself with
+  // an axis, the constant angle without one.
+  const Eigen::Isometry3d X_WC =
+      cell::PartPlacement(cell, tracking ? 0.0 : theta0).inverse();
+  m.X_WM = X_WC * cell.X_CM;
+  m.X_WS = X_WC * cell.X_CS;
+  if (tracking) m.positioner = PositionerAxisOf(cell);
+  m.points.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const cell::PairedPoint& pp = pts[i];
+    PlannedPoint& p = m.points[i];
+    p.q_master = pp.master.q;
+    p.q_slave = pp.slave.q;
+    p.line = pp.point.line;
+    p.u_mm = pp.point.u_mm;
+    p.v_mm = pp.point.v_mm;
+    p.acquire = p.line >= 0;
+    p.positioner_rad = tracking ? pp.positioner_rad : 0.0;
+  }
+  return m;
+}
+
+double MasterPathPerSurfaceMm(const PlannedMotion& m) {
+  double tcp_mm = 0.0, surface_mm = 0.0;
+  const auto& pts = m.points;
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const PlannedPoint& a = pts[i];
+    const PlannedPoint& b = pts[i + 1];
+    if (!a.acquire || !b.acquire || a.line != b.line || a.line < 0) continue;
+    const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
+    if (!(duv > 0.0)) continue;
+    surface_mm += duv;
+    tcp_mm += (MasterToolPose(m, b.q_master, b.positioner_rad).translation() -
+               MasterToolPose(m, a.q_master, a.positioner_rad).translation())
+                  .norm();
+  }
+  if (!(surface_mm > 0.0))
+    throw InvalidArgument("points",
+                          "the motion has no scan-line segment with a (u, v) "
+                          "length to compare the master path with");
+  return tcp_mm / surface_mm;
+}
+
+}  // namespace utcell::hw

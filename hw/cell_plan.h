@@ -1,0 +1,52 @@
+#pragma once
+
+// The upper computer's conversion of a cell plan (engine/cell: the paired,
+// IK-solved dual trajectory) into the motion the hw layer executes.
+//
+// Frames: the cell plan places everything in C, the cell frame, with the part
+// on the positioner, X_CW(θ) = X_CR·Rz(θ)·X_RW; the hw layer works in W. The
+// bases in W at θ are X_WB(θ) = X_CW(θ)⁻¹·X_CB = X_RW⁻¹·Rz(−θ)·X_CR⁻¹·X_CB,
+// which is X_WR·Rz(−θ)·X_WR⁻¹·X_WB(0) with X_WR = X_RW⁻¹ (hw/motion.h).
+
+#include "engine/cell/cell.h"
+#include "engine/cell/pairing.h"
+#include "hw/motion.h"
+
+namespace utcell::hw {
+
+/// The positioner of `cell` as the master's external axis: X_WR = X_RW⁻¹,
+/// the cell positioner's limits and max speed. Never throws.
+PositionerAxis PositionerAxisOf(const cell::CellModel& cell);
+
+/// The motion of a cell plan at the commanded master TCP speed (mm/s,
+/// relative to the part): the cell's arm models, the bases in W, the tools
+/// (cell.master_tool / slave_tool X_F_T), and per plan point the joints of
+/// both arms, its raster line, (u, v), acquire (every point of a raster line,
+/// line ≥ 0, is acquired; the board gates on the line number) and the
+/// positioner angle. A tracking positioner (Positioner::track_each_point)
+/// becomes PlannedMotion::positioner with X_WM / X_WS at θ = 0 and the angle
+/// per point; a fixed one is folded into X_WM / X_WS at the plan's constant
+/// angle (no axis, angles 0). MasterToolPose / SlaveToolPose of the result
+/// reproduce each point's X_W_T.
+/// Throws utcell::InvalidArgument("plan.points") for an empty plan,
+/// ("speed_mm_per_s") unless finite and > 0,
+/// ("plan.points[i].positioner_rad") for a non-finite angle or, with a fixed
+/// positioner, an angle different from the first point's;
+/// utcell::Infeasible("plan.points[i]") for a point whose master or slave IK
+/// was not solved (check the plan first: cell::CheckTrajectory).
+PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
+                                 const cell::DualTrajectory& plan,
+                                 double speed_mm_per_s);
+
+/// Master TCP path in W per mm of planned surface path, over the segments of
+/// the scan lines (consecutive acquired points of one line): Σ|Δp_TM| /
+/// Σ|Δ(u, v)|. The board's increment and the commanded speed are master TCP
+/// path on the part; a scan pitch or speed given on the scanned surface is
+/// this many times that on the master's path: 1 on a flat wall (the probe
+/// moves parallel to the surface), (R − t − z1) / R on a tube of outer radius
+/// R scanned round (0.288 for seed 000's tube with 64 mm water), where the
+/// master probe circles inside the bore. Throws utcell::InvalidArgument
+/// ("points") when no line segment has a (u, v) length.
+double MasterPathPerSurfaceMm(const PlannedMotion& motion);
+
+}  // namespace utcell::hw
