@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <sstream>
 
@@ -28,26 +29,126 @@ inline std::uint64_t Mix(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
-// Approximately standard normal from one 64-bit word: the sum of its four
-// 16-bit parts (Irwin–Hall, n = 4: exact mean and variance, tails cut at ±3.46
-// σ), which is plenty for electronic noise and an order of magnitude cheaper
-// than Box–Muller.
-inline double Gaussian(std::uint64_t bits) {
-  const double sum = static_cast<double>(bits & 0xffff) +
-                     static_cast<double>((bits >> 16) & 0xffff) +
-                     static_cast<double>((bits >> 32) & 0xffff) +
-                     static_cast<double>(bits >> 48);
-  constexpr double kMean = 2.0 * 65535.0;
-  constexpr double kInvSigma = 1.0 / 37837.2;  // sqrt(4 (65536² − 1) / 12)
-  return (sum - kMean) * kInvSigma;
+constexpr double kPi = 3.14159265358979323846;
+
+// Standard normal quantile for p in (0, 0.5]: the Abramowitz–Stegun 26.2.23
+// start (|error| < 4.5e-4) refined by two Halley steps on Φ(x) − p, which
+// brings it to double precision (the iteration converges cubically).
+double LowerNormalQuantile(double p) {
+  const double t = std::sqrt(-2.0 * std::log(p));
+  double x = -(t - (2.515517 + t * (0.802853 + t * 0.010328)) /
+                       (1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308))));
+  for (int iter = 0; iter < 2; ++iter) {
+    const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+    const double u = e * std::sqrt(2.0 * kPi) * std::exp(0.5 * x * x);
+    x -= u / (1.0 + 0.5 * x * u);
+  }
+  return x;
 }
 
-double TemplateStep(const AscanSettings& s) {
-  CheckRange("sample_rate_mhz", s.sample_rate_mhz, 1.0, 1000.0);
-  // 16 template points per sample and at least 64 per period keep the
-  // interpolation error far below one count.
-  return 1.0 / (16.0 * s.sample_rate_mhz);
+// The quantile function's cells i / 4096 .. (i + 1) / 4096 as a linear
+// function of the low 20 bits r: x = c0 + c1 r, in float (2^-24 relative:
+// far below any count). The outer 16 cells on each side (p < 1/256, where the
+// quantile curves most) are refined into 64 sub-cells each, and the
+// outermost 4 sub-cells (p < 2^-16, |x| > 4.17) are solved exactly. That
+// keeps |Φ(x) − p| below 2e-6 everywhere (1.7e-6 in cell 16, the worst) and
+// within 0.5 % of p in the tails, for one rare branch in 128 samples (and the
+// exact solution in 32 768). Built once per process; read-only afterwards.
+constexpr int kCellBits = 12;
+constexpr std::uint32_t kCells = 1u << kCellBits;
+constexpr int kFractionBits = 32 - kCellBits;
+constexpr std::uint32_t kFractionMask = (1u << kFractionBits) - 1u;
+constexpr std::uint32_t kEdgeCells = 16;  // per side
+constexpr int kSubBits = 6;
+constexpr int kSubFractionBits = kFractionBits - kSubBits;
+constexpr std::uint32_t kSubFractionMask = (1u << kSubFractionBits) - 1u;
+constexpr std::uint32_t kExactSubCells = 4;  // p < 2^-16 solved exactly
+
+struct Cell {
+  float c0, c1;
+};
+
+struct QuantileTables {
+  std::vector<Cell> main;  // by cell, for cells 16 .. 4079
+  std::vector<Cell> edge;  // by sub-cell (cell << 6 | sub), lower side only
+};
+
+// Cell [q(k), q(k + 1)] of 2^fraction_bits inputs r at p = (k + (r + 1/2) /
+// 2^fraction_bits) / cells.
+Cell MakeCell(double q0, double q1, int fraction_bits) {
+  const double slope = (q1 - q0) / static_cast<double>(1u << fraction_bits);
+  return {static_cast<float>(q0 + 0.5 * slope), static_cast<float>(slope)};
 }
+
+const QuantileTables& Quantiles() {
+  static const QuantileTables tables = [] {
+    QuantileTables t;
+    std::vector<double> q(kCells + 1, 0.0);
+    for (std::uint32_t i = 1; i < kCells / 2; ++i) {
+      q[i] = LowerNormalQuantile(static_cast<double>(i) / kCells);
+      q[kCells - i] = -q[i];
+    }
+    t.main.assign(kCells, Cell{0.0f, 0.0f});
+    for (std::uint32_t i = kEdgeCells; i + kEdgeCells < kCells; ++i) {
+      t.main[i] = MakeCell(q[i], q[i + 1], kFractionBits);
+    }
+    const std::uint32_t subs = kEdgeCells << kSubBits;
+    std::vector<double> e(subs + 1, 0.0);
+    for (std::uint32_t k = 1; k <= subs; ++k) {
+      e[k] = LowerNormalQuantile(static_cast<double>(k) / (kCells << kSubBits));
+    }
+    t.edge.assign(subs, Cell{0.0f, 0.0f});
+    for (std::uint32_t k = 1; k < subs; ++k) {
+      t.edge[k] = MakeCell(e[k], e[k + 1], kSubFractionBits);
+    }
+    return t;
+  }();
+  return tables;
+}
+
+// The outer 16 cells of each side: rare (1 sample in 128).
+[[gnu::noinline]] double EdgeDeviate(const Cell* edge, std::uint32_t bits) {
+  const bool upper = bits >= kCells / 2 << kFractionBits;
+  const std::uint32_t v = upper ? ~bits : bits;  // p → 1 − p
+  double x;
+  if (v >> kSubFractionBits < kExactSubCells) {
+    x = LowerNormalQuantile((static_cast<double>(v) + 0.5) * 0x1.0p-32);
+  } else {
+    const Cell c = edge[v >> kSubFractionBits];
+    x = c.c0 + c.c1 * static_cast<float>(v & kSubFractionMask);
+  }
+  return upper ? -x : x;
+}
+
+inline double Deviate(const Cell* main, const Cell* edge, std::uint32_t bits) {
+  const std::uint32_t i = bits >> kFractionBits;
+  if (i - kEdgeCells >= kCells - 2u * kEdgeCells) [[unlikely]] {
+    return EdgeDeviate(edge, bits);
+  }
+  const Cell c = main[i];
+  return c.c0 + c.c1 * static_cast<float>(bits & kFractionMask);
+}
+
+// Table points per sample: at least 16 per sample and 250 per carrier period
+// keep the linear-interpolation error below 1e-4 of the peak (0.2 count at
+// full scale); an integer number per sample makes every sample of an
+// arrival read the same phase.
+int TablePhases(const AscanSettings& s, const PulseSpec& pulse) {
+  CheckRange("sample_rate_mhz", s.sample_rate_mhz, 1.0, 1000.0);
+  ValidatePulse(pulse);
+  const double per_period = 0.004 / pulse.center_frequency_mhz;  // µs
+  const double dt = 1.0 / s.sample_rate_mhz;
+  return std::max(16, static_cast<int>(std::ceil(dt / per_period - 1e-9)));
+}
+
+// Floor division for a positive divisor.
+inline std::int64_t FloorDiv(std::int64_t a, std::int64_t b) {
+  const std::int64_t q = a / b;
+  return q * b > a ? q - 1 : q;
+}
+
+constexpr int kBlock = 256;  // samples per pass (stack workspace)
+constexpr std::size_t kMaxPrepared = 16;
 
 }  // namespace
 
@@ -61,12 +162,23 @@ double StartDelayForTimeOfFlightUs(double expected_tof_us,
   return std::max(0.0, expected_tof_us - pre_trigger_us);
 }
 
+double StandardNormalFromBits(std::uint32_t bits) {
+  const QuantileTables& t = Quantiles();
+  return Deviate(t.main.data(), t.edge.data(), bits);
+}
+
+struct AscanSynthesizer::Prepared {
+  // Samples [begin, end) of the record; sample j reads node row_m + j of the
+  // rows at `in0`/`qu0` (phase p) and `in1`/`qu1` (phase p + 1).
+  int begin = 0, end = 0;
+  std::int64_t row_m = 0;
+  const double *in0 = nullptr, *qu0 = nullptr, *in1 = nullptr, *qu1 = nullptr;
+  double a0 = 0.0, a1 = 0.0, b0 = 0.0, b1 = 0.0;  // weights of the four rows
+};
+
 AscanSynthesizer::AscanSynthesizer(const AscanSettings& settings,
                                    const PulseSpec& pulse)
-    : settings_(settings),
-      pulse_(pulse,
-             std::min(TemplateStep(settings),
-                      0.015 / std::max(pulse.center_frequency_mhz, 0.1))) {
+    : settings_(settings), phases_(TablePhases(settings, pulse)) {
   CheckRange("gain_db", settings.gain_db, -20.0, 100.0);
   CheckRange("start_delay_us", settings.start_delay_us, 0.0, 1e6);
   CheckRange("noise_rms_counts", settings.noise_rms_counts, 0.0, 1e4);
@@ -89,6 +201,95 @@ AscanSynthesizer::AscanSynthesizer(const AscanSettings& settings,
   full_scale_ = (1 << (settings.bits - 1)) - 1;
   scale_ = settings.reference_fraction *
            std::pow(10.0, settings.gain_db / 20.0) * full_scale_;
+
+  // The pulse table: support where the envelope exceeds 1e-5 of its peak (as
+  // PulseTemplate), nodes by phase.
+  envelope_a_ = EnvelopeCoefficient(pulse);
+  step_us_ = 1.0 / (settings.sample_rate_mhz * phases_);
+  half_nodes_ = static_cast<int>(
+      std::ceil(std::sqrt(-std::log(1e-5) / envelope_a_) / step_us_));
+  nodes_ = 2 * half_nodes_ + 1;
+  row_length_ = (nodes_ - 1) / phases_ + 2;  // + one zero past the last node
+  const std::size_t size = static_cast<std::size_t>(phases_) * row_length_;
+  in_phase_.assign(size, 0.0);
+  quadrature_.assign(size, 0.0);
+  const double w = 2.0 * kPi * pulse.center_frequency_mhz;
+  for (int i = 0; i < nodes_; ++i) {
+    const double t = (i - half_nodes_) * step_us_;
+    const double env = std::exp(-envelope_a_ * t * t);
+    const std::size_t at =
+        static_cast<std::size_t>(i % phases_) * row_length_ + i / phases_;
+    in_phase_[at] = env * std::cos(w * t);
+    quadrature_[at] = env * std::sin(w * t);
+  }
+}
+
+bool AscanSynthesizer::Prepare(const Arrival& a, Prepared* p) const {
+  const double magnitude = std::abs(a.amplitude);
+  const double scaled = scale_ * magnitude;
+  if (!(scaled > kNegligibleCounts) || !std::isfinite(scaled) ||
+      !std::isfinite(a.time_us)) {
+    return false;
+  }
+  const double rate = settings_.sample_rate_mhz;
+  const double t0 = settings_.start_delay_us;
+  // Where the scaled envelope exceeds kNegligibleCounts, within the support.
+  const double reach_us =
+      std::min(std::sqrt(std::log(scaled / kNegligibleCounts) / envelope_a_),
+               half_nodes_ * step_us_);
+  const double first = std::ceil((a.time_us - reach_us - t0) * rate);
+  const double last = std::floor((a.time_us + reach_us - t0) * rate);
+  if (!(last >= 0.0) || !(first < samples_) || first > last) return false;
+  // Table coordinate of sample j: u0 + K j (nodes); node i0 and fraction f.
+  const double u0 = (t0 - a.time_us) * rate * phases_ + half_nodes_;
+  const double i0_real = std::floor(u0);
+  const std::int64_t i0 = static_cast<std::int64_t>(i0_real);
+  const double f = u0 - i0_real;
+  const std::int64_t k = phases_;
+  // Samples whose node i0 + K j and its successor lie in the table.
+  const std::int64_t j_lo = -FloorDiv(i0, k);
+  const std::int64_t j_hi = FloorDiv(nodes_ - 2 - i0, k) + 1;
+  p->begin = static_cast<int>(
+      std::max<std::int64_t>({0, j_lo, static_cast<std::int64_t>(first)}));
+  p->end = static_cast<int>(std::min<std::int64_t>(
+      {samples_, j_hi, static_cast<std::int64_t>(last) + 1}));
+  if (p->begin >= p->end) return false;
+  const std::int64_t phase = i0 - FloorDiv(i0, k) * k;
+  p->row_m = FloorDiv(i0, k);
+  const std::size_t row0 = static_cast<std::size_t>(phase) * row_length_;
+  // Phase p + 1 is the next row, or for p = K − 1 row 0 one node later.
+  const std::size_t row1 =
+      phase + 1 < k ? row0 + row_length_ : static_cast<std::size_t>(1);
+  p->in0 = in_phase_.data() + row0;
+  p->qu0 = quadrature_.data() + row0;
+  p->in1 = in_phase_.data() + row1;
+  p->qu1 = quadrature_.data() + row1;
+  const double c = scale_ * a.amplitude.real();
+  const double s = scale_ * a.amplitude.imag();
+  p->a0 = c * (1.0 - f);
+  p->a1 = c * f;
+  p->b0 = s * (1.0 - f);
+  p->b1 = s * f;
+  return true;
+}
+
+void AscanSynthesizer::AddPulse(const Prepared& p, int j_begin, int j_end,
+                                double* acc) const {
+  const int b = std::max(p.begin, j_begin);
+  const int e = std::min(p.end, j_end);
+  if (b >= e) return;
+  const std::int64_t m = p.row_m + b;
+  assert(m >= 0 && m + (e - b) < row_length_);
+  const double* __restrict in0 = p.in0 + m;
+  const double* __restrict in1 = p.in1 + m;
+  const double* __restrict qu0 = p.qu0 + m;
+  const double* __restrict qu1 = p.qu1 + m;
+  double* __restrict out = acc + (b - j_begin);
+  const double a0 = p.a0, a1 = p.a1, b0 = p.b0, b1 = p.b1;
+  const int n = e - b;
+  for (int k = 0; k < n; ++k) {
+    out[k] += (a0 * in0[k] + a1 * in1[k]) + (b0 * qu0[k] + b1 * qu1[k]);
+  }
 }
 
 AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
@@ -100,97 +301,86 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
         << samples_;
     throw InvalidArgument("out", msg.str());
   }
-  const double dt = 1.0 / settings_.sample_rate_mhz;
-  const double t0 = settings_.start_delay_us;
   const double noise = settings_.noise_rms_counts;
+  const QuantileTables& tables = Quantiles();
+  const Cell* main = tables.main.data();
+  const Cell* edge = tables.edge.data();
   const std::uint64_t key = Mix(settings_.seed ^ Mix(ascan_index));
   const double hi = full_scale_;
   const double lo = -full_scale_ - 1.0;
-  AscanInfo info;
-  info.samples = samples_;
 
-  // One pass: each sample is (noise + Σ pulses), rounded once. The arrivals'
-  // constants are computed once per record, and an arrival is evaluated only
-  // on the samples of its own support (widened by one sample for rounding;
-  // outside it the template is exactly 0), within the union of the supports
-  // (outside it no pulse is added). This gives the same samples as adding
-  // every arrival at every sample of the union, at a fraction of the cost.
-  auto finish = [&](int j, double value) {
-    double v = std::floor(value + 0.5);
-    if (v > hi || v < lo) {
-      v = v > hi ? hi : lo;
-    }
-    out[j] = static_cast<std::int16_t>(v);
-  };
-  auto noise_at = [&](int j) {
-    return noise == 0.0
-               ? 0.0
-               : noise * Gaussian(Mix(key + static_cast<std::uint64_t>(j)));
-  };
-  struct Prepared {
-    double time_us, scaled, c, s;
-    int begin, end;
-  };
-  constexpr std::size_t kMaxPrepared = 32;
+  // The arrivals' constants once per record (for more than kMaxPrepared,
+  // once per block instead).
   std::array<Prepared, kMaxPrepared> prepared;
   std::size_t count = 0;
-  const double half = pulse_.half_width_us();
-  int j_begin = samples_, j_end = 0;
-  bool general = arrivals.size() > kMaxPrepared;
-  for (const Arrival& a : arrivals) {
-    const int b =
-        std::max(0, static_cast<int>(std::ceil((a.time_us - half - t0) / dt)));
-    const int e = std::min(
-        samples_,
-        static_cast<int>(std::floor((a.time_us + half - t0) / dt)) + 1);
-    if (b < e) {
-      j_begin = std::min(j_begin, b);
-      j_end = std::max(j_end, e);
+  const bool per_block = arrivals.size() > kMaxPrepared;
+  if (!per_block) {
+    for (const Arrival& a : arrivals) {
+      if (Prepare(a, &prepared[count])) ++count;
     }
-    const double magnitude = std::abs(a.amplitude);
-    if (general || magnitude == 0.0) continue;
-    prepared[count++] = {a.time_us,
-                         scale_ * magnitude,
-                         a.amplitude.real() / magnitude,
-                         a.amplitude.imag() / magnitude,
-                         std::max(b - 1, 0),
-                         std::min(e + 1, samples_)};
   }
-  for (std::size_t k = 0; k < count; ++k) {
-    prepared[k].begin = std::max(prepared[k].begin, j_begin);
-    prepared[k].end = std::min(prepared[k].end, j_end);
-  }
-  for (int j = 0; j < samples_; ++j) {
-    double value = noise_at(j);
-    if (j >= j_begin && j < j_end) {
-      const double t = t0 + j * dt;
-      if (general) {
-        for (const Arrival& a : arrivals) {
-          const double magnitude = std::abs(a.amplitude);
-          if (magnitude == 0.0) continue;
-          const double c = a.amplitude.real() / magnitude;
-          const double s = a.amplitude.imag() / magnitude;
-          value += scale_ * magnitude * pulse_.Evaluate(t - a.time_us, c, s);
-        }
-      } else {
-        for (std::size_t k = 0; k < count; ++k) {
-          const Prepared& p = prepared[k];
-          if (j < p.begin || j >= p.end) continue;
-          value += p.scaled * pulse_.Evaluate(t - p.time_us, p.c, p.s);
-        }
+
+  // Block by block in a stack workspace: noise, pulses, then rounding. Two
+  // samples take the halves of one 64-bit word of the counter-based
+  // generator: word m = Mix(key + m) gives samples 2m (low half) and 2m + 1.
+  alignas(16) double acc[kBlock];
+  for (int j0 = 0; j0 < samples_; j0 += kBlock) {
+    const int n = std::min(kBlock, samples_ - j0);
+    if (noise == 0.0) {
+      std::fill_n(acc, n, 0.0);
+    } else {
+      const std::uint64_t word0 = key + static_cast<std::uint64_t>(j0 / 2);
+      for (int k = 0; k + 1 < n; k += 2) {
+        const std::uint64_t w = Mix(word0 + static_cast<std::uint64_t>(k / 2));
+        acc[k] = noise * Deviate(main, edge, static_cast<std::uint32_t>(w));
+        acc[k + 1] =
+            noise * Deviate(main, edge, static_cast<std::uint32_t>(w >> 32));
+      }
+      if (n % 2 != 0) {
+        const std::uint64_t w =
+            Mix(word0 + static_cast<std::uint64_t>((n - 1) / 2));
+        acc[n - 1] = noise * Deviate(main, edge, static_cast<std::uint32_t>(w));
       }
     }
-    finish(j, value);
+    if (per_block) {
+      Prepared p;
+      for (const Arrival& a : arrivals) {
+        if (Prepare(a, &p)) AddPulse(p, j0, j0 + n, acc);
+      }
+    } else {
+      for (std::size_t i = 0; i < count; ++i) {
+        AddPulse(prepared[i], j0, j0 + n, acc);
+      }
+    }
+    // Round half up and clamp to the rails, as floor(x + 1/2) clamped to
+    // [lo, hi], on x − lo + 1/2 >= 0 so that the truncating conversion is the
+    // floor and the loop vectorises. (That sum rounds at 2^-37 counts, so a
+    // value within that of a half count may round up instead of down.)
+    std::int16_t* dst = out.data() + j0;
+    const double span = hi - lo;
+    const int bottom = static_cast<int>(lo);
+    for (int k = 0; k < n; ++k) {
+      const double y = std::min(span, std::max(0.0, acc[k] + (0.5 - lo)));
+      dst[k] = static_cast<std::int16_t>(static_cast<int>(y) + bottom);
+    }
   }
+
   // Saturation is judged on the final samples: a sample at a rail is saturated.
-  info.min_count = out.empty() ? 0 : out[0];
-  info.max_count = info.min_count;
-  for (std::int16_t v : out) {
-    info.min_count = std::min(info.min_count, v);
-    info.max_count = std::max(info.max_count, v);
-    if (v >= full_scale_ || v <= -full_scale_ - 1) ++info.saturated_samples;
+  AscanInfo info;
+  info.samples = samples_;
+  const std::int16_t top = static_cast<std::int16_t>(full_scale_);
+  const std::int16_t bottom = static_cast<std::int16_t>(-full_scale_ - 1);
+  std::int16_t mn = out[0], mx = out[0];
+  int rails = 0;
+  for (const std::int16_t v : out) {
+    mn = std::min(mn, v);
+    mx = std::max(mx, v);
+    rails += (v == top) + (v == bottom);
   }
-  info.saturated = info.saturated_samples > 0;
+  info.min_count = mn;
+  info.max_count = mx;
+  info.saturated_samples = rails;
+  info.saturated = rails > 0;
   return info;
 }
 

@@ -351,7 +351,7 @@ ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
 
 DiffractionCache::DiffractionCache(const ThroughTransmissionModel& model,
                                    DiffractionGrid grid)
-    : model_(&model), grid_(grid) {
+    : model_(&model), grid_(grid), cells_(kCellSlots) {
   auto positive = [](const char* field, double v) {
     if (!(v > 0.0) || !std::isfinite(v)) {
       std::ostringstream msg;
@@ -409,24 +409,47 @@ std::complex<double> DiffractionCache::FaceAverage(double z_eq_mm,
   const double xs[4] = {
       z_eq_mm / grid_.z_step_mm, offset_mm / grid_.offset_step_mm,
       tilt_rad / grid_.tilt_step_rad, a / (kPi / grid_.azimuth_steps)};
-  std::int64_t i0[4];
+  std::array<std::int64_t, 4> i0;
   double f[4];
   for (int d = 0; d < 4; ++d) {
     i0[d] = static_cast<std::int64_t>(std::floor(xs[d]));
     f[d] = xs[d] - static_cast<double>(i0[d]);
   }
+  std::uint64_t h = 0;
+  for (int d = 0; d < 4; ++d) {
+    h = (h ^ static_cast<std::uint64_t>(i0[d])) * 0x9e3779b97f4a7c15ULL;
+  }
+  CellCorners& cell = cells_[(h >> 58) % kCellSlots];
+  if (cell.base[0] != i0[0] || cell.base[1] != i0[1] || cell.base[2] != i0[2] ||
+      cell.base[3] != i0[3]) {
+    cell.base = i0;
+    cell.filled = 0;
+  }
+  // Corner weights ((g0 · g1) · g2) · g3, bit c of the corner index picking
+  // f (1) or 1 − f (0) along dimension c: the products are shared.
+  double w[16];
+  w[0] = 1.0 - f[0];
+  w[1] = f[0];
+  int n = 2;
+  for (int d = 1; d < 4; ++d) {
+    const double lo = 1.0 - f[d], up = f[d];
+    for (int c = 0; c < n; ++c) {
+      w[n + c] = w[c] * up;
+      w[c] *= lo;
+    }
+    n *= 2;
+  }
   constexpr double kNegligible = 1e-12;
   cd sum = 0.0;
   for (int corner = 0; corner < 16; ++corner) {
-    double w = 1.0;
-    std::int64_t idx[4];
-    for (int d = 0; d < 4; ++d) {
-      const bool up = (corner >> d) & 1;
-      w *= up ? f[d] : 1.0 - f[d];
-      idx[d] = i0[d] + (up ? 1 : 0);
+    if (w[corner] < kNegligible) continue;
+    if (!((cell.filled >> corner) & 1u)) {
+      cell.value[corner] =
+          Node(i0[0] + (corner & 1), i0[1] + ((corner >> 1) & 1),
+               i0[2] + ((corner >> 2) & 1), i0[3] + ((corner >> 3) & 1));
+      cell.filled |= 1u << corner;
     }
-    if (w < kNegligible) continue;
-    sum += w * Node(idx[0], idx[1], idx[2], idx[3]);
+    sum += w[corner] * cell.value[corner];
   }
   return sum;
 }

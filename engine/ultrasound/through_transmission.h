@@ -183,7 +183,10 @@ struct DiffractionGrid {
 /// ThroughTransmissionModel::FaceAverage on a 4-D grid (distance, offset,
 /// tilt, azimuth), filled lazily (a node is integrated the first time an
 /// interpolation needs it) and interpolated multilinearly. A scan visits few
-/// distinct geometries, so few nodes are ever computed. Not thread-safe.
+/// distinct geometries, so few nodes are ever computed. The 16 corners of
+/// the grid cells used last are also kept in a small direct-mapped table
+/// (64 cells), so that a lookup in a recently used cell reads no hash map;
+/// the result is the same to the bit. Not thread-safe.
 class DiffractionCache {
  public:
   /// Keeps a pointer to `model`, which must outlive the cache. Throws
@@ -206,9 +209,17 @@ class DiffractionCache {
  private:
   std::complex<double> Node(std::int64_t iz, std::int64_t ir, std::int64_t it,
                             std::int64_t ia);
+  // A grid cell's corners, those looked up so far (bit c of `filled`).
+  struct CellCorners {
+    std::array<std::int64_t, 4> base{-1, -1, -1, -1};
+    std::uint32_t filled = 0;
+    std::array<std::complex<double>, 16> value{};
+  };
+  static constexpr std::size_t kCellSlots = 64;
   const ThroughTransmissionModel* model_;
   DiffractionGrid grid_;
   std::unordered_map<std::uint64_t, std::complex<double>> nodes_;
+  std::vector<CellCorners> cells_;
   std::uint64_t fallbacks_ = 0;
 };
 

@@ -1,8 +1,13 @@
 // Speed of the ultrasound engine: MGB field points per second per core, and
 // A-scans synthesised per second (1000-sample records) with and without a
-// defect in the beam.
+// defect in the beam. The BM_Trigger* and BM_Synthesis* benchmarks break down
+// the digitizer's per-trigger cost for the seed-000 scan at 3-D scale
+// (50 MHz × 20 µs records, 2.25 MHz probes, 12 mm PMMA, 61 mm water paths):
+// the forward model with the diffraction cache, and the synthesis with and
+// without noise and arrivals.
 #include <benchmark/benchmark.h>
 
+#include <random>
 #include <vector>
 
 #include "engine/ultrasound/ascan.h"
@@ -113,6 +118,109 @@ void BM_AscanSynthesisOnly(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_AscanSynthesisOnly);
+
+// The digitizer's configuration on the seed-000 scan (hw/ test cell).
+AscanSettings TubeSettings(const ThroughTransmissionModel& model) {
+  AscanSettings settings;
+  settings.gain_db = 10.0;
+  settings.sample_rate_mhz = 50.0;
+  settings.record_length_us = 20.0;
+  settings.start_delay_us =
+      StartDelayForTimeOfFlightUs(model.NominalTimeOfFlightUs(), 1.0);
+  settings.noise_rms_counts = 1.0;
+  settings.seed = 7;
+  return settings;
+}
+
+// Probe poses along a raster line, with 0.05 mm of position noise on the
+// receiver (as the emulated digitizer sees them), precomputed.
+struct TubePoses {
+  std::vector<Eigen::Isometry3d> tx, rx;
+  explicit TubePoses(int n) {
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    for (int i = 0; i < n; ++i) {
+      Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+      X_WT.translation() = Eigen::Vector3d(0.5 * i, 0.0, -61.0);
+      Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
+      X_WR.linear() =
+          Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      X_WR.translation() =
+          Eigen::Vector3d(0.5 * i + noise(rng), noise(rng), 73.0 + noise(rng));
+      tx.push_back(X_WT);
+      rx.push_back(X_WR);
+    }
+  }
+};
+
+ThroughTransmissionSetup TubeSetup() {
+  ThroughTransmissionSetup s = Setup();
+  s.defect_planes_mm = {67.0};
+  return s;
+}
+
+// Forward model per trigger, fast path (diffraction cache warm).
+void BM_TriggerPhysics(benchmark::State& state) {
+  const ThroughTransmissionModel model(TubeSetup());
+  DiffractionCache cache(model);
+  const TubePoses poses(4096);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        model.Evaluate(poses.tx[i], poses.rx[i], {}, &cache));
+    i = (i + 1) % poses.tx.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["nodes"] = static_cast<double>(cache.nodes_computed());
+}
+BENCHMARK(BM_TriggerPhysics);
+
+// Synthesis of one record: noise on/off, the model's arrivals or none.
+void BM_Synthesis(benchmark::State& state) {
+  const bool noise = state.range(0) != 0;
+  const bool pulses = state.range(1) != 0;
+  const ThroughTransmissionModel model(TubeSetup());
+  AscanSettings settings = TubeSettings(model);
+  if (!noise) settings.noise_rms_counts = 0.0;
+  const AscanSynthesizer synth(settings, {2.25, 0.6});
+  const TubePoses poses(1);
+  const ThroughTransmissionResult r = model.Evaluate(poses.tx[0], poses.rx[0]);
+  const std::span<const Arrival> arrivals =
+      pulses ? r.arrival_span() : std::span<const Arrival>();
+  std::vector<std::int16_t> out(synth.samples());
+  std::uint64_t index = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(synth.Synthesize(arrivals, index++, out));
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["samples_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * synth.samples(),
+      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Synthesis)
+    ->ArgNames({"noise", "pulses"})
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({0, 0});
+
+// The digitizer's per-trigger work without the robots' kinematics: the
+// forward model (fast path) and the synthesis of its arrivals with noise.
+void BM_TriggerRecord(benchmark::State& state) {
+  const ThroughTransmissionModel model(TubeSetup());
+  DiffractionCache cache(model);
+  const AscanSynthesizer synth(TubeSettings(model), {2.25, 0.6});
+  const TubePoses poses(4096);
+  std::vector<std::int16_t> out(synth.samples());
+  std::uint64_t index = 0;
+  for (auto _ : state) {
+    const std::size_t i = index % poses.tx.size();
+    const auto r = model.Evaluate(poses.tx[i], poses.rx[i], {}, &cache);
+    benchmark::DoNotOptimize(synth.Synthesize(r.arrival_span(), index++, out));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_TriggerRecord);
 
 }  // namespace
 }  // namespace utcell::ultrasound

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "engine/geometry/errors.h"
@@ -257,6 +259,79 @@ TEST(ThroughTransmissionTest, FaceAverageCanonicalGeometry) {
   EXPECT_THROW(
       model2.Evaluate(Transmitter(61.0), Receiver(10.0, 61.0), {}, &other),
       InvalidArgument);
+}
+
+// The cache's cell memo changes nothing: every lookup equals, to the bit,
+// the multilinear interpolation of the quadrature at the 16 corners of its
+// cell (corners of weight < 1e-12 skipped, the azimuth ignored at zero
+// offset or tilt), and the cache integrates exactly the nodes that
+// interpolation needs. Lookups cluster (memo hits) and jump (evictions, 64
+// slots), as along a scan with position noise.
+TEST(ThroughTransmissionTest, DiffractionCacheMemoIsExact) {
+  const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
+  const DiffractionGrid g;
+  DiffractionCache cache(model, g);
+  std::map<std::array<std::int64_t, 4>, std::complex<double>> nodes;
+  auto node = [&](std::array<std::int64_t, 4> k) {
+    if (k[1] == 0 || k[2] == 0) k[3] = 0;
+    auto it = nodes.find(k);
+    if (it == nodes.end()) {
+      it = nodes
+               .emplace(k, model.FaceAverage(k[0] * g.z_step_mm,
+                                             k[1] * g.offset_step_mm,
+                                             k[2] * g.tilt_step_rad,
+                                             k[3] * (M_PI / g.azimuth_steps)))
+               .first;
+    }
+    return it->second;
+  };
+  auto reference = [&](double z, double o, double t, double a) {
+    const double xs[4] = {z / g.z_step_mm, o / g.offset_step_mm,
+                          t / g.tilt_step_rad, a / (M_PI / g.azimuth_steps)};
+    std::array<std::int64_t, 4> i0;
+    double f[4];
+    for (int d = 0; d < 4; ++d) {
+      i0[d] = static_cast<std::int64_t>(std::floor(xs[d]));
+      f[d] = xs[d] - static_cast<double>(i0[d]);
+    }
+    std::complex<double> sum = 0.0;
+    for (int c = 0; c < 16; ++c) {
+      double w = 1.0;
+      std::array<std::int64_t, 4> k;
+      for (int d = 0; d < 4; ++d) {
+        const bool up = (c >> d) & 1;
+        w *= up ? f[d] : 1.0 - f[d];
+        k[d] = i0[d] + (up ? 1 : 0);
+      }
+      if (w < 1e-12) continue;
+      sum += w * node(k);
+    }
+    return sum;
+  };
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double z = 140.0, o = 0.3, t = 0.004, a = 1.0;
+  for (int i = 0; i < 400; ++i) {
+    if (i % 50 == 0) {  // jump elsewhere
+      z = 120.0 + 40.0 * u(rng);
+      o = 2.0 * u(rng);
+      t = 0.02 * u(rng);
+      a = 3.0 * u(rng);
+    }
+    const double zi = z + 0.3 * u(rng),
+                 oi = (i % 7 == 0) ? 0.0 : o + 0.1 * u(rng);
+    const double ti = (i % 5 == 0) ? 0.0 : t + 0.001 * u(rng);
+    const double ai = a + 0.05 * u(rng);
+    for (const double extra : {0.0, 2.0 * 12.0 * 2.7 / 1.48}) {
+      const std::complex<double> fast =
+          cache.FaceAverage(zi + extra, oi, ti, ai);
+      const std::complex<double> ref = reference(zi + extra, oi, ti, ai);
+      ASSERT_EQ(fast.real(), ref.real()) << i;
+      ASSERT_EQ(fast.imag(), ref.imag()) << i;
+    }
+  }
+  EXPECT_EQ(cache.nodes_computed(), nodes.size());
+  EXPECT_EQ(cache.exact_fallbacks(), 0u);
 }
 
 }  // namespace
