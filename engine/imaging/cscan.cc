@@ -1,0 +1,342 @@
+#include "engine/imaging/cscan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::imaging {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+void RequirePositive(const char* field, double v) {
+  if (!(std::isfinite(v) && v > 0.0)) {
+    std::ostringstream msg;
+    msg << field << " = " << v << " must be a finite length > 0 mm";
+    throw InvalidArgument(field, msg.str());
+  }
+}
+
+void RequirePeriod(double period) {
+  if (!(std::isfinite(period) && period >= 0.0)) {
+    std::ostringstream msg;
+    msg << "v_period_mm = " << period
+        << " must be finite and >= 0 (0: v does not wrap)";
+    throw InvalidArgument("v_period_mm", msg.str());
+  }
+}
+
+void AppendNumber(std::string& out, double v) {
+  if (!std::isfinite(v)) return;  // empty field = no data
+  char buf[32];
+  const int n = std::snprintf(buf, sizeof buf, "%.6g", v);
+  out.append(buf, static_cast<std::size_t>(n));
+}
+
+}  // namespace
+
+const char* QuantityName(Quantity q) {
+  switch (q) {
+    case Quantity::kAmplitudeDb:
+    case Quantity::kAmplitudePercentFsh:
+      return "amplitude";
+    case Quantity::kTimeOfFlightUs:
+      return "tof";
+  }
+  return "amplitude";
+}
+
+const char* QuantityUnit(Quantity q) {
+  switch (q) {
+    case Quantity::kAmplitudeDb:
+      return "dB";
+    case Quantity::kAmplitudePercentFsh:
+      return "% FSH";
+    case Quantity::kTimeOfFlightUs:
+      return "us";
+  }
+  return "dB";
+}
+
+void ValidateGridSpec(const GridSpec& spec) {
+  if (!std::isfinite(spec.u0_mm)) {
+    throw InvalidArgument("u0_mm", "u0_mm must be finite");
+  }
+  if (!std::isfinite(spec.v0_mm)) {
+    throw InvalidArgument("v0_mm", "v0_mm must be finite");
+  }
+  RequirePositive("pitch_u_mm", spec.pitch_u_mm);
+  RequirePositive("pitch_v_mm", spec.pitch_v_mm);
+  if (spec.width < 1) {
+    throw InvalidArgument("width", "width = " + std::to_string(spec.width) +
+                                       " must be >= 1 cell");
+  }
+  if (spec.height < 1) {
+    throw InvalidArgument("height", "height = " + std::to_string(spec.height) +
+                                        " must be >= 1 cell");
+  }
+  const std::int64_t cells = static_cast<std::int64_t>(spec.width) *
+                             static_cast<std::int64_t>(spec.height);
+  if (cells > kMaxGridCells) {
+    throw InvalidArgument(
+        "width", "the grid of " + std::to_string(spec.width) + " x " +
+                     std::to_string(spec.height) + " cells exceeds " +
+                     std::to_string(kMaxGridCells) +
+                     " cells; use a coarser pitch or a smaller region");
+  }
+}
+
+GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
+                        double pitch_v_mm, double v_period_mm) {
+  RequirePositive("pitch_u_mm", pitch_u_mm);
+  RequirePositive("pitch_v_mm", pitch_v_mm);
+  RequirePeriod(v_period_mm);
+  double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo;
+  double v_lo = u_lo, v_hi = -u_lo;
+  for (const CscanSample& s : samples) {
+    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm)) continue;
+    u_lo = std::min(u_lo, s.u_mm);
+    u_hi = std::max(u_hi, s.u_mm);
+    v_lo = std::min(v_lo, s.v_mm);
+    v_hi = std::max(v_hi, s.v_mm);
+  }
+  if (!(u_hi >= u_lo)) {
+    throw InvalidArgument("samples",
+                          "no sample has a finite (u, v); nothing to grid");
+  }
+  // Cell counts, guarded before the conversion to int.
+  auto count = [](const char* field, double span, double pitch) {
+    const double n = std::floor(span / pitch + 0.5) + 1.0;
+    if (!(n <= static_cast<double>(kMaxGridCells))) {
+      throw InvalidArgument(field, "the samples span " + std::to_string(span) +
+                                       " mm, too many cells at this pitch");
+    }
+    return static_cast<int>(n);
+  };
+  // The lattice the raster points sit on: the circular mean of u (v) modulo
+  // the pitch. Jittered positions scatter around it, so the extreme sample
+  // (the smallest u) is not a lattice point; aligning the cells to the
+  // lattice keeps one raster point per cell centre.
+  double su = 0.0, cu = 0.0, sv = 0.0, cv = 0.0;
+  const double ku = 2.0 * kPi / pitch_u_mm, kv = 2.0 * kPi / pitch_v_mm;
+  for (const CscanSample& s : samples) {
+    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm)) continue;
+    su += std::sin(ku * (s.u_mm - u_lo));
+    cu += std::cos(ku * (s.u_mm - u_lo));
+    sv += std::sin(kv * (s.v_mm - v_lo));
+    cv += std::cos(kv * (s.v_mm - v_lo));
+  }
+  auto origin = [](double lo, double s, double c, double k, double pitch) {
+    const double phase = (s == 0.0 && c == 0.0) ? 0.0 : std::atan2(s, c) / k;
+    double o = lo + phase;
+    o -= pitch * std::floor((o - lo) / pitch + 0.5);  // nearest to lo
+    return o;
+  };
+  GridSpec g;
+  g.u0_mm = origin(u_lo, su, cu, ku, pitch_u_mm);
+  g.v0_mm = origin(v_lo, sv, cv, kv, pitch_v_mm);
+  g.pitch_u_mm = pitch_u_mm;
+  g.pitch_v_mm = pitch_v_mm;
+  g.width = count("width", u_hi - g.u0_mm, pitch_u_mm);
+  g.height = count("height", v_hi - g.v0_mm, pitch_v_mm);
+  if (v_period_mm > 0.0 && (v_hi - v_lo) + 1.5 * pitch_v_mm >= v_period_mm) {
+    // All the way round: one period, pitch adjusted so the cells tile it.
+    g.height =
+        std::max(1, static_cast<int>(std::lround(v_period_mm / pitch_v_mm)));
+    g.pitch_v_mm = v_period_mm / g.height;
+  }
+  ValidateGridSpec(g);
+  return g;
+}
+
+Cscan GridSamples(std::span<const CscanSample> samples, const GridSpec& grid,
+                  Quantity quantity, const GriddingOptions& options,
+                  GriddingStats* stats) {
+  ValidateGridSpec(grid);
+  RequirePeriod(options.v_period_mm);
+  Cscan out;
+  out.quantity = quantity;
+  out.grid = grid;
+  const std::size_t cells = static_cast<std::size_t>(grid.width) * grid.height;
+  out.values.assign(cells, 0.0);
+  std::vector<std::uint32_t> counts(cells, 0);
+  GriddingStats st;
+  const double inv_pu = 1.0 / grid.pitch_u_mm;
+  const double inv_pv = 1.0 / grid.pitch_v_mm;
+  const double period = options.v_period_mm;
+  const bool max = options.combine == CellCombine::kMax;
+  for (const CscanSample& s : samples) {
+    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm) ||
+        !std::isfinite(s.value)) {
+      ++st.dropped;
+      continue;
+    }
+    const double cu = std::floor((s.u_mm - grid.u0_mm) * inv_pu + 0.5);
+    double dv = s.v_mm - grid.v0_mm;
+    if (period > 0.0) {
+      // Into [−pitch/2, period − pitch/2): the seam cell keeps both sides.
+      dv -= period * std::floor((dv + 0.5 * grid.pitch_v_mm) / period);
+    }
+    const double cv = std::floor(dv * inv_pv + 0.5);
+    if (!(cu >= 0.0 && cu < grid.width && cv >= 0.0 && cv < grid.height)) {
+      ++st.dropped;
+      continue;
+    }
+    const std::size_t k = static_cast<std::size_t>(cv) * grid.width +
+                          static_cast<std::size_t>(cu);
+    if (counts[k] == 0) {
+      out.values[k] = s.value;
+    } else if (max) {
+      out.values[k] = std::max(out.values[k], s.value);
+    } else {
+      out.values[k] += s.value;
+    }
+    ++counts[k];
+    ++st.placed;
+  }
+  for (std::size_t k = 0; k < cells; ++k) {
+    if (counts[k] == 0) {
+      out.values[k] = std::numeric_limits<double>::quiet_NaN();
+      ++st.empty_cells;
+    } else if (!max && counts[k] > 1) {
+      out.values[k] /= counts[k];
+    }
+  }
+  if (stats != nullptr) *stats = st;
+  return out;
+}
+
+double FiniteMedian(std::span<const double> values) {
+  std::vector<double> finite;
+  finite.reserve(values.size());
+  for (double v : values) {
+    if (std::isfinite(v)) finite.push_back(v);
+  }
+  if (finite.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t mid = finite.size() / 2;
+  std::nth_element(finite.begin(), finite.begin() + mid, finite.end());
+  double m = finite[mid];
+  if (finite.size() % 2 == 0) {
+    m = 0.5 * (m + *std::max_element(finite.begin(), finite.begin() + mid));
+  }
+  return m;
+}
+
+std::string CscanCsv(const Cscan& cscan) {
+  const GridSpec& g = cscan.grid;
+  ValidateGridSpec(g);
+  if (cscan.values.size() != static_cast<std::size_t>(g.width) * g.height) {
+    throw InvalidArgument(
+        "values", "the C-scan holds " + std::to_string(cscan.values.size()) +
+                      " values for a grid of " + std::to_string(g.width) +
+                      " x " + std::to_string(g.height));
+  }
+  std::string out;
+  out.reserve(static_cast<std::size_t>(g.width + 1) * (g.height + 1) * 8 + 256);
+  char head[512];
+  const int n = std::snprintf(
+      head, sizeof head,
+      "# quantity=%s,unit=%s,u0_mm=%.9g,v0_mm=%.9g,pitch_u_mm=%.9g,"
+      "pitch_v_mm=%.9g,width=%d,height=%d\n",
+      QuantityName(cscan.quantity), QuantityUnit(cscan.quantity), g.u0_mm,
+      g.v0_mm, g.pitch_u_mm, g.pitch_v_mm, g.width, g.height);
+  out.append(head, static_cast<std::size_t>(n));
+  out += "v_mm\\u_mm";
+  for (int c = 0; c < g.width; ++c) {
+    out += ',';
+    AppendNumber(out, cscan.u_mm(c));
+  }
+  out += '\n';
+  for (int r = 0; r < g.height; ++r) {
+    AppendNumber(out, cscan.v_mm(r));
+    for (int c = 0; c < g.width; ++c) {
+      out += ',';
+      AppendNumber(out, cscan.at(c, r));
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::pair<double, double> CscanColorRange(const Cscan& cscan,
+                                          const CscanRenderOptions& options) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : cscan.values) {
+    if (!std::isfinite(v)) continue;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  if (!(hi >= lo)) {  // no data at all: any non-empty range
+    lo = 0.0;
+    hi = 1.0;
+  }
+  double a = 0.0, b = 1.0;
+  switch (cscan.quantity) {
+    case Quantity::kAmplitudeDb:
+      if (!(std::isfinite(options.db_range) && options.db_range > 0.0)) {
+        std::ostringstream msg;
+        msg << "db_range = " << options.db_range << " must be > 0 dB";
+        throw InvalidArgument("db_range", msg.str());
+      }
+      b = options.value_max.value_or(hi);
+      a = options.value_min.value_or(b - options.db_range);
+      break;
+    case Quantity::kAmplitudePercentFsh:
+      a = options.value_min.value_or(0.0);
+      b = options.value_max.value_or(100.0);
+      break;
+    case Quantity::kTimeOfFlightUs:
+      a = options.value_min.value_or(lo);
+      b = options.value_max.value_or(hi > lo ? hi : lo + 1.0);
+      break;
+  }
+  if (!(std::isfinite(a) && std::isfinite(b) && b > a)) {
+    std::ostringstream msg;
+    msg << "the colour range [" << a << ", " << b
+        << "] is empty; give value_max > value_min";
+    throw InvalidArgument("value_max", msg.str());
+  }
+  return {a, b};
+}
+
+cv::Mat RenderCscan(const Cscan& cscan, const CscanRenderOptions& options) {
+  const GridSpec& g = cscan.grid;
+  ValidateGridSpec(g);
+  const auto [lo, hi] = CscanColorRange(cscan, options);
+  HeatMap map;
+  map.rows = g.height;
+  map.cols = g.width;
+  map.values = cscan.values;
+  map.x_min_mm = g.u0_mm - 0.5 * g.pitch_u_mm;
+  map.x_max_mm = map.x_min_mm + g.width * g.pitch_u_mm;
+  map.y_min_mm = g.v0_mm - 0.5 * g.pitch_v_mm;
+  map.y_max_mm = map.y_min_mm + g.height * g.pitch_v_mm;
+  map.palette = options.palette;
+  map.value_min = lo;
+  map.value_max = hi;
+  std::ostringstream title;
+  if (!options.job.empty()) title << options.job << ": ";
+  title << QuantityName(cscan.quantity) << " (" << QuantityUnit(cscan.quantity)
+        << ")";
+  if (cscan.quantity == Quantity::kAmplitudeDb) {
+    title << ", range " << (hi - lo) << " dB";
+  }
+  map.title = title.str();
+  map.unit_label = QuantityUnit(cscan.quantity);
+  map.x_label = "u (mm)";
+  map.y_label = "v (mm)";
+  map.data_width_px = options.data_width_px;
+  return RenderHeatMap(map);
+}
+
+std::vector<std::uint8_t> CscanPng(const Cscan& cscan,
+                                   const CscanRenderOptions& options) {
+  return EncodePng(RenderCscan(cscan, options));
+}
+
+}  // namespace utcell::imaging

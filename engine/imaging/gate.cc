@@ -1,0 +1,119 @@
+#include "engine/imaging/gate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+#include "engine/geometry/errors.h"
+
+namespace utcell::imaging {
+namespace {
+
+void RequireFinite(const char* field, double v, double lo, bool lo_inclusive,
+                   const std::string& what) {
+  const bool ok = std::isfinite(v) && (lo_inclusive ? v >= lo : v > lo);
+  if (!ok) {
+    std::ostringstream msg;
+    msg << field << " = " << v << " must be " << what;
+    throw InvalidArgument(field, msg.str());
+  }
+}
+
+}  // namespace
+
+void ValidateGate(const Gate& gate) {
+  RequireFinite("start_us", gate.start_us, 0.0, true, "a finite time >= 0 us");
+  RequireFinite("length_us", gate.length_us, 0.0, false,
+                "a finite length > 0 us");
+  if (!std::isfinite(gate.threshold_percent_fsh) ||
+      gate.threshold_percent_fsh < 0.0 || gate.threshold_percent_fsh > 100.0) {
+    std::ostringstream msg;
+    msg << "threshold_percent_fsh = " << gate.threshold_percent_fsh
+        << " must lie in [0, 100] % FSH";
+    throw InvalidArgument("threshold_percent_fsh", msg.str());
+  }
+}
+
+Gate CenteredGate(double expected_arrival_us, double pulse_length_us,
+                  double arrival_tolerance_us, double threshold_percent_fsh) {
+  RequireFinite("expected_arrival_us", expected_arrival_us, 0.0, true,
+                "a finite time >= 0 us (the nominal time of flight)");
+  RequireFinite("pulse_length_us", pulse_length_us, 0.0, false,
+                "a finite duration > 0 us");
+  RequireFinite("arrival_tolerance_us", arrival_tolerance_us, 0.0, true,
+                "a finite duration >= 0 us");
+  const double half = pulse_length_us + arrival_tolerance_us;
+  Gate gate;
+  gate.start_us = std::max(0.0, expected_arrival_us - half);
+  gate.length_us = expected_arrival_us + half - gate.start_us;
+  gate.threshold_percent_fsh = threshold_percent_fsh;
+  ValidateGate(gate);
+  return gate;
+}
+
+GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
+                     double reference_counts) {
+  ValidateGate(gate);
+  RequireFinite("reference_counts", reference_counts, 0.0, false,
+                "a finite amplitude > 0 counts");
+  RequireFinite("sample_rate_mhz", ascan.sample_rate_mhz, 0.0, false,
+                "a finite rate > 0 MHz");
+  if (ascan.full_scale_counts < 1 || ascan.full_scale_counts > 32767) {
+    throw InvalidArgument(
+        "full_scale_counts",
+        "full_scale_counts = " + std::to_string(ascan.full_scale_counts) +
+            " must lie in 1..32767");
+  }
+  GateResult out;
+  out.amplitude_db = std::nan("");
+  out.tof_us = std::nan("");
+  const double fs = ascan.sample_rate_mhz;
+  const long long n = static_cast<long long>(ascan.samples.size());
+  // Samples whose times lie in [start, start + length].
+  const long long first = std::max<long long>(
+      0, static_cast<long long>(
+             std::ceil((gate.start_us - ascan.start_us) * fs - 1e-9)));
+  const long long last = std::min<long long>(
+      n - 1,
+      static_cast<long long>(std::floor(
+          (gate.start_us + gate.length_us - ascan.start_us) * fs + 1e-9)));
+  if (first > last) return out;
+  out.in_record = true;
+
+  const int fsc = ascan.full_scale_counts;
+  long long peak = first;
+  int peak_abs = -1;
+  for (long long j = first; j <= last; ++j) {
+    const int s = ascan.samples[j];
+    const int a = std::abs(s);
+    if (s >= fsc || s <= -fsc - 1) out.saturated = true;
+    if (a > peak_abs) {
+      peak_abs = a;
+      peak = j;
+    }
+  }
+  double offset = 0.0;  // of the vertex from the peak sample, in samples
+  double value = peak_abs;
+  const bool saturated_peak = peak_abs >= fsc;
+  if (!saturated_peak && peak > first && peak < last) {
+    const double ym = std::abs(static_cast<int>(ascan.samples[peak - 1]));
+    const double y0 = peak_abs;
+    const double yp = std::abs(static_cast<int>(ascan.samples[peak + 1]));
+    const double curvature = ym - 2.0 * y0 + yp;
+    if (curvature < 0.0) {
+      offset = std::clamp(0.5 * (ym - yp) / curvature, -0.5, 0.5);
+      value = y0 - 0.25 * (ym - yp) * offset;
+    }
+  }
+  out.peak_index = static_cast<int>(peak);
+  out.peak_counts = value;
+  out.amplitude_percent_fsh = 100.0 * value / fsc;
+  out.amplitude_db = 20.0 * std::log10(std::max(value, 0.5) / reference_counts);
+  out.tof_us = ascan.start_us + (static_cast<double>(peak) + offset) / fs;
+  out.crossed = out.amplitude_percent_fsh >= gate.threshold_percent_fsh;
+  return out;
+}
+
+}  // namespace utcell::imaging
