@@ -4,6 +4,7 @@
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
 #include "api/result_routes.h"
+#include "api/scan_routes.h"
 #include "api/weld_routes.h"
 
 namespace utcell::api {
@@ -13,6 +14,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterMetaRoutes(*router, context);
   RegisterJobRoutes(*router, context);
   RegisterResultRoutes(*router, context);
+  RegisterScanRoutes(*router, context);
   RegisterPartRoutes(*router, context);
   RegisterGeometryRoutes(*router, context);
   RegisterProbeRoutes(*router, context);

@@ -11,7 +11,7 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
        libsqlite3-dev prometheus-cpp-dev libzstd-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev)
 test_extra=(clang-format sqlite3 curl ccache)
-bench_extra=(nginx-light wrk procps)
+bench_extra=(nginx-light wrk procps jq)
 runtime=(libsqlite3-0 libzstd1 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
          libprometheus-cpp-core1.0 curl)
 

@@ -5,6 +5,7 @@
 #include "api/routes.h"
 #include "server/diagnostic_pipeline.h"
 #include "server/plan_pipeline.h"
+#include "server/scan_pipeline.h"
 
 namespace utcell::server {
 
@@ -47,6 +48,12 @@ App::App(const Config& config)
   context_.job_modes["plan"] = PlanJobMode();
   runner_.Register("plan", std::make_unique<PlanPipeline>(),
                    context_.job_modes["plan"].resumable);
+  context_.job_modes["through_transmission"] = ScanJobMode();
+  runner_.Register("through_transmission",
+                   std::make_unique<ScanPipeline>(ScanPipeline::Options{
+                       .compression = storage::ParseSampleCompression(
+                           config.scan_compression)}),
+                   context_.job_modes["through_transmission"].resumable);
 
   router_ = api::BuildRouter(context_);
   recovery_summary_ = runner_.Recover();

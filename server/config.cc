@@ -26,6 +26,7 @@ std::string Usage() {
   --idle-timeout-ms N     keep-alive idle time (default 30000)
   --sse-heartbeat-ms N    heartbeat comment interval of event streams (default 15000)
   --diagnostics           accept "mode": "diagnostic" jobs (queue self-test)
+  --scan-compression C    A-scan sample blocks stored as none|zstd (default none)
   --help                  this text
 )";
 }
@@ -102,6 +103,11 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
       {"--body-timeout-ms", ms(c.body_timeout)},
       {"--idle-timeout-ms", ms(c.idle_timeout)},
       {"--sse-heartbeat-ms", ms(c.sse_heartbeat)},
+      {"--scan-compression",
+       [&](const std::string& v) {
+         c.scan_compression = v;
+         return v == "none" || v == "zstd";
+       }},
   };
   std::map<std::string, bool*> flags = {
       {"--auth-reads", &c.auth_reads},

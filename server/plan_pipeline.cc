@@ -16,15 +16,13 @@
 
 namespace utcell::server {
 
-namespace {
-
-planning::EstimateLimits Limits(const api::ApiContext& context) {
+planning::EstimateLimits ScanLimits(const api::ApiContext& context) {
   return {
       .max_points = static_cast<int64_t>(context.limits.max_scan_points),
       .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
 }
 
-void ValidateCell(api::Validator& v) {
+void ValidateCellAndUltrasound(api::Validator& v) {
   if (v.Object("/cell", false)) {
     v.RejectUnknown("/cell", {"preset", "master_tool"});
     v.Enum("/cell/preset", {"dual_staubli"}, false);
@@ -43,12 +41,16 @@ void ValidateCell(api::Validator& v) {
       v.Number("/ultrasound/probe/bandwidth", {.max = 2, .exclusive_min = 0},
                false);
     }
+    // The receiver gain range of the pulser-receiver (5077PR class).
+    v.Number("/ultrasound/gain_db", {.min = -20, .max = 100}, false);
     const nlohmann::json* path = v.Find("/ultrasound/water_path_mm", false);
     if (path && !(path->is_string() && *path == "optimal")) {
       v.Number("/ultrasound/water_path_mm", {.max = 500, .exclusive_min = 0});
     }
   }
 }
+
+namespace {
 
 /// The cell preset's view of the part: plates, boxes and tubes (the shapes the
 /// dual_staubli cell has fixtures and a positioner for).
@@ -81,9 +83,8 @@ cell::PartDimensions CellDimensions(const parts::Part& part) {
   return d;
 }
 
-/// Water path on each side: a number, or "optimal" = the beam model's last
-/// on-axis maximum for the job's probe in water (seed 000 §5.1: 58-70 mm
-/// for 2.25 MHz, 12.7 mm).
+}  // namespace
+
 double WaterPathMm(const nlohmann::json& request) {
   const nlohmann::json us =
       request.value("ultrasound", nlohmann::json::object());
@@ -96,6 +97,8 @@ double WaterPathMm(const nlohmann::json& request) {
   return ultrasound::OptimalWaterPath(p, *ultrasound::FindMaterial("water"))
       .peak_mm;
 }
+
+namespace {
 
 double Deg(double rad) { return rad * 57.29577951308232; }
 
@@ -170,13 +173,13 @@ api::JobMode PlanJobMode() {
     }
     v.RejectUnknown(
         "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
-    ValidateCell(v);
+    ValidateCellAndUltrasound(v);
     if (!id) return nlohmann::json::object();
     auto part = api::LoadPart(context.database(), *id);
     *part_id = *id;
     auto scan = api::DecodeScan(v, request, *part);
     if (!scan) return nlohmann::json::object();
-    auto estimate = api::EstimateAndCheck(*scan, *part, Limits(context));
+    auto estimate = api::EstimateAndCheck(*scan, *part, ScanLimits(context));
     return api::EstimateJson(estimate);
   };
   return mode;
@@ -218,17 +221,28 @@ void PlanPipeline::Run(JobContext& context) {
           context.db(), request.at("part_id").get<std::string>(), request)) {
     return RunWeldPlan(context, *weld);
   }
-  auto part =
+  PlanRasterScan(context, /*report_progress=*/true);
+}
+
+ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
+  const nlohmann::json& request = context.request();
+  ScanPlan plan;
+  plan.part =
       api::LoadPart(context.db(), request.at("part_id").get<std::string>());
+  const auto& part = plan.part;
   api::Validator v(request);
-  auto scan = api::DecodeScan(v, request, *part);
-  if (!scan)
+  auto decoded = api::DecodeScan(v, request, *part);
+  if (!decoded)
     throw StageError("planning", "the stored request no longer validates");
+  plan.scan = *decoded;
+  const api::ScanRequest* scan = &plan.scan;
 
   const parts::Surface& surface = part->GetSurface(scan->surface);
-  planning::RasterPath raster = planning::PlanRaster(surface, scan->raster);
+  plan.surface = &surface;
+  plan.raster = planning::PlanRaster(surface, scan->raster);
+  const planning::RasterPath& raster = plan.raster;
   const size_t n = raster.points.size();
-  context.Progress(0, static_cast<int64_t>(n));
+  if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
   std::vector<planning::CamPoint> cam(n);
@@ -267,20 +281,21 @@ void PlanPipeline::Run(JobContext& context) {
       request.value("cell", nlohmann::json::object());
   const cell::MasterTool tool =
       cell::ParseMasterTool(cell_request.value("master_tool", "extension_arm"));
-  const cell::CellModel model =
-      cell::DualStaubliPreset(CellDimensions(*part), tool);
+  plan.cell = cell::DualStaubliPreset(CellDimensions(*part), tool);
+  const cell::CellModel& model = plan.cell;
   const double water_path_mm = WaterPathMm(request);
+  plan.water_path_mm = water_path_mm;
   std::vector<cell::ScanPoint> scan_points(n);
   for (size_t i = 0; i < n; ++i) {
     scan_points[i] = {trajectory.X_W_point[i], surface.wall_thickness_mm(),
                       trajectory.line[i], trajectory.u_mm[i],
                       trajectory.v_mm[i]};
   }
-  cell::DualTrajectory dual =
-      cell::PairAndSolve(model, scan_points,
-                         {.slave_water_path_mm = water_path_mm,
-                          .master_water_path_mm = water_path_mm});
+  plan.dual = cell::PairAndSolve(model, scan_points,
+                                 {.slave_water_path_mm = water_path_mm,
+                                  .master_water_path_mm = water_path_mm});
   if (context.ShouldStop()) throw Stopped();
+  const cell::DualTrajectory& dual = plan.dual;
   cell::FeasibilityReport checks = cell::CheckTrajectory(
       model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
 
@@ -302,7 +317,8 @@ void PlanPipeline::Run(JobContext& context) {
     }
     trajectory.robots.push_back(std::move(robot));
   }
-  context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
+  if (report_progress)
+    context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
 
   nlohmann::json violations = nlohmann::json::array();
   for (const auto& v : checks.violations)
@@ -343,6 +359,7 @@ void PlanPipeline::Run(JobContext& context) {
                      {{"violation", ViolationJson(first)},
                       {"violations", checks.violations.size()}});
   }
+  return plan;
 }
 
 }  // namespace utcell::server

@@ -1,6 +1,15 @@
 #pragma once
 
+#include <memory>
+#include <nlohmann/json.hpp>
+
 #include "api/context.h"
+#include "api/scan_json.h"
+#include "engine/cell/cell.h"
+#include "engine/cell/pairing.h"
+#include "engine/parts/part.h"
+#include "engine/planning/estimate.h"
+#include "engine/planning/raster.h"
 #include "server/pipeline.h"
 
 namespace utcell::server {
@@ -18,5 +27,33 @@ class PlanPipeline : public Pipeline {
 
 /// Validation and estimate of a plan job: part, scan and cell blocks, limits.
 api::JobMode PlanJobMode();
+
+/// What planning a raster scan yields (modes "plan" and
+/// "through_transmission").
+struct ScanPlan {
+  std::shared_ptr<const parts::Part> part;
+  const parts::Surface* surface = nullptr;  ///< owned by part
+  api::ScanRequest scan;
+  planning::RasterPath raster;
+  cell::CellModel cell;
+  cell::DualTrajectory dual;
+  double water_path_mm = 0.0;  ///< both sides
+};
+
+/// The planning and cell stages of a raster scan job: raster, post-processing,
+/// pairing and IK, cell checks; stores "trajectory.bin" and "report.json".
+/// Throws StageError("cell") when a check fails (the report is stored first),
+/// Stopped on a stop request. With `report_progress` the plan's points are
+/// the job's progress (plan jobs; a scan job counts records instead).
+ScanPlan PlanRasterScan(JobContext& context, bool report_progress);
+
+/// The "cell" and "ultrasound" blocks of a raster job request.
+void ValidateCellAndUltrasound(api::Validator& v);
+/// The water path of the request on each side (mm): a number, or "optimal" =
+/// the beam model's last on-axis maximum for the job's probe in water (seed
+/// 000 §5.1: 58–70 mm for 2.25 MHz, 12.7 mm).
+double WaterPathMm(const nlohmann::json& request);
+/// The server's job limits as the planner's estimate limits.
+planning::EstimateLimits ScanLimits(const api::ApiContext& context);
 
 }  // namespace utcell::server

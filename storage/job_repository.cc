@@ -307,7 +307,9 @@ RecoveryReport JobRepository::RecoverInterrupted(
       s->BindText(":id", job.id);
       s->Run();
       report.cancelled.push_back(job.id);
-    } else if (job.has_checkpoint && resumable && resumable(job.mode)) {
+    } else if (resumable && resumable(job.mode)) {
+      // Without a checkpoint nothing was committed yet: a resumable mode's
+      // stages are deterministic, so it starts again from the beginning.
       auto s = db_.Cached("UPDATE jobs SET state = 'queued' WHERE id = :id");
       s->BindText(":id", job.id);
       s->Run();
@@ -316,9 +318,7 @@ RecoveryReport JobRepository::RecoverInterrupted(
       const nlohmann::json error = {
           {"title", "interrupted"},
           {"detail", "the server stopped while the job was " + job.state +
-                         (job.has_checkpoint
-                              ? "; this job mode cannot be resumed"
-                              : "; there was no checkpoint to resume from")},
+                         "; jobs of mode '" + job.mode + "' cannot be resumed"},
           {"state", job.state},
       };
       auto s = db_.Cached(

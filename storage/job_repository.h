@@ -137,7 +137,8 @@ class JobRepository {
 
   /// At start-up, before any runner: every job left in
   /// planning/scanning/imaging becomes `cancelled` if a cancel was requested,
-  /// else `queued` if it has a checkpoint and `resumable(mode)` is true, else
+  /// else `queued` if `resumable(mode)` is true (it resumes from its
+  /// checkpoint, or starts again when it had none), else
   /// `failed` with error_json
   /// {"title":"interrupted","detail":...,"state":<state it was in>}. One
   /// transaction.

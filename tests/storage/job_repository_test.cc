@@ -343,9 +343,11 @@ TEST_F(JobRepositoryTest, RecoverInterruptedRequeuesResumableAndFailsTheRest) {
     asked.emplace_back(mode);
     return mode == "through_transmission";
   });
-  EXPECT_EQ(report.requeued, std::vector<std::string>{resumable.id});
-  EXPECT_EQ(report.failed,
-            (std::vector<std::string>{no_checkpoint.id, not_resumable.id}));
+  // A resumable job without a checkpoint had committed nothing: it starts
+  // again.
+  EXPECT_EQ(report.requeued,
+            (std::vector<std::string>{resumable.id, no_checkpoint.id}));
+  EXPECT_EQ(report.failed, std::vector<std::string>{not_resumable.id});
   EXPECT_EQ(report.cancelled, std::vector<std::string>{cancelling.id});
 
   JobRecord r = *jobs_.Get(resumable.id);
@@ -363,18 +365,21 @@ TEST_F(JobRepositoryTest, RecoverInterruptedRequeuesResumableAndFailsTheRest) {
     EXPECT_TRUE(error["detail"].is_string());
   }
   EXPECT_EQ(
-      nlohmann::json::parse(*jobs_.Get(no_checkpoint.id)->error_json)["state"],
-      "planning");
+      nlohmann::json::parse(*jobs_.Get(not_resumable.id)->error_json)["state"],
+      "imaging");
+  EXPECT_EQ(jobs_.Get(no_checkpoint.id)->state, JobState::kQueued);
+  EXPECT_EQ(jobs_.Get(no_checkpoint.id)->checkpoint_json, std::nullopt);
   EXPECT_EQ(jobs_.Get(cancelling.id)->state, JobState::kCancelled);
   EXPECT_EQ(jobs_.Get(untouched_queued.id)->state, JobState::kQueued);
   EXPECT_EQ(jobs_.Get(done.id)->state, JobState::kCompleted);
 
-  // The requeued job is claimed after the older queued one.
+  // The requeued jobs are claimed after the older queued one.
   EXPECT_EQ(jobs_.ClaimNext()->id, untouched_queued.id);
   EXPECT_EQ(jobs_.ClaimNext()->id, resumable.id);
-  // Without a predicate nothing is resumable: the two just claimed fail.
+  EXPECT_EQ(jobs_.ClaimNext()->id, no_checkpoint.id);
+  // Without a predicate nothing is resumable: the three just claimed fail.
   RecoveryReport again = jobs_.RecoverInterrupted(nullptr);
-  EXPECT_EQ(again.failed.size(), 2u);
+  EXPECT_EQ(again.failed.size(), 3u);
   EXPECT_TRUE(again.requeued.empty());
 }
 

@@ -1,0 +1,184 @@
+#include "api/scan_routes.h"
+
+#include <Eigen/Geometry>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "api/problem.h"
+#include "api/validate.h"
+#include "engine/geometry/euler.h"
+#include "storage/job_repository.h"
+#include "storage/scan_repository.h"
+
+namespace utcell::api {
+namespace {
+
+constexpr double kDeg = 57.29577951308232;
+
+// Bits of the stored record flags (hw::RecordFlag), by name.
+constexpr std::pair<std::uint32_t, const char*> kFlagNames[] = {
+    {1u << 0, "missed_trigger"}, {1u << 1, "merged_increments"},
+    {1u << 2, "prf_limited"},    {1u << 3, "saturated"},
+    {1u << 4, "no_signal"},
+};
+
+storage::ScanInfo RequireScan(ApiContext& context, const std::string& id) {
+  storage::JobRepository jobs(context.database());
+  auto job = jobs.Get(id);
+  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
+  if (!storage::IsTerminal(job->state)) {
+    throw ApiError::Conflict("job '" + id + "' is " +
+                             std::string(storage::ToString(job->state)) +
+                             "; its A-scans are served once it has finished");
+  }
+  storage::ScanRepository scans(context.database());
+  auto info = scans.Info(id);
+  if (!info)
+    throw ApiError::NotFound("job '" + id + "' (" + job->mode +
+                             ") has no A-scans");
+  return *info;
+}
+
+Eigen::Isometry3d Pose(const std::array<double, 3>& p,
+                       const std::array<double, 4>& q) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  return X;
+}
+
+nlohmann::json PoseJson(const Eigen::Isometry3d& X) {
+  const auto e = geometry::EulerXyzFromRotation(X.linear());
+  return {{"position_mm",
+           {X.translation().x(), X.translation().y(), X.translation().z()}},
+          {"euler_xyz_deg",
+           {e.alpha_rad * kDeg, e.beta_rad * kDeg, e.gamma_rad * kDeg}}};
+}
+
+/// The A-scan as API.md gives it, with the record's other data added.
+/// position_mm is where the beam axis meets the scanned surface: the slave
+/// (receiving, outside) probe's axis at its water path, from the poses the
+/// encoders gave at the trigger.
+std::string AscanJson(const storage::StoredAscan& a,
+                      const storage::ScanInfo& info,
+                      const nlohmann::json& settings) {
+  const storage::ScanRecord& r = a.record;
+  const Eigen::Isometry3d X_W_TM = Pose(r.p_W_TM, r.q_W_TM);
+  const Eigen::Isometry3d X_W_TS = Pose(r.p_W_TS, r.q_W_TS);
+  const double rx_mm = settings.value("water_path_rx_mm", 0.0);
+  const Eigen::Vector3d p =
+      X_W_TS.translation() + rx_mm * X_W_TS.linear().col(2);
+  nlohmann::json flags = nlohmann::json::array();
+  for (const auto& [bit, name] : kFlagNames)
+    if (r.flags & bit) flags.push_back(name);
+  nlohmann::json joints_master = nlohmann::json::array();
+  nlohmann::json joints_slave = nlohmann::json::array();
+  for (int j = 0; j < 6; ++j) {
+    joints_master.push_back(r.joints_master_rad[j] * kDeg);
+    joints_slave.push_back(r.joints_slave_rad[j] * kDeg);
+  }
+  nlohmann::json body = {
+      {"index", a.index},
+      {"time_s", r.time_s},
+      {"position_mm", {p.x(), p.y(), p.z()}},
+      {"u_mm", r.u_mm},
+      {"v_mm", r.v_mm},
+      {"line", r.line},
+      {"start_us", settings.value("start_us", 0.0)},
+      {"sample_rate_mhz", settings.value("sample_rate_mhz", 0.0)},
+      {"gain_db", settings.value("gain_db", 0.0)},
+      {"unit", "counts"},
+      {"full_scale_counts", settings.value("units", nlohmann::json::object())
+                                .value("full_scale_counts", 2047)},
+      {"flags", flags},
+      {"saturated_samples", r.saturated_samples},
+      {"min_count", r.min_count},
+      {"max_count", r.max_count},
+      {"X_W_master_tool", PoseJson(X_W_TM)},
+      {"X_W_slave_tool", PoseJson(X_W_TS)},
+      {"joints_deg", {{"master", joints_master}, {"slave", joints_slave}}},
+      {"positioner_deg", r.positioner_rad * kDeg},
+      {"records", info.records_stored},
+      {"samples", a.samples}};
+  return body.dump();
+}
+
+Response JsonResponse(std::string body) {
+  return Response::Bytes(200, "application/json", std::move(body));
+}
+
+RouteDoc::Reply AscanOk() {
+  return {200,
+          "The A-scan (int16 counts) with its time stamp, position and poses",
+          "application/json",
+          {{"type", "object"},
+           {"required",
+            {"index", "time_s", "position_mm", "u_mm", "v_mm", "start_us",
+             "sample_rate_mhz", "samples"}}}};
+}
+
+}  // namespace
+
+void RegisterScanRoutes(Router& router, ApiContext& context) {
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/ascans/{index}",
+      {.summary = "One stored A-scan by its record index",
+       .tag = "results",
+       .responses = {AscanOk(),
+                     {404, "No such job or record", "application/problem+json"},
+                     {409, "The job is still running",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        const std::string& id = request.path_params.at("id");
+        const std::string& text = request.path_params.at("index");
+        std::int64_t index = -1;
+        const auto [end, ec] =
+            std::from_chars(text.data(), text.data() + text.size(), index);
+        if (ec != std::errc() || end != text.data() + text.size() || index < 0)
+          throw ApiError::Unprocessable(
+              "/path/index",
+              "must be a record index (a non-negative integer), got '" + text +
+                  "'");
+        const storage::ScanInfo info = RequireScan(context, id);
+        storage::ScanRepository scans(context.database());
+        auto a = scans.Get(id, index);
+        if (!a)
+          throw ApiError::NotFound(
+              "job '" + id + "' has " + std::to_string(info.records_stored) +
+              " records (0 to " + std::to_string(info.records_stored - 1) +
+              "); there is no record " + text);
+        return JsonResponse(
+            AscanJson(*a, info, nlohmann::json::parse(info.settings_json)));
+      });
+
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/ascans",
+      {.summary = "The stored A-scan nearest to a surface position (u, v)",
+       .tag = "results",
+       .query = {{"u_mm", "number", "surface coordinate u (mm)", true},
+                 {"v_mm", "number", "surface coordinate v (mm)", true}},
+       .responses = {AscanOk(),
+                     {404, "No such job, or no record stored",
+                      "application/problem+json"},
+                     {409, "The job is still running",
+                      "application/problem+json"},
+                     {422, "u_mm or v_mm missing or not a number",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        const std::string& id = request.path_params.at("id");
+        auto u = QueryNumber(request, "u_mm");
+        auto v = QueryNumber(request, "v_mm");
+        if (!u) throw ApiError::Unprocessable("/query/u_mm", "is required");
+        if (!v) throw ApiError::Unprocessable("/query/v_mm", "is required");
+        const storage::ScanInfo info = RequireScan(context, id);
+        storage::ScanRepository scans(context.database());
+        auto a = scans.Nearest(id, *u, *v);
+        if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
+        return JsonResponse(
+            AscanJson(*a, info, nlohmann::json::parse(info.settings_json)));
+      });
+}
+
+}  // namespace utcell::api

@@ -1,0 +1,489 @@
+#include "server/scan_pipeline.h"
+
+#include <sys/statvfs.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <variant>
+#include <vector>
+
+#include "api/part_json.h"
+#include "api/problem.h"
+#include "api/scan_json.h"
+#include "engine/geometry/errors.h"
+#include "engine/ultrasound/ascan.h"
+#include "engine/ultrasound/materials.h"
+#include "engine/ultrasound/through_transmission.h"
+#include "hw/cell_plan.h"
+#include "storage/artifact_repository.h"
+#include "storage/database.h"
+
+namespace utcell::server {
+namespace {
+
+void ValidateEmulation(api::Validator& v) {
+  if (!v.Object("/emulation", false)) return;
+  v.RejectUnknown("/emulation",
+                  {"clock", "seed", "sync_offset_ms", "sync_jitter_ms",
+                   "position_noise_mm", "missed_trigger_rate", "gain_drift_db",
+                   "controller_stop_at_point", "noise_db"});
+  v.Enum("/emulation/clock", {"fast", "realtime"}, false);
+  v.Number("/emulation/seed",
+           {.min = 0, .max = 9007199254740991.0, .integer = true}, false);
+  v.Number("/emulation/sync_offset_ms", {.min = 0, .max = 1000}, false);
+  v.Number("/emulation/sync_jitter_ms", {.min = 0, .max = 100}, false);
+  v.Number("/emulation/position_noise_mm", {.min = 0, .max = 10}, false);
+  v.Number("/emulation/missed_trigger_rate", {.min = 0, .max = 1}, false);
+  v.Number("/emulation/gain_drift_db", {.min = -40, .max = 40}, false);
+  v.Number("/emulation/controller_stop_at_point", {.min = 0, .integer = true},
+           false);
+  v.Number("/emulation/noise_db", {.min = -120, .max = 0}, false);
+}
+
+bool IsCellShape(const parts::Part& part) {
+  return std::holds_alternative<parts::PlateShape>(part.shape()) ||
+         std::holds_alternative<parts::SemiEnclosedBoxShape>(part.shape()) ||
+         std::holds_alternative<parts::TubeShape>(part.shape());
+}
+
+/// Free bytes on the file system that holds the database (max when unknown,
+/// e.g. in memory).
+std::uint64_t FreeDiskBytes(storage::Database& db) {
+  if (db.is_memory()) return UINT64_MAX;
+  const std::filesystem::path dir =
+      std::filesystem::path(db.filename()).parent_path();
+  struct statvfs st {};
+  if (statvfs(dir.c_str(), &st) != 0) return UINT64_MAX;
+  return static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize;
+}
+
+nlohmann::json ProbeJson(const nlohmann::json& request) {
+  const nlohmann::json us =
+      request.value("ultrasound", nlohmann::json::object());
+  return us.value("probe", nlohmann::json::object());
+}
+
+ultrasound::Probe ProbeFromRequest(const nlohmann::json& request) {
+  const nlohmann::json probe = ProbeJson(request);
+  return {probe.value("frequency_mhz", 2.25),
+          probe.value("element_diameter_mm", 12.7)};
+}
+
+/// The beam distance (from the transmitting master probe's face) of the plane
+/// a defect lies in: the master looks through the wall from its far side, so a
+/// defect `depth` below the scanned surface lies (thickness − depth) into the
+/// wall. A flat-bottom hole shadows at its bottom.
+double DefectPlaneMm(const parts::Defect& d, double water_path_mm,
+                     double thickness_mm) {
+  return water_path_mm + (thickness_mm - d.depth_mm);
+}
+
+std::vector<hw::SceneDefect> SceneDefects(const parts::Part& part,
+                                          const parts::Surface& surface) {
+  std::vector<hw::SceneDefect> out;
+  const auto at_depth = [&](const Eigen::Vector2d& uv, double depth) {
+    const parts::SurfacePoint p = surface.Evaluate(uv.x(), uv.y());
+    return Eigen::Vector3d(p.p_W - depth * p.n_W);
+  };
+  for (const parts::Defect& d : part.defects()) {
+    if (d.surface != surface.name()) continue;
+    hw::SceneDefect s;
+    s.transmission = d.transmission;
+    if (d.type == parts::DefectType::kPolygon) {
+      s.shape = ultrasound::BeamDefect::Shape::kPolygon;
+      for (const Eigen::Vector2d& vtx : d.vertices_mm)
+        s.vertices_W.push_back(at_depth(vtx, d.depth_mm));
+    } else {
+      s.shape = ultrasound::BeamDefect::Shape::kDisc;
+      s.center_W = at_depth(d.center_mm, d.depth_mm);
+      s.diameter_mm = d.diameter_mm;
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+ultrasound::ThroughTransmissionSetup AcousticSetup(
+    const ScanPlan& plan, const nlohmann::json& request) {
+  const parts::Surface& surface = *plan.surface;
+  ultrasound::ThroughTransmissionSetup s;
+  s.transmitter = ProbeFromRequest(request);
+  s.receiver = s.transmitter;
+  s.fractional_bandwidth = ProbeJson(request).value("bandwidth", 0.6);
+  s.water = *ultrasound::FindMaterial("water");
+  s.wall.material = plan.part->material();
+  s.wall.thickness_mm = surface.wall_thickness_mm();
+  // The wall as the transmitting (master) probe sees it: entered from the far
+  // side at the region's centre, normal = the scanned surface's outward
+  // normal there (plane-parallel wall model, seed 000 §2.3).
+  const auto& pts = plan.raster.points;
+  const auto& mid = pts[pts.size() / 2];
+  const parts::WallCrossing crossing = surface.CrossWall(mid.u_mm, mid.v_mm);
+  s.wall.p_W_entry = crossing.exit_W;
+  s.wall.n_W = Eigen::Vector3d(mid.tx, mid.ty, mid.tz).normalized();
+  s.nominal_water_path_tx_mm = plan.water_path_mm;
+  s.nominal_water_path_rx_mm = plan.water_path_mm;
+  for (const parts::Defect& d : plan.part->defects()) {
+    if (d.surface != surface.name()) continue;
+    const double z =
+        DefectPlaneMm(d, plan.water_path_mm, surface.wall_thickness_mm());
+    const bool known =
+        std::any_of(s.defect_planes_mm.begin(), s.defect_planes_mm.end(),
+                    [&](double p) { return std::abs(p - z) < 0.25; });
+    if (!known) s.defect_planes_mm.push_back(z);
+  }
+  return s;
+}
+
+/// Time of sample 0 before the expected direct arrival: a fifth of the record
+/// (at most 4 µs), so the record also holds the first wall reverberations.
+double PreTriggerUs(double record_length_us) {
+  return std::min(4.0, 0.2 * record_length_us);
+}
+
+hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
+                                  const nlohmann::json& request) {
+  hw::EmulatedCellConfig c;
+  c.motion =
+      hw::MotionFromCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
+  // Lead-in/out points are passed through without triggering.
+  for (std::size_t i = 0; i < c.motion.points.size(); ++i)
+    c.motion.points[i].acquire =
+        c.motion.points[i].acquire && plan.raster.points[i].trigger;
+  // The board's increment and the commanded speed are master-probe path on
+  // the part; the request gives them on the scanned surface. They differ
+  // where the master circles inside a bore (a tube scanned round).
+  const double path_ratio = hw::MasterPathPerSurfaceMm(c.motion);
+  c.motion.speed_mm_per_s = plan.scan.speed_mm_per_s * path_ratio;
+  c.board.increment_mm = plan.scan.raster.sampling_pitch_mm * path_ratio;
+  const nlohmann::json us =
+      request.value("ultrasound", nlohmann::json::object());
+  c.pulser.gain_db = us.value("gain_db", 20.0);
+  c.digitizer.sample_rate_mhz = plan.scan.digitizer.sample_rate_mhz;
+  c.digitizer.record_length_us = plan.scan.digitizer.record_length_us;
+  ultrasound::ThroughTransmissionSetup setup = AcousticSetup(plan, request);
+  if (c.motion.positioner) {
+    // The positioner turns the part under still probes (a tube on its rotary
+    // axis): the wall at the beam is the tangent plane of the patch the
+    // positioner presents to the probes, fixed in the cell. The model gets it
+    // at θ = 0 and the digitizer turns the probe poses back by θ.
+    const auto* tube = std::get_if<parts::TubeShape>(&plan.part->shape());
+    if (!tube)
+      throw StageError("scanning",
+                       "a turning positioner is only set up for tubes");
+    const Eigen::Vector3d n_W0 =
+        (cell::PartPlacement(plan.cell, 0.0).linear().transpose() *
+         plan.cell.patch_normal_C)
+            .normalized();
+    const auto& mid = plan.raster.points[plan.raster.points.size() / 2];
+    setup.wall.n_W = n_W0;
+    setup.wall.p_W_entry =
+        Eigen::Vector3d(0, 0, mid.z_mm) +
+        (0.5 * tube->outer_diameter_mm - tube->thickness_mm) * n_W0;
+    c.scene.wall_in_cell_frame = true;
+  }
+  c.scene.model =
+      std::make_shared<ultrasound::ThroughTransmissionModel>(std::move(setup));
+  c.scene.defects = SceneDefects(*plan.part, *plan.surface);
+  c.scene.fractional_bandwidth = c.scene.model->setup().fractional_bandwidth;
+  c.digitizer.delay_us = ultrasound::StartDelayForTimeOfFlightUs(
+      c.scene.model->NominalTimeOfFlightUs(),
+      PreTriggerUs(c.digitizer.record_length_us));
+  c.emulation = EmulationFromRequest(request);
+  return c;
+}
+
+storage::ScanRecord ToStored(const hw::Record& r) {
+  storage::ScanRecord s;
+  s.time_s = r.time_s;
+  s.line = r.line;
+  s.flags = r.flags;
+  s.u_mm = r.u_mm;
+  s.v_mm = r.v_mm;
+  s.positioner_rad = r.positioner_rad;
+  const auto pose = [](const Eigen::Isometry3d& X, std::array<double, 3>* p,
+                       std::array<double, 4>* q) {
+    const Eigen::Quaterniond quat(X.rotation());
+    *p = {X.translation().x(), X.translation().y(), X.translation().z()};
+    *q = {quat.w(), quat.x(), quat.y(), quat.z()};
+  };
+  pose(r.X_W_TM, &s.p_W_TM, &s.q_W_TM);
+  pose(r.X_W_TS, &s.p_W_TS, &s.q_W_TS);
+  for (int j = 0; j < 6; ++j) {
+    s.joints_master_rad[j] = r.q_master[j];
+    s.joints_slave_rad[j] = r.q_slave[j];
+  }
+  s.merged_increments = r.merged_increments;
+  s.saturated_samples = r.saturated_samples;
+  s.min_count = r.min_count;
+  s.max_count = r.max_count;
+  return s;
+}
+
+/// Stores each chunk with the job's checkpoint in one transaction, publishes
+/// progress, and turns a stop request into the acquisition's cancel flag.
+class StoringSink : public hw::RecordSink {
+ public:
+  StoringSink(JobContext& context, storage::ScanRepository& scans,
+              std::int64_t records_total, std::atomic<bool>* cancel)
+      : context_(context),
+        scans_(scans),
+        total_(records_total),
+        cancel_(cancel) {}
+
+  void Consume(std::span<const hw::Record> records,
+               std::span<const std::int16_t> samples) override {
+    if (records.empty()) return;
+    buffer_.resize(records.size());
+    for (std::size_t i = 0; i < records.size(); ++i)
+      buffer_[i] = ToStored(records[i]);
+    const auto first = static_cast<std::int64_t>(records.front().index);
+    const std::int64_t stored =
+        first + static_cast<std::int64_t>(records.size());
+    {
+      storage::Transaction tx(context_.db());
+      scans_.AppendChunk(context_.job().id, first, buffer_, samples);
+      context_.SaveCheckpoint({{"records", stored}});
+      tx.Commit();
+    }
+    stored_ = stored;
+    context_.Progress(stored, std::max(total_, stored));
+    if (context_.ShouldStop()) cancel_->store(true);
+  }
+
+  std::int64_t stored() const { return stored_; }
+  void set_stored(std::int64_t n) { stored_ = n; }
+
+ private:
+  JobContext& context_;
+  storage::ScanRepository& scans_;
+  std::int64_t total_;
+  std::atomic<bool>* cancel_;
+  std::vector<storage::ScanRecord> buffer_;
+  std::int64_t stored_ = 0;
+};
+
+nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
+                               const hw::EmulatedCell& cell,
+                               std::int64_t resumed_at) {
+  const hw::TriggerRateCheck rate = cell.rate_check();
+  return {{"completed", r.completed},
+          {"trigger_rate_hz", rate.required_hz},
+          {"board_limit_hz", rate.board_limit_hz},
+          {"prf_limit_hz", rate.prf_limit_hz},
+          {"records", r.triggers},
+          {"records_expected", cell.expected_records()},
+          {"resumed_at_record", resumed_at},
+          {"missed_triggers", r.missed_triggers},
+          {"merged_increments", r.merged_increments},
+          {"prf_limited", r.prf_limited},
+          {"saturated", r.saturated},
+          {"no_signal", r.no_signal},
+          {"cell_time_s", r.cell_time_s},
+          {"planned_duration_s", cell.planned_duration_s()},
+          {"samples_per_record", r.samples_per_record},
+          {"speed_limited_segments", cell.programs().speed_limited_segments}};
+}
+
+}  // namespace
+
+hw::EmulationOptions EmulationFromRequest(const nlohmann::json& request) {
+  const nlohmann::json e = request.value("emulation", nlohmann::json::object());
+  hw::EmulationOptions o;
+  o.clock = e.value("clock", "fast") == "realtime" ? hw::ClockKind::kRealtime
+                                                   : hw::ClockKind::kFast;
+  o.seed = e.value("seed", std::uint64_t{1});
+  o.sync_offset_ms = e.value("sync_offset_ms", 0.0);
+  o.sync_jitter_ms = e.value("sync_jitter_ms", 0.0);
+  o.position_noise_mm = e.value("position_noise_mm", 0.0);
+  o.missed_trigger_rate = e.value("missed_trigger_rate", 0.0);
+  o.gain_drift_db = e.value("gain_drift_db", 0.0);
+  if (e.contains("controller_stop_at_point"))
+    o.controller_stop_at_point = e["controller_stop_at_point"].get<int>();
+  if (e.contains("noise_db")) o.noise_db = e["noise_db"].get<double>();
+  return o;
+}
+
+nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
+                                       const ScanPlan& plan,
+                                       int samples_per_record) {
+  const auto& setup = config.scene.model->setup();
+  const auto material = [](const ultrasound::Material& m) {
+    return nlohmann::json{{"name", m.name},
+                          {"velocity_m_per_s", m.velocity_m_per_s},
+                          {"density_kg_per_m3", m.density_kg_per_m3}};
+  };
+  return {{"mode", "through_transmission"},
+          {"transmitter", "master"},
+          {"probe",
+           {{"frequency_mhz", setup.transmitter.frequency_mhz},
+            {"element_diameter_mm", setup.transmitter.element_diameter_mm},
+            {"bandwidth", setup.fractional_bandwidth}}},
+          {"water_path_tx_mm", setup.nominal_water_path_tx_mm},
+          {"water_path_rx_mm", setup.nominal_water_path_rx_mm},
+          {"water", material(setup.water)},
+          {"wall",
+           {{"material", material(setup.wall.material)},
+            {"thickness_mm", setup.wall.thickness_mm}}},
+          {"surface", plan.scan.surface},
+          {"gain_db", config.pulser.gain_db},
+          {"sample_rate_mhz", config.digitizer.sample_rate_mhz},
+          {"record_length_us", config.digitizer.record_length_us},
+          {"start_us", config.digitizer.delay_us},
+          {"samples_per_record", samples_per_record},
+          {"nominal_time_of_flight_us",
+           config.scene.model->NominalTimeOfFlightUs()},
+          {"sampling_pitch_mm", plan.scan.raster.sampling_pitch_mm},
+          {"step_pitch_mm", plan.scan.raster.step_pitch_mm},
+          {"units",
+           {{"samples", "counts"},
+            {"bits", hw::kDigitizerBits},
+            {"full_scale_counts", (1 << (hw::kDigitizerBits - 1)) - 1},
+            {"time", "us"},
+            {"length", "mm"},
+            {"angle", "rad"}}}};
+}
+
+api::JobMode ScanJobMode() {
+  api::JobMode mode;
+  mode.resumable = true;
+  mode.validate = [](api::Validator& v, const nlohmann::json& request,
+                     const api::ApiContext& context, std::string* part_id) {
+    v.RejectUnknown(
+        "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
+    ValidateCellAndUltrasound(v);
+    ValidateEmulation(v);
+    auto id = v.String("/part_id");
+    if (!id) return nlohmann::json::object();
+    auto part = api::LoadPart(context.database(), *id);
+    *part_id = *id;
+    if (!IsCellShape(*part)) {
+      v.Error("/part_id",
+              "the dual_staubli cell has fixtures for plates, semi-enclosed "
+              "boxes and tubes; this part is a " +
+                  std::string(parts::ShapeTypeName(part->shape())) +
+                  " (plan it with mode 'plan')");
+      return nlohmann::json::object();
+    }
+    auto scan = api::DecodeScan(v, request, *part);
+    if (!scan) return nlohmann::json::object();
+    // One A-scan per sampling pitch at the scan speed: the board samples the
+    // encoders at 10 kHz and the pulser fires at most at its PRF.
+    const hw::TriggerRateCheck rate = hw::CheckTriggerRate(
+        scan->speed_mm_per_s, scan->raster.sampling_pitch_mm,
+        hw::kBoardMaxSampleRateHz, hw::kPulserMaxPrfHz);
+    if (scan->raster.sampling_pitch_mm < hw::kBoardMinIncrementMm) {
+      v.Error("/scan/sampling_pitch_mm",
+              "the position board triggers at increments of at least " +
+                  std::to_string(hw::kBoardMinIncrementMm) + " mm");
+      return nlohmann::json::object();
+    }
+    if (!rate.ok()) {
+      v.Error("/scan/speed_mm_per_s",
+              "the scan needs " + std::to_string(rate.required_hz) +
+                  " A-scans per second (speed / sampling pitch), above the " +
+                  (rate.exceeds_prf
+                       ? "pulser's PRF of " + std::to_string(rate.prf_limit_hz)
+                       : "board's trigger rate of " +
+                             std::to_string(rate.board_limit_hz)) +
+                  " Hz; lower the speed or coarsen the sampling pitch");
+      return nlohmann::json::object();
+    }
+    const planning::RasterEstimate estimate =
+        api::EstimateAndCheck(*scan, *part, ScanLimits(context));
+    nlohmann::json json = api::EstimateJson(estimate);
+    // Disk: samples and records, with a margin for SQLite's pages and WAL.
+    const std::int64_t disk =
+        estimate.ascan_bytes + estimate.points * kStoredRecordOverheadBytes;
+    json["disk_bytes"] = disk;
+    const std::uint64_t free = FreeDiskBytes(context.database());
+    const auto needed = static_cast<std::uint64_t>(1.1 * disk) + (64u << 20);
+    if (free < needed) {
+      throw api::ApiError(507, "Insufficient Storage",
+                          "the scan needs about " + std::to_string(needed) +
+                              " bytes of disk and " + std::to_string(free) +
+                              " are free where the database is; free space "
+                              "or scan a smaller region / coarser pitch")
+          .WithMember("estimate", json);
+    }
+    return json;
+  };
+  return mode;
+}
+
+void ScanPipeline::Run(JobContext& context) {
+  context.SetState(storage::JobState::kPlanning);
+  const nlohmann::json& request = context.request();
+  ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
+  if (context.ShouldStop()) throw Stopped();
+
+  std::unique_ptr<hw::EmulatedCell> cell;
+  try {
+    cell = std::make_unique<hw::EmulatedCell>(CellConfig(plan, request));
+  } catch (const utcell::InvalidArgument& e) {
+    throw StageError("scanning", e.what(), {{"field", e.field()}});
+  } catch (const utcell::Infeasible& e) {
+    throw StageError("scanning", e.what(), {{"field", e.field()}});
+  }
+  const auto expected = static_cast<std::int64_t>(cell->expected_records());
+  const int samples_per_record = cell->digitizer().record_samples();
+
+  storage::Database& db = context.db();
+  storage::ScanRepository scans(db);
+  std::int64_t start = 0;
+  if (context.checkpoint())
+    start = context.checkpoint()->value("records", std::int64_t{0});
+  if (auto info = scans.Info(context.job().id)) {
+    if (info->records_stored != start ||
+        info->samples_per_record != samples_per_record)
+      throw StageError("scanning",
+                       "the stored scan (" +
+                           std::to_string(info->records_stored) +
+                           " records) does not match the job's checkpoint (" +
+                           std::to_string(start) + "); the job cannot resume");
+  } else {
+    storage::Transaction tx(db);
+    scans.Create(
+        context.job().id,
+        AcquisitionSettingsJson(cell->config(), plan, samples_per_record)
+            .dump(),
+        samples_per_record, expected, options_.compression);
+    tx.Commit();
+  }
+
+  context.SetState(storage::JobState::kScanning);
+  context.Progress(start, std::max<std::int64_t>(expected, start));
+  std::atomic<bool> cancel{false};
+  StoringSink sink(context, scans, expected, &cancel);
+  sink.set_stored(start);
+  auto clock = hw::MakeClock(cell->config().emulation.clock);
+  hw::AcquisitionOptions options;
+  options.chunk_records = options_.chunk_records;
+  options.start_record = static_cast<std::uint64_t>(start);
+  options.cancel = &cancel;
+  hw::AcquisitionResult result = cell->Run(*clock, sink, options);
+  if (result.cancelled) throw Stopped();
+  if (!result.completed) {
+    throw StageError("scanning", result.error,
+                     {{"records_stored", sink.stored()}});
+  }
+  if (sink.stored() != static_cast<std::int64_t>(result.triggers)) {
+    throw StageError("scanning",
+                     "the acquisition reported " +
+                         std::to_string(result.triggers) + " records but " +
+                         std::to_string(sink.stored()) + " were stored");
+  }
+  context.Progress(sink.stored(), sink.stored());
+
+  context.SetState(storage::JobState::kImaging);
+  storage::ArtifactRepository artifacts(db);
+  storage::Transaction tx(db);
+  artifacts.Put(context.job().id, "acquisition.json", "application/json",
+                AcquisitionJson(result, *cell, start).dump());
+  tx.Commit();
+}
+
+}  // namespace utcell::server

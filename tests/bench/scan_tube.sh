@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# Seed 000's tube at 3D-scan scale, end to end on a real server: GFRP tube OD 250, wall
+# 25, scanned all round over 250 mm of its length at 0.75 mm step and sampling pitch
+# (about 349 k A-scans of 1000 samples). Reports wall time from POST to completed, the
+# time and A-scans/s of the scanning stage, bytes written, the server's peak RSS, and,
+# in the same run, dd writing the same number of bytes with fdatasync into the same
+# directory: the floor. Only 127.0.0.1; the server is stopped on exit.
+#   tests/bench/scan_tube.sh [-l LENGTH_MM] [-c none|zstd] [-k] [UTCELL_BINARY]
+#     -l  scanned length along the tube axis (default 250)
+#     -c  A-scan sample compression of the server (default: the server's default)
+#     -k  keep the temporary directory (database) for inspection
+#     UTCELL_BINARY  default build/release/server/utcell-server
+# Needs curl, jq and sqlite3: scripts/install-deps.sh --bench.
+set -euo pipefail
+
+length=250
+compression=""
+keep=0
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+while getopts "l:c:kh" opt; do
+  case "$opt" in
+    l) length=$OPTARG ;;
+    c) compression=$OPTARG ;;
+    k) keep=1 ;;
+    *) usage ;;
+  esac
+done
+shift $((OPTIND - 1))
+[ $# -le 1 ] || usage
+[[ "$length" =~ ^[1-9][0-9]*$ && "$length" -le 1400 ]] ||
+  { echo "scan_tube: -l wants 1..1400 mm, got '$length'" >&2; exit 2; }
+[[ -z "$compression" || "$compression" == none || "$compression" == zstd ]] ||
+  { echo "scan_tube: -c wants none or zstd" >&2; exit 2; }
+
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+binary=${1:-$repo/build/release/server/utcell-server}
+[ -x "$binary" ] || { echo "scan_tube: no executable at $binary (build it first)" >&2; exit 1; }
+for tool in curl jq sqlite3 dd; do
+  command -v "$tool" >/dev/null ||
+    { echo "scan_tube: $tool not found (scripts/install-deps.sh --bench)" >&2; exit 1; }
+done
+
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/scan_tube.XXXXXX")
+pid=""
+cleanup() {
+  if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
+    kill -TERM "$pid" 2>/dev/null || true
+    for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$pid" 2>/dev/null || true
+  fi
+  if [ "$keep" = 1 ]; then echo "kept $tmp" >&2; else rm -rf "$tmp"; fi
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+args=(--port 0 --db "$tmp/tube.db")
+[ -n "$compression" ] && args+=(--scan-compression "$compression")
+"$binary" "${args[@]}" >"$tmp/stdout" 2>"$tmp/stderr" &
+pid=$!
+port=""
+for _ in $(seq 300); do
+  port=$(sed -n 's|^listening on http://127.0.0.1:\([0-9]*\).*|\1|p' "$tmp/stdout")
+  [ -n "$port" ] && break
+  sleep 0.1
+done
+[ -n "$port" ] || { echo "scan_tube: server did not start" >&2; cat "$tmp/stderr" >&2; exit 1; }
+base="http://127.0.0.1:$port/api/v1"
+
+part=$(curl -sf -H 'Content-Type: application/json' "$base/parts" -d '{
+  "name": "GFRP tube of seed 000 §5.3", "material": "gfrp",
+  "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
+            "length_mm": 1500, "open_ends": 1},
+  "defects": [
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 100], "diameter_mm": 3, "depth_mm": 10, "transmission": 0},
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 300], "diameter_mm": 3, "depth_mm": 10, "transmission": 0},
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1350, 500], "diameter_mm": 5, "depth_mm": 10, "transmission": 0}
+  ]}' | jq -r .id)
+u1=1450
+u0=$((u1 - length))
+job_body=$(jq -n --arg part "$part" --argjson u0 "$u0" --argjson u1 "$u1" '{
+  mode: "through_transmission", part_id: $part,
+  scan: {surface: "outer", region_mm: {u: [$u0, $u1], v: [0, 785.3981633974483]},
+         pattern: "zigzag", scan_axis: "u", step_pitch_mm: 0.75,
+         sampling_pitch_mm: 0.75, speed_mm_per_s: 50},
+  ultrasound: {probe: {frequency_mhz: 2.25, element_diameter_mm: 12.7, bandwidth: 0.6},
+               water_path_mm: "optimal", gain_db: 30, sample_rate_mhz: 50,
+               record_length_us: 20},
+  emulation: {clock: "fast", seed: 1}}')
+
+t0=$(date +%s.%N)
+reply=$(curl -s -H 'Content-Type: application/json' "$base/jobs" -d "$job_body")
+id=$(jq -r .id <<<"$reply")
+[ "$id" != null ] || { echo "scan_tube: job refused: $reply" >&2; exit 1; }
+points=$(jq -r .estimate.points <<<"$reply")
+
+state=queued
+t_scan=""
+t_scan_end=""
+deadline=$(( $(date +%s) + 3600 ))
+while :; do
+  job=$(curl -sf "$base/jobs/$id")
+  state=$(jq -r .state <<<"$job")
+  now=$(date +%s.%N)
+  if [ "$state" = scanning ] && [ -z "$t_scan" ]; then t_scan=$now; fi
+  if [ -n "$t_scan" ] && [ -z "$t_scan_end" ] && [ "$state" != scanning ]; then t_scan_end=$now; fi
+  case "$state" in completed|failed|cancelled) break ;; esac
+  [ "$(date +%s)" -lt "$deadline" ] || { echo "scan_tube: timed out in $state" >&2; exit 1; }
+  sleep 0.05
+done
+t1=$(date +%s.%N)
+[ "$state" = completed ] || { echo "scan_tube: job $state: $(jq -c .error <<<"$job")" >&2; exit 1; }
+rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
+
+read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$tmp/tube.db" \
+  "SELECT records_stored, chunks, sample_bytes_stored, sample_bytes_raw, compression FROM scans WHERE job_id = '$id'")
+record_bytes=$((records * 260))
+bytes=$((stored + record_bytes))
+db_bytes=$(stat -c %s "$tmp/tube.db")
+wal_bytes=$(stat -c %s "$tmp/tube.db-wal" 2>/dev/null || echo 0)
+
+# The floor: the same number of bytes through dd with fdatasync, same directory.
+mib=$(( (bytes + 1048575) / 1048576 ))
+dd_t0=$(date +%s.%N)
+dd if=/dev/zero of="$tmp/dd.bin" bs=1M count="$mib" conv=fdatasync status=none
+dd_t1=$(date +%s.%N)
+rm -f "$tmp/dd.bin"
+
+awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" \
+    -v pts="$points" -v bytes="$bytes" -v raw="$raw" -v stored="$stored" -v rb="$record_bytes" \
+    -v dbb="$db_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
+    -v comp="$compression_used" -v chunks="$chunks" 'BEGIN {
+  total = t1 - t0; scan = te - ts; dd = d1 - d0;
+  printf "tube scan, %d records planned, %d stored in %d chunks (samples: %s)\n", pts, n, chunks, comp;
+  printf "  POST -> completed      %8.2f s\n", total;
+  printf "  scanning stage         %8.2f s   %8.0f A-scans/s\n", scan, n / scan;
+  printf "  end to end             %8.0f A-scans/s\n", n / total;
+  printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
+  printf "  database file          %8.1f MB (+ WAL %.1f MB)\n", dbb / 1e6, wal / 1e6;
+  printf "  peak RSS               %8.1f MB\n", rss / 1024;
+  printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
+  printf "  scanning / dd floor    %8.2f\n", scan / dd;
+  printf "  end to end / dd floor  %8.2f\n", total / dd;
+}'

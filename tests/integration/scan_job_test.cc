@@ -1,0 +1,323 @@
+// Through-transmission scan jobs end to end on the real server: seed 000's
+// box scan from POST to the last A-scan over HTTP, the stored records checked
+// in the SQLite file, and kill -9 at several moments of a running scan.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "server_process.h"
+#include "storage/database.h"
+
+namespace utcell::testing {
+namespace {
+
+// Seed 000 §5.2: the PMMA box (520 × 500 × 400, 12 mm walls) with discs of 3,
+// 4 and 5 mm and a triangle of 10 mm base and 25 mm height taped on the
+// scanned wall (depth 0), inside the 200 × 100 mm region.
+const char* kPaperBox = R"({
+  "name": "PMMA box of seed 000 §5.2", "material": "pmma",
+  "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
+            "height_mm": 400, "thickness_mm": 12},
+  "defects": [
+    {"type": "disc", "surface": "x+", "center_mm": [190, 200], "diameter_mm": 3, "depth_mm": 0, "transmission": 0},
+    {"type": "disc", "surface": "x+", "center_mm": [230, 200], "diameter_mm": 4, "depth_mm": 0, "transmission": 0},
+    {"type": "disc", "surface": "x+", "center_mm": [270, 200], "diameter_mm": 5, "depth_mm": 0, "transmission": 0},
+    {"type": "polygon", "surface": "x+", "vertices_mm": [[305, 187.5], [315, 187.5], [310, 212.5]], "depth_mm": 0, "transmission": 0}
+  ]})";
+
+nlohmann::json ScanJob(const std::string& part_id, double u0, double u1,
+                       double v0, double v1, double pitch, double speed,
+                       const std::string& clock) {
+  return {
+      {"mode", "through_transmission"},
+      {"part_id", part_id},
+      {"scan",
+       {{"surface", "x+"},
+        {"region_mm", {{"u", {u0, u1}}, {"v", {v0, v1}}}},
+        {"pattern", "zigzag"},
+        {"scan_axis", "u"},
+        {"step_pitch_mm", pitch},
+        {"sampling_pitch_mm", pitch},
+        {"speed_mm_per_s", speed}}},
+      {"cell", {{"preset", "dual_staubli"}, {"master_tool", "extension_arm"}}},
+      {"ultrasound",
+       {{"probe",
+         {{"frequency_mhz", 2.25},
+          {"element_diameter_mm", 12.7},
+          {"bandwidth", 0.6}}},
+        {"water_path_mm", "optimal"},
+        {"gain_db", 20},
+        {"sample_rate_mhz", 50},
+        {"record_length_us", 20}}},
+      {"emulation", {{"clock", clock}, {"seed", 1}}}};
+}
+
+/// What the SQLite file says about a job's stored records.
+struct StoredRecords {
+  std::int64_t records = 0;  // sum of the chunks' record counts
+  std::int64_t chunks = 0;
+  bool contiguous = true;  // chunk i starts where chunk i−1 ended
+  std::int64_t scans_row = -1;
+};
+
+StoredRecords ReadStored(const std::filesystem::path& path,
+                         const std::string& job_id) {
+  storage::Database db(path.string(),
+                       {.mode = storage::OpenOptions::Mode::kReadOnly});
+  StoredRecords out;
+  auto s = db.Prepare(
+      "SELECT first_record, record_count FROM scan_chunks WHERE job_id = ? "
+      "ORDER BY first_record");
+  s.BindText(1, job_id);
+  std::int64_t next = 0;
+  while (s.Step()) {
+    if (s.ColumnInt64(0) != next) out.contiguous = false;
+    next = s.ColumnInt64(0) + s.ColumnInt64(1);
+    out.records += s.ColumnInt64(1);
+    ++out.chunks;
+  }
+  auto info = db.Prepare("SELECT records_stored FROM scans WHERE job_id = ?");
+  info.BindText(1, job_id);
+  if (info.Step()) out.scans_row = info.ColumnInt64(0);
+  return out;
+}
+
+std::string Integrity(const std::filesystem::path& path) {
+  storage::Database db(path.string(),
+                       {.mode = storage::OpenOptions::Mode::kReadOnly});
+  auto s = db.Prepare("PRAGMA integrity_check");
+  return s.Step() ? s.ColumnText(0) : "no result";
+}
+
+/// Peak |sample| of an A-scan response.
+int Peak(const nlohmann::json& ascan) {
+  int peak = 0;
+  for (const auto& s : ascan["samples"])
+    peak = std::max(peak, std::abs(s.get<int>()));
+  return peak;
+}
+
+TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
+  TempDir dir;
+  const auto db = dir.path() / "scan.db";
+  ServerProcess server(db);
+  HttpClient client(server.port());
+  auto part = client.Request("POST", "/api/v1/parts", kPaperBox);
+  ASSERT_EQ(part.status, 201) << part.body;
+  const std::string part_id = part.Json()["id"];
+
+  // Seed 000 §5.2: a 200 × 100 mm region at 0.5 mm step and sampling pitch.
+  auto submitted = client.Post(
+      "/api/v1/jobs", ScanJob(part_id, 150, 350, 150, 250, 0.5, 50, "fast"));
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string id = submitted.Json()["id"];
+  const std::int64_t lines = 201, per_line = 401;
+  const std::int64_t total = lines * per_line;
+  EXPECT_EQ(submitted.Json()["estimate"]["points"], total);
+  EXPECT_EQ(submitted.Json()["estimate"]["ascan_bytes"], total * 1000 * 2);
+
+  // Results of an unfinished job answer 409 (the job is at best planning).
+  auto early = client.Get("/api/v1/jobs/" + id + "/ascans/0");
+  if (early.status != 200) {
+    EXPECT_EQ(early.status, 409) << early.body;
+  }
+
+  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(600));
+  ASSERT_EQ(job["state"], "completed") << job.dump() << server.Log();
+  EXPECT_EQ(job["progress"]["points_done"], total);
+  EXPECT_EQ(job["progress"]["points_total"], total);
+
+  // Every record present once, in contiguous chunks.
+  const StoredRecords stored = ReadStored(db, id);
+  EXPECT_EQ(stored.records, total);
+  EXPECT_EQ(stored.scans_row, total);
+  EXPECT_TRUE(stored.contiguous);
+
+  // A sample of the records over HTTP: on the planned raster (zigzag along u,
+  // lines 0.5 mm apart in v), position in W on the wall's outer face x = 520.
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<std::int64_t> pick(0, total - 1);
+  std::vector<std::int64_t> indices = {0, per_line - 1, per_line, total - 1};
+  for (int i = 0; i < 40; ++i) indices.push_back(pick(rng));
+  for (std::int64_t index : indices) {
+    auto r =
+        client.Get("/api/v1/jobs/" + id + "/ascans/" + std::to_string(index));
+    ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+    auto a = r.Json();
+    EXPECT_EQ(a["index"], index);
+    ASSERT_EQ(a["samples"].size(), 1000u);
+    EXPECT_EQ(a["sample_rate_mhz"], 50.0);
+    const std::int64_t line = index / per_line;
+    const std::int64_t k = index % per_line;
+    const double u = 150.0 + 0.5 * (line % 2 == 0 ? k : per_line - 1 - k);
+    const double v = 150.0 + 0.5 * line;
+    // The record's (u, v) is where the master's program was at the trigger.
+    EXPECT_NEAR(a["u_mm"].get<double>(), u, 0.05) << index;
+    EXPECT_NEAR(a["v_mm"].get<double>(), v, 0.01) << index;
+    EXPECT_EQ(a["line"], line);
+    EXPECT_NEAR(a["position_mm"][0].get<double>(), 520.0, 0.05) << index;
+    EXPECT_NEAR(a["position_mm"][1].get<double>(), u, 0.05) << index;
+    EXPECT_NEAR(a["position_mm"][2].get<double>(), v, 0.05) << index;
+  }
+  EXPECT_EQ(
+      client.Get("/api/v1/jobs/" + id + "/ascans/" + std::to_string(total))
+          .status,
+      404);
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/ascans/-1").status, 422);
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/ascans?u_mm=200").status, 422);
+
+  // Over a defect the transmitted pulse is weaker than beside it.
+  auto nearest = [&](double u, double v) {
+    auto r =
+        client.Get("/api/v1/jobs/" + id + "/ascans?u_mm=" + std::to_string(u) +
+                   "&v_mm=" + std::to_string(v));
+    EXPECT_EQ(r.status, 200) << r.body.substr(0, 300);
+    return r.Json();
+  };
+  const int sound = Peak(nearest(250, 235));
+  EXPECT_GT(sound, 200);
+  for (auto [u, v] : {std::pair{190.0, 200.0},
+                      {230.0, 200.0},
+                      {270.0, 200.0},
+                      {310.0, 200.0}}) {
+    auto a = nearest(u, v);
+    EXPECT_NEAR(a["u_mm"].get<double>(), u, 0.3);
+    EXPECT_NEAR(a["v_mm"].get<double>(), v, 0.3);
+    EXPECT_LT(Peak(a), 0.95 * sound) << "defect at " << u << ", " << v;
+  }
+  auto trajectory = client.Get("/api/v1/jobs/" + id + "/trajectory?limit=3");
+  EXPECT_EQ(trajectory.status, 200);
+  auto acquisition =
+      client.Get("/api/v1/jobs/" + id + "/artifacts/acquisition.json");
+  ASSERT_EQ(acquisition.status, 200);
+  EXPECT_EQ(acquisition.Json()["records"], total);
+  EXPECT_EQ(acquisition.Json()["missed_triggers"], 0);
+
+  // Deleting the job deletes its A-scans.
+  ASSERT_EQ(client.Request("DELETE", "/api/v1/jobs/" + id).status, 204);
+  EXPECT_EQ(ReadStored(db, id).records, 0);
+  EXPECT_EQ(Integrity(db), "ok");
+}
+
+TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
+  TempDir dir;
+  const auto db = dir.path() / "kill.db";
+  std::string id;
+  std::string part_id;
+  // 100 × 20 mm at 0.5 mm: 41 lines of 201 records, about 8 s of cell time
+  // at 500 mm/s on the realtime clock (1 kHz triggers).
+  const std::int64_t total = 41 * 201;
+  {
+    ServerProcess server(db);
+    HttpClient client(server.port());
+    part_id = client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
+    auto r = client.Post("/api/v1/jobs", ScanJob(part_id, 200, 300, 190, 210,
+                                                 0.5, 500, "realtime"));
+    ASSERT_EQ(r.status, 202) << r.body;
+    id = r.Json()["id"];
+  }
+  std::set<std::int64_t> seen_at_kill;
+  for (const std::int64_t kill_after : {1500, 4000, 6000}) {
+    ServerProcess server(db);
+    HttpClient client(server.port());
+    auto job = WaitForJob(
+        client, id,
+        [&](const nlohmann::json& j) {
+          return IsTerminal(j) ||
+                 j["progress"]["points_done"].get<std::int64_t>() >= kill_after;
+        },
+        std::chrono::seconds(120));
+    ASSERT_FALSE(IsTerminal(job)) << job.dump() << server.Log();
+    server.Kill();  // SIGKILL mid-scan
+    EXPECT_EQ(Integrity(db), "ok");
+    const StoredRecords stored = ReadStored(db, id);
+    EXPECT_TRUE(stored.contiguous);
+    EXPECT_EQ(stored.records, stored.scans_row);
+    EXPECT_GE(stored.records, kill_after - 1024);
+    seen_at_kill.insert(stored.records);
+  }
+  EXPECT_EQ(seen_at_kill.size(), 3u);
+  ServerProcess server(db);
+  HttpClient client(server.port());
+  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(120));
+  ASSERT_EQ(job["state"], "completed") << job.dump() << server.Log();
+  const StoredRecords stored = ReadStored(db, id);
+  EXPECT_EQ(stored.records, total);
+  EXPECT_EQ(stored.scans_row, total);
+  EXPECT_TRUE(stored.contiguous);
+  EXPECT_EQ(Integrity(db), "ok");
+  // The resumed records are the ones an uninterrupted run gives: on the raster.
+  for (std::int64_t index : {0L, 1000L, 2047L, 2048L, 5000L, total - 1}) {
+    auto a =
+        client.Get("/api/v1/jobs/" + id + "/ascans/" + std::to_string(index))
+            .Json();
+    const std::int64_t line = index / 201, k = index % 201;
+    EXPECT_NEAR(a["u_mm"].get<double>(),
+                200.0 + 0.5 * (line % 2 == 0 ? k : 200 - k), 0.05);
+    EXPECT_NEAR(a["v_mm"].get<double>(), 190.0 + 0.5 * line, 0.01);
+  }
+}
+
+TEST(ScanJob, CancelStopsTheScanAndKeepsWhatIsStored) {
+  TempDir dir;
+  const auto db = dir.path() / "cancel.db";
+  ServerProcess server(db);
+  HttpClient client(server.port());
+  const std::string part_id =
+      client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
+  const std::string id =
+      client
+          .Post("/api/v1/jobs",
+                ScanJob(part_id, 200, 300, 190, 210, 0.5, 500, "realtime"))
+          .Json()["id"];
+  WaitForJob(client, id, [](const nlohmann::json& j) {
+    return j["progress"]["points_done"].get<std::int64_t>() >= 1024;
+  });
+  ASSERT_EQ(client.Request("POST", "/api/v1/jobs/" + id + "/cancel").status,
+            202);
+  auto job = WaitForJob(client, id, IsTerminal);
+  ASSERT_EQ(job["state"], "cancelled") << job.dump();
+  const StoredRecords stored = ReadStored(db, id);
+  EXPECT_GE(stored.records, 1024);
+  EXPECT_LT(stored.records, 41 * 201);
+  EXPECT_TRUE(stored.contiguous);
+  EXPECT_EQ(stored.records, stored.scans_row);
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/ascans/0").status, 200);
+  EXPECT_EQ(client
+                .Get("/api/v1/jobs/" + id + "/ascans/" +
+                     std::to_string(stored.records))
+                .status,
+            404);
+}
+
+TEST(ScanJob, RequestsTheCellCannotRunAreRefusedBeforeAnyWork) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "refuse.db");
+  HttpClient client(server.port());
+  const std::string part_id =
+      client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
+  // 2000 mm/s at 0.1 mm needs 20 kHz triggers: above the pulser's PRF.
+  auto fast = client.Post(
+      "/api/v1/jobs", ScanJob(part_id, 200, 300, 190, 210, 0.1, 2000, "fast"));
+  EXPECT_EQ(fast.status, 422) << fast.body;
+  EXPECT_NE(fast.body.find("/scan/speed_mm_per_s"), std::string::npos);
+  auto job = ScanJob(part_id, 200, 300, 190, 210, 0.5, 50, "fast");
+  job["emulation"]["missed_trigger_rate"] = 2;
+  job["emulation"]["warp"] = 1;
+  auto bad = client.Post("/api/v1/jobs", job);
+  EXPECT_EQ(bad.status, 422) << bad.body;
+  EXPECT_NE(bad.body.find("/emulation/missed_trigger_rate"), std::string::npos);
+  EXPECT_NE(bad.body.find("/emulation/warp"), std::string::npos);
+  // A pitch that makes billions of points: 422 with the estimate.
+  auto huge = client.Post("/api/v1/jobs",
+                          ScanJob(part_id, 0, 500, 0, 400, 0.1, 10, "fast"));
+  EXPECT_EQ(huge.status, 422) << huge.body;
+  EXPECT_TRUE(huge.Json().contains("estimate")) << huge.body;
+  EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
+}
+
+}  // namespace
+}  // namespace utcell::testing

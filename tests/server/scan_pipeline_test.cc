@@ -1,0 +1,238 @@
+#include "server/scan_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "api/part_json.h"
+#include "api/problem.h"
+#include "storage/artifact_repository.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+#include "storage/part_repository.h"
+#include "storage/scan_repository.h"
+
+namespace utcell::server {
+namespace {
+
+class ScanPipelineTest : public ::testing::Test {
+ protected:
+  ScanPipelineTest() {
+    context_.database = [this]() -> storage::Database& { return db_; };
+    auto decoded = api::DecodePart(nlohmann::json::parse(R"({
+      "name": "box", "material": "pmma",
+      "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
+                "height_mm": 400, "thickness_mm": 12},
+      "defects": [{"type": "disc", "surface": "x+", "center_mm": [210, 200],
+                   "diameter_mm": 8, "depth_mm": 0, "transmission": 0}]})"));
+    storage::PartRepository parts(db_);
+    part_id_ = parts.Insert(api::ToNewPart(decoded)).id;
+  }
+
+  /// A 20 × 2 mm patch at 0.5 mm: 5 lines of 41 records, over the defect.
+  nlohmann::json Request() const {
+    return {{"mode", "through_transmission"},
+            {"part_id", part_id_},
+            {"scan",
+             {{"surface", "x+"},
+              {"region_mm", {{"u", {200, 220}}, {"v", {199, 201}}}},
+              {"step_pitch_mm", 0.5},
+              {"sampling_pitch_mm", 0.5},
+              {"speed_mm_per_s", 50}}},
+            {"ultrasound",
+             {{"water_path_mm", "optimal"},
+              {"gain_db", 20},
+              {"sample_rate_mhz", 25},
+              {"record_length_us", 16}}},
+            {"emulation", {{"seed", 4}}}};
+  }
+
+  std::string Validate(const nlohmann::json& request,
+                       nlohmann::json* estimate = nullptr) {
+    api::Validator v(request);
+    std::string part;
+    auto e = ScanJobMode().validate(v, request, context_, &part);
+    if (estimate) *estimate = e;
+    return v.ok() ? "" : v.errors().front().pointer;
+  }
+
+  /// Runs the job to its end (or the Stopped/StageError it throws); `stop`
+  /// is asked at every chunk.
+  void Run(
+      const storage::JobRecord& claimed, const nlohmann::json& request,
+      std::function<bool()> stop = [] { return false; },
+      std::size_t chunk = 64) {
+    JobContext context(claimed, request, db_, std::move(stop),
+                       [](const storage::JobRecord&) {});
+    ScanPipeline(ScanPipeline::Options{.chunk_records = chunk}).Run(context);
+  }
+
+  storage::Database db_ = storage::OpenAndMigrate(":memory:");
+  api::ApiContext context_;
+  std::string part_id_;
+};
+
+TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
+  nlohmann::json estimate;
+  EXPECT_EQ(Validate(Request(), &estimate), "");
+  EXPECT_EQ(estimate["points"], 5 * 41);
+  EXPECT_EQ(estimate["ascan_bytes"], 5 * 41 * 400 * 2);
+  EXPECT_EQ(estimate["disk_bytes"],
+            5 * 41 * (400 * 2 + static_cast<int>(storage::kScanRecordBytes)));
+
+  auto r = Request();
+  r["scan"]["speed_mm_per_s"] = 1000;
+  r["scan"]["sampling_pitch_mm"] = 0.1;  // 10 kHz > the 5 kHz PRF
+  r["scan"]["step_pitch_mm"] = 0.5;
+  EXPECT_EQ(Validate(r), "/scan/speed_mm_per_s");
+  r = Request();
+  r["emulation"]["clock"] = "sundial";
+  EXPECT_EQ(Validate(r), "/emulation/clock");
+  r = Request();
+  r["emulation"]["noise_db"] = 3;
+  EXPECT_EQ(Validate(r), "/emulation/noise_db");
+  r = Request();
+  r["ultrasound"]["gain_db"] = 200;
+  EXPECT_EQ(Validate(r), "/ultrasound/gain_db");
+  r = Request();
+  r["imaging"] = nlohmann::json::object();
+  EXPECT_EQ(Validate(r), "/imaging");
+}
+
+TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
+  storage::JobRepository jobs(db_);
+  const auto request = Request();
+  auto job = jobs.Insert({.mode = "through_transmission",
+                          .request_json = request.dump(),
+                          .part_id = part_id_});
+  Run(*jobs.ClaimNext(), request);
+
+  storage::ScanRepository scans(db_);
+  auto info = scans.Info(job.id);
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->records_stored, 5 * 41);
+  EXPECT_EQ(info->records_expected, 5 * 41);
+  EXPECT_EQ(info->samples_per_record, 400);
+  EXPECT_EQ(info->chunks, 4);  // 64-record chunks
+  const auto settings = nlohmann::json::parse(info->settings_json);
+  EXPECT_EQ(settings["sample_rate_mhz"], 25.0);
+  EXPECT_EQ(settings["wall"]["material"]["name"], "pmma");
+  EXPECT_EQ(settings["wall"]["thickness_mm"], 12.0);
+  // "optimal": the last on-axis maximum of 2.25 MHz / 12.7 mm in water lies in
+  // seed 000's 58–70 mm.
+  EXPECT_GT(settings["water_path_tx_mm"].get<double>(), 58.0);
+  EXPECT_LT(settings["water_path_tx_mm"].get<double>(), 70.0);
+
+  // The direct arrival lies in the record: sample 0 is 4 µs before it.
+  auto beside = scans.Nearest(job.id, 200, 199);
+  auto over = scans.Nearest(job.id, 210, 200);
+  ASSERT_TRUE(beside && over);
+  const auto peak = [](const std::vector<std::int16_t>& s) {
+    int p = 0;
+    for (auto x : s) p = std::max(p, std::abs(static_cast<int>(x)));
+    return p;
+  };
+  EXPECT_GT(peak(beside->samples), 100);
+  // An 8 mm air disc under most of the 12.7 mm beam: a large drop.
+  EXPECT_LT(peak(over->samples), 0.7 * peak(beside->samples));
+  // Poses from the encoders: the slave probe outside the x+ wall (x > 520),
+  // the master's inside (x < 508).
+  EXPECT_GT(over->record.p_W_TS[0], 520.0);
+  EXPECT_LT(over->record.p_W_TM[0], 508.0);
+
+  storage::ArtifactRepository artifacts(db_);
+  auto acq = artifacts.Get(job.id, "acquisition.json");
+  ASSERT_TRUE(acq);
+  const auto a = nlohmann::json::parse(std::string(
+      reinterpret_cast<const char*>(acq->data.data()), acq->data.size()));
+  EXPECT_EQ(a["records"], 5 * 41);
+  EXPECT_EQ(a["missed_triggers"], 0);
+  EXPECT_TRUE(artifacts.Get(job.id, "trajectory.bin"));
+  EXPECT_TRUE(artifacts.Get(job.id, "report.json"));
+}
+
+TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {
+  storage::JobRepository jobs(db_);
+  const auto request = Request();
+  // Reference: one uninterrupted run.
+  auto full = jobs.Insert({.mode = "through_transmission",
+                           .request_json = request.dump(),
+                           .part_id = part_id_});
+  Run(*jobs.ClaimNext(), request);
+
+  // A run stopped after its second chunk, then resumed from its checkpoint.
+  auto job = jobs.Insert({.mode = "through_transmission",
+                          .request_json = request.dump(),
+                          .part_id = part_id_});
+  storage::ScanRepository scans(db_);
+  // 8-record chunks: the acquisition runs at most a few queued chunks ahead
+  // of the sink, so a stop after 64 records lands well before the end.
+  EXPECT_THROW(Run(
+                   *jobs.ClaimNext(), request,
+                   [&] {
+                     auto info = scans.Info(job.id);
+                     return info && info->records_stored >= 64;
+                   },
+                   8),
+               Stopped);
+  const std::int64_t stopped_at = scans.Info(job.id)->records_stored;
+  EXPECT_GT(stopped_at, 0);
+  EXPECT_LT(stopped_at, 5 * 41);
+  auto record = jobs.Get(job.id);
+  ASSERT_TRUE(record->checkpoint_json);
+  EXPECT_EQ(nlohmann::json::parse(*record->checkpoint_json)["records"],
+            stopped_at);
+  Run(*record, request);  // resume: the checkpoint is in the record
+
+  ASSERT_EQ(scans.Info(job.id)->records_stored, 5 * 41);
+  for (std::int64_t i = 0; i < 5 * 41; ++i) {
+    auto a = scans.Get(full.id, i);
+    auto b = scans.Get(job.id, i);
+    ASSERT_TRUE(a && b) << i;
+    ASSERT_EQ(a->samples, b->samples) << "record " << i;
+    ASSERT_EQ(a->record.u_mm, b->record.u_mm) << i;
+    ASSERT_EQ(a->record.time_s, b->record.time_s) << i;
+  }
+}
+
+TEST_F(ScanPipelineTest, AControllerFaultFailsTheScanStageAndKeepsTheRecords) {
+  storage::JobRepository jobs(db_);
+  auto request = Request();
+  request["emulation"]["controller_stop_at_point"] = 100;
+  auto job = jobs.Insert({.mode = "through_transmission",
+                          .request_json = request.dump(),
+                          .part_id = part_id_});
+  try {
+    Run(*jobs.ClaimNext(), request);
+    FAIL() << "expected the scanning stage to fail";
+  } catch (const StageError& e) {
+    EXPECT_EQ(e.stage(), "scanning");
+    EXPECT_GT(e.extra()["records_stored"].get<std::int64_t>(), 0);
+  }
+  storage::ScanRepository scans(db_);
+  EXPECT_GT(scans.Info(job.id)->records_stored, 0);
+  EXPECT_LT(scans.Info(job.id)->records_stored, 5 * 41);
+}
+
+TEST(EmulationFromRequestTest, MapsEveryField) {
+  const auto o = EmulationFromRequest(nlohmann::json::parse(R"({"emulation": {
+      "clock": "realtime", "seed": 9, "sync_offset_ms": 2, "sync_jitter_ms": 0.5,
+      "position_noise_mm": 0.1, "missed_trigger_rate": 0.01,
+      "gain_drift_db": -1, "controller_stop_at_point": 7, "noise_db": -60}})"));
+  EXPECT_EQ(o.clock, hw::ClockKind::kRealtime);
+  EXPECT_EQ(o.seed, 9u);
+  EXPECT_EQ(o.sync_offset_ms, 2.0);
+  EXPECT_EQ(o.sync_jitter_ms, 0.5);
+  EXPECT_EQ(o.position_noise_mm, 0.1);
+  EXPECT_EQ(o.missed_trigger_rate, 0.01);
+  EXPECT_EQ(o.gain_drift_db, -1.0);
+  EXPECT_EQ(o.controller_stop_at_point, 7);
+  EXPECT_EQ(o.noise_db, -60.0);
+  const auto d = EmulationFromRequest(nlohmann::json::object());
+  EXPECT_EQ(d.clock, hw::ClockKind::kFast);
+  EXPECT_FALSE(d.controller_stop_at_point);
+  EXPECT_FALSE(d.noise_db);
+}
+
+}  // namespace
+}  // namespace utcell::server
