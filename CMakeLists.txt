@@ -19,9 +19,11 @@ if(UTCELL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   find_program(UTCELL_CCACHE_PROGRAM ccache)
   if(UTCELL_CCACHE_PROGRAM)
     # The sloppiness lets ccache cache translation units built with the tests'
-    # precompiled header.
+    # precompiled header; the base directory makes the cache work across clones
+    # (paths under the source tree are hashed relative to it).
     set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
         CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+        CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1
         ${UTCELL_CCACHE_PROGRAM})
   endif()
 endif()
