@@ -1,5 +1,6 @@
 #include "api/routes.h"
 
+#include "api/cscan_routes.h"
 #include "api/geometry_routes.h"
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
@@ -15,6 +16,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterJobRoutes(*router, context);
   RegisterResultRoutes(*router, context);
   RegisterScanRoutes(*router, context);
+  RegisterCscanRoutes(*router, context);
   RegisterPartRoutes(*router, context);
   RegisterGeometryRoutes(*router, context);
   RegisterProbeRoutes(*router, context);

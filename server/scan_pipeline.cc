@@ -18,6 +18,7 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/through_transmission.h"
 #include "hw/cell_plan.h"
+#include "server/scan_imaging.h"
 #include "storage/artifact_repository.h"
 #include "storage/database.h"
 
@@ -126,6 +127,9 @@ ultrasound::ThroughTransmissionSetup AcousticSetup(
   s.wall.n_W = Eigen::Vector3d(mid.tx, mid.ty, mid.tz).normalized();
   s.nominal_water_path_tx_mm = plan.water_path_mm;
   s.nominal_water_path_rx_mm = plan.water_path_mm;
+  // Mid-wall: the plane the imaging stage sizes indications in.
+  s.defect_planes_mm.push_back(plan.water_path_mm +
+                               0.5 * surface.wall_thickness_mm());
   for (const parts::Defect& d : plan.part->defects()) {
     if (d.surface != surface.name()) continue;
     const double z =
@@ -352,10 +356,11 @@ api::JobMode ScanJobMode() {
   mode.resumable = true;
   mode.validate = [](api::Validator& v, const nlohmann::json& request,
                      const api::ApiContext& context, std::string* part_id) {
-    v.RejectUnknown(
-        "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
+    v.RejectUnknown("", {"mode", "part_id", "scan", "cell", "ultrasound",
+                         "emulation", "imaging"});
     ValidateCellAndUltrasound(v);
     ValidateEmulation(v);
+    ValidateImaging(v);
     auto id = v.String("/part_id");
     if (!id) return nlohmann::json::object();
     auto part = api::LoadPart(context.database(), *id);
@@ -478,12 +483,22 @@ void ScanPipeline::Run(JobContext& context) {
   }
   context.Progress(sink.stored(), sink.stored());
 
+  {
+    storage::ArtifactRepository artifacts(db);
+    storage::Transaction tx(db);
+    artifacts.Put(context.job().id, "acquisition.json", "application/json",
+                  AcquisitionJson(result, *cell, start).dump());
+    tx.Commit();
+  }
+  if (context.ShouldStop()) throw Stopped();
+
   context.SetState(storage::JobState::kImaging);
-  storage::ArtifactRepository artifacts(db);
-  storage::Transaction tx(db);
-  artifacts.Put(context.job().id, "acquisition.json", "application/json",
-                AcquisitionJson(result, *cell, start).dump());
-  tx.Commit();
+  try {
+    BuildCscans(db, context.job().id, plan, *cell->config().scene.model,
+                request);
+  } catch (const utcell::InvalidArgument& e) {
+    throw StageError("imaging", e.what(), {{"field", e.field()}});
+  }
 }
 
 }  // namespace utcell::server

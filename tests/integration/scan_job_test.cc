@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <set>
 
@@ -195,6 +196,77 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
   ASSERT_EQ(acquisition.status, 200);
   EXPECT_EQ(acquisition.Json()["records"], total);
   EXPECT_EQ(acquisition.Json()["missed_triggers"], 0);
+
+  // The C-scan (seed 000 Fig. 14): every defect found where it is, sized by
+  // the beam-aware inversion within 0.5 mm (the -6 dB size beside it).
+  auto indications = client.Get("/api/v1/jobs/" + id + "/indications");
+  ASSERT_EQ(indications.status, 200) << indications.body;
+  const auto items = indications.Json()["items"];
+  struct Truth {
+    double u, v, diameter;
+  };
+  // The triangle (10 × 25 mm) as the disc of equal area: sqrt(4 · 125 / π).
+  const Truth truths[] = {{190, 200, 3},
+                          {230, 200, 4},
+                          {270, 200, 5},
+                          {310, 200 - 12.5 + 25.0 / 3, 12.616}};
+  EXPECT_EQ(items.size(), 4u) << indications.body;
+  for (const auto& item : items) {
+    std::printf(
+        "indication at (%.2f, %.2f) mm: beam-aware %.2f mm, -6 dB %.2f "
+        "mm, drop %.2f dB\n",
+        item["center_mm"][0].get<double>(), item["center_mm"][1].get<double>(),
+        item["equivalent_diameter_mm"].get<double>(),
+        item["equivalent_diameter_6db_mm"].get<double>(),
+        item["drop_db"].get<double>());
+  }
+  for (const Truth& t : truths) {
+    const nlohmann::json* found = nullptr;
+    for (const auto& item : items) {
+      if (std::hypot(item["center_mm"][0].get<double>() - t.u,
+                     item["center_mm"][1].get<double>() - t.v) < 1.0)
+        found = &item;
+    }
+    ASSERT_NE(found, nullptr) << "no indication within 1 mm of (" << t.u << ", "
+                              << t.v << "): " << indications.body;
+    EXPECT_NEAR((*found)["equivalent_diameter_mm"].get<double>(), t.diameter,
+                0.5)
+        << (*found).dump();
+    EXPECT_LT((*found)["equivalent_diameter_6db_mm"].get<double>(),
+              (*found)["equivalent_diameter_mm"].get<double>());
+  }
+  auto grid = client.Get("/api/v1/jobs/" + id + "/cscan.json");
+  ASSERT_EQ(grid.status, 200);
+  const auto g = grid.Json();
+  EXPECT_EQ(g["quantity"], "amplitude");
+  EXPECT_EQ(g["width"], per_line);
+  EXPECT_EQ(g["height"], lines);
+  EXPECT_NEAR(g["u0_mm"].get<double>(), 150.0, 0.05);
+  EXPECT_NEAR(g["v0_mm"].get<double>(), 150.0, 0.05);
+  auto png = client.Get("/api/v1/jobs/" + id + "/cscan.png");
+  ASSERT_EQ(png.status, 200);
+  EXPECT_EQ(png.Header("content-type"), "image/png");
+  EXPECT_EQ(png.body.substr(1, 3), "PNG");
+  const std::string etag = png.Header("etag");
+  ASSERT_FALSE(etag.empty());
+  auto again = client.Request("GET", "/api/v1/jobs/" + id + "/cscan.png", "",
+                              "application/json", {{"If-None-Match", etag}});
+  EXPECT_EQ(again.status, 304);
+  auto tof = client.Get("/api/v1/jobs/" + id +
+                        "/cscan.png?quantity=tof&palette=viridis");
+  EXPECT_EQ(tof.status, 200);
+  EXPECT_NE(tof.Header("etag"), etag);
+  EXPECT_EQ(
+      client.Get("/api/v1/jobs/" + id + "/cscan.png?palette=rainbow").status,
+      422);
+  for (const char* file : {"cscan.csv", "cscan3d.ply", "cscan3d.glb"}) {
+    auto r = client.Get("/api/v1/jobs/" + id + "/" + file);
+    EXPECT_EQ(r.status, 200) << file << r.body.substr(0, 200);
+  }
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/cscan3d.ply").body.substr(0, 3),
+            "ply");
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + id + "/cscan3d.glb").body.substr(0, 4),
+            "glTF");
 
   // Deleting the job deletes its A-scans.
   ASSERT_EQ(client.Request("DELETE", "/api/v1/jobs/" + id).status, 204);

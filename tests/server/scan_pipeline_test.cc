@@ -95,8 +95,11 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   r["ultrasound"]["gain_db"] = 200;
   EXPECT_EQ(Validate(r), "/ultrasound/gain_db");
   r = Request();
-  r["imaging"] = nlohmann::json::object();
-  EXPECT_EQ(Validate(r), "/imaging");
+  r["imaging"] = {{"gate", {{"length_us", 0}}}};
+  EXPECT_EQ(Validate(r), "/imaging/gate/length_us");
+  r = Request();
+  r["imaging"] = {{"threshold_db", 2}, {"palette", "jet"}};
+  EXPECT_EQ(Validate(r), "/imaging/palette");
 }
 
 TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {

@@ -1,0 +1,254 @@
+#include "api/cscan_routes.h"
+
+#include <cstdio>
+#include <string>
+
+#include "api/cscan_json.h"
+#include "api/part_json.h"
+#include "api/problem.h"
+#include "api/routes.h"
+#include "api/validate.h"
+#include "engine/imaging/cscan.h"
+#include "engine/imaging/mesh_export.h"
+#include "engine/imaging/plot.h"
+#include "storage/artifact_repository.h"
+#include "storage/job_repository.h"
+
+namespace utcell::api {
+namespace {
+
+/// The job (404 when unknown; 409 while it runs).
+storage::JobRecord RequireFinished(ApiContext& context,
+                                   const Request& request) {
+  const std::string& id = request.path_params.at("id");
+  storage::JobRepository jobs(context.database());
+  auto job = jobs.Get(id);
+  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
+  if (!storage::IsTerminal(job->state)) {
+    throw ApiError::Conflict("job '" + id + "' is " +
+                             std::string(storage::ToString(job->state)) +
+                             "; its C-scans are made when it has finished");
+  }
+  return *job;
+}
+
+/// The rendering a request asks for; `canonical` names its artifact.
+struct CscanView {
+  imaging::Quantity quantity = imaging::Quantity::kAmplitudeDb;
+  imaging::Palette palette = imaging::Palette::kPaper;
+  double db_range = 20.0;
+  bool is_default = true;
+  std::string suffix;  // "" for the default, else ";quantity=...;..."
+};
+
+CscanView ParseView(const Request& request, bool with_colours) {
+  CscanView view;
+  if (auto q = request.Query("quantity")) {
+    auto parsed = ParseCscanQuantity(*q);
+    if (!parsed)
+      throw ApiError::Unprocessable(
+          "/query/quantity", "must be amplitude or tof, got '" + *q + "'");
+    view.quantity = *parsed;
+  }
+  std::string palette_name = "paper";
+  if (with_colours) {
+    if (auto p = request.Query("palette")) {
+      try {
+        view.palette = imaging::ParsePalette(*p);
+      } catch (const std::exception&) {
+        throw ApiError::Unprocessable(
+            "/query/palette",
+            "must be paper, viridis or grey, got '" + *p + "'");
+      }
+      palette_name = *p == "gray" ? "grey" : *p;
+    }
+    if (auto r =
+            QueryNumber(request, "db_range", {.max = 120, .exclusive_min = 0}))
+      view.db_range = *r;
+  }
+  const bool tof = view.quantity == imaging::Quantity::kTimeOfFlightUs;
+  view.is_default = !tof && palette_name == "paper" && view.db_range == 20.0;
+  if (!view.is_default) {
+    char range[32];
+    std::snprintf(range, sizeof range, "%g", view.db_range);
+    view.suffix = std::string(";quantity=") + (tof ? "tof" : "amplitude");
+    if (with_colours)
+      view.suffix += ";palette=" + palette_name + ";db_range=" + range;
+  }
+  return view;
+}
+
+std::span<const std::byte> Bytes(const std::vector<std::uint8_t>& v) {
+  return std::as_bytes(std::span(v));
+}
+
+/// The stored grid of `quantity`; 404 when the job made none.
+imaging::Cscan LoadGrid(ApiContext& context, const std::string& job_id,
+                        imaging::Quantity quantity) {
+  const char* name = quantity == imaging::Quantity::kTimeOfFlightUs
+                         ? "cscan_tof.json"
+                         : "cscan.json";
+  storage::ArtifactRepository artifacts(context.database());
+  auto a = artifacts.Get(job_id, name);
+  if (!a) throw ApiError::NotFound("job '" + job_id + "' has no C-scan");
+  return CscanFromJson(nlohmann::json::parse(std::string_view(
+      reinterpret_cast<const char*>(a->data.data()), a->data.size())));
+}
+
+/// Serves `name`, making and storing it first with `make` when absent.
+template <typename Make>
+Response Cached(ApiContext& context, const Request& request,
+                const storage::JobRecord& job, const std::string& name,
+                const std::string& content_type, Make make) {
+  storage::ArtifactRepository artifacts(context.database());
+  if (!artifacts.Stat(job.id, name)) {
+    if (!artifacts.Stat(job.id, "cscan.json"))
+      throw ApiError::NotFound("job '" + job.id + "' (" + job.mode + ", " +
+                               std::string(storage::ToString(job.state)) +
+                               ") has no C-scan");
+    const std::vector<std::uint8_t> data = make();
+    artifacts.Put(job.id, name, content_type, Bytes(data));
+  }
+  return ArtifactResponse(context, request, job.id, name);
+}
+
+imaging::CscanRenderOptions RenderOptions(const CscanView& view,
+                                          const std::string& job_id) {
+  imaging::CscanRenderOptions o;
+  o.palette = view.palette;
+  o.db_range = view.db_range;
+  o.job = job_id;
+  return o;
+}
+
+/// The scanned surface of the job's part (for meshes of a non-default view).
+std::shared_ptr<const parts::Part> JobPart(ApiContext& context,
+                                           const storage::JobRecord& job) {
+  if (!job.part_id)
+    throw ApiError::NotFound(
+        "the part of job '" + job.id +
+        "' was deleted; only the default mesh (amplitude, paper, 20 dB) is "
+        "kept");
+  return LoadPart(context.database(), *job.part_id);
+}
+
+std::vector<std::uint8_t> ToVector(const std::string& s) {
+  return {s.begin(), s.end()};
+}
+
+RouteDoc Doc(std::string summary, std::string media, bool colours) {
+  RouteDoc d;
+  d.summary = std::move(summary);
+  d.tag = "results";
+  d.query = {{"quantity", "string",
+              "amplitude (default, dB re sound area) or tof (us)"}};
+  if (colours) {
+    d.query.push_back(
+        {"palette", "string", "paper (default), viridis or grey"});
+    d.query.push_back(
+        {"db_range", "number", "dB range of the colour scale (default 20)"});
+  }
+  d.responses = {
+      {200,
+       "The C-scan",
+       media,
+       {{"type", media == "application/json" ? "object" : "string"}}},
+      {304, "Not modified (If-None-Match)", media},
+      {404, "No such job, or no C-scan", "application/problem+json"},
+      {409, "The job is still running", "application/problem+json"},
+      {422, "A bad query parameter", "application/problem+json"}};
+  return d;
+}
+
+}  // namespace
+
+void RegisterCscanRoutes(Router& router, ApiContext& context) {
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/cscan.png",
+      Doc("The C-scan image: axes in mm, colour bar, title", "image/png", true),
+      [&context](Request& request) {
+        const auto job = RequireFinished(context, request);
+        const CscanView view = ParseView(request, true);
+        return Cached(
+            context, request, job, "cscan.png" + view.suffix, "image/png", [&] {
+              return imaging::CscanPng(LoadGrid(context, job.id, view.quantity),
+                                       RenderOptions(view, job.id));
+            });
+      });
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/cscan.json",
+      Doc("The C-scan grid (rows = v, null = no data)", "application/json",
+          false),
+      [&context](Request& request) {
+        const auto job = RequireFinished(context, request);
+        const CscanView view = ParseView(request, false);
+        const std::string name =
+            view.quantity == imaging::Quantity::kTimeOfFlightUs
+                ? "cscan_tof.json"
+                : "cscan.json";
+        return Cached(context, request, job, name, "application/json", [&] {
+          return ToVector(
+              CscanJson(LoadGrid(context, job.id, view.quantity)).dump());
+        });
+      });
+  router.Add("GET", "/api/v1/jobs/{id}/cscan.csv",
+             Doc("The C-scan grid as CSV", "text/csv", false),
+             [&context](Request& request) {
+               const auto job = RequireFinished(context, request);
+               const CscanView view = ParseView(request, false);
+               return Cached(context, request, job, "cscan.csv" + view.suffix,
+                             "text/csv", [&] {
+                               return ToVector(imaging::CscanCsv(
+                                   LoadGrid(context, job.id, view.quantity)));
+                             });
+             });
+  for (const bool glb : {false, true}) {
+    const std::string file = glb ? "cscan3d.glb" : "cscan3d.ply";
+    const std::string media = glb ? "model/gltf-binary" : "application/x-ply";
+    router.Add(
+        "GET", "/api/v1/jobs/{id}/" + file,
+        Doc(glb ? "The scanned surface coloured by the C-scan, glTF 2.0 binary "
+                  "(positions in W, mm; the node scales to metres, +Y up)"
+                : "The scanned surface coloured by the C-scan, binary PLY "
+                  "(positions in W, mm)",
+            media, true),
+        [&context, file, media, glb](Request& request) {
+          const auto job = RequireFinished(context, request);
+          const CscanView view = ParseView(request, true);
+          return Cached(context, request, job, file + view.suffix, media, [&] {
+            const imaging::Cscan grid =
+                LoadGrid(context, job.id, view.quantity);
+            const auto part = JobPart(context, job);
+            const nlohmann::json stored =
+                nlohmann::json::parse(job.request_json);
+            const parts::Surface& surface = part->GetSurface(
+                stored.at("scan").at("surface").get<std::string>());
+            const imaging::ColoredMesh mesh = imaging::BuildCscanMesh(
+                grid, surface, RenderOptions(view, job.id));
+            return glb ? imaging::EncodeGlb(mesh) : imaging::EncodePly(mesh);
+          });
+        });
+  }
+  router.Add(
+      "GET", "/api/v1/jobs/{id}/indications",
+      {.summary = "Indications: signal drops segmented against the sound area, "
+                  "with the -6 dB and the beam-aware sizes",
+       .tag = "results",
+       .responses = {{200,
+                      "The indications, largest loss first",
+                      "application/json",
+                      {{"type", "object"}, {"required", {"items"}}}},
+                     {404, "No such job, or no C-scan",
+                      "application/problem+json"},
+                     {409, "The job is still running",
+                      "application/problem+json"}}},
+      [&context](Request& request) {
+        const auto job = RequireFinished(context, request);
+        storage::ArtifactRepository artifacts(context.database());
+        if (!artifacts.Stat(job.id, "indications.json"))
+          throw ApiError::NotFound("job '" + job.id + "' has no C-scan");
+        return ArtifactResponse(context, request, job.id, "indications.json");
+      });
+}
+
+}  // namespace utcell::api

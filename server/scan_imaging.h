@@ -1,0 +1,40 @@
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "api/validate.h"
+#include "engine/imaging/gate.h"
+#include "engine/ultrasound/through_transmission.h"
+#include "server/plan_pipeline.h"
+#include "storage/database.h"
+
+namespace utcell::server {
+
+/// The request's "imaging" block: {"gate": {"start_us", "length_us",
+/// "threshold_percent_fsh"}, "threshold_db", "min_area_mm2"}, all optional.
+void ValidateImaging(api::Validator& v);
+
+/// What the imaging stage measured (for the job's report and the logs).
+struct ImagingSummary {
+  imaging::Gate gate;
+  std::int64_t gated = 0;     ///< A-scans gated
+  std::int64_t skipped = 0;   ///< records without an A-scan
+  double reference_db = 0.0;  ///< sound-area level re full scale
+  std::size_t indications = 0;
+};
+
+/// The imaging stage of a scan job (seed 000 §5, Fig. 14, 16, 17): gates every
+/// stored A-scan (around the expected through-transmission arrival unless the
+/// request sets the gate), grids peak amplitude (dB re the sound-area level)
+/// and time of flight on the scanned surface's (u, v) at the scan pitches,
+/// segments and sizes the indications with the job's beam, and stores the
+/// artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png, cscan3d.ply,
+/// cscan3d.glb, indications.json and imaging.json. Reads the scan one chunk at
+/// a time. Throws StageError("imaging") when nothing could be gated.
+ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
+                           const ScanPlan& plan,
+                           const ultrasound::ThroughTransmissionModel& model,
+                           const nlohmann::json& request);
+
+}  // namespace utcell::server
