@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 
 #include "engine/cell/checks.h"
@@ -246,16 +247,33 @@ DualTrajectory PairAndSolve(const CellModel& cell,
                          cell.X_CS.inverse(), cell.slave_tool.X_F_T.inverse()};
 
   traj.points.resize(points.size());
-  double angle = options.positioner_rad.value_or(0.0);
+  if (cell.positioner.track_each_point) {
+    // Continuous along the path; then the whole path is shifted by whole
+    // turns (the same placements) to the middle of the axis' travel, so that
+    // a scan all round a tube (2π of travel) fits the axis' limits.
+    double angle = options.positioner_rad.value_or(0.0);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      angle = PositionerAngleFor(cell, points[i].X_WP.linear().col(2), angle);
+      traj.points[i].positioner_rad = angle;
+      lo = std::min(lo, angle);
+      hi = std::max(hi, angle);
+    }
+    if (!points.empty()) {
+      const double middle =
+          0.5 * (cell.positioner.min_rad + cell.positioner.max_rad);
+      const double turns =
+          std::round((middle - 0.5 * (lo + hi)) / (2 * std::numbers::pi));
+      for (PairedPoint& pp : traj.points)
+        pp.positioner_rad += turns * 2 * std::numbers::pi;
+    }
+  } else {
+    for (PairedPoint& pp : traj.points) pp.positioner_rad = fixed_angle;
+  }
   for (std::size_t i = 0; i < points.size(); ++i) {
     PairedPoint& pp = traj.points[i];
     pp.point = points[i];
-    if (cell.positioner.track_each_point) {
-      angle = PositionerAngleFor(cell, points[i].X_WP.linear().col(2), angle);
-    } else {
-      angle = fixed_angle;
-    }
-    pp.positioner_rad = angle;
+    const double angle = pp.positioner_rad;
     ProbePoses(points[i].X_WP, points[i].thickness_mm,
                options.master_water_path_mm, options.slave_water_path_mm,
                traj.master_roll_rad, traj.slave_roll_rad, &pp.master.X_W_T,

@@ -157,6 +157,34 @@ TEST(PairAndSolve, PositionerAngleIsContinuousAllRound) {
               (kPi * 250 - 15 - 5) / 125, 0.1);
 }
 
+// A scan all the way round (2π less one pitch of travel) must fit the
+// rotary axis' ±2π: the path's angles are centred on the axis' travel.
+TEST(PairAndSolve, AScanAllRoundFitsThePositionerLimits) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  const double pitch = 0.75;
+  for (const double v0 : {0.0, 100.0, 392.7}) {
+    const auto points = Frames(
+        TubeRaster(tube, 1400, 1410, v0, v0 + kPi * 250 - pitch, pitch, 10), 25,
+        true);
+    const DualTrajectory tr = PairAndSolve(cell, points, Paper());
+    double lo = 1e9, hi = -1e9;
+    for (const auto& p : tr.points) {
+      lo = std::min(lo, p.positioner_rad);
+      hi = std::max(hi, p.positioner_rad);
+    }
+    EXPECT_GE(lo, cell.positioner.min_rad) << v0;
+    EXPECT_LE(hi, cell.positioner.max_rad) << v0;
+    EXPECT_NEAR(0.5 * (lo + hi), 0.0, kPi) << v0;
+    // Whole turns change nothing: the tool poses still follow the points.
+    const Eigen::Isometry3d X_CW =
+        PartPlacement(cell, tr.points.back().positioner_rad);
+    const Eigen::Vector3d n_C =
+        X_CW.linear() * points.back().X_WP.linear().col(2);
+    EXPECT_NEAR(n_C.dot(cell.patch_normal_C), 1.0, 1e-9);
+  }
+}
+
 TEST(PairAndSolve, RejectsBadInputNamingTheField) {
   const CellModel cell = DualStaubliPreset(PaperBoxDimensions());
   EXPECT_THROW(PairAndSolve(cell, {}, Paper()), InvalidArgument);
