@@ -11,6 +11,7 @@
 #include "engine/ultrasound/pulse.h"
 #include "hw/acquisition.h"
 #include "server/pipeline.h"
+#include "server/scan_pipeline.h"
 #include "storage/artifact_repository.h"
 #include "storage/scan_repository.h"
 
@@ -141,10 +142,13 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   // The grid: scan pitches along the surface's u and v.
   const parts::Surface& surface = *plan.surface;
   const bool along_u = plan.scan.raster.scan_axis == parts::ScanAxis::kU;
-  const double pitch_u = along_u ? plan.scan.raster.sampling_pitch_mm
-                                 : plan.scan.raster.step_pitch_mm;
-  const double pitch_v = along_u ? plan.scan.raster.step_pitch_mm
-                                 : plan.scan.raster.sampling_pitch_mm;
+  // The pitches the planner actually used (lines spread evenly).
+  const double sampling = ActualSamplingPitchMm(plan);
+  const double step = plan.raster.step_pitch_mm > 0
+                          ? plan.raster.step_pitch_mm
+                          : plan.scan.raster.step_pitch_mm;
+  const double pitch_u = along_u ? sampling : step;
+  const double pitch_v = along_u ? step : sampling;
   const parts::UvBounds bounds = surface.bounds();
   const double v_period =
       bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0;

@@ -148,6 +148,20 @@ double PreTriggerUs(double record_length_us) {
   return std::min(4.0, 0.2 * record_length_us);
 }
 
+}  // namespace
+
+double ActualSamplingPitchMm(const ScanPlan& plan) {
+  std::vector<double> pitches;
+  for (const auto& line : plan.raster.lines)
+    if (line.sampling_pitch_mm > 0) pitches.push_back(line.sampling_pitch_mm);
+  if (pitches.empty()) return plan.scan.raster.sampling_pitch_mm;
+  std::nth_element(pitches.begin(), pitches.begin() + pitches.size() / 2,
+                   pitches.end());
+  return pitches[pitches.size() / 2];
+}
+
+namespace {
+
 hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
                                   const nlohmann::json& request) {
   hw::EmulatedCellConfig c;
@@ -162,7 +176,9 @@ hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
   // where the master circles inside a bore (a tube scanned round).
   const double path_ratio = hw::MasterPathPerSurfaceMm(c.motion);
   c.motion.speed_mm_per_s = plan.scan.speed_mm_per_s * path_ratio;
-  c.board.increment_mm = plan.scan.raster.sampling_pitch_mm * path_ratio;
+  // The planner spreads each line's points evenly (its actual pitch is at or
+  // slightly above the requested one): trigger at the planned points.
+  c.board.increment_mm = ActualSamplingPitchMm(plan) * path_ratio;
   const nlohmann::json us =
       request.value("ultrasound", nlohmann::json::object());
   c.pulser.gain_db = us.value("gain_db", 20.0);

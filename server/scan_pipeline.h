@@ -50,6 +50,11 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
                                        const ScanPlan& plan,
                                        int samples_per_record);
 
+/// The sampling pitch the planner actually used along the lines (the median
+/// over lines; each line spreads its points evenly, at or slightly above the
+/// requested pitch): the position board's trigger increment on the surface.
+double ActualSamplingPitchMm(const ScanPlan& plan);
+
 /// Bytes one stored record takes besides its samples.
 inline constexpr std::int64_t kStoredRecordOverheadBytes =
     static_cast<std::int64_t>(storage::kScanRecordBytes);

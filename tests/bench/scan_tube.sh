@@ -66,15 +66,17 @@ done
 [ -n "$port" ] || { echo "scan_tube: server did not start" >&2; cat "$tmp/stderr" >&2; exit 1; }
 base="http://127.0.0.1:$port/api/v1"
 
-part=$(curl -sf -H 'Content-Type: application/json' "$base/parts" -d '{
+part_reply=$(curl -s -H 'Content-Type: application/json' "$base/parts" -d '{
   "name": "GFRP tube of seed 000 §5.3", "material": "gfrp",
   "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
             "length_mm": 1500, "open_ends": 1},
   "defects": [
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 100], "diameter_mm": 3, "depth_mm": 10, "transmission": 0},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 300], "diameter_mm": 3, "depth_mm": 10, "transmission": 0},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1350, 500], "diameter_mm": 5, "depth_mm": 10, "transmission": 0}
-  ]}' | jq -r .id)
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 100], "diameter_mm": 3, "depth_mm": 10},
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 300], "diameter_mm": 3, "depth_mm": 10},
+    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1350, 500], "diameter_mm": 5, "depth_mm": 10}
+  ]}')
+part=$(jq -r .id <<<"$part_reply")
+[ "$part" != null ] || { echo "scan_tube: part refused: $part_reply" >&2; exit 1; }
 u1=1450
 u0=$((u1 - length))
 job_body=$(jq -n --arg part "$part" --argjson u0 "$u0" --argjson u1 "$u1" '{
