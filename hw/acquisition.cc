@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -187,112 +188,121 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     d.slave->Stop(at);
   };
   bool sink_failed = false;
-  for (;;) {
-    if (options.cancel && options.cancel->load()) {
-      stop_all(t);
-      result.cancelled = true;
-      result.error = "cancelled";
-      break;
-    }
-    const double t_next = t + options.slice_s;
-    if (pacing) clock.SleepUntilS(pace_origin + t_next);
-    events.clear();
-    d.board->Poll(t_next, &events);
-    for (const TriggerEvent& e : events) {
-      ++result.triggers;
-      const bool fired = e.pulse_delivered && d.pulser->Fire(e.time_s);
-      if (e.sequence < options.start_record) continue;
-      if (!pacing) {
-        pacing = true;
-        pace_origin = clock.NowS() - t_next;
+  // A device or model exception must not leave the consumer thread running:
+  // it is caught here, the controllers stopped and the consumer joined, then
+  // rethrown.
+  std::exception_ptr loop_error;
+  try {
+    for (;;) {
+      if (options.cancel && options.cancel->load()) {
+        stop_all(t);
+        result.cancelled = true;
+        result.error = "cancelled";
+        break;
       }
-      if (chunk == nullptr) {
-        chunk = pipe.AcquireFree();
+      const double t_next = t + options.slice_s;
+      if (pacing) clock.SleepUntilS(pace_origin + t_next);
+      events.clear();
+      d.board->Poll(t_next, &events);
+      for (const TriggerEvent& e : events) {
+        ++result.triggers;
+        const bool fired = e.pulse_delivered && d.pulser->Fire(e.time_s);
+        if (e.sequence < options.start_record) continue;
+        if (!pacing) {
+          pacing = true;
+          pace_origin = clock.NowS() - t_next;
+        }
         if (chunk == nullptr) {
-          sink_failed = true;
-          break;
+          chunk = pipe.AcquireFree();
+          if (chunk == nullptr) {
+            sink_failed = true;
+            break;
+          }
+        }
+        Record& r = chunk->records[chunk->count];
+        r = Record{};
+        r.index = e.sequence;
+        r.time_s = e.time_s;
+        r.master_position = e.master_position;
+        int planned_line = -1;
+        PlannedSurfacePosition(*job.motion, e.master_position, &planned_line,
+                               &r.u_mm, &r.v_mm);
+        r.line = e.line;
+        r.q_master = e.q_master;
+        r.q_slave = e.q_slave;
+        r.positioner_rad = e.positioner_rad;
+        r.X_W_TM = MasterToolPose(*job.motion, e.q_master, e.positioner_rad);
+        r.X_W_TS = SlaveToolPose(*job.motion, e.q_slave, e.positioner_rad);
+        r.merged_increments = e.merged_increments;
+        if (e.merged_increments > 0) {
+          r.flags |= kRecordMergedIncrements;
+          result.merged_increments +=
+              static_cast<std::uint64_t>(e.merged_increments);
+        }
+        const std::span<std::int16_t> samples(
+            chunk->samples.data() + chunk->count * n, n);
+        if (!e.pulse_delivered) {
+          r.flags |= kRecordMissedTrigger;
+          ++result.missed_triggers;
+        } else if (!fired) {
+          r.flags |= kRecordPrfLimited;
+          ++result.prf_limited;
+        }
+        if (r.has_ascan()) {
+          const AcquisitionInfo info = d.digitizer->Acquire(e, samples);
+          r.saturated_samples = info.saturated_samples;
+          r.min_count = info.min_count;
+          r.max_count = info.max_count;
+          if (info.saturated) {
+            r.flags |= kRecordSaturated;
+            ++result.saturated;
+          }
+          if (!info.signal) {
+            r.flags |= kRecordNoSignal;
+            ++result.no_signal;
+          }
+        } else {
+          std::fill(samples.begin(), samples.end(), std::int16_t{0});
+        }
+        ++chunk->count;
+        ++delivered;
+        if (chunk->count == options.chunk_records) {
+          pipe.PushFull(chunk);
+          chunk = nullptr;
         }
       }
-      Record& r = chunk->records[chunk->count];
-      r = Record{};
-      r.index = e.sequence;
-      r.time_s = e.time_s;
-      r.master_position = e.master_position;
-      int planned_line = -1;
-      PlannedSurfacePosition(*job.motion, e.master_position, &planned_line,
-                             &r.u_mm, &r.v_mm);
-      r.line = e.line;
-      r.q_master = e.q_master;
-      r.q_slave = e.q_slave;
-      r.positioner_rad = e.positioner_rad;
-      r.X_W_TM = MasterToolPose(*job.motion, e.q_master, e.positioner_rad);
-      r.X_W_TS = SlaveToolPose(*job.motion, e.q_slave, e.positioner_rad);
-      r.merged_increments = e.merged_increments;
-      if (e.merged_increments > 0) {
-        r.flags |= kRecordMergedIncrements;
-        result.merged_increments +=
-            static_cast<std::uint64_t>(e.merged_increments);
+      t = t_next;
+      if (sink_failed) {
+        stop_all(t);
+        break;
       }
-      const std::span<std::int16_t> samples(
-          chunk->samples.data() + chunk->count * n, n);
-      if (!e.pulse_delivered) {
-        r.flags |= kRecordMissedTrigger;
-        ++result.missed_triggers;
-      } else if (!fired) {
-        r.flags |= kRecordPrfLimited;
-        ++result.prf_limited;
+      const ControllerStatus sm = d.master->Status(t);
+      const ControllerStatus ss = d.slave->Status(t);
+      if (sm.state == ControllerState::kFaulted ||
+          ss.state == ControllerState::kFaulted) {
+        const ControllerStatus& f =
+            sm.state == ControllerState::kFaulted ? sm : ss;
+        stop_all(t);
+        std::ostringstream msg;
+        msg << f.fault << " at t = " << f.fault_time_s << " s";
+        result.error = msg.str();
+        break;
       }
-      if (r.has_ascan()) {
-        const AcquisitionInfo info = d.digitizer->Acquire(e, samples);
-        r.saturated_samples = info.saturated_samples;
-        r.min_count = info.min_count;
-        r.max_count = info.max_count;
-        if (info.saturated) {
-          r.flags |= kRecordSaturated;
-          ++result.saturated;
-        }
-        if (!info.signal) {
-          r.flags |= kRecordNoSignal;
-          ++result.no_signal;
-        }
-      } else {
-        std::fill(samples.begin(), samples.end(), std::int16_t{0});
+      if (Final(sm.state) && Final(ss.state)) {
+        result.completed = sm.state == ControllerState::kFinished &&
+                           ss.state == ControllerState::kFinished;
+        if (!result.completed) result.error = "a controller was stopped";
+        break;
       }
-      ++chunk->count;
-      ++delivered;
-      if (chunk->count == options.chunk_records) {
-        pipe.PushFull(chunk);
-        chunk = nullptr;
+      if (t > options.max_cell_time_s) {
+        stop_all(t);
+        result.error = "the scan exceeded max_cell_time_s";
+        break;
       }
     }
-    t = t_next;
-    if (sink_failed) {
-      stop_all(t);
-      break;
-    }
-    const ControllerStatus sm = d.master->Status(t);
-    const ControllerStatus ss = d.slave->Status(t);
-    if (sm.state == ControllerState::kFaulted ||
-        ss.state == ControllerState::kFaulted) {
-      const ControllerStatus& f =
-          sm.state == ControllerState::kFaulted ? sm : ss;
-      stop_all(t);
-      std::ostringstream msg;
-      msg << f.fault << " at t = " << f.fault_time_s << " s";
-      result.error = msg.str();
-      break;
-    }
-    if (Final(sm.state) && Final(ss.state)) {
-      result.completed = sm.state == ControllerState::kFinished &&
-                         ss.state == ControllerState::kFinished;
-      if (!result.completed) result.error = "a controller was stopped";
-      break;
-    }
-    if (t > options.max_cell_time_s) {
-      stop_all(t);
-      result.error = "the scan exceeded max_cell_time_s";
-      break;
-    }
+  } catch (...) {
+    loop_error = std::current_exception();
+    stop_all(t);
   }
   if (chunk != nullptr) {
     if (chunk->count > 0) {
@@ -303,6 +313,7 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   }
   pipe.Close();
   consumer.join();
+  if (loop_error) std::rethrow_exception(loop_error);
   if (pipe.failed()) {
     result.completed = false;
     result.error = pipe.error();

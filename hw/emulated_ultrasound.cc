@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "engine/geometry/errors.h"
@@ -152,8 +153,28 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
   std::size_t n_defects = 0;
   if (!scene_.defects.empty()) {
     const Eigen::Isometry3d X_TW = X_WT.inverse();
-    const double reach =
-        4.0 * scene_.model->setup().transmitter.element_diameter_mm;
+    const auto& setup = scene_.model->setup();
+    const double element_mm = setup.transmitter.element_diameter_mm;
+    const double reach = 4.0 * element_mm;
+    const auto nearest_plane = [&](double z) {
+      double best =
+          setup.defect_planes_mm.empty() ? z : setup.defect_planes_mm[0];
+      for (double plane : setup.defect_planes_mm)
+        if (std::abs(plane - z) < std::abs(best - z)) best = plane;
+      return best;
+    };
+    const auto on_a_plane = [&](double z) {
+      return std::abs(nearest_plane(z) - z) <= setup.defect_plane_tolerance_mm;
+    };
+    const auto lateral_mm = [](const ultrasound::BeamDefect& b) {
+      if (b.shape == ultrasound::BeamDefect::Shape::kDisc)
+        return std::hypot(b.center_x_mm, b.center_y_mm) - 0.5 * b.diameter_mm;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i + 1 < b.vertices_xy_mm.size(); i += 2)
+        nearest = std::min(
+            nearest, std::hypot(b.vertices_xy_mm[i], b.vertices_xy_mm[i + 1]));
+      return nearest;
+    };
     for (const SceneDefect& d : scene_.defects) {
       ultrasound::BeamDefect& b = beam_defects_[n_defects];
       b.shape = d.shape;
@@ -175,6 +196,17 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
           z += p.z();
         }
         b.z_mm = d.vertices_W.empty() ? 0.0 : z / d.vertices_W.size();
+      }
+      // On a curved wall (a tube) a defect beside the beam lies off the
+      // plane where the beam crosses the wall: the wall curves away from the
+      // beam's tangent plane (by about s²/2R at a lateral distance s). Within
+      // the beam's main lobe (one element diameter) the shift stays well
+      // inside the plane tolerance for the radii the cell takes; a defect
+      // that is off every plane lies farther out, where its shadow on the
+      // receiver is negligible, and is left out.
+      if (!on_a_plane(b.z_mm)) {
+        if (lateral_mm(b) > element_mm) continue;
+        b.z_mm = nearest_plane(b.z_mm);
       }
       ++n_defects;
     }

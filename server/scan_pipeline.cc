@@ -485,7 +485,16 @@ void ScanPipeline::Run(JobContext& context) {
   options.chunk_records = options_.chunk_records;
   options.start_record = static_cast<std::uint64_t>(start);
   options.cancel = &cancel;
-  hw::AcquisitionResult result = cell->Run(*clock, sink, options);
+  hw::AcquisitionResult result;
+  try {
+    result = cell->Run(*clock, sink, options);
+  } catch (const utcell::InvalidArgument& e) {
+    throw StageError("scanning", e.what(),
+                     {{"field", e.field()}, {"records_stored", sink.stored()}});
+  } catch (const utcell::Infeasible& e) {
+    throw StageError("scanning", e.what(),
+                     {{"field", e.field()}, {"records_stored", sink.stored()}});
+  }
   if (result.cancelled) throw Stopped();
   if (!result.completed) {
     throw StageError("scanning", result.error,

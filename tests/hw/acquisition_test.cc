@@ -176,6 +176,52 @@ TEST(AcquisitionTest, SinkErrorEndsTheScan) {
   EXPECT_LT(r.triggers, cell.expected_records());
 }
 
+/// Delegates to a real digitizer and throws at its `fail_at`-th acquisition
+/// (a device error in the middle of a scan).
+class FailingDigitizer : public Digitizer {
+ public:
+  FailingDigitizer(Digitizer* inner, int fail_at)
+      : inner_(inner), fail_at_(fail_at) {}
+  double max_sample_rate_mhz() const override {
+    return inner_->max_sample_rate_mhz();
+  }
+  int bits() const override { return inner_->bits(); }
+  void Configure(const DigitizerSettings& s) override { inner_->Configure(s); }
+  int record_samples() const override { return inner_->record_samples(); }
+  AcquisitionInfo Acquire(const TriggerEvent& trigger,
+                          std::span<std::int16_t> out) override {
+    if (++calls_ == fail_at_) throw std::runtime_error("digitizer: link lost");
+    return inner_->Acquire(trigger, out);
+  }
+
+ private:
+  Digitizer* inner_;
+  int fail_at_;
+  int calls_ = 0;
+};
+
+TEST(AcquisitionTest, ADeviceErrorMidScanStopsTheCellAndPropagates) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 2.0;
+  FastClock clock;
+  VectorSink sink;
+  AcquisitionOptions options;
+  options.chunk_records = 4;
+  EmulatedCell cell(MakeConfig(spec));
+  FailingDigitizer digitizer(&cell.digitizer(), 30);
+  CellDevices devices = cell.devices();
+  devices.digitizer = &digitizer;
+  // The consumer thread is joined before the error leaves RunAcquisition
+  // (else std::terminate), the records before it were delivered, and both
+  // arms are stopped.
+  EXPECT_THROW(RunAcquisition(devices, cell.job(), clock, sink, options),
+               std::runtime_error);
+  EXPECT_EQ(sink.records.size(), 29u);
+  EXPECT_EQ(cell.master().Status(100.0).state, ControllerState::kStopped);
+  EXPECT_EQ(cell.slave().Status(100.0).state, ControllerState::kStopped);
+}
+
 TEST(AcquisitionTest, CancelStopsBothControllers) {
   std::atomic<bool> cancel{true};
   FastClock clock;
