@@ -156,6 +156,9 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
     const auto& setup = scene_.model->setup();
     const double element_mm = setup.transmitter.element_diameter_mm;
     const double reach = 4.0 * element_mm;
+    const double path_mm = setup.nominal_water_path_tx_mm +
+                           setup.wall.thickness_mm +
+                           setup.nominal_water_path_rx_mm;
     const auto nearest_plane = [&](double z) {
       double best =
           setup.defect_planes_mm.empty() ? z : setup.defect_planes_mm[0];
@@ -197,17 +200,19 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
         }
         b.z_mm = d.vertices_W.empty() ? 0.0 : z / d.vertices_W.size();
       }
-      // On a curved wall (a tube) a defect beside the beam lies off the
-      // plane where the beam crosses the wall: the wall curves away from the
-      // beam's tangent plane (by about s²/2R at a lateral distance s). Within
-      // the beam's main lobe (one element diameter) the shift stays well
-      // inside the plane tolerance for the radii the cell takes; a defect
-      // that is off every plane lies farther out, where its shadow on the
-      // receiver is negligible, and is left out.
-      if (!on_a_plane(b.z_mm)) {
-        if (lateral_mm(b) > element_mm) continue;
-        b.z_mm = nearest_plane(b.z_mm);
-      }
+      // Only what lies between the probes can shadow the beam: on a tube a
+      // defect on the far side of the bore lines up with the beam axis but
+      // lies behind the transmitter.
+      if (b.z_mm < 0.0 || b.z_mm > path_mm) continue;
+      // On a curved wall a defect beside the beam lies off the plane where
+      // the beam crosses the wall (the wall curves away from the tangent
+      // plane by about s²/2R at a lateral distance s). Within the beam's main
+      // lobe (one element diameter) that shift stays inside the plane
+      // tolerance for the radii the cell takes; a defect off every plane lies
+      // farther out, where its shadow is negligible, and is left out. One
+      // inside the lobe and off every plane is a setup error the model
+      // reports.
+      if (!on_a_plane(b.z_mm) && lateral_mm(b) > element_mm) continue;
       ++n_defects;
     }
   }

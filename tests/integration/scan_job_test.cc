@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <set>
 
@@ -272,6 +273,88 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
   ASSERT_EQ(client.Request("DELETE", "/api/v1/jobs/" + id).status, 204);
   EXPECT_EQ(ReadStored(db, id).records, 0);
   EXPECT_EQ(Integrity(db), "ok");
+}
+
+// Seed 000 §5.3 (Fig. 16, 17): the GFRP tube with holes of 3, 3 and 5 mm,
+// scanned all round over a 50 mm section (coarser pitch than the paper's
+// 0.75 mm to keep the test short): the holes are found at their (u, v), and
+// the 3D C-scan is a closed mesh on the outer radius.
+TEST(ScanJob, TubeAllRoundFindsTheHolesAndMeshesTheSection) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "tube.db");
+  HttpClient client(server.port());
+  auto part = client.Request("POST", "/api/v1/parts", R"({
+    "name": "GFRP tube of seed 000", "material": "gfrp",
+    "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
+              "length_mm": 1500, "open_ends": 1},
+    "defects": [
+      {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1400, 100], "diameter_mm": 3, "depth_mm": 10},
+      {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1400, 300], "diameter_mm": 3, "depth_mm": 10},
+      {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1410, 500], "diameter_mm": 5, "depth_mm": 10}]})");
+  ASSERT_EQ(part.status, 201) << part.body;
+  nlohmann::json job = ScanJob(part.Json()["id"], 1380, 1430, 0,
+                               3.14159265358979 * 250, 1.0, 50, "fast");
+  job["scan"]["surface"] = "outer";
+  job["ultrasound"]["gain_db"] = 32;
+  auto submitted = client.Post("/api/v1/jobs", job);
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string id = submitted.Json()["id"];
+  const std::int64_t points = submitted.Json()["estimate"]["points"];
+  EXPECT_EQ(points, 51 * 785);
+  auto done = WaitForJob(client, id, IsTerminal, std::chrono::seconds(600));
+  ASSERT_EQ(done["state"], "completed") << done.dump() << server.Log();
+  EXPECT_EQ(done["progress"]["points_done"], points);
+
+  auto indications = client.Get("/api/v1/jobs/" + id + "/indications").Json();
+  for (const auto& item : indications["items"])
+    std::printf(
+        "tube indication at (%.2f, %.2f) mm: beam-aware %.2f mm, "
+        "-6 dB %.2f mm, drop %.2f dB\n",
+        item["center_mm"][0].get<double>(), item["center_mm"][1].get<double>(),
+        item["equivalent_diameter_mm"].get<double>(),
+        item["equivalent_diameter_6db_mm"].get<double>(),
+        item["drop_db"].get<double>());
+  EXPECT_EQ(indications["items"].size(), 3u) << indications.dump();
+  for (auto [u, v] :
+       {std::pair{1400.0, 100.0}, {1400.0, 300.0}, {1410.0, 500.0}}) {
+    bool found = false;
+    for (const auto& item : indications["items"])
+      found |= std::hypot(item["center_mm"][0].get<double>() - u,
+                          item["center_mm"][1].get<double>() - v) < 1.5;
+    EXPECT_TRUE(found) << "hole at (" << u << ", " << v << ")";
+  }
+
+  // The 3D C-scan: binary PLY, every vertex on the outer radius, over the
+  // scanned section, closed all round (faces join the last row to the first).
+  auto ply = client.Get("/api/v1/jobs/" + id + "/cscan3d.ply");
+  ASSERT_EQ(ply.status, 200);
+  const std::string& body = ply.body;
+  const auto header_end = body.find("end_header\n");
+  ASSERT_NE(header_end, std::string::npos);
+  const std::string header = body.substr(0, header_end);
+  std::size_t vertices = 0, faces = 0;
+  std::sscanf(header.substr(header.find("element vertex")).c_str(),
+              "element vertex %zu", &vertices);
+  std::sscanf(header.substr(header.find("element face")).c_str(),
+              "element face %zu", &faces);
+  EXPECT_EQ(vertices, 51u * 785u);
+  EXPECT_EQ(faces, 2u * 50u * 785u);  // closed in v: 785 strips of quads
+  // Vertex: 3 float position, 3 float normal, 3 uchar colour = 27 bytes.
+  const char* data = body.data() + header_end + 11;
+  double r_min = 1e9, r_max = 0, z_min = 1e9, z_max = 0;
+  for (std::size_t i = 0; i < vertices; ++i) {
+    float p[3];
+    std::memcpy(p, data + i * 27, sizeof p);
+    const double r = std::hypot(p[0], p[1]);
+    r_min = std::min(r_min, r);
+    r_max = std::max(r_max, r);
+    z_min = std::min<double>(z_min, p[2]);
+    z_max = std::max<double>(z_max, p[2]);
+  }
+  EXPECT_NEAR(r_min, 125.0, 1e-3);
+  EXPECT_NEAR(r_max, 125.0, 1e-3);
+  EXPECT_NEAR(z_min, 1380.0, 0.6);
+  EXPECT_NEAR(z_max, 1430.0, 0.6);
 }
 
 TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
