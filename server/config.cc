@@ -26,7 +26,7 @@ std::string Usage() {
   --idle-timeout-ms N     keep-alive idle time (default 30000)
   --sse-heartbeat-ms N    heartbeat comment interval of event streams (default 15000)
   --diagnostics           accept "mode": "diagnostic" jobs (queue self-test)
-  --scan-compression C    A-scan sample blocks stored as none|zstd (default none)
+  --scan-compression C    A-scan sample blocks stored as zstd|none (default zstd)
   --help                  this text
 )";
 }
