@@ -47,6 +47,12 @@ nlohmann::json ParseJsonBody(const Request& request) {
         "malformed JSON at byte " + std::to_string(e.byte) + ": " + what);
     err.WithMember("position", e.byte);
     throw err;
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number literal beyond the range of a double (1e400): well-formed
+    // JSON that no field can hold.
+    throw ApiError::BadRequest(std::string("a number in the body is out of "
+                                           "range: ") +
+                               e.what());
   }
 }
 

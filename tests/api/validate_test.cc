@@ -121,3 +121,27 @@ TEST(QueryNumber, ParsesAndRejects) {
 
 }  // namespace
 }  // namespace utcell::api
+
+namespace utcell::api {
+namespace {
+
+// Found by the hostile-input suite: nlohmann reports an overflowing number
+// literal as out_of_range (not parse_error), which used to reach the 500 path.
+TEST(ParseJsonBody, NumberOverflowIs400NotA500) {
+  Request r;
+  r.method = "POST";
+  r.headers.insert_or_assign("Content-Type", "application/json");
+  r.body = R"({"mode": "plan", "scan": {"step_pitch_mm": 1e400}})";
+  try {
+    ParseJsonBody(r);
+    FAIL() << "expected a 400";
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_NE(e.detail().find("1e400"), std::string::npos) << e.detail();
+  }
+  r.body = R"({"shape": {"length_mm": -1e999}})";
+  EXPECT_THROW(ParseJsonBody(r), ApiError);
+}
+
+}  // namespace
+}  // namespace utcell::api
