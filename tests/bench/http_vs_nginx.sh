@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
-# GET /healthz on utcell-server against nginx serving the same 15-byte body, both loaded
-# by wrk (2 threads, 64 keep-alive connections) in one run. Prints req/s, p50 and p99
-# latency, and the ratios utcell/nginx. Only 127.0.0.1; both servers are stopped on exit.
-#   tests/bench/http_vs_nginx.sh [-d SECONDS] [-w SECONDS] [UTCELL_BINARY]
+# GET /healthz (or a job's cached C-scan PNG) on utcell-server against nginx serving the
+# same bytes, both loaded by wrk (2 threads, 64 keep-alive connections) in one run.
+# Prints req/s, p50 and p99 latency, and the ratios utcell/nginx. Only 127.0.0.1; both
+# servers are stopped on exit.
+#   tests/bench/http_vs_nginx.sh [-d SECONDS] [-w SECONDS] [-t healthz|cscan] [UTCELL_BINARY]
 #     -d  measured duration per server (default 10)
 #     -w  warm-up duration per server, not measured (default 2)
+#     -t  target: healthz (default) or cscan (a small scan job is run first; its stored
+#         cscan.png is fetched from utcell and from nginx serving the same file)
 #     UTCELL_BINARY  default build/release/server/utcell-server
 # Needs nginx (package nginx-light), wrk and curl: scripts/install-deps.sh --bench.
 set -euo pipefail
 
 duration=10
 warmup=2
-usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
-while getopts "d:w:h" opt; do
+target=healthz
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+while getopts "d:w:t:h" opt; do
   case "$opt" in
     d) duration=$OPTARG ;;
     w) warmup=$OPTARG ;;
+    t) target=$OPTARG ;;
     *) usage ;;
   esac
 done
@@ -23,6 +28,8 @@ shift $((OPTIND - 1))
 [ $# -le 1 ] || usage
 [[ "$duration" =~ ^[1-9][0-9]*$ && "$duration" -le 600 ]] ||
   { echo "http_vs_nginx: -d wants 1..600 seconds, got '$duration'" >&2; exit 2; }
+[[ "$target" == healthz || "$target" == cscan ]] ||
+  { echo "http_vs_nginx: -t wants healthz or cscan, got '$target'" >&2; exit 2; }
 [[ "$warmup" =~ ^[0-9]+$ && "$warmup" -le 60 ]] ||
   { echo "http_vs_nginx: -w wants 0..60 seconds, got '$warmup'" >&2; exit 2; }
 
@@ -76,10 +83,40 @@ if [ -z "$utcell_port" ]; then
   exit 1
 fi
 
+# --- what is fetched ------------------------------------------------------------------
+mkdir -p "$tmp/www" "$tmp/nginx"
+utcell_path=/healthz
+nginx_path=/healthz
+ctype_want=application/json
+if [ "$target" = cscan ]; then
+  command -v jq >/dev/null || { echo "http_vs_nginx: -t cscan needs jq" >&2; exit 1; }
+  u="http://127.0.0.1:$utcell_port/api/v1"
+  part=$(curl -fsS -H 'Content-Type: application/json' "$u/parts" -d '{"name": "box",
+    "material": "pmma", "shape": {"type": "semi_enclosed_box", "length_mm": 520,
+    "width_mm": 500, "height_mm": 400, "thickness_mm": 12}, "defects": [{"type": "disc",
+    "surface": "x+", "center_mm": [250, 200], "diameter_mm": 5, "depth_mm": 0,
+    "transmission": 0}]}' | jq -r .id)
+  job=$(curl -fsS -H 'Content-Type: application/json' "$u/jobs" -d "{\"mode\":
+    \"through_transmission\", \"part_id\": \"$part\", \"scan\": {\"surface\": \"x+\",
+    \"region_mm\": {\"u\": [200, 300], \"v\": [170, 230]}, \"step_pitch_mm\": 0.5,
+    \"sampling_pitch_mm\": 0.5}}" | jq -r .id)
+  for _ in $(seq 1200); do
+    state=$(curl -fsS "$u/jobs/$job" | jq -r .state)
+    case "$state" in completed|failed|cancelled) break ;; esac
+    sleep 0.1
+  done
+  [ "$state" = completed ] || { echo "http_vs_nginx: scan job $state" >&2; exit 1; }
+  utcell_path=/api/v1/jobs/$job/cscan.png
+  nginx_path=/cscan.png
+  ctype_want=image/png
+  curl -fsS -o "$tmp/www/cscan.png" "http://127.0.0.1:$utcell_port$utcell_path"
+  chmod 644 "$tmp/www/cscan.png"
+  body=$(sha256sum <"$tmp/www/cscan.png")
+fi
+
 # --- nginx: own config and prefix in $tmp, master in the foreground -------------------
 # The workers drop to "nobody" when run as root, so the document root is world-readable.
-mkdir -p "$tmp/www" "$tmp/nginx"
-printf '%s' "$body" >"$tmp/www/healthz"
+printf '%s' '{"status":"ok"}' >"$tmp/www/healthz"
 chmod 755 "$tmp" "$tmp/www"
 chmod 644 "$tmp/www/healthz"
 start_nginx() {  # start_nginx PORT: 0 when it serves, 1 when the port is taken
@@ -107,6 +144,7 @@ http {
     listen 127.0.0.1:$port;
     root $tmp/www;
     location = /healthz { default_type application/json; }
+    location = /cscan.png { default_type image/png; }
   }
 }
 EOF
@@ -134,11 +172,12 @@ if [ -z "$nginx_port" ]; then
 fi
 
 # --- same answer from both ---------------------------------------------------------------
-for port in "$utcell_port" "$nginx_port"; do
-  got=$(curl -fsS -D "$tmp/headers" "http://127.0.0.1:$port/healthz")
+for pair in "$utcell_port$utcell_path" "$nginx_port$nginx_path"; do
+  curl -fsS -D "$tmp/headers" -o "$tmp/got" "http://127.0.0.1:$pair"
+  if [ "$target" = cscan ]; then got=$(sha256sum <"$tmp/got"); else got=$(cat "$tmp/got"); fi
   ctype=$(tr -d '\r' <"$tmp/headers" | sed -n 's/^[Cc]ontent-[Tt]ype: *//p')
-  if [ "$got" != "$body" ] || [ "$ctype" != "application/json" ]; then
-    echo "http_vs_nginx: port $port answered '$got' as '$ctype'" >&2
+  if [ "$got" != "$body" ] || [ "$ctype" != "$ctype_want" ]; then
+    echo "http_vs_nginx: 127.0.0.1:$pair answered other bytes or '$ctype'" >&2
     exit 1
   fi
 done
@@ -152,9 +191,9 @@ to_ms() {
     else if (u != "ms") { print "nan"; exit 1 }
     printf "%.3f", n }'
 }
-run_wrk() {  # run_wrk NAME PORT: sets rps_NAME p50_NAME p99_NAME errors_NAME
+run_wrk() {  # run_wrk NAME PORT PATH: sets rps_NAME p50_NAME p99_NAME errors_NAME
   local name=$1 port=$2 out="$tmp/wrk.$1"
-  local url="http://127.0.0.1:$port/healthz"
+  local url="http://127.0.0.1:$port$3"
   if [ "$warmup" -gt 0 ]; then
     timeout $((warmup + 30)) wrk -t "$threads" -c "$connections" -d "${warmup}s" "$url" \
       >/dev/null
@@ -179,13 +218,13 @@ run_wrk() {  # run_wrk NAME PORT: sets rps_NAME p50_NAME p99_NAME errors_NAME
     "${non2xx:+non-2xx $non2xx}${non2xx:+${sock:+; }}${sock:+socket $sock}"
 }
 
-echo "GET /healthz, wrk -t$threads -c$connections -d${duration}s --latency" \
+echo "GET $utcell_path ($(stat -c %s "$tmp/www/${nginx_path#/}") bytes), wrk -t$threads -c$connections -d${duration}s --latency" \
   "(warm-up ${warmup}s), 127.0.0.1, $(nproc) cores shared by servers and wrk"
 echo "utcell: $binary (port $utcell_port; default io/handler threads)"
 echo "nginx:  $("$nginx_bin" -v 2>&1 | sed 's/^nginx version: //') (port $nginx_port;" \
   "$threads workers, static file)"
-run_wrk utcell "$utcell_port"
-run_wrk nginx "$nginx_port"
+run_wrk utcell "$utcell_port" "$utcell_path"
+run_wrk nginx "$nginx_port" "$nginx_path"
 
 echo
 printf '%-8s %12s %10s %10s  %s\n' server "req/s" "p50 ms" "p99 ms" errors
