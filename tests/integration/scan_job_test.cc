@@ -103,6 +103,12 @@ int Peak(const nlohmann::json& ascan) {
 }
 
 TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Planning the 80 601 points alone takes longer than the job deadline under
+  // AddressSanitizer; the release preset runs this test, and the sanitizer
+  // build covers the same pipeline with the tube, kill -9 and cancel tests.
+  GTEST_SKIP() << "paper-scale scan: run by the release preset";
+#endif
   TempDir dir;
   const auto db = dir.path() / "scan.db";
   ServerProcess server(db);
