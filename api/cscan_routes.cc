@@ -20,16 +20,8 @@ namespace {
 /// The job (404 when unknown; 409 while it runs).
 storage::JobRecord RequireFinished(ApiContext& context,
                                    const Request& request) {
-  const std::string& id = request.path_params.at("id");
-  storage::JobRepository jobs(context.database());
-  auto job = jobs.Get(id);
-  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
-  if (!storage::IsTerminal(job->state)) {
-    throw ApiError::Conflict("job '" + id + "' is " +
-                             std::string(storage::ToString(job->state)) +
-                             "; its C-scans are made when it has finished");
-  }
-  return *job;
+  return RequireFinishedJob(context, request.path_params.at("id"),
+                            "its C-scans");
 }
 
 /// The rendering a request asks for; `canonical` names its artifact.

@@ -129,6 +129,20 @@ Response ArtifactResponse(ApiContext& context, const Request& request,
   return r;
 }
 
+storage::JobRecord RequireFinishedJob(ApiContext& context,
+                                      const std::string& id,
+                                      std::string_view results) {
+  storage::JobRepository jobs(context.database());
+  auto job = jobs.Get(id);
+  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
+  if (!storage::IsTerminal(job->state)) {
+    throw ApiError::Conflict(
+        "job '" + id + "' is " + std::string(storage::ToString(job->state)) +
+        "; " + std::string(results) + " are served once it has finished");
+  }
+  return *job;
+}
+
 void RegisterJobRoutes(Router& router, ApiContext& context) {
   router.Add(
       "POST", "/api/v1/jobs",

@@ -2,9 +2,11 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "api/context.h"
 #include "api/router.h"
+#include "storage/job_repository.h"
 
 namespace utcell::api {
 
@@ -21,5 +23,11 @@ void RegisterJobRoutes(Router& router, ApiContext& context);
 /// Cache-Control.
 Response ArtifactResponse(ApiContext& context, const Request& request,
                           const std::string& job_id, const std::string& name);
+
+/// The job `id` once it has finished: 404 when there is no such job, 409
+/// (naming `results`, e.g. "its A-scans") while it is queued or running.
+storage::JobRecord RequireFinishedJob(ApiContext& context,
+                                      const std::string& id,
+                                      std::string_view results);
 
 }  // namespace utcell::api

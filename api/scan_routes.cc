@@ -7,6 +7,7 @@
 #include <string>
 
 #include "api/problem.h"
+#include "api/routes.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "storage/job_repository.h"
@@ -25,18 +26,11 @@ constexpr std::pair<std::uint32_t, const char*> kFlagNames[] = {
 };
 
 storage::ScanInfo RequireScan(ApiContext& context, const std::string& id) {
-  storage::JobRepository jobs(context.database());
-  auto job = jobs.Get(id);
-  if (!job) throw ApiError::NotFound("no job with id '" + id + "'");
-  if (!storage::IsTerminal(job->state)) {
-    throw ApiError::Conflict("job '" + id + "' is " +
-                             std::string(storage::ToString(job->state)) +
-                             "; its A-scans are served once it has finished");
-  }
+  const storage::JobRecord job = RequireFinishedJob(context, id, "its A-scans");
   storage::ScanRepository scans(context.database());
   auto info = scans.Info(id);
   if (!info)
-    throw ApiError::NotFound("job '" + id + "' (" + job->mode +
+    throw ApiError::NotFound("job '" + id + "' (" + job.mode +
                              ") has no A-scans");
   return *info;
 }
