@@ -189,7 +189,7 @@ double CapsulePart(const Capsule& c, const PartInW& part, double best) {
     if (CapsuleAabbLowerBound(c, box) >= d) continue;
     d = std::min(d, CapsuleAabbClearance(c, box));
   }
-  if (g.has_tube) {
+  if (g.has_tube && CapsuleTubeLowerBound(c, g.tube_W) < d) {
     d = std::min(d, CapsuleTubeClearance(c, g.tube_W, part.tube_sample_mm));
   }
   return d;
@@ -238,7 +238,9 @@ double RobotPartClearance(const CellModel& cell, Robot robot,
   const Eigen::Isometry3d X_WC = X_CW.inverse();
   const PartInW part{&cell.part_geometry, tube_sample_mm};
   double best = kBig;
-  for (int i = 0; i < n; ++i) {
+  // Tool first: it is nearest the part, and a small `best` early lets the
+  // bounds skip most arm links.
+  for (int i = n - 1; i >= 0; --i) {
     best = CapsulePart(Transformed(X_WC, caps[i]), part, best);
   }
   return best;
@@ -377,8 +379,9 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
       RobotStats& st = r == 0 ? rep.master : rep.slave;
       double robot_min = kBig;
       int worst_capsule = -1;
-      for (int c = 0; c < ncaps[r]; ++c) {
-        // Exact where it can lower the minimum, a skipped bound elsewhere.
+      for (int c = ncaps[r] - 1; c >= 0; --c) {
+        // Exact where it can lower the minimum, a skipped bound elsewhere;
+        // tool first, as in RobotPartClearance.
         const double d =
             CapsulePart(Transformed(X_WC, caps[r][c]), part, robot_min);
         if (d < robot_min) {

@@ -34,12 +34,16 @@ double GoldenMin(F&& f, double lo, double hi, int iterations) {
 }
 
 // Signed distance to the rectangle [r0, r1] × [z0, z1] of the (r, z) plane.
+// Cell coordinates are millimetres (|x| < 1e6), far from where x² over- or
+// underflows, so sqrt(x² + y²) replaces std::hypot, whose exact rounding
+// costs several times more in this innermost loop.
 double RectSignedDistance(double r, double z, double r0, double r1, double z0,
                           double z1) {
   const double dr = std::max(r0 - r, r - r1);
   const double dz = std::max(z0 - z, z - z1);
-  const double outside = std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
-  return outside + std::min(std::max(dr, dz), 0.0);
+  const double pr = std::max(dr, 0.0);
+  const double pz = std::max(dz, 0.0);
+  return std::sqrt(pr * pr + pz * pz) + std::min(std::max(dr, dz), 0.0);
 }
 
 }  // namespace
@@ -90,7 +94,7 @@ double PointAabbSignedDistance(const Eigen::Vector3d& p, const Aabb& box) {
 
 double PointTubeSignedDistance(const Eigen::Vector3d& p,
                                const TubeShell& tube) {
-  const double r = std::hypot(p.x(), p.y());
+  const double r = std::sqrt(p.x() * p.x() + p.y() * p.y());
   double d = RectSignedDistance(r, p.z(), tube.inner_radius_mm,
                                 tube.outer_radius_mm, 0.0, tube.length_mm);
   if (tube.closed_at_z0) {
@@ -132,6 +136,12 @@ double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube,
   const double lo = std::max(0, best - 1) / static_cast<double>(n);
   const double hi = std::min(n, best + 1) / static_cast<double>(n);
   return std::min(best_value, GoldenMin(f, lo, hi, 20)) - c.radius_mm;
+}
+
+double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube) {
+  const Eigen::Vector3d centre = 0.5 * (c.a + c.b);
+  const double half = 0.5 * (c.b - c.a).norm();
+  return PointTubeSignedDistance(centre, tube) - half - c.radius_mm;
 }
 
 double CapsuleAabbLowerBound(const Capsule& c, const Aabb& box) {

@@ -71,6 +71,11 @@ double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube,
 /// capsule's bounding sphere; cheap broad phase.
 double CapsuleAabbLowerBound(const Capsule& c, const Aabb& box);
 
+/// A lower bound of the clearance between a capsule and the tube shell: the
+/// shell's signed distance is 1-Lipschitz, so no point of the segment is
+/// nearer than the distance at its centre less half its length.
+double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube);
+
 /// Lower bound of capsule–capsule clearance from bounding spheres.
 double CapsuleCapsuleLowerBound(const Capsule& c1, const Capsule& c2);
 

@@ -121,6 +121,35 @@ TEST(TubeShell, CapsuleMatchesSampling) {
   }
 }
 
+TEST(TubeShell, LowerBoundNeverExceedsTheClearance) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-400, 400), z(-300, 1800),
+      radius(0, 60);
+  const TubeShell closed{100, 125, 1500, true, 25};
+  const TubeShell open{100, 125, 1500, false, 25};
+  int tight = 0;
+  for (int k = 0; k < 500; ++k) {
+    const TubeShell& t = k % 2 ? closed : open;
+    const Eigen::Vector3d a(u(rng), u(rng), z(rng));
+    // Short and long segments: the bound is tight for short ones.
+    const double scale = k % 3 == 0 ? 0.02 : 1.0;
+    const Eigen::Vector3d b =
+        a + scale * Eigen::Vector3d(u(rng), u(rng), z(rng));
+    const Capsule c{a, b, radius(rng)};
+    double brute = 1e300;
+    for (int i = 0; i <= 4000; ++i) {
+      brute = std::min(
+          brute, PointTubeSignedDistance(c.a + (c.b - c.a) * (i / 4000.0), t));
+    }
+    brute -= c.radius_mm;
+    const double bound = CapsuleTubeLowerBound(c, t);
+    EXPECT_LE(bound, brute + 1e-9) << k;
+    if (brute - bound < 0.5 * (c.b - c.a).norm() + 1e-9) ++tight;
+  }
+  // Not vacuous: the bound is within half a segment length every time.
+  EXPECT_EQ(tight, 500);
+}
+
 TEST(TubeShell, BarInsideTheBoreKeepsItsGap) {
   const TubeShell t{100, 125, 1500, true, 25};
   // A bar along the axis, 44 mm off it, radius 20: 36 mm from the bore.
