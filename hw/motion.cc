@@ -281,10 +281,35 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
   }
 }
 
+namespace {
+
+// The last i in [0, last] with x[i] <= v (0 when v < x[0]), as
+// clamp(upper_bound(x, v) - 1, 0, last): tries the hint and its successor
+// first, then searches.
+int FindSegment(const std::vector<double>& x, int last, double v,
+                std::atomic<int>& hint) {
+  const int h = hint.load(std::memory_order_relaxed);
+  for (int i = h; i <= h + 1 && i <= last; ++i) {
+    if (x[i] <= v && (i == last || v < x[i + 1])) {
+      if (i != h) hint.store(i, std::memory_order_relaxed);
+      return i;
+    }
+  }
+  const auto it = std::upper_bound(x.begin(), x.end(), v);
+  const int i = std::clamp(static_cast<int>(it - x.begin()) - 1, 0, last);
+  hint.store(i, std::memory_order_relaxed);
+  return i;
+}
+
+}  // namespace
+
 int TimingLaw::SegmentAtTime(double tau) const {
-  const auto it = std::upper_bound(t_.begin(), t_.end(), tau);
-  const int i = static_cast<int>(it - t_.begin()) - 1;
-  return std::clamp(i, 0, static_cast<int>(seg_.size()) - 1);
+  return FindSegment(t_, static_cast<int>(seg_.size()) - 1, tau,
+                     time_hint_.index);
+}
+
+int TimingLaw::SegmentAtPath(double s) const {
+  return FindSegment(s_, static_cast<int>(s_.size()) - 2, s, path_hint_.index);
 }
 
 double TimingLaw::PathAt(double tau) const {
@@ -317,9 +342,7 @@ double TimingLaw::SpeedAt(double tau) const {
 ProgramPosition TimingLaw::PositionAtPath(double s) const {
   ProgramPosition pos;
   pos.s_mm = std::clamp(s, s_.front(), s_.back());
-  const auto it = std::upper_bound(s_.begin(), s_.end(), pos.s_mm);
-  pos.segment = std::clamp(static_cast<int>(it - s_.begin()) - 1, 0,
-                           static_cast<int>(s_.size()) - 2);
+  pos.segment = SegmentAtPath(pos.s_mm);
   const double len = s_[pos.segment + 1] - s_[pos.segment];
   pos.fraction = std::clamp((pos.s_mm - s_[pos.segment]) / len, 0.0, 1.0);
   return pos;

@@ -24,6 +24,7 @@
 // pose in W does not depend on θ).
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -170,7 +171,10 @@ struct ProgramPosition {
 /// Time-optimal speed profile along a program under the segment and pass
 /// speeds and the acceleration limit: forward/backward passes over the
 /// waypoints, then an exact trapezoid (accelerate, cruise, decelerate) inside
-/// each segment. Starts and ends at rest. Model only (immutable).
+/// each segment. Starts and ends at rest. Model only (immutable): the
+/// lookups remember the last segment found (relaxed atomics, so concurrent
+/// readers stay correct), which makes the monotone queries of an acquisition
+/// O(1) instead of a binary search over every waypoint.
 class TimingLaw {
  public:
   TimingLaw() = default;
@@ -198,8 +202,18 @@ class TimingLaw {
     double t0 = 0, s0 = 0, length = 0, va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
     double d1 = 0, dc = 0;
   };
+  // The index last found; copies start from 0.
+  struct Hint {
+    mutable std::atomic<int> index{0};
+    Hint() = default;
+    Hint(const Hint&) {}
+    Hint& operator=(const Hint&) { return *this; }
+  };
   int SegmentAtTime(double tau_s) const;
+  int SegmentAtPath(double s_mm) const;
   double accel_ = 1.0;
+  Hint time_hint_;
+  Hint path_hint_;
   std::vector<double> s_;
   std::vector<double> t_;
   std::vector<Segment> seg_;
