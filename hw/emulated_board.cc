@@ -67,23 +67,42 @@ void EmulatedPositionBoard::Configure(const BoardSettings& s) {
   settings_ = s;
 }
 
-Eigen::Vector3d EmulatedPositionBoard::Tcp(double t_s) const {
-  const Joints q = master_->EncoderJoints(t_s);
-  if (!kin_.positioner) {
-    return (kin_.X_W_base * kinematics::ForwardKinematics(kin_.model, q) *
-            kin_.X_flange_tool)
-        .translation();
-  }
-  return (PositionerMotion(kin_.positioner, master_->EncoderExternal(t_s)) *
-          kin_.X_W_base * kinematics::ForwardKinematics(kin_.model, q) *
-          kin_.X_flange_tool)
-      .translation();
+const Eigen::Vector3d& EmulatedPositionBoard::WaypointTcp(int i) {
+  for (CachedTcp& c : tcp_cache_)
+    if (c.waypoint == i) return c.p;
+  // Replace the entry of the lower waypoint: the scan moves forward.
+  CachedTcp& c =
+      tcp_cache_[tcp_cache_[0].waypoint < tcp_cache_[1].waypoint ? 0 : 1];
+  const Eigen::Isometry3d X_WF =
+      kin_.X_W_base *
+      kinematics::ForwardKinematics(kin_.model, master_->program().q[i]);
+  c.waypoint = i;
+  c.p = (X_WF * kin_.X_flange_tool).translation();
+  return c.p;
+}
+
+Eigen::Vector3d EmulatedPositionBoard::Tcp(double t_s) {
+  const ProgramPosition pos =
+      master_->timing().PositionAtPath(master_->PathAtTime(t_s));
+  // The arm's TCP at positioner angle 0, interpolated between the waypoints;
+  // the positioner's turn is applied exactly, so the arc it adds is not
+  // replaced by a chord however long the segment.
+  const Eigen::Vector3d a = WaypointTcp(pos.segment);
+  const Eigen::Vector3d& b = WaypointTcp(pos.segment + 1);
+  const Eigen::Vector3d p = a + pos.fraction * (b - a);
+  if (!kin_.positioner) return p;
+  const auto& external = master_->program().external_rad;
+  const double theta =
+      external[pos.segment] +
+      pos.fraction * (external[pos.segment + 1] - external[pos.segment]);
+  return PositionerMotion(kin_.positioner, theta) * p;
 }
 
 void EmulatedPositionBoard::Arm(double t_s) {
   armed_ = true;
   t_arm_ = t_s;
   cycle_s_ = master_->cycle_s();
+  for (CachedTcp& c : tcp_cache_) c.waypoint = -1;
   knot_t_a_ = t_s;
   knot_t_b_ = NextKnot(t_s);
   p_knot_a_ = Tcp(t_s);

@@ -24,13 +24,16 @@
 // a still probe triggers at every increment of arc length.
 //
 // Between knots — the controller's 4 ms cycle instants and the instants it
-// passes a waypoint — the arm moves linearly in joints along one program
-// segment, so the TCP moves on a straight line to within nanometres; the
-// emulator therefore evaluates FK at the knots and finds the sample at which
-// each threshold or gate change falls, rather than running FK at 10 kHz. A
-// turning positioner bends the TCP's path in W into an arc between knots: at
-// its 90°/s the part turns at most 6.3 mrad in a cycle, where the chord is
-// shorter than the arc by a relative 1.6e-6.
+// passes a waypoint — the path parameter s moves linearly in time, and along
+// one program segment the joints (and the positioner) are linear in s. The
+// emulator therefore finds the sample at which each threshold or gate change
+// falls from the TCP at the knots rather than running FK at 10 kHz; and the
+// TCP at a knot inside a segment is interpolated in s between the segment's
+// end waypoints, whose FK is computed once per waypoint (FK of joints moving
+// linearly over one sampling pitch departs from the chord by well under a
+// micrometre). A turning positioner bends the TCP's path in W into an arc:
+// over a 0.75 mm segment of a 125 mm radius the chord is shorter than the arc
+// by a relative 1.5e-6.
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -110,7 +113,8 @@ class EmulatedPositionBoard final : public PositionBoard {
                      int* count);
   void Emit(std::int64_t n, int line, int merged,
             std::vector<TriggerEvent>* out);
-  Eigen::Vector3d Tcp(double t_s) const;
+  Eigen::Vector3d Tcp(double t_s);
+  const Eigen::Vector3d& WaypointTcp(int i);
 
   const EmulatedStaubliController* master_;
   const RobotController* slave_;
@@ -132,6 +136,12 @@ class EmulatedPositionBoard final : public PositionBoard {
   double next_threshold_ = 0.0;
   std::uint64_t sequence_ = 0;
   std::uint64_t merged_ = 0;
+  // TCP in W of the two waypoints last asked for (segment ends).
+  struct CachedTcp {
+    int waypoint = -1;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  };
+  CachedTcp tcp_cache_[2];
 };
 
 }  // namespace utcell::hw
