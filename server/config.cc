@@ -26,7 +26,8 @@ std::string Usage() {
   --idle-timeout-ms N     keep-alive idle time (default 30000)
   --sse-heartbeat-ms N    heartbeat comment interval of event streams (default 15000)
   --diagnostics           accept "mode": "diagnostic" jobs (queue self-test)
-  --scan-compression C    A-scan sample blocks stored as zstd|none (default zstd)
+  --scan-compression C    A-scan sample blocks stored as bitpack|zstd|none
+                          (default bitpack)
   --help                  this text
 )";
 }
@@ -106,7 +107,7 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
       {"--scan-compression",
        [&](const std::string& v) {
          c.scan_compression = v;
-         return v == "none" || v == "zstd";
+         return v == "none" || v == "zstd" || v == "bitpack";
        }},
   };
   std::map<std::string, bool*> flags = {

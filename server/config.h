@@ -23,7 +23,7 @@ struct Config {
   bool diagnostics = false;          ///< accept "mode": "diagnostic" jobs
   /// A-scan sample blocks: "none" or "zstd" (see the scan storage note in
   /// README.md for the measurement behind the default).
-  std::string scan_compression = "zstd";
+  std::string scan_compression = "bitpack";
   size_t max_body_bytes = 64u << 20;
   size_t max_header_bytes = 16u << 10;
   size_t max_pipelined = 16;  ///< requests read ahead on one connection

@@ -105,11 +105,25 @@ CREATE TABLE scan_samples (
 );
 )sql";
 
+// Version 5: the "bitpack" sample codec (storage/sample_codec.h). The CHECK
+// on scans.compression is widened in place, as SQLite's ALTER TABLE
+// documentation describes for constraint changes that leave every stored
+// row valid: rebuilding the table instead would cascade-delete the chunks
+// (foreign keys cannot be switched off inside the migration's transaction).
+// Editing sqlite_schema bumps the schema cookie, so other connections reload.
+constexpr std::string_view kV5 = R"sql(
+PRAGMA writable_schema = ON;
+UPDATE sqlite_schema
+   SET sql = replace(sql,
+                     'CHECK (compression IN (''none'', ''zstd''))',
+                     'CHECK (compression IN (''none'', ''zstd'', ''bitpack''))')
+ WHERE type = 'table' AND name = 'scans';
+PRAGMA writable_schema = OFF;
+PRAGMA writable_schema = RESET;
+)sql";
+
 constexpr Migration kMigrations[] = {
-    {1, kV1},
-    {2, kV2},
-    {3, kV3},
-    {4, kV4},
+    {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5},
 };
 
 void CheckOrder(std::span<const Migration> migrations) {

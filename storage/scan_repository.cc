@@ -9,6 +9,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "storage/sample_codec.h"
+
 namespace utcell::storage {
 
 static_assert(std::endian::native == std::endian::little,
@@ -16,14 +18,23 @@ static_assert(std::endian::native == std::endian::little,
               "run on a big-endian host");
 
 std::string_view ToString(SampleCompression compression) {
-  return compression == SampleCompression::kZstd ? "zstd" : "none";
+  switch (compression) {
+    case SampleCompression::kZstd:
+      return "zstd";
+    case SampleCompression::kBitpack:
+      return "bitpack";
+    case SampleCompression::kNone:
+      break;
+  }
+  return "none";
 }
 
 SampleCompression ParseSampleCompression(std::string_view text) {
   if (text == "none") return SampleCompression::kNone;
   if (text == "zstd") return SampleCompression::kZstd;
+  if (text == "bitpack") return SampleCompression::kBitpack;
   throw std::invalid_argument("unknown sample compression '" +
-                              std::string(text) + "' (none | zstd)");
+                              std::string(text) + "' (none | zstd | bitpack)");
 }
 
 namespace {
@@ -233,6 +244,10 @@ void ScanRepository::AppendChunk(std::string_view job_id,
       throw std::runtime_error(std::string("zstd compression failed: ") +
                                ZSTD_getErrorName(size));
     stored_samples = std::span(codec_->compressed.data(), size);
+  } else if (compression == SampleCompression::kBitpack) {
+    codec_->compressed.resize(BitpackBound(samples.size()));
+    const std::size_t size = BitpackEncode(samples, codec_->compressed);
+    stored_samples = std::span(codec_->compressed.data(), size);
   }
 
   Transaction tx(db_);
@@ -295,6 +310,15 @@ std::vector<std::int16_t> ScanRepository::ReadSamples(
     if (data.size() != raw_bytes)
       throw Error(ErrorKind::kOther, 11, "scan chunk sample size mismatch");
     std::memcpy(out.data(), data.data(), raw_bytes);
+    return out;
+  }
+  if (compression == SampleCompression::kBitpack) {
+    try {
+      BitpackDecode(data, out);
+    } catch (const std::runtime_error& e) {
+      throw Error(ErrorKind::kOther, 11,
+                  std::string("scan chunk does not decode: ") + e.what());
+    }
     return out;
   }
   if (!codec_->dctx) codec_->dctx = ZSTD_createDCtx();

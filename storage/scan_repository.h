@@ -33,9 +33,12 @@ namespace utcell::storage {
 enum class SampleCompression {
   kNone,  ///< int16 little-endian, records back to back
   kZstd,  ///< the same bytes, zstd-compressed (one frame per chunk)
+  /// Bit-packed blocks of 32 samples (storage/sample_codec.h): as small as
+  /// zstd level 1 on A-scans, several times faster.
+  kBitpack,
 };
 std::string_view ToString(SampleCompression compression);
-/// "none" | "zstd"; throws std::invalid_argument otherwise.
+/// "none" | "zstd" | "bitpack"; throws std::invalid_argument otherwise.
 SampleCompression ParseSampleCompression(std::string_view text);
 
 /// One record's metadata as stored (frames as in hw/acquisition.h: W the

@@ -84,6 +84,49 @@ TEST(MigrationsTest, VersionOneDatabaseIsMigratedAndKeepsItsData) {
   EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM job_artifacts"), 1);
 }
 
+// Version 5 widens scans.compression in place: a version-4 scan keeps its
+// chunks and samples (no cascade), "bitpack" is accepted afterwards and other
+// names are still refused.
+TEST(MigrationsTest, VersionFourScansSurviveTheBitpackMigration) {
+  TempDir dir;
+  const std::string path = dir.File("v4.db");
+  {
+    Database db(path);
+    const std::span<const Migration> all = SchemaMigrations();
+    Migrate(db, all.first(4));
+    db.Execute(
+        "INSERT INTO jobs (id, mode, state, request_json, created_at) VALUES "
+        "('j1', 'through_transmission', 'completed', '{}', "
+        "'2026-01-01T00:00:00.000Z');"
+        "INSERT INTO scans (job_id, settings_json, samples_per_record, "
+        "record_layout, compression, zstd_level, records_expected, "
+        "created_at) VALUES ('j1', '{}', 4, 1, 'zstd', 1, 1, "
+        "'2026-01-01T00:00:00.000Z');"
+        "INSERT INTO scan_chunks (id, job_id, first_record, record_count, "
+        "u_min, u_max, v_min, v_max, records) VALUES (1, 'j1', 0, 1, 0, 0, "
+        "0, 0, x'00');"
+        "INSERT INTO scan_samples VALUES (1, 8, x'0102');");
+    EXPECT_THROW(db.Execute("UPDATE scans SET compression = 'bitpack'"), Error);
+  }
+  Database db(path);
+  const MigrationResult result = Migrate(db);
+  EXPECT_EQ(result.from_version, 4);
+  EXPECT_EQ(result.to_version, LatestSchemaVersion());
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM scan_chunks"), 1);
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM scan_samples"), 1);
+  db.Execute("UPDATE scans SET compression = 'bitpack'");
+  EXPECT_THROW(db.Execute("UPDATE scans SET compression = 'lz4'"), Error);
+  // A second connection sees the new schema too.
+  Database other(path);
+  other.Execute("UPDATE scans SET compression = 'none'");
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM scans WHERE compression = "
+                          "'none'"),
+            1);
+  Statement check = db.Prepare("PRAGMA integrity_check");
+  ASSERT_TRUE(check.Step());
+  EXPECT_EQ(check.ColumnTextView(0), "ok");
+}
+
 TEST(MigrationsTest, NewerDatabaseIsRefusedWithAClearMessage) {
   Database db(":memory:");
   db.SetUserVersion(7);

@@ -259,7 +259,8 @@ TEST_P(ScanRepositoryTest, DeletingTheJobDeletesTheScan) {
 
 INSTANTIATE_TEST_SUITE_P(Compression, ScanRepositoryTest,
                          ::testing::Values(SampleCompression::kNone,
-                                           SampleCompression::kZstd),
+                                           SampleCompression::kZstd,
+                                           SampleCompression::kBitpack),
                          [](const auto& info) {
                            return std::string(ToString(info.param));
                          });
