@@ -1,7 +1,9 @@
 #include "hw/acquisition.h"
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
+#include <ctime>
 #include <deque>
 #include <exception>
 #include <memory>
@@ -14,6 +16,19 @@
 
 namespace utcell::hw {
 namespace {
+
+double ThreadCpuS() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) +
+         1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double SteadyS() {
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 struct Chunk {
   std::vector<Record> records;
@@ -31,9 +46,14 @@ class ChunkPipe {
 
   Chunk* AcquireFree() {
     std::unique_lock lock(mutex_);
-    cv_.wait(lock, [&] {
+    auto ready = [&] {
       return failed_ || !free_.empty() || all_.size() < max_buffers_;
-    });
+    };
+    if (!ready()) {
+      const double t0 = SteadyS();
+      cv_.wait(lock, ready);
+      producer_wait_s_ += SteadyS() - t0;
+    }
     if (failed_) return nullptr;
     if (free_.empty()) {
       auto c = std::make_unique<Chunk>();
@@ -63,7 +83,12 @@ class ChunkPipe {
   }
   Chunk* PopFull() {
     std::unique_lock lock(mutex_);
-    cv_.wait(lock, [&] { return closed_ || !full_.empty(); });
+    auto ready = [&] { return closed_ || !full_.empty(); };
+    if (!ready()) {
+      const double t0 = SteadyS();
+      cv_.wait(lock, ready);
+      consumer_wait_s_ += SteadyS() - t0;
+    }
     if (full_.empty()) return nullptr;
     Chunk* c = full_.front();
     full_.pop_front();
@@ -96,6 +121,14 @@ class ChunkPipe {
     std::lock_guard lock(mutex_);
     return all_.size();
   }
+  double producer_wait_s() {
+    std::lock_guard lock(mutex_);
+    return producer_wait_s_;
+  }
+  double consumer_wait_s() {
+    std::lock_guard lock(mutex_);
+    return consumer_wait_s_;
+  }
 
  private:
   std::mutex mutex_;
@@ -107,6 +140,8 @@ class ChunkPipe {
   bool closed_ = false;
   bool failed_ = false;
   std::string error_;
+  double producer_wait_s_ = 0.0;
+  double consumer_wait_s_ = 0.0;
 };
 
 bool Final(ControllerState s) {
@@ -153,7 +188,11 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   result.samples_per_record = static_cast<int>(n);
   ChunkPipe pipe(options.queue_chunks + 2, options.chunk_records, n);
   std::uint64_t consumed = 0;  // written by the consumer, read after join
+  double sink_cpu_s = 0.0;     // likewise
+  const double wall_start_s = SteadyS();
+  const double loop_cpu_start_s = ThreadCpuS();
   std::thread consumer([&] {
+    const double cpu0 = ThreadCpuS();
     while (Chunk* c = pipe.PopFull()) {
       if (!pipe.failed()) {
         try {
@@ -169,6 +208,7 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
       }
       pipe.Release(c);
     }
+    sink_cpu_s = ThreadCpuS() - cpu0;
   });
 
   // The common start: board armed and both controllers started at t = 0.
@@ -312,6 +352,7 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     }
   }
   pipe.Close();
+  const double loop_cpu_s = ThreadCpuS() - loop_cpu_start_s;
   consumer.join();
   if (loop_error) std::rethrow_exception(loop_error);
   if (pipe.failed()) {
@@ -322,6 +363,11 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   result.records_delivered = consumed;
   result.cell_time_s = t;
   result.chunk_buffers = pipe.buffers();
+  result.wall_s = SteadyS() - wall_start_s;
+  result.loop_cpu_s = loop_cpu_s;
+  result.sink_cpu_s = sink_cpu_s;
+  result.loop_wait_s = pipe.producer_wait_s();
+  result.sink_wait_s = pipe.consumer_wait_s();
   return result;
 }
 

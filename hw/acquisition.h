@@ -109,6 +109,14 @@ struct AcquisitionResult {
   int samples_per_record = 0;
   /// Chunk buffers ever allocated (≤ queue_chunks + 2: the memory bound).
   std::size_t chunk_buffers = 0;
+  /// Where the time went: wall time of the run, CPU time of the loop thread
+  /// (board, poses, A-scans) and of the sink thread (storage), and how long
+  /// each waited for the other (back-pressure / starvation).
+  double wall_s = 0.0;
+  double loop_cpu_s = 0.0;
+  double sink_cpu_s = 0.0;
+  double loop_wait_s = 0.0;  ///< loop blocked on a full queue
+  double sink_wait_s = 0.0;  ///< sink idle, waiting for a chunk
 };
 
 /// Runs one scan on `devices`: configures the board, pulser and digitizer

@@ -1,5 +1,7 @@
 #include "server/plan_pipeline.h"
 
+#include <chrono>
+
 #include "api/part_json.h"
 #include "api/scan_json.h"
 #include "api/trajectory_codec.h"
@@ -224,7 +226,28 @@ void PlanPipeline::Run(JobContext& context) {
   PlanRasterScan(context, /*report_progress=*/true);
 }
 
+namespace {
+
+// Wall time of the planning steps, for report.json's "timing_s".
+class StepTimer {
+ public:
+  void Step(const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    seconds_[name] = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+  const nlohmann::json& json() const { return seconds_; }
+
+ private:
+  std::chrono::steady_clock::time_point last_ =
+      std::chrono::steady_clock::now();
+  nlohmann::json seconds_ = nlohmann::json::object();
+};
+
+}  // namespace
+
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
+  StepTimer timer;
   const nlohmann::json& request = context.request();
   ScanPlan plan;
   plan.part =
@@ -242,6 +265,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   plan.raster = planning::PlanRaster(surface, scan->raster);
   const planning::RasterPath& raster = plan.raster;
   const size_t n = raster.points.size();
+  timer.Step("raster");
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
@@ -254,6 +278,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   planning::PostprocessSummary summary;
   auto frames = planning::PostprocessTrajectory(
       cam, {.x_axis_constraint = scan->x_axis_constraint}, &summary);
+  timer.Step("postprocess");
 
   api::StoredTrajectory trajectory;
   trajectory.surface = scan->surface;
@@ -270,6 +295,9 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
     X.translation() = frames[i].p_WP;
     trajectory.X_W_point[i] = X;
   }
+  // Peak memory is O(points): release each intermediate once used.
+  std::vector<planning::CamPoint>().swap(cam);
+  decltype(frames)().swap(frames);
   trajectory.meta = {{"x_axis_constraint", scan->x_axis_constraint},
                      {"lines", raster.lines.size()},
                      {"euler_singular_count", summary.euler_singular_count}};
@@ -294,10 +322,13 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   plan.dual = cell::PairAndSolve(model, scan_points,
                                  {.slave_water_path_mm = water_path_mm,
                                   .master_water_path_mm = water_path_mm});
+  std::vector<cell::ScanPoint>().swap(scan_points);
+  timer.Step("pair_and_solve");
   if (context.ShouldStop()) throw Stopped();
   const cell::DualTrajectory& dual = plan.dual;
   cell::FeasibilityReport checks = cell::CheckTrajectory(
       model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
+  timer.Step("cell_checks");
 
   trajectory.positioner_rad.resize(n);
   for (const bool master : {true, false}) {
@@ -345,10 +376,13 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       {"master", StatsJson(checks.master)},
       {"slave", StatsJson(checks.slave)}};
 
+  std::string encoded = api::EncodeTrajectory(trajectory);
+  timer.Step("encode");
+  report["timing_s"] = timer.json();
   storage::Transaction tx(context.db());
   storage::ArtifactRepository artifacts(context.db());
   artifacts.Put(context.job().id, "trajectory.bin", "application/octet-stream",
-                api::EncodeTrajectory(trajectory));
+                encoded);
   artifacts.Put(context.job().id, "report.json", "application/json",
                 report.dump());
   tx.Commit();

@@ -305,6 +305,12 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
           {"cell_time_s", r.cell_time_s},
           {"planned_duration_s", cell.planned_duration_s()},
           {"samples_per_record", r.samples_per_record},
+          {"timing",
+           {{"wall_s", r.wall_s},
+            {"loop_cpu_s", r.loop_cpu_s},
+            {"sink_cpu_s", r.sink_cpu_s},
+            {"loop_wait_s", r.loop_wait_s},
+            {"sink_wait_s", r.sink_wait_s}}},
           {"speed_limited_segments", cell.programs().speed_limited_segments}};
 }
 
@@ -449,6 +455,9 @@ void ScanPipeline::Run(JobContext& context) {
   } catch (const utcell::Infeasible& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   }
+  // The cell holds the motion it needs; the paired trajectory (the largest
+  // per-point array of the plan) is no longer used.
+  plan.dual = cell::DualTrajectory{};
   const auto expected = static_cast<std::int64_t>(cell->expected_records());
   const int samples_per_record = cell->digitizer().record_samples();
 

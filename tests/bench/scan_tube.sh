@@ -5,7 +5,7 @@
 # time and A-scans/s of the scanning stage, bytes written, the server's peak RSS, and,
 # in the same run, dd writing the same number of bytes with fdatasync into the same
 # directory: the floor. Only 127.0.0.1; the server is stopped on exit.
-#   tests/bench/scan_tube.sh [-l LENGTH_MM] [-c none|zstd] [-k] [UTCELL_BINARY]
+#   tests/bench/scan_tube.sh [-l LENGTH_MM] [-c none|zstd|bitpack] [-k] [UTCELL_BINARY]
 #     -l  scanned length along the tube axis (default 250)
 #     -c  A-scan sample compression of the server (default: the server's default)
 #     -k  keep the temporary directory (database) for inspection
@@ -29,8 +29,8 @@ shift $((OPTIND - 1))
 [ $# -le 1 ] || usage
 [[ "$length" =~ ^[1-9][0-9]*$ && "$length" -le 1400 ]] ||
   { echo "scan_tube: -l wants 1..1400 mm, got '$length'" >&2; exit 2; }
-[[ -z "$compression" || "$compression" == none || "$compression" == zstd ]] ||
-  { echo "scan_tube: -c wants none or zstd" >&2; exit 2; }
+[[ -z "$compression" || "$compression" =~ ^(none|zstd|bitpack)$ ]] ||
+  { echo "scan_tube: -c wants none, zstd or bitpack" >&2; exit 2; }
 
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 binary=${1:-$repo/build/release/server/utcell-server}
@@ -95,26 +95,46 @@ id=$(jq -r .id <<<"$reply")
 [ "$id" != null ] || { echo "scan_tube: job refused: $reply" >&2; exit 1; }
 points=$(jq -r .estimate.points <<<"$reply")
 
+# The server's user + system CPU time (clock ticks): CPU per A-scan does not
+# depend on what else runs on the machine, the wall time does.
+cpu_ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
+ticks_per_s=$(getconf CLK_TCK)
+rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status"; }
+cpu_post=$(cpu_ticks)
 state=queued
 t_scan=""
 t_scan_end=""
+t_imaging=""
 deadline=$(( $(date +%s) + 3600 ))
 while :; do
   job=$(curl -sf "$base/jobs/$id")
   state=$(jq -r .state <<<"$job")
   now=$(date +%s.%N)
-  if [ "$state" = scanning ] && [ -z "$t_scan" ]; then t_scan=$now; fi
-  if [ -n "$t_scan" ] && [ -z "$t_scan_end" ] && [ "$state" != scanning ]; then t_scan_end=$now; fi
+  if [ "$state" = scanning ] && [ -z "$t_scan" ]; then
+    t_scan=$now; cpu_scan=$(cpu_ticks); rss_scan=$(rss_kb)
+  fi
+  if [ -n "$t_scan" ] && [ -z "$t_scan_end" ] && [ "$state" != scanning ]; then
+    t_scan_end=$now; cpu_scan_end=$(cpu_ticks); rss_scan_end=$(rss_kb)
+  fi
+  if [ "$state" = imaging ] && [ -z "$t_imaging" ]; then t_imaging=$now; fi
   case "$state" in completed|failed|cancelled) break ;; esac
   [ "$(date +%s)" -lt "$deadline" ] || { echo "scan_tube: timed out in $state" >&2; exit 1; }
   sleep 0.05
 done
 t1=$(date +%s.%N)
 [ "$state" = completed ] || { echo "scan_tube: job $state: $(jq -c .error <<<"$job")" >&2; exit 1; }
+cpu_end=$(cpu_ticks)
 rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 
 read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$tmp/tube.db" \
   "SELECT records_stored, chunks, sample_bytes_stored, sample_bytes_raw, compression FROM scans WHERE job_id = '$id'")
+# The acquisition's own account: wall and CPU time of the loop thread (board,
+# poses, A-scan synthesis) and of the sink thread (compression, SQLite).
+read -r a_wall a_loop a_sink a_lwait a_swait < <(sqlite3 "$tmp/tube.db" \
+  "SELECT json_extract(CAST(data AS TEXT), '$.timing.wall_s'), json_extract(CAST(data AS TEXT), '$.timing.loop_cpu_s'),
+          json_extract(CAST(data AS TEXT), '$.timing.sink_cpu_s'), json_extract(CAST(data AS TEXT), '$.timing.loop_wait_s'),
+          json_extract(CAST(data AS TEXT), '$.timing.sink_wait_s')
+   FROM job_artifacts WHERE job_id = '$id' AND name = 'acquisition.json'" | tr '|' ' ')
 record_bytes=$((records * 260))
 bytes=$((stored + record_bytes))
 db_bytes=$(stat -c %s "$tmp/tube.db")
@@ -130,15 +150,21 @@ rm -f "$tmp/dd.bin"
 awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" \
     -v pts="$points" -v bytes="$bytes" -v raw="$raw" -v stored="$stored" -v rb="$record_bytes" \
     -v dbb="$db_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
-    -v comp="$compression_used" -v chunks="$chunks" 'BEGIN {
+    -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
+    -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
+    -v r0="$rss_scan" -v r1="$rss_scan_end" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
   total = t1 - t0; scan = te - ts; dd = d1 - d0;
   printf "tube scan, %d records planned, %d stored in %d chunks (samples: %s)\n", pts, n, chunks, comp;
   printf "  POST -> completed      %8.2f s\n", total;
+  printf "  planning stage         %8.2f s   (POST -> scanning)\n", ts - t0;
   printf "  scanning stage         %8.2f s   %8.0f A-scans/s\n", scan, n / scan;
+  printf "  imaging stage          %8.2f s\n", t1 - ti;
   printf "  end to end             %8.0f A-scans/s\n", n / total;
+  printf "  server CPU             %8.2f s   (planning %.2f, scanning %.2f = %.1f us per A-scan, imaging %.2f)\n", (c1 - c0) / hz, (cs - c0) / hz, (ce - cs) / hz, 1e6 * (ce - cs) / hz / n, (c1 - ce) / hz;
+  printf "  acquisition            %8.2f s   %8.0f A-scans/s; loop CPU %.2f s (%.1f us/A-scan, waited %.2f s), sink CPU %.2f s (%.1f us/A-scan, idle %.2f s)\n", aw, n / aw, al, 1e6 * al / n, alw, as, 1e6 * as / n, asw;
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB)\n", dbb / 1e6, wal / 1e6;
-  printf "  peak RSS               %8.1f MB\n", rss / 1024;
+  printf "  peak RSS               %8.1f MB (RSS %.1f MB as scanning began, %.1f MB as it ended)\n", rss / 1024, r0 / 1024, r1 / 1024;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  scanning / dd floor    %8.2f\n", scan / dd;
   printf "  end to end / dd floor  %8.2f\n", total / dd;
