@@ -59,6 +59,7 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
                               std::to_string(config_.motion.points.size()) +
                               " points");
   }
+  duration_s_ = TimingLaw(programs_.master).duration_s();
   ControllerEmulation me;
   me.seed = e.seed;
   me.stop_at_waypoint = e.controller_stop_at_point.value_or(-1);
@@ -104,9 +105,7 @@ CellDevices EmulatedCell::devices() {
           digitizer_.get()};
 }
 
-double EmulatedCell::planned_duration_s() const {
-  return TimingLaw(programs_.master).duration_s();
-}
+double EmulatedCell::planned_duration_s() const { return duration_s_; }
 
 std::uint64_t EmulatedCell::expected_records() const {
   const auto& pts = config_.motion.points;

@@ -84,6 +84,7 @@ class EmulatedCell {
  private:
   EmulatedCellConfig config_;
   ProgramPair programs_;
+  double duration_s_ = 0.0;
   ScanJob job_;
   std::unique_ptr<EmulatedStaubliController> master_;
   std::unique_ptr<EmulatedStaubliController> slave_;

@@ -13,8 +13,10 @@ namespace {
 
 constexpr double kMinSegmentMm = 1e-3;
 
-void Require(bool ok, const std::string& field, const std::string& what) {
-  if (!ok) throw InvalidArgument(field, field + ": " + what);
+// Literals, not std::string: the checks run per waypoint, and the strings
+// are only built for the error.
+void Require(bool ok, const char* field, const char* what) {
+  if (!ok) throw InvalidArgument(field, std::string(field) + ": " + what);
 }
 
 std::string PointField(std::size_t i) {

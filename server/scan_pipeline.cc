@@ -1,11 +1,13 @@
 #include "server/scan_pipeline.h"
 
 #include <sys/statvfs.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <variant>
 #include <vector>
@@ -216,6 +218,35 @@ hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
   return c;
 }
 
+// Sets the connection's automatic WAL checkpoint interval (pages) for its
+// lifetime, then restores SQLite's default of 1000.
+class WalCheckpointInterval {
+ public:
+  WalCheckpointInterval(storage::Database& db, int pages) : db_(db) {
+    db_.Execute("PRAGMA wal_autocheckpoint = " + std::to_string(pages));
+  }
+  ~WalCheckpointInterval() {
+    try {
+      db_.Execute("PRAGMA wal_autocheckpoint = 1000");
+    } catch (...) {
+      // A connection that cannot run a pragma fails its next statement.
+    }
+  }
+  WalCheckpointInterval(const WalCheckpointInterval&) = delete;
+  WalCheckpointInterval& operator=(const WalCheckpointInterval&) = delete;
+
+ private:
+  storage::Database& db_;
+};
+
+// Resident set size of the process (bytes; 0 where /proc is missing).
+std::int64_t ResidentBytes() {
+  std::ifstream statm("/proc/self/statm");
+  std::int64_t pages = 0, resident = 0;
+  if (!(statm >> pages >> resident)) return 0;
+  return resident * static_cast<std::int64_t>(sysconf(_SC_PAGESIZE));
+}
+
 storage::ScanRecord ToStored(const hw::Record& r) {
   storage::ScanRecord s;
   s.time_s = r.time_s;
@@ -287,8 +318,9 @@ class StoringSink : public hw::RecordSink {
 };
 
 nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
-                               const hw::EmulatedCell& cell,
-                               std::int64_t resumed_at) {
+                               hw::EmulatedCell& cell, std::int64_t resumed_at,
+                               std::int64_t rss_before,
+                               std::int64_t rss_after) {
   const hw::TriggerRateCheck rate = cell.rate_check();
   return {{"completed", r.completed},
           {"trigger_rate_hz", rate.required_hz},
@@ -311,6 +343,12 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
             {"sink_cpu_s", r.sink_cpu_s},
             {"loop_wait_s", r.loop_wait_s},
             {"sink_wait_s", r.sink_wait_s}}},
+          // The acquisition's memory is bounded (chunk buffers, caches):
+          // the process's resident size before and after it.
+          {"rss_bytes", {{"before", rss_before}, {"after", rss_after}}},
+          {"diffraction_table_nodes",
+           cell.digitizer().cache() ? cell.digitizer().cache()->nodes_computed()
+                                    : 0},
           {"speed_limited_segments", cell.programs().speed_limited_segments}};
 }
 
@@ -494,7 +532,12 @@ void ScanPipeline::Run(JobContext& context) {
   options.chunk_records = options_.chunk_records;
   options.start_record = static_cast<std::uint64_t>(start);
   options.cancel = &cancel;
+  // Checkpoint the WAL every 64 MB instead of every 4 MB (SQLite's default):
+  // each checkpoint syncs the WAL and the database, and at the acquisition's
+  // rate the default would sync a few times a second.
+  WalCheckpointInterval bulk(db, 16384);
   hw::AcquisitionResult result;
+  const std::int64_t rss_before = ResidentBytes();
   try {
     result = cell->Run(*clock, sink, options);
   } catch (const utcell::InvalidArgument& e) {
@@ -520,8 +563,10 @@ void ScanPipeline::Run(JobContext& context) {
   {
     storage::ArtifactRepository artifacts(db);
     storage::Transaction tx(db);
-    artifacts.Put(context.job().id, "acquisition.json", "application/json",
-                  AcquisitionJson(result, *cell, start).dump());
+    artifacts.Put(
+        context.job().id, "acquisition.json", "application/json",
+        AcquisitionJson(result, *cell, start, rss_before, ResidentBytes())
+            .dump());
     tx.Commit();
   }
   if (context.ShouldStop()) throw Stopped();
