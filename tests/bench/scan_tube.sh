@@ -99,7 +99,6 @@ points=$(jq -r .estimate.points <<<"$reply")
 # depend on what else runs on the machine, the wall time does.
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
 ticks_per_s=$(getconf CLK_TCK)
-rss_kb() { sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status"; }
 cpu_post=$(cpu_ticks)
 state=queued
 t_scan=""
@@ -111,10 +110,10 @@ while :; do
   state=$(jq -r .state <<<"$job")
   now=$(date +%s.%N)
   if [ "$state" = scanning ] && [ -z "$t_scan" ]; then
-    t_scan=$now; cpu_scan=$(cpu_ticks); rss_scan=$(rss_kb)
+    t_scan=$now; cpu_scan=$(cpu_ticks)
   fi
   if [ -n "$t_scan" ] && [ -z "$t_scan_end" ] && [ "$state" != scanning ]; then
-    t_scan_end=$now; cpu_scan_end=$(cpu_ticks); rss_scan_end=$(rss_kb)
+    t_scan_end=$now; cpu_scan_end=$(cpu_ticks)
   fi
   if [ "$state" = imaging ] && [ -z "$t_imaging" ]; then t_imaging=$now; fi
   case "$state" in completed|failed|cancelled) break ;; esac
@@ -130,11 +129,13 @@ read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$
   "SELECT records_stored, chunks, sample_bytes_stored, sample_bytes_raw, compression FROM scans WHERE job_id = '$id'")
 # The acquisition's own account: wall and CPU time of the loop thread (board,
 # poses, A-scan synthesis) and of the sink thread (compression, SQLite).
-read -r a_wall a_loop a_sink a_lwait a_swait < <(sqlite3 "$tmp/tube.db" \
-  "SELECT json_extract(CAST(data AS TEXT), '$.timing.wall_s'), json_extract(CAST(data AS TEXT), '$.timing.loop_cpu_s'),
-          json_extract(CAST(data AS TEXT), '$.timing.sink_cpu_s'), json_extract(CAST(data AS TEXT), '$.timing.loop_wait_s'),
-          json_extract(CAST(data AS TEXT), '$.timing.sink_wait_s')
-   FROM job_artifacts WHERE job_id = '$id' AND name = 'acquisition.json'" | tr '|' ' ')
+read -r a_wall a_loop a_sink a_lwait a_swait a_rss0 a_rss1 < <(sqlite3 "$tmp/tube.db" \
+  "SELECT json_extract(j, '$.timing.wall_s'), json_extract(j, '$.timing.loop_cpu_s'),
+          json_extract(j, '$.timing.sink_cpu_s'), json_extract(j, '$.timing.loop_wait_s'),
+          json_extract(j, '$.timing.sink_wait_s'), json_extract(j, '$.rss_bytes.before'),
+          json_extract(j, '$.rss_bytes.after')
+   FROM (SELECT CAST(data AS TEXT) AS j FROM job_artifacts
+         WHERE job_id = '$id' AND name = 'acquisition.json')" | tr '|' ' ')
 record_bytes=$((records * 260))
 bytes=$((stored + record_bytes))
 db_bytes=$(stat -c %s "$tmp/tube.db")
@@ -152,7 +153,7 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
     -v dbb="$db_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
     -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
     -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
-    -v r0="$rss_scan" -v r1="$rss_scan_end" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
+    -v r0="$a_rss0" -v r1="$a_rss1" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
   total = t1 - t0; scan = te - ts; dd = d1 - d0;
   printf "tube scan, %d records planned, %d stored in %d chunks (samples: %s)\n", pts, n, chunks, comp;
   printf "  POST -> completed      %8.2f s\n", total;
@@ -164,7 +165,7 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "  acquisition            %8.2f s   %8.0f A-scans/s; loop CPU %.2f s (%.1f us/A-scan, waited %.2f s), sink CPU %.2f s (%.1f us/A-scan, idle %.2f s)\n", aw, n / aw, al, 1e6 * al / n, alw, as, 1e6 * as / n, asw;
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB)\n", dbb / 1e6, wal / 1e6;
-  printf "  peak RSS               %8.1f MB (RSS %.1f MB as scanning began, %.1f MB as it ended)\n", rss / 1024, r0 / 1024, r1 / 1024;
+  printf "  peak RSS               %8.1f MB (RSS %.1f MB as the acquisition began, %.1f MB as it ended)\n", rss / 1024, r0 / 1e6, r1 / 1e6;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  scanning / dd floor    %8.2f\n", scan / dd;
   printf "  end to end / dd floor  %8.2f\n", total / dd;
