@@ -378,14 +378,17 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
 
   std::string encoded = api::EncodeTrajectory(trajectory);
   timer.Step("encode");
-  report["timing_s"] = timer.json();
-  storage::Transaction tx(context.db());
-  storage::ArtifactRepository artifacts(context.db());
-  artifacts.Put(context.job().id, "trajectory.bin", "application/octet-stream",
-                encoded);
-  artifacts.Put(context.job().id, "report.json", "application/json",
-                report.dump());
-  tx.Commit();
+  {
+    storage::Transaction tx(context.db());
+    storage::ArtifactRepository artifacts(context.db());
+    artifacts.Put(context.job().id, "trajectory.bin",
+                  "application/octet-stream", encoded);
+    timer.Step("store");
+    report["timing_s"] = timer.json();
+    artifacts.Put(context.job().id, "report.json", "application/json",
+                  report.dump());
+    tx.Commit();
+  }
   if (!checks.feasible()) {
     // The plan is kept for inspection, but it must not go to the controllers.
     const cell::Violation& first = checks.violations.front();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -319,8 +320,8 @@ class StoringSink : public hw::RecordSink {
 
 nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
                                hw::EmulatedCell& cell, std::int64_t resumed_at,
-                               std::int64_t rss_before,
-                               std::int64_t rss_after) {
+                               std::int64_t rss_before, std::int64_t rss_after,
+                               double setup_s) {
   const hw::TriggerRateCheck rate = cell.rate_check();
   return {{"completed", r.completed},
           {"trigger_rate_hz", rate.required_hz},
@@ -338,7 +339,8 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
           {"planned_duration_s", cell.planned_duration_s()},
           {"samples_per_record", r.samples_per_record},
           {"timing",
-           {{"wall_s", r.wall_s},
+           {{"setup_s", setup_s},
+            {"wall_s", r.wall_s},
             {"loop_cpu_s", r.loop_cpu_s},
             {"sink_cpu_s", r.sink_cpu_s},
             {"loop_wait_s", r.loop_wait_s},
@@ -484,6 +486,8 @@ void ScanPipeline::Run(JobContext& context) {
   const nlohmann::json& request = context.request();
   ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
   if (context.ShouldStop()) throw Stopped();
+  // Cell set-up: programs, timing laws, devices, the acoustic model.
+  const auto setup_start = std::chrono::steady_clock::now();
 
   std::unique_ptr<hw::EmulatedCell> cell;
   try {
@@ -522,6 +526,9 @@ void ScanPipeline::Run(JobContext& context) {
     tx.Commit();
   }
 
+  const double setup_s = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - setup_start)
+                             .count();
   context.SetState(storage::JobState::kScanning);
   context.Progress(start, std::max<std::int64_t>(expected, start));
   std::atomic<bool> cancel{false};
@@ -563,10 +570,10 @@ void ScanPipeline::Run(JobContext& context) {
   {
     storage::ArtifactRepository artifacts(db);
     storage::Transaction tx(db);
-    artifacts.Put(
-        context.job().id, "acquisition.json", "application/json",
-        AcquisitionJson(result, *cell, start, rss_before, ResidentBytes())
-            .dump());
+    artifacts.Put(context.job().id, "acquisition.json", "application/json",
+                  AcquisitionJson(result, *cell, start, rss_before,
+                                  ResidentBytes(), setup_s)
+                      .dump());
     tx.Commit();
   }
   if (context.ShouldStop()) throw Stopped();
