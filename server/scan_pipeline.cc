@@ -23,6 +23,7 @@
 #include "hw/cell_plan.h"
 #include "server/scan_imaging.h"
 #include "storage/artifact_repository.h"
+#include "storage/checkpointer.h"
 #include "storage/database.h"
 
 namespace utcell::server {
@@ -218,27 +219,6 @@ hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
   c.emulation = EmulationFromRequest(request);
   return c;
 }
-
-// Sets the connection's automatic WAL checkpoint interval (pages) for its
-// lifetime, then restores SQLite's default of 1000.
-class WalCheckpointInterval {
- public:
-  WalCheckpointInterval(storage::Database& db, int pages) : db_(db) {
-    db_.Execute("PRAGMA wal_autocheckpoint = " + std::to_string(pages));
-  }
-  ~WalCheckpointInterval() {
-    try {
-      db_.Execute("PRAGMA wal_autocheckpoint = 1000");
-    } catch (...) {
-      // A connection that cannot run a pragma fails its next statement.
-    }
-  }
-  WalCheckpointInterval(const WalCheckpointInterval&) = delete;
-  WalCheckpointInterval& operator=(const WalCheckpointInterval&) = delete;
-
- private:
-  storage::Database& db_;
-};
 
 // Resident set size of the process (bytes; 0 where /proc is missing).
 std::int64_t ResidentBytes() {
@@ -539,10 +519,9 @@ void ScanPipeline::Run(JobContext& context) {
   options.chunk_records = options_.chunk_records;
   options.start_record = static_cast<std::uint64_t>(start);
   options.cancel = &cancel;
-  // Checkpoint the WAL every 64 MB instead of every 4 MB (SQLite's default):
-  // each checkpoint syncs the WAL and the database, and at the acquisition's
-  // rate the default would sync a few times a second.
-  WalCheckpointInterval bulk(db, 16384);
+  // WAL checkpoints (copy into the database file, sync) on their own thread,
+  // overlapping the acquisition instead of stalling the storing thread.
+  storage::BackgroundCheckpointer checkpointer(db);
   hw::AcquisitionResult result;
   const std::int64_t rss_before = ResidentBytes();
   try {

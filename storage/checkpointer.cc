@@ -1,0 +1,78 @@
+#include "storage/checkpointer.h"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <utility>
+
+namespace utcell::storage {
+
+BackgroundCheckpointer::BackgroundCheckpointer(
+    Database& writer, std::chrono::milliseconds interval, int restart_frames)
+    : writer_(writer), interval_(interval), restart_frames_(restart_frames) {
+  if (writer_.is_memory()) return;
+  Database own(writer_.filename());
+  writer_.Execute("PRAGMA wal_autocheckpoint = 0");
+  thread_ = std::thread(&BackgroundCheckpointer::Loop, this, std::move(own));
+}
+
+BackgroundCheckpointer::~BackgroundCheckpointer() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+  try {
+    writer_.Execute("PRAGMA wal_autocheckpoint = 1000");
+  } catch (...) {
+    // A connection that cannot run a pragma fails its next statement anyway.
+  }
+}
+
+void BackgroundCheckpointer::Loop(Database db) {
+  std::unique_lock lock(mutex_);
+  bool restart = false;
+  while (!cv_.wait_for(lock, interval_, [&] { return stop_; })) {
+    lock.unlock();
+    int wal_frames = 0;
+    int copied = 0;  // frames backfilled so far (all of them when done)
+    const int mode =
+        restart ? SQLITE_CHECKPOINT_RESTART : SQLITE_CHECKPOINT_PASSIVE;
+    const int rc = sqlite3_wal_checkpoint_v2(db.handle(), nullptr, mode,
+                                             &wal_frames, &copied);
+    lock.lock();
+    if (rc == SQLITE_OK) {
+      ++checkpoints_;
+      if (restart) ++restarts_;
+      max_wal_frames_ = std::max<std::int64_t>(max_wal_frames_, wal_frames);
+      restart =
+          !restart && wal_frames >= restart_frames_ && copied == wal_frames;
+    } else if (rc != SQLITE_BUSY) {
+      error_ = sqlite3_errmsg(db.handle());
+    }
+  }
+}
+
+std::int64_t BackgroundCheckpointer::checkpoints() const {
+  std::lock_guard lock(mutex_);
+  return checkpoints_;
+}
+
+std::int64_t BackgroundCheckpointer::restarts() const {
+  std::lock_guard lock(mutex_);
+  return restarts_;
+}
+
+std::int64_t BackgroundCheckpointer::max_wal_frames() const {
+  std::lock_guard lock(mutex_);
+  return max_wal_frames_;
+}
+
+std::string BackgroundCheckpointer::last_error() const {
+  std::lock_guard lock(mutex_);
+  return error_;
+}
+
+}  // namespace utcell::storage

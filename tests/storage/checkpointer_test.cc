@@ -1,0 +1,120 @@
+#include "storage/checkpointer.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "tests/storage/temp_dir.h"
+
+namespace utcell::storage {
+namespace {
+
+using testing::TempDir;
+
+constexpr int kBatches = 20;
+constexpr int kRowsPerBatch = 10;
+constexpr std::size_t kBlobBytes = 64 * 1024;
+
+// Writes kBatches transactions of kRowsPerBatch 64 kB blobs (12.8 MB in all);
+// between batches, `between` runs.
+template <typename F>
+void WriteBatches(Database& db, F&& between) {
+  db.Execute("CREATE TABLE blobs (id INTEGER PRIMARY KEY, data BLOB)");
+  const std::string blob(kBlobBytes, 'x');
+  for (int b = 0; b < kBatches; ++b) {
+    Transaction tx(db);
+    auto s = db.Cached("INSERT INTO blobs (data) VALUES (:data)");
+    for (int r = 0; r < kRowsPerBatch; ++r) {
+      s->BindBlob(":data", blob);
+      s->Run();
+      s->Reset();
+    }
+    tx.Commit();
+    between();
+  }
+}
+
+std::uintmax_t WalBytes(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path + "-wal", ec);
+  return ec ? 0 : size;
+}
+
+// Waits (at most 10 s) until `c` has run `n` checkpoints after this call.
+void AwaitCheckpoints(const BackgroundCheckpointer& c, int n) {
+  const std::int64_t before = c.checkpoints();
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (c.checkpoints() < before + n &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+TEST(BackgroundCheckpointer, KeepsTheWalSmallWhileTheWriterNeverCheckpoints) {
+  TempDir dir;
+  const std::string path = dir.File("a.db");
+  Database db(path);
+  {
+    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(2));
+    EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 0);
+    // A checkpoint that started before the commit may miss it; the second
+    // one after it does not.
+    WriteBatches(db, [&] { AwaitCheckpoints(checkpointer, 2); });
+    EXPECT_GE(checkpointer.checkpoints(), 2 * kBatches);
+    EXPECT_EQ(checkpointer.last_error(), "");
+    EXPECT_GT(checkpointer.max_wal_frames(), 0);
+  }
+  // The WAL restarted after every backfilled batch: a couple of batches at
+  // most, of the 12.8 MB written.
+  EXPECT_LT(WalBytes(path), 3u * kRowsPerBatch * kBlobBytes);
+  EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 1000);
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM blobs"),
+            kBatches * kRowsPerBatch);
+  Statement check = db.Prepare("PRAGMA integrity_check");
+  ASSERT_TRUE(check.Step());
+  EXPECT_EQ(check.ColumnTextView(0), "ok");
+}
+
+TEST(BackgroundCheckpointer, RestartsTheWalOnceItHoldsRestartFrames) {
+  // Each batch is about 170 frames, past the threshold: once a passive
+  // checkpoint has copied them all, the next one is a RESTART, and the next
+  // commit starts the WAL over.
+  TempDir dir;
+  const std::string path = dir.File("c.db");
+  Database db(path);
+  {
+    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(1),
+                                        /*restart_frames=*/100);
+    WriteBatches(db, [&] { AwaitCheckpoints(checkpointer, 3); });
+    EXPECT_GT(checkpointer.restarts(), 0);
+    EXPECT_GE(checkpointer.max_wal_frames(), 100);
+    EXPECT_EQ(checkpointer.last_error(), "");
+  }
+  EXPECT_LT(WalBytes(path), 3u * kRowsPerBatch * kBlobBytes + (1u << 20));
+  Statement check = db.Prepare("PRAGMA integrity_check");
+  ASSERT_TRUE(check.Step());
+  EXPECT_EQ(check.ColumnTextView(0), "ok");
+}
+
+TEST(BackgroundCheckpointer, WithoutItTheSameWritesGrowTheWal) {
+  // The control for the test above: no checkpoints at all.
+  TempDir dir;
+  const std::string path = dir.File("b.db");
+  Database db(path);
+  db.Execute("PRAGMA wal_autocheckpoint = 0");
+  WriteBatches(db, [] {});
+  EXPECT_GT(WalBytes(path), 1u * kBatches * kRowsPerBatch * kBlobBytes);
+}
+
+TEST(BackgroundCheckpointer, DoesNothingForAnInMemoryDatabase) {
+  Database db(":memory:");
+  BackgroundCheckpointer checkpointer(db);
+  EXPECT_EQ(checkpointer.checkpoints(), 0);
+}
+
+}  // namespace
+}  // namespace utcell::storage
