@@ -377,6 +377,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       {"slave", StatsJson(checks.slave)}};
 
   std::string encoded = api::EncodeTrajectory(trajectory);
+  trajectory = api::StoredTrajectory{};
   timer.Step("encode");
   {
     storage::Transaction tx(context.db());

@@ -24,7 +24,7 @@ std::string ArtifactRepository::Put(std::string_view job_id,
   s->BindText(":name", name);
   s->BindText(":type", content_type);
   s->BindText(":etag", etag);
-  s->BindBlob(":data", data);
+  s->BindBlobNoCopy(":data", data);
   s->BindText(":now", FormatTimestamp(clock_()));
   s->Run();
   return etag;

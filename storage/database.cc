@@ -204,6 +204,17 @@ void Statement::BindBlob(std::string_view name,
 void Statement::BindBlob(std::string_view name, std::string_view bytes) {
   BindBlob(ParameterIndex(name), bytes);
 }
+void Statement::BindBlobNoCopy(std::string_view name,
+                               std::span<const std::byte> value) {
+  const int index = ParameterIndex(name);
+  if (stmt_ == nullptr) Fail(SQLITE_MISUSE);
+  if (value.empty()) {
+    CheckBind(sqlite3_bind_zeroblob(stmt_, index, 0));
+    return;
+  }
+  CheckBind(sqlite3_bind_blob64(stmt_, index, value.data(), value.size(),
+                                SQLITE_STATIC));
+}
 void Statement::BindNull(std::string_view name) {
   BindNull(ParameterIndex(name));
 }

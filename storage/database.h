@@ -112,6 +112,11 @@ class Statement {
   void BindText(std::string_view name, std::string_view value);
   void BindBlob(std::string_view name, std::span<const std::byte> value);
   void BindBlob(std::string_view name, std::string_view bytes);
+  /// Binds `value` without the copy BindBlob makes (large blobs: a 144 MB
+  /// trajectory, 2 MB sample chunks). SQLite reads it in place, so it must
+  /// stay alive and unchanged until the statement is reset or the parameter
+  /// rebound; a CachedStatement resets when it goes out of scope.
+  void BindBlobNoCopy(std::string_view name, std::span<const std::byte> value);
   void BindNull(std::string_view name);
   /// NULL when empty, else the value.
   void BindOptionalText(std::string_view name,

@@ -263,7 +263,7 @@ void ScanRepository::AppendChunk(std::string_view job_id,
     s->BindDouble(":u1", u_max);
     s->BindDouble(":v0", v_min);
     s->BindDouble(":v1", v_max);
-    s->BindBlob(":records", std::span<const std::byte>(codec_->packed));
+    s->BindBlobNoCopy(":records", std::span<const std::byte>(codec_->packed));
     s->Run();
   }
   const std::int64_t chunk_id = db_.LastInsertRowid();
@@ -273,7 +273,7 @@ void ScanRepository::AppendChunk(std::string_view job_id,
         ":raw, :data)");
     s->BindInt64(":id", chunk_id);
     s->BindInt64(":raw", static_cast<std::int64_t>(raw.size()));
-    s->BindBlob(":data", stored_samples);
+    s->BindBlobNoCopy(":data", stored_samples);
     s->Run();
   }
   {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -77,6 +78,36 @@ TEST(StatementTest, BlobFromStringViewKeepsZeroBytes) {
   EXPECT_EQ(s.ColumnBlob(0), Bytes({0, 0, 'x', 0}));
   EXPECT_EQ(s.ColumnInt64(1), 4);
   EXPECT_EQ(s.ColumnText(2), "blob");
+}
+
+TEST(StatementTest, BlobBoundWithoutCopyIsStoredAsGiven) {
+  Database db(":memory:");
+  db.Execute("CREATE TABLE t (id INTEGER PRIMARY KEY, b BLOB)");
+  std::vector<std::byte> big(1 << 20);
+  for (std::size_t i = 0; i < big.size(); ++i)
+    big[i] = static_cast<std::byte>(i * 7);
+  {
+    auto s = db.Cached("INSERT INTO t (id, b) VALUES (:id, :b)");
+    s->BindInt64(":id", 1);
+    s->BindBlobNoCopy(":b", big);
+    s->Run();
+  }
+  {
+    auto s = db.Cached("INSERT INTO t (id, b) VALUES (:id, :b)");
+    s->BindInt64(":id", 2);
+    s->BindBlobNoCopy(":b", std::span<const std::byte>());
+    s->Run();
+  }
+  // The row holds its own copy: the buffer may change afterwards.
+  const std::vector<std::byte> expected = big;
+  std::fill(big.begin(), big.end(), std::byte{0});
+  Statement read =
+      db.Prepare("SELECT b, typeof(b), length(b) FROM t ORDER BY id");
+  ASSERT_TRUE(read.Step());
+  EXPECT_EQ(read.ColumnBlob(0), expected);
+  ASSERT_TRUE(read.Step());
+  EXPECT_EQ(read.ColumnText(1), "blob");
+  EXPECT_EQ(read.ColumnInt64(2), 0);
 }
 
 TEST(StatementTest, BindsByName) {
