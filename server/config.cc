@@ -21,6 +21,8 @@ std::string Usage() {
   --allow-insecure-bind   allow a non-loopback --bind without --token
   --max-body-bytes N      request body limit (default 67108864)
   --max-queued-jobs N     queued jobs before POST /jobs answers 503 (default 64)
+  --max-db-bytes N        hard quota on the database file: writes beyond it fail
+                          with "disk full" (SQLITE_FULL); 0 for none (default 0)
   --header-timeout-ms N   time allowed to send the request header (default 10000)
   --body-timeout-ms N     time allowed to send the request body (default 60000)
   --idle-timeout-ms N     keep-alive idle time (default 30000)
@@ -99,6 +101,16 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
        }},
       {"--max-body-bytes", size(c.max_body_bytes, 1024, size_t{4} << 30)},
       {"--max-queued-jobs", size(c.max_queued_jobs, 1, 1'000'000)},
+      // At least 1 MiB: below that not even the schema and one job fit.
+      {"--max-db-bytes",
+       [&](const std::string& v) {
+         if (v == "0") {
+           c.max_db_bytes = 0;
+           return true;
+         }
+         return ParseNumber<std::uint64_t>(v, c.max_db_bytes, 1u << 20,
+                                           std::uint64_t{1} << 40);
+       }},
       {"--header-timeout-ms", ms(c.header_timeout)},
       {"--body-timeout-ms", ms(c.body_timeout)},
       {"--idle-timeout-ms", ms(c.idle_timeout)},

@@ -29,6 +29,11 @@ struct Config {
   size_t max_pipelined = 16;  ///< requests read ahead on one connection
   size_t max_connections = 1024;
   size_t max_queued_jobs = 64;
+  /// Quota on the database file (bytes, 0 = none), applied on every connection
+  /// as PRAGMA max_page_count: SQLite then answers SQLITE_FULL instead of
+  /// growing the file past it. The WAL beside it is not counted (it is reset
+  /// at each checkpoint, a few MB at most).
+  std::uint64_t max_db_bytes = 0;
   std::chrono::milliseconds header_timeout{10000};
   std::chrono::milliseconds body_timeout{60000};
   std::chrono::milliseconds idle_timeout{30000};

@@ -48,6 +48,20 @@ TEST(Config, RejectsBadValuesNamingTheOption) {
   EXPECT_NE(e.find("unknown option"), std::string::npos);
 }
 
+TEST(Config, DatabaseQuotaInBytes) {
+  EXPECT_EQ(Parse({})->max_db_bytes, 0u);
+  EXPECT_EQ(Parse({"--max-db-bytes", "8388608"})->max_db_bytes, 8388608u);
+  EXPECT_EQ(Parse({"--max-db-bytes=0"})->max_db_bytes, 0u);
+  std::string e;
+  // Below 1 MiB not even the schema and a job fit; above 1 TiB is a typo.
+  EXPECT_FALSE(Parse({"--max-db-bytes", "1000"}, &e));
+  EXPECT_NE(e.find("--max-db-bytes"), std::string::npos);
+  EXPECT_FALSE(Parse({"--max-db-bytes", "2000000000000"}, &e));
+  EXPECT_FALSE(Parse({"--max-db-bytes", "-5"}, &e));
+  EXPECT_FALSE(Parse({"--max-db-bytes", "8M"}, &e));
+  EXPECT_NE(Usage().find("--max-db-bytes"), std::string::npos);
+}
+
 TEST(Config, ShortTokensAreRefusedWithoutEchoingThem) {
   std::string e;
   EXPECT_FALSE(Parse({"--token", "abc"}, &e));

@@ -47,3 +47,94 @@ TEST(DatabaseProvider, RefusesANonDatabaseFile) {
 
 }  // namespace
 }  // namespace utcell::server
+
+namespace utcell::server {
+namespace {
+
+std::string Blob(std::size_t n) { return std::string(n, 'x'); }
+
+/// Inserts `count` blobs of `bytes` each in one transaction.
+void InsertBlobs(storage::Database& db, int count, std::size_t bytes) {
+  storage::Transaction tx(db);
+  auto s = db.Prepare("INSERT INTO quota_probe (b) VALUES (?)");
+  for (int i = 0; i < count; ++i) {
+    s.BindBlob(1, Blob(bytes));
+    s.Run();
+    s.Reset();
+  }
+  tx.Commit();
+}
+
+TEST(DatabaseProvider, WithoutQuotaThereIsNoPageLimitOfOurs) {
+  std::string path = TempDb();
+  {
+    DatabaseProvider provider(path);
+    EXPECT_FALSE(QuotaFreeBytes(provider.ThisThread()));
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(DatabaseProvider, QuotaRoundsUpToWholePagesOnEveryConnection) {
+  std::string path = TempDb();
+  {
+    // 3 MiB + 1 byte: 769 pages of 4 KiB (page_size × count ≥ the quota).
+    DatabaseProvider provider(path, {.max_db_bytes = (3u << 20) + 1});
+    storage::Database& mine = provider.ThisThread();
+    EXPECT_EQ(mine.QueryInt64("PRAGMA page_size"), 4096);
+    EXPECT_EQ(mine.QueryInt64("PRAGMA max_page_count"), 769);
+    std::int64_t other = 0;
+    std::thread([&] {
+      other = provider.ThisThread().QueryInt64("PRAGMA max_page_count");
+    }).join();
+    EXPECT_EQ(other, 769);
+    const auto free = QuotaFreeBytes(mine);
+    ASSERT_TRUE(free);
+    const std::int64_t used = mine.QueryInt64("PRAGMA page_count") -
+                              mine.QueryInt64("PRAGMA freelist_count");
+    EXPECT_EQ(*free, static_cast<std::uint64_t>(769 - used) * 4096);
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(DatabaseProvider, AWriteBeyondTheQuotaFailsFullAndRollsBack) {
+  std::string path = TempDb();
+  {
+    DatabaseProvider provider(path, {.max_db_bytes = 2u << 20});
+    storage::Database& db = provider.ThisThread();
+    db.Execute("CREATE TABLE quota_probe (id INTEGER PRIMARY KEY, b BLOB)");
+    InsertBlobs(db, 10, 50'000);  // 0.5 MB: fits
+    const std::uint64_t free_before = *QuotaFreeBytes(db);
+    EXPECT_LT(free_before, 2u << 20);
+    // 3 MB more in one transaction does not fit: SQLITE_FULL, nothing kept.
+    try {
+      InsertBlobs(db, 60, 50'000);
+      ADD_FAILURE() << "a 3 MB transaction fit in a 2 MiB quota";
+    } catch (const storage::Error& e) {
+      EXPECT_TRUE(e.is_full()) << e.what();
+    }
+    EXPECT_FALSE(db.InTransaction());
+    EXPECT_EQ(db.QueryInt64("SELECT count(*) FROM quota_probe"), 10);
+    EXPECT_LE(db.QueryInt64("PRAGMA page_count"), 512);
+    {
+      auto check = db.Prepare("PRAGMA integrity_check");
+      ASSERT_TRUE(check.Step());
+      EXPECT_EQ(check.ColumnText(0), "ok");
+    }  // ends the read snapshot before the writes below
+    // Another thread's connection has the same bound.
+    std::thread([&] {
+      storage::Database& other = provider.ThisThread();
+      EXPECT_THROW(InsertBlobs(other, 60, 50'000), storage::Error);
+    }).join();
+    // Deleted rows free pages that later writes reuse.
+    db.Execute("DELETE FROM quota_probe");
+    EXPECT_GT(*QuotaFreeBytes(db), free_before);
+    InsertBlobs(db, 30, 50'000);
+    EXPECT_EQ(db.QueryInt64("SELECT count(*) FROM quota_probe"), 30);
+  }
+  std::filesystem::remove(path);
+  std::filesystem::remove(path + "-wal");
+  std::filesystem::remove(path + "-shm");
+}
+
+}  // namespace
+}  // namespace utcell::server
