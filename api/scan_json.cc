@@ -1,5 +1,8 @@
 #include "api/scan_json.h"
 
+#include <cmath>
+#include <cstdint>
+
 #include "api/problem.h"
 #include "engine/geometry/errors.h"
 
@@ -87,15 +90,29 @@ std::optional<ScanRequest> DecodeScan(Validator& v,
   return out;
 }
 
+namespace {
+
+// A count as a JSON integer while a double holds it exactly (every raster
+// within the limits), else as a number (a raster of billions of lines).
+nlohmann::json CountJson(double x) {
+  constexpr double kExact = 9007199254740992.0;  // 2^53
+  if (x <= kExact && x == std::floor(x)) return static_cast<std::int64_t>(x);
+  return x;
+}
+
+}  // namespace
+
 nlohmann::json EstimateJson(const planning::RasterEstimate& e) {
-  return {{"points", e.points},
-          {"lead_points", e.lead_points},
-          {"lines", e.lines},
-          {"scan_length_mm", e.scan_length_mm},
-          {"path_length_mm", e.path_length_mm},
-          {"cell_time_s", e.cell_time_s},
-          {"samples_per_ascan", e.samples_per_ascan},
-          {"ascan_bytes", e.ascan_bytes}};
+  nlohmann::json out = {{"points", CountJson(e.points)},
+                        {"lead_points", CountJson(e.lead_points)},
+                        {"lines", CountJson(e.lines)},
+                        {"scan_length_mm", e.scan_length_mm},
+                        {"path_length_mm", e.path_length_mm},
+                        {"cell_time_s", e.cell_time_s},
+                        {"samples_per_ascan", CountJson(e.samples_per_ascan)},
+                        {"ascan_bytes", CountJson(e.ascan_bytes)}};
+  if (!e.exact) out["approximate"] = true;
+  return out;
 }
 
 planning::RasterEstimate EstimateAndCheck(

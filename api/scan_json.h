@@ -30,7 +30,9 @@ std::optional<ScanRequest> DecodeScan(Validator& v,
                                       const parts::Part& part);
 
 /// The estimate as the API reports it: {"points", "lines", "ascan_bytes",
-/// "cell_time_s", "path_length_mm", ...}.
+/// "cell_time_s", "path_length_mm", ...}; counts are integers, except for a
+/// raster of more than 10^7 lines: numbers (up to DBL_MAX) and
+/// "approximate": true.
 nlohmann::json EstimateJson(const planning::RasterEstimate& estimate);
 
 /// Estimates the scan and checks it against the limits; throws ApiError 422

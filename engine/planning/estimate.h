@@ -15,25 +15,31 @@ struct DigitizerSettings {
   double record_length_us = 20.0;
 };
 
-/// Counts before any work; computed in O(lines) without allocating the points.
+/// Counts before any work; computed in O(lines) without allocating the points,
+/// in doubles so that no spec overflows them: exact integers up to 2^53 (every
+/// raster within the limits), and a figure saturated at DBL_MAX instead of
+/// +inf. `exact` is false for a raster of more than 10^7 lines, which is
+/// estimated from a few sampled lines in O(1) (it exceeds any limit anyway).
 struct RasterEstimate {
-  std::int64_t points = 0;       // triggering points = A-scans
-  std::int64_t lead_points = 0;  // non-triggering lead-in/lead-out points
-  std::int64_t lines = 0;
+  double points = 0;       // triggering points = A-scans
+  double lead_points = 0;  // non-triggering lead-in/lead-out points
+  double lines = 0;
   double scan_length_mm = 0.0;  // along the lines (triggering part)
   double path_length_mm = 0.0;  // lines + leads + moves between lines
   double cell_time_s = 0.0;     // path_length_mm / speed_mm_per_s
-  std::int64_t samples_per_ascan = 0;
-  std::int64_t ascan_bytes = 0;  // samples × 2 bytes (int16) × points
+  double samples_per_ascan = 0;
+  double ascan_bytes = 0;  // samples × 2 bytes (int16) × points
+  bool exact = true;
 };
 
 /// Estimates a raster at `speed_mm_per_s`. Moves between lines are straight
 /// chords from one line's last point to the next line's first; with leads the
 /// chord is still taken between the triggering ends (the leads are counted as
 /// their own length), so with leads path_length_mm may differ from the planned
-/// path by less than lead_in + lead_out per move. Throws like ResolveRaster and
-/// InvalidArgument("speed_mm_per_s" / "sample_rate_mhz" / "record_length_us")
-/// unless finite and > 0.
+/// path by less than lead_in + lead_out per move. Past 10^7 lines the figures
+/// come from the mean of 5 sampled lines (exact = false). Throws like
+/// ResolveRasterUnlimited and InvalidArgument("speed_mm_per_s" /
+/// "sample_rate_mhz" / "record_length_us") unless finite and > 0.
 RasterEstimate EstimateRaster(const parts::Surface& surface,
                               const RasterSpec& spec, double speed_mm_per_s,
                               const DigitizerSettings& digitizer);

@@ -86,7 +86,25 @@ std::int64_t PointsOnLine(double length_mm, double pitch_mm, bool closed) {
   return static_cast<std::int64_t>(ratio) + 1;
 }
 
+double PointsOnLineD(double length_mm, double pitch_mm, bool closed) {
+  const double ratio = std::floor(length_mm / pitch_mm + kTol);
+  return closed ? std::max(1.0, ratio) : ratio + 1.0;
+}
+
 RasterLayout ResolveRaster(const Surface& surface, const RasterSpec& spec) {
+  RasterLayout layout = ResolveRasterUnlimited(surface, spec);
+  if (layout.line_count == 0) {
+    throw InvalidArgument("step_pitch_mm",
+                          "step_pitch_mm = " + Num(spec.step_pitch_mm) +
+                              " gives more than 10^7 lines over " +
+                              Num(layout.fixed_to_mm - layout.fixed_from_mm) +
+                              " mm; use a larger step");
+  }
+  return layout;
+}
+
+RasterLayout ResolveRasterUnlimited(const Surface& surface,
+                                    const RasterSpec& spec) {
   RequirePitch(spec.step_pitch_mm, "step_pitch_mm");
   RequirePitch(spec.sampling_pitch_mm, "sampling_pitch_mm");
   RequireLead(spec.lead_in_mm, "lead_in_mm");
@@ -109,11 +127,12 @@ RasterLayout ResolveRaster(const Surface& surface, const RasterSpec& spec) {
   layout.steps_closed = along_u && v_all_round;
   layout.lines_closed = !along_u && v_all_round;
   const double extent = layout.fixed_to_mm - layout.fixed_from_mm;
+  layout.line_count_d =
+      PointsOnLineD(extent, spec.step_pitch_mm, layout.steps_closed);
+  // Checked in doubles first: the integer count would overflow.
   if (extent / spec.step_pitch_mm > static_cast<double>(kMaxLines)) {
-    throw InvalidArgument(
-        "step_pitch_mm", "step_pitch_mm = " + Num(spec.step_pitch_mm) +
-                             " gives more than 10^7 lines over " + Num(extent) +
-                             " mm; use a larger step");
+    layout.step_pitch_mm = spec.step_pitch_mm;
+    return layout;
   }
   layout.line_count =
       PointsOnLine(extent, spec.step_pitch_mm, layout.steps_closed);

@@ -88,6 +88,9 @@ struct RasterLayout {
   double scan_from_mm = 0.0;  // scan parameter range of every line
   double scan_to_mm = 0.0;
   bool lines_closed = false;  // each line is a closed loop (periodic scan axis)
+  /// The line count in doubles: equal to line_count when that is set; the only
+  /// count of a layout from ResolveRasterUnlimited with more than 10^7 lines.
+  double line_count_d = 0.0;
   double LineFixed(std::int64_t k) const;
 };
 
@@ -98,6 +101,15 @@ struct RasterLayout {
 /// bounds by more than 1e-9 mm).
 RasterLayout ResolveRaster(const parts::Surface& surface,
                            const RasterSpec& spec);
+
+/// Like ResolveRaster without the 10^7-line limit, for estimates of rasters
+/// too fine to plan: past the limit, line_count is 0, step_pitch_mm is the
+/// spec's and line_count_d (possibly +inf) is the count. Never allocates.
+RasterLayout ResolveRasterUnlimited(const parts::Surface& surface,
+                                    const RasterSpec& spec);
+
+/// PointsOnLine in doubles, for any positive length and pitch (no overflow).
+double PointsOnLineD(double length_mm, double pitch_mm, bool closed);
 
 /// Point count on a line of arc length `length_mm` (see RasterSpec).
 std::int64_t PointsOnLine(double length_mm, double pitch_mm, bool closed);

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "api/part_json.h"
 
 namespace utcell::api {
@@ -74,6 +77,41 @@ TEST(ScanJson, BillionsOfPointsAreRefusedWithTheEstimate) {
     EXPECT_EQ(e.status(), 422);
     EXPECT_GT(e.members()["estimate"]["points"].get<int64_t>(),
               100'000'000'000LL);
+  }
+}
+
+// Past 10^7 lines the estimate is computed in doubles (O(1), nothing
+// allocated): the 422 still carries it, marked approximate, and a pitch of
+// 1e-300 saturates at DBL_MAX instead of overflowing.
+TEST(ScanJson, PitchesGivingBeyondTenMillionLinesStillCarryTheEstimate) {
+  auto part = PaperBox();
+  for (double pitch : {1e-9, 1e-300}) {
+    auto request = Job({{"surface", "x+"},
+                        {"region_mm", {{"u", {150, 350}}, {"v", {150, 250}}}},
+                        {"step_pitch_mm", pitch},
+                        {"sampling_pitch_mm", pitch}});
+    Validator v(request);
+    auto scan = DecodeScan(v, request, *part);
+    ASSERT_TRUE(scan) << pitch;
+    try {
+      EstimateAndCheck(*scan, *part, {});
+      FAIL() << pitch;
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status(), 422);
+      const nlohmann::json& estimate = e.members()["estimate"];
+      EXPECT_EQ(estimate["approximate"], true);
+      ASSERT_TRUE(estimate["points"].is_number()) << estimate.dump();
+      ASSERT_TRUE(estimate["ascan_bytes"].is_number()) << estimate.dump();
+      // 200 mm x 100 mm: (100 / p + 1) lines of (200 / p + 1) points.
+      const double expected = (100 / pitch + 1) * (200 / pitch + 1);
+      if (std::isfinite(expected)) {
+        EXPECT_NEAR(estimate["points"].get<double>(), expected,
+                    1e-6 * expected);
+      } else {
+        EXPECT_EQ(estimate["points"].get<double>(),
+                  std::numeric_limits<double>::max());
+      }
+    }
   }
 }
 

@@ -1,7 +1,10 @@
 #include "engine/planning/estimate.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "engine/parts/shapes.h"
@@ -110,6 +113,56 @@ TEST(Estimate, LimitsThrowWithTheEstimate) {
     FAIL();
   } catch (const InvalidArgument& x) {  // also catchable as InvalidArgument
     EXPECT_EQ(x.field(), "ultrasound");
+  }
+}
+
+TEST(Estimate, BeyondTenMillionLinesIsEstimatedFromSampledLines) {
+  const auto box = parts::MakeSurfaces(parts::PaperBox());
+  const RasterSpec s = Spec({150, 350, 150, 250}, 1e-6, 1e-3, ScanAxis::kU,
+                            RasterPattern::kZigzag);
+  // ResolveRaster (the planner's) refuses it; the estimate does not.
+  EXPECT_THROW(ResolveRaster(*box[1], s), InvalidArgument);
+  const RasterEstimate e = EstimateRaster(*box[1], s, 50, {50, 20});
+  EXPECT_FALSE(e.exact);
+  // 10^8 + 1 lines (up to one lost to rounding) of 200'001 points.
+  EXPECT_NEAR(e.lines, 1e8 + 1, 1.0);
+  EXPECT_NEAR(e.points, e.lines * 200'001, 1.0);
+  EXPECT_NEAR(e.scan_length_mm, e.lines * 200, 1e-3 * e.lines);
+  EXPECT_NEAR(e.path_length_mm, e.scan_length_mm + 100, 1.0);
+  EXPECT_EQ(e.ascan_bytes, 2000 * e.points);
+  EXPECT_THROW(CheckEstimate(e, {}), EstimateExceedsLimits);
+  // The exact path below the limit says so.
+  EXPECT_TRUE(EstimateRaster(*box[1],
+                             Spec({150, 350, 150, 250}, 1, 1, ScanAxis::kU,
+                                  RasterPattern::kZigzag),
+                             50, {50, 20})
+                  .exact);
+}
+
+TEST(Estimate, AbsurdPitchesSaturateInsteadOfOverflowing) {
+  const auto box = parts::MakeSurfaces(parts::PaperBox());
+  for (double step : {1.0, 1e-300}) {
+    const RasterSpec s = Spec({150, 350, 150, 250}, step, 1e-300, ScanAxis::kU,
+                              RasterPattern::kOneWay);
+    const RasterEstimate e = EstimateRaster(*box[1], s, 50, {50, 20});
+    for (double x : {e.points, e.lines, e.scan_length_mm, e.path_length_mm,
+                     e.cell_time_s, e.ascan_bytes}) {
+      EXPECT_TRUE(std::isfinite(x)) << step;
+    }
+    // 101 lines of 2e302 points, or 1e302 lines of them: +inf saturated.
+    EXPECT_GT(e.points, 2e304) << step;
+    EXPECT_GT(e.ascan_bytes, 4e307) << step;
+    if (step < 1) {
+      EXPECT_EQ(e.points, std::numeric_limits<double>::max());
+      EXPECT_EQ(e.ascan_bytes, std::numeric_limits<double>::max());
+    }
+    try {
+      CheckEstimate(e, {});
+      FAIL() << step;
+    } catch (const EstimateExceedsLimits& x) {
+      EXPECT_EQ(x.field(), "scan");
+      EXPECT_THAT(std::string(x.what()), ::testing::HasSubstr("e+"));
+    }
   }
 }
 
