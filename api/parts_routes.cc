@@ -115,18 +115,6 @@ const json kPartSchema = {
       {"mesh_bytes", {{"type", "integer"}}},
       {"created_at", {{"type", "string"}}}}}};
 
-void RejectQuery(const Request& request,
-                 std::initializer_list<std::string_view> known,
-                 const std::string& why) {
-  std::vector<FieldError> errors;
-  for (const auto& [name, value] : request.query) {
-    bool found = false;
-    for (auto k : known) found = found || name == k;
-    if (!found) errors.push_back({"/query/" + name.substr(0, 64), why});
-  }
-  if (!errors.empty()) throw ApiError::Unprocessable(std::move(errors));
-}
-
 Response Created(const storage::PartRecord& record) {
   Response r = Response::Json(201, PartJson(record));
   r.With("Location", "/api/v1/parts/" + record.id);
@@ -216,8 +204,7 @@ void RegisterPartRoutes(Router& router, ApiContext& context) {
                         {{"items", {{"type", "array"}, {"items", kPartSchema}}},
                          {"next_cursor", {{"type", {"string", "null"}}}}}}}}}},
       [&context](Request& request) {
-        RejectQuery(request, {"limit", "cursor"},
-                    "is not a parameter of this list (limit, cursor)");
+        // Unknown parameters: refused by the router (RouteDoc::query).
         int limit = static_cast<int>(
             QueryNumber(request, "limit",
                         {.min = 1, .max = 1000, .integer = true})

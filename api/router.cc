@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "api/problem.h"
+#include "api/validate.h"
 
 namespace utcell::api {
 
@@ -113,6 +114,19 @@ Response Router::Dispatch(Request& request, std::string* route_label) const {
   }
   if (route_label) *route_label = route->metric_name;
   try {
+    // A read takes exactly the parameters its OpenAPI entry lists (none for
+    // most): a misspelt one is refused instead of silently ignored.
+    if (route->method == "GET" && !request.query.empty()) {
+      std::vector<std::string> known;
+      std::string list;
+      for (const QueryParam& q : route->doc.query) {
+        known.push_back(q.name);
+        list += (list.empty() ? "" : ", ") + q.name;
+      }
+      RejectQuery(request, known,
+                  "is not a parameter of GET " + route->pattern +
+                      (list.empty() ? " (it takes none)" : " (" + list + ")"));
+    }
     return route->handler(request);
   } catch (...) {
     return MapException(std::current_exception(), request.path);

@@ -267,6 +267,44 @@ void Validator::ThrowIfErrors() const {
   if (!errors_.empty()) throw ApiError::Unprocessable(errors_);
 }
 
+namespace {
+
+template <typename Known>
+void RejectQueryNotIn(const Request& request, const Known& known,
+                      const std::string& why) {
+  std::vector<FieldError> errors;
+  for (const auto& [name, value] : request.query) {
+    bool found = false;
+    for (const auto& k : known) found = found || name == k;
+    if (found) continue;
+    std::string token;
+    for (char c : name.substr(0, 64)) {
+      if (c == '~') {
+        token += "~0";
+      } else if (c == '/') {
+        token += "~1";
+      } else {
+        token += c;
+      }
+    }
+    errors.push_back({"/query/" + token, why});
+  }
+  if (!errors.empty()) throw ApiError::Unprocessable(std::move(errors));
+}
+
+}  // namespace
+
+void RejectQuery(const Request& request,
+                 std::initializer_list<std::string_view> known,
+                 const std::string& why) {
+  RejectQueryNotIn(request, known, why);
+}
+
+void RejectQuery(const Request& request, const std::vector<std::string>& known,
+                 const std::string& why) {
+  RejectQueryNotIn(request, known, why);
+}
+
 std::optional<double> QueryNumber(const Request& request, std::string_view name,
                                   NumberRule rule) {
   auto raw = request.Query(name);

@@ -73,6 +73,16 @@ class Validator {
   std::vector<FieldError> errors_;
 };
 
+/// Throws ApiError 422 naming `/query/NAME` (escaped as a JSON Pointer token,
+/// at most 64 bytes of it) for every query parameter of `request` that is not
+/// in `known`, with `why` as the message: a misspelt parameter is refused, not
+/// silently ignored.
+void RejectQuery(const Request& request,
+                 std::initializer_list<std::string_view> known,
+                 const std::string& why);
+void RejectQuery(const Request& request, const std::vector<std::string>& known,
+                 const std::string& why);
+
 /// Reads a numeric query parameter; throws 422 naming `/query/NAME` when it is
 /// not a finite number inside the rule.
 std::optional<double> QueryNumber(const Request& request, std::string_view name,

@@ -101,6 +101,52 @@ TEST(Router, EmptySegmentsDoNotMatchParameters) {
   EXPECT_EQ(router.Dispatch(r).status, 404);
 }
 
+// A GET takes exactly the query parameters its RouteDoc lists; the router
+// refuses the others, naming each, before the handler runs. Other methods
+// check their own (an STL upload's parameters depend on the media type).
+TEST(Router, GetRefusesQueryParametersItsDocDoesNotList) {
+  Router router;
+  int calls = 0;
+  RouteDoc doc{.summary = "s",
+               .query = {{"limit", "integer", "page size"}},
+               .responses = {{200, "ok"}}};
+  router.Add("GET", "/list", doc, [&calls](Request&) {
+    ++calls;
+    return Response::Json(200, {});
+  });
+  router.Add("POST", "/list", doc, [&calls](Request&) {
+    ++calls;
+    return Response::Json(201, {});
+  });
+  router.Add("GET", "/plain", {.summary = "s", .responses = {{200, "ok"}}},
+             [&calls](Request&) {
+               ++calls;
+               return Response::Json(200, {});
+             });
+  Request known = Make("GET", "/list");
+  known.query = {{"limit", "3"}};
+  EXPECT_EQ(router.Dispatch(known).status, 200);
+  Request unknown = Make("GET", "/list");
+  unknown.query = {{"limit", "3"}, {"limt", "3"}, {"a/b~", "1"}};
+  Response r = router.Dispatch(unknown);
+  EXPECT_EQ(r.status, 422);
+  auto body = nlohmann::json::parse(r.body);
+  ASSERT_EQ(body["errors"].size(), 2u) << r.body;
+  EXPECT_EQ(body["errors"][0]["pointer"], "/query/a~1b~0");
+  EXPECT_EQ(body["errors"][1]["pointer"], "/query/limt");
+  EXPECT_NE(body["errors"][1]["message"].get<std::string>().find("(limit)"),
+            std::string::npos);
+  Request head = Make("HEAD", "/plain");
+  head.query = {{"x", "1"}};
+  r = router.Dispatch(head);
+  EXPECT_EQ(r.status, 422);
+  EXPECT_NE(r.body.find("it takes none"), std::string::npos) << r.body;
+  Request post = Make("POST", "/list");
+  post.query = {{"other", "1"}};
+  EXPECT_EQ(router.Dispatch(post).status, 201);
+  EXPECT_EQ(calls, 2);
+}
+
 TEST(SplitPath, KeepsEmptySegments) {
   EXPECT_EQ(SplitPath("/a//b/"), (std::vector<std::string>{"a", "", "b", ""}));
   EXPECT_EQ(SplitPath("/a/b"), (std::vector<std::string>{"a", "b"}));
