@@ -1,8 +1,8 @@
 // The job queue end to end, on the real server: submission, listing, cancel,
 // the SSE stream, persistence across a restart, and recovery after kill -9.
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 
+#include "database_checks.h"
 #include "server_process.h"
 
 namespace utcell::testing {
@@ -11,20 +11,6 @@ namespace {
 nlohmann::json Diagnostic(int steps, int step_ms) {
   return {{"mode", "diagnostic"},
           {"diagnostic", {{"steps", steps}, {"step_ms", step_ms}}}};
-}
-
-std::string IntegrityCheck(const std::filesystem::path& db) {
-  sqlite3* handle = nullptr;
-  sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr);
-  sqlite3_stmt* stmt = nullptr;
-  sqlite3_prepare_v2(handle, "PRAGMA integrity_check", -1, &stmt, nullptr);
-  std::string result =
-      sqlite3_step(stmt) == SQLITE_ROW
-          ? reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))
-          : "no result";
-  sqlite3_finalize(stmt);
-  sqlite3_close(handle);
-  return result;
 }
 
 TEST(JobQueue, SubmitRunListAndResult) {
@@ -151,7 +137,7 @@ TEST(JobQueue, KillDashNineDuringAJobThenRestartResumesIt) {
     });
     server.Kill();  // SIGKILL: no chance to checkpoint or close anything
   }
-  EXPECT_EQ(IntegrityCheck(dir.path() / "q.db"), "ok");
+  EXPECT_EQ(Integrity(dir.path() / "q.db"), "ok");
   ServerProcess server(dir.path() / "q.db", {"--diagnostics"});
   HttpClient client(server.port());
   auto job = WaitForJob(client, id, IsTerminal);

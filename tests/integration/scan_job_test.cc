@@ -10,8 +10,8 @@
 #include <random>
 #include <set>
 
+#include "database_checks.h"
 #include "server_process.h"
-#include "storage/database.h"
 
 namespace utcell::testing {
 namespace {
@@ -55,43 +55,6 @@ nlohmann::json ScanJob(const std::string& part_id, double u0, double u1,
         {"sample_rate_mhz", 50},
         {"record_length_us", 20}}},
       {"emulation", {{"clock", clock}, {"seed", 1}}}};
-}
-
-/// What the SQLite file says about a job's stored records.
-struct StoredRecords {
-  std::int64_t records = 0;  // sum of the chunks' record counts
-  std::int64_t chunks = 0;
-  bool contiguous = true;  // chunk i starts where chunk i−1 ended
-  std::int64_t scans_row = -1;
-};
-
-StoredRecords ReadStored(const std::filesystem::path& path,
-                         const std::string& job_id) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  StoredRecords out;
-  auto s = db.Prepare(
-      "SELECT first_record, record_count FROM scan_chunks WHERE job_id = ? "
-      "ORDER BY first_record");
-  s.BindText(1, job_id);
-  std::int64_t next = 0;
-  while (s.Step()) {
-    if (s.ColumnInt64(0) != next) out.contiguous = false;
-    next = s.ColumnInt64(0) + s.ColumnInt64(1);
-    out.records += s.ColumnInt64(1);
-    ++out.chunks;
-  }
-  auto info = db.Prepare("SELECT records_stored FROM scans WHERE job_id = ?");
-  info.BindText(1, job_id);
-  if (info.Step()) out.scans_row = info.ColumnInt64(0);
-  return out;
-}
-
-std::string Integrity(const std::filesystem::path& path) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  auto s = db.Prepare("PRAGMA integrity_check");
-  return s.Step() ? s.ColumnText(0) : "no result";
 }
 
 /// Peak |sample| of an A-scan response.
