@@ -173,6 +173,10 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
             {422, "Invalid, infeasible or over the limits (with the estimate)",
              "application/problem+json"},
             {503, "The queue is full; see Retry-After",
+             "application/problem+json"},
+            {507,
+             "A scan's estimated records do not fit in the free disk space "
+             "or in the database quota (--max-db-bytes); with the estimate",
              "application/problem+json"}}},
       [&context](Request& request) {
         nlohmann::json body = ParseJsonBody(request);

@@ -27,7 +27,8 @@ std::string PrepareDatabasePath(const std::string& path) {
 
 App::App(const Config& config)
     : config_(config),
-      databases_(PrepareDatabasePath(config.db_path)),
+      databases_(PrepareDatabasePath(config.db_path),
+                 {.max_db_bytes = config.max_db_bytes}),
       runner_(databases_, events_, metrics_, config.workers) {
   context_.limits.max_body_bytes = config.max_body_bytes;
   context_.limits.max_queued_jobs = config.max_queued_jobs;

@@ -1,9 +1,12 @@
 #include "server/job_runner.h"
 
+#include <chrono>
 #include <iostream>
+#include <thread>
 
 #include "api/job_json.h"
 #include "storage/database.h"
+#include "storage/scan_repository.h"
 
 namespace utcell::server {
 
@@ -106,12 +109,36 @@ void JobRunner::RunOne(storage::Database& db,
   auto finish = [&](JobState state, std::optional<nlohmann::json> error) {
     std::optional<std::string> error_text;
     if (error) error_text = error->dump();
-    try {
-      jobs.SetState(job.id, state, error_text);
-      if (auto fresh = jobs.Get(job.id)) job = *fresh;
-    } catch (const std::exception& e) {
-      std::cerr << "job " << job.id << ": cannot record its end: " << e.what()
-                << "\n";
+    // Each attempt waits up to the busy timeout for another connection's
+    // lock; a lock held longer must not leave the job "scanning" until the
+    // next start, so a busy database is retried until the server stops (the
+    // job is then recovered at the next start). Other errors are not retried.
+    for (int attempt = 1;; ++attempt) {
+      try {
+        jobs.SetState(job.id, state, error_text);
+        if (auto fresh = jobs.Get(job.id)) job = *fresh;
+        if (attempt > 1) {
+          std::cerr << "job " << job.id << ": end recorded after " << attempt
+                    << " attempts (database was locked)\n";
+        }
+        break;
+      } catch (const storage::Error& e) {
+        if (e.is_busy() && !stopping_) {
+          if (attempt == 1) {
+            std::cerr << "job " << job.id << ": database locked, retrying "
+                      << "the end of the job: " << e.what() << "\n";
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(200));
+          continue;
+        }
+        std::cerr << "job " << job.id << ": cannot record its end: " << e.what()
+                  << "\n";
+        break;
+      } catch (const std::exception& e) {
+        std::cerr << "job " << job.id << ": cannot record its end: " << e.what()
+                  << "\n";
+        break;
+      }
     }
     Publish(job);
     metrics_.JobFinished(job.mode, std::string(storage::ToString(job.state)));
@@ -168,9 +195,29 @@ void JobRunner::RunOne(storage::Database& db,
   } catch (const StageError& e) {
     finish(JobState::kFailed, problem(e.stage(), e.what(), e.extra()));
   } catch (const storage::Error& e) {
+    // The stage the job was in (scanning, for a chunk that did not fit) and
+    // what it had stored: every committed chunk stays, the failed one rolled
+    // back.
+    std::string stage(storage::ToString(context.job().state));
+    nlohmann::json extra = {{"reason", e.is_full()   ? "database_full"
+                                       : e.is_busy() ? "database_locked"
+                                                     : "storage_error"}};
+    std::string stored;
+    try {
+      if (auto info = storage::ScanRepository(db).Info(job.id)) {
+        extra["records_stored"] = info->records_stored;
+        stored = "; " + std::to_string(info->records_stored) +
+                 " records were stored and are kept";
+      }
+    } catch (const std::exception&) {
+    }
     std::string detail =
-        e.is_full() ? "the database disk is full: " : "storage error: ";
-    finish(JobState::kFailed, problem("storage", detail + e.what(), {}));
+        e.is_full()
+            ? "the database is full (the --max-db-bytes quota or the disk): "
+        : e.is_busy() ? "the database stayed locked by another connection: "
+                      : "storage error: ";
+    finish(JobState::kFailed,
+           problem(stage, detail + e.message() + stored, std::move(extra)));
   } catch (const std::exception& e) {
     std::string stage(storage::ToString(context.job().state));
     finish(JobState::kFailed, problem(stage, e.what(), {}));

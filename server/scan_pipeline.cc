@@ -18,6 +18,7 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/through_transmission.h"
 #include "hw/cell_plan.h"
+#include "server/database_provider.h"
 #include "server/scan_imaging.h"
 #include "storage/artifact_repository.h"
 #include "storage/database.h"
@@ -417,10 +418,15 @@ api::JobMode ScanJobMode() {
         api::EstimateAndCheck(*scan, *part, ScanLimits(context));
     nlohmann::json json = api::EstimateJson(estimate);
     // Disk: samples and records, with a margin for SQLite's pages and WAL.
-    const std::int64_t disk =
-        estimate.ascan_bytes + estimate.points * kStoredRecordOverheadBytes;
+    const auto disk = static_cast<std::int64_t>(
+        estimate.ascan_bytes +
+        estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
     json["disk_bytes"] = disk;
-    const std::uint64_t free = FreeDiskBytes(context.database());
+    // The file system's free space (with 64 MiB for SQLite's WAL and
+    // temporary files) and, with --max-db-bytes, the quota's: the smaller
+    // decides.
+    storage::Database& db = context.database();
+    const std::uint64_t free = FreeDiskBytes(db);
     const auto needed = static_cast<std::uint64_t>(1.1 * disk) + (64u << 20);
     if (free < needed) {
       throw api::ApiError(507, "Insufficient Storage",
@@ -429,6 +435,20 @@ api::JobMode ScanJobMode() {
                               " are free where the database is; free space "
                               "or scan a smaller region / coarser pitch")
           .WithMember("estimate", json);
+    }
+    if (const auto quota_free = QuotaFreeBytes(db)) {
+      // The WAL is outside the quota: only the records count.
+      const auto quota_needed = static_cast<std::uint64_t>(1.1 * disk);
+      if (*quota_free < quota_needed) {
+        throw api::ApiError(
+            507, "Insufficient Storage",
+            "the scan needs about " + std::to_string(quota_needed) +
+                " bytes of the database quota (--max-db-bytes) and " +
+                std::to_string(*quota_free) +
+                " are left; delete finished jobs, raise the quota or scan "
+                "a smaller region / coarser pitch")
+            .WithMember("estimate", json);
+      }
     }
     return json;
   };

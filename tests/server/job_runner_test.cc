@@ -7,6 +7,7 @@
 #include <random>
 #include <thread>
 
+#include "storage/database.h"
 #include "storage/job_repository.h"
 
 namespace utcell::server {
@@ -16,12 +17,32 @@ namespace {
 // or wait for a stop.
 class CountingPipeline : public Pipeline {
  public:
+  ~CountingPipeline() override {
+    if (locker.joinable()) locker.join();
+  }
   std::atomic<int> runs{0};
+  std::thread locker;
   void Run(JobContext& context) override {
     ++runs;
     const auto& r = context.request();
     if (r.value("fail", false)) throw StageError("planning", "told to fail");
     if (r.value("throw", false)) throw std::runtime_error("unexpected");
+    if (r.value("lock_after_ms", 0) > 0) {
+      // Another connection takes the write lock as the job ends and holds it
+      // past the busy timeout: recording the end must wait it out.
+      auto other = std::make_shared<storage::Database>(context.db().filename());
+      other->Execute("BEGIN EXCLUSIVE");
+      locker = std::thread([other, ms = r.value("lock_after_ms", 0)] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+        other->Execute("COMMIT");
+      });
+      return;
+    }
+    if (r.value("full", false)) {
+      context.SetState(storage::JobState::kScanning);
+      throw storage::Error(13 /* SQLITE_FULL */, "database or disk is full",
+                           "INSERT INTO scan_chunks ...");
+    }
     int n = r.value("n", 1);
     int start =
         context.checkpoint() ? context.checkpoint()->value("next", 0) : 0;
@@ -94,6 +115,51 @@ TEST_F(JobRunnerTest, RunsJobsInOrderAndRecordsTheOutcome) {
   ASSERT_TRUE(event);
   EXPECT_EQ(event->snapshot["state"], "completed");
   runner.Stop();
+}
+
+// A storage error escaping a pipeline fails the job in the stage it was in,
+// with a reason a client can branch on.
+TEST_F(JobRunnerTest, AFullDatabaseFailsTheJobInItsStageWithTheReason) {
+  JobRunner runner(databases_, events_, metrics_, 1);
+  runner.Register("count", std::make_unique<CountingPipeline>(), true);
+  std::string id = Submit({{"full", true}});
+  runner.Start();
+  auto job = WaitEnd(id);
+  EXPECT_EQ(job.state, storage::JobState::kFailed);
+  auto error = nlohmann::json::parse(*job.error_json);
+  EXPECT_EQ(error["stage"], "scanning");
+  EXPECT_EQ(error["reason"], "database_full");
+  EXPECT_NE(error["detail"].get<std::string>().find("--max-db-bytes"),
+            std::string::npos)
+      << error.dump();
+  EXPECT_FALSE(error.contains("records_stored"));  // no scans row: no count
+  runner.Stop();
+}
+
+// A lock held past SQLite's busy timeout (5 s) when the job ends: the first
+// attempt to record the end fails with SQLITE_BUSY, the runner retries, and
+// the job does not stay "scanning" until a restart.
+TEST_F(JobRunnerTest, TheEndOfAJobIsRecordedAfterALockOutlastingTheTimeout) {
+  JobRunner runner(databases_, events_, metrics_, 1);
+  auto pipeline = std::make_unique<CountingPipeline>();
+  auto* counting = pipeline.get();
+  runner.Register("count", std::move(pipeline), true);
+  std::string id = Submit({{"lock_after_ms", 7000}});
+  const auto start = std::chrono::steady_clock::now();
+  runner.Start();
+  auto job = WaitEnd(id);
+  while (!storage::IsTerminal(job.state) &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    job = WaitEnd(id);
+  }
+  EXPECT_EQ(job.state, storage::JobState::kCompleted);
+  EXPECT_GE(std::chrono::steady_clock::now() - start,
+            std::chrono::milliseconds(6900));
+  auto event = events_.Latest(id, 0);
+  ASSERT_TRUE(event);
+  EXPECT_EQ(event->snapshot["state"], "completed");
+  runner.Stop();
+  if (counting->locker.joinable()) counting->locker.join();
 }
 
 TEST_F(JobRunnerTest, UnknownModeFailsTheJob) {
