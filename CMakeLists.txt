@@ -13,6 +13,9 @@ option(UTCELL_WERROR "Treat compiler warnings as errors" OFF)
 option(UTCELL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UTCELL_BUILD_TESTS "Build the unit and integration tests" ON)
 option(UTCELL_BUILD_BENCH "Build the benchmarks in tests/bench" ON)
+# A fuzzing build (scripts/fuzz.sh, its own build directory): every utcell
+# library gets libFuzzer's coverage instrumentation and ASan + UBSan.
+option(UTCELL_FUZZ "Build the libFuzzer targets in tests/fuzz (Clang only)" OFF)
 
 option(UTCELL_CCACHE "Compile through ccache when it is installed" ON)
 if(UTCELL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -40,4 +43,12 @@ add_subdirectory(server)
 if(UTCELL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(UTCELL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UTCELL_FUZZ needs Clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()

@@ -22,12 +22,10 @@ work="${FUZZ_WORK:-$build/runs}"
 
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ not found" >&2; exit 2; }
 
-# The root CMakeLists may not add tests/fuzz itself: the project include does
-# (it is a no-op when the root already defines UTCELL_FUZZ's subdirectory).
+# Its own build directory: the instrumentation reaches every utcell library.
 cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUTCELL_FUZZ=ON \
-  -DUTCELL_BUILD_TESTS=OFF -DUTCELL_BUILD_BENCH=OFF \
-  -DCMAKE_PROJECT_INCLUDE="$root/tests/fuzz/project_include.cmake" >/dev/null
+  -DUTCELL_BUILD_TESTS=OFF -DUTCELL_BUILD_BENCH=OFF >/dev/null
 build_targets=()
 for t in $targets; do build_targets+=("fuzz_$t"); done
 cmake --build "$build" --target "${build_targets[@]}" -j"$jobs"

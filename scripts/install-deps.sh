@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages utcell needs, and only those that are missing.
 #   scripts/install-deps.sh            build + run (compiler, libraries)
-#   scripts/install-deps.sh --test     also what the tests and checks use
+#   scripts/install-deps.sh --test     also what the tests, checks and fuzzers use
 #   scripts/install-deps.sh --bench    also what the benchmark scripts use (nginx, wrk)
 #   scripts/install-deps.sh --runtime  only the shared libraries the server needs
 set -euo pipefail
@@ -10,7 +10,9 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
        libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
        libsqlite3-dev prometheus-cpp-dev libzstd-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev)
-test_extra=(clang-format sqlite3 curl ccache)
+# clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
+# clang, so named here) for the bounded fuzz step of scripts/test.sh.
+test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev)
 bench_extra=(nginx-light wrk procps jq)
 runtime=(libsqlite3-0 libzstd1 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
          libprometheus-cpp-core1.0 curl)

@@ -1,16 +1,8 @@
 # libFuzzer targets (issue 11): JSON job/part request decoding and validation,
 # the STL reader, the CAM CSV reader, and the HTTP request path up to the
-# handlers. Defined only when compiling with Clang and UTCELL_FUZZ is ON; such
-# a build is a fuzzing build: every library the targets link is compiled with
-# libFuzzer's coverage instrumentation and ASan + UBSan (scripts/fuzz.sh).
-if(NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND UTCELL_FUZZ))
-  return()
-endif()
-# Already defined: the root added this directory and project_include.cmake was
-# passed as well.
-if(TARGET fuzz_targets)
-  return()
-endif()
+# handlers. The root adds this directory only with UTCELL_FUZZ=ON and Clang;
+# such a build is a fuzzing build: every library the targets link is compiled
+# with libFuzzer's coverage instrumentation and ASan + UBSan (scripts/fuzz.sh).
 
 # utcell_options is the interface every utcell library links, so this reaches
 # the engine, api, storage and server code the targets exercise. UBSan does not
@@ -20,9 +12,7 @@ target_compile_options(utcell_options INTERFACE
   -fno-omit-frame-pointer -g)
 target_link_options(utcell_options INTERFACE -fsanitize=address,undefined)
 
-# CMAKE_CURRENT_LIST_DIR: this file is also include()d from the root directory
-# (project_include.cmake).
-set(UTCELL_FUZZ_DIR ${CMAKE_CURRENT_LIST_DIR})
+set(UTCELL_FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(UTCELL_FUZZ_TARGETS "")
 function(utcell_fuzz_target name)
   add_executable(fuzz_${name} ${UTCELL_FUZZ_DIR}/fuzz_${name}.cc)
