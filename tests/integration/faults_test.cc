@@ -12,6 +12,7 @@
 #include <set>
 #include <thread>
 
+#include "database_checks.h"
 #include "server_process.h"
 #include "storage/database.h"
 
@@ -68,43 +69,6 @@ nlohmann::json PlanJob(const std::string& part_id) {
   return j;
 }
 
-/// What the SQLite file says about a job's stored records.
-struct StoredRecords {
-  std::int64_t records = 0;  // sum of scan_chunks.record_count
-  std::int64_t chunks = 0;
-  bool contiguous = true;  // chunk i starts where chunk i−1 ended, from 0
-  std::int64_t scans_row = -1;  // scans.records_stored, −1 without a row
-};
-
-StoredRecords ReadStored(const std::filesystem::path& path,
-                         const std::string& job_id) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  StoredRecords out;
-  auto s = db.Prepare(
-      "SELECT first_record, record_count FROM scan_chunks WHERE job_id = ? "
-      "ORDER BY first_record");
-  s.BindText(1, job_id);
-  std::int64_t next = 0;
-  while (s.Step()) {
-    if (s.ColumnInt64(0) != next) out.contiguous = false;
-    next = s.ColumnInt64(0) + s.ColumnInt64(1);
-    out.records += s.ColumnInt64(1);
-    ++out.chunks;
-  }
-  auto info = db.Prepare("SELECT records_stored FROM scans WHERE job_id = ?");
-  info.BindText(1, job_id);
-  if (info.Step()) out.scans_row = info.ColumnInt64(0);
-  return out;
-}
-
-std::string Integrity(const std::filesystem::path& path) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  auto s = db.Prepare("PRAGMA integrity_check");
-  return s.Step() ? s.ColumnText(0) : "no result";
-}
-
 bool IsRunning(const nlohmann::json& job) {
   const std::string s = job.value("state", "");
   return s == "planning" || s == "scanning" || s == "imaging";
@@ -156,7 +120,10 @@ const char* Name(KillAt k) {
   return "?";
 }
 
-TEST(Faults, KillDashNineAtTenSeededMomentsAcrossQueuedScans) {
+// kill -9 at each moment of `plan` (the first entry stays first, the others
+// are shuffled with `seed`), restarting the server after each, with two or
+// more scan jobs queued at every kill; then every job must complete exactly.
+void KillAtSeededMoments(std::vector<KillAt> plan, std::uint32_t seed) {
   TempDir dir;
   const auto db = dir.path() / "faults.db";
   // 100 × 5 mm: 11 lines of 201 records, about 2.2 s at 1 kHz; chunks of
@@ -185,15 +152,10 @@ TEST(Faults, KillDashNineAtTenSeededMomentsAcrossQueuedScans) {
   }
   ASSERT_EQ(Integrity(db), "ok");
 
-  std::vector<KillAt> plan = {KillAt::kAfterSubmission, KillAt::kPlanning,
-                              KillAt::kPlanning,        KillAt::kScanning,
-                              KillAt::kScanning,        KillAt::kScanning,
-                              KillAt::kBetweenChunks,   KillAt::kBetweenChunks,
-                              KillAt::kBetweenChunks,   KillAt::kRandomDelay};
-  std::mt19937 rng(20240611);
+  std::mt19937 rng(seed);
   // The submission early, so the third job is in the queue for most kills.
   std::shuffle(plan.begin() + 1, plan.end(), rng);
-  std::swap(plan[0], plan[1]);
+  if (plan.size() > 2) std::swap(plan[0], plan[1]);
   const auto deadline = std::chrono::seconds(15);
   for (std::size_t k = 0; k < plan.size(); ++k) {
     ServerProcess server(db);
@@ -317,19 +279,52 @@ TEST(Faults, KillDashNineAtTenSeededMomentsAcrossQueuedScans) {
       }
     }
   }
-  EXPECT_GE(ids.size(), 3u);
+  // Two submitted before the first kill, more whenever fewer than two were
+  // open at a restart.
+  EXPECT_GE(ids.size(), plan.size() >= 10 ? 3u : 2u);
   // Resuming is what the scan mode promises: a kill is not a reason to fail.
   EXPECT_EQ(completed, static_cast<int>(ids.size())) << server.Log();
   EXPECT_EQ(Integrity(db), "ok");
 }
 
+// 33–41 s in release. Under AddressSanitizer every restart re-plans the
+// raster at a tenth of the speed (about 196 s in all), so the sanitizer build
+// runs the two-kill variant below instead.
+TEST(Faults, KillDashNineAtTenSeededMomentsAcrossQueuedScans) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "10 kills take about 196 s under AddressSanitizer (each "
+                  "restart re-plans); the release preset runs this test and "
+                  "KillDashNineAtTwoSeededMoments runs here";
+#endif
+  KillAtSeededMoments(
+      {KillAt::kAfterSubmission, KillAt::kPlanning, KillAt::kPlanning,
+       KillAt::kScanning, KillAt::kScanning, KillAt::kScanning,
+       KillAt::kBetweenChunks, KillAt::kBetweenChunks, KillAt::kBetweenChunks,
+       KillAt::kRandomDelay},
+      20240611);
+}
+
+// The light variant for the sanitizer build: one kill mid-scan, one right
+// after a chunk's commit (the ten-kill test covers both in release).
+TEST(Faults, KillDashNineAtTwoSeededMoments) {
+#if !defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP()
+      << "release runs KillDashNineAtTenSeededMomentsAcrossQueuedScans";
+#endif
+  KillAtSeededMoments({KillAt::kScanning, KillAt::kBetweenChunks}, 7);
+}
+
 TEST(Faults, AScanBeyondTheDatabaseQuotaFailsCleanlyAndTheServerRecovers) {
   TempDir dir;
   const auto db = dir.path() / "quota.db";
-  // One 4221-record scan takes about 9.6 MB (2000 sample bytes + 260 record
-  // bytes each, plus B-tree pages); the quota holds one, not two.
+  // One 4221-record scan takes about 9.6 MB with its samples stored raw
+  // (2000 sample bytes + 260 record bytes each, plus B-tree pages); the quota
+  // holds one, not two. (zstd would store them in about half: then the
+  // submission-time check, which counts raw bytes, refuses the second before
+  // it could outgrow the quota.)
   const std::string quota = std::to_string(16u << 20);
-  ServerProcess server(db, {"--max-db-bytes", quota});
+  ServerProcess server(db,
+                       {"--max-db-bytes", quota, "--scan-compression", "none"});
   HttpClient client(server.port());
   auto part = client.Request("POST", "/api/v1/parts", kBox);
   ASSERT_EQ(part.status, 201) << part.body;
@@ -356,6 +351,7 @@ TEST(Faults, AScanBeyondTheDatabaseQuotaFailsCleanlyAndTheServerRecovers) {
   ASSERT_EQ(job_b["state"], "failed") << job_b.dump();
   const std::string reason = Detail(job_b);
   EXPECT_NE(reason.find("full"), std::string::npos) << job_b.dump();
+  EXPECT_EQ(job_b["error"]["stage"], "scanning") << job_b.dump();
   std::cout << "[ failed scan ] " << job_b["error"].dump() << "\n";
 
   EXPECT_EQ(Integrity(db), "ok");
@@ -366,6 +362,7 @@ TEST(Faults, AScanBeyondTheDatabaseQuotaFailsCleanlyAndTheServerRecovers) {
   const StoredRecords sb = ReadStored(db, b_id);
   EXPECT_LT(sb.records, 21 * 201);
   EXPECT_EQ(sb.records, sb.scans_row);
+  EXPECT_EQ(job_b["error"]["records_stored"], sb.records) << job_b.dump();
   EXPECT_TRUE(sb.contiguous);
   // The file stays within the quota (the WAL beside it is not counted).
   EXPECT_LE(std::filesystem::file_size(db), (16u << 20) + 4096);
@@ -490,6 +487,53 @@ TEST(Faults, ADatabaseLockedByAnotherProcessAnswers503AndTheScanWaits) {
   ASSERT_EQ(plan.status, 202) << plan.body;
   EXPECT_EQ(WaitForJob(client, plan.Json()["id"], IsTerminal)["state"],
             "completed");
+}
+
+// A lock held past the busy timeout while a scan stores its chunks: the
+// chunk's commit fails, and the runner keeps retrying the job's final state
+// until the lock is gone, so the job ends
+// "failed" with the reason instead of staying "scanning" until a restart. The
+// records it committed stay.
+TEST(Faults, ALockOutlastingTheBusyTimeoutFailsTheScanWithItsEndRecorded) {
+  TempDir dir;
+  const auto db = dir.path() / "outlasting.db";
+  ServerProcess server(db);
+  HttpClient client(server.port());
+  auto part = client.Request("POST", "/api/v1/parts", kBox);
+  ASSERT_EQ(part.status, 201) << part.body;
+  const std::string part_id = part.Json()["id"];
+  auto r = client.Post("/api/v1/jobs", ScanJob(part_id, 10, "realtime"));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = r.Json()["id"];
+  WaitForJob(client, id, [](const nlohmann::json& j) {
+    return IsTerminal(j) || j["progress"]["points_done"] >= 1024;
+  });
+  {
+    storage::Database other(db.string());
+    other.Execute("BEGIN EXCLUSIVE");
+    // Past the 5 s busy timeout of the chunk's commit, which fails the scan;
+    // recording its end then waits for the lock too (retried past the
+    // timeout: JobRunnerTest.TheEndOfAJobIsRecordedAfterALockOutlasting...).
+    std::this_thread::sleep_for(std::chrono::seconds(9));
+    auto during = client.Get("/api/v1/jobs/" + id);
+    if (during.status == 200) {
+      EXPECT_FALSE(IsTerminal(during.Json())) << during.body;
+    }
+    other.Execute("COMMIT");
+  }
+  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(30));
+  ASSERT_EQ(job["state"], "failed") << job.dump() << server.Log();
+  std::cout << "[ locked past the timeout ] " << job["error"].dump() << "\n";
+  EXPECT_EQ(job["error"]["stage"], "scanning") << job.dump();
+  EXPECT_NE(Detail(job).find("locked"), std::string::npos) << job.dump();
+  const StoredRecords s = ReadStored(db, id);
+  EXPECT_GE(s.records, 1024);
+  EXPECT_EQ(s.records, s.scans_row);
+  EXPECT_EQ(job["error"]["records_stored"], s.records) << job.dump();
+  EXPECT_TRUE(s.contiguous);
+  EXPECT_EQ(Integrity(db), "ok");
+  EXPECT_EQ(client.Get("/healthz").status, 200);
+  EXPECT_EQ(client.Request("POST", "/api/v1/parts", kBox).status, 201);
 }
 
 }  // namespace
