@@ -397,9 +397,16 @@ TEST(ScanJob, CancelStopsTheScanAndKeepsWhatIsStored) {
           .Post("/api/v1/jobs",
                 ScanJob(part_id, 200, 300, 190, 210, 0.5, 500, "realtime"))
           .Json()["id"];
-  WaitForJob(client, id, [](const nlohmann::json& j) {
-    return j["progress"]["points_done"].get<std::int64_t>() >= 1024;
-  });
+  // Planning alone takes about a minute under ASan (more on a loaded
+  // machine): the default 60 s wait could cancel it before any chunk.
+  auto running = WaitForJob(
+      client, id,
+      [](const nlohmann::json& j) {
+        return IsTerminal(j) ||
+               j["progress"]["points_done"].get<std::int64_t>() >= 1024;
+      },
+      std::chrono::seconds(300));
+  ASSERT_EQ(running["state"], "scanning") << running.dump();
   ASSERT_EQ(client.Request("POST", "/api/v1/jobs/" + id + "/cancel").status,
             202);
   auto job = WaitForJob(client, id, IsTerminal);
