@@ -343,6 +343,8 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
     ASSERT_EQ(r.status, 202) << r.body;
     id = r.Json()["id"];
   }
+  // Every restart re-plans: about a minute under ASan, more on a loaded
+  // machine, hence the 300 s waits (a deadline, not a duration).
   std::set<std::int64_t> seen_at_kill;
   for (const std::int64_t kill_after : {1500, 4000, 6000}) {
     ServerProcess server(db);
@@ -353,7 +355,7 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
           return IsTerminal(j) ||
                  j["progress"]["points_done"].get<std::int64_t>() >= kill_after;
         },
-        std::chrono::seconds(120));
+        std::chrono::seconds(300));
     ASSERT_FALSE(IsTerminal(job)) << job.dump() << server.Log();
     server.Kill();  // SIGKILL mid-scan
     EXPECT_EQ(Integrity(db), "ok");
@@ -366,7 +368,7 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
   EXPECT_EQ(seen_at_kill.size(), 3u);
   ServerProcess server(db);
   HttpClient client(server.port());
-  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(120));
+  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(300));
   ASSERT_EQ(job["state"], "completed") << job.dump() << server.Log();
   const StoredRecords stored = ReadStored(db, id);
   EXPECT_EQ(stored.records, total);
