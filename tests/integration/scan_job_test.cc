@@ -10,8 +10,8 @@
 #include <random>
 #include <set>
 
+#include "database_checks.h"
 #include "server_process.h"
-#include "storage/database.h"
 
 namespace utcell::testing {
 namespace {
@@ -55,43 +55,6 @@ nlohmann::json ScanJob(const std::string& part_id, double u0, double u1,
         {"sample_rate_mhz", 50},
         {"record_length_us", 20}}},
       {"emulation", {{"clock", clock}, {"seed", 1}}}};
-}
-
-/// What the SQLite file says about a job's stored records.
-struct StoredRecords {
-  std::int64_t records = 0;  // sum of the chunks' record counts
-  std::int64_t chunks = 0;
-  bool contiguous = true;  // chunk i starts where chunk i−1 ended
-  std::int64_t scans_row = -1;
-};
-
-StoredRecords ReadStored(const std::filesystem::path& path,
-                         const std::string& job_id) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  StoredRecords out;
-  auto s = db.Prepare(
-      "SELECT first_record, record_count FROM scan_chunks WHERE job_id = ? "
-      "ORDER BY first_record");
-  s.BindText(1, job_id);
-  std::int64_t next = 0;
-  while (s.Step()) {
-    if (s.ColumnInt64(0) != next) out.contiguous = false;
-    next = s.ColumnInt64(0) + s.ColumnInt64(1);
-    out.records += s.ColumnInt64(1);
-    ++out.chunks;
-  }
-  auto info = db.Prepare("SELECT records_stored FROM scans WHERE job_id = ?");
-  info.BindText(1, job_id);
-  if (info.Step()) out.scans_row = info.ColumnInt64(0);
-  return out;
-}
-
-std::string Integrity(const std::filesystem::path& path) {
-  storage::Database db(path.string(),
-                       {.mode = storage::OpenOptions::Mode::kReadOnly});
-  auto s = db.Prepare("PRAGMA integrity_check");
-  return s.Step() ? s.ColumnText(0) : "no result";
 }
 
 /// Peak |sample| of an A-scan response.
@@ -380,6 +343,8 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
     ASSERT_EQ(r.status, 202) << r.body;
     id = r.Json()["id"];
   }
+  // Every restart re-plans: about a minute under ASan, more on a loaded
+  // machine, hence the 300 s waits (a deadline, not a duration).
   std::set<std::int64_t> seen_at_kill;
   for (const std::int64_t kill_after : {1500, 4000, 6000}) {
     ServerProcess server(db);
@@ -390,7 +355,7 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
           return IsTerminal(j) ||
                  j["progress"]["points_done"].get<std::int64_t>() >= kill_after;
         },
-        std::chrono::seconds(120));
+        std::chrono::seconds(300));
     ASSERT_FALSE(IsTerminal(job)) << job.dump() << server.Log();
     server.Kill();  // SIGKILL mid-scan
     EXPECT_EQ(Integrity(db), "ok");
@@ -403,7 +368,7 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
   EXPECT_EQ(seen_at_kill.size(), 3u);
   ServerProcess server(db);
   HttpClient client(server.port());
-  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(120));
+  auto job = WaitForJob(client, id, IsTerminal, std::chrono::seconds(300));
   ASSERT_EQ(job["state"], "completed") << job.dump() << server.Log();
   const StoredRecords stored = ReadStored(db, id);
   EXPECT_EQ(stored.records, total);
@@ -434,9 +399,16 @@ TEST(ScanJob, CancelStopsTheScanAndKeepsWhatIsStored) {
           .Post("/api/v1/jobs",
                 ScanJob(part_id, 200, 300, 190, 210, 0.5, 500, "realtime"))
           .Json()["id"];
-  WaitForJob(client, id, [](const nlohmann::json& j) {
-    return j["progress"]["points_done"].get<std::int64_t>() >= 1024;
-  });
+  // Planning alone takes about a minute under ASan (more on a loaded
+  // machine): the default 60 s wait could cancel it before any chunk.
+  auto running = WaitForJob(
+      client, id,
+      [](const nlohmann::json& j) {
+        return IsTerminal(j) ||
+               j["progress"]["points_done"].get<std::int64_t>() >= 1024;
+      },
+      std::chrono::seconds(300));
+  ASSERT_EQ(running["state"], "scanning") << running.dump();
   ASSERT_EQ(client.Request("POST", "/api/v1/jobs/" + id + "/cancel").status,
             202);
   auto job = WaitForJob(client, id, IsTerminal);
