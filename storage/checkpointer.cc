@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <string>
 #include <utility>
 
 namespace utcell::storage {
@@ -12,7 +13,8 @@ BackgroundCheckpointer::BackgroundCheckpointer(
     : writer_(writer), interval_(interval), restart_frames_(restart_frames) {
   if (writer_.is_memory()) return;
   Database own(writer_.filename());
-  writer_.Execute("PRAGMA wal_autocheckpoint = 0");
+  writer_.Execute("PRAGMA wal_autocheckpoint = " +
+                  std::to_string(restart_frames_));
   thread_ = std::thread(&BackgroundCheckpointer::Loop, this, std::move(own));
 }
 
@@ -33,22 +35,16 @@ BackgroundCheckpointer::~BackgroundCheckpointer() {
 
 void BackgroundCheckpointer::Loop(Database db) {
   std::unique_lock lock(mutex_);
-  bool restart = false;
   while (!cv_.wait_for(lock, interval_, [&] { return stop_; })) {
     lock.unlock();
     int wal_frames = 0;
-    int copied = 0;  // frames backfilled so far (all of them when done)
-    const int mode =
-        restart ? SQLITE_CHECKPOINT_RESTART : SQLITE_CHECKPOINT_PASSIVE;
-    const int rc = sqlite3_wal_checkpoint_v2(db.handle(), nullptr, mode,
-                                             &wal_frames, &copied);
+    int copied = 0;
+    const int rc = sqlite3_wal_checkpoint_v2(
+        db.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE, &wal_frames, &copied);
     lock.lock();
     if (rc == SQLITE_OK) {
       ++checkpoints_;
-      if (restart) ++restarts_;
       max_wal_frames_ = std::max<std::int64_t>(max_wal_frames_, wal_frames);
-      restart =
-          !restart && wal_frames >= restart_frames_ && copied == wal_frames;
     } else if (rc != SQLITE_BUSY) {
       error_ = sqlite3_errmsg(db.handle());
     }
@@ -58,11 +54,6 @@ void BackgroundCheckpointer::Loop(Database db) {
 std::int64_t BackgroundCheckpointer::checkpoints() const {
   std::lock_guard lock(mutex_);
   return checkpoints_;
-}
-
-std::int64_t BackgroundCheckpointer::restarts() const {
-  std::lock_guard lock(mutex_);
-  return restarts_;
 }
 
 std::int64_t BackgroundCheckpointer::max_wal_frames() const {

@@ -1,14 +1,17 @@
 #pragma once
 
-// Moves WAL checkpoints off a writer's thread. In WAL mode each commit appends
-// to the -wal file and a checkpoint copies those pages into the database file
-// and syncs it; SQLite runs the checkpoint inside the commit that crosses
-// wal_autocheckpoint pages, so a bulk writer (a scan storing A-scans at
-// 100 k/s) stops for every sync. While a BackgroundCheckpointer lives, the
-// writer's connection does not checkpoint (wal_autocheckpoint = 0) and a
-// thread with its own connection runs passive checkpoints, which never block
-// the writer or readers; the disk writes of both then overlap. On destruction
-// the thread stops and the writer's interval is restored to SQLite's default.
+// Moves most of the WAL checkpointing off a writer's thread. In WAL mode each
+// commit appends to the -wal file and a checkpoint copies those pages into the
+// database file and syncs it; SQLite runs the checkpoint inside the commit
+// that crosses wal_autocheckpoint pages (1000 by default), so a bulk writer (a
+// scan storing A-scans at 100 k/s) stops for a sync every few milliseconds.
+// While a BackgroundCheckpointer lives, a thread with its own connection runs
+// passive checkpoints, which never block the writer or readers, and the
+// writer's own interval is raised to `restart_frames`: when the WAL reaches
+// it, the writer's commit copies only what the passive checkpoints have not,
+// and the next commit starts the WAL over. The WAL stays bounded even under
+// a writer faster than the disk; most of the copying overlaps the writing.
+// On destruction the thread stops and SQLite's default interval is restored.
 
 #include <chrono>
 #include <condition_variable>
@@ -26,13 +29,8 @@ class BackgroundCheckpointer {
   /// `writer` must outlive this object and be a file database in WAL mode
   /// (for an in-memory one this does nothing). Throws Error when the second
   /// connection cannot be opened or the pragma fails.
-  /// A passive checkpoint every `interval`. A writer that never pauses keeps
-  /// the WAL from restarting (SQLite restarts it only when every frame is
-  /// copied at the start of a write), so once the WAL holds `restart_frames`
-  /// and a passive checkpoint has copied them all, a RESTART checkpoint
-  /// (which waits for the writer's current commit, then makes the next one
-  /// start the WAL over) bounds it; the default of 16384 frames is 64 MB of
-  /// 4 kB pages.
+  /// A passive checkpoint every `interval`; the writer checkpoints itself
+  /// every `restart_frames` WAL frames (16384: 64 MB of 4 kB pages).
   explicit BackgroundCheckpointer(
       Database& writer,
       std::chrono::milliseconds interval = std::chrono::milliseconds(50),
@@ -41,14 +39,11 @@ class BackgroundCheckpointer {
   BackgroundCheckpointer(const BackgroundCheckpointer&) = delete;
   BackgroundCheckpointer& operator=(const BackgroundCheckpointer&) = delete;
 
-  /// Checkpoints run so far (passive and restart), restarts among them, and
-  /// the most WAL frames one found.
+  /// Passive checkpoints run so far, and the most WAL frames one found.
   std::int64_t checkpoints() const;
-  std::int64_t restarts() const;
   std::int64_t max_wal_frames() const;
   /// The last error of the thread ("" if none); a failed checkpoint is
-  /// retried at the next interval (SQLite checkpoints again at the next
-  /// commit after the destructor restores the interval in any case).
+  /// retried at the next interval.
   std::string last_error() const;
 
  private:
@@ -61,7 +56,6 @@ class BackgroundCheckpointer {
   std::condition_variable cv_;
   bool stop_ = false;
   std::int64_t checkpoints_ = 0;
-  std::int64_t restarts_ = 0;
   std::int64_t max_wal_frames_ = 0;
   std::string error_;
   std::thread thread_;

@@ -54,13 +54,16 @@ void AwaitCheckpoints(const BackgroundCheckpointer& c, int n) {
   }
 }
 
-TEST(BackgroundCheckpointer, KeepsTheWalSmallWhileTheWriterNeverCheckpoints) {
+TEST(BackgroundCheckpointer, KeepsTheWalSmallBelowTheWritersOwnInterval) {
   TempDir dir;
   const std::string path = dir.File("a.db");
   Database db(path);
   {
-    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(2));
-    EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 0);
+    // The writer's own checkpoint is far off (12.8 MB of writes never reach
+    // it): only the thread's passive ones keep the WAL small.
+    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(2),
+                                        /*restart_frames=*/1000000);
+    EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 1000000);
     // A checkpoint that started before the commit may miss it; the second
     // one after it does not.
     WriteBatches(db, [&] { AwaitCheckpoints(checkpointer, 2); });
@@ -79,22 +82,20 @@ TEST(BackgroundCheckpointer, KeepsTheWalSmallWhileTheWriterNeverCheckpoints) {
   EXPECT_EQ(check.ColumnTextView(0), "ok");
 }
 
-TEST(BackgroundCheckpointer, RestartsTheWalOnceItHoldsRestartFrames) {
-  // Each batch is about 170 frames, past the threshold: once a passive
-  // checkpoint has copied them all, the next one is a RESTART, and the next
-  // commit starts the WAL over.
+TEST(BackgroundCheckpointer, BoundsTheWalUnderAWriterThatNeverPauses) {
+  // No pause between the batches, a checkpoint thread too slow to keep up
+  // (one a second): the writer's own checkpoint at 100 frames (about 0.6
+  // batch) bounds the WAL.
   TempDir dir;
   const std::string path = dir.File("c.db");
   Database db(path);
   {
-    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(1),
+    BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(1000),
                                         /*restart_frames=*/100);
-    WriteBatches(db, [&] { AwaitCheckpoints(checkpointer, 3); });
-    EXPECT_GT(checkpointer.restarts(), 0);
-    EXPECT_GE(checkpointer.max_wal_frames(), 100);
+    WriteBatches(db, [] {});
     EXPECT_EQ(checkpointer.last_error(), "");
   }
-  EXPECT_LT(WalBytes(path), 3u * kRowsPerBatch * kBlobBytes + (1u << 20));
+  EXPECT_LT(WalBytes(path), 3u * kRowsPerBatch * kBlobBytes);
   Statement check = db.Prepare("PRAGMA integrity_check");
   ASSERT_TRUE(check.Step());
   EXPECT_EQ(check.ColumnTextView(0), "ok");
