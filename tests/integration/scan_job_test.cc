@@ -249,6 +249,13 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
 // 0.75 mm to keep the test short): the holes are found at their (u, v), and
 // the 3D C-scan is a closed mesh on the outer radius.
 TEST(ScanJob, TubeAllRoundFindsTheHolesAndMeshesTheSection) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Minutes under AddressSanitizer (planning runs again at every restart);
+  // the release preset runs it, and the sanitizer build covers the same code
+  // with the scan pipeline unit tests, Faults.KillDashNineAtTwoSeededMoments
+  // and the cancel test.
+  GTEST_SKIP() << "all-round tube scan: run by the release preset";
+#endif
   TempDir dir;
   ServerProcess server(dir.path() / "tube.db");
   HttpClient client(server.port());
@@ -327,6 +334,13 @@ TEST(ScanJob, TubeAllRoundFindsTheHolesAndMeshesTheSection) {
 }
 
 TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Minutes under AddressSanitizer (planning runs again at every restart);
+  // the release preset runs it, and the sanitizer build covers the same code
+  // with the scan pipeline unit tests, Faults.KillDashNineAtTwoSeededMoments
+  // and the cancel test.
+  GTEST_SKIP() << "kill -9 at several moments: run by the release preset";
+#endif
   TempDir dir;
   const auto db = dir.path() / "kill.db";
   std::string id;

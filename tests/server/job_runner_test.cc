@@ -155,7 +155,14 @@ TEST_F(JobRunnerTest, TheEndOfAJobIsRecordedAfterALockOutlastingTheTimeout) {
   EXPECT_EQ(job.state, storage::JobState::kCompleted);
   EXPECT_GE(std::chrono::steady_clock::now() - start,
             std::chrono::milliseconds(6900));
+  // The runner publishes the end right after recording it; wait (bounded)
+  // for that event rather than race it.
   auto event = events_.Latest(id, 0);
+  while ((!event || event->snapshot["state"] != "completed") &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(40)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    event = events_.Latest(id, 0);
+  }
   ASSERT_TRUE(event);
   EXPECT_EQ(event->snapshot["state"], "completed");
   runner.Stop();
