@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "database_checks.h"
+#include "scan_requests.h"
 #include "server_process.h"
 #include "storage/database.h"
 
@@ -34,28 +35,8 @@ const char* kBox = R"json({
 /// on the realtime clock it triggers at 1 kHz.
 nlohmann::json ScanJob(const std::string& part_id, double v_extent,
                        const std::string& clock, double speed = 500) {
-  return {
-      {"mode", "through_transmission"},
-      {"part_id", part_id},
-      {"scan",
-       {{"surface", "x+"},
-        {"region_mm", {{"u", {200, 300}}, {"v", {190, 190 + v_extent}}}},
-        {"pattern", "zigzag"},
-        {"scan_axis", "u"},
-        {"step_pitch_mm", 0.5},
-        {"sampling_pitch_mm", 0.5},
-        {"speed_mm_per_s", speed}}},
-      {"cell", {{"preset", "dual_staubli"}, {"master_tool", "extension_arm"}}},
-      {"ultrasound",
-       {{"probe",
-         {{"frequency_mhz", 2.25},
-          {"element_diameter_mm", 12.7},
-          {"bandwidth", 0.6}}},
-        {"water_path_mm", "optimal"},
-        {"gain_db", 20},
-        {"sample_rate_mhz", 50},
-        {"record_length_us", 20}}},
-      {"emulation", {{"clock", clock}, {"seed", 1}}}};
+  return RasterScanJob(part_id, 200, 300, 190, 190 + v_extent, 0.5, speed,
+                       clock);
 }
 
 /// A small plan job (coarse pitch) on the same wall.

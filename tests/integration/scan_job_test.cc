@@ -11,6 +11,7 @@
 #include <set>
 
 #include "database_checks.h"
+#include "scan_requests.h"
 #include "server_process.h"
 
 namespace utcell::testing {
@@ -29,33 +30,6 @@ const char* kPaperBox = R"({
     {"type": "disc", "surface": "x+", "center_mm": [270, 200], "diameter_mm": 5, "depth_mm": 0, "transmission": 0},
     {"type": "polygon", "surface": "x+", "vertices_mm": [[305, 187.5], [315, 187.5], [310, 212.5]], "depth_mm": 0, "transmission": 0}
   ]})";
-
-nlohmann::json ScanJob(const std::string& part_id, double u0, double u1,
-                       double v0, double v1, double pitch, double speed,
-                       const std::string& clock) {
-  return {
-      {"mode", "through_transmission"},
-      {"part_id", part_id},
-      {"scan",
-       {{"surface", "x+"},
-        {"region_mm", {{"u", {u0, u1}}, {"v", {v0, v1}}}},
-        {"pattern", "zigzag"},
-        {"scan_axis", "u"},
-        {"step_pitch_mm", pitch},
-        {"sampling_pitch_mm", pitch},
-        {"speed_mm_per_s", speed}}},
-      {"cell", {{"preset", "dual_staubli"}, {"master_tool", "extension_arm"}}},
-      {"ultrasound",
-       {{"probe",
-         {{"frequency_mhz", 2.25},
-          {"element_diameter_mm", 12.7},
-          {"bandwidth", 0.6}}},
-        {"water_path_mm", "optimal"},
-        {"gain_db", 20},
-        {"sample_rate_mhz", 50},
-        {"record_length_us", 20}}},
-      {"emulation", {{"clock", clock}, {"seed", 1}}}};
-}
 
 /// Peak |sample| of an A-scan response.
 int Peak(const nlohmann::json& ascan) {
@@ -81,8 +55,9 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
   const std::string part_id = part.Json()["id"];
 
   // Seed 000 §5.2: a 200 × 100 mm region at 0.5 mm step and sampling pitch.
-  auto submitted = client.Post(
-      "/api/v1/jobs", ScanJob(part_id, 150, 350, 150, 250, 0.5, 50, "fast"));
+  auto submitted =
+      client.Post("/api/v1/jobs",
+                  RasterScanJob(part_id, 150, 350, 150, 250, 0.5, 50, "fast"));
   ASSERT_EQ(submitted.status, 202) << submitted.body;
   const std::string id = submitted.Json()["id"];
   const std::int64_t lines = 201, per_line = 401;
@@ -268,8 +243,8 @@ TEST(ScanJob, TubeAllRoundFindsTheHolesAndMeshesTheSection) {
       {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1400, 300], "diameter_mm": 3, "depth_mm": 10},
       {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1410, 500], "diameter_mm": 5, "depth_mm": 10}]})");
   ASSERT_EQ(part.status, 201) << part.body;
-  nlohmann::json job = ScanJob(part.Json()["id"], 1380, 1430, 0,
-                               3.14159265358979 * 250, 1.0, 50, "fast");
+  nlohmann::json job = RasterScanJob(part.Json()["id"], 1380, 1430, 0,
+                                     3.14159265358979 * 250, 1.0, 50, "fast");
   job["scan"]["surface"] = "outer";
   job["ultrasound"]["gain_db"] = 32;
   auto submitted = client.Post("/api/v1/jobs", job);
@@ -352,8 +327,9 @@ TEST(ScanJob, KillDashNineAtSeveralMomentsThenTheScanCompletesExactly) {
     ServerProcess server(db);
     HttpClient client(server.port());
     part_id = client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
-    auto r = client.Post("/api/v1/jobs", ScanJob(part_id, 200, 300, 190, 210,
-                                                 0.5, 500, "realtime"));
+    auto r = client.Post(
+        "/api/v1/jobs",
+        RasterScanJob(part_id, 200, 300, 190, 210, 0.5, 500, "realtime"));
     ASSERT_EQ(r.status, 202) << r.body;
     id = r.Json()["id"];
   }
@@ -410,8 +386,8 @@ TEST(ScanJob, CancelStopsTheScanAndKeepsWhatIsStored) {
       client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
   const std::string id =
       client
-          .Post("/api/v1/jobs",
-                ScanJob(part_id, 200, 300, 190, 210, 0.5, 500, "realtime"))
+          .Post("/api/v1/jobs", RasterScanJob(part_id, 200, 300, 190, 210, 0.5,
+                                              500, "realtime"))
           .Json()["id"];
   // Planning alone takes about a minute under ASan (more on a loaded
   // machine): the default 60 s wait could cancel it before any chunk.
@@ -448,10 +424,11 @@ TEST(ScanJob, RequestsTheCellCannotRunAreRefusedBeforeAnyWork) {
       client.Request("POST", "/api/v1/parts", kPaperBox).Json()["id"];
   // 2000 mm/s at 0.1 mm needs 20 kHz triggers: above the pulser's PRF.
   auto fast = client.Post(
-      "/api/v1/jobs", ScanJob(part_id, 200, 300, 190, 210, 0.1, 2000, "fast"));
+      "/api/v1/jobs",
+      RasterScanJob(part_id, 200, 300, 190, 210, 0.1, 2000, "fast"));
   EXPECT_EQ(fast.status, 422) << fast.body;
   EXPECT_NE(fast.body.find("/scan/speed_mm_per_s"), std::string::npos);
-  auto job = ScanJob(part_id, 200, 300, 190, 210, 0.5, 50, "fast");
+  auto job = RasterScanJob(part_id, 200, 300, 190, 210, 0.5, 50, "fast");
   job["emulation"]["missed_trigger_rate"] = 2;
   job["emulation"]["warp"] = 1;
   auto bad = client.Post("/api/v1/jobs", job);
@@ -459,8 +436,8 @@ TEST(ScanJob, RequestsTheCellCannotRunAreRefusedBeforeAnyWork) {
   EXPECT_NE(bad.body.find("/emulation/missed_trigger_rate"), std::string::npos);
   EXPECT_NE(bad.body.find("/emulation/warp"), std::string::npos);
   // A pitch that makes billions of points: 422 with the estimate.
-  auto huge = client.Post("/api/v1/jobs",
-                          ScanJob(part_id, 0, 500, 0, 400, 0.1, 10, "fast"));
+  auto huge = client.Post(
+      "/api/v1/jobs", RasterScanJob(part_id, 0, 500, 0, 400, 0.1, 10, "fast"));
   EXPECT_EQ(huge.status, 422) << huge.body;
   EXPECT_TRUE(huge.Json().contains("estimate")) << huge.body;
   EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
