@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/geometry/errors.h"
+#include "hw/motion.h"
 
 namespace utcell::hw {
 namespace {
@@ -31,14 +32,23 @@ double SteadyS() {
 }
 
 struct Chunk {
+  std::uint64_t sequence = 0;  // place in the run: the sink's order
   std::vector<Record> records;
   std::vector<std::int16_t> samples;
   std::size_t count = 0;
+  std::unique_ptr<PreparedChunk> prepared;  // the sink's, kept with the buffer
+  // Set by the worker that completed the chunk.
+  std::uint64_t saturated = 0;
+  std::uint64_t no_signal = 0;
+  std::exception_ptr device_error;  // the digitizer threw at record `count`
+  std::string sink_error;           // the sink's Prepare threw
 };
 
-// Bounded hand-over of chunk buffers between the loop and the sink thread. At
-// most `max_buffers` exist: one being filled, one being consumed, the rest
-// queued; the loop waits for a free one (back-pressure).
+// Bounded hand-over of chunk buffers between the three stages. The loop
+// fills a free buffer and queues it; a worker completes the oldest queued
+// one; the sink takes completed ones strictly in the loop's order. At most
+// `max_buffers` exist; the loop waits for a free one (back-pressure). After
+// Fail every stage stops taking work.
 class ChunkPipe {
  public:
   ChunkPipe(std::size_t max_buffers, std::size_t records, std::size_t samples)
@@ -49,11 +59,7 @@ class ChunkPipe {
     auto ready = [&] {
       return failed_ || !free_.empty() || all_.size() < max_buffers_;
     };
-    if (!ready()) {
-      const double t0 = SteadyS();
-      cv_.wait(lock, ready);
-      producer_wait_s_ += SteadyS() - t0;
-    }
+    Wait(lock, ready, &loop_wait_s_);
     if (failed_) return nullptr;
     if (free_.empty()) {
       auto c = std::make_unique<Chunk>();
@@ -65,12 +71,61 @@ class ChunkPipe {
     Chunk* c = free_.back();
     free_.pop_back();
     c->count = 0;
+    c->saturated = c->no_signal = 0;
+    c->device_error = nullptr;
+    c->sink_error.clear();
     return c;
   }
-  void PushFull(Chunk* c) {
+  void PushFilled(Chunk* c) {
     {
       std::lock_guard lock(mutex_);
-      full_.push_back(c);
+      c->sequence = pushed_++;
+      filled_.push_back(c);
+    }
+    cv_.notify_all();
+  }
+  // The oldest filled chunk; nullptr when there is no more work.
+  Chunk* PopFilled(double* wait_s) {
+    std::unique_lock lock(mutex_);
+    auto ready = [&] { return failed_ || closed_ || !filled_.empty(); };
+    Wait(lock, ready, wait_s);
+    if (failed_ || filled_.empty()) return nullptr;
+    Chunk* c = filled_.front();
+    filled_.pop_front();
+    return c;
+  }
+  void PushDone(Chunk* c) {
+    {
+      std::lock_guard lock(mutex_);
+      done_.push_back(c);
+    }
+    cv_.notify_all();
+  }
+  // The next chunk in the loop's order once completed; nullptr at the end.
+  Chunk* PopNextDone() {
+    std::unique_lock lock(mutex_);
+    auto next = [&]() -> std::vector<Chunk*>::iterator {
+      return std::find_if(done_.begin(), done_.end(), [&](const Chunk* c) {
+        return c->sequence == next_sequence_;
+      });
+    };
+    auto ready = [&] {
+      return failed_ || next() != done_.end() ||
+             (closed_ && next_sequence_ == pushed_);
+    };
+    Wait(lock, ready, &sink_wait_s_);
+    if (failed_) return nullptr;
+    const auto it = next();
+    if (it == done_.end()) return nullptr;
+    Chunk* c = *it;
+    done_.erase(it);
+    ++next_sequence_;
+    return c;
+  }
+  void Release(Chunk* c) {
+    {
+      std::lock_guard lock(mutex_);
+      free_.push_back(c);
     }
     cv_.notify_all();
   }
@@ -81,30 +136,13 @@ class ChunkPipe {
     }
     cv_.notify_all();
   }
-  Chunk* PopFull() {
-    std::unique_lock lock(mutex_);
-    auto ready = [&] { return closed_ || !full_.empty(); };
-    if (!ready()) {
-      const double t0 = SteadyS();
-      cv_.wait(lock, ready);
-      consumer_wait_s_ += SteadyS() - t0;
-    }
-    if (full_.empty()) return nullptr;
-    Chunk* c = full_.front();
-    full_.pop_front();
-    return c;
-  }
-  void Release(Chunk* c) {
+  void Fail(std::string message, std::exception_ptr device_error = nullptr) {
     {
       std::lock_guard lock(mutex_);
-      free_.push_back(c);
-    }
-    cv_.notify_all();
-  }
-  void Fail(std::string message) {
-    {
-      std::lock_guard lock(mutex_);
-      if (!failed_) error_ = std::move(message);
+      if (!failed_) {
+        error_ = std::move(message);
+        device_error_ = device_error;
+      }
       failed_ = true;
     }
     cv_.notify_all();
@@ -117,32 +155,120 @@ class ChunkPipe {
     std::lock_guard lock(mutex_);
     return error_;
   }
+  std::exception_ptr device_error() {
+    std::lock_guard lock(mutex_);
+    return device_error_;
+  }
   std::size_t buffers() {
     std::lock_guard lock(mutex_);
     return all_.size();
   }
-  double producer_wait_s() {
+  double loop_wait_s() {
     std::lock_guard lock(mutex_);
-    return producer_wait_s_;
+    return loop_wait_s_;
   }
-  double consumer_wait_s() {
+  double sink_wait_s() {
     std::lock_guard lock(mutex_);
-    return consumer_wait_s_;
+    return sink_wait_s_;
   }
 
  private:
+  template <typename Ready>
+  void Wait(std::unique_lock<std::mutex>& lock, Ready ready, double* wait_s) {
+    if (ready()) return;
+    const double t0 = SteadyS();
+    cv_.wait(lock, ready);
+    *wait_s += SteadyS() - t0;
+  }
+
   std::mutex mutex_;
   std::condition_variable cv_;
   std::size_t max_buffers_, records_, samples_;
   std::vector<std::unique_ptr<Chunk>> all_;
   std::vector<Chunk*> free_;
-  std::deque<Chunk*> full_;
+  std::deque<Chunk*> filled_;
+  std::vector<Chunk*> done_;
+  std::uint64_t pushed_ = 0;
+  std::uint64_t next_sequence_ = 0;
   bool closed_ = false;
   bool failed_ = false;
   std::string error_;
-  double producer_wait_s_ = 0.0;
-  double consumer_wait_s_ = 0.0;
+  std::exception_ptr device_error_;
+  double loop_wait_s_ = 0.0;
+  double sink_wait_s_ = 0.0;
 };
+
+// The trigger a record was made from (the loop keeps the board's event in
+// the record, so the workers need nothing else).
+TriggerEvent EventOf(const Record& r) {
+  TriggerEvent e;
+  e.sequence = r.index;
+  e.time_s = r.time_s;
+  e.q_master = r.q_master;
+  e.q_slave = r.q_slave;
+  e.positioner_rad = r.positioner_rad;
+  e.master_position = r.master_position;
+  e.line = r.line;
+  e.merged_increments = r.merged_increments;
+  e.pulse_delivered = (r.flags & kRecordMissedTrigger) == 0;
+  return e;
+}
+
+// A worker's part of a chunk: planned (u, v), tool poses, A-scans, then the
+// sink's Prepare. A digitizer error truncates the chunk before the record it
+// failed on and is kept for the sink thread, which reports it in order.
+void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
+                   const RecordSink& sink, std::size_t n, Chunk& c) {
+  for (std::size_t i = 0; i < c.count; ++i) {
+    Record& r = c.records[i];
+    int planned_line = -1;
+    PlannedSurfacePosition(*job.motion, r.master_position, &planned_line,
+                           &r.u_mm, &r.v_mm);
+    r.X_W_TM = MasterToolPose(*job.motion, r.q_master, r.positioner_rad);
+    r.X_W_TS = SlaveToolPose(*job.motion, r.q_slave, r.positioner_rad);
+    const std::span<std::int16_t> samples(c.samples.data() + i * n, n);
+    if (!r.has_ascan()) {
+      std::fill(samples.begin(), samples.end(), std::int16_t{0});
+      continue;
+    }
+    AcquisitionInfo info;
+    try {
+      info = digitizer.Acquire(EventOf(r), samples);
+    } catch (...) {
+      c.device_error = std::current_exception();
+      c.count = i;
+      break;
+    }
+    r.saturated_samples = info.saturated_samples;
+    r.min_count = info.min_count;
+    r.max_count = info.max_count;
+    if (info.saturated) {
+      r.flags |= kRecordSaturated;
+      ++c.saturated;
+    }
+    if (!info.signal) {
+      r.flags |= kRecordNoSignal;
+      ++c.no_signal;
+    }
+  }
+  if (c.count == 0) return;
+  try {
+    sink.Prepare(std::span<const Record>(c.records.data(), c.count),
+                 std::span<const std::int16_t>(c.samples.data(), c.count * n),
+                 c.prepared);
+  } catch (const std::exception& e) {
+    c.sink_error = e.what();
+  } catch (...) {
+    c.sink_error = "unknown error";
+  }
+}
+
+std::size_t WorkerCount(const AcquisitionOptions& options,
+                        const Digitizer& digitizer) {
+  if (!digitizer.concurrent_acquire()) return 1;
+  if (options.workers > 0) return options.workers;
+  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+}
 
 bool Final(ControllerState s) {
   return s == ControllerState::kFinished || s == ControllerState::kStopped ||
@@ -176,6 +302,8 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     throw InvalidArgument("queue_chunks", "queue_chunks must be >= 1");
   if (!(options.slice_s > 0.0 && options.slice_s <= 10.0))
     throw InvalidArgument("slice_s", "slice_s must lie in (0, 10] s");
+  if (options.workers > 64)
+    throw InvalidArgument("workers", "workers must lie in [0, 64]");
 
   d.board->Configure(job.board);
   d.pulser->Configure(job.pulser);
@@ -186,30 +314,54 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
 
   AcquisitionResult result;
   result.samples_per_record = static_cast<int>(n);
-  ChunkPipe pipe(options.queue_chunks + 2, options.chunk_records, n);
-  std::uint64_t consumed = 0;  // written by the consumer, read after join
-  double sink_cpu_s = 0.0;     // likewise
+  const std::size_t workers = WorkerCount(options, *d.digitizer);
+  result.workers = workers;
+  ChunkPipe pipe(options.queue_chunks + workers + 2, options.chunk_records, n);
+  // Written by the sink thread / the workers, read after the joins.
+  std::uint64_t consumed = 0, saturated = 0, no_signal = 0;
+  double sink_cpu_s = 0.0;
+  std::vector<double> worker_cpu_s(workers, 0.0), worker_wait_s(workers, 0.0);
   const double wall_start_s = SteadyS();
   const double loop_cpu_start_s = ThreadCpuS();
   std::thread consumer([&] {
     const double cpu0 = ThreadCpuS();
-    while (Chunk* c = pipe.PopFull()) {
-      if (!pipe.failed()) {
-        try {
-          sink.Consume(
-              std::span<const Record>(c->records.data(), c->count),
-              std::span<const std::int16_t>(c->samples.data(), c->count * n));
-          consumed += c->count;
-        } catch (const std::exception& e) {
-          pipe.Fail(std::string("record sink: ") + e.what());
-        } catch (...) {
-          pipe.Fail("record sink: unknown error");
+    while (Chunk* c = pipe.PopNextDone()) {
+      if (!c->sink_error.empty()) {
+        pipe.Fail("record sink: " + c->sink_error);
+      } else {
+        if (c->count > 0) {
+          try {
+            sink.ConsumePrepared(
+                std::span<const Record>(c->records.data(), c->count),
+                std::span<const std::int16_t>(c->samples.data(), c->count * n),
+                c->prepared.get());
+            consumed += c->count;
+            saturated += c->saturated;
+            no_signal += c->no_signal;
+          } catch (const std::exception& e) {
+            pipe.Fail(std::string("record sink: ") + e.what());
+          } catch (...) {
+            pipe.Fail("record sink: unknown error");
+          }
         }
+        if (c->device_error) pipe.Fail("device error", c->device_error);
       }
       pipe.Release(c);
     }
     sink_cpu_s = ThreadCpuS() - cpu0;
   });
+  std::vector<std::thread> pool;
+  pool.reserve(workers);
+  for (std::size_t w = 0; w < workers; ++w) {
+    pool.emplace_back([&, w] {
+      const double cpu0 = ThreadCpuS();
+      while (Chunk* c = pipe.PopFilled(&worker_wait_s[w])) {
+        CompleteChunk(job, *d.digitizer, sink, n, *c);
+        pipe.PushDone(c);
+      }
+      worker_cpu_s[w] = ThreadCpuS() - cpu0;
+    });
+  }
 
   // The common start: board armed and both controllers started at t = 0.
   const double t_start = 0.0;
@@ -221,15 +373,14 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
 
   std::vector<TriggerEvent> events;
   Chunk* chunk = nullptr;
-  std::uint64_t delivered = 0;
   double t = t_start;
   auto stop_all = [&](double at) {
     d.master->Stop(at);
     d.slave->Stop(at);
   };
   bool sink_failed = false;
-  // A device or model exception must not leave the consumer thread running:
-  // it is caught here, the controllers stopped and the consumer joined, then
+  // A device or model exception must not leave the other threads running:
+  // it is caught here, the controllers stopped and the threads joined, then
   // rethrown.
   std::exception_ptr loop_error;
   try {
@@ -259,28 +410,23 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
             break;
           }
         }
+        // The trigger as the board and pulser saw it; the workers add the
+        // poses and the A-scan (CompleteChunk).
         Record& r = chunk->records[chunk->count];
         r = Record{};
         r.index = e.sequence;
         r.time_s = e.time_s;
         r.master_position = e.master_position;
-        int planned_line = -1;
-        PlannedSurfacePosition(*job.motion, e.master_position, &planned_line,
-                               &r.u_mm, &r.v_mm);
         r.line = e.line;
         r.q_master = e.q_master;
         r.q_slave = e.q_slave;
         r.positioner_rad = e.positioner_rad;
-        r.X_W_TM = MasterToolPose(*job.motion, e.q_master, e.positioner_rad);
-        r.X_W_TS = SlaveToolPose(*job.motion, e.q_slave, e.positioner_rad);
         r.merged_increments = e.merged_increments;
         if (e.merged_increments > 0) {
           r.flags |= kRecordMergedIncrements;
           result.merged_increments +=
               static_cast<std::uint64_t>(e.merged_increments);
         }
-        const std::span<std::int16_t> samples(
-            chunk->samples.data() + chunk->count * n, n);
         if (!e.pulse_delivered) {
           r.flags |= kRecordMissedTrigger;
           ++result.missed_triggers;
@@ -288,31 +434,14 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
           r.flags |= kRecordPrfLimited;
           ++result.prf_limited;
         }
-        if (r.has_ascan()) {
-          const AcquisitionInfo info = d.digitizer->Acquire(e, samples);
-          r.saturated_samples = info.saturated_samples;
-          r.min_count = info.min_count;
-          r.max_count = info.max_count;
-          if (info.saturated) {
-            r.flags |= kRecordSaturated;
-            ++result.saturated;
-          }
-          if (!info.signal) {
-            r.flags |= kRecordNoSignal;
-            ++result.no_signal;
-          }
-        } else {
-          std::fill(samples.begin(), samples.end(), std::int16_t{0});
-        }
         ++chunk->count;
-        ++delivered;
         if (chunk->count == options.chunk_records) {
-          pipe.PushFull(chunk);
+          pipe.PushFilled(chunk);
           chunk = nullptr;
         }
       }
       t = t_next;
-      if (sink_failed) {
+      if (sink_failed || pipe.failed()) {
         stop_all(t);
         break;
       }
@@ -346,28 +475,36 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   }
   if (chunk != nullptr) {
     if (chunk->count > 0) {
-      pipe.PushFull(chunk);
+      pipe.PushFilled(chunk);
     } else {
       pipe.Release(chunk);
     }
   }
   pipe.Close();
   const double loop_cpu_s = ThreadCpuS() - loop_cpu_start_s;
+  for (std::thread& worker : pool) worker.join();
   consumer.join();
   if (loop_error) std::rethrow_exception(loop_error);
+  if (const std::exception_ptr e = pipe.device_error())
+    std::rethrow_exception(e);
   if (pipe.failed()) {
     result.completed = false;
     result.error = pipe.error();
   }
-  (void)delivered;
   result.records_delivered = consumed;
+  result.saturated = saturated;
+  result.no_signal = no_signal;
   result.cell_time_s = t;
   result.chunk_buffers = pipe.buffers();
   result.wall_s = SteadyS() - wall_start_s;
   result.loop_cpu_s = loop_cpu_s;
+  for (std::size_t w = 0; w < workers; ++w) {
+    result.worker_cpu_s += worker_cpu_s[w];
+    result.worker_wait_s += worker_wait_s[w];
+  }
   result.sink_cpu_s = sink_cpu_s;
-  result.loop_wait_s = pipe.producer_wait_s();
-  result.sink_wait_s = pipe.consumer_wait_s();
+  result.loop_wait_s = pipe.loop_wait_s();
+  result.sink_wait_s = pipe.sink_wait_s();
   return result;
 }
 

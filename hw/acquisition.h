@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 
@@ -52,13 +53,42 @@ struct Record {
   }
 };
 
+/// What a sink computes for one chunk in Prepare and uses in Consume (e.g.
+/// the chunk encoded for storage). Owned by the chunk buffer and reused.
+class PreparedChunk {
+ public:
+  virtual ~PreparedChunk() = default;
+};
+
 /// Receives the records: `samples` holds records.size() × samples_per_record
-/// int16 values, record i at [i·n, (i+1)·n). Called from the loop's sink
-/// thread, one call at a time, records in index order. An exception ends the
-/// acquisition (failed, with its message).
+/// int16 values, record i at [i·n, (i+1)·n). Consume is called from the
+/// loop's sink thread, one call at a time, records in index order. An
+/// exception from either call ends the acquisition (failed, with its
+/// message), after the chunks before it were consumed.
 class RecordSink {
  public:
   virtual ~RecordSink() = default;
+  /// Work on one chunk that needs nothing but the chunk, run on the loop's
+  /// worker threads, several chunks at once and in any order, before Consume
+  /// gets the same chunk: the place for CPU work such as encoding, which
+  /// then spreads over the cores. `prepared` belongs to the chunk buffer
+  /// (null the first time; keep its allocations for the next chunk). The
+  /// default does nothing.
+  virtual void Prepare(std::span<const Record> records,
+                       std::span<const std::int16_t> samples,
+                       std::unique_ptr<PreparedChunk>& prepared) const {
+    (void)records;
+    (void)samples;
+    (void)prepared;
+  }
+  /// Consume with what Prepare left for this chunk (may be null). The
+  /// default forwards to Consume.
+  virtual void ConsumePrepared(std::span<const Record> records,
+                               std::span<const std::int16_t> samples,
+                               PreparedChunk* prepared) {
+    (void)prepared;
+    Consume(records, samples);
+  }
   virtual void Consume(std::span<const Record> records,
                        std::span<const std::int16_t> samples) = 0;
 };
@@ -92,6 +122,11 @@ struct AcquisitionOptions {
   const std::atomic<bool>* cancel = nullptr;
   /// Safety limit on the cell time (s); the run fails beyond it.
   double max_cell_time_s = 1e6;
+  /// Threads that turn triggers into records (tool poses, A-scans, the
+  /// sink's Prepare), a chunk each: 0 = one per core (at most 8); 1 with a
+  /// digitizer that is not concurrent_acquire(). Records are the same for
+  /// any count.
+  std::size_t workers = 0;
 };
 
 struct AcquisitionResult {
@@ -107,22 +142,29 @@ struct AcquisitionResult {
   std::uint64_t no_signal = 0;
   double cell_time_s = 0.0;  ///< cell time at the end
   int samples_per_record = 0;
-  /// Chunk buffers ever allocated (≤ queue_chunks + 2: the memory bound).
+  /// Chunk buffers ever allocated (≤ queue_chunks + workers + 2: the memory
+  /// bound).
   std::size_t chunk_buffers = 0;
-  /// Where the time went: wall time of the run, CPU time of the loop thread
-  /// (board, poses, A-scans) and of the sink thread (storage), and how long
-  /// each waited for the other (back-pressure / starvation).
+  std::size_t workers = 0;  ///< worker threads used
+  /// Where the time went: wall time of the run; CPU time of the loop thread
+  /// (board, triggers), of the workers together (poses, A-scans, Prepare) and
+  /// of the sink thread (Consume: storage); and how long each waited.
   double wall_s = 0.0;
   double loop_cpu_s = 0.0;
+  double worker_cpu_s = 0.0;
   double sink_cpu_s = 0.0;
-  double loop_wait_s = 0.0;  ///< loop blocked on a full queue
-  double sink_wait_s = 0.0;  ///< sink idle, waiting for a chunk
+  double loop_wait_s = 0.0;    ///< loop blocked: every chunk buffer in use
+  double worker_wait_s = 0.0;  ///< workers idle, summed: loop-bound
+  double sink_wait_s = 0.0;    ///< sink idle, waiting for the next chunk
 };
 
 /// Runs one scan on `devices`: configures the board, pulser and digitizer
 /// from `job`, loads both programs, arms the board and starts both
 /// controllers at the same instant, then polls the board slice by slice
 /// (pacing with `clock`), turning every trigger into a Record and an A-scan.
+/// Three stages with bounded hand-over: the loop thread (board, pulser) fills
+/// chunks, the workers complete them (poses, A-scans, sink.Prepare), the
+/// sink thread consumes them in order.
 /// Ends when both controllers have finished (completed), a controller faults
 /// (failed: the records up to the fault are delivered), the sink throws, or
 /// `cancel` is set (both controllers are stopped). Throws

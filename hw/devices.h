@@ -158,6 +158,12 @@ class Digitizer {
   /// Acquires the record of a trigger into out (size record_samples()).
   virtual AcquisitionInfo Acquire(const TriggerEvent& trigger,
                                   std::span<std::int16_t> out) = 0;
+  /// True when Acquire may run on several threads at once for different
+  /// triggers, each record depending on its trigger alone (not on the order
+  /// of the calls): the acquisition loop then spreads the records over its
+  /// worker threads. Otherwise Acquire is called from one thread at a time,
+  /// in trigger order.
+  virtual bool concurrent_acquire() const { return false; }
 };
 
 }  // namespace utcell::hw

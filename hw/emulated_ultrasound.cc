@@ -80,9 +80,52 @@ EmulatedDigitizer::EmulatedDigitizer(const EmulatedPulser* pulser,
                           "[-120, 0] dB");
   if (!(emu_.drift_duration_s > 0.0))
     throw InvalidArgument("drift_duration_s", "drift_duration_s must be > 0");
-  if (scene_.fast_diffraction)
-    cache_ = std::make_unique<ultrasound::DiffractionCache>(*scene_.model);
-  beam_defects_.resize(scene_.defects.size());
+}
+
+class EmulatedDigitizer::Lease {
+ public:
+  explicit Lease(EmulatedDigitizer& d) : d_(d) {
+    {
+      std::lock_guard lock(d_.mutex_);
+      if (!d_.idle_.empty()) {
+        w_ = std::move(d_.idle_.back());
+        d_.idle_.pop_back();
+      }
+    }
+    if (!w_) {
+      w_ = std::make_unique<Workspace>();
+      if (d_.scene_.fast_diffraction)
+        w_->cache =
+            std::make_unique<ultrasound::DiffractionCache>(*d_.scene_.model);
+      w_->beam_defects.resize(d_.scene_.defects.size());
+    }
+  }
+  // Returns the workspace, and its truth as the digitizer's last.
+  ~Lease() {
+    std::lock_guard lock(d_.mutex_);
+    d_.truth_ = w_->truth;
+    d_.idle_.push_back(std::move(w_));
+  }
+  Lease(const Lease&) = delete;
+  Lease& operator=(const Lease&) = delete;
+  Workspace& operator*() { return *w_; }
+
+ private:
+  EmulatedDigitizer& d_;
+  std::unique_ptr<Workspace> w_;
+};
+
+AcousticTruth EmulatedDigitizer::last_truth() const {
+  std::lock_guard lock(mutex_);
+  return truth_;
+}
+
+std::size_t EmulatedDigitizer::diffraction_table_nodes() const {
+  std::lock_guard lock(mutex_);
+  std::size_t nodes = 0;
+  for (const auto& w : idle_)
+    if (w->cache) nodes += w->cache->nodes_computed();
+  return nodes;
 }
 
 void EmulatedDigitizer::Configure(const DigitizerSettings& s) {
@@ -145,9 +188,12 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
   }
   const Eigen::Isometry3d& X_WT = scene_.master_transmits ? X_WTM : X_WTS;
   const Eigen::Isometry3d& X_WR = scene_.master_transmits ? X_WTS : X_WTM;
-  truth_ = AcousticTruth{};
-  truth_.X_W_transmitter = X_WT;
-  truth_.X_W_receiver = X_WR;
+  Lease lease(*this);
+  Workspace& work = *lease;
+  AcousticTruth& truth = work.truth;
+  truth = AcousticTruth{};
+  truth.X_W_transmitter = X_WT;
+  truth.X_W_receiver = X_WR;
 
   // Defects near the beam, in the transmitter's beam-plane coordinates.
   std::size_t n_defects = 0;
@@ -179,7 +225,7 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
       return nearest;
     };
     for (const SceneDefect& d : scene_.defects) {
-      ultrasound::BeamDefect& b = beam_defects_[n_defects];
+      ultrasound::BeamDefect& b = work.beam_defects[n_defects];
       b.shape = d.shape;
       b.transmission = d.transmission;
       if (d.shape == ultrasound::BeamDefect::Shape::kDisc) {
@@ -216,8 +262,8 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
       ++n_defects;
     }
   }
-  const std::span<const ultrasound::BeamDefect> defects(beam_defects_.data(),
-                                                        n_defects);
+  const std::span<const ultrasound::BeamDefect> defects(
+      work.beam_defects.data(), n_defects);
   ultrasound::ThroughTransmissionResult r;
   bool signal = true;
   try {
@@ -225,11 +271,13 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
       const Eigen::Isometry3d back =
           PositionerMotion(kin_.positioner, -trigger.positioner_rad);
       const Eigen::Isometry3d X_W0T = back * X_WT, X_W0R = back * X_WR;
-      r = cache_ ? scene_.model->Evaluate(X_W0T, X_W0R, defects, cache_.get())
-                 : scene_.model->Evaluate(X_W0T, X_W0R, defects);
+      r = work.cache
+              ? scene_.model->Evaluate(X_W0T, X_W0R, defects, work.cache.get())
+              : scene_.model->Evaluate(X_W0T, X_W0R, defects);
     } else {
-      r = cache_ ? scene_.model->Evaluate(X_WT, X_WR, defects, cache_.get())
-                 : scene_.model->Evaluate(X_WT, X_WR, defects);
+      r = work.cache
+              ? scene_.model->Evaluate(X_WT, X_WR, defects, work.cache.get())
+              : scene_.model->Evaluate(X_WT, X_WR, defects);
     }
   } catch (const Infeasible&) {
     signal = false;  // the receiver sees no transmitted beam: noise only
@@ -247,10 +295,10 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
       arrivals[i].amplitude *= factor;
     }
     count = r.arrival_count;
-    truth_.lateral_offset_mm = r.lateral_offset_mm;
-    truth_.tilt_rad = r.tilt_rad;
-    truth_.misalignment = r.misalignment;
-    truth_.peak_amplitude = count > 0 ? std::abs(arrivals[0].amplitude) : 0.0;
+    truth.lateral_offset_mm = r.lateral_offset_mm;
+    truth.tilt_rad = r.tilt_rad;
+    truth.misalignment = r.misalignment;
+    truth.peak_amplitude = count > 0 ? std::abs(arrivals[0].amplitude) : 0.0;
   }
   const ultrasound::AscanInfo a = synth_->Synthesize(
       std::span<const ultrasound::Arrival>(arrivals.data(), count),

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -130,21 +131,42 @@ class EmulatedDigitizer final : public Digitizer {
   /// first).
   void Configure(const DigitizerSettings& settings) override;
   int record_samples() const override;
+  /// Thread-safe once configured: a record depends on its trigger alone
+  /// (counter-based noise, drift by the trigger's time), so the acquisition
+  /// loop may call it from several threads.
   AcquisitionInfo Acquire(const TriggerEvent& trigger,
                           std::span<std::int16_t> out) override;
+  bool concurrent_acquire() const override { return true; }
 
-  const AcousticTruth& last_truth() const { return truth_; }
-  const ultrasound::DiffractionCache* cache() const { return cache_.get(); }
+  /// Ground truth of the Acquire that finished last.
+  AcousticTruth last_truth() const;
+  bool fast_diffraction() const { return scene_.fast_diffraction; }
+  /// Diffraction-table nodes integrated so far, summed over the per-thread
+  /// tables (0 without the fast path). Call while no Acquire runs.
+  std::size_t diffraction_table_nodes() const;
 
  private:
+  // What Acquire writes besides its output: the defects in the beam's
+  // coordinates, the diffraction table (filled as geometries are met) and the
+  // truth (the digitizer's last when the lease ends).
+  // Each call leases one, so concurrent calls never share one; a table's
+  // values do not depend on the order it was filled in, so the records are
+  // the same whichever lease a trigger gets.
+  struct Workspace {
+    std::unique_ptr<ultrasound::DiffractionCache> cache;
+    std::vector<ultrasound::BeamDefect> beam_defects;
+    AcousticTruth truth;
+  };
+  class Lease;
+
   const EmulatedPulser* pulser_;
   ProbeKinematics kin_;
   AcousticScene scene_;
   DigitizerEmulation emu_;
   DigitizerSettings settings_;
   std::unique_ptr<ultrasound::AscanSynthesizer> synth_;
-  std::unique_ptr<ultrasound::DiffractionCache> cache_;
-  std::vector<ultrasound::BeamDefect> beam_defects_;  // per-trigger workspace
+  mutable std::mutex mutex_;  // guards idle_ and truth_
+  std::vector<std::unique_ptr<Workspace>> idle_;
   AcousticTruth truth_;
 };
 

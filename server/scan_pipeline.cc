@@ -256,29 +256,73 @@ storage::ScanRecord ToStored(const hw::Record& r) {
   return s;
 }
 
+/// A chunk converted and encoded for storage on the acquisition's workers.
+struct StorableChunk : hw::PreparedChunk {
+  std::vector<storage::ScanRecord> records;
+  storage::EncodedChunk encoded;
+};
+
 /// Stores each chunk with the job's checkpoint in one transaction, publishes
 /// progress, and turns a stop request into the acquisition's cancel flag.
+/// The records' conversion and the sample encoding run in Prepare, on the
+/// acquisition's workers; Consume, on the sink thread, only writes.
 class StoringSink : public hw::RecordSink {
  public:
   StoringSink(JobContext& context, storage::ScanRepository& scans,
+              storage::SampleCompression compression, int zstd_level,
               std::int64_t records_total, std::atomic<bool>* cancel)
       : context_(context),
         scans_(scans),
+        compression_(compression),
+        zstd_level_(zstd_level),
         total_(records_total),
         cancel_(cancel) {}
+
+  void Prepare(std::span<const hw::Record> records,
+               std::span<const std::int16_t> samples,
+               std::unique_ptr<hw::PreparedChunk>& prepared) const override {
+    if (!prepared) prepared = std::make_unique<StorableChunk>();
+    Encode(records, samples, static_cast<StorableChunk&>(*prepared));
+  }
+
+  void ConsumePrepared(std::span<const hw::Record> records,
+                       std::span<const std::int16_t> samples,
+                       hw::PreparedChunk* prepared) override {
+    if (records.empty()) return;
+    if (prepared == nullptr) {
+      Consume(records, samples);
+      return;
+    }
+    Store(static_cast<StorableChunk&>(*prepared).encoded);
+  }
 
   void Consume(std::span<const hw::Record> records,
                std::span<const std::int16_t> samples) override {
     if (records.empty()) return;
-    buffer_.resize(records.size());
+    Encode(records, samples, own_);
+    Store(own_.encoded);
+  }
+
+  std::int64_t stored() const { return stored_; }
+  void set_stored(std::int64_t n) { stored_ = n; }
+
+ private:
+  void Encode(std::span<const hw::Record> records,
+              std::span<const std::int16_t> samples,
+              StorableChunk& chunk) const {
+    chunk.records.resize(records.size());
     for (std::size_t i = 0; i < records.size(); ++i)
-      buffer_[i] = ToStored(records[i]);
-    const auto first = static_cast<std::int64_t>(records.front().index);
+      chunk.records[i] = ToStored(records[i]);
+    chunk.encoded.Encode(static_cast<std::int64_t>(records.front().index),
+                         chunk.records, samples, compression_, zstd_level_);
+  }
+
+  void Store(const storage::EncodedChunk& chunk) {
     const std::int64_t stored =
-        first + static_cast<std::int64_t>(records.size());
+        chunk.first_record() + static_cast<std::int64_t>(chunk.records());
     {
       storage::Transaction tx(context_.db());
-      scans_.AppendChunk(context_.job().id, first, buffer_, samples);
+      scans_.AppendEncoded(context_.job().id, chunk);
       context_.SaveCheckpoint({{"records", stored}});
       tx.Commit();
     }
@@ -287,15 +331,13 @@ class StoringSink : public hw::RecordSink {
     if (context_.ShouldStop()) cancel_->store(true);
   }
 
-  std::int64_t stored() const { return stored_; }
-  void set_stored(std::int64_t n) { stored_ = n; }
-
- private:
   JobContext& context_;
   storage::ScanRepository& scans_;
+  storage::SampleCompression compression_;
+  int zstd_level_;
   std::int64_t total_;
   std::atomic<bool>* cancel_;
-  std::vector<storage::ScanRecord> buffer_;
+  StorableChunk own_;  // for Consume without Prepare
   std::int64_t stored_ = 0;
 };
 
@@ -304,35 +346,37 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
                                std::int64_t rss_before, std::int64_t rss_after,
                                double setup_s) {
   const hw::TriggerRateCheck rate = cell.rate_check();
-  return {{"completed", r.completed},
-          {"trigger_rate_hz", rate.required_hz},
-          {"board_limit_hz", rate.board_limit_hz},
-          {"prf_limit_hz", rate.prf_limit_hz},
-          {"records", r.triggers},
-          {"records_expected", cell.expected_records()},
-          {"resumed_at_record", resumed_at},
-          {"missed_triggers", r.missed_triggers},
-          {"merged_increments", r.merged_increments},
-          {"prf_limited", r.prf_limited},
-          {"saturated", r.saturated},
-          {"no_signal", r.no_signal},
-          {"cell_time_s", r.cell_time_s},
-          {"planned_duration_s", cell.planned_duration_s()},
-          {"samples_per_record", r.samples_per_record},
-          {"timing",
-           {{"setup_s", setup_s},
-            {"wall_s", r.wall_s},
-            {"loop_cpu_s", r.loop_cpu_s},
-            {"sink_cpu_s", r.sink_cpu_s},
-            {"loop_wait_s", r.loop_wait_s},
-            {"sink_wait_s", r.sink_wait_s}}},
-          // The acquisition's memory is bounded (chunk buffers, caches):
-          // the process's resident size before and after it.
-          {"rss_bytes", {{"before", rss_before}, {"after", rss_after}}},
-          {"diffraction_table_nodes",
-           cell.digitizer().cache() ? cell.digitizer().cache()->nodes_computed()
-                                    : 0},
-          {"speed_limited_segments", cell.programs().speed_limited_segments}};
+  return {
+      {"completed", r.completed},
+      {"trigger_rate_hz", rate.required_hz},
+      {"board_limit_hz", rate.board_limit_hz},
+      {"prf_limit_hz", rate.prf_limit_hz},
+      {"records", r.triggers},
+      {"records_expected", cell.expected_records()},
+      {"resumed_at_record", resumed_at},
+      {"missed_triggers", r.missed_triggers},
+      {"merged_increments", r.merged_increments},
+      {"prf_limited", r.prf_limited},
+      {"saturated", r.saturated},
+      {"no_signal", r.no_signal},
+      {"cell_time_s", r.cell_time_s},
+      {"planned_duration_s", cell.planned_duration_s()},
+      {"samples_per_record", r.samples_per_record},
+      {"timing",
+       {{"setup_s", setup_s},
+        {"wall_s", r.wall_s},
+        {"workers", r.workers},
+        {"loop_cpu_s", r.loop_cpu_s},
+        {"worker_cpu_s", r.worker_cpu_s},
+        {"sink_cpu_s", r.sink_cpu_s},
+        {"loop_wait_s", r.loop_wait_s},
+        {"worker_wait_s", r.worker_wait_s},
+        {"sink_wait_s", r.sink_wait_s}}},
+      // The acquisition's memory is bounded (chunk buffers, caches):
+      // the process's resident size before and after it.
+      {"rss_bytes", {{"before", rss_before}, {"after", rss_after}}},
+      {"diffraction_table_nodes", cell.digitizer().diffraction_table_nodes()},
+      {"speed_limited_segments", cell.programs().speed_limited_segments}};
 }
 
 }  // namespace
@@ -532,7 +576,10 @@ void ScanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kScanning);
   context.Progress(start, std::max<std::int64_t>(expected, start));
   std::atomic<bool> cancel{false};
-  StoringSink sink(context, scans, expected, &cancel);
+  const std::optional<storage::ScanInfo> scan = scans.Info(context.job().id);
+  if (!scan) throw StageError("scanning", "the job's scan record is missing");
+  StoringSink sink(context, scans, scan->compression, scan->zstd_level,
+                   expected, &cancel);
   sink.set_stored(start);
   auto clock = hw::MakeClock(cell->config().emulation.clock);
   hw::AcquisitionOptions options;

@@ -117,17 +117,70 @@ constexpr std::size_t kPackedSum = 8 + 4 + 4 + 8 + 8 + 8 + 3 * 8 + 4 * 8 +
 static_assert(kPackedSum == kScanRecordBytes);
 }  // namespace
 
-/// zstd contexts, reused across chunks (allocated once per repository).
+/// The chunk being written and the zstd decompression context, reused
+/// across chunks (allocated once per repository).
 struct ScanRepository::Codec {
-  ZSTD_CCtx* cctx = nullptr;
+  EncodedChunk chunk;
   ZSTD_DCtx* dctx = nullptr;
-  std::vector<std::byte> packed;      // records of a chunk being written
-  std::vector<std::byte> compressed;  // samples of a chunk being written
-  ~Codec() {
-    ZSTD_freeCCtx(cctx);
-    ZSTD_freeDCtx(dctx);
-  }
+  ~Codec() { ZSTD_freeDCtx(dctx); }
 };
+
+EncodedChunk::EncodedChunk() = default;
+
+EncodedChunk::~EncodedChunk() { ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(cctx_)); }
+
+void EncodedChunk::Encode(std::int64_t first_record,
+                          std::span<const ScanRecord> records,
+                          std::span<const std::int16_t> samples,
+                          SampleCompression compression, int zstd_level) {
+  const std::size_t n = records.size();
+  if (n == 0) throw std::invalid_argument("a chunk needs records");
+  if (samples.size() % n != 0)
+    throw std::invalid_argument("a chunk of " + std::to_string(n) +
+                                " records has " +
+                                std::to_string(samples.size()) +
+                                " samples: not a whole number per record");
+  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
+  double v_min = u_min, v_max = -u_min;
+  packed_.resize(n * kScanRecordBytes);
+  for (std::size_t i = 0; i < n; ++i) {
+    const ScanRecord& r = records[i];
+    if (!std::isfinite(r.u_mm) || !std::isfinite(r.v_mm))
+      throw std::invalid_argument("record " + std::to_string(first_record + i) +
+                                  " has a non-finite (u, v)");
+    u_min = std::min(u_min, r.u_mm);
+    u_max = std::max(u_max, r.u_mm);
+    v_min = std::min(v_min, r.v_mm);
+    v_max = std::max(v_max, r.v_mm);
+    PackScanRecord(r, packed_.data() + i * kScanRecordBytes);
+  }
+  const auto raw = std::as_bytes(samples);
+  stored_ = raw;
+  if (compression == SampleCompression::kZstd) {
+    if (!cctx_) cctx_ = ZSTD_createCCtx();
+    if (!cctx_) throw std::bad_alloc();
+    compressed_.resize(ZSTD_compressBound(raw.size()));
+    const std::size_t size = ZSTD_compressCCtx(
+        static_cast<ZSTD_CCtx*>(cctx_), compressed_.data(), compressed_.size(),
+        raw.data(), raw.size(), zstd_level);
+    if (ZSTD_isError(size))
+      throw std::runtime_error(std::string("zstd compression failed: ") +
+                               ZSTD_getErrorName(size));
+    stored_ = std::span(compressed_.data(), size);
+  } else if (compression == SampleCompression::kBitpack) {
+    compressed_.resize(BitpackBound(samples.size()));
+    const std::size_t size = BitpackEncode(samples, compressed_);
+    stored_ = std::span(compressed_.data(), size);
+  }
+  first_record_ = first_record;
+  records_ = n;
+  raw_values_ = samples.size();
+  compression_ = compression;
+  u_min_ = u_min;
+  u_max_ = u_max;
+  v_min_ = v_min;
+  v_max_ = v_max;
+}
 
 ScanRepository::ScanRepository(Database& db, Clock clock)
     : db_(db), clock_(std::move(clock)), codec_(std::make_unique<Codec>()) {}
@@ -165,7 +218,8 @@ std::optional<ScanInfo> ScanRepository::Info(std::string_view job_id) {
   auto s = db_.Cached(
       "SELECT settings_json, samples_per_record, compression, "
       "records_expected, records_stored, chunks, sample_bytes_stored, "
-      "sample_bytes_raw, created_at FROM scans WHERE job_id = :job");
+      "sample_bytes_raw, created_at, zstd_level FROM scans WHERE job_id = "
+      ":job");
   s->BindText(":job", job_id);
   if (!s->Step()) return std::nullopt;
   ScanInfo info;
@@ -179,6 +233,7 @@ std::optional<ScanInfo> ScanRepository::Info(std::string_view job_id) {
   info.sample_bytes_stored = s->ColumnInt64(6);
   info.sample_bytes_raw = s->ColumnInt64(7);
   info.created_at = s->ColumnText(8);
+  info.zstd_level = static_cast<int>(s->ColumnInt64(9));
   return info;
 }
 
@@ -187,13 +242,29 @@ void ScanRepository::AppendChunk(std::string_view job_id,
                                  std::span<const ScanRecord> records,
                                  std::span<const std::int16_t> samples) {
   if (records.empty()) throw std::invalid_argument("a chunk needs records");
+  std::optional<ScanInfo> info = Info(job_id);
+  if (!info)
+    throw Error(ErrorKind::kConstraint, 19 /* SQLITE_CONSTRAINT */,
+                "job " + std::string(job_id) + " has no scan");
+  const std::size_t n = records.size();
+  if (samples.size() != n * static_cast<std::size_t>(info->samples_per_record))
+    throw std::invalid_argument(
+        "a chunk of " + std::to_string(n) + " records needs " +
+        std::to_string(n * info->samples_per_record) + " samples, got " +
+        std::to_string(samples.size()));
+  codec_->chunk.Encode(first_record, records, samples, info->compression,
+                       info->zstd_level);
+  AppendEncoded(job_id, codec_->chunk);
+}
+
+void ScanRepository::AppendEncoded(std::string_view job_id,
+                                   const EncodedChunk& chunk) {
   int samples_per_record = 0;
   std::int64_t stored = 0;
   SampleCompression compression = SampleCompression::kNone;
-  int level = kDefaultZstdLevel;
   {
     auto s = db_.Cached(
-        "SELECT samples_per_record, records_stored, compression, zstd_level "
+        "SELECT samples_per_record, records_stored, compression "
         "FROM scans WHERE job_id = :job");
     s->BindText(":job", job_id);
     if (!s->Step())
@@ -202,53 +273,28 @@ void ScanRepository::AppendChunk(std::string_view job_id,
     samples_per_record = static_cast<int>(s->ColumnInt64(0));
     stored = s->ColumnInt64(1);
     compression = ParseSampleCompression(s->ColumnTextView(2));
-    level = static_cast<int>(s->ColumnInt64(3));
   }
-  if (first_record != stored)
+  const std::size_t n = chunk.records();
+  if (n == 0) throw std::invalid_argument("a chunk needs records");
+  if (chunk.first_record() != stored)
     throw std::invalid_argument(
-        "chunk starts at record " + std::to_string(first_record) +
+        "chunk starts at record " + std::to_string(chunk.first_record()) +
         " but the scan holds " + std::to_string(stored) +
         " records: chunks must be contiguous");
-  const std::size_t n = records.size();
-  if (samples.size() != n * static_cast<std::size_t>(samples_per_record))
+  if (chunk.raw_sample_values() !=
+      n * static_cast<std::size_t>(samples_per_record))
     throw std::invalid_argument(
         "a chunk of " + std::to_string(n) + " records needs " +
         std::to_string(n * samples_per_record) + " samples, got " +
-        std::to_string(samples.size()));
-
-  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
-  double v_min = u_min, v_max = -u_min;
-  codec_->packed.resize(n * kScanRecordBytes);
-  for (std::size_t i = 0; i < n; ++i) {
-    const ScanRecord& r = records[i];
-    if (!std::isfinite(r.u_mm) || !std::isfinite(r.v_mm))
-      throw std::invalid_argument("record " + std::to_string(first_record + i) +
-                                  " has a non-finite (u, v)");
-    u_min = std::min(u_min, r.u_mm);
-    u_max = std::max(u_max, r.u_mm);
-    v_min = std::min(v_min, r.v_mm);
-    v_max = std::max(v_max, r.v_mm);
-    PackScanRecord(r, codec_->packed.data() + i * kScanRecordBytes);
-  }
-
-  const auto raw = std::as_bytes(samples);
-  std::span<const std::byte> stored_samples = raw;
-  if (compression == SampleCompression::kZstd) {
-    if (!codec_->cctx) codec_->cctx = ZSTD_createCCtx();
-    if (!codec_->cctx) throw std::bad_alloc();
-    codec_->compressed.resize(ZSTD_compressBound(raw.size()));
-    const std::size_t size = ZSTD_compressCCtx(
-        codec_->cctx, codec_->compressed.data(), codec_->compressed.size(),
-        raw.data(), raw.size(), level);
-    if (ZSTD_isError(size))
-      throw std::runtime_error(std::string("zstd compression failed: ") +
-                               ZSTD_getErrorName(size));
-    stored_samples = std::span(codec_->compressed.data(), size);
-  } else if (compression == SampleCompression::kBitpack) {
-    codec_->compressed.resize(BitpackBound(samples.size()));
-    const std::size_t size = BitpackEncode(samples, codec_->compressed);
-    stored_samples = std::span(codec_->compressed.data(), size);
-  }
+        std::to_string(chunk.raw_sample_values()));
+  if (chunk.compression() != compression)
+    throw std::invalid_argument("the chunk is encoded with " +
+                                std::string(ToString(chunk.compression())) +
+                                " but the scan stores " +
+                                std::string(ToString(compression)));
+  const auto raw_bytes = static_cast<std::int64_t>(chunk.raw_sample_values() *
+                                                   sizeof(std::int16_t));
+  const std::span<const std::byte> stored_samples = chunk.stored_samples();
 
   Transaction tx(db_);
   {
@@ -257,13 +303,13 @@ void ScanRepository::AppendChunk(std::string_view job_id,
         "u_max, v_min, v_max, records) VALUES (:job, :first, :count, :u0, "
         ":u1, :v0, :v1, :records)");
     s->BindText(":job", job_id);
-    s->BindInt64(":first", first_record);
+    s->BindInt64(":first", chunk.first_record());
     s->BindInt64(":count", static_cast<std::int64_t>(n));
-    s->BindDouble(":u0", u_min);
-    s->BindDouble(":u1", u_max);
-    s->BindDouble(":v0", v_min);
-    s->BindDouble(":v1", v_max);
-    s->BindBlobNoCopy(":records", std::span<const std::byte>(codec_->packed));
+    s->BindDouble(":u0", chunk.u_min());
+    s->BindDouble(":u1", chunk.u_max());
+    s->BindDouble(":v0", chunk.v_min());
+    s->BindDouble(":v1", chunk.v_max());
+    s->BindBlobNoCopy(":records", chunk.packed_records());
     s->Run();
   }
   const std::int64_t chunk_id = db_.LastInsertRowid();
@@ -272,7 +318,7 @@ void ScanRepository::AppendChunk(std::string_view job_id,
         "INSERT INTO scan_samples (chunk_id, raw_bytes, data) VALUES (:id, "
         ":raw, :data)");
     s->BindInt64(":id", chunk_id);
-    s->BindInt64(":raw", static_cast<std::int64_t>(raw.size()));
+    s->BindInt64(":raw", raw_bytes);
     s->BindBlobNoCopy(":data", stored_samples);
     s->Run();
   }
@@ -283,7 +329,7 @@ void ScanRepository::AppendChunk(std::string_view job_id,
         "sample_bytes_raw = sample_bytes_raw + :raw WHERE job_id = :job");
     s->BindInt64(":n", static_cast<std::int64_t>(n));
     s->BindInt64(":bytes", static_cast<std::int64_t>(stored_samples.size()));
-    s->BindInt64(":raw", static_cast<std::int64_t>(raw.size()));
+    s->BindInt64(":raw", raw_bytes);
     s->BindText(":job", job_id);
     s->Run();
   }

@@ -82,6 +82,7 @@ struct ScanInfo {
   std::int64_t chunks = 0;
   std::int64_t sample_bytes_stored = 0;  ///< after compression
   std::int64_t sample_bytes_raw = 0;
+  int zstd_level = 1;  ///< for kZstd
   std::string created_at;
 };
 
@@ -97,6 +98,52 @@ struct ScanChunkView {
   std::int64_t first_record = 0;
   std::span<const ScanRecord> records;
   std::span<const std::int16_t> samples;  ///< records.size() × samples/record
+};
+
+/// A chunk of records packed and its samples encoded as AppendEncoded stores
+/// them: the CPU part of appending, which needs no database and so can run
+/// on another thread. Reusable: Encode keeps the buffers and the zstd
+/// context for the next chunk. Not thread-safe (one per thread).
+class EncodedChunk {
+ public:
+  EncodedChunk();
+  ~EncodedChunk();
+  EncodedChunk(const EncodedChunk&) = delete;
+  EncodedChunk& operator=(const EncodedChunk&) = delete;
+
+  /// Packs `records` (records first_record, first_record + 1, …) and encodes
+  /// `samples` with `compression` (`zstd_level` for kZstd). Throws
+  /// std::invalid_argument for no records, samples not a whole number per
+  /// record, or a record with a non-finite (u, v) (named by its index).
+  void Encode(std::int64_t first_record, std::span<const ScanRecord> records,
+              std::span<const std::int16_t> samples,
+              SampleCompression compression,
+              int zstd_level = kDefaultZstdLevel);
+
+  std::int64_t first_record() const { return first_record_; }
+  std::size_t records() const { return records_; }
+  std::size_t raw_sample_values() const { return raw_values_; }
+  SampleCompression compression() const { return compression_; }
+  /// The packed records (kScanRecordBytes each) and the stored samples.
+  std::span<const std::byte> packed_records() const { return packed_; }
+  std::span<const std::byte> stored_samples() const { return stored_; }
+  double u_min() const { return u_min_; }
+  double u_max() const { return u_max_; }
+  double v_min() const { return v_min_; }
+  double v_max() const { return v_max_; }
+
+  static constexpr int kDefaultZstdLevel = 1;
+
+ private:
+  std::int64_t first_record_ = 0;
+  std::size_t records_ = 0;
+  std::size_t raw_values_ = 0;
+  SampleCompression compression_ = SampleCompression::kNone;
+  double u_min_ = 0.0, u_max_ = 0.0, v_min_ = 0.0, v_max_ = 0.0;
+  std::vector<std::byte> packed_;
+  std::vector<std::byte> compressed_;
+  std::span<const std::byte> stored_;  // compressed_, or the caller's samples
+  void* cctx_ = nullptr;               // ZSTD_CCtx
 };
 
 /// Scans in one Database (same thread rules as Database). Methods throw Error
@@ -127,6 +174,11 @@ class ScanRepository {
   void AppendChunk(std::string_view job_id, std::int64_t first_record,
                    std::span<const ScanRecord> records,
                    std::span<const std::int16_t> samples);
+  /// AppendChunk of a chunk encoded beforehand (EncodedChunk::Encode, e.g. on
+  /// another thread). Throws as AppendChunk, and std::invalid_argument when
+  /// the chunk's compression is not the scan's. With kNone the chunk refers
+  /// to the caller's samples, which must still be alive.
+  void AppendEncoded(std::string_view job_id, const EncodedChunk& chunk);
 
   /// The A-scan of record `index`, reading one chunk; nullopt when the job
   /// has no scan or no such record (yet).

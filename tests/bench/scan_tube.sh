@@ -128,12 +128,14 @@ rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$tmp/tube.db" \
   "SELECT records_stored, chunks, sample_bytes_stored, sample_bytes_raw, compression FROM scans WHERE job_id = '$id'")
 # The acquisition's own account: wall and CPU time of the loop thread (board,
-# poses, A-scan synthesis) and of the sink thread (compression, SQLite).
-read -r a_wall a_loop a_sink a_lwait a_swait a_rss0 a_rss1 < <(sqlite3 "$tmp/tube.db" \
+# pulser), of the workers (poses, A-scan synthesis, record conversion and
+# sample encoding) and of the sink thread (SQLite).
+read -r a_wall a_loop a_sink a_lwait a_swait a_rss0 a_rss1 a_nw a_wcpu a_wwait < <(sqlite3 "$tmp/tube.db" \
   "SELECT json_extract(j, '$.timing.wall_s'), json_extract(j, '$.timing.loop_cpu_s'),
           json_extract(j, '$.timing.sink_cpu_s'), json_extract(j, '$.timing.loop_wait_s'),
           json_extract(j, '$.timing.sink_wait_s'), json_extract(j, '$.rss_bytes.before'),
-          json_extract(j, '$.rss_bytes.after')
+          json_extract(j, '$.rss_bytes.after'), json_extract(j, '$.timing.workers'),
+          json_extract(j, '$.timing.worker_cpu_s'), json_extract(j, '$.timing.worker_wait_s')
    FROM (SELECT CAST(data AS TEXT) AS j FROM job_artifacts
          WHERE job_id = '$id' AND name = 'acquisition.json')" | tr '|' ' ')
 record_bytes=$((records * 260))
@@ -153,7 +155,7 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
     -v dbb="$db_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
     -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
     -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
-    -v r0="$a_rss0" -v r1="$a_rss1" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
+    -v r0="$a_rss0" -v r1="$a_rss1" -v nw="$a_nw" -v aws="$a_wcpu" -v aww="$a_wwait" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
   total = t1 - t0; scan = te - ts; dd = d1 - d0;
   printf "tube scan, %d records planned, %d stored in %d chunks (samples: %s)\n", pts, n, chunks, comp;
   printf "  POST -> completed      %8.2f s\n", total;
@@ -162,11 +164,16 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "  imaging stage          %8.2f s\n", t1 - ti;
   printf "  end to end             %8.0f A-scans/s\n", n / total;
   printf "  server CPU             %8.2f s   (planning %.2f, scanning %.2f = %.1f us per A-scan, imaging %.2f)\n", (c1 - c0) / hz, (cs - c0) / hz, (ce - cs) / hz, 1e6 * (ce - cs) / hz / n, (c1 - ce) / hz;
-  printf "  acquisition            %8.2f s   %8.0f A-scans/s; loop CPU %.2f s (%.1f us/A-scan, waited %.2f s), sink CPU %.2f s (%.1f us/A-scan, idle %.2f s)\n", aw, n / aw, al, 1e6 * al / n, alw, as, 1e6 * as / n, asw;
+  printf "  acquisition            %8.2f s   %8.0f A-scans/s\n", aw, n / aw;
+  printf "    loop thread          CPU %.2f s (%.1f us/A-scan), waited for a buffer %.2f s\n", al, 1e6 * al / n, alw;
+  printf "    %d workers            CPU %.2f s (%.1f us/A-scan), idle %.2f s (summed)\n", nw, aws, 1e6 * aws / n, aww;
+  printf "    storing thread       CPU %.2f s (%.1f us/A-scan), idle %.2f s, busy %.2f s\n", as, 1e6 * as / n, asw, aw - asw;
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB)\n", dbb / 1e6, wal / 1e6;
   printf "  peak RSS               %8.1f MB (RSS %.1f MB as the acquisition began, %.1f MB as it ended)\n", rss / 1024, r0 / 1e6, r1 / 1e6;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
+  printf "  acquisition / dd floor %8.2f\n", aw / dd;
+  printf "  storing busy / dd floor%8.2f   (the storing thread'"'"'s busy time: SQLite and the disk)\n", (aw - asw) / dd;
   printf "  scanning / dd floor    %8.2f\n", scan / dd;
   printf "  end to end / dd floor  %8.2f\n", total / dd;
 }'

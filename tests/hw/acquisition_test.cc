@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -117,8 +119,10 @@ TEST(AcquisitionTest, MemoryStaysBoundedWithASlowSink) {
   ASSERT_TRUE(r.completed) << r.error;
   EXPECT_EQ(sink.next, cell.expected_records());
   EXPECT_EQ(r.records_delivered, cell.expected_records());
-  // 123 records in chunks of 4 went through at most queue_chunks + 2 buffers.
-  EXPECT_LE(r.chunk_buffers, options.queue_chunks + 2);
+  // 123 records in chunks of 4 went through at most queue_chunks + workers +
+  // 2 buffers.
+  EXPECT_GE(r.workers, 1u);
+  EXPECT_LE(r.chunk_buffers, options.queue_chunks + r.workers + 2);
 }
 
 TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
@@ -252,12 +256,198 @@ TEST(AcquisitionTest, DeterministicForASeedAndSeedSensitive) {
   EXPECT_NE(a.samples, c.samples);
 }
 
+TEST(AcquisitionTest, AnyNumberOfWorkersGivesTheSameRecords) {
+  ScanSpec spec;
+  spec.length_u_mm = 12.0;
+  spec.length_v_mm = 1.5;
+  // A disc in the middle of the wall under the raster, so that the
+  // digitizer's per-thread defect workspace is used.
+  SceneDefect disc;
+  disc.center_W = Eigen::Vector3d(6.0, 0.75, 0.5 * testing::kWallMm);
+  disc.diameter_mm = 3.0;
+  const auto config = [&] {
+    EmulatedCellConfig c = MakeConfig(spec, Faulty());
+    c.scene.defects = {disc};
+    return c;
+  };
+  FastClock clock;
+  VectorSink one, four, clear;
+  AcquisitionOptions options;
+  options.chunk_records = 5;
+  options.queue_chunks = 1;
+  options.workers = 1;
+  const auto r1 = EmulatedCell(config()).Run(clock, one, options);
+  options.workers = 4;
+  const auto r4 = EmulatedCell(config()).Run(clock, four, options);
+  EmulatedCell(MakeConfig(spec, Faulty())).Run(clock, clear, options);
+  EXPECT_NE(one.samples, clear.samples) << "the disc is not in the beam";
+  ASSERT_TRUE(r1.completed && r4.completed);
+  EXPECT_EQ(r1.workers, 1u);
+  EXPECT_EQ(r4.workers, 4u);
+  ASSERT_GE(one.records.size(), 100u);
+  ASSERT_EQ(one.records.size(), four.records.size());
+  for (std::size_t i = 0; i < one.records.size(); ++i) {
+    ExpectSameRecord(one.records[i], four.records[i]);
+    EXPECT_EQ(one.records[i].index, i);
+  }
+  EXPECT_EQ(one.samples, four.samples);
+  EXPECT_EQ(one.chunks, four.chunks);
+  EXPECT_GT(r1.missed_triggers, 0u);
+  EXPECT_EQ(r1.missed_triggers, r4.missed_triggers);
+  EXPECT_EQ(r1.no_signal, r4.no_signal);
+  EXPECT_EQ(r1.saturated, r4.saturated);
+  EXPECT_EQ(r4.records_delivered, four.records.size());
+}
+
+// Prepare stores a digest of its chunk; ConsumePrepared checks it got the
+// digest of the same chunk, in order.
+struct Digest : PreparedChunk {
+  std::uint64_t first = 0;
+  std::size_t count = 0;
+  std::int64_t sample_sum = 0;
+};
+
+class PreparingSink : public RecordSink {
+ public:
+  void Prepare(std::span<const Record> records,
+               std::span<const std::int16_t> samples,
+               std::unique_ptr<PreparedChunk>& prepared) const override {
+    if (!prepared) {
+      prepared = std::make_unique<Digest>();
+      ++buffers;
+    }
+    auto& d = static_cast<Digest&>(*prepared);
+    d.first = records.front().index;
+    d.count = records.size();
+    d.sample_sum = 0;
+    for (std::int16_t v : samples) d.sample_sum += v;
+    if (fail_from && d.first >= *fail_from)
+      throw std::runtime_error("encoder out of memory");
+    ++prepares;
+  }
+  void ConsumePrepared(std::span<const Record> records,
+                       std::span<const std::int16_t> samples,
+                       PreparedChunk* prepared) override {
+    ASSERT_NE(prepared, nullptr);
+    const auto& d = static_cast<const Digest&>(*prepared);
+    EXPECT_EQ(d.first, records.front().index);
+    EXPECT_EQ(d.first, next);
+    EXPECT_EQ(d.count, records.size());
+    std::int64_t sum = 0;
+    for (std::int16_t v : samples) sum += v;
+    EXPECT_EQ(d.sample_sum, sum);
+    next += records.size();
+    ++consumed;
+  }
+  void Consume(std::span<const Record>,
+               std::span<const std::int16_t>) override {
+    ADD_FAILURE() << "Consume without the prepared chunk";
+  }
+  std::optional<std::uint64_t> fail_from;
+  mutable std::atomic<int> prepares{0};
+  mutable std::atomic<int> buffers{0};
+  std::uint64_t next = 0;
+  int consumed = 0;
+};
+
+TEST(AcquisitionTest, TheSinkPreparesEveryChunkOnTheWorkersBeforeConsuming) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 2.0;
+  FastClock clock;
+  PreparingSink sink;
+  AcquisitionOptions options;
+  options.chunk_records = 6;
+  options.workers = 3;
+  EmulatedCell cell(MakeConfig(spec));
+  const auto r = cell.Run(clock, sink, options);
+  ASSERT_TRUE(r.completed) << r.error;
+  EXPECT_EQ(sink.next, cell.expected_records());
+  EXPECT_EQ(sink.prepares.load(), sink.consumed);
+  // The prepared state lives with the chunk buffer and is reused.
+  EXPECT_LE(static_cast<std::size_t>(sink.buffers.load()), r.chunk_buffers);
+  EXPECT_LT(static_cast<std::size_t>(sink.buffers.load()),
+            static_cast<std::size_t>(sink.consumed));
+}
+
+TEST(AcquisitionTest, APrepareErrorEndsTheScanAfterTheChunksBeforeIt) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 2.0;
+  FastClock clock;
+  PreparingSink sink;
+  sink.fail_from = 24;
+  AcquisitionOptions options;
+  options.chunk_records = 6;
+  options.workers = 3;
+  EmulatedCell cell(MakeConfig(spec));
+  const auto r = cell.Run(clock, sink, options);
+  EXPECT_FALSE(r.completed);
+  EXPECT_EQ(r.error, "record sink: encoder out of memory");
+  // Exactly the four chunks before the failing one, whatever the workers
+  // had done beyond it.
+  EXPECT_EQ(sink.next, 24u);
+  EXPECT_EQ(r.records_delivered, 24u);
+  EXPECT_EQ(cell.master().Status(r.cell_time_s).state,
+            ControllerState::kStopped);
+}
+
+/// A concurrent digitizer that fails at one trigger (a device error while
+/// several workers acquire).
+class FailingConcurrentDigitizer : public Digitizer {
+ public:
+  FailingConcurrentDigitizer(Digitizer* inner, std::uint64_t fail_at)
+      : inner_(inner), fail_at_(fail_at) {}
+  double max_sample_rate_mhz() const override {
+    return inner_->max_sample_rate_mhz();
+  }
+  int bits() const override { return inner_->bits(); }
+  void Configure(const DigitizerSettings& s) override { inner_->Configure(s); }
+  int record_samples() const override { return inner_->record_samples(); }
+  AcquisitionInfo Acquire(const TriggerEvent& trigger,
+                          std::span<std::int16_t> out) override {
+    if (trigger.sequence == fail_at_)
+      throw std::runtime_error("digitizer: FIFO overrun");
+    return inner_->Acquire(trigger, out);
+  }
+  bool concurrent_acquire() const override { return true; }
+
+ private:
+  Digitizer* inner_;
+  std::uint64_t fail_at_;
+};
+
+TEST(AcquisitionTest, ADeviceErrorOnAWorkerDeliversEverythingBeforeIt) {
+  ScanSpec spec;
+  spec.length_u_mm = 20.0;
+  spec.length_v_mm = 2.0;
+  FastClock clock;
+  VectorSink sink;
+  AcquisitionOptions options;
+  options.chunk_records = 4;
+  options.workers = 4;
+  EmulatedCell cell(MakeConfig(spec));
+  FailingConcurrentDigitizer digitizer(&cell.digitizer(), 37);
+  CellDevices devices = cell.devices();
+  devices.digitizer = &digitizer;
+  EXPECT_THROW(RunAcquisition(devices, cell.job(), clock, sink, options),
+               std::runtime_error);
+  ASSERT_EQ(sink.records.size(), 37u);
+  for (std::size_t i = 0; i < sink.records.size(); ++i)
+    EXPECT_EQ(sink.records[i].index, i);
+  EXPECT_EQ(cell.master().Status(100.0).state, ControllerState::kStopped);
+  EXPECT_EQ(cell.slave().Status(100.0).state, ControllerState::kStopped);
+}
+
 TEST(AcquisitionTest, RejectsBadOptions) {
   FastClock clock;
   VectorSink sink;
   EmulatedCell cell(MakeConfig(ScanSpec{}));
   AcquisitionOptions o;
   o.chunk_records = 0;
+  EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
+  o = AcquisitionOptions{};
+  o.workers = 65;
   EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
   CellDevices none;
   EXPECT_THROW(RunAcquisition(none, cell.job(), clock, sink), InvalidArgument);

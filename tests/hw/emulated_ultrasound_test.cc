@@ -99,8 +99,8 @@ TEST(EmulatedUltrasoundTest, FastDiffractionMatchesTheQuadrature) {
       worst = std::max(worst, std::abs(a[k] - b[k]));
     EXPECT_LE(worst, 2) << "slave at point " << j;
   }
-  EXPECT_GT(fast.digitizer->cache()->nodes_computed(), 0u);
-  EXPECT_EQ(exact.digitizer->cache(), nullptr);
+  EXPECT_GT(fast.digitizer->diffraction_table_nodes(), 0u);
+  EXPECT_EQ(exact.digitizer->diffraction_table_nodes(), 0u);
 }
 
 TEST(EmulatedUltrasoundTest, SaturatesAtHighGain) {

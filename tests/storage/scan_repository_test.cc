@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "storage/job_repository.h"
@@ -183,6 +184,99 @@ TEST_P(ScanRepositoryTest, ChunksMustBeContiguous) {
   EXPECT_THROW(scans_.Create(job_.id, "{}", kSamples, 100, GetParam()), Error);
   EXPECT_THROW(scans_.Create("no-such-job", "{}", kSamples, 1, GetParam()),
                Error);
+}
+
+TEST_P(ScanRepositoryTest, AChunkEncodedElsewhereIsStoredAsAppendChunkStores) {
+  // The same 300 records once through AppendChunk, once encoded on another
+  // thread and stored with AppendEncoded: identical rows and counters.
+  JobRecord other =
+      jobs_.Insert({.mode = "through_transmission", .request_json = "{}"});
+  scans_.Create(job_.id, "{}", kSamples, 300, GetParam());
+  scans_.Create(other.id, "{}", kSamples, 300, GetParam());
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  EncodedChunk encoded;
+  for (std::int64_t first = 0; first < 300; first += 100) {
+    Chunk(first, 100, 37, &records, &samples);
+    scans_.AppendChunk(job_.id, first, records, samples);
+    std::thread([&] {
+      encoded.Encode(first, records, samples, GetParam());
+    }).join();
+    EXPECT_EQ(encoded.first_record(), first);
+    EXPECT_EQ(encoded.records(), 100u);
+    EXPECT_EQ(encoded.raw_sample_values(), 100u * kSamples);
+    scans_.AppendEncoded(other.id, encoded);
+  }
+  const auto a = scans_.Info(job_.id), b = scans_.Info(other.id);
+  EXPECT_EQ(a->records_stored, b->records_stored);
+  EXPECT_EQ(a->chunks, b->chunks);
+  EXPECT_EQ(a->sample_bytes_stored, b->sample_bytes_stored);
+  EXPECT_EQ(a->sample_bytes_raw, b->sample_bytes_raw);
+  auto rows = db_.Prepare(
+      "SELECT c.first_record, c.u_min, c.u_max, c.v_min, c.v_max, "
+      "c.records, s.raw_bytes, s.data FROM scan_chunks c JOIN scan_samples s "
+      "ON s.chunk_id = c.id WHERE c.job_id = :job ORDER BY c.first_record");
+  const auto dump = [&](const std::string& job) {
+    rows.Reset();
+    rows.BindText(":job", job);
+    std::vector<std::string> out;
+    while (rows.Step()) {
+      std::string row;
+      for (int c = 0; c < 8; ++c) {
+        const auto blob = rows.ColumnBlob(c);
+        row.append(reinterpret_cast<const char*>(blob.data()), blob.size());
+        row.push_back('|');
+      }
+      out.push_back(row);
+    }
+    return out;
+  };
+  const std::vector<std::string> ra = dump(job_.id), rb = dump(other.id);
+  ASSERT_EQ(ra.size(), 3u);
+  EXPECT_EQ(ra, rb);
+  for (std::int64_t i : {0L, 99L, 100L, 299L}) {
+    const auto x = scans_.Get(other.id, i);
+    ASSERT_TRUE(x);
+    EXPECT_EQ(x->record.u_mm, RasterRecord(i, 37).u_mm);
+    EXPECT_EQ(x->samples[7], SampleValue(i, 7));
+  }
+}
+
+TEST_P(ScanRepositoryTest, AnEncodedChunkMustFitTheScan) {
+  scans_.Create(job_.id, "{}", kSamples, 100, GetParam());
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  EncodedChunk encoded;
+  Chunk(0, 10, 10, &records, &samples);
+  EXPECT_THROW(encoded.Encode(0, {}, {}, GetParam()), std::invalid_argument);
+  EXPECT_THROW(
+      encoded.Encode(0, records, std::span(samples).first(samples.size() - 1),
+                     GetParam()),
+      std::invalid_argument);
+  std::vector<ScanRecord> bad = records;
+  bad[3].v_mm = std::nan("");
+  try {
+    encoded.Encode(40, bad, samples, GetParam());
+    ADD_FAILURE() << "a NaN v was encoded";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("record 43"), std::string::npos)
+        << e.what();
+  }
+  // Another compression than the scan's, a gap, another record length.
+  const SampleCompression other = GetParam() == SampleCompression::kNone
+                                      ? SampleCompression::kBitpack
+                                      : SampleCompression::kNone;
+  encoded.Encode(0, records, samples, other);
+  EXPECT_THROW(scans_.AppendEncoded(job_.id, encoded), std::invalid_argument);
+  encoded.Encode(10, records, samples, GetParam());
+  EXPECT_THROW(scans_.AppendEncoded(job_.id, encoded), std::invalid_argument);
+  encoded.Encode(0, std::span(records).first(5), samples, GetParam());
+  EXPECT_THROW(scans_.AppendEncoded(job_.id, encoded), std::invalid_argument);
+  EXPECT_THROW(scans_.AppendEncoded("no-such-job", encoded), Error);
+  EXPECT_EQ(scans_.Info(job_.id)->records_stored, 0);
+  encoded.Encode(0, records, samples, GetParam());
+  scans_.AppendEncoded(job_.id, encoded);
+  EXPECT_EQ(scans_.Info(job_.id)->records_stored, 10);
 }
 
 TEST_P(ScanRepositoryTest, AChunkRolledBackWithItsTransactionLeavesNoTrace) {
