@@ -3,15 +3,19 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <climits>
 #include <string>
 #include <utility>
 
 namespace utcell::storage {
 
 BackgroundCheckpointer::BackgroundCheckpointer(
-    Database& writer, std::chrono::milliseconds interval, int restart_frames)
-    : writer_(writer), interval_(interval), restart_frames_(restart_frames) {
+    Database& writer, std::chrono::milliseconds interval,
+    std::int64_t restart_bytes)
+    : writer_(writer), interval_(interval) {
   if (writer_.is_memory()) return;
+  const std::int64_t page = writer_.QueryInt64("PRAGMA page_size");
+  restart_frames_ = std::clamp<std::int64_t>(restart_bytes / page, 1, INT_MAX);
   Database own(writer_.filename());
   writer_.Execute("PRAGMA wal_autocheckpoint = " +
                   std::to_string(restart_frames_));

@@ -7,7 +7,7 @@
 // scan storing A-scans at 100 k/s) stops for a sync every few milliseconds.
 // While a BackgroundCheckpointer lives, a thread with its own connection runs
 // passive checkpoints, which never block the writer or readers, and the
-// writer's own interval is raised to `restart_frames`: when the WAL reaches
+// writer's own interval is raised to `restart_bytes`: when the WAL reaches
 // it, the writer's commit copies only what the passive checkpoints have not,
 // and the next commit starts the WAL over. The WAL stays bounded even under
 // a writer faster than the disk; most of the copying overlaps the writing.
@@ -30,11 +30,12 @@ class BackgroundCheckpointer {
   /// (for an in-memory one this does nothing). Throws Error when the second
   /// connection cannot be opened or the pragma fails.
   /// A passive checkpoint every `interval`; the writer checkpoints itself
-  /// every `restart_frames` WAL frames (16384: 64 MB of 4 kB pages).
+  /// once the WAL holds `restart_bytes` of pages (64 MiB; whole pages, at
+  /// least one).
   explicit BackgroundCheckpointer(
       Database& writer,
       std::chrono::milliseconds interval = std::chrono::milliseconds(50),
-      int restart_frames = 16384);
+      std::int64_t restart_bytes = std::int64_t{64} << 20);
   ~BackgroundCheckpointer();
   BackgroundCheckpointer(const BackgroundCheckpointer&) = delete;
   BackgroundCheckpointer& operator=(const BackgroundCheckpointer&) = delete;
@@ -51,7 +52,7 @@ class BackgroundCheckpointer {
 
   Database& writer_;
   std::chrono::milliseconds interval_;
-  int restart_frames_;
+  std::int64_t restart_frames_ = 0;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;

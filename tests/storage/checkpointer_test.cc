@@ -61,8 +61,9 @@ TEST(BackgroundCheckpointer, KeepsTheWalSmallBelowTheWritersOwnInterval) {
   {
     // The writer's own checkpoint is far off (12.8 MB of writes never reach
     // it): only the thread's passive ones keep the WAL small.
+    const std::int64_t page = db.QueryInt64("PRAGMA page_size");
     BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(2),
-                                        /*restart_frames=*/1000000);
+                                        /*restart_bytes=*/1000000 * page);
     EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 1000000);
     // A checkpoint that started before the commit may miss it; the second
     // one after it does not.
@@ -84,14 +85,14 @@ TEST(BackgroundCheckpointer, KeepsTheWalSmallBelowTheWritersOwnInterval) {
 
 TEST(BackgroundCheckpointer, BoundsTheWalUnderAWriterThatNeverPauses) {
   // No pause between the batches, a checkpoint thread too slow to keep up
-  // (one a second): the writer's own checkpoint at 100 frames (about 0.6
-  // batch) bounds the WAL.
+  // (one a second): the writer's own checkpoint at 400 kB of pages (about
+  // 0.6 batch) bounds the WAL.
   TempDir dir;
   const std::string path = dir.File("c.db");
   Database db(path);
   {
     BackgroundCheckpointer checkpointer(db, std::chrono::milliseconds(1000),
-                                        /*restart_frames=*/100);
+                                        /*restart_bytes=*/400 << 10);
     WriteBatches(db, [] {});
     EXPECT_EQ(checkpointer.last_error(), "");
   }
