@@ -49,7 +49,8 @@ const EmulatedCellConfig& SmallConfig() {
   return config;
 }
 
-void RunCell(benchmark::State& state, EmulatedCellConfig config) {
+void RunCell(benchmark::State& state, EmulatedCellConfig config,
+             std::size_t workers = 0) {
   std::uint64_t records = 0;
   double cell_time = 0.0, wall = 0.0;
   for (auto _ : state) {
@@ -57,7 +58,9 @@ void RunCell(benchmark::State& state, EmulatedCellConfig config) {
     EmulatedCell cell(config);
     FastClock clock;
     CountingSink sink;
-    const AcquisitionResult r = cell.Run(clock, sink);
+    AcquisitionOptions options;
+    options.workers = workers;
+    const AcquisitionResult r = cell.Run(clock, sink, options);
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
                 .count();
     if (!r.completed) state.SkipWithError(r.error.c_str());
@@ -76,6 +79,20 @@ void RunCell(benchmark::State& state, EmulatedCellConfig config) {
 
 void BM_BoxScan(benchmark::State& state) { RunCell(state, BoxConfig()); }
 BENCHMARK(BM_BoxScan)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The same scan with a given number of workers (poses and A-scans): the
+// ratio of the rates is the acquisition's scaling over cores (records are
+// the same for any count).
+void BM_BoxScanWorkers(benchmark::State& state) {
+  RunCell(state, BoxConfig(), static_cast<std::size_t>(state.range(0)));
+}
+BENCHMARK(BM_BoxScanWorkers)
+    ->ArgName("workers")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2)
+    ->UseRealTime();
 
 // With the slave 4 ms behind and 0.05 mm position noise: misaligned probes,
 // more diffraction-table nodes.
