@@ -343,7 +343,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       const cell::RobotPoint& r =
           master ? dual.points[i].master : dual.points[i].slave;
       for (int j = 0; j < 6; ++j) robot.joints_rad[i][j] = r.q[j];
-      robot.X_W_tool[i] = r.X_W_T;
+      robot.X_W_tool[i] = cell::ToolInW(
+          dual, i, master ? cell::Robot::kMaster : cell::Robot::kSlave);
       trajectory.positioner_rad[i] = dual.points[i].positioner_rad;
     }
     trajectory.robots.push_back(std::move(robot));

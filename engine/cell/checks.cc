@@ -302,7 +302,9 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
       if (!rp.solved) {
         ++st.unsolved;
         if (!rp.reachable) {
-          acc.Add(kReach, r, i, BeyondReach(m, rp.X_B_F), 0.0);
+          const Robot robot = master ? Robot::kMaster : Robot::kSlave;
+          acc.Add(kReach, r, i,
+                  BeyondReach(m, PosesAt(cell, traj, i, robot).X_B_F), 0.0);
         } else {
           int j = -1;
           const double margin = LimitMarginJoint(m, rp.q, &j);

@@ -82,8 +82,6 @@ struct FeasibilityReport {
                         const std::string& robot = "") const;
 };
 
-enum class Robot { kMaster, kSlave };
-
 /// Capsules of one robot (links then tool) in C at joints q. Never throws.
 inline constexpr int kMaxToolCapsules = 4;
 inline constexpr int kMaxRobotCapsules = kArmCapsules + kMaxToolCapsules;

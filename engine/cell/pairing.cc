@@ -1,6 +1,7 @@
 #include "engine/cell/pairing.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -48,18 +49,59 @@ struct RobotSetup {
   Eigen::Isometry3d X_TF;
 };
 
-void ToolAndFlange(const RobotSetup& r, const Eigen::Isometry3d& X_CW,
-                   RobotPoint* p) {
-  p->X_B_T = r.X_BC * X_CW * p->X_W_T;
-  p->X_B_F = p->X_B_T * r.X_TF;
+RobotSetup SetupOf(const CellModel& cell, Robot robot) {
+  if (robot == Robot::kMaster) {
+    return {Robot::kMaster, &cell.master, &cell.master_tool,
+            cell.X_CM.inverse(), cell.master_tool.X_F_T.inverse()};
+  }
+  return {Robot::kSlave, &cell.slave, &cell.slave_tool, cell.X_CS.inverse(),
+          cell.slave_tool.X_F_T.inverse()};
+}
+
+Eigen::Isometry3d SlaveToolInW(const Eigen::Isometry3d& X_WP,
+                               double slave_water_path_mm,
+                               double slave_roll_rad) {
+  return X_WP * Eigen::Translation3d(0, 0, slave_water_path_mm) *
+         Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(slave_roll_rad, Eigen::Vector3d::UnitZ());
+}
+
+Eigen::Isometry3d MasterToolInW(const Eigen::Isometry3d& X_WP,
+                                double thickness_mm,
+                                double master_water_path_mm,
+                                double master_roll_rad) {
+  return X_WP *
+         Eigen::Translation3d(0, 0, -(thickness_mm + master_water_path_mm)) *
+         Eigen::AngleAxisd(master_roll_rad, Eigen::Vector3d::UnitZ());
+}
+
+Eigen::Isometry3d PointToolInW(const DualTrajectory& t, const PairedPoint& pp,
+                               Robot robot) {
+  return robot == Robot::kMaster
+             ? MasterToolInW(pp.point.X_WP, pp.point.thickness_mm,
+                             t.master_water_path_mm, t.master_roll_rad)
+             : SlaveToolInW(pp.point.X_WP, t.slave_water_path_mm,
+                            t.slave_roll_rad);
+}
+
+// The tool and flange in the base, from the tool in W and the placement.
+RobotPoses Poses(const CellModel& cell, const RobotSetup& r,
+                 const DualTrajectory& t, const PairedPoint& pp) {
+  RobotPoses p;
+  p.X_W_T = PointToolInW(t, pp, r.robot);
+  const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
+  p.X_B_T = r.X_BC * X_CW * p.X_W_T;
+  p.X_B_F = p.X_B_T * r.X_TF;
+  return p;
 }
 
 // Picks the starting configuration: the branch whose worst posture score over
 // points sampled along the path is largest (unsolvable samples count −1).
 kinematics::Configuration ChooseStartConfig(const CellModel& cell,
                                             const RobotSetup& r,
-                                            const std::vector<PairedPoint>& pts,
-                                            bool master, int samples) {
+                                            const DualTrajectory& traj,
+                                            int samples) {
+  const std::vector<PairedPoint>& pts = traj.points;
   const std::size_t n = pts.size();
   const int k = std::max(1, std::min<int>(samples, static_cast<int>(n)));
   std::array<double, 8> worst;
@@ -68,9 +110,9 @@ kinematics::Configuration ChooseStartConfig(const CellModel& cell,
   for (int s = 0; s < k; ++s) {
     const std::size_t i = k == 1 ? 0 : (n - 1) * s / (k - 1);
     const PairedPoint& pp = pts[i];
-    const RobotPoint& rp = master ? pp.master : pp.slave;
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-    kinematics::InverseKinematics(*r.model, rp.X_B_F, &sol);
+    kinematics::InverseKinematics(*r.model, Poses(cell, r, traj, pp).X_B_F,
+                                  &sol);
     for (int b = 0; b < 8; ++b) {
       const double score =
           sol.branch[b].valid()
@@ -86,12 +128,11 @@ kinematics::Configuration ChooseStartConfig(const CellModel& cell,
   return sol.branch[best].config;
 }
 
-void SolvePath(const CellModel& cell, const RobotSetup& r,
-               std::vector<PairedPoint>* pts, bool master,
-               const PairingOptions& options,
+void SolvePath(const CellModel& cell, const RobotSetup& r, DualTrajectory* traj,
+               bool master, const PairingOptions& options,
                kinematics::Configuration* config_out) {
   const kinematics::Configuration config =
-      ChooseStartConfig(cell, r, *pts, master, options.branch_samples);
+      ChooseStartConfig(cell, r, *traj, options.branch_samples);
   *config_out = config;
   kinematics::SelectOptions with_config = options.select;
   with_config.config = config;
@@ -101,9 +142,10 @@ void SolvePath(const CellModel& cell, const RobotSetup& r,
   kinematics::Selection sel;
   kinematics::Joints q_prev = kinematics::Joints::Zero();
   bool have_prev = false;
-  for (PairedPoint& pp : *pts) {
+  for (PairedPoint& pp : traj->points) {
     RobotPoint& rp = master ? pp.master : pp.slave;
-    kinematics::InverseKinematics(*r.model, rp.X_B_F, &sol, q_prev);
+    kinematics::InverseKinematics(*r.model, Poses(cell, r, *traj, pp).X_B_F,
+                                  &sol, q_prev);
     rp.reachable = false;
     for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;
     bool ok = false;
@@ -161,12 +203,21 @@ void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
                 double master_water_path_mm, double slave_water_path_mm,
                 double master_roll_rad, double slave_roll_rad,
                 Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS) {
-  *X_W_TS = X_WP * Eigen::Translation3d(0, 0, slave_water_path_mm) *
-            Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
-            Eigen::AngleAxisd(slave_roll_rad, Eigen::Vector3d::UnitZ());
-  *X_W_TM = X_WP *
-            Eigen::Translation3d(0, 0, -(thickness_mm + master_water_path_mm)) *
-            Eigen::AngleAxisd(master_roll_rad, Eigen::Vector3d::UnitZ());
+  *X_W_TS = SlaveToolInW(X_WP, slave_water_path_mm, slave_roll_rad);
+  *X_W_TM =
+      MasterToolInW(X_WP, thickness_mm, master_water_path_mm, master_roll_rad);
+}
+
+Eigen::Isometry3d ToolInW(const DualTrajectory& trajectory, std::size_t i,
+                          Robot robot) {
+  assert(i < trajectory.points.size());
+  return PointToolInW(trajectory, trajectory.points[i], robot);
+}
+
+RobotPoses PosesAt(const CellModel& cell, const DualTrajectory& trajectory,
+                   std::size_t i, Robot robot) {
+  assert(i < trajectory.points.size());
+  return Poses(cell, SetupOf(cell, robot), trajectory, trajectory.points[i]);
 }
 
 double ChooseMasterRoll(const CellModel& cell, const Eigen::Isometry3d& X_WP) {
@@ -227,6 +278,8 @@ DualTrajectory PairAndSolve(const CellModel& cell,
                              ? *options.master_roll_rad
                              : ChooseMasterRoll(cell, points[0].X_WP);
   traj.slave_roll_rad = options.slave_roll_rad;
+  traj.master_water_path_mm = options.master_water_path_mm;
+  traj.slave_water_path_mm = options.slave_water_path_mm;
 
   // Positioner: per point (tracking) or one angle from the mean normal.
   double fixed_angle = 0;
@@ -240,11 +293,8 @@ DualTrajectory PairAndSolve(const CellModel& cell,
     }
   }
 
-  const RobotSetup master{Robot::kMaster, &cell.master, &cell.master_tool,
-                          cell.X_CM.inverse(),
-                          cell.master_tool.X_F_T.inverse()};
-  const RobotSetup slave{Robot::kSlave, &cell.slave, &cell.slave_tool,
-                         cell.X_CS.inverse(), cell.slave_tool.X_F_T.inverse()};
+  const RobotSetup master = SetupOf(cell, Robot::kMaster);
+  const RobotSetup slave = SetupOf(cell, Robot::kSlave);
 
   traj.points.resize(points.size());
   if (cell.positioner.track_each_point) {
@@ -270,20 +320,10 @@ DualTrajectory PairAndSolve(const CellModel& cell,
   } else {
     for (PairedPoint& pp : traj.points) pp.positioner_rad = fixed_angle;
   }
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    PairedPoint& pp = traj.points[i];
-    pp.point = points[i];
-    const double angle = pp.positioner_rad;
-    ProbePoses(points[i].X_WP, points[i].thickness_mm,
-               options.master_water_path_mm, options.slave_water_path_mm,
-               traj.master_roll_rad, traj.slave_roll_rad, &pp.master.X_W_T,
-               &pp.slave.X_W_T);
-    const Eigen::Isometry3d X_CW = PartPlacement(cell, angle);
-    ToolAndFlange(master, X_CW, &pp.master);
-    ToolAndFlange(slave, X_CW, &pp.slave);
-  }
-  SolvePath(cell, master, &traj.points, true, options, &traj.master_config);
-  SolvePath(cell, slave, &traj.points, false, options, &traj.slave_config);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    traj.points[i].point = points[i];
+  SolvePath(cell, master, &traj, true, options, &traj.master_config);
+  SolvePath(cell, slave, &traj, false, options, &traj.slave_config);
   return traj;
 }
 

@@ -49,12 +49,14 @@ struct PairingOptions {
   int branch_samples = 64;
 };
 
-/// One robot at one point.
+enum class Robot { kMaster, kSlave };
+
+/// One robot at one point. The poses are not stored (they are 3/4 of the
+/// point's size and follow from the point frame, the trajectory's water paths
+/// and rolls and the positioner angle): ToolInW and PosesAt compute them, bit
+/// for bit as PairAndSolve did.
 struct RobotPoint {
-  Eigen::Isometry3d X_W_T = Eigen::Isometry3d::Identity();  ///< tool in W
-  Eigen::Isometry3d X_B_T = Eigen::Isometry3d::Identity();  ///< tool in base
-  Eigen::Isometry3d X_B_F = Eigen::Isometry3d::Identity();  ///< flange in base
-  kinematics::Joints q = kinematics::Joints::Zero();        ///< rad
+  kinematics::Joints q = kinematics::Joints::Zero();  ///< rad
   kinematics::Configuration config;
   /// A valid IK branch was selected; when false q holds the previous point's
   /// joints (or the clamped attempt at the first point).
@@ -75,9 +77,30 @@ struct DualTrajectory {
   std::vector<PairedPoint> points;
   double master_roll_rad = 0;
   double slave_roll_rad = 0;
+  /// z1 and z2 the probes were paired at (PairingOptions).
+  double master_water_path_mm = 64;
+  double slave_water_path_mm = 64;
   kinematics::Configuration master_config;  ///< the chosen starting branch
   kinematics::Configuration slave_config;
 };
+
+/// One robot's poses at one point.
+struct RobotPoses {
+  Eigen::Isometry3d X_W_T = Eigen::Isometry3d::Identity();  ///< tool in W
+  Eigen::Isometry3d X_B_T = Eigen::Isometry3d::Identity();  ///< tool in base
+  Eigen::Isometry3d X_B_F = Eigen::Isometry3d::Identity();  ///< flange in base
+};
+
+/// The tool of `robot` in W at point i of `trajectory` (ProbePoses of the
+/// point frame with the trajectory's water paths and rolls). i < size.
+Eigen::Isometry3d ToolInW(const DualTrajectory& trajectory, std::size_t i,
+                          Robot robot);
+
+/// The tool in W and the tool and flange in the robot's base at point i
+/// (through the placement X_CW at the point's positioner angle): the IK
+/// target X_B_F is what the joints reach. i < size; never throws.
+RobotPoses PosesAt(const CellModel& cell, const DualTrajectory& trajectory,
+                   std::size_t i, Robot robot);
 
 /// The two probe poses in W for one point: slave at X_WP·Trans(0, 0, z2)·
 /// Rx(π)·Rz(slave_roll) (axis −Z, towards the part), master at X_WP·Trans(0,

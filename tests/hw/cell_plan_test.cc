@@ -64,13 +64,16 @@ void ExpectPosesReproduced(const PlannedMotion& m,
         MasterToolPose(m, p.q_master, p.positioner_rad);
     const Eigen::Isometry3d X_WTS =
         SlaveToolPose(m, p.q_slave, p.positioner_rad);
-    EXPECT_LT((X_WTM.translation() - pp.master.X_W_T.translation()).norm(),
-              1e-6)
+    const Eigen::Isometry3d X_WTM_plan =
+        cell::ToolInW(plan, i, cell::Robot::kMaster);
+    const Eigen::Isometry3d X_WTS_plan =
+        cell::ToolInW(plan, i, cell::Robot::kSlave);
+    EXPECT_LT((X_WTM.translation() - X_WTM_plan.translation()).norm(), 1e-6)
         << "master, point " << i;
-    EXPECT_LT((X_WTS.translation() - pp.slave.X_W_T.translation()).norm(), 1e-6)
+    EXPECT_LT((X_WTS.translation() - X_WTS_plan.translation()).norm(), 1e-6)
         << "slave, point " << i;
-    EXPECT_LT((X_WTM.linear() - pp.master.X_W_T.linear()).norm(), 1e-9) << i;
-    EXPECT_LT((X_WTS.linear() - pp.slave.X_W_T.linear()).norm(), 1e-9) << i;
+    EXPECT_LT((X_WTM.linear() - X_WTM_plan.linear()).norm(), 1e-9) << i;
+    EXPECT_LT((X_WTS.linear() - X_WTS_plan.linear()).norm(), 1e-9) << i;
     EXPECT_EQ(p.line, pp.point.line);
     EXPECT_EQ(p.u_mm, pp.point.u_mm);
     EXPECT_EQ(p.v_mm, pp.point.v_mm);

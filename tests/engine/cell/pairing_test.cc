@@ -70,19 +70,26 @@ TEST(PairAndSolve, ForwardKinematicsReproducesTheFlangePoses) {
     ASSERT_TRUE(pp.master.solved && pp.slave.solved);
     EXPECT_FALSE(pp.master.config_changed || pp.slave.config_changed);
     EXPECT_EQ(pp.master.config, tr.master_config);
+    const std::size_t i = &pp - tr.points.data();
     for (int r = 0; r < 2; ++r) {
       const RobotPoint& rp = r == 0 ? pp.master : pp.slave;
       const kinematics::OpwModel& m = r == 0 ? cell.master : cell.slave;
+      const RobotPoses poses =
+          PosesAt(cell, tr, i, r == 0 ? Robot::kMaster : Robot::kSlave);
       const Eigen::Matrix4d d =
-          kinematics::ForwardKinematics(m, rp.q).matrix() - rp.X_B_F.matrix();
+          kinematics::ForwardKinematics(m, rp.q).matrix() -
+          poses.X_B_F.matrix();
       worst = std::max(worst, d.cwiseAbs().maxCoeff());
     }
     // The chain closes in the cell: base · tool = placement · tool-in-W.
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
+    const RobotPoses master = PosesAt(cell, tr, i, Robot::kMaster);
     EXPECT_TRUE(
-        (cell.X_CM * pp.master.X_B_T).isApprox(X_CW * pp.master.X_W_T, 1e-12));
-    EXPECT_TRUE((pp.master.X_B_F * cell.master_tool.X_F_T)
-                    .isApprox(pp.master.X_B_T, 1e-12));
+        (cell.X_CM * master.X_B_T).isApprox(X_CW * master.X_W_T, 1e-12));
+    EXPECT_TRUE(
+        (master.X_B_F * cell.master_tool.X_F_T).isApprox(master.X_B_T, 1e-12));
+    EXPECT_TRUE(ToolInW(tr, i, Robot::kMaster).matrix() ==
+                master.X_W_T.matrix());
     // The probes from the solved joints: coaxial and facing, z1 + t + z2.
     const Eigen::Isometry3d X_CTM =
         cell.X_CM * kinematics::ForwardKinematics(cell.master, pp.master.q) *
@@ -99,14 +106,55 @@ TEST(PairAndSolve, ForwardKinematicsReproducesTheFlangePoses) {
   EXPECT_LT(worst, 1e-9);
 }
 
+// The poses are computed from the point, not stored: the same bits as the
+// probe poses of the pairing, with the water paths and rolls it recorded.
+TEST(PairAndSolve, PosesFollowFromThePointFrameBitForBit) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  PairingOptions o = Paper();
+  o.master_water_path_mm = 58.5;
+  o.slave_water_path_mm = 66.25;
+  o.slave_roll_rad = 0.125;
+  const auto points =
+      Frames(TubeRaster(tube, 1200, 1300, 0, kPi * 250 - 15, 30, 5), 25, true);
+  const DualTrajectory tr = PairAndSolve(cell, points, o);
+  EXPECT_EQ(tr.master_water_path_mm, 58.5);
+  EXPECT_EQ(tr.slave_water_path_mm, 66.25);
+  EXPECT_EQ(tr.slave_roll_rad, 0.125);
+  ASSERT_EQ(tr.points.size(), points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    Eigen::Isometry3d X_WTM, X_WTS;
+    ProbePoses(points[i].X_WP, points[i].thickness_mm, 58.5, 66.25,
+               tr.master_roll_rad, 0.125, &X_WTM, &X_WTS);
+    EXPECT_TRUE(ToolInW(tr, i, Robot::kMaster).matrix() == X_WTM.matrix());
+    EXPECT_TRUE(ToolInW(tr, i, Robot::kSlave).matrix() == X_WTS.matrix());
+    const RobotPoses s = PosesAt(cell, tr, i, Robot::kSlave);
+    EXPECT_TRUE(s.X_W_T.matrix() == X_WTS.matrix());
+    const Eigen::Isometry3d X_CW =
+        PartPlacement(cell, tr.points[i].positioner_rad);
+    EXPECT_TRUE((cell.X_CS * s.X_B_T).isApprox(X_CW * X_WTS, 1e-12));
+    ASSERT_TRUE(tr.points[i].slave.solved);
+    EXPECT_LT((kinematics::ForwardKinematics(cell.slave, tr.points[i].slave.q)
+                   .matrix() -
+               s.X_B_F.matrix())
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-9);
+  }
+  // What a point costs in memory (planning holds one per raster point): the
+  // joints and flags of both arms and the point, no pose per arm.
+  EXPECT_LE(sizeof(RobotPoint), 64u);
+  EXPECT_LE(sizeof(PairedPoint), sizeof(ScanPoint) + 16 + 2 * 64);
+}
+
 TEST(PairAndSolve, BarPointsOutOfTheOpenTopOfTheBox) {
   const PartDimensions box = PaperBoxDimensions();
   const CellModel cell = DualStaubliPreset(box);
   const DualTrajectory tr = PairAndSolve(
       cell, Frames(BoxWallMiddle(box, "x+", 10, 5), 12, true), Paper());
-  for (const PairedPoint& pp : tr.points) {
-    const Eigen::Vector3d bar_W =
-        pp.master.X_W_T.linear() * cell.master_tool.bar_direction_T;
+  for (std::size_t i = 0; i < tr.points.size(); ++i) {
+    const Eigen::Vector3d bar_W = ToolInW(tr, i, Robot::kMaster).linear() *
+                                  cell.master_tool.bar_direction_T;
     EXPECT_NEAR(bar_W.dot(Eigen::Vector3d::UnitZ()), 1.0, 1e-12);
   }
 }
