@@ -1,6 +1,8 @@
 #include "server/plan_pipeline.h"
 
+#include <cassert>
 #include <chrono>
+#include <cstdint>
 
 #include "api/part_json.h"
 #include "api/scan_json.h"
@@ -246,6 +248,75 @@ class StepTimer {
 
 }  // namespace
 
+namespace {
+
+template <typename T>
+void Append(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+// api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row by
+// row.
+void AppendPose(std::string& out, const Eigen::Isometry3d& X) {
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 4; ++j) Append(out, X.matrix()(i, j));
+  }
+}
+
+}  // namespace
+
+std::string EncodeScanTrajectory(const ScanPlan& plan,
+                                 const nlohmann::json& meta) {
+  const cell::DualTrajectory& dual = plan.dual;
+  const cell::CellModel& model = plan.cell;
+  const auto& points = dual.points;
+  const uint64_t n = points.size();
+  constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
+  nlohmann::json header = {{"surface", plan.scan.surface}, {"meta", meta}};
+  nlohmann::json robots = nlohmann::json::array();
+  for (const cell::Robot r : kRobots) {
+    const bool master = r == cell::Robot::kMaster;
+    robots.push_back(
+        {{"role", master ? "master" : "slave"},
+         {"model", master ? model.master.name : model.slave.name}});
+  }
+  header["robots"] = robots;
+  const std::string head = header.dump();
+  constexpr size_t kPose = 12 * sizeof(double);
+  constexpr size_t kJoints = 6 * sizeof(double);
+  const size_t size =
+      8 + 8 + head.size() + 8 +
+      n * (sizeof(int32_t) + 2 * sizeof(double) + kPose + sizeof(double)) +
+      2 * (2 * kPose + n * (kJoints + kPose));
+  std::string out;
+  out.reserve(size);
+  out.append("UTTRJ001", 8);
+  Append(out, static_cast<uint64_t>(head.size()));
+  out += head;
+  Append(out, n);
+  for (const cell::PairedPoint& pp : points) {
+    Append(out, static_cast<int32_t>(pp.point.line));
+    Append(out, pp.point.u_mm);
+    Append(out, pp.point.v_mm);
+    AppendPose(out, pp.point.X_WP);
+  }
+  for (const cell::PairedPoint& pp : points) Append(out, pp.positioner_rad);
+  for (const cell::Robot r : kRobots) {
+    const bool master = r == cell::Robot::kMaster;
+    // The base pose is not stored for scan plans (the positioner moves it in
+    // W); the tool poses per point are.
+    AppendPose(out, Eigen::Isometry3d::Identity());
+    AppendPose(out, master ? model.master_tool.X_F_T : model.slave_tool.X_F_T);
+    for (const cell::PairedPoint& pp : points) {
+      const kinematics::Joints& q = master ? pp.master.q : pp.slave.q;
+      for (int j = 0; j < 6; ++j) Append(out, q[j]);
+    }
+    for (size_t i = 0; i < n; ++i) AppendPose(out, cell::ToolInW(dual, i, r));
+  }
+  assert(out.size() == size);
+  return out;
+}
+
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   StepTimer timer;
   const nlohmann::json& request = context.request();
@@ -269,38 +340,39 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
-  std::vector<planning::CamPoint> cam(n);
-  for (size_t i = 0; i < n; ++i) {
-    const auto& p = raster.points[i];
-    cam[i].p_W = Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm);
-    cam[i].n_W = Eigen::Vector3d(p.tx, p.ty, p.tz);
-  }
+  // Peak memory is O(points): each per-point array is released as soon as
+  // its last user is done, and only one representation of a point is held
+  // at a time besides the raster (the scan pipeline needs it).
+  std::vector<cell::ScanPoint> scan_points(n);
   planning::PostprocessSummary summary;
-  auto frames = planning::PostprocessTrajectory(
-      cam, {.x_axis_constraint = scan->x_axis_constraint}, &summary);
-  timer.Step("postprocess");
-
-  api::StoredTrajectory trajectory;
-  trajectory.surface = scan->surface;
-  trajectory.line.resize(n);
-  trajectory.u_mm.resize(n);
-  trajectory.v_mm.resize(n);
-  trajectory.X_W_point.resize(n);
-  for (size_t i = 0; i < n; ++i) {
-    trajectory.line[i] = raster.points[i].line;
-    trajectory.u_mm[i] = raster.points[i].u_mm;
-    trajectory.v_mm[i] = raster.points[i].v_mm;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = frames[i].R_WP;
-    X.translation() = frames[i].p_WP;
-    trajectory.X_W_point[i] = X;
+  {
+    std::vector<planning::CamPoint> cam(n);
+    for (size_t i = 0; i < n; ++i) {
+      const auto& p = raster.points[i];
+      cam[i].p_W = Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm);
+      cam[i].n_W = Eigen::Vector3d(p.tx, p.ty, p.tz);
+    }
+    std::vector<planning::PointFrame> frames(n);
+    summary = planning::PostprocessTrajectory(
+        cam, {.x_axis_constraint = scan->x_axis_constraint}, frames);
+    std::vector<planning::CamPoint>().swap(cam);
+    timer.Step("postprocess");
+    const double thickness_mm = surface.wall_thickness_mm();
+    for (size_t i = 0; i < n; ++i) {
+      cell::ScanPoint& sp = scan_points[i];
+      sp.X_WP = Eigen::Isometry3d::Identity();
+      sp.X_WP.linear() = frames[i].R_WP;
+      sp.X_WP.translation() = frames[i].p_WP;
+      sp.thickness_mm = thickness_mm;
+      sp.line = raster.points[i].line;
+      sp.u_mm = raster.points[i].u_mm;
+      sp.v_mm = raster.points[i].v_mm;
+    }
   }
-  // Peak memory is O(points): release each intermediate once used.
-  std::vector<planning::CamPoint>().swap(cam);
-  decltype(frames)().swap(frames);
-  trajectory.meta = {{"x_axis_constraint", scan->x_axis_constraint},
-                     {"lines", raster.lines.size()},
-                     {"euler_singular_count", summary.euler_singular_count}};
+  const nlohmann::json meta = {
+      {"x_axis_constraint", scan->x_axis_constraint},
+      {"lines", raster.lines.size()},
+      {"euler_singular_count", summary.euler_singular_count}};
   if (context.ShouldStop()) throw Stopped();
 
   // The cell: pair the probes on each point frame, solve both arms, check the
@@ -313,12 +385,6 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   const cell::CellModel& model = plan.cell;
   const double water_path_mm = WaterPathMm(request);
   plan.water_path_mm = water_path_mm;
-  std::vector<cell::ScanPoint> scan_points(n);
-  for (size_t i = 0; i < n; ++i) {
-    scan_points[i] = {trajectory.X_W_point[i], surface.wall_thickness_mm(),
-                      trajectory.line[i], trajectory.u_mm[i],
-                      trajectory.v_mm[i]};
-  }
   plan.dual = cell::PairAndSolve(model, scan_points,
                                  {.slave_water_path_mm = water_path_mm,
                                   .master_water_path_mm = water_path_mm});
@@ -330,25 +396,6 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
   timer.Step("cell_checks");
 
-  trajectory.positioner_rad.resize(n);
-  for (const bool master : {true, false}) {
-    api::StoredTrajectory::Robot robot;
-    robot.role = master ? "master" : "slave";
-    robot.model = master ? model.master.name : model.slave.name;
-    robot.X_flange_tool =
-        master ? model.master_tool.X_F_T : model.slave_tool.X_F_T;
-    robot.joints_rad.resize(n);
-    robot.X_W_tool.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const cell::RobotPoint& r =
-          master ? dual.points[i].master : dual.points[i].slave;
-      for (int j = 0; j < 6; ++j) robot.joints_rad[i][j] = r.q[j];
-      robot.X_W_tool[i] = cell::ToolInW(
-          dual, i, master ? cell::Robot::kMaster : cell::Robot::kSlave);
-      trajectory.positioner_rad[i] = dual.points[i].positioner_rad;
-    }
-    trajectory.robots.push_back(std::move(robot));
-  }
   if (report_progress)
     context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
 
@@ -377,8 +424,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       {"master", StatsJson(checks.master)},
       {"slave", StatsJson(checks.slave)}};
 
-  std::string encoded = api::EncodeTrajectory(trajectory);
-  trajectory = api::StoredTrajectory{};
+  std::string encoded = EncodeScanTrajectory(plan, meta);
   timer.Step("encode");
   {
     storage::Transaction tx(context.db());

@@ -2,6 +2,7 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "api/context.h"
 #include "api/scan_json.h"
@@ -46,6 +47,15 @@ struct ScanPlan {
 /// Stopped on a stop request. With `report_progress` the plan's points are
 /// the job's progress (plan jobs; a scan job counts records instead).
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress);
+
+/// The "trajectory.bin" of a planned raster scan: the bytes
+/// api::EncodeTrajectory gives for its StoredTrajectory (per point the line,
+/// (u, v), the point frame, the positioner angle; per robot the flange-tool
+/// pose, the joints and the tool in W), written straight from the plan with
+/// one allocation of the exact size instead of a per-point copy first.
+/// `meta` is the stored trajectory's "meta". Never throws but bad_alloc.
+std::string EncodeScanTrajectory(const ScanPlan& plan,
+                                 const nlohmann::json& meta);
 
 /// The "cell" and "ultrasound" blocks of a raster job request.
 void ValidateCellAndUltrasound(api::Validator& v);

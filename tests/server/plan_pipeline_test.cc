@@ -82,5 +82,86 @@ TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
   EXPECT_TRUE(artifacts.Get(job.id, "report.json"));
 }
 
+// The StoredTrajectory of a plan, built as the pipeline used to before it
+// wrote the bytes straight from the plan.
+api::StoredTrajectory StoredOf(const ScanPlan& plan,
+                               const nlohmann::json& meta) {
+  api::StoredTrajectory t;
+  t.surface = plan.scan.surface;
+  t.meta = meta;
+  const auto& pts = plan.dual.points;
+  for (const cell::PairedPoint& pp : pts) {
+    t.line.push_back(pp.point.line);
+    t.u_mm.push_back(pp.point.u_mm);
+    t.v_mm.push_back(pp.point.v_mm);
+    t.X_W_point.push_back(pp.point.X_WP);
+    t.positioner_rad.push_back(pp.positioner_rad);
+  }
+  for (const bool master : {true, false}) {
+    api::StoredTrajectory::Robot r;
+    r.role = master ? "master" : "slave";
+    r.model = master ? plan.cell.master.name : plan.cell.slave.name;
+    r.X_flange_tool =
+        master ? plan.cell.master_tool.X_F_T : plan.cell.slave_tool.X_F_T;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const kinematics::Joints& q = master ? pts[i].master.q : pts[i].slave.q;
+      r.joints_rad.push_back({q[0], q[1], q[2], q[3], q[4], q[5]});
+      // The pose the pairing derived, recomputed independently of
+      // cell::ToolInW.
+      Eigen::Isometry3d X_WTM, X_WTS;
+      cell::ProbePoses(pts[i].point.X_WP, pts[i].point.thickness_mm,
+                       plan.dual.master_water_path_mm,
+                       plan.dual.slave_water_path_mm, plan.dual.master_roll_rad,
+                       plan.dual.slave_roll_rad, &X_WTM, &X_WTS);
+      r.X_W_tool.push_back(master ? X_WTM : X_WTS);
+    }
+    t.robots.push_back(std::move(r));
+  }
+  return t;
+}
+
+// trajectory.bin is written straight from the plan; its bytes are the
+// codec's for the plan's StoredTrajectory, on a box wall (fixed positioner)
+// and all round a tube (the positioner turns per point).
+TEST_F(PlanPipelineTest, StoredTrajectoryIsTheCodecsEncoding) {
+  auto decoded = api::DecodePart(nlohmann::json::parse(R"({
+      "name": "tube", "material": "gfrp",
+      "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
+                "length_mm": 1500, "open_ends": 1}})"));
+  storage::PartRepository parts(db_);
+  const std::string tube_id = parts.Insert(api::ToNewPart(decoded)).id;
+  nlohmann::json tube = {
+      {"mode", "plan"},
+      {"part_id", tube_id},
+      {"scan",
+       {{"surface", "outer"},
+        {"region_mm", {{"u", {1400, 1450}}, {"v", {0, 785.3981633974483}}}},
+        {"scan_axis", "u"},
+        {"step_pitch_mm", 20},
+        {"sampling_pitch_mm", 2}}}};
+  storage::JobRepository jobs(db_);
+  for (const nlohmann::json& request : {Request(10), tube}) {
+    auto job = jobs.Insert({.mode = "plan",
+                            .request_json = request.dump(),
+                            .part_id = request["part_id"]});
+    JobContext context(
+        *jobs.ClaimNext(), request, db_, [] { return false; },
+        [](const storage::JobRecord&) {});
+    const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/true);
+    storage::ArtifactRepository artifacts(db_);
+    auto blob = artifacts.Get(job.id, "trajectory.bin");
+    ASSERT_TRUE(blob);
+    const std::string bytes(reinterpret_cast<const char*>(blob->data.data()),
+                            blob->data.size());
+    const nlohmann::json meta = api::DecodeTrajectory(bytes).meta;
+    EXPECT_EQ(meta["lines"], plan.raster.lines.size());
+    const std::string expected = api::EncodeTrajectory(StoredOf(plan, meta));
+    EXPECT_EQ(bytes.size(), expected.size());
+    EXPECT_TRUE(bytes == expected) << request["scan"]["surface"];
+    EXPECT_TRUE(EncodeScanTrajectory(plan, meta) == expected);
+    EXPECT_EQ(plan.dual.points.size(), plan.raster.points.size());
+  }
+}
+
 }  // namespace
 }  // namespace utcell::server
