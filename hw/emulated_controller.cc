@@ -51,7 +51,7 @@ EmulatedStaubliController::EmulatedStaubliController(
     throw InvalidArgument("cycle_jitter_s", "cycle_jitter_s must be >= 0");
 }
 
-void EmulatedStaubliController::Load(const MotionProgram& program) {
+void EmulatedStaubliController::Check(const MotionProgram& program) const {
   ValidateProgram(program);
   const std::size_t n = program.q.size();
   const bool external = !program.external_rad.empty();
@@ -111,8 +111,37 @@ void EmulatedStaubliController::Load(const MotionProgram& program) {
       }
     }
   }
-  program_ = program;
-  timing_ = TimingLaw(program_);
+}
+
+void EmulatedStaubliController::Load(const MotionProgram& program) {
+  Check(program);
+  if (!(shared_ && program_.get() == &program)) {
+    program_ = std::make_shared<const MotionProgram>(program);
+    shared_ = false;
+    timing_built_ = false;
+  }
+  Reset();
+}
+
+void EmulatedStaubliController::Load(
+    std::shared_ptr<const MotionProgram> program) {
+  if (!program)
+    throw InvalidArgument("program", name_ + ": no program to load");
+  Check(*program);
+  if (!(shared_ && program_ == program)) {
+    program_ = std::move(program);
+    shared_ = true;
+    timing_built_ = false;
+  }
+  Reset();
+}
+
+void EmulatedStaubliController::Reset() {
+  const std::size_t n = program_->q.size();
+  if (!timing_built_) {
+    timing_ = TimingLaw(*program_);
+    timing_built_ = true;
+  }
   loaded_ = true;
   started_ = stopped_ = false;
   pauses_.clear();
@@ -199,7 +228,7 @@ double EmulatedStaubliController::SetpointPath(std::int64_t k) const {
 
 double EmulatedStaubliController::PathAtTime(double t_s) const {
   if (!loaded_) return 0.0;
-  if (!started_ || t_s <= t_start_) return program_.s_mm.front();
+  if (!started_ || t_s <= t_start_) return program_->s_mm.front();
   const double x = (t_s - t_start_) / emu_.cycle_s;
   const auto k = static_cast<std::int64_t>(std::floor(x));
   const double f = x - static_cast<double>(k);
@@ -209,19 +238,19 @@ double EmulatedStaubliController::PathAtTime(double t_s) const {
 
 Joints EmulatedStaubliController::EncoderJoints(double t_s) const {
   if (!loaded_) return Joints::Zero();
-  return timing_.JointsAtPath(program_, PathAtTime(t_s));
+  return timing_.JointsAtPath(*program_, PathAtTime(t_s));
 }
 
 double EmulatedStaubliController::EncoderExternal(double t_s) const {
   if (!loaded_) return 0.0;
-  return timing_.ExternalAtPath(program_, PathAtTime(t_s));
+  return timing_.ExternalAtPath(*program_, PathAtTime(t_s));
 }
 
 int EmulatedStaubliController::LineOutput(double t_s) const {
   if (!loaded_) return -1;
   const double s = PathAtTime(t_s);
-  if (s >= program_.s_mm.back()) return -1;
-  return program_.line_output[timing_.PositionAtPath(s).segment];
+  if (s >= program_->s_mm.back()) return -1;
+  return program_->line_output[timing_.PositionAtPath(s).segment];
 }
 
 double EmulatedStaubliController::MotionEndS() const {

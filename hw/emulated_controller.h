@@ -10,6 +10,7 @@
 // and synchronisation errors are injected from ControllerEmulation.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,7 +53,17 @@ class EmulatedStaubliController final : public RobotController {
   /// InvalidArgument("external_rad") when the program carries an external
   /// axis the controller does not have, or lacks the one it has;
   /// Infeasible("external_rad[i]") for a value outside the axis limits.
+  /// The program is copied, unless it is the very object (same address)
+  /// the controller holds from Load(shared_ptr): that one is reused, with
+  /// its timing law, without a copy.
   void Load(const MotionProgram& program) override;
+  /// Loads `program` without copying it: the controller keeps the pointer
+  /// (the program must not change while the controller holds it), and a
+  /// later Load(const MotionProgram&) of that same object reuses it. A
+  /// non-owning pointer (an aliasing shared_ptr with no owner) is fine when
+  /// the program outlives the controller. Throws as Load, and
+  /// InvalidArgument("program") for a null pointer.
+  void Load(std::shared_ptr<const MotionProgram> program);
   void Start(double t_s) override;
   void Pause(double t_s) override;
   void Resume(double t_s) override;
@@ -64,7 +75,10 @@ class EmulatedStaubliController final : public RobotController {
 
   const kinematics::OpwModel& model() const { return model_; }
   const std::optional<PositionerAxis>& external_axis() const { return axis_; }
-  const MotionProgram& program() const { return program_; }
+  /// The loaded program (an empty one before the first Load).
+  const MotionProgram& program() const {
+    return program_ ? *program_ : kNoProgram;
+  }
   const TimingLaw& timing() const { return timing_; }
   /// Setpoint path parameter at cycle k after the start.
   double SetpointPath(std::int64_t k) const;
@@ -81,8 +95,13 @@ class EmulatedStaubliController final : public RobotController {
   kinematics::OpwModel model_;
   ControllerEmulation emu_;
   std::optional<PositionerAxis> axis_;
-  MotionProgram program_;
+  void Check(const MotionProgram& program) const;
+  void Reset();
+  static inline const MotionProgram kNoProgram{};
+  std::shared_ptr<const MotionProgram> program_;
+  bool shared_ = false;  // program_ is the caller's object, not a copy
   TimingLaw timing_;
+  bool timing_built_ = false;  // timing_ is program_'s
   bool loaded_ = false;
   bool started_ = false;
   double t_start_ = 0.0;

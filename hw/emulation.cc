@@ -129,6 +129,13 @@ TriggerRateCheck EmulatedCell::rate_check() const {
 
 AcquisitionResult EmulatedCell::Run(Clock& clock, RecordSink& sink,
                                     const AcquisitionOptions& options) {
+  // The controllers are the cell's and die before its programs: they hold
+  // the programs by pointer instead of a copy each (RunAcquisition's Load of
+  // the same objects then reuses them).
+  master_->Load(std::shared_ptr<const MotionProgram>(
+      std::shared_ptr<const MotionProgram>(), &programs_.master));
+  slave_->Load(std::shared_ptr<const MotionProgram>(
+      std::shared_ptr<const MotionProgram>(), &programs_.slave));
   return RunAcquisition(devices(), job_, clock, sink, options);
 }
 

@@ -58,6 +58,9 @@ class EmulatedCell {
   /// Throws utcell::InvalidArgument / Infeasible from those, and
   /// InvalidArgument("controller_stop_at_point") beyond the plan.
   explicit EmulatedCell(EmulatedCellConfig config);
+  // The job and the controllers point into the cell (config, programs).
+  EmulatedCell(const EmulatedCell&) = delete;
+  EmulatedCell& operator=(const EmulatedCell&) = delete;
 
   CellDevices devices();
   const ScanJob& job() const { return job_; }
@@ -77,7 +80,8 @@ class EmulatedCell {
   EmulatedPulser& pulser() { return *pulser_; }
   EmulatedDigitizer& digitizer() { return *digitizer_; }
 
-  /// RunAcquisition on this cell's devices and job.
+  /// RunAcquisition on this cell's devices and job; the controllers run the
+  /// cell's programs in place (no copy per controller).
   AcquisitionResult Run(Clock& clock, RecordSink& sink,
                         const AcquisitionOptions& options = {});
 

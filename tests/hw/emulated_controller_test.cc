@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "engine/geometry/errors.h"
@@ -39,6 +40,45 @@ TEST(EmulatedControllerTest, FollowsTheTimingLawOnItsCycle) {
   EXPECT_EQ(c.Status(1.0 + law.duration_s() + 0.01).state,
             ControllerState::kFinished);
   EXPECT_TRUE(c.EncoderJoints(100.0).isApprox(p.master.q.back()));
+}
+
+// Load(shared_ptr) keeps the caller's program instead of a copy; a Load of
+// that same object reuses it (and its timing law) and still restarts the
+// controller; any other object is copied. The motion is the same either way.
+TEST(EmulatedControllerTest, SharedProgramIsNotCopied) {
+  const auto p = std::make_shared<const ProgramPair>(Programs());
+  const std::shared_ptr<const MotionProgram> master(p, &p->master);
+  EmulatedStaubliController shared("master", kinematics::Rx160());
+  EmulatedStaubliController copied("master", kinematics::Rx160());
+  shared.Load(master);
+  copied.Load(p->master);
+  EXPECT_EQ(&shared.program(), &p->master);
+  EXPECT_NE(&copied.program(), &p->master);
+  EXPECT_EQ(master.use_count(), 3);  // p, master, the controller
+  shared.Start(0.5);
+  shared.Load(p->master);  // the same object: reused
+  EXPECT_EQ(&shared.program(), &p->master);
+  EXPECT_EQ(shared.Status(1.0).state, ControllerState::kLoaded);
+  shared.Start(1.0);
+  copied.Start(1.0);
+  for (double t = 1.0; t < 1.0 + copied.timing().duration_s(); t += 0.0371) {
+    EXPECT_TRUE(shared.EncoderJoints(t) == copied.EncoderJoints(t)) << t;
+    EXPECT_EQ(shared.LineOutput(t), copied.LineOutput(t)) << t;
+  }
+  // A copy of the program is another object: copied, not shared.
+  const MotionProgram other = p->master;
+  shared.Load(other);
+  EXPECT_NE(&shared.program(), &other);
+  EXPECT_NE(&shared.program(), &p->master);
+  EXPECT_EQ(master.use_count(), 2);
+  EXPECT_TRUE(shared.program().q == other.q);
+  EXPECT_THROW(shared.Load(std::shared_ptr<const MotionProgram>()),
+               utcell::InvalidArgument);
+  // A bad shared program is refused like a copied one.
+  auto bad = std::make_shared<MotionProgram>(p->master);
+  bad->s_mm[1] = bad->s_mm[0];
+  EXPECT_THROW(shared.Load(std::shared_ptr<const MotionProgram>(bad)),
+               utcell::InvalidArgument);
 }
 
 TEST(EmulatedControllerTest, StartLatencyDelaysTheProgram) {

@@ -161,5 +161,37 @@ TEST(EmulationTest, ExpectedRecordsAndClock) {
             nullptr);
 }
 
+// The cell's controllers run its programs in place: no copy per controller
+// (they are the largest per-point arrays of an acquisition), and the same
+// records as controllers loaded with copies.
+TEST(EmulationTest, ControllersRunTheCellsProgramsInPlace) {
+  ScanSpec spec;
+  spec.length_u_mm = 5.0;
+  spec.length_v_mm = 1.0;
+  EmulationOptions e;
+  e.sync_jitter_ms = 1.0;
+  e.seed = 7;
+  EmulatedCell cell(MakeConfig(spec, e));
+  FastClock clock;
+  VectorSink in_place;
+  ASSERT_TRUE(cell.Run(clock, in_place).completed);
+  EXPECT_EQ(&cell.master().program(), &cell.programs().master);
+  EXPECT_EQ(&cell.slave().program(), &cell.programs().slave);
+  EmulatedCell other(MakeConfig(spec, e));
+  FastClock clock2;
+  VectorSink copied;
+  ASSERT_TRUE(
+      RunAcquisition(other.devices(), other.job(), clock2, copied).completed);
+  EXPECT_NE(&other.master().program(), &other.programs().master);
+  ASSERT_EQ(in_place.records.size(), copied.records.size());
+  ASSERT_EQ(in_place.records.size(), cell.expected_records());
+  for (std::size_t i = 0; i < copied.records.size(); ++i) {
+    EXPECT_EQ(in_place.records[i].time_s, copied.records[i].time_s);
+    EXPECT_TRUE(in_place.records[i].q_master == copied.records[i].q_master);
+    EXPECT_TRUE(in_place.records[i].q_slave == copied.records[i].q_slave);
+  }
+  EXPECT_TRUE(in_place.samples == copied.samples);
+}
+
 }  // namespace
 }  // namespace utcell::hw
