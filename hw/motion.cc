@@ -264,22 +264,20 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
   t_[0] = 0.0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
     Segment& g = seg_[i];
-    g.t0 = t_[i];
-    g.s0 = s_[i];
-    g.length = s_[i + 1] - s_[i];
+    const double length = s_[i + 1] - s_[i];
     g.va = v[i];
     const double vb = v[i + 1];
     const double vc = program.segment_speed_mm_per_s[i];
-    g.vp = std::min(
-        vc, std::sqrt(accel_ * g.length + 0.5 * (g.va * g.va + vb * vb)));
+    g.vp = std::min(vc,
+                    std::sqrt(accel_ * length + 0.5 * (g.va * g.va + vb * vb)));
     g.vp = std::max({g.vp, g.va, vb});
     g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * accel_);
     const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * accel_);
-    g.dc = std::max(0.0, g.length - g.d1 - d3);
+    g.dc = std::max(0.0, length - g.d1 - d3);
     g.t1 = (g.vp - g.va) / accel_;
     g.tc = g.dc / g.vp;
     g.t3 = (g.vp - vb) / accel_;
-    t_[i + 1] = g.t0 + g.t1 + g.tc + g.t3;
+    t_[i + 1] = t_[i] + g.t1 + g.tc + g.t3;
   }
 }
 
@@ -318,8 +316,9 @@ double TimingLaw::PathAt(double tau) const {
   if (seg_.empty()) return 0.0;
   if (tau <= 0.0) return s_.front();
   if (tau >= t_.back()) return s_.back();
-  const Segment& g = seg_[SegmentAtTime(tau)];
-  double x = tau - g.t0;
+  const int i = SegmentAtTime(tau);
+  const Segment& g = seg_[i];
+  double x = tau - t_[i];
   double ds;
   if (x < g.t1) {
     ds = g.va * x + 0.5 * accel_ * x * x;
@@ -329,13 +328,14 @@ double TimingLaw::PathAt(double tau) const {
     x = std::min(x - g.tc, g.t3);
     ds = g.d1 + g.dc + g.vp * x - 0.5 * accel_ * x * x;
   }
-  return g.s0 + std::min(ds, g.length);
+  return s_[i] + std::min(ds, s_[i + 1] - s_[i]);
 }
 
 double TimingLaw::SpeedAt(double tau) const {
   if (seg_.empty() || tau <= 0.0 || tau >= t_.back()) return 0.0;
-  const Segment& g = seg_[SegmentAtTime(tau)];
-  double x = tau - g.t0;
+  const int i = SegmentAtTime(tau);
+  const Segment& g = seg_[i];
+  double x = tau - t_[i];
   if (x < g.t1) return g.va + accel_ * x;
   if ((x -= g.t1) < g.tc) return g.vp;
   return std::max(0.0, g.vp - accel_ * (x - g.tc));

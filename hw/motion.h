@@ -39,12 +39,12 @@ using kinematics::Joints;
 struct PlannedPoint {
   Joints q_master = Joints::Zero();  ///< master controller joints (rad)
   Joints q_slave = Joints::Zero();   ///< slave controller joints (rad)
-  int line = -1;                     ///< scan line index (≥ 0 when acquire)
   double u_mm = 0.0;                 ///< surface coordinates of the point
   double v_mm = 0.0;
-  bool acquire = false;  ///< part of a scan line (the board triggers there)
   /// Positioner angle θ (rad); 0 unless PlannedMotion::positioner is set.
   double positioner_rad = 0.0;
+  int line = -1;         ///< scan line index (≥ 0 when acquire)
+  bool acquire = false;  ///< part of a scan line (the board triggers there)
 };
 
 /// A positioner that turns the part during the scan: the master controller's
@@ -198,8 +198,10 @@ class TimingLaw {
   double ExternalAtPath(const MotionProgram& program, double s_mm) const;
 
  private:
+  // Segment i runs from (t_[i], s_[i]) to (t_[i + 1], s_[i + 1]): speeds at
+  // its start and plateau, the durations and lengths of its phases.
   struct Segment {
-    double t0 = 0, s0 = 0, length = 0, va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
+    double va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
     double d1 = 0, dc = 0;
   };
   // The index last found; copies start from 0.

@@ -43,6 +43,13 @@ TEST(MotionTest, TrapezoidDurationOfAStraightLine) {
   EXPECT_NEAR(tri.duration_s(), 2.0 * std::sqrt(1.0 / 1000.0), 1e-9);
 }
 
+// The motion holds one per plan point for the whole acquisition: no padding
+// between the members.
+TEST(MotionTest, PlannedPointIsPacked) {
+  EXPECT_LE(sizeof(PlannedPoint), 2 * sizeof(Joints) + 3 * sizeof(double) +
+                                      sizeof(int) + sizeof(bool) + 3);
+}
+
 TEST(MotionTest, ProfileRespectsSpeedAndAccelerationEverywhere) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> len(0.05, 3.0), vel(5.0, 80.0);
