@@ -1,8 +1,10 @@
 #include "server/plan_pipeline.h"
 
+#include <algorithm>
 #include <cassert>
 #include <chrono>
 #include <cstdint>
+#include <iterator>
 
 #include "api/part_json.h"
 #include "api/scan_json.h"
@@ -250,71 +252,123 @@ class StepTimer {
 
 namespace {
 
-template <typename T>
-void Append(std::string& out, const T& value) {
-  out.append(reinterpret_cast<const char*>(&value), sizeof(T));
-}
+constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
+constexpr size_t kPoseBytes = 12 * sizeof(double);
+constexpr size_t kJointBytes = 6 * sizeof(double);
 
-// api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row by
-// row.
-void AppendPose(std::string& out, const Eigen::Isometry3d& X) {
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 4; ++j) Append(out, X.matrix()(i, j));
-  }
-}
-
-}  // namespace
-
-std::string EncodeScanTrajectory(const ScanPlan& plan,
-                                 const nlohmann::json& meta) {
-  const cell::DualTrajectory& dual = plan.dual;
-  const cell::CellModel& model = plan.cell;
-  const auto& points = dual.points;
-  const uint64_t n = points.size();
-  constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
+// The JSON header of api/trajectory_codec.cc for a scan plan.
+std::string TrajectoryHeader(const ScanPlan& plan, const nlohmann::json& meta) {
   nlohmann::json header = {{"surface", plan.scan.surface}, {"meta", meta}};
   nlohmann::json robots = nlohmann::json::array();
   for (const cell::Robot r : kRobots) {
     const bool master = r == cell::Robot::kMaster;
     robots.push_back(
         {{"role", master ? "master" : "slave"},
-         {"model", master ? model.master.name : model.slave.name}});
+         {"model", master ? plan.cell.master.name : plan.cell.slave.name}});
   }
   header["robots"] = robots;
-  const std::string head = header.dump();
-  constexpr size_t kPose = 12 * sizeof(double);
-  constexpr size_t kJoints = 6 * sizeof(double);
-  const size_t size =
-      8 + 8 + head.size() + 8 +
-      n * (sizeof(int32_t) + 2 * sizeof(double) + kPose + sizeof(double)) +
-      2 * (2 * kPose + n * (kJoints + kPose));
-  std::string out;
-  out.reserve(size);
-  out.append("UTTRJ001", 8);
-  Append(out, static_cast<uint64_t>(head.size()));
-  out += head;
-  Append(out, n);
-  for (const cell::PairedPoint& pp : points) {
-    Append(out, static_cast<int32_t>(pp.point.line));
-    Append(out, pp.point.u_mm);
-    Append(out, pp.point.v_mm);
-    AppendPose(out, pp.point.X_WP);
+  return header.dump();
+}
+
+size_t TrajectorySize(size_t head_bytes, size_t n) {
+  return 8 + 8 + head_bytes + 8 +
+         n * (sizeof(int32_t) + 2 * sizeof(double) + kPoseBytes +
+              sizeof(double)) +
+         std::size(kRobots) * (2 * kPoseBytes + n * (kJointBytes + kPoseBytes));
+}
+
+// Collects the bytes into pieces of about `piece_bytes` for the sink.
+class PieceWriter {
+ public:
+  PieceWriter(const TrajectorySink& sink, size_t piece_bytes)
+      : sink_(sink), piece_bytes_(std::max<size_t>(piece_bytes, 1)) {
+    buffer_.reserve(piece_bytes_ + kPoseBytes);
   }
-  for (const cell::PairedPoint& pp : points) Append(out, pp.positioner_rad);
+  template <typename T>
+  void Put(const T& value) {
+    buffer_.append(reinterpret_cast<const char*>(&value), sizeof(T));
+    if (buffer_.size() >= piece_bytes_) Flush();
+  }
+  void Put(std::string_view bytes) {
+    buffer_.append(bytes);
+    if (buffer_.size() >= piece_bytes_) Flush();
+  }
+  // api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row
+  // by row.
+  void PutPose(const Eigen::Isometry3d& X) {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        const double x = X.matrix()(i, j);
+        buffer_.append(reinterpret_cast<const char*>(&x), sizeof x);
+      }
+    }
+    if (buffer_.size() >= piece_bytes_) Flush();
+  }
+  void Flush() {
+    if (buffer_.empty()) return;
+    written_ += buffer_.size();
+    sink_(buffer_);
+    buffer_.clear();
+  }
+  size_t written() const { return written_ + buffer_.size(); }
+
+ private:
+  const TrajectorySink& sink_;
+  size_t piece_bytes_;
+  std::string buffer_;
+  size_t written_ = 0;
+};
+
+}  // namespace
+
+size_t ScanTrajectorySize(const ScanPlan& plan, const nlohmann::json& meta) {
+  return TrajectorySize(TrajectoryHeader(plan, meta).size(),
+                        plan.dual.points.size());
+}
+
+size_t WriteScanTrajectory(const ScanPlan& plan, const nlohmann::json& meta,
+                           const TrajectorySink& sink, size_t piece_bytes) {
+  const cell::DualTrajectory& dual = plan.dual;
+  const cell::CellModel& model = plan.cell;
+  const auto& points = dual.points;
+  const uint64_t n = points.size();
+  const std::string head = TrajectoryHeader(plan, meta);
+  PieceWriter out(sink, piece_bytes);
+  out.Put(std::string_view("UTTRJ001", 8));
+  out.Put(static_cast<uint64_t>(head.size()));
+  out.Put(std::string_view(head));
+  out.Put(n);
+  for (const cell::PairedPoint& pp : points) {
+    out.Put(static_cast<int32_t>(pp.point.line));
+    out.Put(pp.point.u_mm);
+    out.Put(pp.point.v_mm);
+    out.PutPose(pp.point.X_WP);
+  }
+  for (const cell::PairedPoint& pp : points) out.Put(pp.positioner_rad);
   for (const cell::Robot r : kRobots) {
     const bool master = r == cell::Robot::kMaster;
     // The base pose is not stored for scan plans (the positioner moves it in
     // W); the tool poses per point are.
-    AppendPose(out, Eigen::Isometry3d::Identity());
-    AppendPose(out, master ? model.master_tool.X_F_T : model.slave_tool.X_F_T);
+    out.PutPose(Eigen::Isometry3d::Identity());
+    out.PutPose(master ? model.master_tool.X_F_T : model.slave_tool.X_F_T);
     for (const cell::PairedPoint& pp : points) {
       const kinematics::Joints& q = master ? pp.master.q : pp.slave.q;
-      for (int j = 0; j < 6; ++j) Append(out, q[j]);
+      for (int j = 0; j < 6; ++j) out.Put(q[j]);
     }
-    for (size_t i = 0; i < n; ++i) AppendPose(out, cell::ToolInW(dual, i, r));
+    for (size_t i = 0; i < n; ++i) out.PutPose(cell::ToolInW(dual, i, r));
   }
-  assert(out.size() == size);
-  return out;
+  out.Flush();
+  assert(out.written() == TrajectorySize(head.size(), n));
+  return out.written();
+}
+
+std::string EncodeScanTrajectory(const ScanPlan& plan,
+                                 const nlohmann::json& meta) {
+  std::string bytes;
+  bytes.reserve(ScanTrajectorySize(plan, meta));
+  WriteScanTrajectory(plan, meta,
+                      [&](std::string_view piece) { bytes.append(piece); });
+  return bytes;
 }
 
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {

@@ -1,8 +1,11 @@
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "api/context.h"
 #include "api/scan_json.h"
@@ -56,6 +59,19 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress);
 /// `meta` is the stored trajectory's "meta". Never throws but bad_alloc.
 std::string EncodeScanTrajectory(const ScanPlan& plan,
                                  const nlohmann::json& meta);
+
+/// Receives the bytes of a trajectory piece by piece, in order.
+using TrajectorySink = std::function<void(std::string_view piece)>;
+/// The size of EncodeScanTrajectory(plan, meta) (bytes), without encoding.
+size_t ScanTrajectorySize(const ScanPlan& plan, const nlohmann::json& meta);
+/// EncodeScanTrajectory's bytes handed to `sink` in pieces of
+/// `piece_bytes` to piece_bytes + 96 bytes (the header may make the first
+/// one longer; the last may be shorter), for a store that takes a blob in
+/// pieces (memory: one piece, not the whole blob). Returns the byte count
+/// (ScanTrajectorySize). Throws what the sink throws.
+size_t WriteScanTrajectory(const ScanPlan& plan, const nlohmann::json& meta,
+                           const TrajectorySink& sink,
+                           size_t piece_bytes = size_t{1} << 20);
 
 /// The "cell" and "ultrasound" blocks of a raster job request.
 void ValidateCellAndUltrasound(api::Validator& v);

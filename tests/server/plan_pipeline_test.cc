@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "api/part_json.h"
 #include "api/trajectory_codec.h"
 #include "storage/artifact_repository.h"
@@ -159,6 +161,22 @@ TEST_F(PlanPipelineTest, StoredTrajectoryIsTheCodecsEncoding) {
     EXPECT_EQ(bytes.size(), expected.size());
     EXPECT_TRUE(bytes == expected) << request["scan"]["surface"];
     EXPECT_TRUE(EncodeScanTrajectory(plan, meta) == expected);
+    EXPECT_EQ(ScanTrajectorySize(plan, meta), expected.size());
+    // In pieces: the same bytes, each piece within its bound.
+    std::string pieces;
+    std::size_t count = 0, longest = 0;
+    const std::size_t written = WriteScanTrajectory(
+        plan, meta,
+        [&](std::string_view piece) {
+          pieces.append(piece);
+          ++count;
+          if (count > 1) longest = std::max(longest, piece.size());
+        },
+        4000);
+    EXPECT_EQ(written, expected.size());
+    EXPECT_TRUE(pieces == expected);
+    EXPECT_GT(count, expected.size() / (4000 + 96));
+    EXPECT_LE(longest, 4000u + 96u);
     EXPECT_EQ(plan.dual.points.size(), plan.raster.points.size());
   }
 }
