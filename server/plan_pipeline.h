@@ -1,7 +1,11 @@
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
 
 #include "api/context.h"
 #include "api/scan_json.h"
@@ -46,6 +50,28 @@ struct ScanPlan {
 /// Stopped on a stop request. With `report_progress` the plan's points are
 /// the job's progress (plan jobs; a scan job counts records instead).
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress);
+
+/// The "trajectory.bin" of a planned raster scan: the bytes
+/// api::EncodeTrajectory gives for its StoredTrajectory (per point the line,
+/// (u, v), the point frame, the positioner angle; per robot the flange-tool
+/// pose, the joints and the tool in W), written straight from the plan with
+/// one allocation of the exact size instead of a per-point copy first.
+/// `meta` is the stored trajectory's "meta". Never throws but bad_alloc.
+std::string EncodeScanTrajectory(const ScanPlan& plan,
+                                 const nlohmann::json& meta);
+
+/// Receives the bytes of a trajectory piece by piece, in order.
+using TrajectorySink = std::function<void(std::string_view piece)>;
+/// The size of EncodeScanTrajectory(plan, meta) (bytes), without encoding.
+size_t ScanTrajectorySize(const ScanPlan& plan, const nlohmann::json& meta);
+/// EncodeScanTrajectory's bytes handed to `sink` in pieces of
+/// `piece_bytes` to piece_bytes + 96 bytes (the header may make the first
+/// one longer; the last may be shorter), for a store that takes a blob in
+/// pieces (memory: one piece, not the whole blob). Returns the byte count
+/// (ScanTrajectorySize). Throws what the sink throws.
+size_t WriteScanTrajectory(const ScanPlan& plan, const nlohmann::json& meta,
+                           const TrajectorySink& sink,
+                           size_t piece_bytes = size_t{1} << 20);
 
 /// The "cell" and "ultrasound" blocks of a raster job request.
 void ValidateCellAndUltrasound(api::Validator& v);
