@@ -56,9 +56,15 @@ class Reader {
 
 std::string EncodeTrajectory(const StoredTrajectory& t) {
   nlohmann::json header = {{"surface", t.surface}, {"meta", t.meta}};
+  // The optional sections are flagged so that the decoder knows they are
+  // there.
+  if (!t.positioner_rad.empty()) header["positioner"] = true;
   nlohmann::json robots = nlohmann::json::array();
-  for (const auto& r : t.robots)
-    robots.push_back({{"role", r.role}, {"model", r.model}});
+  for (const auto& r : t.robots) {
+    nlohmann::json robot = {{"role", r.role}, {"model", r.model}};
+    if (!r.X_W_tool.empty()) robot["tool_poses"] = true;
+    robots.push_back(std::move(robot));
+  }
   header["robots"] = robots;
   std::string head = header.dump();
   const uint64_t n = t.size();

@@ -258,13 +258,17 @@ constexpr size_t kJointBytes = 6 * sizeof(double);
 
 // The JSON header of api/trajectory_codec.cc for a scan plan.
 std::string TrajectoryHeader(const ScanPlan& plan, const nlohmann::json& meta) {
-  nlohmann::json header = {{"surface", plan.scan.surface}, {"meta", meta}};
+  // A scan plan always carries the positioner angles and each robot's tool
+  // poses (WriteScanTrajectory), flagged for the decoder.
+  nlohmann::json header = {
+      {"surface", plan.scan.surface}, {"meta", meta}, {"positioner", true}};
   nlohmann::json robots = nlohmann::json::array();
   for (const cell::Robot r : kRobots) {
     const bool master = r == cell::Robot::kMaster;
     robots.push_back(
         {{"role", master ? "master" : "slave"},
-         {"model", master ? plan.cell.master.name : plan.cell.slave.name}});
+         {"model", master ? plan.cell.master.name : plan.cell.slave.name},
+         {"tool_poses", true}});
   }
   header["robots"] = robots;
   return header.dump();

@@ -535,15 +535,17 @@ void ScanPipeline::Run(JobContext& context) {
 
   std::unique_ptr<hw::EmulatedCell> cell;
   try {
-    cell = std::make_unique<hw::EmulatedCell>(CellConfig(plan, request));
+    hw::EmulatedCellConfig config = CellConfig(plan, request);
+    // The cell's motion holds what it needs of the paired trajectory (the
+    // largest per-point array of the plan): free it before the cell builds
+    // its programs.
+    plan.dual = cell::DualTrajectory{};
+    cell = std::make_unique<hw::EmulatedCell>(std::move(config));
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   } catch (const utcell::Infeasible& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   }
-  // The cell holds the motion it needs; the paired trajectory (the largest
-  // per-point array of the plan) is no longer used.
-  plan.dual = cell::DualTrajectory{};
   const auto expected = static_cast<std::int64_t>(cell->expected_records());
   const int samples_per_record = cell->digitizer().record_samples();
 

@@ -56,6 +56,33 @@ TEST(TrajectoryCodec, RoundTripIsExact) {
   }
 }
 
+TEST(TrajectoryCodec, PositionerAnglesAndToolPosesRoundTrip) {
+  // The optional sections: without their header flags the decoder would read
+  // the angles as the first robot's base pose.
+  StoredTrajectory t = Sample(5, true);
+  for (size_t i = 0; i < 5; ++i) t.positioner_rad.push_back(0.1 * i - 0.2);
+  for (auto& r : t.robots) {
+    for (size_t i = 0; i < 5; ++i) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.translation() =
+          Eigen::Vector3d(10.0 * i, r.role == "master" ? 1 : -1, 3);
+      r.X_W_tool.push_back(X);
+    }
+  }
+  t.robots[1].X_W_tool.clear();  // one robot without them
+  const StoredTrajectory back = DecodeTrajectory(EncodeTrajectory(t));
+  EXPECT_EQ(back.positioner_rad, t.positioner_rad);
+  ASSERT_EQ(back.robots.size(), 2u);
+  EXPECT_TRUE(back.robots[0].X_W_base.isApprox(t.robots[0].X_W_base, 0));
+  EXPECT_EQ(back.robots[0].joints_rad, t.robots[0].joints_rad);
+  ASSERT_EQ(back.robots[0].X_W_tool.size(), 5u);
+  for (size_t i = 0; i < 5; ++i)
+    EXPECT_TRUE(
+        back.robots[0].X_W_tool[i].isApprox(t.robots[0].X_W_tool[i], 0));
+  EXPECT_TRUE(back.robots[1].X_W_tool.empty());
+  EXPECT_EQ(back.robots[1].joints_rad, t.robots[1].joints_rad);
+}
+
 TEST(TrajectoryCodec, RefusesForeignAndTruncatedBytes) {
   EXPECT_THROW(DecodeTrajectory("not a trajectory at all"), std::runtime_error);
   std::string bytes = EncodeTrajectory(Sample(5, true));

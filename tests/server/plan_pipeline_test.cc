@@ -160,6 +160,21 @@ TEST_F(PlanPipelineTest, StoredTrajectoryIsTheCodecsEncoding) {
     const std::string expected = api::EncodeTrajectory(StoredOf(plan, meta));
     EXPECT_EQ(bytes.size(), expected.size());
     EXPECT_TRUE(bytes == expected) << request["scan"]["surface"];
+    // Decoded in full: the positioner angles and the tool poses are where the
+    // header says they are.
+    const api::StoredTrajectory back = api::DecodeTrajectory(bytes);
+    const api::StoredTrajectory want = StoredOf(plan, meta);
+    EXPECT_EQ(back.positioner_rad, want.positioner_rad);
+    ASSERT_EQ(back.robots.size(), 2u);
+    for (std::size_t r = 0; r < 2; ++r) {
+      EXPECT_EQ(back.robots[r].model, want.robots[r].model);
+      EXPECT_EQ(back.robots[r].joints_rad, want.robots[r].joints_rad);
+      ASSERT_EQ(back.robots[r].X_W_tool.size(), plan.dual.points.size());
+      for (std::size_t i = 0; i < back.robots[r].X_W_tool.size(); ++i)
+        ASSERT_TRUE(back.robots[r].X_W_tool[i].matrix() ==
+                    want.robots[r].X_W_tool[i].matrix())
+            << r << " " << i;
+    }
     EXPECT_TRUE(EncodeScanTrajectory(plan, meta) == expected);
     EXPECT_EQ(ScanTrajectorySize(plan, meta), expected.size());
     // In pieces: the same bytes, each piece within its bound.
