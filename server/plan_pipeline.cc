@@ -482,14 +482,20 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       {"master", StatsJson(checks.master)},
       {"slave", StatsJson(checks.slave)}};
 
-  std::string encoded = EncodeScanTrajectory(plan, meta);
-  timer.Step("encode");
   {
+    // trajectory.bin is encoded straight into the database in pieces (twice:
+    // for the etag, then the bytes), never whole in memory.
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
-    artifacts.Put(context.job().id, "trajectory.bin",
-                  "application/octet-stream", encoded);
-    timer.Step("store");
+    artifacts.PutInPieces(
+        context.job().id, "trajectory.bin", "application/octet-stream",
+        ScanTrajectorySize(plan, meta),
+        [&](const storage::ArtifactRepository::PieceWriter& write) {
+          WriteScanTrajectory(plan, meta, [&](std::string_view piece) {
+            write(std::as_bytes(std::span<const char>(piece)));
+          });
+        });
+    timer.Step("encode_and_store");
     report["timing_s"] = timer.json();
     artifacts.Put(context.job().id, "report.json", "application/json",
                   report.dump());

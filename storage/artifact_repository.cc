@@ -1,5 +1,8 @@
 #include "storage/artifact_repository.h"
 
+#include <sqlite3.h>
+
+#include <climits>
 #include <utility>
 
 #include "storage/ids.h"
@@ -36,6 +39,91 @@ std::string ArtifactRepository::Put(std::string_view job_id,
                                     std::string_view data) {
   return Put(job_id, name, content_type,
              std::as_bytes(std::span<const char>(data)));
+}
+
+std::string ArtifactRepository::PutInPieces(
+    std::string_view job_id, std::string_view name,
+    std::string_view content_type, std::uint64_t size,
+    const std::function<void(const PieceWriter& write)>& produce) {
+  if (size > static_cast<std::uint64_t>(INT_MAX))
+    throw Error(ErrorKind::kOther, SQLITE_TOOBIG,
+                "artifact " + std::string(name) + " of " +
+                    std::to_string(size) +
+                    " bytes exceeds SQLite's 2 GiB blob limit");
+  // The etag first, so that the row is written once (an UPDATE of the etag
+  // afterwards would rewrite the record).
+  std::uint64_t hash = kFnv1a64Offset;
+  std::uint64_t total = 0;
+  produce([&](std::span<const std::byte> piece) {
+    hash = Fnv1a64(piece, hash);
+    total += piece.size();
+  });
+  if (total != size)
+    throw Error(ErrorKind::kOther, SQLITE_MISUSE,
+                "artifact " + std::string(name) + ": the pieces hold " +
+                    std::to_string(total) + " bytes, not " +
+                    std::to_string(size));
+  const std::string etag = ContentEtag(hash, size);
+  {
+    auto s = db_.Cached(
+        "INSERT INTO job_artifacts (job_id, name, content_type, etag, "
+        "created_at, data) VALUES (:job, :name, :type, :etag, :now, "
+        "zeroblob(:size)) ON CONFLICT (job_id, name) DO UPDATE SET "
+        "content_type = excluded.content_type, etag = excluded.etag, "
+        "created_at = excluded.created_at, data = excluded.data");
+    s->BindText(":job", job_id);
+    s->BindText(":name", name);
+    s->BindText(":type", content_type);
+    s->BindText(":etag", etag);
+    s->BindText(":now", FormatTimestamp(clock_()));
+    s->BindInt64(":size", static_cast<std::int64_t>(size));
+    s->Run();
+  }
+  std::int64_t rowid = 0;
+  {
+    auto s = db_.Cached(
+        "SELECT rowid FROM job_artifacts WHERE job_id = :job AND name = "
+        ":name");
+    s->BindText(":job", job_id);
+    s->BindText(":name", name);
+    if (!s->Step())
+      throw Error(ErrorKind::kOther, SQLITE_INTERNAL,
+                  "artifact " + std::string(name) + " vanished while written");
+    rowid = s->ColumnInt64(0);
+  }
+  sqlite3_blob* blob = nullptr;
+  if (const int rc = sqlite3_blob_open(db_.handle(), "main", "job_artifacts",
+                                       "data", rowid, 1, &blob);
+      rc != SQLITE_OK) {
+    sqlite3_blob_close(blob);
+    throw Error(rc, sqlite3_errmsg(db_.handle()));
+  }
+  std::uint64_t offset = 0;
+  try {
+    produce([&](std::span<const std::byte> piece) {
+      if (offset + piece.size() > size)
+        throw Error(ErrorKind::kOther, SQLITE_MISUSE,
+                    "artifact " + std::string(name) +
+                        ": the pieces differ from the first pass");
+      if (piece.empty()) return;
+      if (const int rc = sqlite3_blob_write(blob, piece.data(),
+                                            static_cast<int>(piece.size()),
+                                            static_cast<int>(offset));
+          rc != SQLITE_OK)
+        throw Error(rc, sqlite3_errmsg(db_.handle()));
+      offset += piece.size();
+    });
+  } catch (...) {
+    sqlite3_blob_close(blob);
+    throw;
+  }
+  if (const int rc = sqlite3_blob_close(blob); rc != SQLITE_OK)
+    throw Error(rc, sqlite3_errmsg(db_.handle()));
+  if (offset != size)
+    throw Error(ErrorKind::kOther, SQLITE_MISUSE,
+                "artifact " + std::string(name) +
+                    ": the pieces differ from the first pass");
+  return etag;
 }
 
 std::optional<Artifact> ArtifactRepository::Get(std::string_view job_id,

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -50,6 +51,20 @@ class ArtifactRepository {
   /// Same, for text content (JSON, CSV).
   std::string Put(std::string_view job_id, std::string_view name,
                   std::string_view content_type, std::string_view data);
+
+  /// Same, for `size` bytes that `produce` hands over piece by piece, in
+  /// order, through the writer it is given; it is called twice (the etag,
+  /// then the bytes), and must give the same bytes both times. The row is
+  /// inserted with a zeroblob and the pieces written by incremental blob I/O,
+  /// so neither the caller nor SQLite holds the whole blob. Call inside a
+  /// transaction: when the pieces do not add up to `size` it throws Error
+  /// (kOther) and the row must be rolled back; what `produce` throws passes
+  /// through.
+  using PieceWriter = std::function<void(std::span<const std::byte> piece)>;
+  std::string PutInPieces(
+      std::string_view job_id, std::string_view name,
+      std::string_view content_type, std::uint64_t size,
+      const std::function<void(const PieceWriter& write)>& produce);
 
   std::optional<Artifact> Get(std::string_view job_id, std::string_view name);
   /// Metadata only; does not read the blob.

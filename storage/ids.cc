@@ -54,8 +54,7 @@ std::optional<std::int64_t> DecodeCursor(std::string_view cursor) {
   return value;
 }
 
-std::uint64_t Fnv1a64(std::span<const std::byte> data) {
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
+std::uint64_t Fnv1a64(std::span<const std::byte> data, std::uint64_t hash) {
   for (std::byte b : data) {
     hash ^= static_cast<std::uint64_t>(b);
     hash *= 0x100000001b3ULL;
@@ -63,12 +62,16 @@ std::uint64_t Fnv1a64(std::span<const std::byte> data) {
   return hash;
 }
 
-std::string ContentEtag(std::span<const std::byte> data) {
+std::string ContentEtag(std::uint64_t hash, std::uint64_t size) {
   char buffer[48];
   std::snprintf(buffer, sizeof buffer, "\"%016llx-%llx\"",
-                static_cast<unsigned long long>(Fnv1a64(data)),
-                static_cast<unsigned long long>(data.size()));
+                static_cast<unsigned long long>(hash),
+                static_cast<unsigned long long>(size));
   return buffer;
+}
+
+std::string ContentEtag(std::span<const std::byte> data) {
+  return ContentEtag(Fnv1a64(data), data.size());
 }
 
 }  // namespace utcell::storage

@@ -122,8 +122,31 @@ PRAGMA writable_schema = OFF;
 PRAGMA writable_schema = RESET;
 )sql";
 
+// Version 6: an artifact's bytes become the last column of its row, so that
+// a large one (a scan's trajectory.bin is 144 MB for 350 k points) can be
+// inserted as a zeroblob and written piece by piece with incremental blob
+// I/O: SQLite keeps a zeroblob unexpanded only at the end of the record. No
+// table references job_artifacts, so rebuilding it deletes nothing else.
+constexpr std::string_view kV6 = R"sql(
+CREATE TABLE job_artifacts_v6 (
+  job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  content_type TEXT NOT NULL,
+  etag TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  data BLOB NOT NULL,
+  PRIMARY KEY (job_id, name)
+);
+INSERT INTO job_artifacts_v6 (job_id, name, content_type, etag, created_at,
+                              data)
+  SELECT job_id, name, content_type, etag, created_at, data
+    FROM job_artifacts;
+DROP TABLE job_artifacts;
+ALTER TABLE job_artifacts_v6 RENAME TO job_artifacts;
+)sql";
+
 constexpr Migration kMigrations[] = {
-    {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5},
+    {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5}, {6, kV6},
 };
 
 void CheckOrder(std::span<const Migration> migrations) {

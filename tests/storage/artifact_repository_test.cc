@@ -1,8 +1,10 @@
 #include "storage/artifact_repository.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -51,6 +53,111 @@ TEST_F(ArtifactRepositoryTest, PutThenGetReturnsTypeEtagAndBytes) {
   EXPECT_EQ(got->created_at, "2024-05-01T12:00:00.000Z");
   EXPECT_EQ(artifacts_.Get(job_.id, "cscan.json"), std::nullopt);
   EXPECT_EQ(artifacts_.Get("other", "cscan.png"), std::nullopt);
+}
+
+// Bytes 0..n-1 of a fixed pattern, handed over in pieces of `piece`.
+std::function<void(const ArtifactRepository::PieceWriter&)> Pattern(
+    std::size_t n, std::size_t piece, std::size_t shift = 0) {
+  return [=](const ArtifactRepository::PieceWriter& write) {
+    std::vector<std::byte> buffer;
+    for (std::size_t at = 0; at < n; at += piece) {
+      buffer.resize(std::min(piece, n - at));
+      for (std::size_t i = 0; i < buffer.size(); ++i)
+        buffer[i] = static_cast<std::byte>((at + i) * 131 % 251 + shift);
+      write(buffer);
+    }
+  };
+}
+
+std::vector<std::byte> Whole(std::size_t n) {
+  std::vector<std::byte> out;
+  Pattern(n, 4096)([&](std::span<const std::byte> p) {
+    out.insert(out.end(), p.begin(), p.end());
+  });
+  return out;
+}
+
+TEST_F(ArtifactRepositoryTest, PutInPiecesStoresWhatPutStores) {
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{70001}}) {
+    const std::vector<std::byte> bytes = Whole(n);
+    const std::string etag =
+        artifacts_.PutInPieces(job_.id, "trajectory.bin",
+                               "application/octet-stream", n, Pattern(n, 1000));
+    EXPECT_EQ(etag, ContentEtag(bytes)) << n;
+    const auto got = artifacts_.Get(job_.id, "trajectory.bin");
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->data, bytes) << n;
+    EXPECT_EQ(got->etag, etag);
+    EXPECT_EQ(got->content_type, "application/octet-stream");
+    EXPECT_EQ(artifacts_.Stat(job_.id, "trajectory.bin")->size_bytes,
+              static_cast<std::int64_t>(n));
+  }
+}
+
+TEST_F(ArtifactRepositoryTest, PiecesThatDoNotAddUpAreRefusedAndRolledBack) {
+  artifacts_.Put(job_.id, "trajectory.bin", "application/octet-stream",
+                 Whole(10));
+  const auto before = artifacts_.Get(job_.id, "trajectory.bin");
+  for (int bad = 0; bad < 3; ++bad) {
+    Transaction tx(db_);
+    if (bad == 0) {  // fewer bytes than announced
+      EXPECT_THROW(artifacts_.PutInPieces(job_.id, "trajectory.bin", "x", 500,
+                                          Pattern(499, 100)),
+                   Error);
+    } else if (bad == 1) {  // more
+      EXPECT_THROW(artifacts_.PutInPieces(job_.id, "trajectory.bin", "x", 500,
+                                          Pattern(501, 100)),
+                   Error);
+    } else {  // the second pass differs from the first
+      int pass = 0;
+      EXPECT_THROW(artifacts_.PutInPieces(
+                       job_.id, "trajectory.bin", "x", 500,
+                       [&](const ArtifactRepository::PieceWriter& write) {
+                         Pattern(++pass == 1 ? 500 : 600, 100)(write);
+                       }),
+                   Error);
+    }
+    // No commit: the caller's transaction rolls the row back.
+  }
+  const auto after = artifacts_.Get(job_.id, "trajectory.bin");
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->data, before->data);
+  EXPECT_EQ(after->etag, before->etag);
+  EXPECT_THROW(
+      artifacts_.PutInPieces("no-such-job", "a", "x", 3, Pattern(3, 1)), Error);
+}
+
+TEST(ArtifactPiecesTest, NeitherSideHoldsTheWholeBlob) {
+  // SQLite's own heap high-water mark while a 32 MB artifact is stored: Put
+  // builds the whole record (one blob-sized buffer), PutInPieces does not.
+  TempDir dir;
+  Database db = OpenAndMigrate(dir.File("pieces.db"));
+  JobRepository jobs(db);
+  ArtifactRepository artifacts(db);
+  const JobRecord job = jobs.Insert({.mode = "plan", .request_json = "{}"});
+  constexpr std::size_t kBytes = std::size_t{32} << 20;
+  const auto high_water = [](auto&& store) {
+    sqlite3_int64 current = 0, high = 0;
+    sqlite3_status64(SQLITE_STATUS_MEMORY_USED, &current, &high, 1);
+    store();
+    sqlite3_status64(SQLITE_STATUS_MEMORY_USED, &current, &high, 0);
+    return high - current;
+  };
+  const std::vector<std::byte> whole = Whole(kBytes);
+  const sqlite3_int64 put = high_water([&] {
+    Transaction tx(db);
+    artifacts.Put(job.id, "a.bin", "application/octet-stream", whole);
+    tx.Commit();
+  });
+  const sqlite3_int64 pieces = high_water([&] {
+    Transaction tx(db);
+    artifacts.PutInPieces(job.id, "b.bin", "application/octet-stream", kBytes,
+                          Pattern(kBytes, 1 << 20));
+    tx.Commit();
+  });
+  EXPECT_GT(put, static_cast<sqlite3_int64>(kBytes));
+  EXPECT_LT(pieces, static_cast<sqlite3_int64>(kBytes / 8));
+  EXPECT_EQ(artifacts.Get(job.id, "b.bin")->data, whole);
 }
 
 TEST_F(ArtifactRepositoryTest, ReplaceChangesContentAndEtag) {

@@ -79,9 +79,56 @@ TEST(MigrationsTest, VersionOneDatabaseIsMigratedAndKeepsItsData) {
   EXPECT_TRUE(HasTable(db, "job_artifacts"));
   EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM jobs WHERE part_id = 'p1'"), 1);
   db.Execute(
-      "INSERT INTO job_artifacts VALUES ('j1', 'report.json', "
-      "'application/json', '\"e\"', x'00', '2024-01-01T00:00:02.000Z')");
+      "INSERT INTO job_artifacts (job_id, name, content_type, etag, data, "
+      "created_at) VALUES ('j1', 'report.json', 'application/json', '\"e\"', "
+      "x'00', '2024-01-01T00:00:02.000Z')");
   EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM job_artifacts"), 1);
+}
+
+// Version 6 moves an artifact's bytes to the end of its row: every artifact
+// keeps its bytes, type, etag and time, and the job's cascade still applies.
+TEST(MigrationsTest, VersionFiveArtifactsSurviveTheColumnMove) {
+  TempDir dir;
+  const std::string path = dir.File("v5.db");
+  {
+    Database db(path);
+    Migrate(db, SchemaMigrations().first(5));
+    db.Execute(
+        "INSERT INTO jobs (id, mode, state, request_json, created_at) VALUES "
+        "('j1', 'plan', 'completed', '{}', '2026-01-01T00:00:00.000Z'), "
+        "('j2', 'plan', 'completed', '{}', '2026-01-01T00:00:00.000Z');"
+        "INSERT INTO job_artifacts VALUES ('j1', 'trajectory.bin', "
+        "'application/octet-stream', '\"t\"', x'0102030405', "
+        "'2026-01-01T00:00:01.000Z'), ('j2', 'report.json', "
+        "'application/json', '\"r\"', CAST('{}' AS BLOB), "
+        "'2026-01-01T00:00:02.000Z');");
+  }
+  Database db(path);
+  const MigrationResult result = Migrate(db);
+  EXPECT_EQ(result.from_version, 5);
+  EXPECT_EQ(result.to_version, LatestSchemaVersion());
+  Statement s = db.Prepare(
+      "SELECT job_id, name, content_type, etag, hex(data), created_at FROM "
+      "job_artifacts ORDER BY job_id");
+  ASSERT_TRUE(s.Step());
+  EXPECT_EQ(s.ColumnText(0), "j1");
+  EXPECT_EQ(s.ColumnText(1), "trajectory.bin");
+  EXPECT_EQ(s.ColumnText(2), "application/octet-stream");
+  EXPECT_EQ(s.ColumnText(3), "\"t\"");
+  EXPECT_EQ(s.ColumnText(4), "0102030405");
+  EXPECT_EQ(s.ColumnText(5), "2026-01-01T00:00:01.000Z");
+  ASSERT_TRUE(s.Step());
+  EXPECT_EQ(s.ColumnText(4), "7B7D");
+  EXPECT_FALSE(s.Step());
+  // The last column is the data (zeroblobs stay unexpanded only there).
+  Statement cols = db.Prepare("PRAGMA table_info(job_artifacts)");
+  std::string last;
+  while (cols.Step()) last = cols.ColumnText(1);
+  EXPECT_EQ(last, "data");
+  db.Execute("DELETE FROM jobs WHERE id = 'j1'");
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM job_artifacts"), 1);
+  Statement check = db.Prepare("PRAGMA foreign_key_check");
+  EXPECT_FALSE(check.Step());
 }
 
 // Version 5 widens scans.compression in place: a version-4 scan keeps its
