@@ -626,10 +626,14 @@ void ScanPipeline::Run(JobContext& context) {
   }
   if (context.ShouldStop()) throw Stopped();
 
+  // Imaging needs the acoustic model alone: the cell's motion, programs and
+  // timing laws (about 0.5 kB a point) go before it starts.
+  const std::shared_ptr<const ultrasound::ThroughTransmissionModel> model =
+      cell->config().scene.model;
+  cell.reset();
   context.SetState(storage::JobState::kImaging);
   try {
-    BuildCscans(db, context.job().id, plan, *cell->config().scene.model,
-                request);
+    BuildCscans(db, context.job().id, plan, *model, request);
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("imaging", e.what(), {{"field", e.field()}});
   }
