@@ -126,13 +126,26 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     t.v_mm[i] = in.Get<double>();
     t.X_W_point[i] = in.Pose();
   }
-  if (header.value("positioner", false)) {
+  const nlohmann::json robots = header.value("robots", nlohmann::json::array());
+  bool positioner = header.value("positioner", false);
+  bool all_tool_poses = false;
+  // Scan plans stored before the sections were flagged always carry the
+  // positioner angles and every robot's tool poses: such a file is known by
+  // its size.
+  if (!header.contains("positioner") && n > 0) {
+    bool flagged = false;
+    for (const auto& r : robots) flagged = flagged || r.contains("tool_poses");
+    const uint64_t k = robots.size();
+    const uint64_t full = n * 8 + k * (2 * 96 + n * (48 + 96));
+    if (!flagged && in.remaining() == full) positioner = all_tool_poses = true;
+  }
+  if (positioner) {
     if (n > in.remaining() / 8)
       throw std::runtime_error("trajectory truncated");
     t.positioner_rad.resize(n);
     for (double& a : t.positioner_rad) a = in.Get<double>();
   }
-  for (const auto& r : header.value("robots", nlohmann::json::array())) {
+  for (const auto& r : robots) {
     StoredTrajectory::Robot robot;
     robot.role = r.value("role", "");
     robot.model = r.value("model", "");
@@ -144,7 +157,7 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     for (auto& q : robot.joints_rad) {
       for (double& a : q) a = in.Get<double>();
     }
-    if (r.value("tool_poses", false)) {
+    if (all_tool_poses || r.value("tool_poses", false)) {
       if (n > in.remaining() / 96)
         throw std::runtime_error("trajectory truncated");
       robot.X_W_tool.resize(n);

@@ -41,9 +41,14 @@ struct StoredTrajectory {
 };
 
 /// Compact binary form (little-endian doubles, ~200 bytes a point with both
-/// robots).
+/// robots): magic, the JSON header's length and text, the points, then the
+/// optional positioner angles (flagged "positioner" in the header), then per
+/// robot its fixed poses, joints and optional tool poses ("tool_poses" in
+/// the robot's header entry).
 std::string EncodeTrajectory(const StoredTrajectory& t);
 /// Throws std::runtime_error when the bytes are not an encoded trajectory.
+/// Scan plans stored before the optional sections were flagged (they always
+/// carry both) are recognised by their size.
 StoredTrajectory DecodeTrajectory(std::string_view bytes);
 
 }  // namespace utcell::api

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+
 namespace utcell::api {
 namespace {
 
@@ -81,6 +85,48 @@ TEST(TrajectoryCodec, PositionerAnglesAndToolPosesRoundTrip) {
         back.robots[0].X_W_tool[i].isApprox(t.robots[0].X_W_tool[i], 0));
   EXPECT_TRUE(back.robots[1].X_W_tool.empty());
   EXPECT_EQ(back.robots[1].joints_rad, t.robots[1].joints_rad);
+}
+
+// A scan plan stored before the sections were flagged: the same bytes with a
+// header without "positioner" and "tool_poses". Its size gives it away.
+std::string WithoutFlags(const std::string& bytes) {
+  std::uint64_t head_len = 0;
+  std::memcpy(&head_len, bytes.data() + 8, 8);
+  nlohmann::json head = nlohmann::json::parse(bytes.substr(16, head_len));
+  head.erase("positioner");
+  for (auto& r : head["robots"]) r.erase("tool_poses");
+  const std::string text = head.dump();
+  const std::uint64_t len = text.size();
+  std::string out = bytes.substr(0, 8);
+  out.append(reinterpret_cast<const char*>(&len), 8);
+  out += text;
+  out += bytes.substr(16 + head_len);
+  return out;
+}
+
+TEST(TrajectoryCodec, UnflaggedScanPlansOfEarlierVersionsStillDecode) {
+  StoredTrajectory t = Sample(6, true);
+  for (size_t i = 0; i < 6; ++i) t.positioner_rad.push_back(0.05 * i);
+  for (auto& r : t.robots) {
+    for (size_t i = 0; i < 6; ++i) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.translation() = Eigen::Vector3d(i, 2, 3);
+      r.X_W_tool.push_back(X);
+    }
+  }
+  const std::string old = WithoutFlags(EncodeTrajectory(t));
+  ASSERT_EQ(old.find("tool_poses"), std::string::npos);
+  const StoredTrajectory back = DecodeTrajectory(old);
+  EXPECT_EQ(back.positioner_rad, t.positioner_rad);
+  ASSERT_EQ(back.robots.size(), 2u);
+  EXPECT_EQ(back.robots[1].joints_rad, t.robots[1].joints_rad);
+  ASSERT_EQ(back.robots[1].X_W_tool.size(), 6u);
+  EXPECT_TRUE(back.robots[1].X_W_tool[5].isApprox(t.robots[1].X_W_tool[5], 0));
+  // A plan without the sections is not mistaken for one with them.
+  const StoredTrajectory bare =
+      DecodeTrajectory(EncodeTrajectory(Sample(6, true)));
+  EXPECT_TRUE(bare.positioner_rad.empty());
+  EXPECT_TRUE(bare.robots[0].X_W_tool.empty());
 }
 
 TEST(TrajectoryCodec, RefusesForeignAndTruncatedBytes) {
