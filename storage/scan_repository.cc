@@ -241,19 +241,20 @@ void ScanRepository::AppendChunk(std::string_view job_id,
                                  std::int64_t first_record,
                                  std::span<const ScanRecord> records,
                                  std::span<const std::int16_t> samples) {
-  if (records.empty()) throw std::invalid_argument("a chunk needs records");
-  std::optional<ScanInfo> info = Info(job_id);
-  if (!info)
-    throw Error(ErrorKind::kConstraint, 19 /* SQLITE_CONSTRAINT */,
-                "job " + std::string(job_id) + " has no scan");
-  const std::size_t n = records.size();
-  if (samples.size() != n * static_cast<std::size_t>(info->samples_per_record))
-    throw std::invalid_argument(
-        "a chunk of " + std::to_string(n) + " records needs " +
-        std::to_string(n * info->samples_per_record) + " samples, got " +
-        std::to_string(samples.size()));
-  codec_->chunk.Encode(first_record, records, samples, info->compression,
-                       info->zstd_level);
+  // The scan's codec; AppendEncoded checks the rest.
+  SampleCompression compression = SampleCompression::kNone;
+  int level = kDefaultZstdLevel;
+  {
+    auto s = db_.Cached(
+        "SELECT compression, zstd_level FROM scans WHERE job_id = :job");
+    s->BindText(":job", job_id);
+    if (!s->Step())
+      throw Error(ErrorKind::kConstraint, 19 /* SQLITE_CONSTRAINT */,
+                  "job " + std::string(job_id) + " has no scan");
+    compression = ParseSampleCompression(s->ColumnTextView(0));
+    level = static_cast<int>(s->ColumnInt64(1));
+  }
+  codec_->chunk.Encode(first_record, records, samples, compression, level);
   AppendEncoded(job_id, codec_->chunk);
 }
 
