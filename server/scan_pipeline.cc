@@ -554,7 +554,12 @@ void ScanPipeline::Run(JobContext& context) {
   std::int64_t start = 0;
   if (context.checkpoint())
     start = context.checkpoint()->value("records", std::int64_t{0});
+  // A resumed job keeps the codec its scan was created with.
+  storage::SampleCompression compression = options_.compression;
+  int zstd_level = storage::ScanRepository::kDefaultZstdLevel;
   if (auto info = scans.Info(context.job().id)) {
+    compression = info->compression;
+    zstd_level = info->zstd_level;
     if (info->records_stored != start ||
         info->samples_per_record != samples_per_record)
       throw StageError("scanning",
@@ -568,7 +573,7 @@ void ScanPipeline::Run(JobContext& context) {
         context.job().id,
         AcquisitionSettingsJson(cell->config(), plan, samples_per_record)
             .dump(),
-        samples_per_record, expected, options_.compression);
+        samples_per_record, expected, compression, zstd_level);
     tx.Commit();
   }
 
@@ -578,10 +583,7 @@ void ScanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kScanning);
   context.Progress(start, std::max<std::int64_t>(expected, start));
   std::atomic<bool> cancel{false};
-  const std::optional<storage::ScanInfo> scan = scans.Info(context.job().id);
-  if (!scan) throw StageError("scanning", "the job's scan record is missing");
-  StoringSink sink(context, scans, scan->compression, scan->zstd_level,
-                   expected, &cancel);
+  StoringSink sink(context, scans, compression, zstd_level, expected, &cancel);
   sink.set_stored(start);
   auto clock = hw::MakeClock(cell->config().emulation.clock);
   hw::AcquisitionOptions options;
