@@ -198,8 +198,29 @@ class ChunkPipe {
   double sink_wait_s_ = 0.0;
 };
 
-// The trigger a record was made from (the loop keeps the board's event in
-// the record, so the workers need nothing else).
+// The record of a trigger as the board and pulser saw it (the loop's part);
+// the workers add the planned (u, v), the poses and the A-scan
+// (CompleteChunk). EventOf gives the trigger back from it, so a chunk holds
+// records only.
+Record RecordOf(const TriggerEvent& e, bool fired) {
+  Record r;
+  r.index = e.sequence;
+  r.time_s = e.time_s;
+  r.master_position = e.master_position;
+  r.line = e.line;
+  r.q_master = e.q_master;
+  r.q_slave = e.q_slave;
+  r.positioner_rad = e.positioner_rad;
+  r.merged_increments = e.merged_increments;
+  if (e.merged_increments > 0) r.flags |= kRecordMergedIncrements;
+  if (!e.pulse_delivered) {
+    r.flags |= kRecordMissedTrigger;
+  } else if (!fired) {
+    r.flags |= kRecordPrfLimited;
+  }
+  return r;
+}
+
 TriggerEvent EventOf(const Record& r) {
   TriggerEvent e;
   e.sequence = r.index;
@@ -410,30 +431,11 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
             break;
           }
         }
-        // The trigger as the board and pulser saw it; the workers add the
-        // poses and the A-scan (CompleteChunk).
-        Record& r = chunk->records[chunk->count];
-        r = Record{};
-        r.index = e.sequence;
-        r.time_s = e.time_s;
-        r.master_position = e.master_position;
-        r.line = e.line;
-        r.q_master = e.q_master;
-        r.q_slave = e.q_slave;
-        r.positioner_rad = e.positioner_rad;
-        r.merged_increments = e.merged_increments;
-        if (e.merged_increments > 0) {
-          r.flags |= kRecordMergedIncrements;
-          result.merged_increments +=
-              static_cast<std::uint64_t>(e.merged_increments);
-        }
-        if (!e.pulse_delivered) {
-          r.flags |= kRecordMissedTrigger;
-          ++result.missed_triggers;
-        } else if (!fired) {
-          r.flags |= kRecordPrfLimited;
-          ++result.prf_limited;
-        }
+        const Record& r = chunk->records[chunk->count] = RecordOf(e, fired);
+        result.merged_increments +=
+            static_cast<std::uint64_t>(r.merged_increments);
+        if (r.flags & kRecordMissedTrigger) ++result.missed_triggers;
+        if (r.flags & kRecordPrfLimited) ++result.prf_limited;
         ++chunk->count;
         if (chunk->count == options.chunk_records) {
           pipe.PushFilled(chunk);

@@ -74,19 +74,14 @@ class RecordSink {
   /// then spreads over the cores. `prepared` belongs to the chunk buffer
   /// (null the first time; keep its allocations for the next chunk). The
   /// default does nothing.
-  virtual void Prepare(std::span<const Record> records,
-                       std::span<const std::int16_t> samples,
-                       std::unique_ptr<PreparedChunk>& prepared) const {
-    (void)records;
-    (void)samples;
-    (void)prepared;
-  }
+  virtual void Prepare(std::span<const Record> /*records*/,
+                       std::span<const std::int16_t> /*samples*/,
+                       std::unique_ptr<PreparedChunk>& /*prepared*/) const {}
   /// Consume with what Prepare left for this chunk (may be null). The
   /// default forwards to Consume.
   virtual void ConsumePrepared(std::span<const Record> records,
                                std::span<const std::int16_t> samples,
-                               PreparedChunk* prepared) {
-    (void)prepared;
+                               PreparedChunk* /*prepared*/) {
     Consume(records, samples);
   }
   virtual void Consume(std::span<const Record> records,
