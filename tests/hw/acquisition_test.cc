@@ -180,12 +180,13 @@ TEST(AcquisitionTest, SinkErrorEndsTheScan) {
   EXPECT_LT(r.triggers, cell.expected_records());
 }
 
-/// Delegates to a real digitizer and throws at its `fail_at`-th acquisition
-/// (a device error in the middle of a scan).
+/// Delegates to a real digitizer and throws at the trigger `fail_at` (a
+/// device error in the middle of a scan). `concurrent`: whether it lets the
+/// loop acquire on several workers, as the real one does.
 class FailingDigitizer : public Digitizer {
  public:
-  FailingDigitizer(Digitizer* inner, int fail_at)
-      : inner_(inner), fail_at_(fail_at) {}
+  FailingDigitizer(Digitizer* inner, std::uint64_t fail_at, bool concurrent)
+      : inner_(inner), fail_at_(fail_at), concurrent_(concurrent) {}
   double max_sample_rate_mhz() const override {
     return inner_->max_sample_rate_mhz();
   }
@@ -194,14 +195,16 @@ class FailingDigitizer : public Digitizer {
   int record_samples() const override { return inner_->record_samples(); }
   AcquisitionInfo Acquire(const TriggerEvent& trigger,
                           std::span<std::int16_t> out) override {
-    if (++calls_ == fail_at_) throw std::runtime_error("digitizer: link lost");
+    if (trigger.sequence == fail_at_)
+      throw std::runtime_error("digitizer: link lost");
     return inner_->Acquire(trigger, out);
   }
+  bool concurrent_acquire() const override { return concurrent_; }
 
  private:
   Digitizer* inner_;
-  int fail_at_;
-  int calls_ = 0;
+  std::uint64_t fail_at_;
+  bool concurrent_;
 };
 
 TEST(AcquisitionTest, ADeviceErrorMidScanStopsTheCellAndPropagates) {
@@ -213,7 +216,8 @@ TEST(AcquisitionTest, ADeviceErrorMidScanStopsTheCellAndPropagates) {
   AcquisitionOptions options;
   options.chunk_records = 4;
   EmulatedCell cell(MakeConfig(spec));
-  FailingDigitizer digitizer(&cell.digitizer(), 30);
+  // The 30th trigger (every trigger acquires: no missed ones here).
+  FailingDigitizer digitizer(&cell.digitizer(), 29, /*concurrent=*/false);
   CellDevices devices = cell.devices();
   devices.digitizer = &digitizer;
   // The consumer thread is joined before the error leaves RunAcquisition
@@ -392,31 +396,6 @@ TEST(AcquisitionTest, APrepareErrorEndsTheScanAfterTheChunksBeforeIt) {
             ControllerState::kStopped);
 }
 
-/// A concurrent digitizer that fails at one trigger (a device error while
-/// several workers acquire).
-class FailingConcurrentDigitizer : public Digitizer {
- public:
-  FailingConcurrentDigitizer(Digitizer* inner, std::uint64_t fail_at)
-      : inner_(inner), fail_at_(fail_at) {}
-  double max_sample_rate_mhz() const override {
-    return inner_->max_sample_rate_mhz();
-  }
-  int bits() const override { return inner_->bits(); }
-  void Configure(const DigitizerSettings& s) override { inner_->Configure(s); }
-  int record_samples() const override { return inner_->record_samples(); }
-  AcquisitionInfo Acquire(const TriggerEvent& trigger,
-                          std::span<std::int16_t> out) override {
-    if (trigger.sequence == fail_at_)
-      throw std::runtime_error("digitizer: FIFO overrun");
-    return inner_->Acquire(trigger, out);
-  }
-  bool concurrent_acquire() const override { return true; }
-
- private:
-  Digitizer* inner_;
-  std::uint64_t fail_at_;
-};
-
 TEST(AcquisitionTest, ADeviceErrorOnAWorkerDeliversEverythingBeforeIt) {
   ScanSpec spec;
   spec.length_u_mm = 20.0;
@@ -427,7 +406,7 @@ TEST(AcquisitionTest, ADeviceErrorOnAWorkerDeliversEverythingBeforeIt) {
   options.chunk_records = 4;
   options.workers = 4;
   EmulatedCell cell(MakeConfig(spec));
-  FailingConcurrentDigitizer digitizer(&cell.digitizer(), 37);
+  FailingDigitizer digitizer(&cell.digitizer(), 37, /*concurrent=*/true);
   CellDevices devices = cell.devices();
   devices.digitizer = &digitizer;
   EXPECT_THROW(RunAcquisition(devices, cell.job(), clock, sink, options),
