@@ -417,6 +417,7 @@ HttpServer::HttpServer(const Config& config, const api::Router& router,
       router_(router),
       metrics_(metrics),
       ioc_(config.io_threads),
+      work_(net::make_work_guard(ioc_)),
       acceptor_(net::make_strand(ioc_)),
       handler_pool_(static_cast<size_t>(config.handler_threads)) {}
 
@@ -523,6 +524,7 @@ void HttpServer::Shutdown() {
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  work_.reset();
   ioc_.stop();
   for (auto& t : threads_) {
     if (t.joinable()) t.join();

@@ -1,11 +1,13 @@
 #pragma once
 
 #include <atomic>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -61,16 +63,25 @@ class HttpServer {
   Config config_;
   const api::Router& router_;
   api::Metrics& metrics_;
-  boost::asio::io_context ioc_;
-  boost::asio::ip::tcp::acceptor acceptor_;
-  boost::asio::thread_pool handler_pool_;
-  std::vector<std::thread> threads_;
+  // What a Session's destructor touches (Unregister) is declared before ioc_,
+  // so it outlives ioc_: destroying an io_context destroys the handlers still
+  // queued in it, and with them possibly the last reference to a session.
   std::mutex sessions_mutex_;
   std::set<std::weak_ptr<Session>, std::owner_less<std::weak_ptr<Session>>>
       sessions_;
   std::atomic<size_t> open_sessions_{0};
   std::atomic<bool> shutting_down_{false};
   bool shut_down_ = false;
+  boost::asio::io_context ioc_;
+  // Keeps the I/O threads in run() while nothing is pending (all connections
+  // idle-closed, the acceptor closed by StopAccepting): otherwise run()
+  // returns, and what Shutdown posts to close a session would never run.
+  std::optional<
+      boost::asio::executor_work_guard<boost::asio::io_context::executor_type>>
+      work_;
+  boost::asio::ip::tcp::acceptor acceptor_;
+  boost::asio::thread_pool handler_pool_;
+  std::vector<std::thread> threads_;
 };
 
 /// Constant-time comparison of two byte strings (for tokens): the time does not

@@ -121,5 +121,57 @@ TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
   EXPECT_NE(out.find("HTTP/1.1 200"), std::string::npos);
 }
 
+// A connection that closes itself just as the server shuts down, 40 times:
+// every session must be destroyed and unregistered. The race this guards
+// (a session's close posted after the I/O threads had left run(), then the
+// session released inside ~io_context after the session table was gone)
+// crashed the pipelined test above about once in a hundred runs on a loaded
+// machine; these rounds did not hit it against that code in 800 tries, so the
+// fix rests on the core dump's stack and the member order (http_server.h).
+TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
+  api::Router router;
+  router.Add("GET", "/slow", {.summary = "s", .responses = {{200, "ok"}}},
+             [](api::Request&) {
+               std::this_thread::sleep_for(std::chrono::milliseconds(20));
+               return api::Response::Json(200, {{"slow", true}});
+             });
+  router.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
+             [](api::Request&) {
+               return api::Response::Json(200, {{"fast", true}});
+             });
+  api::Metrics metrics;
+  Config config;
+  config.port = 0;
+  config.max_pipelined = 4;
+  config.header_timeout = std::chrono::milliseconds(10);
+  const std::string request =
+      "GET /slow HTTP/1.1\r\nHost: x\r\n\r\n"
+      "GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+  for (int round = 0; round < 40; ++round) {
+    auto server = std::make_unique<HttpServer>(config, router, metrics);
+    const unsigned short port = server->Listen().port();
+    server->Start();
+    boost::asio::io_context ioc;
+    boost::beast::tcp_stream s(ioc);
+    s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+    s.expires_after(std::chrono::seconds(10));
+    boost::asio::write(s, boost::asio::buffer(request));
+    std::string out;
+    char buf[1024];
+    boost::beast::error_code ec;
+    while (!ec) {
+      const size_t n = s.read_some(boost::asio::buffer(buf), ec);
+      out.append(buf, n);
+    }
+    ASSERT_NE(out.find("{\"fast\":true}"), std::string::npos) << out;
+    server->Shutdown();
+    server.reset();
+  }
+  // Every session was destroyed, and unregistered itself.
+  const std::string text = metrics.Serialize();
+  EXPECT_NE(text.find("\nutcell_http_connections 0\n"), std::string::npos)
+      << text;
+}
+
 }  // namespace
 }  // namespace utcell::server
