@@ -391,8 +391,18 @@ Database::Database(const std::string& path, OpenOptions options) {
     sqlite3_busy_timeout(
         db_, static_cast<int>(timeout_ms > INT_MAX ? INT_MAX : timeout_ms));
     const bool writable = options.mode != OpenOptions::Mode::kReadOnly;
-    // Must precede the first CREATE TABLE to take effect, so set it on every
-    // open: on an existing database it is a harmless no-op.
+    // Both must precede the first CREATE TABLE to take effect, so they are set
+    // on every open: on an existing database they are harmless no-ops. The
+    // page size goes first: auto_vacuum fixes it for a new file.
+    if (writable && options.page_size != 0) {
+      const int size = options.page_size;
+      if (size < 512 || size > 65536 || (size & (size - 1)) != 0)
+        throw Error(SQLITE_MISUSE,
+                    "page size " + std::to_string(size) +
+                        " is not a power of two from 512 to 65536");
+      // A number from code, not input (PRAGMA takes no bound parameters).
+      Execute("PRAGMA page_size = " + std::to_string(size));
+    }
     if (writable) Execute("PRAGMA auto_vacuum = INCREMENTAL");
     if (!is_memory() && writable) {
       Statement wal(*this, "PRAGMA journal_mode = WAL");

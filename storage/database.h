@@ -70,6 +70,14 @@ class Error : public std::runtime_error {
 };
 
 /// How Database opens its file.
+/// The page size of the databases utcell creates. Bulk A-scan storage writes
+/// a WAL frame (and later a checkpoint copy) per page: with 16 KiB pages the
+/// storing thread's CPU per A-scan is about half that with SQLite's 4 KiB,
+/// and 64 KiB pages gain nothing more while making every small update (a
+/// job's progress) write a 64 KiB frame. tests/bench/scan_store_replay
+/// measures it (tests/bench/README.md).
+inline constexpr int kDefaultPageSize = 16384;
+
 struct OpenOptions {
   enum class Mode { kReadWriteCreate, kReadWrite, kReadOnly };
   Mode mode = Mode::kReadWriteCreate;
@@ -77,6 +85,10 @@ struct OpenOptions {
   std::chrono::milliseconds busy_timeout{5000};
   /// Accept "file:" URIs as the path (e.g. "file:x?mode=memory&cache=shared").
   bool uri = false;
+  /// Page size in bytes of a database created by this open (a power of two,
+  /// 512 … 65536); 0 takes SQLite's (4096). An existing file keeps the size
+  /// it was created with. See kDefaultPageSize.
+  int page_size = kDefaultPageSize;
 };
 
 class Database;
@@ -197,10 +209,10 @@ class CachedStatement {
 };
 
 /// One SQLite connection. Opening a file sets journal_mode=WAL,
-/// synchronous=NORMAL, foreign_keys=ON, the busy timeout, and
-/// auto_vacuum=INCREMENTAL (which takes effect only on a database that has no
-/// table yet). ":memory:" (or "") opens a private in-memory database (journal
-/// in memory). Not thread-safe (see the file comment). Move-only; the
+/// synchronous=NORMAL, foreign_keys=ON, the busy timeout, and the page size
+/// and auto_vacuum=INCREMENTAL (which take effect only on a database that has
+/// no table yet). ":memory:" (or "") opens a private in-memory database
+/// (journal in memory). Not thread-safe (see the file comment). Move-only; the
 /// destructor closes the connection and never throws.
 class Database {
  public:

@@ -5,3 +5,7 @@ foreach(source ${bench_sources})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE utcell_server utcell_engine benchmark::benchmark)
 endforeach()
+
+# The storage path alone against write+fdatasync (tests/bench/scan_tube.sh runs it).
+add_executable(scan_store_replay scan_store_replay.cc)
+target_link_libraries(scan_store_replay PRIVATE utcell_storage)

@@ -10,13 +10,16 @@
 #     -c  A-scan sample compression of the server (default: the server's default)
 #     -k  keep the temporary directory (database) for inspection
 #     UTCELL_BINARY  default build/release/server/utcell-server
+# Then, when built (target scan_store_replay), the storage path alone: the same
+# chunks replayed through the storing thread's code into a fresh database in
+# the same directory, against the same floor (tests/bench/scan_store_replay.cc).
 # Needs curl, jq and sqlite3: scripts/install-deps.sh --bench.
 set -euo pipefail
 
 length=250
 compression=""
 keep=0
-usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while getopts "l:c:kh" opt; do
   case "$opt" in
     l) length=$OPTARG ;;
@@ -177,3 +180,12 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "  scanning / dd floor    %8.2f\n", scan / dd;
   printf "  end to end / dd floor  %8.2f\n", total / dd;
 }'
+
+# The storage path alone, without the emulation's CPU on the same two cores.
+replay=$(dirname "$binary")/../tests/bench/scan_store_replay
+if [ -x "$replay" ]; then
+  "$replay" "$tmp/tube.db" "$tmp" --job "$id"
+  rm -f "$tmp"/replay.db*
+else
+  echo "(no $replay: build the target scan_store_replay for the storage path alone)"
+fi

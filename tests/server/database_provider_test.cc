@@ -77,21 +77,21 @@ TEST(DatabaseProvider, WithoutQuotaThereIsNoPageLimitOfOurs) {
 TEST(DatabaseProvider, QuotaRoundsUpToWholePagesOnEveryConnection) {
   std::string path = TempDb();
   {
-    // 3 MiB + 1 byte: 769 pages of 4 KiB (page_size × count ≥ the quota).
+    // 3 MiB + 1 byte: 193 pages of 16 KiB (page_size × count ≥ the quota).
     DatabaseProvider provider(path, {.max_db_bytes = (3u << 20) + 1});
     storage::Database& mine = provider.ThisThread();
-    EXPECT_EQ(mine.QueryInt64("PRAGMA page_size"), 4096);
-    EXPECT_EQ(mine.QueryInt64("PRAGMA max_page_count"), 769);
+    ASSERT_EQ(mine.QueryInt64("PRAGMA page_size"), 16384);
+    EXPECT_EQ(mine.QueryInt64("PRAGMA max_page_count"), 193);
     std::int64_t other = 0;
     std::thread([&] {
       other = provider.ThisThread().QueryInt64("PRAGMA max_page_count");
     }).join();
-    EXPECT_EQ(other, 769);
+    EXPECT_EQ(other, 193);
     const auto free = QuotaFreeBytes(mine);
     ASSERT_TRUE(free);
     const std::int64_t used = mine.QueryInt64("PRAGMA page_count") -
                               mine.QueryInt64("PRAGMA freelist_count");
-    EXPECT_EQ(*free, static_cast<std::uint64_t>(769 - used) * 4096);
+    EXPECT_EQ(*free, static_cast<std::uint64_t>(193 - used) * 16384);
   }
   std::filesystem::remove(path);
 }
@@ -114,7 +114,9 @@ TEST(DatabaseProvider, AWriteBeyondTheQuotaFailsFullAndRollsBack) {
     }
     EXPECT_FALSE(db.InTransaction());
     EXPECT_EQ(db.QueryInt64("SELECT count(*) FROM quota_probe"), 10);
-    EXPECT_LE(db.QueryInt64("PRAGMA page_count"), 512);
+    EXPECT_LE(
+        db.QueryInt64("PRAGMA page_count") * db.QueryInt64("PRAGMA page_size"),
+        std::int64_t{2} << 20);
     {
       auto check = db.Prepare("PRAGMA integrity_check");
       ASSERT_TRUE(check.Step());

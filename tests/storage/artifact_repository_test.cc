@@ -248,7 +248,9 @@ TEST(ArtifactVacuumTest, DeletingABigArtifactShrinksTheFileAfterVacuum) {
   db.Checkpoint();
   // Without the vacuum the pages are only free-listed: the file keeps its size.
   EXPECT_EQ(std::filesystem::file_size(path), with_blob);
-  EXPECT_GT(db.IncrementalVacuum(), 2000);
+  // 8 MiB of pages go back to the file system.
+  EXPECT_GE(db.IncrementalVacuum() * db.QueryInt64("PRAGMA page_size"),
+            std::int64_t{8} << 20);
   db.Checkpoint();
   EXPECT_LT(std::filesystem::file_size(path), 1u << 20);
 }

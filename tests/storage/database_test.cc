@@ -255,7 +255,8 @@ TEST(ErrorTest, FullDatabaseIsReportedAsFull) {
   Database db(":memory:");
   db.Execute("CREATE TABLE t (b BLOB)");
   db.Execute("PRAGMA max_page_count = 20");
-  std::vector<std::byte> big(200 * 1024, std::byte{7});
+  // Bigger than 20 pages of any size.
+  std::vector<std::byte> big(2 << 20, std::byte{7});
   Statement s = db.Prepare("INSERT INTO t VALUES (?)");
   s.BindBlob(1, big);
   try {
@@ -293,6 +294,49 @@ TEST(DatabaseTest, FileIsOpenedInWalWithForeignKeysAndIncrementalVacuum) {
   EXPECT_EQ(db.QueryInt64("PRAGMA busy_timeout"), 5000);
   db.Execute("CREATE TABLE t (x)");
   EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);  // INCREMENTAL
+}
+
+TEST(DatabaseTest, NewFilesTakeThePageSizeExistingOnesKeepTheirs) {
+  TempDir dir;
+  {
+    Database db(dir.File("default.db"));
+    db.Execute("CREATE TABLE t (x)");
+    EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), kDefaultPageSize);
+    EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);
+  }
+  OpenOptions small;
+  small.page_size = 4096;
+  {
+    Database db(dir.File("small.db"), small);
+    db.Execute("CREATE TABLE t (x)");
+    EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), 4096);
+    EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);
+  }
+  // Reopened with the default, a 4 KiB file stays 4 KiB (WAL mode cannot
+  // change it; the open must not fail either).
+  Database again(dir.File("small.db"));
+  EXPECT_EQ(again.QueryInt64("PRAGMA page_size"), 4096);
+  OpenOptions none;
+  none.page_size = 0;
+  Database sqlite_default(dir.File("sqlite.db"), none);
+  sqlite_default.Execute("CREATE TABLE t (x)");
+  EXPECT_EQ(sqlite_default.QueryInt64("PRAGMA page_size"), 4096);
+}
+
+TEST(DatabaseTest, APageSizeThatSqliteWouldIgnoreIsRefused) {
+  TempDir dir;
+  for (int size : {256, 3000, 131072, -4096}) {
+    OpenOptions options;
+    options.page_size = size;
+    try {
+      Database db(dir.File("bad.db"), options);
+      ADD_FAILURE() << "page size " << size << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::to_string(size)),
+                std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(DatabaseTest, BusyTimeoutIsConfigurable) {
@@ -576,7 +620,8 @@ TEST(DatabaseTest, IncrementalVacuumShrinksTheFile) {
   db.Execute("DELETE FROM t");
   EXPECT_GT(db.QueryInt64("PRAGMA freelist_count"), 0);
   const std::int64_t freed = db.IncrementalVacuum();
-  EXPECT_GT(freed, 1000);  // 4 MiB in 4 KiB pages
+  // 4 MiB in pages of the default size.
+  EXPECT_GE(freed, (4 << 20) / kDefaultPageSize);
   EXPECT_EQ(db.QueryInt64("PRAGMA freelist_count"), 0);
   db.Checkpoint();
   EXPECT_LT(std::filesystem::file_size(path), full / 4);

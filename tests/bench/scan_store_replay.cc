@@ -1,0 +1,323 @@
+// The storage path alone against the disk's floor. Reads a stored scan (for
+// example the one tests/bench/scan_tube.sh -k leaves), encodes its chunks in
+// memory as the acquisition's workers do, then times what the scan's storing
+// thread does with them (server/scan_pipeline.cc StoringSink::Store): one
+// transaction per chunk with ScanRepository::AppendEncoded and the job's
+// checkpoint, progress every 100 ms, the BackgroundCheckpointer running,
+// into a fresh database in DEST_DIR; then a TRUNCATE checkpoint, after which
+// every byte is in the database file and synced. In the same run it writes
+// the same number of bytes with write() and fdatasync into DEST_DIR (what
+// `dd bs=1M conv=fdatasync` does), before and after the replay: the floor;
+// and twice over, as WAL mode must (WAL, then checkpoint).
+//
+//   scan_store_replay SOURCE_DB DEST_DIR [--page-size BYTES]
+//                     [--chunk-records N] [--restart-mib M]
+//                     [--interval-ms T] [--job ID]
+//
+// --page-size: of the new database (default: the server's, 0: SQLite's).
+// --chunk-records: regroup the records into chunks of N (default: as stored).
+// --restart-mib, --interval-ms: the BackgroundCheckpointer's bound on the
+// WAL and its period (default: the scan pipeline's, 64 MiB and 50 ms).
+//
+// No emulation runs, so the ratio is SQLite's and the disk's alone, not the
+// CPU the emulated hardware takes from the same two cores.
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "storage/checkpointer.h"
+#include "storage/database.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+#include "storage/scan_repository.h"
+
+namespace utcell::storage {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) +
+         1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+[[noreturn]] void Fail(const std::string& message) {
+  std::fprintf(stderr, "scan_store_replay: %s\n", message.c_str());
+  std::exit(1);
+}
+
+// `bytes` zero bytes in 1 MiB writes, then fdatasync: dd's floor. Seconds.
+double WriteFloor(const std::filesystem::path& path, std::int64_t bytes) {
+  const std::vector<char> block(std::size_t{1} << 20, 0);
+  const auto t0 = Clock::now();
+  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) Fail("cannot create " + path.string() + ": " + strerror(errno));
+  for (std::int64_t left = bytes; left > 0;) {
+    const auto n = static_cast<std::size_t>(
+        std::min<std::int64_t>(left, static_cast<std::int64_t>(block.size())));
+    const ssize_t written = write(fd, block.data(), n);
+    if (written <= 0)
+      Fail("write to " + path.string() + ": " + strerror(errno));
+    left -= written;
+  }
+  if (fdatasync(fd) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
+  close(fd);
+  const double s = Seconds(Clock::now() - t0);
+  std::filesystem::remove(path);
+  return s;
+}
+
+// What WAL mode cannot do with less: the bytes written and synced once (the
+// WAL), then read back and written and synced again (the checkpoint into the
+// database file). Seconds.
+double WriteTwiceFloor(const std::filesystem::path& dir, std::int64_t bytes) {
+  const std::filesystem::path first = dir / "floor-wal.bin";
+  const std::filesystem::path second = dir / "floor-db.bin";
+  std::vector<char> block(std::size_t{1} << 20, 0);
+  const auto t0 = Clock::now();
+  const int in = open(first.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0644);
+  const int out = open(second.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (in < 0 || out < 0)
+    Fail("cannot create the floor files in " + dir.string());
+  auto put = [&](int fd, std::size_t n) {
+    if (write(fd, block.data(), n) != static_cast<ssize_t>(n))
+      Fail("write: " + std::string(strerror(errno)));
+  };
+  for (std::int64_t left = bytes; left > 0;) {
+    const auto n = static_cast<std::size_t>(
+        std::min<std::int64_t>(left, static_cast<std::int64_t>(block.size())));
+    put(in, n);
+    left -= static_cast<std::int64_t>(n);
+  }
+  if (fdatasync(in) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
+  for (std::int64_t at = 0; at < bytes;) {
+    const auto n = static_cast<std::size_t>(std::min<std::int64_t>(
+        bytes - at, static_cast<std::int64_t>(block.size())));
+    if (pread(in, block.data(), n, at) != static_cast<ssize_t>(n))
+      Fail("pread: " + std::string(strerror(errno)));
+    put(out, n);
+    at += static_cast<std::int64_t>(n);
+  }
+  if (fdatasync(out) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
+  close(in);
+  close(out);
+  const double s = Seconds(Clock::now() - t0);
+  std::filesystem::remove(first);
+  std::filesystem::remove(second);
+  return s;
+}
+
+struct Chunk {
+  std::vector<std::int16_t> samples;  // kept only when stored uncompressed
+  std::unique_ptr<EncodedChunk> encoded;
+};
+
+int Run(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr,
+                 "usage: scan_store_replay SOURCE_DB DEST_DIR [--page-size "
+                 "BYTES] [--chunk-records N] [--job ID]\n");
+    return 2;
+  }
+  const std::string source_path = argv[1];
+  const std::filesystem::path dest_dir = argv[2];
+  int page_size = kDefaultPageSize;  // 0: SQLite's (4096)
+  std::size_t chunk_records = 0;     // 0: as stored
+  std::int64_t restart_mib = 64;
+  int interval_ms = 50;
+  std::optional<std::string> job_arg;
+  for (int i = 3; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--page-size") {
+      page_size = std::atoi(argv[i + 1]);
+    } else if (flag == "--chunk-records") {
+      chunk_records = static_cast<std::size_t>(std::atol(argv[i + 1]));
+    } else if (flag == "--restart-mib") {
+      restart_mib = std::atol(argv[i + 1]);
+    } else if (flag == "--interval-ms") {
+      interval_ms = std::atoi(argv[i + 1]);
+    } else if (flag == "--job") {
+      job_arg = argv[i + 1];
+    } else {
+      Fail("unknown option " + flag);
+    }
+  }
+
+  // The source scan, encoded chunk by chunk as the workers would.
+  OpenOptions read_only;
+  read_only.mode = OpenOptions::Mode::kReadOnly;
+  Database source(source_path, read_only);
+  std::string job_id;
+  if (job_arg) {
+    job_id = *job_arg;
+  } else {
+    Statement s(source, "SELECT job_id FROM scans ORDER BY created_at LIMIT 1");
+    if (!s.Step()) Fail(source_path + " holds no scan");
+    job_id = s.ColumnText(0);
+  }
+  ScanRepository source_scans(source);
+  const std::optional<ScanInfo> info = source_scans.Info(job_id);
+  if (!info) Fail("job " + job_id + " has no scan in " + source_path);
+  std::vector<Chunk> chunks;
+  std::int64_t bytes = 0;
+  const auto spr = static_cast<std::size_t>(info->samples_per_record);
+  std::vector<ScanRecord> pending_records;
+  std::vector<std::int16_t> pending_samples;
+  std::int64_t pending_first = 0;
+  auto encode = [&](std::int64_t first, std::span<const ScanRecord> records,
+                    std::span<const std::int16_t> samples) {
+    Chunk chunk;
+    chunk.encoded = std::make_unique<EncodedChunk>();
+    if (info->compression == SampleCompression::kNone) {
+      chunk.samples.assign(samples.begin(), samples.end());
+      samples = chunk.samples;
+    }
+    chunk.encoded->Encode(first, records, samples, info->compression,
+                          info->zstd_level);
+    bytes += static_cast<std::int64_t>(chunk.encoded->packed_records().size() +
+                                       chunk.encoded->stored_samples().size());
+    chunks.push_back(std::move(chunk));
+  };
+  source_scans.ForEachChunk(job_id, [&](const ScanChunkView& view) {
+    if (chunk_records == 0) {
+      encode(view.first_record, view.records, view.samples);
+      return;
+    }
+    for (std::size_t i = 0; i < view.records.size(); ++i) {
+      if (pending_records.empty())
+        pending_first = view.first_record + static_cast<std::int64_t>(i);
+      pending_records.push_back(view.records[i]);
+      pending_samples.insert(pending_samples.end(),
+                             view.samples.begin() + i * spr,
+                             view.samples.begin() + (i + 1) * spr);
+      if (pending_records.size() == chunk_records) {
+        encode(pending_first, pending_records, pending_samples);
+        pending_records.clear();
+        pending_samples.clear();
+      }
+    }
+  });
+  if (!pending_records.empty())
+    encode(pending_first, pending_records, pending_samples);
+  if (chunks.empty()) Fail("job " + job_id + " has no stored chunk");
+
+  const double floor_before = WriteFloor(dest_dir / "floor.bin", bytes);
+
+  // The replay, as the storing thread writes.
+  const std::filesystem::path dest = dest_dir / "replay.db";
+  for (const char* suffix : {"", "-wal", "-shm"})
+    std::filesystem::remove(dest.string() + suffix);
+  OpenOptions create;
+  create.page_size = page_size;
+  Database db = OpenAndMigrate(dest.string(), create);
+  JobRepository jobs(db);
+  ScanRepository scans(db);
+  NewJob new_job;
+  new_job.mode = "through_transmission";
+  new_job.request_json = "{}";
+  new_job.points_total = info->records_expected;
+  const std::string id = jobs.Insert(new_job).id;
+  scans.Create(id, info->settings_json, info->samples_per_record,
+               info->records_expected, info->compression, info->zstd_level);
+
+  const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuSeconds();
+  std::int64_t stored = 0;
+  double commits_s = 0.0, commit_cpu_s = 0.0;
+  {
+    BackgroundCheckpointer checkpointer(
+        db, std::chrono::milliseconds(interval_ms), restart_mib << 20);
+    auto last_progress = t0;
+    for (const Chunk& chunk : chunks) {
+      stored = chunk.encoded->first_record() +
+               static_cast<std::int64_t>(chunk.encoded->records());
+      Transaction tx(db);
+      scans.AppendEncoded(id, *chunk.encoded);
+      jobs.SaveCheckpoint(id, "{\"records\":" + std::to_string(stored) + "}");
+      tx.Commit();
+      const auto now = Clock::now();
+      if (now - last_progress >= std::chrono::milliseconds(100)) {
+        last_progress = now;
+        jobs.UpdateProgress(id, stored, info->records_expected,
+                            static_cast<double>(stored) /
+                                static_cast<double>(info->records_expected));
+      }
+    }
+    commits_s = Seconds(Clock::now() - t0);
+    commit_cpu_s = ThreadCpuSeconds() - cpu0;
+  }
+  db.Checkpoint();  // the rest of the WAL into the file, synced
+  const double durable_s = Seconds(Clock::now() - t0);
+
+  const double floor_after = WriteFloor(dest_dir / "floor.bin", bytes);
+  const double twice_s = WriteTwiceFloor(dest_dir, bytes);
+  const double floor_s = 0.5 * (floor_before + floor_after);
+  const std::optional<ScanInfo> replayed = scans.Info(id);
+  if (!replayed || replayed->records_stored != stored ||
+      stored != info->records_stored)
+    Fail("the replay stored " +
+         std::to_string(replayed ? replayed->records_stored : 0) +
+         " records of " + std::to_string(info->records_stored));
+  struct stat st {};
+  stat(dest.c_str(), &st);
+
+  const double mb = static_cast<double>(bytes) / 1e6;
+  std::printf(
+      "storage replay, %lld records in %zu chunks (samples: %s), %lld B "
+      "pages\n",
+      static_cast<long long>(stored), chunks.size(),
+      std::string(ToString(info->compression)).c_str(),
+      static_cast<long long>(db.QueryInt64("PRAGMA page_size")));
+  std::printf("  bytes                  %8.1f MB (database file %.1f MB)\n", mb,
+              static_cast<double>(st.st_size) / 1e6);
+  std::printf(
+      "  committed              %8.2f s   %8.0f A-scans/s  %7.1f MB/s  (CPU "
+      "%.2f s, %.2f us/A-scan)\n",
+      commits_s, static_cast<double>(stored) / commits_s, mb / commits_s,
+      commit_cpu_s, 1e6 * commit_cpu_s / static_cast<double>(stored));
+  std::printf(
+      "  in the file, synced    %8.2f s   %8.0f A-scans/s  %7.1f MB/s\n",
+      durable_s, static_cast<double>(stored) / durable_s, mb / durable_s);
+  std::printf("  floor (write+fdatasync)%8.2f s   (%.2f before, %.2f after)\n",
+              floor_s, floor_before, floor_after);
+  std::printf(
+      "  written twice, synced  %8.2f s   (WAL then checkpoint: the least WAL "
+      "mode can do)\n",
+      twice_s);
+  std::printf("  committed / floor      %8.2f\n", commits_s / floor_s);
+  std::printf("  synced / floor         %8.2f\n", durable_s / floor_s);
+  std::printf("  synced / written twice %8.2f\n", durable_s / twice_s);
+  return 0;
+}
+
+}  // namespace
+}  // namespace utcell::storage
+
+int main(int argc, char** argv) {
+  try {
+    return utcell::storage::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "scan_store_replay: %s\n", e.what());
+    return 1;
+  }
+}
