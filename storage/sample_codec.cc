@@ -1,9 +1,12 @@
 #include "storage/sample_codec.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace utcell::storage {
 namespace {
@@ -23,6 +26,85 @@ constexpr std::int16_t Unzigzag(std::uint16_t z) {
       static_cast<std::uint16_t>(z >> 1) ^
       static_cast<std::uint16_t>(-static_cast<int>(z & 1u)));
 }
+
+// The bytes of a block as little-endian 32-bit words: 32 values of b bits
+// are exactly b words, so a word never straddles two blocks.
+inline void Store32(std::byte* o, std::uint32_t w) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(o, &w, 4);
+  } else {
+    for (int i = 0; i < 4; ++i) o[i] = static_cast<std::byte>(w >> (8 * i));
+  }
+}
+
+inline std::uint32_t Load32(const std::byte* p) {
+  std::uint32_t w = 0;
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(&w, p, 4);
+  } else {
+    for (int i = 0; i < 4; ++i)
+      w |= std::to_integer<std::uint32_t>(p[i]) << (8 * i);
+  }
+  return w;
+}
+
+// One block at a width known at compile time: with the loop unrolled every
+// shift and every word boundary is a constant, so a block is straight-line
+// code (the general loop paid a data-dependent branch per byte).
+template <int B>
+std::byte* PackBlock(const std::uint16_t* z, std::byte* o) {
+  std::uint64_t bits = 0;
+  int held = 0;
+#pragma GCC unroll 32
+  for (std::size_t k = 0; k < kBitpackBlock; ++k) {
+    bits |= static_cast<std::uint64_t>(z[k]) << held;
+    held += B;
+    if (held >= 32) {
+      Store32(o, static_cast<std::uint32_t>(bits));
+      o += 4;
+      bits >>= 32;
+      held -= 32;
+    }
+  }
+  return o;
+}
+
+template <int B>
+const std::byte* UnpackBlock(const std::byte* p, std::int16_t* out) {
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << B) - 1;
+  std::uint64_t bits = 0;
+  int held = 0;
+#pragma GCC unroll 32
+  for (std::size_t k = 0; k < kBitpackBlock; ++k) {
+    if (held < B) {
+      bits |= static_cast<std::uint64_t>(Load32(p)) << held;
+      p += 4;
+      held += 32;
+    }
+    out[k] = Unzigzag(static_cast<std::uint16_t>(bits & kMask));
+    bits >>= B;
+    held -= B;
+  }
+  return p;
+}
+
+using PackFn = std::byte* (*)(const std::uint16_t*, std::byte*);
+using UnpackFn = const std::byte* (*)(const std::byte*, std::int16_t*);
+
+template <std::size_t... B>
+constexpr std::array<PackFn, sizeof...(B)> PackTable(
+    std::index_sequence<B...>) {
+  return {&PackBlock<static_cast<int>(B)>...};
+}
+template <std::size_t... B>
+constexpr std::array<UnpackFn, sizeof...(B)> UnpackTable(
+    std::index_sequence<B...>) {
+  return {&UnpackBlock<static_cast<int>(B)>...};
+}
+
+// Widths 0 … 16 (width 0 packs nothing and unpacks zeros).
+constexpr auto kPack = PackTable(std::make_index_sequence<17>());
+constexpr auto kUnpack = UnpackTable(std::make_index_sequence<17>());
 
 }  // namespace
 
@@ -47,18 +129,7 @@ std::size_t BitpackEncode(std::span<const std::int16_t> samples,
     std::fill(z + m, z + kBitpackBlock, std::uint16_t{0});
     const int b = std::bit_width(any);
     *o++ = static_cast<std::byte>(b);
-    // 32 values of b bits are exactly 4·b bytes.
-    std::uint64_t bits = 0;
-    int held = 0;
-    for (std::size_t k = 0; k < kBitpackBlock; ++k) {
-      bits |= static_cast<std::uint64_t>(z[k]) << held;
-      held += b;
-      while (held >= 8) {
-        *o++ = static_cast<std::byte>(bits & 0xffu);
-        bits >>= 8;
-        held -= 8;
-      }
-    }
+    o = kPack[static_cast<std::size_t>(b)](z, o);
   }
   return static_cast<std::size_t>(o - out.data());
 }
@@ -67,6 +138,7 @@ void BitpackDecode(std::span<const std::byte> in, std::span<std::int16_t> out) {
   const std::byte* p = in.data();
   const std::byte* const end = p + in.size();
   const std::size_t n = out.size();
+  std::int16_t last[kBitpackBlock];
   for (std::size_t i = 0; i < n; i += kBitpackBlock) {
     if (p == end)
       throw std::runtime_error("bitpack: truncated at sample " +
@@ -80,22 +152,14 @@ void BitpackDecode(std::span<const std::byte> in, std::span<std::int16_t> out) {
       throw std::runtime_error("bitpack: truncated at sample " +
                                std::to_string(i));
     const std::size_t m = std::min(kBitpackBlock, n - i);
-    const std::uint32_t mask = (1u << b) - 1u;
-    std::uint64_t bits = 0;
-    int held = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-      while (held < b) {
-        bits |= static_cast<std::uint64_t>(std::to_integer<unsigned>(*p++))
-                << held;
-        held += 8;
-      }
-      out[i + k] = Unzigzag(static_cast<std::uint16_t>(bits & mask));
-      bits >>= b;
-      held -= b;
+    // A whole block straight into `out`; a partial last one (its padding
+    // included) through a scratch block.
+    if (m == kBitpackBlock) {
+      p = kUnpack[static_cast<std::size_t>(b)](p, out.data() + i);
+    } else {
+      p = kUnpack[static_cast<std::size_t>(b)](p, last);
+      std::copy_n(last, m, out.data() + i);
     }
-    // The padding of a partial block: skip its bytes.
-    const std::size_t used = (m * static_cast<std::size_t>(b) + 7) / 8;
-    p += bytes - used;
   }
   if (p != end)
     throw std::runtime_error("bitpack: " + std::to_string(end - p) +

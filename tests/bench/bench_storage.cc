@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -14,6 +15,7 @@
 #include "storage/database.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
+#include "storage/sample_codec.h"
 
 namespace utcell::storage {
 namespace {
@@ -123,6 +125,51 @@ void BM_ClaimNext(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ClaimNext)->Arg(0)->Arg(100000)->Unit(benchmark::kMicrosecond);
+
+// Bit packing of A-scans as the scan stores them: 1024 records of 1000
+// samples, a tone burst of 3000 counts in noise of 2 counts rms (what the
+// emulated digitizer gives; 3-5 bits a sample away from the pulse).
+std::vector<std::int16_t> AscanChunk() {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  std::vector<std::int16_t> x(1024 * 1000);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double t = (static_cast<double>(i % 1000) - 500.0) / 50.0;  // µs
+    const double pulse =
+        3000.0 * std::exp(-t * t / 0.5) * std::cos(2 * M_PI * 2.25 * t);
+    x[i] = static_cast<std::int16_t>(std::lround(pulse + noise(rng)));
+  }
+  return x;
+}
+
+void BM_BitpackEncode(benchmark::State& state) {
+  const std::vector<std::int16_t> x = AscanChunk();
+  std::vector<std::byte> out(BitpackBound(x.size()));
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    bytes = BitpackEncode(x, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(x.size()));
+  state.counters["ratio"] = 2.0 * static_cast<double>(x.size()) / bytes;
+}
+BENCHMARK(BM_BitpackEncode)->Unit(benchmark::kMicrosecond);
+
+void BM_BitpackDecode(benchmark::State& state) {
+  const std::vector<std::int16_t> x = AscanChunk();
+  std::vector<std::byte> in(BitpackBound(x.size()));
+  in.resize(BitpackEncode(x, in));
+  std::vector<std::int16_t> out(x.size());
+  for (auto _ : state) {
+    BitpackDecode(in, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  if (out != x) state.SkipWithError("the round trip changed the samples");
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(x.size()));
+}
+BENCHMARK(BM_BitpackDecode)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace utcell::storage

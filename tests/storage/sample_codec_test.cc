@@ -41,6 +41,58 @@ TEST(Bitpack, RoundTripsEveryWidthAndLength) {
   }
 }
 
+// The format spelled out bit by bit (sample_codec.h): per block of 32 its
+// width byte, then each zigzag value's bits, least significant first, into
+// consecutive bits of consecutive bytes, least significant bit first.
+std::vector<std::byte> ReferenceEncode(const std::vector<std::int16_t>& x) {
+  std::vector<std::byte> out;
+  for (std::size_t i = 0; i < x.size(); i += kBitpackBlock) {
+    std::uint16_t z[kBitpackBlock] = {};
+    std::uint16_t any = 0;
+    for (std::size_t k = 0; k < kBitpackBlock && i + k < x.size(); ++k) {
+      const auto u = static_cast<std::uint16_t>(x[i + k]);
+      z[k] = static_cast<std::uint16_t>((u << 1) ^ (x[i + k] < 0 ? 0xffff : 0));
+      any |= z[k];
+    }
+    int width = 0;
+    while (width < 16 && (any >> width) != 0) ++width;
+    out.push_back(static_cast<std::byte>(width));
+    std::vector<std::byte> block(4 * static_cast<std::size_t>(width));
+    std::size_t bit = 0;
+    for (std::size_t k = 0; k < kBitpackBlock; ++k) {
+      for (int j = 0; j < width; ++j, ++bit) {
+        if ((z[k] >> j) & 1u)
+          block[bit / 8] |= static_cast<std::byte>(1u << (bit % 8));
+      }
+    }
+    out.insert(out.end(), block.begin(), block.end());
+  }
+  return out;
+}
+
+TEST(Bitpack, EncodesExactlyTheDocumentedLayout) {
+  std::mt19937 rng(23);
+  for (int width = 0; width <= 16; ++width) {
+    for (std::size_t n : {1, 32, 45, 1000}) {
+      const int hi = width == 0 ? 0 : (1 << (width - 1)) - 1;
+      const int lo = width == 0 ? 0 : -(1 << (width - 1));
+      std::uniform_int_distribution<int> d(lo, hi);
+      std::vector<std::int16_t> x(n);
+      for (auto& v : x) v = static_cast<std::int16_t>(d(rng));
+      EXPECT_EQ(Encode(x), ReferenceEncode(x))
+          << "width " << width << " n " << n;
+    }
+  }
+  // Blocks of different widths back to back.
+  std::vector<std::int16_t> mixed;
+  for (int width = 16; width >= 0; --width)
+    for (int k = 0; k < 32; ++k)
+      mixed.push_back(static_cast<std::int16_t>(
+          width == 0 ? 0 : ((k % 2 != 0) ? 1 : -1) * ((1 << (width - 1)) - 1)));
+  EXPECT_EQ(Encode(mixed), ReferenceEncode(mixed));
+  EXPECT_EQ(Decode(ReferenceEncode(mixed), mixed.size()), mixed);
+}
+
 TEST(Bitpack, ExtremesAndBlockSizes) {
   std::vector<std::int16_t> x = {std::numeric_limits<std::int16_t>::min(),
                                  std::numeric_limits<std::int16_t>::max(), 0,
