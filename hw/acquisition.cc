@@ -372,25 +372,31 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     sink_cpu_s = ThreadCpuS() - cpu0;
   });
   std::vector<std::thread> pool;
-  pool.reserve(workers);
-  for (std::size_t w = 0; w < workers; ++w) {
-    pool.emplace_back([&, w] {
-      const double cpu0 = ThreadCpuS();
-      while (Chunk* c = pipe.PopFilled(&worker_wait_s[w])) {
-        CompleteChunk(job, *d.digitizer, sink, n, *c);
-        pipe.PushDone(c);
-      }
-      worker_cpu_s[w] = ThreadCpuS() - cpu0;
-    });
+  try {
+    pool.reserve(workers);
+    for (std::size_t w = 0; w < workers; ++w) {
+      pool.emplace_back([&, w] {
+        const double cpu0 = ThreadCpuS();
+        while (Chunk* c = pipe.PopFilled(&worker_wait_s[w])) {
+          CompleteChunk(job, *d.digitizer, sink, n, *c);
+          pipe.PushDone(c);
+        }
+        worker_cpu_s[w] = ThreadCpuS() - cpu0;
+      });
+    }
+  } catch (...) {
+    // No thread may be left joinable on the way out (~thread would call
+    // std::terminate): the ones started see the pipe closed and end.
+    pipe.Close();
+    for (std::thread& worker : pool) worker.join();
+    consumer.join();
+    throw;
   }
 
   // The common start: board armed and both controllers started at t = 0.
   const double t_start = 0.0;
-  d.board->Arm(t_start);
-  d.master->Start(t_start);
-  d.slave->Start(t_start);
   bool pacing = options.start_record == 0;
-  double pace_origin = clock.NowS();
+  double pace_origin = 0.0;
 
   std::vector<TriggerEvent> events;
   Chunk* chunk = nullptr;
@@ -405,6 +411,13 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   // rethrown.
   std::exception_ptr loop_error;
   try {
+    // Inside the try: a device that fails to arm or start (a real driver
+    // can) must end the threads above like any other device error, and stop
+    // a controller that did start.
+    d.board->Arm(t_start);
+    d.master->Start(t_start);
+    d.slave->Start(t_start);
+    pace_origin = clock.NowS();
     for (;;) {
       if (options.cancel && options.cancel->load()) {
         stop_all(t);

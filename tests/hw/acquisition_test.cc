@@ -230,6 +230,53 @@ TEST(AcquisitionTest, ADeviceErrorMidScanStopsTheCellAndPropagates) {
   EXPECT_EQ(cell.slave().Status(100.0).state, ControllerState::kStopped);
 }
 
+// A controller that refuses to start (a real one can: a drive not enabled).
+class RefusingController : public RobotController {
+ public:
+  explicit RefusingController(RobotController* inner) : inner_(inner) {}
+  std::string_view name() const override { return inner_->name(); }
+  double cycle_s() const override { return inner_->cycle_s(); }
+  void Load(const MotionProgram& program) override { inner_->Load(program); }
+  void Start(double) override {
+    throw Infeasible("slave", "drive power is off");
+  }
+  void Pause(double t_s) override { inner_->Pause(t_s); }
+  void Resume(double t_s) override { inner_->Resume(t_s); }
+  void Stop(double t_s) override { inner_->Stop(t_s); }
+  ControllerStatus Status(double t_s) const override {
+    return inner_->Status(t_s);
+  }
+  Joints EncoderJoints(double t_s) const override {
+    return inner_->EncoderJoints(t_s);
+  }
+  double EncoderExternal(double t_s) const override {
+    return inner_->EncoderExternal(t_s);
+  }
+  int LineOutput(double t_s) const override { return inner_->LineOutput(t_s); }
+
+ private:
+  RobotController* inner_;
+};
+
+TEST(AcquisitionTest,
+     AControllerThatFailsToStartEndsTheThreadsAndStopsTheOther) {
+  FastClock clock;
+  VectorSink sink;
+  AcquisitionOptions options;
+  options.workers = 2;
+  EmulatedCell cell(MakeConfig(ScanSpec{}));
+  RefusingController slave(&cell.slave());
+  CellDevices devices = cell.devices();
+  devices.slave = &slave;
+  // The sink and worker threads are already running when the slave refuses:
+  // the error must come out of RunAcquisition (not std::terminate), with
+  // the master, which had started, stopped again.
+  EXPECT_THROW(RunAcquisition(devices, cell.job(), clock, sink, options),
+               Infeasible);
+  EXPECT_TRUE(sink.records.empty());
+  EXPECT_EQ(cell.master().Status(1.0).state, ControllerState::kStopped);
+}
+
 TEST(AcquisitionTest, CancelStopsBothControllers) {
   std::atomic<bool> cancel{true};
   FastClock clock;
