@@ -482,6 +482,9 @@ void HttpServer::Register(const std::shared_ptr<Session>& session) {
   sessions_.insert(session);
   ++open_sessions_;
   metrics_.ConnectionOpened();
+  // Accepted while Shutdown was collecting the sessions to close (it sets
+  // the flag before it takes this lock): close this one too.
+  if (shutting_down_) session->Close();
 }
 
 void HttpServer::Unregister(Session*) {

@@ -56,7 +56,13 @@ void JobRunner::Wake() {
 }
 
 void JobRunner::Stop() {
-  if (stopping_.exchange(true)) return;
+  {
+    // Under the lock: a worker that has just found nothing to wake for, and
+    // not yet blocked, would otherwise miss the notification and sleep out
+    // its timeout.
+    std::lock_guard lock(mutex_);
+    if (stopping_.exchange(true)) return;
+  }
   wake_.notify_all();
   for (auto& t : workers_) {
     if (t.joinable()) t.join();
@@ -81,12 +87,32 @@ void JobRunner::WorkerLoop() {
   storage::Database& db = databases_.ThisThread();
   storage::JobRepository jobs(db);
   while (!stopping_) {
+    // The wake count before looking: a job queued (and Wake called) while
+    // ClaimNext looks must end the wait below at once.
+    uint64_t seen = 0;
+    {
+      std::lock_guard lock(mutex_);
+      seen = wake_count_;
+    }
     std::optional<storage::JobRecord> job;
     try {
       job = jobs.ClaimNext();
       UpdateGauges(db);
     } catch (const std::exception& e) {
       std::cerr << "job queue: cannot claim a job: " << e.what() << "\n";
+    }
+    if (job && stopping_) {
+      // Claimed as the server began to stop: back to the queue for the next
+      // start rather than run and interrupted at once (a plan job, which
+      // cannot resume, would fail). If that fails, RecoverInterrupted deals
+      // with it at the next start.
+      try {
+        jobs.SetState(job->id, JobState::kQueued);
+      } catch (const std::exception& e) {
+        std::cerr << "job " << job->id << ": cannot requeue: " << e.what()
+                  << "\n";
+      }
+      break;
     }
     if (job) {
       RunOne(db, *job);
@@ -95,7 +121,6 @@ void JobRunner::WorkerLoop() {
     // Nothing queued: sleep until woken, with a periodic look in case a job was
     // queued by another process sharing the database.
     std::unique_lock lock(mutex_);
-    uint64_t seen = wake_count_;
     wake_.wait_for(lock, std::chrono::seconds(1),
                    [&] { return stopping_ || wake_count_ != seen; });
   }
