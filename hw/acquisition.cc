@@ -102,8 +102,11 @@ class ChunkPipe {
     cv_.notify_all();
   }
   // The next chunk in the loop's order once completed; nullptr at the end.
-  Chunk* PopNextDone() {
+  /// The next chunk in sequence order; nullptr at the end or on a failure,
+  /// and when none is ready after `idle_s` of waiting (then *idle is true).
+  Chunk* PopNextDone(double idle_s, bool* idle) {
     std::unique_lock lock(mutex_);
+    *idle = false;
     auto next = [&]() -> std::vector<Chunk*>::iterator {
       return std::find_if(done_.begin(), done_.end(), [&](const Chunk* c) {
         return c->sequence == next_sequence_;
@@ -113,7 +116,16 @@ class ChunkPipe {
       return failed_ || next() != done_.end() ||
              (closed_ && next_sequence_ == pushed_);
     };
-    Wait(lock, ready, &sink_wait_s_);
+    if (!ready()) {
+      const double t0 = SteadyS();
+      const bool woke =
+          cv_.wait_for(lock, std::chrono::duration<double>(idle_s), ready);
+      sink_wait_s_ += SteadyS() - t0;
+      if (!woke) {
+        *idle = true;
+        return nullptr;
+      }
+    }
     if (failed_) return nullptr;
     const auto it = next();
     if (it == done_.end()) return nullptr;
@@ -325,6 +337,8 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     throw InvalidArgument("slice_s", "slice_s must lie in (0, 10] s");
   if (options.workers > 64)
     throw InvalidArgument("workers", "workers must lie in [0, 64]");
+  if (!(options.sink_idle_s > 0.0 && options.sink_idle_s <= 60.0))
+    throw InvalidArgument("sink_idle_s", "sink_idle_s must lie in (0, 60] s");
 
   d.board->Configure(job.board);
   d.pulser->Configure(job.pulser);
@@ -346,7 +360,20 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   const double loop_cpu_start_s = ThreadCpuS();
   std::thread consumer([&] {
     const double cpu0 = ThreadCpuS();
-    while (Chunk* c = pipe.PopNextDone()) {
+    for (;;) {
+      bool idle = false;
+      Chunk* c = pipe.PopNextDone(options.sink_idle_s, &idle);
+      if (idle) {
+        try {
+          sink.Idle();
+        } catch (const std::exception& e) {
+          pipe.Fail(std::string("record sink: ") + e.what());
+        } catch (...) {
+          pipe.Fail("record sink: unknown error");
+        }
+        continue;
+      }
+      if (c == nullptr) break;
       if (!c->sink_error.empty()) {
         pipe.Fail("record sink: " + c->sink_error);
       } else {

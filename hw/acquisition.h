@@ -86,6 +86,13 @@ class RecordSink {
   }
   virtual void Consume(std::span<const Record> records,
                        std::span<const std::int16_t> samples) = 0;
+  /// Called on the sink's thread (the one that consumes) when no chunk has
+  /// come for AcquisitionOptions::sink_idle_s of wall time: a slow scan fills
+  /// a chunk only every few seconds, and a sink that looks for a stop or a
+  /// cancel between chunks (setting AcquisitionOptions::cancel) would
+  /// otherwise look that seldom. An exception fails the scan as one from
+  /// Consume does. The default does nothing.
+  virtual void Idle() {}
 };
 
 /// The devices of one cell (not owned).
@@ -113,8 +120,11 @@ struct AcquisitionOptions {
   /// computed, nothing is delivered); later ones are identical to a full run.
   std::uint64_t start_record = 0;
   double slice_s = 0.05;  ///< cell time per board poll / clock pacing step
-  /// Set (from any thread) to cancel; checked every slice.
+  /// Set (from any thread) to cancel; checked every slice. The records of
+  /// the chunk being filled are delivered.
   const std::atomic<bool>* cancel = nullptr;
+  /// Wall time without a chunk after which the sink's Idle() runs, > 0.
+  double sink_idle_s = 0.1;
   /// Safety limit on the cell time (s); the run fails beyond it.
   double max_cell_time_s = 1e6;
   /// Threads that turn triggers into records (tool poses, A-scans, the

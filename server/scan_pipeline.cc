@@ -303,6 +303,13 @@ class StoringSink : public hw::RecordSink {
     Store(own_.encoded);
   }
 
+  // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
+  // in tens of seconds): a cancel or the server's stop is looked for here
+  // too, so the scan stops within about 0.1 s, keeping what it acquired.
+  void Idle() override {
+    if (context_.ShouldStop()) cancel_->store(true);
+  }
+
   std::int64_t stored() const { return stored_; }
   void set_stored(std::int64_t n) { stored_ = n; }
 

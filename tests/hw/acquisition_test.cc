@@ -277,6 +277,40 @@ TEST(AcquisitionTest,
   EXPECT_EQ(cell.master().Status(1.0).state, ControllerState::kStopped);
 }
 
+// Asks for a cancel from its Idle hook, as the scan pipeline's sink does
+// when the job is cancelled or the server stops.
+class CancellingSink : public VectorSink {
+ public:
+  explicit CancellingSink(std::atomic<bool>* cancel) : cancel_(cancel) {}
+  void Idle() override {
+    if (++idle_calls == 2) cancel_->store(true);
+  }
+  int idle_calls = 0;
+
+ private:
+  std::atomic<bool>* cancel_;
+};
+
+TEST(AcquisitionTest, ASinkCanCancelFromIdleBeforeAChunkFills) {
+  std::atomic<bool> cancel{false};
+  RealtimeClock clock;  // the default scan takes seconds of wall time
+  CancellingSink sink(&cancel);
+  AcquisitionOptions options;
+  options.chunk_records = 100000;  // the scan has 205 records: none fills
+  options.cancel = &cancel;
+  options.sink_idle_s = 0.05;
+  EmulatedCell cell(MakeConfig(ScanSpec{}));
+  const auto r = cell.Run(clock, sink, options);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_FALSE(r.completed);
+  EXPECT_GE(sink.idle_calls, 2);
+  // What was acquired before the cancel is delivered, as one partial chunk.
+  EXPECT_EQ(sink.records.size(), r.records_delivered);
+  EXPECT_LE(sink.chunks.size(), 1u);
+  EXPECT_LT(sink.records.size(), 205u);
+  EXPECT_EQ(cell.master().Status(100.0).state, ControllerState::kStopped);
+}
+
 TEST(AcquisitionTest, CancelStopsBothControllers) {
   std::atomic<bool> cancel{true};
   FastClock clock;
@@ -474,6 +508,9 @@ TEST(AcquisitionTest, RejectsBadOptions) {
   EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
   o = AcquisitionOptions{};
   o.workers = 65;
+  EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
+  o = AcquisitionOptions{};
+  o.sink_idle_s = 0.0;
   EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
   CellDevices none;
   EXPECT_THROW(RunAcquisition(none, cell.job(), clock, sink), InvalidArgument);
