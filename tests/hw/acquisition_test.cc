@@ -296,7 +296,7 @@ TEST(AcquisitionTest, ASinkCanCancelFromIdleBeforeAChunkFills) {
   RealtimeClock clock;  // the default scan takes seconds of wall time
   CancellingSink sink(&cancel);
   AcquisitionOptions options;
-  options.chunk_records = 100000;  // the scan has 205 records: none fills
+  options.chunk_records = 1000;  // the scan has 205 records: none fills
   options.cancel = &cancel;
   options.sink_idle_s = 0.05;
   EmulatedCell cell(MakeConfig(ScanSpec{}));
