@@ -16,20 +16,44 @@ TEST(ConstantTimeEquals, ComparesWholeStrings) {
   EXPECT_TRUE(ConstantTimeEquals("", ""));
 }
 
+// Routes /slow (answers after `slow`) and /fast.
+void AddTestRoutes(api::Router& router, std::chrono::milliseconds slow) {
+  router.Add("GET", "/slow", {.summary = "s", .responses = {{200, "ok"}}},
+             [slow](api::Request&) {
+               std::this_thread::sleep_for(slow);
+               return api::Response::Json(200, {{"slow", true}});
+             });
+  router.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
+             [](api::Request&) {
+               return api::Response::Json(200, {{"fast", true}});
+             });
+}
+
+// Sends `bytes` on a new loopback connection and reads until the server
+// closes it.
+std::string Exchange(unsigned short port, const std::string& bytes) {
+  boost::asio::io_context ioc;
+  boost::beast::tcp_stream s(ioc);
+  s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  s.expires_after(std::chrono::seconds(10));
+  boost::asio::write(s, boost::asio::buffer(bytes));
+  std::string out;
+  char buf[4096];
+  boost::beast::error_code ec;
+  while (true) {
+    size_t n = s.read_some(boost::asio::buffer(buf), ec);
+    if (ec) break;
+    out.append(buf, n);
+  }
+  return out;
+}
+
 // An in-process server with a router of its own, to look at the front end
 // alone.
 class FrontEnd : public ::testing::Test {
  protected:
   void SetUp() override {
-    router_.Add("GET", "/slow", {.summary = "s", .responses = {{200, "ok"}}},
-                [](api::Request&) {
-                  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-                  return api::Response::Json(200, {{"slow", true}});
-                });
-    router_.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
-                [](api::Request&) {
-                  return api::Response::Json(200, {{"fast", true}});
-                });
+    AddTestRoutes(router_, std::chrono::milliseconds(300));
     config_.port = 0;
     config_.max_pipelined = 4;
     // Shorter than the slow handler: a read-ahead must not cut its response
@@ -43,20 +67,7 @@ class FrontEnd : public ::testing::Test {
   void TearDown() override { server_->Shutdown(); }
 
   std::string Exchange(const std::string& bytes) {
-    boost::asio::io_context ioc;
-    boost::beast::tcp_stream s(ioc);
-    s.connect({boost::asio::ip::make_address("127.0.0.1"), port_});
-    s.expires_after(std::chrono::seconds(10));
-    boost::asio::write(s, boost::asio::buffer(bytes));
-    std::string out;
-    char buf[4096];
-    boost::beast::error_code ec;
-    while (true) {
-      size_t n = s.read_some(boost::asio::buffer(buf), ec);
-      if (ec) break;
-      out.append(buf, n);
-    }
-    return out;
+    return server::Exchange(port_, bytes);
   }
 
   Config config_;
@@ -130,15 +141,7 @@ TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
 // fix rests on the core dump's stack and the member order (http_server.h).
 TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
   api::Router router;
-  router.Add("GET", "/slow", {.summary = "s", .responses = {{200, "ok"}}},
-             [](api::Request&) {
-               std::this_thread::sleep_for(std::chrono::milliseconds(20));
-               return api::Response::Json(200, {{"slow", true}});
-             });
-  router.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
-             [](api::Request&) {
-               return api::Response::Json(200, {{"fast", true}});
-             });
+  AddTestRoutes(router, std::chrono::milliseconds(20));
   api::Metrics metrics;
   Config config;
   config.port = 0;
@@ -151,18 +154,7 @@ TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
     auto server = std::make_unique<HttpServer>(config, router, metrics);
     const unsigned short port = server->Listen().port();
     server->Start();
-    boost::asio::io_context ioc;
-    boost::beast::tcp_stream s(ioc);
-    s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
-    s.expires_after(std::chrono::seconds(10));
-    boost::asio::write(s, boost::asio::buffer(request));
-    std::string out;
-    char buf[1024];
-    boost::beast::error_code ec;
-    while (!ec) {
-      const size_t n = s.read_some(boost::asio::buffer(buf), ec);
-      out.append(buf, n);
-    }
+    const std::string out = Exchange(port, request);
     ASSERT_NE(out.find("{\"fast\":true}"), std::string::npos) << out;
     server->Shutdown();
     server.reset();

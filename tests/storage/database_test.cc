@@ -10,6 +10,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "tests/storage/temp_dir.h"
@@ -298,29 +299,22 @@ TEST(DatabaseTest, FileIsOpenedInWalWithForeignKeysAndIncrementalVacuum) {
 
 TEST(DatabaseTest, NewFilesTakeThePageSizeExistingOnesKeepTheirs) {
   TempDir dir;
-  {
-    Database db(dir.File("default.db"));
+  // page_size asked → what the new file gets (0: SQLite's own default).
+  for (const auto& [asked, got] :
+       {std::pair{kDefaultPageSize, kDefaultPageSize}, std::pair{4096, 4096},
+        std::pair{0, 4096}}) {
+    OpenOptions options;
+    options.page_size = asked;
+    Database db(dir.File("new" + std::to_string(asked) + ".db"), options);
     db.Execute("CREATE TABLE t (x)");
-    EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), kDefaultPageSize);
-    EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);
-  }
-  OpenOptions small;
-  small.page_size = 4096;
-  {
-    Database db(dir.File("small.db"), small);
-    db.Execute("CREATE TABLE t (x)");
-    EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), 4096);
-    EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);
+    EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), got) << asked;
+    EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2) << asked;  // INCREMENTAL
   }
   // Reopened with the default, a 4 KiB file stays 4 KiB (WAL mode cannot
   // change it; the open must not fail either).
-  Database again(dir.File("small.db"));
+  Database again(dir.File("new4096.db"));
   EXPECT_EQ(again.QueryInt64("PRAGMA page_size"), 4096);
-  OpenOptions none;
-  none.page_size = 0;
-  Database sqlite_default(dir.File("sqlite.db"), none);
-  sqlite_default.Execute("CREATE TABLE t (x)");
-  EXPECT_EQ(sqlite_default.QueryInt64("PRAGMA page_size"), 4096);
+  EXPECT_EQ(OpenOptions{}.page_size, kDefaultPageSize);
 }
 
 TEST(DatabaseTest, APageSizeThatSqliteWouldIgnoreIsRefused) {
