@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <ctime>
 #include <deque>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -101,9 +103,9 @@ class ChunkPipe {
     }
     cv_.notify_all();
   }
-  // The next chunk in the loop's order once completed; nullptr at the end.
-  /// The next chunk in sequence order; nullptr at the end or on a failure,
-  /// and when none is ready after `idle_s` of waiting (then *idle is true).
+  // The next chunk in the loop's order once completed; nullptr at the end or
+  // on a failure, and when none is ready after `idle_s` of waiting (then
+  // *idle is true).
   Chunk* PopNextDone(double idle_s, bool* idle) {
     std::unique_lock lock(mutex_);
     *idle = false;
@@ -116,15 +118,9 @@ class ChunkPipe {
       return failed_ || next() != done_.end() ||
              (closed_ && next_sequence_ == pushed_);
     };
-    if (!ready()) {
-      const double t0 = SteadyS();
-      const bool woke =
-          cv_.wait_for(lock, std::chrono::duration<double>(idle_s), ready);
-      sink_wait_s_ += SteadyS() - t0;
-      if (!woke) {
-        *idle = true;
-        return nullptr;
-      }
+    if (!Wait(lock, ready, &sink_wait_s_, idle_s)) {
+      *idle = true;
+      return nullptr;
     }
     if (failed_) return nullptr;
     const auto it = next();
@@ -185,12 +181,22 @@ class ChunkPipe {
   }
 
  private:
+  // Waits until ready(), adding the time waited to *wait_s; false when
+  // `timeout_s` passed first.
   template <typename Ready>
-  void Wait(std::unique_lock<std::mutex>& lock, Ready ready, double* wait_s) {
-    if (ready()) return;
+  bool Wait(std::unique_lock<std::mutex>& lock, Ready ready, double* wait_s,
+            double timeout_s = std::numeric_limits<double>::infinity()) {
+    if (ready()) return true;
     const double t0 = SteadyS();
-    cv_.wait(lock, ready);
+    bool woke = true;
+    if (std::isinf(timeout_s)) {
+      cv_.wait(lock, ready);
+    } else {
+      woke =
+          cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), ready);
+    }
     *wait_s += SteadyS() - t0;
+    return woke;
   }
 
   std::mutex mutex_;
@@ -360,17 +366,21 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   const double loop_cpu_start_s = ThreadCpuS();
   std::thread consumer([&] {
     const double cpu0 = ThreadCpuS();
+    // What the sink throws fails the scan, in chunk order.
+    const auto call_sink = [&](const auto& call) {
+      try {
+        call();
+      } catch (const std::exception& e) {
+        pipe.Fail(std::string("record sink: ") + e.what());
+      } catch (...) {
+        pipe.Fail("record sink: unknown error");
+      }
+    };
     for (;;) {
       bool idle = false;
       Chunk* c = pipe.PopNextDone(options.sink_idle_s, &idle);
       if (idle) {
-        try {
-          sink.Idle();
-        } catch (const std::exception& e) {
-          pipe.Fail(std::string("record sink: ") + e.what());
-        } catch (...) {
-          pipe.Fail("record sink: unknown error");
-        }
+        call_sink([&] { sink.Idle(); });
         continue;
       }
       if (c == nullptr) break;
@@ -378,7 +388,7 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
         pipe.Fail("record sink: " + c->sink_error);
       } else {
         if (c->count > 0) {
-          try {
+          call_sink([&] {
             sink.ConsumePrepared(
                 std::span<const Record>(c->records.data(), c->count),
                 std::span<const std::int16_t>(c->samples.data(), c->count * n),
@@ -386,11 +396,7 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
             consumed += c->count;
             saturated += c->saturated;
             no_signal += c->no_signal;
-          } catch (const std::exception& e) {
-            pipe.Fail(std::string("record sink: ") + e.what());
-          } catch (...) {
-            pipe.Fail("record sink: unknown error");
-          }
+          });
         }
         if (c->device_error) pipe.Fail("device error", c->device_error);
       }

@@ -306,9 +306,7 @@ class StoringSink : public hw::RecordSink {
   // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
   // in tens of seconds): a cancel or the server's stop is looked for here
   // too, so the scan stops within about 0.1 s, keeping what it acquired.
-  void Idle() override {
-    if (context_.ShouldStop()) cancel_->store(true);
-  }
+  void Idle() override { StopIfAsked(); }
 
   std::int64_t stored() const { return stored_; }
   void set_stored(std::int64_t n) { stored_ = n; }
@@ -335,6 +333,12 @@ class StoringSink : public hw::RecordSink {
     }
     stored_ = stored;
     context_.Progress(stored, std::max(total_, stored));
+    StopIfAsked();
+  }
+
+  // A user's cancel or the server's stop ends the acquisition at its next
+  // slice; what is acquired by then is still stored.
+  void StopIfAsked() {
     if (context_.ShouldStop()) cancel_->store(true);
   }
 
