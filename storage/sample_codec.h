@@ -8,7 +8,8 @@
 // partial last block is padded with zeros. Away from the pulse an A-scan is
 // electronic noise of a few counts, which packs into 3–5 bits a sample: on
 // the tube scans of tests/bench/scan_tube.sh this is as small as zstd level 1
-// (ratio 3.9) at about 3.5 times its speed.
+// (ratio 3.9) and several times faster (bench_storage BM_Bitpack*: about
+// 0.6 µs a 1000-sample A-scan each way).
 
 #include <cstddef>
 #include <cstdint>

@@ -66,21 +66,39 @@ double ThreadCpuSeconds() {
   std::exit(1);
 }
 
-// `bytes` zero bytes in 1 MiB writes, then fdatasync: dd's floor. Seconds.
-double WriteFloor(const std::filesystem::path& path, std::int64_t bytes) {
-  const std::vector<char> block(std::size_t{1} << 20, 0);
-  const auto t0 = Clock::now();
-  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+constexpr std::int64_t kBlockBytes = std::int64_t{1} << 20;  // dd bs=1M
+
+int Create(const std::filesystem::path& path) {
+  const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) Fail("cannot create " + path.string() + ": " + strerror(errno));
-  for (std::int64_t left = bytes; left > 0;) {
-    const auto n = static_cast<std::size_t>(
-        std::min<std::int64_t>(left, static_cast<std::int64_t>(block.size())));
-    const ssize_t written = write(fd, block.data(), n);
-    if (written <= 0)
-      Fail("write to " + path.string() + ": " + strerror(errno));
-    left -= written;
-  }
+  return fd;
+}
+
+void Put(int fd, const char* data, std::size_t n) {
+  if (write(fd, data, n) != static_cast<ssize_t>(n))
+    Fail("write: " + std::string(strerror(errno)));
+}
+
+void Sync(int fd) {
   if (fdatasync(fd) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
+}
+
+// `bytes` zero bytes into `fd` in 1 MiB writes.
+void PutZeros(int fd, std::int64_t bytes) {
+  const std::vector<char> block(static_cast<std::size_t>(kBlockBytes), 0);
+  for (std::int64_t at = 0; at < bytes; at += kBlockBytes)
+    Put(fd, block.data(),
+        static_cast<std::size_t>(
+            std::min<std::int64_t>(bytes - at, kBlockBytes)));
+}
+
+// `bytes` written with fdatasync: dd's floor. Seconds.
+double WriteFloor(const std::filesystem::path& dir, std::int64_t bytes) {
+  const std::filesystem::path path = dir / "floor.bin";
+  const auto t0 = Clock::now();
+  const int fd = Create(path);
+  PutZeros(fd, bytes);
+  Sync(fd);
   close(fd);
   const double s = Seconds(Clock::now() - t0);
   std::filesystem::remove(path);
@@ -93,38 +111,36 @@ double WriteFloor(const std::filesystem::path& path, std::int64_t bytes) {
 double WriteTwiceFloor(const std::filesystem::path& dir, std::int64_t bytes) {
   const std::filesystem::path first = dir / "floor-wal.bin";
   const std::filesystem::path second = dir / "floor-db.bin";
-  std::vector<char> block(std::size_t{1} << 20, 0);
+  std::vector<char> block(static_cast<std::size_t>(kBlockBytes));
   const auto t0 = Clock::now();
-  const int in = open(first.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0644);
-  const int out = open(second.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (in < 0 || out < 0)
-    Fail("cannot create the floor files in " + dir.string());
-  auto put = [&](int fd, std::size_t n) {
-    if (write(fd, block.data(), n) != static_cast<ssize_t>(n))
-      Fail("write: " + std::string(strerror(errno)));
-  };
-  for (std::int64_t left = bytes; left > 0;) {
+  const int in = Create(first);
+  const int out = Create(second);
+  PutZeros(in, bytes);
+  Sync(in);
+  for (std::int64_t at = 0; at < bytes; at += kBlockBytes) {
     const auto n = static_cast<std::size_t>(
-        std::min<std::int64_t>(left, static_cast<std::int64_t>(block.size())));
-    put(in, n);
-    left -= static_cast<std::int64_t>(n);
-  }
-  if (fdatasync(in) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
-  for (std::int64_t at = 0; at < bytes;) {
-    const auto n = static_cast<std::size_t>(std::min<std::int64_t>(
-        bytes - at, static_cast<std::int64_t>(block.size())));
+        std::min<std::int64_t>(bytes - at, kBlockBytes));
     if (pread(in, block.data(), n, at) != static_cast<ssize_t>(n))
       Fail("pread: " + std::string(strerror(errno)));
-    put(out, n);
-    at += static_cast<std::int64_t>(n);
+    Put(out, block.data(), n);
   }
-  if (fdatasync(out) != 0) Fail("fdatasync: " + std::string(strerror(errno)));
+  Sync(out);
   close(in);
   close(out);
   const double s = Seconds(Clock::now() - t0);
   std::filesystem::remove(first);
   std::filesystem::remove(second);
   return s;
+}
+
+// A whole number for `flag`, or the run fails naming it.
+std::int64_t Number(const std::string& flag, const char* text) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(text, &end, 10);
+  if (errno != 0 || end == text || *end != '\0' || v < 0)
+    Fail(flag + " wants a whole number >= 0, got '" + text + "'");
+  return v;
 }
 
 struct Chunk {
@@ -136,9 +152,11 @@ int Run(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
                  "usage: scan_store_replay SOURCE_DB DEST_DIR [--page-size "
-                 "BYTES] [--chunk-records N] [--job ID]\n");
+                 "BYTES] [--chunk-records N] [--restart-mib M] "
+                 "[--interval-ms T] [--job ID]\n");
     return 2;
   }
+  if ((argc - 3) % 2 != 0) Fail(std::string(argv[argc - 1]) + " wants a value");
   const std::string source_path = argv[1];
   const std::filesystem::path dest_dir = argv[2];
   int page_size = kDefaultPageSize;  // 0: SQLite's (4096)
@@ -149,13 +167,13 @@ int Run(int argc, char** argv) {
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--page-size") {
-      page_size = std::atoi(argv[i + 1]);
+      page_size = static_cast<int>(Number(flag, argv[i + 1]));
     } else if (flag == "--chunk-records") {
-      chunk_records = static_cast<std::size_t>(std::atol(argv[i + 1]));
+      chunk_records = static_cast<std::size_t>(Number(flag, argv[i + 1]));
     } else if (flag == "--restart-mib") {
-      restart_mib = std::atol(argv[i + 1]);
+      restart_mib = Number(flag, argv[i + 1]);
     } else if (flag == "--interval-ms") {
-      interval_ms = std::atoi(argv[i + 1]);
+      interval_ms = static_cast<int>(Number(flag, argv[i + 1]));
     } else if (flag == "--job") {
       job_arg = argv[i + 1];
     } else {
@@ -221,7 +239,7 @@ int Run(int argc, char** argv) {
     encode(pending_first, pending_records, pending_samples);
   if (chunks.empty()) Fail("job " + job_id + " has no stored chunk");
 
-  const double floor_before = WriteFloor(dest_dir / "floor.bin", bytes);
+  const double floor_before = WriteFloor(dest_dir, bytes);
 
   // The replay, as the storing thread writes.
   const std::filesystem::path dest = dest_dir / "replay.db";
@@ -269,7 +287,7 @@ int Run(int argc, char** argv) {
   db.Checkpoint();  // the rest of the WAL into the file, synced
   const double durable_s = Seconds(Clock::now() - t0);
 
-  const double floor_after = WriteFloor(dest_dir / "floor.bin", bytes);
+  const double floor_after = WriteFloor(dest_dir, bytes);
   const double twice_s = WriteTwiceFloor(dest_dir, bytes);
   const double floor_s = 0.5 * (floor_before + floor_after);
   const std::optional<ScanInfo> replayed = scans.Info(id);
