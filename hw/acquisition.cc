@@ -261,8 +261,8 @@ void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
   for (std::size_t i = 0; i < c.count; ++i) {
     Record& r = c.records[i];
     int planned_line = -1;
-    PlannedSurfacePosition(*job.motion, r.master_position, &planned_line,
-                           &r.u_mm, &r.v_mm);
+    PlannedSurfacePosition(job.track, r.master_position, &planned_line, &r.u_mm,
+                           &r.v_mm);
     r.X_W_TM = MasterToolPose(*job.motion, r.q_master, r.positioner_rad);
     r.X_W_TS = SlaveToolPose(*job.motion, r.q_slave, r.positioner_rad);
     const std::span<std::int16_t> samples(c.samples.data() + i * n, n);
@@ -316,16 +316,16 @@ bool Final(ControllerState s) {
 
 }  // namespace
 
-void PlannedSurfacePosition(const PlannedMotion& motion,
+void PlannedSurfacePosition(std::span<const SurfaceWaypoint> track,
                             const ProgramPosition& pos, int* line, double* u_mm,
                             double* v_mm) {
-  const auto& pts = motion.points;
-  const int i = std::clamp(pos.segment, 0, static_cast<int>(pts.size()) - 1);
-  const int j = std::min(i + 1, static_cast<int>(pts.size()) - 1);
+  const int last = static_cast<int>(track.size()) - 1;
+  const int i = std::clamp(pos.segment, 0, last);
+  const int j = std::min(i + 1, last);
   const double f = pos.fraction;
-  *line = f < 1.0 ? pts[i].line : pts[j].line;
-  *u_mm = pts[i].u_mm + f * (pts[j].u_mm - pts[i].u_mm);
-  *v_mm = pts[i].v_mm + f * (pts[j].v_mm - pts[i].v_mm);
+  *line = f < 1.0 ? track[i].line : track[j].line;
+  *u_mm = track[i].u_mm + f * (track[j].u_mm - track[i].u_mm);
+  *v_mm = track[i].v_mm + f * (track[j].v_mm - track[i].v_mm);
 }
 
 AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
@@ -335,6 +335,11 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     throw InvalidArgument("devices", "every device of the cell is needed");
   if (!job.motion || !job.programs)
     throw InvalidArgument("job", "the job needs its motion and programs");
+  if (job.track.size() != job.programs->master.q.size())
+    throw InvalidArgument(
+        "track", "the job's track has " + std::to_string(job.track.size()) +
+                     " points, its programs " +
+                     std::to_string(job.programs->master.q.size()));
   if (options.chunk_records < 1)
     throw InvalidArgument("chunk_records", "chunk_records must be >= 1");
   if (options.queue_chunks < 1)

@@ -106,8 +106,12 @@ struct CellDevices {
 
 /// What the upper computer needs about the job (not owned).
 struct ScanJob {
-  const PlannedMotion* motion = nullptr;  ///< kinematics and the points' (u,v)
+  /// The kinematics: models, bases, tools, the positioner (its points are
+  /// not read: the programs and the track hold what the scan needs).
+  const PlannedMotion* motion = nullptr;
   const ProgramPair* programs = nullptr;  ///< from BuildPrograms
+  /// Per program waypoint the planned (u, v, line) (SurfaceTrack).
+  std::span<const SurfaceWaypoint> track;
   BoardSettings board;
   PulserSettings pulser;
   DigitizerSettings digitizer;
@@ -179,8 +183,9 @@ AcquisitionResult RunAcquisition(const CellDevices& devices, const ScanJob& job,
                                  Clock& clock, RecordSink& sink,
                                  const AcquisitionOptions& options = {});
 
-/// Planned (line, u, v) at a program position (linear between points).
-void PlannedSurfacePosition(const PlannedMotion& motion,
+/// Planned (line, u, v) at a program position (linear between points of a
+/// non-empty track).
+void PlannedSurfacePosition(std::span<const SurfaceWaypoint> track,
                             const ProgramPosition& pos, int* line, double* u_mm,
                             double* v_mm);
 

@@ -124,14 +124,23 @@ void EmulatedStaubliController::Load(const MotionProgram& program) {
 }
 
 void EmulatedStaubliController::Load(
-    std::shared_ptr<const MotionProgram> program) {
+    std::shared_ptr<const MotionProgram> program, const TimingLaw* timing) {
   if (!program)
     throw InvalidArgument("program", name_ + ": no program to load");
   Check(*program);
+  if (timing && timing->waypoints() != program->q.size())
+    throw InvalidArgument("timing", name_ + ": the timing law has " +
+                                        std::to_string(timing->waypoints()) +
+                                        " waypoints, the program " +
+                                        std::to_string(program->q.size()));
   if (!(shared_ && program_ == program)) {
     program_ = std::move(program);
     shared_ = true;
     timing_built_ = false;
+  }
+  if (timing && !(timing_built_ && timing_.SharesProfileWith(*timing))) {
+    timing_ = *timing;
+    timing_built_ = true;
   }
   Reset();
 }

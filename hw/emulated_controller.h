@@ -63,7 +63,14 @@ class EmulatedStaubliController final : public RobotController {
   /// non-owning pointer (an aliasing shared_ptr with no owner) is fine when
   /// the program outlives the controller. Throws as Load, and
   /// InvalidArgument("program") for a null pointer.
-  void Load(std::shared_ptr<const MotionProgram> program);
+  ///
+  /// `timing`, when given, is the law of a program with the same path
+  /// parameter, segment and pass speeds and acceleration (the other program
+  /// of a ProgramPair, BuildPrograms): the controller keeps a copy, which
+  /// shares its profile, instead of building its own. Also throws
+  /// InvalidArgument("timing") when its waypoint count is not the program's.
+  void Load(std::shared_ptr<const MotionProgram> program,
+            const TimingLaw* timing = nullptr);
   void Start(double t_s) override;
   void Pause(double t_s) override;
   void Resume(double t_s) override;

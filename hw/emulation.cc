@@ -16,6 +16,27 @@ void NonNegative(const char* field, double v) {
   }
 }
 
+// Records a fault-free run gives: one per point on a line of >= 2 points.
+std::uint64_t ExpectedRecords(const std::vector<PlannedPoint>& pts) {
+  std::uint64_t n = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (!pts[i].acquire || pts[i].line < 0) continue;
+    const bool prev =
+        i > 0 && pts[i - 1].acquire && pts[i - 1].line == pts[i].line;
+    const bool next = i + 1 < pts.size() && pts[i + 1].acquire &&
+                      pts[i + 1].line == pts[i].line;
+    if (prev || next) ++n;
+  }
+  return n;
+}
+
+// Whether two programs get the same timing law (TimingLaw reads only these).
+bool SameProfile(const MotionProgram& a, const MotionProgram& b) {
+  return a.accel_mm_per_s2 == b.accel_mm_per_s2 && a.s_mm == b.s_mm &&
+         a.segment_speed_mm_per_s == b.segment_speed_mm_per_s &&
+         a.pass_speed_mm_per_s == b.pass_speed_mm_per_s;
+}
+
 }  // namespace
 
 void ValidateEmulationOptions(const EmulationOptions& o) {
@@ -59,7 +80,14 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
                               std::to_string(config_.motion.points.size()) +
                               " points");
   }
-  duration_s_ = TimingLaw(programs_.master).duration_s();
+  expected_records_ = ExpectedRecords(config_.motion.points);
+  track_ = SurfaceTrack(config_.motion);
+  // The programs and the track now hold all the scan needs of the points:
+  // a PlannedPoint is 128 bytes, a SurfaceWaypoint 24.
+  std::vector<PlannedPoint>().swap(config_.motion.points);
+  timing_ = TimingLaw(programs_.master);
+  slave_shares_timing_ = SameProfile(programs_.master, programs_.slave);
+  duration_s_ = timing_.duration_s();
   ControllerEmulation me;
   me.seed = e.seed;
   me.stop_at_waypoint = e.controller_stop_at_point.value_or(-1);
@@ -91,6 +119,7 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
       config_.scene, de);
   job_.motion = &config_.motion;
   job_.programs = &programs_;
+  job_.track = track_;
   job_.board = config_.board;
   job_.pulser = config_.pulser;
   job_.digitizer = config_.digitizer;
@@ -108,17 +137,7 @@ CellDevices EmulatedCell::devices() {
 double EmulatedCell::planned_duration_s() const { return duration_s_; }
 
 std::uint64_t EmulatedCell::expected_records() const {
-  const auto& pts = config_.motion.points;
-  std::uint64_t n = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!pts[i].acquire || pts[i].line < 0) continue;
-    const bool prev =
-        i > 0 && pts[i - 1].acquire && pts[i - 1].line == pts[i].line;
-    const bool next = i + 1 < pts.size() && pts[i + 1].acquire &&
-                      pts[i + 1].line == pts[i].line;
-    if (prev || next) ++n;
-  }
-  return n;
+  return expected_records_;
 }
 
 TriggerRateCheck EmulatedCell::rate_check() const {
@@ -130,12 +149,15 @@ TriggerRateCheck EmulatedCell::rate_check() const {
 AcquisitionResult EmulatedCell::Run(Clock& clock, RecordSink& sink,
                                     const AcquisitionOptions& options) {
   // The controllers are the cell's and die before its programs: they hold
-  // the programs by pointer instead of a copy each (RunAcquisition's Load of
-  // the same objects then reuses them).
+  // the programs by pointer instead of a copy each, and copies of the one
+  // timing law that share its profile (RunAcquisition's Load of the same
+  // objects then reuses both).
   master_->Load(std::shared_ptr<const MotionProgram>(
-      std::shared_ptr<const MotionProgram>(), &programs_.master));
+                    std::shared_ptr<const MotionProgram>(), &programs_.master),
+                &timing_);
   slave_->Load(std::shared_ptr<const MotionProgram>(
-      std::shared_ptr<const MotionProgram>(), &programs_.slave));
+                   std::shared_ptr<const MotionProgram>(), &programs_.slave),
+               slave_shares_timing_ ? &timing_ : nullptr);
   return RunAcquisition(devices(), job_, clock, sink, options);
 }
 

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hw/acquisition.h"
 #include "hw/emulated_board.h"
@@ -64,8 +65,12 @@ class EmulatedCell {
 
   CellDevices devices();
   const ScanJob& job() const { return job_; }
+  /// The configuration, except that its motion's points are released once
+  /// the programs are built: programs() holds the joints and positioner
+  /// angles, track() the (u, v, line) of each point.
   const EmulatedCellConfig& config() const { return config_; }
   const ProgramPair& programs() const { return programs_; }
+  const std::vector<SurfaceWaypoint>& track() const { return track_; }
   /// Cell time of the master's program (s), without sync lag.
   double planned_duration_s() const;
   /// Records a fault-free run gives: one per plan point on a line of ≥ 2
@@ -88,6 +93,12 @@ class EmulatedCell {
  private:
   EmulatedCellConfig config_;
   ProgramPair programs_;
+  std::vector<SurfaceWaypoint> track_;
+  // One timing law for both programs (they share the path parameter and
+  // speeds); the controllers hold copies of it that share its profile.
+  TimingLaw timing_;
+  bool slave_shares_timing_ = false;
+  std::uint64_t expected_records_ = 0;
   double duration_s_ = 0.0;
   ScanJob job_;
   std::unique_ptr<EmulatedStaubliController> master_;

@@ -241,11 +241,30 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
   return out;
 }
 
+std::vector<SurfaceWaypoint> SurfaceTrack(const PlannedMotion& motion) {
+  std::vector<SurfaceWaypoint> track(motion.points.size());
+  for (std::size_t i = 0; i < track.size(); ++i) {
+    const PlannedPoint& p = motion.points[i];
+    track[i] = {p.u_mm, p.v_mm, p.line};
+  }
+  return track;
+}
+
+const std::shared_ptr<const TimingLaw::Data>& TimingLaw::Empty() {
+  static const auto* const empty =
+      new std::shared_ptr<const Data>(std::make_shared<const Data>());
+  return *empty;
+}
+
 TimingLaw::TimingLaw(const MotionProgram& program) {
   ValidateProgram(program);
   const std::size_t n = program.q.size();
-  accel_ = program.accel_mm_per_s2;
-  s_ = program.s_mm;
+  auto data = std::make_shared<Data>();
+  data->accel = program.accel_mm_per_s2;
+  data->s = program.s_mm;
+  const double accel = data->accel;
+  const std::vector<double>& s = data->s;
+  std::vector<double>& t = data->t;
   std::vector<double> v(n);
   for (std::size_t i = 0; i < n; ++i) {
     double lim = program.pass_speed_mm_per_s[i];
@@ -254,31 +273,32 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
     v[i] = (i == 0 || i + 1 == n) ? 0.0 : lim;
   }
   for (std::size_t i = 1; i < n; ++i)
-    v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] +
-                                    2.0 * accel_ * (s_[i] - s_[i - 1])));
+    v[i] = std::min(
+        v[i], std::sqrt(v[i - 1] * v[i - 1] + 2.0 * accel * (s[i] - s[i - 1])));
   for (std::size_t i = n - 1; i-- > 0;)
-    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] +
-                                    2.0 * accel_ * (s_[i + 1] - s_[i])));
-  seg_.resize(n - 1);
-  t_.resize(n);
-  t_[0] = 0.0;
+    v[i] = std::min(
+        v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * accel * (s[i + 1] - s[i])));
+  data->seg.resize(n - 1);
+  t.resize(n);
+  t[0] = 0.0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    Segment& g = seg_[i];
-    const double length = s_[i + 1] - s_[i];
+    Segment& g = data->seg[i];
+    const double length = s[i + 1] - s[i];
     g.va = v[i];
     const double vb = v[i + 1];
     const double vc = program.segment_speed_mm_per_s[i];
-    g.vp = std::min(vc,
-                    std::sqrt(accel_ * length + 0.5 * (g.va * g.va + vb * vb)));
+    g.vp =
+        std::min(vc, std::sqrt(accel * length + 0.5 * (g.va * g.va + vb * vb)));
     g.vp = std::max({g.vp, g.va, vb});
-    g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * accel_);
-    const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * accel_);
+    g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * accel);
+    const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * accel);
     g.dc = std::max(0.0, length - g.d1 - d3);
-    g.t1 = (g.vp - g.va) / accel_;
+    g.t1 = (g.vp - g.va) / accel;
     g.tc = g.dc / g.vp;
-    g.t3 = (g.vp - vb) / accel_;
-    t_[i + 1] = t_[i] + g.t1 + g.tc + g.t3;
+    g.t3 = (g.vp - vb) / accel;
+    t[i + 1] = t[i] + g.t1 + g.tc + g.t3;
   }
+  d_ = std::move(data);
 }
 
 namespace {
@@ -304,49 +324,58 @@ int FindSegment(const std::vector<double>& x, int last, double v,
 }  // namespace
 
 int TimingLaw::SegmentAtTime(double tau) const {
-  return FindSegment(t_, static_cast<int>(seg_.size()) - 1, tau,
+  return FindSegment(d_->t, static_cast<int>(d_->seg.size()) - 1, tau,
                      time_hint_.index);
 }
 
 int TimingLaw::SegmentAtPath(double s) const {
-  return FindSegment(s_, static_cast<int>(s_.size()) - 2, s, path_hint_.index);
+  return FindSegment(d_->s, static_cast<int>(d_->s.size()) - 2, s,
+                     path_hint_.index);
 }
 
 double TimingLaw::PathAt(double tau) const {
-  if (seg_.empty()) return 0.0;
-  if (tau <= 0.0) return s_.front();
-  if (tau >= t_.back()) return s_.back();
+  const Data& d = *d_;
+  const double accel = d.accel;
+  const std::vector<double>& s = d.s;
+  const std::vector<double>& t = d.t;
+  if (d.seg.empty()) return 0.0;
+  if (tau <= 0.0) return s.front();
+  if (tau >= t.back()) return s.back();
   const int i = SegmentAtTime(tau);
-  const Segment& g = seg_[i];
-  double x = tau - t_[i];
+  const Segment& g = d.seg[i];
+  double x = tau - t[i];
   double ds;
   if (x < g.t1) {
-    ds = g.va * x + 0.5 * accel_ * x * x;
+    ds = g.va * x + 0.5 * accel * x * x;
   } else if ((x -= g.t1) < g.tc) {
     ds = g.d1 + g.vp * x;
   } else {
     x = std::min(x - g.tc, g.t3);
-    ds = g.d1 + g.dc + g.vp * x - 0.5 * accel_ * x * x;
+    ds = g.d1 + g.dc + g.vp * x - 0.5 * accel * x * x;
   }
-  return s_[i] + std::min(ds, s_[i + 1] - s_[i]);
+  return s[i] + std::min(ds, s[i + 1] - s[i]);
 }
 
 double TimingLaw::SpeedAt(double tau) const {
-  if (seg_.empty() || tau <= 0.0 || tau >= t_.back()) return 0.0;
+  const Data& d = *d_;
+  const double accel = d.accel;
+  const std::vector<double>& t = d.t;
+  if (d.seg.empty() || tau <= 0.0 || tau >= t.back()) return 0.0;
   const int i = SegmentAtTime(tau);
-  const Segment& g = seg_[i];
-  double x = tau - t_[i];
-  if (x < g.t1) return g.va + accel_ * x;
+  const Segment& g = d.seg[i];
+  double x = tau - t[i];
+  if (x < g.t1) return g.va + accel * x;
   if ((x -= g.t1) < g.tc) return g.vp;
-  return std::max(0.0, g.vp - accel_ * (x - g.tc));
+  return std::max(0.0, g.vp - accel * (x - g.tc));
 }
 
-ProgramPosition TimingLaw::PositionAtPath(double s) const {
+ProgramPosition TimingLaw::PositionAtPath(double s_mm) const {
+  const std::vector<double>& s = d_->s;
   ProgramPosition pos;
-  pos.s_mm = std::clamp(s, s_.front(), s_.back());
+  pos.s_mm = std::clamp(s_mm, s.front(), s.back());
   pos.segment = SegmentAtPath(pos.s_mm);
-  const double len = s_[pos.segment + 1] - s_[pos.segment];
-  pos.fraction = std::clamp((pos.s_mm - s_[pos.segment]) / len, 0.0, 1.0);
+  const double len = s[pos.segment + 1] - s[pos.segment];
+  pos.fraction = std::clamp((pos.s_mm - s[pos.segment]) / len, 0.0, 1.0);
   return pos;
 }
 

@@ -26,6 +26,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -45,6 +46,15 @@ struct PlannedPoint {
   double positioner_rad = 0.0;
   int line = -1;         ///< scan line index (≥ 0 when acquire)
   bool acquire = false;  ///< part of a scan line (the board triggers there)
+};
+
+/// What a record is tagged with at a plan point: its surface coordinates and
+/// scan line. The acquisition keeps this much of each point once the
+/// programs hold the joints (PlannedPoint is five times larger).
+struct SurfaceWaypoint {
+  double u_mm = 0.0;
+  double v_mm = 0.0;
+  int line = -1;
 };
 
 /// A positioner that turns the part during the scan: the master controller's
@@ -152,6 +162,10 @@ struct ProgramPair {
 ProgramPair BuildPrograms(const PlannedMotion& motion,
                           const MotionLimits& limits = {});
 
+/// The (u, v, line) of each of `motion`'s points, in order. Never throws but
+/// bad_alloc.
+std::vector<SurfaceWaypoint> SurfaceTrack(const PlannedMotion& motion);
+
 /// Tool poses in W from joints and the positioner angle (rad):
 /// MasterBase(θ)·FK(q)·X_FMTM. The angle is ignored without a positioner
 /// axis. Never throws.
@@ -174,7 +188,10 @@ struct ProgramPosition {
 /// each segment. Starts and ends at rest. Model only (immutable): the
 /// lookups remember the last segment found (relaxed atomics, so concurrent
 /// readers stay correct), which makes the monotone queries of an acquisition
-/// O(1) instead of a binary search over every waypoint.
+/// O(1) instead of a binary search over every waypoint. A copy shares the
+/// profile (no per-waypoint copy) and has hints of its own, so two
+/// controllers that run programs of the same path parameter and speeds (a
+/// ProgramPair) hold one profile and each its own position in it.
 class TimingLaw {
  public:
   TimingLaw() = default;
@@ -182,9 +199,15 @@ class TimingLaw {
   explicit TimingLaw(const MotionProgram& program);
 
   /// Program duration (s).
-  double duration_s() const { return t_.empty() ? 0.0 : t_.back(); }
+  double duration_s() const { return d_->t.empty() ? 0.0 : d_->t.back(); }
   /// Time (s) at which waypoint i is reached.
-  double TimeAtWaypoint(int i) const { return t_[i]; }
+  double TimeAtWaypoint(int i) const { return d_->t[i]; }
+  /// Waypoints of the program it was built from (0 for a default one).
+  std::size_t waypoints() const { return d_->s.size(); }
+  /// Whether `other` is a copy of this law (the same profile).
+  bool SharesProfileWith(const TimingLaw& other) const {
+    return d_ == other.d_;
+  }
   /// Path parameter at program time tau_s (clamped to [0, duration]).
   double PathAt(double tau_s) const;
   /// Speed (mm/s) at program time tau_s.
@@ -213,12 +236,17 @@ class TimingLaw {
   };
   int SegmentAtTime(double tau_s) const;
   int SegmentAtPath(double s_mm) const;
-  double accel_ = 1.0;
+  // The profile: path parameter and time per waypoint, the segments.
+  struct Data {
+    double accel = 1.0;
+    std::vector<double> s;
+    std::vector<double> t;
+    std::vector<Segment> seg;
+  };
+  static const std::shared_ptr<const Data>& Empty();
+  std::shared_ptr<const Data> d_ = Empty();
   Hint time_hint_;
   Hint path_hint_;
-  std::vector<double> s_;
-  std::vector<double> t_;
-  std::vector<Segment> seg_;
 };
 
 }  // namespace utcell::hw

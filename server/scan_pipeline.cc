@@ -548,9 +548,11 @@ void ScanPipeline::Run(JobContext& context) {
   try {
     hw::EmulatedCellConfig config = CellConfig(plan, request);
     // The cell's motion holds what it needs of the paired trajectory (the
-    // largest per-point array of the plan): free it before the cell builds
-    // its programs.
+    // largest per-point array of the plan) and of the raster's points (their
+    // trigger flags): free both before the cell builds its programs. Imaging
+    // needs only the raster's lines.
     plan.dual = cell::DualTrajectory{};
+    std::vector<planning::RasterPoint>().swap(plan.raster.points);
     cell = std::make_unique<hw::EmulatedCell>(std::move(config));
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});

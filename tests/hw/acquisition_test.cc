@@ -144,7 +144,7 @@ TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
   ASSERT_GE(sink.records.size(), 30u);
   ASSERT_LE(sink.records.size(), 31u);
   EXPECT_EQ(r.records_delivered, sink.records.size());
-  const auto& pts = cell.config().motion.points;
+  const auto& pts = cell.track();
   for (std::size_t i = 0; i < sink.records.size(); ++i) {
     EXPECT_NEAR(sink.records[i].u_mm, pts[i].u_mm, 0.011);
     EXPECT_EQ(sink.records[i].line, pts[i].line);
@@ -514,19 +514,30 @@ TEST(AcquisitionTest, RejectsBadOptions) {
   EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
   CellDevices none;
   EXPECT_THROW(RunAcquisition(none, cell.job(), clock, sink), InvalidArgument);
+  // A track that is not one (u, v, line) per program waypoint.
+  ScanJob short_track = cell.job();
+  short_track.track = short_track.track.first(short_track.track.size() - 1);
+  try {
+    RunAcquisition(cell.devices(), short_track, clock, sink);
+    FAIL() << "a track one point short was taken";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "track");
+  }
+  EXPECT_TRUE(sink.records.empty());
 }
 
 TEST(AcquisitionTest, PlannedSurfacePositionInterpolates) {
-  PlannedMotion m;
-  m.points.resize(2);
-  m.points[0].u_mm = 1.0;
-  m.points[1].u_mm = 2.0;
-  m.points[0].line = m.points[1].line = 4;
+  const std::vector<SurfaceWaypoint> track = {{1.0, 10.0, 4}, {2.0, 12.0, 4}};
   int line = -1;
   double u = 0, v = 0;
-  PlannedSurfacePosition(m, ProgramPosition{0.0, 0, 0.25}, &line, &u, &v);
+  PlannedSurfacePosition(track, ProgramPosition{0.0, 0, 0.25}, &line, &u, &v);
   EXPECT_EQ(line, 4);
   EXPECT_DOUBLE_EQ(u, 1.25);
+  EXPECT_DOUBLE_EQ(v, 10.5);
+  // At the end of the last segment: the last point, exactly.
+  PlannedSurfacePosition(track, ProgramPosition{0.0, 1, 1.0}, &line, &u, &v);
+  EXPECT_DOUBLE_EQ(u, 2.0);
+  EXPECT_DOUBLE_EQ(v, 12.0);
 }
 
 }  // namespace

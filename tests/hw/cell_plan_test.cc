@@ -235,7 +235,7 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
   EXPECT_EQ(r.merged_increments, 0u);
   // One board sample's travel at the commanded speed.
   const double resolution = 50.0 / 10000.0;
-  const double theta0 = cell.config().motion.points.front().positioner_rad;
+  const double theta0 = cell.programs().master.external_rad.front();
   for (std::size_t i = 0; i < rec.size(); ++i) {
     const Eigen::Vector3d pm = rec[i].X_W_TM.translation();
     const Eigen::Vector3d ps = rec[i].X_W_TS.translation();

@@ -58,7 +58,7 @@ TEST(EmulatedBoardTest, RecordsAgreeWithPlannedUv) {
   spec.pitch_mm = 0.25;
   auto run = RunScan(MakeConfig(spec));
   ASSERT_TRUE(run->result.completed) << run->result.error;
-  const auto& pts = run->cell->config().motion.points;
+  const auto& pts = run->cell->track();
   const auto& rec = run->sink.records;
   ASSERT_EQ(rec.size(), pts.size());
   // The line's first trigger is up to one sample's travel past the line start

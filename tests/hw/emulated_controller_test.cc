@@ -81,6 +81,46 @@ TEST(EmulatedControllerTest, SharedProgramIsNotCopied) {
                utcell::InvalidArgument);
 }
 
+// Load(program, &timing) keeps a copy of the given law that shares its
+// profile (one per ProgramPair instead of one per controller); the motion is
+// the one the controller's own law gives. A law of another waypoint count is
+// refused.
+TEST(EmulatedControllerTest, ASharedTimingLawIsNotRebuilt) {
+  const auto p = std::make_shared<const ProgramPair>(Programs());
+  const TimingLaw law(p->master);
+  EmulatedStaubliController shared("master", kinematics::Rx160());
+  EmulatedStaubliController own("master", kinematics::Rx160());
+  shared.Load(std::shared_ptr<const MotionProgram>(p, &p->master), &law);
+  own.Load(std::shared_ptr<const MotionProgram>(p, &p->master));
+  EXPECT_TRUE(shared.timing().SharesProfileWith(law));
+  EXPECT_FALSE(own.timing().SharesProfileWith(law));
+  // The same object loaded again (RunAcquisition does) keeps the law.
+  shared.Load(p->master);
+  EXPECT_TRUE(shared.timing().SharesProfileWith(law));
+  shared.Start(0.25);
+  own.Start(0.25);
+  for (double t = 0.25; t < 0.25 + law.duration_s(); t += 0.0313)
+    EXPECT_TRUE(shared.EncoderJoints(t) == own.EncoderJoints(t)) << t;
+  // The slave program has the master's path parameter and speeds.
+  EmulatedStaubliController slave("slave", kinematics::Tx90Xl());
+  slave.Load(std::shared_ptr<const MotionProgram>(p, &p->slave), &law);
+  EXPECT_TRUE(slave.timing().SharesProfileWith(law));
+
+  MotionProgram shorter = p->master;
+  shorter.q.pop_back();
+  shorter.s_mm.pop_back();
+  shorter.pass_speed_mm_per_s.pop_back();
+  shorter.pass_speed_mm_per_s.back() = 0.0;
+  shorter.segment_speed_mm_per_s.pop_back();
+  shorter.line_output.pop_back();
+  try {
+    shared.Load(std::make_shared<const MotionProgram>(shorter), &law);
+    FAIL() << "a law of another program was taken";
+  } catch (const utcell::InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "timing");
+  }
+}
+
 TEST(EmulatedControllerTest, StartLatencyDelaysTheProgram) {
   const ProgramPair p = Programs();
   EmulatedStaubliController master("m", kinematics::Tx90Xl());

@@ -177,12 +177,19 @@ TEST(EmulationTest, ControllersRunTheCellsProgramsInPlace) {
   ASSERT_TRUE(cell.Run(clock, in_place).completed);
   EXPECT_EQ(&cell.master().program(), &cell.programs().master);
   EXPECT_EQ(&cell.slave().program(), &cell.programs().slave);
+  // One timing law for both, and no planned points kept beside the programs:
+  // the track holds their (u, v, line).
+  EXPECT_TRUE(cell.master().timing().SharesProfileWith(cell.slave().timing()));
+  EXPECT_TRUE(cell.config().motion.points.empty());
+  EXPECT_EQ(cell.track().size(), cell.programs().master.q.size());
   EmulatedCell other(MakeConfig(spec, e));
   FastClock clock2;
   VectorSink copied;
   ASSERT_TRUE(
       RunAcquisition(other.devices(), other.job(), clock2, copied).completed);
   EXPECT_NE(&other.master().program(), &other.programs().master);
+  EXPECT_FALSE(
+      other.master().timing().SharesProfileWith(other.slave().timing()));
   ASSERT_EQ(in_place.records.size(), copied.records.size());
   ASSERT_EQ(in_place.records.size(), cell.expected_records());
   for (std::size_t i = 0; i < copied.records.size(); ++i) {

@@ -43,6 +43,35 @@ TEST(MotionTest, TrapezoidDurationOfAStraightLine) {
   EXPECT_NEAR(tri.duration_s(), 2.0 * std::sqrt(1.0 / 1000.0), 1e-9);
 }
 
+// A copy shares the profile and keeps hints of its own: two copies queried
+// alternately at places far apart (a master and a slave one second behind)
+// answer exactly as a law queried alone.
+TEST(MotionTest, ACopyOfATimingLawSharesItsProfileNotItsPlace) {
+  const TimingLaw law(Straight(200.0, 2001, 50.0, 1000.0));
+  const TimingLaw ahead = law;
+  const TimingLaw behind = law;
+  EXPECT_TRUE(ahead.SharesProfileWith(law));
+  EXPECT_TRUE(behind.SharesProfileWith(ahead));
+  EXPECT_FALSE(
+      TimingLaw(Straight(200.0, 2001, 50.0, 1000.0)).SharesProfileWith(law));
+  EXPECT_EQ(law.waypoints(), 2001u);
+  EXPECT_EQ(TimingLaw().waypoints(), 0u);
+  EXPECT_EQ(ahead.duration_s(), law.duration_s());
+  const TimingLaw alone(Straight(200.0, 2001, 50.0, 1000.0));
+  const TimingLaw alone_behind(Straight(200.0, 2001, 50.0, 1000.0));
+  for (double t = 1.0; t < law.duration_s(); t += 0.0137) {
+    const double s = ahead.PathAt(t);
+    const double s_behind = behind.PathAt(t - 1.0);
+    EXPECT_EQ(s, alone.PathAt(t)) << t;
+    EXPECT_EQ(s_behind, alone_behind.PathAt(t - 1.0)) << t;
+    const ProgramPosition p = ahead.PositionAtPath(s);
+    const ProgramPosition q = behind.PositionAtPath(s_behind);
+    EXPECT_EQ(p.segment, alone.PositionAtPath(s).segment) << t;
+    EXPECT_EQ(q.segment, alone_behind.PositionAtPath(s_behind).segment) << t;
+    EXPECT_GT(p.segment, q.segment + 400) << t;  // ~50 mm apart
+  }
+}
+
 // The motion holds one per plan point for the whole acquisition: no padding
 // between the members.
 TEST(MotionTest, PlannedPointIsPacked) {
