@@ -12,12 +12,17 @@
 //
 //   scan_store_replay SOURCE_DB DEST_DIR [--page-size BYTES]
 //                     [--chunk-records N] [--restart-mib M]
-//                     [--interval-ms T] [--job ID]
+//                     [--interval-ms T] [--journal wal|truncate] [--job ID]
 //
 // --page-size: of the new database (default: the server's, 0: SQLite's).
 // --chunk-records: regroup the records into chunks of N (default: as stored).
 // --restart-mib, --interval-ms: the BackgroundCheckpointer's bound on the
 // WAL and its period (default: the scan pipeline's, 64 MiB and 50 ms).
+// --journal truncate: the experiment beside the server's WAL mode, a
+// rollback journal (PRAGMA journal_mode = TRUNCATE, synchronous = NORMAL):
+// pages appended past the file's end are not journaled, so the samples are
+// written once, but every commit syncs (journal, then file) and readers wait
+// for it. No checkpointer runs then.
 //
 // No emulation runs, so the ratio is SQLite's and the disk's alone, not the
 // CPU the emulated hardware takes from the same two cores.
@@ -153,7 +158,7 @@ int Run(int argc, char** argv) {
     std::fprintf(stderr,
                  "usage: scan_store_replay SOURCE_DB DEST_DIR [--page-size "
                  "BYTES] [--chunk-records N] [--restart-mib M] "
-                 "[--interval-ms T] [--job ID]\n");
+                 "[--interval-ms T] [--journal wal|truncate] [--job ID]\n");
     return 2;
   }
   if ((argc - 3) % 2 != 0) Fail(std::string(argv[argc - 1]) + " wants a value");
@@ -164,6 +169,7 @@ int Run(int argc, char** argv) {
   std::int64_t restart_mib = 64;
   int interval_ms = 50;
   std::optional<std::string> job_arg;
+  bool rollback_journal = false;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--page-size") {
@@ -174,6 +180,11 @@ int Run(int argc, char** argv) {
       restart_mib = Number(flag, argv[i + 1]);
     } else if (flag == "--interval-ms") {
       interval_ms = static_cast<int>(Number(flag, argv[i + 1]));
+    } else if (flag == "--journal") {
+      const std::string mode = argv[i + 1];
+      if (mode != "wal" && mode != "truncate")
+        Fail("--journal is wal or truncate, not " + mode);
+      rollback_journal = mode == "truncate";
     } else if (flag == "--job") {
       job_arg = argv[i + 1];
     } else {
@@ -248,6 +259,10 @@ int Run(int argc, char** argv) {
   OpenOptions create;
   create.page_size = page_size;
   Database db = OpenAndMigrate(dest.string(), create);
+  if (rollback_journal) {
+    db.Execute("PRAGMA journal_mode = TRUNCATE");
+    db.Execute("PRAGMA synchronous = NORMAL");
+  }
   JobRepository jobs(db);
   ScanRepository scans(db);
   NewJob new_job;
@@ -263,8 +278,10 @@ int Run(int argc, char** argv) {
   std::int64_t stored = 0;
   double commits_s = 0.0, commit_cpu_s = 0.0;
   {
-    BackgroundCheckpointer checkpointer(
-        db, std::chrono::milliseconds(interval_ms), restart_mib << 20);
+    std::optional<BackgroundCheckpointer> checkpointer;
+    if (!rollback_journal)
+      checkpointer.emplace(db, std::chrono::milliseconds(interval_ms),
+                           restart_mib << 20);
     auto last_progress = t0;
     for (const Chunk& chunk : chunks) {
       stored = chunk.encoded->first_record() +
@@ -284,7 +301,8 @@ int Run(int argc, char** argv) {
     commits_s = Seconds(Clock::now() - t0);
     commit_cpu_s = ThreadCpuSeconds() - cpu0;
   }
-  db.Checkpoint();  // the rest of the WAL into the file, synced
+  if (!rollback_journal)
+    db.Checkpoint();  // the rest of the WAL into the file, synced
   const double durable_s = Seconds(Clock::now() - t0);
 
   const double floor_after = WriteFloor(dest_dir, bytes);
@@ -302,10 +320,11 @@ int Run(int argc, char** argv) {
   const double mb = static_cast<double>(bytes) / 1e6;
   std::printf(
       "storage replay, %lld records in %zu chunks (samples: %s), %lld B "
-      "pages\n",
+      "pages, %s journal\n",
       static_cast<long long>(stored), chunks.size(),
       std::string(ToString(info->compression)).c_str(),
-      static_cast<long long>(db.QueryInt64("PRAGMA page_size")));
+      static_cast<long long>(db.QueryInt64("PRAGMA page_size")),
+      rollback_journal ? "rollback (truncate)" : "WAL");
   std::printf("  bytes                  %8.1f MB (database file %.1f MB)\n", mb,
               static_cast<double>(st.st_size) / 1e6);
   std::printf(
