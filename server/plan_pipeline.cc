@@ -400,7 +400,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
 
   // Peak memory is O(points): each per-point array is released as soon as
   // its last user is done, and only one representation of a point is held
-  // at a time besides the raster (the scan pipeline needs it).
+  // at a time besides the raster (until the point frames are built).
   std::vector<cell::ScanPoint> scan_points(n);
   planning::PostprocessSummary summary;
   {
@@ -427,6 +427,11 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       sp.v_mm = raster.points[i].v_mm;
     }
   }
+  // What the scan pipeline needs of the raster's points beyond the frames.
+  plan.triggers.resize(n);
+  for (size_t i = 0; i < n; ++i) plan.triggers[i] = raster.points[i].trigger;
+  if (n > 0) plan.mid_point = raster.points[n / 2];
+  std::vector<planning::RasterPoint>().swap(plan.raster.points);
   const nlohmann::json meta = {
       {"x_axis_constraint", scan->x_axis_constraint},
       {"lines", raster.lines.size()},

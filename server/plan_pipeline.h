@@ -38,7 +38,15 @@ struct ScanPlan {
   std::shared_ptr<const parts::Part> part;
   const parts::Surface* surface = nullptr;  ///< owned by part
   api::ScanRequest scan;
+  /// The raster's lines; its points are released once the point frames are
+  /// built (the paired trajectory holds their (u, v, line) and frames).
   planning::RasterPath raster;
+  /// Per plan point whether the board triggers there (RasterPoint::trigger:
+  /// false on lead-in and lead-out points).
+  std::vector<bool> triggers;
+  /// The raster point halfway along the path: where the acoustic model takes
+  /// the wall's entry point and normal.
+  planning::RasterPoint mid_point{};
   cell::CellModel cell;
   cell::DualTrajectory dual;
   double water_path_mm = 0.0;  ///< both sides

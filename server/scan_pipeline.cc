@@ -125,8 +125,7 @@ ultrasound::ThroughTransmissionSetup AcousticSetup(
   // The wall as the transmitting (master) probe sees it: entered from the far
   // side at the region's centre, normal = the scanned surface's outward
   // normal there (plane-parallel wall model, seed 000 §2.3).
-  const auto& pts = plan.raster.points;
-  const auto& mid = pts[pts.size() / 2];
+  const planning::RasterPoint& mid = plan.mid_point;
   const parts::WallCrossing crossing = surface.CrossWall(mid.u_mm, mid.v_mm);
   s.wall.p_W_entry = crossing.exit_W;
   s.wall.n_W = Eigen::Vector3d(mid.tx, mid.ty, mid.tz).normalized();
@@ -167,15 +166,18 @@ double ActualSamplingPitchMm(const ScanPlan& plan) {
 
 namespace {
 
-hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
+/// Consumes plan.dual: the motion holds what the cell needs of it, and the
+/// paired trajectory (the plan's largest per-point array) is freed before the
+/// acoustic model is built.
+hw::EmulatedCellConfig CellConfig(ScanPlan& plan,
                                   const nlohmann::json& request) {
   hw::EmulatedCellConfig c;
   c.motion =
       hw::MotionFromCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
+  plan.dual = cell::DualTrajectory{};
   // Lead-in/out points are passed through without triggering.
   for (std::size_t i = 0; i < c.motion.points.size(); ++i)
-    c.motion.points[i].acquire =
-        c.motion.points[i].acquire && plan.raster.points[i].trigger;
+    c.motion.points[i].acquire = c.motion.points[i].acquire && plan.triggers[i];
   // The board's increment and the commanded speed are master-probe path on
   // the part; the request gives them on the scanned surface. They differ
   // where the master circles inside a bore (a tube scanned round).
@@ -203,7 +205,7 @@ hw::EmulatedCellConfig CellConfig(const ScanPlan& plan,
         (cell::PartPlacement(plan.cell, 0.0).linear().transpose() *
          plan.cell.patch_normal_C)
             .normalized();
-    const auto& mid = plan.raster.points[plan.raster.points.size() / 2];
+    const planning::RasterPoint& mid = plan.mid_point;
     setup.wall.n_W = n_W0;
     setup.wall.p_W_entry =
         Eigen::Vector3d(0, 0, mid.z_mm) +
@@ -547,12 +549,7 @@ void ScanPipeline::Run(JobContext& context) {
   std::unique_ptr<hw::EmulatedCell> cell;
   try {
     hw::EmulatedCellConfig config = CellConfig(plan, request);
-    // The cell's motion holds what it needs of the paired trajectory (the
-    // largest per-point array of the plan) and of the raster's points (their
-    // trigger flags): free both before the cell builds its programs. Imaging
-    // needs only the raster's lines.
-    plan.dual = cell::DualTrajectory{};
-    std::vector<planning::RasterPoint>().swap(plan.raster.points);
+    std::vector<bool>().swap(plan.triggers);
     cell = std::make_unique<hw::EmulatedCell>(std::move(config));
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});

@@ -192,7 +192,19 @@ TEST_F(PlanPipelineTest, StoredTrajectoryIsTheCodecsEncoding) {
     EXPECT_TRUE(pieces == expected);
     EXPECT_GT(count, expected.size() / (4000 + 96));
     EXPECT_LE(longest, 4000u + 96u);
-    EXPECT_EQ(plan.dual.points.size(), plan.raster.points.size());
+    // The raster's points are released; their trigger flags are kept: none
+    // on a line's lead-in and lead-out points.
+    EXPECT_EQ(plan.dual.points.size(), plan.triggers.size());
+    EXPECT_TRUE(plan.raster.points.empty());
+    std::size_t lead = 0;
+    for (const auto& line : plan.raster.lines)
+      lead += line.count - line.scan_points;
+    EXPECT_EQ(static_cast<std::size_t>(std::count(plan.triggers.begin(),
+                                                  plan.triggers.end(), false)),
+              lead);
+    const auto& mid = plan.dual.points[plan.dual.points.size() / 2].point;
+    EXPECT_EQ(plan.mid_point.u_mm, mid.u_mm);
+    EXPECT_EQ(plan.mid_point.v_mm, mid.v_mm);
   }
 }
 
