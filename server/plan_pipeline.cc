@@ -401,7 +401,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   // Peak memory is O(points): each per-point array is released as soon as
   // its last user is done, and only one representation of a point is held
   // at a time besides the raster (until the point frames are built).
-  std::vector<cell::ScanPoint> scan_points(n);
+  std::vector<cell::ScanPoint> scan_points;
   planning::PostprocessSummary summary;
   {
     std::vector<planning::CamPoint> cam(n);
@@ -415,6 +415,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
         cam, {.x_axis_constraint = scan->x_axis_constraint}, frames);
     std::vector<planning::CamPoint>().swap(cam);
     timer.Step("postprocess");
+    // Allocated only now, so that it never coexists with the CAM points.
+    scan_points.resize(n);
     const double thickness_mm = surface.wall_thickness_mm();
     for (size_t i = 0; i < n; ++i) {
       cell::ScanPoint& sp = scan_points[i];

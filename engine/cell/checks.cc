@@ -4,7 +4,11 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <span>
 #include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
 
 #include "engine/geometry/errors.h"
 
@@ -13,6 +17,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kBig = 1e300;
+// Points whose collisions are computed together (on the threads) before they
+// are noted in order: 4096 × 0.5 kB.
+constexpr std::size_t kCollisionBlock = 4096;
 
 enum CheckId {
   kReach,
@@ -199,6 +206,124 @@ Capsule Transformed(const Eigen::Isometry3d& X, const Capsule& c) {
   return {X * c.a, X * c.b, c.radius_mm};
 }
 
+// What the collision checks find at one point: a pure function of the point,
+// so that blocks of points are computed on several threads and then taken in
+// order (CheckTrajectory's report does not depend on the thread count).
+struct PointCollisions {
+  struct SelfHit {
+    double d;
+    int tool, link;
+  };
+  struct RobotResult {
+    double part_min = kBig;  // kBig: every capsule skipped
+    int worst_capsule = -1;
+    double floor_min = kBig;
+    int self_hits = 0;
+    std::array<SelfHit, kMaxToolCapsules * 3> self;
+  };
+  RobotResult robot[2];
+  double robots_min = kBig;
+  int ra = -1, rb = -1;  // capsules of the closest robot pair; −1: skipped
+  double point_min = kBig;
+};
+
+PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
+                             const PartInW& part, const CheckOptions& opt) {
+  PointCollisions out;
+  std::array<Capsule, kMaxRobotCapsules> caps[2];
+  int ncaps[2];
+  ncaps[0] = RobotCapsules(cell, Robot::kMaster, pp.master.q, &caps[0]);
+  ncaps[1] = RobotCapsules(cell, Robot::kSlave, pp.slave.q, &caps[1]);
+  const Eigen::Isometry3d X_WC =
+      PartPlacement(cell, pp.positioner_rad).inverse();
+  double& point_min = out.point_min;
+  for (int r = 0; r < 2; ++r) {
+    PointCollisions::RobotResult& res = out.robot[r];
+    for (int c = ncaps[r] - 1; c >= 0; --c) {
+      // Exact where it can lower the minimum, a skipped bound elsewhere;
+      // tool first, as in RobotPartClearance.
+      const double d =
+          CapsulePart(Transformed(X_WC, caps[r][c]), part, res.part_min);
+      if (d < res.part_min) {
+        res.part_min = d;
+        res.worst_capsule = c;
+      }
+    }
+    if (res.part_min < kBig) point_min = std::min(point_min, res.part_min);
+    // The floor, for everything but the base column.
+    for (int c = 1; c < ncaps[r]; ++c) {
+      res.floor_min =
+          std::min(res.floor_min, std::min(caps[r][c].a.z(), caps[r][c].b.z()) -
+                                      caps[r][c].radius_mm);
+    }
+    // The tool against the robot's own base, shoulder and upper arm.
+    for (int t = kArmCapsules; t < ncaps[r]; ++t) {
+      for (int l = 0; l < 3; ++l) {
+        if (CapsuleCapsuleLowerBound(caps[r][t], caps[r][l]) >=
+            opt.min_clearance_mm) {
+          continue;
+        }
+        const double d = CapsuleCapsuleClearance(caps[r][t], caps[r][l]);
+        if (d < opt.min_clearance_mm) {
+          res.self[res.self_hits++] = {d, t, l};
+          point_min = std::min(point_min, d);
+        }
+      }
+    }
+  }
+  for (int a = 0; a < ncaps[0]; ++a) {
+    for (int b = 0; b < ncaps[1]; ++b) {
+      if (CapsuleCapsuleLowerBound(caps[0][a], caps[1][b]) >=
+          std::min(out.robots_min, point_min)) {
+        continue;
+      }
+      const double d = CapsuleCapsuleClearance(caps[0][a], caps[1][b]);
+      if (d < out.robots_min) {
+        out.robots_min = d;
+        out.ra = a;
+        out.rb = b;
+      }
+    }
+  }
+  if (out.ra >= 0) point_min = std::min(point_min, out.robots_min);
+  return out;
+}
+
+// The collisions of points [first, first + out.size()) on up to `threads`
+// threads (the caller's among them). A thread that cannot be started leaves
+// its share to the caller's.
+void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
+                       std::size_t first, const PartInW& part,
+                       const CheckOptions& opt, std::size_t threads,
+                       std::span<PointCollisions> out) {
+  const std::size_t n = out.size();
+  const auto range = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k)
+      out[k] = CollisionsAt(cell, traj.points[first + k], part, opt);
+  };
+  threads = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(n, 1));
+  std::vector<std::thread> helpers;
+  helpers.reserve(threads - 1);
+  std::size_t done = 0;  // [0, done) is the helpers'
+  for (std::size_t t = 1; t < threads; ++t) {
+    const std::size_t begin = (t - 1) * n / threads;
+    const std::size_t end = t * n / threads;
+    try {
+      helpers.emplace_back(range, begin, end);
+    } catch (const std::system_error&) {
+      break;
+    }
+    done = end;
+  }
+  range(done, n);
+  for (std::thread& h : helpers) h.join();
+}
+
+std::size_t CheckThreads(const CheckOptions& opt) {
+  if (opt.threads > 0) return static_cast<std::size_t>(opt.threads);
+  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+}
+
 }  // namespace
 
 const Violation* FeasibilityReport::Find(const std::string& check,
@@ -262,6 +387,11 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
                           "margins must be ≥ 0 and the step and speed "
                           "bounds > 0");
   }
+  if (opt.threads < 0 || opt.threads > 64) {
+    throw InvalidArgument(
+        "threads",
+        "threads = " + std::to_string(opt.threads) + " must lie in [0, 64]");
+  }
   FeasibilityReport rep;
   const std::size_t n = traj.points.size();
   rep.points = n;
@@ -269,8 +399,9 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
   Accumulators acc;
   const PartInW part{&cell.part_geometry, opt.tube_sample_mm};
 
-  std::array<Capsule, kMaxRobotCapsules> caps[2];
-  int ncaps[2] = {0, 0};
+  const std::size_t threads = CheckThreads(opt);
+  std::vector<PointCollisions> block;
+  std::size_t block_first = 0;
   int min_pair_a = -1, min_pair_b = -1;  // capsule ids; b = −1: the part
   int min_pair_robot = 0;
   int min_pair_kind = 0;  // 0 part, 1 robots, 2 self, 3 floor
@@ -360,14 +491,15 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     }
     if (!opt.check_collisions) continue;
 
-    // Collisions, with the joints as solved (held joints at unsolved points).
-    ncaps[0] = RobotCapsules(cell, Robot::kMaster, pp.master.q, &caps[0]);
-    ncaps[1] = RobotCapsules(cell, Robot::kSlave, pp.slave.q, &caps[1]);
-    const Eigen::Isometry3d X_WC =
-        PartPlacement(cell, pp.positioner_rad).inverse();
-    double point_min = kBig;
+    // Collisions, with the joints as solved (held joints at unsolved points):
+    // computed a block ahead on the threads, noted here in point order.
+    if (i == block_first + block.size()) {
+      block_first = i;
+      block.resize(std::min(kCollisionBlock, n - i));
+      CollisionsOfBlock(cell, traj, i, part, opt, threads, block);
+    }
+    const PointCollisions& pc = block[i - block_first];
     auto note = [&](double d, int kind, int robot, int a, int b) {
-      if (d < point_min) point_min = d;
       if (d < rep.min_clearance_mm) {
         rep.min_clearance_mm = d;
         rep.min_clearance_index = i;
@@ -379,74 +511,32 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     };
     for (int r = 0; r < 2; ++r) {
       RobotStats& st = r == 0 ? rep.master : rep.slave;
-      double robot_min = kBig;
-      int worst_capsule = -1;
-      for (int c = ncaps[r] - 1; c >= 0; --c) {
-        // Exact where it can lower the minimum, a skipped bound elsewhere;
-        // tool first, as in RobotPartClearance.
-        const double d =
-            CapsulePart(Transformed(X_WC, caps[r][c]), part, robot_min);
-        if (d < robot_min) {
-          robot_min = d;
-          worst_capsule = c;
-        }
-      }
-      if (robot_min < kBig) {
+      const PointCollisions::RobotResult& res = pc.robot[r];
+      if (res.part_min < kBig) {
         st.min_part_clearance_mm =
-            std::min(st.min_part_clearance_mm, robot_min);
-        note(robot_min, 0, r, worst_capsule, -1);
-        if (robot_min < opt.min_clearance_mm) {
-          acc.Add(kCollisionPart, r, i, robot_min, opt.min_clearance_mm);
+            std::min(st.min_part_clearance_mm, res.part_min);
+        note(res.part_min, 0, r, res.worst_capsule, -1);
+        if (res.part_min < opt.min_clearance_mm) {
+          acc.Add(kCollisionPart, r, i, res.part_min, opt.min_clearance_mm);
         }
       }
-      // The floor, for everything but the base column.
-      double floor_min = kBig;
-      for (int c = 1; c < ncaps[r]; ++c) {
-        floor_min =
-            std::min(floor_min, std::min(caps[r][c].a.z(), caps[r][c].b.z()) -
-                                    caps[r][c].radius_mm);
+      if (res.floor_min < opt.min_clearance_mm) {
+        acc.Add(kCollisionFloor, r, i, res.floor_min, opt.min_clearance_mm);
       }
-      if (floor_min < opt.min_clearance_mm) {
-        acc.Add(kCollisionFloor, r, i, floor_min, opt.min_clearance_mm);
-      }
-      // The tool against the robot's own base, shoulder and upper arm.
-      for (int t = kArmCapsules; t < ncaps[r]; ++t) {
-        for (int l = 0; l < 3; ++l) {
-          if (CapsuleCapsuleLowerBound(caps[r][t], caps[r][l]) >=
-              opt.min_clearance_mm) {
-            continue;
-          }
-          const double d = CapsuleCapsuleClearance(caps[r][t], caps[r][l]);
-          if (d < opt.min_clearance_mm) {
-            acc.Add(kCollisionSelf, r, i, d, opt.min_clearance_mm);
-            note(d, 2, r, t, l);
-          }
-        }
+      for (int h = 0; h < res.self_hits; ++h) {
+        const PointCollisions::SelfHit& hit = res.self[h];
+        acc.Add(kCollisionSelf, r, i, hit.d, opt.min_clearance_mm);
+        note(hit.d, 2, r, hit.tool, hit.link);
       }
     }
-    double robots_min = kBig;
-    int ra = -1, rb = -1;
-    for (int a = 0; a < ncaps[0]; ++a) {
-      for (int b = 0; b < ncaps[1]; ++b) {
-        if (CapsuleCapsuleLowerBound(caps[0][a], caps[1][b]) >=
-            std::min(robots_min, point_min)) {
-          continue;
-        }
-        const double d = CapsuleCapsuleClearance(caps[0][a], caps[1][b]);
-        if (d < robots_min) {
-          robots_min = d;
-          ra = a;
-          rb = b;
-        }
+    if (pc.ra >= 0) {
+      note(pc.robots_min, 1, 2, pc.ra, pc.rb);
+      if (pc.robots_min < opt.min_clearance_mm) {
+        acc.Add(kCollisionRobots, 2, i, pc.robots_min, opt.min_clearance_mm);
       }
     }
-    if (ra >= 0) {
-      note(robots_min, 1, 2, ra, rb);
-      if (robots_min < opt.min_clearance_mm) {
-        acc.Add(kCollisionRobots, 2, i, robots_min, opt.min_clearance_mm);
-      }
-    }
-    if (clearance_per_point != nullptr) (*clearance_per_point)[i] = point_min;
+    if (clearance_per_point != nullptr)
+      (*clearance_per_point)[i] = pc.point_min;
   }
 
   auto capsule_name = [&](int robot, int c) -> std::string {

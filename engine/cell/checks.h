@@ -38,6 +38,9 @@ struct CheckOptions {
   double min_clearance_mm = 25;
   bool check_collisions = true;
   double tube_sample_mm = 10;
+  /// Threads for the collision checks (the caller's among them); 0: one per
+  /// core, at most 8. The report is the same for any count.
+  int threads = 0;
 };
 
 struct Violation {

@@ -90,9 +90,11 @@ void BM_TubePathChecks(benchmark::State& state) {
       cell::DualStaubliPreset(cell::PaperTubeDimensions());
   const auto& points = TubePoints();
   const cell::DualTrajectory tr = cell::PairAndSolve(model, points);
+  cell::CheckOptions options;
+  options.threads = static_cast<int>(state.range(0));  // 0: one per core
   bool feasible = false;
   for (auto _ : state) {
-    const cell::FeasibilityReport r = cell::CheckTrajectory(model, tr);
+    const cell::FeasibilityReport r = cell::CheckTrajectory(model, tr, options);
     feasible = r.feasible();
     benchmark::DoNotOptimize(r.min_clearance_mm);
   }
@@ -103,7 +105,11 @@ void BM_TubePathChecks(benchmark::State& state) {
                          benchmark::Counter::kIsIterationInvariantRate |
                              benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_TubePathChecks)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_TubePathChecks)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 // Everything a plan-only job does after post-processing.
 void BM_TubePathTotal(benchmark::State& state) {

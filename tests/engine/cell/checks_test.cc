@@ -242,6 +242,70 @@ TEST(CheckTrajectory, ArmsCollideWithEachOther) {
   EXPECT_FALSE(r.min_clearance_pair.empty());
 }
 
+void ExpectSameReport(const FeasibilityReport& a, const FeasibilityReport& b) {
+  ASSERT_EQ(a.violations.size(), b.violations.size());
+  for (std::size_t k = 0; k < a.violations.size(); ++k) {
+    const Violation& x = a.violations[k];
+    const Violation& y = b.violations[k];
+    EXPECT_EQ(x.check, y.check);
+    EXPECT_EQ(x.robot, y.robot);
+    EXPECT_EQ(x.first_index, y.first_index);
+    EXPECT_EQ(x.count, y.count);
+    EXPECT_EQ(x.worst_value, y.worst_value);
+    EXPECT_EQ(x.message, y.message);
+  }
+  EXPECT_EQ(a.min_clearance_mm, b.min_clearance_mm);
+  EXPECT_EQ(a.min_clearance_index, b.min_clearance_index);
+  EXPECT_EQ(a.min_clearance_pair, b.min_clearance_pair);
+  for (const auto& [x, y] :
+       {std::pair{&a.master, &b.master}, std::pair{&a.slave, &b.slave}}) {
+    EXPECT_EQ(x->min_part_clearance_mm, y->min_part_clearance_mm);
+    EXPECT_EQ(x->max_speed_ratio, y->max_speed_ratio);
+    EXPECT_EQ(x->max_step_index, y->max_step_index);
+  }
+}
+
+// The collision checks run on several threads, a block of points ahead: the
+// report and the per-point clearances are the same for any thread count.
+// The tube's 6552 points span two blocks; a 100 mm clearance bound makes the
+// probes (64 mm water paths) violate it along the whole path, and a slave
+// base moved next to the master's adds robot-robot collisions.
+TEST(CheckTrajectory, TheReportDoesNotDependOnTheThreads) {
+  const PartDimensions tube = PaperTubeDimensions();
+  CellModel cell = DualStaubliPreset(tube);
+  const auto raw = TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 2);
+  const DualTrajectory tr = PairAndSolve(cell, Frames(raw, 25, true), Paper());
+  ASSERT_GT(tr.points.size(), 4096u);
+  for (const bool crowded : {false, true}) {
+    CellModel c = cell;
+    if (crowded) c.X_CS = c.X_CM * Eigen::Translation3d(900, 0, 0);
+    CheckOptions o;
+    o.min_clearance_mm = 100;
+    o.threads = 1;
+    std::vector<double> one_clearance;
+    const FeasibilityReport one = CheckTrajectory(c, tr, o, &one_clearance);
+    ASSERT_NE(one.Find("collision_part"), nullptr);
+    if (crowded) {
+      ASSERT_NE(one.Find("collision_robots", "both"), nullptr);
+    }
+    for (const int threads : {2, 3, 7}) {
+      SCOPED_TRACE(threads);
+      o.threads = threads;
+      std::vector<double> clearance;
+      ExpectSameReport(one, CheckTrajectory(c, tr, o, &clearance));
+      EXPECT_TRUE(clearance == one_clearance);
+    }
+  }
+  CheckOptions bad;
+  bad.threads = -1;
+  try {
+    CheckTrajectory(cell, tr, bad);
+    FAIL() << "threads = -1 was taken";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "threads");
+  }
+}
+
 TEST(CheckTrajectory, RejectsANonPositiveSpeed) {
   const CellModel cell = DualStaubliPreset(PaperBoxDimensions());
   CheckOptions o;
