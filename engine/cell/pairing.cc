@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numbers>
 #include <string>
+#include <system_error>
+#include <thread>
 
 #include "engine/cell/checks.h"
 #include "engine/geometry/errors.h"
@@ -322,8 +325,35 @@ DualTrajectory PairAndSolve(const CellModel& cell,
   }
   for (std::size_t i = 0; i < points.size(); ++i)
     traj.points[i].point = points[i];
-  SolvePath(cell, master, &traj, true, options, &traj.master_config);
-  SolvePath(cell, slave, &traj, false, options, &traj.slave_config);
+  // The arms are solved independently (each writes only its own RobotPoint
+  // and configuration): the slave on a thread of its own when one starts.
+  std::exception_ptr slave_error;
+  const auto solve_slave = [&] {
+    try {
+      SolvePath(cell, slave, &traj, false, options, &traj.slave_config);
+    } catch (...) {
+      slave_error = std::current_exception();
+    }
+  };
+  std::thread slave_thread;
+  try {
+    slave_thread = std::thread(solve_slave);
+  } catch (const std::system_error&) {
+    // No thread: the caller's solves both, one after the other.
+  }
+  std::exception_ptr master_error;
+  try {
+    SolvePath(cell, master, &traj, true, options, &traj.master_config);
+  } catch (...) {
+    master_error = std::current_exception();
+  }
+  if (slave_thread.joinable()) {
+    slave_thread.join();
+  } else {
+    solve_slave();
+  }
+  if (master_error) std::rethrow_exception(master_error);
+  if (slave_error) std::rethrow_exception(slave_error);
   return traj;
 }
 
