@@ -398,37 +398,31 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
-  // Peak memory is O(points): each per-point array is released as soon as
-  // its last user is done, and only one representation of a point is held
-  // at a time besides the raster (until the point frames are built).
-  std::vector<cell::ScanPoint> scan_points;
-  planning::PostprocessSummary summary;
-  {
-    std::vector<planning::CamPoint> cam(n);
-    for (size_t i = 0; i < n; ++i) {
-      const auto& p = raster.points[i];
-      cam[i].p_W = Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm);
-      cam[i].n_W = Eigen::Vector3d(p.tx, p.ty, p.tz);
-    }
-    std::vector<planning::PointFrame> frames(n);
-    summary = planning::PostprocessTrajectory(
-        cam, {.x_axis_constraint = scan->x_axis_constraint}, frames);
-    std::vector<planning::CamPoint>().swap(cam);
-    timer.Step("postprocess");
-    // Allocated only now, so that it never coexists with the CAM points.
-    scan_points.resize(n);
-    const double thickness_mm = surface.wall_thickness_mm();
-    for (size_t i = 0; i < n; ++i) {
-      cell::ScanPoint& sp = scan_points[i];
-      sp.X_WP = Eigen::Isometry3d::Identity();
-      sp.X_WP.linear() = frames[i].R_WP;
-      sp.X_WP.translation() = frames[i].p_WP;
-      sp.thickness_mm = thickness_mm;
-      sp.line = raster.points[i].line;
-      sp.u_mm = raster.points[i].u_mm;
-      sp.v_mm = raster.points[i].v_mm;
-    }
-  }
+  // Peak memory is O(points): the raster's points and the paired
+  // trajectory are the only per-point arrays. The post-processing reads the
+  // raster's points and writes each point frame straight into the pair it
+  // belongs to, which PairAndSolveInPlace then solves.
+  const double thickness_mm = surface.wall_thickness_mm();
+  plan.dual.points.resize(n);
+  const planning::PostprocessSummary summary = planning::PostprocessTrajectory(
+      n,
+      [&](size_t i) {
+        const planning::RasterPoint& p = raster.points[i];
+        return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
+                                  Eigen::Vector3d(p.tx, p.ty, p.tz)};
+      },
+      {.x_axis_constraint = scan->x_axis_constraint},
+      [&](size_t i, const planning::PointFrame& frame) {
+        cell::ScanPoint& sp = plan.dual.points[i].point;
+        sp.X_WP = Eigen::Isometry3d::Identity();
+        sp.X_WP.linear() = frame.R_WP;
+        sp.X_WP.translation() = frame.p_WP;
+        sp.thickness_mm = thickness_mm;
+        sp.line = raster.points[i].line;
+        sp.u_mm = raster.points[i].u_mm;
+        sp.v_mm = raster.points[i].v_mm;
+      });
+  timer.Step("postprocess");
   // What the scan pipeline needs of the raster's points beyond the frames.
   plan.triggers.resize(n);
   for (size_t i = 0; i < n; ++i) plan.triggers[i] = raster.points[i].trigger;
@@ -450,10 +444,9 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   const cell::CellModel& model = plan.cell;
   const double water_path_mm = WaterPathMm(request);
   plan.water_path_mm = water_path_mm;
-  plan.dual = cell::PairAndSolve(model, scan_points,
-                                 {.slave_water_path_mm = water_path_mm,
-                                  .master_water_path_mm = water_path_mm});
-  std::vector<cell::ScanPoint>().swap(scan_points);
+  cell::PairAndSolveInPlace(model, &plan.dual,
+                            {.slave_water_path_mm = water_path_mm,
+                             .master_water_path_mm = water_path_mm});
   timer.Step("pair_and_solve");
   if (context.ShouldStop()) throw Stopped();
   const cell::DualTrajectory& dual = plan.dual;

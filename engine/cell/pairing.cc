@@ -247,6 +247,18 @@ double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
 DualTrajectory PairAndSolve(const CellModel& cell,
                             std::span<const ScanPoint> points,
                             const PairingOptions& options) {
+  DualTrajectory traj;
+  traj.points.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    traj.points[i].point = points[i];
+  PairAndSolveInPlace(cell, &traj, options);
+  return traj;
+}
+
+void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
+                         const PairingOptions& options) {
+  DualTrajectory& traj = *trajectory;
+  std::vector<PairedPoint>& points = traj.points;
   if (points.empty()) {
     throw InvalidArgument("points",
                           "the path has no points; plan a raster "
@@ -267,19 +279,18 @@ DualTrajectory PairAndSolve(const CellModel& cell,
                               " mm must be finite and > 0");
   }
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (!(points[i].thickness_mm > 0) ||
-        !std::isfinite(points[i].thickness_mm)) {
-      throw InvalidArgument(
-          "points[" + std::to_string(i) + "].thickness_mm",
-          "wall thickness " + std::to_string(points[i].thickness_mm) +
-              " mm at point " + std::to_string(i) + " must be finite and > 0");
+    const double thickness_mm = points[i].point.thickness_mm;
+    if (!(thickness_mm > 0) || !std::isfinite(thickness_mm)) {
+      throw InvalidArgument("points[" + std::to_string(i) + "].thickness_mm",
+                            "wall thickness " + std::to_string(thickness_mm) +
+                                " mm at point " + std::to_string(i) +
+                                " must be finite and > 0");
     }
   }
 
-  DualTrajectory traj;
   traj.master_roll_rad = options.master_roll_rad.has_value()
                              ? *options.master_roll_rad
-                             : ChooseMasterRoll(cell, points[0].X_WP);
+                             : ChooseMasterRoll(cell, points[0].point.X_WP);
   traj.slave_roll_rad = options.slave_roll_rad;
   traj.master_water_path_mm = options.master_water_path_mm;
   traj.slave_water_path_mm = options.slave_water_path_mm;
@@ -291,7 +302,7 @@ DualTrajectory PairAndSolve(const CellModel& cell,
       fixed_angle = *options.positioner_rad;
     } else {
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const ScanPoint& p : points) mean += p.X_WP.linear().col(2);
+      for (const PairedPoint& p : points) mean += p.point.X_WP.linear().col(2);
       fixed_angle = PositionerAngleFor(cell, mean, 0.0);
     }
   }
@@ -299,32 +310,29 @@ DualTrajectory PairAndSolve(const CellModel& cell,
   const RobotSetup master = SetupOf(cell, Robot::kMaster);
   const RobotSetup slave = SetupOf(cell, Robot::kSlave);
 
-  traj.points.resize(points.size());
   if (cell.positioner.track_each_point) {
     // Continuous along the path; then the whole path is shifted by whole
     // turns (the same placements) to the middle of the axis' travel, so that
     // a scan all round a tube (2π of travel) fits the axis' limits.
     double angle = options.positioner_rad.value_or(0.0);
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      angle = PositionerAngleFor(cell, points[i].X_WP.linear().col(2), angle);
-      traj.points[i].positioner_rad = angle;
+    for (PairedPoint& pp : points) {
+      angle = PositionerAngleFor(cell, pp.point.X_WP.linear().col(2), angle);
+      pp.positioner_rad = angle;
       lo = std::min(lo, angle);
       hi = std::max(hi, angle);
     }
-    if (!points.empty()) {
-      const double middle =
-          0.5 * (cell.positioner.min_rad + cell.positioner.max_rad);
-      const double turns =
-          std::round((middle - 0.5 * (lo + hi)) / (2 * std::numbers::pi));
-      for (PairedPoint& pp : traj.points)
-        pp.positioner_rad += turns * 2 * std::numbers::pi;
-    }
+    const double middle =
+        0.5 * (cell.positioner.min_rad + cell.positioner.max_rad);
+    const double turns =
+        std::round((middle - 0.5 * (lo + hi)) / (2 * std::numbers::pi));
+    for (PairedPoint& pp : points)
+      pp.positioner_rad += turns * 2 * std::numbers::pi;
   } else {
-    for (PairedPoint& pp : traj.points) pp.positioner_rad = fixed_angle;
+    for (PairedPoint& pp : points) pp.positioner_rad = fixed_angle;
   }
-  for (std::size_t i = 0; i < points.size(); ++i)
-    traj.points[i].point = points[i];
+  // A trajectory solved before is solved afresh.
+  for (PairedPoint& pp : points) pp.master = pp.slave = RobotPoint{};
   // The arms are solved independently (each writes only its own RobotPoint
   // and configuration): the slave on a thread of its own when one starts.
   std::exception_ptr slave_error;
@@ -354,7 +362,6 @@ DualTrajectory PairAndSolve(const CellModel& cell,
   }
   if (master_error) std::rethrow_exception(master_error);
   if (slave_error) std::rethrow_exception(slave_error);
-  return traj;
 }
 
 JointCurves MakeJointCurves(const DualTrajectory& trajectory) {

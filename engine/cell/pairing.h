@@ -131,6 +131,13 @@ DualTrajectory PairAndSolve(const CellModel& cell,
                             std::span<const ScanPoint> points,
                             const PairingOptions& options = {});
 
+/// Same, in place: the caller has filled trajectory->points[i].point for
+/// every point (the size of the path); everything else of the trajectory is
+/// set here. Holds one representation of the path instead of two (the scan
+/// points and the pairs). Throws as PairAndSolve.
+void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
+                         const PairingOptions& options = {});
+
 /// Data of the joint-angle figure (seed 000 Fig. 9 and 11): per robot, per
 /// joint, the joints (deg) at every point.
 struct JointCurves {

@@ -10,21 +10,15 @@
 
 namespace utcell::planning {
 
-PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
+PostprocessSummary PostprocessTrajectory(std::size_t n,
+                                         const CamPointSource& point,
                                          const PostprocessOptions& options,
-                                         std::span<PointFrame> out) {
-  if (points.empty()) {
+                                         const PointFrameSink& emit) {
+  if (n == 0) {
     throw InvalidArgument("points",
                           "the trajectory is empty; give at least two distinct "
                           "points");
   }
-  if (out.size() != points.size()) {
-    std::ostringstream message;
-    message << "the output holds " << out.size() << " frames for "
-            << points.size() << " points";
-    throw InvalidArgument("points", message.str());
-  }
-  const std::size_t n = points.size();
 
   // Eq. 10: the initial motion, from the first point to the next distinct one,
   // so that repeated points at the start do not give a zero vector.
@@ -32,7 +26,7 @@ PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
   summary.first_fallback_index = n;
   bool found_motion = false;
   for (std::size_t i = 0; i + 1 < n && !found_motion; ++i) {
-    const Eigen::Vector3d d = points[i + 1].p_W - points[i].p_W;
+    const Eigen::Vector3d d = point(i + 1).p_W - point(i).p_W;
     const double length = d.norm();
     if (length > kMinDisplacementMm) {
       summary.reference_direction_W = d / length;
@@ -58,11 +52,13 @@ PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
 
   Eigen::Vector3d motion = d0;  // local motion, only without the constraint
   Eigen::Vector3d x_previous = Eigen::Vector3d::Zero();
+  CamPoint current = point(0);
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d& oz = points[i].n_W;  // Eq. 11
+    const CamPoint next = i + 1 < n ? point(i + 1) : current;
+    const Eigen::Vector3d& oz = current.n_W;  // Eq. 11
     assert(std::abs(oz.squaredNorm() - 1.0) < 1e-9 && "normals must be unit");
     if (!options.x_axis_constraint && i + 1 < n) {
-      const Eigen::Vector3d d = points[i + 1].p_W - points[i].p_W;
+      const Eigen::Vector3d d = next.p_W - current.p_W;
       const double length = d.norm();
       if (length > kMinDisplacementMm) motion = d / length;
     }
@@ -88,18 +84,34 @@ PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
     }
     oy /= oy_length;
     const Eigen::Vector3d ox = oy.cross(oz);  // Eq. 13, unit as oy ⟂ oz
-    PointFrame& frame = out[i];
+    PointFrame frame;
     frame.R_WP.col(0) = ox;  // Eq. 14
     frame.R_WP.col(1) = oy;
     frame.R_WP.col(2) = oz;
-    frame.p_WP = points[i].p_W;
+    frame.p_WP = current.p_W;
     frame.euler = geometry::EulerXyzFromRotation(frame.R_WP);  // Eq. 17–21
     if (oz.y() * oz.y() + oz.z() * oz.z() < kSingularCos2) {
       ++summary.euler_singular_count;
     }
     x_previous = ox;
+    emit(i, frame);
+    current = next;
   }
   return summary;
+}
+
+PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
+                                         const PostprocessOptions& options,
+                                         std::span<PointFrame> out) {
+  if (!points.empty() && out.size() != points.size()) {
+    std::ostringstream message;
+    message << "the output holds " << out.size() << " frames for "
+            << points.size() << " points";
+    throw InvalidArgument("points", message.str());
+  }
+  return PostprocessTrajectory(
+      points.size(), [&](std::size_t i) { return points[i]; }, options,
+      [&](std::size_t i, const PointFrame& frame) { out[i] = frame; });
 }
 
 std::vector<PointFrame> PostprocessTrajectory(std::span<const CamPoint> points,

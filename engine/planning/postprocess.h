@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -73,6 +74,20 @@ inline constexpr double kMinDisplacementMm = 1e-6;
 PostprocessSummary PostprocessTrajectory(std::span<const CamPoint> points,
                                          const PostprocessOptions& options,
                                          std::span<PointFrame> out);
+
+/// Same, streaming: `point(i)` gives point i, i < n (it may be asked for a
+/// point more than once, in any order); `emit(i, frame)` receives the frames
+/// in order, each once. Holds no per-point array of its own, so a caller can
+/// read the points from where they are (a raster) and write the frames into
+/// where they go. Throws as above (for n instead of points.size()), and what
+/// `point` and `emit` throw.
+using CamPointSource = std::function<CamPoint(std::size_t i)>;
+using PointFrameSink =
+    std::function<void(std::size_t i, const PointFrame& frame)>;
+PostprocessSummary PostprocessTrajectory(std::size_t n,
+                                         const CamPointSource& point,
+                                         const PostprocessOptions& options,
+                                         const PointFrameSink& emit);
 
 /// Same, allocating the output.
 std::vector<PointFrame> PostprocessTrajectory(

@@ -256,6 +256,39 @@ TEST(PairAndSolve, RejectsBadInputNamingTheField) {
   }
 }
 
+// In place: the pairs the caller filled with the points are solved as
+// PairAndSolve solves a copy, also when they hold an earlier solution.
+TEST(PairAndSolve, InPlaceSolvesWhatTheCallerFilled) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube);
+  const std::vector<ScanPoint> pts =
+      Frames(TubeRaster(tube, 1200, 1300, 0, 60, 15, 2), 25, true);
+  const DualTrajectory copy = PairAndSolve(cell, pts, Paper());
+  DualTrajectory in_place;
+  in_place.points.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    in_place.points[i].point = pts[i];
+    // Left over from an earlier solution, wrong for this one.
+    in_place.points[i].master.config_changed = true;
+    in_place.points[i].slave.solved = true;
+  }
+  PairAndSolveInPlace(cell, &in_place, Paper());
+  ASSERT_EQ(in_place.points.size(), copy.points.size());
+  EXPECT_EQ(in_place.master_roll_rad, copy.master_roll_rad);
+  EXPECT_TRUE(in_place.master_config == copy.master_config);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const PairedPoint& a = in_place.points[i];
+    const PairedPoint& b = copy.points[i];
+    EXPECT_EQ(a.positioner_rad, b.positioner_rad) << i;
+    EXPECT_TRUE(a.master.q == b.master.q) << i;
+    EXPECT_TRUE(a.slave.q == b.slave.q) << i;
+    EXPECT_EQ(a.master.config_changed, b.master.config_changed) << i;
+    EXPECT_EQ(a.slave.solved, b.slave.solved) << i;
+  }
+  DualTrajectory empty;
+  EXPECT_THROW(PairAndSolveInPlace(cell, &empty, Paper()), InvalidArgument);
+}
+
 TEST(PairAndSolve, UnreachablePointsAreFlaggedNotThrown) {
   const PartDimensions box = PaperBoxDimensions();
   CellLayout far = DualStaubliLayout();

@@ -225,6 +225,44 @@ TEST(PostprocessTest, RandomCurvedZigZagProperties) {
   }
 }
 
+// The streaming form reads points where they are and hands each frame over
+// once, in order: the same frames as the array form, with the constraint and
+// without; an empty path is refused the same way.
+TEST(PostprocessTest, StreamingGivesTheArrayFormsFrames) {
+  const Raster r = ZigZag(Cylinder(125.0), 40.0, 2.0, 5, 15.0, 2);
+  for (const bool constraint : {true, false}) {
+    const PostprocessOptions options{.x_axis_constraint = constraint};
+    PostprocessSummary array_summary;
+    const std::vector<PointFrame> expected =
+        PostprocessTrajectory(r.points, options, &array_summary);
+    std::vector<PointFrame> streamed;
+    std::size_t asked_beyond = 0;
+    const PostprocessSummary summary = PostprocessTrajectory(
+        r.points.size(),
+        [&](std::size_t i) {
+          if (i >= r.points.size()) ++asked_beyond;
+          return r.points.at(i);
+        },
+        options,
+        [&](std::size_t i, const PointFrame& frame) {
+          ASSERT_EQ(i, streamed.size());
+          streamed.push_back(frame);
+        });
+    EXPECT_EQ(asked_beyond, 0u);
+    ASSERT_EQ(streamed.size(), expected.size());
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_TRUE(streamed[i].R_WP == expected[i].R_WP) << i;
+      EXPECT_TRUE(streamed[i].p_WP == expected[i].p_WP) << i;
+    }
+    EXPECT_EQ(summary.euler_singular_count, array_summary.euler_singular_count);
+    EXPECT_EQ(summary.fallback_count, array_summary.fallback_count);
+  }
+  EXPECT_THROW(PostprocessTrajectory(
+                   0, [](std::size_t) { return CamPoint{}; }, {},
+                   [](std::size_t, const PointFrame&) {}),
+               InvalidArgument);
+}
+
 TEST(PostprocessTest, RepeatedPointsDoNotChangeTheFrames) {
   const Raster r = ZigZag(Cylinder(125.0), 40.0, 2.0, 3, 15.0, 1);
   std::vector<CamPoint> repeated;
