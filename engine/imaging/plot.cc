@@ -163,7 +163,14 @@ cv::Mat RenderHeatMap(const HeatMap& map) {
   const int dh = std::max(1, static_cast<int>(std::lround(wy * px_per_mm)));
   const int left = 80, right = 110, top = 50, bottom = 60;
   const int height = top + std::max(dh, 120) + bottom;
-  cv::Mat img(height, left + dw + right, CV_8UC3, kWhite);
+  // A region narrower than its title (a tube's C-scan over a short length)
+  // widens the picture to the right, so that the title is never cut.
+  constexpr int kTitleMargin = 8;
+  int baseline = 0;
+  const int title_w =
+      cv::getTextSize(map.title, kFont, kTitleScale, 1, &baseline).width;
+  const int width = std::max(left + dw + right, title_w + 2 * kTitleMargin);
+  cv::Mat img(height, width, CV_8UC3, kWhite);
   const int y0 = top;  // data region top
   const double range = map.value_max - map.value_min;
 
@@ -206,7 +213,10 @@ cv::Mat RenderHeatMap(const HeatMap& map) {
   PutText(img, map.x_label, {left + dw / 2, y0 + dh + 32}, kFontScale, 0.5,
           1.0);
   PutVerticalText(img, map.y_label, {16, y0 + dh / 2});
-  PutText(img, map.title, {left + dw / 2, 18}, kTitleScale, 0.5, 1.0);
+  // Centred on the data unless an edge would cut it.
+  const int title_x = std::clamp(left + dw / 2, kTitleMargin + title_w / 2,
+                                 width - kTitleMargin - title_w + title_w / 2);
+  PutText(img, map.title, {title_x, 18}, kTitleScale, 0.5, 1.0);
 
   // Colour bar: value_min at the bottom.
   const int bar_x = left + dw + 25, bar_w = 18;

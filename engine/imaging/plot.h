@@ -44,7 +44,8 @@ struct HeatMap {
 
 /// Renders the heat map with mm axes (ticks and labels), a colour bar with its
 /// unit and the title, on white. The data region keeps the mm aspect ratio (one
-/// pixel is the same number of mm along x and y). Throws
+/// pixel is the same number of mm along x and y); a title wider than the
+/// picture widens it on the right. Throws
 /// InvalidArgument("rows"/"cols"/"values"/
 /// "x_max_mm"/"y_max_mm"/"value_max"/"data_width_px") for empty or inconsistent
 /// input.

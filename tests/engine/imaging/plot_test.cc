@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -107,6 +108,36 @@ TEST(PlotTest, HeatMapDecodesWithTrueAspectAndDecorations) {
   EXPECT_GT(bar_top[0], bar_top[2]);
   EXPECT_GT(bar_bottom[2], bar_bottom[0]);
   EXPECT_FALSE(EncodePngString(img).empty());
+}
+
+// A region much taller than wide (a tube's C-scan over 60 mm of its length,
+// 785 mm round) with the server's title: the picture widens so that the
+// whole title is drawn, with white margins at both ends.
+TEST(PlotTest, ANarrowHeatMapKeepsItsWholeTitle) {
+  const std::vector<double> values(4 * 40, -3.0);
+  HeatMap map;
+  map.rows = 40;
+  map.cols = 4;
+  map.values = values;
+  map.x_max_mm = 60.0;
+  map.y_max_mm = 785.0;
+  map.value_min = -20.0;
+  map.title =
+      "0b7f2c1e-4d5a-4c3b-9e8f-7a6b5c4d3e2f: amplitude (dB), range 20 dB";
+  map.data_width_px = 800;
+  const cv::Mat img = RenderHeatMap(map);
+  int baseline = 0;
+  const int title_w =
+      cv::getTextSize(map.title, cv::FONT_HERSHEY_SIMPLEX, 0.6, 1, &baseline)
+          .width;
+  ASSERT_GT(title_w, 80 + 61 + 110);  // wider than the plot alone
+  EXPECT_GE(img.cols, title_w + 16);
+  const cv::Rect band(0, 0, img.cols, 40);
+  EXPECT_TRUE(HasNonWhite(img, band));
+  EXPECT_FALSE(HasNonWhite(img, cv::Rect(0, 0, 6, 40)));
+  EXPECT_FALSE(HasNonWhite(img, cv::Rect(img.cols - 6, 0, 6, 40)));
+  // The data region is where it would be without the title.
+  EXPECT_NE(img.at<cv::Vec3b>(60, 82), cv::Vec3b(255, 255, 255));
 }
 
 TEST(PlotTest, HeatMapRejectsBadInput) {
