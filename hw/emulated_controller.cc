@@ -128,11 +128,12 @@ void EmulatedStaubliController::Load(
   if (!program)
     throw InvalidArgument("program", name_ + ": no program to load");
   Check(*program);
-  if (timing && timing->waypoints() != program->q.size())
-    throw InvalidArgument("timing", name_ + ": the timing law has " +
-                                        std::to_string(timing->waypoints()) +
-                                        " waypoints, the program " +
-                                        std::to_string(program->q.size()));
+  if (timing && !timing->HasPathOf(*program))
+    throw InvalidArgument(
+        "timing", name_ + ": the timing law (" +
+                      std::to_string(timing->waypoints()) +
+                      " waypoints) is not of the program's path (" +
+                      std::to_string(program->q.size()) + " waypoints)");
   if (!(shared_ && program_ == program)) {
     program_ = std::move(program);
     shared_ = true;

@@ -68,7 +68,8 @@ class EmulatedStaubliController final : public RobotController {
   /// parameter, segment and pass speeds and acceleration (the other program
   /// of a ProgramPair, BuildPrograms): the controller keeps a copy, which
   /// shares its profile, instead of building its own. Also throws
-  /// InvalidArgument("timing") when its waypoint count is not the program's.
+  /// InvalidArgument("timing") when its path parameter or acceleration is
+  /// not the program's (TimingLaw::HasPathOf).
   void Load(std::shared_ptr<const MotionProgram> program,
             const TimingLaw* timing = nullptr);
   void Start(double t_s) override;

@@ -197,6 +197,10 @@ class TimingLaw {
   TimingLaw() = default;
   /// Throws as ValidateProgram.
   explicit TimingLaw(const MotionProgram& program);
+  // Copies share the profile. Declared so that a move copies too: a
+  // moved-from law keeps its profile instead of a null one.
+  TimingLaw(const TimingLaw&) = default;
+  TimingLaw& operator=(const TimingLaw&) = default;
 
   /// Program duration (s).
   double duration_s() const { return d_->t.empty() ? 0.0 : d_->t.back(); }
@@ -207,6 +211,11 @@ class TimingLaw {
   /// Whether `other` is a copy of this law (the same profile).
   bool SharesProfileWith(const TimingLaw& other) const {
     return d_ == other.d_;
+  }
+  /// Whether the law has `program`'s waypoints, path parameter and
+  /// acceleration (its speeds are not kept, so not compared). O(waypoints).
+  bool HasPathOf(const MotionProgram& program) const {
+    return d_->accel == program.accel_mm_per_s2 && d_->s == program.s_mm;
   }
   /// Path parameter at program time tau_s (clamped to [0, duration]).
   double PathAt(double tau_s) const;
@@ -227,7 +236,8 @@ class TimingLaw {
     double va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
     double d1 = 0, dc = 0;
   };
-  // The index last found; copies start from 0.
+  // The index last found: a copy starts from 0, an assigned law keeps its
+  // own (any index is a valid place to start looking).
   struct Hint {
     mutable std::atomic<int> index{0};
     Hint() = default;

@@ -17,6 +17,7 @@
 #include "engine/ultrasound/beam.h"
 #include "engine/ultrasound/materials.h"
 #include "engine/welds/trajectory.h"
+#include "server/parallel.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
 
@@ -399,7 +400,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   if (context.ShouldStop()) throw Stopped();
 
   // Peak memory is O(points): the raster's points and the paired
-  // trajectory are the only per-point arrays. The post-processing reads the
+  // trajectory are the per-point arrays (and a bit per point of trigger
+  // flags, below). The post-processing reads the
   // raster's points and writes each point frame straight into the pair it
   // belongs to, which PairAndSolveInPlace then solves.
   const double thickness_mm = surface.wall_thickness_mm();
@@ -444,14 +446,17 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   const cell::CellModel& model = plan.cell;
   const double water_path_mm = WaterPathMm(request);
   plan.water_path_mm = water_path_mm;
+  // The two arms' IK passes, and later the collision checks, on the cores.
+  const Parallelism cores = CoresParallelism();
   cell::PairAndSolveInPlace(model, &plan.dual,
                             {.slave_water_path_mm = water_path_mm,
-                             .master_water_path_mm = water_path_mm});
+                             .master_water_path_mm = water_path_mm,
+                             .parallel = cores});
   timer.Step("pair_and_solve");
   if (context.ShouldStop()) throw Stopped();
   const cell::DualTrajectory& dual = plan.dual;
   cell::FeasibilityReport checks = cell::CheckTrajectory(
-      model, dual, {.speed_mm_per_s = scan->speed_mm_per_s});
+      model, dual, {.speed_mm_per_s = scan->speed_mm_per_s, .parallel = cores});
   timer.Step("cell_checks");
 
   if (report_progress)

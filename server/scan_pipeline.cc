@@ -638,8 +638,8 @@ void ScanPipeline::Run(JobContext& context) {
   }
   if (context.ShouldStop()) throw Stopped();
 
-  // Imaging needs the acoustic model alone: the cell's motion, programs and
-  // timing laws (about 0.5 kB a point) go before it starts.
+  // Imaging needs the acoustic model alone: the cell's programs, timing law
+  // and track (about 0.26 kB a point) go before it starts.
   const std::shared_ptr<const ultrasound::ThroughTransmissionModel> model =
       cell->config().scene.model;
   cell.reset();

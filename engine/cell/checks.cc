@@ -6,8 +6,6 @@
 #include <cstdio>
 #include <span>
 #include <string>
-#include <system_error>
-#include <thread>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -17,7 +15,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kBig = 1e300;
-// Points whose collisions are computed together (on the threads) before they
+// Points whose collisions are computed together (in parallel) before they
 // are noted in order: 4096 × 0.5 kB.
 constexpr std::size_t kCollisionBlock = 4096;
 
@@ -207,7 +205,7 @@ Capsule Transformed(const Eigen::Isometry3d& X, const Capsule& c) {
 }
 
 // What the collision checks find at one point: a pure function of the point,
-// so that blocks of points are computed on several threads and then taken in
+// so that blocks of points are computed in parallel and then taken in
 // order (CheckTrajectory's report does not depend on the thread count).
 struct PointCollisions {
   struct SelfHit {
@@ -289,39 +287,19 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
   return out;
 }
 
-// The collisions of points [first, first + out.size()) on up to `threads`
-// threads (the caller's among them). A thread that cannot be started leaves
-// its share to the caller's.
+// The collisions of points [first, first + out.size()), in opt.parallel's
+// width of shares.
 void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
                        std::size_t first, const PartInW& part,
-                       const CheckOptions& opt, std::size_t threads,
+                       const CheckOptions& opt,
                        std::span<PointCollisions> out) {
   const std::size_t n = out.size();
-  const auto range = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin; k < end; ++k)
-      out[k] = CollisionsAt(cell, traj.points[first + k], part, opt);
-  };
-  threads = std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(n, 1));
-  std::vector<std::thread> helpers;
-  helpers.reserve(threads - 1);
-  std::size_t done = 0;  // [0, done) is the helpers'
-  for (std::size_t t = 1; t < threads; ++t) {
-    const std::size_t begin = (t - 1) * n / threads;
-    const std::size_t end = t * n / threads;
-    try {
-      helpers.emplace_back(range, begin, end);
-    } catch (const std::system_error&) {
-      break;
-    }
-    done = end;
-  }
-  range(done, n);
-  for (std::thread& h : helpers) h.join();
-}
-
-std::size_t CheckThreads(const CheckOptions& opt) {
-  if (opt.threads > 0) return static_cast<std::size_t>(opt.threads);
-  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+  const std::size_t shares = std::clamp<std::size_t>(
+      opt.parallel.width, 1, std::max<std::size_t>(n, 1));
+  opt.parallel.Run(shares, [&](std::size_t k) {
+    for (std::size_t j = k * n / shares; j < (k + 1) * n / shares; ++j)
+      out[j] = CollisionsAt(cell, traj.points[first + j], part, opt);
+  });
 }
 
 }  // namespace
@@ -387,10 +365,8 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
                           "margins must be ≥ 0 and the step and speed "
                           "bounds > 0");
   }
-  if (opt.threads < 0 || opt.threads > 64) {
-    throw InvalidArgument(
-        "threads",
-        "threads = " + std::to_string(opt.threads) + " must lie in [0, 64]");
+  if (opt.parallel.width < 1) {
+    throw InvalidArgument("parallel.width", "parallel.width must be >= 1");
   }
   FeasibilityReport rep;
   const std::size_t n = traj.points.size();
@@ -399,7 +375,6 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
   Accumulators acc;
   const PartInW part{&cell.part_geometry, opt.tube_sample_mm};
 
-  const std::size_t threads = CheckThreads(opt);
   std::vector<PointCollisions> block;
   std::size_t block_first = 0;
   int min_pair_a = -1, min_pair_b = -1;  // capsule ids; b = −1: the part
@@ -492,11 +467,12 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     if (!opt.check_collisions) continue;
 
     // Collisions, with the joints as solved (held joints at unsolved points):
-    // computed a block ahead on the threads, noted here in point order.
+    // computed a block ahead (in parallel when the caller lends a runner),
+    // noted here in point order.
     if (i == block_first + block.size()) {
       block_first = i;
       block.resize(std::min(kCollisionBlock, n - i));
-      CollisionsOfBlock(cell, traj, i, part, opt, threads, block);
+      CollisionsOfBlock(cell, traj, i, part, opt, block);
     }
     const PointCollisions& pc = block[i - block_first];
     auto note = [&](double d, int kind, int robot, int a, int b) {

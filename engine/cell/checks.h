@@ -18,6 +18,7 @@
 
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
+#include "engine/geometry/parallel.h"
 
 namespace utcell::cell {
 
@@ -38,9 +39,9 @@ struct CheckOptions {
   double min_clearance_mm = 25;
   bool check_collisions = true;
   double tube_sample_mm = 10;
-  /// Threads for the collision checks (the caller's among them); 0: one per
-  /// core, at most 8. The report is the same for any count.
-  int threads = 0;
+  /// Where the collision checks of a block of points may run at once (the
+  /// default: one after the other). The report is the same whatever it is.
+  Parallelism parallel;
 };
 
 struct Violation {
@@ -101,7 +102,10 @@ double RobotPartClearance(const CellModel& cell, Robot robot,
 
 /// Runs every check over the path. `clearance_per_point` (optional) receives
 /// each point's smallest clearance. Throws InvalidArgument("speed_mm_per_s",
-/// ...) unless the speed is > 0, and for negative margins.
+/// ...) unless the speed is > 0, InvalidArgument("check_options") for
+/// negative margins or non-positive step and speed bounds,
+/// InvalidArgument("parallel.width") for a width of 0, and what
+/// options.parallel's runner throws.
 FeasibilityReport CheckTrajectory(
     const CellModel& cell, const DualTrajectory& trajectory,
     const CheckOptions& options = {},

@@ -3,12 +3,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <numbers>
 #include <string>
-#include <system_error>
-#include <thread>
 
 #include "engine/cell/checks.h"
 #include "engine/geometry/errors.h"
@@ -334,34 +331,14 @@ void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
   // A trajectory solved before is solved afresh.
   for (PairedPoint& pp : points) pp.master = pp.slave = RobotPoint{};
   // The arms are solved independently (each writes only its own RobotPoint
-  // and configuration): the slave on a thread of its own when one starts.
-  std::exception_ptr slave_error;
-  const auto solve_slave = [&] {
-    try {
+  // and starting configuration): at once when the caller lends a runner.
+  options.parallel.Run(2, [&](std::size_t k) {
+    if (k == 0) {
+      SolvePath(cell, master, &traj, true, options, &traj.master_config);
+    } else {
       SolvePath(cell, slave, &traj, false, options, &traj.slave_config);
-    } catch (...) {
-      slave_error = std::current_exception();
     }
-  };
-  std::thread slave_thread;
-  try {
-    slave_thread = std::thread(solve_slave);
-  } catch (const std::system_error&) {
-    // No thread: the caller's solves both, one after the other.
-  }
-  std::exception_ptr master_error;
-  try {
-    SolvePath(cell, master, &traj, true, options, &traj.master_config);
-  } catch (...) {
-    master_error = std::current_exception();
-  }
-  if (slave_thread.joinable()) {
-    slave_thread.join();
-  } else {
-    solve_slave();
-  }
-  if (master_error) std::rethrow_exception(master_error);
-  if (slave_error) std::rethrow_exception(slave_error);
+  });
 }
 
 JointCurves MakeJointCurves(const DualTrajectory& trajectory) {

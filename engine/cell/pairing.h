@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "engine/cell/cell.h"
+#include "engine/geometry/parallel.h"
 #include "engine/kinematics/opw.h"
 
 namespace utcell::cell {
@@ -47,6 +48,9 @@ struct PairingOptions {
   kinematics::SelectOptions select;
   /// Points sampled along the path to choose the starting branch.
   int branch_samples = 64;
+  /// Where the two arms may be solved at once (the default: one after the
+  /// other). The trajectory is the same whatever it is.
+  Parallelism parallel;
 };
 
 enum class Robot { kMaster, kSlave };
@@ -126,7 +130,7 @@ double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
 /// ("points[i].thickness_mm"), InvalidArgument("master_water_path_mm" /
 /// "slave_water_path_mm", ...) for a non-positive water path. Unreachable
 /// points are not errors: they are flagged (RobotPoint::solved) for the
-/// checks to report.
+/// checks to report. Also throws what options.parallel's runner throws.
 DualTrajectory PairAndSolve(const CellModel& cell,
                             std::span<const ScanPoint> points,
                             const PairingOptions& options = {});

@@ -10,6 +10,7 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/kinematics/staubli.h"
+#include "server/parallel.h"
 #include "tests/engine/cell/scan_fixtures.h"
 
 namespace {
@@ -72,7 +73,10 @@ void BM_TubePathPairAndSolve(benchmark::State& state) {
       cell::DualStaubliPreset(cell::PaperTubeDimensions());
   const auto& points = TubePoints();
   for (auto _ : state) {
-    cell::DualTrajectory tr = cell::PairAndSolve(model, points);
+    cell::DualTrajectory tr =
+        cell::PairAndSolve(model, points,
+                           {.parallel = server::CoresParallelism(
+                                static_cast<std::size_t>(state.range(0)))});
     benchmark::DoNotOptimize(tr.points.data());
   }
   state.counters["points"] = static_cast<double>(points.size());
@@ -82,6 +86,8 @@ void BM_TubePathPairAndSolve(benchmark::State& state) {
                              benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_TubePathPairAndSolve)
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);
 
@@ -91,7 +97,8 @@ void BM_TubePathChecks(benchmark::State& state) {
   const auto& points = TubePoints();
   const cell::DualTrajectory tr = cell::PairAndSolve(model, points);
   cell::CheckOptions options;
-  options.threads = static_cast<int>(state.range(0));  // 0: one per core
+  options.parallel =
+      server::CoresParallelism(static_cast<std::size_t>(state.range(0)));
   bool feasible = false;
   for (auto _ : state) {
     const cell::FeasibilityReport r = cell::CheckTrajectory(model, tr, options);

@@ -260,7 +260,10 @@ int Run(int argc, char** argv) {
   create.page_size = page_size;
   Database db = OpenAndMigrate(dest.string(), create);
   if (rollback_journal) {
-    db.Execute("PRAGMA journal_mode = TRUNCATE");
+    Statement mode(db, "PRAGMA journal_mode = TRUNCATE");
+    const std::string now = mode.Step() ? mode.ColumnText(0) : std::string();
+    if (now != "truncate")
+      Fail("SQLite kept journal mode '" + now + "', not truncate");
     db.Execute("PRAGMA synchronous = NORMAL");
   }
   JobRepository jobs(db);

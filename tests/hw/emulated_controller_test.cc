@@ -113,11 +113,15 @@ TEST(EmulatedControllerTest, ASharedTimingLawIsNotRebuilt) {
   shorter.pass_speed_mm_per_s.back() = 0.0;
   shorter.segment_speed_mm_per_s.pop_back();
   shorter.line_output.pop_back();
-  try {
-    shared.Load(std::make_shared<const MotionProgram>(shorter), &law);
-    FAIL() << "a law of another program was taken";
-  } catch (const utcell::InvalidArgument& e) {
-    EXPECT_EQ(e.field(), "timing");
+  MotionProgram stretched = p->master;  // as many waypoints, a longer path
+  for (double& s : stretched.s_mm) s *= 1.5;
+  for (const MotionProgram& other : {shorter, stretched}) {
+    try {
+      shared.Load(std::make_shared<const MotionProgram>(other), &law);
+      FAIL() << "a law of another program was taken";
+    } catch (const utcell::InvalidArgument& e) {
+      EXPECT_EQ(e.field(), "timing");
+    }
   }
 }
 

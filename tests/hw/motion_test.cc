@@ -43,10 +43,12 @@ TEST(MotionTest, TrapezoidDurationOfAStraightLine) {
   EXPECT_NEAR(tri.duration_s(), 2.0 * std::sqrt(1.0 / 1000.0), 1e-9);
 }
 
-// A copy shares the profile and keeps hints of its own: two copies queried
-// alternately at places far apart (a master and a slave one second behind)
-// answer exactly as a law queried alone.
-TEST(MotionTest, ACopyOfATimingLawSharesItsProfileNotItsPlace) {
+// A copy shares the profile: two copies queried alternately at places far
+// apart (a master and a slave one second behind) answer exactly as laws
+// queried alone. (Each copy also searches from its own last place, which
+// the answers do not show: that is for speed.) A moved-from law keeps its
+// profile.
+TEST(MotionTest, CopiesOfATimingLawShareItsProfileAndAnswerAlike) {
   const TimingLaw law(Straight(200.0, 2001, 50.0, 1000.0));
   const TimingLaw ahead = law;
   const TimingLaw behind = law;
@@ -70,6 +72,13 @@ TEST(MotionTest, ACopyOfATimingLawSharesItsProfileNotItsPlace) {
     EXPECT_EQ(q.segment, alone_behind.PositionAtPath(s_behind).segment) << t;
     EXPECT_GT(p.segment, q.segment + 400) << t;  // ~50 mm apart
   }
+  TimingLaw from = law;
+  const TimingLaw to = std::move(from);
+  EXPECT_TRUE(to.SharesProfileWith(law));
+  EXPECT_EQ(from.duration_s(), law.duration_s());  // moved from: still whole
+  EXPECT_TRUE(law.HasPathOf(Straight(200.0, 2001, 50.0, 1000.0)));
+  EXPECT_FALSE(law.HasPathOf(Straight(200.0, 2001, 50.0, 900.0)));
+  EXPECT_FALSE(law.HasPathOf(Straight(210.0, 2001, 50.0, 1000.0)));
 }
 
 // The motion holds one per plan point for the whole acquisition: no padding

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <set>
+#include <thread>
+#include <vector>
 
 #include "engine/geometry/errors.h"
 #include "tests/engine/cell/scan_fixtures.h"
@@ -265,44 +268,73 @@ void ExpectSameReport(const FeasibilityReport& a, const FeasibilityReport& b) {
   }
 }
 
-// The collision checks run on several threads, a block of points ahead: the
-// report and the per-point clearances are the same for any thread count.
-// The tube's 6552 points span two blocks; a 100 mm clearance bound makes the
+// Runs the tasks in reverse order (one thread), or each on a thread of its
+// own: what a caller's runner may do.
+Parallelism Reversed(std::size_t width) {
+  return {width, [](std::size_t n, const std::function<void(std::size_t)>& f) {
+            for (std::size_t k = n; k-- > 0;) f(k);
+          }};
+}
+Parallelism Threads(std::size_t width) {
+  return {width, [](std::size_t n, const std::function<void(std::size_t)>& f) {
+            std::vector<std::thread> threads;
+            for (std::size_t k = 0; k < n; ++k) threads.emplace_back(f, k);
+            for (std::thread& t : threads) t.join();
+          }};
+}
+
+// The collision checks of a block of points may run in parallel: the report
+// and the per-point clearances are the same for any runner and width. The
+// tube's 6552 points span two blocks; a 100 mm clearance bound makes the
 // probes (64 mm water paths) violate it along the whole path, and a slave
 // base moved next to the master's adds robot-robot collisions.
-TEST(CheckTrajectory, TheReportDoesNotDependOnTheThreads) {
+TEST(CheckTrajectory, TheReportDoesNotDependOnTheParallelism) {
   const PartDimensions tube = PaperTubeDimensions();
   CellModel cell = DualStaubliPreset(tube);
   const auto raw = TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 2);
   const DualTrajectory tr = PairAndSolve(cell, Frames(raw, 25, true), Paper());
   ASSERT_GT(tr.points.size(), 4096u);
+  // Joints as PairAndSolve gave them before it solved in place (421eb9a).
+  EXPECT_NEAR(tr.points[1000].master.q[0], -0.51628235554037671, 1e-12);
+  EXPECT_NEAR(tr.points[3000].slave.q[4], 0.99913012196647355, 1e-12);
   for (const bool crowded : {false, true}) {
     CellModel c = cell;
     if (crowded) c.X_CS = c.X_CM * Eigen::Translation3d(900, 0, 0);
     CheckOptions o;
     o.min_clearance_mm = 100;
-    o.threads = 1;
-    std::vector<double> one_clearance;
-    const FeasibilityReport one = CheckTrajectory(c, tr, o, &one_clearance);
-    ASSERT_NE(one.Find("collision_part"), nullptr);
+    std::vector<double> serial_clearance;
+    const FeasibilityReport serial =
+        CheckTrajectory(c, tr, o, &serial_clearance);
+    ASSERT_NE(serial.Find("collision_part"), nullptr);
+    // What the checks gave before they were split into blocks (421eb9a).
     if (crowded) {
-      ASSERT_NE(one.Find("collision_robots", "both"), nullptr);
+      ASSERT_NE(serial.Find("collision_robots", "both"), nullptr);
+      EXPECT_NEAR(serial.Find("collision_robots", "both")->worst_value,
+                  -95.306076014035625, 1e-9);
+      EXPECT_NEAR(serial.min_clearance_mm, -145.0, 1e-9);
+      EXPECT_EQ(serial.min_clearance_index, 126u);
+      EXPECT_EQ(serial.min_clearance_pair, "slave.base/part");
+    } else {
+      EXPECT_NEAR(serial.min_clearance_mm, 36.0, 1e-9);
+      EXPECT_EQ(serial.min_clearance_index, 2385u);
+      EXPECT_EQ(serial.min_clearance_pair, "master.extension_arm[0]/part");
     }
-    for (const int threads : {2, 3, 7}) {
-      SCOPED_TRACE(threads);
-      o.threads = threads;
+    for (const Parallelism& p :
+         {Reversed(2), Reversed(5), Threads(2), Threads(3), Threads(7)}) {
+      SCOPED_TRACE(p.width);
+      o.parallel = p;
       std::vector<double> clearance;
-      ExpectSameReport(one, CheckTrajectory(c, tr, o, &clearance));
-      EXPECT_TRUE(clearance == one_clearance);
+      ExpectSameReport(serial, CheckTrajectory(c, tr, o, &clearance));
+      EXPECT_TRUE(clearance == serial_clearance);
     }
   }
   CheckOptions bad;
-  bad.threads = -1;
+  bad.parallel.width = 0;
   try {
     CheckTrajectory(cell, tr, bad);
-    FAIL() << "threads = -1 was taken";
+    FAIL() << "a width of 0 was taken";
   } catch (const InvalidArgument& e) {
-    EXPECT_EQ(e.field(), "threads");
+    EXPECT_EQ(e.field(), "parallel.width");
   }
 }
 

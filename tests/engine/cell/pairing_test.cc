@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "engine/cell/checks.h"
 #include "engine/geometry/errors.h"
@@ -257,7 +260,8 @@ TEST(PairAndSolve, RejectsBadInputNamingTheField) {
 }
 
 // In place: the pairs the caller filled with the points are solved as
-// PairAndSolve solves a copy, also when they hold an earlier solution.
+// PairAndSolve solves a copy, also when they hold an earlier solution; the two
+// arms solved on two threads give what one after the other gives.
 TEST(PairAndSolve, InPlaceSolvesWhatTheCallerFilled) {
   const PartDimensions tube = PaperTubeDimensions();
   const CellModel cell = DualStaubliPreset(tube);
@@ -272,7 +276,14 @@ TEST(PairAndSolve, InPlaceSolvesWhatTheCallerFilled) {
     in_place.points[i].master.config_changed = true;
     in_place.points[i].slave.solved = true;
   }
-  PairAndSolveInPlace(cell, &in_place, Paper());
+  PairingOptions two_threads = Paper();
+  two_threads.parallel = {
+      2, [](std::size_t n, const std::function<void(std::size_t)>& task) {
+        std::vector<std::thread> threads;
+        for (std::size_t k = 0; k < n; ++k) threads.emplace_back(task, k);
+        for (std::thread& t : threads) t.join();
+      }};
+  PairAndSolveInPlace(cell, &in_place, two_threads);
   ASSERT_EQ(in_place.points.size(), copy.points.size());
   EXPECT_EQ(in_place.master_roll_rad, copy.master_roll_rad);
   EXPECT_TRUE(in_place.master_config == copy.master_config);
