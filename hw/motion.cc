@@ -265,7 +265,8 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
   const double accel = data->accel;
   const std::vector<double>& s = data->s;
   std::vector<double>& t = data->t;
-  std::vector<double> v(n);
+  std::vector<double>& v = data->v;
+  v.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     double lim = program.pass_speed_mm_per_s[i];
     if (i > 0) lim = std::min(lim, program.segment_speed_mm_per_s[i - 1]);
@@ -278,27 +279,39 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
   for (std::size_t i = n - 1; i-- > 0;)
     v[i] = std::min(
         v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * accel * (s[i + 1] - s[i])));
-  data->seg.resize(n - 1);
+  std::vector<double>& plateau = data->vp;
+  plateau.resize(n - 1);
   t.resize(n);
   t[0] = 0.0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    Segment& g = data->seg[i];
     const double length = s[i + 1] - s[i];
-    g.va = v[i];
-    const double vb = v[i + 1];
+    const double va = v[i], vb = v[i + 1];
     const double vc = program.segment_speed_mm_per_s[i];
-    g.vp =
-        std::min(vc, std::sqrt(accel * length + 0.5 * (g.va * g.va + vb * vb)));
-    g.vp = std::max({g.vp, g.va, vb});
-    g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * accel);
-    const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * accel);
-    g.dc = std::max(0.0, length - g.d1 - d3);
-    g.t1 = (g.vp - g.va) / accel;
-    g.tc = g.dc / g.vp;
-    g.t3 = (g.vp - vb) / accel;
+    const double vp =
+        std::min(vc, std::sqrt(accel * length + 0.5 * (va * va + vb * vb)));
+    plateau[i] = std::max({vp, va, vb});
+    const Segment g = SegmentOf(*data, i);
     t[i + 1] = t[i] + g.t1 + g.tc + g.t3;
   }
   d_ = std::move(data);
+}
+
+TimingLaw::Segment TimingLaw::SegmentOf(const Data& d, std::size_t i) {
+  // The same expressions, in the same order, at construction and at every
+  // lookup: the phases come out bit for bit the same (a Segment per
+  // waypoint would be 56 bytes; the speeds they follow from are 16).
+  Segment g;
+  g.va = d.v[i];
+  const double vb = d.v[i + 1];
+  g.vp = d.vp[i];
+  const double length = d.s[i + 1] - d.s[i];
+  g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * d.accel);
+  const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * d.accel);
+  g.dc = std::max(0.0, length - g.d1 - d3);
+  g.t1 = (g.vp - g.va) / d.accel;
+  g.tc = g.dc / g.vp;
+  g.t3 = (g.vp - vb) / d.accel;
+  return g;
 }
 
 namespace {
@@ -324,7 +337,7 @@ int FindSegment(const std::vector<double>& x, int last, double v,
 }  // namespace
 
 int TimingLaw::SegmentAtTime(double tau) const {
-  return FindSegment(d_->t, static_cast<int>(d_->seg.size()) - 1, tau,
+  return FindSegment(d_->t, static_cast<int>(d_->vp.size()) - 1, tau,
                      time_hint_.index);
 }
 
@@ -338,11 +351,11 @@ double TimingLaw::PathAt(double tau) const {
   const double accel = d.accel;
   const std::vector<double>& s = d.s;
   const std::vector<double>& t = d.t;
-  if (d.seg.empty()) return 0.0;
+  if (d.vp.empty()) return 0.0;
   if (tau <= 0.0) return s.front();
   if (tau >= t.back()) return s.back();
   const int i = SegmentAtTime(tau);
-  const Segment& g = d.seg[i];
+  const Segment g = SegmentOf(d, i);
   double x = tau - t[i];
   double ds;
   if (x < g.t1) {
@@ -360,9 +373,9 @@ double TimingLaw::SpeedAt(double tau) const {
   const Data& d = *d_;
   const double accel = d.accel;
   const std::vector<double>& t = d.t;
-  if (d.seg.empty() || tau <= 0.0 || tau >= t.back()) return 0.0;
+  if (d.vp.empty() || tau <= 0.0 || tau >= t.back()) return 0.0;
   const int i = SegmentAtTime(tau);
-  const Segment& g = d.seg[i];
+  const Segment g = SegmentOf(d, i);
   double x = tau - t[i];
   if (x < g.t1) return g.va + accel * x;
   if ((x -= g.t1) < g.tc) return g.vp;

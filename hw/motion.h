@@ -230,7 +230,7 @@ class TimingLaw {
   double ExternalAtPath(const MotionProgram& program, double s_mm) const;
 
  private:
-  // Segment i runs from (t_[i], s_[i]) to (t_[i + 1], s_[i + 1]): speeds at
+  // Segment i runs from (t[i], s[i]) to (t[i + 1], s[i + 1]): speeds at
   // its start and plateau, the durations and lengths of its phases.
   struct Segment {
     double va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
@@ -246,13 +246,18 @@ class TimingLaw {
   };
   int SegmentAtTime(double tau_s) const;
   int SegmentAtPath(double s_mm) const;
-  // The profile: path parameter and time per waypoint, the segments.
+  // The profile: per waypoint the path parameter, the time and the speed
+  // it is passed at; per segment its plateau speed (SegmentOf gives the
+  // rest).
   struct Data {
     double accel = 1.0;
     std::vector<double> s;
     std::vector<double> t;
-    std::vector<Segment> seg;
+    std::vector<double> v;
+    std::vector<double> vp;
   };
+  // Segment i's phases, from its end speeds and plateau.
+  static Segment SegmentOf(const Data& d, std::size_t i);
   static const std::shared_ptr<const Data>& Empty();
   std::shared_ptr<const Data> d_ = Empty();
   Hint time_hint_;
