@@ -20,6 +20,7 @@
 #include <set>
 
 #include "server_process.h"
+#include "tests/support/raw_exchange.h"
 
 namespace utcell::testing {
 namespace {
@@ -50,38 +51,6 @@ struct Case {
   bool silent_close_ok = false;
   std::vector<std::string> extra_headers;  ///< "Name: value" lines
 };
-
-/// The raw exchange on a new connection: the bytes written (errors ignored:
-/// the server may close before it has read everything, e.g. a 413), then all
-/// that comes back until the server closes or the deadline passes.
-struct RawExchange {
-  std::string response;
-  bool closed_by_server = false;
-  Clock::duration elapsed{};
-};
-
-RawExchange SendRaw(unsigned short port, const std::string& bytes,
-                    std::chrono::milliseconds deadline) {
-  boost::asio::io_context ioc;
-  boost::beast::tcp_stream s(ioc);
-  RawExchange out;
-  auto start = Clock::now();
-  s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
-  s.expires_after(deadline);
-  boost::beast::error_code ec;
-  boost::asio::write(s, boost::asio::buffer(bytes), ec);
-  char buf[8192];
-  while (true) {
-    size_t n = s.read_some(boost::asio::buffer(buf), ec);
-    if (ec) {
-      out.closed_by_server = ec != boost::beast::error::timeout;
-      break;
-    }
-    out.response.append(buf, n);
-  }
-  out.elapsed = Clock::now() - start;
-  return out;
-}
 
 /// Parses the first HTTP response in `raw`; status 0 when there is none.
 HttpResult ParseResponse(const std::string& raw) {

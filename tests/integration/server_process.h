@@ -24,6 +24,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/raw_exchange.h"
+
 namespace utcell::testing {
 
 /// A fresh directory under the system temp dir, removed at destruction.
@@ -214,19 +216,7 @@ class HttpClient {
   /// closed or the deadline passed.
   std::string Raw(const std::string& bytes, std::chrono::milliseconds deadline =
                                                 std::chrono::seconds(10)) {
-    boost::beast::tcp_stream s(ioc_);
-    s.connect(Endpoint());
-    s.expires_after(deadline);
-    boost::asio::write(s, boost::asio::buffer(bytes));
-    std::string out;
-    char buf[4096];
-    boost::beast::error_code ec;
-    while (true) {
-      size_t n = s.read_some(boost::asio::buffer(buf), ec);
-      if (ec) break;
-      out.append(buf, n);
-    }
-    return out;
+    return SendRaw(port_, bytes, deadline).response;
   }
 
  private:

@@ -5,6 +5,8 @@
 #include <boost/asio/connect.hpp>
 #include <boost/beast/core.hpp>
 
+#include "tests/support/raw_exchange.h"
+
 namespace utcell::server {
 namespace {
 
@@ -32,20 +34,7 @@ void AddTestRoutes(api::Router& router, std::chrono::milliseconds slow) {
 // Sends `bytes` on a new loopback connection and reads until the server
 // closes it.
 std::string Exchange(unsigned short port, const std::string& bytes) {
-  boost::asio::io_context ioc;
-  boost::beast::tcp_stream s(ioc);
-  s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
-  s.expires_after(std::chrono::seconds(10));
-  boost::asio::write(s, boost::asio::buffer(bytes));
-  std::string out;
-  char buf[4096];
-  boost::beast::error_code ec;
-  while (true) {
-    size_t n = s.read_some(boost::asio::buffer(buf), ec);
-    if (ec) break;
-    out.append(buf, n);
-  }
-  return out;
+  return utcell::testing::SendRaw(port, bytes).response;
 }
 
 // An in-process server with a router of its own, to look at the front end
