@@ -5,7 +5,6 @@
 #include <cmath>
 #include <functional>
 #include <set>
-#include <thread>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -20,6 +19,7 @@ using testing::BoxWallRaster;
 using testing::Frames;
 using testing::PlateRaster;
 using testing::RawPoint;
+using testing::ThreadPerTask;
 using testing::TubeRaster;
 
 PairingOptions Paper() {
@@ -268,18 +268,11 @@ void ExpectSameReport(const FeasibilityReport& a, const FeasibilityReport& b) {
   }
 }
 
-// Runs the tasks in reverse order (one thread), or each on a thread of its
-// own: what a caller's runner may do.
+// Runs the tasks in reverse order on one thread: what a caller's runner may
+// do too.
 Parallelism Reversed(std::size_t width) {
   return {width, [](std::size_t n, const std::function<void(std::size_t)>& f) {
             for (std::size_t k = n; k-- > 0;) f(k);
-          }};
-}
-Parallelism Threads(std::size_t width) {
-  return {width, [](std::size_t n, const std::function<void(std::size_t)>& f) {
-            std::vector<std::thread> threads;
-            for (std::size_t k = 0; k < n; ++k) threads.emplace_back(f, k);
-            for (std::thread& t : threads) t.join();
           }};
 }
 
@@ -319,8 +312,8 @@ TEST(CheckTrajectory, TheReportDoesNotDependOnTheParallelism) {
       EXPECT_EQ(serial.min_clearance_index, 2385u);
       EXPECT_EQ(serial.min_clearance_pair, "master.extension_arm[0]/part");
     }
-    for (const Parallelism& p :
-         {Reversed(2), Reversed(5), Threads(2), Threads(3), Threads(7)}) {
+    for (const Parallelism& p : {Reversed(2), Reversed(5), ThreadPerTask(2),
+                                 ThreadPerTask(3), ThreadPerTask(7)}) {
       SCOPED_TRACE(p.width);
       o.parallel = p;
       std::vector<double> clearance;

@@ -3,9 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <random>
-#include <thread>
 #include <vector>
 
 #include "engine/cell/checks.h"
@@ -277,12 +275,7 @@ TEST(PairAndSolve, InPlaceSolvesWhatTheCallerFilled) {
     in_place.points[i].slave.solved = true;
   }
   PairingOptions two_threads = Paper();
-  two_threads.parallel = {
-      2, [](std::size_t n, const std::function<void(std::size_t)>& task) {
-        std::vector<std::thread> threads;
-        for (std::size_t k = 0; k < n; ++k) threads.emplace_back(task, k);
-        for (std::thread& t : threads) t.join();
-      }};
+  two_threads.parallel = testing::ThreadPerTask(2);
   PairAndSolveInPlace(cell, &in_place, two_threads);
   ASSERT_EQ(in_place.points.size(), copy.points.size());
   EXPECT_EQ(in_place.master_roll_rad, copy.master_roll_rad);

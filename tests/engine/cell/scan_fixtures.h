@@ -7,7 +7,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/cell/cell.h"
@@ -146,6 +148,16 @@ inline std::vector<ScanPoint> Frames(const std::vector<RawPoint>& raw,
     out[i].v_mm = raw[i].v_mm;
   }
   return out;
+}
+
+/// A runner that gives each task a thread of its own (what a caller of the
+/// engine may lend it), `width` tasks at once.
+inline Parallelism ThreadPerTask(std::size_t width) {
+  return {width, [](std::size_t n, const std::function<void(std::size_t)>& f) {
+            std::vector<std::thread> threads;
+            for (std::size_t k = 0; k < n; ++k) threads.emplace_back(f, k);
+            for (std::thread& t : threads) t.join();
+          }};
 }
 
 }  // namespace utcell::cell::testing
