@@ -30,13 +30,6 @@ std::uint64_t ExpectedRecords(const std::vector<PlannedPoint>& pts) {
   return n;
 }
 
-// Whether two programs get the same timing law (TimingLaw reads only these).
-bool SameProfile(const MotionProgram& a, const MotionProgram& b) {
-  return a.accel_mm_per_s2 == b.accel_mm_per_s2 && a.s_mm == b.s_mm &&
-         a.segment_speed_mm_per_s == b.segment_speed_mm_per_s &&
-         a.pass_speed_mm_per_s == b.pass_speed_mm_per_s;
-}
-
 }  // namespace
 
 void ValidateEmulationOptions(const EmulationOptions& o) {
@@ -86,8 +79,6 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
   // a PlannedPoint is 128 bytes, a SurfaceWaypoint 24.
   std::vector<PlannedPoint>().swap(config_.motion.points);
   timing_ = TimingLaw(programs_.master);
-  slave_shares_timing_ = SameProfile(programs_.master, programs_.slave);
-  duration_s_ = timing_.duration_s();
   ControllerEmulation me;
   me.seed = e.seed;
   me.stop_at_waypoint = e.controller_stop_at_point.value_or(-1);
@@ -134,7 +125,7 @@ CellDevices EmulatedCell::devices() {
           digitizer_.get()};
 }
 
-double EmulatedCell::planned_duration_s() const { return duration_s_; }
+double EmulatedCell::planned_duration_s() const { return timing_.duration_s(); }
 
 std::uint64_t EmulatedCell::expected_records() const {
   return expected_records_;
@@ -157,7 +148,7 @@ AcquisitionResult EmulatedCell::Run(Clock& clock, RecordSink& sink,
                 &timing_);
   slave_->Load(std::shared_ptr<const MotionProgram>(
                    std::shared_ptr<const MotionProgram>(), &programs_.slave),
-               slave_shares_timing_ ? &timing_ : nullptr);
+               &timing_);
   return RunAcquisition(devices(), job_, clock, sink, options);
 }
 

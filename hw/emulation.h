@@ -94,12 +94,10 @@ class EmulatedCell {
   EmulatedCellConfig config_;
   ProgramPair programs_;
   std::vector<SurfaceWaypoint> track_;
-  // One timing law for both programs (they share the path parameter and
-  // speeds); the controllers hold copies of it that share its profile.
+  // One timing law for both programs: BuildPrograms gives them the same path
+  // parameter and speeds. The controllers hold copies that share its profile.
   TimingLaw timing_;
-  bool slave_shares_timing_ = false;
   std::uint64_t expected_records_ = 0;
-  double duration_s_ = 0.0;
   ScanJob job_;
   std::unique_ptr<EmulatedStaubliController> master_;
   std::unique_ptr<EmulatedStaubliController> slave_;
