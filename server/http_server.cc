@@ -199,7 +199,7 @@ class Session : public std::enable_shared_from_this<Session> {
     bool target_ok =
         api::ParseTarget(request->target, request->path, request->query);
     auto self = shared_from_this();
-    net::post(server_.handler_pool(), [self, slot, request, target_ok] {
+    const bool queued = server_.PostHandler([self, slot, request, target_ok] {
       api::Response response;
       if (!target_ok) {
         response = api::ProblemResponse(
@@ -220,6 +220,12 @@ class Session : public std::enable_shared_from_this<Session> {
                   self->DoWrite();
                 });
     });
+    if (!queued) {
+      // The server is shutting down and no handler will run any more: this
+      // connection ends without an answer, as Shutdown's close would end it.
+      // The queue stays as it is: a write in flight pops its own slot.
+      return Shutdown();
+    }
 
     if (slot->keep_alive) {
       DoRead();
@@ -288,6 +294,9 @@ class Session : public std::enable_shared_from_this<Session> {
   /// pending, the connection must send its next request header within the idle
   /// timeout.
   void ArmIdleTimer() {
+    // A write that completed just before Close ran still lands here: a timer
+    // armed after Close's cancel would keep the session for the idle timeout.
+    if (closing_) return;
     timer_.expires_after(config().idle_timeout);
     timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || !self->reading_ || !self->queue_.empty()) return;
@@ -520,6 +529,10 @@ void HttpServer::Shutdown() {
   }
   for (const auto& s : open) s->Close();
   open.clear();
+  {
+    std::unique_lock lock(handlers_mutex_);
+    handlers_closed_ = true;
+  }
   handler_pool_.join();
   // Sessions close on their strands; give them a moment, then stop the loop.
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
@@ -532,6 +545,13 @@ void HttpServer::Shutdown() {
   for (auto& t : threads_) {
     if (t.joinable()) t.join();
   }
+}
+
+bool HttpServer::PostHandler(std::function<void()> handler) {
+  std::shared_lock lock(handlers_mutex_);
+  if (handlers_closed_) return false;
+  net::post(handler_pool_, std::move(handler));
+  return true;
 }
 
 bool HttpServer::Authorized(const api::Request& request) const {

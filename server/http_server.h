@@ -5,10 +5,12 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/thread_pool.hpp>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
+#include <shared_mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -50,7 +52,11 @@ class HttpServer {
   const Config& config() const { return config_; }
   const api::Router& router() const { return router_; }
   api::Metrics& metrics() { return metrics_; }
-  boost::asio::thread_pool& handler_pool() { return handler_pool_; }
+  /// Queues a request handler on the handler pool. False, and nothing
+  /// queued, once Shutdown has closed the pool: a handler posted after the
+  /// pool's threads have left would never run, and the session it holds
+  /// would stay open until Shutdown gave up waiting on it.
+  bool PostHandler(std::function<void()> handler);
   void Register(const std::shared_ptr<Session>& session);
   void Unregister(Session* session);
   bool shutting_down() const { return shutting_down_; }
@@ -81,6 +87,10 @@ class HttpServer {
       work_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::thread_pool handler_pool_;
+  // Shared by PostHandler, exclusive while Shutdown closes the pool: every
+  // handler queued before the close is run by handler_pool_.join().
+  std::shared_mutex handlers_mutex_;
+  bool handlers_closed_ = false;
   std::vector<std::thread> threads_;
 };
 

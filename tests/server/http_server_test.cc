@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <boost/asio/connect.hpp>
 #include <boost/beast/core.hpp>
+#include <thread>
+#include <vector>
 
 #include "tests/support/raw_exchange.h"
 
@@ -152,6 +155,62 @@ TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
   const std::string text = metrics.Serialize();
   EXPECT_NE(text.find("\nutcell_http_connections 0\n"), std::string::npos)
       << text;
+}
+
+// Keeps one keep-alive connection busy with requests, each written as soon
+// as the last answer's first bytes are in, until the server closes it (or
+// `max_requests` are sent). Returns the requests written.
+int KeepRequesting(unsigned short port, int max_requests) {
+  boost::asio::io_context ioc;
+  boost::beast::tcp_stream s(ioc);
+  s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  s.expires_after(std::chrono::seconds(10));
+  const std::string request = "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n";
+  char buf[4096];
+  int sent = 0;
+  boost::beast::error_code ec;
+  while (sent < max_requests) {
+    boost::asio::write(s, boost::asio::buffer(request), ec);
+    if (ec) break;
+    ++sent;
+    s.read_some(boost::asio::buffer(buf), ec);
+    if (ec) break;
+  }
+  return sent;
+}
+
+// Requests that arrive while the server shuts down. A request read just after
+// Shutdown had joined the handler pool used to be posted to the stopped pool:
+// its handler never ran, the session it held never ended, and Shutdown
+// returned after its 2 s wait with the connection still counted open. Now
+// such a request ends its connection, and every session is gone by the time
+// Shutdown returns, in every round.
+TEST(HttpServerShutdown, RequestsArrivingDuringShutdownLeaveNoSessionOpen) {
+  api::Router router;
+  AddTestRoutes(router, std::chrono::milliseconds(1));
+  Config config;
+  config.port = 0;
+  config.handler_threads = 1;
+  for (int round = 0; round < 25; ++round) {
+    api::Metrics metrics;
+    auto server = std::make_unique<HttpServer>(config, router, metrics);
+    const unsigned short port = server->Listen().port();
+    server->Start();
+    std::vector<std::thread> clients;
+    std::atomic<int> sent{0};
+    for (int c = 0; c < 3; ++c) {
+      clients.emplace_back([&] { sent += KeepRequesting(port, 20000); });
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5 + round % 7));
+    server->Shutdown();
+    for (auto& t : clients) t.join();
+    ASSERT_GT(sent.load(), 0);
+    const std::string text = metrics.Serialize();
+    ASSERT_NE(text.find("\nutcell_http_connections 0\n"), std::string::npos)
+        << "round " << round << "\n"
+        << text;
+    server.reset();
+  }
 }
 
 }  // namespace
