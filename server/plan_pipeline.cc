@@ -488,8 +488,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
       {"slave", StatsJson(checks.slave)}};
 
   {
-    // trajectory.bin is encoded straight into the database in pieces (twice:
-    // for the etag, then the bytes), never whole in memory.
+    // trajectory.bin is encoded straight into the database in pieces, once,
+    // never whole in memory.
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
     artifacts.PutInPieces(

@@ -50,20 +50,12 @@ std::string ArtifactRepository::PutInPieces(
                 "artifact " + std::string(name) + " of " +
                     std::to_string(size) +
                     " bytes exceeds SQLite's 2 GiB blob limit");
-  // The etag first, so that the row is written once (an UPDATE of the etag
-  // afterwards would rewrite the record).
-  std::uint64_t hash = kFnv1a64Offset;
-  std::uint64_t total = 0;
-  produce([&](std::span<const std::byte> piece) {
-    hash = Fnv1a64(piece, hash);
-    total += piece.size();
-  });
-  if (total != size)
-    throw Error(ErrorKind::kOther, SQLITE_MISUSE,
-                "artifact " + std::string(name) + ": the pieces hold " +
-                    std::to_string(total) + " bytes, not " +
-                    std::to_string(size));
-  const std::string etag = ContentEtag(hash, size);
+  // One pass: the row goes in with a zeroblob and a placeholder etag of the
+  // final etag's length (ContentEtag's hash has a fixed width), the pieces
+  // are hashed as they are written, and the etag is then written in place
+  // through a blob handle on its column. An UPDATE of the etag would rebuild
+  // the whole record, blob included.
+  const std::string placeholder = ContentEtag(0, size);
   {
     auto s = db_.Cached(
         "INSERT INTO job_artifacts (job_id, name, content_type, etag, "
@@ -74,7 +66,7 @@ std::string ArtifactRepository::PutInPieces(
     s->BindText(":job", job_id);
     s->BindText(":name", name);
     s->BindText(":type", content_type);
-    s->BindText(":etag", etag);
+    s->BindText(":etag", placeholder);
     s->BindText(":now", FormatTimestamp(clock_()));
     s->BindInt64(":size", static_cast<std::int64_t>(size));
     s->Run();
@@ -91,38 +83,63 @@ std::string ArtifactRepository::PutInPieces(
                   "artifact " + std::string(name) + " vanished while written");
     rowid = s->ColumnInt64(0);
   }
-  sqlite3_blob* blob = nullptr;
-  if (const int rc = sqlite3_blob_open(db_.handle(), "main", "job_artifacts",
-                                       "data", rowid, 1, &blob);
-      rc != SQLITE_OK) {
-    sqlite3_blob_close(blob);
-    throw Error(rc, sqlite3_errmsg(db_.handle()));
-  }
+  const auto open = [&](const char* column) {
+    sqlite3_blob* blob = nullptr;
+    if (const int rc = sqlite3_blob_open(db_.handle(), "main", "job_artifacts",
+                                         column, rowid, 1, &blob);
+        rc != SQLITE_OK) {
+      sqlite3_blob_close(blob);
+      throw Error(rc, sqlite3_errmsg(db_.handle()));
+    }
+    return blob;
+  };
+  const auto write_at = [&](sqlite3_blob* blob, const void* data, size_t n,
+                            std::uint64_t offset) {
+    if (const int rc = sqlite3_blob_write(blob, data, static_cast<int>(n),
+                                          static_cast<int>(offset));
+        rc != SQLITE_OK)
+      throw Error(rc, sqlite3_errmsg(db_.handle()));
+  };
+  const auto close = [&](sqlite3_blob* blob) {
+    if (const int rc = sqlite3_blob_close(blob); rc != SQLITE_OK)
+      throw Error(rc, sqlite3_errmsg(db_.handle()));
+  };
+  const auto too_many = [&] {
+    return Error(ErrorKind::kOther, SQLITE_MISUSE,
+                 "artifact " + std::string(name) +
+                     ": the pieces hold more than " + std::to_string(size) +
+                     " bytes");
+  };
+  std::uint64_t hash = kFnv1a64Offset;
   std::uint64_t offset = 0;
+  sqlite3_blob* data = open("data");
   try {
     produce([&](std::span<const std::byte> piece) {
-      if (offset + piece.size() > size)
-        throw Error(ErrorKind::kOther, SQLITE_MISUSE,
-                    "artifact " + std::string(name) +
-                        ": the pieces differ from the first pass");
+      if (piece.size() > size - offset) throw too_many();
       if (piece.empty()) return;
-      if (const int rc = sqlite3_blob_write(blob, piece.data(),
-                                            static_cast<int>(piece.size()),
-                                            static_cast<int>(offset));
-          rc != SQLITE_OK)
-        throw Error(rc, sqlite3_errmsg(db_.handle()));
+      write_at(data, piece.data(), piece.size(), offset);
+      hash = Fnv1a64(piece, hash);
       offset += piece.size();
     });
   } catch (...) {
-    sqlite3_blob_close(blob);
+    sqlite3_blob_close(data);
     throw;
   }
-  if (const int rc = sqlite3_blob_close(blob); rc != SQLITE_OK)
-    throw Error(rc, sqlite3_errmsg(db_.handle()));
+  close(data);
   if (offset != size)
     throw Error(ErrorKind::kOther, SQLITE_MISUSE,
-                "artifact " + std::string(name) +
-                    ": the pieces differ from the first pass");
+                "artifact " + std::string(name) + ": the pieces hold " +
+                    std::to_string(offset) + " bytes, not " +
+                    std::to_string(size));
+  const std::string etag = ContentEtag(hash, size);
+  sqlite3_blob* tag = open("etag");
+  try {
+    write_at(tag, etag.data(), etag.size(), 0);
+  } catch (...) {
+    sqlite3_blob_close(tag);
+    throw;
+  }
+  close(tag);
   return etag;
 }
 

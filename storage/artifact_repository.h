@@ -53,10 +53,10 @@ class ArtifactRepository {
                   std::string_view content_type, std::string_view data);
 
   /// Same, for `size` bytes that `produce` hands over piece by piece, in
-  /// order, through the writer it is given; it is called twice (the etag,
-  /// then the bytes), and must give the same bytes both times. The row is
+  /// order, through the writer it is given; it is called once. The row is
   /// inserted with a zeroblob and the pieces written by incremental blob I/O,
-  /// so neither the caller nor SQLite holds the whole blob. Call inside a
+  /// then the etag of what was written, so neither the caller nor SQLite
+  /// holds the whole blob and the record is written once. Call inside a
   /// transaction: when the pieces do not add up to `size` it throws Error
   /// (kOther) and the row must be rolled back; what `produce` throws passes
   /// through.

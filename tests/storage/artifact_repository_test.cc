@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -108,14 +109,14 @@ TEST_F(ArtifactRepositoryTest, PiecesThatDoNotAddUpAreRefusedAndRolledBack) {
       EXPECT_THROW(artifacts_.PutInPieces(job_.id, "trajectory.bin", "x", 500,
                                           Pattern(501, 100)),
                    Error);
-    } else {  // the second pass differs from the first
-      int pass = 0;
+    } else {  // the producer fails halfway
       EXPECT_THROW(artifacts_.PutInPieces(
                        job_.id, "trajectory.bin", "x", 500,
                        [&](const ArtifactRepository::PieceWriter& write) {
-                         Pattern(++pass == 1 ? 500 : 600, 100)(write);
+                         Pattern(200, 100)(write);
+                         throw std::runtime_error("encoder failed");
                        }),
-                   Error);
+                   std::runtime_error);
     }
     // No commit: the caller's transaction rolls the row back.
   }
@@ -125,6 +126,20 @@ TEST_F(ArtifactRepositoryTest, PiecesThatDoNotAddUpAreRefusedAndRolledBack) {
   EXPECT_EQ(after->etag, before->etag);
   EXPECT_THROW(
       artifacts_.PutInPieces("no-such-job", "a", "x", 3, Pattern(3, 1)), Error);
+}
+
+TEST_F(ArtifactRepositoryTest, PutInPiecesAsksForThePiecesOnce) {
+  int calls = 0;
+  const std::string etag = artifacts_.PutInPieces(
+      job_.id, "trajectory.bin", "application/octet-stream", 70001,
+      [&](const ArtifactRepository::PieceWriter& write) {
+        ++calls;
+        Pattern(70001, 4096)(write);
+      });
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(etag, ContentEtag(Whole(70001)));
+  // The etag written in place is what a reader gets, in listings too.
+  EXPECT_EQ(artifacts_.Stat(job_.id, "trajectory.bin")->etag, etag);
 }
 
 TEST(ArtifactPiecesTest, NeitherSideHoldsTheWholeBlob) {
