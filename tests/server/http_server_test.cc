@@ -159,24 +159,24 @@ TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
 
 // Keeps one keep-alive connection busy with requests, each written as soon
 // as the last answer's first bytes are in, until the server closes it (or
-// `max_requests` are sent). Returns the requests written.
-int KeepRequesting(unsigned short port, int max_requests) {
+// `max_requests` are sent). Counts the answers begun in `answered`.
+void KeepRequesting(unsigned short port, int max_requests,
+                    std::atomic<int>& answered) {
   boost::asio::io_context ioc;
   boost::beast::tcp_stream s(ioc);
-  s.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  boost::beast::error_code ec;
+  s.socket().connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+  if (ec) return;  // the server closed its acceptor first
   s.expires_after(std::chrono::seconds(10));
   const std::string request = "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n";
   char buf[4096];
-  int sent = 0;
-  boost::beast::error_code ec;
-  while (sent < max_requests) {
+  for (int sent = 0; sent < max_requests; ++sent) {
     boost::asio::write(s, boost::asio::buffer(request), ec);
     if (ec) break;
-    ++sent;
     s.read_some(boost::asio::buffer(buf), ec);
     if (ec) break;
+    ++answered;
   }
-  return sent;
 }
 
 // Requests that arrive while the server shuts down. A request read just after
@@ -197,14 +197,21 @@ TEST(HttpServerShutdown, RequestsArrivingDuringShutdownLeaveNoSessionOpen) {
     const unsigned short port = server->Listen().port();
     server->Start();
     std::vector<std::thread> clients;
-    std::atomic<int> sent{0};
+    std::atomic<int> answered{0};
     for (int c = 0; c < 3; ++c) {
-      clients.emplace_back([&] { sent += KeepRequesting(port, 20000); });
+      clients.emplace_back([&] { KeepRequesting(port, 20000, answered); });
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5 + round % 7));
+    // Requests are flowing (at most 10 s on a loaded machine), then a few
+    // more milliseconds, varied by round, before the shutdown.
+    const auto give_up =
+        std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (answered.load() < 3 && std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1 + round % 7));
     server->Shutdown();
     for (auto& t : clients) t.join();
-    ASSERT_GT(sent.load(), 0);
+    ASSERT_GE(answered.load(), 3);
     const std::string text = metrics.Serialize();
     ASSERT_NE(text.find("\nutcell_http_connections 0\n"), std::string::npos)
         << "round " << round << "\n"
