@@ -9,6 +9,7 @@
 #include <boost/beast/http.hpp>
 #include <chrono>
 #include <deque>
+#include <future>
 #include <iostream>
 #include <optional>
 
@@ -516,7 +517,19 @@ void HttpServer::Shutdown() {
   if (shut_down_) return;
   shut_down_ = true;
   shutting_down_ = true;
-  StopAccepting();
+  // Close the acceptor on its strand and wait until that has run: an accept
+  // completed before it has then registered its session (and Register closed
+  // it), so the wait for the sessions below cannot end before that session
+  // exists and leave it open. Without I/O threads (Start not called) the
+  // close runs when the loop is stopped below.
+  auto acceptor_closed = std::make_shared<std::promise<void>>();
+  std::future<void> closed = acceptor_closed->get_future();
+  net::post(acceptor_.get_executor(), [this, acceptor_closed] {
+    beast::error_code ec;
+    acceptor_.close(ec);
+    acceptor_closed->set_value();
+  });
+  if (!threads_.empty()) closed.wait_for(std::chrono::seconds(2));
   // Take the sessions out under the lock, close them outside it: the last
   // reference to a session may be ours, and its destructor takes the lock
   // (Unregister).

@@ -55,7 +55,7 @@ class HttpServer {
   /// Queues a request handler on the handler pool. False, and nothing
   /// queued, once Shutdown has closed the pool: a handler posted after the
   /// pool's threads have left would never run, and the session it holds
-  /// would stay open until Shutdown gave up waiting on it.
+  /// would stay alive and registered until Shutdown gave up waiting on it.
   bool PostHandler(std::function<void()> handler);
   void Register(const std::shared_ptr<Session>& session);
   void Unregister(Session* session);

@@ -1,7 +1,10 @@
 #include "server/http_server.h"
 
 #include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/time.h>
 
+#include <array>
 #include <atomic>
 #include <boost/asio/connect.hpp>
 #include <boost/beast/core.hpp>
@@ -158,16 +161,23 @@ TEST(HttpServerShutdown, RightAfterAConnectionClosesItselfIsClean) {
 }
 
 // Keeps one keep-alive connection busy with requests, each written as soon
-// as the last answer's first bytes are in, until the server closes it (or
-// `max_requests` are sent). Counts the answers begun in `answered`.
+// as the first bytes of the last one's answer are in, until the server closes
+// the connection (or `max_requests` are sent). Counts those reads in
+// `answered`. Blocking socket calls have no Beast timeout, so the socket gets
+// kernel send/receive timeouts of 10 s: a connection the server forgets to
+// close ends the client instead of hanging the test.
 void KeepRequesting(unsigned short port, int max_requests,
                     std::atomic<int>& answered) {
   boost::asio::io_context ioc;
-  boost::beast::tcp_stream s(ioc);
+  boost::asio::ip::tcp::socket s(ioc);
   boost::beast::error_code ec;
-  s.socket().connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+  s.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
   if (ec) return;  // the server closed its acceptor first
-  s.expires_after(std::chrono::seconds(10));
+  const timeval limit{.tv_sec = 10, .tv_usec = 0};
+  ::setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit,
+               sizeof limit);
+  ::setsockopt(s.native_handle(), SOL_SOCKET, SO_SNDTIMEO, &limit,
+               sizeof limit);
   const std::string request = "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n";
   char buf[4096];
   for (int sent = 0; sent < max_requests; ++sent) {
@@ -179,39 +189,49 @@ void KeepRequesting(unsigned short port, int max_requests,
   }
 }
 
-// Requests that arrive while the server shuts down. A request read just after
-// Shutdown had joined the handler pool used to be posted to the stopped pool:
-// its handler never ran, the session it held never ended, and Shutdown
-// returned after its 2 s wait with the connection still counted open. Now
-// such a request ends its connection, and every session is gone by the time
-// Shutdown returns, in every round.
+// Requests that arrive while the server shuts down, 25 rounds of three busy
+// keep-alive clients. Two defects made Shutdown return after its 2 s wait
+// with a connection still counted open, and this test failed on each of them
+// in every run (5 of 5, the other one fixed): a write that completed just
+// before a session's close armed its idle timer after the close had cancelled
+// it (the timer then held the session for the idle timeout); and a request
+// read just after Shutdown had joined the handler pool was posted to the
+// stopped pool, whose queued handler held the session. Now every session is
+// gone by the time Shutdown returns.
 TEST(HttpServerShutdown, RequestsArrivingDuringShutdownLeaveNoSessionOpen) {
   api::Router router;
-  AddTestRoutes(router, std::chrono::milliseconds(1));
+  AddTestRoutes(router, std::chrono::milliseconds(1));  // /fast is used
   Config config;
   config.port = 0;
   config.handler_threads = 1;
+  constexpr int kClients = 3;
   for (int round = 0; round < 25; ++round) {
     api::Metrics metrics;
     auto server = std::make_unique<HttpServer>(config, router, metrics);
     const unsigned short port = server->Listen().port();
     server->Start();
     std::vector<std::thread> clients;
-    std::atomic<int> answered{0};
-    for (int c = 0; c < 3; ++c) {
-      clients.emplace_back([&] { KeepRequesting(port, 20000, answered); });
+    std::array<std::atomic<int>, kClients> answered{};
+    for (int c = 0; c < kClients; ++c) {
+      clients.emplace_back(
+          [&, c] { KeepRequesting(port, 20000, answered[c]); });
     }
-    // Requests are flowing (at most 10 s on a loaded machine), then a few
-    // more milliseconds, varied by round, before the shutdown.
+    // Every client has had an answer (at most 10 s on a loaded machine),
+    // then a few more milliseconds, varied by round, before the shutdown.
     const auto give_up =
         std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (answered.load() < 3 && std::chrono::steady_clock::now() < give_up) {
+    const auto all_answered = [&] {
+      for (const auto& a : answered)
+        if (a.load() == 0) return false;
+      return true;
+    };
+    while (!all_answered() && std::chrono::steady_clock::now() < give_up) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1 + round % 7));
     server->Shutdown();
     for (auto& t : clients) t.join();
-    ASSERT_GE(answered.load(), 3);
+    EXPECT_TRUE(all_answered()) << "round " << round;
     const std::string text = metrics.Serialize();
     ASSERT_NE(text.find("\nutcell_http_connections 0\n"), std::string::npos)
         << "round " << round << "\n"
