@@ -56,6 +56,10 @@ std::string ArtifactRepository::PutInPieces(
   // through a blob handle on its column. An UPDATE of the etag would rebuild
   // the whole record, blob included.
   const std::string placeholder = ContentEtag(0, size);
+  // A savepoint inside the caller's transaction, or a transaction of its
+  // own: no reader ever sees the zeroblob or the placeholder, and a failure
+  // leaves nothing behind. The blob handles are closed before it ends.
+  Transaction tx(db_);
   {
     auto s = db_.Cached(
         "INSERT INTO job_artifacts (job_id, name, content_type, etag, "
@@ -140,6 +144,7 @@ std::string ArtifactRepository::PutInPieces(
     throw;
   }
   close(tag);
+  tx.Commit();
   return etag;
 }
 

@@ -55,11 +55,11 @@ class ArtifactRepository {
   /// Same, for `size` bytes that `produce` hands over piece by piece, in
   /// order, through the writer it is given; it is called once. The row is
   /// inserted with a zeroblob and the pieces written by incremental blob I/O,
-  /// then the etag of what was written, so neither the caller nor SQLite
-  /// holds the whole blob and the record is written once. Call inside a
-  /// transaction: when the pieces do not add up to `size` it throws Error
-  /// (kOther) and the row must be rolled back; what `produce` throws passes
-  /// through.
+  /// then the etag of what was written in place, so neither the caller nor
+  /// SQLite holds the whole blob and the record is never rebuilt. Atomic on
+  /// its own (a savepoint inside the caller's transaction): when the pieces
+  /// do not add up to `size` it throws Error (kOther), what `produce` throws
+  /// passes through, and either way nothing of the new row remains.
   using PieceWriter = std::function<void(std::span<const std::byte> piece)>;
   std::string PutInPieces(
       std::string_view job_id, std::string_view name,

@@ -118,7 +118,10 @@ TEST_F(ArtifactRepositoryTest, PiecesThatDoNotAddUpAreRefusedAndRolledBack) {
                        }),
                    std::runtime_error);
     }
-    // No commit: the caller's transaction rolls the row back.
+    // Nothing to roll back: PutInPieces undid its own row. The caller's
+    // transaction is still usable.
+    artifacts_.Put(job_.id, "other.json", "application/json", "{}");
+    tx.Commit();
   }
   const auto after = artifacts_.Get(job_.id, "trajectory.bin");
   ASSERT_TRUE(after);
@@ -126,6 +129,12 @@ TEST_F(ArtifactRepositoryTest, PiecesThatDoNotAddUpAreRefusedAndRolledBack) {
   EXPECT_EQ(after->etag, before->etag);
   EXPECT_THROW(
       artifacts_.PutInPieces("no-such-job", "a", "x", 3, Pattern(3, 1)), Error);
+  // Outside any transaction too: no row with a zeroblob or a placeholder etag
+  // is left behind.
+  EXPECT_THROW(
+      artifacts_.PutInPieces(job_.id, "fresh.bin", "x", 500, Pattern(499, 100)),
+      Error);
+  EXPECT_FALSE(artifacts_.Stat(job_.id, "fresh.bin"));
 }
 
 TEST_F(ArtifactRepositoryTest, PutInPiecesAsksForThePiecesOnce) {
