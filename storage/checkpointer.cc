@@ -1,6 +1,8 @@
 #include "storage/checkpointer.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <climits>
@@ -38,6 +40,16 @@ BackgroundCheckpointer::~BackgroundCheckpointer() {
 }
 
 void BackgroundCheckpointer::Loop(Database db) {
+  // The database file, to flush what the passive checkpoints copied into it.
+  // A passive checkpoint under a writer that keeps appending never catches up
+  // with the WAL's end, so SQLite never syncs the database file on it; the
+  // writer's own checkpoint at restart_bytes then syncs every page copied
+  // since the last restart (64 MiB: a stall of about 0.1 s on the CI disk,
+  // which stops the whole acquisition). fdatasync here, on a descriptor of
+  // our own (the sync is per file, not per descriptor), writes those pages
+  // out off the writer's thread; the writer's sync finds little left to do.
+  // It only adds durability: SQLite's own syncs are unchanged.
+  const int db_fd = ::open(writer_.filename().c_str(), O_RDONLY | O_CLOEXEC);
   std::unique_lock lock(mutex_);
   while (!cv_.wait_for(lock, interval_, [&] { return stop_; })) {
     lock.unlock();
@@ -45,6 +57,7 @@ void BackgroundCheckpointer::Loop(Database db) {
     int copied = 0;
     const int rc = sqlite3_wal_checkpoint_v2(
         db.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE, &wal_frames, &copied);
+    if (rc == SQLITE_OK && copied > 0 && db_fd >= 0) ::fdatasync(db_fd);
     lock.lock();
     if (rc == SQLITE_OK) {
       ++checkpoints_;
@@ -53,6 +66,7 @@ void BackgroundCheckpointer::Loop(Database db) {
       error_ = sqlite3_errmsg(db.handle());
     }
   }
+  if (db_fd >= 0) ::close(db_fd);
 }
 
 std::int64_t BackgroundCheckpointer::checkpoints() const {
