@@ -15,9 +15,12 @@ endif()
 target_include_directories(utcell_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(utcell_options INTERFACE BOOST_ASIO_NO_DEPRECATED
                            BOOST_BEAST_USE_STD_STRING_VIEW)
+# -O1, as AddressSanitizer's documentation advises: the instrumented tests run two to
+# three times faster than at -O0, and the reports keep their line numbers (-g, frame
+# pointers). Assertions stay on (a Debug build defines no NDEBUG).
 if(UTCELL_SANITIZE)
   target_compile_options(utcell_options INTERFACE -fsanitize=address,undefined
-                         -fno-omit-frame-pointer -fno-sanitize-recover=all)
+                         -fno-omit-frame-pointer -fno-sanitize-recover=all -O1)
   target_link_options(utcell_options INTERFACE -fsanitize=address,undefined)
 endif()
 
