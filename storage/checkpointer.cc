@@ -50,6 +50,7 @@ void BackgroundCheckpointer::Loop(Database db) {
   // out off the writer's thread; the writer's sync finds little left to do.
   // It only adds durability: SQLite's own syncs are unchanged.
   const int db_fd = ::open(writer_.filename().c_str(), O_RDONLY | O_CLOEXEC);
+  int last_copied = 0;
   std::unique_lock lock(mutex_);
   while (!cv_.wait_for(lock, interval_, [&] { return stop_; })) {
     lock.unlock();
@@ -57,7 +58,11 @@ void BackgroundCheckpointer::Loop(Database db) {
     int copied = 0;
     const int rc = sqlite3_wal_checkpoint_v2(
         db.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE, &wal_frames, &copied);
-    if (rc == SQLITE_OK && copied > 0 && db_fd >= 0) ::fdatasync(db_fd);
+    // `copied` counts the WAL's frames backfilled since its last restart:
+    // sync when this checkpoint added to them (or the WAL restarted).
+    if (rc == SQLITE_OK && copied != last_copied && copied > 0 && db_fd >= 0)
+      ::fdatasync(db_fd);
+    if (rc == SQLITE_OK) last_copied = copied;
     lock.lock();
     if (rc == SQLITE_OK) {
       ++checkpoints_;
