@@ -103,6 +103,7 @@ void EmulatedPositionBoard::Arm(double t_s) {
   t_arm_ = t_s;
   cycle_s_ = master_->cycle_s();
   for (CachedTcp& c : tcp_cache_) c.waypoint = -1;
+  next_waypoint_hint_ = 0;
   knot_t_a_ = t_s;
   knot_t_b_ = NextKnot(t_s);
   p_knot_a_ = Tcp(t_s);
@@ -126,7 +127,7 @@ double EmulatedPositionBoard::PathAtSample(std::int64_t n) const {
   return p_knot0_ + f * knot_len_;
 }
 
-double EmulatedPositionBoard::NextKnot(double t_a) const {
+double EmulatedPositionBoard::NextKnot(double t_a) {
   // The cycle containing t_a, and the first waypoint passed after t_a in it.
   const double x = (t_a - t_arm_) / cycle_s_;
   auto k = static_cast<std::int64_t>(std::floor(x + 1e-9));
@@ -141,9 +142,10 @@ double EmulatedPositionBoard::NextKnot(double t_a) const {
   if (s_k1 <= s_k) return t_k1;
   const double s_a = master_->PathAtTime(t_a);
   const auto& s = master_->program().s_mm;
-  const auto it = std::upper_bound(s.begin(), s.end(), s_a + 1e-12);
-  if (it == s.end() || *it >= s_k1) return t_k1;
-  const double t_i = t_k + cycle_s_ * (*it - s_k) / (s_k1 - s_k);
+  const std::size_t i = UpperBoundFrom(s, s_a + 1e-12, next_waypoint_hint_);
+  next_waypoint_hint_ = i;
+  if (i == s.size() || s[i] >= s_k1) return t_k1;
+  const double t_i = t_k + cycle_s_ * (s[i] - s_k) / (s_k1 - s_k);
   return t_i > t_a + 1e-12 ? std::min(t_i, t_k1) : t_k1;
 }
 

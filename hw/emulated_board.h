@@ -107,7 +107,7 @@ class EmulatedPositionBoard final : public PositionBoard {
  private:
   double SampleTime(std::int64_t n) const;
   double PathAtSample(std::int64_t n) const;
-  double NextKnot(double t_a) const;
+  double NextKnot(double t_a);
   void AdvanceKnot();
   void ProcessSample(std::int64_t n, std::vector<TriggerEvent>* out,
                      int* count);
@@ -142,6 +142,9 @@ class EmulatedPositionBoard final : public PositionBoard {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
   };
   CachedTcp tcp_cache_[2];
+  // The waypoint NextKnot found last: the next one is the same or the one
+  // after it, except after a jump (then a binary search).
+  std::size_t next_waypoint_hint_ = 0;
 };
 
 }  // namespace utcell::hw

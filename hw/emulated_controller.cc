@@ -1,6 +1,7 @@
 #include "hw/emulated_controller.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -9,6 +10,31 @@
 #include "hw/noise.h"
 
 namespace utcell::hw {
+
+namespace {
+
+std::atomic<std::uint64_t> g_last_state_id{0};
+
+// The last few setpoints one thread computed, keyed by (state id, cycle). An
+// acquisition asks for the same two cycles many times in a row: the encoders
+// of both joints and the external axis, the status and the line output at one
+// trigger time all interpolate between setpoints k and k + 1, each of which
+// costs a program-time and a timing-law lookup. Zero-initialised entries never
+// match (state ids start at 1).
+struct SetpointMemo {
+  static constexpr int kEntries = 8;
+  struct Entry {
+    std::uint64_t state = 0;
+    std::int64_t k = 0;
+    double s = 0.0;
+  };
+  Entry entries[kEntries];
+  unsigned next = 0;
+};
+
+thread_local SetpointMemo t_setpoints;
+
+}  // namespace
 
 std::string_view ToString(ControllerState state) {
   switch (state) {
@@ -49,6 +75,7 @@ EmulatedStaubliController::EmulatedStaubliController(
     throw InvalidArgument("start_latency_s", "start_latency_s must be >= 0");
   if (!(emu_.cycle_jitter_s >= 0.0) || !std::isfinite(emu_.cycle_jitter_s))
     throw InvalidArgument("cycle_jitter_s", "cycle_jitter_s must be >= 0");
+  NewState();
 }
 
 void EmulatedStaubliController::Check(const MotionProgram& program) const {
@@ -156,6 +183,9 @@ void EmulatedStaubliController::Reset() {
   started_ = stopped_ = false;
   pauses_.clear();
   fault_cycle_ = -1;
+  // Before the throw below: a failed Load still leaves the new program
+  // loaded. tau_fault_ is read only once Start has set a fault cycle.
+  NewState();
   if (emu_.stop_at_waypoint >= 0) {
     if (emu_.stop_at_waypoint >= static_cast<int>(n))
       throw InvalidArgument(
@@ -173,24 +203,28 @@ void EmulatedStaubliController::Start(double t_s) {
   stopped_ = false;
   pauses_.clear();
   fault_cycle_ = FaultCycle();
+  NewState();
 }
 
 void EmulatedStaubliController::Pause(double t_s) {
   if (!started_ || (!pauses_.empty() && std::isinf(pauses_.back().second)))
     return;
   pauses_.emplace_back(t_s, std::numeric_limits<double>::infinity());
+  NewState();
 }
 
 void EmulatedStaubliController::Resume(double t_s) {
   if (pauses_.empty() || !std::isinf(pauses_.back().second)) return;
   pauses_.back().second = std::max(t_s, pauses_.back().first);
   fault_cycle_ = FaultCycle();
+  NewState();
 }
 
 void EmulatedStaubliController::Stop(double t_s) {
   if (!started_ || stopped_) return;
   stopped_ = true;
   t_stop_ = t_s;
+  NewState();
 }
 
 double EmulatedStaubliController::ProgramTime(std::int64_t k) const {
@@ -226,7 +260,21 @@ std::int64_t EmulatedStaubliController::FaultCycle() const {
   return k;
 }
 
+void EmulatedStaubliController::NewState() {
+  state_id_ = g_last_state_id.fetch_add(1, std::memory_order_relaxed) + 1;
+}
+
 double EmulatedStaubliController::SetpointPath(std::int64_t k) const {
+  SetpointMemo& memo = t_setpoints;
+  for (const SetpointMemo::Entry& e : memo.entries) {
+    if (e.state == state_id_ && e.k == k) return e.s;
+  }
+  const double s = ComputeSetpointPath(k);
+  memo.entries[memo.next++ % SetpointMemo::kEntries] = {state_id_, k, s};
+  return s;
+}
+
+double EmulatedStaubliController::ComputeSetpointPath(std::int64_t k) const {
   if (stopped_) {
     const auto k_stop = static_cast<std::int64_t>(
         std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));

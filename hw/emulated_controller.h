@@ -105,6 +105,9 @@ class EmulatedStaubliController final : public RobotController {
   std::optional<PositionerAxis> axis_;
   void Check(const MotionProgram& program) const;
   void Reset();
+  double ComputeSetpointPath(std::int64_t k) const;
+  // A new state id: called by every mutator, after it has changed the state.
+  void NewState();
   static inline const MotionProgram kNoProgram{};
   std::shared_ptr<const MotionProgram> program_;
   bool shared_ = false;  // program_ is the caller's object, not a copy
@@ -118,6 +121,12 @@ class EmulatedStaubliController final : public RobotController {
   double tau_fault_ = 0.0;
   std::int64_t fault_cycle_ = -1;
   std::vector<std::pair<double, double>> pauses_;  // [begin, end)
+  // Names the controller's state (program, start, stops, pauses, fault): a
+  // process-wide unique value, never 0, renewed by every mutator. The
+  // setpoints are a pure function of (state, cycle), which lets each thread
+  // keep the last few it computed (SetpointPath) without a lock and without
+  // mistaking another controller, or this one in another state, for this one.
+  std::uint64_t state_id_ = 0;
 };
 
 }  // namespace utcell::hw

@@ -314,23 +314,27 @@ TimingLaw::Segment TimingLaw::SegmentOf(const Data& d, std::size_t i) {
   return g;
 }
 
+std::size_t UpperBoundFrom(std::span<const double> x, double v,
+                           std::size_t hint) {
+  const std::size_t n = x.size();
+  for (std::size_t j = hint; j <= hint + 1 && j <= n; ++j) {
+    if ((j == 0 || x[j - 1] <= v) && (j == n || v < x[j])) return j;
+  }
+  return static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), v) -
+                                  x.begin());
+}
+
 namespace {
 
 // The last i in [0, last] with x[i] <= v (0 when v < x[0]), as
-// clamp(upper_bound(x, v) - 1, 0, last): tries the hint and its successor
-// first, then searches.
+// clamp(upper_bound(x, v) - 1, 0, last), from the hint.
 int FindSegment(const std::vector<double>& x, int last, double v,
                 std::atomic<int>& hint) {
   const int h = hint.load(std::memory_order_relaxed);
-  for (int i = h; i <= h + 1 && i <= last; ++i) {
-    if (x[i] <= v && (i == last || v < x[i + 1])) {
-      if (i != h) hint.store(i, std::memory_order_relaxed);
-      return i;
-    }
-  }
-  const auto it = std::upper_bound(x.begin(), x.end(), v);
-  const int i = std::clamp(static_cast<int>(it - x.begin()) - 1, 0, last);
-  hint.store(i, std::memory_order_relaxed);
+  const auto j =
+      static_cast<int>(UpperBoundFrom(x, v, static_cast<std::size_t>(h) + 1));
+  const int i = std::clamp(j - 1, 0, last);
+  if (i != h) hint.store(i, std::memory_order_relaxed);
   return i;
 }
 

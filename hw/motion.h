@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "engine/kinematics/opw.h"
@@ -173,6 +174,13 @@ Eigen::Isometry3d MasterToolPose(const PlannedMotion& motion, const Joints& q,
                                  double positioner_rad);
 Eigen::Isometry3d SlaveToolPose(const PlannedMotion& motion, const Joints& q,
                                 double positioner_rad);
+
+/// std::upper_bound over the sorted `x`, as an index (the first element above
+/// v; x.size() when none is), looked for at `hint` and hint + 1 first, then by
+/// binary search: O(1) for the forward-moving queries of an acquisition. Any
+/// hint gives the same result. Never throws.
+std::size_t UpperBoundFrom(std::span<const double> x, double v,
+                           std::size_t hint);
 
 /// Where a controller is along its program: segment i (waypoint i → i + 1)
 /// and the fraction in [0, 1] along it (by path parameter).

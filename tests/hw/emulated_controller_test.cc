@@ -5,6 +5,8 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "engine/geometry/errors.h"
 #include "engine/kinematics/staubli.h"
@@ -170,6 +172,97 @@ TEST(EmulatedControllerTest, PauseFreezesAndStopHolds) {
   c.Stop(0.7);
   EXPECT_EQ(c.Status(0.8).state, ControllerState::kStopped);
   EXPECT_NEAR(c.PathAtTime(2.0), c.PathAtTime(0.704), 1e-12);
+}
+
+// Each thread keeps the setpoints it computed last, keyed by the
+// controller's state: every state change (Load, Start, Pause, Resume, Stop)
+// must show at once, one controller must never answer for another, and
+// another thread must see the same values. The reference for each state is a
+// fresh controller brought to it without having been asked anything before.
+TEST(EmulatedControllerTest, SetpointsFollowEveryStateChange) {
+  const ProgramPair p = Programs();
+  testing::ScanSpec wider;
+  wider.length_u_mm = 14.0;
+  const ProgramPair q = BuildPrograms(testing::MakePlan(wider));
+  const kinematics::OpwModel arm = kinematics::Rx160();
+  // Cycles in the middle of the program, where every change moves the arm.
+  EmulatedStaubliController c("master", arm);
+  c.Load(p.master);
+  const double mid_s = 0.5 * c.timing().duration_s();
+  const auto k = static_cast<std::int64_t>(mid_s / 0.004);
+  ASSERT_GT(k, 20);
+  const auto fresh = [&](const MotionProgram& program, auto&& steps) {
+    EmulatedStaubliController r("master", arm);
+    r.Load(program);
+    steps(r);
+    return r.SetpointPath(k);
+  };
+  c.Start(0.0);
+  const double running = c.SetpointPath(k);
+  EXPECT_EQ(running, fresh(p.master, [](auto& r) { r.Start(0.0); }));
+  EXPECT_EQ(c.SetpointPath(k), running);  // asked again: the same
+
+  const double pause_at = 0.25 * mid_s;
+  c.Pause(pause_at);
+  const double paused = c.SetpointPath(k);
+  EXPECT_NE(paused, running);
+  EXPECT_EQ(paused, fresh(p.master, [&](auto& r) {
+              r.Start(0.0);
+              r.Pause(pause_at);
+            }));
+  c.Resume(0.5 * mid_s);
+  const double resumed = c.SetpointPath(k);
+  EXPECT_NE(resumed, paused);
+  EXPECT_EQ(resumed, fresh(p.master, [&](auto& r) {
+              r.Start(0.0);
+              r.Pause(pause_at);
+              r.Resume(0.5 * mid_s);
+            }));
+  c.Stop(0.75 * mid_s);
+  const double stopped = c.SetpointPath(k);
+  EXPECT_NE(stopped, resumed);
+  EXPECT_EQ(stopped, fresh(p.master, [&](auto& r) {
+              r.Start(0.0);
+              r.Pause(pause_at);
+              r.Resume(0.5 * mid_s);
+              r.Stop(0.75 * mid_s);
+            }));
+
+  // Another program: the old setpoints are not served.
+  c.Load(q.master);
+  c.Start(0.0);
+  const double other = c.SetpointPath(k);
+  EXPECT_NE(other, running);
+  EXPECT_EQ(other, fresh(q.master, [](auto& r) { r.Start(0.0); }));
+
+  // Two controllers asked in turn for the same cycles on one thread.
+  EmulatedStaubliController d("master", arm);
+  d.Load(p.master);
+  d.Start(0.0);
+  std::vector<double> want_c, want_d;
+  for (std::int64_t j = k - 6; j <= k + 6; ++j) {
+    EmulatedStaubliController rc("master", arm), rd("master", arm);
+    rc.Load(q.master);
+    rc.Start(0.0);
+    rd.Load(p.master);
+    rd.Start(0.0);
+    want_c.push_back(rc.SetpointPath(j));
+    want_d.push_back(rd.SetpointPath(j));
+  }
+  for (int round = 0; round < 3; ++round) {
+    for (std::int64_t j = k - 6; j <= k + 6; ++j) {
+      const auto i = static_cast<std::size_t>(j - (k - 6));
+      EXPECT_EQ(c.SetpointPath(j), want_c[i]) << j;
+      EXPECT_EQ(d.SetpointPath(j), want_d[i]) << j;
+      EXPECT_NE(want_c[i], want_d[i]) << j;
+    }
+  }
+  EXPECT_EQ(d.SetpointPath(k), running);
+
+  // Another thread computes its own and finds the same.
+  double from_thread = 0.0;
+  std::thread([&] { from_thread = c.SetpointPath(k); }).join();
+  EXPECT_EQ(from_thread, other);
 }
 
 TEST(EmulatedControllerTest, LoadChecksTheArmsLimits) {

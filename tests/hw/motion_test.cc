@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <random>
 
@@ -48,6 +50,26 @@ TEST(MotionTest, TrapezoidDurationOfAStraightLine) {
 // queried alone. (Each copy also searches from its own last place, which
 // the answers do not show: that is for speed.) A moved-from law keeps its
 // profile.
+// From any hint, the same index as std::upper_bound: below, between, on and
+// above the elements, with repeated values, for an empty range and for NaN
+// (no element is above it).
+TEST(MotionTest, UpperBoundFromAnyHintIsUpperBound) {
+  const std::vector<double> x = {-1.0, 0.0, 0.0, 0.5, 2.0, 2.0, 2.0, 7.25};
+  std::vector<double> values = {
+      -5.0, -1.0, -0.5, 0.0,  0.25, 0.5,
+      1.0,  2.0,  3.0,  7.25, 9.0,  std::numeric_limits<double>::quiet_NaN()};
+  for (const double v : x) values.push_back(std::nextafter(v, -1e9));
+  for (const double v : values) {
+    const auto want = static_cast<std::size_t>(
+        std::upper_bound(x.begin(), x.end(), v) - x.begin());
+    for (std::size_t hint = 0; hint <= x.size() + 3; ++hint) {
+      EXPECT_EQ(UpperBoundFrom(x, v, hint), want) << v << " from " << hint;
+    }
+  }
+  EXPECT_EQ(UpperBoundFrom({}, 1.0, 0), 0u);
+  EXPECT_EQ(UpperBoundFrom({}, 1.0, 5), 0u);
+}
+
 TEST(MotionTest, CopiesOfATimingLawShareItsProfileAndAnswerAlike) {
   const TimingLaw law(Straight(200.0, 2001, 50.0, 1000.0));
   const TimingLaw ahead = law;
