@@ -506,11 +506,15 @@ void HttpServer::Unregister(Session*) {
   }
 }
 
-void HttpServer::StopAccepting() {
-  net::post(acceptor_.get_executor(), [this] {
+std::future<void> HttpServer::StopAccepting() {
+  auto acceptor_closed = std::make_shared<std::promise<void>>();
+  std::future<void> closed = acceptor_closed->get_future();
+  net::post(acceptor_.get_executor(), [this, acceptor_closed] {
     beast::error_code ec;
     acceptor_.close(ec);
+    acceptor_closed->set_value();
   });
+  return closed;
 }
 
 void HttpServer::Shutdown() {
@@ -522,13 +526,7 @@ void HttpServer::Shutdown() {
   // it), so the wait for the sessions below cannot end before that session
   // exists and leave it open. Without I/O threads (Start not called) the
   // close runs when the loop is stopped below.
-  auto acceptor_closed = std::make_shared<std::promise<void>>();
-  std::future<void> closed = acceptor_closed->get_future();
-  net::post(acceptor_.get_executor(), [this, acceptor_closed] {
-    beast::error_code ec;
-    acceptor_.close(ec);
-    acceptor_closed->set_value();
-  });
+  std::future<void> closed = StopAccepting();
   if (!threads_.empty()) closed.wait_for(std::chrono::seconds(2));
   // Take the sessions out under the lock, close them outside it: the last
   // reference to a session may be ours, and its destructor takes the lock

@@ -6,6 +6,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <functional>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -44,7 +45,10 @@ class HttpServer {
   /// Starts the I/O threads; returns at once.
   void Start();
   /// Stops accepting new connections; open connections keep being served.
-  void StopAccepting();
+  /// The acceptor closes on its strand: the future is ready once it has.
+  /// Without the I/O threads of Start it closes only when Shutdown stops the
+  /// loop.
+  std::future<void> StopAccepting();
   /// Closes every connection and joins all threads. Idempotent.
   void Shutdown();
 

@@ -127,6 +127,38 @@ TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
   EXPECT_NE(out.find("HTTP/1.1 200"), std::string::npos);
 }
 
+// After StopAccepting's future is ready, a new connection is refused while
+// one opened before keeps being answered.
+TEST_F(FrontEnd, StopAcceptingRefusesNewConnectionsAndServesOpenOnes) {
+  boost::asio::io_context ioc;
+  boost::asio::ip::tcp::socket open(ioc);
+  open.connect({boost::asio::ip::make_address("127.0.0.1"), port_});
+  const std::string request = "GET /fast HTTP/1.1\r\nHost: x\r\n\r\n";
+  // Writes the request and reads until its answer's body is in (or the
+  // connection ends).
+  const auto ask = [&] {
+    boost::asio::write(open, boost::asio::buffer(request));
+    std::string in;
+    char buf[4096];
+    boost::beast::error_code ec;
+    while (in.find("{\"fast\":true}") == std::string::npos && !ec) {
+      in.append(buf, open.read_some(boost::asio::buffer(buf), ec));
+    }
+    return in;
+  };
+  // Answered once: the session is registered before the acceptor closes.
+  ASSERT_NE(ask().find("HTTP/1.1 200"), std::string::npos);
+
+  EXPECT_EQ(server_->StopAccepting().wait_for(std::chrono::seconds(10)),
+            std::future_status::ready);
+  boost::asio::ip::tcp::socket late(ioc);
+  boost::beast::error_code ec;
+  late.connect({boost::asio::ip::make_address("127.0.0.1"), port_}, ec);
+  EXPECT_TRUE(ec) << "a connection was accepted after StopAccepting";
+
+  EXPECT_NE(ask().find("HTTP/1.1 200"), std::string::npos);
+}
+
 // A connection that closes itself just as the server shuts down, 40 times:
 // every session must be destroyed and unregistered. The race this guards
 // (a session's close posted after the I/O threads had left run(), then the
