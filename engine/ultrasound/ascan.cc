@@ -162,6 +162,12 @@ double StartDelayForTimeOfFlightUs(double expected_tof_us,
   return std::max(0.0, expected_tof_us - pre_trigger_us);
 }
 
+std::uint32_t AscanNoiseBits(std::uint64_t seed, std::uint64_t ascan_index,
+                             std::uint64_t j) {
+  const std::uint64_t w = Mix(Mix(seed ^ Mix(ascan_index)) + j / 2);
+  return static_cast<std::uint32_t>(j % 2 == 0 ? w : w >> 32);
+}
+
 double StandardNormalFromBits(std::uint32_t bits) {
   const QuantileTables& t = Quantiles();
   return Deviate(t.main.data(), t.edge.data(), bits);

@@ -39,6 +39,14 @@ double StartDelayForTimeOfFlightUs(double expected_tof_us,
 /// can show; |x| <= 6.34 (p >= 2^-33). Never throws.
 double StandardNormalFromBits(std::uint32_t bits);
 
+/// The 32 random bits behind sample j's noise in A-scan `ascan_index` of a job
+/// seeded `seed`: 64-bit words of SplitMix64's finaliser, keyed by (seed,
+/// ascan_index) and counted by j / 2, give samples 2m and 2m + 1 their low and
+/// high halves. AscanSynthesizer::Synthesize adds noise_rms_counts ·
+/// StandardNormalFromBits of these bits to sample j. Never throws.
+std::uint32_t AscanNoiseBits(std::uint64_t seed, std::uint64_t ascan_index,
+                             std::uint64_t j);
+
 /// What a synthesis reports besides the samples.
 struct AscanInfo {
   int samples = 0;

@@ -326,6 +326,39 @@ AscanSettings NoiseSettings(double rms, int samples) {
   return s;
 }
 
+// Each sample's noise is noise_rms_counts · StandardNormalFromBits of its
+// AscanNoiseBits, whatever the record length (groups of four, pairs and a
+// last odd sample) and wherever the edge cells fall (about 1 sample in 128;
+// a group with one goes through the scalar path). Rounded as Synthesize
+// documents, on x − lo + 1/2 with lo the negative rail.
+TEST(AscanNoiseTest, EachSampleIsTheDeviateOfItsBits) {
+  const double rms = 3000.0;
+  int edge_samples = 0;
+  for (const int samples : {1000, 1001, 263, 258, 3, 1}) {
+    const AscanSettings settings = NoiseSettings(rms, samples);
+    const AscanSynthesizer synth(settings, kPulse);
+    ASSERT_EQ(synth.samples(), samples);
+    const double lo = -synth.full_scale_counts() - 1.0;
+    std::vector<std::int16_t> out(synth.samples());
+    for (std::uint64_t r = 0; r < 40; ++r) {
+      synth.Synthesize({}, r, out);
+      for (int j = 0; j < samples; ++j) {
+        const std::uint32_t bits =
+            AscanNoiseBits(settings.seed, r, static_cast<std::uint64_t>(j));
+        const std::uint32_t cell = bits >> 20;
+        edge_samples += cell < 16 || cell >= 4096 - 16;
+        const double x = rms * StandardNormalFromBits(bits);
+        const auto want = static_cast<std::int16_t>(
+            static_cast<int>(std::floor(x + (0.5 - lo))) +
+            static_cast<int>(lo));
+        ASSERT_EQ(out[j], want)
+            << "record " << r << " sample " << j << " of " << samples;
+      }
+    }
+  }
+  EXPECT_GT(edge_samples, 100);
+}
+
 // 2·10⁶ samples of noise alone at 1000 counts rms (rounding adds 1/12 count²,
 // negligible): mean, rms, the fractions within ±1σ, ±2σ, ±3σ and beyond 4σ,
 // and the kurtosis of a normal distribution (Irwin–Hall sums or a
