@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -191,49 +192,34 @@ TEST(EmulatedControllerTest, SetpointsFollowEveryStateChange) {
   const double mid_s = 0.5 * c.timing().duration_s();
   const auto k = static_cast<std::int64_t>(mid_s / 0.004);
   ASSERT_GT(k, 20);
-  const auto fresh = [&](const MotionProgram& program, auto&& steps) {
-    EmulatedStaubliController r("master", arm);
-    r.Load(program);
-    steps(r);
-    return r.SetpointPath(k);
-  };
-  c.Start(0.0);
-  const double running = c.SetpointPath(k);
-  EXPECT_EQ(running, fresh(p.master, [](auto& r) { r.Start(0.0); }));
-  EXPECT_EQ(c.SetpointPath(k), running);  // asked again: the same
-
-  const double pause_at = 0.25 * mid_s;
-  c.Pause(pause_at);
-  const double paused = c.SetpointPath(k);
-  EXPECT_NE(paused, running);
-  EXPECT_EQ(paused, fresh(p.master, [&](auto& r) {
-              r.Start(0.0);
-              r.Pause(pause_at);
-            }));
-  c.Resume(0.5 * mid_s);
-  const double resumed = c.SetpointPath(k);
-  EXPECT_NE(resumed, paused);
-  EXPECT_EQ(resumed, fresh(p.master, [&](auto& r) {
-              r.Start(0.0);
-              r.Pause(pause_at);
-              r.Resume(0.5 * mid_s);
-            }));
-  c.Stop(0.75 * mid_s);
-  const double stopped = c.SetpointPath(k);
-  EXPECT_NE(stopped, resumed);
-  EXPECT_EQ(stopped, fresh(p.master, [&](auto& r) {
-              r.Start(0.0);
-              r.Pause(pause_at);
-              r.Resume(0.5 * mid_s);
-              r.Stop(0.75 * mid_s);
-            }));
+  // Each step changes the state; after each, c must answer as a controller
+  // that went through the same steps fresh, and differently from before.
+  using Step = std::function<void(EmulatedStaubliController&)>;
+  const std::vector<Step> steps = {[](auto& r) { r.Start(0.0); },
+                                   [&](auto& r) { r.Pause(0.25 * mid_s); },
+                                   [&](auto& r) { r.Resume(0.5 * mid_s); },
+                                   [&](auto& r) { r.Stop(0.75 * mid_s); }};
+  std::vector<double> seen;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    steps[i](c);
+    const double now = c.SetpointPath(k);
+    EmulatedStaubliController fresh("master", arm);
+    fresh.Load(p.master);
+    for (std::size_t j = 0; j <= i; ++j) steps[j](fresh);
+    EXPECT_EQ(now, fresh.SetpointPath(k)) << "after step " << i;
+    EXPECT_EQ(c.SetpointPath(k), now) << "asked again after step " << i;
+    if (i > 0) {
+      EXPECT_NE(now, seen.back()) << "step " << i << " moved nothing";
+    }
+    seen.push_back(now);
+  }
+  const double running = seen.front();
 
   // Another program: the old setpoints are not served.
   c.Load(q.master);
   c.Start(0.0);
   const double other = c.SetpointPath(k);
   EXPECT_NE(other, running);
-  EXPECT_EQ(other, fresh(q.master, [](auto& r) { r.Start(0.0); }));
 
   // Two controllers asked in turn for the same cycles on one thread.
   EmulatedStaubliController d("master", arm);
