@@ -179,15 +179,9 @@ double BeyondReach(const kinematics::OpwModel& m,
   return std::max(d - (m.c2_mm + k), std::abs(m.c2_mm - k) - d);
 }
 
-struct PartInW {
-  const PartGeometry* geom;
-  double tube_sample_mm;
-};
-
 // Clearance of one capsule (in W) to the part, skipping what cannot beat
 // `best`.
-double CapsulePart(const Capsule& c, const PartInW& part, double best) {
-  const PartGeometry& g = *part.geom;
+double CapsulePart(const Capsule& c, const PartGeometry& g, double best) {
   if (CapsuleAabbLowerBound(c, g.bounds_W) >= best) return best;
   double d = best;
   for (const Aabb& box : g.boxes_W) {
@@ -195,7 +189,7 @@ double CapsulePart(const Capsule& c, const PartInW& part, double best) {
     d = std::min(d, CapsuleAabbClearance(c, box));
   }
   if (g.has_tube && CapsuleTubeLowerBound(c, g.tube_W) < d) {
-    d = std::min(d, CapsuleTubeClearance(c, g.tube_W, part.tube_sample_mm));
+    d = std::min(d, CapsuleTubeClearance(c, g.tube_W));
   }
   return d;
 }
@@ -226,7 +220,8 @@ struct PointCollisions {
 };
 
 PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
-                             const PartInW& part, const CheckOptions& opt) {
+                             const PartGeometry& part,
+                             const CheckOptions& opt) {
   PointCollisions out;
   std::array<Capsule, kMaxRobotCapsules> caps[2];
   int ncaps[2];
@@ -290,7 +285,7 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
 // The collisions of points [first, first + out.size()), in opt.parallel's
 // width of shares.
 void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
-                       std::size_t first, const PartInW& part,
+                       std::size_t first, const PartGeometry& part,
                        const CheckOptions& opt,
                        std::span<PointCollisions> out) {
   const std::size_t n = out.size();
@@ -335,11 +330,11 @@ int RobotCapsules(const CellModel& cell, Robot robot,
 
 double RobotPartClearance(const CellModel& cell, Robot robot,
                           const Eigen::Isometry3d& X_CW,
-                          const kinematics::Joints& q, double tube_sample_mm) {
+                          const kinematics::Joints& q) {
   std::array<Capsule, kMaxRobotCapsules> caps;
   const int n = RobotCapsules(cell, robot, q, &caps);
   const Eigen::Isometry3d X_WC = X_CW.inverse();
-  const PartInW part{&cell.part_geometry, tube_sample_mm};
+  const PartGeometry& part = cell.part_geometry;
   double best = kBig;
   // Tool first: it is nearest the part, and a small `best` early lets the
   // bounds skip most arm links.
@@ -373,7 +368,7 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
   rep.points = n;
   if (clearance_per_point != nullptr) clearance_per_point->assign(n, kBig);
   Accumulators acc;
-  const PartInW part{&cell.part_geometry, opt.tube_sample_mm};
+  const PartGeometry& part = cell.part_geometry;
 
   std::vector<PointCollisions> block;
   std::size_t block_first = 0;

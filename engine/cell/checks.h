@@ -38,7 +38,6 @@ struct CheckOptions {
   /// (robots.md §2: ~0.3 mm) and path-following errors and a safety gap.
   double min_clearance_mm = 25;
   bool check_collisions = true;
-  double tube_sample_mm = 10;
   /// Where the collision checks of a block of points may run at once (the
   /// default: one after the other). The report is the same whatever it is.
   Parallelism parallel;
@@ -97,8 +96,7 @@ int RobotCapsules(const CellModel& cell, Robot robot,
 /// placed at X_CW. Never throws.
 double RobotPartClearance(const CellModel& cell, Robot robot,
                           const Eigen::Isometry3d& X_CW,
-                          const kinematics::Joints& q,
-                          double tube_sample_mm = 10);
+                          const kinematics::Joints& q);
 
 /// Runs every check over the path. `clearance_per_point` (optional) receives
 /// each point's smallest clearance. Throws InvalidArgument("speed_mm_per_s",

@@ -1,7 +1,9 @@
 #include "engine/cell/collision.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 namespace utcell::cell {
 namespace {
@@ -44,6 +46,192 @@ double RectSignedDistance(double r, double z, double r0, double r1, double z0,
   const double pr = std::max(dr, 0.0);
   const double pz = std::max(dz, 0.0);
   return std::sqrt(pr * pr + pz * pz) + std::min(std::max(dr, dz), 0.0);
+}
+
+// Parameters in [0, 1] along a segment at which its distance to a rectangle of
+// the (r, z) half-plane is evaluated.
+struct Candidates {
+  std::array<double, 96> t;
+  int n = 0;
+  void Add(double v) {
+    if (n < static_cast<int>(t.size()) && v >= 0.0 && v <= 1.0) t[n++] = v;
+  }
+};
+
+// p[0] + p[1] x + ... + p[deg] x^deg by Horner's rule.
+double Polynomial(const double* p, int deg, double x) {
+  double y = p[deg];
+  for (int i = deg - 1; i >= 0; --i) y = y * x + p[i];
+  return y;
+}
+
+// Adds to `out` every real root in [lo, hi] ⊆ [0, 1] of the polynomial p
+// (degree <= 4, coefficients from the constant up), and its critical points
+// there (up to degree 2 in closed form, which may add points outside [lo, hi]
+// as well). Above, the critical points (found the same way on the derivative)
+// cut [lo, hi] into
+// pieces on which p is monotone; a root inside a piece is where p changes
+// sign, found by Newton's method kept inside the shrinking bracket (bisection
+// where a step would leave it); a root where p only touches zero is a
+// critical point, which is added as well. Extra points are harmless: the
+// caller evaluates the distance at each.
+void AddRoots(const double* p, int deg, double lo, double hi, Candidates* out) {
+  while (deg > 0 && p[deg] == 0.0) --deg;
+  if (deg <= 0) return;
+  if (deg == 1) {
+    out->Add(-p[0] / p[1]);
+    return;
+  }
+  if (deg == 2) {
+    // In closed form, the larger root without cancellation and the other
+    // from the product of the roots; the vertex is the critical point.
+    out->Add(-p[1] / (2.0 * p[2]));
+    const double disc = p[1] * p[1] - 4.0 * p[2] * p[0];
+    if (disc < 0.0) return;
+    const double h = -0.5 * (p[1] + std::copysign(std::sqrt(disc), p[1]));
+    out->Add(h / p[2]);
+    if (h != 0.0) out->Add(p[0] / h);
+    return;
+  }
+  double dp[4];
+  for (int i = 1; i <= deg; ++i) dp[i - 1] = i * p[i];
+  Candidates found;
+  AddRoots(dp, deg - 1, lo, hi, &found);
+  // The critical points in [lo, hi], in order.
+  std::array<double, 96> critical;
+  int n = 0;
+  for (int k = 0; k < found.n; ++k) {
+    if (found.t[k] >= lo && found.t[k] <= hi) critical[n++] = found.t[k];
+  }
+  std::sort(critical.begin(), critical.begin() + n);
+  double a = lo;
+  double fa = Polynomial(p, deg, a);
+  for (int k = 0; k <= n; ++k) {
+    const double b = k < n ? critical[k] : hi;
+    const double fb = Polynomial(p, deg, b);
+    if (k < n) out->Add(b);
+    if (fa == 0.0) out->Add(a);
+    if ((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)) {
+      const bool rising = fa < 0.0;
+      double x0 = a, x1 = b, x = 0.5 * (a + b);
+      for (int it = 0; it < 100; ++it) {
+        const double f = Polynomial(p, deg, x);
+        if (f == 0.0) break;
+        ((f < 0.0) == rising ? x0 : x1) = x;
+        double next = x - f / Polynomial(dp, deg - 1, x);
+        if (!(next > x0 && next < x1)) next = 0.5 * (x0 + x1);
+        const bool done = std::abs(next - x) <= 1e-15 || x1 - x0 <= 1e-15;
+        x = next;
+        if (done) break;
+      }
+      out->Add(x);
+    }
+    a = b;
+    fa = fb;
+  }
+  if (fa == 0.0) out->Add(a);
+}
+
+// The exact minimum over t in [0, 1] of RectSignedDistance(r(t), z(t), r0, r1,
+// z0, z1) for the point a + t d, r = its distance from the z axis. With
+// q(t) = r(t)² (a quadratic) and z(t) (linear), the distance has on each piece
+// of the segment one closed form: r0 − r or r − r1 beside a face of the
+// rectangle, a linear one beside an end, the distance to a corner beyond both,
+// and inside the largest of the four. r0 − r is concave and the end terms
+// linear, so the minimum lies at the ends of the segment, where it crosses
+// from one piece to another (r = r0, r = r1, z = z0, z = z1), where r is
+// least (the only minimum of r − r1), inside where two of the four terms are
+// equal (each a quadratic equation in t), or where the distance to a corner
+// (rc, zc) is stationary: (r − rc)² + (z − zc)² has a zero derivative where
+// r (q' + 2 (z − zc) z') = rc q', which squared is a quartic. Those points
+// are found (AddRoots) for the pieces the segment visits, and the distance is
+// taken at each.
+double SegmentRectMin(const Eigen::Vector3d& a, const Eigen::Vector3d& d,
+                      double r0, double r1, double z0, double z1) {
+  // q(t) = q0 + q1 t + q2 t², z(t) = za + zb t.
+  const double q0 = a.x() * a.x() + a.y() * a.y();
+  const double q1 = 2.0 * (a.x() * d.x() + a.y() * d.y());
+  const double q2 = d.x() * d.x() + d.y() * d.y();
+  const double za = a.z(), zb = d.z();
+  const auto q = [&](double t) { return q0 + t * (q1 + t * q2); };
+  Candidates c;
+  int evaluated = 0;
+  double best = std::numeric_limits<double>::infinity();
+  const auto evaluate_new = [&] {
+    for (; evaluated < c.n; ++evaluated) {
+      const Eigen::Vector3d x = a + c.t[evaluated] * d;
+      const double r = std::sqrt(x.x() * x.x() + x.y() * x.y());
+      best = std::min(best, RectSignedDistance(r, x.z(), r0, r1, z0, z1));
+    }
+  };
+  // Where r(t) = k0 + k1 t (a root where k0 + k1 t < 0 is an extra point).
+  const auto r_equals = [&](double k0, double k1) {
+    const double p[3] = {q0 - k0 * k0, q1 - 2.0 * k0 * k1, q2 - k1 * k1};
+    AddRoots(p, 2, 0.0, 1.0, &c);
+  };
+  const auto z_equals = [&](double value) {
+    if (zb != 0.0) c.Add((value - za) / zb);
+  };
+  // The ends, the crossings from piece to piece, the point nearest the axis.
+  c.Add(0.0);
+  c.Add(1.0);
+  if (r0 > 0.0) r_equals(r0, 0.0);
+  r_equals(r1, 0.0);
+  z_equals(z0);
+  z_equals(z1);
+  const double t_axis = q2 > 0.0 ? std::clamp(-q1 / (2.0 * q2), 0.0, 1.0) : 0.0;
+  c.Add(t_axis);
+  evaluate_new();
+  // Inside: the segment enters the rectangle only through its boundary,
+  // where the distance is 0 at one of the crossings above (or it starts
+  // inside): otherwise no inside piece.
+  if (best <= 1e-9) {
+    r_equals(r0 - z0 + za, zb);   // r0 − r = z0 − z
+    r_equals(r0 + z1 - za, -zb);  // r0 − r = z − z1
+    r_equals(r1 + z0 - za, -zb);  // r − r1 = z0 − z
+    r_equals(r1 - z1 + za, zb);   // r − r1 = z − z1
+    if (r0 + r1 > 0.0) r_equals(0.5 * (r0 + r1), 0.0);
+    z_equals(0.5 * (z0 + z1));
+  }
+  // Beyond a corner (rc, zc): z past zc on the outer side, and r past rc
+  // (outward for r1, towards the axis for r0) somewhere on that stretch. q is
+  // convex: its largest value on the stretch is at an end, its least at the
+  // clamped point nearest the axis.
+  for (const double zc : {z0, z1}) {
+    const double outward = zc == z0 ? -1.0 : 1.0;
+    double t_lo = 0.0, t_hi = 1.0;
+    if (zb != 0.0) {
+      const double t_at = (zc - za) / zb;
+      if ((zb > 0.0) == (outward > 0.0)) {
+        t_lo = std::max(t_lo, t_at);
+      } else {
+        t_hi = std::min(t_hi, t_at);
+      }
+    } else if ((za - zc) * outward <= 0.0) {
+      continue;
+    }
+    if (t_lo > t_hi) continue;
+    for (const double rc : {r0, r1}) {
+      if (rc < 0.0) continue;  // r >= 0 never gets past it
+      const bool visited = rc == r1
+                               ? std::max(q(t_lo), q(t_hi)) > rc * rc
+                               : q(std::clamp(t_axis, t_lo, t_hi)) < rc * rc;
+      if (!visited) continue;
+      // q (A0 + A1 t)² − rc² (B0 + B1 t)², A = q' + 2 (z − zc) zb, B = q'.
+      const double A0 = q1 + 2.0 * (za - zc) * zb;
+      const double A1 = 2.0 * q2 + 2.0 * zb * zb;
+      const double B0 = q1, B1 = 2.0 * q2;
+      const double s0 = A0 * A0, s1 = 2.0 * A0 * A1, s2 = A1 * A1;
+      const double w = rc * rc;
+      const double p[5] = {q0 * s0 - w * B0 * B0,
+                           q0 * s1 + q1 * s0 - w * 2.0 * B0 * B1,
+                           q0 * s2 + q1 * s1 + q2 * s0 - w * B1 * B1,
+                           q1 * s2 + q2 * s1, q2 * s2};
+      AddRoots(p, 4, t_lo, t_hi, &c);
+    }
+  }
+  evaluate_new();
+  return best;
 }
 
 }  // namespace
@@ -117,25 +305,17 @@ double CapsuleAabbClearance(const Capsule& c, const Aabb& box) {
   return GoldenMin(f, 0.0, 1.0, 30) - c.radius_mm;
 }
 
-double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube,
-                            double sample_mm) {
-  if (!(sample_mm > 0)) sample_mm = 10.0;
+double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube) {
   const Eigen::Vector3d d = c.b - c.a;
-  const double length = d.norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(length / sample_mm)));
-  auto f = [&](double t) { return PointTubeSignedDistance(c.a + t * d, tube); };
-  int best = 0;
-  double best_value = f(0.0);
-  for (int i = 1; i <= n; ++i) {
-    const double v = f(static_cast<double>(i) / n);
-    if (v < best_value) {
-      best_value = v;
-      best = i;
-    }
+  double m = SegmentRectMin(c.a, d, tube.inner_radius_mm, tube.outer_radius_mm,
+                            0.0, tube.length_mm);
+  if (tube.closed_at_z0) {
+    // As PointTubeSignedDistance: the cap's rectangle from r = −outer.
+    m = std::min(
+        m, SegmentRectMin(c.a, d, -tube.outer_radius_mm, tube.outer_radius_mm,
+                          0.0, tube.cap_thickness_mm));
   }
-  const double lo = std::max(0, best - 1) / static_cast<double>(n);
-  const double hi = std::min(n, best + 1) / static_cast<double>(n);
-  return std::min(best_value, GoldenMin(f, lo, hi, 20)) - c.radius_mm;
+  return m - c.radius_mm;
 }
 
 double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube) {

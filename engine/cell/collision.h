@@ -61,11 +61,12 @@ double CapsuleCapsuleClearance(const Capsule& c1, const Capsule& c2);
 /// minimum; the result is within 1e-6 of the segment length of the exact one.
 double CapsuleAabbClearance(const Capsule& c, const Aabb& box);
 
-/// Clearance between a capsule and the tube shell (not convex: the segment is
-/// sampled every `sample_mm` and the best sample refined by golden section).
-/// sample_mm ≤ 0 is treated as 10 mm.
-double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube,
-                            double sample_mm = 10.0);
+/// Clearance between a capsule and the tube shell: the minimum of
+/// PointTubeSignedDistance along the segment, exact (within rounding) inside
+/// the material too, less the radius. The shell's distance is not convex along
+/// a segment; it is piecewise of closed form, and the minimum is taken over
+/// the points where a piece can have it (collision.cc). Never throws.
+double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube);
 
 /// A lower bound of the clearance between a capsule and a box, from the
 /// capsule's bounding sphere; cheap broad phase.

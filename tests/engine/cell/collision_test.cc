@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 namespace utcell::cell {
 namespace {
@@ -105,19 +106,95 @@ TEST(TubeShell, PointDistances) {
   EXPECT_NEAR(PointTubeSignedDistance({0, 0, 10}, open), 100.0, 1e-9);
 }
 
-TEST(TubeShell, CapsuleMatchesSampling) {
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(-300, 300), z(-200, 1700);
-  const TubeShell t{100, 125, 1500, true, 25};
-  for (int k = 0; k < 200; ++k) {
-    Capsule c{{u(rng), u(rng), z(rng)}, {u(rng), u(rng), z(rng)}, 20.0};
-    double brute = 1e300;
-    for (int i = 0; i <= 4000; ++i) {
-      brute = std::min(
-          brute, PointTubeSignedDistance(c.a + (c.b - c.a) * (i / 4000.0), t));
+// The least of PointTubeSignedDistance at n + 1 evenly spaced points, then
+// refined at spacing / 1000 around the best few: within 1e-3 of the spacing
+// (the distance is 1-Lipschitz) of the true minimum, and never below it.
+double DenseMinimum(const Capsule& c, const TubeShell& t, int n) {
+  const Eigen::Vector3d d = c.b - c.a;
+  std::vector<std::pair<double, int>> v;
+  for (int i = 0; i <= n; ++i)
+    v.emplace_back(PointTubeSignedDistance(c.a + d * (i / double(n)), t), i);
+  std::sort(v.begin(), v.end());
+  double best = v.front().first;
+  for (std::size_t k = 0; k < std::min<std::size_t>(v.size(), 8); ++k) {
+    for (int j = -1000; j <= 1000; ++j) {
+      const double s = (v[k].second + j / 1000.0) / n;
+      if (s < 0.0 || s > 1.0) continue;
+      best = std::min(best, PointTubeSignedDistance(c.a + d * s, t));
     }
-    brute -= c.radius_mm;
-    EXPECT_NEAR(CapsuleTubeClearance(c, t, 10.0), brute, 1.0) << k;
+  }
+  return best - c.radius_mm;
+}
+
+// Random capsules around open and closed tubes, through the bore, the wall,
+// past the rims and the cap: the clearance is never above a value the
+// distance takes on the segment, and never below the dense minimum by more
+// than the dense search's own error.
+TEST(TubeShell, CapsuleClearanceIsTheMinimumAlongTheSegment) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-300, 300), z(-200, 1700),
+      radius(0, 30);
+  const TubeShell closed{100, 125, 1500, true, 25};
+  const TubeShell open{100, 125, 1500, false, 25};
+  int inside = 0;
+  for (int k = 0; k < 800; ++k) {
+    const TubeShell& t = (k / 4) % 2 ? closed : open;
+    Capsule c{{u(rng), u(rng), z(rng)}, {u(rng), u(rng), z(rng)}, radius(rng)};
+    // A quarter of them short; a quarter near a rim of either end (inner or
+    // outer), where the distance is to a circle.
+    if (k % 4 == 0) c.b = c.a + 0.05 * (c.b - c.a);
+    if (k % 4 == 1) {
+      const double phi = u(rng) / 300.0 * 3.14159265358979;
+      const double r = (k / 8) % 2 ? t.inner_radius_mm : t.outer_radius_mm;
+      const double zr = (k / 16) % 2 ? t.length_mm : 0.0;
+      const Eigen::Vector3d rim(r * std::cos(phi), r * std::sin(phi), zr);
+      const Eigen::Vector3d dir =
+          Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+      const Eigen::Vector3d off =
+          Eigen::Vector3d(u(rng), u(rng), u(rng)) / 30.0;  // within ~17 mm
+      const double half = 2.5 + std::abs(u(rng)) / 10.0;   // 2.5..32.5 mm
+      c.a = rim + off - half * dir;
+      c.b = rim + off + half * dir;
+    }
+    const double length = (c.b - c.a).norm();
+    const double dense = DenseMinimum(c, t, 2000);
+    const double exact = CapsuleTubeClearance(c, t);
+    EXPECT_LE(exact, dense + 1e-9) << k;
+    EXPECT_GE(exact, dense - 1e-3 * length / 2000 - 1e-9) << k;
+    inside += exact + c.radius_mm < 0.0;
+  }
+  EXPECT_GT(inside, 20);  // the wall and the cap are crossed, not only missed
+}
+
+// A segment that comes in past the open end's inner rim at 0.5 mm, 3.7 mm
+// from the nearest of its samples 10 mm apart, and ends 2 mm from the far
+// side of the bore: the clearance is the 0.5 mm at the rim. The previous
+// implementation sampled every 10 mm and refined around the best sample,
+// which here is the end 2 mm from the wall, and so reported 2.0 mm.
+TEST(TubeShell, ANarrowApproachToTheRimIsNotMissed) {
+  const TubeShell t{100, 125, 1500, false, 25};
+  // The rim's corner at (r, z) = (100, 1500) on the x axis; the point 0.5 mm
+  // from it on the bisector into the bore's end, and a direction
+  // perpendicular to that bisector, down into the bore.
+  const Eigen::Vector3d rim(100, 0, 1500);
+  const Eigen::Vector3d closest =
+      rim + 0.5 * Eigen::Vector3d(-1, 0, 1).normalized();
+  const Eigen::Vector3d down = Eigen::Vector3d(-1, 0, -1).normalized();
+  // From 23.7 mm before that point to where x = −98.
+  const double to_end = (closest.x() + 98.0) * std::sqrt(2.0);
+  const Capsule c{closest - 23.7 * down, closest + to_end * down, 0.0};
+  EXPECT_NEAR(PointTubeSignedDistance(c.b, t), 2.0, 1e-9);
+  EXPECT_NEAR(CapsuleTubeClearance(c, t), 0.5, 1e-9);
+  EXPECT_NEAR(DenseMinimum(c, t, 4000), 0.5, 1e-6);
+  // With a radius and turned out of that plane, still the dense minimum.
+  for (int k = 1; k <= 20; ++k) {
+    const double angle = 0.03 * k;
+    const Eigen::Vector3d turned =
+        (std::cos(angle) * down + std::sin(angle) * Eigen::Vector3d::UnitY())
+            .normalized();
+    const Capsule d{closest - 23.7 * turned, closest + 150.0 * turned, 3.0};
+    EXPECT_NEAR(CapsuleTubeClearance(d, t), DenseMinimum(d, t, 4000), 1e-6)
+        << k;
   }
 }
 
