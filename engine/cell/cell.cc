@@ -202,6 +202,13 @@ ArmGeometry Tx90XlGeometry() { return {170, 100, 80, 65}; }
 void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
                  const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
                  std::array<Capsule, kArmCapsules>* out) {
+  ArmCapsules(m, g, X_AB, q, kinematics::ForwardKinematics(m, q), out);
+}
+
+void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
+                 const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
+                 const Eigen::Isometry3d& X_BF,
+                 std::array<Capsule, kArmCapsules>* out) {
   const double t1 = m.sign[0] * q[0] + m.offset_rad[0];
   const double t2 = m.sign[1] * q[1] + m.offset_rad[1];
   const double c1 = std::cos(t1), s1 = std::sin(t1);
@@ -215,8 +222,7 @@ void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
       in_arm_plane(m.a1_mm + m.c2_mm * std::sin(t2), m.b_mm,
                    m.c1_mm + m.c2_mm * std::cos(t2));
   const Eigen::Vector3d wrist = kinematics::WristCentre(m, q);
-  const Eigen::Vector3d flange =
-      kinematics::ForwardKinematics(m, q).translation();
+  const Eigen::Vector3d flange = X_BF.translation();
   auto& c = *out;
   c[0] = {X_AB * base, X_AB * shoulder, g.base_radius_mm};
   c[1] = {X_AB * shoulder, X_AB * j2, g.upper_arm_radius_mm};

@@ -140,6 +140,12 @@ inline constexpr int kArmCapsules = 5;
 void ArmCapsules(const kinematics::OpwModel& model, const ArmGeometry& geom,
                  const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
                  std::array<Capsule, kArmCapsules>* out);
+/// The same, with the flange pose the caller already has: X_BF =
+/// ForwardKinematics(model, q) (the result is then the same bit for bit).
+void ArmCapsules(const kinematics::OpwModel& model, const ArmGeometry& geom,
+                 const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
+                 const Eigen::Isometry3d& X_BF,
+                 std::array<Capsule, kArmCapsules>* out);
 
 /// The one-axis positioner: X_CW(θ) = X_CR·Rz(θ)·X_RW.
 struct Positioner {
