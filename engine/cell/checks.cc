@@ -227,6 +227,11 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
   int ncaps[2];
   ncaps[0] = RobotCapsules(cell, Robot::kMaster, pp.master.q, &caps[0]);
   ncaps[1] = RobotCapsules(cell, Robot::kSlave, pp.slave.q, &caps[1]);
+  // The capsules' bounding spheres, for the capsule-capsule bounds below.
+  std::array<CapsuleSphere, kMaxRobotCapsules> spheres[2];
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < ncaps[r]; ++c) spheres[r][c] = SphereOf(caps[r][c]);
+  }
   const Eigen::Isometry3d X_WC =
       PartPlacement(cell, pp.positioner_rad).inverse();
   double& point_min = out.point_min;
@@ -252,7 +257,7 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
     // The tool against the robot's own base, shoulder and upper arm.
     for (int t = kArmCapsules; t < ncaps[r]; ++t) {
       for (int l = 0; l < 3; ++l) {
-        if (CapsuleCapsuleLowerBound(caps[r][t], caps[r][l]) >=
+        if (CapsuleCapsuleLowerBound(spheres[r][t], spheres[r][l]) >=
             opt.min_clearance_mm) {
           continue;
         }
@@ -266,7 +271,7 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
   }
   for (int a = 0; a < ncaps[0]; ++a) {
     for (int b = 0; b < ncaps[1]; ++b) {
-      if (CapsuleCapsuleLowerBound(caps[0][a], caps[1][b]) >=
+      if (CapsuleCapsuleLowerBound(spheres[0][a], spheres[1][b]) >=
           std::min(out.robots_min, point_min)) {
         continue;
       }

@@ -330,11 +330,18 @@ double CapsuleAabbLowerBound(const Capsule& c, const Aabb& box) {
   return PointAabbSignedDistance(centre, box) - half - c.radius_mm;
 }
 
+CapsuleSphere SphereOf(const Capsule& c) {
+  return {0.5 * (c.a + c.b), 0.5 * (c.b - c.a).norm(), c.radius_mm};
+}
+
+double CapsuleCapsuleLowerBound(const CapsuleSphere& s1,
+                                const CapsuleSphere& s2) {
+  return (s1.centre - s2.centre).norm() - s1.half_length_mm -
+         s2.half_length_mm - s1.radius_mm - s2.radius_mm;
+}
+
 double CapsuleCapsuleLowerBound(const Capsule& c1, const Capsule& c2) {
-  const double h1 = 0.5 * (c1.b - c1.a).norm();
-  const double h2 = 0.5 * (c2.b - c2.a).norm();
-  return (0.5 * (c1.a + c1.b) - 0.5 * (c2.a + c2.b)).norm() - h1 - h2 -
-         c1.radius_mm - c2.radius_mm;
+  return CapsuleCapsuleLowerBound(SphereOf(c1), SphereOf(c2));
 }
 
 }  // namespace utcell::cell

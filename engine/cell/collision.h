@@ -80,4 +80,17 @@ double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube);
 /// Lower bound of capsule–capsule clearance from bounding spheres.
 double CapsuleCapsuleLowerBound(const Capsule& c1, const Capsule& c2);
 
+/// What CapsuleCapsuleLowerBound needs of a capsule, computed once for the
+/// loops that bound each capsule against many.
+struct CapsuleSphere {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double half_length_mm = 0;
+  double radius_mm = 0;
+};
+CapsuleSphere SphereOf(const Capsule& c);
+/// The same value as CapsuleCapsuleLowerBound of the two capsules, bit for
+/// bit.
+double CapsuleCapsuleLowerBound(const CapsuleSphere& s1,
+                                const CapsuleSphere& s2);
+
 }  // namespace utcell::cell
