@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -48,13 +49,19 @@ double RectSignedDistance(double r, double z, double r0, double r1, double z0,
   return std::sqrt(pr * pr + pz * pz) + std::min(std::max(dr, dz), 0.0);
 }
 
-// Parameters in [0, 1] along a segment at which its distance to a rectangle of
-// the (r, z) half-plane is evaluated.
+// Parameters in [lo, hi] (along a segment: [0, 1]) at which its distance to a
+// rectangle of the (r, z) half-plane is evaluated. At most 27 + 4 · 10 are
+// added (the crossings, the axis, the inside kinks, four corners); more would
+// be dropped, which the assertion rules out.
 struct Candidates {
+  explicit Candidates(double lo_ = 0.0, double hi_ = 1.0) : lo(lo_), hi(hi_) {}
+  double lo, hi;
   std::array<double, 96> t;
   int n = 0;
   void Add(double v) {
-    if (n < static_cast<int>(t.size()) && v >= 0.0 && v <= 1.0) t[n++] = v;
+    if (!(v >= lo && v <= hi)) return;
+    assert(n < static_cast<int>(t.size()));
+    if (n < static_cast<int>(t.size())) t[n++] = v;
   }
 };
 
@@ -65,17 +72,16 @@ double Polynomial(const double* p, int deg, double x) {
   return y;
 }
 
-// Adds to `out` every real root in [lo, hi] ⊆ [0, 1] of the polynomial p
+// Adds to `out` every real root in [out->lo, out->hi] of the polynomial p
 // (degree <= 4, coefficients from the constant up), and its critical points
-// there (up to degree 2 in closed form, which may add points outside [lo, hi]
-// as well). Above, the critical points (found the same way on the derivative)
-// cut [lo, hi] into
-// pieces on which p is monotone; a root inside a piece is where p changes
-// sign, found by Newton's method kept inside the shrinking bracket (bisection
-// where a step would leave it); a root where p only touches zero is a
-// critical point, which is added as well. Extra points are harmless: the
-// caller evaluates the distance at each.
-void AddRoots(const double* p, int deg, double lo, double hi, Candidates* out) {
+// there; up to degree 2 in closed form. Above, the critical points (found the
+// same way on the derivative) cut the interval into pieces on which p is
+// monotone; a root inside a piece is where p changes sign, found by Newton's
+// method kept inside the shrinking bracket (bisection where a step would
+// leave it); a root where p only touches zero is a critical point, which is
+// added as well. Extra points are harmless: the caller evaluates the distance
+// at each.
+void AddRoots(const double* p, int deg, Candidates* out) {
   while (deg > 0 && p[deg] == 0.0) --deg;
   if (deg <= 0) return;
   if (deg == 1) {
@@ -83,8 +89,8 @@ void AddRoots(const double* p, int deg, double lo, double hi, Candidates* out) {
     return;
   }
   if (deg == 2) {
-    // In closed form, the larger root without cancellation and the other
-    // from the product of the roots; the vertex is the critical point.
+    // The larger root without cancellation, the other from the product of
+    // the roots; the vertex is the critical point.
     out->Add(-p[1] / (2.0 * p[2]));
     const double disc = p[1] * p[1] - 4.0 * p[2] * p[0];
     if (disc < 0.0) return;
@@ -95,21 +101,15 @@ void AddRoots(const double* p, int deg, double lo, double hi, Candidates* out) {
   }
   double dp[4];
   for (int i = 1; i <= deg; ++i) dp[i - 1] = i * p[i];
-  Candidates found;
-  AddRoots(dp, deg - 1, lo, hi, &found);
-  // The critical points in [lo, hi], in order.
-  std::array<double, 96> critical;
-  int n = 0;
-  for (int k = 0; k < found.n; ++k) {
-    if (found.t[k] >= lo && found.t[k] <= hi) critical[n++] = found.t[k];
-  }
-  std::sort(critical.begin(), critical.begin() + n);
-  double a = lo;
+  Candidates critical(out->lo, out->hi);
+  AddRoots(dp, deg - 1, &critical);
+  std::sort(critical.t.begin(), critical.t.begin() + critical.n);
+  double a = out->lo;
   double fa = Polynomial(p, deg, a);
-  for (int k = 0; k <= n; ++k) {
-    const double b = k < n ? critical[k] : hi;
+  for (int k = 0; k <= critical.n; ++k) {
+    const double b = k < critical.n ? critical.t[k] : out->hi;
     const double fb = Polynomial(p, deg, b);
-    if (k < n) out->Add(b);
+    if (k < critical.n) out->Add(b);
     if (fa == 0.0) out->Add(a);
     if ((fa < 0.0 && fb > 0.0) || (fa > 0.0 && fb < 0.0)) {
       const bool rising = fa < 0.0;
@@ -144,8 +144,8 @@ void AddRoots(const double* p, int deg, double lo, double hi, Candidates* out) {
 // equal (each a quadratic equation in t), or where the distance to a corner
 // (rc, zc) is stationary: (r − rc)² + (z − zc)² has a zero derivative where
 // r (q' + 2 (z − zc) z') = rc q', which squared is a quartic. Those points
-// are found (AddRoots) for the pieces the segment visits, and the distance is
-// taken at each.
+// are found (AddRoots) and the distance is taken at each; a corner's quartic
+// only for a corner whose region the segment enters.
 double SegmentRectMin(const Eigen::Vector3d& a, const Eigen::Vector3d& d,
                       double r0, double r1, double z0, double z1) {
   // q(t) = q0 + q1 t + q2 t², z(t) = za + zb t.
@@ -155,19 +155,10 @@ double SegmentRectMin(const Eigen::Vector3d& a, const Eigen::Vector3d& d,
   const double za = a.z(), zb = d.z();
   const auto q = [&](double t) { return q0 + t * (q1 + t * q2); };
   Candidates c;
-  int evaluated = 0;
-  double best = std::numeric_limits<double>::infinity();
-  const auto evaluate_new = [&] {
-    for (; evaluated < c.n; ++evaluated) {
-      const Eigen::Vector3d x = a + c.t[evaluated] * d;
-      const double r = std::sqrt(x.x() * x.x() + x.y() * x.y());
-      best = std::min(best, RectSignedDistance(r, x.z(), r0, r1, z0, z1));
-    }
-  };
   // Where r(t) = k0 + k1 t (a root where k0 + k1 t < 0 is an extra point).
   const auto r_equals = [&](double k0, double k1) {
     const double p[3] = {q0 - k0 * k0, q1 - 2.0 * k0 * k1, q2 - k1 * k1};
-    AddRoots(p, 2, 0.0, 1.0, &c);
+    AddRoots(p, 2, &c);
   };
   const auto z_equals = [&](double value) {
     if (zb != 0.0) c.Add((value - za) / zb);
@@ -181,22 +172,19 @@ double SegmentRectMin(const Eigen::Vector3d& a, const Eigen::Vector3d& d,
   z_equals(z1);
   const double t_axis = q2 > 0.0 ? std::clamp(-q1 / (2.0 * q2), 0.0, 1.0) : 0.0;
   c.Add(t_axis);
-  evaluate_new();
-  // Inside: the segment enters the rectangle only through its boundary,
-  // where the distance is 0 at one of the crossings above (or it starts
-  // inside): otherwise no inside piece.
-  if (best <= 1e-9) {
-    r_equals(r0 - z0 + za, zb);   // r0 − r = z0 − z
-    r_equals(r0 + z1 - za, -zb);  // r0 − r = z − z1
-    r_equals(r1 + z0 - za, -zb);  // r − r1 = z0 − z
-    r_equals(r1 - z1 + za, zb);   // r − r1 = z − z1
-    if (r0 + r1 > 0.0) r_equals(0.5 * (r0 + r1), 0.0);
-    z_equals(0.5 * (z0 + z1));
-  }
+  // Inside: two of r0 − r, r − r1, z0 − z, z − z1 equal. (Whether the segment
+  // enters the material at all is not decided from the crossings: their
+  // rounding grows with the segment's length.)
+  r_equals(r0 - z0 + za, zb);   // r0 − r = z0 − z
+  r_equals(r0 + z1 - za, -zb);  // r0 − r = z − z1
+  r_equals(r1 + z0 - za, -zb);  // r − r1 = z0 − z
+  r_equals(r1 - z1 + za, zb);   // r − r1 = z − z1
+  if (r0 + r1 > 0.0) r_equals(0.5 * (r0 + r1), 0.0);
+  z_equals(0.5 * (z0 + z1));
   // Beyond a corner (rc, zc): z past zc on the outer side, and r past rc
-  // (outward for r1, towards the axis for r0) somewhere on that stretch. q is
-  // convex: its largest value on the stretch is at an end, its least at the
-  // clamped point nearest the axis.
+  // (towards the axis at the inner corner r0, outward at the outer one r1)
+  // somewhere on that stretch. q is convex: its largest value on the stretch
+  // is at an end, its least at the clamped point nearest the axis.
   for (const double zc : {z0, z1}) {
     const double outward = zc == z0 ? -1.0 : 1.0;
     double t_lo = 0.0, t_hi = 1.0;
@@ -211,26 +199,58 @@ double SegmentRectMin(const Eigen::Vector3d& a, const Eigen::Vector3d& d,
       continue;
     }
     if (t_lo > t_hi) continue;
-    for (const double rc : {r0, r1}) {
+    for (const bool inner : {true, false}) {
+      const double rc = inner ? r0 : r1;
       if (rc < 0.0) continue;  // r >= 0 never gets past it
-      const bool visited = rc == r1
-                               ? std::max(q(t_lo), q(t_hi)) > rc * rc
-                               : q(std::clamp(t_axis, t_lo, t_hi)) < rc * rc;
+      const bool visited = inner ? q(std::clamp(t_axis, t_lo, t_hi)) < rc * rc
+                                 : std::max(q(t_lo), q(t_hi)) > rc * rc;
       if (!visited) continue;
-      // q (A0 + A1 t)² − rc² (B0 + B1 t)², A = q' + 2 (z − zc) zb, B = q'.
-      const double A0 = q1 + 2.0 * (za - zc) * zb;
-      const double A1 = 2.0 * q2 + 2.0 * zb * zb;
-      const double B0 = q1, B1 = 2.0 * q2;
+      // The stationary points, in s = t − t_axis (the quartic's coefficients
+      // are then far smaller, and its roots better conditioned, than about
+      // t = 0): q(s) = Q0 + Q1 s + Q2 s², z − zc = Z0 + zb s, and
+      // q (A0 + A1 s)² − rc² (B0 + B1 s)², A = q' + 2 (z − zc) zb, B = q'.
+      const double Q0 = q(t_axis), Q1 = q1 + 2.0 * q2 * t_axis, Q2 = q2;
+      const double Z0 = za + zb * t_axis - zc;
+      const double A0 = Q1 + 2.0 * Z0 * zb;
+      const double A1 = 2.0 * Q2 + 2.0 * zb * zb;
+      const double B0 = Q1, B1 = 2.0 * Q2;
       const double s0 = A0 * A0, s1 = 2.0 * A0 * A1, s2 = A1 * A1;
       const double w = rc * rc;
-      const double p[5] = {q0 * s0 - w * B0 * B0,
-                           q0 * s1 + q1 * s0 - w * 2.0 * B0 * B1,
-                           q0 * s2 + q1 * s1 + q2 * s0 - w * B1 * B1,
-                           q1 * s2 + q2 * s1, q2 * s2};
-      AddRoots(p, 4, t_lo, t_hi, &c);
+      const double p[5] = {Q0 * s0 - w * B0 * B0,
+                           Q0 * s1 + Q1 * s0 - w * 2.0 * B0 * B1,
+                           Q0 * s2 + Q1 * s1 + Q2 * s0 - w * B1 * B1,
+                           Q1 * s2 + Q2 * s1, Q2 * s2};
+      Candidates roots(t_lo - t_axis, t_hi - t_axis);
+      AddRoots(p, 4, &roots);
+      for (int k = 0; k < roots.n; ++k) {
+        // Each root, and the same polished by Newton's method on the
+        // unsquared condition h(t) = q' (1 − rc / r) + 2 (z − zc) zb = 0,
+        // which squaring made flat where the segment grazes the rim.
+        double t = roots.t[k] + t_axis;
+        c.Add(t);
+        for (int it = 0; it < 4; ++it) {
+          const double qt = q(t);
+          if (!(qt > 0.0)) break;
+          const double r = std::sqrt(qt);
+          const double dq = q1 + 2.0 * q2 * t;
+          const double h = dq * (1.0 - rc / r) + 2.0 * (za + zb * t - zc) * zb;
+          const double dh = 2.0 * q2 * (1.0 - rc / r) +
+                            dq * dq * rc / (2.0 * qt * r) + 2.0 * zb * zb;
+          if (!(dh > 0.0)) break;  // not near a minimum: keep the root
+          const double next = t - h / dh;
+          if (!(next >= t_lo && next <= t_hi)) break;
+          t = next;
+        }
+        c.Add(t);
+      }
     }
   }
-  evaluate_new();
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < c.n; ++i) {
+    const Eigen::Vector3d x = a + c.t[i] * d;
+    const double r = std::sqrt(x.x() * x.x() + x.y() * x.y());
+    best = std::min(best, RectSignedDistance(r, x.z(), r0, r1, z0, z1));
+  }
   return best;
 }
 

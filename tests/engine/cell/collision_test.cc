@@ -198,6 +198,49 @@ TEST(TubeShell, ANarrowApproachToTheRimIsNotMissed) {
   }
 }
 
+// Cases a review of the exact search found (each failed before its fix).
+// A wall of zero thickness: the inner rim's corner was mistaken for the
+// outer one and never searched (15.03 mm reported for 13.94).
+TEST(TubeShell, ClearanceOfAZeroThicknessWallSearchesBothRims) {
+  const TubeShell t{125, 125, 1500, false, 0};
+  const Capsule c{{110, 0, 1501}, {124, 0, 1530}, 0.0};
+  EXPECT_NEAR(CapsuleTubeClearance(c, t), DenseMinimum(c, t, 20000), 1e-6);
+  EXPECT_NEAR(CapsuleTubeClearance(c, t), 13.943023611299853, 1e-6);
+}
+
+// A 100 m chord through the wall: rounding in the crossings grew with the
+// length and hid the inside of the wall (+1.6e-9 reported for −12.5).
+TEST(TubeShell, ALongChordThroughTheWallIsInside) {
+  const TubeShell t{100, 125, 1500, false, 0};
+  const Capsule c{
+      {23664.947156735427, 56536.622907681493, 852.48642015198493},
+      {-14924.503634269868, -35717.668524471315, 852.48642015198493},
+      0.0};
+  EXPECT_NEAR(CapsuleTubeClearance(c, t), -12.5, 1e-6);
+}
+
+// Segments that graze the outer rim almost along its tangent: the squared
+// quartic is nearly flat there and its roots were off by 1e-4 in t (2.5e-4
+// mm reported for 1.8e-4 over 1 m, 3.5e-3 for 2.5e-3 over 4 m).
+TEST(TubeShell, AGrazingApproachToARimIsExact) {
+  const TubeShell t{100, 125, 1500, false, 0};
+  const Capsule one_metre{
+      {124.99464609701045, -852.61210267659817, 1501.3903630617367},
+      {125.00095925423751, 149.76103256852764, 1499.7562569349698},
+      0.0};
+  const Capsule four_metres{
+      {125.05353486679662, -3148.0510658810776, 1519.5333507255332},
+      {124.98606086336245, 842.39679066762938, 1494.7801337030248},
+      0.0};
+  for (const Capsule& c : {one_metre, four_metres}) {
+    const double dense = DenseMinimum(c, t, 400000);
+    EXPECT_LE(CapsuleTubeClearance(c, t), dense + 1e-9);
+    EXPECT_NEAR(CapsuleTubeClearance(c, t), dense, 2e-6);
+  }
+  EXPECT_NEAR(CapsuleTubeClearance(one_metre, t), 1.8259e-4, 1e-8 + 1e-6);
+  EXPECT_NEAR(CapsuleTubeClearance(four_metres, t), 2.5407e-3, 1e-6);
+}
+
 TEST(TubeShell, LowerBoundNeverExceedsTheClearance) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-400, 400), z(-300, 1800),
