@@ -403,7 +403,13 @@ Database::Database(const std::string& path, OpenOptions options) {
       // A number from code, not input (PRAGMA takes no bound parameters).
       Execute("PRAGMA page_size = " + std::to_string(size));
     }
-    if (writable) Execute("PRAGMA auto_vacuum = INCREMENTAL");
+    // Set only where it differs: setting it writes the header in a
+    // transaction of its own, whose commit checkpoints the whole WAL on the
+    // opening thread (up to the 64 MiB bound during a scan: a request
+    // handler opening its connection then stalled on the copy and two
+    // syncs).
+    if (writable && QueryInt64("PRAGMA auto_vacuum") != 2)
+      Execute("PRAGMA auto_vacuum = INCREMENTAL");
     if (!is_memory() && writable) {
       Statement wal(*this, "PRAGMA journal_mode = WAL");
       std::string mode = wal.Step() ? wal.ColumnText(0) : std::string();

@@ -597,6 +597,35 @@ TEST(DatabaseTest, TwoThreadsCanCreateTheSameNewFile) {
   EXPECT_EQ(mode.ColumnText(0), "wal");
 }
 
+// Opening a writable connection runs its set-up pragmas; none of them may
+// write while already in force: a write's commit would checkpoint a large WAL
+// on the opening thread (the database file would grow here).
+TEST(DatabaseTest, OpeningAConnectionDoesNotCheckpointTheWal) {
+  TempDir dir;
+  const std::string path = dir.File("wal.db");
+  Database db(path);
+  db.Execute("CREATE TABLE t (b BLOB)");
+  db.Checkpoint();
+  const auto before = std::filesystem::file_size(path);
+  db.Execute("PRAGMA wal_autocheckpoint = 0");
+  const std::vector<std::byte> big(24 << 20, std::byte{7});  // > 1000 pages
+  {
+    Transaction tx(db);
+    Statement s = db.Prepare("INSERT INTO t VALUES (?)");
+    s.BindBlob(1, big);
+    s.Run();
+    tx.Commit();
+  }
+  ASSERT_EQ(std::filesystem::file_size(path), before);
+  Database other(path);
+  EXPECT_EQ(other.QueryInt64("PRAGMA auto_vacuum"), 2);  // INCREMENTAL
+  EXPECT_EQ(other.QueryInt64("SELECT length(b) FROM t"),
+            static_cast<std::int64_t>(big.size()));
+  EXPECT_EQ(std::filesystem::file_size(path), before);
+  db.Checkpoint();
+  EXPECT_GT(std::filesystem::file_size(path), big.size());
+}
+
 TEST(DatabaseTest, IncrementalVacuumShrinksTheFile) {
   TempDir dir;
   const std::string path = dir.File("vacuum.db");
