@@ -237,7 +237,7 @@ TEST(TubeShell, AGrazingApproachToARimIsExact) {
     EXPECT_LE(CapsuleTubeClearance(c, t), dense + 1e-9);
     EXPECT_NEAR(CapsuleTubeClearance(c, t), dense, 2e-6);
   }
-  EXPECT_NEAR(CapsuleTubeClearance(one_metre, t), 1.8259e-4, 1e-8 + 1e-6);
+  EXPECT_NEAR(CapsuleTubeClearance(one_metre, t), 1.8259e-4, 1e-6);
   EXPECT_NEAR(CapsuleTubeClearance(four_metres, t), 2.5407e-3, 1e-6);
 }
 
