@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <iterator>
+#include <optional>
 
 #include "api/part_json.h"
 #include "api/scan_json.h"
@@ -376,7 +377,8 @@ std::string EncodeScanTrajectory(const ScanPlan& plan,
   return bytes;
 }
 
-ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
+ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
+                        bool defer_checkpoint) {
   StepTimer timer;
   const nlohmann::json& request = context.request();
   ScanPlan plan;
@@ -490,6 +492,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress) {
   {
     // trajectory.bin is encoded straight into the database in pieces, once,
     // never whole in memory.
+    std::optional<storage::DeferredCheckpoint> defer;
+    if (defer_checkpoint) defer.emplace(context.db());
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
     artifacts.PutInPieces(

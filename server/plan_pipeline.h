@@ -56,8 +56,12 @@ struct ScanPlan {
 /// pairing and IK, cell checks; stores "trajectory.bin" and "report.json".
 /// Throws StageError("cell") when a check fails (the report is stored first),
 /// Stopped on a stop request. With `report_progress` the plan's points are
-/// the job's progress (plan jobs; a scan job counts records instead).
-ScanPlan PlanRasterScan(JobContext& context, bool report_progress);
+/// the job's progress (plan jobs; a scan job counts records instead). With
+/// `defer_checkpoint` the commit of trajectory.bin does not checkpoint the
+/// WAL: the caller has it done on another thread (a scan job, while it sets
+/// up the cell; storage::CheckpointOnThread).
+ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
+                        bool defer_checkpoint = false);
 
 /// The "trajectory.bin" of a planned raster scan: the bytes
 /// api::EncodeTrajectory gives for its StoredTrajectory (per point the line,

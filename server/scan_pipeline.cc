@@ -541,7 +541,14 @@ api::JobMode ScanJobMode() {
 void ScanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kPlanning);
   const nlohmann::json& request = context.request();
-  ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
+  ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false,
+                                 /*defer_checkpoint=*/true);
+  // The plan's trajectory.bin (144 MB for the tube) is copied from the WAL
+  // into the database file, and both synced, on a thread of their own while
+  // this one sets up the cell (both take about 0.7 s); the acquisition starts
+  // after it, so that it neither waits on the checkpoint nor shares the
+  // cores and the disk with it.
+  storage::CheckpointOnThread plan_checkpoint(context.db());
   if (context.ShouldStop()) throw Stopped();
   // Cell set-up: programs, timing laws, devices, the acoustic model.
   const auto setup_start = std::chrono::steady_clock::now();
@@ -587,6 +594,7 @@ void ScanPipeline::Run(JobContext& context) {
     tx.Commit();
   }
 
+  plan_checkpoint.Wait();  // part of the set-up when it outlasts the cell's
   const double setup_s = std::chrono::duration<double>(
                              std::chrono::steady_clock::now() - setup_start)
                              .count();

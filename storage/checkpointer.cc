@@ -74,6 +74,30 @@ void BackgroundCheckpointer::Loop(Database db) {
   if (db_fd >= 0) ::close(db_fd);
 }
 
+CheckpointOnThread::CheckpointOnThread(const Database& db) {
+  if (db.is_memory()) return;
+  thread_ = std::thread([this, path = db.filename()] {
+    try {
+      Database own(path);
+      int wal_frames = 0;
+      int copied = 0;
+      const int rc = sqlite3_wal_checkpoint_v2(own.handle(), nullptr,
+                                               SQLITE_CHECKPOINT_PASSIVE,
+                                               &wal_frames, &copied);
+      complete_ = rc == SQLITE_OK && copied == wal_frames;
+    } catch (...) {
+      complete_ = false;  // the pages stay in the WAL
+    }
+  });
+}
+
+CheckpointOnThread::~CheckpointOnThread() { Wait(); }
+
+bool CheckpointOnThread::Wait() {
+  if (thread_.joinable()) thread_.join();
+  return complete_;
+}
+
 std::int64_t BackgroundCheckpointer::checkpoints() const {
   std::lock_guard lock(mutex_);
   return checkpoints_;

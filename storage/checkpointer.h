@@ -62,4 +62,29 @@ class BackgroundCheckpointer {
   std::thread thread_;
 };
 
+/// One passive checkpoint of `db`'s file on a thread of its own connection,
+/// started at construction: the WAL's committed pages are copied into the
+/// database file and both are synced while the caller goes on. Wait() (or
+/// the destructor) joins it. A checkpoint that fails or finds readers in the
+/// way leaves the pages in the WAL, where SQLite's own checkpoints take them
+/// later: nothing is lost, and the outcome is only reported. Does nothing
+/// for an in-memory database. Never throws but std::system_error when the
+/// thread cannot start.
+class CheckpointOnThread {
+ public:
+  explicit CheckpointOnThread(const Database& db);
+  ~CheckpointOnThread();
+  CheckpointOnThread(const CheckpointOnThread&) = delete;
+  CheckpointOnThread& operator=(const CheckpointOnThread&) = delete;
+
+  /// Joins the thread (once; later calls give the same answer). True when
+  /// the checkpoint copied every frame of the WAL; false when it did not (or
+  /// for an in-memory database).
+  bool Wait();
+
+ private:
+  std::thread thread_;
+  bool complete_ = false;
+};
+
 }  // namespace utcell::storage

@@ -585,6 +585,16 @@ Transaction::Transaction(Database& db, Mode mode) : db_(db) {
   }
 }
 
+DeferredCheckpoint::DeferredCheckpoint(Database& db)
+    : db_(db),
+      pages_(static_cast<int>(db.QueryInt64("PRAGMA wal_autocheckpoint"))) {
+  sqlite3_wal_autocheckpoint(db_.handle(), 0);
+}
+
+DeferredCheckpoint::~DeferredCheckpoint() {
+  sqlite3_wal_autocheckpoint(db_.handle(), pages_);
+}
+
 Transaction::~Transaction() { Rollback(); }
 
 void Transaction::Commit() {

@@ -312,4 +312,24 @@ class Transaction {
   bool open_ = true;
 };
 
+/// Turns the connection's automatic WAL checkpoint off for its lifetime, and
+/// back to the threshold it had. For a transaction far above that threshold
+/// (a plan's trajectory.bin, about 144 MB for the tube) whose COMMIT would
+/// otherwise copy the whole WAL into the database file and sync both on the
+/// committing thread, when another thread checkpoints it instead
+/// (CheckpointOnThread). Declare it before the Transaction, so that it ends
+/// after the commit. Throws Error when the threshold cannot be read; never
+/// throws when it ends.
+class DeferredCheckpoint {
+ public:
+  explicit DeferredCheckpoint(Database& db);
+  ~DeferredCheckpoint();
+  DeferredCheckpoint(const DeferredCheckpoint&) = delete;
+  DeferredCheckpoint& operator=(const DeferredCheckpoint&) = delete;
+
+ private:
+  Database& db_;
+  int pages_ = 0;
+};
+
 }  // namespace utcell::storage

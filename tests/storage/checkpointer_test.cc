@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "tests/storage/temp_dir.h"
 
@@ -52,6 +53,54 @@ void AwaitCheckpoints(const BackgroundCheckpointer& c, int n) {
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+}
+
+// A commit far above the checkpoint threshold under DeferredCheckpoint stays
+// in the WAL (the database file does not grow; without the guard its COMMIT
+// copies it), with the threshold back afterwards; CheckpointOnThread then
+// copies all of it into the file, and the data reads the same.
+TEST(CheckpointOnThread, CopiesADeferredCommitIntoTheFile) {
+  TempDir dir;
+  const std::vector<std::byte> big(24 << 20, std::byte{7});  // > 1000 pages
+  const auto commit_big = [&](Database& db) {
+    Transaction tx(db);
+    Statement s = db.Prepare("INSERT INTO t VALUES (?)");
+    s.BindBlob(1, big);
+    s.Run();
+    tx.Commit();
+  };
+  {
+    const std::string path = dir.File("plain.db");
+    Database db(path);
+    db.Execute("CREATE TABLE t (b BLOB)");
+    commit_big(db);
+    EXPECT_GT(std::filesystem::file_size(path), big.size());
+  }
+  const std::string path = dir.File("deferred.db");
+  Database db(path);
+  db.Execute("CREATE TABLE t (b BLOB)");
+  db.Checkpoint();
+  const auto before = std::filesystem::file_size(path);
+  ASSERT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 1000);
+  {
+    DeferredCheckpoint defer(db);
+    EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 0);
+    commit_big(db);
+  }
+  EXPECT_EQ(db.QueryInt64("PRAGMA wal_autocheckpoint"), 1000);
+  EXPECT_EQ(std::filesystem::file_size(path), before);
+  CheckpointOnThread checkpoint(db);
+  EXPECT_TRUE(checkpoint.Wait());
+  EXPECT_TRUE(checkpoint.Wait());  // again: the same answer
+  EXPECT_GT(std::filesystem::file_size(path), big.size());
+  EXPECT_EQ(db.QueryInt64("SELECT length(b) FROM t"),
+            static_cast<std::int64_t>(big.size()));
+}
+
+TEST(CheckpointOnThread, DoesNothingForAnInMemoryDatabase) {
+  Database db(":memory:");
+  CheckpointOnThread checkpoint(db);
+  EXPECT_FALSE(checkpoint.Wait());
 }
 
 TEST(BackgroundCheckpointer, KeepsTheWalSmallBelowTheWritersOwnInterval) {
