@@ -10,6 +10,25 @@
 #include <utility>
 
 namespace utcell::storage {
+namespace {
+
+// One passive checkpoint of `db`'s file: the WAL's frames (`wal_frames`) and
+// those backfilled into the database file since its last restart (`copied`).
+struct PassiveResult {
+  int rc = SQLITE_OK;
+  int wal_frames = 0;
+  int copied = 0;
+};
+
+PassiveResult PassiveCheckpoint(Database& db) {
+  PassiveResult r;
+  r.rc =
+      sqlite3_wal_checkpoint_v2(db.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE,
+                                &r.wal_frames, &r.copied);
+  return r;
+}
+
+}  // namespace
 
 BackgroundCheckpointer::BackgroundCheckpointer(
     Database& writer, std::chrono::milliseconds interval,
@@ -54,10 +73,7 @@ void BackgroundCheckpointer::Loop(Database db) {
   std::unique_lock lock(mutex_);
   while (!cv_.wait_for(lock, interval_, [&] { return stop_; })) {
     lock.unlock();
-    int wal_frames = 0;
-    int copied = 0;
-    const int rc = sqlite3_wal_checkpoint_v2(
-        db.handle(), nullptr, SQLITE_CHECKPOINT_PASSIVE, &wal_frames, &copied);
+    const auto [rc, wal_frames, copied] = PassiveCheckpoint(db);
     // `copied` counts the WAL's frames backfilled since its last restart:
     // sync when this checkpoint added to them (or the WAL restarted).
     if (rc == SQLITE_OK && copied != last_copied && copied > 0 && db_fd >= 0)
@@ -79,12 +95,8 @@ CheckpointOnThread::CheckpointOnThread(const Database& db) {
   thread_ = std::thread([this, path = db.filename()] {
     try {
       Database own(path);
-      int wal_frames = 0;
-      int copied = 0;
-      const int rc = sqlite3_wal_checkpoint_v2(own.handle(), nullptr,
-                                               SQLITE_CHECKPOINT_PASSIVE,
-                                               &wal_frames, &copied);
-      complete_ = rc == SQLITE_OK && copied == wal_frames;
+      const PassiveResult r = PassiveCheckpoint(own);
+      complete_ = r.rc == SQLITE_OK && r.copied == r.wal_frames;
     } catch (...) {
       complete_ = false;  // the pages stay in the WAL
     }
