@@ -36,6 +36,38 @@ std::string Describe(int code, const std::string& message,
   return text;
 }
 
+// A statement's or savepoint's journal ("sub-journal") holds the pages it
+// changes that existed before it began, for its own rollback. SQLite spills
+// it to a temporary file past 64 KiB by default: four of our 16 KiB pages,
+// which a scan chunk's commit exceeds (its INSERTs need statement journals
+// for their foreign keys and UNIQUE constraint, and it changes five or six
+// b-tree pages), so every chunk created, wrote and unlinked a file in
+// /var/tmp on the storing thread. SQLite 3.40 fails the spill with
+// SQLITE_FULL for thresholds above 128 KiB (measured), too close to a
+// chunk's journal, so they are never spilled (-1). What bounds them in
+// memory: pages appended past the file's end or reused from the free list
+// are never journaled, so a blob's size does not count; the server's
+// statements in transactions change few existing pages (a job's deletion,
+// the largest, changes b-tree leaves, free-list trunks and pointer-map
+// pages: well under 1 MiB for the tube scan's 460 MB); and the incremental
+// vacuum, which moves many pages, runs outside a transaction, which takes
+// no statement journal.
+constexpr int kSubJournalSpill = -1;
+
+// Process-wide settings, which SQLite accepts only before it initialises:
+// the first Database applies them (the constructor runs this before
+// sqlite3_open_v2). Where other code in the process initialised SQLite
+// first, sqlite3_config fails and the defaults stay; storage still works.
+void ConfigureSqliteOnce() {
+  static const bool configured = [] {
+    const int rc =
+        sqlite3_config(SQLITE_CONFIG_STMTJRNL_SPILL, kSubJournalSpill);
+    sqlite3_initialize();
+    return rc == SQLITE_OK;
+  }();
+  (void)configured;
+}
+
 bool IsBlank(const char* begin, const char* end) {
   for (const char* p = begin; p < end; ++p) {
     if (*p != ' ' && *p != '\t' && *p != '\n' && *p != '\r' && *p != ';') {
@@ -363,6 +395,7 @@ CachedStatement::~CachedStatement() {
 // ---------------------------------------------------------------- Database
 
 Database::Database(const std::string& path, OpenOptions options) {
+  ConfigureSqliteOnce();
   int flags = SQLITE_OPEN_NOMUTEX | SQLITE_OPEN_EXRESCODE;
   switch (options.mode) {
     case OpenOptions::Mode::kReadWriteCreate:

@@ -69,7 +69,6 @@ class Error : public std::runtime_error {
   std::string sql_;
 };
 
-/// How Database opens its file.
 /// The page size of the databases utcell creates. Bulk A-scan storage writes
 /// a WAL frame (and later a checkpoint copy) per page: with 16 KiB pages the
 /// storing thread's CPU per A-scan is about half that with SQLite's 4 KiB,
@@ -77,6 +76,12 @@ class Error : public std::runtime_error {
 /// job's progress) write a 64 KiB frame. tests/bench/scan_store_replay
 /// measures it (tests/bench/README.md).
 inline constexpr int kDefaultPageSize = 16384;
+
+/// SQLite keeps statement and savepoint journals in memory, never in a
+/// temporary file (process-wide: the first Database sets it, before SQLite
+/// initialises; database.cc says why and what bounds them).
+
+/// How Database opens its file.
 
 struct OpenOptions {
   enum class Mode { kReadWriteCreate, kReadWrite, kReadOnly };

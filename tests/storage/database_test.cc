@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "tests/storage/sub_journal_counter.h"
 #include "tests/storage/temp_dir.h"
 
 namespace utcell::storage {
@@ -659,6 +660,45 @@ TEST(DatabaseTest, IncrementalVacuumHonoursMaxPages) {
   EXPECT_EQ(db.IncrementalVacuum(10), 10);
   EXPECT_GT(db.IncrementalVacuum(), 0);
   EXPECT_EQ(db.IncrementalVacuum(), 0);
+}
+
+TEST(DatabaseTest, SavepointJournalsStayInMemory) {
+  testing::SubJournalCounter counter;
+  testing::TempDir dir;
+  Database db(dir.File("journal.db"));
+  db.Execute("CREATE TABLE t (id INTEGER PRIMARY KEY, data BLOB NOT NULL)");
+  // Two rows a 16 KiB page: 8 MiB of pages.
+  constexpr int kRowBytes = 8000;
+  constexpr int kRows = (8 << 20) / kRowBytes;
+  {
+    Statement fill = db.Prepare(
+        "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n "
+        "WHERE i < :rows) INSERT INTO t (data) SELECT zeroblob(:bytes) FROM "
+        "n");
+    fill.BindInt64(":rows", kRows);
+    fill.BindInt64(":bytes", kRowBytes);
+    fill.Run();
+  }
+  // The pages a savepoint changes that existed before it began go into its
+  // journal: 1 MiB, then all 8 MiB, and neither goes to a file (SQLite's
+  // default spills past 64 KiB).
+  Transaction outer(db);
+  const auto change = [&](int rows) {
+    Transaction savepoint(db);
+    Statement update =
+        db.Prepare("UPDATE t SET data = randomblob(:bytes) WHERE id <= :n");
+    update.BindInt64(":bytes", kRowBytes);
+    update.BindInt64(":n", rows);
+    update.Run();
+    savepoint.Commit();
+  };
+  change((1 << 20) / kRowBytes);
+  change(kRows);
+  outer.Commit();
+  EXPECT_EQ(counter.files(), 0);
+  EXPECT_EQ(db.QueryInt64("SELECT count(*) FROM t WHERE data = "
+                          "zeroblob(8000)"),
+            0);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 #include "tests/storage/fake_clock.h"
+#include "tests/storage/sub_journal_counter.h"
 #include "tests/storage/temp_dir.h"
 
 namespace utcell::storage {
@@ -387,6 +388,32 @@ TEST(ScanRepositoryFileTest, RepeatedScansDoNotGrowTheFileWithoutBound) {
   for (std::size_t i = 1; i < sizes.size(); ++i)
     EXPECT_LE(sizes[i], sizes[0]) << "round " << i;
   EXPECT_EQ(db.QueryInt64("PRAGMA freelist_count"), 0);
+}
+
+TEST(ScanRepositoryFileTest, AChunkCommitWritesNoTemporaryFile) {
+  // As the scan's storing thread commits a chunk: the records, the samples
+  // and the job's checkpoint in one transaction, on a file with a scan in
+  // it already. The statement journals the INSERTs need stay in memory.
+  testing::SubJournalCounter counter;
+  TempDir dir;
+  Database db = OpenAndMigrate(dir.File("chunks.db"));
+  JobRepository jobs(db);
+  ScanRepository scans(db);
+  const JobRecord job =
+      jobs.Insert({.mode = "through_transmission", .request_json = "{}"});
+  scans.Create(job.id, "{}", kSamples, 4000, SampleCompression::kBitpack);
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  for (std::int64_t first = 0; first < 4000; first += 500) {
+    Chunk(first, 500, 50, &records, &samples);
+    Transaction tx(db);
+    scans.AppendChunk(job.id, first, records, samples);
+    ASSERT_TRUE(jobs.SaveCheckpoint(
+        job.id, "{\"records\":" + std::to_string(first + 500) + "}"));
+    tx.Commit();
+  }
+  EXPECT_EQ(scans.Info(job.id)->records_stored, 4000);
+  EXPECT_EQ(counter.files(), 0);
 }
 
 }  // namespace
