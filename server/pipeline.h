@@ -1,5 +1,6 @@
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -86,6 +87,23 @@ class Pipeline {
  public:
   virtual ~Pipeline() = default;
   virtual void Run(JobContext& context) = 0;
+};
+
+/// Wall time of a stage's steps, for its report's "timing_s": Step(name)
+/// records the seconds since the previous step (or construction).
+class StepTimer {
+ public:
+  void Step(const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    seconds_[name] = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+  const nlohmann::json& json() const { return seconds_; }
+
+ private:
+  std::chrono::steady_clock::time_point last_ =
+      std::chrono::steady_clock::now();
+  nlohmann::json seconds_ = nlohmann::json::object();
 };
 
 }  // namespace utcell::server

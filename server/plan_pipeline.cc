@@ -234,26 +234,6 @@ void PlanPipeline::Run(JobContext& context) {
 
 namespace {
 
-// Wall time of the planning steps, for report.json's "timing_s".
-class StepTimer {
- public:
-  void Step(const char* name) {
-    const auto now = std::chrono::steady_clock::now();
-    seconds_[name] = std::chrono::duration<double>(now - last_).count();
-    last_ = now;
-  }
-  const nlohmann::json& json() const { return seconds_; }
-
- private:
-  std::chrono::steady_clock::time_point last_ =
-      std::chrono::steady_clock::now();
-  nlohmann::json seconds_ = nlohmann::json::object();
-};
-
-}  // namespace
-
-namespace {
-
 constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
 constexpr size_t kPoseBytes = 12 * sizeof(double);
 constexpr size_t kJointBytes = 6 * sizeof(double);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "api/cscan_json.h"
@@ -10,6 +11,7 @@
 #include "engine/imaging/mesh_export.h"
 #include "engine/ultrasound/pulse.h"
 #include "hw/acquisition.h"
+#include "server/parallel.h"
 #include "server/pipeline.h"
 #include "server/scan_pipeline.h"
 #include "storage/artifact_repository.h"
@@ -76,6 +78,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
                            const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
                            const nlohmann::json& request) {
+  StepTimer timer;
   ImagingSummary summary;
   summary.gate = GateFromRequest(request, model);
   const nlohmann::json imaging_request =
@@ -90,18 +93,30 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   const int full_scale =
       settings.at("units").at("full_scale_counts").get<int>();
 
-  // One pass over the scan, a chunk at a time: peak amplitude (dB re full
-  // scale) and time of flight of every A-scan.
+  // One pass over the scan, a batch of chunks at a time, each chunk decoded
+  // and gated on the cores: peak amplitude (dB re full scale) and time of
+  // flight of every A-scan, kept in record order.
+  struct ChunkGates {
+    std::vector<imaging::CscanSample> amplitude, tof;
+    std::int64_t skipped = 0, outside = 0;
+  };
+  const Parallelism cores = CoresParallelism();
+  std::vector<std::unique_ptr<storage::ChunkDecoder>> decoders(cores.width);
+  std::vector<ChunkGates> gates;
   std::vector<imaging::CscanSample> amplitude, tof;
   amplitude.reserve(static_cast<std::size_t>(info->records_stored));
   tof.reserve(static_cast<std::size_t>(info->records_stored));
   std::int64_t outside = 0;
-  scans.ForEachChunk(job_id, [&](const storage::ScanChunkView& chunk) {
+  const auto gate_chunk = [&](const storage::ScanChunkView& chunk,
+                              ChunkGates& out) {
+    out.amplitude.clear();
+    out.tof.clear();
+    out.skipped = out.outside = 0;
     const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
     for (std::size_t i = 0; i < chunk.records.size(); ++i) {
       const storage::ScanRecord& r = chunk.records[i];
       if (r.flags & kNoAscan) {
-        ++summary.skipped;
+        ++out.skipped;
         continue;
       }
       const imaging::GateResult g = imaging::ApplyGate(
@@ -109,14 +124,37 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
           {chunk.samples.subspan(i * n, n), start_us, rate_mhz, full_scale},
           full_scale);
       if (!g.in_record) {
-        ++outside;
+        ++out.outside;
         continue;
       }
-      ++summary.gated;
-      amplitude.push_back({r.u_mm, r.v_mm, g.amplitude_db});
-      tof.push_back({r.u_mm, r.v_mm, g.tof_us});
+      out.amplitude.push_back({r.u_mm, r.v_mm, g.amplitude_db});
+      out.tof.push_back({r.u_mm, r.v_mm, g.tof_us});
     }
-  });
+  };
+  scans.ForEachChunkBatch(
+      job_id, 2 * cores.width,
+      [&](std::span<const storage::StoredChunk> batch) {
+        if (gates.size() < batch.size()) gates.resize(batch.size());
+        const std::size_t tasks = std::min(cores.width, batch.size());
+        cores.Run(tasks, [&](std::size_t t) {
+          if (!decoders[t])
+            decoders[t] = std::make_unique<storage::ChunkDecoder>();
+          for (std::size_t k = t; k < batch.size(); k += tasks)
+            gate_chunk(decoders[t]->Decode(batch[k]), gates[k]);
+        });
+        for (std::size_t k = 0; k < batch.size(); ++k) {
+          const ChunkGates& g = gates[k];
+          amplitude.insert(amplitude.end(), g.amplitude.begin(),
+                           g.amplitude.end());
+          tof.insert(tof.end(), g.tof.begin(), g.tof.end());
+          summary.skipped += g.skipped;
+          outside += g.outside;
+        }
+      });
+  summary.gated = static_cast<std::int64_t>(amplitude.size());
+  std::vector<ChunkGates>().swap(gates);
+  decoders.clear();
+  timer.Step("decode_and_gate");
   if (summary.gated == 0) {
     const double record_us = info->samples_per_record / rate_mhz;
     throw StageError(
@@ -161,6 +199,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       tof, grid, imaging::Quantity::kTimeOfFlightUs, {.v_period_mm = v_period});
   std::vector<imaging::CscanSample>().swap(amplitude);
   std::vector<imaging::CscanSample>().swap(tof);
+  timer.Step("grid");
 
   // Indications, sized with the job's own beam at mid-wall (through
   // transmission carries no depth).
@@ -175,6 +214,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   const imaging::IndicationReport indications =
       imaging::FindIndications(amp, sizer, options);
   summary.indications = indications.items.size();
+  timer.Step("indications");
 
   imaging::CscanRenderOptions render;
   render.job = job_id;
@@ -183,6 +223,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       imaging::BuildCscanMesh(amp, surface, render);
   const std::vector<std::uint8_t> ply = imaging::EncodePly(mesh);
   const std::vector<std::uint8_t> glb = imaging::EncodeGlb(mesh);
+  timer.Step("render");
   const auto bytes = [](const std::vector<std::uint8_t>& v) {
     return std::as_bytes(std::span(v));
   };
@@ -206,13 +247,18 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       {"sizing_plane_mm", mid_wall_mm},
       {"indications", summary.indications}};
 
+  const std::string cscan_json = Text(api::CscanJson(amp));
+  const std::string cscan_tof_json = Text(api::CscanJson(time));
+  const std::string cscan_csv = imaging::CscanCsv(amp);
+  timer.Step("encode");
+  // The steps before the store (its own time is in the job's).
+  report["timing_s"] = timer.json();
+
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
-  artifacts.Put(job_id, "cscan.json", "application/json",
-                Text(api::CscanJson(amp)));
-  artifacts.Put(job_id, "cscan_tof.json", "application/json",
-                Text(api::CscanJson(time)));
-  artifacts.Put(job_id, "cscan.csv", "text/csv", imaging::CscanCsv(amp));
+  artifacts.Put(job_id, "cscan.json", "application/json", cscan_json);
+  artifacts.Put(job_id, "cscan_tof.json", "application/json", cscan_tof_json);
+  artifacts.Put(job_id, "cscan.csv", "text/csv", cscan_csv);
   artifacts.Put(job_id, "cscan.png", "image/png", bytes(png));
   artifacts.Put(job_id, "cscan3d.ply", "application/x-ply", bytes(ply));
   artifacts.Put(job_id, "cscan3d.glb", "model/gltf-binary", bytes(glb));

@@ -30,8 +30,10 @@ struct ImagingSummary {
 /// and time of flight on the scanned surface's (u, v) at the scan pitches,
 /// segments and sizes the indications with the job's beam, and stores the
 /// artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png, cscan3d.ply,
-/// cscan3d.glb, indications.json and imaging.json. Reads the scan one chunk at
-/// a time. Throws StageError("imaging") when nothing could be gated.
+/// cscan3d.glb, indications.json and imaging.json (with "timing_s", the
+/// wall time of its steps). Reads the scan a few chunks at a time (twice the
+/// cores) and decodes and gates them on the cores; the results do not depend
+/// on their number. Throws StageError("imaging") when nothing could be gated.
 ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
                            const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,

@@ -337,6 +337,68 @@ void ScanRepository::AppendEncoded(std::string_view job_id,
   tx.Commit();
 }
 
+namespace {
+
+// The samples of a chunk as stored (`data`, `raw_bytes` once decoded) into
+// `out` (expected_values of them). Throws Error kOther/SQLITE_CORRUPT when
+// they do not decode to that.
+void DecodeSamples(SampleCompression compression,
+                   std::span<const std::byte> data, std::size_t raw_bytes,
+                   std::size_t expected_values, ZSTD_DCtx** dctx,
+                   std::vector<std::int16_t>& out) {
+  if (raw_bytes != expected_values * sizeof(std::int16_t))
+    throw Error(ErrorKind::kOther, 11 /* SQLITE_CORRUPT */,
+                "scan chunk holds " + std::to_string(raw_bytes) +
+                    " sample bytes, its records need " +
+                    std::to_string(expected_values * sizeof(std::int16_t)));
+  out.resize(expected_values);
+  if (compression == SampleCompression::kNone) {
+    if (data.size() != raw_bytes)
+      throw Error(ErrorKind::kOther, 11, "scan chunk sample size mismatch");
+    std::memcpy(out.data(), data.data(), raw_bytes);
+    return;
+  }
+  if (compression == SampleCompression::kBitpack) {
+    try {
+      BitpackDecode(data, out);
+    } catch (const std::runtime_error& e) {
+      throw Error(ErrorKind::kOther, 11,
+                  std::string("scan chunk does not decode: ") + e.what());
+    }
+    return;
+  }
+  if (*dctx == nullptr) *dctx = ZSTD_createDCtx();
+  if (*dctx == nullptr) throw std::bad_alloc();
+  const std::size_t size = ZSTD_decompressDCtx(*dctx, out.data(), raw_bytes,
+                                               data.data(), data.size());
+  if (ZSTD_isError(size) || size != raw_bytes)
+    throw Error(
+        ErrorKind::kOther, 11,
+        std::string("scan chunk does not decompress: ") +
+            (ZSTD_isError(size) ? ZSTD_getErrorName(size) : "wrong size"));
+}
+
+}  // namespace
+
+ChunkDecoder::ChunkDecoder() = default;
+
+ChunkDecoder::~ChunkDecoder() { ZSTD_freeDCtx(static_cast<ZSTD_DCtx*>(dctx_)); }
+
+ScanChunkView ChunkDecoder::Decode(const StoredChunk& chunk) {
+  if (chunk.packed.size() != chunk.records * kScanRecordBytes)
+    throw Error(ErrorKind::kOther, 11, "scan chunk record size mismatch");
+  records_.resize(chunk.records);
+  for (std::size_t i = 0; i < chunk.records; ++i)
+    records_[i] = UnpackScanRecord(chunk.packed.data() + i * kScanRecordBytes);
+  auto* dctx = static_cast<ZSTD_DCtx*>(dctx_);
+  DecodeSamples(
+      chunk.compression, chunk.samples, chunk.raw_bytes,
+      chunk.records * static_cast<std::size_t>(chunk.samples_per_record), &dctx,
+      samples_);
+  dctx_ = dctx;
+  return {chunk.first_record, records_, samples_};
+}
+
 std::vector<std::int16_t> ScanRepository::ReadSamples(
     std::int64_t chunk_id, SampleCompression compression,
     std::size_t expected_values) {
@@ -346,37 +408,9 @@ std::vector<std::int16_t> ScanRepository::ReadSamples(
   if (!s->Step())
     throw Error(ErrorKind::kOther, 1, "scan chunk without samples");
   const auto raw_bytes = static_cast<std::size_t>(s->ColumnInt64(0));
-  const std::span<const std::byte> data = s->ColumnBlobView(1);
-  if (raw_bytes != expected_values * sizeof(std::int16_t))
-    throw Error(ErrorKind::kOther, 11 /* SQLITE_CORRUPT */,
-                "scan chunk holds " + std::to_string(raw_bytes) +
-                    " sample bytes, its records need " +
-                    std::to_string(expected_values * sizeof(std::int16_t)));
-  std::vector<std::int16_t> out(expected_values);
-  if (compression == SampleCompression::kNone) {
-    if (data.size() != raw_bytes)
-      throw Error(ErrorKind::kOther, 11, "scan chunk sample size mismatch");
-    std::memcpy(out.data(), data.data(), raw_bytes);
-    return out;
-  }
-  if (compression == SampleCompression::kBitpack) {
-    try {
-      BitpackDecode(data, out);
-    } catch (const std::runtime_error& e) {
-      throw Error(ErrorKind::kOther, 11,
-                  std::string("scan chunk does not decode: ") + e.what());
-    }
-    return out;
-  }
-  if (!codec_->dctx) codec_->dctx = ZSTD_createDCtx();
-  if (!codec_->dctx) throw std::bad_alloc();
-  const std::size_t size = ZSTD_decompressDCtx(
-      codec_->dctx, out.data(), raw_bytes, data.data(), data.size());
-  if (ZSTD_isError(size) || size != raw_bytes)
-    throw Error(
-        ErrorKind::kOther, 11,
-        std::string("scan chunk does not decompress: ") +
-            (ZSTD_isError(size) ? ZSTD_getErrorName(size) : "wrong size"));
+  std::vector<std::int16_t> out;
+  DecodeSamples(compression, s->ColumnBlobView(1), raw_bytes, expected_values,
+                &codec_->dctx, out);
   return out;
 }
 
@@ -474,9 +508,19 @@ std::optional<StoredAscan> ScanRepository::Nearest(std::string_view job_id,
 std::int64_t ScanRepository::ForEachChunk(
     std::string_view job_id,
     const std::function<void(const ScanChunkView&)>& visit) {
+  ChunkDecoder decoder;
+  return ForEachChunkBatch(job_id, 1, [&](std::span<const StoredChunk> batch) {
+    for (const StoredChunk& chunk : batch) visit(decoder.Decode(chunk));
+  });
+}
+
+std::int64_t ScanRepository::ForEachChunkBatch(
+    std::string_view job_id, std::size_t batch,
+    const std::function<void(std::span<const StoredChunk>)>& visit) {
+  if (batch == 0)
+    throw std::invalid_argument("a batch holds one chunk or more");
   auto shape = Shape(db_, job_id);
   if (!shape) return 0;
-  const auto spr = static_cast<std::size_t>(shape->samples_per_record);
   // Chunk ids in record order first, so that reading one chunk's samples does
   // not interleave with an open cursor on the same table.
   std::vector<std::pair<std::int64_t, std::int64_t>> chunks;  // id, first
@@ -487,28 +531,39 @@ std::int64_t ScanRepository::ForEachChunk(
     s->BindText(":job", job_id);
     while (s->Step()) chunks.emplace_back(s->ColumnInt64(0), s->ColumnInt64(1));
   }
-  std::vector<ScanRecord> records;
+  std::vector<StoredChunk> stored(std::min(batch, chunks.size()));
+  std::size_t filled = 0;
   std::int64_t visited = 0;
+  const auto flush = [&] {
+    if (filled == 0) return;
+    visit(std::span<const StoredChunk>(stored.data(), filled));
+    filled = 0;
+  };
   for (const auto& [id, first] : chunks) {
-    std::int64_t count = 0;
+    StoredChunk& c = stored[filled];
     {
       auto s = db_.Cached(
-          "SELECT record_count, records FROM scan_chunks WHERE id = :id");
+          "SELECT c.record_count, c.records, s.raw_bytes, s.data FROM "
+          "scan_chunks c LEFT JOIN scan_samples s ON s.chunk_id = c.id WHERE "
+          "c.id = :id");
       s->BindInt64(":id", id);
       if (!s->Step()) continue;  // deleted meanwhile
-      count = s->ColumnInt64(0);
-      const auto blob = s->ColumnBlobView(1);
-      if (blob.size() != static_cast<std::size_t>(count) * kScanRecordBytes)
-        throw Error(ErrorKind::kOther, 11, "scan chunk record size mismatch");
-      records.resize(static_cast<std::size_t>(count));
-      for (std::int64_t i = 0; i < count; ++i)
-        records[i] = UnpackScanRecord(blob.data() + i * kScanRecordBytes);
+      if (s->ColumnIsNull(3))
+        throw Error(ErrorKind::kOther, 1, "scan chunk without samples");
+      c.first_record = first;
+      c.records = static_cast<std::size_t>(s->ColumnInt64(0));
+      c.samples_per_record = shape->samples_per_record;
+      c.compression = shape->compression;
+      const auto packed = s->ColumnBlobView(1);
+      c.packed.assign(packed.begin(), packed.end());
+      c.raw_bytes = static_cast<std::size_t>(s->ColumnInt64(2));
+      const auto samples = s->ColumnBlobView(3);
+      c.samples.assign(samples.begin(), samples.end());
     }
-    std::vector<std::int16_t> samples = ReadSamples(
-        id, shape->compression, static_cast<std::size_t>(count) * spr);
-    visit(ScanChunkView{first, records, samples});
-    visited += count;
+    visited += static_cast<std::int64_t>(c.records);
+    if (++filled == stored.size()) flush();
   }
+  flush();
   return visited;
 }
 

@@ -344,6 +344,64 @@ TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
   EXPECT_EQ(next, 777);
 }
 
+TEST_P(ScanRepositoryTest, BatchesOfStoredChunksDecodeToEveryRecordInOrder) {
+  Fill(777, 30, 64);  // 13 chunks: batches of 5, 5 and 3
+  std::vector<std::size_t> sizes;
+  std::int64_t next = 0;
+  ChunkDecoder decoder;
+  const std::int64_t visited = scans_.ForEachChunkBatch(
+      job_.id, 5, [&](std::span<const StoredChunk> batch) {
+        sizes.push_back(batch.size());
+        // Decoded out of order, as threads would: each chunk on its own.
+        for (std::size_t k = batch.size(); k-- > 0;) {
+          const ScanChunkView chunk = decoder.Decode(batch[k]);
+          const std::int64_t first = next + 64 * static_cast<std::int64_t>(k);
+          EXPECT_EQ(chunk.first_record, first);
+          ASSERT_EQ(chunk.samples.size(), chunk.records.size() * kSamples);
+          for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+            const std::int64_t index = first + static_cast<std::int64_t>(i);
+            const ScanRecord want = RasterRecord(index, 30);
+            EXPECT_EQ(chunk.records[i].u_mm, want.u_mm);
+            EXPECT_EQ(chunk.records[i].v_mm, want.v_mm);
+            EXPECT_EQ(chunk.records[i].line, want.line);
+            for (int j = 0; j < kSamples; ++j)
+              ASSERT_EQ(chunk.samples[i * kSamples + j], SampleValue(index, j))
+                  << "record " << index << " sample " << j;
+          }
+        }
+        for (const StoredChunk& c : batch)
+          next += static_cast<std::int64_t>(c.records);
+      });
+  EXPECT_EQ(visited, 777);
+  EXPECT_EQ(next, 777);
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{5, 5, 3}));
+  EXPECT_THROW(
+      scans_.ForEachChunkBatch(job_.id, 0, [](std::span<const StoredChunk>) {}),
+      std::invalid_argument);
+}
+
+TEST_P(ScanRepositoryTest, AStoredChunkThatDoesNotDecodeIsAnError) {
+  Fill(100, 10, 50);
+  std::vector<StoredChunk> chunks;
+  scans_.ForEachChunkBatch(job_.id, 1, [&](std::span<const StoredChunk> b) {
+    chunks.push_back(b[0]);
+  });
+  ASSERT_EQ(chunks.size(), 2u);
+  ChunkDecoder decoder;
+  StoredChunk short_records = chunks[0];
+  short_records.packed.resize(short_records.packed.size() - 1);
+  EXPECT_THROW(decoder.Decode(short_records), Error);
+  StoredChunk short_samples = chunks[0];
+  short_samples.samples.resize(short_samples.samples.size() / 2);
+  EXPECT_THROW(decoder.Decode(short_samples), Error);
+  StoredChunk wrong_size = chunks[0];
+  wrong_size.raw_bytes -= 2;
+  EXPECT_THROW(decoder.Decode(wrong_size), Error);
+  // The decoder is still good for the next chunk.
+  EXPECT_EQ(decoder.Decode(chunks[1]).records[0].u_mm,
+            RasterRecord(50, 10).u_mm);
+}
+
 TEST_P(ScanRepositoryTest, DeletingTheJobDeletesTheScan) {
   Fill(300, 30, 100);
   ASSERT_TRUE(jobs_.Delete(job_.id));
