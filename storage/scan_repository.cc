@@ -390,12 +390,16 @@ ScanChunkView ChunkDecoder::Decode(const StoredChunk& chunk) {
   records_.resize(chunk.records);
   for (std::size_t i = 0; i < chunk.records; ++i)
     records_[i] = UnpackScanRecord(chunk.packed.data() + i * kScanRecordBytes);
+  // The zstd context is made here, owned before anything can throw.
+  if (chunk.compression == SampleCompression::kZstd && dctx_ == nullptr) {
+    dctx_ = ZSTD_createDCtx();
+    if (dctx_ == nullptr) throw std::bad_alloc();
+  }
   auto* dctx = static_cast<ZSTD_DCtx*>(dctx_);
   DecodeSamples(
       chunk.compression, chunk.samples, chunk.raw_bytes,
       chunk.records * static_cast<std::size_t>(chunk.samples_per_record), &dctx,
       samples_);
-  dctx_ = dctx;
   return {chunk.first_record, records_, samples_};
 }
 
