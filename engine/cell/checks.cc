@@ -194,6 +194,29 @@ double CapsulePart(const Capsule& c, const PartGeometry& g, double best) {
   return d;
 }
 
+// CapsulePart where it is below `best`; elsewhere a lower bound on the
+// clearance that is ≥ best (not best itself), for the bounds PartBounds
+// carries to the next points. The same parts are computed exactly as in
+// CapsulePart, so below best the value is CapsulePart's.
+double CapsulePartBounded(const Capsule& c, const PartGeometry& g,
+                          double best) {
+  const double whole = CapsuleAabbLowerBound(c, g.bounds_W);
+  if (whole >= best) return whole;
+  double d = kBig;  // exact parts, and the bounds of those skipped
+  for (const Aabb& box : g.boxes_W) {
+    const double bound = CapsuleAabbLowerBound(c, box);
+    d = bound >= std::min(d, best) ? std::min(d, bound)
+                                   : std::min(d, CapsuleAabbClearance(c, box));
+  }
+  if (g.has_tube) {
+    const double bound = CapsuleTubeLowerBound(c, g.tube_W);
+    d = bound >= std::min(d, best)
+            ? std::min(d, bound)
+            : std::min(d, CapsuleTubeClearance(c, g.tube_W));
+  }
+  return std::max(d, whole);
+}
+
 Capsule Transformed(const Eigen::Isometry3d& X, const Capsule& c) {
   return {X * c.a, X * c.b, c.radius_mm};
 }
@@ -219,9 +242,31 @@ struct PointCollisions {
   double point_min = kBig;
 };
 
+// Part clearances carried from point to point along a run of neighbouring
+// points. A capsule's clearance to the part is 1-Lipschitz in its ends:
+// moving them by at most δ moves every point of the segment by at most δ,
+// and the (signed) distance to a fixed solid changes by at most that. So a
+// lower bound d on it at an earlier point, less how far its ends have moved
+// since in W, is a lower bound here. Where that reaches what could still
+// matter, the capsule's exact clearance is not computed: at or above both
+// the collision limit (no violation) and the least exact part clearance of
+// the robot over the run so far (the report's minima are at or below it, and
+// a tie keeps the earlier point). The point then reports the bound, which
+// changes none of CheckTrajectory's results: they are the same as with the
+// exact clearance at every point (tests/engine/cell/checks_test.cc).
+struct PartBounds {
+  struct Track {
+    bool valid = false;
+    double d = 0;  // lower bound on the clearance where the ends were a, b
+    Eigen::Vector3d a, b;
+  };
+  std::array<Track, kMaxRobotCapsules> track[2];
+  double least_exact[2] = {kBig, kBig};
+};
+
 PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
-                             const PartGeometry& part,
-                             const CheckOptions& opt) {
+                             const PartGeometry& part, const CheckOptions& opt,
+                             PartBounds* bounds) {
   PointCollisions out;
   std::array<Capsule, kMaxRobotCapsules> caps[2];
   int ncaps[2];
@@ -237,16 +282,38 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
   double& point_min = out.point_min;
   for (int r = 0; r < 2; ++r) {
     PointCollisions::RobotResult& res = out.robot[r];
+    const double matters = bounds == nullptr ? kBig
+                                             : std::max(bounds->least_exact[r],
+                                                        opt.min_clearance_mm);
     for (int c = ncaps[r] - 1; c >= 0; --c) {
       // Exact where it can lower the minimum, a skipped bound elsewhere;
       // tool first, as in RobotPartClearance.
-      const double d =
-          CapsulePart(Transformed(X_WC, caps[r][c]), part, res.part_min);
+      const Capsule capsule = Transformed(X_WC, caps[r][c]);
+      double d;
+      if (bounds == nullptr) {
+        d = CapsulePart(capsule, part, res.part_min);
+      } else {
+        PartBounds::Track& t = bounds->track[r][c];
+        const double carried =
+            t.valid ? t.d - std::sqrt(std::max((capsule.a - t.a).squaredNorm(),
+                                               (capsule.b - t.b).squaredNorm()))
+                    : -kBig;
+        if (carried >= matters) {
+          d = carried;
+        } else {
+          d = CapsulePartBounded(capsule, part, res.part_min);
+          t = {true, d, capsule.a, capsule.b};
+        }
+      }
       if (d < res.part_min) {
         res.part_min = d;
         res.worst_capsule = c;
       }
     }
+    // A carried bound never lowers it (it is ≥ least_exact), so this is the
+    // least exact clearance.
+    if (bounds != nullptr)
+      bounds->least_exact[r] = std::min(bounds->least_exact[r], res.part_min);
     if (res.part_min < kBig) point_min = std::min(point_min, res.part_min);
     // The floor, for everything but the base column.
     for (int c = 1; c < ncaps[r]; ++c) {
@@ -288,17 +355,20 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
 }
 
 // The collisions of points [first, first + out.size()), in opt.parallel's
-// width of shares.
+// width of shares; each share carries part clearance bounds from point to
+// point (PartBounds) unless `exact` asks for every point's clearance.
 void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
                        std::size_t first, const PartGeometry& part,
-                       const CheckOptions& opt,
+                       const CheckOptions& opt, bool exact,
                        std::span<PointCollisions> out) {
   const std::size_t n = out.size();
   const std::size_t shares = std::clamp<std::size_t>(
       opt.parallel.width, 1, std::max<std::size_t>(n, 1));
   opt.parallel.Run(shares, [&](std::size_t k) {
+    PartBounds bounds;
+    PartBounds* carried = exact ? nullptr : &bounds;
     for (std::size_t j = k * n / shares; j < (k + 1) * n / shares; ++j)
-      out[j] = CollisionsAt(cell, traj.points[first + j], part, opt);
+      out[j] = CollisionsAt(cell, traj.points[first + j], part, opt, carried);
   });
 }
 
@@ -473,7 +543,8 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     if (i == block_first + block.size()) {
       block_first = i;
       block.resize(std::min(kCollisionBlock, n - i));
-      CollisionsOfBlock(cell, traj, i, part, opt, block);
+      CollisionsOfBlock(cell, traj, i, part, opt,
+                        /*exact=*/clearance_per_point != nullptr, block);
     }
     const PointCollisions& pc = block[i - block_first];
     auto note = [&](double d, int kind, int robot, int a, int b) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -319,7 +320,12 @@ TEST(CheckTrajectory, TheReportDoesNotDependOnTheParallelism) {
       std::vector<double> clearance;
       ExpectSameReport(serial, CheckTrajectory(c, tr, o, &clearance));
       EXPECT_TRUE(clearance == serial_clearance);
+      // Without the per-point clearances the part clearances are carried
+      // from point to point as bounds: the same report.
+      ExpectSameReport(serial, CheckTrajectory(c, tr, o));
     }
+    o.parallel = {};
+    ExpectSameReport(serial, CheckTrajectory(c, tr, o));
   }
   CheckOptions bad;
   bad.parallel.width = 0;
@@ -329,6 +335,54 @@ TEST(CheckTrajectory, TheReportDoesNotDependOnTheParallelism) {
   } catch (const InvalidArgument& e) {
     EXPECT_EQ(e.field(), "parallel.width");
   }
+}
+
+// Carrying a part clearance bound from point to point (when the per-point
+// clearances are not asked for) skips exact clearances that cannot matter:
+// the report is the one the exact clearance at every point gives. On the box
+// wall with the limit above the probes' 64 mm water paths (violations along
+// the whole path) and below it, with the slave crowding the master, and with
+// the joints jolted at random points so that the capsules jump between
+// neighbours.
+TEST(CheckTrajectory, CarriedClearanceBoundsChangeNothingInTheReport) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const DualTrajectory smooth = PairAndSolve(
+      cell,
+      Frames(BoxWallRaster(box, "y-", 210, 310, 100, 300, 10, 0.75), 12, true),
+      Paper());
+  DualTrajectory jolted = smooth;
+  std::mt19937_64 rng(20261220);
+  std::uniform_real_distribution<double> jolt(-0.4, 0.4);
+  for (std::size_t i = 0; i < jolted.points.size(); i += 1 + rng() % 40) {
+    for (int j = 0; j < 6; ++j) {
+      jolted.points[i].master.q[j] += jolt(rng);
+      jolted.points[i].slave.q[j] += jolt(rng);
+    }
+  }
+  int with_part_violations = 0;
+  for (const DualTrajectory* tr :
+       {&smooth, static_cast<const DualTrajectory*>(&jolted)}) {
+    for (const bool crowded : {false, true}) {
+      for (const double limit : {25.0, 70.0, 200.0}) {
+        SCOPED_TRACE(::testing::Message()
+                     << (tr == &smooth ? "smooth" : "jolted") << " crowded "
+                     << crowded << " limit " << limit);
+        CellModel c = cell;
+        if (crowded) c.X_CS = c.X_CM * Eigen::Translation3d(900, 0, 0);
+        CheckOptions o;
+        o.min_clearance_mm = limit;
+        std::vector<double> clearance;
+        const FeasibilityReport exact = CheckTrajectory(c, *tr, o, &clearance);
+        with_part_violations += exact.Find("collision_part") != nullptr;
+        ExpectSameReport(exact, CheckTrajectory(c, *tr, o));
+        o.parallel = ThreadPerTask(3);
+        ExpectSameReport(exact, CheckTrajectory(c, *tr, o));
+      }
+    }
+  }
+  // The limits above the water paths do make part violations.
+  EXPECT_GE(with_part_violations, 4);
 }
 
 TEST(CheckTrajectory, RejectsANonPositiveSpeed) {
