@@ -32,10 +32,15 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
   }
   const bool tracking = cell.positioner.track_each_point;
   const double theta0 = pts.front().positioner_rad;
+  // The field's name is made only for a point that fails (a string per
+  // point was 350 k allocations on the tube).
+  const auto field_of = [](std::size_t i) {
+    return "plan.points[" + std::to_string(i) + "]";
+  };
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const std::string field = "plan.points[" + std::to_string(i) + "]";
     const double theta = pts[i].positioner_rad;
     if (!std::isfinite(theta) || (!tracking && theta != theta0)) {
+      const std::string field = field_of(i);
       std::ostringstream msg;
       msg << field << ".positioner_rad = " << theta;
       if (std::isfinite(theta))
@@ -47,6 +52,7 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
       throw InvalidArgument(field + ".positioner_rad", msg.str());
     }
     if (!pts[i].master.solved || !pts[i].slave.solved) {
+      const std::string field = field_of(i);
       throw Infeasible(field, field + ": the " +
                                   (pts[i].master.solved ? "slave" : "master") +
                                   " arm has no joint solution there; check "
