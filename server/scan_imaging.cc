@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
+#include <limits>
 #include <vector>
 
 #include "api/cscan_json.h"
@@ -93,26 +93,17 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   const int full_scale =
       settings.at("units").at("full_scale_counts").get<int>();
 
-  // One pass over the scan, a batch of chunks at a time, each chunk decoded
-  // and gated on the cores: peak amplitude (dB re full scale) and time of
-  // flight of every A-scan, kept in record order.
-  struct ChunkGates {
+  // One pass over the scan: peak amplitude (dB re full scale) and time of
+  // flight of every A-scan. On a database file the records are split into a
+  // range per core, each read, decoded and gated on its own thread and
+  // connection (WAL readers do not wait on each other); the ranges' results
+  // are joined in record order.
+  struct Gated {
     std::vector<imaging::CscanSample> amplitude, tof;
     std::int64_t skipped = 0, outside = 0;
   };
-  const Parallelism cores = CoresParallelism();
-  std::vector<std::unique_ptr<storage::ChunkDecoder>> decoders(cores.width);
-  std::vector<ChunkGates> gates;
-  std::vector<imaging::CscanSample> amplitude, tof;
-  amplitude.reserve(static_cast<std::size_t>(info->records_stored));
-  tof.reserve(static_cast<std::size_t>(info->records_stored));
-  std::int64_t outside = 0;
-  const auto gate_chunk = [&](const storage::ScanChunkView& chunk,
-                              ChunkGates& out) {
-    out.amplitude.clear();
-    out.tof.clear();
-    out.skipped = out.outside = 0;
-    const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
+  const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
+  const auto gate_chunk = [&](const storage::ScanChunkView& chunk, Gated& out) {
     for (std::size_t i = 0; i < chunk.records.size(); ++i) {
       const storage::ScanRecord& r = chunk.records[i];
       if (r.flags & kNoAscan) {
@@ -131,29 +122,44 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       out.tof.push_back({r.u_mm, r.v_mm, g.tof_us});
     }
   };
-  scans.ForEachChunkBatch(
-      job_id, 2 * cores.width,
-      [&](std::span<const storage::StoredChunk> batch) {
-        if (gates.size() < batch.size()) gates.resize(batch.size());
-        const std::size_t tasks = std::min(cores.width, batch.size());
-        cores.Run(tasks, [&](std::size_t t) {
-          if (!decoders[t])
-            decoders[t] = std::make_unique<storage::ChunkDecoder>();
-          for (std::size_t k = t; k < batch.size(); k += tasks)
-            gate_chunk(decoders[t]->Decode(batch[k]), gates[k]);
-        });
-        for (std::size_t k = 0; k < batch.size(); ++k) {
-          const ChunkGates& g = gates[k];
-          amplitude.insert(amplitude.end(), g.amplitude.begin(),
-                           g.amplitude.end());
-          tof.insert(tof.end(), g.tof.begin(), g.tof.end());
-          summary.skipped += g.skipped;
-          outside += g.outside;
-        }
-      });
+  const Parallelism cores = db.is_memory() ? Parallelism{} : CoresParallelism();
+  const std::int64_t total = info->records_stored;
+  const std::size_t tasks = cores.width;
+  std::vector<Gated> parts(tasks);
+  cores.Run(tasks, [&](std::size_t t) {
+    Gated& out = parts[t];
+    const storage::ScanChunkRange range{
+        total * static_cast<std::int64_t>(t) / static_cast<std::int64_t>(tasks),
+        t + 1 == tasks ? std::numeric_limits<std::int64_t>::max()
+                       : total * static_cast<std::int64_t>(t + 1) /
+                             static_cast<std::int64_t>(tasks)};
+    out.amplitude.reserve(static_cast<std::size_t>(total) / tasks + 1024);
+    out.tof.reserve(static_cast<std::size_t>(total) / tasks + 1024);
+    const auto visit = [&](const storage::ScanChunkView& c) {
+      gate_chunk(c, out);
+    };
+    if (tasks == 1) {
+      scans.ForEachChunk(job_id, visit, range);
+      return;
+    }
+    storage::Database reader(
+        db.filename(),
+        {.mode = storage::OpenOptions::Mode::kReadOnly, .page_size = 0});
+    storage::ScanRepository(reader).ForEachChunk(job_id, visit, range);
+  });
+  std::vector<imaging::CscanSample> amplitude, tof;
+  amplitude.reserve(static_cast<std::size_t>(total));
+  tof.reserve(static_cast<std::size_t>(total));
+  std::int64_t outside = 0;
+  for (Gated& p : parts) {
+    amplitude.insert(amplitude.end(), p.amplitude.begin(), p.amplitude.end());
+    tof.insert(tof.end(), p.tof.begin(), p.tof.end());
+    summary.skipped += p.skipped;
+    outside += p.outside;
+    std::vector<imaging::CscanSample>().swap(p.amplitude);
+    std::vector<imaging::CscanSample>().swap(p.tof);
+  }
   summary.gated = static_cast<std::int64_t>(amplitude.size());
-  std::vector<ChunkGates>().swap(gates);
-  decoders.clear();
   timer.Step("decode_and_gate");
   if (summary.gated == 0) {
     const double record_us = info->samples_per_record / rate_mhz;

@@ -31,9 +31,11 @@ struct ImagingSummary {
 /// segments and sizes the indications with the job's beam, and stores the
 /// artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png, cscan3d.ply,
 /// cscan3d.glb, indications.json and imaging.json (with "timing_s", the
-/// wall time of its steps). Reads the scan a few chunks at a time (twice the
-/// cores) and decodes and gates them on the cores; the results do not depend
-/// on their number. Throws StageError("imaging") when nothing could be gated.
+/// wall time of its steps). Reads the scan a chunk at a time, split into a
+/// range of records per core on a database file, each range read, decoded
+/// and gated on its own thread and read-only connection; the results do not
+/// depend on the number of cores. Throws StageError("imaging") when nothing
+/// could be gated.
 ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
                            const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,

@@ -511,16 +511,21 @@ std::optional<StoredAscan> ScanRepository::Nearest(std::string_view job_id,
 
 std::int64_t ScanRepository::ForEachChunk(
     std::string_view job_id,
-    const std::function<void(const ScanChunkView&)>& visit) {
+    const std::function<void(const ScanChunkView&)>& visit,
+    ScanChunkRange range) {
   ChunkDecoder decoder;
-  return ForEachChunkBatch(job_id, 1, [&](std::span<const StoredChunk> batch) {
-    for (const StoredChunk& chunk : batch) visit(decoder.Decode(chunk));
-  });
+  return ForEachChunkBatch(
+      job_id, 1,
+      [&](std::span<const StoredChunk> batch) {
+        for (const StoredChunk& chunk : batch) visit(decoder.Decode(chunk));
+      },
+      range);
 }
 
 std::int64_t ScanRepository::ForEachChunkBatch(
     std::string_view job_id, std::size_t batch,
-    const std::function<void(std::span<const StoredChunk>)>& visit) {
+    const std::function<void(std::span<const StoredChunk>)>& visit,
+    ScanChunkRange range) {
   if (batch == 0)
     throw std::invalid_argument("a batch holds one chunk or more");
   auto shape = Shape(db_, job_id);
@@ -530,9 +535,12 @@ std::int64_t ScanRepository::ForEachChunkBatch(
   std::vector<std::pair<std::int64_t, std::int64_t>> chunks;  // id, first
   {
     auto s = db_.Cached(
-        "SELECT id, first_record FROM scan_chunks WHERE job_id = :job ORDER "
-        "BY first_record");
+        "SELECT id, first_record FROM scan_chunks WHERE job_id = :job AND "
+        "first_record >= :first AND first_record < :end ORDER BY "
+        "first_record");
     s->BindText(":job", job_id);
+    s->BindInt64(":first", range.first_record);
+    s->BindInt64(":end", range.end_record);
     while (s->Step()) chunks.emplace_back(s->ColumnInt64(0), s->ColumnInt64(1));
   }
   std::vector<StoredChunk> stored(std::min(batch, chunks.size()));

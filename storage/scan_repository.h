@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -179,6 +180,14 @@ class EncodedChunk {
   void* cctx_ = nullptr;               // ZSTD_CCtx
 };
 
+/// The chunks whose first record lies in [first_record, end_record): ranges
+/// that tile the records visit every chunk once (a pass split among threads,
+/// each on its own connection).
+struct ScanChunkRange {
+  std::int64_t first_record = 0;
+  std::int64_t end_record = std::numeric_limits<std::int64_t>::max();
+};
+
 /// Scans in one Database (same thread rules as Database). Methods throw Error
 /// (SQLite) and std::invalid_argument for misuse (wrong sizes, a chunk out of
 /// order).
@@ -222,17 +231,20 @@ class ScanRepository {
   /// a few chunks, not the scan. nullopt when no record is stored.
   std::optional<StoredAscan> Nearest(std::string_view job_id, double u_mm,
                                      double v_mm);
-  /// Calls `visit` for every stored chunk in record order (one chunk in
-  /// memory at a time). Returns the records visited.
+  /// Calls `visit` for every stored chunk of `range` in record order (one
+  /// chunk in memory at a time). Returns the records visited.
   std::int64_t ForEachChunk(
       std::string_view job_id,
-      const std::function<void(const ScanChunkView&)>& visit);
-  /// The stored chunks in record order, read `batch` (≥ 1) at a time, not
-  /// decoded: `visit` gets each batch (at most `batch` chunks in memory), to
-  /// decode with a ChunkDecoder per thread. Returns the records visited.
+      const std::function<void(const ScanChunkView&)>& visit,
+      ScanChunkRange range = {});
+  /// The stored chunks of `range` in record order, read `batch` (≥ 1) at a
+  /// time, not decoded: `visit` gets each batch (at most `batch` chunks in
+  /// memory), to decode with a ChunkDecoder per thread. Returns the records
+  /// visited.
   std::int64_t ForEachChunkBatch(
       std::string_view job_id, std::size_t batch,
-      const std::function<void(std::span<const StoredChunk>)>& visit);
+      const std::function<void(std::span<const StoredChunk>)>& visit,
+      ScanChunkRange range = {});
 
   static constexpr int kDefaultZstdLevel = 1;
 

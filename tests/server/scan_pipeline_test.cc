@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <string>
 
 #include "api/part_json.h"
 #include "api/problem.h"
@@ -11,6 +13,7 @@
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
 #include "storage/scan_repository.h"
+#include "tests/storage/temp_dir.h"
 
 namespace utcell::server {
 namespace {
@@ -152,6 +155,63 @@ TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
   EXPECT_EQ(a["missed_triggers"], 0);
   EXPECT_TRUE(artifacts.Get(job.id, "trajectory.bin"));
   EXPECT_TRUE(artifacts.Get(job.id, "report.json"));
+}
+
+// The imaging stage reads a database file in a range of records per core,
+// each on its own connection, and an in-memory database on the job's
+// connection alone: the same C-scans either way.
+TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
+  const auto request = Request();
+  const auto run = [&](storage::Database& db) {
+    storage::PartRepository parts(db);
+    nlohmann::json r = request;
+    r["part_id"] =
+        parts
+            .Insert(api::ToNewPart(api::DecodePart(nlohmann::json::parse(R"({
+      "name": "box", "material": "pmma",
+      "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
+                "height_mm": 400, "thickness_mm": 12},
+      "defects": [{"type": "disc", "surface": "x+", "center_mm": [210, 200],
+                   "diameter_mm": 8, "depth_mm": 0, "transmission": 0}]})"))))
+            .id;
+    storage::JobRepository jobs(db);
+    const auto job = jobs.Insert({.mode = "through_transmission",
+                                  .request_json = r.dump(),
+                                  .part_id = r["part_id"]});
+    JobContext context(
+        *jobs.ClaimNext(), r, db, [] { return false; },
+        [](const storage::JobRecord&) {});
+    ScanPipeline(ScanPipeline::Options{.chunk_records = 64}).Run(context);
+    storage::ArtifactRepository artifacts(db);
+    std::map<std::string, std::string> out;
+    for (const char* name :
+         {"cscan.json", "cscan_tof.json", "cscan.csv", "indications.json"}) {
+      const auto a = artifacts.Get(job.id, name);
+      EXPECT_TRUE(a) << name;
+      if (a) out[name] = a->etag;
+    }
+    const auto imaging = artifacts.Get(job.id, "imaging.json");
+    EXPECT_TRUE(imaging);
+    if (imaging) {
+      auto j = nlohmann::json::parse(
+          std::string(reinterpret_cast<const char*>(imaging->data.data()),
+                      imaging->data.size()));
+      EXPECT_TRUE(j.contains("timing_s"));
+      EXPECT_TRUE(j["timing_s"].contains("decode_and_gate"));
+      j.erase("timing_s");
+      out["imaging.json"] = j.dump();
+    }
+    return out;
+  };
+  storage::testing::TempDir dir;
+  storage::Database file = storage::OpenAndMigrate(dir.File("scan.db"));
+  storage::Database memory = storage::OpenAndMigrate(":memory:");
+  const auto from_file = run(file);
+  const auto from_memory = run(memory);
+  ASSERT_EQ(from_file.size(), 5u);
+  EXPECT_EQ(from_file, from_memory);
+  EXPECT_NE(from_file.at("imaging.json").find("\"gated\":205"),
+            std::string::npos);
 }
 
 TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {

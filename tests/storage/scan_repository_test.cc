@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <thread>
@@ -378,6 +379,37 @@ TEST_P(ScanRepositoryTest, BatchesOfStoredChunksDecodeToEveryRecordInOrder) {
   EXPECT_THROW(
       scans_.ForEachChunkBatch(job_.id, 0, [](std::span<const StoredChunk>) {}),
       std::invalid_argument);
+}
+
+TEST_P(ScanRepositoryTest, RangesThatTileTheRecordsVisitEveryChunkOnce) {
+  Fill(777, 30, 64);  // chunks start at 0, 64, ..., 768
+  // Cut inside chunks and at their starts: a chunk belongs to the range its
+  // first record lies in.
+  const std::vector<std::int64_t> cuts = {0, 1, 64, 200, 700, 768, 769};
+  std::vector<std::int64_t> firsts;
+  std::int64_t records = 0;
+  for (std::size_t k = 0; k < cuts.size(); ++k) {
+    const ScanChunkRange range{cuts[k],
+                               k + 1 < cuts.size()
+                                   ? cuts[k + 1]
+                                   : std::numeric_limits<std::int64_t>::max()};
+    records += scans_.ForEachChunk(
+        job_.id,
+        [&](const ScanChunkView& chunk) {
+          EXPECT_GE(chunk.first_record, range.first_record);
+          EXPECT_LT(chunk.first_record, range.end_record);
+          firsts.push_back(chunk.first_record);
+          EXPECT_EQ(chunk.samples[5 * kSamples + 3],
+                    SampleValue(chunk.first_record + 5, 3));
+        },
+        range);
+  }
+  EXPECT_EQ(records, 777);
+  ASSERT_EQ(firsts.size(), 13u);
+  for (std::size_t k = 0; k < firsts.size(); ++k)
+    EXPECT_EQ(firsts[k], 64 * static_cast<std::int64_t>(k));
+  EXPECT_EQ(
+      scans_.ForEachChunk(job_.id, [](const ScanChunkView&) {}, {100, 120}), 0);
 }
 
 TEST_P(ScanRepositoryTest, AStoredChunkThatDoesNotDecodeIsAnError) {
