@@ -1,5 +1,6 @@
 #include "server/scan_pipeline.h"
 
+#include <malloc.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
@@ -651,6 +652,12 @@ void ScanPipeline::Run(JobContext& context) {
   const std::shared_ptr<const ultrasound::ThroughTransmissionModel> model =
       cell->config().scene.model;
   cell.reset();
+  // What the plan and the acquisition freed goes back to the system: malloc
+  // keeps it otherwise, in the arenas of the threads that freed it, and the
+  // imaging stage's threads allocate from their own, so their buffers would
+  // come on top of it (a peak RSS 5–11 MB above the acquisition's on the
+  // tube, measured).
+  malloc_trim(0);
   context.SetState(storage::JobState::kImaging);
   try {
     BuildCscans(db, context.job().id, plan, *model, request);
