@@ -102,11 +102,11 @@ double RobotPartClearance(const CellModel& cell, Robot robot,
 /// each point's smallest clearance, which has every point's part clearances
 /// computed exactly; without it a capsule's part clearance is carried from
 /// point to point as a lower bound where it cannot change the report (the
-/// same report, in less time: checks.cc, PartBounds). Throws InvalidArgument("speed_mm_per_s",
-/// ...) unless the speed is > 0, InvalidArgument("check_options") for
-/// negative margins or non-positive step and speed bounds,
-/// InvalidArgument("parallel.width") for a width of 0, and what
-/// options.parallel's runner throws.
+/// same report, in less time: checks.cc, PartBounds). Throws
+/// InvalidArgument("speed_mm_per_s", ...) unless the speed is > 0,
+/// InvalidArgument("check_options") for negative margins or non-positive
+/// step and speed bounds, InvalidArgument("parallel.width") for a width of 0,
+/// and what options.parallel's runner throws.
 FeasibilityReport CheckTrajectory(
     const CellModel& cell, const DualTrajectory& trajectory,
     const CheckOptions& options = {},
