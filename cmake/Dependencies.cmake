@@ -6,6 +6,12 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(prometheus-cpp REQUIRED CONFIG COMPONENTS core)
 find_package(zstd REQUIRED CONFIG)
+# xxHash (libxxhash-dev: the content hash of the ETags) ships no CMake package.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
+add_library(utcell_xxhash INTERFACE)
+target_include_directories(utcell_xxhash SYSTEM INTERFACE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(utcell_xxhash INTERFACE ${XXHASH_LIBRARY})
 
 # Debian ships OpenCV's CMake package only with the meta package libopencv-dev; the
 # build uses just core, imgproc and imgcodecs, so it finds those modules directly.

@@ -114,7 +114,7 @@ std::string ArtifactRepository::PutInPieces(
                      ": the pieces hold more than " + std::to_string(size) +
                      " bytes");
   };
-  std::uint64_t hash = kFnv1a64Offset;
+  ContentHash hash;
   std::uint64_t offset = 0;
   sqlite3_blob* data = open("data");
   try {
@@ -122,7 +122,7 @@ std::string ArtifactRepository::PutInPieces(
       if (piece.size() > size - offset) throw too_many();
       if (piece.empty()) return;
       write_at(data, piece.data(), piece.size(), offset);
-      hash = Fnv1a64(piece, hash);
+      hash.Update(piece);
       offset += piece.size();
     });
   } catch (...) {
@@ -135,7 +135,7 @@ std::string ArtifactRepository::PutInPieces(
                 "artifact " + std::string(name) + ": the pieces hold " +
                     std::to_string(offset) + " bytes, not " +
                     std::to_string(size));
-  const std::string etag = ContentEtag(hash, size);
+  const std::string etag = ContentEtag(hash.Digest(), size);
   sqlite3_blob* tag = open("etag");
   try {
     write_at(tag, etag.data(), etag.size(), 0);

@@ -1,7 +1,10 @@
 #include "storage/ids.h"
 
+#include <xxhash.h>
+
 #include <cstdint>
 #include <cstdio>
+#include <new>
 #include <random>
 
 namespace utcell::storage {
@@ -54,12 +57,30 @@ std::optional<std::int64_t> DecodeCursor(std::string_view cursor) {
   return value;
 }
 
-std::uint64_t Fnv1a64(std::span<const std::byte> data, std::uint64_t hash) {
-  for (std::byte b : data) {
-    hash ^= static_cast<std::uint64_t>(b);
-    hash *= 0x100000001b3ULL;
+ContentHash::ContentHash() : state_(XXH3_createState()) {
+  if (state_ == nullptr ||
+      XXH3_64bits_reset(static_cast<XXH3_state_t*>(state_)) != XXH_OK) {
+    XXH3_freeState(static_cast<XXH3_state_t*>(state_));
+    throw std::bad_alloc();
   }
-  return hash;
+}
+
+ContentHash::~ContentHash() {
+  XXH3_freeState(static_cast<XXH3_state_t*>(state_));
+}
+
+void ContentHash::Update(std::span<const std::byte> piece) {
+  if (piece.empty()) return;
+  XXH3_64bits_update(static_cast<XXH3_state_t*>(state_), piece.data(),
+                     piece.size());
+}
+
+std::uint64_t ContentHash::Digest() const {
+  return XXH3_64bits_digest(static_cast<const XXH3_state_t*>(state_));
+}
+
+std::uint64_t ContentHash64(std::span<const std::byte> data) {
+  return XXH3_64bits(data.data(), data.size());
 }
 
 std::string ContentEtag(std::uint64_t hash, std::uint64_t size) {
@@ -71,7 +92,7 @@ std::string ContentEtag(std::uint64_t hash, std::uint64_t size) {
 }
 
 std::string ContentEtag(std::span<const std::byte> data) {
-  return ContentEtag(Fnv1a64(data), data.size());
+  return ContentEtag(ContentHash64(data), data.size());
 }
 
 }  // namespace utcell::storage

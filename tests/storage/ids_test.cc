@@ -50,11 +50,27 @@ TEST(IdsTest, ForeignCursorsAreRejected) {
   EXPECT_EQ(DecodeCursor("c1.ff"), 255);
 }
 
-TEST(IdsTest, Fnv1aMatchesPublishedVectors) {
-  // Reference values of 64-bit FNV-1a (Fowler/Noll/Vo test suite).
-  EXPECT_EQ(Fnv1a64(AsBytes("")), 0xcbf29ce484222325ULL);
-  EXPECT_EQ(Fnv1a64(AsBytes("a")), 0xaf63dc4c8601ec8cULL);
-  EXPECT_EQ(Fnv1a64(AsBytes("foobar")), 0x85944171f73967e8ULL);
+TEST(IdsTest, ContentHashIsXxh3InPiecesOrAtOnce) {
+  // XXH3-64 with seed 0 of "" (the reference implementation's vector).
+  EXPECT_EQ(ContentHash64(AsBytes("")), 0x2D06800538D394C2ULL);
+  // Pieces of every cut give the hash of the whole, across XXH3's internal
+  // block and stripe sizes.
+  std::string text;
+  for (int i = 0; i < 5000; ++i) text += static_cast<char>('a' + (i * 7) % 26);
+  const auto whole = AsBytes(text);
+  const std::uint64_t at_once = ContentHash64(whole);
+  for (const std::size_t cut : {0u, 1u, 63u, 64u, 240u, 1024u, 4999u, 5000u}) {
+    ContentHash h;
+    h.Update(whole.subspan(0, cut));
+    h.Update({});
+    h.Update(whole.subspan(cut));
+    EXPECT_EQ(h.Digest(), at_once) << cut;
+  }
+  std::string changed = text;
+  changed[2500] ^= 1;
+  EXPECT_NE(ContentHash64(AsBytes(changed)), at_once);
+  ContentHash empty;
+  EXPECT_EQ(empty.Digest(), ContentHash64({}));
 }
 
 TEST(IdsTest, EtagIsQuotedAndFollowsTheContent) {
@@ -64,7 +80,7 @@ TEST(IdsTest, EtagIsQuotedAndFollowsTheContent) {
   EXPECT_TRUE(std::regex_match(a, std::regex(R"("[0-9a-f]{16}-5")"))) << a;
   EXPECT_EQ(a, ContentEtag(AsBytes("hello")));
   EXPECT_NE(a, ContentEtag(AsBytes("hellp")));
-  EXPECT_EQ(ContentEtag({}), "\"cbf29ce484222325-0\"");
+  EXPECT_EQ(ContentEtag({}), "\"2d06800538d394c2-0\"");
 }
 
 }  // namespace
