@@ -144,9 +144,8 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       scans.ForEachChunk(job_id, visit, range);
       return;
     }
-    storage::Database reader(
-        db.filename(),
-        {.mode = storage::OpenOptions::Mode::kReadOnly, .page_size = 0});
+    storage::Database reader(db.filename(),
+                             {.mode = storage::OpenOptions::Mode::kReadOnly});
     storage::ScanRepository(reader).ForEachChunk(job_id, visit, range);
   });
   std::vector<imaging::CscanSample> amplitude, tof;
