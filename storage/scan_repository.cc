@@ -380,29 +380,6 @@ void DecodeSamples(SampleCompression compression,
 
 }  // namespace
 
-ChunkDecoder::ChunkDecoder() = default;
-
-ChunkDecoder::~ChunkDecoder() { ZSTD_freeDCtx(static_cast<ZSTD_DCtx*>(dctx_)); }
-
-ScanChunkView ChunkDecoder::Decode(const StoredChunk& chunk) {
-  if (chunk.packed.size() != chunk.records * kScanRecordBytes)
-    throw Error(ErrorKind::kOther, 11, "scan chunk record size mismatch");
-  records_.resize(chunk.records);
-  for (std::size_t i = 0; i < chunk.records; ++i)
-    records_[i] = UnpackScanRecord(chunk.packed.data() + i * kScanRecordBytes);
-  // The zstd context is made here, owned before anything can throw.
-  if (chunk.compression == SampleCompression::kZstd && dctx_ == nullptr) {
-    dctx_ = ZSTD_createDCtx();
-    if (dctx_ == nullptr) throw std::bad_alloc();
-  }
-  auto* dctx = static_cast<ZSTD_DCtx*>(dctx_);
-  DecodeSamples(
-      chunk.compression, chunk.samples, chunk.raw_bytes,
-      chunk.records * static_cast<std::size_t>(chunk.samples_per_record), &dctx,
-      samples_);
-  return {chunk.first_record, records_, samples_};
-}
-
 std::vector<std::int16_t> ScanRepository::ReadSamples(
     std::int64_t chunk_id, SampleCompression compression,
     std::size_t expected_values) {
@@ -513,24 +490,10 @@ std::int64_t ScanRepository::ForEachChunk(
     std::string_view job_id,
     const std::function<void(const ScanChunkView&)>& visit,
     ScanChunkRange range) {
-  ChunkDecoder decoder;
-  return ForEachChunkBatch(
-      job_id, 1,
-      [&](std::span<const StoredChunk> batch) {
-        for (const StoredChunk& chunk : batch) visit(decoder.Decode(chunk));
-      },
-      range);
-}
-
-std::int64_t ScanRepository::ForEachChunkBatch(
-    std::string_view job_id, std::size_t batch,
-    const std::function<void(std::span<const StoredChunk>)>& visit,
-    ScanChunkRange range) {
-  if (batch == 0)
-    throw std::invalid_argument("a batch holds one chunk or more");
   auto shape = Shape(db_, job_id);
   if (!shape) return 0;
-  // Chunk ids in record order first, so that reading one chunk's samples does
+  const auto spr = static_cast<std::size_t>(shape->samples_per_record);
+  // Chunk ids in record order first, so that reading one chunk's blobs does
   // not interleave with an open cursor on the same table.
   std::vector<std::pair<std::int64_t, std::int64_t>> chunks;  // id, first
   {
@@ -543,16 +506,12 @@ std::int64_t ScanRepository::ForEachChunkBatch(
     s->BindInt64(":end", range.end_record);
     while (s->Step()) chunks.emplace_back(s->ColumnInt64(0), s->ColumnInt64(1));
   }
-  std::vector<StoredChunk> stored(std::min(batch, chunks.size()));
-  std::size_t filled = 0;
+  // Decoded straight from the row's blobs into buffers kept for the next
+  // chunk.
+  std::vector<ScanRecord> records;
+  std::vector<std::int16_t> samples;
   std::int64_t visited = 0;
-  const auto flush = [&] {
-    if (filled == 0) return;
-    visit(std::span<const StoredChunk>(stored.data(), filled));
-    filled = 0;
-  };
   for (const auto& [id, first] : chunks) {
-    StoredChunk& c = stored[filled];
     {
       auto s = db_.Cached(
           "SELECT c.record_count, c.records, s.raw_bytes, s.data FROM "
@@ -562,20 +521,20 @@ std::int64_t ScanRepository::ForEachChunkBatch(
       if (!s->Step()) continue;  // deleted meanwhile
       if (s->ColumnIsNull(3))
         throw Error(ErrorKind::kOther, 1, "scan chunk without samples");
-      c.first_record = first;
-      c.records = static_cast<std::size_t>(s->ColumnInt64(0));
-      c.samples_per_record = shape->samples_per_record;
-      c.compression = shape->compression;
+      const auto count = static_cast<std::size_t>(s->ColumnInt64(0));
       const auto packed = s->ColumnBlobView(1);
-      c.packed.assign(packed.begin(), packed.end());
-      c.raw_bytes = static_cast<std::size_t>(s->ColumnInt64(2));
-      const auto samples = s->ColumnBlobView(3);
-      c.samples.assign(samples.begin(), samples.end());
+      if (packed.size() != count * kScanRecordBytes)
+        throw Error(ErrorKind::kOther, 11, "scan chunk record size mismatch");
+      records.resize(count);
+      for (std::size_t i = 0; i < count; ++i)
+        records[i] = UnpackScanRecord(packed.data() + i * kScanRecordBytes);
+      DecodeSamples(shape->compression, s->ColumnBlobView(3),
+                    static_cast<std::size_t>(s->ColumnInt64(2)), count * spr,
+                    &codec_->dctx, samples);
     }
-    visited += static_cast<std::int64_t>(c.records);
-    if (++filled == stored.size()) flush();
+    visit(ScanChunkView{first, records, samples});
+    visited += static_cast<std::int64_t>(records.size());
   }
-  flush();
   return visited;
 }
 

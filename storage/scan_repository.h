@@ -101,39 +101,6 @@ struct ScanChunkView {
   std::span<const std::int16_t> samples;  ///< records.size() × samples/record
 };
 
-/// A chunk as stored, copied out of the database: its packed records and its
-/// encoded samples. Decoding it needs no database, so a batch of them can be
-/// decoded on several threads (ScanRepository::ForEachChunkBatch).
-struct StoredChunk {
-  std::int64_t first_record = 0;
-  std::size_t records = 0;
-  int samples_per_record = 0;
-  SampleCompression compression = SampleCompression::kNone;
-  std::size_t raw_bytes = 0;       ///< of the decoded samples
-  std::vector<std::byte> packed;   ///< records × kScanRecordBytes
-  std::vector<std::byte> samples;  ///< as stored (the scan's compression)
-};
-
-/// Decodes stored chunks into buffers it keeps for the next one (and a zstd
-/// context). Not thread-safe: one per thread.
-class ChunkDecoder {
- public:
-  ChunkDecoder();
-  ~ChunkDecoder();
-  ChunkDecoder(const ChunkDecoder&) = delete;
-  ChunkDecoder& operator=(const ChunkDecoder&) = delete;
-
-  /// The chunk's records and samples, valid until the next Decode. Throws
-  /// Error (kOther, SQLITE_CORRUPT) when the bytes do not decode to the
-  /// chunk's records and samples.
-  ScanChunkView Decode(const StoredChunk& chunk);
-
- private:
-  std::vector<ScanRecord> records_;
-  std::vector<std::int16_t> samples_;
-  void* dctx_ = nullptr;  // ZSTD_DCtx
-};
-
 /// A chunk of records packed and its samples encoded as AppendEncoded stores
 /// them: the CPU part of appending, which needs no database and so can run
 /// on another thread. Reusable: Encode keeps the buffers and the zstd
@@ -236,14 +203,6 @@ class ScanRepository {
   std::int64_t ForEachChunk(
       std::string_view job_id,
       const std::function<void(const ScanChunkView&)>& visit,
-      ScanChunkRange range = {});
-  /// The stored chunks of `range` in record order, read `batch` (≥ 1) at a
-  /// time, not decoded: `visit` gets each batch (at most `batch` chunks in
-  /// memory), to decode with a ChunkDecoder per thread. Returns the records
-  /// visited.
-  std::int64_t ForEachChunkBatch(
-      std::string_view job_id, std::size_t batch,
-      const std::function<void(std::span<const StoredChunk>)>& visit,
       ScanChunkRange range = {});
 
   static constexpr int kDefaultZstdLevel = 1;

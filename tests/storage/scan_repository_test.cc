@@ -327,58 +327,26 @@ TEST_P(ScanRepositoryTest, NearestMatchesABruteForceSearch) {
 }
 
 TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
-  Fill(777, 30, 64);
+  Fill(777, 30, 64);  // 13 chunks, the last of 9 records
   std::int64_t next = 0;
   const std::int64_t visited =
       scans_.ForEachChunk(job_.id, [&](const ScanChunkView& chunk) {
         EXPECT_EQ(chunk.first_record, next);
         ASSERT_EQ(chunk.samples.size(), chunk.records.size() * kSamples);
         for (std::size_t i = 0; i < chunk.records.size(); ++i) {
-          EXPECT_EQ(chunk.records[i].u_mm,
-                    RasterRecord(next + static_cast<std::int64_t>(i), 30).u_mm);
-          EXPECT_EQ(chunk.samples[i * kSamples + 7],
-                    SampleValue(next + static_cast<std::int64_t>(i), 7));
+          const std::int64_t index = next + static_cast<std::int64_t>(i);
+          const ScanRecord want = RasterRecord(index, 30);
+          EXPECT_EQ(chunk.records[i].u_mm, want.u_mm);
+          EXPECT_EQ(chunk.records[i].v_mm, want.v_mm);
+          EXPECT_EQ(chunk.records[i].line, want.line);
+          for (int j = 0; j < kSamples; ++j)
+            ASSERT_EQ(chunk.samples[i * kSamples + j], SampleValue(index, j))
+                << "record " << index << " sample " << j;
         }
         next += static_cast<std::int64_t>(chunk.records.size());
       });
   EXPECT_EQ(visited, 777);
   EXPECT_EQ(next, 777);
-}
-
-TEST_P(ScanRepositoryTest, BatchesOfStoredChunksDecodeToEveryRecordInOrder) {
-  Fill(777, 30, 64);  // 13 chunks: batches of 5, 5 and 3
-  std::vector<std::size_t> sizes;
-  std::int64_t next = 0;
-  ChunkDecoder decoder;
-  const std::int64_t visited = scans_.ForEachChunkBatch(
-      job_.id, 5, [&](std::span<const StoredChunk> batch) {
-        sizes.push_back(batch.size());
-        // Decoded out of order, as threads would: each chunk on its own.
-        for (std::size_t k = batch.size(); k-- > 0;) {
-          const ScanChunkView chunk = decoder.Decode(batch[k]);
-          const std::int64_t first = next + 64 * static_cast<std::int64_t>(k);
-          EXPECT_EQ(chunk.first_record, first);
-          ASSERT_EQ(chunk.samples.size(), chunk.records.size() * kSamples);
-          for (std::size_t i = 0; i < chunk.records.size(); ++i) {
-            const std::int64_t index = first + static_cast<std::int64_t>(i);
-            const ScanRecord want = RasterRecord(index, 30);
-            EXPECT_EQ(chunk.records[i].u_mm, want.u_mm);
-            EXPECT_EQ(chunk.records[i].v_mm, want.v_mm);
-            EXPECT_EQ(chunk.records[i].line, want.line);
-            for (int j = 0; j < kSamples; ++j)
-              ASSERT_EQ(chunk.samples[i * kSamples + j], SampleValue(index, j))
-                  << "record " << index << " sample " << j;
-          }
-        }
-        for (const StoredChunk& c : batch)
-          next += static_cast<std::int64_t>(c.records);
-      });
-  EXPECT_EQ(visited, 777);
-  EXPECT_EQ(next, 777);
-  EXPECT_EQ(sizes, (std::vector<std::size_t>{5, 5, 3}));
-  EXPECT_THROW(
-      scans_.ForEachChunkBatch(job_.id, 0, [](std::span<const StoredChunk>) {}),
-      std::invalid_argument);
 }
 
 TEST_P(ScanRepositoryTest, RangesThatTileTheRecordsVisitEveryChunkOnce) {
@@ -414,24 +382,41 @@ TEST_P(ScanRepositoryTest, RangesThatTileTheRecordsVisitEveryChunkOnce) {
 
 TEST_P(ScanRepositoryTest, AStoredChunkThatDoesNotDecodeIsAnError) {
   Fill(100, 10, 50);
-  std::vector<StoredChunk> chunks;
-  scans_.ForEachChunkBatch(job_.id, 1, [&](std::span<const StoredChunk> b) {
-    chunks.push_back(b[0]);
-  });
-  ASSERT_EQ(chunks.size(), 2u);
-  ChunkDecoder decoder;
-  StoredChunk short_records = chunks[0];
-  short_records.packed.resize(short_records.packed.size() - 1);
-  EXPECT_THROW(decoder.Decode(short_records), Error);
-  StoredChunk short_samples = chunks[0];
-  short_samples.samples.resize(short_samples.samples.size() / 2);
-  EXPECT_THROW(decoder.Decode(short_samples), Error);
-  StoredChunk wrong_size = chunks[0];
-  wrong_size.raw_bytes -= 2;
-  EXPECT_THROW(decoder.Decode(wrong_size), Error);
-  // The decoder is still good for the next chunk.
-  EXPECT_EQ(decoder.Decode(chunks[1]).records[0].u_mm,
-            RasterRecord(50, 10).u_mm);
+  db_.Execute(
+      "CREATE TEMP TABLE kept AS SELECT c.id, c.records, s.raw_bytes, "
+      "s.data FROM scan_chunks c JOIN scan_samples s ON s.chunk_id = "
+      "c.id");
+  const auto restore = [&] {
+    db_.Execute(
+        "UPDATE scan_chunks SET records = (SELECT records FROM kept WHERE "
+        "kept.id = scan_chunks.id)");
+    db_.Execute(
+        "UPDATE scan_samples SET raw_bytes = (SELECT raw_bytes FROM kept WHERE "
+        "kept.id = chunk_id), data = (SELECT data FROM kept WHERE kept.id = "
+        "chunk_id)");
+  };
+  const auto pass = [&] {
+    return scans_.ForEachChunk(job_.id, [](const ScanChunkView&) {});
+  };
+  const std::string first =
+      "(SELECT id FROM scan_chunks WHERE first_record = 0)";
+  // A record blob one byte short, samples cut in half, a wrong raw size.
+  for (const std::string& damage :
+       {"UPDATE scan_chunks SET records = substr(records, 1, length(records) "
+        "- 1) WHERE id = " +
+            first,
+        "UPDATE scan_samples SET data = substr(data, 1, length(data) / 2) "
+        "WHERE chunk_id = " +
+            first,
+        "UPDATE scan_samples SET raw_bytes = raw_bytes - 2 WHERE chunk_id = " +
+            first}) {
+    SCOPED_TRACE(damage);
+    db_.Execute(damage);
+    EXPECT_THROW(pass(), Error);
+    restore();
+  }
+  // Nothing else was harmed: the pass reads every record again.
+  EXPECT_EQ(pass(), 100);
 }
 
 TEST_P(ScanRepositoryTest, DeletingTheJobDeletesTheScan) {
