@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
-#include <iterator>
 #include <limits>
 #include <vector>
 
@@ -218,30 +216,19 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   imaging::IndicationOptions options;
   options.threshold_db = imaging_request.value("threshold_db", 1.5);
   options.min_area_mm2 = imaging_request.value("min_area_mm2", 2.0);
+  const imaging::IndicationReport indications =
+      imaging::FindIndications(amp, sizer, options);
+  summary.indications = indications.items.size();
+  timer.Step("indications");
+
   imaging::CscanRenderOptions render;
   render.job = job_id;
-
-  // The indications, the renderings and the encodings depend on the grids
-  // alone: one task each, on the cores.
-  imaging::IndicationReport indications;
-  std::vector<std::uint8_t> png, ply, glb;
-  std::string cscan_json, cscan_tof_json, cscan_csv;
-  const std::function<void()> outputs[] = {
-      [&] { indications = imaging::FindIndications(amp, sizer, options); },
-      [&] { png = imaging::CscanPng(amp, render); },
-      [&] {
-        const imaging::ColoredMesh mesh =
-            imaging::BuildCscanMesh(amp, surface, render);
-        ply = imaging::EncodePly(mesh);
-        glb = imaging::EncodeGlb(mesh);
-      },
-      [&] { cscan_json = Text(api::CscanJson(amp)); },
-      [&] { cscan_tof_json = Text(api::CscanJson(time)); },
-      [&] { cscan_csv = imaging::CscanCsv(amp); }};
-  CoresParallelism().Run(std::size(outputs),
-                         [&](std::size_t k) { outputs[k](); });
-  summary.indications = indications.items.size();
-  timer.Step("indications_render_encode");
+  const std::vector<std::uint8_t> png = imaging::CscanPng(amp, render);
+  const imaging::ColoredMesh mesh =
+      imaging::BuildCscanMesh(amp, surface, render);
+  const std::vector<std::uint8_t> ply = imaging::EncodePly(mesh);
+  const std::vector<std::uint8_t> glb = imaging::EncodeGlb(mesh);
+  timer.Step("render");
   const auto bytes = [](const std::vector<std::uint8_t>& v) {
     return std::as_bytes(std::span(v));
   };
@@ -265,6 +252,10 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       {"sizing_plane_mm", mid_wall_mm},
       {"indications", summary.indications}};
 
+  const std::string cscan_json = Text(api::CscanJson(amp));
+  const std::string cscan_tof_json = Text(api::CscanJson(time));
+  const std::string cscan_csv = imaging::CscanCsv(amp);
+  timer.Step("encode");
   // The steps before the store (its own time is in the job's).
   report["timing_s"] = timer.json();
 

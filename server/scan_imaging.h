@@ -34,9 +34,8 @@ struct ImagingSummary {
 /// wall time of its steps). Reads the scan a chunk at a time, split into a
 /// range of records per core on a database file, each range read, decoded
 /// and gated on its own thread and read-only connection; the results do not
-/// depend on the number of cores; then the indications, renderings and
-/// encodings as one task each on the cores. Throws StageError("imaging") when
-/// nothing could be gated.
+/// depend on the number of cores. Throws StageError("imaging") when nothing
+/// could be gated.
 ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
                            const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
