@@ -179,25 +179,10 @@ double BeyondReach(const kinematics::OpwModel& m,
   return std::max(d - (m.c2_mm + k), std::abs(m.c2_mm - k) - d);
 }
 
-// Clearance of one capsule (in W) to the part, skipping what cannot beat
-// `best`.
-double CapsulePart(const Capsule& c, const PartGeometry& g, double best) {
-  if (CapsuleAabbLowerBound(c, g.bounds_W) >= best) return best;
-  double d = best;
-  for (const Aabb& box : g.boxes_W) {
-    if (CapsuleAabbLowerBound(c, box) >= d) continue;
-    d = std::min(d, CapsuleAabbClearance(c, box));
-  }
-  if (g.has_tube && CapsuleTubeLowerBound(c, g.tube_W) < d) {
-    d = std::min(d, CapsuleTubeClearance(c, g.tube_W));
-  }
-  return d;
-}
-
-// CapsulePart where it is below `best`; elsewhere a lower bound on the
-// clearance that is ≥ best (not best itself), for the bounds PartBounds
-// carries to the next points. The same parts are computed exactly as in
-// CapsulePart, so below best the value is CapsulePart's.
+// The capsule's clearance (in W) to the part where it is below `best`;
+// elsewhere a lower bound on it that is ≥ best, for the bounds PartBounds
+// carries to the next points. A part whose bound cannot beat the least so far
+// (of the parts before it, or `best`) is not computed exactly.
 double CapsulePartBounded(const Capsule& c, const PartGeometry& g,
                           double best) {
   const double whole = CapsuleAabbLowerBound(c, g.bounds_W);
@@ -215,6 +200,12 @@ double CapsulePartBounded(const Capsule& c, const PartGeometry& g,
             : std::min(d, CapsuleTubeClearance(c, g.tube_W));
   }
   return std::max(d, whole);
+}
+
+// Clearance of one capsule (in W) to the part, or `best` where it cannot
+// beat it.
+double CapsulePart(const Capsule& c, const PartGeometry& g, double best) {
+  return std::min(best, CapsulePartBounded(c, g, best));
 }
 
 Capsule Transformed(const Eigen::Isometry3d& X, const Capsule& c) {
