@@ -4,6 +4,7 @@
 
 #include <cassert>
 #include <climits>
+#include <mutex>
 #include <utility>
 
 namespace utcell::storage {
@@ -59,13 +60,10 @@ constexpr int kSubJournalSpill = -1;
 // sqlite3_open_v2). Where other code in the process initialised SQLite
 // first, sqlite3_config fails and the defaults stay; storage still works.
 void ConfigureSqliteOnce() {
-  static const bool configured = [] {
-    const int rc =
-        sqlite3_config(SQLITE_CONFIG_STMTJRNL_SPILL, kSubJournalSpill);
-    sqlite3_initialize();
-    return rc == SQLITE_OK;
-  }();
-  (void)configured;
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sqlite3_config(SQLITE_CONFIG_STMTJRNL_SPILL, kSubJournalSpill);
+  });
 }
 
 bool IsBlank(const char* begin, const char* end) {
@@ -618,16 +616,6 @@ Transaction::Transaction(Database& db, Mode mode) : db_(db) {
   }
 }
 
-DeferredCheckpoint::DeferredCheckpoint(Database& db)
-    : db_(db),
-      pages_(static_cast<int>(db.QueryInt64("PRAGMA wal_autocheckpoint"))) {
-  sqlite3_wal_autocheckpoint(db_.handle(), 0);
-}
-
-DeferredCheckpoint::~DeferredCheckpoint() {
-  sqlite3_wal_autocheckpoint(db_.handle(), pages_);
-}
-
 Transaction::~Transaction() { Rollback(); }
 
 void Transaction::Commit() {
@@ -655,6 +643,16 @@ void Transaction::Rollback() noexcept {
   } else {
     sqlite3_exec(db_.db_, "ROLLBACK", nullptr, nullptr, nullptr);
   }
+}
+
+DeferredCheckpoint::DeferredCheckpoint(Database& db)
+    : db_(db),
+      pages_(static_cast<int>(db.QueryInt64("PRAGMA wal_autocheckpoint"))) {
+  sqlite3_wal_autocheckpoint(db_.handle(), 0);
+}
+
+DeferredCheckpoint::~DeferredCheckpoint() {
+  sqlite3_wal_autocheckpoint(db_.handle(), pages_);
 }
 
 }  // namespace utcell::storage

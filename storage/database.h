@@ -77,12 +77,7 @@ class Error : public std::runtime_error {
 /// measures it (tests/bench/README.md).
 inline constexpr int kDefaultPageSize = 16384;
 
-/// SQLite keeps statement and savepoint journals in memory, never in a
-/// temporary file (process-wide: the first Database sets it, before SQLite
-/// initialises; database.cc says why and what bounds them).
-
 /// How Database opens its file.
-
 struct OpenOptions {
   enum class Mode { kReadWriteCreate, kReadWrite, kReadOnly };
   Mode mode = Mode::kReadWriteCreate;
@@ -217,8 +212,10 @@ class CachedStatement {
 /// synchronous=NORMAL, foreign_keys=ON, the busy timeout, and the page size
 /// and auto_vacuum=INCREMENTAL (which take effect only on a database that has
 /// no table yet). ":memory:" (or "") opens a private in-memory database
-/// (journal in memory). Not thread-safe (see the file comment). Move-only; the
-/// destructor closes the connection and never throws.
+/// (journal in memory). The first Database of the process also has SQLite
+/// keep statement and savepoint journals in memory, never in a temporary file
+/// (database.cc says why and what bounds them). Not thread-safe (see the file
+/// comment). Move-only; the destructor closes the connection and never throws.
 class Database {
  public:
   /// Throws Error if the file cannot be opened or configured (e.g. kBusy when
