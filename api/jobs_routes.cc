@@ -1,6 +1,7 @@
 // The job queue over HTTP: submit, list, status, events (SSE), cancel, delete,
 // and the artifact helper used by the result endpoints.
 #include <algorithm>
+#include <filesystem>
 
 #include "api/job_json.h"
 #include "api/routes.h"
@@ -9,6 +10,7 @@
 #include "storage/database.h"
 #include "storage/ids.h"
 #include "storage/job_repository.h"
+#include "storage/scan_file.h"
 
 namespace utcell::api {
 
@@ -300,6 +302,17 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         storage::JobRepository jobs(context.database());
         jobs.Delete(job.id);
         context.database().IncrementalVacuum();
+        // The scan file after the row: a crash in between leaves a file no
+        // job refers to, which the next start removes (JobRunner::Recover).
+        // One that cannot be removed now is left to that too: the job is
+        // deleted either way.
+        if (const storage::ScanFiles files(context.database().filename());
+            files.enabled()) {
+          try {
+            files.Remove(job.id);
+          } catch (const std::filesystem::filesystem_error&) {
+          }
+        }
         Response r;
         r.status = 204;
         r.content_type = "application/json";

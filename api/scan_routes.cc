@@ -11,6 +11,7 @@
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "storage/job_repository.h"
+#include "storage/scan_file.h"
 #include "storage/scan_repository.h"
 
 namespace utcell::api {
@@ -25,15 +26,30 @@ constexpr std::pair<std::uint32_t, const char*> kFlagNames[] = {
     {1u << 4, "no_signal"},
 };
 
-storage::ScanInfo RequireScan(ApiContext& context, const std::string& id) {
-  const storage::JobRecord job = RequireFinishedJob(context, id, "its A-scans");
-  storage::ScanRepository scans(context.database());
-  auto info = scans.Info(id);
-  if (!info)
-    throw ApiError::NotFound("job '" + id + "' (" + job.mode +
-                             ") has no A-scans");
-  return *info;
-}
+/// A finished job's scan: where it is stored (its scan file or the main
+/// database) and what it holds. Throws ApiError 404 / 409 (RequireFinishedJob)
+/// and 404 for a job without A-scans.
+class FinishedScan {
+ public:
+  FinishedScan(ApiContext& context, const std::string& id)
+      : job_(RequireFinishedJob(context, id, "its A-scans")),
+        source_(context.database(), id),
+        scans_(source_.db()) {
+    auto info = scans_.Info(id);
+    if (!info)
+      throw ApiError::NotFound("job '" + id + "' (" + job_.mode +
+                               ") has no A-scans");
+    info_ = std::move(*info);
+  }
+  const storage::ScanInfo& info() const { return info_; }
+  storage::ScanRepository& scans() { return scans_; }
+
+ private:
+  storage::JobRecord job_;
+  storage::ScanSource source_;
+  storage::ScanRepository scans_;
+  storage::ScanInfo info_;
+};
 
 Eigen::Isometry3d Pose(const std::array<double, 3>& p,
                        const std::array<double, 4>& q) {
@@ -135,9 +151,9 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
               "/path/index",
               "must be a record index (a non-negative integer), got '" + text +
                   "'");
-        const storage::ScanInfo info = RequireScan(context, id);
-        storage::ScanRepository scans(context.database());
-        auto a = scans.Get(id, index);
+        FinishedScan scan(context, id);
+        const storage::ScanInfo& info = scan.info();
+        auto a = scan.scans().Get(id, index);
         if (!a)
           throw ApiError::NotFound(
               "job '" + id + "' has " + std::to_string(info.records_stored) +
@@ -166,9 +182,9 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
         auto v = QueryNumber(request, "v_mm");
         if (!u) throw ApiError::Unprocessable("/query/u_mm", "is required");
         if (!v) throw ApiError::Unprocessable("/query/v_mm", "is required");
-        const storage::ScanInfo info = RequireScan(context, id);
-        storage::ScanRepository scans(context.database());
-        auto a = scans.Nearest(id, *u, *v);
+        FinishedScan scan(context, id);
+        const storage::ScanInfo& info = scan.info();
+        auto a = scan.scans().Nearest(id, *u, *v);
         if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
         return JsonResponse(
             AscanJson(*a, info, nlohmann::json::parse(info.settings_json)));

@@ -4,6 +4,7 @@
 #include <map>
 
 #include "storage/migrations.h"
+#include "storage/scan_file.h"
 
 namespace utcell::server {
 
@@ -64,9 +65,13 @@ std::optional<std::uint64_t> QuotaFreeBytes(storage::Database& db) {
   const std::int64_t used = db.QueryInt64("PRAGMA page_count") -
                             db.QueryInt64("PRAGMA freelist_count");
   const std::int64_t page = db.QueryInt64("PRAGMA page_size");
-  return max_pages > used ? static_cast<std::uint64_t>(max_pages - used) *
-                                static_cast<std::uint64_t>(page)
-                          : 0;
+  const std::uint64_t free =
+      max_pages > used ? static_cast<std::uint64_t>(max_pages - used) *
+                             static_cast<std::uint64_t>(page)
+                       : 0;
+  const std::uint64_t scan_files =
+      storage::ScanFiles(db.filename()).TotalBytes();
+  return free > scan_files ? free - scan_files : 0;
 }
 
 }  // namespace utcell::server

@@ -19,7 +19,10 @@ struct DatabaseProviderOptions {
   /// (storage::ErrorKind::kFull) and rolls back; free pages (deleted rows)
   /// are reused first. The WAL file is not counted. A file already larger
   /// than the quota is opened, but only writes that free or reuse pages
-  /// succeed until it is below the quota again.
+  /// succeed until it is below the quota again. The scan files
+  /// (storage/scan_file.h) count against it too: a scan is refused when
+  /// file and scan files leave too little (QuotaFreeBytes), and a scan file
+  /// is capped at what they leave when its job starts.
   std::uint64_t max_db_bytes = 0;
 };
 
@@ -53,10 +56,11 @@ class DatabaseProvider {
 };
 
 /// Bytes the database may still grow by under its connection's
-/// max_page_count (free pages inside the file count as space), or nullopt
-/// when the connection has no quota (SQLite's default maximum). For the
-/// submission-time check beside the file system's free space. Throws
-/// storage::Error.
+/// max_page_count (free pages inside the file count as space), less what its
+/// scan files hold (storage/scan_file.h: the quota covers them too), or
+/// nullopt when the connection has no quota (SQLite's default maximum). For
+/// the submission-time check beside the file system's free space, and for
+/// the cap of a scan file. Throws storage::Error.
 std::optional<std::uint64_t> QuotaFreeBytes(storage::Database& db);
 
 }  // namespace utcell::server

@@ -1,11 +1,13 @@
 #include "server/job_runner.h"
 
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <thread>
 
 #include "api/job_json.h"
 #include "storage/database.h"
+#include "storage/scan_file.h"
 #include "storage/scan_repository.h"
 
 namespace utcell::server {
@@ -32,13 +34,35 @@ bool JobRunner::Resumable(const std::string& mode) const {
 }
 
 std::string JobRunner::Recover() {
-  storage::JobRepository jobs(databases_.ThisThread());
+  storage::Database& db = databases_.ThisThread();
+  storage::JobRepository jobs(db);
   auto report = jobs.RecoverInterrupted(
       [this](std::string_view mode) { return Resumable(std::string(mode)); });
-  return "recovered interrupted jobs: " +
-         std::to_string(report.requeued.size()) + " resumed, " +
-         std::to_string(report.failed.size()) + " failed, " +
-         std::to_string(report.cancelled.size()) + " cancelled";
+  std::string summary =
+      "recovered interrupted jobs: " + std::to_string(report.requeued.size()) +
+      " resumed, " + std::to_string(report.failed.size()) + " failed, " +
+      std::to_string(report.cancelled.size()) + " cancelled";
+  // A job deleted just before a crash can leave its scan file behind (the
+  // row goes first, the file after): nothing refers to it any more.
+  const storage::ScanFiles files(db.filename());
+  int orphans = 0;
+  for (const std::string& id : files.JobIds()) {
+    if (jobs.Get(id)) continue;
+    try {
+      files.Remove(id);
+      ++orphans;
+    } catch (const std::filesystem::filesystem_error& e) {
+      std::cerr << "utcell: cannot remove the orphaned scan file of job " << id
+                << ": " << e.what() << "\n";
+    }
+  }
+  if (orphans > 0)
+    summary += "; removed " + std::to_string(orphans) +
+               " scan file(s) of deleted jobs";
+  if (const int n = files.RollBackInterrupted(); n > 0)
+    summary += "; rolled back the last transaction of " + std::to_string(n) +
+               " scan file(s)";
+  return summary;
 }
 
 void JobRunner::Start() {
@@ -229,7 +253,8 @@ void JobRunner::RunOne(storage::Database& db,
                                                      : "storage_error"}};
     std::string stored;
     try {
-      if (auto info = storage::ScanRepository(db).Info(job.id)) {
+      storage::ScanSource source(db, job.id);
+      if (auto info = storage::ScanRepository(source.db()).Info(job.id)) {
         extra["records_stored"] = info->records_stored;
         stored = "; " + std::to_string(info->records_stored) +
                  " records were stored and are kept";

@@ -74,8 +74,8 @@ void ValidateImaging(api::Validator& v) {
   v.Number("/imaging/min_area_mm2", {.min = 0, .max = 1e6}, false);
 }
 
-ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
-                           const ScanPlan& plan,
+ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
+                           const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
                            const nlohmann::json& request) {
   StepTimer timer;
@@ -84,7 +84,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   const nlohmann::json imaging_request =
       request.value("imaging", nlohmann::json::object());
 
-  storage::ScanRepository scans(db);
+  storage::ScanRepository scans(scan_db);
   const auto info = scans.Info(job_id);
   if (!info) throw StageError("imaging", "the job stored no scan");
   const nlohmann::json settings = nlohmann::json::parse(info->settings_json);
@@ -96,7 +96,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
   // One pass over the scan: peak amplitude (dB re full scale) and time of
   // flight of every A-scan. On a database file the records are split into a
   // range per core, each read, decoded and gated on its own thread and
-  // connection (WAL readers do not wait on each other); the ranges' results
+  // connection (readers do not wait on each other); the ranges' results
   // are joined in record order.
   struct Gated {
     std::vector<imaging::CscanSample> amplitude, tof;
@@ -122,7 +122,8 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       out.tof.push_back({r.u_mm, r.v_mm, g.tof_us});
     }
   };
-  const Parallelism cores = db.is_memory() ? Parallelism{} : CoresParallelism();
+  const Parallelism cores =
+      scan_db.is_memory() ? Parallelism{} : CoresParallelism();
   const std::int64_t total = info->records_stored;
   const std::size_t tasks = cores.width;
   std::vector<Gated> parts(tasks);
@@ -142,7 +143,7 @@ ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
       scans.ForEachChunk(job_id, visit, range);
       return;
     }
-    storage::Database reader(db.filename(),
+    storage::Database reader(scan_db.filename(),
                              {.mode = storage::OpenOptions::Mode::kReadOnly});
     storage::ScanRepository(reader).ForEachChunk(job_id, visit, range);
   });

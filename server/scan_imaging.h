@@ -34,10 +34,11 @@ struct ImagingSummary {
 /// wall time of its steps). Reads the scan a chunk at a time, split into a
 /// range of records per core on a database file, each range read, decoded
 /// and gated on its own thread and read-only connection; the results do not
-/// depend on the number of cores. Throws StageError("imaging") when nothing
-/// could be gated.
-ImagingSummary BuildCscans(storage::Database& db, const std::string& job_id,
-                           const ScanPlan& plan,
+/// depend on the number of cores. The scan is read from `scan_db` (the job's
+/// scan file, or `db`), the artifacts stored in `db`. Throws
+/// StageError("imaging") when nothing could be gated.
+ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
+                           const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
                            const nlohmann::json& request);
 

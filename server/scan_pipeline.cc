@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <variant>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "storage/artifact_repository.h"
 #include "storage/checkpointer.h"
 #include "storage/database.h"
+#include "storage/scan_file.h"
 
 namespace utcell::server {
 namespace {
@@ -58,6 +60,18 @@ bool IsCellShape(const parts::Part& part) {
 
 /// Free bytes on the file system that holds the database (max when unknown,
 /// e.g. in memory).
+/// The cap of a job's scan file under --max-db-bytes (0: none): what the
+/// quota leaves, plus what the file already holds (a resumed job).
+std::uint64_t ScanFileQuota(storage::Database& db,
+                            const storage::ScanFiles& files,
+                            std::string_view job_id) {
+  const auto free = QuotaFreeBytes(db);
+  if (!free) return 0;
+  std::error_code ec;
+  const auto own = std::filesystem::file_size(files.PathOf(job_id), ec);
+  return std::max<std::uint64_t>(1, *free + (ec ? 0 : own));
+}
+
 std::uint64_t FreeDiskBytes(storage::Database& db) {
   if (db.is_memory()) return UINT64_MAX;
   const std::filesystem::path dir =
@@ -265,21 +279,40 @@ struct StorableChunk : hw::PreparedChunk {
   storage::EncodedChunk encoded;
 };
 
-/// Stores each chunk with the job's checkpoint in one transaction, publishes
-/// progress, and turns a stop request into the acquisition's cancel flag.
-/// The records' conversion and the sample encoding run in Prepare, on the
-/// acquisition's workers; Consume, on the sink thread, only writes.
+/// Stores the chunks in transactions of about kCommitBytes (or what arrived
+/// in kCommitAge), with the job's checkpoint, publishes progress, and turns a
+/// stop request into the acquisition's cancel flag. The records' conversion
+/// and the sample encoding run in Prepare, on the acquisition's workers;
+/// Consume, on the sink thread, only writes.
+///
+/// Why several chunks a transaction: a scan file's commit syncs its journal
+/// and the file (storage/scan_file.h, kScanCommitBytes). A chunk is
+/// still whole in one transaction, and the checkpoint names the records the
+/// transaction stored. On a scan file the checkpoint is the file's own
+/// `scans.records_stored`, committed with the chunks; the job's checkpoint in
+/// the main database is saved just after and can lag it by one transaction,
+/// which a resume reads from the file. A scan in the main database (an
+/// in-memory server, a job begun before scan files) commits every chunk, as
+/// request handlers would otherwise wait on the open transaction to write.
 class StoringSink : public hw::RecordSink {
  public:
-  StoringSink(JobContext& context, storage::ScanRepository& scans,
+  /// Transaction size on a scan file: storage::kScanCommitBytes of stored
+  /// chunk data, or what arrived in 1 s on a slow (real-time) scan.
+  static constexpr std::chrono::milliseconds kCommitAge{1000};
+
+  StoringSink(JobContext& context, storage::Database& scan_db,
+              storage::ScanRepository& scans,
               storage::SampleCompression compression, int zstd_level,
               std::int64_t records_total, std::atomic<bool>* cancel)
       : context_(context),
+        scan_db_(scan_db),
         scans_(scans),
         compression_(compression),
         zstd_level_(zstd_level),
         total_(records_total),
-        cancel_(cancel) {}
+        cancel_(cancel),
+        commit_bytes_(&scan_db == &context.db() ? 0
+                                                : storage::kScanCommitBytes) {}
 
   void Prepare(std::span<const hw::Record> records,
                std::span<const std::int16_t> samples,
@@ -308,11 +341,47 @@ class StoringSink : public hw::RecordSink {
 
   // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
   // in tens of seconds): a cancel or the server's stop is looked for here
-  // too, so the scan stops within about 0.1 s, keeping what it acquired.
-  void Idle() override { StopIfAsked(); }
+  // too, so the scan stops within about 0.1 s, keeping what it acquired, and
+  // an open transaction is committed once it is kCommitAge old.
+  void Idle() override {
+    if (tx_ && std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
+      Commit();
+    StopIfAsked();
+  }
+
+  /// Commits the open transaction, if any: call when the acquisition has
+  /// ended, however it ended, to keep what it acquired. Throws
+  /// storage::Error (the transaction is then rolled back).
+  void Commit() {
+    if (!tx_) return;
+    const nlohmann::json checkpoint = {{"records", pending_}};
+    const bool same_db = &scan_db_ == &context_.db();
+    try {
+      if (same_db) context_.SaveCheckpoint(checkpoint);
+      tx_->Commit();
+    } catch (...) {
+      tx_.reset();  // rolls back what SQLite has not already
+      pending_bytes_ = 0;
+      pending_ = stored_;
+      throw;
+    }
+    tx_.reset();
+    pending_bytes_ = 0;
+    stored_ = pending_;
+    if (!same_db) context_.SaveCheckpoint(checkpoint);
+    context_.Progress(stored_, std::max(total_, stored_));
+  }
+  /// Commit for the paths that already report an error: a failing commit
+  /// rolls back and leaves that error to be reported.
+  void CommitOrRollBack() noexcept {
+    try {
+      Commit();
+    } catch (const std::exception&) {
+    }
+  }
 
   std::int64_t stored() const { return stored_; }
-  void set_stored(std::int64_t n) { stored_ = n; }
+  void set_stored(std::int64_t n) { stored_ = pending_ = n; }
 
  private:
   void Encode(std::span<const hw::Record> records,
@@ -326,16 +395,27 @@ class StoringSink : public hw::RecordSink {
   }
 
   void Store(const storage::EncodedChunk& chunk) {
-    const std::int64_t stored =
-        chunk.first_record() + static_cast<std::int64_t>(chunk.records());
-    {
-      storage::Transaction tx(context_.db());
-      scans_.AppendEncoded(context_.job().id, chunk);
-      context_.SaveCheckpoint({{"records", stored}});
-      tx.Commit();
+    if (!tx_) {
+      tx_.emplace(scan_db_);
+      tx_begun_ = std::chrono::steady_clock::now();
     }
-    stored_ = stored;
-    context_.Progress(stored, std::max(total_, stored));
+    try {
+      scans_.AppendEncoded(context_.job().id, chunk);
+    } catch (...) {
+      // SQLite may have rolled the transaction back itself (SQLITE_FULL):
+      // neither it nor its chunks are committed later.
+      tx_.reset();
+      pending_bytes_ = 0;
+      pending_ = stored_;
+      throw;
+    }
+    pending_ =
+        chunk.first_record() + static_cast<std::int64_t>(chunk.records());
+    pending_bytes_ +=
+        chunk.packed_records().size() + chunk.stored_samples().size();
+    if (pending_bytes_ >= commit_bytes_ ||
+        std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
+      Commit();
     StopIfAsked();
   }
 
@@ -346,13 +426,19 @@ class StoringSink : public hw::RecordSink {
   }
 
   JobContext& context_;
+  storage::Database& scan_db_;
   storage::ScanRepository& scans_;
   storage::SampleCompression compression_;
   int zstd_level_;
   std::int64_t total_;
   std::atomic<bool>* cancel_;
+  std::size_t commit_bytes_;
   StorableChunk own_;  // for Consume without Prepare
-  std::int64_t stored_ = 0;
+  std::optional<storage::Transaction> tx_;
+  std::chrono::steady_clock::time_point tx_begun_{};
+  std::size_t pending_bytes_ = 0;
+  std::int64_t pending_ = 0;  // records stored once tx_ commits
+  std::int64_t stored_ = 0;   // records committed
 };
 
 nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
@@ -568,7 +654,17 @@ void ScanPipeline::Run(JobContext& context) {
   const int samples_per_record = cell->digitizer().record_samples();
 
   storage::Database& db = context.db();
-  storage::ScanRepository scans(db);
+  // The scan goes into a file of its own (storage/scan_file.h), except on an
+  // in-memory server and for a job that began storing into the main
+  // database before scan files existed, which resumes there.
+  std::optional<storage::Database> scan_file;
+  if (const storage::ScanFiles files(db.filename());
+      files.enabled() && !storage::ScanRepository(db).Info(context.job().id)) {
+    scan_file = files.OpenForWriting(
+        context.job().id, ScanFileQuota(db, files, context.job().id));
+  }
+  storage::Database& scan_db = scan_file ? *scan_file : db;
+  storage::ScanRepository scans(scan_db);
   std::int64_t start = 0;
   if (context.checkpoint())
     start = context.checkpoint()->value("records", std::int64_t{0});
@@ -578,6 +674,10 @@ void ScanPipeline::Run(JobContext& context) {
   if (auto info = scans.Info(context.job().id)) {
     compression = info->compression;
     zstd_level = info->zstd_level;
+    // A scan file's own count is the checkpoint; the job's may lag it by the
+    // last transaction (StoringSink), never lead it.
+    if (scan_file && info->records_stored >= start)
+      start = info->records_stored;
     if (info->records_stored != start ||
         info->samples_per_record != samples_per_record)
       throw StageError("scanning",
@@ -586,7 +686,7 @@ void ScanPipeline::Run(JobContext& context) {
                            " records) does not match the job's checkpoint (" +
                            std::to_string(start) + "); the job cannot resume");
   } else {
-    storage::Transaction tx(db);
+    storage::Transaction tx(scan_db);
     scans.Create(
         context.job().id,
         AcquisitionSettingsJson(cell->config(), plan, samples_per_record)
@@ -602,7 +702,8 @@ void ScanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kScanning);
   context.Progress(start, std::max<std::int64_t>(expected, start));
   std::atomic<bool> cancel{false};
-  StoringSink sink(context, scans, compression, zstd_level, expected, &cancel);
+  StoringSink sink(context, scan_db, scans, compression, zstd_level, expected,
+                   &cancel);
   sink.set_stored(start);
   auto clock = hw::MakeClock(cell->config().emulation.clock);
   hw::AcquisitionOptions options;
@@ -610,19 +711,24 @@ void ScanPipeline::Run(JobContext& context) {
   options.start_record = static_cast<std::uint64_t>(start);
   options.cancel = &cancel;
   // WAL checkpoints (copy into the database file, sync) on their own thread,
-  // overlapping the acquisition instead of stalling the storing thread.
+  // overlapping the acquisition instead of stalling the storing thread (a
+  // scan file has no WAL, but the job's progress and artifacts go there).
   storage::BackgroundCheckpointer checkpointer(db);
   hw::AcquisitionResult result;
   const std::int64_t rss_before = ResidentBytes();
+  // However the acquisition ends, what it acquired is kept.
   try {
     result = cell->Run(*clock, sink, options);
   } catch (const utcell::InvalidArgument& e) {
+    sink.CommitOrRollBack();
     throw StageError("scanning", e.what(),
                      {{"field", e.field()}, {"records_stored", sink.stored()}});
   } catch (const utcell::Infeasible& e) {
+    sink.CommitOrRollBack();
     throw StageError("scanning", e.what(),
                      {{"field", e.field()}, {"records_stored", sink.stored()}});
   }
+  sink.Commit();
   if (result.cancelled) throw Stopped();
   if (!result.completed) {
     throw StageError("scanning", result.error,
@@ -660,7 +766,7 @@ void ScanPipeline::Run(JobContext& context) {
   malloc_trim(0);
   context.SetState(storage::JobState::kImaging);
   try {
-    BuildCscans(db, context.job().id, plan, *model, request);
+    BuildCscans(db, scan_db, context.job().id, plan, *model, request);
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("imaging", e.what(), {{"field", e.field()}});
   }

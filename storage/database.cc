@@ -439,9 +439,26 @@ Database::Database(const std::string& path, OpenOptions options) {
     // opening thread (up to the 64 MiB bound during a scan: a request
     // handler opening its connection then stalled on the copy and two
     // syncs).
-    if (writable && QueryInt64("PRAGMA auto_vacuum") != 2)
+    const bool wal = options.journal == OpenOptions::Journal::kWal;
+    if (writable && wal && QueryInt64("PRAGMA auto_vacuum") != 2)
       Execute("PRAGMA auto_vacuum = INCREMENTAL");
-    if (!is_memory() && writable) {
+    if (!is_memory() && writable && !wal) {
+      Statement persist(*this, "PRAGMA journal_mode = PERSIST");
+      std::string mode = persist.Step() ? persist.ColumnText(0) : std::string();
+      if (mode != "persist") {
+        throw Error(
+            SQLITE_ERROR,
+            "could not switch '" + path +
+                "' to a persistent rollback journal (journal mode is '" + mode +
+                "')",
+            "PRAGMA journal_mode = PERSIST");
+      }
+      // FULL: the journal is synced before the file is written and its
+      // header is zeroed durably after, so a power cut rolls back or keeps
+      // the whole transaction. Transactions are large (scan_file.h), so the
+      // four syncs of a commit are few.
+      Execute("PRAGMA synchronous = FULL");
+    } else if (!is_memory() && writable) {
       Statement wal(*this, "PRAGMA journal_mode = WAL");
       std::string mode = wal.Step() ? wal.ColumnText(0) : std::string();
       if (mode != "wal") {

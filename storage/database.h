@@ -89,6 +89,21 @@ struct OpenOptions {
   /// 512 … 65536); 0 takes SQLite's (4096). An existing file keeps the size
   /// it was created with. See kDefaultPageSize.
   int page_size = kDefaultPageSize;
+  /// How a writable file keeps its transactions atomic.
+  enum class Journal {
+    /// journal_mode=WAL, synchronous=NORMAL, auto_vacuum=INCREMENTAL: readers
+    /// never wait on the writer (the main database).
+    kWal,
+    /// journal_mode=PERSIST, synchronous=FULL, no auto_vacuum: a file that
+    /// only grows and is written by one connection at a time (a scan file,
+    /// storage/scan_file.h). SQLite journals only the pages that existed when
+    /// a transaction began, so appended pages are written once, where WAL
+    /// writes every page twice (to the WAL, then the checkpoint's copy).
+    /// PERSIST zeroes the journal's header instead of truncating or deleting
+    /// the file, so a commit's syncs change no file size.
+    kRollback,
+  };
+  Journal journal = Journal::kWal;
 };
 
 class Database;
@@ -208,10 +223,11 @@ class CachedStatement {
   std::unique_ptr<Statement> owned_;
 };
 
-/// One SQLite connection. Opening a file sets journal_mode=WAL,
-/// synchronous=NORMAL, foreign_keys=ON, the busy timeout, and the page size
-/// and auto_vacuum=INCREMENTAL (which take effect only on a database that has
-/// no table yet). ":memory:" (or "") opens a private in-memory database
+/// One SQLite connection. Opening a file for writing sets the journal of
+/// OpenOptions::journal (by default journal_mode=WAL, synchronous=NORMAL and
+/// auto_vacuum=INCREMENTAL), foreign_keys=ON, the busy timeout and the page
+/// size (the page size and auto_vacuum take effect only on a database that
+/// has no table yet). ":memory:" (or "") opens a private in-memory database
 /// (journal in memory). The first Database of the process also has SQLite
 /// keep statement and savepoint journals in memory, never in a temporary file
 /// (database.cc says why and what bounds them). Not thread-safe (see the file

@@ -1,28 +1,30 @@
 // The storage path alone against the disk's floor. Reads a stored scan (for
-// example the one tests/bench/scan_tube.sh -k leaves), encodes its chunks in
-// memory as the acquisition's workers do, then times what the scan's storing
-// thread does with them (server/scan_pipeline.cc StoringSink::Store): one
-// transaction per chunk with ScanRepository::AppendEncoded and the job's
-// checkpoint, progress every 100 ms, the BackgroundCheckpointer running,
-// into a fresh database in DEST_DIR; then a TRUNCATE checkpoint, after which
-// every byte is in the database file and synced. In the same run it writes
-// the same number of bytes with write() and fdatasync into DEST_DIR (what
-// `dd bs=1M conv=fdatasync` does), before and after the replay: the floor;
-// and twice over, as WAL mode must (WAL, then checkpoint).
+// example the one tests/bench/scan_tube.sh -k leaves: the job's scan file),
+// encodes its chunks in memory as the acquisition's workers do, then times
+// what the scan's storing thread does with them (server/scan_pipeline.cc
+// StoringSink) into a fresh database in DEST_DIR, in the same run as the
+// same number of bytes written with write() and fdatasync into DEST_DIR
+// (what `dd bs=1M conv=fdatasync` does), before and after the replay: the
+// floor; and twice over, as WAL mode must (WAL, then checkpoint).
 //
-//   scan_store_replay SOURCE_DB DEST_DIR [--page-size BYTES]
+//   scan_store_replay SOURCE_DB DEST_DIR [--store file|main]
+//                     [--commit-mib M] [--page-size BYTES]
 //                     [--chunk-records N] [--restart-mib M]
-//                     [--interval-ms T] [--journal wal|truncate] [--job ID]
+//                     [--interval-ms T] [--job ID]
 //
-// --page-size: of the new database (default: the server's, 0: SQLite's).
+// --store file (the server's): the chunks go into the job's scan file
+// (storage/scan_file.h: a rollback journal, 64 KiB pages) in transactions
+// of --commit-mib MiB (default storage::kScanCommitBytes); after each, the
+// job's checkpoint and (every 100 ms) progress in the main database, in WAL
+// mode with the BackgroundCheckpointer. A committed transaction is synced.
+// --store main (the server's before scan files, and an in-memory server's):
+// one transaction per chunk in the main database with the job's checkpoint,
+// progress every 100 ms, the BackgroundCheckpointer running; then a
+// TRUNCATE checkpoint, after which every byte is in the database file and
+// synced. --page-size (default: the server's, 0: SQLite's), --restart-mib
+// and --interval-ms (the checkpointer's bound on the WAL and its period,
+// default the scan pipeline's, 64 MiB and 50 ms) apply to it.
 // --chunk-records: regroup the records into chunks of N (default: as stored).
-// --restart-mib, --interval-ms: the BackgroundCheckpointer's bound on the
-// WAL and its period (default: the scan pipeline's, 64 MiB and 50 ms).
-// --journal truncate: the experiment beside the server's WAL mode, a
-// rollback journal (PRAGMA journal_mode = TRUNCATE, synchronous = NORMAL):
-// pages appended past the file's end are not journaled, so the samples are
-// written once, but every commit syncs (journal, then file) and readers wait
-// for it. No checkpointer runs then.
 //
 // No emulation runs, so the ratio is SQLite's and the disk's alone, not the
 // CPU the emulated hardware takes from the same two cores.
@@ -48,6 +50,7 @@
 #include "storage/database.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
+#include "storage/scan_file.h"
 #include "storage/scan_repository.h"
 
 namespace utcell::storage {
@@ -156,9 +159,10 @@ struct Chunk {
 int Run(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
-                 "usage: scan_store_replay SOURCE_DB DEST_DIR [--page-size "
-                 "BYTES] [--chunk-records N] [--restart-mib M] "
-                 "[--interval-ms T] [--journal wal|truncate] [--job ID]\n");
+                 "usage: scan_store_replay SOURCE_DB DEST_DIR [--store "
+                 "file|main] [--commit-mib M] [--page-size BYTES] "
+                 "[--chunk-records N] [--restart-mib M] [--interval-ms T] "
+                 "[--job ID]\n");
     return 2;
   }
   if ((argc - 3) % 2 != 0) Fail(std::string(argv[argc - 1]) + " wants a value");
@@ -169,7 +173,8 @@ int Run(int argc, char** argv) {
   std::int64_t restart_mib = 64;
   int interval_ms = 50;
   std::optional<std::string> job_arg;
-  bool rollback_journal = false;
+  bool scan_file = true;
+  std::size_t commit_bytes = kScanCommitBytes;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--page-size") {
@@ -180,11 +185,13 @@ int Run(int argc, char** argv) {
       restart_mib = Number(flag, argv[i + 1]);
     } else if (flag == "--interval-ms") {
       interval_ms = static_cast<int>(Number(flag, argv[i + 1]));
-    } else if (flag == "--journal") {
-      const std::string mode = argv[i + 1];
-      if (mode != "wal" && mode != "truncate")
-        Fail("--journal is wal or truncate, not " + mode);
-      rollback_journal = mode == "truncate";
+    } else if (flag == "--store") {
+      const std::string store = argv[i + 1];
+      if (store != "file" && store != "main")
+        Fail("--store is file or main, not " + store);
+      scan_file = store == "file";
+    } else if (flag == "--commit-mib") {
+      commit_bytes = static_cast<std::size_t>(Number(flag, argv[i + 1])) << 20;
     } else if (flag == "--job") {
       job_arg = argv[i + 1];
     } else {
@@ -254,45 +261,55 @@ int Run(int argc, char** argv) {
 
   // The replay, as the storing thread writes.
   const std::filesystem::path dest = dest_dir / "replay.db";
+  const ScanFiles files(dest.string());
   for (const char* suffix : {"", "-wal", "-shm"})
     std::filesystem::remove(dest.string() + suffix);
+  std::filesystem::remove_all(files.directory());
   OpenOptions create;
   create.page_size = page_size;
   Database db = OpenAndMigrate(dest.string(), create);
-  if (rollback_journal) {
-    Statement mode(db, "PRAGMA journal_mode = TRUNCATE");
-    const std::string now = mode.Step() ? mode.ColumnText(0) : std::string();
-    if (now != "truncate")
-      Fail("SQLite kept journal mode '" + now + "', not truncate");
-    db.Execute("PRAGMA synchronous = NORMAL");
-  }
   JobRepository jobs(db);
-  ScanRepository scans(db);
   NewJob new_job;
   new_job.mode = "through_transmission";
   new_job.request_json = "{}";
   new_job.points_total = info->records_expected;
   const std::string id = jobs.Insert(new_job).id;
+  std::optional<Database> file;
+  if (scan_file) file = files.OpenForWriting(id);
+  Database& scan_db = file ? *file : db;
+  ScanRepository scans(scan_db);
   scans.Create(id, info->settings_json, info->samples_per_record,
                info->records_expected, info->compression, info->zstd_level);
 
   const auto t0 = Clock::now();
   const double cpu0 = ThreadCpuSeconds();
   std::int64_t stored = 0;
+  std::size_t transactions = 0;
   double commits_s = 0.0, commit_cpu_s = 0.0;
   {
-    std::optional<BackgroundCheckpointer> checkpointer;
-    if (!rollback_journal)
-      checkpointer.emplace(db, std::chrono::milliseconds(interval_ms),
-                           restart_mib << 20);
+    BackgroundCheckpointer checkpointer(
+        db, std::chrono::milliseconds(interval_ms), restart_mib << 20);
     auto last_progress = t0;
-    for (const Chunk& chunk : chunks) {
-      stored = chunk.encoded->first_record() +
-               static_cast<std::int64_t>(chunk.encoded->records());
-      Transaction tx(db);
-      scans.AppendEncoded(id, *chunk.encoded);
-      jobs.SaveCheckpoint(id, "{\"records\":" + std::to_string(stored) + "}");
-      tx.Commit();
+    std::optional<Transaction> tx;
+    std::size_t pending_bytes = 0;
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      const EncodedChunk& chunk = *chunks[c].encoded;
+      if (!tx) tx.emplace(scan_db);
+      scans.AppendEncoded(id, chunk);
+      stored =
+          chunk.first_record() + static_cast<std::int64_t>(chunk.records());
+      pending_bytes +=
+          chunk.packed_records().size() + chunk.stored_samples().size();
+      const bool last = c + 1 == chunks.size();
+      if (scan_file && pending_bytes < commit_bytes && !last) continue;
+      const std::string checkpoint =
+          "{\"records\":" + std::to_string(stored) + "}";
+      if (!scan_file) jobs.SaveCheckpoint(id, checkpoint);
+      tx->Commit();
+      tx.reset();
+      pending_bytes = 0;
+      ++transactions;
+      if (scan_file) jobs.SaveCheckpoint(id, checkpoint);
       const auto now = Clock::now();
       if (now - last_progress >= std::chrono::milliseconds(100)) {
         last_progress = now;
@@ -304,8 +321,8 @@ int Run(int argc, char** argv) {
     commits_s = Seconds(Clock::now() - t0);
     commit_cpu_s = ThreadCpuSeconds() - cpu0;
   }
-  if (!rollback_journal)
-    db.Checkpoint();  // the rest of the WAL into the file, synced
+  // The rest of the WAL into the file, synced (the scan file's commits are).
+  if (!scan_file) db.Checkpoint();
   const double durable_s = Seconds(Clock::now() - t0);
 
   const double floor_after = WriteFloor(dest_dir, bytes);
@@ -318,17 +335,17 @@ int Run(int argc, char** argv) {
          std::to_string(replayed ? replayed->records_stored : 0) +
          " records of " + std::to_string(info->records_stored));
   struct stat st {};
-  stat(dest.c_str(), &st);
+  stat(scan_file ? files.PathOf(id).c_str() : dest.c_str(), &st);
 
   const double mb = static_cast<double>(bytes) / 1e6;
   std::printf(
-      "storage replay, %lld records in %zu chunks (samples: %s), %lld B "
-      "pages, %s journal\n",
-      static_cast<long long>(stored), chunks.size(),
+      "storage replay, %lld records in %zu chunks and %zu transactions "
+      "(samples: %s), %lld B pages, %s\n",
+      static_cast<long long>(stored), chunks.size(), transactions,
       std::string(ToString(info->compression)).c_str(),
-      static_cast<long long>(db.QueryInt64("PRAGMA page_size")),
-      rollback_journal ? "rollback (truncate)" : "WAL");
-  std::printf("  bytes                  %8.1f MB (database file %.1f MB)\n", mb,
+      static_cast<long long>(scan_db.QueryInt64("PRAGMA page_size")),
+      scan_file ? "scan file (rollback journal)" : "main database (WAL)");
+  std::printf("  bytes                  %8.1f MB (file %.1f MB)\n", mb,
               static_cast<double>(st.st_size) / 1e6);
   std::printf(
       "  committed              %8.2f s   %8.0f A-scans/s  %7.1f MB/s  (CPU "

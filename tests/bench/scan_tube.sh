@@ -128,7 +128,10 @@ t1=$(date +%s.%N)
 cpu_end=$(cpu_ticks)
 rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 
-read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$tmp/tube.db" \
+# The records live in the job's scan file (storage/scan_file.h).
+scan_db="$tmp/tube.db.scans/$id.db"
+[ -f "$scan_db" ] || scan_db="$tmp/tube.db"
+read -r records chunks stored raw compression_used < <(sqlite3 -separator ' ' "$scan_db" \
   "SELECT records_stored, chunks, sample_bytes_stored, sample_bytes_raw, compression FROM scans WHERE job_id = '$id'")
 # The acquisition's own account: wall and CPU time of the loop thread (board,
 # pulser), of the workers (poses, A-scan synthesis, record conversion and
@@ -144,6 +147,8 @@ read -r a_wall a_loop a_sink a_lwait a_swait a_rss0 a_rss1 a_nw a_wcpu a_wwait <
 record_bytes=$((records * 260))
 bytes=$((stored + record_bytes))
 db_bytes=$(stat -c %s "$tmp/tube.db")
+scan_bytes=0
+[ "$scan_db" = "$tmp/tube.db" ] || scan_bytes=$(stat -c %s "$scan_db")
 wal_bytes=$(stat -c %s "$tmp/tube.db-wal" 2>/dev/null || echo 0)
 
 # The floor: the same number of bytes through dd with fdatasync, same directory.
@@ -155,7 +160,7 @@ rm -f "$tmp/dd.bin"
 
 awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" \
     -v pts="$points" -v bytes="$bytes" -v raw="$raw" -v stored="$stored" -v rb="$record_bytes" \
-    -v dbb="$db_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
+    -v dbb="$db_bytes" -v scb="$scan_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
     -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
     -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
     -v r0="$a_rss0" -v r1="$a_rss1" -v nw="$a_nw" -v aws="$a_wcpu" -v aww="$a_wwait" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
@@ -172,7 +177,7 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "    %d workers            CPU %.2f s (%.1f us/A-scan), idle %.2f s (summed)\n", nw, aws, 1e6 * aws / n, aww;
   printf "    storing thread       CPU %.2f s (%.1f us/A-scan), idle %.2f s, busy %.2f s\n", as, 1e6 * as / n, asw, aw - asw;
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
-  printf "  database file          %8.1f MB (+ WAL %.1f MB)\n", dbb / 1e6, wal / 1e6;
+  printf "  database file          %8.1f MB (+ WAL %.1f MB), scan file %.1f MB\n", dbb / 1e6, wal / 1e6, scb / 1e6;
   printf "  peak RSS               %8.1f MB (RSS %.1f MB as the acquisition began, %.1f MB as it ended)\n", rss / 1024, r0 / 1e6, r1 / 1e6;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  acquisition / dd floor %8.2f\n", aw / dd;
@@ -184,8 +189,8 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
 # The storage path alone, without the emulation's CPU on the same two cores.
 replay=$(dirname "$binary")/../tests/bench/scan_store_replay
 if [ -x "$replay" ]; then
-  "$replay" "$tmp/tube.db" "$tmp" --job "$id"
-  rm -f "$tmp"/replay.db*
+  "$replay" "$scan_db" "$tmp" --job "$id"
+  rm -rf "$tmp"/replay.db*
 else
   echo "(no $replay: build the target scan_store_replay for the storage path alone)"
 fi

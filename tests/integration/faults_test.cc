@@ -345,8 +345,13 @@ TEST(Faults, AScanBeyondTheDatabaseQuotaFailsCleanlyAndTheServerRecovers) {
   EXPECT_EQ(sb.records, sb.scans_row);
   EXPECT_EQ(job_b["error"]["records_stored"], sb.records) << job_b.dump();
   EXPECT_TRUE(sb.contiguous);
-  // The file stays within the quota (the WAL beside it is not counted).
-  EXPECT_LE(std::filesystem::file_size(db), (16u << 20) + 4096);
+  // The file and the scan files stay within the quota (the WAL beside the
+  // file is not counted; each scan file may end a page past it).
+  const storage::ScanFiles scan_files(db.string());
+  EXPECT_TRUE(scan_files.Exists(a_id));
+  EXPECT_TRUE(scan_files.Exists(b_id));
+  EXPECT_LE(std::filesystem::file_size(db) + scan_files.TotalBytes(),
+            (16u << 20) + 4096 + 2 * storage::kScanFilePageSize);
 
   // Earlier data intact, the server serving.
   EXPECT_EQ(client.Get("/healthz").status, 200);
@@ -358,6 +363,7 @@ TEST(Faults, AScanBeyondTheDatabaseQuotaFailsCleanlyAndTheServerRecovers) {
 
   // Deleting the failed job frees its pages; a small job then completes.
   ASSERT_EQ(client.Request("DELETE", "/api/v1/jobs/" + b_id).status, 204);
+  EXPECT_FALSE(scan_files.Exists(b_id));
   EXPECT_EQ(ReadStored(db, b_id).records, 0);
   auto again = client.Post("/api/v1/jobs", PlanJob(part_id));
   ASSERT_EQ(again.status, 202) << again.body;

@@ -12,6 +12,7 @@
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
+#include "storage/scan_file.h"
 #include "storage/scan_repository.h"
 #include "tests/storage/temp_dir.h"
 
@@ -212,6 +213,21 @@ TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
   EXPECT_EQ(from_file, from_memory);
   EXPECT_NE(from_file.at("imaging.json").find("\"gated\":205"),
             std::string::npos);
+  // The file database's scan went into the job's scan file, many chunks a
+  // transaction; the in-memory one's into itself, a chunk each: the same
+  // records either way.
+  const storage::ScanFiles files(file.filename());
+  const std::vector<std::string> ids = files.JobIds();
+  ASSERT_EQ(ids.size(), 1u);
+  EXPECT_FALSE(storage::ScanRepository(file).Info(ids[0]));
+  std::optional<storage::Database> scan_file = files.OpenForReading(ids[0]);
+  ASSERT_TRUE(scan_file);
+  const auto in_file = storage::ScanRepository(*scan_file).Info(ids[0]);
+  ASSERT_TRUE(in_file);
+  const auto in_memory = storage::ScanRepository(memory).Info(ids[0]);
+  EXPECT_FALSE(in_memory);  // ids differ between the databases
+  EXPECT_EQ(in_file->records_stored, 205);
+  EXPECT_EQ(in_file->chunks, (in_file->records_stored + 63) / 64);
 }
 
 TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {

@@ -283,6 +283,38 @@ TEST(ErrorTest, KindFollowsThePrimaryCode) {
   EXPECT_NE(std::string(e.what()).find("UPDATE x"), std::string::npos);
 }
 
+TEST(DatabaseTest, ARollbackFileWritesAppendedPagesOnceAndKeepsItsJournal) {
+  TempDir dir;
+  Database db(dir.File("r.db"),
+              {.page_size = 65536, .journal = OpenOptions::Journal::kRollback});
+  {
+    Statement mode = db.Prepare("PRAGMA journal_mode");
+    ASSERT_TRUE(mode.Step());
+    EXPECT_EQ(mode.ColumnText(0), "persist");
+  }
+  EXPECT_EQ(db.QueryInt64("PRAGMA synchronous"), 2);  // FULL
+  EXPECT_EQ(db.QueryInt64("PRAGMA foreign_keys"), 1);
+  db.Execute("CREATE TABLE t (b BLOB)");
+  EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 0);
+  EXPECT_EQ(db.QueryInt64("PRAGMA page_size"), 65536);
+  // 8 MiB appended in one transaction: SQLite journals only the pages that
+  // existed when it began (the schema page, the table's root), not the
+  // appended ones, so the journal stays a few pages long.
+  {
+    Transaction tx(db);
+    Statement insert = db.Prepare("INSERT INTO t VALUES (zeroblob(1048576))");
+    for (int i = 0; i < 8; ++i) {
+      insert.Step();
+      insert.Reset();
+    }
+    tx.Commit();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.File("r.db-wal")));
+  ASSERT_TRUE(std::filesystem::exists(dir.File("r.db-journal")));
+  EXPECT_LT(std::filesystem::file_size(dir.File("r.db-journal")), 4u * 65536);
+  EXPECT_GE(std::filesystem::file_size(dir.File("r.db")), 8u << 20);
+}
+
 TEST(DatabaseTest, FileIsOpenedInWalWithForeignKeysAndIncrementalVacuum) {
   TempDir dir;
   Database db(dir.File("a.db"));

@@ -1,0 +1,194 @@
+#include "storage/scan_file.h"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <system_error>
+
+namespace utcell::storage {
+
+namespace {
+
+// Version 1: the scan tables of the main schema (versions 4 and 5 of
+// migrations.cc) for one job, whose row lives in the main database, so
+// `scans.job_id` references nothing here.
+constexpr std::string_view kScanV1 = R"sql(
+PRAGMA application_id = 1970557763;
+CREATE TABLE scans (
+  job_id TEXT PRIMARY KEY,
+  settings_json TEXT NOT NULL,
+  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
+  record_layout INTEGER NOT NULL,
+  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd', 'bitpack')),
+  zstd_level INTEGER NOT NULL,
+  records_expected INTEGER NOT NULL,
+  records_stored INTEGER NOT NULL DEFAULT 0,
+  chunks INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE scan_chunks (
+  id INTEGER PRIMARY KEY,
+  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
+  first_record INTEGER NOT NULL,
+  record_count INTEGER NOT NULL CHECK (record_count > 0),
+  u_min REAL NOT NULL,
+  u_max REAL NOT NULL,
+  v_min REAL NOT NULL,
+  v_max REAL NOT NULL,
+  records BLOB NOT NULL,
+  UNIQUE (job_id, first_record)
+);
+CREATE TABLE scan_samples (
+  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
+  raw_bytes INTEGER NOT NULL,
+  data BLOB NOT NULL
+);
+)sql";
+static_assert(kScanFileApplicationId == 1970557763);
+
+constexpr Migration kScanMigrations[] = {{1, kScanV1}};
+
+bool ValidJobId(std::string_view id) {
+  if (id.empty() || id.size() > 64) return false;
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                    (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+// A file is a scan file, or new (no schema yet); anything else is refused
+// before a migration could write into it.
+void CheckApplicationId(Database& db, const std::filesystem::path& path) {
+  const std::int64_t id = db.QueryInt64("PRAGMA application_id");
+  if (id == kScanFileApplicationId) return;
+  if (id == 0 && db.UserVersion() == 0 &&
+      db.QueryInt64("SELECT count(*) FROM sqlite_schema") == 0)
+    return;
+  throw Error(SQLITE_NOTADB,
+              "'" + path.string() +
+                  "' is not a utcell scan file (application_id " +
+                  std::to_string(id) + ")");
+}
+
+}  // namespace
+
+std::span<const Migration> ScanFileMigrations() { return kScanMigrations; }
+
+ScanFiles::ScanFiles(const std::string& main_path) {
+  if (main_path.empty() || main_path == ":memory:" ||
+      main_path.rfind("file:", 0) == 0)
+    return;
+  directory_ = std::filesystem::path(main_path + ".scans");
+}
+
+std::filesystem::path ScanFiles::PathOf(std::string_view job_id) const {
+  if (!enabled())
+    throw std::invalid_argument("an in-memory database has no scan files");
+  if (!ValidJobId(job_id))
+    throw std::invalid_argument("'" + std::string(job_id) +
+                                "' is not a job id that names a scan file");
+  return directory_ / (std::string(job_id) + ".db");
+}
+
+bool ScanFiles::Exists(std::string_view job_id) const {
+  std::error_code ec;
+  return std::filesystem::exists(PathOf(job_id), ec);
+}
+
+Database ScanFiles::OpenForWriting(std::string_view job_id,
+                                   std::uint64_t max_bytes) const {
+  const std::filesystem::path path = PathOf(job_id);
+  std::error_code ec;
+  std::filesystem::create_directories(directory_, ec);
+  if (ec)
+    throw Error(SQLITE_CANTOPEN, "cannot create the scan file directory '" +
+                                     directory_.string() +
+                                     "': " + ec.message());
+  OpenOptions options;
+  options.page_size = kScanFilePageSize;
+  options.journal = OpenOptions::Journal::kRollback;
+  Database db(path.string(), options);
+  CheckApplicationId(db, path);
+  Migrate(db, ScanFileMigrations());
+  if (max_bytes > 0) {
+    const auto page =
+        static_cast<std::uint64_t>(db.QueryInt64("PRAGMA page_size"));
+    const std::uint64_t pages = std::max<std::uint64_t>(1, max_bytes / page);
+    // A number from code, not input (PRAGMA takes no bound parameters).
+    db.QueryInt64("PRAGMA max_page_count = " + std::to_string(pages));
+  }
+  return db;
+}
+
+std::optional<Database> ScanFiles::OpenForReading(
+    std::string_view job_id) const {
+  if (!enabled() || !ValidJobId(job_id) || !Exists(job_id)) return std::nullopt;
+  const std::filesystem::path path = PathOf(job_id);
+  Database db(path.string(), {.mode = OpenOptions::Mode::kReadOnly});
+  CheckApplicationId(db, path);
+  return db;
+}
+
+bool ScanFiles::Remove(std::string_view job_id) const {
+  const std::filesystem::path path = PathOf(job_id);
+  std::filesystem::remove(path.string() + "-journal");
+  return std::filesystem::remove(path);
+}
+
+std::vector<std::string> ScanFiles::JobIds() const {
+  std::vector<std::string> ids;
+  if (!enabled()) return ids;
+  std::error_code ec;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(directory_, ec)) {
+    const std::filesystem::path& p = entry.path();
+    if (p.extension() != ".db") continue;
+    const std::string stem = p.stem().string();
+    if (ValidJobId(stem)) ids.push_back(stem);
+  }
+  return ids;
+}
+
+int ScanFiles::RollBackInterrupted() const {
+  int rolled_back = 0;
+  for (const std::string& id : JobIds()) {
+    // PERSIST zeroes the header when a transaction ends; SQLite rolls a
+    // journal back only when its header is not zero.
+    std::ifstream journal(PathOf(id).string() + "-journal", std::ios::binary);
+    char header[8] = {};
+    if (!journal.read(header, sizeof header)) continue;
+    if (std::all_of(std::begin(header), std::end(header),
+                    [](char c) { return c == 0; }))
+      continue;
+    OpenForWriting(id);  // its migration's first read rolls the journal back
+    ++rolled_back;
+  }
+  return rolled_back;
+}
+
+std::uint64_t ScanFiles::TotalBytes() const {
+  std::uint64_t total = 0;
+  if (!enabled()) return total;
+  std::error_code ec;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(directory_, ec)) {
+    std::error_code size_ec;
+    const auto size = entry.file_size(size_ec);
+    if (!size_ec) total += size;
+  }
+  return total;
+}
+
+ScanSource::ScanSource(Database& main, std::string_view job_id) : main_(main) {
+  const ScanFiles files(main.filename());
+  if (files.enabled()) file_ = files.OpenForReading(job_id);
+}
+
+}  // namespace utcell::storage
