@@ -23,14 +23,18 @@ class ScanPipelineTest : public ::testing::Test {
  protected:
   ScanPipelineTest() {
     context_.database = [this]() -> storage::Database& { return db_; };
+    part_id_ = InsertBox(db_);
+  }
+
+  /// The PMMA box with an 8 mm disc under the patch of Request(); its id.
+  static std::string InsertBox(storage::Database& db) {
     auto decoded = api::DecodePart(nlohmann::json::parse(R"({
       "name": "box", "material": "pmma",
       "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
                 "height_mm": 400, "thickness_mm": 12},
       "defects": [{"type": "disc", "surface": "x+", "center_mm": [210, 200],
                    "diameter_mm": 8, "depth_mm": 0, "transmission": 0}]})"));
-    storage::PartRepository parts(db_);
-    part_id_ = parts.Insert(api::ToNewPart(decoded)).id;
+    return storage::PartRepository(db).Insert(api::ToNewPart(decoded)).id;
   }
 
   /// A 20 × 2 mm patch at 0.5 mm: 5 lines of 41 records, over the defect.
@@ -164,17 +168,8 @@ TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
 TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
   const auto request = Request();
   const auto run = [&](storage::Database& db) {
-    storage::PartRepository parts(db);
     nlohmann::json r = request;
-    r["part_id"] =
-        parts
-            .Insert(api::ToNewPart(api::DecodePart(nlohmann::json::parse(R"({
-      "name": "box", "material": "pmma",
-      "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
-                "height_mm": 400, "thickness_mm": 12},
-      "defects": [{"type": "disc", "surface": "x+", "center_mm": [210, 200],
-                   "diameter_mm": 8, "depth_mm": 0, "transmission": 0}]})"))))
-            .id;
+    r["part_id"] = InsertBox(db);
     storage::JobRepository jobs(db);
     const auto job = jobs.Insert({.mode = "through_transmission",
                                   .request_json = r.dump(),
@@ -271,6 +266,83 @@ TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {
     ASSERT_EQ(a->samples, b->samples) << "record " << i;
     ASSERT_EQ(a->record.u_mm, b->record.u_mm) << i;
     ASSERT_EQ(a->record.time_s, b->record.time_s) << i;
+  }
+}
+
+// On a database file the scan file's own count is the checkpoint: a crash
+// between a scan file's commit and the job's checkpoint in the main database
+// leaves the job's lagging (or unset), and the resume starts where the file
+// ends. A job checkpoint ahead of the file (records lost) cannot resume.
+TEST_F(ScanPipelineTest, AScanFileResumesFromItsOwnCountWhenTheJobsLags) {
+  storage::testing::TempDir dir;
+  storage::Database db = storage::OpenAndMigrate(dir.File("resume.db"));
+  const storage::ScanFiles files(db.filename());
+  nlohmann::json request = Request();
+  request["part_id"] = InsertBox(db);
+  storage::JobRepository jobs(db);
+  const auto run = [&](const storage::JobRecord& job) {
+    JobContext context(
+        job, request, db, [] { return false; },
+        [](const storage::JobRecord&) {});
+    ScanPipeline(ScanPipeline::Options{.chunk_records = 64}).Run(context);
+  };
+  const storage::NewJob new_job{.mode = "through_transmission",
+                                .request_json = request.dump(),
+                                .part_id = request["part_id"]};
+  const std::string full = jobs.Insert(new_job).id;
+  run(*jobs.ClaimNext());
+  std::optional<storage::Database> reference = files.OpenForReading(full);
+  ASSERT_TRUE(reference);
+  storage::ScanRepository reference_scans(*reference);
+  const storage::ScanInfo info = *reference_scans.Info(full);
+  ASSERT_EQ(info.records_stored, 5 * 41);
+
+  // What the first two chunks' commit left before the crash: a scan file
+  // with 128 records, and the job's checkpoint at `checkpoint` records.
+  const auto interrupted = [&](std::optional<std::int64_t> checkpoint) {
+    const std::string id = jobs.Insert(new_job).id;
+    storage::Database file = files.OpenForWriting(id);
+    storage::ScanRepository scans(file);
+    storage::Transaction tx(file);
+    scans.Create(id, info.settings_json, info.samples_per_record,
+                 info.records_expected, info.compression, info.zstd_level);
+    reference_scans.ForEachChunk(full,
+                                 [&](const storage::ScanChunkView& c) {
+                                   scans.AppendChunk(id, c.first_record,
+                                                     c.records, c.samples);
+                                 },
+                                 {0, 128});
+    tx.Commit();
+    if (checkpoint)
+      jobs.SaveCheckpoint(id, nlohmann::json{{"records", *checkpoint}}.dump());
+    return *jobs.ClaimNext();
+  };
+  for (const std::optional<std::int64_t> lagging :
+       {std::optional<std::int64_t>{}, std::optional<std::int64_t>{64}}) {
+    const storage::JobRecord job = interrupted(lagging);
+    run(job);
+    std::optional<storage::Database> file = files.OpenForReading(job.id);
+    ASSERT_TRUE(file);
+    storage::ScanRepository scans(*file);
+    ASSERT_EQ(scans.Info(job.id)->records_stored, 5 * 41);
+    for (std::int64_t i = 0; i < 5 * 41; ++i) {
+      auto a = reference_scans.Get(full, i);
+      auto b = scans.Get(job.id, i);
+      ASSERT_TRUE(a && b) << i;
+      ASSERT_EQ(a->samples, b->samples) << "record " << i;
+      ASSERT_EQ(a->record.time_s, b->record.time_s) << i;
+    }
+    EXPECT_EQ(nlohmann::json::parse(*jobs.Get(job.id)->checkpoint_json),
+              (nlohmann::json{{"records", 5 * 41}}));
+  }
+  const storage::JobRecord ahead = interrupted(192);
+  try {
+    run(ahead);
+    FAIL() << "a checkpoint ahead of the scan file resumed";
+  } catch (const StageError& e) {
+    EXPECT_EQ(e.stage(), "scanning");
+    EXPECT_NE(std::string(e.what()).find("cannot resume"), std::string::npos)
+        << e.what();
   }
 }
 
