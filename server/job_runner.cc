@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <iostream>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "api/job_json.h"
 #include "storage/database.h"
@@ -59,9 +61,14 @@ std::string JobRunner::Recover() {
   if (orphans > 0)
     summary += "; removed " + std::to_string(orphans) +
                " scan file(s) of deleted jobs";
-  if (const int n = files.RollBackInterrupted(); n > 0)
+  std::vector<std::pair<std::string, std::string>> unreadable;
+  if (const int n = files.RollBackInterrupted(&unreadable); n > 0)
     summary += "; rolled back the last transaction of " + std::to_string(n) +
                " scan file(s)";
+  for (const auto& [id, error] : unreadable)
+    std::cerr << "utcell: the scan file of job " << id
+              << " could not be opened to roll back its last transaction: "
+              << error << "\n";
   return summary;
 }
 

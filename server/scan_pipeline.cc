@@ -686,6 +686,10 @@ void ScanPipeline::Run(JobContext& context) {
                            " records) does not match the job's checkpoint (" +
                            std::to_string(start) + "); the job cannot resume");
   } else {
+    // A job checkpoint with no scan behind it: the scan file was lost with
+    // its records (removed by hand, or a file system that did not keep it),
+    // so the scan starts again from its first record.
+    if (scan_file) start = 0;
     storage::Transaction tx(scan_db);
     scans.Create(
         context.job().id,

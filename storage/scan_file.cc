@@ -1,6 +1,8 @@
 #include "storage/scan_file.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
@@ -77,6 +79,18 @@ void CheckApplicationId(Database& db, const std::filesystem::path& path) {
                   std::to_string(id) + ")");
 }
 
+void SyncDirectory(const std::filesystem::path& directory) {
+  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0)
+    throw Error(SQLITE_IOERR, "cannot open the scan file directory '" +
+                                  directory.string() + "' to sync it");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0)
+    throw Error(SQLITE_IOERR, "cannot sync the scan file directory '" +
+                                  directory.string() + "'");
+}
+
 }  // namespace
 
 std::span<const Migration> ScanFileMigrations() { return kScanMigrations; }
@@ -114,9 +128,14 @@ Database ScanFiles::OpenForWriting(std::string_view job_id,
   OpenOptions options;
   options.page_size = kScanFilePageSize;
   options.journal = OpenOptions::Journal::kRollback;
+  const bool created = !std::filesystem::exists(path, ec);
   Database db(path.string(), options);
   CheckApplicationId(db, path);
   Migrate(db, ScanFileMigrations());
+  // SQLite syncs the file's contents, not the directory entry that names a
+  // new file: without this a power cut could lose a whole scan file whose
+  // commits had all been synced.
+  if (created) SyncDirectory(directory_);
   if (max_bytes > 0) {
     const auto page =
         static_cast<std::uint64_t>(db.QueryInt64("PRAGMA page_size"));
@@ -156,7 +175,8 @@ std::vector<std::string> ScanFiles::JobIds() const {
   return ids;
 }
 
-int ScanFiles::RollBackInterrupted() const {
+int ScanFiles::RollBackInterrupted(
+    std::vector<std::pair<std::string, std::string>>* failed) const {
   int rolled_back = 0;
   for (const std::string& id : JobIds()) {
     // PERSIST zeroes the header when a transaction ends; SQLite rolls a
@@ -167,8 +187,12 @@ int ScanFiles::RollBackInterrupted() const {
     if (std::all_of(std::begin(header), std::end(header),
                     [](char c) { return c == 0; }))
       continue;
-    OpenForWriting(id);  // its migration's first read rolls the journal back
-    ++rolled_back;
+    try {
+      OpenForWriting(id);  // its migration's first read rolls it back
+      ++rolled_back;
+    } catch (const Error& e) {
+      if (failed) failed->emplace_back(id, e.what());
+    }
   }
   return rolled_back;
 }

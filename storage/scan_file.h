@@ -29,6 +29,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "storage/database.h"
@@ -71,7 +72,8 @@ class ScanFiles {
   bool Exists(std::string_view job_id) const;
 
   /// Opens the job's scan file for writing, creating the directory and the
-  /// file and migrating its schema. `max_bytes` > 0 caps the file (PRAGMA
+  /// file (and syncing the directory, so that the new name is durable) and
+  /// migrating its schema. `max_bytes` > 0 caps the file (PRAGMA
   /// max_page_count: a write past it fails with ErrorKind::kFull). Throws
   /// Error, std::invalid_argument as PathOf.
   Database OpenForWriting(std::string_view job_id,
@@ -88,8 +90,11 @@ class ScanFiles {
   /// Rolls back the transaction a crash left in any scan file (a journal
   /// whose header is not zeroed), as a writer's first read would, so that
   /// read-only connections can open every file; for the server's start.
-  /// Returns the files rolled back. Throws Error.
-  int RollBackInterrupted() const;
+  /// Returns the files rolled back; a file that cannot be opened is skipped
+  /// and, with `failed`, named there with the error (one damaged file must
+  /// not stop the server from starting).
+  int RollBackInterrupted(
+      std::vector<std::pair<std::string, std::string>>* failed = nullptr) const;
   /// Bytes of all scan files and their journals (for the quota).
   std::uint64_t TotalBytes() const;
 

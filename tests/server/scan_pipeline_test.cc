@@ -272,7 +272,8 @@ TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {
 // On a database file the scan file's own count is the checkpoint: a crash
 // between a scan file's commit and the job's checkpoint in the main database
 // leaves the job's lagging (or unset), and the resume starts where the file
-// ends. A job checkpoint ahead of the file (records lost) cannot resume.
+// ends. A job checkpoint ahead of the file (records lost) cannot resume; one
+// with no scan file at all starts the scan again.
 TEST_F(ScanPipelineTest, AScanFileResumesFromItsOwnCountWhenTheJobsLags) {
   storage::testing::TempDir dir;
   storage::Database db = storage::OpenAndMigrate(dir.File("resume.db"));
@@ -334,6 +335,20 @@ TEST_F(ScanPipelineTest, AScanFileResumesFromItsOwnCountWhenTheJobsLags) {
     }
     EXPECT_EQ(nlohmann::json::parse(*jobs.Get(job.id)->checkpoint_json),
               (nlohmann::json{{"records", 5 * 41}}));
+  }
+  // A checkpoint whose scan file is gone: the scan starts again.
+  {
+    const std::string id = jobs.Insert(new_job).id;
+    jobs.SaveCheckpoint(id, nlohmann::json{{"records", 128}}.dump());
+    const storage::JobRecord job = *jobs.ClaimNext();
+    run(job);
+    std::optional<storage::Database> file = files.OpenForReading(id);
+    ASSERT_TRUE(file);
+    storage::ScanRepository scans(*file);
+    EXPECT_EQ(scans.Info(id)->records_stored, 5 * 41);
+    EXPECT_EQ(scans.Get(id, 0)->samples, reference_scans.Get(full, 0)->samples);
+    EXPECT_EQ(scans.Get(id, 204)->samples,
+              reference_scans.Get(full, 204)->samples);
   }
   const storage::JobRecord ahead = interrupted(192);
   try {

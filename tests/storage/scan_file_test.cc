@@ -196,8 +196,21 @@ TEST(ScanFilesTest, AWriterKilledInACommitIsRolledBackAtTheNextStart) {
   int status = 0;
   ASSERT_EQ(waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(files.RollBackInterrupted(), 1);
+  // A damaged file beside it is named, not fatal.
+  {
+    std::ofstream(files.PathOf("junk"))
+        << "not a database, but long enough to be read as one";
+  }
+  {
+    std::ofstream(files.PathOf("junk").string() + "-journal")
+        << "nonzero header bytes";
+  }
+  std::vector<std::pair<std::string, std::string>> failed;
+  EXPECT_EQ(files.RollBackInterrupted(&failed), 1);
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].first, "junk");
   EXPECT_EQ(files.RollBackInterrupted(), 0);
+  files.Remove("junk");
   std::optional<Database> db = files.OpenForReading("hot");
   ASSERT_TRUE(db);
   EXPECT_EQ(ScanRepository(*db).Info("hot")->records_stored, 200);
