@@ -58,8 +58,6 @@ bool IsCellShape(const parts::Part& part) {
          std::holds_alternative<parts::TubeShape>(part.shape());
 }
 
-/// Free bytes on the file system that holds the database (max when unknown,
-/// e.g. in memory).
 /// The cap of a job's scan file under --max-db-bytes (0: none): what the
 /// quota leaves, plus what the file already holds (a resumed job).
 std::uint64_t ScanFileQuota(storage::Database& db,
@@ -72,6 +70,8 @@ std::uint64_t ScanFileQuota(storage::Database& db,
   return std::max<std::uint64_t>(1, *free + (ec ? 0 : own));
 }
 
+/// Free bytes on the file system that holds the database (max when unknown,
+/// e.g. in memory).
 std::uint64_t FreeDiskBytes(storage::Database& db) {
   if (db.is_memory()) return UINT64_MAX;
   const std::filesystem::path dir =
@@ -279,11 +279,11 @@ struct StorableChunk : hw::PreparedChunk {
   storage::EncodedChunk encoded;
 };
 
-/// Stores the chunks in transactions of about kCommitBytes (or what arrived
-/// in kCommitAge), with the job's checkpoint, publishes progress, and turns a
-/// stop request into the acquisition's cancel flag. The records' conversion
-/// and the sample encoding run in Prepare, on the acquisition's workers;
-/// Consume, on the sink thread, only writes.
+/// Stores the chunks in transactions of about storage::kScanCommitBytes (or
+/// what arrived in kCommitAge), with the job's checkpoint, publishes
+/// progress, and turns a stop request into the acquisition's cancel flag.
+/// The records' conversion and the sample encoding run in Prepare, on the
+/// acquisition's workers; Consume, on the sink thread, only writes.
 ///
 /// Why several chunks a transaction: a scan file's commit syncs its journal
 /// and the file (storage/scan_file.h, kScanCommitBytes). A chunk is
@@ -294,6 +294,9 @@ struct StorableChunk : hw::PreparedChunk {
 /// which a resume reads from the file. A scan in the main database (an
 /// in-memory server, a job begun before scan files) commits every chunk, as
 /// request handlers would otherwise wait on the open transaction to write.
+/// In a scan file, a reader holding a read transaction for longer than the
+/// busy timeout would make a commit fail (database_locked); the server opens
+/// none while the job runs (its results answer 409).
 class StoringSink : public hw::RecordSink {
  public:
   /// Transaction size on a scan file: storage::kScanCommitBytes of stored
