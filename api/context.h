@@ -26,6 +26,8 @@ struct Limits {
   size_t max_scan_points = 5'000'000;        ///< raster points of one job
   uint64_t max_ascan_bytes = 16ull << 30;    ///< A-scan samples of one job
   size_t max_queued_jobs = 64;  ///< beyond this POST /jobs answers 503
+  /// --max-db-bytes: the database file and its scan files (0: no quota).
+  uint64_t max_db_bytes = 0;
 };
 
 struct ApiContext;

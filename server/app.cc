@@ -32,6 +32,7 @@ App::App(const Config& config)
       runner_(databases_, events_, metrics_, config.workers) {
   context_.limits.max_body_bytes = config.max_body_bytes;
   context_.limits.max_queued_jobs = config.max_queued_jobs;
+  context_.limits.max_db_bytes = config.max_db_bytes;
   context_.metrics = &metrics_;
   context_.events = &events_;
   context_.database = [this]() -> storage::Database& {
@@ -53,7 +54,8 @@ App::App(const Config& config)
   runner_.Register("through_transmission",
                    std::make_unique<ScanPipeline>(ScanPipeline::Options{
                        .compression = storage::ParseSampleCompression(
-                           config.scan_compression)}),
+                           config.scan_compression),
+                       .max_db_bytes = config.max_db_bytes}),
                    context_.job_modes["through_transmission"].resumable);
 
   router_ = api::BuildRouter(context_);

@@ -1,5 +1,6 @@
 #include "server/database_provider.h"
 
+#include <algorithm>
 #include <atomic>
 #include <map>
 
@@ -36,14 +37,11 @@ DatabaseProvider::~DatabaseProvider() {
 }
 
 void DatabaseProvider::Configure(storage::Database& db) const {
-  if (options_.max_db_bytes == 0) return;
-  const auto page =
-      static_cast<std::uint64_t>(db.QueryInt64("PRAGMA page_size"));
-  // Round up: page_size × count ≥ the quota asked for.
-  const std::uint64_t pages = (options_.max_db_bytes + page - 1) / page;
-  // max_page_count is per connection and not stored in the file, hence on
-  // every connection. SQLite never sets it below the current page count.
-  db.QueryInt64("PRAGMA max_page_count = " + std::to_string(pages));
+  ApplyQuota(db, options_.max_db_bytes);
+}
+
+void DatabaseProvider::RefreshQuota(storage::Database& db) const {
+  ApplyQuota(db, options_.max_db_bytes);
 }
 
 storage::Database& DatabaseProvider::ThisThread() {
@@ -59,19 +57,29 @@ storage::Database& DatabaseProvider::ThisThread() {
   return *db;
 }
 
+void ApplyQuota(storage::Database& db, std::uint64_t max_db_bytes) {
+  if (max_db_bytes == 0) return;
+  const auto page =
+      static_cast<std::uint64_t>(db.QueryInt64("PRAGMA page_size"));
+  const std::uint64_t scan_files =
+      storage::ScanFiles(db.filename()).TotalBytes();
+  const std::uint64_t left =
+      max_db_bytes > scan_files ? max_db_bytes - scan_files : 0;
+  // Round up: page_size × count ≥ the bytes left.
+  const std::uint64_t pages =
+      std::max<std::uint64_t>(1, (left + page - 1) / page);
+  db.QueryInt64("PRAGMA max_page_count = " + std::to_string(pages));
+}
+
 std::optional<std::uint64_t> QuotaFreeBytes(storage::Database& db) {
   const std::int64_t max_pages = db.QueryInt64("PRAGMA max_page_count");
   if (max_pages >= kSqliteMaxPageCount) return std::nullopt;
   const std::int64_t used = db.QueryInt64("PRAGMA page_count") -
                             db.QueryInt64("PRAGMA freelist_count");
   const std::int64_t page = db.QueryInt64("PRAGMA page_size");
-  const std::uint64_t free =
-      max_pages > used ? static_cast<std::uint64_t>(max_pages - used) *
-                             static_cast<std::uint64_t>(page)
-                       : 0;
-  const std::uint64_t scan_files =
-      storage::ScanFiles(db.filename()).TotalBytes();
-  return free > scan_files ? free - scan_files : 0;
+  return max_pages > used ? static_cast<std::uint64_t>(max_pages - used) *
+                                static_cast<std::uint64_t>(page)
+                          : 0;
 }
 
 }  // namespace utcell::server

@@ -13,16 +13,14 @@ namespace utcell::server {
 
 /// Limits applied to every connection of a DatabaseProvider.
 struct DatabaseProviderOptions {
-  /// Quota on the database file in bytes (0 = none). Every connection gets
-  /// PRAGMA max_page_count = ceil(max_db_bytes / page_size), so a write
-  /// that would grow the file past it fails with SQLITE_FULL
-  /// (storage::ErrorKind::kFull) and rolls back; free pages (deleted rows)
-  /// are reused first. The WAL file is not counted. A file already larger
-  /// than the quota is opened, but only writes that free or reuse pages
-  /// succeed until it is below the quota again. The scan files
-  /// (storage/scan_file.h) count against it too: a scan is refused when
-  /// file and scan files leave too little (QuotaFreeBytes), and a scan file
-  /// is capped at what they leave when its job starts.
+  /// Quota on the database file and its scan files (storage/scan_file.h)
+  /// together, in bytes (0 = none). Every connection gets a
+  /// PRAGMA max_page_count (ApplyQuota) of what the quota leaves the file
+  /// once the scan files are counted, so a write that would grow the file
+  /// past it fails with SQLITE_FULL (storage::ErrorKind::kFull) and rolls
+  /// back; free pages (deleted rows) are reused first. The WAL file is not
+  /// counted. A file already larger than its share is opened, but only writes
+  /// that free or reuse pages succeed until it is below it again.
   std::uint64_t max_db_bytes = 0;
 };
 
@@ -41,6 +39,9 @@ class DatabaseProvider {
   /// This thread's connection, opened on first use (with the quota applied).
   /// Throws storage::Error.
   storage::Database& ThisThread();
+  /// ApplyQuota(db, options().max_db_bytes): before a job, as the scan files
+  /// may have grown or gone since the connection opened.
+  void RefreshQuota(storage::Database& db) const;
   const std::string& path() const { return path_; }
   const Options& options() const { return options_; }
 
@@ -55,12 +56,21 @@ class DatabaseProvider {
       all_;  // closed with the provider
 };
 
-/// Bytes the database may still grow by under its connection's
-/// max_page_count (free pages inside the file count as space), less what its
-/// scan files hold (storage/scan_file.h: the quota covers them too), or
-/// nullopt when the connection has no quota (SQLite's default maximum). For
-/// the submission-time check beside the file system's free space, and for
-/// the cap of a scan file. Throws storage::Error.
+/// Sets `db`'s PRAGMA max_page_count to what `max_db_bytes` leaves the
+/// database file once its scan files are counted, rounded up to whole pages
+/// (page_size × count ≥ the bytes left), at least one page; SQLite never sets
+/// it below the file's page count. Does nothing when max_db_bytes is 0.
+/// max_page_count is per connection and not stored in the file, so every
+/// connection needs it, and again when the scan files have changed. Throws
+/// storage::Error.
+void ApplyQuota(storage::Database& db, std::uint64_t max_db_bytes);
+
+/// Bytes the database and its scan files may still grow by under `db`'s
+/// max_page_count as the last ApplyQuota set it (free pages inside the file
+/// count as space), or nullopt when the connection has no quota (SQLite's
+/// default maximum). For the submission-time check beside the file system's
+/// free space, and for the cap of a scan file: call ApplyQuota first. Throws
+/// storage::Error.
 std::optional<std::uint64_t> QuotaFreeBytes(storage::Database& db);
 
 }  // namespace utcell::server

@@ -228,6 +228,8 @@ void JobRunner::RunOne(storage::Database& db,
       job, std::move(request), db, [this] { return stopping_.load(); },
       [this](const storage::JobRecord& r) { Publish(r); });
   try {
+    // The job's writes are capped at what the quota leaves now.
+    databases_.RefreshQuota(db);
     mode->second.pipeline->Run(context);
     finish(JobState::kCompleted, std::nullopt);
   } catch (const Stopped&) {

@@ -62,7 +62,10 @@ bool IsCellShape(const parts::Part& part) {
 /// quota leaves, plus what the file already holds (a resumed job).
 std::uint64_t ScanFileQuota(storage::Database& db,
                             const storage::ScanFiles& files,
-                            std::string_view job_id) {
+                            std::string_view job_id,
+                            std::uint64_t max_db_bytes) {
+  if (max_db_bytes == 0) return 0;
+  ApplyQuota(db, max_db_bytes);
   const auto free = QuotaFreeBytes(db);
   if (!free) return 0;
   std::error_code ec;
@@ -599,6 +602,7 @@ api::JobMode ScanJobMode() {
     // temporary files) and, with --max-db-bytes, the quota's: the smaller
     // decides.
     storage::Database& db = context.database();
+    ApplyQuota(db, context.limits.max_db_bytes);
     const std::uint64_t free = FreeDiskBytes(db);
     const auto needed = static_cast<std::uint64_t>(1.1 * disk) + (64u << 20);
     if (free < needed) {
@@ -664,7 +668,8 @@ void ScanPipeline::Run(JobContext& context) {
   if (const storage::ScanFiles files(db.filename());
       files.enabled() && !storage::ScanRepository(db).Info(context.job().id)) {
     scan_file = files.OpenForWriting(
-        context.job().id, ScanFileQuota(db, files, context.job().id));
+        context.job().id,
+        ScanFileQuota(db, files, context.job().id, options_.max_db_bytes));
   }
   storage::Database& scan_db = scan_file ? *scan_file : db;
   storage::ScanRepository scans(scan_db);
@@ -771,6 +776,8 @@ void ScanPipeline::Run(JobContext& context) {
   // come on top of it (a peak RSS 5–11 MB above the acquisition's on the
   // tube, measured).
   malloc_trim(0);
+  // The artifacts are capped at what the quota leaves beside the scan file.
+  ApplyQuota(db, options_.max_db_bytes);
   context.SetState(storage::JobState::kImaging);
   try {
     BuildCscans(db, scan_db, context.job().id, plan, *model, request);

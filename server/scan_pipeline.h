@@ -25,6 +25,9 @@ class ScanPipeline : public Pipeline {
   struct Options {
     storage::SampleCompression compression = storage::SampleCompression::kNone;
     std::size_t chunk_records = 1024;
+    /// --max-db-bytes (0: none): caps the scan file at what the quota
+    /// leaves, and the database file's later writes with the scan counted.
+    std::uint64_t max_db_bytes = 0;
   };
   ScanPipeline() = default;
   explicit ScanPipeline(Options options) : options_(options) {}

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "storage/migrations.h"
+#include "storage/scan_file.h"
 
 namespace utcell::server {
 namespace {
@@ -94,6 +95,57 @@ TEST(DatabaseProvider, QuotaRoundsUpToWholePagesOnEveryConnection) {
     EXPECT_EQ(*free, static_cast<std::uint64_t>(193 - used) * 16384);
   }
   std::filesystem::remove(path);
+}
+
+// The quota covers the database file and its scan files together: the
+// file's share shrinks as scan files grow, on the next ApplyQuota (a job's
+// start, RefreshQuota), and grows back when they go.
+TEST(DatabaseProvider, ScanFilesCountAgainstTheQuota) {
+  std::string path = TempDb();
+  const storage::ScanFiles files(path);
+  {
+    DatabaseProvider provider(path, {.max_db_bytes = 4u << 20});
+    storage::Database& db = provider.ThisThread();
+    EXPECT_EQ(db.QueryInt64("PRAGMA max_page_count"), 256);
+    const std::uint64_t free_alone = *QuotaFreeBytes(db);
+    // 2.5 MiB of scan files: 1.5 MiB left, 96 pages of 16 KiB.
+    std::filesystem::create_directories(files.directory());
+    {
+      std::ofstream(files.PathOf("a"), std::ios::binary)
+          << std::string(2u << 20, 'a');
+      std::ofstream(files.PathOf("b"), std::ios::binary)
+          << std::string(512u << 10, 'b');
+    }
+    EXPECT_EQ(db.QueryInt64("PRAGMA max_page_count"), 256);  // until asked
+    provider.RefreshQuota(db);
+    EXPECT_EQ(db.QueryInt64("PRAGMA max_page_count"), 96);
+    EXPECT_EQ(*QuotaFreeBytes(db), free_alone - (160u << 14));
+    db.Execute("CREATE TABLE quota_probe (id INTEGER PRIMARY KEY, b BLOB)");
+    // 2 MB fit in the 4 MiB quota, not beside 2.5 MiB of scan files.
+    EXPECT_THROW(InsertBlobs(db, 40, 50'000), storage::Error);
+    InsertBlobs(db, 10, 50'000);
+    // Scan files gone, the whole quota is the file's again.
+    files.Remove("a");
+    files.Remove("b");
+    provider.RefreshQuota(db);
+    EXPECT_EQ(db.QueryInt64("PRAGMA max_page_count"), 256);
+    InsertBlobs(db, 40, 50'000);
+    // More scan files than the quota: the file keeps its pages and can only
+    // reuse free ones (SQLite never sets max_page_count below page_count).
+    std::ofstream(files.PathOf("c"), std::ios::binary)
+        << std::string(5u << 20, 'c');
+    ApplyQuota(db, 4u << 20);
+    EXPECT_EQ(db.QueryInt64("PRAGMA max_page_count"),
+              db.QueryInt64("PRAGMA page_count"));
+    EXPECT_EQ(*QuotaFreeBytes(db), static_cast<std::uint64_t>(
+                                       db.QueryInt64("PRAGMA freelist_count")) *
+                                       16384);
+    EXPECT_THROW(InsertBlobs(db, 40, 50'000), storage::Error);
+  }
+  std::filesystem::remove_all(files.directory());
+  std::filesystem::remove(path);
+  std::filesystem::remove(path + "-wal");
+  std::filesystem::remove(path + "-shm");
 }
 
 TEST(DatabaseProvider, AWriteBeyondTheQuotaFailsFullAndRollsBack) {
