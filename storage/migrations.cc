@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "storage/scan_file.h"
+
 namespace utcell::storage {
 namespace {
 
@@ -207,6 +209,11 @@ MigrationResult Migrate(Database& db, std::span<const Migration> migrations) {
 }
 
 MigrationResult Migrate(Database& db) {
+  // A scan file (storage/scan_file.h) has versions of its own: the main
+  // schema's steps must not run on it.
+  if (db.QueryInt64("PRAGMA application_id") == kScanFileApplicationId)
+    throw Error(SQLITE_NOTADB, "'" + db.filename() +
+                                   "' is a utcell scan file, not a database");
   return Migrate(db, SchemaMigrations());
 }
 

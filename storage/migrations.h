@@ -44,7 +44,8 @@ struct MigrationResult {
 /// called inside a transaction.
 MigrationResult Migrate(Database& db, std::span<const Migration> migrations);
 
-/// Migrate(db, SchemaMigrations()).
+/// Migrate(db, SchemaMigrations()); throws Error (SQLITE_NOTADB) for a scan
+/// file (storage/scan_file.h), whose schema is not this one.
 MigrationResult Migrate(Database& db);
 
 /// Opens `path` and migrates it to the latest schema. Throws as Database and

@@ -128,10 +128,18 @@ TEST(ScanFilesTest, NeitherKindOfFileIsTakenForTheOther) {
   std::filesystem::copy_file(dir.File("u.db"), files.PathOf("main"));
   EXPECT_THROW(files.OpenForWriting("main"), Error);
   EXPECT_THROW(files.OpenForReading("main"), Error);
-  // A scan file says what it is.
+  // A scan file says what it is, and is not migrated as a main database.
   files.OpenForWriting("s");
-  Database scan(files.PathOf("s").string());
-  EXPECT_EQ(scan.QueryInt64("PRAGMA application_id"), kScanFileApplicationId);
+  {
+    Database scan(files.PathOf("s").string(),
+                  {.journal = OpenOptions::Journal::kRollback});
+    EXPECT_EQ(scan.QueryInt64("PRAGMA application_id"), kScanFileApplicationId);
+  }
+  EXPECT_THROW(OpenAndMigrate(files.PathOf("s").string(),
+                              {.journal = OpenOptions::Journal::kRollback}),
+               Error);
+  EXPECT_THROW(OpenAndMigrate(files.PathOf("s").string()), Error);
+  EXPECT_EQ(ScanFiles(dir.File("u.db")).OpenForReading("s")->UserVersion(), 1);
 }
 
 TEST(ScanFilesTest, RemoveDeletesTheFileAndItsJournal) {
