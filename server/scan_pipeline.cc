@@ -366,9 +366,7 @@ class StoringSink : public hw::RecordSink {
       if (same_db) context_.SaveCheckpoint(checkpoint);
       tx_->Commit();
     } catch (...) {
-      tx_.reset();  // rolls back what SQLite has not already
-      pending_bytes_ = 0;
-      pending_ = stored_;
+      Abandon();
       throw;
     }
     tx_.reset();
@@ -408,11 +406,7 @@ class StoringSink : public hw::RecordSink {
     try {
       scans_.AppendEncoded(context_.job().id, chunk);
     } catch (...) {
-      // SQLite may have rolled the transaction back itself (SQLITE_FULL):
-      // neither it nor its chunks are committed later.
-      tx_.reset();
-      pending_bytes_ = 0;
-      pending_ = stored_;
+      Abandon();
       throw;
     }
     pending_ =
@@ -423,6 +417,14 @@ class StoringSink : public hw::RecordSink {
         std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
       Commit();
     StopIfAsked();
+  }
+
+  // Rolls the open transaction back (SQLite may already have, as it does for
+  // SQLITE_FULL): neither it nor its chunks are committed later.
+  void Abandon() noexcept {
+    tx_.reset();
+    pending_bytes_ = 0;
+    pending_ = stored_;
   }
 
   // A user's cancel or the server's stop ends the acquisition at its next
