@@ -1,7 +1,9 @@
 #include "server/parallel.h"
 
 #include <algorithm>
+#include <condition_variable>
 #include <exception>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -38,6 +40,61 @@ Parallelism CoresParallelism(std::size_t width) {
   if (width == 0)
     width = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
   return {width, ThreadRunner()};
+}
+
+void RunInBlockOrder(
+    const Parallelism& cores, std::size_t n,
+    const std::function<void(std::size_t worker, std::size_t block)>& produce,
+    const std::function<void(std::size_t worker, std::size_t block)>& consume) {
+  if (n == 0) return;
+  std::mutex mutex;
+  std::condition_variable turn;
+  std::size_t next_block = 0;    // the next block to claim
+  std::size_t next_consume = 0;  // the block whose consume runs next
+  bool failed = false;
+  std::exception_ptr error;
+  const auto fail = [&](std::exception_ptr e) {
+    std::lock_guard lock(mutex);
+    if (!failed) error = e;
+    failed = true;
+    turn.notify_all();
+  };
+  // A worker claims blocks in order, so a block it waits to consume has a
+  // predecessor that another running worker holds (or that it consumed
+  // itself): the waits always end, even when the runner runs the workers
+  // one after another.
+  const auto work = [&](std::size_t worker) {
+    for (;;) {
+      std::size_t block;
+      {
+        std::lock_guard lock(mutex);
+        if (failed || next_block == n) return;
+        block = next_block++;
+      }
+      try {
+        produce(worker, block);
+        {
+          std::unique_lock lock(mutex);
+          turn.wait(lock, [&] { return failed || next_consume == block; });
+          if (failed) return;
+        }
+        // The turn is this worker's until it advances next_consume.
+        consume(worker, block);
+        {
+          std::lock_guard lock(mutex);
+          ++next_consume;
+        }
+        turn.notify_all();
+      } catch (...) {
+        fail(std::current_exception());
+        return;
+      }
+    }
+  };
+  const std::size_t workers =
+      std::min(std::max<std::size_t>(cores.width, 1), n);
+  cores.Run(workers, work);
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace utcell::server

@@ -1,8 +1,11 @@
 #include "server/scan_imaging.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include "api/cscan_json.h"
@@ -93,96 +96,6 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   const int full_scale =
       settings.at("units").at("full_scale_counts").get<int>();
 
-  // One pass over the scan: peak amplitude (dB re full scale) and time of
-  // flight of every A-scan. On a database file the records are split into a
-  // range per core, each read, decoded and gated on its own thread and
-  // connection (readers do not wait on each other); the ranges' results
-  // are joined in record order.
-  struct Gated {
-    std::vector<imaging::CscanSample> amplitude, tof;
-    std::int64_t skipped = 0, outside = 0;
-  };
-  const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
-  const auto gate_chunk = [&](const storage::ScanChunkView& chunk, Gated& out) {
-    for (std::size_t i = 0; i < chunk.records.size(); ++i) {
-      const storage::ScanRecord& r = chunk.records[i];
-      if (r.flags & kNoAscan) {
-        ++out.skipped;
-        continue;
-      }
-      const imaging::GateResult g = imaging::ApplyGate(
-          summary.gate,
-          {chunk.samples.subspan(i * n, n), start_us, rate_mhz, full_scale},
-          full_scale);
-      if (!g.in_record) {
-        ++out.outside;
-        continue;
-      }
-      out.amplitude.push_back({r.u_mm, r.v_mm, g.amplitude_db});
-      out.tof.push_back({r.u_mm, r.v_mm, g.tof_us});
-    }
-  };
-  const Parallelism cores =
-      scan_db.is_memory() ? Parallelism{} : CoresParallelism();
-  const std::int64_t total = info->records_stored;
-  const std::size_t tasks = cores.width;
-  std::vector<Gated> parts(tasks);
-  cores.Run(tasks, [&](std::size_t t) {
-    Gated& out = parts[t];
-    const storage::ScanChunkRange range{
-        total * static_cast<std::int64_t>(t) / static_cast<std::int64_t>(tasks),
-        t + 1 == tasks ? std::numeric_limits<std::int64_t>::max()
-                       : total * static_cast<std::int64_t>(t + 1) /
-                             static_cast<std::int64_t>(tasks)};
-    out.amplitude.reserve(static_cast<std::size_t>(total) / tasks + 1024);
-    out.tof.reserve(static_cast<std::size_t>(total) / tasks + 1024);
-    const auto visit = [&](const storage::ScanChunkView& c) {
-      gate_chunk(c, out);
-    };
-    if (tasks == 1) {
-      scans.ForEachChunk(job_id, visit, range);
-      return;
-    }
-    storage::Database reader(scan_db.filename(),
-                             {.mode = storage::OpenOptions::Mode::kReadOnly});
-    storage::ScanRepository(reader).ForEachChunk(job_id, visit, range);
-  });
-  std::vector<imaging::CscanSample> amplitude, tof;
-  amplitude.reserve(static_cast<std::size_t>(total));
-  tof.reserve(static_cast<std::size_t>(total));
-  std::int64_t outside = 0;
-  for (Gated& p : parts) {
-    amplitude.insert(amplitude.end(), p.amplitude.begin(), p.amplitude.end());
-    tof.insert(tof.end(), p.tof.begin(), p.tof.end());
-    summary.skipped += p.skipped;
-    outside += p.outside;
-    std::vector<imaging::CscanSample>().swap(p.amplitude);
-    std::vector<imaging::CscanSample>().swap(p.tof);
-  }
-  summary.gated = static_cast<std::int64_t>(amplitude.size());
-  timer.Step("decode_and_gate");
-  if (summary.gated == 0) {
-    const double record_us = info->samples_per_record / rate_mhz;
-    throw StageError(
-        "imaging",
-        "no A-scan could be gated: the gate [" +
-            std::to_string(summary.gate.start_us) + ", " +
-            std::to_string(summary.gate.start_us + summary.gate.length_us) +
-            "] us lies outside the record [" + std::to_string(start_us) + ", " +
-            std::to_string(start_us + record_us) + "] us",
-        {{"gated", 0}, {"outside_gate", outside}});
-  }
-
-  // Amplitudes relative to the sound area: the median A-scan is the 0 dB
-  // level, so a defect shows as a negative value.
-  {
-    std::vector<double> db(amplitude.size());
-    for (std::size_t i = 0; i < amplitude.size(); ++i)
-      db[i] = amplitude[i].value;
-    summary.reference_db = imaging::FiniteMedian(db);
-    for (auto& s : amplitude) s.value -= summary.reference_db;
-  }
-
   // The grid: scan pitches along the surface's u and v.
   const parts::Surface& surface = *plan.surface;
   const bool along_u = plan.scan.raster.scan_axis == parts::ScanAxis::kU;
@@ -196,15 +109,143 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   const parts::UvBounds bounds = surface.bounds();
   const double v_period =
       bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0;
-  const imaging::GridSpec grid =
-      imaging::DeriveGridSpec(amplitude, pitch_u, pitch_v, v_period);
-  const imaging::Cscan amp =
-      imaging::GridSamples(amplitude, grid, imaging::Quantity::kAmplitudeDb,
-                           {.v_period_mm = v_period});
-  const imaging::Cscan time = imaging::GridSamples(
-      tof, grid, imaging::Quantity::kTimeOfFlightUs, {.v_period_mm = v_period});
-  std::vector<imaging::CscanSample>().swap(amplitude);
-  std::vector<imaging::CscanSample>().swap(tof);
+
+  // Two passes over the scan, neither holding more than a block of records
+  // per core: the positions of the A-scans place the grid on their lattice
+  // (imaging::GridSpecBuilder), then every A-scan is gated (peak amplitude
+  // in dB re full scale, time of flight) straight into the two C-scans. On a
+  // database file each block is read and decoded on a thread and read-only
+  // connection of its own; the blocks' results are combined in record
+  // order, so the C-scans are those of one thread, bit for bit.
+  const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
+  const std::int64_t total = info->records_stored;
+  const Parallelism cores =
+      scan_db.is_memory() ? Parallelism{} : CoresParallelism();
+  const std::size_t workers = std::max<std::size_t>(cores.width, 1);
+  // About eight blocks a worker, for balance, of at most 8192 records.
+  const std::int64_t block_records = std::clamp<std::int64_t>(
+      (total + 8 * static_cast<std::int64_t>(workers) - 1) /
+          (8 * static_cast<std::int64_t>(workers)),
+      1, 8192);
+  const std::size_t blocks =
+      static_cast<std::size_t>((total + block_records - 1) / block_records);
+  const auto block_range = [&](std::size_t b) {
+    const auto first = static_cast<std::int64_t>(b) * block_records;
+    return storage::ScanChunkRange{
+        first, b + 1 == blocks ? std::numeric_limits<std::int64_t>::max()
+                               : first + block_records};
+  };
+  struct Worker {
+    std::unique_ptr<storage::Database> reader;
+    std::unique_ptr<storage::ScanRepository> scans;
+    std::vector<std::array<double, 2>> positions;  // u, v
+    std::vector<std::array<double, 4>> gated;      // u, v, dB, tof
+    std::int64_t skipped = 0;
+  };
+  std::vector<Worker> state(workers);
+  const auto repository = [&](std::size_t w) -> storage::ScanRepository& {
+    if (workers == 1) return scans;
+    Worker& s = state[w];
+    if (!s.scans) {
+      s.reader = std::make_unique<storage::Database>(
+          scan_db.filename(),
+          storage::OpenOptions{.mode = storage::OpenOptions::Mode::kReadOnly});
+      s.scans = std::make_unique<storage::ScanRepository>(*s.reader);
+    }
+    return *s.scans;
+  };
+
+  imaging::GridSpecBuilder lattice(pitch_u, pitch_v, v_period);
+  RunInBlockOrder(
+      cores, blocks,
+      [&](std::size_t w, std::size_t b) {
+        Worker& s = state[w];
+        s.positions.clear();
+        repository(w).ForEachChunkRecords(
+            job_id,
+            [&](const storage::ScanChunkView& chunk) {
+              for (const storage::ScanRecord& r : chunk.records) {
+                if (r.flags & kNoAscan)
+                  ++s.skipped;
+                else
+                  s.positions.push_back({r.u_mm, r.v_mm});
+              }
+            },
+            block_range(b));
+      },
+      [&](std::size_t w, std::size_t) {
+        for (const auto& [u, v] : state[w].positions) lattice.Add(u, v);
+      });
+  for (Worker& s : state) {
+    summary.skipped += s.skipped;
+    std::vector<std::array<double, 2>>().swap(s.positions);
+  }
+  const std::int64_t candidates = total - summary.skipped;
+  timer.Step("positions");
+
+  // The gate's window lies in every record or in none (they share their
+  // start and length).
+  const std::vector<std::int16_t> silence(n, 0);
+  const bool in_record =
+      imaging::ApplyGate(summary.gate,
+                         {silence, start_us, rate_mhz, full_scale}, full_scale)
+          .in_record;
+  const std::int64_t outside = in_record ? 0 : candidates;
+  if (!in_record || candidates == 0) {
+    const double record_us = info->samples_per_record / rate_mhz;
+    throw StageError(
+        "imaging",
+        "no A-scan could be gated: the gate [" +
+            std::to_string(summary.gate.start_us) + ", " +
+            std::to_string(summary.gate.start_us + summary.gate.length_us) +
+            "] us lies outside the record [" + std::to_string(start_us) + ", " +
+            std::to_string(start_us + record_us) + "] us",
+        {{"gated", 0}, {"outside_gate", outside}});
+  }
+  const imaging::GridSpec grid = lattice.Build();
+  imaging::CscanBuilder amplitude(grid, imaging::Quantity::kAmplitudeDb,
+                                  {.v_period_mm = v_period});
+  imaging::CscanBuilder tof(grid, imaging::Quantity::kTimeOfFlightUs,
+                            {.v_period_mm = v_period});
+  RunInBlockOrder(
+      cores, blocks,
+      [&](std::size_t w, std::size_t b) {
+        Worker& s = state[w];
+        s.gated.clear();
+        repository(w).ForEachChunk(
+            job_id,
+            [&](const storage::ScanChunkView& chunk) {
+              for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+                const storage::ScanRecord& r = chunk.records[i];
+                if (r.flags & kNoAscan) continue;
+                const imaging::GateResult g =
+                    imaging::ApplyGate(summary.gate,
+                                       {chunk.samples.subspan(i * n, n),
+                                        start_us, rate_mhz, full_scale},
+                                       full_scale);
+                s.gated.push_back({r.u_mm, r.v_mm, g.amplitude_db, g.tof_us});
+              }
+            },
+            block_range(b));
+      },
+      [&](std::size_t w, std::size_t) {
+        for (const auto& [u, v, db, us] : state[w].gated) {
+          amplitude.Add(u, v, db);
+          tof.Add(u, v, us);
+        }
+        summary.gated += static_cast<std::int64_t>(state[w].gated.size());
+      });
+  state.clear();
+  timer.Step("decode_and_gate");
+
+  // Amplitudes relative to the sound area: its median cell is the 0 dB
+  // level, so a defect shows as a negative value. (The median of the cells,
+  // not of the A-scans: each piece of surface counts once, however many
+  // A-scans fell on it, as at a line's turn-around.)
+  imaging::Cscan amp = amplitude.Build();
+  const imaging::Cscan time = tof.Build();
+  summary.reference_db = imaging::FiniteMedian(amp.values);
+  for (double& v : amp.values) v -= summary.reference_db;
   timer.Step("grid");
 
   // Indications, sized with the job's own beam at mid-wall (through
@@ -221,18 +262,6 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       imaging::FindIndications(amp, sizer, options);
   summary.indications = indications.items.size();
   timer.Step("indications");
-
-  imaging::CscanRenderOptions render;
-  render.job = job_id;
-  const std::vector<std::uint8_t> png = imaging::CscanPng(amp, render);
-  const imaging::ColoredMesh mesh =
-      imaging::BuildCscanMesh(amp, surface, render);
-  const std::vector<std::uint8_t> ply = imaging::EncodePly(mesh);
-  const std::vector<std::uint8_t> glb = imaging::EncodeGlb(mesh);
-  timer.Step("render");
-  const auto bytes = [](const std::vector<std::uint8_t>& v) {
-    return std::as_bytes(std::span(v));
-  };
 
   nlohmann::json report = {
       {"gate",
@@ -253,23 +282,35 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       {"sizing_plane_mm", mid_wall_mm},
       {"indications", summary.indications}};
 
-  const std::string cscan_json = Text(api::CscanJson(amp));
-  const std::string cscan_tof_json = Text(api::CscanJson(time));
-  const std::string cscan_csv = imaging::CscanCsv(amp);
-  timer.Step("encode");
-  // The steps before the store (its own time is in the job's).
-  report["timing_s"] = timer.json();
-
+  // Each artifact is encoded, stored and freed before the next (the mesh and
+  // its two encodings alone take about 100 bytes a cell), all in one
+  // transaction: the job gets all of them or none.
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
-  artifacts.Put(job_id, "cscan.json", "application/json", cscan_json);
-  artifacts.Put(job_id, "cscan_tof.json", "application/json", cscan_tof_json);
-  artifacts.Put(job_id, "cscan.csv", "text/csv", cscan_csv);
-  artifacts.Put(job_id, "cscan.png", "image/png", bytes(png));
-  artifacts.Put(job_id, "cscan3d.ply", "application/x-ply", bytes(ply));
-  artifacts.Put(job_id, "cscan3d.glb", "model/gltf-binary", bytes(glb));
+  const auto put = [&](const char* name, const char* type,
+                       std::span<const std::uint8_t> bytes) {
+    artifacts.Put(job_id, name, type, std::as_bytes(bytes));
+  };
+  artifacts.Put(job_id, "cscan.json", "application/json",
+                Text(api::CscanJson(amp)));
+  artifacts.Put(job_id, "cscan_tof.json", "application/json",
+                Text(api::CscanJson(time)));
+  artifacts.Put(job_id, "cscan.csv", "text/csv", imaging::CscanCsv(amp));
   artifacts.Put(job_id, "indications.json", "application/json",
                 Text(api::IndicationsJson(indications)));
+  timer.Step("encode");
+  imaging::CscanRenderOptions render;
+  render.job = job_id;
+  put("cscan.png", "image/png", imaging::CscanPng(amp, render));
+  {
+    const imaging::ColoredMesh mesh =
+        imaging::BuildCscanMesh(amp, surface, render);
+    put("cscan3d.ply", "application/x-ply", imaging::EncodePly(mesh));
+    put("cscan3d.glb", "model/gltf-binary", imaging::EncodeGlb(mesh));
+  }
+  timer.Step("render");
+  // The steps before the commit (its own time is in the job's).
+  report["timing_s"] = timer.json();
   artifacts.Put(job_id, "imaging.json", "application/json", Text(report));
   tx.Commit();
   return summary;

@@ -26,17 +26,21 @@ struct ImagingSummary {
 
 /// The imaging stage of a scan job (seed 000 §5, Fig. 14, 16, 17): gates every
 /// stored A-scan (around the expected through-transmission arrival unless the
-/// request sets the gate), grids peak amplitude (dB re the sound-area level)
-/// and time of flight on the scanned surface's (u, v) at the scan pitches,
-/// segments and sizes the indications with the job's beam, and stores the
-/// artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png, cscan3d.ply,
-/// cscan3d.glb, indications.json and imaging.json (with "timing_s", the
-/// wall time of its steps). Reads the scan a chunk at a time, split into a
-/// range of records per core on a database file, each range read, decoded
-/// and gated on its own thread and read-only connection; the results do not
-/// depend on the number of cores. The scan is read from `scan_db` (the job's
-/// scan file, or `db`), the artifacts stored in `db`. Throws
-/// StageError("imaging") when nothing could be gated.
+/// request sets the gate), grids peak amplitude (dB re the sound-area level,
+/// the median cell) and time of flight on the scanned surface's (u, v) at the
+/// scan pitches, segments and sizes the indications with the job's beam, and
+/// stores the artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png,
+/// cscan3d.ply, cscan3d.glb, indications.json and imaging.json (with
+/// "timing_s", the wall time of its steps), in one transaction. Memory: the
+/// grids and one artifact at a time, nothing per A-scan. Two passes read the
+/// scan in blocks of records: the positions place the grid
+/// (imaging::GridSpecBuilder), then the A-scans are gated into it
+/// (imaging::CscanBuilder). On a database file the blocks are read, decoded
+/// and gated on a thread and read-only connection per core, and combined in
+/// record order (RunInBlockOrder): the results do not depend on the number of
+/// cores, bit for bit. The scan is read from `scan_db` (the job's scan file,
+/// or `db`), the artifacts stored in `db`. Throws StageError("imaging") when
+/// nothing could be gated.
 ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                            const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,

@@ -490,6 +490,20 @@ std::int64_t ScanRepository::ForEachChunk(
     std::string_view job_id,
     const std::function<void(const ScanChunkView&)>& visit,
     ScanChunkRange range) {
+  return VisitChunks(job_id, visit, range, /*with_samples=*/true);
+}
+
+std::int64_t ScanRepository::ForEachChunkRecords(
+    std::string_view job_id,
+    const std::function<void(const ScanChunkView&)>& visit,
+    ScanChunkRange range) {
+  return VisitChunks(job_id, visit, range, /*with_samples=*/false);
+}
+
+std::int64_t ScanRepository::VisitChunks(
+    std::string_view job_id,
+    const std::function<void(const ScanChunkView&)>& visit,
+    ScanChunkRange range, bool with_samples) {
   auto shape = Shape(db_, job_id);
   if (!shape) return 0;
   const auto spr = static_cast<std::size_t>(shape->samples_per_record);
@@ -513,13 +527,17 @@ std::int64_t ScanRepository::ForEachChunk(
   std::int64_t visited = 0;
   for (const auto& [id, first] : chunks) {
     {
-      auto s = db_.Cached(
-          "SELECT c.record_count, c.records, s.raw_bytes, s.data FROM "
-          "scan_chunks c LEFT JOIN scan_samples s ON s.chunk_id = c.id WHERE "
-          "c.id = :id");
+      auto s = with_samples
+                   ? db_.Cached(
+                         "SELECT c.record_count, c.records, s.raw_bytes, "
+                         "s.data FROM scan_chunks c LEFT JOIN scan_samples s "
+                         "ON s.chunk_id = c.id WHERE c.id = :id")
+                   : db_.Cached(
+                         "SELECT record_count, records FROM scan_chunks WHERE "
+                         "id = :id");
       s->BindInt64(":id", id);
       if (!s->Step()) continue;  // deleted meanwhile
-      if (s->ColumnIsNull(3))
+      if (with_samples && s->ColumnIsNull(3))
         throw Error(ErrorKind::kOther, 1, "scan chunk without samples");
       const auto count = static_cast<std::size_t>(s->ColumnInt64(0));
       const auto packed = s->ColumnBlobView(1);
@@ -528,9 +546,10 @@ std::int64_t ScanRepository::ForEachChunk(
       records.resize(count);
       for (std::size_t i = 0; i < count; ++i)
         records[i] = UnpackScanRecord(packed.data() + i * kScanRecordBytes);
-      DecodeSamples(shape->compression, s->ColumnBlobView(3),
-                    static_cast<std::size_t>(s->ColumnInt64(2)), count * spr,
-                    &codec_->dctx, samples);
+      if (with_samples)
+        DecodeSamples(shape->compression, s->ColumnBlobView(3),
+                      static_cast<std::size_t>(s->ColumnInt64(2)), count * spr,
+                      &codec_->dctx, samples);
     }
     visit(ScanChunkView{first, records, samples});
     visited += static_cast<std::int64_t>(records.size());

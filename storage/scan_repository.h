@@ -204,6 +204,13 @@ class ScanRepository {
       std::string_view job_id,
       const std::function<void(const ScanChunkView&)>& visit,
       ScanChunkRange range = {});
+  /// ForEachChunk without the samples: each chunk's records alone, its
+  /// `samples` empty. Reads and decodes the records' bytes only (about a
+  /// sixth of a bit-packed chunk, a tenth of a raw one).
+  std::int64_t ForEachChunkRecords(
+      std::string_view job_id,
+      const std::function<void(const ScanChunkView&)>& visit,
+      ScanChunkRange range = {});
 
   static constexpr int kDefaultZstdLevel = 1;
 
@@ -212,6 +219,10 @@ class ScanRepository {
   std::vector<std::int16_t> ReadSamples(std::int64_t chunk_id,
                                         SampleCompression compression,
                                         std::size_t expected_values);
+  std::int64_t VisitChunks(
+      std::string_view job_id,
+      const std::function<void(const ScanChunkView&)>& visit,
+      ScanChunkRange range, bool with_samples);
   Database& db_;
   Clock clock_;
   std::unique_ptr<Codec> codec_;

@@ -91,26 +91,51 @@ void ValidateGridSpec(const GridSpec& spec) {
   }
 }
 
-GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
-                        double pitch_v_mm, double v_period_mm) {
+GridSpecBuilder::GridSpecBuilder(double pitch_u_mm, double pitch_v_mm,
+                                 double v_period_mm)
+    : pitch_u_(pitch_u_mm),
+      pitch_v_(pitch_v_mm),
+      period_(v_period_mm),
+      u_lo_(std::numeric_limits<double>::infinity()),
+      u_hi_(-u_lo_),
+      v_lo_(u_lo_),
+      v_hi_(-u_lo_) {
   RequirePositive("pitch_u_mm", pitch_u_mm);
   RequirePositive("pitch_v_mm", pitch_v_mm);
   RequirePeriod(v_period_mm);
-  double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo;
-  double v_lo = u_lo, v_hi = -u_lo;
-  for (const CscanSample& s : samples) {
-    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm)) continue;
-    u_lo = std::min(u_lo, s.u_mm);
-    u_hi = std::max(u_hi, s.u_mm);
-    v_lo = std::min(v_lo, s.v_mm);
-    v_hi = std::max(v_hi, s.v_mm);
+  ku_ = 2.0 * kPi / pitch_u_mm;
+  kv_ = 2.0 * kPi / pitch_v_mm;
+}
+
+void GridSpecBuilder::Add(double u_mm, double v_mm) {
+  if (!std::isfinite(u_mm) || !std::isfinite(v_mm)) return;
+  if (count_ == 0) {
+    u_ref_ = u_mm;
+    v_ref_ = v_mm;
   }
-  if (!(u_hi >= u_lo)) {
+  ++count_;
+  u_lo_ = std::min(u_lo_, u_mm);
+  u_hi_ = std::max(u_hi_, u_mm);
+  v_lo_ = std::min(v_lo_, v_mm);
+  v_hi_ = std::max(v_hi_, v_mm);
+  // The lattice the raster points sit on: the circular mean of u (v) modulo
+  // the pitch. Jittered positions scatter around it, so the extreme sample
+  // (the smallest u) is not a lattice point; aligning the cells to the
+  // lattice keeps one raster point per cell centre. The angles are taken
+  // from the first sample, so that they stay small on a long scan.
+  su_ += std::sin(ku_ * (u_mm - u_ref_));
+  cu_ += std::cos(ku_ * (u_mm - u_ref_));
+  sv_ += std::sin(kv_ * (v_mm - v_ref_));
+  cv_ += std::cos(kv_ * (v_mm - v_ref_));
+}
+
+GridSpec GridSpecBuilder::Build() const {
+  if (count_ == 0) {
     throw InvalidArgument("samples",
                           "no sample has a finite (u, v); nothing to grid");
   }
   // Cell counts, guarded before the conversion to int.
-  auto count = [](const char* field, double span, double pitch) {
+  auto cells = [](const char* field, double span, double pitch) {
     const double n = std::floor(span / pitch + 0.5) + 1.0;
     if (!(n <= static_cast<double>(kMaxGridCells))) {
       throw InvalidArgument(field, "the samples span " + std::to_string(span) +
@@ -118,96 +143,104 @@ GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
     }
     return static_cast<int>(n);
   };
-  // The lattice the raster points sit on: the circular mean of u (v) modulo
-  // the pitch. Jittered positions scatter around it, so the extreme sample
-  // (the smallest u) is not a lattice point; aligning the cells to the
-  // lattice keeps one raster point per cell centre.
-  double su = 0.0, cu = 0.0, sv = 0.0, cv = 0.0;
-  const double ku = 2.0 * kPi / pitch_u_mm, kv = 2.0 * kPi / pitch_v_mm;
-  for (const CscanSample& s : samples) {
-    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm)) continue;
-    su += std::sin(ku * (s.u_mm - u_lo));
-    cu += std::cos(ku * (s.u_mm - u_lo));
-    sv += std::sin(kv * (s.v_mm - v_lo));
-    cv += std::cos(kv * (s.v_mm - v_lo));
-  }
-  auto origin = [](double lo, double s, double c, double k, double pitch) {
+  // The lattice point nearest the smallest coordinate.
+  auto origin = [](double ref, double lo, double s, double c, double k,
+                   double pitch) {
     const double phase = (s == 0.0 && c == 0.0) ? 0.0 : std::atan2(s, c) / k;
-    double o = lo + phase;
-    o -= pitch * std::floor((o - lo) / pitch + 0.5);  // nearest to lo
-    return o;
+    const double o = ref + phase;
+    return o + pitch * std::floor((lo - o) / pitch + 0.5);
   };
   GridSpec g;
-  g.u0_mm = origin(u_lo, su, cu, ku, pitch_u_mm);
-  g.v0_mm = origin(v_lo, sv, cv, kv, pitch_v_mm);
-  g.pitch_u_mm = pitch_u_mm;
-  g.pitch_v_mm = pitch_v_mm;
-  g.width = count("width", u_hi - g.u0_mm, pitch_u_mm);
-  g.height = count("height", v_hi - g.v0_mm, pitch_v_mm);
-  if (v_period_mm > 0.0 && (v_hi - v_lo) + 1.5 * pitch_v_mm >= v_period_mm) {
+  g.u0_mm = origin(u_ref_, u_lo_, su_, cu_, ku_, pitch_u_);
+  g.v0_mm = origin(v_ref_, v_lo_, sv_, cv_, kv_, pitch_v_);
+  g.pitch_u_mm = pitch_u_;
+  g.pitch_v_mm = pitch_v_;
+  g.width = cells("width", u_hi_ - g.u0_mm, pitch_u_);
+  g.height = cells("height", v_hi_ - g.v0_mm, pitch_v_);
+  if (period_ > 0.0 && (v_hi_ - v_lo_) + 1.5 * pitch_v_ >= period_) {
     // All the way round: one period, pitch adjusted so the cells tile it.
-    g.height =
-        std::max(1, static_cast<int>(std::lround(v_period_mm / pitch_v_mm)));
-    g.pitch_v_mm = v_period_mm / g.height;
+    g.height = std::max(1, static_cast<int>(std::lround(period_ / pitch_v_)));
+    g.pitch_v_mm = period_ / g.height;
   }
   ValidateGridSpec(g);
   return g;
 }
 
+GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
+                        double pitch_v_mm, double v_period_mm) {
+  GridSpecBuilder builder(pitch_u_mm, pitch_v_mm, v_period_mm);
+  for (const CscanSample& s : samples) builder.Add(s.u_mm, s.v_mm);
+  return builder.Build();
+}
+
+CscanBuilder::CscanBuilder(const GridSpec& grid, Quantity quantity,
+                           const GriddingOptions& options) {
+  ValidateGridSpec(grid);
+  RequirePeriod(options.v_period_mm);
+  out_.quantity = quantity;
+  out_.grid = grid;
+  const std::size_t cells = static_cast<std::size_t>(grid.width) * grid.height;
+  out_.values.assign(cells, 0.0);
+  counts_.assign(cells, 0);
+  inv_pu_ = 1.0 / grid.pitch_u_mm;
+  inv_pv_ = 1.0 / grid.pitch_v_mm;
+  period_ = options.v_period_mm;
+  max_ = options.combine == CellCombine::kMax;
+}
+
+void CscanBuilder::Add(double u_mm, double v_mm, double value) {
+  if (!std::isfinite(u_mm) || !std::isfinite(v_mm) || !std::isfinite(value)) {
+    ++stats_.dropped;
+    return;
+  }
+  const GridSpec& grid = out_.grid;
+  const double cu = std::floor((u_mm - grid.u0_mm) * inv_pu_ + 0.5);
+  double dv = v_mm - grid.v0_mm;
+  if (period_ > 0.0) {
+    // Into [−pitch/2, period − pitch/2): the seam cell keeps both sides.
+    dv -= period_ * std::floor((dv + 0.5 * grid.pitch_v_mm) / period_);
+  }
+  const double cv = std::floor(dv * inv_pv_ + 0.5);
+  if (!(cu >= 0.0 && cu < grid.width && cv >= 0.0 && cv < grid.height)) {
+    ++stats_.dropped;
+    return;
+  }
+  const std::size_t k =
+      static_cast<std::size_t>(cv) * grid.width + static_cast<std::size_t>(cu);
+  double& cell = out_.values[k];
+  if (counts_[k] == 0) {
+    cell = value;
+  } else if (max_) {
+    cell = std::max(cell, value);
+  } else {
+    cell += value;
+  }
+  ++counts_[k];
+  ++stats_.placed;
+}
+
+Cscan CscanBuilder::Build() {
+  for (std::size_t k = 0; k < counts_.size(); ++k) {
+    if (counts_[k] == 0) {
+      out_.values[k] = std::numeric_limits<double>::quiet_NaN();
+      ++stats_.empty_cells;
+    } else if (!max_ && counts_[k] > 1) {
+      out_.values[k] /= counts_[k];
+    }
+  }
+  std::vector<std::uint32_t>().swap(counts_);
+  Cscan out = std::move(out_);
+  out_ = Cscan{};
+  return out;
+}
+
 Cscan GridSamples(std::span<const CscanSample> samples, const GridSpec& grid,
                   Quantity quantity, const GriddingOptions& options,
                   GriddingStats* stats) {
-  ValidateGridSpec(grid);
-  RequirePeriod(options.v_period_mm);
-  Cscan out;
-  out.quantity = quantity;
-  out.grid = grid;
-  const std::size_t cells = static_cast<std::size_t>(grid.width) * grid.height;
-  out.values.assign(cells, 0.0);
-  std::vector<std::uint32_t> counts(cells, 0);
-  GriddingStats st;
-  const double inv_pu = 1.0 / grid.pitch_u_mm;
-  const double inv_pv = 1.0 / grid.pitch_v_mm;
-  const double period = options.v_period_mm;
-  const bool max = options.combine == CellCombine::kMax;
-  for (const CscanSample& s : samples) {
-    if (!std::isfinite(s.u_mm) || !std::isfinite(s.v_mm) ||
-        !std::isfinite(s.value)) {
-      ++st.dropped;
-      continue;
-    }
-    const double cu = std::floor((s.u_mm - grid.u0_mm) * inv_pu + 0.5);
-    double dv = s.v_mm - grid.v0_mm;
-    if (period > 0.0) {
-      // Into [−pitch/2, period − pitch/2): the seam cell keeps both sides.
-      dv -= period * std::floor((dv + 0.5 * grid.pitch_v_mm) / period);
-    }
-    const double cv = std::floor(dv * inv_pv + 0.5);
-    if (!(cu >= 0.0 && cu < grid.width && cv >= 0.0 && cv < grid.height)) {
-      ++st.dropped;
-      continue;
-    }
-    const std::size_t k = static_cast<std::size_t>(cv) * grid.width +
-                          static_cast<std::size_t>(cu);
-    if (counts[k] == 0) {
-      out.values[k] = s.value;
-    } else if (max) {
-      out.values[k] = std::max(out.values[k], s.value);
-    } else {
-      out.values[k] += s.value;
-    }
-    ++counts[k];
-    ++st.placed;
-  }
-  for (std::size_t k = 0; k < cells; ++k) {
-    if (counts[k] == 0) {
-      out.values[k] = std::numeric_limits<double>::quiet_NaN();
-      ++st.empty_cells;
-    } else if (!max && counts[k] > 1) {
-      out.values[k] /= counts[k];
-    }
-  }
-  if (stats != nullptr) *stats = st;
+  CscanBuilder builder(grid, quantity, options);
+  for (const CscanSample& s : samples) builder.Add(s.u_mm, s.v_mm, s.value);
+  Cscan out = builder.Build();
+  if (stats != nullptr) *stats = builder.stats();
   return out;
 }
 

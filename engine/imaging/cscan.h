@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -80,6 +81,33 @@ struct CscanSample {
 GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
                         double pitch_v_mm, double v_period_mm = 0.0);
 
+/// DeriveGridSpec one sample at a time, for samples that are never all in
+/// memory at once (a scan's positions read chunk by chunk): Add every
+/// position in the samples' order, then Build. DeriveGridSpec(samples) is
+/// Add of each sample's (u, v), then Build. The lattice phase is the circular
+/// mean relative to the first finite sample, which only rounding tells apart
+/// from relative to the smallest one. O(1) memory. Not thread-safe.
+class GridSpecBuilder {
+ public:
+  /// Throws as DeriveGridSpec for bad pitches or period.
+  GridSpecBuilder(double pitch_u_mm, double pitch_v_mm,
+                  double v_period_mm = 0.0);
+  /// Non-finite positions are skipped. Never throws.
+  void Add(double u_mm, double v_mm);
+  /// Positions added that were finite.
+  std::size_t count() const { return count_; }
+  /// Throws as DeriveGridSpec (no finite sample, too large a grid).
+  GridSpec Build() const;
+
+ private:
+  double pitch_u_ = 1.0, pitch_v_ = 1.0, period_ = 0.0;
+  double ku_ = 0.0, kv_ = 0.0;
+  double u_ref_ = 0.0, v_ref_ = 0.0;
+  double u_lo_, u_hi_, v_lo_, v_hi_;
+  double su_ = 0.0, cu_ = 0.0, sv_ = 0.0, cv_ = 0.0;
+  std::size_t count_ = 0;
+};
+
 /// How several samples landing in one cell combine.
 ///  kMean (the default): the arithmetic mean. At the scan pitch a cell
 ///   usually gets one sample; several arrive at line turn-arounds, from
@@ -110,6 +138,31 @@ struct GriddingStats {
 Cscan GridSamples(std::span<const CscanSample> samples, const GridSpec& grid,
                   Quantity quantity, const GriddingOptions& options = {},
                   GriddingStats* stats = nullptr);
+
+/// GridSamples one sample at a time: Add every sample in order, then Build;
+/// the same cells as GridSamples of those samples in that order, bit for bit.
+/// Holds the grid and one count per cell (12 bytes a cell), nothing per
+/// sample. Not thread-safe.
+class CscanBuilder {
+ public:
+  /// Throws as GridSamples for a bad grid or period.
+  CscanBuilder(const GridSpec& grid, Quantity quantity,
+               const GriddingOptions& options = {});
+  /// Places one sample (dropped and counted when non-finite or outside the
+  /// grid). Never throws.
+  void Add(double u_mm, double v_mm, double value);
+  const GriddingStats& stats() const { return stats_; }
+  /// The C-scan of the samples added; the builder is left empty. Never
+  /// throws but bad_alloc.
+  Cscan Build();
+
+ private:
+  Cscan out_;
+  std::vector<std::uint32_t> counts_;
+  GriddingStats stats_;
+  double inv_pu_ = 1.0, inv_pv_ = 1.0, period_ = 0.0;
+  bool max_ = false;
+};
 
 /// Median of the finite values (NaN when none). Copies the finite values.
 double FiniteMedian(std::span<const double> values);

@@ -188,6 +188,17 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
   EXPECT_EQ(g["height"], lines);
   EXPECT_NEAR(g["u0_mm"].get<double>(), 150.0, 0.05);
   EXPECT_NEAR(g["v0_mm"].get<double>(), 150.0, 0.05);
+  // Amplitudes are re the sound area, the median cell: 0 dB.
+  std::vector<double> cells;
+  for (const auto& row : g["values"])
+    for (const auto& value : row)
+      if (value.is_number()) cells.push_back(value.get<double>());
+  ASSERT_FALSE(cells.empty());
+  std::sort(cells.begin(), cells.end());
+  const std::size_t mid = cells.size() / 2;
+  EXPECT_NEAR(
+      cells.size() % 2 ? cells[mid] : 0.5 * (cells[mid - 1] + cells[mid]), 0.0,
+      1e-9);
   auto png = client.Get("/api/v1/jobs/" + id + "/cscan.png");
   ASSERT_EQ(png.status, 200);
   EXPECT_EQ(png.Header("content-type"), "image/png");

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -68,6 +69,91 @@ TEST(CoresParallelism, WidthIsTheCoresOrTheOneAsked) {
     order.push_back(k);
   });
   EXPECT_EQ(order, (std::vector<std::size_t>{0, 1, 2, 3}));
+}
+
+// Blocks are consumed in order, one at a time, each from the state its own
+// produce left in its worker's slot, whatever order the produces finish in.
+TEST(RunInBlockOrder, ConsumesInBlockOrderFromTheWorkersOwnState) {
+  for (const std::size_t width : {1u, 2u, 3u, 8u}) {
+    for (const std::size_t n : {0u, 1u, 2u, 5u, 40u}) {
+      const Parallelism cores = CoresParallelism(width);
+      std::vector<std::size_t> slot(width, 999);
+      std::vector<std::size_t> consumed;
+      std::atomic<int> consuming{0};
+      std::atomic<std::size_t> max_worker{0};
+      RunInBlockOrder(
+          cores, n,
+          [&](std::size_t worker, std::size_t block) {
+            // Later blocks often finish first.
+            if (block % 3 == 0)
+              std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            slot[worker] = block;
+            std::size_t seen = max_worker.load();
+            while (worker > seen &&
+                   !max_worker.compare_exchange_weak(seen, worker)) {
+            }
+          },
+          [&](std::size_t worker, std::size_t block) {
+            EXPECT_EQ(++consuming, 1);  // never two at once
+            EXPECT_EQ(slot[worker], block);
+            consumed.push_back(block);
+            --consuming;
+          });
+      std::vector<std::size_t> expected(n);
+      for (std::size_t b = 0; b < n; ++b) expected[b] = b;
+      EXPECT_EQ(consumed, expected) << width << " workers, " << n << " blocks";
+      EXPECT_LT(max_worker.load(),
+                std::max<std::size_t>(std::min(width, n), 1));
+    }
+  }
+}
+
+// The runner may run the workers one after another (ThreadRunner does when
+// no thread can be started): the first takes every block, nothing waits
+// forever.
+TEST(RunInBlockOrder, FinishesWhenTheWorkersRunOneAfterAnother) {
+  Parallelism sequential;
+  sequential.width = 4;
+  sequential.run = [](std::size_t n,
+                      const std::function<void(std::size_t)>& task) {
+    for (std::size_t k = n; k-- > 0;) task(k);  // the last worker first
+  };
+  std::vector<std::size_t> consumed, workers;
+  RunInBlockOrder(
+      sequential, 10, [](std::size_t, std::size_t) {},
+      [&](std::size_t worker, std::size_t block) {
+        consumed.push_back(block);
+        workers.push_back(worker);
+      });
+  EXPECT_EQ(consumed, (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(std::count(workers.begin(), workers.end(), 3u), 10);
+}
+
+// An exception in a produce or a consume stops the pass without a hang: no
+// block starts after it, no later block is consumed, and it is rethrown.
+TEST(RunInBlockOrder, AnExceptionStopsThePassAndIsRethrown) {
+  for (const bool in_consume : {false, true}) {
+    std::atomic<std::size_t> produced{0};
+    std::vector<std::size_t> consumed;
+    try {
+      RunInBlockOrder(
+          CoresParallelism(3), 1000,
+          [&](std::size_t, std::size_t block) {
+            ++produced;
+            if (!in_consume && block == 7) throw std::runtime_error("block 7");
+          },
+          [&](std::size_t, std::size_t block) {
+            if (in_consume && block == 7) throw std::runtime_error("block 7");
+            consumed.push_back(block);
+          });
+      FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "block 7");
+    }
+    EXPECT_EQ(consumed, (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6}));
+    // The workers under way when it failed finish their block, no more.
+    EXPECT_LE(produced.load(), 7u + 1u + 3u) << in_consume;
+  }
 }
 
 }  // namespace

@@ -349,6 +349,41 @@ TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
   EXPECT_EQ(next, 777);
 }
 
+// The records alone, without reading the samples: the same records in the
+// same chunks, and a chunk whose samples are damaged still reads.
+TEST_P(ScanRepositoryTest, ForEachChunkRecordsReadsTheRecordsWithoutSamples) {
+  Fill(777, 30, 64);
+  std::vector<ScanRecord> with, without;
+  std::vector<std::int64_t> firsts_with, firsts_without;
+  scans_.ForEachChunk(job_.id, [&](const ScanChunkView& chunk) {
+    firsts_with.push_back(chunk.first_record);
+    with.insert(with.end(), chunk.records.begin(), chunk.records.end());
+  });
+  db_.Execute("UPDATE scan_samples SET data = x'00'");
+  const std::int64_t visited = scans_.ForEachChunkRecords(
+      job_.id,
+      [&](const ScanChunkView& chunk) {
+        EXPECT_TRUE(chunk.samples.empty());
+        firsts_without.push_back(chunk.first_record);
+        without.insert(without.end(), chunk.records.begin(),
+                       chunk.records.end());
+      },
+      {64, std::numeric_limits<std::int64_t>::max()});
+  EXPECT_EQ(visited, 777 - 64);
+  ASSERT_EQ(firsts_without.size() + 1, firsts_with.size());
+  for (std::size_t k = 0; k < firsts_without.size(); ++k)
+    EXPECT_EQ(firsts_without[k], firsts_with[k + 1]);
+  ASSERT_EQ(without.size() + 64, with.size());
+  for (std::size_t i = 0; i < without.size(); ++i) {
+    EXPECT_EQ(without[i].u_mm, with[i + 64].u_mm);
+    EXPECT_EQ(without[i].v_mm, with[i + 64].v_mm);
+    EXPECT_EQ(without[i].line, with[i + 64].line);
+    EXPECT_EQ(without[i].flags, with[i + 64].flags);
+  }
+  EXPECT_THROW(scans_.ForEachChunk(job_.id, [](const ScanChunkView&) {}),
+               Error);
+}
+
 TEST_P(ScanRepositoryTest, RangesThatTileTheRecordsVisitEveryChunkOnce) {
   Fill(777, 30, 64);  // chunks start at 0, 64, ..., 768
   // Cut inside chunks and at their starts: a chunk belongs to the range its

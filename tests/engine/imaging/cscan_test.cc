@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -57,6 +58,58 @@ TEST(CscanTest, DerivedGridCoversTheRasterAtItsPitch) {
   EXPECT_THROW(DeriveGridSpec(samples, 0.0, 0.5), InvalidArgument);
   EXPECT_THROW(DeriveGridSpec(samples, 0.5, 0.5, -1.0), InvalidArgument);
   EXPECT_THROW(DeriveGridSpec(samples, 1e-6, 1e-6), InvalidArgument);
+}
+
+// The builder takes the lattice's phase from the first sample it is given,
+// DeriveGridSpec's samples from the first of theirs: any order of the same
+// samples places the same grid, to rounding.
+TEST(CscanTest, TheLatticeDoesNotDependOnTheSamplesOrder) {
+  auto samples = BoxRaster(2);
+  const GridSpec forward = DeriveGridSpec(samples, 0.5, 0.5);
+  std::mt19937_64 rng(3);
+  std::shuffle(samples.begin(), samples.end(), rng);
+  GridSpecBuilder builder(0.5, 0.5);
+  for (const CscanSample& s : samples) builder.Add(s.u_mm, s.v_mm);
+  builder.Add(std::nan(""), 1.0);  // skipped
+  EXPECT_EQ(builder.count(), samples.size());
+  const GridSpec shuffled = builder.Build();
+  EXPECT_NEAR(shuffled.u0_mm, forward.u0_mm, 1e-9);
+  EXPECT_NEAR(shuffled.v0_mm, forward.v0_mm, 1e-9);
+  EXPECT_EQ(shuffled.width, forward.width);
+  EXPECT_EQ(shuffled.height, forward.height);
+  EXPECT_THROW(GridSpecBuilder(0.5, 0.5).Build(), InvalidArgument);
+  EXPECT_THROW(GridSpecBuilder(-0.5, 0.5), InvalidArgument);
+}
+
+// A C-scan built one sample at a time is GridSamples' of the same samples in
+// the same order, and Build leaves the builder empty.
+TEST(CscanTest, TheBuilderGridsLikeGridSamples) {
+  const auto samples = BoxRaster(4);
+  const GridSpec g = DeriveGridSpec(samples, 0.5, 0.5);
+  GriddingStats expected_stats;
+  const Cscan expected =
+      GridSamples(samples, g, Quantity::kTimeOfFlightUs,
+                  {.combine = CellCombine::kMax}, &expected_stats);
+  CscanBuilder builder(g, Quantity::kTimeOfFlightUs,
+                       {.combine = CellCombine::kMax});
+  for (const CscanSample& s : samples) builder.Add(s.u_mm, s.v_mm, s.value);
+  builder.Add(1e6, 1e6, 1.0);  // outside: dropped
+  const Cscan built = builder.Build();
+  EXPECT_EQ(built.quantity, Quantity::kTimeOfFlightUs);
+  ASSERT_EQ(built.values.size(), expected.values.size());
+  for (std::size_t k = 0; k < built.values.size(); ++k) {
+    if (std::isnan(expected.values[k]))
+      EXPECT_TRUE(std::isnan(built.values[k])) << k;
+    else
+      EXPECT_EQ(built.values[k], expected.values[k]) << k;
+  }
+  EXPECT_EQ(builder.stats().placed, expected_stats.placed);
+  EXPECT_EQ(builder.stats().dropped, expected_stats.dropped + 1);
+  EXPECT_EQ(builder.stats().empty_cells, expected_stats.empty_cells);
+  builder.Add(samples[0].u_mm, samples[0].v_mm, 1.0);  // no grid any more
+  EXPECT_TRUE(builder.Build().values.empty());
+  EXPECT_THROW(CscanBuilder(GridSpec{}, Quantity::kAmplitudeDb),
+               InvalidArgument);
 }
 
 TEST(CscanTest, CellsAverageOrTakeTheMaxAndEmptyCellsAreNaN) {
