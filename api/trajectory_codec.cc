@@ -1,6 +1,7 @@
 #include "api/trajectory_codec.h"
 
 #include <cstring>
+#include <span>
 #include <stdexcept>
 
 namespace utcell::api {
@@ -103,19 +104,87 @@ std::string EncodeTrajectory(const StoredTrajectory& t) {
   return out;
 }
 
-StoredTrajectory DecodeTrajectory(std::string_view bytes) {
-  Reader in(bytes);
-  if (in.Take(sizeof kMagic) != std::string_view(kMagic, sizeof kMagic)) {
+TrajectoryLayout ReadTrajectoryLayout(std::uint64_t size,
+                                      const TrajectoryBytes& read) {
+  using L = TrajectoryLayout;
+  const auto truncated = [] {
+    return std::runtime_error("trajectory truncated");
+  };
+  const auto u64_at = [&](std::uint64_t offset) {
+    if (offset > size || size - offset < 8) throw truncated();
+    std::uint64_t v = 0;
+    read(offset, std::as_writable_bytes(std::span(&v, 1)));
+    return v;
+  };
+  if (size < sizeof kMagic) throw std::runtime_error("not a stored trajectory");
+  char magic[sizeof kMagic];
+  read(0, std::as_writable_bytes(std::span(magic)));
+  if (std::memcmp(magic, kMagic, sizeof kMagic) != 0)
     throw std::runtime_error("not a stored trajectory");
+  L layout;
+  const std::uint64_t head_len = u64_at(sizeof kMagic);
+  std::uint64_t at = sizeof kMagic + 8;
+  if (head_len > size - at) throw truncated();
+  std::string head(head_len, '\0');
+  read(at, std::as_writable_bytes(std::span(head)));
+  layout.header = nlohmann::json::parse(head);
+  at += head_len;
+  const std::uint64_t n = layout.points = u64_at(at);
+  at += 8;
+  // Each section must fit in what is left, checked before any product that
+  // could overflow.
+  const auto section = [&](std::uint64_t entry_bytes, std::uint64_t count) {
+    if (count > (size - at) / entry_bytes) throw truncated();
+    const std::uint64_t offset = at;
+    at += count * entry_bytes;
+    return offset;
+  };
+  layout.points_offset = section(L::kPointBytes, n);
+  const nlohmann::json robots =
+      layout.header.value("robots", nlohmann::json::array());
+  bool positioner = layout.header.value("positioner", false);
+  bool all_tool_poses = false;
+  // Scan plans stored before the sections were flagged always carry the
+  // positioner angles and every robot's tool poses: such a file is known by
+  // its size.
+  if (!layout.header.contains("positioner") && n > 0) {
+    bool flagged = false;
+    for (const auto& r : robots) flagged = flagged || r.contains("tool_poses");
+    // What is left must be n · 8 + k · (2 poses + n · (joints + pose)),
+    // compared without a product that could overflow.
+    const std::uint64_t k = robots.size();
+    const std::uint64_t remaining = size - at;
+    if (!flagged && k <= remaining / (2 * L::kPoseBytes)) {
+      const std::uint64_t rest = remaining - k * 2 * L::kPoseBytes;
+      if (rest % n == 0 && rest / n == 8 + k * (L::kJointBytes + L::kPoseBytes))
+        positioner = all_tool_poses = true;
+    }
   }
-  auto head_len = in.Get<uint64_t>();
-  auto header = nlohmann::json::parse(in.Take(head_len));
+  if (positioner) layout.positioner_offset = section(8, n);
+  for (const auto& r : robots) {
+    L::Robot robot;
+    robot.role = r.value("role", "");
+    robot.model = r.value("model", "");
+    robot.fixed_poses_offset = section(L::kPoseBytes, 2);
+    robot.joints_offset = section(L::kJointBytes, n);
+    if (all_tool_poses || r.value("tool_poses", false))
+      robot.tool_poses_offset = section(L::kPoseBytes, n);
+    layout.robots.push_back(std::move(robot));
+  }
+  layout.end = at;
+  return layout;
+}
+
+StoredTrajectory DecodeTrajectory(std::string_view bytes) {
+  const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
+    std::memcpy(out.data(), bytes.data() + offset, out.size());
+  };
+  const TrajectoryLayout layout = ReadTrajectoryLayout(bytes.size(), read);
+  const uint64_t n = layout.points;
   StoredTrajectory t;
-  t.surface = header.value("surface", "");
-  t.meta = header.value("meta", nlohmann::json::object());
-  const uint64_t n = in.Get<uint64_t>();
-  if (n > in.remaining() / (4 + 16 + 96))
-    throw std::runtime_error("trajectory truncated");
+  t.surface = layout.header.value("surface", "");
+  t.meta = layout.header.value("meta", nlohmann::json::object());
+  Reader in(bytes.substr(layout.points_offset));
   t.line.resize(n);
   t.u_mm.resize(n);
   t.v_mm.resize(n);
@@ -126,42 +195,27 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
     t.v_mm[i] = in.Get<double>();
     t.X_W_point[i] = in.Pose();
   }
-  const nlohmann::json robots = header.value("robots", nlohmann::json::array());
-  bool positioner = header.value("positioner", false);
-  bool all_tool_poses = false;
-  // Scan plans stored before the sections were flagged always carry the
-  // positioner angles and every robot's tool poses: such a file is known by
-  // its size.
-  if (!header.contains("positioner") && n > 0) {
-    bool flagged = false;
-    for (const auto& r : robots) flagged = flagged || r.contains("tool_poses");
-    const uint64_t k = robots.size();
-    const uint64_t full = n * 8 + k * (2 * 96 + n * (48 + 96));
-    if (!flagged && in.remaining() == full) positioner = all_tool_poses = true;
-  }
-  if (positioner) {
-    if (n > in.remaining() / 8)
-      throw std::runtime_error("trajectory truncated");
+  if (layout.positioner_offset) {
+    Reader angles(bytes.substr(*layout.positioner_offset));
     t.positioner_rad.resize(n);
-    for (double& a : t.positioner_rad) a = in.Get<double>();
+    for (double& a : t.positioner_rad) a = angles.Get<double>();
   }
-  for (const auto& r : robots) {
+  for (const TrajectoryLayout::Robot& r : layout.robots) {
     StoredTrajectory::Robot robot;
-    robot.role = r.value("role", "");
-    robot.model = r.value("model", "");
-    robot.X_W_base = in.Pose();
-    robot.X_flange_tool = in.Pose();
-    if (n > in.remaining() / 48)
-      throw std::runtime_error("trajectory truncated");
+    robot.role = r.role;
+    robot.model = r.model;
+    Reader poses(bytes.substr(r.fixed_poses_offset));
+    robot.X_W_base = poses.Pose();
+    robot.X_flange_tool = poses.Pose();
+    Reader joints(bytes.substr(r.joints_offset));
     robot.joints_rad.resize(n);
     for (auto& q : robot.joints_rad) {
-      for (double& a : q) a = in.Get<double>();
+      for (double& a : q) a = joints.Get<double>();
     }
-    if (all_tool_poses || r.value("tool_poses", false)) {
-      if (n > in.remaining() / 96)
-        throw std::runtime_error("trajectory truncated");
+    if (r.tool_poses_offset) {
+      Reader tools(bytes.substr(*r.tool_poses_offset));
       robot.X_W_tool.resize(n);
-      for (auto& X : robot.X_W_tool) X = in.Pose();
+      for (auto& X : robot.X_W_tool) X = tools.Pose();
     }
     t.robots.push_back(std::move(robot));
   }

@@ -2,9 +2,12 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -50,5 +53,38 @@ std::string EncodeTrajectory(const StoredTrajectory& t);
 /// Scan plans stored before the optional sections were flagged (they always
 /// carry both) are recognised by their size.
 StoredTrajectory DecodeTrajectory(std::string_view bytes);
+
+/// Where the sections of an encoded trajectory lie, for reading a stored one
+/// piece by piece (storage::ArtifactReader) instead of decoding it whole.
+/// Offsets are in bytes from the start; sections hold one entry per point.
+struct TrajectoryLayout {
+  static constexpr std::uint64_t kPointBytes = 4 + 16 + 96;  ///< line, u, v, X
+  static constexpr std::uint64_t kJointBytes = 6 * 8;
+  static constexpr std::uint64_t kPoseBytes = 12 * 8;  ///< top 3 × 4, by rows
+  struct Robot {
+    std::string role;
+    std::string model;
+    std::uint64_t fixed_poses_offset = 0;  ///< X_W_base, then X_flange_tool
+    std::uint64_t joints_offset = 0;       ///< 6 doubles a point (rad)
+    std::optional<std::uint64_t> tool_poses_offset;  ///< X_W_tool a point
+  };
+  nlohmann::json header;
+  std::uint64_t points = 0;
+  /// int32 line, double u_mm, v_mm, then the point frame X_W_point.
+  std::uint64_t points_offset = 0;
+  std::optional<std::uint64_t> positioner_offset;  ///< a double a point (rad)
+  std::vector<Robot> robots;
+  std::uint64_t end = 0;  ///< where the last section ends
+};
+
+/// Reads bytes [offset, offset + out.size()) of an encoded trajectory.
+using TrajectoryBytes =
+    std::function<void(std::uint64_t offset, std::span<std::byte> out)>;
+/// The layout of an encoded trajectory of `size` bytes, from its magic,
+/// header and count, read through `read`. Throws std::runtime_error as
+/// DecodeTrajectory when they are not a trajectory's or its sections do not
+/// fit in `size`.
+TrajectoryLayout ReadTrajectoryLayout(std::uint64_t size,
+                                      const TrajectoryBytes& read);
 
 }  // namespace utcell::api

@@ -17,9 +17,8 @@ PositionerAxis PositionerAxisOf(const cell::CellModel& cell) {
   return axis;
 }
 
-PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
-                                 const cell::DualTrajectory& plan,
-                                 double speed_mm_per_s) {
+void CheckCellPlan(const cell::CellModel& cell,
+                   const cell::DualTrajectory& plan, double speed_mm_per_s) {
   const auto& pts = plan.points;
   if (pts.empty())
     throw InvalidArgument("plan.points",
@@ -59,7 +58,11 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
                                   "the plan before running it");
     }
   }
+}
 
+PlannedMotion CellMotion(const cell::CellModel& cell,
+                         double first_positioner_rad, double speed_mm_per_s) {
+  const bool tracking = cell.positioner.track_each_point;
   PlannedMotion m;
   m.master_model = cell.master;
   m.slave_model = cell.slave;
@@ -69,21 +72,41 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
   // The bases at the angle the motion's θ = 0 stands for: θ = 0 itself with
   // an axis, the constant angle without one.
   const Eigen::Isometry3d X_WC =
-      cell::PartPlacement(cell, tracking ? 0.0 : theta0).inverse();
+      cell::PartPlacement(cell, tracking ? 0.0 : first_positioner_rad)
+          .inverse();
   m.X_WM = X_WC * cell.X_CM;
   m.X_WS = X_WC * cell.X_CS;
   if (tracking) m.positioner = PositionerAxisOf(cell);
+  return m;
+}
+
+PlannedPoint PlannedPointOf(const cell::CellModel& cell, const Joints& q_master,
+                            const Joints& q_slave, int line, double u_mm,
+                            double v_mm, double positioner_rad) {
+  PlannedPoint p;
+  p.q_master = q_master;
+  p.q_slave = q_slave;
+  p.line = line;
+  p.u_mm = u_mm;
+  p.v_mm = v_mm;
+  p.acquire = line >= 0;
+  p.positioner_rad = cell.positioner.track_each_point ? positioner_rad : 0.0;
+  return p;
+}
+
+PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
+                                 const cell::DualTrajectory& plan,
+                                 double speed_mm_per_s) {
+  CheckCellPlan(cell, plan, speed_mm_per_s);
+  const auto& pts = plan.points;
+  PlannedMotion m =
+      CellMotion(cell, pts.front().positioner_rad, speed_mm_per_s);
   m.points.resize(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const cell::PairedPoint& pp = pts[i];
-    PlannedPoint& p = m.points[i];
-    p.q_master = pp.master.q;
-    p.q_slave = pp.slave.q;
-    p.line = pp.point.line;
-    p.u_mm = pp.point.u_mm;
-    p.v_mm = pp.point.v_mm;
-    p.acquire = p.line >= 0;
-    p.positioner_rad = tracking ? pp.positioner_rad : 0.0;
+    m.points[i] =
+        PlannedPointOf(cell, pp.master.q, pp.slave.q, pp.point.line,
+                       pp.point.u_mm, pp.point.v_mm, pp.positioner_rad);
   }
   return m;
 }

@@ -38,6 +38,26 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
                                  const cell::DualTrajectory& plan,
                                  double speed_mm_per_s);
 
+/// MotionFromCellPlan in two steps, for a plan whose points are read back
+/// (the stored trajectory of a scan job) after the paired trajectory is
+/// released. First CheckCellPlan, which throws exactly what
+/// MotionFromCellPlan throws for `plan` and allocates nothing; then
+/// CellMotion, the motion without points (models, bases, tools, speed,
+/// positioner axis) for a plan whose first point's positioner angle is
+/// `first_positioner_rad`, and PlannedPointOf for each point. Together they
+/// give MotionFromCellPlan's motion bit for bit.
+void CheckCellPlan(const cell::CellModel& cell,
+                   const cell::DualTrajectory& plan, double speed_mm_per_s);
+PlannedMotion CellMotion(const cell::CellModel& cell,
+                         double first_positioner_rad, double speed_mm_per_s);
+/// A plan point as the motion holds it: both arms' joints, the raster line
+/// (acquire when ≥ 0), (u, v), and the positioner angle when the cell's
+/// positioner tracks each point (0 otherwise: CellMotion folds the fixed angle
+/// into the bases). Never throws.
+PlannedPoint PlannedPointOf(const cell::CellModel& cell, const Joints& q_master,
+                            const Joints& q_slave, int line, double u_mm,
+                            double v_mm, double positioner_rad);
+
 /// Master TCP path in W per mm of planned surface path, over the segments of
 /// the scan lines (consecutive acquired points of one line): Σ|Δp_TM| /
 /// Σ|Δ(u, v)|. The board's increment and the commanded speed are master TCP

@@ -8,16 +8,20 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <variant>
 #include <vector>
 
 #include "api/part_json.h"
 #include "api/problem.h"
 #include "api/scan_json.h"
+#include "api/trajectory_codec.h"
 #include "engine/geometry/errors.h"
 #include "engine/ultrasound/ascan.h"
 #include "engine/ultrasound/materials.h"
@@ -187,12 +191,17 @@ namespace {
 /// Consumes plan.dual: the motion holds what the cell needs of it, and the
 /// paired trajectory (the plan's largest per-point array) is freed before the
 /// acoustic model is built.
-hw::EmulatedCellConfig CellConfig(ScanPlan& plan,
+hw::EmulatedCellConfig CellConfig(storage::Database& db,
+                                  const std::string& job_id, ScanPlan& plan,
                                   const nlohmann::json& request) {
   hw::EmulatedCellConfig c;
-  c.motion =
-      hw::MotionFromCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
+  // The motion is read back from trajectory.bin once the paired trajectory
+  // is gone, so that the two are never in memory together.
+  hw::CheckCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
+  const std::size_t points = plan.dual.points.size();
   plan.dual = cell::DualTrajectory{};
+  c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
+                                        plan.scan.speed_mm_per_s);
   // Lead-in/out points are passed through without triggering.
   for (std::size_t i = 0; i < c.motion.points.size(); ++i)
     c.motion.points[i].acquire = c.motion.points[i].acquire && plan.triggers[i];
@@ -506,6 +515,79 @@ hw::EmulationOptions EmulationFromRequest(const nlohmann::json& request) {
   return o;
 }
 
+hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
+                                             const std::string& job_id,
+                                             const cell::CellModel& cell,
+                                             std::size_t points,
+                                             double speed_mm_per_s) {
+  using Layout = api::TrajectoryLayout;
+  std::optional<storage::ArtifactReader> reader =
+      storage::ArtifactReader::Open(db, job_id, "trajectory.bin");
+  if (!reader)
+    throw StageError("scanning",
+                     "the job's trajectory.bin, which the planning stage "
+                     "stores, is missing");
+  const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
+    reader->Read(offset, out);
+  };
+  Layout layout;
+  try {
+    layout = api::ReadTrajectoryLayout(reader->size(), read);
+  } catch (const std::runtime_error& e) {
+    throw StageError(
+        "scanning",
+        std::string("the job's trajectory.bin does not decode: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    throw StageError(
+        "scanning",
+        std::string("the job's trajectory.bin does not decode: ") + e.what());
+  }
+  if (layout.points != points || points == 0 || !layout.positioner_offset ||
+      layout.robots.size() != 2 || layout.robots[0].role != "master" ||
+      layout.robots[1].role != "slave")
+    throw StageError("scanning",
+                     "the job's trajectory.bin holds " +
+                         std::to_string(layout.points) + " points and " +
+                         std::to_string(layout.robots.size()) +
+                         " robots, not the plan's " + std::to_string(points) +
+                         " points with the positioner, master and slave");
+  const std::uint64_t angles = *layout.positioner_offset;
+  const std::uint64_t master = layout.robots[0].joints_offset;
+  const std::uint64_t slave = layout.robots[1].joints_offset;
+  double theta0 = 0.0;
+  read(angles, std::as_writable_bytes(std::span(&theta0, 1)));
+  hw::PlannedMotion m = hw::CellMotion(cell, theta0, speed_mm_per_s);
+  m.points.reserve(points);
+  // A window of points from each of the four sections it needs.
+  constexpr std::size_t kWindow = 4096;
+  std::vector<std::byte> frames(kWindow * Layout::kPointBytes);
+  std::vector<double> theta(kWindow);
+  std::vector<double> q_master(kWindow * 6), q_slave(kWindow * 6);
+  for (std::size_t first = 0; first < points; first += kWindow) {
+    const std::size_t k = std::min(kWindow, points - first);
+    read(layout.points_offset + first * Layout::kPointBytes,
+         std::span(frames).first(k * Layout::kPointBytes));
+    read(angles + first * sizeof(double),
+         std::as_writable_bytes(std::span(theta).first(k)));
+    read(master + first * Layout::kJointBytes,
+         std::as_writable_bytes(std::span(q_master).first(k * 6)));
+    read(slave + first * Layout::kJointBytes,
+         std::as_writable_bytes(std::span(q_slave).first(k * 6)));
+    for (std::size_t i = 0; i < k; ++i) {
+      const std::byte* f = frames.data() + i * Layout::kPointBytes;
+      std::int32_t line = 0;
+      double u = 0.0, v = 0.0;
+      std::memcpy(&line, f, sizeof line);
+      std::memcpy(&u, f + 4, sizeof u);
+      std::memcpy(&v, f + 12, sizeof v);
+      m.points.push_back(hw::PlannedPointOf(
+          cell, hw::Joints(q_master.data() + 6 * i),
+          hw::Joints(q_slave.data() + 6 * i), line, u, v, theta[i]));
+    }
+  }
+  return m;
+}
+
 nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
                                        const ScanPlan& plan,
                                        int samples_per_record) {
@@ -651,7 +733,8 @@ void ScanPipeline::Run(JobContext& context) {
 
   std::unique_ptr<hw::EmulatedCell> cell;
   try {
-    hw::EmulatedCellConfig config = CellConfig(plan, request);
+    hw::EmulatedCellConfig config =
+        CellConfig(context.db(), context.job().id, plan, request);
     std::vector<bool>().swap(plan.triggers);
     cell = std::make_unique<hw::EmulatedCell>(std::move(config));
   } catch (const utcell::InvalidArgument& e) {

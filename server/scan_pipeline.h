@@ -58,6 +58,21 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
 /// requested pitch): the position board's trigger increment on the surface.
 double ActualSamplingPitchMm(const ScanPlan& plan);
 
+/// The cell motion of a planned raster scan read back from the job's stored
+/// trajectory.bin (WriteScanTrajectory) a window of points at a time:
+/// hw::MotionFromCellPlan of the plan it was written from, bit for bit, but
+/// with the paired trajectory already released (a scan job's cell set-up
+/// would otherwise hold both: 296 and 128 bytes a point). Checks nothing of
+/// the points: run hw::CheckCellPlan on the plan first. Throws
+/// StageError("scanning") when the job has no trajectory.bin or it does not
+/// hold `points` points with the positioner angles and the master's and the
+/// slave's joints, and storage::Error when reading fails.
+hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
+                                             const std::string& job_id,
+                                             const cell::CellModel& cell,
+                                             std::size_t points,
+                                             double speed_mm_per_s);
+
 /// Bytes one stored record takes besides its samples.
 inline constexpr std::int64_t kStoredRecordOverheadBytes =
     static_cast<std::int64_t>(storage::kScanRecordBytes);

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <climits>
+#include <stdexcept>
 #include <utility>
 
 #include "storage/ids.h"
@@ -164,6 +165,69 @@ std::optional<Artifact> ArtifactRepository::Get(std::string_view job_id,
   a.data = s->ColumnBlob(2);
   a.created_at = s->ColumnText(3);
   return a;
+}
+
+std::optional<ArtifactReader> ArtifactReader::Open(Database& db,
+                                                   std::string_view job_id,
+                                                   std::string_view name) {
+  std::int64_t rowid = 0;
+  {
+    auto s = db.Cached(
+        "SELECT rowid FROM job_artifacts WHERE job_id = :job AND name = "
+        ":name");
+    s->BindText(":job", job_id);
+    s->BindText(":name", name);
+    if (!s->Step()) return std::nullopt;
+    rowid = s->ColumnInt64(0);
+  }
+  sqlite3_blob* blob = nullptr;
+  if (const int rc = sqlite3_blob_open(db.handle(), "main", "job_artifacts",
+                                       "data", rowid, 0, &blob);
+      rc != SQLITE_OK) {
+    sqlite3_blob_close(blob);
+    throw Error(rc, sqlite3_errmsg(db.handle()));
+  }
+  return ArtifactReader(db, blob);
+}
+
+ArtifactReader::ArtifactReader(Database& db, sqlite3_blob* blob)
+    : db_(&db),
+      blob_(blob),
+      size_(static_cast<std::uint64_t>(sqlite3_blob_bytes(blob))) {}
+
+ArtifactReader::~ArtifactReader() {
+  if (blob_ != nullptr) sqlite3_blob_close(blob_);
+}
+
+ArtifactReader::ArtifactReader(ArtifactReader&& other) noexcept
+    : db_(other.db_), blob_(other.blob_), size_(other.size_) {
+  other.blob_ = nullptr;
+}
+
+ArtifactReader& ArtifactReader::operator=(ArtifactReader&& other) noexcept {
+  if (this != &other) {
+    if (blob_ != nullptr) sqlite3_blob_close(blob_);
+    db_ = other.db_;
+    blob_ = other.blob_;
+    size_ = other.size_;
+    other.blob_ = nullptr;
+  }
+  return *this;
+}
+
+void ArtifactReader::Read(std::uint64_t offset,
+                          std::span<std::byte> out) const {
+  if (offset > size_ || out.size() > size_ - offset)
+    throw std::out_of_range("artifact read of " + std::to_string(out.size()) +
+                            " bytes at " + std::to_string(offset) +
+                            " is past its " + std::to_string(size_));
+  if (out.empty()) return;
+  // Blobs are under SQLite's 1e9-byte limit, so the offsets fit an int.
+  if (const int rc =
+          sqlite3_blob_read(blob_, out.data(), static_cast<int>(out.size()),
+                            static_cast<int>(offset));
+      rc != SQLITE_OK)
+    throw Error(rc, sqlite3_errmsg(db_->handle()));
 }
 
 std::optional<ArtifactInfo> ArtifactRepository::Stat(std::string_view job_id,

@@ -15,6 +15,8 @@
 #include "storage/clock.h"
 #include "storage/database.h"
 
+struct sqlite3_blob;
+
 namespace utcell::storage {
 
 /// One artifact with its bytes.
@@ -34,6 +36,35 @@ struct ArtifactInfo {
   std::string etag;
   std::int64_t size_bytes = 0;
   std::string created_at;
+};
+
+/// One artifact's bytes read piece by piece at any offset (incremental blob
+/// I/O), for a blob too large to hold whole (a scan's trajectory.bin). An
+/// open reader keeps a read on the row: a change of the artifact (Put,
+/// Delete) makes the next Read throw Error (SQLITE_ABORT). Same thread rules
+/// as the Database, which must outlive it.
+class ArtifactReader {
+ public:
+  /// nullopt when `job_id` has no artifact `name`. Throws Error.
+  static std::optional<ArtifactReader> Open(Database& db,
+                                            std::string_view job_id,
+                                            std::string_view name);
+  ~ArtifactReader();
+  ArtifactReader(ArtifactReader&& other) noexcept;
+  ArtifactReader& operator=(ArtifactReader&& other) noexcept;
+  ArtifactReader(const ArtifactReader&) = delete;
+  ArtifactReader& operator=(const ArtifactReader&) = delete;
+
+  std::uint64_t size() const { return size_; }
+  /// Bytes [offset, offset + out.size()) into `out`. Throws
+  /// std::out_of_range past the end, Error when SQLite fails.
+  void Read(std::uint64_t offset, std::span<std::byte> out) const;
+
+ private:
+  ArtifactReader(Database& db, sqlite3_blob* blob);
+  Database* db_ = nullptr;
+  sqlite3_blob* blob_ = nullptr;
+  std::uint64_t size_ = 0;
 };
 
 /// Artifacts in one Database (same thread rules as Database). Methods throw

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 
 namespace utcell::api {
@@ -137,6 +139,72 @@ TEST(TrajectoryCodec, RefusesForeignAndTruncatedBytes) {
       std::runtime_error);
   EXPECT_THROW(DecodeTrajectory(std::string_view(bytes).substr(0, 20)),
                std::exception);
+}
+
+// The layout names where each section lies: reading the sections at its
+// offsets gives what DecodeTrajectory gives, and every cut of the bytes is
+// refused, whatever section it falls in.
+TEST(TrajectoryCodec, TheLayoutLocatesEverySection) {
+  StoredTrajectory t = Sample(7, true);
+  for (size_t i = 0; i < 7; ++i) t.positioner_rad.push_back(0.1 * i);
+  for (size_t i = 0; i < 7; ++i) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(i, -2, 3);
+    t.robots[0].X_W_tool.push_back(X);
+  }
+  const std::string bytes = EncodeTrajectory(t);
+  std::size_t reads = 0;
+  const auto read_from = [&](const std::string& b) {
+    return [&b, &reads](std::uint64_t offset, std::span<std::byte> out) {
+      ++reads;
+      ASSERT_LE(offset + out.size(), b.size());
+      std::memcpy(out.data(), b.data() + offset, out.size());
+    };
+  };
+  const TrajectoryLayout layout =
+      ReadTrajectoryLayout(bytes.size(), read_from(bytes));
+  EXPECT_EQ(layout.points, 7u);
+  EXPECT_EQ(layout.end, bytes.size());
+  EXPECT_EQ(layout.header.value("surface", ""), "x+");
+  ASSERT_TRUE(layout.positioner_offset);
+  EXPECT_EQ(*layout.positioner_offset,
+            layout.points_offset + 7 * TrajectoryLayout::kPointBytes);
+  ASSERT_EQ(layout.robots.size(), 2u);
+  EXPECT_EQ(layout.robots[0].role, "master");
+  EXPECT_TRUE(layout.robots[0].tool_poses_offset);
+  EXPECT_FALSE(layout.robots[1].tool_poses_offset);
+  const auto at = [&](std::uint64_t offset, auto value) {
+    std::memcpy(&value, bytes.data() + offset, sizeof value);
+    return value;
+  };
+  for (size_t i = 0; i < 7; ++i) {
+    const std::uint64_t p =
+        layout.points_offset + i * TrajectoryLayout::kPointBytes;
+    EXPECT_EQ(at(p, std::int32_t{}), t.line[i]);
+    EXPECT_EQ(at(p + 4, 0.0), t.u_mm[i]);
+    EXPECT_EQ(at(p + 12, 0.0), t.v_mm[i]);
+    EXPECT_EQ(at(p + 20 + 3 * 8, 0.0), t.X_W_point[i].translation().x());
+    EXPECT_EQ(at(*layout.positioner_offset + 8 * i, 0.0), t.positioner_rad[i]);
+    for (int r = 0; r < 2; ++r)
+      EXPECT_EQ(at(layout.robots[r].joints_offset +
+                       i * TrajectoryLayout::kJointBytes + 5 * 8,
+                   0.0),
+                t.robots[r].joints_rad[i][5]);
+    EXPECT_EQ(at(*layout.robots[0].tool_poses_offset +
+                     i * TrajectoryLayout::kPoseBytes + 3 * 8,
+                 0.0),
+              double(i));
+  }
+  EXPECT_EQ(at(layout.robots[1].fixed_poses_offset + 11 * 8, 0.0), 0.0);
+  EXPECT_EQ(at(layout.robots[1].fixed_poses_offset + 12 * 8 + 11 * 8, 0.0),
+            150.0);      // X_flange_tool's z
+  EXPECT_LE(reads, 4u);  // the magic, the header's length, header, count
+  for (std::size_t cut = 0; cut < bytes.size(); ++cut) {
+    const std::string part = bytes.substr(0, cut);
+    EXPECT_THROW(ReadTrajectoryLayout(part.size(), read_from(part)),
+                 std::exception)
+        << "cut at " << cut;
+  }
 }
 
 }  // namespace

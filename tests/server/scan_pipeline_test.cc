@@ -8,6 +8,7 @@
 
 #include "api/part_json.h"
 #include "api/problem.h"
+#include "hw/cell_plan.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
@@ -398,6 +399,78 @@ TEST(EmulationFromRequestTest, MapsEveryField) {
   EXPECT_EQ(d.clock, hw::ClockKind::kFast);
   EXPECT_FALSE(d.controller_stop_at_point);
   EXPECT_FALSE(d.noise_db);
+}
+
+// The motion read back from trajectory.bin is the one the paired trajectory
+// gives, bit for bit, on a fixed positioner (the box) and a tracking one (the
+// tube all round); a trajectory.bin that is missing or of another plan is a
+// scanning-stage error.
+TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
+  auto tube_part = api::DecodePart(nlohmann::json::parse(R"({
+      "name": "tube", "material": "gfrp",
+      "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
+                "length_mm": 1500, "open_ends": 1}})"));
+  nlohmann::json tube = Request();
+  tube["part_id"] =
+      storage::PartRepository(db_).Insert(api::ToNewPart(tube_part)).id;
+  tube["scan"] = {
+      {"surface", "outer"},
+      {"region_mm", {{"u", {1400, 1420}}, {"v", {0, 785.3981633974483}}}},
+      {"scan_axis", "u"},
+      {"step_pitch_mm", 20},
+      {"sampling_pitch_mm", 2},
+      {"speed_mm_per_s", 50}};
+  storage::JobRepository jobs(db_);
+  for (const nlohmann::json& request : {Request(), tube}) {
+    const auto job = jobs.Insert({.mode = "through_transmission",
+                                  .request_json = request.dump(),
+                                  .part_id = request["part_id"]});
+    JobContext context(
+        *jobs.ClaimNext(), request, db_, [] { return false; },
+        [](const storage::JobRecord&) {});
+    const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
+    const double speed = plan.scan.speed_mm_per_s;
+    const hw::PlannedMotion want =
+        hw::MotionFromCellPlan(plan.cell, plan.dual, speed);
+    const std::size_t n = plan.dual.points.size();
+    const hw::PlannedMotion got =
+        MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed);
+    EXPECT_EQ(got.positioner.has_value(),
+              request["scan"]["surface"] == "outer");
+    EXPECT_EQ(got.positioner.has_value(), want.positioner.has_value());
+    EXPECT_TRUE(got.X_WM.matrix() == want.X_WM.matrix());
+    EXPECT_TRUE(got.X_WS.matrix() == want.X_WS.matrix());
+    EXPECT_TRUE(got.X_FMTM.matrix() == want.X_FMTM.matrix());
+    EXPECT_TRUE(got.X_FSTS.matrix() == want.X_FSTS.matrix());
+    EXPECT_EQ(got.speed_mm_per_s, want.speed_mm_per_s);
+    EXPECT_EQ(got.master_model.name, want.master_model.name);
+    ASSERT_EQ(got.points.size(), want.points.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      const hw::PlannedPoint& a = got.points[i];
+      const hw::PlannedPoint& b = want.points[i];
+      ASSERT_TRUE(a.q_master == b.q_master && a.q_slave == b.q_slave &&
+                  a.u_mm == b.u_mm && a.v_mm == b.v_mm &&
+                  a.positioner_rad == b.positioner_rad && a.line == b.line &&
+                  a.acquire == b.acquire)
+          << "point " << i;
+    }
+    if (want.positioner) {
+      std::size_t turning = 0;
+      for (const auto& p : got.points) turning += p.positioner_rad != 0.0;
+      EXPECT_GT(turning, n / 2);
+    }
+    for (const std::size_t wrong : {n - 1, n + 1}) {
+      try {
+        MotionFromStoredTrajectory(db_, job.id, plan.cell, wrong, speed);
+        ADD_FAILURE() << "a plan of " << wrong << " points was accepted";
+      } catch (const StageError& e) {
+        EXPECT_EQ(e.stage(), "scanning");
+      }
+    }
+    storage::ArtifactRepository(db_).Delete(job.id, "trajectory.bin");
+    EXPECT_THROW(MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed),
+                 StageError);
+  }
 }
 
 }  // namespace

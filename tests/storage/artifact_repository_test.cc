@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -277,6 +279,43 @@ TEST(ArtifactVacuumTest, DeletingABigArtifactShrinksTheFileAfterVacuum) {
             std::int64_t{8} << 20);
   db.Checkpoint();
   EXPECT_LT(std::filesystem::file_size(path), 1u << 20);
+}
+
+// A reader reads any range of a large artifact in place; past the end is
+// refused; a replaced artifact is not read from the old row.
+TEST_F(ArtifactRepositoryTest, AReaderReadsRangesWithoutTheWholeBlob) {
+  std::vector<std::byte> data(3 << 20);
+  std::mt19937 rng(5);
+  for (std::byte& b : data) b = static_cast<std::byte>(rng());
+  artifacts_.Put(job_.id, "trajectory.bin", "application/octet-stream", data);
+  EXPECT_FALSE(ArtifactReader::Open(db_, job_.id, "nothing.bin"));
+  EXPECT_FALSE(ArtifactReader::Open(db_, "no-such-job", "trajectory.bin"));
+  std::optional<ArtifactReader> reader =
+      ArtifactReader::Open(db_, job_.id, "trajectory.bin");
+  ASSERT_TRUE(reader);
+  EXPECT_EQ(reader->size(), data.size());
+  for (const auto& [offset, length] :
+       {std::pair<std::size_t, std::size_t>{0, 16},
+        {1'000'003, 70'000},
+        {data.size() - 5, 5},
+        {data.size(), 0}}) {
+    std::vector<std::byte> out(length);
+    reader->Read(offset, out);
+    EXPECT_TRUE(std::equal(out.begin(), out.end(), data.begin() + offset))
+        << offset;
+  }
+  std::vector<std::byte> one(1);
+  EXPECT_THROW(reader->Read(data.size(), one), std::out_of_range);
+  EXPECT_THROW(reader->Read(std::uint64_t{1} << 40, one), std::out_of_range);
+  // Moved, it still reads; the moved-from reader closes nothing twice.
+  ArtifactReader moved = std::move(*reader);
+  reader.reset();
+  moved.Read(7, one);
+  EXPECT_EQ(one[0], data[7]);
+  // Replacing the artifact expires the reader instead of serving old bytes.
+  artifacts_.Put(job_.id, "trajectory.bin", "application/octet-stream",
+                 std::string_view("new"));
+  EXPECT_THROW(moved.Read(0, one), Error);
 }
 
 }  // namespace
