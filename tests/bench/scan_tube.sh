@@ -2,9 +2,10 @@
 # Seed 000's tube at 3D-scan scale, end to end on a real server: GFRP tube OD 250, wall
 # 25, scanned all round over 250 mm of its length at 0.75 mm step and sampling pitch
 # (about 349 k A-scans of 1000 samples). Reports wall time from POST to completed, the
-# time and A-scans/s of the scanning stage, bytes written, the server's peak RSS, and,
-# in the same run, dd writing the same number of bytes with fdatasync into the same
-# directory: the floor. Only 127.0.0.1; the server is stopped on exit.
+# time and A-scans/s of the scanning stage, bytes written, the server's peak RSS
+# (overall, and per stage from samples every 10 ms), and, in the same run, dd
+# writing the same number of bytes with fdatasync into the same directory: the
+# floor. Only 127.0.0.1; the server is stopped on exit.
 #   tests/bench/scan_tube.sh [-l LENGTH_MM] [-c none|zstd|bitpack] [-k] [UTCELL_BINARY]
 #     -l  scanned length along the tube axis (default 250)
 #     -c  A-scan sample compression of the server (default: the server's default)
@@ -92,6 +93,21 @@ job_body=$(jq -n --arg part "$part" --argjson u0 "$u0" --argjson u1 "$u1" '{
                record_length_us: 20},
   emulation: {clock: "fast", seed: 1}}')
 
+# The server's RSS every 10 ms (bash builtins only: no process per sample),
+# for each stage's peak: the memory aim is a peak that does not grow with the
+# scan, and a stage's transient can be shorter than the polling below.
+sample_rss() {
+  local key value rest
+  while [ -r "/proc/$pid/status" ]; do
+    while read -r key value rest; do
+      if [ "$key" = VmRSS: ]; then echo "$EPOCHREALTIME $value"; break; fi
+    done <"/proc/$pid/status" 2>/dev/null || break
+    sleep 0.01
+  done
+}
+sample_rss >"$tmp/rss.log" &
+sampler=$!
+
 t0=$(date +%s.%N)
 reply=$(curl -s -H 'Content-Type: application/json' "$base/jobs" -d "$job_body")
 id=$(jq -r .id <<<"$reply")
@@ -127,6 +143,15 @@ t1=$(date +%s.%N)
 [ "$state" = completed ] || { echo "scan_tube: job $state: $(jq -c .error <<<"$job")" >&2; exit 1; }
 cpu_end=$(cpu_ticks)
 rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
+kill "$sampler" 2>/dev/null || true
+wait "$sampler" 2>/dev/null || true
+# Peak RSS (kB) of each stage, as the polling saw the stages change.
+read -r rss_plan rss_scan rss_image < <(awk -v t0="$t0" -v ts="$t_scan" \
+    -v ti="${t_imaging:-$t_scan_end}" -v t1="$t1" '
+  $1 >= t0 && $1 < ts && $2 > p { p = $2 }
+  $1 >= ts && $1 < ti && $2 > s { s = $2 }
+  $1 >= ti && $1 <= t1 && $2 > i { i = $2 }
+  END { printf "%d %d %d\n", p, s, i }' "$tmp/rss.log")
 
 # The records live in the job's scan file (storage/scan_file.h).
 scan_db="$tmp/tube.db.scans/$id.db"
@@ -160,7 +185,7 @@ rm -f "$tmp/dd.bin"
 
 awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" \
     -v pts="$points" -v bytes="$bytes" -v raw="$raw" -v stored="$stored" -v rb="$record_bytes" \
-    -v dbb="$db_bytes" -v scb="$scan_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v d0="$dd_t0" -v d1="$dd_t1" \
+    -v dbb="$db_bytes" -v scb="$scan_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v rp="$rss_plan" -v rs="$rss_scan" -v ri="$rss_image" -v d0="$dd_t0" -v d1="$dd_t1" \
     -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
     -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
     -v r0="$a_rss0" -v r1="$a_rss1" -v nw="$a_nw" -v aws="$a_wcpu" -v aww="$a_wwait" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
@@ -179,6 +204,7 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB), scan file %.1f MB\n", dbb / 1e6, wal / 1e6, scb / 1e6;
   printf "  peak RSS               %8.1f MB (RSS %.1f MB as the acquisition began, %.1f MB as it ended)\n", rss / 1024, r0 / 1e6, r1 / 1e6;
+  printf "    peak RSS by stage    planning %.1f MB, scanning %.1f MB, imaging %.1f MB\n", rp / 1024, rs / 1024, ri / 1024;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  acquisition / dd floor %8.2f\n", aw / dd;
   printf "  storing busy / dd floor%8.2f   (the storing thread'"'"'s busy time: SQLite and the disk)\n", (aw - asw) / dd;
