@@ -282,9 +282,9 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       {"sizing_plane_mm", mid_wall_mm},
       {"indications", summary.indications}};
 
-  // Each artifact is encoded, stored and freed before the next (the mesh and
-  // its two encodings alone take about 100 bytes a cell), all in one
-  // transaction: the job gets all of them or none.
+  // Each artifact is encoded, stored and freed before the next (the mesh
+  // alone takes about 50 bytes a cell, each of its encodings as much), all
+  // in one transaction: the job gets all of them or none.
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
   const auto put = [&](const char* name, const char* type,
@@ -305,8 +305,23 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   {
     const imaging::ColoredMesh mesh =
         imaging::BuildCscanMesh(amp, surface, render);
-    put("cscan3d.ply", "application/x-ply", imaging::EncodePly(mesh));
-    put("cscan3d.glb", "model/gltf-binary", imaging::EncodeGlb(mesh));
+    // The encodings go into their blobs in pieces, never whole in memory.
+    const auto put_in_pieces = [&](const char* name, const char* type,
+                                   std::size_t size, const auto& write) {
+      artifacts.PutInPieces(
+          job_id, name, type, size,
+          [&](const storage::ArtifactRepository::PieceWriter& piece) {
+            write(mesh, [&](std::span<const std::uint8_t> bytes) {
+              piece(std::as_bytes(bytes));
+            });
+          });
+    };
+    put_in_pieces("cscan3d.ply", "application/x-ply", imaging::PlySize(mesh),
+                  [](const imaging::ColoredMesh& m,
+                     const imaging::ByteSink& s) { imaging::WritePly(m, s); });
+    put_in_pieces("cscan3d.glb", "model/gltf-binary", imaging::GlbSize(mesh),
+                  [](const imaging::ColoredMesh& m,
+                     const imaging::ByteSink& s) { imaging::WriteGlb(m, s); });
   }
   timer.Step("render");
   // The steps before the commit (its own time is in the job's).

@@ -28,16 +28,6 @@ void CheckMesh(const ColoredMesh& mesh) {
   }
 }
 
-template <typename T>
-void AppendRaw(std::vector<std::uint8_t>& out, const T& value) {
-  const auto* p = reinterpret_cast<const std::uint8_t*>(&value);
-  out.insert(out.end(), p, p + sizeof(T));
-}
-
-void AppendString(std::vector<std::uint8_t>& out, const std::string& s) {
-  out.insert(out.end(), s.begin(), s.end());
-}
-
 std::string Float(float v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
@@ -178,38 +168,75 @@ ColoredMesh BuildCscanMesh(const Cscan& cscan, const parts::Surface& surface,
   return BuildMesh(cscan, map, colours, close, flip);
 }
 
-std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh) {
+namespace {
+
+// Collects bytes into pieces of about `piece_bytes` for the sink.
+class PieceWriter {
+ public:
+  PieceWriter(const ByteSink& sink, std::size_t piece_bytes)
+      : sink_(sink), piece_bytes_(std::max<std::size_t>(piece_bytes, 1)) {
+    buffer_.reserve(piece_bytes_ + 32);
+  }
+  template <typename T>
+  void Raw(const T& value) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&value);
+    buffer_.insert(buffer_.end(), p, p + sizeof(T));
+    if (buffer_.size() >= piece_bytes_) Flush();
+  }
+  // Split at the piece size, so that a long header makes no long piece.
+  void Bytes(std::span<const std::uint8_t> bytes) {
+    while (!bytes.empty()) {
+      const std::size_t room =
+          piece_bytes_ > buffer_.size() ? piece_bytes_ - buffer_.size() : 1;
+      const std::size_t take = std::min(room, bytes.size());
+      buffer_.insert(buffer_.end(), bytes.begin(), bytes.begin() + take);
+      bytes = bytes.subspan(take);
+      if (buffer_.size() >= piece_bytes_) Flush();
+    }
+  }
+  void Text(const std::string& s) {
+    Bytes(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()));
+  }
+  void Flush() {
+    if (buffer_.empty()) return;
+    written_ += buffer_.size();
+    sink_(buffer_);
+    buffer_.clear();
+  }
+  std::size_t written() const { return written_ + buffer_.size(); }
+
+ private:
+  const ByteSink& sink_;
+  std::size_t piece_bytes_;
+  std::vector<std::uint8_t> buffer_;
+  std::size_t written_ = 0;
+};
+
+std::string PlyHeader(const ColoredMesh& mesh) {
   CheckMesh(mesh);
-  const std::size_t n = mesh.positions_W.size();
-  const std::size_t m = mesh.triangles.size();
-  std::string header =
-      "ply\nformat binary_little_endian 1.0\n"
-      "comment utcell C-scan on the scanned surface\n"
-      "comment units mm, frame W (part)\n"
-      "element vertex " +
-      std::to_string(n) +
-      "\nproperty float x\nproperty float y\nproperty float z\n"
-      "property float nx\nproperty float ny\nproperty float nz\n"
-      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-      "element face " +
-      std::to_string(m) +
-      "\nproperty list uchar int vertex_indices\nend_header\n";
-  std::vector<std::uint8_t> out;
-  out.reserve(header.size() + n * 27 + m * 13);
-  AppendString(out, header);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (float f : mesh.positions_W[i]) AppendRaw(out, f);
-    for (float f : mesh.normals_W[i]) AppendRaw(out, f);
-    for (std::uint8_t c : mesh.colors_rgb[i]) out.push_back(c);
-  }
-  for (const auto& t : mesh.triangles) {
-    out.push_back(3);
-    for (std::uint32_t i : t) AppendRaw(out, static_cast<std::int32_t>(i));
-  }
-  return out;
+  return "ply\nformat binary_little_endian 1.0\n"
+         "comment utcell C-scan on the scanned surface\n"
+         "comment units mm, frame W (part)\n"
+         "element vertex " +
+         std::to_string(mesh.positions_W.size()) +
+         "\nproperty float x\nproperty float y\nproperty float z\n"
+         "property float nx\nproperty float ny\nproperty float nz\n"
+         "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+         "element face " +
+         std::to_string(mesh.triangles.size()) +
+         "\nproperty list uchar int vertex_indices\nend_header\n";
 }
 
-std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
+// What a .glb of the mesh holds besides the mesh's arrays: its JSON chunk
+// (padded to 4 bytes) and the sizes.
+struct GlbLayout {
+  std::string json;
+  std::size_t bin_bytes = 0;
+  std::size_t bin_padded = 0;
+  std::size_t total = 0;
+};
+
+GlbLayout GlbLayoutOf(const ColoredMesh& mesh) {
   CheckMesh(mesh);
   const std::size_t n = mesh.positions_W.size();
   const std::size_t m = mesh.triangles.size();
@@ -221,7 +248,8 @@ std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
   // view starts 4-byte aligned), indices.
   const std::size_t pos_bytes = 12 * n, nrm_bytes = 12 * n, col_bytes = 4 * n;
   const std::size_t idx_bytes = 12 * m;
-  const std::size_t bin_bytes = pos_bytes + nrm_bytes + col_bytes + idx_bytes;
+  GlbLayout out;
+  out.bin_bytes = pos_bytes + nrm_bytes + col_bytes + idx_bytes;
 
   std::array<float, 3> mn{}, mx{};
   for (int a = 0; a < 3; ++a) {
@@ -235,7 +263,7 @@ std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
     }
   }
   const std::string N = std::to_string(n);
-  std::string json;
+  std::string& json = out.json;
   json.reserve(2048);
   json += "{\"asset\":{\"version\":\"2.0\",\"generator\":\"utcell\"},";
   json += "\"scene\":0,\"scenes\":[{\"nodes\":[0]}],";
@@ -250,7 +278,8 @@ std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
       "\"materials\":[{\"name\":\"vertex colours\",\"doubleSided\":true,"
       "\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,1,1,1],"
       "\"metallicFactor\":0,\"roughnessFactor\":1}}],";
-  json += "\"buffers\":[{\"byteLength\":" + std::to_string(bin_bytes) + "}],";
+  json +=
+      "\"buffers\":[{\"byteLength\":" + std::to_string(out.bin_bytes) + "}],";
   std::size_t offset = 0;
   auto view = [&](std::size_t bytes, int target) {
     std::string s = "{\"buffer\":0,\"byteOffset\":" + std::to_string(offset) +
@@ -282,38 +311,88 @@ std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
           std::to_string(3 * m) + ",\"type\":\"SCALAR\"}]}";
   while (json.size() % 4 != 0) json += ' ';
 
-  const std::size_t bin_padded = (bin_bytes + 3) / 4 * 4;
-  const std::size_t total = 12 + 8 + json.size() + 8 + bin_padded;
-  if (total > std::numeric_limits<std::uint32_t>::max()) {
+  out.bin_padded = (out.bin_bytes + 3) / 4 * 4;
+  out.total = 12 + 8 + json.size() + 8 + out.bin_padded;
+  if (out.total > std::numeric_limits<std::uint32_t>::max()) {
     throw InvalidArgument("mesh", "the mesh is too large for a .glb file");
   }
+  return out;
+}
+
+std::vector<std::uint8_t> Collect(
+    std::size_t size, const std::function<void(const ByteSink& sink)>& write) {
   std::vector<std::uint8_t> out;
-  out.reserve(total);
-  AppendRaw(out, std::uint32_t{0x46546C67});  // "glTF"
-  AppendRaw(out, std::uint32_t{2});
-  AppendRaw(out, static_cast<std::uint32_t>(total));
-  AppendRaw(out, static_cast<std::uint32_t>(json.size()));
-  AppendRaw(out, std::uint32_t{0x4E4F534A});  // "JSON"
-  AppendString(out, json);
-  AppendRaw(out, static_cast<std::uint32_t>(bin_padded));
-  AppendRaw(out, std::uint32_t{0x004E4942});  // "BIN\0"
-  for (const auto& p : mesh.positions_W) {
-    for (float f : p) AppendRaw(out, f);
-  }
-  for (const auto& p : mesh.normals_W) {
-    for (float f : p) AppendRaw(out, f);
-  }
-  for (const auto& c : mesh.colors_rgb) {
-    out.push_back(c[0]);
-    out.push_back(c[1]);
-    out.push_back(c[2]);
-    out.push_back(255);
+  out.reserve(size);
+  write([&](std::span<const std::uint8_t> piece) {
+    out.insert(out.end(), piece.begin(), piece.end());
+  });
+  return out;
+}
+
+}  // namespace
+
+std::size_t PlySize(const ColoredMesh& mesh) {
+  return PlyHeader(mesh).size() + mesh.positions_W.size() * 27 +
+         mesh.triangles.size() * 13;
+}
+
+void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes) {
+  const std::string header = PlyHeader(mesh);
+  PieceWriter out(sink, piece_bytes);
+  out.Text(header);
+  for (std::size_t i = 0; i < mesh.positions_W.size(); ++i) {
+    for (float f : mesh.positions_W[i]) out.Raw(f);
+    for (float f : mesh.normals_W[i]) out.Raw(f);
+    out.Bytes(mesh.colors_rgb[i]);
   }
   for (const auto& t : mesh.triangles) {
-    for (std::uint32_t i : t) AppendRaw(out, i);
+    out.Raw(std::uint8_t{3});
+    for (std::uint32_t i : t) out.Raw(static_cast<std::int32_t>(i));
   }
-  out.resize(total, 0);
-  return out;
+  out.Flush();
+}
+
+std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh) {
+  return Collect(PlySize(mesh),
+                 [&](const ByteSink& sink) { WritePly(mesh, sink); });
+}
+
+std::size_t GlbSize(const ColoredMesh& mesh) { return GlbLayoutOf(mesh).total; }
+
+void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes) {
+  const GlbLayout layout = GlbLayoutOf(mesh);
+  PieceWriter out(sink, piece_bytes);
+  out.Raw(std::uint32_t{0x46546C67});  // "glTF"
+  out.Raw(std::uint32_t{2});
+  out.Raw(static_cast<std::uint32_t>(layout.total));
+  out.Raw(static_cast<std::uint32_t>(layout.json.size()));
+  out.Raw(std::uint32_t{0x4E4F534A});  // "JSON"
+  out.Text(layout.json);
+  out.Raw(static_cast<std::uint32_t>(layout.bin_padded));
+  out.Raw(std::uint32_t{0x004E4942});  // "BIN\0"
+  for (const auto& p : mesh.positions_W) {
+    for (float f : p) out.Raw(f);
+  }
+  for (const auto& p : mesh.normals_W) {
+    for (float f : p) out.Raw(f);
+  }
+  for (const auto& c : mesh.colors_rgb) {
+    out.Bytes(c);
+    out.Raw(std::uint8_t{255});
+  }
+  for (const auto& t : mesh.triangles) {
+    for (std::uint32_t i : t) out.Raw(i);
+  }
+  for (std::size_t k = layout.bin_bytes; k < layout.bin_padded; ++k)
+    out.Raw(std::uint8_t{0});
+  out.Flush();
+}
+
+std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
+  return Collect(GlbSize(mesh),
+                 [&](const ByteSink& sink) { WriteGlb(mesh, sink); });
 }
 
 }  // namespace utcell::imaging

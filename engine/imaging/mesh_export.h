@@ -2,8 +2,10 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "engine/imaging/cscan.h"
@@ -63,5 +65,19 @@ std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh);
 /// (scale 0.001, W's +Z → glTF +Y). Throws InvalidArgument("mesh") for an
 /// empty mesh or attribute arrays of unequal size.
 std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh);
+
+/// Receives an encoding's bytes piece by piece, in order.
+using ByteSink = std::function<void(std::span<const std::uint8_t> piece)>;
+/// EncodePly / EncodeGlb without the encoding ever whole in memory: its size
+/// (bytes), and its bytes handed to `sink` in pieces of `piece_bytes` to
+/// piece_bytes + 8 bytes (the last may be shorter), for a store that takes a
+/// blob in pieces. Throw as EncodePly / EncodeGlb; what the sink throws
+/// passes through.
+std::size_t PlySize(const ColoredMesh& mesh);
+void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes = std::size_t{1} << 20);
+std::size_t GlbSize(const ColoredMesh& mesh);
+void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes = std::size_t{1} << 20);
 
 }  // namespace utcell::imaging

@@ -203,8 +203,8 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "    storing thread       CPU %.2f s (%.1f us/A-scan), idle %.2f s, busy %.2f s\n", as, 1e6 * as / n, asw, aw - asw;
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB), scan file %.1f MB\n", dbb / 1e6, wal / 1e6, scb / 1e6;
-  printf "  peak RSS               %8.1f MB (RSS %.1f MB as the acquisition began, %.1f MB as it ended)\n", rss / 1024, r0 / 1e6, r1 / 1e6;
-  printf "    peak RSS by stage    planning %.1f MB, scanning %.1f MB, imaging %.1f MB\n", rp / 1024, rs / 1024, ri / 1024;
+  printf "  peak RSS               %8.1f MiB (RSS %.1f MiB as the acquisition began, %.1f MiB as it ended)\n", rss / 1024, r0 / 1048576, r1 / 1048576;
+  printf "    peak RSS by stage    planning %.1f MiB, scanning %.1f MiB, imaging %.1f MiB\n", rp / 1024, rs / 1024, ri / 1024;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  acquisition / dd floor %8.2f\n", aw / dd;
   printf "  storing busy / dd floor%8.2f   (the storing thread'"'"'s busy time: SQLite and the disk)\n", (aw - asw) / dd;

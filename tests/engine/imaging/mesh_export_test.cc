@@ -2,12 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -307,6 +309,45 @@ TEST(MeshExportTest, FlatMapAndErrors) {
   EXPECT_THROW(BuildCscanMesh(thin, plane), InvalidArgument);
   EXPECT_THROW(EncodePly(ColoredMesh{}), InvalidArgument);
   EXPECT_THROW(EncodeGlb(ColoredMesh{}), InvalidArgument);
+}
+
+// In pieces: the same bytes as whole, whatever the piece size, each piece
+// within its bound, the size known beforehand; a sink's exception passes
+// through.
+TEST(MeshExportTest, EncodingsWrittenInPiecesAreTheWholeEncodings) {
+  const TubeScan& t = Tube();
+  const ColoredMesh mesh = BuildCscanMesh(t.cscan, *t.outer);
+  const std::vector<std::uint8_t> ply = EncodePly(mesh);
+  const std::vector<std::uint8_t> glb = EncodeGlb(mesh);
+  EXPECT_EQ(PlySize(mesh), ply.size());
+  EXPECT_EQ(GlbSize(mesh), glb.size());
+  for (const std::size_t piece : {1u, 7u, 4096u, 1u << 24}) {
+    for (const bool is_glb : {false, true}) {
+      std::vector<std::uint8_t> bytes;
+      std::size_t pieces = 0, longest = 0;
+      const ByteSink sink = [&](std::span<const std::uint8_t> p) {
+        bytes.insert(bytes.end(), p.begin(), p.end());
+        ++pieces;
+        longest = std::max(longest, p.size());
+      };
+      if (is_glb)
+        WriteGlb(mesh, sink, piece);
+      else
+        WritePly(mesh, sink, piece);
+      EXPECT_TRUE(bytes == (is_glb ? glb : ply)) << piece << " " << is_glb;
+      EXPECT_LE(longest, piece + 8);
+      EXPECT_GE(pieces, bytes.size() / (piece + 8));
+    }
+  }
+  EXPECT_THROW(WriteGlb(
+                   mesh,
+                   [](std::span<const std::uint8_t>) {
+                     throw std::runtime_error("disk full");
+                   },
+                   64),
+               std::runtime_error);
+  EXPECT_THROW(PlySize(ColoredMesh{}), InvalidArgument);
+  EXPECT_THROW(GlbSize(ColoredMesh{}), InvalidArgument);
 }
 
 }  // namespace
