@@ -82,13 +82,13 @@ void CheckApplicationId(Database& db, const std::filesystem::path& path) {
 void SyncDirectory(const std::filesystem::path& directory) {
   const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0)
-    throw Error(SQLITE_IOERR, "cannot open the scan file directory '" +
+    throw Error(SQLITE_IOERR, "cannot open the directory '" +
                                   directory.string() + "' to sync it");
   const int rc = ::fsync(fd);
   ::close(fd);
   if (rc != 0)
-    throw Error(SQLITE_IOERR, "cannot sync the scan file directory '" +
-                                  directory.string() + "'");
+    throw Error(SQLITE_IOERR,
+                "cannot sync the directory '" + directory.string() + "'");
 }
 
 }  // namespace
@@ -120,14 +120,21 @@ Database ScanFiles::OpenForWriting(std::string_view job_id,
                                    std::uint64_t max_bytes) const {
   const std::filesystem::path path = PathOf(job_id);
   std::error_code ec;
-  std::filesystem::create_directories(directory_, ec);
+  const bool new_directory =
+      std::filesystem::create_directories(directory_, ec);
   if (ec)
     throw Error(SQLITE_CANTOPEN, "cannot create the scan file directory '" +
                                      directory_.string() +
                                      "': " + ec.message());
+  // The directory's own name, in the database's directory, is as easily lost
+  // as a file's (below).
+  if (new_directory)
+    SyncDirectory(directory_.parent_path().empty() ? std::filesystem::path(".")
+                                                   : directory_.parent_path());
   OpenOptions options;
   options.page_size = kScanFilePageSize;
   options.journal = OpenOptions::Journal::kRollback;
+  options.application_id = kScanFileApplicationId;
   const bool created = !std::filesystem::exists(path, ec);
   Database db(path.string(), options);
   CheckApplicationId(db, path);
