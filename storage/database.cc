@@ -422,6 +422,16 @@ Database::Database(const std::string& path, OpenOptions options) {
     sqlite3_busy_timeout(
         db_, static_cast<int>(timeout_ms > INT_MAX ? INT_MAX : timeout_ms));
     const bool writable = options.mode != OpenOptions::Mode::kReadOnly;
+    if (writable) {
+      const std::int64_t id = QueryInt64("PRAGMA application_id");
+      if (id != 0 && id != options.application_id)
+        throw Error(ErrorKind::kOther, SQLITE_ERROR,
+                    "'" + path +
+                        "' belongs to another kind of file "
+                        "(PRAGMA application_id " +
+                        std::to_string(id) +
+                        "); it was not opened for writing");
+    }
     // Both must precede the first CREATE TABLE to take effect, so they are set
     // on every open: on an existing database they are harmless no-ops. The
     // page size goes first: auto_vacuum fixes it for a new file.

@@ -104,6 +104,13 @@ struct OpenOptions {
     kRollback,
   };
   Journal journal = Journal::kWal;
+  /// The PRAGMA application_id a writable file may carry besides 0 (a new
+  /// file, or one no application has marked). A file marked otherwise is
+  /// refused (Error kOther) before this open writes anything to it (journal
+  /// mode, page size), so that a file of another kind is left as it was: a
+  /// scan file opened as the main database (which is unmarked) stays a
+  /// rollback-journal file. Scan files are kScanFileApplicationId.
+  std::int32_t application_id = 0;
 };
 
 class Database;

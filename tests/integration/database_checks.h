@@ -30,10 +30,11 @@ inline storage::Database OpenToCheck(const std::filesystem::path& path,
   if (path == main)
     return storage::Database(path.string(),
                              {.mode = storage::OpenOptions::Mode::kReadOnly});
-  return storage::Database(
-      path.string(), {.mode = storage::OpenOptions::Mode::kReadWrite,
-                      .page_size = 0,
-                      .journal = storage::OpenOptions::Journal::kRollback});
+  return storage::Database(path.string(),
+                           {.mode = storage::OpenOptions::Mode::kReadWrite,
+                            .page_size = 0,
+                            .journal = storage::OpenOptions::Journal::kRollback,
+                            .application_id = storage::kScanFileApplicationId});
 }
 
 /// The file that holds the job's scan: its scan file (storage/scan_file.h)

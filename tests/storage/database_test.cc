@@ -330,6 +330,44 @@ TEST(DatabaseTest, FileIsOpenedInWalWithForeignKeysAndIncrementalVacuum) {
   EXPECT_EQ(db.QueryInt64("PRAGMA auto_vacuum"), 2);  // INCREMENTAL
 }
 
+// A file another application marked is refused for writing before the open
+// changes it: it keeps its journal mode (header bytes 18, 19: 1 rollback, 2
+// WAL). Read-only opens and opens that name its id go ahead.
+TEST(DatabaseTest, AFileMarkedByAnotherApplicationIsNotOpenedForWriting) {
+  TempDir dir;
+  const std::string path = dir.File("other.db");
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw,
+                           "PRAGMA application_id = 4242; CREATE TABLE t (x); "
+                           "INSERT INTO t VALUES (1)",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  const auto header = [&] {
+    std::ifstream in(path, std::ios::binary);
+    char bytes[20] = {};
+    in.read(bytes, sizeof bytes);
+    return std::pair<int, int>(bytes[18], bytes[19]);
+  };
+  ASSERT_EQ(header(), (std::pair<int, int>(1, 1)));
+  try {
+    Database db(path);
+    ADD_FAILURE() << "opened for writing";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("4242"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(header(), (std::pair<int, int>(1, 1)));
+  EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
+  Database reader(path, {.mode = OpenOptions::Mode::kReadOnly});
+  EXPECT_EQ(reader.QueryInt64("SELECT x FROM t"), 1);
+  Database owner(path, {.application_id = 4242});
+  EXPECT_EQ(owner.QueryInt64("SELECT x FROM t"), 1);
+}
+
 TEST(DatabaseTest, NewFilesTakeThePageSizeExistingOnesKeepTheirs) {
   TempDir dir;
   // page_size asked → what the new file gets (0: SQLite's own default).

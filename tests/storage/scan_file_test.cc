@@ -132,13 +132,23 @@ TEST(ScanFilesTest, NeitherKindOfFileIsTakenForTheOther) {
   files.OpenForWriting("s");
   {
     Database scan(files.PathOf("s").string(),
-                  {.journal = OpenOptions::Journal::kRollback});
+                  {.journal = OpenOptions::Journal::kRollback,
+                   .application_id = kScanFileApplicationId});
     EXPECT_EQ(scan.QueryInt64("PRAGMA application_id"), kScanFileApplicationId);
   }
   EXPECT_THROW(OpenAndMigrate(files.PathOf("s").string(),
                               {.journal = OpenOptions::Journal::kRollback}),
                Error);
   EXPECT_THROW(OpenAndMigrate(files.PathOf("s").string()), Error);
+  // Refused before anything was written: still a rollback-journal file
+  // (header bytes 18 and 19 are 2 once a file is in WAL mode).
+  {
+    std::ifstream header(files.PathOf("s"), std::ios::binary);
+    char bytes[20] = {};
+    header.read(bytes, sizeof bytes);
+    EXPECT_EQ(bytes[18], 1);
+    EXPECT_EQ(bytes[19], 1);
+  }
   EXPECT_EQ(ScanFiles(dir.File("u.db")).OpenForReading("s")->UserVersion(), 1);
 }
 
