@@ -28,6 +28,9 @@ struct Limits {
   size_t max_queued_jobs = 64;  ///< beyond this POST /jobs answers 503
   /// --max-db-bytes: the database file and its scan files (0: no quota).
   uint64_t max_db_bytes = 0;
+  /// --max-job-memory-bytes: a job's estimated peak memory (0: no limit; the
+  /// server's default is half the machine's memory).
+  uint64_t max_job_memory_bytes = 0;
 };
 
 struct ApiContext;

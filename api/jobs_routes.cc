@@ -171,8 +171,16 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
               {"properties",
                {{"id", {{"type", "string"}}},
                 {"state", {{"const", "queued"}}},
-                {"estimate", {{"type", "object"}}}}}}},
-            {422, "Invalid, infeasible or over the limits (with the estimate)",
+                {"estimate",
+                 {{"type", "object"},
+                  {"description",
+                   "points, ascan_bytes, cell_time_s; for a scan disk_bytes; "
+                   "memory: peak_bytes and each stage's estimated peak "
+                   "(planning_bytes, cell_setup_bytes, scanning_bytes, "
+                   "imaging_bytes)"}}}}}}},
+            {422,
+             "Invalid, infeasible or over the limits (points, A-scan bytes, "
+             "--max-job-memory-bytes), with the estimate",
              "application/problem+json"},
             {503, "The queue is full; see Retry-After",
              "application/problem+json"},

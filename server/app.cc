@@ -33,6 +33,7 @@ App::App(const Config& config)
   context_.limits.max_body_bytes = config.max_body_bytes;
   context_.limits.max_queued_jobs = config.max_queued_jobs;
   context_.limits.max_db_bytes = config.max_db_bytes;
+  context_.limits.max_job_memory_bytes = config.max_job_memory_bytes;
   context_.metrics = &metrics_;
   context_.events = &events_;
   context_.database = [this]() -> storage::Database& {

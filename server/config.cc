@@ -1,5 +1,7 @@
 #include "server/config.h"
 
+#include <unistd.h>
+
 #include <boost/asio/ip/address.hpp>
 #include <charconv>
 #include <functional>
@@ -23,6 +25,8 @@ std::string Usage() {
   --max-queued-jobs N     queued jobs before POST /jobs answers 503 (default 64)
   --max-db-bytes N        hard quota on the database file: writes beyond it fail
                           with "disk full" (SQLITE_FULL); 0 for none (default 0)
+  --max-job-memory-bytes N  refuse (422) a job whose estimated peak memory exceeds N;
+                          0 for no limit (default: half the machine's memory)
   --header-timeout-ms N   time allowed to send the request header (default 10000)
   --body-timeout-ms N     time allowed to send the request body (default 60000)
   --idle-timeout-ms N     keep-alive idle time (default 30000)
@@ -32,6 +36,14 @@ std::string Usage() {
                           (default bitpack)
   --help                  this text
 )";
+}
+
+std::uint64_t DefaultJobMemoryBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return 0;
+  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page) /
+         2;
 }
 
 bool IsLoopback(const std::string& address) {
@@ -111,6 +123,11 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
          }
          return ParseNumber<std::uint64_t>(v, c.max_db_bytes, 1u << 20,
                                            std::uint64_t{1} << 40);
+       }},
+      {"--max-job-memory-bytes",
+       [&](const std::string& v) {
+         return ParseNumber<std::uint64_t>(v, c.max_job_memory_bytes, 0,
+                                           std::uint64_t{1} << 50);
        }},
       {"--header-timeout-ms", ms(c.header_timeout)},
       {"--body-timeout-ms", ms(c.body_timeout)},

@@ -8,6 +8,10 @@
 
 namespace utcell::server {
 
+/// Half the machine's physical memory (bytes), the default limit of a job's
+/// estimated peak memory; 0 when the system does not say. Never throws.
+std::uint64_t DefaultJobMemoryBytes();
+
 /// The server's command line (shared/API.md): everything that can be set at
 /// start-up.
 struct Config {
@@ -34,6 +38,10 @@ struct Config {
   /// growing the file past it. The WAL beside it is not counted (it is reset
   /// at each checkpoint, a few MB at most).
   std::uint64_t max_db_bytes = 0;
+  /// A job whose estimated peak memory exceeds this is refused at
+  /// submission (422); 0 = none. Defaults to half the machine's physical
+  /// memory (DefaultJobMemoryBytes).
+  std::uint64_t max_job_memory_bytes = DefaultJobMemoryBytes();
   std::chrono::milliseconds header_timeout{10000};
   std::chrono::milliseconds body_timeout{60000};
   std::chrono::milliseconds idle_timeout{30000};

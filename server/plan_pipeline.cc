@@ -19,6 +19,7 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/welds/trajectory.h"
 #include "server/parallel.h"
+#include "server/scan_pipeline.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
 
@@ -188,7 +189,10 @@ api::JobMode PlanJobMode() {
     auto scan = api::DecodeScan(v, request, *part);
     if (!scan) return nlohmann::json::object();
     auto estimate = api::EstimateAndCheck(*scan, *part, ScanLimits(context));
-    return api::EstimateJson(estimate);
+    nlohmann::json json = api::EstimateJson(estimate);
+    CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0),
+                   context.limits.max_job_memory_bytes, json);
+    return json;
   };
   return mode;
 }

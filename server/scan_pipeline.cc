@@ -15,6 +15,7 @@
 #include <optional>
 #include <span>
 #include <stdexcept>
+#include <thread>
 #include <variant>
 #include <vector>
 
@@ -22,7 +23,9 @@
 #include "api/problem.h"
 #include "api/scan_json.h"
 #include "api/trajectory_codec.h"
+#include "engine/cell/pairing.h"
 #include "engine/geometry/errors.h"
+#include "engine/planning/raster.h"
 #include "engine/ultrasound/ascan.h"
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/through_transmission.h"
@@ -628,6 +631,78 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
             {"angle", "rad"}}}};
 }
 
+double JobMemoryEstimate::peak() const {
+  return std::max({planning, cell_setup, scanning, imaging});
+}
+
+nlohmann::json JobMemoryEstimate::json() const {
+  const auto bytes = [](double x) { return static_cast<std::int64_t>(x); };
+  return {{"peak_bytes", bytes(peak())},
+          {"planning_bytes", bytes(planning)},
+          {"cell_setup_bytes", bytes(cell_setup)},
+          {"scanning_bytes", bytes(scanning)},
+          {"imaging_bytes", bytes(imaging)}};
+}
+
+JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
+                                    bool scan, std::size_t chunk_records) {
+  constexpr double kDouble = sizeof(double);
+  const double points = raster.points + raster.lead_points;  // plan points
+  JobMemoryEstimate m;
+  // The raster's points, the paired trajectory and a trigger bit a point.
+  m.planning = points * (sizeof(planning::RasterPoint) +
+                         sizeof(cell::PairedPoint) + 1.0 / 8.0);
+  if (!scan) return m;
+  // Per waypoint: both programs' joints, path parameter, segment and pass
+  // speeds and line output, the master's external axis (hw::MotionProgram);
+  // the timing law's s, t, v and plateau speed; the track.
+  const double program =
+      2 * (sizeof(hw::Joints) + 3 * kDouble + sizeof(int)) + kDouble;
+  const double timing = 4 * kDouble;
+  const double cell = program + timing + sizeof(hw::SurfaceWaypoint);
+  m.cell_setup = points * (sizeof(hw::PlannedPoint) + cell);
+  // The acquisition's chunk buffers (queue + workers + 2), each with its
+  // records, samples and the storing thread's encoding of both.
+  const hw::AcquisitionOptions acquisition;
+  const double workers =
+      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+  const double buffers =
+      static_cast<double>(acquisition.queue_chunks) + workers + 2.0;
+  const double sample_bytes = 2.0 * raster.samples_per_ascan;
+  m.scanning =
+      points * cell +
+      buffers * static_cast<double>(chunk_records) *
+          (sizeof(hw::Record) + storage::kScanRecordBytes + 2.0 * sample_bytes);
+  // Per C-scan cell (about one per A-scan): two grids being built (a double
+  // and a count each), the mesh (position, normal, colour and two
+  // triangles) and the largest text artifact, cscan.json, as its document
+  // (16 bytes a value) beside its text (about 10).
+  const double grids = 2 * (kDouble + sizeof(std::uint32_t));
+  const double mesh = 2 * 3 * sizeof(float) + 3 + 2 * 3 * sizeof(std::uint32_t);
+  m.imaging = raster.points * (grids + mesh + 16 + 10);
+  return m;
+}
+
+void CheckJobMemory(const JobMemoryEstimate& memory, std::uint64_t max_bytes,
+                    nlohmann::json& estimate_json) {
+  estimate_json["memory"] = memory.json();
+  if (max_bytes == 0 || memory.peak() <= static_cast<double>(max_bytes)) return;
+  const auto mib = [](double bytes) {
+    return std::to_string(static_cast<std::int64_t>(bytes / 1048576.0 + 0.5));
+  };
+  throw api::ApiError::Unprocessable(
+      "/scan",
+      "the job would need about " + mib(memory.peak()) +
+          " MiB of memory at its peak (planning " + mib(memory.planning) +
+          ", cell set-up " + mib(memory.cell_setup) + ", scanning " +
+          mib(memory.scanning) + ", imaging " + mib(memory.imaging) +
+          " MiB), above the server's limit of " +
+          mib(static_cast<double>(max_bytes)) +
+          " MiB (--max-job-memory-bytes); scan a smaller region or at a "
+          "coarser pitch")
+      .WithMember("estimate", estimate_json);
+}
+
 api::JobMode ScanJobMode() {
   api::JobMode mode;
   mode.resumable = true;
@@ -682,6 +757,9 @@ api::JobMode ScanJobMode() {
         estimate.ascan_bytes +
         estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
     json["disk_bytes"] = disk;
+    CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/true,
+                                     ScanPipeline::Options{}.chunk_records),
+                   context.limits.max_job_memory_bytes, json);
     // The file system's free space (with 64 MiB for SQLite's WAL and
     // temporary files) and, with --max-db-bytes, the quota's: the smaller
     // decides.

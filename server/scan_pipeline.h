@@ -4,6 +4,7 @@
 #include <string>
 
 #include "api/context.h"
+#include "engine/planning/estimate.h"
 #include "hw/emulation.h"
 #include "server/pipeline.h"
 #include "server/plan_pipeline.h"
@@ -72,6 +73,44 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
                                              const cell::CellModel& cell,
                                              std::size_t points,
                                              double speed_mm_per_s);
+
+/// What a raster scan job holds at each stage's peak, in bytes, estimated
+/// before any work from the raster's counts and the sizes of what each stage
+/// keeps: what grows with the scan, not the server's own memory (libraries,
+/// database caches, about 50 MiB). Each figure is the sum of the arrays that
+/// are alive together at that stage's peak:
+///  - planning: the raster's points beside the paired trajectory, every plan
+///    point (lead points included);
+///  - cell set-up: the motion read back beside the programs, timing law and
+///    track built from it;
+///  - scanning: the programs, timing law and track, and the acquisition's
+///    chunk buffers with their encodings;
+///  - imaging: per C-scan cell (about one per A-scan) the two grids being
+///    built, the mesh and the largest text artifact's document.
+/// A plan job has the planning stage alone. Against the peak RSS above the
+/// idle server's on the tube of seed 000 §5.3 (tests/bench/README.md): at
+/// 350 k points planning 125 MiB estimated, 126 measured; scanning 109 and
+/// 124. What is not modelled is about 15–25 MiB a stage (threads, the job's
+/// connections and caches), and what malloc keeps of the earlier stages
+/// while imaging (up to 70 MiB): the figures are the part that scales, for
+/// refusing what cannot fit, not a bound.
+struct JobMemoryEstimate {
+  double planning = 0;
+  double cell_setup = 0;
+  double scanning = 0;
+  double imaging = 0;
+  double peak() const;
+  nlohmann::json json() const;  ///< {"peak_bytes", "planning_bytes", ...}
+};
+/// The estimate for `raster`, a scan job when `scan` (else a plan job),
+/// acquiring in chunks of `chunk_records`. Never throws.
+JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
+                                    bool scan, std::size_t chunk_records);
+/// Refuses (api::ApiError 422 naming "/scan", with `estimate_json` and the
+/// memory estimate as members) a job whose estimated peak exceeds
+/// `max_bytes`; 0: no limit. Adds "memory" to `estimate_json` either way.
+void CheckJobMemory(const JobMemoryEstimate& memory, std::uint64_t max_bytes,
+                    nlohmann::json& estimate_json);
 
 /// Bytes one stored record takes besides its samples.
 inline constexpr std::int64_t kStoredRecordOverheadBytes =

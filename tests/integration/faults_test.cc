@@ -391,6 +391,54 @@ TEST(Faults, AScanThatExceedsTheQuotaIsRefusedAtSubmissionWith507) {
   EXPECT_EQ(small.status, 202) << small.body;
 }
 
+// A job whose estimated peak memory exceeds --max-job-memory-bytes is
+// refused at submission with 422 and the estimate, by stage; nothing is
+// queued, and what fits is accepted with its memory estimate. The limit is
+// set between a small and a larger job's estimates, as a server without a
+// limit gives them (the chunk buffers, the same for both, depend on the
+// cores).
+TEST(Faults, AJobOverTheMemoryLimitIsRefusedAtSubmissionWith422) {
+  TempDir dir;
+  const auto peak = [](const HttpResult& r) {
+    return r.Json()["estimate"]["memory"]["peak_bytes"].get<double>();
+  };
+  double small_peak = 0, large_peak = 0;
+  {
+    ServerProcess unlimited(dir.path() / "unlimited.db",
+                            {"--max-job-memory-bytes", "0"});
+    HttpClient client(unlimited.port());
+    auto part = client.Request("POST", "/api/v1/parts", kBox);
+    ASSERT_EQ(part.status, 201) << part.body;
+    const std::string part_id = part.Json()["id"];
+    auto small = client.Post("/api/v1/jobs", ScanJob(part_id, 2, "fast"));
+    ASSERT_EQ(small.status, 202) << small.body;
+    auto large = client.Post("/api/v1/jobs", ScanJob(part_id, 200, "fast"));
+    ASSERT_EQ(large.status, 202) << large.body;
+    small_peak = peak(small);
+    large_peak = peak(large);
+    ASSERT_LT(small_peak, large_peak);
+    client.Request(
+        "POST",
+        "/api/v1/jobs/" + large.Json()["id"].get<std::string>() + "/cancel");
+  }
+  const auto limit =
+      static_cast<std::uint64_t>(0.5 * (small_peak + large_peak));
+  ServerProcess server(dir.path() / "memory422.db",
+                       {"--max-job-memory-bytes", std::to_string(limit)});
+  HttpClient client(server.port());
+  auto part = client.Request("POST", "/api/v1/parts", kBox);
+  ASSERT_EQ(part.status, 201) << part.body;
+  const std::string part_id = part.Json()["id"];
+  auto r = client.Post("/api/v1/jobs", ScanJob(part_id, 200, "fast"));
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(peak(r), large_peak) << r.body;
+  EXPECT_NE(r.body.find("--max-job-memory-bytes"), std::string::npos);
+  EXPECT_NE(r.body.find("\"/scan\""), std::string::npos) << r.body;
+  EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
+  auto small = client.Post("/api/v1/jobs", ScanJob(part_id, 2, "fast"));
+  EXPECT_EQ(small.status, 202) << small.body;
+}
+
 // Another process holds the database's write lock (BEGIN EXCLUSIVE; in WAL
 // mode readers go on). What the code does: a statement waits up to the busy
 // timeout (5 s, storage::OpenOptions) for the lock, then fails with

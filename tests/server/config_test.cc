@@ -62,6 +62,21 @@ TEST(Config, DatabaseQuotaInBytes) {
   EXPECT_NE(Usage().find("--max-db-bytes"), std::string::npos);
 }
 
+TEST(Config, JobMemoryLimitDefaultsToHalfTheMachine) {
+  const std::uint64_t half = DefaultJobMemoryBytes();
+  EXPECT_GT(half, std::uint64_t{64} << 20);  // Linux reports its memory
+  EXPECT_EQ(Parse({})->max_job_memory_bytes, half);
+  EXPECT_EQ(
+      Parse({"--max-job-memory-bytes", "1073741824"})->max_job_memory_bytes,
+      1073741824u);
+  EXPECT_EQ(Parse({"--max-job-memory-bytes=0"})->max_job_memory_bytes, 0u);
+  std::string e;
+  EXPECT_FALSE(Parse({"--max-job-memory-bytes", "-1"}, &e));
+  EXPECT_NE(e.find("--max-job-memory-bytes"), std::string::npos);
+  EXPECT_FALSE(Parse({"--max-job-memory-bytes", "4G"}, &e));
+  EXPECT_NE(Usage().find("--max-job-memory-bytes"), std::string::npos);
+}
+
 TEST(Config, ShortTokensAreRefusedWithoutEchoingThem) {
   std::string e;
   EXPECT_FALSE(Parse({"--token", "abc"}, &e));

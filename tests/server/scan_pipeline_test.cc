@@ -2,12 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
 
 #include "api/part_json.h"
 #include "api/problem.h"
+#include "engine/cell/pairing.h"
+#include "engine/planning/raster.h"
 #include "hw/cell_plan.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
@@ -88,6 +91,27 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   EXPECT_EQ(estimate["ascan_bytes"], 5 * 41 * 400 * 2);
   EXPECT_EQ(estimate["disk_bytes"],
             5 * 41 * (400 * 2 + static_cast<int>(storage::kScanRecordBytes)));
+  // The memory estimate by stage; its peak is the largest.
+  const nlohmann::json& memory = estimate["memory"];
+  double largest = 0;
+  for (const char* stage : {"planning_bytes", "cell_setup_bytes",
+                            "scanning_bytes", "imaging_bytes"}) {
+    EXPECT_GT(memory[stage].get<double>(), 0) << stage;
+    largest = std::max(largest, memory[stage].get<double>());
+  }
+  EXPECT_EQ(memory["peak_bytes"].get<double>(), std::floor(largest));
+  // Over the limit: 422 naming the scan, with the estimate.
+  context_.limits.max_job_memory_bytes = 1 << 20;
+  try {
+    Validate(Request());
+    ADD_FAILURE() << "a job over the memory limit was accepted";
+  } catch (const api::ApiError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_NE(std::string(e.what()).find("--max-job-memory-bytes"),
+              std::string::npos)
+        << e.what();
+  }
+  context_.limits.max_job_memory_bytes = 0;
 
   auto r = Request();
   r["scan"]["speed_mm_per_s"] = 1000;
@@ -109,6 +133,42 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   r = Request();
   r["imaging"] = {{"threshold_db", 2}, {"palette", "jet"}};
   EXPECT_EQ(Validate(r), "/imaging/palette");
+}
+
+// What grows with the scan grows in proportion to its points; the chunk
+// buffers do not. A plan job has the planning stage alone.
+TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
+  planning::RasterEstimate raster;
+  raster.points = 100'000;
+  raster.lead_points = 2'000;
+  raster.samples_per_ascan = 1000;
+  planning::RasterEstimate twice = raster;
+  twice.points *= 2;
+  twice.lead_points *= 2;
+  planning::RasterEstimate none = raster;
+  none.points = none.lead_points = 0;
+  const JobMemoryEstimate a = EstimateJobMemory(raster, true, 1024);
+  const JobMemoryEstimate b = EstimateJobMemory(twice, true, 1024);
+  const JobMemoryEstimate z = EstimateJobMemory(none, true, 1024);
+  EXPECT_DOUBLE_EQ(b.planning, 2 * a.planning);
+  EXPECT_DOUBLE_EQ(b.cell_setup, 2 * a.cell_setup);
+  EXPECT_DOUBLE_EQ(b.imaging, 2 * a.imaging);
+  EXPECT_EQ(z.planning, 0);
+  EXPECT_GT(z.scanning, 1024 * 4000);  // the buffers, at least one chunk's
+  EXPECT_DOUBLE_EQ(b.scanning - z.scanning, 2 * (a.scanning - z.scanning));
+  EXPECT_DOUBLE_EQ(a.planning, 102'000 * (sizeof(planning::RasterPoint) +
+                                          sizeof(cell::PairedPoint) + 0.125));
+  EXPECT_EQ(a.peak(),
+            std::max({a.planning, a.cell_setup, a.scanning, a.imaging}));
+  const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024);
+  EXPECT_EQ(plan.planning, a.planning);
+  EXPECT_EQ(plan.scanning, 0);
+  EXPECT_EQ(plan.peak(), plan.planning);
+  nlohmann::json json = {{"points", 1}};
+  CheckJobMemory(a, 0, json);  // no limit
+  EXPECT_EQ(json["memory"]["peak_bytes"], static_cast<std::int64_t>(a.peak()));
+  EXPECT_THROW(CheckJobMemory(a, 1000, json), api::ApiError);
+  CheckJobMemory(a, static_cast<std::uint64_t>(a.peak()) + 1, json);
 }
 
 TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
