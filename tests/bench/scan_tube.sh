@@ -108,11 +108,15 @@ sample_rss() {
 sample_rss >"$tmp/rss.log" &
 sampler=$!
 
+rss_idle=$(sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 t0=$(date +%s.%N)
 reply=$(curl -s -H 'Content-Type: application/json' "$base/jobs" -d "$job_body")
 id=$(jq -r .id <<<"$reply")
 [ "$id" != null ] || { echo "scan_tube: job refused: $reply" >&2; exit 1; }
 points=$(jq -r .estimate.points <<<"$reply")
+# The server's estimate of the job's memory by stage (bytes above its own).
+read -r est_plan est_setup est_scan est_image < <(jq -r '.estimate.memory |
+  "\(.planning_bytes) \(.cell_setup_bytes) \(.scanning_bytes) \(.imaging_bytes)"' <<<"$reply")
 
 # The server's user + system CPU time (clock ticks): CPU per A-scan does not
 # depend on what else runs on the machine, the wall time does.
@@ -185,7 +189,8 @@ rm -f "$tmp/dd.bin"
 
 awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" \
     -v pts="$points" -v bytes="$bytes" -v raw="$raw" -v stored="$stored" -v rb="$record_bytes" \
-    -v dbb="$db_bytes" -v scb="$scan_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v rp="$rss_plan" -v rs="$rss_scan" -v ri="$rss_image" -v d0="$dd_t0" -v d1="$dd_t1" \
+    -v dbb="$db_bytes" -v scb="$scan_bytes" -v wal="$wal_bytes" -v rss="$rss_kb" -v rp="$rss_plan" -v rs="$rss_scan" -v ri="$rss_image" -v r_idle="$rss_idle" \
+    -v ep="$est_plan" -v eu="$est_setup" -v es="$est_scan" -v ei="$est_image" -v d0="$dd_t0" -v d1="$dd_t1" \
     -v comp="$compression_used" -v chunks="$chunks" -v ti="${t_imaging:-$t_scan_end}" \
     -v aw="$a_wall" -v al="$a_loop" -v as="$a_sink" -v alw="$a_lwait" -v asw="$a_swait" \
     -v r0="$a_rss0" -v r1="$a_rss1" -v nw="$a_nw" -v aws="$a_wcpu" -v aww="$a_wwait" -v c0="$cpu_post" -v cs="$cpu_scan" -v ce="$cpu_scan_end" -v c1="$cpu_end" -v hz="$ticks_per_s" 'BEGIN {
@@ -204,7 +209,8 @@ awk -v t0="$t0" -v t1="$t1" -v ts="$t_scan" -v te="$t_scan_end" -v n="$records" 
   printf "  bytes written          %8.1f MB (samples %.1f MB of %.1f MB raw, records %.1f MB)\n", bytes / 1e6, stored / 1e6, raw / 1e6, rb / 1e6;
   printf "  database file          %8.1f MB (+ WAL %.1f MB), scan file %.1f MB\n", dbb / 1e6, wal / 1e6, scb / 1e6;
   printf "  peak RSS               %8.1f MiB (RSS %.1f MiB as the acquisition began, %.1f MiB as it ended)\n", rss / 1024, r0 / 1048576, r1 / 1048576;
-  printf "    peak RSS by stage    planning %.1f MiB, scanning %.1f MiB, imaging %.1f MiB\n", rp / 1024, rs / 1024, ri / 1024;
+  printf "    peak RSS by stage    planning %.1f MiB, scanning %.1f MiB, imaging %.1f MiB (idle server %.1f MiB)\n", rp / 1024, rs / 1024, ri / 1024, r_idle / 1024;
+  printf "    estimate (POST)      planning %.1f MiB, cell set-up %.1f, scanning %.1f, imaging %.1f (above the idle server)\n", ep / 1048576, eu / 1048576, es / 1048576, ei / 1048576;
   printf "  dd floor (fdatasync)   %8.2f s   %8.1f MB/s\n", dd, bytes / 1e6 / dd;
   printf "  acquisition / dd floor %8.2f\n", aw / dd;
   printf "  storing busy / dd floor%8.2f   (the storing thread'"'"'s busy time: SQLite and the disk)\n", (aw - asw) / dd;
