@@ -636,7 +636,12 @@ double JobMemoryEstimate::peak() const {
 }
 
 nlohmann::json JobMemoryEstimate::json() const {
-  const auto bytes = [](double x) { return static_cast<std::int64_t>(x); };
+  // Whole bytes while an int64 holds them (a number past that: the counts
+  // are checked against the point limits first, so only by misuse).
+  const auto bytes = [](double x) -> nlohmann::json {
+    if (x < 9.2e18) return static_cast<std::int64_t>(x);
+    return x;
+  };
   return {{"peak_bytes", bytes(peak())},
           {"planning_bytes", bytes(planning)},
           {"cell_setup_bytes", bytes(cell_setup)},
