@@ -631,6 +631,15 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
             {"angle", "rad"}}}};
 }
 
+std::size_t ChunkRecords(double samples_per_record, std::size_t max_records) {
+  const double record_bytes = 2.0 * std::max(samples_per_record, 1.0);
+  const double fit = std::floor(kMaxChunkSampleBytes / record_bytes);
+  return std::clamp<std::size_t>(fit >= static_cast<double>(max_records)
+                                     ? max_records
+                                     : static_cast<std::size_t>(fit),
+                                 1, std::max<std::size_t>(max_records, 1));
+}
+
 double JobMemoryEstimate::peak() const {
   return std::max({planning, cell_setup, scanning, imaging});
 }
@@ -762,9 +771,11 @@ api::JobMode ScanJobMode() {
         estimate.ascan_bytes +
         estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
     json["disk_bytes"] = disk;
-    CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/true,
-                                     ScanPipeline::Options{}.chunk_records),
-                   context.limits.max_job_memory_bytes, json);
+    CheckJobMemory(
+        EstimateJobMemory(estimate, /*scan=*/true,
+                          ChunkRecords(estimate.samples_per_ascan,
+                                       ScanPipeline::Options{}.chunk_records)),
+        context.limits.max_job_memory_bytes, json);
     // The file system's free space (with 64 MiB for SQLite's WAL and
     // temporary files) and, with --max-db-bytes, the quota's: the smaller
     // decides.
@@ -887,7 +898,8 @@ void ScanPipeline::Run(JobContext& context) {
   sink.set_stored(start);
   auto clock = hw::MakeClock(cell->config().emulation.clock);
   hw::AcquisitionOptions options;
-  options.chunk_records = options_.chunk_records;
+  options.chunk_records =
+      ChunkRecords(samples_per_record, options_.chunk_records);
   options.start_record = static_cast<std::uint64_t>(start);
   options.cancel = &cancel;
   // WAL checkpoints (copy into the database file, sync) on their own thread,

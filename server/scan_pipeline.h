@@ -25,6 +25,7 @@ class ScanPipeline : public Pipeline {
  public:
   struct Options {
     storage::SampleCompression compression = storage::SampleCompression::kNone;
+    /// Records per chunk at most (ChunkRecords takes fewer for long ones).
     std::size_t chunk_records = 1024;
     /// --max-db-bytes (0: none): caps the scan file at what the quota
     /// leaves, and the database file's later writes with the scan counted.
@@ -111,6 +112,17 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
 /// `max_bytes`; 0: no limit. Adds "memory" to `estimate_json` either way.
 void CheckJobMemory(const JobMemoryEstimate& memory, std::uint64_t max_bytes,
                     nlohmann::json& estimate_json);
+
+/// The most sample bytes one chunk of records holds (8 MiB): what bounds the
+/// acquisition's chunk buffers, and what a GET of one A-scan reads (its
+/// chunk), whatever the record length.
+inline constexpr std::size_t kMaxChunkSampleBytes = std::size_t{8} << 20;
+/// Records per chunk for A-scans of `samples_per_record` int16 samples:
+/// `max_records`, or fewer (at least 1) when their samples would exceed
+/// kMaxChunkSampleBytes: 1024 records of 1000 samples take 2 MiB, while
+/// 1024 of the longest record the API takes (250 MHz × 1000 µs) would take
+/// 500 MiB. Never throws.
+std::size_t ChunkRecords(double samples_per_record, std::size_t max_records);
 
 /// Bytes one stored record takes besides its samples.
 inline constexpr std::int64_t kStoredRecordOverheadBytes =

@@ -135,6 +135,26 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   EXPECT_EQ(Validate(r), "/imaging/palette");
 }
 
+// Chunks of long records hold fewer of them: at most 8 MiB of samples, at
+// least one record, never more than asked.
+TEST(ChunkRecords, BoundTheSamplesOfAChunk) {
+  EXPECT_EQ(ChunkRecords(1000, 1024), 1024u);  // 2 MiB: as asked
+  EXPECT_EQ(ChunkRecords(1000, 64), 64u);
+  EXPECT_EQ(ChunkRecords(250'000, 1024), 16u);  // 250 MHz × 1000 µs
+  EXPECT_LE(ChunkRecords(250'000, 1024) * 250'000 * 2, kMaxChunkSampleBytes);
+  EXPECT_EQ(ChunkRecords(1e12, 1024), 1u);
+  EXPECT_EQ(ChunkRecords(0, 1024), 1024u);
+  EXPECT_EQ(ChunkRecords(1000, 0), 1u);
+  // The memory estimate takes the same chunks: the buffers of the longest
+  // records stay within a few hundred MiB.
+  planning::RasterEstimate raster;
+  raster.points = 1000;
+  raster.samples_per_ascan = 250'000;
+  EXPECT_LT(
+      EstimateJobMemory(raster, true, ChunkRecords(250'000, 1024)).scanning,
+      512.0 * (1 << 20));
+}
+
 // What grows with the scan grows in proportion to its points; the chunk
 // buffers do not. A plan job has the planning stage alone.
 TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
@@ -169,6 +189,28 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   EXPECT_EQ(json["memory"]["peak_bytes"], static_cast<std::int64_t>(a.peak()));
   EXPECT_THROW(CheckJobMemory(a, 1000, json), api::ApiError);
   CheckJobMemory(a, static_cast<std::uint64_t>(a.peak()) + 1, json);
+}
+
+// Long records are stored in smaller chunks (ChunkRecords): 1000 µs at
+// 25 MHz is 25 000 samples, 167 records in 8 MiB, so the 205 records take 2
+// chunks where 400-sample records take one of 1024.
+TEST_F(ScanPipelineTest, LongRecordsGoIntoSmallerChunks) {
+  storage::JobRepository jobs(db_);
+  auto request = Request();
+  request["ultrasound"]["record_length_us"] = 1000;
+  auto job = jobs.Insert({.mode = "through_transmission",
+                          .request_json = request.dump(),
+                          .part_id = part_id_});
+  Run(
+      *jobs.ClaimNext(), request, [] { return false; }, 1024);
+  const auto info = storage::ScanRepository(db_).Info(job.id);
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->samples_per_record, 25'000);
+  EXPECT_EQ(info->records_stored, 5 * 41);
+  EXPECT_EQ(info->chunks, 2);
+  const auto last = storage::ScanRepository(db_).Get(job.id, 5 * 41 - 1);
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->samples.size(), 25'000u);
 }
 
 TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
