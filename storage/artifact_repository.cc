@@ -3,12 +3,40 @@
 #include <sqlite3.h>
 
 #include <climits>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
 #include "storage/ids.h"
 
 namespace utcell::storage {
+namespace {
+
+// The row of `name` of `job_id`, for incremental blob I/O on it.
+std::optional<std::int64_t> ArtifactRowId(Database& db, std::string_view job_id,
+                                          std::string_view name) {
+  auto s = db.Cached(
+      "SELECT rowid FROM job_artifacts WHERE job_id = :job AND name = :name");
+  s->BindText(":job", job_id);
+  s->BindText(":name", name);
+  if (!s->Step()) return std::nullopt;
+  return s->ColumnInt64(0);
+}
+
+// A blob handle on `column` of the artifact row; throws Error.
+sqlite3_blob* OpenArtifactBlob(Database& db, const char* column,
+                               std::int64_t rowid, bool writable) {
+  sqlite3_blob* blob = nullptr;
+  if (const int rc = sqlite3_blob_open(db.handle(), "main", "job_artifacts",
+                                       column, rowid, writable ? 1 : 0, &blob);
+      rc != SQLITE_OK) {
+    sqlite3_blob_close(blob);
+    throw Error(rc, sqlite3_errmsg(db.handle()));
+  }
+  return blob;
+}
+
+}  // namespace
 
 ArtifactRepository::ArtifactRepository(Database& db, Clock clock)
     : db_(db), clock_(std::move(clock)) {}
@@ -76,27 +104,12 @@ std::string ArtifactRepository::PutInPieces(
     s->BindInt64(":size", static_cast<std::int64_t>(size));
     s->Run();
   }
-  std::int64_t rowid = 0;
-  {
-    auto s = db_.Cached(
-        "SELECT rowid FROM job_artifacts WHERE job_id = :job AND name = "
-        ":name");
-    s->BindText(":job", job_id);
-    s->BindText(":name", name);
-    if (!s->Step())
-      throw Error(ErrorKind::kOther, SQLITE_INTERNAL,
-                  "artifact " + std::string(name) + " vanished while written");
-    rowid = s->ColumnInt64(0);
-  }
+  const std::optional<std::int64_t> rowid = ArtifactRowId(db_, job_id, name);
+  if (!rowid)
+    throw Error(ErrorKind::kOther, SQLITE_INTERNAL,
+                "artifact " + std::string(name) + " vanished while written");
   const auto open = [&](const char* column) {
-    sqlite3_blob* blob = nullptr;
-    if (const int rc = sqlite3_blob_open(db_.handle(), "main", "job_artifacts",
-                                         column, rowid, 1, &blob);
-        rc != SQLITE_OK) {
-      sqlite3_blob_close(blob);
-      throw Error(rc, sqlite3_errmsg(db_.handle()));
-    }
-    return blob;
+    return OpenArtifactBlob(db_, column, *rowid, /*writable=*/true);
   };
   const auto write_at = [&](sqlite3_blob* blob, const void* data, size_t n,
                             std::uint64_t offset) {
@@ -170,24 +183,10 @@ std::optional<Artifact> ArtifactRepository::Get(std::string_view job_id,
 std::optional<ArtifactReader> ArtifactReader::Open(Database& db,
                                                    std::string_view job_id,
                                                    std::string_view name) {
-  std::int64_t rowid = 0;
-  {
-    auto s = db.Cached(
-        "SELECT rowid FROM job_artifacts WHERE job_id = :job AND name = "
-        ":name");
-    s->BindText(":job", job_id);
-    s->BindText(":name", name);
-    if (!s->Step()) return std::nullopt;
-    rowid = s->ColumnInt64(0);
-  }
-  sqlite3_blob* blob = nullptr;
-  if (const int rc = sqlite3_blob_open(db.handle(), "main", "job_artifacts",
-                                       "data", rowid, 0, &blob);
-      rc != SQLITE_OK) {
-    sqlite3_blob_close(blob);
-    throw Error(rc, sqlite3_errmsg(db.handle()));
-  }
-  return ArtifactReader(db, blob);
+  const std::optional<std::int64_t> rowid = ArtifactRowId(db, job_id, name);
+  if (!rowid) return std::nullopt;
+  return ArtifactReader(
+      db, OpenArtifactBlob(db, "data", *rowid, /*writable=*/false));
 }
 
 ArtifactReader::ArtifactReader(Database& db, sqlite3_blob* blob)
