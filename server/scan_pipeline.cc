@@ -632,12 +632,11 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
 }
 
 std::size_t ChunkRecords(double samples_per_record, std::size_t max_records) {
-  const double record_bytes = 2.0 * std::max(samples_per_record, 1.0);
-  const double fit = std::floor(kMaxChunkSampleBytes / record_bytes);
-  return std::clamp<std::size_t>(fit >= static_cast<double>(max_records)
-                                     ? max_records
-                                     : static_cast<std::size_t>(fit),
-                                 1, std::max<std::size_t>(max_records, 1));
+  const std::size_t most = std::max<std::size_t>(max_records, 1);
+  const double fit = std::floor(static_cast<double>(kMaxChunkSampleBytes) /
+                                (2.0 * std::max(samples_per_record, 1.0)));
+  if (fit >= static_cast<double>(most)) return most;
+  return std::max<std::size_t>(static_cast<std::size_t>(fit), 1);
 }
 
 double JobMemoryEstimate::peak() const {
