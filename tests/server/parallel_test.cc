@@ -130,7 +130,10 @@ TEST(RunInBlockOrder, FinishesWhenTheWorkersRunOneAfterAnother) {
 }
 
 // An exception in a produce or a consume stops the pass without a hang: no
-// block starts after it, no later block is consumed, and it is rethrown.
+// block starts after it, no later block is consumed, and it is rethrown. A
+// consume's exception comes after every earlier block's consume (they run in
+// order); a produce's may come while an earlier block still waits for its
+// turn, which is then not consumed: what was consumed is a prefix.
 TEST(RunInBlockOrder, AnExceptionStopsThePassAndIsRethrown) {
   for (const bool in_consume : {false, true}) {
     std::atomic<std::size_t> produced{0};
@@ -150,7 +153,13 @@ TEST(RunInBlockOrder, AnExceptionStopsThePassAndIsRethrown) {
     } catch (const std::runtime_error& e) {
       EXPECT_STREQ(e.what(), "block 7");
     }
-    EXPECT_EQ(consumed, (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6}));
+    if (in_consume) {
+      EXPECT_EQ(consumed, (std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6}));
+    } else {
+      EXPECT_LE(consumed.size(), 7u);
+      for (std::size_t k = 0; k < consumed.size(); ++k)
+        EXPECT_EQ(consumed[k], k);
+    }
     // The workers under way when it failed finish their block, no more.
     EXPECT_LE(produced.load(), 7u + 1u + 3u) << in_consume;
   }
