@@ -260,9 +260,6 @@ void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
                    const RecordSink& sink, std::size_t n, Chunk& c) {
   for (std::size_t i = 0; i < c.count; ++i) {
     Record& r = c.records[i];
-    int planned_line = -1;
-    PlannedSurfacePosition(job.track, r.master_position, &planned_line, &r.u_mm,
-                           &r.v_mm);
     r.X_W_TM = MasterToolPose(*job.motion, r.q_master, r.positioner_rad);
     r.X_W_TS = SlaveToolPose(*job.motion, r.q_slave, r.positioner_rad);
     const std::span<std::int16_t> samples(c.samples.data() + i * n, n);
@@ -302,19 +299,24 @@ void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
   }
 }
 
-std::size_t WorkerCount(const AcquisitionOptions& options,
-                        const Digitizer& digitizer) {
-  if (!digitizer.concurrent_acquire()) return 1;
-  if (options.workers > 0) return options.workers;
-  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
-}
-
 bool Final(ControllerState s) {
   return s == ControllerState::kFinished || s == ControllerState::kStopped ||
          s == ControllerState::kFaulted;
 }
 
 }  // namespace
+
+std::size_t AcquisitionWorkers(const AcquisitionOptions& options,
+                               bool concurrent_acquire) {
+  if (!concurrent_acquire) return 1;
+  if (options.workers > 0) return options.workers;
+  return std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
+}
+
+std::size_t MaxChunkBuffers(const AcquisitionOptions& options,
+                            std::size_t workers) {
+  return options.queue_chunks + workers + 2;
+}
 
 void PlannedSurfacePosition(std::span<const SurfaceWaypoint> track,
                             const ProgramPosition& pos, int* line, double* u_mm,
@@ -333,9 +335,9 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
                                  const AcquisitionOptions& options) {
   if (!d.master || !d.slave || !d.board || !d.pulser || !d.digitizer)
     throw InvalidArgument("devices", "every device of the cell is needed");
-  if (!job.motion || !job.programs)
+  if (!job.motion || (!job.programs && !job.window))
     throw InvalidArgument("job", "the job needs its motion and programs");
-  if (job.track.size() != job.programs->master.q.size())
+  if (!job.window && job.track.size() != job.programs->master.q.size())
     throw InvalidArgument(
         "track", "the job's track has " + std::to_string(job.track.size()) +
                      " points, its programs " +
@@ -355,14 +357,20 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
   d.pulser->Configure(job.pulser);
   d.digitizer->Configure(job.digitizer);
   const auto n = static_cast<std::size_t>(d.digitizer->record_samples());
-  d.master->Load(job.programs->master);
-  d.slave->Load(job.programs->slave);
+  if (job.window) {
+    d.master->Load(job.window, ProgramArm::kMaster);
+    d.slave->Load(job.window, ProgramArm::kSlave);
+  } else {
+    d.master->Load(job.programs->master);
+    d.slave->Load(job.programs->slave);
+  }
 
   AcquisitionResult result;
   result.samples_per_record = static_cast<int>(n);
-  const std::size_t workers = WorkerCount(options, *d.digitizer);
+  const std::size_t workers =
+      AcquisitionWorkers(options, d.digitizer->concurrent_acquire());
   result.workers = workers;
-  ChunkPipe pipe(options.queue_chunks + workers + 2, options.chunk_records, n);
+  ChunkPipe pipe(MaxChunkBuffers(options, workers), options.chunk_records, n);
   // Written by the sink thread / the workers, read after the joins.
   std::uint64_t consumed = 0, saturated = 0, no_signal = 0;
   double sink_cpu_s = 0.0;
@@ -482,7 +490,18 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
             break;
           }
         }
-        const Record& r = chunk->records[chunk->count] = RecordOf(e, fired);
+        Record& r = chunk->records[chunk->count] = RecordOf(e, fired);
+        // The planned (u, v) here, where the master's position is fresh:
+        // a streamed program has dropped its waypoints by the time a
+        // worker gets the chunk.
+        int planned_line = -1;
+        if (job.window) {
+          job.window->SurfaceAt(r.master_position, &planned_line, &r.u_mm,
+                                &r.v_mm);
+        } else {
+          PlannedSurfacePosition(job.track, r.master_position, &planned_line,
+                                 &r.u_mm, &r.v_mm);
+        }
         result.merged_increments +=
             static_cast<std::uint64_t>(r.merged_increments);
         if (r.flags & kRecordMissedTrigger) ++result.missed_triggers;
@@ -521,6 +540,8 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
         result.error = "the scan exceeded max_cell_time_s";
         break;
       }
+      d.master->ReleaseBefore(t);
+      d.slave->ReleaseBefore(t);
     }
   } catch (...) {
     loop_error = std::current_exception();

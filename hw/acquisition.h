@@ -109,9 +109,16 @@ struct ScanJob {
   /// The kinematics: models, bases, tools, the positioner (its points are
   /// not read: the programs and the track hold what the scan needs).
   const PlannedMotion* motion = nullptr;
+  /// Whole programs: RunAcquisition loads them into the controllers.
   const ProgramPair* programs = nullptr;  ///< from BuildPrograms
   /// Per program waypoint the planned (u, v, line) (SurfaceTrack).
   std::span<const SurfaceWaypoint> track;
+  /// Or streamed programs: RunAcquisition loads the window into both
+  /// controllers (RobotController::Load(window, arm)); it also gives the
+  /// planned (u, v, line), and `programs` and `track` are not read. The loop
+  /// tells the controllers what it has passed (ReleaseBefore) after every
+  /// slice. A window is run once: build a new one to run again.
+  std::shared_ptr<ProgramWindow> window;
   BoardSettings board;
   PulserSettings pulser;
   DigitizerSettings digitizer;
@@ -166,6 +173,16 @@ struct AcquisitionResult {
   double worker_wait_s = 0.0;  ///< workers idle, summed: loop-bound
   double sink_wait_s = 0.0;    ///< sink idle, waiting for the next chunk
 };
+
+/// The worker threads RunAcquisition uses: `options.workers`, or one per
+/// core (at most 8); 1 for a digitizer that is not concurrent_acquire().
+std::size_t AcquisitionWorkers(const AcquisitionOptions& options,
+                               bool concurrent_acquire);
+/// The most chunk buffers it allocates (AcquisitionResult::chunk_buffers):
+/// the queue, one per worker, the one the loop fills and the one the sink
+/// consumes.
+std::size_t MaxChunkBuffers(const AcquisitionOptions& options,
+                            std::size_t workers);
 
 /// Runs one scan on `devices`: configures the board, pulser and digitizer
 /// from `job`, loads both programs, arms the board and starts both

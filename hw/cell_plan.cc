@@ -111,25 +111,55 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
   return m;
 }
 
-double MasterPathPerSurfaceMm(const PlannedMotion& m) {
-  double tcp_mm = 0.0, surface_mm = 0.0;
-  const auto& pts = m.points;
-  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
-    const PlannedPoint& a = pts[i];
-    const PlannedPoint& b = pts[i + 1];
-    if (!a.acquire || !b.acquire || a.line != b.line || a.line < 0) continue;
+namespace {
+
+// Master TCP path and surface length along the scan lines' segments.
+struct PathRatio {
+  double tcp_mm = 0.0;
+  double surface_mm = 0.0;
+  void Add(const PlannedMotion& m, const PlannedPoint& a,
+           const PlannedPoint& b) {
+    if (!a.acquire || !b.acquire || a.line != b.line || a.line < 0) return;
     const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
-    if (!(duv > 0.0)) continue;
+    if (!(duv > 0.0)) return;
     surface_mm += duv;
     tcp_mm += (MasterToolPose(m, b.q_master, b.positioner_rad).translation() -
                MasterToolPose(m, a.q_master, a.positioner_rad).translation())
                   .norm();
   }
-  if (!(surface_mm > 0.0))
-    throw InvalidArgument("points",
-                          "the motion has no scan-line segment with a (u, v) "
-                          "length to compare the master path with");
-  return tcp_mm / surface_mm;
+  double Ratio() const {
+    if (!(surface_mm > 0.0))
+      throw InvalidArgument("points",
+                            "the motion has no scan-line segment with a (u, v) "
+                            "length to compare the master path with");
+    return tcp_mm / surface_mm;
+  }
+};
+
+}  // namespace
+
+double MasterPathPerSurfaceMm(const PlannedMotion& m) {
+  PathRatio ratio;
+  for (std::size_t i = 0; i + 1 < m.points.size(); ++i)
+    ratio.Add(m, m.points[i], m.points[i + 1]);
+  return ratio.Ratio();
+}
+
+double MasterPathPerSurfaceMm(const PlannedMotion& kinematics,
+                              PointSource& points) {
+  constexpr std::size_t kBatch = 4096;
+  PathRatio ratio;
+  std::vector<PlannedPoint> batch;
+  PlannedPoint prev;
+  for (std::size_t first = 0; first < points.size(); first += kBatch) {
+    batch.resize(std::min(kBatch, points.size() - first));
+    points.Read(first, batch);
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (first + i > 0) ratio.Add(kinematics, prev, batch[i]);
+      prev = batch[i];
+    }
+  }
+  return ratio.Ratio();
 }
 
 }  // namespace utcell::hw

@@ -11,6 +11,7 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
 #include "hw/motion.h"
+#include "hw/streamed_program.h"
 
 namespace utcell::hw {
 
@@ -68,5 +69,9 @@ PlannedPoint PlannedPointOf(const cell::CellModel& cell, const Joints& q_master,
 /// master probe circles inside the bore. Throws utcell::InvalidArgument
 /// ("points") when no line segment has a (u, v) length.
 double MasterPathPerSurfaceMm(const PlannedMotion& motion);
+/// The same, of the points read from `points` in order (`kinematics` gives
+/// the models, bases and tools; its points are not read), the same bits.
+double MasterPathPerSurfaceMm(const PlannedMotion& kinematics,
+                              PointSource& points);
 
 }  // namespace utcell::hw

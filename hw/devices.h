@@ -7,12 +7,14 @@
 // (hw/clock.h), measured from the common start.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "hw/motion.h"
+#include "hw/streamed_program.h"
 
 namespace utcell::hw {
 
@@ -48,6 +50,13 @@ class RobotController {
   /// Downloads a program; throws utcell::InvalidArgument / Infeasible when it
   /// is malformed or violates the arm's limits. State → kLoaded.
   virtual void Load(const MotionProgram& program) = 0;
+  /// Loads `arm`'s program of a window the cell's two controllers share
+  /// (hw/streamed_program.h): the controller takes the waypoints as it
+  /// needs them and lets the window drop them once passed (ReleaseBefore),
+  /// as a controller fed by a streaming interface does. State → kLoaded.
+  /// The default throws utcell::InvalidArgument("program"): the controller
+  /// takes whole programs only.
+  virtual void Load(std::shared_ptr<ProgramWindow> window, ProgramArm arm);
   /// Starts the motion at time t_s. Throws utcell::Infeasible unless loaded.
   virtual void Start(double t_s) = 0;
   virtual void Pause(double t_s) = 0;
@@ -63,6 +72,10 @@ class RobotController {
   virtual double EncoderExternal(double t_s) const = 0;
   /// The program's digital output word at t_s (MotionProgram::line_output).
   virtual int LineOutput(double t_s) const = 0;
+  /// No call will ask about a time before t_s again (the acquisition loop has
+  /// passed it): a controller that streams its program may drop what lies
+  /// behind. The default does nothing.
+  virtual void ReleaseBefore(double /*t_s*/) {}
 };
 
 // --- position acquisition board ---------------------------------------------

@@ -75,15 +75,15 @@ const Eigen::Vector3d& EmulatedPositionBoard::WaypointTcp(int i) {
       tcp_cache_[tcp_cache_[0].waypoint < tcp_cache_[1].waypoint ? 0 : 1];
   const Eigen::Isometry3d X_WF =
       kin_.X_W_base *
-      kinematics::ForwardKinematics(kin_.model, master_->program().q[i]);
+      kinematics::ForwardKinematics(
+          kin_.model, master_->WaypointJoints(static_cast<std::size_t>(i)));
   c.waypoint = i;
   c.p = (X_WF * kin_.X_flange_tool).translation();
   return c.p;
 }
 
 Eigen::Vector3d EmulatedPositionBoard::Tcp(double t_s) {
-  const ProgramPosition pos =
-      master_->timing().PositionAtPath(master_->PathAtTime(t_s));
+  const ProgramPosition pos = master_->PositionAtPath(master_->PathAtTime(t_s));
   // The arm's TCP at positioner angle 0, interpolated between the waypoints;
   // the positioner's turn is applied exactly, so the arc it adds is not
   // replaced by a chord however long the segment.
@@ -91,10 +91,10 @@ Eigen::Vector3d EmulatedPositionBoard::Tcp(double t_s) {
   const Eigen::Vector3d& b = WaypointTcp(pos.segment + 1);
   const Eigen::Vector3d p = a + pos.fraction * (b - a);
   if (!kin_.positioner) return p;
-  const auto& external = master_->program().external_rad;
+  const auto i = static_cast<std::size_t>(pos.segment);
+  const double ext_a = master_->WaypointExternal(i);
   const double theta =
-      external[pos.segment] +
-      pos.fraction * (external[pos.segment + 1] - external[pos.segment]);
+      ext_a + pos.fraction * (master_->WaypointExternal(i + 1) - ext_a);
   return PositionerMotion(kin_.positioner, theta) * p;
 }
 
@@ -141,11 +141,13 @@ double EmulatedPositionBoard::NextKnot(double t_a) {
   const double s_k1 = master_->SetpointPath(k + 1);
   if (s_k1 <= s_k) return t_k1;
   const double s_a = master_->PathAtTime(t_a);
-  const auto& s = master_->program().s_mm;
-  const std::size_t i = UpperBoundFrom(s, s_a + 1e-12, next_waypoint_hint_);
+  const std::size_t i =
+      master_->UpperBoundPath(s_a + 1e-12, next_waypoint_hint_);
   next_waypoint_hint_ = i;
-  if (i == s.size() || s[i] >= s_k1) return t_k1;
-  const double t_i = t_k + cycle_s_ * (s[i] - s_k) / (s_k1 - s_k);
+  if (i == master_->waypoints()) return t_k1;
+  const double s_i = master_->WaypointPath(i);
+  if (s_i >= s_k1) return t_k1;
+  const double t_i = t_k + cycle_s_ * (s_i - s_k) / (s_k1 - s_k);
   return t_i > t_a + 1e-12 ? std::min(t_i, t_k1) : t_k1;
 }
 

@@ -36,6 +36,13 @@ thread_local SetpointMemo t_setpoints;
 
 }  // namespace
 
+void RobotController::Load(std::shared_ptr<ProgramWindow> /*window*/,
+                           ProgramArm /*arm*/) {
+  throw InvalidArgument("program", std::string(name()) +
+                                       ": this controller takes whole "
+                                       "programs only, not streamed ones");
+}
+
 std::string_view ToString(ControllerState state) {
   switch (state) {
     case ControllerState::kIdle:
@@ -109,39 +116,18 @@ void EmulatedStaubliController::Check(const MotionProgram& program) const {
     }
   }
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double len = program.s_mm[i + 1] - program.s_mm[i];
-    for (int j = 0; j < 6; ++j) {
-      const double w = std::abs(program.q[i + 1][j] - program.q[i][j]) / len *
-                       program.segment_speed_mm_per_s[i];
-      if (w > model_.max_speed_rad_per_s[j] * (1.0 + 1e-9)) {
-        std::ostringstream msg;
-        msg << name_ << ": segment " << i << " needs J" << j + 1 << " at "
-            << w * 180.0 / M_PI << " deg/s, above its "
-            << model_.max_speed_rad_per_s[j] * 180.0 / M_PI
-            << " deg/s; lower the segment speed";
-        throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
-                         msg.str());
-      }
-    }
-    if (external) {
-      const double w =
-          std::abs(program.external_rad[i + 1] - program.external_rad[i]) /
-          len * program.segment_speed_mm_per_s[i];
-      if (w > axis_->max_speed_rad_per_s * (1.0 + 1e-9)) {
-        std::ostringstream msg;
-        msg << name_ << ": segment " << i << " needs the external axis at "
-            << w * 180.0 / M_PI << " deg/s, above its "
-            << axis_->max_speed_rad_per_s * 180.0 / M_PI
-            << " deg/s; lower the segment speed";
-        throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
-                         msg.str());
-      }
-    }
+    CheckSegmentAxisSpeeds(name_, model_, external ? &*axis_ : nullptr, i,
+                           program.q[i], program.q[i + 1],
+                           external ? program.external_rad[i] : 0.0,
+                           external ? program.external_rad[i + 1] : 0.0,
+                           program.s_mm[i + 1] - program.s_mm[i],
+                           program.segment_speed_mm_per_s[i]);
   }
 }
 
 void EmulatedStaubliController::Load(const MotionProgram& program) {
   Check(program);
+  window_.reset();
   if (!(shared_ && program_.get() == &program)) {
     program_ = std::make_shared<const MotionProgram>(program);
     shared_ = false;
@@ -155,6 +141,7 @@ void EmulatedStaubliController::Load(
   if (!program)
     throw InvalidArgument("program", name_ + ": no program to load");
   Check(*program);
+  window_.reset();
   if (timing && !timing->HasPathOf(*program))
     throw InvalidArgument(
         "timing", name_ + ": the timing law (" +
@@ -173,9 +160,50 @@ void EmulatedStaubliController::Load(
   Reset();
 }
 
+namespace {
+
+bool SameModel(const kinematics::OpwModel& a, const kinematics::OpwModel& b) {
+  return a.name == b.name && a.q_min_rad == b.q_min_rad &&
+         a.q_max_rad == b.q_max_rad &&
+         a.max_speed_rad_per_s == b.max_speed_rad_per_s;
+}
+
+}  // namespace
+
+void EmulatedStaubliController::Load(std::shared_ptr<ProgramWindow> window,
+                                     ProgramArm arm) {
+  if (!window)
+    throw InvalidArgument("program", name_ + ": no program window to load");
+  const PlannedMotion& kin = window->kinematics();
+  const bool master = arm == ProgramArm::kMaster;
+  if (!SameModel(master ? kin.master_model : kin.slave_model, model_))
+    throw InvalidArgument(
+        "program", name_ + ": the program window was checked for the " +
+                       (master ? kin.master_model : kin.slave_model).name +
+                       ", not this controller's " + model_.name);
+  const bool external = master && kin.positioner.has_value();
+  if (external != axis_.has_value() ||
+      (external &&
+       (kin.positioner->min_rad != axis_->min_rad ||
+        kin.positioner->max_rad != axis_->max_rad ||
+        kin.positioner->max_speed_rad_per_s != axis_->max_speed_rad_per_s)))
+    throw InvalidArgument("program",
+                          name_ +
+                              ": the program window's external axis is "
+                              "not the controller's");
+  program_.reset();
+  shared_ = false;
+  timing_ = TimingLaw();
+  timing_built_ = false;
+  window_ = std::move(window);
+  arm_ = arm;
+  reader_ = window_->AddReader();
+  Reset();
+}
+
 void EmulatedStaubliController::Reset() {
-  const std::size_t n = program_->q.size();
-  if (!timing_built_) {
+  const std::size_t n = waypoints();
+  if (!window_ && !timing_built_) {
     timing_ = TimingLaw(*program_);
     timing_built_ = true;
   }
@@ -192,7 +220,9 @@ void EmulatedStaubliController::Reset() {
           "stop_at_waypoint",
           "stop_at_waypoint " + std::to_string(emu_.stop_at_waypoint) +
               " is beyond the program's " + std::to_string(n) + " waypoints");
-    tau_fault_ = timing_.TimeAtWaypoint(emu_.stop_at_waypoint);
+    const auto stop = static_cast<std::size_t>(emu_.stop_at_waypoint);
+    tau_fault_ = window_ ? window_->TimeAtWaypoint(stop)
+                         : timing_.TimeAtWaypoint(emu_.stop_at_waypoint);
   }
 }
 
@@ -230,10 +260,7 @@ void EmulatedStaubliController::Stop(double t_s) {
 double EmulatedStaubliController::ProgramTime(std::int64_t k) const {
   if (k < 0) return 0.0;
   const double t_k = t_start_ + static_cast<double>(k) * emu_.cycle_s;
-  double paused = 0.0;
-  for (const auto& [b, e] : pauses_) {
-    if (t_k > b) paused += std::min(t_k, e) - b;
-  }
+  const double paused = PausedAt(t_k);
   double jitter = 0.0;
   if (emu_.cycle_jitter_s > 0.0) {
     const double z = std::abs(StandardNormal(NoiseKey(
@@ -242,7 +269,15 @@ double EmulatedStaubliController::ProgramTime(std::int64_t k) const {
   }
   const double tau = static_cast<double>(k) * emu_.cycle_s -
                      emu_.start_latency_s - jitter - paused;
-  return std::clamp(tau, 0.0, timing_.duration_s());
+  return std::clamp(tau, 0.0, Duration());
+}
+
+double EmulatedStaubliController::PausedAt(double t_k) const {
+  double paused = 0.0;
+  for (const auto& [b, e] : pauses_) {
+    if (t_k > b) paused += std::min(t_k, e) - b;
+  }
+  return paused;
 }
 
 std::int64_t EmulatedStaubliController::FaultCycle() const {
@@ -280,13 +315,82 @@ double EmulatedStaubliController::ComputeSetpointPath(std::int64_t k) const {
         std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
     k = std::min(k, std::max<std::int64_t>(k_stop, 0));
   }
-  if (fault_cycle_ >= 0 && k >= fault_cycle_) return timing_.PathAt(tau_fault_);
-  return timing_.PathAt(ProgramTime(k));
+  if (fault_cycle_ >= 0 && k >= fault_cycle_) return LawPathAt(tau_fault_);
+  return LawPathAt(ProgramTime(k));
+}
+
+double EmulatedStaubliController::LawPathAt(double tau) const {
+  return window_ ? window_->PathAt(reader_, tau) : timing_.PathAt(tau);
+}
+
+double EmulatedStaubliController::Duration() const {
+  return window_ ? window_->duration_s() : timing_.duration_s();
+}
+
+double EmulatedStaubliController::LastPath() const {
+  return window_ ? window_->last_path_mm() : program_->s_mm.back();
+}
+
+std::size_t EmulatedStaubliController::waypoints() const {
+  if (window_) return window_->waypoints();
+  return program_ ? program_->q.size() : 0;
+}
+
+Joints EmulatedStaubliController::WaypointJoints(std::size_t i) const {
+  if (!window_) return program_->q[i];
+  const StreamedWaypoint& w = window_->at(i);
+  return arm_ == ProgramArm::kMaster ? w.q_master : w.q_slave;
+}
+
+double EmulatedStaubliController::WaypointExternal(std::size_t i) const {
+  if (!window_)
+    return program_->external_rad.empty() ? 0.0 : program_->external_rad[i];
+  return arm_ == ProgramArm::kMaster ? window_->at(i).external_rad : 0.0;
+}
+
+double EmulatedStaubliController::WaypointPath(std::size_t i) const {
+  return window_ ? window_->at(i).s_mm : program_->s_mm[i];
+}
+
+ProgramPosition EmulatedStaubliController::PositionAtPath(double s) const {
+  return window_ ? window_->PositionAtPath(reader_, s)
+                 : timing_.PositionAtPath(s);
+}
+
+std::size_t EmulatedStaubliController::UpperBoundPath(double s,
+                                                      std::size_t hint) const {
+  return window_ ? window_->UpperBoundPath(reader_, s)
+                 : UpperBoundFrom(program_->s_mm, s, hint);
+}
+
+void EmulatedStaubliController::ReleaseBefore(double t_s) {
+  if (!window_ || !started_) return;
+  // The earliest program time a lookup at t_s or later can ask for: the
+  // cycle three before t_s's (the board looks back up to one), less the
+  // start latency, the largest jitter and the pauses by then, and one more
+  // cycle against rounding; the fault's time once there is one.
+  auto k =
+      static_cast<std::int64_t>(std::floor((t_s - t_start_) / emu_.cycle_s)) -
+      3;
+  if (stopped_) {
+    const auto k_stop = static_cast<std::int64_t>(
+        std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
+    k = std::min(k, k_stop);
+  }
+  if (k < 0) return;
+  const double t_k = t_start_ + static_cast<double>(k) * emu_.cycle_s;
+  double tau = static_cast<double>(k - 1) * emu_.cycle_s -
+               emu_.start_latency_s - kMaxJitterSigmas * emu_.cycle_jitter_s -
+               PausedAt(t_k);
+  if (fault_cycle_ >= 0) tau = std::min(tau, tau_fault_);
+  if (tau <= 0.0) return;
+  window_->Release(reader_, tau);
 }
 
 double EmulatedStaubliController::PathAtTime(double t_s) const {
   if (!loaded_) return 0.0;
-  if (!started_ || t_s <= t_start_) return program_->s_mm.front();
+  if (!started_ || t_s <= t_start_)
+    return window_ ? 0.0 : program_->s_mm.front();
   const double x = (t_s - t_start_) / emu_.cycle_s;
   const auto k = static_cast<std::int64_t>(std::floor(x));
   const double f = x - static_cast<double>(k);
@@ -296,19 +400,26 @@ double EmulatedStaubliController::PathAtTime(double t_s) const {
 
 Joints EmulatedStaubliController::EncoderJoints(double t_s) const {
   if (!loaded_) return Joints::Zero();
-  return timing_.JointsAtPath(*program_, PathAtTime(t_s));
+  if (!window_) return timing_.JointsAtPath(*program_, PathAtTime(t_s));
+  return window_->JointsAt(arm_,
+                           window_->PositionAtPath(reader_, PathAtTime(t_s)));
 }
 
 double EmulatedStaubliController::EncoderExternal(double t_s) const {
   if (!loaded_) return 0.0;
-  return timing_.ExternalAtPath(*program_, PathAtTime(t_s));
+  if (!window_) return timing_.ExternalAtPath(*program_, PathAtTime(t_s));
+  if (arm_ != ProgramArm::kMaster || !window_->kinematics().positioner)
+    return 0.0;
+  return window_->ExternalAt(window_->PositionAtPath(reader_, PathAtTime(t_s)));
 }
 
 int EmulatedStaubliController::LineOutput(double t_s) const {
   if (!loaded_) return -1;
   const double s = PathAtTime(t_s);
-  if (s >= program_->s_mm.back()) return -1;
-  return program_->line_output[timing_.PositionAtPath(s).segment];
+  if (s >= LastPath()) return -1;
+  const int segment = PositionAtPath(s).segment;
+  return window_ ? window_->at(static_cast<std::size_t>(segment)).line_output
+                 : program_->line_output[segment];
 }
 
 double EmulatedStaubliController::MotionEndS() const {
@@ -323,15 +434,14 @@ double EmulatedStaubliController::MotionEndS() const {
   }
   const double lag =
       emu_.start_latency_s + closed + kMaxJitterSigmas * emu_.cycle_jitter_s;
-  return t_start_ +
-         std::ceil((timing_.duration_s() + lag) / emu_.cycle_s) * emu_.cycle_s;
+  return t_start_ + std::ceil((Duration() + lag) / emu_.cycle_s) * emu_.cycle_s;
 }
 
 ControllerStatus EmulatedStaubliController::Status(double t_s) const {
   ControllerStatus st;
   if (!loaded_) return st;
   st.state = ControllerState::kLoaded;
-  st.position = timing_.PositionAtPath(PathAtTime(t_s));
+  st.position = PositionAtPath(PathAtTime(t_s));
   if (!started_ || t_s < t_start_) return st;
   const auto k =
       static_cast<std::int64_t>(std::floor((t_s - t_start_) / emu_.cycle_s));

@@ -17,6 +17,7 @@
 
 #include "engine/kinematics/opw.h"
 #include "hw/devices.h"
+#include "hw/streamed_program.h"
 
 namespace utcell::hw {
 
@@ -72,6 +73,15 @@ class EmulatedStaubliController final : public RobotController {
   /// not the program's (TimingLaw::HasPathOf).
   void Load(std::shared_ptr<const MotionProgram> program,
             const TimingLaw* timing = nullptr);
+  /// Runs `arm`'s program of a ProgramWindow, which the other controller of
+  /// the cell shares: the window reads the waypoints ahead as this
+  /// controller's lookups need them and drops those both have passed
+  /// (ReleaseBefore). The window checked every waypoint and segment as Load
+  /// checks a program (SurveyPrograms), for its kinematics' models: throws
+  /// InvalidArgument("program") when `arm`'s model is not this controller's
+  /// (name, limits, speeds) or the external axes differ (the master's is the
+  /// kinematics' positioner, the slave has none), for a null window.
+  void Load(std::shared_ptr<ProgramWindow> window, ProgramArm arm) override;
   void Start(double t_s) override;
   void Pause(double t_s) override;
   void Resume(double t_s) override;
@@ -80,14 +90,30 @@ class EmulatedStaubliController final : public RobotController {
   Joints EncoderJoints(double t_s) const override;
   double EncoderExternal(double t_s) const override;
   int LineOutput(double t_s) const override;
+  /// Drops the waypoints of a streamed program that no lookup at t_s or
+  /// later can need (nothing for a whole program).
+  void ReleaseBefore(double t_s) override;
 
   const kinematics::OpwModel& model() const { return model_; }
   const std::optional<PositionerAxis>& external_axis() const { return axis_; }
-  /// The loaded program (an empty one before the first Load).
+  /// The loaded whole program (an empty one before the first Load and for
+  /// a streamed one) and its timing law.
   const MotionProgram& program() const {
     return program_ ? *program_ : kNoProgram;
   }
   const TimingLaw& timing() const { return timing_; }
+  /// The streamed program's window (null for a whole program).
+  const ProgramWindow* window() const { return window_.get(); }
+  /// The program, whole or streamed, for the position board: its
+  /// waypoints, their joints, external axis and path parameter, the position
+  /// at a path parameter (TimingLaw::PositionAtPath), and UpperBoundFrom over
+  /// the path parameters.
+  std::size_t waypoints() const;
+  Joints WaypointJoints(std::size_t i) const;
+  double WaypointExternal(std::size_t i) const;
+  double WaypointPath(std::size_t i) const;
+  ProgramPosition PositionAtPath(double s_mm) const;
+  std::size_t UpperBoundPath(double s_mm, std::size_t hint) const;
   /// Setpoint path parameter at cycle k after the start.
   double SetpointPath(std::int64_t k) const;
   /// Path parameter at time t_s (linear between cycle setpoints).
@@ -106,12 +132,20 @@ class EmulatedStaubliController final : public RobotController {
   void Check(const MotionProgram& program) const;
   void Reset();
   double ComputeSetpointPath(std::int64_t k) const;
+  // The program's law and waypoints, whole or streamed.
+  double LawPathAt(double tau_s) const;
+  double Duration() const;
+  double LastPath() const;
+  double PausedAt(double t_s) const;
   // A new state id: called by every mutator, after it has changed the state.
   void NewState();
   static inline const MotionProgram kNoProgram{};
   std::shared_ptr<const MotionProgram> program_;
   bool shared_ = false;  // program_ is the caller's object, not a copy
   TimingLaw timing_;
+  std::shared_ptr<ProgramWindow> window_;  // a streamed program
+  ProgramArm arm_ = ProgramArm::kMaster;
+  int reader_ = -1;
   bool timing_built_ = false;  // timing_ is program_'s
   bool loaded_ = false;
   bool started_ = false;

@@ -16,20 +16,6 @@ void NonNegative(const char* field, double v) {
   }
 }
 
-// Records a fault-free run gives: one per point on a line of >= 2 points.
-std::uint64_t ExpectedRecords(const std::vector<PlannedPoint>& pts) {
-  std::uint64_t n = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!pts[i].acquire || pts[i].line < 0) continue;
-    const bool prev =
-        i > 0 && pts[i - 1].acquire && pts[i - 1].line == pts[i].line;
-    const bool next = i + 1 < pts.size() && pts[i + 1].acquire &&
-                      pts[i + 1].line == pts[i].line;
-    if (prev || next) ++n;
-  }
-  return n;
-}
-
 }  // namespace
 
 void ValidateEmulationOptions(const EmulationOptions& o) {
@@ -59,26 +45,35 @@ std::unique_ptr<Clock> MakeClock(ClockKind kind) {
 }
 
 EmulatedCell::EmulatedCell(EmulatedCellConfig config)
-    : config_(std::move(config)) {
+    : config_(std::move(config)),
+      source_(std::make_shared<VectorPointSource>(
+          std::move(config_.motion.points))) {
+  config_.motion.points.clear();
+  Init();
+}
+
+EmulatedCell::EmulatedCell(EmulatedCellConfig config,
+                           std::shared_ptr<PointSource> points)
+    : config_(std::move(config)), source_(std::move(points)) {
+  if (!source_ || !config_.motion.points.empty())
+    throw InvalidArgument("points",
+                          "the cell's points come from its point source alone");
+  Init();
+}
+
+void EmulatedCell::Init() {
   const EmulationOptions& e = config_.emulation;
   ValidateEmulationOptions(e);
-  programs_ = BuildPrograms(config_.motion, config_.limits);
+  survey_ = SurveyPrograms(config_.motion, config_.limits, *source_);
   if (e.controller_stop_at_point &&
-      *e.controller_stop_at_point >=
-          static_cast<int>(config_.motion.points.size())) {
+      static_cast<std::size_t>(*e.controller_stop_at_point) >=
+          survey_.waypoints) {
     throw InvalidArgument("controller_stop_at_point",
                           "controller_stop_at_point " +
                               std::to_string(*e.controller_stop_at_point) +
                               " is beyond the plan's " +
-                              std::to_string(config_.motion.points.size()) +
-                              " points");
+                              std::to_string(survey_.waypoints) + " points");
   }
-  expected_records_ = ExpectedRecords(config_.motion.points);
-  track_ = SurfaceTrack(config_.motion);
-  // The programs and the track now hold all the scan needs of the points:
-  // a PlannedPoint is 128 bytes, a SurfaceWaypoint 24.
-  std::vector<PlannedPoint>().swap(config_.motion.points);
-  timing_ = TimingLaw(programs_.master);
   ControllerEmulation me;
   me.seed = e.seed;
   me.stop_at_waypoint = e.controller_stop_at_point.value_or(-1);
@@ -109,8 +104,8 @@ EmulatedCell::EmulatedCell(EmulatedCellConfig config)
                       m.X_FSTS, m.positioner},
       config_.scene, de);
   job_.motion = &config_.motion;
-  job_.programs = &programs_;
-  job_.track = track_;
+  job_.window = std::make_shared<ProgramWindow>(config_.motion, config_.limits,
+                                                source_, survey_);
   job_.board = config_.board;
   job_.pulser = config_.pulser;
   job_.digitizer = config_.digitizer;
@@ -125,12 +120,6 @@ CellDevices EmulatedCell::devices() {
           digitizer_.get()};
 }
 
-double EmulatedCell::planned_duration_s() const { return timing_.duration_s(); }
-
-std::uint64_t EmulatedCell::expected_records() const {
-  return expected_records_;
-}
-
 TriggerRateCheck EmulatedCell::rate_check() const {
   return CheckTriggerRate(config_.motion.speed_mm_per_s,
                           config_.board.increment_mm,
@@ -139,16 +128,11 @@ TriggerRateCheck EmulatedCell::rate_check() const {
 
 AcquisitionResult EmulatedCell::Run(Clock& clock, RecordSink& sink,
                                     const AcquisitionOptions& options) {
-  // The controllers are the cell's and die before its programs: they hold
-  // the programs by pointer instead of a copy each, and copies of the one
-  // timing law that share its profile (RunAcquisition's Load of the same
-  // objects then reuses both).
-  master_->Load(std::shared_ptr<const MotionProgram>(
-                    std::shared_ptr<const MotionProgram>(), &programs_.master),
-                &timing_);
-  slave_->Load(std::shared_ptr<const MotionProgram>(
-                   std::shared_ptr<const MotionProgram>(), &programs_.slave),
-               &timing_);
+  // A window of its own for each run (a window is run once).
+  if (ran_)
+    job_.window = std::make_shared<ProgramWindow>(
+        config_.motion, config_.limits, source_, survey_);
+  ran_ = true;
   return RunAcquisition(devices(), job_, clock, sink, options);
 }
 

@@ -53,29 +53,41 @@ struct EmulatedCellConfig {
 
 /// Owns the emulated devices of one scan. Run() once; build a new cell to
 /// run again (a resume is a new cell with AcquisitionOptions::start_record).
+/// The controllers run streamed programs (hw/streamed_program.h): a scan
+/// holds a window of waypoints, not its whole programs.
 class EmulatedCell {
  public:
-  /// Validates and builds the programs (BuildPrograms) and the devices.
-  /// Throws utcell::InvalidArgument / Infeasible from those, and
-  /// InvalidArgument("controller_stop_at_point") beyond the plan.
+  /// The points are config.motion's, moved into a VectorPointSource.
+  /// Surveys the programs (SurveyPrograms: every point and segment is
+  /// checked as BuildPrograms and the controllers' Load check them) and
+  /// builds the devices. Throws utcell::InvalidArgument / Infeasible from
+  /// those, and InvalidArgument("controller_stop_at_point") beyond the plan.
   explicit EmulatedCell(EmulatedCellConfig config);
-  // The job and the controllers point into the cell (config, programs).
+  /// The points are read from `points` (config.motion has none: it gives the
+  /// kinematics and the speed); each pass over them reads it again. Throws
+  /// as above, and InvalidArgument("points") when config.motion has points
+  /// too or `points` is null.
+  EmulatedCell(EmulatedCellConfig config, std::shared_ptr<PointSource> points);
+  // The job and the controllers point into the cell (config, window).
   EmulatedCell(const EmulatedCell&) = delete;
   EmulatedCell& operator=(const EmulatedCell&) = delete;
 
   CellDevices devices();
   const ScanJob& job() const { return job_; }
-  /// The configuration, except that its motion's points are released once
-  /// the programs are built: programs() holds the joints and positioner
-  /// angles, track() the (u, v, line) of each point.
+  /// The configuration; its motion has no points (the source holds them).
   const EmulatedCellConfig& config() const { return config_; }
-  const ProgramPair& programs() const { return programs_; }
-  const std::vector<SurfaceWaypoint>& track() const { return track_; }
+  /// What the survey of the points found.
+  const ProgramSurvey& survey() const { return survey_; }
+  /// The window of the job's streamed programs (job().window): the one the
+  /// controllers run in RunAcquisition of job(), or ran in the last Run.
+  const ProgramWindow* window() const { return job_.window.get(); }
   /// Cell time of the master's program (s), without sync lag.
-  double planned_duration_s() const;
+  double planned_duration_s() const { return survey_.duration_s; }
   /// Records a fault-free run gives: one per plan point on a line of ≥ 2
   /// points (when the board increment equals the plan's point spacing).
-  std::uint64_t expected_records() const;
+  std::uint64_t expected_records() const { return survey_.expected_records; }
+  /// Segments slowed below the commanded speed (ProgramPair's count).
+  int speed_limited_segments() const { return survey_.speed_limited_segments; }
   /// The scan speed and increment against the board rate and pulser PRF.
   TriggerRateCheck rate_check() const;
 
@@ -85,20 +97,19 @@ class EmulatedCell {
   EmulatedPulser& pulser() { return *pulser_; }
   EmulatedDigitizer& digitizer() { return *digitizer_; }
 
-  /// RunAcquisition on this cell's devices and job; the controllers run the
-  /// cell's programs in place (no copy per controller).
+  /// RunAcquisition on this cell's devices and job: both controllers run
+  /// the job's ProgramWindow (a new one from the second Run on).
   AcquisitionResult Run(Clock& clock, RecordSink& sink,
                         const AcquisitionOptions& options = {});
 
  private:
+  // Surveys the points and builds the devices (both constructors).
+  void Init();
   EmulatedCellConfig config_;
-  ProgramPair programs_;
-  std::vector<SurfaceWaypoint> track_;
-  // One timing law for both programs: BuildPrograms gives them the same path
-  // parameter and speeds. The controllers hold copies that share its profile.
-  TimingLaw timing_;
-  std::uint64_t expected_records_ = 0;
+  std::shared_ptr<PointSource> source_;
+  ProgramSurvey survey_;
   ScanJob job_;
+  bool ran_ = false;
   std::unique_ptr<EmulatedStaubliController> master_;
   std::unique_ptr<EmulatedStaubliController> slave_;
   std::unique_ptr<EmulatedPositionBoard> board_;

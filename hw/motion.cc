@@ -122,11 +122,8 @@ Eigen::Isometry3d SlaveToolPose(const PlannedMotion& m, const Joints& q,
          kinematics::ForwardKinematics(m.slave_model, q) * m.X_FSTS;
 }
 
-ProgramPair BuildPrograms(const PlannedMotion& motion,
-                          const MotionLimits& limits) {
-  const auto& pts = motion.points;
-  const std::size_t n = pts.size();
-  if (n < 2) throw InvalidArgument("points", "a scan needs at least 2 points");
+void CheckProgramInputs(const PlannedMotion& motion,
+                        const MotionLimits& limits) {
   if (!(motion.speed_mm_per_s > 0.0) || !std::isfinite(motion.speed_mm_per_s)) {
     std::ostringstream msg;
     msg << "speed_mm_per_s = " << motion.speed_mm_per_s << " must be > 0";
@@ -138,39 +135,147 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
     throw InvalidArgument("blend_mm", "blend_mm must be >= 0");
   kinematics::ValidateModel(motion.master_model);
   kinematics::ValidateModel(motion.slave_model);
+  if (motion.positioner) ValidatePositionerAxis(*motion.positioner);
+}
+
+void CheckPlannedPoint(const PlannedMotion& motion, std::size_t i,
+                       const PlannedPoint& point) {
   const std::optional<PositionerAxis>& axis = motion.positioner;
-  if (axis) ValidatePositionerAxis(*axis);
+  if (!point.q_master.allFinite() || !point.q_slave.allFinite()) {
+    const std::string field = PointField(i);
+    throw InvalidArgument(field, field + " has a non-finite joint value");
+  }
+  const double theta = point.positioner_rad;
+  if (!std::isfinite(theta) || (!axis && theta != 0.0)) {
+    const std::string field = PointField(i);
+    std::ostringstream msg;
+    msg << field << ".positioner_rad = " << theta
+        << (axis ? " must be finite"
+                 : " needs a positioner axis (PlannedMotion::positioner); "
+                   "fold a fixed angle into X_WM / X_WS instead");
+    throw InvalidArgument(field + ".positioner_rad", msg.str());
+  }
+  if (axis && !(theta >= axis->min_rad - kinematics::kLimitToleranceRad &&
+                theta <= axis->max_rad + kinematics::kLimitToleranceRad)) {
+    const std::string field = PointField(i);
+    std::ostringstream msg;
+    msg << field << ": positioner angle " << theta
+        << " rad is outside the axis limits [" << axis->min_rad << ", "
+        << axis->max_rad << "] rad";
+    throw Infeasible(field, msg.str());
+  }
+  if (!kinematics::WithinLimits(motion.master_model, point.q_master)) {
+    const std::string field = PointField(i);
+    throw Infeasible(field, field + ": master joints outside the " +
+                                motion.master_model.name + " limits");
+  }
+  if (!kinematics::WithinLimits(motion.slave_model, point.q_slave)) {
+    const std::string field = PointField(i);
+    throw Infeasible(field, field + ": slave joints outside the " +
+                                motion.slave_model.name + " limits");
+  }
+}
+
+Eigen::Vector3d MasterTcp(const PlannedMotion& motion,
+                          const PlannedPoint& point) {
+  return MasterToolPose(motion, point.q_master, point.positioner_rad)
+      .translation();
+}
+
+double SegmentLengthMm(const Eigen::Vector3d& tcp_a,
+                       const Eigen::Vector3d& tcp_b) {
+  return std::max((tcp_b - tcp_a).norm(), kMinSegmentMm);
+}
+
+double SegmentJointSpeedLimit(const PlannedMotion& motion,
+                              const PlannedPoint& a, const PlannedPoint& b,
+                              double length_mm) {
+  double v_joint = std::min(
+      JointSpeedLimit(motion.master_model, a.q_master, b.q_master, length_mm),
+      JointSpeedLimit(motion.slave_model, a.q_slave, b.q_slave, length_mm));
+  if (motion.positioner) {
+    const double dtheta = std::abs(b.positioner_rad - a.positioner_rad);
+    if (dtheta > 0.0)
+      v_joint = std::min(
+          v_joint, motion.positioner->max_speed_rad_per_s * length_mm / dtheta);
+  }
+  return v_joint;
+}
+
+int SegmentLineOutput(const PlannedPoint& a, const PlannedPoint& b) {
+  const bool on_line =
+      a.acquire && b.acquire && a.line == b.line && a.line >= 0;
+  return on_line ? a.line : -1;
+}
+
+double CornerPassSpeed(const Eigen::Vector3d& tcp_prev,
+                       const Eigen::Vector3d& tcp,
+                       const Eigen::Vector3d& tcp_next, double length_in,
+                       double length_out, double speed,
+                       const MotionLimits& limits) {
+  double v = speed;
+  const Eigen::Vector3d d_in = tcp - tcp_prev, d_out = tcp_next - tcp;
+  if (d_in.norm() > 0.0 && d_out.norm() > 0.0) {
+    const double c =
+        std::clamp(d_in.dot(d_out) / (d_in.norm() * d_out.norm()), -1.0, 1.0);
+    const double turn = std::acos(c);
+    if (turn > 1e-9) {
+      const double d =
+          std::min({limits.blend_mm, 0.5 * length_in, 0.5 * length_out});
+      const double r = d / std::tan(0.5 * turn);
+      v = std::min(v, std::sqrt(limits.accel_mm_per_s2 * r));
+    }
+  }
+  return v;
+}
+
+void CheckSegmentAxisSpeeds(const std::string& who,
+                            const kinematics::OpwModel& model,
+                            const PositionerAxis* axis, std::size_t i,
+                            const Joints& qa, const Joints& qb, double ext_a,
+                            double ext_b, double length_mm,
+                            double segment_speed_mm_per_s) {
+  for (int j = 0; j < 6; ++j) {
+    const double w =
+        std::abs(qb[j] - qa[j]) / length_mm * segment_speed_mm_per_s;
+    if (w > model.max_speed_rad_per_s[j] * (1.0 + 1e-9)) {
+      std::ostringstream msg;
+      msg << who << ": segment " << i << " needs J" << j + 1 << " at "
+          << w * 180.0 / M_PI << " deg/s, above its "
+          << model.max_speed_rad_per_s[j] * 180.0 / M_PI
+          << " deg/s; lower the segment speed";
+      throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
+                       msg.str());
+    }
+  }
+  if (axis) {
+    const double w =
+        std::abs(ext_b - ext_a) / length_mm * segment_speed_mm_per_s;
+    if (w > axis->max_speed_rad_per_s * (1.0 + 1e-9)) {
+      std::ostringstream msg;
+      msg << who << ": segment " << i << " needs the external axis at "
+          << w * 180.0 / M_PI << " deg/s, above its "
+          << axis->max_speed_rad_per_s * 180.0 / M_PI
+          << " deg/s; lower the segment speed";
+      throw Infeasible("segment_speed_mm_per_s[" + std::to_string(i) + "]",
+                       msg.str());
+    }
+  }
+}
+
+ProgramPair BuildPrograms(const PlannedMotion& motion,
+                          const MotionLimits& limits) {
+  const auto& pts = motion.points;
+  const std::size_t n = pts.size();
+  if (n < 2) throw InvalidArgument("points", "a scan needs at least 2 points");
+  CheckProgramInputs(motion, limits);
+  const bool axis = motion.positioner.has_value();
 
   ProgramPair out;
   std::vector<Eigen::Vector3d> p(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string field = PointField(i);
-    if (!pts[i].q_master.allFinite() || !pts[i].q_slave.allFinite())
-      throw InvalidArgument(field, field + " has a non-finite joint value");
-    const double theta = pts[i].positioner_rad;
-    if (!std::isfinite(theta) || (!axis && theta != 0.0)) {
-      std::ostringstream msg;
-      msg << field << ".positioner_rad = " << theta
-          << (axis ? " must be finite"
-                   : " needs a positioner axis (PlannedMotion::positioner); "
-                     "fold a fixed angle into X_WM / X_WS instead");
-      throw InvalidArgument(field + ".positioner_rad", msg.str());
-    }
-    if (axis && !(theta >= axis->min_rad - kinematics::kLimitToleranceRad &&
-                  theta <= axis->max_rad + kinematics::kLimitToleranceRad)) {
-      std::ostringstream msg;
-      msg << field << ": positioner angle " << theta
-          << " rad is outside the axis limits [" << axis->min_rad << ", "
-          << axis->max_rad << "] rad";
-      throw Infeasible(field, msg.str());
-    }
-    if (!kinematics::WithinLimits(motion.master_model, pts[i].q_master))
-      throw Infeasible(field, field + ": master joints outside the " +
-                                  motion.master_model.name + " limits");
-    if (!kinematics::WithinLimits(motion.slave_model, pts[i].q_slave))
-      throw Infeasible(field, field + ": slave joints outside the " +
-                                  motion.slave_model.name + " limits");
-    p[i] = MasterToolPose(motion, pts[i].q_master, theta).translation();
+    CheckPlannedPoint(motion, i, pts[i]);
+    p[i] = MasterTcp(motion, pts[i]);
   }
   for (MotionProgram* prog : {&out.master, &out.slave}) {
     prog->q.resize(n);
@@ -188,51 +293,25 @@ ProgramPair BuildPrograms(const PlannedMotion& motion,
     out.slave.q[i] = pts[i].q_slave;
     if (axis) out.master.external_rad[i] = pts[i].positioner_rad;
     if (i > 0) {
-      length[i - 1] = std::max((p[i] - p[i - 1]).norm(), kMinSegmentMm);
+      length[i - 1] = SegmentLengthMm(p[i - 1], p[i]);
       s += length[i - 1];
     }
     out.master.s_mm[i] = s;
   }
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    double v_joint =
-        std::min(JointSpeedLimit(motion.master_model, pts[i].q_master,
-                                 pts[i + 1].q_master, length[i]),
-                 JointSpeedLimit(motion.slave_model, pts[i].q_slave,
-                                 pts[i + 1].q_slave, length[i]));
-    if (axis) {
-      const double dtheta =
-          std::abs(pts[i + 1].positioner_rad - pts[i].positioner_rad);
-      if (dtheta > 0.0)
-        v_joint =
-            std::min(v_joint, axis->max_speed_rad_per_s * length[i] / dtheta);
-    }
+    const double v_joint =
+        SegmentJointSpeedLimit(motion, pts[i], pts[i + 1], length[i]);
     if (v_joint < motion.speed_mm_per_s) ++out.speed_limited_segments;
     out.master.segment_speed_mm_per_s[i] =
         std::min(motion.speed_mm_per_s, v_joint);
-    const bool on_line = pts[i].acquire && pts[i + 1].acquire &&
-                         pts[i].line == pts[i + 1].line && pts[i].line >= 0;
-    out.master.line_output[i] = on_line ? pts[i].line : -1;
+    out.master.line_output[i] = SegmentLineOutput(pts[i], pts[i + 1]);
   }
-  const double a = limits.accel_mm_per_s2;
   for (std::size_t i = 0; i < n; ++i) {
-    double v = motion.speed_mm_per_s;
-    if (i == 0 || i + 1 == n) {
-      v = 0.0;
-    } else {
-      const Eigen::Vector3d d_in = p[i] - p[i - 1], d_out = p[i + 1] - p[i];
-      if (d_in.norm() > 0.0 && d_out.norm() > 0.0) {
-        const double c = std::clamp(
-            d_in.dot(d_out) / (d_in.norm() * d_out.norm()), -1.0, 1.0);
-        const double turn = std::acos(c);
-        if (turn > 1e-9) {
-          const double d =
-              std::min({limits.blend_mm, 0.5 * length[i - 1], 0.5 * length[i]});
-          const double r = d / std::tan(0.5 * turn);
-          v = std::min(v, std::sqrt(a * r));
-        }
-      }
-    }
-    out.master.pass_speed_mm_per_s[i] = v;
+    out.master.pass_speed_mm_per_s[i] =
+        (i == 0 || i + 1 == n)
+            ? 0.0
+            : CornerPassSpeed(p[i - 1], p[i], p[i + 1], length[i - 1],
+                              length[i], motion.speed_mm_per_s, limits);
   }
   out.slave.s_mm = out.master.s_mm;
   out.slave.segment_speed_mm_per_s = out.master.segment_speed_mm_per_s;
@@ -274,44 +353,28 @@ TimingLaw::TimingLaw(const MotionProgram& program) {
     v[i] = (i == 0 || i + 1 == n) ? 0.0 : lim;
   }
   for (std::size_t i = 1; i < n; ++i)
-    v[i] = std::min(
-        v[i], std::sqrt(v[i - 1] * v[i - 1] + 2.0 * accel * (s[i] - s[i - 1])));
+    v[i] = std::min(v[i], timing::Reach(v[i - 1], s[i] - s[i - 1], accel));
   for (std::size_t i = n - 1; i-- > 0;)
-    v[i] = std::min(
-        v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * accel * (s[i + 1] - s[i])));
+    v[i] = std::min(v[i], timing::Reach(v[i + 1], s[i + 1] - s[i], accel));
   std::vector<double>& plateau = data->vp;
   plateau.resize(n - 1);
   t.resize(n);
   t[0] = 0.0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double length = s[i + 1] - s[i];
-    const double va = v[i], vb = v[i + 1];
-    const double vc = program.segment_speed_mm_per_s[i];
-    const double vp =
-        std::min(vc, std::sqrt(accel * length + 0.5 * (va * va + vb * vb)));
-    plateau[i] = std::max({vp, va, vb});
-    const Segment g = SegmentOf(*data, i);
-    t[i + 1] = t[i] + g.t1 + g.tc + g.t3;
+    plateau[i] =
+        timing::Plateau(v[i], v[i + 1], program.segment_speed_mm_per_s[i],
+                        s[i + 1] - s[i], accel);
+    t[i + 1] = timing::EndTime(t[i], SegmentOf(*data, i));
   }
   d_ = std::move(data);
 }
 
-TimingLaw::Segment TimingLaw::SegmentOf(const Data& d, std::size_t i) {
-  // The same expressions, in the same order, at construction and at every
-  // lookup: the phases come out bit for bit the same (a Segment per
-  // waypoint would be 56 bytes; the speeds they follow from are 16).
-  Segment g;
-  g.va = d.v[i];
-  const double vb = d.v[i + 1];
-  g.vp = d.vp[i];
-  const double length = d.s[i + 1] - d.s[i];
-  g.d1 = (g.vp * g.vp - g.va * g.va) / (2.0 * d.accel);
-  const double d3 = (g.vp * g.vp - vb * vb) / (2.0 * d.accel);
-  g.dc = std::max(0.0, length - g.d1 - d3);
-  g.t1 = (g.vp - g.va) / d.accel;
-  g.tc = g.dc / g.vp;
-  g.t3 = (g.vp - vb) / d.accel;
-  return g;
+timing::Phases TimingLaw::SegmentOf(const Data& d, std::size_t i) {
+  // The same expressions at construction and at every lookup: the phases
+  // come out bit for bit the same (a Phases per waypoint would be 56 bytes;
+  // the speeds they follow from are 16).
+  return timing::PhasesOf(d.v[i], d.v[i + 1], d.vp[i], d.s[i + 1] - d.s[i],
+                          d.accel);
 }
 
 std::size_t UpperBoundFrom(std::span<const double> x, double v,
@@ -359,18 +422,8 @@ double TimingLaw::PathAt(double tau) const {
   if (tau <= 0.0) return s.front();
   if (tau >= t.back()) return s.back();
   const int i = SegmentAtTime(tau);
-  const Segment g = SegmentOf(d, i);
-  double x = tau - t[i];
-  double ds;
-  if (x < g.t1) {
-    ds = g.va * x + 0.5 * accel * x * x;
-  } else if ((x -= g.t1) < g.tc) {
-    ds = g.d1 + g.vp * x;
-  } else {
-    x = std::min(x - g.tc, g.t3);
-    ds = g.d1 + g.dc + g.vp * x - 0.5 * accel * x * x;
-  }
-  return s[i] + std::min(ds, s[i + 1] - s[i]);
+  return s[i] +
+         timing::PathInto(SegmentOf(d, i), tau - t[i], s[i + 1] - s[i], accel);
 }
 
 double TimingLaw::SpeedAt(double tau) const {
@@ -379,11 +432,7 @@ double TimingLaw::SpeedAt(double tau) const {
   const std::vector<double>& t = d.t;
   if (d.vp.empty() || tau <= 0.0 || tau >= t.back()) return 0.0;
   const int i = SegmentAtTime(tau);
-  const Segment g = SegmentOf(d, i);
-  double x = tau - t[i];
-  if (x < g.t1) return g.va + accel * x;
-  if ((x -= g.t1) < g.tc) return g.vp;
-  return std::max(0.0, g.vp - accel * (x - g.tc));
+  return timing::SpeedInto(SegmentOf(d, i), tau - t[i], accel);
 }
 
 ProgramPosition TimingLaw::PositionAtPath(double s_mm) const {

@@ -24,11 +24,14 @@
 // pose in W does not depend on θ).
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "engine/kinematics/opw.h"
@@ -163,6 +166,47 @@ struct ProgramPair {
 ProgramPair BuildPrograms(const PlannedMotion& motion,
                           const MotionLimits& limits = {});
 
+/// The rules BuildPrograms applies per point and per segment, for a caller
+/// that builds the programs a window at a time (hw/streamed_program.h): the
+/// same functions, so the same bits.
+///
+/// Throws as BuildPrograms for the motion's own members (speed, models,
+/// positioner axis) and the limits; never reads the points.
+void CheckProgramInputs(const PlannedMotion& motion,
+                        const MotionLimits& limits);
+/// Throws as BuildPrograms for point i ("points[i]" ...).
+void CheckPlannedPoint(const PlannedMotion& motion, std::size_t i,
+                       const PlannedPoint& point);
+/// The master TCP in W at a point (what the path parameter measures).
+Eigen::Vector3d MasterTcp(const PlannedMotion& motion,
+                          const PlannedPoint& point);
+/// A segment's length in the path parameter: the TCP chord, at least 1 µm.
+double SegmentLengthMm(const Eigen::Vector3d& tcp_a,
+                       const Eigen::Vector3d& tcp_b);
+/// The highest speed (mm/s) the joints of both arms and the positioner axis
+/// allow on a segment of `length_mm` from a to b (+∞ when nothing moves).
+double SegmentJointSpeedLimit(const PlannedMotion& motion,
+                              const PlannedPoint& a, const PlannedPoint& b,
+                              double length_mm);
+/// The digital output word of the segment from a to b: its scan line, or −1.
+int SegmentLineOutput(const PlannedPoint& a, const PlannedPoint& b);
+/// The blend rule's speed through an inner waypoint at `tcp` between
+/// segments of lengths `length_in` / `length_out` (at most `speed`).
+double CornerPassSpeed(const Eigen::Vector3d& tcp_prev,
+                       const Eigen::Vector3d& tcp,
+                       const Eigen::Vector3d& tcp_next, double length_in,
+                       double length_out, double speed,
+                       const MotionLimits& limits);
+/// A controller's check of one segment of its program: each joint's speed
+/// (and the external axis', when `axis` is given) at the segment's speed.
+/// Throws utcell::Infeasible("segment_speed_mm_per_s[i]") naming `who`.
+void CheckSegmentAxisSpeeds(const std::string& who,
+                            const kinematics::OpwModel& model,
+                            const PositionerAxis* axis, std::size_t i,
+                            const Joints& qa, const Joints& qb, double ext_a,
+                            double ext_b, double length_mm,
+                            double segment_speed_mm_per_s);
+
 /// The (u, v, line) of each of `motion`'s points, in order. Never throws but
 /// bad_alloc.
 std::vector<SurfaceWaypoint> SurfaceTrack(const PlannedMotion& motion);
@@ -189,6 +233,66 @@ struct ProgramPosition {
   int segment = 0;
   double fraction = 0.0;
 };
+
+/// The timing law's arithmetic, one waypoint or segment at a time: what
+/// TimingLaw computes over a whole program and the streamed programs over a
+/// window (hw/streamed_program.h), in the same expressions.
+namespace timing {
+/// The speed reachable at the end of ds_mm from speed v (accelerating).
+inline double Reach(double v, double ds_mm, double accel) {
+  return std::sqrt(v * v + 2.0 * accel * ds_mm);
+}
+/// A segment's plateau speed from its end speeds and its commanded speed.
+inline double Plateau(double va, double vb, double commanded, double length_mm,
+                      double accel) {
+  const double vp = std::min(
+      commanded, std::sqrt(accel * length_mm + 0.5 * (va * va + vb * vb)));
+  return std::max({vp, va, vb});
+}
+/// A segment's phases: speeds at its start and plateau, durations and
+/// lengths of its acceleration, cruise and deceleration.
+struct Phases {
+  double va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
+  double d1 = 0, dc = 0;
+};
+/// The time a segment ends at, from the time it starts at.
+inline double EndTime(double t_start, const Phases& g) {
+  return t_start + g.t1 + g.tc + g.t3;
+}
+inline Phases PhasesOf(double va, double vb, double vp, double length_mm,
+                       double accel) {
+  Phases g;
+  g.va = va;
+  g.vp = vp;
+  g.d1 = (vp * vp - va * va) / (2.0 * accel);
+  const double d3 = (vp * vp - vb * vb) / (2.0 * accel);
+  g.dc = std::max(0.0, length_mm - g.d1 - d3);
+  g.t1 = (vp - va) / accel;
+  g.tc = g.dc / vp;
+  g.t3 = (vp - vb) / accel;
+  return g;
+}
+/// Path travelled (mm) x_s into a segment of `length_mm`.
+inline double PathInto(const Phases& g, double x, double length_mm,
+                       double accel) {
+  double ds;
+  if (x < g.t1) {
+    ds = g.va * x + 0.5 * accel * x * x;
+  } else if ((x -= g.t1) < g.tc) {
+    ds = g.d1 + g.vp * x;
+  } else {
+    x = std::min(x - g.tc, g.t3);
+    ds = g.d1 + g.dc + g.vp * x - 0.5 * accel * x * x;
+  }
+  return std::min(ds, length_mm);
+}
+/// Speed (mm/s) x_s into a segment.
+inline double SpeedInto(const Phases& g, double x, double accel) {
+  if (x < g.t1) return g.va + accel * x;
+  if ((x -= g.t1) < g.tc) return g.vp;
+  return std::max(0.0, g.vp - accel * (x - g.tc));
+}
+}  // namespace timing
 
 /// Time-optimal speed profile along a program under the segment and pass
 /// speeds and the acceleration limit: forward/backward passes over the
@@ -238,12 +342,6 @@ class TimingLaw {
   double ExternalAtPath(const MotionProgram& program, double s_mm) const;
 
  private:
-  // Segment i runs from (t[i], s[i]) to (t[i + 1], s[i + 1]): speeds at
-  // its start and plateau, the durations and lengths of its phases.
-  struct Segment {
-    double va = 0, vp = 0, t1 = 0, tc = 0, t3 = 0;
-    double d1 = 0, dc = 0;
-  };
   // The index last found: a copy starts from 0, an assigned law keeps its
   // own (any index is a valid place to start looking).
   struct Hint {
@@ -265,7 +363,7 @@ class TimingLaw {
     std::vector<double> vp;
   };
   // Segment i's phases, from its end speeds and plateau.
-  static Segment SegmentOf(const Data& d, std::size_t i);
+  static timing::Phases SegmentOf(const Data& d, std::size_t i);
   static const std::shared_ptr<const Data>& Empty();
   std::shared_ptr<const Data> d_ = Empty();
   Hint time_hint_;

@@ -190,7 +190,7 @@ api::JobMode PlanJobMode() {
     if (!scan) return nlohmann::json::object();
     auto estimate = api::EstimateAndCheck(*scan, *part, ScanLimits(context));
     nlohmann::json json = api::EstimateJson(estimate);
-    CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0),
+    CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0, false),
                    context.limits.max_job_memory_bytes, json);
     return json;
   };

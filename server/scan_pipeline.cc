@@ -191,27 +191,202 @@ double ActualSamplingPitchMm(const ScanPlan& plan) {
 
 namespace {
 
-/// Consumes plan.dual: the motion holds what the cell needs of it, and the
-/// paired trajectory (the plan's largest per-point array) is freed before the
-/// acoustic model is built.
-hw::EmulatedCellConfig CellConfig(storage::Database& db,
-                                  const std::string& job_id, ScanPlan& plan,
-                                  const nlohmann::json& request) {
-  hw::EmulatedCellConfig c;
-  // The motion is read back from trajectory.bin once the paired trajectory
-  // is gone, so that the two are never in memory together.
+// The sections of a job's trajectory.bin the cell reads: the point frames,
+// the positioner angles and both arms' joints.
+struct TrajectorySections {
+  std::uint64_t size = 0;  // of the whole blob
+  std::uint64_t frames = 0, angles = 0, master = 0, slave = 0;
+};
+
+storage::ArtifactReader OpenTrajectory(storage::Database& db,
+                                       const std::string& job_id) {
+  std::optional<storage::ArtifactReader> reader =
+      storage::ArtifactReader::Open(db, job_id, "trajectory.bin");
+  if (!reader)
+    throw StageError("scanning",
+                     "the job's trajectory.bin, which the planning stage "
+                     "stores, is missing");
+  return std::move(*reader);
+}
+
+TrajectorySections LocateSections(const storage::ArtifactReader& reader,
+                                  std::size_t points) {
+  api::TrajectoryLayout layout;
+  const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
+    reader.Read(offset, out);
+  };
+  try {
+    layout = api::ReadTrajectoryLayout(reader.size(), read);
+  } catch (const std::runtime_error& e) {
+    throw StageError(
+        "scanning",
+        std::string("the job's trajectory.bin does not decode: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    throw StageError(
+        "scanning",
+        std::string("the job's trajectory.bin does not decode: ") + e.what());
+  }
+  if (layout.points != points || points == 0 || !layout.positioner_offset ||
+      layout.robots.size() != 2 || layout.robots[0].role != "master" ||
+      layout.robots[1].role != "slave")
+    throw StageError("scanning",
+                     "the job's trajectory.bin holds " +
+                         std::to_string(layout.points) + " points and " +
+                         std::to_string(layout.robots.size()) +
+                         " robots, not the plan's " + std::to_string(points) +
+                         " points with the positioner, master and slave");
+  return {reader.size(), layout.points_offset, *layout.positioner_offset,
+          layout.robots[0].joints_offset, layout.robots[1].joints_offset};
+}
+
+// The bytes a batch of points takes to read: frame, angle, both arms' joints.
+constexpr std::size_t kTrajectoryReadBytes =
+    hw::kPointReadBatch * (api::TrajectoryLayout::kPointBytes + sizeof(double) +
+                           2 * api::TrajectoryLayout::kJointBytes);
+
+// Points [first, first + out.size()) of the stored plan as the cell's
+// planned points (hw::PlannedPointOf), through buffers kept between calls.
+class PointDecoder {
+ public:
+  void Read(const storage::ArtifactReader& reader, const TrajectorySections& at,
+            const cell::CellModel& cell, std::size_t first,
+            std::span<hw::PlannedPoint> out) {
+    using Layout = api::TrajectoryLayout;
+    const std::size_t k = out.size();
+    frames_.resize(k * Layout::kPointBytes);
+    theta_.resize(k);
+    q_master_.resize(k * 6);
+    q_slave_.resize(k * 6);
+    reader.Read(at.frames + first * Layout::kPointBytes, frames_);
+    reader.Read(at.angles + first * sizeof(double),
+                std::as_writable_bytes(std::span(theta_)));
+    reader.Read(at.master + first * Layout::kJointBytes,
+                std::as_writable_bytes(std::span(q_master_)));
+    reader.Read(at.slave + first * Layout::kJointBytes,
+                std::as_writable_bytes(std::span(q_slave_)));
+    for (std::size_t i = 0; i < k; ++i) {
+      const std::byte* f = frames_.data() + i * Layout::kPointBytes;
+      std::int32_t line = 0;
+      double u = 0.0, v = 0.0;
+      std::memcpy(&line, f, sizeof line);
+      std::memcpy(&u, f + 4, sizeof u);
+      std::memcpy(&v, f + 12, sizeof v);
+      out[i] = hw::PlannedPointOf(cell, hw::Joints(q_master_.data() + 6 * i),
+                                  hw::Joints(q_slave_.data() + 6 * i), line, u,
+                                  v, theta_[i]);
+    }
+  }
+
+ private:
+  std::vector<std::byte> frames_;
+  std::vector<double> theta_, q_master_, q_slave_;
+};
+
+double FirstPositionerRad(const storage::ArtifactReader& reader,
+                          const TrajectorySections& at) {
+  double theta0 = 0.0;
+  reader.Read(at.angles, std::as_writable_bytes(std::span(&theta0, 1)));
+  return theta0;
+}
+
+// The plan's points read back from the job's trajectory.bin a batch at a
+// time, through a read-only connection of its own: the acquisition loop
+// reads while the sink's thread writes through the job's connection, and a
+// connection is used by one thread at a time. Each batch opens the blob
+// afresh, so no read transaction stays open between batches (one would keep
+// the WAL from being checkpointed for the whole scan).
+class StoredTrajectorySource final : public hw::PointSource {
+ public:
+  StoredTrajectorySource(const std::string& db_path, std::string job_id,
+                         cell::CellModel cell, std::size_t points,
+                         std::vector<bool> triggers)
+      : db_(db_path, ReadOnly()),
+        job_id_(std::move(job_id)),
+        cell_(std::move(cell)),
+        triggers_(std::move(triggers)) {
+    const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
+    sections_ = LocateSections(reader, points);
+    theta0_ = FirstPositionerRad(reader, sections_);
+    if (triggers_.size() != points)
+      throw StageError("scanning", "the plan's triggers are not one a point");
+  }
+
+  std::size_t size() const override { return triggers_.size(); }
+  double first_positioner_rad() const { return theta0_; }
+
+  void Read(std::size_t first, std::span<hw::PlannedPoint> out) override {
+    if (first > size() || out.size() > size() - first)
+      throw std::out_of_range("StoredTrajectorySource::Read past the end");
+    try {
+      const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
+      if (reader.size() != sections_.size)
+        throw StageError("scanning",
+                         "the job's trajectory.bin changed during the scan");
+      decoder_.Read(reader, sections_, cell_, first, out);
+    } catch (const storage::Error& e) {
+      throw StageError(
+          "scanning",
+          std::string("reading the job's trajectory.bin: ") + e.what());
+    }
+    for (std::size_t i = 0; i < out.size(); ++i)
+      out[i].acquire = out[i].acquire && triggers_[first + i];
+  }
+
+ private:
+  static storage::OpenOptions ReadOnly() {
+    storage::OpenOptions o;
+    o.mode = storage::OpenOptions::Mode::kReadOnly;
+    return o;
+  }
+  storage::Database db_;
+  std::string job_id_;
+  cell::CellModel cell_;
+  std::vector<bool> triggers_;
+  TrajectorySections sections_;
+  double theta0_ = 0.0;
+  PointDecoder decoder_;
+};
+
+/// The cell's configuration (its motion without points) and the points.
+struct CellSetup {
+  hw::EmulatedCellConfig config;
+  std::shared_ptr<hw::PointSource> points;
+};
+
+/// Consumes plan.dual and plan.triggers. The cell reads its points back from
+/// trajectory.bin as it runs (StoredTrajectorySource), so that neither the
+/// paired trajectory nor the programs are ever whole in memory; a server
+/// without a database file (in memory) holds the points instead.
+CellSetup CellConfig(storage::Database& db, const std::string& job_id,
+                     ScanPlan& plan, const nlohmann::json& request) {
+  CellSetup setup_out;
+  hw::EmulatedCellConfig& c = setup_out.config;
   hw::CheckCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
   const std::size_t points = plan.dual.points.size();
   plan.dual = cell::DualTrajectory{};
-  c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
-                                        plan.scan.speed_mm_per_s);
-  // Lead-in/out points are passed through without triggering.
-  for (std::size_t i = 0; i < c.motion.points.size(); ++i)
-    c.motion.points[i].acquire = c.motion.points[i].acquire && plan.triggers[i];
+  std::vector<bool> triggers;
+  triggers.swap(plan.triggers);
+  if (storage::ScanFiles(db.filename()).enabled()) {
+    auto source = std::make_shared<StoredTrajectorySource>(
+        db.filename(), job_id, plan.cell, points, std::move(triggers));
+    c.motion = hw::CellMotion(plan.cell, source->first_positioner_rad(),
+                              plan.scan.speed_mm_per_s);
+    setup_out.points = std::move(source);
+  } else {
+    c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
+                                          plan.scan.speed_mm_per_s);
+    // Lead-in/out points are passed through without triggering.
+    for (std::size_t i = 0; i < c.motion.points.size(); ++i)
+      c.motion.points[i].acquire = c.motion.points[i].acquire && triggers[i];
+    setup_out.points =
+        std::make_shared<hw::VectorPointSource>(std::move(c.motion.points));
+    c.motion.points.clear();
+  }
   // The board's increment and the commanded speed are master-probe path on
   // the part; the request gives them on the scanned surface. They differ
   // where the master circles inside a bore (a tube scanned round).
-  const double path_ratio = hw::MasterPathPerSurfaceMm(c.motion);
+  const double path_ratio =
+      hw::MasterPathPerSurfaceMm(c.motion, *setup_out.points);
   c.motion.speed_mm_per_s = plan.scan.speed_mm_per_s * path_ratio;
   // The planner spreads each line's points evenly (its actual pitch is at or
   // slightly above the requested one): trigger at the planned points.
@@ -250,7 +425,7 @@ hw::EmulatedCellConfig CellConfig(storage::Database& db,
       c.scene.model->NominalTimeOfFlightUs(),
       PreTriggerUs(c.digitizer.record_length_us));
   c.emulation = EmulationFromRequest(request);
-  return c;
+  return setup_out;
 }
 
 // Resident set size of the process (bytes; 0 where /proc is missing).
@@ -496,7 +671,7 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
       // the process's resident size before and after it.
       {"rss_bytes", {{"before", rss_before}, {"after", rss_after}}},
       {"diffraction_table_nodes", cell.digitizer().diffraction_table_nodes()},
-      {"speed_limited_segments", cell.programs().speed_limited_segments}};
+      {"speed_limited_segments", cell.speed_limited_segments()}};
 }
 
 }  // namespace
@@ -523,70 +698,18 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
                                              const cell::CellModel& cell,
                                              std::size_t points,
                                              double speed_mm_per_s) {
-  using Layout = api::TrajectoryLayout;
-  std::optional<storage::ArtifactReader> reader =
-      storage::ArtifactReader::Open(db, job_id, "trajectory.bin");
-  if (!reader)
-    throw StageError("scanning",
-                     "the job's trajectory.bin, which the planning stage "
-                     "stores, is missing");
-  const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
-    reader->Read(offset, out);
-  };
-  Layout layout;
-  try {
-    layout = api::ReadTrajectoryLayout(reader->size(), read);
-  } catch (const std::runtime_error& e) {
-    throw StageError(
-        "scanning",
-        std::string("the job's trajectory.bin does not decode: ") + e.what());
-  } catch (const nlohmann::json::exception& e) {
-    throw StageError(
-        "scanning",
-        std::string("the job's trajectory.bin does not decode: ") + e.what());
-  }
-  if (layout.points != points || points == 0 || !layout.positioner_offset ||
-      layout.robots.size() != 2 || layout.robots[0].role != "master" ||
-      layout.robots[1].role != "slave")
-    throw StageError("scanning",
-                     "the job's trajectory.bin holds " +
-                         std::to_string(layout.points) + " points and " +
-                         std::to_string(layout.robots.size()) +
-                         " robots, not the plan's " + std::to_string(points) +
-                         " points with the positioner, master and slave");
-  const std::uint64_t angles = *layout.positioner_offset;
-  const std::uint64_t master = layout.robots[0].joints_offset;
-  const std::uint64_t slave = layout.robots[1].joints_offset;
-  double theta0 = 0.0;
-  read(angles, std::as_writable_bytes(std::span(&theta0, 1)));
-  hw::PlannedMotion m = hw::CellMotion(cell, theta0, speed_mm_per_s);
-  m.points.reserve(points);
-  // A window of points from each of the four sections it needs.
+  const storage::ArtifactReader reader = OpenTrajectory(db, job_id);
+  const TrajectorySections sections = LocateSections(reader, points);
+  hw::PlannedMotion m = hw::CellMotion(
+      cell, FirstPositionerRad(reader, sections), speed_mm_per_s);
+  m.points.resize(points);
+  // A window of points at a time from each of the four sections.
   constexpr std::size_t kWindow = 4096;
-  std::vector<std::byte> frames(kWindow * Layout::kPointBytes);
-  std::vector<double> theta(kWindow);
-  std::vector<double> q_master(kWindow * 6), q_slave(kWindow * 6);
+  PointDecoder decoder;
   for (std::size_t first = 0; first < points; first += kWindow) {
     const std::size_t k = std::min(kWindow, points - first);
-    read(layout.points_offset + first * Layout::kPointBytes,
-         std::span(frames).first(k * Layout::kPointBytes));
-    read(angles + first * sizeof(double),
-         std::as_writable_bytes(std::span(theta).first(k)));
-    read(master + first * Layout::kJointBytes,
-         std::as_writable_bytes(std::span(q_master).first(k * 6)));
-    read(slave + first * Layout::kJointBytes,
-         std::as_writable_bytes(std::span(q_slave).first(k * 6)));
-    for (std::size_t i = 0; i < k; ++i) {
-      const std::byte* f = frames.data() + i * Layout::kPointBytes;
-      std::int32_t line = 0;
-      double u = 0.0, v = 0.0;
-      std::memcpy(&line, f, sizeof line);
-      std::memcpy(&u, f + 4, sizeof u);
-      std::memcpy(&v, f + 12, sizeof v);
-      m.points.push_back(hw::PlannedPointOf(
-          cell, hw::Joints(q_master.data() + 6 * i),
-          hw::Joints(q_slave.data() + 6 * i), line, u, v, theta[i]));
-    }
+    decoder.Read(reader, sections, cell, first,
+                 std::span(m.points).subspan(first, k));
   }
   return m;
 }
@@ -658,7 +781,8 @@ nlohmann::json JobMemoryEstimate::json() const {
 }
 
 JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
-                                    bool scan, std::size_t chunk_records) {
+                                    bool scan, std::size_t chunk_records,
+                                    bool points_in_memory) {
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
@@ -666,24 +790,21 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   m.planning = points * (sizeof(planning::RasterPoint) +
                          sizeof(cell::PairedPoint) + 1.0 / 8.0);
   if (!scan) return m;
-  // Per waypoint: both programs' joints, path parameter, segment and pass
-  // speeds and line output, the master's external axis (hw::MotionProgram);
-  // the timing law's s, t, v and plateau speed; the track.
-  const double program =
-      2 * (sizeof(hw::Joints) + 3 * kDouble + sizeof(int)) + kDouble;
-  const double timing = 4 * kDouble;
-  const double cell = program + timing + sizeof(hw::SurfaceWaypoint);
-  m.cell_setup = points * (sizeof(hw::PlannedPoint) + cell);
-  // The acquisition's chunk buffers (queue + workers + 2), each with its
-  // records, samples and the storing thread's encoding of both.
+  // The controllers run streamed programs: the window, its batch of points
+  // read and their decoding, the same at any length, and the trigger bits.
+  // A server without a database file holds the points themselves.
+  m.cell_setup = static_cast<double>(hw::ProgramWindowBytes()) +
+                 static_cast<double>(kTrajectoryReadBytes) +
+                 points * (1.0 / 8.0 +
+                           (points_in_memory ? sizeof(hw::PlannedPoint) : 0.0));
+  // The acquisition's chunk buffers, each with its records, samples and the
+  // storing thread's encoding of both.
   const hw::AcquisitionOptions acquisition;
-  const double workers =
-      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 8);
-  const double buffers =
-      static_cast<double>(acquisition.queue_chunks) + workers + 2.0;
+  const auto buffers = static_cast<double>(hw::MaxChunkBuffers(
+      acquisition, hw::AcquisitionWorkers(acquisition, true)));
   const double sample_bytes = 2.0 * raster.samples_per_ascan;
   m.scanning =
-      points * cell +
+      m.cell_setup +
       buffers * static_cast<double>(chunk_records) *
           (sizeof(hw::Record) + storage::kScanRecordBytes + 2.0 * sample_bytes);
   // Per C-scan cell (about one per A-scan): two grids being built (a double
@@ -771,9 +892,11 @@ api::JobMode ScanJobMode() {
         estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
     json["disk_bytes"] = disk;
     CheckJobMemory(
-        EstimateJobMemory(estimate, /*scan=*/true,
-                          ChunkRecords(estimate.samples_per_ascan,
-                                       ScanPipeline::Options{}.chunk_records)),
+        EstimateJobMemory(
+            estimate, /*scan=*/true,
+            ChunkRecords(estimate.samples_per_ascan,
+                         ScanPipeline::Options{}.chunk_records),
+            !storage::ScanFiles(context.database().filename()).enabled()),
         context.limits.max_job_memory_bytes, json);
     // The file system's free space (with 64 MiB for SQLite's WAL and
     // temporary files) and, with --max-db-bytes, the quota's: the smaller
@@ -826,10 +949,9 @@ void ScanPipeline::Run(JobContext& context) {
 
   std::unique_ptr<hw::EmulatedCell> cell;
   try {
-    hw::EmulatedCellConfig config =
-        CellConfig(context.db(), context.job().id, plan, request);
-    std::vector<bool>().swap(plan.triggers);
-    cell = std::make_unique<hw::EmulatedCell>(std::move(config));
+    CellSetup setup = CellConfig(context.db(), context.job().id, plan, request);
+    cell = std::make_unique<hw::EmulatedCell>(std::move(setup.config),
+                                              std::move(setup.points));
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   } catch (const utcell::Infeasible& e) {

@@ -82,19 +82,19 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
 /// are alive together at that stage's peak:
 ///  - planning: the raster's points beside the paired trajectory, every plan
 ///    point (lead points included);
-///  - cell set-up: the motion read back beside the programs, timing law and
-///    track built from it;
-///  - scanning: the programs, timing law and track, and the acquisition's
-///    chunk buffers with their encodings;
+///  - cell set-up: the streamed programs' window and the batches of points
+///    it reads (hw::ProgramWindowBytes), the same at any length, and a
+///    trigger bit a point; with `points_in_memory` (a server without a
+///    database file) the points too;
+///  - scanning: that, and the acquisition's chunk buffers with their
+///    encodings;
 ///  - imaging: per C-scan cell (about one per A-scan) the two grids being
 ///    built, the mesh and the largest text artifact's document.
-/// A plan job has the planning stage alone. Against the peak RSS above the
-/// idle server's on the tube of seed 000 §5.3 (tests/bench/README.md): at
-/// 350 k points planning 125 MiB estimated, 126 measured; scanning 109 and
-/// 124. What is not modelled is about 15–25 MiB a stage (threads, the job's
-/// connections and caches), and what malloc keeps of the earlier stages
-/// while imaging (up to 70 MiB): the figures are the part that scales, for
-/// refusing what cannot fit, not a bound.
+/// A plan job has the planning stage alone. What is not modelled is about
+/// 15–25 MiB a stage (threads, the job's connections and caches), and what
+/// malloc keeps of the earlier stages while imaging: the figures are the
+/// part that scales, for refusing what cannot fit, not a bound
+/// (tests/bench/README.md compares them with the tube's measured peaks).
 struct JobMemoryEstimate {
   double planning = 0;
   double cell_setup = 0;
@@ -106,7 +106,8 @@ struct JobMemoryEstimate {
 /// The estimate for `raster`, a scan job when `scan` (else a plan job),
 /// acquiring in chunks of `chunk_records`. Never throws.
 JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
-                                    bool scan, std::size_t chunk_records);
+                                    bool scan, std::size_t chunk_records,
+                                    bool points_in_memory);
 /// Refuses (api::ApiError 422 naming "/scan", with `estimate_json` and the
 /// memory estimate as members) a job whose estimated peak exceeds
 /// `max_bytes`; 0: no limit. Adds "memory" to `estimate_json` either way.

@@ -136,8 +136,8 @@ void BM_BoxScanBoardOnly(benchmark::State& state) {
   std::uint64_t triggers = 0;
   for (auto _ : state) {
     EmulatedCell cell(BoxConfig());
-    cell.master().Load(cell.programs().master);
-    cell.slave().Load(cell.programs().slave);
+    cell.master().Load(cell.job().window, ProgramArm::kMaster);
+    cell.slave().Load(cell.job().window, ProgramArm::kSlave);
     cell.board().Arm(0.0);
     cell.master().Start(0.0);
     cell.slave().Start(0.0);
@@ -146,6 +146,8 @@ void BM_BoxScanBoardOnly(benchmark::State& state) {
     for (double t = 0.05; t < end; t += 0.05) {
       events.clear();
       cell.board().Poll(t, &events);
+      cell.master().ReleaseBefore(t);
+      cell.slave().ReleaseBefore(t);
       triggers += events.size();
     }
   }

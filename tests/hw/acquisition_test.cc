@@ -122,7 +122,8 @@ TEST(AcquisitionTest, MemoryStaysBoundedWithASlowSink) {
   // 123 records in chunks of 4 went through at most queue_chunks + workers +
   // 2 buffers.
   EXPECT_GE(r.workers, 1u);
-  EXPECT_LE(r.chunk_buffers, options.queue_chunks + r.workers + 2);
+  EXPECT_LE(r.chunk_buffers, MaxChunkBuffers(options, r.workers));
+  EXPECT_EQ(r.workers, AcquisitionWorkers(options, true));
 }
 
 TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
@@ -131,7 +132,9 @@ TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
   spec.length_v_mm = 1.0;
   EmulationOptions e;
   e.controller_stop_at_point = 30;
-  EmulatedCell cell(MakeConfig(spec, e));
+  const EmulatedCellConfig config = MakeConfig(spec, e);
+  const std::vector<SurfaceWaypoint> pts = SurfaceTrack(config.motion);
+  EmulatedCell cell(config);
   FastClock clock;
   VectorSink sink;
   const auto r = cell.Run(clock, sink);
@@ -144,7 +147,6 @@ TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
   ASSERT_GE(sink.records.size(), 30u);
   ASSERT_LE(sink.records.size(), 31u);
   EXPECT_EQ(r.records_delivered, sink.records.size());
-  const auto& pts = cell.track();
   for (std::size_t i = 0; i < sink.records.size(); ++i) {
     EXPECT_NEAR(sink.records[i].u_mm, pts[i].u_mm, 0.011);
     EXPECT_EQ(sink.records[i].line, pts[i].line);
@@ -237,6 +239,9 @@ class RefusingController : public RobotController {
   std::string_view name() const override { return inner_->name(); }
   double cycle_s() const override { return inner_->cycle_s(); }
   void Load(const MotionProgram& program) override { inner_->Load(program); }
+  void Load(std::shared_ptr<ProgramWindow> window, ProgramArm arm) override {
+    inner_->Load(std::move(window), arm);
+  }
   void Start(double) override {
     throw Infeasible("slave", "drive power is off");
   }
@@ -514,9 +519,14 @@ TEST(AcquisitionTest, RejectsBadOptions) {
   EXPECT_THROW(cell.Run(clock, sink, o), InvalidArgument);
   CellDevices none;
   EXPECT_THROW(RunAcquisition(none, cell.job(), clock, sink), InvalidArgument);
-  // A track that is not one (u, v, line) per program waypoint.
+  // Whole programs with a track that is not one (u, v, line) per waypoint.
+  const PlannedMotion motion = MakeConfig(ScanSpec{}).motion;
+  const ProgramPair programs = BuildPrograms(motion);
+  const std::vector<SurfaceWaypoint> track = SurfaceTrack(motion);
   ScanJob short_track = cell.job();
-  short_track.track = short_track.track.first(short_track.track.size() - 1);
+  short_track.window = nullptr;
+  short_track.programs = &programs;
+  short_track.track = std::span(track).first(track.size() - 1);
   try {
     RunAcquisition(cell.devices(), short_track, clock, sink);
     FAIL() << "a track one point short was taken";

@@ -226,7 +226,10 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
   // 18 mm on the part, a trigger every 0.5 mm of it.
   const double increment = 0.5;
   testing::VectorSink sink;
-  EmulatedCell cell(testing::MakeTubeConfig(0, 62.5, 2.5, 50.0, increment));
+  const EmulatedCellConfig config =
+      testing::MakeTubeConfig(0, 62.5, 2.5, 50.0, increment);
+  const double theta0 = config.motion.points.front().positioner_rad;
+  EmulatedCell cell(config);
   FastClock clock;
   const AcquisitionResult r = cell.Run(clock, sink);
   ASSERT_TRUE(r.completed) << r.error;
@@ -235,7 +238,6 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
   EXPECT_EQ(r.merged_increments, 0u);
   // One board sample's travel at the commanded speed.
   const double resolution = 50.0 / 10000.0;
-  const double theta0 = cell.programs().master.external_rad.front();
   for (std::size_t i = 0; i < rec.size(); ++i) {
     const Eigen::Vector3d pm = rec[i].X_W_TM.translation();
     const Eigen::Vector3d ps = rec[i].X_W_TS.translation();

@@ -56,9 +56,10 @@ TEST(EmulatedBoardTest, RecordsAgreeWithPlannedUv) {
   spec.length_u_mm = 10.0;
   spec.length_v_mm = 1.5;
   spec.pitch_mm = 0.25;
-  auto run = RunScan(MakeConfig(spec));
+  const EmulatedCellConfig config = MakeConfig(spec);
+  const std::vector<SurfaceWaypoint> pts = SurfaceTrack(config.motion);
+  auto run = RunScan(config);
   ASSERT_TRUE(run->result.completed) << run->result.error;
-  const auto& pts = run->cell->track();
   const auto& rec = run->sink.records;
   ASSERT_EQ(rec.size(), pts.size());
   // The line's first trigger is up to one sample's travel past the line start

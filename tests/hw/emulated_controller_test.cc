@@ -337,3 +337,58 @@ TEST(EmulatedControllerTest, LoadChecksTheExternalAxis) {
 
 }  // namespace
 }  // namespace utcell::hw
+
+namespace utcell::hw {
+namespace {
+
+// A controller running a streamed program reads as one running the whole
+// program: encoders, status, line output, setpoints, with a start latency
+// and per-cycle jitter, releasing what it has passed; a mismatched model or
+// axis is refused.
+TEST(EmulatedControllerTest, AStreamedProgramReadsAsTheWholeProgram) {
+  testing::ScanSpec spec;
+  spec.length_u_mm = 30.0;
+  spec.length_v_mm = 2.0;
+  PlannedMotion m = testing::MakePlan(spec);
+  const ProgramPair p = BuildPrograms(m);
+  auto source = std::make_shared<VectorPointSource>(m.points);
+  m.points.clear();
+  auto window = std::make_shared<ProgramWindow>(m, MotionLimits{}, source,
+                                                SurveyPrograms(m, {}, *source));
+  ControllerEmulation emu;
+  emu.start_latency_s = 0.006;
+  emu.cycle_jitter_s = 0.0005;
+  emu.seed = 11;
+  emu.stop_at_waypoint = 100;
+  EmulatedStaubliController whole("slave", kinematics::Tx90Xl(), emu);
+  EmulatedStaubliController streamed("slave", kinematics::Tx90Xl(), emu);
+  whole.Load(p.slave);
+  streamed.Load(window, ProgramArm::kSlave);
+  EXPECT_EQ(streamed.window(), window.get());
+  EXPECT_EQ(streamed.waypoints(), p.slave.q.size());
+  whole.Start(0.5);
+  streamed.Start(0.5);
+  EXPECT_EQ(whole.MotionEndS(), streamed.MotionEndS());
+  for (double t = 0.0; t < whole.MotionEndS() + 0.2; t += 0.0013) {
+    ASSERT_TRUE(whole.EncoderJoints(t) == streamed.EncoderJoints(t)) << t;
+    ASSERT_EQ(whole.PathAtTime(t), streamed.PathAtTime(t)) << t;
+    ASSERT_EQ(whole.LineOutput(t), streamed.LineOutput(t)) << t;
+    const ControllerStatus a = whole.Status(t), b = streamed.Status(t);
+    ASSERT_EQ(a.state, b.state) << t;
+    ASSERT_EQ(a.position.segment, b.position.segment) << t;
+    ASSERT_EQ(a.position.fraction, b.position.fraction) << t;
+    streamed.ReleaseBefore(t);
+  }
+  EXPECT_EQ(streamed.Status(10.0).state, ControllerState::kFaulted);
+  EXPECT_LT(window->max_held(), p.slave.q.size());
+  // The window was checked for the TX90XL slave and no external axis.
+  EmulatedStaubliController rx("slave", kinematics::Rx160());
+  EXPECT_THROW(rx.Load(window, ProgramArm::kSlave), InvalidArgument);
+  EmulatedStaubliController with_axis("slave", kinematics::Tx90Xl(), {},
+                                      PositionerAxis{});
+  EXPECT_THROW(with_axis.Load(window, ProgramArm::kSlave), InvalidArgument);
+  EXPECT_THROW(streamed.Load(nullptr, ProgramArm::kSlave), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace utcell::hw

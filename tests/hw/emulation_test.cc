@@ -161,43 +161,91 @@ TEST(EmulationTest, ExpectedRecordsAndClock) {
             nullptr);
 }
 
-// The cell's controllers run its programs in place: no copy per controller
-// (they are the largest per-point arrays of an acquisition), and the same
-// records as controllers loaded with copies.
-TEST(EmulationTest, ControllersRunTheCellsProgramsInPlace) {
-  ScanSpec spec;
-  spec.length_u_mm = 5.0;
-  spec.length_v_mm = 1.0;
-  EmulationOptions e;
-  e.sync_jitter_ms = 1.0;
-  e.seed = 7;
-  EmulatedCell cell(MakeConfig(spec, e));
+// The cell's controllers run streamed programs (ProgramWindow); the same
+// scan on the same devices with the whole programs (BuildPrograms, loaded by
+// RunAcquisition) gives the same records and A-scans bit for bit, with the
+// slave lagging and jittering, missed triggers, a turning positioner, and a
+// controller's emergency stop.
+void ExpectStreamedRunIsWholeRun(EmulatedCellConfig config,
+                                 const AcquisitionOptions& options = {}) {
+  const PlannedMotion motion = config.motion;  // with its points
+  EmulatedCell streamed(config);
+  EXPECT_TRUE(streamed.config().motion.points.empty());
   FastClock clock;
-  VectorSink in_place;
-  ASSERT_TRUE(cell.Run(clock, in_place).completed);
-  EXPECT_EQ(&cell.master().program(), &cell.programs().master);
-  EXPECT_EQ(&cell.slave().program(), &cell.programs().slave);
-  // One timing law for both, and no planned points kept beside the programs:
-  // the track holds their (u, v, line).
-  EXPECT_TRUE(cell.master().timing().SharesProfileWith(cell.slave().timing()));
-  EXPECT_TRUE(cell.config().motion.points.empty());
-  EXPECT_EQ(cell.track().size(), cell.programs().master.q.size());
-  EmulatedCell other(MakeConfig(spec, e));
+  VectorSink a;
+  const AcquisitionResult ra = streamed.Run(clock, a, options);
+  ASSERT_NE(streamed.window(), nullptr);
+  EXPECT_EQ(streamed.master().window(), streamed.window());
+  EXPECT_EQ(streamed.slave().window(), streamed.window());
+  EXPECT_TRUE(streamed.master().program().q.empty());
+
+  EmulatedCell whole(config);
+  const ProgramPair programs = BuildPrograms(motion, config.limits);
+  const std::vector<SurfaceWaypoint> track = SurfaceTrack(motion);
+  EXPECT_EQ(streamed.speed_limited_segments(), programs.speed_limited_segments);
+  ScanJob job = whole.job();
+  job.window.reset();
+  job.programs = &programs;
+  job.track = track;
   FastClock clock2;
-  VectorSink copied;
-  ASSERT_TRUE(
-      RunAcquisition(other.devices(), other.job(), clock2, copied).completed);
-  EXPECT_NE(&other.master().program(), &other.programs().master);
-  EXPECT_FALSE(
-      other.master().timing().SharesProfileWith(other.slave().timing()));
-  ASSERT_EQ(in_place.records.size(), copied.records.size());
-  ASSERT_EQ(in_place.records.size(), cell.expected_records());
-  for (std::size_t i = 0; i < copied.records.size(); ++i) {
-    EXPECT_EQ(in_place.records[i].time_s, copied.records[i].time_s);
-    EXPECT_TRUE(in_place.records[i].q_master == copied.records[i].q_master);
-    EXPECT_TRUE(in_place.records[i].q_slave == copied.records[i].q_slave);
+  VectorSink b;
+  const AcquisitionResult rb =
+      RunAcquisition(whole.devices(), job, clock2, b, options);
+  EXPECT_EQ(whole.master().window(), nullptr);
+  EXPECT_EQ(ra.completed, rb.completed);
+  EXPECT_EQ(ra.error, rb.error);
+  EXPECT_EQ(ra.cell_time_s, rb.cell_time_s);
+  EXPECT_EQ(ra.triggers, rb.triggers);
+  EXPECT_EQ(ra.missed_triggers, rb.missed_triggers);
+  ASSERT_EQ(a.records.size(), b.records.size());
+  ASSERT_GT(a.records.size(), 10u);
+  for (std::size_t i = 0; i < a.records.size(); ++i) {
+    const Record& x = a.records[i];
+    const Record& y = b.records[i];
+    ASSERT_EQ(x.index, y.index);
+    EXPECT_EQ(x.time_s, y.time_s) << i;
+    EXPECT_EQ(x.line, y.line) << i;
+    EXPECT_EQ(x.u_mm, y.u_mm) << i;
+    EXPECT_EQ(x.v_mm, y.v_mm) << i;
+    EXPECT_EQ(x.master_position.s_mm, y.master_position.s_mm) << i;
+    EXPECT_EQ(x.master_position.segment, y.master_position.segment) << i;
+    EXPECT_EQ(x.master_position.fraction, y.master_position.fraction) << i;
+    EXPECT_TRUE(x.q_master == y.q_master) << i;
+    EXPECT_TRUE(x.q_slave == y.q_slave) << i;
+    EXPECT_EQ(x.positioner_rad, y.positioner_rad) << i;
+    EXPECT_TRUE(x.X_W_TM.matrix() == y.X_W_TM.matrix()) << i;
+    EXPECT_TRUE(x.X_W_TS.matrix() == y.X_W_TS.matrix()) << i;
+    EXPECT_EQ(x.flags, y.flags) << i;
   }
-  EXPECT_TRUE(in_place.samples == copied.samples);
+  EXPECT_TRUE(a.samples == b.samples);
+  // The window held a bounded part of the programs.
+  EXPECT_LE(streamed.window()->max_held(), 4 * kWindowReadWaypoints);
+}
+
+TEST(EmulationTest, TheStreamedProgramsRunAsTheWholeProgramsBitForBit) {
+  ScanSpec spec;
+  spec.length_u_mm = 30.0;
+  spec.length_v_mm = 3.0;
+  EmulationOptions e;
+  e.sync_offset_ms = 4.0;
+  e.sync_jitter_ms = 1.0;
+  e.missed_trigger_rate = 0.05;
+  e.position_noise_mm = 0.05;
+  e.seed = 7;
+  ExpectStreamedRunIsWholeRun(MakeConfig(spec, e));
+  // Resumed part-way: the skipped records are run through, not stored.
+  AcquisitionOptions resume;
+  resume.start_record = 100;
+  ExpectStreamedRunIsWholeRun(MakeConfig(spec, e), resume);
+  // The master's emergency stop at a plan point.
+  e.controller_stop_at_point = 150;
+  ExpectStreamedRunIsWholeRun(MakeConfig(spec, e));
+  // The part turning on the positioner under still probes.
+  EmulationOptions t;
+  t.sync_offset_ms = 2.0;
+  t.seed = 3;
+  ExpectStreamedRunIsWholeRun(
+      testing::MakeTubeConfig(0, 62.5, 2.5, 50.0, 0.5, t));
 }
 
 }  // namespace

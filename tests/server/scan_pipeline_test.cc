@@ -150,13 +150,15 @@ TEST(ChunkRecords, BoundTheSamplesOfAChunk) {
   planning::RasterEstimate raster;
   raster.points = 1000;
   raster.samples_per_ascan = 250'000;
-  EXPECT_LT(
-      EstimateJobMemory(raster, true, ChunkRecords(250'000, 1024)).scanning,
-      512.0 * (1 << 20));
+  EXPECT_LT(EstimateJobMemory(raster, true, ChunkRecords(250'000, 1024), false)
+                .scanning,
+            512.0 * (1 << 20));
 }
 
 // What grows with the scan grows in proportion to its points; the chunk
-// buffers do not. A plan job has the planning stage alone.
+// buffers and the streamed programs' window do not. The scan stages hold a
+// trigger bit a point, and the points themselves on a server without a
+// database file. A plan job has the planning stage alone.
 TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   planning::RasterEstimate raster;
   raster.points = 100'000;
@@ -167,20 +169,27 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   twice.lead_points *= 2;
   planning::RasterEstimate none = raster;
   none.points = none.lead_points = 0;
-  const JobMemoryEstimate a = EstimateJobMemory(raster, true, 1024);
-  const JobMemoryEstimate b = EstimateJobMemory(twice, true, 1024);
-  const JobMemoryEstimate z = EstimateJobMemory(none, true, 1024);
+  const JobMemoryEstimate a = EstimateJobMemory(raster, true, 1024, false);
+  const JobMemoryEstimate b = EstimateJobMemory(twice, true, 1024, false);
+  const JobMemoryEstimate z = EstimateJobMemory(none, true, 1024, false);
   EXPECT_DOUBLE_EQ(b.planning, 2 * a.planning);
-  EXPECT_DOUBLE_EQ(b.cell_setup, 2 * a.cell_setup);
   EXPECT_DOUBLE_EQ(b.imaging, 2 * a.imaging);
   EXPECT_EQ(z.planning, 0);
   EXPECT_GT(z.scanning, 1024 * 4000);  // the buffers, at least one chunk's
+  EXPECT_GE(z.cell_setup, static_cast<double>(hw::ProgramWindowBytes()));
+  // A trigger bit a point beside the constant parts.
+  EXPECT_DOUBLE_EQ(a.cell_setup - z.cell_setup, 102'000 / 8.0);
   EXPECT_DOUBLE_EQ(b.scanning - z.scanning, 2 * (a.scanning - z.scanning));
+  EXPECT_DOUBLE_EQ(a.scanning - a.cell_setup, z.scanning - z.cell_setup);
+  const JobMemoryEstimate in_memory =
+      EstimateJobMemory(raster, true, 1024, true);
+  EXPECT_DOUBLE_EQ(in_memory.cell_setup - a.cell_setup,
+                   102'000.0 * sizeof(hw::PlannedPoint));
   EXPECT_DOUBLE_EQ(a.planning, 102'000 * (sizeof(planning::RasterPoint) +
                                           sizeof(cell::PairedPoint) + 0.125));
   EXPECT_EQ(a.peak(),
             std::max({a.planning, a.cell_setup, a.scanning, a.imaging}));
-  const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024);
+  const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024, false);
   EXPECT_EQ(plan.planning, a.planning);
   EXPECT_EQ(plan.scanning, 0);
   EXPECT_EQ(plan.peak(), plan.planning);
