@@ -378,44 +378,47 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
 
   const parts::Surface& surface = part->GetSurface(scan->surface);
   plan.surface = &surface;
-  plan.raster = planning::PlanRaster(surface, scan->raster);
+  // The lines alone: the points are sampled a line at a time as the
+  // post-processing reads them, so they are never all in memory.
+  plan.raster = planning::PlanRasterLines(surface, scan->raster);
   const planning::RasterPath& raster = plan.raster;
-  const size_t n = raster.points.size();
+  planning::RasterPointReader raster_points(surface, scan->raster, raster);
+  const size_t n = raster_points.size();
   timer.Step("raster");
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
-  // Peak memory is O(points): the raster's points and the paired
-  // trajectory are the per-point arrays (and a bit per point of trigger
-  // flags, below). The post-processing reads the
-  // raster's points and writes each point frame straight into the pair it
-  // belongs to, which PairAndSolveInPlace then solves.
+  // Peak memory is O(points) in the paired trajectory alone (and a bit per
+  // point of trigger flags): the post-processing reads the raster's points
+  // two lines at a time and writes each point frame straight into the pair
+  // it belongs to, which PairAndSolveInPlace then solves.
   const double thickness_mm = surface.wall_thickness_mm();
   plan.dual.points.resize(n);
+  plan.triggers.resize(n);
   const planning::PostprocessSummary summary = planning::PostprocessTrajectory(
       n,
       [&](size_t i) {
-        const planning::RasterPoint& p = raster.points[i];
+        const planning::RasterPoint& p = raster_points[i];
         return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
                                   Eigen::Vector3d(p.tx, p.ty, p.tz)};
       },
       {.x_axis_constraint = scan->x_axis_constraint},
       [&](size_t i, const planning::PointFrame& frame) {
+        const planning::RasterPoint& p = raster_points[i];
         cell::ScanPoint& sp = plan.dual.points[i].point;
         sp.X_WP = Eigen::Isometry3d::Identity();
         sp.X_WP.linear() = frame.R_WP;
         sp.X_WP.translation() = frame.p_WP;
         sp.thickness_mm = thickness_mm;
-        sp.line = raster.points[i].line;
-        sp.u_mm = raster.points[i].u_mm;
-        sp.v_mm = raster.points[i].v_mm;
+        sp.line = p.line;
+        sp.u_mm = p.u_mm;
+        sp.v_mm = p.v_mm;
+        // What the scan pipeline needs of the raster's points beyond the
+        // frames.
+        plan.triggers[i] = p.trigger;
       });
   timer.Step("postprocess");
-  // What the scan pipeline needs of the raster's points beyond the frames.
-  plan.triggers.resize(n);
-  for (size_t i = 0; i < n; ++i) plan.triggers[i] = raster.points[i].trigger;
-  if (n > 0) plan.mid_point = raster.points[n / 2];
-  std::vector<planning::RasterPoint>().swap(plan.raster.points);
+  if (n > 0) plan.mid_point = raster_points[n / 2];
   const nlohmann::json meta = {
       {"x_axis_constraint", scan->x_axis_constraint},
       {"lines", raster.lines.size()},

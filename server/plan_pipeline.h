@@ -38,8 +38,9 @@ struct ScanPlan {
   std::shared_ptr<const parts::Part> part;
   const parts::Surface* surface = nullptr;  ///< owned by part
   api::ScanRequest scan;
-  /// The raster's lines; its points are released once the point frames are
-  /// built (the paired trajectory holds their (u, v, line) and frames).
+  /// The raster's lines (PlanRasterLines): its points are read a line at a
+  /// time while the point frames are built, never held together (the paired
+  /// trajectory holds their (u, v, line) and frames).
   planning::RasterPath raster;
   /// Per plan point whether the board triggers there (RasterPoint::trigger:
   /// false on lead-in and lead-out points).

@@ -786,9 +786,13 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
-  // The raster's points, the paired trajectory and a trigger bit a point.
-  m.planning = points * (sizeof(planning::RasterPoint) +
-                         sizeof(cell::PairedPoint) + 1.0 / 8.0);
+  // The paired trajectory and a trigger bit a point; the raster's points
+  // two lines at a time (planning::RasterPointReader), its lines.
+  const double line_points = raster.lines > 0 ? points / raster.lines : 0.0;
+  m.planning = points * (sizeof(cell::PairedPoint) + 1.0 / 8.0) +
+               2.0 * line_points *
+                   (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
+               raster.lines * sizeof(planning::RasterLine);
   if (!scan) return m;
   // The controllers run streamed programs: the window, its batch of points
   // read and their decoding, the same at any length, and the trigger bits.

@@ -80,8 +80,8 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
 /// keeps: what grows with the scan, not the server's own memory (libraries,
 /// database caches, about 50 MiB). Each figure is the sum of the arrays that
 /// are alive together at that stage's peak:
-///  - planning: the raster's points beside the paired trajectory, every plan
-///    point (lead points included);
+///  - planning: the paired trajectory, every plan point (lead points
+///    included), beside two lines of the raster's points;
 ///  - cell set-up: the streamed programs' window and the batches of points
 ///    it reads (hw::ProgramWindowBytes), the same at any length, and a
 ///    trigger bit a point; with `points_in_memory` (a server without a

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <span>
+#include <stdexcept>
 #include <string>
 
 #include "engine/geometry/errors.h"
@@ -141,18 +142,59 @@ RasterLayout ResolveRasterUnlimited(const Surface& surface,
   return layout;
 }
 
-RasterPath PlanRaster(const Surface& surface, const RasterSpec& spec,
-                      std::int64_t max_points) {
+namespace {
+
+// Line k's points, appended to *out in travel order: its samples (into
+// `buffer`, one line long), with the lead points straight along its end
+// tangents.
+void AppendLinePoints(const Surface& surface, const RasterLayout& layout,
+                      const RasterSpec& spec, const RasterLine& line,
+                      std::int64_t k, std::vector<LineSample>& buffer,
+                      std::vector<RasterPoint>* out) {
+  if (buffer.size() < line.scan_points) buffer.resize(line.scan_points);
+  const std::span<LineSample> samples(buffer.data(), line.scan_points);
+  surface.SampleLine(layout.scan_axis, line.fixed_mm, layout.scan_from_mm,
+                     layout.scan_to_mm, layout.lines_closed, samples);
+  const bool along_u = layout.scan_axis == ScanAxis::kU;
+  const auto at = [&](std::size_t i) -> const LineSample& {
+    return samples[line.reversed ? samples.size() - 1 - i : i];
+  };
+  const auto id = static_cast<std::int32_t>(k);
+  const double h = line.sampling_pitch_mm;
+  const double sign = line.reversed ? -1.0 : 1.0;  // travel in scan parameter
+  const auto lead = [&](const LineSample& end, const LineSample& inner,
+                        std::int64_t count, double direction) {
+    // direction -1: before `end` (lead-in), +1: after it (lead-out).
+    const Eigen::Vector3d t = (end.p_W - inner.p_W).normalized();
+    for (std::int64_t j = 0; j < count; ++j) {
+      const double d = direction < 0 ? h * static_cast<double>(count - j)
+                                     : h * static_cast<double>(j + 1);
+      const double ds = -direction * sign * d;  // parameter offset (approx.)
+      const Eigen::Vector3d p = end.p_W + d * t;
+      out->push_back(MakePoint(p, end.n_W, end.u_mm + (along_u ? -ds : 0.0),
+                               end.v_mm + (along_u ? 0.0 : -ds), id, false));
+    }
+  };
+  const std::size_t n = samples.size();
+  if (n > 1) lead(at(0), at(1), LeadPoints(spec.lead_in_mm, h), -1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const LineSample& s = at(i);
+    out->push_back(MakePoint(s.p_W, s.n_W, s.u_mm, s.v_mm, id, true));
+  }
+  if (n > 1) lead(at(n - 1), at(n - 2), LeadPoints(spec.lead_out_mm, h), 1.0);
+}
+
+}  // namespace
+
+RasterPath PlanRasterLines(const Surface& surface, const RasterSpec& spec,
+                           std::int64_t max_points) {
   const RasterLayout layout = ResolveRaster(surface, spec);
   RasterPath path;
   path.scan_axis = layout.scan_axis;
   path.region_mm = layout.region_mm;
   path.step_pitch_mm = layout.step_pitch_mm;
   path.lines.resize(static_cast<std::size_t>(layout.line_count));
-
-  // Pass 1: counts, so that the points are allocated once.
   std::int64_t total = 0;
-  std::int64_t longest = 0;
   for (std::int64_t k = 0; k < layout.line_count; ++k) {
     RasterLine& line = path.lines[static_cast<std::size_t>(k)];
     line.fixed_mm = layout.LineFixed(k);
@@ -178,7 +220,6 @@ RasterPath PlanRaster(const Surface& surface, const RasterSpec& spec,
     line.count = static_cast<std::size_t>(n + leads);
     line.first = static_cast<std::size_t>(total);
     total += n + leads;
-    longest = std::max(longest, n);
     if (total > max_points) {
       throw InvalidArgument(
           "sampling_pitch_mm",
@@ -187,45 +228,60 @@ RasterPath PlanRaster(const Surface& surface, const RasterSpec& spec,
               " points; use larger pitches or a smaller region");
     }
   }
-
-  // Pass 2: sample each line into one reused buffer and emit in travel order.
-  path.points.reserve(static_cast<std::size_t>(total));
-  std::vector<LineSample> buffer(static_cast<std::size_t>(longest));
-  const bool along_u = layout.scan_axis == ScanAxis::kU;
-  for (std::int64_t k = 0; k < layout.line_count; ++k) {
-    const RasterLine& line = path.lines[static_cast<std::size_t>(k)];
-    const std::span<LineSample> samples(buffer.data(), line.scan_points);
-    surface.SampleLine(layout.scan_axis, line.fixed_mm, layout.scan_from_mm,
-                       layout.scan_to_mm, layout.lines_closed, samples);
-    const auto at = [&](std::size_t i) -> const LineSample& {
-      return samples[line.reversed ? samples.size() - 1 - i : i];
-    };
-    const auto id = static_cast<std::int32_t>(k);
-    const double h = line.sampling_pitch_mm;
-    const double sign = line.reversed ? -1.0 : 1.0;  // travel in scan parameter
-    const auto lead = [&](const LineSample& end, const LineSample& inner,
-                          std::int64_t count, double direction) {
-      // direction -1: before `end` (lead-in), +1: after it (lead-out).
-      const Eigen::Vector3d t = (end.p_W - inner.p_W).normalized();
-      for (std::int64_t j = 0; j < count; ++j) {
-        const double d = direction < 0 ? h * static_cast<double>(count - j)
-                                       : h * static_cast<double>(j + 1);
-        const double ds = -direction * sign * d;  // parameter offset (approx.)
-        const Eigen::Vector3d p = end.p_W + d * t;
-        path.points.push_back(
-            MakePoint(p, end.n_W, end.u_mm + (along_u ? -ds : 0.0),
-                      end.v_mm + (along_u ? 0.0 : -ds), id, false));
-      }
-    };
-    const std::size_t n = samples.size();
-    if (n > 1) lead(at(0), at(1), LeadPoints(spec.lead_in_mm, h), -1.0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const LineSample& s = at(i);
-      path.points.push_back(MakePoint(s.p_W, s.n_W, s.u_mm, s.v_mm, id, true));
-    }
-    if (n > 1) lead(at(n - 1), at(n - 2), LeadPoints(spec.lead_out_mm, h), 1.0);
-  }
   return path;
+}
+
+RasterPath PlanRaster(const Surface& surface, const RasterSpec& spec,
+                      std::int64_t max_points) {
+  RasterPath path = PlanRasterLines(surface, spec, max_points);
+  const RasterLayout layout = ResolveRaster(surface, spec);
+  std::size_t total = 0;
+  for (const RasterLine& line : path.lines) total += line.count;
+  // One allocation for the points, one line's buffer for the samples.
+  path.points.reserve(total);
+  std::vector<LineSample> buffer;
+  for (std::size_t k = 0; k < path.lines.size(); ++k)
+    AppendLinePoints(surface, layout, spec, path.lines[k],
+                     static_cast<std::int64_t>(k), buffer, &path.points);
+  return path;
+}
+
+RasterPointReader::RasterPointReader(const Surface& surface,
+                                     const RasterSpec& spec,
+                                     const RasterPath& lines)
+    : surface_(surface),
+      spec_(spec),
+      layout_(ResolveRaster(surface, spec)),
+      lines_(lines.lines) {
+  for (const RasterLine& line : lines_) size_ += line.count;
+}
+
+const RasterPoint& RasterPointReader::operator[](std::size_t i) {
+  if (i >= size_)
+    throw std::out_of_range("RasterPointReader: point " + std::to_string(i) +
+                            " of " + std::to_string(size_));
+  for (int j = 0; j < 2; ++j) {
+    const Held& h = held_[j];
+    if (h.line < 0) continue;
+    const RasterLine& line = lines_[static_cast<std::size_t>(h.line)];
+    if (i >= line.first && i < line.first + line.count) {
+      next_ = 1 - j;  // the other slot is now the one used less recently
+      return h.points[i - line.first];
+    }
+  }
+  // The line of point i, sampled into the slot not used last.
+  const auto it = std::upper_bound(
+      lines_.begin(), lines_.end(), i,
+      [](std::size_t x, const RasterLine& line) { return x < line.first; });
+  const auto k = static_cast<std::int64_t>(it - lines_.begin()) - 1;
+  Held& h = held_[next_];
+  next_ = 1 - next_;
+  h.line = -1;
+  h.points.clear();
+  AppendLinePoints(surface_, layout_, spec_,
+                   lines_[static_cast<std::size_t>(k)], k, samples_, &h.points);
+  h.line = k;
+  return h.points[i - lines_[static_cast<std::size_t>(k)].first];
 }
 
 }  // namespace utcell::planning

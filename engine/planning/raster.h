@@ -122,4 +122,40 @@ std::int64_t PointsOnLine(double length_mm, double pitch_mm, bool closed);
 RasterPath PlanRaster(const parts::Surface& surface, const RasterSpec& spec,
                       std::int64_t max_points = 20'000'000);
 
+/// PlanRaster's lines without their points (`points` stays empty): O(lines)
+/// memory. Throws as PlanRaster.
+RasterPath PlanRasterLines(const parts::Surface& surface,
+                           const RasterSpec& spec,
+                           std::int64_t max_points = 20'000'000);
+
+/// The points of a raster planned by PlanRasterLines, PlanRaster's bit for
+/// bit, sampled a line at a time: a point of neither of the two lines held
+/// samples its line in place of the one used less recently. Reading in
+/// travel order samples each line once and holds two lines' points, however
+/// many the raster has. `surface` must outlive the reader.
+class RasterPointReader {
+ public:
+  /// `lines` from PlanRasterLines(surface, spec). Throws as ResolveRaster.
+  RasterPointReader(const parts::Surface& surface, const RasterSpec& spec,
+                    const RasterPath& lines);
+  std::size_t size() const { return size_; }
+  /// Point i (valid until the next call). Throws std::out_of_range past the
+  /// end, and what the surface's SampleLine throws.
+  const RasterPoint& operator[](std::size_t i);
+
+ private:
+  struct Held {
+    std::int64_t line = -1;
+    std::vector<RasterPoint> points;
+  };
+  const parts::Surface& surface_;
+  RasterSpec spec_;
+  RasterLayout layout_;
+  std::vector<RasterLine> lines_;
+  std::size_t size_ = 0;
+  Held held_[2];
+  int next_ = 0;
+  std::vector<parts::LineSample> samples_;
+};
+
 }  // namespace utcell::planning

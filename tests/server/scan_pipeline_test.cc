@@ -185,8 +185,18 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
       EstimateJobMemory(raster, true, 1024, true);
   EXPECT_DOUBLE_EQ(in_memory.cell_setup - a.cell_setup,
                    102'000.0 * sizeof(hw::PlannedPoint));
-  EXPECT_DOUBLE_EQ(a.planning, 102'000 * (sizeof(planning::RasterPoint) +
-                                          sizeof(cell::PairedPoint) + 0.125));
+  // The paired trajectory and the triggers a point; the raster two lines at
+  // a time.
+  planning::RasterEstimate with_lines = raster;
+  with_lines.lines = 100;
+  const JobMemoryEstimate lined =
+      EstimateJobMemory(with_lines, true, 1024, false);
+  EXPECT_DOUBLE_EQ(
+      lined.planning,
+      102'000 * (sizeof(cell::PairedPoint) + 0.125) +
+          2 * 1020 *
+              (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
+          100 * sizeof(planning::RasterLine));
   EXPECT_EQ(a.peak(),
             std::max({a.planning, a.cell_setup, a.scanning, a.imaging}));
   const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024, false);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "engine/geometry/errors.h"
 #include "engine/parts/mesh.h"
@@ -170,6 +171,47 @@ TEST(Raster, OneWayAndLeads) {
   s.pattern = RasterPattern::kZigzag;
   const RasterPath z = PlanRaster(*BoxWall("y-"), s);
   EXPECT_DOUBLE_EQ(z.points[z.lines[1].first].x_mm, 13);
+}
+
+// The reader gives PlanRaster's points bit for bit from the lines alone,
+// holding two lines: in travel order (each line sampled once), backwards and
+// jumping about; lead points, a zigzag and the tube's closed lines.
+void ExpectReaderIsPlanRaster(const Surface& surface, const RasterSpec& spec) {
+  const RasterPath whole = PlanRaster(surface, spec);
+  const RasterPath lines = PlanRasterLines(surface, spec);
+  EXPECT_TRUE(lines.points.empty());
+  ASSERT_EQ(lines.lines.size(), whole.lines.size());
+  RasterPointReader reader(surface, spec, lines);
+  ASSERT_EQ(reader.size(), whole.points.size());
+  const auto same = [&](std::size_t i) {
+    const RasterPoint& a = reader[i];
+    const RasterPoint& b = whole.points[i];
+    return a.x_mm == b.x_mm && a.y_mm == b.y_mm && a.z_mm == b.z_mm &&
+           a.tx == b.tx && a.ty == b.ty && a.tz == b.tz && a.u_mm == b.u_mm &&
+           a.v_mm == b.v_mm && a.line == b.line && a.trigger == b.trigger;
+  };
+  for (std::size_t i = 0; i < reader.size(); ++i) ASSERT_TRUE(same(i)) << i;
+  for (std::size_t i = reader.size(); i-- > 0;) ASSERT_TRUE(same(i)) << i;
+  for (std::size_t k = 0, i = 0; k < 200;
+       ++k, i = (i * 7919 + 13) % reader.size())
+    ASSERT_TRUE(same(i)) << i;
+  EXPECT_THROW(reader[reader.size()], std::out_of_range);
+}
+
+TEST(Raster, TheReaderGivesPlanRastersPointsALineAtATime) {
+  RasterSpec s = Spec({0, 10, 0, 2}, 1, 0.5);
+  s.lead_in_mm = 2.5;
+  s.lead_out_mm = 1;
+  ExpectReaderIsPlanRaster(*BoxWall("y-"), s);
+  s.pattern = RasterPattern::kOneWay;
+  ExpectReaderIsPlanRaster(*BoxWall("y-"), s);
+  const auto tube = Tube();
+  const parts::UvBounds b = tube->bounds();
+  ExpectReaderIsPlanRaster(
+      *tube, Spec({b.u_min_mm, b.u_min_mm + 20, b.v_min_mm, b.v_max_mm}, 2, 2,
+                  ScanAxis::kV));
+  ExpectReaderIsPlanRaster(
+      *tube, Spec({b.u_min_mm, b.u_min_mm + 20, b.v_min_mm, b.v_max_mm}, 2, 2));
 }
 
 TEST(Raster, DefaultRegionIsTheWholeSurface) {
