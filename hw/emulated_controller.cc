@@ -125,9 +125,15 @@ void EmulatedStaubliController::Check(const MotionProgram& program) const {
   }
 }
 
+void EmulatedStaubliController::DropWindow() {
+  if (window_) window_->RemoveReader(reader_);
+  window_.reset();
+  reader_ = -1;
+}
+
 void EmulatedStaubliController::Load(const MotionProgram& program) {
   Check(program);
-  window_.reset();
+  DropWindow();
   if (!(shared_ && program_.get() == &program)) {
     program_ = std::make_shared<const MotionProgram>(program);
     shared_ = false;
@@ -141,7 +147,7 @@ void EmulatedStaubliController::Load(
   if (!program)
     throw InvalidArgument("program", name_ + ": no program to load");
   Check(*program);
-  window_.reset();
+  DropWindow();
   if (timing && !timing->HasPathOf(*program))
     throw InvalidArgument(
         "timing", name_ + ": the timing law (" +
@@ -195,6 +201,7 @@ void EmulatedStaubliController::Load(std::shared_ptr<ProgramWindow> window,
   shared_ = false;
   timing_ = TimingLaw();
   timing_built_ = false;
+  DropWindow();
   window_ = std::move(window);
   arm_ = arm;
   reader_ = window_->AddReader();

@@ -130,6 +130,8 @@ class EmulatedStaubliController final : public RobotController {
   ControllerEmulation emu_;
   std::optional<PositionerAxis> axis_;
   void Check(const MotionProgram& program) const;
+  // Stops reading the window of a streamed program, if any.
+  void DropWindow();
   void Reset();
   double ComputeSetpointPath(std::int64_t k) const;
   // The program's law and waypoints, whole or streamed.

@@ -1,6 +1,7 @@
 #include "hw/streamed_program.h"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -392,7 +393,17 @@ void ProgramWindow::Release(int reader, double tau) {
   Reader& r = readers_.at(static_cast<std::size_t>(reader));
   if (tau <= window_.front().t_s) return;
   r.mark = std::max(r.mark, SegmentAtTime(r, tau));
-  std::size_t low = r.mark;
+  Trim();
+}
+
+void ProgramWindow::RemoveReader(int reader) {
+  readers_.at(static_cast<std::size_t>(reader)).mark =
+      std::numeric_limits<std::size_t>::max();
+  Trim();
+}
+
+void ProgramWindow::Trim() {
+  std::size_t low = std::numeric_limits<std::size_t>::max();
   for (const Reader& o : readers_) low = std::min(low, o.mark);
   // The last waypoint stays: every lookup needs one.
   while (first_ < low && window_.size() > 1) {

@@ -189,6 +189,9 @@ class ProgramWindow {
   int AddReader();
   /// The reader will look up nothing before program time tau_s again.
   void Release(int reader, double tau_s);
+  /// The reader will look up nothing again (a controller loading another
+  /// program): it no longer holds waypoints in the window.
+  void RemoveReader(int reader);
 
   /// TimingLaw::PathAt, SpeedAt, PositionAtPath, TimeAtWaypoint.
   double PathAt(int reader, double tau_s);
@@ -223,6 +226,8 @@ class ProgramWindow {
   template <typename Enough>
   void ReadUntil(Enough enough);
   bool ReadMore();
+  // Drops the waypoints before every reader's mark (the last one stays).
+  void Trim();
   std::size_t last() const { return first_ + window_.size() - 1; }
   bool complete() const { return first_ + window_.size() == waypoints(); }
   std::size_t SegmentAtTime(Reader& r, double tau_s);

@@ -388,6 +388,18 @@ TEST(EmulatedControllerTest, AStreamedProgramReadsAsTheWholeProgram) {
                                       PositionerAxis{});
   EXPECT_THROW(with_axis.Load(window, ProgramArm::kSlave), InvalidArgument);
   EXPECT_THROW(streamed.Load(nullptr, ProgramArm::kSlave), InvalidArgument);
+  // Loaded again, the controller stops holding the window at its old place:
+  // another reader's release drops the waypoints it had passed.
+  auto again = std::make_shared<ProgramWindow>(m, MotionLimits{}, source,
+                                               SurveyPrograms(m, {}, *source));
+  EmulatedStaubliController other("slave", kinematics::Tx90Xl());
+  other.Load(again, ProgramArm::kSlave);
+  const int reader = again->AddReader();
+  again->PathAt(reader, 0.9 * again->duration_s());
+  other.Load(p.slave);
+  EXPECT_EQ(other.window(), nullptr);
+  again->Release(reader, 0.9 * again->duration_s());
+  EXPECT_LT(again->held(), again->waypoints() / 2);
 }
 
 }  // namespace
