@@ -139,8 +139,7 @@ bool WaypointStream::Settle() {
                  timing::Reach(pending_[j + 1].v,
                                pending_[j + 1].s_mm - pending_[j].s_mm, accel));
   for (std::size_t j = 0; j <= k; ++j) final_.push_back(pending_[j]);
-  pending_.erase(pending_.begin(),
-                 pending_.begin() + static_cast<std::ptrdiff_t>(k + 1));
+  pending_.pop_front(k + 1);
   return true;
 }
 
@@ -238,7 +237,7 @@ void ProgramWindow::ReadUntil(Enough enough) {
   }
 }
 
-const StreamedWaypoint& ProgramWindow::at(std::size_t i) {
+const StreamedWaypoint& ProgramWindow::ReadAhead(std::size_t i) {
   if (i < first_)
     throw std::logic_error("ProgramWindow: waypoint " + std::to_string(i) +
                            " was released (the window starts at " +
@@ -256,9 +255,8 @@ namespace {
 // hint and hint + 1 first. The window starts at `first`; the caller has made
 // sure the answer lies in it (v ≥ the first key when first > 0).
 template <typename Key>
-std::size_t UpperBoundIn(const std::deque<StreamedWaypoint>& w,
-                         std::size_t first, double v, std::size_t hint,
-                         Key key) {
+std::size_t UpperBoundIn(const Ring<StreamedWaypoint>& w, std::size_t first,
+                         double v, std::size_t hint, Key key) {
   const std::size_t end = first + w.size();
   const auto is_answer = [&](std::size_t j) {
     if (j < first || j > end) return false;
@@ -268,14 +266,22 @@ std::size_t UpperBoundIn(const std::deque<StreamedWaypoint>& w,
   };
   if (is_answer(hint)) return hint;
   if (is_answer(hint + 1)) return hint + 1;
-  const auto it = std::upper_bound(
-      w.begin(), w.end(), v,
-      [&](double x, const StreamedWaypoint& e) { return x < key(e); });
-  return first + static_cast<std::size_t>(it - w.begin());
+  // The first element above v, by bisection.
+  std::size_t lo = 0, count = w.size();
+  while (count > 0) {
+    const std::size_t step = count / 2;
+    if (!(v < key(w[lo + step]))) {
+      lo += step + 1;
+      count -= step + 1;
+    } else {
+      count = step;
+    }
+  }
+  return first + lo;
 }
 
-double TimeOf(const StreamedWaypoint& w) { return w.t_s; }
-double PathOf(const StreamedWaypoint& w) { return w.s_mm; }
+constexpr auto kTimeOf = [](const StreamedWaypoint& w) { return w.t_s; };
+constexpr auto kPathOf = [](const StreamedWaypoint& w) { return w.s_mm; };
 
 }  // namespace
 
@@ -284,7 +290,8 @@ std::size_t ProgramWindow::SegmentAtTime(Reader& r, double tau) {
   if (first_ > 0 && tau < window_.front().t_s)
     throw std::logic_error("ProgramWindow: time " + std::to_string(tau) +
                            " s is before the window");
-  const std::size_t j = UpperBoundIn(window_, first_, tau, r.time_hint, TimeOf);
+  const std::size_t j =
+      UpperBoundIn(window_, first_, tau, r.time_hint, kTimeOf);
   r.time_hint = j;
   return std::clamp<std::size_t>(j == 0 ? 0 : j - 1, 0, waypoints() - 2);
 }
@@ -303,7 +310,7 @@ std::size_t ProgramWindow::UpperBoundPath(Reader& r, double s) {
   if (first_ > 0 && s < window_.front().s_mm)
     throw std::logic_error("ProgramWindow: path " + std::to_string(s) +
                            " mm is before the window");
-  const std::size_t j = UpperBoundIn(window_, first_, s, r.path_hint, PathOf);
+  const std::size_t j = UpperBoundIn(window_, first_, s, r.path_hint, kPathOf);
   r.path_hint = j;
   return j;
 }

@@ -21,7 +21,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <span>
 #include <vector>
@@ -55,6 +54,44 @@ class VectorPointSource final : public PointSource {
 
  private:
   std::vector<PlannedPoint> points_;
+};
+
+/// A FIFO in one array used as a ring (its capacity doubles when full):
+/// O(1) indexing without std::deque's per-node allocations (a deque node
+/// holds two or three of these structs).
+template <typename T>
+class Ring {
+ public:
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  T& operator[](std::size_t i) { return buf_[(head_ + i) & mask_]; }
+  const T& operator[](std::size_t i) const { return buf_[(head_ + i) & mask_]; }
+  T& front() { return (*this)[0]; }
+  const T& front() const { return (*this)[0]; }
+  T& back() { return (*this)[size_ - 1]; }
+  const T& back() const { return (*this)[size_ - 1]; }
+  void push_back(const T& x) {
+    if (size_ == buf_.size()) {
+      std::vector<T> grown(buf_.empty() ? 16 : 2 * buf_.size());
+      for (std::size_t i = 0; i < size_; ++i) grown[i] = (*this)[i];
+      buf_ = std::move(grown);
+      mask_ = buf_.size() - 1;
+      head_ = 0;
+    }
+    buf_[(head_ + size_) & mask_] = x;
+    ++size_;
+  }
+  /// Drops the first n (≤ size()).
+  void pop_front(std::size_t n = 1) {
+    head_ = (head_ + n) & mask_;
+    size_ -= n;
+  }
+
+ private:
+  std::vector<T> buf_;
+  std::size_t mask_ = 0;  // capacity − 1 (a power of two)
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
 };
 
 /// One waypoint of both programs, its timing and its planned surface point.
@@ -119,9 +156,9 @@ class WaypointStream {
   std::size_t n_ = 0;
   std::vector<PlannedPoint> batch_;
   std::size_t batch_first_ = 0;
-  std::size_t read_ = 0;     // points read from the source
-  std::size_t next_ = 0;     // index of the next waypoint to push as pending
-  std::deque<Ahead> ahead_;  // points next_ − 1 (when > 0) … read_ − 1
+  std::size_t read_ = 0;  // points read from the source
+  std::size_t next_ = 0;  // index of the next waypoint to push as pending
+  Ring<Ahead> ahead_;     // points next_ − 1 (when > 0) … read_ − 1
   // Of waypoint next_ − 1: its path parameter, forward-pass speed and the
   // commanded speed of its segment to next_.
   double s_prev_ = 0.0;
@@ -129,10 +166,10 @@ class WaypointStream {
   double segment_prev_ = 0.0;
   StreamedWaypoint prev_;
   // Waypoints whose speed is the forward pass's (an upper bound), in order.
-  std::deque<StreamedWaypoint> pending_;
+  Ring<StreamedWaypoint> pending_;
   std::size_t settle_at_ = 1;  // pending size at which Settle runs next
   // Waypoints whose speed is final; the first one's time is t_.
-  std::deque<StreamedWaypoint> final_;
+  Ring<StreamedWaypoint> final_;
   double t_ = 0.0;
   std::size_t emitted_ = 0;
   int speed_limited_ = 0;
@@ -204,7 +241,10 @@ class ProgramWindow {
   std::size_t UpperBoundPath(int reader, double s_mm);
 
   /// Waypoint i (in the window or ahead of it).
-  const StreamedWaypoint& at(std::size_t i);
+  const StreamedWaypoint& at(std::size_t i) {
+    if (i >= first_ && i - first_ < window_.size()) return window_[i - first_];
+    return ReadAhead(i);
+  }
   /// JointsAtPath / ExternalAtPath at a position PositionAtPath gave.
   Joints JointsAt(ProgramArm arm, const ProgramPosition& pos);
   double ExternalAt(const ProgramPosition& pos);
@@ -226,6 +266,8 @@ class ProgramWindow {
   template <typename Enough>
   void ReadUntil(Enough enough);
   bool ReadMore();
+  // at() beyond the window: reads up to waypoint i, or throws.
+  const StreamedWaypoint& ReadAhead(std::size_t i);
   // Drops the waypoints before every reader's mark (the last one stays).
   void Trim();
   std::size_t last() const { return first_ + window_.size() - 1; }
@@ -240,7 +282,7 @@ class ProgramWindow {
   std::shared_ptr<PointSource> source_;
   ProgramSurvey survey_;
   WaypointStream stream_;
-  std::deque<StreamedWaypoint> window_;
+  Ring<StreamedWaypoint> window_;
   std::size_t first_ = 0;  // index of window_.front()
   std::vector<Reader> readers_;
   std::size_t max_held_ = 0;
