@@ -1,10 +1,11 @@
 #pragma once
 
 // The upper computer's acquisition loop (seed 000 §2.1): downloads the two
-// programs, starts motion and acquisition together, and on every board
-// trigger fires the pulser and records the A-scan with the position data.
-// Records stream to a RecordSink in chunks through a bounded queue (the sink
-// runs on its own thread and may be slow: the loop then waits), so memory is
+// programs (or streams them: ScanJob::window), starts motion and acquisition
+// together, and on every board trigger fires the pulser and records the
+// A-scan with the position data. Records stream to a RecordSink in chunks
+// through a bounded queue (the sink runs on its own thread and may be slow:
+// the loop then waits); with streamed programs the whole run's memory is
 // bounded however long the scan. Everything is computed on the cell timeline,
 // so the records are the same for any clock and any sink speed.
 

@@ -6,8 +6,11 @@
 // Between two cycles the servo moves the arm linearly in the path parameter
 // from one setpoint to the next, so it passes every waypoint (an ideal servo);
 // that is what the encoders read. An external axis (the positioner, on the
-// master) moves the same way, interpolated along the path parameter. Faults
-// and synchronisation errors are injected from ControllerEmulation.
+// master) moves the same way, interpolated along the path parameter. The
+// program is either downloaded whole (a MotionProgram) or streamed (a
+// ProgramWindow the two controllers share, hw/streamed_program.h), with the
+// same motion bit for bit. Faults and synchronisation errors are injected
+// from ControllerEmulation.
 
 #include <cstdint>
 #include <memory>
