@@ -113,51 +113,66 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
 
 namespace {
 
-// Master TCP path and surface length along the scan lines' segments.
-struct PathRatio {
-  double tcp_mm = 0.0;
-  double surface_mm = 0.0;
-  void Add(const PlannedMotion& m, const PlannedPoint& a,
-           const PlannedPoint& b) {
-    if (!a.acquire || !b.acquire || a.line != b.line || a.line < 0) return;
-    const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
-    if (!(duv > 0.0)) return;
-    surface_mm += duv;
-    tcp_mm += (MasterToolPose(m, b.q_master, b.positioner_rad).translation() -
-               MasterToolPose(m, a.q_master, a.positioner_rad).translation())
-                  .norm();
+// Master TCP path and surface length along the scan lines' segments, fed
+// the points in order. A point's TCP is computed once, where a line segment
+// needs it, and kept for the segment after it.
+class PathRatio {
+ public:
+  explicit PathRatio(const PlannedMotion& m) : m_(m) {}
+  void Next(const PlannedPoint& b) {
+    const bool had_prev = has_prev_;
+    const bool prev_tcp = prev_tcp_valid_;
+    has_prev_ = true;
+    prev_tcp_valid_ = false;
+    if (had_prev) {
+      const PlannedPoint& a = prev_;
+      const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
+      if (a.acquire && b.acquire && a.line == b.line && a.line >= 0 &&
+          duv > 0.0) {
+        if (!prev_tcp) tcp_ = MasterTcp(m_, a);
+        const Eigen::Vector3d tcp_b = MasterTcp(m_, b);
+        surface_mm_ += duv;
+        tcp_mm_ += (tcp_b - tcp_).norm();
+        tcp_ = tcp_b;
+        prev_tcp_valid_ = true;
+      }
+    }
+    prev_ = b;
   }
   double Ratio() const {
-    if (!(surface_mm > 0.0))
+    if (!(surface_mm_ > 0.0))
       throw InvalidArgument("points",
                             "the motion has no scan-line segment with a (u, v) "
                             "length to compare the master path with");
-    return tcp_mm / surface_mm;
+    return tcp_mm_ / surface_mm_;
   }
+
+ private:
+  const PlannedMotion& m_;
+  double tcp_mm_ = 0.0;
+  double surface_mm_ = 0.0;
+  PlannedPoint prev_;
+  bool has_prev_ = false;
+  bool prev_tcp_valid_ = false;  // tcp_ is prev_'s
+  Eigen::Vector3d tcp_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace
 
 double MasterPathPerSurfaceMm(const PlannedMotion& m) {
-  PathRatio ratio;
-  for (std::size_t i = 0; i + 1 < m.points.size(); ++i)
-    ratio.Add(m, m.points[i], m.points[i + 1]);
+  PathRatio ratio(m);
+  for (const PlannedPoint& p : m.points) ratio.Next(p);
   return ratio.Ratio();
 }
 
 double MasterPathPerSurfaceMm(const PlannedMotion& kinematics,
                               PointSource& points) {
-  constexpr std::size_t kBatch = 4096;
-  PathRatio ratio;
+  PathRatio ratio(kinematics);
   std::vector<PlannedPoint> batch;
-  PlannedPoint prev;
-  for (std::size_t first = 0; first < points.size(); first += kBatch) {
-    batch.resize(std::min(kBatch, points.size() - first));
+  for (std::size_t first = 0; first < points.size(); first += kPointReadBatch) {
+    batch.resize(std::min(kPointReadBatch, points.size() - first));
     points.Read(first, batch);
-    for (std::size_t i = 0; i < batch.size(); ++i) {
-      if (first + i > 0) ratio.Add(kinematics, prev, batch[i]);
-      prev = batch[i];
-    }
+    for (const PlannedPoint& p : batch) ratio.Next(p);
   }
   return ratio.Ratio();
 }
