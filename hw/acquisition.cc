@@ -324,10 +324,10 @@ void PlannedSurfacePosition(std::span<const SurfaceWaypoint> track,
   const int last = static_cast<int>(track.size()) - 1;
   const int i = std::clamp(pos.segment, 0, last);
   const int j = std::min(i + 1, last);
-  const double f = pos.fraction;
-  *line = f < 1.0 ? track[i].line : track[j].line;
-  *u_mm = track[i].u_mm + f * (track[j].u_mm - track[i].u_mm);
-  *v_mm = track[i].v_mm + f * (track[j].v_mm - track[i].v_mm);
+  const SurfaceWaypoint p = SurfaceBetween(track[i], track[j], pos.fraction);
+  *line = p.line;
+  *u_mm = p.u_mm;
+  *v_mm = p.v_mm;
 }
 
 AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,

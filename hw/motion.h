@@ -61,6 +61,14 @@ struct SurfaceWaypoint {
   int line = -1;
 };
 
+/// The planned (u, v, line) a fraction f ∈ [0, 1] of the way from a to b:
+/// (u, v) linear, the line a's until b is reached. Never throws.
+inline SurfaceWaypoint SurfaceBetween(const SurfaceWaypoint& a,
+                                      const SurfaceWaypoint& b, double f) {
+  return {a.u_mm + f * (b.u_mm - a.u_mm), a.v_mm + f * (b.v_mm - a.v_mm),
+          f < 1.0 ? a.line : b.line};
+}
+
 /// A positioner that turns the part during the scan: the master controller's
 /// external axis.
 struct PositionerAxis {

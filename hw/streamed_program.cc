@@ -8,13 +8,6 @@
 #include "engine/geometry/errors.h"
 
 namespace utcell::hw {
-namespace {
-
-constexpr std::size_t kReadPoints = kPointReadBatch;
-constexpr std::size_t kReadWaypoints = kWindowReadWaypoints;
-
-}  // namespace
-
 void VectorPointSource::Read(std::size_t first, std::span<PlannedPoint> out) {
   if (first > points_.size() || out.size() > points_.size() - first)
     throw std::out_of_range("VectorPointSource::Read past the end");
@@ -35,7 +28,7 @@ bool WaypointStream::ReadPoint() {
   if (read_ == n_) return false;
   if (read_ >= batch_first_ + batch_.size()) {
     batch_first_ = read_;
-    batch_.resize(std::min(kReadPoints, n_ - read_));
+    batch_.resize(std::min(kPointReadBatch, n_ - read_));
     source_.Read(batch_first_, batch_);
   }
   const PlannedPoint& p = batch_[read_ - batch_first_];
@@ -59,13 +52,11 @@ void WaypointStream::PushPending() {
   w.q_master = p.q_master;
   w.q_slave = p.q_slave;
   w.external_rad = kin_.positioner ? p.positioner_rad : 0.0;
-  w.line = p.line;
-  w.u_mm = p.u_mm;
-  w.v_mm = p.v_mm;
+  w.surface = {p.u_mm, p.v_mm, p.line};
   double length_in = 0.0;
   if (prev) {
     length_in = SegmentLengthMm(prev->tcp, here.tcp);
-    w.s_mm = s_prev_ + length_in;
+    w.s_mm = prev_.s_mm + length_in;
   }
   double length_out = 0.0;
   if (next) {
@@ -81,10 +72,10 @@ void WaypointStream::PushPending() {
   if (prev && next) {
     cap = CornerPassSpeed(prev->tcp, here.tcp, next->tcp, length_in, length_out,
                           speed, limits_);
-    cap = std::min(cap, segment_prev_);
+    cap = std::min(cap, prev_.segment_speed_mm_per_s);
     cap = std::min(cap, w.segment_speed_mm_per_s);
   }
-  w.v = prev ? std::min(cap, timing::Reach(forward_prev_, w.s_mm - s_prev_,
+  w.v = prev ? std::min(cap, timing::Reach(prev_.v, w.s_mm - prev_.s_mm,
                                            limits_.accel_mm_per_s2))
              : cap;
   // What each controller's Load checks of the segment that ends here.
@@ -105,9 +96,6 @@ void WaypointStream::PushPending() {
   if (p.acquire && p.line >= 0 && (same_line(prev) || same_line(next)))
     ++expected_records_;
 
-  s_prev_ = w.s_mm;
-  forward_prev_ = w.v;
-  segment_prev_ = w.segment_speed_mm_per_s;
   prev_ = w;
   pending_.push_back(w);
   if (prev) ahead_.pop_front();
@@ -223,7 +211,7 @@ int ProgramWindow::AddReader() {
 bool ProgramWindow::ReadMore() {
   StreamedWaypoint w;
   std::size_t got = 0;
-  while (got < kReadWaypoints && stream_.Next(&w)) {
+  while (got < kWindowReadWaypoints && stream_.Next(&w)) {
     window_.push_back(w);
     ++got;
   }
@@ -389,11 +377,11 @@ void ProgramWindow::SurfaceAt(const ProgramPosition& pos, int* line,
       static_cast<std::size_t>(std::clamp(pos.segment, 0, last_index));
   const std::size_t j = std::min<std::size_t>(i + 1, last_index);
   const StreamedWaypoint& a = at(i);
-  const StreamedWaypoint& b = at(j);
-  const double f = pos.fraction;
-  *line = f < 1.0 ? a.line : b.line;
-  *u_mm = a.u_mm + f * (b.u_mm - a.u_mm);
-  *v_mm = a.v_mm + f * (b.v_mm - a.v_mm);
+  const SurfaceWaypoint p =
+      SurfaceBetween(a.surface, at(j).surface, pos.fraction);
+  *line = p.line;
+  *u_mm = p.u_mm;
+  *v_mm = p.v_mm;
 }
 
 void ProgramWindow::Release(int reader, double tau) {

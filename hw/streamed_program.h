@@ -107,9 +107,7 @@ struct StreamedWaypoint {
   double segment_speed_mm_per_s = 0.0;
   double plateau_mm_per_s = 0.0;
   int line_output = -1;
-  int line = -1;  ///< the plan point's (u, v, line)
-  double u_mm = 0.0;
-  double v_mm = 0.0;
+  SurfaceWaypoint surface;  ///< the plan point's (u, v, line)
 };
 
 /// The waypoints of a plan in order, each once its timing is final.
@@ -159,11 +157,7 @@ class WaypointStream {
   std::size_t read_ = 0;  // points read from the source
   std::size_t next_ = 0;  // index of the next waypoint to push as pending
   Ring<Ahead> ahead_;     // points next_ − 1 (when > 0) … read_ − 1
-  // Of waypoint next_ − 1: its path parameter, forward-pass speed and the
-  // commanded speed of its segment to next_.
-  double s_prev_ = 0.0;
-  double forward_prev_ = 0.0;
-  double segment_prev_ = 0.0;
+  // Waypoint next_ − 1 as pushed (its speed the forward pass's).
   StreamedWaypoint prev_;
   // Waypoints whose speed is the forward pass's (an upper bound), in order.
   Ring<StreamedWaypoint> pending_;

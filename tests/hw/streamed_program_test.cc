@@ -76,9 +76,9 @@ void ExpectStreamIsWholeProgram(const PlannedMotion& m,
           << i;
       EXPECT_EQ(w.line_output, programs.master.line_output[i]) << i;
     }
-    EXPECT_EQ(w.line, m.points[i].line);
-    EXPECT_EQ(w.u_mm, m.points[i].u_mm);
-    EXPECT_EQ(w.v_mm, m.points[i].v_mm);
+    EXPECT_EQ(w.surface.line, m.points[i].line);
+    EXPECT_EQ(w.surface.u_mm, m.points[i].u_mm);
+    EXPECT_EQ(w.surface.v_mm, m.points[i].v_mm);
     ++i;
   }
   EXPECT_EQ(i, n);
