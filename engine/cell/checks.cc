@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -345,13 +346,13 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
   return out;
 }
 
-// The collisions of points [first, first + out.size()), in opt.parallel's
+// The collisions of `points` (out.size() of them), in opt.parallel's
 // width of shares; each share carries part clearance bounds from point to
 // point (PartBounds) unless `exact` asks for every point's clearance.
-void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
-                       std::size_t first, const PartGeometry& part,
-                       const CheckOptions& opt, bool exact,
-                       std::span<PointCollisions> out) {
+void CollisionsOfBlock(const CellModel& cell,
+                       std::span<const PairedPoint> points,
+                       const PartGeometry& part, const CheckOptions& opt,
+                       bool exact, std::span<PointCollisions> out) {
   const std::size_t n = out.size();
   const std::size_t shares = std::clamp<std::size_t>(
       opt.parallel.width, 1, std::max<std::size_t>(n, 1));
@@ -359,7 +360,7 @@ void CollisionsOfBlock(const CellModel& cell, const DualTrajectory& traj,
     PartBounds bounds;
     PartBounds* carried = exact ? nullptr : &bounds;
     for (std::size_t j = k * n / shares; j < (k + 1) * n / shares; ++j)
-      out[j] = CollisionsAt(cell, traj.points[first + j], part, opt, carried);
+      out[j] = CollisionsAt(cell, points[j], part, opt, carried);
   });
 }
 
@@ -411,10 +412,8 @@ double RobotPartClearance(const CellModel& cell, Robot robot,
   return best;
 }
 
-FeasibilityReport CheckTrajectory(const CellModel& cell,
-                                  const DualTrajectory& traj,
-                                  const CheckOptions& opt,
-                                  std::vector<double>* clearance_per_point) {
+namespace {
+void CheckOptionsOrThrow(const CheckOptions& opt) {
   if (!(opt.speed_mm_per_s > 0) || !std::isfinite(opt.speed_mm_per_s)) {
     throw InvalidArgument("speed_mm_per_s",
                           "scan speed " + std::to_string(opt.speed_mm_per_s) +
@@ -430,22 +429,80 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
   if (opt.parallel.width < 1) {
     throw InvalidArgument("parallel.width", "parallel.width must be >= 1");
   }
-  FeasibilityReport rep;
-  const std::size_t n = traj.points.size();
-  rep.points = n;
-  if (clearance_per_point != nullptr) clearance_per_point->assign(n, kBig);
-  Accumulators acc;
-  const PartGeometry& part = cell.part_geometry;
+}
 
-  std::vector<PointCollisions> block;
-  std::size_t block_first = 0;
+// A copy of the trajectory without its points.
+DualTrajectory HeaderOf(const DualTrajectory& t) {
+  DualTrajectory h;
+  h.master_roll_rad = t.master_roll_rad;
+  h.slave_roll_rad = t.slave_roll_rad;
+  h.master_water_path_mm = t.master_water_path_mm;
+  h.slave_water_path_mm = t.slave_water_path_mm;
+  h.master_config = t.master_config;
+  h.slave_config = t.slave_config;
+  return h;
+}
+}  // namespace
+
+struct TrajectoryChecker::State {
+  State(const CellModel& c, const DualTrajectory& h, const CheckOptions& o)
+      : cell(c), header(HeaderOf(h)), opt(o) {}
+  const CellModel& cell;
+  DualTrajectory header;
+  CheckOptions opt;
+  FeasibilityReport rep;
+  Accumulators acc;
+  std::vector<PointCollisions> collisions;  // of one block
+  PairedPoint prev;                      // the last point of the block before
   int min_pair_a = -1, min_pair_b = -1;  // capsule ids; b = −1: the part
   int min_pair_robot = 0;
   int min_pair_kind = 0;  // 0 part, 1 robots, 2 self, 3 floor
+};
 
-  for (std::size_t i = 0; i < n; ++i) {
-    const PairedPoint& pp = traj.points[i];
-    const PairedPoint* prev = i > 0 ? &traj.points[i - 1] : nullptr;
+TrajectoryChecker::TrajectoryChecker(const CellModel& cell,
+                                     const DualTrajectory& header,
+                                     const CheckOptions& options) {
+  CheckOptionsOrThrow(options);
+  state_ = std::make_unique<State>(cell, header, options);
+}
+
+TrajectoryChecker::~TrajectoryChecker() = default;
+
+std::size_t TrajectoryChecker::BlockBytes(std::size_t block_points) {
+  return sizeof(State) +
+         std::min(block_points, kCollisionBlock) * sizeof(PointCollisions);
+}
+
+void TrajectoryChecker::Check(std::span<const PairedPoint> block,
+                              std::span<double> clearance_per_point) {
+  if (!clearance_per_point.empty() &&
+      clearance_per_point.size() != block.size())
+    throw std::invalid_argument("TrajectoryChecker::Check: " +
+                                std::to_string(clearance_per_point.size()) +
+                                " clearances for " +
+                                std::to_string(block.size()) + " points");
+  State& state = *state_;
+  const CellModel& cell = state.cell;
+  const DualTrajectory& header = state.header;
+  const CheckOptions& opt = state.opt;
+  FeasibilityReport& rep = state.rep;
+  Accumulators& acc = state.acc;
+  const PartGeometry& part = cell.part_geometry;
+  const std::size_t first = rep.points;
+  const std::size_t count = block.size();
+  std::vector<PointCollisions>& collisions = state.collisions;
+  collisions.clear();
+  std::size_t block_first = 0;
+  int& min_pair_a = state.min_pair_a;
+  int& min_pair_b = state.min_pair_b;
+  int& min_pair_robot = state.min_pair_robot;
+  int& min_pair_kind = state.min_pair_kind;
+
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t i = first + k;
+    const PairedPoint& pp = block[k];
+    const PairedPoint* prev =
+        k > 0 ? &block[k - 1] : (first > 0 ? &state.prev : nullptr);
     double dt = 0;
     if (prev != nullptr) {
       dt = (pp.point.X_WP.translation() - prev->point.X_WP.translation())
@@ -472,7 +529,7 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
         if (!rp.reachable) {
           const Robot robot = master ? Robot::kMaster : Robot::kSlave;
           acc.Add(kReach, r, i,
-                  BeyondReach(m, PosesAt(cell, traj, i, robot).X_B_F), 0.0);
+                  BeyondReach(m, PosesOf(cell, header, pp, robot).X_B_F), 0.0);
         } else {
           int j = -1;
           const double margin = LimitMarginJoint(m, rp.q, &j);
@@ -531,13 +588,13 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     // Collisions, with the joints as solved (held joints at unsolved points):
     // computed a block ahead (in parallel when the caller lends a runner),
     // noted here in point order.
-    if (i == block_first + block.size()) {
-      block_first = i;
-      block.resize(std::min(kCollisionBlock, n - i));
-      CollisionsOfBlock(cell, traj, i, part, opt,
-                        /*exact=*/clearance_per_point != nullptr, block);
+    if (k == block_first + collisions.size()) {
+      block_first = k;
+      collisions.resize(std::min(kCollisionBlock, count - k));
+      CollisionsOfBlock(cell, block.subspan(k, collisions.size()), part, opt,
+                        /*exact=*/!clearance_per_point.empty(), collisions);
     }
-    const PointCollisions& pc = block[i - block_first];
+    const PointCollisions& pc = collisions[k - block_first];
     auto note = [&](double d, int kind, int robot, int a, int b) {
       if (d < rep.min_clearance_mm) {
         rep.min_clearance_mm = d;
@@ -574,10 +631,22 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
         acc.Add(kCollisionRobots, 2, i, pc.robots_min, opt.min_clearance_mm);
       }
     }
-    if (clearance_per_point != nullptr)
-      (*clearance_per_point)[i] = pc.point_min;
+    if (!clearance_per_point.empty()) clearance_per_point[k] = pc.point_min;
   }
 
+  if (count > 0) state.prev = block.back();
+  rep.points = first + count;
+}
+
+FeasibilityReport TrajectoryChecker::Finish() const {
+  const State& state = *state_;
+  const CellModel& cell = state.cell;
+  FeasibilityReport rep = state.rep;
+  const Accumulators& acc = state.acc;
+  const int min_pair_a = state.min_pair_a;
+  const int min_pair_b = state.min_pair_b;
+  const int min_pair_robot = state.min_pair_robot;
+  const int min_pair_kind = state.min_pair_kind;
   auto capsule_name = [&](int robot, int c) -> std::string {
     const std::string who = kRobotNames[robot];
     if (c < kArmCapsules) return who + "." + kLinkNames[c];
@@ -619,6 +688,19 @@ FeasibilityReport CheckTrajectory(const CellModel& cell,
     }
   }
   return rep;
+}
+
+FeasibilityReport CheckTrajectory(const CellModel& cell,
+                                  const DualTrajectory& traj,
+                                  const CheckOptions& opt,
+                                  std::vector<double>* clearance_per_point) {
+  TrajectoryChecker checker(cell, traj, opt);
+  if (clearance_per_point != nullptr)
+    clearance_per_point->assign(traj.points.size(), kBig);
+  checker.Check(traj.points, clearance_per_point != nullptr
+                                 ? std::span<double>(*clearance_per_point)
+                                 : std::span<double>());
+  return checker.Finish();
 }
 
 }  // namespace utcell::cell

@@ -13,6 +13,8 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -111,5 +113,38 @@ FeasibilityReport CheckTrajectory(
     const CellModel& cell, const DualTrajectory& trajectory,
     const CheckOptions& options = {},
     std::vector<double>* clearance_per_point = nullptr);
+
+/// CheckTrajectory a block of points at a time, for a path too long to hold
+/// paired (PathPairing's blocks): Check takes the blocks in path order, each
+/// point once, carrying the previous point (steps, speeds) and the report's
+/// accumulators from block to block; Finish gives CheckTrajectory's report of
+/// the whole path, whatever the blocks (CheckTrajectory is this class over
+/// one block). Holds no per-point array but one block's collisions.
+class TrajectoryChecker {
+ public:
+  /// `header`: the trajectory's water paths and rolls (its points are not
+  /// read). Throws as CheckTrajectory for bad options.
+  TrajectoryChecker(const CellModel& cell, const DualTrajectory& header,
+                    const CheckOptions& options);
+  ~TrajectoryChecker();
+  TrajectoryChecker(const TrajectoryChecker&) = delete;
+  TrajectoryChecker& operator=(const TrajectoryChecker&) = delete;
+
+  /// The next block of the path. `clearance_per_point`: empty, or one
+  /// element a point of the block, which receives its smallest clearance
+  /// (every part clearance exact, as CheckTrajectory's). Throws
+  /// std::invalid_argument for a clearance span of another size, and what
+  /// options.parallel's runner throws.
+  void Check(std::span<const PairedPoint> block,
+             std::span<double> clearance_per_point = {});
+  /// The report of every point checked so far.
+  FeasibilityReport Finish() const;
+  /// What a checker holds for blocks of `block_points` points (bytes).
+  static std::size_t BlockBytes(std::size_t block_points);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace utcell::cell

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 #include "engine/cell/checks.h"
@@ -96,22 +97,16 @@ RobotPoses Poses(const CellModel& cell, const RobotSetup& r,
 }
 
 // Picks the starting configuration: the branch whose worst posture score over
-// points sampled along the path is largest (unsolvable samples count −1).
-kinematics::Configuration ChooseStartConfig(const CellModel& cell,
-                                            const RobotSetup& r,
-                                            const DualTrajectory& traj,
-                                            int samples) {
-  const std::vector<PairedPoint>& pts = traj.points;
-  const std::size_t n = pts.size();
-  const int k = std::max(1, std::min<int>(samples, static_cast<int>(n)));
+// the points sampled along the path is largest (unsolvable samples count −1).
+kinematics::Configuration ChooseStartConfig(
+    const CellModel& cell, const RobotSetup& r, const DualTrajectory& header,
+    std::span<const PairedPoint> samples) {
   std::array<double, 8> worst;
   worst.fill(std::numeric_limits<double>::infinity());
   kinematics::IkSolutions sol;
-  for (int s = 0; s < k; ++s) {
-    const std::size_t i = k == 1 ? 0 : (n - 1) * s / (k - 1);
-    const PairedPoint& pp = pts[i];
+  for (const PairedPoint& pp : samples) {
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-    kinematics::InverseKinematics(*r.model, Poses(cell, r, traj, pp).X_B_F,
+    kinematics::InverseKinematics(*r.model, Poses(cell, r, header, pp).X_B_F,
                                   &sol);
     for (int b = 0; b < 8; ++b) {
       const double score =
@@ -128,73 +123,9 @@ kinematics::Configuration ChooseStartConfig(const CellModel& cell,
   return sol.branch[best].config;
 }
 
-void SolvePath(const CellModel& cell, const RobotSetup& r, DualTrajectory* traj,
-               bool master, const PairingOptions& options,
-               kinematics::Configuration* config_out) {
-  const kinematics::Configuration config =
-      ChooseStartConfig(cell, r, *traj, options.branch_samples);
-  *config_out = config;
-  kinematics::SelectOptions with_config = options.select;
-  with_config.config = config;
-  kinematics::SelectOptions any = options.select;
-  any.config.reset();
-  kinematics::IkSolutions sol;
-  kinematics::Selection sel;
-  kinematics::Joints q_prev = kinematics::Joints::Zero();
-  bool have_prev = false;
-  for (PairedPoint& pp : traj->points) {
-    RobotPoint& rp = master ? pp.master : pp.slave;
-    kinematics::InverseKinematics(*r.model, Poses(cell, r, *traj, pp).X_B_F,
-                                  &sol, q_prev);
-    rp.reachable = false;
-    for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;
-    bool ok = false;
-    if (!have_prev) {
-      // First point: the chosen configuration, else the best-scoring one.
-      const auto& b = sol.branch[kinematics::BranchIndex(config)];
-      if (b.valid()) {
-        ok = kinematics::SelectNearest(*r.model, sol, b.q, with_config, &sel);
-      }
-      if (!ok) {
-        int best = -1;
-        double best_score = -std::numeric_limits<double>::infinity();
-        const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-        for (int i = 0; i < 8; ++i) {
-          if (!sol.branch[i].valid()) continue;
-          const double s =
-              PostureScore(cell, r.robot, *r.model, sol.branch[i].q, X_CW);
-          if (s > best_score) {
-            best_score = s;
-            best = i;
-          }
-        }
-        if (best >= 0) {
-          ok = kinematics::SelectNearest(*r.model, sol, sol.branch[best].q, any,
-                                         &sel);
-          rp.config_changed = ok;
-        }
-      }
-    } else {
-      ok = kinematics::SelectNearest(*r.model, sol, q_prev, with_config, &sel);
-      if (!ok) {
-        ok = kinematics::SelectNearest(*r.model, sol, q_prev, any, &sel);
-        rp.config_changed = ok;
-      }
-    }
-    rp.solved = ok;
-    if (ok) {
-      rp.q = sel.q;
-      rp.config = sel.config;
-      rp.wrist_held = sel.wrist_held;
-      q_prev = sel.q;
-      have_prev = true;
-    } else {
-      // Hold the previous joints so the curves stay readable; the checks
-      // report the point.
-      rp.q = have_prev ? q_prev : sol.branch[0].q;
-      rp.config = kinematics::ConfigurationOf(*r.model, rp.q);
-    }
-  }
+// The path's k-th of `count` sampled points, for the starting branch.
+std::size_t SampleIndex(std::size_t n, std::size_t count, std::size_t k) {
+  return count == 1 ? 0 : (n - 1) * k / (count - 1);
 }
 
 }  // namespace
@@ -254,9 +185,20 @@ DualTrajectory PairAndSolve(const CellModel& cell,
 
 void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
                          const PairingOptions& options) {
-  DualTrajectory& traj = *trajectory;
-  std::vector<PairedPoint>& points = traj.points;
-  if (points.empty()) {
+  std::vector<PairedPoint>& points = trajectory->points;
+  PathPairing pairing(cell, points.size(), options);
+  for (const PairedPoint& pp : points) pairing.Survey(pp.point);
+  pairing.Solve(points);
+  std::vector<PairedPoint> solved;
+  solved.swap(points);
+  *trajectory = pairing.header();
+  trajectory->points.swap(solved);
+}
+
+PathPairing::PathPairing(const CellModel& cell, std::size_t points,
+                         const PairingOptions& options)
+    : cell_(cell), n_(points), options_(options) {
+  if (n_ == 0) {
     throw InvalidArgument("points",
                           "the path has no points; plan a raster "
                           "with at least one point");
@@ -275,70 +217,189 @@ void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
                               std::to_string(options.slave_water_path_mm) +
                               " mm must be finite and > 0");
   }
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const double thickness_mm = points[i].point.thickness_mm;
-    if (!(thickness_mm > 0) || !std::isfinite(thickness_mm)) {
-      throw InvalidArgument("points[" + std::to_string(i) + "].thickness_mm",
-                            "wall thickness " + std::to_string(thickness_mm) +
-                                " mm at point " + std::to_string(i) +
-                                " must be finite and > 0");
-    }
+  header_.slave_roll_rad = options.slave_roll_rad;
+  header_.master_water_path_mm = options.master_water_path_mm;
+  header_.slave_water_path_mm = options.slave_water_path_mm;
+  if (options.master_roll_rad.has_value())
+    header_.master_roll_rad = *options.master_roll_rad;
+  angle_ = options.positioner_rad.value_or(0.0);
+  angle_lo_ = std::numeric_limits<double>::infinity();
+  angle_hi_ = -angle_lo_;
+  sample_count_ = std::min<std::size_t>(
+      n_, static_cast<std::size_t>(std::max(1, options.branch_samples)));
+  samples_.reserve(sample_count_);
+}
+
+void PathPairing::Survey(const ScanPoint& point) {
+  if (surveyed_ == n_ || prepared_)
+    throw std::logic_error("PathPairing::Survey: past the path's " +
+                           std::to_string(n_) + " points or after Solve");
+  const std::size_t i = surveyed_;
+  const double thickness_mm = point.thickness_mm;
+  if (!(thickness_mm > 0) || !std::isfinite(thickness_mm)) {
+    throw InvalidArgument("points[" + std::to_string(i) + "].thickness_mm",
+                          "wall thickness " + std::to_string(thickness_mm) +
+                              " mm at point " + std::to_string(i) +
+                              " must be finite and > 0");
   }
-
-  traj.master_roll_rad = options.master_roll_rad.has_value()
-                             ? *options.master_roll_rad
-                             : ChooseMasterRoll(cell, points[0].point.X_WP);
-  traj.slave_roll_rad = options.slave_roll_rad;
-  traj.master_water_path_mm = options.master_water_path_mm;
-  traj.slave_water_path_mm = options.slave_water_path_mm;
-
-  // Positioner: per point (tracking) or one angle from the mean normal.
-  double fixed_angle = 0;
-  if (!cell.positioner.track_each_point) {
-    if (options.positioner_rad.has_value()) {
-      fixed_angle = *options.positioner_rad;
-    } else {
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const PairedPoint& p : points) mean += p.point.X_WP.linear().col(2);
-      fixed_angle = PositionerAngleFor(cell, mean, 0.0);
-    }
+  if (i == 0 && !options_.master_roll_rad.has_value())
+    header_.master_roll_rad = ChooseMasterRoll(cell_, point.X_WP);
+  const Eigen::Vector3d normal = point.X_WP.linear().col(2);
+  if (cell_.positioner.track_each_point) {
+    // Continuous along the path; Prepare shifts the whole path by whole
+    // turns.
+    angle_ = PositionerAngleFor(cell_, normal, angle_);
+    angle_lo_ = std::min(angle_lo_, angle_);
+    angle_hi_ = std::max(angle_hi_, angle_);
+  } else if (!options_.positioner_rad.has_value()) {
+    normal_sum_ += normal;
   }
+  if (samples_.size() < sample_count_ &&
+      i == SampleIndex(n_, sample_count_, samples_.size())) {
+    PairedPoint sample;
+    sample.point = point;
+    sample.positioner_rad = angle_;
+    samples_.push_back(sample);
+  }
+  ++surveyed_;
+}
 
-  const RobotSetup master = SetupOf(cell, Robot::kMaster);
-  const RobotSetup slave = SetupOf(cell, Robot::kSlave);
-
-  if (cell.positioner.track_each_point) {
-    // Continuous along the path; then the whole path is shifted by whole
-    // turns (the same placements) to the middle of the axis' travel, so that
-    // a scan all round a tube (2π of travel) fits the axis' limits.
-    double angle = options.positioner_rad.value_or(0.0);
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (PairedPoint& pp : points) {
-      angle = PositionerAngleFor(cell, pp.point.X_WP.linear().col(2), angle);
-      pp.positioner_rad = angle;
-      lo = std::min(lo, angle);
-      hi = std::max(hi, angle);
-    }
+void PathPairing::Prepare() {
+  if (surveyed_ != n_)
+    throw std::logic_error("PathPairing::Solve: " + std::to_string(surveyed_) +
+                           " of the path's " + std::to_string(n_) +
+                           " points surveyed");
+  if (cell_.positioner.track_each_point) {
+    // Centred in the middle of the axis' travel, so that a scan all round a
+    // tube (2π of travel) fits the axis' limits.
     const double middle =
-        0.5 * (cell.positioner.min_rad + cell.positioner.max_rad);
-    const double turns =
-        std::round((middle - 0.5 * (lo + hi)) / (2 * std::numbers::pi));
-    for (PairedPoint& pp : points)
-      pp.positioner_rad += turns * 2 * std::numbers::pi;
+        0.5 * (cell_.positioner.min_rad + cell_.positioner.max_rad);
+    turns_ = std::round((middle - 0.5 * (angle_lo_ + angle_hi_)) /
+                        (2 * std::numbers::pi));
+    for (PairedPoint& s : samples_)
+      s.positioner_rad += turns_ * 2 * std::numbers::pi;
+    solve_angle_ = options_.positioner_rad.value_or(0.0);
   } else {
-    for (PairedPoint& pp : points) pp.positioner_rad = fixed_angle;
+    fixed_angle_ = options_.positioner_rad.has_value()
+                       ? *options_.positioner_rad
+                       : PositionerAngleFor(cell_, normal_sum_, 0.0);
+    for (PairedPoint& s : samples_) s.positioner_rad = fixed_angle_;
   }
-  // A trajectory solved before is solved afresh.
-  for (PairedPoint& pp : points) pp.master = pp.slave = RobotPoint{};
-  // The arms are solved independently (each writes only its own RobotPoint
-  // and starting configuration): at once when the caller lends a runner.
-  options.parallel.Run(2, [&](std::size_t k) {
-    if (k == 0) {
-      SolvePath(cell, master, &traj, true, options, &traj.master_config);
+  header_.master_config = ChooseStartConfig(
+      cell_, SetupOf(cell_, Robot::kMaster), header_, samples_);
+  header_.slave_config = ChooseStartConfig(cell_, SetupOf(cell_, Robot::kSlave),
+                                           header_, samples_);
+  samples_ = {};
+  prepared_ = true;
+}
+
+void PathPairing::Solve(std::span<PairedPoint> block) {
+  if (!prepared_) Prepare();
+  if (block.size() > n_ - solved_)
+    throw std::logic_error(
+        "PathPairing::Solve: " + std::to_string(solved_ + block.size()) +
+        " points, past the path's " + std::to_string(n_));
+  for (PairedPoint& pp : block) {
+    if (cell_.positioner.track_each_point) {
+      solve_angle_ = PositionerAngleFor(cell_, pp.point.X_WP.linear().col(2),
+                                        solve_angle_);
+      pp.positioner_rad = solve_angle_;
+      pp.positioner_rad += turns_ * 2 * std::numbers::pi;
     } else {
-      SolvePath(cell, slave, &traj, false, options, &traj.slave_config);
+      pp.positioner_rad = fixed_angle_;
+    }
+    // A trajectory solved before is solved afresh.
+    pp.master = pp.slave = RobotPoint{};
+  }
+  // The arms are solved independently (each writes only its own RobotPoint
+  // and state): at once when the caller lends a runner.
+  options_.parallel.Run(2, [&](std::size_t k) {
+    if (k == 0) {
+      SolveArm(Robot::kMaster, block, &master_);
+    } else {
+      SolveArm(Robot::kSlave, block, &slave_);
     }
   });
+  solved_ += block.size();
+}
+
+void PathPairing::SolveArm(Robot robot, std::span<PairedPoint> block,
+                           Arm* arm) const {
+  const bool master = robot == Robot::kMaster;
+  const RobotSetup r = SetupOf(cell_, robot);
+  const kinematics::Configuration config =
+      master ? header_.master_config : header_.slave_config;
+  kinematics::SelectOptions with_config = options_.select;
+  with_config.config = config;
+  kinematics::SelectOptions any = options_.select;
+  any.config.reset();
+  kinematics::IkSolutions sol;
+  kinematics::Selection sel;
+  kinematics::Joints& q_prev = arm->q_prev;
+  bool& have_prev = arm->have_prev;
+  for (PairedPoint& pp : block) {
+    RobotPoint& rp = master ? pp.master : pp.slave;
+    kinematics::InverseKinematics(*r.model, Poses(cell_, r, header_, pp).X_B_F,
+                                  &sol, q_prev);
+    rp.reachable = false;
+    for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;
+    bool ok = false;
+    if (!have_prev) {
+      // First point: the chosen configuration, else the best-scoring one.
+      const auto& b = sol.branch[kinematics::BranchIndex(config)];
+      if (b.valid()) {
+        ok = kinematics::SelectNearest(*r.model, sol, b.q, with_config, &sel);
+      }
+      if (!ok) {
+        int best = -1;
+        double best_score = -std::numeric_limits<double>::infinity();
+        const Eigen::Isometry3d X_CW = PartPlacement(cell_, pp.positioner_rad);
+        for (int i = 0; i < 8; ++i) {
+          if (!sol.branch[i].valid()) continue;
+          const double s =
+              PostureScore(cell_, r.robot, *r.model, sol.branch[i].q, X_CW);
+          if (s > best_score) {
+            best_score = s;
+            best = i;
+          }
+        }
+        if (best >= 0) {
+          ok = kinematics::SelectNearest(*r.model, sol, sol.branch[best].q, any,
+                                         &sel);
+          rp.config_changed = ok;
+        }
+      }
+    } else {
+      ok = kinematics::SelectNearest(*r.model, sol, q_prev, with_config, &sel);
+      if (!ok) {
+        ok = kinematics::SelectNearest(*r.model, sol, q_prev, any, &sel);
+        rp.config_changed = ok;
+      }
+    }
+    rp.solved = ok;
+    if (ok) {
+      rp.q = sel.q;
+      rp.config = sel.config;
+      rp.wrist_held = sel.wrist_held;
+      q_prev = sel.q;
+      have_prev = true;
+    } else {
+      // Hold the previous joints so the curves stay readable; the checks
+      // report the point.
+      rp.q = have_prev ? q_prev : sol.branch[0].q;
+      rp.config = kinematics::ConfigurationOf(*r.model, rp.q);
+    }
+  }
+}
+
+Eigen::Isometry3d ToolInW(const DualTrajectory& header, const PairedPoint& pp,
+                          Robot robot) {
+  return PointToolInW(header, pp, robot);
+}
+
+RobotPoses PosesOf(const CellModel& cell, const DualTrajectory& header,
+                   const PairedPoint& pp, Robot robot) {
+  return Poses(cell, SetupOf(cell, robot), header, pp);
 }
 
 JointCurves MakeJointCurves(const DualTrajectory& trajectory) {

@@ -142,6 +142,83 @@ DualTrajectory PairAndSolve(const CellModel& cell,
 void PairAndSolveInPlace(const CellModel& cell, DualTrajectory* trajectory,
                          const PairingOptions& options = {});
 
+/// PairAndSolve a block of points at a time, for a path too long to hold
+/// paired (a scan job's raster). What the pairing takes from the whole path
+/// comes from a first pass over its points (Survey, every point in order):
+/// the first point's frame (the master roll), the mean normal (a fixed
+/// positioner's angle) or the range of the positioner's continuous angle
+/// (the whole turns that centre it in the axis' travel), and the points the
+/// starting branches are chosen on. Then Solve takes the path's blocks in
+/// order, carrying each arm's previous joints and branch from block to
+/// block. Blocks of any sizes give PairAndSolve's trajectory bit for bit
+/// (PairAndSolveInPlace is this class over one block). Holds the sampled
+/// points only (PairingOptions::branch_samples).
+class PathPairing {
+ public:
+  /// A path of `points` points. Throws as PairAndSolve for an empty path or
+  /// a bad water path.
+  PathPairing(const CellModel& cell, std::size_t points,
+              const PairingOptions& options);
+
+  /// The next point of the first pass. Throws InvalidArgument
+  /// ("points[i].thickness_mm") as PairAndSolve, std::logic_error past the
+  /// path's end or after Solve.
+  void Survey(const ScanPoint& point);
+
+  /// The next block of the path: the caller has set block[k].point; the
+  /// positioner angle and both arms are set here. The first call, after the
+  /// last Survey, chooses the starting branches. Throws std::logic_error
+  /// before the whole path is surveyed or past its end, and what
+  /// options.parallel's runner throws.
+  void Solve(std::span<PairedPoint> block);
+
+  /// The trajectory without points: water paths and rolls (the master's
+  /// once the first point is surveyed), starting branches (after the first
+  /// Solve).
+  const DualTrajectory& header() const { return header_; }
+  std::size_t points() const { return n_; }
+
+ private:
+  struct Arm {
+    kinematics::Joints q_prev = kinematics::Joints::Zero();
+    bool have_prev = false;
+  };
+  void Prepare();
+  void SolveArm(Robot robot, std::span<PairedPoint> block, Arm* arm) const;
+
+  const CellModel& cell_;
+  std::size_t n_;
+  PairingOptions options_;
+  DualTrajectory header_;
+  std::size_t surveyed_ = 0;
+  std::size_t solved_ = 0;
+  bool prepared_ = false;
+  // The first pass: the mean normal (fixed positioner), the continuous angle
+  // and its range (tracking positioner), the sampled points with their
+  // angles before the shift by whole turns.
+  Eigen::Vector3d normal_sum_ = Eigen::Vector3d::Zero();
+  double angle_ = 0;
+  double angle_lo_ = 0;
+  double angle_hi_ = 0;
+  std::size_t sample_count_ = 1;
+  std::vector<PairedPoint> samples_;
+  // Set by Prepare: the fixed angle or the tracking shift, and the second
+  // pass's continuous angle.
+  double fixed_angle_ = 0;
+  double turns_ = 0;
+  double solve_angle_ = 0;
+  Arm master_, slave_;
+};
+
+/// The tool of `robot` in W at point `pp` of a trajectory with `header`'s
+/// water paths and rolls: ToolInW without the trajectory's points. Never
+/// throws.
+Eigen::Isometry3d ToolInW(const DualTrajectory& header, const PairedPoint& pp,
+                          Robot robot);
+/// PosesAt of a point given apart from its trajectory. Never throws.
+RobotPoses PosesOf(const CellModel& cell, const DualTrajectory& header,
+                   const PairedPoint& pp, Robot robot);
+
 /// Data of the joint-angle figure (seed 000 Fig. 9 and 11): per robot, per
 /// joint, the joints (deg) at every point.
 struct JointCurves {

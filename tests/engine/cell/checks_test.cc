@@ -6,6 +6,8 @@
 #include <functional>
 #include <random>
 #include <set>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -256,17 +258,42 @@ void ExpectSameReport(const FeasibilityReport& a, const FeasibilityReport& b) {
     EXPECT_EQ(x.first_index, y.first_index);
     EXPECT_EQ(x.count, y.count);
     EXPECT_EQ(x.worst_value, y.worst_value);
+    EXPECT_EQ(x.unit, y.unit);
+    EXPECT_EQ(x.limit, y.limit);
     EXPECT_EQ(x.message, y.message);
   }
+  EXPECT_EQ(a.points, b.points);
   EXPECT_EQ(a.min_clearance_mm, b.min_clearance_mm);
   EXPECT_EQ(a.min_clearance_index, b.min_clearance_index);
   EXPECT_EQ(a.min_clearance_pair, b.min_clearance_pair);
+  EXPECT_EQ(a.max_positioner_speed_ratio, b.max_positioner_speed_ratio);
   for (const auto& [x, y] :
        {std::pair{&a.master, &b.master}, std::pair{&a.slave, &b.slave}}) {
+    EXPECT_EQ(x->unsolved, y->unsolved);
+    EXPECT_EQ(x->min_limit_margin_rad, y->min_limit_margin_rad);
+    EXPECT_EQ(x->min_wrist_rad, y->min_wrist_rad);
+    EXPECT_EQ(x->min_elbow_rad, y->min_elbow_rad);
+    EXPECT_EQ(x->min_shoulder_mm, y->min_shoulder_mm);
     EXPECT_EQ(x->min_part_clearance_mm, y->min_part_clearance_mm);
     EXPECT_EQ(x->max_speed_ratio, y->max_speed_ratio);
+    EXPECT_EQ(x->max_joint_step_rad, y->max_joint_step_rad);
+    EXPECT_EQ(x->max_step_joint, y->max_step_joint);
     EXPECT_EQ(x->max_step_index, y->max_step_index);
   }
+}
+
+// The trajectory with both arms' joints jolted by up to ±0.4 rad at random
+// points (every 1 to 40), so that the capsules jump between neighbours.
+DualTrajectory Jolted(DualTrajectory tr, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jolt(-0.4, 0.4);
+  for (std::size_t i = 0; i < tr.points.size(); i += 1 + rng() % 40) {
+    for (int j = 0; j < 6; ++j) {
+      tr.points[i].master.q[j] += jolt(rng);
+      tr.points[i].slave.q[j] += jolt(rng);
+    }
+  }
+  return tr;
 }
 
 // Runs the tasks in reverse order on one thread: what a caller's runner may
@@ -351,15 +378,7 @@ TEST(CheckTrajectory, CarriedClearanceBoundsChangeNothingInTheReport) {
       cell,
       Frames(BoxWallRaster(box, "y-", 210, 310, 100, 300, 10, 0.75), 12, true),
       Paper());
-  DualTrajectory jolted = smooth;
-  std::mt19937_64 rng(20261220);
-  std::uniform_real_distribution<double> jolt(-0.4, 0.4);
-  for (std::size_t i = 0; i < jolted.points.size(); i += 1 + rng() % 40) {
-    for (int j = 0; j < 6; ++j) {
-      jolted.points[i].master.q[j] += jolt(rng);
-      jolted.points[i].slave.q[j] += jolt(rng);
-    }
-  }
+  const DualTrajectory jolted = Jolted(smooth, 20261220);
   int with_part_violations = 0;
   for (const DualTrajectory* tr :
        {&smooth, static_cast<const DualTrajectory*>(&jolted)}) {
@@ -383,6 +402,76 @@ TEST(CheckTrajectory, CarriedClearanceBoundsChangeNothingInTheReport) {
   }
   // The limits above the water paths do make part violations.
   EXPECT_GE(with_part_violations, 4);
+}
+
+// Checked a block at a time (the scan planner's way), the report and the
+// per-point clearances are CheckTrajectory's whatever the blocks: on the
+// tube all round with a 100 mm clearance bound (part violations along the
+// path; with the slave crowding the master, robot collisions too) and on the
+// box wall with joints jolted at random points (steps and speeds that
+// violate, across block boundaries as within blocks).
+TEST(TrajectoryChecker, BlocksOfAnySizeGiveCheckTrajectorysReport) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel tube_cell = DualStaubliPreset(tube);
+  const DualTrajectory round = PairAndSolve(
+      tube_cell,
+      Frames(TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 2), 25, true),
+      Paper());
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel box_cell = DualStaubliPreset(box);
+  const DualTrajectory jolted =
+      Jolted(PairAndSolve(
+                 box_cell,
+                 Frames(BoxWallRaster(box, "y-", 210, 310, 100, 300, 10, 0.75),
+                        12, true),
+                 Paper()),
+             20261222);
+  struct Case {
+    const char* name;
+    CellModel cell;
+    const DualTrajectory* trajectory;
+    double limit_mm;
+  };
+  CellModel crowded = tube_cell;
+  crowded.X_CS = crowded.X_CM * Eigen::Translation3d(900, 0, 0);
+  const Case cases[] = {{"tube", tube_cell, &round, 100},
+                        {"tube crowded", crowded, &round, 100},
+                        {"box jolted", box_cell, &jolted, 25}};
+  for (const Case& c : cases) {
+    const DualTrajectory& tr = *c.trajectory;
+    const std::size_t n = tr.points.size();
+    CheckOptions o;
+    o.min_clearance_mm = c.limit_mm;
+    o.parallel = ThreadPerTask(2);
+    std::vector<double> whole_clearance;
+    const FeasibilityReport whole =
+        CheckTrajectory(c.cell, tr, o, &whole_clearance);
+    ASSERT_FALSE(whole.feasible()) << c.name;
+    for (const std::size_t block : {std::size_t{1}, std::size_t{7},
+                                    std::size_t{1000}, std::size_t{4096}, n}) {
+      SCOPED_TRACE(::testing::Message() << c.name << ", blocks of " << block);
+      if (block == 1 && n > 3000) continue;  // the box covers blocks of 1
+      const std::span<const PairedPoint> points(tr.points);
+      TrajectoryChecker bounded(c.cell, tr, o), exact(c.cell, tr, o);
+      std::vector<double> clearance(n);
+      for (std::size_t first = 0; first < n; first += block) {
+        const std::size_t m = std::min(block, n - first);
+        bounded.Check(points.subspan(first, m));
+        exact.Check(points.subspan(first, m),
+                    std::span(clearance).subspan(first, m));
+      }
+      ExpectSameReport(whole, bounded.Finish());
+      ExpectSameReport(whole, exact.Finish());
+      EXPECT_TRUE(clearance == whole_clearance);
+    }
+  }
+  TrajectoryChecker checker(box_cell, jolted, {});
+  std::vector<double> short_span(2);
+  EXPECT_THROW(checker.Check(std::span(jolted.points).first(3), short_span),
+               std::invalid_argument);
+  CheckOptions slow;
+  slow.speed_mm_per_s = -1;
+  EXPECT_THROW(TrajectoryChecker(box_cell, jolted, slow), InvalidArgument);
 }
 
 TEST(CheckTrajectory, RejectsANonPositiveSpeed) {

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <random>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "engine/cell/checks.h"
@@ -291,6 +293,112 @@ TEST(PairAndSolve, InPlaceSolvesWhatTheCallerFilled) {
   }
   DualTrajectory empty;
   EXPECT_THROW(PairAndSolveInPlace(cell, &empty, Paper()), InvalidArgument);
+}
+
+// The path paired a block at a time (the scan planner's way) is
+// PairAndSolve's, bit for bit, whatever the blocks: all round the tube (the
+// positioner tracks each point, shifted by whole turns; the extension arm in
+// the bore) and on a box wall (one positioner angle from the mean normal),
+// the arms on two threads or one after the other.
+TEST(PathPairing, BlocksOfAnySizeGivePairAndSolvesTrajectory) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const PartDimensions box = PaperBoxDimensions();
+  struct Case {
+    const char* name;
+    CellModel cell;
+    std::vector<ScanPoint> points;
+  };
+  const Case cases[] = {
+      {"tube", DualStaubliPreset(tube),
+       Frames(TubeRaster(tube, 1200, 1260, 0, kPi * 250 - 15, 15, 3), 25,
+              true)},
+      {"box", DualStaubliPreset(box),
+       Frames(testing::BoxWallRaster(box, "x-", 200, 300, 100, 200, 20, 2), 12,
+              true)}};
+  for (const Case& c : cases) {
+    const std::size_t n = c.points.size();
+    const DualTrajectory whole = PairAndSolve(c.cell, c.points, Paper());
+    for (const std::size_t block :
+         {std::size_t{1}, std::size_t{7}, std::size_t{500}, n}) {
+      SCOPED_TRACE(::testing::Message() << c.name << ", blocks of " << block);
+      PairingOptions options = Paper();
+      if (block == 7) options.parallel = testing::ThreadPerTask(2);
+      PathPairing pairing(c.cell, n, options);
+      for (const ScanPoint& p : c.points) pairing.Survey(p);
+      std::vector<PairedPoint> got(n);
+      for (std::size_t first = 0; first < n; first += block) {
+        const std::size_t m = std::min(block, n - first);
+        for (std::size_t k = first; k < first + m; ++k)
+          got[k].point = c.points[k];
+        pairing.Solve(std::span(got).subspan(first, m));
+      }
+      const DualTrajectory& h = pairing.header();
+      EXPECT_EQ(h.master_roll_rad, whole.master_roll_rad);
+      EXPECT_EQ(h.slave_roll_rad, whole.slave_roll_rad);
+      EXPECT_EQ(h.master_water_path_mm, whole.master_water_path_mm);
+      EXPECT_EQ(h.slave_water_path_mm, whole.slave_water_path_mm);
+      EXPECT_TRUE(h.master_config == whole.master_config);
+      EXPECT_TRUE(h.slave_config == whole.slave_config);
+      EXPECT_TRUE(h.points.empty());
+      for (std::size_t i = 0; i < n; ++i) {
+        const PairedPoint& a = got[i];
+        const PairedPoint& b = whole.points[i];
+        ASSERT_TRUE(a.positioner_rad == b.positioner_rad &&
+                    a.master.q == b.master.q && a.slave.q == b.slave.q &&
+                    a.master.config == b.master.config &&
+                    a.slave.config == b.slave.config &&
+                    a.master.solved == b.master.solved &&
+                    a.slave.solved == b.slave.solved &&
+                    a.master.reachable == b.master.reachable &&
+                    a.master.wrist_held == b.master.wrist_held &&
+                    a.slave.wrist_held == b.slave.wrist_held &&
+                    a.master.config_changed == b.master.config_changed &&
+                    a.slave.config_changed == b.slave.config_changed)
+            << "point " << i;
+        // The poses of a point given apart from its trajectory.
+        for (const Robot r : {Robot::kMaster, Robot::kSlave}) {
+          ASSERT_TRUE(ToolInW(h, a, r).matrix() ==
+                      ToolInW(whole, i, r).matrix());
+          ASSERT_TRUE(PosesOf(c.cell, h, a, r).X_B_F.matrix() ==
+                      PosesAt(c.cell, whole, i, r).X_B_F.matrix());
+        }
+      }
+    }
+  }
+}
+
+// Used out of order, the pairing says so instead of solving a path it has
+// not seen whole; a bad point is named by its index in the path.
+TEST(PathPairing, SurveyFirstThenSolveTheWholePathOnce) {
+  const PartDimensions box = PaperBoxDimensions();
+  const CellModel cell = DualStaubliPreset(box);
+  const std::vector<ScanPoint> pts =
+      Frames(BoxWallMiddle(box, "x-", 20, 20), 12, true);
+  ASSERT_GE(pts.size(), 3u);
+  std::vector<PairedPoint> block(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) block[i].point = pts[i];
+  {
+    PathPairing early(cell, pts.size(), Paper());
+    early.Survey(pts[0]);
+    EXPECT_THROW(early.Solve(std::span(block).first(1)), std::logic_error);
+  }
+  PathPairing pairing(cell, pts.size(), Paper());
+  for (const ScanPoint& p : pts) pairing.Survey(p);
+  EXPECT_THROW(pairing.Survey(pts[0]), std::logic_error);
+  pairing.Solve(block);
+  EXPECT_THROW(pairing.Solve(std::span(block).first(1)), std::logic_error);
+  std::vector<ScanPoint> bad = pts;
+  bad[2].thickness_mm = 0;
+  PathPairing thin(cell, bad.size(), Paper());
+  thin.Survey(bad[0]);
+  thin.Survey(bad[1]);
+  try {
+    thin.Survey(bad[2]);
+    ADD_FAILURE() << "a wall of 0 mm was taken";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "points[2].thickness_mm");
+  }
+  EXPECT_THROW(PathPairing(cell, 0, Paper()), InvalidArgument);
 }
 
 TEST(PairAndSolve, UnreachablePointsAreFlaggedNotThrown) {
