@@ -29,12 +29,17 @@ void CheckCellPlan(const cell::CellModel& cell,
         << " must be a finite number > 0";
     throw InvalidArgument("speed_mm_per_s", msg.str());
   }
+  CheckCellPlanPoints(cell, pts, 0, pts.front().positioner_rad);
+}
+
+void CheckCellPlanPoints(const cell::CellModel& cell,
+                         std::span<const cell::PairedPoint> pts,
+                         std::size_t first, double theta0) {
   const bool tracking = cell.positioner.track_each_point;
-  const double theta0 = pts.front().positioner_rad;
   // The field's name is made only for a point that fails (a string per
   // point was 350 k allocations on the tube).
-  const auto field_of = [](std::size_t i) {
-    return "plan.points[" + std::to_string(i) + "]";
+  const auto field_of = [first](std::size_t k) {
+    return "plan.points[" + std::to_string(first + k) + "]";
   };
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const double theta = pts[i].positioner_rad;

@@ -8,6 +8,9 @@
 // bases in W at θ are X_WB(θ) = X_CW(θ)⁻¹·X_CB = X_RW⁻¹·Rz(−θ)·X_CR⁻¹·X_CB,
 // which is X_WR·Rz(−θ)·X_WR⁻¹·X_WB(0) with X_WR = X_RW⁻¹ (hw/motion.h).
 
+#include <cstddef>
+#include <span>
+
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
 #include "hw/motion.h"
@@ -40,8 +43,9 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
                                  double speed_mm_per_s);
 
 /// MotionFromCellPlan in two steps, for a plan whose points are read back
-/// (the stored trajectory of a scan job) after the paired trajectory is
-/// released. First CheckCellPlan, which throws exactly what
+/// (the stored trajectory of a scan job), never held whole. First
+/// CheckCellPlan (or CheckCellPlanPoints a block at a time), which throws
+/// exactly what
 /// MotionFromCellPlan throws for `plan` and allocates nothing; then
 /// CellMotion, the motion without points (models, bases, tools, speed,
 /// positioner axis) for a plan whose first point's positioner angle is
@@ -49,6 +53,14 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
 /// give MotionFromCellPlan's motion bit for bit.
 void CheckCellPlan(const cell::CellModel& cell,
                    const cell::DualTrajectory& plan, double speed_mm_per_s);
+/// CheckCellPlan's per-point checks of the plan's points first, first + 1,
+/// ... (`points`), a block at a time for a plan never held whole
+/// (server/plan_pipeline.cc): `theta0` is the positioner angle of the plan's
+/// first point. Throws what CheckCellPlan throws for them, naming the point
+/// by its index in the plan; allocates nothing otherwise.
+void CheckCellPlanPoints(const cell::CellModel& cell,
+                         std::span<const cell::PairedPoint> points,
+                         std::size_t first, double theta0);
 PlannedMotion CellMotion(const cell::CellModel& cell,
                          double first_positioner_rad, double speed_mm_per_s);
 /// A plan point as the motion holds it: both arms' joints, the raster line

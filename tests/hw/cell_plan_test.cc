@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -345,6 +346,27 @@ TEST(CellPlanTest, RejectsPlansItCannotRun) {
     ADD_FAILURE();
   } catch (const InvalidArgument& e) {
     EXPECT_EQ(e.field(), "plan.points[1].positioner_rad");
+  }
+  // A block at a time (the scan planner's way): the same checks, each point
+  // named by its index in the whole plan, the angle compared with the plan's
+  // first point's.
+  const double theta0 = plan.points.front().positioner_rad;
+  const std::span<const cell::PairedPoint> all(plan.points);
+  for (std::size_t first = 0; first < all.size(); first += 3)
+    CheckCellPlanPoints(
+        c, all.subspan(first, std::min<std::size_t>(3, all.size() - first)),
+        first, theta0);
+  try {
+    CheckCellPlanPoints(c, std::span(unsolved.points).subspan(1), 1, theta0);
+    ADD_FAILURE();
+  } catch (const Infeasible& e) {
+    EXPECT_EQ(e.field(), "plan.points[2]");
+  }
+  try {
+    CheckCellPlanPoints(c, all.subspan(3), 3, theta0 + 0.1);
+    ADD_FAILURE();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "plan.points[3].positioner_rad");
   }
 }
 
