@@ -174,7 +174,9 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
                 {"estimate",
                  {{"type", "object"},
                   {"description",
-                   "points, ascan_bytes, cell_time_s; for a scan disk_bytes; "
+                   "points, ascan_bytes, cell_time_s; for a raster plan or "
+                   "scan trajectory_bytes (trajectory.bin), for a scan "
+                   "disk_bytes (its records); "
                    "memory: peak_bytes and each stage's estimated peak "
                    "(planning_bytes, cell_setup_bytes, scanning_bytes, "
                    "imaging_bytes)"}}}}}}},

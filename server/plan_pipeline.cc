@@ -4,8 +4,12 @@
 #include <cassert>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <iterator>
 #include <optional>
+#include <stdexcept>
+#include <system_error>
+#include <vector>
 
 #include "api/part_json.h"
 #include "api/scan_json.h"
@@ -14,12 +18,15 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
+#include "engine/geometry/errors.h"
 #include "engine/planning/postprocess.h"
 #include "engine/ultrasound/beam.h"
 #include "engine/ultrasound/materials.h"
 #include "engine/welds/trajectory.h"
+#include "hw/cell_plan.h"
 #include "server/parallel.h"
 #include "server/scan_pipeline.h"
+#include "server/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
 
@@ -129,6 +136,8 @@ std::optional<nlohmann::json> WeldPlanBody(storage::Database& db,
   return body;
 }
 
+}  // namespace
+
 nlohmann::json ViolationJson(const cell::Violation& v) {
   const bool angle = v.unit == "rad";
   return {{"check", v.check},
@@ -153,8 +162,6 @@ nlohmann::json StatsJson(const cell::RobotStats& s) {
           {"max_step_index", s.max_step_index},
           {"min_part_clearance_mm", s.min_part_clearance_mm}};
 }
-
-}  // namespace
 
 api::JobMode PlanJobMode() {
   api::JobMode mode;
@@ -190,6 +197,8 @@ api::JobMode PlanJobMode() {
     if (!scan) return nlohmann::json::object();
     auto estimate = api::EstimateAndCheck(*scan, *part, ScanLimits(context));
     nlohmann::json json = api::EstimateJson(estimate);
+    json["trajectory_bytes"] = EstimateScanTrajectoryBytes(
+        static_cast<size_t>(estimate.points + estimate.lead_points));
     CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0, false),
                    context.limits.max_job_memory_bytes, json);
     return json;
@@ -241,128 +250,162 @@ namespace {
 constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
 constexpr size_t kPoseBytes = 12 * sizeof(double);
 constexpr size_t kJointBytes = 6 * sizeof(double);
+// api/trajectory_codec.cc's layout: the magic, the header's size, the header,
+// the point count; per point the line, (u, v) and the point frame; per point
+// the positioner angle; per robot its base and tool poses, per point its
+// joints, per point its tool in W.
+constexpr size_t kPointBytes =
+    sizeof(int32_t) + 2 * sizeof(double) + kPoseBytes;
+static_assert(kPointBytes == kScanTrajectoryMaxPointBytes);
+constexpr size_t kRobotFixedBytes = 2 * kPoseBytes;
 
 // The JSON header of api/trajectory_codec.cc for a scan plan.
-std::string TrajectoryHeader(const ScanPlan& plan, const nlohmann::json& meta) {
+std::string TrajectoryHeader(const std::string& surface,
+                             const cell::CellModel& cell,
+                             const nlohmann::json& meta) {
   // A scan plan always carries the positioner angles and each robot's tool
-  // poses (WriteScanTrajectory), flagged for the decoder.
+  // poses, flagged for the decoder.
   nlohmann::json header = {
-      {"surface", plan.scan.surface}, {"meta", meta}, {"positioner", true}};
+      {"surface", surface}, {"meta", meta}, {"positioner", true}};
   nlohmann::json robots = nlohmann::json::array();
   for (const cell::Robot r : kRobots) {
     const bool master = r == cell::Robot::kMaster;
-    robots.push_back(
-        {{"role", master ? "master" : "slave"},
-         {"model", master ? plan.cell.master.name : plan.cell.slave.name},
-         {"tool_poses", true}});
+    robots.push_back({{"role", master ? "master" : "slave"},
+                      {"model", master ? cell.master.name : cell.slave.name},
+                      {"tool_poses", true}});
   }
   header["robots"] = robots;
   return header.dump();
 }
 
-size_t TrajectorySize(size_t head_bytes, size_t n) {
-  return 8 + 8 + head_bytes + 8 +
-         n * (sizeof(int32_t) + 2 * sizeof(double) + kPoseBytes +
-              sizeof(double)) +
-         std::size(kRobots) * (2 * kPoseBytes + n * (kJointBytes + kPoseBytes));
+// Where each section of a trajectory of n points with a header of
+// `head_bytes` starts.
+struct Sections {
+  Sections(size_t head_bytes, size_t n)
+      : points(8 + 8 + head_bytes + 8),
+        positioner(points + n * kPointBytes),
+        robot{positioner + n * sizeof(double),
+              positioner + n * sizeof(double) + kRobotFixedBytes +
+                  n * (kJointBytes + kPoseBytes)},
+        end(robot[1] + kRobotFixedBytes + n * (kJointBytes + kPoseBytes)) {}
+  uint64_t joints(size_t r) const { return robot[r] + kRobotFixedBytes; }
+  uint64_t tools(size_t r, size_t n) const {
+    return joints(r) + n * kJointBytes;
+  }
+  uint64_t points;
+  uint64_t positioner;
+  uint64_t robot[2];
+  uint64_t end;
+};
+
+template <typename T>
+void Append(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
 
-// Collects the bytes into pieces of about `piece_bytes` for the sink.
-class PieceWriter {
- public:
-  PieceWriter(const TrajectorySink& sink, size_t piece_bytes)
-      : sink_(sink), piece_bytes_(std::max<size_t>(piece_bytes, 1)) {
-    buffer_.reserve(piece_bytes_ + kPoseBytes);
+// api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row by
+// row.
+void AppendPose(std::string& out, const Eigen::Isometry3d& X) {
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 4; ++j) Append(out, X.matrix()(i, j));
   }
-  template <typename T>
-  void Put(const T& value) {
-    buffer_.append(reinterpret_cast<const char*>(&value), sizeof(T));
-    if (buffer_.size() >= piece_bytes_) Flush();
+}
+
+}  // namespace
+
+ScanTrajectoryEncoder::ScanTrajectoryEncoder(const std::string& surface,
+                                             const cell::CellModel& cell,
+                                             const nlohmann::json& meta,
+                                             size_t points)
+    : head_(TrajectoryHeader(surface, cell, meta)),
+      n_(points),
+      X_F_T_{cell.master_tool.X_F_T, cell.slave_tool.X_F_T} {}
+
+uint64_t EstimateScanTrajectoryBytes(size_t points) {
+  return Sections(4096, points).end;
+}
+
+uint64_t ScanTrajectoryEncoder::size() const {
+  return Sections(head_.size(), n_).end;
+}
+
+void ScanTrajectoryEncoder::WriteFixed(const Sink& sink) const {
+  const Sections at(head_.size(), n_);
+  std::string bytes("UTTRJ001", 8);
+  Append(bytes, static_cast<uint64_t>(head_.size()));
+  bytes.append(head_);
+  Append(bytes, static_cast<uint64_t>(n_));
+  assert(bytes.size() == at.points);
+  sink(0, bytes);
+  for (size_t r = 0; r < 2; ++r) {
+    // The base pose is not stored for scan plans (the positioner moves it in
+    // W); the tool poses per point are.
+    bytes.clear();
+    AppendPose(bytes, Eigen::Isometry3d::Identity());
+    AppendPose(bytes, X_F_T_[r]);
+    sink(at.robot[r], bytes);
   }
-  void Put(std::string_view bytes) {
-    buffer_.append(bytes);
-    if (buffer_.size() >= piece_bytes_) Flush();
+}
+
+void ScanTrajectoryEncoder::WriteBlock(const cell::DualTrajectory& header,
+                                       size_t first,
+                                       std::span<const cell::PairedPoint> block,
+                                       const Sink& sink) {
+  if (first > n_ || block.size() > n_ - first)
+    throw std::out_of_range("trajectory points [" + std::to_string(first) +
+                            ", " + std::to_string(first + block.size()) +
+                            ") past its " + std::to_string(n_));
+  const Sections at(head_.size(), n_);
+  std::string& out = buffer_;
+  out.clear();
+  for (const cell::PairedPoint& pp : block) {
+    Append(out, static_cast<int32_t>(pp.point.line));
+    Append(out, pp.point.u_mm);
+    Append(out, pp.point.v_mm);
+    AppendPose(out, pp.point.X_WP);
   }
-  // api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row
-  // by row.
-  void PutPose(const Eigen::Isometry3d& X) {
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        const double x = X.matrix()(i, j);
-        buffer_.append(reinterpret_cast<const char*>(&x), sizeof x);
-      }
+  sink(at.points + first * kPointBytes, out);
+  out.clear();
+  for (const cell::PairedPoint& pp : block) Append(out, pp.positioner_rad);
+  sink(at.positioner + first * sizeof(double), out);
+  for (size_t r = 0; r < 2; ++r) {
+    const bool master = kRobots[r] == cell::Robot::kMaster;
+    out.clear();
+    for (const cell::PairedPoint& pp : block) {
+      const kinematics::Joints& q = master ? pp.master.q : pp.slave.q;
+      for (int j = 0; j < 6; ++j) Append(out, q[j]);
     }
-    if (buffer_.size() >= piece_bytes_) Flush();
+    sink(at.joints(r) + first * kJointBytes, out);
+    out.clear();
+    for (const cell::PairedPoint& pp : block)
+      AppendPose(out, cell::ToolInW(header, pp, kRobots[r]));
+    sink(at.tools(r, n_) + first * kPoseBytes, out);
   }
-  void Flush() {
-    if (buffer_.empty()) return;
-    written_ += buffer_.size();
-    sink_(buffer_);
-    buffer_.clear();
+}
+
+namespace {
+
+// Seconds spent in one step that runs in pieces.
+class StepClock {
+ public:
+  template <typename F>
+  void Time(F&& f) {
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    seconds_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
   }
-  size_t written() const { return written_ + buffer_.size(); }
+  double seconds() const { return seconds_; }
 
  private:
-  const TrajectorySink& sink_;
-  size_t piece_bytes_;
-  std::string buffer_;
-  size_t written_ = 0;
+  double seconds_ = 0;
 };
 
 }  // namespace
 
-size_t ScanTrajectorySize(const ScanPlan& plan, const nlohmann::json& meta) {
-  return TrajectorySize(TrajectoryHeader(plan, meta).size(),
-                        plan.dual.points.size());
-}
-
-size_t WriteScanTrajectory(const ScanPlan& plan, const nlohmann::json& meta,
-                           const TrajectorySink& sink, size_t piece_bytes) {
-  const cell::DualTrajectory& dual = plan.dual;
-  const cell::CellModel& model = plan.cell;
-  const auto& points = dual.points;
-  const uint64_t n = points.size();
-  const std::string head = TrajectoryHeader(plan, meta);
-  PieceWriter out(sink, piece_bytes);
-  out.Put(std::string_view("UTTRJ001", 8));
-  out.Put(static_cast<uint64_t>(head.size()));
-  out.Put(std::string_view(head));
-  out.Put(n);
-  for (const cell::PairedPoint& pp : points) {
-    out.Put(static_cast<int32_t>(pp.point.line));
-    out.Put(pp.point.u_mm);
-    out.Put(pp.point.v_mm);
-    out.PutPose(pp.point.X_WP);
-  }
-  for (const cell::PairedPoint& pp : points) out.Put(pp.positioner_rad);
-  for (const cell::Robot r : kRobots) {
-    const bool master = r == cell::Robot::kMaster;
-    // The base pose is not stored for scan plans (the positioner moves it in
-    // W); the tool poses per point are.
-    out.PutPose(Eigen::Isometry3d::Identity());
-    out.PutPose(master ? model.master_tool.X_F_T : model.slave_tool.X_F_T);
-    for (const cell::PairedPoint& pp : points) {
-      const kinematics::Joints& q = master ? pp.master.q : pp.slave.q;
-      for (int j = 0; j < 6; ++j) out.Put(q[j]);
-    }
-    for (size_t i = 0; i < n; ++i) out.PutPose(cell::ToolInW(dual, i, r));
-  }
-  out.Flush();
-  assert(out.written() == TrajectorySize(head.size(), n));
-  return out.written();
-}
-
-std::string EncodeScanTrajectory(const ScanPlan& plan,
-                                 const nlohmann::json& meta) {
-  std::string bytes;
-  bytes.reserve(ScanTrajectorySize(plan, meta));
-  WriteScanTrajectory(plan, meta,
-                      [&](std::string_view piece) { bytes.append(piece); });
-  return bytes;
-}
-
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
-                        bool defer_checkpoint) {
+                        bool defer_checkpoint, std::size_t block_points) {
   StepTimer timer;
   const nlohmann::json& request = context.request();
   ScanPlan plan;
@@ -384,49 +427,12 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
   const planning::RasterPath& raster = plan.raster;
   planning::RasterPointReader raster_points(surface, scan->raster, raster);
   const size_t n = raster_points.size();
+  plan.points = n;
   timer.Step("raster");
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
-  // Peak memory is O(points) in the paired trajectory alone (and a bit per
-  // point of trigger flags): the post-processing reads the raster's points
-  // two lines at a time and writes each point frame straight into the pair
-  // it belongs to, which PairAndSolveInPlace then solves.
-  const double thickness_mm = surface.wall_thickness_mm();
-  plan.dual.points.resize(n);
-  plan.triggers.resize(n);
-  const planning::PostprocessSummary summary = planning::PostprocessTrajectory(
-      n,
-      [&](size_t i) {
-        const planning::RasterPoint& p = raster_points[i];
-        return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
-                                  Eigen::Vector3d(p.tx, p.ty, p.tz)};
-      },
-      {.x_axis_constraint = scan->x_axis_constraint},
-      [&](size_t i, const planning::PointFrame& frame) {
-        const planning::RasterPoint& p = raster_points[i];
-        cell::ScanPoint& sp = plan.dual.points[i].point;
-        sp.X_WP = Eigen::Isometry3d::Identity();
-        sp.X_WP.linear() = frame.R_WP;
-        sp.X_WP.translation() = frame.p_WP;
-        sp.thickness_mm = thickness_mm;
-        sp.line = p.line;
-        sp.u_mm = p.u_mm;
-        sp.v_mm = p.v_mm;
-        // What the scan pipeline needs of the raster's points beyond the
-        // frames.
-        plan.triggers[i] = p.trigger;
-      });
-  timer.Step("postprocess");
-  if (n > 0) plan.mid_point = raster_points[n / 2];
-  const nlohmann::json meta = {
-      {"x_axis_constraint", scan->x_axis_constraint},
-      {"lines", raster.lines.size()},
-      {"euler_singular_count", summary.euler_singular_count}};
-  if (context.ShouldStop()) throw Stopped();
-
-  // The cell: pair the probes on each point frame, solve both arms, check the
-  // path.
+  // The cell the probes are paired in.
   const nlohmann::json cell_request =
       request.value("cell", nlohmann::json::object());
   const cell::MasterTool tool =
@@ -435,21 +441,132 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
   const cell::CellModel& model = plan.cell;
   const double water_path_mm = WaterPathMm(request);
   plan.water_path_mm = water_path_mm;
-  // The two arms' IK passes, and later the collision checks, on the cores.
+  // The two arms' IK passes, and the collision checks, on the cores.
   const Parallelism cores = CoresParallelism();
-  cell::PairAndSolveInPlace(model, &plan.dual,
+
+  // The raster's points as the post-processing reads them, and the scan
+  // point a frame becomes: the same in both passes.
+  const auto cam_point = [&](size_t i) {
+    const planning::RasterPoint& p = raster_points[i];
+    return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
+                              Eigen::Vector3d(p.tx, p.ty, p.tz)};
+  };
+  const double thickness_mm = surface.wall_thickness_mm();
+  const auto scan_point = [&](size_t i, const planning::PointFrame& frame,
+                              cell::ScanPoint* sp) {
+    const planning::RasterPoint& p = raster_points[i];
+    sp->X_WP = Eigen::Isometry3d::Identity();
+    sp->X_WP.linear() = frame.R_WP;
+    sp->X_WP.translation() = frame.p_WP;
+    sp->thickness_mm = thickness_mm;
+    sp->line = p.line;
+    sp->u_mm = p.u_mm;
+    sp->v_mm = p.v_mm;
+  };
+  const planning::PostprocessOptions postprocess{.x_axis_constraint =
+                                                     scan->x_axis_constraint};
+
+  // First pass: what the pairing takes from the whole path, and what the
+  // scan needs of the raster's points beyond the frames.
+  cell::PathPairing pairing(model, n,
                             {.slave_water_path_mm = water_path_mm,
                              .master_water_path_mm = water_path_mm,
                              .parallel = cores});
-  timer.Step("pair_and_solve");
+  plan.triggers.resize(n);
+  cell::ScanPoint surveyed;
+  const planning::PostprocessSummary summary = planning::PostprocessTrajectory(
+      n, cam_point, postprocess,
+      [&](size_t i, const planning::PointFrame& frame) {
+        scan_point(i, frame, &surveyed);
+        pairing.Survey(surveyed);
+        plan.triggers[i] = raster_points[i].trigger;
+      });
+  plan.mid_point = raster_points[n / 2];
+  timer.Step("postprocess");
+  const nlohmann::json meta = {
+      {"x_axis_constraint", scan->x_axis_constraint},
+      {"lines", raster.lines.size()},
+      {"euler_singular_count", summary.euler_singular_count}};
   if (context.ShouldStop()) throw Stopped();
-  const cell::DualTrajectory& dual = plan.dual;
-  cell::FeasibilityReport checks = cell::CheckTrajectory(
-      model, dual, {.speed_mm_per_s = scan->speed_mm_per_s, .parallel = cores});
-  timer.Step("cell_checks");
 
-  if (report_progress)
-    context.Progress(static_cast<int64_t>(n), static_cast<int64_t>(n));
+  // Second pass, a block at a time: post-process, pair and solve both arms,
+  // check, and encode into trajectory.bin's sections in a spill file.
+  ScanTrajectoryEncoder encoder(scan->surface, model, meta, n);
+  std::filesystem::path spill_directory;
+  const auto spill_failed = [&](const std::system_error& e) {
+    return StageError(
+        "planning",
+        "the plan's trajectory.bin (" + std::to_string(encoder.size()) +
+            " bytes) could not be spilled to a temporary file" +
+            (spill_directory.empty() ? "" : " in " + spill_directory.string()) +
+            ": " + e.what(),
+        {{"reason", e.code() == std::errc::no_space_on_device ? "disk_full"
+                                                              : "io_error"}});
+  };
+  std::optional<SpillFile> spill;
+  try {
+    spill_directory = SpillDirectoryFor(context.db().filename());
+    spill.emplace(spill_directory);
+  } catch (const std::system_error& e) {
+    throw spill_failed(e);
+  }
+  const ScanTrajectoryEncoder::Sink to_spill = [&](uint64_t offset,
+                                                   std::string_view bytes) {
+    try {
+      spill->WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
+    } catch (const std::system_error& e) {
+      throw spill_failed(e);
+    }
+  };
+  encoder.WriteFixed(to_spill);
+  const cell::CheckOptions check_options{.speed_mm_per_s = scan->speed_mm_per_s,
+                                         .parallel = cores};
+  std::optional<cell::TrajectoryChecker> checker;
+  std::vector<cell::PairedPoint> block;
+  block_points = std::max<size_t>(block_points, 1);
+  block.reserve(std::min(block_points, n));
+  size_t done = 0;
+  double theta0 = 0;
+  StepClock pair_clock, check_clock, encode_clock;
+  const auto flush = [&] {
+    pair_clock.Time([&] { pairing.Solve(block); });
+    check_clock.Time([&] {
+      if (!checker) checker.emplace(model, pairing.header(), check_options);
+      checker->Check(block);
+      if (done == 0) theta0 = block.front().positioner_rad;
+      if (!plan.motion_error) {
+        try {
+          hw::CheckCellPlanPoints(model, block, done, theta0);
+        } catch (const utcell::InvalidArgument&) {
+          plan.motion_error = std::current_exception();
+        } catch (const utcell::Infeasible&) {
+          plan.motion_error = std::current_exception();
+        }
+      }
+    });
+    encode_clock.Time(
+        [&] { encoder.WriteBlock(pairing.header(), done, block, to_spill); });
+    done += block.size();
+    block.clear();
+    if (report_progress)
+      context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
+    if (context.ShouldStop()) throw Stopped();
+  };
+  const auto second_pass_start = std::chrono::steady_clock::now();
+  planning::PostprocessTrajectory(
+      n, cam_point, postprocess,
+      [&](size_t i, const planning::PointFrame& frame) {
+        block.emplace_back();
+        scan_point(i, frame, &block.back().point);
+        if (block.size() == block_points) flush();
+      });
+  if (!block.empty()) flush();
+  const double second_pass_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                    second_pass_start)
+          .count();
+  timer.Step("second_pass");
+  const cell::FeasibilityReport checks = checker->Finish();
 
   nlohmann::json violations = nlohmann::json::array();
   for (const auto& v : checks.violations)
@@ -477,22 +594,38 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
       {"slave", StatsJson(checks.slave)}};
 
   {
-    // trajectory.bin is encoded straight into the database in pieces, once,
-    // never whole in memory.
+    // The spill file is copied into the database in pieces, in order (the
+    // etag hashes it as it goes), in one transaction that holds the write
+    // lock for the copy alone, not for the pairing and checks.
     std::optional<storage::DeferredCheckpoint> defer;
     if (defer_checkpoint) defer.emplace(context.db());
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
     artifacts.PutInPieces(
         context.job().id, "trajectory.bin", "application/octet-stream",
-        ScanTrajectorySize(plan, meta),
+        encoder.size(),
         [&](const storage::ArtifactRepository::PieceWriter& write) {
-          WriteScanTrajectory(plan, meta, [&](std::string_view piece) {
-            write(std::as_bytes(std::span<const char>(piece)));
-          });
+          std::vector<std::byte> piece(kSpillCopyPieceBytes);
+          for (uint64_t offset = 0; offset < encoder.size();) {
+            const size_t bytes = static_cast<size_t>(
+                std::min<uint64_t>(piece.size(), encoder.size() - offset));
+            spill->ReadAt(offset, std::span(piece).first(bytes));
+            write(std::span<const std::byte>(piece).first(bytes));
+            offset += bytes;
+          }
         });
-    timer.Step("encode_and_store");
-    report["timing_s"] = timer.json();
+    timer.Step("store");
+    // The second pass's steps, summed over its blocks: post-processing (the
+    // rest of the pass), pairing and IK, checks, encoding into the spill
+    // file.
+    nlohmann::json timing = timer.json();
+    timing["pair_and_solve"] = pair_clock.seconds();
+    timing["cell_checks"] = check_clock.seconds();
+    timing["encode"] = encode_clock.seconds();
+    timing["postprocess_again"] = second_pass_s - pair_clock.seconds() -
+                                  check_clock.seconds() -
+                                  encode_clock.seconds();
+    report["timing_s"] = timing;
     artifacts.Put(context.job().id, "report.json", "application/json",
                   report.dump());
     tx.Commit();

@@ -1,15 +1,21 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstddef>
+#include <cstdint>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "api/context.h"
 #include "api/scan_json.h"
 #include "engine/cell/cell.h"
+#include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/parts/part.h"
 #include "engine/planning/estimate.h"
@@ -33,15 +39,18 @@ class PlanPipeline : public Pipeline {
 api::JobMode PlanJobMode();
 
 /// What planning a raster scan yields (modes "plan" and
-/// "through_transmission").
+/// "through_transmission"). The paired trajectory is not part of it: it is
+/// computed a block of points at a time and stored as trajectory.bin, from
+/// which the scan reads it back.
 struct ScanPlan {
   std::shared_ptr<const parts::Part> part;
   const parts::Surface* surface = nullptr;  ///< owned by part
   api::ScanRequest scan;
   /// The raster's lines (PlanRasterLines): its points are read a line at a
-  /// time while the point frames are built, never held together (the paired
-  /// trajectory holds their (u, v, line) and frames).
+  /// time while the point frames are built, never held together.
   planning::RasterPath raster;
+  /// The plan's point count (the raster's, lead points included).
+  std::size_t points = 0;
   /// Per plan point whether the board triggers there (RasterPoint::trigger:
   /// false on lead-in and lead-out points).
   std::vector<bool> triggers;
@@ -49,42 +58,84 @@ struct ScanPlan {
   /// the wall's entry point and normal.
   planning::RasterPoint mid_point{};
   cell::CellModel cell;
-  cell::DualTrajectory dual;
   double water_path_mm = 0.0;  ///< both sides
+  /// What hw::CheckCellPlan threw for the plan's points, for the scan stage
+  /// to rethrow (null: the controllers can run them). A plan that fails a
+  /// cell check never gets there.
+  std::exception_ptr motion_error;
 };
+
+/// Points paired, solved, checked and encoded together while planning: the
+/// planning stage's memory besides the raster's lines (4096 × 296 B of
+/// paired points and 4096 × 412 B of their encoding).
+inline constexpr std::size_t kPlanBlockPoints = 4096;
+/// The largest of trajectory.bin's sections per point (the point's line,
+/// (u, v) and frame): what ScanTrajectoryEncoder buffers a point of a block.
+inline constexpr std::size_t kScanTrajectoryMaxPointBytes =
+    sizeof(std::int32_t) + 14 * sizeof(double);
+/// trajectory.bin's size for a plan of `points` points (lead points
+/// included), with 4 KiB for its JSON header, which is not known before
+/// planning: an upper bound unless the header is longer.
+std::uint64_t EstimateScanTrajectoryBytes(std::size_t points);
+/// The pieces PlanRasterScan copies the spill file into the database in.
+inline constexpr std::size_t kSpillCopyPieceBytes = std::size_t{1} << 20;
 
 /// The planning and cell stages of a raster scan job: raster, post-processing,
 /// pairing and IK, cell checks; stores "trajectory.bin" and "report.json".
+/// Two passes over the raster's points: the first post-processes them for
+/// what the pairing takes from the whole path (cell::PathPairing), the
+/// second post-processes them again and pairs, solves, checks and encodes
+/// them `block_points` at a time, the encoding going to a spill file
+/// (server/spill_file.h) that is copied into the database at the end.
 /// Throws StageError("cell") when a check fails (the report is stored first),
-/// Stopped on a stop request. With `report_progress` the plan's points are
-/// the job's progress (plan jobs; a scan job counts records instead). With
-/// `defer_checkpoint` the commit of trajectory.bin does not checkpoint the
-/// WAL: the caller has it done on another thread (a scan job, while it sets
-/// up the cell; storage::CheckpointOnThread).
+/// Stopped on a stop request (looked at after each block). With
+/// `report_progress` the plan's points are the job's progress (plan jobs; a
+/// scan job counts records instead). With `defer_checkpoint` the commit of
+/// trajectory.bin does not checkpoint the WAL: the caller has it done on
+/// another thread (a scan job, while it sets up the cell;
+/// storage::CheckpointOnThread).
 ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
-                        bool defer_checkpoint = false);
+                        bool defer_checkpoint = false,
+                        std::size_t block_points = kPlanBlockPoints);
 
-/// The "trajectory.bin" of a planned raster scan: the bytes
-/// api::EncodeTrajectory gives for its StoredTrajectory (per point the line,
-/// (u, v), the point frame, the positioner angle; per robot the flange-tool
-/// pose, the joints and the tool in W), written straight from the plan with
-/// one allocation of the exact size instead of a per-point copy first.
-/// `meta` is the stored trajectory's "meta". Never throws but bad_alloc.
-std::string EncodeScanTrajectory(const ScanPlan& plan,
-                                 const nlohmann::json& meta);
+/// The "trajectory.bin" of a planned raster scan, written a block of points
+/// at a time into each of its sections: the bytes api::EncodeTrajectory
+/// gives for the plan's StoredTrajectory (per point the line, (u, v), the
+/// point frame, the positioner angle; per robot the flange-tool pose, the
+/// joints and the tool in W), without a StoredTrajectory or the paired
+/// trajectory ever whole.
+class ScanTrajectoryEncoder {
+ public:
+  /// Receives `bytes` for offset `offset` of the file.
+  using Sink =
+      std::function<void(std::uint64_t offset, std::string_view bytes)>;
+  /// A trajectory of `points` points on `surface` of the cell `cell` (its
+  /// arms' names and tools), with the stored trajectory's `meta`.
+  ScanTrajectoryEncoder(const std::string& surface, const cell::CellModel& cell,
+                        const nlohmann::json& meta, std::size_t points);
+  /// The file's size (bytes).
+  std::uint64_t size() const;
+  /// The bytes that do not depend on the points: the header, the point
+  /// count, each robot's base and tool poses.
+  void WriteFixed(const Sink& sink) const;
+  /// Points first, first + 1, ... (`block`, paired and solved, of a
+  /// trajectory with `header`'s water paths and rolls) into every section.
+  /// Throws std::out_of_range past the trajectory's points, and what the
+  /// sink throws.
+  void WriteBlock(const cell::DualTrajectory& header, std::size_t first,
+                  std::span<const cell::PairedPoint> block, const Sink& sink);
 
-/// Receives the bytes of a trajectory piece by piece, in order.
-using TrajectorySink = std::function<void(std::string_view piece)>;
-/// The size of EncodeScanTrajectory(plan, meta) (bytes), without encoding.
-size_t ScanTrajectorySize(const ScanPlan& plan, const nlohmann::json& meta);
-/// EncodeScanTrajectory's bytes handed to `sink` in pieces of
-/// `piece_bytes` to piece_bytes + 96 bytes (the header may make the first
-/// one longer; the last may be shorter), for a store that takes a blob in
-/// pieces (memory: one piece, not the whole blob). Returns the byte count
-/// (ScanTrajectorySize). Throws what the sink throws.
-size_t WriteScanTrajectory(const ScanPlan& plan, const nlohmann::json& meta,
-                           const TrajectorySink& sink,
-                           size_t piece_bytes = size_t{1} << 20);
+ private:
+  std::string head_;
+  std::size_t n_;
+  Eigen::Isometry3d X_F_T_[2];
+  std::string buffer_;  // one section of one block
+};
+
+/// A cell check's violation and a robot's statistics as report.json gives
+/// them (angles in degrees, 1-based joints).
+nlohmann::json ViolationJson(const cell::Violation& v);
+nlohmann::json StatsJson(const cell::RobotStats& s);
 
 /// The "cell" and "ultrasound" blocks of a raster job request.
 void ValidateCellAndUltrasound(api::Validator& v);

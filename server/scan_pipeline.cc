@@ -23,6 +23,7 @@
 #include "api/problem.h"
 #include "api/scan_json.h"
 #include "api/trajectory_codec.h"
+#include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/geometry/errors.h"
 #include "engine/planning/raster.h"
@@ -353,17 +354,18 @@ struct CellSetup {
   std::shared_ptr<hw::PointSource> points;
 };
 
-/// Consumes plan.dual and plan.triggers. The cell reads its points back from
-/// trajectory.bin as it runs (StoredTrajectorySource), so that neither the
-/// paired trajectory nor the programs are ever whole in memory; a server
-/// without a database file (in memory) holds the points instead.
+/// Consumes plan.triggers. The cell reads its points back from
+/// trajectory.bin as it runs (StoredTrajectorySource), so that the programs
+/// are never whole in memory (nor was the paired trajectory, which planning
+/// computed a block at a time); a server without a database file (in memory)
+/// holds the points instead.
 CellSetup CellConfig(storage::Database& db, const std::string& job_id,
                      ScanPlan& plan, const nlohmann::json& request) {
   CellSetup setup_out;
   hw::EmulatedCellConfig& c = setup_out.config;
-  hw::CheckCellPlan(plan.cell, plan.dual, plan.scan.speed_mm_per_s);
-  const std::size_t points = plan.dual.points.size();
-  plan.dual = cell::DualTrajectory{};
+  // What hw::CheckCellPlan found in the plan's points as they were planned.
+  if (plan.motion_error) std::rethrow_exception(plan.motion_error);
+  const std::size_t points = plan.points;
   std::vector<bool> triggers;
   triggers.swap(plan.triggers);
   if (storage::ScanFiles(db.filename()).enabled()) {
@@ -786,13 +788,23 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
-  // The paired trajectory and a trigger bit a point; the raster's points
+  // A trigger bit a point; one block of paired points, its collisions and
+  // one section of its encoding (PlanRasterScan), the pairing's sampled
+  // points and the piece the spill file is copied in; the raster's points
   // two lines at a time (planning::RasterPointReader), its lines.
   const double line_points = raster.lines > 0 ? points / raster.lines : 0.0;
-  m.planning = points * (sizeof(cell::PairedPoint) + 1.0 / 8.0) +
-               2.0 * line_points *
-                   (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
-               raster.lines * sizeof(planning::RasterLine);
+  const auto block = static_cast<std::size_t>(
+      std::min(points, static_cast<double>(kPlanBlockPoints)));
+  m.planning =
+      points / 8.0 +
+      static_cast<double>(block) *
+          (sizeof(cell::PairedPoint) + kScanTrajectoryMaxPointBytes) +
+      static_cast<double>(cell::TrajectoryChecker::BlockBytes(block)) +
+      cell::PairingOptions{}.branch_samples * sizeof(cell::PairedPoint) +
+      static_cast<double>(kSpillCopyPieceBytes) +
+      2.0 * line_points *
+          (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
+      raster.lines * sizeof(planning::RasterLine);
   if (!scan) return m;
   // The controllers run streamed programs: the window, its batch of points
   // read and their decoding, the same at any length, and the trigger bits.
@@ -895,6 +907,11 @@ api::JobMode ScanJobMode() {
         estimate.ascan_bytes +
         estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
     json["disk_bytes"] = disk;
+    // The plan's trajectory.bin, in the database, in the WAL until it is
+    // checkpointed, and in the planner's spill file while it is copied.
+    const std::uint64_t trajectory = EstimateScanTrajectoryBytes(
+        static_cast<std::size_t>(estimate.points + estimate.lead_points));
+    json["trajectory_bytes"] = trajectory;
     CheckJobMemory(
         EstimateJobMemory(
             estimate, /*scan=*/true,
@@ -908,7 +925,8 @@ api::JobMode ScanJobMode() {
     storage::Database& db = context.database();
     ApplyQuota(db, context.limits.max_db_bytes);
     const std::uint64_t free = FreeDiskBytes(db);
-    const auto needed = static_cast<std::uint64_t>(1.1 * disk) + (64u << 20);
+    const auto needed =
+        static_cast<std::uint64_t>(1.1 * disk) + 3 * trajectory + (64u << 20);
     if (free < needed) {
       throw api::ApiError(507, "Insufficient Storage",
                           "the scan needs about " + std::to_string(needed) +
@@ -918,8 +936,9 @@ api::JobMode ScanJobMode() {
           .WithMember("estimate", json);
     }
     if (const auto quota_free = QuotaFreeBytes(db)) {
-      // The WAL is outside the quota: only the records count.
-      const auto quota_needed = static_cast<std::uint64_t>(1.1 * disk);
+      // The WAL is outside the quota: the records and trajectory.bin count.
+      const auto quota_needed =
+          static_cast<std::uint64_t>(1.1 * disk) + trajectory;
       if (*quota_free < quota_needed) {
         throw api::ApiError(
             507, "Insufficient Storage",

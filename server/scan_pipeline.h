@@ -61,11 +61,11 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
 double ActualSamplingPitchMm(const ScanPlan& plan);
 
 /// The cell motion of a planned raster scan read back from the job's stored
-/// trajectory.bin (WriteScanTrajectory) a window of points at a time:
-/// hw::MotionFromCellPlan of the plan it was written from, bit for bit, but
-/// with the paired trajectory already released (a scan job's cell set-up
-/// would otherwise hold both: 296 and 128 bytes a point). Checks nothing of
-/// the points: run hw::CheckCellPlan on the plan first. Throws
+/// trajectory.bin (ScanTrajectoryEncoder) a window of points at a time:
+/// hw::MotionFromCellPlan of the plan it was written from, bit for bit,
+/// without the paired trajectory, which the planner never holds whole.
+/// Checks nothing of the points: the planner ran hw::CheckCellPlanPoints on
+/// them (ScanPlan::motion_error). Throws
 /// StageError("scanning") when the job has no trajectory.bin or it does not
 /// hold `points` points with the positioner angles and the master's and the
 /// slave's joints, and storage::Error when reading fails.
@@ -80,8 +80,9 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
 /// keeps: what grows with the scan, not the server's own memory (libraries,
 /// database caches, about 50 MiB). Each figure is the sum of the arrays that
 /// are alive together at that stage's peak:
-///  - planning: the paired trajectory, every plan point (lead points
-///    included), beside two lines of the raster's points;
+///  - planning: a trigger bit a plan point (lead points included), and one
+///    block of the plan paired, checked and encoded (kPlanBlockPoints)
+///    beside two lines of the raster's points, the same at any length;
 ///  - cell set-up: the streamed programs' window and the batches of points
 ///    it reads (hw::ProgramWindowBytes), the same at any length, and a
 ///    trigger bit a point; with `points_in_memory` (a server without a

@@ -3,12 +3,20 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <span>
+#include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "api/part_json.h"
 #include "api/trajectory_codec.h"
+#include "engine/cell/checks.h"
 #include "storage/artifact_repository.h"
+#include "storage/ids.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
+#include "tests/server/whole_plan.h"
 
 namespace utcell::server {
 namespace {
@@ -84,14 +92,14 @@ TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
   EXPECT_TRUE(artifacts.Get(job.id, "report.json"));
 }
 
-// The StoredTrajectory of a plan, built as the pipeline used to before it
-// wrote the bytes straight from the plan.
+// The StoredTrajectory of a plan's paired trajectory, built field by field.
 api::StoredTrajectory StoredOf(const ScanPlan& plan,
+                               const cell::DualTrajectory& dual,
                                const nlohmann::json& meta) {
   api::StoredTrajectory t;
   t.surface = plan.scan.surface;
   t.meta = meta;
-  const auto& pts = plan.dual.points;
+  const auto& pts = dual.points;
   for (const cell::PairedPoint& pp : pts) {
     t.line.push_back(pp.point.line);
     t.u_mm.push_back(pp.point.u_mm);
@@ -112,9 +120,9 @@ api::StoredTrajectory StoredOf(const ScanPlan& plan,
       // cell::ToolInW.
       Eigen::Isometry3d X_WTM, X_WTS;
       cell::ProbePoses(pts[i].point.X_WP, pts[i].point.thickness_mm,
-                       plan.dual.master_water_path_mm,
-                       plan.dual.slave_water_path_mm, plan.dual.master_roll_rad,
-                       plan.dual.slave_roll_rad, &X_WTM, &X_WTS);
+                       dual.master_water_path_mm, dual.slave_water_path_mm,
+                       dual.master_roll_rad, dual.slave_roll_rad, &X_WTM,
+                       &X_WTS);
       r.X_W_tool.push_back(master ? X_WTM : X_WTS);
     }
     t.robots.push_back(std::move(r));
@@ -122,90 +130,218 @@ api::StoredTrajectory StoredOf(const ScanPlan& plan,
   return t;
 }
 
-// trajectory.bin is written straight from the plan; its bytes are the
-// codec's for the plan's StoredTrajectory, on a box wall (fixed positioner)
-// and all round a tube (the positioner turns per point).
-TEST_F(PlanPipelineTest, StoredTrajectoryIsTheCodecsEncoding) {
+nlohmann::json TubeRequest(const std::string& tube_id) {
+  return {{"mode", "plan"},
+          {"part_id", tube_id},
+          {"scan",
+           {{"surface", "outer"},
+            {"region_mm", {{"u", {1400, 1450}}, {"v", {0, 785.3981633974483}}}},
+            {"scan_axis", "u"},
+            {"step_pitch_mm", 20},
+            {"sampling_pitch_mm", 2}}}};
+}
+
+std::string InsertTube(storage::Database& db) {
   auto decoded = api::DecodePart(nlohmann::json::parse(R"({
       "name": "tube", "material": "gfrp",
       "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
                 "length_mm": 1500, "open_ends": 1}})"));
-  storage::PartRepository parts(db_);
-  const std::string tube_id = parts.Insert(api::ToNewPart(decoded)).id;
-  nlohmann::json tube = {
-      {"mode", "plan"},
-      {"part_id", tube_id},
-      {"scan",
-       {{"surface", "outer"},
-        {"region_mm", {{"u", {1400, 1450}}, {"v", {0, 785.3981633974483}}}},
-        {"scan_axis", "u"},
-        {"step_pitch_mm", 20},
-        {"sampling_pitch_mm", 2}}}};
+  return storage::PartRepository(db).Insert(api::ToNewPart(decoded)).id;
+}
+
+// The planner pairs, solves, checks and encodes the path a block at a time
+// and never holds it whole; what it stores is what the engine gives for the
+// whole path in memory (tests/server/whole_plan.h), bit for bit: the bytes of
+// trajectory.bin are the codec's for that StoredTrajectory, and the report's
+// checks are CheckTrajectory's of it. On a box wall (fixed positioner) and
+// all round a tube (the positioner turns per point), in the planner's blocks
+// and in blocks of 7 points.
+TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
+  const std::string tube_id = InsertTube(db_);
   storage::JobRepository jobs(db_);
-  for (const nlohmann::json& request : {Request(10), tube}) {
-    auto job = jobs.Insert({.mode = "plan",
-                            .request_json = request.dump(),
-                            .part_id = request["part_id"]});
-    JobContext context(
-        *jobs.ClaimNext(), request, db_, [] { return false; },
-        [](const storage::JobRecord&) {});
-    const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/true);
-    storage::ArtifactRepository artifacts(db_);
-    auto blob = artifacts.Get(job.id, "trajectory.bin");
-    ASSERT_TRUE(blob);
-    const std::string bytes(reinterpret_cast<const char*>(blob->data.data()),
-                            blob->data.size());
-    const nlohmann::json meta = api::DecodeTrajectory(bytes).meta;
-    EXPECT_EQ(meta["lines"], plan.raster.lines.size());
-    const std::string expected = api::EncodeTrajectory(StoredOf(plan, meta));
-    EXPECT_EQ(bytes.size(), expected.size());
-    EXPECT_TRUE(bytes == expected) << request["scan"]["surface"];
-    // Decoded in full: the positioner angles and the tool poses are where the
-    // header says they are.
-    const api::StoredTrajectory back = api::DecodeTrajectory(bytes);
-    const api::StoredTrajectory want = StoredOf(plan, meta);
-    EXPECT_EQ(back.positioner_rad, want.positioner_rad);
-    ASSERT_EQ(back.robots.size(), 2u);
-    for (std::size_t r = 0; r < 2; ++r) {
-      EXPECT_EQ(back.robots[r].model, want.robots[r].model);
-      EXPECT_EQ(back.robots[r].joints_rad, want.robots[r].joints_rad);
-      ASSERT_EQ(back.robots[r].X_W_tool.size(), plan.dual.points.size());
-      for (std::size_t i = 0; i < back.robots[r].X_W_tool.size(); ++i)
-        ASSERT_TRUE(back.robots[r].X_W_tool[i].matrix() ==
-                    want.robots[r].X_W_tool[i].matrix())
-            << r << " " << i;
+  for (const nlohmann::json& request : {Request(10), TubeRequest(tube_id)}) {
+    nlohmann::json first_report;
+    for (const std::size_t block : {kPlanBlockPoints, std::size_t{7}}) {
+      SCOPED_TRACE(::testing::Message()
+                   << request["scan"]["surface"] << ", blocks of " << block);
+      auto job = jobs.Insert({.mode = "plan",
+                              .request_json = request.dump(),
+                              .part_id = request["part_id"]});
+      std::vector<std::pair<int64_t, int64_t>> progress;
+      JobContext context(
+          *jobs.ClaimNext(), request, db_, [] { return false; },
+          [&](const storage::JobRecord& r) {
+            progress.emplace_back(r.points_done, r.points_total);
+          });
+      const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/true,
+                                           /*defer_checkpoint=*/false, block);
+      storage::ArtifactRepository artifacts(db_);
+      auto blob = artifacts.Get(job.id, "trajectory.bin");
+      ASSERT_TRUE(blob);
+      const std::string bytes(reinterpret_cast<const char*>(blob->data.data()),
+                              blob->data.size());
+      const nlohmann::json meta = api::DecodeTrajectory(bytes).meta;
+      EXPECT_EQ(meta["lines"], plan.raster.lines.size());
+      const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
+      ASSERT_EQ(plan.points, whole.points.size());
+      const std::string expected =
+          api::EncodeTrajectory(StoredOf(plan, whole, meta));
+      EXPECT_EQ(bytes.size(), expected.size());
+      EXPECT_TRUE(bytes == expected);
+      // The estimate at submission bounds it, with 4 KiB for the header.
+      EXPECT_GE(EstimateScanTrajectoryBytes(plan.points), bytes.size());
+      EXPECT_LE(EstimateScanTrajectoryBytes(plan.points), bytes.size() + 4096);
+      EXPECT_EQ(
+          blob->etag,
+          storage::ContentEtag(std::as_bytes(std::span<const char>(expected))));
+      // Decoded in full: the positioner angles and the tool poses are where
+      // the header says they are.
+      const api::StoredTrajectory back = api::DecodeTrajectory(bytes);
+      EXPECT_EQ(back.positioner_rad.size(), whole.points.size());
+      ASSERT_EQ(back.robots.size(), 2u);
+      EXPECT_EQ(back.robots[1].X_W_tool.size(), whole.points.size());
+
+      // The report's checks are those of the whole path.
+      const auto stored_report = artifacts.Get(job.id, "report.json");
+      ASSERT_TRUE(stored_report);
+      nlohmann::json report = nlohmann::json::parse(
+          std::string(reinterpret_cast<const char*>(stored_report->data.data()),
+                      stored_report->data.size()));
+      const cell::FeasibilityReport checks = cell::CheckTrajectory(
+          plan.cell, whole, {.speed_mm_per_s = plan.scan.speed_mm_per_s});
+      EXPECT_EQ(report["feasible"], checks.feasible());
+      EXPECT_EQ(report["checks"].size(), checks.violations.size());
+      EXPECT_EQ(report["min_clearance_mm"], checks.min_clearance_mm);
+      EXPECT_EQ(report["min_clearance_index"], checks.min_clearance_index);
+      EXPECT_EQ(report["min_clearance_pair"], checks.min_clearance_pair);
+      EXPECT_EQ(report["master"], StatsJson(checks.master));
+      EXPECT_EQ(report["slave"], StatsJson(checks.slave));
+      EXPECT_EQ(report["points"], whole.points.size());
+      for (const char* step : {"postprocess", "second_pass", "pair_and_solve",
+                               "cell_checks", "encode", "store"})
+        EXPECT_TRUE(report["timing_s"].contains(step)) << step;
+      report.erase("timing_s");
+      if (first_report.is_null()) {
+        first_report = report;
+      } else {
+        EXPECT_EQ(report, first_report);
+      }
+
+      // The trigger flags, and none on a line's lead-in and lead-out points.
+      EXPECT_TRUE(plan.triggers == testing::WholeTriggers(plan));
+      std::size_t lead = 0;
+      for (const auto& line : plan.raster.lines)
+        lead += line.count - line.scan_points;
+      EXPECT_EQ(static_cast<std::size_t>(std::count(
+                    plan.triggers.begin(), plan.triggers.end(), false)),
+                lead);
+      EXPECT_TRUE(plan.raster.points.empty());
+      const auto& mid = whole.points[whole.points.size() / 2].point;
+      EXPECT_EQ(plan.mid_point.u_mm, mid.u_mm);
+      EXPECT_EQ(plan.mid_point.v_mm, mid.v_mm);
+      EXPECT_FALSE(plan.motion_error);
+      // The plan's points are the job's progress, a block at a time (the
+      // job context publishes at most every 100 ms, and the last).
+      ASSERT_FALSE(progress.empty());
+      EXPECT_EQ(progress.back(), std::pair(static_cast<int64_t>(plan.points),
+                                           static_cast<int64_t>(plan.points)));
+      EXPECT_TRUE(std::is_sorted(progress.begin(), progress.end()));
     }
-    EXPECT_TRUE(EncodeScanTrajectory(plan, meta) == expected);
-    EXPECT_EQ(ScanTrajectorySize(plan, meta), expected.size());
-    // In pieces: the same bytes, each piece within its bound.
-    std::string pieces;
-    std::size_t count = 0, longest = 0;
-    const std::size_t written = WriteScanTrajectory(
-        plan, meta,
-        [&](std::string_view piece) {
-          pieces.append(piece);
-          ++count;
-          if (count > 1) longest = std::max(longest, piece.size());
-        },
-        4000);
-    EXPECT_EQ(written, expected.size());
-    EXPECT_TRUE(pieces == expected);
-    EXPECT_GT(count, expected.size() / (4000 + 96));
-    EXPECT_LE(longest, 4000u + 96u);
-    // The raster's points are released; their trigger flags are kept: none
-    // on a line's lead-in and lead-out points.
-    EXPECT_EQ(plan.dual.points.size(), plan.triggers.size());
-    EXPECT_TRUE(plan.raster.points.empty());
-    std::size_t lead = 0;
-    for (const auto& line : plan.raster.lines)
-      lead += line.count - line.scan_points;
-    EXPECT_EQ(static_cast<std::size_t>(std::count(plan.triggers.begin(),
-                                                  plan.triggers.end(), false)),
-              lead);
-    const auto& mid = plan.dual.points[plan.dual.points.size() / 2].point;
-    EXPECT_EQ(plan.mid_point.u_mm, mid.u_mm);
-    EXPECT_EQ(plan.mid_point.v_mm, mid.v_mm);
   }
+}
+
+// The encoder on its own: a trajectory given in blocks of any size, in any
+// order, is the codec's encoding of it; a block past the end is refused.
+TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
+  storage::JobRepository jobs(db_);
+  const nlohmann::json request = TubeRequest(InsertTube(db_));
+  jobs.Insert({.mode = "plan",
+               .request_json = request.dump(),
+               .part_id = request["part_id"]});
+  JobContext context(
+      *jobs.ClaimNext(), request, db_, [] { return false; },
+      [](const storage::JobRecord&) {});
+  const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
+  const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
+  const nlohmann::json meta = {{"lines", 3}, {"note", "any meta"}};
+  const std::string expected =
+      api::EncodeTrajectory(StoredOf(plan, whole, meta));
+  const std::size_t n = whole.points.size();
+  for (const std::size_t block : {std::size_t{1}, std::size_t{5}, n}) {
+    ScanTrajectoryEncoder encoder(plan.scan.surface, plan.cell, meta, n);
+    ASSERT_EQ(encoder.size(), expected.size());
+    std::string bytes(encoder.size(), '\xee');
+    const ScanTrajectoryEncoder::Sink sink = [&](uint64_t offset,
+                                                 std::string_view piece) {
+      ASSERT_LE(offset + piece.size(), bytes.size());
+      bytes.replace(offset, piece.size(), piece);
+    };
+    // Last block first: each lands where its points go.
+    std::vector<std::size_t> firsts;
+    for (std::size_t first = 0; first < n; first += block)
+      firsts.push_back(first);
+    for (auto it = firsts.rbegin(); it != firsts.rend(); ++it) {
+      const std::size_t m = std::min(block, n - *it);
+      encoder.WriteBlock(whole, *it, std::span(whole.points).subspan(*it, m),
+                         sink);
+    }
+    encoder.WriteFixed(sink);
+    EXPECT_TRUE(bytes == expected) << "blocks of " << block;
+    EXPECT_THROW(
+        encoder.WriteBlock(whole, n, std::span(whole.points).first(1), sink),
+        std::out_of_range);
+  }
+}
+
+// A stop request is looked at after each block: the plan stops early and
+// stores nothing.
+TEST_F(PlanPipelineTest, AStopRequestEndsThePlanBetweenBlocks) {
+  storage::JobRepository jobs(db_);
+  const nlohmann::json request = Request(10);
+  auto job = jobs.Insert(
+      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
+  int asked = 0;
+  JobContext context(
+      *jobs.ClaimNext(), request, db_, [&] { return ++asked > 3; },
+      [](const storage::JobRecord&) {});
+  EXPECT_THROW(PlanRasterScan(context, /*report_progress=*/true,
+                              /*defer_checkpoint=*/false, 100),
+               Stopped);
+  EXPECT_EQ(asked, 4);
+  storage::ArtifactRepository artifacts(db_);
+  EXPECT_FALSE(artifacts.Stat(job.id, "trajectory.bin"));
+  EXPECT_FALSE(artifacts.Stat(job.id, "report.json"));
+}
+
+// Where the plan cannot spill its trajectory (an in-memory database's
+// temporary directory is missing), the job fails in its planning stage,
+// saying why, and stores nothing.
+TEST_F(PlanPipelineTest, ASpillFileThatCannotBeMadeFailsThePlanningStage) {
+  storage::JobRepository jobs(db_);
+  const nlohmann::json request = Request(10);
+  auto job = jobs.Insert(
+      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
+  JobContext context(
+      *jobs.ClaimNext(), request, db_, [] { return false; },
+      [](const storage::JobRecord&) {});
+  const char* old_tmpdir = std::getenv("TMPDIR");
+  const std::string saved = old_tmpdir != nullptr ? old_tmpdir : "";
+  ::setenv("TMPDIR", "/nonexistent/utcell-spill-test", 1);
+  try {
+    PlanRasterScan(context, /*report_progress=*/true);
+    ADD_FAILURE() << "planned without a spill file";
+  } catch (const StageError& e) {
+    EXPECT_EQ(e.stage(), "planning");
+    EXPECT_NE(std::string(e.what()).find("spilled"), std::string::npos)
+        << e.what();
+    EXPECT_EQ(e.extra()["reason"], "io_error");
+  }
+  if (old_tmpdir != nullptr) {
+    ::setenv("TMPDIR", saved.c_str(), 1);
+  } else {
+    ::unsetenv("TMPDIR");
+  }
+  EXPECT_FALSE(storage::ArtifactRepository(db_).Stat(job.id, "trajectory.bin"));
 }
 
 }  // namespace

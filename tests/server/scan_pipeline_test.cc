@@ -18,6 +18,7 @@
 #include "storage/part_repository.h"
 #include "storage/scan_file.h"
 #include "storage/scan_repository.h"
+#include "tests/server/whole_plan.h"
 #include "tests/storage/temp_dir.h"
 
 namespace utcell::server {
@@ -91,6 +92,10 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   EXPECT_EQ(estimate["ascan_bytes"], 5 * 41 * 400 * 2);
   EXPECT_EQ(estimate["disk_bytes"],
             5 * 41 * (400 * 2 + static_cast<int>(storage::kScanRecordBytes)));
+  // trajectory.bin: 412 bytes a plan point (lead points too) and its header.
+  EXPECT_GE(estimate["trajectory_bytes"].get<double>(), 5 * 41 * 412.0);
+  EXPECT_LT(estimate["trajectory_bytes"].get<double>(),
+            2 * 5 * 41 * 412.0 + 8192);
   // The memory estimate by stage; its peak is the largest.
   const nlohmann::json& memory = estimate["memory"];
   double largest = 0;
@@ -172,9 +177,9 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   const JobMemoryEstimate a = EstimateJobMemory(raster, true, 1024, false);
   const JobMemoryEstimate b = EstimateJobMemory(twice, true, 1024, false);
   const JobMemoryEstimate z = EstimateJobMemory(none, true, 1024, false);
-  EXPECT_DOUBLE_EQ(b.planning, 2 * a.planning);
+  // Planning holds a trigger bit a point beside one block of the plan.
+  EXPECT_DOUBLE_EQ(b.planning - a.planning, 102'000 / 8.0);
   EXPECT_DOUBLE_EQ(b.imaging, 2 * a.imaging);
-  EXPECT_EQ(z.planning, 0);
   EXPECT_GT(z.scanning, 1024 * 4000);  // the buffers, at least one chunk's
   EXPECT_GE(z.cell_setup, static_cast<double>(hw::ProgramWindowBytes()));
   // A trigger bit a point beside the constant parts.
@@ -185,18 +190,27 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
       EstimateJobMemory(raster, true, 1024, true);
   EXPECT_DOUBLE_EQ(in_memory.cell_setup - a.cell_setup,
                    102'000.0 * sizeof(hw::PlannedPoint));
-  // The paired trajectory and the triggers a point; the raster two lines at
-  // a time.
+  // The triggers a point; a block of paired points, their collisions and
+  // encoding, the pairing's samples and the spill file's copy piece; the
+  // raster two lines at a time.
   planning::RasterEstimate with_lines = raster;
   with_lines.lines = 100;
   const JobMemoryEstimate lined =
       EstimateJobMemory(with_lines, true, 1024, false);
+  const double block = kPlanBlockPoints;
   EXPECT_DOUBLE_EQ(
       lined.planning,
-      102'000 * (sizeof(cell::PairedPoint) + 0.125) +
+      102'000 * 0.125 +
+          block * (sizeof(cell::PairedPoint) + kScanTrajectoryMaxPointBytes) +
+          static_cast<double>(
+              cell::TrajectoryChecker::BlockBytes(kPlanBlockPoints)) +
+          64 * sizeof(cell::PairedPoint) +
+          static_cast<double>(kSpillCopyPieceBytes) +
           2 * 1020 *
               (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
           100 * sizeof(planning::RasterLine));
+  // Well under what the 102 k paired points alone took before (30 MB).
+  EXPECT_LT(lined.planning, 8e6);
   EXPECT_EQ(a.peak(),
             std::max({a.planning, a.cell_setup, a.scanning, a.imaging}));
   const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024, false);
@@ -551,9 +565,10 @@ TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
         [](const storage::JobRecord&) {});
     const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
     const double speed = plan.scan.speed_mm_per_s;
-    const hw::PlannedMotion want =
-        hw::MotionFromCellPlan(plan.cell, plan.dual, speed);
-    const std::size_t n = plan.dual.points.size();
+    // The paired trajectory computed whole, which the planner never holds.
+    const hw::PlannedMotion want = hw::MotionFromCellPlan(
+        plan.cell, testing::WholeTrajectory(plan), speed);
+    const std::size_t n = plan.points;
     const hw::PlannedMotion got =
         MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed);
     EXPECT_EQ(got.positioner.has_value(),

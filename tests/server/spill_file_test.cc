@@ -1,0 +1,89 @@
+#include "server/spill_file.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace utcell::server {
+namespace {
+
+std::span<const std::byte> Bytes(const std::string& s) {
+  return std::as_bytes(std::span<const char>(s));
+}
+
+std::string Read(const SpillFile& f, std::uint64_t offset, std::size_t n) {
+  std::string out(n, '?');
+  f.ReadAt(offset, std::as_writable_bytes(std::span<char>(out)));
+  return out;
+}
+
+class SpillFileTest : public ::testing::Test {
+ protected:
+  SpillFileTest()
+      : dir_(std::filesystem::temp_directory_path() /
+             ("utcell-spill-test-" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(dir_);
+  }
+  ~SpillFileTest() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+// Written out of order, the bytes read back in order; a gap reads as zeros;
+// the file has no name in its directory at any time.
+TEST_F(SpillFileTest, WritesAtOffsetsAndReadsBackInOrder) {
+  SpillFile f(dir_);
+  EXPECT_TRUE(std::filesystem::is_empty(dir_));
+  f.WriteAt(10, Bytes("world"));
+  f.WriteAt(0, Bytes("hello"));
+  EXPECT_EQ(f.size(), 15u);
+  EXPECT_EQ(Read(f, 0, 5), "hello");
+  EXPECT_EQ(Read(f, 5, 5), std::string(5, '\0'));
+  EXPECT_EQ(Read(f, 10, 5), "world");
+  f.WriteAt(3, Bytes("LO"));  // overwrite inside
+  EXPECT_EQ(Read(f, 0, 5), "helLO");
+  EXPECT_EQ(f.size(), 15u);
+  // Past the end of what was written.
+  EXPECT_THROW(Read(f, 12, 4), std::out_of_range);
+  EXPECT_THROW(Read(f, 16, 0), std::out_of_range);
+  EXPECT_EQ(Read(f, 15, 0), "");
+  // Several MiB, in pieces out of order, as a trajectory's sections grow.
+  SpillFile big(dir_);
+  const std::size_t piece = 1 << 16, pieces = 64;
+  for (std::size_t k = pieces; k-- > 0;)
+    big.WriteAt(k * piece,
+                Bytes(std::string(piece, static_cast<char>('a' + k % 26))));
+  for (std::size_t k = 0; k < pieces; ++k)
+    ASSERT_EQ(Read(big, k * piece, piece),
+              std::string(piece, static_cast<char>('a' + k % 26)));
+  SpillFile moved = std::move(big);
+  EXPECT_EQ(moved.size(), piece * pieces);
+  EXPECT_EQ(Read(moved, 0, 1), "a");
+  EXPECT_TRUE(std::filesystem::is_empty(dir_));
+}
+
+TEST_F(SpillFileTest, AMissingDirectoryIsAnErrorNamingIt) {
+  try {
+    SpillFile f(dir_ / "missing");
+    ADD_FAILURE() << "a spill file in a missing directory";
+  } catch (const std::system_error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos);
+  }
+}
+
+TEST(SpillDirectoryFor, TheDatabasesDirectoryOrTheTemporaryOne) {
+  EXPECT_EQ(SpillDirectoryFor("/var/lib/utcell/utcell.db"),
+            std::filesystem::path("/var/lib/utcell"));
+  EXPECT_EQ(SpillDirectoryFor("utcell.db"), std::filesystem::path("."));
+  for (const char* memory : {"", ":memory:", "file:x?mode=memory"})
+    EXPECT_EQ(SpillDirectoryFor(memory),
+              std::filesystem::temp_directory_path());
+}
+
+}  // namespace
+}  // namespace utcell::server
