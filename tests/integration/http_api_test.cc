@@ -2,6 +2,9 @@
 // endpoints, error mapping and the HTTP front end's limits.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include "server_process.h"
 
 namespace utcell::testing {
@@ -26,13 +29,20 @@ TEST_F(HttpApi, HealthzMetricsAndOpenApi) {
   auto health = client_->Get("/healthz");
   EXPECT_EQ(health.status, 200);
   EXPECT_EQ(health.Json()["status"], "ok");
+  // A request is counted when its response has been written, which may be
+  // just after the client has read it: a pipelined /metrics can be rendered
+  // first. Asked again for at most 2 s.
+  const std::string counted =
+      R"(utcell_http_requests_total{method="GET",route="/healthz",status="200"} 1)";
   auto metrics = client_->Get("/metrics");
+  for (int attempt = 0;
+       attempt < 100 && metrics.body.find(counted) == std::string::npos;
+       ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    metrics = client_->Get("/metrics");
+  }
   EXPECT_EQ(metrics.status, 200);
-  EXPECT_NE(
-      metrics.body.find(
-          R"(utcell_http_requests_total{method="GET",route="/healthz",status="200"} 1)"),
-      std::string::npos)
-      << metrics.body;
+  EXPECT_NE(metrics.body.find(counted), std::string::npos) << metrics.body;
   auto doc = client_->Get("/api/v1/openapi.json");
   ASSERT_EQ(doc.status, 200);
   auto json = doc.Json();
