@@ -215,8 +215,10 @@ void RegisterCscanRoutes(Router& router, ApiContext& context) {
                 nlohmann::json::parse(job.request_json);
             const parts::Surface& surface = part->GetSurface(
                 stored.at("scan").at("surface").get<std::string>());
-            const imaging::ColoredMesh mesh = imaging::BuildCscanMesh(
-                grid, surface, RenderOptions(view, job.id));
+            // A row at a time: the response holds the encoding, not also
+            // the mesh.
+            imaging::CscanMeshRows mesh(grid, surface,
+                                        RenderOptions(view, job.id));
             return glb ? imaging::EncodeGlb(mesh) : imaging::EncodePly(mesh);
           });
         });

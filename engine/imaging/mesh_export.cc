@@ -8,6 +8,8 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "engine/geometry/errors.h"
 
@@ -17,14 +19,9 @@ namespace {
 static_assert(std::endian::native == std::endian::little,
               "the PLY and glTF writers copy little-endian memory as is");
 
-void CheckMesh(const ColoredMesh& mesh) {
-  const std::size_t n = mesh.positions_W.size();
-  if (n == 0 || mesh.triangles.empty()) {
+void CheckMesh(const MeshSource& mesh) {
+  if (mesh.vertices() == 0 || mesh.triangles() == 0) {
     throw InvalidArgument("mesh", "the mesh has no vertex or no triangle");
-  }
-  if (mesh.normals_W.size() != n || mesh.colors_rgb.size() != n) {
-    throw InvalidArgument("mesh",
-                          "positions, normals and colours differ in size");
   }
 }
 
@@ -38,9 +35,9 @@ std::string Float(float v) {
 
 namespace {
 
-ColoredMesh BuildMesh(const Cscan& cscan, const SurfaceMap& map,
-                      const CscanRenderOptions& colours, bool close_v,
-                      bool flip) {
+// What every mesh of a C-scan checks first; returns the cell count.
+std::size_t CheckMeshInputs(const Cscan& cscan, const SurfaceMap& map,
+                            bool close_v) {
   const GridSpec& g = cscan.grid;
   ValidateGridSpec(g);
   if (g.width < 2) {
@@ -58,6 +55,69 @@ ColoredMesh BuildMesh(const Cscan& cscan, const SurfaceMap& map,
                       " values for " + std::to_string(n) + " cells");
   }
   if (!map) throw InvalidArgument("map", "the surface map is empty");
+  return n;
+}
+
+// The vertex of cell (r, c): the surface at the cell centre, in float.
+std::array<float, 3> CellVertex(const Cscan& cscan, const SurfaceMap& map,
+                                int r, int c) {
+  const Eigen::Vector3d p = map(cscan.u_mm(c), cscan.v_mm(r));
+  if (!p.allFinite()) {
+    throw InvalidArgument("map",
+                          "the surface map gave a non-finite point "
+                          "at u = " +
+                              std::to_string(cscan.u_mm(c)) + " mm, v = " +
+                              std::to_string(cscan.v_mm(r)) + " mm");
+  }
+  return {static_cast<float>(p.x()), static_cast<float>(p.y()),
+          static_cast<float>(p.z())};
+}
+
+std::array<std::uint8_t, 3> CellColor(double v, double lo, double hi,
+                                      Palette palette) {
+  const cv::Vec3b bgr = std::isnan(v)
+                            ? kNoDataColor
+                            : PaletteColor(palette, (v - lo) / (hi - lo));
+  return {bgr[2], bgr[1], bgr[0]};
+}
+
+// The two triangles of the quad of cells (q, c), (q, c + 1), (q1, c),
+// (q1, c + 1), counter-clockwise seen from du × dv (or the other way with
+// `flip`).
+std::array<std::array<std::uint32_t, 3>, 2> QuadTriangles(int width, int q,
+                                                          int q1, int c,
+                                                          bool flip) {
+  const auto a = static_cast<std::uint32_t>(q * width + c);
+  const auto b = a + 1;                                       // +u
+  const auto d = static_cast<std::uint32_t>(q1 * width + c);  // +v
+  const auto e = d + 1;
+  if (flip) return {{{a, e, b}, {a, d, e}}};
+  return {{{a, b, e}, {a, e, d}}};
+}
+
+// The vector whose direction is a triangle's normal and whose length is
+// twice its area.
+Eigen::Vector3d TriangleNormal(const std::array<float, 3>& p0,
+                               const std::array<float, 3>& p1,
+                               const std::array<float, 3>& p2) {
+  const Eigen::Vector3d a(p0[0], p0[1], p0[2]);
+  return (Eigen::Vector3d(p1[0], p1[1], p1[2]) - a)
+      .cross(Eigen::Vector3d(p2[0], p2[1], p2[2]) - a);
+}
+
+std::array<float, 3> UnitOrZero(const Eigen::Vector3d& sum) {
+  const double len = sum.norm();
+  if (!(len > 0.0)) return {0.0f, 0.0f, 0.0f};
+  const Eigen::Vector3d u = sum / len;
+  return {static_cast<float>(u.x()), static_cast<float>(u.y()),
+          static_cast<float>(u.z())};
+}
+
+ColoredMesh BuildMesh(const Cscan& cscan, const SurfaceMap& map,
+                      const CscanRenderOptions& colours, bool close_v,
+                      bool flip) {
+  const GridSpec& g = cscan.grid;
+  const std::size_t n = CheckMeshInputs(cscan, map, close_v);
   const auto [lo, hi] = CscanColorRange(cscan, colours);
 
   ColoredMesh mesh;
@@ -68,22 +128,8 @@ ColoredMesh BuildMesh(const Cscan& cscan, const SurfaceMap& map,
   for (int r = 0; r < g.height; ++r) {
     for (int c = 0; c < g.width; ++c) {
       const std::size_t k = static_cast<std::size_t>(r) * g.width + c;
-      const Eigen::Vector3d p = map(cscan.u_mm(c), cscan.v_mm(r));
-      if (!p.allFinite()) {
-        throw InvalidArgument("map",
-                              "the surface map gave a non-finite point "
-                              "at u = " +
-                                  std::to_string(cscan.u_mm(c)) + " mm, v = " +
-                                  std::to_string(cscan.v_mm(r)) + " mm");
-      }
-      mesh.positions_W[k] = {static_cast<float>(p.x()),
-                             static_cast<float>(p.y()),
-                             static_cast<float>(p.z())};
-      const double v = cscan.values[k];
-      const cv::Vec3b bgr =
-          std::isnan(v) ? kNoDataColor
-                        : PaletteColor(colours.palette, (v - lo) / (hi - lo));
-      mesh.colors_rgb[k] = {bgr[2], bgr[1], bgr[0]};
+      mesh.positions_W[k] = CellVertex(cscan, map, r, c);
+      mesh.colors_rgb[k] = CellColor(cscan.values[k], lo, hi, colours.palette);
     }
   }
   const int quad_rows = close_v ? g.height : g.height - 1;
@@ -92,41 +138,60 @@ ColoredMesh BuildMesh(const Cscan& cscan, const SurfaceMap& map,
   for (int r = 0; r < quad_rows; ++r) {
     const int r1 = (r + 1) % g.height;
     for (int c = 0; c + 1 < g.width; ++c) {
-      const auto a = static_cast<std::uint32_t>(r * g.width + c);
-      const auto b = a + 1;                                         // +u
-      const auto d = static_cast<std::uint32_t>(r1 * g.width + c);  // +v
-      const auto e = d + 1;
-      // Counter-clockwise seen from du × dv.
-      if (flip) {
-        mesh.triangles.push_back({a, e, b});
-        mesh.triangles.push_back({a, d, e});
-      } else {
-        mesh.triangles.push_back({a, b, e});
-        mesh.triangles.push_back({a, e, d});
-      }
+      for (const auto& t : QuadTriangles(g.width, r, r1, c, flip))
+        mesh.triangles.push_back(t);
     }
   }
-  // Area-weighted vertex normals (the cross product's length is twice the
-  // area), accumulated in double and normalised once.
+  // Area-weighted vertex normals, accumulated in double in triangle order
+  // and normalised once.
   std::vector<Eigen::Vector3d> acc(n, Eigen::Vector3d::Zero());
-  auto point = [&](std::uint32_t i) {
-    const auto& q = mesh.positions_W[i];
-    return Eigen::Vector3d(q[0], q[1], q[2]);
-  };
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d p0 = point(t[0]);
-    const Eigen::Vector3d nrm = (point(t[1]) - p0).cross(point(t[2]) - p0);
+    const Eigen::Vector3d nrm = TriangleNormal(
+        mesh.positions_W[t[0]], mesh.positions_W[t[1]], mesh.positions_W[t[2]]);
     for (std::uint32_t i : t) acc[i] += nrm;
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    const double len = acc[i].norm();
-    if (len > 0.0) {
-      const Eigen::Vector3d u = acc[i] / len;
-      mesh.normals_W[i] = {static_cast<float>(u.x()), static_cast<float>(u.y()),
-                           static_cast<float>(u.z())};
-    }
-  }
+  for (std::size_t i = 0; i < n; ++i) mesh.normals_W[i] = UnitOrZero(acc[i]);
   return mesh;
+}
+
+// How a parts::Surface is meshed: its map with the cell centres up to half a
+// pitch outside its bounds clamped onto them, whether the mesh closes in v,
+// and which way the triangles wind.
+struct SurfaceMesh {
+  SurfaceMap map;
+  bool close = false;
+  bool flip = false;
+};
+
+SurfaceMesh SurfaceMeshOf(const Cscan& cscan, const parts::Surface& surface) {
+  const parts::UvBounds b = surface.bounds();
+  const GridSpec& g = cscan.grid;
+  ValidateGridSpec(g);
+  const double tol_u = 0.5 * g.pitch_u_mm + 1e-9;
+  const double tol_v = 0.5 * g.pitch_v_mm + 1e-9;
+  SurfaceMesh out;
+  out.map = [b, tol_u, tol_v, &surface](double u, double v) {
+    if (u < b.u_min_mm && u > b.u_min_mm - tol_u) u = b.u_min_mm;
+    if (u > b.u_max_mm && u < b.u_max_mm + tol_u) u = b.u_max_mm;
+    if (!b.v_periodic) {
+      if (v < b.v_min_mm && v > b.v_min_mm - tol_v) v = b.v_min_mm;
+      if (v > b.v_max_mm && v < b.v_max_mm + tol_v) v = b.v_max_mm;
+    }
+    return surface.Evaluate(u, v).p_W;
+  };
+  if (b.v_periodic) {
+    const double period = b.v_max_mm - b.v_min_mm;
+    out.close = std::abs(g.height * g.pitch_v_mm - period) <= 1e-6 * period;
+  }
+  // Wind the triangles so their normals agree with the surface's outward
+  // normal (the tube's chart has du × dv pointing inward), judged at the
+  // grid's centre cell.
+  const double uc = cscan.u_mm(g.width / 2), vc = cscan.v_mm(g.height / 2);
+  const parts::SurfacePoint sp = surface.Evaluate(
+      std::clamp(uc, b.u_min_mm, b.u_max_mm),
+      b.v_periodic ? vc : std::clamp(vc, b.v_min_mm, b.v_max_mm));
+  out.flip = sp.du_W.cross(sp.dv_W).dot(sp.n_W) < 0.0;
+  return out;
 }
 
 }  // namespace
@@ -138,34 +203,175 @@ ColoredMesh BuildCscanMesh(const Cscan& cscan, const SurfaceMap& map,
 
 ColoredMesh BuildCscanMesh(const Cscan& cscan, const parts::Surface& surface,
                            const CscanRenderOptions& colours) {
-  const parts::UvBounds b = surface.bounds();
-  const GridSpec& g = cscan.grid;
-  ValidateGridSpec(g);
-  const double tol_u = 0.5 * g.pitch_u_mm + 1e-9;
-  const double tol_v = 0.5 * g.pitch_v_mm + 1e-9;
-  const SurfaceMap map = [&](double u, double v) {
-    if (u < b.u_min_mm && u > b.u_min_mm - tol_u) u = b.u_min_mm;
-    if (u > b.u_max_mm && u < b.u_max_mm + tol_u) u = b.u_max_mm;
-    if (!b.v_periodic) {
-      if (v < b.v_min_mm && v > b.v_min_mm - tol_v) v = b.v_min_mm;
-      if (v > b.v_max_mm && v < b.v_max_mm + tol_v) v = b.v_max_mm;
+  const SurfaceMesh m = SurfaceMeshOf(cscan, surface);
+  return BuildMesh(cscan, m.map, colours, m.close, m.flip);
+}
+
+struct CscanMeshRows::Setup {
+  SurfaceMap map;
+  bool close_v = false;
+  bool flip = false;
+};
+
+CscanMeshRows::CscanMeshRows(const Cscan& cscan, SurfaceMap map,
+                             const CscanRenderOptions& colours, bool close_v)
+    : CscanMeshRows(cscan, Setup{std::move(map), close_v, false}, colours) {}
+
+CscanMeshRows::CscanMeshRows(const Cscan& cscan, const parts::Surface& surface,
+                             const CscanRenderOptions& colours)
+    : CscanMeshRows(
+          cscan,
+          [&] {
+            SurfaceMesh m = SurfaceMeshOf(cscan, surface);
+            return Setup{std::move(m.map), m.close, m.flip};
+          }(),
+          colours) {}
+
+CscanMeshRows::CscanMeshRows(const Cscan& cscan, Setup setup,
+                             const CscanRenderOptions& colours)
+    : cscan_(cscan),
+      map_(std::move(setup.map)),
+      close_v_(setup.close_v),
+      flip_(setup.flip),
+      palette_(colours.palette) {
+  CheckMeshInputs(cscan_, map_, close_v_);
+  std::tie(lo_, hi_) = CscanColorRange(cscan_, colours);
+}
+
+std::size_t CscanMeshRows::vertices() const {
+  return static_cast<std::size_t>(cscan_.grid.width) * cscan_.grid.height;
+}
+
+std::size_t CscanMeshRows::vertex_blocks() const {
+  return static_cast<std::size_t>(cscan_.grid.height);
+}
+
+std::size_t CscanMeshRows::triangle_blocks() const {
+  return static_cast<std::size_t>(close_v_ ? cscan_.grid.height
+                                           : cscan_.grid.height - 1);
+}
+
+std::size_t CscanMeshRows::triangles() const {
+  return triangle_blocks() * 2 *
+         static_cast<std::size_t>(cscan_.grid.width - 1);
+}
+
+std::span<const std::array<float, 3>> CscanMeshRows::PositionRow(int r) {
+  ++clock_;
+  for (CachedRow& row : cache_) {
+    if (row.row == r) {
+      row.used = clock_;
+      return row.positions;
     }
-    return surface.Evaluate(u, v).p_W;
-  };
-  bool close = false;
-  if (b.v_periodic) {
-    const double period = b.v_max_mm - b.v_min_mm;
-    close = std::abs(g.height * g.pitch_v_mm - period) <= 1e-6 * period;
   }
-  // Wind the triangles so their normals agree with the surface's outward
-  // normal (the tube's chart has du × dv pointing inward), judged at the
-  // grid's centre cell.
-  const double uc = cscan.u_mm(g.width / 2), vc = cscan.v_mm(g.height / 2);
-  const parts::SurfacePoint sp = surface.Evaluate(
-      std::clamp(uc, b.u_min_mm, b.u_max_mm),
-      b.v_periodic ? vc : std::clamp(vc, b.v_min_mm, b.v_max_mm));
-  const bool flip = sp.du_W.cross(sp.dv_W).dot(sp.n_W) < 0.0;
-  return BuildMesh(cscan, map, colours, close, flip);
+  CachedRow& slot = *std::min_element(
+      cache_.begin(), cache_.end(),
+      [](const CachedRow& a, const CachedRow& b) { return a.used < b.used; });
+  const int width = cscan_.grid.width;
+  slot.row = -1;  // until filled: a throwing map leaves no half row
+  slot.positions.resize(static_cast<std::size_t>(width));
+  for (int c = 0; c < width; ++c)
+    slot.positions[c] = CellVertex(cscan_, map_, r, c);
+  slot.row = r;
+  slot.used = clock_;
+  return slot.positions;
+}
+
+MeshVertexBlock CscanMeshRows::Vertices(std::size_t b, unsigned attributes) {
+  const GridSpec& g = cscan_.grid;
+  const int width = g.width, height = g.height;
+  const int r = static_cast<int>(b);
+  MeshVertexBlock out;
+  if (attributes & kMeshPositions) {
+    const auto row = PositionRow(r);
+    positions_.assign(row.begin(), row.end());
+    out.positions = positions_;
+  }
+  if (attributes & kMeshColors) {
+    colors_.resize(static_cast<std::size_t>(width));
+    for (int c = 0; c < width; ++c)
+      colors_[c] =
+          CellColor(cscan_.values[static_cast<std::size_t>(r) * width + c], lo_,
+                    hi_, palette_);
+    out.colors = colors_;
+  }
+  if (attributes & kMeshNormals) {
+    // The quad rows with a triangle at this row, in BuildMesh's triangle
+    // order: the one below it (q = r − 1, as its +v side; closed in v, row
+    // 0's is the last quad row) and its own (q = r).
+    const int quad_rows = static_cast<int>(triangle_blocks());
+    std::array<int, 2> quads{};
+    int count = 0;
+    const int below = r >= 1 ? r - 1 : (close_v_ ? height - 1 : -1);
+    if (below >= 0) quads[count++] = below;
+    if (r < quad_rows) quads[count++] = r;
+    if (count == 2 && quads[0] > quads[1]) std::swap(quads[0], quads[1]);
+    std::vector<Eigen::Vector3d> acc(static_cast<std::size_t>(width),
+                                     Eigen::Vector3d::Zero());
+    for (int k = 0; k < count; ++k) {
+      const int q = quads[k];
+      const int q1 = (q + 1) % height;
+      // Both rows' positions: the cache holds four rows, and this needs two
+      // at a time.
+      const auto lower = PositionRow(q);
+      const auto upper = PositionRow(q1);
+      const auto point = [&](std::uint32_t i) -> const std::array<float, 3>& {
+        const int row = static_cast<int>(i / width);
+        return row == q ? lower[i % width] : upper[i % width];
+      };
+      for (int c = 0; c + 1 < width; ++c) {
+        for (const auto& t : QuadTriangles(width, q, q1, c, flip_)) {
+          const auto in_row = [&](std::uint32_t i) {
+            return static_cast<int>(i / width) == r;
+          };
+          if (!in_row(t[0]) && !in_row(t[1]) && !in_row(t[2])) continue;
+          const Eigen::Vector3d nrm =
+              TriangleNormal(point(t[0]), point(t[1]), point(t[2]));
+          for (std::uint32_t i : t) {
+            if (in_row(i)) acc[i % width] += nrm;
+          }
+        }
+      }
+    }
+    normals_.resize(static_cast<std::size_t>(width));
+    for (int c = 0; c < width; ++c) normals_[c] = UnitOrZero(acc[c]);
+    out.normals = normals_;
+  }
+  return out;
+}
+
+std::span<const std::array<std::uint32_t, 3>> CscanMeshRows::Triangles(
+    std::size_t b) {
+  const int width = cscan_.grid.width;
+  const int q = static_cast<int>(b);
+  const int q1 = (q + 1) % cscan_.grid.height;
+  triangles_.clear();
+  for (int c = 0; c + 1 < width; ++c) {
+    for (const auto& t : QuadTriangles(width, q, q1, c, flip_))
+      triangles_.push_back(t);
+  }
+  return triangles_;
+}
+
+ColoredMeshSource::ColoredMeshSource(const ColoredMesh& mesh) : mesh_(mesh) {
+  const std::size_t n = mesh.positions_W.size();
+  if (mesh.normals_W.size() != n || mesh.colors_rgb.size() != n) {
+    throw InvalidArgument("mesh",
+                          "positions, normals and colours differ in size");
+  }
+}
+
+MeshVertexBlock ColoredMeshSource::Vertices(std::size_t, unsigned attributes) {
+  MeshVertexBlock out;
+  if (attributes & kMeshPositions) out.positions = mesh_.positions_W;
+  if (attributes & kMeshNormals) out.normals = mesh_.normals_W;
+  if (attributes & kMeshColors) out.colors = mesh_.colors_rgb;
+  return out;
+}
+
+std::span<const std::array<std::uint32_t, 3>> ColoredMeshSource::Triangles(
+    std::size_t) {
+  return mesh_.triangles;
 }
 
 namespace {
@@ -212,18 +418,18 @@ class PieceWriter {
   std::size_t written_ = 0;
 };
 
-std::string PlyHeader(const ColoredMesh& mesh) {
+std::string PlyHeader(const MeshSource& mesh) {
   CheckMesh(mesh);
   return "ply\nformat binary_little_endian 1.0\n"
          "comment utcell C-scan on the scanned surface\n"
          "comment units mm, frame W (part)\n"
          "element vertex " +
-         std::to_string(mesh.positions_W.size()) +
+         std::to_string(mesh.vertices()) +
          "\nproperty float x\nproperty float y\nproperty float z\n"
          "property float nx\nproperty float ny\nproperty float nz\n"
          "property uchar red\nproperty uchar green\nproperty uchar blue\n"
          "element face " +
-         std::to_string(mesh.triangles.size()) +
+         std::to_string(mesh.triangles()) +
          "\nproperty list uchar int vertex_indices\nend_header\n";
 }
 
@@ -236,10 +442,10 @@ struct GlbLayout {
   std::size_t total = 0;
 };
 
-GlbLayout GlbLayoutOf(const ColoredMesh& mesh) {
+GlbLayout GlbLayoutOf(MeshSource& mesh) {
   CheckMesh(mesh);
-  const std::size_t n = mesh.positions_W.size();
-  const std::size_t m = mesh.triangles.size();
+  const std::size_t n = mesh.vertices();
+  const std::size_t m = mesh.triangles();
   if (n > std::numeric_limits<std::uint32_t>::max() / 12 ||
       m > std::numeric_limits<std::uint32_t>::max() / 16) {
     throw InvalidArgument("mesh", "the mesh is too large for one glTF buffer");
@@ -256,10 +462,12 @@ GlbLayout GlbLayoutOf(const ColoredMesh& mesh) {
     mn[a] = std::numeric_limits<float>::infinity();
     mx[a] = -mn[a];
   }
-  for (const auto& p : mesh.positions_W) {
-    for (int a = 0; a < 3; ++a) {
-      mn[a] = std::min(mn[a], p[a]);
-      mx[a] = std::max(mx[a], p[a]);
+  for (std::size_t b = 0; b < mesh.vertex_blocks(); ++b) {
+    for (const auto& p : mesh.Vertices(b, kMeshPositions).positions) {
+      for (int a = 0; a < 3; ++a) {
+        mn[a] = std::min(mn[a], p[a]);
+        mx[a] = std::max(mx[a], p[a]);
+      }
     }
   }
   const std::string N = std::to_string(n);
@@ -331,37 +539,35 @@ std::vector<std::uint8_t> Collect(
 
 }  // namespace
 
-std::size_t PlySize(const ColoredMesh& mesh) {
-  return PlyHeader(mesh).size() + mesh.positions_W.size() * 27 +
-         mesh.triangles.size() * 13;
+std::size_t PlySize(const MeshSource& mesh) {
+  return PlyHeader(mesh).size() + mesh.vertices() * 27 + mesh.triangles() * 13;
 }
 
-void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes) {
+void WritePly(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
   const std::string header = PlyHeader(mesh);
   PieceWriter out(sink, piece_bytes);
   out.Text(header);
-  for (std::size_t i = 0; i < mesh.positions_W.size(); ++i) {
-    for (float f : mesh.positions_W[i]) out.Raw(f);
-    for (float f : mesh.normals_W[i]) out.Raw(f);
-    out.Bytes(mesh.colors_rgb[i]);
+  for (std::size_t b = 0; b < mesh.vertex_blocks(); ++b) {
+    const MeshVertexBlock v =
+        mesh.Vertices(b, kMeshPositions | kMeshNormals | kMeshColors);
+    for (std::size_t i = 0; i < v.positions.size(); ++i) {
+      for (float f : v.positions[i]) out.Raw(f);
+      for (float f : v.normals[i]) out.Raw(f);
+      out.Bytes(v.colors[i]);
+    }
   }
-  for (const auto& t : mesh.triangles) {
-    out.Raw(std::uint8_t{3});
-    for (std::uint32_t i : t) out.Raw(static_cast<std::int32_t>(i));
+  for (std::size_t b = 0; b < mesh.triangle_blocks(); ++b) {
+    for (const auto& t : mesh.Triangles(b)) {
+      out.Raw(std::uint8_t{3});
+      for (std::uint32_t i : t) out.Raw(static_cast<std::int32_t>(i));
+    }
   }
   out.Flush();
 }
 
-std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh) {
-  return Collect(PlySize(mesh),
-                 [&](const ByteSink& sink) { WritePly(mesh, sink); });
-}
+std::size_t GlbSize(MeshSource& mesh) { return GlbLayoutOf(mesh).total; }
 
-std::size_t GlbSize(const ColoredMesh& mesh) { return GlbLayoutOf(mesh).total; }
-
-void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes) {
+void WriteGlb(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
   const GlbLayout layout = GlbLayoutOf(mesh);
   PieceWriter out(sink, piece_bytes);
   out.Raw(std::uint32_t{0x46546C67});  // "glTF"
@@ -372,27 +578,72 @@ void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
   out.Text(layout.json);
   out.Raw(static_cast<std::uint32_t>(layout.bin_padded));
   out.Raw(std::uint32_t{0x004E4942});  // "BIN\0"
-  for (const auto& p : mesh.positions_W) {
-    for (float f : p) out.Raw(f);
+  // The attributes one after the other, each a pass over the vertices.
+  for (std::size_t b = 0; b < mesh.vertex_blocks(); ++b) {
+    for (const auto& p : mesh.Vertices(b, kMeshPositions).positions) {
+      for (float f : p) out.Raw(f);
+    }
   }
-  for (const auto& p : mesh.normals_W) {
-    for (float f : p) out.Raw(f);
+  for (std::size_t b = 0; b < mesh.vertex_blocks(); ++b) {
+    for (const auto& p : mesh.Vertices(b, kMeshNormals).normals) {
+      for (float f : p) out.Raw(f);
+    }
   }
-  for (const auto& c : mesh.colors_rgb) {
-    out.Bytes(c);
-    out.Raw(std::uint8_t{255});
+  for (std::size_t b = 0; b < mesh.vertex_blocks(); ++b) {
+    for (const auto& c : mesh.Vertices(b, kMeshColors).colors) {
+      out.Bytes(c);
+      out.Raw(std::uint8_t{255});
+    }
   }
-  for (const auto& t : mesh.triangles) {
-    for (std::uint32_t i : t) out.Raw(i);
+  for (std::size_t b = 0; b < mesh.triangle_blocks(); ++b) {
+    for (const auto& t : mesh.Triangles(b)) {
+      for (std::uint32_t i : t) out.Raw(i);
+    }
   }
   for (std::size_t k = layout.bin_bytes; k < layout.bin_padded; ++k)
     out.Raw(std::uint8_t{0});
   out.Flush();
 }
 
-std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
+std::vector<std::uint8_t> EncodePly(MeshSource& mesh) {
+  return Collect(PlySize(mesh),
+                 [&](const ByteSink& sink) { WritePly(mesh, sink); });
+}
+
+std::vector<std::uint8_t> EncodeGlb(MeshSource& mesh) {
   return Collect(GlbSize(mesh),
                  [&](const ByteSink& sink) { WriteGlb(mesh, sink); });
+}
+
+std::size_t PlySize(const ColoredMesh& mesh) {
+  return PlySize(ColoredMeshSource(mesh));
+}
+
+void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes) {
+  ColoredMeshSource source(mesh);
+  WritePly(source, sink, piece_bytes);
+}
+
+std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh) {
+  ColoredMeshSource source(mesh);
+  return EncodePly(source);
+}
+
+std::size_t GlbSize(const ColoredMesh& mesh) {
+  ColoredMeshSource source(mesh);
+  return GlbSize(source);
+}
+
+void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes) {
+  ColoredMeshSource source(mesh);
+  WriteGlb(source, sink, piece_bytes);
+}
+
+std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {
+  ColoredMeshSource source(mesh);
+  return EncodeGlb(source);
 }
 
 }  // namespace utcell::imaging

@@ -51,6 +51,107 @@ ColoredMesh BuildCscanMesh(const Cscan& cscan, const SurfaceMap& map,
 ColoredMesh BuildCscanMesh(const Cscan& cscan, const parts::Surface& surface,
                            const CscanRenderOptions& colours = {});
 
+/// Which vertex attributes a MeshSource hands over.
+enum MeshAttribute : unsigned {
+  kMeshPositions = 1,
+  kMeshNormals = 2,
+  kMeshColors = 4,
+};
+
+/// Consecutive vertices of a mesh: the attributes asked for, each as many as
+/// the block's vertices; the others empty.
+struct MeshVertexBlock {
+  std::span<const std::array<float, 3>> positions;
+  std::span<const std::array<float, 3>> normals;
+  std::span<const std::array<std::uint8_t, 3>> colors;
+};
+
+/// A mesh as the encoders read it: its vertices and its triangles in blocks,
+/// in order, each block as often as an encoder asks for it. A ColoredMesh
+/// (ColoredMeshSource, one block each) or a C-scan's mesh computed a row at
+/// a time and never held whole (CscanMeshRows).
+class MeshSource {
+ public:
+  virtual ~MeshSource() = default;
+  virtual std::size_t vertices() const = 0;
+  virtual std::size_t triangles() const = 0;
+  virtual std::size_t vertex_blocks() const = 0;
+  /// Block b's vertices (b < vertex_blocks()), the `attributes` (a mask of
+  /// MeshAttribute) of them, valid until the next call.
+  virtual MeshVertexBlock Vertices(std::size_t b, unsigned attributes) = 0;
+  virtual std::size_t triangle_blocks() const = 0;
+  /// Block b's triangles (b < triangle_blocks()), valid until the next call.
+  virtual std::span<const std::array<std::uint32_t, 3>> Triangles(
+      std::size_t b) = 0;
+};
+
+/// A ColoredMesh as a MeshSource (which refers to it). Throws
+/// InvalidArgument("mesh") for attribute arrays of unequal size.
+class ColoredMeshSource final : public MeshSource {
+ public:
+  explicit ColoredMeshSource(const ColoredMesh& mesh);
+  std::size_t vertices() const override { return mesh_.positions_W.size(); }
+  std::size_t triangles() const override { return mesh_.triangles.size(); }
+  std::size_t vertex_blocks() const override { return 1; }
+  MeshVertexBlock Vertices(std::size_t b, unsigned attributes) override;
+  std::size_t triangle_blocks() const override { return 1; }
+  std::span<const std::array<std::uint32_t, 3>> Triangles(
+      std::size_t b) override;
+
+ private:
+  const ColoredMesh& mesh_;
+};
+
+/// BuildCscanMesh's mesh computed a row of cells at a time: vertex block r
+/// is the grid's row r (its positions, normals and colours), triangle block
+/// q its quads between rows q and q + 1 (closed in v: the last row's and the
+/// first's). The same vertices, normals, colours and triangles as
+/// BuildCscanMesh, bit for bit: a vertex's normal sums its triangles' in the
+/// order BuildCscanMesh's accumulation takes them. Holds a few rows of
+/// positions (a row's normals need its neighbours), never the mesh; refers to
+/// `cscan` and, for the parts::Surface overload, to `surface`. Throws as
+/// BuildCscanMesh, and InvalidArgument("map") when a row gives a non-finite
+/// point.
+class CscanMeshRows final : public MeshSource {
+ public:
+  CscanMeshRows(const Cscan& cscan, SurfaceMap map,
+                const CscanRenderOptions& colours = {}, bool close_v = false);
+  CscanMeshRows(const Cscan& cscan, const parts::Surface& surface,
+                const CscanRenderOptions& colours = {});
+  std::size_t vertices() const override;
+  std::size_t triangles() const override;
+  std::size_t vertex_blocks() const override;
+  MeshVertexBlock Vertices(std::size_t b, unsigned attributes) override;
+  std::size_t triangle_blocks() const override;
+  std::span<const std::array<std::uint32_t, 3>> Triangles(
+      std::size_t b) override;
+  bool closed_v() const { return close_v_; }
+
+ private:
+  struct Setup;
+  CscanMeshRows(const Cscan& cscan, Setup setup,
+                const CscanRenderOptions& colours);
+  // Row r's positions, from a cache of the last few rows.
+  std::span<const std::array<float, 3>> PositionRow(int r);
+
+  const Cscan& cscan_;
+  SurfaceMap map_;
+  bool close_v_;
+  bool flip_;
+  double lo_ = 0, hi_ = 1;  // the colour range
+  Palette palette_;
+  struct CachedRow {
+    int row = -1;
+    std::uint64_t used = 0;
+    std::vector<std::array<float, 3>> positions;
+  };
+  std::array<CachedRow, 4> cache_;
+  std::uint64_t clock_ = 0;
+  std::vector<std::array<float, 3>> positions_, normals_;
+  std::vector<std::array<std::uint8_t, 3>> colors_;
+  std::vector<std::array<std::uint32_t, 3>> triangles_;
+};
+
 /// Binary little-endian PLY 1.0: vertex (float x y z, float nx ny nz, uchar
 /// red green blue), face (list uchar int vertex_indices); comments give the
 /// unit (mm) and frame (W).
@@ -78,6 +179,18 @@ void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
               std::size_t piece_bytes = std::size_t{1} << 20);
 std::size_t GlbSize(const ColoredMesh& mesh);
 void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
+              std::size_t piece_bytes = std::size_t{1} << 20);
+/// The same for a mesh read from a MeshSource (a C-scan's mesh a row at a
+/// time: CscanMeshRows): the bytes EncodePly / EncodeGlb give for the same
+/// mesh whole. Throw InvalidArgument("mesh") for a mesh without a vertex or
+/// a triangle.
+std::vector<std::uint8_t> EncodePly(MeshSource& mesh);
+std::vector<std::uint8_t> EncodeGlb(MeshSource& mesh);
+std::size_t PlySize(const MeshSource& mesh);
+void WritePly(MeshSource& mesh, const ByteSink& sink,
+              std::size_t piece_bytes = std::size_t{1} << 20);
+std::size_t GlbSize(MeshSource& mesh);
+void WriteGlb(MeshSource& mesh, const ByteSink& sink,
               std::size_t piece_bytes = std::size_t{1} << 20);
 
 }  // namespace utcell::imaging

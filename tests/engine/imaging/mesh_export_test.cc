@@ -350,5 +350,109 @@ TEST(MeshExportTest, EncodingsWrittenInPiecesAreTheWholeEncodings) {
   EXPECT_THROW(GlbSize(ColoredMesh{}), InvalidArgument);
 }
 
+// The mesh a row at a time is BuildCscanMesh's, bit for bit: every vertex's
+// position, normal (the sum of its triangles' in the whole mesh's order) and
+// colour, every triangle; its encodings are the whole mesh's bytes. On the
+// tube all round (closed in v, the winding flipped to the outward normal), on
+// a curved open map (rows and columns of different sizes) and on a map closed
+// by hand, with several rows at a time not in order.
+TEST(MeshExportTest, TheMeshARowAtATimeIsTheWholeMeshBitForBit) {
+  const TubeScan& t = Tube();
+  Cscan bowl;
+  bowl.grid = {-20.0, -10.0, 1.5, 2.5, 17, 9};
+  bowl.values.resize(17 * 9);
+  for (std::size_t i = 0; i < bowl.values.size(); ++i)
+    bowl.values[i] =
+        i % 11 == 0 ? std::nan("") : -0.1 * static_cast<double>(i % 23);
+  const SurfaceMap curved = [](double u, double v) {
+    return Eigen::Vector3d(u, v, 0.01 * u * u - 0.02 * u * v + 0.03 * v * v);
+  };
+  const SurfaceMap ring = [](double u, double v) {
+    const double a = 2 * kPi * v / 22.5;  // the 9 rows of 2.5 mm close it
+    return Eigen::Vector3d(u, 100 * std::cos(a), 100 * std::sin(a));
+  };
+  struct Case {
+    const char* name;
+    ColoredMesh whole;
+    std::unique_ptr<CscanMeshRows> rows;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"tube", BuildCscanMesh(t.cscan, *t.outer),
+                   std::make_unique<CscanMeshRows>(t.cscan, *t.outer)});
+  cases.push_back({"curved", BuildCscanMesh(bowl, curved),
+                   std::make_unique<CscanMeshRows>(bowl, curved)});
+  cases.push_back({"ring", BuildCscanMesh(bowl, ring, {}, true),
+                   std::make_unique<CscanMeshRows>(
+                       bowl, ring, CscanRenderOptions{}, true)});
+  for (Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    CscanMeshRows& rows = *c.rows;
+    const ColoredMesh& whole = c.whole;
+    EXPECT_EQ(rows.closed_v(), whole.closed_v);
+    ASSERT_EQ(rows.vertices(), whole.positions_W.size());
+    ASSERT_EQ(rows.triangles(), whole.triangles.size());
+    // Rows out of order (last first, then the rest): the cache of rows
+    // changes nothing.
+    std::vector<std::size_t> order;
+    order.push_back(rows.vertex_blocks() - 1);
+    for (std::size_t b = 0; b + 1 < rows.vertex_blocks(); ++b)
+      order.push_back(b);
+    std::size_t seen = 0;
+    for (const std::size_t b : order) {
+      const MeshVertexBlock v =
+          rows.Vertices(b, kMeshPositions | kMeshNormals | kMeshColors);
+      const std::size_t first = b * v.positions.size();
+      for (std::size_t i = 0; i < v.positions.size(); ++i) {
+        ASSERT_EQ(v.positions[i], whole.positions_W[first + i]) << first + i;
+        ASSERT_EQ(v.normals[i], whole.normals_W[first + i]) << first + i;
+        ASSERT_EQ(v.colors[i], whole.colors_rgb[first + i]) << first + i;
+      }
+      seen += v.positions.size();
+      // An attribute alone is the same as with the others.
+      const MeshVertexBlock n = rows.Vertices(b, kMeshNormals);
+      EXPECT_TRUE(n.positions.empty() && n.colors.empty());
+      ASSERT_EQ(n.normals[0], whole.normals_W[first]);
+    }
+    EXPECT_EQ(seen, whole.positions_W.size());
+    std::size_t k = 0;
+    for (std::size_t b = 0; b < rows.triangle_blocks(); ++b) {
+      for (const auto& tri : rows.Triangles(b)) {
+        ASSERT_EQ(tri, whole.triangles[k]) << k;
+        ++k;
+      }
+    }
+    EXPECT_EQ(k, whole.triangles.size());
+    // The encodings, whole and in pieces.
+    EXPECT_EQ(PlySize(rows), PlySize(whole));
+    EXPECT_EQ(GlbSize(rows), GlbSize(whole));
+    for (const bool glb : {false, true}) {
+      std::vector<std::uint8_t> bytes;
+      const ByteSink sink = [&](std::span<const std::uint8_t> p) {
+        bytes.insert(bytes.end(), p.begin(), p.end());
+      };
+      if (glb) {
+        WriteGlb(rows, sink, 4096);
+      } else {
+        WritePly(rows, sink, 4096);
+      }
+      EXPECT_TRUE(bytes == (glb ? EncodeGlb(whole) : EncodePly(whole))) << glb;
+      EXPECT_TRUE(bytes == (glb ? EncodeGlb(rows) : EncodePly(rows))) << glb;
+    }
+  }
+  // What BuildCscanMesh refuses, it refuses too.
+  EXPECT_THROW(CscanMeshRows(bowl, SurfaceMap{}), InvalidArgument);
+  Cscan two = bowl;
+  two.grid.height = 2;
+  two.values.resize(17 * 2);
+  EXPECT_THROW(CscanMeshRows(two, curved, {}, true), InvalidArgument);
+  const SurfaceMap bad = [](double u, double) {
+    return Eigen::Vector3d(u > 0 ? std::nan("") : u, 0, 0);
+  };
+  CscanMeshRows broken(bowl, bad);
+  EXPECT_THROW(broken.Vertices(0, kMeshPositions), InvalidArgument);
+  EXPECT_THROW(broken.Vertices(0, kMeshNormals), InvalidArgument);
+  EXPECT_NO_THROW(broken.Vertices(0, kMeshColors));
+}
+
 }  // namespace
 }  // namespace utcell::imaging
