@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 namespace utcell::api {
 namespace {
@@ -11,20 +13,24 @@ double Rounded(double v, double step) { return std::round(v / step) * step; }
 
 }  // namespace
 
-nlohmann::json CscanJson(const imaging::Cscan& cscan) {
-  const imaging::GridSpec& g = cscan.grid;
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < g.height; ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int c = 0; c < g.width; ++c) {
-      const double v = cscan.at(c, r);
-      if (std::isfinite(v))
-        row.push_back(Rounded(v, 1e-4));
-      else
-        row.push_back(nullptr);
-    }
-    rows.push_back(std::move(row));
+namespace {
+
+// Row r of the grid's "values".
+nlohmann::json RowJson(const imaging::Cscan& cscan, int r) {
+  nlohmann::json row = nlohmann::json::array();
+  for (int c = 0; c < cscan.grid.width; ++c) {
+    const double v = cscan.at(c, r);
+    if (std::isfinite(v))
+      row.push_back(Rounded(v, 1e-4));
+    else
+      row.push_back(nullptr);
   }
+  return row;
+}
+
+// CscanJson without its values (null in their place).
+nlohmann::json CscanJsonHead(const imaging::Cscan& cscan) {
+  const imaging::GridSpec& g = cscan.grid;
   return {{"quantity", imaging::QuantityName(cscan.quantity)},
           {"unit", imaging::QuantityUnit(cscan.quantity)},
           {"u0_mm", g.u0_mm},
@@ -33,7 +39,53 @@ nlohmann::json CscanJson(const imaging::Cscan& cscan) {
           {"pitch_v_mm", g.pitch_v_mm},
           {"width", g.width},
           {"height", g.height},
-          {"values", std::move(rows)}};
+          {"values", nullptr}};
+}
+
+// CscanJson(cscan).dump() a piece at a time: the text before the values, each
+// row's, the separators and the text after them.
+template <typename F>
+void ForEachJsonPiece(const imaging::Cscan& cscan, F&& piece) {
+  // The members are sorted by name, so the values' null stands in one place
+  // of the compact text, between the text before and after them.
+  const std::string head = CscanJsonHead(cscan).dump();
+  constexpr std::string_view kValues = "\"values\":null";
+  const std::size_t at = head.find(kValues);
+  if (at == std::string::npos)
+    throw std::logic_error("CscanJson: no values member in its head");
+  const std::size_t split = at + kValues.size() - 4;  // before "null"
+  piece(std::string_view(head).substr(0, split));
+  piece("[");
+  for (int r = 0; r < cscan.grid.height; ++r) {
+    if (r > 0) piece(",");
+    piece(RowJson(cscan, r).dump());
+  }
+  piece("]");
+  piece(std::string_view(head).substr(split + 4));
+}
+
+}  // namespace
+
+nlohmann::json CscanJson(const imaging::Cscan& cscan) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < cscan.grid.height; ++r) rows.push_back(RowJson(cscan, r));
+  nlohmann::json out = CscanJsonHead(cscan);
+  out["values"] = std::move(rows);
+  return out;
+}
+
+void WriteCscanJson(const imaging::Cscan& cscan, const imaging::TextSink& sink,
+                    std::size_t piece_bytes) {
+  std::string piece;
+  piece.reserve(piece_bytes + 4096);
+  ForEachJsonPiece(cscan, [&](std::string_view p) {
+    piece += p;
+    if (piece.size() >= piece_bytes) {
+      sink(piece);
+      piece.clear();
+    }
+  });
+  if (!piece.empty()) sink(piece);
 }
 
 imaging::Cscan CscanFromJson(const nlohmann::json& json) {

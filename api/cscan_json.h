@@ -3,6 +3,7 @@
 // C-scan grids and indications in the API's JSON form (shared/API.md
 // "Results of a completed job").
 
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -15,6 +16,11 @@ namespace utcell::api {
 /// "width", "height", "values": [[...], ...]} with rows = v and null for a
 /// cell without data. Values are rounded to 1e-4 of their unit.
 nlohmann::json CscanJson(const imaging::Cscan& cscan);
+/// CscanJson(cscan).dump() in pieces of `piece_bytes` to piece_bytes plus a
+/// row, never whole, for a store that takes a blob in pieces. What the sink
+/// throws passes through.
+void WriteCscanJson(const imaging::Cscan& cscan, const imaging::TextSink& sink,
+                    std::size_t piece_bytes = std::size_t{1} << 20);
 
 /// The inverse (null → NaN). Throws std::invalid_argument for a document
 /// that is not a C-scan grid (wrong sizes or members).

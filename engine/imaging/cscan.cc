@@ -260,7 +260,12 @@ double FiniteMedian(std::span<const double> values) {
   return m;
 }
 
-std::string CscanCsv(const Cscan& cscan) {
+namespace {
+
+// CscanCsv's text a line at a time (the header lines, then a line per row):
+// `line` receives each, in order, in `buffer`.
+template <typename F>
+void ForEachCsvLine(const Cscan& cscan, std::string& buffer, F&& line) {
   const GridSpec& g = cscan.grid;
   ValidateGridSpec(g);
   if (cscan.values.size() != static_cast<std::size_t>(g.width) * g.height) {
@@ -269,8 +274,6 @@ std::string CscanCsv(const Cscan& cscan) {
                       " values for a grid of " + std::to_string(g.width) +
                       " x " + std::to_string(g.height));
   }
-  std::string out;
-  out.reserve(static_cast<std::size_t>(g.width + 1) * (g.height + 1) * 8 + 256);
   char head[512];
   const int n = std::snprintf(
       head, sizeof head,
@@ -278,22 +281,50 @@ std::string CscanCsv(const Cscan& cscan) {
       "pitch_v_mm=%.9g,width=%d,height=%d\n",
       QuantityName(cscan.quantity), QuantityUnit(cscan.quantity), g.u0_mm,
       g.v0_mm, g.pitch_u_mm, g.pitch_v_mm, g.width, g.height);
-  out.append(head, static_cast<std::size_t>(n));
-  out += "v_mm\\u_mm";
+  buffer.assign(head, static_cast<std::size_t>(n));
+  line(buffer);
+  buffer = "v_mm\\u_mm";
   for (int c = 0; c < g.width; ++c) {
-    out += ',';
-    AppendNumber(out, cscan.u_mm(c));
+    buffer += ',';
+    AppendNumber(buffer, cscan.u_mm(c));
   }
-  out += '\n';
+  buffer += '\n';
+  line(buffer);
   for (int r = 0; r < g.height; ++r) {
-    AppendNumber(out, cscan.v_mm(r));
+    buffer.clear();
+    AppendNumber(buffer, cscan.v_mm(r));
     for (int c = 0; c < g.width; ++c) {
-      out += ',';
-      AppendNumber(out, cscan.at(c, r));
+      buffer += ',';
+      AppendNumber(buffer, cscan.at(c, r));
     }
-    out += '\n';
+    buffer += '\n';
+    line(buffer);
   }
+}
+
+}  // namespace
+
+std::string CscanCsv(const Cscan& cscan) {
+  std::string out, line;
+  out.reserve(static_cast<std::size_t>(cscan.grid.width + 1) *
+                  (cscan.grid.height + 1) * 8 +
+              256);
+  ForEachCsvLine(cscan, line, [&](const std::string& l) { out += l; });
   return out;
+}
+
+void WriteCscanCsv(const Cscan& cscan, const TextSink& sink,
+                   std::size_t piece_bytes) {
+  std::string line, piece;
+  piece.reserve(piece_bytes + 4096);
+  ForEachCsvLine(cscan, line, [&](const std::string& l) {
+    piece += l;
+    if (piece.size() >= piece_bytes) {
+      sink(piece);
+      piece.clear();
+    }
+  });
+  if (!piece.empty()) sink(piece);
 }
 
 std::pair<double, double> CscanColorRange(const Cscan& cscan,

@@ -2,9 +2,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/imaging/plot.h"
@@ -173,6 +175,13 @@ double FiniteMedian(std::span<const double> values);
 /// as in cscan.json) starting with its v; NaN cells are empty fields. Numbers
 /// with up to 6 significant decimals (%.6g).
 std::string CscanCsv(const Cscan& cscan);
+/// Receives a text piece by piece, in order.
+using TextSink = std::function<void(std::string_view piece)>;
+/// CscanCsv's text in pieces of `piece_bytes` to piece_bytes plus a row,
+/// never whole, for a store that takes a blob in pieces. Throws as CscanCsv
+/// and what the sink throws.
+void WriteCscanCsv(const Cscan& cscan, const TextSink& sink,
+                   std::size_t piece_bytes = std::size_t{1} << 20);
 
 /// Rendering choices for RenderCscan.
 struct CscanRenderOptions {

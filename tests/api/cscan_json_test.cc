@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <string_view>
 
 namespace utcell::api {
 namespace {
@@ -22,6 +25,11 @@ imaging::Cscan Grid() {
   return c;
 }
 
+// A bound on one row's text: 24 characters a value and its comma.
+std::size_t RowBytesBound(const imaging::Cscan& c) {
+  return 64 + 24 * static_cast<std::size_t>(c.grid.width);
+}
+
 TEST(CscanJsonTest, HasTheApiFieldsWithRowsAlongVAndNullForNoData) {
   const nlohmann::json j = CscanJson(Grid());
   EXPECT_EQ(j["quantity"], "amplitude");
@@ -37,6 +45,43 @@ TEST(CscanJsonTest, HasTheApiFieldsWithRowsAlongVAndNullForNoData) {
   EXPECT_NEAR(j["values"][0][1].get<double>(), -1.2346, 1e-12);
   EXPECT_TRUE(j["values"][0][2].is_null());
   EXPECT_EQ(j["values"][1][0], -6.5);
+}
+
+// In pieces, a row at a time: the whole document's compact text, whatever
+// the piece size; a grid with many rows, one with none.
+TEST(CscanJsonTest, WrittenInPiecesItIsTheWholeDocumentsText) {
+  imaging::Cscan big;
+  big.quantity = imaging::Quantity::kTimeOfFlightUs;
+  big.grid = {.u0_mm = -3,
+              .v0_mm = 0,
+              .pitch_u_mm = 0.75,
+              .pitch_v_mm = 0.75,
+              .width = 7,
+              .height = 300};
+  for (int i = 0; i < 7 * 300; ++i)
+    big.values.push_back(i % 13 == 0 ? std::nan("") : 16.0 + 1e-3 * i);
+  imaging::Cscan empty = Grid();
+  empty.grid.height = 0;
+  empty.values.clear();
+  for (const imaging::Cscan& c : {Grid(), big, empty}) {
+    const std::string whole = CscanJson(c).dump();
+    for (const std::size_t piece_bytes :
+         {std::size_t{1}, std::size_t{100}, std::size_t{1} << 20}) {
+      std::string text;
+      std::size_t pieces = 0, longest = 0;
+      WriteCscanJson(
+          c,
+          [&](std::string_view p) {
+            text += p;
+            ++pieces;
+            longest = std::max(longest, p.size());
+          },
+          piece_bytes);
+      EXPECT_EQ(text, whole) << piece_bytes;
+      // A piece is at most the size asked and one row.
+      EXPECT_LE(longest, piece_bytes + RowBytesBound(c));
+    }
+  }
 }
 
 TEST(CscanJsonTest, RoundTripsToTheSameGrid) {

@@ -11,6 +11,8 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -210,8 +212,30 @@ TEST(CscanTest, CsvHoldsTheSameGrid) {
   std::getline(in, line);
   EXPECT_EQ(line, "-1.75,0,-12.125,-0.5");
   EXPECT_FALSE(std::getline(in, line));
+  // In pieces, a row at a time: the same text.
+  Cscan tall = c;
+  tall.grid.height = 500;
+  tall.values.resize(3 * 500, -7.0625);
+  for (const Cscan* grid : {&c, &tall}) {
+    const std::string whole = CscanCsv(*grid);
+    for (const std::size_t piece_bytes :
+         {std::size_t{1}, std::size_t{64}, std::size_t{1} << 20}) {
+      std::string text;
+      std::size_t longest = 0;
+      WriteCscanCsv(
+          *grid,
+          [&](std::string_view p) {
+            text += p;
+            longest = std::max(longest, p.size());
+          },
+          piece_bytes);
+      EXPECT_EQ(text, whole);
+      EXPECT_LE(longest, piece_bytes + 256);  // the header line is the longest
+    }
+  }
   c.values.pop_back();
   EXPECT_THROW(CscanCsv(c), InvalidArgument);
+  EXPECT_THROW(WriteCscanCsv(c, [](std::string_view) {}), InvalidArgument);
 }
 
 TEST(CscanTest, ColourRangesFollowTheQuantity) {
