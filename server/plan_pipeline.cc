@@ -601,19 +601,12 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
     if (defer_checkpoint) defer.emplace(context.db());
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
-    artifacts.PutInPieces(
-        context.job().id, "trajectory.bin", "application/octet-stream",
-        encoder.size(),
-        [&](const storage::ArtifactRepository::PieceWriter& write) {
-          std::vector<std::byte> piece(kSpillCopyPieceBytes);
-          for (uint64_t offset = 0; offset < encoder.size();) {
-            const size_t bytes = static_cast<size_t>(
-                std::min<uint64_t>(piece.size(), encoder.size() - offset));
-            spill->ReadAt(offset, std::span(piece).first(bytes));
-            write(std::span<const std::byte>(piece).first(bytes));
-            offset += bytes;
-          }
-        });
+    if (spill->size() != encoder.size())
+      throw std::logic_error(
+          "trajectory.bin: " + std::to_string(spill->size()) +
+          " bytes spilled of " + std::to_string(encoder.size()));
+    PutFromSpill(artifacts, context.job().id, "trajectory.bin",
+                 "application/octet-stream", *spill, kSpillCopyPieceBytes);
     timer.Step("store");
     // The second pass's steps, summed over its blocks: post-processing (the
     // rest of the pass), pairing and IK, checks, encoding into the spill

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "api/cscan_json.h"
@@ -17,6 +20,7 @@
 #include "server/parallel.h"
 #include "server/pipeline.h"
 #include "server/scan_pipeline.h"
+#include "server/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/scan_repository.h"
 
@@ -203,10 +207,13 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
         {{"gated", 0}, {"outside_gate", outside}});
   }
   const imaging::GridSpec grid = lattice.Build();
-  imaging::CscanBuilder amplitude(grid, imaging::Quantity::kAmplitudeDb,
-                                  {.v_period_mm = v_period});
-  imaging::CscanBuilder tof(grid, imaging::Quantity::kTimeOfFlightUs,
-                            {.v_period_mm = v_period});
+  // The builders hold their grids (12 bytes a cell each) until Build: they
+  // are released before the C-scans are encoded.
+  std::optional<imaging::CscanBuilder> amplitude, tof;
+  amplitude.emplace(grid, imaging::Quantity::kAmplitudeDb,
+                    imaging::GriddingOptions{.v_period_mm = v_period});
+  tof.emplace(grid, imaging::Quantity::kTimeOfFlightUs,
+              imaging::GriddingOptions{.v_period_mm = v_period});
   RunInBlockOrder(
       cores, blocks,
       [&](std::size_t w, std::size_t b) {
@@ -230,8 +237,8 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       },
       [&](std::size_t w, std::size_t) {
         for (const auto& [u, v, db, us] : state[w].gated) {
-          amplitude.Add(u, v, db);
-          tof.Add(u, v, us);
+          amplitude->Add(u, v, db);
+          tof->Add(u, v, us);
         }
         summary.gated += static_cast<std::int64_t>(state[w].gated.size());
       });
@@ -242,8 +249,10 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   // level, so a defect shows as a negative value. (The median of the cells,
   // not of the A-scans: each piece of surface counts once, however many
   // A-scans fell on it, as at a line's turn-around.)
-  imaging::Cscan amp = amplitude.Build();
-  const imaging::Cscan time = tof.Build();
+  imaging::Cscan amp = amplitude->Build();
+  amplitude.reset();
+  const imaging::Cscan time = tof->Build();
+  tof.reset();
   summary.reference_db = imaging::FiniteMedian(amp.values);
   for (double& v : amp.values) v -= summary.reference_db;
   timer.Step("grid");
@@ -282,20 +291,34 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       {"sizing_plane_mm", mid_wall_mm},
       {"indications", summary.indications}};
 
-  // Each artifact is encoded, stored and freed before the next (the mesh
-  // alone takes about 50 bytes a cell, each of its encodings as much), all
-  // in one transaction: the job gets all of them or none.
+  // Each artifact is encoded, stored and freed before the next, all in one
+  // transaction: the job gets all of them or none.
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
   const auto put = [&](const char* name, const char* type,
                        std::span<const std::uint8_t> bytes) {
     artifacts.Put(job_id, name, type, std::as_bytes(bytes));
   };
-  artifacts.Put(job_id, "cscan.json", "application/json",
-                Text(api::CscanJson(amp)));
-  artifacts.Put(job_id, "cscan_tof.json", "application/json",
-                Text(api::CscanJson(time)));
-  artifacts.Put(job_id, "cscan.csv", "text/csv", imaging::CscanCsv(amp));
+  // The grids' text documents and the mesh's encodings are written once, a
+  // row at a time, into spill files beside the database and copied into
+  // their blobs in pieces: none is ever whole in memory, nor is the mesh.
+  const std::filesystem::path spill_directory =
+      SpillDirectoryFor(db.filename());
+  const auto put_text = [&](const char* name, const char* type,
+                            const auto& write) {
+    PutSpilled(artifacts, job_id, name, type, spill_directory,
+               [&](const SpillSink& sink) {
+                 write([&](std::string_view text) {
+                   sink(std::as_bytes(std::span<const char>(text)));
+                 });
+               });
+  };
+  put_text("cscan.json", "application/json",
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
+  put_text("cscan_tof.json", "application/json",
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
+  put_text("cscan.csv", "text/csv",
+           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
   artifacts.Put(job_id, "indications.json", "application/json",
                 Text(api::IndicationsJson(indications)));
   timer.Step("encode");
@@ -303,25 +326,22 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   render.job = job_id;
   put("cscan.png", "image/png", imaging::CscanPng(amp, render));
   {
-    const imaging::ColoredMesh mesh =
-        imaging::BuildCscanMesh(amp, surface, render);
-    // The encodings go into their blobs in pieces, never whole in memory.
-    const auto put_in_pieces = [&](const char* name, const char* type,
-                                   std::size_t size, const auto& write) {
-      artifacts.PutInPieces(
-          job_id, name, type, size,
-          [&](const storage::ArtifactRepository::PieceWriter& piece) {
-            write(mesh, [&](std::span<const std::uint8_t> bytes) {
-              piece(std::as_bytes(bytes));
-            });
-          });
+    // The mesh is computed a row of cells at a time as each encoding is
+    // written (BuildCscanMesh's mesh, bit for bit).
+    imaging::CscanMeshRows mesh(amp, surface, render);
+    const auto put_mesh = [&](const char* name, const char* type,
+                              const auto& write) {
+      PutSpilled(artifacts, job_id, name, type, spill_directory,
+                 [&](const SpillSink& sink) {
+                   write([&](std::span<const std::uint8_t> bytes) {
+                     sink(std::as_bytes(bytes));
+                   });
+                 });
     };
-    put_in_pieces("cscan3d.ply", "application/x-ply", imaging::PlySize(mesh),
-                  [](const imaging::ColoredMesh& m,
-                     const imaging::ByteSink& s) { imaging::WritePly(m, s); });
-    put_in_pieces("cscan3d.glb", "model/gltf-binary", imaging::GlbSize(mesh),
-                  [](const imaging::ColoredMesh& m,
-                     const imaging::ByteSink& s) { imaging::WriteGlb(m, s); });
+    put_mesh("cscan3d.ply", "application/x-ply",
+             [&](const imaging::ByteSink& s) { imaging::WritePly(mesh, s); });
+    put_mesh("cscan3d.glb", "model/gltf-binary",
+             [&](const imaging::ByteSink& s) { imaging::WriteGlb(mesh, s); });
   }
   timer.Step("render");
   // The steps before the commit (its own time is in the job's).

@@ -824,12 +824,11 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
       buffers * static_cast<double>(chunk_records) *
           (sizeof(hw::Record) + storage::kScanRecordBytes + 2.0 * sample_bytes);
   // Per C-scan cell (about one per A-scan): two grids being built (a double
-  // and a count each), the mesh (position, normal, colour and two
-  // triangles) and the largest text artifact, cscan.json, as its document
-  // (16 bytes a value) beside its text (about 10).
+  // and a count each); then the two C-scans beside a double a cell (the
+  // median's copy, the indications' arrays). The mesh and the text
+  // artifacts are encoded a row at a time into their blobs.
   const double grids = 2 * (kDouble + sizeof(std::uint32_t));
-  const double mesh = 2 * 3 * sizeof(float) + 3 + 2 * 3 * sizeof(std::uint32_t);
-  m.imaging = raster.points * (grids + mesh + 16 + 10);
+  m.imaging = raster.points * std::max(grids, 3 * kDouble);
   return m;
 }
 

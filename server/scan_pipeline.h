@@ -90,7 +90,8 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
 ///  - scanning: that, and the acquisition's chunk buffers with their
 ///    encodings;
 ///  - imaging: per C-scan cell (about one per A-scan) the two grids being
-///    built, the mesh and the largest text artifact's document.
+///    built, or the two C-scans and a double a cell beside them (the mesh
+///    and the text artifacts are encoded a row at a time).
 /// A plan job has the planning stage alone. What is not modelled is about
 /// 15–25 MiB a stage (threads, the job's connections and caches), and what
 /// malloc keeps of the earlier stages while imaging: the figures are the

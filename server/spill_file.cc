@@ -92,6 +92,35 @@ void SpillFile::ReadAt(std::uint64_t offset, std::span<std::byte> out) const {
   }
 }
 
+std::string PutFromSpill(storage::ArtifactRepository& artifacts,
+                         std::string_view job_id, std::string_view name,
+                         std::string_view content_type, const SpillFile& spill,
+                         std::size_t piece_bytes) {
+  const std::uint64_t size = spill.size();
+  return artifacts.PutInPieces(
+      job_id, name, content_type, size,
+      [&](const storage::ArtifactRepository::PieceWriter& write) {
+        std::vector<std::byte> piece(std::max<std::size_t>(piece_bytes, 1));
+        for (std::uint64_t offset = 0; offset < size;) {
+          const auto bytes = static_cast<std::size_t>(
+              std::min<std::uint64_t>(piece.size(), size - offset));
+          spill.ReadAt(offset, std::span(piece).first(bytes));
+          write(std::span<const std::byte>(piece).first(bytes));
+          offset += bytes;
+        }
+      });
+}
+
+std::string PutSpilled(storage::ArtifactRepository& artifacts,
+                       std::string_view job_id, std::string_view name,
+                       std::string_view content_type,
+                       const std::filesystem::path& directory,
+                       const std::function<void(const SpillSink&)>& write) {
+  SpillFile spill(directory);
+  write([&](std::span<const std::byte> bytes) { spill.Append(bytes); });
+  return PutFromSpill(artifacts, job_id, name, content_type, spill);
+}
+
 std::filesystem::path SpillDirectoryFor(const std::string& database_path) {
   if (database_path.empty() || database_path == ":memory:" ||
       database_path.rfind("file:", 0) == 0)

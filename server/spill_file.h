@@ -9,8 +9,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
+#include <string_view>
+
+#include "storage/artifact_repository.h"
 
 namespace utcell::server {
 
@@ -32,6 +36,8 @@ class SpillFile {
   /// Bytes [offset, offset + out.size()). Throws std::system_error, and
   /// std::out_of_range past the end of what was written.
   void ReadAt(std::uint64_t offset, std::span<std::byte> out) const;
+  /// `bytes` at the end of the furthest write.
+  void Append(std::span<const std::byte> bytes) { WriteAt(size_, bytes); }
   /// The end of the furthest write.
   std::uint64_t size() const { return size_; }
 
@@ -39,6 +45,27 @@ class SpillFile {
   int fd_ = -1;
   std::uint64_t size_ = 0;
 };
+
+/// Stores the spill file's bytes as the artifact `name` of `job_id`: copied
+/// in pieces of `piece_bytes` (ArtifactRepository::PutInPieces, which
+/// hashes them for the etag on the way), never whole in memory. Throws as
+/// PutInPieces and ReadAt; returns the etag.
+std::string PutFromSpill(storage::ArtifactRepository& artifacts,
+                         std::string_view job_id, std::string_view name,
+                         std::string_view content_type, const SpillFile& spill,
+                         std::size_t piece_bytes = std::size_t{1} << 20);
+
+/// Stores an artifact whose bytes `write` produces once, in order, without
+/// knowing their total beforehand (a C-scan's text or mesh encoding): into
+/// a spill file in `directory` through the sink it is given, then
+/// PutFromSpill. Throws std::system_error for the spill file, and what
+/// `write` and PutInPieces throw.
+using SpillSink = std::function<void(std::span<const std::byte> bytes)>;
+std::string PutSpilled(storage::ArtifactRepository& artifacts,
+                       std::string_view job_id, std::string_view name,
+                       std::string_view content_type,
+                       const std::filesystem::path& directory,
+                       const std::function<void(const SpillSink&)>& write);
 
 /// Where a database's spill files go: its own directory (the disk that will
 /// hold the data anyway), or the system's temporary directory for an

@@ -10,6 +10,11 @@
 #include <system_error>
 #include <vector>
 
+#include "storage/artifact_repository.h"
+#include "storage/ids.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+
 namespace utcell::server {
 namespace {
 
@@ -74,6 +79,51 @@ TEST_F(SpillFileTest, AMissingDirectoryIsAnErrorNamingIt) {
   } catch (const std::system_error& e) {
     EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos);
   }
+}
+
+// Written once in pieces of any size, the artifact holds the bytes in order
+// with the etag of the whole; the spill file is gone afterwards. A failing
+// writer stores nothing.
+TEST_F(SpillFileTest, PutSpilledStoresWhatWasWrittenWithItsEtag) {
+  storage::Database db = storage::OpenAndMigrate((dir_ / "a.db").string());
+  storage::JobRepository jobs(db);
+  const storage::JobRecord job =
+      jobs.Insert({.mode = "plan", .request_json = "{}"});
+  storage::ArtifactRepository artifacts(db);
+  std::string expected;
+  for (int i = 0; i < 300'000; ++i) expected += static_cast<char>('a' + i % 7);
+  const std::string etag =
+      PutSpilled(artifacts, job.id, "big.txt", "text/plain", dir_,
+                 [&](const SpillSink& sink) {
+                   for (std::size_t at = 0; at < expected.size(); at += 4093)
+                     sink(Bytes(expected.substr(at, 4093)));
+                 });
+  const auto stored = artifacts.Get(job.id, "big.txt");
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(stored->data.data()),
+                        stored->data.size()),
+            expected);
+  EXPECT_EQ(etag, storage::ContentEtag(Bytes(expected)));
+  EXPECT_EQ(stored->etag, etag);
+  // Copied from a file written at offsets, in small pieces.
+  SpillFile out_of_order(dir_);
+  out_of_order.WriteAt(5, Bytes("world"));
+  out_of_order.WriteAt(0, Bytes("hello"));
+  PutFromSpill(artifacts, job.id, "two.txt", "text/plain", out_of_order, 3);
+  const auto two = artifacts.Get(job.id, "two.txt");
+  ASSERT_TRUE(two);
+  EXPECT_EQ(two->data.size(), 10u);
+  EXPECT_EQ(std::memcmp(two->data.data(), "helloworld", 10), 0);
+  EXPECT_THROW(PutSpilled(artifacts, job.id, "failed.txt", "text/plain", dir_,
+                          [](const SpillSink&) {
+                            throw std::runtime_error("the encoder failed");
+                          }),
+               std::runtime_error);
+  EXPECT_FALSE(artifacts.Stat(job.id, "failed.txt"));
+  // Only the database and its journal files are left in the directory.
+  for (const auto& entry : std::filesystem::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().rfind("a.db", 0), 0u)
+        << entry.path();
 }
 
 TEST(SpillDirectoryFor, TheDatabasesDirectoryOrTheTemporaryOne) {
