@@ -262,10 +262,7 @@ double FiniteMedian(std::span<const double> values) {
 
 namespace {
 
-// CscanCsv's text a line at a time (the header lines, then a line per row):
-// `line` receives each, in order, in `buffer`.
-template <typename F>
-void ForEachCsvLine(const Cscan& cscan, std::string& buffer, F&& line) {
+void CheckCsvGrid(const Cscan& cscan) {
   const GridSpec& g = cscan.grid;
   ValidateGridSpec(g);
   if (cscan.values.size() != static_cast<std::size_t>(g.width) * g.height) {
@@ -274,6 +271,14 @@ void ForEachCsvLine(const Cscan& cscan, std::string& buffer, F&& line) {
                       " values for a grid of " + std::to_string(g.width) +
                       " x " + std::to_string(g.height));
   }
+}
+
+// CscanCsv's text a line at a time (the header lines, then a line per row):
+// `line` receives each, in order, in `buffer`.
+template <typename F>
+void ForEachCsvLine(const Cscan& cscan, std::string& buffer, F&& line) {
+  CheckCsvGrid(cscan);
+  const GridSpec& g = cscan.grid;
   char head[512];
   const int n = std::snprintf(
       head, sizeof head,
@@ -305,6 +310,7 @@ void ForEachCsvLine(const Cscan& cscan, std::string& buffer, F&& line) {
 }  // namespace
 
 std::string CscanCsv(const Cscan& cscan) {
+  CheckCsvGrid(cscan);  // before the grid's size is trusted
   std::string out, line;
   out.reserve(static_cast<std::size_t>(cscan.grid.width + 1) *
                   (cscan.grid.height + 1) * 8 +

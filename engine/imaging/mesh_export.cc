@@ -567,8 +567,11 @@ void WritePly(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
 
 std::size_t GlbSize(MeshSource& mesh) { return GlbLayoutOf(mesh).total; }
 
-void WriteGlb(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
-  const GlbLayout layout = GlbLayoutOf(mesh);
+namespace {
+
+// WriteGlb with the layout computed (a pass over the positions) once.
+void WriteGlbWithLayout(MeshSource& mesh, const GlbLayout& layout,
+                        const ByteSink& sink, std::size_t piece_bytes) {
   PieceWriter out(sink, piece_bytes);
   out.Raw(std::uint32_t{0x46546C67});  // "glTF"
   out.Raw(std::uint32_t{2});
@@ -605,14 +608,22 @@ void WriteGlb(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
   out.Flush();
 }
 
+}  // namespace
+
+void WriteGlb(MeshSource& mesh, const ByteSink& sink, std::size_t piece_bytes) {
+  WriteGlbWithLayout(mesh, GlbLayoutOf(mesh), sink, piece_bytes);
+}
+
 std::vector<std::uint8_t> EncodePly(MeshSource& mesh) {
   return Collect(PlySize(mesh),
                  [&](const ByteSink& sink) { WritePly(mesh, sink); });
 }
 
 std::vector<std::uint8_t> EncodeGlb(MeshSource& mesh) {
-  return Collect(GlbSize(mesh),
-                 [&](const ByteSink& sink) { WriteGlb(mesh, sink); });
+  const GlbLayout layout = GlbLayoutOf(mesh);
+  return Collect(layout.total, [&](const ByteSink& sink) {
+    WriteGlbWithLayout(mesh, layout, sink, std::size_t{1} << 20);
+  });
 }
 
 std::size_t PlySize(const ColoredMesh& mesh) {
