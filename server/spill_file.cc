@@ -14,8 +14,8 @@
 namespace utcell::server {
 namespace {
 
-[[noreturn]] void ThrowErrno(const std::string& what) {
-  throw std::system_error(errno, std::generic_category(), what);
+[[noreturn]] void ThrowErrno(int error, const std::string& what) {
+  throw std::system_error(error, std::generic_category(), what);
 }
 
 }  // namespace
@@ -25,13 +25,15 @@ SpillFile::SpillFile(const std::filesystem::path& directory) {
   std::vector<char> buffer(name.begin(), name.end());
   buffer.push_back('\0');
   fd_ = ::mkostemp(buffer.data(), O_CLOEXEC);
-  if (fd_ < 0) ThrowErrno("creating a spill file in " + directory.string());
+  if (fd_ < 0) {
+    const int error = errno;
+    ThrowErrno(error, "creating a spill file in " + directory.string());
+  }
   if (::unlink(buffer.data()) != 0) {
-    const int saved = errno;
+    const int error = errno;
     ::close(fd_);
     fd_ = -1;
-    errno = saved;
-    ThrowErrno("unlinking the spill file " + std::string(buffer.data()));
+    ThrowErrno(error, "unlinking the spill file " + std::string(buffer.data()));
   }
 }
 
@@ -53,14 +55,16 @@ SpillFile& SpillFile::operator=(SpillFile&& other) noexcept {
 
 void SpillFile::WriteAt(std::uint64_t offset,
                         std::span<const std::byte> bytes) {
+  if (bytes.empty()) return;
   const std::byte* p = bytes.data();
   std::size_t left = bytes.size();
   std::uint64_t at = offset;
   while (left > 0) {
     const ssize_t n = ::pwrite(fd_, p, left, static_cast<off_t>(at));
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      ThrowErrno("writing the spill file");
+    if (n <= 0) {
+      const int error = n == 0 ? EIO : errno;
+      if (error == EINTR) continue;
+      ThrowErrno(error, "writing the spill file");
     }
     p += n;
     left -= static_cast<std::size_t>(n);
@@ -80,8 +84,9 @@ void SpillFile::ReadAt(std::uint64_t offset, std::span<std::byte> out) const {
   while (left > 0) {
     const ssize_t n = ::pread(fd_, p, left, static_cast<off_t>(at));
     if (n < 0) {
-      if (errno == EINTR) continue;
-      ThrowErrno("reading the spill file");
+      const int error = errno;
+      if (error == EINTR) continue;
+      ThrowErrno(error, "reading the spill file");
     }
     if (n == 0)
       throw std::out_of_range("spill file: it ends before " +

@@ -30,8 +30,9 @@ class SpillFile {
   SpillFile(const SpillFile&) = delete;
   SpillFile& operator=(const SpillFile&) = delete;
 
-  /// `bytes` at `offset` (the file grows as needed; a gap reads as zeros).
-  /// Throws std::system_error (ENOSPC: the disk is full).
+  /// `bytes` at `offset` (the file grows as needed; a gap reads as zeros;
+  /// no bytes, no change). Throws std::system_error (ENOSPC: the disk is
+  /// full).
   void WriteAt(std::uint64_t offset, std::span<const std::byte> bytes);
   /// Bytes [offset, offset + out.size()). Throws std::system_error, and
   /// std::out_of_range past the end of what was written.
