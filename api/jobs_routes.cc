@@ -176,7 +176,8 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
                   {"description",
                    "points, ascan_bytes, cell_time_s; for a raster plan or "
                    "scan trajectory_bytes (trajectory.bin), for a scan "
-                   "disk_bytes (its records); "
+                   "disk_bytes (its records) and cscan_bytes (its C-scan "
+                   "artifacts); "
                    "memory: peak_bytes and each stage's estimated peak "
                    "(planning_bytes, cell_setup_bytes, scanning_bytes, "
                    "imaging_bytes)"}}}}}}},

@@ -4,11 +4,13 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
 #include <span>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "api/cscan_json.h"
@@ -302,16 +304,29 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   // The grids' text documents and the mesh's encodings are written once, a
   // row at a time, into spill files beside the database and copied into
   // their blobs in pieces: none is ever whole in memory, nor is the mesh.
-  const std::filesystem::path spill_directory =
-      SpillDirectoryFor(db.filename());
+  // A spill file that cannot be made or written (a full disk) fails the
+  // stage saying so; the transaction keeps nothing of it.
+  const auto spilled = [&](const char* name, const char* type,
+                           const std::function<void(const SpillSink&)>& write) {
+    try {
+      PutSpilled(artifacts, job_id, name, type,
+                 SpillDirectoryFor(db.filename()), write);
+    } catch (const std::system_error& e) {
+      throw StageError(
+          "imaging",
+          std::string(name) +
+              " could not be spilled to a temporary file: " + e.what(),
+          {{"reason", e.code() == std::errc::no_space_on_device ? "disk_full"
+                                                                : "io_error"}});
+    }
+  };
   const auto put_text = [&](const char* name, const char* type,
                             const auto& write) {
-    PutSpilled(artifacts, job_id, name, type, spill_directory,
-               [&](const SpillSink& sink) {
-                 write([&](std::string_view text) {
-                   sink(std::as_bytes(std::span<const char>(text)));
-                 });
-               });
+    spilled(name, type, [&](const SpillSink& sink) {
+      write([&](std::string_view text) {
+        sink(std::as_bytes(std::span<const char>(text)));
+      });
+    });
   };
   put_text("cscan.json", "application/json",
            [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
@@ -331,12 +346,11 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
     imaging::CscanMeshRows mesh(amp, surface, render);
     const auto put_mesh = [&](const char* name, const char* type,
                               const auto& write) {
-      PutSpilled(artifacts, job_id, name, type, spill_directory,
-                 [&](const SpillSink& sink) {
-                   write([&](std::span<const std::uint8_t> bytes) {
-                     sink(std::as_bytes(bytes));
-                   });
-                 });
+      spilled(name, type, [&](const SpillSink& sink) {
+        write([&](std::span<const std::uint8_t> bytes) {
+          sink(std::as_bytes(bytes));
+        });
+      });
     };
     put_mesh("cscan3d.ply", "application/x-ply",
              [&](const imaging::ByteSink& s) { imaging::WritePly(mesh, s); });

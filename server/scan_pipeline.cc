@@ -911,6 +911,12 @@ api::JobMode ScanJobMode() {
     const std::uint64_t trajectory = EstimateScanTrajectoryBytes(
         static_cast<std::size_t>(estimate.points + estimate.lead_points));
     json["trajectory_bytes"] = trajectory;
+    // The C-scan artifacts (the meshes, JSON and CSV, about a cell an
+    // A-scan), in the database, in the WAL and, one at a time, in a spill
+    // file.
+    const auto cscans = static_cast<std::uint64_t>(
+        estimate.points * static_cast<double>(kCscanArtifactBytesPerCell));
+    json["cscan_bytes"] = cscans;
     CheckJobMemory(
         EstimateJobMemory(
             estimate, /*scan=*/true,
@@ -924,8 +930,8 @@ api::JobMode ScanJobMode() {
     storage::Database& db = context.database();
     ApplyQuota(db, context.limits.max_db_bytes);
     const std::uint64_t free = FreeDiskBytes(db);
-    const auto needed =
-        static_cast<std::uint64_t>(1.1 * disk) + 3 * trajectory + (64u << 20);
+    const auto needed = static_cast<std::uint64_t>(1.1 * disk) +
+                        3 * (trajectory + cscans) + (64u << 20);
     if (free < needed) {
       throw api::ApiError(507, "Insufficient Storage",
                           "the scan needs about " + std::to_string(needed) +
@@ -935,9 +941,10 @@ api::JobMode ScanJobMode() {
           .WithMember("estimate", json);
     }
     if (const auto quota_free = QuotaFreeBytes(db)) {
-      // The WAL is outside the quota: the records and trajectory.bin count.
+      // The WAL is outside the quota: the records, trajectory.bin and the
+      // C-scan artifacts count.
       const auto quota_needed =
-          static_cast<std::uint64_t>(1.1 * disk) + trajectory;
+          static_cast<std::uint64_t>(1.1 * disk) + trajectory + cscans;
       if (*quota_free < quota_needed) {
         throw api::ApiError(
             507, "Insufficient Storage",

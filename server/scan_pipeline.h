@@ -75,6 +75,11 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
                                              std::size_t points,
                                              double speed_mm_per_s);
 
+/// The C-scan artifacts' bytes a cell (a bound from their encodings):
+/// cscan3d.ply 53 and cscan3d.glb 52 (a vertex and two triangles),
+/// cscan.json and cscan_tof.json about 10 each, cscan.csv about 10.
+inline constexpr std::size_t kCscanArtifactBytesPerCell = 140;
+
 /// What a raster scan job holds at each stage's peak, in bytes, estimated
 /// before any work from the raster's counts and the sizes of what each stage
 /// keeps: what grows with the scan, not the server's own memory (libraries,

@@ -96,6 +96,7 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   EXPECT_GE(estimate["trajectory_bytes"].get<double>(), 5 * 41 * 412.0);
   EXPECT_LT(estimate["trajectory_bytes"].get<double>(),
             2 * 5 * 41 * 412.0 + 8192);
+  EXPECT_EQ(estimate["cscan_bytes"], 5 * 41 * kCscanArtifactBytesPerCell);
   // The memory estimate by stage; its peak is the largest.
   const nlohmann::json& memory = estimate["memory"];
   double largest = 0;
