@@ -67,7 +67,8 @@ struct ScanPlan {
 
 /// Points paired, solved, checked and encoded together while planning: the
 /// planning stage's memory besides the raster's lines (4096 × 296 B of
-/// paired points and 4096 × 412 B of their encoding).
+/// paired points, their collisions, and one section of their encoding at a
+/// time, at most 4096 × 116 B).
 inline constexpr std::size_t kPlanBlockPoints = 4096;
 /// The largest of trajectory.bin's sections per point (the point's line,
 /// (u, v) and frame): what ScanTrajectoryEncoder buffers a point of a block.

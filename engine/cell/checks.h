@@ -134,7 +134,8 @@ class TrajectoryChecker {
   /// element a point of the block, which receives its smallest clearance
   /// (every part clearance exact, as CheckTrajectory's). Throws
   /// std::invalid_argument for a clearance span of another size, and what
-  /// options.parallel's runner throws.
+  /// options.parallel's runner throws, after which the checker is not to be
+  /// used again (part of the block may have been counted).
   void Check(std::span<const PairedPoint> block,
              std::span<double> clearance_per_point = {});
   /// The report of every point checked so far.

@@ -169,7 +169,8 @@ class PathPairing {
   /// positioner angle and both arms are set here. The first call, after the
   /// last Survey, chooses the starting branches. Throws std::logic_error
   /// before the whole path is surveyed or past its end, and what
-  /// options.parallel's runner throws.
+  /// options.parallel's runner throws, after which the pairing is not to be
+  /// used again (an arm may have advanced into the block).
   void Solve(std::span<PairedPoint> block);
 
   /// The trajectory without points: water paths and rolls (the master's

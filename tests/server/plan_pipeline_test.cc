@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <climits>
 #include <cstdlib>
 #include <span>
 #include <stdexcept>
@@ -248,6 +249,16 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       EXPECT_TRUE(std::is_sorted(progress.begin(), progress.end()));
     }
   }
+}
+
+// The largest plan the server takes (api::Limits::max_scan_points) has a
+// trajectory.bin within SQLite's 2 GiB blob limit.
+TEST(EstimateScanTrajectoryBytes, TheLargestPlanFitsInABlob) {
+  const api::Limits limits;
+  EXPECT_LT(EstimateScanTrajectoryBytes(limits.max_scan_points),
+            std::uint64_t{INT_MAX});
+  EXPECT_EQ(EstimateScanTrajectoryBytes(1000) - EstimateScanTrajectoryBytes(0),
+            412'000u);
 }
 
 // The encoder on its own: a trajectory given in blocks of any size, in any
