@@ -431,24 +431,13 @@ void CheckOptionsOrThrow(const CheckOptions& opt) {
   }
 }
 
-// A copy of the trajectory without its points.
-DualTrajectory HeaderOf(const DualTrajectory& t) {
-  DualTrajectory h;
-  h.master_roll_rad = t.master_roll_rad;
-  h.slave_roll_rad = t.slave_roll_rad;
-  h.master_water_path_mm = t.master_water_path_mm;
-  h.slave_water_path_mm = t.slave_water_path_mm;
-  h.master_config = t.master_config;
-  h.slave_config = t.slave_config;
-  return h;
-}
 }  // namespace
 
 struct TrajectoryChecker::State {
   State(const CellModel& c, const DualTrajectory& h, const CheckOptions& o)
-      : cell(c), header(HeaderOf(h)), opt(o) {}
+      : cell(c), header(h), opt(o) {}
   const CellModel& cell;
-  DualTrajectory header;
+  const DualTrajectory& header;  // its water paths and rolls
   CheckOptions opt;
   FeasibilityReport rep;
   Accumulators acc;

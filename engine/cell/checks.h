@@ -123,7 +123,9 @@ FeasibilityReport CheckTrajectory(
 class TrajectoryChecker {
  public:
   /// `header`: the trajectory's water paths and rolls (its points are not
-  /// read). Throws as CheckTrajectory for bad options.
+  /// read; PathPairing::header() or the whole trajectory), which must
+  /// outlive the checker, as `cell`. Throws as CheckTrajectory for bad
+  /// options.
   TrajectoryChecker(const CellModel& cell, const DualTrajectory& header,
                     const CheckOptions& options);
   ~TrajectoryChecker();
