@@ -492,30 +492,21 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
   // Second pass, a block at a time: post-process, pair and solve both arms,
   // check, and encode into trajectory.bin's sections in a spill file.
   ScanTrajectoryEncoder encoder(scan->surface, model, meta, n);
-  std::filesystem::path spill_directory;
-  const auto spill_failed = [&](const std::system_error& e) {
-    return StageError(
-        "planning",
-        "the plan's trajectory.bin (" + std::to_string(encoder.size()) +
-            " bytes) could not be spilled to a temporary file" +
-            (spill_directory.empty() ? "" : " in " + spill_directory.string()) +
-            ": " + e.what(),
-        {{"reason", e.code() == std::errc::no_space_on_device ? "disk_full"
-                                                              : "io_error"}});
-  };
-  std::optional<SpillFile> spill;
-  try {
-    spill_directory = SpillDirectoryFor(context.db().filename());
-    spill.emplace(spill_directory);
-  } catch (const std::system_error& e) {
-    throw spill_failed(e);
-  }
+  const std::string spilled_what = "the plan's trajectory.bin (" +
+                                   std::to_string(encoder.size()) + " bytes)";
+  SpillFile spill = [&] {
+    try {
+      return SpillFile(SpillDirectoryFor(context.db().filename()));
+    } catch (const std::system_error& e) {
+      throw SpillError("planning", spilled_what, e);
+    }
+  }();
   const ScanTrajectoryEncoder::Sink to_spill = [&](uint64_t offset,
                                                    std::string_view bytes) {
     try {
-      spill->WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
+      spill.WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
     } catch (const std::system_error& e) {
-      throw spill_failed(e);
+      throw SpillError("planning", spilled_what, e);
     }
   };
   encoder.WriteFixed(to_spill);
@@ -552,7 +543,6 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
       context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
     if (context.ShouldStop()) throw Stopped();
   };
-  const auto second_pass_start = std::chrono::steady_clock::now();
   planning::PostprocessTrajectory(
       n, cam_point, postprocess,
       [&](size_t i, const planning::PointFrame& frame) {
@@ -561,10 +551,6 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
         if (block.size() == block_points) flush();
       });
   if (!block.empty()) flush();
-  const double second_pass_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                    second_pass_start)
-          .count();
   timer.Step("second_pass");
   const cell::FeasibilityReport checks = checker->Finish();
 
@@ -601,12 +587,12 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
     if (defer_checkpoint) defer.emplace(context.db());
     storage::Transaction tx(context.db());
     storage::ArtifactRepository artifacts(context.db());
-    if (spill->size() != encoder.size())
-      throw std::logic_error(
-          "trajectory.bin: " + std::to_string(spill->size()) +
-          " bytes spilled of " + std::to_string(encoder.size()));
+    if (spill.size() != encoder.size())
+      throw std::logic_error("trajectory.bin: " + std::to_string(spill.size()) +
+                             " bytes spilled of " +
+                             std::to_string(encoder.size()));
     PutFromSpill(artifacts, context.job().id, "trajectory.bin",
-                 "application/octet-stream", *spill, kSpillCopyPieceBytes);
+                 "application/octet-stream", spill, kSpillCopyPieceBytes);
     timer.Step("store");
     // The second pass's steps, summed over its blocks: post-processing (the
     // rest of the pass), pairing and IK, checks, encoding into the spill
@@ -615,8 +601,8 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
     timing["pair_and_solve"] = pair_clock.seconds();
     timing["cell_checks"] = check_clock.seconds();
     timing["encode"] = encode_clock.seconds();
-    timing["postprocess_again"] = second_pass_s - pair_clock.seconds() -
-                                  check_clock.seconds() -
+    timing["postprocess_again"] = timing["second_pass"].get<double>() -
+                                  pair_clock.seconds() - check_clock.seconds() -
                                   encode_clock.seconds();
     report["timing_s"] = timing;
     artifacts.Put(context.job().id, "report.json", "application/json",

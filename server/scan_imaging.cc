@@ -312,12 +312,7 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       PutSpilled(artifacts, job_id, name, type,
                  SpillDirectoryFor(db.filename()), write);
     } catch (const std::system_error& e) {
-      throw StageError(
-          "imaging",
-          std::string(name) +
-              " could not be spilled to a temporary file: " + e.what(),
-          {{"reason", e.code() == std::errc::no_space_on_device ? "disk_full"
-                                                                : "io_error"}});
+      throw SpillError("imaging", name, e);
     }
   };
   const auto put_text = [&](const char* name, const char* type,

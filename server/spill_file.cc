@@ -126,6 +126,15 @@ std::string PutSpilled(storage::ArtifactRepository& artifacts,
   return PutFromSpill(artifacts, job_id, name, content_type, spill);
 }
 
+StageError SpillError(const std::string& stage, const std::string& what,
+                      const std::system_error& error) {
+  return StageError(
+      stage,
+      what + " could not be spilled to a temporary file: " + error.what(),
+      {{"reason", error.code() == std::errc::no_space_on_device ? "disk_full"
+                                                                : "io_error"}});
+}
+
 std::filesystem::path SpillDirectoryFor(const std::string& database_path) {
   if (database_path.empty() || database_path == ":memory:" ||
       database_path.rfind("file:", 0) == 0)

@@ -13,7 +13,9 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <system_error>
 
+#include "server/pipeline.h"
 #include "storage/artifact_repository.h"
 
 namespace utcell::server {
@@ -67,6 +69,12 @@ std::string PutSpilled(storage::ArtifactRepository& artifacts,
                        std::string_view content_type,
                        const std::filesystem::path& directory,
                        const std::function<void(const SpillSink&)>& write);
+
+/// The error of a stage whose spill file of `what` (e.g. "cscan.json")
+/// could not be made or written: the file's error and the reason
+/// "disk_full" (ENOSPC) or "io_error".
+StageError SpillError(const std::string& stage, const std::string& what,
+                      const std::system_error& error);
 
 /// Where a database's spill files go: its own directory (the disk that will
 /// hold the data anyway), or the system's temporary directory for an
