@@ -626,30 +626,9 @@ std::vector<std::uint8_t> EncodeGlb(MeshSource& mesh) {
   });
 }
 
-std::size_t PlySize(const ColoredMesh& mesh) {
-  return PlySize(ColoredMeshSource(mesh));
-}
-
-void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes) {
-  ColoredMeshSource source(mesh);
-  WritePly(source, sink, piece_bytes);
-}
-
 std::vector<std::uint8_t> EncodePly(const ColoredMesh& mesh) {
   ColoredMeshSource source(mesh);
   return EncodePly(source);
-}
-
-std::size_t GlbSize(const ColoredMesh& mesh) {
-  ColoredMeshSource source(mesh);
-  return GlbSize(source);
-}
-
-void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes) {
-  ColoredMeshSource source(mesh);
-  WriteGlb(source, sink, piece_bytes);
 }
 
 std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh) {

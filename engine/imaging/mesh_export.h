@@ -169,21 +169,13 @@ std::vector<std::uint8_t> EncodeGlb(const ColoredMesh& mesh);
 
 /// Receives an encoding's bytes piece by piece, in order.
 using ByteSink = std::function<void(std::span<const std::uint8_t> piece)>;
-/// EncodePly / EncodeGlb without the encoding ever whole in memory: its size
-/// (bytes), and its bytes handed to `sink` in pieces of `piece_bytes` to
-/// piece_bytes + 8 bytes (the last may be shorter), for a store that takes a
-/// blob in pieces. Throw as EncodePly / EncodeGlb; what the sink throws
-/// passes through.
-std::size_t PlySize(const ColoredMesh& mesh);
-void WritePly(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes = std::size_t{1} << 20);
-std::size_t GlbSize(const ColoredMesh& mesh);
-void WriteGlb(const ColoredMesh& mesh, const ByteSink& sink,
-              std::size_t piece_bytes = std::size_t{1} << 20);
-/// The same for a mesh read from a MeshSource (a C-scan's mesh a row at a
-/// time: CscanMeshRows): the bytes EncodePly / EncodeGlb give for the same
-/// mesh whole. Throw InvalidArgument("mesh") for a mesh without a vertex or
-/// a triangle.
+/// EncodePly / EncodeGlb of a mesh read from a MeshSource (a ColoredMesh
+/// through ColoredMeshSource, or a C-scan's mesh a row at a time through
+/// CscanMeshRows), the same bytes, and without the encoding ever whole in
+/// memory: its size (bytes), and its bytes handed to `sink` in pieces of
+/// `piece_bytes` to piece_bytes + 8 bytes (the last may be shorter), for a
+/// store that takes a blob in pieces. Throw as EncodePly / EncodeGlb; what
+/// the sink throws passes through.
 std::vector<std::uint8_t> EncodePly(MeshSource& mesh);
 std::vector<std::uint8_t> EncodeGlb(MeshSource& mesh);
 std::size_t PlySize(const MeshSource& mesh);

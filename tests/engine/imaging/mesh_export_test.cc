@@ -316,9 +316,10 @@ TEST(MeshExportTest, FlatMapAndErrors) {
 // through.
 TEST(MeshExportTest, EncodingsWrittenInPiecesAreTheWholeEncodings) {
   const TubeScan& t = Tube();
-  const ColoredMesh mesh = BuildCscanMesh(t.cscan, *t.outer);
-  const std::vector<std::uint8_t> ply = EncodePly(mesh);
-  const std::vector<std::uint8_t> glb = EncodeGlb(mesh);
+  const ColoredMesh whole = BuildCscanMesh(t.cscan, *t.outer);
+  const std::vector<std::uint8_t> ply = EncodePly(whole);
+  const std::vector<std::uint8_t> glb = EncodeGlb(whole);
+  ColoredMeshSource mesh(whole);
   EXPECT_EQ(PlySize(mesh), ply.size());
   EXPECT_EQ(GlbSize(mesh), glb.size());
   for (const std::size_t piece : {1u, 7u, 4096u, 1u << 24}) {
@@ -346,8 +347,13 @@ TEST(MeshExportTest, EncodingsWrittenInPiecesAreTheWholeEncodings) {
                    },
                    64),
                std::runtime_error);
-  EXPECT_THROW(PlySize(ColoredMesh{}), InvalidArgument);
-  EXPECT_THROW(GlbSize(ColoredMesh{}), InvalidArgument);
+  const ColoredMesh empty;
+  ColoredMeshSource none(empty);
+  EXPECT_THROW(PlySize(none), InvalidArgument);
+  EXPECT_THROW(GlbSize(none), InvalidArgument);
+  ColoredMesh uneven = whole;
+  uneven.normals_W.pop_back();
+  EXPECT_THROW(ColoredMeshSource{uneven}, InvalidArgument);
 }
 
 // The mesh a row at a time is BuildCscanMesh's, bit for bit: every vertex's
@@ -423,8 +429,9 @@ TEST(MeshExportTest, TheMeshARowAtATimeIsTheWholeMeshBitForBit) {
     }
     EXPECT_EQ(k, whole.triangles.size());
     // The encodings, whole and in pieces.
-    EXPECT_EQ(PlySize(rows), PlySize(whole));
-    EXPECT_EQ(GlbSize(rows), GlbSize(whole));
+    ColoredMeshSource whole_source(whole);
+    EXPECT_EQ(PlySize(rows), PlySize(whole_source));
+    EXPECT_EQ(GlbSize(rows), GlbSize(whole_source));
     for (const bool glb : {false, true}) {
       std::vector<std::uint8_t> bytes;
       const ByteSink sink = [&](std::span<const std::uint8_t> p) {
