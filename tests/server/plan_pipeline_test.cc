@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <climits>
 #include <cstdlib>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <utility>
@@ -32,6 +33,20 @@ class PlanPipelineTest : public ::testing::Test {
                 "height_mm": 400, "thickness_mm": 12}})"));
     storage::PartRepository parts(db_);
     part_id_ = parts.Insert(api::ToNewPart(decoded)).id;
+  }
+  // A plan job of `request`, inserted and claimed, with its context: it
+  // stops when `stop` says so and publishes to `publish`.
+  JobContext Claim(
+      const nlohmann::json& request,
+      std::function<bool()> stop = [] { return false; },
+      std::function<void(const storage::JobRecord&)> publish =
+          [](const storage::JobRecord&) {}) {
+    storage::JobRepository jobs(db_);
+    jobs.Insert({.mode = "plan",
+                 .request_json = request.dump(),
+                 .part_id = request.at("part_id").get<std::string>()});
+    return JobContext(*jobs.ClaimNext(), request, db_, std::move(stop),
+                      std::move(publish));
   }
   nlohmann::json Request(double step) {
     return {{"mode", "plan"},
@@ -71,14 +86,9 @@ TEST_F(PlanPipelineTest, ValidatesAndEstimates) {
 }
 
 TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
-  storage::JobRepository jobs(db_);
-  auto request = Request(10);
-  auto job = jobs.Insert(
-      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
-  JobContext context(
-      *jobs.ClaimNext(), request, db_, [] { return false; },
-      [](const storage::JobRecord&) {});
+  JobContext context = Claim(Request(10));
   PlanPipeline().Run(context);
+  const storage::JobRecord& job = context.job();
   storage::ArtifactRepository artifacts(db_);
   auto blob = artifacts.Get(job.id, "trajectory.bin");
   ASSERT_TRUE(blob);
@@ -159,21 +169,18 @@ std::string InsertTube(storage::Database& db) {
 // and in blocks of 7 points.
 TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
   const std::string tube_id = InsertTube(db_);
-  storage::JobRepository jobs(db_);
   for (const nlohmann::json& request : {Request(10), TubeRequest(tube_id)}) {
     nlohmann::json first_report;
     for (const std::size_t block : {kPlanBlockPoints, std::size_t{7}}) {
       SCOPED_TRACE(::testing::Message()
                    << request["scan"]["surface"] << ", blocks of " << block);
-      auto job = jobs.Insert({.mode = "plan",
-                              .request_json = request.dump(),
-                              .part_id = request["part_id"]});
       std::vector<std::pair<int64_t, int64_t>> progress;
-      JobContext context(
-          *jobs.ClaimNext(), request, db_, [] { return false; },
+      JobContext context = Claim(
+          request, [] { return false; },
           [&](const storage::JobRecord& r) {
             progress.emplace_back(r.points_done, r.points_total);
           });
+      const storage::JobRecord& job = context.job();
       const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/true,
                                            /*defer_checkpoint=*/false, block);
       storage::ArtifactRepository artifacts(db_);
@@ -264,14 +271,7 @@ TEST(EstimateScanTrajectoryBytes, TheLargestPlanFitsInABlob) {
 // The encoder on its own: a trajectory given in blocks of any size, in any
 // order, is the codec's encoding of it; a block past the end is refused.
 TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
-  storage::JobRepository jobs(db_);
-  const nlohmann::json request = TubeRequest(InsertTube(db_));
-  jobs.Insert({.mode = "plan",
-               .request_json = request.dump(),
-               .part_id = request["part_id"]});
-  JobContext context(
-      *jobs.ClaimNext(), request, db_, [] { return false; },
-      [](const storage::JobRecord&) {});
+  JobContext context = Claim(TubeRequest(InsertTube(db_)));
   const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
   const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
   const nlohmann::json meta = {{"lines", 3}, {"note", "any meta"}};
@@ -307,14 +307,9 @@ TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
 // A stop request is looked at after each block: the plan stops early and
 // stores nothing.
 TEST_F(PlanPipelineTest, AStopRequestEndsThePlanBetweenBlocks) {
-  storage::JobRepository jobs(db_);
-  const nlohmann::json request = Request(10);
-  auto job = jobs.Insert(
-      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
   int asked = 0;
-  JobContext context(
-      *jobs.ClaimNext(), request, db_, [&] { return ++asked > 3; },
-      [](const storage::JobRecord&) {});
+  JobContext context = Claim(Request(10), [&] { return ++asked > 3; });
+  const storage::JobRecord& job = context.job();
   EXPECT_THROW(PlanRasterScan(context, /*report_progress=*/true,
                               /*defer_checkpoint=*/false, 100),
                Stopped);
@@ -328,13 +323,8 @@ TEST_F(PlanPipelineTest, AStopRequestEndsThePlanBetweenBlocks) {
 // temporary directory is missing), the job fails in its planning stage,
 // saying why, and stores nothing.
 TEST_F(PlanPipelineTest, ASpillFileThatCannotBeMadeFailsThePlanningStage) {
-  storage::JobRepository jobs(db_);
-  const nlohmann::json request = Request(10);
-  auto job = jobs.Insert(
-      {.mode = "plan", .request_json = request.dump(), .part_id = part_id_});
-  JobContext context(
-      *jobs.ClaimNext(), request, db_, [] { return false; },
-      [](const storage::JobRecord&) {});
+  JobContext context = Claim(Request(10));
+  const storage::JobRecord& job = context.job();
   const char* old_tmpdir = std::getenv("TMPDIR");
   const std::string saved = old_tmpdir != nullptr ? old_tmpdir : "";
   ::setenv("TMPDIR", "/nonexistent/utcell-spill-test", 1);
