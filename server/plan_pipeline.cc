@@ -592,7 +592,7 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
                              " bytes spilled of " +
                              std::to_string(encoder.size()));
     PutFromSpill(artifacts, context.job().id, "trajectory.bin",
-                 "application/octet-stream", spill, kSpillCopyPieceBytes);
+                 "application/octet-stream", spill);
     timer.Step("store");
     // The second pass's steps, summed over its blocks: post-processing (the
     // rest of the pass), pairing and IK, checks, encoding into the spill

@@ -21,6 +21,7 @@
 #include "engine/planning/estimate.h"
 #include "engine/planning/raster.h"
 #include "server/pipeline.h"
+#include "server/spill_file.h"
 
 namespace utcell::server {
 
@@ -78,8 +79,6 @@ inline constexpr std::size_t kScanTrajectoryMaxPointBytes =
 /// included), with 4 KiB for its JSON header, which is not known before
 /// planning: an upper bound unless the header is longer.
 std::uint64_t EstimateScanTrajectoryBytes(std::size_t points);
-/// The pieces PlanRasterScan copies the spill file into the database in.
-inline constexpr std::size_t kSpillCopyPieceBytes = std::size_t{1} << 20;
 
 /// The planning and cell stages of a raster scan job: raster, post-processing,
 /// pairing and IK, cell checks; stores "trajectory.bin" and "report.json".

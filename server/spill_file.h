@@ -49,6 +49,9 @@ class SpillFile {
   std::uint64_t size_ = 0;
 };
 
+/// The pieces a spill file is copied into the database in.
+inline constexpr std::size_t kSpillCopyPieceBytes = std::size_t{1} << 20;
+
 /// Stores the spill file's bytes as the artifact `name` of `job_id`: copied
 /// in pieces of `piece_bytes` (ArtifactRepository::PutInPieces, which
 /// hashes them for the etag on the way), never whole in memory. Throws as
@@ -56,7 +59,7 @@ class SpillFile {
 std::string PutFromSpill(storage::ArtifactRepository& artifacts,
                          std::string_view job_id, std::string_view name,
                          std::string_view content_type, const SpillFile& spill,
-                         std::size_t piece_bytes = std::size_t{1} << 20);
+                         std::size_t piece_bytes = kSpillCopyPieceBytes);
 
 /// Stores an artifact whose bytes `write` produces once, in order, without
 /// knowing their total beforehand (a C-scan's text or mesh encoding): into
