@@ -316,12 +316,13 @@ double EmulatedStaubliController::SetpointPath(std::int64_t k) const {
   return s;
 }
 
+std::int64_t EmulatedStaubliController::StopCycle() const {
+  return static_cast<std::int64_t>(
+      std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
+}
+
 double EmulatedStaubliController::ComputeSetpointPath(std::int64_t k) const {
-  if (stopped_) {
-    const auto k_stop = static_cast<std::int64_t>(
-        std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
-    k = std::min(k, std::max<std::int64_t>(k_stop, 0));
-  }
+  if (stopped_) k = std::min(k, std::max<std::int64_t>(StopCycle(), 0));
   if (fault_cycle_ >= 0 && k >= fault_cycle_) return LawPathAt(tau_fault_);
   return LawPathAt(ProgramTime(k));
 }
@@ -379,11 +380,7 @@ void EmulatedStaubliController::ReleaseBefore(double t_s) {
   auto k =
       static_cast<std::int64_t>(std::floor((t_s - t_start_) / emu_.cycle_s)) -
       3;
-  if (stopped_) {
-    const auto k_stop = static_cast<std::int64_t>(
-        std::ceil((t_stop_ - t_start_) / emu_.cycle_s - 1e-9));
-    k = std::min(k, k_stop);
-  }
+  if (stopped_) k = std::min(k, StopCycle());
   if (k < 0) return;
   const double t_k = t_start_ + static_cast<double>(k) * emu_.cycle_s;
   double tau = static_cast<double>(k - 1) * emu_.cycle_s -

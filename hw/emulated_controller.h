@@ -137,6 +137,8 @@ class EmulatedStaubliController final : public RobotController {
   void DropWindow();
   void Reset();
   double ComputeSetpointPath(std::int64_t k) const;
+  // The first control cycle at or after the stop (valid when stopped_).
+  std::int64_t StopCycle() const;
   // The program's law and waypoints, whole or streamed.
   double LawPathAt(double tau_s) const;
   double Duration() const;
