@@ -253,9 +253,10 @@ TriggerEvent EventOf(const Record& r) {
   return e;
 }
 
-// A worker's part of a chunk: planned (u, v), tool poses, A-scans, then the
-// sink's Prepare. A digitizer error truncates the chunk before the record it
-// failed on and is kept for the sink thread, which reports it in order.
+// A worker's part of a chunk: tool poses, A-scans, then the sink's Prepare
+// (the loop has looked up the planned (u, v)). A digitizer error truncates the
+// chunk before the record it failed on and is kept for the sink thread, which
+// reports it in order.
 void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
                    const RecordSink& sink, std::size_t n, Chunk& c) {
   for (std::size_t i = 0; i < c.count; ++i) {

@@ -51,8 +51,9 @@ struct EmulatedCellConfig {
   EmulationOptions emulation;
 };
 
-/// Owns the emulated devices of one scan. Run() once; build a new cell to
-/// run again (a resume is a new cell with AcquisitionOptions::start_record).
+/// Owns the emulated devices of one scan. Run() may be called again (each
+/// later Run builds a new ProgramWindow); a resume is a new cell with
+/// AcquisitionOptions::start_record.
 /// The controllers run streamed programs (hw/streamed_program.h): a scan
 /// holds a window of waypoints, not its whole programs.
 class EmulatedCell {
@@ -77,7 +78,6 @@ class EmulatedCell {
   /// The configuration; its motion has no points (the source holds them).
   const EmulatedCellConfig& config() const { return config_; }
   /// What the survey of the points found.
-  const ProgramSurvey& survey() const { return survey_; }
   /// The window of the job's streamed programs (job().window): the one the
   /// controllers run in RunAcquisition of job(), or ran in the last Run.
   const ProgramWindow* window() const { return job_.window.get(); }

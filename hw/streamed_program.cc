@@ -401,10 +401,10 @@ void ProgramWindow::Trim() {
   std::size_t low = std::numeric_limits<std::size_t>::max();
   for (const Reader& o : readers_) low = std::min(low, o.mark);
   // The last waypoint stays: every lookup needs one.
-  while (first_ < low && window_.size() > 1) {
-    window_.pop_front();
-    ++first_;
-  }
+  if (first_ >= low || window_.size() <= 1) return;
+  const std::size_t drop = std::min(low - first_, window_.size() - 1);
+  window_.pop_front(drop);
+  first_ += drop;
 }
 
 }  // namespace utcell::hw

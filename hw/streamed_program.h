@@ -210,8 +210,6 @@ class ProgramWindow {
   ProgramWindow& operator=(const ProgramWindow&) = delete;
 
   const PlannedMotion& kinematics() const { return kin_; }
-  const MotionLimits& limits() const { return limits_; }
-  const ProgramSurvey& survey() const { return survey_; }
   std::size_t waypoints() const { return survey_.waypoints; }
   double duration_s() const { return survey_.duration_s; }
   double last_path_mm() const { return survey_.last_path_mm; }
