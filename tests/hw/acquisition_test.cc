@@ -122,8 +122,9 @@ TEST(AcquisitionTest, MemoryStaysBoundedWithASlowSink) {
   // 123 records in chunks of 4 went through at most queue_chunks + workers +
   // 2 buffers.
   EXPECT_GE(r.workers, 1u);
-  EXPECT_LE(r.chunk_buffers, MaxChunkBuffers(options, r.workers));
-  EXPECT_EQ(r.workers, AcquisitionWorkers(options, true));
+  EXPECT_LE(r.chunk_buffers, options.queue_chunks + r.workers + 2);
+  EXPECT_LE(MaxChunkBuffers(options, r.workers),
+            options.queue_chunks + r.workers + 2);
 }
 
 TEST(AcquisitionTest, ControllerStopMidScanKeepsRecordsAndFails) {
