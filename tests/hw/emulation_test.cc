@@ -246,6 +246,17 @@ TEST(EmulationTest, TheStreamedProgramsRunAsTheWholeProgramsBitForBit) {
   t.seed = 3;
   ExpectStreamedRunIsWholeRun(
       testing::MakeTubeConfig(0, 62.5, 2.5, 50.0, 0.5, t));
+  // More points than one batch the stream reads (kPointReadBatch): the
+  // source is read again mid-scan, in the middle of a line.
+  ScanSpec longer;
+  longer.length_u_mm = 60.0;
+  longer.length_v_mm = 20.0;
+  EmulationOptions l;
+  l.seed = 11;
+  l.missed_trigger_rate = 0.02;
+  const EmulatedCellConfig big = MakeConfig(longer, l);
+  ASSERT_GT(big.motion.points.size(), kPointReadBatch);
+  ExpectStreamedRunIsWholeRun(big);
 }
 
 }  // namespace
