@@ -35,17 +35,28 @@ struct Limits {
 
 struct ApiContext;
 
+/// What POST /jobs learnt of a valid request of a mode: the spec to store,
+/// the estimate it answers with and the part the job uses.
+struct JobAdmission {
+  /// The canonical spec (api/job_spec.h: every default filled in), which the
+  /// job stores and GET /api/v1/jobs/{id} shows as "request"; null: the
+  /// request is stored as it was sent.
+  nlohmann::json spec;
+  /// {"points", "ascan_bytes", "cell_time_s", ...}
+  nlohmann::json estimate = nlohmann::json::object();
+  std::string part_id;  ///< empty: the job uses no part
+};
+
 /// A job mode the server can run ("plan", "through_transmission", ...): how
-/// POST /jobs validates its request and estimates its size. `validate` records
-/// field errors in the Validator and returns the estimate {"points",
-/// "ascan_bytes", "cell_time_s"}; it throws ApiError (422 with the estimate)
-/// when the job exceeds the limits. The part the job uses, if any, is returned
-/// in `part_id`.
+/// POST /jobs decodes and validates its request and estimates its size.
+/// `admit` records field errors in the Validator (its admission is then not
+/// used) and throws ApiError (422 with the estimate, 404, 507) when the job
+/// cannot run.
 struct JobMode {
   bool resumable = false;
-  std::function<nlohmann::json(Validator& v, const nlohmann::json& request,
-                               const ApiContext& context, std::string* part_id)>
-      validate;
+  std::function<JobAdmission(Validator& v, const nlohmann::json& request,
+                             const ApiContext& context)>
+      admit;
 };
 
 /// What handlers need from the server, passed in by reference: no globals.

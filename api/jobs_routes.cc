@@ -36,7 +36,11 @@ const nlohmann::json kJobSchema = {
       {"created_at", {{"type", "string"}}},
       {"started_at", {{"type", {"string", "null"}}}},
       {"finished_at", {{"type", {"string", "null"}}}},
-      {"links", {{"type", "object"}}}}}};
+      {"links", {{"type", "object"}}},
+      {"request",
+       {{"description",
+         "GET /api/v1/jobs/{id} only: the spec the job runs with, every "
+         "default filled in (components PlanJobSpec, ScanJobSpec)"}}}}}};
 
 storage::JobRecord RequireJob(ApiContext& context, const Request& request) {
   const std::string& id = request.path_params.at("id");
@@ -211,10 +215,9 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
                            "' is not available in this server (" +
                            (known.empty() ? std::string("none") : known) + ")");
         }
-        std::string part_id;
-        nlohmann::json estimate =
-            it->second.validate(v, body, context, &part_id);
+        JobAdmission admission = it->second.admit(v, body, context);
         v.ThrowIfErrors();
+        const nlohmann::json& estimate = admission.estimate;
 
         storage::JobRepository jobs(context.database());
         if (static_cast<size_t>(jobs.CountQueued()) >=
@@ -228,8 +231,9 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         }
         storage::NewJob job;
         job.mode = *mode;
-        job.request_json = body.dump();
-        if (!part_id.empty()) job.part_id = part_id;
+        job.request_json =
+            admission.spec.is_null() ? body.dump() : admission.spec.dump();
+        if (!admission.part_id.empty()) job.part_id = admission.part_id;
         job.points_total = estimate.value("points", int64_t{0});
         storage::JobRecord record = jobs.Insert(job);
         context.events->Publish(record.id, JobJson(record));
@@ -291,8 +295,14 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
               .tag = "jobs",
               .responses = {{200, "The job", "application/json", kJobSchema}}},
              [&context](Request& request) {
-               return Response::Json(200,
-                                     JobJson(RequireJob(context, request)));
+               const storage::JobRecord job = RequireJob(context, request);
+               nlohmann::json json = JobJson(job);
+               // The spec the job runs with, every default filled in (the
+               // request as sent for jobs queued before specs were stored).
+               json["request"] =
+                   nlohmann::json::parse(job.request_json, nullptr, false);
+               if (json["request"].is_discarded()) json["request"] = nullptr;
+               return Response::Json(200, json);
              });
 
   router.Add(

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "api/job_spec.h"
 #include "api/validate.h"
 #include "engine/parts/part.h"
 #include "engine/planning/estimate.h"
@@ -12,22 +13,11 @@
 
 namespace utcell::api {
 
-/// The "scan" and "ultrasound" blocks of a job request (shared/API.md "Scan
-/// jobs"), decoded against the part they scan.
-struct ScanRequest {
-  std::string surface;
-  planning::RasterSpec raster;
-  double speed_mm_per_s = 50.0;
-  planning::DigitizerSettings digitizer;
-  bool x_axis_constraint = true;
-};
-
-/// Decodes and checks the scan of `request` on `part`: every field with its
-/// pointer (unknown members refused), the surface named among the part's, the
-/// region inside the surface. Returns nullopt after recording errors in `v`.
-std::optional<ScanRequest> DecodeScan(Validator& v,
-                                      const nlohmann::json& request,
-                                      const parts::Part& part);
+/// Checks a decoded scan against the part it scans: the surface named among
+/// the part's, the region inside the surface. Records each problem in `v`
+/// with its pointer (under /scan); returns whether there was none.
+bool CheckScanOnPart(Validator& v, const ScanSpec& scan,
+                     const parts::Part& part);
 
 /// The estimate as the API reports it: {"points", "lines", "ascan_bytes",
 /// "cell_time_s", "path_length_mm", ...}; counts are integers, except for a
@@ -35,10 +25,11 @@ std::optional<ScanRequest> DecodeScan(Validator& v,
 /// "approximate": true.
 nlohmann::json EstimateJson(const planning::RasterEstimate& estimate);
 
-/// Estimates the scan and checks it against the limits; throws ApiError 422
-/// with the estimate as a member when it exceeds them. Returns the estimate.
+/// Estimates the scan of `spec` (checked on `part`) and checks it against the
+/// limits; throws ApiError 422 with the estimate as a member when it exceeds
+/// them. Returns the estimate.
 planning::RasterEstimate EstimateAndCheck(
-    const ScanRequest& scan, const parts::Part& part,
+    const PlanJobSpec& spec, const parts::Part& part,
     const planning::EstimateLimits& limits);
 
 }  // namespace utcell::api

@@ -10,13 +10,14 @@ namespace utcell::server {
 api::JobMode DiagnosticJobMode() {
   api::JobMode mode;
   mode.resumable = true;
-  mode.validate = [](api::Validator& v, const nlohmann::json&,
-                     const api::ApiContext& context, std::string*) {
+  mode.admit = [](api::Validator& v, const nlohmann::json&,
+                  const api::ApiContext& context) {
+    api::JobAdmission admission;
     if (!context.diagnostics) {
       v.Error(
           "/mode",
           "mode 'diagnostic' is disabled; start the server with --diagnostics");
-      return nlohmann::json::object();
+      return admission;
     }
     v.Object("/diagnostic");
     v.RejectUnknown("/diagnostic", {"steps", "step_ms", "fail_at_step"});
@@ -24,9 +25,10 @@ api::JobMode DiagnosticJobMode() {
                           {.min = 1, .max = 100000, .integer = true});
     v.Number("/diagnostic/step_ms", {.min = 0, .max = 10000}, false);
     v.Number("/diagnostic/fail_at_step", {.min = 0, .integer = true}, false);
-    return nlohmann::json{{"points", steps ? static_cast<int64_t>(*steps) : 0},
+    admission.estimate = {{"points", steps ? static_cast<int64_t>(*steps) : 0},
                           {"ascan_bytes", 0},
                           {"cell_time_s", 0.0}};
+    return admission;
   };
   return mode;
 }

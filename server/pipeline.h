@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "api/job_spec.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"
 
@@ -29,6 +30,18 @@ class StageError : public std::runtime_error {
   std::string stage_;
   nlohmann::json extra_;
 };
+
+/// A job's stored spec decoded (api::DecodeStoredSpec): the one decoding of
+/// the spec in a job's run, before any stage. Throws StageError("queue") when
+/// it no longer decodes.
+template <class Spec>
+Spec DecodeStoredJobSpec(const nlohmann::json& stored) {
+  try {
+    return api::DecodeStoredSpec<Spec>(stored);
+  } catch (const std::invalid_argument& e) {
+    throw StageError("queue", e.what());
+  }
+}
 
 /// Thrown by a pipeline that saw JobContext::ShouldStop(): the runner then
 /// marks the job cancelled (a user's cancel) or leaves it to resume (server

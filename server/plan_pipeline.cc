@@ -38,34 +38,6 @@ planning::EstimateLimits ScanLimits(const api::ApiContext& context) {
       .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
 }
 
-void ValidateCellAndUltrasound(api::Validator& v) {
-  if (v.Object("/cell", false)) {
-    v.RejectUnknown("/cell", {"preset", "master_tool"});
-    v.Enum("/cell/preset", {"dual_staubli"}, false);
-    v.Enum("/cell/master_tool", {"extension_arm", "probe"}, false);
-  }
-  if (v.Object("/ultrasound", false)) {
-    v.RejectUnknown("/ultrasound", {"probe", "water_path_mm", "gain_db",
-                                    "sample_rate_mhz", "record_length_us"});
-    if (v.Object("/ultrasound/probe", false)) {
-      v.RejectUnknown("/ultrasound/probe",
-                      {"frequency_mhz", "element_diameter_mm", "bandwidth"});
-      v.Number("/ultrasound/probe/frequency_mhz", {.min = 0.1, .max = 50},
-               false);
-      v.Number("/ultrasound/probe/element_diameter_mm", {.min = 1, .max = 100},
-               false);
-      v.Number("/ultrasound/probe/bandwidth", {.max = 2, .exclusive_min = 0},
-               false);
-    }
-    // The receiver gain range of the pulser-receiver (5077PR class).
-    v.Number("/ultrasound/gain_db", {.min = -20, .max = 100}, false);
-    const nlohmann::json* path = v.Find("/ultrasound/water_path_mm", false);
-    if (path && !(path->is_string() && *path == "optimal")) {
-      v.Number("/ultrasound/water_path_mm", {.max = 500, .exclusive_min = 0});
-    }
-  }
-}
-
 namespace {
 
 /// The cell preset's view of the part: plates, boxes and tubes (the shapes the
@@ -101,15 +73,10 @@ cell::PartDimensions CellDimensions(const parts::Part& part) {
 
 }  // namespace
 
-double WaterPathMm(const nlohmann::json& request) {
-  const nlohmann::json us =
-      request.value("ultrasound", nlohmann::json::object());
-  const nlohmann::json path =
-      us.value("water_path_mm", nlohmann::json("optimal"));
-  if (path.is_number()) return path.get<double>();
-  const nlohmann::json probe = us.value("probe", nlohmann::json::object());
-  ultrasound::Probe p{probe.value("frequency_mhz", 2.25),
-                      probe.value("element_diameter_mm", 12.7)};
+double WaterPathMm(const api::UltrasoundSpec& ultrasound) {
+  if (ultrasound.water_path_mm) return *ultrasound.water_path_mm;
+  const ultrasound::Probe p{ultrasound.probe.frequency_mhz,
+                            ultrasound.probe.element_diameter_mm};
   return ultrasound::OptimalWaterPath(p, *ultrasound::FindMaterial("water"))
       .peak_mm;
 }
@@ -168,40 +135,48 @@ api::JobMode PlanJobMode() {
   // Planning is recomputed from the request in a second or two: nothing to
   // resume.
   mode.resumable = false;
-  mode.validate = [](api::Validator& v, const nlohmann::json& request,
-                     const api::ApiContext& context, std::string* part_id) {
-    auto id = v.String("/part_id");
-    if (id) {
-      if (auto weld = WeldPlanBody(context.database(), *id, request)) {
+  mode.admit = [](api::Validator& v, const nlohmann::json& request,
+                  const api::ApiContext& context) {
+    api::JobAdmission admission;
+    // A weld part's plan takes other blocks (api::ParseWeldPlanRequest);
+    // the raster spec's decoder reports a missing or wrong part_id.
+    const nlohmann::json* id_json = v.Find("/part_id", false);
+    if (id_json && id_json->is_string()) {
+      const std::string id = id_json->get<std::string>();
+      if (auto weld = WeldPlanBody(context.database(), id, request)) {
+        // A weld plan is stored as it was sent: its blocks are decoded by
+        // api::ParseWeldPlanRequest, which has no canonical encoding yet.
         v.RejectUnknown("",
                         {"mode", "part_id", "motion", "reparametrization",
                          "manipulator", "max_points", "singularity_margin_mm"});
         v.ThrowIfErrors();
-        *part_id = *id;
+        admission.part_id = id;
         auto plan = api::ParseWeldPlanRequest(
             *weld, context.limits.max_trajectory_points);
         auto points = welds::EstimatePointCount(
             plan.weld, plan.range.value_or(welds::DefaultWeldRange(plan.weld)),
             plan.motion);
-        return nlohmann::json{
+        admission.estimate = {
             {"points", points}, {"ascan_bytes", 0}, {"cell_time_s", 0.0}};
+        return admission;
       }
     }
-    v.RejectUnknown(
-        "", {"mode", "part_id", "scan", "cell", "ultrasound", "emulation"});
-    ValidateCellAndUltrasound(v);
-    if (!id) return nlohmann::json::object();
-    auto part = api::LoadPart(context.database(), *id);
-    *part_id = *id;
-    auto scan = api::DecodeScan(v, request, *part);
-    if (!scan) return nlohmann::json::object();
-    auto estimate = api::EstimateAndCheck(*scan, *part, ScanLimits(context));
+    api::PlanJobSpec spec;
+    const bool decoded = api::DecodeJobSpec(v, spec);
+    if (spec.part_id.empty()) return admission;
+    auto part = api::LoadPart(context.database(), spec.part_id);
+    admission.part_id = spec.part_id;
+    if (!api::CheckScanOnPart(v, spec.scan, *part) || !decoded)
+      return admission;
+    auto estimate = api::EstimateAndCheck(spec, *part, ScanLimits(context));
     nlohmann::json json = api::EstimateJson(estimate);
     json["trajectory_bytes"] = EstimateScanTrajectoryBytes(
         static_cast<size_t>(estimate.points + estimate.lead_points));
     CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0, false),
                    context.limits.max_job_memory_bytes, json);
-    return json;
+    admission.spec = api::EncodeJobSpec(spec);
+    admission.estimate = std::move(json);
+    return admission;
   };
   return mode;
 }
@@ -237,12 +212,13 @@ void RunWeldPlan(JobContext& context, const nlohmann::json& body) {
 
 void PlanPipeline::Run(JobContext& context) {
   context.SetState(storage::JobState::kPlanning);
-  const nlohmann::json& request = context.request();
+  const nlohmann::json& stored = context.request();
   if (auto weld = WeldPlanBody(
-          context.db(), request.at("part_id").get<std::string>(), request)) {
+          context.db(), stored.value("part_id", std::string()), stored)) {
     return RunWeldPlan(context, *weld);
   }
-  PlanRasterScan(context, /*report_progress=*/true);
+  PlanRasterScan(context, DecodeStoredJobSpec<api::PlanJobSpec>(stored),
+                 /*report_progress=*/true);
 }
 
 namespace {
@@ -404,20 +380,18 @@ class StepClock {
 
 }  // namespace
 
-ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
-                        bool defer_checkpoint, std::size_t block_points) {
+ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
+                        bool report_progress, bool defer_checkpoint,
+                        std::size_t block_points) {
   StepTimer timer;
-  const nlohmann::json& request = context.request();
   ScanPlan plan;
-  plan.part =
-      api::LoadPart(context.db(), request.at("part_id").get<std::string>());
+  // The part as it is now: parts are not changed once stored, and one a
+  // job uses cannot be deleted (409), so it is the part the job was admitted
+  // on.
+  plan.part = api::LoadPart(context.db(), spec.part_id);
   const auto& part = plan.part;
-  api::Validator v(request);
-  auto decoded = api::DecodeScan(v, request, *part);
-  if (!decoded)
-    throw StageError("planning", "the stored request no longer validates");
-  plan.scan = *decoded;
-  const api::ScanRequest* scan = &plan.scan;
+  plan.spec = spec;
+  const api::ScanSpec* scan = &plan.spec.scan;
 
   const parts::Surface& surface = part->GetSurface(scan->surface);
   plan.surface = &surface;
@@ -433,13 +407,10 @@ ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
   if (context.ShouldStop()) throw Stopped();
 
   // The cell the probes are paired in.
-  const nlohmann::json cell_request =
-      request.value("cell", nlohmann::json::object());
-  const cell::MasterTool tool =
-      cell::ParseMasterTool(cell_request.value("master_tool", "extension_arm"));
+  const cell::MasterTool tool = spec.cell.master_tool;
   plan.cell = cell::DualStaubliPreset(CellDimensions(*part), tool);
   const cell::CellModel& model = plan.cell;
-  const double water_path_mm = WaterPathMm(request);
+  const double water_path_mm = WaterPathMm(spec.ultrasound);
   plan.water_path_mm = water_path_mm;
   // The two arms' IK passes, and the collision checks, on the cores.
   const Parallelism cores = CoresParallelism();

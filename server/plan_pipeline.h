@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "api/context.h"
+#include "api/job_spec.h"
 #include "api/scan_json.h"
 #include "engine/cell/cell.h"
 #include "engine/cell/checks.h"
@@ -46,7 +47,9 @@ api::JobMode PlanJobMode();
 struct ScanPlan {
   std::shared_ptr<const parts::Part> part;
   const parts::Surface* surface = nullptr;  ///< owned by part
-  api::ScanRequest scan;
+  /// The job's spec as far as planning goes (a scan job's emulation and
+  /// imaging are not needed here).
+  api::PlanJobSpec spec;
   /// The raster's lines (PlanRasterLines): its points are read a line at a
   /// time while the point frames are built, never held together.
   planning::RasterPath raster;
@@ -94,8 +97,8 @@ std::uint64_t EstimateScanTrajectoryBytes(std::size_t points);
 /// trajectory.bin does not checkpoint the WAL: the caller has it done on
 /// another thread (a scan job, while it sets up the cell;
 /// storage::CheckpointOnThread).
-ScanPlan PlanRasterScan(JobContext& context, bool report_progress,
-                        bool defer_checkpoint = false,
+ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
+                        bool report_progress, bool defer_checkpoint = false,
                         std::size_t block_points = kPlanBlockPoints);
 
 /// The "trajectory.bin" of a planned raster scan, written a block of points
@@ -137,12 +140,10 @@ class ScanTrajectoryEncoder {
 nlohmann::json ViolationJson(const cell::Violation& v);
 nlohmann::json StatsJson(const cell::RobotStats& s);
 
-/// The "cell" and "ultrasound" blocks of a raster job request.
-void ValidateCellAndUltrasound(api::Validator& v);
-/// The water path of the request on each side (mm): a number, or "optimal" =
-/// the beam model's last on-axis maximum for the job's probe in water (seed
-/// 000 §5.1: 58–70 mm for 2.25 MHz, 12.7 mm).
-double WaterPathMm(const nlohmann::json& request);
+/// The water path of the spec on each side (mm): its number, or for
+/// "optimal" the beam model's last on-axis maximum for the job's probe in
+/// water (seed 000 §5.1: 58–70 mm for 2.25 MHz, 12.7 mm).
+double WaterPathMm(const api::UltrasoundSpec& ultrasound);
 /// The server's job limits as the planner's estimate limits.
 planning::EstimateLimits ScanLimits(const api::ApiContext& context);
 

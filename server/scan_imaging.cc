@@ -49,17 +49,13 @@ imaging::Gate DefaultGate(const ultrasound::ThroughTransmissionModel& model) {
                                tolerance_us);
 }
 
-imaging::Gate GateFromRequest(
-    const nlohmann::json& request,
-    const ultrasound::ThroughTransmissionModel& model) {
+imaging::Gate GateOf(const api::GateSpec& spec,
+                     const ultrasound::ThroughTransmissionModel& model) {
   imaging::Gate gate = DefaultGate(model);
-  const nlohmann::json imaging =
-      request.value("imaging", nlohmann::json::object());
-  const nlohmann::json g = imaging.value("gate", nlohmann::json::object());
-  gate.start_us = g.value("start_us", gate.start_us);
-  gate.length_us = g.value("length_us", gate.length_us);
+  gate.start_us = spec.start_us.value_or(gate.start_us);
+  gate.length_us = spec.length_us.value_or(gate.length_us);
   gate.threshold_percent_fsh =
-      g.value("threshold_percent_fsh", gate.threshold_percent_fsh);
+      spec.threshold_percent_fsh.value_or(gate.threshold_percent_fsh);
   return gate;
 }
 
@@ -67,31 +63,13 @@ std::string Text(const nlohmann::json& j) { return j.dump(); }
 
 }  // namespace
 
-void ValidateImaging(api::Validator& v) {
-  if (!v.Object("/imaging", false)) return;
-  v.RejectUnknown("/imaging", {"gate", "threshold_db", "min_area_mm2"});
-  if (v.Object("/imaging/gate", false)) {
-    v.RejectUnknown("/imaging/gate",
-                    {"start_us", "length_us", "threshold_percent_fsh"});
-    v.Number("/imaging/gate/start_us", {.min = 0, .max = 100000}, false);
-    v.Number("/imaging/gate/length_us", {.max = 10000, .exclusive_min = 0},
-             false);
-    v.Number("/imaging/gate/threshold_percent_fsh", {.min = 0, .max = 100},
-             false);
-  }
-  v.Number("/imaging/threshold_db", {.max = 60, .exclusive_min = 0}, false);
-  v.Number("/imaging/min_area_mm2", {.min = 0, .max = 1e6}, false);
-}
-
 ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                            const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
-                           const nlohmann::json& request) {
+                           const api::ImagingSpec& spec) {
   StepTimer timer;
   ImagingSummary summary;
-  summary.gate = GateFromRequest(request, model);
-  const nlohmann::json imaging_request =
-      request.value("imaging", nlohmann::json::object());
+  summary.gate = GateOf(spec.gate, model);
 
   storage::ScanRepository scans(scan_db);
   const auto info = scans.Info(job_id);
@@ -104,12 +82,12 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
 
   // The grid: scan pitches along the surface's u and v.
   const parts::Surface& surface = *plan.surface;
-  const bool along_u = plan.scan.raster.scan_axis == parts::ScanAxis::kU;
+  const bool along_u = plan.spec.scan.raster.scan_axis == parts::ScanAxis::kU;
   // The pitches the planner actually used (lines spread evenly).
   const double sampling = ActualSamplingPitchMm(plan);
   const double step = plan.raster.step_pitch_mm > 0
                           ? plan.raster.step_pitch_mm
-                          : plan.scan.raster.step_pitch_mm;
+                          : plan.spec.scan.raster.step_pitch_mm;
   const double pitch_u = along_u ? sampling : step;
   const double pitch_v = along_u ? step : sampling;
   const parts::UvBounds bounds = surface.bounds();
@@ -267,8 +245,8 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   const imaging::BeamSizer sizer(
       imaging::SelectDefectKernel(model, mid_wall_mm));
   imaging::IndicationOptions options;
-  options.threshold_db = imaging_request.value("threshold_db", 1.5);
-  options.min_area_mm2 = imaging_request.value("min_area_mm2", 2.0);
+  options.threshold_db = spec.threshold_db;
+  options.min_area_mm2 = spec.min_area_mm2;
   const imaging::IndicationReport indications =
       imaging::FindIndications(amp, sizer, options);
   summary.indications = indications.items.size();

@@ -3,17 +3,13 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "api/validate.h"
+#include "api/job_spec.h"
 #include "engine/imaging/gate.h"
 #include "engine/ultrasound/through_transmission.h"
 #include "server/plan_pipeline.h"
 #include "storage/database.h"
 
 namespace utcell::server {
-
-/// The request's "imaging" block: {"gate": {"start_us", "length_us",
-/// "threshold_percent_fsh"}, "threshold_db", "min_area_mm2"}, all optional.
-void ValidateImaging(api::Validator& v);
 
 /// What the imaging stage measured (for the job's report and the logs).
 struct ImagingSummary {
@@ -26,7 +22,7 @@ struct ImagingSummary {
 
 /// The imaging stage of a scan job (seed 000 §5, Fig. 14, 16, 17): gates every
 /// stored A-scan (around the expected through-transmission arrival unless the
-/// request sets the gate), grids peak amplitude (dB re the sound-area level,
+/// spec sets the gate), grids peak amplitude (dB re the sound-area level,
 /// the median cell) and time of flight on the scanned surface's (u, v) at the
 /// scan pitches, segments and sizes the indications with the job's beam, and
 /// stores the artifacts cscan.json, cscan_tof.json, cscan.csv, cscan.png,
@@ -44,6 +40,6 @@ struct ImagingSummary {
 ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                            const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
-                           const nlohmann::json& request);
+                           const api::ImagingSpec& spec);
 
 }  // namespace utcell::server

@@ -26,6 +26,7 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/geometry/errors.h"
+#include "engine/geometry/format.h"
 #include "engine/planning/raster.h"
 #include "engine/ultrasound/ascan.h"
 #include "engine/ultrasound/materials.h"
@@ -40,25 +41,6 @@
 
 namespace utcell::server {
 namespace {
-
-void ValidateEmulation(api::Validator& v) {
-  if (!v.Object("/emulation", false)) return;
-  v.RejectUnknown("/emulation",
-                  {"clock", "seed", "sync_offset_ms", "sync_jitter_ms",
-                   "position_noise_mm", "missed_trigger_rate", "gain_drift_db",
-                   "controller_stop_at_point", "noise_db"});
-  v.Enum("/emulation/clock", {"fast", "realtime"}, false);
-  v.Number("/emulation/seed",
-           {.min = 0, .max = 9007199254740991.0, .integer = true}, false);
-  v.Number("/emulation/sync_offset_ms", {.min = 0, .max = 1000}, false);
-  v.Number("/emulation/sync_jitter_ms", {.min = 0, .max = 100}, false);
-  v.Number("/emulation/position_noise_mm", {.min = 0, .max = 10}, false);
-  v.Number("/emulation/missed_trigger_rate", {.min = 0, .max = 1}, false);
-  v.Number("/emulation/gain_drift_db", {.min = -40, .max = 40}, false);
-  v.Number("/emulation/controller_stop_at_point", {.min = 0, .integer = true},
-           false);
-  v.Number("/emulation/noise_db", {.min = -120, .max = 0}, false);
-}
 
 bool IsCellShape(const parts::Part& part) {
   return std::holds_alternative<parts::PlateShape>(part.shape()) ||
@@ -90,18 +72,6 @@ std::uint64_t FreeDiskBytes(storage::Database& db) {
   struct statvfs st {};
   if (statvfs(dir.c_str(), &st) != 0) return UINT64_MAX;
   return static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize;
-}
-
-nlohmann::json ProbeJson(const nlohmann::json& request) {
-  const nlohmann::json us =
-      request.value("ultrasound", nlohmann::json::object());
-  return us.value("probe", nlohmann::json::object());
-}
-
-ultrasound::Probe ProbeFromRequest(const nlohmann::json& request) {
-  const nlohmann::json probe = ProbeJson(request);
-  return {probe.value("frequency_mhz", 2.25),
-          probe.value("element_diameter_mm", 12.7)};
 }
 
 /// The beam distance (from the transmitting master probe's face) of the plane
@@ -138,13 +108,13 @@ std::vector<hw::SceneDefect> SceneDefects(const parts::Part& part,
   return out;
 }
 
-ultrasound::ThroughTransmissionSetup AcousticSetup(
-    const ScanPlan& plan, const nlohmann::json& request) {
+ultrasound::ThroughTransmissionSetup AcousticSetup(const ScanPlan& plan) {
   const parts::Surface& surface = *plan.surface;
+  const api::ProbeSpec& probe = plan.spec.ultrasound.probe;
   ultrasound::ThroughTransmissionSetup s;
-  s.transmitter = ProbeFromRequest(request);
+  s.transmitter = {probe.frequency_mhz, probe.element_diameter_mm};
   s.receiver = s.transmitter;
-  s.fractional_bandwidth = ProbeJson(request).value("bandwidth", 0.6);
+  s.fractional_bandwidth = probe.bandwidth;
   s.water = *ultrasound::FindMaterial("water");
   s.wall.material = plan.part->material();
   s.wall.thickness_mm = surface.wall_thickness_mm();
@@ -184,7 +154,7 @@ double ActualSamplingPitchMm(const ScanPlan& plan) {
   std::vector<double> pitches;
   for (const auto& line : plan.raster.lines)
     if (line.sampling_pitch_mm > 0) pitches.push_back(line.sampling_pitch_mm);
-  if (pitches.empty()) return plan.scan.raster.sampling_pitch_mm;
+  if (pitches.empty()) return plan.spec.scan.raster.sampling_pitch_mm;
   std::nth_element(pitches.begin(), pitches.begin() + pitches.size() / 2,
                    pitches.end());
   return pitches[pitches.size() / 2];
@@ -360,7 +330,7 @@ struct CellSetup {
 /// computed a block at a time); a server without a database file (in memory)
 /// holds the points instead.
 CellSetup CellConfig(storage::Database& db, const std::string& job_id,
-                     ScanPlan& plan, const nlohmann::json& request) {
+                     ScanPlan& plan, const hw::EmulationOptions& emulation) {
   CellSetup setup_out;
   hw::EmulatedCellConfig& c = setup_out.config;
   // What hw::CheckCellPlan found in the plan's points as they were planned.
@@ -372,11 +342,11 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
     auto source = std::make_shared<StoredTrajectorySource>(
         db.filename(), job_id, plan.cell, points, std::move(triggers));
     c.motion = hw::CellMotion(plan.cell, source->first_positioner_rad(),
-                              plan.scan.speed_mm_per_s);
+                              plan.spec.scan.speed_mm_per_s);
     setup_out.points = std::move(source);
   } else {
     c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
-                                          plan.scan.speed_mm_per_s);
+                                          plan.spec.scan.speed_mm_per_s);
     // Lead-in/out points are passed through without triggering.
     for (std::size_t i = 0; i < c.motion.points.size(); ++i)
       c.motion.points[i].acquire = c.motion.points[i].acquire && triggers[i];
@@ -389,16 +359,15 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
   // where the master circles inside a bore (a tube scanned round).
   const double path_ratio =
       hw::MasterPathPerSurfaceMm(c.motion, *setup_out.points);
-  c.motion.speed_mm_per_s = plan.scan.speed_mm_per_s * path_ratio;
+  c.motion.speed_mm_per_s = plan.spec.scan.speed_mm_per_s * path_ratio;
   // The planner spreads each line's points evenly (its actual pitch is at or
   // slightly above the requested one): trigger at the planned points.
   c.board.increment_mm = ActualSamplingPitchMm(plan) * path_ratio;
-  const nlohmann::json us =
-      request.value("ultrasound", nlohmann::json::object());
-  c.pulser.gain_db = us.value("gain_db", 20.0);
-  c.digitizer.sample_rate_mhz = plan.scan.digitizer.sample_rate_mhz;
-  c.digitizer.record_length_us = plan.scan.digitizer.record_length_us;
-  ultrasound::ThroughTransmissionSetup setup = AcousticSetup(plan, request);
+  c.pulser.gain_db = plan.spec.ultrasound.gain_db;
+  c.digitizer.sample_rate_mhz = plan.spec.ultrasound.digitizer.sample_rate_mhz;
+  c.digitizer.record_length_us =
+      plan.spec.ultrasound.digitizer.record_length_us;
+  ultrasound::ThroughTransmissionSetup setup = AcousticSetup(plan);
   if (c.motion.positioner) {
     // The positioner turns the part under still probes (a tube on its rotary
     // axis): the wall at the beam is the tangent plane of the patch the
@@ -426,7 +395,7 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
   c.digitizer.delay_us = ultrasound::StartDelayForTimeOfFlightUs(
       c.scene.model->NominalTimeOfFlightUs(),
       PreTriggerUs(c.digitizer.record_length_us));
-  c.emulation = EmulationFromRequest(request);
+  c.emulation = emulation;
   return setup_out;
 }
 
@@ -678,23 +647,6 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
 
 }  // namespace
 
-hw::EmulationOptions EmulationFromRequest(const nlohmann::json& request) {
-  const nlohmann::json e = request.value("emulation", nlohmann::json::object());
-  hw::EmulationOptions o;
-  o.clock = e.value("clock", "fast") == "realtime" ? hw::ClockKind::kRealtime
-                                                   : hw::ClockKind::kFast;
-  o.seed = e.value("seed", std::uint64_t{1});
-  o.sync_offset_ms = e.value("sync_offset_ms", 0.0);
-  o.sync_jitter_ms = e.value("sync_jitter_ms", 0.0);
-  o.position_noise_mm = e.value("position_noise_mm", 0.0);
-  o.missed_trigger_rate = e.value("missed_trigger_rate", 0.0);
-  o.gain_drift_db = e.value("gain_drift_db", 0.0);
-  if (e.contains("controller_stop_at_point"))
-    o.controller_stop_at_point = e["controller_stop_at_point"].get<int>();
-  if (e.contains("noise_db")) o.noise_db = e["noise_db"].get<double>();
-  return o;
-}
-
 hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
                                              const std::string& job_id,
                                              const cell::CellModel& cell,
@@ -737,7 +689,7 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
           {"wall",
            {{"material", material(setup.wall.material)},
             {"thickness_mm", setup.wall.thickness_mm}}},
-          {"surface", plan.scan.surface},
+          {"surface", plan.spec.scan.surface},
           {"gain_db", config.pulser.gain_db},
           {"sample_rate_mhz", config.digitizer.sample_rate_mhz},
           {"record_length_us", config.digitizer.record_length_us},
@@ -745,8 +697,8 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
           {"samples_per_record", samples_per_record},
           {"nominal_time_of_flight_us",
            config.scene.model->NominalTimeOfFlightUs()},
-          {"sampling_pitch_mm", plan.scan.raster.sampling_pitch_mm},
-          {"step_pitch_mm", plan.scan.raster.step_pitch_mm},
+          {"sampling_pitch_mm", plan.spec.scan.raster.sampling_pitch_mm},
+          {"step_pitch_mm", plan.spec.scan.raster.step_pitch_mm},
           {"units",
            {{"samples", "counts"},
             {"bits", hw::kDigitizerBits},
@@ -852,71 +804,134 @@ void CheckJobMemory(const JobMemoryEstimate& memory, std::uint64_t max_bytes,
       .WithMember("estimate", estimate_json);
 }
 
+namespace {
+
+/// Whether the cell has fixtures for `part`; records the problem in `v`.
+bool CheckPartInCell(api::Validator& v, const parts::Part& part) {
+  if (IsCellShape(part)) return true;
+  v.Error("/part_id",
+          "the dual_staubli cell has fixtures for plates, semi-enclosed "
+          "boxes and tubes; this part is a " +
+              std::string(parts::ShapeTypeName(part.shape())) +
+              " (plan it with mode 'plan')");
+  return false;
+}
+
+/// What a through-transmission scan asks of the cell's devices: board
+/// increments it can count, and a trigger rate the board and the pulser keep
+/// up with. Records the first problem in `v`; returns whether there was none.
+bool CheckScanOnDevices(api::Validator& v, const api::ScanJobSpec& spec) {
+  const api::ScanSpec& scan = spec.scan;
+  if (scan.raster.sampling_pitch_mm < hw::kBoardMinIncrementMm) {
+    v.Error("/scan/sampling_pitch_mm",
+            "the position board triggers at increments of at least " +
+                FormatNumber(hw::kBoardMinIncrementMm) + " mm");
+    return false;
+  }
+  // One A-scan per sampling pitch at the scan speed: the board samples the
+  // encoders at 10 kHz and the pulser fires at most at its PRF.
+  const hw::TriggerRateCheck rate =
+      hw::CheckTriggerRate(scan.speed_mm_per_s, scan.raster.sampling_pitch_mm,
+                           hw::kBoardMaxSampleRateHz, hw::kPulserMaxPrfHz);
+  if (!rate.ok()) {
+    v.Error("/scan/speed_mm_per_s",
+            "the scan needs " + FormatNumber(rate.required_hz) +
+                " A-scans per second (speed / sampling pitch), above the " +
+                (rate.exceeds_prf
+                     ? "pulser's PRF of " + FormatNumber(rate.prf_limit_hz)
+                     : "board's trigger rate of " +
+                           FormatNumber(rate.board_limit_hz)) +
+                " Hz; lower the speed or coarsen the sampling pitch");
+    return false;
+  }
+  return true;
+}
+
+/// The estimate of POST /jobs for a scan: the raster's, and the bytes it
+/// stores: its records (disk_bytes), the plan's trajectory.bin and the
+/// C-scan artifacts.
+struct ScanStorageEstimate {
+  std::uint64_t disk = 0;        ///< the records
+  std::uint64_t trajectory = 0;  ///< trajectory.bin
+  std::uint64_t cscans = 0;      ///< the meshes, JSON and CSV
+};
+
+ScanStorageEstimate EstimateScanStorage(
+    const planning::RasterEstimate& estimate) {
+  ScanStorageEstimate e;
+  // Samples and records, with a margin for SQLite's pages and WAL.
+  e.disk = static_cast<std::uint64_t>(
+      estimate.ascan_bytes +
+      estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
+  e.trajectory = EstimateScanTrajectoryBytes(
+      static_cast<std::size_t>(estimate.points + estimate.lead_points));
+  // About a C-scan cell an A-scan.
+  e.cscans = static_cast<std::uint64_t>(
+      estimate.points * static_cast<double>(kCscanArtifactBytesPerCell));
+  return e;
+}
+
+/// Refuses (507, with `estimate_json`) a scan whose bytes do not fit: the
+/// file system's free space, where trajectory.bin and the C-scan artifacts
+/// count three times (in the database, in the WAL until it is checkpointed,
+/// and in a spill file while each is copied) beside 64 MiB for SQLite's WAL
+/// and temporary files; and with --max-db-bytes the quota's, where the WAL
+/// is not counted. The smaller decides.
+void CheckScanStorage(storage::Database& db, std::uint64_t max_db_bytes,
+                      const ScanStorageEstimate& e,
+                      const nlohmann::json& estimate_json) {
+  ApplyQuota(db, max_db_bytes);
+  const std::uint64_t free = FreeDiskBytes(db);
+  const auto needed = static_cast<std::uint64_t>(1.1 * e.disk) +
+                      3 * (e.trajectory + e.cscans) + (64u << 20);
+  if (free < needed) {
+    throw api::ApiError(507, "Insufficient Storage",
+                        "the scan needs about " + std::to_string(needed) +
+                            " bytes of disk and " + std::to_string(free) +
+                            " are free where the database is; free space "
+                            "or scan a smaller region / coarser pitch")
+        .WithMember("estimate", estimate_json);
+  }
+  const auto quota_free = QuotaFreeBytes(db);
+  if (!quota_free) return;
+  const auto quota_needed =
+      static_cast<std::uint64_t>(1.1 * e.disk) + e.trajectory + e.cscans;
+  if (*quota_free < quota_needed) {
+    throw api::ApiError(
+        507, "Insufficient Storage",
+        "the scan needs about " + std::to_string(quota_needed) +
+            " bytes of the database quota (--max-db-bytes) and " +
+            std::to_string(*quota_free) +
+            " are left; delete finished jobs, raise the quota or scan "
+            "a smaller region / coarser pitch")
+        .WithMember("estimate", estimate_json);
+  }
+}
+
+}  // namespace
+
 api::JobMode ScanJobMode() {
   api::JobMode mode;
   mode.resumable = true;
-  mode.validate = [](api::Validator& v, const nlohmann::json& request,
-                     const api::ApiContext& context, std::string* part_id) {
-    v.RejectUnknown("", {"mode", "part_id", "scan", "cell", "ultrasound",
-                         "emulation", "imaging"});
-    ValidateCellAndUltrasound(v);
-    ValidateEmulation(v);
-    ValidateImaging(v);
-    auto id = v.String("/part_id");
-    if (!id) return nlohmann::json::object();
-    auto part = api::LoadPart(context.database(), *id);
-    *part_id = *id;
-    if (!IsCellShape(*part)) {
-      v.Error("/part_id",
-              "the dual_staubli cell has fixtures for plates, semi-enclosed "
-              "boxes and tubes; this part is a " +
-                  std::string(parts::ShapeTypeName(part->shape())) +
-                  " (plan it with mode 'plan')");
-      return nlohmann::json::object();
-    }
-    auto scan = api::DecodeScan(v, request, *part);
-    if (!scan) return nlohmann::json::object();
-    // One A-scan per sampling pitch at the scan speed: the board samples the
-    // encoders at 10 kHz and the pulser fires at most at its PRF.
-    const hw::TriggerRateCheck rate = hw::CheckTriggerRate(
-        scan->speed_mm_per_s, scan->raster.sampling_pitch_mm,
-        hw::kBoardMaxSampleRateHz, hw::kPulserMaxPrfHz);
-    if (scan->raster.sampling_pitch_mm < hw::kBoardMinIncrementMm) {
-      v.Error("/scan/sampling_pitch_mm",
-              "the position board triggers at increments of at least " +
-                  std::to_string(hw::kBoardMinIncrementMm) + " mm");
-      return nlohmann::json::object();
-    }
-    if (!rate.ok()) {
-      v.Error("/scan/speed_mm_per_s",
-              "the scan needs " + std::to_string(rate.required_hz) +
-                  " A-scans per second (speed / sampling pitch), above the " +
-                  (rate.exceeds_prf
-                       ? "pulser's PRF of " + std::to_string(rate.prf_limit_hz)
-                       : "board's trigger rate of " +
-                             std::to_string(rate.board_limit_hz)) +
-                  " Hz; lower the speed or coarsen the sampling pitch");
-      return nlohmann::json::object();
-    }
+  mode.admit = [](api::Validator& v, const nlohmann::json&,
+                  const api::ApiContext& context) {
+    api::JobAdmission admission;
+    api::ScanJobSpec spec;
+    const bool decoded = api::DecodeJobSpec(v, spec);
+    if (spec.part_id.empty()) return admission;
+    auto part = api::LoadPart(context.database(), spec.part_id);
+    admission.part_id = spec.part_id;
+    if (!CheckPartInCell(v, *part)) return admission;
+    if (!api::CheckScanOnPart(v, spec.scan, *part) || !decoded ||
+        !CheckScanOnDevices(v, spec))
+      return admission;
     const planning::RasterEstimate estimate =
-        api::EstimateAndCheck(*scan, *part, ScanLimits(context));
+        api::EstimateAndCheck(spec, *part, ScanLimits(context));
+    const ScanStorageEstimate bytes = EstimateScanStorage(estimate);
     nlohmann::json json = api::EstimateJson(estimate);
-    // Disk: samples and records, with a margin for SQLite's pages and WAL.
-    const auto disk = static_cast<std::int64_t>(
-        estimate.ascan_bytes +
-        estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
-    json["disk_bytes"] = disk;
-    // The plan's trajectory.bin, in the database, in the WAL until it is
-    // checkpointed, and in the planner's spill file while it is copied.
-    const std::uint64_t trajectory = EstimateScanTrajectoryBytes(
-        static_cast<std::size_t>(estimate.points + estimate.lead_points));
-    json["trajectory_bytes"] = trajectory;
-    // The C-scan artifacts (the meshes, JSON and CSV, about a cell an
-    // A-scan), in the database, in the WAL and, one at a time, in a spill
-    // file.
-    const auto cscans = static_cast<std::uint64_t>(
-        estimate.points * static_cast<double>(kCscanArtifactBytesPerCell));
-    json["cscan_bytes"] = cscans;
+    json["disk_bytes"] = static_cast<std::int64_t>(bytes.disk);
+    json["trajectory_bytes"] = bytes.trajectory;
+    json["cscan_bytes"] = bytes.cscans;
     CheckJobMemory(
         EstimateJobMemory(
             estimate, /*scan=*/true,
@@ -924,133 +939,114 @@ api::JobMode ScanJobMode() {
                          ScanPipeline::Options{}.chunk_records),
             !storage::ScanFiles(context.database().filename()).enabled()),
         context.limits.max_job_memory_bytes, json);
-    // The file system's free space (with 64 MiB for SQLite's WAL and
-    // temporary files) and, with --max-db-bytes, the quota's: the smaller
-    // decides.
-    storage::Database& db = context.database();
-    ApplyQuota(db, context.limits.max_db_bytes);
-    const std::uint64_t free = FreeDiskBytes(db);
-    const auto needed = static_cast<std::uint64_t>(1.1 * disk) +
-                        3 * (trajectory + cscans) + (64u << 20);
-    if (free < needed) {
-      throw api::ApiError(507, "Insufficient Storage",
-                          "the scan needs about " + std::to_string(needed) +
-                              " bytes of disk and " + std::to_string(free) +
-                              " are free where the database is; free space "
-                              "or scan a smaller region / coarser pitch")
-          .WithMember("estimate", json);
-    }
-    if (const auto quota_free = QuotaFreeBytes(db)) {
-      // The WAL is outside the quota: the records, trajectory.bin and the
-      // C-scan artifacts count.
-      const auto quota_needed =
-          static_cast<std::uint64_t>(1.1 * disk) + trajectory + cscans;
-      if (*quota_free < quota_needed) {
-        throw api::ApiError(
-            507, "Insufficient Storage",
-            "the scan needs about " + std::to_string(quota_needed) +
-                " bytes of the database quota (--max-db-bytes) and " +
-                std::to_string(*quota_free) +
-                " are left; delete finished jobs, raise the quota or scan "
-                "a smaller region / coarser pitch")
-            .WithMember("estimate", json);
-      }
-    }
-    return json;
+    CheckScanStorage(context.database(), context.limits.max_db_bytes, bytes,
+                     json);
+    admission.spec = api::EncodeJobSpec(spec);
+    admission.estimate = std::move(json);
+    return admission;
   };
   return mode;
 }
 
-void ScanPipeline::Run(JobContext& context) {
-  context.SetState(storage::JobState::kPlanning);
-  const nlohmann::json& request = context.request();
-  ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false,
-                                 /*defer_checkpoint=*/true);
-  // The plan's trajectory.bin (144 MB for the tube) is copied from the WAL
-  // into the database file, and both synced, on a thread of their own while
-  // this one sets up the cell (both take about 0.7 s); the acquisition starts
-  // after it, so that it neither waits on the checkpoint nor shares the
-  // cores and the disk with it.
-  storage::CheckpointOnThread plan_checkpoint(context.db());
-  if (context.ShouldStop()) throw Stopped();
-  // Cell set-up: programs, timing laws, devices, the acoustic model.
-  const auto setup_start = std::chrono::steady_clock::now();
+namespace {
 
-  std::unique_ptr<hw::EmulatedCell> cell;
+/// The cell set up for a planned scan: its programs, timing laws, devices
+/// and acoustic model (engine errors are the scanning stage's).
+std::unique_ptr<hw::EmulatedCell> SetUpCell(JobContext& context, ScanPlan& plan,
+                                            const api::ScanJobSpec& spec) {
   try {
-    CellSetup setup = CellConfig(context.db(), context.job().id, plan, request);
-    cell = std::make_unique<hw::EmulatedCell>(std::move(setup.config),
+    CellSetup setup = CellConfig(context.db(), context.job().id, plan,
+                                 spec.emulation.options);
+    return std::make_unique<hw::EmulatedCell>(std::move(setup.config),
                                               std::move(setup.points));
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   } catch (const utcell::Infeasible& e) {
     throw StageError("scanning", e.what(), {{"field", e.field()}});
   }
-  const auto expected = static_cast<std::int64_t>(cell->expected_records());
-  const int samples_per_record = cell->digitizer().record_samples();
+}
 
+/// Where a scan's records go and where it resumes: the job's scan file
+/// (storage/scan_file.h), or the main database on an in-memory server and
+/// for a job that began storing there before scan files existed.
+struct ScanStore {
+  std::optional<storage::Database> file;
+  storage::Database* db = nullptr;  ///< *file or the job's database
+  storage::SampleCompression compression = storage::SampleCompression::kNone;
+  int zstd_level = storage::ScanRepository::kDefaultZstdLevel;
+  std::int64_t start = 0;  ///< the first record to acquire
+};
+
+/// Opens (or creates, with the acquisition's settings) the job's scan and
+/// finds the record it resumes at. Throws StageError("scanning") when the
+/// stored scan does not match the job's checkpoint.
+ScanStore OpenScanStore(JobContext& context, hw::EmulatedCell& cell,
+                        const ScanPlan& plan,
+                        const ScanPipeline::Options& options) {
+  const auto expected = static_cast<std::int64_t>(cell.expected_records());
+  const int samples_per_record = cell.digitizer().record_samples();
   storage::Database& db = context.db();
-  // The scan goes into a file of its own (storage/scan_file.h), except on an
-  // in-memory server and for a job that began storing into the main
-  // database before scan files existed, which resumes there.
-  std::optional<storage::Database> scan_file;
+  ScanStore store;
+  store.compression = options.compression;
   if (const storage::ScanFiles files(db.filename());
       files.enabled() && !storage::ScanRepository(db).Info(context.job().id)) {
-    scan_file = files.OpenForWriting(
+    store.file = files.OpenForWriting(
         context.job().id,
-        ScanFileQuota(db, files, context.job().id, options_.max_db_bytes));
+        ScanFileQuota(db, files, context.job().id, options.max_db_bytes));
   }
-  storage::Database& scan_db = scan_file ? *scan_file : db;
-  storage::ScanRepository scans(scan_db);
-  std::int64_t start = 0;
+  store.db = store.file ? &*store.file : &db;
+  storage::ScanRepository scans(*store.db);
   if (context.checkpoint())
-    start = context.checkpoint()->value("records", std::int64_t{0});
-  // A resumed job keeps the codec its scan was created with.
-  storage::SampleCompression compression = options_.compression;
-  int zstd_level = storage::ScanRepository::kDefaultZstdLevel;
+    store.start = context.checkpoint()->value("records", std::int64_t{0});
   if (auto info = scans.Info(context.job().id)) {
-    compression = info->compression;
-    zstd_level = info->zstd_level;
+    // A resumed job keeps the codec its scan was created with.
+    store.compression = info->compression;
+    store.zstd_level = info->zstd_level;
     // A scan file's own count is the checkpoint; the job's may lag it by the
     // last transaction (StoringSink), never lead it.
-    if (scan_file && info->records_stored >= start)
-      start = info->records_stored;
-    if (info->records_stored != start ||
+    if (store.file && info->records_stored >= store.start)
+      store.start = info->records_stored;
+    if (info->records_stored != store.start ||
         info->samples_per_record != samples_per_record)
-      throw StageError("scanning",
-                       "the stored scan (" +
-                           std::to_string(info->records_stored) +
-                           " records) does not match the job's checkpoint (" +
-                           std::to_string(start) + "); the job cannot resume");
-  } else {
-    // A job checkpoint with no scan behind it: the scan file was lost with
-    // its records (removed by hand, or a file system that did not keep it),
-    // so the scan starts again from its first record.
-    if (scan_file) start = 0;
-    storage::Transaction tx(scan_db);
-    scans.Create(
-        context.job().id,
-        AcquisitionSettingsJson(cell->config(), plan, samples_per_record)
-            .dump(),
-        samples_per_record, expected, compression, zstd_level);
-    tx.Commit();
+      throw StageError(
+          "scanning",
+          "the stored scan (" + std::to_string(info->records_stored) +
+              " records) does not match the job's checkpoint (" +
+              std::to_string(store.start) + "); the job cannot resume");
+    return store;
   }
+  // A job checkpoint with no scan behind it: the scan file was lost with its
+  // records (removed by hand, or a file system that did not keep it), so the
+  // scan starts again from its first record.
+  if (store.file) store.start = 0;
+  storage::Transaction tx(*store.db);
+  scans.Create(
+      context.job().id,
+      AcquisitionSettingsJson(cell.config(), plan, samples_per_record).dump(),
+      samples_per_record, expected, store.compression, store.zstd_level);
+  tx.Commit();
+  return store;
+}
 
-  plan_checkpoint.Wait();  // part of the set-up when it outlasts the cell's
-  const double setup_s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - setup_start)
-                             .count();
+/// The acquisition: the cell runs its programs and every record is stored
+/// (StoringSink), kept however the acquisition ends; then acquisition.json.
+/// Throws Stopped on a stop request, StageError("scanning") when it failed.
+void Acquire(JobContext& context, hw::EmulatedCell& cell, ScanStore& store,
+             const ScanPipeline::Options& pipeline_options, double setup_s) {
+  storage::Database& db = context.db();
+  const auto expected = static_cast<std::int64_t>(cell.expected_records());
   context.SetState(storage::JobState::kScanning);
-  context.Progress(start, std::max<std::int64_t>(expected, start));
+  context.Progress(store.start, std::max<std::int64_t>(expected, store.start));
   std::atomic<bool> cancel{false};
-  StoringSink sink(context, scan_db, scans, compression, zstd_level, expected,
-                   &cancel);
-  sink.set_stored(start);
-  auto clock = hw::MakeClock(cell->config().emulation.clock);
+  storage::ScanRepository scans(*store.db);
+  StoringSink sink(context, *store.db, scans, store.compression,
+                   store.zstd_level, expected, &cancel);
+  sink.set_stored(store.start);
+  auto clock = hw::MakeClock(cell.config().emulation.clock);
   hw::AcquisitionOptions options;
-  options.chunk_records =
-      ChunkRecords(samples_per_record, options_.chunk_records);
-  options.start_record = static_cast<std::uint64_t>(start);
+  options.chunk_records = ChunkRecords(cell.digitizer().record_samples(),
+                                       pipeline_options.chunk_records);
+  options.start_record = static_cast<std::uint64_t>(store.start);
   options.cancel = &cancel;
   // WAL checkpoints (copy into the database file, sync) on their own thread,
   // overlapping the acquisition instead of stalling the storing thread (a
@@ -1058,9 +1054,8 @@ void ScanPipeline::Run(JobContext& context) {
   storage::BackgroundCheckpointer checkpointer(db);
   hw::AcquisitionResult result;
   const std::int64_t rss_before = ResidentBytes();
-  // However the acquisition ends, what it acquired is kept.
   try {
-    result = cell->Run(*clock, sink, options);
+    result = cell.Run(*clock, sink, options);
   } catch (const utcell::InvalidArgument& e) {
     sink.CommitOrRollBack();
     throw StageError("scanning", e.what(),
@@ -1083,16 +1078,38 @@ void ScanPipeline::Run(JobContext& context) {
                          std::to_string(sink.stored()) + " were stored");
   }
   context.Progress(sink.stored(), sink.stored());
+  storage::ArtifactRepository artifacts(db);
+  storage::Transaction tx(db);
+  artifacts.Put(context.job().id, "acquisition.json", "application/json",
+                AcquisitionJson(result, cell, store.start, rss_before,
+                                ResidentBytes(), setup_s)
+                    .dump());
+  tx.Commit();
+}
 
-  {
-    storage::ArtifactRepository artifacts(db);
-    storage::Transaction tx(db);
-    artifacts.Put(context.job().id, "acquisition.json", "application/json",
-                  AcquisitionJson(result, *cell, start, rss_before,
-                                  ResidentBytes(), setup_s)
-                      .dump());
-    tx.Commit();
-  }
+}  // namespace
+
+void ScanPipeline::Run(JobContext& context) {
+  context.SetState(storage::JobState::kPlanning);
+  const api::ScanJobSpec spec =
+      DecodeStoredJobSpec<api::ScanJobSpec>(context.request());
+  ScanPlan plan = PlanRasterScan(context, spec, /*report_progress=*/false,
+                                 /*defer_checkpoint=*/true);
+  // The plan's trajectory.bin (144 MB for the tube) is copied from the WAL
+  // into the database file, and both synced, on a thread of their own while
+  // this one sets up the cell (both take about 0.7 s); the acquisition starts
+  // after it, so that it neither waits on the checkpoint nor shares the
+  // cores and the disk with it.
+  storage::CheckpointOnThread plan_checkpoint(context.db());
+  if (context.ShouldStop()) throw Stopped();
+  const auto setup_start = std::chrono::steady_clock::now();
+  std::unique_ptr<hw::EmulatedCell> cell = SetUpCell(context, plan, spec);
+  ScanStore store = OpenScanStore(context, *cell, plan, options_);
+  plan_checkpoint.Wait();  // part of the set-up when it outlasts the cell's
+  const double setup_s = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - setup_start)
+                             .count();
+  Acquire(context, *cell, store, options_, setup_s);
   if (context.ShouldStop()) throw Stopped();
 
   // Imaging needs the acoustic model alone: the cell's programs, timing law
@@ -1107,10 +1124,11 @@ void ScanPipeline::Run(JobContext& context) {
   // tube, measured).
   malloc_trim(0);
   // The artifacts are capped at what the quota leaves beside the scan file.
+  storage::Database& db = context.db();
   ApplyQuota(db, options_.max_db_bytes);
   context.SetState(storage::JobState::kImaging);
   try {
-    BuildCscans(db, scan_db, context.job().id, plan, *model, request);
+    BuildCscans(db, *store.db, context.job().id, plan, *model, spec.imaging);
   } catch (const utcell::InvalidArgument& e) {
     throw StageError("imaging", e.what(), {{"field", e.field()}});
   }

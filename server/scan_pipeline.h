@@ -44,10 +44,6 @@ class ScanPipeline : public Pipeline {
 /// estimate); the free disk space for the estimated records (507).
 api::JobMode ScanJobMode();
 
-/// The "emulation" block (shared/API.md) as the emulator's options; the
-/// request must have been validated by ScanJobMode.
-hw::EmulationOptions EmulationFromRequest(const nlohmann::json& request);
-
 /// The acquisition settings that make one stored A-scan interpretable alone:
 /// probes, water paths, materials, wall, gain, sample rate, start, record
 /// length and units.

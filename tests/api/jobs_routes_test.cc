@@ -13,8 +13,7 @@ using testing::Body;
 // refused with the estimate, as real modes refuse oversized scans.
 std::map<std::string, JobMode> CountMode() {
   JobMode mode;
-  mode.validate = [](Validator& v, const nlohmann::json&, const ApiContext&,
-                     std::string*) {
+  mode.admit = [](Validator& v, const nlohmann::json&, const ApiContext&) {
     auto n = v.Number("/n", {.min = 1, .integer = true});
     nlohmann::json estimate = {
         {"points", n ? *n : 0}, {"ascan_bytes", 0}, {"cell_time_s", 0}};
@@ -22,7 +21,7 @@ std::map<std::string, JobMode> CountMode() {
       throw ApiError::Unprocessable("/n", "too many points")
           .WithMember("estimate", estimate);
     }
-    return estimate;
+    return JobAdmission{.estimate = estimate};
   };
   return {{"count", mode}};
 }

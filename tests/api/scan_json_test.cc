@@ -23,6 +23,17 @@ nlohmann::json Job(nlohmann::json scan) {
   return {{"mode", "plan"}, {"part_id", "p"}, {"scan", std::move(scan)}};
 }
 
+// The plan spec of `request` checked on `part`, as POST /jobs admits it.
+std::optional<PlanJobSpec> DecodeScan(Validator& v,
+                                      const nlohmann::json& request,
+                                      const parts::Part& part) {
+  (void)request;  // the validator's root
+  PlanJobSpec spec;
+  const bool decoded = DecodeJobSpec(v, spec);
+  if (!CheckScanOnPart(v, spec.scan, part) || !decoded) return std::nullopt;
+  return spec;
+}
+
 TEST(ScanJson, DecodesThePapersBoxScan) {
   auto part = PaperBox();
   auto request = Job({{"surface", "x+"},

@@ -14,18 +14,18 @@ TEST(DiagnosticJobMode, ValidatesOnlyWhenEnabled) {
   nlohmann::json request = {{"mode", "diagnostic"},
                             {"diagnostic", {{"steps", 5}}}};
   api::Validator off(request);
-  mode.validate(off, request, context, nullptr);
+  mode.admit(off, request, context);
   EXPECT_FALSE(off.ok());
   context.diagnostics = true;
   api::Validator on(request);
-  auto estimate = mode.validate(on, request, context, nullptr);
+  auto estimate = mode.admit(on, request, context).estimate;
   EXPECT_TRUE(on.ok());
   EXPECT_EQ(estimate["points"], 5);
   nlohmann::json bad = {
       {"mode", "diagnostic"},
       {"diagnostic", {{"steps", 0}, {"step_ms", -1}, {"x", 1}}}};
   api::Validator v(bad);
-  mode.validate(v, bad, context, nullptr);
+  mode.admit(v, bad, context);
   EXPECT_EQ(v.errors().size(), 3u);
 }
 

@@ -67,21 +67,21 @@ TEST_F(PlanPipelineTest, ValidatesAndEstimates) {
   auto mode = PlanJobMode();
   auto request = Request(10);
   api::Validator v(request);
-  std::string part;
-  auto estimate = mode.validate(v, request, context_, &part);
+  const api::JobAdmission admission = mode.admit(v, request, context_);
   ASSERT_TRUE(v.ok()) << v.errors()[0].pointer;
-  EXPECT_EQ(part, part_id_);
+  EXPECT_EQ(admission.part_id, part_id_);
+  const nlohmann::json& estimate = admission.estimate;
   EXPECT_EQ(estimate["lines"], 21);
   EXPECT_EQ(estimate["points"], 21 * 134);
   nlohmann::json bad = request;
   bad["scan"]["surface"] = "lid";
   api::Validator w(bad);
-  mode.validate(w, bad, context_, &part);
+  mode.admit(w, bad, context_);
   EXPECT_EQ(w.errors()[0].pointer, "/scan/surface");
   nlohmann::json missing = {
       {"mode", "plan"}, {"part_id", "0123456789abcdef"}, {"scan", {}}};
   api::Validator m(missing);
-  EXPECT_THROW(mode.validate(m, missing, context_, &part),
+  EXPECT_THROW(mode.admit(m, missing, context_),
                api::ApiError);  // 404 part
 }
 
@@ -108,7 +108,7 @@ api::StoredTrajectory StoredOf(const ScanPlan& plan,
                                const cell::DualTrajectory& dual,
                                const nlohmann::json& meta) {
   api::StoredTrajectory t;
-  t.surface = plan.scan.surface;
+  t.surface = plan.spec.scan.surface;
   t.meta = meta;
   const auto& pts = dual.points;
   for (const cell::PairedPoint& pp : pts) {
@@ -181,8 +181,9 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
             progress.emplace_back(r.points_done, r.points_total);
           });
       const storage::JobRecord& job = context.job();
-      const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/true,
-                                           /*defer_checkpoint=*/false, block);
+      const ScanPlan plan = PlanRasterScan(
+          context, testing::PlanSpecOf(context), /*report_progress=*/true,
+          /*defer_checkpoint=*/false, block);
       storage::ArtifactRepository artifacts(db_);
       auto blob = artifacts.Get(job.id, "trajectory.bin");
       ASSERT_TRUE(blob);
@@ -216,7 +217,7 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
           std::string(reinterpret_cast<const char*>(stored_report->data.data()),
                       stored_report->data.size()));
       const cell::FeasibilityReport checks = cell::CheckTrajectory(
-          plan.cell, whole, {.speed_mm_per_s = plan.scan.speed_mm_per_s});
+          plan.cell, whole, {.speed_mm_per_s = plan.spec.scan.speed_mm_per_s});
       EXPECT_EQ(report["feasible"], checks.feasible());
       EXPECT_EQ(report["checks"].size(), checks.violations.size());
       EXPECT_EQ(report["min_clearance_mm"], checks.min_clearance_mm);
@@ -272,14 +273,15 @@ TEST(EstimateScanTrajectoryBytes, TheLargestPlanFitsInABlob) {
 // order, is the codec's encoding of it; a block past the end is refused.
 TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
   JobContext context = Claim(TubeRequest(InsertTube(db_)));
-  const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
+  const ScanPlan plan = PlanRasterScan(context, testing::PlanSpecOf(context),
+                                       /*report_progress=*/false);
   const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
   const nlohmann::json meta = {{"lines", 3}, {"note", "any meta"}};
   const std::string expected =
       api::EncodeTrajectory(StoredOf(plan, whole, meta));
   const std::size_t n = whole.points.size();
   for (const std::size_t block : {std::size_t{1}, std::size_t{5}, n}) {
-    ScanTrajectoryEncoder encoder(plan.scan.surface, plan.cell, meta, n);
+    ScanTrajectoryEncoder encoder(plan.spec.scan.surface, plan.cell, meta, n);
     ASSERT_EQ(encoder.size(), expected.size());
     std::string bytes(encoder.size(), '\xee');
     const ScanTrajectoryEncoder::Sink sink = [&](uint64_t offset,
@@ -310,7 +312,8 @@ TEST_F(PlanPipelineTest, AStopRequestEndsThePlanBetweenBlocks) {
   int asked = 0;
   JobContext context = Claim(Request(10), [&] { return ++asked > 3; });
   const storage::JobRecord& job = context.job();
-  EXPECT_THROW(PlanRasterScan(context, /*report_progress=*/true,
+  EXPECT_THROW(PlanRasterScan(context, testing::PlanSpecOf(context),
+                              /*report_progress=*/true,
                               /*defer_checkpoint=*/false, 100),
                Stopped);
   EXPECT_EQ(asked, 4);
@@ -329,7 +332,8 @@ TEST_F(PlanPipelineTest, ASpillFileThatCannotBeMadeFailsThePlanningStage) {
   const std::string saved = old_tmpdir != nullptr ? old_tmpdir : "";
   ::setenv("TMPDIR", "/nonexistent/utcell-spill-test", 1);
   try {
-    PlanRasterScan(context, /*report_progress=*/true);
+    PlanRasterScan(context, testing::PlanSpecOf(context),
+                   /*report_progress=*/true);
     ADD_FAILURE() << "planned without a spill file";
   } catch (const StageError& e) {
     EXPECT_EQ(e.stage(), "planning");

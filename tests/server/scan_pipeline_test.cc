@@ -63,9 +63,9 @@ class ScanPipelineTest : public ::testing::Test {
   std::string Validate(const nlohmann::json& request,
                        nlohmann::json* estimate = nullptr) {
     api::Validator v(request);
-    std::string part;
-    auto e = ScanJobMode().validate(v, request, context_, &part);
-    if (estimate) *estimate = e;
+    const api::JobAdmission admission =
+        ScanJobMode().admit(v, request, context_);
+    if (estimate) *estimate = admission.estimate;
     return v.ok() ? "" : v.errors().front().pointer;
   }
 
@@ -517,26 +517,6 @@ TEST_F(ScanPipelineTest, AControllerFaultFailsTheScanStageAndKeepsTheRecords) {
   EXPECT_LT(scans.Info(job.id)->records_stored, 5 * 41);
 }
 
-TEST(EmulationFromRequestTest, MapsEveryField) {
-  const auto o = EmulationFromRequest(nlohmann::json::parse(R"({"emulation": {
-      "clock": "realtime", "seed": 9, "sync_offset_ms": 2, "sync_jitter_ms": 0.5,
-      "position_noise_mm": 0.1, "missed_trigger_rate": 0.01,
-      "gain_drift_db": -1, "controller_stop_at_point": 7, "noise_db": -60}})"));
-  EXPECT_EQ(o.clock, hw::ClockKind::kRealtime);
-  EXPECT_EQ(o.seed, 9u);
-  EXPECT_EQ(o.sync_offset_ms, 2.0);
-  EXPECT_EQ(o.sync_jitter_ms, 0.5);
-  EXPECT_EQ(o.position_noise_mm, 0.1);
-  EXPECT_EQ(o.missed_trigger_rate, 0.01);
-  EXPECT_EQ(o.gain_drift_db, -1.0);
-  EXPECT_EQ(o.controller_stop_at_point, 7);
-  EXPECT_EQ(o.noise_db, -60.0);
-  const auto d = EmulationFromRequest(nlohmann::json::object());
-  EXPECT_EQ(d.clock, hw::ClockKind::kFast);
-  EXPECT_FALSE(d.controller_stop_at_point);
-  EXPECT_FALSE(d.noise_db);
-}
-
 // The motion read back from trajectory.bin is the one the paired trajectory
 // gives, bit for bit, on a fixed positioner (the box) and a tracking one (the
 // tube all round); a trajectory.bin that is missing or of another plan is a
@@ -564,8 +544,9 @@ TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
     JobContext context(
         *jobs.ClaimNext(), request, db_, [] { return false; },
         [](const storage::JobRecord&) {});
-    const ScanPlan plan = PlanRasterScan(context, /*report_progress=*/false);
-    const double speed = plan.scan.speed_mm_per_s;
+    const ScanPlan plan = PlanRasterScan(context, testing::ScanSpecOf(context),
+                                         /*report_progress=*/false);
+    const double speed = plan.spec.scan.speed_mm_per_s;
     // The paired trajectory computed whole, which the planner never holds.
     const hw::PlannedMotion want = hw::MotionFromCellPlan(
         plan.cell, testing::WholeTrajectory(plan), speed);

@@ -15,9 +15,18 @@
 
 namespace utcell::server::testing {
 
+/// The plan spec a claimed job runs with (what PlanPipeline decodes).
+inline api::PlanJobSpec PlanSpecOf(const JobContext& context) {
+  return api::DecodeStoredSpec<api::PlanJobSpec>(context.request());
+}
+/// The same for a scan job, as far as its planning goes.
+inline api::PlanJobSpec ScanSpecOf(const JobContext& context) {
+  return api::DecodeStoredSpec<api::ScanJobSpec>(context.request());
+}
+
 inline cell::DualTrajectory WholeTrajectory(const ScanPlan& plan) {
   const planning::RasterPath raster =
-      planning::PlanRaster(*plan.surface, plan.scan.raster);
+      planning::PlanRaster(*plan.surface, plan.spec.scan.raster);
   std::vector<planning::CamPoint> cam;
   cam.reserve(raster.points.size());
   for (const planning::RasterPoint& p : raster.points)
@@ -25,7 +34,7 @@ inline cell::DualTrajectory WholeTrajectory(const ScanPlan& plan) {
                    Eigen::Vector3d(p.tx, p.ty, p.tz)});
   const std::vector<planning::PointFrame> frames =
       planning::PostprocessTrajectory(
-          cam, {.x_axis_constraint = plan.scan.x_axis_constraint});
+          cam, {.x_axis_constraint = plan.spec.scan.x_axis_constraint});
   std::vector<cell::ScanPoint> points(frames.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     cell::ScanPoint& sp = points[i];
@@ -44,7 +53,7 @@ inline cell::DualTrajectory WholeTrajectory(const ScanPlan& plan) {
 /// The raster's trigger flags, whole.
 inline std::vector<bool> WholeTriggers(const ScanPlan& plan) {
   const planning::RasterPath raster =
-      planning::PlanRaster(*plan.surface, plan.scan.raster);
+      planning::PlanRaster(*plan.surface, plan.spec.scan.raster);
   std::vector<bool> triggers;
   for (const planning::RasterPoint& p : raster.points)
     triggers.push_back(p.trigger);
