@@ -9,7 +9,7 @@ set -euo pipefail
 build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev
        libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
        libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev
-       googletest libgtest-dev libgmock-dev libbenchmark-dev)
+       googletest libgtest-dev libgmock-dev libbenchmark-dev jq)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
 # clang, so named here) for the bounded fuzz step of scripts/test.sh.
 test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev)
