@@ -17,3 +17,11 @@ endforeach()
 if(UTCELL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The README's walkthrough, its ```sh blocks run verbatim against the real server
+# (bash, curl and jq; see the script).
+add_test(NAME walkthrough
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/walkthrough_test.sh
+                 --server $<TARGET_FILE:utcell-server>
+                 --readme ${PROJECT_SOURCE_DIR}/README.md --timeout 240)
+set_tests_properties(walkthrough PROPERTIES LABELS integration TIMEOUT 300)
