@@ -2,20 +2,27 @@
 # Runs the README's walkthrough against a real server and fails when one of its commands
 # fails.
 #   tests/integration/walkthrough_test.sh --server BINARY --readme README.md [--timeout S]
+#                                         [--keep DIR]
 # The walkthrough is every ```sh block under the "## Walkthrough" heading of the README
 # (up to the next "## " heading), run in one bash with `set -euo pipefail`, in a
 # temporary copy of the repository's examples/ directory, with U set to the server's
 # address. The server listens on 127.0.0.1, a free port (--port 0) and a temporary
 # database; it is stopped at the end in every case. Every wait is bounded.
+# --keep DIR copies the walkthrough's files (its downloads included) into DIR after a
+# successful run; README's picture is made so:
+#   tests/integration/walkthrough_test.sh --server build/release/server/utcell-server \
+#     --readme README.md --keep /tmp/walkthrough && cp /tmp/walkthrough/cscan.png docs/images/
 set -euo pipefail
 
-server="" readme="" budget=300
+server="" readme="" budget=300 keep=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --server) server=$2; shift 2 ;;
     --readme) readme=$2; shift 2 ;;
     --timeout) budget=$2; shift 2 ;;
-    *) echo "usage: $0 --server BINARY --readme README.md [--timeout SECONDS]" >&2; exit 2 ;;
+    --keep) keep=$2; shift 2 ;;
+    *) echo "usage: $0 --server BINARY --readme README.md [--timeout SECONDS] [--keep DIR]" >&2
+       exit 2 ;;
   esac
 done
 [ -x "$server" ] || { echo "walkthrough: no server binary '$server'" >&2; exit 2; }
@@ -77,6 +84,10 @@ if [ "$rc" -ne 0 ]; then
   exit 1
 fi
 echo "walkthrough: every command succeeded"
+if [ -n "$keep" ]; then
+  mkdir -p "$keep" && cp -R "$tmp/work/." "$keep/"
+  echo "walkthrough: its files are in $keep"
+fi
 
 # SIGTERM stops the server gracefully: it exits 0 (under AddressSanitizer, also without
 # a leak report).
