@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "storage/database.h"
+#include "storage/quota.h"
 
 namespace utcell::server {
 
@@ -55,22 +56,5 @@ class DatabaseProvider {
   std::vector<std::shared_ptr<storage::Database>>
       all_;  // closed with the provider
 };
-
-/// Sets `db`'s PRAGMA max_page_count to what `max_db_bytes` leaves the
-/// database file once its scan files are counted, rounded up to whole pages
-/// (page_size × count ≥ the bytes left), at least one page; SQLite never sets
-/// it below the file's page count. Does nothing when max_db_bytes is 0.
-/// max_page_count is per connection and not stored in the file, so every
-/// connection needs it, and again when the scan files have changed. Throws
-/// storage::Error.
-void ApplyQuota(storage::Database& db, std::uint64_t max_db_bytes);
-
-/// Bytes the database and its scan files may still grow by under `db`'s
-/// max_page_count as the last ApplyQuota set it (free pages inside the file
-/// count as space), or nullopt when the connection has no quota (SQLite's
-/// default maximum). For the submission-time check beside the file system's
-/// free space, and for the cap of a scan file: call ApplyQuota first. Throws
-/// storage::Error.
-std::optional<std::uint64_t> QuotaFreeBytes(storage::Database& db);
 
 }  // namespace utcell::server
