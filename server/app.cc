@@ -3,9 +3,7 @@
 #include <filesystem>
 
 #include "api/routes.h"
-#include "server/diagnostic_pipeline.h"
-#include "server/plan_pipeline.h"
-#include "server/scan_pipeline.h"
+#include "server/jobs/job_modes.h"
 
 namespace utcell::server {
 
@@ -43,21 +41,15 @@ App::App(const Config& config)
   context_.sse_heartbeat = config.sse_heartbeat;
   context_.diagnostics = config.diagnostics;
 
-  // Modes: each has a validator (api) and a pipeline (runner); one without the
-  // other is not registered.
-  context_.job_modes["diagnostic"] = DiagnosticJobMode();
-  runner_.Register("diagnostic", std::make_unique<DiagnosticPipeline>(),
-                   context_.job_modes["diagnostic"].resumable);
-  context_.job_modes["plan"] = PlanJobMode();
-  runner_.Register("plan", std::make_unique<PlanPipeline>(),
-                   context_.job_modes["plan"].resumable);
-  context_.job_modes["through_transmission"] = ScanJobMode();
-  runner_.Register("through_transmission",
-                   std::make_unique<ScanPipeline>(ScanPipeline::Options{
-                       .compression = storage::ParseSampleCompression(
-                           config.scan_compression),
-                       .max_db_bytes = config.max_db_bytes}),
-                   context_.job_modes["through_transmission"].resumable);
+  // Each mode once: its decoder and estimate for POST /jobs, its pipeline
+  // for the runner.
+  for (jobs::JobMode& mode :
+       jobs::BuiltInJobModes({.compression = storage::ParseSampleCompression(
+                                  config.scan_compression),
+       .max_db_bytes = config.max_db_bytes})) {
+    context_.job_modes[mode.name] = mode.api;
+    runner_.Register(mode.name, std::move(mode.pipeline), mode.api.resumable);
+  }
 
   router_ = api::BuildRouter(context_);
   recovery_summary_ = runner_.Recover();

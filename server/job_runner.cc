@@ -26,7 +26,8 @@ JobRunner::JobRunner(DatabaseProvider& databases, api::JobEvents& events,
 JobRunner::~JobRunner() { Stop(); }
 
 void JobRunner::Register(const std::string& mode,
-                         std::unique_ptr<Pipeline> pipeline, bool resumable) {
+                         std::unique_ptr<jobs::Pipeline> pipeline,
+                         bool resumable) {
   modes_[mode] = Mode{std::move(pipeline), resumable};
 }
 
@@ -224,7 +225,7 @@ void JobRunner::RunOne(storage::Database& db,
            problem("queue", "stored request is not JSON", {}));
     return;
   }
-  JobContext context(
+  jobs::JobContext context(
       job, std::move(request), db, [this] { return stopping_.load(); },
       [this](const storage::JobRecord& r) { Publish(r); });
   try {
@@ -232,7 +233,7 @@ void JobRunner::RunOne(storage::Database& db,
     databases_.RefreshQuota(db);
     mode->second.pipeline->Run(context);
     finish(JobState::kCompleted, std::nullopt);
-  } catch (const Stopped&) {
+  } catch (const jobs::Stopped&) {
     bool user_cancel = false;
     try {
       user_cancel = jobs.IsCancelRequested(job.id);
@@ -250,7 +251,7 @@ void JobRunner::RunOne(storage::Database& db,
              problem("queue", "interrupted: the server stopped during the job",
                      {{"reason", "interrupted"}}));
     }
-  } catch (const StageError& e) {
+  } catch (const jobs::StageError& e) {
     finish(JobState::kFailed, problem(e.stage(), e.what(), e.extra()));
   } catch (const storage::Error& e) {
     // The stage the job was in (scanning, for a chunk that did not fit) and

@@ -12,7 +12,7 @@
 #include "api/job_events.h"
 #include "api/metrics.h"
 #include "server/database_provider.h"
-#include "server/pipeline.h"
+#include "server/jobs/pipeline.h"
 
 namespace utcell::server {
 
@@ -29,8 +29,8 @@ class JobRunner {
   ~JobRunner();
 
   /// Adds a mode. Before Start().
-  void Register(const std::string& mode, std::unique_ptr<Pipeline> pipeline,
-                bool resumable);
+  void Register(const std::string& mode,
+                std::unique_ptr<jobs::Pipeline> pipeline, bool resumable);
   bool Resumable(const std::string& mode) const;
 
   /// Start-up recovery: no job stays in a running state after a crash (see
@@ -45,7 +45,7 @@ class JobRunner {
 
  private:
   struct Mode {
-    std::unique_ptr<Pipeline> pipeline;
+    std::unique_ptr<jobs::Pipeline> pipeline;
     bool resumable = false;
   };
   void WorkerLoop();

@@ -10,7 +10,7 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/kinematics/staubli.h"
-#include "server/parallel.h"
+#include "server/jobs/parallel.h"
 #include "tests/engine/cell/scan_fixtures.h"
 
 namespace {
@@ -73,10 +73,10 @@ void BM_TubePathPairAndSolve(benchmark::State& state) {
       cell::DualStaubliPreset(cell::PaperTubeDimensions());
   const auto& points = TubePoints();
   for (auto _ : state) {
-    cell::DualTrajectory tr =
-        cell::PairAndSolve(model, points,
-                           {.parallel = server::CoresParallelism(
-                                static_cast<std::size_t>(state.range(0)))});
+    cell::DualTrajectory tr = cell::PairAndSolve(
+        model, points,
+        {.parallel =
+             jobs::CoresParallelism(static_cast<std::size_t>(state.range(0)))});
     benchmark::DoNotOptimize(tr.points.data());
   }
   state.counters["points"] = static_cast<double>(points.size());
@@ -98,7 +98,7 @@ void BM_TubePathChecks(benchmark::State& state) {
   const cell::DualTrajectory tr = cell::PairAndSolve(model, points);
   cell::CheckOptions options;
   options.parallel =
-      server::CoresParallelism(static_cast<std::size_t>(state.range(0)));
+      jobs::CoresParallelism(static_cast<std::size_t>(state.range(0)));
   bool feasible = false;
   for (auto _ : state) {
     const cell::FeasibilityReport r = cell::CheckTrajectory(model, tr, options);

@@ -15,9 +15,7 @@
 #include "api/context.h"
 #include "api/http.h"
 #include "api/routes.h"
-#include "server/diagnostic_pipeline.h"
-#include "server/plan_pipeline.h"
-#include "server/scan_pipeline.h"
+#include "server/jobs/job_modes.h"
 #include "storage/database.h"
 #include "storage/migrations.h"
 
@@ -105,9 +103,8 @@ class FuzzApi {
     context_.events = &events_;
     context_.database = [this]() -> storage::Database& { return db_; };
     context_.diagnostics = true;
-    context_.job_modes["plan"] = server::PlanJobMode();
-    context_.job_modes["through_transmission"] = server::ScanJobMode();
-    context_.job_modes["diagnostic"] = server::DiagnosticJobMode();
+    for (jobs::JobMode& mode : jobs::BuiltInJobModes({}))
+      context_.job_modes[mode.name] = mode.api;
     router_ = api::BuildRouter(context_);
 
     AddPart("@BOX@", R"({"name": "box", "material": "pmma",

@@ -15,17 +15,18 @@ namespace {
 
 // The tests' own pipeline: counts its points, checkpointing each, and can fail
 // or wait for a stop.
-class CountingPipeline : public Pipeline {
+class CountingPipeline : public jobs::Pipeline {
  public:
   ~CountingPipeline() override {
     if (locker.joinable()) locker.join();
   }
   std::atomic<int> runs{0};
   std::thread locker;
-  void Run(JobContext& context) override {
+  void Run(jobs::JobContext& context) override {
     ++runs;
     const auto& r = context.request();
-    if (r.value("fail", false)) throw StageError("planning", "told to fail");
+    if (r.value("fail", false))
+      throw jobs::StageError("planning", "told to fail");
     if (r.value("throw", false)) throw std::runtime_error("unexpected");
     if (r.value("lock_after_ms", 0) > 0) {
       // Another connection takes the write lock as the job ends and holds it
@@ -48,7 +49,7 @@ class CountingPipeline : public Pipeline {
         context.checkpoint() ? context.checkpoint()->value("next", 0) : 0;
     context.SetState(storage::JobState::kScanning);
     for (int i = start; i < n; ++i) {
-      if (context.ShouldStop()) throw Stopped();
+      if (context.ShouldStop()) throw jobs::Stopped();
       std::this_thread::sleep_for(std::chrono::milliseconds(r.value("ms", 0)));
       storage::Transaction tx(context.db());
       context.SaveCheckpoint({{"next", i + 1}});

@@ -1,4 +1,4 @@
-#include "server/scan_imaging.h"
+#include "server/jobs/scan_imaging.h"
 
 #include <algorithm>
 #include <array>
@@ -19,14 +19,14 @@
 #include "engine/imaging/mesh_export.h"
 #include "engine/ultrasound/pulse.h"
 #include "hw/acquisition.h"
-#include "server/parallel.h"
-#include "server/pipeline.h"
-#include "server/scan_pipeline.h"
-#include "server/spill_file.h"
+#include "server/jobs/parallel.h"
+#include "server/jobs/pipeline.h"
+#include "server/jobs/plan_pipeline.h"
+#include "server/jobs/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/scan_repository.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 constexpr std::uint32_t kNoAscan =
@@ -338,4 +338,4 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   return summary;
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

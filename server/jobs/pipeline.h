@@ -12,7 +12,7 @@
 #include "storage/database.h"
 #include "storage/job_repository.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 /// A stage failed: the job ends `failed` with a problem object naming the
 /// stage.
@@ -119,4 +119,4 @@ class StepTimer {
   nlohmann::json seconds_ = nlohmann::json::object();
 };
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

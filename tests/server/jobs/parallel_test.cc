@@ -1,4 +1,4 @@
-#include "server/parallel.h"
+#include "server/jobs/parallel.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 TEST(ThreadRunner, RunsEveryTaskOnceTheFirstOnTheCallersThread) {
@@ -166,4 +166,4 @@ TEST(RunInBlockOrder, AnExceptionStopsThePassAndIsRethrown) {
 }
 
 }  // namespace
-}  // namespace utcell::server
+}  // namespace utcell::jobs

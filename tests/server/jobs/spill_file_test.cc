@@ -1,4 +1,4 @@
-#include "server/spill_file.h"
+#include "server/jobs/spill_file.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 std::span<const std::byte> Bytes(const std::string& s) {
@@ -136,4 +136,4 @@ TEST(SpillDirectoryFor, TheDatabasesDirectoryOrTheTemporaryOne) {
 }
 
 }  // namespace
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,11 +1,11 @@
-#include "server/diagnostic_pipeline.h"
+#include "server/jobs/diagnostic_pipeline.h"
 
 #include <gtest/gtest.h>
 
 #include "storage/artifact_repository.h"
 #include "storage/migrations.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 TEST(DiagnosticJobMode, ValidatesOnlyWhenEnabled) {
@@ -80,4 +80,4 @@ TEST(DiagnosticPipeline, FailAtStepIsAStageError) {
 }
 
 }  // namespace
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,4 +1,4 @@
-#include "server/parallel.h"
+#include "server/jobs/parallel.h"
 
 #include <algorithm>
 #include <condition_variable>
@@ -7,7 +7,7 @@
 #include <thread>
 #include <vector>
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 TaskRunner ThreadRunner() {
   return [](std::size_t n, const std::function<void(std::size_t)>& task) {
@@ -97,4 +97,4 @@ void RunInBlockOrder(
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

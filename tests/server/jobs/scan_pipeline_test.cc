@@ -1,4 +1,4 @@
-#include "server/scan_pipeline.h"
+#include "server/jobs/scan_pipeline.h"
 
 #include <gtest/gtest.h>
 
@@ -12,16 +12,17 @@
 #include "engine/cell/pairing.h"
 #include "engine/planning/raster.h"
 #include "hw/cell_plan.h"
+#include "server/jobs/estimates.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
 #include "storage/scan_file.h"
 #include "storage/scan_repository.h"
-#include "tests/server/whole_plan.h"
+#include "tests/server/jobs/whole_plan.h"
 #include "tests/storage/temp_dir.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 class ScanPipelineTest : public ::testing::Test {
@@ -139,90 +140,6 @@ TEST_F(ScanPipelineTest, ValidatesEstimatesAndRefusesWhatTheCellCannotDo) {
   r = Request();
   r["imaging"] = {{"threshold_db", 2}, {"palette", "jet"}};
   EXPECT_EQ(Validate(r), "/imaging/palette");
-}
-
-// Chunks of long records hold fewer of them: at most 8 MiB of samples, at
-// least one record, never more than asked.
-TEST(ChunkRecords, BoundTheSamplesOfAChunk) {
-  EXPECT_EQ(ChunkRecords(1000, 1024), 1024u);  // 2 MiB: as asked
-  EXPECT_EQ(ChunkRecords(1000, 64), 64u);
-  EXPECT_EQ(ChunkRecords(250'000, 1024), 16u);  // 250 MHz × 1000 µs
-  EXPECT_LE(ChunkRecords(250'000, 1024) * 250'000 * 2, kMaxChunkSampleBytes);
-  EXPECT_EQ(ChunkRecords(1e12, 1024), 1u);
-  EXPECT_EQ(ChunkRecords(0, 1024), 1024u);
-  EXPECT_EQ(ChunkRecords(1000, 0), 1u);
-  // The memory estimate takes the same chunks: the buffers of the longest
-  // records stay within a few hundred MiB.
-  planning::RasterEstimate raster;
-  raster.points = 1000;
-  raster.samples_per_ascan = 250'000;
-  EXPECT_LT(EstimateJobMemory(raster, true, ChunkRecords(250'000, 1024), false)
-                .scanning,
-            512.0 * (1 << 20));
-}
-
-// What grows with the scan grows in proportion to its points; the chunk
-// buffers and the streamed programs' window do not. The scan stages hold a
-// trigger bit a point, and the points themselves on a server without a
-// database file. A plan job has the planning stage alone.
-TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
-  planning::RasterEstimate raster;
-  raster.points = 100'000;
-  raster.lead_points = 2'000;
-  raster.samples_per_ascan = 1000;
-  planning::RasterEstimate twice = raster;
-  twice.points *= 2;
-  twice.lead_points *= 2;
-  planning::RasterEstimate none = raster;
-  none.points = none.lead_points = 0;
-  const JobMemoryEstimate a = EstimateJobMemory(raster, true, 1024, false);
-  const JobMemoryEstimate b = EstimateJobMemory(twice, true, 1024, false);
-  const JobMemoryEstimate z = EstimateJobMemory(none, true, 1024, false);
-  // Planning holds a trigger bit a point beside one block of the plan.
-  EXPECT_DOUBLE_EQ(b.planning - a.planning, 102'000 / 8.0);
-  EXPECT_DOUBLE_EQ(b.imaging, 2 * a.imaging);
-  EXPECT_GT(z.scanning, 1024 * 4000);  // the buffers, at least one chunk's
-  EXPECT_GE(z.cell_setup, static_cast<double>(hw::ProgramWindowBytes()));
-  // A trigger bit a point beside the constant parts.
-  EXPECT_DOUBLE_EQ(a.cell_setup - z.cell_setup, 102'000 / 8.0);
-  EXPECT_DOUBLE_EQ(b.scanning - z.scanning, 2 * (a.scanning - z.scanning));
-  EXPECT_DOUBLE_EQ(a.scanning - a.cell_setup, z.scanning - z.cell_setup);
-  const JobMemoryEstimate in_memory =
-      EstimateJobMemory(raster, true, 1024, true);
-  EXPECT_DOUBLE_EQ(in_memory.cell_setup - a.cell_setup,
-                   102'000.0 * sizeof(hw::PlannedPoint));
-  // The triggers a point; a block of paired points, their collisions and
-  // encoding, the pairing's samples and the spill file's copy piece; the
-  // raster two lines at a time.
-  planning::RasterEstimate with_lines = raster;
-  with_lines.lines = 100;
-  const JobMemoryEstimate lined =
-      EstimateJobMemory(with_lines, true, 1024, false);
-  const double block = kPlanBlockPoints;
-  EXPECT_DOUBLE_EQ(
-      lined.planning,
-      102'000 * 0.125 +
-          block * (sizeof(cell::PairedPoint) + kScanTrajectoryMaxPointBytes) +
-          static_cast<double>(
-              cell::TrajectoryChecker::BlockBytes(kPlanBlockPoints)) +
-          64 * sizeof(cell::PairedPoint) +
-          static_cast<double>(kSpillCopyPieceBytes) +
-          2 * 1020 *
-              (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
-          100 * sizeof(planning::RasterLine));
-  // Well under what the 102 k paired points alone took before (30 MB).
-  EXPECT_LT(lined.planning, 8e6);
-  EXPECT_EQ(a.peak(),
-            std::max({a.planning, a.cell_setup, a.scanning, a.imaging}));
-  const JobMemoryEstimate plan = EstimateJobMemory(raster, false, 1024, false);
-  EXPECT_EQ(plan.planning, a.planning);
-  EXPECT_EQ(plan.scanning, 0);
-  EXPECT_EQ(plan.peak(), plan.planning);
-  nlohmann::json json = {{"points", 1}};
-  CheckJobMemory(a, 0, json);  // no limit
-  EXPECT_EQ(json["memory"]["peak_bytes"], static_cast<std::int64_t>(a.peak()));
-  EXPECT_THROW(CheckJobMemory(a, 1000, json), api::ApiError);
-  CheckJobMemory(a, static_cast<std::uint64_t>(a.peak()) + 1, json);
 }
 
 // Long records are stored in smaller chunks (ChunkRecords): 1000 µs at
@@ -592,4 +509,4 @@ TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
 }
 
 }  // namespace
-}  // namespace utcell::server
+}  // namespace utcell::jobs

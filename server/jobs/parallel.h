@@ -8,7 +8,7 @@
 
 #include "engine/geometry/parallel.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 /// A TaskRunner on threads: task 0 on the calling thread, each other task on
 /// a thread started for the call, every task once. A thread that cannot be
@@ -38,4 +38,4 @@ void RunInBlockOrder(
     const std::function<void(std::size_t worker, std::size_t block)>& produce,
     const std::function<void(std::size_t worker, std::size_t block)>& consume);
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

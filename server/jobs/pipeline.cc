@@ -1,6 +1,6 @@
-#include "server/pipeline.h"
+#include "server/jobs/pipeline.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 JobContext::JobContext(const storage::JobRecord& job, nlohmann::json request,
                        storage::Database& db,
@@ -53,4 +53,4 @@ bool JobContext::ShouldStop() {
   return jobs_.IsCancelRequested(job_.id);
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

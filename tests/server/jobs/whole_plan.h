@@ -11,9 +11,9 @@
 #include "engine/cell/pairing.h"
 #include "engine/planning/postprocess.h"
 #include "engine/planning/raster.h"
-#include "server/plan_pipeline.h"
+#include "server/jobs/plan_pipeline.h"
 
-namespace utcell::server::testing {
+namespace utcell::jobs::testing {
 
 /// The plan spec a claimed job runs with (what PlanPipeline decodes).
 inline api::PlanJobSpec PlanSpecOf(const JobContext& context) {
@@ -60,4 +60,4 @@ inline std::vector<bool> WholeTriggers(const ScanPlan& plan) {
   return triggers;
 }
 
-}  // namespace utcell::server::testing
+}  // namespace utcell::jobs::testing

@@ -15,10 +15,10 @@
 #include <string_view>
 #include <system_error>
 
-#include "server/pipeline.h"
+#include "server/jobs/pipeline.h"
 #include "storage/artifact_repository.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 class SpillFile {
  public:
@@ -84,4 +84,4 @@ StageError SpillError(const std::string& stage, const std::string& what,
 /// in-memory database ("", ":memory:", "file:" URIs).
 std::filesystem::path SpillDirectoryFor(const std::string& database_path);
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -6,10 +6,10 @@
 #include "api/job_spec.h"
 #include "engine/imaging/gate.h"
 #include "engine/ultrasound/through_transmission.h"
-#include "server/plan_pipeline.h"
+#include "server/jobs/plan_pipeline.h"
 #include "storage/database.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 /// What the imaging stage measured (for the job's report and the logs).
 struct ImagingSummary {
@@ -42,4 +42,4 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                            const ultrasound::ThroughTransmissionModel& model,
                            const api::ImagingSpec& spec);
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,4 +1,4 @@
-#include "server/plan_pipeline.h"
+#include "server/jobs/plan_pipeline.h"
 
 #include <algorithm>
 #include <cassert>
@@ -24,18 +24,22 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/welds/trajectory.h"
 #include "hw/cell_plan.h"
-#include "server/parallel.h"
-#include "server/scan_pipeline.h"
-#include "server/spill_file.h"
+#include "server/jobs/estimates.h"
+#include "server/jobs/parallel.h"
+#include "server/jobs/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
-planning::EstimateLimits ScanLimits(const api::ApiContext& context) {
-  return {
-      .max_points = static_cast<int64_t>(context.limits.max_scan_points),
-      .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
+double ActualSamplingPitchMm(const ScanPlan& plan) {
+  std::vector<double> pitches;
+  for (const auto& line : plan.raster.lines)
+    if (line.sampling_pitch_mm > 0) pitches.push_back(line.sampling_pitch_mm);
+  if (pitches.empty()) return plan.spec.scan.raster.sampling_pitch_mm;
+  std::nth_element(pitches.begin(), pitches.begin() + pitches.size() / 2,
+                   pitches.end());
+  return pitches[pitches.size() / 2];
 }
 
 namespace {
@@ -590,4 +594,4 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   return plan;
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,11 +1,11 @@
-#include "server/diagnostic_pipeline.h"
+#include "server/jobs/diagnostic_pipeline.h"
 
 #include <thread>
 
 #include "storage/artifact_repository.h"
 #include "storage/database.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 api::JobMode DiagnosticJobMode() {
   api::JobMode mode;
@@ -77,4 +77,4 @@ void DiagnosticPipeline::Run(JobContext& context) {
   artifacts.Put(context.job().id, "diagnostic", "application/json", body);
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

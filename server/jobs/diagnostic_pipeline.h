@@ -1,9 +1,9 @@
 #pragma once
 
 #include "api/context.h"
-#include "server/pipeline.h"
+#include "server/jobs/pipeline.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 /// Mode "diagnostic": a queue self-test for operators and for the server's own
 /// tests. It runs `steps` steps of `step_ms` each, saving a checkpoint after
@@ -22,4 +22,4 @@ class DiagnosticPipeline : public Pipeline {
 /// "diagnostic":{"steps":1..100000,"step_ms":0..10000,"fail_at_step":n}}.
 api::JobMode DiagnosticJobMode();
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,75 +1,31 @@
 #pragma once
 
+// What a job needs, estimated before any work from its spec and the
+// raster's counts: the memory of each stage, the bytes it stores, the chunks
+// its records are stored in. POST /api/v1/jobs refuses what cannot fit
+// (422, 507) with these figures.
+
+#include <cstddef>
+#include <cstdint>
 #include <nlohmann/json.hpp>
-#include <string>
 
 #include "api/context.h"
+#include "api/trajectory_codec.h"
 #include "engine/planning/estimate.h"
-#include "hw/emulation.h"
-#include "server/pipeline.h"
-#include "server/plan_pipeline.h"
+#include "hw/streamed_program.h"
+#include "storage/database.h"
 #include "storage/scan_repository.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
-/// Mode "through_transmission" (seed 000): planning and the cell checks as a
-/// plan job, then the emulated acquisition (both controllers, the position
-/// board, pulser and digitizer) with every A-scan stored with its position in
-/// chunks, each chunk in one transaction with the job's checkpoint. A job
-/// interrupted by a crash or a shutdown resumes from its last committed chunk:
-/// planning and emulation are deterministic, so the records after it are the
-/// ones the first run would have stored. Results: the trajectory and report
-/// of the plan, "acquisition.json" (trigger statistics), the A-scans
-/// (GET /ascans).
-class ScanPipeline : public Pipeline {
- public:
-  struct Options {
-    storage::SampleCompression compression = storage::SampleCompression::kNone;
-    /// Records per chunk at most (ChunkRecords takes fewer for long ones).
-    std::size_t chunk_records = 1024;
-    /// --max-db-bytes (0: none): caps the scan file at what the quota
-    /// leaves, and the database file's later writes with the scan counted.
-    std::uint64_t max_db_bytes = 0;
-  };
-  ScanPipeline() = default;
-  explicit ScanPipeline(Options options) : options_(options) {}
-  void Run(JobContext& context) override;
+/// The server's job limits as the planner's estimate limits.
+planning::EstimateLimits ScanLimits(const api::ApiContext& context);
 
- private:
-  Options options_;
-};
-
-/// Validation and estimate of a through-transmission job: part, scan, cell,
-/// ultrasound and emulation blocks; the point and byte limits (422 with the
-/// estimate); the free disk space for the estimated records (507).
-api::JobMode ScanJobMode();
-
-/// The acquisition settings that make one stored A-scan interpretable alone:
-/// probes, water paths, materials, wall, gain, sample rate, start, record
-/// length and units.
-nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
-                                       const ScanPlan& plan,
-                                       int samples_per_record);
-
-/// The sampling pitch the planner actually used along the lines (the median
-/// over lines; each line spreads its points evenly, at or slightly above the
-/// requested pitch): the position board's trigger increment on the surface.
-double ActualSamplingPitchMm(const ScanPlan& plan);
-
-/// The cell motion of a planned raster scan read back from the job's stored
-/// trajectory.bin (ScanTrajectoryEncoder) a window of points at a time:
-/// hw::MotionFromCellPlan of the plan it was written from, bit for bit,
-/// without the paired trajectory, which the planner never holds whole.
-/// Checks nothing of the points: the planner ran hw::CheckCellPlanPoints on
-/// them (ScanPlan::motion_error). Throws
-/// StageError("scanning") when the job has no trajectory.bin or it does not
-/// hold `points` points with the positioner angles and the master's and the
-/// slave's joints, and storage::Error when reading fails.
-hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
-                                             const std::string& job_id,
-                                             const cell::CellModel& cell,
-                                             std::size_t points,
-                                             double speed_mm_per_s);
+/// The bytes a batch of plan points (hw::kPointReadBatch) takes to read
+/// back from trajectory.bin: frame, positioner angle, both arms' joints.
+inline constexpr std::size_t kTrajectoryReadBytes =
+    hw::kPointReadBatch * (api::TrajectoryLayout::kPointBytes + sizeof(double) +
+                           2 * api::TrajectoryLayout::kJointBytes);
 
 /// The C-scan artifacts' bytes a cell (a bound from their encodings):
 /// cscan3d.ply 53 and cscan3d.glb 52 (a vertex and two triangles),
@@ -132,4 +88,24 @@ std::size_t ChunkRecords(double samples_per_record, std::size_t max_records);
 inline constexpr std::int64_t kStoredRecordOverheadBytes =
     static_cast<std::int64_t>(storage::kScanRecordBytes);
 
-}  // namespace utcell::server
+/// What a scan stores: its records (disk_bytes), the plan's trajectory.bin
+/// and the C-scan artifacts.
+struct ScanStorageEstimate {
+  std::uint64_t disk = 0;        ///< the records
+  std::uint64_t trajectory = 0;  ///< trajectory.bin
+  std::uint64_t cscans = 0;      ///< the meshes, JSON and CSV
+};
+/// The bytes the scan of `estimate` stores. Never throws.
+ScanStorageEstimate EstimateScanStorage(
+    const planning::RasterEstimate& estimate);
+/// Refuses (api::ApiError 507, with `estimate_json`) a scan whose bytes do
+/// not fit: the file system's free space, where trajectory.bin and the C-scan
+/// artifacts count three times (in the database, in the WAL until it is
+/// checkpointed, and in a spill file while each is copied) beside 64 MiB for
+/// SQLite's WAL and temporary files; and with `max_db_bytes` the quota's,
+/// where the WAL is not counted. The smaller decides.
+void CheckScanStorage(storage::Database& db, std::uint64_t max_db_bytes,
+                      const ScanStorageEstimate& estimate,
+                      const nlohmann::json& estimate_json);
+
+}  // namespace utcell::jobs

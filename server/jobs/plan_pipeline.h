@@ -21,10 +21,10 @@
 #include "engine/parts/part.h"
 #include "engine/planning/estimate.h"
 #include "engine/planning/raster.h"
-#include "server/pipeline.h"
-#include "server/spill_file.h"
+#include "server/jobs/pipeline.h"
+#include "server/jobs/spill_file.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 
 /// Mode "plan": the raster on the part's surface (the CAM step), the
 /// X-axis-constraint post-processing, and the dual-robot cell (pairing, IK,
@@ -144,7 +144,9 @@ nlohmann::json StatsJson(const cell::RobotStats& s);
 /// "optimal" the beam model's last on-axis maximum for the job's probe in
 /// water (seed 000 §5.1: 58–70 mm for 2.25 MHz, 12.7 mm).
 double WaterPathMm(const api::UltrasoundSpec& ultrasound);
-/// The server's job limits as the planner's estimate limits.
-planning::EstimateLimits ScanLimits(const api::ApiContext& context);
+/// The sampling pitch the planner actually used along the lines (the median
+/// over lines; each line spreads its points evenly, at or slightly above the
+/// requested pitch): the position board's trigger increment on the surface.
+double ActualSamplingPitchMm(const ScanPlan& plan);
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,4 +1,4 @@
-#include "server/plan_pipeline.h"
+#include "server/jobs/plan_pipeline.h"
 
 #include <gtest/gtest.h>
 
@@ -18,9 +18,9 @@
 #include "storage/ids.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
-#include "tests/server/whole_plan.h"
+#include "tests/server/jobs/whole_plan.h"
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 class PlanPipelineTest : public ::testing::Test {
@@ -350,4 +350,4 @@ TEST_F(PlanPipelineTest, ASpillFileThatCannotBeMadeFailsThePlanningStage) {
 }
 
 }  // namespace
-}  // namespace utcell::server
+}  // namespace utcell::jobs

@@ -1,4 +1,4 @@
-#include "server/spill_file.h"
+#include "server/jobs/spill_file.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-namespace utcell::server {
+namespace utcell::jobs {
 namespace {
 
 [[noreturn]] void ThrowErrno(int error, const std::string& what) {
@@ -144,4 +144,4 @@ std::filesystem::path SpillDirectoryFor(const std::string& database_path) {
   return parent.empty() ? std::filesystem::path(".") : parent;
 }
 
-}  // namespace utcell::server
+}  // namespace utcell::jobs
