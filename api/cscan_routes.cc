@@ -4,6 +4,7 @@
 #include <string>
 
 #include "api/cscan_json.h"
+#include "api/openapi.h"
 #include "api/part_json.h"
 #include "api/problem.h"
 #include "api/routes.h"
@@ -128,24 +129,85 @@ std::vector<std::uint8_t> ToVector(const std::string& s) {
   return {s.begin(), s.end()};
 }
 
+nlohmann::json CscanSchema() {
+  using schema::Number;
+  return schema::Object(
+      {{"quantity", schema::Enum("What the values are", {"amplitude", "tof"})},
+       {"unit", schema::String("Unit of the values (dB or µs)")},
+       {"u0_mm", Number("u of the first column", "mm")},
+       {"v0_mm", Number("v of the first row", "mm")},
+       {"pitch_u_mm", Number("Column pitch", "mm")},
+       {"pitch_v_mm", Number("Row pitch", "mm")},
+       {"width", schema::Integer("Columns", {.min = 0})},
+       {"height", schema::Integer("Rows", {.min = 0})},
+       {"values", schema::Array(schema::Array(schema::Nullable(schema::Number(
+                                    "The value in `unit`; null = no data"))),
+                                "Rows (v) of columns (u), row-major")}},
+      {"quantity", "unit", "u0_mm", "v0_mm", "pitch_u_mm", "pitch_v_mm",
+       "width", "height", "values"});
+}
+
+nlohmann::json IndicationsSchema() {
+  using schema::Number;
+  const nlohmann::json item = schema::Object(
+      {{"center_mm", schema::Vector(2, "Loss-weighted centroid [u, v]", "mm")},
+       {"extent_mm",
+        schema::Vector(
+            2, "Bounding box [du, dv] of the cells above the threshold", "mm")},
+       {"area_mm2",
+        Number("Beam-aware area: π D² / 4 of equivalent_diameter_mm", "mm²")},
+       {"area_6db_mm2",
+        Number("Area of the cells whose drop reaches 6 dB", "mm²")},
+       {"area_threshold_mm2",
+        Number("Area of the cells above the threshold", "mm²")},
+       {"cells", schema::Integer("Cells above the threshold")},
+       {"drop_db", Number("Largest drop below the reference (> 0)", "dB")},
+       {"equivalent_diameter_mm",
+        Number("Beam-aware size: the diameter of the disc of equal area",
+               "mm")},
+       {"equivalent_diameter_6db_mm",
+        Number("Diameter of the disc of the -6 dB area", "mm")},
+       {"integrated_loss_mm2", Number("Integrated loss L", "mm²")},
+       {"moment_diameter_mm", Number("√(4 L / π): first order, no beam", "mm")},
+       {"truncated",
+        schema::Boolean("The integration margin leaves the grid or meets "
+                        "no-data cells: the shadow is cut, sizes are low")}},
+      {"center_mm", "extent_mm", "area_mm2", "drop_db",
+       "equivalent_diameter_mm", "equivalent_diameter_6db_mm"});
+  return schema::Object(
+      {{"items", schema::Array(item, "Largest loss first")},
+       {"reference_db", Number("The sound area's level", "dB")}},
+      {"items"});
+}
+
 RouteDoc Doc(std::string summary, std::string media, bool colours) {
   RouteDoc d;
   d.summary = std::move(summary);
   d.tag = "results";
-  d.query = {{"quantity", "string",
-              "amplitude (default, dB re sound area) or tof (us)"}};
+  d.query = {{"quantity",
+              "string",
+              "amplitude (default, dB re sound area) or tof (time of flight, "
+              "µs)",
+              false,
+              "amplitude",
+              {"amplitude", "tof"}}};
   if (colours) {
-    d.query.push_back(
-        {"palette", "string", "paper (default), viridis or grey"});
-    d.query.push_back(
-        {"db_range", "number", "dB range of the colour scale (default 20)"});
+    d.query.push_back({"palette",
+                       "string",
+                       "Colour map (default paper)",
+                       false,
+                       "paper",
+                       {"paper", "viridis", "grey"}});
+    d.query.push_back({"db_range", "number",
+                       "Range of the colour scale (dB, default 20)", false,
+                       20});
   }
   d.responses = {
-      {200,
-       "The C-scan",
-       media,
-       {{"type", media == "application/json" ? "object" : "string"}}},
-      {304, "Not modified (If-None-Match)", media},
+      {200, "The C-scan", media,
+       media == "application/json"
+           ? CscanSchema()
+           : nlohmann::json{{"type", "string"}, {"format", "binary"}}},
+      {304, "Not modified (If-None-Match)", ""},
       {404, "No such job, or no C-scan", "application/problem+json"},
       {409, "The job is still running", "application/problem+json"},
       {422, "A bad query parameter", "application/problem+json"}};
@@ -228,10 +290,8 @@ void RegisterCscanRoutes(Router& router, ApiContext& context) {
       {.summary = "Indications: signal drops segmented against the sound area, "
                   "with the -6 dB and the beam-aware sizes",
        .tag = "results",
-       .responses = {{200,
-                      "The indications, largest loss first",
-                      "application/json",
-                      {{"type", "object"}, {"required", {"items"}}}},
+       .responses = {{200, "The indications, largest loss first",
+                      "application/json", IndicationsSchema()},
                      {404, "No such job, or no C-scan",
                       "application/problem+json"},
                      {409, "The job is still running",

@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "api/openapi.h"
 #include "api/pose_json.h"
 #include "api/validate.h"
 #include "engine/geometry/calibration.h"
@@ -17,6 +18,17 @@ const nlohmann::json kVec3 = {{"type", "array"},
                               {"items", {{"type", "number"}}},
                               {"minItems", 3},
                               {"maxItems", 3}};
+
+/// A rigid transform as TransformJson writes it.
+nlohmann::json TransformSchema(const std::string& description) {
+  return schema::Object(
+      {{"matrix",
+        schema::Array(schema::Vector(4, "A row", ""),
+                      "The 4 × 4 homogeneous matrix, row by row (mm)", 4)},
+       {"translation_mm", schema::Vector(3, "Translation", "mm")},
+       {"euler_xyz_deg", schema::Vector(3, "X-Y-Z Euler angles", "deg")}},
+      {"matrix", "translation_mm", "euler_xyz_deg"}, description);
+}
 
 /// Engine errors whose field is relative to a request member get it as a
 /// prefix.
@@ -110,8 +122,12 @@ void RegisterGeometryRoutes(Router& router, ApiContext& context) {
            "Post-process a CAM trajectory with the X-axis constraint (seed 000 "
            "Eq. 10-21)",
        .tag = "engine",
-       .query = {{"x_axis_constraint", "string",
-                  "for CSV bodies: 'false' lets X follow the motion"}},
+       .query = {{"x_axis_constraint",
+                  "string",
+                  "for CSV bodies: 'false' lets X follow the motion",
+                  false,
+                  "true",
+                  {"true", "false"}}},
        .request = {{"application/json",
                     {{"type", "object"},
                      {"required", {"points"}},
@@ -124,16 +140,42 @@ void RegisterGeometryRoutes(Router& router, ApiContext& context) {
                            {"minItems", 6},
                            {"maxItems", 6}}}}},
                        {"x_axis_constraint", {{"type", "boolean"}}}}}}},
-                   {"text/csv", {{"type", "string"}}}},
-       .responses = {{200,
-                      "Frames {P_i}: position, X-Y-Z Euler angles and rotation",
-                      "application/json",
-                      {{"type", "object"},
-                       {"properties",
-                        {{"points", {{"type", "array"}}},
-                         {"summary", {{"type", "object"}}}}}}},
-                     {422, "A point is invalid (pointer or CSV line named)",
-                      "application/problem+json"}}},
+                   {"text/csv",
+                    schema::String("One point a line: x, y, z (mm), tx, ty, "
+                                   "tz (the tool direction)")}},
+       .request_examples =
+           {{"application/json",
+             {{"points",
+               {{0, 0, 0, 1, 0, 0}, {10, 0, 0, 1, 0, 0}, {20, 0, 0, 1, 0, 0}}},
+              {"x_axis_constraint", true}}},
+            {"text/csv", "0,0,0,1,0,0\n10,0,0,1,0,0\n20,0,0,1,0,0\n"}},
+       .responses =
+           {{200, "Frames {P_i}: position, X-Y-Z Euler angles and rotation",
+             "application/json",
+             schema::Object(
+                 {{"points",
+                   schema::Array(schema::Object(
+                       {{"position_mm", schema::Vector(3, "Position", "mm")},
+                        {"euler_xyz_deg",
+                         schema::Vector(3, "X-Y-Z Euler angles", "deg")},
+                        {"rotation",
+                         schema::Array(schema::Vector(3, "A row", ""),
+                                       "Rotation matrix R_WP", 3)}},
+                       {"position_mm", "euler_xyz_deg", "rotation"}))},
+                  {"summary",
+                   schema::Object(
+                       {{"count", schema::Integer("Points")},
+                        {"x_axis_constraint",
+                         schema::Boolean("The constraint applied")},
+                        {"reference_direction",
+                         schema::Vector(3, "Reference direction in W", "")},
+                        {"fallback_count",
+                         schema::Integer("Points that fell back")},
+                        {"euler_singular_count",
+                         schema::Integer("Points at an Euler singularity")}})}},
+                 {"points", "summary"})},
+            {422, "A point is invalid (pointer or CSV line named)",
+             "application/problem+json"}}},
       [&context](Request& request) {
         size_t max_points = std::min(context.limits.max_trajectory_points,
                                      kMaxSyncTrajectoryPoints);
@@ -189,17 +231,33 @@ void RegisterGeometryRoutes(Router& router, ApiContext& context) {
                {{"master_points_mm", {{"type", "array"}, {"items", kVec3}}},
                 {"slave_points_mm", {{"type", "array"}, {"items", kVec3}}},
                 {"method", {{"enum", {"least_squares", "exact_4_point"}}}}}}}}},
-       .responses = {{200,
-                      "X_SM with per-point residuals and RMS",
-                      "application/json",
-                      {{"type", "object"},
-                       {"properties",
-                        {{"X_SM", {{"type", "object"}}},
-                         {"residuals_mm", {{"type", "array"}}},
-                         {"rms_mm", {{"type", "number"}}},
-                         {"method", {{"type", "string"}}}}}}},
-                     {422, "Too few, mismatched or ill-conditioned points",
-                      "application/problem+json"}}},
+       .request_examples =
+           {{"application/json",
+             {{"master_points_mm",
+               {{0, 0, 0}, {100, 0, 0}, {0, 100, 0}, {0, 0, 100}}},
+              {"slave_points_mm",
+               {{1000, 0, 0}, {900, 0, 0}, {1000, -100, 0}, {1000, 0, 100}}},
+              {"method", "least_squares"}}}},
+       .responses =
+           {{200, "X_SM with per-point residuals and RMS", "application/json",
+             schema::Object(
+                 {{"X_SM", TransformSchema("The master's base in the "
+                                           "slave's base")},
+                  {"residuals_mm",
+                   schema::Array(schema::Number("A residual", "mm"),
+                                 "Residual of each point pair")},
+                  {"rms_mm", schema::Number("RMS residual", "mm")},
+                  {"max_residual_mm", schema::Number("Largest residual", "mm")},
+                  {"method", schema::String("The method used")},
+                  {"relative_thickness",
+                   schema::Number("How far the points are from "
+                                  "coplanar (conditioning)")},
+                  {"orthonormality_error",
+                   schema::Number("Deviation of the fitted rotation "
+                                  "from orthonormal")}},
+                 {"X_SM", "residuals_mm", "rms_mm", "method"})},
+            {422, "Too few, mismatched or ill-conditioned points",
+             "application/problem+json"}}},
       [](Request& request) {
         nlohmann::json body = ParseJsonBody(request);
         Validator v(body);
@@ -254,11 +312,28 @@ void RegisterGeometryRoutes(Router& router, ApiContext& context) {
                        {"x_point_mm", kVec3},
                        {"xy_point_mm", kVec3},
                        {"robot", {{"enum", {"master", "slave"}}}},
-                       {"X_SM", {{"type", "object"}}}}}}}},
-       .responses = {{200,
-                      "X_MW (and X_SW when X_SM is given)",
+                       {"X_SM",
+                        schema::Object(
+                            {{"matrix",
+                              schema::Array(schema::Vector(4, "A row", ""),
+                                            "4 × 4 rigid transform (mm)", 4)}},
+                            {"matrix"},
+                            "The master's base in the slave's base, as "
+                            "POST /api/v1/calibrations/robots gives it")}}}}}},
+       .request_examples = {{"application/json",
+                             {{"origin_mm", {500, 0, 0}},
+                              {"x_point_mm", {600, 0, 0}},
+                              {"xy_point_mm", {500, 100, 0}},
+                              {"robot", "master"}}}},
+       .responses = {{200, "X_MW (and X_SW when X_SM is given)",
                       "application/json",
-                      {{"type", "object"}}},
+                      schema::Object(
+                          {{"X_MW", TransformSchema("The workpiece frame W in "
+                                                    "the master's base")},
+                           {"X_SW", TransformSchema("W in the slave's base")}},
+                          {},
+                          "The frame in the measuring robot's base, "
+                          "and in the other's with X_SM")},
                      {422, "Coincident or collinear points",
                       "application/problem+json"}}},
       [](Request& request) {

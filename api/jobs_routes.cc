@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "api/job_json.h"
+#include "api/openapi.h"
 #include "api/routes.h"
 #include "api/validate.h"
 #include "storage/artifact_repository.h"
@@ -16,27 +17,87 @@ namespace utcell::api {
 
 namespace {
 
-const nlohmann::json kJobSchema = {
-    {"type", "object"},
-    {"required", {"id", "state", "progress"}},
-    {"properties",
-     {{"id", {{"type", "string"}}},
-      {"mode", {{"type", "string"}}},
-      {"state",
-       {{"enum",
-         {"queued", "planning", "scanning", "imaging", "completed", "failed",
-          "cancelled"}}}},
-      {"progress",
-       {{"type", "object"},
-        {"properties",
-         {{"fraction", {{"type", "number"}}},
-          {"points_done", {{"type", "integer"}}},
-          {"points_total", {{"type", "integer"}}}}}}},
-      {"error", {{"type", {"object", "null"}}}},
-      {"created_at", {{"type", "string"}}},
-      {"started_at", {{"type", {"string", "null"}}}},
-      {"finished_at", {{"type", {"string", "null"}}}},
-      {"links", {{"type", "object"}}}}}};
+const nlohmann::json kJobSchema = schema::Object(
+    {{"id", schema::String("The job's id")},
+     {"mode", schema::String("The job's mode (through_transmission, plan, "
+                             "...)")},
+     {"part_id", schema::String("The part the job works on")},
+     {"state", schema::Enum("Where the job is",
+                            {"queued", "planning", "scanning", "imaging",
+                             "completed", "failed", "cancelled"})},
+     {"progress",
+      schema::Object(
+          {{"fraction", schema::Number("Share of the work done, 0 to 1", "",
+                                       {.min = 0, .max = 1})},
+           {"points_done", schema::Integer("Points done", {.min = 0})},
+           {"points_total", schema::Integer("Points in all", {.min = 0})}},
+          {"fraction", "points_done", "points_total"})},
+     {"error", schema::Nullable(schema::Ref("Problem"))},
+     {"created_at", schema::String("When the job was queued (ISO 8601, UTC)")},
+     {"started_at",
+      schema::Nullable(schema::String("When it started (ISO 8601, UTC)"))},
+     {"finished_at",
+      schema::Nullable(schema::String("When it ended (ISO 8601, UTC)"))},
+     {"links",
+      {{"type", "object"},
+       {"description",
+        "Paths of the job's resources: self, events, cancel, and by mode "
+        "trajectory, report, cscan_png, ascans"},
+       {"additionalProperties", {{"type", "string"}}}}}},
+    {"id", "mode", "state", "progress", "error", "created_at", "started_at",
+     "finished_at", "links"},
+    "A job: its state, progress and error");
+
+const nlohmann::json kEstimateSchema = schema::Object(
+    {{"points", schema::Integer("Scan points", {.min = 0})},
+     {"lead_points",
+      schema::Integer("Points of the lead-ins and lead-outs", {.min = 0})},
+     {"lines", schema::Integer("Scan lines", {.min = 0})},
+     {"scan_length_mm", schema::Number("Length of the scan lines", "mm")},
+     {"path_length_mm", schema::Number("Length of the whole path", "mm")},
+     {"cell_time_s", schema::Number("Time the cell takes", "s")},
+     {"samples_per_ascan", schema::Integer("Samples of one A-scan")},
+     {"ascan_bytes", schema::Integer("Bytes of all A-scans")},
+     {"approximate", schema::Boolean("True when the counts are estimated")},
+     {"trajectory_bytes",
+      schema::Integer("Bytes of trajectory.bin (raster plans and scans)")},
+     {"disk_bytes", schema::Integer("Bytes of a scan's records on disk")},
+     {"cscan_bytes", schema::Integer("Bytes of a scan's C-scan artifacts")},
+     {"memory",
+      schema::Object(
+          {{"peak_bytes", schema::Integer("Estimated peak memory (bytes)")},
+           {"planning_bytes", schema::Integer("Peak of planning (bytes)")},
+           {"cell_setup_bytes",
+            schema::Integer("Peak of the cell set-up (bytes)")},
+           {"scanning_bytes", schema::Integer("Peak of scanning (bytes)")},
+           {"imaging_bytes", schema::Integer("Peak of imaging (bytes)")}},
+          {}, "A scan's estimated memory by stage")}},
+    {}, "What the job will take; the fields depend on the mode");
+
+// The example of POST /api/v1/jobs: a through-transmission scan of a 20 ×
+// 10 mm patch of the example part (POST /api/v1/parts) around its disc.
+const nlohmann::json kJobExample = {
+    {"mode", "through_transmission"},
+    {"part_id", "0123456789abcdef"},
+    {"scan",
+     {{"surface", "x+"},
+      {"region_mm", {{"u", {190, 210}}, {"v", {195, 205}}}},
+      {"pattern", "zigzag"},
+      {"scan_axis", "u"},
+      {"step_pitch_mm", 1},
+      {"sampling_pitch_mm", 1},
+      {"speed_mm_per_s", 50}}},
+    {"cell", {{"preset", "dual_staubli"}, {"master_tool", "extension_arm"}}},
+    {"ultrasound",
+     {{"probe",
+       {{"frequency_mhz", 2.25},
+        {"element_diameter_mm", 12.7},
+        {"bandwidth", 0.6}}},
+      {"water_path_mm", "optimal"},
+      {"gain_db", 20},
+      {"sample_rate_mhz", 50},
+      {"record_length_us", 20}}},
+    {"emulation", {{"clock", "fast"}, {"seed", 1}}}};
 
 storage::JobRecord RequireJob(ApiContext& context, const Request& request) {
   const std::string& id = request.path_params.at("id");
@@ -150,37 +211,27 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
       "POST", "/api/v1/jobs",
       {.summary = "Queue a job (scan, plan, ...); validated and sized first",
        .tag = "jobs",
-       .request =
-           {{"application/json",
-             {{"type", "object"},
-              {"required", {"mode"}},
-              {"properties",
-               {{"mode",
-                 {{"type", "string"},
-                  {"enum", {"through_transmission", "plan", "diagnostic"}}}},
-                {"part_id", {{"type", "string"}}},
-                {"scan", {{"type", "object"}}},
-                {"cell", {{"type", "object"}}},
-                {"ultrasound", {{"type", "object"}}},
-                {"emulation", {{"type", "object"}}}}}}}},
+       .request = {{"application/json",
+                    schema::Object(
+                        {{"mode", schema::Enum("What the job does (diagnostic "
+                                               "only with --diagnostics)",
+                                               {"through_transmission", "plan",
+                                                "diagnostic"})},
+                         {"part_id",
+                          schema::String("The part to scan or plan")},
+                         {"scan", schema::Ref("ScanSpec")},
+                         {"cell", schema::Ref("CellSpec")},
+                         {"ultrasound", schema::Ref("UltrasoundSpec")},
+                         {"emulation", schema::Ref("EmulationSpec")},
+                         {"imaging", schema::Ref("ImagingSpec")}},
+                        {"mode"}, "A job request")}},
+       .request_examples = {{"application/json", kJobExample}},
        .responses =
-           {{202,
-             "Queued; Location names the job",
-             "application/json",
-             {{"type", "object"},
-              {"properties",
-               {{"id", {{"type", "string"}}},
-                {"state", {{"const", "queued"}}},
-                {"estimate",
-                 {{"type", "object"},
-                  {"description",
-                   "points, ascan_bytes, cell_time_s; for a raster plan or "
-                   "scan trajectory_bytes (trajectory.bin), for a scan "
-                   "disk_bytes (its records) and cscan_bytes (its C-scan "
-                   "artifacts); "
-                   "memory: peak_bytes and each stage's estimated peak "
-                   "(planning_bytes, cell_setup_bytes, scanning_bytes, "
-                   "imaging_bytes)"}}}}}}},
+           {{202, "Queued; Location names the job", "application/json",
+             schema::Object({{"id", schema::String("The job's id")},
+                             {"state", {{"const", "queued"}}},
+                             {"estimate", kEstimateSchema}},
+                            {"id", "state", "estimate"})},
             {422,
              "Invalid, infeasible or over the limits (points, A-scan bytes, "
              "--max-job-memory-bytes), with the estimate",
@@ -245,16 +296,25 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
       "GET", "/api/v1/jobs",
       {.summary = "List jobs, newest first",
        .tag = "jobs",
-       .query = {{"state", "string", "only jobs in this state"},
-                 {"limit", "integer", "page size, 1–1000 (default 50)"},
-                 {"cursor", "string", "next_cursor of the previous page"}},
-       .responses = {{200,
-                      "A page of jobs",
-                      "application/json",
-                      {{"type", "object"},
-                       {"properties",
-                        {{"items", {{"type", "array"}, {"items", kJobSchema}}},
-                         {"next_cursor", {{"type", {"string", "null"}}}}}}}}}},
+       .query = {{"state",
+                  "string",
+                  "only jobs in this state",
+                  false,
+                  "completed",
+                  {"queued", "planning", "scanning", "imaging", "completed",
+                   "failed", "cancelled"}},
+                 {"limit", "integer", "page size, 1–1000 (default 50)", false,
+                  50},
+                 {"cursor", "string", "next_cursor of the previous page", false,
+                  storage::EncodeCursor(1)}},
+       .responses = {{200, "A page of jobs", "application/json",
+                      schema::Object(
+                          {{"items", schema::Array(kJobSchema)},
+                           {"next_cursor",
+                            schema::Nullable(schema::String(
+                                "The cursor of the next page; null on the "
+                                "last"))}},
+                          {"items", "next_cursor"})}}},
       [&context](Request& request) {
         std::optional<storage::JobState> state;
         if (auto s = request.Query("state")) {
@@ -340,7 +400,7 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
              "text/event-stream; events 'state' and 'progress' carry the job "
              "resource; heartbeat comments keep the connection open",
              "text/event-stream",
-             {{"type", "string"}}}}},
+             schema::String("Server-Sent Events (id, event, data lines)")}}},
       [&context](Request& request) {
         auto job = RequireJob(context, request);
         uint64_t seen = 0;
@@ -392,10 +452,15 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
       {.summary = "A stored result of a job by name (ETag, If-None-Match)",
        .tag = "jobs",
        .responses = {{200,
-                      "The artifact's bytes",
+                      "The artifact's bytes, in the media type it was stored "
+                      "with (e.g. application/json for report.json)",
                       "application/octet-stream",
-                      {{"type", "string"}}},
-                     {304, "Not modified", ""}}},
+                      {{"type", "string"}, {"format", "binary"}}},
+                     {304, "Not modified", ""},
+                     {404,
+                      "No such job, or the job has no artifact of that name",
+                      "application/problem+json"}},
+       .path_examples = {{"name", "trajectory.bin"}}},
       [&context](Request& request) {
         auto job = RequireJob(context, request);
         return ArtifactResponse(context, request, job.id,

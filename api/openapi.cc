@@ -1,5 +1,6 @@
 #include "api/openapi.h"
 
+#include <algorithm>
 #include <cctype>
 #include <map>
 
@@ -25,6 +26,218 @@ const nlohmann::json& ProblemSchema() {
   return schema;
 }
 
+namespace schema {
+namespace {
+std::string WithUnit(const std::string& description, const std::string& unit) {
+  if (unit.empty()) return description;
+  return description + " (" + unit + ")";
+}
+void AddBounds(nlohmann::json& out, const Bounds& b) {
+  if (b.min) out["minimum"] = *b.min;
+  if (b.max) out["maximum"] = *b.max;
+  if (b.exclusive_min) out["exclusiveMinimum"] = *b.exclusive_min;
+}
+}  // namespace
+
+nlohmann::json Number(const std::string& description, const std::string& unit,
+                      const Bounds& bounds) {
+  nlohmann::json out = {{"type", "number"},
+                        {"description", WithUnit(description, unit)}};
+  if (!unit.empty()) out["x-unit"] = unit;
+  AddBounds(out, bounds);
+  return out;
+}
+
+nlohmann::json Integer(const std::string& description, const Bounds& bounds) {
+  nlohmann::json out = {{"type", "integer"}, {"description", description}};
+  AddBounds(out, bounds);
+  return out;
+}
+
+nlohmann::json String(const std::string& description) {
+  return {{"type", "string"}, {"description", description}};
+}
+
+nlohmann::json Boolean(const std::string& description) {
+  return {{"type", "boolean"}, {"description", description}};
+}
+
+nlohmann::json Enum(const std::string& description,
+                    const std::vector<std::string>& values) {
+  return {{"type", "string"}, {"description", description}, {"enum", values}};
+}
+
+nlohmann::json Array(const nlohmann::json& items,
+                     const std::string& description, size_t size) {
+  nlohmann::json out = {{"type", "array"}, {"items", items}};
+  if (!description.empty()) out["description"] = description;
+  if (size > 0) {
+    out["minItems"] = size;
+    out["maxItems"] = size;
+  }
+  return out;
+}
+
+nlohmann::json Vector(size_t size, const std::string& description,
+                      const std::string& unit) {
+  nlohmann::json out =
+      Array({{"type", "number"}}, WithUnit(description, unit), size);
+  if (!unit.empty()) out["x-unit"] = unit;
+  return out;
+}
+
+nlohmann::json Object(const nlohmann::json& properties,
+                      const std::vector<std::string>& required,
+                      const std::string& description) {
+  nlohmann::json out = {{"type", "object"}, {"properties", properties}};
+  if (!required.empty()) out["required"] = required;
+  if (!description.empty()) out["description"] = description;
+  return out;
+}
+
+nlohmann::json Ref(const std::string& name) {
+  return {{"$ref", "#/components/schemas/" + name}};
+}
+
+nlohmann::json Pose(const std::string& description) {
+  return Object(
+      {{"position_mm", Vector(3, "Position [x, y, z]", "mm")},
+       {"euler_xyz_deg",
+        Vector(3, "X-Y-Z Euler angles [α, β, γ] (seed 000 Eq. 15)", "deg")}},
+      {"position_mm", "euler_xyz_deg"}, description);
+}
+
+nlohmann::json Nullable(nlohmann::json of) {
+  if (of.contains("type") && of["type"].is_string()) {
+    of["type"] = {of["type"], "null"};
+    return of;
+  }
+  return {{"oneOf", {std::move(of), {{"type", "null"}}}}};
+}
+
+}  // namespace schema
+
+// The schemas of the job request's blocks, written from what the job modes
+// validate today (api/scan_json.cc DecodeScan, server/plan_pipeline.cc
+// ValidateCellAndUltrasound, server/scan_pipeline.cc ValidateEmulation,
+// server/scan_imaging.cc ValidateImaging). To be generated from the typed job
+// specs once they exist: only this function's body changes then.
+nlohmann::json JobSpecSchemas() {
+  using namespace schema;
+  const nlohmann::json scan = Object(
+      {{"surface",
+        String("The part's surface to scan (e.g. top, x+, outer); one of the "
+               "part's surfaces")},
+       {"region_mm",
+        Object({{"u", Vector(2,
+                             "[min, max] along u, min < max, inside the "
+                             "surface's range",
+                             "mm")},
+                {"v", Vector(2,
+                             "[min, max] along v, min < max, inside the "
+                             "surface's range",
+                             "mm")}},
+               {"u", "v"},
+               "The scanned (u, v) rectangle; left out = the whole surface")},
+       {"pattern",
+        Enum("Raster pattern (default zigzag)", {"zigzag", "oneway"})},
+       {"scan_axis",
+        Enum("The axis the scan lines run along (default u)", {"u", "v"})},
+       {"step_pitch_mm", Number("Distance between scan lines", "mm",
+                                {.max = 1e5, .exclusive_min = 0})},
+       {"sampling_pitch_mm",
+        Number("Distance between A-scans along a line (the board's trigger "
+               "increment)",
+               "mm", {.max = 1e5, .exclusive_min = 0})},
+       {"speed_mm_per_s", Number("Scan speed along the lines", "mm/s",
+                                 {.max = 2000, .exclusive_min = 0})},
+       {"lead_in_mm",
+        Number("Run-up before each line", "mm", {.min = 0, .max = 1000})},
+       {"lead_out_mm",
+        Number("Run-out after each line", "mm", {.min = 0, .max = 1000})},
+       {"x_axis_constraint",
+        Boolean("Keep the tool's x axis along the scan direction")}},
+      {"surface", "step_pitch_mm", "sampling_pitch_mm"},
+      "The raster scan of one surface of the part");
+  const nlohmann::json cell = Object(
+      {{"preset", Enum("The cell (default dual_staubli)", {"dual_staubli"})},
+       {"master_tool",
+        Enum("The master robot's tool: the extension arm (default) or the "
+             "probe on the flange",
+             {"extension_arm", "probe"})}},
+      {}, "The robot cell");
+  const nlohmann::json probe = Object(
+      {{"frequency_mhz",
+        Number("Centre frequency", "MHz", {.min = 0.1, .max = 50})},
+       {"element_diameter_mm",
+        Number("Element diameter", "mm", {.min = 1, .max = 100})},
+       {"bandwidth", Number("Relative -6 dB bandwidth (fraction of the centre "
+                            "frequency)",
+                            "", {.max = 2, .exclusive_min = 0})}},
+      {}, "The probes (transmitter and receiver)");
+  nlohmann::json water_path = {
+      {"description",
+       "Water path between probe and surface (mm), or \"optimal\" for the "
+       "probe's optimal water path"},
+      {"x-unit", "mm"},
+      {"oneOf",
+       {{{"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", 500}},
+        {{"type", "string"}, {"enum", {"optimal"}}}}}};
+  const nlohmann::json ultrasound = Object(
+      {{"probe", Ref("ProbeSpec")},
+       {"water_path_mm", water_path},
+       {"gain_db", Number("Receiver gain", "dB", {.min = -20, .max = 100})},
+       {"sample_rate_mhz", Number("Digitizer sample rate", "MHz",
+                                  {.max = 250, .exclusive_min = 0})},
+       {"record_length_us", Number("Length of each A-scan record", "µs",
+                                   {.max = 1000, .exclusive_min = 0})}},
+      {}, "Probes, water path, receiver and digitizer");
+  const nlohmann::json emulation = Object(
+      {{"clock", Enum("fast (as fast as it computes, default) or realtime",
+                      {"fast", "realtime"})},
+       {"seed", Integer("Random seed", {.min = 0, .max = 9007199254740991.0})},
+       {"sync_offset_ms", Number("Slave controller behind the master", "ms",
+                                 {.min = 0, .max = 1000})},
+       {"sync_jitter_ms",
+        Number("Jitter of the slave's delay", "ms", {.min = 0, .max = 100})},
+       {"position_noise_mm",
+        Number("Position noise of the robots", "mm", {.min = 0, .max = 10})},
+       {"missed_trigger_rate", Number("Fraction of triggers the board misses",
+                                      "", {.min = 0, .max = 1})},
+       {"gain_drift_db",
+        Number("Gain drift over the scan", "dB", {.min = -40, .max = 40})},
+       {"controller_stop_at_point",
+        Integer("Point index where a controller stops (fault injection)",
+                {.min = 0})},
+       {"noise_db", Number("Electronic noise relative to full scale", "dB",
+                           {.min = -120, .max = 0})}},
+      {}, "The emulated hardware (all optional)");
+  const nlohmann::json gate = Object(
+      {{"start_us", Number("Gate start", "µs", {.min = 0, .max = 100000})},
+       {"length_us",
+        Number("Gate length", "µs", {.max = 10000, .exclusive_min = 0})},
+       {"threshold_percent_fsh",
+        Number("Gate threshold", "% of full screen height",
+               {.min = 0, .max = 100})}},
+      {},
+      "The time gate the C-scan is taken in (default: about the direct "
+      "wave)");
+  const nlohmann::json imaging = Object(
+      {{"gate", Ref("GateSpec")},
+       {"threshold_db", Number("Signal drop that makes an indication", "dB",
+                               {.max = 60, .exclusive_min = 0})},
+       {"min_area_mm2",
+        Number("Smallest indication reported", "mm²", {.min = 0, .max = 1e6})}},
+      {}, "C-scan gate and indication segmentation");
+  return {{"ScanSpec", scan},
+          {"CellSpec", cell},
+          {"UltrasoundSpec", ultrasound},
+          {"ProbeSpec", probe},
+          {"EmulationSpec", emulation},
+          {"ImagingSpec", imaging},
+          {"GateSpec", gate}};
+}
+
 namespace {
 std::string Lower(std::string s) {
   for (char& c : s)
@@ -41,64 +254,195 @@ std::vector<std::string> PathParams(const std::string& pattern) {
   }
   return out;
 }
+
+/// "get" + the pattern's segments after /api/v1 in camel case, a parameter as
+/// "By" + its name: GET /api/v1/jobs/{id}/cscan.png → getJobsByIdCscanPng.
+std::string OperationId(const Route& route) {
+  std::string id = Lower(route.method);
+  std::vector<std::string> segments = SplitPath(route.pattern);
+  size_t first = 0;
+  if (segments.size() >= 2 && segments[0] == "api" && segments[1] == "v1") {
+    first = 2;
+  }
+  for (size_t i = first; i < segments.size(); ++i) {
+    std::string seg = segments[i];
+    if (seg.size() > 2 && seg.front() == '{' && seg.back() == '}') {
+      seg = "by_" + seg.substr(1, seg.size() - 2);
+    }
+    bool upper = true;
+    for (char c : seg) {
+      if (!std::isalnum(static_cast<unsigned char>(c))) {
+        upper = true;
+        continue;
+      }
+      id += upper
+                ? static_cast<char>(std::toupper(static_cast<unsigned char>(c)))
+                : c;
+      upper = false;
+    }
+  }
+  return id;
+}
+
+/// The example of a path parameter the route does not name: an id in the
+/// form the server makes them (storage::NewId), record index 0.
+nlohmann::json DefaultPathExample(const std::string& name) {
+  if (name == "index") return 0;
+  return "0123456789abcdef";
+}
+
+nlohmann::json PathParamSchema(const std::string& name) {
+  if (name == "index") {
+    return {{"type", "integer"}, {"minimum", 0}};
+  }
+  return {{"type", "string"}, {"minLength", 1}};
+}
+
+nlohmann::json ProblemReply(const std::string& description) {
+  return {{"description", description},
+          {"content",
+           {{"application/problem+json",
+             {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}}}};
+}
+
+/// The error answers every route of a kind gives, which a route's own doc
+/// need not list: what the server (token check, target parsing), the router
+/// (unknown query parameters) and the shared body and id helpers answer.
+void AddCommonErrors(const Route& route, bool secured, nlohmann::json& out) {
+  auto add = [&out](int status, const std::string& description) {
+    std::string key = std::to_string(status);
+    if (!out.contains(key)) out[key] = ProblemReply(description);
+  };
+  const bool body = !route.doc.request.empty();
+  add(400, body ? "Malformed request: the request target, or a body that is "
+                  "not what its media type says"
+                : "Malformed request target");
+  if (secured) {
+    add(401,
+        "No valid 'Authorization: Bearer TOKEN' header (the server was "
+        "started with --token; reads need it with --auth-reads)");
+  }
+  if (!PathParams(route.pattern).empty()) {
+    add(404, "No resource with that id");
+  }
+  if (body) {
+    add(413, "The body exceeds the server's request size limit");
+    add(415, "The body's media type is not one the route accepts");
+  }
+  if (route.method == "GET" || body || !route.doc.query.empty()) {
+    add(422,
+        route.method == "GET"
+            ? "A query parameter that the route does not take or that is "
+              "out of range"
+            : "Valid syntax that fails validation; errors[] points at each "
+              "problem");
+  }
+}
+
+nlohmann::json QueryParamJson(const QueryParam& q) {
+  nlohmann::json schema = {{"type", q.type}};
+  if (!q.values.empty()) schema["enum"] = q.values;
+  nlohmann::json p = {{"name", q.name},
+                      {"in", "query"},
+                      {"required", q.required},
+                      {"description", q.description},
+                      {"schema", schema}};
+  if (!q.example.is_null()) p["example"] = q.example;
+  return p;
+}
+
+nlohmann::json Operation(const Route& route) {
+  const RouteDoc& doc = route.doc;
+  nlohmann::json op;
+  op["summary"] = doc.summary;
+  if (!doc.tag.empty()) op["tags"] = {doc.tag};
+  op["operationId"] = OperationId(route);
+  // The server checks tokens only when started with --token: writes then
+  // always need one, reads only with --auth-reads ({} = without a token).
+  const bool secured = !doc.public_route;
+  const nlohmann::json anonymous = nlohmann::json::object();
+  const nlohmann::json bearer = {{"bearerAuth", nlohmann::json::array()}};
+  if (!secured) {
+    op["security"] = nlohmann::json::array({anonymous});
+  } else if (route.method == "GET") {
+    op["security"] = nlohmann::json::array({anonymous, bearer});
+  } else {
+    op["security"] = nlohmann::json::array({bearer});
+  }
+  nlohmann::json params = nlohmann::json::array();
+  for (const auto& name : PathParams(route.pattern)) {
+    auto it = doc.path_examples.find(name);
+    params.push_back({{"name", name},
+                      {"in", "path"},
+                      {"required", true},
+                      {"schema", PathParamSchema(name)},
+                      {"example", it != doc.path_examples.end()
+                                      ? it->second
+                                      : DefaultPathExample(name)}});
+  }
+  for (const auto& q : doc.query) params.push_back(QueryParamJson(q));
+  if (!params.empty()) op["parameters"] = params;
+  if (!doc.request.empty()) {
+    nlohmann::json content = nlohmann::json::object();
+    for (const auto& [media, schema] : doc.request) {
+      content[media] = {{"schema", schema}};
+      if (auto it = doc.request_examples.find(media);
+          it != doc.request_examples.end()) {
+        content[media]["example"] = it->second;
+      }
+    }
+    op["requestBody"] = {{"required", true}, {"content", content}};
+  }
+  nlohmann::json responses = nlohmann::json::object();
+  for (const auto& reply : doc.responses) {
+    nlohmann::json r = {{"description", reply.description}};
+    if (reply.media_type == "application/problem+json") {
+      r = ProblemReply(reply.description);
+    } else if (!reply.media_type.empty()) {
+      r["content"] = {{reply.media_type, {{"schema", reply.schema}}}};
+    }
+    responses[std::to_string(reply.status)] = r;
+  }
+  AddCommonErrors(route, secured, responses);
+  responses["default"] = ProblemReply("An error, as RFC 9457 problem+json");
+  op["responses"] = responses;
+  return op;
+}
 }  // namespace
 
 nlohmann::json BuildOpenApi(const Router& router) {
   nlohmann::json paths = nlohmann::json::object();
   for (const Route& route : router.routes()) {
-    nlohmann::json op;
-    op["summary"] = route.doc.summary;
-    if (!route.doc.tag.empty()) op["tags"] = {route.doc.tag};
-    op["operationId"] = Lower(route.method) + route.pattern;
-    nlohmann::json params = nlohmann::json::array();
-    for (const auto& name : PathParams(route.pattern)) {
-      params.push_back({{"name", name},
-                        {"in", "path"},
-                        {"required", true},
-                        {"schema", {{"type", "string"}}}});
-    }
-    for (const auto& q : route.doc.query) {
-      params.push_back({{"name", q.name},
-                        {"in", "query"},
-                        {"required", q.required},
-                        {"description", q.description},
-                        {"schema", {{"type", q.type}}}});
-    }
-    if (!params.empty()) op["parameters"] = params;
-    if (!route.doc.request.empty()) {
-      nlohmann::json content = nlohmann::json::object();
-      for (const auto& [media, schema] : route.doc.request) {
-        content[media] = {{"schema", schema}};
-      }
-      op["requestBody"] = {{"required", true}, {"content", content}};
-    }
-    nlohmann::json responses = nlohmann::json::object();
-    for (const auto& reply : route.doc.responses) {
-      nlohmann::json r = {{"description", reply.description}};
-      if (!reply.media_type.empty()) {
-        r["content"] = {{reply.media_type, {{"schema", reply.schema}}}};
-      }
-      responses[std::to_string(reply.status)] = r;
-    }
-    responses["default"] = {
-        {"description", "An error, as RFC 9457 problem+json"},
-        {"content",
-         {{"application/problem+json",
-           {{"schema", {{"$ref", "#/components/schemas/Problem"}}}}}}}};
-    op["responses"] = responses;
-    paths[route.pattern][Lower(route.method)] = op;
+    paths[route.pattern][Lower(route.method)] = Operation(route);
   }
+  nlohmann::json schemas = JobSpecSchemas();
+  schemas["Problem"] = ProblemSchema();
   return {{"openapi", "3.1.0"},
           {"info",
            {{"title", "utcell"},
             {"version", "1.0.0"},
             {"description",
              "Robotic ultrasonic inspection server: parts, scan jobs, "
-             "trajectories, "
-             "A-scans and C-scans. Units are carried in field names."}}},
-          {"servers", {{{"url", "/"}}}},
+             "trajectories, A-scans and C-scans. Units are carried in field "
+             "names (_mm, _deg, _s, _us, _mhz, _db, ...) and repeated in each "
+             "field's description."},
+            {"license",
+             {{"name", "Proprietary: all rights reserved"},
+              {"identifier", "LicenseRef-utcell-proprietary"}}}}},
+          {"servers",
+           {{{"url", "/"},
+             {"description", "The server that serves this document"}}}},
           {"paths", paths},
-          {"components", {{"schemas", {{"Problem", ProblemSchema()}}}}}};
+          {"components",
+           {{"schemas", schemas},
+            {"securitySchemes",
+             {{"bearerAuth",
+               {{"type", "http"},
+                {"scheme", "bearer"},
+                {"description",
+                 "A token given to the server with --token TOKEN, sent as "
+                 "'Authorization: Bearer TOKEN'. Without --token the server "
+                 "checks none (and binds to loopback only)."}}}}}}}};
 }
 
 std::vector<std::string> UndocumentedRoutes(const Router& router) {
@@ -118,6 +462,25 @@ std::vector<std::string> UndocumentedRoutes(const Router& router) {
     if ((route.method == "POST" || route.method == "PUT") &&
         route.doc.request.empty() && !route.doc.no_request_body) {
       problems.push_back(name + ": no request body media type");
+    }
+    for (const auto& q : route.doc.query) {
+      if (q.example.is_null()) {
+        problems.push_back(name + ": query parameter " + q.name +
+                           " has no example");
+      }
+    }
+    for (const auto& [media, unused] : route.doc.request) {
+      if (!route.doc.request_examples.contains(media)) {
+        problems.push_back(name + ": request body " + media +
+                           " has no example");
+      }
+    }
+    for (const auto& [param, unused] : route.doc.path_examples) {
+      const auto params = PathParams(route.pattern);
+      if (std::find(params.begin(), params.end(), param) == params.end()) {
+        problems.push_back(name + ": example of " + param +
+                           ", which is not a path parameter");
+      }
     }
   }
   return problems;

@@ -1,8 +1,10 @@
 #include "api/parts_routes.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
+#include "api/openapi.h"
 #include "api/part_json.h"
 #include "api/validate.h"
 #include "storage/database.h"
@@ -68,6 +70,36 @@ const json kDefectSchema = {
       {"depth_mm", {{"type", "number"}, {"minimum", 0}}},
       {"transmission", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}}}}};
 
+/// Every shape's fields in one object; which apply depends on `type`.
+json ShapeSchema(std::vector<std::string> types, const std::string& what) {
+  using schema::Number;
+  return schema::Object(
+      {{"type", schema::Enum("The shape", types)},
+       {"length_mm", Number("plate: along W x; box: along x; tube and "
+                            "pipe_longitudinal_weld: along the axis",
+                            "mm")},
+       {"width_mm", Number("plate, box: along y", "mm")},
+       {"height_mm", Number("box: along z", "mm")},
+       {"thickness_mm", Number("Wall thickness", "mm")},
+       {"outer_diameter_mm", Number("tube: outer diameter", "mm")},
+       {"open_ends", schema::Integer("tube: open ends, 1 or 2 (default 2)",
+                                     {.min = 1, .max = 2})},
+       {"radius_mm", Number("weld shapes: pipe radius", "mm")},
+       {"z_mm", Number("weld shapes: axial position", "mm")},
+       {"azimuth_deg", Number("pipe_longitudinal_weld: azimuth", "deg")},
+       {"z_start_mm", Number("pipe_longitudinal_weld: start along z", "mm")},
+       {"bend_radius_mm", Number("elbow_weld: bend radius", "mm")},
+       {"bend_azimuth_deg", Number("elbow_weld: bend azimuth", "deg")},
+       {"r1_mm", Number("branch_weld: main pipe radius", "mm")},
+       {"r2_mm", Number("branch_weld: branch pipe radius", "mm")},
+       {"z0k_mm", Number("branch_weld: branch position along z", "mm")},
+       {"gamma_deg", Number("branch_weld: branch angle", "deg")},
+       {"facets", schema::Integer("mesh: triangle count")},
+       {"vertices", schema::Integer("mesh: vertex count")},
+       {"solid_name", schema::String("mesh: the STL solid's name")}},
+      {"type"}, what);
+}
+
 const json kPartRequestSchema = {
     {"type", "object"},
     {"required", {"name", "shape", "material"}},
@@ -75,22 +107,67 @@ const json kPartRequestSchema = {
     {"properties",
      {{"name", {{"type", "string"}, {"maxLength", kMaxPartNameBytes}}},
       {"shape",
-       {{"type", "object"},
-        {"required", {"type"}},
-        {"description",
-         "plate: length_mm, width_mm, thickness_mm; semi_enclosed_box: "
-         "length_mm, width_mm, height_mm, thickness_mm; tube: "
-         "outer_diameter_mm, thickness_mm, length_mm, open_ends (1|2); "
-         "pipe_circumferential_weld: radius_mm, z_mm; pipe_longitudinal_weld: "
-         "radius_mm, azimuth_deg, z_start_mm, length_mm; elbow_weld: "
-         "radius_mm, bend_radius_mm, z_mm, bend_azimuth_deg; branch_weld: "
-         "r1_mm, r2_mm, z0k_mm, gamma_deg"},
-        {"properties", {{"type", {{"enum", PartShapeTypes()}}}}}}},
+       ShapeSchema(PartShapeTypes(),
+                   "plate: length_mm, width_mm, thickness_mm; "
+                   "semi_enclosed_box: length_mm, width_mm, height_mm, "
+                   "thickness_mm; tube: outer_diameter_mm, thickness_mm, "
+                   "length_mm, open_ends (1|2); pipe_circumferential_weld: "
+                   "radius_mm, z_mm; pipe_longitudinal_weld: radius_mm, "
+                   "azimuth_deg, z_start_mm, length_mm; elbow_weld: "
+                   "radius_mm, bend_radius_mm, z_mm, bend_azimuth_deg; "
+                   "branch_weld: r1_mm, r2_mm, z0k_mm, gamma_deg")},
       {"material", kMaterialSchema},
       {"defects",
        {{"type", "array"},
         {"items", kDefectSchema},
         {"maxItems", kMaxDefects}}}}}};
+
+std::vector<std::string> MeshAndShapeTypes() {
+  std::vector<std::string> types = PartShapeTypes();
+  types.push_back("mesh");
+  return types;
+}
+
+const json kResolvedMaterialSchema = schema::Object(
+    {{"name", schema::String("The material's name")},
+     {"velocity_m_per_s", schema::Number("Longitudinal sound velocity", "m/s")},
+     {"density_kg_per_m3", schema::Number("Density", "kg/m³")},
+     {"attenuation_db_per_mm",
+      schema::Number("Attenuation at attenuation_ref_mhz", "dB/mm")},
+     {"attenuation_ref_mhz",
+      schema::Number("Frequency of the attenuation", "MHz")},
+     {"attenuation_exponent",
+      schema::Number("Exponent of the attenuation's frequency law")}},
+    {"name", "velocity_m_per_s", "density_kg_per_m3", "attenuation_db_per_mm",
+     "attenuation_ref_mhz"},
+    "The material, resolved from the library");
+
+// The example part: the PMMA box of seed 000 §5.2 with a 5 mm disc on the
+// scanned wall (the example job scans around it).
+const json kPartExample = {{"name", "PMMA box"},
+                           {"material", "pmma"},
+                           {"shape",
+                            {{"type", "semi_enclosed_box"},
+                             {"length_mm", 520},
+                             {"width_mm", 500},
+                             {"height_mm", 400},
+                             {"thickness_mm", 12}}},
+                           {"defects",
+                            {{{"type", "disc"},
+                              {"surface", "x+"},
+                              {"center_mm", {200, 200}},
+                              {"diameter_mm", 5},
+                              {"depth_mm", 0},
+                              {"transmission", 0}}}}};
+
+// A 100 × 100 mm square of two facets, ASCII STL.
+const char* const kStlExample =
+    "solid square\n"
+    " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 0\n"
+    "   vertex 100 100 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 100 100 0\n"
+    "   vertex 0 100 0\n  endloop\n endfacet\n"
+    "endsolid square\n";
 
 const json kPartSchema = {
     {"type", "object"},
@@ -99,8 +176,9 @@ const json kPartSchema = {
     {"properties",
      {{"id", {{"type", "string"}}},
       {"name", {{"type", "string"}}},
-      {"shape", {{"type", "object"}}},
-      {"material", {{"type", "object"}}},
+      {"shape", ShapeSchema(MeshAndShapeTypes(),
+                            "The shape as stored, every default filled in")},
+      {"material", kResolvedMaterialSchema},
       {"defects", {{"type", "array"}, {"items", kDefectSchema}}},
       {"surfaces",
        {{"type", "array"},
@@ -126,7 +204,10 @@ Response Created(const storage::PartRecord& record) {
 void RegisterPartRoutes(Router& router, ApiContext& context) {
   std::vector<std::pair<std::string, json>> request_types = {
       {"application/json", kPartRequestSchema}};
+  std::map<std::string, json> request_examples = {
+      {"application/json", kPartExample}};
   for (const auto& t : kStlTypes) {
+    request_examples[t] = kStlExample;
     request_types.emplace_back(
         t, json{{"type", "string"},
                 {"format", "binary"},
@@ -139,12 +220,15 @@ void RegisterPartRoutes(Router& router, ApiContext& context) {
       "POST", "/api/v1/parts",
       {.summary = "Create a part from a JSON description or an STL upload",
        .tag = "parts",
-       .query = {{"name", "string", "STL upload only: the part's name"},
+       .query = {{"name", "string", "STL upload only: the part's name", false,
+                  "square"},
                  {"thickness_mm", "number",
-                  "STL upload only: wall thickness behind the surface, mm"},
+                  "STL upload only: wall thickness behind the surface (mm)",
+                  false, 5},
                  {"material", "string",
-                  "STL upload only: a library material name"}},
+                  "STL upload only: a library material name", false, "pmma"}},
        .request = request_types,
+       .request_examples = request_examples,
        .responses = {{201, "Created; Location names the part",
                       "application/json", kPartSchema},
                      {413, "The upload exceeds the body limit",
@@ -194,15 +278,18 @@ void RegisterPartRoutes(Router& router, ApiContext& context) {
       "GET", "/api/v1/parts",
       {.summary = "List parts, newest first",
        .tag = "parts",
-       .query = {{"limit", "integer", "page size, 1–1000 (default 50)"},
-                 {"cursor", "string", "next_cursor of the previous page"}},
-       .responses = {{200,
-                      "A page of parts",
-                      "application/json",
-                      {{"type", "object"},
-                       {"properties",
-                        {{"items", {{"type", "array"}, {"items", kPartSchema}}},
-                         {"next_cursor", {{"type", {"string", "null"}}}}}}}}}},
+       .query = {{"limit", "integer", "page size, 1–1000 (default 50)", false,
+                  50},
+                 {"cursor", "string", "next_cursor of the previous page", false,
+                  storage::EncodeCursor(1)}},
+       .responses = {{200, "A page of parts", "application/json",
+                      schema::Object(
+                          {{"items", schema::Array(kPartSchema)},
+                           {"next_cursor",
+                            schema::Nullable(schema::String(
+                                "The cursor of the next page; null on the "
+                                "last"))}},
+                          {"items", "next_cursor"})}}},
       [&context](Request& request) {
         // Unknown parameters: refused by the router (RouteDoc::query).
         int limit = static_cast<int>(

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "api/openapi.h"
 #include "api/problem.h"
 #include "api/validate.h"
 #include "engine/imaging/beam_image.h"
@@ -198,25 +199,38 @@ nlohmann::json BeamJson(const BeamQuery& q) {
 
 std::vector<QueryParam> BeamQueryParams(bool picture) {
   std::vector<QueryParam> params = {
-      {"frequency_mhz", "number", "Centre frequency, 0.1–100 MHz", true},
-      {"element_diameter_mm", "number", "Element diameter, 0.5–100 mm", true},
+      {"frequency_mhz", "number", "Centre frequency, 0.1–100 MHz", true, 2.25},
+      {"element_diameter_mm", "number", "Element diameter, 0.5–100 mm", true,
+       12.7},
       {"medium", "string",
-       "Coupling medium: water (default), pmma, gfrp, aluminium, steel"},
+       "Coupling medium, a library material: water (default), pmma, gfrp, "
+       "aluminium, steel, ...",
+       false, "water"},
       {"z_max_mm", "number",
-       "Furthest distance along the axis (default 2.5 near fields), <= 100 m"},
-      {"points", "integer", "On-axis samples, 2–2000 (default 201)"},
+       "Furthest distance along the axis (default 2.5 near fields), <= 100 m",
+       false, 150},
+      {"points", "integer", "On-axis samples, 2–2000 (default 201)", false,
+       101},
       {"tolerance_db", "number",
        "Drop from the peak that bounds the optimal water path, (0, 20) dB "
-       "(default 0.2)"},
+       "(default 0.2)",
+       false, 0.2},
   };
   if (picture) {
     params.push_back({"z_min_mm", "number",
-                      "Nearest distance shown (default 0.08 near fields)"});
+                      "Nearest distance shown (default 0.08 near fields)",
+                      false, 5});
     params.push_back({"half_width_mm", "number",
-                      "Lateral half width shown (default 1.2 diameters)"});
-    params.push_back({"palette", "string", "paper, viridis (default) or grey"});
-    params.push_back(
-        {"width", "integer", "Width of the data region, 200–4000 px"});
+                      "Lateral half width shown (default 1.2 diameters)", false,
+                      15});
+    params.push_back({"palette",
+                      "string",
+                      "Colour map (default viridis)",
+                      false,
+                      "viridis",
+                      {"paper", "viridis", "grey"}});
+    params.push_back({"width", "integer",
+                      "Width of the data region, 200–4000 px", false, 400});
   }
   return params;
 }
@@ -297,7 +311,7 @@ bool IfNoneMatchMatches(std::string_view header, std::string_view etag) {
 }
 
 void RegisterProbeRoutes(Router& router, ApiContext& /*context*/) {
-  const nlohmann::json number = {{"type", "number"}};
+  using schema::Number;
   router.Add(
       "GET", "/api/v1/probes/beam",
       {.summary = "Near field, optimal water path and on-axis pressure of an "
@@ -305,34 +319,36 @@ void RegisterProbeRoutes(Router& router, ApiContext& /*context*/) {
        .tag = "probes",
        .query = BeamQueryParams(false),
        .responses =
-           {{200,
-             "The beam figures; pressures are |p| / (rho c v0)",
+           {{200, "The beam figures; pressures are |p| / (rho c v0)",
              "application/json",
-             {{"type", "object"},
-              {"required",
-               {"near_field_mm", "last_maximum_mm", "optimal_water_path_mm",
-                "on_axis"}},
-              {"properties",
-               {{"near_field_mm", number},
-                {"last_maximum_mm", number},
-                {"peak_mm", number},
-                {"wavelength_mm", number},
-                {"rayleigh_distance_mm", number},
-                {"tolerance_db", number},
-                {"beam_diameter_6db_mm", {{"type", {"number", "null"}}}},
-                {"optimal_water_path_mm",
-                 {{"type", "array"},
-                  {"items", number},
-                  {"minItems", 2},
-                  {"maxItems", 2}}},
-                {"on_axis",
-                 {{"type", "array"},
-                  {"items",
-                   {{"type", "object"},
-                    {"properties",
-                     {{"z_mm", number},
-                      {"pressure", number},
-                      {"pressure_mgb", number}}}}}}}}}}},
+             schema::Object(
+                 {{"near_field_mm", Number("Near-field length N", "mm")},
+                  {"last_maximum_mm",
+                   Number("Distance of the last on-axis maximum", "mm")},
+                  {"peak_mm", Number("Distance of the on-axis peak", "mm")},
+                  {"wavelength_mm", Number("Wavelength in the medium", "mm")},
+                  {"rayleigh_distance_mm", Number("Rayleigh distance", "mm")},
+                  {"tolerance_db",
+                   Number("Drop that bounds the optimal water path", "dB")},
+                  {"beam_diameter_6db_mm",
+                   schema::Nullable(Number(
+                       "-6 dB beam diameter at the peak; null where the beam "
+                       "has none",
+                       "mm"))},
+                  {"pressure_normalisation",
+                   schema::String("How the pressures are normalised")},
+                  {"optimal_water_path_mm",
+                   schema::Vector(2, "[lo, hi] optimal water path", "mm")},
+                  {"on_axis",
+                   schema::Array(schema::Object(
+                       {{"z_mm", Number("Distance from the probe", "mm")},
+                        {"pressure",
+                         Number("|p| / (rho c v0), exact piston solution")},
+                        {"pressure_mgb", Number("|p| / (rho c v0), "
+                                                "multi-Gaussian beam model")}},
+                       {"z_mm", "pressure"}))}},
+                 {"near_field_mm", "last_maximum_mm", "optimal_water_path_mm",
+                  "on_axis"})},
             {422,
              "A query parameter is missing, not a number, out of range, "
              "or names an unknown medium",
@@ -350,10 +366,7 @@ void RegisterProbeRoutes(Router& router, ApiContext& /*context*/) {
                       "only on the query",
                       "image/png",
                       {{"type", "string"}, {"contentMediaType", "image/png"}}},
-                     {304,
-                      "Not modified (If-None-Match matched the ETag)",
-                      "image/png",
-                      {{"type", "string"}}},
+                     {304, "Not modified (If-None-Match matched the ETag)", ""},
                      {422, "A query parameter is invalid",
                       "application/problem+json"}}},
       [](Request& request) { return UnderQuery(request, BeamPngResponse); });

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "api/openapi.h"
 #include "api/pose_json.h"
 #include "api/routes.h"
 #include "api/trajectory_codec.h"
@@ -83,6 +84,95 @@ void AppendPoseCsv(std::string& out, const PoseRow& r) {
   out.append(buf, static_cast<size_t>(n));
 }
 
+nlohmann::json TrajectorySchema() {
+  using schema::Number;
+  const nlohmann::json point = schema::Object(
+      {{"index", schema::Integer("Point index", {.min = 0})},
+       {"line", schema::Integer("Scan line", {.min = 0})},
+       {"u_mm", Number("Surface coordinate u", "mm")},
+       {"v_mm", Number("Surface coordinate v", "mm")},
+       {"X_W_point", schema::Pose("The point frame P_i on the surface, in W")},
+       {"X_W_tool", schema::Pose("The tool frame, in W")},
+       {"X_base_tool", schema::Pose("The tool frame, in the robot's base")},
+       {"X_base_flange", schema::Pose("The flange, in the robot's base")},
+       {"positioner_deg", Number("Positioner angle", "deg")},
+       {"joints_deg", schema::Vector(6, "Joint angles J1..J6", "deg")}},
+      {"index", "line", "u_mm", "v_mm", "X_W_point", "X_W_tool", "X_base_tool",
+       "X_base_flange", "joints_deg"});
+  return schema::Object(
+      {{"job_id", schema::String("The job")},
+       {"robot", schema::Enum("The robot", {"master", "slave"})},
+       {"model", schema::String("The robot's model")},
+       {"surface", schema::String("The scanned surface")},
+       {"count", schema::Integer("Points in the whole trajectory", {.min = 0})},
+       {"offset", schema::Integer("Index of the first point here", {.min = 0})},
+       {"points", schema::Array(point)}},
+      {"points"});
+}
+
+nlohmann::json ReportSchema() {
+  using schema::Number;
+  const nlohmann::json check = schema::Object(
+      {{"check", schema::String("The check that failed (collision, reach, "
+                                "joint_limit, ...)")},
+       {"robot", schema::String("The robot")},
+       {"first_index", schema::Integer("First point index that fails")},
+       {"count", schema::Integer("Points that fail")},
+       {"worst_value", Number("Worst value, in `unit`")},
+       {"limit", Number("The limit, in `unit`")},
+       {"unit", schema::String("Unit of worst_value and limit")},
+       {"message", schema::String("What failed, for a person")}},
+      {"check", "robot", "first_index", "count", "message"});
+  const nlohmann::json robot = schema::Object(
+      {{"unsolved_points", schema::Integer("Points without a solution")},
+       {"min_joint_limit_margin_deg",
+        Number("Smallest margin to a joint limit", "deg")},
+       {"max_joint_speed_ratio",
+        Number("Largest joint speed over its limit (1 = at the limit)")},
+       {"max_joint_step_deg",
+        Number("Largest joint step between points", "deg")},
+       {"max_step_joint", schema::Integer("Joint of that step (1–6)")},
+       {"max_step_index", schema::Integer("Point index of that step")},
+       {"min_part_clearance_mm",
+        Number("Smallest clearance to the part", "mm")},
+       {"min_elbow_deg", Number("Smallest elbow angle", "deg")},
+       {"min_wrist_deg", Number("Smallest wrist angle", "deg")},
+       {"min_shoulder_radius_mm",
+        Number("Smallest wrist distance from the shoulder axis", "mm")}},
+      {}, "One robot's figures over the trajectory");
+  return schema::Object(
+      {{"feasible", schema::Boolean("True when every check passed")},
+       {"checks", schema::Array(check, "The failed checks")},
+       {"points", schema::Integer("Points planned")},
+       {"lines", schema::Integer("Scan lines")},
+       {"surface", schema::String("The scanned surface")},
+       {"cell", schema::Object(
+                    {{"preset", schema::String("The cell preset")},
+                     {"master", schema::String("The master robot's model")},
+                     {"slave", schema::String("The slave robot's model")},
+                     {"master_tool", schema::String("The master's tool")},
+                     {"water_path_mm", Number("The water path planned", "mm")}},
+                    {}, "The cell the plan was checked in")},
+       {"master", robot},
+       {"slave", robot},
+       {"min_clearance_mm",
+        Number("Smallest clearance between any two bodies", "mm")},
+       {"min_clearance_index", schema::Integer("Point index of it")},
+       {"min_clearance_pair", schema::String("The two bodies")},
+       {"postprocess",
+        schema::Object(
+            {{"x_axis_constraint", schema::Boolean("X-axis constraint used")},
+             {"fallback_count", schema::Integer("Points that fell back")},
+             {"euler_singular_count",
+              schema::Integer("Points at an Euler singularity")}})},
+       {"timing_s",
+        {{"type", "object"},
+         {"description", "Seconds each planning step took (s)"},
+         {"x-unit", "s"},
+         {"additionalProperties", {{"type", "number"}}}}}},
+      {"feasible", "checks"});
+}
+
 }  // namespace
 
 void RegisterResultRoutes(Router& router, ApiContext& context) {
@@ -90,16 +180,29 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
       "GET", "/api/v1/jobs/{id}/trajectory",
       {.summary = "The planned trajectory of a plan or scan job, per robot",
        .tag = "results",
-       .query = {{"robot", "string", "master (default) or slave"},
-                 {"format", "string", "json (default) or csv"},
-                 {"offset", "integer", "first point index (default 0)"},
-                 {"limit", "integer", "points at most (default all)"}},
+       .query = {{"robot",
+                  "string",
+                  "The robot (default master)",
+                  false,
+                  "master",
+                  {"master", "slave"}},
+                 {"format",
+                  "string",
+                  "json (default) or csv (the same quantities as flat "
+                  "columns, text/csv)",
+                  false,
+                  "json",
+                  {"json", "csv"}},
+                 {"offset", "integer", "first point index (default 0)", false,
+                  0},
+                 {"limit", "integer", "points at most (default all)", false,
+                  10}},
        .responses =
            {{200,
              "Points with X_W_point, X_W_tool, X_base_tool, X_base_flange, "
-             "joints_deg",
-             "application/json",
-             {{"type", "object"}}},
+             "joints_deg (a pipe-weld plan job answers its stored weld plan, "
+             "as POST /api/v1/welds/plan does)",
+             "application/json", TrajectorySchema()},
             {409, "The job has not planned yet", "application/problem+json"}}},
       [&context](Request& request) {
         {
@@ -238,8 +341,7 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
        .tag = "results",
        .responses = {{200,
                       "Checks with robot, first index, count and worst value",
-                      "application/json",
-                      {{"type", "object"}}},
+                      "application/json", ReportSchema()},
                      {409, "The job has not planned yet",
                       "application/problem+json"}}},
       [&context](Request& request) {
@@ -255,7 +357,7 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
        .responses = {{200,
                       "PNG, one curve per joint",
                       "image/png",
-                      {{"type", "string"}}},
+                      {{"type", "string"}, {"format", "binary"}}},
                      {409, "The job has not planned yet",
                       "application/problem+json"}}},
       [&context](Request& request) {

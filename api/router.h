@@ -1,6 +1,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -18,6 +19,11 @@ struct QueryParam {
   std::string type;  ///< JSON Schema type: "string", "number", "integer"
   std::string description;
   bool required = false;
+  /// A value the route accepts; the document's example, which contract tests
+  /// send. Every query parameter has one (UndocumentedRoutes checks).
+  nlohmann::json example = nullptr;
+  /// The accepted values when they are a closed set (the schema's enum).
+  std::vector<std::string> values = {};
 };
 
 /// What the OpenAPI document says about a route. Every route carries one, and a
@@ -32,6 +38,9 @@ struct RouteDoc {
   /// A POST that takes no body (e.g. cancel) says so instead of listing media
   /// types.
   bool no_request_body = false;
+  /// Media type → an example body the route accepts (one per request media
+  /// type; UndocumentedRoutes checks).
+  std::map<std::string, nlohmann::json> request_examples = {};
   /// Status → {description, media type, JSON Schema}.
   struct Reply {
     int status;
@@ -40,6 +49,12 @@ struct RouteDoc {
     nlohmann::json schema = nlohmann::json::object();
   };
   std::vector<Reply> responses;
+  /// Path parameter → example value; the parameters not named here get the
+  /// document's default example for their name (see BuildOpenApi).
+  std::map<std::string, nlohmann::json> path_examples = {};
+  /// True for a route the server answers without a token even when it checks
+  /// tokens on reads (--auth-reads): /healthz.
+  bool public_route = false;
 };
 
 struct Route {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "api/openapi.h"
 #include "api/problem.h"
 #include "api/routes.h"
 #include "api/validate.h"
@@ -119,14 +120,46 @@ Response JsonResponse(std::string body) {
   return Response::Bytes(200, "application/json", std::move(body));
 }
 
+nlohmann::json AscanSchema() {
+  using schema::Number;
+  const nlohmann::json joints = schema::Vector(6, "Joint angles J1..J6", "deg");
+  return schema::Object(
+      {{"index", schema::Integer("Record index", {.min = 0})},
+       {"time_s", Number("Time of the trigger since the scan started", "s")},
+       {"position_mm",
+        schema::Vector(3, "Where the beam axis meets the surface, in W", "mm")},
+       {"u_mm", Number("Surface coordinate u", "mm")},
+       {"v_mm", Number("Surface coordinate v", "mm")},
+       {"line", schema::Integer("Scan line", {.min = 0})},
+       {"start_us", Number("Time of the first sample", "µs")},
+       {"sample_rate_mhz", Number("Sample rate", "MHz")},
+       {"gain_db", Number("Receiver gain", "dB")},
+       {"unit", schema::Enum("Unit of the samples", {"counts"})},
+       {"full_scale_counts", schema::Integer("Counts at full scale")},
+       {"flags",
+        schema::Array(schema::Enum("A flag of the record",
+                                   {"missed_trigger", "merged_increments",
+                                    "prf_limited", "saturated", "no_signal"}),
+                      "What the board flagged on this record")},
+       {"saturated_samples", schema::Integer("Samples at full scale")},
+       {"min_count", schema::Integer("Smallest sample")},
+       {"max_count", schema::Integer("Largest sample")},
+       {"X_W_master_tool", schema::Pose("The master's tool at the trigger")},
+       {"X_W_slave_tool", schema::Pose("The slave's tool at the trigger")},
+       {"joints_deg", schema::Object({{"master", joints}, {"slave", joints}},
+                                     {"master", "slave"})},
+       {"positioner_deg", Number("Positioner angle", "deg")},
+       {"records", schema::Integer("Records the job stored")},
+       {"samples",
+        schema::Array(schema::Integer("A sample (counts)"), "The A-scan")}},
+      {"index", "time_s", "position_mm", "u_mm", "v_mm", "start_us",
+       "sample_rate_mhz", "samples"});
+}
+
 RouteDoc::Reply AscanOk() {
   return {200,
           "The A-scan (int16 counts) with its time stamp, position and poses",
-          "application/json",
-          {{"type", "object"},
-           {"required",
-            {"index", "time_s", "position_mm", "u_mm", "v_mm", "start_us",
-             "sample_rate_mhz", "samples"}}}};
+          "application/json", AscanSchema()};
 }
 
 }  // namespace
@@ -167,8 +200,8 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
       "GET", "/api/v1/jobs/{id}/ascans",
       {.summary = "The stored A-scan nearest to a surface position (u, v)",
        .tag = "results",
-       .query = {{"u_mm", "number", "surface coordinate u (mm)", true},
-                 {"v_mm", "number", "surface coordinate v (mm)", true}},
+       .query = {{"u_mm", "number", "surface coordinate u (mm)", true, 200},
+                 {"v_mm", "number", "surface coordinate v (mm)", true, 200}},
        .responses = {AscanOk(),
                      {404, "No such job, or no record stored",
                       "application/problem+json"},

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "api/openapi.h"
 #include "api/problem.h"
 #include "api/validate.h"
 #include "engine/geometry/errors.h"
@@ -298,29 +299,29 @@ nlohmann::json RequestSchema() {
              {{"enum",
                {"branch_weld", "pipe_circumferential_weld",
                 "pipe_longitudinal_weld", "elbow_weld"}}}},
-            {"r1_mm", number},
-            {"r2_mm", number},
-            {"z0k_mm", number},
-            {"gamma_deg", number},
-            {"radius_mm", number},
-            {"z_mm", number},
-            {"azimuth_deg", number},
-            {"z_start_mm", number},
-            {"length_mm", number},
-            {"bend_radius_mm", number},
-            {"bend_azimuth_deg", number}}}}},
+            {"r1_mm", schema::Number("r1", "mm")},
+            {"r2_mm", schema::Number("r2", "mm")},
+            {"z0k_mm", schema::Number("z0k", "mm")},
+            {"gamma_deg", schema::Number("gamma", "deg")},
+            {"radius_mm", schema::Number("radius", "mm")},
+            {"z_mm", schema::Number("z", "mm")},
+            {"azimuth_deg", schema::Number("azimuth", "deg")},
+            {"z_start_mm", schema::Number("z_start", "mm")},
+            {"length_mm", schema::Number("length", "mm")},
+            {"bend_radius_mm", schema::Number("bend_radius", "mm")},
+            {"bend_azimuth_deg", schema::Number("bend_azimuth", "deg")}}}}},
         {"motion",
          {{"type", "object"},
           {"required", {"type", "resolution_mm"}},
           {"additionalProperties", false},
           {"properties",
            {{"type", {{"enum", {"simple", "meander"}}}},
-            {"sweep_spacing_mm", number},
-            {"sweep_length_mm", number},
-            {"sweep_offset_mm", number},
-            {"resolution_mm", number},
-            {"speed_mm_per_s", number},
-            {"accel_mm_per_s2", number}}}}},
+            {"sweep_spacing_mm", schema::Number("sweep_spacing", "mm")},
+            {"sweep_length_mm", schema::Number("sweep_length", "mm")},
+            {"sweep_offset_mm", schema::Number("sweep_offset", "mm")},
+            {"resolution_mm", schema::Number("resolution", "mm")},
+            {"speed_mm_per_s", schema::Number("speed", "mm/s")},
+            {"accel_mm_per_s2", schema::Number("accel", "mm/s²")}}}}},
         {"reparametrization",
          {{"enum", {"exact", "taylor", "simplified"}}, {"default", "exact"}}},
         {"manipulator",
@@ -328,12 +329,12 @@ nlohmann::json RequestSchema() {
           {"description", "RRPR design; absent members keep the default"},
           {"additionalProperties", false},
           {"properties",
-           {{"a1_mm", number},
-            {"a4_mm", number},
-            {"xk_mm", number},
-            {"yk_mm", number},
-            {"zk_mm", number},
-            {"phik_deg", number},
+           {{"a1_mm", schema::Number("a1", "mm")},
+            {"a4_mm", schema::Number("a4", "mm")},
+            {"xk_mm", schema::Number("xk", "mm")},
+            {"yk_mm", schema::Number("yk", "mm")},
+            {"zk_mm", schema::Number("zk", "mm")},
+            {"phik_deg", schema::Number("phik", "deg")},
             {"limits",
              {{"type", "object"},
               {"additionalProperties", false},
@@ -347,15 +348,82 @@ nlohmann::json RequestSchema() {
 }
 
 nlohmann::json ResponseSchema() {
-  return {{"type", "object"},
-          {"required",
-           {"points", "joints", "sweeps", "arc_length_error", "singularity"}},
-          {"properties",
-           {{"points", {{"type", "array"}}},
-            {"joints", {{"type", "array"}}},
-            {"sweeps", {{"type", "array"}}},
-            {"arc_length_error", {{"type", "object"}}},
-            {"singularity", {{"type", "object"}}}}}};
+  using schema::Number;
+  const nlohmann::json errors = schema::Object(
+      {{"count", schema::Integer("Spacings measured")},
+       {"max_abs_mm", Number("Largest deviation from the resolution", "mm")},
+       {"max_rel_percent",
+        Number("Largest deviation relative to the resolution", "%")},
+       {"mean_mm", Number("Mean spacing", "mm")},
+       {"range_mm", Number("Largest minus smallest spacing", "mm")},
+       {"variance_mm2", Number("Variance of the spacing", "mm²")}});
+  nlohmann::json arc = errors;
+  arc["properties"]["spacing"] = errors;
+  arc["description"] =
+      "Arc-length errors of the weld points (spacing: of all points)";
+  const nlohmann::json range = schema::Vector(2, "[lower, upper]", "");
+  return schema::Object(
+      {{"reparametrization", schema::Enum("The reparametrization used",
+                                          {"exact", "taylor", "simplified"})},
+       {"point_count", schema::Integer("Points", {.min = 0})},
+       {"duration_s", Number("Time of the whole path", "s")},
+       {"weld_length_mm", Number("Length of the weld line", "mm")},
+       {"points",
+        schema::Array(schema::Object(
+            {{"index", schema::Integer("Point index", {.min = 0})},
+             {"kind", schema::String("weld (on the weld line) or sweep")},
+             {"segment", schema::Integer("Segment of the motion")},
+             {"time_s", Number("Time", "s")},
+             {"phi_deg", Number("Parameter along the weld", "deg")},
+             {"position_mm", schema::Vector(3, "Position", "mm")},
+             {"normal", schema::Vector(3, "Surface normal (unit)", "")},
+             {"velocity_mm_per_s", schema::Vector(3, "Velocity", "mm/s")},
+             {"acceleration_mm_per_s2",
+              schema::Vector(3, "Acceleration", "mm/s²")}},
+            {"index", "position_mm"}))},
+       {"joints",
+        schema::Array(schema::Object(
+            {{"index", schema::Integer("Point index", {.min = 0})},
+             {"theta1_deg", Number("Joint 1", "deg")},
+             {"theta2_deg", Number("Joint 2", "deg")},
+             {"d3_mm", Number("Prismatic joint 3", "mm")},
+             {"theta4_deg", Number("Joint 4", "deg")},
+             {"singularity_mm", Number("Distance from a singularity", "mm")}},
+            {"index", "theta1_deg", "theta2_deg", "d3_mm", "theta4_deg"}))},
+       {"sweeps",
+        schema::Array(schema::Object(
+            {{"index", schema::Integer("Point index", {.min = 0})},
+             {"phi_rad",
+              Number("Parameter on the weld line (seed 001 Eq. 19)", "rad")},
+             {"position_mm", schema::Vector(3, "Position", "mm")}},
+            {"index", "phi_rad", "position_mm"}))},
+       {"arc_length_error", arc},
+       {"singularity",
+        schema::Object(
+            {{"min_mm", Number("Smallest distance from a singularity", "mm")},
+             {"min_index", schema::Integer("Point index of it")},
+             {"min_rho_mm", Number("Smallest rho", "mm")},
+             {"min_d3_mm", Number("Smallest d3", "mm")},
+             {"min_type1_task_mm",
+              Number("Smallest type-1 task-space distance", "mm")},
+             {"min_type2_task_mm",
+              Number("Smallest type-2 task-space distance", "mm")},
+             {"margin_mm", Number("The margin asked for", "mm")}})},
+       {"manipulator",
+        schema::Object(
+            {{"a1_mm", Number("a1", "mm")},
+             {"a4_mm", Number("a4", "mm")},
+             {"xk_mm", Number("xk", "mm")},
+             {"yk_mm", Number("yk", "mm")},
+             {"zk_mm", Number("zk", "mm")},
+             {"phik_deg", Number("phik", "deg")},
+             {"limits", schema::Object({{"theta1_deg", range},
+                                        {"theta2_deg", range},
+                                        {"d3_mm", range},
+                                        {"theta4_deg", range}},
+                                       {}, "Joint limits (deg, d3 in mm)")}},
+            {}, "The RRPR design used")}},
+      {"points", "joints", "sweeps", "arc_length_error", "singularity"});
 }
 
 }  // namespace
@@ -472,6 +540,16 @@ void RegisterWeldRoutes(Router& router, ApiContext& context) {
                   "(seed 001)",
        .tag = "welds",
        .request = {{"application/json", RequestSchema()}},
+       .request_examples = {{"application/json",
+                             {{"weld",
+                               {{"type", "pipe_circumferential_weld"},
+                                {"radius_mm", 100},
+                                {"z_mm", 0}}},
+                              {"motion",
+                               {{"type", "simple"},
+                                {"resolution_mm", 20},
+                                {"speed_mm_per_s", 20}}},
+                              {"reparametrization", "exact"}}}},
        .responses =
            {{200,
              "Points, joints per point, sweep starts, arc-length errors and "
