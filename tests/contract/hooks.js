@@ -1,0 +1,300 @@
+// Dredd hooks of the contract run (tests/contract/run.sh). Dredd makes one
+// transaction per documented response of each operation, from the document's
+// examples; these hooks
+//  - make the resources the examples name and put their ids into the
+//    requests: the examples use one placeholder id (EXAMPLE_ID) for every {id};
+//  - turn the example request into one that provokes the documented error for
+//    an error transaction (a 404 keeps the placeholder id, a 401 goes without
+//    the token, a 422 adds an unknown query parameter or sends an empty
+//    object, ...);
+//  - check each answer against the schema of the served OpenAPI 3.1 document
+//    (CONTRACT_OPENAPI), as JSON Schema, since dredd's own OpenAPI 3 reader
+//    takes every property for required.
+// The server runs with --token CONTRACT_TOKEN --auth-reads --workers 1
+// --max-queued-jobs MAX_QUEUED (run.sh). Everything here talks to the server
+// under test only (127.0.0.1), and every wait is bounded.
+const hooks = require('hooks');
+const http = require('http');
+const fs = require('fs');
+
+const EXAMPLE_ID = '0123456789abcdef';
+const TOKEN = process.env.CONTRACT_TOKEN;
+const MAX_QUEUED = Number(process.env.CONTRACT_MAX_QUEUED);
+const JOB_TIMEOUT_MS = 120000;
+const doc = JSON.parse(fs.readFileSync(process.env.CONTRACT_OPENAPI, 'utf8'));
+
+let server = null;  // {host, port} of the server under test
+const made = {};    // the resources the transactions use, by role
+let partExample = null;
+let jobExample = null;
+
+function request(method, path, body, headers = {}) {
+  return new Promise((resolve, reject) => {
+    const data = body === undefined ? undefined : JSON.stringify(body);
+    const all = Object.assign({Authorization: `Bearer ${TOKEN}`}, headers);
+    if (data !== undefined) {
+      all['Content-Type'] = 'application/json';
+      all['Content-Length'] = Buffer.byteLength(data);
+    }
+    const req = http.request({
+      host: server.host, port: server.port, method, path, timeout: 30000,
+      headers: all,
+    }, (res) => {
+      let text = '';
+      res.setEncoding('utf8');
+      res.on('data', (chunk) => { text += chunk; });
+      res.on('end', () => {
+        let json = null;
+        try { json = JSON.parse(text); } catch (e) { /* not JSON */ }
+        resolve({status: res.statusCode, headers: res.headers, json, text});
+      });
+    });
+    req.on('timeout', () => req.destroy(new Error(`${method} ${path}: timed out`)));
+    req.on('error', reject);
+    if (data !== undefined) req.write(data);
+    req.end();
+  });
+}
+
+async function create(path, body, status = path.endsWith('/jobs') ? 202 : 201) {
+  const r = await request('POST', path, body);
+  if (r.status !== status) throw new Error(`POST ${path}: ${r.status} ${r.text}`);
+  return r.json.id;
+}
+
+async function waitUntil(id, states) {
+  const deadline = Date.now() + JOB_TIMEOUT_MS;
+  for (;;) {
+    const r = await request('GET', `/api/v1/jobs/${id}`);
+    const state = r.json && r.json.state;
+    if (states.includes(state)) return state;
+    if (Date.now() > deadline) throw new Error(`job ${id} still ${state}`);
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
+}
+const FINISHED = ['completed', 'failed', 'cancelled'];
+
+function exampleBody(transactions, method, path) {
+  const t = transactions.find((x) => x.request.method === method &&
+      x.request.uri.split('?')[0] === path &&
+      /json/.test(x.request.headers['Content-Type'] || ''));
+  if (!t) throw new Error(`no JSON example for ${method} ${path}`);
+  return JSON.parse(t.request.body);
+}
+
+function job(overrides) {
+  return Object.assign(JSON.parse(JSON.stringify(jobExample)),
+      {part_id: made.part}, overrides);
+}
+
+// --- The served document: operation and response schema of a transaction.
+
+function operationOf(transaction) {
+  const path = transaction.request.uri.split('?')[0];
+  for (const [template, ops] of Object.entries(doc.paths)) {
+    const re = new RegExp('^' + template.replace(/[.]/g, '\\.')
+        .replace(/\{[^}]+\}/g, '[^/]+') + '$');
+    const op = ops[transaction.request.method.toLowerCase()];
+    if (op && re.test(path)) return {template, op};
+  }
+  throw new Error(`no operation for ${transaction.request.method} ${path}`);
+}
+
+function resolveRefs(node) {
+  if (Array.isArray(node)) return node.map(resolveRefs);
+  if (!node || typeof node !== 'object') return node;
+  if (node.$ref) {
+    const name = node.$ref.replace('#/components/schemas/', '');
+    return resolveRefs(doc.components.schemas[name]);
+  }
+  const out = {};
+  for (const [k, v] of Object.entries(node)) out[k] = resolveRefs(v);
+  return out;
+}
+
+// --- Turning the example into the request that gets the documented answer.
+
+function setBody(transaction, body, mediaType) {
+  transaction.request.body = body;
+  transaction.request.headers['Content-Length'] = String(Buffer.byteLength(body));
+  if (mediaType) transaction.request.headers['Content-Type'] = mediaType;
+}
+
+function replaceId(transaction, id) {
+  transaction.fullPath = transaction.fullPath.replace(EXAMPLE_ID, id);
+  transaction.request.uri = transaction.request.uri.replace(EXAMPLE_ID, id);
+}
+
+function addQuery(transaction, query) {
+  const sep = transaction.fullPath.includes('?') ? '&' : '?';
+  transaction.fullPath += sep + query;
+  transaction.request.uri += sep + query;
+}
+
+function dropQuery(transaction) {
+  transaction.fullPath = transaction.fullPath.split('?')[0];
+  transaction.request.uri = transaction.request.uri.split('?')[0];
+}
+
+const isJson = (media) => /json/.test(media || '');
+
+// The id an example's {id} stands for in a transaction of `status`.
+async function idFor(template, method, status) {
+  const part = template.startsWith('/api/v1/parts/');
+  if (status === 404) return EXAMPLE_ID;
+  // Refused before the route runs: any id will do.
+  if ([400, 401].includes(status)) return part ? made.part : made.job;
+  if (status === 409) {
+    if (part) return made.busyPart;  // a queued job uses it
+    if (template.endsWith('/cancel')) return made.job;  // already finished
+    return made.queuedJob;  // neither planned nor finished
+  }
+  if (part) return method === 'DELETE' ? create('/api/v1/parts', partExample) : made.part;
+  if (method === 'DELETE') return made.finishedJobs.pop();
+  if (template.endsWith('/cancel')) return create('/api/v1/jobs', job());
+  return made.job;
+}
+
+async function prepare(transaction) {
+  const {template, op} = operationOf(transaction);
+  const method = transaction.request.method;
+  const status = Number(transaction.expected.statusCode);
+  const media = transaction.request.headers['Content-Type'];
+  const headers = transaction.request.headers;
+
+  if (status !== 401 && TOKEN) headers.Authorization = `Bearer ${TOKEN}`;
+  // Dredd sends no body for a binary example (the STL uploads): the
+  // document's example it is.
+  const requestContent = op.requestBody && op.requestBody.content[media];
+  if (!transaction.request.body && requestContent && requestContent.example !== undefined) {
+    setBody(transaction, String(requestContent.example));
+  }
+  if (template === '/api/v1/parts' && method === 'POST' && isJson(media)) {
+    dropQuery(transaction);  // the query parameters are the STL upload's
+  }
+  if (template.includes('{id}')) replaceId(transaction, await idFor(template, method, status));
+  if (template === '/api/v1/jobs' && method === 'POST' && status !== 422) {
+    const body = JSON.parse(transaction.request.body);
+    if (body.part_id === EXAMPLE_ID) body.part_id = made.part;
+    setBody(transaction, JSON.stringify(body));
+  }
+  switch (status) {
+    case 304: {
+      const r = await request('GET', transaction.fullPath);
+      if (!r.headers.etag) throw new Error(`GET ${transaction.fullPath}: no ETag`);
+      headers['If-None-Match'] = r.headers.etag;
+      break;
+    }
+    case 400:
+      addQuery(transaction, '%zz=1');  // not percent-encoding: a malformed target
+      break;
+    case 401:
+      delete headers.Authorization;
+      break;
+    case 413:
+      setBody(transaction, ' '.repeat(Number(process.env.CONTRACT_MAX_BODY) + 1));
+      break;
+    case 415:
+      headers['Content-Type'] = 'application/xml';
+      break;
+    case 422:
+      if (method === 'GET') {
+        addQuery(transaction, 'contract_unknown=1');
+      } else if (isJson(media)) {
+        setBody(transaction, '{}');
+      } else if (media === 'text/csv') {
+        setBody(transaction, 'not,a,point\n');
+      } else {
+        setBody(transaction, 'solid empty\nendsolid empty\n');
+      }
+      break;
+    case 503: {
+      // Fill the queue (the worker is busy with made.runningJob).
+      const r = await request('GET', '/api/v1/jobs?state=queued&limit=1000');
+      for (let n = r.json.items.length; n < MAX_QUEUED; ++n) {
+        made.fillers.push(await create('/api/v1/jobs', job()));
+      }
+      break;
+    }
+    default:
+      break;
+  }
+
+  // The answer's schema: the served document's, as JSON Schema.
+  const reply = op.responses[String(status)];
+  const answerMedia = transaction.expected.headers['Content-Type'];
+  const content = reply && reply.content && reply.content[answerMedia];
+  if (content && isJson(answerMedia)) {
+    transaction.expected.bodySchema = Object.assign(
+        {$schema: 'http://json-schema.org/draft-07/schema#'},
+        resolveRefs(content.schema));
+  }
+}
+
+hooks.beforeAll((transactions, done) => {
+  server = {host: transactions[0].host, port: transactions[0].port};
+  (async () => {
+    partExample = exampleBody(transactions, 'POST', '/api/v1/parts');
+    jobExample = exampleBody(transactions, 'POST', '/api/v1/jobs');
+    made.part = await create('/api/v1/parts', partExample);
+    made.job = await create('/api/v1/jobs', job());
+    // Finished jobs for the DELETE transactions (plans: the quickest).
+    made.finishedJobs = [];
+    for (const t of transactions) {
+      if (t.request.method === 'DELETE' && t.request.uri.startsWith('/api/v1/jobs/')) {
+        made.finishedJobs.push(await create('/api/v1/jobs',
+            job({mode: 'plan', emulation: undefined, imaging: undefined})));
+      }
+    }
+    for (const id of [made.job, ...made.finishedJobs]) await waitUntil(id, FINISHED);
+    if (await waitUntil(made.job, FINISHED) !== 'completed') {
+      throw new Error('the example scan did not complete');
+    }
+    // With one worker: a job that runs on the real-time clock for the whole
+    // run, and one queued behind it (on a part of its own).
+    const running = job({emulation: {clock: 'realtime', seed: 1}});
+    running.scan = Object.assign({}, running.scan, {region_mm: {u: [100, 400], v: [195, 205]}});
+    made.runningJob = await create('/api/v1/jobs', running);
+    await waitUntil(made.runningJob, ['planning', 'scanning']);
+    made.busyPart = await create('/api/v1/parts', partExample);
+    made.queuedJob = await create('/api/v1/jobs', job({part_id: made.busyPart}));
+    made.fillers = [];
+  })().then(() => done(), (e) => {
+    hooks.log(`contract set-up failed: ${e.stack}`);
+    transactions.forEach((t) => { t.fail = `set-up failed: ${e.message}`; });
+    done();
+  });
+});
+
+hooks.beforeEach((transaction, done) => {
+  const status = Number(transaction.expected.statusCode);
+  if (status === 507 || (status === 503 && transaction.request.uri === '/healthz')) {
+    // Cannot be provoked here: a 507 needs the disk (or --max-db-bytes) to be
+    // too small for a scan's records, which would refuse the other examples;
+    // /healthz answers 503 only when the database does not answer.
+    transaction.skip = true;
+    done();
+    return;
+  }
+  prepare(transaction).then(() => done(), (e) => {
+    transaction.fail = `hook failed: ${e.message}`;
+    done();
+  });
+});
+
+hooks.afterEach((transaction, done) => {
+  // Empty the queue again after the 503.
+  if (Number(transaction.expected.statusCode) !== 503 || !made.fillers.length) {
+    done();
+    return;
+  }
+  Promise.all(made.fillers.map((id) => request('POST', `/api/v1/jobs/${id}/cancel`)))
+      .then(() => { made.fillers = []; done(); }, () => done());
+});
+
+hooks.afterAll((transactions, done) => {
+  // The jobs that would still be running: cancelled, so the server stops at once.
+  const ids = [made.runningJob, made.queuedJob].filter(Boolean);
+  Promise.all(ids.map((id) => request('POST', `/api/v1/jobs/${id}/cancel`)))
+      .then(() => done(), () => done());
+});
