@@ -11,8 +11,10 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
        libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
-# clang, so named here) for the bounded fuzz step of scripts/test.sh.
-test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev)
+# clang, so named here) for the bounded fuzz step of scripts/test.sh; Node.js
+# and npm for the API contract (tests/contract; npm only where no npm is on
+# PATH: a nodejs package that carries its own npm conflicts with Debian's).
+test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev nodejs $(command -v npm >/dev/null || echo npm))
 bench_extra=(nginx-light wrk procps jq)
 runtime=(libsqlite3-0 libzstd1 libxxhash0 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
          libprometheus-cpp-core1.0 curl)

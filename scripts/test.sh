@@ -13,6 +13,10 @@ for preset in release debug-asan; do
   cmake --preset "$preset"
   cmake --build --preset "$preset"
   ctest --preset "$preset"
+  if [ "$preset" = release ]; then
+    echo "=== contract (redocly lint, dredd; tests/contract/run.sh)"
+    tests/contract/run.sh build/release/server/utcell-server
+  fi
 done
 echo "=== fuzz (${FUZZ_SECONDS:-15} s per target)"
 if [ "${FUZZ_SECONDS:-15}" != 0 ]; then
