@@ -17,7 +17,9 @@ namespace {
 const nlohmann::json kVec3 = {{"type", "array"},
                               {"items", {{"type", "number"}}},
                               {"minItems", 3},
-                              {"maxItems", 3}};
+                              {"maxItems", 3},
+                              {"description", "A point [x, y, z] (mm)"},
+                              {"x-unit", "mm"}};
 
 /// A rigid transform as TransformJson writes it.
 nlohmann::json TransformSchema(const std::string& description) {
@@ -223,14 +225,16 @@ void RegisterGeometryRoutes(Router& router, ApiContext& context) {
                   "(seed 000 "
                   "Eq. 1-3, least squares by default)",
        .tag = "engine",
-       .request =
-           {{"application/json",
-             {{"type", "object"},
-              {"required", {"master_points_mm", "slave_points_mm"}},
-              {"properties",
-               {{"master_points_mm", {{"type", "array"}, {"items", kVec3}}},
-                {"slave_points_mm", {{"type", "array"}, {"items", kVec3}}},
-                {"method", {{"enum", {"least_squares", "exact_4_point"}}}}}}}}},
+       .request = {{"application/json",
+                    {{"type", "object"},
+                     {"required", {"master_points_mm", "slave_points_mm"}},
+                     {"properties",
+                      {{"master_points_mm",
+                        schema::Array(kVec3, "Points measured by the master")},
+                       {"slave_points_mm",
+                        schema::Array(kVec3, "The same points, by the slave")},
+                       {"method",
+                        {{"enum", {"least_squares", "exact_4_point"}}}}}}}}},
        .request_examples =
            {{"application/json",
              {{"master_points_mm",

@@ -56,11 +56,11 @@ void RegisterMetaRoutes(Router& router, ApiContext& context) {
                            {"paths",
                             {{"type", "object"},
                              {"description", "Path → method → operation"},
-                             {"additionalProperties", {{"type", "object"}}}}},
+                             {"additionalProperties", true}}},
                            {"components",
                             {{"type", "object"},
                              {"description", "schemas and securitySchemes"},
-                             {"additionalProperties", {{"type", "object"}}}}}},
+                             {"additionalProperties", true}}}},
                           {"openapi", "info", "paths"},
                           "An OpenAPI 3.1 document")}}},
       [&router, cached, once](Request&) {

@@ -71,6 +71,7 @@ nlohmann::json Array(const nlohmann::json& items,
                      const std::string& description, size_t size) {
   nlohmann::json out = {{"type", "array"}, {"items", items}};
   if (!description.empty()) out["description"] = description;
+  if (items.contains("x-unit")) out["x-unit"] = items["x-unit"];
   if (size > 0) {
     out["minItems"] = size;
     out["maxItems"] = size;

@@ -36,7 +36,9 @@ bool IsStlType(const std::string& media) {
 const json kUv = {{"type", "array"},
                   {"items", {{"type", "number"}}},
                   {"minItems", 2},
-                  {"maxItems", 2}};
+                  {"maxItems", 2},
+                  {"description", "[u, v] on the surface (mm)"},
+                  {"x-unit", "mm"}};
 
 const json kMaterialSchema = {
     {"oneOf",
@@ -48,11 +50,15 @@ const json kMaterialSchema = {
        {"additionalProperties", false},
        {"properties",
         {{"name", {{"type", "string"}}},
-         {"velocity_m_per_s", {{"type", "number"}}},
-         {"density_kg_per_m3", {{"type", "number"}}},
-         {"attenuation_db_per_mm", {{"type", "number"}}},
-         {"attenuation_ref_mhz", {{"type", "number"}}},
-         {"attenuation_exponent", {{"type", "number"}}}}}}}}};
+         {"velocity_m_per_s",
+          schema::Number("Longitudinal sound velocity", "m/s")},
+         {"density_kg_per_m3", schema::Number("Density", "kg/m³")},
+         {"attenuation_db_per_mm",
+          schema::Number("Attenuation at attenuation_ref_mhz", "dB/mm")},
+         {"attenuation_ref_mhz",
+          schema::Number("Frequency of the attenuation", "MHz")},
+         {"attenuation_exponent",
+          schema::Number("Exponent of the attenuation's frequency law")}}}}}}};
 
 const json kDefectSchema = {
     {"type", "object"},
@@ -61,13 +67,18 @@ const json kDefectSchema = {
      {{"type", {{"enum", {"disc", "polygon", "flat_bottom_hole"}}}},
       {"surface", {{"type", "string"}}},
       {"center_mm", kUv},
-      {"diameter_mm", {{"type", "number"}, {"exclusiveMinimum", 0}}},
+      {"diameter_mm", schema::Number("disc, flat_bottom_hole: diameter", "mm",
+                                     {.exclusive_min = 0})},
       {"vertices_mm",
        {{"type", "array"},
         {"items", kUv},
         {"minItems", 3},
-        {"maxItems", kMaxPolygonVertices}}},
-      {"depth_mm", {{"type", "number"}, {"minimum", 0}}},
+        {"maxItems", kMaxPolygonVertices},
+        {"description", "polygon: its vertices [u, v] (mm)"},
+        {"x-unit", "mm"}}},
+      {"depth_mm", schema::Number("Depth from the scanned surface into the "
+                                  "wall",
+                                  "mm", {.min = 0})},
       {"transmission", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}}}}};
 
 /// Every shape's fields in one object; which apply depends on `type`.
@@ -186,10 +197,11 @@ const json kPartSchema = {
          {{"type", "object"},
           {"properties",
            {{"name", {{"type", "string"}}},
-            {"u_mm", kUv},
-            {"v_mm", kUv},
+            {"u_mm", schema::Vector(2, "[min, max] of u", "mm")},
+            {"v_mm", schema::Vector(2, "[min, max] of v", "mm")},
             {"v_periodic", {{"type", "boolean"}}},
-            {"wall_thickness_mm", {{"type", "number"}}}}}}}}},
+            {"wall_thickness_mm",
+             schema::Number("Wall thickness behind the surface", "mm")}}}}}}},
       {"mesh_bytes", {{"type", "integer"}}},
       {"created_at", {{"type", "string"}}}}}};
 

@@ -277,9 +277,6 @@ std::string_view FailureReason(std::string_view message) {
 }
 
 nlohmann::json RequestSchema() {
-  const nlohmann::json number = {{"type", "number"}};
-  const nlohmann::json range = {
-      {"type", "array"}, {"items", number}, {"minItems", 2}, {"maxItems", 2}};
   return {
       {"type", "object"},
       {"required", {"weld", "motion"}},
@@ -339,12 +336,15 @@ nlohmann::json RequestSchema() {
              {{"type", "object"},
               {"additionalProperties", false},
               {"properties",
-               {{"theta1_deg", range},
-                {"theta2_deg", range},
-                {"d3_mm", range},
-                {"theta4_deg", range}}}}}}}}},
+               {{"theta1_deg", schema::Vector(2, "[lower, upper]", "deg")},
+                {"theta2_deg", schema::Vector(2, "[lower, upper]", "deg")},
+                {"d3_mm", schema::Vector(2, "[lower, upper]", "mm")},
+                {"theta4_deg",
+                 schema::Vector(2, "[lower, upper]", "deg")}}}}}}}}},
         {"max_points", {{"type", "integer"}, {"minimum", 1}}},
-        {"singularity_margin_mm", {{"type", "number"}, {"minimum", 0}}}}}};
+        {"singularity_margin_mm",
+         schema::Number("Distance from a singularity the path keeps", "mm",
+                        {.min = 0})}}}};
 }
 
 nlohmann::json ResponseSchema() {
@@ -361,7 +361,6 @@ nlohmann::json ResponseSchema() {
   arc["properties"]["spacing"] = errors;
   arc["description"] =
       "Arc-length errors of the weld points (spacing: of all points)";
-  const nlohmann::json range = schema::Vector(2, "[lower, upper]", "");
   return schema::Object(
       {{"reparametrization", schema::Enum("The reparametrization used",
                                           {"exact", "taylor", "simplified"})},
@@ -417,11 +416,13 @@ nlohmann::json ResponseSchema() {
              {"yk_mm", Number("yk", "mm")},
              {"zk_mm", Number("zk", "mm")},
              {"phik_deg", Number("phik", "deg")},
-             {"limits", schema::Object({{"theta1_deg", range},
-                                        {"theta2_deg", range},
-                                        {"d3_mm", range},
-                                        {"theta4_deg", range}},
-                                       {}, "Joint limits (deg, d3 in mm)")}},
+             {"limits",
+              schema::Object(
+                  {{"theta1_deg", schema::Vector(2, "[lower, upper]", "deg")},
+                   {"theta2_deg", schema::Vector(2, "[lower, upper]", "deg")},
+                   {"d3_mm", schema::Vector(2, "[lower, upper]", "mm")},
+                   {"theta4_deg", schema::Vector(2, "[lower, upper]", "deg")}},
+                  {}, "Joint limits (deg, d3 in mm)")}},
             {}, "The RRPR design used")}},
       {"points", "joints", "sweeps", "arc_length_error", "singularity"});
 }
