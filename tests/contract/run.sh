@@ -24,7 +24,11 @@ if ! node -e 'const [a, b] = process.versions.node.split(".").map(Number);
 fi
 
 key="$(sha256sum "$here/package-lock.json" | cut -c1-16)"
-cache="${XDG_CACHE_HOME:-$HOME/.cache}/utcell-contract/$key"
+cache="${XDG_CACHE_HOME:-${HOME:-/tmp}/.cache}/utcell-contract/$key"
+mkdir -p "$(dirname "$cache")"
+# One install at a time (other work trees share the cache).
+exec 9>"$cache.lock"
+flock -w 900 9 || { echo "contract: $cache.lock is held" >&2; exit 1; }
 if [ ! -f "$cache/.installed" ]; then
   echo "contract: npm ci into $cache"
   rm -rf "$cache"
@@ -33,6 +37,7 @@ if [ ! -f "$cache/.installed" ]; then
   (cd "$cache" && timeout 600 npm ci --no-audit --no-fund --loglevel=error)
   touch "$cache/.installed"
 fi
+flock -u 9
 bin="$cache/node_modules/.bin"
 export NODE_PATH="$cache/node_modules"
 # No telemetry and no update checks: past the install, nothing leaves 127.0.0.1.
