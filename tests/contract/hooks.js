@@ -255,7 +255,8 @@ hooks.beforeAll((transactions, done) => {
     const running = job({emulation: {clock: 'realtime', seed: 1}});
     running.scan = Object.assign({}, running.scan, {region_mm: {u: [100, 400], v: [195, 205]}});
     made.runningJob = await create('/api/v1/jobs', running);
-    await waitUntil(made.runningJob, ['planning', 'scanning']);
+    const state = await waitUntil(made.runningJob, ['planning', 'scanning', ...FINISHED]);
+    if (FINISHED.includes(state)) throw new Error(`the real-time scan ended early (${state})`);
     made.busyPart = await create('/api/v1/parts', partExample);
     made.queuedJob = await create('/api/v1/jobs', job({part_id: made.busyPart}));
     made.fillers = [];
