@@ -34,6 +34,17 @@ bool ConstantTimeEquals(std::string_view a, std::string_view b) {
   return diff == 0;
 }
 
+std::string_view ReasonPhrase(int status) {
+  // Beast's table predates RFC 9110 (422 "Unprocessable Entity", 413
+  // "Payload Too Large"); a problem's title uses RFC 9110's names, and the
+  // status line must say the same thing.
+  if (const std::string_view title = api::StatusTitle(status);
+      title != "Error") {
+    return title;
+  }
+  return http::obsolete_reason(static_cast<http::status>(status));
+}
+
 /// One connection. All its members are touched on its strand only; handler work
 /// runs on the server's handler pool and posts its result back to the strand.
 class Session : public std::enable_shared_from_this<Session> {
@@ -246,6 +257,7 @@ class Session : public std::enable_shared_from_this<Session> {
     http::response<http::string_body> res;
     res.version(11);
     res.result(static_cast<unsigned>(r.status));
+    res.reason(ReasonPhrase(r.status));
     res.set(http::field::server, "utcell");
     res.set(http::field::content_type, r.content_type);
     for (const auto& [name, value] : r.headers) res.insert(name, value);
@@ -315,6 +327,7 @@ class Session : public std::enable_shared_from_this<Session> {
     auto& res = *stream_res_;
     res.version(11);
     res.result(static_cast<unsigned>(slot->response.status));
+    res.reason(ReasonPhrase(slot->response.status));
     res.set(http::field::server, "utcell");
     res.set(http::field::content_type, slot->response.content_type);
     res.set(http::field::cache_control, "no-cache");

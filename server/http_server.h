@@ -13,6 +13,7 @@
 #include <set>
 #include <shared_mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -101,5 +102,11 @@ class HttpServer {
 /// Constant-time comparison of two byte strings (for tokens): the time does not
 /// depend on where they differ.
 bool ConstantTimeEquals(std::string_view a, std::string_view b);
+
+/// The reason phrase of a response's status line: RFC 9110's name, the same
+/// as the title of a problem with that status (api::StatusTitle, e.g. 422
+/// "Unprocessable Content"); Beast's phrase for the statuses that table does
+/// not name (200 "OK", 304 "Not Modified"). Never throws.
+std::string_view ReasonPhrase(int status);
 
 }  // namespace utcell::server

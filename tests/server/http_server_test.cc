@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "api/problem.h"
 #include "tests/support/raw_exchange.h"
 
 namespace utcell::server {
@@ -34,6 +35,10 @@ void AddTestRoutes(api::Router& router, std::chrono::milliseconds slow) {
   router.Add("GET", "/fast", {.summary = "s", .responses = {{200, "ok"}}},
              [](api::Request&) {
                return api::Response::Json(200, {{"fast", true}});
+             });
+  router.Add("GET", "/invalid", {.summary = "s", .responses = {{422, "no"}}},
+             [](api::Request&) -> api::Response {
+               throw api::ApiError::Unprocessable("/query/x", "is wrong");
              });
 }
 
@@ -125,6 +130,33 @@ TEST_F(FrontEnd, Expect100ContinueIsHonoured) {
       "Connection: close\r\n\r\n{}");
   EXPECT_NE(out.find("HTTP/1.1 100 Continue"), std::string::npos) << out;
   EXPECT_NE(out.find("HTTP/1.1 200"), std::string::npos);
+}
+
+// The status line's reason and the problem's title are one name, RFC 9110's
+// (Beast alone would say "Unprocessable Entity" and "Payload Too Large").
+TEST_F(FrontEnd, TheStatusLineNamesTheStatusAsTheProblemTitleDoes) {
+  std::string out =
+      Exchange("GET /invalid HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(out.rfind("HTTP/1.1 422 Unprocessable Content\r\n", 0), 0u) << out;
+  EXPECT_NE(out.find(R"("title":"Unprocessable Content")"), std::string::npos)
+      << out;
+  out = Exchange(
+      "POST /fast HTTP/1.1\r\nHost: x\r\nContent-Length: 999999999999\r\n"
+      "Connection: close\r\n\r\n");
+  EXPECT_EQ(out.rfind("HTTP/1.1 413 Content Too Large\r\n", 0), 0u) << out;
+  EXPECT_NE(out.find(R"("title":"Content Too Large")"), std::string::npos)
+      << out;
+  out = Exchange("GET /fast HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(out.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << out;
+}
+
+TEST(ReasonPhrase, IsTheProblemTitleOrElseBeastsPhrase) {
+  for (int status : {400, 404, 409, 413, 415, 422, 503, 507}) {
+    EXPECT_EQ(ReasonPhrase(status), api::StatusTitle(status)) << status;
+  }
+  EXPECT_EQ(ReasonPhrase(422), "Unprocessable Content");
+  EXPECT_EQ(ReasonPhrase(200), "OK");
+  EXPECT_EQ(ReasonPhrase(304), "Not Modified");
 }
 
 // After StopAccepting's future is ready, a new connection is refused while
