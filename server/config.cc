@@ -23,8 +23,11 @@ std::string Usage() {
   --allow-insecure-bind   allow a non-loopback --bind without --token
   --max-body-bytes N      request body limit (default 67108864)
   --max-queued-jobs N     queued jobs before POST /jobs answers 503 (default 64)
-  --max-db-bytes N        hard quota on the database file: writes beyond it fail
-                          with "disk full" (SQLITE_FULL); 0 for none (default 0)
+  --max-db-bytes N        quota on the database file and its scan files together
+                          (the WAL is not counted): a scan whose estimate does not
+                          fit is refused (507), a write beyond it fails with "disk
+                          full"; N from 1048576 (1 MiB) to 1099511627776 (1 TiB),
+                          or 0 for none (default 0)
   --max-job-memory-bytes N  refuse (422) a job whose estimated peak memory exceeds N;
                           0 for no limit (default: half the machine's memory)
   --header-timeout-ms N   time allowed to send the request header (default 10000)

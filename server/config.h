@@ -33,10 +33,12 @@ struct Config {
   size_t max_pipelined = 16;  ///< requests read ahead on one connection
   size_t max_connections = 1024;
   size_t max_queued_jobs = 64;
-  /// Quota on the database file (bytes, 0 = none), applied on every connection
-  /// as PRAGMA max_page_count: SQLite then answers SQLITE_FULL instead of
-  /// growing the file past it. The WAL beside it is not counted (it is reset
-  /// at each checkpoint, a few MB at most).
+  /// Quota on the database file and its scan files together (bytes, 0 =
+  /// none; else 1 MiB to 1 TiB): the database file's connections get PRAGMA
+  /// max_page_count = what the scan files leave (server/database_provider.h
+  /// ApplyQuota), so SQLite answers SQLITE_FULL instead of growing past it.
+  /// The WAL beside it is not counted (it is reset at each checkpoint, a few
+  /// MB at most).
   std::uint64_t max_db_bytes = 0;
   /// A job whose estimated peak memory exceeds this is refused at
   /// submission (422); 0 = none. Defaults to half the machine's physical

@@ -62,6 +62,25 @@ TEST(Config, DatabaseQuotaInBytes) {
   EXPECT_NE(Usage().find("--max-db-bytes"), std::string::npos);
 }
 
+// --help states the bounds the parser applies and what the quota covers.
+TEST(Config, HelpGivesTheDatabaseQuotasBoundsAndScope) {
+  const std::string usage = Usage();
+  const std::size_t begin = usage.find("--max-db-bytes");
+  const std::size_t end = usage.find("--max-job-memory-bytes");
+  ASSERT_LT(begin, end);
+  const std::string entry = usage.substr(begin, end - begin);
+  EXPECT_NE(entry.find("database file and its scan files together"),
+            std::string::npos)
+      << entry;
+  EXPECT_NE(entry.find("WAL is not counted"), std::string::npos) << entry;
+  EXPECT_NE(entry.find("1048576"), std::string::npos) << entry;
+  EXPECT_NE(entry.find("1099511627776"), std::string::npos) << entry;
+  EXPECT_TRUE(Parse({"--max-db-bytes", "1048576"}));
+  EXPECT_FALSE(Parse({"--max-db-bytes", "1048575"}));
+  EXPECT_TRUE(Parse({"--max-db-bytes", "1099511627776"}));
+  EXPECT_FALSE(Parse({"--max-db-bytes", "1099511627777"}));
+}
+
 TEST(Config, JobMemoryLimitDefaultsToHalfTheMachine) {
   const std::uint64_t half = DefaultJobMemoryBytes();
   EXPECT_GT(half, std::uint64_t{64} << 20);  // Linux reports its memory
