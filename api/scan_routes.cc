@@ -1,6 +1,7 @@
 #include "api/scan_routes.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -71,9 +72,9 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& X) {
 /// position_mm is where the beam axis meets the scanned surface: the slave
 /// (receiving, outside) probe's axis at its water path, from the poses the
 /// encoders gave at the trigger.
-std::string AscanJson(const storage::StoredAscan& a,
-                      const storage::ScanInfo& info,
-                      const nlohmann::json& settings) {
+nlohmann::json AscanJson(const storage::StoredAscan& a,
+                         const storage::ScanInfo& info,
+                         const nlohmann::json& settings) {
   const storage::ScanRecord& r = a.record;
   const Eigen::Isometry3d X_W_TM = Pose(r.p_W_TM, r.q_W_TM);
   const Eigen::Isometry3d X_W_TS = Pose(r.p_W_TS, r.q_W_TS);
@@ -112,7 +113,27 @@ std::string AscanJson(const storage::StoredAscan& a,
       {"positioner_deg", r.positioner_rad * kDeg},
       {"records", info.records_stored},
       {"samples", a.samples}};
-  return body.dump();
+  return body;
+}
+
+/// A number as a person writes it ("0.5", "9999"), for messages.
+std::string Short(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", x);
+  return text;
+}
+
+/// How far (mm, in the surface's (u, v) plane) a query may lie from the
+/// nearest record and still be answered: one pitch of the scan, the larger of
+/// its step pitch and its sampling pitch, as stored in its acquisition
+/// settings. 0 when the settings give neither: nothing to judge "too far" by,
+/// so every query is answered.
+double AnswerRadiusMm(const nlohmann::json& settings) {
+  const auto pitch = [&settings](const char* name) {
+    const auto it = settings.find(name);
+    return it != settings.end() && it->is_number() ? it->get<double>() : 0.0;
+  };
+  return std::max(pitch("step_pitch_mm"), pitch("sampling_pitch_mm"));
 }
 
 Response JsonResponse(std::string body) {
@@ -127,6 +148,17 @@ RouteDoc::Reply AscanOk() {
            {"required",
             {"index", "time_s", "position_mm", "u_mm", "v_mm", "start_us",
              "sample_rate_mhz", "samples"}}}};
+}
+
+/// AscanOk with distance_mm: how far the record lies from the (u, v) asked.
+RouteDoc::Reply NearestAscanOk() {
+  RouteDoc::Reply reply = AscanOk();
+  reply.description =
+      "The stored A-scan nearest to (u_mm, v_mm), as by index, with "
+      "distance_mm: its distance from (u_mm, v_mm) in the surface's (u, v) "
+      "plane (mm)";
+  reply.schema["required"].push_back("distance_mm");
+  return reply;
 }
 
 }  // namespace
@@ -160,7 +192,8 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
               " records (0 to " + std::to_string(info.records_stored - 1) +
               "); there is no record " + text);
         return JsonResponse(
-            AscanJson(*a, info, nlohmann::json::parse(info.settings_json)));
+            AscanJson(*a, info, nlohmann::json::parse(info.settings_json))
+                .dump());
       });
 
   router.Add(
@@ -169,8 +202,11 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
        .tag = "results",
        .query = {{"u_mm", "number", "surface coordinate u (mm)", true},
                  {"v_mm", "number", "surface coordinate v (mm)", true}},
-       .responses = {AscanOk(),
-                     {404, "No such job, or no record stored",
+       .responses = {NearestAscanOk(),
+                     {404,
+                      "No such job, no record stored, or none within one "
+                      "pitch (the larger of the step and sampling pitch) of "
+                      "(u_mm, v_mm); names the query and the nearest record",
                       "application/problem+json"},
                      {409, "The job is still running",
                       "application/problem+json"},
@@ -186,8 +222,31 @@ void RegisterScanRoutes(Router& router, ApiContext& context) {
         const storage::ScanInfo& info = scan.info();
         auto a = scan.scans().Nearest(id, *u, *v);
         if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
-        return JsonResponse(
-            AscanJson(*a, info, nlohmann::json::parse(info.settings_json)));
+        const nlohmann::json settings =
+            nlohmann::json::parse(info.settings_json);
+        const double distance =
+            std::hypot(a->record.u_mm - *u, a->record.v_mm - *v);
+        const double radius = AnswerRadiusMm(settings);
+        if (radius > 0 && distance > radius) {
+          // Off the scanned area: the edge record would be an A-scan of
+          // somewhere else.
+          throw ApiError::NotFound(
+              "job '" + id + "' has no record within one pitch (" +
+              Short(radius) + " mm) of (u_mm, v_mm) = (" + Short(*u) + ", " +
+              Short(*v) + "): the nearest, record " + std::to_string(a->index) +
+              " at (" + Short(a->record.u_mm) + ", " + Short(a->record.v_mm) +
+              "), is " + Short(distance) + " mm away")
+              .WithMember("u_mm", *u)
+              .WithMember("v_mm", *v)
+              .WithMember("pitch_mm", radius)
+              .WithMember("nearest", {{"index", a->index},
+                                      {"u_mm", a->record.u_mm},
+                                      {"v_mm", a->record.v_mm},
+                                      {"distance_mm", distance}});
+        }
+        nlohmann::json body = AscanJson(*a, info, settings);
+        body["distance_mm"] = distance;
+        return JsonResponse(body.dump());
       });
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "storage/job_repository.h"
 #include "storage/scan_repository.h"
 #include "tests/api/api_test_support.h"
@@ -20,7 +22,8 @@ class ScanRoutesTest : public ::testing::Test {
     job_ = jobs_.Insert({.mode = "through_transmission", .request_json = "{}"});
     scans_.Create(job_.id,
                   R"({"start_us": 80.5, "sample_rate_mhz": 50, "gain_db": 20,
-                      "water_path_rx_mm": 61, "units": {"full_scale_counts": 2047}})",
+                      "water_path_rx_mm": 61, "units": {"full_scale_counts": 2047},
+                      "step_pitch_mm": 0.5, "sampling_pitch_mm": 0.25})",
                   kSamples, 30, storage::SampleCompression::kNone);
     std::vector<storage::ScanRecord> records;
     std::vector<std::int16_t> samples;
@@ -91,6 +94,66 @@ TEST_F(ScanRoutesTest, NearestPicksTheClosestRecord) {
   EXPECT_DOUBLE_EQ(a["u_mm"].get<double>(), 102.5);
   EXPECT_DOUBLE_EQ(a["v_mm"].get<double>(), 51.0);
   EXPECT_EQ(a["index"], 25);
+  EXPECT_NEAR(a["distance_mm"].get<double>(), std::hypot(0.1, 0.2), 1e-12);
+}
+
+// The records span u 100…104.5, v 50…51 mm; the pitch that bounds an answer
+// is the step pitch (0.5 mm), the larger of the two.
+TEST_F(ScanRoutesTest, NearestAnswersWithinOnePitchOfTheRecords) {
+  Finish();
+  const std::string base = "/api/v1/jobs/" + job_.id + "/ascans";
+  // 0.4 mm beyond the edge: more than the sampling pitch, within the step's.
+  auto r = api_.Call("GET", base + "?u_mm=104.9&v_mm=50");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(Body(r)["index"], 9);
+  EXPECT_NEAR(Body(r)["distance_mm"].get<double>(), 0.4, 1e-9);
+  r = api_.Call("GET", base + "?u_mm=100&v_mm=51.5");  // exactly one pitch
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(Body(r)["index"], 20);
+  EXPECT_NEAR(Body(r)["distance_mm"].get<double>(), 0.5, 1e-9);
+}
+
+TEST_F(ScanRoutesTest, NearestFartherThanOnePitchIs404NamingTheQuery) {
+  Finish();
+  const std::string base = "/api/v1/jobs/" + job_.id + "/ascans";
+  for (const std::string query :
+       {"?u_mm=9999&v_mm=200", "?u_mm=105.01&v_mm=50", "?u_mm=99&v_mm=50.5"}) {
+    auto r = api_.Call("GET", base + query);
+    EXPECT_EQ(r.status, 404) << query << " " << r.body;
+    EXPECT_EQ(r.content_type, "application/problem+json");
+  }
+  auto r = api_.Call("GET", base + "?u_mm=9999&v_mm=200");
+  auto p = Body(r);
+  EXPECT_EQ(p["u_mm"], 9999);
+  EXPECT_EQ(p["v_mm"], 200);
+  EXPECT_EQ(p["pitch_mm"], 0.5);
+  EXPECT_EQ(p["nearest"]["index"], 29);  // the corner (104.5, 51)
+  EXPECT_NEAR(p["nearest"]["distance_mm"].get<double>(),
+              std::hypot(9999 - 104.5, 200 - 51.0), 1e-9);
+  const std::string detail = p["detail"];
+  EXPECT_NE(detail.find("(u_mm, v_mm) = (9999, 200)"), std::string::npos)
+      << detail;
+  EXPECT_NE(detail.find("one pitch (0.5 mm)"), std::string::npos) << detail;
+}
+
+// A scan whose settings give no pitch has nothing to judge "too far" by:
+// every query is answered, with its distance.
+TEST_F(ScanRoutesTest, NearestWithoutAPitchAnswersEveryQuery) {
+  auto other =
+      jobs_.Insert({.mode = "through_transmission", .request_json = "{}"});
+  scans_.Create(other.id, "{}", kSamples, 1, storage::SampleCompression::kNone);
+  storage::ScanRecord record;
+  record.u_mm = 10;
+  record.v_mm = 20;
+  scans_.AppendChunk(other.id, 0, std::vector<storage::ScanRecord>{record},
+                     std::vector<std::int16_t>(kSamples, 0));
+  ASSERT_TRUE(jobs_.ClaimNext());
+  ASSERT_TRUE(jobs_.ClaimNext());
+  jobs_.SetState(other.id, storage::JobState::kCompleted);
+  auto r =
+      api_.Call("GET", "/api/v1/jobs/" + other.id + "/ascans?u_mm=13&v_mm=24");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_DOUBLE_EQ(Body(r)["distance_mm"].get<double>(), 5.0);
 }
 
 TEST_F(ScanRoutesTest, BadQueriesNameTheParameter) {

@@ -123,8 +123,16 @@ TEST(ScanJob, PaperBoxScanFromPostToTheLastAscan) {
     EXPECT_EQ(r.status, 200) << r.body.substr(0, 300);
     return r.Json();
   };
-  const int sound = Peak(nearest(250, 235));
+  const nlohmann::json beside = nearest(250, 235);
+  const int sound = Peak(beside);
   EXPECT_GT(sound, 200);
+  // Within the scan the nearest record is under half a pitch (0.5 mm) away;
+  // far off it there is no A-scan to answer.
+  EXPECT_LE(beside["distance_mm"].get<double>(), 0.5 * std::sqrt(2.0) + 0.05);
+  auto off = client.Get("/api/v1/jobs/" + id + "/ascans?u_mm=9999&v_mm=200");
+  EXPECT_EQ(off.status, 404) << off.body;
+  EXPECT_EQ(off.Json()["u_mm"], 9999);
+  EXPECT_GT(off.Json()["nearest"]["distance_mm"].get<double>(), 9000.0);
   for (auto [u, v] : {std::pair{190.0, 200.0},
                       {230.0, 200.0},
                       {270.0, 200.0},

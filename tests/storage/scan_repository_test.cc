@@ -326,6 +326,35 @@ TEST_P(ScanRepositoryTest, NearestMatchesABruteForceSearch) {
   EXPECT_THROW(scans_.Nearest(job_.id, NAN, 0), std::invalid_argument);
 }
 
+// Far off the scanned area the nearest record is still the true nearest (the
+// A-scan route answers its distance, and refuses it beyond one pitch).
+TEST_P(ScanRepositoryTest, NearestFarOffTheScanIsTheNearestEdgeRecord) {
+  const int per_line = 41;
+  const std::int64_t total = 41 * 25;  // u 10…30, v 20…32 mm
+  Fill(total, per_line, 100);
+  for (const auto& [qu, qv] : std::vector<std::pair<double, double>>{
+           {9999, 200}, {-500, 26}, {20, -1e6}, {31, 33}, {-1, -1}}) {
+    double best = 1e300;
+    std::int64_t want = -1;
+    for (std::int64_t i = 0; i < total; ++i) {
+      const ScanRecord r = RasterRecord(i, per_line);
+      const double d = std::hypot(r.u_mm - qu, r.v_mm - qv);
+      if (d < best) {
+        best = d;
+        want = i;
+      }
+    }
+    auto got = scans_.Nearest(job_.id, qu, qv);
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->index, want) << qu << ", " << qv;
+    EXPECT_DOUBLE_EQ(std::hypot(got->record.u_mm - qu, got->record.v_mm - qv),
+                     best);
+  }
+  // (9999, 200) is nearest to the corner (30, 32): the last record of line 24
+  // (even, so walked with u increasing).
+  EXPECT_EQ(scans_.Nearest(job_.id, 9999, 200)->index, total - 1);
+}
+
 TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
   Fill(777, 30, 64);  // 13 chunks, the last of 9 records
   std::int64_t next = 0;
