@@ -253,7 +253,8 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
                   "Fig. 9, 11)",
        .tag = "results",
        .responses = {{200,
-                      "PNG, one curve per joint",
+                      "PNG, one panel per robot (master, slave), one curve "
+                      "per joint",
                       "image/png",
                       {{"type", "string"}}},
                      {409, "The job has not planned yet",
@@ -271,18 +272,21 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
         }
         // Rendered once, stored with the job; later requests get the stored
         // bytes.
+        // One panel per robot, its six joints in six colours.
         std::vector<uint8_t> png;
         {
-          imaging::LinePlot plot;
-          plot.title = "Joint angles, job " + job.id;
-          plot.x_label = "point index";
-          plot.y_label = "joint angle (deg)";
           const size_t n = t.size();
           const size_t stride = std::max<size_t>(1, n / 4000);
+          std::vector<imaging::LinePlot> panels;
           for (const auto& r : t.robots) {
+            imaging::LinePlot& plot = panels.emplace_back();
+            plot.title = "Joint angles of the " + r.role + ", job " + job.id;
+            plot.x_label = "point index";
+            plot.y_label = "joint angle (deg)";
+            plot.height_px = 400;
             for (int j = 0; j < 6; ++j) {
               imaging::Curve c;
-              c.name = r.role + " J" + std::to_string(j + 1);
+              c.name = {'J', static_cast<char>('1' + j)};  // J1 … J6
               for (size_t i = 0; i < n; i += stride) {
                 c.x.push_back(static_cast<double>(i));
                 c.y.push_back(Degrees(r.joints_rad[i][j]));
@@ -290,7 +294,7 @@ void RegisterResultRoutes(Router& router, ApiContext& context) {
               plot.curves.push_back(std::move(c));
             }
           }
-          png = imaging::EncodePng(imaging::RenderLinePlot(plot));
+          png = imaging::EncodePng(imaging::RenderLinePanels(panels));
         }
         artifacts.Put(
             job.id, "joints.png", "image/png",

@@ -63,6 +63,10 @@ const char* QuantityUnit(Quantity q) {
   return "dB";
 }
 
+const char* QuantityUnitLabel(Quantity q) {
+  return q == Quantity::kTimeOfFlightUs ? "\u00b5s" : QuantityUnit(q);
+}
+
 void ValidateGridSpec(const GridSpec& spec) {
   if (!std::isfinite(spec.u0_mm)) {
     throw InvalidArgument("u0_mm", "u0_mm must be finite");
@@ -391,13 +395,13 @@ cv::Mat RenderCscan(const Cscan& cscan, const CscanRenderOptions& options) {
   map.value_max = hi;
   std::ostringstream title;
   if (!options.job.empty()) title << options.job << ": ";
-  title << QuantityName(cscan.quantity) << " (" << QuantityUnit(cscan.quantity)
-        << ")";
+  title << QuantityName(cscan.quantity) << " ("
+        << QuantityUnitLabel(cscan.quantity) << ")";
   if (cscan.quantity == Quantity::kAmplitudeDb) {
     title << ", range " << (hi - lo) << " dB";
   }
   map.title = title.str();
-  map.unit_label = QuantityUnit(cscan.quantity);
+  map.unit_label = QuantityUnitLabel(cscan.quantity);
   map.x_label = "u (mm)";
   map.y_label = "v (mm)";
   map.data_width_px = options.data_width_px;

@@ -20,8 +20,10 @@ enum class Quantity { kAmplitudeDb, kAmplitudePercentFsh, kTimeOfFlightUs };
 
 /// API names: "amplitude" (both amplitude quantities) or "tof".
 const char* QuantityName(Quantity q);
-/// "dB", "% FSH", "us".
+/// "dB", "% FSH", "us": the unit as the API's JSON and CSV give it (ASCII).
 const char* QuantityUnit(Quantity q);
+/// The unit as a picture labels it: "dB", "% FSH", "µs" (UTF-8).
+const char* QuantityUnitLabel(Quantity q);
 
 /// The placement of a C-scan grid on the scanned surface's (u, v) chart, mm.
 /// Cell (c, r) is centred at (u0_mm + c · pitch_u_mm, v0_mm + r · pitch_v_mm)

@@ -66,21 +66,102 @@ std::string FormatTick(double v, double step) {
   return buffer;
 }
 
+// The Hershey fonts are ASCII only and have no µ, which every time axis
+// needs: "µ" (UTF-8 micro sign U+00B5, or Greek mu U+03BC) is laid out as a
+// 'u' (the same advance) and drawn as one with a descender on its left stem,
+// which is the shape of a µ.
+constexpr std::string_view kMicroSign = "\xC2\xB5";
+constexpr std::string_view kGreekMu = "\xCE\xBC";
+
+// `text` with each µ replaced by 'u', and the positions of those u's.
+struct HersheyText {
+  std::string ascii;
+  std::vector<std::size_t> mu_at;
+};
+
+HersheyText ToHershey(std::string_view text) {
+  HersheyText out;
+  for (std::size_t i = 0; i < text.size();) {
+    const std::string_view rest = text.substr(i);
+    if (rest.starts_with(kMicroSign) || rest.starts_with(kGreekMu)) {
+      out.mu_at.push_back(out.ascii.size());
+      out.ascii += 'u';
+      i += 2;
+    } else {
+      out.ascii += text[i++];
+    }
+  }
+  return out;
+}
+
+// Where a 'u' of the font at `scale` has its left stem, relative to the
+// glyph's origin (baseline, left): found by drawing one, so that the
+// descender sits on the stem whatever the font's metrics.
+struct Stem {
+  int x = 0, top = 0, bottom = 0;
+};
+
+Stem LeftStemOfU(double scale) {
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize("u", kFont, scale, 1, &baseline);
+  cv::Mat ink(3 * size.height + 8, size.width + 8, CV_8U, cv::Scalar(0));
+  const cv::Point origin(4, 2 * size.height + 4);
+  cv::putText(ink, "u", origin, kFont, scale, cv::Scalar(255), 1, cv::LINE_8);
+  for (int x = 0; x < ink.cols; ++x) {
+    int top = -1, bottom = -1;
+    for (int y = 0; y < ink.rows; ++y) {
+      if (ink.at<uchar>(y, x) == 0) continue;
+      if (top < 0) top = y;
+      bottom = y;
+    }
+    if (top >= 0) return {x - origin.x, top - origin.y, bottom - origin.y};
+  }
+  return {};
+}
+
+cv::Size TextSize(std::string_view text, double scale, int* baseline) {
+  return cv::getTextSize(ToHershey(text).ascii, kFont, scale, 1, baseline);
+}
+
+// cv::putText of `text` with its µs drawn (see kMicroSign).
+void DrawText(cv::Mat& img, std::string_view text, cv::Point origin,
+              double scale, const cv::Scalar& colour) {
+  const HersheyText h = ToHershey(text);
+  cv::putText(img, h.ascii, origin, kFont, scale, colour, 1, cv::LINE_AA);
+  if (h.mu_at.empty()) return;
+  const Stem stem = LeftStemOfU(scale);
+  // Below the baseline (y = 0; the stem ends above it where the bowl turns)
+  // by half the x-height, at least 3 px: as far down as a 'p' reaches.
+  const int x_height = stem.bottom - stem.top + 1;
+  const int tail = std::max(3, static_cast<int>(std::lround(0.5 * x_height)));
+  int baseline = 0;
+  const int none = cv::getTextSize("", kFont, scale, 1, &baseline).width;
+  for (std::size_t at : h.mu_at) {
+    const int advance =
+        cv::getTextSize(h.ascii.substr(0, at), kFont, scale, 1, &baseline)
+            .width -
+        none;
+    const int x = origin.x + advance + stem.x;
+    cv::line(img, {x, origin.y + stem.top},
+             {x, origin.y + std::max(stem.bottom, 0) + tail}, colour, 1,
+             cv::LINE_AA);
+  }
+}
+
 void PutText(cv::Mat& img, const std::string& text, cv::Point anchor,
              double scale, double align_x, double align_y) {
   int baseline = 0;
-  const cv::Size size = cv::getTextSize(text, kFont, scale, 1, &baseline);
+  const cv::Size size = TextSize(text, scale, &baseline);
   const cv::Point origin(anchor.x - static_cast<int>(align_x * size.width),
                          anchor.y + static_cast<int>(align_y * size.height));
-  cv::putText(img, text, origin, kFont, scale, kBlack, 1, cv::LINE_AA);
+  DrawText(img, text, origin, scale, kBlack);
 }
 
 void PutVerticalText(cv::Mat& img, const std::string& text, cv::Point centre) {
   int baseline = 0;
-  const cv::Size size = cv::getTextSize(text, kFont, kFontScale, 1, &baseline);
+  const cv::Size size = TextSize(text, kFontScale, &baseline);
   cv::Mat label(size.height + baseline + 4, size.width + 4, CV_8UC3, kWhite);
-  cv::putText(label, text, cv::Point(2, size.height + 2), kFont, kFontScale,
-              kBlack, 1, cv::LINE_AA);
+  DrawText(label, text, cv::Point(2, size.height + 2), kFontScale, kBlack);
   cv::Mat rotated;
   cv::rotate(label, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
   const int x0 = centre.x - rotated.cols / 2;
@@ -98,6 +179,34 @@ void Require(bool ok, const char* field, const std::string& message) {
 }
 
 }  // namespace
+
+std::vector<std::pair<double, std::string>> ColourBarTicks(double lo, double hi,
+                                                           int bar_px) {
+  std::vector<std::pair<double, std::string>> ticks;
+  if (!(hi > lo) || bar_px < 1) return ticks;
+  const auto nice = NiceTicks(lo, hi, std::max(2, bar_px / 40));
+  const double step = nice.size() > 1 ? nice[1] - nice[0] : hi - lo;
+  const double px_per_unit = bar_px / (hi - lo);
+  // An end on a nice value reads as the ticks do; elsewhere to a fiftieth of
+  // the range (3.2 dB of a 20 dB range, 63.1 µs of a 5.6 µs one), so that
+  // it is not rounded onto a nice value it is not.
+  const auto end_label = [&](double end) {
+    const double k = std::round(end / step);
+    return FormatTick(end, std::abs(end - k * step) <= 1e-9 * step
+                               ? step
+                               : std::min(step, (hi - lo) / 50.0));
+  };
+  ticks.emplace_back(lo, end_label(lo));
+  for (double t : nice) {
+    if ((t - lo) * px_per_unit < kMinTickGapPx ||
+        (hi - t) * px_per_unit < kMinTickGapPx) {
+      continue;
+    }
+    ticks.emplace_back(t, FormatTick(t, step));
+  }
+  ticks.emplace_back(hi, end_label(hi));
+  return ticks;
+}
 
 Palette ParsePalette(std::string_view name) {
   if (name == "paper") return Palette::kPaper;
@@ -167,8 +276,7 @@ cv::Mat RenderHeatMap(const HeatMap& map) {
   // widens the picture to the right, so that the title is never cut.
   constexpr int kTitleMargin = 8;
   int baseline = 0;
-  const int title_w =
-      cv::getTextSize(map.title, kFont, kTitleScale, 1, &baseline).width;
+  const int title_w = TextSize(map.title, kTitleScale, &baseline).width;
   const int width = std::max(left + dw + right, title_w + 2 * kTitleMargin);
   cv::Mat img(height, width, CV_8UC3, kWhite);
   const int y0 = top;  // data region top
@@ -228,20 +336,27 @@ cv::Mat RenderHeatMap(const HeatMap& map) {
   }
   cv::rectangle(img, cv::Rect(bar_x - 1, y0 - 1, bar_w + 2, bar_h + 2), kBlack,
                 1);
-  const auto ticks =
-      NiceTicks(map.value_min, map.value_max, std::max(2, bar_h / 40));
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : range;
-  for (double t : ticks) {
+  for (const auto& [t, label] :
+       ColourBarTicks(map.value_min, map.value_max, bar_h)) {
     const int y =
         y0 + bar_h -
         static_cast<int>(std::lround((t - map.value_min) / range * bar_h));
     cv::line(img, {bar_x + bar_w, y}, {bar_x + bar_w + 4, y}, kBlack, 1);
-    PutText(img, FormatTick(t, step), {bar_x + bar_w + 7, y}, kFontScale, 0.0,
-            0.5);
+    PutText(img, label, {bar_x + bar_w + 7, y}, kFontScale, 0.0, 0.5);
   }
   PutText(img, map.unit_label, {bar_x + bar_w / 2, y0 + bar_h + 10}, kFontScale,
           0.5, 1.0);
   return img;
+}
+
+cv::Scalar CurveColor(std::size_t index) {
+  // Matplotlib's "tab10" less its olive and cyan, which read poorly on white.
+  static const std::array<cv::Scalar, 8> kColours = {
+      cv::Scalar(180, 119, 31),  cv::Scalar(14, 127, 255),
+      cv::Scalar(44, 160, 44),   cv::Scalar(40, 39, 214),
+      cv::Scalar(189, 103, 148), cv::Scalar(75, 86, 140),
+      cv::Scalar(194, 119, 227), cv::Scalar(127, 127, 127)};
+  return kColours[index % kColours.size()];
 }
 
 cv::Mat RenderLinePlot(const LinePlot& plot) {
@@ -275,8 +390,22 @@ cv::Mat RenderLinePlot(const LinePlot& plot) {
   const double pad = 0.05 * (y1 - y0);
   y0 -= pad;
   y1 += pad;
-  const int left = 80, right = 20, top = 40, bottom = 60;
+  // The legend goes right of the axes, outside them: inside, it hid the
+  // data it named.
+  int legend_w = 0;
+  for (const Curve& c : plot.curves) {
+    int baseline = 0;
+    legend_w =
+        std::max(legend_w, TextSize(c.name, kFontScale, &baseline).width);
+  }
+  legend_w += 42;  // the colour swatch and the margins
+  constexpr int kLegendGap = 12;
+  const int left = 80, right = kLegendGap + legend_w + 8, top = 40, bottom = 60;
   const int w = plot.width_px - left - right, h = plot.height_px - top - bottom;
+  Require(w >= 100, "width_px",
+          "width_px = " + std::to_string(plot.width_px) +
+              " leaves the axes under 100 px beside a legend " +
+              std::to_string(legend_w) + " px wide");
   cv::Mat img(plot.height_px, plot.width_px, CV_8UC3, kWhite);
   auto to_px = [&](double x, double y) {
     return cv::Point(
@@ -301,15 +430,10 @@ cv::Mat RenderLinePlot(const LinePlot& plot) {
     PutText(img, FormatTick(t, ys), {left - 8, p.y}, kFontScale, 1.0, 0.5);
   }
   cv::rectangle(img, cv::Rect(left, top, w + 1, h + 1), kBlack, 1);
-  static const std::array<cv::Scalar, 8> kColours = {
-      cv::Scalar(180, 119, 31),  cv::Scalar(14, 127, 255),
-      cv::Scalar(44, 160, 44),   cv::Scalar(40, 39, 214),
-      cv::Scalar(189, 103, 148), cv::Scalar(75, 86, 140),
-      cv::Scalar(194, 119, 227), cv::Scalar(127, 127, 127)};
   cv::Mat canvas = img(cv::Rect(left, top, w + 1, h + 1));
   for (std::size_t i = 0; i < plot.curves.size(); ++i) {
     const Curve& c = plot.curves[i];
-    const cv::Scalar colour = kColours[i % kColours.size()];
+    const cv::Scalar colour = CurveColor(i);
     for (std::size_t k = 1; k < c.x.size(); ++k) {
       if (!std::isfinite(c.x[k - 1] + c.y[k - 1] + c.x[k] + c.y[k])) continue;
       const cv::Point a = to_px(c.x[k - 1], c.y[k - 1]) - cv::Point(left, top);
@@ -317,22 +441,12 @@ cv::Mat RenderLinePlot(const LinePlot& plot) {
       cv::line(canvas, a, b, colour, 2, cv::LINE_AA);
     }
   }
-  // Legend, top right inside the axes.
-  int legend_w = 0;
-  for (const Curve& c : plot.curves) {
-    int baseline = 0;
-    legend_w = std::max(
-        legend_w,
-        cv::getTextSize(c.name, kFont, kFontScale, 1, &baseline).width);
-  }
-  const int lx = left + w - legend_w - 50, ly = top + 10;
+  const int lx = left + w + kLegendGap, ly = top;
   const int lh = 18 * static_cast<int>(plot.curves.size()) + 6;
-  cv::rectangle(img, cv::Rect(lx, ly, legend_w + 42, lh), kWhite, cv::FILLED);
-  cv::rectangle(img, cv::Rect(lx, ly, legend_w + 42, lh), kBlack, 1);
+  cv::rectangle(img, cv::Rect(lx, ly, legend_w, lh), kBlack, 1);
   for (std::size_t i = 0; i < plot.curves.size(); ++i) {
     const int y = ly + 12 + 18 * static_cast<int>(i);
-    cv::line(img, {lx + 6, y}, {lx + 30, y}, kColours[i % kColours.size()], 2,
-             cv::LINE_AA);
+    cv::line(img, {lx + 6, y}, {lx + 30, y}, CurveColor(i), 2, cv::LINE_AA);
     PutText(img, plot.curves[i].name, {lx + 36, y}, kFontScale, 0.0, 0.5);
   }
   PutText(img, plot.x_label, {left + w / 2, top + h + 32}, kFontScale, 0.5,
@@ -340,6 +454,21 @@ cv::Mat RenderLinePlot(const LinePlot& plot) {
   PutVerticalText(img, plot.y_label, {16, top + h / 2});
   PutText(img, plot.title, {left + w / 2, 14}, kTitleScale, 0.5, 1.0);
   return img;
+}
+
+cv::Mat RenderLinePanels(std::span<const LinePlot> panels) {
+  Require(!panels.empty(), "panels", "a stack of plots needs at least one");
+  for (std::size_t i = 1; i < panels.size(); ++i) {
+    Require(panels[i].width_px == panels[0].width_px, "panels",
+            "panels[" + std::to_string(i) + "] is " +
+                std::to_string(panels[i].width_px) + " px wide, panels[0] " +
+                std::to_string(panels[0].width_px));
+  }
+  std::vector<cv::Mat> images;
+  for (const LinePlot& panel : panels) images.push_back(RenderLinePlot(panel));
+  cv::Mat stacked;
+  cv::vconcat(images, stacked);
+  return stacked;
 }
 
 std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {

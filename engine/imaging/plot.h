@@ -5,6 +5,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace utcell::imaging {
@@ -43,7 +44,9 @@ struct HeatMap {
 };
 
 /// Renders the heat map with mm axes (ticks and labels), a colour bar with its
-/// unit and the title, on white. The data region keeps the mm aspect ratio (one
+/// unit and the title, on white; the colour bar is ticked at both of its ends
+/// (ColourBarTicks). Text may hold "µ" (drawn, though the fonts have no such
+/// glyph). The data region keeps the mm aspect ratio (one
 /// pixel is the same number of mm along x and y); a title wider than the
 /// picture widens it on the right. Throws
 /// InvalidArgument("rows"/"cols"/"values"/
@@ -68,16 +71,39 @@ struct LinePlot {
   int height_px = 500;
 };
 
-/// Renders the curves with labelled, ticked axes and a legend (curve colours
-/// from a fixed qualitative set). Axis ranges are the data's, padded 5 % in y.
-/// Throws InvalidArgument("curves"...) for no curve, a length mismatch or no
-/// finite point; ("width_px"/"height_px") below 200 px.
+/// Colour (BGR) of the curve `index` of a line plot: 8 distinct colours, then
+/// again from the first.
+cv::Scalar CurveColor(std::size_t index);
+
+/// Renders the curves with labelled, ticked axes and a legend right of the
+/// axes, outside them (curve i in CurveColor(i): up to 8 curves have distinct
+/// colours). Axis ranges are the data's, padded 5 % in y. Text may hold "µ"
+/// (drawn, though the fonts have no such glyph). Throws
+/// InvalidArgument("curves"...) for no curve, a length mismatch or no finite
+/// point; ("width_px"/"height_px") below 200 px, or for a width that leaves
+/// the axes under 100 px beside the legend.
 cv::Mat RenderLinePlot(const LinePlot& plot);
+
+/// RenderLinePlot of each panel, stacked top to bottom in one image (e.g. one
+/// panel per robot). Throws InvalidArgument("panels") for none or panels of
+/// different width_px, and what RenderLinePlot throws.
+cv::Mat RenderLinePanels(std::span<const LinePlot> panels);
 
 /// PNG encoding of an 8-bit BGR image. Throws InvalidArgument("image") for an
 /// empty one.
 std::vector<std::uint8_t> EncodePng(const cv::Mat& image);
 std::string EncodePngString(const cv::Mat& image);
+
+/// The ticks of a colour bar `bar_px` pixels long for values lo … hi, with
+/// their labels, from lo up: both ends, whatever their values (a reader
+/// compares colours with the range's ends, and a dB C-scan's range rarely ends
+/// on a nice number), and the NiceTicks between them that lie at least
+/// kMinTickGapPx from an end (nearer, their labels would overlap). Empty when
+/// hi <= lo or bar_px < 1.
+std::vector<std::pair<double, std::string>> ColourBarTicks(double lo, double hi,
+                                                           int bar_px);
+/// Pixels between the centres of two tick labels of a colour bar.
+inline constexpr int kMinTickGapPx = 14;
 
 /// "Nice" axis ticks (steps of 1, 2 or 5 × 10^k) covering [lo, hi], about
 /// `target` of them. Empty when hi <= lo.

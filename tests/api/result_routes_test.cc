@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 
 #include "api/trajectory_codec.h"
 #include "api_test_support.h"
+#include "engine/imaging/plot.h"
 #include "engine/kinematics/opw.h"
 #include "engine/kinematics/staubli.h"
 #include "storage/artifact_repository.h"
@@ -16,9 +18,22 @@ namespace {
 
 using testing::Body;
 
+// The size of joints.png with `robots` panels: RenderLinePanels of that many
+// plots of the route's size.
+cv::Size RenderedPanels(int robots) {
+  std::vector<imaging::LinePlot> panels(robots);
+  for (auto& p : panels) {
+    p.height_px = 400;
+    p.curves.push_back({"J1", {0, 1}, {0, 1}});
+  }
+  return imaging::RenderLinePanels(panels).size();
+}
+
 class ResultRoutes : public ::testing::Test {
  protected:
-  std::string Job(bool finished, bool robots) {
+  // A plan job; with `robots` a master arm's joints, with `slave` a slave's
+  // too.
+  std::string Job(bool finished, bool robots, bool slave = false) {
     storage::JobRepository jobs(api_.db);
     auto job = jobs.Insert({.mode = "plan", .request_json = "{}"});
     if (finished) {
@@ -41,6 +56,11 @@ class ResultRoutes : public ::testing::Test {
         for (int i = 0; i < 4; ++i)
           r.joints_rad.push_back({0.1 * i, 0.2, 0.3, 0.4, 0.5, 0.6});
         t.robots.push_back(r);
+        if (slave) {
+          r.role = "slave";
+          for (auto& q : r.joints_rad) q[0] = -q[0];
+          t.robots.push_back(r);
+        }
       }
       storage::ArtifactRepository artifacts(api_.db);
       artifacts.Put(job.id, "trajectory.bin", "application/octet-stream",
@@ -125,12 +145,44 @@ TEST_F(ResultRoutes, JointsPngIsRenderedOnceAndCached) {
   std::vector<uchar> bytes(r.body.begin(), r.body.end());
   cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
   EXPECT_GT(image.cols, 200);
+  // One panel: the master's alone.
+  EXPECT_EQ(image.size(), RenderedPanels(1));
   std::string etag(r.Header("ETag"));
   Request again;
   again.method = "GET";
   again.path = "/api/v1/jobs/" + id + "/joints.png";
   again.headers.insert_or_assign("If-None-Match", etag);
   EXPECT_EQ(api_.router->Dispatch(again).status, 304);
+}
+
+// One panel per robot, each with its six joints in six colours.
+TEST_F(ResultRoutes, JointsPngHasOnePanelPerRobot) {
+  std::string id = Job(true, true, /*slave=*/true);
+  auto r = api_.Call("GET", "/api/v1/jobs/" + id + "/joints.png");
+  ASSERT_EQ(r.status, 200) << r.body;
+  std::vector<uchar> bytes(r.body.begin(), r.body.end());
+  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  ASSERT_EQ(image.size(), RenderedPanels(2));
+  const int panel_h = image.rows / 2;
+  for (int panel = 0; panel < 2; ++panel) {
+    std::set<std::size_t> colours;
+    const cv::Mat half =
+        image(cv::Rect(0, panel * panel_h, image.cols, panel_h));
+    for (std::size_t j = 0; j < 6; ++j) {
+      const cv::Scalar c = imaging::CurveColor(j);
+      const cv::Vec3b want(static_cast<uchar>(c[0]), static_cast<uchar>(c[1]),
+                           static_cast<uchar>(c[2]));
+      for (int y = 0; y < half.rows && !colours.contains(j); ++y) {
+        for (int x = 0; x < half.cols; ++x) {
+          if (half.at<cv::Vec3b>(y, x) == want) {
+            colours.insert(j);
+            break;
+          }
+        }
+      }
+    }
+    EXPECT_EQ(colours.size(), 6u) << "panel " << panel;
+  }
 }
 
 }  // namespace

@@ -259,6 +259,10 @@ TEST(CscanTest, ColourRangesFollowTheQuantity) {
   EXPECT_THROW(CscanColorRange(c, bad), InvalidArgument);
   EXPECT_STREQ(QuantityName(Quantity::kTimeOfFlightUs), "tof");
   EXPECT_STREQ(QuantityUnit(Quantity::kAmplitudePercentFsh), "% FSH");
+  // JSON and CSV say "us"; a picture says "µs".
+  EXPECT_STREQ(QuantityUnit(Quantity::kTimeOfFlightUs), "us");
+  EXPECT_STREQ(QuantityUnitLabel(Quantity::kTimeOfFlightUs), "\u00b5s");
+  EXPECT_STREQ(QuantityUnitLabel(Quantity::kAmplitudeDb), "dB");
 }
 
 TEST(CscanTest, PngDecodesWithTheGridsAspectAxesAndColourBar) {

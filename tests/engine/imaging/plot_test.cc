@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 #include <vector>
 
 #include "engine/geometry/errors.h"
@@ -193,6 +194,171 @@ TEST(PlotTest, LinePlotDrawsCurvesAxesAndLegend) {
   plot.curves[0].y.pop_back();
   EXPECT_THROW(RenderLinePlot(plot), InvalidArgument);
   EXPECT_THROW(RenderLinePlot(LinePlot{}), InvalidArgument);
+}
+
+// The heat map of HeatMapDecodesWithTrueAspectAndDecorations' layout: data
+// 600 × 300 px at (80, 50), colour bar 18 px wide at x = 705, 300 px tall.
+HeatMap BarTestMap(const std::vector<double>& values) {
+  HeatMap map;
+  map.rows = 2;
+  map.cols = 4;
+  map.values = values;
+  map.x_max_mm = 200.0;
+  map.y_max_mm = 100.0;
+  map.data_width_px = 600;
+  map.title = "tof";
+  return map;
+}
+constexpr int kBarX = 80 + 600 + 25, kBarW = 18, kBarTop = 50, kBarH = 300;
+
+TEST(PlotTest, AMicroSignIsDrawnAsAuWithADescender) {
+  const std::vector<double> values(8, 0.5);
+  HeatMap map = BarTestMap(values);
+  map.unit_label = "us";
+  const cv::Mat us = RenderHeatMap(map);
+  map.unit_label = "\u00b5s";
+  const cv::Mat micro = RenderHeatMap(map);
+  map.unit_label = "\u03bcs";  // the Greek letter: the same picture
+  EXPECT_EQ(cv::norm(RenderHeatMap(map), micro, cv::NORM_INF), 0.0);
+  ASSERT_EQ(us.size(), micro.size());
+  // The two differ only by ink the µ adds, under the colour bar, and that ink
+  // reaches below the lowest ink of "us": the descender.
+  const cv::Rect label(kBarX - 20, kBarTop + kBarH + 8, kBarW + 40, 24);
+  int added = 0, lowest_added = -1, lowest_us = -1;
+  for (int y = 0; y < us.rows; ++y) {
+    for (int x = 0; x < us.cols; ++x) {
+      const bool in_label = label.contains({x, y});
+      if (in_label && us.at<cv::Vec3b>(y, x) != cv::Vec3b(255, 255, 255))
+        lowest_us = y;
+      if (us.at<cv::Vec3b>(y, x) == micro.at<cv::Vec3b>(y, x)) continue;
+      EXPECT_TRUE(in_label) << x << ", " << y;
+      EXPECT_LT(micro.at<cv::Vec3b>(y, x)[0], us.at<cv::Vec3b>(y, x)[0]);
+      ++added;
+      lowest_added = y;
+    }
+  }
+  EXPECT_GE(added, 3);
+  EXPECT_GE(lowest_added, lowest_us + 2);
+}
+
+TEST(PlotTest, ColourBarTicksIncludeBothEnds) {
+  // A dB C-scan's range: its maximum down 20 dB.
+  auto ticks = ColourBarTicks(-16.8, 3.2, 300);
+  ASSERT_GE(ticks.size(), 4u);
+  EXPECT_EQ(ticks.front(), std::make_pair(-16.8, std::string("-16.8")));
+  EXPECT_EQ(ticks.back(), std::make_pair(3.2, std::string("3.2")));
+  std::vector<std::string> inner;
+  for (std::size_t i = 1; i + 1 < ticks.size(); ++i) {
+    inner.push_back(ticks[i].second);
+    EXPECT_GT(ticks[i].first, ticks[i - 1].first);
+  }
+  EXPECT_EQ(inner, (std::vector<std::string>{"-15", "-10", "-5", "0"}));
+  // Ends on nice values read as ticks, once each.
+  ticks = ColourBarTicks(-20.0, 0.0, 300);
+  EXPECT_EQ(ticks.front().second, "-20");
+  EXPECT_EQ(ticks.back().second, "0");
+  EXPECT_EQ(ticks.size(), 5u);  // -20 -15 -10 -5 0
+  // A nice tick nearer an end than kMinTickGapPx gives way to the end.
+  ticks = ColourBarTicks(0.0, 10.2, 100);  // 0.2 × 9.8 px from 10
+  EXPECT_EQ(ticks.back().second, "10.2");
+  EXPECT_NE(ticks[ticks.size() - 2].second, "10");
+  EXPECT_TRUE(ColourBarTicks(1.0, 1.0, 300).empty());
+}
+
+// Beside the colour bar's top end (at y = kBarTop) a tick and its label are
+// drawn although the range ends between nice values; so at the bottom end.
+TEST(PlotTest, TheColourBarIsLabelledAtBothEnds) {
+  const std::vector<double> values(8, -5.0);
+  HeatMap map = BarTestMap(values);
+  map.value_min = -16.8;
+  map.value_max = 3.2;  // nearest nice ticks 48 px and 27 px inside the ends
+  const cv::Mat img = RenderHeatMap(map);
+  const int label_x = kBarX + kBarW + 6;
+  EXPECT_TRUE(HasNonWhite(img, cv::Rect(label_x, kBarTop - 5, 40, 11)));
+  EXPECT_TRUE(HasNonWhite(img, cv::Rect(label_x, kBarTop + kBarH - 5, 40, 11)));
+  // The tick marks themselves, at the ends' rows.
+  EXPECT_EQ(img.at<cv::Vec3b>(kBarTop, kBarX + kBarW + 2), cv::Vec3b(0, 0, 0));
+  EXPECT_EQ(img.at<cv::Vec3b>(kBarTop + kBarH, kBarX + kBarW + 2),
+            cv::Vec3b(0, 0, 0));
+}
+
+TEST(PlotTest, CurveColoursAreDistinctForEightCurves) {
+  for (std::size_t i = 0; i < 8; ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      EXPECT_GT(cv::norm(CurveColor(i) - CurveColor(j)), 60.0) << i << j;
+    }
+    EXPECT_NE(CurveColor(i), cv::Scalar(255, 255, 255));
+  }
+  EXPECT_EQ(CurveColor(8), CurveColor(0));
+}
+
+LinePlot SixJoints(const std::string& title) {
+  LinePlot plot;
+  plot.title = title;
+  plot.x_label = "point index";
+  plot.y_label = "joint angle (deg)";
+  plot.height_px = 400;
+  for (int j = 0; j < 6; ++j) {
+    Curve c;
+    c.name = {'J', static_cast<char>('1' + j)};
+    for (int i = 0; i <= 200; ++i) {
+      c.x.push_back(i);
+      c.y.push_back(40.0 * j + 30.0 * std::sin(0.03 * i + j));
+    }
+    plot.curves.push_back(c);
+  }
+  return plot;
+}
+
+// The x of the axes' right edge: the rightmost column black over most of the
+// rows top … bottom (the curves cross it here and there).
+int AxesRight(const cv::Mat& img, int top, int bottom) {
+  for (int x = img.cols - 1; x >= 0; --x) {
+    int black = 0;
+    for (int y = top; y < bottom; ++y)
+      black += img.at<cv::Vec3b>(y, x) == cv::Vec3b(0, 0, 0);
+    if (black > (bottom - top) * 3 / 4) return x;
+  }
+  return -1;
+}
+
+TEST(PlotTest, TheLegendIsRightOfTheAxesNotOverTheData) {
+  const cv::Mat img = RenderLinePlot(SixJoints("six"));
+  const int right = AxesRight(img, 45, 335);
+  ASSERT_GT(right, 600);
+  ASSERT_LT(right, img.cols - 40);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const cv::Vec3b colour(static_cast<uchar>(CurveColor(i)[0]),
+                           static_cast<uchar>(CurveColor(i)[1]),
+                           static_cast<uchar>(CurveColor(i)[2]));
+    int inside = 0, legend = 0;
+    for (int y = 0; y < img.rows; ++y) {
+      for (int x = 0; x < img.cols; ++x) {
+        if (img.at<cv::Vec3b>(y, x) != colour) continue;
+        (x > right ? legend : inside) += 1;
+      }
+    }
+    EXPECT_GT(inside, 100) << "curve " << i;  // its curve, in the axes
+    EXPECT_GT(legend, 20) << "curve " << i;   // its swatch, outside them
+  }
+}
+
+TEST(PlotTest, PanelsStackOnePlotPerPanel) {
+  const std::vector<LinePlot> panels = {SixJoints("master"),
+                                        SixJoints("slave")};
+  const cv::Mat img = RenderLinePanels(panels);
+  EXPECT_EQ(img.cols, 900);
+  EXPECT_EQ(img.rows, 800);
+  // Each half is its own plot: its axes and the six curves in it.
+  for (int half = 0; half < 2; ++half) {
+    const cv::Mat panel = img(cv::Rect(0, 400 * half, 900, 400));
+    EXPECT_EQ(cv::norm(panel, RenderLinePlot(panels[half]), cv::NORM_INF), 0.0);
+    EXPECT_GT(AxesRight(panel, 45, 335), 600) << half;
+  }
+  std::vector<LinePlot> uneven = panels;
+  uneven[1].width_px = 800;
+  EXPECT_THROW(RenderLinePanels(uneven), InvalidArgument);
+  EXPECT_THROW(RenderLinePanels({}), InvalidArgument);
 }
 
 }  // namespace
