@@ -8,6 +8,7 @@
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "engine/imaging/plot.h"
+#include "engine/imaging/png.h"
 #include "engine/kinematics/opw.h"
 #include "engine/kinematics/staubli.h"
 #include "storage/artifact_repository.h"

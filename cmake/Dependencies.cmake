@@ -14,15 +14,18 @@ target_include_directories(utcell_xxhash SYSTEM INTERFACE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(utcell_xxhash INTERFACE ${XXHASH_LIBRARY})
 
 # Debian ships OpenCV's CMake package only with the meta package libopencv-dev; the
-# build uses just core, imgproc and imgcodecs, so it finds those modules directly.
+# build uses just core and imgproc, so it finds those modules directly. PNGs are
+# written with libpng (engine/imaging/png.h): OpenCV's imgcodecs would bring GDAL and
+# its kin into the runtime image.
 find_path(OpenCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(module core imgproc imgcodecs)
+foreach(module core imgproc)
   find_library(OpenCV_${module}_LIBRARY opencv_${module} REQUIRED)
 endforeach()
 add_library(utcell_opencv INTERFACE)
 target_include_directories(utcell_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
-target_link_libraries(utcell_opencv INTERFACE ${OpenCV_imgcodecs_LIBRARY}
-                      ${OpenCV_imgproc_LIBRARY} ${OpenCV_core_LIBRARY})
+target_link_libraries(utcell_opencv INTERFACE ${OpenCV_imgproc_LIBRARY}
+                      ${OpenCV_core_LIBRARY})
+find_package(PNG 1.6 REQUIRED)  # libpng-dev
 
 if(UTCELL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -1,6 +1,7 @@
 # utcell-server image. Build from the repository root (see docker/README.md):
 #   podman --cgroup-manager=cgroupfs build --isolation chroot --network host --pull=never \
-#          -f docker/Dockerfile -t utcell .
+#          --format docker -f docker/Dockerfile -t utcell .
+# (--format docker: podman's default OCI format has no HEALTHCHECK and drops it.)
 #   docker build -f docker/Dockerfile -t utcell .
 # Stage 1 builds the release preset and runs the whole test suite; stage 2 holds only the
 # server, its shared libraries and curl, and smoke-tests the server before it is tagged.

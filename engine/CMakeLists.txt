@@ -11,7 +11,7 @@ utcell_module(utcell_engine_welds DIR engine/welds
 utcell_module(utcell_engine_cell DIR engine/cell
               DEPS utcell_engine_kinematics utcell_engine_planning utcell_engine_parts)
 utcell_module(utcell_engine_imaging DIR engine/imaging
-              DEPS utcell_engine_ultrasound utcell_engine_parts utcell_opencv)
+              DEPS utcell_engine_ultrasound utcell_engine_parts utcell_opencv PNG::PNG)
 
 add_library(utcell_engine INTERFACE)
 target_link_libraries(utcell_engine INTERFACE

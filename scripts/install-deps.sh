@@ -7,14 +7,14 @@
 set -euo pipefail
 
 build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev
-       libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+       libopencv-core-dev libopencv-imgproc-dev libpng-dev
        libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
 # clang, so named here) for the bounded fuzz step of scripts/test.sh.
 test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev)
 bench_extra=(nginx-light wrk procps jq)
-runtime=(libsqlite3-0 libzstd1 libxxhash0 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406
+runtime=(libsqlite3-0 libzstd1 libxxhash0 libopencv-core406 libopencv-imgproc406 libpng16-16
          libprometheus-cpp-core1.0 curl)
 
 want=()

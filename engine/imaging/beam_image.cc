@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 

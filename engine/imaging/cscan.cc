@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 namespace {

@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -469,21 +468,6 @@ cv::Mat RenderLinePanels(std::span<const LinePlot> panels) {
   cv::Mat stacked;
   cv::vconcat(images, stacked);
   return stacked;
-}
-
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
-  Require(!image.empty(), "image", "cannot encode an empty image");
-  std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", image, png)) {
-    throw InvalidArgument(
-        "image", "PNG encoding failed (expects 8-bit 1 or 3 channels)");
-  }
-  return png;
-}
-
-std::string EncodePngString(const cv::Mat& image) {
-  const std::vector<std::uint8_t> png = EncodePng(image);
-  return std::string(png.begin(), png.end());
 }
 
 }  // namespace utcell::imaging

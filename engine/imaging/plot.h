@@ -89,11 +89,6 @@ cv::Mat RenderLinePlot(const LinePlot& plot);
 /// different width_px, and what RenderLinePlot throws.
 cv::Mat RenderLinePanels(std::span<const LinePlot> panels);
 
-/// PNG encoding of an 8-bit BGR image. Throws InvalidArgument("image") for an
-/// empty one.
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image);
-std::string EncodePngString(const cv::Mat& image);
-
 /// The ticks of a colour bar `bar_px` pixels long for values lo … hi, with
 /// their labels, from lo up: both ends, whatever their values (a reader
 /// compares colours with the range's ends, and a dB C-scan's range rarely ends

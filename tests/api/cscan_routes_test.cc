@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 
 #include "api/cscan_json.h"
 #include "api/part_json.h"
+#include "engine/imaging/png.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/part_repository.h"
@@ -88,7 +88,7 @@ TEST_F(CscanRoutesTest, ThePngIsRenderedOnceAndThenServedWithItsEtag) {
   ASSERT_EQ(first.status, 200) << first.body;
   EXPECT_EQ(first.content_type, "image/png");
   const std::vector<uchar> bytes(first.body.begin(), first.body.end());
-  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  const cv::Mat image = imaging::DecodePng(bytes);
   ASSERT_FALSE(image.empty());
   EXPECT_GT(image.cols, 400);
   ASSERT_TRUE(artifacts_.Stat(job_.id, "cscan.png"));

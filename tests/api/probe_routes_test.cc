@@ -4,12 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
 #include "api/openapi.h"
 #include "api/routes.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::api {
 namespace {
@@ -205,7 +205,7 @@ TEST(ProbeRoutes, PictureIsAPngWithCachingAndConditionalGet) {
   EXPECT_EQ(etag.back(), '"');
 
   std::vector<uchar> bytes(r.body.begin(), r.body.end());
-  cv::Mat img = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  cv::Mat img = imaging::DecodePng(bytes);
   ASSERT_FALSE(img.empty());
   // 600 px of data (z spans the longer side) plus axes and colour bar.
   EXPECT_GT(img.cols, 600);
@@ -273,7 +273,7 @@ TEST(ProbeRoutes, PictureParametersAreValidated) {
                              "&half_width_mm=40&width=300");
   EXPECT_EQ(viridis.status, 200) << viridis.body;
   std::vector<uchar> bytes(viridis.body.begin(), viridis.body.end());
-  EXPECT_FALSE(cv::imdecode(bytes, cv::IMREAD_COLOR).empty());
+  EXPECT_FALSE(imaging::DecodePng(bytes).empty());
 }
 
 TEST(ProbeRoutes, IfNoneMatchParsing) {

@@ -2,12 +2,12 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 
 #include "api/trajectory_codec.h"
 #include "api_test_support.h"
 #include "engine/imaging/plot.h"
+#include "engine/imaging/png.h"
 #include "engine/kinematics/opw.h"
 #include "engine/kinematics/staubli.h"
 #include "storage/artifact_repository.h"
@@ -143,7 +143,7 @@ TEST_F(ResultRoutes, JointsPngIsRenderedOnceAndCached) {
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.content_type, "image/png");
   std::vector<uchar> bytes(r.body.begin(), r.body.end());
-  cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  cv::Mat image = imaging::DecodePng(bytes);
   EXPECT_GT(image.cols, 200);
   // One panel: the master's alone.
   EXPECT_EQ(image.size(), RenderedPanels(1));
@@ -161,7 +161,7 @@ TEST_F(ResultRoutes, JointsPngHasOnePanelPerRobot) {
   auto r = api_.Call("GET", "/api/v1/jobs/" + id + "/joints.png");
   ASSERT_EQ(r.status, 200) << r.body;
   std::vector<uchar> bytes(r.body.begin(), r.body.end());
-  const cv::Mat image = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  const cv::Mat image = imaging::DecodePng(bytes);
   ASSERT_EQ(image.size(), RenderedPanels(2));
   const int panel_h = image.rows / 2;
   for (int panel = 0; panel < 2; ++panel) {

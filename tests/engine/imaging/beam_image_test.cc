@@ -2,9 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 namespace {
@@ -40,7 +39,7 @@ TEST(BeamImageTest, FieldPeaksNearTheLastMaximumOnAxis) {
 
 TEST(BeamImageTest, PngDecodesWithMmAspect) {
   const std::vector<std::uint8_t> png = BeamFieldPng(PaperSpec());
-  const cv::Mat img = cv::imdecode(png, cv::IMREAD_COLOR);
+  const cv::Mat img = DecodePng(png);
   ASSERT_FALSE(img.empty());
   // 145 mm × 30 mm at 900 px: data region 900 × 186 px, plus margins.
   EXPECT_EQ(img.cols, 80 + 900 + 110);

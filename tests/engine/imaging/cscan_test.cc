@@ -6,7 +6,6 @@
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 namespace {
@@ -277,7 +277,7 @@ TEST(CscanTest, PngDecodesWithTheGridsAspectAxesAndColourBar) {
   o.job = "job 42";
   o.data_width_px = 700;
   const std::vector<std::uint8_t> png = CscanPng(c, o);
-  const cv::Mat img = cv::imdecode(png, cv::IMREAD_COLOR);
+  const cv::Mat img = DecodePng(png);
   ASSERT_FALSE(img.empty());
   const cv::Vec3b mid = PaletteColor(Palette::kPaper, 0.5);
   cv::Mat mask(img.rows, img.cols, CV_8U, cv::Scalar(0));

@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 namespace {
@@ -80,7 +80,7 @@ TEST(PlotTest, HeatMapDecodesWithTrueAspectAndDecorations) {
   map.data_width_px = 600;
   const cv::Mat img = RenderHeatMap(map);
   const std::vector<std::uint8_t> png = EncodePng(img);
-  const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_COLOR);
+  const cv::Mat decoded = DecodePng(png);
   ASSERT_FALSE(decoded.empty());
   EXPECT_EQ(decoded.cols, img.cols);
   EXPECT_EQ(decoded.rows, img.rows);
@@ -108,7 +108,6 @@ TEST(PlotTest, HeatMapDecodesWithTrueAspectAndDecorations) {
   const cv::Vec3b bar_bottom = decoded.at<cv::Vec3b>(50 + 297, 80 + 600 + 34);
   EXPECT_GT(bar_top[0], bar_top[2]);
   EXPECT_GT(bar_bottom[2], bar_bottom[0]);
-  EXPECT_FALSE(EncodePngString(img).empty());
 }
 
 // A region much taller than wide (a tube's C-scan over 60 mm of its length,
@@ -156,7 +155,6 @@ TEST(PlotTest, HeatMapRejectsBadInput) {
   map.x_max_mm = 1.0;
   map.value_max = map.value_min;
   EXPECT_THROW(RenderHeatMap(map), InvalidArgument);
-  EXPECT_THROW(EncodePng(cv::Mat()), InvalidArgument);
 }
 
 TEST(PlotTest, LinePlotDrawsCurvesAxesAndLegend) {
@@ -174,7 +172,7 @@ TEST(PlotTest, LinePlotDrawsCurvesAxesAndLegend) {
     plot.curves.push_back(c);
   }
   const cv::Mat img = RenderLinePlot(plot);
-  const cv::Mat decoded = cv::imdecode(EncodePng(img), cv::IMREAD_COLOR);
+  const cv::Mat decoded = DecodePng(EncodePng(img));
   ASSERT_FALSE(decoded.empty());
   EXPECT_EQ(decoded.cols, 900);
   EXPECT_EQ(decoded.rows, 500);
