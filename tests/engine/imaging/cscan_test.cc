@@ -6,7 +6,6 @@
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "engine/geometry/errors.h"
+#include "engine/imaging/png.h"
 
 namespace utcell::imaging {
 namespace {
@@ -259,6 +259,10 @@ TEST(CscanTest, ColourRangesFollowTheQuantity) {
   EXPECT_THROW(CscanColorRange(c, bad), InvalidArgument);
   EXPECT_STREQ(QuantityName(Quantity::kTimeOfFlightUs), "tof");
   EXPECT_STREQ(QuantityUnit(Quantity::kAmplitudePercentFsh), "% FSH");
+  // JSON and CSV say "us"; a picture says "µs".
+  EXPECT_STREQ(QuantityUnit(Quantity::kTimeOfFlightUs), "us");
+  EXPECT_STREQ(QuantityUnitLabel(Quantity::kTimeOfFlightUs), "\u00b5s");
+  EXPECT_STREQ(QuantityUnitLabel(Quantity::kAmplitudeDb), "dB");
 }
 
 TEST(CscanTest, PngDecodesWithTheGridsAspectAxesAndColourBar) {
@@ -273,7 +277,7 @@ TEST(CscanTest, PngDecodesWithTheGridsAspectAxesAndColourBar) {
   o.job = "job 42";
   o.data_width_px = 700;
   const std::vector<std::uint8_t> png = CscanPng(c, o);
-  const cv::Mat img = cv::imdecode(png, cv::IMREAD_COLOR);
+  const cv::Mat img = DecodePng(png);
   ASSERT_FALSE(img.empty());
   const cv::Vec3b mid = PaletteColor(Palette::kPaper, 0.5);
   cv::Mat mask(img.rows, img.cols, CV_8U, cv::Scalar(0));
