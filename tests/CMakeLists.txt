@@ -26,3 +26,16 @@ add_test(NAME walkthrough
                  --server $<TARGET_FILE:utcell-server>
                  --readme ${PROJECT_SOURCE_DIR}/README.md --timeout 240)
 set_tests_properties(walkthrough PROPERTIES LABELS integration TIMEOUT 300)
+
+# docs/api.md is the served OpenAPI document rendered (scripts/gen-api-doc.py):
+# it fails when the two have drifted apart (regenerate it, as its header says).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME api_doc_is_current
+           COMMAND bash -c "set -euo pipefail; out=$(mktemp); trap 'rm -f $out' EXIT; \
+\"$1\" \"$2\" --server \"$3\" -o \"$out\"; diff -u \"$4\" \"$out\""
+                   check ${Python3_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR}/scripts/gen-api-doc.py
+                   $<TARGET_FILE:utcell-server> ${PROJECT_SOURCE_DIR}/docs/api.md)
+  set_tests_properties(api_doc_is_current PROPERTIES LABELS integration TIMEOUT 120)
+endif()
