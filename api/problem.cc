@@ -221,4 +221,15 @@ Response MapException(std::exception_ptr error, std::string_view instance,
   }
 }
 
+nlohmann::json JobProblem(const std::string& stage, std::string detail,
+                          nlohmann::json extra) {
+  nlohmann::json p =
+      extra.is_object() ? std::move(extra) : nlohmann::json::object();
+  p["type"] = "about:blank";
+  p["title"] = stage + " failed";
+  p["stage"] = stage;
+  p["detail"] = std::move(detail);
+  return p;
+}
+
 }  // namespace utcell::api

@@ -70,6 +70,14 @@ Response ProblemResponse(const ApiError& error, std::string_view instance = {});
 Response ProblemResponse(int status, std::string detail,
                          std::string_view instance = {});
 
+/// The problem object of a failed job (GET /api/v1/jobs/{id} "error"): the
+/// RFC 9457 members type ("about:blank"), title ("STAGE failed") and
+/// detail, the stage that failed ("planning", "cell", "scanning", "imaging",
+/// "queue"), and the members of `extra` (an object; anything else is
+/// ignored), such as the field, the reason or the records stored.
+nlohmann::json JobProblem(const std::string& stage, std::string detail,
+                          nlohmann::json extra = nlohmann::json::object());
+
 /// The one place that turns exceptions escaping a handler into responses:
 /// ApiError as it is; utcell::InvalidArgument / Infeasible → 422 with the field
 /// as a pointer under `pointer_prefix`; nlohmann parse errors → 400 with the

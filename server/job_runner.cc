@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "api/job_json.h"
+#include "api/problem.h"
 #include "storage/database.h"
 #include "storage/scan_file.h"
 #include "storage/scan_repository.h"
@@ -200,14 +201,9 @@ void JobRunner::RunOne(storage::Database& db,
     Publish(job);
     metrics_.JobFinished(job.mode, std::string(storage::ToString(job.state)));
   };
-  auto problem = [](std::string stage, std::string detail,
-                    nlohmann::json extra) {
-    nlohmann::json p = extra.is_object() ? extra : nlohmann::json::object();
-    p["type"] = "about:blank";
-    p["title"] = stage + " failed";
-    p["stage"] = stage;
-    p["detail"] = std::move(detail);
-    return p;
+  const auto problem = [](const std::string& stage, std::string detail,
+                          nlohmann::json extra) {
+    return api::JobProblem(stage, std::move(detail), std::move(extra));
   };
 
   auto mode = modes_.find(job.mode);

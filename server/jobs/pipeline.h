@@ -7,8 +7,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "api/job_spec.h"
+#include "engine/geometry/errors.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"
 
@@ -40,6 +42,31 @@ Spec DecodeStoredJobSpec(const nlohmann::json& stored) {
     return api::DecodeStoredSpec<Spec>(stored);
   } catch (const std::invalid_argument& e) {
     throw StageError("queue", e.what());
+  }
+}
+
+/// Runs `work` as part of `stage`: an engine error (utcell::InvalidArgument,
+/// utcell::Infeasible: a caller's value the engine refused) becomes
+/// StageError(stage) naming its field, with what `on_error` returns (an
+/// object, or null) beside it; `on_error` runs first, so it may also keep
+/// what the stage has done (e.g. commit what was acquired). The one place the
+/// stages map engine errors to a failed job. Returns what `work` returns.
+template <class Work>
+decltype(auto) InStage(
+    const char* stage, Work&& work,
+    const std::function<nlohmann::json()>& on_error = nullptr) {
+  const auto fail = [&](const std::string& what, const std::string& field) {
+    nlohmann::json extra = on_error ? on_error() : nlohmann::json();
+    if (!extra.is_object()) extra = nlohmann::json::object();
+    extra["field"] = field;
+    return StageError(stage, what, std::move(extra));
+  };
+  try {
+    return std::forward<Work>(work)();
+  } catch (const utcell::InvalidArgument& e) {
+    throw fail(e.what(), e.field());
+  } catch (const utcell::Infeasible& e) {
+    throw fail(e.what(), e.field());
   }
 }
 

@@ -189,12 +189,8 @@ namespace {
 void RunWeldPlan(JobContext& context, const nlohmann::json& body) {
   welds::WeldPlanRequest request =
       api::ParseWeldPlanRequest(body, size_t{10} << 20);
-  welds::WeldPlan plan;
-  try {
-    plan = welds::PlanWeld(request);
-  } catch (const utcell::Infeasible& e) {
-    throw StageError("planning", e.what(), {{"field", e.field()}});
-  }
+  const welds::WeldPlan plan =
+      InStage("planning", [&] { return welds::PlanWeld(request); });
   nlohmann::json result = api::WeldPlanJson(plan, request);
   const auto n = static_cast<int64_t>(plan.plan.size());
   nlohmann::json report = {

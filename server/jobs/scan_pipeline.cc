@@ -772,16 +772,12 @@ namespace {
 /// and acoustic model (engine errors are the scanning stage's).
 std::unique_ptr<hw::EmulatedCell> SetUpCell(JobContext& context, ScanPlan& plan,
                                             const api::ScanJobSpec& spec) {
-  try {
+  return InStage("scanning", [&] {
     CellSetup setup = CellConfig(context.db(), context.job().id, plan,
                                  spec.emulation.options);
     return std::make_unique<hw::EmulatedCell>(std::move(setup.config),
                                               std::move(setup.points));
-  } catch (const utcell::InvalidArgument& e) {
-    throw StageError("scanning", e.what(), {{"field", e.field()}});
-  } catch (const utcell::Infeasible& e) {
-    throw StageError("scanning", e.what(), {{"field", e.field()}});
-  }
+  });
 }
 
 /// Where a scan's records go and where it resumes: the job's scan file
@@ -872,17 +868,13 @@ void Acquire(JobContext& context, hw::EmulatedCell& cell, ScanStore& store,
   storage::BackgroundCheckpointer checkpointer(db);
   hw::AcquisitionResult result;
   const std::int64_t rss_before = ResidentBytes();
-  try {
-    result = cell.Run(*clock, sink, options);
-  } catch (const utcell::InvalidArgument& e) {
-    sink.CommitOrRollBack();
-    throw StageError("scanning", e.what(),
-                     {{"field", e.field()}, {"records_stored", sink.stored()}});
-  } catch (const utcell::Infeasible& e) {
-    sink.CommitOrRollBack();
-    throw StageError("scanning", e.what(),
-                     {{"field", e.field()}, {"records_stored", sink.stored()}});
-  }
+  // However the acquisition ends, what it acquired is kept.
+  result = InStage(
+      "scanning", [&] { return cell.Run(*clock, sink, options); },
+      [&] {
+        sink.CommitOrRollBack();
+        return nlohmann::json{{"records_stored", sink.stored()}};
+      });
   sink.Commit();
   if (result.cancelled) throw Stopped();
   if (!result.completed) {
@@ -945,11 +937,9 @@ void ScanPipeline::Run(JobContext& context) {
   storage::Database& db = context.db();
   ApplyQuota(db, options_.max_db_bytes);
   context.SetState(storage::JobState::kImaging);
-  try {
+  InStage("imaging", [&] {
     BuildCscans(db, *store.db, context.job().id, plan, *model, spec.imaging);
-  } catch (const utcell::InvalidArgument& e) {
-    throw StageError("imaging", e.what(), {{"field", e.field()}});
-  }
+  });
 }
 
 }  // namespace utcell::jobs

@@ -89,5 +89,24 @@ TEST(MapException, UnknownExceptionIs500WithoutDetailLeak) {
   EXPECT_EQ(Body(r)["detail"], "internal error");
 }
 
+// A failed job's problem: the stage is its title and a member, the extra
+// members sit beside them, and an extra that is not an object is dropped.
+TEST(JobProblem, NamesTheStageBesideTheExtraMembers) {
+  const nlohmann::json p =
+      JobProblem("scanning", "the controller stopped",
+                 {{"records_stored", 12}, {"field", "joints"}});
+  EXPECT_EQ(p["type"], "about:blank");
+  EXPECT_EQ(p["title"], "scanning failed");
+  EXPECT_EQ(p["stage"], "scanning");
+  EXPECT_EQ(p["detail"], "the controller stopped");
+  EXPECT_EQ(p["records_stored"], 12);
+  EXPECT_EQ(p["field"], "joints");
+  const nlohmann::json q = JobProblem("queue", "no pipeline", 3);
+  EXPECT_EQ(q.size(), 4u);
+  // The extra members cannot replace the four the problem is made of.
+  const nlohmann::json r = JobProblem("cell", "collision", {{"stage", "x"}});
+  EXPECT_EQ(r["stage"], "cell");
+}
+
 }  // namespace
 }  // namespace utcell::api
