@@ -4,8 +4,8 @@
 
 #include "api/pose_json.h"
 #include "api/validate.h"
+#include "engine/core/errors.h"
 #include "engine/geometry/calibration.h"
-#include "engine/geometry/errors.h"
 #include "engine/planning/cam_import.h"
 #include "engine/planning/postprocess.h"
 

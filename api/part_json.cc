@@ -9,7 +9,7 @@
 #include <utility>
 
 #include "api/problem.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "storage/database.h"
 
 namespace utcell::api {

@@ -2,7 +2,7 @@
 
 #include <iostream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "storage/database.h"
 
 namespace utcell::api {

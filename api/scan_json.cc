@@ -4,8 +4,8 @@
 #include <cstdint>
 
 #include "api/problem.h"
-#include "engine/geometry/errors.h"
-#include "engine/geometry/format.h"
+#include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::api {
 

@@ -10,7 +10,7 @@
 
 #include "api/problem.h"
 #include "api/validate.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/welds/trajectory.h"
 #include "engine/welds/weld_shapes.h"
 

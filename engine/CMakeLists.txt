@@ -1,5 +1,7 @@
 # engine/: pure computation. One static library per folder; utcell_engine is all of them.
-utcell_module(utcell_engine_geometry DIR engine/geometry DEPS Eigen3::Eigen)
+# core/ (errors, preconditions, number formatting, parallelism) is below every other one.
+utcell_module(utcell_engine_core DIR engine/core)
+utcell_module(utcell_engine_geometry DIR engine/geometry DEPS utcell_engine_core Eigen3::Eigen)
 utcell_module(utcell_engine_ultrasound DIR engine/ultrasound DEPS utcell_engine_geometry)
 utcell_module(utcell_engine_parts DIR engine/parts
               DEPS utcell_engine_geometry utcell_engine_ultrasound)
@@ -15,6 +17,6 @@ utcell_module(utcell_engine_imaging DIR engine/imaging
 
 add_library(utcell_engine INTERFACE)
 target_link_libraries(utcell_engine INTERFACE
-  utcell_engine_geometry utcell_engine_ultrasound utcell_engine_parts
+  utcell_engine_core utcell_engine_geometry utcell_engine_ultrasound utcell_engine_parts
   utcell_engine_planning utcell_engine_kinematics utcell_engine_welds
   utcell_engine_cell utcell_engine_imaging)

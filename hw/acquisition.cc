@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "hw/motion.h"
 
 namespace utcell::hw {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <thread>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::hw {
 

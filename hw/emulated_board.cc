@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "hw/noise.h"
 
 namespace utcell::hw {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "hw/noise.h"
 
 namespace utcell::hw {

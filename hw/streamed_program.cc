@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::hw {
 void VectorPointSource::Read(std::size_t first, std::span<PlannedPoint> out) {

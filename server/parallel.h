@@ -1,12 +1,12 @@
 #pragma once
 
 // The engine runs independent tasks through a runner its caller lends it
-// (engine/geometry/parallel.h); the server's runs them on threads.
+// (engine/core/parallel.h); the server's runs them on threads.
 
 #include <cstddef>
 #include <functional>
 
-#include "engine/geometry/parallel.h"
+#include "engine/core/parallel.h"
 
 namespace utcell::server {
 

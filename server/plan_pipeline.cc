@@ -18,7 +18,7 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/planning/postprocess.h"
 #include "engine/ultrasound/beam.h"
 #include "engine/ultrasound/materials.h"

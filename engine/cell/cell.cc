@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/kinematics/staubli.h"
 
 namespace utcell::cell {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::cell {
 namespace {

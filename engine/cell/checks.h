@@ -20,7 +20,7 @@
 
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
-#include "engine/geometry/parallel.h"
+#include "engine/core/parallel.h"
 
 namespace utcell::cell {
 

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "engine/cell/cell.h"
-#include "engine/geometry/parallel.h"
+#include "engine/core/parallel.h"
 #include "engine/kinematics/opw.h"
 
 namespace utcell::cell {

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <utility>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/geometry/frames.h"
 
 namespace utcell::geometry {

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::imaging {
 namespace {

@@ -11,7 +11,7 @@
 #include <tuple>
 #include <utility>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::imaging {
 namespace {

@@ -13,7 +13,7 @@
 #include <queue>
 #include <unordered_map>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::parts {
 namespace {

@@ -4,7 +4,7 @@
 #include <string>
 #include <type_traits>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::parts {
 namespace {

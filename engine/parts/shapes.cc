@@ -5,7 +5,7 @@
 #include <numbers>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::parts {
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 #include <system_error>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::planning {
 namespace {

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/parts/surface.h"
 #include "engine/planning/raster.h"
 

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::planning {
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::planning {
 namespace {

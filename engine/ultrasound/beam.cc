@@ -4,7 +4,7 @@
 #include <limits>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/ultrasound/transmission.h"
 
 namespace utcell::ultrasound {

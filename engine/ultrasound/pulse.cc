@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::ultrasound {
 namespace {

@@ -5,7 +5,7 @@
 #include <sstream>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::welds {
 namespace {

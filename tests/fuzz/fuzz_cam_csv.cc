@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/planning/cam_import.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

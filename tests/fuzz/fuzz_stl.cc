@@ -12,7 +12,7 @@
 
 #include "api/part_json.h"
 #include "api/problem.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/parts/mesh.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/hw/test_cell.h"
 
 namespace utcell::hw {

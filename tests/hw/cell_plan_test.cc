@@ -11,7 +11,7 @@
 
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "hw/emulation.h"
 #include "tests/hw/test_cell.h"
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/hw/test_cell.h"
 
 namespace utcell::hw {

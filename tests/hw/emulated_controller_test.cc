@@ -9,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/kinematics/staubli.h"
 #include "tests/hw/test_cell.h"
 

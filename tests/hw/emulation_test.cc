@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/hw/test_cell.h"
 
 namespace utcell::hw {

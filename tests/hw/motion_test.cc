@@ -8,7 +8,7 @@
 #include <optional>
 #include <random>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/hw/test_cell.h"
 
 namespace utcell::hw {

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "hw/acquisition.h"
 #include "hw/cell_plan.h"
 #include "tests/hw/test_cell.h"

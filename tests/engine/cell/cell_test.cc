@@ -6,7 +6,7 @@
 
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/kinematics/opw.h"
 #include "tests/engine/cell/scan_fixtures.h"
 

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/engine/cell/scan_fixtures.h"
 
 namespace utcell::cell {

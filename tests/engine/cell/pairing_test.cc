@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "engine/cell/checks.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "tests/engine/cell/scan_fixtures.h"
 
 namespace utcell::cell {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/geometry/frames.h"
 
 namespace utcell::geometry {

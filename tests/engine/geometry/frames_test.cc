@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::geometry {
 namespace {

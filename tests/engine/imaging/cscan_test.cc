@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::imaging {
 namespace {

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/ultrasound/ascan.h"
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/pulse.h"

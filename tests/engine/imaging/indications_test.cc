@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/imaging/cscan.h"
 #include "engine/imaging/gate.h"
 #include "engine/ultrasound/ascan.h"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/imaging/indications.h"
 #include "engine/parts/shapes.h"
 #include "engine/ultrasound/materials.h"

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/kinematics/staubli.h"
 
 namespace utcell::kinematics {

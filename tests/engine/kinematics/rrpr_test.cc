@@ -6,7 +6,7 @@
 #include <cmath>
 #include <random>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::kinematics {
 namespace {

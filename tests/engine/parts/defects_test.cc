@@ -4,7 +4,7 @@
 
 #include <numbers>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/parts/shapes.h"
 
 namespace utcell::parts {

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::parts {
 namespace {

@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/geometry/euler.h"
 #include "engine/geometry/frames.h"
 

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/parts/mesh.h"
 #include "engine/parts/shapes.h"
 

@@ -11,7 +11,7 @@
 #include <span>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::ultrasound {
 namespace {

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::ultrasound {
 namespace {

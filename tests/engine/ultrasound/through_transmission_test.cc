@@ -7,7 +7,7 @@
 #include <map>
 #include <random>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::ultrasound {
 namespace {

@@ -5,7 +5,7 @@
 #include <array>
 #include <cmath>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::ultrasound {
 namespace {

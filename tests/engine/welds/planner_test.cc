@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::welds {
 namespace {

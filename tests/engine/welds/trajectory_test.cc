@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 
 namespace utcell::welds {
 namespace {
