@@ -5,27 +5,18 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 #include "hw/noise.h"
 
 namespace utcell::hw {
-namespace {
-
-void RequirePositive(const char* field, double value) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " must be a finite number > 0";
-    throw InvalidArgument(field, msg.str());
-  }
-}
-
-}  // namespace
-
 TriggerRateCheck CheckTriggerRate(double speed_mm_per_s, double increment_mm,
                                   double sample_rate_hz, double prf_hz) {
-  RequirePositive("speed_mm_per_s", speed_mm_per_s);
-  RequirePositive("increment_mm", increment_mm);
-  RequirePositive("sample_rate_hz", sample_rate_hz);
-  RequirePositive("prf_hz", prf_hz);
+  RequirePositive(speed_mm_per_s, "speed_mm_per_s",
+                  " must be a finite number > 0");
+  RequirePositive(increment_mm, "increment_mm", " must be a finite number > 0");
+  RequirePositive(sample_rate_hz, "sample_rate_hz",
+                  " must be a finite number > 0");
+  RequirePositive(prf_hz, "prf_hz", " must be a finite number > 0");
   TriggerRateCheck c;
   c.required_hz = speed_mm_per_s / increment_mm;
   c.board_limit_hz = sample_rate_hz;

@@ -7,19 +7,11 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 #include "hw/noise.h"
 
 namespace utcell::hw {
 namespace {
-
-void CheckRange(const char* field, double value, double lo, double hi) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
-        << "]";
-    throw InvalidArgument(field, msg.str());
-  }
-}
 
 Eigen::Isometry3d Tool(const kinematics::OpwModel& model,
                        const Eigen::Isometry3d& X_W_base,
@@ -31,9 +23,9 @@ Eigen::Isometry3d Tool(const kinematics::OpwModel& model,
 }  // namespace
 
 void EmulatedPulser::Configure(const PulserSettings& s) {
-  CheckRange("voltage_v", s.voltage_v, 100.0, 400.0);
-  CheckRange("damping_ohm", s.damping_ohm, 50.0, 500.0);
-  CheckRange("gain_db", s.gain_db, -20.0, 100.0);
+  RequireInRange(s.voltage_v, 100.0, 400.0, "voltage_v");
+  RequireInRange(s.damping_ohm, 50.0, 500.0, "damping_ohm");
+  RequireInRange(s.gain_db, -20.0, 100.0, "gain_db");
   if (!(s.prf_hz > 0.0 && s.prf_hz <= kPulserMaxPrfHz)) {
     std::ostringstream msg;
     msg << "prf_hz = " << s.prf_hz << " must lie in (0, " << kPulserMaxPrfHz

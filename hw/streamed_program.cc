@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::hw {
 void VectorPointSource::Read(std::size_t first, std::span<PlannedPoint> out) {
@@ -276,7 +277,7 @@ constexpr auto kPathOf = [](const StreamedWaypoint& w) { return w.s_mm; };
 std::size_t ProgramWindow::SegmentAtTime(Reader& r, double tau) {
   ReadUntil([&] { return complete() || window_.back().t_s > tau; });
   if (first_ > 0 && tau < window_.front().t_s)
-    throw std::logic_error("ProgramWindow: time " + std::to_string(tau) +
+    throw std::logic_error("ProgramWindow: time " + FormatNumber(tau) +
                            " s is before the window");
   const std::size_t j =
       UpperBoundIn(window_, first_, tau, r.time_hint, kTimeOf);
@@ -296,7 +297,7 @@ std::size_t ProgramWindow::UpperBoundPath(int reader, double s) {
 std::size_t ProgramWindow::UpperBoundPath(Reader& r, double s) {
   ReadUntil([&] { return complete() || window_.back().s_mm > s; });
   if (first_ > 0 && s < window_.front().s_mm)
-    throw std::logic_error("ProgramWindow: path " + std::to_string(s) +
+    throw std::logic_error("ProgramWindow: path " + FormatNumber(s) +
                            " mm is before the window");
   const std::size_t j = UpperBoundIn(window_, first_, s, r.path_hint, kPathOf);
   r.path_hint = j;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 #include "engine/kinematics/staubli.h"
 
 namespace utcell::cell {
@@ -14,14 +15,6 @@ constexpr double kPi = 3.14159265358979323846;
 // Where every scanned patch is presented (see DualStaubliPreset).
 constexpr double kPatchX = -260;
 constexpr double kPatchHeight = 500;
-
-void RequirePositive(double value, const char* member) {
-  if (!std::isfinite(value) || value <= 0) {
-    throw InvalidArgument(std::string("part.") + member,
-                          std::string(member) + " = " + std::to_string(value) +
-                              " mm; it must be finite and > 0");
-  }
-}
 
 Aabb MakeBox(double x0, double y0, double z0, double x1, double y1, double z1) {
   Aabb box;
@@ -87,31 +80,39 @@ PartDimensions PlateDimensions(double length_mm, double width_mm,
 }
 
 void ValidateDimensions(const PartDimensions& d) {
-  RequirePositive(d.thickness_mm, "thickness_mm");
+  RequirePositive(d.thickness_mm, "part.thickness_mm",
+                  " mm; it must be finite and > 0", "thickness_mm");
   switch (d.kind) {
     case PartKind::kPlate:
-      RequirePositive(d.length_mm, "length_mm");
-      RequirePositive(d.width_mm, "width_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
+      RequirePositive(d.width_mm, "part.width_mm",
+                      " mm; it must be finite and > 0", "width_mm");
       return;
     case PartKind::kSemiEnclosedBox:
-      RequirePositive(d.length_mm, "length_mm");
-      RequirePositive(d.width_mm, "width_mm");
-      RequirePositive(d.height_mm, "height_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
+      RequirePositive(d.width_mm, "part.width_mm",
+                      " mm; it must be finite and > 0", "width_mm");
+      RequirePositive(d.height_mm, "part.height_mm",
+                      " mm; it must be finite and > 0", "height_mm");
       if (2 * d.thickness_mm >= std::min(d.length_mm, d.width_mm) ||
           d.thickness_mm >= d.height_mm) {
         throw InvalidArgument("part.thickness_mm",
-                              "walls of " + std::to_string(d.thickness_mm) +
+                              "walls of " + FormatNumber(d.thickness_mm) +
                                   " mm leave no cavity in the box");
       }
       return;
     case PartKind::kTube:
-      RequirePositive(d.outer_diameter_mm, "outer_diameter_mm");
-      RequirePositive(d.length_mm, "length_mm");
+      RequirePositive(d.outer_diameter_mm, "part.outer_diameter_mm",
+                      " mm; it must be finite and > 0", "outer_diameter_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
       if (2 * d.thickness_mm >= d.outer_diameter_mm) {
         throw InvalidArgument("part.thickness_mm",
-                              "a wall of " + std::to_string(d.thickness_mm) +
+                              "a wall of " + FormatNumber(d.thickness_mm) +
                                   " mm leaves no bore in a tube of OD " +
-                                  std::to_string(d.outer_diameter_mm) + " mm");
+                                  FormatNumber(d.outer_diameter_mm) + " mm");
       }
       if (d.open_ends != 1 && d.open_ends != 2) {
         throw InvalidArgument(

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::cell {
 namespace {
@@ -416,7 +417,7 @@ namespace {
 void CheckOptionsOrThrow(const CheckOptions& opt) {
   if (!(opt.speed_mm_per_s > 0) || !std::isfinite(opt.speed_mm_per_s)) {
     throw InvalidArgument("speed_mm_per_s",
-                          "scan speed " + std::to_string(opt.speed_mm_per_s) +
+                          "scan speed " + FormatNumber(opt.speed_mm_per_s) +
                               " mm/s must be finite and > 0");
   }
   if (opt.joint_limit_margin_rad < 0 || opt.wrist_margin_rad < 0 ||

@@ -10,6 +10,7 @@
 
 #include "engine/cell/checks.h"
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::cell {
 namespace {
@@ -207,14 +208,14 @@ PathPairing::PathPairing(const CellModel& cell, std::size_t points,
       !std::isfinite(options.master_water_path_mm)) {
     throw InvalidArgument("master_water_path_mm",
                           "master water path " +
-                              std::to_string(options.master_water_path_mm) +
+                              FormatNumber(options.master_water_path_mm) +
                               " mm must be finite and > 0");
   }
   if (!(options.slave_water_path_mm > 0) ||
       !std::isfinite(options.slave_water_path_mm)) {
     throw InvalidArgument("slave_water_path_mm",
                           "slave water path " +
-                              std::to_string(options.slave_water_path_mm) +
+                              FormatNumber(options.slave_water_path_mm) +
                               " mm must be finite and > 0");
   }
   header_.slave_roll_rad = options.slave_roll_rad;
@@ -238,7 +239,7 @@ void PathPairing::Survey(const ScanPoint& point) {
   const double thickness_mm = point.thickness_mm;
   if (!(thickness_mm > 0) || !std::isfinite(thickness_mm)) {
     throw InvalidArgument("points[" + std::to_string(i) + "].thickness_mm",
-                          "wall thickness " + std::to_string(thickness_mm) +
+                          "wall thickness " + FormatNumber(thickness_mm) +
                               " mm at point " + std::to_string(i) +
                               " must be finite and > 0");
   }

@@ -8,28 +8,12 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::imaging {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-void RequirePositive(const char* field, double v) {
-  if (!(std::isfinite(v) && v > 0.0)) {
-    std::ostringstream msg;
-    msg << field << " = " << v << " must be a finite length > 0 mm";
-    throw InvalidArgument(field, msg.str());
-  }
-}
-
-void RequirePeriod(double period) {
-  if (!(std::isfinite(period) && period >= 0.0)) {
-    std::ostringstream msg;
-    msg << "v_period_mm = " << period
-        << " must be finite and >= 0 (0: v does not wrap)";
-    throw InvalidArgument("v_period_mm", msg.str());
-  }
-}
 
 void AppendNumber(std::string& out, double v) {
   if (!std::isfinite(v)) return;  // empty field = no data
@@ -70,8 +54,10 @@ void ValidateGridSpec(const GridSpec& spec) {
   if (!std::isfinite(spec.v0_mm)) {
     throw InvalidArgument("v0_mm", "v0_mm must be finite");
   }
-  RequirePositive("pitch_u_mm", spec.pitch_u_mm);
-  RequirePositive("pitch_v_mm", spec.pitch_v_mm);
+  RequirePositive(spec.pitch_u_mm, "pitch_u_mm",
+                  " must be a finite length > 0 mm");
+  RequirePositive(spec.pitch_v_mm, "pitch_v_mm",
+                  " must be a finite length > 0 mm");
   if (spec.width < 1) {
     throw InvalidArgument("width", "width = " + std::to_string(spec.width) +
                                        " must be >= 1 cell");
@@ -100,9 +86,10 @@ GridSpecBuilder::GridSpecBuilder(double pitch_u_mm, double pitch_v_mm,
       u_hi_(-u_lo_),
       v_lo_(u_lo_),
       v_hi_(-u_lo_) {
-  RequirePositive("pitch_u_mm", pitch_u_mm);
-  RequirePositive("pitch_v_mm", pitch_v_mm);
-  RequirePeriod(v_period_mm);
+  RequirePositive(pitch_u_mm, "pitch_u_mm", " must be a finite length > 0 mm");
+  RequirePositive(pitch_v_mm, "pitch_v_mm", " must be a finite length > 0 mm");
+  RequireNonNegative(v_period_mm, "v_period_mm",
+                     " must be finite and >= 0 (0: v does not wrap)");
   ku_ = 2.0 * kPi / pitch_u_mm;
   kv_ = 2.0 * kPi / pitch_v_mm;
 }
@@ -138,7 +125,7 @@ GridSpec GridSpecBuilder::Build() const {
   auto cells = [](const char* field, double span, double pitch) {
     const double n = std::floor(span / pitch + 0.5) + 1.0;
     if (!(n <= static_cast<double>(kMaxGridCells))) {
-      throw InvalidArgument(field, "the samples span " + std::to_string(span) +
+      throw InvalidArgument(field, "the samples span " + FormatNumber(span) +
                                        " mm, too many cells at this pitch");
     }
     return static_cast<int>(n);
@@ -176,7 +163,8 @@ GridSpec DeriveGridSpec(std::span<const CscanSample> samples, double pitch_u_mm,
 CscanBuilder::CscanBuilder(const GridSpec& grid, Quantity quantity,
                            const GriddingOptions& options) {
   ValidateGridSpec(grid);
-  RequirePeriod(options.v_period_mm);
+  RequireNonNegative(options.v_period_mm, "v_period_mm",
+                     " must be finite and >= 0 (0: v does not wrap)");
   out_.quantity = quantity;
   out_.grid = grid;
   const std::size_t cells = static_cast<std::size_t>(grid.width) * grid.height;

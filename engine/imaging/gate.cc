@@ -7,26 +7,14 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::imaging {
-namespace {
-
-void RequireFinite(const char* field, double v, double lo, bool lo_inclusive,
-                   const std::string& what) {
-  const bool ok = std::isfinite(v) && (lo_inclusive ? v >= lo : v > lo);
-  if (!ok) {
-    std::ostringstream msg;
-    msg << field << " = " << v << " must be " << what;
-    throw InvalidArgument(field, msg.str());
-  }
-}
-
-}  // namespace
-
 void ValidateGate(const Gate& gate) {
-  RequireFinite("start_us", gate.start_us, 0.0, true, "a finite time >= 0 us");
-  RequireFinite("length_us", gate.length_us, 0.0, false,
-                "a finite length > 0 us");
+  RequireNonNegative(gate.start_us, "start_us",
+                     " must be a finite time >= 0 us");
+  RequirePositive(gate.length_us, "length_us",
+                  " must be a finite length > 0 us");
   if (!std::isfinite(gate.threshold_percent_fsh) ||
       gate.threshold_percent_fsh < 0.0 || gate.threshold_percent_fsh > 100.0) {
     std::ostringstream msg;
@@ -38,12 +26,13 @@ void ValidateGate(const Gate& gate) {
 
 Gate CenteredGate(double expected_arrival_us, double pulse_length_us,
                   double arrival_tolerance_us, double threshold_percent_fsh) {
-  RequireFinite("expected_arrival_us", expected_arrival_us, 0.0, true,
-                "a finite time >= 0 us (the nominal time of flight)");
-  RequireFinite("pulse_length_us", pulse_length_us, 0.0, false,
-                "a finite duration > 0 us");
-  RequireFinite("arrival_tolerance_us", arrival_tolerance_us, 0.0, true,
-                "a finite duration >= 0 us");
+  RequireNonNegative(
+      expected_arrival_us, "expected_arrival_us",
+      " must be a finite time >= 0 us (the nominal time of flight)");
+  RequirePositive(pulse_length_us, "pulse_length_us",
+                  " must be a finite duration > 0 us");
+  RequireNonNegative(arrival_tolerance_us, "arrival_tolerance_us",
+                     " must be a finite duration >= 0 us");
   const double half = pulse_length_us + arrival_tolerance_us;
   Gate gate;
   gate.start_us = std::max(0.0, expected_arrival_us - half);
@@ -56,10 +45,10 @@ Gate CenteredGate(double expected_arrival_us, double pulse_length_us,
 GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
                      double reference_counts) {
   ValidateGate(gate);
-  RequireFinite("reference_counts", reference_counts, 0.0, false,
-                "a finite amplitude > 0 counts");
-  RequireFinite("sample_rate_mhz", ascan.sample_rate_mhz, 0.0, false,
-                "a finite rate > 0 MHz");
+  RequirePositive(reference_counts, "reference_counts",
+                  " must be a finite amplitude > 0 counts");
+  RequirePositive(ascan.sample_rate_mhz, "sample_rate_mhz",
+                  " must be a finite rate > 0 MHz");
   if (ascan.full_scale_counts < 1 || ascan.full_scale_counts > 32767) {
     throw InvalidArgument(
         "full_scale_counts",

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::imaging {
 namespace {
@@ -27,15 +28,6 @@ ultrasound::BeamDefect Disc(double diameter_mm, double offset_mm, double z_mm,
   d.diameter_mm = diameter_mm;
   d.transmission = tau;
   return d;
-}
-
-void RequireFinitePositive(const char* field, double v, bool allow_zero) {
-  if (!std::isfinite(v) || (allow_zero ? v < 0.0 : v <= 0.0)) {
-    std::ostringstream msg;
-    msg << field << " = " << v << " must be finite and "
-        << (allow_zero ? ">= 0" : "> 0");
-    throw InvalidArgument(field, msg.str());
-  }
 }
 
 }  // namespace
@@ -304,10 +296,10 @@ IndicationReport FindIndications(const Cscan& cscan, const BeamSizer& sizer,
         "values", "the C-scan holds " + std::to_string(cscan.values.size()) +
                       " values for " + std::to_string(n) + " cells");
   }
-  RequireFinitePositive("threshold_db", options.threshold_db, false);
-  RequireFinitePositive("min_area_mm2", options.min_area_mm2, true);
-  RequireFinitePositive("sizing_drop_db", options.sizing_drop_db, false);
-  RequireFinitePositive("support_margin_mm", options.support_margin_mm, true);
+  RequirePositive(options.threshold_db, "threshold_db");
+  RequireNonNegative(options.min_area_mm2, "min_area_mm2");
+  RequirePositive(options.sizing_drop_db, "sizing_drop_db");
+  RequireNonNegative(options.support_margin_mm, "support_margin_mm");
   const bool db = cscan.quantity == Quantity::kAmplitudeDb;
   auto check_reference = [db](double ref) {
     if (!std::isfinite(ref) || (!db && ref <= 0.0)) {

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::imaging {
 namespace {
@@ -66,8 +67,8 @@ std::array<float, 3> CellVertex(const Cscan& cscan, const SurfaceMap& map,
     throw InvalidArgument("map",
                           "the surface map gave a non-finite point "
                           "at u = " +
-                              std::to_string(cscan.u_mm(c)) + " mm, v = " +
-                              std::to_string(cscan.v_mm(r)) + " mm");
+                              FormatNumber(cscan.u_mm(c)) + " mm, v = " +
+                              FormatNumber(cscan.v_mm(r)) + " mm");
   }
   return {static_cast<float>(p.x()), static_cast<float>(p.y()),
           static_cast<float>(p.z())};

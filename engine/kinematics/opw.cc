@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::kinematics {
 namespace {
@@ -123,7 +124,7 @@ void ValidateModel(const OpwModel& m) {
   }
   if (!(m.c2_mm > 0)) {
     throw InvalidArgument("c2_mm", "OpwModel " + m.name +
-                                       ": c2_mm = " + std::to_string(m.c2_mm) +
+                                       ": c2_mm = " + FormatNumber(m.c2_mm) +
                                        " must be > 0 (upper-arm length)");
   }
   if (!(std::hypot(m.a2_mm, m.c3_mm) > 0)) {
@@ -138,7 +139,7 @@ void ValidateModel(const OpwModel& m) {
     j += ']';
     if (m.sign[i] != 1.0 && m.sign[i] != -1.0) {
       throw InvalidArgument("sign" + j, "OpwModel " + m.name + ": sign" + j +
-                                            " = " + std::to_string(m.sign[i]) +
+                                            " = " + FormatNumber(m.sign[i]) +
                                             " must be +1 or -1");
     }
     if (!std::isfinite(m.offset_rad[i])) {
@@ -151,8 +152,8 @@ void ValidateModel(const OpwModel& m) {
       throw InvalidArgument("q_min_rad" + j,
                             "OpwModel " + m.name + ": joint " +
                                 std::to_string(i + 1) + " limits [" +
-                                std::to_string(m.q_min_rad[i]) + ", " +
-                                std::to_string(m.q_max_rad[i]) +
+                                FormatNumber(m.q_min_rad[i]) + ", " +
+                                FormatNumber(m.q_max_rad[i]) +
                                 "] rad must be finite with min < max");
     }
     if (!std::isfinite(m.max_speed_rad_per_s[i]) ||
@@ -160,7 +161,7 @@ void ValidateModel(const OpwModel& m) {
       throw InvalidArgument("max_speed_rad_per_s" + j,
                             "OpwModel " + m.name + ": joint " +
                                 std::to_string(i + 1) + " max speed " +
-                                std::to_string(m.max_speed_rad_per_s[i]) +
+                                FormatNumber(m.max_speed_rad_per_s[i]) +
                                 " rad/s must be finite and > 0");
     }
   }
@@ -357,7 +358,7 @@ bool SelectNearest(const OpwModel& m, const IkSolutions& solutions,
   if (!(options.wrist_hold_rad >= 0)) {
     throw InvalidArgument("wrist_hold_rad",
                           "SelectNearest(" + m.name + "): wrist_hold_rad = " +
-                              std::to_string(options.wrist_hold_rad) +
+                              FormatNumber(options.wrist_hold_rad) +
                               " must be >= 0");
   }
   out->branch = -1;
@@ -458,7 +459,7 @@ double InverseConditionNumber(const Jacobian& J, double length_scale_mm) {
   if (!(length_scale_mm > 0) || !std::isfinite(length_scale_mm)) {
     throw InvalidArgument("length_scale_mm",
                           "InverseConditionNumber: length_scale_mm = " +
-                              std::to_string(length_scale_mm) +
+                              FormatNumber(length_scale_mm) +
                               " must be finite and > 0");
   }
   Jacobian scaled = J;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::parts {
 namespace {
@@ -36,8 +37,6 @@ bool SegmentsTouch(const Vector2d& p, const Vector2d& q, const Vector2d& r,
          on(r, s, q, d4);
 }
 
-std::string Num(double x) { return std::to_string(x); }
-
 void RequireInside(const UvBounds& b, const Vector2d& c, double r,
                    const std::string& field) {
   const bool u_ok =
@@ -47,10 +46,12 @@ void RequireInside(const UvBounds& b, const Vector2d& c, double r,
                                        c.y() + r <= b.v_max_mm + 1e-9;
   if (!u_ok || !v_ok) {
     throw InvalidArgument(
-        field, "(" + Num(c.x()) + ", " + Num(c.y()) + ") mm with radius " +
-                   Num(r) + " mm does not fit inside the surface (u in [" +
-                   Num(b.u_min_mm) + ", " + Num(b.u_max_mm) + "], v in [" +
-                   Num(b.v_min_mm) + ", " + Num(b.v_max_mm) + "] mm)");
+        field, "(" + FormatNumber(c.x()) + ", " + FormatNumber(c.y()) +
+                   ") mm with radius " + FormatNumber(r) +
+                   " mm does not fit inside the surface (u in [" +
+                   FormatNumber(b.u_min_mm) + ", " + FormatNumber(b.u_max_mm) +
+                   "], v in [" + FormatNumber(b.v_min_mm) + ", " +
+                   FormatNumber(b.v_max_mm) + "] mm)");
   }
 }
 
@@ -180,7 +181,7 @@ void ValidateDefect(const Defect& d, const Surface& surface,
   } else {
     if (!std::isfinite(d.diameter_mm) || d.diameter_mm <= 0.0) {
       throw InvalidArgument(prefix + ".diameter_mm",
-                            "diameter_mm = " + Num(d.diameter_mm) +
+                            "diameter_mm = " + FormatNumber(d.diameter_mm) +
                                 " must be a finite length > 0 mm");
     }
     if (!d.center_mm.allFinite()) {
@@ -192,15 +193,15 @@ void ValidateDefect(const Defect& d, const Surface& surface,
   const bool fbh = d.type == DefectType::kFlatBottomHole;
   if (!std::isfinite(d.depth_mm) || d.depth_mm < 0.0 || d.depth_mm >= wall ||
       (fbh && d.depth_mm <= 0.0)) {
-    throw InvalidArgument(prefix + ".depth_mm",
-                          "depth_mm = " + Num(d.depth_mm) + " must lie in " +
-                              (fbh ? "(0" : "[0") + ", " + Num(wall) +
-                              ") mm: inside the wall of surface '" +
-                              surface.name() + "'");
+    throw InvalidArgument(
+        prefix + ".depth_mm",
+        "depth_mm = " + FormatNumber(d.depth_mm) + " must lie in " +
+            (fbh ? "(0" : "[0") + ", " + FormatNumber(wall) +
+            ") mm: inside the wall of surface '" + surface.name() + "'");
   }
   if (!(d.transmission >= 0.0 && d.transmission <= 1.0)) {
     throw InvalidArgument(prefix + ".transmission",
-                          "transmission = " + Num(d.transmission) +
+                          "transmission = " + FormatNumber(d.transmission) +
                               " must be a pressure factor in [0, 1]");
   }
 }

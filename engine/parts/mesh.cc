@@ -14,6 +14,7 @@
 #include <unordered_map>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::parts {
 namespace {
@@ -647,7 +648,7 @@ MeshSurface::MeshSurface(TriangleMesh mesh, double thickness_mm,
       thickness_mm_(thickness_mm) {
   if (!std::isfinite(thickness_mm) || thickness_mm <= 0.0) {
     throw InvalidArgument("thickness_mm",
-                          "thickness_mm = " + std::to_string(thickness_mm) +
+                          "thickness_mm = " + FormatNumber(thickness_mm) +
                               " must be a finite wall thickness > 0 mm");
   }
   const std::size_t n = mesh_.triangles.size();
@@ -785,8 +786,8 @@ SurfacePoint MeshSurface::Evaluate(double u, double v) const {
   }
   if (best_t < 0) {
     throw InvalidArgument("u_mm", "the mesh has no surface at (u, v) = (" +
-                                      std::to_string(u) + ", " +
-                                      std::to_string(v) + ") mm of its chart");
+                                      FormatNumber(u) + ", " + FormatNumber(v) +
+                                      ") mm of its chart");
   }
   const Vector3d& nf = facet_normals_[best_t];
   const double nn = nf.dot(chart_.e_n_W);
@@ -895,7 +896,7 @@ void MeshSurface::SampleLine(ScanAxis axis, double fixed, double from,
     throw InvalidArgument(
         "region_mm", "the raster line at " +
                          std::string(axis == ScanAxis::kU ? "v" : "u") + " = " +
-                         std::to_string(fixed) + " mm does not meet the mesh");
+                         FormatNumber(fixed) + " mm does not meet the mesh");
   }
   double total = 0.0;
   for (const SectionPiece& p : pieces) total += (p.p1 - p.p0).norm();

@@ -6,19 +6,12 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::parts {
 namespace {
 
 using Eigen::Vector3d;
-
-void RequirePositive(double value, const std::string& member) {
-  if (!std::isfinite(value) || value <= 0.0) {
-    throw InvalidArgument("shape." + member,
-                          member + " = " + std::to_string(value) +
-                              " must be a finite length > 0 mm");
-  }
-}
 
 // A rectangle p = origin + u·e_u + v·e_v with constant outward normal; u and v
 // are arc length, so rasters need no integration.
@@ -168,33 +161,43 @@ class TubeOuterSurface : public Surface {
 }  // namespace
 
 void ValidateShape(const PlateShape& s) {
-  RequirePositive(s.length_mm, "length_mm");
-  RequirePositive(s.width_mm, "width_mm");
-  RequirePositive(s.thickness_mm, "thickness_mm");
+  RequirePositive(s.length_mm, "shape.length_mm",
+                  " must be a finite length > 0 mm", "length_mm");
+  RequirePositive(s.width_mm, "shape.width_mm",
+                  " must be a finite length > 0 mm", "width_mm");
+  RequirePositive(s.thickness_mm, "shape.thickness_mm",
+                  " must be a finite length > 0 mm", "thickness_mm");
 }
 
 void ValidateShape(const SemiEnclosedBoxShape& s) {
-  RequirePositive(s.length_mm, "length_mm");
-  RequirePositive(s.width_mm, "width_mm");
-  RequirePositive(s.height_mm, "height_mm");
-  RequirePositive(s.thickness_mm, "thickness_mm");
+  RequirePositive(s.length_mm, "shape.length_mm",
+                  " must be a finite length > 0 mm", "length_mm");
+  RequirePositive(s.width_mm, "shape.width_mm",
+                  " must be a finite length > 0 mm", "width_mm");
+  RequirePositive(s.height_mm, "shape.height_mm",
+                  " must be a finite length > 0 mm", "height_mm");
+  RequirePositive(s.thickness_mm, "shape.thickness_mm",
+                  " must be a finite length > 0 mm", "thickness_mm");
   if (2.0 * s.thickness_mm >= std::min(s.length_mm, s.width_mm) ||
       s.thickness_mm >= s.height_mm) {
     throw InvalidArgument(
         "shape.thickness_mm",
-        "thickness_mm = " + std::to_string(s.thickness_mm) +
+        "thickness_mm = " + FormatNumber(s.thickness_mm) +
             " leaves no cavity: it must be below half the length and width and "
             "below the height");
   }
 }
 
 void ValidateShape(const TubeShape& s) {
-  RequirePositive(s.outer_diameter_mm, "outer_diameter_mm");
-  RequirePositive(s.thickness_mm, "thickness_mm");
-  RequirePositive(s.length_mm, "length_mm");
+  RequirePositive(s.outer_diameter_mm, "shape.outer_diameter_mm",
+                  " must be a finite length > 0 mm", "outer_diameter_mm");
+  RequirePositive(s.thickness_mm, "shape.thickness_mm",
+                  " must be a finite length > 0 mm", "thickness_mm");
+  RequirePositive(s.length_mm, "shape.length_mm",
+                  " must be a finite length > 0 mm", "length_mm");
   if (2.0 * s.thickness_mm >= s.outer_diameter_mm) {
     throw InvalidArgument("shape.thickness_mm",
-                          "thickness_mm = " + std::to_string(s.thickness_mm) +
+                          "thickness_mm = " + FormatNumber(s.thickness_mm) +
                               " must be below half the outer diameter");
   }
   if (s.open_ends != 1 && s.open_ends != 2) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::parts {
 namespace {
@@ -69,17 +70,17 @@ double WrapV(const UvBounds& b, double v_mm) {
 
 void CheckInBounds(const UvBounds& b, double u_mm, double v_mm) {
   if (!(u_mm >= b.u_min_mm - kTol && u_mm <= b.u_max_mm + kTol)) {
-    throw InvalidArgument("u_mm", "u = " + std::to_string(u_mm) +
+    throw InvalidArgument("u_mm", "u = " + FormatNumber(u_mm) +
                                       " mm lies outside the surface's [" +
-                                      std::to_string(b.u_min_mm) + ", " +
-                                      std::to_string(b.u_max_mm) + "] mm");
+                                      FormatNumber(b.u_min_mm) + ", " +
+                                      FormatNumber(b.u_max_mm) + "] mm");
   }
   if (!std::isfinite(v_mm) || (!b.v_periodic && !(v_mm >= b.v_min_mm - kTol &&
                                                   v_mm <= b.v_max_mm + kTol))) {
-    throw InvalidArgument("v_mm", "v = " + std::to_string(v_mm) +
+    throw InvalidArgument("v_mm", "v = " + FormatNumber(v_mm) +
                                       " mm lies outside the surface's [" +
-                                      std::to_string(b.v_min_mm) + ", " +
-                                      std::to_string(b.v_max_mm) + "] mm");
+                                      FormatNumber(b.v_min_mm) + ", " +
+                                      FormatNumber(b.v_max_mm) + "] mm");
   }
 }
 

@@ -7,16 +7,10 @@
 #include <span>
 #include <string>
 
+#include "engine/core/require.h"
+
 namespace utcell::planning {
 namespace {
-
-void RequirePositive(double x, const char* field) {
-  if (!std::isfinite(x) || x <= 0.0) {
-    throw InvalidArgument(field, std::string(field) + " = " +
-                                     std::to_string(x) +
-                                     " must be finite and > 0");
-  }
-}
 
 // +inf (a product of huge counts) becomes DBL_MAX: the figure stays a JSON
 // number and still compares above every limit.

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::planning {
 namespace {
@@ -18,34 +19,19 @@ using parts::UvBounds;
 constexpr double kTol = 1e-9;
 constexpr std::int64_t kMaxLines = 10'000'000;
 
-std::string Num(double x) { return std::to_string(x); }
-
-void RequirePitch(double pitch, const char* field) {
-  if (!std::isfinite(pitch) || pitch <= 0.0) {
-    throw InvalidArgument(field, std::string(field) + " = " + Num(pitch) +
-                                     " must be a finite length > 0 mm");
-  }
-}
-
-void RequireLead(double lead, const char* field) {
-  if (!std::isfinite(lead) || lead < 0.0) {
-    throw InvalidArgument(field, std::string(field) + " = " + Num(lead) +
-                                     " must be a finite length >= 0 mm");
-  }
-}
-
 // Checks [lo, hi] against [b_lo, b_hi] and clamps the 1e-9 tolerance away.
 void CheckRange(double& lo, double& hi, double b_lo, double b_hi,
                 const char* field) {
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
-    throw InvalidArgument(field, std::string(field) + " = [" + Num(lo) + ", " +
-                                     Num(hi) +
-                                     "] mm must be finite with min <= max");
+    throw InvalidArgument(
+        field, std::string(field) + " = [" + FormatNumber(lo) + ", " +
+                   FormatNumber(hi) + "] mm must be finite with min <= max");
   }
   if (lo < b_lo - kTol || hi > b_hi + kTol) {
-    throw InvalidArgument(field, std::string(field) + " = [" + Num(lo) + ", " +
-                                     Num(hi) + "] mm leaves the surface's [" +
-                                     Num(b_lo) + ", " + Num(b_hi) + "] mm");
+    throw InvalidArgument(
+        field, std::string(field) + " = [" + FormatNumber(lo) + ", " +
+                   FormatNumber(hi) + "] mm leaves the surface's [" +
+                   FormatNumber(b_lo) + ", " + FormatNumber(b_hi) + "] mm");
   }
   lo = std::clamp(lo, b_lo, b_hi);
   hi = std::clamp(hi, b_lo, b_hi);
@@ -95,21 +81,26 @@ double PointsOnLineD(double length_mm, double pitch_mm, bool closed) {
 RasterLayout ResolveRaster(const Surface& surface, const RasterSpec& spec) {
   RasterLayout layout = ResolveRasterUnlimited(surface, spec);
   if (layout.line_count == 0) {
-    throw InvalidArgument("step_pitch_mm",
-                          "step_pitch_mm = " + Num(spec.step_pitch_mm) +
-                              " gives more than 10^7 lines over " +
-                              Num(layout.fixed_to_mm - layout.fixed_from_mm) +
-                              " mm; use a larger step");
+    throw InvalidArgument(
+        "step_pitch_mm",
+        "step_pitch_mm = " + FormatNumber(spec.step_pitch_mm) +
+            " gives more than 10^7 lines over " +
+            FormatNumber(layout.fixed_to_mm - layout.fixed_from_mm) +
+            " mm; use a larger step");
   }
   return layout;
 }
 
 RasterLayout ResolveRasterUnlimited(const Surface& surface,
                                     const RasterSpec& spec) {
-  RequirePitch(spec.step_pitch_mm, "step_pitch_mm");
-  RequirePitch(spec.sampling_pitch_mm, "sampling_pitch_mm");
-  RequireLead(spec.lead_in_mm, "lead_in_mm");
-  RequireLead(spec.lead_out_mm, "lead_out_mm");
+  RequirePositive(spec.step_pitch_mm, "step_pitch_mm",
+                  " must be a finite length > 0 mm");
+  RequirePositive(spec.sampling_pitch_mm, "sampling_pitch_mm",
+                  " must be a finite length > 0 mm");
+  RequireNonNegative(spec.lead_in_mm, "lead_in_mm",
+                     " must be a finite length >= 0 mm");
+  RequireNonNegative(spec.lead_out_mm, "lead_out_mm",
+                     " must be a finite length >= 0 mm");
   const UvBounds b = surface.bounds();
   RasterLayout layout;
   layout.scan_axis = spec.scan_axis;
@@ -204,7 +195,7 @@ RasterPath PlanRasterLines(const Surface& surface, const RasterSpec& spec,
         static_cast<double>(max_points)) {
       throw InvalidArgument(
           "sampling_pitch_mm",
-          "sampling_pitch_mm = " + Num(spec.sampling_pitch_mm) +
+          "sampling_pitch_mm = " + FormatNumber(spec.sampling_pitch_mm) +
               " gives more than the limit of " + std::to_string(max_points) +
               " points");
     }

@@ -7,18 +7,10 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::ultrasound {
 namespace {
-
-void CheckRange(const char* field, double value, double lo, double hi) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
-        << "]";
-    throw InvalidArgument(field, msg.str());
-  }
-}
 
 // SplitMix64 finaliser: a bijective 64-bit mix, good enough as a counter-based
 // generator (each output depends only on its counter).
@@ -134,7 +126,7 @@ inline double Deviate(const Cell* main, const Cell* edge, std::uint32_t bits) {
 // full scale); an integer number per sample makes every sample of an
 // arrival read the same phase.
 int TablePhases(const AscanSettings& s, const PulseSpec& pulse) {
-  CheckRange("sample_rate_mhz", s.sample_rate_mhz, 1.0, 1000.0);
+  RequireInRange(s.sample_rate_mhz, 1.0, 1000.0, "sample_rate_mhz");
   ValidatePulse(pulse);
   const double per_period = 0.004 / pulse.center_frequency_mhz;  // µs
   const double dt = 1.0 / s.sample_rate_mhz;
@@ -185,10 +177,10 @@ struct AscanSynthesizer::Prepared {
 AscanSynthesizer::AscanSynthesizer(const AscanSettings& settings,
                                    const PulseSpec& pulse)
     : settings_(settings), phases_(TablePhases(settings, pulse)) {
-  CheckRange("gain_db", settings.gain_db, -20.0, 100.0);
-  CheckRange("start_delay_us", settings.start_delay_us, 0.0, 1e6);
-  CheckRange("noise_rms_counts", settings.noise_rms_counts, 0.0, 1e4);
-  CheckRange("reference_fraction", settings.reference_fraction, 0.0, 100.0);
+  RequireInRange(settings.gain_db, -20.0, 100.0, "gain_db");
+  RequireInRange(settings.start_delay_us, 0.0, 1e6, "start_delay_us");
+  RequireInRange(settings.noise_rms_counts, 0.0, 1e4, "noise_rms_counts");
+  RequireInRange(settings.reference_fraction, 0.0, 100.0, "reference_fraction");
   if (settings.bits < 8 || settings.bits > 16) {
     std::ostringstream msg;
     msg << "bits = " << settings.bits << " must lie in [8, 16]";

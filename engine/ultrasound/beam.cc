@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 #include "engine/ultrasound/transmission.h"
 
 namespace utcell::ultrasound {
@@ -73,16 +74,6 @@ constexpr std::array<cd, 10> kB10 = {{
     {2.6340, 25.009},
 }};
 
-void CheckFinite(const char* field, double value, double lo, double hi,
-                 const char* unit) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " " << unit << " must lie in [" << lo
-        << ", " << hi << "] " << unit;
-    throw InvalidArgument(field, msg.str());
-  }
-}
-
 double Wavelength(const Probe& probe, const Material& medium) {
   return medium.velocity_mm_per_us() / probe.frequency_mhz;
 }
@@ -97,9 +88,9 @@ inline cd FastExp(cd z) {
 }  // namespace
 
 void ValidateProbe(const Probe& probe) {
-  CheckFinite("frequency_mhz", probe.frequency_mhz, 0.1, 100.0, "MHz");
-  CheckFinite("element_diameter_mm", probe.element_diameter_mm, 0.5, 100.0,
-              "mm");
+  RequireInRange(probe.frequency_mhz, 0.1, 100.0, "frequency_mhz", "MHz");
+  RequireInRange(probe.element_diameter_mm, 0.5, 100.0, "element_diameter_mm",
+                 "mm");
 }
 
 std::span<const cd> MgbA(MgbSet set) {

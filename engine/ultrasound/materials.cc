@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::ultrasound {
 namespace {
@@ -40,17 +41,6 @@ const std::array<Material, 5>& Library() {
       {"steel", 5920.0, 7850.0, 0.004, 5.0, 1.0},
   }};
   return library;
-}
-
-void CheckRange(const char* field, double value, double lo, double hi,
-                const char* unit) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " " << unit
-        << " is outside the physical range [" << lo << ", " << hi << "] "
-        << unit << "; give a value inside it";
-    throw InvalidArgument(field, msg.str());
-  }
 }
 
 }  // namespace
@@ -92,12 +82,14 @@ std::vector<std::string> MaterialNames() {
 }
 
 void ValidateMaterial(const Material& m) {
-  CheckRange("velocity_m_per_s", m.velocity_m_per_s, 100.0, 12000.0, "m/s");
-  CheckRange("density_kg_per_m3", m.density_kg_per_m3, 1.0, 25000.0, "kg/m3");
-  CheckRange("attenuation_db_per_mm", m.attenuation_db_per_mm, 0.0, 10.0,
-             "dB/mm");
-  CheckRange("attenuation_ref_mhz", m.attenuation_ref_mhz, 0.1, 100.0, "MHz");
-  CheckRange("attenuation_exponent", m.attenuation_exponent, 0.0, 3.0, "");
+  RequireInRange(m.velocity_m_per_s, 100.0, 12000.0, "velocity_m_per_s", "m/s");
+  RequireInRange(m.density_kg_per_m3, 1.0, 25000.0, "density_kg_per_m3",
+                 "kg/m3");
+  RequireInRange(m.attenuation_db_per_mm, 0.0, 10.0, "attenuation_db_per_mm",
+                 "dB/mm");
+  RequireInRange(m.attenuation_ref_mhz, 0.1, 100.0, "attenuation_ref_mhz",
+                 "MHz");
+  RequireInRange(m.attenuation_exponent, 0.0, 3.0, "attenuation_exponent");
 }
 
 }  // namespace utcell::ultrasound

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::ultrasound {
 namespace {
@@ -34,15 +35,6 @@ void GaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
     }
     x[i] = z;
     w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-  }
-}
-
-void CheckCount(const char* field, int value, int lo, int hi) {
-  if (value < lo || value > hi) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
-        << "]";
-    throw InvalidArgument(field, msg.str());
   }
 }
 
@@ -78,9 +70,9 @@ ThroughTransmissionModel::ThroughTransmissionModel(
     throw InvalidArgument("wall.n_W",
                           "wall normal must be a finite unit vector");
   }
-  CheckCount("reverberations", setup_.reverberations, 0, kMaxArrivals - 1);
-  CheckCount("radial_nodes", setup_.radial_nodes, 1, 32);
-  CheckCount("angular_nodes", setup_.angular_nodes, 1, 128);
+  RequireInRange(setup_.reverberations, 0, kMaxArrivals - 1, "reverberations");
+  RequireInRange(setup_.radial_nodes, 1, 32, "radial_nodes");
+  RequireInRange(setup_.angular_nodes, 1, 128, "angular_nodes");
   wt_ = ComputeWallTransmission(setup_.water, wall.material,
                                 setup_.transmitter.frequency_mhz);
 
@@ -364,7 +356,7 @@ DiffractionCache::DiffractionCache(const ThroughTransmissionModel& model,
   positive("tilt_step_rad", grid_.tilt_step_rad);
   positive("max_offset_mm", grid_.max_offset_mm);
   positive("max_tilt_rad", grid_.max_tilt_rad);
-  CheckCount("azimuth_steps", grid_.azimuth_steps, 1, 360);
+  RequireInRange(grid_.azimuth_steps, 1, 360, "azimuth_steps");
   if (grid_.max_offset_mm / grid_.offset_step_mm > 4000.0 ||
       grid_.max_tilt_rad / grid_.tilt_step_rad > 4000.0) {
     throw InvalidArgument("offset_step_mm",

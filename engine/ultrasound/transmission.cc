@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::ultrasound {
 namespace {
@@ -14,14 +15,6 @@ void CheckImpedances(double z1, double z2) {
     msg << "impedances " << z1 << " and " << z2
         << " MRayl must both be positive and finite";
     throw InvalidArgument("impedance_mrayl", msg.str());
-  }
-}
-
-void CheckLength(const char* field, double value) {
-  if (!(value >= 0.0) || !std::isfinite(value)) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " mm must be a finite length >= 0";
-    throw InvalidArgument(field, msg.str());
   }
 }
 
@@ -39,15 +32,18 @@ double PressureReflection(double z1_mrayl, double z2_mrayl) {
 
 double AttenuationFactor(const Material& material, double path_mm,
                          double frequency_mhz) {
-  CheckLength("path_mm", path_mm);
+  RequireNonNegative(path_mm, "path_mm", " mm must be a finite length >= 0");
   return std::exp(-material.attenuation_np_per_mm_at(frequency_mhz) * path_mm);
 }
 
 double TimeOfFlightUs(const WallPath& path, const Material& water,
                       const Material& wall) {
-  CheckLength("water_path_tx_mm", path.water_path_tx_mm);
-  CheckLength("thickness_mm", path.thickness_mm);
-  CheckLength("water_path_rx_mm", path.water_path_rx_mm);
+  RequireNonNegative(path.water_path_tx_mm, "water_path_tx_mm",
+                     " mm must be a finite length >= 0");
+  RequireNonNegative(path.thickness_mm, "thickness_mm",
+                     " mm must be a finite length >= 0");
+  RequireNonNegative(path.water_path_rx_mm, "water_path_rx_mm",
+                     " mm must be a finite length >= 0");
   return (path.water_path_tx_mm + path.water_path_rx_mm) /
              water.velocity_mm_per_us() +
          path.thickness_mm / wall.velocity_mm_per_us();

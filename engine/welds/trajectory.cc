@@ -6,19 +6,12 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::welds {
 namespace {
 
 using Eigen::Vector3d;
-
-void RequirePositive(double v, const char* field) {
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    std::ostringstream os;
-    os << field << " = " << v << " must be positive";
-    throw utcell::InvalidArgument(field, os.str());
-  }
-}
 
 // Appends with the max-points check; the vector is reserved up front.
 class PointSink {
@@ -136,12 +129,16 @@ struct Segmenter {
 };
 
 void ValidateMotion(const WeldShape& weld, const MotionSpec& m) {
-  RequirePositive(m.resolution_mm, "motion.resolution_mm");
-  RequirePositive(m.speed_mm_per_s, "motion.speed_mm_per_s");
-  RequirePositive(m.accel_mm_per_s2, "motion.accel_mm_per_s2");
+  RequirePositive(m.resolution_mm, "motion.resolution_mm", " must be positive");
+  RequirePositive(m.speed_mm_per_s, "motion.speed_mm_per_s",
+                  " must be positive");
+  RequirePositive(m.accel_mm_per_s2, "motion.accel_mm_per_s2",
+                  " must be positive");
   if (m.type == MotionType::kMeander) {
-    RequirePositive(m.sweep_spacing_mm, "motion.sweep_spacing_mm");
-    RequirePositive(m.sweep_length_mm, "motion.sweep_length_mm");
+    RequirePositive(m.sweep_spacing_mm, "motion.sweep_spacing_mm",
+                    " must be positive");
+    RequirePositive(m.sweep_length_mm, "motion.sweep_length_mm",
+                    " must be positive");
     if (!std::isfinite(m.sweep_offset_mm)) {
       throw utcell::InvalidArgument("motion.sweep_offset_mm",
                                     "motion.sweep_offset_mm must be finite");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::welds {
 namespace {
@@ -13,21 +14,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 using Eigen::Vector3d;
-
-void RequirePositive(double v, const char* field) {
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    std::ostringstream os;
-    os << field << " = " << v << " must be a positive finite length";
-    throw utcell::InvalidArgument(field, os.str());
-  }
-}
-
-void RequireFinite(double v, const char* field) {
-  if (!std::isfinite(v)) {
-    throw utcell::InvalidArgument(field,
-                                  std::string(field) + " must be finite");
-  }
-}
 
 Vector3d Radial(double a) { return {std::cos(a), std::sin(a), 0.0}; }
 
@@ -46,16 +32,21 @@ void ValidateWeld(const WeldShape& weld) {
       [](const auto& w) {
         using T = std::decay_t<decltype(w)>;
         if constexpr (std::is_same_v<T, CircumferentialWeld>) {
-          RequirePositive(w.radius_mm, "weld.radius_mm");
+          RequirePositive(w.radius_mm, "weld.radius_mm",
+                          " must be a positive finite length");
           RequireFinite(w.z_mm, "weld.z_mm");
         } else if constexpr (std::is_same_v<T, LongitudinalWeld>) {
-          RequirePositive(w.radius_mm, "weld.radius_mm");
-          RequirePositive(w.length_mm, "weld.length_mm");
+          RequirePositive(w.radius_mm, "weld.radius_mm",
+                          " must be a positive finite length");
+          RequirePositive(w.length_mm, "weld.length_mm",
+                          " must be a positive finite length");
           RequireFinite(w.azimuth_rad, "weld.azimuth_rad");
           RequireFinite(w.z_start_mm, "weld.z_start_mm");
         } else if constexpr (std::is_same_v<T, ElbowWeld>) {
-          RequirePositive(w.radius_mm, "weld.radius_mm");
-          RequirePositive(w.bend_radius_mm, "weld.bend_radius_mm");
+          RequirePositive(w.radius_mm, "weld.radius_mm",
+                          " must be a positive finite length");
+          RequirePositive(w.bend_radius_mm, "weld.bend_radius_mm",
+                          " must be a positive finite length");
           RequireFinite(w.z_mm, "weld.z_mm");
           RequireFinite(w.bend_azimuth_rad, "weld.bend_azimuth_rad");
           if (w.bend_radius_mm <= w.radius_mm) {
@@ -65,8 +56,10 @@ void ValidateWeld(const WeldShape& weld) {
             throw utcell::InvalidArgument("weld.bend_radius_mm", os.str());
           }
         } else {
-          RequirePositive(w.r1_mm, "weld.r1_mm");
-          RequirePositive(w.r2_mm, "weld.r2_mm");
+          RequirePositive(w.r1_mm, "weld.r1_mm",
+                          " must be a positive finite length");
+          RequirePositive(w.r2_mm, "weld.r2_mm",
+                          " must be a positive finite length");
           RequireFinite(w.z0k_mm, "weld.z0k_mm");
           RequireFinite(w.gamma_rad, "weld.gamma_rad");
           if (w.r1_mm >= w.r2_mm) {
