@@ -15,9 +15,18 @@
 
 namespace utcell::geometry {
 
-/// The frames of the dual-robot cell (seed 000, Fig. 4).
+/// Every frame letter used in a monogram name anywhere in the code, with its
+/// one spelling (DESIGN.md, "Conventions"). Code about either arm of the cell
+/// uses B, F and T for the arm's base, flange and tool; code about a pair of
+/// probes that need not be on robots uses Tx and Rx. In the convention's
+/// examples above and in functions that take any frame the caller picks
+/// (MakeIsometry's R_AB, cell::ArmCapsules' X_AB) A, B and C are placeholders,
+/// not the frames below.
+/// Names that an API response or a stored file carries ("X_W_point",
+/// "X_base_tool", the error fields "X_WT" and "positioner.X_WR") are part of
+/// the contract and keep their spelling.
 enum class Frame {
-  kW,   ///< workpiece frame, in which CAM trajectories are given
+  kW,   ///< workpiece (part) frame, in which CAM trajectories are given
   kM,   ///< master robot base
   kS,   ///< slave robot base
   kFM,  ///< master flange
@@ -25,10 +34,21 @@ enum class Frame {
   kTM,  ///< master tool (probe) frame
   kTS,  ///< slave tool (probe) frame
   kP,  ///< trajectory point frame {P_i} (the paper's {F_i}), Z = outward normal
+  kC,  ///< cell frame, fixed to the floor; bases and positioner stand in it
+  kB,  ///< the base of either arm (M or S), in code that serves both
+  kF,  ///< the flange of either arm (FM or FS)
+  kT,  ///< the tool of either arm (TM or TS)
+  kA,  ///< the positioner's rotary axis, Z along it: X_CW(θ) = X_CA·Rz(θ)·X_AW
+  kW0,  ///< the part frame W where it stands at positioner angle 0
+  kTx,  ///< transmitting probe (through transmission; TM when the master sends)
+  kRx,  ///< receiving probe (through transmission)
 };
 
+/// Points that are not frames carry a name of their own after the frame they
+/// are expressed in: `p_BWc`, the wrist centre (the OPW paper's C) in B.
+
 /// The letter(s) used in monogram names: "W", "M", "S", "FM", "FS", "TM", "TS",
-/// "P".
+/// "P", "C", "B", "F", "T", "A", "W0", "Tx", "Rx".
 constexpr std::string_view FrameLetter(Frame frame) {
   switch (frame) {
     case Frame::kW:
@@ -47,6 +67,22 @@ constexpr std::string_view FrameLetter(Frame frame) {
       return "TS";
     case Frame::kP:
       return "P";
+    case Frame::kC:
+      return "C";
+    case Frame::kB:
+      return "B";
+    case Frame::kF:
+      return "F";
+    case Frame::kT:
+      return "T";
+    case Frame::kA:
+      return "A";
+    case Frame::kW0:
+      return "W0";
+    case Frame::kTx:
+      return "Tx";
+    case Frame::kRx:
+      return "Rx";
   }
   return "?";
 }
@@ -71,6 +107,22 @@ constexpr std::string_view FrameDescription(Frame frame) {
       return "slave tool";
     case Frame::kP:
       return "trajectory point";
+    case Frame::kC:
+      return "cell";
+    case Frame::kB:
+      return "robot base";
+    case Frame::kF:
+      return "robot flange";
+    case Frame::kT:
+      return "robot tool";
+    case Frame::kA:
+      return "positioner axis";
+    case Frame::kW0:
+      return "workpiece at positioner angle 0";
+    case Frame::kTx:
+      return "transmitter";
+    case Frame::kRx:
+      return "receiver";
   }
   return "?";
 }

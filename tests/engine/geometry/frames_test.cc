@@ -25,6 +25,10 @@ TEST(FramesTest, LettersAndDescriptions) {
   EXPECT_EQ(FrameLetter(Frame::kTM), "TM");
   EXPECT_EQ(FrameLetter(Frame::kTS), "TS");
   EXPECT_EQ(FrameLetter(Frame::kP), "P");
+  EXPECT_EQ(FrameLetter(Frame::kA), "A");
+  EXPECT_EQ(FrameLetter(Frame::kTx), "Tx");
+  EXPECT_EQ(FrameLetter(Frame::kRx), "Rx");
+  EXPECT_EQ(FrameDescription(Frame::kA), "positioner axis");
   EXPECT_EQ(FrameDescription(Frame::kS), "slave base");
   static_assert(FrameLetter(Frame::kTM) == "TM");
 }
