@@ -261,8 +261,8 @@ void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
                    const RecordSink& sink, std::size_t n, Chunk& c) {
   for (std::size_t i = 0; i < c.count; ++i) {
     Record& r = c.records[i];
-    r.X_W_TM = MasterToolPose(*job.motion, r.q_master, r.positioner_rad);
-    r.X_W_TS = SlaveToolPose(*job.motion, r.q_slave, r.positioner_rad);
+    r.X_WTM = MasterToolPose(*job.motion, r.q_master, r.positioner_rad);
+    r.X_WTS = SlaveToolPose(*job.motion, r.q_slave, r.positioner_rad);
     const std::span<std::int16_t> samples(c.samples.data() + i * n, n);
     if (!r.has_ascan()) {
       std::fill(samples.begin(), samples.end(), std::int16_t{0});

@@ -39,8 +39,8 @@ struct Record {
   double u_mm = 0.0;  ///< planned (u, v) at the master's program position
   double v_mm = 0.0;
   ProgramPosition master_position;
-  Eigen::Isometry3d X_W_TM = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d X_W_TS = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WTM = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WTS = Eigen::Isometry3d::Identity();
   Joints q_master = Joints::Zero();
   Joints q_slave = Joints::Zero();
   double positioner_rad = 0.0;  ///< positioner encoder at time_s (rad)

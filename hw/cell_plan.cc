@@ -10,7 +10,7 @@ namespace utcell::hw {
 
 PositionerAxis PositionerAxisOf(const cell::CellModel& cell) {
   PositionerAxis axis;
-  axis.X_WR = cell.positioner.X_RW.inverse();
+  axis.X_WA = cell.positioner.X_AW.inverse();
   axis.min_rad = cell.positioner.min_rad;
   axis.max_rad = cell.positioner.max_rad;
   axis.max_speed_rad_per_s = cell.positioner.max_speed_rad_per_s;
@@ -71,8 +71,8 @@ PlannedMotion CellMotion(const cell::CellModel& cell,
   PlannedMotion m;
   m.master_model = cell.master;
   m.slave_model = cell.slave;
-  m.X_FMTM = cell.master_tool.X_F_T;
-  m.X_FSTS = cell.slave_tool.X_F_T;
+  m.X_FMTM = cell.master_tool.X_FT;
+  m.X_FSTS = cell.slave_tool.X_FT;
   m.speed_mm_per_s = speed_mm_per_s;
   // The bases at the angle the motion's θ = 0 stands for: θ = 0 itself with
   // an axis, the constant angle without one.

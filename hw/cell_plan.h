@@ -4,9 +4,9 @@
 // IK-solved dual trajectory) into the motion the hw layer executes.
 //
 // Frames: the cell plan places everything in C, the cell frame, with the part
-// on the positioner, X_CW(θ) = X_CR·Rz(θ)·X_RW; the hw layer works in W. The
-// bases in W at θ are X_WB(θ) = X_CW(θ)⁻¹·X_CB = X_RW⁻¹·Rz(−θ)·X_CR⁻¹·X_CB,
-// which is X_WR·Rz(−θ)·X_WR⁻¹·X_WB(0) with X_WR = X_RW⁻¹ (hw/motion.h).
+// on the positioner, X_CW(θ) = X_CA·Rz(θ)·X_AW; the hw layer works in W. The
+// bases in W at θ are X_WB(θ) = X_CW(θ)⁻¹·X_CB = X_AW⁻¹·Rz(−θ)·X_CA⁻¹·X_CB,
+// which is X_WA·Rz(−θ)·X_WA⁻¹·X_WB(0) with X_WA = X_AW⁻¹ (hw/motion.h).
 
 #include <cstddef>
 #include <span>
@@ -18,20 +18,20 @@
 
 namespace utcell::hw {
 
-/// The positioner of `cell` as the master's external axis: X_WR = X_RW⁻¹,
+/// The positioner of `cell` as the master's external axis: X_WA = X_AW⁻¹,
 /// the cell positioner's limits and max speed. Never throws.
 PositionerAxis PositionerAxisOf(const cell::CellModel& cell);
 
 /// The motion of a cell plan at the commanded master TCP speed (mm/s,
 /// relative to the part): the cell's arm models, the bases in W, the tools
-/// (cell.master_tool / slave_tool X_F_T), and per plan point the joints of
+/// (cell.master_tool / slave_tool X_FT), and per plan point the joints of
 /// both arms, its raster line, (u, v), acquire (every point of a raster line,
 /// line ≥ 0, is acquired; the board gates on the line number) and the
 /// positioner angle. A tracking positioner (Positioner::track_each_point)
 /// becomes PlannedMotion::positioner with X_WM / X_WS at θ = 0 and the angle
 /// per point; a fixed one is folded into X_WM / X_WS at the plan's constant
 /// angle (no axis, angles 0). MasterToolPose / SlaveToolPose of the result
-/// reproduce each point's X_W_T.
+/// reproduce each point's X_WT.
 /// Throws utcell::InvalidArgument("plan.points") for an empty plan,
 /// ("speed_mm_per_s") unless finite and > 0,
 /// ("plan.points[i].positioner_rad") for a non-finite angle or, with a fixed

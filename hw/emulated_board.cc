@@ -65,11 +65,11 @@ const Eigen::Vector3d& EmulatedPositionBoard::WaypointTcp(int i) {
   CachedTcp& c =
       tcp_cache_[tcp_cache_[0].waypoint < tcp_cache_[1].waypoint ? 0 : 1];
   const Eigen::Isometry3d X_WF =
-      kin_.X_W_base *
+      kin_.X_WB *
       kinematics::ForwardKinematics(
           kin_.model, master_->WaypointJoints(static_cast<std::size_t>(i)));
   c.waypoint = i;
-  c.p = (X_WF * kin_.X_flange_tool).translation();
+  c.p = (X_WF * kin_.X_FT).translation();
   return c.p;
 }
 

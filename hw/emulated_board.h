@@ -53,8 +53,8 @@ inline constexpr double kBoardMinIncrementMm = 0.1;
 struct BoardKinematics {
   kinematics::OpwModel model;
   /// The master base in W (at positioner angle 0 when `positioner` is set).
-  Eigen::Isometry3d X_W_base = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d X_flange_tool = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_FT = Eigen::Isometry3d::Identity();
   /// The master's external axis turning the part (see hw/motion.h).
   std::optional<PositionerAxis> positioner;
 };

@@ -41,7 +41,7 @@ struct ControllerEmulation {
 class EmulatedStaubliController final : public RobotController {
  public:
   /// `external_axis`: the external axis the controller drives (its limits
-  /// and max speed; X_WR is not used here), nullopt for none. Throws
+  /// and max speed; X_WA is not used here), nullopt for none. Throws
   /// utcell::InvalidArgument for an invalid model (ValidateModel) or axis
   /// (ValidatePositionerAxis), cycle_s ∉ (0, 1], negative latency or jitter.
   EmulatedStaubliController(

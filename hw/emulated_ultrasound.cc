@@ -14,10 +14,9 @@ namespace utcell::hw {
 namespace {
 
 Eigen::Isometry3d Tool(const kinematics::OpwModel& model,
-                       const Eigen::Isometry3d& X_W_base,
-                       const Eigen::Isometry3d& X_flange_tool,
-                       const Joints& q) {
-  return X_W_base * kinematics::ForwardKinematics(model, q) * X_flange_tool;
+                       const Eigen::Isometry3d& X_WB,
+                       const Eigen::Isometry3d& X_FT, const Joints& q) {
+  return X_WB * kinematics::ForwardKinematics(model, q) * X_FT;
 }
 
 }  // namespace
@@ -178,19 +177,19 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
                                   trigger.sequence));
     }
   }
-  const Eigen::Isometry3d& X_WT = scene_.master_transmits ? X_WTM : X_WTS;
-  const Eigen::Isometry3d& X_WR = scene_.master_transmits ? X_WTS : X_WTM;
+  const Eigen::Isometry3d& X_WTx = scene_.master_transmits ? X_WTM : X_WTS;
+  const Eigen::Isometry3d& X_WRx = scene_.master_transmits ? X_WTS : X_WTM;
   Lease lease(*this);
   Workspace& work = *lease;
   AcousticTruth& truth = work.truth;
   truth = AcousticTruth{};
-  truth.X_W_transmitter = X_WT;
-  truth.X_W_receiver = X_WR;
+  truth.X_WTx = X_WTx;
+  truth.X_WRx = X_WRx;
 
   // Defects near the beam, in the transmitter's beam-plane coordinates.
   std::size_t n_defects = 0;
   if (!scene_.defects.empty()) {
-    const Eigen::Isometry3d X_TW = X_WT.inverse();
+    const Eigen::Isometry3d X_TxW = X_WTx.inverse();
     const auto& setup = scene_.model->setup();
     const double element_mm = setup.transmitter.element_diameter_mm;
     const double reach = 4.0 * element_mm;
@@ -221,7 +220,7 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
       b.shape = d.shape;
       b.transmission = d.transmission;
       if (d.shape == ultrasound::BeamDefect::Shape::kDisc) {
-        const Eigen::Vector3d p = X_TW * d.center_W;
+        const Eigen::Vector3d p = X_TxW * d.center_W;
         if (std::hypot(p.x(), p.y()) - 0.5 * d.diameter_mm > reach) continue;
         b.z_mm = p.z();
         b.center_x_mm = p.x();
@@ -231,7 +230,7 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
         b.vertices_xy_mm.resize(2 * d.vertices_W.size());
         double z = 0.0;
         for (std::size_t i = 0; i < d.vertices_W.size(); ++i) {
-          const Eigen::Vector3d p = X_TW * d.vertices_W[i];
+          const Eigen::Vector3d p = X_TxW * d.vertices_W[i];
           b.vertices_xy_mm[2 * i] = p.x();
           b.vertices_xy_mm[2 * i + 1] = p.y();
           z += p.z();
@@ -262,14 +261,14 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
     if (scene_.wall_in_cell_frame && kin_.positioner) {
       const Eigen::Isometry3d back =
           PositionerMotion(kin_.positioner, -trigger.positioner_rad);
-      const Eigen::Isometry3d X_W0T = back * X_WT, X_W0R = back * X_WR;
-      r = work.cache
-              ? scene_.model->Evaluate(X_W0T, X_W0R, defects, work.cache.get())
-              : scene_.model->Evaluate(X_W0T, X_W0R, defects);
+      const Eigen::Isometry3d X_W0Tx = back * X_WTx, X_W0Rx = back * X_WRx;
+      r = work.cache ? scene_.model->Evaluate(X_W0Tx, X_W0Rx, defects,
+                                              work.cache.get())
+                     : scene_.model->Evaluate(X_W0Tx, X_W0Rx, defects);
     } else {
       r = work.cache
-              ? scene_.model->Evaluate(X_WT, X_WR, defects, work.cache.get())
-              : scene_.model->Evaluate(X_WT, X_WR, defects);
+              ? scene_.model->Evaluate(X_WTx, X_WRx, defects, work.cache.get())
+              : scene_.model->Evaluate(X_WTx, X_WRx, defects);
     }
   } catch (const Infeasible&) {
     signal = false;  // the receiver sees no transmitted beam: noise only

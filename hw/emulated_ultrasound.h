@@ -106,8 +106,8 @@ struct ProbeKinematics {
 
 /// Ground truth of the last acquisition (emulator diagnostics).
 struct AcousticTruth {
-  Eigen::Isometry3d X_W_transmitter = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d X_W_receiver = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WTx = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WRx = Eigen::Isometry3d::Identity();
   double lateral_offset_mm = 0.0;
   double tilt_rad = 0.0;
   double misalignment = 0.0;    ///< amplitude ratio to a coaxial receiver

@@ -39,8 +39,8 @@ double JointSpeedLimit(const kinematics::OpwModel& model, const Joints& a,
 }  // namespace
 
 void ValidatePositionerAxis(const PositionerAxis& axis) {
-  const Eigen::Matrix3d R = axis.X_WR.linear();
-  if (!axis.X_WR.matrix().allFinite() ||
+  const Eigen::Matrix3d R = axis.X_WA.linear();
+  if (!axis.X_WA.matrix().allFinite() ||
       !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
       !(R.determinant() > 0.0))
     throw InvalidArgument("positioner.X_WR",
@@ -65,9 +65,9 @@ void ValidatePositionerAxis(const PositionerAxis& axis) {
 Eigen::Isometry3d PositionerMotion(const std::optional<PositionerAxis>& axis,
                                    double positioner_rad) {
   if (!axis) return Eigen::Isometry3d::Identity();
-  return axis->X_WR *
+  return axis->X_WA *
          Eigen::AngleAxisd(-positioner_rad, Eigen::Vector3d::UnitZ()) *
-         axis->X_WR.inverse();
+         axis->X_WA.inverse();
 }
 
 Eigen::Isometry3d MasterBase(const PlannedMotion& m, double positioner_rad) {

@@ -17,10 +17,10 @@
 // external (7th) axis, as a Stäubli CS8 drives one: the master program carries
 // the axis angle per waypoint, interpolated along the path parameter like the
 // joints, and the master's encoders read it. With the cell's convention
-// X_CW(θ) = X_CR·Rz(θ)·X_RW (engine/cell/cell.h), the bases in W are
-//   X_WB(θ) = X_WR·Rz(−θ)·X_WR⁻¹·X_WB(0),   B = M or S,  X_WR = X_RW⁻¹,
+// X_CW(θ) = X_CA·Rz(θ)·X_AW (engine/cell/cell.h), the bases in W are
+//   X_WB(θ) = X_WA·Rz(−θ)·X_WA⁻¹·X_WB(0),   B = M or S,  X_WA = X_AW⁻¹,
 // i.e. turning the part by +θ about the axis turns the (fixed) robots by −θ
-// as seen from the part. X_WR is the axis frame R carried by the part (its
+// as seen from the part. X_WA is the axis frame A carried by the part (its
 // pose in W does not depend on θ).
 
 #include <Eigen/Geometry>
@@ -74,14 +74,14 @@ inline SurfaceWaypoint SurfaceBetween(const SurfaceWaypoint& a,
 struct PositionerAxis {
   /// The rotary-axis frame in W; its z is the rotation axis (right-handed:
   /// +θ turns the part counter-clockwise about +z_R as seen in the cell).
-  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WA = Eigen::Isometry3d::Identity();
   double min_rad = -2.0 * 3.14159265358979323846;  ///< axis limits
   double max_rad = 2.0 * 3.14159265358979323846;
   double max_speed_rad_per_s = 0.5 * 3.14159265358979323846;  ///< 90°/s
 };
 
 /// Throws utcell::InvalidArgument("positioner.<member>") for a non-finite or
-/// non-rigid X_WR, min_rad ≥ max_rad, a non-positive or non-finite speed.
+/// non-rigid X_WA, min_rad ≥ max_rad, a non-positive or non-finite speed.
 void ValidatePositionerAxis(const PositionerAxis& axis);
 
 /// The fixed description of the cell plus the planned points.
@@ -102,7 +102,7 @@ struct PlannedMotion {
   std::optional<PositionerAxis> positioner;
 };
 
-/// X_WB(θ)·X_WB(0)⁻¹ = X_WR·Rz(−θ)·X_WR⁻¹: how the positioner at θ (rad)
+/// X_WB(θ)·X_WB(0)⁻¹ = X_WA·Rz(−θ)·X_WA⁻¹: how the positioner at θ (rad)
 /// moves anything fixed in the cell, as seen in W. Identity without an axis.
 /// Never throws.
 Eigen::Isometry3d PositionerMotion(const std::optional<PositionerAxis>& axis,

@@ -295,7 +295,7 @@ ScanTrajectoryEncoder::ScanTrajectoryEncoder(const std::string& surface,
                                              size_t points)
     : head_(TrajectoryHeader(surface, cell, meta)),
       n_(points),
-      X_F_T_{cell.master_tool.X_F_T, cell.slave_tool.X_F_T} {}
+      X_F_T_{cell.master_tool.X_FT, cell.slave_tool.X_FT} {}
 
 uint64_t EstimateScanTrajectoryBytes(size_t points) {
   return Sections(4096, points).end;

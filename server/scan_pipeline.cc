@@ -421,8 +421,8 @@ storage::ScanRecord ToStored(const hw::Record& r) {
     *p = {X.translation().x(), X.translation().y(), X.translation().z()};
     *q = {quat.w(), quat.x(), quat.y(), quat.z()};
   };
-  pose(r.X_W_TM, &s.p_W_TM, &s.q_W_TM);
-  pose(r.X_W_TS, &s.p_W_TS, &s.q_W_TS);
+  pose(r.X_WTM, &s.p_W_TM, &s.q_W_TM);
+  pose(r.X_WTS, &s.p_W_TS, &s.q_W_TS);
   for (int j = 0; j < 6; ++j) {
     s.joints_master_rad[j] = r.q_master[j];
     s.joints_slave_rad[j] = r.q_slave[j];

@@ -165,8 +165,8 @@ PartGeometry MakePartGeometry(const PartDimensions& d) {
 ToolModel MakeExtensionArm(const ExtensionArmDimensions& d) {
   ToolModel tool;
   tool.name = "extension_arm";
-  tool.X_F_T = Eigen::Translation3d(d.probe_offset_mm, 0, d.length_mm) *
-               Eigen::AngleAxisd(0.5 * kPi, Eigen::Vector3d::UnitY());
+  tool.X_FT = Eigen::Translation3d(d.probe_offset_mm, 0, d.length_mm) *
+              Eigen::AngleAxisd(0.5 * kPi, Eigen::Vector3d::UnitY());
   const double probe_back = d.probe_offset_mm - d.probe_length_mm;
   tool.capsules_F.push_back({Eigen::Vector3d(0, 0, 0),
                              Eigen::Vector3d(0, 0, d.length_mm),
@@ -186,7 +186,7 @@ ToolModel MakeFlangeProbe(std::string name, double length_mm,
                           double probe_radius_mm, double probe_length_mm) {
   ToolModel tool;
   tool.name = std::move(name);
-  tool.X_F_T =
+  tool.X_FT =
       Eigen::Translation3d(0, 0, length_mm) * Eigen::Isometry3d::Identity();
   const double back = length_mm - probe_length_mm;
   tool.capsules_F.push_back(
@@ -233,9 +233,9 @@ void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
 }
 
 Eigen::Isometry3d PartPlacement(const CellModel& cell, double positioner_rad) {
-  return cell.positioner.X_CR *
+  return cell.positioner.X_CA *
          Eigen::AngleAxisd(positioner_rad, Eigen::Vector3d::UnitZ()) *
-         cell.positioner.X_RW;
+         cell.positioner.X_AW;
 }
 
 // Layout. All parts are presented the same way: the scanned patch is turned
@@ -295,9 +295,9 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
   switch (part.kind) {
     case PartKind::kSemiEnclosedBox:
       pos.name = "turntable";
-      pos.X_CR = Eigen::Translation3d(0, 0, kPatchHeight - 200) *
+      pos.X_CA = Eigen::Translation3d(0, 0, kPatchHeight - 200) *
                  Eigen::Isometry3d::Identity();
-      pos.X_RW =
+      pos.X_AW =
           Eigen::Translation3d(-0.5 * part.length_mm, -0.5 * part.width_mm, 0) *
           Eigen::Isometry3d::Identity();
       pos.track_each_point = false;
@@ -308,9 +308,9 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
       const double ro = 0.5 * part.outer_diameter_mm;
       // Axis along +y_C; the section 50–300 mm from the open end is centred
       // in front of the slave.
-      pos.X_CR = Eigen::Translation3d(kPatchX + ro, 0, kPatchHeight) *
+      pos.X_CA = Eigen::Translation3d(kPatchX + ro, 0, kPatchHeight) *
                  Eigen::AngleAxisd(-0.5 * kPi, Eigen::Vector3d::UnitX());
-      pos.X_RW = Eigen::Translation3d(0, 0, -(part.length_mm - 175)) *
+      pos.X_AW = Eigen::Translation3d(0, 0, -(part.length_mm - 175)) *
                  Eigen::Isometry3d::Identity();
       pos.track_each_point = true;
       cell.exit_direction_W = Eigen::Vector3d::UnitZ();
@@ -320,13 +320,13 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
       pos.name = "turntable";
       // The plate stands on its y = 0 edge: W x → R y, W y → R z, W z → R x;
       // its centre on the axis, 200 mm above the turntable.
-      Eigen::Matrix3d R_RW;
-      R_RW << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+      Eigen::Matrix3d R_AW;
+      R_AW << 0, 0, 1, 1, 0, 0, 0, 1, 0;
       const Eigen::Vector3d centre_W(0.5 * part.length_mm, 0.5 * part.width_mm,
                                      -0.5 * t);
-      pos.X_RW.linear() = R_RW;
-      pos.X_RW.translation() = Eigen::Vector3d(0, 0, 200) - R_RW * centre_W;
-      pos.X_CR =
+      pos.X_AW.linear() = R_AW;
+      pos.X_AW.translation() = Eigen::Vector3d(0, 0, 200) - R_AW * centre_W;
+      pos.X_CA =
           Eigen::Translation3d(kPatchX + 0.5 * t, 0, kPatchHeight - 200) *
           Eigen::Isometry3d::Identity();
       pos.track_each_point = false;

@@ -8,7 +8,7 @@
 // Frames (engine/geometry/frames.h letters, plus):
 //   C  the cell frame: floor at z = 0, z up. Everything fixed is placed in C.
 //   R  the positioner's rotary-axis frame (its z = the rotation axis), fixed
-//      in C; the part frame W is mounted on it: X_CW(θ) = X_CR·Rz(θ)·X_RW.
+//      in C; the part frame W is mounted on it: X_CW(θ) = X_CA·Rz(θ)·X_AW.
 //   M, S  the robot bases (on the base plates, robots.md), X_CM, X_CS.
 //   FM, FS  flanges; TM, TS tools: origin at the centre of the probe face,
 //      +Z = the probe axis pointing out of the face into the beam.
@@ -90,7 +90,7 @@ PartGeometry MakePartGeometry(const PartDimensions& dims);
 /// A tool: its pose on the flange and its collision capsules (flange frame).
 struct ToolModel {
   std::string name;
-  Eigen::Isometry3d X_F_T = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_FT = Eigen::Isometry3d::Identity();
   std::vector<Capsule> capsules_F;
   /// The extension arm's bar direction in T (from the probe towards the
   /// flange), used for the "parallel to the tube axis" figure; zero for a
@@ -102,7 +102,7 @@ struct ToolModel {
 /// flange z), radius `bar_radius_mm`; at its end a holder carries the probe
 /// sideways: the probe face sits `probe_offset_mm` off the bar axis along
 /// flange x, the probe axis (TM z) along flange x, TM x = −flange z (pointing
-/// back along the bar to the flange), so X_FM_TM = Trans(offset, 0, length)·
+/// back along the bar to the flange), so X_FMTM = Trans(offset, 0, length)·
 /// Ry(90°).
 struct ExtensionArmDimensions {
   double length_mm = 650;
@@ -113,7 +113,7 @@ struct ExtensionArmDimensions {
 };
 ToolModel MakeExtensionArm(const ExtensionArmDimensions& dims = {});
 
-/// A probe in a short holder straight on the flange: X_F_T = Trans(0, 0,
+/// A probe in a short holder straight on the flange: X_FT = Trans(0, 0,
 /// length_mm) (TZ = flange z); capsules: the holder (radius 25) and the probe
 /// (radius probe_radius_mm, the last probe_length_mm, ending at the face).
 ToolModel MakeFlangeProbe(std::string name, double length_mm = 250,
@@ -147,11 +147,11 @@ void ArmCapsules(const kinematics::OpwModel& model, const ArmGeometry& geom,
                  const Eigen::Isometry3d& X_BF,
                  std::array<Capsule, kArmCapsules>* out);
 
-/// The one-axis positioner: X_CW(θ) = X_CR·Rz(θ)·X_RW.
+/// The one-axis positioner: X_CW(θ) = X_CA·Rz(θ)·X_AW.
 struct Positioner {
   std::string name;
-  Eigen::Isometry3d X_CR = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d X_RW = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_CA = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_AW = Eigen::Isometry3d::Identity();
   double min_rad = -2 * 3.14159265358979323846;
   double max_rad = 2 * 3.14159265358979323846;
   double max_speed_rad_per_s = 1.5707963267948966;  // 90 °/s

@@ -519,7 +519,7 @@ void TrajectoryChecker::Check(std::span<const PairedPoint> block,
         if (!rp.reachable) {
           const Robot robot = master ? Robot::kMaster : Robot::kSlave;
           acc.Add(kReach, r, i,
-                  BeyondReach(m, PosesOf(cell, header, pp, robot).X_B_F), 0.0);
+                  BeyondReach(m, PosesOf(cell, header, pp, robot).X_BF), 0.0);
         } else {
           int j = -1;
           const double margin = LimitMarginJoint(m, rp.q, &j);

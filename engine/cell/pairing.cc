@@ -54,10 +54,10 @@ struct RobotSetup {
 RobotSetup SetupOf(const CellModel& cell, Robot robot) {
   if (robot == Robot::kMaster) {
     return {Robot::kMaster, &cell.master, &cell.master_tool,
-            cell.X_CM.inverse(), cell.master_tool.X_F_T.inverse()};
+            cell.X_CM.inverse(), cell.master_tool.X_FT.inverse()};
   }
   return {Robot::kSlave, &cell.slave, &cell.slave_tool, cell.X_CS.inverse(),
-          cell.slave_tool.X_F_T.inverse()};
+          cell.slave_tool.X_FT.inverse()};
 }
 
 Eigen::Isometry3d SlaveToolInW(const Eigen::Isometry3d& X_WP,
@@ -90,10 +90,10 @@ Eigen::Isometry3d PointToolInW(const DualTrajectory& t, const PairedPoint& pp,
 RobotPoses Poses(const CellModel& cell, const RobotSetup& r,
                  const DualTrajectory& t, const PairedPoint& pp) {
   RobotPoses p;
-  p.X_W_T = PointToolInW(t, pp, r.robot);
+  p.X_WT = PointToolInW(t, pp, r.robot);
   const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-  p.X_B_T = r.X_BC * X_CW * p.X_W_T;
-  p.X_B_F = p.X_B_T * r.X_TF;
+  p.X_BT = r.X_BC * X_CW * p.X_WT;
+  p.X_BF = p.X_BT * r.X_TF;
   return p;
 }
 
@@ -107,7 +107,7 @@ kinematics::Configuration ChooseStartConfig(
   kinematics::IkSolutions sol;
   for (const PairedPoint& pp : samples) {
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-    kinematics::InverseKinematics(*r.model, Poses(cell, r, header, pp).X_B_F,
+    kinematics::InverseKinematics(*r.model, Poses(cell, r, header, pp).X_BF,
                                   &sol);
     for (int b = 0; b < 8; ++b) {
       const double score =
@@ -134,9 +134,9 @@ std::size_t SampleIndex(std::size_t n, std::size_t count, std::size_t k) {
 void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
                 double master_water_path_mm, double slave_water_path_mm,
                 double master_roll_rad, double slave_roll_rad,
-                Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS) {
-  *X_W_TS = SlaveToolInW(X_WP, slave_water_path_mm, slave_roll_rad);
-  *X_W_TM =
+                Eigen::Isometry3d* X_WTM, Eigen::Isometry3d* X_WTS) {
+  *X_WTS = SlaveToolInW(X_WP, slave_water_path_mm, slave_roll_rad);
+  *X_WTM =
       MasterToolInW(X_WP, thickness_mm, master_water_path_mm, master_roll_rad);
 }
 
@@ -163,9 +163,9 @@ double ChooseMasterRoll(const CellModel& cell, const Eigen::Isometry3d& X_WP) {
 
 double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
                           double near_rad) {
-  const Eigen::Vector3d a = cell.positioner.X_RW.linear() * n_W;
+  const Eigen::Vector3d a = cell.positioner.X_AW.linear() * n_W;
   const Eigen::Vector3d t =
-      cell.positioner.X_CR.linear().transpose() * cell.patch_normal_C;
+      cell.positioner.X_CA.linear().transpose() * cell.patch_normal_C;
   if (std::hypot(a.x(), a.y()) < 1e-9 || std::hypot(t.x(), t.y()) < 1e-9) {
     return near_rad;
   }
@@ -340,7 +340,7 @@ void PathPairing::SolveArm(Robot robot, std::span<PairedPoint> block,
   bool& have_prev = arm->have_prev;
   for (PairedPoint& pp : block) {
     RobotPoint& rp = master ? pp.master : pp.slave;
-    kinematics::InverseKinematics(*r.model, Poses(cell_, r, header_, pp).X_B_F,
+    kinematics::InverseKinematics(*r.model, Poses(cell_, r, header_, pp).X_BF,
                                   &sol, q_prev);
     rp.reachable = false;
     for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;

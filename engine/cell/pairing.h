@@ -90,9 +90,9 @@ struct DualTrajectory {
 
 /// One robot's poses at one point.
 struct RobotPoses {
-  Eigen::Isometry3d X_W_T = Eigen::Isometry3d::Identity();  ///< tool in W
-  Eigen::Isometry3d X_B_T = Eigen::Isometry3d::Identity();  ///< tool in base
-  Eigen::Isometry3d X_B_F = Eigen::Isometry3d::Identity();  ///< flange in base
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();  ///< tool in W
+  Eigen::Isometry3d X_BT = Eigen::Isometry3d::Identity();  ///< tool in base
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();  ///< flange in base
 };
 
 /// The tool of `robot` in W at point i of `trajectory` (ProbePoses of the
@@ -102,7 +102,7 @@ Eigen::Isometry3d ToolInW(const DualTrajectory& trajectory, std::size_t i,
 
 /// The tool in W and the tool and flange in the robot's base at point i
 /// (through the placement X_CW at the point's positioner angle): the IK
-/// target X_B_F is what the joints reach. i < size; never throws.
+/// target X_BF is what the joints reach. i < size; never throws.
 RobotPoses PosesAt(const CellModel& cell, const DualTrajectory& trajectory,
                    std::size_t i, Robot robot);
 
@@ -113,7 +113,7 @@ RobotPoses PosesAt(const CellModel& cell, const DualTrajectory& trajectory,
 void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
                 double master_water_path_mm, double slave_water_path_mm,
                 double master_roll_rad, double slave_roll_rad,
-                Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS);
+                Eigen::Isometry3d* X_WTM, Eigen::Isometry3d* X_WTS);
 
 /// The roll about P's Z that points the master tool's bar (ToolModel::
 /// bar_direction_T, or T x for a plain probe) closest to the exit direction.

@@ -260,18 +260,18 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                               "): the flange pose has a non-finite entry");
   }
   const Eigen::Matrix3d R = X_BF.linear();
-  const Eigen::Vector3d p_BC = X_BF.translation() - m.c4_mm * R.col(2);
+  const Eigen::Vector3d p_BWc = X_BF.translation() - m.c4_mm * R.col(2);
 
   const double k = std::hypot(m.a2_mm, m.c3_mm);
   const double psi3 = std::atan2(m.a2_mm, m.c3_mm);
-  const double rho = std::sqrt(p_BC.x() * p_BC.x() + p_BC.y() * p_BC.y());
+  const double rho = std::sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
   const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
   const double s = std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
-  const double phi = std::atan2(p_BC.y(), p_BC.x());
+  const double phi = std::atan2(p_BWc.y(), p_BWc.x());
   const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
-  const double pz = p_BC.z() - m.c1_mm;
+  const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
 
   for (int sh = 0; sh < 2; ++sh) {
@@ -414,8 +414,8 @@ void GeometricJacobian(const OpwModel& m, const Joints& q, Jacobian* J) {
   const double c1 = std::cos(t[0]), s1 = std::sin(t[0]);
   const Eigen::Matrix3d R_c = RzRy(t[0], t[1] + t[2]);
   const Eigen::Matrix3d R = R_c * Zyz(t[3], t[4], t[5]);
-  const Eigen::Vector3d p_BC = WristCentre(m, q);
-  const Eigen::Vector3d p_BF = p_BC + m.c4_mm * R.col(2);
+  const Eigen::Vector3d p_BWc = WristCentre(m, q);
+  const Eigen::Vector3d p_BF = p_BWc + m.c4_mm * R.col(2);
 
   const Eigen::Vector3d y_arm(-s1, c1, 0.0);
   const Eigen::Vector3d x_arm(c1, s1, 0.0);
@@ -431,7 +431,7 @@ void GeometricJacobian(const OpwModel& m, const Joints& q, Jacobian* J) {
       R_c * Eigen::Vector3d(-std::sin(t[3]), std::cos(t[3]), 0.0),
       R.col(2)};
   const Eigen::Vector3d origin[6] = {
-      Eigen::Vector3d::Zero(), o2, o3, p_BC, p_BC, p_BC};
+      Eigen::Vector3d::Zero(), o2, o3, p_BWc, p_BWc, p_BWc};
   for (int i = 0; i < 6; ++i) {
     J->block<3, 1>(0, i) = m.sign[i] * axis[i].cross(p_BF - origin[i]);
     J->block<3, 1>(3, i) = m.sign[i] * axis[i];

@@ -28,7 +28,7 @@
 // k = √(a2² + c3²), ψ3 = atan2(a2, c3),
 //   R_BF = Rz(θ1)·Ry(θ23)·Rz(θ4)·Ry(θ5)·Rz(θ6)
 //   x' = a1 + c2·sin θ2 + k·sin(θ23 + ψ3),  z' = c1 + c2·cos θ2 + k·cos(θ23 +
-//   ψ3) p_BC = Rz(θ1)·(x', b, z'),  p_BF = p_BC + c4·R_BF·ẑ.
+//   ψ3) p_BWc = Rz(θ1)·(x', b, z'),  p_BF = p_BWc + c4·R_BF·ẑ.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -82,7 +82,7 @@ void ValidateModel(const OpwModel& model);
 /// No checks (joint limits are not applied); never throws.
 Eigen::Isometry3d ForwardKinematics(const OpwModel& model, const Joints& q);
 
-/// p_BC, the wrist-centre position in the base frame (mm). Never throws.
+/// p_BWc, the wrist-centre position in the base frame (mm). Never throws.
 Eigen::Vector3d WristCentre(const OpwModel& model, const Joints& q);
 
 // --- configurations

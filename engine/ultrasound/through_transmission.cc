@@ -173,31 +173,31 @@ std::complex<double> ThroughTransmissionModel::FaceAverage(
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects) const {
-  return EvaluateImpl(X_WT, X_WR, defects, nullptr);
+  return EvaluateImpl(X_WTx, X_WRx, defects, nullptr);
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects, DiffractionCache* cache) const {
   if (cache == nullptr || &cache->model() != this) {
     throw InvalidArgument(
         "cache", "the diffraction cache must be built from this model");
   }
-  return EvaluateImpl(X_WT, X_WR, defects, cache);
+  return EvaluateImpl(X_WTx, X_WRx, defects, cache);
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects, DiffractionCache* cache) const {
   ThroughTransmissionResult out;
   const WallSpec& wall = setup_.wall;
   const double cw = setup_.water.velocity_mm_per_us();
   const double cm = wall.material.velocity_mm_per_us();
-  const Eigen::Vector3d p_WT = X_WT.translation();
-  const Eigen::Vector3d u = X_WT.linear().col(2).normalized();
-  const Eigen::Vector3d ex = X_WT.linear().col(0).normalized();
+  const Eigen::Vector3d p_WTx = X_WTx.translation();
+  const Eigen::Vector3d u = X_WTx.linear().col(2).normalized();
+  const Eigen::Vector3d ex = X_WTx.linear().col(0).normalized();
   const Eigen::Vector3d ey = u.cross(ex);
 
   // Entry: the transmitter axis meets the wall's entry face.
@@ -206,7 +206,7 @@ ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
     throw Infeasible("X_WT",
                      "the transmitter axis does not point into the wall");
   }
-  const double z1 = wall.n_W.dot(wall.p_W_entry - p_WT) / cos1;
+  const double z1 = wall.n_W.dot(wall.p_W_entry - p_WTx) / cos1;
   if (!(z1 >= 0.0)) {
     std::ostringstream msg;
     msg << "the transmitter face lies " << -z1
@@ -225,17 +225,17 @@ ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
   const double cos2 = std::sqrt(1.0 - sin2 * sin2);
   const double wall_path = wall.thickness_mm / cos2;
   const Eigen::Vector3d v = (cm / cw) * (u - cos1 * wall.n_W) + cos2 * wall.n_W;
-  const Eigen::Vector3d p_exit = p_WT + z1 * u + wall_path * v;
+  const Eigen::Vector3d p_exit = p_WTx + z1 * u + wall_path * v;
 
   // Receiver side: the beam continues along u from the exit point.
-  const Eigen::Vector3d p_WR = X_WR.translation();
-  const Eigen::Vector3d w = X_WR.linear().col(2).normalized();
-  const Eigen::Vector3d rx_x = X_WR.linear().col(0).normalized();
+  const Eigen::Vector3d p_WRx = X_WRx.translation();
+  const Eigen::Vector3d w = X_WRx.linear().col(2).normalized();
+  const Eigen::Vector3d rx_x = X_WRx.linear().col(0).normalized();
   const Eigen::Vector3d rx_y = w.cross(rx_x);
-  const Eigen::Vector3d d_R = p_WR - p_exit;
+  const Eigen::Vector3d d_R = p_WRx - p_exit;
   const double s_R = d_R.dot(u);
   if (!(s_R > 0.0) || !(w.dot(u) < 0.0) ||
-      wall.n_W.dot(p_WR - wall.p_W_entry) < wall.thickness_mm) {
+      wall.n_W.dot(p_WRx - wall.p_W_entry) < wall.thickness_mm) {
     throw Infeasible(
         "X_WR",
         "the receiver must lie beyond the wall, facing the transmitter");

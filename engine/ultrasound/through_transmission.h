@@ -108,16 +108,18 @@ class ThroughTransmissionModel {
   /// µs.
   double NominalTimeOfFlightUs() const;
 
-  /// `X_WT`, `X_WR`: transmitter and receiver poses in W; each probe's axis is
-  /// its local +Z, pointing from the face into the beam (so the receiver's
+  /// `X_WTx`, `X_WRx`: transmitter and receiver poses in W; each probe's axis
+  /// is its local +Z, pointing from the face into the beam (so the receiver's
   /// points back at the transmitter). Defects are in the transmitter's
   /// beam-plane coordinates. Throws Infeasible("X_WT") if the transmitter's
   /// axis misses the wall or starts behind it, Infeasible("X_WT") past the
   /// critical angle, Infeasible("X_WR") if the receiver is not beyond the wall
   /// facing the transmitter, InvalidArgument
   /// ("defects[i]...") for an invalid defect or one on no prepared plane.
+  /// (The error fields keep the names API clients already see: "X_WT" is
+  /// X_WTx, "X_WR" is X_WRx.)
   ThroughTransmissionResult Evaluate(
-      const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+      const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
       std::span<const BeamDefect> defects = {}) const;
 
   /// Fast path: the same result, with the receiver-face averages (the cost of
@@ -126,8 +128,8 @@ class ThroughTransmissionModel {
   /// cache's interpolation error (see DiffractionGrid). `cache` must have been
   /// built from this model; it is filled as geometries are met, so it is
   /// per-thread workspace. Throws as Evaluate.
-  ThroughTransmissionResult Evaluate(const Eigen::Isometry3d& X_WT,
-                                     const Eigen::Isometry3d& X_WR,
+  ThroughTransmissionResult Evaluate(const Eigen::Isometry3d& X_WTx,
+                                     const Eigen::Isometry3d& X_WRx,
                                      std::span<const BeamDefect> defects,
                                      DiffractionCache* cache) const;
 
@@ -142,8 +144,8 @@ class ThroughTransmissionModel {
                                    double tilt_rad, double azimuth_rad) const;
 
  private:
-  ThroughTransmissionResult EvaluateImpl(const Eigen::Isometry3d& X_WT,
-                                         const Eigen::Isometry3d& X_WR,
+  ThroughTransmissionResult EvaluateImpl(const Eigen::Isometry3d& X_WTx,
+                                         const Eigen::Isometry3d& X_WRx,
                                          std::span<const BeamDefect> defects,
                                          DiffractionCache* cache) const;
   std::complex<double> FaceAverageAt(double z_eq_mm, const Eigen::Vector3d& d_R,

@@ -75,13 +75,13 @@ void BM_Ascan(benchmark::State& state) {
   settings.noise_rms_counts = 2.0;
   const AscanSynthesizer synth(settings, {2.25, 0.6});
   std::vector<std::int16_t> out(synth.samples());
-  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
-  X_WT.translation().z() = -61.0;
-  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
-  X_WR.linear() = Eigen::AngleAxisd(M_PI + (misaligned ? 0.01 : 0.0),
-                                    Eigen::Vector3d::UnitX())
-                      .toRotationMatrix();
-  X_WR.translation() = Eigen::Vector3d(misaligned ? 0.5 : 0.0, 0.0, 73.0);
+  Eigen::Isometry3d X_WTx = Eigen::Isometry3d::Identity();
+  X_WTx.translation().z() = -61.0;
+  Eigen::Isometry3d X_WRx = Eigen::Isometry3d::Identity();
+  X_WRx.linear() = Eigen::AngleAxisd(M_PI + (misaligned ? 0.01 : 0.0),
+                                     Eigen::Vector3d::UnitX())
+                       .toRotationMatrix();
+  X_WRx.translation() = Eigen::Vector3d(misaligned ? 0.5 : 0.0, 0.0, 73.0);
   BeamDefect defect;
   defect.z_mm = 67.0;
   defect.diameter_mm = 6.0;
@@ -89,7 +89,7 @@ void BM_Ascan(benchmark::State& state) {
   for (auto _ : state) {
     defect.center_x_mm = 0.001 * static_cast<double>(index % 4000) - 2.0;
     const auto r =
-        model.Evaluate(X_WT, X_WR,
+        model.Evaluate(X_WTx, X_WRx,
                        with_defect ? std::span<const BeamDefect>(&defect, 1)
                                    : std::span<const BeamDefect>());
     benchmark::DoNotOptimize(synth.Synthesize(r.arrival_span(), index++, out));
@@ -140,15 +140,15 @@ struct TubePoses {
     std::mt19937 rng(5);
     std::normal_distribution<double> noise(0.0, 0.05);
     for (int i = 0; i < n; ++i) {
-      Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
-      X_WT.translation() = Eigen::Vector3d(0.5 * i, 0.0, -61.0);
-      Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
-      X_WR.linear() =
+      Eigen::Isometry3d X_WTx = Eigen::Isometry3d::Identity();
+      X_WTx.translation() = Eigen::Vector3d(0.5 * i, 0.0, -61.0);
+      Eigen::Isometry3d X_WRx = Eigen::Isometry3d::Identity();
+      X_WRx.linear() =
           Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-      X_WR.translation() =
+      X_WRx.translation() =
           Eigen::Vector3d(0.5 * i + noise(rng), noise(rng), 73.0 + noise(rng));
-      tx.push_back(X_WT);
-      rx.push_back(X_WR);
+      tx.push_back(X_WTx);
+      rx.push_back(X_WRx);
     }
   }
 };

@@ -24,8 +24,8 @@ void ExpectSameRecord(const Record& a, const Record& b) {
   EXPECT_EQ(a.line, b.line);
   EXPECT_EQ(a.u_mm, b.u_mm);
   EXPECT_EQ(a.v_mm, b.v_mm);
-  EXPECT_TRUE(a.X_W_TM.matrix() == b.X_W_TM.matrix());
-  EXPECT_TRUE(a.X_W_TS.matrix() == b.X_W_TS.matrix());
+  EXPECT_TRUE(a.X_WTM.matrix() == b.X_WTM.matrix());
+  EXPECT_TRUE(a.X_WTS.matrix() == b.X_WTS.matrix());
   EXPECT_TRUE(a.q_master == b.q_master);
   EXPECT_TRUE(a.q_slave == b.q_slave);
   EXPECT_EQ(a.flags, b.flags);

@@ -83,7 +83,7 @@ void ExpectPosesReproduced(const PlannedMotion& m,
 }
 
 TEST(CellPlanTest, PositionerConventionMatchesPartPlacement) {
-  // X_WM(θ) = X_CW(θ)⁻¹·X_CM must equal X_WR·Rz(−θ)·X_WR⁻¹·X_WM(0), for the
+  // X_WM(θ) = X_CW(θ)⁻¹·X_CM must equal X_WA·Rz(−θ)·X_WA⁻¹·X_WM(0), for the
   // tube preset and for random positioner mountings.
   cell::CellModel c = cell::DualStaubliPreset(cell::PaperTubeDimensions());
   std::mt19937 rng(7);
@@ -92,9 +92,9 @@ TEST(CellPlanTest, PositionerConventionMatchesPartPlacement) {
     if (trial > 0) {
       const Eigen::Vector3d axis =
           Eigen::Vector3d(mm(rng), mm(rng), mm(rng)).normalized();
-      c.positioner.X_CR = Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
+      c.positioner.X_CA = Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
                           Eigen::AngleAxisd(angle(rng), axis);
-      c.positioner.X_RW = Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
+      c.positioner.X_AW = Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
                           Eigen::AngleAxisd(angle(rng), axis.unitOrthogonal());
     }
     PlannedMotion m;
@@ -132,8 +132,8 @@ TEST(CellPlanTest, BoxPlanFoldsTheTurntableAngleAndReproducesThePoses) {
     }
     for (const PlannedPoint& p : m.points) EXPECT_EQ(p.positioner_rad, 0.0);
     EXPECT_EQ(m.speed_mm_per_s, 40.0);
-    EXPECT_TRUE(m.X_FMTM.isApprox(c.master_tool.X_F_T));
-    EXPECT_TRUE(m.X_FSTS.isApprox(c.slave_tool.X_F_T));
+    EXPECT_TRUE(m.X_FMTM.isApprox(c.master_tool.X_FT));
+    EXPECT_TRUE(m.X_FSTS.isApprox(c.slave_tool.X_FT));
     EXPECT_EQ(m.master_model.name, c.master.name);
     EXPECT_EQ(m.slave_model.name, c.slave.name);
     ExpectPosesReproduced(m, plan);
@@ -159,7 +159,7 @@ TEST(CellPlanTest, TubePlanAllRoundCarriesTheAxisAndReproducesThePoses) {
       cell::PairAndSolve(c, points, testing::TubePairing());
   const PlannedMotion m = MotionFromCellPlan(c, plan, 50.0);
   ASSERT_TRUE(m.positioner.has_value());
-  EXPECT_TRUE(m.positioner->X_WR.isApprox(c.positioner.X_RW.inverse()));
+  EXPECT_TRUE(m.positioner->X_WA.isApprox(c.positioner.X_AW.inverse()));
   EXPECT_EQ(m.positioner->max_speed_rad_per_s,
             c.positioner.max_speed_rad_per_s);
   ExpectPosesReproduced(m, plan);
@@ -240,8 +240,8 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
   // One board sample's travel at the commanded speed.
   const double resolution = 50.0 / 10000.0;
   for (std::size_t i = 0; i < rec.size(); ++i) {
-    const Eigen::Vector3d pm = rec[i].X_W_TM.translation();
-    const Eigen::Vector3d ps = rec[i].X_W_TS.translation();
+    const Eigen::Vector3d pm = rec[i].X_WTM.translation();
+    const Eigen::Vector3d ps = rec[i].X_WTS.translation();
     // On their circles about the tube axis, in the line's plane.
     EXPECT_NEAR(pm.head<2>().norm(), kMasterRadiusMm, 1e-6) << i;
     EXPECT_NEAR(ps.head<2>().norm(), kSlaveRadiusMm, 1e-6) << i;
@@ -252,13 +252,12 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
     const double phi = std::atan2(pm.y(), pm.x());
     EXPECT_NEAR(std::atan2(ps.y(), ps.x()), phi, 1e-9) << i;
     EXPECT_NEAR(rec[i].positioner_rad - theta0, -phi, 1e-6) << i;
-    EXPECT_NEAR(
-        rec[i].X_W_TM.linear().col(2).dot(rec[i].X_W_TS.linear().col(2)), -1.0,
-        1e-9);
+    EXPECT_NEAR(rec[i].X_WTM.linear().col(2).dot(rec[i].X_WTS.linear().col(2)),
+                -1.0, 1e-9);
     EXPECT_TRUE(rec[i].has_ascan());
     EXPECT_EQ(rec[i].flags & kRecordNoSignal, 0u) << i;
     if (i > 0) {
-      EXPECT_NEAR((pm - rec[i - 1].X_W_TM.translation()).norm(), increment,
+      EXPECT_NEAR((pm - rec[i - 1].X_WTM.translation()).norm(), increment,
                   resolution + 1e-6)
           << i;
       EXPECT_LT(rec[i].positioner_rad, rec[i - 1].positioner_rad);
@@ -270,10 +269,10 @@ TEST(CellPlanTest, EmulatedTubeLineTriggersEveryIncrementOfArc) {
   EXPECT_NEAR(rec.back().u_mm, 62.5,
               125.0 / kMasterRadiusMm * resolution + 1e-3);
   // The digitizer computed the last A-scan from the same poses.
-  EXPECT_TRUE(cell.digitizer().last_truth().X_W_transmitter.isApprox(
-      rec.back().X_W_TM, 1e-12));
-  EXPECT_TRUE(cell.digitizer().last_truth().X_W_receiver.isApprox(
-      rec.back().X_W_TS, 1e-12));
+  EXPECT_TRUE(
+      cell.digitizer().last_truth().X_WTx.isApprox(rec.back().X_WTM, 1e-12));
+  EXPECT_TRUE(
+      cell.digitizer().last_truth().X_WRx.isApprox(rec.back().X_WTS, 1e-12));
 }
 
 TEST(CellPlanTest, TubeLineResumeReproducesLaterRecords) {
@@ -301,8 +300,8 @@ TEST(CellPlanTest, TubeLineResumeReproducesLaterRecords) {
     EXPECT_EQ(a.index, b.index);
     EXPECT_EQ(a.time_s, b.time_s);
     EXPECT_EQ(a.positioner_rad, b.positioner_rad);
-    EXPECT_TRUE(a.X_W_TM.matrix() == b.X_W_TM.matrix());
-    EXPECT_TRUE(a.X_W_TS.matrix() == b.X_W_TS.matrix());
+    EXPECT_TRUE(a.X_WTM.matrix() == b.X_WTM.matrix());
+    EXPECT_TRUE(a.X_WTS.matrix() == b.X_WTS.matrix());
     EXPECT_EQ(a.flags, b.flags);
   }
   const std::size_t n =

@@ -43,7 +43,7 @@ TEST(EmulatedBoardTest, TriggerSpacingEqualsIncrementWithinSampling) {
   for (std::size_t i = 1; i < rec.size(); ++i) {
     if (rec[i].line != rec[i - 1].line) continue;
     const double d =
-        (rec[i].X_W_TM.translation() - rec[i - 1].X_W_TM.translation()).norm();
+        (rec[i].X_WTM.translation() - rec[i - 1].X_WTM.translation()).norm();
     EXPECT_NEAR(d, spec.pitch_mm, resolution + 1e-6) << "record " << i;
     ++pairs;
   }
@@ -70,10 +70,8 @@ TEST(EmulatedBoardTest, RecordsAgreeWithPlannedUv) {
     EXPECT_NEAR(rec[i].u_mm, pts[i].u_mm, resolution + 1e-6) << i;
     EXPECT_NEAR(rec[i].v_mm, pts[i].v_mm, resolution + 1e-6) << i;
     // The measured probe position is the planned one (W x = u, y = v).
-    EXPECT_NEAR(rec[i].X_W_TM.translation().x(), pts[i].u_mm,
-                resolution + 1e-3);
-    EXPECT_NEAR(rec[i].X_W_TM.translation().y(), pts[i].v_mm,
-                resolution + 1e-3);
+    EXPECT_NEAR(rec[i].X_WTM.translation().x(), pts[i].u_mm, resolution + 1e-3);
+    EXPECT_NEAR(rec[i].X_WTM.translation().y(), pts[i].v_mm, resolution + 1e-3);
     EXPECT_EQ(rec[i].index, i);
     if (i > 0) {
       EXPECT_GT(rec[i].time_s, rec[i - 1].time_s);
@@ -179,9 +177,9 @@ TEST(EmulatedBoardTest, TurningPartTriggersEveryIncrementOfArc) {
   // a relative (0.2 / 40)² / 24 = 1e-6.
   EXPECT_NEAR(run->cell->board().path_mm(), 20.0, 1e-4);
   const double resolution = 50.0 / 10000.0;
-  const Eigen::Vector3d centre = config.motion.positioner->X_WR.translation();
+  const Eigen::Vector3d centre = config.motion.positioner->X_WA.translation();
   for (std::size_t i = 0; i < rec.size(); ++i) {
-    const Eigen::Vector3d d = rec[i].X_W_TM.translation() - centre;
+    const Eigen::Vector3d d = rec[i].X_WTM.translation() - centre;
     EXPECT_NEAR(d.head<2>().norm(), r, 1e-6) << i;
     // The probe is where the encoder angle puts it: at −θ about the axis.
     EXPECT_NEAR(std::atan2(d.y(), d.x()), -rec[i].positioner_rad, 1e-8) << i;
@@ -189,8 +187,7 @@ TEST(EmulatedBoardTest, TurningPartTriggersEveryIncrementOfArc) {
     EXPECT_NEAR(rec[i].u_mm, i * 0.5, 2 * resolution + 1e-6) << i;
     if (i > 0) {
       EXPECT_NEAR(
-          (rec[i].X_W_TM.translation() - rec[i - 1].X_W_TM.translation())
-              .norm(),
+          (rec[i].X_WTM.translation() - rec[i - 1].X_WTM.translation()).norm(),
           0.5, resolution + 1e-6)
           << i;
     }

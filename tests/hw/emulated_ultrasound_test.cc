@@ -128,7 +128,7 @@ TEST(EmulatedUltrasoundTest, PositionNoiseMovesTheTrueProbePoses) {
     out.assign(1000, 0);
     b.digitizer->Acquire(e, out);
     const Eigen::Vector3d d =
-        b.digitizer->last_truth().X_W_transmitter.translation() -
+        b.digitizer->last_truth().X_WTx.translation() -
         MasterToolPose(b.plan, e.q_master, 0.0).translation();
     sum2 += d.squaredNorm();
   }
@@ -188,10 +188,9 @@ TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
     e.positioner_rad = theta;
     digitizer.Acquire(e, out);
     const AcousticTruth& t = digitizer.last_truth();
-    EXPECT_TRUE(t.X_W_transmitter.isApprox(
-        MasterToolPose(plan, e.q_master, theta), 1e-12));
     EXPECT_TRUE(
-        t.X_W_receiver.isApprox(SlaveToolPose(plan, e.q_slave, theta), 1e-12));
+        t.X_WTx.isApprox(MasterToolPose(plan, e.q_master, theta), 1e-12));
+    EXPECT_TRUE(t.X_WRx.isApprox(SlaveToolPose(plan, e.q_slave, theta), 1e-12));
     // Both probes turn with the cell about an axis parallel to the beam:
     // still coaxial, the same A-scan (same sequence, same noise).
     EXPECT_NEAR(t.misalignment, 1.0, 1e-6);
@@ -199,7 +198,7 @@ TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
     EXPECT_NEAR(Peak(out), first_peak, 1);
   }
   const Eigen::Vector3d moved =
-      digitizer.last_truth().X_W_transmitter.translation() -
+      digitizer.last_truth().X_WTx.translation() -
       MasterToolPose(plan, plan.points[0].q_master, 0.0).translation();
   EXPECT_NEAR(moved.norm(), 2.0 * 40.0 * std::sin(0.55), 1e-9);
 }

@@ -41,7 +41,7 @@ Lag MeasureLag(double speed_mm_per_s, double offset_ms) {
     const Record& rec = sink.records[i];
     if (rec.u_mm < 10.0 || rec.u_mm > 30.0) continue;
     lag.offset_mm +=
-        (rec.X_W_TS.translation() - rec.X_W_TM.translation()).head<2>().norm();
+        (rec.X_WTS.translation() - rec.X_WTM.translation()).head<2>().norm();
     int peak = 0;
     for (std::size_t j = 0; j < per; ++j)
       peak =
@@ -90,7 +90,7 @@ TEST(EmulationTest, SyncJitterScattersTheLag) {
   for (const Record& r : sink.records) {
     if (r.u_mm < 8.0 || r.u_mm > 22.0) continue;
     const double d =
-        (r.X_W_TS.translation() - r.X_W_TM.translation()).head<2>().norm();
+        (r.X_WTS.translation() - r.X_WTM.translation()).head<2>().norm();
     lo = std::min(lo, d);
     hi = std::max(hi, d);
   }
@@ -213,8 +213,8 @@ void ExpectStreamedRunIsWholeRun(EmulatedCellConfig config,
     EXPECT_TRUE(x.q_master == y.q_master) << i;
     EXPECT_TRUE(x.q_slave == y.q_slave) << i;
     EXPECT_EQ(x.positioner_rad, y.positioner_rad) << i;
-    EXPECT_TRUE(x.X_W_TM.matrix() == y.X_W_TM.matrix()) << i;
-    EXPECT_TRUE(x.X_W_TS.matrix() == y.X_W_TS.matrix()) << i;
+    EXPECT_TRUE(x.X_WTM.matrix() == y.X_WTM.matrix()) << i;
+    EXPECT_TRUE(x.X_WTS.matrix() == y.X_WTS.matrix()) << i;
     EXPECT_EQ(x.flags, y.flags) << i;
   }
   EXPECT_TRUE(a.samples == b.samples);

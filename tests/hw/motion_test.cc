@@ -188,18 +188,18 @@ TEST(MotionTest, PositionerMotionTurnsTheCellAboutTheAxisByMinusTheta) {
   std::uniform_real_distribution<double> mm(-300.0, 300.0), rad(-3.0, 3.0);
   for (int trial = 0; trial < 20; ++trial) {
     std::optional<PositionerAxis> axis = PositionerAxis{};
-    axis->X_WR =
+    axis->X_WA =
         Eigen::Translation3d(mm(rng), mm(rng), mm(rng)) *
         Eigen::AngleAxisd(
             rad(rng), Eigen::Vector3d(mm(rng), mm(rng), mm(rng)).normalized());
     const double a = rad(rng), b = rad(rng);
     const Eigen::Isometry3d T = PositionerMotion(axis, a);
     // Points on the axis stay; others turn by −θ about it (seen from W).
-    const Eigen::Vector3d on_axis = axis->X_WR * Eigen::Vector3d(0, 0, mm(rng));
+    const Eigen::Vector3d on_axis = axis->X_WA * Eigen::Vector3d(0, 0, mm(rng));
     EXPECT_LT((T * on_axis - on_axis).norm(), 1e-9);
-    const Eigen::Vector3d off = axis->X_WR * Eigen::Vector3d(100, 0, 5);
+    const Eigen::Vector3d off = axis->X_WA * Eigen::Vector3d(100, 0, 5);
     const Eigen::Vector3d turned =
-        axis->X_WR * Eigen::Vector3d(100 * std::cos(a), -100 * std::sin(a), 5);
+        axis->X_WA * Eigen::Vector3d(100 * std::cos(a), -100 * std::sin(a), 5);
     EXPECT_LT((T * off - turned).norm(), 1e-9);
     EXPECT_TRUE((PositionerMotion(axis, a) * PositionerMotion(axis, b))
                     .isApprox(PositionerMotion(axis, a + b), 1e-12));
@@ -287,7 +287,7 @@ TEST(MotionTest, BuildProgramsChecksThePositioner) {
     EXPECT_EQ(e.field(), "positioner.max_speed_rad_per_s");
   }
   bad = plan;
-  bad.positioner->X_WR.linear() *= 2.0;
+  bad.positioner->X_WA.linear() *= 2.0;
   EXPECT_THROW(BuildPrograms(bad), InvalidArgument);
   bad = plan;
   bad.positioner->min_rad = bad.positioner->max_rad;

@@ -123,7 +123,7 @@ inline PlannedMotion MakeTurningPlan(double radius_mm, double step_rad,
   PlannedMotion m = MakePlan(spec);  // one point at the patch centre
   const PlannedPoint still = m.points.front();
   PositionerAxis axis;
-  axis.X_WR.translation() =
+  axis.X_WA.translation() =
       TransmitterPose(spec.u0_mm, spec.v0_mm).translation() -
       Eigen::Vector3d(radius_mm, 0.0, 0.0);
   m.positioner = axis;

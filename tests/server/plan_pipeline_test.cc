@@ -123,7 +123,7 @@ api::StoredTrajectory StoredOf(const ScanPlan& plan,
     r.role = master ? "master" : "slave";
     r.model = master ? plan.cell.master.name : plan.cell.slave.name;
     r.X_flange_tool =
-        master ? plan.cell.master_tool.X_F_T : plan.cell.slave_tool.X_F_T;
+        master ? plan.cell.master_tool.X_FT : plan.cell.slave_tool.X_FT;
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const kinematics::Joints& q = master ? pts[i].master.q : pts[i].slave.q;
       r.joints_rad.push_back({q[0], q[1], q[2], q[3], q[4], q[5]});

@@ -61,17 +61,17 @@ TEST(PartGeometry, BoxWallsAndTubeShell) {
 
 TEST(ExtensionArm, ProbeLooksSidewaysAndBarPointsBackToTheFlange) {
   const ToolModel arm = MakeExtensionArm();
-  const Eigen::Matrix3d R = arm.X_F_T.linear();
+  const Eigen::Matrix3d R = arm.X_FT.linear();
   EXPECT_TRUE(R.col(2).isApprox(Eigen::Vector3d::UnitX(), 1e-12));   // TZ
   EXPECT_TRUE(R.col(0).isApprox(-Eigen::Vector3d::UnitZ(), 1e-12));  // TX
-  EXPECT_TRUE(arm.X_F_T.translation().isApprox(Eigen::Vector3d(80, 0, 650)));
+  EXPECT_TRUE(arm.X_FT.translation().isApprox(Eigen::Vector3d(80, 0, 650)));
   // The probe capsule ends exactly at the probe face.
   const Capsule& probe = arm.capsules_F.back();
-  EXPECT_NEAR((probe.b - arm.X_F_T.translation()).norm(), probe.radius_mm,
+  EXPECT_NEAR((probe.b - arm.X_FT.translation()).norm(), probe.radius_mm,
               1e-12);
   EXPECT_TRUE(arm.bar_direction_T.isApprox(Eigen::Vector3d::UnitX()));
   const ToolModel probe_tool = MakeFlangeProbe("p", 250);
-  EXPECT_TRUE(probe_tool.X_F_T.linear().isIdentity(1e-15));
+  EXPECT_TRUE(probe_tool.X_FT.linear().isIdentity(1e-15));
   EXPECT_NEAR(probe_tool.capsules_F.back().b.z() +
                   probe_tool.capsules_F.back().radius_mm,
               250, 1e-12);

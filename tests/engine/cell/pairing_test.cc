@@ -80,26 +80,24 @@ TEST(PairAndSolve, ForwardKinematicsReproducesTheFlangePoses) {
       const RobotPoses poses =
           PosesAt(cell, tr, i, r == 0 ? Robot::kMaster : Robot::kSlave);
       const Eigen::Matrix4d d =
-          kinematics::ForwardKinematics(m, rp.q).matrix() -
-          poses.X_B_F.matrix();
+          kinematics::ForwardKinematics(m, rp.q).matrix() - poses.X_BF.matrix();
       worst = std::max(worst, d.cwiseAbs().maxCoeff());
     }
     // The chain closes in the cell: base · tool = placement · tool-in-W.
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
     const RobotPoses master = PosesAt(cell, tr, i, Robot::kMaster);
+    EXPECT_TRUE((cell.X_CM * master.X_BT).isApprox(X_CW * master.X_WT, 1e-12));
     EXPECT_TRUE(
-        (cell.X_CM * master.X_B_T).isApprox(X_CW * master.X_W_T, 1e-12));
-    EXPECT_TRUE(
-        (master.X_B_F * cell.master_tool.X_F_T).isApprox(master.X_B_T, 1e-12));
+        (master.X_BF * cell.master_tool.X_FT).isApprox(master.X_BT, 1e-12));
     EXPECT_TRUE(ToolInW(tr, i, Robot::kMaster).matrix() ==
-                master.X_W_T.matrix());
+                master.X_WT.matrix());
     // The probes from the solved joints: coaxial and facing, z1 + t + z2.
     const Eigen::Isometry3d X_CTM =
         cell.X_CM * kinematics::ForwardKinematics(cell.master, pp.master.q) *
-        cell.master_tool.X_F_T;
+        cell.master_tool.X_FT;
     const Eigen::Isometry3d X_CTS =
         cell.X_CS * kinematics::ForwardKinematics(cell.slave, pp.slave.q) *
-        cell.slave_tool.X_F_T;
+        cell.slave_tool.X_FT;
     const Eigen::Vector3d axis = X_CTM.linear().col(2);
     EXPECT_NEAR(axis.dot(X_CTS.linear().col(2)), -1.0, 1e-12);
     const Eigen::Vector3d gap = X_CTS.translation() - X_CTM.translation();
@@ -132,14 +130,14 @@ TEST(PairAndSolve, PosesFollowFromThePointFrameBitForBit) {
     EXPECT_TRUE(ToolInW(tr, i, Robot::kMaster).matrix() == X_WTM.matrix());
     EXPECT_TRUE(ToolInW(tr, i, Robot::kSlave).matrix() == X_WTS.matrix());
     const RobotPoses s = PosesAt(cell, tr, i, Robot::kSlave);
-    EXPECT_TRUE(s.X_W_T.matrix() == X_WTS.matrix());
+    EXPECT_TRUE(s.X_WT.matrix() == X_WTS.matrix());
     const Eigen::Isometry3d X_CW =
         PartPlacement(cell, tr.points[i].positioner_rad);
-    EXPECT_TRUE((cell.X_CS * s.X_B_T).isApprox(X_CW * X_WTS, 1e-12));
+    EXPECT_TRUE((cell.X_CS * s.X_BT).isApprox(X_CW * X_WTS, 1e-12));
     ASSERT_TRUE(tr.points[i].slave.solved);
     EXPECT_LT((kinematics::ForwardKinematics(cell.slave, tr.points[i].slave.q)
                    .matrix() -
-               s.X_B_F.matrix())
+               s.X_BF.matrix())
                   .cwiseAbs()
                   .maxCoeff(),
               1e-9);
@@ -175,7 +173,7 @@ TEST(PairAndSolve, ExtensionArmStaysParallelToTheTubeAxis) {
     ASSERT_TRUE(pp.master.solved);
     const Eigen::Isometry3d X_CT =
         cell.X_CM * kinematics::ForwardKinematics(cell.master, pp.master.q) *
-        cell.master_tool.X_F_T;
+        cell.master_tool.X_FT;
     const Eigen::Vector3d bar_C =
         X_CT.linear() * cell.master_tool.bar_direction_T;
     const Eigen::Vector3d axis_C =
@@ -359,8 +357,8 @@ TEST(PathPairing, BlocksOfAnySizeGivePairAndSolvesTrajectory) {
         for (const Robot r : {Robot::kMaster, Robot::kSlave}) {
           ASSERT_TRUE(ToolInW(h, a, r).matrix() ==
                       ToolInW(whole, i, r).matrix());
-          ASSERT_TRUE(PosesOf(c.cell, h, a, r).X_B_F.matrix() ==
-                      PosesAt(c.cell, whole, i, r).X_B_F.matrix());
+          ASSERT_TRUE(PosesOf(c.cell, h, a, r).X_BF.matrix() ==
+                      PosesAt(c.cell, whole, i, r).X_BF.matrix());
         }
       }
     }

@@ -119,13 +119,13 @@ Cscan Scan(const ScanRegion& region, const std::vector<TrueDefect>& truth,
   const ultrasound::PulseSpec pulse{2.25, model->setup().fractional_bandwidth};
   const double tof = model->NominalTimeOfFlightUs();
   // Gain for ~80 % FSH in the sound area.
-  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d X_WR = Eigen::Isometry3d::Identity();
-  X_WR.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
-  X_WT.translation() = Eigen::Vector3d(0, 0, -kWaterMm);
-  X_WR.translation() = Eigen::Vector3d(0, 0, kWallMm + kWaterMm);
+  Eigen::Isometry3d X_WTx = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WRx = Eigen::Isometry3d::Identity();
+  X_WRx.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).matrix();
+  X_WTx.translation() = Eigen::Vector3d(0, 0, -kWaterMm);
+  X_WRx.translation() = Eigen::Vector3d(0, 0, kWallMm + kWaterMm);
   const double sound =
-      std::abs(model->Evaluate(X_WT, X_WR, {}, &cache).arrivals[0].amplitude);
+      std::abs(model->Evaluate(X_WTx, X_WRx, {}, &cache).arrivals[0].amplitude);
   ultrasound::AscanSettings as;
   as.sample_rate_mhz = 50.0;
   as.record_length_us = 10.0;
@@ -151,8 +151,8 @@ Cscan Scan(const ScanRegion& region, const std::vector<TrueDefect>& truth,
     for (int i = 0; i <= nu; ++i) {
       const double u = region.u0_mm + i * region.pitch_mm + pos_noise(rng);
       const double v = region.v0_mm + j * region.pitch_mm + pos_noise(rng);
-      X_WT.translation() = Eigen::Vector3d(u, v, -kWaterMm);
-      X_WR.translation() = Eigen::Vector3d(u, v, kWallMm + kWaterMm);
+      X_WTx.translation() = Eigen::Vector3d(u, v, -kWaterMm);
+      X_WRx.translation() = Eigen::Vector3d(u, v, kWallMm + kWaterMm);
       // The transmitter's beam-plane axes are W's x and y here.
       for (std::size_t k = 0; k < truth.size(); ++k) {
         const TrueDefect& t = truth[k];
@@ -174,7 +174,7 @@ Cscan Scan(const ScanRegion& region, const std::vector<TrueDefect>& truth,
         }
       }
       ultrasound::ThroughTransmissionResult r =
-          model->Evaluate(X_WT, X_WR, beam, &cache);
+          model->Evaluate(X_WTx, X_WRx, beam, &cache);
       const double g = std::pow(10.0, gain_noise(rng) / 20.0);
       for (int a = 0; a < r.arrival_count; ++a) r.arrivals[a].amplitude *= g;
       synth.Synthesize(r.arrival_span(), index++, buf);

@@ -122,19 +122,19 @@ TEST(ThroughTransmissionTest, GfrpTimeOfFlight) {
 
 TEST(ThroughTransmissionTest, TiltedIncidenceRefracts) {
   const ThroughTransmissionModel model(PaperSetup("pmma", 12.0));
-  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WTx = Eigen::Isometry3d::Identity();
   const double theta = 5.0 * M_PI / 180.0;
-  X_WT.linear() =
+  X_WTx.linear() =
       Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  X_WT.translation() = -61.0 * X_WT.linear().col(2);
+  X_WTx.translation() = -61.0 * X_WTx.linear().col(2);
   const double sin2 = std::sin(theta) * 2.70 / 1.48;
-  Eigen::Isometry3d X_WR = Receiver(12.0, 61.0);
-  X_WR.linear() =
-      X_WT.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+  Eigen::Isometry3d X_WRx = Receiver(12.0, 61.0);
+  X_WRx.linear() =
+      X_WTx.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
   const double shift = 12.0 * sin2 / std::sqrt(1 - sin2 * sin2);
-  X_WR.translation() =
-      Eigen::Vector3d(shift, 0, 12.0) + 61.0 * X_WT.linear().col(2);
-  const auto r = model.Evaluate(X_WT, X_WR);
+  X_WRx.translation() =
+      Eigen::Vector3d(shift, 0, 12.0) + 61.0 * X_WTx.linear().col(2);
+  const auto r = model.Evaluate(X_WTx, X_WRx);
   EXPECT_NEAR(r.water_path_tx_mm, 61.0, 1e-9);
   EXPECT_NEAR(r.incidence_angle_rad, theta, 1e-12);
   EXPECT_NEAR(r.wall_path_mm, 12.0 / std::sqrt(1 - sin2 * sin2), 1e-9);
@@ -197,16 +197,16 @@ TEST(ThroughTransmissionTest, DiffractionCacheMatchesQuadrature) {
       ang(-M_PI, M_PI), dz(-2.0, 2.0);
   double worst = 0.0;
   for (int i = 0; i < 60; ++i) {
-    Eigen::Isometry3d X_WR = Receiver(12.0, 61.0 + dz(rng), 0.0, tilt(rng));
+    Eigen::Isometry3d X_WRx = Receiver(12.0, 61.0 + dz(rng), 0.0, tilt(rng));
     const double a = ang(rng), o = off(rng);
-    X_WR.translation().x() += o * std::cos(a);
-    X_WR.translation().y() += o * std::sin(a);
-    X_WR.linear() =
+    X_WRx.translation().x() += o * std::cos(a);
+    X_WRx.translation().y() += o * std::sin(a);
+    X_WRx.linear() =
         Eigen::AngleAxisd(ang(rng), Eigen::Vector3d::UnitZ()).matrix() *
-        X_WR.linear();
-    const Eigen::Isometry3d X_WT = Transmitter(61.0 + dz(rng));
-    const auto fast = model.Evaluate(X_WT, X_WR, {}, &cache);
-    const auto exact2 = model.Evaluate(X_WT, X_WR);
+        X_WRx.linear();
+    const Eigen::Isometry3d X_WTx = Transmitter(61.0 + dz(rng));
+    const auto fast = model.Evaluate(X_WTx, X_WRx, {}, &cache);
+    const auto exact2 = model.Evaluate(X_WTx, X_WRx);
     // The direct arrival of a coaxial receiver at the same distance.
     const double coaxial =
         std::abs(exact2.arrivals[0].amplitude) / exact2.misalignment;
