@@ -11,7 +11,7 @@
 #include "api/openapi.h"
 #include "api/problem.h"
 #include "api/validate.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/welds/trajectory.h"
 #include "engine/welds/weld_shapes.h"
 

@@ -4,7 +4,8 @@
 #include <cmath>
 #include <string>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
+#include "engine/core/require.h"
 #include "engine/kinematics/staubli.h"
 
 namespace utcell::cell {
@@ -14,14 +15,6 @@ constexpr double kPi = 3.14159265358979323846;
 // Where every scanned patch is presented (see DualStaubliPreset).
 constexpr double kPatchX = -260;
 constexpr double kPatchHeight = 500;
-
-void RequirePositive(double value, const char* member) {
-  if (!std::isfinite(value) || value <= 0) {
-    throw InvalidArgument(std::string("part.") + member,
-                          std::string(member) + " = " + std::to_string(value) +
-                              " mm; it must be finite and > 0");
-  }
-}
 
 Aabb MakeBox(double x0, double y0, double z0, double x1, double y1, double z1) {
   Aabb box;
@@ -87,31 +80,39 @@ PartDimensions PlateDimensions(double length_mm, double width_mm,
 }
 
 void ValidateDimensions(const PartDimensions& d) {
-  RequirePositive(d.thickness_mm, "thickness_mm");
+  RequirePositive(d.thickness_mm, "part.thickness_mm",
+                  " mm; it must be finite and > 0", "thickness_mm");
   switch (d.kind) {
     case PartKind::kPlate:
-      RequirePositive(d.length_mm, "length_mm");
-      RequirePositive(d.width_mm, "width_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
+      RequirePositive(d.width_mm, "part.width_mm",
+                      " mm; it must be finite and > 0", "width_mm");
       return;
     case PartKind::kSemiEnclosedBox:
-      RequirePositive(d.length_mm, "length_mm");
-      RequirePositive(d.width_mm, "width_mm");
-      RequirePositive(d.height_mm, "height_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
+      RequirePositive(d.width_mm, "part.width_mm",
+                      " mm; it must be finite and > 0", "width_mm");
+      RequirePositive(d.height_mm, "part.height_mm",
+                      " mm; it must be finite and > 0", "height_mm");
       if (2 * d.thickness_mm >= std::min(d.length_mm, d.width_mm) ||
           d.thickness_mm >= d.height_mm) {
         throw InvalidArgument("part.thickness_mm",
-                              "walls of " + std::to_string(d.thickness_mm) +
+                              "walls of " + FormatNumber(d.thickness_mm) +
                                   " mm leave no cavity in the box");
       }
       return;
     case PartKind::kTube:
-      RequirePositive(d.outer_diameter_mm, "outer_diameter_mm");
-      RequirePositive(d.length_mm, "length_mm");
+      RequirePositive(d.outer_diameter_mm, "part.outer_diameter_mm",
+                      " mm; it must be finite and > 0", "outer_diameter_mm");
+      RequirePositive(d.length_mm, "part.length_mm",
+                      " mm; it must be finite and > 0", "length_mm");
       if (2 * d.thickness_mm >= d.outer_diameter_mm) {
         throw InvalidArgument("part.thickness_mm",
-                              "a wall of " + std::to_string(d.thickness_mm) +
+                              "a wall of " + FormatNumber(d.thickness_mm) +
                                   " mm leaves no bore in a tube of OD " +
-                                  std::to_string(d.outer_diameter_mm) + " mm");
+                                  FormatNumber(d.outer_diameter_mm) + " mm");
       }
       if (d.open_ends != 1 && d.open_ends != 2) {
         throw InvalidArgument(
@@ -164,8 +165,8 @@ PartGeometry MakePartGeometry(const PartDimensions& d) {
 ToolModel MakeExtensionArm(const ExtensionArmDimensions& d) {
   ToolModel tool;
   tool.name = "extension_arm";
-  tool.X_F_T = Eigen::Translation3d(d.probe_offset_mm, 0, d.length_mm) *
-               Eigen::AngleAxisd(0.5 * kPi, Eigen::Vector3d::UnitY());
+  tool.X_FT = Eigen::Translation3d(d.probe_offset_mm, 0, d.length_mm) *
+              Eigen::AngleAxisd(0.5 * kPi, Eigen::Vector3d::UnitY());
   const double probe_back = d.probe_offset_mm - d.probe_length_mm;
   tool.capsules_F.push_back({Eigen::Vector3d(0, 0, 0),
                              Eigen::Vector3d(0, 0, d.length_mm),
@@ -185,7 +186,7 @@ ToolModel MakeFlangeProbe(std::string name, double length_mm,
                           double probe_radius_mm, double probe_length_mm) {
   ToolModel tool;
   tool.name = std::move(name);
-  tool.X_F_T =
+  tool.X_FT =
       Eigen::Translation3d(0, 0, length_mm) * Eigen::Isometry3d::Identity();
   const double back = length_mm - probe_length_mm;
   tool.capsules_F.push_back(
@@ -232,9 +233,9 @@ void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
 }
 
 Eigen::Isometry3d PartPlacement(const CellModel& cell, double positioner_rad) {
-  return cell.positioner.X_CR *
+  return cell.positioner.X_CA *
          Eigen::AngleAxisd(positioner_rad, Eigen::Vector3d::UnitZ()) *
-         cell.positioner.X_RW;
+         cell.positioner.X_AW;
 }
 
 // Layout. All parts are presented the same way: the scanned patch is turned
@@ -294,9 +295,9 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
   switch (part.kind) {
     case PartKind::kSemiEnclosedBox:
       pos.name = "turntable";
-      pos.X_CR = Eigen::Translation3d(0, 0, kPatchHeight - 200) *
+      pos.X_CA = Eigen::Translation3d(0, 0, kPatchHeight - 200) *
                  Eigen::Isometry3d::Identity();
-      pos.X_RW =
+      pos.X_AW =
           Eigen::Translation3d(-0.5 * part.length_mm, -0.5 * part.width_mm, 0) *
           Eigen::Isometry3d::Identity();
       pos.track_each_point = false;
@@ -307,9 +308,9 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
       const double ro = 0.5 * part.outer_diameter_mm;
       // Axis along +y_C; the section 50–300 mm from the open end is centred
       // in front of the slave.
-      pos.X_CR = Eigen::Translation3d(kPatchX + ro, 0, kPatchHeight) *
+      pos.X_CA = Eigen::Translation3d(kPatchX + ro, 0, kPatchHeight) *
                  Eigen::AngleAxisd(-0.5 * kPi, Eigen::Vector3d::UnitX());
-      pos.X_RW = Eigen::Translation3d(0, 0, -(part.length_mm - 175)) *
+      pos.X_AW = Eigen::Translation3d(0, 0, -(part.length_mm - 175)) *
                  Eigen::Isometry3d::Identity();
       pos.track_each_point = true;
       cell.exit_direction_W = Eigen::Vector3d::UnitZ();
@@ -319,13 +320,13 @@ CellModel DualStaubliPreset(const PartDimensions& part, MasterTool tool,
       pos.name = "turntable";
       // The plate stands on its y = 0 edge: W x → R y, W y → R z, W z → R x;
       // its centre on the axis, 200 mm above the turntable.
-      Eigen::Matrix3d R_RW;
-      R_RW << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+      Eigen::Matrix3d R_AW;
+      R_AW << 0, 0, 1, 1, 0, 0, 0, 1, 0;
       const Eigen::Vector3d centre_W(0.5 * part.length_mm, 0.5 * part.width_mm,
                                      -0.5 * t);
-      pos.X_RW.linear() = R_RW;
-      pos.X_RW.translation() = Eigen::Vector3d(0, 0, 200) - R_RW * centre_W;
-      pos.X_CR =
+      pos.X_AW.linear() = R_AW;
+      pos.X_AW.translation() = Eigen::Vector3d(0, 0, 200) - R_AW * centre_W;
+      pos.X_CA =
           Eigen::Translation3d(kPatchX + 0.5 * t, 0, kPatchHeight - 200) *
           Eigen::Isometry3d::Identity();
       pos.track_each_point = false;

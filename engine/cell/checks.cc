@@ -9,7 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::cell {
 namespace {
@@ -416,7 +417,7 @@ namespace {
 void CheckOptionsOrThrow(const CheckOptions& opt) {
   if (!(opt.speed_mm_per_s > 0) || !std::isfinite(opt.speed_mm_per_s)) {
     throw InvalidArgument("speed_mm_per_s",
-                          "scan speed " + std::to_string(opt.speed_mm_per_s) +
+                          "scan speed " + FormatNumber(opt.speed_mm_per_s) +
                               " mm/s must be finite and > 0");
   }
   if (opt.joint_limit_margin_rad < 0 || opt.wrist_margin_rad < 0 ||
@@ -518,7 +519,7 @@ void TrajectoryChecker::Check(std::span<const PairedPoint> block,
         if (!rp.reachable) {
           const Robot robot = master ? Robot::kMaster : Robot::kSlave;
           acc.Add(kReach, r, i,
-                  BeyondReach(m, PosesOf(cell, header, pp, robot).X_B_F), 0.0);
+                  BeyondReach(m, PosesOf(cell, header, pp, robot).X_BF), 0.0);
         } else {
           int j = -1;
           const double margin = LimitMarginJoint(m, rp.q, &j);

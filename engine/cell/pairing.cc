@@ -9,7 +9,8 @@
 #include <string>
 
 #include "engine/cell/checks.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::cell {
 namespace {
@@ -53,10 +54,10 @@ struct RobotSetup {
 RobotSetup SetupOf(const CellModel& cell, Robot robot) {
   if (robot == Robot::kMaster) {
     return {Robot::kMaster, &cell.master, &cell.master_tool,
-            cell.X_CM.inverse(), cell.master_tool.X_F_T.inverse()};
+            cell.X_CM.inverse(), cell.master_tool.X_FT.inverse()};
   }
   return {Robot::kSlave, &cell.slave, &cell.slave_tool, cell.X_CS.inverse(),
-          cell.slave_tool.X_F_T.inverse()};
+          cell.slave_tool.X_FT.inverse()};
 }
 
 Eigen::Isometry3d SlaveToolInW(const Eigen::Isometry3d& X_WP,
@@ -89,10 +90,10 @@ Eigen::Isometry3d PointToolInW(const DualTrajectory& t, const PairedPoint& pp,
 RobotPoses Poses(const CellModel& cell, const RobotSetup& r,
                  const DualTrajectory& t, const PairedPoint& pp) {
   RobotPoses p;
-  p.X_W_T = PointToolInW(t, pp, r.robot);
+  p.X_WT = PointToolInW(t, pp, r.robot);
   const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-  p.X_B_T = r.X_BC * X_CW * p.X_W_T;
-  p.X_B_F = p.X_B_T * r.X_TF;
+  p.X_BT = r.X_BC * X_CW * p.X_WT;
+  p.X_BF = p.X_BT * r.X_TF;
   return p;
 }
 
@@ -106,7 +107,7 @@ kinematics::Configuration ChooseStartConfig(
   kinematics::IkSolutions sol;
   for (const PairedPoint& pp : samples) {
     const Eigen::Isometry3d X_CW = PartPlacement(cell, pp.positioner_rad);
-    kinematics::InverseKinematics(*r.model, Poses(cell, r, header, pp).X_B_F,
+    kinematics::InverseKinematics(*r.model, Poses(cell, r, header, pp).X_BF,
                                   &sol);
     for (int b = 0; b < 8; ++b) {
       const double score =
@@ -133,9 +134,9 @@ std::size_t SampleIndex(std::size_t n, std::size_t count, std::size_t k) {
 void ProbePoses(const Eigen::Isometry3d& X_WP, double thickness_mm,
                 double master_water_path_mm, double slave_water_path_mm,
                 double master_roll_rad, double slave_roll_rad,
-                Eigen::Isometry3d* X_W_TM, Eigen::Isometry3d* X_W_TS) {
-  *X_W_TS = SlaveToolInW(X_WP, slave_water_path_mm, slave_roll_rad);
-  *X_W_TM =
+                Eigen::Isometry3d* X_WTM, Eigen::Isometry3d* X_WTS) {
+  *X_WTS = SlaveToolInW(X_WP, slave_water_path_mm, slave_roll_rad);
+  *X_WTM =
       MasterToolInW(X_WP, thickness_mm, master_water_path_mm, master_roll_rad);
 }
 
@@ -162,9 +163,9 @@ double ChooseMasterRoll(const CellModel& cell, const Eigen::Isometry3d& X_WP) {
 
 double PositionerAngleFor(const CellModel& cell, const Eigen::Vector3d& n_W,
                           double near_rad) {
-  const Eigen::Vector3d a = cell.positioner.X_RW.linear() * n_W;
+  const Eigen::Vector3d a = cell.positioner.X_AW.linear() * n_W;
   const Eigen::Vector3d t =
-      cell.positioner.X_CR.linear().transpose() * cell.patch_normal_C;
+      cell.positioner.X_CA.linear().transpose() * cell.patch_normal_C;
   if (std::hypot(a.x(), a.y()) < 1e-9 || std::hypot(t.x(), t.y()) < 1e-9) {
     return near_rad;
   }
@@ -207,14 +208,14 @@ PathPairing::PathPairing(const CellModel& cell, std::size_t points,
       !std::isfinite(options.master_water_path_mm)) {
     throw InvalidArgument("master_water_path_mm",
                           "master water path " +
-                              std::to_string(options.master_water_path_mm) +
+                              FormatNumber(options.master_water_path_mm) +
                               " mm must be finite and > 0");
   }
   if (!(options.slave_water_path_mm > 0) ||
       !std::isfinite(options.slave_water_path_mm)) {
     throw InvalidArgument("slave_water_path_mm",
                           "slave water path " +
-                              std::to_string(options.slave_water_path_mm) +
+                              FormatNumber(options.slave_water_path_mm) +
                               " mm must be finite and > 0");
   }
   header_.slave_roll_rad = options.slave_roll_rad;
@@ -238,7 +239,7 @@ void PathPairing::Survey(const ScanPoint& point) {
   const double thickness_mm = point.thickness_mm;
   if (!(thickness_mm > 0) || !std::isfinite(thickness_mm)) {
     throw InvalidArgument("points[" + std::to_string(i) + "].thickness_mm",
-                          "wall thickness " + std::to_string(thickness_mm) +
+                          "wall thickness " + FormatNumber(thickness_mm) +
                               " mm at point " + std::to_string(i) +
                               " must be finite and > 0");
   }
@@ -339,7 +340,7 @@ void PathPairing::SolveArm(Robot robot, std::span<PairedPoint> block,
   bool& have_prev = arm->have_prev;
   for (PairedPoint& pp : block) {
     RobotPoint& rp = master ? pp.master : pp.slave;
-    kinematics::InverseKinematics(*r.model, Poses(cell_, r, header_, pp).X_B_F,
+    kinematics::InverseKinematics(*r.model, Poses(cell_, r, header_, pp).X_BF,
                                   &sol, q_prev);
     rp.reachable = false;
     for (const auto& b : sol.branch) rp.reachable = rp.reachable || b.reachable;

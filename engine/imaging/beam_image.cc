@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/imaging/png.h"
 
 namespace utcell::imaging {

@@ -5,7 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
+#include "engine/core/format.h"
 
 namespace utcell::kinematics {
 namespace {
@@ -123,7 +124,7 @@ void ValidateModel(const OpwModel& m) {
   }
   if (!(m.c2_mm > 0)) {
     throw InvalidArgument("c2_mm", "OpwModel " + m.name +
-                                       ": c2_mm = " + std::to_string(m.c2_mm) +
+                                       ": c2_mm = " + FormatNumber(m.c2_mm) +
                                        " must be > 0 (upper-arm length)");
   }
   if (!(std::hypot(m.a2_mm, m.c3_mm) > 0)) {
@@ -138,7 +139,7 @@ void ValidateModel(const OpwModel& m) {
     j += ']';
     if (m.sign[i] != 1.0 && m.sign[i] != -1.0) {
       throw InvalidArgument("sign" + j, "OpwModel " + m.name + ": sign" + j +
-                                            " = " + std::to_string(m.sign[i]) +
+                                            " = " + FormatNumber(m.sign[i]) +
                                             " must be +1 or -1");
     }
     if (!std::isfinite(m.offset_rad[i])) {
@@ -151,8 +152,8 @@ void ValidateModel(const OpwModel& m) {
       throw InvalidArgument("q_min_rad" + j,
                             "OpwModel " + m.name + ": joint " +
                                 std::to_string(i + 1) + " limits [" +
-                                std::to_string(m.q_min_rad[i]) + ", " +
-                                std::to_string(m.q_max_rad[i]) +
+                                FormatNumber(m.q_min_rad[i]) + ", " +
+                                FormatNumber(m.q_max_rad[i]) +
                                 "] rad must be finite with min < max");
     }
     if (!std::isfinite(m.max_speed_rad_per_s[i]) ||
@@ -160,7 +161,7 @@ void ValidateModel(const OpwModel& m) {
       throw InvalidArgument("max_speed_rad_per_s" + j,
                             "OpwModel " + m.name + ": joint " +
                                 std::to_string(i + 1) + " max speed " +
-                                std::to_string(m.max_speed_rad_per_s[i]) +
+                                FormatNumber(m.max_speed_rad_per_s[i]) +
                                 " rad/s must be finite and > 0");
     }
   }
@@ -259,18 +260,18 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                               "): the flange pose has a non-finite entry");
   }
   const Eigen::Matrix3d R = X_BF.linear();
-  const Eigen::Vector3d p_BC = X_BF.translation() - m.c4_mm * R.col(2);
+  const Eigen::Vector3d p_BWc = X_BF.translation() - m.c4_mm * R.col(2);
 
   const double k = std::hypot(m.a2_mm, m.c3_mm);
   const double psi3 = std::atan2(m.a2_mm, m.c3_mm);
-  const double rho = std::sqrt(p_BC.x() * p_BC.x() + p_BC.y() * p_BC.y());
+  const double rho = std::sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
   const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
   const double s = std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
-  const double phi = std::atan2(p_BC.y(), p_BC.x());
+  const double phi = std::atan2(p_BWc.y(), p_BWc.x());
   const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
-  const double pz = p_BC.z() - m.c1_mm;
+  const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
 
   for (int sh = 0; sh < 2; ++sh) {
@@ -357,7 +358,7 @@ bool SelectNearest(const OpwModel& m, const IkSolutions& solutions,
   if (!(options.wrist_hold_rad >= 0)) {
     throw InvalidArgument("wrist_hold_rad",
                           "SelectNearest(" + m.name + "): wrist_hold_rad = " +
-                              std::to_string(options.wrist_hold_rad) +
+                              FormatNumber(options.wrist_hold_rad) +
                               " must be >= 0");
   }
   out->branch = -1;
@@ -413,8 +414,8 @@ void GeometricJacobian(const OpwModel& m, const Joints& q, Jacobian* J) {
   const double c1 = std::cos(t[0]), s1 = std::sin(t[0]);
   const Eigen::Matrix3d R_c = RzRy(t[0], t[1] + t[2]);
   const Eigen::Matrix3d R = R_c * Zyz(t[3], t[4], t[5]);
-  const Eigen::Vector3d p_BC = WristCentre(m, q);
-  const Eigen::Vector3d p_BF = p_BC + m.c4_mm * R.col(2);
+  const Eigen::Vector3d p_BWc = WristCentre(m, q);
+  const Eigen::Vector3d p_BF = p_BWc + m.c4_mm * R.col(2);
 
   const Eigen::Vector3d y_arm(-s1, c1, 0.0);
   const Eigen::Vector3d x_arm(c1, s1, 0.0);
@@ -430,7 +431,7 @@ void GeometricJacobian(const OpwModel& m, const Joints& q, Jacobian* J) {
       R_c * Eigen::Vector3d(-std::sin(t[3]), std::cos(t[3]), 0.0),
       R.col(2)};
   const Eigen::Vector3d origin[6] = {
-      Eigen::Vector3d::Zero(), o2, o3, p_BC, p_BC, p_BC};
+      Eigen::Vector3d::Zero(), o2, o3, p_BWc, p_BWc, p_BWc};
   for (int i = 0; i < 6; ++i) {
     J->block<3, 1>(0, i) = m.sign[i] * axis[i].cross(p_BF - origin[i]);
     J->block<3, 1>(3, i) = m.sign[i] * axis[i];
@@ -458,7 +459,7 @@ double InverseConditionNumber(const Jacobian& J, double length_scale_mm) {
   if (!(length_scale_mm > 0) || !std::isfinite(length_scale_mm)) {
     throw InvalidArgument("length_scale_mm",
                           "InverseConditionNumber: length_scale_mm = " +
-                              std::to_string(length_scale_mm) +
+                              FormatNumber(length_scale_mm) +
                               " must be finite and > 0");
   }
   Jacobian scaled = J;

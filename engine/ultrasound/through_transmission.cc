@@ -4,7 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
+#include "engine/core/require.h"
 
 namespace utcell::ultrasound {
 namespace {
@@ -34,15 +35,6 @@ void GaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
     }
     x[i] = z;
     w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-  }
-}
-
-void CheckCount(const char* field, int value, int lo, int hi) {
-  if (value < lo || value > hi) {
-    std::ostringstream msg;
-    msg << field << " = " << value << " must lie in [" << lo << ", " << hi
-        << "]";
-    throw InvalidArgument(field, msg.str());
   }
 }
 
@@ -78,9 +70,9 @@ ThroughTransmissionModel::ThroughTransmissionModel(
     throw InvalidArgument("wall.n_W",
                           "wall normal must be a finite unit vector");
   }
-  CheckCount("reverberations", setup_.reverberations, 0, kMaxArrivals - 1);
-  CheckCount("radial_nodes", setup_.radial_nodes, 1, 32);
-  CheckCount("angular_nodes", setup_.angular_nodes, 1, 128);
+  RequireInRange(setup_.reverberations, 0, kMaxArrivals - 1, "reverberations");
+  RequireInRange(setup_.radial_nodes, 1, 32, "radial_nodes");
+  RequireInRange(setup_.angular_nodes, 1, 128, "angular_nodes");
   wt_ = ComputeWallTransmission(setup_.water, wall.material,
                                 setup_.transmitter.frequency_mhz);
 
@@ -181,31 +173,31 @@ std::complex<double> ThroughTransmissionModel::FaceAverage(
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects) const {
-  return EvaluateImpl(X_WT, X_WR, defects, nullptr);
+  return EvaluateImpl(X_WTx, X_WRx, defects, nullptr);
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::Evaluate(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects, DiffractionCache* cache) const {
   if (cache == nullptr || &cache->model() != this) {
     throw InvalidArgument(
         "cache", "the diffraction cache must be built from this model");
   }
-  return EvaluateImpl(X_WT, X_WR, defects, cache);
+  return EvaluateImpl(X_WTx, X_WRx, defects, cache);
 }
 
 ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
-    const Eigen::Isometry3d& X_WT, const Eigen::Isometry3d& X_WR,
+    const Eigen::Isometry3d& X_WTx, const Eigen::Isometry3d& X_WRx,
     std::span<const BeamDefect> defects, DiffractionCache* cache) const {
   ThroughTransmissionResult out;
   const WallSpec& wall = setup_.wall;
   const double cw = setup_.water.velocity_mm_per_us();
   const double cm = wall.material.velocity_mm_per_us();
-  const Eigen::Vector3d p_WT = X_WT.translation();
-  const Eigen::Vector3d u = X_WT.linear().col(2).normalized();
-  const Eigen::Vector3d ex = X_WT.linear().col(0).normalized();
+  const Eigen::Vector3d p_WTx = X_WTx.translation();
+  const Eigen::Vector3d u = X_WTx.linear().col(2).normalized();
+  const Eigen::Vector3d ex = X_WTx.linear().col(0).normalized();
   const Eigen::Vector3d ey = u.cross(ex);
 
   // Entry: the transmitter axis meets the wall's entry face.
@@ -214,7 +206,7 @@ ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
     throw Infeasible("X_WT",
                      "the transmitter axis does not point into the wall");
   }
-  const double z1 = wall.n_W.dot(wall.p_W_entry - p_WT) / cos1;
+  const double z1 = wall.n_W.dot(wall.p_W_entry - p_WTx) / cos1;
   if (!(z1 >= 0.0)) {
     std::ostringstream msg;
     msg << "the transmitter face lies " << -z1
@@ -233,17 +225,17 @@ ThroughTransmissionResult ThroughTransmissionModel::EvaluateImpl(
   const double cos2 = std::sqrt(1.0 - sin2 * sin2);
   const double wall_path = wall.thickness_mm / cos2;
   const Eigen::Vector3d v = (cm / cw) * (u - cos1 * wall.n_W) + cos2 * wall.n_W;
-  const Eigen::Vector3d p_exit = p_WT + z1 * u + wall_path * v;
+  const Eigen::Vector3d p_exit = p_WTx + z1 * u + wall_path * v;
 
   // Receiver side: the beam continues along u from the exit point.
-  const Eigen::Vector3d p_WR = X_WR.translation();
-  const Eigen::Vector3d w = X_WR.linear().col(2).normalized();
-  const Eigen::Vector3d rx_x = X_WR.linear().col(0).normalized();
+  const Eigen::Vector3d p_WRx = X_WRx.translation();
+  const Eigen::Vector3d w = X_WRx.linear().col(2).normalized();
+  const Eigen::Vector3d rx_x = X_WRx.linear().col(0).normalized();
   const Eigen::Vector3d rx_y = w.cross(rx_x);
-  const Eigen::Vector3d d_R = p_WR - p_exit;
+  const Eigen::Vector3d d_R = p_WRx - p_exit;
   const double s_R = d_R.dot(u);
   if (!(s_R > 0.0) || !(w.dot(u) < 0.0) ||
-      wall.n_W.dot(p_WR - wall.p_W_entry) < wall.thickness_mm) {
+      wall.n_W.dot(p_WRx - wall.p_W_entry) < wall.thickness_mm) {
     throw Infeasible(
         "X_WR",
         "the receiver must lie beyond the wall, facing the transmitter");
@@ -364,7 +356,7 @@ DiffractionCache::DiffractionCache(const ThroughTransmissionModel& model,
   positive("tilt_step_rad", grid_.tilt_step_rad);
   positive("max_offset_mm", grid_.max_offset_mm);
   positive("max_tilt_rad", grid_.max_tilt_rad);
-  CheckCount("azimuth_steps", grid_.azimuth_steps, 1, 360);
+  RequireInRange(grid_.azimuth_steps, 1, 360, "azimuth_steps");
   if (grid_.max_offset_mm / grid_.offset_step_mm > 4000.0 ||
       grid_.max_tilt_rad / grid_.tilt_step_rad > 4000.0) {
     throw InvalidArgument("offset_step_mm",

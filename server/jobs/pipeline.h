@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "api/job_spec.h"
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"
 

@@ -14,7 +14,7 @@
 #include <string_view>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/imaging/png.h"
 
 namespace utcell::imaging {

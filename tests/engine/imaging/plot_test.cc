@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/errors.h"
+#include "engine/core/errors.h"
 #include "engine/imaging/png.h"
 
 namespace utcell::imaging {
