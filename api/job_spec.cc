@@ -247,9 +247,10 @@ const SpecCodec<UltrasoundSpec>& UltrasoundCodec() {
           };
           return m;
         };
+    // The digitizer samples at 1–250 MHz (hw/emulated_ultrasound.h).
     c->Custom(digitizer(
         "sample_rate_mhz", &planning::DigitizerSettings::sample_rate_mhz,
-        {.max = 250, .exclusive_min = 0}, "MHz", "Digitizer sample rate", 50));
+        {.min = 1, .max = 250}, "MHz", "Digitizer sample rate", 50));
     c->Custom(digitizer(
         "record_length_us", &planning::DigitizerSettings::record_length_us,
         {.max = 1000, .exclusive_min = 0}, "us", "A-scan record length", 20));
@@ -428,18 +429,25 @@ void AddRasterMembers(SpecCodec<Spec>& c, const char* mode) {
   m.required = true;
   m.schema = {
       {"type", "string"}, {"enum", {mode}}, {"description", "The job's mode"}};
-  m.decode = [](Validator& v, const std::string& p, Spec&) { v.String(p); };
+  // The route chose the table by the mode; a stored spec of another mode is
+  // refused here.
+  m.decode = [mode](Validator& v, const std::string& p, Spec&) {
+    v.Enum(p, {mode});
+  };
   m.encode = [](const Spec& s) { return nlohmann::json(s.mode); };
   c.Custom(std::move(m));
   typename SpecCodec<Spec>::Member part;
   part.name = "part_id";
   part.required = true;
   part.schema = {{"type", "string"},
+                 {"minLength", 1},
                  {"maxLength", 1024},
                  {"description", "The part to scan (POST /api/v1/parts)"},
                  {"examples", {"p-0123456789abcdef"}}};
   part.decode = [](Validator& v, const std::string& p, Spec& out) {
-    if (auto s = v.String(p)) out.part_id = *s;
+    auto s = v.String(p);
+    if (s && s->empty()) v.Error(p, "must name a part, not be empty");
+    if (s && !s->empty()) out.part_id = *s;
   };
   part.encode = [](const Spec& s) { return nlohmann::json(s.part_id); };
   c.Custom(std::move(part));
@@ -454,10 +462,17 @@ const SpecCodec<PlanJobSpec>& PlanCodec() {
         "A plan job: the raster, its post-processing and the cell's pairing "
         "and checks, without acquisition");
     AddRasterMembers(*c, "plan");
+    // A scan request re-sent as a plan: its emulation and imaging blocks
+    // are validated, but a plan has no use for them.
     c->Ignored("emulation", EmulationCodec().Schema(),
                [](Validator& v, const std::string& p) {
                  EmulationSpec unused;
                  EmulationCodec().DecodeInto(v, p, unused);
+               });
+    c->Ignored("imaging", ImagingCodec().Schema(),
+               [](Validator& v, const std::string& p) {
+                 ImagingSpec unused;
+                 ImagingCodec().DecodeInto(v, p, unused);
                });
     return c;
   }();

@@ -14,7 +14,7 @@
 
 namespace utcell::api {
 
-// The typed job specs of POST /api/v1/jobs (shared/API.md "Scan jobs"): each
+// The typed job specs of POST /api/v1/jobs (docs/api.md): each
 // request block decoded, validated and defaulted once, here, by the tables of
 // api/job_spec.cc (SpecCodec), which also give the canonical spec that the
 // job stores and GET /api/v1/jobs/{id} returns as "request", and the blocks'
@@ -59,7 +59,7 @@ struct UltrasoundSpec {
 };
 
 /// "imaging/gate": each bound left out is the default gate's, centred on
-/// the expected arrival (server/scan_imaging.cc).
+/// the expected arrival (server/jobs/scan_imaging.cc).
 struct GateSpec {
   std::optional<double> start_us;
   std::optional<double> length_us;
@@ -103,8 +103,9 @@ struct ScanJobSpec : PlanJobSpec {
 
 /// Decodes a plan job's request (or its stored canonical spec) into `spec`:
 /// every member validated with its pointer, unknown members refused
-/// ("emulation" is taken and validated, so that a scan request can be re-sent
-/// as a plan, but is not part of the plan's spec), defaults filled in. What
+/// ("emulation" and "imaging" are taken and validated, so that a scan request
+/// can be re-sent as a plan, but are not part of the plan's spec), defaults
+/// filled in. What
 /// fails to decode is recorded in `v` and keeps its default; returns whether
 /// nothing failed. The part is not looked at (CheckScanOnPart).
 bool DecodeJobSpec(Validator& v, PlanJobSpec& spec);

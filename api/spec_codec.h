@@ -141,7 +141,8 @@ class SpecCodec {
   }
 
   /// A nested block, decoded by `codec` into the member `field` (of T or of
-  /// a base of T).
+  /// a base of T). The table refers to `codec`, which must outlive it (the
+  /// job specs' tables are built once and live for the process).
   template <class U, class Owner>
   SpecCodec& Object(std::string name, U Owner::*field,
                     const SpecCodec<U>& codec, bool required = false) {

@@ -47,8 +47,9 @@ App::App(const Config& config)
        jobs::BuiltInJobModes({.compression = storage::ParseSampleCompression(
                                   config.scan_compression),
        .max_db_bytes = config.max_db_bytes})) {
-    context_.job_modes[mode.name] = mode.api;
-    runner_.Register(mode.name, std::move(mode.pipeline), mode.api.resumable);
+    context_.job_modes[mode.name] = mode.submission;
+    runner_.Register(mode.name, std::move(mode.pipeline),
+                     mode.submission.resumable);
   }
 
   router_ = api::BuildRouter(context_);

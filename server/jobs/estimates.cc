@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -33,9 +34,10 @@ std::uint64_t FreeDiskBytes(storage::Database& db) {
 }  // namespace
 
 planning::EstimateLimits ScanLimits(const api::ApiContext& context) {
-  return {
-      .max_points = static_cast<int64_t>(context.limits.max_scan_points),
-      .max_ascan_bytes = static_cast<int64_t>(context.limits.max_ascan_bytes)};
+  return {.max_points = static_cast<std::int64_t>(std::min<std::uint64_t>(
+              context.limits.max_scan_points, INT64_MAX)),
+          .max_ascan_bytes = static_cast<std::int64_t>(std::min<std::uint64_t>(
+              context.limits.max_ascan_bytes, INT64_MAX))};
 }
 
 std::size_t ChunkRecords(double samples_per_record, std::size_t max_records) {

@@ -20,11 +20,11 @@ struct JobModeOptions {
 };
 
 /// One mode the server runs, registered once: how POST /api/v1/jobs decodes,
-/// validates and estimates its requests (`api`, with whether an interrupted
-/// job resumes) and the pipeline the runner runs its jobs with.
+/// validates and estimates its requests (`submission`, with whether an
+/// interrupted job resumes) and the pipeline the runner runs its jobs with.
 struct JobMode {
   std::string name;
-  api::JobMode api;
+  api::JobMode submission;
   std::unique_ptr<Pipeline> pipeline;
 };
 

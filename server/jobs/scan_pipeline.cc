@@ -745,6 +745,13 @@ api::JobMode ScanJobMode() {
       return admission;
     const planning::RasterEstimate estimate =
         api::EstimateAndCheck(spec, *part, ScanLimits(context));
+    if (estimate.samples_per_ascan < 1) {
+      v.Error("/ultrasound/record_length_us",
+              "holds no sample at " +
+                  FormatNumber(spec.ultrasound.digitizer.sample_rate_mhz) +
+                  " MHz; lengthen the record or raise the sample rate");
+      return admission;
+    }
     const ScanStorageEstimate bytes = EstimateScanStorage(estimate);
     nlohmann::json json = api::EstimateJson(estimate);
     json["disk_bytes"] = static_cast<std::int64_t>(bytes.disk);
@@ -785,7 +792,8 @@ std::unique_ptr<hw::EmulatedCell> SetUpCell(JobContext& context, ScanPlan& plan,
 /// for a job that began storing there before scan files existed.
 struct ScanStore {
   std::optional<storage::Database> file;
-  storage::Database* db = nullptr;  ///< *file or the job's database
+  /// Where the records are: the scan file, or `main` (the job's database).
+  storage::Database& db(storage::Database& main) { return file ? *file : main; }
   storage::SampleCompression compression = storage::SampleCompression::kNone;
   int zstd_level = storage::ScanRepository::kDefaultZstdLevel;
   std::int64_t start = 0;  ///< the first record to acquire
@@ -808,8 +816,8 @@ ScanStore OpenScanStore(JobContext& context, hw::EmulatedCell& cell,
         context.job().id,
         ScanFileQuota(db, files, context.job().id, options.max_db_bytes));
   }
-  store.db = store.file ? &*store.file : &db;
-  storage::ScanRepository scans(*store.db);
+  storage::Database& scan_db = store.db(db);
+  storage::ScanRepository scans(scan_db);
   if (context.checkpoint())
     store.start = context.checkpoint()->value("records", std::int64_t{0});
   if (auto info = scans.Info(context.job().id)) {
@@ -833,7 +841,7 @@ ScanStore OpenScanStore(JobContext& context, hw::EmulatedCell& cell,
   // records (removed by hand, or a file system that did not keep it), so the
   // scan starts again from its first record.
   if (store.file) store.start = 0;
-  storage::Transaction tx(*store.db);
+  storage::Transaction tx(scan_db);
   scans.Create(
       context.job().id,
       AcquisitionSettingsJson(cell.config(), plan, samples_per_record).dump(),
@@ -852,9 +860,10 @@ void Acquire(JobContext& context, hw::EmulatedCell& cell, ScanStore& store,
   context.SetState(storage::JobState::kScanning);
   context.Progress(store.start, std::max<std::int64_t>(expected, store.start));
   std::atomic<bool> cancel{false};
-  storage::ScanRepository scans(*store.db);
-  StoringSink sink(context, *store.db, scans, store.compression,
-                   store.zstd_level, expected, &cancel);
+  storage::Database& scan_db = store.db(db);
+  storage::ScanRepository scans(scan_db);
+  StoringSink sink(context, scan_db, scans, store.compression, store.zstd_level,
+                   expected, &cancel);
   sink.set_stored(store.start);
   auto clock = hw::MakeClock(cell.config().emulation.clock);
   hw::AcquisitionOptions options;
@@ -938,7 +947,7 @@ void ScanPipeline::Run(JobContext& context) {
   ApplyQuota(db, options_.max_db_bytes);
   context.SetState(storage::JobState::kImaging);
   InStage("imaging", [&] {
-    BuildCscans(db, *store.db, context.job().id, plan, *model, spec.imaging);
+    BuildCscans(db, store.db(db), context.job().id, plan, *model, spec.imaging);
   });
 }
 

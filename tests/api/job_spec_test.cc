@@ -151,19 +151,42 @@ TEST(JobSpec, EveryProblemIsNamedByItsPointer) {
   EXPECT_THROW(DecodeStoredSpec<ScanJobSpec>(request), std::invalid_argument);
 }
 
-TEST(JobSpec, APlanTakesAScansEmulationBlockButNotItsImaging) {
+// A spec names its part and its own mode, and asks the digitizer for what
+// it can do.
+TEST(JobSpec, ThePartTheModeAndTheDigitizerAreChecked) {
+  nlohmann::json request = PaperScan();
+  request["part_id"] = "";
+  request["ultrasound"]["sample_rate_mhz"] = 0.5;  // below 1 MHz
+  Validator v(request);
+  ScanJobSpec spec;
+  EXPECT_FALSE(DecodeJobSpec(v, spec));
+  EXPECT_THAT(Pointers(v), ::testing::UnorderedElementsAre(
+                               "/part_id", "/ultrasound/sample_rate_mhz"));
+  // A plan's stored spec is not a scan's.
+  request = PaperScan();
+  request["mode"] = "plan";
+  Validator w(request);
+  EXPECT_FALSE(DecodeJobSpec(w, spec));
+  EXPECT_THAT(Pointers(w), ::testing::ElementsAre("/mode"));
+}
+
+TEST(JobSpec, APlanValidatesAScansEmulationAndImagingButKeepsNeither) {
   nlohmann::json request = PaperScan();
   request["mode"] = "plan";
   Validator v(request);
   PlanJobSpec plan;
   EXPECT_TRUE(DecodeJobSpec(v, plan));
   EXPECT_FALSE(EncodeJobSpec(plan).contains("emulation"));
+  request["imaging"] = {{"threshold_db", 2}};
+  Validator u(request);
+  EXPECT_TRUE(DecodeJobSpec(u, plan));
+  EXPECT_FALSE(EncodeJobSpec(plan).contains("imaging"));
   request["emulation"]["clock"] = "slow";
-  request["imaging"] = nlohmann::json::object();
+  request["imaging"] = {{"colour", "red"}};
   Validator w(request);
   EXPECT_FALSE(DecodeJobSpec(w, plan));
-  EXPECT_THAT(Pointers(w),
-              ::testing::UnorderedElementsAre("/emulation/clock", "/imaging"));
+  EXPECT_THAT(Pointers(w), ::testing::UnorderedElementsAre("/emulation/clock",
+                                                           "/imaging/colour"));
 }
 
 // The OpenAPI schemas come from the same tables: every member the decoder

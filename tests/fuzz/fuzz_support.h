@@ -104,7 +104,7 @@ class FuzzApi {
     context_.database = [this]() -> storage::Database& { return db_; };
     context_.diagnostics = true;
     for (jobs::JobMode& mode : jobs::BuiltInJobModes({}))
-      context_.job_modes[mode.name] = mode.api;
+      context_.job_modes[mode.name] = mode.submission;
     router_ = api::BuildRouter(context_);
 
     AddPart("@BOX@", R"({"name": "box", "material": "pmma",
