@@ -6,6 +6,7 @@
 #include <string>
 
 #include "storage/scan_file.h"
+#include "storage/scan_schema.h"
 
 namespace utcell::storage {
 namespace {
@@ -70,42 +71,13 @@ CREATE TABLE diagnostic_steps (
 );
 )sql";
 
-// Version 4: the A-scans of scan jobs (storage/scan_repository.h). Records and
-// samples of a chunk live in two tables so that position queries read the
-// small records blob without the samples' overflow pages.
-constexpr std::string_view kV4 = R"sql(
-CREATE TABLE scans (
-  job_id TEXT PRIMARY KEY REFERENCES jobs(id) ON DELETE CASCADE,
-  settings_json TEXT NOT NULL,
-  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
-  record_layout INTEGER NOT NULL,
-  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd')),
-  zstd_level INTEGER NOT NULL,
-  records_expected INTEGER NOT NULL,
-  records_stored INTEGER NOT NULL DEFAULT 0,
-  chunks INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
-  created_at TEXT NOT NULL
-);
-CREATE TABLE scan_chunks (
-  id INTEGER PRIMARY KEY,
-  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
-  first_record INTEGER NOT NULL,
-  record_count INTEGER NOT NULL CHECK (record_count > 0),
-  u_min REAL NOT NULL,
-  u_max REAL NOT NULL,
-  v_min REAL NOT NULL,
-  v_max REAL NOT NULL,
-  records BLOB NOT NULL,
-  UNIQUE (job_id, first_record)
-);
-CREATE TABLE scan_samples (
-  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
-  raw_bytes INTEGER NOT NULL,
-  data BLOB NOT NULL
-);
-)sql";
+// Version 4: the A-scans of scan jobs (storage/scan_repository.h), created
+// from the one definition of the scan tables (storage/scan_schema.h) in
+// SchemaMigrations(). Released with CHECK (compression IN ('none', 'zstd')),
+// which version 5 widens in place; the shared text has the widened CHECK.
+// Both paths end at the same sqlite_schema text, byte for byte
+// (tests/storage/migrations_test.cc), so a database's history does not show
+// in its schema.
 
 // Version 5: the "bitpack" sample codec (storage/sample_codec.h). The CHECK
 // on scans.compression is widened in place, as SQLite's ALTER TABLE
@@ -113,6 +85,9 @@ CREATE TABLE scan_samples (
 // row valid: rebuilding the table instead would cascade-delete the chunks
 // (foreign keys cannot be switched off inside the migration's transaction).
 // Editing sqlite_schema bumps the schema cookie, so other connections reload.
+// On a database whose version 4 already allows "bitpack" (every database
+// created since the scan tables have one definition) the replace finds
+// nothing and leaves the text as it was.
 constexpr std::string_view kV5 = R"sql(
 PRAGMA writable_schema = ON;
 UPDATE sqlite_schema
@@ -147,10 +122,6 @@ DROP TABLE job_artifacts;
 ALTER TABLE job_artifacts_v6 RENAME TO job_artifacts;
 )sql";
 
-constexpr Migration kMigrations[] = {
-    {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5}, {6, kV6},
-};
-
 void CheckOrder(std::span<const Migration> migrations) {
   int expected = 1;
   for (const Migration& m : migrations) {
@@ -166,11 +137,17 @@ void CheckOrder(std::span<const Migration> migrations) {
 
 }  // namespace
 
-std::span<const Migration> SchemaMigrations() { return kMigrations; }
-
-int LatestSchemaVersion() {
-  return kMigrations[std::size(kMigrations) - 1].version;
+std::span<const Migration> SchemaMigrations() {
+  // Function-local: step 4's text is built at run time (scan_schema.cc).
+  static const std::string_view kV4 =
+      CreateScanTablesSql(ScanTablesHome::kMainDatabase);
+  static const Migration kMigrations[] = {
+      {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5}, {6, kV6},
+  };
+  return kMigrations;
 }
+
+int LatestSchemaVersion() { return SchemaMigrations().back().version; }
 
 MigrationResult Migrate(Database& db, std::span<const Migration> migrations) {
   CheckOrder(migrations);

@@ -8,52 +8,14 @@
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
+#include <string>
 #include <system_error>
+
+#include "storage/scan_schema.h"
 
 namespace utcell::storage {
 
 namespace {
-
-// Version 1: the scan tables of the main schema (versions 4 and 5 of
-// migrations.cc) for one job, whose row lives in the main database, so
-// `scans.job_id` references nothing here.
-constexpr std::string_view kScanV1 = R"sql(
-PRAGMA application_id = 1970557763;
-CREATE TABLE scans (
-  job_id TEXT PRIMARY KEY,
-  settings_json TEXT NOT NULL,
-  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
-  record_layout INTEGER NOT NULL,
-  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd', 'bitpack')),
-  zstd_level INTEGER NOT NULL,
-  records_expected INTEGER NOT NULL,
-  records_stored INTEGER NOT NULL DEFAULT 0,
-  chunks INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
-  created_at TEXT NOT NULL
-);
-CREATE TABLE scan_chunks (
-  id INTEGER PRIMARY KEY,
-  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
-  first_record INTEGER NOT NULL,
-  record_count INTEGER NOT NULL CHECK (record_count > 0),
-  u_min REAL NOT NULL,
-  u_max REAL NOT NULL,
-  v_min REAL NOT NULL,
-  v_max REAL NOT NULL,
-  records BLOB NOT NULL,
-  UNIQUE (job_id, first_record)
-);
-CREATE TABLE scan_samples (
-  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
-  raw_bytes INTEGER NOT NULL,
-  data BLOB NOT NULL
-);
-)sql";
-static_assert(kScanFileApplicationId == 1970557763);
-
-constexpr Migration kScanMigrations[] = {{1, kScanV1}};
 
 bool ValidJobId(std::string_view id) {
   if (id.empty() || id.size() > 64) return false;
@@ -93,7 +55,16 @@ void SyncDirectory(const std::filesystem::path& directory) {
 
 }  // namespace
 
-std::span<const Migration> ScanFileMigrations() { return kScanMigrations; }
+std::span<const Migration> ScanFileMigrations() {
+  // Version 1: the scan tables (storage/scan_schema.h) for one job, marked as
+  // a scan file in the same transaction. Function-local: its text is built at
+  // run time.
+  static const std::string kV1 =
+      "PRAGMA application_id = " + std::to_string(kScanFileApplicationId) +
+      ";" + std::string(CreateScanTablesSql(ScanTablesHome::kScanFile));
+  static const Migration kMigrations[] = {{1, kV1}};
+  return kMigrations;
+}
 
 ScanFiles::ScanFiles(const std::string& main_path) {
   if (main_path.empty() || main_path == ":memory:" ||

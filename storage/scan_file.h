@@ -18,9 +18,10 @@
 // file system at once, without a vacuum.
 //
 // A scan file holds the tables of storage/scan_repository.h (`scans`,
-// `scan_chunks`, `scan_samples`) for one job; ScanRepository reads and writes
-// it as it does the main database, which still holds the scans of an
-// in-memory server and of jobs stored before scan files existed.
+// `scan_chunks`, `scan_samples`, defined once in storage/scan_schema.h) for
+// one job; ScanRepository reads and writes it as it does the main database,
+// which still holds the scans of an in-memory server and of jobs stored
+// before scan files existed.
 
 #include <cstddef>
 #include <cstdint>

@@ -4,13 +4,18 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "storage/scan_schema.h"
+#include "tests/storage/scan_tables.h"
 #include "tests/storage/temp_dir.h"
 
 namespace utcell::storage {
 namespace {
 
+using testing::ScanTablesSchema;
+using testing::ScanTablesSchemaOf;
 using testing::TempDir;
 
 bool HasTable(Database& db, const std::string& name) {
@@ -131,16 +136,68 @@ TEST(MigrationsTest, VersionFiveArtifactsSurviveTheColumnMove) {
   EXPECT_FALSE(check.Step());
 }
 
+// Step 4 as released, before the scan tables had one definition
+// (storage/scan_schema.h): a database written by that release has this text.
+constexpr std::string_view kReleasedV4 = R"sql(
+CREATE TABLE scans (
+  job_id TEXT PRIMARY KEY REFERENCES jobs(id) ON DELETE CASCADE,
+  settings_json TEXT NOT NULL,
+  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
+  record_layout INTEGER NOT NULL,
+  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd')),
+  zstd_level INTEGER NOT NULL,
+  records_expected INTEGER NOT NULL,
+  records_stored INTEGER NOT NULL DEFAULT 0,
+  chunks INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE scan_chunks (
+  id INTEGER PRIMARY KEY,
+  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
+  first_record INTEGER NOT NULL,
+  record_count INTEGER NOT NULL CHECK (record_count > 0),
+  u_min REAL NOT NULL,
+  u_max REAL NOT NULL,
+  v_min REAL NOT NULL,
+  v_max REAL NOT NULL,
+  records BLOB NOT NULL,
+  UNIQUE (job_id, first_record)
+);
+CREATE TABLE scan_samples (
+  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
+  raw_bytes INTEGER NOT NULL,
+  data BLOB NOT NULL
+);
+)sql";
+
+// A database at version 4 as that release left it.
+void MakeReleasedVersionFour(Database& db) {
+  Migrate(db, SchemaMigrations().first(3));
+  Transaction tx(db);
+  db.Execute(kReleasedV4);
+  db.SetUserVersion(4);
+  tx.Commit();
+}
+
+TEST(MigrationsTest, FreshDatabaseHasTheOneDefinitionOfTheScanTables) {
+  Database db(":memory:");
+  Migrate(db);
+  EXPECT_EQ(ScanTablesSchema(db),
+            ScanTablesSchemaOf(ScanTablesHome::kMainDatabase));
+}
+
 // Version 5 widens scans.compression in place: a version-4 scan keeps its
 // chunks and samples (no cascade), "bitpack" is accepted afterwards and other
-// names are still refused.
+// names are still refused; the scan tables end as a fresh database's, byte
+// for byte.
 TEST(MigrationsTest, VersionFourScansSurviveTheBitpackMigration) {
   TempDir dir;
   const std::string path = dir.File("v4.db");
   {
     Database db(path);
-    const std::span<const Migration> all = SchemaMigrations();
-    Migrate(db, all.first(4));
+    MakeReleasedVersionFour(db);
     db.Execute(
         "INSERT INTO jobs (id, mode, state, request_json, created_at) VALUES "
         "('j1', 'through_transmission', 'completed', '{}', "
@@ -172,6 +229,12 @@ TEST(MigrationsTest, VersionFourScansSurviveTheBitpackMigration) {
   Statement check = db.Prepare("PRAGMA integrity_check");
   ASSERT_TRUE(check.Step());
   EXPECT_EQ(check.ColumnTextView(0), "ok");
+  Database fresh(":memory:");
+  Migrate(fresh);
+  EXPECT_EQ(ScanTablesSchema(db), ScanTablesSchema(fresh));
+  // The job's cascade still reaches the chunks and samples.
+  db.Execute("DELETE FROM jobs WHERE id = 'j1'");
+  EXPECT_EQ(db.QueryInt64("SELECT COUNT(*) FROM scan_samples"), 0);
 }
 
 TEST(MigrationsTest, NewerDatabaseIsRefusedWithAClearMessage) {

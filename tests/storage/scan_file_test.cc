@@ -7,16 +7,21 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <vector>
 
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 #include "storage/scan_repository.h"
+#include "storage/scan_schema.h"
+#include "tests/storage/scan_tables.h"
 #include "tests/storage/temp_dir.h"
 
 namespace utcell::storage {
 namespace {
 
+using testing::ScanTablesSchema;
+using testing::ScanTablesSchemaOf;
 using testing::TempDir;
 
 std::vector<ScanRecord> Records(int n, std::int64_t first) {
@@ -150,6 +155,87 @@ TEST(ScanFilesTest, NeitherKindOfFileIsTakenForTheOther) {
     EXPECT_EQ(bytes[19], 1);
   }
   EXPECT_EQ(ScanFiles(dir.File("u.db")).OpenForReading("s")->UserVersion(), 1);
+}
+
+TEST(ScanFilesTest, AFreshFileHasTheOneDefinitionOfTheScanTables) {
+  TempDir dir;
+  Database db = ScanFiles(dir.File("u.db")).OpenForWriting("job1");
+  EXPECT_EQ(db.UserVersion(), 1);
+  EXPECT_EQ(ScanTablesSchema(db),
+            ScanTablesSchemaOf(ScanTablesHome::kScanFile));
+}
+
+// Step 1 as released, before the scan tables had one definition
+// (storage/scan_schema.h): a file written by that release has this text.
+constexpr std::string_view kReleasedV1 = R"sql(
+PRAGMA application_id = 1970557763;
+CREATE TABLE scans (
+  job_id TEXT PRIMARY KEY,
+  settings_json TEXT NOT NULL,
+  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
+  record_layout INTEGER NOT NULL,
+  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd', 'bitpack')),
+  zstd_level INTEGER NOT NULL,
+  records_expected INTEGER NOT NULL,
+  records_stored INTEGER NOT NULL DEFAULT 0,
+  chunks INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
+  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
+  created_at TEXT NOT NULL
+);
+CREATE TABLE scan_chunks (
+  id INTEGER PRIMARY KEY,
+  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
+  first_record INTEGER NOT NULL,
+  record_count INTEGER NOT NULL CHECK (record_count > 0),
+  u_min REAL NOT NULL,
+  u_max REAL NOT NULL,
+  v_min REAL NOT NULL,
+  v_max REAL NOT NULL,
+  records BLOB NOT NULL,
+  UNIQUE (job_id, first_record)
+);
+CREATE TABLE scan_samples (
+  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
+  raw_bytes INTEGER NOT NULL,
+  data BLOB NOT NULL
+);
+)sql";
+
+// A scan file made by the release before, with a scan in it, is read and
+// appended to as before, and its schema is what a new file gets.
+TEST(ScanFilesTest, AFileOfTheReleaseBeforeOpensAndKeepsItsScan) {
+  TempDir dir;
+  const ScanFiles files(dir.File("u.db"));
+  std::filesystem::create_directories(files.directory());
+  {
+    Database db(files.PathOf("old").string(),
+                {.page_size = kScanFilePageSize,
+                 .journal = OpenOptions::Journal::kRollback,
+                 .application_id = kScanFileApplicationId});
+    Transaction tx(db);
+    db.Execute(kReleasedV1);
+    db.SetUserVersion(1);
+    tx.Commit();
+    ScanRepository(db).Create("old", "{}", 64, 300,
+                              SampleCompression::kBitpack);
+    Append(db, "old", 2);
+  }
+  std::optional<Database> db = files.OpenForReading("old");
+  ASSERT_TRUE(db);
+  EXPECT_EQ(db->QueryInt64("PRAGMA application_id"), kScanFileApplicationId);
+  EXPECT_EQ(ScanRepository(*db).Info("old")->records_stored, 200);
+  EXPECT_EQ(ScanRepository(*db).Get("old", 150)->samples, Samples(1, 64, 150));
+  db.reset();
+  {
+    Database w = files.OpenForWriting("old");
+    EXPECT_EQ(w.UserVersion(), 1);
+    Append(w, "old", 1);
+    Database fresh = files.OpenForWriting("fresh");
+    EXPECT_EQ(ScanTablesSchema(w), ScanTablesSchema(fresh));
+  }
+  db = files.OpenForReading("old");
+  EXPECT_EQ(ScanRepository(*db).Info("old")->records_stored, 300);
 }
 
 TEST(ScanFilesTest, RemoveDeletesTheFileAndItsJournal) {
