@@ -61,91 +61,122 @@ imaging::Gate GateOf(const api::GateSpec& spec,
 
 std::string Text(const nlohmann::json& j) { return j.dump(); }
 
-}  // namespace
+/// What the imaging needs to know of the stored records: their count, and
+/// what makes one A-scan's samples interpretable (its settings).
+struct StoredScan {
+  std::int64_t records = 0;
+  std::size_t samples = 0;  ///< a record's
+  double start_us = 0.0;
+  double rate_mhz = 0.0;
+  int full_scale = 0;
+};
 
-ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
-                           const std::string& job_id, const ScanPlan& plan,
-                           const ultrasound::ThroughTransmissionModel& model,
-                           const api::ImagingSpec& spec) {
-  StepTimer timer;
-  ImagingSummary summary;
-  summary.gate = GateOf(spec.gate, model);
-
-  storage::ScanRepository scans(scan_db);
+StoredScan ReadStoredScan(storage::ScanRepository& scans,
+                          const std::string& job_id) {
   const auto info = scans.Info(job_id);
   if (!info) throw StageError("imaging", "the job stored no scan");
   const nlohmann::json settings = nlohmann::json::parse(info->settings_json);
-  const double start_us = settings.at("start_us").get<double>();
-  const double rate_mhz = settings.at("sample_rate_mhz").get<double>();
-  const int full_scale =
-      settings.at("units").at("full_scale_counts").get<int>();
+  return {
+      .records = info->records_stored,
+      .samples = static_cast<std::size_t>(info->samples_per_record),
+      .start_us = settings.at("start_us").get<double>(),
+      .rate_mhz = settings.at("sample_rate_mhz").get<double>(),
+      .full_scale = settings.at("units").at("full_scale_counts").get<int>()};
+}
 
-  // The grid: scan pitches along the surface's u and v.
-  const parts::Surface& surface = *plan.surface;
+/// The scan read in blocks of records, each block on a worker (a thread and
+/// a read-only connection per core on a database file; the job's own
+/// connection in memory), the workers' results consumed in block order: a
+/// pass gives what one thread gives, bit for bit. About eight blocks a
+/// worker, for balance, of at most 8192 records.
+class ScanBlocks {
+ public:
+  ScanBlocks(storage::Database& scan_db, storage::ScanRepository& scans,
+             std::int64_t total)
+      : scan_db_(scan_db),
+        scans_(scans),
+        cores_(scan_db.is_memory() ? Parallelism{} : CoresParallelism()),
+        workers_(std::max<std::size_t>(cores_.width, 1)),
+        block_records_(std::clamp<std::int64_t>(
+            (total + 8 * static_cast<std::int64_t>(workers_) - 1) /
+                (8 * static_cast<std::int64_t>(workers_)),
+            1, 8192)),
+        blocks_(static_cast<std::size_t>((total + block_records_ - 1) /
+                                         block_records_)),
+        readers_(workers_) {}
+
+  std::size_t workers() const { return workers_; }
+
+  /// One pass: `produce(worker, repository, range)` reads a block's records
+  /// on its worker, `consume(worker)` takes its results, in block order.
+  void Pass(const std::function<void(std::size_t, storage::ScanRepository&,
+                                     const storage::ScanChunkRange&)>& produce,
+            const std::function<void(std::size_t)>& consume) {
+    RunInBlockOrder(
+        cores_, blocks_,
+        [&](std::size_t w, std::size_t b) {
+          produce(w, Repository(w), Range(b));
+        },
+        [&](std::size_t w, std::size_t) { consume(w); });
+  }
+
+ private:
+  storage::ScanChunkRange Range(std::size_t b) const {
+    const auto first = static_cast<std::int64_t>(b) * block_records_;
+    return storage::ScanChunkRange{
+        first, b + 1 == blocks_ ? std::numeric_limits<std::int64_t>::max()
+                                : first + block_records_};
+  }
+  storage::ScanRepository& Repository(std::size_t w) {
+    if (workers_ == 1) return scans_;
+    Reader& r = readers_[w];
+    if (!r.scans) {
+      r.db = std::make_unique<storage::Database>(
+          scan_db_.filename(),
+          storage::OpenOptions{.mode = storage::OpenOptions::Mode::kReadOnly});
+      r.scans = std::make_unique<storage::ScanRepository>(*r.db);
+    }
+    return *r.scans;
+  }
+
+  struct Reader {
+    std::unique_ptr<storage::Database> db;
+    std::unique_ptr<storage::ScanRepository> scans;
+  };
+  storage::Database& scan_db_;
+  storage::ScanRepository& scans_;
+  Parallelism cores_;
+  std::size_t workers_;
+  std::int64_t block_records_;
+  std::size_t blocks_;
+  std::vector<Reader> readers_;
+};
+
+/// The first pass: the positions of the A-scans place the grid on their
+/// lattice (imaging::GridSpecBuilder) at the plan's pitches along the
+/// surface's u and v. Counts the records without an A-scan in `skipped`.
+imaging::GridSpec PlaceGrid(ScanBlocks& blocks, const std::string& job_id,
+                            const ScanPlan& plan, double v_period,
+                            std::int64_t* skipped) {
   const bool along_u = plan.spec.scan.raster.scan_axis == parts::ScanAxis::kU;
   // The pitches the planner actually used (lines spread evenly).
   const double sampling = ActualSamplingPitchMm(plan);
   const double step = plan.raster.step_pitch_mm > 0
                           ? plan.raster.step_pitch_mm
                           : plan.spec.scan.raster.step_pitch_mm;
-  const double pitch_u = along_u ? sampling : step;
-  const double pitch_v = along_u ? step : sampling;
-  const parts::UvBounds bounds = surface.bounds();
-  const double v_period =
-      bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0;
-
-  // Two passes over the scan, neither holding more than a block of records
-  // per core: the positions of the A-scans place the grid on their lattice
-  // (imaging::GridSpecBuilder), then every A-scan is gated (peak amplitude
-  // in dB re full scale, time of flight) straight into the two C-scans. On a
-  // database file each block is read and decoded on a thread and read-only
-  // connection of its own; the blocks' results are combined in record
-  // order, so the C-scans are those of one thread, bit for bit.
-  const std::size_t n = static_cast<std::size_t>(info->samples_per_record);
-  const std::int64_t total = info->records_stored;
-  const Parallelism cores =
-      scan_db.is_memory() ? Parallelism{} : CoresParallelism();
-  const std::size_t workers = std::max<std::size_t>(cores.width, 1);
-  // About eight blocks a worker, for balance, of at most 8192 records.
-  const std::int64_t block_records = std::clamp<std::int64_t>(
-      (total + 8 * static_cast<std::int64_t>(workers) - 1) /
-          (8 * static_cast<std::int64_t>(workers)),
-      1, 8192);
-  const std::size_t blocks =
-      static_cast<std::size_t>((total + block_records - 1) / block_records);
-  const auto block_range = [&](std::size_t b) {
-    const auto first = static_cast<std::int64_t>(b) * block_records;
-    return storage::ScanChunkRange{
-        first, b + 1 == blocks ? std::numeric_limits<std::int64_t>::max()
-                               : first + block_records};
-  };
+  imaging::GridSpecBuilder lattice(along_u ? sampling : step,
+                                   along_u ? step : sampling, v_period);
   struct Worker {
-    std::unique_ptr<storage::Database> reader;
-    std::unique_ptr<storage::ScanRepository> scans;
     std::vector<std::array<double, 2>> positions;  // u, v
-    std::vector<std::array<double, 4>> gated;      // u, v, dB, tof
     std::int64_t skipped = 0;
   };
-  std::vector<Worker> state(workers);
-  const auto repository = [&](std::size_t w) -> storage::ScanRepository& {
-    if (workers == 1) return scans;
-    Worker& s = state[w];
-    if (!s.scans) {
-      s.reader = std::make_unique<storage::Database>(
-          scan_db.filename(),
-          storage::OpenOptions{.mode = storage::OpenOptions::Mode::kReadOnly});
-      s.scans = std::make_unique<storage::ScanRepository>(*s.reader);
-    }
-    return *s.scans;
-  };
-
-  imaging::GridSpecBuilder lattice(pitch_u, pitch_v, v_period);
-  RunInBlockOrder(
-      cores, blocks,
-      [&](std::size_t w, std::size_t b) {
+  std::vector<Worker> state(blocks.workers());
+  blocks.Pass(
+      [&](std::size_t w, storage::ScanRepository& scans,
+          const storage::ScanChunkRange& range) {
         Worker& s = state[w];
         s.positions.clear();
-        repository(w).ForEachChunkRecords(
+        scans.ForEachChunkRecords(
             job_id,
             [&](const storage::ScanChunkView& chunk) {
               for (const storage::ScanRecord& r : chunk.records) {
@@ -155,38 +186,185 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                   s.positions.push_back({r.u_mm, r.v_mm});
               }
             },
-            block_range(b));
+            range);
       },
-      [&](std::size_t w, std::size_t) {
+      [&](std::size_t w) {
         for (const auto& [u, v] : state[w].positions) lattice.Add(u, v);
       });
-  for (Worker& s : state) {
-    summary.skipped += s.skipped;
-    std::vector<std::array<double, 2>>().swap(s.positions);
-  }
-  const std::int64_t candidates = total - summary.skipped;
-  timer.Step("positions");
+  for (const Worker& s : state) *skipped += s.skipped;
+  return lattice.Build();
+}
 
-  // The gate's window lies in every record or in none (they share their
-  // start and length).
-  const std::vector<std::int16_t> silence(n, 0);
+/// Throws StageError("imaging") when no A-scan can be gated: none was stored,
+/// or the gate's window lies outside the records (which share their start
+/// and length, so it lies in every record or in none).
+void CheckGateInRecords(const imaging::Gate& gate, const StoredScan& scan,
+                        std::int64_t candidates) {
+  const std::vector<std::int16_t> silence(scan.samples, 0);
   const bool in_record =
-      imaging::ApplyGate(summary.gate,
-                         {silence, start_us, rate_mhz, full_scale}, full_scale)
+      imaging::ApplyGate(
+          gate, {silence, scan.start_us, scan.rate_mhz, scan.full_scale},
+          scan.full_scale)
           .in_record;
-  const std::int64_t outside = in_record ? 0 : candidates;
-  if (!in_record || candidates == 0) {
-    const double record_us = info->samples_per_record / rate_mhz;
-    throw StageError(
-        "imaging",
-        "no A-scan could be gated: the gate [" +
-            std::to_string(summary.gate.start_us) + ", " +
-            std::to_string(summary.gate.start_us + summary.gate.length_us) +
-            "] us lies outside the record [" + std::to_string(start_us) + ", " +
-            std::to_string(start_us + record_us) + "] us",
-        {{"gated", 0}, {"outside_gate", outside}});
-  }
-  const imaging::GridSpec grid = lattice.Build();
+  if (in_record && candidates > 0) return;
+  const double record_us = static_cast<double>(scan.samples) / scan.rate_mhz;
+  throw StageError(
+      "imaging",
+      "no A-scan could be gated: the gate [" + std::to_string(gate.start_us) +
+          ", " + std::to_string(gate.start_us + gate.length_us) +
+          "] us lies outside the record [" + std::to_string(scan.start_us) +
+          ", " + std::to_string(scan.start_us + record_us) + "] us",
+      {{"gated", 0}, {"outside_gate", in_record ? 0 : candidates}});
+}
+
+/// The second pass: every A-scan gated (peak amplitude in dB re full scale,
+/// time of flight) straight into the two C-scans. Returns the A-scans gated.
+std::int64_t GateInto(ScanBlocks& blocks, const std::string& job_id,
+                      const imaging::Gate& gate, const StoredScan& scan,
+                      imaging::CscanBuilder& amplitude,
+                      imaging::CscanBuilder& tof) {
+  const std::size_t n = scan.samples;
+  std::vector<std::vector<std::array<double, 4>>> gated(
+      blocks.workers());  // u, v, dB, tof
+  std::int64_t count = 0;
+  blocks.Pass(
+      [&](std::size_t w, storage::ScanRepository& scans,
+          const storage::ScanChunkRange& range) {
+        gated[w].clear();
+        scans.ForEachChunk(
+            job_id,
+            [&](const storage::ScanChunkView& chunk) {
+              for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+                const storage::ScanRecord& r = chunk.records[i];
+                if (r.flags & kNoAscan) continue;
+                const imaging::GateResult g = imaging::ApplyGate(
+                    gate,
+                    {chunk.samples.subspan(i * n, n), scan.start_us,
+                     scan.rate_mhz, scan.full_scale},
+                    scan.full_scale);
+                gated[w].push_back({r.u_mm, r.v_mm, g.amplitude_db, g.tof_us});
+              }
+            },
+            range);
+      },
+      [&](std::size_t w) {
+        for (const auto& [u, v, db, us] : gated[w]) {
+          amplitude.Add(u, v, db);
+          tof.Add(u, v, us);
+        }
+        count += static_cast<std::int64_t>(gated[w].size());
+      });
+  return count;
+}
+
+/// imaging.json without its timings.
+nlohmann::json ImagingReport(const ImagingSummary& summary,
+                             std::int64_t outside,
+                             const imaging::GridSpec& grid,
+                             double sizing_plane_mm) {
+  return {{"gate",
+           {{"start_us", summary.gate.start_us},
+            {"length_us", summary.gate.length_us},
+            {"threshold_percent_fsh", summary.gate.threshold_percent_fsh}}},
+          {"gated", summary.gated},
+          {"skipped_without_ascan", summary.skipped},
+          {"outside_gate", outside},
+          {"reference_db_re_full_scale", summary.reference_db},
+          {"grid",
+           {{"u0_mm", grid.u0_mm},
+            {"v0_mm", grid.v0_mm},
+            {"pitch_u_mm", grid.pitch_u_mm},
+            {"pitch_v_mm", grid.pitch_v_mm},
+            {"width", grid.width},
+            {"height", grid.height}}},
+          {"sizing_plane_mm", sizing_plane_mm},
+          {"indications", summary.indications}};
+}
+
+/// Stores the C-scan artifacts (cscan.json, cscan_tof.json, cscan.csv,
+/// indications.json, cscan.png, cscan3d.ply, cscan3d.glb), each encoded,
+/// stored and freed before the next, through `artifacts` (the caller's
+/// transaction gives the job all of them or none). The grids' text
+/// documents and the mesh's encodings are written once, a row at a time,
+/// into spill files beside the database and copied into their blobs in
+/// pieces: none is ever whole in memory, nor is the mesh. A spill file that
+/// cannot be made or written (a full disk) fails the stage saying so.
+void StoreCscanArtifacts(storage::ArtifactRepository& artifacts,
+                         const std::filesystem::path& spill_directory,
+                         const std::string& job_id, const imaging::Cscan& amp,
+                         const imaging::Cscan& time,
+                         const imaging::IndicationReport& indications,
+                         const parts::Surface& surface, StepTimer& timer) {
+  const auto spilled = [&](const char* name, const char* type,
+                           const std::function<void(const SpillSink&)>& write) {
+    try {
+      PutSpilled(artifacts, job_id, name, type, spill_directory, write);
+    } catch (const std::system_error& e) {
+      throw SpillError("imaging", name, e);
+    }
+  };
+  const auto put_text = [&](const char* name, const char* type,
+                            const auto& write) {
+    spilled(name, type, [&](const SpillSink& sink) {
+      write([&](std::string_view text) {
+        sink(std::as_bytes(std::span<const char>(text)));
+      });
+    });
+  };
+  put_text("cscan.json", "application/json",
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
+  put_text("cscan_tof.json", "application/json",
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
+  put_text("cscan.csv", "text/csv",
+           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
+  artifacts.Put(job_id, "indications.json", "application/json",
+                Text(api::IndicationsJson(indications)));
+  timer.Step("encode");
+  imaging::CscanRenderOptions render;
+  render.job = job_id;
+  artifacts.Put(job_id, "cscan.png", "image/png",
+                std::as_bytes(std::span<const std::uint8_t>(
+                    imaging::CscanPng(amp, render))));
+  // The mesh is computed a row of cells at a time as each encoding is
+  // written (BuildCscanMesh's mesh, bit for bit).
+  imaging::CscanMeshRows mesh(amp, surface, render);
+  const auto put_mesh = [&](const char* name, const char* type,
+                            const auto& write) {
+    spilled(name, type, [&](const SpillSink& sink) {
+      write([&](std::span<const std::uint8_t> bytes) {
+        sink(std::as_bytes(bytes));
+      });
+    });
+  };
+  put_mesh("cscan3d.ply", "application/x-ply",
+           [&](const imaging::ByteSink& s) { imaging::WritePly(mesh, s); });
+  put_mesh("cscan3d.glb", "model/gltf-binary",
+           [&](const imaging::ByteSink& s) { imaging::WriteGlb(mesh, s); });
+  timer.Step("render");
+}
+
+}  // namespace
+
+ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
+                           const std::string& job_id, const ScanPlan& plan,
+                           const ultrasound::ThroughTransmissionModel& model,
+                           const api::ImagingSpec& spec) {
+  StepTimer timer;
+  ImagingSummary summary;
+  summary.gate = GateOf(spec.gate, model);
+  storage::ScanRepository scans(scan_db);
+  const StoredScan scan = ReadStoredScan(scans, job_id);
+  const parts::UvBounds bounds = plan.surface->bounds();
+  const double v_period =
+      bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0;
+
+  // Two passes over the scan, neither holding more than a block of records
+  // per core: the grid, then the gated A-scans into it.
+  ScanBlocks blocks(scan_db, scans, scan.records);
+  const imaging::GridSpec grid =
+      PlaceGrid(blocks, job_id, plan, v_period, &summary.skipped);
+  timer.Step("positions");
+  CheckGateInRecords(summary.gate, scan, scan.records - summary.skipped);
   // The builders hold their grids (12 bytes a cell each) until Build: they
   // are released before the C-scans are encoded.
   std::optional<imaging::CscanBuilder> amplitude, tof;
@@ -194,35 +372,8 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                     imaging::GriddingOptions{.v_period_mm = v_period});
   tof.emplace(grid, imaging::Quantity::kTimeOfFlightUs,
               imaging::GriddingOptions{.v_period_mm = v_period});
-  RunInBlockOrder(
-      cores, blocks,
-      [&](std::size_t w, std::size_t b) {
-        Worker& s = state[w];
-        s.gated.clear();
-        repository(w).ForEachChunk(
-            job_id,
-            [&](const storage::ScanChunkView& chunk) {
-              for (std::size_t i = 0; i < chunk.records.size(); ++i) {
-                const storage::ScanRecord& r = chunk.records[i];
-                if (r.flags & kNoAscan) continue;
-                const imaging::GateResult g =
-                    imaging::ApplyGate(summary.gate,
-                                       {chunk.samples.subspan(i * n, n),
-                                        start_us, rate_mhz, full_scale},
-                                       full_scale);
-                s.gated.push_back({r.u_mm, r.v_mm, g.amplitude_db, g.tof_us});
-              }
-            },
-            block_range(b));
-      },
-      [&](std::size_t w, std::size_t) {
-        for (const auto& [u, v, db, us] : state[w].gated) {
-          amplitude->Add(u, v, db);
-          tof->Add(u, v, us);
-        }
-        summary.gated += static_cast<std::int64_t>(state[w].gated.size());
-      });
-  state.clear();
+  summary.gated =
+      GateInto(blocks, job_id, summary.gate, scan, *amplitude, *tof);
   timer.Step("decode_and_gate");
 
   // Amplitudes relative to the sound area: its median cell is the 0 dB
@@ -252,85 +403,13 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   summary.indications = indications.items.size();
   timer.Step("indications");
 
-  nlohmann::json report = {
-      {"gate",
-       {{"start_us", summary.gate.start_us},
-        {"length_us", summary.gate.length_us},
-        {"threshold_percent_fsh", summary.gate.threshold_percent_fsh}}},
-      {"gated", summary.gated},
-      {"skipped_without_ascan", summary.skipped},
-      {"outside_gate", outside},
-      {"reference_db_re_full_scale", summary.reference_db},
-      {"grid",
-       {{"u0_mm", grid.u0_mm},
-        {"v0_mm", grid.v0_mm},
-        {"pitch_u_mm", grid.pitch_u_mm},
-        {"pitch_v_mm", grid.pitch_v_mm},
-        {"width", grid.width},
-        {"height", grid.height}}},
-      {"sizing_plane_mm", mid_wall_mm},
-      {"indications", summary.indications}};
-
-  // Each artifact is encoded, stored and freed before the next, all in one
-  // transaction: the job gets all of them or none.
+  // Every candidate A-scan was gated (CheckGateInRecords): none lay outside.
+  nlohmann::json report =
+      ImagingReport(summary, /*outside=*/0, grid, mid_wall_mm);
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
-  const auto put = [&](const char* name, const char* type,
-                       std::span<const std::uint8_t> bytes) {
-    artifacts.Put(job_id, name, type, std::as_bytes(bytes));
-  };
-  // The grids' text documents and the mesh's encodings are written once, a
-  // row at a time, into spill files beside the database and copied into
-  // their blobs in pieces: none is ever whole in memory, nor is the mesh.
-  // A spill file that cannot be made or written (a full disk) fails the
-  // stage saying so; the transaction keeps nothing of it.
-  const auto spilled = [&](const char* name, const char* type,
-                           const std::function<void(const SpillSink&)>& write) {
-    try {
-      PutSpilled(artifacts, job_id, name, type,
-                 SpillDirectoryFor(db.filename()), write);
-    } catch (const std::system_error& e) {
-      throw SpillError("imaging", name, e);
-    }
-  };
-  const auto put_text = [&](const char* name, const char* type,
-                            const auto& write) {
-    spilled(name, type, [&](const SpillSink& sink) {
-      write([&](std::string_view text) {
-        sink(std::as_bytes(std::span<const char>(text)));
-      });
-    });
-  };
-  put_text("cscan.json", "application/json",
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
-  put_text("cscan_tof.json", "application/json",
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
-  put_text("cscan.csv", "text/csv",
-           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
-  artifacts.Put(job_id, "indications.json", "application/json",
-                Text(api::IndicationsJson(indications)));
-  timer.Step("encode");
-  imaging::CscanRenderOptions render;
-  render.job = job_id;
-  put("cscan.png", "image/png", imaging::CscanPng(amp, render));
-  {
-    // The mesh is computed a row of cells at a time as each encoding is
-    // written (BuildCscanMesh's mesh, bit for bit).
-    imaging::CscanMeshRows mesh(amp, surface, render);
-    const auto put_mesh = [&](const char* name, const char* type,
-                              const auto& write) {
-      spilled(name, type, [&](const SpillSink& sink) {
-        write([&](std::span<const std::uint8_t> bytes) {
-          sink(std::as_bytes(bytes));
-        });
-      });
-    };
-    put_mesh("cscan3d.ply", "application/x-ply",
-             [&](const imaging::ByteSink& s) { imaging::WritePly(mesh, s); });
-    put_mesh("cscan3d.glb", "model/gltf-binary",
-             [&](const imaging::ByteSink& s) { imaging::WriteGlb(mesh, s); });
-  }
-  timer.Step("render");
+  StoreCscanArtifacts(artifacts, SpillDirectoryFor(db.filename()), job_id, amp,
+                      time, indications, *plan.surface, timer);
   // The steps before the commit (its own time is in the job's).
   report["timing_s"] = timer.json();
   artifacts.Put(job_id, "imaging.json", "application/json", Text(report));
