@@ -380,6 +380,242 @@ class StepClock {
 
 }  // namespace
 
+namespace {
+
+/// The raster's points as the post-processing reads them (two lines at a
+/// time), and the scan point a post-processed frame becomes: the same in
+/// both passes over the path.
+class RasterSource {
+ public:
+  RasterSource(const parts::Surface& surface, const api::ScanSpec& scan,
+               const planning::RasterPath& raster)
+      : points_(surface, scan.raster, raster),
+        thickness_mm_(surface.wall_thickness_mm()),
+        options_{.x_axis_constraint = scan.x_axis_constraint} {}
+
+  std::size_t size() const { return points_.size(); }
+  const planning::RasterPoint& operator[](std::size_t i) { return points_[i]; }
+
+  /// Post-processes every point in order (the X-axis constraint), giving
+  /// each one's scan point to `on_point`.
+  planning::PostprocessSummary Postprocess(
+      const std::function<void(std::size_t, const planning::PointFrame&)>&
+          on_point) {
+    return planning::PostprocessTrajectory(
+        points_.size(),
+        [&](std::size_t i) {
+          const planning::RasterPoint& p = points_[i];
+          return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
+                                    Eigen::Vector3d(p.tx, p.ty, p.tz)};
+        },
+        options_, on_point);
+  }
+
+  /// The scan point of point `i` with its post-processed frame.
+  void ToScanPoint(std::size_t i, const planning::PointFrame& frame,
+                   cell::ScanPoint* sp) {
+    const planning::RasterPoint& p = points_[i];
+    sp->X_WP = Eigen::Isometry3d::Identity();
+    sp->X_WP.linear() = frame.R_WP;
+    sp->X_WP.translation() = frame.p_WP;
+    sp->thickness_mm = thickness_mm_;
+    sp->line = p.line;
+    sp->u_mm = p.u_mm;
+    sp->v_mm = p.v_mm;
+  }
+
+ private:
+  planning::RasterPointReader points_;
+  double thickness_mm_;
+  planning::PostprocessOptions options_;
+};
+
+/// The first pass: what the pairing takes from the whole path
+/// (cell::PathPairing::Survey), and what the scan needs of the raster's
+/// points beyond the frames (the triggers, the mid point).
+planning::PostprocessSummary SurveyPath(RasterSource& points,
+                                        cell::PathPairing& pairing,
+                                        ScanPlan& plan) {
+  const std::size_t n = points.size();
+  plan.triggers.resize(n);
+  cell::ScanPoint surveyed;
+  const planning::PostprocessSummary summary =
+      points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
+        points.ToScanPoint(i, frame, &surveyed);
+        pairing.Survey(surveyed);
+        plan.triggers[i] = points[i].trigger;
+      });
+  plan.mid_point = points[n / 2];
+  return summary;
+}
+
+/// trajectory.bin written into a spill file beside the database, a block
+/// of points at a time; a file that cannot be made or written fails the
+/// planning stage naming it.
+class TrajectorySpill {
+ public:
+  TrajectorySpill(const std::string& database_path,
+                  const ScanTrajectoryEncoder& encoder)
+      : what_("the plan's trajectory.bin (" + std::to_string(encoder.size()) +
+              " bytes)"),
+        spill_(Open(database_path, what_)) {}
+
+  const ScanTrajectoryEncoder::Sink& sink() const { return sink_; }
+  SpillFile& file() { return spill_; }
+
+ private:
+  static SpillFile Open(const std::string& database_path,
+                        const std::string& what) {
+    try {
+      return SpillFile(SpillDirectoryFor(database_path));
+    } catch (const std::system_error& e) {
+      throw SpillError("planning", what, e);
+    }
+  }
+
+  std::string what_;
+  SpillFile spill_;
+  ScanTrajectoryEncoder::Sink sink_ = [this](std::uint64_t offset,
+                                             std::string_view bytes) {
+    try {
+      spill_.WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
+    } catch (const std::system_error& e) {
+      throw SpillError("planning", what_, e);
+    }
+  };
+};
+
+/// What the second pass found, and the time of its steps summed over its
+/// blocks.
+struct SecondPass {
+  cell::FeasibilityReport checks;
+  StepClock pair, check, encode;
+};
+
+/// The second pass, a block of `block_points` at a time: post-process again,
+/// pair and solve both arms, check (the cell's checks, and the controllers'
+/// into plan.motion_error), and encode into trajectory.bin's sections.
+/// Reports progress (with `report_progress`) and looks at stop requests
+/// after each block.
+SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
+                              cell::PathPairing& pairing, ScanPlan& plan,
+                              ScanTrajectoryEncoder& encoder,
+                              const ScanTrajectoryEncoder::Sink& sink,
+                              bool report_progress, std::size_t block_points) {
+  const std::size_t n = points.size();
+  const cell::CheckOptions check_options{
+      .speed_mm_per_s = plan.spec.scan.speed_mm_per_s,
+      .parallel = CoresParallelism()};
+  SecondPass pass;
+  std::optional<cell::TrajectoryChecker> checker;
+  std::vector<cell::PairedPoint> block;
+  block_points = std::max<std::size_t>(block_points, 1);
+  block.reserve(std::min(block_points, n));
+  std::size_t done = 0;
+  double theta0 = 0;
+  const auto flush = [&] {
+    pass.pair.Time([&] { pairing.Solve(block); });
+    pass.check.Time([&] {
+      if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
+      checker->Check(block);
+      if (done == 0) theta0 = block.front().positioner_rad;
+      if (!plan.motion_error) {
+        try {
+          hw::CheckCellPlanPoints(plan.cell, block, done, theta0);
+        } catch (const utcell::InvalidArgument&) {
+          plan.motion_error = std::current_exception();
+        } catch (const utcell::Infeasible&) {
+          plan.motion_error = std::current_exception();
+        }
+      }
+    });
+    pass.encode.Time(
+        [&] { encoder.WriteBlock(pairing.header(), done, block, sink); });
+    done += block.size();
+    block.clear();
+    if (report_progress)
+      context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
+    if (context.ShouldStop()) throw Stopped();
+  };
+  points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
+    block.emplace_back();
+    points.ToScanPoint(i, frame, &block.back().point);
+    if (block.size() == block_points) flush();
+  });
+  if (!block.empty()) flush();
+  pass.checks = checker->Finish();
+  return pass;
+}
+
+/// report.json without its timings.
+nlohmann::json PlanReport(const ScanPlan& plan,
+                          const planning::PostprocessSummary& summary,
+                          const cell::FeasibilityReport& checks) {
+  const cell::CellModel& model = plan.cell;
+  const api::ScanSpec& scan = plan.spec.scan;
+  nlohmann::json violations = nlohmann::json::array();
+  for (const auto& v : checks.violations)
+    violations.push_back(ViolationJson(v));
+  return {{"feasible", checks.feasible()},
+          {"points", plan.points},
+          {"lines", plan.raster.lines.size()},
+          {"surface", scan.surface},
+          {"cell",
+           {{"preset", model.preset},
+            {"master", model.master.name},
+            {"slave", model.slave.name},
+            {"master_tool",
+             std::string(cell::ToString(plan.spec.cell.master_tool))},
+            {"water_path_mm", plan.water_path_mm}}},
+          {"postprocess",
+           {{"x_axis_constraint", scan.x_axis_constraint},
+            {"fallback_count", summary.fallback_count},
+            {"euler_singular_count", summary.euler_singular_count}}},
+          {"checks", violations},
+          {"min_clearance_mm", checks.min_clearance_mm},
+          {"min_clearance_index", checks.min_clearance_index},
+          {"min_clearance_pair", checks.min_clearance_pair},
+          {"master", StatsJson(checks.master)},
+          {"slave", StatsJson(checks.slave)}};
+}
+
+/// Stores trajectory.bin from its spill file and report.json, with the
+/// steps' timings, in one transaction that holds the write lock for the copy
+/// alone, not for the pairing and checks. The spill file is copied in
+/// pieces, in order (the etag hashes it as it goes). With `defer_checkpoint`
+/// the commit leaves the WAL's checkpoint to the caller.
+void StorePlan(JobContext& context, SpillFile& spill,
+               const ScanTrajectoryEncoder& encoder, nlohmann::json report,
+               StepTimer& timer, const SecondPass& pass,
+               bool defer_checkpoint) {
+  std::optional<storage::DeferredCheckpoint> defer;
+  if (defer_checkpoint) defer.emplace(context.db());
+  storage::Transaction tx(context.db());
+  storage::ArtifactRepository artifacts(context.db());
+  if (spill.size() != encoder.size())
+    throw std::logic_error("trajectory.bin: " + std::to_string(spill.size()) +
+                           " bytes spilled of " +
+                           std::to_string(encoder.size()));
+  PutFromSpill(artifacts, context.job().id, "trajectory.bin",
+               "application/octet-stream", spill);
+  timer.Step("store");
+  // The second pass's steps, summed over its blocks: post-processing (the
+  // rest of the pass), pairing and IK, checks, encoding into the spill file.
+  nlohmann::json timing = timer.json();
+  timing["pair_and_solve"] = pass.pair.seconds();
+  timing["cell_checks"] = pass.check.seconds();
+  timing["encode"] = pass.encode.seconds();
+  timing["postprocess_again"] = timing["second_pass"].get<double>() -
+                                pass.pair.seconds() - pass.check.seconds() -
+                                pass.encode.seconds();
+  report["timing_s"] = timing;
+  artifacts.Put(context.job().id, "report.json", "application/json",
+                report.dump());
+  tx.Commit();
+}
+
+}  // namespace
+
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint,
                         std::size_t block_points) {
@@ -389,203 +625,55 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   // job uses cannot be deleted (409), so it is the part the job was admitted
   // on.
   plan.part = api::LoadPart(context.db(), spec.part_id);
-  const auto& part = plan.part;
   plan.spec = spec;
-  const api::ScanSpec* scan = &plan.spec.scan;
-
-  const parts::Surface& surface = part->GetSurface(scan->surface);
+  const api::ScanSpec& scan = plan.spec.scan;
+  const parts::Surface& surface = plan.part->GetSurface(scan.surface);
   plan.surface = &surface;
   // The lines alone: the points are sampled a line at a time as the
   // post-processing reads them, so they are never all in memory.
-  plan.raster = planning::PlanRasterLines(surface, scan->raster);
-  const planning::RasterPath& raster = plan.raster;
-  planning::RasterPointReader raster_points(surface, scan->raster, raster);
-  const size_t n = raster_points.size();
+  plan.raster = planning::PlanRasterLines(surface, scan.raster);
+  RasterSource points(surface, scan, plan.raster);
+  const std::size_t n = points.size();
   plan.points = n;
   timer.Step("raster");
   if (report_progress) context.Progress(0, static_cast<int64_t>(n));
   if (context.ShouldStop()) throw Stopped();
 
-  // The cell the probes are paired in.
-  const cell::MasterTool tool = spec.cell.master_tool;
-  plan.cell = cell::DualStaubliPreset(CellDimensions(*part), tool);
-  const cell::CellModel& model = plan.cell;
-  const double water_path_mm = WaterPathMm(spec.ultrasound);
-  plan.water_path_mm = water_path_mm;
-  // The two arms' IK passes, and the collision checks, on the cores.
-  const Parallelism cores = CoresParallelism();
-
-  // The raster's points as the post-processing reads them, and the scan
-  // point a frame becomes: the same in both passes.
-  const auto cam_point = [&](size_t i) {
-    const planning::RasterPoint& p = raster_points[i];
-    return planning::CamPoint{Eigen::Vector3d(p.x_mm, p.y_mm, p.z_mm),
-                              Eigen::Vector3d(p.tx, p.ty, p.tz)};
-  };
-  const double thickness_mm = surface.wall_thickness_mm();
-  const auto scan_point = [&](size_t i, const planning::PointFrame& frame,
-                              cell::ScanPoint* sp) {
-    const planning::RasterPoint& p = raster_points[i];
-    sp->X_WP = Eigen::Isometry3d::Identity();
-    sp->X_WP.linear() = frame.R_WP;
-    sp->X_WP.translation() = frame.p_WP;
-    sp->thickness_mm = thickness_mm;
-    sp->line = p.line;
-    sp->u_mm = p.u_mm;
-    sp->v_mm = p.v_mm;
-  };
-  const planning::PostprocessOptions postprocess{.x_axis_constraint =
-                                                     scan->x_axis_constraint};
-
-  // First pass: what the pairing takes from the whole path, and what the
-  // scan needs of the raster's points beyond the frames.
-  cell::PathPairing pairing(model, n,
-                            {.slave_water_path_mm = water_path_mm,
-                             .master_water_path_mm = water_path_mm,
-                             .parallel = cores});
-  plan.triggers.resize(n);
-  cell::ScanPoint surveyed;
-  const planning::PostprocessSummary summary = planning::PostprocessTrajectory(
-      n, cam_point, postprocess,
-      [&](size_t i, const planning::PointFrame& frame) {
-        scan_point(i, frame, &surveyed);
-        pairing.Survey(surveyed);
-        plan.triggers[i] = raster_points[i].trigger;
-      });
-  plan.mid_point = raster_points[n / 2];
+  // The cell the probes are paired in; the two arms' IK passes and the
+  // collision checks run on the cores.
+  plan.cell = cell::DualStaubliPreset(CellDimensions(*plan.part),
+                                      spec.cell.master_tool);
+  plan.water_path_mm = WaterPathMm(spec.ultrasound);
+  cell::PathPairing pairing(plan.cell, n,
+                            {.slave_water_path_mm = plan.water_path_mm,
+                             .master_water_path_mm = plan.water_path_mm,
+                             .parallel = CoresParallelism()});
+  const planning::PostprocessSummary summary =
+      SurveyPath(points, pairing, plan);
   timer.Step("postprocess");
-  const nlohmann::json meta = {
-      {"x_axis_constraint", scan->x_axis_constraint},
-      {"lines", raster.lines.size()},
-      {"euler_singular_count", summary.euler_singular_count}};
   if (context.ShouldStop()) throw Stopped();
 
-  // Second pass, a block at a time: post-process, pair and solve both arms,
-  // check, and encode into trajectory.bin's sections in a spill file.
-  ScanTrajectoryEncoder encoder(scan->surface, model, meta, n);
-  const std::string spilled_what = "the plan's trajectory.bin (" +
-                                   std::to_string(encoder.size()) + " bytes)";
-  SpillFile spill = [&] {
-    try {
-      return SpillFile(SpillDirectoryFor(context.db().filename()));
-    } catch (const std::system_error& e) {
-      throw SpillError("planning", spilled_what, e);
-    }
-  }();
-  const ScanTrajectoryEncoder::Sink to_spill = [&](uint64_t offset,
-                                                   std::string_view bytes) {
-    try {
-      spill.WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
-    } catch (const std::system_error& e) {
-      throw SpillError("planning", spilled_what, e);
-    }
-  };
-  encoder.WriteFixed(to_spill);
-  const cell::CheckOptions check_options{.speed_mm_per_s = scan->speed_mm_per_s,
-                                         .parallel = cores};
-  std::optional<cell::TrajectoryChecker> checker;
-  std::vector<cell::PairedPoint> block;
-  block_points = std::max<size_t>(block_points, 1);
-  block.reserve(std::min(block_points, n));
-  size_t done = 0;
-  double theta0 = 0;
-  StepClock pair_clock, check_clock, encode_clock;
-  const auto flush = [&] {
-    pair_clock.Time([&] { pairing.Solve(block); });
-    check_clock.Time([&] {
-      if (!checker) checker.emplace(model, pairing.header(), check_options);
-      checker->Check(block);
-      if (done == 0) theta0 = block.front().positioner_rad;
-      if (!plan.motion_error) {
-        try {
-          hw::CheckCellPlanPoints(model, block, done, theta0);
-        } catch (const utcell::InvalidArgument&) {
-          plan.motion_error = std::current_exception();
-        } catch (const utcell::Infeasible&) {
-          plan.motion_error = std::current_exception();
-        }
-      }
-    });
-    encode_clock.Time(
-        [&] { encoder.WriteBlock(pairing.header(), done, block, to_spill); });
-    done += block.size();
-    block.clear();
-    if (report_progress)
-      context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
-    if (context.ShouldStop()) throw Stopped();
-  };
-  planning::PostprocessTrajectory(
-      n, cam_point, postprocess,
-      [&](size_t i, const planning::PointFrame& frame) {
-        block.emplace_back();
-        scan_point(i, frame, &block.back().point);
-        if (block.size() == block_points) flush();
-      });
-  if (!block.empty()) flush();
+  ScanTrajectoryEncoder encoder(
+      scan.surface, plan.cell,
+      {{"x_axis_constraint", scan.x_axis_constraint},
+       {"lines", plan.raster.lines.size()},
+       {"euler_singular_count", summary.euler_singular_count}},
+      n);
+  TrajectorySpill spill(context.db().filename(), encoder);
+  encoder.WriteFixed(spill.sink());
+  const SecondPass pass =
+      PairCheckAndEncode(context, points, pairing, plan, encoder, spill.sink(),
+                         report_progress, block_points);
   timer.Step("second_pass");
-  const cell::FeasibilityReport checks = checker->Finish();
-
-  nlohmann::json violations = nlohmann::json::array();
-  for (const auto& v : checks.violations)
-    violations.push_back(ViolationJson(v));
-  nlohmann::json report = {
-      {"feasible", checks.feasible()},
-      {"points", n},
-      {"lines", raster.lines.size()},
-      {"surface", scan->surface},
-      {"cell",
-       {{"preset", model.preset},
-        {"master", model.master.name},
-        {"slave", model.slave.name},
-        {"master_tool", std::string(cell::ToString(tool))},
-        {"water_path_mm", water_path_mm}}},
-      {"postprocess",
-       {{"x_axis_constraint", scan->x_axis_constraint},
-        {"fallback_count", summary.fallback_count},
-        {"euler_singular_count", summary.euler_singular_count}}},
-      {"checks", violations},
-      {"min_clearance_mm", checks.min_clearance_mm},
-      {"min_clearance_index", checks.min_clearance_index},
-      {"min_clearance_pair", checks.min_clearance_pair},
-      {"master", StatsJson(checks.master)},
-      {"slave", StatsJson(checks.slave)}};
-
-  {
-    // The spill file is copied into the database in pieces, in order (the
-    // etag hashes it as it goes), in one transaction that holds the write
-    // lock for the copy alone, not for the pairing and checks.
-    std::optional<storage::DeferredCheckpoint> defer;
-    if (defer_checkpoint) defer.emplace(context.db());
-    storage::Transaction tx(context.db());
-    storage::ArtifactRepository artifacts(context.db());
-    if (spill.size() != encoder.size())
-      throw std::logic_error("trajectory.bin: " + std::to_string(spill.size()) +
-                             " bytes spilled of " +
-                             std::to_string(encoder.size()));
-    PutFromSpill(artifacts, context.job().id, "trajectory.bin",
-                 "application/octet-stream", spill);
-    timer.Step("store");
-    // The second pass's steps, summed over its blocks: post-processing (the
-    // rest of the pass), pairing and IK, checks, encoding into the spill
-    // file.
-    nlohmann::json timing = timer.json();
-    timing["pair_and_solve"] = pair_clock.seconds();
-    timing["cell_checks"] = check_clock.seconds();
-    timing["encode"] = encode_clock.seconds();
-    timing["postprocess_again"] = timing["second_pass"].get<double>() -
-                                  pair_clock.seconds() - check_clock.seconds() -
-                                  encode_clock.seconds();
-    report["timing_s"] = timing;
-    artifacts.Put(context.job().id, "report.json", "application/json",
-                  report.dump());
-    tx.Commit();
-  }
-  if (!checks.feasible()) {
+  StorePlan(context, spill.file(), encoder,
+            PlanReport(plan, summary, pass.checks), timer, pass,
+            defer_checkpoint);
+  if (!pass.checks.feasible()) {
     // The plan is kept for inspection, but it must not go to the controllers.
-    const cell::Violation& first = checks.violations.front();
+    const cell::Violation& first = pass.checks.violations.front();
     throw StageError("cell", first.message,
                      {{"violation", ViolationJson(first)},
-                      {"violations", checks.violations.size()}});
+                      {"violations", pass.checks.violations.size()}});
   }
   return plan;
 }
