@@ -159,6 +159,37 @@ void JobRunner::WorkerLoop() {
   }
 }
 
+namespace {
+
+// The problem of a job that a storage error failed, in the stage it was in
+// (scanning, for a chunk that did not fit), with what it had stored: every
+// committed chunk stays, the failed one rolled back.
+nlohmann::json StorageFailure(storage::Database& db, const std::string& id,
+                              JobState state, const storage::Error& e) {
+  nlohmann::json extra = {{"reason", e.is_full()   ? "database_full"
+                                     : e.is_busy() ? "database_locked"
+                                                   : "storage_error"}};
+  std::string stored;
+  try {
+    storage::ScanSource source(db, id);
+    if (auto info = storage::ScanRepository(source.db()).Info(id)) {
+      extra["records_stored"] = info->records_stored;
+      stored = "; " + std::to_string(info->records_stored) +
+               " records were stored and are kept";
+    }
+  } catch (const std::exception&) {
+  }
+  const std::string detail =
+      e.is_full()   ? "the database is full (the --max-db-bytes quota or the "
+                      "disk): "
+      : e.is_busy() ? "the database stayed locked by another connection: "
+                    : "storage error: ";
+  return api::JobProblem(std::string(storage::ToString(state)),
+                         detail + e.message() + stored, std::move(extra));
+}
+
+}  // namespace
+
 void JobRunner::RunOne(storage::Database& db,
                        const storage::JobRecord& claimed) {
   storage::JobRepository jobs(db);
@@ -250,30 +281,8 @@ void JobRunner::RunOne(storage::Database& db,
   } catch (const jobs::StageError& e) {
     finish(JobState::kFailed, problem(e.stage(), e.what(), e.extra()));
   } catch (const storage::Error& e) {
-    // The stage the job was in (scanning, for a chunk that did not fit) and
-    // what it had stored: every committed chunk stays, the failed one rolled
-    // back.
-    std::string stage(storage::ToString(context.job().state));
-    nlohmann::json extra = {{"reason", e.is_full()   ? "database_full"
-                                       : e.is_busy() ? "database_locked"
-                                                     : "storage_error"}};
-    std::string stored;
-    try {
-      storage::ScanSource source(db, job.id);
-      if (auto info = storage::ScanRepository(source.db()).Info(job.id)) {
-        extra["records_stored"] = info->records_stored;
-        stored = "; " + std::to_string(info->records_stored) +
-                 " records were stored and are kept";
-      }
-    } catch (const std::exception&) {
-    }
-    std::string detail =
-        e.is_full()
-            ? "the database is full (the --max-db-bytes quota or the disk): "
-        : e.is_busy() ? "the database stayed locked by another connection: "
-                      : "storage error: ";
     finish(JobState::kFailed,
-           problem(stage, detail + e.message() + stored, std::move(extra)));
+           StorageFailure(db, job.id, context.job().state, e));
   } catch (const std::exception& e) {
     std::string stage(storage::ToString(context.job().state));
     finish(JobState::kFailed, problem(stage, e.what(), {}));
