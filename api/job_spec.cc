@@ -298,43 +298,89 @@ const SpecCodec<ImagingSpec>& ImagingCodec() {
   return *codec;
 }
 
+// The members of the emulation block that are not plain doubles.
+SpecCodec<EmulationSpec>::Member ClockMember() {
+  SpecCodec<EmulationSpec>::Member clock;
+  clock.name = "clock";
+  clock.schema = {{"type", "string"},
+                  {"enum", {"fast", "realtime"}},
+                  {"description",
+                   "fast: as fast as the machine computes; realtime: the "
+                   "cell's own time"}};
+  clock.decode = [](Validator& v, const std::string& p, EmulationSpec& out) {
+    if (auto s = v.Enum(p, {"fast", "realtime"}))
+      out.options.clock =
+          *s == "realtime" ? hw::ClockKind::kRealtime : hw::ClockKind::kFast;
+  };
+  clock.encode = [](const EmulationSpec& e) {
+    return nlohmann::json(
+        e.options.clock == hw::ClockKind::kRealtime ? "realtime" : "fast");
+  };
+  return clock;
+}
+
+SpecCodec<EmulationSpec>::Member SeedMember() {
+  SpecCodec<EmulationSpec>::Member seed;
+  seed.name = "seed";
+  const NumberRule seed_rule{
+      .min = 0, .max = 9007199254740991.0, .integer = true};
+  seed.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      seed_rule, "", "Seed of the emulation's random faults and noise", 1);
+  seed.decode = [seed_rule](Validator& v, const std::string& p,
+                            EmulationSpec& out) {
+    if (v.Number(p, seed_rule))
+      out.options.seed = v.Find(p, true)->get<std::uint64_t>();
+  };
+  seed.encode = [](const EmulationSpec& e) {
+    return nlohmann::json(e.options.seed);
+  };
+  return seed;
+}
+
+SpecCodec<EmulationSpec>::Member StopAtPointMember() {
+  SpecCodec<EmulationSpec>::Member stop;
+  stop.name = "controller_stop_at_point";
+  const NumberRule stop_rule{.min = 0, .max = 2147483647.0, .integer = true};
+  stop.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      stop_rule, "",
+      "The master controller stops (a fault) on reaching this plan point", 100);
+  stop.decode = [stop_rule](Validator& v, const std::string& p,
+                            EmulationSpec& out) {
+    if (auto x = v.Number(p, stop_rule))
+      out.options.controller_stop_at_point = static_cast<int>(*x);
+  };
+  stop.encode = [](const EmulationSpec& e) {
+    return e.options.controller_stop_at_point
+               ? nlohmann::json(*e.options.controller_stop_at_point)
+               : nlohmann::json();
+  };
+  return stop;
+}
+
+SpecCodec<EmulationSpec>::Member NoiseMember() {
+  SpecCodec<EmulationSpec>::Member noise;
+  noise.name = "noise_db";
+  const NumberRule noise_rule{.min = -120, .max = 0};
+  noise.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      noise_rule, "dB",
+      "Electronic noise relative to full scale; left out, 1 count rms", -80);
+  noise.decode = [noise_rule](Validator& v, const std::string& p,
+                              EmulationSpec& out) {
+    if (auto x = v.Number(p, noise_rule)) out.options.noise_db = *x;
+  };
+  noise.encode = [](const EmulationSpec& e) {
+    return e.options.noise_db ? nlohmann::json(*e.options.noise_db)
+                              : nlohmann::json();
+  };
+  return noise;
+}
+
 const SpecCodec<EmulationSpec>& EmulationCodec() {
   static const auto* codec = [] {
     using Options = hw::EmulationOptions;
     auto* c = new SpecCodec<EmulationSpec>(
         "The emulated cell: clock, seed and the faults it injects");
-    SpecCodec<EmulationSpec>::Member clock;
-    clock.name = "clock";
-    clock.schema = {{"type", "string"},
-                    {"enum", {"fast", "realtime"}},
-                    {"description",
-                     "fast: as fast as the machine computes; realtime: the "
-                     "cell's own time"}};
-    clock.decode = [](Validator& v, const std::string& p, EmulationSpec& out) {
-      if (auto s = v.Enum(p, {"fast", "realtime"}))
-        out.options.clock =
-            *s == "realtime" ? hw::ClockKind::kRealtime : hw::ClockKind::kFast;
-    };
-    clock.encode = [](const EmulationSpec& e) {
-      return nlohmann::json(
-          e.options.clock == hw::ClockKind::kRealtime ? "realtime" : "fast");
-    };
-    c->Custom(std::move(clock));
-    SpecCodec<EmulationSpec>::Member seed;
-    seed.name = "seed";
-    const NumberRule seed_rule{
-        .min = 0, .max = 9007199254740991.0, .integer = true};
-    seed.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        seed_rule, "", "Seed of the emulation's random faults and noise", 1);
-    seed.decode = [seed_rule](Validator& v, const std::string& p,
-                              EmulationSpec& out) {
-      if (v.Number(p, seed_rule))
-        out.options.seed = v.Find(p, true)->get<std::uint64_t>();
-    };
-    seed.encode = [](const EmulationSpec& e) {
-      return nlohmann::json(e.options.seed);
-    };
-    c->Custom(std::move(seed));
+    c->Custom(ClockMember()).Custom(SeedMember());
     // The doubles of the options, each a member of the same name.
     struct Double {
       const char* name;
@@ -382,39 +428,7 @@ const SpecCodec<EmulationSpec>& EmulationCodec() {
       };
       c->Custom(std::move(m));
     }
-    SpecCodec<EmulationSpec>::Member stop;
-    stop.name = "controller_stop_at_point";
-    const NumberRule stop_rule{.min = 0, .max = 2147483647.0, .integer = true};
-    stop.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        stop_rule, "",
-        "The master controller stops (a fault) on reaching this plan point",
-        100);
-    stop.decode = [stop_rule](Validator& v, const std::string& p,
-                              EmulationSpec& out) {
-      if (auto x = v.Number(p, stop_rule))
-        out.options.controller_stop_at_point = static_cast<int>(*x);
-    };
-    stop.encode = [](const EmulationSpec& e) {
-      return e.options.controller_stop_at_point
-                 ? nlohmann::json(*e.options.controller_stop_at_point)
-                 : nlohmann::json();
-    };
-    c->Custom(std::move(stop));
-    SpecCodec<EmulationSpec>::Member noise;
-    noise.name = "noise_db";
-    const NumberRule noise_rule{.min = -120, .max = 0};
-    noise.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        noise_rule, "dB",
-        "Electronic noise relative to full scale; left out, 1 count rms", -80);
-    noise.decode = [noise_rule](Validator& v, const std::string& p,
-                                EmulationSpec& out) {
-      if (auto x = v.Number(p, noise_rule)) out.options.noise_db = *x;
-    };
-    noise.encode = [](const EmulationSpec& e) {
-      return e.options.noise_db ? nlohmann::json(*e.options.noise_db)
-                                : nlohmann::json();
-    };
-    c->Custom(std::move(noise));
+    c->Custom(StopAtPointMember()).Custom(NoiseMember());
     return c;
   }();
   return *codec;
