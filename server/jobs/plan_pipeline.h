@@ -89,7 +89,7 @@ std::uint64_t EstimateScanTrajectoryBytes(std::size_t points);
 /// what the pairing takes from the whole path (cell::PathPairing), the
 /// second post-processes them again and pairs, solves, checks and encodes
 /// them `block_points` at a time, the encoding going to a spill file
-/// (server/spill_file.h) that is copied into the database at the end.
+/// (server/jobs/spill_file.h) that is copied into the database at the end.
 /// Throws StageError("cell") when a check fails (the report is stored first),
 /// Stopped on a stop request (looked at after each block). With
 /// `report_progress` the plan's points are the job's progress (plan jobs; a

@@ -2,7 +2,7 @@
 
 // A temporary file for bytes produced out of order and read back in order:
 // a scan plan's trajectory.bin, whose sections grow a block of points at a
-// time (server/plan_pipeline.cc), spilled to disk so that neither the plan
+// time (server/jobs/plan_pipeline.cc), spilled to disk so that neither the plan
 // nor its encoding is ever whole in memory, then copied into the database in
 // one short transaction.
 

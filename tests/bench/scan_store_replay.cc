@@ -1,7 +1,7 @@
 // The storage path alone against the disk's floor. Reads a stored scan (for
 // example the one tests/bench/scan_tube.sh -k leaves: the job's scan file),
 // encodes its chunks in memory as the acquisition's workers do, then times
-// what the scan's storing thread does with them (server/scan_pipeline.cc
+// what the scan's storing thread does with them (server/jobs/scan_pipeline.cc
 // StoringSink) into a fresh database in DEST_DIR, in the same run as the
 // same number of bytes written with write() and fdatasync into DEST_DIR
 // (what `dd bs=1M conv=fdatasync` does), before and after the replay: the

@@ -3,7 +3,7 @@
 // The paired trajectory of a planned raster scan computed whole, as the
 // engine's functions give it on the path held in memory: PlanRaster's
 // points, post-processed at once, PairAndSolve over all of them. The
-// planner (server/plan_pipeline.cc) never holds it; its trajectory.bin and
+// planner (server/jobs/plan_pipeline.cc) never holds it; its trajectory.bin and
 // report must be this one's.
 
 #include <vector>
