@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "storage/scan_file.h"
 #include "storage/scan_schema.h"
 
 namespace utcell::storage {

@@ -35,15 +35,13 @@
 
 #include "storage/database.h"
 #include "storage/migrations.h"
+#include "storage/scan_schema.h"
 
 namespace utcell::storage {
 
 /// The schema history of a scan file (its own user_version, and
 /// PRAGMA application_id kScanFileApplicationId). Append only.
 std::span<const Migration> ScanFileMigrations();
-/// Marks a scan file: ScanFiles refuses a file with a schema but without
-/// it (a main database), and Migrate(Database&) refuses one with it.
-inline constexpr std::int32_t kScanFileApplicationId = 0x75745343;  // "utSC"
 /// Page size of a new scan file. A scan file holds large blobs and no small
 /// updates, so 64 KiB pages cost nothing in write amplification and take a
 /// quarter of 16 KiB pages' per-page work (tests/bench/README.md).

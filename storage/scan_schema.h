@@ -7,9 +7,15 @@
 // both with the same statements, so the tables must be the same in both; this
 // is their one definition, used by both schema histories.
 
+#include <cstdint>
 #include <string_view>
 
 namespace utcell::storage {
+
+/// The PRAGMA application_id that marks a scan file (storage/scan_file.h):
+/// ScanFiles refuses a file with a schema but without it (a main database),
+/// and Migrate(Database&) refuses one with it.
+inline constexpr std::int32_t kScanFileApplicationId = 0x75745343;  // "utSC"
 
 /// Where a copy of the scan tables lives.
 enum class ScanTablesHome {

@@ -12,7 +12,7 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "hw/acquisition.h"
-#include "server/jobs/plan_pipeline.h"
+#include "server/jobs/scan_trajectory.h"
 #include "server/jobs/spill_file.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"

@@ -21,6 +21,12 @@ namespace utcell::jobs {
 /// The server's job limits as the planner's estimate limits.
 planning::EstimateLimits ScanLimits(const api::ApiContext& context);
 
+/// Points paired, solved, checked and encoded together while planning: the
+/// planning stage's memory besides the raster's lines (4096 × 296 B of
+/// paired points, their collisions, and one section of their encoding at a
+/// time, at most 4096 × 116 B).
+inline constexpr std::size_t kPlanBlockPoints = 4096;
+
 /// The bytes a batch of plan points (hw::kPointReadBatch) takes to read
 /// back from trajectory.bin: frame, positioner angle, both arms' joints.
 inline constexpr std::size_t kTrajectoryReadBytes =

@@ -259,16 +259,6 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
   }
 }
 
-// The largest plan the server takes (api::Limits::max_scan_points) has a
-// trajectory.bin within SQLite's 2 GiB blob limit.
-TEST(EstimateScanTrajectoryBytes, TheLargestPlanFitsInABlob) {
-  const api::Limits limits;
-  EXPECT_LT(EstimateScanTrajectoryBytes(limits.max_scan_points),
-            std::uint64_t{INT_MAX});
-  EXPECT_EQ(EstimateScanTrajectoryBytes(1000) - EstimateScanTrajectoryBytes(0),
-            412'000u);
-}
-
 // The encoder on its own: a trajectory given in blocks of any size, in any
 // order, is the codec's encoding of it; a block past the end is refused.
 TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
