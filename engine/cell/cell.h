@@ -43,6 +43,10 @@ enum class MasterTool {
 std::string_view ToString(MasterTool tool);
 MasterTool ParseMasterTool(std::string_view text);
 
+/// The cell's two arms: the master (transmitter, inside the part) and the
+/// slave (receiver, outside).
+enum class Robot { kMaster, kSlave };
+
 enum class PartKind { kPlate, kSemiEnclosedBox, kTube };
 std::string_view ToString(PartKind kind);
 

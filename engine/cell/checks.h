@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "engine/cell/cell.h"
+#include "engine/cell/clearance.h"
 #include "engine/cell/pairing.h"
 #include "engine/core/parallel.h"
 
@@ -86,19 +87,6 @@ struct FeasibilityReport {
   const Violation* Find(const std::string& check,
                         const std::string& robot = "") const;
 };
-
-/// Capsules of one robot (links then tool) in C at joints q. Never throws.
-inline constexpr int kMaxToolCapsules = 4;
-inline constexpr int kMaxRobotCapsules = kArmCapsules + kMaxToolCapsules;
-int RobotCapsules(const CellModel& cell, Robot robot,
-                  const kinematics::Joints& q,
-                  std::array<Capsule, kMaxRobotCapsules>* out);
-
-/// Smallest clearance (mm) between a robot (links and tool) and the part
-/// placed at X_CW. Never throws.
-double RobotPartClearance(const CellModel& cell, Robot robot,
-                          const Eigen::Isometry3d& X_CW,
-                          const kinematics::Joints& q);
 
 /// Runs every check over the path. `clearance_per_point` (optional) receives
 /// each point's smallest clearance, which has every point's part clearances

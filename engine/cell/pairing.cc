@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/cell/checks.h"
+#include "engine/cell/clearance.h"
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
 

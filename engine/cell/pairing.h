@@ -53,8 +53,6 @@ struct PairingOptions {
   Parallelism parallel;
 };
 
-enum class Robot { kMaster, kSlave };
-
 /// One robot at one point. The poses are not stored (they are 3/4 of the
 /// point's size and follow from the point frame, the trajectory's water paths
 /// and rolls and the positioner angle): ToolInW and PosesAt compute them, bit

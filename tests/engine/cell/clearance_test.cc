@@ -1,0 +1,68 @@
+#include "engine/cell/clearance.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace utcell::cell {
+namespace {
+
+// One box part, 100 mm a side at the origin: a capsule's clearance is its
+// distance to the box less its radius, computed by hand.
+PartGeometry Cube() {
+  PartGeometry g;
+  g.kind = PartKind::kPlate;
+  g.boxes_W.push_back(
+      {Eigen::Vector3d::Zero(), Eigen::Vector3d(100, 100, 100)});
+  g.bounds_W = g.boxes_W.front();
+  return g;
+}
+
+TEST(Clearance, ACapsulesClearanceToABoxIsItsDistanceLessItsRadius) {
+  const PartGeometry cube = Cube();
+  // Parallel to the top face, 30 mm above it, radius 5: 25 mm.
+  const Capsule above{Eigen::Vector3d(10, 50, 130),
+                      Eigen::Vector3d(90, 50, 130), 5};
+  EXPECT_NEAR(CapsulePart(above, cube, 1e300), 25.0, 1e-9);
+  // Past a corner: the distance from (100, 100, 100) to (110, 110, 110).
+  const Capsule corner{Eigen::Vector3d(110, 110, 110),
+                       Eigen::Vector3d(150, 150, 150), 2};
+  EXPECT_NEAR(CapsulePart(corner, cube, 1e300), std::sqrt(300.0) - 2, 1e-9);
+  // `best` caps the answer, and the bounded form never reports less than
+  // the exact clearance.
+  EXPECT_EQ(CapsulePart(above, cube, 10.0), 10.0);
+  EXPECT_GE(CapsulePartBounded(above, cube, 10.0), 10.0);
+  // Transformed moves both ends, keeps the radius.
+  Eigen::Isometry3d up = Eigen::Isometry3d::Identity();
+  up.translation() = Eigen::Vector3d(0, 0, 20);
+  const Capsule higher = Transformed(up, above);
+  EXPECT_EQ(higher.a.z(), 150);
+  EXPECT_EQ(higher.radius_mm, 5);
+  EXPECT_NEAR(CapsulePart(higher, cube, 1e300), 45.0, 1e-9);
+}
+
+// The seed's cell around its PMMA box: with the arms at their zero joints
+// the robots are clear of the part, and a robot has its links' capsules and
+// its tool's.
+TEST(Clearance, TheSeedsCellAtZeroJointsIsClearOfTheBox) {
+  PartDimensions box;
+  box.kind = PartKind::kSemiEnclosedBox;
+  box.length_mm = 520;
+  box.width_mm = 500;
+  box.height_mm = 400;
+  box.thickness_mm = 12;
+  const CellModel cell = DualStaubliPreset(box, MasterTool::kExtensionArm);
+  std::array<Capsule, kMaxRobotCapsules> caps;
+  const int n =
+      RobotCapsules(cell, Robot::kMaster, kinematics::Joints::Zero(), &caps);
+  EXPECT_GT(n, kArmCapsules);
+  EXPECT_LE(n, kMaxRobotCapsules);
+  for (const Robot r : {Robot::kMaster, Robot::kSlave}) {
+    EXPECT_GT(RobotPartClearance(cell, r, cell::PartPlacement(cell, 0.0),
+                                 kinematics::Joints::Zero()),
+              0.0);
+  }
+}
+
+}  // namespace
+}  // namespace utcell::cell
