@@ -3,11 +3,11 @@
 #include <cstdio>
 #include <string>
 
+#include "api/artifact_response.h"
 #include "api/cscan_json.h"
 #include "api/openapi.h"
 #include "api/part_json.h"
 #include "api/problem.h"
-#include "api/routes.h"
 #include "api/validate.h"
 #include "engine/imaging/cscan.h"
 #include "engine/imaging/mesh_export.h"

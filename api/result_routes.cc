@@ -2,9 +2,9 @@
 
 #include <cstdio>
 
+#include "api/artifact_response.h"
 #include "api/openapi.h"
 #include "api/pose_json.h"
-#include "api/routes.h"
 #include "api/trajectory_codec.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"

@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <string>
 
+#include "api/artifact_response.h"
 #include "api/openapi.h"
 #include "api/problem.h"
-#include "api/routes.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "storage/job_repository.h"
@@ -190,9 +190,9 @@ RouteDoc::Reply NearestAscanOk() {
       "The stored A-scan nearest to (u_mm, v_mm), as by index, with "
       "distance_mm: its distance from (u_mm, v_mm) in the surface's (u, v) "
       "plane (mm)";
-  reply.schema["properties"]["distance_mm"] = schema::Number(
-      "Distance of the record from (u_mm, v_mm) on the surface", "mm",
-      {.min = 0});
+  reply.schema["properties"]["distance_mm"] =
+      schema::Number("Distance of the record from (u_mm, v_mm) on the surface",
+                     "mm", {.min = 0});
   reply.schema["required"].push_back("distance_mm");
   return reply;
 }
