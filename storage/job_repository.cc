@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "storage/ids.h"
+#include "storage/page.h"
 
 namespace utcell::storage {
 namespace {
@@ -21,7 +22,6 @@ constexpr std::string_view kColumns =
     "progress_fraction, error_json, checkpoint_json, cancel_requested, "
     "created_at, started_at, finished_at";
 
-constexpr int kMaxListLimit = 1000;
 constexpr int kIdAttempts = 4;
 
 std::string Sql(std::string_view head, std::string_view tail = {}) {
@@ -121,20 +121,7 @@ std::optional<JobRecord> JobRepository::Get(std::string_view id) {
 
 JobPage JobRepository::List(std::optional<JobState> state, int limit,
                             const std::optional<std::string>& cursor) {
-  if (limit < 1 || limit > kMaxListLimit) {
-    throw std::invalid_argument("limit must be between 1 and " +
-                                std::to_string(kMaxListLimit) + ", not " +
-                                std::to_string(limit));
-  }
-  std::int64_t before = INT64_MAX;
-  if (cursor) {
-    std::optional<std::int64_t> seq = DecodeCursor(*cursor);
-    if (!seq) {
-      throw std::invalid_argument("cursor '" + *cursor +
-                                  "' is not a cursor from this list");
-    }
-    before = *seq;
-  }
+  const Keyset keyset(limit, cursor);
   auto s = db_.Cached(
       state ? Sql("SELECT ",
                   " FROM jobs WHERE state = :state AND seq < :before "
@@ -143,17 +130,8 @@ JobPage JobRepository::List(std::optional<JobState> state, int limit,
                   " FROM jobs WHERE seq < :before ORDER BY seq DESC "
                   "LIMIT :limit"));
   if (state) s->BindText(":state", ToString(*state));
-  s->BindInt64(":before", before);
-  s->BindInt64(":limit", static_cast<std::int64_t>(limit) + 1);
-  JobPage page;
-  while (s->Step()) {
-    if (static_cast<int>(page.items.size()) == limit) {
-      page.next_cursor = EncodeCursor(page.items.back().seq);
-      break;
-    }
-    page.items.push_back(ReadJob(*s));
-  }
-  return page;
+  keyset.Bind(*s);
+  return keyset.ReadPage(*s, ReadJob);
 }
 
 std::map<JobState, std::int64_t> JobRepository::CountByState() {

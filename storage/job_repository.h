@@ -12,6 +12,7 @@
 
 #include "storage/clock.h"
 #include "storage/database.h"
+#include "storage/page.h"
 
 namespace utcell::storage {
 
@@ -61,11 +62,8 @@ struct NewJob {
   std::int64_t points_total = 0;
 };
 
-/// A page of a newest-first listing.
-struct JobPage {
-  std::vector<JobRecord> items;
-  std::optional<std::string> next_cursor;  ///< nullopt on the last page
-};
+/// A page of the newest-first job listing.
+using JobPage = Page<JobRecord>;
 
 enum class CancelResult {
   kCancelled,  ///< it was queued: now `cancelled` (no runner holds it)

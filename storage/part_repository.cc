@@ -6,11 +6,11 @@
 #include <utility>
 
 #include "storage/ids.h"
+#include "storage/page.h"
 
 namespace utcell::storage {
 namespace {
 
-constexpr int kMaxListLimit = 1000;
 constexpr int kIdAttempts = 4;
 
 // Columns 0..7; the mesh itself, when read, is column 8.
@@ -86,35 +86,13 @@ std::optional<PartRecord> PartRepository::Get(std::string_view id,
 
 PartPage PartRepository::List(int limit,
                               const std::optional<std::string>& cursor) {
-  if (limit < 1 || limit > kMaxListLimit) {
-    throw std::invalid_argument("limit must be between 1 and " +
-                                std::to_string(kMaxListLimit) + ", not " +
-                                std::to_string(limit));
-  }
-  std::int64_t before = INT64_MAX;
-  if (cursor) {
-    std::optional<std::int64_t> seq = DecodeCursor(*cursor);
-    if (!seq) {
-      throw std::invalid_argument("cursor '" + *cursor +
-                                  "' is not a cursor from this list");
-    }
-    before = *seq;
-  }
+  const Keyset keyset(limit, cursor);
   std::string sql = "SELECT ";
   sql += kColumns;
   sql += " FROM parts WHERE seq < :before ORDER BY seq DESC LIMIT :limit";
   auto s = db_.Cached(sql);
-  s->BindInt64(":before", before);
-  s->BindInt64(":limit", static_cast<std::int64_t>(limit) + 1);
-  PartPage page;
-  while (s->Step()) {
-    if (static_cast<int>(page.items.size()) == limit) {
-      page.next_cursor = EncodeCursor(page.items.back().seq);
-      break;
-    }
-    page.items.push_back(ReadPart(*s));
-  }
-  return page;
+  keyset.Bind(*s);
+  return keyset.ReadPage(*s, ReadPart);
 }
 
 PartDeleteResult PartRepository::Delete(std::string_view id) {

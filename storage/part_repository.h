@@ -13,6 +13,7 @@
 
 #include "storage/clock.h"
 #include "storage/database.h"
+#include "storage/page.h"
 
 namespace utcell::storage {
 
@@ -38,10 +39,8 @@ struct NewPart {
   std::optional<std::vector<std::byte>> mesh;
 };
 
-struct PartPage {
-  std::vector<PartRecord> items;  ///< without mesh bytes
-  std::optional<std::string> next_cursor;
-};
+/// A page of the newest-first part listing (without mesh bytes).
+using PartPage = Page<PartRecord>;
 
 enum class PartDeleteResult {
   kDeleted,
