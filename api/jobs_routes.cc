@@ -6,10 +6,10 @@
 #include "api/artifact_response.h"
 #include "api/job_json.h"
 #include "api/openapi.h"
+#include "api/pagination.h"
 #include "api/routes.h"
 #include "api/validate.h"
 #include "storage/database.h"
-#include "storage/ids.h"
 #include "storage/job_repository.h"
 #include "storage/scan_file.h"
 
@@ -109,6 +109,20 @@ const nlohmann::json kJobExample = {
       {"sample_rate_mhz", 50},
       {"record_length_us", 20}}},
     {"emulation", {{"clock", "fast"}, {"seed", 1}}}};
+
+// GET /api/v1/jobs: the state filter, then the page.
+std::vector<QueryParam> JobListQuery() {
+  std::vector<QueryParam> query = {
+      {"state",
+       "string",
+       "only jobs in this state",
+       false,
+       "completed",
+       {"queued", "planning", "scanning", "imaging", "completed", "failed",
+        "cancelled"}}};
+  for (QueryParam& param : PageQueryParams()) query.push_back(std::move(param));
+  return query;
+}
 
 storage::JobRecord RequireJob(ApiContext& context, const Request& request) {
   const std::string& id = request.path_params.at("id");
@@ -267,59 +281,32 @@ void RegisterJobRoutes(Router& router, ApiContext& context) {
         return r;
       });
 
-  router.Add(
-      "GET", "/api/v1/jobs",
-      {.summary = "List jobs, newest first",
-       .tag = "jobs",
-       .query = {{"state",
-                  "string",
-                  "only jobs in this state",
-                  false,
-                  "completed",
-                  {"queued", "planning", "scanning", "imaging", "completed",
-                   "failed", "cancelled"}},
-                 {"limit", "integer", "page size, 1–1000 (default 50)", false,
-                  50},
-                 {"cursor", "string", "next_cursor of the previous page", false,
-                  storage::EncodeCursor(1)}},
-       .responses = {{200, "A page of jobs", "application/json",
-                      schema::Object(
-                          {{"items", schema::Array(kJobSchema)},
-                           {"next_cursor",
-                            schema::Nullable(schema::String(
-                                "The cursor of the next page; null on the "
-                                "last"))}},
-                          {"items", "next_cursor"})}}},
-      [&context](Request& request) {
-        std::optional<storage::JobState> state;
-        if (auto s = request.Query("state")) {
-          state = storage::ParseJobState(*s);
-          if (!state) {
-            throw ApiError::Unprocessable(
-                "/query/state", "unknown state '" + *s +
-                                    "' (queued, planning, scanning, imaging, "
-                                    "completed, failed, cancelled)");
-          }
-        }
-        int limit = static_cast<int>(
-            QueryNumber(request, "limit",
-                        {.min = 1, .max = 1000, .integer = true})
-                .value_or(50));
-        auto cursor = request.Query("cursor");
-        if (cursor && !storage::DecodeCursor(*cursor)) {
-          throw ApiError::Unprocessable("/query/cursor",
-                                        "is not a cursor of this list");
-        }
-        storage::JobRepository jobs(context.database());
-        auto page = jobs.List(state, limit, cursor);
-        nlohmann::json items = nlohmann::json::array();
-        for (const auto& job : page.items) items.push_back(JobJson(job));
-        return Response::Json(
-            200, {{"items", items},
-                  {"next_cursor", page.next_cursor
-                                      ? nlohmann::json(*page.next_cursor)
-                                      : nlohmann::json(nullptr)}});
-      });
+  router.Add("GET", "/api/v1/jobs",
+             {.summary = "List jobs, newest first",
+              .tag = "jobs",
+              .query = JobListQuery(),
+              .responses = {{200, "A page of jobs", "application/json",
+                             PageSchema(kJobSchema)}}},
+             [&context](Request& request) {
+               std::optional<storage::JobState> state;
+               if (auto s = request.Query("state")) {
+                 state = storage::ParseJobState(*s);
+                 if (!state) {
+                   throw ApiError::Unprocessable(
+                       "/query/state",
+                       "unknown state '" + *s +
+                           "' (queued, planning, scanning, imaging, "
+                           "completed, failed, cancelled)");
+                 }
+               }
+               const PageQuery query = ParsePageQuery(request);
+               storage::JobRepository jobs(context.database());
+               auto page = jobs.List(state, query.limit, query.cursor);
+               nlohmann::json items = nlohmann::json::array();
+               for (const auto& job : page.items) items.push_back(JobJson(job));
+               return Response::Json(
+                   200, PageJson(std::move(items), page.next_cursor));
+             });
 
   router.Add("GET", "/api/v1/jobs/{id}",
              {.summary = "A job's state, progress and error",

@@ -5,10 +5,10 @@
 #include <vector>
 
 #include "api/openapi.h"
+#include "api/pagination.h"
 #include "api/part_json.h"
 #include "api/validate.h"
 #include "storage/database.h"
-#include "storage/ids.h"
 #include "storage/part_repository.h"
 
 namespace utcell::api {
@@ -286,42 +286,23 @@ void RegisterPartRoutes(Router& router, ApiContext& context) {
         return Created(parts.Insert(ToNewPart(part, mesh_bytes)));
       });
 
-  router.Add(
-      "GET", "/api/v1/parts",
-      {.summary = "List parts, newest first",
-       .tag = "parts",
-       .query = {{"limit", "integer", "page size, 1–1000 (default 50)", false,
-                  50},
-                 {"cursor", "string", "next_cursor of the previous page", false,
-                  storage::EncodeCursor(1)}},
-       .responses = {{200, "A page of parts", "application/json",
-                      schema::Object(
-                          {{"items", schema::Array(kPartSchema)},
-                           {"next_cursor",
-                            schema::Nullable(schema::String(
-                                "The cursor of the next page; null on the "
-                                "last"))}},
-                          {"items", "next_cursor"})}}},
-      [&context](Request& request) {
-        // Unknown parameters: refused by the router (RouteDoc::query).
-        int limit = static_cast<int>(
-            QueryNumber(request, "limit",
-                        {.min = 1, .max = 1000, .integer = true})
-                .value_or(50));
-        auto cursor = request.Query("cursor");
-        if (cursor && !storage::DecodeCursor(*cursor)) {
-          throw ApiError::Unprocessable("/query/cursor",
-                                        "is not a cursor of this list");
-        }
-        storage::PartRepository parts(context.database());
-        auto page = parts.List(limit, cursor);
-        json items = json::array();
-        for (const auto& part : page.items) items.push_back(PartJson(part));
-        return Response::Json(
-            200, {{"items", items},
-                  {"next_cursor", page.next_cursor ? json(*page.next_cursor)
-                                                   : json(nullptr)}});
-      });
+  router.Add("GET", "/api/v1/parts",
+             {.summary = "List parts, newest first",
+              .tag = "parts",
+              .query = PageQueryParams(),
+              .responses = {{200, "A page of parts", "application/json",
+                             PageSchema(kPartSchema)}}},
+             [&context](Request& request) {
+               // Unknown parameters: refused by the router (RouteDoc::query).
+               const PageQuery query = ParsePageQuery(request);
+               storage::PartRepository parts(context.database());
+               auto page = parts.List(query.limit, query.cursor);
+               json items = json::array();
+               for (const auto& part : page.items)
+                 items.push_back(PartJson(part));
+               return Response::Json(
+                   200, PageJson(std::move(items), page.next_cursor));
+             });
 
   router.Add(
       "GET", "/api/v1/parts/{id}",
