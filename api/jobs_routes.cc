@@ -7,6 +7,7 @@
 #include "api/job_json.h"
 #include "api/openapi.h"
 #include "api/pagination.h"
+#include "api/route_table.h"
 #include "api/routes.h"
 #include "api/validate.h"
 #include "storage/database.h"
@@ -193,247 +194,272 @@ class JobEventStream : public StreamSource {
   bool terminal_ = false;
 };
 
+/// POST /api/v1/jobs
+RouteDoc SubmitJobDoc() {
+  return {
+      .summary = "Queue a job (scan, plan, ...); validated and sized first",
+      .tag = "jobs",
+      .request = {{"application/json",
+                   schema::Object(
+                       {{"mode", schema::Enum("What the job does (diagnostic "
+                                              "only with --diagnostics)",
+                                              {"through_transmission", "plan",
+                                               "diagnostic"})},
+                        {"part_id", schema::String("The part to scan or plan")},
+                        {"scan", schema::Ref("ScanSpec")},
+                        {"cell", schema::Ref("CellSpec")},
+                        {"ultrasound", schema::Ref("UltrasoundSpec")},
+                        {"emulation", schema::Ref("EmulationSpec")},
+                        {"imaging", schema::Ref("ImagingSpec")}},
+                       {"mode"}, "A job request")}},
+      .request_examples = {{"application/json", kJobExample}},
+      .responses = {
+          {202, "Queued; Location names the job", "application/json",
+           schema::Object({{"id", schema::String("The job's id")},
+                           {"state", {{"const", "queued"}}},
+                           {"estimate", kEstimateSchema}},
+                          {"id", "state", "estimate"})},
+          {422,
+           "Invalid, infeasible or over the limits (points, A-scan bytes, "
+           "--max-job-memory-bytes), with the estimate",
+           "application/problem+json"},
+          {503, "The queue is full; see Retry-After",
+           "application/problem+json"},
+          {507,
+           "A scan's estimated records do not fit in the free disk space "
+           "or in the database quota (--max-db-bytes); with the estimate",
+           "application/problem+json"}}};
+}
+
+Response SubmitJob(ApiContext& context, Request& request) {
+  nlohmann::json body = ParseJsonBody(request);
+  if (!body.is_object()) {
+    throw ApiError::Unprocessable("", "the job must be a JSON object");
+  }
+  Validator v(body);
+  auto mode = v.String("/mode");
+  if (!mode) v.ThrowIfErrors();
+  auto it = context.job_modes.find(*mode);
+  if (it == context.job_modes.end()) {
+    std::string known;
+    for (const auto& [name, unused] : context.job_modes) {
+      if (name == "diagnostic" && !context.diagnostics) continue;
+      known += (known.empty() ? "" : ", ") + name;
+    }
+    throw ApiError::Unprocessable(
+        "/mode", "mode '" + *mode + "' is not available in this server (" +
+                     (known.empty() ? std::string("none") : known) + ")");
+  }
+  JobAdmission admission = it->second.admit(v, body, context);
+  v.ThrowIfErrors();
+  const nlohmann::json& estimate = admission.estimate;
+
+  storage::JobRepository jobs(context.database());
+  if (static_cast<size_t>(jobs.CountQueued()) >=
+      context.limits.max_queued_jobs) {
+    ApiError full(503, "Service Unavailable",
+                  "the job queue is full (" +
+                      std::to_string(context.limits.max_queued_jobs) +
+                      " queued); retry later");
+    full.WithHeader("Retry-After", "5");
+    throw full;
+  }
+  storage::NewJob job;
+  job.mode = *mode;
+  job.request_json =
+      admission.spec.is_null() ? body.dump() : admission.spec.dump();
+  if (!admission.part_id.empty()) job.part_id = admission.part_id;
+  job.points_total = estimate.value("points", int64_t{0});
+  storage::JobRecord record = jobs.Insert(job);
+  context.events->Publish(record.id, JobJson(record));
+  if (context.wake_workers) context.wake_workers();
+  Response r = Response::Json(
+      202, {{"id", record.id}, {"state", "queued"}, {"estimate", estimate}});
+  r.With("Location", "/api/v1/jobs/" + record.id);
+  return r;
+}
+
+/// GET /api/v1/jobs
+RouteDoc ListJobsDoc() {
+  return {.summary = "List jobs, newest first",
+          .tag = "jobs",
+          .query = JobListQuery(),
+          .responses = {{200, "A page of jobs", "application/json",
+                         PageSchema(kJobSchema)}}};
+}
+
+Response ListJobs(ApiContext& context, Request& request) {
+  std::optional<storage::JobState> state;
+  if (auto s = request.Query("state")) {
+    state = storage::ParseJobState(*s);
+    if (!state) {
+      throw ApiError::Unprocessable(
+          "/query/state", "unknown state '" + *s +
+                              "' (queued, planning, scanning, imaging, "
+                              "completed, failed, cancelled)");
+    }
+  }
+  const PageQuery query = ParsePageQuery(request);
+  storage::JobRepository jobs(context.database());
+  auto page = jobs.List(state, query.limit, query.cursor);
+  nlohmann::json items = nlohmann::json::array();
+  for (const auto& job : page.items) items.push_back(JobJson(job));
+  return Response::Json(200, PageJson(std::move(items), page.next_cursor));
+}
+
+/// GET /api/v1/jobs/{id}
+RouteDoc GetJobDoc() {
+  return {.summary = "A job's state, progress and error",
+          .tag = "jobs",
+          .responses = {{200, "The job", "application/json", kJobSchema}}};
+}
+
+Response GetJob(ApiContext& context, Request& request) {
+  const storage::JobRecord job = RequireJob(context, request);
+  nlohmann::json json = JobJson(job);
+  // The spec the job runs with, every default filled in (the
+  // request as sent for jobs queued before specs were stored).
+  json["request"] = nlohmann::json::parse(job.request_json, nullptr, false);
+  if (json["request"].is_discarded()) json["request"] = nullptr;
+  return Response::Json(200, json);
+}
+
+/// DELETE /api/v1/jobs/{id}
+RouteDoc DeleteJobDoc() {
+  return {
+      .summary = "Delete a finished job and all its data",
+      .tag = "jobs",
+      .responses = {{204, "Deleted", ""},
+                    {409, "The job is still queued or running; cancel it first",
+                     "application/problem+json"}}};
+}
+
+Response DeleteJob(ApiContext& context, Request& request) {
+  auto job = RequireJob(context, request);
+  if (!storage::IsTerminal(job.state)) {
+    throw ApiError::Conflict("job '" + job.id + "' is " +
+                             std::string(storage::ToString(job.state)) +
+                             "; cancel it and wait until it ends");
+  }
+  storage::JobRepository jobs(context.database());
+  jobs.Delete(job.id);
+  context.database().IncrementalVacuum();
+  // The scan file after the row: a crash in between leaves a file no
+  // job refers to, which the next start removes (JobRunner::Recover).
+  // One that cannot be removed now is left to that too: the job is
+  // deleted either way.
+  if (const storage::ScanFiles files(context.database().filename());
+      files.enabled()) {
+    try {
+      files.Remove(job.id);
+    } catch (const std::filesystem::filesystem_error&) {
+    }
+  }
+  Response r;
+  r.status = 204;
+  r.content_type = "application/json";
+  return r;
+}
+
+/// GET /api/v1/jobs/{id}/events
+RouteDoc StreamJobEventsDoc() {
+  return {.summary =
+              "Server-Sent Events: the job's state and progress until it ends",
+          .tag = "jobs",
+          .responses = {
+              {200,
+               "text/event-stream; events 'state' and 'progress' carry the job "
+               "resource; heartbeat comments keep the connection open",
+               "text/event-stream",
+               schema::String("Server-Sent Events (id, event, data lines)")}}};
+}
+
+Response StreamJobEvents(ApiContext& context, Request& request) {
+  auto job = RequireJob(context, request);
+  uint64_t seen = 0;
+  std::string_view last = request.Header("Last-Event-ID");
+  std::string prefix = context.events->epoch() + "-";
+  if (last.starts_with(prefix)) {
+    seen = std::strtoull(std::string(last.substr(prefix.size())).c_str(),
+                         nullptr, 10);
+  }
+  Response r;
+  r.status = 200;
+  r.content_type = "text/event-stream";
+  r.body = "retry: 2000\n\n";
+  r.stream = std::make_shared<JobEventStream>(*context.events, job.id,
+                                              JobJson(job), seen);
+  return r;
+}
+
+/// POST /api/v1/jobs/{id}/cancel
+RouteDoc CancelJobDoc() {
+  return {
+      .summary =
+          "Cancel a queued or running job (it stops at its next checkpoint)",
+      .tag = "jobs",
+      .no_request_body = true,
+      .responses = {
+          {202, "Cancelled, or the running job was asked to stop",
+           "application/json", kJobSchema},
+          {409, "The job has already finished", "application/problem+json"}}};
+}
+
+Response CancelJob(ApiContext& context, Request& request) {
+  const std::string& id = request.path_params.at("id");
+  storage::JobRepository jobs(context.database());
+  auto result = jobs.RequestCancel(id);
+  if (result == storage::CancelResult::kNotFound) {
+    throw ApiError::NotFound("no job with id '" + id + "'");
+  }
+  auto job = jobs.Get(id);
+  if (result == storage::CancelResult::kNotCancellable) {
+    throw ApiError::Conflict("job '" + id + "' has already ended (" +
+                             std::string(storage::ToString(job->state)) + ")");
+  }
+  context.events->Publish(id, JobJson(*job));
+  if (context.wake_workers) context.wake_workers();
+  return Response::Json(202, JobJson(*job));
+}
+
+/// GET /api/v1/jobs/{id}/artifacts/{name}
+RouteDoc GetArtifactDoc() {
+  return {
+      .summary = "A stored result of a job by name (ETag, If-None-Match)",
+      .tag = "jobs",
+      .responses = {{200,
+                     "The artifact's bytes, in the media type it was stored "
+                     "with (e.g. application/json for report.json)",
+                     "application/octet-stream",
+                     {{"type", "string"}, {"format", "binary"}}},
+                    {304, "Not modified", ""},
+                    {404,
+                     "No such job, or the job has no artifact of that name",
+                     "application/problem+json"}},
+      .path_examples = {{"name", "trajectory.bin"}}};
+}
+
+Response GetArtifact(ApiContext& context, Request& request) {
+  auto job = RequireJob(context, request);
+  return ArtifactResponse(context, request, job.id,
+                          request.path_params.at("name"));
+}
+
 }  // namespace
 
 void RegisterJobRoutes(Router& router, ApiContext& context) {
-  router.Add(
-      "POST", "/api/v1/jobs",
-      {.summary = "Queue a job (scan, plan, ...); validated and sized first",
-       .tag = "jobs",
-       .request = {{"application/json",
-                    schema::Object(
-                        {{"mode", schema::Enum("What the job does (diagnostic "
-                                               "only with --diagnostics)",
-                                               {"through_transmission", "plan",
-                                                "diagnostic"})},
-                         {"part_id",
-                          schema::String("The part to scan or plan")},
-                         {"scan", schema::Ref("ScanSpec")},
-                         {"cell", schema::Ref("CellSpec")},
-                         {"ultrasound", schema::Ref("UltrasoundSpec")},
-                         {"emulation", schema::Ref("EmulationSpec")},
-                         {"imaging", schema::Ref("ImagingSpec")}},
-                        {"mode"}, "A job request")}},
-       .request_examples = {{"application/json", kJobExample}},
-       .responses =
-           {{202, "Queued; Location names the job", "application/json",
-             schema::Object({{"id", schema::String("The job's id")},
-                             {"state", {{"const", "queued"}}},
-                             {"estimate", kEstimateSchema}},
-                            {"id", "state", "estimate"})},
-            {422,
-             "Invalid, infeasible or over the limits (points, A-scan bytes, "
-             "--max-job-memory-bytes), with the estimate",
-             "application/problem+json"},
-            {503, "The queue is full; see Retry-After",
-             "application/problem+json"},
-            {507,
-             "A scan's estimated records do not fit in the free disk space "
-             "or in the database quota (--max-db-bytes); with the estimate",
-             "application/problem+json"}}},
-      [&context](Request& request) {
-        nlohmann::json body = ParseJsonBody(request);
-        if (!body.is_object()) {
-          throw ApiError::Unprocessable("", "the job must be a JSON object");
-        }
-        Validator v(body);
-        auto mode = v.String("/mode");
-        if (!mode) v.ThrowIfErrors();
-        auto it = context.job_modes.find(*mode);
-        if (it == context.job_modes.end()) {
-          std::string known;
-          for (const auto& [name, unused] : context.job_modes) {
-            if (name == "diagnostic" && !context.diagnostics) continue;
-            known += (known.empty() ? "" : ", ") + name;
-          }
-          throw ApiError::Unprocessable(
-              "/mode", "mode '" + *mode +
-                           "' is not available in this server (" +
-                           (known.empty() ? std::string("none") : known) + ")");
-        }
-        JobAdmission admission = it->second.admit(v, body, context);
-        v.ThrowIfErrors();
-        const nlohmann::json& estimate = admission.estimate;
-
-        storage::JobRepository jobs(context.database());
-        if (static_cast<size_t>(jobs.CountQueued()) >=
-            context.limits.max_queued_jobs) {
-          ApiError full(503, "Service Unavailable",
-                        "the job queue is full (" +
-                            std::to_string(context.limits.max_queued_jobs) +
-                            " queued); retry later");
-          full.WithHeader("Retry-After", "5");
-          throw full;
-        }
-        storage::NewJob job;
-        job.mode = *mode;
-        job.request_json =
-            admission.spec.is_null() ? body.dump() : admission.spec.dump();
-        if (!admission.part_id.empty()) job.part_id = admission.part_id;
-        job.points_total = estimate.value("points", int64_t{0});
-        storage::JobRecord record = jobs.Insert(job);
-        context.events->Publish(record.id, JobJson(record));
-        if (context.wake_workers) context.wake_workers();
-        Response r = Response::Json(
-            202,
-            {{"id", record.id}, {"state", "queued"}, {"estimate", estimate}});
-        r.With("Location", "/api/v1/jobs/" + record.id);
-        return r;
-      });
-
-  router.Add("GET", "/api/v1/jobs",
-             {.summary = "List jobs, newest first",
-              .tag = "jobs",
-              .query = JobListQuery(),
-              .responses = {{200, "A page of jobs", "application/json",
-                             PageSchema(kJobSchema)}}},
-             [&context](Request& request) {
-               std::optional<storage::JobState> state;
-               if (auto s = request.Query("state")) {
-                 state = storage::ParseJobState(*s);
-                 if (!state) {
-                   throw ApiError::Unprocessable(
-                       "/query/state",
-                       "unknown state '" + *s +
-                           "' (queued, planning, scanning, imaging, "
-                           "completed, failed, cancelled)");
-                 }
-               }
-               const PageQuery query = ParsePageQuery(request);
-               storage::JobRepository jobs(context.database());
-               auto page = jobs.List(state, query.limit, query.cursor);
-               nlohmann::json items = nlohmann::json::array();
-               for (const auto& job : page.items) items.push_back(JobJson(job));
-               return Response::Json(
-                   200, PageJson(std::move(items), page.next_cursor));
-             });
-
-  router.Add("GET", "/api/v1/jobs/{id}",
-             {.summary = "A job's state, progress and error",
-              .tag = "jobs",
-              .responses = {{200, "The job", "application/json", kJobSchema}}},
-             [&context](Request& request) {
-               const storage::JobRecord job = RequireJob(context, request);
-               nlohmann::json json = JobJson(job);
-               // The spec the job runs with, every default filled in (the
-               // request as sent for jobs queued before specs were stored).
-               json["request"] =
-                   nlohmann::json::parse(job.request_json, nullptr, false);
-               if (json["request"].is_discarded()) json["request"] = nullptr;
-               return Response::Json(200, json);
-             });
-
-  router.Add(
-      "DELETE", "/api/v1/jobs/{id}",
-      {.summary = "Delete a finished job and all its data",
-       .tag = "jobs",
-       .responses = {{204, "Deleted", ""},
-                     {409,
-                      "The job is still queued or running; cancel it first",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        auto job = RequireJob(context, request);
-        if (!storage::IsTerminal(job.state)) {
-          throw ApiError::Conflict("job '" + job.id + "' is " +
-                                   std::string(storage::ToString(job.state)) +
-                                   "; cancel it and wait until it ends");
-        }
-        storage::JobRepository jobs(context.database());
-        jobs.Delete(job.id);
-        context.database().IncrementalVacuum();
-        // The scan file after the row: a crash in between leaves a file no
-        // job refers to, which the next start removes (JobRunner::Recover).
-        // One that cannot be removed now is left to that too: the job is
-        // deleted either way.
-        if (const storage::ScanFiles files(context.database().filename());
-            files.enabled()) {
-          try {
-            files.Remove(job.id);
-          } catch (const std::filesystem::filesystem_error&) {
-          }
-        }
-        Response r;
-        r.status = 204;
-        r.content_type = "application/json";
-        return r;
-      });
-
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/events",
-      {.summary =
-           "Server-Sent Events: the job's state and progress until it ends",
-       .tag = "jobs",
-       .responses =
-           {{200,
-             "text/event-stream; events 'state' and 'progress' carry the job "
-             "resource; heartbeat comments keep the connection open",
-             "text/event-stream",
-             schema::String("Server-Sent Events (id, event, data lines)")}}},
-      [&context](Request& request) {
-        auto job = RequireJob(context, request);
-        uint64_t seen = 0;
-        std::string_view last = request.Header("Last-Event-ID");
-        std::string prefix = context.events->epoch() + "-";
-        if (last.starts_with(prefix)) {
-          seen = std::strtoull(std::string(last.substr(prefix.size())).c_str(),
-                               nullptr, 10);
-        }
-        Response r;
-        r.status = 200;
-        r.content_type = "text/event-stream";
-        r.body = "retry: 2000\n\n";
-        r.stream = std::make_shared<JobEventStream>(*context.events, job.id,
-                                                    JobJson(job), seen);
-        return r;
-      });
-
-  router.Add(
-      "POST", "/api/v1/jobs/{id}/cancel",
-      {.summary =
-           "Cancel a queued or running job (it stops at its next checkpoint)",
-       .tag = "jobs",
-       .no_request_body = true,
-       .responses = {{202, "Cancelled, or the running job was asked to stop",
-                      "application/json", kJobSchema},
-                     {409, "The job has already finished",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string& id = request.path_params.at("id");
-        storage::JobRepository jobs(context.database());
-        auto result = jobs.RequestCancel(id);
-        if (result == storage::CancelResult::kNotFound) {
-          throw ApiError::NotFound("no job with id '" + id + "'");
-        }
-        auto job = jobs.Get(id);
-        if (result == storage::CancelResult::kNotCancellable) {
-          throw ApiError::Conflict("job '" + id + "' has already ended (" +
-                                   std::string(storage::ToString(job->state)) +
-                                   ")");
-        }
-        context.events->Publish(id, JobJson(*job));
-        if (context.wake_workers) context.wake_workers();
-        return Response::Json(202, JobJson(*job));
-      });
-
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/artifacts/{name}",
-      {.summary = "A stored result of a job by name (ETag, If-None-Match)",
-       .tag = "jobs",
-       .responses = {{200,
-                      "The artifact's bytes, in the media type it was stored "
-                      "with (e.g. application/json for report.json)",
-                      "application/octet-stream",
-                      {{"type", "string"}, {"format", "binary"}}},
-                     {304, "Not modified", ""},
-                     {404,
-                      "No such job, or the job has no artifact of that name",
-                      "application/problem+json"}},
-       .path_examples = {{"name", "trajectory.bin"}}},
-      [&context](Request& request) {
-        auto job = RequireJob(context, request);
-        return ArtifactResponse(context, request, job.id,
-                                request.path_params.at("name"));
-      });
+  AddRoutes(router, context,
+            {
+                {"POST", "/api/v1/jobs", SubmitJobDoc(), SubmitJob},
+                {"GET", "/api/v1/jobs", ListJobsDoc(), ListJobs},
+                {"GET", "/api/v1/jobs/{id}", GetJobDoc(), GetJob},
+                {"DELETE", "/api/v1/jobs/{id}", DeleteJobDoc(), DeleteJob},
+                {"GET", "/api/v1/jobs/{id}/events", StreamJobEventsDoc(),
+                 StreamJobEvents},
+                {"POST", "/api/v1/jobs/{id}/cancel", CancelJobDoc(), CancelJob},
+                {"GET", "/api/v1/jobs/{id}/artifacts/{name}", GetArtifactDoc(),
+                 GetArtifact},
+            });
 }
 
 }  // namespace utcell::api
