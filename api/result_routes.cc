@@ -5,6 +5,7 @@
 #include "api/artifact_response.h"
 #include "api/openapi.h"
 #include "api/pose_json.h"
+#include "api/route_table.h"
 #include "api/trajectory_codec.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
@@ -174,237 +175,272 @@ nlohmann::json ReportSchema() {
       {"feasible", "checks"});
 }
 
+/// What a robot does at one trajectory point.
+struct RobotPoses {
+  PoseRow w_tool{}, base_tool{}, base_flange{};
+  double joints_deg[6] = {};
+};
+
+RobotPoses PosesAt(const StoredTrajectory::Robot& robot,
+                   const kinematics::OpwModel& model, size_t i) {
+  RobotPoses poses;
+  kinematics::Joints q;
+  for (int j = 0; j < 6; ++j) {
+    q[j] = robot.joints_rad[i][j];
+    poses.joints_deg[j] = Degrees(q[j]);
+  }
+  Eigen::Isometry3d X_BF = kinematics::ForwardKinematics(model, q);
+  Eigen::Isometry3d X_BT = X_BF * robot.X_flange_tool;
+  poses.base_flange = Row(X_BF);
+  poses.base_tool = Row(X_BT);
+  poses.w_tool =
+      Row(robot.X_W_tool.empty() ? robot.X_W_base * X_BT : robot.X_W_tool[i]);
+  return poses;
+}
+
+/// The CSV header line; the robot's columns when `robot`.
+void AppendCsvHead(std::string& out, bool robot) {
+  out +=
+      "index,line,u_mm,v_mm,point_x_mm,point_y_mm,point_z_mm,point_"
+      "alpha_deg,"
+      "point_beta_deg,point_gamma_deg";
+  if (robot) {
+    for (const char* p : {"W_tool", "base_tool", "base_flange"}) {
+      for (const char* c :
+           {"x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"}) {
+        out += std::string(",") + p + "_" + c;
+      }
+    }
+    for (int j = 1; j <= 6; ++j) out += ",j" + std::to_string(j) + "_deg";
+  }
+  out += "\n";
+}
+
+/// Point `i` as a CSV line.
+void AppendCsvPoint(std::string& out, const StoredTrajectory& t, size_t i,
+                    const std::optional<RobotPoses>& robot) {
+  char buf[256];
+  int n = std::snprintf(buf, sizeof buf, "%zu,%d,%.10g,%.10g", i, t.line[i],
+                        t.u_mm[i], t.v_mm[i]);
+  out.append(buf, static_cast<size_t>(n));
+  AppendPoseCsv(out, Row(t.X_W_point[i]));
+  if (robot) {
+    AppendPoseCsv(out, robot->w_tool);
+    AppendPoseCsv(out, robot->base_tool);
+    AppendPoseCsv(out, robot->base_flange);
+    for (double a : robot->joints_deg) {
+      n = std::snprintf(buf, sizeof buf, ",%.10g", a);
+      out.append(buf, static_cast<size_t>(n));
+    }
+  }
+  out += "\n";
+}
+
+/// Point `i` as a JSON object, after a comma unless it is the first.
+void AppendJsonPoint(std::string& out, const StoredTrajectory& t, size_t i,
+                     bool comma, const std::optional<RobotPoses>& robot) {
+  char buf[256];
+  int n = std::snprintf(
+      buf, sizeof buf,
+      "%s{\"index\":%zu,\"line\":%d,\"u_mm\":%.10g,\"v_mm\":%.10g",
+      comma ? "," : "", i, t.line[i], t.u_mm[i], t.v_mm[i]);
+  out.append(buf, static_cast<size_t>(n));
+  AppendPoseJson(out, "X_W_point", Row(t.X_W_point[i]));
+  if (robot) {
+    AppendPoseJson(out, "X_W_tool", robot->w_tool);
+    AppendPoseJson(out, "X_base_tool", robot->base_tool);
+    AppendPoseJson(out, "X_base_flange", robot->base_flange);
+    if (!t.positioner_rad.empty()) {
+      n = std::snprintf(buf, sizeof buf, ",\"positioner_deg\":%.10g",
+                        Degrees(t.positioner_rad[i]));
+      out.append(buf, static_cast<size_t>(n));
+    }
+    const double* j = robot->joints_deg;
+    n = std::snprintf(buf, sizeof buf,
+                      ",\"joints_deg\":[%.10g,%.10g,%.10g,%.10g,%.10g,%.10g]",
+                      j[0], j[1], j[2], j[3], j[4], j[5]);
+    out.append(buf, static_cast<size_t>(n));
+  }
+  out += "}";
+}
+
+/// GET /api/v1/jobs/{id}/trajectory
+RouteDoc GetTrajectoryDoc() {
+  return {
+      .summary = "The planned trajectory of a plan or scan job, per robot",
+      .tag = "results",
+      .query = {{"robot",
+                 "string",
+                 "The robot (default master)",
+                 false,
+                 "master",
+                 {"master", "slave"}},
+                {"format",
+                 "string",
+                 "json (default) or csv (the same quantities as flat "
+                 "columns, text/csv)",
+                 false,
+                 "json",
+                 {"json", "csv"}},
+                {"offset", "integer", "first point index (default 0)", false,
+                 0},
+                {"limit", "integer", "points at most (default all)", false,
+                 10}},
+      .responses = {
+          {200,
+           "Points with X_W_point, X_W_tool, X_base_tool, X_base_flange, "
+           "joints_deg (a pipe-weld plan job answers its stored weld plan, "
+           "as POST /api/v1/welds/plan does)",
+           "application/json", TrajectorySchema()},
+          {409, "The job has not planned yet", "application/problem+json"}}};
+}
+
+Response GetTrajectory(ApiContext& context, Request& request) {
+  {
+    // A pipe-weld plan (RRPR manipulator) is served as it was stored.
+    storage::ArtifactRepository artifacts(context.database());
+    const std::string& id = request.path_params.at("id");
+    if (artifacts.Stat(id, "weld_plan.json")) {
+      return ArtifactResponse(context, request, id, "weld_plan.json");
+    }
+  }
+  auto job = RequireResult(context, request, "trajectory.bin");
+  std::string robot_role = request.Query("robot").value_or("master");
+  std::string format = request.Query("format").value_or("json");
+  if (robot_role != "master" && robot_role != "slave") {
+    throw ApiError::Unprocessable("/query/robot", "must be master or slave");
+  }
+  if (format != "json" && format != "csv") {
+    throw ApiError::Unprocessable("/query/format", "must be json or csv");
+  }
+  auto offset = static_cast<size_t>(
+      QueryNumber(request, "offset", {.min = 0, .integer = true}).value_or(0));
+  auto limit = static_cast<size_t>(
+      QueryNumber(request, "limit", {.min = 1, .max = 1e7, .integer = true})
+          .value_or(1e7));
+  StoredTrajectory t = LoadTrajectory(context, job.id);
+  const StoredTrajectory::Robot* robot = nullptr;
+  for (const auto& r : t.robots) {
+    if (r.role == robot_role) robot = &r;
+  }
+  std::optional<kinematics::OpwModel> model;
+  if (robot) model = ModelByName(robot->model);
+  const size_t end = std::min(t.size(), offset + std::min(limit, t.size()));
+  std::string out;
+  out.reserve((end > offset ? end - offset : 0) * (robot ? 560 : 160) + 256);
+  if (format == "csv") {
+    AppendCsvHead(out, robot != nullptr);
+  } else {
+    nlohmann::json head = {
+        {"job_id", job.id},
+        {"robot", robot ? nlohmann::json(robot_role) : nullptr},
+        {"model", robot ? nlohmann::json(robot->model) : nullptr},
+        {"surface", t.surface},
+        {"count", t.size()},
+        {"offset", offset}};
+    std::string h = head.dump();
+    h.pop_back();
+    out += h + ",\"points\":[";
+  }
+  for (size_t i = offset; i < end; ++i) {
+    std::optional<RobotPoses> poses;
+    if (robot) poses = PosesAt(*robot, *model, i);
+    if (format == "csv") {
+      AppendCsvPoint(out, t, i, poses);
+    } else {
+      AppendJsonPoint(out, t, i, i > offset, poses);
+    }
+  }
+  if (format == "json") out += "]}";
+  return Response::Bytes(200, format == "csv" ? "text/csv" : "application/json",
+                         std::move(out));
+}
+
+/// GET /api/v1/jobs/{id}/report
+RouteDoc GetReportDoc() {
+  return {
+      .summary = "The feasibility report of a plan or scan job",
+      .tag = "results",
+      .responses = {
+          {200, "Checks with robot, first index, count and worst value",
+           "application/json", ReportSchema()},
+          {409, "The job has not planned yet", "application/problem+json"}}};
+}
+
+Response GetReport(ApiContext& context, Request& request) {
+  auto job = RequireResult(context, request, "report.json");
+  return ArtifactResponse(context, request, job.id, "report.json");
+}
+
+/// GET /api/v1/jobs/{id}/joints.png
+RouteDoc GetJointsPngDoc() {
+  return {.summary =
+              "Joint angles of both robots over the point index (seed 000 "
+              "Fig. 9, 11)",
+          .tag = "results",
+          .responses = {{200,
+                         "PNG, one panel per robot (master, slave), one curve "
+                         "per joint",
+                         "image/png",
+                         {{"type", "string"}, {"format", "binary"}}},
+                        {409, "The job has not planned yet",
+                         "application/problem+json"}}};
+}
+
+Response GetJointsPng(ApiContext& context, Request& request) {
+  auto job = RequireResult(context, request, "trajectory.bin");
+  storage::ArtifactRepository artifacts(context.database());
+  if (artifacts.Stat(job.id, "joints.png")) {
+    return ArtifactResponse(context, request, job.id, "joints.png");
+  }
+  StoredTrajectory t = LoadTrajectory(context, job.id);
+  if (t.robots.empty()) {
+    throw ApiError::NotFound("job '" + job.id + "' has no joint trajectories");
+  }
+  // Rendered once, stored with the job; later requests get the stored
+  // bytes.
+  // One panel per robot, its six joints in six colours.
+  std::vector<uint8_t> png;
+  {
+    const size_t n = t.size();
+    const size_t stride = std::max<size_t>(1, n / 4000);
+    std::vector<imaging::LinePlot> panels;
+    for (const auto& r : t.robots) {
+      imaging::LinePlot& plot = panels.emplace_back();
+      plot.title = "Joint angles of the " + r.role + ", job " + job.id;
+      plot.x_label = "point index";
+      plot.y_label = "joint angle (deg)";
+      plot.height_px = 400;
+      for (int j = 0; j < 6; ++j) {
+        imaging::Curve c;
+        c.name = {'J', static_cast<char>('1' + j)};  // J1 … J6
+        for (size_t i = 0; i < n; i += stride) {
+          c.x.push_back(static_cast<double>(i));
+          c.y.push_back(Degrees(r.joints_rad[i][j]));
+        }
+        plot.curves.push_back(std::move(c));
+      }
+    }
+    png = imaging::EncodePng(imaging::RenderLinePanels(panels));
+  }
+  artifacts.Put(
+      job.id, "joints.png", "image/png",
+      std::span<const std::byte>(reinterpret_cast<const std::byte*>(png.data()),
+                                 png.size()));
+  return ArtifactResponse(context, request, job.id, "joints.png");
+}
+
 }  // namespace
 
 void RegisterResultRoutes(Router& router, ApiContext& context) {
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/trajectory",
-      {.summary = "The planned trajectory of a plan or scan job, per robot",
-       .tag = "results",
-       .query = {{"robot",
-                  "string",
-                  "The robot (default master)",
-                  false,
-                  "master",
-                  {"master", "slave"}},
-                 {"format",
-                  "string",
-                  "json (default) or csv (the same quantities as flat "
-                  "columns, text/csv)",
-                  false,
-                  "json",
-                  {"json", "csv"}},
-                 {"offset", "integer", "first point index (default 0)", false,
-                  0},
-                 {"limit", "integer", "points at most (default all)", false,
-                  10}},
-       .responses =
-           {{200,
-             "Points with X_W_point, X_W_tool, X_base_tool, X_base_flange, "
-             "joints_deg (a pipe-weld plan job answers its stored weld plan, "
-             "as POST /api/v1/welds/plan does)",
-             "application/json", TrajectorySchema()},
-            {409, "The job has not planned yet", "application/problem+json"}}},
-      [&context](Request& request) {
-        {
-          // A pipe-weld plan (RRPR manipulator) is served as it was stored.
-          storage::ArtifactRepository artifacts(context.database());
-          const std::string& id = request.path_params.at("id");
-          if (artifacts.Stat(id, "weld_plan.json")) {
-            return ArtifactResponse(context, request, id, "weld_plan.json");
-          }
-        }
-        auto job = RequireResult(context, request, "trajectory.bin");
-        std::string robot_role = request.Query("robot").value_or("master");
-        std::string format = request.Query("format").value_or("json");
-        if (robot_role != "master" && robot_role != "slave") {
-          throw ApiError::Unprocessable("/query/robot",
-                                        "must be master or slave");
-        }
-        if (format != "json" && format != "csv") {
-          throw ApiError::Unprocessable("/query/format", "must be json or csv");
-        }
-        auto offset = static_cast<size_t>(
-            QueryNumber(request, "offset", {.min = 0, .integer = true})
-                .value_or(0));
-        auto limit = static_cast<size_t>(
-            QueryNumber(request, "limit",
-                        {.min = 1, .max = 1e7, .integer = true})
-                .value_or(1e7));
-        StoredTrajectory t = LoadTrajectory(context, job.id);
-        const StoredTrajectory::Robot* robot = nullptr;
-        for (const auto& r : t.robots) {
-          if (r.role == robot_role) robot = &r;
-        }
-        std::optional<kinematics::OpwModel> model;
-        if (robot) model = ModelByName(robot->model);
-        const size_t end =
-            std::min(t.size(), offset + std::min(limit, t.size()));
-        std::string out;
-        out.reserve((end > offset ? end - offset : 0) * (robot ? 560 : 160) +
-                    256);
-        if (format == "csv") {
-          out +=
-              "index,line,u_mm,v_mm,point_x_mm,point_y_mm,point_z_mm,point_"
-              "alpha_deg,"
-              "point_beta_deg,point_gamma_deg";
-          if (robot) {
-            for (const char* p : {"W_tool", "base_tool", "base_flange"}) {
-              for (const char* c : {"x_mm", "y_mm", "z_mm", "alpha_deg",
-                                    "beta_deg", "gamma_deg"}) {
-                out += std::string(",") + p + "_" + c;
-              }
-            }
-            for (int j = 1; j <= 6; ++j)
-              out += ",j" + std::to_string(j) + "_deg";
-          }
-          out += "\n";
-        } else {
-          nlohmann::json head = {
-              {"job_id", job.id},
-              {"robot", robot ? nlohmann::json(robot_role) : nullptr},
-              {"model", robot ? nlohmann::json(robot->model) : nullptr},
-              {"surface", t.surface},
-              {"count", t.size()},
-              {"offset", offset}};
-          std::string h = head.dump();
-          h.pop_back();
-          out += h + ",\"points\":[";
-        }
-        char buf[256];
-        for (size_t i = offset; i < end; ++i) {
-          PoseRow point = Row(t.X_W_point[i]);
-          PoseRow w_tool{}, base_tool{}, base_flange{};
-          double joints_deg[6] = {};
-          if (robot) {
-            kinematics::Joints q;
-            for (int j = 0; j < 6; ++j) {
-              q[j] = robot->joints_rad[i][j];
-              joints_deg[j] = Degrees(q[j]);
-            }
-            Eigen::Isometry3d X_BF = kinematics::ForwardKinematics(*model, q);
-            Eigen::Isometry3d X_BT = X_BF * robot->X_flange_tool;
-            base_flange = Row(X_BF);
-            base_tool = Row(X_BT);
-            w_tool = Row(robot->X_W_tool.empty() ? robot->X_W_base * X_BT
-                                                 : robot->X_W_tool[i]);
-          }
-          if (format == "csv") {
-            int n = std::snprintf(buf, sizeof buf, "%zu,%d,%.10g,%.10g", i,
-                                  t.line[i], t.u_mm[i], t.v_mm[i]);
-            out.append(buf, static_cast<size_t>(n));
-            AppendPoseCsv(out, point);
-            if (robot) {
-              AppendPoseCsv(out, w_tool);
-              AppendPoseCsv(out, base_tool);
-              AppendPoseCsv(out, base_flange);
-              for (double a : joints_deg) {
-                n = std::snprintf(buf, sizeof buf, ",%.10g", a);
-                out.append(buf, static_cast<size_t>(n));
-              }
-            }
-            out += "\n";
-          } else {
-            int n = std::snprintf(
-                buf, sizeof buf,
-                "%s{\"index\":%zu,\"line\":%d,\"u_mm\":%.10g,\"v_mm\":%.10g",
-                i > offset ? "," : "", i, t.line[i], t.u_mm[i], t.v_mm[i]);
-            out.append(buf, static_cast<size_t>(n));
-            AppendPoseJson(out, "X_W_point", point);
-            if (robot) {
-              AppendPoseJson(out, "X_W_tool", w_tool);
-              AppendPoseJson(out, "X_base_tool", base_tool);
-              AppendPoseJson(out, "X_base_flange", base_flange);
-              if (!t.positioner_rad.empty()) {
-                n = std::snprintf(buf, sizeof buf, ",\"positioner_deg\":%.10g",
-                                  Degrees(t.positioner_rad[i]));
-                out.append(buf, static_cast<size_t>(n));
-              }
-              n = std::snprintf(
-                  buf, sizeof buf,
-                  ",\"joints_deg\":[%.10g,%.10g,%.10g,%.10g,%.10g,%.10g]",
-                  joints_deg[0], joints_deg[1], joints_deg[2], joints_deg[3],
-                  joints_deg[4], joints_deg[5]);
-              out.append(buf, static_cast<size_t>(n));
-            }
-            out += "}";
-          }
-        }
-        if (format == "json") out += "]}";
-        return Response::Bytes(
-            200, format == "csv" ? "text/csv" : "application/json",
-            std::move(out));
-      });
-
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/report",
-      {.summary = "The feasibility report of a plan or scan job",
-       .tag = "results",
-       .responses = {{200,
-                      "Checks with robot, first index, count and worst value",
-                      "application/json", ReportSchema()},
-                     {409, "The job has not planned yet",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        auto job = RequireResult(context, request, "report.json");
-        return ArtifactResponse(context, request, job.id, "report.json");
-      });
-
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/joints.png",
-      {.summary = "Joint angles of both robots over the point index (seed 000 "
-                  "Fig. 9, 11)",
-       .tag = "results",
-       .responses = {{200,
-                      "PNG, one panel per robot (master, slave), one curve "
-                      "per joint",
-                      "image/png",
-                      {{"type", "string"}, {"format", "binary"}}},
-                     {409, "The job has not planned yet",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        auto job = RequireResult(context, request, "trajectory.bin");
-        storage::ArtifactRepository artifacts(context.database());
-        if (artifacts.Stat(job.id, "joints.png")) {
-          return ArtifactResponse(context, request, job.id, "joints.png");
-        }
-        StoredTrajectory t = LoadTrajectory(context, job.id);
-        if (t.robots.empty()) {
-          throw ApiError::NotFound("job '" + job.id +
-                                   "' has no joint trajectories");
-        }
-        // Rendered once, stored with the job; later requests get the stored
-        // bytes.
-        // One panel per robot, its six joints in six colours.
-        std::vector<uint8_t> png;
-        {
-          const size_t n = t.size();
-          const size_t stride = std::max<size_t>(1, n / 4000);
-          std::vector<imaging::LinePlot> panels;
-          for (const auto& r : t.robots) {
-            imaging::LinePlot& plot = panels.emplace_back();
-            plot.title = "Joint angles of the " + r.role + ", job " + job.id;
-            plot.x_label = "point index";
-            plot.y_label = "joint angle (deg)";
-            plot.height_px = 400;
-            for (int j = 0; j < 6; ++j) {
-              imaging::Curve c;
-              c.name = {'J', static_cast<char>('1' + j)};  // J1 … J6
-              for (size_t i = 0; i < n; i += stride) {
-                c.x.push_back(static_cast<double>(i));
-                c.y.push_back(Degrees(r.joints_rad[i][j]));
-              }
-              plot.curves.push_back(std::move(c));
-            }
-          }
-          png = imaging::EncodePng(imaging::RenderLinePanels(panels));
-        }
-        artifacts.Put(
-            job.id, "joints.png", "image/png",
-            std::span<const std::byte>(
-                reinterpret_cast<const std::byte*>(png.data()), png.size()));
-        return ArtifactResponse(context, request, job.id, "joints.png");
-      });
+  AddRoutes(router, context,
+            {
+                {"GET", "/api/v1/jobs/{id}/trajectory", GetTrajectoryDoc(),
+                 GetTrajectory},
+                {"GET", "/api/v1/jobs/{id}/report", GetReportDoc(), GetReport},
+                {"GET", "/api/v1/jobs/{id}/joints.png", GetJointsPngDoc(),
+                 GetJointsPng},
+            });
 }
 
 }  // namespace utcell::api
