@@ -7,6 +7,7 @@
 #include "api/openapi.h"
 #include "api/pagination.h"
 #include "api/part_json.h"
+#include "api/route_table.h"
 #include "api/validate.h"
 #include "storage/database.h"
 #include "storage/part_repository.h"
@@ -211,16 +212,12 @@ Response Created(const storage::PartRecord& record) {
   return r;
 }
 
-}  // namespace
-
-void RegisterPartRoutes(Router& router, ApiContext& context) {
-  std::vector<std::pair<std::string, json>> request_types = {
+// POST /api/v1/parts takes a JSON description or an STL upload.
+std::vector<std::pair<std::string, json>> PartRequestTypes() {
+  std::vector<std::pair<std::string, json>> types = {
       {"application/json", kPartRequestSchema}};
-  std::map<std::string, json> request_examples = {
-      {"application/json", kPartExample}};
   for (const auto& t : kStlTypes) {
-    request_examples[t] = kStlExample;
-    request_types.emplace_back(
+    types.emplace_back(
         t, json{{"type", "string"},
                 {"format", "binary"},
                 {"description",
@@ -228,125 +225,154 @@ void RegisterPartRoutes(Router& router, ApiContext& context) {
                  "parameters name, thickness_mm, material); at most " +
                      std::to_string(kMaxStlFacets) + " facets"}});
   }
-  router.Add(
-      "POST", "/api/v1/parts",
-      {.summary = "Create a part from a JSON description or an STL upload",
-       .tag = "parts",
-       .query = {{"name", "string", "STL upload only: the part's name", false,
-                  "square"},
-                 {"thickness_mm", "number",
-                  "STL upload only: wall thickness behind the surface (mm)",
-                  false, 5},
-                 {"material", "string",
-                  "STL upload only: a library material name", false, "pmma"}},
-       .request = request_types,
-       .request_examples = request_examples,
-       .responses = {{201, "Created; Location names the part",
-                      "application/json", kPartSchema},
-                     {413, "The upload exceeds the body limit",
-                      "application/problem+json"},
-                     {415, "Neither JSON nor STL", "application/problem+json"},
-                     {422,
-                      "Invalid part: every problem with its JSON pointer "
-                      "(/query/... and /body for uploads)",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string media = request.MediaType();
-        if (request.body.size() > context.limits.max_body_bytes) {
-          throw ApiError::PayloadTooLarge(
-              "the body has " + std::to_string(request.body.size()) +
-              " bytes; at most " +
-              std::to_string(context.limits.max_body_bytes) + " are accepted");
-        }
-        DecodedPart part;
-        std::string_view mesh_bytes;
-        if (IsStlType(media)) {
-          RejectQuery(request, {"name", "thickness_mm", "material"},
-                      "is not a parameter of an STL upload (name, "
-                      "thickness_mm, material)");
-          if (request.body.empty()) {
-            throw ApiError::BadRequest(
-                "the request body is empty; send the STL file");
-          }
-          part = DecodeMeshPart(request.body, request.Query("name"),
-                                request.Query("thickness_mm"),
-                                request.Query("material"));
-          mesh_bytes = request.body;
-        } else if (media == "application/json" || media.ends_with("+json")) {
-          RejectQuery(request, {},
-                      "query parameters are only for STL uploads; put the "
-                      "part in the JSON body");
-          part = DecodePart(ParseJsonBody(request));
-        } else {
-          std::vector<std::string> accepted = {"application/json"};
-          accepted.insert(accepted.end(), kStlTypes.begin(), kStlTypes.end());
-          throw ApiError::UnsupportedMediaType(media, accepted);
-        }
-        storage::PartRepository parts(context.database());
-        return Created(parts.Insert(ToNewPart(part, mesh_bytes)));
-      });
+  return types;
+}
 
-  router.Add("GET", "/api/v1/parts",
-             {.summary = "List parts, newest first",
-              .tag = "parts",
-              .query = PageQueryParams(),
-              .responses = {{200, "A page of parts", "application/json",
-                             PageSchema(kPartSchema)}}},
-             [&context](Request& request) {
-               // Unknown parameters: refused by the router (RouteDoc::query).
-               const PageQuery query = ParsePageQuery(request);
-               storage::PartRepository parts(context.database());
-               auto page = parts.List(query.limit, query.cursor);
-               json items = json::array();
-               for (const auto& part : page.items)
-                 items.push_back(PartJson(part));
-               return Response::Json(
-                   200, PageJson(std::move(items), page.next_cursor));
-             });
+std::map<std::string, json> PartRequestExamples() {
+  std::map<std::string, json> examples = {{"application/json", kPartExample}};
+  for (const auto& t : kStlTypes) examples[t] = kStlExample;
+  return examples;
+}
 
-  router.Add(
-      "GET", "/api/v1/parts/{id}",
-      {.summary = "A part: shape, resolved material, defects and surfaces",
-       .tag = "parts",
-       .responses = {{200, "The part", "application/json", kPartSchema},
-                     {404, "No part with this id",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string& id = request.path_params.at("id");
-        storage::PartRepository parts(context.database());
-        auto record = parts.Get(id, /*with_mesh=*/false);
-        if (!record) throw ApiError::NotFound("no part with id '" + id + "'");
-        return Response::Json(200, PartJson(*record));
-      });
+/// POST /api/v1/parts
+RouteDoc CreatePartDoc() {
+  return {
+      .summary = "Create a part from a JSON description or an STL upload",
+      .tag = "parts",
+      .query = {{"name", "string", "STL upload only: the part's name", false,
+                 "square"},
+                {"thickness_mm", "number",
+                 "STL upload only: wall thickness behind the surface (mm)",
+                 false, 5},
+                {"material", "string",
+                 "STL upload only: a library material name", false, "pmma"}},
+      .request = PartRequestTypes(),
+      .request_examples = PartRequestExamples(),
+      .responses = {{201, "Created; Location names the part",
+                     "application/json", kPartSchema},
+                    {413, "The upload exceeds the body limit",
+                     "application/problem+json"},
+                    {415, "Neither JSON nor STL", "application/problem+json"},
+                    {422,
+                     "Invalid part: every problem with its JSON pointer "
+                     "(/query/... and /body for uploads)",
+                     "application/problem+json"}}};
+}
 
-  router.Add(
-      "DELETE", "/api/v1/parts/{id}",
-      {.summary = "Delete a part (finished jobs keep their results)",
-       .tag = "parts",
-       .responses = {{204, "Deleted", ""},
-                     {404, "No part with this id", "application/problem+json"},
-                     {409, "A queued or running job uses the part",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string& id = request.path_params.at("id");
-        storage::PartRepository parts(context.database());
-        switch (parts.Delete(id)) {
-          case storage::PartDeleteResult::kNotFound:
-            throw ApiError::NotFound("no part with id '" + id + "'");
-          case storage::PartDeleteResult::kInUse:
-            throw ApiError::Conflict(
-                "part '" + id +
-                "' is used by a queued or running job; cancel the job or "
-                "wait until it ends");
-          case storage::PartDeleteResult::kDeleted:
-            break;
-        }
-        context.database().IncrementalVacuum();
-        Response r;
-        r.status = 204;
-        r.content_type = "application/json";
-        return r;
-      });
+Response CreatePart(ApiContext& context, Request& request) {
+  const std::string media = request.MediaType();
+  if (request.body.size() > context.limits.max_body_bytes) {
+    throw ApiError::PayloadTooLarge(
+        "the body has " + std::to_string(request.body.size()) +
+        " bytes; at most " + std::to_string(context.limits.max_body_bytes) +
+        " are accepted");
+  }
+  DecodedPart part;
+  std::string_view mesh_bytes;
+  if (IsStlType(media)) {
+    RejectQuery(request, {"name", "thickness_mm", "material"},
+                "is not a parameter of an STL upload (name, "
+                "thickness_mm, material)");
+    if (request.body.empty()) {
+      throw ApiError::BadRequest(
+          "the request body is empty; send the STL file");
+    }
+    part = DecodeMeshPart(request.body, request.Query("name"),
+                          request.Query("thickness_mm"),
+                          request.Query("material"));
+    mesh_bytes = request.body;
+  } else if (media == "application/json" || media.ends_with("+json")) {
+    RejectQuery(request, {},
+                "query parameters are only for STL uploads; put the "
+                "part in the JSON body");
+    part = DecodePart(ParseJsonBody(request));
+  } else {
+    std::vector<std::string> accepted = {"application/json"};
+    accepted.insert(accepted.end(), kStlTypes.begin(), kStlTypes.end());
+    throw ApiError::UnsupportedMediaType(media, accepted);
+  }
+  storage::PartRepository parts(context.database());
+  return Created(parts.Insert(ToNewPart(part, mesh_bytes)));
+}
+
+/// GET /api/v1/parts
+RouteDoc ListPartsDoc() {
+  return {.summary = "List parts, newest first",
+          .tag = "parts",
+          .query = PageQueryParams(),
+          .responses = {{200, "A page of parts", "application/json",
+                         PageSchema(kPartSchema)}}};
+}
+
+Response ListParts(ApiContext& context, Request& request) {
+  // Unknown parameters: refused by the router (RouteDoc::query).
+  const PageQuery query = ParsePageQuery(request);
+  storage::PartRepository parts(context.database());
+  auto page = parts.List(query.limit, query.cursor);
+  json items = json::array();
+  for (const auto& part : page.items) items.push_back(PartJson(part));
+  return Response::Json(200, PageJson(std::move(items), page.next_cursor));
+}
+
+/// GET /api/v1/parts/{id}
+RouteDoc GetPartDoc() {
+  return {
+      .summary = "A part: shape, resolved material, defects and surfaces",
+      .tag = "parts",
+      .responses = {{200, "The part", "application/json", kPartSchema},
+                    {404, "No part with this id", "application/problem+json"}}};
+}
+
+Response GetPart(ApiContext& context, Request& request) {
+  const std::string& id = request.path_params.at("id");
+  storage::PartRepository parts(context.database());
+  auto record = parts.Get(id, /*with_mesh=*/false);
+  if (!record) throw ApiError::NotFound("no part with id '" + id + "'");
+  return Response::Json(200, PartJson(*record));
+}
+
+/// DELETE /api/v1/parts/{id}
+RouteDoc DeletePartDoc() {
+  return {
+      .summary = "Delete a part (finished jobs keep their results)",
+      .tag = "parts",
+      .responses = {{204, "Deleted", ""},
+                    {404, "No part with this id", "application/problem+json"},
+                    {409, "A queued or running job uses the part",
+                     "application/problem+json"}}};
+}
+
+Response DeletePart(ApiContext& context, Request& request) {
+  const std::string& id = request.path_params.at("id");
+  storage::PartRepository parts(context.database());
+  switch (parts.Delete(id)) {
+    case storage::PartDeleteResult::kNotFound:
+      throw ApiError::NotFound("no part with id '" + id + "'");
+    case storage::PartDeleteResult::kInUse:
+      throw ApiError::Conflict(
+          "part '" + id +
+          "' is used by a queued or running job; cancel the job or "
+          "wait until it ends");
+    case storage::PartDeleteResult::kDeleted:
+      break;
+  }
+  context.database().IncrementalVacuum();
+  Response r;
+  r.status = 204;
+  r.content_type = "application/json";
+  return r;
+}
+
+}  // namespace
+
+void RegisterPartRoutes(Router& router, ApiContext& context) {
+  AddRoutes(router, context,
+            {
+                {"POST", "/api/v1/parts", CreatePartDoc(), CreatePart},
+                {"GET", "/api/v1/parts", ListPartsDoc(), ListParts},
+                {"GET", "/api/v1/parts/{id}", GetPartDoc(), GetPart},
+                {"DELETE", "/api/v1/parts/{id}", DeletePartDoc(), DeletePart},
+            });
 }
 
 }  // namespace utcell::api
