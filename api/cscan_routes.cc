@@ -8,6 +8,7 @@
 #include "api/openapi.h"
 #include "api/part_json.h"
 #include "api/problem.h"
+#include "api/route_table.h"
 #include "api/validate.h"
 #include "engine/imaging/cscan.h"
 #include "engine/imaging/mesh_export.h"
@@ -214,95 +215,119 @@ RouteDoc Doc(std::string summary, std::string media, bool colours) {
   return d;
 }
 
+Response GetCscanPng(ApiContext& context, Request& request) {
+  const auto job = RequireFinished(context, request);
+  const CscanView view = ParseView(request, true);
+  return Cached(
+      context, request, job, "cscan.png" + view.suffix, "image/png", [&] {
+        return imaging::CscanPng(LoadGrid(context, job.id, view.quantity),
+                                 RenderOptions(view, job.id));
+      });
+}
+
+Response GetCscanJson(ApiContext& context, Request& request) {
+  const auto job = RequireFinished(context, request);
+  const CscanView view = ParseView(request, false);
+  const std::string name = view.quantity == imaging::Quantity::kTimeOfFlightUs
+                               ? "cscan_tof.json"
+                               : "cscan.json";
+  return Cached(context, request, job, name, "application/json", [&] {
+    return ToVector(CscanJson(LoadGrid(context, job.id, view.quantity)).dump());
+  });
+}
+
+Response GetCscanCsv(ApiContext& context, Request& request) {
+  const auto job = RequireFinished(context, request);
+  const CscanView view = ParseView(request, false);
+  return Cached(
+      context, request, job, "cscan.csv" + view.suffix, "text/csv", [&] {
+        return ToVector(
+            imaging::CscanCsv(LoadGrid(context, job.id, view.quantity)));
+      });
+}
+
+/// The scanned surface coloured by the C-scan: cscan3d.glb or cscan3d.ply.
+std::string MeshFile(bool glb) { return glb ? "cscan3d.glb" : "cscan3d.ply"; }
+std::string MeshMediaType(bool glb) {
+  return glb ? "model/gltf-binary" : "application/x-ply";
+}
+
+RouteDoc MeshDoc(bool glb) {
+  return Doc(
+      glb ? "The scanned surface coloured by the C-scan, glTF 2.0 binary "
+            "(positions in W, mm; the node scales to metres, +Y up)"
+          : "The scanned surface coloured by the C-scan, binary PLY "
+            "(positions in W, mm)",
+      MeshMediaType(glb), true);
+}
+
+Response GetCscanMesh(ApiContext& context, Request& request, bool glb) {
+  const auto job = RequireFinished(context, request);
+  const CscanView view = ParseView(request, true);
+  return Cached(
+      context, request, job, MeshFile(glb) + view.suffix, MeshMediaType(glb),
+      [&] {
+        const imaging::Cscan grid = LoadGrid(context, job.id, view.quantity);
+        const auto part = JobPart(context, job);
+        const nlohmann::json stored = nlohmann::json::parse(job.request_json);
+        const parts::Surface& surface = part->GetSurface(
+            stored.at("scan").at("surface").get<std::string>());
+        // A row at a time: the response holds the encoding, not also the mesh.
+        imaging::CscanMeshRows mesh(grid, surface, RenderOptions(view, job.id));
+        return glb ? imaging::EncodeGlb(mesh) : imaging::EncodePly(mesh);
+      });
+}
+
+Response GetCscanPly(ApiContext& context, Request& request) {
+  return GetCscanMesh(context, request, false);
+}
+
+Response GetCscanGlb(ApiContext& context, Request& request) {
+  return GetCscanMesh(context, request, true);
+}
+
+RouteDoc IndicationsDoc() {
+  return {.summary =
+              "Indications: signal drops segmented against the sound "
+              "area, with the -6 dB and the beam-aware sizes",
+          .tag = "results",
+          .responses = {
+              {200, "The indications, largest loss first", "application/json",
+               IndicationsSchema()},
+              {404, "No such job, or no C-scan", "application/problem+json"},
+              {409, "The job is still running", "application/problem+json"}}};
+}
+
+Response GetIndications(ApiContext& context, Request& request) {
+  const auto job = RequireFinished(context, request);
+  storage::ArtifactRepository artifacts(context.database());
+  if (!artifacts.Stat(job.id, "indications.json"))
+    throw ApiError::NotFound("job '" + job.id + "' has no C-scan");
+  return ArtifactResponse(context, request, job.id, "indications.json");
+}
+
 }  // namespace
 
 void RegisterCscanRoutes(Router& router, ApiContext& context) {
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/cscan.png",
-      Doc("The C-scan image: axes in mm, colour bar, title", "image/png", true),
-      [&context](Request& request) {
-        const auto job = RequireFinished(context, request);
-        const CscanView view = ParseView(request, true);
-        return Cached(
-            context, request, job, "cscan.png" + view.suffix, "image/png", [&] {
-              return imaging::CscanPng(LoadGrid(context, job.id, view.quantity),
-                                       RenderOptions(view, job.id));
+  AddRoutes(router, context,
+            {
+                {"GET", "/api/v1/jobs/{id}/cscan.png",
+                 Doc("The C-scan image: axes in mm, colour bar, title",
+                     "image/png", true),
+                 GetCscanPng},
+                {"GET", "/api/v1/jobs/{id}/cscan.json",
+                 Doc("The C-scan grid (rows = v, null = no data)",
+                     "application/json", false),
+                 GetCscanJson},
+                {"GET", "/api/v1/jobs/{id}/cscan.csv",
+                 Doc("The C-scan grid as CSV", "text/csv", false), GetCscanCsv},
+                {"GET", "/api/v1/jobs/{id}/" + MeshFile(false), MeshDoc(false),
+                 GetCscanPly},
+                {"GET", "/api/v1/jobs/{id}/" + MeshFile(true), MeshDoc(true),
+                 GetCscanGlb},
+                {"GET", "/api/v1/jobs/{id}/indications", IndicationsDoc(),
+                 GetIndications},
             });
-      });
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/cscan.json",
-      Doc("The C-scan grid (rows = v, null = no data)", "application/json",
-          false),
-      [&context](Request& request) {
-        const auto job = RequireFinished(context, request);
-        const CscanView view = ParseView(request, false);
-        const std::string name =
-            view.quantity == imaging::Quantity::kTimeOfFlightUs
-                ? "cscan_tof.json"
-                : "cscan.json";
-        return Cached(context, request, job, name, "application/json", [&] {
-          return ToVector(
-              CscanJson(LoadGrid(context, job.id, view.quantity)).dump());
-        });
-      });
-  router.Add("GET", "/api/v1/jobs/{id}/cscan.csv",
-             Doc("The C-scan grid as CSV", "text/csv", false),
-             [&context](Request& request) {
-               const auto job = RequireFinished(context, request);
-               const CscanView view = ParseView(request, false);
-               return Cached(context, request, job, "cscan.csv" + view.suffix,
-                             "text/csv", [&] {
-                               return ToVector(imaging::CscanCsv(
-                                   LoadGrid(context, job.id, view.quantity)));
-                             });
-             });
-  for (const bool glb : {false, true}) {
-    const std::string file = glb ? "cscan3d.glb" : "cscan3d.ply";
-    const std::string media = glb ? "model/gltf-binary" : "application/x-ply";
-    router.Add(
-        "GET", "/api/v1/jobs/{id}/" + file,
-        Doc(glb ? "The scanned surface coloured by the C-scan, glTF 2.0 binary "
-                  "(positions in W, mm; the node scales to metres, +Y up)"
-                : "The scanned surface coloured by the C-scan, binary PLY "
-                  "(positions in W, mm)",
-            media, true),
-        [&context, file, media, glb](Request& request) {
-          const auto job = RequireFinished(context, request);
-          const CscanView view = ParseView(request, true);
-          return Cached(context, request, job, file + view.suffix, media, [&] {
-            const imaging::Cscan grid =
-                LoadGrid(context, job.id, view.quantity);
-            const auto part = JobPart(context, job);
-            const nlohmann::json stored =
-                nlohmann::json::parse(job.request_json);
-            const parts::Surface& surface = part->GetSurface(
-                stored.at("scan").at("surface").get<std::string>());
-            // A row at a time: the response holds the encoding, not also
-            // the mesh.
-            imaging::CscanMeshRows mesh(grid, surface,
-                                        RenderOptions(view, job.id));
-            return glb ? imaging::EncodeGlb(mesh) : imaging::EncodePly(mesh);
-          });
-        });
-  }
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/indications",
-      {.summary = "Indications: signal drops segmented against the sound area, "
-                  "with the -6 dB and the beam-aware sizes",
-       .tag = "results",
-       .responses = {{200, "The indications, largest loss first",
-                      "application/json", IndicationsSchema()},
-                     {404, "No such job, or no C-scan",
-                      "application/problem+json"},
-                     {409, "The job is still running",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const auto job = RequireFinished(context, request);
-        storage::ArtifactRepository artifacts(context.database());
-        if (!artifacts.Stat(job.id, "indications.json"))
-          throw ApiError::NotFound("job '" + job.id + "' has no C-scan");
-        return ArtifactResponse(context, request, job.id, "indications.json");
-      });
 }
 
 }  // namespace utcell::api

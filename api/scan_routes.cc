@@ -10,6 +10,7 @@
 #include "api/artifact_response.h"
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/route_table.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "storage/job_repository.h"
@@ -197,92 +198,99 @@ RouteDoc::Reply NearestAscanOk() {
   return reply;
 }
 
+/// GET /api/v1/jobs/{id}/ascans/{index}
+RouteDoc GetAscanDoc() {
+  return {.summary = "One stored A-scan by its record index",
+          .tag = "results",
+          .responses = {
+              AscanOk(),
+              {404, "No such job or record", "application/problem+json"},
+              {409, "The job is still running", "application/problem+json"}}};
+}
+
+Response GetAscan(ApiContext& context, Request& request) {
+  const std::string& id = request.path_params.at("id");
+  const std::string& text = request.path_params.at("index");
+  std::int64_t index = -1;
+  const auto [end, ec] =
+      std::from_chars(text.data(), text.data() + text.size(), index);
+  if (ec != std::errc() || end != text.data() + text.size() || index < 0)
+    throw ApiError::Unprocessable(
+        "/path/index",
+        "must be a record index (a non-negative integer), got '" + text + "'");
+  FinishedScan scan(context, id);
+  const storage::ScanInfo& info = scan.info();
+  auto a = scan.scans().Get(id, index);
+  if (!a)
+    throw ApiError::NotFound(
+        "job '" + id + "' has " + std::to_string(info.records_stored) +
+        " records (0 to " + std::to_string(info.records_stored - 1) +
+        "); there is no record " + text);
+  return JsonResponse(
+      AscanJson(*a, info, nlohmann::json::parse(info.settings_json)).dump());
+}
+
+/// GET /api/v1/jobs/{id}/ascans
+RouteDoc FindAscanDoc() {
+  return {.summary = "The stored A-scan nearest to a surface position (u, v)",
+          .tag = "results",
+          .query = {{"u_mm", "number", "surface coordinate u (mm)", true, 200},
+                    {"v_mm", "number", "surface coordinate v (mm)", true, 200}},
+          .responses = {
+              NearestAscanOk(),
+              {404,
+               "No such job, no record stored, or none within one "
+               "pitch (the larger of the step and sampling pitch) of "
+               "(u_mm, v_mm); names the query and the nearest record",
+               "application/problem+json"},
+              {409, "The job is still running", "application/problem+json"},
+              {422, "u_mm or v_mm missing or not a number",
+               "application/problem+json"}}};
+}
+
+Response FindAscan(ApiContext& context, Request& request) {
+  const std::string& id = request.path_params.at("id");
+  auto u = QueryNumber(request, "u_mm");
+  auto v = QueryNumber(request, "v_mm");
+  if (!u) throw ApiError::Unprocessable("/query/u_mm", "is required");
+  if (!v) throw ApiError::Unprocessable("/query/v_mm", "is required");
+  FinishedScan scan(context, id);
+  const storage::ScanInfo& info = scan.info();
+  auto a = scan.scans().Nearest(id, *u, *v);
+  if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
+  const nlohmann::json settings = nlohmann::json::parse(info.settings_json);
+  const double distance = std::hypot(a->record.u_mm - *u, a->record.v_mm - *v);
+  const double radius = AnswerRadiusMm(settings);
+  if (radius > 0 && distance > radius) {
+    // Off the scanned area: the edge record would be an A-scan of
+    // somewhere else.
+    throw ApiError::NotFound(
+        "job '" + id + "' has no record within one pitch (" + Short(radius) +
+        " mm) of (u_mm, v_mm) = (" + Short(*u) + ", " + Short(*v) +
+        "): the nearest, record " + std::to_string(a->index) + " at (" +
+        Short(a->record.u_mm) + ", " + Short(a->record.v_mm) + "), is " +
+        Short(distance) + " mm away")
+        .WithMember("u_mm", *u)
+        .WithMember("v_mm", *v)
+        .WithMember("pitch_mm", radius)
+        .WithMember("nearest", {{"index", a->index},
+                                {"u_mm", a->record.u_mm},
+                                {"v_mm", a->record.v_mm},
+                                {"distance_mm", distance}});
+  }
+  nlohmann::json body = AscanJson(*a, info, settings);
+  body["distance_mm"] = distance;
+  return JsonResponse(body.dump());
+}
+
 }  // namespace
 
 void RegisterScanRoutes(Router& router, ApiContext& context) {
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/ascans/{index}",
-      {.summary = "One stored A-scan by its record index",
-       .tag = "results",
-       .responses = {AscanOk(),
-                     {404, "No such job or record", "application/problem+json"},
-                     {409, "The job is still running",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string& id = request.path_params.at("id");
-        const std::string& text = request.path_params.at("index");
-        std::int64_t index = -1;
-        const auto [end, ec] =
-            std::from_chars(text.data(), text.data() + text.size(), index);
-        if (ec != std::errc() || end != text.data() + text.size() || index < 0)
-          throw ApiError::Unprocessable(
-              "/path/index",
-              "must be a record index (a non-negative integer), got '" + text +
-                  "'");
-        FinishedScan scan(context, id);
-        const storage::ScanInfo& info = scan.info();
-        auto a = scan.scans().Get(id, index);
-        if (!a)
-          throw ApiError::NotFound(
-              "job '" + id + "' has " + std::to_string(info.records_stored) +
-              " records (0 to " + std::to_string(info.records_stored - 1) +
-              "); there is no record " + text);
-        return JsonResponse(
-            AscanJson(*a, info, nlohmann::json::parse(info.settings_json))
-                .dump());
-      });
-
-  router.Add(
-      "GET", "/api/v1/jobs/{id}/ascans",
-      {.summary = "The stored A-scan nearest to a surface position (u, v)",
-       .tag = "results",
-       .query = {{"u_mm", "number", "surface coordinate u (mm)", true, 200},
-                 {"v_mm", "number", "surface coordinate v (mm)", true, 200}},
-       .responses = {NearestAscanOk(),
-                     {404,
-                      "No such job, no record stored, or none within one "
-                      "pitch (the larger of the step and sampling pitch) of "
-                      "(u_mm, v_mm); names the query and the nearest record",
-                      "application/problem+json"},
-                     {409, "The job is still running",
-                      "application/problem+json"},
-                     {422, "u_mm or v_mm missing or not a number",
-                      "application/problem+json"}}},
-      [&context](Request& request) {
-        const std::string& id = request.path_params.at("id");
-        auto u = QueryNumber(request, "u_mm");
-        auto v = QueryNumber(request, "v_mm");
-        if (!u) throw ApiError::Unprocessable("/query/u_mm", "is required");
-        if (!v) throw ApiError::Unprocessable("/query/v_mm", "is required");
-        FinishedScan scan(context, id);
-        const storage::ScanInfo& info = scan.info();
-        auto a = scan.scans().Nearest(id, *u, *v);
-        if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
-        const nlohmann::json settings =
-            nlohmann::json::parse(info.settings_json);
-        const double distance =
-            std::hypot(a->record.u_mm - *u, a->record.v_mm - *v);
-        const double radius = AnswerRadiusMm(settings);
-        if (radius > 0 && distance > radius) {
-          // Off the scanned area: the edge record would be an A-scan of
-          // somewhere else.
-          throw ApiError::NotFound(
-              "job '" + id + "' has no record within one pitch (" +
-              Short(radius) + " mm) of (u_mm, v_mm) = (" + Short(*u) + ", " +
-              Short(*v) + "): the nearest, record " + std::to_string(a->index) +
-              " at (" + Short(a->record.u_mm) + ", " + Short(a->record.v_mm) +
-              "), is " + Short(distance) + " mm away")
-              .WithMember("u_mm", *u)
-              .WithMember("v_mm", *v)
-              .WithMember("pitch_mm", radius)
-              .WithMember("nearest", {{"index", a->index},
-                                      {"u_mm", a->record.u_mm},
-                                      {"v_mm", a->record.v_mm},
-                                      {"distance_mm", distance}});
-        }
-        nlohmann::json body = AscanJson(*a, info, settings);
-        body["distance_mm"] = distance;
-        return JsonResponse(body.dump());
+  AddRoutes(
+      router, context,
+      {
+          {"GET", "/api/v1/jobs/{id}/ascans/{index}", GetAscanDoc(), GetAscan},
+          {"GET", "/api/v1/jobs/{id}/ascans", FindAscanDoc(), FindAscan},
       });
 }
 
