@@ -11,6 +11,7 @@
 
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/route_table.h"
 #include "api/validate.h"
 #include "engine/imaging/beam_image.h"
 #include "engine/imaging/plot.h"
@@ -310,66 +311,88 @@ bool IfNoneMatchMatches(std::string_view header, std::string_view etag) {
   return false;
 }
 
-void RegisterProbeRoutes(Router& router, ApiContext& /*context*/) {
-  using schema::Number;
-  router.Add(
-      "GET", "/api/v1/probes/beam",
-      {.summary = "Near field, optimal water path and on-axis pressure of an "
-                  "unfocused circular probe",
-       .tag = "probes",
-       .query = BeamQueryParams(false),
-       .responses =
-           {{200, "The beam figures; pressures are |p| / (rho c v0)",
-             "application/json",
-             schema::Object(
-                 {{"near_field_mm", Number("Near-field length N", "mm")},
-                  {"last_maximum_mm",
-                   Number("Distance of the last on-axis maximum", "mm")},
-                  {"peak_mm", Number("Distance of the on-axis peak", "mm")},
-                  {"wavelength_mm", Number("Wavelength in the medium", "mm")},
-                  {"rayleigh_distance_mm", Number("Rayleigh distance", "mm")},
-                  {"tolerance_db",
-                   Number("Drop that bounds the optimal water path", "dB")},
-                  {"beam_diameter_6db_mm",
-                   schema::Nullable(Number(
-                       "-6 dB beam diameter at the peak; null where the beam "
-                       "has none",
-                       "mm"))},
-                  {"pressure_normalisation",
-                   schema::String("How the pressures are normalised")},
-                  {"optimal_water_path_mm",
-                   schema::Vector(2, "[lo, hi] optimal water path", "mm")},
-                  {"on_axis",
-                   schema::Array(schema::Object(
-                       {{"z_mm", Number("Distance from the probe", "mm")},
-                        {"pressure",
-                         Number("|p| / (rho c v0), exact piston solution")},
-                        {"pressure_mgb", Number("|p| / (rho c v0), "
-                                                "multi-Gaussian beam model")}},
-                       {"z_mm", "pressure"}))}},
-                 {"near_field_mm", "last_maximum_mm", "optimal_water_path_mm",
-                  "on_axis"})},
-            {422,
-             "A query parameter is missing, not a number, out of range, "
-             "or names an unknown medium",
-             "application/problem+json"}}},
-      [](Request& request) { return UnderQuery(request, BeamResponse); });
+namespace {
 
-  router.Add(
-      "GET", "/api/v1/probes/beam.png",
-      {.summary = "Picture of the probe's sound field |p| in the x–z plane "
-                  "(seed 000 Fig. 12)",
-       .tag = "probes",
-       .query = BeamQueryParams(true),
-       .responses = {{200,
-                      "PNG; cacheable for a day, with an ETag that depends "
-                      "only on the query",
-                      "image/png",
-                      {{"type", "string"}, {"contentMediaType", "image/png"}}},
-                     {304, "Not modified (If-None-Match matched the ETag)", ""},
-                     {422, "A query parameter is invalid",
-                      "application/problem+json"}}},
-      [](Request& request) { return UnderQuery(request, BeamPngResponse); });
+/// GET /api/v1/probes/beam
+RouteDoc GetBeamDoc() {
+  using schema::Number;
+  return {
+      .summary =
+          "Near field, optimal water path and on-axis pressure of an "
+          "unfocused circular probe",
+      .tag = "probes",
+      .query = BeamQueryParams(false),
+      .responses = {
+          {200, "The beam figures; pressures are |p| / (rho c v0)",
+           "application/json",
+           schema::Object(
+               {{"near_field_mm", Number("Near-field length N", "mm")},
+                {"last_maximum_mm",
+                 Number("Distance of the last on-axis maximum", "mm")},
+                {"peak_mm", Number("Distance of the on-axis peak", "mm")},
+                {"wavelength_mm", Number("Wavelength in the medium", "mm")},
+                {"rayleigh_distance_mm", Number("Rayleigh distance", "mm")},
+                {"tolerance_db",
+                 Number("Drop that bounds the optimal water path", "dB")},
+                {"beam_diameter_6db_mm",
+                 schema::Nullable(Number(
+                     "-6 dB beam diameter at the peak; null where the beam "
+                     "has none",
+                     "mm"))},
+                {"pressure_normalisation",
+                 schema::String("How the pressures are normalised")},
+                {"optimal_water_path_mm",
+                 schema::Vector(2, "[lo, hi] optimal water path", "mm")},
+                {"on_axis",
+                 schema::Array(schema::Object(
+                     {{"z_mm", Number("Distance from the probe", "mm")},
+                      {"pressure",
+                       Number("|p| / (rho c v0), exact piston solution")},
+                      {"pressure_mgb", Number("|p| / (rho c v0), "
+                                              "multi-Gaussian beam model")}},
+                     {"z_mm", "pressure"}))}},
+               {"near_field_mm", "last_maximum_mm", "optimal_water_path_mm",
+                "on_axis"})},
+          {422,
+           "A query parameter is missing, not a number, out of range, "
+           "or names an unknown medium",
+           "application/problem+json"}}};
+}
+
+Response GetBeam(ApiContext&, Request& request) {
+  return UnderQuery(request, BeamResponse);
+}
+
+/// GET /api/v1/probes/beam.png
+RouteDoc GetBeamPngDoc() {
+  return {
+      .summary =
+          "Picture of the probe's sound field |p| in the x–z plane "
+          "(seed 000 Fig. 12)",
+      .tag = "probes",
+      .query = BeamQueryParams(true),
+      .responses = {
+          {200,
+           "PNG; cacheable for a day, with an ETag that depends "
+           "only on the query",
+           "image/png",
+           {{"type", "string"}, {"contentMediaType", "image/png"}}},
+          {304, "Not modified (If-None-Match matched the ETag)", ""},
+          {422, "A query parameter is invalid", "application/problem+json"}}};
+}
+
+Response GetBeamPng(ApiContext&, Request& request) {
+  return UnderQuery(request, BeamPngResponse);
+}
+
+}  // namespace
+
+void RegisterProbeRoutes(Router& router, ApiContext& context) {
+  AddRoutes(router, context,
+            {
+                {"GET", "/api/v1/probes/beam", GetBeamDoc(), GetBeam},
+                {"GET", "/api/v1/probes/beam.png", GetBeamPngDoc(), GetBeamPng},
+            });
 }
 
 }  // namespace utcell::api

@@ -10,6 +10,7 @@
 
 #include "api/openapi.h"
 #include "api/problem.h"
+#include "api/route_table.h"
 #include "api/validate.h"
 #include "engine/geometry/errors.h"
 #include "engine/welds/trajectory.h"
@@ -534,46 +535,58 @@ nlohmann::json WeldPlanJson(const welds::WeldPlan& plan,
             {"limits", std::move(limits)}}}};
 }
 
+namespace {
+
+/// POST /api/v1/welds/plan
+RouteDoc PlanWeldDoc() {
+  return {.summary =
+              "Plan a pipe-weld inspection path for the RRPR manipulator "
+              "(seed 001)",
+          .tag = "welds",
+          .request = {{"application/json", RequestSchema()}},
+          .request_examples = {{"application/json",
+                                {{"weld",
+                                  {{"type", "pipe_circumferential_weld"},
+                                   {"radius_mm", 100},
+                                   {"z_mm", 0}}},
+                                 {"motion",
+                                  {{"type", "simple"},
+                                   {"resolution_mm", 20},
+                                   {"speed_mm_per_s", 20}}},
+                                 {"reparametrization", "exact"}}}},
+          .responses = {
+              {200,
+               "Points, joints per point, sweep starts, arc-length errors and "
+               "singularity distances",
+               "application/json", ResponseSchema()},
+              {400, "Malformed JSON", "application/problem+json"},
+              {415, "Not JSON", "application/problem+json"},
+              {422,
+               "Invalid fields (with pointers), too many points (with the "
+               "estimate), or a path the manipulator cannot follow (pointer "
+               "/weld with point_index and reason)",
+               "application/problem+json"}}};
+}
+
+Response PlanWeld(ApiContext& context, Request& request) {
+  const nlohmann::json body = ParseJsonBody(request);
+  const welds::WeldPlanRequest plan_request =
+      ParseWeldPlanRequest(body, context.limits.max_trajectory_points);
+  try {
+    const welds::WeldPlan plan = welds::PlanWeld(plan_request);
+    return Response::Json(200, WeldPlanJson(plan, plan_request));
+  } catch (...) {
+    RethrowAsProblem(plan_request);
+  }
+}
+
+}  // namespace
+
 void RegisterWeldRoutes(Router& router, ApiContext& context) {
-  router.Add(
-      "POST", "/api/v1/welds/plan",
-      {.summary = "Plan a pipe-weld inspection path for the RRPR manipulator "
-                  "(seed 001)",
-       .tag = "welds",
-       .request = {{"application/json", RequestSchema()}},
-       .request_examples = {{"application/json",
-                             {{"weld",
-                               {{"type", "pipe_circumferential_weld"},
-                                {"radius_mm", 100},
-                                {"z_mm", 0}}},
-                              {"motion",
-                               {{"type", "simple"},
-                                {"resolution_mm", 20},
-                                {"speed_mm_per_s", 20}}},
-                              {"reparametrization", "exact"}}}},
-       .responses =
-           {{200,
-             "Points, joints per point, sweep starts, arc-length errors and "
-             "singularity distances",
-             "application/json", ResponseSchema()},
-            {400, "Malformed JSON", "application/problem+json"},
-            {415, "Not JSON", "application/problem+json"},
-            {422,
-             "Invalid fields (with pointers), too many points (with the "
-             "estimate), or a path the manipulator cannot follow (pointer "
-             "/weld with point_index and reason)",
-             "application/problem+json"}}},
-      [&context](Request& request) {
-        const nlohmann::json body = ParseJsonBody(request);
-        const welds::WeldPlanRequest plan_request =
-            ParseWeldPlanRequest(body, context.limits.max_trajectory_points);
-        try {
-          const welds::WeldPlan plan = welds::PlanWeld(plan_request);
-          return Response::Json(200, WeldPlanJson(plan, plan_request));
-        } catch (...) {
-          RethrowAsProblem(plan_request);
-        }
-      });
+  AddRoutes(router, context,
+            {
+                {"POST", "/api/v1/welds/plan", PlanWeldDoc(), PlanWeld},
+            });
 }
 
 }  // namespace utcell::api
