@@ -1,5 +1,7 @@
 // The job queue over HTTP: submit, list, status, events (SSE), cancel, delete
 // and artifacts.
+#include "api/jobs_routes.h"
+
 #include <algorithm>
 #include <filesystem>
 
@@ -8,7 +10,6 @@
 #include "api/openapi.h"
 #include "api/pagination.h"
 #include "api/route_table.h"
-#include "api/routes.h"
 #include "api/validate.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"

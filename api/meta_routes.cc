@@ -1,11 +1,12 @@
 // GET /healthz, GET /metrics, GET /api/v1/openapi.json.
+#include "api/meta_routes.h"
+
 #include <memory>
 #include <mutex>
 #include <string>
 
 #include "api/openapi.h"
 #include "api/route_table.h"
-#include "api/routes.h"
 #include "storage/database.h"
 
 namespace utcell::api {

@@ -2,6 +2,8 @@
 
 #include "api/cscan_routes.h"
 #include "api/geometry_routes.h"
+#include "api/jobs_routes.h"
+#include "api/meta_routes.h"
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
 #include "api/result_routes.h"

@@ -1,0 +1,12 @@
+#pragma once
+
+#include "api/context.h"
+#include "api/router.h"
+
+namespace utcell::api {
+
+/// GET /healthz (public), GET /metrics and GET /api/v1/openapi.json (the
+/// document of the router these routes are added to).
+void RegisterMetaRoutes(Router& router, ApiContext& context);
+
+}  // namespace utcell::api
