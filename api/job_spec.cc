@@ -297,123 +297,145 @@ const SpecCodec<ImagingSpec>& ImagingCodec() {
   return *codec;
 }
 
+// emulation.clock: fast or realtime.
+void AddEmulationClock(SpecCodec<EmulationSpec>& c) {
+  SpecCodec<EmulationSpec>::Member clock;
+  clock.name = "clock";
+  clock.schema = {{"type", "string"},
+                  {"enum", {"fast", "realtime"}},
+                  {"description",
+                   "fast: as fast as the machine computes; realtime: the "
+                   "cell's own time"}};
+  clock.decode = [](Validator& v, const std::string& p, EmulationSpec& out) {
+    if (auto s = v.Enum(p, {"fast", "realtime"}))
+      out.options.clock =
+          *s == "realtime" ? hw::ClockKind::kRealtime : hw::ClockKind::kFast;
+  };
+  clock.encode = [](const EmulationSpec& e) {
+    return nlohmann::json(
+        e.options.clock == hw::ClockKind::kRealtime ? "realtime" : "fast");
+  };
+  c.Custom(std::move(clock));
+}
+
+// emulation.seed: of the random faults and noise.
+void AddEmulationSeed(SpecCodec<EmulationSpec>& c) {
+  SpecCodec<EmulationSpec>::Member seed;
+  seed.name = "seed";
+  const NumberRule seed_rule{
+      .min = 0, .max = 9007199254740991.0, .integer = true};
+  seed.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      seed_rule, "", "Seed of the emulation's random faults and noise", 1);
+  seed.decode = [seed_rule](Validator& v, const std::string& p,
+                            EmulationSpec& out) {
+    if (v.Number(p, seed_rule))
+      out.options.seed = v.Find(p, true)->get<std::uint64_t>();
+  };
+  seed.encode = [](const EmulationSpec& e) {
+    return nlohmann::json(e.options.seed);
+  };
+  c.Custom(std::move(seed));
+}
+
+// The doubles of hw::EmulationOptions, each a member of the same name.
+void AddEmulationDoubles(SpecCodec<EmulationSpec>& c) {
+  using Options = hw::EmulationOptions;
+  struct Double {
+    const char* name;
+    double Options::*field;
+    NumberRule rule;
+    const char* unit;
+    const char* doc;
+  };
+  const Double doubles[] = {{"sync_offset_ms",
+                             &Options::sync_offset_ms,
+                             {.min = 0, .max = 1000},
+                             "ms",
+                             "The slave controller behind the master"},
+                            {"sync_jitter_ms",
+                             &Options::sync_jitter_ms,
+                             {.min = 0, .max = 100},
+                             "ms",
+                             "Standard deviation of a further per-cycle lag"},
+                            {"position_noise_mm",
+                             &Options::position_noise_mm,
+                             {.min = 0, .max = 10},
+                             "mm",
+                             "Encoder position noise"},
+                            {"missed_trigger_rate",
+                             &Options::missed_trigger_rate,
+                             {.min = 0, .max = 1},
+                             "",
+                             "Fraction of triggers the board misses"},
+                            {"gain_drift_db",
+                             &Options::gain_drift_db,
+                             {.min = -40, .max = 40},
+                             "dB",
+                             "Gain drift over the whole scan"}};
+  for (const Double& d : doubles) {
+    SpecCodec<EmulationSpec>::Member m;
+    m.name = d.name;
+    m.schema = SpecCodec<EmulationSpec>::NumberSchema(d.rule, d.unit, d.doc, 0);
+    m.decode = [field = d.field, rule = d.rule](
+                   Validator& v, const std::string& p, EmulationSpec& out) {
+      if (auto x = v.Number(p, rule)) out.options.*field = *x;
+    };
+    m.encode = [field = d.field](const EmulationSpec& e) {
+      return nlohmann::json(e.options.*field);
+    };
+    c.Custom(std::move(m));
+  }
+}
+
+// emulation.controller_stop_at_point: a controller fault.
+void AddEmulationStop(SpecCodec<EmulationSpec>& c) {
+  SpecCodec<EmulationSpec>::Member stop;
+  stop.name = "controller_stop_at_point";
+  const NumberRule stop_rule{.min = 0, .max = 2147483647.0, .integer = true};
+  stop.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      stop_rule, "",
+      "The master controller stops (a fault) on reaching this plan point", 100);
+  stop.decode = [stop_rule](Validator& v, const std::string& p,
+                            EmulationSpec& out) {
+    if (auto x = v.Number(p, stop_rule))
+      out.options.controller_stop_at_point = static_cast<int>(*x);
+  };
+  stop.encode = [](const EmulationSpec& e) {
+    return e.options.controller_stop_at_point
+               ? nlohmann::json(*e.options.controller_stop_at_point)
+               : nlohmann::json();
+  };
+  c.Custom(std::move(stop));
+}
+
+// emulation.noise_db: electronic noise.
+void AddEmulationNoise(SpecCodec<EmulationSpec>& c) {
+  SpecCodec<EmulationSpec>::Member noise;
+  noise.name = "noise_db";
+  const NumberRule noise_rule{.min = -120, .max = 0};
+  noise.schema = SpecCodec<EmulationSpec>::NumberSchema(
+      noise_rule, "dB",
+      "Electronic noise relative to full scale; left out, 1 count rms", -80);
+  noise.decode = [noise_rule](Validator& v, const std::string& p,
+                              EmulationSpec& out) {
+    if (auto x = v.Number(p, noise_rule)) out.options.noise_db = *x;
+  };
+  noise.encode = [](const EmulationSpec& e) {
+    return e.options.noise_db ? nlohmann::json(*e.options.noise_db)
+                              : nlohmann::json();
+  };
+  c.Custom(std::move(noise));
+}
+
 const SpecCodec<EmulationSpec>& EmulationCodec() {
   static const auto* codec = [] {
-    using Options = hw::EmulationOptions;
     auto* c = new SpecCodec<EmulationSpec>(
         "The emulated cell: clock, seed and the faults it injects");
-    SpecCodec<EmulationSpec>::Member clock;
-    clock.name = "clock";
-    clock.schema = {{"type", "string"},
-                    {"enum", {"fast", "realtime"}},
-                    {"description",
-                     "fast: as fast as the machine computes; realtime: the "
-                     "cell's own time"}};
-    clock.decode = [](Validator& v, const std::string& p, EmulationSpec& out) {
-      if (auto s = v.Enum(p, {"fast", "realtime"}))
-        out.options.clock =
-            *s == "realtime" ? hw::ClockKind::kRealtime : hw::ClockKind::kFast;
-    };
-    clock.encode = [](const EmulationSpec& e) {
-      return nlohmann::json(
-          e.options.clock == hw::ClockKind::kRealtime ? "realtime" : "fast");
-    };
-    c->Custom(std::move(clock));
-    SpecCodec<EmulationSpec>::Member seed;
-    seed.name = "seed";
-    const NumberRule seed_rule{
-        .min = 0, .max = 9007199254740991.0, .integer = true};
-    seed.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        seed_rule, "", "Seed of the emulation's random faults and noise", 1);
-    seed.decode = [seed_rule](Validator& v, const std::string& p,
-                              EmulationSpec& out) {
-      if (v.Number(p, seed_rule))
-        out.options.seed = v.Find(p, true)->get<std::uint64_t>();
-    };
-    seed.encode = [](const EmulationSpec& e) {
-      return nlohmann::json(e.options.seed);
-    };
-    c->Custom(std::move(seed));
-    // The doubles of the options, each a member of the same name.
-    struct Double {
-      const char* name;
-      double Options::*field;
-      NumberRule rule;
-      const char* unit;
-      const char* doc;
-    };
-    const Double doubles[] = {{"sync_offset_ms",
-                               &Options::sync_offset_ms,
-                               {.min = 0, .max = 1000},
-                               "ms",
-                               "The slave controller behind the master"},
-                              {"sync_jitter_ms",
-                               &Options::sync_jitter_ms,
-                               {.min = 0, .max = 100},
-                               "ms",
-                               "Standard deviation of a further per-cycle lag"},
-                              {"position_noise_mm",
-                               &Options::position_noise_mm,
-                               {.min = 0, .max = 10},
-                               "mm",
-                               "Encoder position noise"},
-                              {"missed_trigger_rate",
-                               &Options::missed_trigger_rate,
-                               {.min = 0, .max = 1},
-                               "",
-                               "Fraction of triggers the board misses"},
-                              {"gain_drift_db",
-                               &Options::gain_drift_db,
-                               {.min = -40, .max = 40},
-                               "dB",
-                               "Gain drift over the whole scan"}};
-    for (const Double& d : doubles) {
-      SpecCodec<EmulationSpec>::Member m;
-      m.name = d.name;
-      m.schema =
-          SpecCodec<EmulationSpec>::NumberSchema(d.rule, d.unit, d.doc, 0);
-      m.decode = [field = d.field, rule = d.rule](
-                     Validator& v, const std::string& p, EmulationSpec& out) {
-        if (auto x = v.Number(p, rule)) out.options.*field = *x;
-      };
-      m.encode = [field = d.field](const EmulationSpec& e) {
-        return nlohmann::json(e.options.*field);
-      };
-      c->Custom(std::move(m));
-    }
-    SpecCodec<EmulationSpec>::Member stop;
-    stop.name = "controller_stop_at_point";
-    const NumberRule stop_rule{.min = 0, .max = 2147483647.0, .integer = true};
-    stop.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        stop_rule, "",
-        "The master controller stops (a fault) on reaching this plan point",
-        100);
-    stop.decode = [stop_rule](Validator& v, const std::string& p,
-                              EmulationSpec& out) {
-      if (auto x = v.Number(p, stop_rule))
-        out.options.controller_stop_at_point = static_cast<int>(*x);
-    };
-    stop.encode = [](const EmulationSpec& e) {
-      return e.options.controller_stop_at_point
-                 ? nlohmann::json(*e.options.controller_stop_at_point)
-                 : nlohmann::json();
-    };
-    c->Custom(std::move(stop));
-    SpecCodec<EmulationSpec>::Member noise;
-    noise.name = "noise_db";
-    const NumberRule noise_rule{.min = -120, .max = 0};
-    noise.schema = SpecCodec<EmulationSpec>::NumberSchema(
-        noise_rule, "dB",
-        "Electronic noise relative to full scale; left out, 1 count rms", -80);
-    noise.decode = [noise_rule](Validator& v, const std::string& p,
-                                EmulationSpec& out) {
-      if (auto x = v.Number(p, noise_rule)) out.options.noise_db = *x;
-    };
-    noise.encode = [](const EmulationSpec& e) {
-      return e.options.noise_db ? nlohmann::json(*e.options.noise_db)
-                                : nlohmann::json();
-    };
-    c->Custom(std::move(noise));
+    AddEmulationClock(*c);
+    AddEmulationSeed(*c);
+    AddEmulationDoubles(*c);
+    AddEmulationStop(*c);
+    AddEmulationNoise(*c);
     return c;
   }();
   return *codec;
