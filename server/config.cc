@@ -68,11 +68,19 @@ bool ParseNumber(const std::string& s, T& out, T min, T max) {
 }
 }  // namespace
 
-std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
-                                       std::string& error, bool& help) {
-  Config c;
-  help = false;
-  using Setter = std::function<bool(const std::string&)>;
+namespace {
+
+using Setter = std::function<bool(const std::string&)>;
+
+// Every option of the command line: those that take a value, each with the
+// setter that checks and stores it in the Config, and the flags.
+struct OptionTable {
+  std::map<std::string, Setter> with_value;
+  std::map<std::string, bool*> flags;
+};
+
+// The options that set `c`'s members; `c` must outlive the table.
+OptionTable Options(Config& c) {
   auto ms = [](std::chrono::milliseconds& field) {
     return Setter([&field](const std::string& v) {
       long long n = 0;
@@ -91,7 +99,8 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
       return ParseNumber<int>(v, field, min, max);
     });
   };
-  std::map<std::string, Setter> with_value = {
+  OptionTable t;
+  t.with_value = {
       {"--bind",
        [&](const std::string& v) {
          c.bind = v;
@@ -142,11 +151,23 @@ std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
          return v == "none" || v == "zstd" || v == "bitpack";
        }},
   };
-  std::map<std::string, bool*> flags = {
+  t.flags = {
       {"--auth-reads", &c.auth_reads},
       {"--allow-insecure-bind", &c.allow_insecure_bind},
       {"--diagnostics", &c.diagnostics},
   };
+  return t;
+}
+
+}  // namespace
+
+std::optional<Config> ParseCommandLine(int argc, const char* const* argv,
+                                       std::string& error, bool& help) {
+  Config c;
+  help = false;
+  const OptionTable options = Options(c);
+  const auto& with_value = options.with_value;
+  const auto& flags = options.flags;
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
     std::string value;
