@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -331,9 +332,11 @@ void PlannedSurfacePosition(std::span<const SurfaceWaypoint> track,
   *v_mm = p.v_mm;
 }
 
-AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
-                                 Clock& clock, RecordSink& sink,
-                                 const AcquisitionOptions& options) {
+namespace {
+
+// Throws InvalidArgument naming what is missing or out of range.
+void CheckAcquisitionInputs(const CellDevices& d, const ScanJob& job,
+                            const AcquisitionOptions& options) {
   if (!d.master || !d.slave || !d.board || !d.pulser || !d.digitizer)
     throw InvalidArgument("devices", "every device of the cell is needed");
   if (!job.motion || (!job.programs && !job.window))
@@ -353,11 +356,14 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     throw InvalidArgument("workers", "workers must lie in [0, 64]");
   if (!(options.sink_idle_s > 0.0 && options.sink_idle_s <= 60.0))
     throw InvalidArgument("sink_idle_s", "sink_idle_s must lie in (0, 60] s");
+}
 
+// Configures the devices for the job and loads both programs; returns the
+// samples of a record.
+std::size_t ConfigureDevices(const CellDevices& d, const ScanJob& job) {
   d.board->Configure(job.board);
   d.pulser->Configure(job.pulser);
   d.digitizer->Configure(job.digitizer);
-  const auto n = static_cast<std::size_t>(d.digitizer->record_samples());
   if (job.window) {
     d.master->Load(job.window, ProgramArm::kMaster);
     d.slave->Load(job.window, ProgramArm::kSlave);
@@ -365,199 +371,289 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     d.master->Load(job.programs->master);
     d.slave->Load(job.programs->slave);
   }
+  return static_cast<std::size_t>(d.digitizer->record_samples());
+}
 
+// What the sink thread counted, read after it has been joined.
+struct SinkTotals {
+  std::uint64_t consumed = 0, saturated = 0, no_signal = 0;
+  double cpu_s = 0.0;
+};
+
+// The sink thread: the completed chunks in order into the sink, which is
+// told when none came for `idle_s`; what it throws fails the scan, in chunk
+// order.
+void DrainChunks(ChunkPipe& pipe, RecordSink& sink, std::size_t n,
+                 double idle_s, SinkTotals* totals) {
+  const double cpu0 = ThreadCpuS();
+  const auto call_sink = [&](const auto& call) {
+    try {
+      call();
+    } catch (const std::exception& e) {
+      pipe.Fail(std::string("record sink: ") + e.what());
+    } catch (...) {
+      pipe.Fail("record sink: unknown error");
+    }
+  };
+  for (;;) {
+    bool idle = false;
+    Chunk* c = pipe.PopNextDone(idle_s, &idle);
+    if (idle) {
+      call_sink([&] { sink.Idle(); });
+      continue;
+    }
+    if (c == nullptr) break;
+    if (!c->sink_error.empty()) {
+      pipe.Fail("record sink: " + c->sink_error);
+    } else {
+      if (c->count > 0) {
+        call_sink([&] {
+          sink.ConsumePrepared(
+              std::span<const Record>(c->records.data(), c->count),
+              std::span<const std::int16_t>(c->samples.data(), c->count * n),
+              c->prepared.get());
+          totals->consumed += c->count;
+          totals->saturated += c->saturated;
+          totals->no_signal += c->no_signal;
+        });
+      }
+      if (c->device_error) pipe.Fail("device error", c->device_error);
+    }
+    pipe.Release(c);
+  }
+  totals->cpu_s = ThreadCpuS() - cpu0;
+}
+
+// The worker threads: each completes the filled chunks it takes (poses and
+// A-scans, the sink's Prepare) and hands them on. Join after closing the
+// pipe; a constructor that cannot start them all closes it and joins those
+// it started.
+class Workers {
+ public:
+  Workers(std::size_t count, ChunkPipe& pipe, const ScanJob& job,
+          Digitizer& digitizer, RecordSink& sink, std::size_t n)
+      : cpu_s_(count, 0.0), wait_s_(count, 0.0) {
+    try {
+      pool_.reserve(count);
+      for (std::size_t w = 0; w < count; ++w) {
+        pool_.emplace_back([&, w, n] {
+          const double cpu0 = ThreadCpuS();
+          while (Chunk* c = pipe.PopFilled(&wait_s_[w])) {
+            CompleteChunk(job, digitizer, sink, n, *c);
+            pipe.PushDone(c);
+          }
+          cpu_s_[w] = ThreadCpuS() - cpu0;
+        });
+      }
+    } catch (...) {
+      // No thread may be left joinable (~thread would call
+      // std::terminate): the ones started see the pipe closed and end.
+      pipe.Close();
+      Join();
+      throw;
+    }
+  }
+  void Join() {
+    for (std::thread& worker : pool_) worker.join();
+    pool_.clear();
+  }
+  double cpu_s() const { return Sum(cpu_s_); }
+  double wait_s() const { return Sum(wait_s_); }
+
+ private:
+  static double Sum(const std::vector<double>& v) {
+    double s = 0.0;
+    for (double x : v) s += x;
+    return s;
+  }
+  std::vector<double> cpu_s_, wait_s_;
+  std::vector<std::thread> pool_;
+};
+
+// The loop thread's state between slices of cell time.
+struct Loop {
+  const CellDevices& d;
+  const ScanJob& job;
+  const AcquisitionOptions& options;
+  ChunkPipe& pipe;
+  Clock& clock;
+  AcquisitionResult& result;
+  Chunk* chunk = nullptr;  // being filled
+  double t = 0.0;          // cell time
+  bool pacing = false;     // the clock paces the loop (past the resume point)
+  double pace_origin = 0.0;
+
+  void StopAll(double at) const {
+    d.master->Stop(at);
+    d.slave->Stop(at);
+  }
+
+  // Takes trigger `e` into the chunk being filled; false when no chunk
+  // buffer can be had (the sink failed).
+  bool Take(const TriggerEvent& e, double t_next) {
+    ++result.triggers;
+    const bool fired = e.pulse_delivered && d.pulser->Fire(e.time_s);
+    if (e.sequence < options.start_record) return true;
+    if (!pacing) {
+      pacing = true;
+      pace_origin = clock.NowS() - t_next;
+    }
+    if (chunk == nullptr) {
+      chunk = pipe.AcquireFree();
+      if (chunk == nullptr) return false;
+    }
+    Record& r = chunk->records[chunk->count] = RecordOf(e, fired);
+    // The planned (u, v) here, where the master's position is fresh: a
+    // streamed program has dropped its waypoints by the time a worker gets
+    // the chunk.
+    int planned_line = -1;
+    if (job.window) {
+      job.window->SurfaceAt(r.master_position, &planned_line, &r.u_mm, &r.v_mm);
+    } else {
+      PlannedSurfacePosition(job.track, r.master_position, &planned_line,
+                             &r.u_mm, &r.v_mm);
+    }
+    result.merged_increments += static_cast<std::uint64_t>(r.merged_increments);
+    if (r.flags & kRecordMissedTrigger) ++result.missed_triggers;
+    if (r.flags & kRecordPrfLimited) ++result.prf_limited;
+    ++chunk->count;
+    if (chunk->count == options.chunk_records) {
+      pipe.PushFilled(chunk);
+      chunk = nullptr;
+    }
+    return true;
+  }
+
+  // After a slice: whether the scan has ended (a fault, both controllers
+  // done, past the cell-time limit), with result.completed / error set.
+  bool Ended() {
+    const ControllerStatus sm = d.master->Status(t);
+    const ControllerStatus ss = d.slave->Status(t);
+    if (sm.state == ControllerState::kFaulted ||
+        ss.state == ControllerState::kFaulted) {
+      const ControllerStatus& f =
+          sm.state == ControllerState::kFaulted ? sm : ss;
+      StopAll(t);
+      std::ostringstream msg;
+      msg << f.fault << " at t = " << f.fault_time_s << " s";
+      result.error = msg.str();
+      return true;
+    }
+    if (Final(sm.state) && Final(ss.state)) {
+      result.completed = sm.state == ControllerState::kFinished &&
+                         ss.state == ControllerState::kFinished;
+      if (!result.completed) result.error = "a controller was stopped";
+      return true;
+    }
+    if (t > options.max_cell_time_s) {
+      StopAll(t);
+      result.error = "the scan exceeded max_cell_time_s";
+      return true;
+    }
+    return false;
+  }
+
+  // Arms the board, starts both controllers at t = 0 (the common start) and
+  // runs slice after slice until the scan ends, is cancelled or the sink
+  // fails.
+  void Run() {
+    std::vector<TriggerEvent> events;
+    d.board->Arm(0.0);
+    d.master->Start(0.0);
+    d.slave->Start(0.0);
+    pace_origin = clock.NowS();
+    for (;;) {
+      if (options.cancel && options.cancel->load()) {
+        StopAll(t);
+        result.cancelled = true;
+        result.error = "cancelled";
+        return;
+      }
+      const double t_next = t + options.slice_s;
+      if (pacing) clock.SleepUntilS(pace_origin + t_next);
+      events.clear();
+      d.board->Poll(t_next, &events);
+      bool sink_failed = false;
+      for (const TriggerEvent& e : events) {
+        if (!Take(e, t_next)) {
+          sink_failed = true;
+          break;
+        }
+      }
+      t = t_next;
+      if (sink_failed || pipe.failed()) {
+        StopAll(t);
+        return;
+      }
+      if (Ended()) return;
+      d.master->ReleaseBefore(t);
+      d.slave->ReleaseBefore(t);
+    }
+  }
+
+  // Hands the chunk being filled on (or back, when empty).
+  void FlushChunk() {
+    if (chunk == nullptr) return;
+    if (chunk->count > 0) {
+      pipe.PushFilled(chunk);
+    } else {
+      pipe.Release(chunk);
+    }
+    chunk = nullptr;
+  }
+};
+
+}  // namespace
+
+AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
+                                 Clock& clock, RecordSink& sink,
+                                 const AcquisitionOptions& options) {
+  CheckAcquisitionInputs(d, job, options);
+  const std::size_t n = ConfigureDevices(d, job);
   AcquisitionResult result;
   result.samples_per_record = static_cast<int>(n);
   const std::size_t workers =
       AcquisitionWorkers(options, d.digitizer->concurrent_acquire());
   result.workers = workers;
   ChunkPipe pipe(MaxChunkBuffers(options, workers), options.chunk_records, n);
-  // Written by the sink thread / the workers, read after the joins.
-  std::uint64_t consumed = 0, saturated = 0, no_signal = 0;
-  double sink_cpu_s = 0.0;
-  std::vector<double> worker_cpu_s(workers, 0.0), worker_wait_s(workers, 0.0);
   const double wall_start_s = SteadyS();
   const double loop_cpu_start_s = ThreadCpuS();
-  std::thread consumer([&] {
-    const double cpu0 = ThreadCpuS();
-    // What the sink throws fails the scan, in chunk order.
-    const auto call_sink = [&](const auto& call) {
-      try {
-        call();
-      } catch (const std::exception& e) {
-        pipe.Fail(std::string("record sink: ") + e.what());
-      } catch (...) {
-        pipe.Fail("record sink: unknown error");
-      }
-    };
-    for (;;) {
-      bool idle = false;
-      Chunk* c = pipe.PopNextDone(options.sink_idle_s, &idle);
-      if (idle) {
-        call_sink([&] { sink.Idle(); });
-        continue;
-      }
-      if (c == nullptr) break;
-      if (!c->sink_error.empty()) {
-        pipe.Fail("record sink: " + c->sink_error);
-      } else {
-        if (c->count > 0) {
-          call_sink([&] {
-            sink.ConsumePrepared(
-                std::span<const Record>(c->records.data(), c->count),
-                std::span<const std::int16_t>(c->samples.data(), c->count * n),
-                c->prepared.get());
-            consumed += c->count;
-            saturated += c->saturated;
-            no_signal += c->no_signal;
-          });
-        }
-        if (c->device_error) pipe.Fail("device error", c->device_error);
-      }
-      pipe.Release(c);
-    }
-    sink_cpu_s = ThreadCpuS() - cpu0;
-  });
-  std::vector<std::thread> pool;
+  SinkTotals totals;
+  std::thread consumer(
+      [&] { DrainChunks(pipe, sink, n, options.sink_idle_s, &totals); });
+  std::optional<Workers> pool;
   try {
-    pool.reserve(workers);
-    for (std::size_t w = 0; w < workers; ++w) {
-      pool.emplace_back([&, w] {
-        const double cpu0 = ThreadCpuS();
-        while (Chunk* c = pipe.PopFilled(&worker_wait_s[w])) {
-          CompleteChunk(job, *d.digitizer, sink, n, *c);
-          pipe.PushDone(c);
-        }
-        worker_cpu_s[w] = ThreadCpuS() - cpu0;
-      });
-    }
+    pool.emplace(workers, pipe, job, *d.digitizer, sink, n);
   } catch (...) {
-    // No thread may be left joinable on the way out (~thread would call
-    // std::terminate): the ones started see the pipe closed and end.
-    pipe.Close();
-    for (std::thread& worker : pool) worker.join();
+    // The pool has closed the pipe and joined what it started; the sink
+    // thread sees the pipe closed and ends.
     consumer.join();
     throw;
   }
 
-  // The common start: board armed and both controllers started at t = 0.
-  const double t_start = 0.0;
-  bool pacing = options.start_record == 0;
-  double pace_origin = 0.0;
-
-  std::vector<TriggerEvent> events;
-  Chunk* chunk = nullptr;
-  double t = t_start;
-  auto stop_all = [&](double at) {
-    d.master->Stop(at);
-    d.slave->Stop(at);
-  };
-  bool sink_failed = false;
+  Loop loop{.d = d,
+            .job = job,
+            .options = options,
+            .pipe = pipe,
+            .clock = clock,
+            .result = result,
+            .pacing = options.start_record == 0};
   // A device or model exception must not leave the other threads running:
   // it is caught here, the controllers stopped and the threads joined, then
-  // rethrown.
+  // rethrown. Arming and starting are inside: a device that fails to (a
+  // real driver can) must end the threads like any other device error, and
+  // stop a controller that did start.
   std::exception_ptr loop_error;
   try {
-    // Inside the try: a device that fails to arm or start (a real driver
-    // can) must end the threads above like any other device error, and stop
-    // a controller that did start.
-    d.board->Arm(t_start);
-    d.master->Start(t_start);
-    d.slave->Start(t_start);
-    pace_origin = clock.NowS();
-    for (;;) {
-      if (options.cancel && options.cancel->load()) {
-        stop_all(t);
-        result.cancelled = true;
-        result.error = "cancelled";
-        break;
-      }
-      const double t_next = t + options.slice_s;
-      if (pacing) clock.SleepUntilS(pace_origin + t_next);
-      events.clear();
-      d.board->Poll(t_next, &events);
-      for (const TriggerEvent& e : events) {
-        ++result.triggers;
-        const bool fired = e.pulse_delivered && d.pulser->Fire(e.time_s);
-        if (e.sequence < options.start_record) continue;
-        if (!pacing) {
-          pacing = true;
-          pace_origin = clock.NowS() - t_next;
-        }
-        if (chunk == nullptr) {
-          chunk = pipe.AcquireFree();
-          if (chunk == nullptr) {
-            sink_failed = true;
-            break;
-          }
-        }
-        Record& r = chunk->records[chunk->count] = RecordOf(e, fired);
-        // The planned (u, v) here, where the master's position is fresh:
-        // a streamed program has dropped its waypoints by the time a
-        // worker gets the chunk.
-        int planned_line = -1;
-        if (job.window) {
-          job.window->SurfaceAt(r.master_position, &planned_line, &r.u_mm,
-                                &r.v_mm);
-        } else {
-          PlannedSurfacePosition(job.track, r.master_position, &planned_line,
-                                 &r.u_mm, &r.v_mm);
-        }
-        result.merged_increments +=
-            static_cast<std::uint64_t>(r.merged_increments);
-        if (r.flags & kRecordMissedTrigger) ++result.missed_triggers;
-        if (r.flags & kRecordPrfLimited) ++result.prf_limited;
-        ++chunk->count;
-        if (chunk->count == options.chunk_records) {
-          pipe.PushFilled(chunk);
-          chunk = nullptr;
-        }
-      }
-      t = t_next;
-      if (sink_failed || pipe.failed()) {
-        stop_all(t);
-        break;
-      }
-      const ControllerStatus sm = d.master->Status(t);
-      const ControllerStatus ss = d.slave->Status(t);
-      if (sm.state == ControllerState::kFaulted ||
-          ss.state == ControllerState::kFaulted) {
-        const ControllerStatus& f =
-            sm.state == ControllerState::kFaulted ? sm : ss;
-        stop_all(t);
-        std::ostringstream msg;
-        msg << f.fault << " at t = " << f.fault_time_s << " s";
-        result.error = msg.str();
-        break;
-      }
-      if (Final(sm.state) && Final(ss.state)) {
-        result.completed = sm.state == ControllerState::kFinished &&
-                           ss.state == ControllerState::kFinished;
-        if (!result.completed) result.error = "a controller was stopped";
-        break;
-      }
-      if (t > options.max_cell_time_s) {
-        stop_all(t);
-        result.error = "the scan exceeded max_cell_time_s";
-        break;
-      }
-      d.master->ReleaseBefore(t);
-      d.slave->ReleaseBefore(t);
-    }
+    loop.Run();
   } catch (...) {
     loop_error = std::current_exception();
-    stop_all(t);
+    loop.StopAll(loop.t);
   }
-  if (chunk != nullptr) {
-    if (chunk->count > 0) {
-      pipe.PushFilled(chunk);
-    } else {
-      pipe.Release(chunk);
-    }
-  }
+  loop.FlushChunk();
   pipe.Close();
   const double loop_cpu_s = ThreadCpuS() - loop_cpu_start_s;
-  for (std::thread& worker : pool) worker.join();
+  pool->Join();
   consumer.join();
   if (loop_error) std::rethrow_exception(loop_error);
   if (const std::exception_ptr e = pipe.device_error())
@@ -566,18 +662,16 @@ AcquisitionResult RunAcquisition(const CellDevices& d, const ScanJob& job,
     result.completed = false;
     result.error = pipe.error();
   }
-  result.records_delivered = consumed;
-  result.saturated = saturated;
-  result.no_signal = no_signal;
-  result.cell_time_s = t;
+  result.records_delivered = totals.consumed;
+  result.saturated = totals.saturated;
+  result.no_signal = totals.no_signal;
+  result.cell_time_s = loop.t;
   result.chunk_buffers = pipe.buffers();
   result.wall_s = SteadyS() - wall_start_s;
   result.loop_cpu_s = loop_cpu_s;
-  for (std::size_t w = 0; w < workers; ++w) {
-    result.worker_cpu_s += worker_cpu_s[w];
-    result.worker_wait_s += worker_wait_s[w];
-  }
-  result.sink_cpu_s = sink_cpu_s;
+  result.worker_cpu_s = pool->cpu_s();
+  result.worker_wait_s = pool->wait_s();
+  result.sink_cpu_s = totals.cpu_s;
   result.loop_wait_s = pipe.loop_wait_s();
   result.sink_wait_s = pipe.sink_wait_s();
   return result;
