@@ -149,34 +149,118 @@ int EmulatedDigitizer::record_samples() const {
   return synth_ ? synth_->samples() : 0;
 }
 
+namespace {
+
+// The two probes (tools) in W at a trigger, from the joints and positioner
+// angle the board latched, with the emulated encoders' position noise.
+void ProbePosesInW(const ProbeKinematics& kin, const DigitizerEmulation& emu,
+                   const TriggerEvent& t, Eigen::Isometry3d* X_WTM,
+                   Eigen::Isometry3d* X_WTS) {
+  if (kin.positioner) {
+    const Eigen::Isometry3d turn =
+        PositionerMotion(kin.positioner, t.positioner_rad);
+    *X_WTM = Tool(kin.master_model, turn * kin.X_WM, kin.X_FMTM, t.q_master);
+    *X_WTS = Tool(kin.slave_model, turn * kin.X_WS, kin.X_FSTS, t.q_slave);
+  } else {
+    *X_WTM = Tool(kin.master_model, kin.X_WM, kin.X_FMTM, t.q_master);
+    *X_WTS = Tool(kin.slave_model, kin.X_WS, kin.X_FSTS, t.q_slave);
+  }
+  if (emu.position_noise_mm > 0.0) {
+    for (int axis = 0; axis < 3; ++axis) {
+      X_WTM->translation()[axis] +=
+          emu.position_noise_mm *
+          StandardNormal(
+              NoiseKey(emu.seed, kStreamPositionNoise + axis, t.sequence));
+      X_WTS->translation()[axis] +=
+          emu.position_noise_mm *
+          StandardNormal(
+              NoiseKey(emu.seed, kStreamPositionNoise + 3 + axis, t.sequence));
+    }
+  }
+}
+
+// The defects near the beam, in the transmitter's beam-plane coordinates,
+// into the first entries of `beam_defects` (sized for every defect of the
+// scene); returns how many.
+std::size_t DefectsNearBeam(const AcousticScene& scene,
+                            const Eigen::Isometry3d& X_WTx,
+                            std::vector<ultrasound::BeamDefect>& beam_defects) {
+  std::size_t n_defects = 0;
+  if (scene.defects.empty()) return 0;
+  const Eigen::Isometry3d X_TxW = X_WTx.inverse();
+  const auto& setup = scene.model->setup();
+  const double element_mm = setup.transmitter.element_diameter_mm;
+  const double reach = 4.0 * element_mm;
+  const double path_mm = setup.nominal_water_path_tx_mm +
+                         setup.wall.thickness_mm +
+                         setup.nominal_water_path_rx_mm;
+  const auto nearest_plane = [&](double z) {
+    double best =
+        setup.defect_planes_mm.empty() ? z : setup.defect_planes_mm[0];
+    for (double plane : setup.defect_planes_mm)
+      if (std::abs(plane - z) < std::abs(best - z)) best = plane;
+    return best;
+  };
+  const auto on_a_plane = [&](double z) {
+    return std::abs(nearest_plane(z) - z) <= setup.defect_plane_tolerance_mm;
+  };
+  const auto lateral_mm = [](const ultrasound::BeamDefect& b) {
+    if (b.shape == ultrasound::BeamDefect::Shape::kDisc)
+      return std::hypot(b.center_x_mm, b.center_y_mm) - 0.5 * b.diameter_mm;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i + 1 < b.vertices_xy_mm.size(); i += 2)
+      nearest = std::min(
+          nearest, std::hypot(b.vertices_xy_mm[i], b.vertices_xy_mm[i + 1]));
+    return nearest;
+  };
+  for (const SceneDefect& d : scene.defects) {
+    ultrasound::BeamDefect& b = beam_defects[n_defects];
+    b.shape = d.shape;
+    b.transmission = d.transmission;
+    if (d.shape == ultrasound::BeamDefect::Shape::kDisc) {
+      const Eigen::Vector3d p = X_TxW * d.center_W;
+      if (std::hypot(p.x(), p.y()) - 0.5 * d.diameter_mm > reach) continue;
+      b.z_mm = p.z();
+      b.center_x_mm = p.x();
+      b.center_y_mm = p.y();
+      b.diameter_mm = d.diameter_mm;
+    } else {
+      b.vertices_xy_mm.resize(2 * d.vertices_W.size());
+      double z = 0.0;
+      for (std::size_t i = 0; i < d.vertices_W.size(); ++i) {
+        const Eigen::Vector3d p = X_TxW * d.vertices_W[i];
+        b.vertices_xy_mm[2 * i] = p.x();
+        b.vertices_xy_mm[2 * i + 1] = p.y();
+        z += p.z();
+      }
+      b.z_mm = d.vertices_W.empty() ? 0.0 : z / d.vertices_W.size();
+    }
+    // Only what lies between the probes can shadow the beam: on a tube a
+    // defect on the far side of the bore lines up with the beam axis but
+    // lies behind the transmitter.
+    if (b.z_mm < 0.0 || b.z_mm > path_mm) continue;
+    // On a curved wall a defect beside the beam lies off the plane where
+    // the beam crosses the wall (the wall curves away from the tangent
+    // plane by about s²/2R at a lateral distance s). Within the beam's main
+    // lobe (one element diameter) that shift stays inside the plane
+    // tolerance for the radii the cell takes; a defect off every plane lies
+    // farther out, where its shadow is negligible, and is left out. One
+    // inside the lobe and off every plane is a setup error the model
+    // reports.
+    if (!on_a_plane(b.z_mm) && lateral_mm(b) > element_mm) continue;
+    ++n_defects;
+  }
+  return n_defects;
+}
+
+}  // namespace
+
 AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
                                            std::span<std::int16_t> out) {
   if (!synth_)
     throw InvalidArgument("digitizer", "configure the digitizer first");
   Eigen::Isometry3d X_WTM, X_WTS;
-  if (kin_.positioner) {
-    const Eigen::Isometry3d turn =
-        PositionerMotion(kin_.positioner, trigger.positioner_rad);
-    X_WTM = Tool(kin_.master_model, turn * kin_.X_WM, kin_.X_FMTM,
-                 trigger.q_master);
-    X_WTS =
-        Tool(kin_.slave_model, turn * kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
-  } else {
-    X_WTM = Tool(kin_.master_model, kin_.X_WM, kin_.X_FMTM, trigger.q_master);
-    X_WTS = Tool(kin_.slave_model, kin_.X_WS, kin_.X_FSTS, trigger.q_slave);
-  }
-  if (emu_.position_noise_mm > 0.0) {
-    for (int axis = 0; axis < 3; ++axis) {
-      X_WTM.translation()[axis] +=
-          emu_.position_noise_mm *
-          StandardNormal(NoiseKey(emu_.seed, kStreamPositionNoise + axis,
-                                  trigger.sequence));
-      X_WTS.translation()[axis] +=
-          emu_.position_noise_mm *
-          StandardNormal(NoiseKey(emu_.seed, kStreamPositionNoise + 3 + axis,
-                                  trigger.sequence));
-    }
-  }
+  ProbePosesInW(kin_, emu_, trigger, &X_WTM, &X_WTS);
   const Eigen::Isometry3d& X_WTx = scene_.master_transmits ? X_WTM : X_WTS;
   const Eigen::Isometry3d& X_WRx = scene_.master_transmits ? X_WTS : X_WTM;
   Lease lease(*this);
@@ -186,73 +270,8 @@ AcquisitionInfo EmulatedDigitizer::Acquire(const TriggerEvent& trigger,
   truth.X_WTx = X_WTx;
   truth.X_WRx = X_WRx;
 
-  // Defects near the beam, in the transmitter's beam-plane coordinates.
-  std::size_t n_defects = 0;
-  if (!scene_.defects.empty()) {
-    const Eigen::Isometry3d X_TxW = X_WTx.inverse();
-    const auto& setup = scene_.model->setup();
-    const double element_mm = setup.transmitter.element_diameter_mm;
-    const double reach = 4.0 * element_mm;
-    const double path_mm = setup.nominal_water_path_tx_mm +
-                           setup.wall.thickness_mm +
-                           setup.nominal_water_path_rx_mm;
-    const auto nearest_plane = [&](double z) {
-      double best =
-          setup.defect_planes_mm.empty() ? z : setup.defect_planes_mm[0];
-      for (double plane : setup.defect_planes_mm)
-        if (std::abs(plane - z) < std::abs(best - z)) best = plane;
-      return best;
-    };
-    const auto on_a_plane = [&](double z) {
-      return std::abs(nearest_plane(z) - z) <= setup.defect_plane_tolerance_mm;
-    };
-    const auto lateral_mm = [](const ultrasound::BeamDefect& b) {
-      if (b.shape == ultrasound::BeamDefect::Shape::kDisc)
-        return std::hypot(b.center_x_mm, b.center_y_mm) - 0.5 * b.diameter_mm;
-      double nearest = std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i + 1 < b.vertices_xy_mm.size(); i += 2)
-        nearest = std::min(
-            nearest, std::hypot(b.vertices_xy_mm[i], b.vertices_xy_mm[i + 1]));
-      return nearest;
-    };
-    for (const SceneDefect& d : scene_.defects) {
-      ultrasound::BeamDefect& b = work.beam_defects[n_defects];
-      b.shape = d.shape;
-      b.transmission = d.transmission;
-      if (d.shape == ultrasound::BeamDefect::Shape::kDisc) {
-        const Eigen::Vector3d p = X_TxW * d.center_W;
-        if (std::hypot(p.x(), p.y()) - 0.5 * d.diameter_mm > reach) continue;
-        b.z_mm = p.z();
-        b.center_x_mm = p.x();
-        b.center_y_mm = p.y();
-        b.diameter_mm = d.diameter_mm;
-      } else {
-        b.vertices_xy_mm.resize(2 * d.vertices_W.size());
-        double z = 0.0;
-        for (std::size_t i = 0; i < d.vertices_W.size(); ++i) {
-          const Eigen::Vector3d p = X_TxW * d.vertices_W[i];
-          b.vertices_xy_mm[2 * i] = p.x();
-          b.vertices_xy_mm[2 * i + 1] = p.y();
-          z += p.z();
-        }
-        b.z_mm = d.vertices_W.empty() ? 0.0 : z / d.vertices_W.size();
-      }
-      // Only what lies between the probes can shadow the beam: on a tube a
-      // defect on the far side of the bore lines up with the beam axis but
-      // lies behind the transmitter.
-      if (b.z_mm < 0.0 || b.z_mm > path_mm) continue;
-      // On a curved wall a defect beside the beam lies off the plane where
-      // the beam crosses the wall (the wall curves away from the tangent
-      // plane by about s²/2R at a lateral distance s). Within the beam's main
-      // lobe (one element diameter) that shift stays inside the plane
-      // tolerance for the radii the cell takes; a defect off every plane lies
-      // farther out, where its shadow is negligible, and is left out. One
-      // inside the lobe and off every plane is a setup error the model
-      // reports.
-      if (!on_a_plane(b.z_mm) && lateral_mm(b) > element_mm) continue;
-      ++n_defects;
-    }
-  }
+  const std::size_t n_defects =
+      DefectsNearBeam(scene_, X_WTx, work.beam_defects);
   const std::span<const ultrasound::BeamDefect> defects(
       work.beam_defects.data(), n_defects);
   ultrasound::ThroughTransmissionResult r;
