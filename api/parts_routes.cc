@@ -41,6 +41,21 @@ const json kUv = {{"type", "array"},
                   {"description", "[u, v] on the surface (mm)"},
                   {"x-unit", "mm"}};
 
+// A material's quantities, with `name`'s schema: the request's material
+// object and the part's resolved material have the same members.
+json MaterialProperties(json name) {
+  return {{"name", std::move(name)},
+          {"velocity_m_per_s",
+           schema::Number("Longitudinal sound velocity", "m/s")},
+          {"density_kg_per_m3", schema::Number("Density", "kg/m³")},
+          {"attenuation_db_per_mm",
+           schema::Number("Attenuation at attenuation_ref_mhz", "dB/mm")},
+          {"attenuation_ref_mhz",
+           schema::Number("Frequency of the attenuation", "MHz")},
+          {"attenuation_exponent",
+           schema::Number("Exponent of the attenuation's frequency law")}};
+}
+
 const json kMaterialSchema = {
     {"oneOf",
      {{{"type", "string"}, {"description", "a library material name"}},
@@ -49,17 +64,7 @@ const json kMaterialSchema = {
         {"name", "velocity_m_per_s", "density_kg_per_m3",
          "attenuation_db_per_mm", "attenuation_ref_mhz"}},
        {"additionalProperties", false},
-       {"properties",
-        {{"name", {{"type", "string"}}},
-         {"velocity_m_per_s",
-          schema::Number("Longitudinal sound velocity", "m/s")},
-         {"density_kg_per_m3", schema::Number("Density", "kg/m³")},
-         {"attenuation_db_per_mm",
-          schema::Number("Attenuation at attenuation_ref_mhz", "dB/mm")},
-         {"attenuation_ref_mhz",
-          schema::Number("Frequency of the attenuation", "MHz")},
-         {"attenuation_exponent",
-          schema::Number("Exponent of the attenuation's frequency law")}}}}}}};
+       {"properties", MaterialProperties({{"type", "string"}})}}}}};
 
 const json kDefectSchema = {
     {"type", "object"},
@@ -140,19 +145,11 @@ std::vector<std::string> MeshAndShapeTypes() {
   return types;
 }
 
-const json kResolvedMaterialSchema = schema::Object(
-    {{"name", schema::String("The material's name")},
-     {"velocity_m_per_s", schema::Number("Longitudinal sound velocity", "m/s")},
-     {"density_kg_per_m3", schema::Number("Density", "kg/m³")},
-     {"attenuation_db_per_mm",
-      schema::Number("Attenuation at attenuation_ref_mhz", "dB/mm")},
-     {"attenuation_ref_mhz",
-      schema::Number("Frequency of the attenuation", "MHz")},
-     {"attenuation_exponent",
-      schema::Number("Exponent of the attenuation's frequency law")}},
-    {"name", "velocity_m_per_s", "density_kg_per_m3", "attenuation_db_per_mm",
-     "attenuation_ref_mhz"},
-    "The material, resolved from the library");
+const json kResolvedMaterialSchema =
+    schema::Object(MaterialProperties(schema::String("The material's name")),
+                   {"name", "velocity_m_per_s", "density_kg_per_m3",
+                    "attenuation_db_per_mm", "attenuation_ref_mhz"},
+                   "The material, resolved from the library");
 
 // The example part: the PMMA box of seed 000 §5.2 with a 5 mm disc on the
 // scanned wall (the example job scans around it).
