@@ -55,9 +55,9 @@ void CheckCellPlan(const cell::CellModel& cell,
                    const cell::DualTrajectory& plan, double speed_mm_per_s);
 /// CheckCellPlan's per-point checks of the plan's points first, first + 1,
 /// ... (`points`), a block at a time for a plan never held whole
-/// (server/jobs/plan_pipeline.cc): `theta0` is the positioner angle of the plan's
-/// first point. Throws what CheckCellPlan throws for them, naming the point
-/// by its index in the plan; allocates nothing otherwise.
+/// (server/jobs/plan_pipeline.cc): `theta0` is the positioner angle of the
+/// plan's first point. Throws what CheckCellPlan throws for them, naming the
+/// point by its index in the plan; allocates nothing otherwise.
 void CheckCellPlanPoints(const cell::CellModel& cell,
                          std::span<const cell::PairedPoint> points,
                          std::size_t first, double theta0);
