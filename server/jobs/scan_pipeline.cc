@@ -34,6 +34,8 @@
 #include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/scan_imaging.h"
+#include "server/jobs/stored_trajectory.h"
+#include "server/jobs/storing_sink.h"
 #include "storage/artifact_repository.h"
 #include "storage/checkpointer.h"
 #include "storage/database.h"
@@ -142,157 +144,6 @@ double PreTriggerUs(double record_length_us) {
 
 namespace {
 
-// The sections of a job's trajectory.bin the cell reads: the point frames,
-// the positioner angles and both arms' joints.
-struct TrajectorySections {
-  std::uint64_t size = 0;  // of the whole blob
-  std::uint64_t frames = 0, angles = 0, master = 0, slave = 0;
-};
-
-storage::ArtifactReader OpenTrajectory(storage::Database& db,
-                                       const std::string& job_id) {
-  std::optional<storage::ArtifactReader> reader =
-      storage::ArtifactReader::Open(db, job_id, "trajectory.bin");
-  if (!reader)
-    throw StageError("scanning",
-                     "the job's trajectory.bin, which the planning stage "
-                     "stores, is missing");
-  return std::move(*reader);
-}
-
-TrajectorySections LocateSections(const storage::ArtifactReader& reader,
-                                  std::size_t points) {
-  api::TrajectoryLayout layout;
-  const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
-    reader.Read(offset, out);
-  };
-  try {
-    layout = api::ReadTrajectoryLayout(reader.size(), read);
-  } catch (const std::runtime_error& e) {
-    throw StageError(
-        "scanning",
-        std::string("the job's trajectory.bin does not decode: ") + e.what());
-  } catch (const nlohmann::json::exception& e) {
-    throw StageError(
-        "scanning",
-        std::string("the job's trajectory.bin does not decode: ") + e.what());
-  }
-  if (layout.points != points || points == 0 || !layout.positioner_offset ||
-      layout.robots.size() != 2 || layout.robots[0].role != "master" ||
-      layout.robots[1].role != "slave")
-    throw StageError("scanning",
-                     "the job's trajectory.bin holds " +
-                         std::to_string(layout.points) + " points and " +
-                         std::to_string(layout.robots.size()) +
-                         " robots, not the plan's " + std::to_string(points) +
-                         " points with the positioner, master and slave");
-  return {reader.size(), layout.points_offset, *layout.positioner_offset,
-          layout.robots[0].joints_offset, layout.robots[1].joints_offset};
-}
-
-// Points [first, first + out.size()) of the stored plan as the cell's
-// planned points (hw::PlannedPointOf), through buffers kept between calls.
-class PointDecoder {
- public:
-  void Read(const storage::ArtifactReader& reader, const TrajectorySections& at,
-            const cell::CellModel& cell, std::size_t first,
-            std::span<hw::PlannedPoint> out) {
-    using Layout = api::TrajectoryLayout;
-    const std::size_t k = out.size();
-    frames_.resize(k * Layout::kPointBytes);
-    theta_.resize(k);
-    q_master_.resize(k * 6);
-    q_slave_.resize(k * 6);
-    reader.Read(at.frames + first * Layout::kPointBytes, frames_);
-    reader.Read(at.angles + first * sizeof(double),
-                std::as_writable_bytes(std::span(theta_)));
-    reader.Read(at.master + first * Layout::kJointBytes,
-                std::as_writable_bytes(std::span(q_master_)));
-    reader.Read(at.slave + first * Layout::kJointBytes,
-                std::as_writable_bytes(std::span(q_slave_)));
-    for (std::size_t i = 0; i < k; ++i) {
-      const std::byte* f = frames_.data() + i * Layout::kPointBytes;
-      std::int32_t line = 0;
-      double u = 0.0, v = 0.0;
-      std::memcpy(&line, f, sizeof line);
-      std::memcpy(&u, f + 4, sizeof u);
-      std::memcpy(&v, f + 12, sizeof v);
-      out[i] = hw::PlannedPointOf(cell, hw::Joints(q_master_.data() + 6 * i),
-                                  hw::Joints(q_slave_.data() + 6 * i), line, u,
-                                  v, theta_[i]);
-    }
-  }
-
- private:
-  std::vector<std::byte> frames_;
-  std::vector<double> theta_, q_master_, q_slave_;
-};
-
-double FirstPositionerRad(const storage::ArtifactReader& reader,
-                          const TrajectorySections& at) {
-  double theta0 = 0.0;
-  reader.Read(at.angles, std::as_writable_bytes(std::span(&theta0, 1)));
-  return theta0;
-}
-
-// The plan's points read back from the job's trajectory.bin a batch at a
-// time, through a read-only connection of its own: the acquisition loop
-// reads while the sink's thread writes through the job's connection, and a
-// connection is used by one thread at a time. Each batch opens the blob
-// afresh, so no read transaction stays open between batches (one would keep
-// the WAL from being checkpointed for the whole scan).
-class StoredTrajectorySource final : public hw::PointSource {
- public:
-  StoredTrajectorySource(const std::string& db_path, std::string job_id,
-                         cell::CellModel cell, std::size_t points,
-                         std::vector<bool> triggers)
-      : db_(db_path, ReadOnly()),
-        job_id_(std::move(job_id)),
-        cell_(std::move(cell)),
-        triggers_(std::move(triggers)) {
-    const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
-    sections_ = LocateSections(reader, points);
-    theta0_ = FirstPositionerRad(reader, sections_);
-    if (triggers_.size() != points)
-      throw StageError("scanning", "the plan's triggers are not one a point");
-  }
-
-  std::size_t size() const override { return triggers_.size(); }
-  double first_positioner_rad() const { return theta0_; }
-
-  void Read(std::size_t first, std::span<hw::PlannedPoint> out) override {
-    if (first > size() || out.size() > size() - first)
-      throw std::out_of_range("StoredTrajectorySource::Read past the end");
-    try {
-      const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
-      if (reader.size() != sections_.size)
-        throw StageError("scanning",
-                         "the job's trajectory.bin changed during the scan");
-      decoder_.Read(reader, sections_, cell_, first, out);
-    } catch (const storage::Error& e) {
-      throw StageError(
-          "scanning",
-          std::string("reading the job's trajectory.bin: ") + e.what());
-    }
-    for (std::size_t i = 0; i < out.size(); ++i)
-      out[i].acquire = out[i].acquire && triggers_[first + i];
-  }
-
- private:
-  static storage::OpenOptions ReadOnly() {
-    storage::OpenOptions o;
-    o.mode = storage::OpenOptions::Mode::kReadOnly;
-    return o;
-  }
-  storage::Database db_;
-  std::string job_id_;
-  cell::CellModel cell_;
-  std::vector<bool> triggers_;
-  TrajectorySections sections_;
-  double theta0_ = 0.0;
-  PointDecoder decoder_;
-};
-
 /// The cell's configuration (its motion without points) and the points.
 struct CellSetup {
   hw::EmulatedCellConfig config;
@@ -314,11 +165,11 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
   std::vector<bool> triggers;
   triggers.swap(plan.triggers);
   if (storage::ScanFiles(db.filename()).enabled()) {
-    auto source = std::make_shared<StoredTrajectorySource>(
+    StoredTrajectoryPoints stored = ReadStoredTrajectory(
         db.filename(), job_id, plan.cell, points, std::move(triggers));
-    c.motion = hw::CellMotion(plan.cell, source->first_positioner_rad(),
+    c.motion = hw::CellMotion(plan.cell, stored.first_positioner_rad,
                               plan.spec.scan.speed_mm_per_s);
-    setup_out.points = std::move(source);
+    setup_out.points = std::move(stored.source);
   } else {
     c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
                                           plan.spec.scan.speed_mm_per_s);
@@ -382,206 +233,6 @@ std::int64_t ResidentBytes() {
   return resident * static_cast<std::int64_t>(sysconf(_SC_PAGESIZE));
 }
 
-storage::ScanRecord ToStored(const hw::Record& r) {
-  storage::ScanRecord s;
-  s.time_s = r.time_s;
-  s.line = r.line;
-  s.flags = r.flags;
-  s.u_mm = r.u_mm;
-  s.v_mm = r.v_mm;
-  s.positioner_rad = r.positioner_rad;
-  const auto pose = [](const Eigen::Isometry3d& X, std::array<double, 3>* p,
-                       std::array<double, 4>* q) {
-    const Eigen::Quaterniond quat(X.rotation());
-    *p = {X.translation().x(), X.translation().y(), X.translation().z()};
-    *q = {quat.w(), quat.x(), quat.y(), quat.z()};
-  };
-  pose(r.X_WTM, &s.p_W_TM, &s.q_W_TM);
-  pose(r.X_WTS, &s.p_W_TS, &s.q_W_TS);
-  for (int j = 0; j < 6; ++j) {
-    s.joints_master_rad[j] = r.q_master[j];
-    s.joints_slave_rad[j] = r.q_slave[j];
-  }
-  s.merged_increments = r.merged_increments;
-  s.saturated_samples = r.saturated_samples;
-  s.min_count = r.min_count;
-  s.max_count = r.max_count;
-  return s;
-}
-
-/// A chunk converted and encoded for storage on the acquisition's workers.
-struct StorableChunk : hw::PreparedChunk {
-  std::vector<storage::ScanRecord> records;
-  storage::EncodedChunk encoded;
-};
-
-/// Stores the chunks in transactions of about storage::kScanCommitBytes (or
-/// what arrived in kCommitAge), with the job's checkpoint, publishes
-/// progress, and turns a stop request into the acquisition's cancel flag.
-/// The records' conversion and the sample encoding run in Prepare, on the
-/// acquisition's workers; Consume, on the sink thread, only writes.
-///
-/// Why several chunks a transaction: a scan file's commit syncs its journal
-/// and the file (storage/scan_file.h, kScanCommitBytes). A chunk is
-/// still whole in one transaction, and the checkpoint names the records the
-/// transaction stored. On a scan file the checkpoint is the file's own
-/// `scans.records_stored`, committed with the chunks; the job's checkpoint in
-/// the main database is saved just after and can lag it by one transaction,
-/// which a resume reads from the file. A scan in the main database (an
-/// in-memory server, a job begun before scan files) commits every chunk, as
-/// request handlers would otherwise wait on the open transaction to write.
-/// In a scan file, a reader holding a read transaction for longer than the
-/// busy timeout would make a commit fail (database_locked); the server opens
-/// none while the job runs (its results answer 409).
-class StoringSink : public hw::RecordSink {
- public:
-  /// Transaction size on a scan file: storage::kScanCommitBytes of stored
-  /// chunk data, or what arrived in 1 s on a slow (real-time) scan.
-  static constexpr std::chrono::milliseconds kCommitAge{1000};
-
-  StoringSink(JobContext& context, storage::Database& scan_db,
-              storage::ScanRepository& scans,
-              storage::SampleCompression compression, int zstd_level,
-              std::int64_t records_total, std::atomic<bool>* cancel)
-      : context_(context),
-        scan_db_(scan_db),
-        scans_(scans),
-        compression_(compression),
-        zstd_level_(zstd_level),
-        total_(records_total),
-        cancel_(cancel),
-        commit_bytes_(&scan_db == &context.db() ? 0
-                                                : storage::kScanCommitBytes) {}
-
-  void Prepare(std::span<const hw::Record> records,
-               std::span<const std::int16_t> samples,
-               std::unique_ptr<hw::PreparedChunk>& prepared) const override {
-    if (!prepared) prepared = std::make_unique<StorableChunk>();
-    Encode(records, samples, static_cast<StorableChunk&>(*prepared));
-  }
-
-  void ConsumePrepared(std::span<const hw::Record> records,
-                       std::span<const std::int16_t> samples,
-                       hw::PreparedChunk* prepared) override {
-    if (records.empty()) return;
-    if (prepared == nullptr) {
-      Consume(records, samples);
-      return;
-    }
-    Store(static_cast<StorableChunk&>(*prepared).encoded);
-  }
-
-  void Consume(std::span<const hw::Record> records,
-               std::span<const std::int16_t> samples) override {
-    if (records.empty()) return;
-    Encode(records, samples, own_);
-    Store(own_.encoded);
-  }
-
-  // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
-  // in tens of seconds): a cancel or the server's stop is looked for here
-  // too, so the scan stops within about 0.1 s, keeping what it acquired, and
-  // an open transaction is committed once it is kCommitAge old.
-  void Idle() override {
-    if (tx_ && std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
-      Commit();
-    StopIfAsked();
-  }
-
-  /// Commits the open transaction, if any: call when the acquisition has
-  /// ended, however it ended, to keep what it acquired. Throws
-  /// storage::Error (the transaction is then rolled back).
-  void Commit() {
-    if (!tx_) return;
-    const nlohmann::json checkpoint = {{"records", pending_}};
-    const bool same_db = &scan_db_ == &context_.db();
-    try {
-      if (same_db) context_.SaveCheckpoint(checkpoint);
-      tx_->Commit();
-    } catch (...) {
-      Abandon();
-      throw;
-    }
-    tx_.reset();
-    pending_bytes_ = 0;
-    stored_ = pending_;
-    if (!same_db) context_.SaveCheckpoint(checkpoint);
-    context_.Progress(stored_, std::max(total_, stored_));
-  }
-  /// Commit for the paths that already report an error: a failing commit
-  /// rolls back and leaves that error to be reported.
-  void CommitOrRollBack() noexcept {
-    try {
-      Commit();
-    } catch (const std::exception&) {
-    }
-  }
-
-  std::int64_t stored() const { return stored_; }
-  void set_stored(std::int64_t n) { stored_ = pending_ = n; }
-
- private:
-  void Encode(std::span<const hw::Record> records,
-              std::span<const std::int16_t> samples,
-              StorableChunk& chunk) const {
-    chunk.records.resize(records.size());
-    for (std::size_t i = 0; i < records.size(); ++i)
-      chunk.records[i] = ToStored(records[i]);
-    chunk.encoded.Encode(static_cast<std::int64_t>(records.front().index),
-                         chunk.records, samples, compression_, zstd_level_);
-  }
-
-  void Store(const storage::EncodedChunk& chunk) {
-    if (!tx_) {
-      tx_.emplace(scan_db_);
-      tx_begun_ = std::chrono::steady_clock::now();
-    }
-    try {
-      scans_.AppendEncoded(context_.job().id, chunk);
-    } catch (...) {
-      Abandon();
-      throw;
-    }
-    pending_ =
-        chunk.first_record() + static_cast<std::int64_t>(chunk.records());
-    pending_bytes_ +=
-        chunk.packed_records().size() + chunk.stored_samples().size();
-    if (pending_bytes_ >= commit_bytes_ ||
-        std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
-      Commit();
-    StopIfAsked();
-  }
-
-  // Rolls the open transaction back (SQLite may already have, as it does for
-  // SQLITE_FULL): neither it nor its chunks are committed later.
-  void Abandon() noexcept {
-    tx_.reset();
-    pending_bytes_ = 0;
-    pending_ = stored_;
-  }
-
-  // A user's cancel or the server's stop ends the acquisition at its next
-  // slice; what is acquired by then is still stored.
-  void StopIfAsked() {
-    if (context_.ShouldStop()) cancel_->store(true);
-  }
-
-  JobContext& context_;
-  storage::Database& scan_db_;
-  storage::ScanRepository& scans_;
-  storage::SampleCompression compression_;
-  int zstd_level_;
-  std::int64_t total_;
-  std::atomic<bool>* cancel_;
-  std::size_t commit_bytes_;
-  StorableChunk own_;  // for Consume without Prepare
-  std::optional<storage::Transaction> tx_;
-  std::chrono::steady_clock::time_point tx_begun_{};
-  std::size_t pending_bytes_ = 0;
-  std::int64_t pending_ = 0;  // records stored once tx_ commits
-  std::int64_t stored_ = 0;   // records committed
-};
-
 nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
                                hw::EmulatedCell& cell, std::int64_t resumed_at,
                                std::int64_t rss_before, std::int64_t rss_after,
@@ -621,27 +272,6 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
 }
 
 }  // namespace
-
-hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
-                                             const std::string& job_id,
-                                             const cell::CellModel& cell,
-                                             std::size_t points,
-                                             double speed_mm_per_s) {
-  const storage::ArtifactReader reader = OpenTrajectory(db, job_id);
-  const TrajectorySections sections = LocateSections(reader, points);
-  hw::PlannedMotion m = hw::CellMotion(
-      cell, FirstPositionerRad(reader, sections), speed_mm_per_s);
-  m.points.resize(points);
-  // A window of points at a time from each of the four sections.
-  constexpr std::size_t kWindow = 4096;
-  PointDecoder decoder;
-  for (std::size_t first = 0; first < points; first += kWindow) {
-    const std::size_t k = std::min(kWindow, points - first);
-    decoder.Read(reader, sections, cell, first,
-                 std::span(m.points).subspan(first, k));
-  }
-  return m;
-}
 
 nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
                                        const ScanPlan& plan,

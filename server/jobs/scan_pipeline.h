@@ -51,19 +51,4 @@ nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
                                        const ScanPlan& plan,
                                        int samples_per_record);
 
-/// The cell motion of a planned raster scan read back from the job's stored
-/// trajectory.bin (ScanTrajectoryEncoder) a window of points at a time:
-/// hw::MotionFromCellPlan of the plan it was written from, bit for bit,
-/// without the paired trajectory, which the planner never holds whole.
-/// Checks nothing of the points: the planner ran hw::CheckCellPlanPoints on
-/// them (ScanPlan::motion_error). Throws
-/// StageError("scanning") when the job has no trajectory.bin or it does not
-/// hold `points` points with the positioner angles and the master's and the
-/// slave's joints, and storage::Error when reading fails.
-hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
-                                             const std::string& job_id,
-                                             const cell::CellModel& cell,
-                                             std::size_t points,
-                                             double speed_mm_per_s);
-
 }  // namespace utcell::jobs

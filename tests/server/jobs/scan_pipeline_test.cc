@@ -13,6 +13,7 @@
 #include "engine/planning/raster.h"
 #include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
+#include "server/jobs/stored_trajectory.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"

@@ -1,0 +1,201 @@
+#pragma once
+
+// The scan's records stored as the acquisition delivers them: chunks in
+// transactions with the job's checkpoint (hw::RecordSink).
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "hw/acquisition.h"
+#include "server/jobs/pipeline.h"
+#include "storage/database.h"
+#include "storage/scan_file.h"
+#include "storage/scan_repository.h"
+
+namespace utcell::jobs {
+
+/// A record as the scan tables store it: poses as position and quaternion,
+/// joints, flags and statistics (storage::ScanRecord).
+storage::ScanRecord ToStored(const hw::Record& r);
+
+/// A chunk converted and encoded for storage on the acquisition's workers.
+struct StorableChunk : hw::PreparedChunk {
+  std::vector<storage::ScanRecord> records;
+  storage::EncodedChunk encoded;
+};
+
+/// Stores the chunks in transactions of about storage::kScanCommitBytes (or
+/// what arrived in kCommitAge), with the job's checkpoint, publishes
+/// progress, and turns a stop request into the acquisition's cancel flag.
+/// The records' conversion and the sample encoding run in Prepare, on the
+/// acquisition's workers; Consume, on the sink thread, only writes.
+///
+/// Why several chunks a transaction: a scan file's commit syncs its journal
+/// and the file (storage/scan_file.h, kScanCommitBytes). A chunk is
+/// still whole in one transaction, and the checkpoint names the records the
+/// transaction stored. On a scan file the checkpoint is the file's own
+/// `scans.records_stored`, committed with the chunks; the job's checkpoint in
+/// the main database is saved just after and can lag it by one transaction,
+/// which a resume reads from the file. A scan in the main database (an
+/// in-memory server, a job begun before scan files) commits every chunk, as
+/// request handlers would otherwise wait on the open transaction to write.
+/// In a scan file, a reader holding a read transaction for longer than the
+/// busy timeout would make a commit fail (database_locked); the server opens
+/// none while the job runs (its results answer 409).
+class StoringSink : public hw::RecordSink {
+ public:
+  /// Transaction size on a scan file: storage::kScanCommitBytes of stored
+  /// chunk data, or what arrived in 1 s on a slow (real-time) scan.
+  static constexpr std::chrono::milliseconds kCommitAge{1000};
+
+  StoringSink(JobContext& context, storage::Database& scan_db,
+              storage::ScanRepository& scans,
+              storage::SampleCompression compression, int zstd_level,
+              std::int64_t records_total, std::atomic<bool>* cancel)
+      : context_(context),
+        scan_db_(scan_db),
+        scans_(scans),
+        compression_(compression),
+        zstd_level_(zstd_level),
+        total_(records_total),
+        cancel_(cancel),
+        commit_bytes_(&scan_db == &context.db() ? 0
+                                                : storage::kScanCommitBytes) {}
+
+  void Prepare(std::span<const hw::Record> records,
+               std::span<const std::int16_t> samples,
+               std::unique_ptr<hw::PreparedChunk>& prepared) const override {
+    if (!prepared) prepared = std::make_unique<StorableChunk>();
+    Encode(records, samples, static_cast<StorableChunk&>(*prepared));
+  }
+
+  void ConsumePrepared(std::span<const hw::Record> records,
+                       std::span<const std::int16_t> samples,
+                       hw::PreparedChunk* prepared) override {
+    if (records.empty()) return;
+    if (prepared == nullptr) {
+      Consume(records, samples);
+      return;
+    }
+    Store(static_cast<StorableChunk&>(*prepared).encoded);
+  }
+
+  void Consume(std::span<const hw::Record> records,
+               std::span<const std::int16_t> samples) override {
+    if (records.empty()) return;
+    Encode(records, samples, own_);
+    Store(own_.encoded);
+  }
+
+  // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
+  // in tens of seconds): a cancel or the server's stop is looked for here
+  // too, so the scan stops within about 0.1 s, keeping what it acquired, and
+  // an open transaction is committed once it is kCommitAge old.
+  void Idle() override {
+    if (tx_ && std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
+      Commit();
+    StopIfAsked();
+  }
+
+  /// Commits the open transaction, if any: call when the acquisition has
+  /// ended, however it ended, to keep what it acquired. Throws
+  /// storage::Error (the transaction is then rolled back).
+  void Commit() {
+    if (!tx_) return;
+    const nlohmann::json checkpoint = {{"records", pending_}};
+    const bool same_db = &scan_db_ == &context_.db();
+    try {
+      if (same_db) context_.SaveCheckpoint(checkpoint);
+      tx_->Commit();
+    } catch (...) {
+      Abandon();
+      throw;
+    }
+    tx_.reset();
+    pending_bytes_ = 0;
+    stored_ = pending_;
+    if (!same_db) context_.SaveCheckpoint(checkpoint);
+    context_.Progress(stored_, std::max(total_, stored_));
+  }
+  /// Commit for the paths that already report an error: a failing commit
+  /// rolls back and leaves that error to be reported.
+  void CommitOrRollBack() noexcept {
+    try {
+      Commit();
+    } catch (const std::exception&) {
+    }
+  }
+
+  std::int64_t stored() const { return stored_; }
+  void set_stored(std::int64_t n) { stored_ = pending_ = n; }
+
+ private:
+  void Encode(std::span<const hw::Record> records,
+              std::span<const std::int16_t> samples,
+              StorableChunk& chunk) const {
+    chunk.records.resize(records.size());
+    for (std::size_t i = 0; i < records.size(); ++i)
+      chunk.records[i] = ToStored(records[i]);
+    chunk.encoded.Encode(static_cast<std::int64_t>(records.front().index),
+                         chunk.records, samples, compression_, zstd_level_);
+  }
+
+  void Store(const storage::EncodedChunk& chunk) {
+    if (!tx_) {
+      tx_.emplace(scan_db_);
+      tx_begun_ = std::chrono::steady_clock::now();
+    }
+    try {
+      scans_.AppendEncoded(context_.job().id, chunk);
+    } catch (...) {
+      Abandon();
+      throw;
+    }
+    pending_ =
+        chunk.first_record() + static_cast<std::int64_t>(chunk.records());
+    pending_bytes_ +=
+        chunk.packed_records().size() + chunk.stored_samples().size();
+    if (pending_bytes_ >= commit_bytes_ ||
+        std::chrono::steady_clock::now() - tx_begun_ >= kCommitAge)
+      Commit();
+    StopIfAsked();
+  }
+
+  // Rolls the open transaction back (SQLite may already have, as it does for
+  // SQLITE_FULL): neither it nor its chunks are committed later.
+  void Abandon() noexcept {
+    tx_.reset();
+    pending_bytes_ = 0;
+    pending_ = stored_;
+  }
+
+  // A user's cancel or the server's stop ends the acquisition at its next
+  // slice; what is acquired by then is still stored.
+  void StopIfAsked() {
+    if (context_.ShouldStop()) cancel_->store(true);
+  }
+
+  JobContext& context_;
+  storage::Database& scan_db_;
+  storage::ScanRepository& scans_;
+  storage::SampleCompression compression_;
+  int zstd_level_;
+  std::int64_t total_;
+  std::atomic<bool>* cancel_;
+  std::size_t commit_bytes_;
+  StorableChunk own_;  // for Consume without Prepare
+  std::optional<storage::Transaction> tx_;
+  std::chrono::steady_clock::time_point tx_begun_{};
+  std::size_t pending_bytes_ = 0;
+  std::int64_t pending_ = 0;  // records stored once tx_ commits
+  std::int64_t stored_ = 0;   // records committed
+};
+
+}  // namespace utcell::jobs
