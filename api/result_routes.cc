@@ -6,7 +6,6 @@
 #include "api/openapi.h"
 #include "api/pose_json.h"
 #include "api/route_table.h"
-#include "api/trajectory_codec.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
 #include "engine/imaging/plot.h"
@@ -15,6 +14,7 @@
 #include "engine/kinematics/staubli.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
+#include "storage/trajectory_file.h"
 
 namespace utcell::api {
 
@@ -44,11 +44,12 @@ storage::JobRecord RequireResult(ApiContext& context, const Request& request,
   return *job;
 }
 
-StoredTrajectory LoadTrajectory(ApiContext& context, const std::string& id) {
+storage::StoredTrajectory LoadTrajectory(ApiContext& context,
+                                         const std::string& id) {
   storage::ArtifactRepository artifacts(context.database());
   auto a = artifacts.Get(id, "trajectory.bin");
   if (!a) throw ApiError::NotFound("job '" + id + "' has no trajectory");
-  return DecodeTrajectory(std::string_view(
+  return storage::DecodeTrajectory(std::string_view(
       reinterpret_cast<const char*>(a->data.data()), a->data.size()));
 }
 
@@ -181,7 +182,7 @@ struct RobotPoses {
   double joints_deg[6] = {};
 };
 
-RobotPoses PosesAt(const StoredTrajectory::Robot& robot,
+RobotPoses PosesAt(const storage::StoredTrajectory::Robot& robot,
                    const kinematics::OpwModel& model, size_t i) {
   RobotPoses poses;
   kinematics::Joints q;
@@ -217,8 +218,8 @@ void AppendCsvHead(std::string& out, bool robot) {
 }
 
 /// Point `i` as a CSV line.
-void AppendCsvPoint(std::string& out, const StoredTrajectory& t, size_t i,
-                    const std::optional<RobotPoses>& robot) {
+void AppendCsvPoint(std::string& out, const storage::StoredTrajectory& t,
+                    size_t i, const std::optional<RobotPoses>& robot) {
   char buf[256];
   int n = std::snprintf(buf, sizeof buf, "%zu,%d,%.10g,%.10g", i, t.line[i],
                         t.u_mm[i], t.v_mm[i]);
@@ -237,8 +238,9 @@ void AppendCsvPoint(std::string& out, const StoredTrajectory& t, size_t i,
 }
 
 /// Point `i` as a JSON object, after a comma unless it is the first.
-void AppendJsonPoint(std::string& out, const StoredTrajectory& t, size_t i,
-                     bool comma, const std::optional<RobotPoses>& robot) {
+void AppendJsonPoint(std::string& out, const storage::StoredTrajectory& t,
+                     size_t i, bool comma,
+                     const std::optional<RobotPoses>& robot) {
   char buf[256];
   int n = std::snprintf(
       buf, sizeof buf,
@@ -318,8 +320,8 @@ Response GetTrajectory(ApiContext& context, Request& request) {
   auto limit = static_cast<size_t>(
       QueryNumber(request, "limit", {.min = 1, .max = 1e7, .integer = true})
           .value_or(1e7));
-  StoredTrajectory t = LoadTrajectory(context, job.id);
-  const StoredTrajectory::Robot* robot = nullptr;
+  storage::StoredTrajectory t = LoadTrajectory(context, job.id);
+  const storage::StoredTrajectory::Robot* robot = nullptr;
   for (const auto& r : t.robots) {
     if (r.role == robot_role) robot = &r;
   }
@@ -393,7 +395,7 @@ Response GetJointsPng(ApiContext& context, Request& request) {
   if (artifacts.Stat(job.id, "joints.png")) {
     return ArtifactResponse(context, request, job.id, "joints.png");
   }
-  StoredTrajectory t = LoadTrajectory(context, job.id);
+  storage::StoredTrajectory t = LoadTrajectory(context, job.id);
   if (t.robots.empty()) {
     throw ApiError::NotFound("job '" + job.id + "' has no joint trajectories");
   }

@@ -12,10 +12,10 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "hw/acquisition.h"
-#include "server/jobs/scan_trajectory.h"
 #include "server/jobs/spill_file.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"
+#include "storage/trajectory_writer.h"
 
 namespace utcell::jobs {
 namespace {
@@ -82,7 +82,7 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   m.planning =
       points / 8.0 +
       static_cast<double>(block) *
-          (sizeof(cell::PairedPoint) + kScanTrajectoryMaxPointBytes) +
+          (sizeof(cell::PairedPoint) + storage::kScanTrajectoryMaxPointBytes) +
       static_cast<double>(cell::TrajectoryChecker::BlockBytes(block)) +
       cell::PairingOptions{}.branch_samples * sizeof(cell::PairedPoint) +
       static_cast<double>(kSpillCopyPieceBytes) +
@@ -143,7 +143,7 @@ ScanStorageEstimate EstimateScanStorage(
   e.disk = static_cast<std::uint64_t>(
       estimate.ascan_bytes +
       estimate.points * static_cast<double>(kStoredRecordOverheadBytes));
-  e.trajectory = EstimateScanTrajectoryBytes(
+  e.trajectory = storage::EstimateScanTrajectoryBytes(
       static_cast<std::size_t>(estimate.points + estimate.lead_points));
   // About a C-scan cell an A-scan.
   e.cscans = static_cast<std::uint64_t>(

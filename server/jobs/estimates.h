@@ -10,11 +10,11 @@
 #include <nlohmann/json.hpp>
 
 #include "api/context.h"
-#include "api/trajectory_codec.h"
 #include "engine/planning/estimate.h"
 #include "hw/streamed_program.h"
 #include "storage/database.h"
 #include "storage/scan_repository.h"
+#include "storage/trajectory_file.h"
 
 namespace utcell::jobs {
 
@@ -30,8 +30,9 @@ inline constexpr std::size_t kPlanBlockPoints = 4096;
 /// The bytes a batch of plan points (hw::kPointReadBatch) takes to read
 /// back from trajectory.bin: frame, positioner angle, both arms' joints.
 inline constexpr std::size_t kTrajectoryReadBytes =
-    hw::kPointReadBatch * (api::TrajectoryLayout::kPointBytes + sizeof(double) +
-                           2 * api::TrajectoryLayout::kJointBytes);
+    hw::kPointReadBatch *
+    (storage::TrajectoryLayout::kPointBytes + sizeof(double) +
+     2 * storage::TrajectoryLayout::kJointBytes);
 
 /// The C-scan artifacts' bytes a cell (a bound from their encodings):
 /// cscan3d.ply 53 and cscan3d.glb 52 (a vertex and two triangles),

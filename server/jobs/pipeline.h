@@ -13,6 +13,7 @@
 #include "engine/core/errors.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"
+#include "storage/trajectory_file.h"
 
 namespace utcell::jobs {
 
@@ -47,10 +48,12 @@ Spec DecodeStoredJobSpec(const nlohmann::json& stored) {
 
 /// Runs `work` as part of `stage`: an engine error (utcell::InvalidArgument,
 /// utcell::Infeasible: a caller's value the engine refused) becomes
-/// StageError(stage) naming its field, with what `on_error` returns (an
-/// object, or null) beside it; `on_error` runs first, so it may also keep
-/// what the stage has done (e.g. commit what was acquired). The one place the
-/// stages map engine errors to a failed job. Returns what `work` returns.
+/// StageError(stage) naming its field, and so does a job's trajectory.bin
+/// that cannot be read back (storage::TrajectoryError), with what `on_error`
+/// returns (an object, or null) beside it; `on_error` runs first, so it may
+/// also keep what the stage has done (e.g. commit what was acquired). The one
+/// place the stages map engine errors to a failed job. Returns what `work`
+/// returns.
 template <class Work>
 decltype(auto) InStage(
     const char* stage, Work&& work,
@@ -58,7 +61,7 @@ decltype(auto) InStage(
   const auto fail = [&](const std::string& what, const std::string& field) {
     nlohmann::json extra = on_error ? on_error() : nlohmann::json();
     if (!extra.is_object()) extra = nlohmann::json::object();
-    extra["field"] = field;
+    if (!field.empty()) extra["field"] = field;
     return StageError(stage, what, std::move(extra));
   };
   try {
@@ -67,6 +70,8 @@ decltype(auto) InStage(
     throw fail(e.what(), e.field());
   } catch (const utcell::Infeasible& e) {
     throw fail(e.what(), e.field());
+  } catch (const storage::TrajectoryError& e) {
+    throw fail(e.what(), "");
   }
 }
 

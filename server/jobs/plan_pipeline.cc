@@ -13,7 +13,6 @@
 
 #include "api/part_json.h"
 #include "api/scan_json.h"
-#include "api/trajectory_codec.h"
 #include "api/weld_routes.h"
 #include "engine/cell/cell.h"
 #include "engine/cell/checks.h"
@@ -29,6 +28,7 @@
 #include "server/jobs/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
+#include "storage/trajectory_file.h"
 
 namespace utcell::jobs {
 
@@ -174,7 +174,7 @@ api::JobMode PlanJobMode() {
       return admission;
     auto estimate = api::EstimateAndCheck(spec, *part, ScanLimits(context));
     nlohmann::json json = api::EstimateJson(estimate);
-    json["trajectory_bytes"] = EstimateScanTrajectoryBytes(
+    json["trajectory_bytes"] = storage::EstimateScanTrajectoryBytes(
         static_cast<size_t>(estimate.points + estimate.lead_points));
     CheckJobMemory(EstimateJobMemory(estimate, /*scan=*/false, 0, false),
                    context.limits.max_job_memory_bytes, json);
@@ -317,12 +317,12 @@ planning::PostprocessSummary SurveyPath(RasterSource& points,
 class TrajectorySpill {
  public:
   TrajectorySpill(const std::string& database_path,
-                  const ScanTrajectoryEncoder& encoder)
+                  const storage::ScanTrajectoryEncoder& encoder)
       : what_("the plan's trajectory.bin (" + std::to_string(encoder.size()) +
               " bytes)"),
         spill_(Open(database_path, what_)) {}
 
-  const ScanTrajectoryEncoder::Sink& sink() const { return sink_; }
+  const storage::ScanTrajectoryEncoder::Sink& sink() const { return sink_; }
   SpillFile& file() { return spill_; }
 
  private:
@@ -337,8 +337,8 @@ class TrajectorySpill {
 
   std::string what_;
   SpillFile spill_;
-  ScanTrajectoryEncoder::Sink sink_ = [this](std::uint64_t offset,
-                                             std::string_view bytes) {
+  storage::ScanTrajectoryEncoder::Sink sink_ = [this](std::uint64_t offset,
+                                                      std::string_view bytes) {
     try {
       spill_.WriteAt(offset, std::as_bytes(std::span<const char>(bytes)));
     } catch (const std::system_error& e) {
@@ -361,8 +361,8 @@ struct SecondPass {
 /// after each block.
 SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                               cell::PathPairing& pairing, ScanPlan& plan,
-                              ScanTrajectoryEncoder& encoder,
-                              const ScanTrajectoryEncoder::Sink& sink,
+                              storage::ScanTrajectoryEncoder& encoder,
+                              const storage::ScanTrajectoryEncoder::Sink& sink,
                               bool report_progress, std::size_t block_points) {
   const std::size_t n = points.size();
   const cell::CheckOptions check_options{
@@ -447,8 +447,8 @@ nlohmann::json PlanReport(const ScanPlan& plan,
 /// pieces, in order (the etag hashes it as it goes). With `defer_checkpoint`
 /// the commit leaves the WAL's checkpoint to the caller.
 void StorePlan(JobContext& context, SpillFile& spill,
-               const ScanTrajectoryEncoder& encoder, nlohmann::json report,
-               StepTimer& timer, const SecondPass& pass,
+               const storage::ScanTrajectoryEncoder& encoder,
+               nlohmann::json report, StepTimer& timer, const SecondPass& pass,
                bool defer_checkpoint) {
   std::optional<storage::DeferredCheckpoint> defer;
   if (defer_checkpoint) defer.emplace(context.db());
@@ -515,7 +515,7 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   timer.Step("postprocess");
   if (context.ShouldStop()) throw Stopped();
 
-  ScanTrajectoryEncoder encoder(
+  storage::ScanTrajectoryEncoder encoder(
       scan.surface, plan.cell,
       {{"x_axis_constraint", scan.x_axis_constraint},
        {"lines", plan.raster.lines.size()},

@@ -23,8 +23,8 @@
 #include "engine/planning/raster.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/pipeline.h"
-#include "server/jobs/scan_trajectory.h"
 #include "server/jobs/spill_file.h"
+#include "storage/trajectory_writer.h"
 
 namespace utcell::jobs {
 

@@ -22,7 +22,6 @@
 #include "api/part_json.h"
 #include "api/problem.h"
 #include "api/scan_json.h"
-#include "api/trajectory_codec.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "engine/core/errors.h"
@@ -34,13 +33,14 @@
 #include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/scan_imaging.h"
-#include "server/jobs/stored_trajectory.h"
 #include "server/jobs/storing_sink.h"
 #include "storage/artifact_repository.h"
 #include "storage/checkpointer.h"
 #include "storage/database.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"
+#include "storage/trajectory_file.h"
+#include "storage/trajectory_reader.h"
 
 namespace utcell::jobs {
 namespace {
@@ -165,14 +165,14 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
   std::vector<bool> triggers;
   triggers.swap(plan.triggers);
   if (storage::ScanFiles(db.filename()).enabled()) {
-    StoredTrajectoryPoints stored = ReadStoredTrajectory(
+    storage::StoredTrajectoryPoints stored = storage::ReadStoredTrajectory(
         db.filename(), job_id, plan.cell, points, std::move(triggers));
     c.motion = hw::CellMotion(plan.cell, stored.first_positioner_rad,
                               plan.spec.scan.speed_mm_per_s);
     setup_out.points = std::move(stored.source);
   } else {
-    c.motion = MotionFromStoredTrajectory(db, job_id, plan.cell, points,
-                                          plan.spec.scan.speed_mm_per_s);
+    c.motion = storage::MotionFromStoredTrajectory(
+        db, job_id, plan.cell, points, plan.spec.scan.speed_mm_per_s);
     // Lead-in/out points are passed through without triggering.
     for (std::size_t i = 0; i < c.motion.points.size(); ++i)
       c.motion.points[i].acquire = c.motion.points[i].acquire && triggers[i];

@@ -4,7 +4,6 @@
 
 #include <set>
 
-#include "api/trajectory_codec.h"
 #include "api_test_support.h"
 #include "engine/imaging/plot.h"
 #include "engine/imaging/png.h"
@@ -12,6 +11,7 @@
 #include "engine/kinematics/staubli.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
+#include "storage/trajectory_file.h"
 
 namespace utcell::api {
 namespace {
@@ -37,7 +37,7 @@ class ResultRoutes : public ::testing::Test {
     storage::JobRepository jobs(api_.db);
     auto job = jobs.Insert({.mode = "plan", .request_json = "{}"});
     if (finished) {
-      StoredTrajectory t;
+      storage::StoredTrajectory t;
       t.surface = "top";
       for (int i = 0; i < 4; ++i) {
         t.line.push_back(i / 2);
@@ -48,7 +48,7 @@ class ResultRoutes : public ::testing::Test {
         t.X_W_point.push_back(X);
       }
       if (robots) {
-        StoredTrajectory::Robot r;
+        storage::StoredTrajectory::Robot r;
         r.role = "master";
         r.model = "RX160";
         r.X_W_base.translation() = Eigen::Vector3d(1000, 0, 0);
@@ -64,7 +64,7 @@ class ResultRoutes : public ::testing::Test {
       }
       storage::ArtifactRepository artifacts(api_.db);
       artifacts.Put(job.id, "trajectory.bin", "application/octet-stream",
-                    EncodeTrajectory(t));
+                    storage::EncodeTrajectory(t));
       artifacts.Put(job.id, "report.json", "application/json",
                     R"({"feasible":true})");
       jobs.ClaimNext();

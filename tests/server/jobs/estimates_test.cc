@@ -74,7 +74,8 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   EXPECT_DOUBLE_EQ(
       lined.planning,
       102'000 * 0.125 +
-          block * (sizeof(cell::PairedPoint) + kScanTrajectoryMaxPointBytes) +
+          block * (sizeof(cell::PairedPoint) +
+                   storage::kScanTrajectoryMaxPointBytes) +
           static_cast<double>(
               cell::TrajectoryChecker::BlockBytes(kPlanBlockPoints)) +
           64 * sizeof(cell::PairedPoint) +
@@ -106,7 +107,7 @@ TEST(ScanStorageEstimate, CountsTheRecordsTheTrajectoryAndTheCscans) {
   raster.ascan_bytes = 1000 * 2000;
   const ScanStorageEstimate e = EstimateScanStorage(raster);
   EXPECT_EQ(e.disk, 1000u * (2000 + storage::kScanRecordBytes));
-  EXPECT_EQ(e.trajectory, EstimateScanTrajectoryBytes(1020));
+  EXPECT_EQ(e.trajectory, storage::EstimateScanTrajectoryBytes(1020));
   EXPECT_EQ(e.cscans, 1000u * kCscanArtifactBytesPerCell);
 }
 

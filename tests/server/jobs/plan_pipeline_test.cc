@@ -12,12 +12,12 @@
 #include <vector>
 
 #include "api/part_json.h"
-#include "api/trajectory_codec.h"
 #include "engine/cell/checks.h"
 #include "storage/artifact_repository.h"
 #include "storage/ids.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
+#include "storage/trajectory_file.h"
 #include "tests/server/jobs/whole_plan.h"
 
 namespace utcell::jobs {
@@ -92,7 +92,7 @@ TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
   storage::ArtifactRepository artifacts(db_);
   auto blob = artifacts.Get(job.id, "trajectory.bin");
   ASSERT_TRUE(blob);
-  auto t = api::DecodeTrajectory(std::string_view(
+  auto t = storage::DecodeTrajectory(std::string_view(
       reinterpret_cast<const char*>(blob->data.data()), blob->data.size()));
   ASSERT_EQ(t.size(), 21u * 134u);
   for (size_t i = 0; i < t.size(); ++i) {
@@ -104,10 +104,10 @@ TEST_F(PlanPipelineTest, StoresTheTrajectoryWithPointFramesOnTheWall) {
 }
 
 // The StoredTrajectory of a plan's paired trajectory, built field by field.
-api::StoredTrajectory StoredOf(const ScanPlan& plan,
-                               const cell::DualTrajectory& dual,
-                               const nlohmann::json& meta) {
-  api::StoredTrajectory t;
+storage::StoredTrajectory StoredOf(const ScanPlan& plan,
+                                   const cell::DualTrajectory& dual,
+                                   const nlohmann::json& meta) {
+  storage::StoredTrajectory t;
   t.surface = plan.spec.scan.surface;
   t.meta = meta;
   const auto& pts = dual.points;
@@ -119,7 +119,7 @@ api::StoredTrajectory StoredOf(const ScanPlan& plan,
     t.positioner_rad.push_back(pp.positioner_rad);
   }
   for (const bool master : {true, false}) {
-    api::StoredTrajectory::Robot r;
+    storage::StoredTrajectory::Robot r;
     r.role = master ? "master" : "slave";
     r.model = master ? plan.cell.master.name : plan.cell.slave.name;
     r.X_flange_tool =
@@ -189,23 +189,25 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       ASSERT_TRUE(blob);
       const std::string bytes(reinterpret_cast<const char*>(blob->data.data()),
                               blob->data.size());
-      const nlohmann::json meta = api::DecodeTrajectory(bytes).meta;
+      const nlohmann::json meta = storage::DecodeTrajectory(bytes).meta;
       EXPECT_EQ(meta["lines"], plan.raster.lines.size());
       const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
       ASSERT_EQ(plan.points, whole.points.size());
       const std::string expected =
-          api::EncodeTrajectory(StoredOf(plan, whole, meta));
+          storage::EncodeTrajectory(StoredOf(plan, whole, meta));
       EXPECT_EQ(bytes.size(), expected.size());
       EXPECT_TRUE(bytes == expected);
       // The estimate at submission bounds it, with 4 KiB for the header.
-      EXPECT_GE(EstimateScanTrajectoryBytes(plan.points), bytes.size());
-      EXPECT_LE(EstimateScanTrajectoryBytes(plan.points), bytes.size() + 4096);
+      EXPECT_GE(storage::EstimateScanTrajectoryBytes(plan.points),
+                bytes.size());
+      EXPECT_LE(storage::EstimateScanTrajectoryBytes(plan.points),
+                bytes.size() + 4096);
       EXPECT_EQ(
           blob->etag,
           storage::ContentEtag(std::as_bytes(std::span<const char>(expected))));
       // Decoded in full: the positioner angles and the tool poses are where
       // the header says they are.
-      const api::StoredTrajectory back = api::DecodeTrajectory(bytes);
+      const storage::StoredTrajectory back = storage::DecodeTrajectory(bytes);
       EXPECT_EQ(back.positioner_rad.size(), whole.points.size());
       ASSERT_EQ(back.robots.size(), 2u);
       EXPECT_EQ(back.robots[1].X_W_tool.size(), whole.points.size());
@@ -268,17 +270,18 @@ TEST_F(PlanPipelineTest, TheEncoderWritesEachBlockIntoEverySection) {
   const cell::DualTrajectory whole = testing::WholeTrajectory(plan);
   const nlohmann::json meta = {{"lines", 3}, {"note", "any meta"}};
   const std::string expected =
-      api::EncodeTrajectory(StoredOf(plan, whole, meta));
+      storage::EncodeTrajectory(StoredOf(plan, whole, meta));
   const std::size_t n = whole.points.size();
   for (const std::size_t block : {std::size_t{1}, std::size_t{5}, n}) {
-    ScanTrajectoryEncoder encoder(plan.spec.scan.surface, plan.cell, meta, n);
+    storage::ScanTrajectoryEncoder encoder(plan.spec.scan.surface, plan.cell,
+                                           meta, n);
     ASSERT_EQ(encoder.size(), expected.size());
     std::string bytes(encoder.size(), '\xee');
-    const ScanTrajectoryEncoder::Sink sink = [&](uint64_t offset,
-                                                 std::string_view piece) {
-      ASSERT_LE(offset + piece.size(), bytes.size());
-      bytes.replace(offset, piece.size(), piece);
-    };
+    const storage::ScanTrajectoryEncoder::Sink sink =
+        [&](uint64_t offset, std::string_view piece) {
+          ASSERT_LE(offset + piece.size(), bytes.size());
+          bytes.replace(offset, piece.size(), piece);
+        };
     // Last block first: each lands where its points go.
     std::vector<std::size_t> firsts;
     for (std::size_t first = 0; first < n; first += block)

@@ -13,13 +13,13 @@
 #include "engine/planning/raster.h"
 #include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
-#include "server/jobs/stored_trajectory.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
 #include "storage/part_repository.h"
 #include "storage/scan_file.h"
 #include "storage/scan_repository.h"
+#include "storage/trajectory_reader.h"
 #include "tests/server/jobs/whole_plan.h"
 #include "tests/storage/temp_dir.h"
 
@@ -438,7 +438,7 @@ TEST_F(ScanPipelineTest, AControllerFaultFailsTheScanStageAndKeepsTheRecords) {
 // The motion read back from trajectory.bin is the one the paired trajectory
 // gives, bit for bit, on a fixed positioner (the box) and a tracking one (the
 // tube all round); a trajectory.bin that is missing or of another plan is a
-// scanning-stage error.
+// storage::TrajectoryError (the scanning stage's error: jobs::InStage).
 TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
   auto tube_part = api::DecodePart(nlohmann::json::parse(R"({
       "name": "tube", "material": "gfrp",
@@ -470,7 +470,7 @@ TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
         plan.cell, testing::WholeTrajectory(plan), speed);
     const std::size_t n = plan.points;
     const hw::PlannedMotion got =
-        MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed);
+        storage::MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed);
     EXPECT_EQ(got.positioner.has_value(),
               request["scan"]["surface"] == "outer");
     EXPECT_EQ(got.positioner.has_value(), want.positioner.has_value());
@@ -497,15 +497,16 @@ TEST_F(ScanPipelineTest, TheMotionReadBackFromTrajectoryBinIsTheCellPlans) {
     }
     for (const std::size_t wrong : {n - 1, n + 1}) {
       try {
-        MotionFromStoredTrajectory(db_, job.id, plan.cell, wrong, speed);
+        storage::MotionFromStoredTrajectory(db_, job.id, plan.cell, wrong,
+                                            speed);
         ADD_FAILURE() << "a plan of " << wrong << " points was accepted";
-      } catch (const StageError& e) {
-        EXPECT_EQ(e.stage(), "scanning");
+      } catch (const storage::TrajectoryError&) {
       }
     }
     storage::ArtifactRepository(db_).Delete(job.id, "trajectory.bin");
-    EXPECT_THROW(MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed),
-                 StageError);
+    EXPECT_THROW(
+        storage::MotionFromStoredTrajectory(db_, job.id, plan.cell, n, speed),
+        storage::TrajectoryError);
   }
 }
 

@@ -8,11 +8,19 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-namespace utcell::api {
+namespace utcell::storage {
+
+/// A job's trajectory.bin that is missing, does not decode, or is not the
+/// plan it is read for (trajectory_reader.h).
+class TrajectoryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// A planned trajectory as a job stores it: per point the line, (u, v), the
 /// point frame {P_i} in W and, once the cell has planned it, each robot's
@@ -87,4 +95,4 @@ using TrajectoryBytes =
 TrajectoryLayout ReadTrajectoryLayout(std::uint64_t size,
                                       const TrajectoryBytes& read);
 
-}  // namespace utcell::api
+}  // namespace utcell::storage

@@ -1,4 +1,4 @@
-#include "api/trajectory_codec.h"
+#include "storage/trajectory_file.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <span>
 #include <string>
 
-namespace utcell::api {
+namespace utcell::storage {
 namespace {
 
 StoredTrajectory Sample(size_t n, bool robots) {
@@ -208,4 +208,4 @@ TEST(TrajectoryCodec, TheLayoutLocatesEverySection) {
 }
 
 }  // namespace
-}  // namespace utcell::api
+}  // namespace utcell::storage

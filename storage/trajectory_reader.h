@@ -1,7 +1,7 @@
 #pragma once
 
 // A planned raster scan's points read back from the job's trajectory.bin
-// (jobs/scan_trajectory.h writes it), a window of points at a time: the
+// (trajectory_writer.h writes it), a window of points at a time: the
 // cell's motion without the paired trajectory, which the planner never holds
 // whole.
 
@@ -14,8 +14,9 @@
 #include "hw/motion.h"
 #include "hw/streamed_program.h"
 #include "storage/database.h"
+#include "storage/trajectory_file.h"
 
-namespace utcell::jobs {
+namespace utcell::storage {
 
 /// The plan's points as the cell reads them, and the positioner's angle at
 /// the first.
@@ -30,7 +31,7 @@ struct StoredTrajectoryPoints {
 /// the job's connection), each batch opening the blob afresh so that no read
 /// transaction stays open between batches (one would keep the WAL from being
 /// checkpointed for the whole scan). A point acquires only where `triggers`
-/// (one a point) says so. Throws StageError("scanning") when the job has no
+/// (one a point) says so. Throws TrajectoryError when the job has no
 /// trajectory.bin, it does not hold those points with the positioner and
 /// both arms, or the triggers do not match; the source's Read throws it too
 /// when reading fails or the blob changed.
@@ -46,13 +47,13 @@ StoredTrajectoryPoints ReadStoredTrajectory(const std::string& db_path,
 /// without the paired trajectory, which the planner never holds whole.
 /// Checks nothing of the points: the planner ran hw::CheckCellPlanPoints on
 /// them (ScanPlan::motion_error). Throws
-/// StageError("scanning") when the job has no trajectory.bin or it does not
+/// TrajectoryError when the job has no trajectory.bin or it does not
 /// hold `points` points with the positioner angles and the master's and the
-/// slave's joints, and storage::Error when reading fails.
-hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
+/// slave's joints, and Error when reading fails.
+hw::PlannedMotion MotionFromStoredTrajectory(Database& db,
                                              const std::string& job_id,
                                              const cell::CellModel& cell,
                                              std::size_t points,
                                              double speed_mm_per_s);
 
-}  // namespace utcell::jobs
+}  // namespace utcell::storage

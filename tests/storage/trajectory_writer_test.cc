@@ -1,4 +1,4 @@
-#include "server/jobs/scan_trajectory.h"
+#include "storage/trajectory_writer.h"
 
 #include <gtest/gtest.h>
 
@@ -7,10 +7,10 @@
 #include <string>
 
 #include "api/context.h"
-#include "api/trajectory_codec.h"
 #include "engine/cell/cell.h"
+#include "storage/trajectory_file.h"
 
-namespace utcell::jobs {
+namespace utcell::storage {
 namespace {
 
 // The largest plan the server takes (api::Limits::max_scan_points) has a
@@ -24,7 +24,7 @@ TEST(EstimateScanTrajectoryBytes, TheLargestPlanFitsInABlob) {
 }
 
 // A trajectory's fixed part and a block of points land where the decoder
-// (api/trajectory_codec.h) reads them: the header, the count, each robot's
+// (storage/trajectory_file.h) reads them: the header, the count, each robot's
 // tool pose, and each point's line, (u, v), frame, positioner angle, joints
 // and tool in W.
 TEST(ScanTrajectoryEncoder, WritesWhatTheDecoderReads) {
@@ -56,7 +56,7 @@ TEST(ScanTrajectoryEncoder, WritesWhatTheDecoderReads) {
   }
   encoder.WriteBlock(header, 0, block, sink);
   EXPECT_THROW(encoder.WriteBlock(header, 1, block, sink), std::out_of_range);
-  const api::StoredTrajectory t = api::DecodeTrajectory(bytes);
+  const StoredTrajectory t = DecodeTrajectory(bytes);
   ASSERT_EQ(t.size(), 2u);
   EXPECT_EQ(t.surface, "x+");
   EXPECT_EQ(t.meta["lines"], 1);
@@ -72,4 +72,4 @@ TEST(ScanTrajectoryEncoder, WritesWhatTheDecoderReads) {
 }
 
 }  // namespace
-}  // namespace utcell::jobs
+}  // namespace utcell::storage

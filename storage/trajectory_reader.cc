@@ -1,4 +1,4 @@
-#include "server/jobs/stored_trajectory.h"
+#include "storage/trajectory_reader.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -8,12 +8,11 @@
 #include <stdexcept>
 #include <utility>
 
-#include "api/trajectory_codec.h"
 #include "hw/cell_plan.h"
-#include "server/jobs/pipeline.h"
 #include "storage/artifact_repository.h"
+#include "storage/trajectory_file.h"
 
-namespace utcell::jobs {
+namespace utcell::storage {
 namespace {
 
 // The sections of a job's trajectory.bin the cell reads: the point frames,
@@ -23,43 +22,39 @@ struct TrajectorySections {
   std::uint64_t frames = 0, angles = 0, master = 0, slave = 0;
 };
 
-storage::ArtifactReader OpenTrajectory(storage::Database& db,
-                                       const std::string& job_id) {
-  std::optional<storage::ArtifactReader> reader =
-      storage::ArtifactReader::Open(db, job_id, "trajectory.bin");
+ArtifactReader OpenTrajectory(Database& db, const std::string& job_id) {
+  std::optional<ArtifactReader> reader =
+      ArtifactReader::Open(db, job_id, "trajectory.bin");
   if (!reader)
-    throw StageError("scanning",
-                     "the job's trajectory.bin, which the planning stage "
-                     "stores, is missing");
+    throw TrajectoryError(
+        "the job's trajectory.bin, which the planning stage "
+        "stores, is missing");
   return std::move(*reader);
 }
 
-TrajectorySections LocateSections(const storage::ArtifactReader& reader,
+TrajectorySections LocateSections(const ArtifactReader& reader,
                                   std::size_t points) {
-  api::TrajectoryLayout layout;
+  TrajectoryLayout layout;
   const auto read = [&](std::uint64_t offset, std::span<std::byte> out) {
     reader.Read(offset, out);
   };
   try {
-    layout = api::ReadTrajectoryLayout(reader.size(), read);
+    layout = ReadTrajectoryLayout(reader.size(), read);
   } catch (const std::runtime_error& e) {
-    throw StageError(
-        "scanning",
+    throw TrajectoryError(
         std::string("the job's trajectory.bin does not decode: ") + e.what());
   } catch (const nlohmann::json::exception& e) {
-    throw StageError(
-        "scanning",
+    throw TrajectoryError(
         std::string("the job's trajectory.bin does not decode: ") + e.what());
   }
   if (layout.points != points || points == 0 || !layout.positioner_offset ||
       layout.robots.size() != 2 || layout.robots[0].role != "master" ||
       layout.robots[1].role != "slave")
-    throw StageError("scanning",
-                     "the job's trajectory.bin holds " +
-                         std::to_string(layout.points) + " points and " +
-                         std::to_string(layout.robots.size()) +
-                         " robots, not the plan's " + std::to_string(points) +
-                         " points with the positioner, master and slave");
+    throw TrajectoryError("the job's trajectory.bin holds " +
+                          std::to_string(layout.points) + " points and " +
+                          std::to_string(layout.robots.size()) +
+                          " robots, not the plan's " + std::to_string(points) +
+                          " points with the positioner, master and slave");
   return {reader.size(), layout.points_offset, *layout.positioner_offset,
           layout.robots[0].joints_offset, layout.robots[1].joints_offset};
 }
@@ -68,10 +63,10 @@ TrajectorySections LocateSections(const storage::ArtifactReader& reader,
 // planned points (hw::PlannedPointOf), through buffers kept between calls.
 class PointDecoder {
  public:
-  void Read(const storage::ArtifactReader& reader, const TrajectorySections& at,
+  void Read(const ArtifactReader& reader, const TrajectorySections& at,
             const cell::CellModel& cell, std::size_t first,
             std::span<hw::PlannedPoint> out) {
-    using Layout = api::TrajectoryLayout;
+    using Layout = TrajectoryLayout;
     const std::size_t k = out.size();
     frames_.resize(k * Layout::kPointBytes);
     theta_.resize(k);
@@ -102,7 +97,7 @@ class PointDecoder {
   std::vector<double> theta_, q_master_, q_slave_;
 };
 
-double FirstPositionerRad(const storage::ArtifactReader& reader,
+double FirstPositionerRad(const ArtifactReader& reader,
                           const TrajectorySections& at) {
   double theta0 = 0.0;
   reader.Read(at.angles, std::as_writable_bytes(std::span(&theta0, 1)));
@@ -124,11 +119,11 @@ class StoredTrajectorySource final : public hw::PointSource {
         job_id_(std::move(job_id)),
         cell_(std::move(cell)),
         triggers_(std::move(triggers)) {
-    const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
+    const ArtifactReader reader = OpenTrajectory(db_, job_id_);
     sections_ = LocateSections(reader, points);
     theta0_ = FirstPositionerRad(reader, sections_);
     if (triggers_.size() != points)
-      throw StageError("scanning", "the plan's triggers are not one a point");
+      throw TrajectoryError("the plan's triggers are not one a point");
   }
 
   std::size_t size() const override { return triggers_.size(); }
@@ -138,27 +133,26 @@ class StoredTrajectorySource final : public hw::PointSource {
     if (first > size() || out.size() > size() - first)
       throw std::out_of_range("StoredTrajectorySource::Read past the end");
     try {
-      const storage::ArtifactReader reader = OpenTrajectory(db_, job_id_);
+      const ArtifactReader reader = OpenTrajectory(db_, job_id_);
       if (reader.size() != sections_.size)
-        throw StageError("scanning",
-                         "the job's trajectory.bin changed during the scan");
+        throw TrajectoryError(
+            "the job's trajectory.bin changed during the scan");
       decoder_.Read(reader, sections_, cell_, first, out);
-    } catch (const storage::Error& e) {
-      throw StageError(
-          "scanning",
-          std::string("reading the job's trajectory.bin: ") + e.what());
+    } catch (const Error& e) {
+      throw TrajectoryError(std::string("reading the job's trajectory.bin: ") +
+                            e.what());
     }
     for (std::size_t i = 0; i < out.size(); ++i)
       out[i].acquire = out[i].acquire && triggers_[first + i];
   }
 
  private:
-  static storage::OpenOptions ReadOnly() {
-    storage::OpenOptions o;
-    o.mode = storage::OpenOptions::Mode::kReadOnly;
+  static OpenOptions ReadOnly() {
+    OpenOptions o;
+    o.mode = OpenOptions::Mode::kReadOnly;
     return o;
   }
-  storage::Database db_;
+  Database db_;
   std::string job_id_;
   cell::CellModel cell_;
   std::vector<bool> triggers_;
@@ -180,12 +174,12 @@ StoredTrajectoryPoints ReadStoredTrajectory(const std::string& db_path,
   return {std::move(source), theta0};
 }
 
-hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
+hw::PlannedMotion MotionFromStoredTrajectory(Database& db,
                                              const std::string& job_id,
                                              const cell::CellModel& cell,
                                              std::size_t points,
                                              double speed_mm_per_s) {
-  const storage::ArtifactReader reader = OpenTrajectory(db, job_id);
+  const ArtifactReader reader = OpenTrajectory(db, job_id);
   const TrajectorySections sections = LocateSections(reader, points);
   hw::PlannedMotion m = hw::CellMotion(
       cell, FirstPositionerRad(reader, sections), speed_mm_per_s);
@@ -201,4 +195,4 @@ hw::PlannedMotion MotionFromStoredTrajectory(storage::Database& db,
   return m;
 }
 
-}  // namespace utcell::jobs
+}  // namespace utcell::storage

@@ -1,10 +1,10 @@
-#include "api/trajectory_codec.h"
+#include "storage/trajectory_file.h"
 
 #include <cstring>
 #include <span>
 #include <stdexcept>
 
-namespace utcell::api {
+namespace utcell::storage {
 
 namespace {
 constexpr char kMagic[8] = {'U', 'T', 'T', 'R', 'J', '0', '0', '1'};
@@ -222,4 +222,4 @@ StoredTrajectory DecodeTrajectory(std::string_view bytes) {
   return t;
 }
 
-}  // namespace utcell::api
+}  // namespace utcell::storage

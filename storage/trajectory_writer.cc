@@ -1,26 +1,26 @@
-#include "server/jobs/scan_trajectory.h"
+#include "storage/trajectory_writer.h"
 
 #include <cassert>
 #include <stdexcept>
 #include <string>
 
-namespace utcell::jobs {
+namespace utcell::storage {
 
 namespace {
 
 constexpr cell::Robot kRobots[] = {cell::Robot::kMaster, cell::Robot::kSlave};
 constexpr size_t kPoseBytes = 12 * sizeof(double);
 constexpr size_t kJointBytes = 6 * sizeof(double);
-// api/trajectory_codec.cc's layout: the magic, the header's size, the header,
-// the point count; per point the line, (u, v) and the point frame; per point
-// the positioner angle; per robot its base and tool poses, per point its
+// storage/trajectory_file.cc's layout: the magic, the header's size, the
+// header, the point count; per point the line, (u, v) and the point frame; per
+// point the positioner angle; per robot its base and tool poses, per point its
 // joints, per point its tool in W.
 constexpr size_t kPointBytes =
     sizeof(int32_t) + 2 * sizeof(double) + kPoseBytes;
 static_assert(kPointBytes == kScanTrajectoryMaxPointBytes);
 constexpr size_t kRobotFixedBytes = 2 * kPoseBytes;
 
-// The JSON header of api/trajectory_codec.cc for a scan plan.
+// The JSON header of storage/trajectory_file.cc for a scan plan.
 std::string TrajectoryHeader(const std::string& surface,
                              const cell::CellModel& cell,
                              const nlohmann::json& meta) {
@@ -64,7 +64,7 @@ void Append(std::string& out, const T& value) {
   out.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
 
-// api/trajectory_codec.cc's pose layout: the top 3 × 4 of the matrix, row by
+// storage/trajectory_file.cc's pose layout: the top 3 × 4 of the matrix, row by
 // row.
 void AppendPose(std::string& out, const Eigen::Isometry3d& X) {
   for (int i = 0; i < 3; ++i) {
@@ -144,4 +144,4 @@ void ScanTrajectoryEncoder::WriteBlock(const cell::DualTrajectory& header,
   }
 }
 
-}  // namespace utcell::jobs
+}  // namespace utcell::storage

@@ -1,7 +1,7 @@
 #pragma once
 
 // trajectory.bin as a raster scan's planner writes it (storage's trajectory
-// format, api/trajectory_codec.h), a block of paired points at a time.
+// format, storage/trajectory_file.h), a block of paired points at a time.
 
 #include <Eigen/Geometry>
 #include <cstddef>
@@ -15,7 +15,7 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
 
-namespace utcell::jobs {
+namespace utcell::storage {
 
 /// The largest of trajectory.bin's sections per point (the point's line,
 /// (u, v) and frame): what ScanTrajectoryEncoder buffers a point of a block.
@@ -27,7 +27,7 @@ inline constexpr std::size_t kScanTrajectoryMaxPointBytes =
 std::uint64_t EstimateScanTrajectoryBytes(std::size_t points);
 
 /// The "trajectory.bin" of a planned raster scan, written a block of points
-/// at a time into each of its sections: the bytes api::EncodeTrajectory
+/// at a time into each of its sections: the bytes EncodeTrajectory
 /// gives for the plan's StoredTrajectory (per point the line, (u, v), the
 /// point frame, the positioner angle; per robot the flange-tool pose, the
 /// joints and the tool in W), without a StoredTrajectory or the paired
@@ -60,4 +60,4 @@ class ScanTrajectoryEncoder {
   std::string buffer_;  // one section of one block
 };
 
-}  // namespace utcell::jobs
+}  // namespace utcell::storage
