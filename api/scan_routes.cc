@@ -13,6 +13,7 @@
 #include "api/route_table.h"
 #include "api/validate.h"
 #include "engine/geometry/euler.h"
+#include "storage/acquisition_settings.h"
 #include "storage/job_repository.h"
 #include "storage/scan_file.h"
 #include "storage/scan_repository.h"
@@ -76,11 +77,11 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& X) {
 /// encoders gave at the trigger.
 nlohmann::json AscanJson(const storage::StoredAscan& a,
                          const storage::ScanInfo& info,
-                         const nlohmann::json& settings) {
+                         const storage::AcquisitionSettings& settings) {
   const storage::ScanRecord& r = a.record;
   const Eigen::Isometry3d X_W_TM = Pose(r.p_W_TM, r.q_W_TM);
   const Eigen::Isometry3d X_W_TS = Pose(r.p_W_TS, r.q_W_TS);
-  const double rx_mm = settings.value("water_path_rx_mm", 0.0);
+  const double rx_mm = settings.water_path_rx_mm;
   const Eigen::Vector3d p =
       X_W_TS.translation() + rx_mm * X_W_TS.linear().col(2);
   nlohmann::json flags = nlohmann::json::array();
@@ -99,12 +100,11 @@ nlohmann::json AscanJson(const storage::StoredAscan& a,
       {"u_mm", r.u_mm},
       {"v_mm", r.v_mm},
       {"line", r.line},
-      {"start_us", settings.value("start_us", 0.0)},
-      {"sample_rate_mhz", settings.value("sample_rate_mhz", 0.0)},
-      {"gain_db", settings.value("gain_db", 0.0)},
+      {"start_us", settings.start_us},
+      {"sample_rate_mhz", settings.sample_rate_mhz},
+      {"gain_db", settings.gain_db},
       {"unit", "counts"},
-      {"full_scale_counts", settings.value("units", nlohmann::json::object())
-                                .value("full_scale_counts", 2047)},
+      {"full_scale_counts", settings.full_scale_counts},
       {"flags", flags},
       {"saturated_samples", r.saturated_samples},
       {"min_count", r.min_count},
@@ -130,12 +130,8 @@ std::string Short(double x) {
 /// its step pitch and its sampling pitch, as stored in its acquisition
 /// settings. 0 when the settings give neither: nothing to judge "too far" by,
 /// so every query is answered.
-double AnswerRadiusMm(const nlohmann::json& settings) {
-  const auto pitch = [&settings](const char* name) {
-    const auto it = settings.find(name);
-    return it != settings.end() && it->is_number() ? it->get<double>() : 0.0;
-  };
-  return std::max(pitch("step_pitch_mm"), pitch("sampling_pitch_mm"));
+double AnswerRadiusMm(const storage::AcquisitionSettings& settings) {
+  return std::max(settings.step_pitch_mm, settings.sampling_pitch_mm);
 }
 
 Response JsonResponse(std::string body) {
@@ -227,7 +223,9 @@ Response GetAscan(ApiContext& context, Request& request) {
         " records (0 to " + std::to_string(info.records_stored - 1) +
         "); there is no record " + text);
   return JsonResponse(
-      AscanJson(*a, info, nlohmann::json::parse(info.settings_json)).dump());
+      AscanJson(*a, info,
+                storage::DecodeAcquisitionSettings(info.settings_json))
+          .dump());
 }
 
 /// GET /api/v1/jobs/{id}/ascans
@@ -258,7 +256,8 @@ Response FindAscan(ApiContext& context, Request& request) {
   const storage::ScanInfo& info = scan.info();
   auto a = scan.scans().Nearest(id, *u, *v);
   if (!a) throw ApiError::NotFound("job '" + id + "' stored no record");
-  const nlohmann::json settings = nlohmann::json::parse(info.settings_json);
+  const storage::AcquisitionSettings settings =
+      storage::DecodeAcquisitionSettings(info.settings_json);
   const double distance = std::hypot(a->record.u_mm - *u, a->record.v_mm - *v);
   const double radius = AnswerRadiusMm(settings);
   if (radius > 0 && distance > radius) {

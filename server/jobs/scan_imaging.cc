@@ -23,6 +23,7 @@
 #include "server/jobs/pipeline.h"
 #include "server/jobs/plan_pipeline.h"
 #include "server/jobs/spill_file.h"
+#include "storage/acquisition_settings.h"
 #include "storage/artifact_repository.h"
 #include "storage/scan_repository.h"
 
@@ -75,13 +76,15 @@ StoredScan ReadStoredScan(storage::ScanRepository& scans,
                           const std::string& job_id) {
   const auto info = scans.Info(job_id);
   if (!info) throw StageError("imaging", "the job stored no scan");
-  const nlohmann::json settings = nlohmann::json::parse(info->settings_json);
-  return {
-      .records = info->records_stored,
-      .samples = static_cast<std::size_t>(info->samples_per_record),
-      .start_us = settings.at("start_us").get<double>(),
-      .rate_mhz = settings.at("sample_rate_mhz").get<double>(),
-      .full_scale = settings.at("units").at("full_scale_counts").get<int>()};
+  const storage::AcquisitionSettings settings =
+      storage::DecodeAcquisitionSettings(info->settings_json);
+  if (!(settings.sample_rate_mhz > 0))
+    throw StageError("imaging", "the scan's settings give no sample rate");
+  return {.records = info->records_stored,
+          .samples = static_cast<std::size_t>(info->samples_per_record),
+          .start_us = settings.start_us,
+          .rate_mhz = settings.sample_rate_mhz,
+          .full_scale = settings.full_scale_counts};
 }
 
 /// The scan read in blocks of records, each block on a worker (a thread and

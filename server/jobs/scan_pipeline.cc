@@ -34,6 +34,7 @@
 #include "server/jobs/estimates.h"
 #include "server/jobs/scan_imaging.h"
 #include "server/jobs/storing_sink.h"
+#include "storage/acquisition_settings.h"
 #include "storage/artifact_repository.h"
 #include "storage/checkpointer.h"
 #include "storage/database.h"
@@ -273,44 +274,37 @@ nlohmann::json AcquisitionJson(const hw::AcquisitionResult& r,
 
 }  // namespace
 
-nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
-                                       const ScanPlan& plan,
-                                       int samples_per_record) {
+storage::AcquisitionSettings AcquisitionSettingsOf(
+    const hw::EmulatedCellConfig& config, const ScanPlan& plan,
+    int samples_per_record) {
   const auto& setup = config.scene.model->setup();
   const auto material = [](const ultrasound::Material& m) {
-    return nlohmann::json{{"name", m.name},
-                          {"velocity_m_per_s", m.velocity_m_per_s},
-                          {"density_kg_per_m3", m.density_kg_per_m3}};
+    return storage::AcquisitionSettings::Material{m.name, m.velocity_m_per_s,
+                                                  m.density_kg_per_m3};
   };
-  return {{"mode", "through_transmission"},
-          {"transmitter", "master"},
-          {"probe",
-           {{"frequency_mhz", setup.transmitter.frequency_mhz},
-            {"element_diameter_mm", setup.transmitter.element_diameter_mm},
-            {"bandwidth", setup.fractional_bandwidth}}},
-          {"water_path_tx_mm", setup.nominal_water_path_tx_mm},
-          {"water_path_rx_mm", setup.nominal_water_path_rx_mm},
-          {"water", material(setup.water)},
-          {"wall",
-           {{"material", material(setup.wall.material)},
-            {"thickness_mm", setup.wall.thickness_mm}}},
-          {"surface", plan.spec.scan.surface},
-          {"gain_db", config.pulser.gain_db},
-          {"sample_rate_mhz", config.digitizer.sample_rate_mhz},
-          {"record_length_us", config.digitizer.record_length_us},
-          {"start_us", config.digitizer.delay_us},
-          {"samples_per_record", samples_per_record},
-          {"nominal_time_of_flight_us",
-           config.scene.model->NominalTimeOfFlightUs()},
-          {"sampling_pitch_mm", plan.spec.scan.raster.sampling_pitch_mm},
-          {"step_pitch_mm", plan.spec.scan.raster.step_pitch_mm},
-          {"units",
-           {{"samples", "counts"},
-            {"bits", hw::kDigitizerBits},
-            {"full_scale_counts", (1 << (hw::kDigitizerBits - 1)) - 1},
-            {"time", "us"},
-            {"length", "mm"},
-            {"angle", "rad"}}}};
+  storage::AcquisitionSettings s;
+  s.mode = "through_transmission";
+  s.transmitter = "master";
+  s.frequency_mhz = setup.transmitter.frequency_mhz;
+  s.element_diameter_mm = setup.transmitter.element_diameter_mm;
+  s.bandwidth = setup.fractional_bandwidth;
+  s.water_path_tx_mm = setup.nominal_water_path_tx_mm;
+  s.water_path_rx_mm = setup.nominal_water_path_rx_mm;
+  s.water = material(setup.water);
+  s.wall_material = material(setup.wall.material);
+  s.wall_thickness_mm = setup.wall.thickness_mm;
+  s.surface = plan.spec.scan.surface;
+  s.gain_db = config.pulser.gain_db;
+  s.sample_rate_mhz = config.digitizer.sample_rate_mhz;
+  s.record_length_us = config.digitizer.record_length_us;
+  s.start_us = config.digitizer.delay_us;
+  s.samples_per_record = samples_per_record;
+  s.nominal_time_of_flight_us = config.scene.model->NominalTimeOfFlightUs();
+  s.sampling_pitch_mm = plan.spec.scan.raster.sampling_pitch_mm;
+  s.step_pitch_mm = plan.spec.scan.raster.step_pitch_mm;
+  s.bits = hw::kDigitizerBits;
+  s.full_scale_counts = (1 << (hw::kDigitizerBits - 1)) - 1;
+  return s;
 }
 
 namespace {
@@ -472,10 +466,11 @@ ScanStore OpenScanStore(JobContext& context, hw::EmulatedCell& cell,
   // scan starts again from its first record.
   if (store.file) store.start = 0;
   storage::Transaction tx(scan_db);
-  scans.Create(
-      context.job().id,
-      AcquisitionSettingsJson(cell.config(), plan, samples_per_record).dump(),
-      samples_per_record, expected, store.compression, store.zstd_level);
+  scans.Create(context.job().id,
+               storage::EncodeAcquisitionSettings(AcquisitionSettingsOf(
+                   cell.config(), plan, samples_per_record)),
+               samples_per_record, expected, store.compression,
+               store.zstd_level);
   tx.Commit();
   return store;
 }

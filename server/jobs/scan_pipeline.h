@@ -8,6 +8,7 @@
 #include "hw/emulation.h"
 #include "server/jobs/pipeline.h"
 #include "server/jobs/plan_pipeline.h"
+#include "storage/acquisition_settings.h"
 #include "storage/scan_repository.h"
 
 namespace utcell::jobs {
@@ -47,8 +48,8 @@ api::JobMode ScanJobMode();
 /// The acquisition settings that make one stored A-scan interpretable alone:
 /// probes, water paths, materials, wall, gain, sample rate, start, record
 /// length and units.
-nlohmann::json AcquisitionSettingsJson(const hw::EmulatedCellConfig& config,
-                                       const ScanPlan& plan,
-                                       int samples_per_record);
+storage::AcquisitionSettings AcquisitionSettingsOf(
+    const hw::EmulatedCellConfig& config, const ScanPlan& plan,
+    int samples_per_record);
 
 }  // namespace utcell::jobs

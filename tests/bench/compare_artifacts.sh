@@ -3,9 +3,10 @@
 # at 0.5 mm, 80 601 A-scans) and its tube scan (tests/bench/scan_tube.sh's tube at
 # 0.75 mm, -l LENGTH mm of its length) on two server binaries, and compares what the
 # jobs stored: every artifact's etag (job_artifacts), the JSON artifacts that carry
-# timings or the job id with those members removed, and a hash of the scan file's
-# records and samples. Prints one line per artifact and exits 1 when anything differs:
-# a refactoring that must leave the results bit for bit is checked with it.
+# timings or the job id with those members removed, the scan's acquisition settings,
+# and a hash of the scan file's records and samples. Prints one line per artifact and
+# exits 1 when anything differs: a refactoring that must leave the results bit for bit
+# is checked with it.
 #   tests/bench/compare_artifacts.sh [-l LENGTH_MM] OLD_BINARY NEW_BINARY
 # Only 127.0.0.1; each server is stopped when its jobs are done. Needs curl, jq and
 # sqlite3 (scripts/install-deps.sh --bench).
@@ -15,11 +16,11 @@ length=250
 while getopts "l:h" opt; do
   case "$opt" in
     l) length=$OPTARG ;;
-    *) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2 ;;
+    *) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2 ;;
   esac
 done
 shift $((OPTIND - 1))
-[ $# -eq 2 ] || { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+[ $# -eq 2 ] || { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [[ "$length" =~ ^[1-9][0-9]*$ && "$length" -le 1400 ]] ||
   { echo "compare_artifacts: -l wants 1..1400 mm" >&2; exit 2; }
 for tool in curl jq sqlite3; do
@@ -129,6 +130,7 @@ digest() {
     echo "$role $name $etag"
   done < <(sqlite3 "$db" "select name, etag from job_artifacts where job_id = '$job' order by name")
   local scan="$1/utcell.db.scans/$job.db"
+  echo "$role settings_json $(sqlite3 "$scan" "select settings_json from scans" | sha256sum | cut -c1-16)"
   echo "$role records+samples $(sqlite3 "$scan" \
     "select c.first_record, c.record_count, hex(sha3(c.records)), hex(sha3(s.data))
      from scan_chunks c join scan_samples s on s.chunk_id = c.id order by c.first_record" |
