@@ -129,11 +129,12 @@ EncodedChunk::EncodedChunk() = default;
 
 EncodedChunk::~EncodedChunk() { ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(cctx_)); }
 
-void EncodedChunk::Encode(std::int64_t first_record,
-                          std::span<const ScanRecord> records,
-                          std::span<const std::int16_t> samples,
-                          SampleCompression compression, int zstd_level) {
-  const std::size_t n = records.size();
+template <class RecordAt>
+void EncodedChunk::EncodeRecords(std::int64_t first_record, std::size_t n,
+                                 const RecordAt& record,
+                                 std::span<const std::int16_t> samples,
+                                 SampleCompression compression,
+                                 int zstd_level) {
   if (n == 0) throw std::invalid_argument("a chunk needs records");
   if (samples.size() % n != 0)
     throw std::invalid_argument("a chunk of " + std::to_string(n) +
@@ -144,7 +145,7 @@ void EncodedChunk::Encode(std::int64_t first_record,
   double v_min = u_min, v_max = -u_min;
   packed_.resize(n * kScanRecordBytes);
   for (std::size_t i = 0; i < n; ++i) {
-    const ScanRecord& r = records[i];
+    const ScanRecord& r = record(i);  // a temporary lives as long
     if (!std::isfinite(r.u_mm) || !std::isfinite(r.v_mm))
       throw std::invalid_argument("record " + std::to_string(first_record + i) +
                                   " has a non-finite (u, v)");
@@ -180,6 +181,53 @@ void EncodedChunk::Encode(std::int64_t first_record,
   u_max_ = u_max;
   v_min_ = v_min;
   v_max_ = v_max;
+}
+
+void EncodedChunk::Encode(std::int64_t first_record,
+                          std::span<const ScanRecord> records,
+                          std::span<const std::int16_t> samples,
+                          SampleCompression compression, int zstd_level) {
+  EncodeRecords(
+      first_record, records.size(),
+      [&](std::size_t i) -> const ScanRecord& { return records[i]; }, samples,
+      compression, zstd_level);
+}
+
+void EncodedChunk::Encode(std::int64_t first_record,
+                          std::span<const hw::Record> records,
+                          std::span<const std::int16_t> samples,
+                          SampleCompression compression, int zstd_level) {
+  EncodeRecords(
+      first_record, records.size(),
+      [&](std::size_t i) { return ScanRecordOf(records[i]); }, samples,
+      compression, zstd_level);
+}
+
+ScanRecord ScanRecordOf(const hw::Record& r) {
+  ScanRecord s;
+  s.time_s = r.time_s;
+  s.line = r.line;
+  s.flags = r.flags;
+  s.u_mm = r.u_mm;
+  s.v_mm = r.v_mm;
+  s.positioner_rad = r.positioner_rad;
+  const auto pose = [](const Eigen::Isometry3d& X, std::array<double, 3>* p,
+                       std::array<double, 4>* q) {
+    const Eigen::Quaterniond quat(X.rotation());
+    *p = {X.translation().x(), X.translation().y(), X.translation().z()};
+    *q = {quat.w(), quat.x(), quat.y(), quat.z()};
+  };
+  pose(r.X_WTM, &s.p_W_TM, &s.q_W_TM);
+  pose(r.X_WTS, &s.p_W_TS, &s.q_W_TS);
+  for (int j = 0; j < 6; ++j) {
+    s.joints_master_rad[j] = r.q_master[j];
+    s.joints_slave_rad[j] = r.q_slave[j];
+  }
+  s.merged_increments = r.merged_increments;
+  s.saturated_samples = r.saturated_samples;
+  s.min_count = r.min_count;
+  s.max_count = r.max_count;
+  return s;
 }
 
 ScanRepository::ScanRepository(Database& db, Clock clock)

@@ -25,6 +25,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hw/acquisition.h"
 #include "storage/clock.h"
 #include "storage/database.h"
 
@@ -68,6 +69,11 @@ struct ScanRecord {
 inline constexpr std::size_t kScanRecordBytes = 260;
 /// Version of the packed layout (stored per scan).
 inline constexpr int kScanRecordLayout = 1;
+
+/// The stored form of a record the acquisition emitted (hw::Record): the
+/// probes' poses as position and unit quaternion, the joints, flags and
+/// statistics. Never throws.
+ScanRecord ScanRecordOf(const hw::Record& record);
 
 /// Packs / unpacks the fixed layout (little-endian, no padding).
 void PackScanRecord(const ScanRecord& record, std::byte* out);
@@ -120,6 +126,12 @@ class EncodedChunk {
               std::span<const std::int16_t> samples,
               SampleCompression compression,
               int zstd_level = kDefaultZstdLevel);
+  /// The same for the records as the acquisition emitted them, each stored
+  /// as ScanRecordOf gives it.
+  void Encode(std::int64_t first_record, std::span<const hw::Record> records,
+              std::span<const std::int16_t> samples,
+              SampleCompression compression,
+              int zstd_level = kDefaultZstdLevel);
 
   std::int64_t first_record() const { return first_record_; }
   std::size_t records() const { return records_; }
@@ -136,6 +148,14 @@ class EncodedChunk {
   static constexpr int kDefaultZstdLevel = 1;
 
  private:
+  // Packs n records, each the ScanRecord `record(i)` gives, and encodes the
+  // samples: the body of both Encodes.
+  template <class RecordAt>
+  void EncodeRecords(std::int64_t first_record, std::size_t n,
+                     const RecordAt& record,
+                     std::span<const std::int16_t> samples,
+                     SampleCompression compression, int zstd_level);
+
   std::int64_t first_record_ = 0;
   std::size_t records_ = 0;
   std::size_t raw_values_ = 0;

@@ -21,20 +21,15 @@
 
 namespace utcell::jobs {
 
-/// A record as the scan tables store it: poses as position and quaternion,
-/// joints, flags and statistics (storage::ScanRecord).
-storage::ScanRecord ToStored(const hw::Record& r);
-
-/// A chunk converted and encoded for storage on the acquisition's workers.
+/// A chunk encoded for storage on the acquisition's workers.
 struct StorableChunk : hw::PreparedChunk {
-  std::vector<storage::ScanRecord> records;
   storage::EncodedChunk encoded;
 };
 
 /// Stores the chunks in transactions of about storage::kScanCommitBytes (or
 /// what arrived in kCommitAge), with the job's checkpoint, publishes
 /// progress, and turns a stop request into the acquisition's cancel flag.
-/// The records' conversion and the sample encoding run in Prepare, on the
+/// The records' packing and the sample encoding run in Prepare, on the
 /// acquisition's workers; Consume, on the sink thread, only writes.
 ///
 /// Why several chunks a transaction: a scan file's commit syncs its journal
@@ -140,11 +135,8 @@ class StoringSink : public hw::RecordSink {
   void Encode(std::span<const hw::Record> records,
               std::span<const std::int16_t> samples,
               StorableChunk& chunk) const {
-    chunk.records.resize(records.size());
-    for (std::size_t i = 0; i < records.size(); ++i)
-      chunk.records[i] = ToStored(records[i]);
     chunk.encoded.Encode(static_cast<std::int64_t>(records.front().index),
-                         chunk.records, samples, compression_, zstd_level_);
+                         records, samples, compression_, zstd_level_);
   }
 
   void Store(const storage::EncodedChunk& chunk) {

@@ -250,7 +250,8 @@ TEST_P(ScanRepositoryTest, AnEncodedChunkMustFitTheScan) {
   std::vector<std::int16_t> samples;
   EncodedChunk encoded;
   Chunk(0, 10, 10, &records, &samples);
-  EXPECT_THROW(encoded.Encode(0, {}, {}, GetParam()), std::invalid_argument);
+  EXPECT_THROW(encoded.Encode(0, std::span<const ScanRecord>(), {}, GetParam()),
+               std::invalid_argument);
   EXPECT_THROW(
       encoded.Encode(0, records, std::span(samples).first(samples.size() - 1),
                      GetParam()),
@@ -553,6 +554,52 @@ TEST(ScanRepositoryFileTest, AChunkCommitWritesNoTemporaryFile) {
   }
   EXPECT_EQ(scans.Info(job.id)->records_stored, 4000);
   EXPECT_EQ(counter.files(), 0);
+}
+
+// The acquisition's records are stored as ScanRecordOf gives them: the
+// poses as position and unit quaternion (w, x, y, z), the joints, flags and
+// statistics; encoding them packs what encoding their stored form packs.
+TEST(ScanRecordOf, StoresTheRecordTheAcquisitionEmitted) {
+  hw::Record r;
+  r.index = 7;
+  r.time_s = 1.25;
+  r.line = 3;
+  r.flags = 2;
+  r.u_mm = 150.5;
+  r.v_mm = 200;
+  r.positioner_rad = 0.5;
+  r.X_WTM = Eigen::Translation3d(1, 2, 3) *
+            Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitZ());
+  r.X_WTS = Eigen::Isometry3d::Identity();
+  for (int j = 0; j < 6; ++j) {
+    r.q_master[j] = 0.1 * j;
+    r.q_slave[j] = -0.1 * j;
+  }
+  r.saturated_samples = 4;
+  r.min_count = -100;
+  r.max_count = 120;
+  const ScanRecord s = ScanRecordOf(r);
+  EXPECT_EQ(s.time_s, 1.25);
+  EXPECT_EQ(s.line, 3);
+  EXPECT_EQ(s.flags, 2u);
+  EXPECT_EQ(s.p_W_TM[2], 3);
+  EXPECT_NEAR(s.q_W_TM[0], std::sqrt(0.5), 1e-15);  // w of 90° about z
+  EXPECT_NEAR(s.q_W_TM[3], std::sqrt(0.5), 1e-15);
+  EXPECT_EQ(s.q_W_TS[0], 1);
+  EXPECT_EQ(s.joints_master_rad[5], 0.5);
+  EXPECT_EQ(s.joints_slave_rad[2], -0.2);
+  EXPECT_EQ(s.max_count, 120);
+  const std::vector<std::int16_t> samples(10, 5);
+  EncodedChunk emitted, stored;
+  emitted.Encode(7, std::span<const hw::Record>(&r, 1), samples,
+                 SampleCompression::kBitpack);
+  stored.Encode(7, std::span<const ScanRecord>(&s, 1), samples,
+                SampleCompression::kBitpack);
+  ASSERT_EQ(emitted.packed_records().size(), kScanRecordBytes);
+  EXPECT_TRUE(std::equal(emitted.packed_records().begin(),
+                         emitted.packed_records().end(),
+                         stored.packed_records().begin()));
+  EXPECT_EQ(emitted.u_min(), 150.5);
 }
 
 }  // namespace
