@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "engine/core/errors.h"
 #include "engine/core/require.h"
@@ -79,23 +80,27 @@ PartDimensions PlateDimensions(double length_mm, double width_mm,
   return d;
 }
 
+namespace {
+
+// A dimension of the part: finite and > 0 mm, named "part.NAME".
+void RequireDimension(double value, std::string_view name) {
+  RequirePositive(value, "part." + std::string(name),
+                  " mm; it must be finite and > 0", name);
+}
+
+}  // namespace
+
 void ValidateDimensions(const PartDimensions& d) {
-  RequirePositive(d.thickness_mm, "part.thickness_mm",
-                  " mm; it must be finite and > 0", "thickness_mm");
+  RequireDimension(d.thickness_mm, "thickness_mm");
   switch (d.kind) {
     case PartKind::kPlate:
-      RequirePositive(d.length_mm, "part.length_mm",
-                      " mm; it must be finite and > 0", "length_mm");
-      RequirePositive(d.width_mm, "part.width_mm",
-                      " mm; it must be finite and > 0", "width_mm");
+      RequireDimension(d.length_mm, "length_mm");
+      RequireDimension(d.width_mm, "width_mm");
       return;
     case PartKind::kSemiEnclosedBox:
-      RequirePositive(d.length_mm, "part.length_mm",
-                      " mm; it must be finite and > 0", "length_mm");
-      RequirePositive(d.width_mm, "part.width_mm",
-                      " mm; it must be finite and > 0", "width_mm");
-      RequirePositive(d.height_mm, "part.height_mm",
-                      " mm; it must be finite and > 0", "height_mm");
+      RequireDimension(d.length_mm, "length_mm");
+      RequireDimension(d.width_mm, "width_mm");
+      RequireDimension(d.height_mm, "height_mm");
       if (2 * d.thickness_mm >= std::min(d.length_mm, d.width_mm) ||
           d.thickness_mm >= d.height_mm) {
         throw InvalidArgument("part.thickness_mm",
@@ -104,10 +109,8 @@ void ValidateDimensions(const PartDimensions& d) {
       }
       return;
     case PartKind::kTube:
-      RequirePositive(d.outer_diameter_mm, "part.outer_diameter_mm",
-                      " mm; it must be finite and > 0", "outer_diameter_mm");
-      RequirePositive(d.length_mm, "part.length_mm",
-                      " mm; it must be finite and > 0", "length_mm");
+      RequireDimension(d.outer_diameter_mm, "outer_diameter_mm");
+      RequireDimension(d.length_mm, "length_mm");
       if (2 * d.thickness_mm >= d.outer_diameter_mm) {
         throw InvalidArgument("part.thickness_mm",
                               "a wall of " + FormatNumber(d.thickness_mm) +

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <string_view>
 
 #include "engine/core/errors.h"
 #include "engine/core/require.h"
@@ -160,24 +161,27 @@ class TubeOuterSurface : public Surface {
 
 }  // namespace
 
+namespace {
+
+// A dimension of the part: finite and > 0 mm, named "shape.NAME".
+void RequireLength(double value, std::string_view name) {
+  RequirePositive(value, "shape." + std::string(name),
+                  " must be a finite length > 0 mm", name);
+}
+
+}  // namespace
+
 void ValidateShape(const PlateShape& s) {
-  RequirePositive(s.length_mm, "shape.length_mm",
-                  " must be a finite length > 0 mm", "length_mm");
-  RequirePositive(s.width_mm, "shape.width_mm",
-                  " must be a finite length > 0 mm", "width_mm");
-  RequirePositive(s.thickness_mm, "shape.thickness_mm",
-                  " must be a finite length > 0 mm", "thickness_mm");
+  RequireLength(s.length_mm, "length_mm");
+  RequireLength(s.width_mm, "width_mm");
+  RequireLength(s.thickness_mm, "thickness_mm");
 }
 
 void ValidateShape(const SemiEnclosedBoxShape& s) {
-  RequirePositive(s.length_mm, "shape.length_mm",
-                  " must be a finite length > 0 mm", "length_mm");
-  RequirePositive(s.width_mm, "shape.width_mm",
-                  " must be a finite length > 0 mm", "width_mm");
-  RequirePositive(s.height_mm, "shape.height_mm",
-                  " must be a finite length > 0 mm", "height_mm");
-  RequirePositive(s.thickness_mm, "shape.thickness_mm",
-                  " must be a finite length > 0 mm", "thickness_mm");
+  RequireLength(s.length_mm, "length_mm");
+  RequireLength(s.width_mm, "width_mm");
+  RequireLength(s.height_mm, "height_mm");
+  RequireLength(s.thickness_mm, "thickness_mm");
   if (2.0 * s.thickness_mm >= std::min(s.length_mm, s.width_mm) ||
       s.thickness_mm >= s.height_mm) {
     throw InvalidArgument(
@@ -189,12 +193,9 @@ void ValidateShape(const SemiEnclosedBoxShape& s) {
 }
 
 void ValidateShape(const TubeShape& s) {
-  RequirePositive(s.outer_diameter_mm, "shape.outer_diameter_mm",
-                  " must be a finite length > 0 mm", "outer_diameter_mm");
-  RequirePositive(s.thickness_mm, "shape.thickness_mm",
-                  " must be a finite length > 0 mm", "thickness_mm");
-  RequirePositive(s.length_mm, "shape.length_mm",
-                  " must be a finite length > 0 mm", "length_mm");
+  RequireLength(s.outer_diameter_mm, "outer_diameter_mm");
+  RequireLength(s.thickness_mm, "thickness_mm");
+  RequireLength(s.length_mm, "length_mm");
   if (2.0 * s.thickness_mm >= s.outer_diameter_mm) {
     throw InvalidArgument("shape.thickness_mm",
                           "thickness_mm = " + FormatNumber(s.thickness_mm) +
