@@ -53,26 +53,6 @@ const SpecCodec<planning::UvRegion>& RegionCodec() {
   return *codec;
 }
 
-// The raster's members sit in "scan" beside the speed: the scan block's
-// value holds the RasterSpec, whose members its table reaches through.
-SpecCodec<ScanSpec>::Member RasterNumber(std::string name,
-                                         double planning::RasterSpec::*field,
-                                         NumberRule rule, std::string doc,
-                                         double example, bool required) {
-  SpecCodec<ScanSpec>::Member m;
-  m.name = std::move(name);
-  m.required = required;
-  m.schema =
-      SpecCodec<ScanSpec>::NumberSchema(rule, "mm", std::move(doc), example);
-  m.decode = [field, rule](Validator& v, const std::string& p, ScanSpec& out) {
-    if (auto x = v.Number(p, rule)) out.raster.*field = *x;
-  };
-  m.encode = [field](const ScanSpec& s) {
-    return nlohmann::json(s.raster.*field);
-  };
-  return m;
-}
-
 const SpecCodec<ScanSpec>& ScanCodec() {
   static const auto* codec = [] {
     auto* c = new SpecCodec<ScanSpec>(
@@ -129,23 +109,21 @@ const SpecCodec<ScanSpec>& ScanCodec() {
                                                                          : "u");
     };
     c->Custom(std::move(axis));
-    c->Custom(RasterNumber("step_pitch_mm",
-                           &planning::RasterSpec::step_pitch_mm, pitch,
-                           "Distance between lines", 0.5, true));
-    c->Custom(RasterNumber(
-        "sampling_pitch_mm", &planning::RasterSpec::sampling_pitch_mm, pitch,
-        "Distance between points (A-scans) along a line", 0.5, true));
+    c->Number("step_pitch_mm", &ScanSpec::raster,
+              &planning::RasterSpec::step_pitch_mm, pitch, "mm",
+              "Distance between lines", 0.5, true);
+    c->Number("sampling_pitch_mm", &ScanSpec::raster,
+              &planning::RasterSpec::sampling_pitch_mm, pitch, "mm",
+              "Distance between points (A-scans) along a line", 0.5, true);
     c->Number("speed_mm_per_s", &ScanSpec::speed_mm_per_s,
               {.max = 2000, .exclusive_min = 0}, "mm/s",
               "The probe's speed along the lines", 50);
-    c->Custom(RasterNumber("lead_in_mm", &planning::RasterSpec::lead_in_mm,
-                           {.min = 0, .max = 1000},
-                           "Path before each line's first point (no A-scans)",
-                           0, false));
-    c->Custom(RasterNumber("lead_out_mm", &planning::RasterSpec::lead_out_mm,
-                           {.min = 0, .max = 1000},
-                           "Path after each line's last point (no A-scans)", 0,
-                           false));
+    c->Number("lead_in_mm", &ScanSpec::raster,
+              &planning::RasterSpec::lead_in_mm, {.min = 0, .max = 1000}, "mm",
+              "Path before each line's first point (no A-scans)", 0, false);
+    c->Number("lead_out_mm", &ScanSpec::raster,
+              &planning::RasterSpec::lead_out_mm, {.min = 0, .max = 1000}, "mm",
+              "Path after each line's last point (no A-scans)", 0, false);
     c->Bool("x_axis_constraint", &ScanSpec::x_axis_constraint,
             "Post-process the point frames with the X-axis constraint (seed "
             "000 §4)");
@@ -231,29 +209,14 @@ const SpecCodec<UltrasoundSpec>& UltrasoundCodec() {
     // The receiver gain range of the pulser-receiver (5077PR class).
     c->Number("gain_db", &UltrasoundSpec::gain_db, {.min = -20, .max = 100},
               "dB", "Receiver gain", 20);
-    const auto digitizer =
-        [](std::string name, double planning::DigitizerSettings::*field,
-           NumberRule r, std::string unit, std::string doc, double example) {
-          SpecCodec<UltrasoundSpec>::Member m;
-          m.name = std::move(name);
-          m.schema = SpecCodec<UltrasoundSpec>::NumberSchema(
-              r, unit, std::move(doc), example);
-          m.decode = [field, r](Validator& v, const std::string& p,
-                                UltrasoundSpec& out) {
-            if (auto x = v.Number(p, r)) out.digitizer.*field = *x;
-          };
-          m.encode = [field](const UltrasoundSpec& u) {
-            return nlohmann::json(u.digitizer.*field);
-          };
-          return m;
-        };
     // The digitizer samples at 1–250 MHz (hw/emulated_ultrasound.h).
-    c->Custom(digitizer(
-        "sample_rate_mhz", &planning::DigitizerSettings::sample_rate_mhz,
-        {.min = 1, .max = 250}, "MHz", "Digitizer sample rate", 50));
-    c->Custom(digitizer(
-        "record_length_us", &planning::DigitizerSettings::record_length_us,
-        {.max = 1000, .exclusive_min = 0}, "us", "A-scan record length", 20));
+    c->Number("sample_rate_mhz", &UltrasoundSpec::digitizer,
+              &planning::DigitizerSettings::sample_rate_mhz,
+              {.min = 1, .max = 250}, "MHz", "Digitizer sample rate", 50)
+        .Number("record_length_us", &UltrasoundSpec::digitizer,
+                &planning::DigitizerSettings::record_length_us,
+                {.max = 1000, .exclusive_min = 0}, "us", "A-scan record length",
+                20);
     return c;
   }();
   return *codec;

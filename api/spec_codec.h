@@ -58,6 +58,26 @@ class SpecCodec {
     return *this;
   }
 
+  /// A number member held one level down: `field` of the value `inner`
+  /// of T (e.g. a ScanSpec's raster.step_pitch_mm), a member of T's block
+  /// all the same.
+  template <class S>
+  SpecCodec& Number(std::string name, S T::*inner, double S::*field,
+                    NumberRule rule, std::string unit, std::string doc,
+                    double example, bool required = false) {
+    Member m{std::move(name), NumberSchema(rule, unit, std::move(doc), example),
+             required};
+    m.decode = [inner, field, rule](Validator& v, const std::string& p,
+                                    T& out) {
+      if (auto x = v.Number(p, rule)) (out.*inner).*field = *x;
+    };
+    m.encode = [inner, field](const T& t) {
+      return nlohmann::json((t.*inner).*field);
+    };
+    members_.push_back(std::move(m));
+    return *this;
+  }
+
   /// A number member that may be left out (no default: the engine decides).
   SpecCodec& OptionalNumber(std::string name, std::optional<double> T::*field,
                             NumberRule rule, std::string unit, std::string doc,
@@ -234,8 +254,6 @@ class SpecCodec {
     if (!required.empty()) schema["required"] = required;
     return schema;
   }
-
-  const std::vector<Member>& members() const { return members_; }
 
   /// The JSON Schema of a number member under `rule`.
   static nlohmann::json NumberSchema(const NumberRule& rule,
