@@ -4,7 +4,7 @@ utcell_module(utcell_api DIR api
                    utcell_engine_geometry utcell_engine_planning utcell_engine_ultrasound
                    utcell_engine_imaging utcell_engine_parts utcell_engine_cell
                    utcell_engine_kinematics utcell_engine_welds
-                   utcell_engine_programs utcell_hw utcell_libzip)
+                   utcell_engine_programs utcell_hw utcell_libzip utcell_hdf5)
 
 # The web viewer's files (web/) and the three.js bundle it uses (Debian's
 # libjs-three: three.min.js with the GLTFLoader and OrbitControls of its

@@ -6,6 +6,7 @@
 #include "api/geometry_routes.h"
 #include "api/jobs_routes.h"
 #include "api/meta_routes.h"
+#include "api/nde_routes.h"
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
 #include "api/program_routes.h"
@@ -23,6 +24,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterResultRoutes(*router, context);
   RegisterProgramRoutes(*router, context);
   RegisterScanRoutes(*router, context);
+  RegisterNdeRoutes(*router, context);
   RegisterCscanRoutes(*router, context);
   RegisterPartRoutes(*router, context);
   RegisterCellRoutes(*router, context);

@@ -32,6 +32,13 @@ target_include_directories(utcell_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIR})
 target_link_libraries(utcell_opencv INTERFACE ${OpenCV_imgproc_LIBRARY}
                       ${OpenCV_core_LIBRARY})
 find_package(PNG 1.6 REQUIRED)  # libpng-dev
+# HDF5's C library (libhdf5-dev, Debian's serial build under
+# /usr/include/hdf5/serial): the NDE file export (api/nde_export.h). Found by
+# pkg-config: FindHDF5 compiles a C test program, and the project enables C++
+# alone.
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5>=1.10)
+add_library(utcell_hdf5 INTERFACE)
+target_link_libraries(utcell_hdf5 INTERFACE PkgConfig::HDF5)
 
 if(UTCELL_BUILD_TESTS)
   find_package(GTest REQUIRED)
