@@ -8,7 +8,7 @@ set -euo pipefail
 
 build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev libjs-three
        libopencv-core-dev libopencv-imgproc-dev libpng-dev
-       libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev libzip-dev
+       libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev libzip-dev libhdf5-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev jq)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
 # clang, so named here) for the bounded fuzz step of scripts/test.sh; Node.js
@@ -16,11 +16,12 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
 # PATH: a nodejs package that carries its own npm conflicts with Debian's);
 # Chromium, its chromedriver and python3-selenium for the viewer's browser test
 # (tests/browser). libjs-three (build) is the three.js the viewer embeds.
+# python3-h5py and python3-jsonschema read the NDE export back (tests/nde).
 test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev nodejs
-            chromium chromium-driver python3-selenium $(command -v npm >/dev/null || echo npm))
+            chromium chromium-driver python3-selenium python3-h5py python3-jsonschema $(command -v npm >/dev/null || echo npm))
 bench_extra=(nginx-light wrk procps jq)
 runtime=(libsqlite3-0 libzstd1 libxxhash0 libzip4 libopencv-core406 libopencv-imgproc406 libpng16-16
-         libprometheus-cpp-core1.0 curl)
+         libprometheus-cpp-core1.0 libhdf5-103-1 curl)
 
 want=()
 case "${1:-}" in
