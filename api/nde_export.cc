@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <numbers>
 
 #include "hw/acquisition.h"
@@ -136,8 +137,9 @@ void NumberAttribute(hid_t object, const char* name, double value) {
         std::string("attribute ") + name);
 }
 
-/// A dataset of `dims`, chunked by `chunk` with shuffle + deflate (level 1:
-/// A-scans are mostly noise, which a higher level barely shrinks more).
+/// A dataset of `dims`, chunked by `chunk`, deflated at level 1: A-scans are
+/// mostly noise, which a higher level barely shrinks more (and the byte
+/// shuffle filter made the tube's larger: 0.35 of raw against 0.33).
 Handle Dataset(hid_t parent, const std::string& name, hid_t file_type,
                std::initializer_list<hsize_t> dims,
                std::initializer_list<hsize_t> chunk, const void* fill = nullptr,
@@ -148,7 +150,6 @@ Handle Dataset(hid_t parent, const std::string& name, hid_t file_type,
   const std::vector<hsize_t> c(chunk);
   Check(H5Pset_chunk(dcpl.get(), static_cast<int>(c.size()), c.data()),
         "chunking " + name);
-  Check(H5Pset_shuffle(dcpl.get()), "shuffle of " + name);
   Check(H5Pset_deflate(dcpl.get(), 1), "deflate of " + name);
   if (fill) Check(H5Pset_fill_value(dcpl.get(), fill_type, fill), "fill");
   return {Check(H5Dcreate2(parent, name.c_str(), file_type, space.get(),
@@ -312,7 +313,8 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
     nodes.clear();
     for (std::size_t i = 0; i < chunk.records.size(); ++i) {
       const storage::ScanRecord& r = chunk.records[i];
-      const std::int64_t index = chunk.first_record + static_cast<long>(i);
+      const std::int64_t index =
+          chunk.first_record + static_cast<std::int64_t>(i);
       uv.push_back(r.u_mm);
       uv.push_back(r.v_mm);
       const auto node = NdeNodeOf(g, r.u_mm, r.v_mm);
@@ -358,14 +360,19 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
   node_distance = {};
   for (std::int64_t r : node_record) stats.cells_with_ascan += r >= 0;
 
-  // Pass 2, the samples: each node's record written into its place. The
-  // chunk cache holds a few scan lines, so records that come back to a line
-  // already left (at a line's turn-around) seldom make HDF5 read a chunk
-  // back.
+  // Pass 2, the samples: each node's record written into its place, a scan
+  // line at a time. A line's A-scans are gathered in a buffer and written
+  // whole (whole chunks: HDF5 compresses them once and never reads them
+  // back) as soon as every record it holds has come, which on a raster is
+  // as its line ends. At most a few lines are gathered at once (records that
+  // come back to a line, at a turn-around); past that the oldest is written
+  // as it is and its later records one at a time, which the chunk cache
+  // (a few lines) takes without reading the chunk back.
   const auto w = static_cast<hsize_t>(g.width);
   const auto h = static_cast<hsize_t>(g.height);
   const auto nn = static_cast<hsize_t>(std::max<std::size_t>(n, 1));
   const hsize_t line = g.lines_along_u ? w : h;
+  const hsize_t lines = g.lines_along_u ? h : w;
   const hsize_t line_part =
       std::clamp<hsize_t>(kMaxChunkBytes / (2 * nn), 1, line);
   const hsize_t chunk_bytes = line_part * nn * 2;
@@ -378,20 +385,73 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
       datasets.get(), "0-AScanAmplitude", H5T_STD_I16LE, {w, h, nn},
       {g.lines_along_u ? line_part : 1, g.lines_along_u ? 1 : line_part, nn},
       &zero, H5T_NATIVE_INT16, dapl.get());
+  std::vector<std::int32_t> held(lines, 0);  // nodes of a line with an A-scan
+  for (int c = 0; c < g.width; ++c) {
+    for (int r = 0; r < g.height; ++r) {
+      if (node_record[u_major(c, r)] >= 0) ++held[g.lines_along_u ? r : c];
+    }
+  }
+  struct Line {
+    std::vector<std::int16_t> samples;
+    std::int32_t received = 0;
+    std::uint64_t used = 0;
+  };
+  std::map<hsize_t, Line> open;
+  std::vector<bool> written(lines, false);
+  const std::size_t line_bytes = line * nn * 2;
+  const std::size_t max_open = std::clamp<std::size_t>(
+      (std::size_t{64} << 20) / std::max<std::size_t>(line_bytes, 1), 1, 8);
+  std::uint64_t clock = 0;
+  const auto write_line = [&](std::map<hsize_t, Line>::iterator it) {
+    const hsize_t l = it->first;
+    if (g.lines_along_u) {
+      WriteSlab(amplitude.get(), H5T_NATIVE_INT16, {0, l, 0}, {w, 1, nn},
+                it->second.samples.data(), "0-AScanAmplitude");
+    } else {
+      WriteSlab(amplitude.get(), H5T_NATIVE_INT16, {l, 0, 0}, {1, h, nn},
+                it->second.samples.data(), "0-AScanAmplitude");
+    }
+    written[l] = true;
+    open.erase(it);
+  };
   scans.ForEachChunk(job_id, [&](const storage::ScanChunkView& chunk) {
     for (std::size_t i = 0; i < chunk.records.size(); ++i) {
       const storage::ScanRecord& r = chunk.records[i];
-      const std::int64_t index = chunk.first_record + static_cast<long>(i);
+      const std::int64_t index =
+          chunk.first_record + static_cast<std::int64_t>(i);
       if (r.flags & kNoAscan) continue;
       const auto node = NdeNodeOf(g, r.u_mm, r.v_mm);
       if (!node) continue;
       const auto [c, row] = *node;
       if (node_record[u_major(c, row)] != index) continue;
-      WriteSlab(amplitude.get(), H5T_NATIVE_INT16,
-                {static_cast<hsize_t>(c), static_cast<hsize_t>(row), 0},
-                {1, 1, nn}, chunk.samples.data() + i * n, "0-AScanAmplitude");
+      const std::int16_t* a = chunk.samples.data() + i * n;
+      const auto l = static_cast<hsize_t>(g.lines_along_u ? row : c);
+      const auto at = static_cast<std::size_t>(g.lines_along_u ? c : row);
+      if (written[l]) {
+        WriteSlab(amplitude.get(), H5T_NATIVE_INT16,
+                  {static_cast<hsize_t>(c), static_cast<hsize_t>(row), 0},
+                  {1, 1, nn}, a, "0-AScanAmplitude");
+        continue;
+      }
+      auto it = open.find(l);
+      if (it == open.end()) {
+        if (open.size() >= max_open) {
+          auto oldest = open.begin();
+          for (auto o = open.begin(); o != open.end(); ++o) {
+            if (o->second.used < oldest->second.used) oldest = o;
+          }
+          write_line(oldest);
+        }
+        it = open.emplace(l, Line{}).first;
+        it->second.samples.assign(line * nn, 0);
+      }
+      Line& buffer = it->second;
+      std::copy(a, a + n, buffer.samples.begin() + at * nn);
+      buffer.used = ++clock;
+      if (++buffer.received == held[l]) write_line(it);
     }
   });
+  while (!open.empty()) write_line(open.begin());
   amplitude.Close("0-AScanAmplitude");
 
   WriteGrid(datasets.get(), "1-AScanStatus", H5T_STD_U8LE, H5T_NATIVE_UINT8, g,

@@ -4,7 +4,7 @@
 // (HDF5 with a JSON setup; docs/nde-export.md): the root `Properties`
 // dataset, `/Public/Setup`, and in `/Public/Groups/0/Datasets/` the A-scans
 // on the regular (u, v) grid of the job's C-scans (u × v × samples, int16,
-// one chunk a scan line, shuffle + deflate), their status bits and each
+// one chunk a scan line, deflate), their status bits and each
 // gate's C-scans; the records' exact positions under `/Private/utcell/`.
 //
 // The A-scans are read from storage a chunk of records at a time (two

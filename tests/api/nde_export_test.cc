@@ -184,6 +184,61 @@ TEST_F(NdeExportTest, EachNodeHoldsItsNearestRecordsAscan) {
   }
 }
 
+TEST_F(NdeExportTest, LinesAlongVGiveTheSameAscans) {
+  content_.grid.lines_along_u = false;
+  const auto path = std::filesystem::path(dir_.File("x.nde"));
+  WriteNdeFile(path, content_, scans_, job_);
+  std::vector<hsize_t> dims;
+  const auto a =
+      ReadAll<std::int16_t>(path, "/Public/Groups/0/Datasets/0-AScanAmplitude",
+                            H5T_NATIVE_INT16, &dims);
+  ASSERT_EQ(dims, (std::vector<hsize_t>{3, 2, kSamples}));
+  EXPECT_EQ(a[(1 * 2 + 0) * kSamples], 100 * 6 - 3);  // record 6 at (1, 0)
+  EXPECT_EQ(a[(2 * 2 + 1) * kSamples], 0);            // nothing at (2, 1)
+  EXPECT_EQ(a[(0 * 2 + 1) * kSamples + 5], 100 * 3 + 2);
+}
+
+TEST(NdeExport, LinesVisitedInTurnAreAllWrittenWhole) {
+  // 12 lines of 2 nodes, the first node of every line before the second of
+  // any: more lines open at once than the writer gathers, so the oldest are
+  // written half full and their second A-scans one at a time.
+  storage::Database db = storage::OpenAndMigrate(":memory:");
+  storage::JobRepository jobs(db);
+  storage::ScanRepository scans(db);
+  const std::string job =
+      jobs.Insert({.mode = "through_transmission", .request_json = "{}"}).id;
+  constexpr int kLines = 12;
+  std::vector<storage::ScanRecord> records;
+  std::vector<std::int16_t> samples;
+  for (int i = 0; i < 2 * kLines; ++i) {
+    storage::ScanRecord r;
+    r.u_mm = i / kLines;
+    r.v_mm = i % kLines;
+    records.push_back(r);
+    for (int j = 0; j < kSamples; ++j)
+      samples.push_back(static_cast<std::int16_t>(10 * i + j + 1));
+  }
+  scans.Create(job, "{}", kSamples, 2 * kLines,
+               storage::SampleCompression::kNone);
+  scans.AppendChunk(job, 0, records, samples);
+  NdeContent content;
+  content.grid = {
+      .pitch_u_mm = 1, .pitch_v_mm = 1, .width = 2, .height = kLines};
+  storage::testing::TempDir dir;
+  const auto path = std::filesystem::path(dir.File("x.nde"));
+  WriteNdeFile(path, content, scans, job);
+  std::vector<hsize_t> dims;
+  const auto a =
+      ReadAll<std::int16_t>(path, "/Public/Groups/0/Datasets/0-AScanAmplitude",
+                            H5T_NATIVE_INT16, &dims);
+  ASSERT_EQ(dims, (std::vector<hsize_t>{2, kLines, kSamples}));
+  for (int i = 0; i < 2 * kLines; ++i) {
+    const int c = i / kLines, r = i % kLines;
+    for (int j = 0; j < kSamples; ++j)
+      ASSERT_EQ(a[(c * kLines + r) * kSamples + j], 10 * i + j + 1) << i;
+  }
+}
+
 TEST_F(NdeExportTest, TheStatusFlagsCellsWithoutAnAscanNotInventsThem) {
   const auto path = std::filesystem::path(dir_.File("x.nde"));
   WriteNdeFile(path, content_, scans_, job_);
