@@ -65,14 +65,14 @@ const char* kPlate = R"({"name": "plate", "material": "pmma",
   "defects": [{"type": "disc", "surface": "top", "center_mm": [150, 95],
                "diameter_mm": 8, "depth_mm": 0, "transmission": 0}]})";
 
-TEST(NdeExport, APlateScanReadsBackAsTheApiServesIt) {
+TEST(NdeExportOverHttp, APlateScanReadsBackAsTheApiServesIt) {
   TempDir dir;
   ServerProcess server(dir.path() / "nde.db");
   HttpClient client(server.port());
   ExportAndCheck(dir, server, client, kPlate, PlateJob());
 }
 
-TEST(NdeExport, ABoxWallScanReadsBackAsTheApiServesIt) {
+TEST(NdeExportOverHttp, ABoxWallScanReadsBackAsTheApiServesIt) {
   TempDir dir;
   ServerProcess server(dir.path() / "nde.db");
   HttpClient client(server.port());
@@ -85,7 +85,7 @@ TEST(NdeExport, ABoxWallScanReadsBackAsTheApiServesIt) {
                  RasterScanJob("", 150, 180, 150, 170, 1.0, 50, "fast"));
 }
 
-TEST(NdeExport, AWholeTubeRoundReadsBackWithItsSeam) {
+TEST(NdeExportOverHttp, AWholeTubeRoundReadsBackWithItsSeam) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "all-round tube scan: run by the release preset";
 #endif
@@ -104,7 +104,7 @@ TEST(NdeExport, AWholeTubeRoundReadsBackWithItsSeam) {
   ExportAndCheck(dir, server, client, tube, job);
 }
 
-TEST(NdeExport, UnfinishedDeletedAndPlanJobsAreRefused) {
+TEST(NdeExportOverHttp, UnfinishedDeletedAndPlanJobsAreRefused) {
   TempDir dir;
   ServerProcess server(dir.path() / "nde.db");
   HttpClient client(server.port());
