@@ -816,6 +816,15 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
        "/api/v1/jobs/nope/joints.png", "", "", 404});
   add({"joints.png traversal", "GET /api/v1/jobs/{id}/joints.png", "GET",
        "/api/v1/jobs/..%2F" + job + "/joints.png", "", "", 404});
+  const std::string kNde = "GET /api/v1/jobs/{id}/export.nde";
+  add({"export.nde of unknown job", kNde, "GET", "/api/v1/jobs/nope/export.nde",
+       "", "", 404});
+  add({"export.nde traversal", kNde, "GET",
+       "/api/v1/jobs/..%2F" + job + "/export.nde", "", "", 404});
+  add({"export.nde of a plan job", kNde, "GET", j + "/export.nde", "", "", 422,
+       "/id"});
+  add({"export.nde bogus parameter", kNde, "GET", j + "/export.nde?bogus=1", "",
+       "", 422, "/query/bogus"});
   const std::string kVal3 = "GET /api/v1/jobs/{id}/programs/val3.zip";
   const std::string kJointsCsv = "GET /api/v1/jobs/{id}/programs/joints.csv";
   add({"val3.zip of unknown job", kVal3, "GET",
