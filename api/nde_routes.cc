@@ -86,17 +86,27 @@ std::filesystem::path ExportDirectory(storage::Database& db) {
   return dir.empty() ? std::filesystem::current_path() : dir;
 }
 
-/// A new empty file in `dir` with a unique name (mkstemp), closed.
+/// The temporary files' names begin with the database's own name
+/// ("utcell.db.export-"), so a server removes its own leftovers only.
+std::string ExportPrefix(const std::string& database_path) {
+  const std::string name =
+      std::filesystem::path(database_path).filename().string();
+  return (name.empty() ? std::string("memory") : name) + ".export-";
+}
+
+/// A new empty file in `dir` with a unique name (mkstemps), closed.
 std::filesystem::path MakeTempFile(const std::filesystem::path& dir,
+                                   const std::string& prefix,
                                    const std::string& job_id) {
-  std::string name = (dir / (".export-" + job_id + "-XXXXXX.nde")).string();
+  std::string name = (dir / (prefix + job_id + "-XXXXXX.nde")).string();
   const int fd = ::mkstemps(name.data(), 4);
   if (fd < 0) {
     const int e = errno;
     if (e == ENOSPC || e == EDQUOT)
       throw ApiError(
           507, std::string(StatusTitle(507)),
-          "no room for the export's temporary file in " + dir.string());
+          "no room for the export's temporary file in " + dir.string())
+          .WithMember("reason", "disk_full");
     throw std::system_error(e, std::generic_category(),
                             "creating a temporary file in " + dir.string());
   }
@@ -260,7 +270,8 @@ Response ExportNde(ApiContext& context, Request& request) {
         .WithMember("available_bytes", available);
   }
 
-  TempPath temp(MakeTempFile(dir, id));
+  TempPath temp(
+      MakeTempFile(dir, ExportPrefix(db.is_memory() ? "" : db.filename()), id));
   try {
     WriteNdeFile(temp.path(), content, scans, id);
   } catch (const NdeWriteError& e) {
@@ -289,6 +300,25 @@ Response ExportNde(ApiContext& context, Request& request) {
 }
 
 }  // namespace
+
+int RemoveStaleNdeExports(const std::string& database_path) {
+  if (database_path.empty() || database_path == ":memory:" ||
+      database_path.starts_with("file:"))
+    return 0;
+  std::filesystem::path dir =
+      std::filesystem::path(database_path).parent_path();
+  if (dir.empty()) dir = ".";
+  const std::string prefix = ExportPrefix(database_path);
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.starts_with(prefix) && name.ends_with(".nde") &&
+        std::filesystem::remove(e.path(), ec))
+      ++removed;
+  }
+  return removed;
+}
 
 void RegisterNdeRoutes(Router& router, ApiContext& context) {
   AddRoutes(

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <string>
+
 #include "api/context.h"
 #include "api/router.h"
 
@@ -13,5 +15,11 @@ namespace utcell::api {
 /// 507 when the disk has no room for it (checked before, or found full while
 /// writing: the temporary file is removed and nothing partial is sent).
 void RegisterNdeRoutes(Router& router, ApiContext& context);
+
+/// Removes the temporary export files a server on the database at
+/// `database_path` left when it died mid-export ("<name>.export-*.nde"
+/// beside it); for the server's start, before it serves. Returns how many;
+/// never throws (a file that cannot be removed stays).
+int RemoveStaleNdeExports(const std::string& database_path);
 
 }  // namespace utcell::api

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "api/job_json.h"
+#include "api/nde_routes.h"
 #include "api/problem.h"
 #include "storage/database.h"
 #include "storage/scan_file.h"
@@ -63,6 +64,9 @@ std::string JobRunner::Recover() {
   if (orphans > 0)
     summary += "; removed " + std::to_string(orphans) +
                " scan file(s) of deleted jobs";
+  if (const int n = api::RemoveStaleNdeExports(db.filename()); n > 0)
+    summary +=
+        "; removed " + std::to_string(n) + " temporary NDE export file(s)";
   std::vector<std::pair<std::string, std::string>> unreadable;
   if (const int n = files.RollBackInterrupted(&unreadable); n > 0)
     summary += "; rolled back the last transaction of " + std::to_string(n) +

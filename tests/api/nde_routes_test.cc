@@ -5,6 +5,7 @@
 
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -95,7 +96,7 @@ class NdeRoutesTest : public ::testing::Test {
     for (const auto& e : std::filesystem::directory_iterator(
              std::filesystem::path(dir_.File("t.db")).parent_path())) {
       const std::string name = e.path().filename().string();
-      if (name.starts_with(".export-")) out.push_back(name);
+      if (name.starts_with("t.db.export-")) out.push_back(name);
     }
     return out;
   }
@@ -181,6 +182,18 @@ TEST_F(NdeRoutesTest, ADiskThatFillsIs507AndNothingIsLeft) {
   EXPECT_EQ(nlohmann::json::parse(r.body)["reason"], "disk_full") << r.body;
   EXPECT_EQ(r.stream, nullptr);
   EXPECT_TRUE(Leftovers().empty());
+}
+
+TEST_F(NdeRoutesTest, AServerRemovesItsOwnStaleExportsOnly) {
+  const auto dir = std::filesystem::path(dir_.File("t.db")).parent_path();
+  std::ofstream(dir / "t.db.export-abc-123456.nde") << "partial";
+  std::ofstream(dir / "u.db.export-abc-123456.nde") << "another server's";
+  std::ofstream(dir / "t.db.export-notes.txt") << "not an export";
+  EXPECT_EQ(RemoveStaleNdeExports(dir_.File("t.db")), 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "t.db.export-abc-123456.nde"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "u.db.export-abc-123456.nde"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "t.db.export-notes.txt"));
+  EXPECT_EQ(RemoveStaleNdeExports(":memory:"), 0);
 }
 
 }  // namespace
