@@ -1,21 +1,29 @@
 #include "api/nde_export.h"
 
 #include <hdf5.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <deque>
+#include <future>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <thread>
 
 #include "hw/acquisition.h"
 
 namespace utcell::api {
 namespace {
+
+// The A-scans' chunks are deflated here from memory as int16 little-endian.
+static_assert(std::endian::native == std::endian::little);
 
 constexpr std::uint32_t kNoAscan =
     hw::kRecordMissedTrigger | hw::kRecordPrfLimited;
@@ -402,17 +410,56 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
   const std::size_t max_open = std::clamp<std::size_t>(
       (std::size_t{64} << 20) / std::max<std::size_t>(line_bytes, 1), 1, 8);
   std::uint64_t clock = 0;
+  // A whole line's chunks are deflated on worker threads (zlib is most of
+  // the export's time) and written by this thread, in order, as HDF5 chunks
+  // filtered already (H5Dwrite_chunk: the serial HDF5 library is not
+  // thread-safe). At most `in_flight` lines are being deflated.
+  const std::size_t in_flight =
+      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 4);
+  struct Deflated {
+    std::array<hsize_t, 3> offset;
+    std::vector<Bytef> bytes;
+  };
+  std::deque<std::future<std::vector<Deflated>>> pending;
+  const auto write_deflated = [&] {
+    std::vector<Deflated> parts = pending.front().get();
+    pending.pop_front();
+    for (const Deflated& part : parts) {
+      Check(H5Dwrite_chunk(amplitude.get(), H5P_DEFAULT, 0, part.offset.data(),
+                           part.bytes.size(), part.bytes.data()),
+            "writing 0-AScanAmplitude");
+    }
+  };
   const auto write_line = [&](std::map<hsize_t, Line>::iterator it) {
     const hsize_t l = it->first;
-    if (g.lines_along_u) {
-      WriteSlab(amplitude.get(), H5T_NATIVE_INT16, {0, l, 0}, {w, 1, nn},
-                it->second.samples.data(), "0-AScanAmplitude");
-    } else {
-      WriteSlab(amplitude.get(), H5T_NATIVE_INT16, {l, 0, 0}, {1, h, nn},
-                it->second.samples.data(), "0-AScanAmplitude");
-    }
     written[l] = true;
+    pending.push_back(std::async(
+        std::launch::async, [samples = std::move(it->second.samples), l, line,
+                             line_part, nn, along_u = g.lines_along_u] {
+          std::vector<Deflated> parts;
+          std::vector<std::int16_t> chunk(line_part * nn, 0);
+          for (hsize_t first = 0; first < line; first += line_part) {
+            const hsize_t count = std::min(line_part, line - first);
+            std::fill(std::copy_n(samples.begin() + first * nn, count * nn,
+                                  chunk.begin()),
+                      chunk.end(), 0);
+            Deflated part{.offset = along_u
+                                        ? std::array<hsize_t, 3>{first, l, 0}
+                                        : std::array<hsize_t, 3>{l, first, 0}};
+            const uLong raw = chunk.size() * sizeof(std::int16_t);
+            uLongf size = compressBound(raw);
+            part.bytes.resize(size);
+            if (compress2(part.bytes.data(), &size,
+                          reinterpret_cast<const Bytef*>(chunk.data()), raw,
+                          1) != Z_OK)
+              throw NdeWriteError("deflate failed on a line", 0);
+            part.bytes.resize(size);
+            parts.push_back(std::move(part));
+          }
+          return parts;
+        }));
     open.erase(it);
+    while (pending.size() > in_flight) write_deflated();
   };
   scans.ForEachChunk(job_id, [&](const storage::ScanChunkView& chunk) {
     for (std::size_t i = 0; i < chunk.records.size(); ++i) {
@@ -428,6 +475,8 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
       const auto l = static_cast<hsize_t>(g.lines_along_u ? row : c);
       const auto at = static_cast<std::size_t>(g.lines_along_u ? c : row);
       if (written[l]) {
+        // The line's own chunks first, or they would overwrite this.
+        while (!pending.empty()) write_deflated();
         WriteSlab(amplitude.get(), H5T_NATIVE_INT16,
                   {static_cast<hsize_t>(c), static_cast<hsize_t>(row), 0},
                   {1, 1, nn}, a, "0-AScanAmplitude");
@@ -452,6 +501,7 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
     }
   });
   while (!open.empty()) write_line(open.begin());
+  while (!pending.empty()) write_deflated();
   amplitude.Close("0-AScanAmplitude");
 
   WriteGrid(datasets.get(), "1-AScanStatus", H5T_STD_U8LE, H5T_NATIVE_UINT8, g,

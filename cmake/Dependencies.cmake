@@ -36,9 +36,12 @@ find_package(PNG 1.6 REQUIRED)  # libpng-dev
 # /usr/include/hdf5/serial): the NDE file export (api/nde_export.h). Found by
 # pkg-config: FindHDF5 compiles a C test program, and the project enables C++
 # alone.
-pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5>=1.10)
+# The export deflates the A-scans' chunks itself (on worker threads) with zlib,
+# which HDF5 links too (zlib1g-dev, a dependency of libhdf5-dev).
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5>=1.10.3)
+find_package(ZLIB REQUIRED)
 add_library(utcell_hdf5 INTERFACE)
-target_link_libraries(utcell_hdf5 INTERFACE PkgConfig::HDF5)
+target_link_libraries(utcell_hdf5 INTERFACE PkgConfig::HDF5 ZLIB::ZLIB)
 
 if(UTCELL_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -8,7 +8,7 @@ set -euo pipefail
 
 build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev libjs-three
        libopencv-core-dev libopencv-imgproc-dev libpng-dev
-       libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev libzip-dev libhdf5-dev
+       libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev libzip-dev libhdf5-dev zlib1g-dev
        googletest libgtest-dev libgmock-dev libbenchmark-dev jq)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
 # clang, so named here) for the bounded fuzz step of scripts/test.sh; Node.js
