@@ -8,12 +8,14 @@
 // gate's C-scans; the records' exact positions under `/Private/utcell/`.
 //
 // The A-scans are read from storage a chunk of records at a time (two
-// passes: the records, then their samples) and written a record at a time,
-// so the memory held is one storage chunk, a few HDF5 chunks of one scan line
-// each, and 13 bytes a grid cell (which record each cell holds and its
-// status), whatever the scan's size. Nothing here knows HTTP; the Setup and
-// Properties documents come in as JSON text (NdeSetupJson builds the Setup of
-// a through-transmission scan).
+// passes: the records, then their samples) and gathered a scan line at a
+// time; each whole line is deflated on a worker thread and written as
+// filtered chunks. The memory held is one storage chunk, at most 8 lines
+// being gathered (64 MiB together, or one longer line) and 4 being deflated,
+// and 13 bytes a grid cell (which record each node holds and its status)
+// besides the C-scans, whatever the scan's length. Nothing here knows HTTP; the
+// Setup and Properties documents come in as JSON text (NdeSetupJson builds the
+// Setup of a through-transmission scan).
 
 #include <cstdint>
 #include <filesystem>

@@ -4,7 +4,8 @@
 # samples) on a real server: the scan is run first, then GET export.nde is fetched with
 # curl into the same directory. Reports the export's wall time (request to last byte),
 # the file's size and its ratio to the A-scans' raw bytes, the server's RSS before the
-# export and its peak during it (VmRSS sampled every 10 ms), and, in the same run, dd
+# export and its peak during it (VmRSS sampled every 10 ms), the server's CPU time for
+# it (user + system: the figure a shared machine does not change), and, in the same run, dd
 # writing the same number of bytes into the same directory, with and without
 # fdatasync: the floor. Only 127.0.0.1; the server is stopped on exit.
 #   tests/bench/nde_export.sh [-l LENGTH_MM] [-k] [UTCELL_BINARY]
@@ -16,7 +17,7 @@ set -euo pipefail
 
 length=250
 keep=0
-usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while getopts "l:kh" opt; do
   case "$opt" in
     l) length=$OPTARG ;;
@@ -110,9 +111,15 @@ sample_rss() {
 rss_before=$(sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 sample_rss >"$tmp/rss.log" &
 sampler=$!
+# The server's user + system CPU time (clock ticks): unlike the wall time on a
+# shared machine, it does not depend on what else runs.
+cpu_ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
+c0=$(cpu_ticks)
 t0=$(date +%s.%N)
 code=$(curl -s -o "$tmp/tube.nde" -w '%{http_code}' "$base/jobs/$id/export.nde")
 t1=$(date +%s.%N)
+c1=$(cpu_ticks)
+load=$(cut -d' ' -f1 /proc/loadavg)
 kill "$sampler" 2>/dev/null || true
 wait "$sampler" 2>/dev/null || true
 sampler=""
@@ -132,10 +139,12 @@ d3=$(date +%s.%N)
 rm -f "$tmp/dd.bin"
 
 awk -v n="$records" -v bytes="$bytes" -v t0="$t0" -v t1="$t1" -v d0="$d0" -v d1="$d1" \
-    -v d2="$d2" -v d3="$d3" -v r0="$rss_before" -v r1="$rss_peak" 'BEGIN {
+    -v d2="$d2" -v d3="$d3" -v r0="$rss_before" -v r1="$rss_peak" \
+    -v c0="$c0" -v c1="$c1" -v hz="$(getconf CLK_TCK)" -v load="$load" 'BEGIN {
   t = t1 - t0; raw = n * 1000 * 2;
   printf "NDE export of the tube scan, %d records\n", n;
   printf "  GET export.nde (write + stream)  %8.2f s   %.0f MB/s of file\n", t, bytes / t / 1e6;
+  printf "  server CPU (user + system)        %8.2f s   (load average %s)\n", (c1 - c0) / hz, load;
   printf "  file                             %8.1f MiB  (%.2f of the A-scans raw %.1f MiB)\n",
          bytes / 1048576, bytes / raw, raw / 1048576;
   printf "  dd same bytes, fdatasync         %8.2f s   export / dd = %.1f\n", d1 - d0, t / (d1 - d0);
