@@ -35,9 +35,10 @@ set_tests_properties(walkthrough PROPERTIES LABELS integration TIMEOUT 300)
 find_program(UTCELL_CHROMEDRIVER chromedriver PATHS /usr/bin)
 find_program(UTCELL_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
 # The NDE export's integration test reads the file back with the system's python3
-# and its python3-h5py and python3-jsonschema (tests/nde/check_nde.py).
+# and its python3-h5py and python3-jsonschema (tests/nde/check_nde.py), and scans
+# examples/panel.stl.
 set_source_files_properties(integration/nde_export_test.cc PROPERTIES COMPILE_DEFINITIONS
-  "UTCELL_NDE_CHECKER=\"${CMAKE_CURRENT_SOURCE_DIR}/nde/check_nde.py\";UTCELL_SYSTEM_PYTHON=\"${UTCELL_SYSTEM_PYTHON}\"")
+  "UTCELL_NDE_CHECKER=\"${CMAKE_CURRENT_SOURCE_DIR}/nde/check_nde.py\";UTCELL_SYSTEM_PYTHON=\"${UTCELL_SYSTEM_PYTHON}\";UTCELL_PANEL_STL=\"${PROJECT_SOURCE_DIR}/examples/panel.stl\"")
 add_test(NAME viewer_browser
          COMMAND ${UTCELL_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_test.py
                  --server $<TARGET_FILE:utcell-server>

@@ -1,6 +1,6 @@
 // The NDE export end to end on the real server: through-transmission scans of
-// a plate, a box wall and a whole tube round fetched as .nde over HTTP, then
-// read back by tests/nde/check_nde.py (Debian's python3-h5py and
+// a plate, a box wall, a whole tube round and a mesh panel fetched as .nde over
+// HTTP, then read back by tests/nde/check_nde.py (Debian's python3-h5py and
 // python3-jsonschema): Setup and Properties valid against the format's 4.3.0
 // schemas, the A-scans equal to the API's at the same (u, v) for a sample of
 // records, the C-scans equal to cscan.json's grid. And the answers for a job
@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "scan_requests.h"
@@ -22,12 +23,12 @@
 namespace utcell::testing {
 namespace {
 
-/// Scans `part` with `job`, fetches the job's export.nde into `dir` and runs
-/// the checker on it against the server.
+/// Scans the part `made` (the answer of POST /api/v1/parts) with `job`,
+/// fetches the job's export.nde into `dir` and runs the checker on it against
+/// the server.
 void ExportAndCheck(const TempDir& dir, ServerProcess& server,
-                    HttpClient& client, const std::string& part,
+                    HttpClient& client, const HttpResult& made,
                     nlohmann::json job) {
-  auto made = client.Request("POST", "/api/v1/parts", part);
   ASSERT_EQ(made.status, 201) << made.body;
   job["part_id"] = made.Json()["id"];
   auto submitted = client.Post("/api/v1/jobs", job);
@@ -69,7 +70,8 @@ TEST(NdeExportOverHttp, APlateScanReadsBackAsTheApiServesIt) {
   TempDir dir;
   ServerProcess server(dir.path() / "nde.db");
   HttpClient client(server.port());
-  ExportAndCheck(dir, server, client, kPlate, PlateJob());
+  ExportAndCheck(dir, server, client,
+                 client.Request("POST", "/api/v1/parts", kPlate), PlateJob());
 }
 
 TEST(NdeExportOverHttp, ABoxWallScanReadsBackAsTheApiServesIt) {
@@ -81,7 +83,8 @@ TEST(NdeExportOverHttp, ABoxWallScanReadsBackAsTheApiServesIt) {
               "height_mm": 400, "thickness_mm": 12},
     "defects": [{"type": "disc", "surface": "x+", "center_mm": [165, 160],
                  "diameter_mm": 5, "depth_mm": 0, "transmission": 0}]})";
-  ExportAndCheck(dir, server, client, box,
+  ExportAndCheck(dir, server, client,
+                 client.Request("POST", "/api/v1/parts", box),
                  RasterScanJob("", 150, 180, 150, 170, 1.0, 50, "fast"));
 }
 
@@ -101,7 +104,33 @@ TEST(NdeExportOverHttp, AWholeTubeRoundReadsBackWithItsSeam) {
       RasterScanJob("", 1380, 1400, 0, 3.14159265358979 * 250, 2.0, 50, "fast");
   job["scan"]["surface"] = "outer";
   job["ultrasound"]["gain_db"] = 32;
-  ExportAndCheck(dir, server, client, tube, job);
+  ExportAndCheck(dir, server, client,
+                 client.Request("POST", "/api/v1/parts", tube), job);
+}
+
+TEST(NdeExportOverHttp, AMeshPanelScanReadsBackAsTheApiServesIt) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "nde.db");
+  HttpClient client(server.port());
+  std::ifstream in(UTCELL_PANEL_STL, std::ios::binary);
+  const std::string stl((std::istreambuf_iterator<char>(in)),
+                        std::istreambuf_iterator<char>());
+  ASSERT_FALSE(stl.empty()) << UTCELL_PANEL_STL;
+  const nlohmann::json job = {
+      {"mode", "through_transmission"},
+      {"scan",
+       {{"surface", "mesh"},
+        {"region_mm", {{"u", {-30, 30}}, {"v", {-20, 20}}}},
+        {"step_pitch_mm", 1},
+        {"sampling_pitch_mm", 1},
+        {"speed_mm_per_s", 50}}},
+      {"emulation", {{"clock", "fast"}, {"seed", 1}}}};
+  ExportAndCheck(dir, server, client,
+                 client.Request("POST",
+                                "/api/v1/parts?name=panel&thickness_mm=5&"
+                                "material=gfrp",
+                                stl, "model/stl"),
+                 job);
 }
 
 TEST(NdeExportOverHttp, UnfinishedDeletedAndPlanJobsAreRefused) {
