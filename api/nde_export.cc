@@ -510,9 +510,11 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
     Handle set(Check(H5Dopen2(datasets.get(), "1-AScanStatus", H5P_DEFAULT),
                      "1-AScanStatus"),
                H5Dclose);
-    StringAttribute(set.get(), "bits",
-                    "1 hasData, 2 noSynchro (a missed trigger and no A-scan), "
-                    "4 saturated, 8 no_signal (utcell's own)");
+    StringAttribute(
+        set.get(), "bits",
+        "1 hasData, 2 noSynchro (a missed trigger or a pulse the PRF "
+        "refused, and no A-scan), "
+        "4 saturated, 8 no_signal (utcell's own)");
   }
   WriteGrid(private_group.get(), "NodeRecords", H5T_STD_I64LE, H5T_NATIVE_INT64,
             g, node_record);

@@ -71,7 +71,7 @@ struct NdeGateCscans {
 /// noSynchro and saturated are the format's (declared in the Setup);
 /// no_signal is utcell's own, declared in the dataset's attributes.
 inline constexpr std::uint8_t kNdeHasData = 1;
-inline constexpr std::uint8_t kNdeNoSynchro = 2;  ///< a missed trigger
+inline constexpr std::uint8_t kNdeNoSynchro = 2;  ///< no pulse, no A-scan
 inline constexpr std::uint8_t kNdeSaturated = 4;
 inline constexpr std::uint8_t kNdeNoSignal = 8;
 
@@ -117,8 +117,9 @@ std::uint64_t NdeFileBoundBytes(const NdeContent& content,
 /// Writes the file at `path` (created or truncated) from the stored scan of
 /// `job_id` in `scans`. Each node holds the A-scan of the record nearest to
 /// it (NdeNodeOf; ties: the lower record index); a node no record with an
-/// A-scan reached has zeros and no hasData bit, noSynchro when a missed
-/// trigger was assigned to it. Throws std::invalid_argument for a grid that
+/// A-scan reached has zeros and no hasData bit, noSynchro when a record
+/// without an A-scan (a missed trigger, a pulse the PRF refused) was
+/// assigned to it. Throws std::invalid_argument for a grid that
 /// is empty or whose C-scans are not width × height, std::runtime_error when
 /// the job has no stored scan, NdeWriteError when HDF5 fails (the file is
 /// then partial: the caller removes it), and what the repository throws.
