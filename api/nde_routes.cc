@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -209,7 +210,7 @@ Response ExportNde(ApiContext& context, Request& request) {
   g.width = amplitude.grid.width;
   g.height = amplitude.grid.height;
   if (shape.value("type", "") == "tube")
-    g.v_period_mm = M_PI * shape.value("outer_diameter_mm", 0.0);
+    g.v_period_mm = std::numbers::pi * shape.value("outer_diameter_mm", 0.0);
   const nlohmann::json scan = spec.value("scan", nlohmann::json::object());
   g.lines_along_u = scan.value("scan_axis", "u") != "v";
 

@@ -33,11 +33,10 @@ target_link_libraries(utcell_opencv INTERFACE ${OpenCV_imgproc_LIBRARY}
                       ${OpenCV_core_LIBRARY})
 find_package(PNG 1.6 REQUIRED)  # libpng-dev
 # HDF5's C library (libhdf5-dev, Debian's serial build under
-# /usr/include/hdf5/serial): the NDE file export (api/nde_export.h). Found by
+# /usr/include/hdf5/serial) for the NDE file export (api/nde_export.h), found by
 # pkg-config: FindHDF5 compiles a C test program, and the project enables C++
-# alone.
-# The export deflates the A-scans' chunks itself (on worker threads) with zlib,
-# which HDF5 links too (zlib1g-dev, a dependency of libhdf5-dev).
+# alone. The export deflates the A-scans' chunks itself, on worker threads, with
+# the zlib HDF5 links too (zlib1g-dev).
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5>=1.10.3)
 find_package(ZLIB REQUIRED)
 add_library(utcell_hdf5 INTERFACE)
