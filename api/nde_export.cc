@@ -14,6 +14,7 @@
 #include <future>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <numbers>
 #include <thread>
 
@@ -280,7 +281,16 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
   std::vector<std::uint8_t> status(cells, 0);
   const auto records = static_cast<hsize_t>(info->records_stored);
 
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  // A file whose write failed (a full disk) cannot be closed cleanly: HDF5
+  // keeps what it could not flush, and its exit handler, closing it again,
+  // crashes. No exit handler, then: every file written here is closed here,
+  // and a failed one stays unflushed until the process ends. Only the first
+  // HDF5 call of the process can ask it.
+  static std::once_flag library;
+  std::call_once(library, [] {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
   Handle file(
       Check(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
             "creating " + path.string()),

@@ -182,6 +182,10 @@ TEST_F(NdeRoutesTest, ADiskThatFillsIs507AndNothingIsLeft) {
   EXPECT_EQ(nlohmann::json::parse(r.body)["reason"], "disk_full") << r.body;
   EXPECT_EQ(r.stream, nullptr);
   EXPECT_TRUE(Leftovers().empty());
+  // The disk has room again: the next export is whole.
+  const Response again = Get("/api/v1/jobs/" + id + "/export.nde");
+  ASSERT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(Drain(again).substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
 }
 
 TEST_F(NdeRoutesTest, AServerRemovesItsOwnStaleExportsOnly) {
