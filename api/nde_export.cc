@@ -552,10 +552,6 @@ NdeExportStats WriteNdeFile(const std::filesystem::path& path,
 
 // --- the Setup document -----------------------------------------------------
 
-bool NdeExportable(std::string_view mode) {
-  return mode == "through_transmission";
-}
-
 nlohmann::json NdePropertiesJson(const std::string& creation_date) {
   return {{"$schema", "./Properties-Schema-4.3.0.json"},
           {"file",
@@ -682,11 +678,57 @@ nlohmann::json WaterColumn(int id, const storage::AcquisitionSettings& s,
             {"skewAngle", skew_deg}}}};
 }
 
+/// What a scan kind puts into the Setup: the member of the conventional UT
+/// process that names its probes (pulseEcho, pitchCatch or tofd), the probes
+/// and their wedges. One per mode that exports (kScanKinds); the rest of the
+/// Setup is the same for every kind.
+struct ScanKind {
+  std::string_view mode;
+  nlohmann::json (*probe_roles)(const storage::AcquisitionSettings&);
+  nlohmann::json (*probes)(const storage::AcquisitionSettings&);
+  nlohmann::json (*wedges)(const storage::AcquisitionSettings&);
+};
+
+// Through transmission: a pitch-catch pair, the transmitter (probe 0) on one
+// side of the wall and the receiver (probe 1) on the other, each on its water
+// column, the receiver facing back.
+nlohmann::json PitchCatchRoles(const storage::AcquisitionSettings&) {
+  return {{"pitchCatch", {{"pulserProbeId", 0}, {"receiverProbeId", 1}}}};
+}
+nlohmann::json PitchCatchProbes(const storage::AcquisitionSettings& s) {
+  const bool master_transmits = s.transmitter != "slave";
+  return {
+      Probe(0, s,
+            master_transmits ? "master (transmitter)" : "slave (transmitter)"),
+      Probe(1, s, master_transmits ? "slave (receiver)" : "master (receiver)")};
+}
+nlohmann::json PitchCatchWedges(const storage::AcquisitionSettings& s) {
+  return {WaterColumn(0, s, s.water_path_tx_mm, 0.0),
+          WaterColumn(1, s, s.water_path_rx_mm, 180.0)};
+}
+
+// The pulse-echo weld scans (issue 31) add theirs here: a pulseEcho member,
+// one probe and its wedge.
+constexpr ScanKind kScanKinds[] = {
+    {"through_transmission", PitchCatchRoles, PitchCatchProbes,
+     PitchCatchWedges},
+};
+
+const ScanKind* KindOf(std::string_view mode) {
+  for (const ScanKind& kind : kScanKinds) {
+    if (kind.mode == mode) return &kind;
+  }
+  return nullptr;
+}
+
 }  // namespace
+
+bool NdeExportable(std::string_view mode) { return KindOf(mode) != nullptr; }
 
 nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
   const storage::AcquisitionSettings& s = scan.settings;
-  if (!NdeExportable(s.mode))
+  const ScanKind* kind = KindOf(s.mode);
+  if (!kind)
     throw std::invalid_argument("no NDE export for scans of mode '" + s.mode +
                                 "' yet");
   const NdeGrid& g = scan.grid;
@@ -753,9 +795,18 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
          {"unit", "Seconds"}}},
        {"path", base + "3-CScanTime"},
        {"dimensions", {u, v}}}};
-  // Through transmission: a pitch-catch pair, the transmitter (probe 0) on
-  // one side of the wall and the receiver (probe 1) on the other. Another
-  // scan kind (pulse echo) adds its own process here.
+  nlohmann::json ultrasonic = kind->probe_roles(s);
+  ultrasonic.update({{"waveMode", "Longitudinal"},
+                     {"velocity", s.wall_material.velocity_m_per_s},
+                     {"wedgeDelay", 0.0},
+                     {"rectification", "None"},
+                     {"gain", s.gain_db},
+                     {"digitizingFrequency", rate_hz},
+                     {"beams",
+                      {{{"id", 0},
+                        {"refractedAngle", 0.0},
+                        {"ascanStart", s.start_us * 1e-6},
+                        {"ascanLength", s.samples_per_record / rate_hz}}}}});
   const nlohmann::json acquisition = {
       {"id", 0},
       {"inputs", nlohmann::json::array()},
@@ -764,19 +815,7 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
         {{"id", 1}, {"datasetId", 1}, {"dataClass", "AScanStatus"}}}},
       {"dataMappingId", 0},
       {"implementation", "Hardware"},
-      {"ultrasonicConventional",
-       {{"pitchCatch", {{"pulserProbeId", 0}, {"receiverProbeId", 1}}},
-        {"waveMode", "Longitudinal"},
-        {"velocity", s.wall_material.velocity_m_per_s},
-        {"wedgeDelay", 0.0},
-        {"rectification", "None"},
-        {"gain", s.gain_db},
-        {"digitizingFrequency", rate_hz},
-        {"beams",
-         {{{"id", 0},
-           {"refractedAngle", 0.0},
-           {"ascanStart", s.start_us * 1e-6},
-           {"ascanLength", s.samples_per_record / rate_hz}}}}}}};
+      {"ultrasonicConventional", ultrasonic}};
   const nlohmann::json gate_params = {{"gateId", 0},
                                       {"gateDetection", "MaximumPeak"}};
   const nlohmann::json gates = {
@@ -803,7 +842,6 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
          {"thresholdPolarity", "Absolute"},
          {"synchronization",
           {{"mode", "Pulse"}, {"triggeringEvent", "Peak"}}}}}}};
-  const bool master_transmits = s.transmitter != "slave";
   nlohmann::json setup = {
       {"$schema", "./Setup-Schema-4.3.0.json"},
       {"version", "4.3.0"},
@@ -811,7 +849,7 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
       {"groups",
        {{{"id", 0},
          {"name", "GR-1"},
-         {"usage", "through_transmission"},
+         {"usage", s.mode},
          {"datasets", datasets},
          {"processes", {acquisition, gates}}}}},
       {"dataMappings",
@@ -824,15 +862,8 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
             scan.shape.value("type", "") == "tube" ? "Along" : "Length"},
            {"dimensions", {u, v}}}}}}},
       {"specimens", {Specimen(scan)}},
-      {"probes",
-       {Probe(
-            0, s,
-            master_transmits ? "master (transmitter)" : "slave (transmitter)"),
-        Probe(1, s,
-              master_transmits ? "slave (receiver)" : "master (receiver)")}},
-      {"wedges",
-       {WaterColumn(0, s, s.water_path_tx_mm, 0.0),
-        WaterColumn(1, s, s.water_path_rx_mm, 180.0)}},
+      {"probes", kind->probes(s)},
+      {"wedges", kind->wedges(s)},
       {"acquisitionUnits",
        {{{"id", 0},
          {"platform", "utcell"},
