@@ -146,9 +146,9 @@ void NumberAttribute(hid_t object, const char* name, double value) {
         std::string("attribute ") + name);
 }
 
-/// A dataset of `dims`, chunked by `chunk`, deflated at level 1: A-scans are
-/// mostly noise, which a higher level barely shrinks more (and the byte
-/// shuffle filter made a plate scan's larger: 0.35 of raw against 0.33).
+/// A dataset of `dims`, chunked by `chunk`, deflated at level 1, zlib's
+/// fastest: zlib is most of the export's time (the byte shuffle filter made
+/// a plate scan's A-scans larger: 0.35 of raw against 0.33).
 Handle Dataset(hid_t parent, const std::string& name, hid_t file_type,
                std::initializer_list<hsize_t> dims,
                std::initializer_list<hsize_t> chunk, const void* fill = nullptr,
