@@ -158,6 +158,69 @@ double DistanceFromMultipleOfPi(double a) {
   return std::abs(std::remainder(a, kPi));
 }
 
+// Two lanes of doubles and their comparison masks (GCC's vector extensions:
+// each operation is the IEEE one of each lane, so the results are those of the
+// scalar code, bit for bit).
+using V2 = double __attribute__((vector_size(16)));
+using M2 = std::int64_t __attribute__((vector_size(16)));
+
+V2 Broadcast(double x) { return V2{x, x}; }
+V2 Abs(V2 x) {
+  constexpr std::int64_t kNoSign = 0x7fffffffffffffff;
+  return std::bit_cast<V2>(std::bit_cast<M2>(x) & M2{kNoSign, kNoSign});
+}
+V2 Sqrt(V2 x) { return V2{std::sqrt(x[0]), std::sqrt(x[1])}; }
+
+// What the IK needs of a joint, in both lanes: the model → controller map and
+// the limits with their tolerance.
+struct JointRange {
+  V2 offset, sign, lo, hi;
+};
+JointRange RangeOf(const OpwModel& m, int i) {
+  return {Broadcast(m.offset_rad[i]), Broadcast(m.sign[i]),
+          Broadcast(m.q_min_rad[i] - kLimitToleranceRad),
+          Broadcast(m.q_max_rad[i] + kLimitToleranceRad)};
+}
+
+// Model angles a mapped to the controller and brought into (−π, π] by
+// NormalizeAngle's first step, as arithmetic: v − 0 and v − (+0) are v itself,
+// zeros included, so these are v − 2π, v + 2π or v exactly. Within ±9 (< 3π)
+// that step is all NormalizeAngle does; *far gets the lanes set where a value
+// is beyond that (or NaN).
+V2 ToControllerInRange(V2 a, const JointRange& r, M2* far) {
+  const V2 v = (a - r.offset) * r.sign;
+  *far |= ~(Abs(v) <= Broadcast(9.0));
+  const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
+  const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
+  return (v - down) - up;
+}
+
+// The same with NormalizeAngle, for any value.
+V2 ToControllerNormalized(V2 a, const OpwModel& m, int i) {
+  return V2{NormalizeAngle((a[0] - m.offset_rad[i]) * m.sign[i]),
+            NormalizeAngle((a[1] - m.offset_rad[i]) * m.sign[i])};
+}
+
+// All bits set in the lanes where q is within the joint's limits.
+M2 Inside(V2 q, const JointRange& r) { return (q >= r.lo) & (q <= r.hi); }
+
+// True when WrapIntoLimits(q_ref = 0) cannot change a joint vector with every
+// joint in (−π, π], nor find it in limits when it is not: each joint's range
+// either holds all of (−π, π] or lies inside it with a margin that no 2π
+// variant of an out-of-limit value can cross.
+bool WrapIsMoot(const OpwModel& m) {
+  constexpr double kMargin = 1e-6;
+  bool moot = true;
+  for (int i = 0; i < 6; ++i) {
+    const double lo = m.q_min_rad[i] - kLimitToleranceRad;
+    const double hi = m.q_max_rad[i] + kLimitToleranceRad;
+    const bool holds_all = lo <= -kPi && hi >= kPi;
+    const bool inside = lo >= -kPi + kMargin && hi <= kPi - kMargin;
+    moot &= holds_all | inside;
+  }
+  return moot;
+}
+
 }  // namespace
 
 void ValidateModel(const OpwModel& m) {
@@ -381,125 +444,184 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // The wrist: M = R_cᵀ·R with R_c = Rz(θ1)·Ry(θ23), each entry summed in the
   // order of Eigen's product; then what θ4, θ5 and θ6 are the angles of
   // (WristFromAlong, Theta6), so that the twelve atan2 come after it at once.
-  Eigen::Matrix3d M[4];
-  double t4[4], t5[4], t6[4], c4[4], s4[4], along[4], y6[4], x6[4];
+  // Two lanes: the elbows of one shoulder, one vector per shoulder.
+  double t4[4], t5[4], t6[4];
   bool wrist_singular[4];
-  bool any_singular = false;
-  for (int e = 0; e < 4; ++e) {
-    const int sh = e >> 1;
-    const double rc[3][3] = {{c1[sh] * c23[e], -s1[sh], c1[sh] * s23[e]},
-                             {s1[sh] * c23[e], c1[sh], s1[sh] * s23[e]},
-                             {-s23[e], 0.0, c23[e]}};
-    Eigen::Matrix3d& Me = M[e];
+  bool any_singular;
+  {
+    V2 m_[3][3][2];  // M(i, j) of branches 2·sh, 2·sh + 1: m_[i][j][sh]
+    V2 along[2], c4[2], s4[2], y6[2], x6[2];
+    M2 singular_any = {0, 0};
+    V2 rb[3][3];
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        Me(i, j) =
-            (rc[0][i] * R(0, j) + rc[1][i] * R(1, j)) + rc[2][i] * R(2, j);
+      for (int j = 0; j < 3; ++j) rb[i][j] = Broadcast(R(i, j));
+    }
+#pragma GCC unroll 8
+    for (int sh = 0; sh < 2; ++sh) {
+      const V2 c23v = {c23[2 * sh], c23[2 * sh + 1]};
+      const V2 s23v = {s23[2 * sh], s23[2 * sh + 1]};
+      const V2 c1v = Broadcast(c1[sh]);
+      const V2 s1v = Broadcast(s1[sh]);
+      const V2 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
+                           {s1v * c23v, c1v, s1v * s23v},
+                           {-s23v, Broadcast(0.0), c23v}};
+#pragma GCC unroll 8
+      for (int i = 0; i < 3; ++i) {
+#pragma GCC unroll 8
+        for (int j = 0; j < 3; ++j) {
+          m_[i][j][sh] =
+              (rc[0][i] * rb[0][j] + rc[1][i] * rb[1][j]) + rc[2][i] * rb[2][j];
+        }
+      }
+      const V2 m02 = m_[0][2][sh], m12 = m_[1][2][sh];
+      const V2 r = Sqrt(m02 * m02 + m12 * m12);
+      singular_any |= r <= Broadcast(kWristTol);
+      c4[sh] = m02 / r;
+      s4[sh] = m12 / r;
+      along[sh] = r;
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      wrist_singular[e] = along[e >> 1][e & 1] <= kWristTol;
+    }
+    any_singular = (singular_any[0] | singular_any[1]) != 0;
+    if (any_singular) [[unlikely]] {
+#pragma GCC unroll 8
+      for (int e = 0; e < 4; ++e) {
+        if (!wrist_singular[e]) continue;
+        const int sh = e >> 1, l = e & 1;
+        t4[e] = ToModelJoint(m, 3, hint[3]);
+        c4[sh][l] = std::cos(t4[e]);
+        s4[sh][l] = std::sin(t4[e]);
+        along[sh][l] =
+            c4[sh][l] * m_[0][2][sh][l] + s4[sh][l] * m_[1][2][sh][l];
       }
     }
-    const double r = std::sqrt(Me(0, 2) * Me(0, 2) + Me(1, 2) * Me(1, 2));
-    wrist_singular[e] = r <= kWristTol;
-    any_singular |= wrist_singular[e];
-    c4[e] = Me(0, 2) / r;
-    s4[e] = Me(1, 2) / r;
-    along[e] = r;
-  }
-  if (any_singular) [[unlikely]] {
+#pragma GCC unroll 8
+    for (int sh = 0; sh < 2; ++sh) {
+      const V2 m22 = m_[2][2][sh];
+      const V2 n = Sqrt(along[sh] * along[sh] + m22 * m22);
+      const M2 positive = n > Broadcast(0.0);
+      const V2 c5 = positive ? m22 / n : Broadcast(1.0);
+      const V2 s5 = positive ? along[sh] / n : Broadcast(0.0);
+      // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
+      const V2 a00 = c4[sh] * m_[0][0][sh] + s4[sh] * m_[1][0][sh];
+      const V2 a01 = c4[sh] * m_[0][1][sh] + s4[sh] * m_[1][1][sh];
+      const V2 a10 = -s4[sh] * m_[0][0][sh] + c4[sh] * m_[1][0][sh];
+      const V2 a11 = -s4[sh] * m_[0][1][sh] + c4[sh] * m_[1][1][sh];
+      const V2 n00 = c5 * a00 - s5 * m_[2][0][sh];
+      const V2 n01 = c5 * a01 - s5 * m_[2][1][sh];
+      y6[sh] = a10 - n01;
+      x6[sh] = n00 + a11;
+    }
+#pragma GCC unroll 8
     for (int e = 0; e < 4; ++e) {
-      if (!wrist_singular[e]) continue;
-      t4[e] = ToModelJoint(m, 3, hint[3]);
-      c4[e] = std::cos(t4[e]);
-      s4[e] = std::sin(t4[e]);
-      along[e] = c4[e] * M[e](0, 2) + s4[e] * M[e](1, 2);
+      const int sh = e >> 1, l = e & 1;
+      if (!wrist_singular[e]) {
+        t4[e] = std::atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+      }
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      const int sh = e >> 1, l = e & 1;
+      t5[e] = std::atan2(along[sh][l], m_[2][2][sh][l]);
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      const int sh = e >> 1, l = e & 1;
+      t6[e] = std::atan2(y6[sh][l], x6[sh][l]);
     }
   }
-  for (int e = 0; e < 4; ++e) {
-    const double m22 = M[e](2, 2);
-    const double n = std::sqrt(along[e] * along[e] + m22 * m22);
-    const double c5 = n > 0 ? m22 / n : 1.0;
-    const double s5 = n > 0 ? along[e] / n : 0.0;
-    Theta6Arguments(M[e], c4[e], s4[e], c5, s5, &y6[e], &x6[e]);
-  }
-  for (int e = 0; e < 4; ++e) {
-    if (!wrist_singular[e]) t4[e] = std::atan2(M[e](1, 2), M[e](0, 2));
-  }
-  for (int e = 0; e < 4; ++e) t5[e] = std::atan2(along[e], M[e](2, 2));
-  for (int e = 0; e < 4; ++e) t6[e] = std::atan2(y6[e], x6[e]);
 
-  // The distinct joint values of the eight branches (q1 per shoulder, q2 and
-  // q3 per shoulder/elbow, q4–q6 per branch), each mapped to the controller,
-  // brought into (−π, π] and checked against the limits once.
-  constexpr int kFirst[7] = {0, 2, 6, 10, 18, 26, 34};  // joint i: [i], [i+1]
-  double raw[34];
-  for (int sh = 0; sh < 2; ++sh) raw[sh] = t1[sh];
-  for (int e = 0; e < 4; ++e) {
-    raw[kFirst[1] + e] = t2[e];
-    raw[kFirst[2] + e] = t3[e];
-    // At the singularity both wrist branches coincide; keep q4 = hint in both.
-    const bool flip = !wrist_singular[e];
-    raw[kFirst[3] + 2 * e] = t4[e];
-    raw[kFirst[3] + 2 * e + 1] = flip ? t4[e] + kPi : t4[e];
-    raw[kFirst[4] + 2 * e] = t5[e];
-    raw[kFirst[4] + 2 * e + 1] = flip ? -t5[e] : t5[e];
-    raw[kFirst[5] + 2 * e] = t6[e];
-    raw[kFirst[5] + 2 * e + 1] = flip ? t6[e] + kPi : t6[e];
-  }
-  // NormalizeAngle's first step as arithmetic: a − 0 and a + (−0) are a
-  // itself, zeros included, so these are its a − 2π, a + 2π or a exactly.
-  // Within ±9 (< 3π) that step is all it does.
-  constexpr double kDown[2] = {0.0, kTwoPi};
-  constexpr double kUp[2] = {-0.0, kTwoPi};
-  constexpr int kJointOf[34] = {0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3,
-                                3, 3, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4,
-                                4, 4, 5, 5, 5, 5, 5, 5, 5, 5};
-  double offset[6], sign[6], lo[6], hi[6];
-  for (int i = 0; i < 6; ++i) {
-    offset[i] = m.offset_rad[i];
-    sign[i] = m.sign[i];
-    lo[i] = m.q_min_rad[i] - kLimitToleranceRad;
-    hi[i] = m.q_max_rad[i] + kLimitToleranceRad;
-  }
-  double q[34];
-  bool in[34];
-  bool far = false;
-  for (int n = 0; n < 34; ++n) {
-    const int i = kJointOf[n];
-    const double a = (raw[n] - offset[i]) * sign[i];
-    raw[n] = a;
-    far |= !(std::abs(a) <= 9.0);
-    q[n] = (a - kDown[a > kPi]) + kUp[a <= -kPi];
-  }
-  if (far) [[unlikely]] {
-    for (int n = 0; n < 34; ++n) q[n] = NormalizeAngle(raw[n]);
-  }
-  for (int n = 0; n < 34; ++n) {
-    const int i = kJointOf[n];
-    in[n] = (q[n] >= lo[i]) & (q[n] <= hi[i]);
-  }
-  int valid = 0;
-  for (int j = 0; j < 8; ++j) {
-    const int e = j >> 1;
-    const int sh = e >> 1;
-    const int at[6] = {sh,
-                       kFirst[1] + e,
-                       kFirst[2] + e,
-                       kFirst[3] + j,
-                       kFirst[4] + j,
-                       kFirst[5] + j};
-    IkSolution& sol = out->branch[j];
-    bool all_in = true;
-    for (int i = 0; i < 6; ++i) {
-      sol.q[i] = q[at[i]];
-      all_in &= in[at[i]];
+  // The distinct joint values of the eight branches, joint by joint, each
+  // mapped to the controller, brought into (−π, π] and checked against the
+  // limits once: q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh +
+  // 1}; q4–q6 per shoulder/elbow e = {no flip, flip}.
+  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
+  const auto model_angles = [&] {
+    q1 = V2{t1[0], t1[1]};
+#pragma GCC unroll 2
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
+      q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
     }
-    sol.config = {sh == 0 ? Shoulder::kFront : Shoulder::kBack,
-                  (e & 1) == 0 ? Elbow::kUp : Elbow::kDown,
-                  (j & 1) == 0 ? Wrist::kNoFlip : Wrist::kFlip};
-    sol.reachable = reach[sh];
-    // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves
-    // them as they are when they are all within the limits.
-    sol.in_limits = all_in || WrapIntoLimits(m, Joints::Zero(), &sol.q);
-    valid += sol.valid() ? 1 : 0;
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = V2{t4[e], t4[e] + kPi};
+      q5[e] = V2{t5[e], -t5[e]};
+      q6[e] = V2{t6[e], t6[e] + kPi};
+    }
+    if (any_singular) [[unlikely]] {
+      // At the singularity both wrist branches coincide; keep q4 = hint in
+      // both.
+      for (int e = 0; e < 4; ++e) {
+        if (!wrist_singular[e]) continue;
+        q4[e] = Broadcast(t4[e]);
+        q5[e] = Broadcast(t5[e]);
+        q6[e] = Broadcast(t6[e]);
+      }
+    }
+  };
+  model_angles();
+  JointRange range[6];
+  for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
+  M2 far = {0, 0};
+  q1 = ToControllerInRange(q1, range[0], &far);
+#pragma GCC unroll 2
+  for (int sh = 0; sh < 2; ++sh) {
+    q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
+    q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
+  }
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    q4[e] = ToControllerInRange(q4[e], range[3], &far);
+    q5[e] = ToControllerInRange(q5[e], range[4], &far);
+    q6[e] = ToControllerInRange(q6[e], range[5], &far);
+  }
+  if ((far[0] | far[1]) != 0) [[unlikely]] {
+    // Some angle is far out (a hint many turns away): all of them again, the
+    // slow way.
+    model_angles();
+    q1 = ToControllerNormalized(q1, m, 0);
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = ToControllerNormalized(q2[sh], m, 1);
+      q3[sh] = ToControllerNormalized(q3[sh], m, 2);
+    }
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = ToControllerNormalized(q4[e], m, 3);
+      q5[e] = ToControllerNormalized(q5[e], m, 4);
+      q6[e] = ToControllerNormalized(q6[e], m, 5);
+    }
+  }
+  // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves an
+  // in-limit joint as it is; with limits that make it moot it also finds no
+  // 2π variant for an out-of-limit one and changes nothing.
+  const bool wrap_moot = WrapIsMoot(m);
+  const M2 in1 = Inside(q1, range[0]);
+  int valid = 0;
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    const int sh = e >> 1, l = e & 1;
+    const M2 in23 = Inside(q2[sh], range[1]) & Inside(q3[sh], range[2]);
+    const std::int64_t in123 = in1[sh] & in23[l];
+    const M2 in = Inside(q4[e], range[3]) & Inside(q5[e], range[4]) &
+                  Inside(q6[e], range[5]) & M2{in123, in123};
+#pragma GCC unroll 2
+    for (int w = 0; w < 2; ++w) {
+      IkSolution& sol = out->branch[2 * e + w];
+      sol.q[0] = q1[sh];
+      sol.q[1] = q2[sh][l];
+      sol.q[2] = q3[sh][l];
+      sol.q[3] = q4[e][w];
+      sol.q[4] = q5[e][w];
+      sol.q[5] = q6[e][w];
+      sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
+                    static_cast<Wrist>(w)};
+      sol.reachable = reach[sh];
+      sol.in_limits = in[w] != 0 ||
+                      (!wrap_moot && WrapIntoLimits(m, Joints::Zero(), &sol.q));
+      valid += (reach[sh] & sol.in_limits) ? 1 : 0;
+    }
   }
   return valid;
 }

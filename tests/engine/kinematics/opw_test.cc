@@ -4,11 +4,13 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
 #include "engine/core/errors.h"
 #include "engine/kinematics/staubli.h"
+#include "tests/engine/kinematics/opw_reference.h"
 
 namespace utcell::kinematics {
 namespace {
@@ -492,6 +494,80 @@ TEST(OpwInverse, AlternatingArmsGiveTheSameSolutions) {
       ASSERT_EQ(first.branch[i].valid(), again.branch[i].valid()) << a.name;
     }
   }
+}
+
+// An arm whose limits do not contain (−π, π] nor lie inside it (J1 from −1 to
+// 5 rad, J2 from −4 to 0.5, J5 up to 3.5): the IK's 2π wrapping into the limits
+// is not moot for it.
+OpwModel ShiftedLimits() {
+  OpwModel m = Tx90Xl();
+  m.name = "shifted";
+  m.q_min_rad[0] = -1.0;
+  m.q_max_rad[0] = 5.0;
+  m.q_min_rad[1] = -4.0;
+  m.q_max_rad[1] = 0.5;
+  m.q_max_rad[4] = 3.5;
+  return m;
+}
+
+// Every output of InverseKinematics is the same, to the bit, as the code it
+// replaced (tests/engine/kinematics/opw_reference.h): random poses within and
+// beyond the limits, the wrist-singular, stretched-elbow and on-axis cases,
+// unreachable poses and hints many turns away, on every arm.
+TEST(OpwInverse, BitForBitTheSameAsTheReference) {
+  std::vector<OpwModel> models = AllModels();
+  models.push_back(ShiftedLimits());
+  OpwModel b_minus_zero = Rx160();
+  b_minus_zero.name = "b=-0";
+  b_minus_zero.b_mm = -0.0;
+  models.push_back(b_minus_zero);
+  std::mt19937_64 rng(37);
+  std::uniform_real_distribution<double> turn(-2 * kPi, 2 * kPi);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int poses = 0, valid = 0;
+  for (const OpwModel& m : models) {
+    for (int n = 0; n < 40000; ++n) {
+      Joints q = RandomInLimits(m, rng);
+      const int kind = n % 8;
+      if (kind == 1) {
+        for (int i = 0; i < 6; ++i) q[i] = turn(rng);
+      } else if (kind == 2) {
+        q[4] = (n & 8) ? 0.0 : kPi;  // wrist singular
+      } else if (kind == 3) {
+        q[2] = 0.0;  // stretched elbow (a2 = 0)
+      }
+      Eigen::Isometry3d X = ForwardKinematics(m, q);
+      if (kind == 4) {
+        // The wrist centre on (or next to) the J1 axis.
+        const Eigen::Vector3d c = X.translation() - m.c4_mm * X.linear().col(2);
+        const double eps = (n & 8) ? 0.0 : 1e-10;
+        X.translation() -= Eigen::Vector3d(c.x() - eps, c.y(), 0.0);
+      } else if (kind == 5) {
+        X.translation() *= 1.0 + 3.0 * unit(rng);  // mostly unreachable
+      }
+      Joints hint = Joints::Zero();
+      if (kind >= 4) {
+        for (int i = 0; i < 6; ++i) hint[i] = 20.0 * turn(rng);
+      }
+      IkSolutions got, want;
+      const int num = InverseKinematics(m, X, &got, hint);
+      const int want_num = reference::InverseKinematics(m, X, &want, hint);
+      ASSERT_EQ(num, want_num) << m.name << " q = " << q.transpose();
+      for (int i = 0; i < 8; ++i) {
+        const IkSolution& g = got.branch[i];
+        const IkSolution& w = want.branch[i];
+        ASSERT_EQ(std::memcmp(g.q.data(), w.q.data(), sizeof(double) * 6), 0)
+            << m.name << " branch " << i << " q = " << q.transpose()
+            << "\n got  " << g.q.transpose() << "\n want " << w.q.transpose();
+        ASSERT_EQ(g.config, w.config) << m.name << " branch " << i;
+        ASSERT_EQ(g.reachable, w.reachable) << m.name << " branch " << i;
+        ASSERT_EQ(g.in_limits, w.in_limits) << m.name << " branch " << i;
+      }
+      ++poses;
+      valid += num;
+    }
+  }
+  std::printf("%d poses, %d valid branches, all bit for bit\n", poses, valid);
 }
 
 TEST(OpwInverse, NonFinitePoseThrows) {
