@@ -9,6 +9,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
+#include "engine/kinematics/atan2.h"
 
 namespace utcell::kinematics {
 namespace {
@@ -150,7 +151,7 @@ double Atan2OfB(double b, double x) {
   if (b == 0.0 && !std::signbit(b) && !std::isnan(x)) {
     return std::signbit(x) ? kPi : 0.0;
   }
-  return std::atan2(b, x);
+  return Atan2(b, x);
 }
 
 // Distance from the nearest multiple of π.
@@ -306,7 +307,7 @@ Configuration ConfigurationOf(const OpwModel& m, const Joints& q) {
   const double t23 = t[1] + t[2];
   const double x = m.a1_mm + m.c2_mm * std::sin(t[1]) +
                    m.c3_mm * std::sin(t23) + m.a2_mm * std::cos(t23);
-  const double beta = NormalizeAngle(t[2] + std::atan2(m.a2_mm, m.c3_mm));
+  const double beta = NormalizeAngle(t[2] + Atan2(m.a2_mm, m.c3_mm));
   Configuration c;
   c.shoulder = x >= 0 ? Shoulder::kFront : Shoulder::kBack;
   const bool up = c.shoulder == Shoulder::kFront ? beta >= 0 : beta <= 0;
@@ -405,16 +406,16 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
         std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
     sin_beta[sh] = std::sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
   }
-  const double phi = std::atan2(p_BWc.y(), p_BWc.x());
+  const double phi = Atan2(p_BWc.y(), p_BWc.x());
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
-  for (int sh = 0; sh < 2; ++sh) phi2[sh] = std::atan2(px[sh], pz);
+  for (int sh = 0; sh < 2; ++sh) phi2[sh] = Atan2(px[sh], pz);
   if (!on_axis) {
     for (int sh = 0; sh < 2; ++sh) atan_b[sh] = Atan2OfB(b, sh == 0 ? s : -s);
   }
   for (int sh = 0; sh < 2; ++sh) beta[sh] = std::acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
   for (int sh = 0; sh < 2; ++sh) {
-    lean[sh] = std::atan2(k * sin_beta[sh], c2 + k * cos_beta[sh]);
+    lean[sh] = Atan2(k * sin_beta[sh], c2 + k * cos_beta[sh]);
   }
 
   double t1[2], c1[2], s1[2];
@@ -518,18 +519,18 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     for (int e = 0; e < 4; ++e) {
       const int sh = e >> 1, l = e & 1;
       if (!wrist_singular[e]) {
-        t4[e] = std::atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+        t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
       }
     }
 #pragma GCC unroll 8
     for (int e = 0; e < 4; ++e) {
       const int sh = e >> 1, l = e & 1;
-      t5[e] = std::atan2(along[sh][l], m_[2][2][sh][l]);
+      t5[e] = Atan2(along[sh][l], m_[2][2][sh][l]);
     }
 #pragma GCC unroll 8
     for (int e = 0; e < 4; ++e) {
       const int sh = e >> 1, l = e & 1;
-      t6[e] = std::atan2(y6[sh][l], x6[sh][l]);
+      t6[e] = Atan2(y6[sh][l], x6[sh][l]);
     }
   }
 
