@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "engine/core/errors.h"
@@ -172,15 +173,12 @@ V2 Abs(V2 x) {
 }
 V2 Sqrt(V2 x) { return V2{std::sqrt(x[0]), std::sqrt(x[1])}; }
 
-// What the IK needs of a joint, in both lanes: the model → controller map and
-// the limits with their tolerance.
+// A joint's model → controller map, in both lanes.
 struct JointRange {
-  V2 offset, sign, lo, hi;
+  V2 offset, sign;
 };
 JointRange RangeOf(const OpwModel& m, int i) {
-  return {Broadcast(m.offset_rad[i]), Broadcast(m.sign[i]),
-          Broadcast(m.q_min_rad[i] - kLimitToleranceRad),
-          Broadcast(m.q_max_rad[i] + kLimitToleranceRad)};
+  return {Broadcast(m.offset_rad[i]), Broadcast(m.sign[i])};
 }
 
 // Model angles a mapped to the controller and brought into (−π, π] by
@@ -202,24 +200,72 @@ V2 ToControllerNormalized(V2 a, const OpwModel& m, int i) {
             NormalizeAngle((a[1] - m.offset_rad[i]) * m.sign[i])};
 }
 
-// All bits set in the lanes where q is within the joint's limits.
-M2 Inside(V2 q, const JointRange& r) { return (q >= r.lo) & (q <= r.hi); }
+// All bits set in the lanes where q is within joint i's limits (tolerance
+// included).
+M2 Inside(V2 q, const OpwModel& m, int i) {
+  return (q >= Broadcast(m.q_min_rad[i] - kLimitToleranceRad)) &
+         (q <= Broadcast(m.q_max_rad[i] + kLimitToleranceRad));
+}
 
-// True when WrapIntoLimits(q_ref = 0) cannot change a joint vector with every
-// joint in (−π, π], nor find it in limits when it is not: each joint's range
-// either holds all of (−π, π] or lies inside it with a margin that no 2π
-// variant of an out-of-limit value can cross.
-bool WrapIsMoot(const OpwModel& m) {
+// NormalizeAngle's first step for angles known to be within ±9 (the fast
+// path of ToControllerInRange, without the map to the controller).
+V2 NormalizeStep(V2 v) {
+  const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
+  const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
+  return (v - down) - up;
+}
+
+// What the IK's last stage needs to know of an arm.
+struct ModelFacts {
+  // Every offset is +0 and every sign +1: the model angles are the
+  // controller's, (θ − 0)·1 = θ exactly.
+  bool identity = true;
+  // WrapIntoLimits(q_ref = 0) can neither change a joint vector with every
+  // joint in (−π, π] nor find it in limits when it is not: each joint's range
+  // holds all of (−π, π] or lies inside it with a margin that no 2π variant
+  // of an out-of-limit value can cross.
+  bool wrap_moot = true;
+  // Bit i: joint i's limits hold all of (−π, π].
+  unsigned holds_all = 0;
+};
+
+ModelFacts ComputeFacts(const OpwModel& m) {
   constexpr double kMargin = 1e-6;
-  bool moot = true;
+  ModelFacts f;
   for (int i = 0; i < 6; ++i) {
     const double lo = m.q_min_rad[i] - kLimitToleranceRad;
     const double hi = m.q_max_rad[i] + kLimitToleranceRad;
-    const bool holds_all = lo <= -kPi && hi >= kPi;
-    const bool inside = lo >= -kPi + kMargin && hi <= kPi - kMargin;
-    moot &= holds_all | inside;
+    const bool holds_all = (lo <= -kPi) & (hi >= kPi);
+    const bool inside = (lo >= -kPi + kMargin) & (hi <= kPi - kMargin);
+    f.wrap_moot &= holds_all | inside;
+    f.holds_all |= static_cast<unsigned>(holds_all) << i;
+    f.identity &= (std::bit_cast<std::uint64_t>(m.offset_rad[i]) == 0) &
+                  (m.sign[i] == 1.0);
   }
-  return moot;
+  return f;
+}
+
+// ComputeFacts of the last arm seen (its offsets, signs and limits), kept per
+// thread.
+ModelFacts FactsOf(const OpwModel& m) {
+  struct Cache {
+    bool set = false;
+    Joints joints[4];
+    ModelFacts facts;
+  };
+  thread_local Cache cache;
+  const Joints* now[4] = {&m.offset_rad, &m.sign, &m.q_min_rad, &m.q_max_rad};
+  bool same = cache.set;
+  for (int i = 0; i < 4; ++i) {
+    same = same && std::memcmp(cache.joints[i].data(), now[i]->data(),
+                               sizeof(double) * 6) == 0;
+  }
+  if (!same) {
+    cache.facts = ComputeFacts(m);
+    for (int i = 0; i < 4; ++i) cache.joints[i] = *now[i];
+    cache.set = true;
+  }
+  return cache.facts;
 }
 
 }  // namespace
@@ -487,7 +533,6 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     }
     any_singular = (singular_any[0] | singular_any[1]) != 0;
     if (any_singular) [[unlikely]] {
-#pragma GCC unroll 8
       for (int e = 0; e < 4; ++e) {
         if (!wrist_singular[e]) continue;
         const int sh = e >> 1, l = e & 1;
@@ -564,49 +609,96 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     }
   };
   model_angles();
-  JointRange range[6];
-  for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
-  M2 far = {0, 0};
-  q1 = ToControllerInRange(q1, range[0], &far);
-#pragma GCC unroll 2
-  for (int sh = 0; sh < 2; ++sh) {
-    q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
-    q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
-  }
+  const ModelFacts facts = FactsOf(m);
+  // The common case: no hint among the angles, the model angles are the
+  // controller's (no offsets, signs +1) and all are finite. Then they are
+  // within 2π of 0, NormalizeAngle's first step is all it does, and a joint
+  // whose limits hold all of (−π, π] needs no check.
+  bool fast = facts.identity && !on_axis && !any_singular;
+  if (fast) {
+    V2 sum = q1 + q2[0] + q2[1] + q3[0] + q3[1];
 #pragma GCC unroll 4
-  for (int e = 0; e < 4; ++e) {
-    q4[e] = ToControllerInRange(q4[e], range[3], &far);
-    q5[e] = ToControllerInRange(q5[e], range[4], &far);
-    q6[e] = ToControllerInRange(q6[e], range[5], &far);
+    for (int e = 0; e < 4; ++e) sum += q4[e] + q5[e] + q6[e];
+    const M2 finite = Abs(sum) <= Broadcast(1e300);
+    fast = (finite[0] & finite[1]) != 0;
   }
-  if ((far[0] | far[1]) != 0) [[unlikely]] {
-    // Some angle is far out (a hint many turns away): all of them again, the
-    // slow way.
-    model_angles();
-    q1 = ToControllerNormalized(q1, m, 0);
+  unsigned check = 0x3f;  // bit i: joint i's limits are checked
+  if (fast) [[likely]] {
+    q1 = NormalizeStep(q1);
+#pragma GCC unroll 2
     for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = ToControllerNormalized(q2[sh], m, 1);
-      q3[sh] = ToControllerNormalized(q3[sh], m, 2);
+      q2[sh] = NormalizeStep(q2[sh]);
+      q3[sh] = NormalizeStep(q3[sh]);
+    }
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = NormalizeStep(q4[e]);
+      q5[e] = NormalizeStep(q5[e]);
+      q6[e] = NormalizeStep(q6[e]);
+    }
+    check = ~facts.holds_all & 0x3f;
+  } else {
+    JointRange range[6];
+    for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
+    M2 far = {0, 0};
+    q1 = ToControllerInRange(q1, range[0], &far);
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
+      q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
     }
     for (int e = 0; e < 4; ++e) {
-      q4[e] = ToControllerNormalized(q4[e], m, 3);
-      q5[e] = ToControllerNormalized(q5[e], m, 4);
-      q6[e] = ToControllerNormalized(q6[e], m, 5);
+      q4[e] = ToControllerInRange(q4[e], range[3], &far);
+      q5[e] = ToControllerInRange(q5[e], range[4], &far);
+      q6[e] = ToControllerInRange(q6[e], range[5], &far);
+    }
+    if ((far[0] | far[1]) != 0) {
+      // Some angle is far out (a hint many turns away): all of them again,
+      // the slow way.
+      model_angles();
+      q1 = ToControllerNormalized(q1, m, 0);
+      for (int sh = 0; sh < 2; ++sh) {
+        q2[sh] = ToControllerNormalized(q2[sh], m, 1);
+        q3[sh] = ToControllerNormalized(q3[sh], m, 2);
+      }
+      for (int e = 0; e < 4; ++e) {
+        q4[e] = ToControllerNormalized(q4[e], m, 3);
+        q5[e] = ToControllerNormalized(q5[e], m, 4);
+        q6[e] = ToControllerNormalized(q6[e], m, 5);
+      }
     }
   }
-  // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves an
-  // in-limit joint as it is; with limits that make it moot it also finds no
-  // 2π variant for an out-of-limit one and changes nothing.
-  const bool wrap_moot = WrapIsMoot(m);
-  const M2 in1 = Inside(q1, range[0]);
+  // Per joint, all bits set in the lanes within its limits.
+  constexpr M2 kAll = {-1, -1};
+  M2 in1 = kAll, in2[2] = {kAll, kAll}, in3[2] = {kAll, kAll};
+  M2 in4[4] = {kAll, kAll, kAll, kAll}, in5[4] = {kAll, kAll, kAll, kAll};
+  M2 in6[4] = {kAll, kAll, kAll, kAll};
+  if (check & 1) in1 = Inside(q1, m, 0);
+  if (check & 2) {
+    for (int sh = 0; sh < 2; ++sh) in2[sh] = Inside(q2[sh], m, 1);
+  }
+  if (check & 4) {
+    for (int sh = 0; sh < 2; ++sh) in3[sh] = Inside(q3[sh], m, 2);
+  }
+  if (check & 8) {
+    for (int e = 0; e < 4; ++e) in4[e] = Inside(q4[e], m, 3);
+  }
+  if (check & 16) {
+    for (int e = 0; e < 4; ++e) in5[e] = Inside(q5[e], m, 4);
+  }
+  if (check & 32) {
+    for (int e = 0; e < 4; ++e) in6[e] = Inside(q6[e], m, 5);
+  }
+  M2 in456[4];
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    const int sh = e >> 1, l = e & 1;
+    const std::int64_t in123 = in1[sh] & in2[sh][l] & in3[sh][l];
+    in456[e] = in4[e] & in5[e] & in6[e] & M2{in123, in123};
+  }
   int valid = 0;
 #pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
     const int sh = e >> 1, l = e & 1;
-    const M2 in23 = Inside(q2[sh], range[1]) & Inside(q3[sh], range[2]);
-    const std::int64_t in123 = in1[sh] & in23[l];
-    const M2 in = Inside(q4[e], range[3]) & Inside(q5[e], range[4]) &
-                  Inside(q6[e], range[5]) & M2{in123, in123};
 #pragma GCC unroll 2
     for (int w = 0; w < 2; ++w) {
       IkSolution& sol = out->branch[2 * e + w];
@@ -619,9 +711,18 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
       sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
                     static_cast<Wrist>(w)};
       sol.reachable = reach[sh];
-      sol.in_limits = in[w] != 0 ||
-                      (!wrap_moot && WrapIntoLimits(m, Joints::Zero(), &sol.q));
+      sol.in_limits = in456[e][w] != 0;
       valid += (reach[sh] & sol.in_limits) ? 1 : 0;
+    }
+  }
+  if (!facts.wrap_moot) [[unlikely]] {
+    // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves
+    // an in-limit joint as it is, and finds the 2π variant of the others.
+    valid = 0;
+    for (IkSolution& sol : out->branch) {
+      sol.in_limits =
+          sol.in_limits || WrapIntoLimits(m, Joints::Zero(), &sol.q);
+      valid += sol.valid() ? 1 : 0;
     }
   }
   return valid;
