@@ -433,7 +433,11 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
   const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
-  const double s = std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
+  // For b = ±0 that is √(ρ·ρ), which is ρ exactly (a correctly rounded square
+  // root of a correctly rounded square) unless ρ·ρ underflows.
+  const double s = b == 0.0 && rho >= 1e-150
+                       ? rho
+                       : std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
   const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
   const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
@@ -446,8 +450,8 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     px[sh] = (on_axis ? 0.0 : x) - m.a1_mm;
     const double d2 = px[sh] * px[sh] + pz * pz;
     const double d = std::sqrt(d2);
-    reach[sh] = shoulder_ok && d <= c2 + k + kReachToleranceMm &&
-                d >= std::abs(c2 - k) - kReachToleranceMm;
+    reach[sh] = shoulder_ok & (d <= c2 + k + kReachToleranceMm) &
+                (d >= std::abs(c2 - k) - kReachToleranceMm);
     cos_beta[sh] =
         std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
     sin_beta[sh] = std::sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
