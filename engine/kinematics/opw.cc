@@ -167,6 +167,12 @@ using V2 = double __attribute__((vector_size(16)));
 using M2 = std::int64_t __attribute__((vector_size(16)));
 
 V2 Broadcast(double x) { return V2{x, x}; }
+// {a, b}[i], {a, b}[j] (lanes 0, 1 of a, then 2, 3 of b).
+template <int i, int j>
+V2 Pick(V2 a, V2 b) {
+  return __builtin_shufflevector(a, b, i, j);
+}
+void Store(V2 v, double* p) { std::memcpy(p, &v, sizeof(v)); }
 V2 Abs(V2 x) {
   constexpr std::int64_t kNoSign = 0x7fffffffffffffff;
   return std::bit_cast<V2>(std::bit_cast<M2>(x) & M2{kNoSign, kNoSign});
@@ -700,18 +706,21 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     in456[e] = in4[e] & in5[e] & in6[e] & M2{in123, in123};
   }
   int valid = 0;
+  // Written two joints at a time (the joint vectors are 16-byte aligned).
 #pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
     const int sh = e >> 1, l = e & 1;
+    const V2 q12 = sh == 0 ? (l == 0 ? Pick<0, 2>(q1, q2[0]) : Pick<0, 3>(q1, q2[0]))
+                           : (l == 0 ? Pick<1, 2>(q1, q2[1]) : Pick<1, 3>(q1, q2[1]));
+    const V2 q3e = l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
+    const V2 q34[2] = {Pick<0, 2>(q3e, q4[e]), Pick<0, 3>(q3e, q4[e])};
+    const V2 q56[2] = {Pick<0, 2>(q5[e], q6[e]), Pick<1, 3>(q5[e], q6[e])};
 #pragma GCC unroll 2
     for (int w = 0; w < 2; ++w) {
       IkSolution& sol = out->branch[2 * e + w];
-      sol.q[0] = q1[sh];
-      sol.q[1] = q2[sh][l];
-      sol.q[2] = q3[sh][l];
-      sol.q[3] = q4[e][w];
-      sol.q[4] = q5[e][w];
-      sol.q[5] = q6[e][w];
+      Store(q12, sol.q.data());
+      Store(q34[w], sol.q.data() + 2);
+      Store(q56[w], sol.q.data() + 4);
       sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
                     static_cast<Wrist>(w)};
       sol.reachable = reach[sh];
