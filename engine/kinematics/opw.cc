@@ -177,7 +177,25 @@ V2 Abs(V2 x) {
   constexpr std::int64_t kNoSign = 0x7fffffffffffffff;
   return std::bit_cast<V2>(std::bit_cast<M2>(x) & M2{kNoSign, kNoSign});
 }
-V2 Sqrt(V2 x) { return V2{std::sqrt(x[0]), std::sqrt(x[1])}; }
+// std::sqrt's value without its errno check (a compare and a branch on the
+// argument before the instruction).
+double Sqrt(double x) {
+#ifdef __SSE2__
+  return __builtin_ia32_sqrtsd(V2{x, 0.0})[0];
+#else
+  return std::sqrt(x);
+#endif
+}
+
+// Both square roots in one instruction where there is one for it (the same
+// IEEE square root as std::sqrt's).
+V2 Sqrt(V2 x) {
+#ifdef __SSE2__
+  return __builtin_ia32_sqrtpd(x);
+#else
+  return V2{std::sqrt(x[0]), std::sqrt(x[1])};
+#endif
+}
 
 // A joint's model → controller map, in both lanes.
 struct JointRange {
@@ -435,7 +453,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const Forearm forearm = ForearmOf(m);
   const double k = forearm.k;
   const double psi3 = forearm.psi3;
-  const double rho = std::sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
+  const double rho = Sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
   const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
@@ -443,7 +461,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // root of a correctly rounded square) unless ρ·ρ underflows.
   const double s = b == 0.0 && rho >= 1e-150
                        ? rho
-                       : std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
+                       : Sqrt(std::max(0.0, (rho - b) * (rho + b)));
   const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
   const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
@@ -455,12 +473,12 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     const double x = sh == 0 ? s : -s;
     px[sh] = (on_axis ? 0.0 : x) - m.a1_mm;
     const double d2 = px[sh] * px[sh] + pz * pz;
-    const double d = std::sqrt(d2);
+    const double d = Sqrt(d2);
     reach[sh] = shoulder_ok & (d <= c2 + k + kReachToleranceMm) &
                 (d >= std::abs(c2 - k) - kReachToleranceMm);
     cos_beta[sh] =
         std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
-    sin_beta[sh] = std::sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
+    sin_beta[sh] = Sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
   }
   const double phi = Atan2(p_BWc.y(), p_BWc.x());
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
