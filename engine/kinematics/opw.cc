@@ -466,20 +466,24 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
 
-  // Per shoulder: 0 front (x' = s), 1 back (x' = −s).
-  double px[2], cos_beta[2], sin_beta[2];
-  bool reach[2];
-  for (int sh = 0; sh < 2; ++sh) {
-    const double x = sh == 0 ? s : -s;
-    px[sh] = (on_axis ? 0.0 : x) - m.a1_mm;
-    const double d2 = px[sh] * px[sh] + pz * pz;
-    const double d = Sqrt(d2);
-    reach[sh] = shoulder_ok & (d <= c2 + k + kReachToleranceMm) &
-                (d >= std::abs(c2 - k) - kReachToleranceMm);
-    cos_beta[sh] =
-        std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
-    sin_beta[sh] = Sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
-  }
+  // Per shoulder, the two lanes: 0 front (x' = s), 1 back (x' = −s).
+  const V2 px = (on_axis ? Broadcast(0.0) : V2{s, -s}) - Broadcast(m.a1_mm);
+  const V2 d2 = px * px + Broadcast(pz * pz);
+  const V2 d = Sqrt(d2);
+  const M2 reach_v = (d <= Broadcast(c2 + k + kReachToleranceMm)) &
+                     (d >= Broadcast(std::abs(c2 - k) - kReachToleranceMm));
+  const bool reach[2] = {shoulder_ok && reach_v[0] != 0,
+                         shoulder_ok && reach_v[1] != 0};
+  V2 cos_beta =
+      ((d2 - Broadcast(c2 * c2)) - Broadcast(k * k)) / Broadcast(2.0 * c2 * k);
+  // std::clamp(cos_beta, −1, 1), NaN kept.
+  cos_beta = cos_beta < Broadcast(-1.0)
+                 ? Broadcast(-1.0)
+                 : (Broadcast(1.0) < cos_beta ? Broadcast(1.0) : cos_beta);
+  const V2 sin_beta =
+      Sqrt((Broadcast(1.0) - cos_beta) * (Broadcast(1.0) + cos_beta));
+  const V2 lean_y = Broadcast(k) * sin_beta;
+  const V2 lean_x = Broadcast(c2) + Broadcast(k) * cos_beta;
   const double phi = Atan2(p_BWc.y(), p_BWc.x());
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
   for (int sh = 0; sh < 2; ++sh) phi2[sh] = Atan2(px[sh], pz);
@@ -488,9 +492,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   }
   for (int sh = 0; sh < 2; ++sh) beta[sh] = std::acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
-  for (int sh = 0; sh < 2; ++sh) {
-    lean[sh] = Atan2(k * sin_beta[sh], c2 + k * cos_beta[sh]);
-  }
+  for (int sh = 0; sh < 2; ++sh) lean[sh] = Atan2(lean_y[sh], lean_x[sh]);
 
   double t1[2], c1[2], s1[2];
   for (int sh = 0; sh < 2; ++sh) {
@@ -728,9 +730,11 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
 #pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
     const int sh = e >> 1, l = e & 1;
-    const V2 q12 = sh == 0 ? (l == 0 ? Pick<0, 2>(q1, q2[0]) : Pick<0, 3>(q1, q2[0]))
-                           : (l == 0 ? Pick<1, 2>(q1, q2[1]) : Pick<1, 3>(q1, q2[1]));
-    const V2 q3e = l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
+    const V2 q12 =
+        sh == 0 ? (l == 0 ? Pick<0, 2>(q1, q2[0]) : Pick<0, 3>(q1, q2[0]))
+                : (l == 0 ? Pick<1, 2>(q1, q2[1]) : Pick<1, 3>(q1, q2[1]));
+    const V2 q3e =
+        l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
     const V2 q34[2] = {Pick<0, 2>(q3e, q4[e]), Pick<0, 3>(q3e, q4[e])};
     const V2 q56[2] = {Pick<0, 2>(q5[e], q6[e]), Pick<1, 3>(q5[e], q6[e])};
 #pragma GCC unroll 2
