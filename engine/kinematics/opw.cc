@@ -279,11 +279,17 @@ ModelFacts FactsOf(const OpwModel& m) {
   };
   thread_local Cache cache;
   const Joints* now[4] = {&m.offset_rad, &m.sign, &m.q_min_rad, &m.q_max_rad};
-  bool same = cache.set;
+  // Bit for bit, two doubles at a time.
+  M2 differ = {0, 0};
   for (int i = 0; i < 4; ++i) {
-    same = same && std::memcmp(cache.joints[i].data(), now[i]->data(),
-                               sizeof(double) * 6) == 0;
+    for (int j = 0; j < 6; j += 2) {
+      M2 was, is;
+      std::memcpy(&was, cache.joints[i].data() + j, sizeof(was));
+      std::memcpy(&is, now[i]->data() + j, sizeof(is));
+      differ |= was ^ is;
+    }
   }
+  const bool same = cache.set && (differ[0] | differ[1]) == 0;
   if (!same) {
     cache.facts = ComputeFacts(m);
     for (int i = 0; i < 4; ++i) cache.joints[i] = *now[i];
