@@ -12,6 +12,13 @@
 #include "engine/core/format.h"
 #include "engine/kinematics/atan2.h"
 
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
+    !defined(__clang__)
+#define UTCELL_IK_TARGET_CLONES __attribute__((target_clones("avx", "default")))
+#else
+#define UTCELL_IK_TARGET_CLONES
+#endif
+
 namespace utcell::kinematics {
 namespace {
 
@@ -442,6 +449,10 @@ int IkSolutions::num_valid() const {
   return n;
 }
 
+// Compiled twice where the toolchain can pick at load time (an ifunc): for AVX
+// (three-operand vector code, a few % faster here; AVX has no FMA, so the
+// results are the same bits) and for the baseline x86-64.
+UTCELL_IK_TARGET_CLONES
 int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                       IkSolutions* out, const Joints& hint) {
   if (!X_BF.matrix().allFinite()) {
