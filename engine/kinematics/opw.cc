@@ -5,10 +5,19 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
+#include "engine/kinematics/atan2.h"
+
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
+    !defined(__clang__)
+#define UTCELL_IK_TARGET_CLONES __attribute__((target_clones("avx", "default")))
+#else
+#define UTCELL_IK_TARGET_CLONES
+#endif
 
 namespace utcell::kinematics {
 namespace {
@@ -150,12 +159,150 @@ double Atan2OfB(double b, double x) {
   if (b == 0.0 && !std::signbit(b) && !std::isnan(x)) {
     return std::signbit(x) ? kPi : 0.0;
   }
-  return std::atan2(b, x);
+  return Atan2(b, x);
 }
 
 // Distance from the nearest multiple of π.
 double DistanceFromMultipleOfPi(double a) {
   return std::abs(std::remainder(a, kPi));
+}
+
+// Two lanes of doubles and their comparison masks (GCC's vector extensions:
+// each operation is the IEEE one of each lane, so the results are those of the
+// scalar code, bit for bit).
+using V2 = double __attribute__((vector_size(16)));
+using M2 = std::int64_t __attribute__((vector_size(16)));
+
+V2 Broadcast(double x) { return V2{x, x}; }
+// {a, b}[i], {a, b}[j] (lanes 0, 1 of a, then 2, 3 of b).
+template <int i, int j>
+V2 Pick(V2 a, V2 b) {
+  return __builtin_shufflevector(a, b, i, j);
+}
+void Store(V2 v, double* p) { std::memcpy(p, &v, sizeof(v)); }
+V2 Abs(V2 x) {
+  constexpr std::int64_t kNoSign = 0x7fffffffffffffff;
+  return std::bit_cast<V2>(std::bit_cast<M2>(x) & M2{kNoSign, kNoSign});
+}
+// std::sqrt's value without its errno check (a compare and a branch on the
+// argument before the instruction).
+double Sqrt(double x) {
+#ifdef __SSE2__
+  return __builtin_ia32_sqrtsd(V2{x, 0.0})[0];
+#else
+  return std::sqrt(x);
+#endif
+}
+
+// Both square roots in one instruction where there is one for it (the same
+// IEEE square root as std::sqrt's).
+V2 Sqrt(V2 x) {
+#ifdef __SSE2__
+  return __builtin_ia32_sqrtpd(x);
+#else
+  return V2{std::sqrt(x[0]), std::sqrt(x[1])};
+#endif
+}
+
+// A joint's model → controller map, in both lanes.
+struct JointRange {
+  V2 offset, sign;
+};
+JointRange RangeOf(const OpwModel& m, int i) {
+  return {Broadcast(m.offset_rad[i]), Broadcast(m.sign[i])};
+}
+
+// Model angles a mapped to the controller and brought into (−π, π] by
+// NormalizeAngle's first step, as arithmetic: v − 0 and v − (+0) are v itself,
+// zeros included, so these are v − 2π, v + 2π or v exactly. Within ±9 (< 3π)
+// that step is all NormalizeAngle does; *far gets the lanes set where a value
+// is beyond that (or NaN).
+V2 ToControllerInRange(V2 a, const JointRange& r, M2* far) {
+  const V2 v = (a - r.offset) * r.sign;
+  *far |= ~(Abs(v) <= Broadcast(9.0));
+  const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
+  const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
+  return (v - down) - up;
+}
+
+// The same with NormalizeAngle, for any value.
+V2 ToControllerNormalized(V2 a, const OpwModel& m, int i) {
+  return V2{NormalizeAngle((a[0] - m.offset_rad[i]) * m.sign[i]),
+            NormalizeAngle((a[1] - m.offset_rad[i]) * m.sign[i])};
+}
+
+// All bits set in the lanes where q is within joint i's limits (tolerance
+// included).
+M2 Inside(V2 q, const OpwModel& m, int i) {
+  return (q >= Broadcast(m.q_min_rad[i] - kLimitToleranceRad)) &
+         (q <= Broadcast(m.q_max_rad[i] + kLimitToleranceRad));
+}
+
+// NormalizeAngle's first step for angles known to be within ±9 (the fast
+// path of ToControllerInRange, without the map to the controller).
+V2 NormalizeStep(V2 v) {
+  const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
+  const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
+  return (v - down) - up;
+}
+
+// What the IK's last stage needs to know of an arm.
+struct ModelFacts {
+  // Every offset is +0 and every sign +1: the model angles are the
+  // controller's, (θ − 0)·1 = θ exactly.
+  bool identity = true;
+  // WrapIntoLimits(q_ref = 0) can neither change a joint vector with every
+  // joint in (−π, π] nor find it in limits when it is not: each joint's range
+  // holds all of (−π, π] or lies inside it with a margin that no 2π variant
+  // of an out-of-limit value can cross.
+  bool wrap_moot = true;
+  // Bit i: joint i's limits hold all of (−π, π].
+  unsigned holds_all = 0;
+};
+
+ModelFacts ComputeFacts(const OpwModel& m) {
+  constexpr double kMargin = 1e-6;
+  ModelFacts f;
+  for (int i = 0; i < 6; ++i) {
+    const double lo = m.q_min_rad[i] - kLimitToleranceRad;
+    const double hi = m.q_max_rad[i] + kLimitToleranceRad;
+    const bool holds_all = (lo <= -kPi) & (hi >= kPi);
+    const bool inside = (lo >= -kPi + kMargin) & (hi <= kPi - kMargin);
+    f.wrap_moot &= holds_all | inside;
+    f.holds_all |= static_cast<unsigned>(holds_all) << i;
+    f.identity &= (std::bit_cast<std::uint64_t>(m.offset_rad[i]) == 0) &
+                  (m.sign[i] == 1.0);
+  }
+  return f;
+}
+
+// ComputeFacts of the last arm seen (its offsets, signs and limits), kept per
+// thread.
+ModelFacts FactsOf(const OpwModel& m) {
+  struct Cache {
+    bool set = false;
+    Joints joints[4];
+    ModelFacts facts;
+  };
+  thread_local Cache cache;
+  const Joints* now[4] = {&m.offset_rad, &m.sign, &m.q_min_rad, &m.q_max_rad};
+  // Bit for bit, two doubles at a time.
+  M2 differ = {0, 0};
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 6; j += 2) {
+      M2 was, is;
+      std::memcpy(&was, cache.joints[i].data() + j, sizeof(was));
+      std::memcpy(&is, now[i]->data() + j, sizeof(is));
+      differ |= was ^ is;
+    }
+  }
+  const bool same = cache.set && (differ[0] | differ[1]) == 0;
+  if (!same) {
+    cache.facts = ComputeFacts(m);
+    for (int i = 0; i < 4; ++i) cache.joints[i] = *now[i];
+    cache.set = true;
+  }
+  return cache.facts;
 }
 
 }  // namespace
@@ -243,7 +390,7 @@ Configuration ConfigurationOf(const OpwModel& m, const Joints& q) {
   const double t23 = t[1] + t[2];
   const double x = m.a1_mm + m.c2_mm * std::sin(t[1]) +
                    m.c3_mm * std::sin(t23) + m.a2_mm * std::cos(t23);
-  const double beta = NormalizeAngle(t[2] + std::atan2(m.a2_mm, m.c3_mm));
+  const double beta = NormalizeAngle(t[2] + Atan2(m.a2_mm, m.c3_mm));
   Configuration c;
   c.shoulder = x >= 0 ? Shoulder::kFront : Shoulder::kBack;
   const bool up = c.shoulder == Shoulder::kFront ? beta >= 0 : beta <= 0;
@@ -302,6 +449,10 @@ int IkSolutions::num_valid() const {
   return n;
 }
 
+// Compiled twice where the toolchain can pick at load time (an ifunc): for AVX
+// (three-operand vector code, a few % faster here; AVX has no FMA, so the
+// results are the same bits) and for the baseline x86-64.
+UTCELL_IK_TARGET_CLONES
 int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                       IkSolutions* out, const Joints& hint) {
   if (!X_BF.matrix().allFinite()) {
@@ -319,40 +470,46 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const Forearm forearm = ForearmOf(m);
   const double k = forearm.k;
   const double psi3 = forearm.psi3;
-  const double rho = std::sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
+  const double rho = Sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
   const bool shoulder_ok = rho >= std::abs(b) - kReachToleranceMm;
-  const double s = std::sqrt(std::max(0.0, (rho - b) * (rho + b)));
+  // For b = ±0 that is √(ρ·ρ), which is ρ exactly (a correctly rounded square
+  // root of a correctly rounded square) unless ρ·ρ underflows.
+  const double s = b == 0.0 && rho >= 1e-150
+                       ? rho
+                       : Sqrt(std::max(0.0, (rho - b) * (rho + b)));
   const bool on_axis = rho < kAxisTolMm && std::abs(b) < kAxisTolMm;
   const double pz = p_BWc.z() - m.c1_mm;
   const double c2 = m.c2_mm;
 
-  // Per shoulder: 0 front (x' = s), 1 back (x' = −s).
-  double px[2], cos_beta[2], sin_beta[2];
-  bool reach[2];
-  for (int sh = 0; sh < 2; ++sh) {
-    const double x = sh == 0 ? s : -s;
-    px[sh] = (on_axis ? 0.0 : x) - m.a1_mm;
-    const double d2 = px[sh] * px[sh] + pz * pz;
-    const double d = std::sqrt(d2);
-    reach[sh] = shoulder_ok && d <= c2 + k + kReachToleranceMm &&
-                d >= std::abs(c2 - k) - kReachToleranceMm;
-    cos_beta[sh] =
-        std::clamp((d2 - c2 * c2 - k * k) / (2.0 * c2 * k), -1.0, 1.0);
-    sin_beta[sh] = std::sqrt((1.0 - cos_beta[sh]) * (1.0 + cos_beta[sh]));
-  }
-  const double phi = std::atan2(p_BWc.y(), p_BWc.x());
+  // Per shoulder, the two lanes: 0 front (x' = s), 1 back (x' = −s).
+  const V2 px = (on_axis ? Broadcast(0.0) : V2{s, -s}) - Broadcast(m.a1_mm);
+  const V2 d2 = px * px + Broadcast(pz * pz);
+  const V2 d = Sqrt(d2);
+  const M2 reach_v = (d <= Broadcast(c2 + k + kReachToleranceMm)) &
+                     (d >= Broadcast(std::abs(c2 - k) - kReachToleranceMm));
+  const bool reach[2] = {shoulder_ok && reach_v[0] != 0,
+                         shoulder_ok && reach_v[1] != 0};
+  V2 cos_beta =
+      ((d2 - Broadcast(c2 * c2)) - Broadcast(k * k)) / Broadcast(2.0 * c2 * k);
+  // std::clamp(cos_beta, −1, 1), NaN kept.
+  cos_beta = cos_beta < Broadcast(-1.0)
+                 ? Broadcast(-1.0)
+                 : (Broadcast(1.0) < cos_beta ? Broadcast(1.0) : cos_beta);
+  const V2 sin_beta =
+      Sqrt((Broadcast(1.0) - cos_beta) * (Broadcast(1.0) + cos_beta));
+  const V2 lean_y = Broadcast(k) * sin_beta;
+  const V2 lean_x = Broadcast(c2) + Broadcast(k) * cos_beta;
+  const double phi = Atan2(p_BWc.y(), p_BWc.x());
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
-  for (int sh = 0; sh < 2; ++sh) phi2[sh] = std::atan2(px[sh], pz);
+  for (int sh = 0; sh < 2; ++sh) phi2[sh] = Atan2(px[sh], pz);
   if (!on_axis) {
     for (int sh = 0; sh < 2; ++sh) atan_b[sh] = Atan2OfB(b, sh == 0 ? s : -s);
   }
   for (int sh = 0; sh < 2; ++sh) beta[sh] = std::acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
-  for (int sh = 0; sh < 2; ++sh) {
-    lean[sh] = std::atan2(k * sin_beta[sh], c2 + k * cos_beta[sh]);
-  }
+  for (int sh = 0; sh < 2; ++sh) lean[sh] = Atan2(lean_y[sh], lean_x[sh]);
 
   double t1[2], c1[2], s1[2];
   for (int sh = 0; sh < 2; ++sh) {
@@ -381,125 +538,244 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // The wrist: M = R_cᵀ·R with R_c = Rz(θ1)·Ry(θ23), each entry summed in the
   // order of Eigen's product; then what θ4, θ5 and θ6 are the angles of
   // (WristFromAlong, Theta6), so that the twelve atan2 come after it at once.
-  Eigen::Matrix3d M[4];
-  double t4[4], t5[4], t6[4], c4[4], s4[4], along[4], y6[4], x6[4];
+  // Two lanes: the elbows of one shoulder, one vector per shoulder.
+  double t4[4], t5[4], t6[4];
   bool wrist_singular[4];
-  bool any_singular = false;
-  for (int e = 0; e < 4; ++e) {
-    const int sh = e >> 1;
-    const double rc[3][3] = {{c1[sh] * c23[e], -s1[sh], c1[sh] * s23[e]},
-                             {s1[sh] * c23[e], c1[sh], s1[sh] * s23[e]},
-                             {-s23[e], 0.0, c23[e]}};
-    Eigen::Matrix3d& Me = M[e];
+  bool any_singular;
+  {
+    V2 m_[3][3][2];  // M(i, j) of branches 2·sh, 2·sh + 1: m_[i][j][sh]
+    V2 along[2], c4[2], s4[2], y6[2], x6[2];
+    M2 singular_any = {0, 0};
+    V2 rb[3][3];
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        Me(i, j) =
-            (rc[0][i] * R(0, j) + rc[1][i] * R(1, j)) + rc[2][i] * R(2, j);
+      for (int j = 0; j < 3; ++j) rb[i][j] = Broadcast(R(i, j));
+    }
+#pragma GCC unroll 8
+    for (int sh = 0; sh < 2; ++sh) {
+      const V2 c23v = {c23[2 * sh], c23[2 * sh + 1]};
+      const V2 s23v = {s23[2 * sh], s23[2 * sh + 1]};
+      const V2 c1v = Broadcast(c1[sh]);
+      const V2 s1v = Broadcast(s1[sh]);
+      const V2 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
+                           {s1v * c23v, c1v, s1v * s23v},
+                           {-s23v, Broadcast(0.0), c23v}};
+#pragma GCC unroll 8
+      for (int i = 0; i < 3; ++i) {
+#pragma GCC unroll 8
+        for (int j = 0; j < 3; ++j) {
+          m_[i][j][sh] =
+              (rc[0][i] * rb[0][j] + rc[1][i] * rb[1][j]) + rc[2][i] * rb[2][j];
+        }
+      }
+      const V2 m02 = m_[0][2][sh], m12 = m_[1][2][sh];
+      const V2 r = Sqrt(m02 * m02 + m12 * m12);
+      singular_any |= r <= Broadcast(kWristTol);
+      c4[sh] = m02 / r;
+      s4[sh] = m12 / r;
+      along[sh] = r;
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      wrist_singular[e] = along[e >> 1][e & 1] <= kWristTol;
+    }
+    any_singular = (singular_any[0] | singular_any[1]) != 0;
+    if (any_singular) [[unlikely]] {
+      for (int e = 0; e < 4; ++e) {
+        if (!wrist_singular[e]) continue;
+        const int sh = e >> 1, l = e & 1;
+        t4[e] = ToModelJoint(m, 3, hint[3]);
+        c4[sh][l] = std::cos(t4[e]);
+        s4[sh][l] = std::sin(t4[e]);
+        along[sh][l] =
+            c4[sh][l] * m_[0][2][sh][l] + s4[sh][l] * m_[1][2][sh][l];
       }
     }
-    const double r = std::sqrt(Me(0, 2) * Me(0, 2) + Me(1, 2) * Me(1, 2));
-    wrist_singular[e] = r <= kWristTol;
-    any_singular |= wrist_singular[e];
-    c4[e] = Me(0, 2) / r;
-    s4[e] = Me(1, 2) / r;
-    along[e] = r;
-  }
-  if (any_singular) [[unlikely]] {
+#pragma GCC unroll 8
+    for (int sh = 0; sh < 2; ++sh) {
+      const V2 m22 = m_[2][2][sh];
+      const V2 n = Sqrt(along[sh] * along[sh] + m22 * m22);
+      const M2 positive = n > Broadcast(0.0);
+      const V2 c5 = positive ? m22 / n : Broadcast(1.0);
+      const V2 s5 = positive ? along[sh] / n : Broadcast(0.0);
+      // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
+      const V2 a00 = c4[sh] * m_[0][0][sh] + s4[sh] * m_[1][0][sh];
+      const V2 a01 = c4[sh] * m_[0][1][sh] + s4[sh] * m_[1][1][sh];
+      const V2 a10 = -s4[sh] * m_[0][0][sh] + c4[sh] * m_[1][0][sh];
+      const V2 a11 = -s4[sh] * m_[0][1][sh] + c4[sh] * m_[1][1][sh];
+      const V2 n00 = c5 * a00 - s5 * m_[2][0][sh];
+      const V2 n01 = c5 * a01 - s5 * m_[2][1][sh];
+      y6[sh] = a10 - n01;
+      x6[sh] = n00 + a11;
+    }
+#pragma GCC unroll 8
     for (int e = 0; e < 4; ++e) {
-      if (!wrist_singular[e]) continue;
-      t4[e] = ToModelJoint(m, 3, hint[3]);
-      c4[e] = std::cos(t4[e]);
-      s4[e] = std::sin(t4[e]);
-      along[e] = c4[e] * M[e](0, 2) + s4[e] * M[e](1, 2);
+      const int sh = e >> 1, l = e & 1;
+      if (!wrist_singular[e]) {
+        t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+      }
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      const int sh = e >> 1, l = e & 1;
+      t5[e] = Atan2(along[sh][l], m_[2][2][sh][l]);
+    }
+#pragma GCC unroll 8
+    for (int e = 0; e < 4; ++e) {
+      const int sh = e >> 1, l = e & 1;
+      t6[e] = Atan2(y6[sh][l], x6[sh][l]);
     }
   }
-  for (int e = 0; e < 4; ++e) {
-    const double m22 = M[e](2, 2);
-    const double n = std::sqrt(along[e] * along[e] + m22 * m22);
-    const double c5 = n > 0 ? m22 / n : 1.0;
-    const double s5 = n > 0 ? along[e] / n : 0.0;
-    Theta6Arguments(M[e], c4[e], s4[e], c5, s5, &y6[e], &x6[e]);
-  }
-  for (int e = 0; e < 4; ++e) {
-    if (!wrist_singular[e]) t4[e] = std::atan2(M[e](1, 2), M[e](0, 2));
-  }
-  for (int e = 0; e < 4; ++e) t5[e] = std::atan2(along[e], M[e](2, 2));
-  for (int e = 0; e < 4; ++e) t6[e] = std::atan2(y6[e], x6[e]);
 
-  // The distinct joint values of the eight branches (q1 per shoulder, q2 and
-  // q3 per shoulder/elbow, q4–q6 per branch), each mapped to the controller,
-  // brought into (−π, π] and checked against the limits once.
-  constexpr int kFirst[7] = {0, 2, 6, 10, 18, 26, 34};  // joint i: [i], [i+1]
-  double raw[34];
-  for (int sh = 0; sh < 2; ++sh) raw[sh] = t1[sh];
+  // The distinct joint values of the eight branches, joint by joint, each
+  // mapped to the controller, brought into (−π, π] and checked against the
+  // limits once: q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh +
+  // 1}; q4–q6 per shoulder/elbow e = {no flip, flip}.
+  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
+  const auto model_angles = [&] {
+    q1 = V2{t1[0], t1[1]};
+#pragma GCC unroll 2
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
+      q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
+    }
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = V2{t4[e], t4[e] + kPi};
+      q5[e] = V2{t5[e], -t5[e]};
+      q6[e] = V2{t6[e], t6[e] + kPi};
+    }
+    if (any_singular) [[unlikely]] {
+      // At the singularity both wrist branches coincide; keep q4 = hint in
+      // both.
+      for (int e = 0; e < 4; ++e) {
+        if (!wrist_singular[e]) continue;
+        q4[e] = Broadcast(t4[e]);
+        q5[e] = Broadcast(t5[e]);
+        q6[e] = Broadcast(t6[e]);
+      }
+    }
+  };
+  model_angles();
+  const ModelFacts facts = FactsOf(m);
+  // The common case: no hint among the angles, the model angles are the
+  // controller's (no offsets, signs +1) and all are finite. Then they are
+  // within 2π of 0, NormalizeAngle's first step is all it does, and a joint
+  // whose limits hold all of (−π, π] needs no check.
+  bool fast = facts.identity && !on_axis && !any_singular;
+  if (fast) {
+    V2 sum = q1 + q2[0] + q2[1] + q3[0] + q3[1];
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) sum += q4[e] + q5[e] + q6[e];
+    const M2 finite = Abs(sum) <= Broadcast(1e300);
+    fast = (finite[0] & finite[1]) != 0;
+  }
+  unsigned check = 0x3f;  // bit i: joint i's limits are checked
+  if (fast) [[likely]] {
+    q1 = NormalizeStep(q1);
+#pragma GCC unroll 2
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = NormalizeStep(q2[sh]);
+      q3[sh] = NormalizeStep(q3[sh]);
+    }
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = NormalizeStep(q4[e]);
+      q5[e] = NormalizeStep(q5[e]);
+      q6[e] = NormalizeStep(q6[e]);
+    }
+    check = ~facts.holds_all & 0x3f;
+  } else {
+    JointRange range[6];
+    for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
+    M2 far = {0, 0};
+    q1 = ToControllerInRange(q1, range[0], &far);
+    for (int sh = 0; sh < 2; ++sh) {
+      q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
+      q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
+    }
+    for (int e = 0; e < 4; ++e) {
+      q4[e] = ToControllerInRange(q4[e], range[3], &far);
+      q5[e] = ToControllerInRange(q5[e], range[4], &far);
+      q6[e] = ToControllerInRange(q6[e], range[5], &far);
+    }
+    if ((far[0] | far[1]) != 0) {
+      // Some angle is far out (a hint many turns away): all of them again,
+      // the slow way.
+      model_angles();
+      q1 = ToControllerNormalized(q1, m, 0);
+      for (int sh = 0; sh < 2; ++sh) {
+        q2[sh] = ToControllerNormalized(q2[sh], m, 1);
+        q3[sh] = ToControllerNormalized(q3[sh], m, 2);
+      }
+      for (int e = 0; e < 4; ++e) {
+        q4[e] = ToControllerNormalized(q4[e], m, 3);
+        q5[e] = ToControllerNormalized(q5[e], m, 4);
+        q6[e] = ToControllerNormalized(q6[e], m, 5);
+      }
+    }
+  }
+  // Per joint, all bits set in the lanes within its limits.
+  constexpr M2 kAll = {-1, -1};
+  M2 in1 = kAll, in2[2] = {kAll, kAll}, in3[2] = {kAll, kAll};
+  M2 in4[4] = {kAll, kAll, kAll, kAll}, in5[4] = {kAll, kAll, kAll, kAll};
+  M2 in6[4] = {kAll, kAll, kAll, kAll};
+  if (check & 1) in1 = Inside(q1, m, 0);
+  if (check & 2) {
+    for (int sh = 0; sh < 2; ++sh) in2[sh] = Inside(q2[sh], m, 1);
+  }
+  if (check & 4) {
+    for (int sh = 0; sh < 2; ++sh) in3[sh] = Inside(q3[sh], m, 2);
+  }
+  if (check & 8) {
+    for (int e = 0; e < 4; ++e) in4[e] = Inside(q4[e], m, 3);
+  }
+  if (check & 16) {
+    for (int e = 0; e < 4; ++e) in5[e] = Inside(q5[e], m, 4);
+  }
+  if (check & 32) {
+    for (int e = 0; e < 4; ++e) in6[e] = Inside(q6[e], m, 5);
+  }
+  M2 in456[4];
+#pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
-    raw[kFirst[1] + e] = t2[e];
-    raw[kFirst[2] + e] = t3[e];
-    // At the singularity both wrist branches coincide; keep q4 = hint in both.
-    const bool flip = !wrist_singular[e];
-    raw[kFirst[3] + 2 * e] = t4[e];
-    raw[kFirst[3] + 2 * e + 1] = flip ? t4[e] + kPi : t4[e];
-    raw[kFirst[4] + 2 * e] = t5[e];
-    raw[kFirst[4] + 2 * e + 1] = flip ? -t5[e] : t5[e];
-    raw[kFirst[5] + 2 * e] = t6[e];
-    raw[kFirst[5] + 2 * e + 1] = flip ? t6[e] + kPi : t6[e];
-  }
-  // NormalizeAngle's first step as arithmetic: a − 0 and a + (−0) are a
-  // itself, zeros included, so these are its a − 2π, a + 2π or a exactly.
-  // Within ±9 (< 3π) that step is all it does.
-  constexpr double kDown[2] = {0.0, kTwoPi};
-  constexpr double kUp[2] = {-0.0, kTwoPi};
-  constexpr int kJointOf[34] = {0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3,
-                                3, 3, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4,
-                                4, 4, 5, 5, 5, 5, 5, 5, 5, 5};
-  double offset[6], sign[6], lo[6], hi[6];
-  for (int i = 0; i < 6; ++i) {
-    offset[i] = m.offset_rad[i];
-    sign[i] = m.sign[i];
-    lo[i] = m.q_min_rad[i] - kLimitToleranceRad;
-    hi[i] = m.q_max_rad[i] + kLimitToleranceRad;
-  }
-  double q[34];
-  bool in[34];
-  bool far = false;
-  for (int n = 0; n < 34; ++n) {
-    const int i = kJointOf[n];
-    const double a = (raw[n] - offset[i]) * sign[i];
-    raw[n] = a;
-    far |= !(std::abs(a) <= 9.0);
-    q[n] = (a - kDown[a > kPi]) + kUp[a <= -kPi];
-  }
-  if (far) [[unlikely]] {
-    for (int n = 0; n < 34; ++n) q[n] = NormalizeAngle(raw[n]);
-  }
-  for (int n = 0; n < 34; ++n) {
-    const int i = kJointOf[n];
-    in[n] = (q[n] >= lo[i]) & (q[n] <= hi[i]);
+    const int sh = e >> 1, l = e & 1;
+    const std::int64_t in123 = in1[sh] & in2[sh][l] & in3[sh][l];
+    in456[e] = in4[e] & in5[e] & in6[e] & M2{in123, in123};
   }
   int valid = 0;
-  for (int j = 0; j < 8; ++j) {
-    const int e = j >> 1;
-    const int sh = e >> 1;
-    const int at[6] = {sh,
-                       kFirst[1] + e,
-                       kFirst[2] + e,
-                       kFirst[3] + j,
-                       kFirst[4] + j,
-                       kFirst[5] + j};
-    IkSolution& sol = out->branch[j];
-    bool all_in = true;
-    for (int i = 0; i < 6; ++i) {
-      sol.q[i] = q[at[i]];
-      all_in &= in[at[i]];
+  // Written two joints at a time (the joint vectors are 16-byte aligned).
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    const int sh = e >> 1, l = e & 1;
+    const V2 q12 =
+        sh == 0 ? (l == 0 ? Pick<0, 2>(q1, q2[0]) : Pick<0, 3>(q1, q2[0]))
+                : (l == 0 ? Pick<1, 2>(q1, q2[1]) : Pick<1, 3>(q1, q2[1]));
+    const V2 q3e =
+        l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
+    const V2 q34[2] = {Pick<0, 2>(q3e, q4[e]), Pick<0, 3>(q3e, q4[e])};
+    const V2 q56[2] = {Pick<0, 2>(q5[e], q6[e]), Pick<1, 3>(q5[e], q6[e])};
+#pragma GCC unroll 2
+    for (int w = 0; w < 2; ++w) {
+      IkSolution& sol = out->branch[2 * e + w];
+      Store(q12, sol.q.data());
+      Store(q34[w], sol.q.data() + 2);
+      Store(q56[w], sol.q.data() + 4);
+      sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
+                    static_cast<Wrist>(w)};
+      sol.reachable = reach[sh];
+      sol.in_limits = in456[e][w] != 0;
+      valid += (reach[sh] & sol.in_limits) ? 1 : 0;
     }
-    sol.config = {sh == 0 ? Shoulder::kFront : Shoulder::kBack,
-                  (e & 1) == 0 ? Elbow::kUp : Elbow::kDown,
-                  (j & 1) == 0 ? Wrist::kNoFlip : Wrist::kFlip};
-    sol.reachable = reach[sh];
+  }
+  if (!facts.wrap_moot) [[unlikely]] {
     // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves
-    // them as they are when they are all within the limits.
-    sol.in_limits = all_in || WrapIntoLimits(m, Joints::Zero(), &sol.q);
-    valid += sol.valid() ? 1 : 0;
+    // an in-limit joint as it is, and finds the 2π variant of the others.
+    valid = 0;
+    for (IkSolution& sol : out->branch) {
+      sol.in_limits =
+          sol.in_limits || WrapIntoLimits(m, Joints::Zero(), &sol.q);
+      valid += sol.valid() ? 1 : 0;
+    }
   }
   return valid;
 }
