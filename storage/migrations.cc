@@ -161,6 +161,21 @@ INSERT INTO cells (id, name, builtin, current_version, created_at, updated_at)
           '2026-01-01T00:00:00.000Z', '2026-01-01T00:00:00.000Z');
 )sql";
 
+// Version 8: uploaded robot programs (storage/program_repository.h,
+// docs/programs.md): the zip as uploaded, its content hash and what the
+// VAL3 reader found in it (summary_json), for scan jobs of motion "val3".
+constexpr std::string_view kV8 = R"sql(
+CREATE TABLE programs (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  name TEXT NOT NULL,
+  checksum TEXT NOT NULL,
+  summary_json TEXT NOT NULL,
+  zip BLOB NOT NULL,
+  created_at TEXT NOT NULL
+);
+)sql";
+
 void CheckOrder(std::span<const Migration> migrations) {
   int expected = 1;
   for (const Migration& m : migrations) {
@@ -181,7 +196,8 @@ std::span<const Migration> SchemaMigrations() {
   static const std::string_view kV4 =
       CreateScanTablesSql(ScanTablesHome::kMainDatabase);
   static const Migration kMigrations[] = {
-      {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4}, {5, kV5}, {6, kV6}, {7, kV7},
+      {1, kV1}, {2, kV2}, {3, kV3}, {4, kV4},
+      {5, kV5}, {6, kV6}, {7, kV7}, {8, kV8},
   };
   return kMigrations;
 }
