@@ -8,6 +8,7 @@
 #include "api/meta_routes.h"
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
+#include "api/program_import_routes.h"
 #include "api/program_routes.h"
 #include "api/result_routes.h"
 #include "api/scan_routes.h"
@@ -22,6 +23,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterJobRoutes(*router, context);
   RegisterResultRoutes(*router, context);
   RegisterProgramRoutes(*router, context);
+  RegisterProgramImportRoutes(*router, context);
   RegisterScanRoutes(*router, context);
   RegisterCscanRoutes(*router, context);
   RegisterPartRoutes(*router, context);

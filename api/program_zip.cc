@@ -1,0 +1,242 @@
+#include "api/program_zip.h"
+
+#include <zip.h>
+
+#include <memory>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "api/problem.h"
+
+namespace utcell::api {
+namespace {
+
+struct ZipCloser {
+  void operator()(zip_t* z) const { zip_discard(z); }
+};
+struct FileCloser {
+  void operator()(zip_file_t* f) const { zip_fclose(f); }
+};
+
+ApiError BadEntry(const std::string& name, const std::string& why) {
+  return ApiError::Unprocessable(
+             "/body", "zip entry '" + name.substr(0, 200) + "' " + why)
+      .WithMember("file", name.substr(0, 200));
+}
+
+ApiError TooLarge(const std::string& name, const std::string& why) {
+  ApiError e = ApiError::PayloadTooLarge(
+      name.empty() ? why : "zip entry '" + name.substr(0, 200) + "' " + why);
+  if (!name.empty()) e.WithMember("file", name.substr(0, 200));
+  return e;
+}
+
+// A path of the layout: "master/" or "slave/", then one plain file name.
+void CheckPath(const std::string& name) {
+  if (name.empty() || name.size() > 255)
+    throw BadEntry(name, "has an empty or overlong path");
+  if (name.front() == '/' || name.find(':') != std::string::npos)
+    throw BadEntry(name, "has an absolute path");
+  if (name.find('\\') != std::string::npos)
+    throw BadEntry(name, "has a backslash in its path");
+  for (unsigned char c : name) {
+    if (c < 0x20 || c >= 0x7f)
+      throw BadEntry(name, "has a control or non-ASCII character");
+  }
+  std::vector<std::string> parts;
+  std::size_t b = 0;
+  for (std::size_t i = 0; i <= name.size(); ++i) {
+    if (i == name.size() || name[i] == '/') {
+      parts.push_back(name.substr(b, i - b));
+      b = i + 1;
+    }
+  }
+  for (const std::string& p : parts) {
+    if (p == ".." || p == ".")
+      throw BadEntry(name, "has '..' or '.' in its path");
+  }
+  const bool dir = name.back() == '/';
+  if (parts[0] != "master" && parts[0] != "slave")
+    throw BadEntry(name, "is outside master/ and slave/");
+  if (dir ? parts.size() != 2 : parts.size() != 2 || parts[1].empty())
+    throw BadEntry(name, "is not a file directly in master/ or slave/");
+}
+
+}  // namespace
+
+std::map<std::string, std::string> ExtractProgramZip(
+    std::string_view body, const ProgramZipLimits& limits) {
+  if (body.empty())
+    throw ApiError::BadRequest("the body is empty; send the zip");
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* src =
+      zip_source_buffer_create(body.data(), body.size(), 0, &error);
+  if (!src) {
+    zip_error_fini(&error);
+    throw std::runtime_error("zip_source_buffer_create failed");
+  }
+  std::unique_ptr<zip_t, ZipCloser> z(
+      zip_open_from_source(src, ZIP_RDONLY | ZIP_CHECKCONS, &error));
+  if (!z) {
+    zip_source_free(src);
+    const std::string why = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    throw ApiError::Unprocessable("/body", "the body is not a zip: " + why);
+  }
+  zip_error_fini(&error);
+  const zip_int64_t n = zip_get_num_entries(z.get(), 0);
+  if (n < 0 || static_cast<std::uint64_t>(n) > limits.max_entries) {
+    throw TooLarge("",
+                   "the zip has " + std::to_string(n) + " entries; at most " +
+                       std::to_string(limits.max_entries) + " are accepted");
+  }
+  // The directory first: names, sizes, ratios, before any byte is inflated.
+  std::uint64_t total = 0;
+  std::set<std::string> names;
+  std::vector<std::pair<zip_uint64_t, std::string>> files;
+  for (zip_int64_t i = 0; i < n; ++i) {
+    zip_stat_t st;
+    zip_stat_init(&st);
+    if (zip_stat_index(z.get(), static_cast<zip_uint64_t>(i), ZIP_FL_ENC_RAW,
+                       &st) != 0 ||
+        !(st.valid & ZIP_STAT_NAME) || !(st.valid & ZIP_STAT_SIZE) ||
+        !(st.valid & ZIP_STAT_COMP_SIZE)) {
+      throw ApiError::Unprocessable("/body", "the zip's directory is damaged");
+    }
+    const std::string name = st.name;
+    CheckPath(name);
+    if (!names.insert(name).second) throw BadEntry(name, "is in the zip twice");
+    if (name.back() == '/') continue;
+    if ((st.valid & ZIP_STAT_ENCRYPTION_METHOD) &&
+        st.encryption_method != ZIP_EM_NONE) {
+      throw BadEntry(name, "is encrypted");
+    }
+    if (st.size > limits.max_entry_bytes) {
+      throw TooLarge(name, "has " + std::to_string(st.size) +
+                               " bytes uncompressed; at most " +
+                               std::to_string(limits.max_entry_bytes) +
+                               " are accepted");
+    }
+    total += st.size;
+    if (total > limits.max_total_bytes) {
+      throw TooLarge(name, "takes the zip past " +
+                               std::to_string(limits.max_total_bytes) +
+                               " bytes uncompressed");
+    }
+    if (st.size > limits.max_ratio_from_bytes &&
+        static_cast<double>(st.size) >
+            limits.max_ratio * static_cast<double>(st.comp_size)) {
+      throw TooLarge(name, "inflates " + std::to_string(st.comp_size) +
+                               " bytes to " + std::to_string(st.size) +
+                               " (a zip bomb?)");
+    }
+    files.emplace_back(static_cast<zip_uint64_t>(i), name);
+  }
+  std::map<std::string, std::string> out;
+  for (const auto& [index, name] : files) {
+    std::unique_ptr<zip_file_t, FileCloser> f(
+        zip_fopen_index(z.get(), index, 0));
+    if (!f) {
+      throw BadEntry(name,
+                     std::string("cannot be read: ") + zip_strerror(z.get()));
+    }
+    std::string data;
+    char buf[1 << 16];
+    for (;;) {
+      const zip_int64_t got = zip_fread(f.get(), buf, sizeof buf);
+      if (got < 0) {
+        throw BadEntry(name, std::string("cannot be inflated: ") +
+                                 zip_file_strerror(f.get()));
+      }
+      if (got == 0) break;
+      data.append(buf, static_cast<std::size_t>(got));
+      if (data.size() > limits.max_entry_bytes) {
+        throw TooLarge(name, "inflates past " +
+                                 std::to_string(limits.max_entry_bytes) +
+                                 " bytes");
+      }
+    }
+    out.emplace(name, std::move(data));
+  }
+  return out;
+}
+
+ProgramPair ReadProgramPair(const std::map<std::string, std::string>& files,
+                            const programs::Val3Limits& limits) {
+  auto read = [&](const std::string& folder) {
+    const std::string prefix = folder + "/";
+    std::vector<std::string> projects;
+    for (const auto& [name, text] : files) {
+      if (name.starts_with(prefix) && name.ends_with(".pjx"))
+        projects.push_back(name.substr(prefix.size()));
+    }
+    if (projects.size() != 1) {
+      throw ApiError::Unprocessable(
+          "/body", projects.empty()
+                       ? "the zip has no " + prefix + "<name>.pjx project"
+                       : "the zip has more than one project in " + prefix)
+          .WithMember("file", prefix);
+    }
+    const programs::Val3FileSource source =
+        [&](const std::string& name) -> std::optional<std::string_view> {
+      const auto it = files.find(prefix + name);
+      if (it == files.end()) return std::nullopt;
+      return std::string_view(it->second);
+    };
+    try {
+      return programs::ReadVal3Application(source, projects[0], prefix, limits);
+    } catch (const programs::Val3Error& e) {
+      throw ApiError::Unprocessable("/body", e.what())
+          .WithMember("file", e.file())
+          .WithMember("line", e.line())
+          .WithMember("construct", e.construct());
+    }
+  };
+  ProgramPair pair{read("master"), read("slave")};
+  return pair;
+}
+
+nlohmann::json ApplicationSummary(
+    const programs::Val3ReadApplication& app,
+    const std::map<std::string, std::string>& files,
+    const std::string& folder) {
+  using Kind = programs::Val3Step::Kind;
+  nlohmann::json names = nlohmann::json::array();
+  for (const auto& [name, text] : files) {
+    if (name.starts_with(folder + "/")) names.push_back(name);
+  }
+  std::size_t movel = 0, movej = 0, lines = 0, waits = 0;
+  std::set<std::pair<std::string_view, std::uint32_t>> targets;
+  for (const programs::Val3Step& s : app.steps) {
+    if (s.kind == Kind::kMoveL) ++movel;
+    if (s.kind == Kind::kMoveJ) ++movej;
+    if (s.kind == Kind::kMoveL || s.kind == Kind::kMoveJ)
+      targets.emplace(s.array, s.index);
+    if (s.kind == Kind::kWaitDio) {
+      ++waits;
+      if (s.value) ++lines;
+    }
+  }
+  std::size_t points = 0;
+  for (const auto& [name, array] : app.data.points)
+    points += array.points.size();
+  nlohmann::json tools = nlohmann::json::object();
+  for (const auto& [name, v] : app.data.tools) {
+    const programs::Val3Pose& p = v[0].pose;
+    tools[name] = {{"x_mm", p.x_mm},     {"y_mm", p.y_mm},
+                   {"z_mm", p.z_mm},     {"rx_deg", p.rx_deg},
+                   {"ry_deg", p.ry_deg}, {"rz_deg", p.rz_deg}};
+  }
+  return {{"application", app.name},
+          {"files", names},
+          {"points", points},
+          {"targets", targets.size()},
+          {"moves", {{"movel", movel}, {"movej", movej}}},
+          {"lines", lines},
+          {"input_waits", waits},
+          {"tools", tools}};
+}
+
+}  // namespace utcell::api
