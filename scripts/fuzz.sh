@@ -9,14 +9,14 @@
 #
 #   scripts/fuzz.sh [SECONDS]
 # Environment: FUZZ_BUILD_DIR (default build/fuzz), FUZZ_TARGETS (default all
-# four), FUZZ_JOBS (build parallelism, default 1), FUZZ_WORK (where the grown
+# five), FUZZ_JOBS (build parallelism, default 1), FUZZ_WORK (where the grown
 # corpora and artifacts go, default $FUZZ_BUILD_DIR/runs).
 set -euo pipefail
 
 seconds="${1:-60}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${FUZZ_BUILD_DIR:-$root/build/fuzz}"
-targets="${FUZZ_TARGETS:-job_request stl cam_csv http}"
+targets="${FUZZ_TARGETS:-job_request stl cam_csv http val3_reader}"
 jobs="${FUZZ_JOBS:-1}"
 work="${FUZZ_WORK:-$build/runs}"
 

@@ -1686,7 +1686,10 @@ Val3ReadApplication ReadVal3Application(const Val3FileSource& files,
   app.name = project_file.substr(0, project_file.size() - 4);
   if (data_files.size() > 8) x.FailAt(0, "Data", "too many data files");
   std::size_t values = 0;
-  for (const auto& [line, file] : data_files) {
+  for (const auto& entry : data_files) {
+    // Not a structured binding: the lambda below names the file (clang).
+    const int line = entry.first;
+    const std::string& file = entry.second;
     const std::optional<std::string_view> text = files(file);
     if (!text) {
       x.FailAt(line, file, "the data file " + prefix + file + " is missing");

@@ -1,6 +1,6 @@
 # libFuzzer targets (issue 11): JSON job/part request decoding and validation,
-# the STL reader, the CAM CSV reader, and the HTTP request path up to the
-# handlers. The root adds this directory only with UTCELL_FUZZ=ON and Clang;
+# the STL reader, the CAM CSV reader, the HTTP request path up to the
+# handlers, and the VAL3 subset reader (issue 28). The root adds this directory only with UTCELL_FUZZ=ON and Clang;
 # such a build is a fuzzing build: every library the targets link is compiled
 # with libFuzzer's coverage instrumentation and ASan + UBSan (scripts/fuzz.sh).
 
@@ -25,5 +25,6 @@ utcell_fuzz_target(job_request utcell_server)
 utcell_fuzz_target(stl utcell_api utcell_engine_parts)
 utcell_fuzz_target(cam_csv utcell_engine_planning)
 utcell_fuzz_target(http utcell_server)
+utcell_fuzz_target(val3_reader utcell_engine_programs)
 
 add_custom_target(fuzz_targets DEPENDS ${UTCELL_FUZZ_TARGETS})
