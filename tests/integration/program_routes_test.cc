@@ -265,5 +265,56 @@ TEST_F(ProgramRoutes, BadParametersUnknownAndRunningJobsAreRefused) {
   client_->Request("POST", "/api/v1/jobs/" + running + "/cancel", "");
 }
 
+// The export uploaded again (POST /api/v1/programs): the VAL3 reader finds
+// every plan point as a move target of each robot, one handshake per scan
+// line of the plan's report; a tampered copy (an unknown statement, an entry
+// outside the layout) is refused naming its file and stores nothing.
+TEST_F(ProgramRoutes, TheExportUploadsAndReadsBack) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  auto r = client_->Request("POST", "/api/v1/programs?name=plan", zip.body,
+                            "application/zip");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const auto program = r.Json();
+  EXPECT_EQ(r.Header("location"),
+            "/api/v1/programs/" + program["id"].get<std::string>());
+  const int n = client_->Get("/api/v1/jobs/" + plan_ + "/trajectory?limit=1")
+                    .Json()["count"];
+  const auto report = client_->Get("/api/v1/jobs/" + plan_ + "/report").Json();
+  for (const char* robot : {"master", "slave"}) {
+    const auto& s = program["robots"][robot];
+    EXPECT_EQ(s["points"], n) << robot;
+    EXPECT_EQ(s["targets"], n) << robot;
+    EXPECT_EQ(s["moves"]["movel"], n) << robot;
+    EXPECT_EQ(s["lines"], report["lines"]) << robot;
+  }
+  auto got =
+      client_->Get("/api/v1/programs/" + program["id"].get<std::string>());
+  EXPECT_EQ(got.Json(), program);
+
+  // The same zip with an entry outside the layout: python3's zipfile
+  // appends it.
+  const auto file = dir_.path() / "e.zip";
+  std::ofstream(file, std::ios::binary) << zip.body;
+  const std::string cmd =
+      "python3 -c \"import sys, zipfile\n"
+      "zipfile.ZipFile(sys.argv[1], 'a').writestr('master/../../x', 'x')\" " +
+      file.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(file, std::ios::binary);
+  const std::string evil((std::istreambuf_iterator<char>(in)), {});
+  auto bad =
+      client_->Request("POST", "/api/v1/programs", evil, "application/zip");
+  EXPECT_EQ(bad.status, 422) << bad.body;
+  EXPECT_EQ(bad.Json()["file"], "master/../../x") << bad.body;
+  EXPECT_EQ(client_->Get("/api/v1/programs").Json()["items"].size(), 1u);
+  EXPECT_EQ(client_
+                ->Request("DELETE", "/api/v1/programs/" +
+                                        program["id"].get<std::string>())
+                .status,
+            204);
+  EXPECT_EQ(client_->Get("/api/v1/programs").Json()["items"].size(), 0u);
+}
+
 }  // namespace
 }  // namespace utcell::testing
