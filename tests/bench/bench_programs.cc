@@ -1,0 +1,158 @@
+// Robot programs of the tube's size (issue 28): export (the writer's two
+// VAL3 applications zipped with libzip, as GET …/programs/val3.zip does,
+// into memory here) and import (POST /api/v1/programs's work without the
+// SQLite insert: the zip's checks and extraction, the VAL3 reader on both
+// applications). A synthetic plan of 349 698 points, the tube's count
+// (tests/bench/scan_tube.sh), in 500 lines with lead points, on the RX160,
+// the master with the positioner's angles. Counters: the zip's size and the
+// peak resident memory of the iteration over the process's before it
+// (VmHWM, reset through /proc/self/clear_refs).
+#include <benchmark/benchmark.h>
+#include <zip.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "api/program_zip.h"
+#include "engine/kinematics/opw.h"
+#include "engine/kinematics/staubli.h"
+#include "engine/programs/val3_writer.h"
+
+namespace utcell {
+namespace {
+
+constexpr std::size_t kPoints = 349'698;
+constexpr std::size_t kLines = 500;
+
+long Kib(const char* field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  const std::size_t n = std::strlen(field);
+  while (std::getline(in, line)) {
+    if (line.compare(0, n, field) == 0) return std::atol(line.c_str() + n + 1);
+  }
+  return 0;
+}
+
+void ResetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+programs::Val3Application App(const std::string& role) {
+  programs::Val3Application a;
+  a.role = role;
+  a.model = "RX160";
+  a.job_id = "bench";
+  a.part = "tube";
+  a.cell = "preset";
+  a.tool = {80, 0, 650, 0, 90, 0};
+  a.points = kPoints;
+  a.positioner = true;
+  const std::size_t per_line = kPoints / kLines;
+  for (std::size_t i = 0; i < kPoints; ++i) {
+    const std::size_t k = i % per_line;
+    const int line = k < 2 || k + 2 >= per_line || i / per_line >= kLines
+                         ? -1
+                         : static_cast<int>(i / per_line);
+    if (a.runs.empty() || a.runs.back().line != line) {
+      a.runs.push_back({i, i, line});
+    } else {
+      a.runs.back().last = i;
+    }
+  }
+  return a;
+}
+
+void AddFile(zip_t* z, const std::string& name, std::string text) {
+  void* copy = std::malloc(text.size() + 1);
+  std::memcpy(copy, text.data(), text.size());
+  zip_error_t e;
+  zip_source_t* s = zip_source_buffer_create(copy, text.size(), 1, &e);
+  if (zip_file_add(z, name.c_str(), s, ZIP_FL_ENC_RAW) < 0) std::abort();
+}
+
+// The two applications, zipped into memory.
+std::string Export() {
+  const kinematics::OpwModel model = kinematics::Rx160();
+  zip_error_t error;
+  zip_error_init(&error);
+  zip_source_t* out = zip_source_buffer_create(nullptr, 0, 0, &error);
+  zip_source_keep(out);
+  zip_t* z = zip_open_from_source(out, ZIP_TRUNCATE, &error);
+  for (const std::string role : {"master", "slave"}) {
+    const programs::Val3Application a = App(role);
+    std::string dtx;
+    programs::Val3DataWriter w(a, [&](std::string_view s) { dtx.append(s); });
+    w.Begin();
+    for (std::size_t i = 0; i < kPoints; ++i) {
+      const double t = static_cast<double>(i) / kPoints;
+      kinematics::Joints q;
+      q << 0.1 + 0.4 * t, 0.3 + 0.1 * t, 1.2 - 0.2 * t, -0.5, 0.6 + 0.1 * t,
+          0.2 + 3 * t;
+      w.Point(programs::Val3PoseOf(kinematics::ForwardKinematics(model, q)),
+              programs::Val3ConfigOf(model, q));
+    }
+    if (w.has_axis()) {
+      for (std::size_t i = 0; i < kPoints; ++i) w.Axis(0.001 * i);
+    }
+    w.End();
+    AddFile(z, role + "/" + role + ".pjx", programs::Val3ProjectXml(a));
+    AddFile(z, role + "/start.pgx", programs::Val3StartXml(a));
+    AddFile(z, role + "/stop.pgx", programs::Val3StopXml(a));
+    AddFile(z, role + "/scan.pgx", programs::Val3ScanXml(a));
+    AddFile(z, role + "/" + role + ".dtx", std::move(dtx));
+  }
+  if (zip_close(z) != 0) std::abort();
+  zip_source_open(out);
+  zip_source_seek(out, 0, SEEK_END);
+  const zip_int64_t size = zip_source_tell(out);
+  zip_source_seek(out, 0, SEEK_SET);
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  zip_source_read(out, bytes.data(), static_cast<zip_uint64_t>(size));
+  zip_source_close(out);
+  zip_source_free(out);
+  return bytes;
+}
+
+void BM_ExportVal3Tube(benchmark::State& state) {
+  std::size_t bytes = 0;
+  long peak = 0, before = 0;
+  for (auto _ : state) {
+    ResetPeak();
+    before = Kib("VmRSS:");
+    std::string zip = Export();
+    bytes = zip.size();
+    benchmark::DoNotOptimize(zip.data());
+    peak = Kib("VmHWM:");
+  }
+  state.counters["zip_MB"] = static_cast<double>(bytes) / 1e6;
+  state.counters["peak_over_start_MB"] =
+      static_cast<double>(peak - before) / 1024.0;
+}
+BENCHMARK(BM_ExportVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
+
+void BM_ImportVal3Tube(benchmark::State& state) {
+  const std::string zip = Export();
+  long peak = 0, before = 0;
+  std::size_t steps = 0;
+  for (auto _ : state) {
+    ResetPeak();
+    before = Kib("VmRSS:");
+    const auto files = api::ExtractProgramZip(zip);
+    const api::ProgramPair pair = api::ReadProgramPair(files);
+    steps = pair.master.steps.size() + pair.slave.steps.size();
+    peak = Kib("VmHWM:");
+  }
+  state.counters["zip_MB"] = static_cast<double>(zip.size()) / 1e6;
+  state.counters["steps"] = static_cast<double>(steps);
+  state.counters["peak_over_start_MB"] =
+      static_cast<double>(peak - before) / 1024.0;
+}
+BENCHMARK(BM_ImportVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+}  // namespace utcell
+
+BENCHMARK_MAIN();
