@@ -35,6 +35,9 @@ json RobotSchema() {
         schema::Integer("Waits for an input to rise: the line handshakes of "
                         "the exported programs")},
        {"input_waits", schema::Integer("wait() on an input")},
+       {"gated_lines",
+        schema::Integer("Lines gated by an output high while it moves (the "
+                        "master's dLineStart, the board's line gate)")},
        {"tools",
         {{"type", "object"},
          {"description",
@@ -60,17 +63,30 @@ json ProgramSchema() {
        {"robots",
         schema::Object({{"master", RobotSchema()}, {"slave", RobotSchema()}},
                        {"master", "slave"})},
+       {"agreement",
+        schema::Object(
+            {{"ok", schema::Boolean("The arms move together point by point: "
+                                    "as many moves, the same kinds, the "
+                                    "handshakes at the same points")},
+             {"point", schema::Integer("Where they first do not: the move's "
+                                       "index in the run")},
+             {"reason", schema::String("Why, naming both files and lines")}},
+            {"ok"}, "Whether the two programs agree")},
        {"created_at", schema::String("When it was uploaded")}},
-      {"id", "name", "checksum", "zip_bytes", "robots", "created_at"},
+      {"id", "name", "checksum", "zip_bytes", "robots", "agreement",
+       "created_at"},
       "Uploaded VAL3 programs of the two robots");
 }
 
+// summary_json: {"robots", "agreement"} as the upload found them.
 json ProgramJson(const storage::ProgramRecord& r) {
+  const json summary = json::parse(r.summary_json);
   return {{"id", r.id},
           {"name", r.name},
           {"checksum", r.checksum},
           {"zip_bytes", r.zip_bytes},
-          {"robots", json::parse(r.summary_json)},
+          {"robots", summary.at("robots")},
+          {"agreement", summary.at("agreement")},
           {"created_at", r.created_at}};
 }
 
@@ -133,9 +149,11 @@ Response Upload(ApiContext& context, Request& request) {
   const std::map<std::string, std::string> files =
       ExtractProgramZip(request.body, limits);
   const ProgramPair pair = ReadProgramPair(files, limits.val3);
-  const json robots = {
-      {"master", ApplicationSummary(pair.master, files, "master")},
-      {"slave", ApplicationSummary(pair.slave, files, "slave")}};
+  const json summary = {
+      {"robots",
+       {{"master", ApplicationSummary(pair.master, files, "master")},
+        {"slave", ApplicationSummary(pair.slave, files, "slave")}}},
+      {"agreement", PairAgreement(pair)}};
   const auto bytes = std::as_bytes(std::span(request.body));
   char checksum[40];
   std::snprintf(checksum, sizeof checksum, "xxh3:%016llx",
@@ -144,7 +162,7 @@ Response Upload(ApiContext& context, Request& request) {
   const storage::ProgramRecord record = programs.Insert(
       {.name = name.value_or(pair.master.name),
        .checksum = checksum,
-       .summary_json = robots.dump(),
+       .summary_json = summary.dump(),
        .zip = std::vector<std::byte>(bytes.begin(), bytes.end())});
   Response r = Response::Json(201, ProgramJson(record));
   r.With("Location", "/api/v1/programs/" + record.id);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "api/problem.h"
+#include "engine/programs/val3_path.h"
 
 namespace utcell::api {
 namespace {
@@ -219,6 +220,7 @@ nlohmann::json ApplicationSummary(
       if (s.value) ++lines;
     }
   }
+  const programs::Val3Path path = programs::PathOf(app);
   std::size_t points = 0;
   for (const auto& [name, array] : app.data.points)
     points += array.points.size();
@@ -236,7 +238,20 @@ nlohmann::json ApplicationSummary(
           {"moves", {{"movel", movel}, {"movej", movej}}},
           {"lines", lines},
           {"input_waits", waits},
+          {"gated_lines", path.lines},
           {"tools", tools}};
+}
+
+}  // namespace utcell::api
+
+namespace utcell::api {
+
+nlohmann::json PairAgreement(const ProgramPair& pair) {
+  const auto d =
+      programs::ComparePaths(pair.master, programs::PathOf(pair.master),
+                             pair.slave, programs::PathOf(pair.slave));
+  if (!d) return {{"ok", true}};
+  return {{"ok", false}, {"point", d->point}, {"reason", d->reason}};
 }
 
 }  // namespace utcell::api

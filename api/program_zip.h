@@ -53,9 +53,15 @@ ProgramPair ReadProgramPair(const std::map<std::string, std::string>& files,
 /// What the resource says of one robot's application: its name, files,
 /// the points its moves reach, the moves by kind, its lines (the waits for
 /// an input to rise: the line handshake of the writer's programs), its
-/// tools and motion descriptors.
+/// gated lines (an output high while it moves: the master's board gate,
+/// programs::PathOf) and its tools.
 nlohmann::json ApplicationSummary(
     const programs::Val3ReadApplication& app,
     const std::map<std::string, std::string>& files, const std::string& folder);
+
+/// Whether the two arms move together point by point
+/// (programs::ComparePaths): {"ok": true}, or {"ok": false, "point": k,
+/// "reason": …} naming the first point where they do not.
+nlohmann::json PairAgreement(const ProgramPair& pair);
 
 }  // namespace utcell::api

@@ -43,7 +43,9 @@ TEST(ProgramImportRoutes, UploadsTheExportLayoutListsGetsAndDeletes) {
     EXPECT_EQ(robot["lines"], 3);
     EXPECT_EQ(robot["files"].size(), 5u);
     EXPECT_DOUBLE_EQ(robot["tools"]["tProbe"]["z_mm"].get<double>(), 650);
+    EXPECT_EQ(robot["gated_lines"], std::string(role) == "master" ? 3 : 0);
   }
+  EXPECT_EQ(body["agreement"], (nlohmann::json{{"ok", true}}));
   const Response list = api.Call("GET", "/api/v1/programs");
   ASSERT_EQ(list.status, 200);
   ASSERT_EQ(Body(list)["items"].size(), 1u);
@@ -61,6 +63,27 @@ TEST(ProgramImportRoutes, UploadsTheExportLayoutListsGetsAndDeletes) {
   EXPECT_EQ(api.Call("GET", "/api/v1/programs/" + id).status, 404);
   EXPECT_EQ(api.Call("DELETE", "/api/v1/programs/" + id).status, 404);
   EXPECT_EQ(StoredPrograms(api), 1);
+}
+
+// Programs whose arms do not move together are stored (they read), and
+// say where they part.
+TEST(ProgramImportRoutes, TheAgreementNamesTheFirstPointWhereTheArmsPart) {
+  TestApi api;
+  std::vector<int> lines = testing::kWriterLines;
+  lines[7] = -1;  // the slave's second line starts a point later
+  testing::ZipEntries e = testing::WriterApplication("master");
+  for (auto& f : testing::WriterApplication("slave", lines))
+    e.push_back(std::move(f));
+  const Response r =
+      api.Call("POST", "/api/v1/programs", MakeZip(e), "application/zip");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const auto body = Body(r);
+  const auto& a = body["agreement"];
+  EXPECT_EQ(a["ok"], false);
+  EXPECT_EQ(a["point"], 8);
+  EXPECT_NE(a["reason"].get<std::string>().find("slave/scan.pgx:"),
+            std::string::npos)
+      << a;
 }
 
 TEST(ProgramImportRoutes, DeleteIsRefusedWhileAQueuedJobUsesThem) {

@@ -54,10 +54,14 @@ inline std::string MakeZip(const ZipEntries& entries) {
   return bytes;
 }
 
-/// The writer's application of `role` on a plan of 14 points, 3 lines.
-inline ZipEntries WriterApplication(const std::string& role) {
+inline const std::vector<int> kWriterLines = {-1, -1, 0, 0,  0, 0, -1,
+                                              1,  1,  1, -1, 2, 2, -1};
+
+/// The writer's application of `role` on a plan of 14 points, 3 lines (or
+/// the runs of `lines`, −1 off a line).
+inline ZipEntries WriterApplication(
+    const std::string& role, const std::vector<int>& lines = kWriterLines) {
   const kinematics::OpwModel model = kinematics::Rx160();
-  const int lines[] = {-1, -1, 0, 0, 0, 0, -1, 1, 1, 1, -1, 2, 2, -1};
   programs::Val3Application a;
   a.role = role;
   a.model = "RX160";
@@ -65,7 +69,7 @@ inline ZipEntries WriterApplication(const std::string& role) {
   a.part = "box";
   a.cell = "preset";
   a.tool = {80, 0, 650, 0, 90, 0};
-  a.points = std::size(lines);
+  a.points = lines.size();
   for (std::size_t i = 0; i < a.points; ++i) {
     if (a.runs.empty() || a.runs.back().line != lines[i]) {
       a.runs.push_back({i, i, lines[i]});
