@@ -4,7 +4,8 @@
 // a tool, an mdesc, dios and nums, 2 that project's .pjx, 3 its data file.
 // Oracle: the reader throws only programs::Val3Error, with a file and a
 // non-negative line; every step it records names an element inside its
-// array. Anything else escaping is a finding.
+// array; its path (val3_path.h) agrees with itself. Anything else escaping
+// is a finding.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <string>
 #include <string_view>
 
+#include "engine/programs/val3_path.h"
 #include "engine/programs/val3_reader.h"
 
 namespace {
@@ -127,6 +129,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         },
         "p.pjx", "fuzz/", limits);
     CheckSteps(app);
+    // A run agrees with itself; its path holds every move once.
+    const utcell::programs::Val3Path path = utcell::programs::PathOf(app);
+    if (utcell::programs::ComparePaths(app, path, app, path))
+      Finding("a run disagrees with itself");
+    if (!path.on_line.empty() && path.on_line.size() != path.moves.size())
+      Finding("on_line and moves of different sizes");
   } catch (const Val3Error& e) {
     if (e.line() < 0 || e.file().empty()) Finding("a Val3Error without place");
   }

@@ -287,7 +287,11 @@ TEST_F(ProgramRoutes, TheExportUploadsAndReadsBack) {
     EXPECT_EQ(s["targets"], n) << robot;
     EXPECT_EQ(s["moves"]["movel"], n) << robot;
     EXPECT_EQ(s["lines"], report["lines"]) << robot;
+    EXPECT_EQ(s["gated_lines"],
+              std::string(robot) == "master" ? report["lines"].get<int>() : 0)
+        << robot;
   }
+  EXPECT_EQ(program["agreement"]["ok"], true) << program["agreement"];
   auto got =
       client_->Get("/api/v1/programs/" + program["id"].get<std::string>());
   EXPECT_EQ(got.Json(), program);
