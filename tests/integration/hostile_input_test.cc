@@ -21,6 +21,7 @@
 
 #include "api/cell_json.h"
 #include "server_process.h"
+#include "tests/api/val3_zip_support.h"
 #include "tests/support/raw_exchange.h"
 
 namespace utcell::testing {
@@ -834,6 +835,36 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
   }
   add({"joints.csv of unknown job", kJointsCsv, "GET",
        "/api/v1/jobs/nope/programs/joints.csv", "", "", 404});
+  // --- uploaded programs (api/program_import_routes.cc) -------------------
+  const std::string kPrograms = "POST /api/v1/programs";
+  add({"programs: not a zip", kPrograms, "POST", "/api/v1/programs",
+       "PK\x03\x04 and then nothing", "application/zip", 422, "/body"});
+  add({"programs: JSON", kPrograms, "POST", "/api/v1/programs", "{}",
+       "application/json", 415});
+  add({"programs: an entry with ..", kPrograms, "POST", "/api/v1/programs",
+       api::testing::MakeZip({{"master/../../etc/passwd", "x"}}),
+       "application/zip", 422, "/body", "file"});
+  add({"programs: an absolute entry", kPrograms, "POST", "/api/v1/programs",
+       api::testing::MakeZip({{"/etc/passwd", "x"}}), "application/zip", 422,
+       "/body", "file"});
+  add({"programs: no project", kPrograms, "POST", "/api/v1/programs",
+       api::testing::MakeZip({{"master/a.pgx", "x"}}), "application/zip", 422,
+       "/body", "file"});
+  add({"programs: bad name", kPrograms, "POST",
+       "/api/v1/programs?name=", api::testing::MakeZip({{"master/a", "x"}}),
+       "application/zip", 422, "/query/name"});
+  for (const char* q : {"limit=0", "limit=x", "cursor=zzz", "bogus=1"}) {
+    std::string name = q;
+    std::string param = name.substr(0, name.find('='));
+    add({"programs list " + name, "GET /api/v1/programs", "GET",
+         "/api/v1/programs?" + name, "", "", 422, "/query/" + param});
+  }
+  add({"program traversal", "GET /api/v1/programs/{id}", "GET",
+       "/api/v1/programs/..%2F..%2Fx", "", "", 404});
+  add({"program sql id", "GET /api/v1/programs/{id}", "GET",
+       "/api/v1/programs/%27%20OR%201%3D1%20--", "", "", 404});
+  add({"delete unknown program", "DELETE /api/v1/programs/{id}", "DELETE",
+       "/api/v1/programs/%27%20OR%201%3D1%20--", "", "", 404});
   for (const char* index :
        {"abc", "-1", "1.5", "99999999999999999999999", "0x10", "%FF", "1%20"}) {
     add({std::string("ascan index ") + index,
@@ -1203,7 +1234,7 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
 }
 
 /// The stored state the table must not change: the part and job resources,
-/// the job's results and the two lists.
+/// the job's results and the lists (the uploaded programs' among them).
 std::vector<std::pair<std::string, HttpResult>> Snapshot(
     HttpClient& client, const std::string& part, const std::string& job) {
   std::vector<std::pair<std::string, HttpResult>> out;
@@ -1213,7 +1244,8 @@ std::vector<std::pair<std::string, HttpResult>> Snapshot(
         "/api/v1/jobs/" + job + "/trajectory?robot=slave&format=csv",
         "/api/v1/jobs/" + job + "/report", std::string("/api/v1/parts"),
         std::string("/api/v1/jobs"), std::string("/api/v1/cells"),
-        std::string("/api/v1/cells/dual_staubli")}) {
+        std::string("/api/v1/cells/dual_staubli"),
+        std::string("/api/v1/programs")}) {
     out.emplace_back(target, client.Get(target));
   }
   return out;
