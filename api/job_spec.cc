@@ -528,6 +528,44 @@ const SpecCodec<ScanJobSpec>& ScanJobCodec() {
     AddRasterMembers(*c, "through_transmission");
     c->Object("emulation", &ScanJobSpec::emulation, EmulationCodec())
         .Object("imaging", &ScanJobSpec::imaging, ImagingCodec());
+    // Optional and left out when not given: a raster scan's stored spec is
+    // as it was.
+    SpecCodec<ScanJobSpec>::Member motion;
+    motion.name = "motion";
+    motion.schema = {
+        {"type", "object"},
+        {"description",
+         "The arms' joints from uploaded VAL3 programs (POST "
+         "/api/v1/programs) instead of the raster's IK: the programs must "
+         "hold the raster's points, the master gating its lines "
+         "(docs/programs.md)"},
+        {"required", {"type", "program_id"}},
+        {"additionalProperties", false},
+        {"properties",
+         {{"type", {{"type", "string"}, {"enum", {"val3"}}}},
+          {"program_id", {{"type", "string"}, {"minLength", 1}}}}}};
+    motion.decode = [](Validator& v, const std::string& p, ScanJobSpec& out) {
+      if (!v.Object(p, true)) return;
+      v.RejectUnknown(p, {"type", "program_id"});
+      if (!v.Find(p + "/type", false)) {
+        v.Error(p + "/type", "is required");
+      } else {
+        v.Enum(p + "/type", {"val3"});
+      }
+      if (!v.Find(p + "/program_id", false)) {
+        v.Error(p + "/program_id", "is required");
+        return;
+      }
+      auto id = v.String(p + "/program_id");
+      if (id && id->empty()) v.Error(p + "/program_id", "must not be empty");
+      if (id && !id->empty()) out.motion_program_id = *id;
+    };
+    motion.encode = [](const ScanJobSpec& s) {
+      if (s.motion_program_id.empty()) return nlohmann::json();
+      return nlohmann::json{{"type", "val3"},
+                            {"program_id", s.motion_program_id}};
+    };
+    c->Custom(std::move(motion));
     return c;
   }();
   return *codec;

@@ -104,6 +104,10 @@ struct ScanJobSpec : PlanJobSpec {
   ScanJobSpec() { mode = "through_transmission"; }
   EmulationSpec emulation;
   ImagingSpec imaging;
+  /// "motion": {"type": "val3", "program_id"}: the arms' joints are those
+  /// of uploaded VAL3 programs (POST /api/v1/programs, docs/programs.md)
+  /// instead of the raster's IK. Empty: the raster's.
+  std::string motion_program_id;
 };
 
 /// Decodes a plan job's request (or its stored canonical spec) into `spec`:

@@ -220,5 +220,40 @@ TEST(JobSpec, SchemasComeFromTheDecodersTables) {
   EXPECT_FALSE(DecodeJobSpec(v, spec));
 }
 
+// "motion" (issue 28): optional, in the canonical spec only when given;
+// its members named by their pointers when wrong.
+TEST(JobSpec, AScanMayTakeUploadedProgramsAsItsMotion) {
+  nlohmann::json request = PaperScan();
+  EXPECT_FALSE(
+      EncodeJobSpec(DecodeStoredSpec<ScanJobSpec>(request)).contains("motion"));
+  request["motion"] = {{"type", "val3"}, {"program_id", "abc"}};
+  const ScanJobSpec spec = DecodeStoredSpec<ScanJobSpec>(request);
+  EXPECT_EQ(spec.motion_program_id, "abc");
+  EXPECT_EQ(EncodeJobSpec(spec)["motion"], request["motion"]);
+  for (const auto& [motion, pointer] :
+       std::vector<std::pair<nlohmann::json, std::string>>{
+           {{{"type", "movel"}, {"program_id", "abc"}}, "/motion/type"},
+           {{{"program_id", "abc"}}, "/motion/type"},
+           {{{"type", "val3"}}, "/motion/program_id"},
+           {{{"type", "val3"}, {"program_id", ""}}, "/motion/program_id"},
+           {{{"type", "val3"}, {"program_id", 3}}, "/motion/program_id"},
+           {{{"type", "val3"}, {"program_id", "a"}, {"speed", 1}},
+            "/motion/speed"},
+           {"val3", "/motion"}}) {
+    request["motion"] = motion;
+    Validator v(request);
+    ScanJobSpec decoded;
+    EXPECT_FALSE(DecodeJobSpec(v, decoded)) << motion;
+    EXPECT_THAT(Pointers(v), ::testing::ElementsAre(pointer)) << motion;
+  }
+  // A plan takes no motion.
+  request["mode"] = "plan";
+  request["motion"] = {{"type", "val3"}, {"program_id", "abc"}};
+  Validator v(request);
+  PlanJobSpec plan;
+  EXPECT_FALSE(DecodeJobSpec(v, plan));
+  EXPECT_THAT(Pointers(v), ::testing::ElementsAre("/motion"));
+}
+
 }  // namespace
 }  // namespace utcell::api
