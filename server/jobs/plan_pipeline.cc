@@ -27,6 +27,7 @@
 #include "server/jobs/estimates.h"
 #include "server/jobs/job_cell.h"
 #include "server/jobs/parallel.h"
+#include "server/jobs/program_motion.h"
 #include "server/jobs/spill_file.h"
 #include "storage/artifact_repository.h"
 #include "storage/part_repository.h"
@@ -335,7 +336,8 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                               cell::PathPairing& pairing, ScanPlan& plan,
                               storage::ScanTrajectoryEncoder& encoder,
                               const storage::ScanTrajectoryEncoder::Sink& sink,
-                              bool report_progress, std::size_t block_points) {
+                              bool report_progress, std::size_t block_points,
+                              const ProgramMotion* motion) {
   const std::size_t n = points.size();
   const cell::CheckOptions check_options{
       .speed_mm_per_s = plan.spec.scan.speed_mm_per_s,
@@ -350,7 +352,10 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   std::size_t done = 0;
   double theta0 = 0;
   const auto flush = [&] {
-    pass.pair.Time([&] { pairing.Solve(block); });
+    pass.pair.Time([&] {
+      pairing.Solve(block);
+      if (motion) motion->Apply(block, done);
+    });
     pass.check.Time([&] {
       if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
       checker->Check(block);
@@ -465,7 +470,8 @@ void StorePlan(JobContext& context, SpillFile& spill,
 
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint,
-                        std::size_t block_points) {
+                        std::size_t block_points,
+                        const std::string& motion_program_id) {
   StepTimer timer;
   ScanPlan plan;
   // The part as it is now: parts are not changed once stored, and one a
@@ -506,6 +512,11 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
       SurveyPath(points, pairing, plan);
   timer.Step("postprocess");
   if (context.ShouldStop()) throw Stopped();
+  std::optional<ProgramMotion> motion;
+  if (!motion_program_id.empty()) {
+    motion.emplace(context.db(), motion_program_id, plan.cell);
+    motion->CheckPlan(plan.triggers);
+  }
 
   storage::ScanTrajectoryEncoder encoder(
       scan.surface, plan.cell,
@@ -515,9 +526,9 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
       n);
   TrajectorySpill spill(context.db().filename(), encoder);
   encoder.WriteFixed(spill.sink());
-  const SecondPass pass =
-      PairCheckAndEncode(context, points, pairing, plan, encoder, spill.sink(),
-                         report_progress, block_points);
+  const SecondPass pass = PairCheckAndEncode(
+      context, points, pairing, plan, encoder, spill.sink(), report_progress,
+      block_points, motion ? &*motion : nullptr);
   timer.Step("second_pass");
   StorePlan(context, spill.file(), encoder,
             PlanReport(plan, summary, pass.checks), timer, pass,

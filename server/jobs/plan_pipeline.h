@@ -85,9 +85,13 @@ struct ScanPlan {
 /// trajectory.bin does not checkpoint the WAL: the caller has it done on
 /// another thread (a scan job, while it sets up the cell;
 /// storage::CheckpointOnThread).
+/// With `motion_program_id` (a scan job's "motion" of type val3) the
+/// paired points take the joints of those uploaded programs once they are
+/// found to hold the raster's points (server/jobs/program_motion.h).
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint = false,
-                        std::size_t block_points = kPlanBlockPoints);
+                        std::size_t block_points = kPlanBlockPoints,
+                        const std::string& motion_program_id = {});
 
 /// A cell check's violation and a robot's statistics as report.json gives
 /// them (angles in degrees, 1-based joints).

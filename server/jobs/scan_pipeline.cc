@@ -39,6 +39,7 @@
 #include "storage/artifact_repository.h"
 #include "storage/checkpointer.h"
 #include "storage/database.h"
+#include "storage/program_repository.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"
 #include "storage/trajectory_file.h"
@@ -355,6 +356,14 @@ api::JobMode ScanJobMode() {
     if (spec.part_id.empty()) return admission;
     auto part = api::LoadPart(context.database(), spec.part_id);
     admission.part_id = spec.part_id;
+    if (!spec.motion_program_id.empty() &&
+        !storage::ProgramRepository(context.database())
+             .Get(spec.motion_program_id, /*with_zip=*/false)) {
+      v.Error("/motion/program_id", "no uploaded programs with id '" +
+                                        spec.motion_program_id +
+                                        "' (POST /api/v1/programs)");
+      return admission;
+    }
     if (!api::CheckScanOnPart(v, spec.scan, *part) || !decoded ||
         !CheckScanOnDevices(v, spec) ||
         !AdmitCell(v, context.database(), spec.cell, spec.ultrasound, *part,
@@ -557,7 +566,8 @@ void ScanPipeline::Run(JobContext& context) {
   // event stream), then scanning its records'.
   context.set_stage_progress(true);
   ScanPlan plan = PlanRasterScan(context, spec, /*report_progress=*/true,
-                                 /*defer_checkpoint=*/true);
+                                 /*defer_checkpoint=*/true, kPlanBlockPoints,
+                                 spec.motion_program_id);
   context.set_stage_progress(false);
   // The plan's trajectory.bin (144 MB for the tube) is copied from the WAL
   // into the database file, and both synced, on a thread of their own while
