@@ -320,5 +320,114 @@ TEST_F(ProgramRoutes, TheExportUploadsAndReadsBack) {
   EXPECT_EQ(client_->Get("/api/v1/programs").Json()["items"].size(), 0u);
 }
 
+// Every number of `a` within `tol` of `b`'s at the same place, the rest
+// equal; the first place that differs, or "".
+std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b,
+                            double tol, const std::string& at = "") {
+  if (a.is_number() && b.is_number()) {
+    return std::abs(a.get<double>() - b.get<double>()) <= tol
+               ? ""
+               : at + ": " + a.dump() + " vs " + b.dump();
+  }
+  if (a.type() != b.type() || a.size() != b.size())
+    return at + ": " + a.dump().substr(0, 80) + " vs " + b.dump().substr(0, 80);
+  if (a.is_object()) {
+    for (const auto& [k, v] : a.items()) {
+      if (!b.contains(k)) return at + "/" + k + " missing";
+      auto d = FirstDifference(v, b[k], tol, at + "/" + k);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array()) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      auto d = FirstDifference(a[i], b[i], tol, at + "/" + std::to_string(i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : at + ": " + a.dump() + " vs " + b.dump();
+}
+
+// Issue 28's round trip: the plan's programs exported, uploaded and scanned
+// with ("motion": val3) give the A-scans of the direct scan of the same
+// request at the same positions (within 0.01 mm) and the same C-scan
+// (within the noise: 0.5 dB).
+TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  auto up =
+      client_->Request("POST", "/api/v1/programs", zip.body, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  const std::string program = up.Json()["id"];
+  nlohmann::json direct_job =
+      RasterScanJob(part_, 150, 350, 150, 250, 2.0, 50, "fast");
+  direct_job["scan"]["step_pitch_mm"] = 10;
+  nlohmann::json val3_job = direct_job;
+  val3_job["motion"] = {{"type", "val3"}, {"program_id", program}};
+  std::string ids[2];
+  for (int k = 0; k < 2; ++k) {
+    auto r = client_->Post("/api/v1/jobs", k == 0 ? direct_job : val3_job);
+    ASSERT_EQ(r.status, 202) << r.body;
+    ids[k] = r.Json()["id"];
+  }
+  for (const auto& id : ids) {
+    const auto job = WaitForJob(*client_, id, IsTerminal);
+    ASSERT_EQ(job["state"], "completed") << job.dump();
+  }
+  // The programs cannot go while a job that uses them is queued or running
+  // (the one here has finished).
+  EXPECT_EQ(client_->Get("/api/v1/jobs/" + ids[1]).Json()["request"]["motion"],
+            val3_job["motion"]);
+  const auto acq0 =
+      client_->Get("/api/v1/jobs/" + ids[0] + "/artifacts/acquisition.json")
+          .Json();
+  const auto acq1 =
+      client_->Get("/api/v1/jobs/" + ids[1] + "/artifacts/acquisition.json")
+          .Json();
+  ASSERT_EQ(acq0["records"], acq1["records"]);
+  const int records = acq0["records"];
+  ASSERT_GT(records, 1000);
+  double worst = 0;
+  for (int i = 0; i < records; i += 7) {
+    const auto a =
+        client_->Get("/api/v1/jobs/" + ids[0] + "/ascans/" + std::to_string(i))
+            .Json();
+    const auto b =
+        client_->Get("/api/v1/jobs/" + ids[1] + "/ascans/" + std::to_string(i))
+            .Json();
+    for (int c = 0; c < 3; ++c) {
+      worst = std::max(worst, std::abs(a["position_mm"][c].get<double>() -
+                                       b["position_mm"][c].get<double>()));
+    }
+  }
+  EXPECT_LT(worst, 0.01);
+  const auto c0 = client_->Get("/api/v1/jobs/" + ids[0] + "/cscan.json");
+  const auto c1 = client_->Get("/api/v1/jobs/" + ids[1] + "/cscan.json");
+  ASSERT_EQ(c0.status, 200);
+  EXPECT_EQ(FirstDifference(c0.Json(), c1.Json(), 0.5), "");
+
+  // Programs of another raster (the plan's points, a scan of half the
+  // region) fail the job naming the point; unknown programs are a 422.
+  nlohmann::json other = val3_job;
+  other["scan"]["region_mm"]["u"] = {150, 250};
+  auto r = client_->Post("/api/v1/jobs", other);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto failed = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  EXPECT_EQ(failed["state"], "failed");
+  EXPECT_NE(failed["error"]["detail"].get<std::string>().find("point"),
+            std::string::npos)
+      << failed.dump();
+  other = val3_job;
+  other["motion"]["program_id"] = "0000000000000000";
+  auto bad = client_->Post("/api/v1/jobs", other);
+  EXPECT_EQ(bad.status, 422);
+  EXPECT_NE(bad.body.find("/motion/program_id"), std::string::npos);
+  other["motion"] = {{"type", "movel"}, {"program_id", program}};
+  bad = client_->Post("/api/v1/jobs", other);
+  EXPECT_EQ(bad.status, 422);
+  EXPECT_NE(bad.body.find("/motion/type"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace utcell::testing
