@@ -530,8 +530,15 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
       context, points, pairing, plan, encoder, spill.sink(), report_progress,
       block_points, motion ? &*motion : nullptr);
   timer.Step("second_pass");
-  StorePlan(context, spill.file(), encoder,
-            PlanReport(plan, summary, pass.checks), timer, pass,
+  nlohmann::json report = PlanReport(plan, summary, pass.checks);
+  // Where the joints came from, when not from the raster's IK (a raster
+  // scan's report is as it was).
+  if (motion) {
+    report["motion"] = {{"type", "val3"},
+                        {"program_id", motion_program_id},
+                        {"points", motion->points()}};
+  }
+  StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,
             defer_checkpoint);
   if (!pass.checks.feasible()) {
     // The plan is kept for inspection, but it must not go to the controllers.

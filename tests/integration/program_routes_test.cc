@@ -375,10 +375,15 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
     const auto job = WaitForJob(*client_, id, IsTerminal);
     ASSERT_EQ(job["state"], "completed") << job.dump();
   }
-  // The programs cannot go while a job that uses them is queued or running
-  // (the one here has finished).
+  // The job keeps its motion; its report says where its joints came from.
   EXPECT_EQ(client_->Get("/api/v1/jobs/" + ids[1]).Json()["request"]["motion"],
             val3_job["motion"]);
+  const auto report = client_->Get("/api/v1/jobs/" + ids[1] + "/report").Json();
+  EXPECT_EQ(report["motion"]["program_id"], program);
+  EXPECT_EQ(report["motion"]["points"], report["points"]);
+  EXPECT_FALSE(client_->Get("/api/v1/jobs/" + ids[0] + "/report")
+                   .Json()
+                   .contains("motion"));
   const auto acq0 =
       client_->Get("/api/v1/jobs/" + ids[0] + "/artifacts/acquisition.json")
           .Json();
