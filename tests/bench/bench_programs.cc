@@ -2,11 +2,11 @@
 // VAL3 applications zipped with libzip, as GET …/programs/val3.zip does,
 // into memory here) and import (POST /api/v1/programs's work without the
 // SQLite insert: the zip's checks and extraction, the VAL3 reader on both
-// applications). A synthetic plan of 349 698 points, the tube's count
-// (tests/bench/scan_tube.sh), in 500 lines with lead points, on the RX160,
-// the master with the positioner's angles. Counters: the zip's size and the
-// peak resident memory of the iteration over the process's before it
-// (VmHWM, reset through /proc/self/clear_refs).
+// applications), and the joints a scan job solves from them. A synthetic plan
+// of 349 698 points, the tube's count (tests/bench/scan_tube.sh), in 500 lines
+// with lead points, on the RX160, the master with the positioner's angles.
+// Counters: the zip's size and the peak resident memory of the iteration over
+// the process's before it (VmHWM, reset through /proc/self/clear_refs).
 #include <benchmark/benchmark.h>
 #include <zip.h>
 
@@ -20,6 +20,8 @@
 #include "api/program_zip.h"
 #include "engine/kinematics/opw.h"
 #include "engine/kinematics/staubli.h"
+#include "engine/programs/val3_path.h"
+#include "engine/programs/val3_targets.h"
 #include "engine/programs/val3_writer.h"
 
 namespace utcell {
@@ -91,7 +93,8 @@ std::string Export() {
       kinematics::Joints q;
       q << 0.1 + 0.4 * t, 0.3 + 0.1 * t, 1.2 - 0.2 * t, -0.5, 0.6 + 0.1 * t,
           0.2 + 3 * t;
-      w.Point(programs::Val3PoseOf(kinematics::ForwardKinematics(model, q)),
+      w.Point(programs::Val3PoseOf(kinematics::ForwardKinematics(model, q) *
+                                   programs::IsometryOf(a.tool)),
               programs::Val3ConfigOf(model, q));
     }
     if (w.has_axis()) {
@@ -151,6 +154,26 @@ void BM_ImportVal3Tube(benchmark::State& state) {
       static_cast<double>(peak - before) / 1024.0;
 }
 BENCHMARK(BM_ImportVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
+
+// What a scan job with motion val3 adds: both arms' paths and every move's
+// joints through the IK on its configuration (programs::JointTargets).
+void BM_JointTargetsVal3Tube(benchmark::State& state) {
+  const std::string zip = Export();
+  const auto files = api::ExtractProgramZip(zip);
+  const api::ProgramPair pair = api::ReadProgramPair(files);
+  const kinematics::OpwModel model = kinematics::Rx160();
+  std::size_t moves = 0;
+  for (auto _ : state) {
+    moves = 0;
+    for (const programs::Val3ReadApplication* app :
+         {&pair.master, &pair.slave}) {
+      const programs::Val3Path path = programs::PathOf(*app);
+      moves += programs::JointTargets(model, *app, path).size();
+    }
+  }
+  state.counters["moves"] = static_cast<double>(moves);
+}
+BENCHMARK(BM_JointTargetsVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 }  // namespace utcell
