@@ -90,7 +90,6 @@ class XmlReader {
       return e;
     }
     for (;;) {
-      const std::size_t text_start = pos_;
       while (pos_ < s_.size() && s_[pos_] != '<') {
         const char c = s_[pos_];
         if (c != ' ' && c != '\t' && c != '\r' && c != '\n') {
@@ -98,7 +97,6 @@ class XmlReader {
         }
         Advance();
       }
-      (void)text_start;
       if (pos_ >= s_.size()) {
         if (!stack_.empty()) {
           Fail("<" + std::string(stack_.back()) + ">",
@@ -738,7 +736,6 @@ class CodeParser {
     for (std::size_t i = 0; i <= code.size(); ++i) {
       if (i == code.size() || code[i] == '\n') {
         std::string_view l = code.substr(b, i - b);
-        const std::size_t c = l.find("//");
         // A `//` inside a string literal: putln("a // b") keeps its text;
         // only the statement's tokens matter here, and strings are checked
         // by the tokenizer, so cut at the first // outside quotes.
@@ -752,7 +749,6 @@ class CodeParser {
             break;
           }
         }
-        (void)c;
         if (cut != std::string_view::npos) l = l.substr(0, cut);
         lines.emplace_back(line, l);
         b = i + 1;
@@ -1615,6 +1611,20 @@ void CheckFileName(const XmlReader& x, int line, const std::string& name,
   }
 }
 
+// The elements of all the arrays of `d`.
+std::size_t ValueCount(const Val3Data& d) {
+  std::size_t n = 0;
+  for (const auto& [k, v] : d.points) n += v.points.size();
+  for (const auto& [k, v] : d.joints) n += v.size();
+  for (const auto& [k, v] : d.tools) n += v.size();
+  for (const auto& [k, v] : d.frames) n += v.size();
+  for (const auto& [k, v] : d.mdescs) n += v.size();
+  for (const auto& [k, v] : d.dios) n += v.size();
+  for (const auto& [k, v] : d.nums) n += v.size();
+  for (const auto& [k, v] : d.bools) n += v.size();
+  return n;
+}
+
 }  // namespace
 
 Val3ReadApplication ReadVal3Application(const Val3FileSource& files,
@@ -1713,7 +1723,7 @@ Val3ReadApplication ReadVal3Application(const Val3FileSource& files,
     merge(app.data.dios, d.dios);
     merge(app.data.nums, d.nums);
     merge(app.data.bools, d.bools);
-    for (const auto& [n, v] : app.data.points) values += v.points.size();
+    values = ValueCount(app.data);
   }
   // The programs: their names first (a call may name a later one).
   std::map<std::string, Program> programs;
