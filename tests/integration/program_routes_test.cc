@@ -434,5 +434,55 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
   EXPECT_NE(bad.body.find("/motion/type"), std::string::npos);
 }
 
+// The slave's points 1 mm off its probe's axis (x + 1 in its base): the
+// programs agree point by point and upload, but the probes are not coaxial;
+// the scan fails in the cell stage naming the first point and the slave.
+TEST_F(ProgramRoutes, ProgramsWhoseProbesAreNotCoaxialFailTheScanAtTheirPoint) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  const auto in = dir_.path() / "in.zip";
+  const auto out = dir_.path() / "out.zip";
+  std::ofstream(in, std::ios::binary) << zip.body;
+  // pScan's values are the lines with a shoulder; the tool's x stays.
+  const auto script = dir_.path() / "move.py";
+  std::ofstream(script) << R"py(import sys, re, zipfile
+a = zipfile.ZipFile(sys.argv[1])
+b = zipfile.ZipFile(sys.argv[2], 'w', zipfile.ZIP_DEFLATED)
+def move(line):
+    if b'shoulder=' not in line:
+        return line
+    return re.sub(rb' x="([^"]+)"',
+                  lambda m: b' x="%r"' % (float(m.group(1)) + 1), line)
+for n in a.namelist():
+    t = a.read(n)
+    if n == 'slave/slave.dtx':
+        t = b'\n'.join(move(l) for l in t.split(b'\n'))
+    b.writestr(n, t)
+b.close()
+)py";
+  const std::string cmd =
+      "python3 " + script.string() + " " + in.string() + " " + out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream f(out, std::ios::binary);
+  const std::string moved((std::istreambuf_iterator<char>(f)), {});
+  auto up =
+      client_->Request("POST", "/api/v1/programs", moved, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  EXPECT_EQ(up.Json()["agreement"]["ok"], true);
+  nlohmann::json job =
+      RasterScanJob(part_, 150, 350, 150, 250, 2.0, 50, "fast");
+  job["scan"]["step_pitch_mm"] = 10;
+  job["motion"] = {{"type", "val3"}, {"program_id", up.Json()["id"]}};
+  auto r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto failed = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  ASSERT_EQ(failed["state"], "failed") << failed.dump();
+  const std::string detail = failed["error"]["detail"];
+  EXPECT_NE(detail.find("point 0 (slave/scan.pgx:"), std::string::npos)
+      << detail;
+  EXPECT_NE(detail.find("slave's flange is 1 mm"), std::string::npos) << detail;
+  EXPECT_EQ(failed["error"]["stage"], "cell") << failed.dump();
+}
+
 }  // namespace
 }  // namespace utcell::testing
