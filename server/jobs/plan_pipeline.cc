@@ -536,7 +536,8 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   if (motion) {
     report["motion"] = {{"type", "val3"},
                         {"program_id", motion_program_id},
-                        {"points", motion->points()}};
+                        {"points", motion->points()},
+                        {"max_movel_off_mm", motion->max_movel_off_mm()}};
   }
   StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,
             defer_checkpoint);

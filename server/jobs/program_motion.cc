@@ -1,6 +1,8 @@
 #include "server/jobs/program_motion.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <string_view>
@@ -11,6 +13,7 @@
 #include "engine/programs/val3_path.h"
 #include "engine/programs/val3_reader.h"
 #include "engine/programs/val3_targets.h"
+#include "engine/programs/val3_writer.h"
 #include "server/jobs/pipeline.h"
 #include "storage/program_repository.h"
 
@@ -56,6 +59,8 @@ ProgramMotion::ProgramMotion(storage::Database& db,
       const std::vector<kinematics::Joints> q =
           programs::JointTargets(*model[a], *app[a], path[a]);
       files_[a] = app[a]->files;
+      std::map<std::pair<std::string_view, std::uint32_t>, std::uint16_t>
+          tool_index;
       // Consecutive moves to the same point are one point of the plan (the
       // exported programs' movej to pScan[0], then its movel).
       const programs::Val3Step* prev = nullptr;
@@ -71,6 +76,19 @@ ProgramMotion::ProgramMotion(storage::Database& db,
         prev = s;
         q_[a].push_back(q[k]);
         where_[a].push_back({s->file, s->line});
+        linear_[a].push_back(s->kind == programs::Val3Step::Kind::kMoveL);
+        const auto key = std::make_pair(s->tool, s->tool_index);
+        auto t = tool_index.find(key);
+        if (t == tool_index.end()) {
+          if (tools_[a].size() >= 65535)
+            throw StageError("planning", "more than 65535 tools");
+          t = tool_index
+                  .emplace(key, static_cast<std::uint16_t>(tools_[a].size()))
+                  .first;
+          tools_[a].push_back(programs::IsometryOf(
+              app[a]->data.tools.at(std::string(s->tool))[s->tool_index].pose));
+        }
+        tool_of_[a].push_back(t->second);
         if (a == 0) {
           on_line_.push_back(!path[0].on_line.empty() && path[0].on_line[k]);
         }
@@ -155,6 +173,35 @@ void ProgramMotion::Apply(std::span<cell::PairedPoint> block,
                   "water paths; tolerance " +
                   Fmt(kProgramPoseToleranceMm) + " mm, " +
                   Fmt(kProgramPoseToleranceDeg) + " deg)",
+              {{"point", i}, {"robot", a == 0 ? "master" : "slave"}});
+        }
+      }
+      if (i > 0 && linear_[a][i]) {
+        // VAL3's movel: the TCP on the straight line from the previous
+        // point; the controllers: the joints linear between the two.
+        const Eigen::Isometry3d& X_FT = tools_[a][tool_of_[a][i]];
+        const kinematics::Joints& q0 = q_[a][i - 1];
+        const Eigen::Vector3d p0 =
+            (kinematics::ForwardKinematics(*model[a], q0) * X_FT).translation();
+        const Eigen::Vector3d p1 =
+            (kinematics::ForwardKinematics(*model[a], q) * X_FT).translation();
+        const kinematics::Joints half = 0.5 * (q0 + q);
+        const double off =
+            ((kinematics::ForwardKinematics(*model[a], half) * X_FT)
+                 .translation() -
+             0.5 * (p0 + p1))
+                .norm();
+        max_movel_off_mm_ = std::max(max_movel_off_mm_, off);
+        if (off > kProgramPoseToleranceMm) {
+          throw StageError(
+              "cell",
+              "point " + std::to_string(i) + " (" + Where(a, i) + "): the " +
+                  (a == 0 ? "master" : "slave") +
+                  "'s movel from the point before is " + Fmt(off) +
+                  " mm off its straight line halfway when the controllers "
+                  "interpolate its joints (tolerance " +
+                  Fmt(kProgramPoseToleranceMm) +
+                  " mm): the points are too far apart for this emulation",
               {{"point", i}, {"robot", a == 0 ? "master" : "slave"}});
         }
       }

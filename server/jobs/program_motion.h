@@ -10,6 +10,7 @@
 // kProgramPoseToleranceMm / kProgramPoseToleranceDeg. The cell's checks,
 // trajectory.bin and the acquisition then run on the programs' joints.
 
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -42,10 +43,16 @@ class ProgramMotion {
 
   /// Points first, first + 1, … of `block` (paired and solved) take the
   /// programs' joints. Throws StageError("cell") naming the first point
-  /// whose flange is not the pairing's within the tolerance.
+  /// whose flange is not the pairing's within the tolerance, or reached by
+  /// a movel whose straight line (VAL3's: the TCP linear in Cartesian
+  /// space) the controllers' path (the joints linear between points) leaves
+  /// by more than kProgramPoseToleranceMm halfway.
   void Apply(std::span<cell::PairedPoint> block, std::size_t first) const;
 
   std::size_t points() const { return q_[0].size(); }
+  /// The most a movel's straight line and the joints' path were apart
+  /// halfway, over the points applied so far (mm).
+  double max_movel_off_mm() const { return max_movel_off_mm_; }
 
  private:
   std::string Where(int arm, std::size_t i) const;
@@ -59,6 +66,11 @@ class ProgramMotion {
   };
   std::vector<Place> where_[2];
   std::vector<std::string> files_[2];
+  // Per point: reached by movel, and the tool (X_flange_tcp) of its move.
+  std::vector<bool> linear_[2];
+  std::vector<std::uint16_t> tool_of_[2];
+  std::vector<Eigen::Isometry3d> tools_[2];
+  mutable double max_movel_off_mm_ = 0;
 };
 
 }  // namespace utcell::jobs

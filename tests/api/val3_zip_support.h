@@ -59,9 +59,10 @@ inline const std::vector<int> kWriterLines = {-1, -1, 0, 0,  0, 0, -1,
 
 /// The writer's application of `role` on a plan of 14 points, 3 lines (or
 /// the runs of `lines`, −1 off a line): the RX160's TCP (tool tProbe) at the
-/// joints (0.1 + 0.02 i, 0.3, 1.2, −0.5, 0.6, 0.2) of point i.
+/// joints (0.1 + step_rad i, 0.3, 1.2, −0.5, 0.6, 0.2) of point i.
 inline ZipEntries WriterApplication(
-    const std::string& role, const std::vector<int>& lines = kWriterLines) {
+    const std::string& role, const std::vector<int>& lines = kWriterLines,
+    double step_rad = 0.02) {
   const kinematics::OpwModel model = kinematics::Rx160();
   programs::Val3Application a;
   a.role = role;
@@ -83,7 +84,7 @@ inline ZipEntries WriterApplication(
   w.Begin();
   for (std::size_t i = 0; i < a.points; ++i) {
     kinematics::Joints q;
-    q << 0.1 + 0.02 * static_cast<double>(i), 0.3, 1.2, -0.5, 0.6, 0.2;
+    q << 0.1 + step_rad * static_cast<double>(i), 0.3, 1.2, -0.5, 0.6, 0.2;
     w.Point(programs::Val3PoseOf(kinematics::ForwardKinematics(model, q) *
                                  programs::IsometryOf(a.tool)),
             programs::Val3ConfigOf(model, q));

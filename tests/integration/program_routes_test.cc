@@ -381,6 +381,7 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
   const auto report = client_->Get("/api/v1/jobs/" + ids[1] + "/report").Json();
   EXPECT_EQ(report["motion"]["program_id"], program);
   EXPECT_EQ(report["motion"]["points"], report["points"]);
+  EXPECT_LT(report["motion"]["max_movel_off_mm"].get<double>(), 0.05);
   EXPECT_FALSE(client_->Get("/api/v1/jobs/" + ids[0] + "/report")
                    .Json()
                    .contains("motion"));

@@ -41,12 +41,32 @@ class ProgramMotionTest : public ::testing::Test {
                  .zip = std::vector<std::byte>(bytes.begin(), bytes.end())})
         .id;
   }
+  // Points 1 mrad of J1 apart (about 1.5 mm: a movel's straight line and
+  // the joints' path stay within microns), or `step` apart.
   static api::testing::ZipEntries Pair(
-      const std::vector<int>& slave_lines = api::testing::kWriterLines) {
-    api::testing::ZipEntries e = WriterApplication("master");
-    for (auto& f : WriterApplication("slave", slave_lines))
+      const std::vector<int>& slave_lines = api::testing::kWriterLines,
+      double step = kStep) {
+    api::testing::ZipEntries e =
+        WriterApplication("master", api::testing::kWriterLines, step);
+    for (auto& f : WriterApplication("slave", slave_lines, step))
       e.push_back(std::move(f));
     return e;
+  }
+  static constexpr double kStep = 0.001;
+  // The pairing's block of points first, … as the programs' joints.
+  static std::vector<cell::PairedPoint> Block(std::size_t first, std::size_t n,
+                                              double step = kStep) {
+    std::vector<cell::PairedPoint> block(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      kinematics::Joints q;
+      q << 0.1 + step * static_cast<double>(first + k), 0.3, 1.2, -0.5, 0.6,
+          0.2;
+      block[k].master.q = q;
+      block[k].master.solved = true;
+      block[k].slave.q = q;
+      block[k].slave.solved = true;
+    }
+    return block;
   }
   static std::vector<bool> Triggers() {
     std::vector<bool> t;
@@ -73,20 +93,12 @@ TEST_F(ProgramMotionTest, TheWritersPointsGiveThePlannedJointsToThePairing) {
   ASSERT_EQ(motion.points(), 14u);  // the movej and the movel to pScan[0]: one
   EXPECT_EQ(Error([&] { motion.CheckPlan(Triggers()); }), "");
   // A pairing that put the flanges where the programs do: the joints are
-  // the programs' (val3_zip_support's: q1 = 0.1 + 0.02 i).
-  std::vector<cell::PairedPoint> block(14);
-  for (std::size_t i = 0; i < block.size(); ++i) {
-    kinematics::Joints q;
-    q << 0.1 + 0.02 * static_cast<double>(i), 0.3, 1.2, -0.5, 0.6, 0.2;
-    block[i].master.q = q;
-    block[i].master.solved = true;
-    block[i].slave.q = q;
-    block[i].slave.solved = true;
-    block[i].master.q[5] += 2 * M_PI;  // another turn of J6: the same pose
-  }
+  // the programs'.
+  std::vector<cell::PairedPoint> block = Block(0, 14);
+  for (auto& p : block) p.master.q[5] += 2 * M_PI;  // J6 a turn on: same pose
   motion.Apply(block, 0);
   for (std::size_t i = 0; i < block.size(); ++i) {
-    EXPECT_NEAR(block[i].master.q[0], 0.1 + 0.02 * static_cast<double>(i),
+    EXPECT_NEAR(block[i].master.q[0], 0.1 + kStep * static_cast<double>(i),
                 1e-7);
     EXPECT_NEAR(block[i].master.q[5], 0.2, 1e-7);
   }
@@ -113,20 +125,23 @@ TEST_F(ProgramMotionTest, RefusalsNameThePoint) {
   EXPECT_NE(lines.find("point 6 (master/scan.pgx:"), std::string::npos)
       << lines;
   // A pairing 1 mm away from the programs' master at point 3.
-  std::vector<cell::PairedPoint> block(2);
-  for (std::size_t k = 0; k < 2; ++k) {
-    kinematics::Joints q;
-    q << 0.1 + 0.02 * static_cast<double>(2 + k), 0.3, 1.2, -0.5, 0.6, 0.2;
-    block[k].master.q = q;
-    block[k].master.solved = true;
-    block[k].slave.q = q;
-    block[k].slave.solved = true;
-  }
+  std::vector<cell::PairedPoint> block = Block(2, 2);
   block[1].master.q[1] += 0.001;  // about 1 mm at the flange
   const std::string off = Error([&] { motion.Apply(block, 2); });
   EXPECT_NE(off.find("cell: point 3 (master/scan.pgx:"), std::string::npos)
       << off;
   EXPECT_NE(off.find("master's flange"), std::string::npos) << off;
+}
+
+// Points 50 mrad of J1 apart (some 80 mm): the joints' path between two
+// leaves the movel's straight line by more than the tolerance halfway.
+TEST_F(ProgramMotionTest, AMovelTheJointsPathDoesNotFollowIsRefused) {
+  const ProgramMotion motion(db_, Store(Pair(api::testing::kWriterLines, 0.05)),
+                             cell_);
+  std::vector<cell::PairedPoint> block = Block(0, 3, 0.05);
+  const std::string e = Error([&] { motion.Apply(block, 0); });
+  EXPECT_NE(e.find("cell: point 1 (master/scan.pgx:"), std::string::npos) << e;
+  EXPECT_NE(e.find("off its straight line"), std::string::npos) << e;
 }
 
 }  // namespace
