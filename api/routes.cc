@@ -9,6 +9,7 @@
 #include "api/nde_routes.h"
 #include "api/parts_routes.h"
 #include "api/probe_routes.h"
+#include "api/program_import_routes.h"
 #include "api/program_routes.h"
 #include "api/result_routes.h"
 #include "api/scan_routes.h"
@@ -23,6 +24,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterJobRoutes(*router, context);
   RegisterResultRoutes(*router, context);
   RegisterProgramRoutes(*router, context);
+  RegisterProgramImportRoutes(*router, context);
   RegisterScanRoutes(*router, context);
   RegisterNdeRoutes(*router, context);
   RegisterCscanRoutes(*router, context);

@@ -265,5 +265,225 @@ TEST_F(ProgramRoutes, BadParametersUnknownAndRunningJobsAreRefused) {
   client_->Request("POST", "/api/v1/jobs/" + running + "/cancel", "");
 }
 
+// The export uploaded again (POST /api/v1/programs): the VAL3 reader finds
+// every plan point as a move target of each robot, one handshake per scan
+// line of the plan's report; a tampered copy (an unknown statement, an entry
+// outside the layout) is refused naming its file and stores nothing.
+TEST_F(ProgramRoutes, TheExportUploadsAndReadsBack) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  auto r = client_->Request("POST", "/api/v1/programs?name=plan", zip.body,
+                            "application/zip");
+  ASSERT_EQ(r.status, 201) << r.body;
+  const auto program = r.Json();
+  EXPECT_EQ(r.Header("location"),
+            "/api/v1/programs/" + program["id"].get<std::string>());
+  const int n = client_->Get("/api/v1/jobs/" + plan_ + "/trajectory?limit=1")
+                    .Json()["count"];
+  const auto report = client_->Get("/api/v1/jobs/" + plan_ + "/report").Json();
+  for (const char* robot : {"master", "slave"}) {
+    const auto& s = program["robots"][robot];
+    EXPECT_EQ(s["points"], n) << robot;
+    EXPECT_EQ(s["targets"], n) << robot;
+    EXPECT_EQ(s["moves"]["movel"], n) << robot;
+    EXPECT_EQ(s["lines"], report["lines"]) << robot;
+    EXPECT_EQ(s["gated_lines"],
+              std::string(robot) == "master" ? report["lines"].get<int>() : 0)
+        << robot;
+  }
+  EXPECT_EQ(program["agreement"]["ok"], true) << program["agreement"];
+  auto got =
+      client_->Get("/api/v1/programs/" + program["id"].get<std::string>());
+  EXPECT_EQ(got.Json(), program);
+
+  // The same zip with an entry outside the layout: python3's zipfile
+  // appends it.
+  const auto file = dir_.path() / "e.zip";
+  std::ofstream(file, std::ios::binary) << zip.body;
+  const std::string cmd =
+      "python3 -c \"import sys, zipfile\n"
+      "zipfile.ZipFile(sys.argv[1], 'a').writestr('master/../../x', 'x')\" " +
+      file.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(file, std::ios::binary);
+  const std::string evil((std::istreambuf_iterator<char>(in)), {});
+  auto bad =
+      client_->Request("POST", "/api/v1/programs", evil, "application/zip");
+  EXPECT_EQ(bad.status, 422) << bad.body;
+  EXPECT_EQ(bad.Json()["file"], "master/../../x") << bad.body;
+  EXPECT_EQ(client_->Get("/api/v1/programs").Json()["items"].size(), 1u);
+  EXPECT_EQ(client_
+                ->Request("DELETE", "/api/v1/programs/" +
+                                        program["id"].get<std::string>())
+                .status,
+            204);
+  EXPECT_EQ(client_->Get("/api/v1/programs").Json()["items"].size(), 0u);
+}
+
+// Every number of `a` within `tol` of `b`'s at the same place, the rest
+// equal; the first place that differs, or "".
+std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b,
+                            double tol, const std::string& at = "") {
+  if (a.is_number() && b.is_number()) {
+    return std::abs(a.get<double>() - b.get<double>()) <= tol
+               ? ""
+               : at + ": " + a.dump() + " vs " + b.dump();
+  }
+  if (a.type() != b.type() || a.size() != b.size())
+    return at + ": " + a.dump().substr(0, 80) + " vs " + b.dump().substr(0, 80);
+  if (a.is_object()) {
+    for (const auto& [k, v] : a.items()) {
+      if (!b.contains(k)) return at + "/" + k + " missing";
+      auto d = FirstDifference(v, b[k], tol, at + "/" + k);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array()) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      auto d = FirstDifference(a[i], b[i], tol, at + "/" + std::to_string(i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : at + ": " + a.dump() + " vs " + b.dump();
+}
+
+// Issue 28's round trip: the plan's programs exported, uploaded and scanned
+// with ("motion": val3) give the A-scans of the direct scan of the same
+// request at the same positions (within 0.01 mm) and the same C-scan
+// (within the noise: 0.5 dB).
+TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  auto up =
+      client_->Request("POST", "/api/v1/programs", zip.body, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  const std::string program = up.Json()["id"];
+  nlohmann::json direct_job =
+      RasterScanJob(part_, 150, 350, 150, 250, 2.0, 50, "fast");
+  direct_job["scan"]["step_pitch_mm"] = 10;
+  nlohmann::json val3_job = direct_job;
+  val3_job["motion"] = {{"type", "val3"}, {"program_id", program}};
+  std::string ids[2];
+  for (int k = 0; k < 2; ++k) {
+    auto r = client_->Post("/api/v1/jobs", k == 0 ? direct_job : val3_job);
+    ASSERT_EQ(r.status, 202) << r.body;
+    ids[k] = r.Json()["id"];
+  }
+  for (const auto& id : ids) {
+    const auto job = WaitForJob(*client_, id, IsTerminal);
+    ASSERT_EQ(job["state"], "completed") << job.dump();
+  }
+  // The job keeps its motion; its report says where its joints came from.
+  EXPECT_EQ(client_->Get("/api/v1/jobs/" + ids[1]).Json()["request"]["motion"],
+            val3_job["motion"]);
+  const auto report = client_->Get("/api/v1/jobs/" + ids[1] + "/report").Json();
+  EXPECT_EQ(report["motion"]["program_id"], program);
+  EXPECT_EQ(report["motion"]["points"], report["points"]);
+  EXPECT_LT(report["motion"]["max_movel_off_mm"].get<double>(), 0.05);
+  EXPECT_FALSE(client_->Get("/api/v1/jobs/" + ids[0] + "/report")
+                   .Json()
+                   .contains("motion"));
+  const auto acq0 =
+      client_->Get("/api/v1/jobs/" + ids[0] + "/artifacts/acquisition.json")
+          .Json();
+  const auto acq1 =
+      client_->Get("/api/v1/jobs/" + ids[1] + "/artifacts/acquisition.json")
+          .Json();
+  ASSERT_EQ(acq0["records"], acq1["records"]);
+  const int records = acq0["records"];
+  ASSERT_GT(records, 1000);
+  double worst = 0;
+  for (int i = 0; i < records; i += 7) {
+    const auto a =
+        client_->Get("/api/v1/jobs/" + ids[0] + "/ascans/" + std::to_string(i))
+            .Json();
+    const auto b =
+        client_->Get("/api/v1/jobs/" + ids[1] + "/ascans/" + std::to_string(i))
+            .Json();
+    for (int c = 0; c < 3; ++c) {
+      worst = std::max(worst, std::abs(a["position_mm"][c].get<double>() -
+                                       b["position_mm"][c].get<double>()));
+    }
+  }
+  EXPECT_LT(worst, 0.01);
+  const auto c0 = client_->Get("/api/v1/jobs/" + ids[0] + "/cscan.json");
+  const auto c1 = client_->Get("/api/v1/jobs/" + ids[1] + "/cscan.json");
+  ASSERT_EQ(c0.status, 200);
+  EXPECT_EQ(FirstDifference(c0.Json(), c1.Json(), 0.5), "");
+
+  // Programs of another raster (the plan's points, a scan of half the
+  // region) fail the job naming the point; unknown programs are a 422.
+  nlohmann::json other = val3_job;
+  other["scan"]["region_mm"]["u"] = {150, 250};
+  auto r = client_->Post("/api/v1/jobs", other);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto failed = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  EXPECT_EQ(failed["state"], "failed");
+  EXPECT_NE(failed["error"]["detail"].get<std::string>().find("point"),
+            std::string::npos)
+      << failed.dump();
+  other = val3_job;
+  other["motion"]["program_id"] = "0000000000000000";
+  auto bad = client_->Post("/api/v1/jobs", other);
+  EXPECT_EQ(bad.status, 422);
+  EXPECT_NE(bad.body.find("/motion/program_id"), std::string::npos);
+  other["motion"] = {{"type", "movel"}, {"program_id", program}};
+  bad = client_->Post("/api/v1/jobs", other);
+  EXPECT_EQ(bad.status, 422);
+  EXPECT_NE(bad.body.find("/motion/type"), std::string::npos);
+}
+
+// The slave's points 1 mm off its probe's axis (x + 1 in its base): the
+// programs agree point by point and upload, but the probes are not coaxial;
+// the scan fails in the cell stage naming the first point and the slave.
+TEST_F(ProgramRoutes, ProgramsWhoseProbesAreNotCoaxialFailTheScanAtTheirPoint) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  const auto in = dir_.path() / "in.zip";
+  const auto out = dir_.path() / "out.zip";
+  std::ofstream(in, std::ios::binary) << zip.body;
+  // pScan's values are the lines with a shoulder; the tool's x stays.
+  const auto script = dir_.path() / "move.py";
+  std::ofstream(script) << R"py(import sys, re, zipfile
+a = zipfile.ZipFile(sys.argv[1])
+b = zipfile.ZipFile(sys.argv[2], 'w', zipfile.ZIP_DEFLATED)
+def move(line):
+    if b'shoulder=' not in line:
+        return line
+    return re.sub(rb' x="([^"]+)"',
+                  lambda m: b' x="%r"' % (float(m.group(1)) + 1), line)
+for n in a.namelist():
+    t = a.read(n)
+    if n == 'slave/slave.dtx':
+        t = b'\n'.join(move(l) for l in t.split(b'\n'))
+    b.writestr(n, t)
+b.close()
+)py";
+  const std::string cmd =
+      "python3 " + script.string() + " " + in.string() + " " + out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream f(out, std::ios::binary);
+  const std::string moved((std::istreambuf_iterator<char>(f)), {});
+  auto up =
+      client_->Request("POST", "/api/v1/programs", moved, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  EXPECT_EQ(up.Json()["agreement"]["ok"], true);
+  nlohmann::json job =
+      RasterScanJob(part_, 150, 350, 150, 250, 2.0, 50, "fast");
+  job["scan"]["step_pitch_mm"] = 10;
+  job["motion"] = {{"type", "val3"}, {"program_id", up.Json()["id"]}};
+  auto r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto failed = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  ASSERT_EQ(failed["state"], "failed") << failed.dump();
+  const std::string detail = failed["error"]["detail"];
+  EXPECT_NE(detail.find("point 0 (slave/scan.pgx:"), std::string::npos)
+      << detail;
+  EXPECT_NE(detail.find("slave's flange is 1 mm"), std::string::npos) << detail;
+  EXPECT_EQ(failed["error"]["stage"], "cell") << failed.dump();
+}
+
 }  // namespace
 }  // namespace utcell::testing
