@@ -73,8 +73,9 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
-  // A trigger bit a point; one block of paired points, its collisions and
-  // one section of its encoding (PlanRasterScan), the pairing's sampled
+  // A trigger bit a point; two blocks of paired points (one paired while
+  // the other is checked), one block's collisions and one section of its
+  // encoding (PlanRasterScan), the pairing's sampled
   // points and the piece the spill file is copied in; the raster's points
   // two lines at a time (planning::RasterPointReader), its lines.
   const double line_points = raster.lines > 0 ? points / raster.lines : 0.0;
@@ -82,8 +83,8 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
       std::min(points, static_cast<double>(kPlanBlockPoints)));
   m.planning =
       points / 8.0 +
-      static_cast<double>(block) *
-          (sizeof(cell::PairedPoint) + storage::kScanTrajectoryMaxPointBytes) +
+      static_cast<double>(block) * (2 * sizeof(cell::PairedPoint) +
+                                    storage::kScanTrajectoryMaxPointBytes) +
       static_cast<double>(cell::TrajectoryChecker::BlockBytes(block)) +
       cell::PairingOptions{}.branch_samples * sizeof(cell::PairedPoint) +
       static_cast<double>(kSpillCopyPieceBytes) +

@@ -44,8 +44,9 @@ inline constexpr std::size_t kCscanArtifactBytesPerCell = 140;
 /// keeps: what grows with the scan, not the server's own memory (libraries,
 /// database caches, about 50 MiB). Each figure is the sum of the arrays that
 /// are alive together at that stage's peak:
-///  - planning: a trigger bit a plan point (lead points included), and one
-///    block of the plan paired, checked and encoded (kPlanBlockPoints)
+///  - planning: a trigger bit a plan point (lead points included), and two
+///    blocks of the plan, one paired while the other is checked and encoded
+///    (kPlanBlockPoints)
 ///    beside two lines of the raster's points, the same at any length;
 ///  - cell set-up: the streamed programs' window and the batches of points
 ///    it reads (hw::ProgramWindowBytes), the same at any length, and a

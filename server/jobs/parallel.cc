@@ -97,4 +97,97 @@ void RunInBlockOrder(
   if (error) std::rethrow_exception(error);
 }
 
+BlockPipe::BlockPipe(std::size_t slots) {
+  for (std::size_t k = 0; k < std::max<std::size_t>(slots, 1); ++k)
+    free_.push_back(k);
+}
+
+std::size_t BlockPipe::Acquire() {
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return closed_ || !free_.empty(); });
+  if (closed_) throw PipeClosed{};
+  const std::size_t slot = free_.front();
+  free_.pop_front();
+  return slot;
+}
+
+void BlockPipe::Publish(std::size_t slot) {
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) throw PipeClosed{};
+    full_.push_back(slot);
+  }
+  changed_.notify_all();
+}
+
+void BlockPipe::Finish(std::exception_ptr error) {
+  {
+    std::lock_guard lock(mutex_);
+    finished_ = true;
+    error_ = error;
+  }
+  changed_.notify_all();
+}
+
+bool BlockPipe::Next(std::size_t* slot) {
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return finished_ || !full_.empty(); });
+  if (!full_.empty()) {
+    *slot = full_.front();
+    full_.pop_front();
+    return true;
+  }
+  if (error_) std::rethrow_exception(error_);
+  return false;
+}
+
+void BlockPipe::Release(std::size_t slot) {
+  {
+    std::lock_guard lock(mutex_);
+    free_.push_back(slot);
+  }
+  changed_.notify_all();
+}
+
+void BlockPipe::Close() {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  changed_.notify_all();
+}
+
+bool RunPiped(const Parallelism& cores, std::size_t slots,
+              const std::function<void(BlockPipe& pipe)>& produce,
+              const std::function<void(BlockPipe& pipe)>& consume) {
+  if (cores.width < 2) return false;
+  BlockPipe pipe(slots);
+  std::thread producer;
+  try {
+    producer = std::thread([&] {
+      try {
+        produce(pipe);
+        pipe.Finish();
+      } catch (const BlockPipe::PipeClosed&) {
+        pipe.Finish();
+      } catch (...) {
+        pipe.Finish(std::current_exception());
+      }
+    });
+  } catch (...) {
+    return false;  // no thread: the caller's own thread does it all
+  }
+  try {
+    consume(pipe);
+  } catch (...) {
+    pipe.Close();
+    producer.join();
+    throw;
+  }
+  // A consumer that returned early leaves nothing to wait for.
+  pipe.Close();
+  producer.join();
+  return true;
+}
+
 }  // namespace utcell::jobs

@@ -3,8 +3,12 @@
 // The engine runs independent tasks through a runner its caller lends it
 // (engine/core/parallel.h); the server's runs them on threads.
 
+#include <condition_variable>
 #include <cstddef>
+#include <deque>
+#include <exception>
 #include <functional>
+#include <mutex>
 
 #include "engine/core/parallel.h"
 
@@ -37,5 +41,58 @@ void RunInBlockOrder(
     const Parallelism& cores, std::size_t n,
     const std::function<void(std::size_t worker, std::size_t block)>& produce,
     const std::function<void(std::size_t worker, std::size_t block)>& consume);
+
+/// Buffers handed from a producing thread to a consuming one, in order,
+/// through `slots` of them (indices 0 … slots − 1): at most that many filled
+/// or being filled at once. The producer takes a free slot (Acquire), fills
+/// it and Publishes it; the consumer takes the slots in the order they were
+/// published (Next), reads them and Releases them. Either side may end the
+/// exchange: the producer with Finish (after its last Publish, or with the
+/// exception it failed with), the consumer with Close (when it fails): the
+/// producer's waits then end in PipeClosed.
+class BlockPipe {
+ public:
+  /// What Acquire and Publish throw once the consumer has closed the pipe.
+  struct PipeClosed {};
+
+  explicit BlockPipe(std::size_t slots);
+
+  /// A free slot, waiting for the consumer to release one. Throws PipeClosed.
+  std::size_t Acquire();
+  /// Hands `slot`, filled, to the consumer. Throws PipeClosed.
+  void Publish(std::size_t slot);
+  /// No more slots come: the consumer's Next gives the slots published
+  /// before, then rethrows `error` if there is one, else returns false.
+  void Finish(std::exception_ptr error = nullptr);
+
+  /// The next slot published into *slot (true), waiting for it; false when
+  /// the producer finished and every slot it published was taken; rethrows
+  /// the producer's exception after those.
+  bool Next(std::size_t* slot);
+  /// Gives `slot`, read, back to the producer.
+  void Release(std::size_t slot);
+  /// The consumer takes no more slots: the producer's Acquire and Publish
+  /// throw PipeClosed from now on.
+  void Close();
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<std::size_t> free_, full_;
+  bool finished_ = false, closed_ = false;
+  std::exception_ptr error_;
+};
+
+/// Runs produce(pipe) on a thread of its own and consume(pipe) on the calling
+/// thread, the two connected by a BlockPipe of `slots` slots, and returns
+/// true when both are done. The producer's pipe is finished for it when it
+/// returns or throws (its exception comes out of the consumer's Next); when
+/// the consumer throws, the pipe is closed, the producer's thread joined and
+/// the consumer's exception rethrown. Returns false without running either
+/// when `cores` lends fewer than two or no thread can be started: the caller
+/// then does the same work in order on its own thread.
+bool RunPiped(const Parallelism& cores, std::size_t slots,
+              const std::function<void(BlockPipe& pipe)>& produce,
+              const std::function<void(BlockPipe& pipe)>& consume);
 
 }  // namespace utcell::jobs

@@ -320,22 +320,28 @@ class TrajectorySpill {
 };
 
 /// What the second pass found, and the time of its steps summed over its
-/// blocks.
+/// blocks (`wait`: the post-processing's waits for a free block while the
+/// checks and encoding of earlier blocks ran on the other core).
 struct SecondPass {
   cell::FeasibilityReport checks;
-  StepClock pair, check, encode;
+  StepClock pair, check, encode, wait;
 };
 
 /// The second pass, a block of `block_points` at a time: post-process again,
 /// pair and solve both arms, check (the cell's checks, and the controllers'
 /// into plan.motion_error), and encode into trajectory.bin's sections.
 /// Reports progress (with `report_progress`) and looks at stop requests
-/// after each block.
+/// after each block. With two cores (`overlap`) the post-processing and
+/// pairing of a block run on a thread of their own while the checks and
+/// encoding of the block before run on this one: each of the two sees the
+/// blocks in order as in one thread, so the results are the same bit for
+/// bit.
 SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                               cell::PathPairing& pairing, ScanPlan& plan,
                               storage::ScanTrajectoryEncoder& encoder,
                               const storage::ScanTrajectoryEncoder::Sink& sink,
-                              bool report_progress, std::size_t block_points) {
+                              bool report_progress, std::size_t block_points,
+                              bool overlap) {
   const std::size_t n = points.size();
   const cell::CheckOptions check_options{
       .speed_mm_per_s = plan.spec.scan.speed_mm_per_s,
@@ -344,13 +350,17 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   SecondPass pass;
   std::optional<cell::TrajectoryChecker> checker;
   cell::ObstacleChecker obstacles(plan.cell, check_options.min_clearance_mm);
-  std::vector<cell::PairedPoint> block;
   block_points = std::max<std::size_t>(block_points, 1);
-  block.reserve(std::min(block_points, n));
   std::size_t done = 0;
   double theta0 = 0;
-  const auto flush = [&] {
+  // Pairs and solves a block (in order: the arms' configurations continue
+  // from block to block).
+  const auto solve = [&](std::vector<cell::PairedPoint>& block) {
     pass.pair.Time([&] { pairing.Solve(block); });
+  };
+  // Checks and encodes a solved block (in order: the checks' accumulators
+  // and the controllers' state continue from block to block).
+  const auto check_and_encode = [&](std::vector<cell::PairedPoint>& block) {
     pass.check.Time([&] {
       if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
       checker->Check(block);
@@ -374,12 +384,47 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
       context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
     if (context.ShouldStop()) throw Stopped();
   };
-  points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
-    block.emplace_back();
-    points.ToScanPoint(i, frame, &block.back().point);
-    if (block.size() == block_points) flush();
-  });
-  if (!block.empty()) flush();
+  // Two blocks: one post-processed and solved while the other is checked.
+  std::vector<std::vector<cell::PairedPoint>> blocks(overlap ? 2 : 1);
+  const auto post_process = [&](std::vector<cell::PairedPoint>** block,
+                                const std::function<void()>& full) {
+    (*block)->reserve(std::min(block_points, n));
+    points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
+      (*block)->emplace_back();
+      points.ToScanPoint(i, frame, &(*block)->back().point);
+      if ((*block)->size() == block_points) full();
+    });
+    if (!(*block)->empty()) full();
+  };
+  const bool piped =
+      overlap && RunPiped(
+                     CoresParallelism(), blocks.size(),
+                     [&](BlockPipe& pipe) {
+                       std::size_t slot = pipe.Acquire();
+                       std::vector<cell::PairedPoint>* block = &blocks[slot];
+                       post_process(&block, [&] {
+                         solve(*block);
+                         pipe.Publish(slot);
+                         pass.wait.Time([&] { slot = pipe.Acquire(); });
+                         block = &blocks[slot];
+                         block->reserve(std::min(block_points, n));
+                       });
+                     },
+                     [&](BlockPipe& pipe) {
+                       std::size_t slot = 0;
+                       while (pipe.Next(&slot)) {
+                         check_and_encode(blocks[slot]);
+                         pipe.Release(slot);
+                       }
+                     });
+  if (!piped) {
+    std::vector<cell::PairedPoint>* block = &blocks.front();
+    block->clear();
+    post_process(&block, [&] {
+      solve(*block);
+      check_and_encode(*block);
+    });
+  }
   pass.checks = checker->Finish();
   for (cell::Violation& v : obstacles.Finish())
     pass.checks.violations.push_back(std::move(v));
@@ -452,9 +497,14 @@ void StorePlan(JobContext& context, SpillFile& spill,
   timing["pair_and_solve"] = pass.pair.seconds();
   timing["cell_checks"] = pass.check.seconds();
   timing["encode"] = pass.encode.seconds();
-  timing["postprocess_again"] = timing["second_pass"].get<double>() -
-                                pass.pair.seconds() - pass.check.seconds() -
-                                pass.encode.seconds();
+  // With the steps overlapped on two cores (pass.wait > 0), the rest of
+  // the post-processing's thread: its time less the pairing and its waits.
+  timing["postprocess_again"] =
+      pass.wait.seconds() > 0
+          ? timing["second_pass"].get<double>() - pass.pair.seconds() -
+                pass.wait.seconds()
+          : timing["second_pass"].get<double>() - pass.pair.seconds() -
+                pass.check.seconds() - pass.encode.seconds();
   report["timing_s"] = timing;
   artifacts.Put(context.job().id, "report.json", "application/json",
                 report.dump());
@@ -465,7 +515,7 @@ void StorePlan(JobContext& context, SpillFile& spill,
 
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint,
-                        std::size_t block_points) {
+                        std::size_t block_points, bool overlap) {
   StepTimer timer;
   ScanPlan plan;
   // The part as it is now: parts are not changed once stored, and one a
@@ -517,7 +567,7 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   encoder.WriteFixed(spill.sink());
   const SecondPass pass =
       PairCheckAndEncode(context, points, pairing, plan, encoder, spill.sink(),
-                         report_progress, block_points);
+                         report_progress, block_points, overlap);
   timer.Step("second_pass");
   StorePlan(context, spill.file(), encoder,
             PlanReport(plan, summary, pass.checks), timer, pass,

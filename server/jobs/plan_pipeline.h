@@ -84,10 +84,14 @@ struct ScanPlan {
 /// scan job counts records instead). With `defer_checkpoint` the commit of
 /// trajectory.bin does not checkpoint the WAL: the caller has it done on
 /// another thread (a scan job, while it sets up the cell;
-/// storage::CheckpointOnThread).
+/// storage::CheckpointOnThread). With `overlap` and two cores the second
+/// pass's post-processing and pairing of a block run beside the checks and
+/// encoding of the block before (the same results; `false`: one after the
+/// other, as on one core).
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint = false,
-                        std::size_t block_points = kPlanBlockPoints);
+                        std::size_t block_points = kPlanBlockPoints,
+                        bool overlap = true);
 
 /// A cell check's violation and a robot's statistics as report.json gives
 /// them (angles in degrees, 1-based joints).

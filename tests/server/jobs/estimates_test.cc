@@ -66,9 +66,9 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
       EstimateJobMemory(raster, true, 1024, true);
   EXPECT_DOUBLE_EQ(in_memory.cell_setup - a.cell_setup,
                    102'000.0 * sizeof(hw::PlannedPoint));
-  // The triggers a point; a block of paired points, their collisions and
-  // encoding, the pairing's samples and the spill file's copy piece; the
-  // raster two lines at a time.
+  // The triggers a point; two blocks of paired points, one block's
+  // collisions and encoding, the pairing's samples and the spill file's copy
+  // piece; the raster two lines at a time.
   planning::RasterEstimate with_lines = raster;
   with_lines.lines = 100;
   const JobMemoryEstimate lined =
@@ -77,7 +77,7 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
   EXPECT_DOUBLE_EQ(
       lined.planning,
       102'000 * 0.125 +
-          block * (sizeof(cell::PairedPoint) +
+          block * (2 * sizeof(cell::PairedPoint) +
                    storage::kScanTrajectoryMaxPointBytes) +
           static_cast<double>(
               cell::TrajectoryChecker::BlockBytes(kPlanBlockPoints)) +

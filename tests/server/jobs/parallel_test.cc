@@ -165,5 +165,106 @@ TEST(RunInBlockOrder, AnExceptionStopsThePassAndIsRethrown) {
   }
 }
 
+// The consumer gets every block the producer published, in order, through
+// the pipe's slots, never more than `slots` of them filled or being filled
+// at once, whatever the number of slots and of blocks.
+TEST(RunPiped, TheConsumerSeesTheProducersBlocksInOrder) {
+  for (const std::size_t slots : {1u, 2u, 3u}) {
+    for (const std::size_t n : {0u, 1u, 2u, 7u, 1000u}) {
+      std::vector<std::size_t> buffer(slots);
+      std::vector<std::size_t> consumed;
+      std::atomic<int> held{0};
+      std::atomic<int> max_held{0};
+      const bool ran = RunPiped(
+          CoresParallelism(2), slots,
+          [&](BlockPipe& pipe) {
+            for (std::size_t block = 0; block < n; ++block) {
+              const std::size_t slot = pipe.Acquire();
+              const int h = ++held;
+              int m = max_held.load();
+              while (h > m && !max_held.compare_exchange_weak(m, h)) {
+              }
+              buffer[slot] = block;
+              pipe.Publish(slot);
+            }
+          },
+          [&](BlockPipe& pipe) {
+            std::size_t slot = 0;
+            while (pipe.Next(&slot)) {
+              consumed.push_back(buffer[slot]);
+              --held;
+              pipe.Release(slot);
+            }
+          });
+      ASSERT_TRUE(ran);
+      ASSERT_EQ(consumed.size(), n) << slots;
+      for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(consumed[k], k);
+      EXPECT_LE(max_held.load(), static_cast<int>(slots));
+    }
+  }
+}
+
+// With one core lent nothing runs: the caller does the work itself.
+TEST(RunPiped, OneCoreLeavesTheWorkToTheCaller) {
+  bool produced = false, consumed = false;
+  EXPECT_FALSE(RunPiped(
+      CoresParallelism(1), 2, [&](BlockPipe&) { produced = true; },
+      [&](BlockPipe&) { consumed = true; }));
+  EXPECT_FALSE(produced);
+  EXPECT_FALSE(consumed);
+}
+
+// The producer's exception comes out of the consumer's Next after the blocks
+// published before it; the consumer's own exception closes the pipe, ends
+// the producer's wait for a slot and is rethrown, without a hang.
+TEST(RunPiped, ExceptionsOnEitherSideEndBothAndAreRethrown) {
+  std::vector<std::size_t> consumed;
+  try {
+    RunPiped(
+        CoresParallelism(2), 2,
+        [&](BlockPipe& pipe) {
+          for (std::size_t block = 0;; ++block) {
+            if (block == 5) throw std::runtime_error("producer");
+            pipe.Publish(pipe.Acquire());
+          }
+        },
+        [&](BlockPipe& pipe) {
+          std::size_t slot = 0;
+          while (pipe.Next(&slot)) {
+            consumed.push_back(consumed.size());
+            pipe.Release(slot);
+          }
+        });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "producer");
+  }
+  EXPECT_EQ(consumed.size(), 5u);
+
+  std::atomic<std::size_t> published{0};
+  try {
+    RunPiped(
+        CoresParallelism(2), 2,
+        [&](BlockPipe& pipe) {
+          for (;;) {  // until the pipe closes
+            pipe.Publish(pipe.Acquire());
+            ++published;
+          }
+        },
+        [&](BlockPipe& pipe) {
+          std::size_t slot = 0;
+          for (int k = 0; pipe.Next(&slot); ++k) {
+            if (k == 3) throw std::runtime_error("consumer");
+            pipe.Release(slot);
+          }
+        });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "consumer");
+  }
+  EXPECT_GE(published.load(), 4u);
+  EXPECT_LE(published.load(), 3u + 2u);
+}
+
 }  // namespace
 }  // namespace utcell::jobs

@@ -166,14 +166,19 @@ std::string InsertTube(storage::Database& db) {
 // trajectory.bin are the codec's for that StoredTrajectory, and the report's
 // checks are CheckTrajectory's of it. On a box wall (fixed positioner) and
 // all round a tube (the positioner turns per point), in the planner's blocks
-// and in blocks of 7 points.
+// and in blocks of 7 and 1000 points, each with the second pass's steps one
+// after the other and overlapped on two threads.
 TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
   const std::string tube_id = InsertTube(db_);
   for (const nlohmann::json& request : {Request(10), TubeRequest(tube_id)}) {
     nlohmann::json first_report;
-    for (const std::size_t block : {kPlanBlockPoints, std::size_t{7}}) {
+    for (const auto& [block, overlap] :
+         {std::pair{kPlanBlockPoints, true}, std::pair{kPlanBlockPoints, false},
+          std::pair{std::size_t{7}, true}, std::pair{std::size_t{7}, false},
+          std::pair{std::size_t{1000}, true}}) {
       SCOPED_TRACE(::testing::Message()
-                   << request["scan"]["surface"] << ", blocks of " << block);
+                   << request["scan"]["surface"] << ", blocks of " << block
+                   << (overlap ? ", overlapped" : ", in turn"));
       std::vector<std::pair<int64_t, int64_t>> progress;
       JobContext context = Claim(
           request, [] { return false; },
@@ -183,7 +188,7 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       const storage::JobRecord& job = context.job();
       const ScanPlan plan = PlanRasterScan(
           context, testing::PlanSpecOf(context), /*report_progress=*/true,
-          /*defer_checkpoint=*/false, block);
+          /*defer_checkpoint=*/false, block, overlap);
       storage::ArtifactRepository artifacts(db_);
       auto blob = artifacts.Get(job.id, "trajectory.bin");
       ASSERT_TRUE(blob);
