@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <sstream>
 #include <string>
@@ -72,17 +74,23 @@ GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
   out.in_record = true;
 
   const int fsc = ascan.full_scale_counts;
-  long long peak = first;
-  int peak_abs = -1;
-  for (long long j = first; j <= last; ++j) {
-    const int s = ascan.samples[j];
-    const int a = std::abs(s);
-    if (s >= fsc || s <= -fsc - 1) out.saturated = true;
-    if (a > peak_abs) {
-      peak_abs = a;
-      peak = j;
-    }
+  // The first sample of the largest magnitude, in two passes without
+  // branches on the data (they vectorise): the extremes, then where the
+  // magnitude is first reached. The same sample as a scan keeping the first
+  // strictly larger one.
+  const std::int16_t* window = ascan.samples.data() + first;
+  const std::size_t count = static_cast<std::size_t>(last - first + 1);
+  int lowest = window[0], highest = window[0], peak_abs = 0;
+  for (std::size_t j = 0; j < count; ++j) {
+    const int v = window[j];
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
+    peak_abs = std::max(peak_abs, std::abs(v));
   }
+  out.saturated = highest >= fsc || lowest <= -fsc - 1;
+  std::size_t at = 0;
+  while (std::abs(static_cast<int>(window[at])) != peak_abs) ++at;
+  const long long peak = first + static_cast<long long>(at);
   double offset = 0.0;  // of the vertex from the peak sample, in samples
   double value = peak_abs;
   const bool saturated_peak = peak_abs >= fsc;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdint>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -111,6 +113,44 @@ TEST(GateTest, ThresholdSaturationAndRecordOverlap) {
   const GateResult z =
       ApplyGate({0.0, 0.4, 10.0}, AscanView{zeros, 0.0, 100.0, 2047}, 2047.0);
   EXPECT_NEAR(z.amplitude_db, 20.0 * std::log10(0.5 / 2047.0), 1e-9);
+}
+
+// The peak is the first sample of the largest |s| in the gate, and a sample
+// on either rail saturates it, as a scan that keeps the first strictly larger
+// magnitude finds them: on random records with ties, both signs of the same
+// magnitude, the rails (−2048 is |s| = 2048) and gates of every width from
+// one sample, at both ends of the record.
+TEST(GateTest, PeakIsTheFirstLargestMagnitudeAsAScanFindsIt) {
+  std::mt19937 rng(30);
+  const int fsc = 2047;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int n = 1 + static_cast<int>(rng() % 200);
+    const int spread = 1 + static_cast<int>(rng() % 2049);
+    std::vector<std::int16_t> s(n);
+    for (auto& v : s) {
+      v = static_cast<std::int16_t>(static_cast<int>(rng() % (2 * spread + 1)) -
+                                    spread);
+      if (rng() % 50 == 0) v = rng() % 2 ? 2047 : -2048;
+    }
+    const double rate = 10.0;  // one sample every 0.1 µs
+    const int first = static_cast<int>(rng() % n);
+    const int last = first + static_cast<int>(rng() % (n - first));
+    const Gate gate{first / rate, (last - first) / rate + 0.01, 50.0};
+    const GateResult g = ApplyGate(gate, AscanView{s, 0.0, rate, fsc}, fsc);
+    ASSERT_TRUE(g.in_record);
+    int peak = first, peak_abs = -1;
+    bool saturated = false;
+    for (int j = first; j <= last; ++j) {
+      const int a = std::abs(static_cast<int>(s[j]));
+      if (s[j] >= fsc || s[j] <= -fsc - 1) saturated = true;
+      if (a > peak_abs) {
+        peak_abs = a;
+        peak = j;
+      }
+    }
+    ASSERT_EQ(g.peak_index, peak) << trial;
+    ASSERT_EQ(g.saturated, saturated) << trial;
+  }
 }
 
 TEST(GateTest, CenteredGateHoldsTheDirectPulseAndNotTheFirstEcho) {
