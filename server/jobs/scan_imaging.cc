@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -285,77 +286,118 @@ nlohmann::json ImagingReport(const ImagingSummary& summary,
 }
 
 /// Stores the C-scan artifacts (cscan.json, cscan_tof.json, cscan.csv,
-/// indications.json, cscan.png, cscan3d.ply, cscan3d.glb), each encoded,
-/// stored and freed before the next, through `artifacts` (the caller's
-/// transaction gives the job all of them or none). The grids' text
-/// documents and the mesh's encodings are written once, a row at a time,
-/// into spill files beside the database and copied into their blobs in
-/// pieces: none is ever whole in memory, nor is the mesh. A spill file that
-/// cannot be made or written (a full disk) fails the stage saying so.
+/// indications.json, cscan.png, cscan3d.ply, cscan3d.glb) through
+/// `artifacts` (the caller's transaction gives the job all of them or
+/// none). The grids' text documents and the mesh's encodings are written
+/// once, a row at a time, into spill files beside the database, the texts on
+/// one core and the picture and the mesh on the other (`cores`), then copied
+/// into their blobs in pieces, one after the other in the order above: none
+/// is ever whole in memory, nor is the mesh. A spill file that cannot be
+/// made or written (a full disk) fails the stage saying so. The texts'
+/// encoding takes *text_s, the picture's and the mesh's *render_s.
 void StoreCscanArtifacts(storage::ArtifactRepository& artifacts,
                          const std::filesystem::path& spill_directory,
                          const std::string& job_id, const imaging::Cscan& amp,
                          const imaging::Cscan& time,
                          const imaging::IndicationReport& indications,
-                         const parts::Surface& surface, StepTimer& timer) {
-  const auto spilled = [&](const char* name, const char* type,
-                           const std::function<void(const SpillSink&)>& write) {
+                         const parts::Surface& surface,
+                         const Parallelism& cores, StepTimer& timer,
+                         double* text_s, double* render_s) {
+  // An artifact's bytes in a spill file of its own, written by `write`.
+  struct Spilled {
+    const char* name;
+    const char* type;
+    std::optional<SpillFile> file;
+  };
+  const auto spill = [&](Spilled& out,
+                         const std::function<void(const SpillSink&)>& write) {
     try {
-      PutSpilled(artifacts, job_id, name, type, spill_directory, write);
+      out.file.emplace(spill_directory);
+      write([&](std::span<const std::byte> bytes) { out.file->Append(bytes); });
     } catch (const std::system_error& e) {
-      throw SpillError("imaging", name, e);
+      throw SpillError("imaging", out.name, e);
     }
   };
-  const auto put_text = [&](const char* name, const char* type,
-                            const auto& write) {
-    spilled(name, type, [&](const SpillSink& sink) {
-      write([&](std::string_view text) {
-        sink(std::as_bytes(std::span<const char>(text)));
+  const auto put = [&](const Spilled& in) {
+    try {
+      PutFromSpill(artifacts, job_id, in.name, in.type, *in.file);
+    } catch (const std::system_error& e) {
+      throw SpillError("imaging", in.name, e);
+    }
+  };
+  const auto text = [&](Spilled& out, const auto& write) {
+    spill(out, [&](const SpillSink& sink) {
+      write([&](std::string_view piece) {
+        sink(std::as_bytes(std::span<const char>(piece)));
       });
     });
   };
-  put_text("cscan.json", "application/json",
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
-  put_text("cscan_tof.json", "application/json",
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
-  put_text("cscan.csv", "text/csv",
-           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
-  artifacts.Put(job_id, "indications.json", "application/json",
-                Text(api::IndicationsJson(indications)));
-  timer.Step("encode");
+  const auto bytes = [&](Spilled& out, const auto& write) {
+    spill(out, [&](const SpillSink& sink) {
+      write([&](std::span<const std::uint8_t> piece) {
+        sink(std::as_bytes(piece));
+      });
+    });
+  };
+  Spilled json{"cscan.json", "application/json", {}};
+  Spilled tof_json{"cscan_tof.json", "application/json", {}};
+  Spilled csv{"cscan.csv", "text/csv", {}};
+  Spilled ply{"cscan3d.ply", "application/x-ply", {}};
+  Spilled glb{"cscan3d.glb", "model/gltf-binary", {}};
+  std::vector<std::uint8_t> png;
   imaging::CscanRenderOptions render;
   render.job = job_id;
-  artifacts.Put(job_id, "cscan.png", "image/png",
-                std::as_bytes(std::span<const std::uint8_t>(
-                    imaging::CscanPng(amp, render))));
-  // The mesh is computed a row of cells at a time as each encoding is
-  // written (BuildCscanMesh's mesh, bit for bit). A mesh part's C-scan is
-  // drawn on its own mesh instead, its facets cut to edges of two cells
-  // (64² triangles a facet at most).
-  std::unique_ptr<imaging::MeshSource> mesh;
-  imaging::ColoredMesh on_part;
-  if (const auto* part_mesh =
-          dynamic_cast<const parts::MeshSurface*>(&surface)) {
-    on_part = imaging::BuildMeshSurfaceCscan(
-        amp, *part_mesh, render,
-        2 * std::max(amp.grid.pitch_u_mm, amp.grid.pitch_v_mm));
-    mesh = std::make_unique<imaging::ColoredMeshSource>(on_part);
-  } else {
-    mesh = std::make_unique<imaging::CscanMeshRows>(amp, surface, render);
-  }
-  const auto put_mesh = [&](const char* name, const char* type,
-                            const auto& write) {
-    spilled(name, type, [&](const SpillSink& sink) {
-      write([&](std::span<const std::uint8_t> bytes) {
-        sink(std::as_bytes(bytes));
-      });
-    });
-  };
-  put_mesh("cscan3d.ply", "application/x-ply",
-           [&](const imaging::ByteSink& s) { imaging::WritePly(*mesh, s); });
-  put_mesh("cscan3d.glb", "model/gltf-binary",
-           [&](const imaging::ByteSink& s) { imaging::WriteGlb(*mesh, s); });
-  timer.Step("render");
+  cores.Run(2, [&](std::size_t k) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto seconds = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                           start)
+          .count();
+    };
+    if (k == 1) {
+      text(json,
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
+      text(tof_json,
+           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
+      text(csv,
+           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
+      *text_s = seconds();
+      return;
+    }
+    png = imaging::CscanPng(amp, render);
+    // The mesh is computed a row of cells at a time as each encoding is
+    // written (BuildCscanMesh's mesh, bit for bit). A mesh part's C-scan is
+    // drawn on its own mesh instead, its facets cut to edges of two cells
+    // (64² triangles a facet at most).
+    std::unique_ptr<imaging::MeshSource> mesh;
+    imaging::ColoredMesh on_part;
+    if (const auto* part_mesh =
+            dynamic_cast<const parts::MeshSurface*>(&surface)) {
+      on_part = imaging::BuildMeshSurfaceCscan(
+          amp, *part_mesh, render,
+          2 * std::max(amp.grid.pitch_u_mm, amp.grid.pitch_v_mm));
+      mesh = std::make_unique<imaging::ColoredMeshSource>(on_part);
+    } else {
+      mesh = std::make_unique<imaging::CscanMeshRows>(amp, surface, render);
+    }
+    bytes(ply,
+          [&](const imaging::ByteSink& s) { imaging::WritePly(*mesh, s); });
+    bytes(glb,
+          [&](const imaging::ByteSink& s) { imaging::WriteGlb(*mesh, s); });
+    *render_s = seconds();
+  });
+  timer.Step("encode_and_render");
+  put(json);
+  put(tof_json);
+  put(csv);
+  artifacts.Put(job_id, "indications.json", "application/json",
+                Text(api::IndicationsJson(indications)));
+  artifacts.Put(
+      job_id, "cscan.png", "image/png",
+      std::as_bytes(std::span<const std::uint8_t>(png.data(), png.size())));
+  put(ply);
+  put(glb);
+  timer.Step("store");
 }
 
 }  // namespace
@@ -448,10 +490,15 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
       ImagingReport(summary, /*outside=*/0, grid, mid_wall_mm);
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
+  double text_s = 0, render_s = 0;
   StoreCscanArtifacts(artifacts, SpillDirectoryFor(db.filename()), job_id, amp,
-                      time, indications, *plan.surface, timer);
+                      time, indications, *plan.surface,
+                      db.is_memory() ? Parallelism{} : CoresParallelism(),
+                      timer, &text_s, &render_s);
   // The steps before the commit (its own time is in the job's).
   report["timing_s"] = timer.json();
+  report["timing_s"]["encode"] = text_s;
+  report["timing_s"]["render"] = render_s;
   artifacts.Put(job_id, "imaging.json", "application/json", Text(report));
   tx.Commit();
   return summary;
