@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "engine/core/errors.h"
 
@@ -116,63 +117,49 @@ PlannedMotion MotionFromCellPlan(const cell::CellModel& cell,
   return m;
 }
 
-namespace {
+MasterPathRatio::MasterPathRatio(PlannedMotion kinematics)
+    : m_(std::move(kinematics)) {
+  m_.points.clear();
+}
 
-// Master TCP path and surface length along the scan lines' segments, fed
-// the points in order. A point's TCP is computed once, where a line segment
-// needs it, and kept for the segment after it.
-class PathRatio {
- public:
-  explicit PathRatio(const PlannedMotion& m) : m_(m) {}
-  void Next(const PlannedPoint& b) {
-    const bool had_prev = has_prev_;
-    const bool prev_tcp = prev_tcp_valid_;
-    has_prev_ = true;
-    prev_tcp_valid_ = false;
-    if (had_prev) {
-      const PlannedPoint& a = prev_;
-      const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
-      if (a.acquire && b.acquire && a.line == b.line && a.line >= 0 &&
-          duv > 0.0) {
-        if (!prev_tcp) tcp_ = MasterTcp(m_, a);
-        const Eigen::Vector3d tcp_b = MasterTcp(m_, b);
-        surface_mm_ += duv;
-        tcp_mm_ += (tcp_b - tcp_).norm();
-        tcp_ = tcp_b;
-        prev_tcp_valid_ = true;
-      }
+void MasterPathRatio::Next(const PlannedPoint& b) {
+  const bool had_prev = has_prev_;
+  const bool prev_tcp = prev_tcp_valid_;
+  has_prev_ = true;
+  prev_tcp_valid_ = false;
+  if (had_prev) {
+    const PlannedPoint& a = prev_;
+    const double duv = std::hypot(b.u_mm - a.u_mm, b.v_mm - a.v_mm);
+    if (a.acquire && b.acquire && a.line == b.line && a.line >= 0 &&
+        duv > 0.0) {
+      if (!prev_tcp) tcp_ = MasterTcp(m_, a);
+      const Eigen::Vector3d tcp_b = MasterTcp(m_, b);
+      surface_mm_ += duv;
+      tcp_mm_ += (tcp_b - tcp_).norm();
+      tcp_ = tcp_b;
+      prev_tcp_valid_ = true;
     }
-    prev_ = b;
   }
-  double Ratio() const {
-    if (!(surface_mm_ > 0.0))
-      throw InvalidArgument("points",
-                            "the motion has no scan-line segment with a (u, v) "
-                            "length to compare the master path with");
-    return tcp_mm_ / surface_mm_;
-  }
+  prev_ = b;
+}
 
- private:
-  const PlannedMotion& m_;
-  double tcp_mm_ = 0.0;
-  double surface_mm_ = 0.0;
-  PlannedPoint prev_;
-  bool has_prev_ = false;
-  bool prev_tcp_valid_ = false;  // tcp_ is prev_'s
-  Eigen::Vector3d tcp_ = Eigen::Vector3d::Zero();
-};
-
-}  // namespace
+double MasterPathRatio::Ratio() const {
+  if (!(surface_mm_ > 0.0))
+    throw InvalidArgument("points",
+                          "the motion has no scan-line segment with a (u, v) "
+                          "length to compare the master path with");
+  return tcp_mm_ / surface_mm_;
+}
 
 double MasterPathPerSurfaceMm(const PlannedMotion& m) {
-  PathRatio ratio(m);
+  MasterPathRatio ratio(m);
   for (const PlannedPoint& p : m.points) ratio.Next(p);
   return ratio.Ratio();
 }
 
 double MasterPathPerSurfaceMm(const PlannedMotion& kinematics,
                               PointSource& points) {
-  PathRatio ratio(kinematics);
+  MasterPathRatio ratio(kinematics);
   std::vector<PlannedPoint> batch;
   for (std::size_t first = 0; first < points.size(); first += kPointReadBatch) {
     batch.resize(std::min(kPointReadBatch, points.size() - first));

@@ -86,4 +86,25 @@ double MasterPathPerSurfaceMm(const PlannedMotion& motion);
 double MasterPathPerSurfaceMm(const PlannedMotion& kinematics,
                               PointSource& points);
 
+/// MasterPathPerSurfaceMm fed the points one at a time, in order (while they
+/// are planned, before they are stored): Ratio() after the last is the same
+/// bits. `kinematics` gives the models, bases and tools (its points are not
+/// kept). A point's TCP is computed once, where a line segment needs it.
+class MasterPathRatio {
+ public:
+  explicit MasterPathRatio(PlannedMotion kinematics);
+  void Next(const PlannedPoint& point);
+  /// Throws utcell::InvalidArgument("points") as MasterPathPerSurfaceMm.
+  double Ratio() const;
+
+ private:
+  PlannedMotion m_;
+  double tcp_mm_ = 0.0;
+  double surface_mm_ = 0.0;
+  PlannedPoint prev_;
+  bool has_prev_ = false;
+  bool prev_tcp_valid_ = false;  // tcp_ is prev_'s
+  Eigen::Vector3d tcp_ = Eigen::Vector3d::Zero();
+};
+
 }  // namespace utcell::hw

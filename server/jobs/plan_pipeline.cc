@@ -384,6 +384,27 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
       context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
     if (context.ShouldStop()) throw Stopped();
   };
+  // The master's path per surface path (hw::MasterPathPerSurfaceMm, which
+  // the cell's set-up would otherwise compute from the stored points), fed
+  // the points as the cell will read them back (acquiring where they
+  // trigger), on the thread that solves them: it has time to spare while
+  // the checks run.
+  std::shared_ptr<hw::MasterPathRatio> master_path;
+  std::size_t followed = 0;
+  const auto follow_master = [&](const std::vector<cell::PairedPoint>& block) {
+    if (block.empty()) return;
+    if (!master_path)
+      master_path = std::make_shared<hw::MasterPathRatio>(
+          hw::CellMotion(plan.cell, block.front().positioner_rad,
+                         plan.spec.scan.speed_mm_per_s));
+    for (const cell::PairedPoint& pp : block) {
+      hw::PlannedPoint p =
+          hw::PlannedPointOf(plan.cell, pp.master.q, pp.slave.q, pp.point.line,
+                             pp.point.u_mm, pp.point.v_mm, pp.positioner_rad);
+      p.acquire = p.acquire && plan.triggers[followed++];
+      master_path->Next(p);
+    }
+  };
   // Two blocks: one post-processed and solved while the other is checked.
   std::vector<std::vector<cell::PairedPoint>> blocks(overlap ? 2 : 1);
   const auto post_process = [&](std::vector<cell::PairedPoint>** block,
@@ -404,6 +425,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                        std::vector<cell::PairedPoint>* block = &blocks[slot];
                        post_process(&block, [&] {
                          solve(*block);
+                         follow_master(*block);
                          pipe.Publish(slot);
                          pass.wait.Time([&] { slot = pipe.Acquire(); });
                          block = &blocks[slot];
@@ -417,6 +439,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                          pipe.Release(slot);
                        }
                      });
+  if (piped && followed == n) plan.master_path = std::move(master_path);
   if (!piped) {
     std::vector<cell::PairedPoint>* block = &blocks.front();
     block->clear();

@@ -21,6 +21,7 @@
 #include "engine/parts/part.h"
 #include "engine/planning/estimate.h"
 #include "engine/planning/raster.h"
+#include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/pipeline.h"
 #include "server/jobs/spill_file.h"
@@ -69,6 +70,10 @@ struct ScanPlan {
   /// to rethrow (null: the controllers can run them). A plan that fails a
   /// cell check never gets there.
   std::exception_ptr motion_error;
+  /// The master's path per mm of surface path over the plan's points
+  /// (hw::MasterPathPerSurfaceMm of the stored points, fed them as they were
+  /// planned) when the planning computed it (on two cores), else null.
+  std::shared_ptr<const hw::MasterPathRatio> master_path;
 };
 
 /// The planning and cell stages of a raster scan job: raster, post-processing,

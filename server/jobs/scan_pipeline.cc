@@ -179,8 +179,9 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
   // The board's increment and the commanded speed are master-probe path on
   // the part; the request gives them on the scanned surface. They differ
   // where the master circles inside a bore (a tube scanned round).
-  const double path_ratio =
-      hw::MasterPathPerSurfaceMm(c.motion, *setup_out.points);
+  const double path_ratio = plan.master_path ? plan.master_path->Ratio()
+                                             : hw::MasterPathPerSurfaceMm(
+                                                   c.motion, *setup_out.points);
   c.motion.speed_mm_per_s = plan.spec.scan.speed_mm_per_s * path_ratio;
   // The planner spreads each line's points evenly (its actual pitch is at or
   // slightly above the requested one): trigger at the planned points.

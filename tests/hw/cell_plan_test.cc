@@ -193,6 +193,15 @@ TEST(CellPlanTest, TubePlanAllRoundCarriesTheAxisAndReproducesThePoses) {
               kMasterRadiusMm / 125.0 * std::sin(0.5 * dphi) / (0.5 * dphi),
               1e-9);
   EXPECT_NEAR(MasterPathPerSurfaceMm(m), 0.288, 1e-3);
+  // Fed the points one at a time, from motion kinematics without them: the
+  // same bits.
+  PlannedMotion kinematics = m;
+  kinematics.points.clear();
+  MasterPathRatio fed(kinematics);
+  for (const PlannedPoint& p : m.points) fed.Next(p);
+  EXPECT_EQ(fed.Ratio(), MasterPathPerSurfaceMm(m));
+  // No line segment: the same error.
+  EXPECT_THROW(MasterPathRatio(kinematics).Ratio(), InvalidArgument);
 }
 
 TEST(CellPlanTest, TubeAxisSpeedLimitsTheScanSpeed) {

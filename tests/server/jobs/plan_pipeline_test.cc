@@ -8,11 +8,13 @@
 #include <functional>
 #include <span>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
 #include "api/part_json.h"
 #include "engine/cell/checks.h"
+#include "hw/cell_plan.h"
 #include "storage/artifact_repository.h"
 #include "storage/ids.h"
 #include "storage/migrations.h"
@@ -256,6 +258,20 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       EXPECT_EQ(plan.mid_point.u_mm, mid.u_mm);
       EXPECT_EQ(plan.mid_point.v_mm, mid.v_mm);
       EXPECT_FALSE(plan.motion_error);
+      // Planned on two cores, the master's path per surface path is the one
+      // the cell's set-up would compute from the whole motion, bit for bit.
+      if (overlap && std::thread::hardware_concurrency() >= 2) {
+        ASSERT_TRUE(plan.master_path);
+        hw::PlannedMotion motion = hw::MotionFromCellPlan(
+            plan.cell, whole, plan.spec.scan.speed_mm_per_s);
+        for (std::size_t i = 0; i < motion.points.size(); ++i)
+          motion.points[i].acquire =
+              motion.points[i].acquire && plan.triggers[i];
+        EXPECT_EQ(plan.master_path->Ratio(),
+                  hw::MasterPathPerSurfaceMm(motion));
+      } else if (!overlap) {
+        EXPECT_FALSE(plan.master_path);
+      }
       // The plan's points are the job's progress, a block at a time (the
       // job context publishes at most every 100 ms, and the last).
       ASSERT_FALSE(progress.empty());
