@@ -1,9 +1,12 @@
 // Cell benchmarks: IK per pose for each arm (all eight branches plus the
 // nearest-branch selection), and a 349 k-point dual-robot tube path (pairing,
-// IK with selection for both arms, then every check including collisions).
+// IK with selection for both arms, then every check including collisions),
+// whole or a block at a time as the planner does it.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -117,6 +120,78 @@ BENCHMARK(BM_TubePathChecks)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);
+
+// The planner's second pass over the tube (server/jobs/plan_pipeline.cc), a
+// block of 4096 points at a time: pair and solve a block (both arms on the
+// cores lent), then check it (collisions on the cores lent). Arg 0: the
+// blocks one after the other; arg 1: pairing of a block on a thread of its
+// own beside the checks of the block before (jobs::RunPiped), as the planner
+// does on two cores. The report is the same either way.
+void BM_TubePathBlocksPiped(benchmark::State& state) {
+  const cell::CellModel model =
+      cell::DualStaubliPreset(cell::PaperTubeDimensions());
+  const auto& points = TubePoints();
+  const std::size_t n = points.size();
+  constexpr std::size_t kBlock = 4096;
+  const bool piped = state.range(0) != 0;
+  double min_clearance = 0;
+  for (auto _ : state) {
+    cell::PathPairing pairing(model, n, {.parallel = jobs::CoresParallelism()});
+    for (const cell::ScanPoint& p : points) pairing.Survey(p);
+    std::optional<cell::TrajectoryChecker> checker;
+    const auto fill = [&](std::vector<cell::PairedPoint>& block,
+                          std::size_t first) {
+      block.resize(std::min(kBlock, n - first));
+      for (std::size_t i = 0; i < block.size(); ++i)
+        block[i].point = points[first + i];
+      pairing.Solve(block);
+    };
+    const auto check = [&](const std::vector<cell::PairedPoint>& block) {
+      if (!checker)
+        checker.emplace(
+            model, pairing.header(),
+            cell::CheckOptions{.parallel = jobs::CoresParallelism()});
+      checker->Check(block);
+    };
+    std::vector<std::vector<cell::PairedPoint>> blocks(2);
+    const bool ran =
+        piped && jobs::RunPiped(
+                     jobs::CoresParallelism(), blocks.size(),
+                     [&](jobs::BlockPipe& pipe) {
+                       for (std::size_t first = 0; first < n; first += kBlock) {
+                         const std::size_t slot = pipe.Acquire();
+                         fill(blocks[slot], first);
+                         pipe.Publish(slot);
+                       }
+                     },
+                     [&](jobs::BlockPipe& pipe) {
+                       std::size_t slot = 0;
+                       while (pipe.Next(&slot)) {
+                         check(blocks[slot]);
+                         pipe.Release(slot);
+                       }
+                     });
+    if (!ran) {
+      for (std::size_t first = 0; first < n; first += kBlock) {
+        fill(blocks[0], first);
+        check(blocks[0]);
+      }
+    }
+    min_clearance = checker->Finish().min_clearance_mm;
+    benchmark::DoNotOptimize(min_clearance);
+  }
+  state.counters["min_clearance_mm"] = min_clearance;
+  state.counters["us_per_point"] =
+      benchmark::Counter(static_cast<double>(n) * 1e-6,
+                         benchmark::Counter::kIsIterationInvariantRate |
+                             benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_TubePathBlocksPiped)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 
 // Everything a plan-only job does after post-processing.
 void BM_TubePathTotal(benchmark::State& state) {
