@@ -294,15 +294,17 @@ nlohmann::json ImagingReport(const ImagingSummary& summary,
 /// into their blobs in pieces, one after the other in the order above: none
 /// is ever whole in memory, nor is the mesh. A spill file that cannot be
 /// made or written (a full disk) fails the stage saying so. The texts'
-/// encoding takes *text_s, the picture's and the mesh's *render_s.
-void StoreCscanArtifacts(storage::ArtifactRepository& artifacts,
-                         const std::filesystem::path& spill_directory,
-                         const std::string& job_id, const imaging::Cscan& amp,
-                         const imaging::Cscan& time,
-                         const imaging::IndicationReport& indications,
-                         const parts::Surface& surface,
-                         const Parallelism& cores, StepTimer& timer,
-                         double* text_s, double* render_s) {
+/// encoding takes *text_s, the picture's and the mesh's *render_s;
+/// `beside_texts` runs after the texts on their core, and has `indications`
+/// set by the time they are stored.
+void StoreCscanArtifacts(
+    storage::ArtifactRepository& artifacts,
+    const std::filesystem::path& spill_directory, const std::string& job_id,
+    const imaging::Cscan& amp, const imaging::Cscan& time,
+    const std::optional<imaging::IndicationReport>& indications,
+    const std::function<void()>& beside_texts, const parts::Surface& surface,
+    const Parallelism& cores, StepTimer& timer, double* text_s,
+    double* render_s) {
   // An artifact's bytes in a spill file of its own, written by `write`.
   struct Spilled {
     const char* name;
@@ -362,6 +364,7 @@ void StoreCscanArtifacts(storage::ArtifactRepository& artifacts,
       text(csv,
            [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
       *text_s = seconds();
+      beside_texts();
       return;
     }
     png = imaging::CscanPng(amp, render);
@@ -391,7 +394,7 @@ void StoreCscanArtifacts(storage::ArtifactRepository& artifacts,
   put(tof_json);
   put(csv);
   artifacts.Put(job_id, "indications.json", "application/json",
-                Text(api::IndicationsJson(indications)));
+                Text(api::IndicationsJson(indications.value())));
   artifacts.Put(
       job_id, "cscan.png", "image/png",
       std::as_bytes(std::span<const std::uint8_t>(png.data(), png.size())));
@@ -479,24 +482,33 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   imaging::IndicationOptions options;
   options.threshold_db = spec.threshold_db;
   options.min_area_mm2 = spec.min_area_mm2;
-  const imaging::IndicationReport indications =
-      imaging::FindIndications(amp, sizer, options);
-  summary.indications = indications.items.size();
-  timer.Step("indications");
-  step(3);
+  // Found on the core that encodes the texts, after them, while the other
+  // renders the picture and the mesh.
+  std::optional<imaging::IndicationReport> indications;
+  double indications_s = 0;
+  const auto find_indications = [&] {
+    const auto start = std::chrono::steady_clock::now();
+    indications = imaging::FindIndications(amp, sizer, options);
+    indications_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
+  };
 
-  // Every candidate A-scan was gated (CheckGateInRecords): none lay outside.
-  nlohmann::json report =
-      ImagingReport(summary, /*outside=*/0, grid, mid_wall_mm);
   storage::ArtifactRepository artifacts(db);
   storage::Transaction tx(db);
   double text_s = 0, render_s = 0;
   StoreCscanArtifacts(artifacts, SpillDirectoryFor(db.filename()), job_id, amp,
-                      time, indications, *plan.surface,
+                      time, indications, find_indications, *plan.surface,
                       db.is_memory() ? Parallelism{} : CoresParallelism(),
                       timer, &text_s, &render_s);
+  summary.indications = indications->items.size();
+  step(3);
+  // Every candidate A-scan was gated (CheckGateInRecords): none lay outside.
+  nlohmann::json report =
+      ImagingReport(summary, /*outside=*/0, grid, mid_wall_mm);
   // The steps before the commit (its own time is in the job's).
   report["timing_s"] = timer.json();
+  report["timing_s"]["indications"] = indications_s;
   report["timing_s"]["encode"] = text_s;
   report["timing_s"]["render"] = render_s;
   artifacts.Put(job_id, "imaging.json", "application/json", Text(report));
