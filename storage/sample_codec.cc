@@ -166,4 +166,59 @@ void BitpackDecode(std::span<const std::byte> in, std::span<std::int16_t> out) {
                              " bytes after the last block");
 }
 
+void BitpackDecodeWindow(std::span<const std::byte> in,
+                         std::span<std::int16_t> out, std::size_t period,
+                         std::size_t first, std::size_t count) {
+  if (period == 0 || first > period || count > period - first)
+    throw std::invalid_argument(
+        "BitpackDecodeWindow: the window [" + std::to_string(first) + ", +" +
+        std::to_string(count) + ") does not lie in a record of " +
+        std::to_string(period) + " values");
+  // Whether the values [i, i + m) of `out` hold one of a window, `lo`
+  // being value i's position in its record: their positions lo … lo + m − 1
+  // may run into the next record.
+  const auto in_window = [&](std::size_t lo, std::size_t m) {
+    if (count == 0) return false;
+    if (m >= period) return true;
+    const std::size_t hi = lo + m;
+    return (lo < first + count && first < hi) ||
+           (lo < first + count + period && first + period < hi);
+  };
+  const std::byte* p = in.data();
+  const std::byte* const end = p + in.size();
+  const std::size_t n = out.size();
+  std::int16_t block[kBitpackBlock];
+  std::size_t at = 0;  // value i's position in its record
+  for (std::size_t i = 0; i < n; i += kBitpackBlock) {
+    if (p == end)
+      throw std::runtime_error("bitpack: truncated at sample " +
+                               std::to_string(i));
+    const int b = std::to_integer<int>(*p++);
+    if (b > 16)
+      throw std::runtime_error("bitpack: bit width " + std::to_string(b) +
+                               " above 16 at sample " + std::to_string(i));
+    const auto bytes = static_cast<std::size_t>(4 * b);
+    if (static_cast<std::size_t>(end - p) < bytes)
+      throw std::runtime_error("bitpack: truncated at sample " +
+                               std::to_string(i));
+    const std::size_t m = std::min(kBitpackBlock, n - i);
+    if (!in_window(at, m)) {
+      p += bytes;
+    } else {
+      p = kUnpack[static_cast<std::size_t>(b)](p, block);
+      // The block's values in a window, and those alone.
+      std::size_t r = at;
+      for (std::size_t k = 0; k < m; ++k) {
+        if (r >= first && r - first < count) out[i + k] = block[k];
+        if (++r == period) r = 0;
+      }
+    }
+    at += kBitpackBlock;
+    while (at >= period) at -= period;
+  }
+  if (p != end)
+    throw std::runtime_error("bitpack: " + std::to_string(end - p) +
+                             " bytes after the last block");
+}
+
 }  // namespace utcell::storage

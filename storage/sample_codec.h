@@ -33,4 +33,15 @@ std::size_t BitpackEncode(std::span<const std::int16_t> samples,
 /// bytes left over. Never reads outside `in`.
 void BitpackDecode(std::span<const std::byte> in, std::span<std::int16_t> out);
 
+/// BitpackDecode of the values in a window of every record alone: `out` is
+/// records of `period` values, and only the values [first, first + count)
+/// of each are decoded (what BitpackDecode gives there); the others are left
+/// as they were. Blocks with no value in a window are skipped, not unpacked,
+/// but every block is checked as BitpackDecode checks it, and it throws the
+/// same. Throws std::invalid_argument when the window does not lie in a
+/// record (first + count > period, or period 0).
+void BitpackDecodeWindow(std::span<const std::byte> in,
+                         std::span<std::int16_t> out, std::size_t period,
+                         std::size_t first, std::size_t count);
+
 }  // namespace utcell::storage

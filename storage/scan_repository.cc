@@ -444,6 +444,26 @@ std::vector<std::int16_t> ScanRepository::ReadSamples(
 }
 
 namespace {
+// DecodeSamples of bit-packed samples in a window of each record of `period`
+// samples alone (BitpackDecodeWindow); the same errors.
+void DecodeSampleWindow(std::span<const std::byte> data, std::size_t raw_bytes,
+                        std::size_t expected_values, std::size_t period,
+                        const SampleWindow& window,
+                        std::vector<std::int16_t>& out) {
+  if (raw_bytes != expected_values * sizeof(std::int16_t))
+    throw Error(ErrorKind::kOther, 11 /* SQLITE_CORRUPT */,
+                "scan chunk holds " + std::to_string(raw_bytes) +
+                    " sample bytes, its records need " +
+                    std::to_string(expected_values * sizeof(std::int16_t)));
+  out.resize(expected_values);
+  try {
+    BitpackDecodeWindow(data, out, period, window.first, window.count);
+  } catch (const std::runtime_error& e) {
+    throw Error(ErrorKind::kOther, 11,
+                std::string("scan chunk does not decode: ") + e.what());
+  }
+}
+
 struct ScanShape {
   int samples_per_record = 0;
   SampleCompression compression = SampleCompression::kNone;
@@ -537,8 +557,8 @@ std::optional<StoredAscan> ScanRepository::Nearest(std::string_view job_id,
 std::int64_t ScanRepository::ForEachChunk(
     std::string_view job_id,
     const std::function<void(const ScanChunkView&)>& visit,
-    ScanChunkRange range) {
-  return VisitChunks(job_id, visit, range, /*with_samples=*/true);
+    ScanChunkRange range, SampleWindow window) {
+  return VisitChunks(job_id, visit, range, /*with_samples=*/true, window);
 }
 
 std::int64_t ScanRepository::ForEachChunkRecords(
@@ -551,10 +571,16 @@ std::int64_t ScanRepository::ForEachChunkRecords(
 std::int64_t ScanRepository::VisitChunks(
     std::string_view job_id,
     const std::function<void(const ScanChunkView&)>& visit,
-    ScanChunkRange range, bool with_samples) {
+    ScanChunkRange range, bool with_samples, SampleWindow window) {
   auto shape = Shape(db_, job_id);
   if (!shape) return 0;
   const auto spr = static_cast<std::size_t>(shape->samples_per_record);
+  // A window short of the whole record, cut to it: bit-packed samples are
+  // decoded there alone.
+  window.first = std::min(window.first, spr);
+  window.count = std::min(window.count, spr - window.first);
+  const bool windowed =
+      shape->compression == SampleCompression::kBitpack && window.count < spr;
   // Chunk ids in record order first, so that reading one chunk's blobs does
   // not interleave with an open cursor on the same table.
   std::vector<std::pair<std::int64_t, std::int64_t>> chunks;  // id, first
@@ -594,10 +620,15 @@ std::int64_t ScanRepository::VisitChunks(
       records.resize(count);
       for (std::size_t i = 0; i < count; ++i)
         records[i] = UnpackScanRecord(packed.data() + i * kScanRecordBytes);
-      if (with_samples)
+      if (with_samples && windowed) {
+        DecodeSampleWindow(s->ColumnBlobView(3),
+                           static_cast<std::size_t>(s->ColumnInt64(2)),
+                           count * spr, spr, window, samples);
+      } else if (with_samples) {
         DecodeSamples(shape->compression, s->ColumnBlobView(3),
                       static_cast<std::size_t>(s->ColumnInt64(2)), count * spr,
                       &codec_->dctx, samples);
+      }
     }
     visit(ScanChunkView{first, records, samples});
     visited += static_cast<std::int64_t>(records.size());

@@ -175,6 +175,14 @@ struct ScanChunkRange {
   std::int64_t end_record = std::numeric_limits<std::int64_t>::max();
 };
 
+/// The samples [first, first + count) of each record (ForEachChunk): the
+/// others of a bit-packed scan are then not decoded (their values in the
+/// chunk's view are unspecified). The default is every sample.
+struct SampleWindow {
+  std::size_t first = 0;
+  std::size_t count = std::numeric_limits<std::size_t>::max();
+};
+
 /// Scans in one Database (same thread rules as Database). Methods throw Error
 /// (SQLite) and std::invalid_argument for misuse (wrong sizes, a chunk out of
 /// order).
@@ -219,11 +227,12 @@ class ScanRepository {
   std::optional<StoredAscan> Nearest(std::string_view job_id, double u_mm,
                                      double v_mm);
   /// Calls `visit` for every stored chunk of `range` in record order (one
-  /// chunk in memory at a time). Returns the records visited.
+  /// chunk in memory at a time), its samples decoded in `window` (a window
+  /// past a record's end is cut to it). Returns the records visited.
   std::int64_t ForEachChunk(
       std::string_view job_id,
       const std::function<void(const ScanChunkView&)>& visit,
-      ScanChunkRange range = {});
+      ScanChunkRange range = {}, SampleWindow window = {});
   /// ForEachChunk without the samples: each chunk's records alone, its
   /// `samples` empty. Reads and decodes the records' bytes only (about a
   /// sixth of a bit-packed chunk, a tenth of a raw one).
@@ -242,7 +251,7 @@ class ScanRepository {
   std::int64_t VisitChunks(
       std::string_view job_id,
       const std::function<void(const ScanChunkView&)>& visit,
-      ScanChunkRange range, bool with_samples);
+      ScanChunkRange range, bool with_samples, SampleWindow window = {});
   Database& db_;
   Clock clock_;
   std::unique_ptr<Codec> codec_;

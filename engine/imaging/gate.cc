@@ -44,6 +44,32 @@ Gate CenteredGate(double expected_arrival_us, double pulse_length_us,
   return gate;
 }
 
+namespace {
+
+// Samples whose times lie in [start, start + length]: [*first, *last], false
+// when there are none.
+bool GateRange(const Gate& gate, double start_us, double fs,
+               std::size_t samples, long long* first, long long* last) {
+  const long long n = static_cast<long long>(samples);
+  *first = std::max<long long>(0, static_cast<long long>(std::ceil(
+                                      (gate.start_us - start_us) * fs - 1e-9)));
+  *last = std::min<long long>(
+      n - 1, static_cast<long long>(std::floor(
+                 (gate.start_us + gate.length_us - start_us) * fs + 1e-9)));
+  return *first <= *last;
+}
+
+}  // namespace
+
+GateSamples GateSamplesOf(const Gate& gate, double start_us,
+                          double sample_rate_mhz, std::size_t samples) {
+  long long first = 0, last = 0;
+  if (!GateRange(gate, start_us, sample_rate_mhz, samples, &first, &last))
+    return {};
+  return {static_cast<std::size_t>(first),
+          static_cast<std::size_t>(last - first + 1)};
+}
+
 GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
                      double reference_counts) {
   ValidateGate(gate);
@@ -61,16 +87,9 @@ GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
   out.amplitude_db = std::nan("");
   out.tof_us = std::nan("");
   const double fs = ascan.sample_rate_mhz;
-  const long long n = static_cast<long long>(ascan.samples.size());
-  // Samples whose times lie in [start, start + length].
-  const long long first = std::max<long long>(
-      0, static_cast<long long>(
-             std::ceil((gate.start_us - ascan.start_us) * fs - 1e-9)));
-  const long long last = std::min<long long>(
-      n - 1,
-      static_cast<long long>(std::floor(
-          (gate.start_us + gate.length_us - ascan.start_us) * fs + 1e-9)));
-  if (first > last) return out;
+  long long first = 0, last = 0;
+  if (!GateRange(gate, ascan.start_us, fs, ascan.samples.size(), &first, &last))
+    return out;
   out.in_record = true;
 
   const int fsc = ascan.full_scale_counts;

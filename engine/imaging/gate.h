@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 
@@ -72,5 +73,15 @@ struct GateResult {
 /// 1..32767, plus ValidateGate's. Allocates nothing.
 GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
                      double reference_counts);
+
+/// The samples ApplyGate reads of a record of `samples` samples starting at
+/// `start_us` at `sample_rate_mhz`: [first, first + count), count 0 when the
+/// gate misses the record. Never throws.
+struct GateSamples {
+  std::size_t first = 0;
+  std::size_t count = 0;
+};
+GateSamples GateSamplesOf(const Gate& gate, double start_us,
+                          double sample_rate_mhz, std::size_t samples);
 
 }  // namespace utcell::imaging

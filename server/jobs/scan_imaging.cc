@@ -231,6 +231,10 @@ std::int64_t GateInto(ScanBlocks& blocks, const std::string& job_id,
   std::vector<std::vector<std::array<double, 4>>> gated(
       blocks.workers());  // u, v, dB, tof
   std::int64_t count = 0;
+  // The samples the gate reads, decoded alone (the records share their
+  // start and length).
+  const imaging::GateSamples window =
+      imaging::GateSamplesOf(gate, scan.start_us, scan.rate_mhz, n);
   blocks.Pass(
       [&](std::size_t w, storage::ScanRepository& scans,
           const storage::ScanChunkRange& range) {
@@ -249,7 +253,7 @@ std::int64_t GateInto(ScanBlocks& blocks, const std::string& job_id,
                 gated[w].push_back({r.u_mm, r.v_mm, g.amplitude_db, g.tof_us});
               }
             },
-            range);
+            range, {.first = window.first, .count = window.count});
       },
       [&](std::size_t w) {
         for (const auto& [u, v, db, us] : gated[w]) {

@@ -128,6 +128,56 @@ TEST(Bitpack, NoiseOfOneCountPacksLikeTheStoredScans) {
   EXPECT_LT(ratio, 5.0);
 }
 
+// In a window of every record, the values BitpackDecode gives, and the
+// values outside it untouched: records of any length against the blocks of
+// 32 (a window in one block, across blocks and across records' seams, at a
+// record's start and end, empty, whole), and the same errors for damaged
+// input.
+TEST(Bitpack, AWindowOfEveryRecordDecodesAsTheWhole) {
+  std::mt19937 rng(30);
+  for (const std::size_t period : {1u, 7u, 31u, 32u, 33u, 100u, 1000u}) {
+    for (const std::size_t records : {1u, 2u, 5u, 64u}) {
+      std::vector<std::int16_t> x(period * records);
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        const int spread = (i / 32) % 3 == 0 ? 3 : 2000;
+        x[i] = static_cast<std::int16_t>(
+            static_cast<int>(rng() % (2 * spread + 1)) - spread);
+      }
+      const auto enc = Encode(x);
+      const auto whole = Decode(enc, x.size());
+      for (int trial = 0; trial < 40; ++trial) {
+        const std::size_t first = rng() % (period + 1);
+        const std::size_t count = trial == 0   ? 0
+                                  : trial == 1 ? period - first
+                                               : rng() % (period - first + 1);
+        std::vector<std::int16_t> out(x.size(), std::int16_t{-7777});
+        BitpackDecodeWindow(enc, out, period, first, count);
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          const std::size_t r = i % period;
+          const bool in = r >= first && r < first + count;
+          ASSERT_EQ(out[i], in ? whole[i] : std::int16_t{-7777})
+              << period << " " << first << "+" << count << " at " << i;
+        }
+      }
+      std::vector<std::int16_t> out(x.size());
+      for (std::size_t len = 0; len < enc.size(); len += 1 + len / 4) {
+        const std::vector<std::byte> cut(enc.begin(), enc.begin() + len);
+        EXPECT_THROW(BitpackDecodeWindow(cut, out, period, 0, 1),
+                     std::runtime_error);
+      }
+      auto longer = enc;
+      longer.push_back(std::byte{0});
+      EXPECT_THROW(BitpackDecodeWindow(longer, out, period, 0, 0),
+                   std::runtime_error);
+    }
+  }
+  std::vector<std::int16_t> out(10);
+  const auto enc = Encode(std::vector<std::int16_t>(10, 1));
+  EXPECT_THROW(BitpackDecodeWindow(enc, out, 0, 0, 0), std::invalid_argument);
+  EXPECT_THROW(BitpackDecodeWindow(enc, out, 5, 3, 3), std::invalid_argument);
+  EXPECT_NO_THROW(BitpackDecodeWindow(enc, out, 5, 5, 0));
+}
+
 TEST(Bitpack, MalformedInputThrowsAndNeverOverreads) {
   std::vector<std::int16_t> x(100);
   for (std::size_t i = 0; i < x.size(); ++i)

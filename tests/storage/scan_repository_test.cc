@@ -379,6 +379,36 @@ TEST_P(ScanRepositoryTest, ForEachChunkVisitsEveryRecordOnceInOrder) {
   EXPECT_EQ(next, 777);
 }
 
+// A window of samples: every record's samples in it are those stored, in
+// every codec (the others are only decoded when the codec cannot skip
+// them); a window past the record's end is cut to it.
+TEST_P(ScanRepositoryTest, ForEachChunkInAWindowGivesTheSamplesThere) {
+  Fill(777, 30, 64);
+  for (const SampleWindow window :
+       {SampleWindow{0, 1}, SampleWindow{13, 20}, SampleWindow{31, 2},
+        SampleWindow{40, 100}, SampleWindow{49, 1}, SampleWindow{50, 5},
+        SampleWindow{}}) {
+    std::int64_t next = 0;
+    scans_.ForEachChunk(
+        job_.id,
+        [&](const ScanChunkView& chunk) {
+          ASSERT_EQ(chunk.samples.size(), chunk.records.size() * kSamples);
+          for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+            const std::int64_t index = next + static_cast<std::int64_t>(i);
+            for (int j = static_cast<int>(window.first);
+                 j < kSamples &&
+                 static_cast<std::size_t>(j) - window.first < window.count;
+                 ++j)
+              ASSERT_EQ(chunk.samples[i * kSamples + j], SampleValue(index, j))
+                  << "record " << index << " sample " << j;
+          }
+          next += static_cast<std::int64_t>(chunk.records.size());
+        },
+        {}, window);
+    EXPECT_EQ(next, 777);
+  }
+}
+
 // The records alone, without reading the samples: the same records in the
 // same chunks, and a chunk whose samples are damaged still reads.
 TEST_P(ScanRepositoryTest, ForEachChunkRecordsReadsTheRecordsWithoutSamples) {

@@ -96,8 +96,9 @@ TEST(GateTest, ThresholdSaturationAndRecordOverlap) {
   const GateResult miss = ApplyGate({0.5, 0.3, 5.0}, view, 2047.0);
   EXPECT_NEAR(miss.peak_counts, 3.0, 1e-12);
   EXPECT_FALSE(miss.crossed);
-  // Past the record: nothing measured, never crossed.
+  // Past the record: nothing measured, never crossed, no sample read.
   const GateResult out = ApplyGate({2.0, 1.0, 0.0}, view, 2047.0);
+  EXPECT_EQ(GateSamplesOf({2.0, 1.0, 0.0}, 0.0, 100.0, s.size()).count, 0u);
   EXPECT_FALSE(out.in_record);
   EXPECT_FALSE(out.crossed);
   EXPECT_TRUE(std::isnan(out.tof_us));
@@ -150,6 +151,10 @@ TEST(GateTest, PeakIsTheFirstLargestMagnitudeAsAScanFindsIt) {
     }
     ASSERT_EQ(g.peak_index, peak) << trial;
     ASSERT_EQ(g.saturated, saturated) << trial;
+    // The samples it reads.
+    const GateSamples read = GateSamplesOf(gate, 0.0, rate, s.size());
+    ASSERT_EQ(read.first, static_cast<std::size_t>(first)) << trial;
+    ASSERT_EQ(read.count, static_cast<std::size_t>(last - first + 1)) << trial;
   }
 }
 
