@@ -204,9 +204,27 @@ void BitpackDecodeWindow(std::span<const std::byte> in,
     const std::size_t m = std::min(kBitpackBlock, n - i);
     if (!in_window(at, m)) {
       p += bytes;
+    } else if (m == kBitpackBlock && at >= first &&
+               at + kBitpackBlock <= first + count) {
+      // A whole block in the window: straight into `out`.
+      p = kUnpack[static_cast<std::size_t>(b)](p, out.data() + i);
+    } else if (period >= kBitpackBlock) {
+      // The block's values in a window, and those alone: of the record it
+      // starts in (positions at …), then of the next (0 …).
+      p = kUnpack[static_cast<std::size_t>(b)](p, block);
+      const std::size_t here = std::min(m, period - at);
+      const auto copy = [&](std::size_t k0, std::size_t k1, std::size_t r0) {
+        // Values k0 … k1 − 1 of the block, at positions r0 … in a record.
+        const std::size_t lo =
+            std::max(k0, first > r0 ? k0 + (first - r0) : k0);
+        const std::size_t hi =
+            std::min(k1, first + count > r0 ? k0 + (first + count - r0) : k0);
+        if (lo < hi) std::copy(block + lo, block + hi, out.data() + i + lo);
+      };
+      copy(0, here, at);
+      if (here < m) copy(here, m, 0);
     } else {
       p = kUnpack[static_cast<std::size_t>(b)](p, block);
-      // The block's values in a window, and those alone.
       std::size_t r = at;
       for (std::size_t k = 0; k < m; ++k) {
         if (r >= first && r - first < count) out[i + k] = block[k];

@@ -171,6 +171,29 @@ void BM_BitpackDecode(benchmark::State& state) {
 }
 BENCHMARK(BM_BitpackDecode)->Unit(benchmark::kMicrosecond);
 
+// The imaging's gate pass: the 115 samples of the tube's gate (2.3 µs at
+// 50 MHz) around the pulse of each 1000-sample record decoded alone.
+void BM_BitpackDecodeGateWindow(benchmark::State& state) {
+  const std::vector<std::int16_t> x = AscanChunk();
+  std::vector<std::byte> in(BitpackBound(x.size()));
+  in.resize(BitpackEncode(x, in));
+  std::vector<std::int16_t> out(x.size());
+  constexpr std::size_t kFirst = 443, kCount = 115;
+  for (auto _ : state) {
+    BitpackDecodeWindow(in, out, 1000, kFirst, kCount);
+    benchmark::DoNotOptimize(out.data());
+  }
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (i % 1000 >= kFirst && i % 1000 < kFirst + kCount && out[i] != x[i]) {
+      state.SkipWithError("the window's samples differ");
+      break;
+    }
+  }
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(x.size()));
+}
+BENCHMARK(BM_BitpackDecodeGateWindow)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace utcell::storage
 
