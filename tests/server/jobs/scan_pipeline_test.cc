@@ -218,8 +218,10 @@ TEST_F(ScanPipelineTest, StoresEveryRecordWithItsSettingsAndStatistics) {
 }
 
 // The imaging stage reads a database file in a range of records per core,
-// each on its own connection, and an in-memory database on the job's
-// connection alone: the same C-scans either way.
+// each on its own connection, and encodes the texts on one core while the
+// picture and the mesh are on the other; an in-memory database on the job's
+// connection and thread alone: the same C-scans and files either way (the
+// picture names its job, whose id differs between the two databases).
 TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
   const auto request = Request();
   const auto run = [&](storage::Database& db) {
@@ -236,7 +238,8 @@ TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
     storage::ArtifactRepository artifacts(db);
     std::map<std::string, std::string> out;
     for (const char* name :
-         {"cscan.json", "cscan_tof.json", "cscan.csv", "indications.json"}) {
+         {"cscan.json", "cscan_tof.json", "cscan.csv", "indications.json",
+          "cscan3d.ply", "cscan3d.glb"}) {
       const auto a = artifacts.Get(job.id, name);
       EXPECT_TRUE(a) << name;
       if (a) out[name] = a->etag;
@@ -259,7 +262,7 @@ TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
   storage::Database memory = storage::OpenAndMigrate(":memory:");
   const auto from_file = run(file);
   const auto from_memory = run(memory);
-  ASSERT_EQ(from_file.size(), 5u);
+  ASSERT_EQ(from_file.size(), 7u);
   EXPECT_EQ(from_file, from_memory);
   EXPECT_NE(from_file.at("imaging.json").find("\"gated\":205"),
             std::string::npos);
