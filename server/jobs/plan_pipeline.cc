@@ -331,9 +331,9 @@ struct SecondPass {
 /// pair and solve both arms, check (the cell's checks, and the controllers'
 /// into plan.motion_error), and encode into trajectory.bin's sections.
 /// Reports progress (with `report_progress`) and looks at stop requests
-/// after each block. With two cores (`overlap`) the post-processing and
-/// pairing of a block run on a thread of their own while the checks and
-/// encoding of the block before run on this one: each of the two sees the
+/// after each block. With two cores (`overlap`) the post-processing,
+/// pairing and encoding of a block run on a thread of their own while the
+/// checks of the block before run on this one: each of the two sees the
 /// blocks in order as in one thread, so the results are the same bit for
 /// bit.
 SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
@@ -358,9 +358,18 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   const auto solve = [&](std::vector<cell::PairedPoint>& block) {
     pass.pair.Time([&] { pairing.Solve(block); });
   };
-  // Checks and encodes a solved block (in order: the checks' accumulators
-  // and the controllers' state continue from block to block).
-  const auto check_and_encode = [&](std::vector<cell::PairedPoint>& block) {
+  // Encodes a solved block into trajectory.bin's sections (in order: the
+  // first is point `first`).
+  const auto encode = [&](const std::vector<cell::PairedPoint>& block,
+                          std::size_t first) {
+    pass.encode.Time(
+        [&] { encoder.WriteBlock(pairing.header(), first, block, sink); });
+  };
+  // Checks a solved block, and encodes it unless it was (in order: the
+  // checks' accumulators and the controllers' state continue from block to
+  // block).
+  const auto check_and_encode = [&](std::vector<cell::PairedPoint>& block,
+                                    bool encoded) {
     pass.check.Time([&] {
       if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
       checker->Check(block);
@@ -376,8 +385,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
         }
       }
     });
-    pass.encode.Time(
-        [&] { encoder.WriteBlock(pairing.header(), done, block, sink); });
+    if (!encoded) encode(block, done);
     done += block.size();
     block.clear();
     if (report_progress)
@@ -388,7 +396,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   // the cell's set-up would otherwise compute from the stored points), fed
   // the points as the cell will read them back (acquiring where they
   // trigger), on the thread that solves them: it has time to spare while
-  // the checks run.
+  // the checks run. That thread encodes them too.
   std::shared_ptr<hw::MasterPathRatio> master_path;
   std::size_t followed = 0;
   const auto follow_master = [&](const std::vector<cell::PairedPoint>& block) {
@@ -423,9 +431,12 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                      [&](BlockPipe& pipe) {
                        std::size_t slot = pipe.Acquire();
                        std::vector<cell::PairedPoint>* block = &blocks[slot];
+                       std::size_t solved = 0;
                        post_process(&block, [&] {
                          solve(*block);
                          follow_master(*block);
+                         encode(*block, solved);
+                         solved += block->size();
                          pipe.Publish(slot);
                          pass.wait.Time([&] { slot = pipe.Acquire(); });
                          block = &blocks[slot];
@@ -435,7 +446,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                      [&](BlockPipe& pipe) {
                        std::size_t slot = 0;
                        while (pipe.Next(&slot)) {
-                         check_and_encode(blocks[slot]);
+                         check_and_encode(blocks[slot], /*encoded=*/true);
                          pipe.Release(slot);
                        }
                      });
@@ -445,7 +456,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
     block->clear();
     post_process(&block, [&] {
       solve(*block);
-      check_and_encode(*block);
+      check_and_encode(*block, /*encoded=*/false);
     });
   }
   pass.checks = checker->Finish();
@@ -521,11 +532,12 @@ void StorePlan(JobContext& context, SpillFile& spill,
   timing["cell_checks"] = pass.check.seconds();
   timing["encode"] = pass.encode.seconds();
   // With the steps overlapped on two cores (pass.wait > 0), the rest of
-  // the post-processing's thread: its time less the pairing and its waits.
+  // the post-processing's thread: its time less the pairing, the encoding
+  // and its waits.
   timing["postprocess_again"] =
       pass.wait.seconds() > 0
           ? timing["second_pass"].get<double>() - pass.pair.seconds() -
-                pass.wait.seconds()
+                pass.encode.seconds() - pass.wait.seconds()
           : timing["second_pass"].get<double>() - pass.pair.seconds() -
                 pass.check.seconds() - pass.encode.seconds();
   report["timing_s"] = timing;

@@ -90,8 +90,8 @@ struct ScanPlan {
 /// trajectory.bin does not checkpoint the WAL: the caller has it done on
 /// another thread (a scan job, while it sets up the cell;
 /// storage::CheckpointOnThread). With `overlap` and two cores the second
-/// pass's post-processing and pairing of a block run beside the checks and
-/// encoding of the block before (the same results; `false`: one after the
+/// pass's post-processing, pairing and encoding of a block run beside the
+/// checks of the block before (the same results; `false`: one after the
 /// other, as on one core).
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint = false,
