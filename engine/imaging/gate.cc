@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <sstream>
 #include <string>
@@ -42,6 +44,32 @@ Gate CenteredGate(double expected_arrival_us, double pulse_length_us,
   return gate;
 }
 
+namespace {
+
+// Samples whose times lie in [start, start + length]: [*first, *last], false
+// when there are none.
+bool GateRange(const Gate& gate, double start_us, double fs,
+               std::size_t samples, long long* first, long long* last) {
+  const long long n = static_cast<long long>(samples);
+  *first = std::max<long long>(0, static_cast<long long>(std::ceil(
+                                      (gate.start_us - start_us) * fs - 1e-9)));
+  *last = std::min<long long>(
+      n - 1, static_cast<long long>(std::floor(
+                 (gate.start_us + gate.length_us - start_us) * fs + 1e-9)));
+  return *first <= *last;
+}
+
+}  // namespace
+
+GateSamples GateSamplesOf(const Gate& gate, double start_us,
+                          double sample_rate_mhz, std::size_t samples) {
+  long long first = 0, last = 0;
+  if (!GateRange(gate, start_us, sample_rate_mhz, samples, &first, &last))
+    return {};
+  return {static_cast<std::size_t>(first),
+          static_cast<std::size_t>(last - first + 1)};
+}
+
 GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
                      double reference_counts) {
   ValidateGate(gate);
@@ -59,30 +87,29 @@ GateResult ApplyGate(const Gate& gate, const AscanView& ascan,
   out.amplitude_db = std::nan("");
   out.tof_us = std::nan("");
   const double fs = ascan.sample_rate_mhz;
-  const long long n = static_cast<long long>(ascan.samples.size());
-  // Samples whose times lie in [start, start + length].
-  const long long first = std::max<long long>(
-      0, static_cast<long long>(
-             std::ceil((gate.start_us - ascan.start_us) * fs - 1e-9)));
-  const long long last = std::min<long long>(
-      n - 1,
-      static_cast<long long>(std::floor(
-          (gate.start_us + gate.length_us - ascan.start_us) * fs + 1e-9)));
-  if (first > last) return out;
+  long long first = 0, last = 0;
+  if (!GateRange(gate, ascan.start_us, fs, ascan.samples.size(), &first, &last))
+    return out;
   out.in_record = true;
 
   const int fsc = ascan.full_scale_counts;
-  long long peak = first;
-  int peak_abs = -1;
-  for (long long j = first; j <= last; ++j) {
-    const int s = ascan.samples[j];
-    const int a = std::abs(s);
-    if (s >= fsc || s <= -fsc - 1) out.saturated = true;
-    if (a > peak_abs) {
-      peak_abs = a;
-      peak = j;
-    }
+  // The first sample of the largest magnitude, in two passes without
+  // branches on the data (they vectorise): the extremes, then where the
+  // magnitude is first reached. The same sample as a scan keeping the first
+  // strictly larger one.
+  const std::int16_t* window = ascan.samples.data() + first;
+  const std::size_t count = static_cast<std::size_t>(last - first + 1);
+  int lowest = window[0], highest = window[0], peak_abs = 0;
+  for (std::size_t j = 0; j < count; ++j) {
+    const int v = window[j];
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
+    peak_abs = std::max(peak_abs, std::abs(v));
   }
+  out.saturated = highest >= fsc || lowest <= -fsc - 1;
+  std::size_t at = 0;
+  while (std::abs(static_cast<int>(window[at])) != peak_abs) ++at;
+  const long long peak = first + static_cast<long long>(at);
   double offset = 0.0;  // of the vertex from the peak sample, in samples
   double value = peak_abs;
   const bool saturated_peak = peak_abs >= fsc;

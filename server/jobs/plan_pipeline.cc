@@ -321,23 +321,28 @@ class TrajectorySpill {
 };
 
 /// What the second pass found, and the time of its steps summed over its
-/// blocks.
+/// blocks (`wait`: the post-processing's waits for a free block while the
+/// checks and encoding of earlier blocks ran on the other core).
 struct SecondPass {
   cell::FeasibilityReport checks;
-  StepClock pair, check, encode;
+  StepClock pair, check, encode, wait;
 };
 
 /// The second pass, a block of `block_points` at a time: post-process again,
 /// pair and solve both arms, check (the cell's checks, and the controllers'
 /// into plan.motion_error), and encode into trajectory.bin's sections.
 /// Reports progress (with `report_progress`) and looks at stop requests
-/// after each block.
+/// after each block. With two cores (`overlap`) the post-processing,
+/// pairing and encoding of a block run on a thread of their own while the
+/// checks of the block before run on this one: each of the two sees the
+/// blocks in order as in one thread, so the results are the same bit for
+/// bit.
 SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                               cell::PathPairing& pairing, ScanPlan& plan,
                               storage::ScanTrajectoryEncoder& encoder,
                               const storage::ScanTrajectoryEncoder::Sink& sink,
                               bool report_progress, std::size_t block_points,
-                              const ProgramMotion* motion) {
+                              bool overlap, const ProgramMotion* motion) {
   const std::size_t n = points.size();
   const cell::CheckOptions check_options{
       .speed_mm_per_s = plan.spec.scan.speed_mm_per_s,
@@ -346,16 +351,31 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   SecondPass pass;
   std::optional<cell::TrajectoryChecker> checker;
   cell::ObstacleChecker obstacles(plan.cell, check_options.min_clearance_mm);
-  std::vector<cell::PairedPoint> block;
   block_points = std::max<std::size_t>(block_points, 1);
-  block.reserve(std::min(block_points, n));
   std::size_t done = 0;
   double theta0 = 0;
-  const auto flush = [&] {
+  // Pairs and solves a block whose first point is `first` (in order: the
+  // arms' configurations continue from block to block); with uploaded
+  // programs, their joints replace the IK's.
+  const auto solve = [&](std::vector<cell::PairedPoint>& block,
+                         std::size_t first) {
     pass.pair.Time([&] {
       pairing.Solve(block);
-      if (motion) motion->Apply(block, done);
+      if (motion) motion->Apply(block, first);
     });
+  };
+  // Encodes a solved block into trajectory.bin's sections (in order: the
+  // first is point `first`).
+  const auto encode = [&](const std::vector<cell::PairedPoint>& block,
+                          std::size_t first) {
+    pass.encode.Time(
+        [&] { encoder.WriteBlock(pairing.header(), first, block, sink); });
+  };
+  // Checks a solved block, and encodes it unless it was (in order: the
+  // checks' accumulators and the controllers' state continue from block to
+  // block).
+  const auto check_and_encode = [&](std::vector<cell::PairedPoint>& block,
+                                    bool encoded) {
     pass.check.Time([&] {
       if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
       checker->Check(block);
@@ -371,20 +391,80 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
         }
       }
     });
-    pass.encode.Time(
-        [&] { encoder.WriteBlock(pairing.header(), done, block, sink); });
+    if (!encoded) encode(block, done);
     done += block.size();
     block.clear();
     if (report_progress)
       context.Progress(static_cast<int64_t>(done), static_cast<int64_t>(n));
     if (context.ShouldStop()) throw Stopped();
   };
-  points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
-    block.emplace_back();
-    points.ToScanPoint(i, frame, &block.back().point);
-    if (block.size() == block_points) flush();
-  });
-  if (!block.empty()) flush();
+  // The master's path per surface path (hw::MasterPathPerSurfaceMm, which
+  // the cell's set-up would otherwise compute from the stored points), fed
+  // the points as the cell will read them back (acquiring where they
+  // trigger), on the thread that solves them: it has time to spare while
+  // the checks run. That thread encodes them too.
+  std::shared_ptr<hw::MasterPathRatio> master_path;
+  std::size_t followed = 0;
+  const auto follow_master = [&](const std::vector<cell::PairedPoint>& block) {
+    if (block.empty()) return;
+    if (!master_path)
+      master_path = std::make_shared<hw::MasterPathRatio>(
+          hw::CellMotion(plan.cell, block.front().positioner_rad,
+                         plan.spec.scan.speed_mm_per_s));
+    for (const cell::PairedPoint& pp : block) {
+      hw::PlannedPoint p =
+          hw::PlannedPointOf(plan.cell, pp.master.q, pp.slave.q, pp.point.line,
+                             pp.point.u_mm, pp.point.v_mm, pp.positioner_rad);
+      p.acquire = p.acquire && plan.triggers[followed++];
+      master_path->Next(p);
+    }
+  };
+  // Two blocks: one post-processed and solved while the other is checked.
+  std::vector<std::vector<cell::PairedPoint>> blocks(overlap ? 2 : 1);
+  const auto post_process = [&](std::vector<cell::PairedPoint>** block,
+                                const std::function<void()>& full) {
+    (*block)->reserve(std::min(block_points, n));
+    points.Postprocess([&](std::size_t i, const planning::PointFrame& frame) {
+      (*block)->emplace_back();
+      points.ToScanPoint(i, frame, &(*block)->back().point);
+      if ((*block)->size() == block_points) full();
+    });
+    if (!(*block)->empty()) full();
+  };
+  const bool piped =
+      overlap && RunPiped(
+                     CoresParallelism(), blocks.size(),
+                     [&](BlockPipe& pipe) {
+                       std::size_t slot = pipe.Acquire();
+                       std::vector<cell::PairedPoint>* block = &blocks[slot];
+                       std::size_t solved = 0;
+                       post_process(&block, [&] {
+                         solve(*block, solved);
+                         follow_master(*block);
+                         encode(*block, solved);
+                         solved += block->size();
+                         pipe.Publish(slot);
+                         pass.wait.Time([&] { slot = pipe.Acquire(); });
+                         block = &blocks[slot];
+                         block->reserve(std::min(block_points, n));
+                       });
+                     },
+                     [&](BlockPipe& pipe) {
+                       std::size_t slot = 0;
+                       while (pipe.Next(&slot)) {
+                         check_and_encode(blocks[slot], /*encoded=*/true);
+                         pipe.Release(slot);
+                       }
+                     });
+  if (piped && followed == n) plan.master_path = std::move(master_path);
+  if (!piped) {
+    std::vector<cell::PairedPoint>* block = &blocks.front();
+    block->clear();
+    post_process(&block, [&] {
+      solve(*block, done);
+      check_and_encode(*block, /*encoded=*/false);
+    });
+  }
   pass.checks = checker->Finish();
   for (cell::Violation& v : obstacles.Finish())
     pass.checks.violations.push_back(std::move(v));
@@ -457,9 +537,15 @@ void StorePlan(JobContext& context, SpillFile& spill,
   timing["pair_and_solve"] = pass.pair.seconds();
   timing["cell_checks"] = pass.check.seconds();
   timing["encode"] = pass.encode.seconds();
-  timing["postprocess_again"] = timing["second_pass"].get<double>() -
-                                pass.pair.seconds() - pass.check.seconds() -
-                                pass.encode.seconds();
+  // With the steps overlapped on two cores (pass.wait > 0), the rest of
+  // the post-processing's thread: its time less the pairing, the encoding
+  // and its waits.
+  timing["postprocess_again"] =
+      pass.wait.seconds() > 0
+          ? timing["second_pass"].get<double>() - pass.pair.seconds() -
+                pass.encode.seconds() - pass.wait.seconds()
+          : timing["second_pass"].get<double>() - pass.pair.seconds() -
+                pass.check.seconds() - pass.encode.seconds();
   report["timing_s"] = timing;
   artifacts.Put(context.job().id, "report.json", "application/json",
                 report.dump());
@@ -470,7 +556,7 @@ void StorePlan(JobContext& context, SpillFile& spill,
 
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint,
-                        std::size_t block_points,
+                        std::size_t block_points, bool overlap,
                         const std::string& motion_program_id) {
   StepTimer timer;
   ScanPlan plan;
@@ -528,7 +614,7 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   encoder.WriteFixed(spill.sink());
   const SecondPass pass = PairCheckAndEncode(
       context, points, pairing, plan, encoder, spill.sink(), report_progress,
-      block_points, motion ? &*motion : nullptr);
+      block_points, overlap, motion ? &*motion : nullptr);
   timer.Step("second_pass");
   nlohmann::json report = PlanReport(plan, summary, pass.checks);
   // Where the joints came from, when not from the raster's IK (a raster

@@ -21,6 +21,7 @@
 #include "engine/parts/part.h"
 #include "engine/planning/estimate.h"
 #include "engine/planning/raster.h"
+#include "hw/cell_plan.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/pipeline.h"
 #include "server/jobs/spill_file.h"
@@ -69,6 +70,10 @@ struct ScanPlan {
   /// to rethrow (null: the controllers can run them). A plan that fails a
   /// cell check never gets there.
   std::exception_ptr motion_error;
+  /// The master's path per mm of surface path over the plan's points
+  /// (hw::MasterPathPerSurfaceMm of the stored points, fed them as they were
+  /// planned) when the planning computed it (on two cores), else null.
+  std::shared_ptr<const hw::MasterPathRatio> master_path;
 };
 
 /// The planning and cell stages of a raster scan job: raster, post-processing,
@@ -84,13 +89,17 @@ struct ScanPlan {
 /// scan job counts records instead). With `defer_checkpoint` the commit of
 /// trajectory.bin does not checkpoint the WAL: the caller has it done on
 /// another thread (a scan job, while it sets up the cell;
-/// storage::CheckpointOnThread).
-/// With `motion_program_id` (a scan job's "motion" of type val3) the
-/// paired points take the joints of those uploaded programs once they are
-/// found to hold the raster's points (server/jobs/program_motion.h).
+/// storage::CheckpointOnThread). With `overlap` and two cores the second
+/// pass's post-processing, pairing and encoding of a block run beside the
+/// checks of the block before (the same results; `false`: one after the
+/// other, as on one core). With `motion_program_id` (a scan job's "motion"
+/// of type val3) the paired points take the joints of those uploaded
+/// programs once they are found to hold the raster's points
+/// (server/jobs/program_motion.h).
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint = false,
                         std::size_t block_points = kPlanBlockPoints,
+                        bool overlap = true,
                         const std::string& motion_program_id = {});
 
 /// A cell check's violation and a robot's statistics as report.json gives

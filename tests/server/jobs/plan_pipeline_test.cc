@@ -8,11 +8,13 @@
 #include <functional>
 #include <span>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
 #include "api/part_json.h"
 #include "engine/cell/checks.h"
+#include "hw/cell_plan.h"
 #include "storage/artifact_repository.h"
 #include "storage/ids.h"
 #include "storage/migrations.h"
@@ -166,14 +168,19 @@ std::string InsertTube(storage::Database& db) {
 // trajectory.bin are the codec's for that StoredTrajectory, and the report's
 // checks are CheckTrajectory's of it. On a box wall (fixed positioner) and
 // all round a tube (the positioner turns per point), in the planner's blocks
-// and in blocks of 7 points.
+// and in blocks of 7 and 1000 points, each with the second pass's steps one
+// after the other and overlapped on two threads.
 TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
   const std::string tube_id = InsertTube(db_);
   for (const nlohmann::json& request : {Request(10), TubeRequest(tube_id)}) {
     nlohmann::json first_report;
-    for (const std::size_t block : {kPlanBlockPoints, std::size_t{7}}) {
+    for (const auto& [block, overlap] :
+         {std::pair{kPlanBlockPoints, true}, std::pair{kPlanBlockPoints, false},
+          std::pair{std::size_t{7}, true}, std::pair{std::size_t{7}, false},
+          std::pair{std::size_t{1000}, true}}) {
       SCOPED_TRACE(::testing::Message()
-                   << request["scan"]["surface"] << ", blocks of " << block);
+                   << request["scan"]["surface"] << ", blocks of " << block
+                   << (overlap ? ", overlapped" : ", in turn"));
       std::vector<std::pair<int64_t, int64_t>> progress;
       JobContext context = Claim(
           request, [] { return false; },
@@ -183,7 +190,7 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       const storage::JobRecord& job = context.job();
       const ScanPlan plan = PlanRasterScan(
           context, testing::PlanSpecOf(context), /*report_progress=*/true,
-          /*defer_checkpoint=*/false, block);
+          /*defer_checkpoint=*/false, block, overlap);
       storage::ArtifactRepository artifacts(db_);
       auto blob = artifacts.Get(job.id, "trajectory.bin");
       ASSERT_TRUE(blob);
@@ -251,6 +258,20 @@ TEST_F(PlanPipelineTest, StoredTrajectoryAndReportAreThoseOfTheWholePath) {
       EXPECT_EQ(plan.mid_point.u_mm, mid.u_mm);
       EXPECT_EQ(plan.mid_point.v_mm, mid.v_mm);
       EXPECT_FALSE(plan.motion_error);
+      // Planned on two cores, the master's path per surface path is the one
+      // the cell's set-up would compute from the whole motion, bit for bit.
+      if (overlap && std::thread::hardware_concurrency() >= 2) {
+        ASSERT_TRUE(plan.master_path);
+        hw::PlannedMotion motion = hw::MotionFromCellPlan(
+            plan.cell, whole, plan.spec.scan.speed_mm_per_s);
+        for (std::size_t i = 0; i < motion.points.size(); ++i)
+          motion.points[i].acquire =
+              motion.points[i].acquire && plan.triggers[i];
+        EXPECT_EQ(plan.master_path->Ratio(),
+                  hw::MasterPathPerSurfaceMm(motion));
+      } else if (!overlap) {
+        EXPECT_FALSE(plan.master_path);
+      }
       // The plan's points are the job's progress, a block at a time (the
       // job context publishes at most every 100 ms, and the last).
       ASSERT_FALSE(progress.empty());
