@@ -200,7 +200,8 @@ cd AngleBeam::FacetFactor(double area_mm2, double cos_psi) const {
   return cd(0.0, std::abs(cos_psi) * area_mm2 / area_);
 }
 
-cd AngleBeam::InfiniteSdhEcho(double z_mm, double radius_mm) const {
+cd AngleBeam::InfiniteSdhEcho(double z_mm, double radius_mm,
+                              double x_mm) const {
   RequirePositive(radius_mm, "radius_mm");
   Require(z_mm > radius_mm, "z_mm", [&] {
     return ValueMessage("z_mm", z_mm, " mm must exceed the hole's radius");
@@ -210,7 +211,7 @@ cd AngleBeam::InfiniteSdhEcho(double z_mm, double radius_mm) const {
       -2.0 * (probe_.wedge.attenuation_np_per_mm * geometry_.wedge_path_mm +
               alpha2_ * surface));
   return round_trip_ * loss * CylinderFactor(radius_mm) *
-         SquaredLineIntegral(Plane(surface), 0.0);
+         SquaredLineIntegral(Plane(surface), x_mm);
 }
 
 }  // namespace utcell::ultrasound

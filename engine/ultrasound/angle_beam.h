@@ -157,8 +157,10 @@ class AngleBeam {
   /// incidence, at sound path z (to its centre) in the solid: complex
   /// amplitude relative to the unit reference (what a DAC point is), with
   /// transmission, attenuation in wedge and solid (to the hole's surface,
-  /// z − b) and the analytic line integral. No surface bounce.
-  std::complex<double> InfiniteSdhEcho(double z_mm, double radius_mm) const;
+  /// z − b) and the analytic line integral. No surface bounce. `x_mm`: the
+  /// hole's offset from the axis in the plane of incidence.
+  std::complex<double> InfiniteSdhEcho(double z_mm, double radius_mm,
+                                       double x_mm = 0.0) const;
 
  private:
   AngleBeamProbe probe_;
