@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -208,8 +209,17 @@ EchoModel::EchoModel(const Wall& wall, const AngleBeam& beam,
   const double z_max = (options.legs + 1) * per_leg + 20.0;
   const int n = static_cast<int>(std::ceil(z_max / plane_step_mm_)) + 2;
   planes_.reserve(n);
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < n; ++i) {
     planes_.push_back(beam_.Plane(i * plane_step_mm_));
+  }
+  // The grain's reference: a 2.4 mm SDH's echo along the path.
+  if (std::isfinite(options.grain_db)) {
+    grain_sdh_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      grain_sdh_[i] = std::abs(
+          beam_.InfiniteSdhEcho(std::max(1.3, i * plane_step_mm_), 1.2));
+    }
+  }
   loss_wedge_ = std::exp(-2.0 * beam_.probe().wedge.attenuation_np_per_mm *
                          beam_.geometry().wedge_path_mm);
 }
@@ -350,7 +360,10 @@ void EchoModel::AddGrain(const BeamPath& path,
           ultrasound::StandardNormalFromBits(static_cast<std::uint32_t>(key));
       const double g2 = ultrasound::StandardNormalFromBits(
           static_cast<std::uint32_t>(key >> 32));
-      const double sdh = std::abs(beam_.InfiniteSdhEcho(total, 1.2));
+      const std::size_t cell = std::min(
+          grain_sdh_.size() - 1,
+          static_cast<std::size_t>(std::lround(total / plane_step_mm_)));
+      const double sdh = grain_sdh_[cell];
       const cd amp = per_arrival * sdh * factor * cd(g1, g2) / std::sqrt(2.0);
       out->push_back({TimeOfPath(total), amp});
     }
@@ -385,6 +398,22 @@ double DacCurve::AmplitudeAt(double time_us) const {
   const double f = (time_us - a.time_us) / (b.time_us - a.time_us);
   return std::exp(std::log(a.amplitude) +
                   f * (std::log(b.amplitude) - std::log(a.amplitude)));
+}
+
+DacCurve::Reach DacCurve::Locate(double time_us) const {
+  if (points.empty()) return {};
+  // Knots: the exit point, then the holes in time order.
+  auto knot = [&](std::size_t i) -> std::array<double, 3> {
+    if (i == 0) return {zero_time_us, 0.0, 0.0};
+    const DacPoint& p = points[i - 1];
+    return {p.centre_time_us, p.reflection_horizontal_mm,
+            p.reflection_depth_mm};
+  };
+  std::size_t i = 0;
+  while (i + 1 < points.size() && time_us > knot(i + 1)[0]) ++i;
+  const std::array<double, 3> a = knot(i), b = knot(i + 1);
+  const double f = (time_us - a[0]) / (b[0] - a[0]);
+  return {a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2])};
 }
 
 double DacCurve::TcgGainDb(double time_us, double full_scale_fraction) const {
@@ -432,6 +461,7 @@ DacCurve CalibrateDac(const AngleBeam& beam, const CalibrationBlock& block,
         " dB would be needed to calibrate, outside -20..100 dB");
   });
   dac.reference_gain_db = s.gain_db;
+  dac.zero_time_us = 2.0 * beam.geometry().wedge_delay_us;
   const ultrasound::PulseSpec pulse{beam.probe().frequency_mhz,
                                     beam.probe().fractional_bandwidth};
   const ultrasound::AscanSynthesizer synth(s, pulse);
@@ -480,8 +510,9 @@ DacCurve CalibrateDac(const AngleBeam& beam, const CalibrationBlock& block,
     best.depth_mm = d;
     best.sound_path_mm = path;
     const double nominal = d * std::tan(theta);
-    for (double off = -8.0; off <= 8.0 + 1e-9; off += 0.2) {
-      const double y = nominal + off;
+    std::vector<double> ys, amps, times;
+    for (int step = -40; step <= 40; ++step) {
+      const double y = nominal + 0.2 * step;
       // The hole in the beam's coordinates from the exit point at y.
       const Eigen::Vector2d rel(y, d);  // (towards the hole, depth)
       const Eigen::Vector2d axis(std::sin(theta), std::cos(theta));
@@ -501,13 +532,22 @@ DacCurve CalibrateDac(const AngleBeam& beam, const CalibrationBlock& block,
       int begin = 0, end = 0;
       gate(z, &begin, &end);
       const EnvelopePeak peak = FindEnvelopePeak(samples, begin, end);
+      const double t = s.start_delay_us + peak.index / s.sample_rate_mhz;
+      ys.push_back(y);
+      amps.push_back(peak.value / scale);
+      times.push_back(t);
       if (peak.value / scale > best.amplitude) {
         best.amplitude = peak.value / scale;
-        best.time_us = s.start_delay_us + peak.index / s.sample_rate_mhz;
-        best.probe_offset_mm = y;
+        best.time_us = t;
+        best.peak_offset_mm = y;
         best.peak_counts = static_cast<int>(std::lround(peak.value));
       }
     }
+    const SixDbExtent extent = FindSixDbExtent(ys, amps);
+    best.centre_offset_mm = extent.mid();
+    best.centre_time_us = InterpolateAt(ys, times, extent.mid());
+    best.reflection_horizontal_mm = best.centre_offset_mm - r * std::sin(theta);
+    best.reflection_depth_mm = d - r * std::cos(theta);
     dac.points.push_back(best);
   }
   std::sort(dac.points.begin(), dac.points.end(),
@@ -515,6 +555,41 @@ DacCurve CalibrateDac(const AngleBeam& beam, const CalibrationBlock& block,
               return a.time_us < b.time_us;
             });
   return dac;
+}
+
+SixDbExtent FindSixDbExtent(std::span<const double> x,
+                            std::span<const double> a) {
+  SixDbExtent e;
+  const int n = static_cast<int>(a.size());
+  if (n == 0) return e;
+  for (int i = 1; i < n; ++i) {
+    if (a[i] > a[e.peak]) e.peak = i;
+  }
+  const double half = 0.5 * a[e.peak];
+  auto crossing = [&](int dir) {
+    int k = e.peak;
+    while (k + dir >= 0 && k + dir < n && a[k + dir] >= half) k += dir;
+    if (k + dir < 0 || k + dir >= n) return x[k];
+    const double f = (a[k] - half) / std::max(1e-300, a[k] - a[k + dir]);
+    return x[k] + f * (x[k + dir] - x[k]);
+  };
+  e.lo = crossing(-1);
+  e.hi = crossing(1);
+  return e;
+}
+
+double InterpolateAt(std::span<const double> x, std::span<const double> v,
+                     double at) {
+  const int n = static_cast<int>(x.size());
+  if (n == 0) return 0.0;
+  if (at <= x[0]) return v[0];
+  for (int i = 0; i + 1 < n; ++i) {
+    if (at <= x[i + 1]) {
+      const double f = (at - x[i]) / (x[i + 1] - x[i]);
+      return v[i] + f * (v[i + 1] - v[i]);
+    }
+  }
+  return v[n - 1];
 }
 
 EnvelopePeak FindEnvelopePeak(std::span<const std::int16_t> samples, int begin,

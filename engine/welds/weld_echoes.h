@@ -130,7 +130,8 @@ class EchoModel {
   EchoOptions options_;
   double plane_step_mm_ = 0.25;
   std::vector<ultrasound::AngleBeamPlane> planes_;
-  double loss_wedge_ = 1.0;  // exp(−2 α_w D_w)
+  std::vector<double> grain_sdh_;  // |2.4 mm SDH echo| at the planes' paths
+  double loss_wedge_ = 1.0;        // exp(−2 α_w D_w)
 };
 
 /// The probe pose's exit point, inward normal and across-weld direction.
@@ -153,10 +154,18 @@ struct CalibrationBlock {
 
 struct DacPoint {
   double depth_mm = 0.0;
-  double sound_path_mm = 0.0;    // to the hole's centre
-  double time_us = 0.0;          // of the peak, from the digitised A-scan
-  double probe_offset_mm = 0.0;  // exit point behind the hole that peaks it
-  double amplitude = 0.0;        // digitised peak, in reference units
+  double sound_path_mm = 0.0;   // to the hole's centre
+  double time_us = 0.0;         // of the peak, from the digitised A-scan
+  double peak_offset_mm = 0.0;  // exit point behind the hole that peaks it
+  double amplitude = 0.0;       // digitised peak, in reference units
+  /// The middle of the −6 dB echo dynamic (probe offsets where the hole's
+  /// echo is at least half its peak) and the echo's time there: what Locate
+  /// uses (a point reflector's echo dynamic is skewed by the beam's decay
+  /// with distance; its middle is not).
+  double centre_offset_mm = 0.0;
+  double centre_time_us = 0.0;
+  double reflection_horizontal_mm = 0.0;  // the echo's point from the exit
+  double reflection_depth_mm = 0.0;
   /// The model's peak over the same probe positions: the largest
   /// |AngleBeam::InfiniteSdhEcho| (the hole at path z, lateral x of the beam
   /// axis) and where it is.
@@ -171,6 +180,18 @@ struct DacPoint {
 struct DacCurve {
   std::vector<DacPoint> points;
   double reference_gain_db = 0.0;  // gain that puts the largest point at 80 %
+  double zero_time_us = 0.0;       // the wedge's round trip (sound path 0)
+  /// Where the beam actually is at time t: the horizontal distance from the
+  /// exit point and the (unfolded) depth, piecewise linear in t through the
+  /// exit point at zero_time_us and the holes' reflection points at their
+  /// peaks (the hole's surface facing the probe that peaked it: its centre
+  /// less the radius along the nominal refracted angle), the last piece
+  /// extended.
+  struct Reach {
+    double horizontal_mm = 0.0;
+    double depth_mm = 0.0;
+  };
+  Reach Locate(double time_us) const;
   /// The curve's amplitude at time t (µs).
   double AmplitudeAt(double time_us) const;
   /// TCG: the gain (dB) that brings the curve to 80 % of full scale at t.
@@ -187,6 +208,21 @@ struct DacCurve {
 DacCurve CalibrateDac(const ultrasound::AngleBeam& beam,
                       const CalibrationBlock& block,
                       const ultrasound::AscanSettings& settings);
+
+/// The −6 dB extent of an echo dynamic: amplitudes `a` at increasing
+/// positions `x`, the peak's index, and where a falls to half the peak on each
+/// side (linear interpolation; the end positions when it does not).
+struct SixDbExtent {
+  int peak = 0;
+  double lo = 0.0;
+  double hi = 0.0;
+  double mid() const { return 0.5 * (lo + hi); }
+};
+SixDbExtent FindSixDbExtent(std::span<const double> x,
+                            std::span<const double> a);
+/// Linear interpolation of v over increasing x at position `at` (clamped).
+double InterpolateAt(std::span<const double> x, std::span<const double> v,
+                     double at);
 
 /// The peak of the analytic envelope of samples [begin, end): a 63-tap
 /// Hamming-windowed Hilbert transformer gives the quadrature, the envelope's

@@ -127,9 +127,16 @@ TEST(WeldEchoesTest, DacIsMonotonicAndWithinOneDbOfTheModel) {
     // Peaked about where the model peaks (the beam's spread favours the
     // shorter paths: in front of depth · tan θ); the peak is flat within
     // 0.2 dB over ±1 mm at 40–50 mm, where the noise picks the position.
-    EXPECT_NEAR(p.probe_offset_mm, p.model_offset_mm, 1.01);
-    EXPECT_LT(p.probe_offset_mm,
+    EXPECT_NEAR(p.peak_offset_mm, p.model_offset_mm, 1.01);
+    EXPECT_LT(p.peak_offset_mm,
               p.depth_mm * std::tan(beam.geometry().refracted_rad) + 0.41);
+  }
+  // The echo dynamic's middle is nearer depth · tan θ than its peak: the
+  // beam's decay with distance skews it towards the shorter paths.
+  for (const DacPoint& p : dac.points) {
+    const double nominal = p.depth_mm * std::tan(beam.geometry().refracted_rad);
+    EXPECT_LE(std::abs(p.centre_offset_mm - nominal),
+              std::abs(p.peak_offset_mm - nominal) + 0.2);
   }
   // The gain puts the largest point at 80 % of 2047 counts (±1 dB).
   EXPECT_NEAR(20 * std::log10(dac.points[0].peak_counts / (0.8 * 2047)), 0.0,
