@@ -9,7 +9,8 @@ utcell_module(utcell_engine_planning DIR engine/planning
               DEPS utcell_engine_geometry utcell_engine_parts)
 utcell_module(utcell_engine_kinematics DIR engine/kinematics DEPS utcell_engine_geometry)
 utcell_module(utcell_engine_welds DIR engine/welds
-              DEPS utcell_engine_kinematics utcell_engine_geometry utcell_engine_ultrasound)
+              DEPS utcell_engine_kinematics utcell_engine_geometry utcell_engine_ultrasound
+                   utcell_engine_imaging)
 utcell_module(utcell_engine_cell DIR engine/cell
               DEPS utcell_engine_kinematics utcell_engine_planning utcell_engine_parts)
 utcell_module(utcell_engine_programs DIR engine/programs
