@@ -199,6 +199,15 @@ double WeldGeometry::ParameterAt(double s_mm) const {
   return u;
 }
 
+double WeldGeometry::ArcLengthAt(double u) const {
+  if (s_table_.empty()) {
+    return u * std::get<CircumferentialWeld>(part_.shape).radius_mm;
+  }
+  const int i = std::clamp(static_cast<int>(std::floor(u / du_table_)), 0,
+                           kTableSteps - 1);
+  return s_table_[i] + ArcLength(curve_, i * du_table_, u);
+}
+
 WeldFrame WeldGeometry::Frame(double s_mm, double y_mm) const {
   const double u = ParameterAt(s_mm);
   WeldFrame f;

@@ -162,6 +162,8 @@ class WeldGeometry {
 
   /// The weld parameter u of arc length s (s wraps around the closed weld).
   double ParameterAt(double s_mm) const;
+  /// The arc length s of weld parameter u ∈ [0, 2π] (the inverse).
+  double ArcLengthAt(double u) const;
   /// Frame at (s, y) on the outer surface.
   WeldFrame Frame(double s_mm, double y_mm) const;
   /// The 3-D point of weld coordinates (s, y, d).
