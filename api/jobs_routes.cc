@@ -267,16 +267,38 @@ RouteDoc SubmitJobDoc() {
                  {"0", "1", "true", "false"}}},
       .request = {{"application/json",
                    schema::Object(
-                       {{"mode", schema::Enum("What the job does (diagnostic "
-                                              "only with --diagnostics)",
-                                              {"through_transmission", "plan",
-                                               "diagnostic"})},
+                       {{"mode",
+                         schema::Enum("What the job does (diagnostic "
+                                      "only with --diagnostics)",
+                                      {"through_transmission", "plan",
+                                       "pulse_echo_weld", "diagnostic"})},
                         {"part_id", schema::String("The part to scan or plan")},
                         {"scan", schema::Ref("ScanSpec")},
                         {"cell", schema::Ref("CellSpec")},
                         {"ultrasound", schema::Ref("UltrasoundSpec")},
                         {"emulation", schema::Ref("EmulationSpec")},
-                        {"imaging", schema::Ref("ImagingSpec")}},
+                        {"imaging", schema::Ref("ImagingSpec")},
+                        {"weld",
+                         {{"type", "object"},
+                          {"additionalProperties", true},
+                          {"description",
+                           "pulse_echo_weld: the weld, as POST "
+                           "/api/v1/welds/plan takes it (with motion, "
+                           "reparametrization, manipulator, "
+                           "singularity_margin_mm)"}}},
+                        {"motion",
+                         {{"type", "object"},
+                          {"additionalProperties", true},
+                          {"description",
+                           "pulse_echo_weld: the meander, as POST "
+                           "/api/v1/welds/plan takes it"}}},
+                        {"inspection",
+                         {{"type", "object"},
+                          {"additionalProperties", true},
+                          {"description",
+                           "pulse_echo_weld: wall_mm, material, bead, "
+                           "defects, probe, ultrasound, recording_level_db, "
+                           "grain_db (docs/weld-inspection.md)"}}}},
                        {"mode"}, "A job request")}},
       .request_examples = {{"application/json", kJobExample}},
       .responses = {

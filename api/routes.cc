@@ -12,6 +12,7 @@
 #include "api/result_routes.h"
 #include "api/scan_routes.h"
 #include "api/web_routes.h"
+#include "api/weld_inspection.h"
 #include "api/weld_routes.h"
 
 namespace utcell::api {
@@ -30,6 +31,7 @@ std::unique_ptr<Router> BuildRouter(ApiContext& context) {
   RegisterGeometryRoutes(*router, context);
   RegisterProbeRoutes(*router, context);
   RegisterWeldRoutes(*router, context);
+  RegisterWeldInspectionRoutes(*router, context);
   RegisterWebRoutes(*router, context);
   return router;
 }

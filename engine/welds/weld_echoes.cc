@@ -517,6 +517,8 @@ DacCurve CalibrateDac(const AngleBeam& beam, const CalibrationBlock& block,
       const Eigen::Vector2d rel(y, d);  // (towards the hole, depth)
       const Eigen::Vector2d axis(std::sin(theta), std::cos(theta));
       const double z = rel.dot(axis);
+      // The hole behind the exit point or at it: not a position to peak on.
+      if (z < r + 1.0) continue;
       const double x = rel.x() * axis.y() - rel.y() * axis.x();
       const double modelled = std::abs(beam.InfiniteSdhEcho(z, r, x));
       if (modelled > best.model_amplitude) {

@@ -3,6 +3,7 @@
 #include "server/jobs/diagnostic_pipeline.h"
 #include "server/jobs/plan_pipeline.h"
 #include "server/jobs/scan_pipeline.h"
+#include "server/jobs/weld_inspection_pipeline.h"
 
 namespace utcell::jobs {
 
@@ -15,6 +16,8 @@ std::vector<JobMode> BuiltInJobModes(const JobModeOptions& options) {
                    std::make_unique<ScanPipeline>(ScanPipeline::Options{
                        .compression = options.compression,
                        .max_db_bytes = options.max_db_bytes})});
+  modes.push_back({"pulse_echo_weld", api::WeldInspectionJobMode(),
+                   std::make_unique<WeldInspectionPipeline>()});
   return modes;
 }
 

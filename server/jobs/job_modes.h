@@ -29,7 +29,8 @@ struct JobMode {
 };
 
 /// The modes of this server: "diagnostic" (the queue's self-test, accepted
-/// with --diagnostics only), "plan" and "through_transmission".
+/// with --diagnostics only), "plan", "through_transmission" and
+/// "pulse_echo_weld".
 std::vector<JobMode> BuiltInJobModes(const JobModeOptions& options);
 
 }  // namespace utcell::jobs
