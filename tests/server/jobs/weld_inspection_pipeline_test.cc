@@ -1,0 +1,115 @@
+#include "server/jobs/weld_inspection_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "api/validate.h"
+#include "storage/artifact_repository.h"
+#include "storage/job_repository.h"
+#include "storage/migrations.h"
+
+namespace utcell::jobs {
+namespace {
+
+nlohmann::json Request() {
+  return {{"mode", "pulse_echo_weld"},
+          {"weld",
+           {{"type", "pipe_circumferential_weld"},
+            {"radius_mm", 150},
+            {"z_mm", 0}}},
+          {"motion",
+           {{"type", "meander"},
+            {"sweep_spacing_mm", 4},
+            {"sweep_length_mm", 24},
+            {"sweep_offset_mm", 11},
+            {"resolution_mm", 1},
+            {"speed_mm_per_s", 50}}},
+          {"inspection",
+           {{"wall_mm", 12},
+            {"defects",
+             {{{"id", "fbh"},
+               {"type", "flat_bottom_hole"},
+               {"s_mm", 300},
+               {"y_mm", 2},
+               {"d_mm", 6},
+               {"diameter_mm", 2},
+               {"tilt_deg", 60}}}}}}};
+}
+
+class WeldInspectionPipelineTest : public ::testing::Test {
+ protected:
+  JobContext Claim(
+      const nlohmann::json& request,
+      std::function<bool()> stop = [] { return false; }) {
+    storage::JobRepository jobs(db_);
+    jobs.Insert({.mode = "pulse_echo_weld", .request_json = request.dump()});
+    return JobContext(*jobs.ClaimNext(), request, db_, std::move(stop),
+                      [](const storage::JobRecord&) {});
+  }
+  nlohmann::json Artifact(const std::string& id, const std::string& name) {
+    auto a = storage::ArtifactRepository(db_).Get(id, name);
+    if (!a) return nullptr;
+    return nlohmann::json::parse(std::string_view(
+        reinterpret_cast<const char*>(a->data.data()), a->data.size()));
+  }
+  storage::Database db_ = storage::OpenAndMigrate(":memory:");
+};
+
+TEST_F(WeldInspectionPipelineTest, AdmitsAndEstimates) {
+  api::ApiContext context;
+  const api::JobMode mode = api::WeldInspectionJobMode();
+  const nlohmann::json request = Request();
+  api::Validator v(request);
+  const api::JobAdmission a = mode.admit(v, request, context);
+  ASSERT_TRUE(v.ok()) << v.errors()[0].pointer;
+  // 2π · 150 / 4 = 235.6 → 236 sweeps of 25 points.
+  EXPECT_EQ(a.estimate["points"].get<int>() % 25, 0);
+  EXPECT_NEAR(a.estimate["points"].get<int>() / 25, 236, 1);
+  EXPECT_GT(a.estimate["memory"]["peak_bytes"].get<double>(), 0.0);
+  context.limits.max_job_memory_bytes = 1000;
+  api::Validator w(request);
+  mode.admit(w, request, context);
+  ASSERT_FALSE(w.ok());
+  EXPECT_EQ(w.errors()[0].pointer, "/motion");
+}
+
+TEST_F(WeldInspectionPipelineTest, StoresTheResults) {
+  JobContext context = Claim(Request());
+  WeldInspectionPipeline().Run(context);
+  const std::string& id = context.job().id;
+  for (const char* name : api::kWeldResults) {
+    EXPECT_TRUE(
+        storage::ArtifactRepository(db_).Stat(id, std::string("weld_") + name))
+        << name;
+  }
+  const nlohmann::json ind = Artifact(id, "weld_indications.json");
+  ASSERT_EQ(ind["indications"].size(), 1u) << ind.dump();
+  const auto& i = ind["indications"][0];
+  EXPECT_NEAR(i["s_mm"].get<double>(), 300.0, 2.0);  // sweeps 4 mm apart
+  EXPECT_NEAR(i["y_mm"].get<double>(), 2.0, 1.0);
+  EXPECT_NEAR(i["d_mm"].get<double>(), 6.0, 1.0);
+  const nlohmann::json recs = Artifact(id, "weld_records.json");
+  EXPECT_EQ(recs["records"].size() % 25, 0u);
+  EXPECT_EQ(recs["records"][0].size(), 8u);
+  const nlohmann::json dac = Artifact(id, "weld_dac.json");
+  EXPECT_EQ(dac["points"].size(), 5u);
+}
+
+TEST_F(WeldInspectionPipelineTest, StopsAndFailsInTheirStages) {
+  JobContext stopped = Claim(Request(), [] { return true; });
+  EXPECT_THROW(WeldInspectionPipeline().Run(stopped), Stopped);
+  nlohmann::json margin = Request();
+  margin["singularity_margin_mm"] = 100000;
+  JobContext failing = Claim(margin);
+  try {
+    WeldInspectionPipeline().Run(failing);
+    FAIL();
+  } catch (const StageError& e) {
+    EXPECT_EQ(e.stage(), "planning");
+  }
+}
+
+}  // namespace
+}  // namespace utcell::jobs
