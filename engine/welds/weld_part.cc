@@ -127,15 +127,17 @@ void ValidateWallMaterial(const WallMaterial& m, std::string_view prefix) {
 WeldGeometry::WeldGeometry(const WeldPart& part) : part_(part) {
   const bool circ = std::holds_alternative<CircumferentialWeld>(part.shape);
   const bool branch = std::holds_alternative<BranchWeld>(part.shape);
-  Require(circ || branch, "part.shape", [] {
+  const auto* longitudinal = std::get_if<LongitudinalWeld>(&part.shape);
+  Require(circ || branch || longitudinal, "part.shape", [] {
     return std::string(
-        "only circumferential and branch welds can be inspected (the "
-        "longitudinal and elbow welds are planned by welds/plan only)");
+        "only circumferential, longitudinal and branch welds can be inspected "
+        "(the elbow weld is planned by welds/plan only)");
   });
   ValidateWeld(part.shape);
   ValidateWallMaterial(part.material, "part.material");
   const double r = circ ? std::get<CircumferentialWeld>(part.shape).radius_mm
-                        : std::get<BranchWeld>(part.shape).r2_mm;
+                   : longitudinal ? longitudinal->radius_mm
+                                  : std::get<BranchWeld>(part.shape).r2_mm;
   RequireInRange(part.wall_mm, 1.0, 100.0, "part.wall_mm", "mm");
   Require(part.wall_mm <= 0.5 * r, "part.wall_mm", [&] {
     return ValueMessage(
@@ -155,7 +157,12 @@ WeldGeometry::WeldGeometry(const WeldPart& part) : part_(part) {
   RequireInRange(b.cap_width_mm, top, 200.0, "part.bead.cap_width_mm", "mm");
 
   curve_ = WeldCurve(part.shape);
-  if (circ) {
+  if (longitudinal) {
+    // u is mm along the weld, the sweeps' v mm of arc: no tables.
+    length_mm_ = longitudinal->length_mm;
+    wall_ = {Vector3d::Zero(), Vector3d::UnitZ(), longitudinal->radius_mm,
+             longitudinal->radius_mm - part.wall_mm};
+  } else if (circ) {
     const auto& w = std::get<CircumferentialWeld>(part.shape);
     length_mm_ = 2.0 * kPi * w.radius_mm;
     wall_ = {Vector3d::Zero(), Vector3d::UnitZ(), w.radius_mm,
@@ -177,6 +184,7 @@ WeldGeometry::WeldGeometry(const WeldPart& part) : part_(part) {
 }
 
 double WeldGeometry::ParameterAt(double s_mm) const {
+  if (std::holds_alternative<LongitudinalWeld>(part_.shape)) return s_mm;
   double s = std::fmod(s_mm, length_mm_);
   if (s < 0.0) s += length_mm_;
   if (s_table_.empty()) {
@@ -200,6 +208,7 @@ double WeldGeometry::ParameterAt(double s_mm) const {
 }
 
 double WeldGeometry::ArcLengthAt(double u) const {
+  if (std::holds_alternative<LongitudinalWeld>(part_.shape)) return u;
   if (s_table_.empty()) {
     return u * std::get<CircumferentialWeld>(part_.shape).radius_mm;
   }
@@ -221,9 +230,12 @@ WeldFrame WeldGeometry::Frame(double s_mm, double y_mm) const {
   }
   const Curve sweep = SweepCurve(part_.shape, u);
   const double v0 = SweepStart(part_.shape, u);
-  const double v = y_mm == 0.0 ? v0
-                               : AdvanceByArcLength(sweep, v0, y_mm, 1.0,
-                                                    Reparametrization::kExact);
+  const bool arc = std::holds_alternative<LongitudinalWeld>(part_.shape);
+  const double v =
+      arc ? v0 + y_mm  // v is already mm of arc
+      : y_mm == 0.0
+          ? v0
+          : AdvanceByArcLength(sweep, v0, y_mm, 1.0, Reparametrization::kExact);
   const CurvePoint c = sweep.eval(v);
   f.p = c.p;
   f.normal = c.normal.normalized();

@@ -9,8 +9,9 @@
 //      parameter's start (not the parameter itself);
 //   y  offset from the weld centre line, measured as arc length along the
 //      sweep curve of seed 001 at s (along +z_B for a circumferential weld,
-//      along the Eq. 27 ellipse on the main pipe for a branch weld); y > 0 is
-//      the side the sweeps run to (away from the branch pipe);
+//      around the pipe, counter-clockwise, for a longitudinal one, along the
+//      Eq. 27 ellipse on the main pipe for a branch weld); y > 0 is the side
+//      the sweeps run to (away from the branch pipe);
 //   d  depth below the outer surface along its inward normal (0 … wall).
 // The inner surface is the coaxial cylinder of radius r − wall, so a point at
 // depth d lies at distance r − d from the inspected pipe's axis exactly.
@@ -111,9 +112,10 @@ struct WeldDefect {
   DefectKind kind;
 };
 
-/// The inspected part: the weld line (circumferential or branch), the wall
-/// the probe rides on (the pipe of `radius_mm` for a circumferential weld, the
-/// main pipe of r2 for a branch weld) and its bead.
+/// The inspected part: the weld line (circumferential, longitudinal or
+/// branch), the wall the probe rides on (the pipe of `radius_mm` for a
+/// circumferential or longitudinal weld, the main pipe of r2 for a branch
+/// weld) and its bead.
 struct WeldPart {
   WeldShape shape;
   double wall_mm = 10.0;
@@ -148,19 +150,24 @@ struct WallCylinder {
 class WeldGeometry {
  public:
   /// Throws InvalidArgument naming the field ("part.wall_mm",
-  /// "part.bead.cap_width_mm", "part.shape", …) for an invalid part: only
-  /// circumferential and branch welds; wall 1–100 mm and below the radius;
+  /// "part.bead.cap_width_mm", "part.shape", …) for an invalid part: wall
+  /// 1–100 mm and at most half the radius;
   /// bead widths > 0 with the groove's top (root + 2·wall·tan bevel) within
-  /// the cap; bevel 0–60°. Defects are not checked here (ValidateDefects).
+  /// the cap; bevel 0–60°; circumferential, longitudinal and branch welds
+  /// (an elbow's torus is not a cylinder wall). Defects are not checked here
+  /// (ValidateDefects).
   explicit WeldGeometry(const WeldPart& part);
 
   const WeldPart& part() const { return part_; }
-  /// Length of the weld line on the outer surface (a full turn).
+  /// Length of the weld line on the outer surface (a full turn; a
+  /// longitudinal weld's length).
   double weld_length_mm() const { return length_mm_; }
-  bool closed() const { return true; }
+  bool closed() const {
+    return !std::holds_alternative<LongitudinalWeld>(part_.shape);
+  }
   WallCylinder wall() const { return wall_; }
 
-  /// The weld parameter u of arc length s (s wraps around the closed weld).
+  /// The weld parameter u of arc length s (s wraps around a closed weld).
   double ParameterAt(double s_mm) const;
   /// The arc length s of weld parameter u ∈ [0, 2π] (the inverse).
   double ArcLengthAt(double u) const;

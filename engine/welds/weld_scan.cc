@@ -89,12 +89,11 @@ WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
                                     FormatNumber(0.5 * part.bead.cap_width_mm) +
                                     " mm)");
           });
-  Require(
-      spec.side == 1 || std::holds_alternative<CircumferentialWeld>(part.shape),
-      "scan.side", [] {
-        return std::string(
-            "a branch weld is inspected from the main pipe (side +1)");
-      });
+  Require(spec.side == 1 || !std::holds_alternative<BranchWeld>(part.shape),
+          "scan.side", [] {
+            return std::string(
+                "a branch weld is inspected from the main pipe (side +1)");
+          });
   Require(!dac.points.empty(), "dac",
           [] { return std::string("the DAC has no points"); });
   const double wall = part.wall_mm;

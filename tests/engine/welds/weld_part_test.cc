@@ -120,6 +120,29 @@ TEST(WeldPartTest, BranchCoordinatesFollowTheWeldAndTheEllipses) {
   }
 }
 
+TEST(WeldPartTest, LongitudinalCoordinatesRunAroundThePipe) {
+  WeldPart part = Circumferential();
+  part.shape = LongitudinalWeld{.radius_mm = 150.0,
+                                .azimuth_rad = 0.3,
+                                .z_start_mm = -50.0,
+                                .length_mm = 400.0};
+  const WeldGeometry g(part);
+  EXPECT_EQ(g.weld_length_mm(), 400.0);
+  EXPECT_FALSE(g.closed());
+  for (double s : {0.0, 120.0, 399.0}) {
+    for (double y : {-25.0, 0.0, 18.0}) {
+      // (R − d)(cos, sin)(α + y / R), z = z_start + s.
+      const Eigen::Vector3d p = g.Point(s, y, 7.0);
+      const double a = 0.3 + y / 150.0;
+      EXPECT_NEAR((p - Eigen::Vector3d(143.0 * std::cos(a), 143.0 * std::sin(a),
+                                       -50.0 + s))
+                      .norm(),
+                  0.0, 1e-9);
+      EXPECT_NEAR(g.Frame(s, y).along.z(), 1.0, 1e-12);
+    }
+  }
+}
+
 TEST(WeldPartTest, GroovesAndZones) {
   const WeldGeometry g(Circumferential());
   // Root 2 mm, bevel 30°, wall 12: top half width 1 + 12 tan 30°.

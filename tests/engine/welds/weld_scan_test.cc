@@ -106,6 +106,35 @@ TEST(WeldScanTest, CircumferentialWeldThreeDefectsFoundAndNothingElse) {
                spec);
 }
 
+TEST(WeldScanTest, LongitudinalWeldThreeDefectsFoundAndNothingElse) {
+  // The beam runs around the pipe: the wall is curved along it.
+  WeldPart part;
+  part.shape = LongitudinalWeld{.radius_mm = 150.0,
+                                .azimuth_rad = 0.0,
+                                .z_start_mm = 0.0,
+                                .length_mm = 220.0};
+  part.wall_mm = 12.0;
+  part.material = *FindWallMaterial("steel");
+  part.defects = {
+      {"sdh", 60.0, -3.0, 8.0,
+       SideDrilledHole{.diameter_mm = 1.0, .length_mm = 10.0}},
+      {"lof", 110.0, 0.0, 9.0,
+       LackOfFusion{.side = -1, .height_mm = 2.0, .length_mm = 10.0}},
+      {"root", 160.0, -1.0, 0.0,
+       Notch{.root = true, .height_mm = 1.5, .length_mm = 10.0}}};
+  const WeldGeometry g(part);
+  WeldScanSpec spec;
+  spec.s_begin_mm = 30.0;
+  spec.s_end_mm = 190.0;
+  spec.y_near_mm = 11.0;
+  spec.y_far_mm = 40.0;
+  ScanAndCheck(part,
+               {{60.0, -3.0, 8.0},
+                {110.0, -g.FusionHalfWidth(9.0), 9.0},
+                {160.0, -1.0, 12.0}},
+               spec);
+}
+
 TEST(WeldScanTest, BranchWeldThreeDefectsFoundAndNothingElse) {
   // Seed 001's branch (R1 = 300, R2 = 350, z0k = −800), stainless, inspected
   // from the main pipe's 15 mm wall.
