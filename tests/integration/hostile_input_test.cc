@@ -816,6 +816,10 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
        "/api/v1/jobs/nope/joints.png", "", "", 404});
   add({"joints.png traversal", "GET /api/v1/jobs/{id}/joints.png", "GET",
        "/api/v1/jobs/..%2F" + job + "/joints.png", "", "", 404});
+  add({"weld result of unknown job", "GET /api/v1/jobs/{id}/weld/{result}",
+       "GET", "/api/v1/jobs/nope/weld/indications.json", "", "", 404});
+  add({"unknown weld result", "GET /api/v1/jobs/{id}/weld/{result}", "GET",
+       "/api/v1/jobs/" + job + "/weld/..%2Fcscan.png", "", "", 404});
   const std::string kVal3 = "GET /api/v1/jobs/{id}/programs/val3.zip";
   const std::string kJointsCsv = "GET /api/v1/jobs/{id}/programs/joints.csv";
   add({"val3.zip of unknown job", kVal3, "GET",
