@@ -826,6 +826,10 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
        "/id"});
   add({"export.nde bogus parameter", kNde, "GET", j + "/export.nde?bogus=1", "",
        "", 422, "/query/bogus"});
+  add({"weld result of unknown job", "GET /api/v1/jobs/{id}/weld/{result}",
+       "GET", "/api/v1/jobs/nope/weld/indications.json", "", "", 404});
+  add({"unknown weld result", "GET /api/v1/jobs/{id}/weld/{result}", "GET",
+       "/api/v1/jobs/" + job + "/weld/..%2Fcscan.png", "", "", 404});
   const std::string kVal3 = "GET /api/v1/jobs/{id}/programs/val3.zip";
   const std::string kJointsCsv = "GET /api/v1/jobs/{id}/programs/joints.csv";
   add({"val3.zip of unknown job", kVal3, "GET",
