@@ -16,7 +16,9 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <string_view>
 #include <thread>
+#include <utility>
 
 #include "hw/acquisition.h"
 
@@ -581,16 +583,29 @@ double Number(const nlohmann::json& shape, const char* key) {
   return it != shape.end() && it->is_number() ? it->get<double>() : 0.0;
 }
 
+/// The shear (transverse) velocity of a built-in wall material in m/s,
+/// which the format requires and through transmission at normal incidence
+/// neither uses nor measures: handbook values (J. and H. Krautkrämer,
+/// Ultrasonic Testing of Materials, 4th ed., Table A: mild steel 3230,
+/// aluminium 3130, Perspex 1430 m/s). Otherwise (a composite such as GFRP,
+/// whose shear velocity depends on its lay-up, or a material of the
+/// request's own) the isotropic estimate for a Poisson's ratio of 1/3,
+/// cT = cL * sqrt((1 - 2 nu) / (2 (1 - nu))) = cL / 2.
+double ShearVelocity(const storage::AcquisitionSettings::Material& m) {
+  static constexpr std::pair<std::string_view, double> kHandbook[] = {
+      {"steel", 3230.0}, {"aluminium", 3130.0}, {"pmma", 1430.0}};
+  for (const auto& [name, c_t] : kHandbook)
+    if (m.name == name) return c_t;
+  return 0.5 * m.velocity_m_per_s;
+}
+
 nlohmann::json Material(const storage::AcquisitionSettings& s) {
-  // Through transmission carries no shear wave; the format requires one:
-  // half the longitudinal velocity, a placeholder the Setup says it is not
-  // measured (docs/nde-export.md).
   nlohmann::json m = {
       {"name", s.wall_material.name.empty() ? "unknown" : s.wall_material.name},
       {"longitudinalWave",
        {{"nominalVelocity", s.wall_material.velocity_m_per_s}}},
       {"transversalVerticalWave",
-       {{"nominalVelocity", 0.5 * s.wall_material.velocity_m_per_s}}}};
+       {{"nominalVelocity", ShearVelocity(s.wall_material)}}}};
   if (s.wall_material.density_kg_per_m3 > 0)
     m["density"] = s.wall_material.density_kg_per_m3 * 1e-3;  // g/cm³
   return m;

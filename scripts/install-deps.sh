@@ -9,14 +9,15 @@ set -euo pipefail
 build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-dev libjs-three
        libopencv-core-dev libopencv-imgproc-dev libpng-dev
        libsqlite3-dev prometheus-cpp-dev libzstd-dev libxxhash-dev libzip-dev libhdf5-dev zlib1g-dev
-       googletest libgtest-dev libgmock-dev libbenchmark-dev jq)
+       googletest libgtest-dev libgmock-dev libbenchmark-dev jq python3-h5py)
 # clang + its runtime libraries (libFuzzer, ASan, UBSan: only recommended by
 # clang, so named here) for the bounded fuzz step of scripts/test.sh; Node.js
 # and npm for the API contract (tests/contract; npm only where no npm is on
 # PATH: a nodejs package that carries its own npm conflicts with Debian's);
 # Chromium, its chromedriver and python3-selenium for the viewer's browser test
 # (tests/browser). libjs-three (build) is the three.js the viewer embeds.
-# python3-h5py and python3-jsonschema read the NDE export back (tests/nde).
+# python3-h5py and python3-jsonschema read the NDE export back (tests/nde);
+# python3-h5py is a build package too: the README's walkthrough opens the file.
 test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev nodejs
             chromium chromium-driver python3-selenium python3-h5py python3-jsonschema $(command -v npm >/dev/null || echo npm))
 bench_extra=(nginx-light wrk procps jq)

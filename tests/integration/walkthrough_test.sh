@@ -70,6 +70,9 @@ echo "walkthrough: server at $U"
 
 cp -R "$repo/examples" "$tmp/work"
 export U
+# The README is for Debian: its python3 is /usr/bin/python3, with python3-h5py
+# (scripts/install-deps.sh); a pyenv or venv python3 first on PATH has no h5py.
+export PATH="/usr/bin:$PATH"
 rc=0
 (cd "$tmp/work" &&
   timeout --kill-after=10 "$budget" \
