@@ -106,6 +106,22 @@ constexpr std::array<UnpackFn, sizeof...(B)> UnpackTable(
 constexpr auto kPack = PackTable(std::make_index_sequence<17>());
 constexpr auto kUnpack = UnpackTable(std::make_index_sequence<17>());
 
+/// Reads the bit width of the block that starts at sample `i` from `p`
+/// (advanced past it) and checks that the block's 4·width bytes follow.
+int BlockWidth(const std::byte*& p, const std::byte* end, std::size_t i) {
+  if (p == end)
+    throw std::runtime_error("bitpack: truncated at sample " +
+                             std::to_string(i));
+  const int b = std::to_integer<int>(*p++);
+  if (b > 16)
+    throw std::runtime_error("bitpack: bit width " + std::to_string(b) +
+                             " above 16 at sample " + std::to_string(i));
+  if (static_cast<std::size_t>(end - p) < static_cast<std::size_t>(4 * b))
+    throw std::runtime_error("bitpack: truncated at sample " +
+                             std::to_string(i));
+  return b;
+}
+
 }  // namespace
 
 std::size_t BitpackBound(std::size_t samples) {
@@ -140,17 +156,7 @@ void BitpackDecode(std::span<const std::byte> in, std::span<std::int16_t> out) {
   const std::size_t n = out.size();
   std::int16_t last[kBitpackBlock];
   for (std::size_t i = 0; i < n; i += kBitpackBlock) {
-    if (p == end)
-      throw std::runtime_error("bitpack: truncated at sample " +
-                               std::to_string(i));
-    const int b = std::to_integer<int>(*p++);
-    if (b > 16)
-      throw std::runtime_error("bitpack: bit width " + std::to_string(b) +
-                               " above 16 at sample " + std::to_string(i));
-    const auto bytes = static_cast<std::size_t>(4 * b);
-    if (static_cast<std::size_t>(end - p) < bytes)
-      throw std::runtime_error("bitpack: truncated at sample " +
-                               std::to_string(i));
+    const int b = BlockWidth(p, end, i);
     const std::size_t m = std::min(kBitpackBlock, n - i);
     // A whole block straight into `out`; a partial last one (its padding
     // included) through a scratch block.
@@ -190,17 +196,8 @@ void BitpackDecodeWindow(std::span<const std::byte> in,
   std::int16_t block[kBitpackBlock];
   std::size_t at = 0;  // value i's position in its record
   for (std::size_t i = 0; i < n; i += kBitpackBlock) {
-    if (p == end)
-      throw std::runtime_error("bitpack: truncated at sample " +
-                               std::to_string(i));
-    const int b = std::to_integer<int>(*p++);
-    if (b > 16)
-      throw std::runtime_error("bitpack: bit width " + std::to_string(b) +
-                               " above 16 at sample " + std::to_string(i));
+    const int b = BlockWidth(p, end, i);
     const auto bytes = static_cast<std::size_t>(4 * b);
-    if (static_cast<std::size_t>(end - p) < bytes)
-      throw std::runtime_error("bitpack: truncated at sample " +
-                               std::to_string(i));
     const std::size_t m = std::min(kBitpackBlock, n - i);
     if (!in_window(at, m)) {
       p += bytes;
