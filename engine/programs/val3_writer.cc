@@ -240,7 +240,8 @@ std::string Val3ScanXml(const Val3Application& app) {
       "first\n"
       "  // point, raises dReady and waits for dPeerReady, then lowers it and\n"
       "  // waits for dPeerReady to fall, so that neither can take the next\n"
-      "  // line's handshake for this one.\n";
+      "  // line's handshake for this one. Each arm stops at a line's last\n"
+      "  // point (waitEndMove) instead of blending into the next move.\n";
   if (master) {
     code +=
         "  // The master raises dLineStart (the acquisition board's line\n"
@@ -269,13 +270,15 @@ std::string Val3ScanXml(const Val3Application& app) {
       "      movel(pScan[i], tProbe, mScan)\n"
       "      i = i + 1\n"
       "    endWhile\n";
-  if (master) {
-    code +=
-        "    if nRunLine[l] >= 0\n"
-        "      waitEndMove()\n"
-        "      dLineStart = false\n"
-        "    endIf\n";
-  }
+  // Both arms settle at a line's last point: a movel blends (mScan's leave)
+  // into the next move once one is queued, so an arm that went on to the
+  // line change would leave its line up to `leave` mm before the end, its
+  // probe off the other's axis while the master still acquires.
+  code +=
+      "    if nRunLine[l] >= 0\n"
+      "      waitEndMove()\n";
+  if (master) code += "      dLineStart = false\n";
+  code += "    endIf\n";
   code +=
       "  endFor\n"
       "  waitEndMove()\n";

@@ -75,6 +75,36 @@ TEST(Val3Path, TheWritersMasterGatesItsLinesAndBothSynchroniseAtLineStarts) {
   EXPECT_EQ(ComparePaths(master, m, slave, s), std::nullopt);
 }
 
+// A movel blends into the next move once one is queued (mScan's leave), so
+// an arm must settle where the master's gate ends: each arm waits for the
+// end of its motion after a line's last point, before it moves on, and
+// after no other point of a line.
+TEST(Val3Path, BothArmsSettleAtTheLastPointOfEachLineOnly) {
+  for (const char* role : {"master", "slave"}) {
+    const auto files = Files(role, kLines);
+    const Val3ReadApplication app = Read(files, role);
+    // Per move: whether the run waits for the end of motion before the
+    // next move is issued.
+    std::vector<bool> settles;
+    for (const Val3Step& s : app.steps) {
+      if (s.kind == Val3Step::Kind::kMoveJ ||
+          s.kind == Val3Step::Kind::kMoveL) {
+        settles.push_back(false);
+      } else if (s.kind == Val3Step::Kind::kWaitEndMove && !settles.empty()) {
+        settles.back() = true;
+      }
+    }
+    ASSERT_EQ(settles.size(), kLines.size() + 1) << role;
+    for (std::size_t i = 0; i < kLines.size(); ++i) {
+      if (kLines[i] < 0) continue;
+      const bool first = i == 0 || kLines[i - 1] != kLines[i];
+      const bool last = i + 1 == kLines.size() || kLines[i + 1] != kLines[i];
+      // Move i + 1 reaches point i (move 0 is the movej to pScan[0]).
+      EXPECT_EQ(settles[i + 1], first || last) << role << " point " << i;
+    }
+  }
+}
+
 TEST(Val3Path, DisagreementsNameTheFirstPoint) {
   const Val3ReadApplication master = Read(Files("master", kLines), "master");
   const Val3Path m = PathOf(master);
