@@ -85,4 +85,26 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
   return out;
 }
 
+ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
+                              const Eigen::Vector3d& p_mm,
+                              const ProbePose& guess) {
+  constexpr double kH = 1e-3;
+  ProbePose pose = guess;
+  for (int step = 0; step < 3; ++step) {
+    const Eigen::Vector3d p0 = geometry.Frame(pose.s_mm, pose.y_mm).p;
+    Eigen::Matrix<double, 3, 2> j;
+    j.col(0) = (geometry.Frame(pose.s_mm + kH, pose.y_mm).p -
+                geometry.Frame(pose.s_mm - kH, pose.y_mm).p) /
+               (2.0 * kH);
+    j.col(1) = (geometry.Frame(pose.s_mm, pose.y_mm + kH).p -
+                geometry.Frame(pose.s_mm, pose.y_mm - kH).p) /
+               (2.0 * kH);
+    const Eigen::Vector2d d =
+        (j.transpose() * j).ldlt().solve(j.transpose() * (p_mm - p0));
+    pose.s_mm += d[0];
+    pose.y_mm += d[1];
+  }
+  return pose;
+}
+
 }  // namespace utcell::welds

@@ -43,4 +43,15 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
                              const WeldScanSpec& levels,
                              double max_grid_error_mm = 0.1);
 
+/// The weld coordinates (s, y) of a probe position `p_mm` (base frame B, as
+/// the plan's) near `guess`: Gauss-Newton on the outer surface's point
+/// WeldGeometry::Frame(s, y).p, least squares in 3-D (a distance off the
+/// surface along the normal is ignored), three steps from the guess with a
+/// central-difference Jacobian (h = 1e-3 mm). For a position within a
+/// millimetre of the guess the result is exact to well under a micrometre.
+/// The side is the guess's. Never throws but from Frame.
+ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
+                              const Eigen::Vector3d& p_mm,
+                              const ProbePose& guess);
+
 }  // namespace utcell::welds

@@ -78,7 +78,8 @@ std::size_t ValidateWeldScan(const WeldScanSpec& spec) {
 WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
                         const ultrasound::AscanSynthesizer& synth,
                         const DacCurve& dac, const WeldScanSpec& spec,
-                        const WeldAscanSink& sink) {
+                        const WeldAscanSink& sink,
+                        std::span<const ProbePose> poses) {
   ValidateWeldScan(spec);
   const WeldPart& part = geometry.part();
   Require(spec.side * spec.y_near_mm >= 0.5 * part.bead.cap_width_mm,
@@ -118,7 +119,14 @@ WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
   auto index_of = [&](int i, int j) {
     return static_cast<std::uint64_t>(i) * r.y_count + j;
   };
+  Require(poses.empty() ||
+              poses.size() == static_cast<std::size_t>(r.s_count) * r.y_count,
+          "poses", [&] {
+            return "the scan has " + std::to_string(r.s_count * r.y_count) +
+                   " records, not " + std::to_string(poses.size()) + " poses";
+          });
   auto pose_of = [&](int i, int j) {
+    if (!poses.empty()) return poses[index_of(i, j)];
     return ProbePose{spec.s_begin_mm + i * spec.s_step_mm,
                      spec.y_near_mm + spec.side * j * spec.y_step_mm,
                      spec.side};

@@ -84,12 +84,16 @@ using WeldAscanSink =
                        std::span<const std::int16_t> samples)>;
 
 /// Runs the scan at the DAC's reference gain (the synthesizer must be built
-/// with it). `sink` (may be empty) sees every A-scan. Throws from
-/// ValidateWeldScan and InvalidArgument("scan.y_near_mm") when the probe's
-/// exit point would sit on the weld cap.
+/// with it). `sink` (may be empty) sees every A-scan. `poses`, when not
+/// empty, gives per record (index i · y_count + j) the pose its A-scan is
+/// synthesised at (an executed, triggered pose near the grid's); empty: the
+/// grid's own. Throws from ValidateWeldScan, InvalidArgument("scan.y_near_mm")
+/// when the probe's exit point would sit on the weld cap and
+/// InvalidArgument("poses") for a pose count other than the records'.
 WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
                         const ultrasound::AscanSynthesizer& synth,
                         const DacCurve& dac, const WeldScanSpec& spec,
-                        const WeldAscanSink& sink = {});
+                        const WeldAscanSink& sink = {},
+                        std::span<const ProbePose> poses = {});
 
 }  // namespace utcell::welds

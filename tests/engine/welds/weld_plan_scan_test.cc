@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "engine/core/errors.h"
 
@@ -96,6 +98,39 @@ TEST(WeldPlanScanTest, ScanOnThePlannedRasterTagsRecordsAndFindsTheFbh) {
   EXPECT_NEAR(r.indications[0].s_mm, s_hole, 1.0);
   EXPECT_NEAR(r.indications[0].y_mm, 4.0, 1.0);
   EXPECT_NEAR(r.indications[0].d_mm, 8.0, 1.0);
+
+  // The same poses given explicitly (as the executed ones are): the same
+  // bits; a pose count other than the records' is refused.
+  std::vector<ProbePose> grid;
+  for (int i = 0; i < r.s_count; ++i) {
+    for (int j = 0; j < r.y_count; ++j) {
+      grid.push_back({p.spec.s_begin_mm + i * p.spec.s_step_mm,
+                      p.spec.y_near_mm + j * p.spec.y_step_mm, 1});
+    }
+  }
+  const WeldScanResult again = ScanWeld(g, model, synth, dac, p.spec, {}, grid);
+  EXPECT_EQ(again.top_db, r.top_db);
+  EXPECT_EQ(again.side_db, r.side_db);
+  ASSERT_EQ(again.indications.size(), 1u);
+  EXPECT_EQ(again.indications[0].s_mm, r.indications[0].s_mm);
+  EXPECT_EQ(again.indications[0].y_mm, r.indications[0].y_mm);
+  grid.pop_back();
+  EXPECT_THROW(ScanWeld(g, model, synth, dac, p.spec, {}, grid),
+               InvalidArgument);
+}
+
+TEST(WeldPlanScanTest, WeldCoordinatesOfAPositionNearTheGrid) {
+  const WeldGeometry g(SeedBranch());
+  for (const auto& [s, y] : {std::pair{200.0, 14.0}, std::pair{650.0, 30.0},
+                             std::pair{1200.0, 38.0}}) {
+    const WeldFrame f = g.Frame(s, y);
+    // Off the surface along its normal (ignored) and guessed 0.5 mm away.
+    const ProbePose got =
+        WeldCoordinatesNear(g, f.p + 0.3 * f.normal, {s + 0.5, y - 0.4, 1});
+    EXPECT_NEAR(got.s_mm, s, 1e-6);
+    EXPECT_NEAR(got.y_mm, y, 1e-6);
+    EXPECT_EQ(got.side, 1);
+  }
 }
 
 TEST(WeldPlanScanTest, RefusesSimpleMotionAndAStrayGrid) {
