@@ -90,19 +90,23 @@ ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
                               const ProbePose& guess) {
   constexpr double kH = 1e-3;
   ProbePose pose = guess;
-  for (int step = 0; step < 3; ++step) {
-    const Eigen::Vector3d p0 = geometry.Frame(pose.s_mm, pose.y_mm).p;
+  for (int step = 0; step < 8; ++step) {
+    const double s = pose.s_mm;
+    const double y = pose.y_mm;
     Eigen::Matrix<double, 3, 2> j;
-    j.col(0) = (geometry.Frame(pose.s_mm + kH, pose.y_mm).p -
-                geometry.Frame(pose.s_mm - kH, pose.y_mm).p) /
+    j.col(0) = (geometry.Frame(s + kH, y).p - geometry.Frame(s - kH, y).p) /
                (2.0 * kH);
-    j.col(1) = (geometry.Frame(pose.s_mm, pose.y_mm + kH).p -
-                geometry.Frame(pose.s_mm, pose.y_mm - kH).p) /
+    j.col(1) = (geometry.Frame(s, y + kH).p - geometry.Frame(s, y - kH).p) /
                (2.0 * kH);
     const Eigen::Vector2d d =
-        (j.transpose() * j).ldlt().solve(j.transpose() * (p_mm - p0));
+        (j.transpose() * j)
+            .ldlt()
+            .solve(j.transpose() * (p_mm - geometry.Frame(s, y).p));
     pose.s_mm += d[0];
     pose.y_mm += d[1];
+    // Gauss-Newton on a near-zero residual converges quadratically: the next
+    // step would be far below a nanometre.
+    if (d.norm() < 1e-6) break;
   }
   return pose;
 }

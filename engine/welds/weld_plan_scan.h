@@ -46,10 +46,10 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
 /// The weld coordinates (s, y) of a probe position `p_mm` (base frame B, as
 /// the plan's) near `guess`: Gauss-Newton on the outer surface's point
 /// WeldGeometry::Frame(s, y).p, least squares in 3-D (a distance off the
-/// surface along the normal is ignored), three steps from the guess with a
-/// central-difference Jacobian (h = 1e-3 mm). For a position within a
-/// millimetre of the guess the result is exact to well under a micrometre.
-/// The side is the guess's. Never throws but from Frame.
+/// surface along the normal is ignored), the Jacobian by central differences
+/// (h = 1e-3 mm), until a step is under 1e-6 mm (at most 8). A position a
+/// micrometre from the guess takes two steps. The side is the guess's.
+/// Never throws but from Frame.
 ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
                               const Eigen::Vector3d& p_mm,
                               const ProbePose& guess);
