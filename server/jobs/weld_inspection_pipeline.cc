@@ -8,6 +8,8 @@
 #include "engine/imaging/png.h"
 #include "engine/welds/weld_plan_scan.h"
 #include "engine/welds/weld_views.h"
+#include "hw/emulated_ultrasound.h"
+#include "server/jobs/weld_execution.h"
 #include "storage/artifact_repository.h"
 
 namespace utcell::jobs {
@@ -82,11 +84,16 @@ void WeldInspectionPipeline::Run(JobContext& context) {
       settings, {spec.probe.frequency_mhz, spec.probe.fractional_bandwidth});
 
   context.SetState(storage::JobState::kScanning);
+  // The plan run through the emulated RRPR controller and its board: the
+  // A-scans at the executed, triggered poses.
+  const ExecutedWeldScan executed = InStage("scanning", [&] {
+    return ExecuteWeldScan(geometry, planned, spec.plan, hw::kPulserMaxPrfHz);
+  });
   const std::int64_t total = static_cast<std::int64_t>(planned.joints.size());
   std::int64_t done = 0;
-  // Per record: s, y, the four joints, the singularity distance, the largest
-  // |count|.
-  std::vector<std::array<double, 8>> records(planned.joints.size());
+  // Per record: s, y, the four executed joints, the singularity distance,
+  // the largest |count|, the trigger time.
+  std::vector<std::array<double, 9>> records(planned.joints.size());
   const welds::WeldScanResult result = InStage("scanning", [&] {
     return welds::ScanWeld(
         geometry, model, synth, dac, planned.spec,
@@ -95,17 +102,19 @@ void WeldInspectionPipeline::Run(JobContext& context) {
           if (context.ShouldStop()) throw Stopped();
           int peak = 0;
           for (std::int16_t x : samples) peak = std::max(peak, std::abs(x));
-          const auto& q = planned.joints[index];
+          const auto& q = executed.joints[index];
           records[index] = {pose.s_mm,
                             pose.y_mm,
                             q[0],
                             q[1],
                             q[2],
                             q[3],
-                            planned.singularity_mm[index],
-                            static_cast<double>(peak)};
+                            executed.singularity_mm[index],
+                            static_cast<double>(peak),
+                            executed.time_s[index]};
           context.Progress(++done, total);
-        });
+        },
+        executed.poses);
   });
 
   context.SetState(storage::JobState::kImaging);
@@ -122,13 +131,22 @@ void WeldInspectionPipeline::Run(JobContext& context) {
                           {"empty_db", welds::WeldScanResult::kEmptyDb},
                           {"top_db", Finite(result.top_db)},
                           {"side_db", Finite(result.side_db)}};
-  nlohmann::json recs = {{"columns",
-                          {"s_mm", "y_mm", "q1_rad", "q2_rad", "d3_mm",
-                           "q4_rad", "singularity_mm", "peak_counts"}},
-                         {"min_singularity_mm", planned.min_singularity_mm},
-                         {"max_grid_error_mm", planned.max_grid_error_mm},
-                         {"saturated_ascans", result.saturated_ascans},
-                         {"records", records}};
+  nlohmann::json recs = {
+      {"columns",
+       {"s_mm", "y_mm", "q1_rad", "q2_rad", "d3_mm", "q4_rad", "singularity_mm",
+        "peak_counts", "t_s"}},
+      {"min_singularity_mm", planned.min_singularity_mm},
+      {"max_grid_error_mm", planned.max_grid_error_mm},
+      {"saturated_ascans", result.saturated_ascans},
+      {"acquisition",
+       {{"cycle_s", executed.cycle_s},
+        {"executed_duration_s", executed.duration_s},
+        {"max_tracking_error_mm", executed.max_tracking_error_mm},
+        {"max_trigger_error_mm", executed.max_trigger_error_mm},
+        {"missed_triggers", executed.missed_triggers},
+        {"speed_limited_segments", executed.speed_limited_segments},
+        {"min_singularity_mm", executed.min_singularity_mm}}},
+      {"records", records}};
   storage::Transaction tx(context.db());
   storage::ArtifactRepository artifacts(context.db());
   const std::string& id = context.job().id;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,13 @@ void RunAndCheck(HttpClient& client, const nlohmann::json& job,
   EXPECT_EQ(recs["records"].size(), records);
   EXPECT_GE(recs["min_singularity_mm"].get<double>(), 20.0);
   EXPECT_LT(recs["max_grid_error_mm"].get<double>(), 1e-3);
+  // Through the emulated RRPR controller at the cell's cycle.
+  const nlohmann::json& acq = recs["acquisition"];
+  EXPECT_EQ(acq["cycle_s"].get<double>(), 0.004);
+  EXPECT_EQ(acq["missed_triggers"].get<int>(), 0);
+  EXPECT_LT(acq["max_trigger_error_mm"].get<double>(), 0.05);
+  EXPECT_GE(acq["min_singularity_mm"].get<double>(), 20.0);
+  std::cout << "acquisition: " << acq.dump() << "\n";
 
   for (const char* png : {"top.png", "side.png"}) {
     auto r = client.Get(base + png);

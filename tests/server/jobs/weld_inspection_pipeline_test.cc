@@ -92,7 +92,22 @@ TEST_F(WeldInspectionPipelineTest, StoresTheResults) {
   EXPECT_NEAR(i["d_mm"].get<double>(), 6.0, 1.0);
   const nlohmann::json recs = Artifact(id, "weld_records.json");
   EXPECT_EQ(recs["records"].size() % 25, 0u);
-  EXPECT_EQ(recs["records"][0].size(), 8u);
+  EXPECT_EQ(recs["records"][0].size(), 9u);
+  // The emulated RRPR controller's run: records at the executed joints, in
+  // time order along the path; the summary.
+  const nlohmann::json& acq = recs["acquisition"];
+  EXPECT_EQ(acq["cycle_s"].get<double>(), 0.004);
+  EXPECT_EQ(acq["missed_triggers"].get<int>(), 0);
+  EXPECT_GT(acq["executed_duration_s"].get<double>(), 0.0);
+  EXPECT_LT(acq["max_trigger_error_mm"].get<double>(), 0.05);
+  EXPECT_GE(acq["min_singularity_mm"].get<double>(), 20.0);
+  // Record 1 follows record 0 along the first sweep, a step of 1 mm at no
+  // more than 50 mm/s.
+  EXPECT_GE(
+      recs["records"][1][8].get<double>() - recs["records"][0][8].get<double>(),
+      1.0 / 50.0);
+  EXPECT_LE(recs["records"].back()[8].get<double>(),
+            acq["executed_duration_s"].get<double>());
   const nlohmann::json dac = Artifact(id, "weld_dac.json");
   EXPECT_EQ(dac["points"].size(), 5u);
 }
