@@ -49,8 +49,9 @@ struct RrprAxisLimits {
 /// θ1 0.5 rad/s (about 210 mm/s at the default ρ of 420 mm), θ2 and θ4
 /// 1.5 rad/s, d3 250 mm/s; accelerations θ1 2 rad/s², θ2 and θ4 8 rad/s²,
 /// d3 1500 mm/s². Assumptions (seed 001 has no drive data), chosen so that
-/// the seed's meander at 50 mm/s and 500 mm/s² runs at the commanded speed
-/// on its sweeps. Never throws.
+/// no segment of the seed's meander at 50 mm/s is speed-limited; its pass
+/// speeds and path acceleration (217 mm/s² of the commanded 500) are lowered
+/// by the acceleration rule. Never throws.
 RrprAxisLimits DefaultRrprAxisLimits();
 
 struct RrprControllerSettings {
