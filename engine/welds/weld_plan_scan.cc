@@ -93,20 +93,19 @@ ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
   for (int step = 0; step < 8; ++step) {
     const double s = pose.s_mm;
     const double y = pose.y_mm;
+    const Eigen::Vector3d p0 = geometry.Frame(s, y).p;
     Eigen::Matrix<double, 3, 2> j;
-    j.col(0) = (geometry.Frame(s + kH, y).p - geometry.Frame(s - kH, y).p) /
-               (2.0 * kH);
-    j.col(1) = (geometry.Frame(s, y + kH).p - geometry.Frame(s, y - kH).p) /
-               (2.0 * kH);
+    j.col(0) = (geometry.Frame(s + kH, y).p - p0) / kH;
+    j.col(1) = (geometry.Frame(s, y + kH).p - p0) / kH;
     const Eigen::Vector2d d =
-        (j.transpose() * j)
-            .ldlt()
-            .solve(j.transpose() * (p_mm - geometry.Frame(s, y).p));
+        (j.transpose() * j).ldlt().solve(j.transpose() * (p_mm - p0));
     pose.s_mm += d[0];
     pose.y_mm += d[1];
-    // Gauss-Newton on a near-zero residual converges quadratically: the next
-    // step would be far below a nanometre.
-    if (d.norm() < 1e-6) break;
+    // Gauss-Newton on a near-zero residual converges quadratically: after a
+    // step under 1e-3 mm the next would be some 1e-8 mm (the surface's
+    // curvature, under 0.01 / mm here, times the step squared, plus the
+    // forward difference's h·κ relative error of the step).
+    if (d.norm() < 1e-3) break;
   }
   return pose;
 }

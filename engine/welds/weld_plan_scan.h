@@ -46,10 +46,11 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
 /// The weld coordinates (s, y) of a probe position `p_mm` (base frame B, as
 /// the plan's) near `guess`: Gauss-Newton on the outer surface's point
 /// WeldGeometry::Frame(s, y).p, least squares in 3-D (a distance off the
-/// surface along the normal is ignored), the Jacobian by central differences
-/// (h = 1e-3 mm), until a step is under 1e-6 mm (at most 8). A position a
-/// micrometre from the guess takes two steps. The side is the guess's.
-/// Never throws but from Frame.
+/// surface along the normal is ignored), the Jacobian by forward differences
+/// (h = 1e-3 mm), until a step is under 1e-3 mm (at most 8): the result is
+/// then within about 1e-8 mm. A position micrometres from the guess takes
+/// one step (three Frame calls). The side is the guess's. Never throws but
+/// from Frame.
 ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
                               const Eigen::Vector3d& p_mm,
                               const ProbePose& guess);
