@@ -85,4 +85,29 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
   return out;
 }
 
+ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
+                              const Eigen::Vector3d& p_mm,
+                              const ProbePose& guess) {
+  constexpr double kH = 1e-3;
+  ProbePose pose = guess;
+  for (int step = 0; step < 8; ++step) {
+    const double s = pose.s_mm;
+    const double y = pose.y_mm;
+    const Eigen::Vector3d p0 = geometry.Frame(s, y).p;
+    Eigen::Matrix<double, 3, 2> j;
+    j.col(0) = (geometry.Frame(s + kH, y).p - p0) / kH;
+    j.col(1) = (geometry.Frame(s, y + kH).p - p0) / kH;
+    const Eigen::Vector2d d =
+        (j.transpose() * j).ldlt().solve(j.transpose() * (p_mm - p0));
+    pose.s_mm += d[0];
+    pose.y_mm += d[1];
+    // Gauss-Newton on a near-zero residual converges quadratically: after a
+    // step under 1e-3 mm the next would be some 1e-8 mm (the surface's
+    // curvature, under 0.01 / mm here, times the step squared, plus the
+    // forward difference's h·κ relative error of the step).
+    if (d.norm() < 1e-3) break;
+  }
+  return pose;
+}
+
 }  // namespace utcell::welds

@@ -43,4 +43,16 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
                              const WeldScanSpec& levels,
                              double max_grid_error_mm = 0.1);
 
+/// The weld coordinates (s, y) of a probe position `p_mm` (base frame B, as
+/// the plan's) near `guess`: Gauss-Newton on the outer surface's point
+/// WeldGeometry::Frame(s, y).p, least squares in 3-D (a distance off the
+/// surface along the normal is ignored), the Jacobian by forward differences
+/// (h = 1e-3 mm), until a step is under 1e-3 mm (at most 8): the result is
+/// then within about 1e-8 mm. A position micrometres from the guess takes
+/// one step (three Frame calls). The side is the guess's. Never throws but
+/// from Frame.
+ProbePose WeldCoordinatesNear(const WeldGeometry& geometry,
+                              const Eigen::Vector3d& p_mm,
+                              const ProbePose& guess);
+
 }  // namespace utcell::welds
