@@ -68,7 +68,7 @@ class NdeRoutesTest : public ::testing::Test {
       records.push_back(r);
       for (int j = 0; j < kSamples; ++j)
         samples.push_back(static_cast<std::int16_t>(
-            (i * 7919 + j * j * 104729) % 4001 - 2000));
+            (i * 7919 + std::int64_t{j} * j * 104729) % 4001 - 2000));
     }
     scans.AppendChunk(id, 0, records, samples);
     imaging::Cscan amp{.quantity = imaging::Quantity::kAmplitudeDb,
