@@ -22,6 +22,8 @@ namespace utcell::api {
 namespace {
 
 constexpr double kDeg = 57.29577951308232;
+/// The mode a weld inspection's stored A-scans name in their settings.
+constexpr std::string_view kWeldMode = "pulse_echo_weld";
 
 // Bits of the stored record flags (hw::RecordFlag), by name.
 constexpr std::pair<std::uint32_t, const char*> kFlagNames[] = {
@@ -102,8 +104,12 @@ nlohmann::json AscanJson(const storage::StoredAscan& a,
   const Eigen::Isometry3d X_W_TM = Pose(r.p_W_TM, r.q_W_TM);
   const Eigen::Isometry3d X_W_TS = Pose(r.p_W_TS, r.q_W_TS);
   const double rx_mm = settings.water_path_rx_mm;
+  const bool weld = settings.mode == kWeldMode;
+  // A weld scan's beam enters the part at its probe's exit point.
   const Eigen::Vector3d p =
-      X_W_TS.translation() + rx_mm * X_W_TS.linear().col(2);
+      weld ? X_W_TM.translation()
+           : Eigen::Vector3d(X_W_TS.translation() +
+                             rx_mm * X_W_TS.linear().col(2));
   nlohmann::json flags = nlohmann::json::array();
   for (const auto& [bit, name] : kFlagNames)
     if (r.flags & bit) flags.push_back(name);
@@ -135,6 +141,18 @@ nlohmann::json AscanJson(const storage::StoredAscan& a,
       {"positioner_deg", r.positioner_rad * kDeg},
       {"records", info.records_stored},
       {"samples", a.samples}};
+  if (weld) {
+    // The record layout of docs/weld-inspection.md "Stored A-scans".
+    body["weld"] = {{"s_mm", r.u_mm},
+                    {"y_mm", r.v_mm},
+                    {"sweep", r.line},
+                    {"X_W_probe", PoseJson(X_W_TM)},
+                    {"joints",
+                     {{"q1_deg", r.joints_master_rad[0] * kDeg},
+                      {"q2_deg", r.joints_master_rad[1] * kDeg},
+                      {"d3_mm", r.joints_master_rad[2]},
+                      {"q4_deg", r.joints_master_rad[3] * kDeg}}}};
+  }
   return body;
 }
 
@@ -188,6 +206,23 @@ nlohmann::json AscanSchema() {
                                      {"master", "slave"})},
        {"positioner_deg", Number("Positioner angle", "deg")},
        {"records", schema::Integer("Records the job stored")},
+       {"weld",
+        schema::Object(
+            {{"s_mm", Number("Arc length along the weld (= u_mm)", "mm")},
+             {"y_mm", Number("The probe's offset from the weld centre line "
+                             "(= v_mm)",
+                             "mm")},
+             {"sweep", schema::Integer("The meander's sweep", {.min = 0})},
+             {"X_W_probe",
+              schema::Pose("The probe at its exit point: x across the weld "
+                           "towards the beam, z the outward normal")},
+             {"joints",
+              schema::Object({{"q1_deg", Number("RRPR joint q1", "deg")},
+                              {"q2_deg", Number("RRPR joint q2", "deg")},
+                              {"d3_mm", Number("RRPR joint d3", "mm")},
+                              {"q4_deg", Number("RRPR joint q4", "deg")}},
+                             {"q1_deg", "q2_deg", "d3_mm", "q4_deg"})}},
+            {"s_mm", "y_mm", "sweep", "X_W_probe", "joints"})},
        {"samples",
         schema::Array(schema::Integer("A sample (counts)"), "The A-scan")}},
       {"index", "time_s", "position_mm", "u_mm", "v_mm", "start_us",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "api/artifact_response.h"
@@ -12,6 +13,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
 #include "engine/welds/trajectory.h"
+#include "storage/scan_repository.h"
 
 namespace utcell::api {
 namespace {
@@ -339,9 +341,21 @@ JobMode WeldInspectionJobMode() {
           static_cast<double>(t.sweeps.size()) *
           (2.0 * spec.levels.y_far_mm / spec.levels.offset_bin_mm + 2.0 +
            spec.part.wall_mm / spec.levels.depth_bin_mm + 1.0);
+      // The A-scans stored (docs/weld-inspection.md "Stored A-scans"): the
+      // samples (int16) and the packed record of each, as a scan's
+      // disk_bytes counts them; while scanning one chunk of them is held
+      // (at most 1024 records and 8 MiB of samples) with its encoding.
+      const double ascan_bytes = static_cast<double>(records) * samples * 2.0;
+      const double disk_bytes =
+          ascan_bytes + static_cast<double>(records) *
+                            static_cast<double>(storage::kScanRecordBytes);
+      const double chunk =
+          std::min(static_cast<double>(std::min<std::int64_t>(records, 1024)) *
+                       samples * 2.0,
+                   8.0 * 1024 * 1024);
       const double peak = static_cast<double>(t.points.size()) * 400.0 +
                           static_cast<double>(records) * (64.0 + 160.0) +
-                          cells * (12.0 + 8.0 + 10.0);
+                          cells * (12.0 + 8.0 + 10.0) + 2.0 * chunk;
       const std::uint64_t limit = context.limits.max_job_memory_bytes;
       if (limit > 0 && peak > static_cast<double>(limit)) {
         v.Error("/motion", "the inspection's estimated peak memory " +
@@ -353,7 +367,8 @@ JobMode WeldInspectionJobMode() {
       admission.estimate = {
           {"points", records},
           {"samples_per_ascan", samples},
-          {"ascan_bytes", 0},
+          {"ascan_bytes", static_cast<std::int64_t>(ascan_bytes)},
+          {"disk_bytes", static_cast<std::int64_t>(disk_bytes)},
           {"cell_time_s", t.points.empty() ? 0.0 : t.points.back().time_s},
           {"memory", {{"peak_bytes", static_cast<std::int64_t>(peak)}}}};
     } catch (const ApiError& e) {

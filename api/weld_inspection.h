@@ -44,7 +44,8 @@ WeldInspectionSpec ParseWeldInspection(const nlohmann::json& body,
 ultrasound::Solid SolidOf(const welds::WallMaterial& m, double frequency_mhz);
 
 /// The mode's submission: validation, and the estimate (records = sweeps ×
-/// points per sweep; the A-scans are not stored, so ascan_bytes is 0).
+/// points per sweep; ascan_bytes their samples, disk_bytes with their stored
+/// records, which the server checks against the disk and the quota).
 JobMode WeldInspectionJobMode();
 
 /// GET /api/v1/jobs/{id}/weld/{result}: dac.json, top.png, side.png,

@@ -2,12 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "engine/imaging/png.h"
 #include "engine/welds/weld_plan_scan.h"
 #include "engine/welds/weld_views.h"
+#include "server/jobs/estimates.h"
+#include "server/jobs/weld_ascan_store.h"
+#include "storage/acquisition_settings.h"
 #include "storage/artifact_repository.h"
 
 namespace utcell::jobs {
@@ -51,6 +55,38 @@ nlohmann::json IndicationsJson(const welds::WeldScanResult& r) {
   return {{"indications", out}};
 }
 
+// The acquisition settings of the stored A-scans (what the A-scan routes and
+// the NDE export read), with the weld's own in "weld".
+std::string WeldScanSettingsJson(const api::WeldInspectionSpec& spec,
+                                 const ultrasound::AngleBeam& beam,
+                                 const ultrasound::AscanSynthesizer& synth,
+                                 const welds::WeldScanSpec& raster) {
+  storage::AcquisitionSettings a;
+  a.mode = "pulse_echo_weld";
+  a.transmitter = "probe";
+  a.frequency_mhz = spec.probe.frequency_mhz;
+  a.element_diameter_mm = spec.probe.element_diameter_mm;
+  a.bandwidth = spec.probe.fractional_bandwidth;
+  a.wall_material = {spec.part.material.name,
+                     beam.geometry().solid_velocity_mm_per_us * 1000.0,
+                     spec.part.material.density_kg_per_m3};
+  a.wall_thickness_mm = spec.part.wall_mm;
+  a.surface = "outside";
+  a.gain_db = synth.settings().gain_db;
+  a.sample_rate_mhz = synth.settings().sample_rate_mhz;
+  a.record_length_us = synth.settings().record_length_us;
+  a.start_us = synth.settings().start_delay_us;
+  a.samples_per_record = synth.samples();
+  a.sampling_pitch_mm = raster.y_step_mm;
+  a.step_pitch_mm = raster.s_step_mm;
+  a.bits = synth.settings().bits;
+  a.full_scale_counts = synth.full_scale_counts();
+  nlohmann::json json =
+      nlohmann::json::parse(storage::EncodeAcquisitionSettings(a));
+  json["weld"] = WeldSettingsJson(spec.probe, beam);
+  return json.dump();
+}
+
 std::vector<double> Finite(const std::vector<float>& v) {
   std::vector<double> out(v.begin(), v.end());
   return out;
@@ -87,8 +123,16 @@ void WeldInspectionPipeline::Run(JobContext& context) {
   // Per record: s, y, the four joints, the singularity distance, the largest
   // |count|.
   std::vector<std::array<double, 8>> records(planned.joints.size());
+  // The A-scans, stored a chunk at a time as they are made.
+  std::optional<WeldAscanStore> store;
+  InStage("scanning", [&] {
+    store.emplace(context,
+                  WeldScanSettingsJson(spec, beam, synth, planned.spec),
+                  synth.samples(), total, options_.compression,
+                  options_.max_db_bytes, ChunkRecords(synth.samples(), 1024));
+  });
   const welds::WeldScanResult result = InStage("scanning", [&] {
-    return welds::ScanWeld(
+    auto scanned = welds::ScanWeld(
         geometry, model, synth, dac, planned.spec,
         [&](const welds::ProbePose& pose, std::uint64_t index,
             std::span<const std::int16_t> samples) {
@@ -96,6 +140,16 @@ void WeldInspectionPipeline::Run(JobContext& context) {
           int peak = 0;
           for (std::int16_t x : samples) peak = std::max(peak, std::abs(x));
           const auto& q = planned.joints[index];
+          store->Add(
+              WeldScanRecord(
+                  pose, welds::PoseOnWeld(geometry, pose),
+                  static_cast<int>(
+                      std::lround((pose.s_mm - planned.spec.s_begin_mm) /
+                                  planned.spec.s_step_mm)),
+                  {q[0], q[1], q[2], q[3]},
+                  planned.plan.trajectory.points[planned.point[index]].time_s,
+                  samples, synth.full_scale_counts()),
+              samples);
           records[index] = {pose.s_mm,
                             pose.y_mm,
                             q[0],
@@ -106,6 +160,8 @@ void WeldInspectionPipeline::Run(JobContext& context) {
                             static_cast<double>(peak)};
           context.Progress(++done, total);
         });
+    store->Finish();
+    return scanned;
   });
 
   context.SetState(storage::JobState::kImaging);

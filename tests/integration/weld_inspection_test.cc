@@ -4,7 +4,9 @@
 // within 1 mm along the weld, in offset and in depth, nothing else.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,97 @@ nlohmann::json Meander(double offset, double length) {
   return {{"type", "meander"},         {"sweep_spacing_mm", 2},
           {"sweep_length_mm", length}, {"sweep_offset_mm", offset},
           {"resolution_mm", 1},        {"speed_mm_per_s", 50}};
+}
+
+constexpr double kDeg = 57.29577951308232;
+
+// The stored A-scans of a finished weld job against its records.json and
+// indications.json (docs/weld-inspection.md "Stored A-scans"): a sample of
+// records by index and by (s, y), their tags and peak; each indication's
+// peaking A-scan fetched by (s, y) has its largest sample at the indication's
+// echo time; hostile queries.
+void CheckStoredAscans(HttpClient& client, const std::string& id,
+                       const nlohmann::json& dry, const nlohmann::json& recs,
+                       const nlohmann::json& indications) {
+  const std::string base = "/api/v1/jobs/" + id + "/ascans";
+  const std::size_t n = recs["records"].size();
+  const std::size_t samples = dry["estimate"]["samples_per_ascan"];
+  EXPECT_EQ(dry["estimate"]["ascan_bytes"].get<std::size_t>(), n * samples * 2);
+  EXPECT_GT(dry["estimate"]["disk_bytes"].get<std::size_t>(), n * samples * 2);
+  for (std::size_t k = 0; k < 9; ++k) {
+    const std::size_t index = k * (n - 1) / 8;
+    SCOPED_TRACE("record " + std::to_string(index));
+    const nlohmann::json& rec = recs["records"][index];
+    auto r = client.Get(base + "/" + std::to_string(index));
+    ASSERT_EQ(r.status, 200) << r.body;
+    const nlohmann::json a = r.Json();
+    EXPECT_EQ(a["index"], index);
+    EXPECT_EQ(a["records"], n);
+    ASSERT_EQ(a["samples"].size(), samples);
+    EXPECT_EQ(a["u_mm"].get<double>(), rec[0].get<double>());
+    EXPECT_EQ(a["v_mm"].get<double>(), rec[1].get<double>());
+    const nlohmann::json& w = a["weld"];
+    EXPECT_EQ(w["s_mm"].get<double>(), rec[0].get<double>());
+    EXPECT_EQ(w["y_mm"].get<double>(), rec[1].get<double>());
+    EXPECT_NEAR(w["joints"]["q1_deg"].get<double>(),
+                rec[2].get<double>() * kDeg, 1e-9);
+    EXPECT_NEAR(w["joints"]["q2_deg"].get<double>(),
+                rec[3].get<double>() * kDeg, 1e-9);
+    EXPECT_NEAR(w["joints"]["d3_mm"].get<double>(), rec[4].get<double>(), 1e-9);
+    EXPECT_NEAR(w["joints"]["q4_deg"].get<double>(),
+                rec[5].get<double>() * kDeg, 1e-9);
+    // The beam enters at the probe's exit point.
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(a["position_mm"][c].get<double>(),
+                w["X_W_probe"]["position_mm"][c].get<double>());
+    }
+    int peak = 0;
+    for (const auto& x : a["samples"])
+      peak = std::max(peak, std::abs(x.get<int>()));
+    EXPECT_EQ(peak, rec[7].get<int>());
+    auto near =
+        client.Get(base + "?u_mm=" + std::to_string(rec[0].get<double>()) +
+                   "&v_mm=" + std::to_string(rec[1].get<double>()));
+    ASSERT_EQ(near.status, 200) << near.body;
+    EXPECT_EQ(near.Json()["index"], index);
+    EXPECT_EQ(near.Json()["samples"], a["samples"]);
+  }
+  ASSERT_FALSE(indications.empty());
+  for (const auto& ind : indications) {
+    SCOPED_TRACE(ind.dump());
+    auto r = client.Get(
+        base + "?u_mm=" + std::to_string(ind["probe_s_mm"].get<double>()) +
+        "&v_mm=" + std::to_string(ind["probe_y_mm"].get<double>()));
+    ASSERT_EQ(r.status, 200) << r.body;
+    const nlohmann::json a = r.Json();
+    // The peaking pose lies between records (it is the middle of the echo
+    // dynamic): the nearest is within half a pitch (1 mm) each way.
+    const double distance = a["distance_mm"];
+    EXPECT_LE(distance, 0.75);
+    std::size_t at = 0;
+    int best = -1;
+    for (std::size_t j = 0; j < a["samples"].size(); ++j) {
+      const int x = std::abs(a["samples"][j].get<int>());
+      if (x > best) best = x, at = j;
+    }
+    const double rate = a["sample_rate_mhz"];
+    const double t =
+        a["start_us"].get<double>() + static_cast<double>(at) / rate;
+    // The largest sample of the RF echo lies within half a period (5 MHz) of
+    // its envelope's peak, and the probe `distance` away from the peaking
+    // pose changes the sound path by at most that each way (at a shear
+    // velocity above 3 mm/µs).
+    EXPECT_NEAR(t, ind["time_us"].get<double>(),
+                0.1 + 2.0 * distance / 3.0 + 2.0 / rate);
+  }
+  EXPECT_EQ(client.Get(base + "/" + std::to_string(n)).status, 404);
+  EXPECT_EQ(client.Get(base + "/-1").status, 422);
+  EXPECT_EQ(client.Get(base + "/x").status, 422);
+  EXPECT_EQ(client.Get(base + "?u_mm=-500&v_mm=0").status, 404);
+  auto missing = client.Get(base + "?u_mm=10");
+  EXPECT_EQ(missing.status, 422);
+  EXPECT_NE(missing.body.find("/query/v_mm"), std::string::npos);
+  EXPECT_EQ(client.Get("/api/v1/jobs/nosuchjob/ascans/0").status, 404);
 }
 
 void RunAndCheck(HttpClient& client, const nlohmann::json& job,
@@ -76,6 +169,7 @@ void RunAndCheck(HttpClient& client, const nlohmann::json& job,
     EXPECT_NEAR((*best)["d_mm"].get<double>(), e.d, 1.0) << "s = " << e.s;
   }
   EXPECT_EQ(client.Get(base + "nothing.json").status, 404);
+  CheckStoredAscans(client, id, dry.Json(), recs, found);
 }
 
 TEST(WeldInspection, CircumferentialWeldThreeDefects) {
@@ -155,6 +249,26 @@ TEST(WeldInspection, SeedsBranchWeldThreeDefects) {
   RunAndCheck(client, job,
               {{200, 3, 10}, {400, -2, 6}, {600, 1 + 8 / std::sqrt(3.0), 7}},
               39);
+}
+
+// The stored A-scans count against --max-db-bytes: a weld scan that does not
+// fit is refused at submission with 507 and its estimate.
+TEST(WeldInspection, AScanBeyondTheQuotaIs507) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "w.db",
+                       {"--max-db-bytes", std::to_string(8u << 20)});
+  HttpClient client(server.port());
+  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
+                              {"weld",
+                               {{"type", "pipe_circumferential_weld"},
+                                {"radius_mm", 150},
+                                {"z_mm", 0}}},
+                              {"motion", Meander(11, 29)},
+                              {"inspection", {{"wall_mm", 12}}}};
+  auto r = client.Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 507) << r.body;
+  EXPECT_GT(r.Json()["estimate"]["disk_bytes"].get<double>(), 8u << 20)
+      << r.body;
 }
 
 TEST(WeldInspection, ADefectOutsideTheWallIsRefusedAtItsPointer) {

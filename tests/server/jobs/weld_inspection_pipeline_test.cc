@@ -2,13 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "api/validate.h"
 #include "storage/artifact_repository.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
+#include "storage/scan_repository.h"
 
 namespace utcell::jobs {
 namespace {
@@ -95,6 +98,31 @@ TEST_F(WeldInspectionPipelineTest, StoresTheResults) {
   EXPECT_EQ(recs["records"][0].size(), 8u);
   const nlohmann::json dac = Artifact(id, "weld_dac.json");
   EXPECT_EQ(dac["points"].size(), 5u);
+
+  // Every A-scan stored (the in-memory database holds the scan), tagged as
+  // records.json has it.
+  storage::ScanRepository scans(db_);
+  const auto info = scans.Info(id);
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->records_stored,
+            static_cast<std::int64_t>(recs["records"].size()));
+  const nlohmann::json settings = nlohmann::json::parse(info->settings_json);
+  EXPECT_EQ(settings["mode"], "pulse_echo_weld");
+  EXPECT_NEAR(settings["weld"]["refracted_angle_deg"].get<double>(), 60.0,
+              1e-6);
+  for (std::int64_t k :
+       {std::int64_t{0}, info->records_stored / 2, info->records_stored - 1}) {
+    const auto a = scans.Get(id, k);
+    ASSERT_TRUE(a) << k;
+    const nlohmann::json& rec = recs["records"][k];
+    EXPECT_EQ(a->record.u_mm, rec[0].get<double>());
+    EXPECT_EQ(a->record.v_mm, rec[1].get<double>());
+    for (int j = 0; j < 4; ++j)
+      EXPECT_EQ(a->record.joints_master_rad[j], rec[2 + j].get<double>());
+    EXPECT_EQ(std::max(-a->record.min_count, int{a->record.max_count}),
+              rec[7].get<int>());
+    EXPECT_EQ(static_cast<int>(a->samples.size()), info->samples_per_record);
+  }
 }
 
 TEST_F(WeldInspectionPipelineTest, StopsAndFailsInTheirStages) {
