@@ -67,9 +67,8 @@ std::string WeldScanSettingsJson(const api::WeldInspectionSpec& spec,
   a.frequency_mhz = spec.probe.frequency_mhz;
   a.element_diameter_mm = spec.probe.element_diameter_mm;
   a.bandwidth = spec.probe.fractional_bandwidth;
-  a.wall_material = {spec.part.material.name,
-                     beam.geometry().solid_velocity_mm_per_us * 1000.0,
-                     spec.part.material.density_kg_per_m3};
+  const welds::WallMaterial& m = spec.part.material;
+  a.wall_material = {m.name, m.longitudinal_m_per_s, m.density_kg_per_m3};
   a.wall_thickness_mm = spec.part.wall_mm;
   a.surface = "outside";
   a.gain_db = synth.settings().gain_db;
@@ -84,6 +83,18 @@ std::string WeldScanSettingsJson(const api::WeldInspectionSpec& spec,
   nlohmann::json json =
       nlohmann::json::parse(storage::EncodeAcquisitionSettings(a));
   json["weld"] = WeldSettingsJson(spec.probe, beam);
+  json["weld"]["material"] = {{"name", m.name},
+                              {"longitudinal_m_per_s", m.longitudinal_m_per_s},
+                              {"shear_m_per_s", m.shear_m_per_s},
+                              {"density_kg_per_m3", m.density_kg_per_m3}};
+  json["weld"]["beam_velocity_m_per_s"] =
+      beam.geometry().solid_velocity_mm_per_us * 1000.0;
+  // The raster the records lie on: record i · y_count + j at (s_begin + i ·
+  // s_step, y_near + j · y_step).
+  json["weld"]["raster"] = {
+      {"s_begin_mm", raster.s_begin_mm}, {"s_end_mm", raster.s_end_mm},
+      {"s_step_mm", raster.s_step_mm},   {"y_near_mm", raster.y_near_mm},
+      {"y_far_mm", raster.y_far_mm},     {"y_step_mm", raster.y_step_mm}};
   return json.dump();
 }
 

@@ -110,6 +110,13 @@ TEST_F(WeldInspectionPipelineTest, StoresTheResults) {
   EXPECT_EQ(settings["mode"], "pulse_echo_weld");
   EXPECT_NEAR(settings["weld"]["refracted_angle_deg"].get<double>(), 60.0,
               1e-6);
+  // Steel's velocities (weld_part.cc): the wall's longitudinal, the beam's
+  // shear.
+  EXPECT_EQ(settings["wall"]["material"]["velocity_m_per_s"], 5920.0);
+  EXPECT_EQ(settings["weld"]["material"]["shear_m_per_s"], 3230.0);
+  EXPECT_NEAR(settings["weld"]["beam_velocity_m_per_s"].get<double>(), 3230.0,
+              1e-9);
+  EXPECT_EQ(settings["weld"]["raster"]["y_step_mm"], 1.0);
   for (std::int64_t k :
        {std::int64_t{0}, info->records_stored / 2, info->records_stored - 1}) {
     const auto a = scans.Get(id, k);
