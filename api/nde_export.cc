@@ -599,13 +599,20 @@ double ShearVelocity(const storage::AcquisitionSettings::Material& m) {
   return 0.5 * m.velocity_m_per_s;
 }
 
-nlohmann::json Material(const storage::AcquisitionSettings& s) {
+// The specimen's material; a weld scan's shear velocity is its wall
+// material's (welds::FindWallMaterial, stored with the scan).
+nlohmann::json Material(const NdeScanDescription& scan) {
+  const storage::AcquisitionSettings& s = scan.settings;
+  const double shear =
+      scan.weld.is_object()
+          ? scan.weld.value("material", nlohmann::json::object())
+                .value("shear_m_per_s", ShearVelocity(s.wall_material))
+          : ShearVelocity(s.wall_material);
   nlohmann::json m = {
       {"name", s.wall_material.name.empty() ? "unknown" : s.wall_material.name},
       {"longitudinalWave",
        {{"nominalVelocity", s.wall_material.velocity_m_per_s}}},
-      {"transversalVerticalWave",
-       {{"nominalVelocity", ShearVelocity(s.wall_material)}}}};
+      {"transversalVerticalWave", {{"nominalVelocity", shear}}}};
   if (s.wall_material.density_kg_per_m3 > 0)
     m["density"] = s.wall_material.density_kg_per_m3 * 1e-3;  // g/cm³
   return m;
@@ -625,14 +632,14 @@ nlohmann::json Specimen(const NdeScanDescription& scan) {
         {"thickness", thickness_mm * kMm},
         {"outerRadius", 0.5 * Number(scan.shape, "outer_diameter_mm") * kMm},
         {"angularOpening", 360.0},
-        {"material", Material(s)},
+        {"material", Material(scan)},
         {"surfaces", {{{"id", 0}, {"name", "Outside"}}}}};
     if (Number(scan.shape, "length_mm") > 0)
       pipe["length"] = Number(scan.shape, "length_mm") * kMm;
     return {{"id", 0}, {"pipeGeometry", pipe}};
   }
   nlohmann::json plate = {{"thickness", thickness_mm * kMm},
-                          {"material", Material(s)},
+                          {"material", Material(scan)},
                           {"surfaces", {{{"id", 0}, {"name", "Top"}}}}};
   double length_mm = 0, width_mm = 0;
   if (type == "plate") {
@@ -699,34 +706,94 @@ nlohmann::json WaterColumn(int id, const storage::AcquisitionSettings& s,
 /// Setup is the same for every kind.
 struct ScanKind {
   std::string_view mode;
-  nlohmann::json (*probe_roles)(const storage::AcquisitionSettings&);
-  nlohmann::json (*probes)(const storage::AcquisitionSettings&);
-  nlohmann::json (*wedges)(const storage::AcquisitionSettings&);
+  nlohmann::json (*probe_roles)(const NdeScanDescription&);
+  nlohmann::json (*probes)(const NdeScanDescription&);
+  nlohmann::json (*wedges)(const NdeScanDescription&);
+  /// The conventional process's waveMode, velocity, wedgeDelay and the
+  /// beam's refractedAngle.
+  nlohmann::json (*beam)(const NdeScanDescription&);
 };
 
 // Through transmission: a pitch-catch pair, the transmitter (probe 0) on one
 // side of the wall and the receiver (probe 1) on the other, each on its water
 // column, the receiver facing back.
-nlohmann::json PitchCatchRoles(const storage::AcquisitionSettings&) {
+nlohmann::json PitchCatchRoles(const NdeScanDescription&) {
   return {{"pitchCatch", {{"pulserProbeId", 0}, {"receiverProbeId", 1}}}};
 }
-nlohmann::json PitchCatchProbes(const storage::AcquisitionSettings& s) {
+nlohmann::json PitchCatchProbes(const NdeScanDescription& scan) {
+  const storage::AcquisitionSettings& s = scan.settings;
   const bool master_transmits = s.transmitter != "slave";
   return {
       Probe(0, s,
             master_transmits ? "master (transmitter)" : "slave (transmitter)"),
       Probe(1, s, master_transmits ? "slave (receiver)" : "master (receiver)")};
 }
-nlohmann::json PitchCatchWedges(const storage::AcquisitionSettings& s) {
+nlohmann::json PitchCatchWedges(const NdeScanDescription& scan) {
+  const storage::AcquisitionSettings& s = scan.settings;
   return {WaterColumn(0, s, s.water_path_tx_mm, 0.0),
           WaterColumn(1, s, s.water_path_rx_mm, 180.0)};
 }
+// At normal incidence through the wall, longitudinal, no wedge.
+nlohmann::json NormalBeam(const NdeScanDescription& scan) {
+  return {{"waveMode", "Longitudinal"},
+          {"velocity", scan.settings.wall_material.velocity_m_per_s},
+          {"wedgeDelay", 0.0},
+          {"refractedAngle", 0.0}};
+}
 
-// The pulse-echo weld scans (issue 31) add theirs here: a pulseEcho member,
-// one probe and its wedge.
+// The pulse-echo weld scans (issue 31): one contact probe (0) on its
+// angle-beam wedge, transmitting and receiving; the beam refracted into the
+// wall in the wave of the probe, the wedge's delay there and back.
+nlohmann::json PulseEchoRoles(const NdeScanDescription&) {
+  return {{"pulseEcho", {{"probeId", 0}}}};
+}
+nlohmann::json PulseEchoProbes(const NdeScanDescription& scan) {
+  nlohmann::json probe = Probe(0, scan.settings, "angle-beam probe");
+  probe["serie"] = "Contact angle beam";
+  return {probe};
+}
+nlohmann::json PulseEchoWedges(const NdeScanDescription& scan) {
+  const nlohmann::json wedge =
+      scan.weld.value("wedge", nlohmann::json::object());
+  // The exit point lies exit_offset_mm from the element's foot towards the
+  // beam (primary axis), the element height_mm above the contact face. The
+  // wedge's outline (width, length) is not modelled: 0.
+  return {{{"id", 0},
+           {"model", "utcell angle-beam wedge"},
+           {"angleBeamWedge",
+            {{"width", 0.0},
+             {"height", wedge.value("height_mm", 0.0) * kMm},
+             {"length", 0.0},
+             {"longitudinalVelocity", wedge.value("velocity_m_per_s", 0.0)},
+             {"mountingLocations",
+              {{{"id", 0},
+                {"wedgeAngle", wedge.value("angle_deg", 0.0)},
+                {"primaryOffset", -wedge.value("exit_offset_mm", 0.0) * kMm},
+                {"secondaryOffset", 0.0},
+                {"tertiaryOffset", wedge.value("height_mm", 0.0) * kMm}}}}}},
+           {"positioning",
+            {{"specimenId", 0},
+             {"surfaceId", 0},
+             {"uCoordinateOffset", 0.0},
+             {"vCoordinateOffset", 0.0},
+             {"skewAngle", 90.0}}}}};
+}
+nlohmann::json RefractedBeam(const NdeScanDescription& scan) {
+  const nlohmann::json wedge =
+      scan.weld.value("wedge", nlohmann::json::object());
+  return {{"waveMode", scan.weld.value("wave", "shear") == "shear"
+                           ? "TransversalVertical"
+                           : "Longitudinal"},
+          {"velocity", scan.weld.value("beam_velocity_m_per_s", 0.0)},
+          {"wedgeDelay", 2.0 * wedge.value("delay_us", 0.0) * 1e-6},
+          {"refractedAngle", scan.weld.value("refracted_angle_deg", 0.0)}};
+}
+
 constexpr ScanKind kScanKinds[] = {
     {"through_transmission", PitchCatchRoles, PitchCatchProbes,
-     PitchCatchWedges},
+     PitchCatchWedges, NormalBeam},
+    {"pulse_echo_weld", PulseEchoRoles, PulseEchoProbes, PulseEchoWedges,
+     RefractedBeam},
 };
 
 const ScanKind* KindOf(std::string_view mode) {
@@ -810,16 +877,17 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
          {"unit", "Seconds"}}},
        {"path", base + "3-CScanTime"},
        {"dimensions", {u, v}}}};
-  nlohmann::json ultrasonic = kind->probe_roles(s);
-  ultrasonic.update({{"waveMode", "Longitudinal"},
-                     {"velocity", s.wall_material.velocity_m_per_s},
-                     {"wedgeDelay", 0.0},
+  nlohmann::json ultrasonic = kind->probe_roles(scan);
+  const nlohmann::json beam = kind->beam(scan);
+  ultrasonic.update({{"waveMode", beam["waveMode"]},
+                     {"velocity", beam["velocity"]},
+                     {"wedgeDelay", beam["wedgeDelay"]},
                      {"rectification", "None"},
                      {"gain", s.gain_db},
                      {"digitizingFrequency", rate_hz},
                      {"beams",
                       {{{"id", 0},
-                        {"refractedAngle", 0.0},
+                        {"refractedAngle", beam["refractedAngle"]},
                         {"ascanStart", s.start_us * 1e-6},
                         {"ascanLength", s.samples_per_record / rate_hz}}}}});
   const nlohmann::json acquisition = {
@@ -874,11 +942,13 @@ nlohmann::json NdeSetupJson(const NdeScanDescription& scan) {
          {"discreteGrid",
           {{"scanPattern", "RasterScan"},
            {"uCoordinateOrientation",
-            scan.shape.value("type", "") == "tube" ? "Along" : "Length"},
+            scan.shape.value(
+                "u_orientation",
+                scan.shape.value("type", "") == "tube" ? "Along" : "Length")},
            {"dimensions", {u, v}}}}}}},
       {"specimens", {Specimen(scan)}},
-      {"probes", kind->probes(s)},
-      {"wedges", kind->wedges(s)},
+      {"probes", kind->probes(scan)},
+      {"wedges", kind->wedges(scan)},
       {"acquisitionUnits",
        {{{"id", 0},
          {"platform", "utcell"},

@@ -139,11 +139,16 @@ struct NdeScanDescription {
   double gate_length_us = 0.0;
   double gate_threshold_percent_fsh = 0.0;
   double trigger_rate_hz = 0.0;  ///< 0: unknown (the setup needs > 0)
+  /// A weld scan's settings member "weld" (server/jobs/weld_ascan_store.h:
+  /// the wedge, refracted angle, wave, material, raster); null otherwise.
+  nlohmann::json weld;
 };
 
 /// The Setup document (Setup-Schema-4.3.0) of a scan whose settings' mode
-/// is through_transmission: a pitch-catch conventional process between the
-/// transmitting and the receiving probe, each on a water column. Every
+/// is through_transmission (a pitch-catch conventional process between the
+/// transmitting and the receiving probe, each on a water column) or
+/// pulse_echo_weld (a pulse-echo process of one probe on its angle-beam
+/// wedge, the wave and refracted angle of `weld`). Every
 /// length in m, time in s, frequency in Hz. Throws std::invalid_argument
 /// naming the mode for a scan kind it cannot describe (another kind adds its
 /// process here).

@@ -8,8 +8,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <numbers>
+#include <span>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -133,12 +135,179 @@ storage::JobRecord RequireExportableJob(ApiContext& context,
     throw ApiError::Unprocessable(
         "/id", "job '" + id + "' is a " + job->mode +
                    " job; the NDE export takes a through-transmission scan "
-                   "job");
+                   "job or a pulse-echo weld inspection");
   if (!storage::IsTerminal(job->state))
     throw ApiError::Conflict("job '" + id + "' is " +
                              std::string(storage::ToString(job->state)) +
                              "; its export is served once it has completed");
   return *job;
+}
+
+constexpr std::string_view kWeldMode = "pulse_echo_weld";
+
+/// What a weld inspection's file holds besides its A-scans: the grid is the
+/// raster its records lie on (u = s, v = y, the stored settings' "weld"
+/// raster; a sweep, constant s, is a column), the specimen the pipe the probe
+/// rides on, and gate A the whole record: each node's C-scan is its record's
+/// largest |count| (% of full scale) and that sample's time (a weld job keeps
+/// no cscan.json; its own gate maps samples into the views). One pass over
+/// the records' samples, O(grid).
+NdeScanDescription WeldContent(const storage::JobRecord& job,
+                               const storage::ScanInfo& info,
+                               storage::ScanRepository& scans,
+                               NdeContent& content) {
+  const nlohmann::json stored = nlohmann::json::parse(info.settings_json);
+  const storage::AcquisitionSettings settings =
+      storage::DecodeAcquisitionSettings(info.settings_json);
+  const nlohmann::json weld = stored.value("weld", nlohmann::json::object());
+  const nlohmann::json raster = weld.value("raster", nlohmann::json::object());
+  auto count = [](double begin, double end, double step) {
+    return static_cast<int>(std::floor(std::abs(end - begin) / step + 1e-9)) +
+           1;
+  };
+  NdeGrid& g = content.grid;
+  g.u0_mm = raster.value("s_begin_mm", 0.0);
+  g.pitch_u_mm = raster.value("s_step_mm", 1.0);
+  g.width = count(g.u0_mm, raster.value("s_end_mm", 0.0), g.pitch_u_mm);
+  g.v0_mm = raster.value("y_near_mm", 0.0);
+  g.pitch_v_mm = raster.value("y_step_mm", 1.0);
+  g.height = count(g.v0_mm, raster.value("y_far_mm", 0.0), g.pitch_v_mm);
+  g.lines_along_u = false;
+  content.full_scale_counts = settings.full_scale_counts;
+
+  NdeGateCscans gate{.name = "Gate A"};
+  const std::size_t nodes = static_cast<std::size_t>(g.width) * g.height;
+  gate.peak_percent.assign(nodes, std::numeric_limits<double>::quiet_NaN());
+  gate.time_s.assign(nodes, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> best(nodes, -1.0);  // the node's record's distance
+  const std::size_t n = static_cast<std::size_t>(info.samples_per_record);
+  const double fs = settings.full_scale_counts;
+  scans.ForEachChunk(job.id, [&](const storage::ScanChunkView& chunk) {
+    for (std::size_t i = 0; i < chunk.records.size(); ++i) {
+      const storage::ScanRecord& r = chunk.records[i];
+      const auto node = NdeNodeOf(g, r.u_mm, r.v_mm);
+      if (!node) continue;
+      const auto [c, row] = *node;
+      const std::size_t k = static_cast<std::size_t>(row) * g.width + c;
+      const double d = std::hypot(r.u_mm - (g.u0_mm + c * g.pitch_u_mm),
+                                  r.v_mm - (g.v0_mm + row * g.pitch_v_mm));
+      // The node's A-scan is its nearest record's (ties: the lower index).
+      if (best[k] >= 0 && d >= best[k]) continue;
+      best[k] = d;
+      const std::span<const std::int16_t> a = chunk.samples.subspan(i * n, n);
+      std::size_t at = 0;
+      int peak = -1;
+      for (std::size_t j = 0; j < a.size(); ++j) {
+        if (std::abs(int{a[j]}) > peak) peak = std::abs(int{a[j]}), at = j;
+      }
+      gate.peak_percent[k] = 100.0 * peak / fs;
+      gate.time_s[k] = (settings.start_us +
+                        static_cast<double>(at) / settings.sample_rate_mhz) *
+                       1e-6;
+    }
+  });
+  content.gates.push_back(std::move(gate));
+
+  // The wall the probe rides on: the pipe of a circumferential or
+  // longitudinal weld, the main pipe (r2) of a branch weld.
+  const nlohmann::json spec = nlohmann::json::parse(job.request_json);
+  const nlohmann::json line = spec.value("weld", nlohmann::json::object());
+  const std::string type = line.value("type", "");
+  const double radius_mm = type == "branch_weld" ? line.value("r2_mm", 0.0)
+                                                 : line.value("radius_mm", 0.0);
+  nlohmann::json shape = {
+      {"type", "tube"},
+      {"outer_diameter_mm", 2.0 * radius_mm},
+      {"u_orientation", type == "pipe_longitudinal_weld" ? "Along" : "Around"}};
+  return {
+      .settings = settings,
+      .shape = shape,
+      .surface = "outer",
+      .grid = g,
+      .gate_start_us = settings.start_us,
+      .gate_length_us = settings.samples_per_record / settings.sample_rate_mhz,
+      .gate_threshold_percent_fsh = 0.0,
+      .trigger_rate_hz = 0.0,
+      .weld = weld};
+}
+
+/// Writes `content` and the stored scan of `id` into a temporary file beside
+/// the database (507 when the disk has no room, before or while writing) and
+/// serves it from its descriptor, the name unlinked.
+Response WriteAndServe(storage::Database& db, const NdeContent& content,
+                       const storage::ScanInfo& info,
+                       storage::ScanRepository& scans, const std::string& id) {
+  // The disk check: the file's bound (uncompressed) against the free space.
+  const std::filesystem::path dir = ExportDirectory(db);
+  const std::uint64_t bound = NdeFileBoundBytes(content, info);
+  const std::uint64_t available = std::filesystem::space(dir).available;
+  if (bound > available) {
+    throw ApiError(507, std::string(StatusTitle(507)),
+                   "the export needs up to " + std::to_string(bound) +
+                       " bytes in " + dir.string() + ", which has " +
+                       std::to_string(available) + " free")
+        .WithMember("estimate_bytes", bound)
+        .WithMember("available_bytes", available);
+  }
+
+  TempPath temp(
+      MakeTempFile(dir, ExportPrefix(db.is_memory() ? "" : db.filename()), id));
+  try {
+    WriteNdeFile(temp.path(), content, scans, id);
+  } catch (const NdeWriteError& e) {
+    if (e.disk_full()) {
+      throw ApiError(507, std::string(StatusTitle(507)),
+                     "the disk filled while the export was written (" +
+                         std::string(e.what()) +
+                         "); the partial file was removed")
+          .WithMember("reason", "disk_full");
+    }
+    throw;
+  }
+  const int fd = ::open(temp.path().c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0)
+    throw std::system_error(errno, std::generic_category(),
+                            "opening " + temp.path().string());
+  auto stream = std::make_shared<UnlinkedFileStream>(fd);
+  // ~TempPath unlinks the name; the descriptor keeps the bytes until sent.
+  Response r;
+  r.status = 200;
+  r.content_type = "application/x-hdf5";
+  r.stream = std::move(stream);
+  r.headers.emplace_back("Content-Disposition",
+                         "attachment; filename=\"" + id + ".nde\"");
+  return r;
+}
+
+/// The export of a weld inspection (WeldContent).
+Response ExportWeldNde(storage::Database& db, const storage::JobRecord& job) {
+  // A failed or cancelled inspection's A-scans stop part-way.
+  if (job.state != storage::JobState::kCompleted)
+    throw ApiError::NotFound("job '" + job.id + "' is " +
+                             std::string(storage::ToString(job.state)) +
+                             "; only a completed inspection exports");
+  storage::ScanSource source(db, job.id);
+  storage::ScanRepository scans(source.db());
+  const auto info = scans.Info(job.id);
+  if (!info) throw ApiError::NotFound("job '" + job.id + "' has no A-scans");
+  NdeContent content;
+  const NdeScanDescription description =
+      WeldContent(job, *info, scans, content);
+  content.setup_json = NdeSetupJson(description).dump();
+  content.properties_json =
+      NdePropertiesJson(
+          storage::FormatTimestamp(std::chrono::system_clock::now()))
+          .dump();
+  content.private_attributes = {
+      {"job_id", job.id},
+      {"cscan_peak",
+       "gate A is the whole record: a node's largest |count| in % of full "
+       "scale and its time"},
+      {"v_period_mm", 0.0},
+      {"node_assignment",
+       "each record to the nearest (u, v) = (s, y) node, each coordinate "
+       "rounded half up; a node holds its nearest record's A-scan"}};
+  return WriteAndServe(db, content, *info, scans, job.id);
 }
 
 /// GET /api/v1/jobs/{id}/export.nde
@@ -158,7 +327,9 @@ RouteDoc ExportNdeDoc() {
           {404, "No such job, or it has no C-scans (it did not complete)",
            "application/problem+json"},
           {409, "The job has not finished", "application/problem+json"},
-          {422, "The job is not a through-transmission scan job",
+          {422,
+           "The job is neither a through-transmission scan job nor a "
+           "pulse-echo weld inspection",
            "application/problem+json"},
           {507,
            "The disk has no room for the file (before it is written, with "
@@ -172,6 +343,7 @@ Response ExportNde(ApiContext& context, Request& request) {
   const std::string& id = request.path_params.at("id");
   const storage::JobRecord job = RequireExportableJob(context, id);
   storage::Database& db = context.database();
+  if (job.mode == kWeldMode) return ExportWeldNde(db, job);
   storage::ArtifactRepository artifacts(db);
   const nlohmann::json imaging = StoredJson(artifacts, id, "imaging.json");
   const imaging::Cscan amplitude =
@@ -258,46 +430,7 @@ Response ExportNde(ApiContext& context, Request& request) {
        "each record to the nearest (u, v) node, each coordinate rounded half "
        "up; a node holds its nearest record's A-scan"}};
 
-  // The disk check: the file's bound (uncompressed) against the free space.
-  const std::filesystem::path dir = ExportDirectory(db);
-  const std::uint64_t bound = NdeFileBoundBytes(content, *info);
-  const std::uint64_t available = std::filesystem::space(dir).available;
-  if (bound > available) {
-    throw ApiError(507, std::string(StatusTitle(507)),
-                   "the export needs up to " + std::to_string(bound) +
-                       " bytes in " + dir.string() + ", which has " +
-                       std::to_string(available) + " free")
-        .WithMember("estimate_bytes", bound)
-        .WithMember("available_bytes", available);
-  }
-
-  TempPath temp(
-      MakeTempFile(dir, ExportPrefix(db.is_memory() ? "" : db.filename()), id));
-  try {
-    WriteNdeFile(temp.path(), content, scans, id);
-  } catch (const NdeWriteError& e) {
-    if (e.disk_full()) {
-      throw ApiError(507, std::string(StatusTitle(507)),
-                     "the disk filled while the export was written (" +
-                         std::string(e.what()) +
-                         "); the partial file was removed")
-          .WithMember("reason", "disk_full");
-    }
-    throw;
-  }
-  const int fd = ::open(temp.path().c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    throw std::system_error(errno, std::generic_category(),
-                            "opening " + temp.path().string());
-  auto stream = std::make_shared<UnlinkedFileStream>(fd);
-  // ~TempPath unlinks the name; the descriptor keeps the bytes until sent.
-  Response r;
-  r.status = 200;
-  r.content_type = "application/x-hdf5";
-  r.stream = std::move(stream);
-  r.headers.emplace_back("Content-Disposition",
-                         "attachment; filename=\"" + id + ".nde\"");
-  return r;
+  return WriteAndServe(db, content, *info, scans, id);
 }
 
 }  // namespace

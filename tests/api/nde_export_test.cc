@@ -410,6 +410,43 @@ TEST(NdeSetupJson, ATubeIsAPipeAndABoxWallAPlateOfThatWall) {
   EXPECT_DOUBLE_EQ(wall["width"].get<double>(), 0.4);   // z
 }
 
+TEST(NdeSetupJson, AWeldScanIsOnePulseEchoProbeOnItsWedge) {
+  NdeScanDescription d = Described(
+      R"({"type": "tube", "outer_diameter_mm": 300, "u_orientation": "Around"})");
+  d.settings.mode = "pulse_echo_weld";
+  d.settings.wall_material = {"stainless_steel", 5790, 7900};
+  d.weld = nlohmann::json::parse(R"({
+      "refracted_angle_deg": 60, "wave": "shear",
+      "beam_velocity_m_per_s": 3100,
+      "material": {"shear_m_per_s": 3100},
+      "wedge": {"angle_deg": 38.66, "velocity_m_per_s": 2330, "height_mm": 8,
+                "exit_offset_mm": 6.4, "delay_us": 4.4}})");
+  const nlohmann::json s = NdeSetupJson(d);
+  const nlohmann::json& ut =
+      s["groups"][0]["processes"][0]["ultrasonicConventional"];
+  EXPECT_EQ(ut["pulseEcho"]["probeId"], 0);
+  EXPECT_FALSE(ut.contains("pitchCatch"));
+  EXPECT_EQ(ut["waveMode"], "TransversalVertical");
+  EXPECT_EQ(ut["velocity"], 3100.0);
+  EXPECT_DOUBLE_EQ(ut["wedgeDelay"].get<double>(), 8.8e-6);
+  EXPECT_EQ(ut["beams"][0]["refractedAngle"], 60.0);
+  ASSERT_EQ(s["probes"].size(), 1u);
+  ASSERT_EQ(s["wedges"].size(), 1u);
+  const nlohmann::json& wedge = s["wedges"][0]["angleBeamWedge"];
+  EXPECT_DOUBLE_EQ(wedge["height"].get<double>(), 0.008);
+  EXPECT_EQ(wedge["longitudinalVelocity"], 2330.0);
+  EXPECT_EQ(wedge["mountingLocations"][0]["wedgeAngle"], 38.66);
+  EXPECT_DOUBLE_EQ(wedge["mountingLocations"][0]["primaryOffset"].get<double>(),
+                   -0.0064);
+  const nlohmann::json& pipe = s["specimens"][0]["pipeGeometry"];
+  EXPECT_DOUBLE_EQ(pipe["outerRadius"].get<double>(), 0.15);
+  EXPECT_EQ(pipe["material"]["transversalVerticalWave"]["nominalVelocity"],
+            3100.0);  // the wall material's, not cL / 2
+  EXPECT_EQ(s["dataMappings"][0]["discreteGrid"]["uCoordinateOrientation"],
+            "Around");
+  EXPECT_TRUE(NdeExportable("pulse_echo_weld"));
+}
+
 TEST(NdeSetupJson, AnotherScanKindIsRefusedByName) {
   NdeScanDescription d = Described(R"({"type": "plate"})");
   d.settings.mode = "pulse_echo";

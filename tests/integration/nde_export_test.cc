@@ -23,6 +23,28 @@
 namespace utcell::testing {
 namespace {
 
+/// Fetches the export.nde of the completed job `id` into `dir` and runs the
+/// checker on it against the server, with `flags`.
+void FetchAndCheck(const TempDir& dir, ServerProcess& server,
+                   HttpClient& client, const std::string& id,
+                   const std::string& flags) {
+  auto file = client.Get("/api/v1/jobs/" + id + "/export.nde");
+  ASSERT_EQ(file.status, 200) << file.body;
+  EXPECT_EQ(file.Header("content-type"), "application/x-hdf5");
+  ASSERT_GE(file.body.size(), 8u);
+  EXPECT_EQ(file.body.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
+  const auto path = dir.path() / (id + ".nde");
+  std::ofstream(path, std::ios::binary) << file.body;
+
+  const std::string command =
+      std::string(UTCELL_SYSTEM_PYTHON) + " " + UTCELL_NDE_CHECKER +
+      " --file " + path.string() +
+      " --server http://127.0.0.1:" + std::to_string(server.port()) +
+      " --job " + id + " --samples 30" + flags;
+  const int rc = std::system(command.c_str());
+  EXPECT_EQ(rc, 0) << command;
+}
+
 /// Scans the part `made` (the answer of POST /api/v1/parts) with `job`,
 /// fetches the job's export.nde into `dir` and runs the checker on it against
 /// the server.
@@ -36,22 +58,7 @@ void ExportAndCheck(const TempDir& dir, ServerProcess& server,
   const std::string id = submitted.Json()["id"];
   auto done = WaitForJob(client, id, IsTerminal, std::chrono::seconds(300));
   ASSERT_EQ(done["state"], "completed") << done.dump() << server.Log();
-
-  auto file = client.Get("/api/v1/jobs/" + id + "/export.nde");
-  ASSERT_EQ(file.status, 200) << file.body;
-  EXPECT_EQ(file.Header("content-type"), "application/x-hdf5");
-  ASSERT_GE(file.body.size(), 8u);
-  EXPECT_EQ(file.body.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
-  const auto path = dir.path() / (id + ".nde");
-  std::ofstream(path, std::ios::binary) << file.body;
-
-  const std::string command =
-      std::string(UTCELL_SYSTEM_PYTHON) + " " + UTCELL_NDE_CHECKER +
-      " --file " + path.string() +
-      " --server http://127.0.0.1:" + std::to_string(server.port()) +
-      " --job " + id + " --samples 30";
-  const int rc = std::system(command.c_str());
-  EXPECT_EQ(rc, 0) << command;
+  FetchAndCheck(dir, server, client, id, "");
 }
 
 nlohmann::json PlateJob() {
@@ -131,6 +138,51 @@ TEST(NdeExportOverHttp, AMeshPanelScanReadsBackAsTheApiServesIt) {
                                 "material=gfrp",
                                 stl, "model/stl"),
                  job);
+}
+
+// A pulse-echo weld inspection (issue 31): one probe on its wedge, the
+// (s, y) raster, the C-scans of each node's A-scan.
+TEST(NdeExportOverHttp, AWeldInspectionReadsBackAsTheApiServesIt) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "nde.db");
+  HttpClient client(server.port());
+  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
+                              {"weld",
+                               {{"type", "pipe_circumferential_weld"},
+                                {"radius_mm", 150},
+                                {"z_mm", 0}}},
+                              {"motion",
+                               {{"type", "meander"},
+                                {"sweep_spacing_mm", 4},
+                                {"sweep_length_mm", 24},
+                                {"sweep_offset_mm", 11},
+                                {"resolution_mm", 1},
+                                {"speed_mm_per_s", 50}}},
+                              {"inspection",
+                               {{"wall_mm", 12},
+                                {"material", "stainless_steel"},
+                                {"defects",
+                                 {{{"id", "sdh"},
+                                   {"type", "side_drilled_hole"},
+                                   {"s_mm", 60},
+                                   {"y_mm", -3},
+                                   {"d_mm", 8},
+                                   {"diameter_mm", 1.0}}}}}}};
+  auto submitted = client.Post("/api/v1/jobs", job);
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string id = submitted.Json()["id"];
+  auto done = WaitForJob(client, id, IsTerminal, std::chrono::seconds(300));
+  ASSERT_EQ(done["state"], "completed") << done.dump() << server.Log();
+  FetchAndCheck(dir, server, client, id, " --pulse-echo");
+  // The Setup: the stainless wall's shear velocity (weld_part.cc), the
+  // refracted shear beam.
+  auto file = client.Get("/api/v1/jobs/" + id + "/export.nde");
+  ASSERT_EQ(file.status, 200);
+  const std::string& b = file.body;
+  EXPECT_NE(b.find("\"pulseEcho\":{\"probeId\":0}"), std::string::npos);
+  EXPECT_NE(b.find("\"transversalVerticalWave\":{\"nominalVelocity\":3100.0}"),
+            std::string::npos);
+  EXPECT_NE(b.find("\"waveMode\":\"TransversalVertical\""), std::string::npos);
 }
 
 TEST(NdeExportOverHttp, UnfinishedDeletedAndPlanJobsAreRefused) {

@@ -13,7 +13,11 @@
   record's exact position (RecordPositions), and the status says hasData;
 - 2-CScanPeak and 3-CScanTime equal cscan.json and cscan.json?quantity=tof
   cell for cell (the peak converted back to dB re the sound area), NaN where
-  the grid has null.
+  the grid has null;
+- with --pulse-echo (a weld inspection, which has no cscan.json): the Setup's
+  process is pulseEcho with one probe on an angle-beam wedge, the grid is the
+  stored settings' raster, and at each sampled node the C-scans are its
+  A-scan's largest |count| (% of full scale) and that sample's time.
 Debian's python3-h5py and python3-jsonschema (scripts/install-deps.sh --test).
 Prints what it checked; exits 1 at the first mismatch.
 """
@@ -54,6 +58,7 @@ def main():
     p.add_argument("--job", required=True)
     p.add_argument("--schemas", default=os.path.join(here, "schemas"))
     p.add_argument("--samples", type=int, default=40)
+    p.add_argument("--pulse-echo", action="store_true")
     a = p.parse_args()
 
     with open(os.path.join(a.schemas, "Setup-Schema-4.3.0.json")) as f:
@@ -95,8 +100,13 @@ def main():
     print("check_nde: datasets %d x %d nodes, %d samples, %d records" %
           (width, height, amplitude.shape[2], positions.shape[0]))
 
-    # The C-scans against cscan.json, cell for cell.
     job = "/api/v1/jobs/" + a.job
+    if a.pulse_echo:
+        check_pulse_echo(a, f, setup, amplitude, status, peak, time, u_dim,
+                         v_dim, positions, record_nodes, node_records, job)
+        return
+
+    # The C-scans against cscan.json, cell for cell.
     amp_grid = get(a.server, job + "/cscan.json")
     tof_grid = get(a.server, job + "/cscan.json?quantity=tof")
     reference = get(a.server, job + "/report")["imaging"][
@@ -178,6 +188,67 @@ def main():
                  % (c, r, u, v))
     print("check_nde: %d A-scans equal the API's at the same (u, v)" %
           len(picks))
+    print("check_nde: ok")
+
+
+def check_pulse_echo(a, f, setup, amplitude, status, peak, time, u_dim, v_dim,
+                     positions, record_nodes, node_records, job):
+    process = setup["groups"][0]["processes"][0]["ultrasonicConventional"]
+    if process.get("pulseEcho") != {"probeId": 0}:
+        fail("the acquisition is not pulseEcho of probe 0: %r" % process)
+    if len(setup["probes"]) != 1 or "angleBeamWedge" not in setup["wedges"][0]:
+        fail("not one probe on an angle-beam wedge")
+    width, height = u_dim["quantity"], v_dim["quantity"]
+    if width * height != positions.shape[0]:
+        fail("%d x %d nodes for %d records" % (width, height,
+                                              positions.shape[0]))
+    has = (status & 1) != 0
+    if not np.array_equal(has, node_records >= 0):
+        fail("hasData differs from NodeRecords >= 0")
+    if not has.all():
+        fail("%d nodes of the raster hold no record" % (~has).sum())
+    u0, pu = u_dim["offset"] * 1e3, u_dim["resolution"] * 1e3
+    v0, pv = v_dim["offset"] * 1e3, v_dim["resolution"] * 1e3
+    rng = random.Random(1)
+    picks = [(rng.randrange(width), rng.randrange(height))
+             for _ in range(a.samples)]
+    for c, r in picks:
+        index = int(node_records[c, r])
+        u, v = positions[index]
+        if tuple(record_nodes[index]) != (c, r):
+            fail("record %d assigned to %s, node (%d, %d) holds it" %
+                 (index, tuple(record_nodes[index]), c, r))
+        if (abs(u - (u0 + c * pu)) > 0.5 * pu + 1e-9 or
+                abs(v - (v0 + r * pv)) > 0.5 * pv + 1e-9):
+            fail("record %d at (%g, %g) is far from its node" % (index, u, v))
+        by_index = get(a.server, "%s/ascans/%d" % (job, index))
+        if by_index["weld"]["s_mm"] != u or by_index["weld"]["y_mm"] != v:
+            fail("record %d is at s, y (%r, %r), RecordPositions (%r, %r)" %
+                 (index, by_index["weld"]["s_mm"], by_index["weld"]["y_mm"],
+                  u, v))
+        want = np.array(by_index["samples"], dtype=np.int16)
+        samples = amplitude[c, r, :]
+        if not np.array_equal(samples, want):
+            fail("node (%d, %d): the A-scan differs from record %d's" %
+                 (c, r, index))
+        nearest = get(a.server, "%s/ascans?u_mm=%r&v_mm=%r" %
+                      (job, float(u), float(v)))
+        if nearest["index"] != index:
+            fail("(%r, %r): the nearest is record %d, not %d" %
+                 (u, v, nearest["index"], index))
+        mags = np.abs(want.astype(np.int32))
+        at = int(np.argmax(mags))
+        want_peak = 100.0 * mags[at] / by_index["full_scale_counts"]
+        want_time = (by_index["start_us"] +
+                     at / by_index["sample_rate_mhz"]) * 1e-6
+        if abs(peak[c, r] - want_peak) > 1e-9:
+            fail("CScanPeak[%d, %d] = %r, the A-scan's peak %r %%" %
+                 (c, r, peak[c, r], want_peak))
+        if abs(time[c, r] - want_time) > 1e-15:
+            fail("CScanTime[%d, %d] = %r, the A-scan's peak at %r s" %
+                 (c, r, time[c, r], want_time))
+    print("check_nde: %d pulse-echo A-scans and their C-scan cells equal the "
+          "API's at the same (s, y)" % len(picks))
     print("check_nde: ok")
 
 
