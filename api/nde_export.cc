@@ -636,7 +636,22 @@ nlohmann::json Specimen(const NdeScanDescription& scan) {
         {"surfaces", {{{"id", 0}, {"name", "Outside"}}}}};
     if (Number(scan.shape, "length_mm") > 0)
       pipe["length"] = Number(scan.shape, "length_mm") * kMm;
-    return {{"id", 0}, {"pipeGeometry", pipe}};
+    nlohmann::json specimen = {{"id", 0}, {"pipeGeometry", pipe}};
+    if (scan.weld.is_object() && scan.weld.contains("bead")) {
+      // A weld scan's single-V bead (weld_part.h): the bevel angle from the
+      // wall normal, the cap's width and reinforcement, the HAZ's width.
+      const nlohmann::json& bead = scan.weld["bead"];
+      specimen["weldGeometry"] = {
+          {"weldAngle", Number(bead, "bevel_angle_deg")},
+          {"bevelShape", "V"},
+          {"symmetry", "Symmetric"},
+          {"material", Material(scan)},
+          {"heatAffectedZoneWidth", Number(bead, "haz_width_mm") * kMm},
+          {"upperCap",
+           {{"width", Number(bead, "cap_width_mm") * kMm},
+            {"height", Number(bead, "reinforcement_mm") * kMm}}}};
+    }
+    return specimen;
   }
   nlohmann::json plate = {{"thickness", thickness_mm * kMm},
                           {"material", Material(scan)},

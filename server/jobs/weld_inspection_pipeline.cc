@@ -87,6 +87,12 @@ std::string WeldScanSettingsJson(const api::WeldInspectionSpec& spec,
                               {"longitudinal_m_per_s", m.longitudinal_m_per_s},
                               {"shear_m_per_s", m.shear_m_per_s},
                               {"density_kg_per_m3", m.density_kg_per_m3}};
+  const welds::WeldBead& bead = spec.part.bead;
+  json["weld"]["bead"] = {{"cap_width_mm", bead.cap_width_mm},
+                          {"root_width_mm", bead.root_width_mm},
+                          {"bevel_angle_deg", bead.bevel_angle_deg},
+                          {"reinforcement_mm", bead.reinforcement_mm},
+                          {"haz_width_mm", bead.haz_width_mm}};
   json["weld"]["beam_velocity_m_per_s"] =
       beam.geometry().solid_velocity_mm_per_us * 1000.0;
   // The raster the records lie on: record i · y_count + j at (s_begin + i ·

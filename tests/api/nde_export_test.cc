@@ -420,7 +420,9 @@ TEST(NdeSetupJson, AWeldScanIsOnePulseEchoProbeOnItsWedge) {
       "beam_velocity_m_per_s": 3100,
       "material": {"shear_m_per_s": 3100},
       "wedge": {"angle_deg": 38.66, "velocity_m_per_s": 2330, "height_mm": 8,
-                "exit_offset_mm": 6.4, "delay_us": 4.4}})");
+                "exit_offset_mm": 6.4, "delay_us": 4.4},
+      "bead": {"cap_width_mm": 24, "bevel_angle_deg": 30,
+               "reinforcement_mm": 2, "haz_width_mm": 3}})");
   const nlohmann::json s = NdeSetupJson(d);
   const nlohmann::json& ut =
       s["groups"][0]["processes"][0]["ultrasonicConventional"];
@@ -442,6 +444,12 @@ TEST(NdeSetupJson, AWeldScanIsOnePulseEchoProbeOnItsWedge) {
   EXPECT_DOUBLE_EQ(pipe["outerRadius"].get<double>(), 0.15);
   EXPECT_EQ(pipe["material"]["transversalVerticalWave"]["nominalVelocity"],
             3100.0);  // the wall material's, not cL / 2
+  const nlohmann::json& weld = s["specimens"][0]["weldGeometry"];
+  EXPECT_EQ(weld["weldAngle"], 30.0);
+  EXPECT_EQ(weld["bevelShape"], "V");
+  EXPECT_DOUBLE_EQ(weld["upperCap"]["width"].get<double>(), 0.024);
+  EXPECT_DOUBLE_EQ(weld["upperCap"]["height"].get<double>(), 0.002);
+  EXPECT_DOUBLE_EQ(weld["heatAffectedZoneWidth"].get<double>(), 0.003);
   EXPECT_EQ(s["dataMappings"][0]["discreteGrid"]["uCoordinateOrientation"],
             "Around");
   EXPECT_TRUE(NdeExportable("pulse_echo_weld"));
