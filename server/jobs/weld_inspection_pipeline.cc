@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,7 +10,10 @@
 #include "engine/welds/weld_plan_scan.h"
 #include "engine/welds/weld_views.h"
 #include "hw/emulated_ultrasound.h"
+#include "server/jobs/estimates.h"
+#include "server/jobs/weld_ascan_store.h"
 #include "server/jobs/weld_execution.h"
+#include "storage/acquisition_settings.h"
 #include "storage/artifact_repository.h"
 
 namespace utcell::jobs {
@@ -53,6 +57,55 @@ nlohmann::json IndicationsJson(const welds::WeldScanResult& r) {
   return {{"indications", out}};
 }
 
+// The acquisition settings of the stored A-scans (what the A-scan routes and
+// the NDE export read), with the weld's own in "weld".
+std::string WeldScanSettingsJson(const api::WeldInspectionSpec& spec,
+                                 const ultrasound::AngleBeam& beam,
+                                 const ultrasound::AscanSynthesizer& synth,
+                                 const welds::WeldScanSpec& raster) {
+  storage::AcquisitionSettings a;
+  a.mode = "pulse_echo_weld";
+  a.transmitter = "probe";
+  a.frequency_mhz = spec.probe.frequency_mhz;
+  a.element_diameter_mm = spec.probe.element_diameter_mm;
+  a.bandwidth = spec.probe.fractional_bandwidth;
+  const welds::WallMaterial& m = spec.part.material;
+  a.wall_material = {m.name, m.longitudinal_m_per_s, m.density_kg_per_m3};
+  a.wall_thickness_mm = spec.part.wall_mm;
+  a.surface = "outside";
+  a.gain_db = synth.settings().gain_db;
+  a.sample_rate_mhz = synth.settings().sample_rate_mhz;
+  a.record_length_us = synth.settings().record_length_us;
+  a.start_us = synth.settings().start_delay_us;
+  a.samples_per_record = synth.samples();
+  a.sampling_pitch_mm = raster.y_step_mm;
+  a.step_pitch_mm = raster.s_step_mm;
+  a.bits = synth.settings().bits;
+  a.full_scale_counts = synth.full_scale_counts();
+  nlohmann::json json =
+      nlohmann::json::parse(storage::EncodeAcquisitionSettings(a));
+  json["weld"] = WeldSettingsJson(spec.probe, beam);
+  json["weld"]["material"] = {{"name", m.name},
+                              {"longitudinal_m_per_s", m.longitudinal_m_per_s},
+                              {"shear_m_per_s", m.shear_m_per_s},
+                              {"density_kg_per_m3", m.density_kg_per_m3}};
+  const welds::WeldBead& bead = spec.part.bead;
+  json["weld"]["bead"] = {{"cap_width_mm", bead.cap_width_mm},
+                          {"root_width_mm", bead.root_width_mm},
+                          {"bevel_angle_deg", bead.bevel_angle_deg},
+                          {"reinforcement_mm", bead.reinforcement_mm},
+                          {"haz_width_mm", bead.haz_width_mm}};
+  json["weld"]["beam_velocity_m_per_s"] =
+      beam.geometry().solid_velocity_mm_per_us * 1000.0;
+  // The raster the records lie on: record i · y_count + j at (s_begin + i ·
+  // s_step, y_near + j · y_step).
+  json["weld"]["raster"] = {
+      {"s_begin_mm", raster.s_begin_mm}, {"s_end_mm", raster.s_end_mm},
+      {"s_step_mm", raster.s_step_mm},   {"y_near_mm", raster.y_near_mm},
+      {"y_far_mm", raster.y_far_mm},     {"y_step_mm", raster.y_step_mm}};
+  return json.dump();
+}
+
 std::vector<double> Finite(const std::vector<float>& v) {
   std::vector<double> out(v.begin(), v.end());
   return out;
@@ -94,8 +147,16 @@ void WeldInspectionPipeline::Run(JobContext& context) {
   // Per record: s, y, the four executed joints, the singularity distance,
   // the largest |count|, the trigger time.
   std::vector<std::array<double, 9>> records(planned.joints.size());
+  // The A-scans, stored a chunk at a time as they are made.
+  std::optional<WeldAscanStore> store;
+  InStage("scanning", [&] {
+    store.emplace(context,
+                  WeldScanSettingsJson(spec, beam, synth, planned.spec),
+                  synth.samples(), total, options_.compression,
+                  options_.max_db_bytes, ChunkRecords(synth.samples(), 1024));
+  });
   const welds::WeldScanResult result = InStage("scanning", [&] {
-    return welds::ScanWeld(
+    auto scanned = welds::ScanWeld(
         geometry, model, synth, dac, planned.spec,
         [&](const welds::ProbePose& pose, std::uint64_t index,
             std::span<const std::int16_t> samples) {
@@ -103,6 +164,14 @@ void WeldInspectionPipeline::Run(JobContext& context) {
           int peak = 0;
           for (std::int16_t x : samples) peak = std::max(peak, std::abs(x));
           const auto& q = executed.joints[index];
+          store->Add(
+              WeldScanRecord(pose, welds::PoseOnWeld(geometry, pose),
+                             static_cast<int>(std::lround(
+                                 (pose.s_mm - planned.spec.s_begin_mm) /
+                                 planned.spec.s_step_mm)),
+                             {q[0], q[1], q[2], q[3]}, executed.time_s[index],
+                             samples, synth.full_scale_counts()),
+              samples);
           records[index] = {pose.s_mm,
                             pose.y_mm,
                             q[0],
@@ -115,6 +184,8 @@ void WeldInspectionPipeline::Run(JobContext& context) {
           context.Progress(++done, total);
         },
         executed.poses);
+    store->Finish();
+    return scanned;
   });
 
   context.SetState(storage::JobState::kImaging);
