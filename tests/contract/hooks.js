@@ -29,6 +29,16 @@ let partExample = null;
 let jobExample = null;
 let cellExample = null;
 
+// A small weld inspection (the README's) for GET …/weld/{result}.
+const WELD_JOB = {
+  mode: 'pulse_echo_weld',
+  weld: {type: 'pipe_circumferential_weld', radius_mm: 150, z_mm: 0},
+  motion: {type: 'meander', sweep_spacing_mm: 4, sweep_length_mm: 29, sweep_offset_mm: 11,
+           resolution_mm: 1, speed_mm_per_s: 50},
+  inspection: {wall_mm: 12, defects: [{id: 'lof', type: 'lack_of_fusion', s_mm: 110,
+                                       d_mm: 9, side: -1}]},
+};
+
 function request(method, path, body, headers = {}) {
   return new Promise((resolve, reject) => {
     const data = body === undefined ? undefined : JSON.stringify(body);
@@ -54,6 +64,49 @@ function request(method, path, body, headers = {}) {
     req.on('error', reject);
     if (data !== undefined) req.write(data);
     req.end();
+  });
+}
+
+// GET of a binary answer (a job's val3.zip): its bytes.
+function fetchBytes(path) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({
+      host: server.host, port: server.port, method: 'GET', path, timeout: 30000,
+      headers: {Authorization: `Bearer ${TOKEN}`},
+    }, (res) => {
+      const chunks = [];
+      res.on('data', (chunk) => chunks.push(chunk));
+      res.on('end', () => {
+        if (res.statusCode !== 200) reject(new Error(`GET ${path}: ${res.statusCode}`));
+        else resolve(Buffer.concat(chunks));
+      });
+    });
+    req.on('timeout', () => req.destroy(new Error(`GET ${path}: timed out`)));
+    req.on('error', reject);
+    req.end();
+  });
+}
+
+// POST /api/v1/programs of a zip: the new programs' id.
+function uploadPrograms(zip) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({
+      host: server.host, port: server.port, method: 'POST', path: '/api/v1/programs',
+      timeout: 30000,
+      headers: {Authorization: `Bearer ${TOKEN}`, 'Content-Type': 'application/zip',
+                'Content-Length': zip.length},
+    }, (res) => {
+      let text = '';
+      res.setEncoding('utf8');
+      res.on('data', (chunk) => { text += chunk; });
+      res.on('end', () => {
+        if (res.statusCode !== 201) reject(new Error(`POST /api/v1/programs: ${res.statusCode} ${text}`));
+        else resolve(JSON.parse(text).id);
+      });
+    });
+    req.on('timeout', () => req.destroy(new Error('POST /api/v1/programs: timed out')));
+    req.on('error', reject);
+    req.end(zip);
   });
 }
 
@@ -149,6 +202,11 @@ async function idFor(template, method, status) {
     if (method === 'DELETE') return create('/api/v1/cells', cellExample);
     return made.cell;
   }
+  if (template.startsWith('/api/v1/programs/')) {
+    if (status === 409) return made.busyPrograms;  // a queued job's motion names them
+    if (method === 'DELETE') return uploadPrograms(made.programsZip);
+    return made.programs;
+  }
   // Refused before the route runs: any id will do.
   if ([400, 401].includes(status)) return part ? made.part : made.job;
   if (status === 409) {
@@ -157,6 +215,7 @@ async function idFor(template, method, status) {
     return made.queuedJob;  // neither planned nor finished
   }
   if (part) return method === 'DELETE' ? create('/api/v1/parts', partExample) : made.part;
+  if (template.endsWith('/weld/{result}')) return made.weldJob;
   if (method === 'DELETE') return made.finishedJobs.pop();
   if (template.endsWith('/cancel')) return create('/api/v1/jobs', job());
   return made.job;
@@ -180,6 +239,12 @@ async function prepare(transaction) {
     dropQuery(transaction);  // the query parameters are the STL upload's
   }
   if (template.includes('{id}')) replaceId(transaction, await idFor(template, method, status));
+  if (template === '/api/v1/programs' && method === 'POST' && status === 201) {
+    // A plan's exported VAL3 applications: binary, so base64 for dredd.
+    transaction.request.body = made.programsZip.toString('base64');
+    transaction.request.bodyEncoding = 'base64';
+    headers['Content-Length'] = String(made.programsZip.length);
+  }
   if (template === '/api/v1/jobs' && method === 'POST') {
     // dry_run=1 answers 200 (validated and sized, nothing queued); every
     // other answer is a real submission's.
@@ -263,6 +328,17 @@ hooks.beforeAll((transactions, done) => {
     if (await waitUntil(made.job, FINISHED) !== 'completed') {
       throw new Error('the example scan did not complete');
     }
+    // A weld inspection, and a plan whose VAL3 programs are uploaded twice:
+    // once for the examples, once for a queued job to hold.
+    made.weldJob = await create('/api/v1/jobs', WELD_JOB);
+    made.planJob = await create('/api/v1/jobs',
+        job({mode: 'plan', emulation: undefined, imaging: undefined}));
+    for (const id of [made.weldJob, made.planJob]) {
+      if (await waitUntil(id, FINISHED) !== 'completed') throw new Error(`job ${id} did not complete`);
+    }
+    made.programsZip = await fetchBytes(`/api/v1/jobs/${made.planJob}/programs/val3.zip`);
+    made.programs = await uploadPrograms(made.programsZip);
+    made.busyPrograms = await uploadPrograms(made.programsZip);
     // With one worker: a job that runs on the real-time clock for the whole
     // run, and one queued behind it (on a part of its own).
     const running = job({emulation: {clock: 'realtime', seed: 1}});
@@ -277,6 +353,8 @@ hooks.beforeAll((transactions, done) => {
     made.cell = await create('/api/v1/cells', cellExample);
     made.busyCell = await create('/api/v1/cells', cellExample);
     made.cellJob = await create('/api/v1/jobs', job({cell: {id: made.busyCell}}));
+    made.programsJob = await create('/api/v1/jobs',
+        job({motion: {type: 'val3', program_id: made.busyPrograms}}));
     made.fillers = [];
   })().then(() => done(), (e) => {
     hooks.log(`contract set-up failed: ${e.stack}`);
@@ -313,7 +391,7 @@ hooks.afterEach((transaction, done) => {
 
 hooks.afterAll((transactions, done) => {
   // The jobs that would still be running: cancelled, so the server stops at once.
-  const ids = [made.runningJob, made.queuedJob, made.cellJob].filter(Boolean);
+  const ids = [made.runningJob, made.queuedJob, made.cellJob, made.programsJob].filter(Boolean);
   Promise.all(ids.map((id) => request('POST', `/api/v1/jobs/${id}/cancel`)))
       .then(() => done(), () => done());
 });
