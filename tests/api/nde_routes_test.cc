@@ -1,6 +1,9 @@
 #include "api/nde_routes.h"
 
 #include <gtest/gtest.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 #include <sys/resource.h>
 
 #include <csignal>
@@ -174,7 +177,18 @@ TEST_F(NdeRoutesTest, ADiskThatFillsIs507AndNothingIsLeft) {
   rlimit small = old;
   small.rlim_cur = 4 * 1024;
   ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  // HDF5 cannot close a file whose metadata it failed to flush: it keeps that
+  // metadata (about 0.5 MiB) until the process ends, a leak of a failed export
+  // that docs/nde-export.md names. LeakSanitizer is told to ignore what this
+  // thread allocates during the failing export (HDF5 is called on it), and
+  // nothing else.
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_disable();
+#endif
   const Response r = Get("/api/v1/jobs/" + id + "/export.nde");
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_enable();
+#endif
   setrlimit(RLIMIT_FSIZE, &old);
   std::signal(SIGXFSZ, previous);
   ASSERT_EQ(r.status, 507) << r.body;
