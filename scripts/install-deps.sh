@@ -16,10 +16,10 @@ build=(g++ cmake make pkg-config libeigen3-dev libboost1.81-dev nlohmann-json3-d
 # PATH: a nodejs package that carries its own npm conflicts with Debian's);
 # Chromium, its chromedriver and python3-selenium for the viewer's browser test
 # (tests/browser). libjs-three (build) is the three.js the viewer embeds.
-# python3-h5py and python3-jsonschema read the NDE export back (tests/nde);
-# python3-h5py is a build package too: the README's walkthrough opens the file.
+# python3-h5py (a build package: the README's walkthrough opens the NDE file) and
+# python3-jsonschema read the NDE export back (tests/nde).
 test_extra=(clang-format sqlite3 curl ccache clang libclang-rt-dev nodejs
-            chromium chromium-driver python3-selenium python3-h5py python3-jsonschema $(command -v npm >/dev/null || echo npm))
+            chromium chromium-driver python3-selenium python3-jsonschema $(command -v npm >/dev/null || echo npm))
 bench_extra=(nginx-light wrk procps jq)
 runtime=(libsqlite3-0 libzstd1 libxxhash0 libzip4 libopencv-core406 libopencv-imgproc406 libpng16-16
          libprometheus-cpp-core1.0 libhdf5-103-1 curl)
