@@ -146,28 +146,16 @@ TEST(NdeExportOverHttp, AWeldInspectionReadsBackAsTheApiServesIt) {
   TempDir dir;
   ServerProcess server(dir.path() / "nde.db");
   HttpClient client(server.port());
-  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
-                              {"weld",
-                               {{"type", "pipe_circumferential_weld"},
-                                {"radius_mm", 150},
-                                {"z_mm", 0}}},
-                              {"motion",
-                               {{"type", "meander"},
-                                {"sweep_spacing_mm", 4},
-                                {"sweep_length_mm", 24},
-                                {"sweep_offset_mm", 11},
-                                {"resolution_mm", 1},
-                                {"speed_mm_per_s", 50}}},
-                              {"inspection",
-                               {{"wall_mm", 12},
-                                {"material", "stainless_steel"},
-                                {"defects",
-                                 {{{"id", "sdh"},
-                                   {"type", "side_drilled_hole"},
-                                   {"s_mm", 60},
-                                   {"y_mm", -3},
-                                   {"d_mm", 8},
-                                   {"diameter_mm", 1.0}}}}}}};
+  const nlohmann::json job = CircumferentialWeldInspection(
+      WeldMeander(11, 24, 4), {{"wall_mm", 12},
+                               {"material", "stainless_steel"},
+                               {"defects",
+                                {{{"id", "sdh"},
+                                  {"type", "side_drilled_hole"},
+                                  {"s_mm", 60},
+                                  {"y_mm", -3},
+                                  {"d_mm", 8},
+                                  {"diameter_mm", 1.0}}}}});
   auto submitted = client.Post("/api/v1/jobs", job);
   ASSERT_EQ(submitted.status, 202) << submitted.body;
   const std::string id = submitted.Json()["id"];

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 namespace utcell::testing {
 
@@ -37,6 +38,30 @@ inline nlohmann::json RasterScanJob(const std::string& part_id, double u0,
         {"sample_rate_mhz", 50},
         {"record_length_us", 20}}},
       {"emulation", {{"clock", clock}, {"seed", 1}}}};
+}
+
+/// Seed 001's meander beside a weld, as welds/plan takes it: sweeps of
+/// `length` mm every `spacing` mm, starting `offset` mm from the centre line,
+/// 1 mm resolution, 50 mm/s.
+inline nlohmann::json WeldMeander(double offset, double length,
+                                  double spacing = 2) {
+  return {{"type", "meander"},         {"sweep_spacing_mm", spacing},
+          {"sweep_length_mm", length}, {"sweep_offset_mm", offset},
+          {"resolution_mm", 1},        {"speed_mm_per_s", 50}};
+}
+
+/// A pulse-echo inspection (mode pulse_echo_weld) of the circumferential
+/// weld of a 150 mm radius pipe at z = 0, along `motion`, with `inspection`
+/// (wall, material, defects, ...).
+inline nlohmann::json CircumferentialWeldInspection(nlohmann::json motion,
+                                                    nlohmann::json inspection) {
+  return {{"mode", "pulse_echo_weld"},
+          {"weld",
+           {{"type", "pipe_circumferential_weld"},
+            {"radius_mm", 150},
+            {"z_mm", 0}}},
+          {"motion", std::move(motion)},
+          {"inspection", std::move(inspection)}};
 }
 
 }  // namespace utcell::testing

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "scan_requests.h"
 #include "server_process.h"
 
 namespace utcell::testing {
@@ -19,12 +20,6 @@ namespace {
 struct Expected {
   double s, y, d;
 };
-
-nlohmann::json Meander(double offset, double length) {
-  return {{"type", "meander"},         {"sweep_spacing_mm", 2},
-          {"sweep_length_mm", length}, {"sweep_offset_mm", offset},
-          {"resolution_mm", 1},        {"speed_mm_per_s", 50}};
-}
 
 constexpr double kDeg = 57.29577951308232;
 
@@ -184,33 +179,27 @@ TEST(WeldInspection, CircumferentialWeldThreeDefects) {
   TempDir dir;
   ServerProcess server(dir.path() / "w.db");
   HttpClient client(server.port());
-  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
-                              {"weld",
-                               {{"type", "pipe_circumferential_weld"},
-                                {"radius_mm", 150},
-                                {"z_mm", 0}}},
-                              {"motion", Meander(11, 29)},
-                              {"inspection",
-                               {{"wall_mm", 12},
-                                {"material", "steel"},
-                                {"defects",
-                                 {{{"id", "sdh"},
-                                   {"type", "side_drilled_hole"},
-                                   {"s_mm", 60},
-                                   {"y_mm", -3},
-                                   {"d_mm", 8},
-                                   {"diameter_mm", 1.0}},
-                                  {{"id", "lof"},
-                                   {"type", "lack_of_fusion"},
-                                   {"s_mm", 110},
-                                   {"d_mm", 9},
-                                   {"side", -1}},
-                                  {{"id", "root"},
-                                   {"type", "notch"},
-                                   {"position", "root"},
-                                   {"s_mm", 160},
-                                   {"y_mm", -1},
-                                   {"height_mm", 1.5}}}}}}};
+  const nlohmann::json job = CircumferentialWeldInspection(
+      WeldMeander(11, 29), {{"wall_mm", 12},
+                            {"material", "steel"},
+                            {"defects",
+                             {{{"id", "sdh"},
+                               {"type", "side_drilled_hole"},
+                               {"s_mm", 60},
+                               {"y_mm", -3},
+                               {"d_mm", 8},
+                               {"diameter_mm", 1.0}},
+                              {{"id", "lof"},
+                               {"type", "lack_of_fusion"},
+                               {"s_mm", 110},
+                               {"d_mm", 9},
+                               {"side", -1}},
+                              {{"id", "root"},
+                               {"type", "notch"},
+                               {"position", "root"},
+                               {"s_mm", 160},
+                               {"y_mm", -1},
+                               {"height_mm", 1.5}}}}});
   // 1 + 12 tan 30° − (12 − 9) tan 30° = 2.73: the far fusion face at 9 mm.
   RunAndCheck(client, job,
               {{60, -3, 8}, {110, -(1 + 3 / std::sqrt(3.0)), 9}, {160, -1, 12}},
@@ -228,7 +217,7 @@ TEST(WeldInspection, SeedsBranchWeldThreeDefects) {
                                 {"r2_mm", 350},
                                 {"z0k_mm", -800},
                                 {"gamma_deg", 0}}},
-                              {"motion", Meander(12, 38)},
+                              {"motion", WeldMeander(12, 38)},
                               {"inspection",
                                {{"wall_mm", 15},
                                 {"material", "stainless_steel"},
@@ -266,13 +255,8 @@ TEST(WeldInspection, AScanBeyondTheQuotaIs507) {
   ServerProcess server(dir.path() / "w.db",
                        {"--max-db-bytes", std::to_string(8u << 20)});
   HttpClient client(server.port());
-  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
-                              {"weld",
-                               {{"type", "pipe_circumferential_weld"},
-                                {"radius_mm", 150},
-                                {"z_mm", 0}}},
-                              {"motion", Meander(11, 29)},
-                              {"inspection", {{"wall_mm", 12}}}};
+  const nlohmann::json job =
+      CircumferentialWeldInspection(WeldMeander(11, 29), {{"wall_mm", 12}});
   auto r = client.Post("/api/v1/jobs", job);
   ASSERT_EQ(r.status, 507) << r.body;
   EXPECT_GT(r.Json()["estimate"]["disk_bytes"].get<double>(), 8u << 20)
@@ -283,19 +267,13 @@ TEST(WeldInspection, ADefectOutsideTheWallIsRefusedAtItsPointer) {
   TempDir dir;
   ServerProcess server(dir.path() / "w.db");
   HttpClient client(server.port());
-  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
-                              {"weld",
-                               {{"type", "pipe_circumferential_weld"},
-                                {"radius_mm", 150},
-                                {"z_mm", 0}}},
-                              {"motion", Meander(11, 29)},
-                              {"inspection",
-                               {{"wall_mm", 12},
-                                {"defects",
-                                 {{{"id", "deep"},
-                                   {"type", "side_drilled_hole"},
-                                   {"s_mm", 60},
-                                   {"d_mm", 11.5}}}}}}};
+  const nlohmann::json job = CircumferentialWeldInspection(
+      WeldMeander(11, 29), {{"wall_mm", 12},
+                            {"defects",
+                             {{{"id", "deep"},
+                               {"type", "side_drilled_hole"},
+                               {"s_mm", 60},
+                               {"d_mm", 11.5}}}}});
   auto r = client.Post("/api/v1/jobs", job);
   ASSERT_EQ(r.status, 422) << r.body;
   EXPECT_NE(r.body.find("/inspection/defects/0/d_mm"), std::string::npos)
