@@ -39,53 +39,21 @@ for tool in curl jq dd; do
 done
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/nde_export.XXXXXX")
-pid=""
+prog=nde_export
+# shellcheck source=tests/bench/tube_lib.sh
+. "$repo/tests/bench/tube_lib.sh"
 sampler=""
 cleanup() {
   [ -n "$sampler" ] && kill "$sampler" 2>/dev/null || true
-  if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
-    kill -TERM "$pid" 2>/dev/null || true
-    for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$pid" 2>/dev/null || true
-  fi
+  tube_stop_server
   if [ "$keep" = 1 ]; then echo "kept $tmp" >&2; else rm -rf "$tmp"; fi
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
-"$binary" --port 0 --db "$tmp/tube.db" >"$tmp/stdout" 2>"$tmp/stderr" &
-pid=$!
-port=""
-for _ in $(seq 300); do
-  port=$(sed -n 's|^listening on http://127.0.0.1:\([0-9]*\).*|\1|p' "$tmp/stdout")
-  [ -n "$port" ] && break
-  sleep 0.1
-done
-[ -n "$port" ] || { echo "nde_export: server did not start" >&2; cat "$tmp/stderr" >&2; exit 1; }
-base="http://127.0.0.1:$port/api/v1"
-
-part=$(curl -s -H 'Content-Type: application/json' "$base/parts" -d '{
-  "name": "GFRP tube of seed 000 §5.3", "material": "gfrp",
-  "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
-            "length_mm": 1500, "open_ends": 1},
-  "defects": [
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 100], "diameter_mm": 3, "depth_mm": 10},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 300], "diameter_mm": 3, "depth_mm": 10},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1350, 500], "diameter_mm": 5, "depth_mm": 10}
-  ]}' | jq -r .id)
-[ "$part" != null ] || { echo "nde_export: part refused" >&2; exit 1; }
-u1=1450
-u0=$((u1 - length))
-reply=$(curl -s -H 'Content-Type: application/json' "$base/jobs" -d "$(jq -n \
-  --arg part "$part" --argjson u0 "$u0" --argjson u1 "$u1" '{
-  mode: "through_transmission", part_id: $part,
-  scan: {surface: "outer", region_mm: {u: [$u0, $u1], v: [0, 785.3981633974483]},
-         pattern: "zigzag", scan_axis: "u", step_pitch_mm: 0.75,
-         sampling_pitch_mm: 0.75, speed_mm_per_s: 50},
-  ultrasound: {probe: {frequency_mhz: 2.25, element_diameter_mm: 12.7, bandwidth: 0.6},
-               water_path_mm: "optimal", gain_db: 30, sample_rate_mhz: 50,
-               record_length_us: 20},
-  emulation: {clock: "fast", seed: 1}}')")
+tube_start_server
+part=$(tube_create_part)
+reply=$(curl -s -H 'Content-Type: application/json' "$base/jobs" -d "$(tube_job_body "$part" "$length")")
 id=$(jq -r .id <<<"$reply")
 [ "$id" != null ] || { echo "nde_export: job refused: $reply" >&2; exit 1; }
 deadline=$(( $(date +%s) + 7200 ))
@@ -111,9 +79,6 @@ sample_rss() {
 rss_before=$(sed -n 's/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 sample_rss >"$tmp/rss.log" &
 sampler=$!
-# The server's user + system CPU time (clock ticks): unlike the wall time on a
-# shared machine, it does not depend on what else runs.
-cpu_ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
 c0=$(cpu_ticks)
 t0=$(date +%s.%N)
 code=$(curl -s -o "$tmp/tube.nde" -w '%{http_code}' "$base/jobs/$id/export.nde")

@@ -45,53 +45,21 @@ for tool in curl jq sqlite3 dd; do
 done
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/scan_tube.XXXXXX")
-pid=""
+prog=scan_tube
+# shellcheck source=tests/bench/tube_lib.sh
+. "$repo/tests/bench/tube_lib.sh"
 cleanup() {
-  if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
-    kill -TERM "$pid" 2>/dev/null || true
-    for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$pid" 2>/dev/null || true
-  fi
+  tube_stop_server
   if [ "$keep" = 1 ]; then echo "kept $tmp" >&2; else rm -rf "$tmp"; fi
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
-args=(--port 0 --db "$tmp/tube.db")
+args=()
 [ -n "$compression" ] && args+=(--scan-compression "$compression")
-"$binary" "${args[@]}" >"$tmp/stdout" 2>"$tmp/stderr" &
-pid=$!
-port=""
-for _ in $(seq 300); do
-  port=$(sed -n 's|^listening on http://127.0.0.1:\([0-9]*\).*|\1|p' "$tmp/stdout")
-  [ -n "$port" ] && break
-  sleep 0.1
-done
-[ -n "$port" ] || { echo "scan_tube: server did not start" >&2; cat "$tmp/stderr" >&2; exit 1; }
-base="http://127.0.0.1:$port/api/v1"
-
-part_reply=$(curl -s -H 'Content-Type: application/json' "$base/parts" -d '{
-  "name": "GFRP tube of seed 000 §5.3", "material": "gfrp",
-  "shape": {"type": "tube", "outer_diameter_mm": 250, "thickness_mm": 25,
-            "length_mm": 1500, "open_ends": 1},
-  "defects": [
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 100], "diameter_mm": 3, "depth_mm": 10},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1300, 300], "diameter_mm": 3, "depth_mm": 10},
-    {"type": "flat_bottom_hole", "surface": "outer", "center_mm": [1350, 500], "diameter_mm": 5, "depth_mm": 10}
-  ]}')
-part=$(jq -r .id <<<"$part_reply")
-[ "$part" != null ] || { echo "scan_tube: part refused: $part_reply" >&2; exit 1; }
-u1=1450
-u0=$((u1 - length))
-job_body=$(jq -n --arg part "$part" --argjson u0 "$u0" --argjson u1 "$u1" '{
-  mode: "through_transmission", part_id: $part,
-  scan: {surface: "outer", region_mm: {u: [$u0, $u1], v: [0, 785.3981633974483]},
-         pattern: "zigzag", scan_axis: "u", step_pitch_mm: 0.75,
-         sampling_pitch_mm: 0.75, speed_mm_per_s: 50},
-  ultrasound: {probe: {frequency_mhz: 2.25, element_diameter_mm: 12.7, bandwidth: 0.6},
-               water_path_mm: "optimal", gain_db: 30, sample_rate_mhz: 50,
-               record_length_us: 20},
-  emulation: {clock: "fast", seed: 1}}')
+tube_start_server "${args[@]}"
+part=$(tube_create_part)
+job_body=$(tube_job_body "$part" "$length")
 
 # The server's RSS every 10 ms (bash builtins only: no process per sample),
 # for each stage's peak: the memory aim is a peak that does not grow with the
@@ -118,9 +86,6 @@ points=$(jq -r .estimate.points <<<"$reply")
 read -r est_plan est_setup est_scan est_image < <(jq -r '.estimate.memory |
   "\(.planning_bytes) \(.cell_setup_bytes) \(.scanning_bytes) \(.imaging_bytes)"' <<<"$reply")
 
-# The server's user + system CPU time (clock ticks): CPU per A-scan does not
-# depend on what else runs on the machine, the wall time does.
-cpu_ticks() { awk '{print $14 + $15}' "/proc/$pid/stat"; }
 ticks_per_s=$(getconf CLK_TCK)
 cpu_post=$(cpu_ticks)
 state=queued
@@ -146,6 +111,10 @@ done
 t1=$(date +%s.%N)
 [ "$state" = completed ] || { echo "scan_tube: job $state: $(jq -c .error <<<"$job")" >&2; exit 1; }
 cpu_end=$(cpu_ticks)
+# A job shorter than the polling (a few mm of tube) can pass a stage unseen:
+# it is then counted as ending where it was last seen.
+if [ -z "$t_scan" ]; then t_scan=$t1; cpu_scan=$cpu_end; fi
+if [ -z "$t_scan_end" ]; then t_scan_end=$t1; cpu_scan_end=$cpu_end; fi
 rss_kb=$(sed -n 's/^VmHWM:[[:space:]]*\([0-9]*\) kB/\1/p' "/proc/$pid/status")
 kill "$sampler" 2>/dev/null || true
 wait "$sampler" 2>/dev/null || true
