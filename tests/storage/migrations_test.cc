@@ -136,47 +136,11 @@ TEST(MigrationsTest, VersionFiveArtifactsSurviveTheColumnMove) {
   EXPECT_FALSE(check.Step());
 }
 
-// Step 4 as released, before the scan tables had one definition
-// (storage/scan_schema.h): a database written by that release has this text.
-constexpr std::string_view kReleasedV4 = R"sql(
-CREATE TABLE scans (
-  job_id TEXT PRIMARY KEY REFERENCES jobs(id) ON DELETE CASCADE,
-  settings_json TEXT NOT NULL,
-  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
-  record_layout INTEGER NOT NULL,
-  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd')),
-  zstd_level INTEGER NOT NULL,
-  records_expected INTEGER NOT NULL,
-  records_stored INTEGER NOT NULL DEFAULT 0,
-  chunks INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
-  created_at TEXT NOT NULL
-);
-CREATE TABLE scan_chunks (
-  id INTEGER PRIMARY KEY,
-  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
-  first_record INTEGER NOT NULL,
-  record_count INTEGER NOT NULL CHECK (record_count > 0),
-  u_min REAL NOT NULL,
-  u_max REAL NOT NULL,
-  v_min REAL NOT NULL,
-  v_max REAL NOT NULL,
-  records BLOB NOT NULL,
-  UNIQUE (job_id, first_record)
-);
-CREATE TABLE scan_samples (
-  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
-  raw_bytes INTEGER NOT NULL,
-  data BLOB NOT NULL
-);
-)sql";
-
 // A database at version 4 as that release left it.
 void MakeReleasedVersionFour(Database& db) {
   Migrate(db, SchemaMigrations().first(3));
   Transaction tx(db);
-  db.Execute(kReleasedV4);
+  db.Execute(testing::ReleasedMainDatabaseV4ScanTables());
   db.SetUserVersion(4);
   tx.Commit();
 }

@@ -165,43 +165,6 @@ TEST(ScanFilesTest, AFreshFileHasTheOneDefinitionOfTheScanTables) {
             ScanTablesSchemaOf(ScanTablesHome::kScanFile));
 }
 
-// Step 1 as released, before the scan tables had one definition
-// (storage/scan_schema.h): a file written by that release has this text.
-constexpr std::string_view kReleasedV1 = R"sql(
-PRAGMA application_id = 1970557763;
-CREATE TABLE scans (
-  job_id TEXT PRIMARY KEY,
-  settings_json TEXT NOT NULL,
-  samples_per_record INTEGER NOT NULL CHECK (samples_per_record > 0),
-  record_layout INTEGER NOT NULL,
-  compression TEXT NOT NULL CHECK (compression IN ('none', 'zstd', 'bitpack')),
-  zstd_level INTEGER NOT NULL,
-  records_expected INTEGER NOT NULL,
-  records_stored INTEGER NOT NULL DEFAULT 0,
-  chunks INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_stored INTEGER NOT NULL DEFAULT 0,
-  sample_bytes_raw INTEGER NOT NULL DEFAULT 0,
-  created_at TEXT NOT NULL
-);
-CREATE TABLE scan_chunks (
-  id INTEGER PRIMARY KEY,
-  job_id TEXT NOT NULL REFERENCES scans(job_id) ON DELETE CASCADE,
-  first_record INTEGER NOT NULL,
-  record_count INTEGER NOT NULL CHECK (record_count > 0),
-  u_min REAL NOT NULL,
-  u_max REAL NOT NULL,
-  v_min REAL NOT NULL,
-  v_max REAL NOT NULL,
-  records BLOB NOT NULL,
-  UNIQUE (job_id, first_record)
-);
-CREATE TABLE scan_samples (
-  chunk_id INTEGER PRIMARY KEY REFERENCES scan_chunks(id) ON DELETE CASCADE,
-  raw_bytes INTEGER NOT NULL,
-  data BLOB NOT NULL
-);
-)sql";
-
 // A scan file made by the release before, with a scan in it, is read and
 // appended to as before, and its schema is what a new file gets.
 TEST(ScanFilesTest, AFileOfTheReleaseBeforeOpensAndKeepsItsScan) {
@@ -214,7 +177,7 @@ TEST(ScanFilesTest, AFileOfTheReleaseBeforeOpensAndKeepsItsScan) {
                  .journal = OpenOptions::Journal::kRollback,
                  .application_id = kScanFileApplicationId});
     Transaction tx(db);
-    db.Execute(kReleasedV1);
+    db.Execute(testing::ReleasedScanFileV1());
     db.SetUserVersion(1);
     tx.Commit();
     ScanRepository(db).Create("old", "{}", 64, 300,
