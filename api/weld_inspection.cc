@@ -291,7 +291,7 @@ WeldInspectionSpec ParseWeldInspection(const nlohmann::json& body,
               "the sweeps must start beyond the cap (half width " +
                   FormatNumber(0.5 * spec.part.bead.cap_width_mm) + " mm)");
     }
-    welds::ValidateWeldScan(spec.levels);
+    welds::ValidateWeldScan(geometry, spec.levels);
     welds::DiscretizeDefects(geometry, beam.wavelength_mm() / 4.0,
                              kMaxScatterers);
     const ultrasound::AscanSynthesizer synth(

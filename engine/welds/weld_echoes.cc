@@ -48,6 +48,7 @@ std::optional<double> ToSurface(const Wall& w, const Vector3d& p,
     if (t > kEps) return t;
     return std::nullopt;
   }
+  if (w.elbow) return ElbowRayToSurface(w.elbow_wall, p, u, inner);
   const WallCylinder& c = w.cylinder;
   const Vector3d q = p - c.axis_point;
   const Vector3d qp = q - q.dot(c.axis_dir) * c.axis_dir;
@@ -69,6 +70,10 @@ std::optional<double> ToSurface(const Wall& w, const Vector3d& p,
 // Normal at a surface point pointing into the wall.
 Vector3d IntoWall(const Wall& w, const Vector3d& p, bool inner) {
   if (w.flat) return inner ? -w.plane_normal : w.plane_normal;
+  if (w.elbow) {
+    const Vector3d radial = LocateInElbow(w.elbow_wall, p).radial;
+    return inner ? radial : Vector3d(-radial);
+  }
   const Vector3d q = p - w.cylinder.axis_point;
   const Vector3d radial =
       (q - q.dot(w.cylinder.axis_dir) * w.cylinder.axis_dir).normalized();
@@ -81,6 +86,12 @@ Vector3d Foot(const Wall& w, const Vector3d& p, bool inner) {
     const double depth = (p - w.plane_point).dot(w.plane_normal);
     const double target = inner ? w.thickness_mm : 0.0;
     return p + (target - depth) * w.plane_normal;
+  }
+  if (w.elbow) {
+    const ElbowPoint e = LocateInElbow(w.elbow_wall, p);
+    const double r =
+        inner ? w.elbow_wall.inner_radius_mm : w.elbow_wall.outer_radius_mm;
+    return p + (r - e.distance_mm) * e.radial;
   }
   const WallCylinder& c = w.cylinder;
   const Vector3d q = p - c.axis_point;
@@ -149,6 +160,8 @@ Wall WallOf(const WeldGeometry& geometry) {
   Wall w;
   w.flat = false;
   w.cylinder = geometry.wall();
+  w.elbow = geometry.elbow();
+  if (w.elbow) w.elbow_wall = geometry.elbow_wall();
   w.thickness_mm = geometry.part().wall_mm;
   return w;
 }
@@ -385,6 +398,16 @@ PoseFrame PoseOnWeld(const WeldGeometry& geometry, const ProbePose& pose) {
   Require(pose.side == 1 || pose.side == -1, "side",
           [] { return std::string("side must be +1 or -1"); });
   const WeldFrame f = geometry.Frame(pose.s_mm, pose.y_mm);
+  if (geometry.elbow()) {
+    // The beam points across the weld line, normal to its tangent at s (as
+    // the RRPR holds the probe, its beam in the arm plane), not along the
+    // torus' meridian, which turns out of the weld's normal plane by up to
+    // the bend angle at the flanks. On the straight pipe the two are one.
+    const double u = geometry.ParameterAt(pose.s_mm);
+    const Vector3d tangent(-std::sin(u), std::cos(u), 0.0);
+    const Vector3d across = tangent.cross(f.normal).normalized();
+    return {f.p, f.normal, -pose.side * across};
+  }
   return {f.p, f.normal, -pose.side * f.offset_dir};
 }
 

@@ -2,12 +2,13 @@
 
 // Pulse-echo A-scan arrivals of an angle-beam probe on a welded wall: the
 // refracted beam traced as straight legs between the wall's outer and inner
-// surfaces (the pipe's curvature along the beam changes where the legs meet
-// the surfaces and at what angle; the skips are half skip at the inner
-// surface, full skip back at the outer), each bounce multiplying by the
-// stress-free surface's reflection coefficient; each scatterer element seen
-// from each leg in that leg's beam coordinates with the astigmatic MGB beam of
-// angle_beam.h; root and cap notches as corner traps; grain scatter.
+// surfaces (cylinders, planes, an elbow's torus; the pipe's curvature along the
+// beam changes where the legs meet the surfaces and at what angle; the skips
+// are half skip at the inner surface, full skip back at the outer), each bounce
+// multiplying by the stress-free surface's reflection coefficient; each
+// scatterer element seen from each leg in that leg's beam coordinates with the
+// astigmatic MGB beam of angle_beam.h; root and cap notches as corner traps;
+// grain scatter.
 
 #include <Eigen/Core>
 #include <complex>
@@ -22,11 +23,14 @@
 
 namespace utcell::welds {
 
-/// The wall the beam travels in: a flat plate (calibration block) or a
-/// cylinder shell.
+/// The wall the beam travels in: a flat plate (calibration block), a
+/// cylinder shell or an elbow weld's wall (straight pipe, torus, outlet:
+/// elbow_wall.h, its surfaces met by ElbowRayToSurface).
 struct Wall {
   bool flat = false;
-  WallCylinder cylinder;                                    // flat == false
+  bool elbow = false;
+  WallCylinder cylinder;  // flat == false, elbow == false
+  ElbowWall elbow_wall;   // elbow == true
   Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();    // outer surface
   Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitZ();  // inward
   double thickness_mm = 0.0;
@@ -134,7 +138,9 @@ class EchoModel {
   double loss_wedge_ = 1.0;        // exp(−2 α_w D_w)
 };
 
-/// The probe pose's exit point, inward normal and across-weld direction.
+/// The probe pose's exit point, inward normal and across-weld direction (the
+/// sweep's, −side·offset_dir; on an elbow weld's torus the surface direction
+/// normal to the weld line's tangent at s).
 struct PoseFrame {
   Eigen::Vector3d exit_point;
   Eigen::Vector3d normal;

@@ -126,17 +126,13 @@ void ValidateWallMaterial(const WallMaterial& m, std::string_view prefix) {
 
 WeldGeometry::WeldGeometry(const WeldPart& part) : part_(part) {
   const bool circ = std::holds_alternative<CircumferentialWeld>(part.shape);
-  const bool branch = std::holds_alternative<BranchWeld>(part.shape);
   const auto* longitudinal = std::get_if<LongitudinalWeld>(&part.shape);
-  Require(circ || branch || longitudinal, "part.shape", [] {
-    return std::string(
-        "only circumferential, longitudinal and branch welds can be inspected "
-        "(the elbow weld is planned by welds/plan only)");
-  });
+  const auto* elbow = std::get_if<ElbowWeld>(&part.shape);
   ValidateWeld(part.shape);
   ValidateWallMaterial(part.material, "part.material");
   const double r = circ ? std::get<CircumferentialWeld>(part.shape).radius_mm
                    : longitudinal ? longitudinal->radius_mm
+                   : elbow        ? elbow->radius_mm
                                   : std::get<BranchWeld>(part.shape).r2_mm;
   RequireInRange(part.wall_mm, 1.0, 100.0, "part.wall_mm", "mm");
   Require(part.wall_mm <= 0.5 * r, "part.wall_mm", [&] {
@@ -165,8 +161,16 @@ WeldGeometry::WeldGeometry(const WeldPart& part) : part_(part) {
   } else if (circ) {
     const auto& w = std::get<CircumferentialWeld>(part.shape);
     length_mm_ = 2.0 * kPi * w.radius_mm;
+    circle_radius_mm_ = w.radius_mm;
     wall_ = {Vector3d::Zero(), Vector3d::UnitZ(), w.radius_mm,
              w.radius_mm - part.wall_mm};
+  } else if (elbow) {
+    // The weld line is the straight pipe's circle at the weld plane.
+    length_mm_ = 2.0 * kPi * elbow->radius_mm;
+    circle_radius_mm_ = elbow->radius_mm;
+    wall_ = {Vector3d::Zero(), Vector3d::UnitZ(), elbow->radius_mm,
+             elbow->radius_mm - part.wall_mm};
+    elbow_wall_ = ElbowWallOf(*elbow, part.wall_mm);
   } else {
     const auto& w = std::get<BranchWeld>(part.shape);
     wall_ = {Vector3d(0, 0, w.z0k_mm),
@@ -187,9 +191,7 @@ double WeldGeometry::ParameterAt(double s_mm) const {
   if (std::holds_alternative<LongitudinalWeld>(part_.shape)) return s_mm;
   double s = std::fmod(s_mm, length_mm_);
   if (s < 0.0) s += length_mm_;
-  if (s_table_.empty()) {
-    return s / std::get<CircumferentialWeld>(part_.shape).radius_mm;
-  }
+  if (s_table_.empty()) return s / circle_radius_mm_;
   const auto it = std::upper_bound(s_table_.begin(), s_table_.end(), s);
   const int i = std::clamp(static_cast<int>(it - s_table_.begin()) - 1, 0,
                            kTableSteps - 1);
@@ -209,9 +211,7 @@ double WeldGeometry::ParameterAt(double s_mm) const {
 
 double WeldGeometry::ArcLengthAt(double u) const {
   if (std::holds_alternative<LongitudinalWeld>(part_.shape)) return u;
-  if (s_table_.empty()) {
-    return u * std::get<CircumferentialWeld>(part_.shape).radius_mm;
-  }
+  if (s_table_.empty()) return u * circle_radius_mm_;
   const int i = std::clamp(static_cast<int>(std::floor(u / du_table_)), 0,
                            kTableSteps - 1);
   return s_table_[i] + ArcLength(curve_, i * du_table_, u);
@@ -230,9 +230,11 @@ WeldFrame WeldGeometry::Frame(double s_mm, double y_mm) const {
   }
   const Curve sweep = SweepCurve(part_.shape, u);
   const double v0 = SweepStart(part_.shape, u);
-  const bool arc = std::holds_alternative<LongitudinalWeld>(part_.shape);
+  // The longitudinal and elbow sweeps' v is already mm of arc.
+  const bool arc = std::holds_alternative<LongitudinalWeld>(part_.shape) ||
+                   std::holds_alternative<ElbowWeld>(part_.shape);
   const double v =
-      arc ? v0 + y_mm  // v is already mm of arc
+      arc ? v0 + y_mm
       : y_mm == 0.0
           ? v0
           : AdvanceByArcLength(sweep, v0, y_mm, 1.0, Reparametrization::kExact);
@@ -274,6 +276,14 @@ double WeldGeometry::MinOffset(double d_mm) const {
   return -std::numeric_limits<double>::infinity();
 }
 
+double WeldGeometry::MaxOffset() const {
+  if (elbow()) {
+    return (elbow_wall_.bend_radius_mm - elbow_wall_.outer_radius_mm) *
+           kElbowBendRad;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
 void ValidateDefects(const WeldGeometry& g) {
   const WeldPart& part = g.part();
   const double wall = part.wall_mm;
@@ -301,6 +311,11 @@ void ValidateDefects(const WeldGeometry& g) {
                        " mm lies beyond the branch-side fusion line, in the "
                        "branch pipe's bore";
               });
+      Require(y <= g.MaxOffset(), DefectField(i, "y_mm"), [&] {
+        return "defect '" + d.id + "' at offset " + FormatNumber(y) +
+               " mm lies beyond the elbow's 90-degree bend (" +
+               FormatNumber(g.MaxOffset()) + " mm on its inner side)";
+      });
     };
     std::visit(
         [&](const auto& k) {

@@ -10,11 +10,15 @@
 //   y  offset from the weld centre line, measured as arc length along the
 //      sweep curve of seed 001 at s (along +z_B for a circumferential weld,
 //      around the pipe, counter-clockwise, for a longitudinal one, along the
-//      Eq. 27 ellipse on the main pipe for a branch weld); y > 0 is the side
-//      the sweeps run to (away from the branch pipe);
+//      Eq. 27 ellipse on the main pipe for a branch weld, along the meridian
+//      onto the elbow's torus for an elbow weld, y < 0 on its straight pipe);
+//      y > 0 is the side the sweeps run to (away from the branch pipe, onto
+//      the elbow);
 //   d  depth below the outer surface along its inward normal (0 … wall).
-// The inner surface is the coaxial cylinder of radius r − wall, so a point at
-// depth d lies at distance r − d from the inspected pipe's axis exactly.
+// The inner surface is the coaxial cylinder of radius r − wall (for an elbow
+// the tube of radius r − wall about the same centre line, elbow_wall.h), so a
+// point at depth d lies at distance r − d from the inspected pipe's axis (the
+// elbow's centre line) exactly.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -23,6 +27,7 @@
 #include <variant>
 #include <vector>
 
+#include "engine/welds/elbow_wall.h"
 #include "engine/welds/weld_shapes.h"
 
 namespace utcell::welds {
@@ -112,10 +117,10 @@ struct WeldDefect {
   DefectKind kind;
 };
 
-/// The inspected part: the weld line (circumferential, longitudinal or
+/// The inspected part: the weld line (circumferential, longitudinal, elbow or
 /// branch), the wall the probe rides on (the pipe of `radius_mm` for a
-/// circumferential or longitudinal weld, the main pipe of r2 for a branch
-/// weld) and its bead.
+/// circumferential or longitudinal weld, the elbow's torus for an elbow weld,
+/// the main pipe of r2 for a branch weld) and its bead.
 struct WeldPart {
   WeldShape shape;
   double wall_mm = 10.0;
@@ -153,9 +158,7 @@ class WeldGeometry {
   /// "part.bead.cap_width_mm", "part.shape", …) for an invalid part: wall
   /// 1–100 mm and at most half the radius;
   /// bead widths > 0 with the groove's top (root + 2·wall·tan bevel) within
-  /// the cap; bevel 0–60°; circumferential, longitudinal and branch welds
-  /// (an elbow's torus is not a cylinder wall). Defects are not checked here
-  /// (ValidateDefects).
+  /// the cap; bevel 0–60°. Defects are not checked here (ValidateDefects).
   explicit WeldGeometry(const WeldPart& part);
 
   const WeldPart& part() const { return part_; }
@@ -165,7 +168,12 @@ class WeldGeometry {
   bool closed() const {
     return !std::holds_alternative<LongitudinalWeld>(part_.shape);
   }
+  /// The pipe's cylinder (for an elbow weld its straight pipe; the whole wall
+  /// is elbow_wall()).
   WallCylinder wall() const { return wall_; }
+  bool elbow() const { return std::holds_alternative<ElbowWeld>(part_.shape); }
+  /// An elbow weld's wall (straight pipe, torus, outlet); zero otherwise.
+  const ElbowWall& elbow_wall() const { return elbow_wall_; }
 
   /// The weld parameter u of arc length s (s wraps around a closed weld).
   double ParameterAt(double s_mm) const;
@@ -187,12 +195,18 @@ class WeldGeometry {
   /// wall: −∞ for a circumferential weld, the branch-side fusion line for a
   /// branch weld (beyond it is the branch pipe's bore).
   double MinOffset(double d_mm) const;
+  /// The largest offset a point may have and still lie in the modelled wall:
+  /// +∞ but for an elbow weld, whose 90° bend ends at (R_b − r)·π/2 on its
+  /// inner side (the sweeps' shortest meridian).
+  double MaxOffset() const;
 
  private:
   WeldPart part_;
   Curve curve_;
   double length_mm_ = 0.0;
   WallCylinder wall_;
+  ElbowWall elbow_wall_;
+  double circle_radius_mm_ = 0.0;  // circumferential and elbow welds
   // s(u) tabulated on a uniform u grid over one turn (branch welds), for a
   // Newton start.
   std::vector<double> s_table_;

@@ -45,7 +45,7 @@ PlannedWeldScan PlanWeldScan(const WeldGeometry& geometry,
   spec.y_step_mm = m.resolution_mm;
   spec.y_far_mm = m.sweep_offset_mm + m.sweep_length_mm;
   spec.side = 1;
-  ValidateWeldScan(spec);
+  ValidateWeldScan(geometry, spec);
   const std::size_t records = static_cast<std::size_t>(ns) * ny;
   out.point.resize(records);
   out.joints.resize(records);

@@ -75,12 +75,27 @@ std::size_t ValidateWeldScan(const WeldScanSpec& spec) {
   return static_cast<std::size_t>(ns * ny);
 }
 
+std::size_t ValidateWeldScan(const WeldGeometry& geometry,
+                             const WeldScanSpec& spec) {
+  const std::size_t n = ValidateWeldScan(spec);
+  const double y_max =
+      std::max(std::abs(spec.y_far_mm), std::abs(spec.y_near_mm));
+  Require(y_max <= geometry.MaxOffset(), "scan.y_far_mm", [&] {
+    return ValueMessage("y_far_mm", spec.y_far_mm,
+                        " mm runs the sweeps beyond the elbow's 90-degree "
+                        "bend (" +
+                            FormatNumber(geometry.MaxOffset()) +
+                            " mm on its inner side)");
+  });
+  return n;
+}
+
 WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
                         const ultrasound::AscanSynthesizer& synth,
                         const DacCurve& dac, const WeldScanSpec& spec,
                         const WeldAscanSink& sink,
                         std::span<const ProbePose> poses) {
-  ValidateWeldScan(spec);
+  ValidateWeldScan(geometry, spec);
   const WeldPart& part = geometry.part();
   Require(spec.side * spec.y_near_mm >= 0.5 * part.bead.cap_width_mm,
           "scan.y_near_mm", [&] {
@@ -324,6 +339,18 @@ WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,
         ind.leg = k;
         break;
       }
+    }
+    if (geometry.elbow()) {
+      const ElbowWall& ew = geometry.elbow_wall();
+      const Vector3d at = ElbowWeldCoordinates(ew, p);
+      const Vector3d from = ElbowWeldCoordinates(ew, pf.exit_point);
+      const double turn = geometry.weld_length_mm();
+      const double drift = std::remainder(at.x() - from.x(), turn);
+      ind.s_mm += drift;
+      ind.y_mm = at.y();
+      ind.d_mm = at.z();
+      r.indications.push_back(ind);
+      continue;
     }
     const Vector3d q = p - cyl.axis_point;
     const Vector3d ax = q.dot(cyl.axis_dir) * cyl.axis_dir;

@@ -48,6 +48,11 @@ inline constexpr std::size_t kMaxWeldScanAscans = 2'000'000;
 /// kMaxWeldScanAscans A-scans, bins outside 0.05–5 mm, a level outside
 /// −40..0 dB. Returns the number of A-scans (s positions × y positions).
 std::size_t ValidateWeldScan(const WeldScanSpec& spec);
+/// The same, and the probe's offsets within the geometry's modelled wall
+/// (WeldGeometry::MaxOffset: an elbow's sweeps stay on its 90° bend):
+/// InvalidArgument("scan.y_far_mm") beyond it.
+std::size_t ValidateWeldScan(const WeldGeometry& geometry,
+                             const WeldScanSpec& spec);
 
 struct WeldIndication {
   int id = 0;
@@ -87,7 +92,11 @@ using WeldAscanSink =
 /// with it). `sink` (may be empty) sees every A-scan. `poses`, when not
 /// empty, gives per record (index i · y_count + j) the pose its A-scan is
 /// synthesised at (an executed, triggered pose near the grid's); empty: the
-/// grid's own. Throws from ValidateWeldScan, InvalidArgument("scan.y_near_mm")
+/// grid's own. On an elbow weld the indication's point on the traced beam
+/// gives its s, y and d exactly (elbow_wall.h's coordinates): the beam
+/// leaves the sweep's meridian where the torus' normals turn, so its s is
+/// the probe's corrected by the beam's drift along the weld. Throws from
+/// ValidateWeldScan, InvalidArgument("scan.y_near_mm")
 /// when the probe's exit point would sit on the weld cap and
 /// InvalidArgument("poses") for a pose count other than the records'.
 WeldScanResult ScanWeld(const WeldGeometry& geometry, const EchoModel& model,

@@ -162,7 +162,14 @@ TEST(WeldPartTest, GroovesAndZones) {
   }
   WeldPart elbow = Circumferential();
   elbow.shape = ElbowWeld{.radius_mm = 100, .bend_radius_mm = 300};
-  EXPECT_THROW(WeldGeometry{elbow}, InvalidArgument);
+  EXPECT_NO_THROW(WeldGeometry{elbow});
+  elbow.shape = ElbowWeld{.radius_mm = 100, .bend_radius_mm = 90};
+  try {
+    WeldGeometry bad(elbow);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "weld.bend_radius_mm");
+  }
 }
 
 TEST(WeldPartTest, DefectsMustLieInTheMaterial) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <string>
 
@@ -40,12 +41,13 @@ struct Expected {
 // Scans `part` from its +y side with a 60° shear probe calibrated on the
 // block, and checks one indication per expected reflector and no other.
 void ScanAndCheck(const WeldPart& part, const std::vector<Expected>& expected,
-                  const WeldScanSpec& spec) {
+                  const WeldScanSpec& spec,
+                  const CalibrationBlock& block = CalibrationBlock{}) {
   const WeldGeometry g(part);
   ValidateDefects(g);
   AngleBeamProbe probe;
   const AngleBeam beam(probe, SolidOf(part.material, probe.frequency_mhz));
-  const DacCurve dac = CalibrateDac(beam, CalibrationBlock{}, Settings());
+  const DacCurve dac = CalibrateDac(beam, block, Settings());
   EchoOptions options;
   options.legs = 2;
   options.grain_db = -40.0;
@@ -64,6 +66,7 @@ void ScanAndCheck(const WeldPart& part, const std::vector<Expected>& expected,
              std::to_string(ind.y_mm) + ", d " + std::to_string(ind.d_mm) + ")";
   }
   SCOPED_TRACE("indications:" + found);
+  std::cout << "indications:" << found << "\n";
   // Nothing where there is no defect: noise and grain stay below the
   // recording level.
   ASSERT_EQ(r.indications.size(), expected.size());
@@ -133,6 +136,45 @@ TEST(WeldScanTest, LongitudinalWeldThreeDefectsFoundAndNothingElse) {
                 {110.0, -g.FusionHalfWidth(9.0), 9.0},
                 {160.0, -1.0, 12.0}},
                spec);
+}
+
+TEST(WeldScanTest, ElbowWeldThreeDefectsFoundAndNothingElse) {
+  // A long-radius elbow (R_b = 1.5 D) on a 100 mm radius pipe, bending
+  // towards azimuth 90°, inspected from the torus: a hole at the intrados (s
+  // = r·π/2), a near-side lack of fusion seen after the skip off the torus'
+  // inner surface at the flank (s = r·π), a root notch on the straight pipe
+  // side at the extrados (s = r·3π/2). The job's block (holes at ¼ to 1¾
+  // walls), as the inspection job calibrates.
+  constexpr double kPi = 3.14159265358979323846;
+  WeldPart part;
+  part.shape = ElbowWeld{.radius_mm = 100.0,
+                         .bend_radius_mm = 300.0,
+                         .z_mm = 0.0,
+                         .bend_azimuth_rad = kPi / 2};
+  part.wall_mm = 12.0;
+  part.material = *FindWallMaterial("steel");
+  part.defects = {
+      {"sdh", 157.0, 3.0, 6.0,
+       SideDrilledHole{.diameter_mm = 1.0, .length_mm = 10.0}},
+      {"lof", 314.0, 0.0, 7.0,
+       LackOfFusion{.side = 1, .height_mm = 2.0, .length_mm = 10.0}},
+      {"root", 471.0, -1.0, 0.0,
+       Notch{.root = true, .height_mm = 1.5, .length_mm = 10.0}}};
+  const WeldGeometry g(part);
+  WeldScanSpec spec;
+  spec.s_begin_mm = 120.0;
+  spec.s_end_mm = 510.0;
+  spec.s_step_mm = 2.0;
+  spec.y_near_mm = 11.0;
+  spec.y_far_mm = 40.0;
+  CalibrationBlock block;
+  block.thickness_mm = 29.0;
+  block.hole_depths_mm = {3.0, 6.0, 9.0, 15.0, 21.0};
+  ScanAndCheck(part,
+               {{157.0, 3.0, 6.0},
+                {314.0, g.FusionHalfWidth(7.0), 7.0},
+                {471.0, -1.0, 12.0}},
+               spec, block);
 }
 
 TEST(WeldScanTest, BranchWeldThreeDefectsFoundAndNothingElse) {
