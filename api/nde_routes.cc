@@ -209,7 +209,8 @@ NdeScanDescription WeldContent(const storage::JobRecord& job,
   content.gates.push_back(std::move(gate));
 
   // The wall the probe rides on: the pipe of a circumferential or
-  // longitudinal weld, the main pipe (r2) of a branch weld.
+  // longitudinal weld (an elbow weld's: its straight pipe's diameter, the
+  // torus' tube's too), the main pipe (r2) of a branch weld.
   const nlohmann::json spec = nlohmann::json::parse(job.request_json);
   const nlohmann::json line = spec.value("weld", nlohmann::json::object());
   const std::string type = line.value("type", "");

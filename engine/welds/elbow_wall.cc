@@ -49,7 +49,7 @@ ElbowPoint LocateInElbow(const ElbowWall& w, const Vector3d& x) {
   } else if (a > 0.0) {
     out.piece = 1;
     out.bend_rad = std::atan2(b, a);
-    along_nt = w.bend_radius_mm - std::hypot(a, b);
+    along_nt = w.bend_radius_mm - std::sqrt(a * a + b * b);
     nt = std::cos(out.bend_rad) * ax.eb - std::sin(out.bend_rad) * ax.ez;
   } else {
     // The outlet: its axis leaves C + R_b·e_z along e_b.
@@ -59,7 +59,7 @@ ElbowPoint LocateInElbow(const ElbowWall& w, const Vector3d& x) {
     along_nt = w.bend_radius_mm - b;
     nt = -ax.ez;
   }
-  out.distance_mm = std::hypot(along_nt, e);
+  out.distance_mm = std::sqrt(along_nt * along_nt + e * e);
   out.alpha_rad = std::atan2(e, along_nt);
   out.radial = std::cos(out.alpha_rad) * nt + std::sin(out.alpha_rad) * ax.ep;
   return out;

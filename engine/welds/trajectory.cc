@@ -106,7 +106,13 @@ struct Segmenter {
     ++segment;
   }
 
-  // A straight link between two points, interior samples only.
+  // A straight link between two points, interior samples only, N apart; the
+  // last is dropped when it would lie within N/100 of the link's end (a link
+  // a hair longer than a multiple of N, as between an elbow's sweeps on the
+  // torus, left a segment of a micrometre there, whose joint turns the RRPR
+  // controller cannot spread over two cycles). The circumferential,
+  // longitudinal and branch links end at least 4 % of N from their last
+  // point: unchanged.
   void EmitLink(const TrajectoryPoint& a, const TrajectoryPoint& b) {
     const Vector3d d = b.position_mm - a.position_mm;
     const double len = d.norm();
@@ -115,7 +121,7 @@ struct Segmenter {
     const long n = StepCount(len, motion.resolution_mm);
     for (long k = 1; k <= n; ++k) {
       const double sk = static_cast<double>(k) * motion.resolution_mm;
-      if (sk >= len - 1e-9 * motion.resolution_mm) break;
+      if (sk > len - 0.01 * motion.resolution_mm) break;
       CurvePoint c;
       c.p = a.position_mm + d * (sk / len);
       c.dp = d;

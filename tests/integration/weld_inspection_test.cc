@@ -1,7 +1,8 @@
 // Pulse-echo weld inspections as jobs over HTTP (mode "pulse_echo_weld",
-// issue 31): a circumferential and seed 001's branch weld, three defects each
-// placed here, the engine told nothing but the part; each defect found once
-// within 1 mm along the weld, in offset and in depth, nothing else.
+// issue 31): a circumferential, an elbow and seed 001's branch weld, three
+// defects each placed here, the engine told nothing but the part; each defect
+// found once within 1 mm along the weld, in offset and in depth, nothing
+// else.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -246,6 +247,66 @@ TEST(WeldInspection, SeedsBranchWeldThreeDefects) {
   RunAndCheck(client, job,
               {{200, 3, 10}, {400, -2, 6}, {600, 1 + 8 / std::sqrt(3.0), 7}},
               39);
+}
+
+// An elbow weld (seed 001's third weld): a long-radius elbow (R_b = 1.5 D)
+// on a 100 mm radius pipe bending towards azimuth 90°, the sweeps on the
+// elbow's torus, the beam across the weld onto the straight pipe; a hole on
+// the torus side at the intrados (s = r·π/2), a near-side lack of fusion
+// seen after the skip off the torus' inner surface at the flank (s = r·π),
+// a root notch on the straight pipe at the extrados (s = r·3π/2).
+TEST(WeldInspection, ElbowWeldThreeDefects) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "w.db");
+  HttpClient client(server.port());
+  const nlohmann::json job = {{"mode", "pulse_echo_weld"},
+                              {"weld",
+                               {{"type", "elbow_weld"},
+                                {"radius_mm", 100},
+                                {"bend_radius_mm", 300},
+                                {"z_mm", 0},
+                                {"bend_azimuth_deg", 90}}},
+                              {"motion", WeldMeander(11, 29)},
+                              {"inspection",
+                               {{"wall_mm", 12},
+                                {"material", "steel"},
+                                {"defects",
+                                 {{{"id", "sdh"},
+                                   {"type", "side_drilled_hole"},
+                                   {"s_mm", 157},
+                                   {"y_mm", 3},
+                                   {"d_mm", 6},
+                                   {"diameter_mm", 1.0}},
+                                  {{"id", "lof"},
+                                   {"type", "lack_of_fusion"},
+                                   {"s_mm", 314},
+                                   {"d_mm", 7},
+                                   {"side", 1}},
+                                  {{"id", "root"},
+                                   {"type", "notch"},
+                                   {"position", "root"},
+                                   {"s_mm", 471},
+                                   {"y_mm", -1},
+                                   {"height_mm", 1.5}}}}}}};
+  // 1 + (12 − 7) tan 30°: the near fusion face at 7 mm.
+  RunAndCheck(client, job,
+              {{157, 3, 6}, {314, 1 + 5 / std::sqrt(3.0), 7}, {471, -1, 12}},
+              30);
+  // A defect beyond the elbow's 90° bend ((300 − 100)·π/2 = 314 mm on its
+  // inner side) is refused at its pointer.
+  nlohmann::json far = job;
+  far["inspection"]["defects"][0]["y_mm"] = 320;
+  auto r = client.Post("/api/v1/jobs", far);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_NE(r.body.find("/inspection/defects/0/y_mm"), std::string::npos)
+      << r.body;
+  // So are sweeps that run off it.
+  nlohmann::json long_sweeps = job;
+  long_sweeps["motion"]["sweep_length_mm"] = 310;
+  auto sweeps = client.Post("/api/v1/jobs", long_sweeps);
+  ASSERT_EQ(sweeps.status, 422) << sweeps.body;
+  EXPECT_NE(sweeps.body.find("/motion/sweep_length_mm"), std::string::npos)
+      << sweeps.body;
 }
 
 // The stored A-scans count against --max-db-bytes: a weld scan that does not

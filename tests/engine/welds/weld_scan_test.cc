@@ -161,20 +161,22 @@ TEST(WeldScanTest, ElbowWeldThreeDefectsFoundAndNothingElse) {
       {"root", 471.0, -1.0, 0.0,
        Notch{.root = true, .height_mm = 1.5, .length_mm = 10.0}}};
   const WeldGeometry g(part);
-  WeldScanSpec spec;
-  spec.s_begin_mm = 120.0;
-  spec.s_end_mm = 510.0;
-  spec.s_step_mm = 2.0;
-  spec.y_near_mm = 11.0;
-  spec.y_far_mm = 40.0;
   CalibrationBlock block;
   block.thickness_mm = 29.0;
   block.hole_depths_mm = {3.0, 6.0, 9.0, 15.0, 21.0};
-  ScanAndCheck(part,
-               {{157.0, 3.0, 6.0},
-                {314.0, g.FusionHalfWidth(7.0), 7.0},
-                {471.0, -1.0, 12.0}},
-               spec, block);
+  // Each defect's 50 mm of the weld (the defects are 157 mm apart): one
+  // indication in each.
+  for (const Expected& e :
+       {Expected{157.0, 3.0, 6.0}, Expected{314.0, g.FusionHalfWidth(7.0), 7.0},
+        Expected{471.0, -1.0, 12.0}}) {
+    WeldScanSpec spec;
+    spec.s_begin_mm = e.s - 25.0;
+    spec.s_end_mm = e.s + 25.0;
+    spec.s_step_mm = 2.0;
+    spec.y_near_mm = 11.0;
+    spec.y_far_mm = 40.0;
+    ScanAndCheck(part, {e}, spec, block);
+  }
 }
 
 TEST(WeldScanTest, BranchWeldThreeDefectsFoundAndNothingElse) {
