@@ -266,7 +266,8 @@ TEST(WeldInspection, ElbowWeldThreeDefects) {
                                 {"bend_radius_mm", 300},
                                 {"z_mm", 0},
                                 {"bend_azimuth_deg", 90}}},
-                              {"motion", WeldMeander(11, 29)},
+                              // Sweeps 3 mm apart: 6,300 A-scans.
+                              {"motion", WeldMeander(11, 29, 3)},
                               {"inspection",
                                {{"wall_mm", 12},
                                 {"material", "steel"},
