@@ -26,6 +26,19 @@ Axes AxesOf(const ElbowWall& w) {
   return a;
 }
 
+// The centre line's point nearest x (the foot of x's normal through the
+// surfaces): no trigonometry, for the ray search.
+Vector3d CentreFoot(const ElbowWall& w, const Axes& ax, const Vector3d& x) {
+  const Vector3d q = x - ax.centre;
+  const double a = -q.dot(ax.eb), b = q.dot(ax.ez);
+  if (b < 0.0) return Vector3d(0.0, 0.0, x.z());
+  if (a > 0.0) {
+    const double h = std::sqrt(a * a + b * b);
+    return ax.centre + (w.bend_radius_mm / h) * (-a * ax.eb + b * ax.ez);
+  }
+  return ax.centre + w.bend_radius_mm * ax.ez - a * ax.eb;
+}
+
 }  // namespace
 
 ElbowWall ElbowWallOf(const ElbowWeld& weld, double wall_mm) {
@@ -86,11 +99,16 @@ std::optional<double> ElbowRayToSurface(const ElbowWall& w, const Vector3d& p,
   const double wall = w.outer_radius_mm - w.inner_radius_mm;
   const double h = std::max(0.05, wall / 16.0);
   const double l_max = 3.0 * w.outer_radius_mm + 4.0 * wall;
+  const Axes ax = AxesOf(w);
   auto g = [&](double l) {
-    return LocateInElbow(w, p + l * u).distance_mm - target;
+    const Vector3d x = p + l * u;
+    return (x - CentreFoot(w, ax, x)).norm() - target;
   };
   auto slope = [&](double l) {
-    return LocateInElbow(w, p + l * u).radial.dot(u);
+    const Vector3d x = p + l * u;
+    const Vector3d r = x - CentreFoot(w, ax, x);
+    const double n = r.norm();
+    return n > 0.0 ? r.dot(u) / n : 0.0;
   };
   // The crossing in [lo, hi] where g changes sign: Newton kept inside the
   // bracket, bisection when it leaves it.

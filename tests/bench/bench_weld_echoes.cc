@@ -66,6 +66,43 @@ void BM_AngleBeamAscan(benchmark::State& state) {
 // Args: poses over the defects?, grain?
 BENCHMARK(BM_AngleBeamAscan)->Args({0, 0})->Args({0, 1})->Args({1, 1});
 
+// The beam's two legs (to the full skip) traced per second: on the
+// circumferential weld's cylinder (Arg 0, closed form) and on an elbow weld's
+// torus (Arg 1: r 100, R_b 300, 12 mm, the probe 11 to 40 mm onto the elbow
+// round the whole weld; ElbowRayToSurface's sampling and Newton).
+void BM_TraceBeam(benchmark::State& state) {
+  Setup s;
+  if (state.range(0)) {
+    s.part.shape = ElbowWeld{.radius_mm = 100.0,
+                             .bend_radius_mm = 300.0,
+                             .z_mm = 0.0,
+                             .bend_azimuth_rad = 0.0};
+  }
+  const WeldGeometry g(s.part);
+  const ultrasound::AngleBeam beam(s.probe, s.solid);
+  EchoOptions options;
+  const EchoModel model(WallOf(g), beam, {}, options);
+  std::vector<PoseFrame> poses;
+  for (int i = 0; i < 64; ++i) {
+    for (int j = 0; j < 30; ++j) {
+      poses.push_back(
+          PoseOnWeld(g, {g.weld_length_mm() * i / 64.0, 11.0 + j, 1}));
+    }
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const PoseFrame& pf = poses[k++ % poses.size()];
+    const BeamPath path =
+        TraceBeam(model.wall(), beam, pf.exit_point,
+                  model.RefractedDirection(pf.normal, pf.across), 2);
+    benchmark::DoNotOptimize(path.leg[1].length_mm);
+  }
+  state.counters["traces_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+// Args: elbow?
+BENCHMARK(BM_TraceBeam)->Arg(0)->Arg(1);
+
 void BM_DacCalibration(benchmark::State& state) {
   const ultrasound::AngleBeam beam(ultrasound::AngleBeamProbe{},
                                    ultrasound::Solid{});
