@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "api/problem.h"
+#include "api/weld_part_json.h"
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
 #include "storage/database.h"
@@ -539,6 +540,69 @@ void CheckDefects(
   }
 }
 
+bool GivesWeldWall(const json& body) {
+  if (body.contains("wall_mm") || body.contains("bead") ||
+      body.contains("haz_mm")) {
+    return true;
+  }
+  // A stored geometry's spec has "defects": [] (weld shapes carried none).
+  auto it = body.find("defects");
+  return it != body.end() && !(it->is_array() && it->empty());
+}
+
+// A weld shape's part: a geometry (material as the other parts', no defects),
+// or with its wall (wall_mm, a wall material, bead, haz_mm, defects in weld
+// coordinates) checked as the pulse_echo_weld job checks them.
+DecodedPart DecodeWeldPart(Validator& v, const json& body,
+                           const std::optional<std::string>& name,
+                           const ShapeResult& shape) {
+  DecodedPart out;
+  out.shape_type = shape.spec.value("type", "");
+  out.spec = {{"name", name.value_or("")},
+              {"shape", shape.spec},
+              {"defects", json::array()},
+              {"surfaces", json::array()}};
+  if (!GivesWeldWall(body)) {
+    auto material = DecodeMaterial(v, "/material");
+    v.ThrowIfErrors();
+    out.name = *name;
+    out.spec["material"] = MaterialJson(*material);
+    out.weld = *shape.weld;
+    return out;
+  }
+  welds::WeldPart part;
+  if (!body.contains("wall_mm")) {
+    v.Error("/wall_mm",
+            "is required with bead, haz_mm or defects: the thickness of the "
+            "wall the probe rides on (a branch weld's: the main pipe's)");
+  }
+  auto wall = v.Number("/wall_mm", kLength, false);
+  auto material = DecodeWallMaterial(v, "/material", true);
+  DecodeWeldBead(v, "/bead", /*with_haz=*/false, &part.bead);
+  if (auto haz = v.Number("/haz_mm", {}, false)) part.bead.haz_width_mm = *haz;
+  DecodeWeldDefects(v, "/defects", &part.defects);
+  if (v.ok() && shape.weld) {
+    part.shape = *shape.weld;
+    part.wall_mm = *wall;
+    part.material = *material;
+    try {
+      ValidateWeldPart(part);
+    } catch (const utcell::InvalidArgument& e) {
+      v.Error(WeldPartFieldPointer(e.field()), e.what());
+    }
+  }
+  v.ThrowIfErrors();
+  out.name = *name;
+  out.spec["material"] = WallMaterialJson(part.material);
+  out.spec["wall_mm"] = part.wall_mm;
+  out.spec["bead"] = WeldBeadJson(part.bead, /*with_haz=*/false);
+  out.spec["haz_mm"] = part.bead.haz_width_mm;
+  out.spec["defects"] = WeldDefectsJson(part.defects);
+  out.weld = *shape.weld;
+  out.weld_part = std::move(part);
+  return out;
+}
+
 }  // namespace
 
 DecodedPart DecodePart(const json& body,
@@ -548,10 +612,20 @@ DecodedPart DecodePart(const json& body,
                                           std::string(JsonTypeName(body)));
   }
   Validator v(body);
-  v.RejectUnknown("", {"name", "shape", "material", "defects"});
+  const bool weld = body.contains("shape") && body["shape"].is_object() &&
+                    body["shape"].contains("type") &&
+                    body["shape"]["type"].is_string() &&
+                    IsWeldShapeType(body["shape"]["type"].get<std::string>());
+  if (weld) {
+    v.RejectUnknown("", {"name", "shape", "material", "defects", "wall_mm",
+                         "bead", "haz_mm"});
+  } else {
+    v.RejectUnknown("", {"name", "shape", "material", "defects"});
+  }
   auto name = v.String("/name", true, kMaxPartNameBytes);
   if (name && name->empty()) v.Error("/name", "must not be empty");
   ShapeResult shape = DecodeShape(v, mesh);
+  if (weld) return DecodeWeldPart(v, body, name, shape);
   auto material = DecodeMaterial(v, "/material");
 
   const json* defects_node = v.Array("/defects", false, kMaxDefects);
@@ -568,10 +642,7 @@ DecodedPart DecodePart(const json& body,
   const auto* mesh_shape =
       shape.shape ? std::get_if<parts::MeshShape>(&*shape.shape) : nullptr;
   const bool is_mesh = mesh_shape != nullptr;
-  if (!defects.empty() && shape.weld) {
-    v.Error("/defects", std::string("a ") + shape.spec.value("type", "") +
-                            " part carries no defects");
-  } else if (shape.shape && !defects.empty()) {
+  if (shape.shape && !defects.empty()) {
     CheckDefects(v, shape, defects, positions_W);
   }
   v.ThrowIfErrors();
@@ -590,10 +661,6 @@ DecodedPart DecodePart(const json& body,
               {"material", MaterialJson(*material)},
               {"defects", defects_json},
               {"surfaces", json::array()}};
-  if (shape.weld) {
-    out.weld = *shape.weld;
-    return out;
-  }
   try {
     auto part = std::make_shared<const parts::Part>(
         parts::MakePart(*name, *shape.shape, *material, std::move(list)));

@@ -16,6 +16,7 @@
 #include "api/validate.h"
 #include "engine/parts/mesh.h"
 #include "engine/parts/part.h"
+#include "engine/welds/weld_part.h"
 #include "engine/welds/weld_shapes.h"
 #include "storage/part_repository.h"
 
@@ -52,10 +53,21 @@ struct DecodedPart {
   std::shared_ptr<const parts::Part> part;
   /// Set for weld geometries (angles converted to radians).
   std::optional<welds::WeldShape> weld;
+  /// Set for a weld part given with its wall (wall_mm, material, bead,
+  /// haz_mm, defects in weld coordinates): what a pulse_echo_weld job
+  /// inspects. Unset for a geometry only (planning).
+  std::optional<welds::WeldPart> weld_part;
 };
 
 /// Decodes a part request {"name", "shape", "material", "defects"} (or a
-/// stored spec, which may also carry "surfaces"). Pointers are relative to the
+/// stored spec, which may also carry "surfaces"). A weld shape may also take
+/// the wall it is inspected on: "wall_mm", "bead" (cap_width_mm,
+/// root_width_mm, bevel_angle_deg, reinforcement_mm), "haz_mm", "defects" in
+/// weld coordinates (api/weld_part_json.h) and then a wall "material" (steel,
+/// stainless_steel or an object with both velocities), checked as the
+/// pulse_echo_weld job checks them (a defect outside the wall at
+/// "/defects/2/d_mm"); without them it is a geometry (material as for the
+/// other parts, no defects). Pointers are relative to the
 /// body root ("/shape/length_mm", "/defects/2/center_mm"). `mesh` is the
 /// parsed STL of a mesh part: shape type "mesh" is accepted only with it.
 /// Throws ApiError 422 listing every problem found (missing members, wrong

@@ -6,20 +6,22 @@
 #include <string>
 
 #include "api/artifact_response.h"
+#include "api/part_json.h"
 #include "api/problem.h"
 #include "api/route_table.h"
 #include "api/validate.h"
+#include "api/weld_part_json.h"
 #include "api/weld_routes.h"
 #include "engine/core/errors.h"
 #include "engine/core/format.h"
 #include "engine/welds/trajectory.h"
+#include "storage/part_repository.h"
 #include "storage/scan_repository.h"
 
 namespace utcell::api {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr std::size_t kMaxDefects = 50;
 constexpr std::size_t kMaxScatterers = 400000;
 
 // An engine field ("part.defects[1].d_mm", "probe.frequency_mhz",
@@ -55,47 +57,6 @@ std::string EnginePointer(const std::string& field) {
   return "/inspection";
 }
 
-welds::DefectKind ReadDefectKind(Validator& v, const std::string& at,
-                                 const std::string& type) {
-  auto num = [&](const char* m, NumberRule rule, double fallback) {
-    return v.Number(at + "/" + m, rule, false).value_or(fallback);
-  };
-  if (type == "side_drilled_hole") {
-    v.RejectUnknown(
-        at, {"id", "type", "s_mm", "y_mm", "d_mm", "diameter_mm", "length_mm"});
-    return welds::SideDrilledHole{num("diameter_mm", {}, 2.4),
-                                  num("length_mm", {}, 10.0)};
-  }
-  if (type == "flat_bottom_hole") {
-    v.RejectUnknown(
-        at, {"id", "type", "s_mm", "y_mm", "d_mm", "diameter_mm", "tilt_deg"});
-    return welds::FlatBottomHole{num("diameter_mm", {}, 3.0),
-                                 num("tilt_deg", {}, 60.0)};
-  }
-  if (type == "notch") {
-    v.RejectUnknown(at, {"id", "type", "s_mm", "y_mm", "position", "height_mm",
-                         "length_mm"});
-    const std::string position =
-        v.Enum(at + "/position", {"root", "cap"}, false).value_or("root");
-    return welds::Notch{position == "root", num("height_mm", {}, 1.0),
-                        num("length_mm", {}, 10.0)};
-  }
-  if (type == "lack_of_fusion") {
-    v.RejectUnknown(
-        at, {"id", "type", "s_mm", "d_mm", "side", "height_mm", "length_mm"});
-    return welds::LackOfFusion{
-        static_cast<int>(num("side", {.integer = true}, 1.0)),
-        num("height_mm", {}, 2.0), num("length_mm", {}, 10.0)};
-  }
-  v.RejectUnknown(at, {"id", "type", "s_mm", "y_mm", "d_mm", "count",
-                       "pore_diameter_mm", "cluster_radius_mm", "seed"});
-  return welds::Porosity{
-      static_cast<int>(num("count", {.integer = true}, 8.0)),
-      num("pore_diameter_mm", {}, 0.6), num("cluster_radius_mm", {}, 2.0),
-      static_cast<std::uint64_t>(
-          num("seed", {.min = 0, .max = 4294967295.0, .integer = true}, 1.0))};
-}
-
 void ReadInspection(Validator& v, const nlohmann::json& body,
                     WeldInspectionSpec* spec) {
   if (!v.Object("/inspection")) return;
@@ -104,43 +65,10 @@ void ReadInspection(Validator& v, const nlohmann::json& body,
                                   "grain_db", "offset_bin_mm", "depth_bin_mm"});
   welds::WeldPart& part = spec->part;
   part.wall_mm = v.Number("/inspection/wall_mm").value_or(10.0);
-  const std::string material =
-      v.Enum("/inspection/material", {"steel", "stainless_steel"}, false)
-          .value_or("steel");
-  part.material = *welds::FindWallMaterial(material);
-  if (v.Object("/inspection/bead", false)) {
-    v.RejectUnknown("/inspection/bead",
-                    {"cap_width_mm", "root_width_mm", "bevel_angle_deg",
-                     "reinforcement_mm", "haz_width_mm"});
-    welds::WeldBead& b = part.bead;
-    auto read = [&](const char* m, double* out) {
-      if (auto x = v.Number(std::string("/inspection/bead/") + m, {}, false)) {
-        *out = *x;
-      }
-    };
-    read("cap_width_mm", &b.cap_width_mm);
-    read("root_width_mm", &b.root_width_mm);
-    read("bevel_angle_deg", &b.bevel_angle_deg);
-    read("reinforcement_mm", &b.reinforcement_mm);
-    read("haz_width_mm", &b.haz_width_mm);
-  }
-  if (const auto* defects =
-          v.Array("/inspection/defects", false, kMaxDefects)) {
-    for (std::size_t i = 0; i < defects->size(); ++i) {
-      const std::string at = "/inspection/defects/" + std::to_string(i);
-      if (!v.Object(at)) continue;
-      welds::WeldDefect d;
-      d.id = v.String(at + "/id").value_or("");
-      const auto type =
-          v.Enum(at + "/type", {"side_drilled_hole", "flat_bottom_hole",
-                                "notch", "lack_of_fusion", "porosity"});
-      d.s_mm = v.Number(at + "/s_mm").value_or(0.0);
-      d.y_mm = v.Number(at + "/y_mm", {}, false).value_or(0.0);
-      d.d_mm = v.Number(at + "/d_mm", {}, false).value_or(0.0);
-      if (type) d.kind = ReadDefectKind(v, at, *type);
-      part.defects.push_back(d);
-    }
-  }
+  part.material = DecodeWallMaterial(v, "/inspection/material", false)
+                      .value_or(*welds::FindWallMaterial("steel"));
+  DecodeWeldBead(v, "/inspection/bead", /*with_haz=*/true, &part.bead);
+  DecodeWeldDefects(v, "/inspection/defects", &part.defects);
   ultrasound::AngleBeamProbe& p = spec->probe;
   double refracted_deg = 60.0;
   if (v.Object("/inspection/probe", false)) {
@@ -306,15 +234,116 @@ WeldInspectionSpec ParseWeldInspection(const nlohmann::json& body,
   return spec;
 }
 
+namespace {
+
+// The members a stored weld part brings into a job.
+constexpr const char* kPartMembers[] = {"wall_mm", "material", "bead",
+                                        "defects"};
+
+// A request naming a stored weld part ("part_id") in the inline form: the
+// part's shape as "weld", its wall, material, bead (with the HAZ) and defects
+// under "inspection". Throws ApiError 422 when the request also gives them
+// inline, the part is not a weld part or has no wall, 404 when unknown (as a
+// scan job's part_id). Other requests are returned as they are.
+nlohmann::json WithStoredPart(const ApiContext& context,
+                              const nlohmann::json& request,
+                              std::string* part_id) {
+  if (!request.is_object() || !request.contains("part_id")) return request;
+  Validator v(request);
+  const auto id = v.String("/part_id", true, 64);
+  if (id && id->empty()) v.Error("/part_id", "must not be empty");
+  const std::string both =
+      " and part_id both given: the stored weld part brings the weld and the "
+      "inspection's wall_mm, material, bead and defects; give them inline or "
+      "by part_id, not both";
+  if (request.contains("weld")) v.Error("/weld", "weld" + both);
+  const nlohmann::json* inspection = v.Find("/inspection", false);
+  if (inspection && inspection->is_object()) {
+    for (const char* m : kPartMembers) {
+      if (inspection->contains(m)) {
+        v.Error(std::string("/inspection/") + m,
+                std::string("inspection.") + m + both);
+      }
+    }
+  }
+  v.ThrowIfErrors();
+  storage::PartRepository parts(context.database());
+  const auto record = parts.Get(*id, /*with_mesh=*/false);
+  if (!record) throw ApiError::NotFound("no part with id '" + *id + "'");
+  if (!IsWeldShapeType(record->shape_type)) {
+    throw ApiError::Unprocessable(
+        "/part_id", "part '" + *id + "' is a " + record->shape_type +
+                        ", not a weld part (pipe_circumferential_weld, "
+                        "pipe_longitudinal_weld, elbow_weld, branch_weld)");
+  }
+  const DecodedPart part = PartFromRecord(*record, "/part_id");
+  if (!part.weld_part) {
+    throw ApiError::Unprocessable(
+        "/part_id",
+        "part '" + *id + "' is a " + record->shape_type +
+            " geometry without its wall: it has no wall_mm (nor a wall "
+            "material, bead, haz_mm or defects); store the part with them "
+            "(POST /api/v1/parts) or give weld and inspection.wall_mm, "
+            "material, bead, defects inline");
+  }
+  nlohmann::json body = request;
+  body.erase("part_id");
+  body["weld"] = part.spec.at("shape");
+  if (!body.contains("inspection"))
+    body["inspection"] = nlohmann::json::object();
+  nlohmann::json& out = body["inspection"];
+  if (out.is_object()) {
+    const welds::WeldPart& w = *part.weld_part;
+    out["wall_mm"] = w.wall_mm;
+    out["material"] = WallMaterialJson(w.material);
+    out["bead"] = WeldBeadJson(w.bead, /*with_haz=*/true);
+    out["defects"] = WeldDefectsJson(w.defects);
+  }
+  *part_id = *id;
+  return body;
+}
+
+// The spec the job stores and runs with: the request with the part's members
+// written out in full (the same for the inline form and a stored part).
+nlohmann::json CanonicalRequest(nlohmann::json body,
+                                const WeldInspectionSpec& spec) {
+  nlohmann::json& inspection = body["inspection"];
+  inspection["wall_mm"] = spec.part.wall_mm;
+  inspection["material"] = WallMaterialJson(spec.part.material);
+  inspection["bead"] = WeldBeadJson(spec.part.bead, /*with_haz=*/true);
+  inspection["defects"] = WeldDefectsJson(spec.part.defects);
+  return body;
+}
+
+// A problem with what a stored part brought in is the part's: /part_id.
+FieldError OnPart(const std::string& part_id, FieldError f) {
+  if (part_id.empty()) return f;
+  bool from_part = f.pointer.starts_with("/weld");
+  for (const char* m : kPartMembers) {
+    from_part =
+        from_part || f.pointer.starts_with(std::string("/inspection/") + m);
+  }
+  if (from_part) {
+    f.message = "the stored part '" + part_id + "' (as " + f.pointer +
+                "): " + f.message;
+    f.pointer = "/part_id";
+  }
+  return f;
+}
+
+}  // namespace
+
 JobMode WeldInspectionJobMode() {
   JobMode mode;
   mode.resumable = false;
   mode.admit = [](Validator& v, const nlohmann::json& request,
                   const ApiContext& context) {
     JobAdmission admission;
+    std::string part_id;
+    const nlohmann::json body = WithStoredPart(context, request, &part_id);
     try {
       const WeldInspectionSpec spec =
-          ParseWeldInspection(request, context.limits.max_trajectory_points);
+          ParseWeldInspection(body, context.limits.max_trajectory_points);
       const welds::WeldGeometry geometry(spec.part);
       const welds::WeldTrajectory t = welds::GenerateWeldTrajectory(
           spec.plan.weld, welds::DefaultWeldRange(spec.plan.weld),
@@ -371,11 +400,18 @@ JobMode WeldInspectionJobMode() {
           {"disk_bytes", static_cast<std::int64_t>(disk_bytes)},
           {"cell_time_s", t.points.empty() ? 0.0 : t.points.back().time_s},
           {"memory", {{"peak_bytes", static_cast<std::int64_t>(peak)}}}};
+      admission.spec = CanonicalRequest(body, spec);
+      admission.part_id = part_id;
     } catch (const ApiError& e) {
-      for (const FieldError& f : e.errors()) v.Error(f.pointer, f.message);
+      for (const FieldError& f : e.errors()) {
+        const FieldError g = OnPart(part_id, f);
+        v.Error(g.pointer, g.message);
+      }
       if (e.errors().empty()) v.Error("", e.what());
     } catch (const InvalidArgument& e) {
-      v.Error(EnginePointer(e.field()), e.what());
+      const FieldError g =
+          OnPart(part_id, {EnginePointer(e.field()), e.what()});
+      v.Error(g.pointer, g.message);
     }
     return admission;
   };

@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <random>
 #include <set>
 
+#include "api/weld_part_json.h"
+#include "engine/core/errors.h"
 #include "storage/database.h"
 #include "storage/job_repository.h"
 #include "storage/migrations.h"
@@ -379,8 +382,13 @@ TEST(PartJson, WeldGeometriesConvertDegreesAndHaveNoSurfaces) {
   body["shape"]["r1_mm"] = 90;  // r1 > r2: no such geometry
   EXPECT_EQ(Errors(body).count("/shape/r1_mm"), 1u);
   body["shape"]["r1_mm"] = 50;
+  // Defects of a weld part are in weld coordinates, with the wall.
   body["defects"] = {{{"type", "disc"}}};
-  EXPECT_EQ(Errors(body).count("/defects"), 1u);
+  auto weld_errors = Errors(body);
+  EXPECT_EQ(weld_errors.count("/wall_mm"), 1u);
+  EXPECT_EQ(weld_errors.count("/defects/0/type"), 1u);
+  EXPECT_EQ(weld_errors.count("/defects/0/id"), 1u);
+  body.erase("defects");
 
   json elbow = {{"name", "elbow"},
                 {"shape",
@@ -420,6 +428,265 @@ TEST(PartJson, WeldGeometriesConvertDegreesAndHaveNoSurfaces) {
   EXPECT_DOUBLE_EQ(
       std::get<welds::LongitudinalWeld>(*DecodePart(lon).weld).azimuth_rad,
       std::numbers::pi);
+}
+
+// The circumferential weld of tests/integration/weld_inspection_test.cc as a
+// stored part: R 150, 12 mm steel, an SDH, a far-side lack of fusion and a
+// root notch.
+json CircumferentialWeldPart() {
+  return json::parse(R"({
+    "name": "circumferential weld",
+    "shape": {"type": "pipe_circumferential_weld", "radius_mm": 150,
+              "z_mm": 0},
+    "material": "steel",
+    "wall_mm": 12,
+    "bead": {"cap_width_mm": 20, "bevel_angle_deg": 30},
+    "haz_mm": 4,
+    "defects": [
+      {"id": "sdh", "type": "side_drilled_hole", "s_mm": 60, "y_mm": -3,
+       "d_mm": 8, "diameter_mm": 1.0},
+      {"id": "lof", "type": "lack_of_fusion", "s_mm": 110, "d_mm": 9,
+       "side": -1},
+      {"id": "root", "type": "notch", "position": "root", "s_mm": 160,
+       "y_mm": -1, "height_mm": 1.5}
+    ]})");
+}
+
+TEST(PartJson, WeldPartCarriesItsWallMaterialBeadHazAndDefects) {
+  const DecodedPart d = DecodePart(CircumferentialWeldPart());
+  ASSERT_TRUE(d.weld);
+  ASSERT_TRUE(d.weld_part);
+  EXPECT_FALSE(d.part);
+  const welds::WeldPart& w = *d.weld_part;
+  EXPECT_EQ(w.wall_mm, 12.0);
+  EXPECT_EQ(w.material.shear_m_per_s, 3230.0);
+  EXPECT_EQ(w.bead.haz_width_mm, 4.0);
+  EXPECT_EQ(w.bead.root_width_mm, 2.0);  // the default
+  ASSERT_EQ(w.defects.size(), 3u);
+  EXPECT_EQ(std::get<welds::SideDrilledHole>(w.defects[0].kind).length_mm,
+            10.0);
+  EXPECT_EQ(std::get<welds::LackOfFusion>(w.defects[1].kind).side, -1);
+  EXPECT_TRUE(std::get<welds::Notch>(w.defects[2].kind).root);
+  // The stored spec: every member written out, the material resolved.
+  EXPECT_EQ(d.spec["wall_mm"], 12.0);
+  EXPECT_EQ(d.spec["haz_mm"], 4.0);
+  EXPECT_EQ(d.spec["material"]["longitudinal_m_per_s"], 5920.0);
+  EXPECT_EQ(d.spec["material"]["shear_db_per_mm"], 0.01);
+  EXPECT_EQ(d.spec["bead"], json({{"cap_width_mm", 20.0},
+                                  {"root_width_mm", 2.0},
+                                  {"bevel_angle_deg", 30.0},
+                                  {"reinforcement_mm", 2.0}}));
+  EXPECT_EQ(d.spec["defects"][0], json({{"id", "sdh"},
+                                        {"type", "side_drilled_hole"},
+                                        {"s_mm", 60.0},
+                                        {"y_mm", -3.0},
+                                        {"d_mm", 8.0},
+                                        {"diameter_mm", 1.0},
+                                        {"length_mm", 10.0}}));
+  EXPECT_FALSE(d.spec["defects"][1].contains("y_mm"));  // on its fusion face
+  EXPECT_FALSE(d.spec["defects"][2].contains("d_mm"));  // at the root
+  EXPECT_EQ(d.spec["defects"][2]["position"], "root");
+  EXPECT_TRUE(d.spec["surfaces"].empty());
+
+  // Stored and read back: the same spec, the same part.
+  storage::Database db = storage::OpenAndMigrate(":memory:");
+  storage::PartRepository repo(db);
+  const auto record = repo.Insert(ToNewPart(d));
+  const DecodedPart again = PartFromRecord(*repo.Get(record.id, false));
+  ASSERT_TRUE(again.weld_part);
+  EXPECT_EQ(again.spec, d.spec);
+  EXPECT_EQ(WeldDefectsJson(again.weld_part->defects),
+            WeldDefectsJson(w.defects));
+  EXPECT_EQ(PartJson(*repo.Get(record.id, false))["wall_mm"], 12.0);
+}
+
+TEST(PartJson, EachWeldShapeTakesItsWall) {
+  // Seed 001's branch weld, stainless, the main pipe's 15 mm wall.
+  const json branch = json::parse(R"({
+    "name": "branch", "material": "stainless_steel", "wall_mm": 15,
+    "shape": {"type": "branch_weld", "r1_mm": 300, "r2_mm": 350,
+              "z0k_mm": -800, "gamma_deg": 0},
+    "bead": {"cap_width_mm": 24},
+    "defects": [
+      {"id": "fbh", "type": "flat_bottom_hole", "s_mm": 200, "y_mm": 3,
+       "d_mm": 10, "diameter_mm": 2, "tilt_deg": 60},
+      {"id": "pores", "type": "porosity", "s_mm": 800, "y_mm": 0, "d_mm": 7,
+       "count": 5, "cluster_radius_mm": 1.5}
+    ]})");
+  const DecodedPart b = DecodePart(branch);
+  ASSERT_TRUE(b.weld_part);
+  EXPECT_EQ(b.weld_part->material.name, "stainless_steel");
+  EXPECT_EQ(b.spec["material"]["shear_m_per_s"], 3100.0);
+  EXPECT_EQ(b.spec["defects"][1]["seed"], 1);
+  EXPECT_EQ(b.spec["defects"][1]["pore_diameter_mm"], 0.6);
+  // Beyond the branch-side fusion line is the branch pipe's bore.
+  json bore = branch;
+  bore["defects"][0]["y_mm"] = -20;
+  EXPECT_EQ(Errors(bore).count("/defects/0/y_mm"), 1u);
+
+  // A longitudinal weld, 400 mm long, a custom material with both
+  // velocities: s must lie on the weld.
+  json lon = json::parse(R"({
+    "name": "seam", "wall_mm": 10,
+    "shape": {"type": "pipe_longitudinal_weld", "radius_mm": 150,
+              "azimuth_deg": 0, "z_start_mm": 0, "length_mm": 400},
+    "material": {"name": "duplex", "longitudinal_m_per_s": 5850,
+                 "shear_m_per_s": 3180, "density_kg_per_m3": 7800,
+                 "longitudinal_db_per_mm": 0.01, "shear_db_per_mm": 0.02},
+    "defects": [{"id": "cap", "type": "notch", "position": "cap",
+                 "s_mm": 200, "y_mm": 2, "height_mm": 1}]})");
+  const DecodedPart l = DecodePart(lon);
+  ASSERT_TRUE(l.weld_part);
+  EXPECT_EQ(l.weld_part->material.shear_m_per_s, 3180.0);
+  EXPECT_EQ(l.spec["material"]["attenuation_ref_mhz"], 5.0);
+  EXPECT_EQ(l.spec["material"]["attenuation_exponent"], 1.0);
+  EXPECT_FALSE(std::get<welds::Notch>(l.weld_part->defects[0].kind).root);
+  lon["defects"][0]["s_mm"] = 450;
+  EXPECT_EQ(Errors(lon).count("/defects/0/s_mm"), 1u);
+
+  // The elbow's wall is a torus: stored with its wall when the engine models
+  // it (WeldGeometry), refused at the shape's type (naming why) when not.
+  const json elbow = json::parse(R"({
+    "name": "elbow", "material": "steel", "wall_mm": 10,
+    "shape": {"type": "elbow_weld", "radius_mm": 100, "bend_radius_mm": 300,
+              "z_mm": 0, "bend_azimuth_deg": 90},
+    "defects": [{"id": "sdh", "type": "side_drilled_hole", "s_mm": 100,
+                 "y_mm": -3, "d_mm": 5}]})");
+  welds::WeldPart probe;
+  probe.shape = welds::ElbowWeld{100, 300, 0, std::numbers::pi / 2};
+  probe.wall_mm = 10;
+  probe.material = *welds::FindWallMaterial("steel");
+  bool engine_has_elbow = true;
+  try {
+    const welds::WeldGeometry geometry(probe);
+  } catch (const utcell::InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "part.shape");
+    engine_has_elbow = false;
+  }
+  if (engine_has_elbow) {
+    const DecodedPart e = DecodePart(elbow);
+    ASSERT_TRUE(e.weld_part);
+    json deep = elbow;
+    deep["defects"][0]["d_mm"] = 10.5;
+    EXPECT_EQ(Errors(deep).count("/defects/0/d_mm"), 1u);
+  } else {
+    const auto errors = Errors(elbow);
+    ASSERT_EQ(errors.count("/shape/type"), 1u);
+    EXPECT_NE(errors.at("/shape/type").find("elbow"), std::string::npos);
+  }
+  // Without its wall an elbow (any weld shape) is still a geometry.
+  json elbow_geometry = elbow;
+  elbow_geometry.erase("wall_mm");
+  elbow_geometry.erase("defects");
+  const DecodedPart g = DecodePart(elbow_geometry);
+  EXPECT_TRUE(g.weld);
+  EXPECT_FALSE(g.weld_part);
+}
+
+TEST(PartJson, BadWeldPartMembersNamedByPointer) {
+  auto one = [](const std::function<void(json&)>& edit) {
+    json body = CircumferentialWeldPart();
+    edit(body);
+    return Errors(body);
+  };
+  // Outside the wall: the engine's ValidateDefects at the defect's pointer.
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][2]["height_mm"] = 7;
+            }).count("/defects/2/height_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][0]["d_mm"] = 11.8;
+            }).count("/defects/0/d_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][0]["d_mm"] = -1;
+            }).count("/defects/0/d_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][1]["id"] = "sdh";
+            }).count("/defects/1/id"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][1]["y_mm"] = 1;
+            }).count("/defects/1/y_mm"),
+            1u);  // a lack of fusion lies on its fusion face
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][0]["type"] = "crack";
+            }).count("/defects/0/type"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["defects"][0]["s_mm"] = "60";
+            }).count("/defects/0/s_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) { b["wall_mm"] = 80; }).count("/wall_mm"), 1u);
+  EXPECT_EQ(one([](json& b) { b["wall_mm"] = 0; }).count("/wall_mm"), 1u);
+  EXPECT_EQ(one([](json& b) { b.erase("wall_mm"); }).count("/wall_mm"), 1u);
+  EXPECT_EQ(one([](json& b) {
+              b["bead"]["cap_width_mm"] = 10;
+            }).count("/bead/cap_width_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["bead"]["bevel_angle_deg"] = 70;
+            }).count("/bead/bevel_angle_deg"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["bead"]["haz_width_mm"] = 3;
+            }).count("/bead/haz_width_mm"),
+            1u);
+  EXPECT_EQ(one([](json& b) { b["bead"]["colour"] = 3; }).count("/bead/colour"),
+            1u);
+  EXPECT_EQ(one([](json& b) { b["haz_mm"] = -1; }).count("/haz_mm"), 1u);
+  EXPECT_EQ(one([](json& b) { b["material"] = "pmma"; }).count("/material"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["material"] = {{"name", "x"},
+                               {"longitudinal_m_per_s", 5920},
+                               {"shear_m_per_s", 4500},
+                               {"density_kg_per_m3", 7850},
+                               {"longitudinal_db_per_mm", 0},
+                               {"shear_db_per_mm", 0}};
+            }).count("/material/shear_m_per_s"),
+            1u);
+  EXPECT_EQ(one([](json& b) {
+              b["material"] = {{"name", "x"}};
+            }).count("/material/shear_m_per_s"),
+            1u);
+  auto many = one([](json& b) {
+    b["defects"] = json::array();
+    for (int i = 0; i < 51; ++i) b["defects"].push_back(b["defects"].size());
+  });
+  EXPECT_EQ(many.count("/defects"), 1u);
+  // The wall members are a weld part's: a plate refuses them.
+  json plate = Plate();
+  plate["wall_mm"] = 10;
+  plate["haz_mm"] = 2;
+  auto plate_errors = Errors(plate);
+  EXPECT_EQ(plate_errors.count("/wall_mm"), 1u);
+  EXPECT_EQ(plate_errors.count("/haz_mm"), 1u);
+}
+
+// A weld geometry stored before weld parts had walls (the ultrasound
+// library's material object, "defects": []) still reads, as a geometry.
+TEST(PartJson, WeldGeometryStoredBeforeWallsStillReads) {
+  storage::Database db = storage::OpenAndMigrate(":memory:");
+  storage::PartRepository repo(db);
+  storage::NewPart old;
+  old.name = "w";
+  old.shape_type = "pipe_circumferential_weld";
+  old.spec_json =
+      R"({"defects":[],"material":{"attenuation_db_per_mm":0.004,)"
+      R"("attenuation_exponent":1.0,"attenuation_ref_mhz":5.0,)"
+      R"("density_kg_per_m3":7850.0,"name":"steel","velocity_m_per_s":5920.0},)"
+      R"("name":"w","shape":{"radius_mm":100.0,"type":)"
+      R"("pipe_circumferential_weld","z_mm":0.0},"surfaces":[]})";
+  const auto record = repo.Insert(old);
+  const DecodedPart d = PartFromRecord(*repo.Get(record.id, false));
+  ASSERT_TRUE(d.weld);
+  EXPECT_FALSE(d.weld_part);
+  EXPECT_EQ(
+      std::get<welds::CircumferentialWeld>(LoadWeld(db, record.id)).radius_mm,
+      100);
+  EXPECT_EQ(PartJson(*repo.Get(record.id, false))["material"]["name"], "steel");
 }
 
 TEST(PartJson, MeshPartFromBinaryAndAsciiStl) {
