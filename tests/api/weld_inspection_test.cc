@@ -6,6 +6,7 @@
 #include <string>
 
 #include "api/problem.h"
+#include "api_test_support.h"
 
 namespace utcell::api {
 namespace {
@@ -95,6 +96,126 @@ TEST(WeldInspectionTest, SolidOfScalesTheAttenuationToTheFrequency) {
   const ultrasound::Solid s = SolidOf(m, 10.0);
   EXPECT_NEAR(s.shear_np_per_mm, 0.16 * 0.1151292546, 1e-9);
   EXPECT_EQ(s.shear_m_per_s, 3100.0);
+}
+
+// The request's weld and part members as a stored part (POST /api/v1/parts).
+json PartOf(const json& request) {
+  json part = request["inspection"];
+  part.erase("probe");
+  part["name"] = "circumferential weld";
+  part["shape"] = request["weld"];
+  part["material"] = part.value("material", json("steel"));
+  return part;
+}
+
+// The job's request without the members a stored part brings.
+json ByPartId(json request, const std::string& id) {
+  request.erase("weld");
+  for (const char* m : {"wall_mm", "material", "bead", "defects"}) {
+    request["inspection"].erase(m);
+  }
+  request["part_id"] = id;
+  return request;
+}
+
+struct JobApi {
+  testing::TestApi api{{{"pulse_echo_weld", WeldInspectionJobMode()}}};
+
+  std::string StorePart(const json& part) {
+    auto r = api.Call("POST", "/api/v1/parts", part.dump());
+    EXPECT_EQ(r.status, 201) << r.body;
+    return testing::Body(r).value("id", "");
+  }
+  Response Dry(const json& job) {
+    return api.Call("POST", "/api/v1/jobs?dry_run=1", job.dump());
+  }
+};
+
+TEST(WeldInspectionTest, AStoredWeldPartGivesTheInlineRequest) {
+  JobApi j;
+  json inline_job = Request();
+  inline_job["inspection"]["bead"] = {{"cap_width_mm", 22}};
+  const std::string id = j.StorePart(PartOf(inline_job));
+  auto a = j.Dry(inline_job);
+  ASSERT_EQ(a.status, 200) << a.body;
+  auto b = j.Dry(ByPartId(inline_job, id));
+  ASSERT_EQ(b.status, 200) << b.body;
+  // The same canonical request (the part's members written out in full) and
+  // the same estimate.
+  EXPECT_EQ(testing::Body(b)["request"], testing::Body(a)["request"]);
+  EXPECT_EQ(testing::Body(b)["estimate"], testing::Body(a)["estimate"]);
+  const json request = testing::Body(b)["request"];
+  EXPECT_FALSE(request.contains("part_id"));
+  EXPECT_EQ(request["inspection"]["bead"]["cap_width_mm"], 22.0);
+  EXPECT_EQ(request["inspection"]["bead"]["haz_width_mm"], 3.0);
+  EXPECT_EQ(request["inspection"]["material"]["shear_m_per_s"], 3230.0);
+  EXPECT_EQ(request["inspection"]["defects"][0]["length_mm"], 10.0);
+  // The canonical request is itself a valid inline request, of the same spec.
+  auto again = j.Dry(request);
+  ASSERT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(testing::Body(again)["request"], request);
+
+  // Queued: the job names its part, which cannot be deleted meanwhile.
+  auto queued =
+      j.api.Call("POST", "/api/v1/jobs", ByPartId(inline_job, id).dump());
+  ASSERT_EQ(queued.status, 202) << queued.body;
+  auto job = j.api.Call(
+      "GET", "/api/v1/jobs/" + testing::Body(queued)["id"].get<std::string>());
+  EXPECT_EQ(testing::Body(job)["part_id"], id);
+  EXPECT_EQ(testing::Body(job)["request"], request);
+  EXPECT_EQ(j.api.Call("DELETE", "/api/v1/parts/" + id).status, 409);
+}
+
+TEST(WeldInspectionTest, PartIdRefusals) {
+  JobApi j;
+  const json inline_job = Request();
+  const std::string id = j.StorePart(PartOf(inline_job));
+  auto pointers = [&](const Response& r) {
+    std::vector<std::string> out;
+    for (const auto& e : testing::Body(r).value("errors", json::array())) {
+      out.push_back(e["pointer"]);
+    }
+    return out;
+  };
+  // Both forms: each inline member named.
+  json both = inline_job;
+  both["part_id"] = id;
+  auto r = j.Dry(both);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(pointers(r),
+            (std::vector<std::string>{"/weld", "/inspection/wall_mm",
+                                      "/inspection/defects"}));
+  EXPECT_NE(r.body.find("not both"), std::string::npos);
+  // Unknown: 404, as a scan job's part_id.
+  EXPECT_EQ(j.Dry(ByPartId(inline_job, "nosuchpart")).status, 404);
+  EXPECT_EQ(pointers(j.Dry(ByPartId(inline_job, ""))),
+            std::vector<std::string>{"/part_id"});
+  json number = ByPartId(inline_job, "x");
+  number["part_id"] = 7;
+  EXPECT_EQ(pointers(j.Dry(number)), std::vector<std::string>{"/part_id"});
+  // A plate is no weld part.
+  const std::string plate = j.StorePart(json::parse(R"({"name": "p",
+      "shape": {"type": "plate", "length_mm": 100, "width_mm": 100,
+                "thickness_mm": 10}, "material": "steel"})"));
+  auto p = j.Dry(ByPartId(inline_job, plate));
+  ASSERT_EQ(p.status, 422) << p.body;
+  EXPECT_EQ(pointers(p), std::vector<std::string>{"/part_id"});
+  // A weld geometry without its wall (as stored before weld parts had one):
+  // the job names what is missing.
+  const std::string geometry = j.StorePart(
+      {{"name", "g"}, {"shape", inline_job["weld"]}, {"material", "steel"}});
+  auto g = j.Dry(ByPartId(inline_job, geometry));
+  ASSERT_EQ(g.status, 422) << g.body;
+  EXPECT_EQ(pointers(g), std::vector<std::string>{"/part_id"});
+  EXPECT_NE(g.body.find("wall_mm"), std::string::npos);
+  // The motion is checked against the part's bead: the sweeps must start
+  // beyond its cap.
+  json wide = PartOf(inline_job);
+  wide["bead"] = {{"cap_width_mm", 30}};
+  const std::string wide_id = j.StorePart(wide);
+  auto c = j.Dry(ByPartId(inline_job, wide_id));
+  ASSERT_EQ(c.status, 422) << c.body;
+  EXPECT_EQ(pointers(c), std::vector<std::string>{"/motion/sweep_offset_mm"});
 }
 
 }  // namespace
