@@ -272,7 +272,12 @@ RouteDoc SubmitJobDoc() {
                                       "only with --diagnostics)",
                                       {"through_transmission", "plan",
                                        "pulse_echo_weld", "diagnostic"})},
-                        {"part_id", schema::String("The part to scan or plan")},
+                        {"part_id",
+                         schema::String(
+                             "The part to scan or plan; pulse_echo_weld: a "
+                             "stored weld part with its wall, instead of "
+                             "weld and inspection's wall_mm, material, bead, "
+                             "defects")},
                         {"scan", schema::Ref("ScanSpec")},
                         {"cell", schema::Ref("CellSpec")},
                         {"ultrasound", schema::Ref("UltrasoundSpec")},
@@ -296,9 +301,11 @@ RouteDoc SubmitJobDoc() {
                          {{"type", "object"},
                           {"additionalProperties", true},
                           {"description",
-                           "pulse_echo_weld: wall_mm, material, bead, "
-                           "defects, probe, ultrasound, recording_level_db, "
-                           "grain_db (docs/weld-inspection.md)"}}}},
+                           "pulse_echo_weld: wall_mm, material (steel, "
+                           "stainless_steel or an object with both "
+                           "velocities), bead, defects (or part_id), probe, "
+                           "ultrasound, recording_level_db, grain_db "
+                           "(docs/weld-inspection.md)"}}}},
                        {"mode"}, "A job request")}},
       .request_examples = {{"application/json", kJobExample}},
       .responses = {
@@ -583,7 +590,15 @@ RouteDoc GetArtifactDoc() {
                      "The artifact's bytes, in the media type it was stored "
                      "with (e.g. application/json for report.json)",
                      "application/octet-stream",
-                     {{"type", "string"}, {"format", "binary"}}},
+                     {{"type", "string"}, {"format", "binary"}},
+                     {{"application/json",
+                       {{"type", "object"},
+                        {"additionalProperties", true},
+                        {"description", "A JSON artifact (report.json, ...)"}}},
+                      {"image/png",
+                       {{"type", "string"},
+                        {"contentMediaType", "image/png"},
+                        {"description", "A PNG artifact (cscan.png, ...)"}}}}},
                     {304, "Not modified", ""},
                     {404,
                      "No such job, or the job has no artifact of that name",

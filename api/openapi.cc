@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
+#include <set>
+#include <string>
 
 #include "api/job_spec.h"
 
@@ -282,6 +284,9 @@ nlohmann::json Operation(const Route& route) {
       r = ProblemReply(reply.description);
     } else if (!reply.media_type.empty()) {
       r["content"] = {{reply.media_type, {{"schema", reply.schema}}}};
+      for (const auto& [media, schema] : reply.more_media) {
+        r["content"][media] = {{"schema", schema}};
+      }
     }
     responses[std::to_string(reply.status)] = r;
   }
@@ -338,6 +343,13 @@ std::vector<std::string> UndocumentedRoutes(const Router& router) {
       if (r.description.empty()) {
         problems.push_back(name + ": response " + std::to_string(r.status) +
                            " has no description");
+      }
+      std::set<std::string> media = {r.media_type};
+      for (const auto& [type, unused] : r.more_media) {
+        if (type.empty() || !media.insert(type).second) {
+          problems.push_back(name + ": response " + std::to_string(r.status) +
+                             " lists media type '" + type + "' twice");
+        }
       }
     }
     if (!success) problems.push_back(name + ": no documented success response");

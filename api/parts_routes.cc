@@ -56,15 +56,105 @@ json MaterialProperties(json name) {
            schema::Number("Exponent of the attenuation's frequency law")}};
 }
 
+// A weld part's wall material (engine/welds/weld_part.h WallMaterial): both
+// bulk waves.
+json WallMaterialProperties(json name) {
+  using schema::Number;
+  return {
+      {"name", std::move(name)},
+      {"longitudinal_m_per_s", Number("Longitudinal sound velocity", "m/s")},
+      {"shear_m_per_s",
+       Number("Shear sound velocity (below longitudinal/√2)", "m/s")},
+      {"density_kg_per_m3", Number("Density", "kg/m³")},
+      {"longitudinal_db_per_mm",
+       Number("Longitudinal attenuation at attenuation_ref_mhz", "dB/mm")},
+      {"shear_db_per_mm",
+       Number("Shear attenuation at attenuation_ref_mhz", "dB/mm")},
+      {"attenuation_ref_mhz",
+       Number("Frequency of the attenuations (default 5)", "MHz")},
+      {"attenuation_exponent",
+       Number("Exponent of the attenuations' frequency law (default 1)")}};
+}
+
+const json kWallMaterialSchema = {
+    {"type", "object"},
+    {"description",
+     "weld parts with wall_mm: a wall material (or its name, steel or "
+     "stainless_steel)"},
+    {"required",
+     {"name", "longitudinal_m_per_s", "shear_m_per_s", "density_kg_per_m3",
+      "longitudinal_db_per_mm", "shear_db_per_mm"}},
+    {"additionalProperties", false},
+    {"properties", WallMaterialProperties({{"type", "string"}})}};
+
 const json kMaterialSchema = {
     {"oneOf",
-     {{{"type", "string"}, {"description", "a library material name"}},
+     {{{"type", "string"},
+       {"description",
+        "a library material name (a weld part with wall_mm: steel or "
+        "stainless_steel)"}},
       {{"type", "object"},
        {"required",
         {"name", "velocity_m_per_s", "density_kg_per_m3",
          "attenuation_db_per_mm", "attenuation_ref_mhz"}},
        {"additionalProperties", false},
-       {"properties", MaterialProperties({{"type", "string"}})}}}}};
+       {"properties", MaterialProperties({{"type", "string"}})}},
+      kWallMaterialSchema}}};
+
+// A defect of a weld part, in weld coordinates (docs/weld-inspection.md).
+json WeldDefectSchema() {
+  using schema::Number;
+  return schema::Object(
+      {{"id", schema::String("Unique in the part")},
+       {"type",
+        schema::Enum("The defect", {"side_drilled_hole", "flat_bottom_hole",
+                                    "notch", "lack_of_fusion", "porosity"})},
+       {"s_mm",
+        Number("Position along the weld: arc length on the outer surface",
+               "mm")},
+       {"y_mm",
+        Number("Offset from the weld centre line (not lack_of_fusion)", "mm")},
+       {"d_mm", Number("Depth below the outer surface (not notch)", "mm")},
+       {"diameter_mm",
+        Number("side_drilled_hole (2.4), flat_bottom_hole (3)", "mm")},
+       {"length_mm",
+        Number("side_drilled_hole, notch, lack_of_fusion: along the weld (10)",
+               "mm")},
+       {"tilt_deg", Number("flat_bottom_hole: its normal's tilt (60)", "deg")},
+       {"position", schema::Enum("notch: breaks the root (default) or the "
+                                 "cap",
+                                 {"root", "cap"})},
+       {"height_mm",
+        Number("notch (1, at most half the wall), lack_of_fusion (2)", "mm")},
+       {"side", schema::Integer("lack_of_fusion: the fusion face, 1 or -1",
+                                {.min = -1, .max = 1})},
+       {"count", schema::Integer("porosity: pores (8)", {.min = 1})},
+       {"pore_diameter_mm", Number("porosity: each pore (0.6)", "mm")},
+       {"cluster_radius_mm", Number("porosity: the cluster (2)", "mm")},
+       {"seed", schema::Integer("porosity: places the pores (1)", {.min = 0})}},
+      {"id", "type", "s_mm"},
+      "weld parts: a defect in weld coordinates, inside the wall");
+}
+
+json WeldBeadSchema() {
+  using schema::Number;
+  return schema::Object(
+      {{"cap_width_mm", Number("Cap width (20)", "mm")},
+       {"root_width_mm", Number("Root gap (2)", "mm")},
+       {"bevel_angle_deg",
+        Number("Bevel angle from the wall normal (30)", "deg")},
+       {"reinforcement_mm", Number("Cap reinforcement (2)", "mm")}},
+      {}, "weld parts: the single-V bead");
+}
+
+const json kWallSchema = schema::Number(
+    "weld parts: the wall thickness the probe rides on (a branch weld's main "
+    "pipe); with it the part takes bead, haz_mm, defects in weld coordinates "
+    "and a wall material",
+    "mm", {.exclusive_min = 0});
+const json kHazSchema =
+    schema::Number("weld parts: heat-affected zone beyond each fusion line (3)",
+                   "mm", {.min = 0});
 
 const json kDefectSchema = {
     {"type", "object"},
@@ -98,6 +188,9 @@ const json kDefectSchema = {
                                   "wall",
                                   "mm", {.min = 0})},
       {"transmission", {{"type", "number"}, {"minimum", 0}, {"maximum", 1}}}}}};
+
+// A plain part's defect or a weld part's.
+const json kAnyDefectSchema = {{"oneOf", {kDefectSchema, WeldDefectSchema()}}};
 
 /// Every shape's fields in one object; which apply depends on `type`.
 json ShapeSchema(std::vector<std::string> types, const std::string& what) {
@@ -148,8 +241,11 @@ const json kPartRequestSchema = {
       {"material", kMaterialSchema},
       {"defects",
        {{"type", "array"},
-        {"items", kDefectSchema},
-        {"maxItems", kMaxDefects}}}}}};
+        {"items", kAnyDefectSchema},
+        {"maxItems", kMaxDefects}}},
+      {"wall_mm", kWallSchema},
+      {"bead", WeldBeadSchema()},
+      {"haz_mm", kHazSchema}}}};
 
 std::vector<std::string> MeshAndShapeTypes() {
   std::vector<std::string> types = PartShapeTypes();
@@ -199,8 +295,19 @@ const json kPartSchema = {
       {"name", {{"type", "string"}}},
       {"shape", ShapeSchema(MeshAndShapeTypes(),
                             "The shape as stored, every default filled in")},
-      {"material", kResolvedMaterialSchema},
-      {"defects", {{"type", "array"}, {"items", kDefectSchema}}},
+      {"material",
+       {{"oneOf",
+         {kResolvedMaterialSchema,
+          schema::Object(
+              WallMaterialProperties(schema::String("The material's name")),
+              {"name", "longitudinal_m_per_s", "shear_m_per_s",
+               "density_kg_per_m3", "longitudinal_db_per_mm", "shear_db_per_mm",
+               "attenuation_ref_mhz", "attenuation_exponent"},
+              "A weld part's wall material, resolved")}}}},
+      {"defects", {{"type", "array"}, {"items", kAnyDefectSchema}}},
+      {"wall_mm", kWallSchema},
+      {"bead", WeldBeadSchema()},
+      {"haz_mm", kHazSchema},
       {"surfaces",
        {{"type", "array"},
         {"items",

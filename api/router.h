@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "api/http.h"
@@ -41,12 +42,15 @@ struct RouteDoc {
   /// Media type → an example body the route accepts (one per request media
   /// type; UndocumentedRoutes checks).
   std::map<std::string, nlohmann::json> request_examples = {};
-  /// Status → {description, media type, JSON Schema}.
+  /// Status → {description, media type, JSON Schema}, and the other media
+  /// types the same status may answer with (a path parameter choosing a PNG
+  /// or a JSON result): each with its schema.
   struct Reply {
     int status;
     std::string description;
     std::string media_type = "application/json";
     nlohmann::json schema = nlohmann::json::object();
+    std::vector<std::pair<std::string, nlohmann::json>> more_media = {};
   };
   std::vector<Reply> responses;
   /// Path parameter → example value; the parameters not named here get the

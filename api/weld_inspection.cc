@@ -430,9 +430,15 @@ RouteDoc GetWeldResultDoc() {
           "every A-scan)",
       .tag = "results",
       .responses = {{200,
-                     "The result, JSON or PNG",
+                     "The result: JSON (dac.json, views.json, "
+                     "indications.json, records.json) or PNG (top.png, "
+                     "side.png)",
                      "application/json",
-                     {{"type", "object"}, {"additionalProperties", true}}},
+                     {{"type", "object"}, {"additionalProperties", true}},
+                     {{"image/png",
+                       {{"type", "string"},
+                        {"contentMediaType", "image/png"},
+                        {"description", "top.png, side.png"}}}}},
                     {404, "No such job or result", "application/problem+json"},
                     {409, "The job has not finished",
                      "application/problem+json"}},

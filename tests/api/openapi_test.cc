@@ -261,5 +261,50 @@ TEST(OpenApi, DetectsAQueryParameterOrBodyWithoutExample) {
             std::string::npos);
 }
 
+// One status, several media types: a path parameter that names a JSON or a
+// PNG result.
+TEST(OpenApi, AResponseListsSeveralMediaTypes) {
+  Router router;
+  const nlohmann::json png = {{"type", "string"},
+                              {"contentMediaType", "image/png"}};
+  router.Add("GET", "/r/{name}",
+             {.summary = "s",
+              .responses = {{200,
+                             "ok",
+                             "application/json",
+                             {{"type", "object"}},
+                             {{"image/png", png}}}}},
+             [](Request&) { return Response{}; });
+  EXPECT_TRUE(UndocumentedRoutes(router).empty());
+  const auto content = BuildOpenApi(
+      router)["paths"]["/r/{name}"]["get"]["responses"]["200"]["content"];
+  ASSERT_EQ(content.size(), 2u);
+  EXPECT_EQ(content["application/json"]["schema"]["type"], "object");
+  EXPECT_EQ(content["image/png"]["schema"], png);
+
+  Router twice;
+  twice.Add("GET", "/r",
+            {.summary = "s",
+             .responses = {{200,
+                            "ok",
+                            "image/png",
+                            png,
+                            {{"application/json", {}}, {"image/png", png}}}}},
+            [](Request&) { return Response{}; });
+  const auto problems = UndocumentedRoutes(twice);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("'image/png' twice"), std::string::npos);
+
+  // The weld results and the artifacts: their PNGs are documented.
+  testing::TestApi api;
+  const auto doc = BuildOpenApi(*api.router);
+  for (const char* path : {"/api/v1/jobs/{id}/weld/{result}",
+                           "/api/v1/jobs/{id}/artifacts/{name}"}) {
+    const auto& ok = doc["paths"][path]["get"]["responses"]["200"]["content"];
+    EXPECT_TRUE(ok.contains("image/png")) << path;
+    EXPECT_TRUE(ok.contains("application/json")) << path;
+  }
+}
+
 }  // namespace
 }  // namespace utcell::api
