@@ -192,6 +192,25 @@ function dropQuery(transaction) {
 
 const isJson = (media) => /json/.test(media || '');
 
+// A status that answers with several media types (RouteDoc's more_media):
+// dredd makes one transaction per type, all on the path's example; each asks
+// for a result of its own type instead.
+const RESULT_OF_MEDIA = {
+  '/api/v1/jobs/{id}/weld/{result}': {'image/png': 'top.png'},
+  '/api/v1/jobs/{id}/artifacts/{name}': {'application/json': 'report.json',
+                                         'image/png': 'cscan.png'},
+};
+
+function replaceLastSegment(transaction, name) {
+  const swap = (path) => {
+    const [base, query] = path.split('?');
+    const out = base.replace(/[^/]*$/, name);
+    return query === undefined ? out : `${out}?${query}`;
+  };
+  transaction.fullPath = swap(transaction.fullPath);
+  transaction.request.uri = swap(transaction.request.uri);
+}
+
 // The id an example's {id} stands for in a transaction of `status`.
 async function idFor(template, method, status) {
   const part = template.startsWith('/api/v1/parts/');
@@ -239,6 +258,9 @@ async function prepare(transaction) {
     dropQuery(transaction);  // the query parameters are the STL upload's
   }
   if (template.includes('{id}')) replaceId(transaction, await idFor(template, method, status));
+  const byMedia = RESULT_OF_MEDIA[template];
+  const wanted = byMedia && byMedia[transaction.expected.headers['Content-Type']];
+  if (status === 200 && wanted) replaceLastSegment(transaction, wanted);
   if (template === '/api/v1/programs' && method === 'POST' && status === 201) {
     // A plan's exported VAL3 applications: binary, so base64 for dredd.
     transaction.request.body = made.programsZip.toString('base64');

@@ -1076,6 +1076,123 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
          body.dump(), "application/json", 422, ""});
   }
 
+  // --- POST /api/v1/parts: weld parts with their wall (issue 31) ----------
+  const json weld_part = json::parse(R"({
+      "name": "circ", "material": "steel", "wall_mm": 12, "haz_mm": 3,
+      "shape": {"type": "pipe_circumferential_weld", "radius_mm": 150,
+                "z_mm": 0},
+      "bead": {"cap_width_mm": 20},
+      "defects": [
+        {"id": "sdh", "type": "side_drilled_hole", "s_mm": 60, "y_mm": -3,
+         "d_mm": 8},
+        {"id": "lof", "type": "lack_of_fusion", "s_mm": 110, "d_mm": 9,
+         "side": -1},
+        {"id": "root", "type": "notch", "s_mm": 160, "y_mm": -1,
+         "height_mm": 1.5}]})");
+  std::vector<Mutation> weld_part_mutations = {
+      {"/wall_mm", kRemove},
+      {"/wall_mm", 0},
+      {"/wall_mm", -12},
+      {"/wall_mm", 1e308},
+      {"/wall_mm", "12"},
+      {"/wall_mm", 100},
+      {"/haz_mm", -1},
+      {"/haz_mm", kArr},
+      {"/bead", 5},
+      {"/bead/cap_width_mm", 1},
+      {"/bead/bevel_angle_deg", 90},
+      {"/bead/haz_width_mm", 3},
+      {"/bead/bogus", 1},
+      {"/material", "pmma"},
+      {"/material", kObj, "/material/name"},
+      {"/material",
+       {{"name", "x"},
+        {"longitudinal_m_per_s", 5920},
+        {"shear_m_per_s", 5000},
+        {"density_kg_per_m3", 7850},
+        {"longitudinal_db_per_mm", 0},
+        {"shear_db_per_mm", 0}},
+       "/material/shear_m_per_s"},
+      {"/defects", kObj},
+      {"/defects", json(std::vector<json>(51, json::object())), "/defects"},
+      {"/defects/0", 7},
+      {"/defects/0/id", kRemove},
+      {"/defects/1/id", "sdh"},
+      {"/defects/0/type", "crack"},
+      {"/defects/0/s_mm", kRemove},
+      {"/defects/0/s_mm", -1},
+      {"/defects/0/s_mm", 1e9},
+      {"/defects/0/s_mm", "60"},
+      {"/defects/0/d_mm", 11.8},
+      {"/defects/0/d_mm", -0.1},
+      {"/defects/0/d_mm", 1e308},
+      {"/defects/0/diameter_mm", 0},
+      {"/defects/0/bogus", 1},
+      {"/defects/1/y_mm", 2},
+      {"/defects/1/side", 0},
+      {"/defects/1/d_mm", 11.5},
+      {"/defects/2/height_mm", 6.5},
+      {"/defects/2/position", "middle"},
+      {"/defects/2/d_mm", 3},
+  };
+  for (const auto& m : weld_part_mutations) {
+    json body = With(weld_part, m.pointer, m.value);
+    add({"weld part " + m.pointer + " = " +
+             (m.value.is_discarded() ? std::string("(removed)")
+                                     : m.value.dump().substr(0, 40)),
+         kParts, "POST", "/api/v1/parts", body.dump(), "application/json",
+         m.status, m.names.empty() ? m.pointer : m.names});
+  }
+  add({"plate part with a wall_mm", kParts, "POST", "/api/v1/parts",
+       With(box, "/wall_mm", 12).dump(), "application/json", 422, "/wall_mm"});
+
+  // --- POST /api/v1/jobs: pulse_echo_weld with a stored weld part ----------
+  const json weld_job = {{"mode", "pulse_echo_weld"},
+                         {"part_id", part},
+                         {"motion",
+                          {{"type", "meander"},
+                           {"sweep_spacing_mm", 4},
+                           {"sweep_length_mm", 29},
+                           {"sweep_offset_mm", 11},
+                           {"resolution_mm", 1}}},
+                         {"inspection", json::object()}};
+  add({"weld job part_id of a box", kJobs, "POST", "/api/v1/jobs",
+       weld_job.dump(), "application/json", 422, "/part_id"});
+  add({"weld job unknown part_id", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/part_id", "nosuchpart").dump(), "application/json",
+       404});
+  add({"weld job part_id SQL", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/part_id", "' OR '1'='1").dump(), "application/json",
+       404});
+  add({"weld job part_id a number", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/part_id", 7).dump(), "application/json", 422,
+       "/part_id"});
+  add({"weld job part_id empty", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/part_id", "").dump(), "application/json", 422,
+       "/part_id"});
+  add({"weld job part_id and an inline weld", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/weld", weld_part["shape"]).dump(), "application/json",
+       422, "/weld"});
+  add({"weld job part_id and inline defects", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/inspection/defects", weld_part["defects"]).dump(),
+       "application/json", 422, "/inspection/defects"});
+  add({"weld job part_id and an inline wall", kJobs, "POST", "/api/v1/jobs",
+       With(weld_job, "/inspection/wall_mm", 12).dump(), "application/json",
+       422, "/inspection/wall_mm"});
+  {
+    json inline_job = With(weld_job, "/part_id", kRemove);
+    inline_job["weld"] = weld_part["shape"];
+    inline_job["inspection"] = {{"wall_mm", 12},
+                                {"material", {{"name", "x"}}},
+                                {"defects", weld_part["defects"]}};
+    add({"weld job inline material object without velocities", kJobs, "POST",
+         "/api/v1/jobs", inline_job.dump(), "application/json", 422,
+         "/inspection/material/shear_m_per_s"});
+    inline_job["inspection"]["material"] = "unobtainium";
+    add({"weld job inline unknown material", kJobs, "POST", "/api/v1/jobs",
+         inline_job.dump(), "application/json", 422, "/inspection/material"});
+  }
+
   for (const char* q : {"frequency_mhz=abc&element_diameter_mm=12.7",
                         "frequency_mhz=0&element_diameter_mm=12.7",
                         "frequency_mhz=-1&element_diameter_mm=12.7",

@@ -175,35 +175,114 @@ void RunAndCheck(HttpClient& client, const nlohmann::json& job,
   CheckStoredAscans(client, id, dry.Json(), recs, found);
 }
 
+// The circumferential weld's inspection: 12 mm steel, an SDH, a far-side
+// lack of fusion and a root notch.
+nlohmann::json CircumferentialThreeDefects() {
+  return {{"wall_mm", 12},
+          {"material", "steel"},
+          {"defects",
+           {{{"id", "sdh"},
+             {"type", "side_drilled_hole"},
+             {"s_mm", 60},
+             {"y_mm", -3},
+             {"d_mm", 8},
+             {"diameter_mm", 1.0}},
+            {{"id", "lof"},
+             {"type", "lack_of_fusion"},
+             {"s_mm", 110},
+             {"d_mm", 9},
+             {"side", -1}},
+            {{"id", "root"},
+             {"type", "notch"},
+             {"position", "root"},
+             {"s_mm", 160},
+             {"y_mm", -1},
+             {"height_mm", 1.5}}}}};
+}
+
 TEST(WeldInspection, CircumferentialWeldThreeDefects) {
   TempDir dir;
   ServerProcess server(dir.path() / "w.db");
   HttpClient client(server.port());
   const nlohmann::json job = CircumferentialWeldInspection(
-      WeldMeander(11, 29), {{"wall_mm", 12},
-                            {"material", "steel"},
-                            {"defects",
-                             {{{"id", "sdh"},
-                               {"type", "side_drilled_hole"},
-                               {"s_mm", 60},
-                               {"y_mm", -3},
-                               {"d_mm", 8},
-                               {"diameter_mm", 1.0}},
-                              {{"id", "lof"},
-                               {"type", "lack_of_fusion"},
-                               {"s_mm", 110},
-                               {"d_mm", 9},
-                               {"side", -1}},
-                              {{"id", "root"},
-                               {"type", "notch"},
-                               {"position", "root"},
-                               {"s_mm", 160},
-                               {"y_mm", -1},
-                               {"height_mm", 1.5}}}}});
+      WeldMeander(11, 29), CircumferentialThreeDefects());
   // 1 + 12 tan 30° − (12 − 9) tan 30° = 2.73: the far fusion face at 9 mm.
   RunAndCheck(client, job,
               {{60, -3, 8}, {110, -(1 + 3 / std::sqrt(3.0)), 9}, {160, -1, 12}},
               30);
+}
+
+// The same weld as a stored part (POST /api/v1/parts: the pipe, its wall,
+// material, bead, HAZ and the three defects in weld coordinates), inspected
+// by part_id: the job's request is the inline one and its results are the
+// inline job's, byte for byte. The part cannot be deleted while the job
+// needs it, and the finished job keeps its request once it is.
+TEST(WeldInspection, AStoredWeldPartGivesTheInlineJobsResults) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "w.db");
+  HttpClient client(server.port());
+  const nlohmann::json inline_job = CircumferentialWeldInspection(
+      WeldMeander(11, 29), CircumferentialThreeDefects());
+  nlohmann::json part = CircumferentialThreeDefects();
+  part["name"] = "circumferential weld R 150";
+  part["shape"] = inline_job["weld"];
+  auto created = client.Post("/api/v1/parts", part);
+  ASSERT_EQ(created.status, 201) << created.body;
+  const std::string part_id = created.Json()["id"];
+  const nlohmann::json stored = client.Get("/api/v1/parts/" + part_id).Json();
+  EXPECT_EQ(stored["wall_mm"], 12.0);
+  EXPECT_EQ(stored["material"]["shear_m_per_s"], 3230.0);
+  EXPECT_EQ(stored["haz_mm"], 3.0);
+  EXPECT_EQ(stored["bead"]["cap_width_mm"], 20.0);
+  ASSERT_EQ(stored["defects"].size(), 3u);
+  EXPECT_EQ(stored["defects"][0]["length_mm"], 10.0);
+
+  nlohmann::json by_part = {{"mode", "pulse_echo_weld"},
+                            {"part_id", part_id},
+                            {"motion", inline_job["motion"]},
+                            {"inspection", nlohmann::json::object()}};
+  auto a = client.Post("/api/v1/jobs", inline_job);
+  ASSERT_EQ(a.status, 202) << a.body;
+  auto b = client.Post("/api/v1/jobs", by_part);
+  ASSERT_EQ(b.status, 202) << b.body;
+  EXPECT_EQ(a.Json()["estimate"], b.Json()["estimate"]);
+  const std::string ida = a.Json()["id"];
+  const std::string idb = b.Json()["id"];
+  // Queued or running: the part is the job's.
+  auto busy = client.Request("DELETE", "/api/v1/parts/" + part_id);
+  EXPECT_EQ(busy.status, 409) << busy.body;
+  for (const std::string& id : {ida, idb}) {
+    auto done = WaitForJob(client, id, IsTerminal, std::chrono::seconds(600));
+    ASSERT_EQ(done["state"], "completed") << done.dump();
+  }
+  const nlohmann::json ja = client.Get("/api/v1/jobs/" + ida).Json();
+  const nlohmann::json jb = client.Get("/api/v1/jobs/" + idb).Json();
+  EXPECT_EQ(jb["part_id"], part_id);
+  EXPECT_FALSE(ja.contains("part_id") && !ja["part_id"].is_null());
+  EXPECT_EQ(ja["request"], jb["request"]);
+  EXPECT_EQ(jb["request"]["weld"], inline_job["weld"]);
+  EXPECT_FALSE(jb["request"].contains("part_id"));
+  for (const char* result :
+       {"indications.json", "dac.json", "records.json", "top.png"}) {
+    auto ra = client.Get("/api/v1/jobs/" + ida + "/weld/" + result);
+    auto rb = client.Get("/api/v1/jobs/" + idb + "/weld/" + result);
+    ASSERT_EQ(ra.status, 200) << result;
+    ASSERT_EQ(rb.status, 200) << result;
+    EXPECT_EQ(ra.body, rb.body) << result;
+  }
+  const nlohmann::json found =
+      client.Get("/api/v1/jobs/" + idb + "/weld/indications.json")
+          .Json()["indications"];
+  EXPECT_EQ(found.size(), 3u) << found.dump();
+
+  // Finished: the part may go; the job keeps its request and results.
+  EXPECT_EQ(client.Request("DELETE", "/api/v1/parts/" + part_id).status, 204);
+  const nlohmann::json after = client.Get("/api/v1/jobs/" + idb).Json();
+  EXPECT_EQ(after["request"], jb["request"]);
+  EXPECT_EQ(client.Get("/api/v1/jobs/" + idb + "/weld/indications.json").status,
+            200);
+  // And a job naming it now: 404, as a scan job's unknown part.
+  EXPECT_EQ(client.Post("/api/v1/jobs", by_part).status, 404);
 }
 
 TEST(WeldInspection, SeedsBranchWeldThreeDefects) {
