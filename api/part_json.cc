@@ -835,7 +835,7 @@ std::shared_ptr<const parts::Part> LoadPart(storage::Database& db,
         std::string(pointer),
         "part '" + id + "' is a " + record->shape_type +
             " geometry without scannable surfaces; plan it with POST "
-            "/api/v1/welds/plan");
+            "/api/v1/welds/plan or inspect it with a pulse_echo_weld job");
   }
   return PartFromRecord(*record, pointer).part;
 }

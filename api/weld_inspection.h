@@ -4,7 +4,9 @@
 // meander (docs/weld-inspection.md). The request is the body of POST
 // /api/v1/welds/plan (weld, motion, reparametrization, manipulator,
 // singularity_margin_mm) plus "inspection" (wall, material, bead, defects,
-// probe, ultrasound settings, levels); its results are served by GET
+// probe, ultrasound settings, levels), or "part_id" of a stored weld part
+// (POST /api/v1/parts with wall_mm) instead of the weld and the inspection's
+// wall, material, bead and defects; its results are served by GET
 // /api/v1/jobs/{id}/weld/{result}.
 
 #include <nlohmann/json.hpp>
@@ -43,9 +45,12 @@ WeldInspectionSpec ParseWeldInspection(const nlohmann::json& body,
 /// attenuation at the probe's frequency.
 ultrasound::Solid SolidOf(const welds::WallMaterial& m, double frequency_mhz);
 
-/// The mode's submission: validation, and the estimate (records = sweeps ×
-/// points per sweep; ascan_bytes their samples, disk_bytes with their stored
-/// records, which the server checks against the disk and the quota).
+/// The mode's submission: a stored part's members put in place of its
+/// part_id, validation, and the estimate (records = sweeps × points per
+/// sweep; ascan_bytes their samples, disk_bytes with their stored records,
+/// which the server checks against the disk and the quota). The spec stored
+/// is the inline request with the part's members written out in full, the
+/// same for both forms.
 JobMode WeldInspectionJobMode();
 
 /// GET /api/v1/jobs/{id}/weld/{result}: dac.json, top.png, side.png,
