@@ -290,6 +290,38 @@ TEST(PartRoutes, WeldGeometryIsStoredWithoutSurfaces) {
   EXPECT_DOUBLE_EQ(w.gamma_rad, 15 * std::numbers::pi / 180);
 }
 
+// A weld part with its wall: 201 with every member written out, served by
+// GET and the list; a defect outside the wall is 422 at its pointer.
+TEST(PartRoutes, WeldPartIsStoredWithItsWallAndDefects) {
+  PartsApi api;
+  const std::string body = R"({
+    "name": "tee", "material": "stainless_steel", "wall_mm": 15,
+    "shape": {"type": "branch_weld", "r1_mm": 300, "r2_mm": 350,
+              "z0k_mm": -800, "gamma_deg": 0},
+    "bead": {"cap_width_mm": 24}, "haz_mm": 2.5,
+    "defects": [{"id": "sdh", "type": "side_drilled_hole", "s_mm": 400,
+                 "y_mm": -2, "d_mm": 6, "diameter_mm": 1, "length_mm": 8}]})";
+  auto r = api.Call("POST", "/api/v1/parts", body);
+  ASSERT_EQ(r.status, 201) << r.body;
+  const std::string id = Body(r)["id"];
+  auto got = api.Call("GET", "/api/v1/parts/" + id);
+  ASSERT_EQ(got.status, 200);
+  EXPECT_EQ(Body(got), Body(r));
+  EXPECT_EQ(Body(got)["wall_mm"], 15.0);
+  EXPECT_EQ(Body(got)["haz_mm"], 2.5);
+  EXPECT_EQ(Body(got)["material"]["shear_m_per_s"], 3100.0);
+  EXPECT_EQ(Body(got)["defects"][0]["length_mm"], 8.0);
+  auto list = api.Call("GET", "/api/v1/parts");
+  ASSERT_EQ(list.status, 200);
+  EXPECT_EQ(Body(list)["items"][0]["wall_mm"], 15.0);
+
+  json deep = json::parse(body);
+  deep["defects"][0]["d_mm"] = 14.8;
+  auto bad = api.Call("POST", "/api/v1/parts", deep.dump());
+  ASSERT_EQ(bad.status, 422) << bad.body;
+  EXPECT_EQ(Body(bad)["errors"][0]["pointer"], "/defects/0/d_mm");
+}
+
 TEST(PartRoutes, ValidationReportsEveryPointer) {
   PartsApi api;
   auto r = api.Call("POST", "/api/v1/parts", R"({
