@@ -127,32 +127,6 @@ void WristGivenQ4(const Eigen::Matrix3d& M, double t4, double* t5, double* t6) {
   WristFromAlong(M, c4, s4, c4 * M(0, 2) + s4 * M(1, 2), t5, t6);
 }
 
-// k = √(a2² + c3²) and ψ3 = atan2(a2, c3), fixed for an arm: those of the
-// last arm seen, kept per thread.
-struct Forearm {
-  double k;
-  double psi3;
-};
-Forearm ForearmOf(const OpwModel& m) {
-  struct Cache {
-    bool set = false;
-    std::uint64_t a2_bits = 0;
-    std::uint64_t c3_bits = 0;
-    Forearm forearm{0.0, 0.0};
-  };
-  thread_local Cache cache;
-  const auto a2_bits = std::bit_cast<std::uint64_t>(m.a2_mm);
-  const auto c3_bits = std::bit_cast<std::uint64_t>(m.c3_mm);
-  if (!cache.set || cache.a2_bits != a2_bits || cache.c3_bits != c3_bits) {
-    cache.forearm = {std::hypot(m.a2_mm, m.c3_mm),
-                     std::atan2(m.a2_mm, m.c3_mm)};
-    cache.a2_bits = a2_bits;
-    cache.c3_bits = c3_bits;
-    cache.set = true;
-  }
-  return cache.forearm;
-}
-
 // atan2(b, x), without the call for b = +0 (no lateral offset), where it is
 // +0 for x ≥ +0 and π for x ≤ −0.
 double Atan2OfB(double b, double x) {
@@ -276,33 +250,79 @@ ModelFacts ComputeFacts(const OpwModel& m) {
   return f;
 }
 
-// ComputeFacts of the last arm seen (its offsets, signs and limits), kept per
-// thread.
-ModelFacts FactsOf(const OpwModel& m) {
-  struct Cache {
-    bool set = false;
-    Joints joints[4];
-    ModelFacts facts;
-  };
-  thread_local Cache cache;
-  const Joints* now[4] = {&m.offset_rad, &m.sign, &m.q_min_rad, &m.q_max_rad};
-  // Bit for bit, two doubles at a time.
-  M2 differ = {0, 0};
+// ψ3, k and the facts of an arm, computed from the last arm seen and kept per
+// thread: its a2, c3, offsets, signs and limits (the key) bit for bit.
+struct ArmFacts {
+  double k = 0;     // √(a2² + c3²)
+  double psi3 = 0;  // atan2(a2, c3)
+  ModelFacts facts;
+};
+struct ArmCache {
+  bool set = false;
+  double key[26] = {};  // offsets, signs, q_min, q_max, a2, c3
+  ArmFacts arm;
+};
+thread_local ArmCache arm_cache;
+
+[[gnu::noinline]] void ComputeArm(const OpwModel& m) {
+  ArmCache& c = arm_cache;
+  const Joints* joints[4] = {&m.offset_rad, &m.sign, &m.q_min_rad,
+                             &m.q_max_rad};
   for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 6; j += 2) {
-      M2 was, is;
-      std::memcpy(&was, cache.joints[i].data() + j, sizeof(was));
-      std::memcpy(&is, now[i]->data() + j, sizeof(is));
-      differ |= was ^ is;
-    }
+    std::memcpy(c.key + 6 * i, joints[i]->data(), 6 * sizeof(double));
   }
-  const bool same = cache.set && (differ[0] | differ[1]) == 0;
-  if (!same) {
-    cache.facts = ComputeFacts(m);
-    for (int i = 0; i < 4; ++i) cache.joints[i] = *now[i];
-    cache.set = true;
+  c.key[24] = m.a2_mm;
+  c.key[25] = m.c3_mm;
+  c.arm.k = std::hypot(m.a2_mm, m.c3_mm);
+  c.arm.psi3 = std::atan2(m.a2_mm, m.c3_mm);
+  c.arm.facts = ComputeFacts(m);
+  c.set = true;
+}
+
+M2 Load2(const double* p) {
+  M2 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+
+[[gnu::always_inline]] inline const ArmFacts& ArmOf(const OpwModel& m) {
+  ArmCache& c = arm_cache;
+  const Joints* joints[4] = {&m.offset_rad, &m.sign, &m.q_min_rad,
+                             &m.q_max_rad};
+  // The key compared four doubles at a time (as 64-bit integers: bit for
+  // bit).
+  using M4 = std::int64_t __attribute__((vector_size(32)));
+  M4 differ4 = {0, 0, 0, 0};
+  M2 differ2 = Load2(c.key + 24) ^ M2 {
+    std::bit_cast<std::int64_t>(m.a2_mm), std::bit_cast<std::int64_t>(m.c3_mm)
+  };
+#pragma GCC unroll 4
+  for (int i = 0; i < 4; ++i) {
+    M4 was, is;
+    std::memcpy(&was, c.key + 6 * i, sizeof(was));
+    std::memcpy(&is, joints[i]->data(), sizeof(is));
+    differ4 |= was ^ is;
+    differ2 |= Load2(c.key + 6 * i + 4) ^ Load2(joints[i]->data() + 4);
   }
-  return cache.facts;
+  const std::int64_t differ = (differ4[0] | differ4[1]) |
+                              (differ4[2] | differ4[3]) |
+                              (differ2[0] | differ2[1]);
+  if (differ != 0 || !c.set) [[unlikely]] {
+    ComputeArm(m);
+  }
+  return c.arm;
+}
+
+// Eigen's allFinite, four entries at a time: x − x is +0 for a finite x and
+// NaN for an infinity or NaN, and a sum of such values is +0 exactly when each
+// is.
+using V4 = double __attribute__((vector_size(32)));
+bool AllFinite(const Eigen::Matrix4d& x) {
+  V4 v[4];
+  std::memcpy(v, x.data(), sizeof(v));
+  const V4 sum =
+      ((v[0] - v[0]) + (v[1] - v[1])) + ((v[2] - v[2]) + (v[3] - v[3]));
+  return ((sum[0] + sum[1]) + (sum[2] + sum[3])) == 0.0;
 }
 
 }  // namespace
@@ -455,7 +475,7 @@ int IkSolutions::num_valid() const {
 UTCELL_IK_TARGET_CLONES
 int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                       IkSolutions* out, const Joints& hint) {
-  if (!X_BF.matrix().allFinite()) {
+  if (!AllFinite(X_BF.matrix())) [[unlikely]] {
     throw InvalidArgument("X_BF",
                           "InverseKinematics(" + m.name +
                               "): the flange pose has a non-finite entry");
@@ -467,9 +487,9 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const Eigen::Matrix3d R = X_BF.linear();
   const Eigen::Vector3d p_BWc = X_BF.translation() - m.c4_mm * R.col(2);
 
-  const Forearm forearm = ForearmOf(m);
-  const double k = forearm.k;
-  const double psi3 = forearm.psi3;
+  const ArmFacts& arm = ArmOf(m);
+  const double k = arm.k;
+  const double psi3 = arm.psi3;
   const double rho = Sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
@@ -507,7 +527,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   if (!on_axis) {
     for (int sh = 0; sh < 2; ++sh) atan_b[sh] = Atan2OfB(b, sh == 0 ? s : -s);
   }
-  for (int sh = 0; sh < 2; ++sh) beta[sh] = std::acos(cos_beta[sh]);
+  for (int sh = 0; sh < 2; ++sh) beta[sh] = Acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
   for (int sh = 0; sh < 2; ++sh) lean[sh] = Atan2(lean_y[sh], lean_x[sh]);
 
@@ -656,7 +676,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     }
   };
   model_angles();
-  const ModelFacts facts = FactsOf(m);
+  const ModelFacts facts = arm.facts;
   // The common case: no hint among the angles, the model angles are the
   // controller's (no offsets, signs +1) and all are finite. Then they are
   // within 2π of 0, NormalizeAngle's first step is all it does, and a joint

@@ -44,5 +44,35 @@ TEST(Atan2, IsStdAtan2BitForBit) {
   EXPECT_TRUE(std::isnan(Atan2(1.0, std::nan(""))));
 }
 
+// The IK's two acos take a cosine clamped into [−1, 1] (or a NaN): Acos gives
+// std::acos's bits there, over random arguments near 0 and near ±1 (where
+// acos is steepest) and the special values.
+TEST(Acos, IsStdAcosBitForBit) {
+  std::mt19937_64 rng(43);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n = 0; n < 1000000; ++n) {
+    double x = u(rng);
+    if (n % 3 == 1)
+      x = std::copysign(1.0 - std::ldexp(std::abs(x), -(n % 60)), x);
+    if (n % 3 == 2) x = std::ldexp(x, -(n % 1000));
+    ASSERT_EQ(Bits(Acos(x)), Bits(std::acos(x))) << x;
+  }
+  const double special[] = {0.0,
+                            -0.0,
+                            1.0,
+                            -1.0,
+                            0.5,
+                            -0.5,
+                            std::nextafter(1.0, 0.0),
+                            std::nextafter(-1.0, 0.0),
+                            std::numeric_limits<double>::denorm_min(),
+                            -std::numeric_limits<double>::min()};
+  for (const double x : special) {
+    EXPECT_EQ(Bits(Acos(x)), Bits(std::acos(x))) << x;
+  }
+  EXPECT_TRUE(std::isnan(Acos(std::nan(""))));
+  EXPECT_TRUE(std::isnan(Acos(1.5)));
+}
+
 }  // namespace
 }  // namespace utcell::kinematics
