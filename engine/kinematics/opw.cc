@@ -129,7 +129,7 @@ void WristGivenQ4(const Eigen::Matrix3d& M, double t4, double* t5, double* t6) {
 
 // atan2(b, x), without the call for b = +0 (no lateral offset), where it is
 // +0 for x ≥ +0 and π for x ≤ −0.
-double Atan2OfB(double b, double x) {
+[[gnu::always_inline]] inline double Atan2OfB(double b, double x) {
   if (b == 0.0 && !std::signbit(b) && !std::isnan(x)) {
     return std::signbit(x) ? kPi : 0.0;
   }
@@ -318,10 +318,12 @@ M2 Load2(const double* p) {
 // is.
 using V4 = double __attribute__((vector_size(32)));
 bool AllFinite(const Eigen::Matrix4d& x) {
-  V4 v[4];
-  std::memcpy(v, x.data(), sizeof(v));
-  const V4 sum =
-      ((v[0] - v[0]) + (v[1] - v[1])) + ((v[2] - v[2]) + (v[3] - v[3]));
+  V4 v0, v1, v2, v3;
+  std::memcpy(&v0, x.data(), sizeof(v0));
+  std::memcpy(&v1, x.data() + 4, sizeof(v1));
+  std::memcpy(&v2, x.data() + 8, sizeof(v2));
+  std::memcpy(&v3, x.data() + 12, sizeof(v3));
+  const V4 sum = ((v0 - v0) + (v1 - v1)) + ((v2 - v2) + (v3 - v3));
   return ((sum[0] + sum[1]) + (sum[2] + sum[3])) == 0.0;
 }
 
@@ -525,7 +527,8 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
   for (int sh = 0; sh < 2; ++sh) phi2[sh] = Atan2(px[sh], pz);
   if (!on_axis) {
-    for (int sh = 0; sh < 2; ++sh) atan_b[sh] = Atan2OfB(b, sh == 0 ? s : -s);
+    atan_b[0] = Atan2OfB(b, s);
+    atan_b[1] = Atan2OfB(b, -s);
   }
   for (int sh = 0; sh < 2; ++sh) beta[sh] = Acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
@@ -630,8 +633,13 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
 #pragma GCC unroll 8
     for (int e = 0; e < 4; ++e) {
       const int sh = e >> 1, l = e & 1;
-      if (!wrist_singular[e]) {
-        t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+      // Called for a singular branch too (without a branch per call); its
+      // value is replaced by the hint's below.
+      t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+    }
+    if (any_singular) [[unlikely]] {
+      for (int e = 0; e < 4; ++e) {
+        if (wrist_singular[e]) t4[e] = ToModelJoint(m, 3, hint[3]);
       }
     }
 #pragma GCC unroll 8
