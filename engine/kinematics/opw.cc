@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -763,14 +764,31 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   if (check & 32) {
     for (int e = 0; e < 4; ++e) in6[e] = Inside(q6[e], m, 5);
   }
-  M2 in456[4];
-#pragma GCC unroll 4
-  for (int e = 0; e < 4; ++e) {
-    const int sh = e >> 1, l = e & 1;
-    const std::int64_t in123 = in1[sh] & in2[sh][l] & in3[sh][l];
-    in456[e] = in4[e] & in5[e] & in6[e] & M2{in123, in123};
+  // Per branch pair e = {no flip, flip}: all bits set where every joint is in
+  // limits; and where, besides, the branch is reachable.
+  M2 in456[4], valid_m[4];
+#pragma GCC unroll 2
+  for (int sh = 0; sh < 2; ++sh) {
+    const std::int64_t reach_sh = -static_cast<std::int64_t>(reach[sh]);
+    const M2 in123 = M2{in1[sh], in1[sh]} & in2[sh] & in3[sh];  // {elbows}
+    const M2 in123e[2] = {__builtin_shufflevector(in123, in123, 0, 0),
+                          __builtin_shufflevector(in123, in123, 1, 1)};
+#pragma GCC unroll 2
+    for (int l = 0; l < 2; ++l) {
+      const int e = 2 * sh + l;
+      in456[e] = in4[e] & in5[e] & in6[e] & in123e[l];
+      valid_m[e] = in456[e] & M2{reach_sh, reach_sh};
+    }
   }
-  int valid = 0;
+  // IkSolution's flags (config, reachable, in_limits: five bytes, then
+  // padding) of a branch pair as two 8-byte words, each written at once.
+  static_assert(sizeof(Configuration) == 3 && sizeof(bool) == 1);
+  static_assert(
+      offsetof(IkSolution, reachable) == offsetof(IkSolution, config) + 3 &&
+      offsetof(IkSolution, in_limits) == offsetof(IkSolution, config) + 4 &&
+      offsetof(IkSolution, config) + 8 <= sizeof(IkSolution));
+  constexpr std::int64_t kReachableByte = std::int64_t{1} << 24;
+  constexpr std::int64_t kInLimitsByte = std::int64_t{1} << 32;
   // Written two joints at a time (the joint vectors are 16-byte aligned).
 #pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
@@ -782,19 +800,26 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
         l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
     const V2 q34[2] = {Pick<0, 2>(q3e, q4[e]), Pick<0, 3>(q3e, q4[e])};
     const V2 q56[2] = {Pick<0, 2>(q5[e], q6[e]), Pick<1, 3>(q5[e], q6[e])};
+    // Bytes shoulder, elbow, wrist (the enums' values), reachable, in_limits.
+    const std::int64_t config = sh | (l << 8);
+    const M2 flags =
+        M2{config, config | (1 << 16)} |
+        (reach[sh] ? M2{kReachableByte, kReachableByte} : M2{0, 0}) |
+        (in456[e] & M2{kInLimitsByte, kInLimitsByte});
 #pragma GCC unroll 2
     for (int w = 0; w < 2; ++w) {
       IkSolution& sol = out->branch[2 * e + w];
       Store(q12, sol.q.data());
       Store(q34[w], sol.q.data() + 2);
       Store(q56[w], sol.q.data() + 4);
-      sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
-                    static_cast<Wrist>(w)};
-      sol.reachable = reach[sh];
-      sol.in_limits = in456[e][w] != 0;
-      valid += (reach[sh] & sol.in_limits) ? 1 : 0;
+      const std::int64_t word = flags[w];
+      std::memcpy(
+          reinterpret_cast<unsigned char*>(&sol) + offsetof(IkSolution, config),
+          &word, sizeof(word));
     }
   }
+  const M2 valid_sum = (valid_m[0] + valid_m[1]) + (valid_m[2] + valid_m[3]);
+  int valid = -static_cast<int>(valid_sum[0] + valid_sum[1]);
   if (!facts.wrap_moot) [[unlikely]] {
     // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves
     // an in-limit joint as it is, and finds the 2π variant of the others.
