@@ -206,19 +206,43 @@ V2 ToControllerNormalized(V2 a, const OpwModel& m, int i) {
             NormalizeAngle((a[1] - m.offset_rad[i]) * m.sign[i])};
 }
 
-// All bits set in the lanes where q is within joint i's limits (tolerance
-// included).
-M2 Inside(V2 q, const OpwModel& m, int i) {
-  return (q >= Broadcast(m.q_min_rad[i] - kLimitToleranceRad)) &
-         (q <= Broadcast(m.q_max_rad[i] + kLimitToleranceRad));
-}
-
 // NormalizeAngle's first step for angles known to be within ±9 (the fast
 // path of ToControllerInRange, without the map to the controller).
 V2 NormalizeStep(V2 v) {
   const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
   const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
   return (v - down) - up;
+}
+
+// Two vectors side by side, four lanes: one AVX instruction per operation in
+// the AVX clone of the IK, two SSE2 ones otherwise (each lane's operation is
+// still the scalar one). Only inside inlined functions, so the ABI of
+// 32-byte vectors without AVX does not matter.
+using V4 = double __attribute__((vector_size(32)));
+using M4 = std::int64_t __attribute__((vector_size(32)));
+
+// NormalizeStep of a and b.
+[[gnu::always_inline]] inline void NormalizeStep(V2* a, V2* b) {
+  const V4 v = __builtin_shufflevector(*a, *b, 0, 1, 2, 3);
+  constexpr V4 kZero = {0.0, 0.0, 0.0, 0.0};
+  const V4 down =
+      v > V4{kPi, kPi, kPi, kPi} ? V4{kTwoPi, kTwoPi, kTwoPi, kTwoPi} : kZero;
+  const V4 up = v <= V4{-kPi, -kPi, -kPi, -kPi}
+                    ? V4{-kTwoPi, -kTwoPi, -kTwoPi, -kTwoPi}
+                    : kZero;
+  const V4 r = (v - down) - up;
+  *a = __builtin_shufflevector(r, r, 0, 1);
+  *b = __builtin_shufflevector(r, r, 2, 3);
+}
+
+// All bits set in the lanes of a and b within the limits lo, hi (tolerance
+// included).
+[[gnu::always_inline]] inline void Inside(V2 a, V2 b, double lo, double hi,
+                                          M2* in_a, M2* in_b) {
+  const V4 v = __builtin_shufflevector(a, b, 0, 1, 2, 3);
+  const M4 in = (v >= V4{lo, lo, lo, lo}) & (v <= V4{hi, hi, hi, hi});
+  *in_a = __builtin_shufflevector(in, in, 0, 1);
+  *in_b = __builtin_shufflevector(in, in, 2, 3);
 }
 
 // What the IK's last stage needs to know of an arm.
@@ -233,6 +257,9 @@ struct ModelFacts {
   bool wrap_moot = true;
   // Bit i: joint i's limits hold all of (−π, π].
   unsigned holds_all = 0;
+  // Joint i's limits with the tolerance, q_min − kLimitToleranceRad and q_max
+  // + kLimitToleranceRad.
+  double lo[6] = {}, hi[6] = {};
 };
 
 ModelFacts ComputeFacts(const OpwModel& m) {
@@ -245,6 +272,8 @@ ModelFacts ComputeFacts(const OpwModel& m) {
     const bool inside = (lo >= -kPi + kMargin) & (hi <= kPi - kMargin);
     f.wrap_moot &= holds_all | inside;
     f.holds_all |= static_cast<unsigned>(holds_all) << i;
+    f.lo[i] = lo;
+    f.hi[i] = hi;
     f.identity &= (std::bit_cast<std::uint64_t>(m.offset_rad[i]) == 0) &
                   (m.sign[i] == 1.0);
   }
@@ -317,7 +346,6 @@ M2 Load2(const double* p) {
 // Eigen's allFinite, four entries at a time: x − x is +0 for a finite x and
 // NaN for an infinity or NaN, and a sum of such values is +0 exactly when each
 // is.
-using V4 = double __attribute__((vector_size(32)));
 bool AllFinite(const Eigen::Matrix4d& x) {
   V4 v0, v1, v2, v3;
   std::memcpy(&v0, x.data(), sizeof(v0));
@@ -685,32 +713,39 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     }
   };
   model_angles();
-  const ModelFacts facts = arm.facts;
+  const ModelFacts& facts = arm.facts;
   // The common case: no hint among the angles, the model angles are the
   // controller's (no offsets, signs +1) and all are finite. Then they are
   // within 2π of 0, NormalizeAngle's first step is all it does, and a joint
   // whose limits hold all of (−π, π] needs no check.
   bool fast = facts.identity && !on_axis && !any_singular;
   if (fast) {
-    V2 sum = q1 + q2[0] + q2[1] + q3[0] + q3[1];
-#pragma GCC unroll 4
-    for (int e = 0; e < 4; ++e) sum += q4[e] + q5[e] + q6[e];
-    const M2 finite = Abs(sum) <= Broadcast(1e300);
+    // A sum of the 34 values is finite exactly when each is (they are all
+    // within a few π when finite); four lanes at a time.
+    V4 sum = __builtin_shufflevector(q2[0], q2[1], 0, 1, 2, 3) +
+             __builtin_shufflevector(q3[0], q3[1], 0, 1, 2, 3);
+#pragma GCC unroll 2
+    for (int e = 0; e < 4; e += 2) {
+      sum += (__builtin_shufflevector(q4[e], q4[e + 1], 0, 1, 2, 3) +
+              __builtin_shufflevector(q5[e], q5[e + 1], 0, 1, 2, 3)) +
+             __builtin_shufflevector(q6[e], q6[e + 1], 0, 1, 2, 3);
+    }
+    const V2 sum2 = (__builtin_shufflevector(sum, sum, 0, 1) +
+                     __builtin_shufflevector(sum, sum, 2, 3)) +
+                    q1;
+    const M2 finite = Abs(sum2) <= Broadcast(1e300);
     fast = (finite[0] & finite[1]) != 0;
   }
   unsigned check = 0x3f;  // bit i: joint i's limits are checked
   if (fast) [[likely]] {
     q1 = NormalizeStep(q1);
+    NormalizeStep(&q2[0], &q2[1]);
+    NormalizeStep(&q3[0], &q3[1]);
 #pragma GCC unroll 2
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = NormalizeStep(q2[sh]);
-      q3[sh] = NormalizeStep(q3[sh]);
-    }
-#pragma GCC unroll 4
-    for (int e = 0; e < 4; ++e) {
-      q4[e] = NormalizeStep(q4[e]);
-      q5[e] = NormalizeStep(q5[e]);
-      q6[e] = NormalizeStep(q6[e]);
+    for (int e = 0; e < 4; e += 2) {
+      NormalizeStep(&q4[e], &q4[e + 1]);
+      NormalizeStep(&q5[e], &q5[e + 1]);
+      NormalizeStep(&q6[e], &q6[e + 1]);
     }
     check = ~facts.holds_all & 0x3f;
   } else {
@@ -748,21 +783,26 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   M2 in1 = kAll, in2[2] = {kAll, kAll}, in3[2] = {kAll, kAll};
   M2 in4[4] = {kAll, kAll, kAll, kAll}, in5[4] = {kAll, kAll, kAll, kAll};
   M2 in6[4] = {kAll, kAll, kAll, kAll};
-  if (check & 1) in1 = Inside(q1, m, 0);
+  if (check & 1) {
+    in1 = (q1 >= Broadcast(facts.lo[0])) & (q1 <= Broadcast(facts.hi[0]));
+  }
   if (check & 2) {
-    for (int sh = 0; sh < 2; ++sh) in2[sh] = Inside(q2[sh], m, 1);
+    Inside(q2[0], q2[1], facts.lo[1], facts.hi[1], &in2[0], &in2[1]);
   }
   if (check & 4) {
-    for (int sh = 0; sh < 2; ++sh) in3[sh] = Inside(q3[sh], m, 2);
+    Inside(q3[0], q3[1], facts.lo[2], facts.hi[2], &in3[0], &in3[1]);
   }
-  if (check & 8) {
-    for (int e = 0; e < 4; ++e) in4[e] = Inside(q4[e], m, 3);
-  }
-  if (check & 16) {
-    for (int e = 0; e < 4; ++e) in5[e] = Inside(q5[e], m, 4);
-  }
-  if (check & 32) {
-    for (int e = 0; e < 4; ++e) in6[e] = Inside(q6[e], m, 5);
+#pragma GCC unroll 2
+  for (int e = 0; e < 4; e += 2) {
+    if (check & 8) {
+      Inside(q4[e], q4[e + 1], facts.lo[3], facts.hi[3], &in4[e], &in4[e + 1]);
+    }
+    if (check & 16) {
+      Inside(q5[e], q5[e + 1], facts.lo[4], facts.hi[4], &in5[e], &in5[e + 1]);
+    }
+    if (check & 32) {
+      Inside(q6[e], q6[e + 1], facts.lo[5], facts.hi[5], &in6[e], &in6[e + 1]);
+    }
   }
   // Per branch pair e = {no flip, flip}: all bits set where every joint is in
   // limits; and where, besides, the branch is reachable.
