@@ -147,6 +147,12 @@ double DistanceFromMultipleOfPi(double a) {
 // scalar code, bit for bit).
 using V2 = double __attribute__((vector_size(16)));
 using M2 = std::int64_t __attribute__((vector_size(16)));
+// Two of those side by side, four lanes: one AVX instruction per operation in
+// the AVX clone of the IK, two SSE2 ones otherwise (each lane's operation is
+// still the scalar one). Only inside inlined functions, whose ABI (32-byte
+// vectors without AVX) does not matter.
+using V4 = double __attribute__((vector_size(32)));
+using M4 = std::int64_t __attribute__((vector_size(32)));
 
 V2 Broadcast(double x) { return V2{x, x}; }
 // {a, b}[i], {a, b}[j] (lanes 0, 1 of a, then 2, 3 of b).
@@ -177,6 +183,13 @@ V2 Sqrt(V2 x) {
 #else
   return V2{std::sqrt(x[0]), std::sqrt(x[1])};
 #endif
+}
+
+// The same in four lanes (two square-root instructions).
+[[gnu::always_inline]] inline void Sqrt(V4* x) {
+  const V2 lo = Sqrt(V2(__builtin_shufflevector(*x, *x, 0, 1)));
+  const V2 hi = Sqrt(V2(__builtin_shufflevector(*x, *x, 2, 3)));
+  *x = __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
 }
 
 // A joint's model → controller map, in both lanes.
@@ -213,13 +226,6 @@ V2 NormalizeStep(V2 v) {
   const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
   return (v - down) - up;
 }
-
-// Two vectors side by side, four lanes: one AVX instruction per operation in
-// the AVX clone of the IK, two SSE2 ones otherwise (each lane's operation is
-// still the scalar one). Only inside inlined functions, so the ABI of
-// 32-byte vectors without AVX does not matter.
-using V4 = double __attribute__((vector_size(32)));
-using M4 = std::int64_t __attribute__((vector_size(32)));
 
 // NormalizeStep of a and b.
 [[gnu::always_inline]] inline void NormalizeStep(V2* a, V2* b) {
@@ -321,7 +327,6 @@ M2 Load2(const double* p) {
                              &m.q_max_rad};
   // The key compared four doubles at a time (as 64-bit integers: bit for
   // bit).
-  using M4 = std::int64_t __attribute__((vector_size(32)));
   M4 differ4 = {0, 0, 0, 0};
   M2 differ2 = Load2(c.key + 24) ^ M2 {
     std::bit_cast<std::int64_t>(m.a2_mm), std::bit_cast<std::int64_t>(m.c3_mm)
@@ -588,97 +593,77 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // The wrist: M = R_cᵀ·R with R_c = Rz(θ1)·Ry(θ23), each entry summed in the
   // order of Eigen's product; then what θ4, θ5 and θ6 are the angles of
   // (WristFromAlong, Theta6), so that the twelve atan2 come after it at once.
-  // Two lanes: the elbows of one shoulder, one vector per shoulder.
+  // Four lanes: the branches e = 2·shoulder + elbow.
   double t4[4], t5[4], t6[4];
   bool wrist_singular[4];
   bool any_singular;
   {
-    V2 m_[3][3][2];  // M(i, j) of branches 2·sh, 2·sh + 1: m_[i][j][sh]
-    V2 along[2], c4[2], s4[2], y6[2], x6[2];
-    M2 singular_any = {0, 0};
-    V2 rb[3][3];
+    V4 m_[3][3];  // M(i, j) of branch e: m_[i][j][e]
+    V4 c23v, s23v;
+    std::memcpy(&c23v, c23, sizeof(c23v));
+    std::memcpy(&s23v, s23, sizeof(s23v));
+    const V4 c1v = {c1[0], c1[0], c1[1], c1[1]};
+    const V4 s1v = {s1[0], s1[0], s1[1], s1[1]};
+    const V4 zero = {0.0, 0.0, 0.0, 0.0};
+    const V4 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
+                         {s1v * c23v, c1v, s1v * s23v},
+                         {-s23v, zero, c23v}};
+#pragma GCC unroll 8
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) rb[i][j] = Broadcast(R(i, j));
-    }
 #pragma GCC unroll 8
-    for (int sh = 0; sh < 2; ++sh) {
-      const V2 c23v = {c23[2 * sh], c23[2 * sh + 1]};
-      const V2 s23v = {s23[2 * sh], s23[2 * sh + 1]};
-      const V2 c1v = Broadcast(c1[sh]);
-      const V2 s1v = Broadcast(s1[sh]);
-      const V2 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
-                           {s1v * c23v, c1v, s1v * s23v},
-                           {-s23v, Broadcast(0.0), c23v}};
-#pragma GCC unroll 8
-      for (int i = 0; i < 3; ++i) {
-#pragma GCC unroll 8
-        for (int j = 0; j < 3; ++j) {
-          m_[i][j][sh] =
-              (rc[0][i] * rb[0][j] + rc[1][i] * rb[1][j]) + rc[2][i] * rb[2][j];
-        }
+      for (int j = 0; j < 3; ++j) {
+        const V4 r0 = {R(0, j), R(0, j), R(0, j), R(0, j)};
+        const V4 r1 = {R(1, j), R(1, j), R(1, j), R(1, j)};
+        const V4 r2 = {R(2, j), R(2, j), R(2, j), R(2, j)};
+        m_[i][j] = (rc[0][i] * r0 + rc[1][i] * r1) + rc[2][i] * r2;
       }
-      const V2 m02 = m_[0][2][sh], m12 = m_[1][2][sh];
-      const V2 r = Sqrt(m02 * m02 + m12 * m12);
-      singular_any |= r <= Broadcast(kWristTol);
-      c4[sh] = m02 / r;
-      s4[sh] = m12 / r;
-      along[sh] = r;
     }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      wrist_singular[e] = along[e >> 1][e & 1] <= kWristTol;
-    }
-    any_singular = (singular_any[0] | singular_any[1]) != 0;
+    const V4 m02 = m_[0][2], m12 = m_[1][2], m22 = m_[2][2];
+    V4 along = m02 * m02 + m12 * m12;
+    Sqrt(&along);
+    const M4 singular = along <= V4{kWristTol, kWristTol, kWristTol, kWristTol};
+    V4 c4 = m02 / along;
+    V4 s4 = m12 / along;
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) wrist_singular[e] = singular[e] != 0;
+    any_singular =
+        ((singular[0] | singular[1]) | (singular[2] | singular[3])) != 0;
     if (any_singular) [[unlikely]] {
       for (int e = 0; e < 4; ++e) {
         if (!wrist_singular[e]) continue;
-        const int sh = e >> 1, l = e & 1;
-        t4[e] = ToModelJoint(m, 3, hint[3]);
-        c4[sh][l] = std::cos(t4[e]);
-        s4[sh][l] = std::sin(t4[e]);
-        along[sh][l] =
-            c4[sh][l] * m_[0][2][sh][l] + s4[sh][l] * m_[1][2][sh][l];
+        const double q4 = ToModelJoint(m, 3, hint[3]);
+        c4[e] = std::cos(q4);
+        s4[e] = std::sin(q4);
+        along[e] = c4[e] * m02[e] + s4[e] * m12[e];
       }
     }
-#pragma GCC unroll 8
-    for (int sh = 0; sh < 2; ++sh) {
-      const V2 m22 = m_[2][2][sh];
-      const V2 n = Sqrt(along[sh] * along[sh] + m22 * m22);
-      const M2 positive = n > Broadcast(0.0);
-      const V2 c5 = positive ? m22 / n : Broadcast(1.0);
-      const V2 s5 = positive ? along[sh] / n : Broadcast(0.0);
-      // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
-      const V2 a00 = c4[sh] * m_[0][0][sh] + s4[sh] * m_[1][0][sh];
-      const V2 a01 = c4[sh] * m_[0][1][sh] + s4[sh] * m_[1][1][sh];
-      const V2 a10 = -s4[sh] * m_[0][0][sh] + c4[sh] * m_[1][0][sh];
-      const V2 a11 = -s4[sh] * m_[0][1][sh] + c4[sh] * m_[1][1][sh];
-      const V2 n00 = c5 * a00 - s5 * m_[2][0][sh];
-      const V2 n01 = c5 * a01 - s5 * m_[2][1][sh];
-      y6[sh] = a10 - n01;
-      x6[sh] = n00 + a11;
-    }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      // Called for a singular branch too (without a branch per call); its
-      // value is replaced by the hint's below.
-      t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
-    }
+    V4 n = along * along + m22 * m22;
+    Sqrt(&n);
+    const M4 positive = n > zero;
+    const V4 c5 = positive ? m22 / n : V4{1.0, 1.0, 1.0, 1.0};
+    const V4 s5 = positive ? along / n : zero;
+    // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
+    const V4 a00 = c4 * m_[0][0] + s4 * m_[1][0];
+    const V4 a01 = c4 * m_[0][1] + s4 * m_[1][1];
+    const V4 a10 = -s4 * m_[0][0] + c4 * m_[1][0];
+    const V4 a11 = -s4 * m_[0][1] + c4 * m_[1][1];
+    const V4 n00 = c5 * a00 - s5 * m_[2][0];
+    const V4 n01 = c5 * a01 - s5 * m_[2][1];
+    const V4 y6 = a10 - n01;
+    const V4 x6 = n00 + a11;
+    // Called for a singular branch too (without a branch per call); its θ4 is
+    // replaced by the hint's below.
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t4[e] = Atan2(m12[e], m02[e]);
     if (any_singular) [[unlikely]] {
       for (int e = 0; e < 4; ++e) {
         if (wrist_singular[e]) t4[e] = ToModelJoint(m, 3, hint[3]);
       }
     }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      t5[e] = Atan2(along[sh][l], m_[2][2][sh][l]);
-    }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      t6[e] = Atan2(y6[sh][l], x6[sh][l]);
-    }
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t5[e] = Atan2(along[e], m22[e]);
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t6[e] = Atan2(y6[e], x6[e]);
   }
 
   // The distinct joint values of the eight branches, joint by joint, each
