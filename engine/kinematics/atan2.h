@@ -1,7 +1,7 @@
 #pragma once
 
-// Atan2, Acos, SinCos: std::atan2's, std::acos's, std::sin's and std::cos's
-// values, bit for bit, at less cost per call.
+// Atan2, Acos: std::atan2's and std::acos's values, bit for bit, at less cost
+// per call.
 //
 // The IK makes 17 to 19 atan2 and 2 acos calls per pose, and glibc's atan2 and
 // acos are wrappers (errno and SVID error handling) around __ieee754_atan2 and
@@ -21,15 +21,10 @@ extern "C" double utcell_kinematics_atan2_finite(double y, double x)
     __attribute__((noplt));
 extern "C" double utcell_kinematics_acos_finite(double x)
     __attribute__((noplt));
-// glibc's sincos itself (no wrapper: what GCC calls for a std::sin and a
-// std::cos of the same argument), named here only to call it without the PLT.
-extern "C" void utcell_kinematics_sincos(double x, double* s, double* c)
-    __attribute__((noplt));
 // Binds the names above to glibc's versioned symbols (they have no default
 // version, so they cannot be named otherwise).
 __asm__(".symver utcell_kinematics_atan2_finite,__atan2_finite@GLIBC_2.15");
 __asm__(".symver utcell_kinematics_acos_finite,__acos_finite@GLIBC_2.15");
-__asm__(".symver utcell_kinematics_sincos,sincos@GLIBC_2.2.5");
 #endif
 
 namespace utcell::kinematics {
@@ -51,17 +46,6 @@ inline double Acos(double x) {
   return utcell_kinematics_acos_finite(x);
 #else
   return std::acos(x);
-#endif
-}
-
-/// std::sin(x) and std::cos(x), bit for bit (glibc's sincos computes each
-/// with the code of sin and cos).
-inline void SinCos(double x, double* s, double* c) {
-#ifdef UTCELL_KINEMATICS_LIBM_FINITE
-  utcell_kinematics_sincos(x, s, c);
-#else
-  *s = std::sin(x);
-  *c = std::cos(x);
 #endif
 }
 

@@ -584,10 +584,12 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     t23[e] = t2[e] + t3[e];
   }
   for (int sh = 0; sh < 2; ++sh) {
-    SinCos(t1[sh], &s1[sh], &c1[sh]);
+    c1[sh] = std::cos(t1[sh]);
+    s1[sh] = std::sin(t1[sh]);
   }
   for (int e = 0; e < 4; ++e) {
-    SinCos(t23[e], &s23[e], &c23[e]);
+    c23[e] = std::cos(t23[e]);
+    s23[e] = std::sin(t23[e]);
   }
 
   // The wrist: M = R_cᵀ·R with R_c = Rz(θ1)·Ry(θ23), each entry summed in the

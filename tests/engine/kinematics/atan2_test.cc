@@ -74,35 +74,5 @@ TEST(Acos, IsStdAcosBitForBit) {
   EXPECT_TRUE(std::isnan(Acos(1.5)));
 }
 
-// SinCos against std::sin and std::cos called one by one (through volatile
-// pointers, so that the compiler cannot merge the two into a sincos call), over
-// the angles the IK passes (a few turns) and beyond.
-TEST(SinCos, IsStdSinAndCosBitForBit) {
-  double (*volatile sin_fn)(double) = std::sin;
-  double (*volatile cos_fn)(double) = std::cos;
-  std::mt19937_64 rng(47);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int n = 0; n < 1000000; ++n) {
-    double x = 4 * 3.141592653589793 * u(rng);
-    if (n % 4 == 1) x = std::ldexp(u(rng), -(n % 1000));
-    if (n % 4 == 2) x = std::ldexp(u(rng), n % 60);
-    double s = 0, c = 0;
-    SinCos(x, &s, &c);
-    ASSERT_EQ(Bits(s), Bits(sin_fn(x))) << x;
-    ASSERT_EQ(Bits(c), Bits(cos_fn(x))) << x;
-  }
-  const double inf = std::numeric_limits<double>::infinity();
-  for (const double x : {0.0, -0.0, 3.141592653589793, -3.141592653589793,
-                         1.5707963267948966, 1e300, -1e-300}) {
-    double s = 0, c = 0;
-    SinCos(x, &s, &c);
-    EXPECT_EQ(Bits(s), Bits(sin_fn(x))) << x;
-    EXPECT_EQ(Bits(c), Bits(cos_fn(x))) << x;
-  }
-  double s = 0, c = 0;
-  SinCos(inf, &s, &c);
-  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
-}
-
 }  // namespace
 }  // namespace utcell::kinematics
