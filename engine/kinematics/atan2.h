@@ -15,12 +15,17 @@
 
 #if defined(__GLIBC__) && defined(__x86_64__)
 #define UTCELL_KINEMATICS_LIBM_FINITE 1
-// noplt: called through the GOT entry directly, not through a PLT stub (one
-// jump less per call; the symbols are bound at load time).
+// noplt (GCC): called through the GOT entry directly, not through a PLT stub
+// (one jump less per call; the symbols are then bound at load time).
+#if defined(__GNUC__) && !defined(__clang__)
+#define UTCELL_KINEMATICS_NOPLT __attribute__((noplt))
+#else
+#define UTCELL_KINEMATICS_NOPLT
+#endif
 extern "C" double utcell_kinematics_atan2_finite(double y, double x)
-    __attribute__((noplt));
+    UTCELL_KINEMATICS_NOPLT;
 extern "C" double utcell_kinematics_acos_finite(double x)
-    __attribute__((noplt));
+    UTCELL_KINEMATICS_NOPLT;
 // Binds the names above to glibc's versioned symbols (they have no default
 // version, so they cannot be named otherwise).
 __asm__(".symver utcell_kinematics_atan2_finite,__atan2_finite@GLIBC_2.15");
