@@ -251,6 +251,48 @@ V2 NormalizeStep(V2 v) {
   *in_b = __builtin_shufflevector(in, in, 2, 3);
 }
 
+// The model angles of the distinct joint values of the IK's eight branches:
+// q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh + 1}; q4–q6 per
+// shoulder/elbow branch e = {no flip, flip}.
+struct BranchAngles {
+  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
+};
+
+// Each angle mapped to the controller and brought into (−π, π], for any arm
+// and any angle (the IK's uncommon case, out of line).
+[[gnu::noinline]] BranchAngles ToControllerAll(const OpwModel& m,
+                                               BranchAngles a) {
+  JointRange range[6];
+  for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
+  BranchAngles c;
+  M2 far = {0, 0};
+  c.q1 = ToControllerInRange(a.q1, range[0], &far);
+  for (int sh = 0; sh < 2; ++sh) {
+    c.q2[sh] = ToControllerInRange(a.q2[sh], range[1], &far);
+    c.q3[sh] = ToControllerInRange(a.q3[sh], range[2], &far);
+  }
+  for (int e = 0; e < 4; ++e) {
+    c.q4[e] = ToControllerInRange(a.q4[e], range[3], &far);
+    c.q5[e] = ToControllerInRange(a.q5[e], range[4], &far);
+    c.q6[e] = ToControllerInRange(a.q6[e], range[5], &far);
+  }
+  if ((far[0] | far[1]) != 0) {
+    // Some angle is far out (a hint many turns away): all of them again, the
+    // slow way.
+    c.q1 = ToControllerNormalized(a.q1, m, 0);
+    for (int sh = 0; sh < 2; ++sh) {
+      c.q2[sh] = ToControllerNormalized(a.q2[sh], m, 1);
+      c.q3[sh] = ToControllerNormalized(a.q3[sh], m, 2);
+    }
+    for (int e = 0; e < 4; ++e) {
+      c.q4[e] = ToControllerNormalized(a.q4[e], m, 3);
+      c.q5[e] = ToControllerNormalized(a.q5[e], m, 4);
+      c.q6[e] = ToControllerNormalized(a.q6[e], m, 5);
+    }
+  }
+  return c;
+}
+
 // What the IK's last stage needs to know of an arm.
 struct ModelFacts {
   // Every offset is +0 and every sign +1: the model angles are the
@@ -672,32 +714,35 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // mapped to the controller, brought into (−π, π] and checked against the
   // limits once: q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh +
   // 1}; q4–q6 per shoulder/elbow e = {no flip, flip}.
-  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
-  const auto model_angles = [&] {
-    q1 = V2{t1[0], t1[1]};
+  BranchAngles angles;
+  V2& q1 = angles.q1;
+  V2(&q2)[2] = angles.q2;
+  V2(&q3)[2] = angles.q3;
+  V2(&q4)[4] = angles.q4;
+  V2(&q5)[4] = angles.q5;
+  V2(&q6)[4] = angles.q6;
+  q1 = V2{t1[0], t1[1]};
 #pragma GCC unroll 2
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
-      q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
-    }
+  for (int sh = 0; sh < 2; ++sh) {
+    q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
+    q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
+  }
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    q4[e] = V2{t4[e], t4[e] + kPi};
+    q5[e] = V2{t5[e], -t5[e]};
+    q6[e] = V2{t6[e], t6[e] + kPi};
+  }
+  if (any_singular) [[unlikely]] {
+    // At the singularity both wrist branches coincide; keep q4 = hint in both.
 #pragma GCC unroll 4
     for (int e = 0; e < 4; ++e) {
-      q4[e] = V2{t4[e], t4[e] + kPi};
-      q5[e] = V2{t5[e], -t5[e]};
-      q6[e] = V2{t6[e], t6[e] + kPi};
+      if (!wrist_singular[e]) continue;
+      q4[e] = Broadcast(t4[e]);
+      q5[e] = Broadcast(t5[e]);
+      q6[e] = Broadcast(t6[e]);
     }
-    if (any_singular) [[unlikely]] {
-      // At the singularity both wrist branches coincide; keep q4 = hint in
-      // both.
-      for (int e = 0; e < 4; ++e) {
-        if (!wrist_singular[e]) continue;
-        q4[e] = Broadcast(t4[e]);
-        q5[e] = Broadcast(t5[e]);
-        q6[e] = Broadcast(t6[e]);
-      }
-    }
-  };
-  model_angles();
+  }
   const ModelFacts& facts = arm.facts;
   // The common case: no hint among the angles, the model angles are the
   // controller's (no offsets, signs +1) and all are finite. Then they are
@@ -734,34 +779,7 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
     }
     check = ~facts.holds_all & 0x3f;
   } else {
-    JointRange range[6];
-    for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
-    M2 far = {0, 0};
-    q1 = ToControllerInRange(q1, range[0], &far);
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
-      q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
-    }
-    for (int e = 0; e < 4; ++e) {
-      q4[e] = ToControllerInRange(q4[e], range[3], &far);
-      q5[e] = ToControllerInRange(q5[e], range[4], &far);
-      q6[e] = ToControllerInRange(q6[e], range[5], &far);
-    }
-    if ((far[0] | far[1]) != 0) {
-      // Some angle is far out (a hint many turns away): all of them again,
-      // the slow way.
-      model_angles();
-      q1 = ToControllerNormalized(q1, m, 0);
-      for (int sh = 0; sh < 2; ++sh) {
-        q2[sh] = ToControllerNormalized(q2[sh], m, 1);
-        q3[sh] = ToControllerNormalized(q3[sh], m, 2);
-      }
-      for (int e = 0; e < 4; ++e) {
-        q4[e] = ToControllerNormalized(q4[e], m, 3);
-        q5[e] = ToControllerNormalized(q5[e], m, 4);
-        q6[e] = ToControllerNormalized(q6[e], m, 5);
-      }
-    }
+    angles = ToControllerAll(m, angles);
   }
   // Per joint, all bits set in the lanes within its limits.
   constexpr M2 kAll = {-1, -1};
