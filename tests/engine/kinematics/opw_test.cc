@@ -5,7 +5,9 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "engine/core/errors.h"
@@ -570,11 +572,75 @@ TEST(OpwInverse, BitForBitTheSameAsTheReference) {
   std::printf("%d poses, %d valid branches, all bit for bit\n", poses, valid);
 }
 
+// The IK keeps ψ3, k and the facts of the last arm seen per thread, keyed on
+// a2, c3, the offsets, the signs and the limits: alternating, call by call,
+// between an arm and a copy with any one of those changed gives each arm's
+// own results, bit for bit.
+TEST(OpwInverse, PerThreadArmCacheFollowsEveryChangeOfTheArm) {
+  const OpwModel base = Synthetic();
+  std::vector<OpwModel> variants;
+  const auto add = [&](const char* what, auto change) {
+    OpwModel v = base;
+    v.name = what;
+    change(v);
+    variants.push_back(v);
+  };
+  add("a2", [](OpwModel& v) { v.a2_mm = -30; });
+  add("c3", [](OpwModel& v) { v.c3_mm = 380; });
+  for (int i = 0; i < 6; ++i) {
+    add("offset", [i](OpwModel& v) { v.offset_rad[i] += 0.25; });
+    add("sign", [i](OpwModel& v) { v.sign[i] = -v.sign[i]; });
+    add("q_min", [i](OpwModel& v) { v.q_min_rad[i] = -1.0; });
+    add("q_max", [i](OpwModel& v) { v.q_max_rad[i] = 1.0; });
+  }
+  OpwModel identity = Rx160();  // the fast path's arm, then one that is not
+  OpwModel offset = identity;
+  offset.name = "offset";
+  offset.offset_rad[2] = -0.5;
+  std::vector<std::pair<OpwModel, OpwModel>> pairs;
+  for (const OpwModel& v : variants) pairs.emplace_back(base, v);
+  pairs.emplace_back(identity, offset);
+  std::mt19937_64 rng(53);
+  for (const auto& [a, b] : pairs) {
+    for (int n = 0; n < 400; ++n) {
+      const OpwModel& m = n % 2 == 0 ? a : b;
+      const Eigen::Isometry3d X =
+          ForwardKinematics(m, RandomInLimits(base, rng));
+      IkSolutions got, want;
+      ASSERT_EQ(InverseKinematics(m, X, &got),
+                reference::InverseKinematics(m, X, &want, Joints::Zero()))
+          << b.name;
+      for (int i = 0; i < 8; ++i) {
+        const IkSolution& g = got.branch[i];
+        const IkSolution& w = want.branch[i];
+        ASSERT_EQ(std::memcmp(g.q.data(), w.q.data(), sizeof(double) * 6), 0)
+            << b.name << " branch " << i;
+        ASSERT_EQ(g.config, w.config) << b.name << " branch " << i;
+        ASSERT_EQ(g.reachable, w.reachable) << b.name << " branch " << i;
+        ASSERT_EQ(g.in_limits, w.in_limits) << b.name << " branch " << i;
+      }
+    }
+  }
+}
+
 TEST(OpwInverse, NonFinitePoseThrows) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation().x() = std::nan("");
   IkSolutions sols;
   EXPECT_THROW(InverseKinematics(Rx160(), X, &sols), InvalidArgument);
+  // Any of the 16 entries, NaN or ±infinity.
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 16; ++k) {
+    for (const double bad : {std::nan(""), inf, -inf}) {
+      Eigen::Isometry3d Y = ForwardKinematics(Rx160(), Joints::Zero());
+      Y.matrix().data()[k] = bad;
+      EXPECT_THROW(InverseKinematics(Rx160(), Y, &sols), InvalidArgument)
+          << "entry " << k << " = " << bad;
+    }
+  }
+  EXPECT_GT(InverseKinematics(
+                Rx160(), ForwardKinematics(Rx160(), Joints::Zero()), &sols),
+            0);
 }
 
 // --- limits and speeds
