@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -127,35 +128,9 @@ void WristGivenQ4(const Eigen::Matrix3d& M, double t4, double* t5, double* t6) {
   WristFromAlong(M, c4, s4, c4 * M(0, 2) + s4 * M(1, 2), t5, t6);
 }
 
-// k = √(a2² + c3²) and ψ3 = atan2(a2, c3), fixed for an arm: those of the
-// last arm seen, kept per thread.
-struct Forearm {
-  double k;
-  double psi3;
-};
-Forearm ForearmOf(const OpwModel& m) {
-  struct Cache {
-    bool set = false;
-    std::uint64_t a2_bits = 0;
-    std::uint64_t c3_bits = 0;
-    Forearm forearm{0.0, 0.0};
-  };
-  thread_local Cache cache;
-  const auto a2_bits = std::bit_cast<std::uint64_t>(m.a2_mm);
-  const auto c3_bits = std::bit_cast<std::uint64_t>(m.c3_mm);
-  if (!cache.set || cache.a2_bits != a2_bits || cache.c3_bits != c3_bits) {
-    cache.forearm = {std::hypot(m.a2_mm, m.c3_mm),
-                     std::atan2(m.a2_mm, m.c3_mm)};
-    cache.a2_bits = a2_bits;
-    cache.c3_bits = c3_bits;
-    cache.set = true;
-  }
-  return cache.forearm;
-}
-
 // atan2(b, x), without the call for b = +0 (no lateral offset), where it is
 // +0 for x ≥ +0 and π for x ≤ −0.
-double Atan2OfB(double b, double x) {
+[[gnu::always_inline]] inline double Atan2OfB(double b, double x) {
   if (b == 0.0 && !std::signbit(b) && !std::isnan(x)) {
     return std::signbit(x) ? kPi : 0.0;
   }
@@ -172,6 +147,12 @@ double DistanceFromMultipleOfPi(double a) {
 // scalar code, bit for bit).
 using V2 = double __attribute__((vector_size(16)));
 using M2 = std::int64_t __attribute__((vector_size(16)));
+// Two of those side by side, four lanes: one AVX instruction per operation in
+// the AVX clone of the IK, two SSE2 ones otherwise (each lane's operation is
+// still the scalar one). Only inside inlined functions, whose ABI (32-byte
+// vectors without AVX) does not matter.
+using V4 = double __attribute__((vector_size(32)));
+using M4 = std::int64_t __attribute__((vector_size(32)));
 
 V2 Broadcast(double x) { return V2{x, x}; }
 // {a, b}[i], {a, b}[j] (lanes 0, 1 of a, then 2, 3 of b).
@@ -204,6 +185,13 @@ V2 Sqrt(V2 x) {
 #endif
 }
 
+// The same in four lanes (two square-root instructions).
+[[gnu::always_inline]] inline void Sqrt(V4* x) {
+  const V2 lo = Sqrt(V2(__builtin_shufflevector(*x, *x, 0, 1)));
+  const V2 hi = Sqrt(V2(__builtin_shufflevector(*x, *x, 2, 3)));
+  *x = __builtin_shufflevector(lo, hi, 0, 1, 2, 3);
+}
+
 // A joint's model → controller map, in both lanes.
 struct JointRange {
   V2 offset, sign;
@@ -231,19 +219,78 @@ V2 ToControllerNormalized(V2 a, const OpwModel& m, int i) {
             NormalizeAngle((a[1] - m.offset_rad[i]) * m.sign[i])};
 }
 
-// All bits set in the lanes where q is within joint i's limits (tolerance
-// included).
-M2 Inside(V2 q, const OpwModel& m, int i) {
-  return (q >= Broadcast(m.q_min_rad[i] - kLimitToleranceRad)) &
-         (q <= Broadcast(m.q_max_rad[i] + kLimitToleranceRad));
-}
-
 // NormalizeAngle's first step for angles known to be within ±9 (the fast
 // path of ToControllerInRange, without the map to the controller).
 V2 NormalizeStep(V2 v) {
   const V2 down = v > Broadcast(kPi) ? Broadcast(kTwoPi) : Broadcast(0.0);
   const V2 up = v <= Broadcast(-kPi) ? Broadcast(-kTwoPi) : Broadcast(0.0);
   return (v - down) - up;
+}
+
+// NormalizeStep of a and b.
+[[gnu::always_inline]] inline void NormalizeStep(V2* a, V2* b) {
+  const V4 v = __builtin_shufflevector(*a, *b, 0, 1, 2, 3);
+  constexpr V4 kZero = {0.0, 0.0, 0.0, 0.0};
+  const V4 down =
+      v > V4{kPi, kPi, kPi, kPi} ? V4{kTwoPi, kTwoPi, kTwoPi, kTwoPi} : kZero;
+  const V4 up = v <= V4{-kPi, -kPi, -kPi, -kPi}
+                    ? V4{-kTwoPi, -kTwoPi, -kTwoPi, -kTwoPi}
+                    : kZero;
+  const V4 r = (v - down) - up;
+  *a = __builtin_shufflevector(r, r, 0, 1);
+  *b = __builtin_shufflevector(r, r, 2, 3);
+}
+
+// All bits set in the lanes of a and b within the limits lo, hi (tolerance
+// included).
+[[gnu::always_inline]] inline void Inside(V2 a, V2 b, double lo, double hi,
+                                          M2* in_a, M2* in_b) {
+  const V4 v = __builtin_shufflevector(a, b, 0, 1, 2, 3);
+  const M4 in = (v >= V4{lo, lo, lo, lo}) & (v <= V4{hi, hi, hi, hi});
+  *in_a = __builtin_shufflevector(in, in, 0, 1);
+  *in_b = __builtin_shufflevector(in, in, 2, 3);
+}
+
+// The model angles of the distinct joint values of the IK's eight branches:
+// q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh + 1}; q4–q6 per
+// shoulder/elbow branch e = {no flip, flip}.
+struct BranchAngles {
+  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
+};
+
+// Each angle mapped to the controller and brought into (−π, π], for any arm
+// and any angle (the IK's uncommon case, out of line).
+[[gnu::noinline]] BranchAngles ToControllerAll(const OpwModel& m,
+                                               BranchAngles a) {
+  JointRange range[6];
+  for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
+  BranchAngles c;
+  M2 far = {0, 0};
+  c.q1 = ToControllerInRange(a.q1, range[0], &far);
+  for (int sh = 0; sh < 2; ++sh) {
+    c.q2[sh] = ToControllerInRange(a.q2[sh], range[1], &far);
+    c.q3[sh] = ToControllerInRange(a.q3[sh], range[2], &far);
+  }
+  for (int e = 0; e < 4; ++e) {
+    c.q4[e] = ToControllerInRange(a.q4[e], range[3], &far);
+    c.q5[e] = ToControllerInRange(a.q5[e], range[4], &far);
+    c.q6[e] = ToControllerInRange(a.q6[e], range[5], &far);
+  }
+  if ((far[0] | far[1]) != 0) {
+    // Some angle is far out (a hint many turns away): all of them again, the
+    // slow way.
+    c.q1 = ToControllerNormalized(a.q1, m, 0);
+    for (int sh = 0; sh < 2; ++sh) {
+      c.q2[sh] = ToControllerNormalized(a.q2[sh], m, 1);
+      c.q3[sh] = ToControllerNormalized(a.q3[sh], m, 2);
+    }
+    for (int e = 0; e < 4; ++e) {
+      c.q4[e] = ToControllerNormalized(a.q4[e], m, 3);
+      c.q5[e] = ToControllerNormalized(a.q5[e], m, 4);
+      c.q6[e] = ToControllerNormalized(a.q6[e], m, 5);
+    }
+  }
+  return c;
 }
 
 // What the IK's last stage needs to know of an arm.
@@ -258,6 +305,9 @@ struct ModelFacts {
   bool wrap_moot = true;
   // Bit i: joint i's limits hold all of (−π, π].
   unsigned holds_all = 0;
+  // Joint i's limits with the tolerance, q_min − kLimitToleranceRad and q_max
+  // + kLimitToleranceRad.
+  double lo[6] = {}, hi[6] = {};
 };
 
 ModelFacts ComputeFacts(const OpwModel& m) {
@@ -270,39 +320,87 @@ ModelFacts ComputeFacts(const OpwModel& m) {
     const bool inside = (lo >= -kPi + kMargin) & (hi <= kPi - kMargin);
     f.wrap_moot &= holds_all | inside;
     f.holds_all |= static_cast<unsigned>(holds_all) << i;
+    f.lo[i] = lo;
+    f.hi[i] = hi;
     f.identity &= (std::bit_cast<std::uint64_t>(m.offset_rad[i]) == 0) &
                   (m.sign[i] == 1.0);
   }
   return f;
 }
 
-// ComputeFacts of the last arm seen (its offsets, signs and limits), kept per
-// thread.
-ModelFacts FactsOf(const OpwModel& m) {
-  struct Cache {
-    bool set = false;
-    Joints joints[4];
-    ModelFacts facts;
-  };
-  thread_local Cache cache;
-  const Joints* now[4] = {&m.offset_rad, &m.sign, &m.q_min_rad, &m.q_max_rad};
-  // Bit for bit, two doubles at a time.
-  M2 differ = {0, 0};
+// ψ3, k and the facts of an arm, computed from the last arm seen and kept per
+// thread: its a2, c3, offsets, signs and limits (the key) bit for bit.
+struct ArmFacts {
+  double k = 0;     // √(a2² + c3²)
+  double psi3 = 0;  // atan2(a2, c3)
+  ModelFacts facts;
+};
+struct ArmCache {
+  bool set = false;
+  double key[26] = {};  // offsets, signs, q_min, q_max, a2, c3
+  ArmFacts arm;
+};
+thread_local ArmCache arm_cache;
+
+[[gnu::noinline]] void ComputeArm(const OpwModel& m) {
+  ArmCache& c = arm_cache;
+  const Joints* joints[4] = {&m.offset_rad, &m.sign, &m.q_min_rad,
+                             &m.q_max_rad};
   for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 6; j += 2) {
-      M2 was, is;
-      std::memcpy(&was, cache.joints[i].data() + j, sizeof(was));
-      std::memcpy(&is, now[i]->data() + j, sizeof(is));
-      differ |= was ^ is;
-    }
+    std::memcpy(c.key + 6 * i, joints[i]->data(), 6 * sizeof(double));
   }
-  const bool same = cache.set && (differ[0] | differ[1]) == 0;
-  if (!same) {
-    cache.facts = ComputeFacts(m);
-    for (int i = 0; i < 4; ++i) cache.joints[i] = *now[i];
-    cache.set = true;
+  c.key[24] = m.a2_mm;
+  c.key[25] = m.c3_mm;
+  c.arm.k = std::hypot(m.a2_mm, m.c3_mm);
+  c.arm.psi3 = std::atan2(m.a2_mm, m.c3_mm);
+  c.arm.facts = ComputeFacts(m);
+  c.set = true;
+}
+
+M2 Load2(const double* p) {
+  M2 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+
+[[gnu::always_inline]] inline const ArmFacts& ArmOf(const OpwModel& m) {
+  ArmCache& c = arm_cache;
+  const Joints* joints[4] = {&m.offset_rad, &m.sign, &m.q_min_rad,
+                             &m.q_max_rad};
+  // The key compared four doubles at a time (as 64-bit integers: bit for
+  // bit).
+  M4 differ4 = {0, 0, 0, 0};
+  M2 differ2 = Load2(c.key + 24) ^ M2 {
+    std::bit_cast<std::int64_t>(m.a2_mm), std::bit_cast<std::int64_t>(m.c3_mm)
+  };
+#pragma GCC unroll 4
+  for (int i = 0; i < 4; ++i) {
+    M4 was, is;
+    std::memcpy(&was, c.key + 6 * i, sizeof(was));
+    std::memcpy(&is, joints[i]->data(), sizeof(is));
+    differ4 |= was ^ is;
+    differ2 |= Load2(c.key + 6 * i + 4) ^ Load2(joints[i]->data() + 4);
   }
-  return cache.facts;
+  const std::int64_t differ = (differ4[0] | differ4[1]) |
+                              (differ4[2] | differ4[3]) |
+                              (differ2[0] | differ2[1]);
+  if (differ != 0 || !c.set) [[unlikely]] {
+    ComputeArm(m);
+  }
+  return c.arm;
+}
+
+// Eigen's allFinite, four entries at a time: x − x is +0 for a finite x and
+// NaN for an infinity or NaN, and a sum of such values is +0 exactly when each
+// is.
+bool AllFinite(const Eigen::Matrix4d& x) {
+  V4 v0, v1, v2, v3;
+  std::memcpy(&v0, x.data(), sizeof(v0));
+  std::memcpy(&v1, x.data() + 4, sizeof(v1));
+  std::memcpy(&v2, x.data() + 8, sizeof(v2));
+  std::memcpy(&v3, x.data() + 12, sizeof(v3));
+  const V4 sum = ((v0 - v0) + (v1 - v1)) + ((v2 - v2) + (v3 - v3));
+  return ((sum[0] + sum[1]) + (sum[2] + sum[3])) == 0.0;
 }
 
 }  // namespace
@@ -455,7 +553,7 @@ int IkSolutions::num_valid() const {
 UTCELL_IK_TARGET_CLONES
 int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
                       IkSolutions* out, const Joints& hint) {
-  if (!X_BF.matrix().allFinite()) {
+  if (!AllFinite(X_BF.matrix())) [[unlikely]] {
     throw InvalidArgument("X_BF",
                           "InverseKinematics(" + m.name +
                               "): the flange pose has a non-finite entry");
@@ -467,9 +565,9 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   const Eigen::Matrix3d R = X_BF.linear();
   const Eigen::Vector3d p_BWc = X_BF.translation() - m.c4_mm * R.col(2);
 
-  const Forearm forearm = ForearmOf(m);
-  const double k = forearm.k;
-  const double psi3 = forearm.psi3;
+  const ArmFacts& arm = ArmOf(m);
+  const double k = arm.k;
+  const double psi3 = arm.psi3;
   const double rho = Sqrt(p_BWc.x() * p_BWc.x() + p_BWc.y() * p_BWc.y());
   const double b = m.b_mm;
   // The wrist centre must lie outside the cylinder of radius |b| about J1.
@@ -505,9 +603,10 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   double atan_b[2] = {0.0, 0.0}, phi2[2], beta[2], lean[2];
   for (int sh = 0; sh < 2; ++sh) phi2[sh] = Atan2(px[sh], pz);
   if (!on_axis) {
-    for (int sh = 0; sh < 2; ++sh) atan_b[sh] = Atan2OfB(b, sh == 0 ? s : -s);
+    atan_b[0] = Atan2OfB(b, s);
+    atan_b[1] = Atan2OfB(b, -s);
   }
-  for (int sh = 0; sh < 2; ++sh) beta[sh] = std::acos(cos_beta[sh]);
+  for (int sh = 0; sh < 2; ++sh) beta[sh] = Acos(cos_beta[sh]);
   // atan2 is odd in its first argument, so the elbow's two signs share it.
   for (int sh = 0; sh < 2; ++sh) lean[sh] = Atan2(lean_y[sh], lean_x[sh]);
 
@@ -538,211 +637,201 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
   // The wrist: M = R_cᵀ·R with R_c = Rz(θ1)·Ry(θ23), each entry summed in the
   // order of Eigen's product; then what θ4, θ5 and θ6 are the angles of
   // (WristFromAlong, Theta6), so that the twelve atan2 come after it at once.
-  // Two lanes: the elbows of one shoulder, one vector per shoulder.
+  // Four lanes: the branches e = 2·shoulder + elbow.
   double t4[4], t5[4], t6[4];
   bool wrist_singular[4];
   bool any_singular;
   {
-    V2 m_[3][3][2];  // M(i, j) of branches 2·sh, 2·sh + 1: m_[i][j][sh]
-    V2 along[2], c4[2], s4[2], y6[2], x6[2];
-    M2 singular_any = {0, 0};
-    V2 rb[3][3];
+    V4 m_[3][3];  // M(i, j) of branch e: m_[i][j][e]
+    V4 c23v, s23v;
+    std::memcpy(&c23v, c23, sizeof(c23v));
+    std::memcpy(&s23v, s23, sizeof(s23v));
+    const V4 c1v = {c1[0], c1[0], c1[1], c1[1]};
+    const V4 s1v = {s1[0], s1[0], s1[1], s1[1]};
+    const V4 zero = {0.0, 0.0, 0.0, 0.0};
+    const V4 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
+                         {s1v * c23v, c1v, s1v * s23v},
+                         {-s23v, zero, c23v}};
+#pragma GCC unroll 8
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) rb[i][j] = Broadcast(R(i, j));
-    }
 #pragma GCC unroll 8
-    for (int sh = 0; sh < 2; ++sh) {
-      const V2 c23v = {c23[2 * sh], c23[2 * sh + 1]};
-      const V2 s23v = {s23[2 * sh], s23[2 * sh + 1]};
-      const V2 c1v = Broadcast(c1[sh]);
-      const V2 s1v = Broadcast(s1[sh]);
-      const V2 rc[3][3] = {{c1v * c23v, -s1v, c1v * s23v},
-                           {s1v * c23v, c1v, s1v * s23v},
-                           {-s23v, Broadcast(0.0), c23v}};
-#pragma GCC unroll 8
-      for (int i = 0; i < 3; ++i) {
-#pragma GCC unroll 8
-        for (int j = 0; j < 3; ++j) {
-          m_[i][j][sh] =
-              (rc[0][i] * rb[0][j] + rc[1][i] * rb[1][j]) + rc[2][i] * rb[2][j];
-        }
+      for (int j = 0; j < 3; ++j) {
+        const V4 r0 = {R(0, j), R(0, j), R(0, j), R(0, j)};
+        const V4 r1 = {R(1, j), R(1, j), R(1, j), R(1, j)};
+        const V4 r2 = {R(2, j), R(2, j), R(2, j), R(2, j)};
+        m_[i][j] = (rc[0][i] * r0 + rc[1][i] * r1) + rc[2][i] * r2;
       }
-      const V2 m02 = m_[0][2][sh], m12 = m_[1][2][sh];
-      const V2 r = Sqrt(m02 * m02 + m12 * m12);
-      singular_any |= r <= Broadcast(kWristTol);
-      c4[sh] = m02 / r;
-      s4[sh] = m12 / r;
-      along[sh] = r;
     }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      wrist_singular[e] = along[e >> 1][e & 1] <= kWristTol;
-    }
-    any_singular = (singular_any[0] | singular_any[1]) != 0;
+    const V4 m02 = m_[0][2], m12 = m_[1][2], m22 = m_[2][2];
+    V4 along = m02 * m02 + m12 * m12;
+    Sqrt(&along);
+    const M4 singular = along <= V4{kWristTol, kWristTol, kWristTol, kWristTol};
+    V4 c4 = m02 / along;
+    V4 s4 = m12 / along;
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) wrist_singular[e] = singular[e] != 0;
+    any_singular =
+        ((singular[0] | singular[1]) | (singular[2] | singular[3])) != 0;
     if (any_singular) [[unlikely]] {
       for (int e = 0; e < 4; ++e) {
         if (!wrist_singular[e]) continue;
-        const int sh = e >> 1, l = e & 1;
-        t4[e] = ToModelJoint(m, 3, hint[3]);
-        c4[sh][l] = std::cos(t4[e]);
-        s4[sh][l] = std::sin(t4[e]);
-        along[sh][l] =
-            c4[sh][l] * m_[0][2][sh][l] + s4[sh][l] * m_[1][2][sh][l];
+        const double q4 = ToModelJoint(m, 3, hint[3]);
+        c4[e] = std::cos(q4);
+        s4[e] = std::sin(q4);
+        along[e] = c4[e] * m02[e] + s4[e] * m12[e];
       }
     }
-#pragma GCC unroll 8
-    for (int sh = 0; sh < 2; ++sh) {
-      const V2 m22 = m_[2][2][sh];
-      const V2 n = Sqrt(along[sh] * along[sh] + m22 * m22);
-      const M2 positive = n > Broadcast(0.0);
-      const V2 c5 = positive ? m22 / n : Broadcast(1.0);
-      const V2 s5 = positive ? along[sh] / n : Broadcast(0.0);
-      // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
-      const V2 a00 = c4[sh] * m_[0][0][sh] + s4[sh] * m_[1][0][sh];
-      const V2 a01 = c4[sh] * m_[0][1][sh] + s4[sh] * m_[1][1][sh];
-      const V2 a10 = -s4[sh] * m_[0][0][sh] + c4[sh] * m_[1][0][sh];
-      const V2 a11 = -s4[sh] * m_[0][1][sh] + c4[sh] * m_[1][1][sh];
-      const V2 n00 = c5 * a00 - s5 * m_[2][0][sh];
-      const V2 n01 = c5 * a01 - s5 * m_[2][1][sh];
-      y6[sh] = a10 - n01;
-      x6[sh] = n00 + a11;
-    }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      if (!wrist_singular[e]) {
-        t4[e] = Atan2(m_[1][2][sh][l], m_[0][2][sh][l]);
+    V4 n = along * along + m22 * m22;
+    Sqrt(&n);
+    const M4 positive = n > zero;
+    const V4 c5 = positive ? m22 / n : V4{1.0, 1.0, 1.0, 1.0};
+    const V4 s5 = positive ? along / n : zero;
+    // Theta6Arguments: A = Rz(θ4)ᵀ·M (rows 0, 1), N = Ry(θ5)ᵀ·A.
+    const V4 a00 = c4 * m_[0][0] + s4 * m_[1][0];
+    const V4 a01 = c4 * m_[0][1] + s4 * m_[1][1];
+    const V4 a10 = -s4 * m_[0][0] + c4 * m_[1][0];
+    const V4 a11 = -s4 * m_[0][1] + c4 * m_[1][1];
+    const V4 n00 = c5 * a00 - s5 * m_[2][0];
+    const V4 n01 = c5 * a01 - s5 * m_[2][1];
+    const V4 y6 = a10 - n01;
+    const V4 x6 = n00 + a11;
+    // Called for a singular branch too (without a branch per call); its θ4 is
+    // replaced by the hint's below.
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t4[e] = Atan2(m12[e], m02[e]);
+    if (any_singular) [[unlikely]] {
+      for (int e = 0; e < 4; ++e) {
+        if (wrist_singular[e]) t4[e] = ToModelJoint(m, 3, hint[3]);
       }
     }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      t5[e] = Atan2(along[sh][l], m_[2][2][sh][l]);
-    }
-#pragma GCC unroll 8
-    for (int e = 0; e < 4; ++e) {
-      const int sh = e >> 1, l = e & 1;
-      t6[e] = Atan2(y6[sh][l], x6[sh][l]);
-    }
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t5[e] = Atan2(along[e], m22[e]);
+#pragma GCC unroll 4
+    for (int e = 0; e < 4; ++e) t6[e] = Atan2(y6[e], x6[e]);
   }
 
   // The distinct joint values of the eight branches, joint by joint, each
   // mapped to the controller, brought into (−π, π] and checked against the
   // limits once: q1 = {front, back}; q2, q3 per shoulder = {e = 2·sh, 2·sh +
   // 1}; q4–q6 per shoulder/elbow e = {no flip, flip}.
-  V2 q1, q2[2], q3[2], q4[4], q5[4], q6[4];
-  const auto model_angles = [&] {
-    q1 = V2{t1[0], t1[1]};
+  BranchAngles angles;
+  V2& q1 = angles.q1;
+  V2(&q2)[2] = angles.q2;
+  V2(&q3)[2] = angles.q3;
+  V2(&q4)[4] = angles.q4;
+  V2(&q5)[4] = angles.q5;
+  V2(&q6)[4] = angles.q6;
+  q1 = V2{t1[0], t1[1]};
 #pragma GCC unroll 2
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
-      q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
-    }
+  for (int sh = 0; sh < 2; ++sh) {
+    q2[sh] = V2{t2[2 * sh], t2[2 * sh + 1]};
+    q3[sh] = V2{t3[2 * sh], t3[2 * sh + 1]};
+  }
+#pragma GCC unroll 4
+  for (int e = 0; e < 4; ++e) {
+    q4[e] = V2{t4[e], t4[e] + kPi};
+    q5[e] = V2{t5[e], -t5[e]};
+    q6[e] = V2{t6[e], t6[e] + kPi};
+  }
+  if (any_singular) [[unlikely]] {
+    // At the singularity both wrist branches coincide; keep q4 = hint in both.
 #pragma GCC unroll 4
     for (int e = 0; e < 4; ++e) {
-      q4[e] = V2{t4[e], t4[e] + kPi};
-      q5[e] = V2{t5[e], -t5[e]};
-      q6[e] = V2{t6[e], t6[e] + kPi};
+      if (!wrist_singular[e]) continue;
+      q4[e] = Broadcast(t4[e]);
+      q5[e] = Broadcast(t5[e]);
+      q6[e] = Broadcast(t6[e]);
     }
-    if (any_singular) [[unlikely]] {
-      // At the singularity both wrist branches coincide; keep q4 = hint in
-      // both.
-      for (int e = 0; e < 4; ++e) {
-        if (!wrist_singular[e]) continue;
-        q4[e] = Broadcast(t4[e]);
-        q5[e] = Broadcast(t5[e]);
-        q6[e] = Broadcast(t6[e]);
-      }
-    }
-  };
-  model_angles();
-  const ModelFacts facts = FactsOf(m);
+  }
+  const ModelFacts& facts = arm.facts;
   // The common case: no hint among the angles, the model angles are the
   // controller's (no offsets, signs +1) and all are finite. Then they are
   // within 2π of 0, NormalizeAngle's first step is all it does, and a joint
   // whose limits hold all of (−π, π] needs no check.
   bool fast = facts.identity && !on_axis && !any_singular;
   if (fast) {
-    V2 sum = q1 + q2[0] + q2[1] + q3[0] + q3[1];
-#pragma GCC unroll 4
-    for (int e = 0; e < 4; ++e) sum += q4[e] + q5[e] + q6[e];
-    const M2 finite = Abs(sum) <= Broadcast(1e300);
+    // A sum of the 34 values is finite exactly when each is (they are all
+    // within a few π when finite); four lanes at a time.
+    V4 sum = __builtin_shufflevector(q2[0], q2[1], 0, 1, 2, 3) +
+             __builtin_shufflevector(q3[0], q3[1], 0, 1, 2, 3);
+#pragma GCC unroll 2
+    for (int e = 0; e < 4; e += 2) {
+      sum += (__builtin_shufflevector(q4[e], q4[e + 1], 0, 1, 2, 3) +
+              __builtin_shufflevector(q5[e], q5[e + 1], 0, 1, 2, 3)) +
+             __builtin_shufflevector(q6[e], q6[e + 1], 0, 1, 2, 3);
+    }
+    const V2 sum2 = (__builtin_shufflevector(sum, sum, 0, 1) +
+                     __builtin_shufflevector(sum, sum, 2, 3)) +
+                    q1;
+    const M2 finite = Abs(sum2) <= Broadcast(1e300);
     fast = (finite[0] & finite[1]) != 0;
   }
   unsigned check = 0x3f;  // bit i: joint i's limits are checked
   if (fast) [[likely]] {
     q1 = NormalizeStep(q1);
+    NormalizeStep(&q2[0], &q2[1]);
+    NormalizeStep(&q3[0], &q3[1]);
 #pragma GCC unroll 2
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = NormalizeStep(q2[sh]);
-      q3[sh] = NormalizeStep(q3[sh]);
-    }
-#pragma GCC unroll 4
-    for (int e = 0; e < 4; ++e) {
-      q4[e] = NormalizeStep(q4[e]);
-      q5[e] = NormalizeStep(q5[e]);
-      q6[e] = NormalizeStep(q6[e]);
+    for (int e = 0; e < 4; e += 2) {
+      NormalizeStep(&q4[e], &q4[e + 1]);
+      NormalizeStep(&q5[e], &q5[e + 1]);
+      NormalizeStep(&q6[e], &q6[e + 1]);
     }
     check = ~facts.holds_all & 0x3f;
   } else {
-    JointRange range[6];
-    for (int i = 0; i < 6; ++i) range[i] = RangeOf(m, i);
-    M2 far = {0, 0};
-    q1 = ToControllerInRange(q1, range[0], &far);
-    for (int sh = 0; sh < 2; ++sh) {
-      q2[sh] = ToControllerInRange(q2[sh], range[1], &far);
-      q3[sh] = ToControllerInRange(q3[sh], range[2], &far);
-    }
-    for (int e = 0; e < 4; ++e) {
-      q4[e] = ToControllerInRange(q4[e], range[3], &far);
-      q5[e] = ToControllerInRange(q5[e], range[4], &far);
-      q6[e] = ToControllerInRange(q6[e], range[5], &far);
-    }
-    if ((far[0] | far[1]) != 0) {
-      // Some angle is far out (a hint many turns away): all of them again,
-      // the slow way.
-      model_angles();
-      q1 = ToControllerNormalized(q1, m, 0);
-      for (int sh = 0; sh < 2; ++sh) {
-        q2[sh] = ToControllerNormalized(q2[sh], m, 1);
-        q3[sh] = ToControllerNormalized(q3[sh], m, 2);
-      }
-      for (int e = 0; e < 4; ++e) {
-        q4[e] = ToControllerNormalized(q4[e], m, 3);
-        q5[e] = ToControllerNormalized(q5[e], m, 4);
-        q6[e] = ToControllerNormalized(q6[e], m, 5);
-      }
-    }
+    angles = ToControllerAll(m, angles);
   }
   // Per joint, all bits set in the lanes within its limits.
   constexpr M2 kAll = {-1, -1};
   M2 in1 = kAll, in2[2] = {kAll, kAll}, in3[2] = {kAll, kAll};
   M2 in4[4] = {kAll, kAll, kAll, kAll}, in5[4] = {kAll, kAll, kAll, kAll};
   M2 in6[4] = {kAll, kAll, kAll, kAll};
-  if (check & 1) in1 = Inside(q1, m, 0);
+  if (check & 1) {
+    in1 = (q1 >= Broadcast(facts.lo[0])) & (q1 <= Broadcast(facts.hi[0]));
+  }
   if (check & 2) {
-    for (int sh = 0; sh < 2; ++sh) in2[sh] = Inside(q2[sh], m, 1);
+    Inside(q2[0], q2[1], facts.lo[1], facts.hi[1], &in2[0], &in2[1]);
   }
   if (check & 4) {
-    for (int sh = 0; sh < 2; ++sh) in3[sh] = Inside(q3[sh], m, 2);
+    Inside(q3[0], q3[1], facts.lo[2], facts.hi[2], &in3[0], &in3[1]);
   }
-  if (check & 8) {
-    for (int e = 0; e < 4; ++e) in4[e] = Inside(q4[e], m, 3);
+#pragma GCC unroll 2
+  for (int e = 0; e < 4; e += 2) {
+    if (check & 8) {
+      Inside(q4[e], q4[e + 1], facts.lo[3], facts.hi[3], &in4[e], &in4[e + 1]);
+    }
+    if (check & 16) {
+      Inside(q5[e], q5[e + 1], facts.lo[4], facts.hi[4], &in5[e], &in5[e + 1]);
+    }
+    if (check & 32) {
+      Inside(q6[e], q6[e + 1], facts.lo[5], facts.hi[5], &in6[e], &in6[e + 1]);
+    }
   }
-  if (check & 16) {
-    for (int e = 0; e < 4; ++e) in5[e] = Inside(q5[e], m, 4);
+  // Per branch pair e = {no flip, flip}: all bits set where every joint is in
+  // limits; and where, besides, the branch is reachable.
+  M2 in456[4], valid_m[4];
+#pragma GCC unroll 2
+  for (int sh = 0; sh < 2; ++sh) {
+    const std::int64_t reach_sh = -static_cast<std::int64_t>(reach[sh]);
+    const M2 in123 = M2{in1[sh], in1[sh]} & in2[sh] & in3[sh];  // {elbows}
+    const M2 in123e[2] = {__builtin_shufflevector(in123, in123, 0, 0),
+                          __builtin_shufflevector(in123, in123, 1, 1)};
+#pragma GCC unroll 2
+    for (int l = 0; l < 2; ++l) {
+      const int e = 2 * sh + l;
+      in456[e] = in4[e] & in5[e] & in6[e] & in123e[l];
+      valid_m[e] = in456[e] & M2{reach_sh, reach_sh};
+    }
   }
-  if (check & 32) {
-    for (int e = 0; e < 4; ++e) in6[e] = Inside(q6[e], m, 5);
-  }
-  M2 in456[4];
-#pragma GCC unroll 4
-  for (int e = 0; e < 4; ++e) {
-    const int sh = e >> 1, l = e & 1;
-    const std::int64_t in123 = in1[sh] & in2[sh][l] & in3[sh][l];
-    in456[e] = in4[e] & in5[e] & in6[e] & M2{in123, in123};
-  }
-  int valid = 0;
+  // IkSolution's flags (config, reachable, in_limits: five bytes, then
+  // padding) of a branch pair as two 8-byte words, each written at once.
+  static_assert(sizeof(Configuration) == 3 && sizeof(bool) == 1);
+  static_assert(
+      offsetof(IkSolution, reachable) == offsetof(IkSolution, config) + 3 &&
+      offsetof(IkSolution, in_limits) == offsetof(IkSolution, config) + 4 &&
+      offsetof(IkSolution, config) + 8 <= sizeof(IkSolution));
+  constexpr std::int64_t kReachableByte = std::int64_t{1} << 24;
+  constexpr std::int64_t kInLimitsByte = std::int64_t{1} << 32;
   // Written two joints at a time (the joint vectors are 16-byte aligned).
 #pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
@@ -754,19 +843,26 @@ int InverseKinematics(const OpwModel& m, const Eigen::Isometry3d& X_BF,
         l == 0 ? Pick<0, 0>(q3[sh], q3[sh]) : Pick<1, 1>(q3[sh], q3[sh]);
     const V2 q34[2] = {Pick<0, 2>(q3e, q4[e]), Pick<0, 3>(q3e, q4[e])};
     const V2 q56[2] = {Pick<0, 2>(q5[e], q6[e]), Pick<1, 3>(q5[e], q6[e])};
+    // Bytes shoulder, elbow, wrist (the enums' values), reachable, in_limits.
+    const std::int64_t config = sh | (l << 8);
+    const M2 flags =
+        M2{config, config | (1 << 16)} |
+        (reach[sh] ? M2{kReachableByte, kReachableByte} : M2{0, 0}) |
+        (in456[e] & M2{kInLimitsByte, kInLimitsByte});
 #pragma GCC unroll 2
     for (int w = 0; w < 2; ++w) {
       IkSolution& sol = out->branch[2 * e + w];
       Store(q12, sol.q.data());
       Store(q34[w], sol.q.data() + 2);
       Store(q56[w], sol.q.data() + 4);
-      sol.config = {static_cast<Shoulder>(sh), static_cast<Elbow>(l),
-                    static_cast<Wrist>(w)};
-      sol.reachable = reach[sh];
-      sol.in_limits = in456[e][w] != 0;
-      valid += (reach[sh] & sol.in_limits) ? 1 : 0;
+      const std::int64_t word = flags[w];
+      std::memcpy(
+          reinterpret_cast<unsigned char*>(&sol) + offsetof(IkSolution, config),
+          &word, sizeof(word));
     }
   }
+  const M2 valid_sum = (valid_m[0] + valid_m[1]) + (valid_m[2] + valid_m[3]);
+  int valid = -static_cast<int>(valid_sum[0] + valid_sum[1]);
   if (!facts.wrap_moot) [[unlikely]] {
     // The angles are in (−π, π], within π of 0, so WrapIntoLimits(0) leaves
     // an in-limit joint as it is, and finds the 2π variant of the others.
