@@ -50,6 +50,10 @@ struct PlannedPoint {
   double positioner_rad = 0.0;
   int line = -1;         ///< scan line index (≥ 0 when acquire)
   bool acquire = false;  ///< part of a scan line (the board triggers there)
+  /// A point of the plan, where a record is expected when it acquires (a
+  /// raster's points all are); false for the setpoints an executed program
+  /// adds between them (hw/program_execution.h).
+  bool plan_point = true;
 };
 
 /// What a record is tagged with at a plan point: its surface coordinates and

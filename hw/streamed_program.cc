@@ -1,6 +1,7 @@
 #include "hw/streamed_program.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -23,6 +24,7 @@ WaypointStream::WaypointStream(const PlannedMotion& kinematics,
     : kin_(kinematics), limits_(limits), source_(source), n_(source.size()) {
   if (n_ < 2) throw InvalidArgument("points", "a scan needs at least 2 points");
   CheckProgramInputs(kin_, limits_);
+  timed_ = source.timed();
 }
 
 bool WaypointStream::ReadPoint() {
@@ -58,6 +60,10 @@ void WaypointStream::PushPending() {
   if (prev) {
     length_in = SegmentLengthMm(prev->tcp, here.tcp);
     w.s_mm = prev_.s_mm + length_in;
+  }
+  if (timed_) {
+    PushTimed(w, prev, next);
+    return;
   }
   double length_out = 0.0;
   if (next) {
@@ -103,6 +109,42 @@ void WaypointStream::PushPending() {
   ++next_;
 }
 
+void WaypointStream::PushTimed(StreamedWaypoint& w, const Ahead* prev,
+                               const Ahead* next) {
+  const std::size_t i = next_;
+  const PlannedPoint& p = ahead_[prev ? 1 : 0].point;
+  w.timed = true;
+  w.t_s = source_.TimeOf(i);
+  if (next) {
+    const double dt = source_.TimeOf(i + 1) - w.t_s;
+    if (!(dt > 0) || !std::isfinite(dt))
+      throw InvalidArgument("points[" + std::to_string(i + 1) + "]",
+                            "a timed point's time must be after the one "
+                            "before it");
+    w.segment_speed_mm_per_s =
+        SegmentLengthMm(ahead_[prev ? 1 : 0].tcp, next->tcp) / dt;
+    w.plateau_mm_per_s = w.segment_speed_mm_per_s;
+    w.v = w.segment_speed_mm_per_s;
+    w.line_output = SegmentLineOutput(p, next->point);
+  }
+  if (prev) {
+    const StreamedWaypoint& a = prev_;
+    const double len = w.s_mm - a.s_mm;
+    const PositionerAxis* axis = kin_.positioner ? &*kin_.positioner : nullptr;
+    CheckSegmentAxisSpeeds("master", kin_.master_model, axis, i - 1, a.q_master,
+                           w.q_master, a.external_rad, w.external_rad, len,
+                           a.segment_speed_mm_per_s);
+    CheckSegmentAxisSpeeds("slave", kin_.slave_model, nullptr, i - 1, a.q_slave,
+                           w.q_slave, 0.0, 0.0, len, a.segment_speed_mm_per_s);
+  }
+  // The points of the plan among the setpoints: a record each on a line.
+  if (p.plan_point && p.acquire && p.line >= 0) ++expected_records_;
+  prev_ = w;
+  final_.push_back(w);
+  if (prev) ahead_.pop_front();
+  ++next_;
+}
+
 bool WaypointStream::Settle() {
   const double accel = limits_.accel_mm_per_s2;
   const std::size_t m = pending_.size();
@@ -134,6 +176,17 @@ bool WaypointStream::Settle() {
 
 bool WaypointStream::Next(StreamedWaypoint* out) {
   const double accel = limits_.accel_mm_per_s2;
+  if (timed_) {
+    if (emitted_ == n_) return false;
+    if (final_.empty()) {
+      while (read_ < std::min(next_ + 2, n_)) ReadPoint();
+      PushPending();
+    }
+    *out = final_.front();
+    final_.pop_front();
+    ++emitted_;
+    return true;
+  }
   for (;;) {
     const bool last = emitted_ + 1 == n_;
     if (final_.size() >= 2 || (last && final_.size() == 1)) {
@@ -307,6 +360,14 @@ std::size_t ProgramWindow::UpperBoundPath(Reader& r, double s) {
 timing::Phases ProgramWindow::PhasesOf(std::size_t i) {
   const StreamedWaypoint& a = at(i);
   const StreamedWaypoint& b = at(i + 1);
+  if (a.timed) {
+    // A timed segment: constant speed from one point's time to the next's.
+    timing::Phases g;
+    g.va = g.vp = a.plateau_mm_per_s;
+    g.tc = b.t_s - a.t_s;
+    g.dc = b.s_mm - a.s_mm;
+    return g;
+  }
   return timing::PhasesOf(a.v, b.v, a.plateau_mm_per_s, b.s_mm - a.s_mm,
                           limits_.accel_mm_per_s2);
 }

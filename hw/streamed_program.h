@@ -42,6 +42,13 @@ class PointSource {
   /// Points [first, first + out.size()) into `out`. Throws what the backing
   /// store throws.
   virtual void Read(std::size_t first, std::span<PlannedPoint> out) = 0;
+  /// Whether the points carry their own times (the setpoints of a program
+  /// executed at the controllers' cycle, hw/program_execution.h): the
+  /// streams then take point i as reached at TimeOf(i) (strictly
+  /// increasing, TimeOf(0) = 0) instead of the timing law, the joints (and
+  /// the path parameter) linear in time between points.
+  virtual bool timed() const { return false; }
+  virtual double TimeOf(std::size_t) const { return 0.0; }
 };
 
 /// Points held in memory.
@@ -107,6 +114,9 @@ struct StreamedWaypoint {
   double segment_speed_mm_per_s = 0.0;
   double plateau_mm_per_s = 0.0;
   int line_output = -1;
+  /// Its time is the point's own (PointSource::timed): the segment to the
+  /// next waypoint is run at the constant speed plateau_mm_per_s.
+  bool timed = false;
   SurfaceWaypoint surface;  ///< the plan point's (u, v, line)
 };
 
@@ -144,6 +154,9 @@ class WaypointStream {
   // Turns the oldest point of ahead_ whose neighbours are read into a
   // pending waypoint with its forward-pass speed.
   void PushPending();
+  // PushPending of a timed source's point: its time, the segment's
+  // constant speed, the checks; final at once.
+  void PushTimed(StreamedWaypoint& w, const Ahead* prev, const Ahead* next);
   // Makes final the pending waypoints up to the last one whose speed the
   // backward pass fixes; false when none is.
   bool Settle();
@@ -169,6 +182,7 @@ class WaypointStream {
   int speed_limited_ = 0;
   std::uint64_t expected_records_ = 0;
   std::size_t max_pending_ = 0;
+  bool timed_ = false;  // the source's points carry their times
 };
 
 /// What one pass over all the points finds, holding none of them.
