@@ -513,7 +513,7 @@ ExecutedPrograms ExecutePrograms(const ArmProgram& master,
     }
     const double t = std::max(clock[0], clock[1]);
     for (int a = 0; a < 2; ++a) {
-      if (clock[a] < t) {
+      if (clock[a] < t - kSameTimeS) {
         ++out.holds;
         out.max_hold_s = std::max(out.max_hold_s, t - clock[a]);
         if (a == 0) master_holds.emplace_back(clock[0], t);

@@ -622,8 +622,22 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   if (motion) {
     report["motion"] = {{"type", "val3"},
                         {"program_id", motion_program_id},
-                        {"points", motion->points()},
-                        {"max_movel_off_mm", motion->max_movel_off_mm()}};
+                        {"points", motion->points()}};
+    if (pass.checks.feasible()) {
+      // The programs as the controllers execute them (VAL3's motion at the
+      // cell's cycle), for the acquisition; a plan that failed a check is
+      // not executed.
+      plan.executed =
+          std::make_shared<const hw::ExecutedPrograms>(motion->Execute(
+              plan.cell.cycle_ms / 1000.0, hw::MotionLimits{}.accel_mm_per_s2));
+      const hw::ExecutedPrograms& x = *plan.executed;
+      report["motion"]["max_movel_off_mm"] = x.max_line_off_mm;
+      report["motion"]["setpoints"] = x.waypoints.size();
+      report["motion"]["cycle_ms"] = plan.cell.cycle_ms;
+      report["motion"]["duration_s"] = x.duration_s;
+      report["motion"]["holds"] = x.holds;
+      report["motion"]["max_hold_s"] = x.max_hold_s;
+    }
   }
   StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,
             defer_checkpoint);

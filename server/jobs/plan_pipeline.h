@@ -22,6 +22,7 @@
 #include "engine/planning/estimate.h"
 #include "engine/planning/raster.h"
 #include "hw/cell_plan.h"
+#include "hw/program_execution.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/pipeline.h"
 #include "server/jobs/spill_file.h"
@@ -74,6 +75,10 @@ struct ScanPlan {
   /// (hw::MasterPathPerSurfaceMm of the stored points, fed them as they were
   /// planned) when the planning computed it (on two cores), else null.
   std::shared_ptr<const hw::MasterPathRatio> master_path;
+  /// A scan on uploaded programs: the programs executed with VAL3's motion
+  /// (ProgramMotion::Execute), the setpoints the controllers stream; null
+  /// for a raster's.
+  std::shared_ptr<const hw::ExecutedPrograms> executed;
 };
 
 /// The planning and cell stages of a raster scan job: raster, post-processing,

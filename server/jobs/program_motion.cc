@@ -59,6 +59,22 @@ ProgramMotion::ProgramMotion(storage::Database& db,
       const std::vector<kinematics::Joints> q =
           programs::JointTargets(*model[a], *app[a], path[a]);
       files_[a] = app[a]->files;
+      // Per move: a waitEndMove or a wait after it (before the next move),
+      // and a wait (the handshake).
+      std::vector<char> stop_after(q.size(), 0), sync_after(q.size(), 0);
+      {
+        std::size_t moves = 0;
+        for (const programs::Val3Step& st : app[a]->steps) {
+          using K = programs::Val3Step::Kind;
+          if (st.kind == K::kMoveJ || st.kind == K::kMoveL) {
+            ++moves;
+          } else if (moves > 0 &&
+                     (st.kind == K::kWaitEndMove || st.kind == K::kWaitDio)) {
+            stop_after[moves - 1] = 1;
+            if (st.kind == K::kWaitDio) sync_after[moves - 1] = 1;
+          }
+        }
+      }
       std::map<std::pair<std::string_view, std::uint32_t>, std::uint16_t>
           tool_index;
       // Consecutive moves to the same point are one point of the plan (the
@@ -66,15 +82,37 @@ ProgramMotion::ProgramMotion(storage::Database& db,
       const programs::Val3Step* prev = nullptr;
       for (std::size_t k = 0; k < q.size(); ++k) {
         const programs::Val3Step* s = path[a].moves[k];
+        const programs::Val3Mdesc& md =
+            app[a]->data.mdescs.at(std::string(s->mdesc))[s->mdesc_index];
+        const hw::MoveDescriptor mdesc{
+            .accel = md.accel_pct / 100.0,
+            .vel = md.vel_pct / 100.0,
+            .decel = md.decel_pct / 100.0,
+            .tvel_mm_per_s = md.tvel_mm_per_s,
+            .rvel_deg_per_s = md.rvel_deg_per_s,
+            .blend = md.blend == "off"     ? hw::BlendKind::kOff
+                     : md.blend == "joint" ? hw::BlendKind::kJoint
+                                           : hw::BlendKind::kCartesian,
+            .leave_mm = md.leave_mm,
+            .reach_mm = md.reach_mm};
         if (prev && prev->array == s->array && prev->index == s->index &&
             prev->joint_target == s->joint_target) {
           if (a == 0 && !path[0].on_line.empty() && path[0].on_line[k])
             on_line_.back() = true;
+          // The later move leaves the point: its mdesc.
+          mdesc_[a].back() = mdesc;
+          if (stop_after[k]) stop_[a].back() = true;
+          if (sync_after[k] &&
+              (sync_[a].empty() || sync_[a].back() != q_[a].size() - 1))
+            sync_[a].push_back(q_[a].size() - 1);
           prev = s;
           continue;
         }
         prev = s;
         q_[a].push_back(q[k]);
+        mdesc_[a].push_back(mdesc);
+        stop_[a].push_back(stop_after[k] != 0);
+        if (sync_after[k]) sync_[a].push_back(q_[a].size() - 1);
         where_[a].push_back({s->file, s->line});
         linear_[a].push_back(s->kind == programs::Val3Step::Kind::kMoveL);
         const auto key = std::make_pair(s->tool, s->tool_index);
@@ -176,40 +214,43 @@ void ProgramMotion::Apply(std::span<cell::PairedPoint> block,
               {{"point", i}, {"robot", a == 0 ? "master" : "slave"}});
         }
       }
-      if (i > 0 && linear_[a][i]) {
-        // VAL3's movel: the TCP on the straight line from the previous
-        // point; the controllers: the joints linear between the two.
-        const Eigen::Isometry3d& X_FT = tools_[a][tool_of_[a][i]];
-        const kinematics::Joints& q0 = q_[a][i - 1];
-        const Eigen::Vector3d p0 =
-            (kinematics::ForwardKinematics(*model[a], q0) * X_FT).translation();
-        const Eigen::Vector3d p1 =
-            (kinematics::ForwardKinematics(*model[a], q) * X_FT).translation();
-        const kinematics::Joints half = 0.5 * (q0 + q);
-        const double off =
-            ((kinematics::ForwardKinematics(*model[a], half) * X_FT)
-                 .translation() -
-             0.5 * (p0 + p1))
-                .norm();
-        max_movel_off_mm_ = std::max(max_movel_off_mm_, off);
-        if (off > kProgramPoseToleranceMm) {
-          throw StageError(
-              "cell",
-              "point " + std::to_string(i) + " (" + Where(a, i) + "): the " +
-                  (a == 0 ? "master" : "slave") +
-                  "'s movel from the point before is " + Fmt(off) +
-                  " mm off its straight line halfway when the controllers "
-                  "interpolate its joints (tolerance " +
-                  Fmt(kProgramPoseToleranceMm) +
-                  " mm): the points are too far apart for this emulation",
-              {{"point", i}, {"robot", a == 0 ? "master" : "slave"}});
-        }
-      }
       arm[a]->q = q;
       arm[a]->config = kinematics::ConfigurationOf(*model[a], q);
       arm[a]->solved = true;
       arm[a]->reachable = true;
     }
+  }
+}
+
+hw::ExecutedPrograms ProgramMotion::Execute(double cycle_s,
+                                            double accel_mm_per_s2) const {
+  const kinematics::OpwModel* model[2] = {&cell_.master, &cell_.slave};
+  hw::ArmProgram arm[2];
+  for (int a = 0; a < 2; ++a) {
+    arm[a].model = *model[a];
+    arm[a].sync_after = sync_[a];
+    arm[a].moves.resize(points());
+    for (std::size_t i = 0; i < points(); ++i) {
+      hw::ProgramMove& m = arm[a].moves[i];
+      m.linear = linear_[a][i];
+      m.q = q_[a][i];
+      m.X_FT = tools_[a][tool_of_[a][i]];
+      m.X_BT = kinematics::ForwardKinematics(*model[a], m.q) * m.X_FT;
+      m.mdesc = mdesc_[a][i];
+      m.stop = stop_[a][i];
+    }
+  }
+  try {
+    return hw::ExecutePrograms(
+        arm[0], arm[1],
+        {.cycle_s = cycle_s, .accel_mm_per_s2 = accel_mm_per_s2});
+  } catch (const utcell::Infeasible& e) {
+    throw StageError("cell",
+                     std::string("the programs' VAL3 motion: ") + e.what(),
+                     {{"robot", e.field()}});
+  } catch (const utcell::InvalidArgument& e) {
+    throw StageError("planning",
+                     std::string("the programs' VAL3 motion: ") + e.what());
   }
 }
 

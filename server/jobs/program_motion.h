@@ -7,8 +7,9 @@
 // those joints, once the programs are found to hold the raster's points:
 // as many, the master gating the raster's lines, and each arm's flange
 // where the pairing puts it (the probes coaxial at the water paths) within
-// kProgramPoseToleranceMm / kProgramPoseToleranceDeg. The cell's checks,
-// trajectory.bin and the acquisition then run on the programs' joints.
+// kProgramPoseToleranceMm / kProgramPoseToleranceDeg. The cell's checks and
+// trajectory.bin then run on the programs' joints at their points, and the
+// acquisition on the programs executed with VAL3's motion (Execute).
 
 #include <Eigen/Geometry>
 #include <cstddef>
@@ -20,6 +21,7 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
 #include "engine/kinematics/opw.h"
+#include "hw/program_execution.h"
 #include "storage/database.h"
 
 namespace utcell::jobs {
@@ -43,16 +45,16 @@ class ProgramMotion {
 
   /// Points first, first + 1, … of `block` (paired and solved) take the
   /// programs' joints. Throws StageError("cell") naming the first point
-  /// whose flange is not the pairing's within the tolerance, or reached by
-  /// a movel whose straight line (VAL3's: the TCP linear in Cartesian
-  /// space) the controllers' path (the joints linear between points) leaves
-  /// by more than kProgramPoseToleranceMm halfway.
+  /// whose flange is not the pairing's within the tolerance.
   void Apply(std::span<cell::PairedPoint> block, std::size_t first) const;
 
+  /// The programs executed with VAL3's motion (hw/program_execution.h):
+  /// both arms' setpoints at `cycle_s`, `accel_mm_per_s2` the nominal TCP
+  /// acceleration. Throws StageError("cell") for a setpoint out of reach or
+  /// outside the joint limits (naming the arm and the point it moves to).
+  hw::ExecutedPrograms Execute(double cycle_s, double accel_mm_per_s2) const;
+
   std::size_t points() const { return q_[0].size(); }
-  /// The most a movel's straight line and the joints' path were apart
-  /// halfway, over the points applied so far (mm).
-  double max_movel_off_mm() const { return max_movel_off_mm_; }
 
  private:
   std::string Where(int arm, std::size_t i) const;
@@ -66,11 +68,15 @@ class ProgramMotion {
   };
   std::vector<Place> where_[2];
   std::vector<std::string> files_[2];
-  // Per point: reached by movel, and the tool (X_flange_tcp) of its move.
+  // Per point: reached by movel, the tool (X_flange_tcp) and the mdesc of
+  // its move, whether the arm stops there (a waitEndMove or a wait
+  // follows); the points at which it waits for the other (the handshake).
   std::vector<bool> linear_[2];
   std::vector<std::uint16_t> tool_of_[2];
   std::vector<Eigen::Isometry3d> tools_[2];
-  mutable double max_movel_off_mm_ = 0;
+  std::vector<hw::MoveDescriptor> mdesc_[2];
+  std::vector<bool> stop_[2];
+  std::vector<std::size_t> sync_[2];
 };
 
 }  // namespace utcell::jobs

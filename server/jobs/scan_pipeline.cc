@@ -31,6 +31,7 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/through_transmission.h"
 #include "hw/cell_plan.h"
+#include "hw/program_execution.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/job_cell.h"
 #include "server/jobs/scan_imaging.h"
@@ -184,6 +185,11 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
                                              : hw::MasterPathPerSurfaceMm(
                                                    c.motion, *setup_out.points);
   c.motion.speed_mm_per_s = plan.spec.scan.speed_mm_per_s * path_ratio;
+  // Uploaded programs: the controllers stream their setpoints (VAL3's
+  // motion at the cell's cycle), the plan's points their targets.
+  if (plan.executed)
+    setup_out.points = std::make_shared<hw::ExecutedPointSource>(
+        plan.executed, std::move(setup_out.points));
   // The planner spreads each line's points evenly (its actual pitch is at or
   // slightly above the requested one): trigger at the planned points.
   c.board.increment_mm = ActualSamplingPitchMm(plan) * path_ratio;

@@ -133,15 +133,24 @@ TEST_F(ProgramMotionTest, RefusalsNameThePoint) {
   EXPECT_NE(off.find("master's flange"), std::string::npos) << off;
 }
 
-// Points 50 mrad of J1 apart (some 80 mm): the joints' path between two
-// leaves the movel's straight line by more than the tolerance halfway.
-TEST_F(ProgramMotionTest, AMovelTheJointsPathDoesNotFollowIsRefused) {
+// Points 50 mrad of J1 apart (some 80 mm): the controllers execute the
+// movels as VAL3 does, straight lines between them, however far apart.
+TEST_F(ProgramMotionTest, SparseMovelsAreExecutedAsStraightLines) {
   const ProgramMotion motion(db_, Store(Pair(api::testing::kWriterLines, 0.05)),
                              cell_);
-  std::vector<cell::PairedPoint> block = Block(0, 3, 0.05);
-  const std::string e = Error([&] { motion.Apply(block, 0); });
-  EXPECT_NE(e.find("cell: point 1 (master/scan.pgx:"), std::string::npos) << e;
-  EXPECT_NE(e.find("off its straight line"), std::string::npos) << e;
+  std::vector<cell::PairedPoint> block = Block(0, 14, 0.05);
+  EXPECT_EQ(Error([&] { motion.Apply(block, 0); }), "");
+  const hw::ExecutedPrograms x = motion.Execute(0.004, 1000);
+  EXPECT_GT(x.waypoints.size(), 10 * motion.points());
+  // The same programs on both arms: no arm waits for the other.
+  EXPECT_EQ(x.holds, 0u);
+  for (std::size_t i = 1; i < x.target_time_s.size(); ++i)
+    EXPECT_GT(x.target_time_s[i], x.target_time_s[i - 1]) << i;
+  // Setpoints on the lines: the servo's joints halfway between two are
+  // within microns of them.
+  EXPECT_LT(x.max_line_off_mm, 0.01);
+  for (std::size_t i = 1; i < x.waypoints.size(); ++i)
+    ASSERT_GT(x.waypoints[i].t_s, x.waypoints[i - 1].t_s);
 }
 
 }  // namespace
