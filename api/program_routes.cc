@@ -607,6 +607,15 @@ Response GetJointsCsv(ApiContext& context, Request& request) {
       !p.layout.robots[1].tool_poses_offset)
     throw ApiError::Unprocessable("/id",
                                   "the plan's tool poses are not stored");
+  // A scan on uploaded programs ran their VAL3 motion (hw/program_execution.h),
+  // not the raster's time law these setpoints would follow.
+  if (p.request.is_object() && p.request.contains("motion") &&
+      !p.request["motion"].is_null())
+    throw ApiError::Unprocessable(
+        "/query/cycle_ms",
+        "the job ran on uploaded programs, executed with VAL3's motion; "
+        "their setpoints are not exported (the targets are, without "
+        "cycle_ms; report.json's motion gives the setpoints' count)");
   if (p.layout.positioner_offset) {
     double theta0 = 0;
     for (std::size_t first = 0; first < n; first += kWindow) {

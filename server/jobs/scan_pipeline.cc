@@ -231,6 +231,17 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
       c.scene.model->NominalTimeOfFlightUs(),
       PreTriggerUs(c.digitizer.record_length_us));
   c.emulation = emulation;
+  // The fault's plan point, among executed programs' setpoints: the
+  // master's arrival at (or pass of) that target.
+  if (plan.executed && c.emulation.controller_stop_at_point) {
+    const auto& w = plan.executed->waypoints;
+    const auto at = std::find_if(w.begin(), w.end(), [&](const auto& x) {
+      return x.kind == hw::WaypointKind::kTarget &&
+             static_cast<int>(x.move) == *c.emulation.controller_stop_at_point;
+    });
+    if (at != w.end())
+      c.emulation.controller_stop_at_point = static_cast<int>(at - w.begin());
+  }
   // 4 / 1000.0 is the literal 0.004 (both correctly rounded): the preset's
   // controllers run as before.
   c.controller_cycle_s = plan.cell.cycle_ms / 1000.0;

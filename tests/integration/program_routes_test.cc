@@ -381,7 +381,21 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
   const auto report = client_->Get("/api/v1/jobs/" + ids[1] + "/report").Json();
   EXPECT_EQ(report["motion"]["program_id"], program);
   EXPECT_EQ(report["motion"]["points"], report["points"]);
-  EXPECT_LT(report["motion"]["max_movel_off_mm"].get<double>(), 0.05);
+  // The controllers ran the programs' VAL3 motion: setpoints at the 4 ms
+  // cycle (more than the points: 2 mm at 50 mm/s is 10 cycles), the TCP on
+  // the movels' lines within microns between them, the two arms' lines
+  // alike (no arm held at a handshake).
+  EXPECT_LT(report["motion"]["max_movel_off_mm"].get<double>(), 0.001);
+  EXPECT_EQ(report["motion"]["cycle_ms"], 4);
+  EXPECT_GT(report["motion"]["setpoints"].get<int>(),
+            5 * report["points"].get<int>());
+  EXPECT_EQ(report["motion"]["holds"], 0);
+  EXPECT_GT(report["motion"]["duration_s"].get<double>(), 0);
+  // Its setpoints are not the raster's time law: not served as such.
+  auto csv = client_->Get("/api/v1/jobs/" + ids[1] +
+                          "/programs/joints.csv?robot=master&cycle_ms=4");
+  EXPECT_EQ(csv.status, 422) << csv.body.substr(0, 200);
+  EXPECT_NE(csv.body.find("VAL3"), std::string::npos) << csv.body;
   EXPECT_FALSE(client_->Get("/api/v1/jobs/" + ids[0] + "/report")
                    .Json()
                    .contains("motion"));
