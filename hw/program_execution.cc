@@ -33,15 +33,8 @@ struct Piece {
   Type type = Type::kLine;
   std::uint32_t move = 0;     // kLine/kJoint: move j; kBlend: the corner target
   double u0 = 0.0, u1 = 1.0;  // kLine: fractions of move j's line
-  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();  // kBlend: leave point,
-  Eigen::Vector3d p1 = Eigen::Vector3d::Zero();  // corner,
-  Eigen::Vector3d p2 = Eigen::Vector3d::Zero();  // reach point
-  // The orientation at the piece's ends.
-  Eigen::Quaterniond r0 = Eigen::Quaterniond::Identity();
-  Eigen::Quaterniond r1 = Eigen::Quaterniond::Identity();
-  double leave = 0.0, reach = 0.0, tau_pass = 0.5;  // kBlend
-  std::array<double, kArcSamples + 1> arc{};        // kBlend: arc length at τ
-  double length = 0.0;  // pseudo-length: max(path, turn · tvel / rvel)
+  std::uint32_t blend = 0;    // kBlend: into the timeline's blends
+  double length = 0.0;        // pseudo-length: max(path, turn · tvel / rvel)
   double cap = 0.0, accel = 0.0, decel = 0.0;
   // The trapezoid: end speeds, plateau, phase durations and lengths; where
   // the piece starts in the run (time and pseudo-length).
@@ -71,6 +64,20 @@ struct Piece {
     return t1 + tc +
            (vp - std::sqrt(std::max(0.0, vp * vp - 2.0 * decel * y))) / decel;
   }
+};
+
+// A blend's curve: the leave point, the corner, the reach point, the
+// orientations at its ends, its distances, where it passes the corner and
+// its arc length at τ = k / kArcSamples (held for blends only: a line's
+// piece is a fifth of this).
+struct Blend {
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p1 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p2 = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond r0 = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond r1 = Eigen::Quaterniond::Identity();
+  double leave = 0.0, reach = 0.0, tau_pass = 0.5;
+  std::array<double, kArcSamples + 1> arc{};
 };
 
 // A run: moves from rest to rest. It ends at target `end`.
@@ -233,8 +240,9 @@ class ArmTimeline {
     for (std::size_t k = run.first_piece; k < run.end_piece; ++k) {
       const Piece& g = pieces_[k];
       if (g.type == Piece::Type::kBlend && g.move == p) {
+        const Blend& b = blends_[g.blend];
         const double x =
-            g.length * Interp(g.arc, g.tau_pass) / g.arc[kArcSamples];
+            g.length * Interp(b.arc, b.tau_pass) / b.arc[kArcSamples];
         return g.t_start + g.TimeAt(x);
       }
       if (g.type == Piece::Type::kLine && g.move == p && g.u1 == 1.0)
@@ -285,20 +293,21 @@ class ArmTimeline {
         break;
       }
       case Piece::Type::kBlend: {
-        const double tau = InverseArc(g.arc, f * g.arc[kArcSamples]);
-        s.X_BT.linear() = g.r0.slerp(tau, g.r1).toRotationMatrix();
-        s.X_BT.translation() = BlendPoint(g.p0, g.p1, g.p2, tau);
+        const Blend& b = blends_[g.blend];
+        const double tau = InverseArc(b.arc, f * b.arc[kArcSamples]);
+        s.X_BT.linear() = b.r0.slerp(tau, b.r1).toRotationMatrix();
+        s.X_BT.translation() = BlendPoint(b.p0, b.p1, b.p2, tau);
         const std::uint32_t p = g.move;
-        if (tau <= g.tau_pass) {
+        if (tau <= b.tau_pass) {
           s.move = p;
           s.fraction =
-              1.0 - g.leave *
-                        (1.0 - (g.tau_pass > 0 ? tau / g.tau_pass : 1.0)) /
+              1.0 - b.leave *
+                        (1.0 - (b.tau_pass > 0 ? tau / b.tau_pass : 1.0)) /
                         L_[p];
         } else {
           s.move = p + 1;
           s.fraction =
-              g.reach * (tau - g.tau_pass) / (1.0 - g.tau_pass) / L_[p + 1];
+              b.reach * (tau - b.tau_pass) / (1.0 - b.tau_pass) / L_[p + 1];
         }
         break;
       }
@@ -373,36 +382,39 @@ class ArmTimeline {
     Piece g;
     g.type = Piece::Type::kBlend;
     g.move = static_cast<std::uint32_t>(p);
-    g.leave = Leave(p, true);
-    g.reach = Leave(p, false);
-    g.tau_pass = g.leave / (g.leave + g.reach);
-    g.p1 = p_[p];
-    g.p0 = p_[p] - g.leave * Dir(p);
-    g.p2 = p_[p] + g.reach * Dir(p + 1);
-    g.r0 = r_[p - 1].slerp(1.0 - g.leave / L_[p], r_[p]);
-    g.r1 = r_[p].slerp(g.reach / L_[p + 1], r_[p + 1]);
+    Blend b;
+    b.leave = Leave(p, true);
+    b.reach = Leave(p, false);
+    b.tau_pass = b.leave / (b.leave + b.reach);
+    b.p1 = p_[p];
+    b.p0 = p_[p] - b.leave * Dir(p);
+    b.p2 = p_[p] + b.reach * Dir(p + 1);
+    b.r0 = r_[p - 1].slerp(1.0 - b.leave / L_[p], r_[p]);
+    b.r1 = r_[p].slerp(b.reach / L_[p + 1], r_[p + 1]);
     double kappa = 0.0;
-    Eigen::Vector3d prev = g.p0;
+    Eigen::Vector3d prev = b.p0;
     for (int i = 0; i <= kArcSamples; ++i) {
       const double tau = static_cast<double>(i) / kArcSamples;
-      const Eigen::Vector3d b = BlendPoint(g.p0, g.p1, g.p2, tau);
-      g.arc[i] = i == 0 ? 0.0 : g.arc[i - 1] + (b - prev).norm();
-      prev = b;
+      const Eigen::Vector3d at = BlendPoint(b.p0, b.p1, b.p2, tau);
+      b.arc[i] = i == 0 ? 0.0 : b.arc[i - 1] + (at - prev).norm();
+      prev = at;
       const Eigen::Vector3d d1 =
-          2.0 * (1.0 - tau) * (g.p1 - g.p0) + 2.0 * tau * (g.p2 - g.p1);
-      const Eigen::Vector3d d2 = 2.0 * (g.p2 - 2.0 * g.p1 + g.p0);
+          2.0 * (1.0 - tau) * (b.p1 - b.p0) + 2.0 * tau * (b.p2 - b.p1);
+      const Eigen::Vector3d d2 = 2.0 * (b.p2 - 2.0 * b.p1 + b.p0);
       const double speed = d1.norm();
       if (speed > 0)
         kappa = std::max(kappa, d1.cross(d2).norm() / std::pow(speed, 3));
     }
-    const double turn = Angle(g.r0, g.r1);
-    g.length = std::max(g.arc[kArcSamples],
+    const double turn = Angle(b.r0, b.r1);
+    g.blend = static_cast<std::uint32_t>(blends_.size());
+    g.length = std::max(b.arc[kArcSamples],
                         turn * std::min(TurnScale(m), TurnScale(n)));
     g.cap = std::min(m.tvel_mm_per_s, n.tvel_mm_per_s);
     g.accel = std::min(m.accel, n.accel) * A;
     g.decel = std::min(m.decel, n.decel) * A;
     // Through the curve at most √(a·r), r its tightest radius.
     if (kappa > 0) g.cap = std::min(g.cap, std::sqrt(g.accel / kappa));
+    blends_.push_back(b);
     pieces_.push_back(g);
   }
   void AddJoint(std::size_t j) {
@@ -455,6 +467,7 @@ class ArmTimeline {
   std::vector<Eigen::Quaterniond> r_;
   std::vector<double> L_;
   std::vector<Piece> pieces_;
+  std::vector<Blend> blends_;
   std::vector<Run> runs_;
   std::size_t hint_ = 0;
   kinematics::IkSolutions ik_;
@@ -555,41 +568,13 @@ ExecutedPrograms ExecutePrograms(const ArmProgram& master,
   }
   // Merged with the cycle's instants; a hold with no instant inside gets
   // one halfway (its gate is low however short it is).
-  std::vector<std::pair<double, Event>> times;
-  std::size_t e = 0;
-  const auto cycle_event = [&](double t) {
-    ArmState s = arm[0].At(t);
-    Event ev{t, s.at_rest ? WaypointKind::kHold : WaypointKind::kMoving,
-             s.move};
-    return ev;
-  };
+  // Each instant's joints, both arms, as the instants come.
   const long cycles = static_cast<long>(std::ceil(t_end / limits.cycle_s));
-  for (long k = 0; k <= cycles; ++k) {
-    const double t = static_cast<double>(k) * limits.cycle_s;
-    while (e < events.size() && events[e].t <= t + kSameTimeS) {
-      if (events[e].kind == WaypointKind::kDeparture && !times.empty() &&
-          times.back().second.kind == WaypointKind::kTarget) {
-        const double mid = 0.5 * (times.back().first + events[e].t);
-        times.push_back({mid, {mid, WaypointKind::kHold, events[e].move}});
-      }
-      if (times.empty() || events[e].t > times.back().first + kSameTimeS)
-        times.push_back({events[e].t, events[e]});
-      ++e;
-    }
-    if (t >= t_end - kSameTimeS) break;
-    if (times.empty() || t > times.back().first + kSameTimeS)
-      times.push_back({t, cycle_event(t)});
-  }
-  for (; e < events.size(); ++e)
-    if (events[e].t > times.back().first + kSameTimeS)
-      times.push_back({events[e].t, events[e]});
-  if (times.back().first < t_end - kSameTimeS)
-    times.push_back({t_end, cycle_event(t_end)});
-  // Each instant's joints, both arms.
-  out.waypoints.reserve(times.size());
+  out.waypoints.reserve(static_cast<std::size_t>(cycles) + events.size() +
+                        out.holds + 2);
   Joints prev[2] = {master.moves[0].q, slave.moves[0].q};
   long prev_piece[2] = {-1, -1};
-  for (const auto& [t, ev] : times) {
+  const auto emit = [&](double t, const Event& ev) {
     ExecutedWaypoint w;
     w.t_s = t;
     w.kind = ev.kind;
@@ -615,7 +600,37 @@ ExecutedPrograms ExecutePrograms(const ArmProgram& master,
       w.fraction = 1.0;
     }
     out.waypoints.push_back(w);
+  };
+  const auto after_last = [&](double t) {
+    return out.waypoints.empty() || t > out.waypoints.back().t_s + kSameTimeS;
+  };
+  // The cycle's instants merged with the master's events; a hold with no
+  // instant inside gets one halfway (its gate is low however short it is).
+  const auto cycle_event = [&](double t) {
+    const ArmState s = arm[0].At(t);
+    return Event{t, s.at_rest ? WaypointKind::kHold : WaypointKind::kMoving,
+                 s.move};
+  };
+  std::size_t e = 0;
+  for (long k = 0; k <= cycles; ++k) {
+    const double t = static_cast<double>(k) * limits.cycle_s;
+    while (e < events.size() && events[e].t <= t + kSameTimeS) {
+      if (events[e].kind == WaypointKind::kDeparture &&
+          !out.waypoints.empty() &&
+          out.waypoints.back().kind == WaypointKind::kTarget) {
+        const double mid = 0.5 * (out.waypoints.back().t_s + events[e].t);
+        emit(mid, {mid, WaypointKind::kHold, events[e].move});
+      }
+      if (after_last(events[e].t)) emit(events[e].t, events[e]);
+      ++e;
+    }
+    if (t >= t_end - kSameTimeS) break;
+    if (after_last(t)) emit(t, cycle_event(t));
   }
+  for (; e < events.size(); ++e)
+    if (after_last(events[e].t)) emit(events[e].t, events[e]);
+  if (out.waypoints.back().t_s < t_end - kSameTimeS)
+    emit(t_end, cycle_event(t_end));
   return out;
 }
 

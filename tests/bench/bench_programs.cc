@@ -5,8 +5,12 @@
 // applications), and the joints a scan job solves from them. A synthetic plan
 // of 349 698 points, the tube's count (tests/bench/scan_tube.sh), in 500 lines
 // with lead points, on the RX160, the master with the positioner's angles.
-// Counters: the zip's size and the peak resident memory of the iteration over
-// the process's before it (VmHWM, reset through /proc/self/clear_refs).
+// And the programs' VAL3 motion at the 4 ms cycle (hw::ExecutePrograms) of a
+// raster of the same count, 500 straight lines of 699 points 0.5 mm apart,
+// each line stopped at its ends with a handshake at its start, as the export
+// writes it. Counters: the zip's size and the peak resident memory of the
+// iteration over the process's before it (VmHWM, reset through
+// /proc/self/clear_refs).
 #include <benchmark/benchmark.h>
 #include <zip.h>
 
@@ -23,6 +27,7 @@
 #include "engine/programs/val3_path.h"
 #include "engine/programs/val3_targets.h"
 #include "engine/programs/val3_writer.h"
+#include "hw/program_execution.h"
 
 namespace utcell {
 namespace {
@@ -174,6 +179,69 @@ void BM_JointTargetsVal3Tube(benchmark::State& state) {
   state.counters["moves"] = static_cast<double>(moves);
 }
 BENCHMARK(BM_JointTargetsVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
+
+// Both arms (RX160s with a 200 mm tool, the same raster in their bases) run
+// 500 lines of 699 points 0.5 mm apart at 50 mm/s, each line's ends stopped
+// (waitEndMove), a handshake at each line's start, Cartesian blends of
+// 0.25 mm between the points; the line changes one 0.5 mm movel.
+void BM_ExecuteVal3Tube(benchmark::State& state) {
+  const kinematics::OpwModel model = kinematics::Rx160();
+  kinematics::Joints q0;
+  q0 << 0.1, 0.3, 1.4, -0.2, 0.7, 0.3;
+  Eigen::Isometry3d X_FT = Eigen::Isometry3d::Identity();
+  X_FT.translation() = Eigen::Vector3d(0, 0, 200);
+  const Eigen::Isometry3d X_BT0 =
+      kinematics::ForwardKinematics(model, q0) * X_FT;
+  const std::size_t per_line = kPoints / kLines;
+  hw::ArmProgram arm{model, {}, {}};
+  kinematics::SelectOptions opt;
+  opt.config = kinematics::ConfigurationOf(model, q0);
+  opt.wrist_hold_rad = 0;
+  kinematics::IkSolutions ik;
+  kinematics::Selection sel;
+  kinematics::Joints prev = q0;
+  const hw::MoveDescriptor scan{.tvel_mm_per_s = 50,
+                                .blend = hw::BlendKind::kCartesian,
+                                .leave_mm = 0.25,
+                                .reach_mm = 0.25};
+  for (std::size_t l = 0; l < kLines; ++l) {
+    for (std::size_t k = 0; k < per_line; ++k) {
+      const double along =
+          0.5 * static_cast<double>(l % 2 ? per_line - 1 - k : k);
+      hw::ProgramMove m;
+      m.X_BT = X_BT0;
+      m.X_BT.translation() += Eigen::Vector3d(0, along - 175, 0.5 * l - 125);
+      m.X_FT = X_FT;
+      if (!kinematics::InverseKinematicsNearest(model, m.X_BT * X_FT.inverse(),
+                                                prev, opt, &ik, &sel))
+        std::abort();
+      m.q = prev = sel.q;
+      m.mdesc = scan;
+      m.stop = k == 0 || k + 1 == per_line;
+      if (k == 0 && l > 0) arm.sync_after.push_back(arm.moves.size());
+      arm.moves.push_back(m);
+    }
+  }
+  std::size_t setpoints = 0;
+  double duration = 0, off = 0;
+  long peak = 0, before = 0;
+  for (auto _ : state) {
+    ResetPeak();
+    before = Kib("VmRSS:");
+    const hw::ExecutedPrograms x = hw::ExecutePrograms(arm, arm, {});
+    setpoints = x.waypoints.size();
+    duration = x.duration_s;
+    off = x.max_line_off_mm;
+    peak = Kib("VmHWM:");
+  }
+  state.counters["moves"] = static_cast<double>(2 * arm.moves.size());
+  state.counters["setpoints"] = static_cast<double>(setpoints);
+  state.counters["scan_s"] = duration;
+  state.counters["max_line_off_um"] = 1000 * off;
+  state.counters["peak_over_start_MB"] =
+      static_cast<double>(peak - before) / 1024.0;
+}
+BENCHMARK(BM_ExecuteVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 }  // namespace utcell
