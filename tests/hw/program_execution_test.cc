@@ -204,6 +204,39 @@ TEST_F(ProgramExecutionTest, TheArmArrivingFirstHoldsAtTheHandshake) {
   EXPECT_THROW(ExecutePrograms(master, Arm(slave.moves), {}), InvalidArgument);
 }
 
+// A movel that only turns the tool takes its turn at rvel (after the ramps
+// of its pseudo-length turn · tvel / rvel); a descriptor without speed is
+// refused, naming the arm.
+TEST_F(ProgramExecutionTest, AReorientationRunsAtRvelAndBadSpeedsAreRefused) {
+  ProgramMove turned =
+      Move({0, 0, 0}, {.tvel_mm_per_s = 50, .rvel_deg_per_s = 10});
+  turned.X_BT.linear() =
+      X_BT0_.linear() *
+      Eigen::AngleAxisd(20 * M_PI / 180, Eigen::Vector3d::UnitX()).matrix();
+  kinematics::SelectOptions opt;
+  opt.config = kinematics::ConfigurationOf(model_, q0_);
+  opt.wrist_hold_rad = 0;
+  kinematics::IkSolutions ik;
+  kinematics::Selection sel;
+  ASSERT_TRUE(kinematics::InverseKinematicsNearest(
+      model_, turned.X_BT * X_FT_.inverse(), q0_, opt, &ik, &sel));
+  turned.q = sel.q;
+  const ArmProgram arm = Arm({Move({0, 0, 0}), turned});
+  const ExecutedPrograms x = ExecutePrograms(arm, arm, {});
+  // 20° at 10°/s: a pseudo-length of 100 mm at 50 mm/s, 2 s + v/a.
+  EXPECT_NEAR(x.duration_s, 2.0 + 0.05, 1e-9);
+  for (const ExecutedWaypoint& w : x.waypoints)
+    EXPECT_LT((Tcp(w.q_master) - X_BT0_.translation()).norm(), 1e-9);
+  ArmProgram bad = arm;
+  bad.moves[1].mdesc.tvel_mm_per_s = 0;
+  try {
+    ExecutePrograms(arm, bad, {});
+    ADD_FAILURE() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.field(), "slave");
+  }
+}
+
 // Through a WaypointStream: the setpoints at their own times, the gate on
 // between targets of one line, a record expected per target on a line.
 TEST_F(ProgramExecutionTest, TheStreamTakesTheSetpointsAtTheirTimes) {
