@@ -536,6 +536,12 @@ ExecutedPrograms ExecutePrograms(const ArmProgram& master,
   }
   const double t_end = clock[0];
   out.duration_s = t_end;
+  if (!(t_end / limits.cycle_s <= limits.max_cycles))
+    throw InvalidArgument(
+        "programs", "the programs would run " + FormatNumber(t_end) +
+                        " s, more than " + FormatNumber(limits.max_cycles) +
+                        " cycles of " + FormatNumber(limits.cycle_s * 1000) +
+                        " ms (their speeds are too low)");
   // The master's events in order.
   std::vector<Event> events;
   events.push_back({0.0, WaypointKind::kTarget, 0});

@@ -89,6 +89,9 @@ struct ArmProgram {
 struct ExecutionLimits {
   double cycle_s = 0.004;
   double accel_mm_per_s2 = 1000.0;  ///< nominal TCP acceleration (100 %)
+  /// Programs that would run more cycles are refused (a hostile upload's
+  /// speeds of nearly 0): 10 M cycles are 11 h at 4 ms, 1.2 GB of setpoints.
+  double max_cycles = 10'000'000;
 };
 
 /// What a waypoint of the executed programs is to the master.
@@ -132,7 +135,8 @@ Eigen::Vector3d BlendPoint(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
 /// Both arms' setpoints at limits.cycle_s, and the master's passes of its
 /// targets, holds and departures, as one timed program. Throws
 /// utcell::InvalidArgument("programs") when the arms have different move
-/// counts or handshakes, or fewer than 2 moves; Infeasible("master" /
+/// counts or handshakes, or fewer than 2 moves, or when they would run more
+/// than limits.max_cycles cycles; Infeasible("master" /
 /// "slave") naming the move for a setpoint no IK branch of its
 /// configuration reaches within the joint limits, non-positive speeds.
 ExecutedPrograms ExecutePrograms(const ArmProgram& master,

@@ -227,6 +227,9 @@ TEST_F(ProgramExecutionTest, AReorientationRunsAtRvelAndBadSpeedsAreRefused) {
   EXPECT_NEAR(x.duration_s, 2.0 + 0.05, 1e-9);
   for (const ExecutedWaypoint& w : x.waypoints)
     EXPECT_LT((Tcp(w.q_master) - X_BT0_.translation()).norm(), 1e-9);
+  ArmProgram slow = arm;
+  slow.moves[1].mdesc.rvel_deg_per_s = 1e-9;  // 2e10 s
+  EXPECT_THROW(ExecutePrograms(slow, slow, {}), InvalidArgument);
   ArmProgram bad = arm;
   bad.moves[1].mdesc.tvel_mm_per_s = 0;
   try {
