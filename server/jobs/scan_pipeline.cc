@@ -31,6 +31,7 @@
 #include "engine/ultrasound/materials.h"
 #include "engine/ultrasound/through_transmission.h"
 #include "hw/cell_plan.h"
+#include "hw/program_execution.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/job_cell.h"
 #include "server/jobs/scan_imaging.h"
@@ -184,6 +185,11 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
                                              : hw::MasterPathPerSurfaceMm(
                                                    c.motion, *setup_out.points);
   c.motion.speed_mm_per_s = plan.spec.scan.speed_mm_per_s * path_ratio;
+  // Uploaded programs: the controllers stream their setpoints (VAL3's
+  // motion at the cell's cycle), the plan's points their targets.
+  if (plan.executed)
+    setup_out.points = std::make_shared<hw::ExecutedPointSource>(
+        plan.executed, std::move(setup_out.points));
   // The planner spreads each line's points evenly (its actual pitch is at or
   // slightly above the requested one): trigger at the planned points.
   c.board.increment_mm = ActualSamplingPitchMm(plan) * path_ratio;
@@ -225,6 +231,17 @@ CellSetup CellConfig(storage::Database& db, const std::string& job_id,
       c.scene.model->NominalTimeOfFlightUs(),
       PreTriggerUs(c.digitizer.record_length_us));
   c.emulation = emulation;
+  // The fault's plan point, among executed programs' setpoints: the
+  // master's arrival at (or pass of) that target.
+  if (plan.executed && c.emulation.controller_stop_at_point) {
+    const auto& w = plan.executed->waypoints;
+    const auto at = std::find_if(w.begin(), w.end(), [&](const auto& x) {
+      return x.kind == hw::WaypointKind::kTarget &&
+             static_cast<int>(x.move) == *c.emulation.controller_stop_at_point;
+    });
+    if (at != w.end())
+      c.emulation.controller_stop_at_point = static_cast<int>(at - w.begin());
+  }
   // 4 / 1000.0 is the literal 0.004 (both correctly rounded): the preset's
   // controllers run as before.
   c.controller_cycle_s = plan.cell.cycle_ms / 1000.0;
