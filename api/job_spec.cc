@@ -537,16 +537,31 @@ const SpecCodec<ScanJobSpec>& ScanJobCodec() {
         {"description",
          "The arms' joints from uploaded VAL3 programs (POST "
          "/api/v1/programs) instead of the raster's IK: the programs must "
-         "hold the raster's points, the master gating its lines "
-         "(docs/programs.md)"},
+         "hold the raster's points, the master gating its lines, unless "
+         "points is \"program\": the scan's points are then the programs' "
+         "own (docs/programs.md)"},
         {"required", {"type", "program_id"}},
         {"additionalProperties", false},
         {"properties",
          {{"type", {{"type", "string"}, {"enum", {"val3"}}}},
-          {"program_id", {{"type", "string"}, {"minLength", 1}}}}}};
+          {"program_id", {{"type", "string"}, {"minLength", 1}}},
+          {"points",
+           {{"type", "string"},
+            {"enum", {"raster", "program"}},
+            {"default", "raster"},
+            {"description",
+             "raster: the programs must hold the request's raster points; "
+             "program: the A-scans are where the board triggers on the "
+             "programs' executed path (every sampling pitch while the "
+             "master's gate is high), their (u, v) the master's probe "
+             "projected on the surface"}}}}}};
     motion.decode = [](Validator& v, const std::string& p, ScanJobSpec& out) {
       if (!v.Object(p, true)) return;
-      v.RejectUnknown(p, {"type", "program_id"});
+      v.RejectUnknown(p, {"type", "program_id", "points"});
+      if (v.Find(p + "/points", false)) {
+        const auto points = v.Enum(p + "/points", {"raster", "program"});
+        out.motion_own_points = points && *points == "program";
+      }
       if (!v.Find(p + "/type", false)) {
         v.Error(p + "/type", "is required");
       } else {
@@ -562,8 +577,9 @@ const SpecCodec<ScanJobSpec>& ScanJobCodec() {
     };
     motion.encode = [](const ScanJobSpec& s) {
       if (s.motion_program_id.empty()) return nlohmann::json();
-      return nlohmann::json{{"type", "val3"},
-                            {"program_id", s.motion_program_id}};
+      nlohmann::json m{{"type", "val3"}, {"program_id", s.motion_program_id}};
+      if (s.motion_own_points) m["points"] = "program";
+      return m;
     };
     c->Custom(std::move(motion));
     return c;

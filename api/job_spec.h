@@ -108,6 +108,11 @@ struct ScanJobSpec : PlanJobSpec {
   /// of uploaded VAL3 programs (POST /api/v1/programs, docs/programs.md)
   /// instead of the raster's IK. Empty: the raster's.
   std::string motion_program_id;
+  /// "motion": {…, "points": "program"}: the scan's points are the
+  /// programs' own (the board triggering on their executed path), not the
+  /// request's raster; false ("raster", the default): the programs must hold
+  /// the raster's points.
+  bool motion_own_points = false;
 };
 
 /// Decodes a plan job's request (or its stored canonical spec) into `spec`:

@@ -2,13 +2,17 @@
 
 #include <zip.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <memory>
+#include <numbers>
 #include <set>
 #include <utility>
 #include <vector>
 
 #include "api/problem.h"
 #include "engine/programs/val3_path.h"
+#include "engine/programs/val3_writer.h"
 
 namespace utcell::api {
 namespace {
@@ -199,6 +203,67 @@ ProgramPair ReadProgramPair(const std::map<std::string, std::string>& files,
   return pair;
 }
 
+double LinearMotionSeconds(const programs::Val3ReadApplication& app,
+                           double accel_mm_per_s2) {
+  using Kind = programs::Val3Step::Kind;
+  double seconds = 0.0;
+  const programs::Val3PointRx* prev = nullptr;
+  double ramp = 0.0;  // v/a of the run under way
+  bool moving = false;
+  const auto end_run = [&] {
+    if (moving) seconds += ramp;
+    moving = false;
+    ramp = 0.0;
+  };
+  for (const programs::Val3Step& s : app.steps) {
+    if (s.kind == Kind::kWaitEndMove || s.kind == Kind::kWaitDio) {
+      end_run();
+      continue;
+    }
+    if (s.kind != Kind::kMoveL && s.kind != Kind::kMoveJ) continue;
+    const programs::Val3PointRx* p = nullptr;
+    if (!s.joint_target) {
+      const auto a = app.data.points.find(std::string(s.array));
+      if (a != app.data.points.end() && s.index < a->second.points.size())
+        p = &a->second.points[s.index];
+    }
+    if (s.kind == Kind::kMoveJ) {
+      // Not counted (no cell here: its joint speeds are the arm's); it ends
+      // a run, as the controller stops next to a movej.
+      end_run();
+      prev = p;
+      continue;
+    }
+    const auto m = app.data.mdescs.find(std::string(s.mdesc));
+    if (!p || !prev || m == app.data.mdescs.end() ||
+        s.mdesc_index >= m->second.size()) {
+      prev = p;
+      continue;
+    }
+    const programs::Val3Mdesc& md = m->second[s.mdesc_index];
+    const Eigen::Isometry3d a = programs::IsometryOf(prev->pose);
+    const Eigen::Isometry3d b = programs::IsometryOf(p->pose);
+    const double chord = (b.translation() - a.translation()).norm();
+    const double turn_deg =
+        Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 /
+        std::numbers::pi;
+    if (md.tvel_mm_per_s > 0 && md.rvel_deg_per_s > 0) {
+      const double length =
+          std::max(chord, turn_deg * md.tvel_mm_per_s / md.rvel_deg_per_s);
+      seconds += length / md.tvel_mm_per_s;
+      const double accel = accel_mm_per_s2 *
+                           std::max(std::min(md.accel_pct, md.decel_pct), 1.0) /
+                           100.0;
+      ramp = std::max(ramp, md.tvel_mm_per_s / accel);
+      moving = true;
+    }
+    if (md.blend == "off") end_run();
+    prev = p;
+  }
+  end_run();
+  return seconds;
+}
+
 nlohmann::json ApplicationSummary(
     const programs::Val3ReadApplication& app,
     const std::map<std::string, std::string>& files,
@@ -239,6 +304,7 @@ nlohmann::json ApplicationSummary(
           {"lines", lines},
           {"input_waits", waits},
           {"gated_lines", path.lines},
+          {"movel_seconds", LinearMotionSeconds(app)},
           {"tools", tools}};
 }
 

@@ -55,6 +55,16 @@ ProgramPair ReadProgramPair(const std::map<std::string, std::string>& files,
 /// an input to rise: the line handshake of the writer's programs), its
 /// gated lines (an output high while it moves: the master's board gate,
 /// programs::PathOf) and its tools.
+/// About how long the application's movels take on a controller (s): each
+/// movel's length (its chord, or its turn at tvel/rvel when longer) at its
+/// tvel, and per run (rest to rest: a waitEndMove, a wait, blend off, a
+/// movej) tvel/a for the ramps, a = accel_mm_per_s2 × the mdesc's smaller of
+/// accel and decel. The movejs are not counted (their speed is the arm's).
+/// What a scan job's memory estimate counts its executed setpoints from
+/// (docs/programs.md). Never throws.
+double LinearMotionSeconds(const programs::Val3ReadApplication& app,
+                           double accel_mm_per_s2 = 1000.0);
+
 nlohmann::json ApplicationSummary(
     const programs::Val3ReadApplication& app,
     const std::map<std::string, std::string>& files, const std::string& folder);

@@ -54,6 +54,10 @@ struct PlannedPoint {
   /// raster's points all are); false for the setpoints an executed program
   /// adds between them (hw/program_execution.h).
   bool plan_point = true;
+  /// The records expected at a plan point of a timed source (more than one
+  /// where an executed program's own points put several of the board's
+  /// increments within one setpoint: hw/program_execution.h).
+  std::uint8_t expected_records = 1;
 };
 
 /// What a record is tagged with at a plan point: its surface coordinates and

@@ -708,6 +708,12 @@ void ExecutedPointSource::Read(std::size_t first, std::span<PlannedPoint> out) {
         break;
       }
     }
+    // The programs' own points: the records where the board's increments
+    // fall (jobs::ProgramMotion::MarkRecords), not at the targets.
+    if (programs_->own_points) {
+      p.plan_point = x.records > 0;
+      p.expected_records = x.records;
+    }
   }
 }
 

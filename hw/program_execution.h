@@ -111,6 +111,9 @@ struct ExecutedWaypoint {
   std::uint32_t move = 0;
   double fraction = 1.0;
   WaypointKind kind = WaypointKind::kTarget;
+  /// Programs with their own points (`own_points`): the board's triggers
+  /// expected at this setpoint (jobs::ProgramMotion::MarkRecords).
+  std::uint8_t records = 0;
 };
 
 struct ExecutedPrograms {
@@ -125,6 +128,9 @@ struct ExecutedPrograms {
   double max_hold_s = 0.0;
   /// Of the master's arrival at each target (s), in order (target 0: 0).
   std::vector<double> target_time_s;
+  /// The programs' own points: the records are expected where `records`
+  /// says, not at the targets on a line (ExecutedPointSource).
+  bool own_points = false;
 };
 
 /// The quadratic Bézier blend from p0 (the leave point) through the corner

@@ -138,7 +138,8 @@ void WaypointStream::PushTimed(StreamedWaypoint& w, const Ahead* prev,
                            w.q_slave, 0.0, 0.0, len, a.segment_speed_mm_per_s);
   }
   // The points of the plan among the setpoints: a record each on a line.
-  if (p.plan_point && p.acquire && p.line >= 0) ++expected_records_;
+  if (p.plan_point && p.acquire && p.line >= 0)
+    expected_records_ += p.expected_records;
   prev_ = w;
   final_.push_back(w);
   if (prev) ahead_.pop_front();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "api/live_scan.h"
@@ -13,6 +14,7 @@
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "hw/acquisition.h"
+#include "hw/program_execution.h"
 #include "server/jobs/spill_file.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"
@@ -67,9 +69,34 @@ nlohmann::json JobMemoryEstimate::json() const {
           {"imaging_bytes", bytes(imaging)}};
 }
 
-JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
-                                    bool scan, std::size_t chunk_records,
-                                    bool points_in_memory) {
+std::optional<ExecutedProgramsEstimate> EstimateExecutedPrograms(
+    const std::string& summary_json, double cycle_s) {
+  const nlohmann::json summary =
+      nlohmann::json::parse(summary_json, nullptr, /*allow_exceptions=*/false);
+  if (!summary.is_object() || !summary.contains("robots") || !(cycle_s > 0))
+    return std::nullopt;
+  ExecutedProgramsEstimate e;
+  for (const char* robot : {"master", "slave"}) {
+    const nlohmann::json& r = summary["robots"].value(robot, nlohmann::json());
+    if (!r.is_object() || !r.contains("movel_seconds") ||
+        !r["movel_seconds"].is_number() || !r.contains("targets") ||
+        !r["targets"].is_number() || !r.contains("moves") ||
+        !r["moves"].is_object())
+      return std::nullopt;
+    const double moves =
+        r["moves"].value("movel", 0.0) + r["moves"].value("movej", 0.0);
+    e.targets = std::max(e.targets, moves);
+    e.setpoints =
+        std::max(e.setpoints, 1.1 * r["movel_seconds"].get<double>() / cycle_s);
+  }
+  e.setpoints += 2.0 * e.targets;
+  return e;
+}
+
+JobMemoryEstimate EstimateJobMemory(
+    const planning::RasterEstimate& raster, bool scan,
+    std::size_t chunk_records, bool points_in_memory,
+    const std::optional<ExecutedProgramsEstimate>& executed) {
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
@@ -91,6 +118,19 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
       2.0 * line_points *
           (sizeof(planning::RasterPoint) + sizeof(parts::LineSample)) +
       raster.lines * sizeof(planning::RasterLine);
+  // Uploaded programs executed (server/jobs/program_motion.cc): the
+  // setpoints, kept from the end of planning to the job's end, and while
+  // they are computed both arms' moves (hw::ArmProgram) and the programs'
+  // joints, tools, descriptors per move.
+  double executed_bytes = 0.0;
+  if (executed) {
+    executed_bytes = executed->setpoints * sizeof(hw::ExecutedWaypoint) +
+                     executed->targets * sizeof(double);
+    m.planning += executed_bytes +
+                  2.0 * executed->targets *
+                      (sizeof(hw::ProgramMove) + sizeof(kinematics::Joints) +
+                       sizeof(hw::MoveDescriptor) + 16.0);
+  }
   if (!scan) return m;
   // The controllers run streamed programs: the window, its batch of points
   // read and their decoding, the same at any length, and the trigger bits.
@@ -119,6 +159,9 @@ JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
   // artifacts are encoded a row at a time into their blobs.
   const double grids = 2 * (kDouble + sizeof(std::uint32_t));
   m.imaging = raster.points * std::max(grids, 3 * kDouble) + live;
+  m.cell_setup += executed_bytes;
+  m.scanning += executed_bytes;
+  m.imaging += executed_bytes;
   return m;
 }
 

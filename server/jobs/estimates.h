@@ -8,6 +8,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 
 #include "api/context.h"
 #include "engine/planning/estimate.h"
@@ -72,9 +74,24 @@ struct JobMemoryEstimate {
 };
 /// The estimate for `raster`, a scan job when `scan` (else a plan job),
 /// acquiring in chunks of `chunk_records`. Never throws.
-JobMemoryEstimate EstimateJobMemory(const planning::RasterEstimate& raster,
-                                    bool scan, std::size_t chunk_records,
-                                    bool points_in_memory);
+/// A scan on uploaded programs: what their execution with VAL3's motion
+/// holds (hw::ExecutedPrograms, from planning to the job's end).
+struct ExecutedProgramsEstimate {
+  double setpoints = 0;  ///< waypoints: the cycles and the targets' events
+  double targets = 0;    ///< the programs' moves (the larger arm's)
+};
+/// From the upload's summary (its arms' `movel_seconds` and `targets`,
+/// api::ApplicationSummary) at the controllers' cycle: the longer arm's
+/// movel time (×1.1 for its holds and movejs, not in it) over the cycle,
+/// and two waypoints a target (its pass, a departure). nullopt for a summary
+/// without them (an upload stored before they were counted). Never throws.
+std::optional<ExecutedProgramsEstimate> EstimateExecutedPrograms(
+    const std::string& summary_json, double cycle_s);
+
+JobMemoryEstimate EstimateJobMemory(
+    const planning::RasterEstimate& raster, bool scan,
+    std::size_t chunk_records, bool points_in_memory,
+    const std::optional<ExecutedProgramsEstimate>& executed = std::nullopt);
 /// Refuses (api::ApiError 422 naming "/scan", with `estimate_json` and the
 /// memory estimate as members) a job whose estimated peak exceeds
 /// `max_bytes`; 0: no limit. Adds "memory" to `estimate_json` either way.

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <iterator>
+#include <limits>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <system_error>
@@ -552,12 +554,177 @@ void StorePlan(JobContext& context, SpillFile& spill,
   tx.Commit();
 }
 
+/// The plan of a scan on the programs' own points ("motion": {"points":
+/// "program"}, docs/programs.md): the programs' targets are the plan's
+/// points (ProgramMotion::OwnPoints: (u, v) projected, lines from the gate,
+/// the probes checked coaxial at their water paths), checked on the cell a
+/// block at a time and encoded into trajectory.bin as a raster's; then
+/// executed with VAL3's motion, the board's triggers marked on the executed
+/// path every sampling pitch of the request while the gate is high
+/// (ProgramMotion::MarkRecords). The part stays at the angle the pairing
+/// would give the request's raster (a turning positioner is refused).
+void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
+                         const ProgramMotion& motion, bool report_progress,
+                         std::size_t block_points, StepTimer& timer,
+                         bool defer_checkpoint,
+                         const std::string& motion_program_id) {
+  const api::ScanSpec& scan = plan.spec.scan;
+  if (plan.cell.positioner.track_each_point)
+    throw StageError("planning",
+                     "a scan on the programs' own points needs a positioner "
+                     "that holds the part still (this cell's turns it with "
+                     "each point)",
+                     {{"pointer", "/motion/points"}});
+  const std::size_t n = motion.points();
+  const planning::UvRegion& r = plan.raster.region_mm;
+  const double positioner_rad =
+      cell::PositionerAngleFor(plan.cell,
+                               plan.surface
+                                   ->Evaluate(0.5 * (r.u_min_mm + r.u_max_mm),
+                                              0.5 * (r.v_min_mm + r.v_max_mm))
+                                   .n_W,
+                               0.0);
+  // The raster of the request gives its pitches only.
+  plan.raster = {};
+  plan.points = n;
+  plan.triggers = motion.gates();
+  cell::DualTrajectory header;
+  header.master_water_path_mm = plan.water_path_mm;
+  header.slave_water_path_mm = plan.water_path_mm;
+  // The programs' moves may be far apart (a line as one movel): no bound on
+  // a joint's change between two of them; the controllers check every
+  // joint's speed at each setpoint they execute (hw::ExecutedPointSource).
+  const cell::CheckOptions check_options{
+      .speed_mm_per_s = scan.speed_mm_per_s,
+      .max_joint_step_rad = std::numeric_limits<double>::infinity(),
+      .min_clearance_mm = plan.cell.clearance_mm,
+      .parallel = CoresParallelism()};
+  storage::ScanTrajectoryEncoder encoder(
+      scan.surface, plan.cell,
+      {{"x_axis_constraint", scan.x_axis_constraint},
+       {"lines", motion.lines()},
+       {"euler_singular_count", 0}},
+      n);
+  TrajectorySpill spill(context.db().filename(), encoder);
+  encoder.WriteFixed(spill.sink());
+  SecondPass pass;
+  std::optional<cell::TrajectoryChecker> checker;
+  cell::ObstacleChecker obstacles(plan.cell, check_options.min_clearance_mm);
+  std::shared_ptr<hw::MasterPathRatio> master_path;
+  std::vector<cell::PairedPoint> block;
+  block_points = std::max<std::size_t>(block_points, 1);
+  for (std::size_t done = 0; done < n; done += block.size()) {
+    block.resize(std::min(block_points, n - done));
+    pass.pair.Time([&] {
+      motion.OwnPoints(*plan.surface, positioner_rad, plan.water_path_mm, done,
+                       block);
+    });
+    if (done == 0) {
+      header.master_config = block.front().master.config;
+      header.slave_config = block.front().slave.config;
+      // The slave's roll about the probe axis as the programs hold it, so
+      // that the header's tool poses are the programs' (cell::ProbePoses).
+      const Eigen::Isometry3d X_WS =
+          cell::PartPlacement(plan.cell, positioner_rad).inverse() *
+          plan.cell.X_CS *
+          kinematics::ForwardKinematics(plan.cell.slave,
+                                        block.front().slave.q) *
+          plan.cell.slave_tool.X_FT;
+      const Eigen::Matrix3d m =
+          (block.front().point.X_WP.linear() *
+           Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()))
+              .transpose() *
+          X_WS.linear();
+      header.slave_roll_rad = std::atan2(m(1, 0), m(0, 0));
+      checker.emplace(plan.cell, header, check_options);
+      master_path = std::make_shared<hw::MasterPathRatio>(
+          hw::CellMotion(plan.cell, positioner_rad, scan.speed_mm_per_s));
+    }
+    pass.check.Time([&] {
+      checker->Check(block);
+      obstacles.Check(block, done);
+      if (!plan.motion_error) {
+        try {
+          hw::CheckCellPlanPoints(plan.cell, block, done, positioner_rad);
+        } catch (const utcell::InvalidArgument&) {
+          plan.motion_error = std::current_exception();
+        } catch (const utcell::Infeasible&) {
+          plan.motion_error = std::current_exception();
+        }
+      }
+    });
+    for (std::size_t k = 0; k < block.size(); ++k) {
+      const cell::PairedPoint& pp = block[k];
+      if (done + k == n / 2) {
+        // The acoustic set-up's wall (as a raster's middle point).
+        const Eigen::Vector3d& o = pp.point.X_WP.translation();
+        const Eigen::Vector3d z = pp.point.X_WP.linear().col(2);
+        plan.mid_point = {o.x(),         o.y(),         o.z(),
+                          z.x(),         z.y(),         z.z(),
+                          pp.point.u_mm, pp.point.v_mm, pp.point.line,
+                          plan.triggers[n / 2]};
+      }
+      hw::PlannedPoint p =
+          hw::PlannedPointOf(plan.cell, pp.master.q, pp.slave.q, pp.point.line,
+                             pp.point.u_mm, pp.point.v_mm, pp.positioner_rad);
+      p.acquire = p.acquire && plan.triggers[done + k];
+      master_path->Next(p);
+    }
+    pass.encode.Time(
+        [&] { encoder.WriteBlock(header, done, block, spill.sink()); });
+    if (report_progress)
+      context.Progress(static_cast<int64_t>(done + block.size()),
+                       static_cast<int64_t>(n));
+    if (context.ShouldStop()) throw Stopped();
+  }
+  pass.checks = checker->Finish();
+  for (cell::Violation& v : obstacles.Finish())
+    pass.checks.violations.push_back(std::move(v));
+  plan.master_path = master_path;
+  timer.Step("second_pass");
+  nlohmann::json report =
+      PlanReport(plan, planning::PostprocessSummary{}, pass.checks);
+  report["lines"] = motion.lines();
+  report["motion"] = {{"type", "val3"},
+                      {"program_id", motion_program_id},
+                      {"points", n},
+                      {"own_points", true}};
+  if (pass.checks.feasible()) {
+    hw::ExecutedPrograms x = motion.Execute(plan.cell.cycle_ms / 1000.0,
+                                            hw::MotionLimits{}.accel_mm_per_s2);
+    // The board's increment: the request's sampling pitch on the surface,
+    // as master TCP path (CellConfig's).
+    const double increment =
+        ActualSamplingPitchMm(plan) *
+        InStage("planning", [&] { return master_path->Ratio(); });
+    const std::uint64_t expected =
+        motion.MarkRecords(x, increment, positioner_rad);
+    report["motion"]["max_movel_off_mm"] = x.max_line_off_mm;
+    report["motion"]["setpoints"] = x.waypoints.size();
+    report["motion"]["cycle_ms"] = plan.cell.cycle_ms;
+    report["motion"]["duration_s"] = x.duration_s;
+    report["motion"]["holds"] = x.holds;
+    report["motion"]["max_hold_s"] = x.max_hold_s;
+    report["motion"]["records_expected"] = expected;
+    plan.executed = std::make_shared<const hw::ExecutedPrograms>(std::move(x));
+  }
+  StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,
+            defer_checkpoint);
+  if (!pass.checks.feasible()) {
+    const cell::Violation& first = pass.checks.violations.front();
+    throw StageError("cell", first.message,
+                     {{"violation", ViolationJson(first)},
+                      {"violations", pass.checks.violations.size()}});
+  }
+}
+
 }  // namespace
 
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint,
                         std::size_t block_points, bool overlap,
-                        const std::string& motion_program_id) {
+                        const std::string& motion_program_id,
+                        bool motion_own_points) {
   StepTimer timer;
   ScanPlan plan;
   // The part as it is now: parts are not changed once stored, and one a
@@ -590,6 +757,13 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   }
   plan.cell = JobCell(context.db(), spec.cell, *dims, spec.part_id);
   plan.water_path_mm = WaterPathMm(spec.ultrasound);
+  if (!motion_program_id.empty() && motion_own_points) {
+    // The programs' own points (not the raster's): planned from them.
+    const ProgramMotion motion(context.db(), motion_program_id, plan.cell);
+    PlanOnProgramPoints(context, plan, motion, report_progress, block_points,
+                        timer, defer_checkpoint, motion_program_id);
+    return plan;
+  }
   cell::PathPairing pairing(plan.cell, n,
                             {.slave_water_path_mm = plan.water_path_mm,
                              .master_water_path_mm = plan.water_path_mm,

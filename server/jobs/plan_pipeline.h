@@ -100,12 +100,15 @@ struct ScanPlan {
 /// other, as on one core). With `motion_program_id` (a scan job's "motion"
 /// of type val3) the paired points take the joints of those uploaded
 /// programs once they are found to hold the raster's points
-/// (server/jobs/program_motion.h).
+/// (server/jobs/program_motion.h); with `motion_own_points` the plan's
+/// points are the programs' own targets instead of the raster's (the raster
+/// giving only its pitches and region's normal: docs/programs.md).
 ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         bool report_progress, bool defer_checkpoint = false,
                         std::size_t block_points = kPlanBlockPoints,
                         bool overlap = true,
-                        const std::string& motion_program_id = {});
+                        const std::string& motion_program_id = {},
+                        bool motion_own_points = false);
 
 /// A cell check's violation and a robot's statistics as report.json gives
 /// them (angles in degrees, 1-based joints).

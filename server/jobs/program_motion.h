@@ -21,6 +21,7 @@
 #include "engine/cell/cell.h"
 #include "engine/cell/pairing.h"
 #include "engine/kinematics/opw.h"
+#include "engine/parts/surface.h"
 #include "hw/program_execution.h"
 #include "storage/database.h"
 
@@ -55,13 +56,51 @@ class ProgramMotion {
   hw::ExecutedPrograms Execute(double cycle_s, double accel_mm_per_s2) const;
 
   std::size_t points() const { return q_[0].size(); }
+  /// The master's gate per point (on a line).
+  const std::vector<bool>& gates() const { return on_line_; }
+  /// The gated lines (a line starts where the gate rises).
+  std::size_t lines() const { return lines_; }
+
+  /// The programs' own points as the plan's ("motion": {"points":
+  /// "program"}): points first, first + 1, … (`out`): the programs' joints
+  /// (solved), and the point frame on `surface` where the master's probe
+  /// point (its TCP) projects (u, v; Z the outward normal, X the master
+  /// tool's x in the tangent plane), its line from the gate (−1 off a
+  /// line), the part at `positioner_rad`. Throws StageError("cell") naming
+  /// the point, the arm, its file and line for a point on a line whose
+  /// probes are not coaxial (CheckCoaxial) or not at `water_path_mm` from
+  /// the wall (kProgramPoseToleranceMm).
+  void OwnPoints(const parts::Surface& surface, double positioner_rad,
+                 double water_path_mm, std::size_t first,
+                 std::span<cell::PairedPoint> out) const;
+
+  /// The programs' own points: marks in `x` the setpoints at which the
+  /// board triggers (ExecutedWaypoint::records: at each gated line's first
+  /// setpoint and every `increment_mm` of the master TCP's path after it,
+  /// the last within half an increment of its end, as hw/emulated_board.h),
+  /// and checks the probes coaxial at every gated setpoint (the part at
+  /// `positioner_rad`). Throws StageError("cell") naming the setpoint's
+  /// point, the slave, its file and line. Returns the records expected.
+  std::uint64_t MarkRecords(hw::ExecutedPrograms& x, double increment_mm,
+                            double positioner_rad) const;
 
  private:
   std::string Where(int arm, std::size_t i) const;
+  // The tool of arm `a` at point i in W with the part at `positioner_rad`,
+  // at joints q.
+  Eigen::Isometry3d ToolInW(int a, std::size_t i, const kinematics::Joints& q,
+                            double positioner_rad) const;
+  // Throws StageError("cell") when the slave's probe at X_WS is off the
+  // master's axis at X_WM (mm) or not facing it (deg) beyond the tolerance.
+  void CheckCoaxial(const Eigen::Isometry3d& X_WM,
+                    const Eigen::Isometry3d& X_WS, std::size_t point,
+                    const std::string& what) const;
 
   const cell::CellModel& cell_;
   std::vector<kinematics::Joints> q_[2];
   std::vector<bool> on_line_;  // the master's gate per point
+  std::vector<int> line_of_;   // the point's line (the gate's rises), or −1
+  std::size_t lines_ = 0;
   struct Place {
     std::uint16_t file = 0;
     std::uint32_t line = 0;

@@ -374,13 +374,16 @@ api::JobMode ScanJobMode() {
     if (spec.part_id.empty()) return admission;
     auto part = api::LoadPart(context.database(), spec.part_id);
     admission.part_id = spec.part_id;
-    if (!spec.motion_program_id.empty() &&
-        !storage::ProgramRepository(context.database())
-             .Get(spec.motion_program_id, /*with_zip=*/false)) {
-      v.Error("/motion/program_id", "no uploaded programs with id '" +
-                                        spec.motion_program_id +
-                                        "' (POST /api/v1/programs)");
-      return admission;
+    std::optional<storage::ProgramRecord> programs;
+    if (!spec.motion_program_id.empty()) {
+      programs = storage::ProgramRepository(context.database())
+                     .Get(spec.motion_program_id, /*with_zip=*/false);
+      if (!programs) {
+        v.Error("/motion/program_id", "no uploaded programs with id '" +
+                                          spec.motion_program_id +
+                                          "' (POST /api/v1/programs)");
+        return admission;
+      }
     }
     if (!api::CheckScanOnPart(v, spec.scan, *part) || !decoded ||
         !CheckScanOnDevices(v, spec) ||
@@ -401,12 +404,23 @@ api::JobMode ScanJobMode() {
     json["disk_bytes"] = static_cast<std::int64_t>(bytes.disk);
     json["trajectory_bytes"] = bytes.trajectory;
     json["cscan_bytes"] = bytes.cscans;
+    // Uploaded programs: their setpoints at the cell's cycle, counted from
+    // the upload's summary.
+    std::optional<ExecutedProgramsEstimate> executed;
+    if (const auto dims = CellPartDimensions(*part); programs && dims) {
+      executed = EstimateExecutedPrograms(
+          programs->summary_json,
+          JobCell(context.database(), spec.cell, *dims, spec.part_id).cycle_ms /
+              1000.0);
+      if (executed) json["executed_setpoints"] = executed->setpoints;
+    }
     CheckJobMemory(
         EstimateJobMemory(
             estimate, /*scan=*/true,
             ChunkRecords(estimate.samples_per_ascan,
                          ScanPipeline::Options{}.chunk_records),
-            !storage::ScanFiles(context.database().filename()).enabled()),
+            !storage::ScanFiles(context.database().filename()).enabled(),
+            executed),
         context.limits.max_job_memory_bytes, json);
     CheckScanStorage(context.database(), context.limits.max_db_bytes, bytes,
                      json);
@@ -585,7 +599,8 @@ void ScanPipeline::Run(JobContext& context) {
   context.set_stage_progress(true);
   ScanPlan plan = PlanRasterScan(context, spec, /*report_progress=*/true,
                                  /*defer_checkpoint=*/true, kPlanBlockPoints,
-                                 /*overlap=*/true, spec.motion_program_id);
+                                 /*overlap=*/true, spec.motion_program_id,
+                                 spec.motion_own_points);
   context.set_stage_progress(false);
   // The plan's trajectory.bin (144 MB for the tube) is copied from the WAL
   // into the database file, and both synced, on a thread of their own while

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "engine/kinematics/staubli.h"
@@ -366,10 +367,12 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
   nlohmann::json val3_job = direct_job;
   val3_job["motion"] = {{"type", "val3"}, {"program_id", program}};
   std::string ids[2];
+  nlohmann::json estimates[2];
   for (int k = 0; k < 2; ++k) {
     auto r = client_->Post("/api/v1/jobs", k == 0 ? direct_job : val3_job);
     ASSERT_EQ(r.status, 202) << r.body;
     ids[k] = r.Json()["id"];
+    estimates[k] = r.Json()["estimate"];
   }
   for (const auto& id : ids) {
     const auto job = WaitForJob(*client_, id, IsTerminal);
@@ -390,6 +393,18 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
   EXPECT_GT(report["motion"]["setpoints"].get<int>(),
             5 * report["points"].get<int>());
   EXPECT_EQ(report["motion"]["holds"], 0);
+  // The memory estimate counted the executed setpoints, from the upload's
+  // summary, before the job ran: at most a quarter above what it ran.
+  ASSERT_TRUE(estimates[1].contains("executed_setpoints")) << estimates[1];
+  EXPECT_FALSE(estimates[0].contains("executed_setpoints"));
+  const double counted = estimates[1]["executed_setpoints"].get<double>();
+  const double ran = report["motion"]["setpoints"].get<double>();
+  EXPECT_GE(counted, ran);
+  EXPECT_LE(counted, 1.25 * ran);
+  std::cout << "executed setpoints: counted " << counted << ", ran " << ran
+            << "\n";
+  EXPECT_GT(estimates[1]["memory"]["peak_bytes"].get<double>(),
+            estimates[0]["memory"]["peak_bytes"].get<double>());
   EXPECT_GT(report["motion"]["duration_s"].get<double>(), 0);
   // Its setpoints are not the raster's time law: not served as such.
   auto csv = client_->Get("/api/v1/jobs/" + ids[1] +
@@ -497,6 +512,256 @@ b.close()
       << detail;
   EXPECT_NE(detail.find("slave's flange is 1 mm"), std::string::npos) << detail;
   EXPECT_EQ(failed["error"]["stage"], "cell") << failed.dump();
+}
+
+// A scan on uploaded programs is refused at submission (422, nothing
+// queued) when its memory estimate, which counts the programs' executed
+// setpoints, is above --max-job-memory-bytes, while the same raster scan
+// without the programs fits: the limit is set between the two estimates
+// as a server without a limit gives them.
+TEST_F(ProgramRoutes, AScanWhoseSetpointsDoNotFitTheMemoryLimitIsRefused) {
+  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  nlohmann::json direct_job =
+      RasterScanJob(part_, 150, 350, 150, 250, 2.0, 50, "fast");
+  direct_job["scan"]["step_pitch_mm"] = 10;
+  double peak[2] = {0, 0};
+  std::string ids[2];
+  for (int k = 0; k < 2; ++k) {
+    nlohmann::json job = direct_job;
+    if (k == 1) {
+      auto up = client_->Request("POST", "/api/v1/programs", zip.body,
+                                 "application/zip");
+      ASSERT_EQ(up.status, 201) << up.body;
+      job["motion"] = {{"type", "val3"}, {"program_id", up.Json()["id"]}};
+    }
+    auto r = client_->Post("/api/v1/jobs", job);
+    ASSERT_EQ(r.status, 202) << r.body;
+    ids[k] = r.Json()["id"];
+    peak[k] = r.Json()["estimate"]["memory"]["peak_bytes"].get<double>();
+  }
+  for (const auto& id : ids)
+    client_->Request("POST", "/api/v1/jobs/" + id + "/cancel");
+  ASSERT_LT(peak[0], peak[1]);
+  const auto limit = static_cast<std::uint64_t>(0.5 * (peak[0] + peak[1]));
+  ServerProcess limited(dir_.path() / "limited.db",
+                        {"--max-job-memory-bytes", std::to_string(limit)});
+  HttpClient client(limited.port());
+  const std::string part =
+      client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
+  auto up =
+      client.Request("POST", "/api/v1/programs", zip.body, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  nlohmann::json job = RasterScanJob(part, 150, 350, 150, 250, 2.0, 50, "fast");
+  job["scan"]["step_pitch_mm"] = 10;
+  job["motion"] = {{"type", "val3"}, {"program_id", up.Json()["id"]}};
+  auto r = client.Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_NE(r.body.find("--max-job-memory-bytes"), std::string::npos);
+  EXPECT_EQ(r.Json()["estimate"]["memory"]["peak_bytes"].get<double>(),
+            peak[1]);
+  EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
+  job.erase("motion");
+  EXPECT_EQ(client.Post("/api/v1/jobs", job).status, 202);
+}
+
+// A VAL3 project written by hand (not the writer's): each scan line one
+// movel from its start to its end, a lead-in and a lead-out, the handshake
+// and the master's gate around each line. Its points are the line ends of a
+// plan of the box's x+ wall (u 200–260, v 180–220 mm, 2 mm pitches), taken
+// from that plan's val3.zip; the job scans on the programs' own points
+// ("points": "program"): the A-scans lie on the lines within 0.01 mm, the
+// sampling pitch apart along them, and the C-scan shows the wall's disc at
+// its place within a pitch.
+TEST_F(ProgramRoutes, AHandWrittenProjectScansOnItsOwnPoints) {
+  const std::string part = client_
+                               ->Request("POST", "/api/v1/parts", R"({
+    "name": "PMMA box", "material": "pmma",
+    "shape": {"type": "semi_enclosed_box", "length_mm": 520, "width_mm": 500,
+              "height_mm": 400, "thickness_mm": 12},
+    "defects": [{"type": "disc", "surface": "x+", "center_mm": [230, 200],
+                 "diameter_mm": 8, "depth_mm": 6, "transmission": 0}]})")
+                               .Json()["id"];
+  nlohmann::json request =
+      RasterScanJob(part, 200, 260, 180, 220, 2.0, 50, "fast");
+  nlohmann::json plan = request;
+  plan["mode"] = "plan";
+  plan.erase("emulation");
+  auto r = client_->Post("/api/v1/jobs", plan);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string plan_id = r.Json()["id"];
+  ASSERT_EQ(WaitForJob(*client_, plan_id, IsTerminal)["state"], "completed");
+  auto zip = client_->Get("/api/v1/jobs/" + plan_id + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  const auto in = dir_.path() / "plan.zip";
+  const auto out = dir_.path() / "hand.zip";
+  std::ofstream(in, std::ios::binary) << zip.body;
+  // Reads the plan's points (pScan) and runs (nRunFirst, nRunLast,
+  // nRunLine), tool and dio links, and writes a project of its own.
+  const auto script = dir_.path() / "hand.py";
+  std::ofstream(script) << R"py(import sys, re, zipfile
+a = zipfile.ZipFile(sys.argv[1])
+b = zipfile.ZipFile(sys.argv[2], 'w', zipfile.ZIP_DEFLATED)
+def datas(text):
+    out = {}
+    for m in re.finditer(r'<Data name="(\w+)"[^>]*>(.*?)</Data>', text, re.S):
+        vals = {}
+        for v in re.finditer(r'<Value ([^>]*)/>', m.group(2)):
+            attrs = dict(re.findall(r'(\w+)="([^"]*)"', v.group(1)))
+            vals[int(attrs.pop('key'))] = attrs
+        out[m.group(1)] = vals
+    return out
+def value(key, attrs):
+    return "   <Value key='%d' %s/>\n" % (
+        key, ' '.join("%s='%s'" % kv for kv in attrs.items()))
+for robot in ('master', 'slave'):
+    d = datas(a.read('%s/%s.dtx' % (robot, robot)).decode())
+    scan = d['pScan']
+    ends = []
+    for k in sorted(d['nRunLine']):
+        if float(d['nRunLine'][k]['value']) >= 0:
+            ends.append(scan[int(float(d['nRunFirst'][k]['value']))])
+            ends.append(scan[int(float(d['nRunLast'][k]['value']))])
+    lines = len(ends) // 2
+    tvel = d['mScan'][0]['tvel']
+    dtx = ("<?xml version='1.0' encoding='utf-8'?>\n"
+           "<Database xmlns='http://www.staubli.com/robotics/VAL3/Data/2' "
+           "xmlns:xsi='http://www.w3.org/2001/XMLSchema-instance'>\n<Datas>\n")
+    dtx += "  <Data name='tUT' xsi:type='array' type='tool' size='1'>\n"
+    dtx += value(0, d['tProbe'][0]) + "  </Data>\n"
+    dtx += ("  <Data name='mLine' xsi:type='array' type='mdesc' size='1'>\n"
+            "   <Value key='0' accel='100' vel='100' decel='100' tvel='%s' "
+            "rvel='30' blend='off' leave='0' reach='0'/>\n  </Data>\n" % tvel)
+    dtx += ("  <Data name='mMove' xsi:type='array' type='mdesc' size='1'>\n"
+            "   <Value key='0' accel='100' vel='20' decel='100' tvel='100' "
+            "rvel='30' blend='off' leave='0' reach='0'/>\n  </Data>\n")
+    dios = [('dReady', d['dReady'][0]), ('dPeer', d['dPeerReady'][0])]
+    if robot == 'master':
+        dios.append(('dGate', d['dLineStart'][0]))
+    for name, attrs in dios:
+        dtx += "  <Data name='%s' xsi:type='array' type='dio' size='1'>\n" % name
+        dtx += value(0, attrs) + "  </Data>\n"
+    dtx += "  <Data name='nLines' xsi:type='array' type='num' size='1'>\n"
+    dtx += "   <Value key='0' value='%d'/>\n  </Data>\n" % lines
+    for name, points in (('pIn', [scan[0]]), ('pOut', [scan[max(scan)]]),
+                         ('pEnds', ends)):
+        dtx += ("  <Data name='%s' xsi:type='array' type='pointRx' "
+                "size='%d'>\n" % (name, len(points)))
+        dtx += ''.join(value(k, p) for k, p in enumerate(points))
+        dtx += "  </Data>\n"
+    dtx += "</Datas>\n</Database>\n"
+    gate_on = "    dGate = true\n" if robot == 'master' else ""
+    gate_off = "    dGate = false\n" if robot == 'master' else ""
+    code = ("begin\n"
+            "  // one movel a line, from its start to its end\n"
+            "  movej(pIn[0], tUT, mMove)\n"
+            "  for i = 0 to nLines - 1\n"
+            "    movel(pEnds[2 * i], tUT, mMove)\n"
+            "    waitEndMove()\n"
+            "    dReady = true\n"
+            "    wait(dPeer == true)\n"
+            "    dReady = false\n" + gate_on +
+            "    wait(dPeer == false)\n"
+            "    movel(pEnds[2 * i + 1], tUT, mLine)\n"
+            "    waitEndMove()\n" + gate_off +
+            "  endFor\n"
+            "  movel(pOut[0], tUT, mMove)\n"
+            "  waitEndMove()\n"
+            "end\n")
+    pgx = ("<?xml version='1.0' encoding='utf-8'?>\n"
+           "<Programs xmlns='http://www.staubli.com/robotics/VAL3/Program/2' "
+           "xmlns:xsi='http://www.w3.org/2001/XMLSchema-instance'>\n"
+           "  <Program name='start' access='public'>\n"
+           "    <Locals>\n"
+           "      <Local name='i' type='num' xsi:type='array' size='1'/>\n"
+           "    </Locals>\n"
+           "    <Code><![CDATA[" + code + "]]></Code>\n"
+           "  </Program>\n</Programs>\n")
+    pjx = ("<?xml version='1.0' encoding='utf-8'?>\n"
+           "<Project xmlns='http://www.staubli.com/robotics/VAL3/Project/3'>\n"
+           "  <Parameters version='s7.11' stackSize='5000' "
+           "millimeterUnit='true'/>\n"
+           "  <Programs><Program file='start.pgx'/></Programs>\n"
+           "  <Database><Data file='hand.dtx'/></Database>\n"
+           "  <Libraries/>\n</Project>\n")
+    b.writestr(robot + '/hand.pjx', pjx)
+    b.writestr(robot + '/start.pgx', pgx)
+    b.writestr(robot + '/hand.dtx', dtx)
+b.close()
+)py";
+  const std::string cmd =
+      "python3 " + script.string() + " " + in.string() + " " + out.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream f(out, std::ios::binary);
+  const std::string hand((std::istreambuf_iterator<char>(f)), {});
+  auto up =
+      client_->Request("POST", "/api/v1/programs", hand, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  EXPECT_EQ(up.Json()["agreement"]["ok"], true) << up.body;
+  EXPECT_EQ(up.Json()["robots"]["master"]["gated_lines"], 21) << up.body;
+  const std::string program = up.Json()["id"];
+  // On the raster's points (the default), these programs are refused: they
+  // do not hold the raster.
+  nlohmann::json job = request;
+  job["motion"] = {{"type", "val3"}, {"program_id", program}};
+  r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  EXPECT_EQ(WaitForJob(*client_, r.Json()["id"], IsTerminal)["state"],
+            "failed");
+  job["motion"]["points"] = "program";
+  r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = r.Json()["id"];
+  const auto done = WaitForJob(*client_, id, IsTerminal);
+  ASSERT_EQ(done["state"], "completed") << done.dump();
+  EXPECT_EQ(client_->Get("/api/v1/jobs/" + id).Json()["request"]["motion"],
+            job["motion"]);
+  const auto report = client_->Get("/api/v1/jobs/" + id + "/report").Json();
+  EXPECT_EQ(report["motion"]["own_points"], true);
+  EXPECT_EQ(report["lines"], 21);
+  const auto acq =
+      client_->Get("/api/v1/jobs/" + id + "/artifacts/acquisition.json").Json();
+  // 21 lines of 60 mm, a record every 2 mm from each line's start.
+  EXPECT_EQ(acq["records_expected"], 21 * 31) << acq.dump();
+  ASSERT_EQ(acq["records"], acq["records_expected"]) << acq.dump();
+  EXPECT_EQ(report["motion"]["records_expected"], 21 * 31);
+  double worst_v = 0, worst_pitch = 0;
+  nlohmann::json prev;
+  for (int i = 0; i < 21 * 31; ++i) {
+    const auto a =
+        client_->Get("/api/v1/jobs/" + id + "/ascans/" + std::to_string(i))
+            .Json();
+    const double u = a["u_mm"], v = a["v_mm"];
+    // On line round((v − 180) / 2), from u 200 to 260.
+    const double line_v = 180 + 2 * std::round((v - 180) / 2);
+    worst_v = std::max(worst_v, std::abs(v - line_v));
+    EXPECT_GT(u, 200 - 0.01) << i;
+    EXPECT_LT(u, 260 + 0.01) << i;
+    if (i % 31 != 0) {
+      worst_pitch =
+          std::max(worst_pitch,
+                   std::abs(std::abs(u - prev["u_mm"].get<double>()) - 2.0));
+      EXPECT_NEAR(v, prev["v_mm"].get<double>(), 0.01) << i;
+    } else {
+      // A line starts at an end of the region.
+      EXPECT_LT(std::min(std::abs(u - 200), std::abs(u - 260)), 0.01) << i;
+    }
+    prev = a;
+  }
+  EXPECT_LT(worst_v, 0.01);
+  EXPECT_LT(worst_pitch, 0.01);
+  const auto found = client_->Get("/api/v1/jobs/" + id + "/indications");
+  ASSERT_EQ(found.status, 200) << found.body;
+  const auto items = found.Json()["items"];
+  ASSERT_EQ(items.size(), 1u) << found.body;
+  EXPECT_NEAR(items[0]["center_mm"][0].get<double>(), 230, 2.0);
+  EXPECT_NEAR(items[0]["center_mm"][1].get<double>(), 200, 2.0);
+  // The figures of docs/programs.md.
+  std::cout << "own points: records " << acq["records"] << ", setpoints "
+            << report["motion"]["setpoints"] << ", duration "
+            << report["motion"]["duration_s"] << " s, worst |v - line| "
+            << worst_v << " mm, worst |du - pitch| " << worst_pitch
+            << " mm, disc at " << items[0]["center_mm"] << "\n";
 }
 
 }  // namespace
