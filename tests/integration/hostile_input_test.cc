@@ -456,6 +456,15 @@ std::vector<Case> BuildCases(const std::string& part, const std::string& job) {
       {"/emulation/bogus", 1},
       {"/emulation", 1},
       {"/scan/sampling_pitch_mm", 1e-5},
+      // Uploaded programs' points: "raster" or "program" (docs/programs.md).
+      {"/motion",
+       {{"type", "val3"},
+        {"program_id", "0000000000000000"},
+        {"points", "all"}},
+       "/motion/points"},
+      {"/motion",
+       {{"type", "val3"}, {"program_id", "0000000000000000"}, {"points", 3}},
+       "/motion/points"},
   };
   for (const auto& m : scan_mutations) {
     json body = With(ScanJob(part), m.pointer, m.value);
