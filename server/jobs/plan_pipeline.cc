@@ -659,10 +659,11 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
         // The acoustic set-up's wall (as a raster's middle point).
         const Eigen::Vector3d& o = pp.point.X_WP.translation();
         const Eigen::Vector3d z = pp.point.X_WP.linear().col(2);
-        plan.mid_point = {o.x(),         o.y(),         o.z(),
-                          z.x(),         z.y(),         z.z(),
-                          pp.point.u_mm, pp.point.v_mm, pp.point.line,
-                          plan.triggers[n / 2]};
+        plan.mid_point = {o.x(),         o.y(),
+                          o.z(),         z.x(),
+                          z.y(),         z.z(),
+                          pp.point.u_mm, pp.point.v_mm,
+                          pp.point.line, plan.triggers[n / 2]};
       }
       hw::PlannedPoint p =
           hw::PlannedPointOf(plan.cell, pp.master.q, pp.slave.q, pp.point.line,
@@ -706,6 +707,42 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
     report["motion"]["holds"] = x.holds;
     report["motion"]["max_hold_s"] = x.max_hold_s;
     report["motion"]["records_expected"] = expected;
+    // The cell's checks at every trigger (between the programs' points):
+    // reach, limits, singularities, collisions, obstacles; a joint's speed
+    // and steps are the controllers' (checked at every setpoint).
+    pass.check.Time([&] {
+      cell::CheckOptions at_triggers = check_options;
+      at_triggers.max_speed_ratio = std::numeric_limits<double>::infinity();
+      cell::TrajectoryChecker triggers(plan.cell, header, at_triggers);
+      cell::ObstacleChecker trigger_obstacles(plan.cell,
+                                              check_options.min_clearance_mm);
+      std::size_t checked = 0;
+      const auto check = [&] {
+        triggers.Check(block);
+        trigger_obstacles.Check(block, checked);
+        checked += block.size();
+        block.clear();
+      };
+      block.clear();
+      for (const hw::ExecutedWaypoint& w : x.waypoints) {
+        if (w.records == 0) continue;
+        block.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
+        if (block.size() == block_points) check();
+      }
+      if (!block.empty()) check();
+      std::vector<cell::Violation> found = triggers.Finish().violations;
+      for (cell::Violation& v : trigger_obstacles.Finish())
+        found.push_back(std::move(v));
+      for (cell::Violation& v : found) {
+        v.message = "at the triggers (index: the record's): " + v.message;
+        pass.checks.violations.push_back(std::move(v));
+      }
+      report["motion"]["checked_triggers"] = checked;
+    });
+    report["checks"] = nlohmann::json::array();
+    for (const auto& v : pass.checks.violations)
+      report["checks"].push_back(ViolationJson(v));
+    report["feasible"] = pass.checks.feasible();
     plan.executed = std::make_shared<const hw::ExecutedPrograms>(std::move(x));
   }
   StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,

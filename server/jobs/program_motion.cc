@@ -277,6 +277,44 @@ void ProgramMotion::CheckCoaxial(const Eigen::Isometry3d& X_WM,
   }
 }
 
+void ProgramMotion::FrameAt(const parts::Surface& surface,
+                            const Eigen::Isometry3d& X_WM,
+                            cell::ScanPoint* point) const {
+  const parts::SurfaceProjection proj = surface.Project(X_WM.translation());
+  const parts::SurfacePoint sp = surface.Evaluate(proj.u_mm, proj.v_mm);
+  Eigen::Vector3d x = X_WM.linear().col(0);
+  x -= x.dot(sp.n_W) * sp.n_W;
+  if (x.norm() < 1e-9) x = sp.du_W;
+  x.normalize();
+  point->X_WP = Eigen::Isometry3d::Identity();
+  point->X_WP.linear().col(0) = x;
+  point->X_WP.linear().col(1) = sp.n_W.cross(x);
+  point->X_WP.linear().col(2) = sp.n_W;
+  point->X_WP.translation() = sp.p_W;
+  point->thickness_mm = surface.wall_thickness_mm();
+  point->u_mm = proj.u_mm;
+  point->v_mm = proj.v_mm;
+}
+
+cell::PairedPoint ProgramMotion::AtSetpoint(
+    const parts::Surface& surface, double positioner_rad,
+    const hw::ExecutedWaypoint& w) const {
+  const kinematics::OpwModel* model[2] = {&cell_.master, &cell_.slave};
+  cell::PairedPoint pp;
+  pp.positioner_rad = positioner_rad;
+  cell::RobotPoint* arm[2] = {&pp.master, &pp.slave};
+  const kinematics::Joints* q[2] = {&w.q_master, &w.q_slave};
+  for (int a = 0; a < 2; ++a) {
+    arm[a]->q = *q[a];
+    arm[a]->config = kinematics::ConfigurationOf(*model[a], arm[a]->q);
+    arm[a]->solved = true;
+    arm[a]->reachable = true;
+  }
+  FrameAt(surface, ToolInW(0, w.move, w.q_master, positioner_rad), &pp.point);
+  pp.point.line = line_of_.at(w.move);
+  return pp;
+}
+
 void ProgramMotion::OwnPoints(const parts::Surface& surface,
                               double positioner_rad, double water_path_mm,
                               std::size_t first,
@@ -297,26 +335,15 @@ void ProgramMotion::OwnPoints(const parts::Surface& surface,
     }
     const Eigen::Isometry3d X_WM = ToolInW(0, i, pp.master.q, positioner_rad);
     const Eigen::Isometry3d X_WS = ToolInW(1, i, pp.slave.q, positioner_rad);
-    const parts::SurfaceProjection proj = surface.Project(X_WM.translation());
-    const parts::SurfacePoint sp = surface.Evaluate(proj.u_mm, proj.v_mm);
-    Eigen::Vector3d x = X_WM.linear().col(0);
-    x -= x.dot(sp.n_W) * sp.n_W;
-    if (x.norm() < 1e-9) x = sp.du_W;
-    x.normalize();
-    pp.point.X_WP.linear().col(0) = x;
-    pp.point.X_WP.linear().col(1) = sp.n_W.cross(x);
-    pp.point.X_WP.linear().col(2) = sp.n_W;
-    pp.point.X_WP.translation() = sp.p_W;
-    pp.point.thickness_mm = t;
-    pp.point.u_mm = proj.u_mm;
-    pp.point.v_mm = proj.v_mm;
+    FrameAt(surface, X_WM, &pp.point);
+    const Eigen::Vector3d& p_W = pp.point.X_WP.translation();
     pp.point.line = line_of_[i];
     if (line_of_[i] < 0) continue;
     CheckCoaxial(X_WM, X_WS, i, "");
     // Each probe at its water path: the slave outside the scanned surface,
     // the master inside the wall behind it.
-    const double z[2] = {(X_WM.translation() - sp.p_W).norm() - t,
-                         (X_WS.translation() - sp.p_W).norm()};
+    const double z[2] = {(X_WM.translation() - p_W).norm() - t,
+                         (X_WS.translation() - p_W).norm()};
     for (int a = 0; a < 2; ++a) {
       if (std::abs(z[a] - water_path_mm) > kProgramPoseToleranceMm) {
         throw StageError(

@@ -74,6 +74,13 @@ class ProgramMotion {
                  double water_path_mm, std::size_t first,
                  std::span<cell::PairedPoint> out) const;
 
+  /// The point of the plan a setpoint `w` of the executed programs is, as
+  /// OwnPoints makes one (its joints, the master's probe point projected on
+  /// `surface`, the line its move is on); no checks.
+  cell::PairedPoint AtSetpoint(const parts::Surface& surface,
+                               double positioner_rad,
+                               const hw::ExecutedWaypoint& w) const;
+
   /// The programs' own points: marks in `x` the setpoints at which the
   /// board triggers (ExecutedWaypoint::records: at each gated line's first
   /// setpoint and every `increment_mm` of the master TCP's path after it,
@@ -90,6 +97,10 @@ class ProgramMotion {
   // at joints q.
   Eigen::Isometry3d ToolInW(int a, std::size_t i, const kinematics::Joints& q,
                             double positioner_rad) const;
+  // The point frame where the master's probe at X_WM projects on
+  // `surface`, and its (u, v).
+  void FrameAt(const parts::Surface& surface, const Eigen::Isometry3d& X_WM,
+               cell::ScanPoint* point) const;
   // Throws StageError("cell") when the slave's probe at X_WS is off the
   // master's axis at X_WM (mm) or not facing it (deg) beyond the tolerance.
   void CheckCoaxial(const Eigen::Isometry3d& X_WM,

@@ -624,6 +624,8 @@ for robot in ('master', 'slave'):
             ends.append(scan[int(float(d['nRunLast'][k]['value']))])
     lines = len(ends) // 2
     tvel = d['mScan'][0]['tvel']
+    if robot == 'slave' and len(sys.argv) > 3:
+        tvel = repr(float(tvel) * float(sys.argv[3]))
     dtx = ("<?xml version='1.0' encoding='utf-8'?>\n"
            "<Database xmlns='http://www.staubli.com/robotics/VAL3/Data/2' "
            "xmlns:xsi='http://www.w3.org/2001/XMLSchema-instance'>\n<Datas>\n")
@@ -689,11 +691,15 @@ for robot in ('master', 'slave'):
     b.writestr(robot + '/hand.dtx', dtx)
 b.close()
 )py";
-  const std::string cmd =
-      "python3 " + script.string() + " " + in.string() + " " + out.string();
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
-  std::ifstream f(out, std::ios::binary);
-  const std::string hand((std::istreambuf_iterator<char>(f)), {});
+  // The project; with a factor, the slave's lines at that speed.
+  const auto write = [&](const std::string& factor) {
+    const std::string cmd = "python3 " + script.string() + " " + in.string() +
+                            " " + out.string() + " " + factor;
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream f(out, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(f)), {});
+  };
+  const std::string hand = write("");
   auto up =
       client_->Request("POST", "/api/v1/programs", hand, "application/zip");
   ASSERT_EQ(up.status, 201) << up.body;
@@ -725,6 +731,9 @@ b.close()
   EXPECT_EQ(acq["records_expected"], 21 * 31) << acq.dump();
   ASSERT_EQ(acq["records"], acq["records_expected"]) << acq.dump();
   EXPECT_EQ(report["motion"]["records_expected"], 21 * 31);
+  // The cell's checks (collisions among them) ran at every trigger.
+  EXPECT_EQ(report["motion"]["checked_triggers"], 21 * 31);
+  EXPECT_EQ(report["feasible"], true);
   double worst_v = 0, worst_pitch = 0;
   nlohmann::json prev;
   for (int i = 0; i < 21 * 31; ++i) {
@@ -756,6 +765,25 @@ b.close()
   ASSERT_EQ(items.size(), 1u) << found.body;
   EXPECT_NEAR(items[0]["center_mm"][0].get<double>(), 230, 2.0);
   EXPECT_NEAR(items[0]["center_mm"][1].get<double>(), 200, 2.0);
+  // The slave's lines at 0.9 × the master's speed: the probes are coaxial
+  // at every target but leave each other's axis along the lines; the job
+  // fails at the first gated setpoint off the axis, naming its point, the
+  // slave, its file and line.
+  auto slow = client_->Request("POST", "/api/v1/programs", write("0.9"),
+                               "application/zip");
+  ASSERT_EQ(slow.status, 201) << slow.body;
+  job["motion"]["program_id"] = slow.Json()["id"];
+  r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto failed = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  ASSERT_EQ(failed["state"], "failed") << failed.dump();
+  EXPECT_EQ(failed["error"]["stage"], "cell");
+  EXPECT_EQ(failed["error"]["robot"], "slave");
+  const std::string detail = failed["error"]["detail"];
+  EXPECT_NE(detail.find("(slave/start.pgx:"), std::string::npos) << detail;
+  EXPECT_NE(detail.find("s of its execution"), std::string::npos) << detail;
+  EXPECT_NE(detail.find("off the master's axis"), std::string::npos) << detail;
+  std::cout << "slower slave: " << detail << "\n";
   // The figures of docs/programs.md.
   std::cout << "own points: records " << acq["records"] << ", setpoints "
             << report["motion"]["setpoints"] << ", duration "
