@@ -712,8 +712,12 @@ b.close()
   job["motion"] = {{"type", "val3"}, {"program_id", program}};
   r = client_->Post("/api/v1/jobs", job);
   ASSERT_EQ(r.status, 202) << r.body;
-  EXPECT_EQ(WaitForJob(*client_, r.Json()["id"], IsTerminal)["state"],
-            "failed");
+  const auto refused = WaitForJob(*client_, r.Json()["id"], IsTerminal);
+  EXPECT_EQ(refused["state"], "failed");
+  EXPECT_NE(refused["error"]["detail"].get<std::string>().find(
+                "the programs hold 44 points, the scan's raster 651"),
+            std::string::npos)
+      << refused.dump();
   job["motion"]["points"] = "program";
   r = client_->Post("/api/v1/jobs", job);
   ASSERT_EQ(r.status, 202) << r.body;
