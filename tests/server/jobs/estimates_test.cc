@@ -8,6 +8,7 @@
 #include "api/problem.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
+#include "hw/program_execution.h"
 #include "server/jobs/plan_pipeline.h"
 #include "server/jobs/spill_file.h"
 
@@ -103,6 +104,44 @@ TEST(JobMemoryEstimate, GrowsWithThePointsBesideTheConstantBuffers) {
 
 // The bytes a scan stores: its records, trajectory.bin (412 bytes a plan
 // point and its header) and the C-scan artifacts (140 bytes a cell).
+// Uploaded programs' setpoints, from the upload's summary: 1.1 × the longer
+// arm's movel time over the cycle plus two a move, their bytes held in every
+// stage from the end of planning on; a summary without movel_seconds (an
+// upload stored before it was counted) or a bad one counts none.
+TEST(JobMemoryEstimate, CountsTheExecutedSetpointsOfUploadedPrograms) {
+  const nlohmann::json summary = {
+      {"robots",
+       {{"master",
+         {{"movel_seconds", 100.0},
+          {"targets", 900},
+          {"moves", {{"movel", 1000}, {"movej", 1}}}}},
+        {"slave",
+         {{"movel_seconds", 80.0},
+          {"targets", 900},
+          {"moves", {{"movel", 1000}, {"movej", 1}}}}}}}};
+  const auto e = EstimateExecutedPrograms(summary.dump(), 0.004);
+  ASSERT_TRUE(e.has_value());
+  EXPECT_DOUBLE_EQ(e->targets, 1001);
+  EXPECT_DOUBLE_EQ(e->setpoints, 1.1 * 100.0 / 0.004 + 2 * 1001);
+  nlohmann::json old = summary;
+  old["robots"]["slave"].erase("movel_seconds");
+  EXPECT_FALSE(EstimateExecutedPrograms(old.dump(), 0.004).has_value());
+  EXPECT_FALSE(EstimateExecutedPrograms("not json", 0.004).has_value());
+  EXPECT_FALSE(EstimateExecutedPrograms(summary.dump(), 0).has_value());
+  planning::RasterEstimate raster;
+  raster.points = 1000;
+  raster.samples_per_ascan = 1000;
+  const JobMemoryEstimate without = EstimateJobMemory(raster, true, 64, false);
+  const JobMemoryEstimate with = EstimateJobMemory(raster, true, 64, false, e);
+  const double held =
+      e->setpoints * sizeof(hw::ExecutedWaypoint) + e->targets * sizeof(double);
+  EXPECT_DOUBLE_EQ(with.cell_setup - without.cell_setup, held);
+  EXPECT_DOUBLE_EQ(with.scanning - without.scanning, held);
+  EXPECT_DOUBLE_EQ(with.imaging - without.imaging, held);
+  EXPECT_GT(with.planning - without.planning, held);
+  EXPECT_GT(with.peak(), without.peak() + held * 0.99);
+}
+
 TEST(ScanStorageEstimate, CountsTheRecordsTheTrajectoryAndTheCscans) {
   planning::RasterEstimate raster;
   raster.points = 1000;
