@@ -723,13 +723,56 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
         checked += block.size();
         block.clear();
       };
+      // The moves between the triggers (lead-ins, line changes, movej): the
+      // solids' clearances at the setpoints, one wherever a joint of either
+      // arm has turned kSweepStepRad since the last one checked (about 2 mm
+      // at a 1.2 m reach: a small part of the 25 mm clearance), and at each
+      // move's end. Reach, limits and speeds there are the controllers'
+      // (checked at every setpoint), and a movej may pass near a singular
+      // pose, which a joint move does not mind: only collisions here.
+      constexpr double kSweepStepRad = 0.002;
+      cell::CheckOptions sweep_options = check_options;
+      sweep_options.max_speed_ratio = std::numeric_limits<double>::infinity();
+      sweep_options.joint_limit_margin_rad = 0.0;
+      sweep_options.wrist_margin_rad = 0.0;
+      sweep_options.elbow_margin_rad = 0.0;
+      sweep_options.shoulder_margin_mm = 0.0;
+      cell::TrajectoryChecker sweep(plan.cell, header, sweep_options);
+      cell::ObstacleChecker sweep_obstacles(plan.cell,
+                                            check_options.min_clearance_mm);
+      std::vector<cell::PairedPoint> between;
+      std::size_t swept = 0;
+      const auto check_between = [&] {
+        sweep.Check(between);
+        sweep_obstacles.Check(between, swept);
+        swept += between.size();
+        between.clear();
+      };
+      const hw::ExecutedWaypoint* last_swept = nullptr;
       block.clear();
-      for (const hw::ExecutedWaypoint& w : x.waypoints) {
-        if (w.records == 0) continue;
-        block.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
-        if (block.size() == block_points) check();
+      for (std::size_t i = 0; i < x.waypoints.size(); ++i) {
+        const hw::ExecutedWaypoint& w = x.waypoints[i];
+        if (w.records != 0) {
+          block.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
+          if (block.size() == block_points) check();
+          last_swept = &w;
+          continue;
+        }
+        const bool move_end =
+            i + 1 == x.waypoints.size() || x.waypoints[i + 1].move != w.move;
+        const bool turned =
+            last_swept == nullptr ||
+            (w.q_master - last_swept->q_master).cwiseAbs().maxCoeff() >=
+                kSweepStepRad ||
+            (w.q_slave - last_swept->q_slave).cwiseAbs().maxCoeff() >=
+                kSweepStepRad;
+        if (!move_end && !turned) continue;
+        between.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
+        last_swept = &w;
+        if (between.size() == block_points) check_between();
       }
       if (!block.empty()) check();
+      if (!between.empty()) check_between();
       std::vector<cell::Violation> found = triggers.Finish().violations;
       for (cell::Violation& v : trigger_obstacles.Finish())
         found.push_back(std::move(v));
@@ -737,7 +780,18 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
         v.message = "at the triggers (index: the record's): " + v.message;
         pass.checks.violations.push_back(std::move(v));
       }
+      std::vector<cell::Violation> swept_found = sweep.Finish().violations;
+      for (cell::Violation& v : sweep_obstacles.Finish())
+        swept_found.push_back(std::move(v));
+      for (cell::Violation& v : swept_found) {
+        v.message =
+            "on the moves between the triggers (index: the setpoint "
+            "checked's): " +
+            v.message;
+        pass.checks.violations.push_back(std::move(v));
+      }
       report["motion"]["checked_triggers"] = checked;
+      report["motion"]["checked_setpoints_between"] = swept;
     });
     report["checks"] = nlohmann::json::array();
     for (const auto& v : pass.checks.violations)

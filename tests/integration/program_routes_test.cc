@@ -737,6 +737,9 @@ b.close()
   EXPECT_EQ(report["motion"]["records_expected"], 21 * 31);
   // The cell's checks (collisions among them) ran at every trigger.
   EXPECT_EQ(report["motion"]["checked_triggers"], 21 * 31);
+  // And the collisions on the moves between them: at least each move's end
+  // (the lead-in, 20 line changes with their handshakes, the lead-out).
+  EXPECT_GE(report["motion"]["checked_setpoints_between"], 2 * 21);
   EXPECT_EQ(report["feasible"], true);
   double worst_v = 0, worst_pitch = 0;
   nlohmann::json prev;
