@@ -2,9 +2,15 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#include <immintrin.h>
+#endif
 
 #include "engine/core/errors.h"
 #include "engine/core/require.h"
@@ -143,6 +149,170 @@ constexpr int kBlock = 256;  // samples per pass (stack workspace)
 constexpr std::size_t kMaxPrepared = 16;
 
 }  // namespace
+
+// The block loops of Synthesize, compiled twice where the toolchain can pick
+// at load time (an ifunc): for AVX2 (eight 32-bit or four 64-bit lanes) and
+// for the baseline x86-64. AVX2 has no FMA (GCC's avx2 target does not
+// enable it), so no product is fused: each lane does the scalar code's IEEE
+// operations in its order, and the samples are the same bits either way.
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
+    !defined(__clang__)
+#define UTCELL_SYNTH_TARGET_CLONES \
+  __attribute__((target_clones("avx2", "default")))
+#else
+#define UTCELL_SYNTH_TARGET_CLONES
+#endif
+
+namespace synthesis_detail {
+
+// The 32 bits of samples j0 + k, k < n <= kBlock, for the block whose first
+// word is word0: sample 2m takes word m's low half, 2m + 1 its high half.
+// Integers only, so also for x86-64-v4 (AVX-512DQ's 64-bit lane products,
+// and FMA, which is why the floating-point loops have no such clone).
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
+    !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#endif
+void NoiseBits(std::uint64_t word0, int n, std::uint32_t* __restrict bits) {
+  const int words = (n + 1) / 2;
+  for (int m = 0; m < words; ++m) {
+    const std::uint64_t w = Mix(word0 + static_cast<std::uint64_t>(m));
+    bits[2 * m] = static_cast<std::uint32_t>(w);
+    bits[2 * m + 1] = static_cast<std::uint32_t>(w >> 32);
+  }
+}
+
+inline bool InEdgeCell(std::uint32_t bits) {
+  return (bits >> kFractionBits) - kEdgeCells >= kCells - 2u * kEdgeCells;
+}
+
+// acc[k] = noise · the main table's deviate of bits[k], from <= k < n;
+// sets bit k of `edges` (kBlock bits) where bits[k] lies in an edge cell
+// (whose entry there is zero, so that the lookup stays in the table).
+void MainDeviates(const std::uint32_t* __restrict bits, int from, int n,
+                  double noise, const Cell* __restrict main,
+                  double* __restrict acc, std::uint64_t* __restrict edges) {
+  for (int k = from; k < n; ++k) {
+    const std::uint32_t b = bits[k];
+    const Cell c = main[b >> kFractionBits];
+    acc[k] = noise * static_cast<double>(
+                         c.c0 + c.c1 * static_cast<float>(b & kFractionMask));
+    edges[k / 64] |= static_cast<std::uint64_t>(InEdgeCell(b)) << (k % 64);
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define UTCELL_SYNTH_AVX2_GATHER 1
+// MainDeviates eight samples at a time with AVX2's gathers: the cells
+// gathered by index, c1 · r then c0 + that in float, widened and
+// multiplied by noise in double: the scalar code's operations, lane by lane
+// (no FMA: the avx2 target does not enable it).
+__attribute__((target("avx2"))) void MainDeviatesAvx2(
+    const std::uint32_t* __restrict bits, int n, double noise,
+    const Cell* __restrict main, double* __restrict acc,
+    std::uint64_t* __restrict edges) {
+  const __m256i fraction_mask = _mm256_set1_epi32(kFractionMask);
+  const __m256i first_main = _mm256_set1_epi32(kEdgeCells);
+  const __m256i last_main = _mm256_set1_epi32(kCells - kEdgeCells - 1);
+  const __m256d vnoise = _mm256_set1_pd(noise);
+  const auto* cells = reinterpret_cast<const long long*>(main);
+  static_assert(sizeof(Cell) == 8 && offsetof(Cell, c1) == 4);
+  int k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const __m256i b =
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bits + k));
+    const __m256i i = _mm256_srli_epi32(b, kFractionBits);
+    const __m256 r = _mm256_cvtepi32_ps(_mm256_and_si256(b, fraction_mask));
+    // The eight cells as two gathers of four (c0, c1) pairs, then c0 and
+    // c1 apart: shuffle_ps gives samples 0 1 4 5 | 2 3 6 7, permute4x64
+    // puts them in order.
+    const __m256 lo = _mm256_castsi256_ps(
+        _mm256_i32gather_epi64(cells, _mm256_castsi256_si128(i), 8));
+    const __m256 hi = _mm256_castsi256_ps(
+        _mm256_i32gather_epi64(cells, _mm256_extracti128_si256(i, 1), 8));
+    const __m256 g0 = _mm256_castpd_ps(_mm256_permute4x64_pd(
+        _mm256_castps_pd(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0))),
+        _MM_SHUFFLE(3, 1, 2, 0)));
+    const __m256 g1 = _mm256_castpd_ps(_mm256_permute4x64_pd(
+        _mm256_castps_pd(_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1))),
+        _MM_SHUFFLE(3, 1, 2, 0)));
+    const __m256 x = _mm256_add_ps(g0, _mm256_mul_ps(g1, r));
+    _mm256_storeu_pd(
+        acc + k,
+        _mm256_mul_pd(vnoise, _mm256_cvtps_pd(_mm256_castps256_ps128(x))));
+    _mm256_storeu_pd(
+        acc + k + 4,
+        _mm256_mul_pd(vnoise, _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1))));
+    const __m256i edge = _mm256_or_si256(_mm256_cmpgt_epi32(first_main, i),
+                                         _mm256_cmpgt_epi32(i, last_main));
+    const auto lanes = static_cast<std::uint64_t>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(edge)));
+    edges[k / 64] |= lanes << (k % 64);
+  }
+  MainDeviates(bits, k, n, noise, main, acc, edges);
+}
+
+bool HasAvx2() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+#endif
+
+// acc[k] = noise · the deviate of sample j0 + k's bits, k < n <= kBlock, for
+// the block whose first word is word0: the bits, the deviates of the main
+// table for every sample, then the rare samples in an edge cell (1 in 128)
+// again through EdgeDeviate.
+void NoiseBlock(std::uint64_t word0, int n, double noise, const Cell* main,
+                const Cell* edge, double* acc) {
+  alignas(32) std::uint32_t bits[kBlock];
+  NoiseBits(word0, n, bits);
+  std::uint64_t edges[kBlock / 64] = {};
+#ifdef UTCELL_SYNTH_AVX2_GATHER
+  if (HasAvx2()) {
+    MainDeviatesAvx2(bits, n, noise, main, acc, edges);
+  } else {
+    MainDeviates(bits, 0, n, noise, main, acc, edges);
+  }
+#else
+  MainDeviates(bits, 0, n, noise, main, acc, edges);
+#endif
+  for (int w = 0; w < kBlock / 64; ++w) {
+    for (std::uint64_t m = edges[w]; m != 0; m &= m - 1) {
+      const int k = 64 * w + std::countr_zero(m);
+      acc[k] = noise * EdgeDeviate(edge, bits[k]);
+    }
+  }
+}
+
+// out[k] += (a0 in0[k] + a1 in1[k]) + (b0 qu0[k] + b1 qu1[k]), k < n.
+UTCELL_SYNTH_TARGET_CLONES
+void AddPulseRows(const double* __restrict in0, const double* __restrict in1,
+                  const double* __restrict qu0, const double* __restrict qu1,
+                  double a0, double a1, double b0, double b1, int n,
+                  double* __restrict out) {
+  for (int k = 0; k < n; ++k) {
+    out[k] += (a0 * in0[k] + a1 * in1[k]) + (b0 * qu0[k] + b1 * qu1[k]);
+  }
+}
+
+// Round half up and clamp to the rails, as floor(x + 1/2) clamped to
+// [lo, lo + span], on x − lo + 1/2 >= 0 so that the truncating conversion is
+// the floor and the loop vectorises. (That sum rounds at 2^-37 counts, so a
+// value within that of a half count may round up instead of down.)
+UTCELL_SYNTH_TARGET_CLONES
+void RoundBlock(const double* __restrict acc, int n, double lo, double span,
+                std::int16_t* __restrict dst) {
+  const int bottom = static_cast<int>(lo);
+  for (int k = 0; k < n; ++k) {
+    const double y = std::min(span, std::max(0.0, acc[k] + (0.5 - lo)));
+    dst[k] = static_cast<std::int16_t>(static_cast<int>(y) + bottom);
+  }
+}
+
+}  // namespace synthesis_detail
 
 double StartDelayForTimeOfFlightUs(double expected_tof_us,
                                    double pre_trigger_us) {
@@ -283,11 +453,8 @@ void AscanSynthesizer::AddPulse(const Prepared& p, int j_begin, int j_end,
   const double* __restrict qu0 = p.qu0 + m;
   const double* __restrict qu1 = p.qu1 + m;
   double* __restrict out = acc + (b - j_begin);
-  const double a0 = p.a0, a1 = p.a1, b0 = p.b0, b1 = p.b1;
-  const int n = e - b;
-  for (int k = 0; k < n; ++k) {
-    out[k] += (a0 * in0[k] + a1 * in1[k]) + (b0 * qu0[k] + b1 * qu1[k]);
-  }
+  synthesis_detail::AddPulseRows(in0, in1, qu0, qu1, p.a0, p.a1, p.b0, p.b1,
+                                 e - b, out);
 }
 
 AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
@@ -321,24 +488,14 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
   // Block by block in a stack workspace: noise, pulses, then rounding. Two
   // samples take the halves of one 64-bit word of the counter-based
   // generator: word m = Mix(key + m) gives samples 2m (low half) and 2m + 1.
-  alignas(16) double acc[kBlock];
+  alignas(32) double acc[kBlock];
   for (int j0 = 0; j0 < samples_; j0 += kBlock) {
     const int n = std::min(kBlock, samples_ - j0);
     if (noise == 0.0) {
       std::fill_n(acc, n, 0.0);
     } else {
-      const std::uint64_t word0 = key + static_cast<std::uint64_t>(j0 / 2);
-      for (int k = 0; k + 1 < n; k += 2) {
-        const std::uint64_t w = Mix(word0 + static_cast<std::uint64_t>(k / 2));
-        acc[k] = noise * Deviate(main, edge, static_cast<std::uint32_t>(w));
-        acc[k + 1] =
-            noise * Deviate(main, edge, static_cast<std::uint32_t>(w >> 32));
-      }
-      if (n % 2 != 0) {
-        const std::uint64_t w =
-            Mix(word0 + static_cast<std::uint64_t>((n - 1) / 2));
-        acc[n - 1] = noise * Deviate(main, edge, static_cast<std::uint32_t>(w));
-      }
+      synthesis_detail::NoiseBlock(key + static_cast<std::uint64_t>(j0 / 2), n,
+                                   noise, main, edge, acc);
     }
     if (per_block) {
       Prepared p;
@@ -350,17 +507,7 @@ AscanInfo AscanSynthesizer::Synthesize(std::span<const Arrival> arrivals,
         AddPulse(prepared[i], j0, j0 + n, acc);
       }
     }
-    // Round half up and clamp to the rails, as floor(x + 1/2) clamped to
-    // [lo, hi], on x − lo + 1/2 >= 0 so that the truncating conversion is the
-    // floor and the loop vectorises. (That sum rounds at 2^-37 counts, so a
-    // value within that of a half count may round up instead of down.)
-    std::int16_t* dst = out.data() + j0;
-    const double span = hi - lo;
-    const int bottom = static_cast<int>(lo);
-    for (int k = 0; k < n; ++k) {
-      const double y = std::min(span, std::max(0.0, acc[k] + (0.5 - lo)));
-      dst[k] = static_cast<std::int16_t>(static_cast<int>(y) + bottom);
-    }
+    synthesis_detail::RoundBlock(acc, n, lo, hi - lo, out.data() + j0);
   }
 
   // Saturation is judged on the final samples: a sample at a rail is saturated.
