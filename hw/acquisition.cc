@@ -270,8 +270,13 @@ void CompleteChunk(const ScanJob& job, Digitizer& digitizer,
       continue;
     }
     AcquisitionInfo info;
+    TriggerEvent event = EventOf(r);
+    if (job.digitizer_shares_motion) {
+      event.X_WTM = &r.X_WTM;
+      event.X_WTS = &r.X_WTS;
+    }
     try {
-      info = digitizer.Acquire(EventOf(r), samples);
+      info = digitizer.Acquire(event, samples);
     } catch (...) {
       c.device_error = std::current_exception();
       c.count = i;

@@ -123,6 +123,10 @@ struct ScanJob {
   BoardSettings board;
   PulserSettings pulser;
   DigitizerSettings digitizer;
+  /// The digitizer was set up with `motion`'s kinematics (models, bases,
+  /// tools, positioner): each trigger then carries the tool poses the
+  /// acquisition computed for its record (TriggerEvent::X_WTM, X_WTS).
+  bool digitizer_shares_motion = false;
 };
 
 struct AcquisitionOptions {

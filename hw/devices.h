@@ -102,6 +102,13 @@ struct TriggerEvent {
   /// False when the trigger pulse did not reach the pulser (a missed
   /// trigger): the position is sent, no A-scan is taken.
   bool pulse_delivered = true;
+  /// The probes' (tools') poses in W at these joints and positioner angle,
+  /// without any emulated encoder noise, as MasterToolPose / SlaveToolPose
+  /// of the scan's motion give them; null when not computed. A digitizer set
+  /// up with that motion's kinematics may use them instead of computing the
+  /// same poses again (the acquisition computes them for every record).
+  const Eigen::Isometry3d* X_WTM = nullptr;
+  const Eigen::Isometry3d* X_WTS = nullptr;
 };
 
 /// The position-triggered acquisition board: samples the master's encoders

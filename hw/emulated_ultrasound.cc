@@ -156,7 +156,12 @@ namespace {
 void ProbePosesInW(const ProbeKinematics& kin, const DigitizerEmulation& emu,
                    const TriggerEvent& t, Eigen::Isometry3d* X_WTM,
                    Eigen::Isometry3d* X_WTS) {
-  if (kin.positioner) {
+  if (t.X_WTM && t.X_WTS) {
+    // The acquisition's own poses of the same joints: (base · FK) · tool with
+    // the base turned by the positioner, the products below.
+    *X_WTM = *t.X_WTM;
+    *X_WTS = *t.X_WTS;
+  } else if (kin.positioner) {
     const Eigen::Isometry3d turn =
         PositionerMotion(kin.positioner, t.positioner_rad);
     *X_WTM = Tool(kin.master_model, turn * kin.X_WM, kin.X_FMTM, t.q_master);

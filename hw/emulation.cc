@@ -106,6 +106,8 @@ void EmulatedCell::Init() {
                       m.X_FSTS, m.positioner},
       config_.scene, de);
   job_.motion = &config_.motion;
+  // The digitizer's ProbeKinematics above are the motion's own.
+  job_.digitizer_shares_motion = true;
   job_.window = std::make_shared<ProgramWindow>(config_.motion, config_.limits,
                                                 source_, survey_);
   job_.board = config_.board;

@@ -245,5 +245,53 @@ TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
   EXPECT_NEAR(moved.norm(), 2.0 * 40.0 * std::sin(0.55), 1e-9);
 }
 
+// The tool poses the acquisition computes for a record (MasterToolPose,
+// SlaveToolPose of the motion the digitizer was set up with), handed in with
+// the trigger, are the poses the digitizer computes itself, bit for bit, with
+// the positioner turned or not: the same A-scan and the same truth. Poses
+// that differ are taken as given (so the digitizer does not compute them).
+TEST(EmulatedUltrasoundTest, GivenToolPosesAreTheComputedOnesBitForBit) {
+  for (const double theta : {0.0, 0.3, -1.1}) {
+    const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.01, 2);
+    EmulatedPulser pulser;
+    PulserSettings ps;
+    ps.gain_db = 10.0;
+    pulser.Configure(ps);
+    AcousticScene scene;
+    scene.model = testing::PaperModel();
+    EmulatedDigitizer digitizer(
+        &pulser,
+        ProbeKinematics{plan.master_model, plan.slave_model, plan.X_WM,
+                        plan.X_WS, plan.X_FMTM, plan.X_FSTS, plan.positioner},
+        scene);
+    DigitizerSettings ds;
+    ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
+    digitizer.Configure(ds);
+    std::vector<std::int16_t> computed(digitizer.record_samples());
+    std::vector<std::int16_t> given(computed.size());
+    TriggerEvent e;
+    e.sequence = 7;
+    e.q_master = plan.points[1].q_master;
+    e.q_slave = plan.points[1].q_slave;
+    e.positioner_rad = theta;
+    digitizer.Acquire(e, computed);
+    const AcousticTruth truth = digitizer.last_truth();
+    const Eigen::Isometry3d X_WTM = MasterToolPose(plan, e.q_master, theta);
+    const Eigen::Isometry3d X_WTS = SlaveToolPose(plan, e.q_slave, theta);
+    EXPECT_EQ(truth.X_WTx.matrix(), X_WTM.matrix()) << theta;
+    EXPECT_EQ(truth.X_WRx.matrix(), X_WTS.matrix()) << theta;
+    e.X_WTM = &X_WTM;
+    e.X_WTS = &X_WTS;
+    digitizer.Acquire(e, given);
+    EXPECT_EQ(given, computed) << theta;
+    EXPECT_EQ(digitizer.last_truth().X_WTx.matrix(), X_WTM.matrix());
+    Eigen::Isometry3d moved = X_WTM;
+    moved.translation().x() += 1.0;
+    e.X_WTM = &moved;
+    digitizer.Acquire(e, given);
+    EXPECT_EQ(digitizer.last_truth().X_WTx.matrix(), moved.matrix());
+  }
+}
+
 }  // namespace
 }  // namespace utcell::hw
