@@ -8,7 +8,8 @@
 #include <cstddef>
 #include <sstream>
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(UTCELL_ASCAN_PORTABLE)
 #include <immintrin.h>
 #endif
 
@@ -155,8 +156,10 @@ constexpr std::size_t kMaxPrepared = 16;
 // for the baseline x86-64. AVX2 has no FMA (GCC's avx2 target does not
 // enable it), so no product is fused: each lane does the scalar code's IEEE
 // operations in its order, and the samples are the same bits either way.
+// Defining UTCELL_ASCAN_PORTABLE builds the baseline code alone (how the
+// bit-for-bit tests are run against it on a machine with AVX2).
 #if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
-    !defined(__clang__)
+    !defined(UTCELL_ASCAN_PORTABLE) && !defined(__clang__)
 #define UTCELL_SYNTH_TARGET_CLONES \
   __attribute__((target_clones("avx2", "default")))
 #else
@@ -170,7 +173,7 @@ namespace synthesis_detail {
 // Integers only, so also for x86-64-v4 (AVX-512DQ's 64-bit lane products,
 // and FMA, which is why the floating-point loops have no such clone).
 #if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && \
-    !defined(__clang__)
+    !defined(UTCELL_ASCAN_PORTABLE) && !defined(__clang__)
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #endif
 void NoiseBits(std::uint64_t word0, int n, std::uint32_t* __restrict bits) {
@@ -201,7 +204,8 @@ void MainDeviates(const std::uint32_t* __restrict bits, int from, int n,
   }
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(UTCELL_ASCAN_PORTABLE)
 #define UTCELL_SYNTH_AVX2_GATHER 1
 // MainDeviates eight samples at a time with AVX2's gathers: the cells
 // gathered by index, c1 · r then c0 + that in float, widened and
