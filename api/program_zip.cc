@@ -270,8 +270,11 @@ nlohmann::json ApplicationSummary(
     const std::string& folder) {
   using Kind = programs::Val3Step::Kind;
   nlohmann::json names = nlohmann::json::array();
+  std::size_t extracted = 0;  // what a scan job's planning extracts again
   for (const auto& [name, text] : files) {
-    if (name.starts_with(folder + "/")) names.push_back(name);
+    if (!name.starts_with(folder + "/")) continue;
+    names.push_back(name);
+    extracted += text.size();
   }
   std::size_t movel = 0, movej = 0, lines = 0, waits = 0;
   std::set<std::pair<std::string_view, std::uint32_t>> targets;
@@ -305,6 +308,8 @@ nlohmann::json ApplicationSummary(
           {"input_waits", waits},
           {"gated_lines", path.lines},
           {"movel_seconds", LinearMotionSeconds(app)},
+          {"steps", app.steps.size()},
+          {"extracted_bytes", extracted},
           {"tools", tools}};
 }
 

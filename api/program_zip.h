@@ -54,7 +54,10 @@ ProgramPair ReadProgramPair(const std::map<std::string, std::string>& files,
 /// the points its moves reach, the moves by kind, its lines (the waits for
 /// an input to rise: the line handshake of the writer's programs), its
 /// gated lines (an output high while it moves: the master's board gate,
-/// programs::PathOf) and its tools.
+/// programs::PathOf) and its tools; and what a scan job's planning reads
+/// again (its import's memory, jobs::EstimateProgramImport): the bytes of
+/// its folder's files extracted (`extracted_bytes`) and the steps of its run
+/// (`steps`).
 /// About how long the application's movels take on a controller (s): each
 /// movel's length (its chord, or its turn at tvel/rvel when longer) at its
 /// tvel, and per run (rest to rest: a waitEndMove, a wait, blend off, a

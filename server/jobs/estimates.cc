@@ -11,6 +11,7 @@
 
 #include "api/live_scan.h"
 #include "api/problem.h"
+#include "api/program_zip.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "hw/acquisition.h"
@@ -93,10 +94,42 @@ std::optional<ExecutedProgramsEstimate> EstimateExecutedPrograms(
   return e;
 }
 
+ProgramImportEstimate EstimateProgramImport(const std::string& summary_json,
+                                            std::int64_t zip_bytes) {
+  const double zip = static_cast<double>(std::max<std::int64_t>(zip_bytes, 0));
+  const nlohmann::json summary =
+      nlohmann::json::parse(summary_json, nullptr, /*allow_exceptions=*/false);
+  double texts = 0, reader = 0;
+  bool counted = summary.is_object() && summary.contains("robots") &&
+                 summary["robots"].is_object();
+  for (const char* robot : {"master", "slave"}) {
+    if (!counted) break;
+    const nlohmann::json& r = summary["robots"].value(robot, nlohmann::json());
+    counted = r.is_object() && r.contains("extracted_bytes") &&
+              r["extracted_bytes"].is_number() && r.contains("points") &&
+              r["points"].is_number() && r.contains("steps") &&
+              r["steps"].is_number();
+    if (!counted) break;
+    texts += r["extracted_bytes"].get<double>();
+    reader += r["points"].get<double>() * kImportBytesPerPoint +
+              r["steps"].get<double>() * kImportBytesPerStep;
+  }
+  if (!counted) {
+    texts =
+        std::min(kImportZipRatioBound * zip,
+                 static_cast<double>(api::ProgramZipLimits{}.max_total_bytes));
+    return {
+        .bytes = texts + std::max(zip, kImportReaderBytesPerTextByte * texts),
+        .from_zip = true};
+  }
+  return {.bytes = texts + std::max(zip, reader), .from_zip = false};
+}
+
 JobMemoryEstimate EstimateJobMemory(
     const planning::RasterEstimate& raster, bool scan,
     std::size_t chunk_records, bool points_in_memory,
-    const std::optional<ExecutedProgramsEstimate>& executed) {
+    const std::optional<ExecutedProgramsEstimate>& executed,
+    double program_import_bytes) {
   constexpr double kDouble = sizeof(double);
   const double points = raster.points + raster.lead_points;  // plan points
   JobMemoryEstimate m;
@@ -131,6 +164,10 @@ JobMemoryEstimate EstimateJobMemory(
                       (sizeof(hw::ProgramMove) + sizeof(kinematics::Joints) +
                        sizeof(hw::MoveDescriptor) + 16.0);
   }
+  // The uploaded programs read again (ProgramMotion): transient, in
+  // planning only.
+  m.program_import = std::max(program_import_bytes, 0.0);
+  m.planning += m.program_import;
   if (!scan) return m;
   // The controllers run streamed programs: the window, its batch of points
   // read and their decoding, the same at any length, and the trigger bits.
@@ -176,6 +213,9 @@ void CheckJobMemory(const JobMemoryEstimate& memory, std::uint64_t max_bytes,
       "/scan",
       "the job would need about " + mib(memory.peak()) +
           " MiB of memory at its peak (planning " + mib(memory.planning) +
+          (memory.program_import > 0 ? " with the uploaded programs' import " +
+                                           mib(memory.program_import)
+                                     : std::string()) +
           ", cell set-up " + mib(memory.cell_setup) + ", scanning " +
           mib(memory.scanning) + ", imaging " + mib(memory.imaging) +
           " MiB), above the server's limit of " +

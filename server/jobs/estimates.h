@@ -69,6 +69,8 @@ struct JobMemoryEstimate {
   double cell_setup = 0;
   double scanning = 0;
   double imaging = 0;
+  /// Of planning: the uploaded programs' import (EstimateProgramImport).
+  double program_import = 0;
   double peak() const;
   nlohmann::json json() const;  ///< {"peak_bytes", "planning_bytes", ...}
 };
@@ -88,10 +90,41 @@ struct ExecutedProgramsEstimate {
 std::optional<ExecutedProgramsEstimate> EstimateExecutedPrograms(
     const std::string& summary_json, double cycle_s);
 
+/// A scan on uploaded programs: what its planning holds while it reads the
+/// stored zip again (jobs::ProgramMotion), at that read's peak: both
+/// robots' extracted texts, with the zip while they are extracted, or with
+/// the reader's data (the parsed points and the steps, which point into the
+/// texts) once it has read them. Measured on the tube's programs
+/// (tests/bench/bench_programs.cc, BM_ImportVal3Tube, docs/programs.md).
+/// A step: its vector's bytes as read (capacity × sizeof(Val3Step)), 166
+/// a step there; a point: the rest of the reader's peak over the points, 71.
+inline constexpr double kImportBytesPerPoint = 71;
+inline constexpr double kImportBytesPerStep = 166;
+/// An upload stored before its summary counted what it extracts: its texts
+/// are taken as this many times its zip (VAL3 XML compresses about 20–40
+/// times; the tube's synthetic programs 6), at most api::ProgramZipLimits's
+/// total (512 MiB), and its reader's data as this share of its texts (the
+/// tube's programs': 167 MB of data for 166 MB of texts).
+inline constexpr double kImportZipRatioBound = 40;
+inline constexpr double kImportReaderBytesPerTextByte = 1.0;
+struct ProgramImportEstimate {
+  double bytes = 0;       ///< at the import's peak
+  bool from_zip = false;  ///< bounded from the zip's size (an older upload)
+};
+/// From the upload's summary (its arms' `extracted_bytes`, `points`,
+/// `steps`, api::ApplicationSummary) and its zip's size; an upload whose
+/// summary lacks them from the zip's size (kImportZipRatioBound). Never
+/// throws.
+ProgramImportEstimate EstimateProgramImport(const std::string& summary_json,
+                                            std::int64_t zip_bytes);
+
+/// `program_import_bytes`: the import of uploaded programs, added to the
+/// planning stage (0: none).
 JobMemoryEstimate EstimateJobMemory(
     const planning::RasterEstimate& raster, bool scan,
     std::size_t chunk_records, bool points_in_memory,
-    const std::optional<ExecutedProgramsEstimate>& executed = std::nullopt);
+    const std::optional<ExecutedProgramsEstimate>& executed = std::nullopt,
+    double program_import_bytes = 0);
 /// Refuses (api::ApiError 422 naming "/scan", with `estimate_json` and the
 /// memory estimate as members) a job whose estimated peak exceeds
 /// `max_bytes`; 0: no limit. Adds "memory" to `estimate_json` either way.

@@ -414,13 +414,23 @@ api::JobMode ScanJobMode() {
               1000.0);
       if (executed) json["executed_setpoints"] = executed->setpoints;
     }
+    // And what planning holds while it reads them again (the zip extracted,
+    // both robots read), from the summary or bounded from the zip's size.
+    double program_import = 0;
+    if (programs) {
+      const ProgramImportEstimate import =
+          EstimateProgramImport(programs->summary_json, programs->zip_bytes);
+      program_import = import.bytes;
+      json["program_import_bytes"] = static_cast<std::int64_t>(import.bytes);
+      if (import.from_zip) json["program_import_from_zip_size"] = true;
+    }
     CheckJobMemory(
         EstimateJobMemory(
             estimate, /*scan=*/true,
             ChunkRecords(estimate.samples_per_ascan,
                          ScanPipeline::Options{}.chunk_records),
             !storage::ScanFiles(context.database().filename()).enabled(),
-            executed),
+            executed, program_import),
         context.limits.max_job_memory_bytes, json);
     CheckScanStorage(context.database(), context.limits.max_db_bytes, bytes,
                      json);

@@ -143,20 +143,41 @@ BENCHMARK(BM_ExportVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
 
 void BM_ImportVal3Tube(benchmark::State& state) {
   const std::string zip = Export();
-  long peak = 0, before = 0;
-  std::size_t steps = 0;
+  long peak = 0, before = 0, extracted_peak = 0;
+  std::size_t steps = 0, step_bytes = 0, points = 0, extracted = 0;
   for (auto _ : state) {
     ResetPeak();
     before = Kib("VmRSS:");
     const auto files = api::ExtractProgramZip(zip);
+    extracted_peak = Kib("VmHWM:");
+    extracted = 0;
+    for (const auto& [name, text] : files) extracted += text.size();
     const api::ProgramPair pair = api::ReadProgramPair(files);
-    steps = pair.master.steps.size() + pair.slave.steps.size();
     peak = Kib("VmHWM:");
+    steps = points = step_bytes = 0;
+    for (const programs::Val3ReadApplication* app :
+         {&pair.master, &pair.slave}) {
+      steps += app->steps.size();
+      step_bytes += app->steps.capacity() * sizeof(programs::Val3Step);
+      for (const auto& [name, array] : app->data.points)
+        points += array.points.size();
+    }
   }
+  const double over = static_cast<double>(peak - before) * 1024.0;
   state.counters["zip_MB"] = static_cast<double>(zip.size()) / 1e6;
+  state.counters["extracted_MB"] = static_cast<double>(extracted) / 1e6;
+  state.counters["extraction_peak_MB"] =
+      static_cast<double>(extracted_peak - before) / 1024.0;
   state.counters["steps"] = static_cast<double>(steps);
-  state.counters["peak_over_start_MB"] =
-      static_cast<double>(peak - before) / 1024.0;
+  state.counters["points"] = static_cast<double>(points);
+  // What the job's estimate counts a step (the steps' vectors as read)
+  // and a point: the peak less the extracted texts and the steps.
+  state.counters["bytes_per_step"] =
+      static_cast<double>(step_bytes) / static_cast<double>(steps);
+  state.counters["bytes_per_point"] = (over - static_cast<double>(extracted) -
+                                       static_cast<double>(step_bytes)) /
+                                      static_cast<double>(points);
+  state.counters["peak_over_start_MB"] = over / 1048576.0;
 }
 BENCHMARK(BM_ImportVal3Tube)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -565,6 +565,95 @@ TEST_F(ProgramRoutes, AScanWhoseSetpointsDoNotFitTheMemoryLimitIsRefused) {
   EXPECT_EQ(client.Post("/api/v1/jobs", job).status, 202);
 }
 
+// A scan on uploaded programs counts, in its planning, what it holds while
+// it reads the stored zip again (the texts extracted, both robots read):
+// `program_import_bytes`, from the upload's summary (`extracted_bytes`,
+// `points`, `steps`). On a large upload (a plan of 60 501 points, 1 mm
+// pitches) the import makes planning the peak: a server whose
+// --max-job-memory-bytes lies between the estimate without the import and
+// the estimate with it refuses the job at submission (422 naming the import,
+// nothing queued); a limit above the estimate accepts it.
+TEST_F(ProgramRoutes,
+       AScanWhoseProgramImportDoesNotFitTheMemoryLimitIsRefused) {
+  nlohmann::json job =
+      RasterScanJob(part_, 100, 400, 100, 300, 1.0, 50, "fast");
+  nlohmann::json plan = job;
+  plan["mode"] = "plan";
+  plan.erase("emulation");
+  auto r = client_->Post("/api/v1/jobs", plan);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string plan_id = r.Json()["id"];
+  ASSERT_EQ(WaitForJob(*client_, plan_id, IsTerminal)["state"], "completed");
+  auto zip = client_->Get("/api/v1/jobs/" + plan_id + "/programs/val3.zip");
+  ASSERT_EQ(zip.status, 200);
+  auto up =
+      client_->Request("POST", "/api/v1/programs", zip.body, "application/zip");
+  ASSERT_EQ(up.status, 201) << up.body;
+  const nlohmann::json robots = up.Json()["robots"];
+  double texts = 0;
+  for (const char* robot : {"master", "slave"}) {
+    ASSERT_TRUE(robots[robot].contains("extracted_bytes")) << robots;
+    ASSERT_GT(robots[robot].value("steps", 0), 0) << robots;
+    texts += robots[robot]["extracted_bytes"].get<double>();
+  }
+  // The extracted texts are the zip's content: larger than the zip.
+  EXPECT_GT(texts, up.Json()["zip_bytes"].get<double>());
+  job["motion"] = {{"type", "val3"}, {"program_id", up.Json()["id"]}};
+  r = client_->Post("/api/v1/jobs", job);
+  ASSERT_EQ(r.status, 202) << r.body;
+  client_->Request(
+      "POST", "/api/v1/jobs/" + r.Json()["id"].get<std::string>() + "/cancel");
+  const nlohmann::json estimate = r.Json()["estimate"];
+  ASSERT_TRUE(estimate.contains("program_import_bytes")) << estimate;
+  EXPECT_FALSE(estimate.contains("program_import_from_zip_size"));
+  const double import = estimate["program_import_bytes"].get<double>();
+  EXPECT_GT(import, texts);
+  const nlohmann::json& memory = estimate["memory"];
+  const double peak = memory["peak_bytes"].get<double>();
+  ASSERT_EQ(memory["planning_bytes"].get<double>(), peak) << estimate;
+  const double without =
+      std::max({peak - import, memory["cell_setup_bytes"].get<double>(),
+                memory["scanning_bytes"].get<double>(),
+                memory["imaging_bytes"].get<double>()});
+  ASSERT_LT(without, peak) << estimate;
+  std::cout << "import: points " << estimate["points"] << ", zip "
+            << up.Json()["zip_bytes"] << " B, texts " << texts
+            << " B, program_import_bytes " << import << ", peak " << peak
+            << " (without the import " << without << ")\n";
+  for (const bool fits : {false, true}) {
+    const auto limit =
+        static_cast<std::uint64_t>(fits ? peak + 1 : 0.5 * (without + peak));
+    ServerProcess limited(dir_.path() / (fits ? "fits.db" : "limited.db"),
+                          {"--max-job-memory-bytes", std::to_string(limit)});
+    HttpClient client(limited.port());
+    const std::string part =
+        client.Request("POST", "/api/v1/parts", kBox).Json()["id"];
+    auto uploaded =
+        client.Request("POST", "/api/v1/programs", zip.body, "application/zip");
+    ASSERT_EQ(uploaded.status, 201) << uploaded.body;
+    nlohmann::json limited_job = job;
+    limited_job["part_id"] = part;
+    limited_job["motion"]["program_id"] = uploaded.Json()["id"];
+    auto s = client.Post("/api/v1/jobs", limited_job);
+    if (fits) {
+      EXPECT_EQ(s.status, 202) << s.body;
+      if (s.status == 202) {
+        client.Request(
+            "POST",
+            "/api/v1/jobs/" + s.Json()["id"].get<std::string>() + "/cancel");
+      }
+      continue;
+    }
+    ASSERT_EQ(s.status, 422) << s.body;
+    EXPECT_NE(s.body.find("uploaded programs' import"), std::string::npos)
+        << s.body;
+    EXPECT_NE(s.body.find("--max-job-memory-bytes"), std::string::npos);
+    EXPECT_EQ(s.Json()["estimate"]["program_import_bytes"].get<double>(),
+              import);
+    EXPECT_EQ(client.Get("/api/v1/jobs").Json()["items"].size(), 0u);
+  }
+}
+
 // A VAL3 project written by hand (not the writer's): each scan line one
 // movel from its start to its end, a lead-in and a lead-out, the handshake
 // and the master's gate around each line. Its points are the line ends of a

@@ -6,6 +6,7 @@
 
 #include "api/live_scan.h"
 #include "api/problem.h"
+#include "api/program_zip.h"
 #include "engine/cell/checks.h"
 #include "engine/cell/pairing.h"
 #include "hw/program_execution.h"
@@ -140,6 +141,62 @@ TEST(JobMemoryEstimate, CountsTheExecutedSetpointsOfUploadedPrograms) {
   EXPECT_DOUBLE_EQ(with.imaging - without.imaging, held);
   EXPECT_GT(with.planning - without.planning, held);
   EXPECT_GT(with.peak(), without.peak() + held * 0.99);
+}
+
+// Uploaded programs read again at planning: both robots' extracted texts
+// and, beside them, the zip or the reader's data (points and steps at their
+// measured sizes), whichever is larger, from the upload's summary; an older
+// summary without them bounded from the zip's size. In planning only, and
+// named in the refusal.
+TEST(JobMemoryEstimate, CountsTheImportOfUploadedPrograms) {
+  const nlohmann::json summary = {{"robots",
+                                   {{"master",
+                                     {{"extracted_bytes", 3'000'000},
+                                      {"points", 20'000},
+                                      {"steps", 50'000}}},
+                                    {"slave",
+                                     {{"extracted_bytes", 2'000'000},
+                                      {"points", 10'000},
+                                      {"steps", 40'000}}}}}};
+  const ProgramImportEstimate e = EstimateProgramImport(summary.dump(), 1000);
+  EXPECT_FALSE(e.from_zip);
+  const double reader =
+      30'000 * kImportBytesPerPoint + 90'000 * kImportBytesPerStep;
+  EXPECT_DOUBLE_EQ(e.bytes, 5'000'000 + reader);
+  // A zip larger than the reader's data: the extraction's peak.
+  EXPECT_DOUBLE_EQ(EstimateProgramImport(summary.dump(), 40'000'000).bytes,
+                   5'000'000 + 40'000'000.0);
+  nlohmann::json old = summary;
+  old["robots"]["slave"].erase("steps");
+  const ProgramImportEstimate bound = EstimateProgramImport(old.dump(), 1000);
+  EXPECT_TRUE(bound.from_zip);
+  EXPECT_DOUBLE_EQ(bound.bytes, kImportZipRatioBound * 1000 *
+                                    (1 + kImportReaderBytesPerTextByte));
+  const double most =
+      static_cast<double>(api::ProgramZipLimits{}.max_total_bytes);
+  EXPECT_DOUBLE_EQ(EstimateProgramImport("not json", 64 << 20).bytes,
+                   most * (1 + kImportReaderBytesPerTextByte));
+  planning::RasterEstimate raster;
+  raster.points = 1000;
+  raster.samples_per_ascan = 1000;
+  const JobMemoryEstimate without = EstimateJobMemory(raster, true, 64, false);
+  const JobMemoryEstimate with =
+      EstimateJobMemory(raster, true, 64, false, std::nullopt, e.bytes);
+  EXPECT_DOUBLE_EQ(with.planning - without.planning, e.bytes);
+  EXPECT_DOUBLE_EQ(with.program_import, e.bytes);
+  EXPECT_DOUBLE_EQ(with.cell_setup, without.cell_setup);
+  EXPECT_DOUBLE_EQ(with.scanning, without.scanning);
+  EXPECT_DOUBLE_EQ(with.imaging, without.imaging);
+  nlohmann::json json = nlohmann::json::object();
+  CheckJobMemory(without, static_cast<std::uint64_t>(with.peak()) - 1, json);
+  try {
+    CheckJobMemory(with, static_cast<std::uint64_t>(with.peak()) - 1, json);
+    ADD_FAILURE() << "not refused";
+  } catch (const api::ApiError& err) {
+    EXPECT_NE(std::string(err.what()).find("uploaded programs' import"),
+              std::string::npos)
+        << err.what();
+  }
 }
 
 TEST(ScanStorageEstimate, CountsTheRecordsTheTrajectoryAndTheCscans) {
