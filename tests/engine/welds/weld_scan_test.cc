@@ -84,9 +84,12 @@ void ScanAndCheck(const WeldPart& part, const std::vector<Expected>& expected,
   }
 }
 
-TEST(WeldScanTest, CircumferentialWeldThreeDefectsFoundAndNothingElse) {
+// A 12 mm steel wall of `shape` with an SDH, a far-side lack of fusion and a
+// root notch along s = 60, 110, 160 mm, scanned from s = 30 to 190: each is
+// found where it is, and nothing else.
+void ThreeDefectsFoundAndNothingElse(const WeldShape& shape) {
   WeldPart part;
-  part.shape = CircumferentialWeld{.radius_mm = 150.0, .z_mm = 0.0};
+  part.shape = shape;
   part.wall_mm = 12.0;
   part.material = *FindWallMaterial("steel");
   part.defects = {
@@ -109,33 +112,17 @@ TEST(WeldScanTest, CircumferentialWeldThreeDefectsFoundAndNothingElse) {
                spec);
 }
 
+TEST(WeldScanTest, CircumferentialWeldThreeDefectsFoundAndNothingElse) {
+  ThreeDefectsFoundAndNothingElse(
+      CircumferentialWeld{.radius_mm = 150.0, .z_mm = 0.0});
+}
+
 TEST(WeldScanTest, LongitudinalWeldThreeDefectsFoundAndNothingElse) {
   // The beam runs around the pipe: the wall is curved along it.
-  WeldPart part;
-  part.shape = LongitudinalWeld{.radius_mm = 150.0,
-                                .azimuth_rad = 0.0,
-                                .z_start_mm = 0.0,
-                                .length_mm = 220.0};
-  part.wall_mm = 12.0;
-  part.material = *FindWallMaterial("steel");
-  part.defects = {
-      {"sdh", 60.0, -3.0, 8.0,
-       SideDrilledHole{.diameter_mm = 1.0, .length_mm = 10.0}},
-      {"lof", 110.0, 0.0, 9.0,
-       LackOfFusion{.side = -1, .height_mm = 2.0, .length_mm = 10.0}},
-      {"root", 160.0, -1.0, 0.0,
-       Notch{.root = true, .height_mm = 1.5, .length_mm = 10.0}}};
-  const WeldGeometry g(part);
-  WeldScanSpec spec;
-  spec.s_begin_mm = 30.0;
-  spec.s_end_mm = 190.0;
-  spec.y_near_mm = 11.0;
-  spec.y_far_mm = 40.0;
-  ScanAndCheck(part,
-               {{60.0, -3.0, 8.0},
-                {110.0, -g.FusionHalfWidth(9.0), 9.0},
-                {160.0, -1.0, 12.0}},
-               spec);
+  ThreeDefectsFoundAndNothingElse(LongitudinalWeld{.radius_mm = 150.0,
+                                                   .azimuth_rad = 0.0,
+                                                   .z_start_mm = 0.0,
+                                                   .length_mm = 220.0});
 }
 
 TEST(WeldScanTest, ElbowWeldThreeDefectsFoundAndNothingElse) {
