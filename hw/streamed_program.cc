@@ -10,6 +10,24 @@
 #include "engine/core/format.h"
 
 namespace utcell::hw {
+namespace {
+
+// What each controller's Load checks of the segment a → w, the segment
+// i − 1 of the program: every axis within its speed at the segment's speed.
+void CheckSegmentEndingAt(const PlannedMotion& kin, std::size_t i,
+                          const StreamedWaypoint& a,
+                          const StreamedWaypoint& w) {
+  const double len = w.s_mm - a.s_mm;
+  const PositionerAxis* axis = kin.positioner ? &*kin.positioner : nullptr;
+  CheckSegmentAxisSpeeds("master", kin.master_model, axis, i - 1, a.q_master,
+                         w.q_master, a.external_rad, w.external_rad, len,
+                         a.segment_speed_mm_per_s);
+  CheckSegmentAxisSpeeds("slave", kin.slave_model, nullptr, i - 1, a.q_slave,
+                         w.q_slave, 0.0, 0.0, len, a.segment_speed_mm_per_s);
+}
+
+}  // namespace
+
 void VectorPointSource::Read(std::size_t first, std::span<PlannedPoint> out) {
   if (first > points_.size() || out.size() > points_.size() - first)
     throw std::out_of_range("VectorPointSource::Read past the end");
@@ -86,16 +104,7 @@ void WaypointStream::PushPending() {
                                            limits_.accel_mm_per_s2))
              : cap;
   // What each controller's Load checks of the segment that ends here.
-  if (prev) {
-    const StreamedWaypoint& a = prev_;
-    const double len = w.s_mm - a.s_mm;
-    const PositionerAxis* axis = kin_.positioner ? &*kin_.positioner : nullptr;
-    CheckSegmentAxisSpeeds("master", kin_.master_model, axis, i - 1, a.q_master,
-                           w.q_master, a.external_rad, w.external_rad, len,
-                           a.segment_speed_mm_per_s);
-    CheckSegmentAxisSpeeds("slave", kin_.slave_model, nullptr, i - 1, a.q_slave,
-                           w.q_slave, 0.0, 0.0, len, a.segment_speed_mm_per_s);
-  }
+  if (prev) CheckSegmentEndingAt(kin_, i, prev_, w);
   // A record per point on a line of at least two points.
   const auto same_line = [&](const Ahead* o) {
     return o && o->point.acquire && o->point.line == p.line;
@@ -127,16 +136,7 @@ void WaypointStream::PushTimed(StreamedWaypoint& w, const Ahead* prev,
     w.v = w.segment_speed_mm_per_s;
     w.line_output = SegmentLineOutput(p, next->point);
   }
-  if (prev) {
-    const StreamedWaypoint& a = prev_;
-    const double len = w.s_mm - a.s_mm;
-    const PositionerAxis* axis = kin_.positioner ? &*kin_.positioner : nullptr;
-    CheckSegmentAxisSpeeds("master", kin_.master_model, axis, i - 1, a.q_master,
-                           w.q_master, a.external_rad, w.external_rad, len,
-                           a.segment_speed_mm_per_s);
-    CheckSegmentAxisSpeeds("slave", kin_.slave_model, nullptr, i - 1, a.q_slave,
-                           w.q_slave, 0.0, 0.0, len, a.segment_speed_mm_per_s);
-  }
+  if (prev) CheckSegmentEndingAt(kin_, i, prev_, w);
   // The points of the plan among the setpoints: a record each on a line.
   if (p.plan_point && p.acquire && p.line >= 0)
     expected_records_ += p.expected_records;
