@@ -267,6 +267,73 @@ class RasterSource {
   planning::PostprocessOptions options_;
 };
 
+/// The cell's checks of a block of paired points, the first of them point
+/// `first`: the trajectory's (reach, limits, singularities, collisions), the
+/// obstacles' and the controllers' plan checks, whose first error is kept in
+/// plan.motion_error (the job fails with it once the plan is stored).
+void CheckBlockOnCell(ScanPlan& plan, cell::TrajectoryChecker& checker,
+                      cell::ObstacleChecker& obstacles,
+                      std::span<const cell::PairedPoint> block,
+                      std::size_t first, double positioner_rad) {
+  checker.Check(block);
+  obstacles.Check(block, first);
+  if (plan.motion_error) return;
+  try {
+    hw::CheckCellPlanPoints(plan.cell, block, first, positioner_rad);
+  } catch (const utcell::InvalidArgument&) {
+    plan.motion_error = std::current_exception();
+  } catch (const utcell::Infeasible&) {
+    plan.motion_error = std::current_exception();
+  }
+}
+
+/// The cell's checks (a trajectory checker and the obstacles) of executed
+/// setpoints added one at a time, a block of `block_points` checked at once;
+/// the index of a violation is the setpoint's among those added.
+class SetpointChecks {
+ public:
+  SetpointChecks(const cell::CellModel& cell,
+                 const cell::DualTrajectory& header,
+                 const cell::CheckOptions& options, std::size_t block_points)
+      : trajectory_(cell, header, options),
+        obstacles_(cell, options.min_clearance_mm),
+        block_points_(block_points) {}
+
+  void Add(cell::PairedPoint point) {
+    block_.push_back(std::move(point));
+    if (block_.size() == block_points_) CheckBlock();
+  }
+
+  /// Checks what is left, appends the violations to `into` with `prefix`
+  /// before their messages, and returns how many setpoints were checked.
+  std::size_t Finish(const std::string& prefix,
+                     std::vector<cell::Violation>& into) {
+    if (!block_.empty()) CheckBlock();
+    std::vector<cell::Violation> found = trajectory_.Finish().violations;
+    for (cell::Violation& v : obstacles_.Finish())
+      found.push_back(std::move(v));
+    for (cell::Violation& v : found) {
+      v.message = prefix + v.message;
+      into.push_back(std::move(v));
+    }
+    return checked_;
+  }
+
+ private:
+  void CheckBlock() {
+    trajectory_.Check(block_);
+    obstacles_.Check(block_, checked_);
+    checked_ += block_.size();
+    block_.clear();
+  }
+
+  cell::TrajectoryChecker trajectory_;
+  cell::ObstacleChecker obstacles_;
+  std::size_t block_points_;
+  std::vector<cell::PairedPoint> block_;
+  std::size_t checked_ = 0;
+};
+
 /// The first pass: what the pairing takes from the whole path
 /// (cell::PathPairing::Survey), and what the scan needs of the raster's
 /// points beyond the frames (the triggers, the mid point).
@@ -380,18 +447,8 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                                     bool encoded) {
     pass.check.Time([&] {
       if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
-      checker->Check(block);
-      obstacles.Check(block, done);
       if (done == 0) theta0 = block.front().positioner_rad;
-      if (!plan.motion_error) {
-        try {
-          hw::CheckCellPlanPoints(plan.cell, block, done, theta0);
-        } catch (const utcell::InvalidArgument&) {
-          plan.motion_error = std::current_exception();
-        } catch (const utcell::Infeasible&) {
-          plan.motion_error = std::current_exception();
-        }
-      }
+      CheckBlockOnCell(plan, *checker, obstacles, block, done, theta0);
     });
     if (!encoded) encode(block, done);
     done += block.size();
@@ -641,17 +698,7 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
           hw::CellMotion(plan.cell, positioner_rad, scan.speed_mm_per_s));
     }
     pass.check.Time([&] {
-      checker->Check(block);
-      obstacles.Check(block, done);
-      if (!plan.motion_error) {
-        try {
-          hw::CheckCellPlanPoints(plan.cell, block, done, positioner_rad);
-        } catch (const utcell::InvalidArgument&) {
-          plan.motion_error = std::current_exception();
-        } catch (const utcell::Infeasible&) {
-          plan.motion_error = std::current_exception();
-        }
-      }
+      CheckBlockOnCell(plan, *checker, obstacles, block, done, positioner_rad);
     });
     for (std::size_t k = 0; k < block.size(); ++k) {
       const cell::PairedPoint& pp = block[k];
@@ -713,16 +760,7 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
     pass.check.Time([&] {
       cell::CheckOptions at_triggers = check_options;
       at_triggers.max_speed_ratio = std::numeric_limits<double>::infinity();
-      cell::TrajectoryChecker triggers(plan.cell, header, at_triggers);
-      cell::ObstacleChecker trigger_obstacles(plan.cell,
-                                              check_options.min_clearance_mm);
-      std::size_t checked = 0;
-      const auto check = [&] {
-        triggers.Check(block);
-        trigger_obstacles.Check(block, checked);
-        checked += block.size();
-        block.clear();
-      };
+      SetpointChecks triggers(plan.cell, header, at_triggers, block_points);
       // The moves between the triggers (lead-ins, line changes, movej): the
       // solids' clearances at the setpoints, one wherever a joint of either
       // arm has turned kSweepStepRad since the last one checked (about 2 mm
@@ -731,67 +769,35 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
       // (checked at every setpoint), and a movej may pass near a singular
       // pose, which a joint move does not mind: only collisions here.
       constexpr double kSweepStepRad = 0.002;
-      cell::CheckOptions sweep_options = check_options;
-      sweep_options.max_speed_ratio = std::numeric_limits<double>::infinity();
+      cell::CheckOptions sweep_options = at_triggers;
       sweep_options.joint_limit_margin_rad = 0.0;
       sweep_options.wrist_margin_rad = 0.0;
       sweep_options.elbow_margin_rad = 0.0;
       sweep_options.shoulder_margin_mm = 0.0;
-      cell::TrajectoryChecker sweep(plan.cell, header, sweep_options);
-      cell::ObstacleChecker sweep_obstacles(plan.cell,
-                                            check_options.min_clearance_mm);
-      std::vector<cell::PairedPoint> between;
-      std::size_t swept = 0;
-      const auto check_between = [&] {
-        sweep.Check(between);
-        sweep_obstacles.Check(between, swept);
-        swept += between.size();
-        between.clear();
+      SetpointChecks between(plan.cell, header, sweep_options, block_points);
+      const hw::ExecutedWaypoint* last_checked = nullptr;
+      const auto turned_since = [&](const hw::ExecutedWaypoint& w) {
+        return last_checked == nullptr ||
+               (w.q_master - last_checked->q_master).cwiseAbs().maxCoeff() >=
+                   kSweepStepRad ||
+               (w.q_slave - last_checked->q_slave).cwiseAbs().maxCoeff() >=
+                   kSweepStepRad;
       };
-      const hw::ExecutedWaypoint* last_swept = nullptr;
-      block.clear();
       for (std::size_t i = 0; i < x.waypoints.size(); ++i) {
         const hw::ExecutedWaypoint& w = x.waypoints[i];
-        if (w.records != 0) {
-          block.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
-          if (block.size() == block_points) check();
-          last_swept = &w;
-          continue;
-        }
         const bool move_end =
             i + 1 == x.waypoints.size() || x.waypoints[i + 1].move != w.move;
-        const bool turned =
-            last_swept == nullptr ||
-            (w.q_master - last_swept->q_master).cwiseAbs().maxCoeff() >=
-                kSweepStepRad ||
-            (w.q_slave - last_swept->q_slave).cwiseAbs().maxCoeff() >=
-                kSweepStepRad;
-        if (!move_end && !turned) continue;
-        between.push_back(motion.AtSetpoint(*plan.surface, positioner_rad, w));
-        last_swept = &w;
-        if (between.size() == block_points) check_between();
+        if (w.records == 0 && !move_end && !turned_since(w)) continue;
+        (w.records != 0 ? triggers : between)
+            .Add(motion.AtSetpoint(*plan.surface, positioner_rad, w));
+        last_checked = &w;
       }
-      if (!block.empty()) check();
-      if (!between.empty()) check_between();
-      std::vector<cell::Violation> found = triggers.Finish().violations;
-      for (cell::Violation& v : trigger_obstacles.Finish())
-        found.push_back(std::move(v));
-      for (cell::Violation& v : found) {
-        v.message = "at the triggers (index: the record's): " + v.message;
-        pass.checks.violations.push_back(std::move(v));
-      }
-      std::vector<cell::Violation> swept_found = sweep.Finish().violations;
-      for (cell::Violation& v : sweep_obstacles.Finish())
-        swept_found.push_back(std::move(v));
-      for (cell::Violation& v : swept_found) {
-        v.message =
-            "on the moves between the triggers (index: the setpoint "
-            "checked's): " +
-            v.message;
-        pass.checks.violations.push_back(std::move(v));
-      }
-      report["motion"]["checked_triggers"] = checked;
-      report["motion"]["checked_setpoints_between"] = swept;
+      report["motion"]["checked_triggers"] = triggers.Finish(
+          "at the triggers (index: the record's): ", pass.checks.violations);
+      report["motion"]["checked_setpoints_between"] = between.Finish(
+          "on the moves between the triggers (index: the setpoint "
+          "checked's): ",
+          pass.checks.violations);
     });
     report["checks"] = nlohmann::json::array();
     for (const auto& v : pass.checks.violations)
