@@ -205,22 +205,32 @@ TEST(EmulatedUltrasoundTest, DefectInTheBeamShadowsTheSignal) {
   EXPECT_NEAR(db, expected_db, 0.2);
 }
 
-TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
+// The paper's probes on a turning plan (a 40 mm arm about the positioner's
+// axis), the pulser at 10 dB, the digitizer's window 1 µs before the nominal
+// time of flight.
+struct TurningRig {
+  TurningRig() {
+    PulserSettings ps;
+    ps.gain_db = 10.0;
+    pulser.Configure(ps);
+    DigitizerSettings ds;
+    ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
+    digitizer.Configure(ds);
+  }
   const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.01, 2);
   EmulatedPulser pulser;
-  PulserSettings ps;
-  ps.gain_db = 10.0;
-  pulser.Configure(ps);
-  AcousticScene scene;
-  scene.model = testing::PaperModel();
-  EmulatedDigitizer digitizer(
+  AcousticScene scene{.model = testing::PaperModel()};
+  EmulatedDigitizer digitizer{
       &pulser,
       ProbeKinematics{plan.master_model, plan.slave_model, plan.X_WM, plan.X_WS,
                       plan.X_FMTM, plan.X_FSTS, plan.positioner},
-      scene);
-  DigitizerSettings ds;
-  ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
-  digitizer.Configure(ds);
+      scene};
+};
+
+TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
+  TurningRig rig;
+  const PlannedMotion& plan = rig.plan;
+  EmulatedDigitizer& digitizer = rig.digitizer;
   std::vector<std::int16_t> out(digitizer.record_samples());
   int first_peak = 0;
   for (double theta : {0.0, 0.3, -1.1}) {
@@ -252,21 +262,9 @@ TEST(EmulatedUltrasoundTest, ProbePosesFollowThePositionerAngle) {
 // that differ are taken as given (so the digitizer does not compute them).
 TEST(EmulatedUltrasoundTest, GivenToolPosesAreTheComputedOnesBitForBit) {
   for (const double theta : {0.0, 0.3, -1.1}) {
-    const PlannedMotion plan = testing::MakeTurningPlan(40.0, 0.01, 2);
-    EmulatedPulser pulser;
-    PulserSettings ps;
-    ps.gain_db = 10.0;
-    pulser.Configure(ps);
-    AcousticScene scene;
-    scene.model = testing::PaperModel();
-    EmulatedDigitizer digitizer(
-        &pulser,
-        ProbeKinematics{plan.master_model, plan.slave_model, plan.X_WM,
-                        plan.X_WS, plan.X_FMTM, plan.X_FSTS, plan.positioner},
-        scene);
-    DigitizerSettings ds;
-    ds.delay_us = scene.model->NominalTimeOfFlightUs() - 1.0;
-    digitizer.Configure(ds);
+    TurningRig rig;
+    const PlannedMotion& plan = rig.plan;
+    EmulatedDigitizer& digitizer = rig.digitizer;
     std::vector<std::int16_t> computed(digitizer.record_samples());
     std::vector<std::int16_t> given(computed.size());
     TriggerEvent e;
