@@ -16,6 +16,7 @@
 #include "engine/cell/pairing.h"
 #include "hw/acquisition.h"
 #include "hw/program_execution.h"
+#include "server/jobs/live_gates.h"
 #include "server/jobs/spill_file.h"
 #include "storage/quota.h"
 #include "storage/scan_file.h"
@@ -176,8 +177,9 @@ JobMemoryEstimate EstimateJobMemory(
                  static_cast<double>(kTrajectoryReadBytes) +
                  points * (1.0 / 8.0 +
                            (points_in_memory ? sizeof(hw::PlannedPoint) : 0.0));
-  // The acquisition's chunk buffers, each with its records, samples and the
-  // storing thread's encoding of both.
+  // The acquisition's chunk buffers, each with its records, samples, the
+  // storing thread's encoding of both and the records' gates for the
+  // imaging (StoringSink::KeepGates; spilled to a file, not held).
   const hw::AcquisitionOptions acquisition;
   const auto buffers = static_cast<double>(hw::MaxChunkBuffers(
       acquisition, hw::AcquisitionWorkers(acquisition, true)));
@@ -188,7 +190,7 @@ JobMemoryEstimate EstimateJobMemory(
   m.scanning = m.cell_setup +
                buffers * static_cast<double>(chunk_records) *
                    (sizeof(hw::Record) + storage::kScanRecordBytes +
-                    2.0 * sample_bytes) +
+                    2.0 * sample_bytes + sizeof(LiveGate)) +
                live;
   // Per C-scan cell (about one per A-scan): two grids being built (a double
   // and a count each); then the two C-scans beside a double a cell (the

@@ -157,19 +157,11 @@ class ScanBlocks {
 };
 
 /// The first pass: the positions of the A-scans place the grid on their
-/// lattice (imaging::GridSpecBuilder) at the plan's pitches along the
-/// surface's u and v. Counts the records without an A-scan in `skipped`.
+/// lattice (imaging::GridSpecBuilder at the plan's pitches along the
+/// surface's u and v). Counts the records without an A-scan in `skipped`.
 imaging::GridSpec PlaceGrid(ScanBlocks& blocks, const std::string& job_id,
-                            const ScanPlan& plan, double v_period,
+                            imaging::GridSpecBuilder& lattice,
                             std::int64_t* skipped) {
-  const bool along_u = plan.spec.scan.raster.scan_axis == parts::ScanAxis::kU;
-  // The pitches the planner actually used (lines spread evenly).
-  const double sampling = ActualSamplingPitchMm(plan);
-  const double step = plan.raster.step_pitch_mm > 0
-                          ? plan.raster.step_pitch_mm
-                          : plan.spec.scan.raster.step_pitch_mm;
-  imaging::GridSpecBuilder lattice(along_u ? sampling : step,
-                                   along_u ? step : sampling, v_period);
   struct Worker {
     std::vector<std::array<double, 2>> positions;  // u, v
     std::int64_t skipped = 0;
@@ -427,51 +419,96 @@ api::LiveScanLayout LiveScanLayoutOf(const ScanPlan& plan) {
               bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0};
 }
 
+GatedCscans GateScan(storage::Database& scan_db, const std::string& job_id,
+                     const imaging::Gate& gate,
+                     const api::LiveScanLayout& layout, const LiveGates* live,
+                     StepTimer* timer, const std::function<void()>& placed) {
+  const auto step = [&](const char* name) {
+    if (timer) timer->Step(name);
+  };
+  storage::ScanRepository scans(scan_db);
+  const StoredScan scan = ReadStoredScan(scans, job_id);
+  GatedCscans out;
+  // The acquisition's own gates stand for the stored records' when they
+  // are theirs, every one: the same records, samples and gate through the
+  // same ApplyGate, so the same numbers, in the same order.
+  out.from_live = live != nullptr &&
+                  live->Covers(scan.records, {.gate = gate,
+                                              .start_us = scan.start_us,
+                                              .rate_mhz = scan.rate_mhz,
+                                              .full_scale = scan.full_scale,
+                                              .samples = scan.samples});
+  imaging::GridSpecBuilder lattice(layout.pitch_u_mm, layout.pitch_v_mm,
+                                   layout.v_period_mm);
+  const imaging::GriddingOptions gridding{.v_period_mm = layout.v_period_mm};
+  // The builders hold their grids (12 bytes a cell each) until Build.
+  std::optional<imaging::CscanBuilder> amplitude, tof;
+  if (out.from_live) {
+    live->ForEach([&](std::span<const LiveGate> gates) {
+      for (const LiveGate& g : gates) lattice.Add(g.u_mm, g.v_mm);
+    });
+    out.skipped = live->skipped();
+    const imaging::GridSpec grid = lattice.Build();
+    step("positions");
+    if (placed) placed();
+    CheckGateInRecords(gate, scan, scan.records - out.skipped);
+    amplitude.emplace(grid, imaging::Quantity::kAmplitudeDb, gridding);
+    tof.emplace(grid, imaging::Quantity::kTimeOfFlightUs, gridding);
+    live->ForEach([&](std::span<const LiveGate> gates) {
+      for (const LiveGate& g : gates) {
+        amplitude->Add(g.u_mm, g.v_mm, g.amplitude_db);
+        tof->Add(g.u_mm, g.v_mm, g.tof_us);
+      }
+    });
+    out.gated = live->gated();
+    step("gate");
+  } else {
+    // Two passes over the stored scan, neither holding more than a block of
+    // records per core: the grid, then the gated A-scans into it.
+    ScanBlocks blocks(scan_db, scans, scan.records);
+    const imaging::GridSpec grid =
+        PlaceGrid(blocks, job_id, lattice, &out.skipped);
+    step("positions");
+    if (placed) placed();
+    CheckGateInRecords(gate, scan, scan.records - out.skipped);
+    amplitude.emplace(grid, imaging::Quantity::kAmplitudeDb, gridding);
+    tof.emplace(grid, imaging::Quantity::kTimeOfFlightUs, gridding);
+    out.gated = GateInto(blocks, job_id, gate, scan, *amplitude, *tof);
+    step("decode_and_gate");
+  }
+  out.amplitude = amplitude->Build();
+  amplitude.reset();
+  out.tof = tof->Build();
+  return out;
+}
+
 ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
                            const std::string& job_id, const ScanPlan& plan,
                            const ultrasound::ThroughTransmissionModel& model,
                            const api::ImagingSpec& spec,
-                           const std::function<void(int, int)>& steps) {
+                           const std::function<void(int, int)>& steps,
+                           const LiveGates* live) {
   const auto step = [&](int done) {
     if (steps) steps(done, 4);
   };
   StepTimer timer;
   ImagingSummary summary;
   summary.gate = GateOf(spec.gate, model);
-  storage::ScanRepository scans(scan_db);
-  const StoredScan scan = ReadStoredScan(scans, job_id);
-  const parts::UvBounds bounds = plan.surface->bounds();
-  const double v_period =
-      bounds.v_periodic ? bounds.v_max_mm - bounds.v_min_mm : 0.0;
-
-  // Two passes over the scan, neither holding more than a block of records
-  // per core: the grid, then the gated A-scans into it.
-  ScanBlocks blocks(scan_db, scans, scan.records);
-  const imaging::GridSpec grid =
-      PlaceGrid(blocks, job_id, plan, v_period, &summary.skipped);
-  timer.Step("positions");
-  step(1);
-  CheckGateInRecords(summary.gate, scan, scan.records - summary.skipped);
-  // The builders hold their grids (12 bytes a cell each) until Build: they
-  // are released before the C-scans are encoded.
-  std::optional<imaging::CscanBuilder> amplitude, tof;
-  amplitude.emplace(grid, imaging::Quantity::kAmplitudeDb,
-                    imaging::GriddingOptions{.v_period_mm = v_period});
-  tof.emplace(grid, imaging::Quantity::kTimeOfFlightUs,
-              imaging::GriddingOptions{.v_period_mm = v_period});
-  summary.gated =
-      GateInto(blocks, job_id, summary.gate, scan, *amplitude, *tof);
-  timer.Step("decode_and_gate");
+  GatedCscans gated =
+      GateScan(scan_db, job_id, summary.gate, LiveScanLayoutOf(plan), live,
+               &timer, [&] { step(1); });
+  summary.gated = gated.gated;
+  summary.skipped = gated.skipped;
+  summary.from_live = gated.from_live;
+  const imaging::GridSpec grid = gated.amplitude.grid;
   step(2);
 
   // Amplitudes relative to the sound area: its median cell is the 0 dB
   // level, so a defect shows as a negative value. (The median of the cells,
   // not of the A-scans: each piece of surface counts once, however many
   // A-scans fell on it, as at a line's turn-around.)
-  imaging::Cscan amp = amplitude->Build();
-  amplitude.reset();
-  const imaging::Cscan time = tof->Build();
-  tof.reset();
+  imaging::Cscan amp = std::move(gated.amplitude);
+  const imaging::Cscan time = std::move(gated.tof);
   summary.reference_db = imaging::FiniteMedian(amp.values);
   for (double& v : amp.values) v -= summary.reference_db;
   timer.Step("grid");

@@ -34,6 +34,7 @@
 #include "hw/program_execution.h"
 #include "server/jobs/estimates.h"
 #include "server/jobs/job_cell.h"
+#include "server/jobs/live_gates.h"
 #include "server/jobs/scan_imaging.h"
 #include "server/jobs/storing_sink.h"
 #include "storage/acquisition_settings.h"
@@ -465,6 +466,8 @@ struct ScanStore {
   storage::SampleCompression compression = storage::SampleCompression::kNone;
   int zstd_level = storage::ScanRepository::kDefaultZstdLevel;
   std::int64_t start = 0;  ///< the first record to acquire
+  /// Every record's gate, kept by the acquisition for the imaging.
+  std::shared_ptr<const LiveGates> gates;
 };
 
 /// Opens (or creates, with the acquisition's settings) the job's scan and
@@ -544,6 +547,11 @@ void Acquire(JobContext& context, hw::EmulatedCell& cell, ScanStore& store,
                 (1 << (hw::kDigitizerBits - 1)) - 1,
                 static_cast<std::size_t>(cell.digitizer().record_samples()));
   context.PublishLive(live);
+  // The imaging reads these gates instead of decoding every record again: a
+  // scan from its first record on a database file (a resumed one, or an
+  // in-memory server, decodes the stored records).
+  if (store.start == 0 && !db.is_memory())
+    store.gates = sink.KeepGates(SpillDirectoryFor(db.filename()));
   auto clock = hw::MakeClock(cell.config().emulation.clock);
   hw::AcquisitionOptions options;
   options.chunk_records = ChunkRecords(cell.digitizer().record_samples(),
@@ -649,8 +657,10 @@ void ScanPipeline::Run(JobContext& context) {
   context.set_stage_progress(true);
   context.Progress(0, 4);
   InStage("imaging", [&] {
-    BuildCscans(db, store.db(db), context.job().id, plan, *model, spec.imaging,
-                [&](int done, int total) { context.Progress(done, total); });
+    BuildCscans(
+        db, store.db(db), context.job().id, plan, *model, spec.imaging,
+        [&](int done, int total) { context.Progress(done, total); },
+        store.gates.get());
   });
   context.set_stage_progress(false);
 }

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -16,6 +17,7 @@
 #include "api/live_scan.h"
 #include "engine/imaging/gate.h"
 #include "hw/acquisition.h"
+#include "server/jobs/live_gates.h"
 #include "server/jobs/pipeline.h"
 #include "storage/database.h"
 #include "storage/scan_file.h"
@@ -27,6 +29,7 @@ namespace utcell::jobs {
 struct StorableChunk : hw::PreparedChunk {
   storage::EncodedChunk encoded;
   std::vector<api::LiveSample> live;  ///< the records gated (set_live)
+  LiveGateChunk gates;                ///< the same, for the imaging (KeepGates)
 };
 
 /// Stores the chunks in transactions of about storage::kScanCommitBytes (or
@@ -76,7 +79,7 @@ class StoringSink : public hw::RecordSink {
                std::unique_ptr<hw::PreparedChunk>& prepared) const override {
     if (!prepared) prepared = std::make_unique<StorableChunk>();
     Encode(records, samples, static_cast<StorableChunk&>(*prepared));
-    GateLive(records, samples, static_cast<StorableChunk&>(*prepared).live);
+    GateLive(records, samples, static_cast<StorableChunk&>(*prepared));
   }
 
   void ConsumePrepared(std::span<const hw::Record> records,
@@ -87,16 +90,15 @@ class StoringSink : public hw::RecordSink {
       Consume(records, samples);
       return;
     }
-    auto& chunk = static_cast<StorableChunk&>(*prepared);
-    Store(chunk.encoded, chunk.live);
+    Store(static_cast<StorableChunk&>(*prepared));
   }
 
   void Consume(std::span<const hw::Record> records,
                std::span<const std::int16_t> samples) override {
     if (records.empty()) return;
     Encode(records, samples, own_);
-    GateLive(records, samples, own_.live);
-    Store(own_.encoded, own_.live);
+    GateLive(records, samples, own_);
+    Store(own_);
   }
 
   // Between chunks of a slow scan (a realtime clock fills a chunk of 1024
@@ -156,6 +158,26 @@ class StoringSink : public hw::RecordSink {
     full_scale_ = full_scale_counts;
     samples_per_record_ = samples_per_record;
   }
+  /// Keeps every record's gate (set_live's gate and samples, at full
+  /// precision) for the imaging stage in a spill file in `directory`, from
+  /// the next record stored on: call after set_live and before the first
+  /// record. Null when the file cannot be made (the imaging then decodes
+  /// the stored records). The gates are computed once for both.
+  std::shared_ptr<const LiveGates> KeepGates(
+      const std::filesystem::path& directory) {
+    try {
+      gates_ = std::make_shared<LiveGates>(
+          directory, LiveGateSettings{.gate = gate_,
+                                      .start_us = start_us_,
+                                      .rate_mhz = rate_mhz_,
+                                      .full_scale = full_scale_,
+                                      .samples = samples_per_record_});
+    } catch (const std::exception&) {
+      gates_.reset();
+    }
+    if (gates_ && stored_ != 0) gates_->Invalidate();  // not from record 0
+    return gates_;
+  }
 
  private:
   void Encode(std::span<const hw::Record> records,
@@ -165,11 +187,27 @@ class StoringSink : public hw::RecordSink {
                          records, samples, compression_, zstd_level_);
   }
 
-  // The live samples of a chunk: its records with an A-scan, gated.
+  // The live samples of a chunk: its records with an A-scan, gated; with
+  // KeepGates, at full precision for the imaging too (the same gates).
   void GateLive(std::span<const hw::Record> records,
                 std::span<const std::int16_t> samples,
-                std::vector<api::LiveSample>& out) const {
-    out.clear();
+                StorableChunk& chunk) const {
+    chunk.live.clear();
+    if (gates_) {
+      GateChunk(gates_->settings(), records, samples, chunk.gates);
+      if (!live_) return;
+      std::size_t next = 0;
+      for (const hw::Record& r : records) {
+        if (!r.has_ascan()) continue;
+        if (next == chunk.gates.gates.size()) break;
+        const LiveGate& g = chunk.gates.gates[next++];
+        chunk.live.push_back({static_cast<float>(g.u_mm),
+                              static_cast<float>(g.v_mm),
+                              static_cast<float>(g.amplitude_db),
+                              static_cast<float>(g.tof_us), r.line});
+      }
+      return;
+    }
     if (!live_) return;
     const std::size_t n = samples_per_record_;
     for (std::size_t i = 0; i < records.size(); ++i) {
@@ -180,13 +218,15 @@ class StoringSink : public hw::RecordSink {
       const imaging::GateResult g = imaging::ApplyGate(
           gate_, {samples.subspan(i * n, n), start_us_, rate_mhz_, full_scale_},
           full_scale_);
-      out.push_back({static_cast<float>(r.u_mm), static_cast<float>(r.v_mm),
-                     static_cast<float>(g.amplitude_db),
-                     static_cast<float>(g.tof_us), r.line});
+      chunk.live.push_back({static_cast<float>(r.u_mm),
+                            static_cast<float>(r.v_mm),
+                            static_cast<float>(g.amplitude_db),
+                            static_cast<float>(g.tof_us), r.line});
     }
   }
-  void Store(const storage::EncodedChunk& chunk,
-             const std::vector<api::LiveSample>& live) {
+  void Store(const StorableChunk& stored) {
+    const storage::EncodedChunk& chunk = stored.encoded;
+    const std::vector<api::LiveSample>& live = stored.live;
     if (!tx_) {
       tx_.emplace(scan_db_);
       tx_begun_ = std::chrono::steady_clock::now();
@@ -197,6 +237,9 @@ class StoringSink : public hw::RecordSink {
       Abandon();
       throw;
     }
+    if (gates_)
+      gates_->Append(chunk.first_record(),
+                     static_cast<std::int64_t>(chunk.records()), stored.gates);
     pending_ =
         chunk.first_record() + static_cast<std::int64_t>(chunk.records());
     pending_bytes_ +=
@@ -214,6 +257,8 @@ class StoringSink : public hw::RecordSink {
   // SQLITE_FULL): neither it nor its chunks are committed later.
   void Abandon() noexcept {
     tx_.reset();
+    // The spill holds the gates of the records rolled back.
+    if (gates_ && pending_ != stored_) gates_->Invalidate();
     pending_bytes_ = 0;
     pending_ = stored_;
     pending_live_.clear();
@@ -240,6 +285,7 @@ class StoringSink : public hw::RecordSink {
   double rate_mhz_ = 1.0;
   int full_scale_ = 2047;
   std::size_t samples_per_record_ = 0;
+  std::shared_ptr<LiveGates> gates_;           // KeepGates
   std::vector<api::LiveSample> pending_live_;  // made live at the commit
   std::optional<storage::Transaction> tx_;
   std::chrono::steady_clock::time_point tx_begun_{};

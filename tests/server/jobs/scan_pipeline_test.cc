@@ -251,7 +251,10 @@ TEST_F(ScanPipelineTest, ImagingAFileOnEveryCoreGivesTheCscansOfOneThread) {
           std::string(reinterpret_cast<const char*>(imaging->data.data()),
                       imaging->data.size()));
       EXPECT_TRUE(j.contains("timing_s"));
-      EXPECT_TRUE(j["timing_s"].contains("decode_and_gate"));
+      // A database file's imaging reads the acquisition's gates; in memory
+      // it decodes the records.
+      EXPECT_TRUE(
+          j["timing_s"].contains(db.is_memory() ? "decode_and_gate" : "gate"));
       j.erase("timing_s");
       out["imaging.json"] = j.dump();
     }
@@ -325,6 +328,81 @@ TEST_F(ScanPipelineTest, AResumedRunStoresWhatAnUninterruptedRunStores) {
     ASSERT_EQ(a->record.u_mm, b->record.u_mm) << i;
     ASSERT_EQ(a->record.time_s, b->record.time_s) << i;
   }
+}
+
+// On a database file the imaging reads the gates the acquisition kept
+// (StoringSink::KeepGates); a resumed job has them for its last records
+// only, and decodes the stored records: the same artifacts either way.
+TEST_F(ScanPipelineTest,
+       AResumedFileJobDecodesAndImagesAsTheAcquisitionsGates) {
+  storage::testing::TempDir dir;
+  storage::Database db = storage::OpenAndMigrate(dir.File("gates.db"));
+  nlohmann::json request = Request();
+  request["part_id"] = InsertBox(db);
+  storage::JobRepository jobs(db);
+  const auto run = [&](const storage::JobRecord& claimed,
+                       std::function<bool()> stop, std::size_t chunk) {
+    JobContext context(claimed, request, db, std::move(stop),
+                       [](const storage::JobRecord&) {});
+    ScanPipeline(ScanPipeline::Options{.chunk_records = chunk}).Run(context);
+  };
+  const auto artifacts_of = [&](const std::string& id, std::string* gating) {
+    storage::ArtifactRepository artifacts(db);
+    std::map<std::string, std::string> out;
+    for (const char* name :
+         {"cscan.json", "cscan_tof.json", "cscan.csv", "indications.json",
+          "cscan.png", "cscan3d.ply", "cscan3d.glb"}) {
+      const auto a = artifacts.Get(id, name);
+      EXPECT_TRUE(a) << name;
+      if (a) out[name] = a->etag;
+    }
+    const auto imaging = artifacts.Get(id, "imaging.json");
+    EXPECT_TRUE(imaging);
+    if (imaging) {
+      auto j = nlohmann::json::parse(
+          std::string(reinterpret_cast<const char*>(imaging->data.data()),
+                      imaging->data.size()));
+      *gating = j["timing_s"].contains("gate") ? "gate" : "decode";
+      j.erase("timing_s");
+      out["imaging.json"] = j.dump();
+    }
+    return out;
+  };
+  const auto full = jobs.Insert({.mode = "through_transmission",
+                                 .request_json = request.dump(),
+                                 .part_id = request["part_id"]});
+  // The same job id in both runs' pictures: the second inserts its own.
+  run(
+      *jobs.ClaimNext(), [] { return false; }, 64);
+  std::string full_gating;
+  const auto uninterrupted = artifacts_of(full.id, &full_gating);
+  EXPECT_EQ(full_gating, "gate");
+
+  const auto job = jobs.Insert({.mode = "through_transmission",
+                                .request_json = request.dump(),
+                                .part_id = request["part_id"]});
+  const storage::ScanFiles files(db.filename());
+  EXPECT_THROW(run(
+                   *jobs.ClaimNext(),
+                   [&] {
+                     auto scan = files.OpenForReading(job.id);
+                     if (!scan) return false;
+                     auto info = storage::ScanRepository(*scan).Info(job.id);
+                     return info && info->records_stored >= 64;
+                   },
+                   8),
+               Stopped);
+  run(
+      *jobs.Get(job.id), [] { return false; }, 8);
+  std::string resumed_gating;
+  auto resumed = artifacts_of(job.id, &resumed_gating);
+  EXPECT_EQ(resumed_gating, "decode");
+  // The picture names its job.
+  EXPECT_NE(resumed.at("cscan.png"), uninterrupted.at("cscan.png"));
+  resumed.erase("cscan.png");
+  auto expected = uninterrupted;
+  expected.erase("cscan.png");
+  EXPECT_EQ(resumed, expected);
 }
 
 // On a database file the scan file's own count is the checkpoint: a crash
