@@ -1,11 +1,13 @@
 #include "engine/imaging/cscan.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <system_error>
 
 #include "engine/core/errors.h"
 #include "engine/core/require.h"
@@ -16,11 +18,14 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
+// %.6g: std::to_chars with a precision prints as printf does in the "C"
+// locale, the same bytes without printf's format parsing.
 void AppendNumber(std::string& out, double v) {
   if (!std::isfinite(v)) return;  // empty field = no data
   char buf[32];
-  const int n = std::snprintf(buf, sizeof buf, "%.6g", v);
-  out.append(buf, static_cast<std::size_t>(n));
+  const auto [end, error] =
+      std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 6);
+  out.append(buf, error == std::errc{} ? end : buf);
 }
 
 }  // namespace

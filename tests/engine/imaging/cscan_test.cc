@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <map>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
@@ -191,6 +194,36 @@ TEST(CscanTest, PeriodicVWrapsAroundTheTube) {
   EXPECT_NEAR(c.at(0, 0), 20.0 / 3.0, 1e-12);
   EXPECT_NEAR(c.at(1, 0), 0.0, 1e-12);
   EXPECT_NEAR(c.at(2, 1046), 1046.0, 1e-12);
+}
+
+// The CSV's numbers are printf's %.6g, byte for byte, whatever their
+// magnitude, sign or rounding.
+TEST(CscanTest, CsvNumbersArePrintfsSixSignificantDigits) {
+  std::vector<double> values = {
+      0.0,      -0.0,      1.0,      -1.0,          0.5,      1e-5,      -1e-5,
+      9.999995, 9.9999949, 123456.5, 1234567.,      1e300,    -4.9e-324, 2.5e-7,
+      100000.0, 999999.5,  0.0001,   0.00009999995, -12.34565};
+  std::uint64_t bits = 0x9e3779b97f4a7c15ULL;
+  for (int i = 0; i < 3000; ++i) {  // doubles of every exponent
+    bits = bits * 6364136223846793005ULL + 1442695040888963407ULL;
+    double v = 0;
+    std::memcpy(&v, &bits, sizeof v);
+    if (std::isfinite(v)) values.push_back(v);
+    values.push_back(-40.0 + 1e-4 * static_cast<double>(i) * 7.31);
+  }
+  Cscan c;
+  c.grid = {0.0, 0.0, 1.0, 1.0, static_cast<int>(values.size()), 1};
+  c.values = values;
+  const std::string csv = CscanCsv(c);
+  std::string expected = "0";  // the row's v
+  for (double v : values) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, ",%.6g", v);
+    expected += buf;
+  }
+  expected += '\n';
+  ASSERT_GT(csv.size(), expected.size());
+  EXPECT_EQ(csv.substr(csv.size() - expected.size()), expected);
 }
 
 TEST(CscanTest, CsvHoldsTheSameGrid) {
