@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -285,22 +286,22 @@ nlohmann::json ImagingReport(const ImagingSummary& summary,
 /// indications.json, cscan.png, cscan3d.ply, cscan3d.glb) through
 /// `artifacts` (the caller's transaction gives the job all of them or
 /// none). The grids' text documents and the mesh's encodings are written
-/// once, a row at a time, into spill files beside the database, the texts on
-/// one core and the picture and the mesh on the other (`cores`), then copied
+/// once, a row at a time, into spill files beside the database, each an
+/// independent task beside the picture and `find_indications` (which sets
+/// `indications`), the tasks shared by two cores (`cores`); then copied
 /// into their blobs in pieces, one after the other in the order above: none
 /// is ever whole in memory, nor is the mesh. A spill file that cannot be
 /// made or written (a full disk) fails the stage saying so. The texts'
-/// encoding takes *text_s, the picture's and the mesh's *render_s;
-/// `beside_texts` runs after the texts on their core, and has `indications`
-/// set by the time they are stored.
+/// encoding takes *text_s, the picture's and the mesh's *render_s (the sums
+/// of their tasks' times).
 void StoreCscanArtifacts(
     storage::ArtifactRepository& artifacts,
     const std::filesystem::path& spill_directory, const std::string& job_id,
     const imaging::Cscan& amp, const imaging::Cscan& time,
     const std::optional<imaging::IndicationReport>& indications,
-    const std::function<void()>& beside_texts, const parts::Surface& surface,
-    const Parallelism& cores, StepTimer& timer, double* text_s,
-    double* render_s) {
+    const std::function<void()>& find_indications,
+    const parts::Surface& surface, const Parallelism& cores, StepTimer& timer,
+    double* text_s, double* render_s) {
   // An artifact's bytes in a spill file of its own, written by `write`.
   struct Spilled {
     const char* name;
@@ -345,46 +346,82 @@ void StoreCscanArtifacts(
   std::vector<std::uint8_t> png;
   imaging::CscanRenderOptions render;
   render.job = job_id;
-  cores.Run(2, [&](std::size_t k) {
-    const auto start = std::chrono::steady_clock::now();
-    const auto seconds = [&] {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                           start)
-          .count();
-    };
-    if (k == 1) {
-      text(json,
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(amp, s); });
-      text(tof_json,
-           [&](const imaging::TextSink& s) { api::WriteCscanJson(time, s); });
-      text(csv,
-           [&](const imaging::TextSink& s) { imaging::WriteCscanCsv(amp, s); });
-      *text_s = seconds();
-      beside_texts();
-      return;
-    }
-    png = imaging::CscanPng(amp, render);
-    // The mesh is computed a row of cells at a time as each encoding is
-    // written (BuildCscanMesh's mesh, bit for bit). A mesh part's C-scan is
-    // drawn on its own mesh instead, its facets cut to edges of two cells
-    // (64² triangles a facet at most).
-    std::unique_ptr<imaging::MeshSource> mesh;
-    imaging::ColoredMesh on_part;
-    if (const auto* part_mesh =
-            dynamic_cast<const parts::MeshSurface*>(&surface)) {
-      on_part = imaging::BuildMeshSurfaceCscan(
-          amp, *part_mesh, render,
-          2 * std::max(amp.grid.pitch_u_mm, amp.grid.pitch_v_mm));
-      mesh = std::make_unique<imaging::ColoredMeshSource>(on_part);
-    } else {
-      mesh = std::make_unique<imaging::CscanMeshRows>(amp, surface, render);
-    }
+  // The mesh's encodings compute it a row of cells at a time as each is
+  // written (BuildCscanMesh's mesh, bit for bit), each from a source of
+  // its own. A mesh part's C-scan is drawn on its own mesh instead, its
+  // facets cut to edges of two cells (64² triangles a facet at most), built
+  // once for both encodings.
+  const auto* part_mesh = dynamic_cast<const parts::MeshSurface*>(&surface);
+  const auto write_mesh = [&](Spilled& out, bool as_ply) {
+    imaging::CscanMeshRows rows(amp, surface, render);
+    bytes(out, [&](const imaging::ByteSink& s) {
+      if (as_ply)
+        imaging::WritePly(rows, s);
+      else
+        imaging::WriteGlb(rows, s);
+    });
+  };
+  const auto write_part_mesh = [&] {
+    const imaging::ColoredMesh on_part = imaging::BuildMeshSurfaceCscan(
+        amp, *part_mesh, render,
+        2 * std::max(amp.grid.pitch_u_mm, amp.grid.pitch_v_mm));
+    imaging::ColoredMeshSource source(on_part);
     bytes(ply,
-          [&](const imaging::ByteSink& s) { imaging::WritePly(*mesh, s); });
+          [&](const imaging::ByteSink& s) { imaging::WritePly(source, s); });
     bytes(glb,
-          [&](const imaging::ByteSink& s) { imaging::WriteGlb(*mesh, s); });
-    *render_s = seconds();
+          [&](const imaging::ByteSink& s) { imaging::WriteGlb(source, s); });
+  };
+  // Independent tasks, each writing its own output from the C-scans (read
+  // only), taken in this order by whichever core is free: the longest
+  // first (on the tube: the mesh's encodings about 70-80 ms each, the
+  // indications 70, the picture and the texts 15-25), so that both cores
+  // end about together. Where each ran changes no byte of it.
+  enum Task { kPly, kGlb, kIndications, kPng, kJson, kTofJson, kCsv, kTasks };
+  std::array<double, kTasks> seconds{};
+  std::atomic<int> next{0};
+  cores.Run(2, [&](std::size_t) {
+    for (int t; (t = next.fetch_add(1)) < kTasks;) {
+      const auto start = std::chrono::steady_clock::now();
+      switch (t) {
+        case kPly:
+          if (part_mesh)
+            write_part_mesh();
+          else
+            write_mesh(ply, true);
+          break;
+        case kGlb:
+          if (!part_mesh) write_mesh(glb, false);
+          break;
+        case kIndications:
+          find_indications();
+          break;
+        case kPng:
+          png = imaging::CscanPng(amp, render);
+          break;
+        case kJson:
+          text(json, [&](const imaging::TextSink& s) {
+            api::WriteCscanJson(amp, s);
+          });
+          break;
+        case kTofJson:
+          text(tof_json, [&](const imaging::TextSink& s) {
+            api::WriteCscanJson(time, s);
+          });
+          break;
+        case kCsv:
+          text(csv, [&](const imaging::TextSink& s) {
+            imaging::WriteCscanCsv(amp, s);
+          });
+          break;
+      }
+      seconds[static_cast<std::size_t>(t)] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                        start)
+              .count();
+    }
   });
+  *text_s = seconds[kJson] + seconds[kTofJson] + seconds[kCsv];
+  *render_s = seconds[kPng] + seconds[kPly] + seconds[kGlb];
   timer.Step("encode_and_render");
   put(json);
   put(tof_json);
@@ -523,8 +560,7 @@ ImagingSummary BuildCscans(storage::Database& db, storage::Database& scan_db,
   imaging::IndicationOptions options;
   options.threshold_db = spec.threshold_db;
   options.min_area_mm2 = spec.min_area_mm2;
-  // Found on the core that encodes the texts, after them, while the other
-  // renders the picture and the mesh.
+  // Found on whichever core is free, beside the artifacts' encoding.
   std::optional<imaging::IndicationReport> indications;
   double indications_s = 0;
   const auto find_indications = [&] {
