@@ -27,8 +27,7 @@ RouteDoc HealthDoc() {
 }
 
 Response Health(ApiContext& context, Request&) {
-  // A trivial query proves this thread's connection works.
-  context.database().QueryInt64("SELECT 1");
+  ProbeLiveness(context);
   return Response::Json(200, {{"status", "ok"}});
 }
 
@@ -95,6 +94,11 @@ void RegisterMetaRoutes(Router& router, ApiContext& context) {
                 {"GET", "/api/v1/openapi.json", GetOpenApiDoc(),
                  ServeOpenApi(router)},
             });
+}
+
+void ProbeLiveness(ApiContext& context) {
+  // A trivial query proves this thread's connection works.
+  context.database().QueryInt64("SELECT 1");
 }
 
 }  // namespace utcell::api

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "api/meta_routes.h"
 #include "api/routes.h"
 #include "server/jobs/job_modes.h"
 
@@ -59,7 +60,8 @@ App::App(const Config& config)
 App::~App() { Stop(); }
 
 boost::asio::ip::tcp::endpoint App::Start() {
-  http_ = std::make_unique<HttpServer>(config_, *router_, metrics_);
+  http_ = std::make_unique<HttpServer>(
+      config_, *router_, metrics_, [this] { api::ProbeLiveness(context_); });
   auto endpoint = http_->Listen();
   runner_.Start();
   http_->Start();

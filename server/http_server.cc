@@ -29,6 +29,8 @@ namespace {
 // What the response cache holds at most: answers up to 4 MiB, 64 MiB in all.
 constexpr std::size_t kMaxCachedBody = std::size_t{4} << 20;
 constexpr std::size_t kMaxCacheBytes = std::size_t{64} << 20;
+// The liveness probe's target, answered on the I/O thread.
+constexpr std::string_view kLivenessTarget = "/healthz";
 std::vector<std::unique_ptr<net::io_context>> MakeLoops(int count) {
   std::vector<std::unique_ptr<net::io_context>> loops;
   for (int i = 0; i < std::max(count, 1); ++i) {
@@ -223,7 +225,7 @@ class Session : public std::enable_shared_from_this<Session> {
     slot->head = msg.method() == http::verb::head;
     slot->method = std::string(msg.method_string());
 
-    if (ServeFromCache(msg, slot)) {
+    if (ServeLiveness(msg, slot) || ServeFromCache(msg, slot)) {
       queue_.push_back(slot);
       DoWrite();
       return DoRead();
@@ -278,15 +280,40 @@ class Session : public std::enable_shared_from_this<Session> {
     }
   }
 
+  /// A GET or HEAD on a keep-alive HTTP/1.1 connection that stays open,
+  /// without If-None-Match or a body: what an answer kept in memory may
+  /// serve as it is.
+  bool PlainKeepAliveRead(const http::request<http::string_body>& msg,
+                          const Slot& slot) const {
+    return msg.version() == 11 && slot.keep_alive && !closing_after_queue_ &&
+           (msg.method() == http::verb::get ||
+            msg.method() == http::verb::head) &&
+           msg.count(http::field::if_none_match) == 0 && msg.body().empty();
+  }
+
+  /// GET or HEAD /healthz as a plain keep-alive read, authorised (the route
+  /// is public) and its probe passed: the slot gets the route's answer as
+  /// first given. A failing probe leaves the request to the route.
+  bool ServeLiveness(const http::request<http::string_body>& msg,
+                     const std::shared_ptr<Slot>& slot) {
+    if (msg.target() != kLivenessTarget || !PlainKeepAliveRead(msg, *slot) ||
+        !server_.Authorized(slot->method, kLivenessTarget,
+                            msg[http::field::authorization]))
+      return false;
+    auto answer = server_.LivenessAnswer();
+    if (!answer) return false;
+    slot->route = answer->route;
+    slot->response.status = answer->response.status;
+    slot->cached = std::move(answer);
+    slot->ready = true;
+    return true;
+  }
+
   /// A GET or HEAD whose answer the server has in memory, on a keep-alive
   /// HTTP/1.1 connection, without If-None-Match: the slot gets that answer.
   bool ServeFromCache(const http::request<http::string_body>& msg,
                       const std::shared_ptr<Slot>& slot) {
-    if (msg.version() != 11 || !slot->keep_alive || closing_after_queue_ ||
-        (msg.method() != http::verb::get && msg.method() != http::verb::head) ||
-        msg.count(http::field::if_none_match) != 0 || !msg.body().empty()) {
-      return false;
-    }
+    if (!PlainKeepAliveRead(msg, *slot)) return false;
     auto cached = server_.FindCached(msg.target());
     if (!cached) return false;
     if (!server_.config().tokens.empty()) {
@@ -318,6 +345,14 @@ class Session : public std::enable_shared_from_this<Session> {
     }
     const std::uint64_t generation = storage::CommittedWrites();
     api::Response response = server_.router().Dispatch(request, &slot.route);
+    if (request.method == "GET" && request.path == kLivenessTarget &&
+        request.query.empty() && response.status == 200) {
+      server_.StoreLivenessAnswer(std::make_shared<CachedResponse>(
+          CachedResponse{.head = CachedHead(response),
+                         .response = response,
+                         .route = slot.route,
+                         .generation = generation}));
+    }
     if (request.method == "GET" && response.status == 200 && !response.stream &&
         !response.Header("ETag").empty() &&
         response.body.size() <= kMaxCachedBody) {
@@ -584,10 +619,12 @@ class Session : public std::enable_shared_from_this<Session> {
 };
 
 HttpServer::HttpServer(const Config& config, const api::Router& router,
-                       api::Metrics& metrics)
+                       api::Metrics& metrics,
+                       std::function<void()> liveness_probe)
     : config_(config),
       router_(router),
       metrics_(metrics),
+      liveness_probe_(std::move(liveness_probe)),
       iocs_(MakeLoops(config.io_threads)),
       work_(WorkGuards(iocs_)),
       acceptor_(net::make_strand(*iocs_.front())),
@@ -774,6 +811,26 @@ void HttpServer::StoreCached(std::string_view target,
   }
   cache_bytes_ += size;
   cache_.emplace(std::string(target), std::move(response));
+}
+
+std::shared_ptr<const CachedResponse> HttpServer::LivenessAnswer() const {
+  if (!liveness_probe_) return nullptr;
+  std::shared_ptr<const CachedResponse> answer =
+      liveness_answer_.load(std::memory_order_acquire);
+  if (!answer) return nullptr;
+  try {
+    liveness_probe_();
+  } catch (...) {
+    return nullptr;  // the route runs the probe again and answers the failure
+  }
+  return answer;
+}
+
+void HttpServer::StoreLivenessAnswer(
+    std::shared_ptr<const CachedResponse> answer) {
+  if (!liveness_probe_ || liveness_answer_.load(std::memory_order_acquire))
+    return;
+  liveness_answer_.store(std::move(answer), std::memory_order_release);
 }
 
 bool HttpServer::Authorized(const api::Request& request) const {

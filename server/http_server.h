@@ -46,8 +46,13 @@ struct CachedResponse {
 /// bearer-token checks, and streamed (SSE) responses.
 class HttpServer {
  public:
+  /// `liveness_probe`, when given, is GET /healthz's check (it throws when
+  /// the database does not answer): with it, a plain keep-alive GET or HEAD
+  /// of /healthz is answered on the I/O thread by running the check and
+  /// writing the bytes of the first 200 answer the route gave, without
+  /// building the request for the router or serialising the response again.
   HttpServer(const Config& config, const api::Router& router,
-             api::Metrics& metrics);
+             api::Metrics& metrics, std::function<void()> liveness_probe = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
@@ -91,6 +96,14 @@ class HttpServer {
   void StoreCached(std::string_view target,
                    std::shared_ptr<const CachedResponse> response);
 
+  /// The liveness answer when GET /healthz may take the short path: the
+  /// probe passed (run here, on the calling thread) and the route has
+  /// answered 200 once before. Null otherwise: the request then goes to the
+  /// route, which answers and reports a failure as it always has.
+  std::shared_ptr<const CachedResponse> LivenessAnswer() const;
+  /// Keeps the route's first 200 answer to GET /healthz for LivenessAnswer.
+  void StoreLivenessAnswer(std::shared_ptr<const CachedResponse> answer);
+
  private:
   void DoAccept();
 
@@ -101,6 +114,9 @@ class HttpServer {
   /// loads and asks for the token).
   std::set<std::string, std::less<>> public_paths_;
   api::Metrics& metrics_;
+  std::function<void()> liveness_probe_;
+  // Set once, by the first 200 answer of the route; read by every I/O thread.
+  std::atomic<std::shared_ptr<const CachedResponse>> liveness_answer_;
   // What a Session's destructor touches (Unregister) is declared before iocs_,
   // so it outlives them: destroying an io_context destroys the handlers still
   // queued in it, and with them possibly the last reference to a session.

@@ -204,6 +204,17 @@ TEST(Access, AuthReadsPutsGetsBehindTheTokensButNotHealthz) {
   auto health = client.Get("/healthz");
   EXPECT_EQ(health.status, 200);
   EXPECT_EQ(health.Json()["status"], "ok");
+  // On a keep-alive connection the server answers the probe on its I/O
+  // thread after the route's first answer: the same bytes, no token either.
+  const std::string ask = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
+  const std::string three = client.Raw(
+      ask + ask +
+      "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  const std::string one =
+      "HTTP/1.1 200 OK\r\nServer: utcell\r\n"
+      "Content-Type: application/json\r\n"
+      "Content-Length: 15\r\n\r\n{\"status\":\"ok\"}";
+  EXPECT_EQ(three.substr(0, 2 * one.size()), one + one) << three;
   // So do the viewer's files (code, no data): the page must load to ask for
   // the token it then sends on every API call.
   for (const std::string target : {"/", "/app.js", "/app.css"}) {

@@ -9,6 +9,9 @@
 #include <boost/asio/connect.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <functional>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -62,7 +65,8 @@ class FrontEnd : public ::testing::Test {
     // off.
     config_.header_timeout = std::chrono::milliseconds(100);
     config_.idle_timeout = std::chrono::milliseconds(1000);
-    server_ = std::make_unique<HttpServer>(config_, router_, metrics_);
+    server_ = std::make_unique<HttpServer>(config_, router_, metrics_,
+                                           liveness_probe_);
     port_ = server_->Listen().port();
     server_->Start();
   }
@@ -75,6 +79,7 @@ class FrontEnd : public ::testing::Test {
   Config config_;
   api::Router router_;
   api::Metrics metrics_;
+  std::function<void()> liveness_probe_;  // none: every /healthz is routed
   std::unique_ptr<HttpServer> server_;
   unsigned short port_ = 0;
 };
@@ -297,6 +302,133 @@ TEST_F(TokenCachingFrontEnd, AnAnswerInMemoryStillNeedsTheToken) {
                 .rfind("200 OK", 0),
             0u);
   EXPECT_EQ(calls_, 1);
+}
+
+// A /healthz route and the server's liveness probe, both failing while
+// `down_` is set; they count their calls.
+class LivenessFrontEnd : public CachingFrontEnd {
+ protected:
+  void SetUp() override {
+    router_.Add("GET", "/healthz",
+                {.summary = "s", .responses = {{200, "ok"}, {503, "down"}}},
+                [this](api::Request&) {
+                  ++calls_;
+                  if (down_) return api::ProblemResponse(503, "database down");
+                  return api::Response::Json(200, {{"status", "ok"}});
+                });
+    liveness_probe_ = [this] {
+      ++probes_;
+      if (down_) throw std::runtime_error("database down");
+    };
+    CachingFrontEnd::SetUp();
+  }
+
+  // The metrics' count of `method` /healthz answers with `status`, once the
+  // last answer written has been counted (after the client may have read it).
+  std::string CountedOnce(const std::string& series) {
+    std::string metrics;
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    do {
+      metrics = metrics_.Serialize();
+      if (metrics.find(series) != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    } while (std::chrono::steady_clock::now() < deadline);
+    return metrics;
+  }
+
+  std::atomic<bool> down_{false};
+  std::atomic<int> probes_{0};
+};
+
+TEST_F(LivenessFrontEnd, TheProbeAnswersWithTheRoutesFirstAnswerAsItWas) {
+  auto stream = Connect();
+  const std::string first =
+      Ask(stream, boost::beast::http::verb::get, "/healthz");
+  EXPECT_EQ(first.rfind("200 OK\n", 0), 0u) << first;
+  EXPECT_NE(first.find("\n\n{\"status\":\"ok\"}"), std::string::npos) << first;
+  EXPECT_EQ(calls_, 1);
+  EXPECT_EQ(probes_, 0);
+  // Then on the I/O thread: the probe runs, the route does not, and the
+  // answer is the route's, byte for byte (HEAD: its head).
+  EXPECT_EQ(Ask(stream, boost::beast::http::verb::get, "/healthz"), first);
+  EXPECT_EQ(Ask(stream, boost::beast::http::verb::head, "/healthz"),
+            first.substr(0, first.find("\n\n") + 2));
+  EXPECT_EQ(calls_, 1);
+  EXPECT_EQ(probes_, 2);
+  const std::string metrics =
+      CountedOnce(R"(method="HEAD",route="/healthz",status="200"} 1)");
+  EXPECT_NE(metrics.find(R"(method="GET",route="/healthz",status="200"} 2)"),
+            std::string::npos)
+      << metrics;
+  EXPECT_NE(metrics.find(R"(method="HEAD",route="/healthz",status="200"} 1)"),
+            std::string::npos)
+      << metrics;
+}
+
+TEST_F(LivenessFrontEnd, AFailingProbeLeavesTheAnswerToTheRoute) {
+  auto stream = Connect();
+  Ask(stream, boost::beast::http::verb::get, "/healthz");
+  down_ = true;
+  const std::string down =
+      Ask(stream, boost::beast::http::verb::get, "/healthz");
+  EXPECT_EQ(down.rfind("503 Service Unavailable\n", 0), 0u) << down;
+  EXPECT_NE(down.find("database down"), std::string::npos) << down;
+  EXPECT_EQ(calls_, 2);
+  EXPECT_EQ(probes_, 1);
+  // A 503 is not kept: back up, the probe answers again as the route first
+  // did.
+  down_ = false;
+  EXPECT_EQ(Ask(stream, boost::beast::http::verb::get, "/healthz")
+                .rfind("200 OK\n", 0),
+            0u);
+  EXPECT_EQ(calls_, 2);
+  EXPECT_EQ(probes_, 2);
+}
+
+TEST_F(LivenessFrontEnd, AFirstAnswerThatFailedIsNotKept) {
+  down_ = true;
+  auto stream = Connect();
+  EXPECT_EQ(
+      Ask(stream, boost::beast::http::verb::get, "/healthz").rfind("503", 0),
+      0u);
+  down_ = false;
+  Ask(stream, boost::beast::http::verb::get, "/healthz");
+  EXPECT_EQ(calls_, 2);  // the route, until it has answered 200 once
+  EXPECT_EQ(probes_, 0);
+  Ask(stream, boost::beast::http::verb::get, "/healthz");
+  EXPECT_EQ(calls_, 2);
+  EXPECT_EQ(probes_, 1);
+}
+
+TEST_F(LivenessFrontEnd, OtherRequestsOfTheTargetGoToTheRoute) {
+  auto stream = Connect();
+  Ask(stream, boost::beast::http::verb::get, "/healthz");
+  EXPECT_EQ(calls_, 1);
+  // A query string, a conditional request, HTTP/1.0 and a closing
+  // connection are the route's to answer.
+  // The router's refusal: GET /healthz takes no parameter.
+  const std::string refused =
+      Ask(stream, boost::beast::http::verb::get, "/healthz?verbose=1");
+  EXPECT_EQ(refused.rfind("422", 0), 0u) << refused;
+  EXPECT_NE(refused.find("verbose"), std::string::npos) << refused;
+  boost::beast::http::request<boost::beast::http::empty_body> req(
+      boost::beast::http::verb::get, "/healthz", 11);
+  req.set(boost::beast::http::field::if_none_match, "\"x\"");
+  boost::beast::http::write(stream, req);
+  boost::beast::flat_buffer buffer;
+  boost::beast::http::response<boost::beast::http::string_body> res;
+  boost::beast::http::read(stream, buffer, res);
+  EXPECT_EQ(calls_, 2);
+  EXPECT_NE(Exchange("GET /healthz HTTP/1.0\r\nHost: x\r\n\r\n")
+                .find("{\"status\":\"ok\"}"),
+            std::string::npos);
+  EXPECT_NE(Exchange("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: "
+                     "close\r\n\r\n")
+                .find("Connection: close"),
+            std::string::npos);
+  EXPECT_EQ(calls_, 4);
+  EXPECT_EQ(probes_, 0);
 }
 
 TEST(ReasonPhrase, IsTheProblemTitleOrElseBeastsPhrase) {
