@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # GET /healthz (or a job's cached C-scan PNG) on utcell-server against nginx serving the
 # same bytes, both loaded by wrk (2 threads, 64 keep-alive connections) in one run.
-# Prints req/s, p50 and p99 latency, and the ratios utcell/nginx. Only 127.0.0.1; both
-# servers are stopped on exit.
+# Prints req/s, p50 and p99 latency, each server's CPU time per request, and the ratios
+# utcell/nginx. Only 127.0.0.1; both servers are stopped on exit.
 #   tests/bench/http_vs_nginx.sh [-d SECONDS] [-w SECONDS] [-r ROUNDS] [-t healthz|cscan]
 #                                [UTCELL_BINARY]
 #     -d  measured duration per server (default 10)
@@ -205,16 +205,35 @@ to_ms() {
     else if (u != "ms") { print "nan"; exit 1 }
     printf "%.3f", n }'
 }
-run_wrk() {  # run_wrk NAME PORT PATH: sets rps_NAME p50_NAME p99_NAME errors_NAME
+# cpu_ticks PID: user + system CPU of PID and its children (nginx's workers), in clock
+# ticks.
+cpu_ticks() {
+  local total=0 pid
+  for pid in "$1" $(pgrep -P "$1" || true); do
+    total=$((total + $(awk '{print $14 + $15}' "/proc/$pid/stat" 2>/dev/null || echo 0)))
+  done
+  echo "$total"
+}
+ticks_per_s=$(getconf CLK_TCK)
+# run_wrk NAME PORT PATH PID: sets rps_NAME p50_NAME p99_NAME errors_NAME, and cpu_NAME,
+# the server's CPU time per request in µs over the measured run (the machine's other
+# load does not enter it, its speed does).
+run_wrk() {
   local name=$1 port=$2 out="$tmp/wrk.$1"
   local url="http://127.0.0.1:$port$3"
   if [ "$warmup" -gt 0 ]; then
     timeout $((warmup + 30)) wrk -t "$threads" -c "$connections" -d "${warmup}s" "$url" \
       >/dev/null
   fi
+  local ticks0 ticks1
+  ticks0=$(cpu_ticks "$4")
   timeout $((duration + 30)) wrk -t "$threads" -c "$connections" -d "${duration}s" \
     --latency "$url" >"$out"
-  local rps p50 p99 non2xx sock
+  ticks1=$(cpu_ticks "$4")
+  local rps p50 p99 non2xx sock requests
+  requests=$(awk '/ requests in / {print $1}' "$out")
+  printf -v "cpu_$name" '%s' "$(awk -v t=$((ticks1 - ticks0)) -v hz="$ticks_per_s" \
+    -v n="${requests:-0}" 'BEGIN { if (n > 0) printf "%.2f", 1e6 * t / hz / n; else print "nan" }')"
   rps=$(awk '/^Requests\/sec:/ {print $2}' "$out")
   p50=$(awk '/^ +50% / {print $2}' "$out")
   p99=$(awk '/^ +99% / {print $2}' "$out")
@@ -239,27 +258,29 @@ echo "nginx:  $("$nginx_bin" -v 2>&1 | sed 's/^nginx version: //') (port $nginx_
   "$threads workers, static file, sendfile on, tcp_nopush on, open_file_cache)"
 report() {  # report ROUND: the table and the ratios of the last two runs
   echo
-  printf '%-8s %12s %10s %10s  %s\n' server "req/s" "p50 ms" "p99 ms" errors
-  printf '%-8s %12.0f %10.3f %10.3f  %s\n' utcell "$rps_utcell" "$p50_utcell" \
-    "$p99_utcell" "${errors_utcell:-none}"
-  printf '%-8s %12.0f %10.3f %10.3f  %s\n' nginx "$rps_nginx" "$p50_nginx" "$p99_nginx" \
-    "${errors_nginx:-none}"
+  printf '%-8s %12s %10s %10s %14s  %s\n' server "req/s" "p50 ms" "p99 ms" \
+    "CPU us/req" errors
+  printf '%-8s %12.0f %10.3f %10.3f %14s  %s\n' utcell "$rps_utcell" "$p50_utcell" \
+    "$p99_utcell" "$cpu_utcell" "${errors_utcell:-none}"
+  printf '%-8s %12.0f %10.3f %10.3f %14s  %s\n' nginx "$rps_nginx" "$p50_nginx" \
+    "$p99_nginx" "$cpu_nginx" "${errors_nginx:-none}"
   awk -v ru="$rps_utcell" -v rn="$rps_nginx" -v pu="$p99_utcell" -v pn="$p99_nginx" \
-    -v round="$1" -v rounds="$rounds" 'BEGIN {
+    -v cu="$cpu_utcell" -v cn="$cpu_nginx" -v round="$1" -v rounds="$rounds" 'BEGIN {
     prefix = rounds > 1 ? "round " round ": " : ""
-    printf "%sutcell/nginx: req/s %.2f, p99 %.2f (higher req/s and lower p99 are better)\n",
-      prefix, ru / rn, pu / pn }'
+    printf "%sutcell/nginx: req/s %.2f, p99 %.2f, CPU per request %.2f", prefix,
+      ru / rn, pu / pn, (cn > 0 ? cu / cn : 0)
+    print " (higher req/s, lower p99 and CPU are better)" }'
 }
 # With several rounds the order alternates (utcell first, then nginx first), so that a
 # drift of the machine's load falls on both.
 errors=""
 for round in $(seq "$rounds"); do
   if [ $((round % 2)) -eq 1 ]; then
-    run_wrk utcell "$utcell_port" "$utcell_path"
-    run_wrk nginx "$nginx_port" "$nginx_path"
+    run_wrk utcell "$utcell_port" "$utcell_path" "$utcell_pid"
+    run_wrk nginx "$nginx_port" "$nginx_path" "$nginx_pid"
   else
-    run_wrk nginx "$nginx_port" "$nginx_path"
-    run_wrk utcell "$utcell_port" "$utcell_path"
+    run_wrk nginx "$nginx_port" "$nginx_path" "$nginx_pid"
+    run_wrk utcell "$utcell_port" "$utcell_path" "$utcell_pid"
   fi
   report "$round"
   errors="$errors${errors_utcell}${errors_nginx}"
