@@ -229,13 +229,15 @@ void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
   ArmCapsules(m, g, X_AB, q, kinematics::ForwardKinematics(m, q), out);
 }
 
-void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
-                 const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
-                 const Eigen::Isometry3d& X_BF,
-                 std::array<Capsule, kArmCapsules>* out) {
-  const double t1 = m.sign[0] * q[0] + m.offset_rad[0];
-  const double t2 = m.sign[1] * q[1] + m.offset_rad[1];
-  const double c1 = std::cos(t1), s1 = std::sin(t1);
+namespace {
+
+// The link capsules from the cosine and sine of θ1 and the sine and cosine
+// of θ2 (model angles), the wrist centre and the flange position.
+void ArmCapsulesOf(const kinematics::OpwModel& m, const ArmGeometry& g,
+                   const Eigen::Isometry3d& X_AB, double c1, double s1,
+                   double s2, double c2, const Eigen::Vector3d& wrist,
+                   const Eigen::Vector3d& flange,
+                   std::array<Capsule, kArmCapsules>* out) {
   auto in_arm_plane = [&](double x, double y, double z) {
     return Eigen::Vector3d(c1 * x - s1 * y, s1 * x + c1 * y, z);
   };
@@ -243,16 +245,34 @@ void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
   const Eigen::Vector3d shoulder(0, 0, m.c1_mm);
   const Eigen::Vector3d j2 = in_arm_plane(m.a1_mm, 0, m.c1_mm);
   const Eigen::Vector3d elbow =
-      in_arm_plane(m.a1_mm + m.c2_mm * std::sin(t2), m.b_mm,
-                   m.c1_mm + m.c2_mm * std::cos(t2));
-  const Eigen::Vector3d wrist = kinematics::WristCentre(m, q);
-  const Eigen::Vector3d flange = X_BF.translation();
+      in_arm_plane(m.a1_mm + m.c2_mm * s2, m.b_mm, m.c1_mm + m.c2_mm * c2);
   auto& c = *out;
   c[0] = {X_AB * base, X_AB * shoulder, g.base_radius_mm};
   c[1] = {X_AB * shoulder, X_AB * j2, g.upper_arm_radius_mm};
   c[2] = {X_AB * j2, X_AB * elbow, g.upper_arm_radius_mm};
   c[3] = {X_AB * elbow, X_AB * wrist, g.forearm_radius_mm};
   c[4] = {X_AB * wrist, X_AB * flange, g.wrist_radius_mm};
+}
+
+}  // namespace
+
+void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
+                 const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
+                 const Eigen::Isometry3d& X_BF,
+                 std::array<Capsule, kArmCapsules>* out) {
+  const double t1 = m.sign[0] * q[0] + m.offset_rad[0];
+  const double t2 = m.sign[1] * q[1] + m.offset_rad[1];
+  ArmCapsulesOf(m, g, X_AB, std::cos(t1), std::sin(t1), std::sin(t2),
+                std::cos(t2), kinematics::WristCentre(m, q), X_BF.translation(),
+                out);
+}
+
+void ArmCapsules(const kinematics::OpwModel& m, const ArmGeometry& g,
+                 const Eigen::Isometry3d& X_AB,
+                 const kinematics::FlangeAndWrist& pose,
+                 std::array<Capsule, kArmCapsules>* out) {
+  ArmCapsulesOf(m, g, X_AB, pose.c1, pose.s1, pose.s2, pose.c2, pose.p_BWc,
+                pose.X_BF.translation(), out);
 }
 
 Eigen::Isometry3d PartPlacement(const CellModel& cell, double positioner_rad) {

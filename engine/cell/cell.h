@@ -160,6 +160,12 @@ void ArmCapsules(const kinematics::OpwModel& model, const ArmGeometry& geom,
                  const Eigen::Isometry3d& X_AB, const kinematics::Joints& q,
                  const Eigen::Isometry3d& X_BF,
                  std::array<Capsule, kArmCapsules>* out);
+/// The same from the pose's ForwardKinematicsAndWrist(model, q), bit for bit:
+/// no sine or cosine of its own.
+void ArmCapsules(const kinematics::OpwModel& model, const ArmGeometry& geom,
+                 const Eigen::Isometry3d& X_AB,
+                 const kinematics::FlangeAndWrist& pose,
+                 std::array<Capsule, kArmCapsules>* out);
 
 /// The one-axis positioner: X_CW(θ) = X_CA·Rz(θ)·X_AW.
 struct Positioner {

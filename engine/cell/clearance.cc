@@ -53,12 +53,15 @@ int RobotCapsules(const CellModel& cell, Robot robot,
   const kinematics::OpwModel& m = master ? cell.master : cell.slave;
   const ToolModel& tool = master ? cell.master_tool : cell.slave_tool;
   const Eigen::Isometry3d& X_CB = master ? cell.X_CM : cell.X_CS;
-  const Eigen::Isometry3d X_BF = kinematics::ForwardKinematics(m, q);
+  // The flange and the wrist centre from one sine and cosine per angle (the
+  // same bits as ForwardKinematics and ArmCapsules's own).
+  const kinematics::FlangeAndWrist pose =
+      kinematics::ForwardKinematicsAndWrist(m, q);
   std::array<Capsule, kArmCapsules> links;
-  ArmCapsules(m, master ? cell.master_geometry : cell.slave_geometry, X_CB, q,
-              X_BF, &links);
+  ArmCapsules(m, master ? cell.master_geometry : cell.slave_geometry, X_CB,
+              pose, &links);
   for (int i = 0; i < kArmCapsules; ++i) (*out)[i] = links[i];
-  const Eigen::Isometry3d X_CF = X_CB * X_BF;
+  const Eigen::Isometry3d X_CF = X_CB * pose.X_BF;
   const int nt =
       std::min<int>(kMaxToolCapsules, static_cast<int>(tool.capsules_F.size()));
   assert(static_cast<int>(tool.capsules_F.size()) <= kMaxToolCapsules);

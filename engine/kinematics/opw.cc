@@ -62,10 +62,8 @@ double ToModelJoint(const OpwModel& m, int i, double q) {
   return m.sign[i] * q + m.offset_rad[i];
 }
 
-// Rz(a)·Ry(b).
-Eigen::Matrix3d RzRy(double a, double b) {
-  const double ca = std::cos(a), sa = std::sin(a);
-  const double cb = std::cos(b), sb = std::sin(b);
+// Rz(a)·Ry(b) from the cosines and sines of a and b.
+Eigen::Matrix3d RzRy(double ca, double sa, double cb, double sb) {
   Eigen::Matrix3d r;
   r << ca * cb, -sa, ca * sb,  //
       sa * cb, ca, sa * sb,    //
@@ -73,16 +71,33 @@ Eigen::Matrix3d RzRy(double a, double b) {
   return r;
 }
 
-// Rz(a)·Ry(b)·Rz(c).
-Eigen::Matrix3d Zyz(double a, double b, double c) {
-  const double ca = std::cos(a), sa = std::sin(a);
-  const double cb = std::cos(b), sb = std::sin(b);
-  const double cc = std::cos(c), sc = std::sin(c);
+// Rz(a)·Ry(b).
+Eigen::Matrix3d RzRy(double a, double b) {
+  return RzRy(std::cos(a), std::sin(a), std::cos(b), std::sin(b));
+}
+
+// Rz(a)·Ry(b)·Rz(c) from the cosines and sines of a, b and c.
+Eigen::Matrix3d Zyz(double ca, double sa, double cb, double sb, double cc,
+                    double sc) {
   Eigen::Matrix3d r;
   r << ca * cb * cc - sa * sc, -ca * cb * sc - sa * cc, ca * sb,  //
       sa * cb * cc + ca * sc, -sa * cb * sc + ca * cc, sa * sb,   //
       -sb * cc, sb * sc, cb;
   return r;
+}
+
+// Rz(a)·Ry(b)·Rz(c).
+Eigen::Matrix3d Zyz(double a, double b, double c) {
+  return Zyz(std::cos(a), std::sin(a), std::cos(b), std::sin(b), std::cos(c),
+             std::sin(c));
+}
+
+// p_BWc from the cosines and sines of θ1, θ2 and θ2 + θ3.
+Eigen::Vector3d WristCentreOf(const OpwModel& m, double c1, double s1,
+                              double c2, double s2, double c23, double s23) {
+  const double x = m.a1_mm + m.c2_mm * s2 + m.c3_mm * s23 + m.a2_mm * c23;
+  const double z = m.c1_mm + m.c2_mm * c2 + m.c3_mm * c23 - m.a2_mm * s23;
+  return {c1 * x - s1 * m.b_mm, s1 * x + c1 * m.b_mm, z};
 }
 
 // θ6 = atan2(y, x) such that Rz(θ6) is the z-rotation nearest
@@ -135,11 +150,6 @@ void WristGivenQ4(const Eigen::Matrix3d& M, double t4, double* t5, double* t6) {
     return std::signbit(x) ? kPi : 0.0;
   }
   return Atan2(b, x);
-}
-
-// Distance from the nearest multiple of π.
-double DistanceFromMultipleOfPi(double a) {
-  return std::abs(std::remainder(a, kPi));
 }
 
 // Two lanes of doubles and their comparison masks (GCC's vector extensions:
@@ -465,13 +475,8 @@ void ValidateModel(const OpwModel& m) {
 Eigen::Vector3d WristCentre(const OpwModel& m, const Joints& q) {
   const Joints t = ToModel(m, q);
   const double t23 = t[1] + t[2];
-  const double s23 = std::sin(t23), c23 = std::cos(t23);
-  const double x =
-      m.a1_mm + m.c2_mm * std::sin(t[1]) + m.c3_mm * s23 + m.a2_mm * c23;
-  const double z =
-      m.c1_mm + m.c2_mm * std::cos(t[1]) + m.c3_mm * c23 - m.a2_mm * s23;
-  const double c1 = std::cos(t[0]), s1 = std::sin(t[0]);
-  return {c1 * x - s1 * m.b_mm, s1 * x + c1 * m.b_mm, z};
+  return WristCentreOf(m, std::cos(t[0]), std::sin(t[0]), std::cos(t[1]),
+                       std::sin(t[1]), std::cos(t23), std::sin(t23));
 }
 
 Eigen::Isometry3d ForwardKinematics(const OpwModel& m, const Joints& q) {
@@ -481,6 +486,43 @@ Eigen::Isometry3d ForwardKinematics(const OpwModel& m, const Joints& q) {
   X.linear() = R;
   X.translation() = WristCentre(m, q) + m.c4_mm * R.col(2);
   return X;
+}
+
+double DistanceFromMultipleOfPi(double a) {
+  // remainder(−a, π) = −remainder(a, π): the distance is x's. The multiple
+  // n·π nearest x (ties to the even n) is taken off exactly: x − π for x in
+  // [π/2, 2π] and x − 2π for x in [π, 4π] are differences of doubles within
+  // a factor of two of each other (Sterbenz), exact as the remainder is.
+  const double x = std::abs(a);
+  if (x <= 0.5 * kPi) return x;  // n = 0 (π/2 itself: a tie, n = 0)
+  if (x <= 2 * kPi) {
+    const double d1 = x - kPi;  // ≥ −π/2 here
+    // n = 1 below 3π/2, else n = 2 (3π/2 itself: a tie, n = 2; either way
+    // the distance is π/2).
+    return d1 < 0.5 * kPi ? std::abs(d1) : 2 * kPi - x;
+  }
+  return std::abs(std::remainder(a, kPi));  // far out, infinite or NaN
+}
+
+FlangeAndWrist ForwardKinematicsAndWrist(const OpwModel& m, const Joints& q) {
+  // ForwardKinematics's and WristCentre's arithmetic on the same values:
+  // only the repeated sines and cosines are gone.
+  const Joints t = ToModel(m, q);
+  const double t23 = t[1] + t[2];
+  FlangeAndWrist out;
+  out.c1 = std::cos(t[0]);
+  out.s1 = std::sin(t[0]);
+  out.c2 = std::cos(t[1]);
+  out.s2 = std::sin(t[1]);
+  const double c23 = std::cos(t23), s23 = std::sin(t23);
+  const Eigen::Matrix3d R = RzRy(out.c1, out.s1, c23, s23) *
+                            Zyz(std::cos(t[3]), std::sin(t[3]), std::cos(t[4]),
+                                std::sin(t[4]), std::cos(t[5]), std::sin(t[5]));
+  out.p_BWc = WristCentreOf(m, out.c1, out.s1, out.c2, out.s2, c23, s23);
+  out.X_BF = Eigen::Isometry3d::Identity();
+  out.X_BF.linear() = R;
+  out.X_BF.translation() = out.p_BWc + m.c4_mm * R.col(2);
+  return out;
 }
 
 Configuration ConfigurationOf(const OpwModel& m, const Joints& q) {

@@ -85,6 +85,24 @@ Eigen::Isometry3d ForwardKinematics(const OpwModel& model, const Joints& q);
 /// p_BWc, the wrist-centre position in the base frame (mm). Never throws.
 Eigen::Vector3d WristCentre(const OpwModel& model, const Joints& q);
 
+/// ForwardKinematics(model, q) and WristCentre(model, q) of one pose, bit
+/// for bit theirs, with each model angle's sine and cosine computed once: six
+/// pairs (θ1, θ2, θ2 + θ3, θ4, θ5, θ6) where the two functions take eight
+/// and three. For callers that need both at every pose (the cell's capsules);
+/// c1, s1, c2, s2 are the cosines and sines of θ1 and θ2. Never throws.
+struct FlangeAndWrist {
+  Eigen::Isometry3d X_BF;
+  Eigen::Vector3d p_BWc;
+  double c1 = 1, s1 = 0, c2 = 1, s2 = 0;
+};
+FlangeAndWrist ForwardKinematicsAndWrist(const OpwModel& model,
+                                         const Joints& q);
+
+/// |std::remainder(a, π)|, the distance (rad) of `a` from the nearest
+/// multiple of π, bit for bit, without the library call for |a| ≤ 2π (the
+/// singularity measures' angles).
+double DistanceFromMultipleOfPi(double a);
+
 // --- configurations
 // ---------------------------------------------------------------
 

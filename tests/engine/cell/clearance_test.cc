@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
 
 #include "engine/cell/mesh_wall.h"
 #include "tests/engine/cell/scan_fixtures.h"
@@ -64,6 +67,65 @@ TEST(Clearance, TheSeedsCellAtZeroJointsIsClearOfTheBox) {
     EXPECT_GT(RobotPartClearance(cell, r, cell::PartPlacement(cell, 0.0),
                                  kinematics::Joints::Zero()),
               0.0);
+  }
+}
+
+// RobotCapsules (from ForwardKinematicsAndWrist) is, bit for bit, what the
+// arm's capsules from ForwardKinematics and ArmCapsules's own sines and
+// cosines, and the tool's capsules moved to the flange, were: both arms of
+// the tube's cell at random joints, in their limits and several turns out.
+TEST(Clearance, RobotCapsulesAreTheCapsulesFromForwardKinematicsBitForBit) {
+  const CellModel cell =
+      DualStaubliPreset(PaperTubeDimensions(), MasterTool::kExtensionArm);
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> turns(-12.0, 12.0);
+  for (const Robot robot : {Robot::kMaster, Robot::kSlave}) {
+    const bool master = robot == Robot::kMaster;
+    const kinematics::OpwModel& m = master ? cell.master : cell.slave;
+    const ArmGeometry& g = master ? cell.master_geometry : cell.slave_geometry;
+    const Eigen::Isometry3d& X_CB = master ? cell.X_CM : cell.X_CS;
+    const ToolModel& tool = master ? cell.master_tool : cell.slave_tool;
+    for (int n = 0; n < 20000; ++n) {
+      kinematics::Joints q;
+      for (int i = 0; i < 6; ++i) {
+        q[i] = n % 2 == 0 ? std::uniform_real_distribution<double>(
+                                m.q_min_rad[i], m.q_max_rad[i])(rng)
+                          : turns(rng);
+      }
+      std::array<Capsule, kMaxRobotCapsules> got;
+      const int count = RobotCapsules(cell, robot, q, &got);
+      const Eigen::Isometry3d X_BF = kinematics::ForwardKinematics(m, q);
+      std::array<Capsule, kArmCapsules> links;
+      ArmCapsules(m, g, X_CB, q, X_BF, &links);
+      std::vector<Capsule> want(links.begin(), links.end());
+      const Eigen::Isometry3d X_CF = X_CB * X_BF;
+      for (const Capsule& c : tool.capsules_F)
+        want.push_back(Transformed(X_CF, c));
+      ASSERT_EQ(count, static_cast<int>(want.size()));
+      for (int c = 0; c < count; ++c) {
+        ASSERT_EQ(
+            std::memcmp(got[c].a.data(), want[c].a.data(), 3 * sizeof(double)),
+            0)
+            << n << " capsule " << c;
+        ASSERT_EQ(
+            std::memcmp(got[c].b.data(), want[c].b.data(), 3 * sizeof(double)),
+            0)
+            << n << " capsule " << c;
+        ASSERT_EQ(got[c].radius_mm, want[c].radius_mm);
+      }
+      // The overload on the pose, alone.
+      std::array<Capsule, kArmCapsules> from_pose;
+      ArmCapsules(m, g, X_CB, kinematics::ForwardKinematicsAndWrist(m, q),
+                  &from_pose);
+      for (int c = 0; c < kArmCapsules; ++c) {
+        ASSERT_EQ(std::memcmp(from_pose[c].a.data(), links[c].a.data(),
+                              3 * sizeof(double)),
+                  0);
+        ASSERT_EQ(std::memcmp(from_pose[c].b.data(), links[c].b.data(),
+                              3 * sizeof(double)),
+                  0);
+      }
+    }
   }
 }
 

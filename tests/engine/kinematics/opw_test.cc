@@ -174,6 +174,82 @@ TEST(OpwForward, FlangeIsWristCentrePlusC4AlongFlangeZ) {
   }
 }
 
+// The same bits: memcmp of the doubles (−0 and +0, NaN payloads told apart).
+template <typename T>
+bool SameBits(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+// ForwardKinematicsAndWrist gives ForwardKinematics's and WristCentre's
+// values bit for bit, and the cosines and sines of θ1, θ2: for every arm, in
+// and far out of its limits (several turns), and at the angles where sines
+// and cosines are exact (0, ±π/2, ±π).
+TEST(OpwForward, ForwardKinematicsAndWristIsForwardKinematicsAndWristCentre) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> far(-20.0, 20.0);
+  const double special[] = {0.0, -0.0, kPi / 2, -kPi / 2, kPi, -kPi, 1e-300};
+  for (const OpwModel& m : AllModels()) {
+    for (int n = 0; n < 20000; ++n) {
+      Joints q;
+      if (n % 3 == 0) {
+        q = RandomInLimits(m, rng);
+      } else {
+        for (int i = 0; i < 6; ++i) q[i] = far(rng);
+      }
+      if (n % 7 == 0) q[n % 6] = special[n % 7 == 0 ? (n / 7) % 7 : 0];
+      const FlangeAndWrist got = ForwardKinematicsAndWrist(m, q);
+      const Eigen::Isometry3d X = ForwardKinematics(m, q);
+      const Eigen::Vector3d w = WristCentre(m, q);
+      ASSERT_TRUE(SameBits(got.X_BF.matrix(), X.matrix()))
+          << m.name << " " << n;
+      ASSERT_TRUE(SameBits(got.p_BWc, w)) << m.name << " " << n;
+      const double t1 = m.sign[0] * q[0] + m.offset_rad[0];
+      const double t2 = m.sign[1] * q[1] + m.offset_rad[1];
+      ASSERT_TRUE(
+          SameBits(got.c1, std::cos(t1)) && SameBits(got.s1, std::sin(t1)) &&
+          SameBits(got.c2, std::cos(t2)) && SameBits(got.s2, std::sin(t2)))
+          << m.name << " " << n;
+    }
+  }
+}
+
+// DistanceFromMultipleOfPi is |std::remainder(a, π)| bit for bit: random
+// angles within and beyond ±2π, the ties (π/2, 3π/2 and their neighbours),
+// the multiples of π and their neighbours, zeros, infinities and NaN.
+TEST(OpwSingularity, DistanceFromMultipleOfPiIsTheRemaindersMagnitude) {
+  const auto expect_same = [](double a) {
+    const double want = std::abs(std::remainder(a, kPi));
+    const double got = DistanceFromMultipleOfPi(a);
+    if (std::isnan(want)) {
+      EXPECT_TRUE(std::isnan(got)) << a;
+    } else {
+      EXPECT_TRUE(SameBits(got, want))
+          << std::hexfloat << a << ": " << got << " != " << want;
+    }
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double a : {0.0, -0.0, 1e-320, inf, -inf,
+                         std::numeric_limits<double>::quiet_NaN()}) {
+    expect_same(a);
+  }
+  for (const double k : {0.5, 1.0, 1.5, 2.0, 2.5, 3.0}) {
+    for (const double sign : {1.0, -1.0}) {
+      const double at = sign * k * kPi;
+      double a = at;
+      for (int step = 0; step < 8; ++step) a = std::nextafter(a, -inf);
+      for (int step = 0; step < 17; ++step) {
+        expect_same(a);
+        a = std::nextafter(a, inf);
+      }
+    }
+  }
+  std::mt19937_64 rng(32);
+  std::uniform_real_distribution<double> near(-7.0, 7.0);
+  std::uniform_real_distribution<double> wide(-100.0, 100.0);
+  for (int n = 0; n < 200000; ++n)
+    expect_same(n % 4 == 0 ? wide(rng) : near(rng));
+}
+
 // --- inverse kinematics: round trips
 // -------------------------------------------------
 
