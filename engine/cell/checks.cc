@@ -261,7 +261,12 @@ PointCollisions CollisionsAt(const CellModel& cell, const PairedPoint& pp,
         if (carried >= matters) {
           d = carried;
         } else {
-          d = CapsulePartBounded(capsule, part, res.part_min);
+          // A part whose bound reaches what still matters is not computed
+          // exactly either: a value at or above `matters` changes nothing
+          // (as a carried bound), and one at or above the point's least so
+          // far does not lower it.
+          d = CapsulePartBounded(capsule, part,
+                                 std::min(res.part_min, matters));
           t = {true, d, capsule.a, capsule.b};
         }
       }

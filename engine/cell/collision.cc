@@ -313,7 +313,44 @@ double CapsuleTubeClearance(const Capsule& c, const TubeShell& tube) {
 double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube) {
   const Eigen::Vector3d centre = 0.5 * (c.a + c.b);
   const double half = 0.5 * (c.b - c.a).norm();
-  return PointTubeSignedDistance(centre, tube) - half - c.radius_mm;
+  const double centred = PointTubeSignedDistance(centre, tube) - half;
+  // RectSignedDistance is at least r0 − r where r ≤ r0 and at least r − r1
+  // where r ≥ r1 (that term is then ≥ 0 and the corner's distance is no
+  // less), and at least z − z1 above the rectangle, z0 − z below it. Along
+  // the segment r² is convex in t: r is largest at an end, least at the
+  // point nearest the axis. So a segment all within the bore's radius is at
+  // least r0 − max r from the shell (and from the cap, which spans every
+  // such r, at least its distance in z); one all beyond the outer radius is
+  // at least min r − r1 from both. A bar inside the bore gets its clearance
+  // within rounding instead of half its length below. The margin keeps the
+  // bound below the clearance CapsuleTubeClearance computes, rounding and
+  // all.
+  constexpr double kMarginMm = 1e-6;
+  double radial = -std::numeric_limits<double>::infinity();
+  const double qa = c.a.x() * c.a.x() + c.a.y() * c.a.y();
+  const double qb = c.b.x() * c.b.x() + c.b.y() * c.b.y();
+  const double r_max = std::sqrt(std::max(qa, qb));
+  if (r_max <= tube.inner_radius_mm) {
+    radial = tube.inner_radius_mm - r_max;
+    if (tube.closed_at_z0) {
+      const double z_lo = std::min(c.a.z(), c.b.z());
+      const double z_hi = std::max(c.a.z(), c.b.z());
+      const double cap =
+          z_lo > tube.cap_thickness_mm
+              ? z_lo - tube.cap_thickness_mm
+              : (z_hi < 0.0 ? -z_hi : -std::numeric_limits<double>::infinity());
+      radial = std::min(radial, cap);
+    }
+  } else {
+    const Eigen::Vector3d d = c.b - c.a;
+    const double q1 = 2.0 * (c.a.x() * d.x() + c.a.y() * d.y());
+    const double q2 = d.x() * d.x() + d.y() * d.y();
+    const double t = q2 > 0.0 ? std::clamp(-q1 / (2.0 * q2), 0.0, 1.0) : 0.0;
+    const double q = std::min({qa, qb, qa + t * (q1 + t * q2)});
+    const double r_min = std::sqrt(std::max(q, 0.0));
+    if (r_min >= tube.outer_radius_mm) radial = r_min - tube.outer_radius_mm;
+  }
+  return std::max(centred, radial - kMarginMm) - c.radius_mm;
 }
 
 double CapsuleAabbLowerBound(const Capsule& c, const Aabb& box) {

@@ -74,7 +74,10 @@ double CapsuleAabbLowerBound(const Capsule& c, const Aabb& box);
 
 /// A lower bound of the clearance between a capsule and the tube shell: the
 /// shell's signed distance is 1-Lipschitz, so no point of the segment is
-/// nearer than the distance at its centre less half its length.
+/// nearer than the distance at its centre less half its length; and a
+/// segment all inside the bore's radius (or all outside the tube's) is no
+/// nearer than its farthest (nearest) point from the axis is radially, which
+/// is close to the clearance of a bar in the bore (collision.cc).
 double CapsuleTubeLowerBound(const Capsule& c, const TubeShell& tube);
 
 /// Lower bound of capsule–capsule clearance from bounding spheres.

@@ -404,6 +404,40 @@ TEST(CheckTrajectory, CarriedClearanceBoundsChangeNothingInTheReport) {
   EXPECT_GE(with_part_violations, 4);
 }
 
+// The same on the tube, where the extension arm's bar sits in the bore and
+// the part clearances are skipped where the tube's bound (radial for a
+// segment in the bore or outside the tube) reaches what still matters: the
+// report is the exact one, with the limit below the bar's clearance, near
+// it (the skips then decide at the threshold) and above it, smooth and
+// jolted, on one thread and on three.
+TEST(CheckTrajectory, PartBoundsChangeNothingInTheTubesReport) {
+  const PartDimensions tube = PaperTubeDimensions();
+  const CellModel cell = DualStaubliPreset(tube, MasterTool::kExtensionArm);
+  const DualTrajectory smooth = PairAndSolve(
+      cell,
+      Frames(TubeRaster(tube, 1200, 1450, 0, kPi * 250 - 15, 15, 1.5), 25,
+             true),
+      Paper());
+  const DualTrajectory jolted = Jolted(smooth, 20261224);
+  std::vector<double> clearance;
+  const FeasibilityReport base = CheckTrajectory(cell, smooth, {}, &clearance);
+  const double bar = base.master.min_part_clearance_mm;
+  for (const DualTrajectory* tr :
+       {&smooth, static_cast<const DualTrajectory*>(&jolted)}) {
+    for (const double limit :
+         {25.0, bar - 0.5, bar, bar + 0.01, bar + 3.0, 80.0}) {
+      SCOPED_TRACE(::testing::Message() << (tr == &smooth ? "smooth" : "jolted")
+                                        << " limit " << limit);
+      CheckOptions o;
+      o.min_clearance_mm = limit;
+      const FeasibilityReport exact = CheckTrajectory(cell, *tr, o, &clearance);
+      ExpectSameReport(exact, CheckTrajectory(cell, *tr, o));
+      o.parallel = ThreadPerTask(3);
+      ExpectSameReport(exact, CheckTrajectory(cell, *tr, o));
+    }
+  }
+}
+
 // Checked a block at a time (the scan planner's way), the report and the
 // per-point clearances are CheckTrajectory's whatever the blocks: on the
 // tube all round with a 100 mm clearance bound (part violations along the

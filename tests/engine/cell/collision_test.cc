@@ -270,6 +270,45 @@ TEST(TubeShell, LowerBoundNeverExceedsTheClearance) {
   EXPECT_EQ(tight, 500);
 }
 
+// The bound stays below the clearance CapsuleTubeClearance computes (not
+// only a dense sampling's) for segments all inside the bore's radius, all
+// outside the tube and anywhere, near and far from the walls and the cap;
+// and it is the clearance within a micrometre for a bar in the bore.
+TEST(TubeShell, LowerBoundStaysBelowTheComputedClearance) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> angle(-3.2, 3.2), unit(0, 1),
+      z(-300, 1800), radius(0, 40);
+  const TubeShell closed{100, 125, 1500, true, 25};
+  const TubeShell open{100, 125, 1500, false, 25};
+  int inside = 0, outside = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const TubeShell& t = k % 2 ? closed : open;
+    // Ends at radii within the bore, beyond the tube, or anywhere.
+    const int kind = k % 3;
+    const auto end = [&] {
+      const double r = kind == 0   ? 100 * std::sqrt(unit(rng))
+                       : kind == 1 ? 125 + 300 * unit(rng)
+                                   : 400 * unit(rng);
+      const double a = angle(rng);
+      return Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z(rng));
+    };
+    const Capsule c{end(), end(), radius(rng)};
+    const double bound = CapsuleTubeLowerBound(c, t);
+    const double clearance = CapsuleTubeClearance(c, t);
+    ASSERT_LE(bound, clearance) << k;
+    const double centred = PointTubeSignedDistance(0.5 * (c.a + c.b), t) -
+                           0.5 * (c.b - c.a).norm() - c.radius_mm;
+    if (bound > centred) (kind == 0 ? inside : outside)++;
+  }
+  // Not vacuous: the radial bounds beat the centre's, inside and outside.
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(outside, 1000);
+  const Capsule bar{{44, 0, 1200}, {44, 0, 1900}, 20};
+  EXPECT_NEAR(CapsuleTubeLowerBound(bar, closed), 36.0, 1e-5);
+  EXPECT_LE(CapsuleTubeLowerBound(bar, closed),
+            CapsuleTubeClearance(bar, closed));
+}
+
 TEST(TubeShell, BarInsideTheBoreKeepsItsGap) {
   const TubeShell t{100, 125, 1500, true, 25};
   // A bar along the axis, 44 mm off it, radius 20: 36 mm from the bore.
