@@ -42,6 +42,94 @@ Parallelism CoresParallelism(std::size_t width) {
   return {width, ThreadRunner()};
 }
 
+struct HelperPool::Call {
+  const std::function<void(std::size_t)>* task;
+  std::vector<std::exception_ptr> errors;
+  std::size_t unfinished;  // queued or running tasks 1 … n − 1
+  void Guarded(std::size_t k) {
+    try {
+      (*task)(k);
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  }
+};
+
+HelperPool::HelperPool(std::size_t helpers) {
+  try {
+    threads_.reserve(helpers);
+    for (std::size_t i = 0; i < helpers; ++i)
+      threads_.emplace_back([this] { Help(); });
+  } catch (...) {
+    // No memory or no thread: the callers run the tasks the helpers would.
+  }
+}
+
+HelperPool::~HelperPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  work_.notify_all();
+  for (std::thread& t : threads_) t.join();
+}
+
+Parallelism HelperPool::parallelism(std::size_t width) {
+  if (width == 0) width = CoresParallelism().width;
+  return {width,
+          [this](std::size_t n, const std::function<void(std::size_t)>& task) {
+            Run(n, task);
+          }};
+}
+
+void HelperPool::Help() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    if (queue_.empty()) return;  // stopping, nothing left
+    const Item item = queue_.front();
+    queue_.pop_front();
+    lock.unlock();
+    item.call->Guarded(item.k);
+    lock.lock();
+    --item.call->unfinished;
+    done_.notify_all();
+  }
+}
+
+void HelperPool::Run(std::size_t n,
+                     const std::function<void(std::size_t)>& task) {
+  if (n == 0) return;
+  Call call{&task, std::vector<std::exception_ptr>(n), n - 1};
+  if (n > 1) {
+    {
+      std::lock_guard lock(mutex_);
+      for (std::size_t k = 1; k < n; ++k) queue_.push_back({&call, k});
+    }
+    work_.notify_all();
+  }
+  call.Guarded(0);
+  std::unique_lock lock(mutex_);
+  // This call's tasks that no helper took, in order, on this thread.
+  for (auto it = queue_.begin(); it != queue_.end();) {
+    if (it->call != &call) {
+      ++it;
+      continue;
+    }
+    const std::size_t k = it->k;
+    queue_.erase(it);
+    lock.unlock();
+    call.Guarded(k);
+    lock.lock();
+    --call.unfinished;
+    it = queue_.begin();
+  }
+  done_.wait(lock, [&] { return call.unfinished == 0; });
+  lock.unlock();
+  for (const std::exception_ptr& e : call.errors)
+    if (e) std::rethrow_exception(e);
+}
+
 void RunInBlockOrder(
     const Parallelism& cores, std::size_t n,
     const std::function<void(std::size_t worker, std::size_t block)>& produce,

@@ -9,6 +9,8 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <thread>
+#include <vector>
 
 #include "engine/core/parallel.h"
 
@@ -23,6 +25,45 @@ TaskRunner ThreadRunner();
 
 /// `width` tasks at once on ThreadRunner (0: one per core, at most 8).
 Parallelism CoresParallelism(std::size_t width = 0);
+
+/// A TaskRunner on helper threads started once, for a pass that runs tasks
+/// block after block (a thread started per call costs its start and its
+/// exit every time). Its runner may be called from several threads at once:
+/// task 0 runs on the calling thread, tasks 1 … n − 1 are queued for the
+/// helpers, and the calling thread then runs those of its tasks that no
+/// helper has started (so a call never waits for a helper busy with another
+/// call's task, and without helpers it runs every task itself). Every task
+/// runs once; when tasks throw, all still run to their end, and the
+/// lowest-numbered task's exception is rethrown. The pool must outlive the
+/// calls of its runner; its destructor joins the helpers.
+class HelperPool {
+ public:
+  /// `helpers` threads (fewer when no more can be started).
+  explicit HelperPool(std::size_t helpers);
+  ~HelperPool();
+  HelperPool(const HelperPool&) = delete;
+  HelperPool& operator=(const HelperPool&) = delete;
+
+  /// `width` tasks at once on this pool's runner (0: CoresParallelism's).
+  Parallelism parallelism(std::size_t width = 0);
+  /// The helpers started.
+  std::size_t helpers() const { return threads_.size(); }
+
+ private:
+  struct Call;
+  struct Item {
+    Call* call;
+    std::size_t k;
+  };
+  void Run(std::size_t n, const std::function<void(std::size_t)>& task);
+  void Help();
+
+  std::mutex mutex_;
+  std::condition_variable work_, done_;
+  std::deque<Item> queue_;
+  bool stopping_ = false;
+  std::vector<std::thread> threads_;
+};
 
 /// A pass over blocks 0 … n − 1 whose results must be combined in block
 /// order (floating-point sums, so that they do not depend on the number of

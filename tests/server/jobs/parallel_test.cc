@@ -55,6 +55,130 @@ TEST(ThreadRunner, RethrowsAfterEveryTaskIsDone) {
   for (const std::size_t k : {0u, 2u, 4u}) EXPECT_EQ(done[k].load(), 1) << k;
 }
 
+// Every task once, task 0 on the caller's thread, the others on the
+// helpers or the caller; without helpers all on the caller, in order.
+TEST(HelperPool, RunsEveryTaskOnceTheFirstOnTheCallersThread) {
+  for (const std::size_t helpers : {0u, 1u, 3u}) {
+    HelperPool pool(helpers);
+    EXPECT_EQ(pool.helpers(), helpers);
+    const Parallelism cores = pool.parallelism(2);
+    EXPECT_EQ(cores.width, 2u);
+    for (int round = 0; round < 20; ++round) {
+      for (const std::size_t n : {0u, 1u, 2u, 7u}) {
+        std::vector<std::atomic<int>> runs(n);
+        std::mutex mutex;
+        std::vector<std::size_t> on_caller;
+        std::set<std::thread::id> ids;
+        const std::thread::id caller = std::this_thread::get_id();
+        cores.run(n, [&](std::size_t k) {
+          ++runs[k];
+          const std::lock_guard<std::mutex> lock(mutex);
+          ids.insert(std::this_thread::get_id());
+          if (std::this_thread::get_id() == caller) on_caller.push_back(k);
+        });
+        for (std::size_t k = 0; k < n; ++k) ASSERT_EQ(runs[k].load(), 1) << k;
+        if (n > 0) {
+          ASSERT_FALSE(on_caller.empty());
+          EXPECT_EQ(on_caller.front(), 0u);
+        }
+        if (helpers == 0) {
+          std::vector<std::size_t> all(n);
+          for (std::size_t k = 0; k < n; ++k) all[k] = k;
+          EXPECT_EQ(on_caller, all);
+        }
+        EXPECT_LE(ids.size(), helpers + 1);
+      }
+    }
+  }
+}
+
+TEST(HelperPool, RethrowsTheLowestTasksExceptionAfterEveryTaskIsDone) {
+  HelperPool pool(2);
+  const Parallelism cores = pool.parallelism(3);
+  std::vector<std::atomic<int>> done(5);
+  try {
+    cores.run(5, [&](std::size_t k) {
+      if (k == 3) throw std::runtime_error("task 3");
+      if (k == 1) throw std::logic_error("task 1");
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      ++done[k];
+    });
+    FAIL() << "no exception";
+  } catch (const std::logic_error& e) {
+    EXPECT_STREQ(e.what(), "task 1");
+  }
+  for (const std::size_t k : {0u, 2u, 4u}) EXPECT_EQ(done[k].load(), 1) << k;
+  // The pool still runs calls after one threw.
+  std::atomic<int> sum = 0;
+  cores.run(4, [&](std::size_t k) { sum += static_cast<int>(k); });
+  EXPECT_EQ(sum.load(), 6);
+}
+
+// A call whose helper is busy with another thread's task runs its own tasks
+// itself instead of waiting: here the only helper holds the other call's
+// task until this call has returned.
+TEST(HelperPool, ACallDoesNotWaitForAHelperBusyWithAnotherCall) {
+  HelperPool pool(1);
+  const Parallelism cores = pool.parallelism(2);
+  std::atomic<bool> held = false, released = false, timed_out = false;
+  std::thread other([&] {
+    cores.run(2, [&](std::size_t k) {
+      if (k == 0) {
+        // Busy until task 1 has started: on the helper, then.
+        while (!held) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        return;
+      }
+      held = true;
+      const auto give_up =
+          std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (!released) {
+        if (std::chrono::steady_clock::now() > give_up) {
+          timed_out = true;
+          return;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+  });
+  // Until the helper holds the other call's task 1.
+  while (!held) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::vector<std::thread::id> ran(3);
+  cores.run(3, [&](std::size_t k) { ran[k] = std::this_thread::get_id(); });
+  released = true;
+  other.join();
+  EXPECT_FALSE(timed_out);
+  for (const std::thread::id id : ran)
+    EXPECT_EQ(id, std::this_thread::get_id());
+}
+
+// Many calls from two threads at once: every task of each runs once.
+TEST(HelperPool, CallsFromSeveralThreadsAtOnceEachRunEveryTaskOnce) {
+  HelperPool pool(1);
+  const Parallelism cores = pool.parallelism(2);
+  const auto calls = [&](int seed, std::atomic<long>* total) {
+    for (int i = 0; i < 500; ++i) {
+      const std::size_t n = 1 + static_cast<std::size_t>((seed + i) % 4);
+      std::vector<std::atomic<int>> runs(n);
+      cores.run(n, [&](std::size_t k) { ++runs[k]; });
+      for (std::size_t k = 0; k < n; ++k) {
+        if (runs[k].load() != 1) return;
+        ++*total;
+      }
+    }
+  };
+  std::atomic<long> a = 0, b = 0;
+  std::thread other(calls, 1, &b);
+  calls(2, &a);
+  other.join();
+  long want_a = 0, want_b = 0;
+  for (int i = 0; i < 500; ++i) {
+    want_a += 1 + (2 + i) % 4;
+    want_b += 1 + (1 + i) % 4;
+  }
+  EXPECT_EQ(a.load(), want_a);
+  EXPECT_EQ(b.load(), want_b);
+}
+
 TEST(CoresParallelism, WidthIsTheCoresOrTheOneAsked) {
   EXPECT_EQ(CoresParallelism(3).width, 3u);
   const Parallelism cores = CoresParallelism();
