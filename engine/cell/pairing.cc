@@ -1,8 +1,10 @@
 #include "engine/cell/pairing.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -60,21 +62,50 @@ RobotSetup SetupOf(const CellModel& cell, Robot robot) {
           cell.slave_tool.X_FT.inverse()};
 }
 
+// Rz(roll) as Eigen::AngleAxisd(roll, z) makes it, kept on this thread for
+// the two rolls it was last asked (a trajectory has one roll per arm, the
+// same at every point): the matrix is a function of the angle alone, so
+// what is rotated by it below is, bit for bit, what the AngleAxis rotated.
+const Eigen::Matrix3d& RollAboutZ(double roll_rad) {
+  struct Entry {
+    bool set = false;
+    std::uint64_t bits = 0;
+    Eigen::Matrix3d R;
+  };
+  thread_local Entry entries[2];
+  thread_local int next = 0;
+  const auto bits = std::bit_cast<std::uint64_t>(roll_rad);
+  for (const Entry& e : entries)
+    if (e.set && e.bits == bits) return e.R;
+  Entry& e = entries[next];
+  next = 1 - next;
+  e = {
+      true, bits,
+      Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix()};
+  return e.R;
+}
+
 Eigen::Isometry3d SlaveToolInW(const Eigen::Isometry3d& X_WP,
                                double slave_water_path_mm,
                                double slave_roll_rad) {
-  return X_WP * Eigen::Translation3d(0, 0, slave_water_path_mm) *
-         Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
-         Eigen::AngleAxisd(slave_roll_rad, Eigen::Vector3d::UnitZ());
+  // X_WP·Trans·Rx(π)·Rz(roll), left to right as Eigen's Transform ·
+  // AngleAxis does it (rotate: linear *= the axis's rotation matrix).
+  static const Eigen::Matrix3d kFlip =
+      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  Eigen::Isometry3d X = X_WP * Eigen::Translation3d(0, 0, slave_water_path_mm);
+  X.rotate(kFlip);
+  X.rotate(RollAboutZ(slave_roll_rad));
+  return X;
 }
 
 Eigen::Isometry3d MasterToolInW(const Eigen::Isometry3d& X_WP,
                                 double thickness_mm,
                                 double master_water_path_mm,
                                 double master_roll_rad) {
-  return X_WP *
-         Eigen::Translation3d(0, 0, -(thickness_mm + master_water_path_mm)) *
-         Eigen::AngleAxisd(master_roll_rad, Eigen::Vector3d::UnitZ());
+  Eigen::Isometry3d X =
+      X_WP * Eigen::Translation3d(0, 0, -(thickness_mm + master_water_path_mm));
+  X.rotate(RollAboutZ(master_roll_rad));
+  return X;
 }
 
 Eigen::Isometry3d PointToolInW(const DualTrajectory& t, const PairedPoint& pp,

@@ -401,22 +401,26 @@ struct SecondPass {
 /// pair and solve both arms, check (the cell's checks, and the controllers'
 /// into plan.motion_error), and encode into trajectory.bin's sections.
 /// Reports progress (with `report_progress`) and looks at stop requests
-/// after each block. With two cores (`overlap`) the post-processing,
-/// pairing and encoding of a block run on a thread of their own while the
-/// checks of the block before run on this one: each of the two sees the
+/// after each block. With two cores (`overlap`) the post-processing and
+/// pairing of a block run on a thread of their own while the checks, the
+/// master's path and the encoding of the block before run on this one (with
+/// the helpers of `cores`, which either side's tasks keep busy): each of the
+/// two sees the
 /// blocks in order as in one thread, so the results are the same bit for
-/// bit.
+/// bit. `cores` runs the checks' collisions (and the pairing its two arms):
+/// the pass's helpers, started once.
 SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                               cell::PathPairing& pairing, ScanPlan& plan,
                               storage::ScanTrajectoryEncoder& encoder,
                               const storage::ScanTrajectoryEncoder::Sink& sink,
                               bool report_progress, std::size_t block_points,
-                              bool overlap, const ProgramMotion* motion) {
+                              bool overlap, const ProgramMotion* motion,
+                              const Parallelism& cores) {
   const std::size_t n = points.size();
   const cell::CheckOptions check_options{
       .speed_mm_per_s = plan.spec.scan.speed_mm_per_s,
       .min_clearance_mm = plan.cell.clearance_mm,
-      .parallel = CoresParallelism()};
+      .parallel = cores};
   SecondPass pass;
   std::optional<cell::TrajectoryChecker> checker;
   cell::ObstacleChecker obstacles(plan.cell, check_options.min_clearance_mm);
@@ -460,8 +464,9 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   // The master's path per surface path (hw::MasterPathPerSurfaceMm, which
   // the cell's set-up would otherwise compute from the stored points), fed
   // the points as the cell will read them back (acquiring where they
-  // trigger), on the thread that solves them: it has time to spare while
-  // the checks run. That thread encodes them too.
+  // trigger), on the thread that checks them: with the checks' collisions
+  // shared with the helpers, the post-processing and solving thread has the
+  // more work. That thread encodes them too.
   std::shared_ptr<hw::MasterPathRatio> master_path;
   std::size_t followed = 0;
   const auto follow_master = [&](const std::vector<cell::PairedPoint>& block) {
@@ -499,8 +504,6 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                        std::size_t solved = 0;
                        post_process(&block, [&] {
                          solve(*block, solved);
-                         follow_master(*block);
-                         encode(*block, solved);
                          solved += block->size();
                          pipe.Publish(slot);
                          pass.wait.Time([&] { slot = pipe.Acquire(); });
@@ -511,7 +514,8 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                      [&](BlockPipe& pipe) {
                        std::size_t slot = 0;
                        while (pipe.Next(&slot)) {
-                         check_and_encode(blocks[slot], /*encoded=*/true);
+                         follow_master(blocks[slot]);
+                         check_and_encode(blocks[slot], /*encoded=*/false);
                          pipe.Release(slot);
                        }
                      });
@@ -597,12 +601,12 @@ void StorePlan(JobContext& context, SpillFile& spill,
   timing["cell_checks"] = pass.check.seconds();
   timing["encode"] = pass.encode.seconds();
   // With the steps overlapped on two cores (pass.wait > 0), the rest of
-  // the post-processing's thread: its time less the pairing, the encoding
-  // and its waits.
+  // the post-processing's thread: its time less the pairing and its waits
+  // (the checking thread encodes).
   timing["postprocess_again"] =
       pass.wait.seconds() > 0
           ? timing["second_pass"].get<double>() - pass.pair.seconds() -
-                pass.encode.seconds() - pass.wait.seconds()
+                pass.wait.seconds()
           : timing["second_pass"].get<double>() - pass.pair.seconds() -
                 pass.check.seconds() - pass.encode.seconds();
   report["timing_s"] = timing;
@@ -861,10 +865,16 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
                         timer, defer_checkpoint, motion_program_id);
     return plan;
   }
+  // The helpers of the pairing's two arms and of the checks' collisions,
+  // started once for both passes (not a thread per block): the solving and
+  // the checking threads of the second pass share them, and each runs its
+  // own tasks that no helper has started.
+  HelperPool helpers(CoresParallelism().width - 1);
+  const Parallelism cores = helpers.parallelism();
   cell::PathPairing pairing(plan.cell, n,
                             {.slave_water_path_mm = plan.water_path_mm,
                              .master_water_path_mm = plan.water_path_mm,
-                             .parallel = CoresParallelism()});
+                             .parallel = cores});
   const planning::PostprocessSummary summary =
       SurveyPath(points, pairing, plan);
   timer.Step("postprocess");
@@ -885,7 +895,7 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
   encoder.WriteFixed(spill.sink());
   const SecondPass pass = PairCheckAndEncode(
       context, points, pairing, plan, encoder, spill.sink(), report_progress,
-      block_points, overlap, motion ? &*motion : nullptr);
+      block_points, overlap, motion ? &*motion : nullptr, cores);
   timer.Step("second_pass");
   nlohmann::json report = PlanReport(plan, summary, pass.checks);
   // Where the joints came from, when not from the raster's IK (a raster

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <span>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "engine/cell/checks.h"
@@ -60,6 +62,49 @@ PairingOptions Paper() {
   o.master_water_path_mm = 64;
   o.slave_water_path_mm = 60;
   return o;
+}
+
+// ProbePoses (the rolls' rotations kept per thread) is, bit for bit, the
+// products with Eigen's AngleAxis: random frames, water paths and rolls,
+// the same two rolls again and again (the cache's hits, on this thread and
+// on another) and a new roll at every pose (its misses).
+TEST(ProbePoses, TheSameBitsAsTheAngleAxisProducts) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), len(0.0, 900.0);
+  const auto check = [&](int poses, bool new_rolls) {
+    const double rolls[2] = {u(rng) * 3.2, u(rng) * 3.2};
+    for (int n = 0; n < poses; ++n) {
+      Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
+      X_WP.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng))
+                          .normalized()
+                          .toRotationMatrix();
+      X_WP.translation() = Eigen::Vector3d(len(rng), len(rng), len(rng));
+      const double thickness = len(rng) / 20, zm = len(rng) / 9,
+                   zs = len(rng) / 9;
+      const double rm = new_rolls ? u(rng) * 7 : rolls[0];
+      const double rs = new_rolls ? u(rng) * 7 : rolls[n % 3 == 0 ? 0 : 1];
+      Eigen::Isometry3d X_WTM, X_WTS;
+      ProbePoses(X_WP, thickness, zm, zs, rm, rs, &X_WTM, &X_WTS);
+      const Eigen::Isometry3d want_s =
+          X_WP * Eigen::Translation3d(0, 0, zs) *
+          Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(rs, Eigen::Vector3d::UnitZ());
+      const Eigen::Isometry3d want_m =
+          X_WP * Eigen::Translation3d(0, 0, -(thickness + zm)) *
+          Eigen::AngleAxisd(rm, Eigen::Vector3d::UnitZ());
+      ASSERT_TRUE(X_WTS.matrix() == want_s.matrix()) << n;
+      ASSERT_TRUE(X_WTM.matrix() == want_m.matrix()) << n;
+      ASSERT_EQ(std::memcmp(X_WTS.data(), want_s.data(), 16 * sizeof(double)),
+                0);
+      ASSERT_EQ(std::memcmp(X_WTM.data(), want_m.data(), 16 * sizeof(double)),
+                0);
+    }
+  };
+  check(5000, false);
+  check(5000, true);
+  std::thread other([&] { check(2000, false); });
+  other.join();
+  check(2000, false);
 }
 
 TEST(PairAndSolve, ForwardKinematicsReproducesTheFlangePoses) {
