@@ -444,17 +444,27 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
     pass.encode.Time(
         [&] { encoder.WriteBlock(pairing.header(), first, block, sink); });
   };
-  // Checks a solved block, and encodes it unless it was (in order: the
-  // checks' accumulators and the controllers' state continue from block to
-  // block).
+  // Checks a solved block and encodes it (in order: the checks'
+  // accumulators, the controllers' state and the encoder's continue from
+  // block to block). The encoding, after `beside` (the master's path, when
+  // given), is a task of its own beside the checks on `cores`: both only read
+  // the block, and each keeps its own state, so a helper takes it while this
+  // thread checks.
   const auto check_and_encode = [&](std::vector<cell::PairedPoint>& block,
-                                    bool encoded) {
-    pass.check.Time([&] {
-      if (!checker) checker.emplace(plan.cell, pairing.header(), check_options);
-      if (done == 0) theta0 = block.front().positioner_rad;
-      CheckBlockOnCell(plan, *checker, obstacles, block, done, theta0);
+                                    const std::function<void()>& beside) {
+    cores.Run(2, [&](std::size_t k) {
+      if (k == 0) {
+        pass.check.Time([&] {
+          if (!checker)
+            checker.emplace(plan.cell, pairing.header(), check_options);
+          if (done == 0) theta0 = block.front().positioner_rad;
+          CheckBlockOnCell(plan, *checker, obstacles, block, done, theta0);
+        });
+      } else {
+        if (beside) beside();
+        encode(block, done);
+      }
     });
-    if (!encoded) encode(block, done);
     done += block.size();
     block.clear();
     if (report_progress)
@@ -464,9 +474,8 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   // The master's path per surface path (hw::MasterPathPerSurfaceMm, which
   // the cell's set-up would otherwise compute from the stored points), fed
   // the points as the cell will read them back (acquiring where they
-  // trigger), on the thread that checks them: with the checks' collisions
-  // shared with the helpers, the post-processing and solving thread has the
-  // more work. That thread encodes them too.
+  // trigger), beside the checks of the block (check_and_encode): the
+  // post-processing and solving thread has work enough.
   std::shared_ptr<hw::MasterPathRatio> master_path;
   std::size_t followed = 0;
   const auto follow_master = [&](const std::vector<cell::PairedPoint>& block) {
@@ -514,8 +523,8 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
                      [&](BlockPipe& pipe) {
                        std::size_t slot = 0;
                        while (pipe.Next(&slot)) {
-                         follow_master(blocks[slot]);
-                         check_and_encode(blocks[slot], /*encoded=*/false);
+                         check_and_encode(blocks[slot],
+                                          [&] { follow_master(blocks[slot]); });
                          pipe.Release(slot);
                        }
                      });
@@ -525,7 +534,7 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
     block->clear();
     post_process(&block, [&] {
       solve(*block, done);
-      check_and_encode(*block, /*encoded=*/false);
+      check_and_encode(*block, nullptr);
     });
   }
   pass.checks = checker->Finish();
