@@ -206,6 +206,20 @@ class CachingFrontEnd : public FrontEnd {
     return stream;
   }
 
+  // The metrics once they hold `series` (a request is counted once its
+  // answer is written, after the client may have read it), or after 5 s.
+  std::string MetricsOnceThereIs(const std::string& series) {
+    std::string metrics;
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    do {
+      metrics = metrics_.Serialize();
+      if (metrics.find(series) != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    } while (std::chrono::steady_clock::now() < deadline);
+    return metrics;
+  }
+
   boost::asio::io_context ioc_;
   std::atomic<int> calls_{0};
 };
@@ -231,18 +245,8 @@ TEST_F(CachingFrontEnd, AStoredResultIsAnsweredAgainFromMemoryAsItWas) {
   boost::beast::http::response<boost::beast::http::string_body> res;
   boost::beast::http::read(stream, buffer, res);
   EXPECT_EQ(calls_, 2);
-  // Each request is counted once its answer is written (after the client may
-  // have read it).
-  std::string metrics;
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  do {
-    metrics = metrics_.Serialize();
-    if (metrics.find(R"(method="GET",route="/stored",status="200"} 3)") !=
-        std::string::npos)
-      break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  } while (std::chrono::steady_clock::now() < deadline);
+  const std::string metrics =
+      MetricsOnceThereIs(R"(method="GET",route="/stored",status="200"} 3)");
   EXPECT_NE(metrics.find(R"(method="GET",route="/stored",status="200"} 3)"),
             std::string::npos)
       << metrics;
@@ -323,20 +327,6 @@ class LivenessFrontEnd : public CachingFrontEnd {
     CachingFrontEnd::SetUp();
   }
 
-  // The metrics' count of `method` /healthz answers with `status`, once the
-  // last answer written has been counted (after the client may have read it).
-  std::string CountedOnce(const std::string& series) {
-    std::string metrics;
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    do {
-      metrics = metrics_.Serialize();
-      if (metrics.find(series) != std::string::npos) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    } while (std::chrono::steady_clock::now() < deadline);
-    return metrics;
-  }
-
   std::atomic<bool> down_{false};
   std::atomic<int> probes_{0};
 };
@@ -357,7 +347,7 @@ TEST_F(LivenessFrontEnd, TheProbeAnswersWithTheRoutesFirstAnswerAsItWas) {
   EXPECT_EQ(calls_, 1);
   EXPECT_EQ(probes_, 2);
   const std::string metrics =
-      CountedOnce(R"(method="HEAD",route="/healthz",status="200"} 1)");
+      MetricsOnceThereIs(R"(method="HEAD",route="/healthz",status="200"} 1)");
   EXPECT_NE(metrics.find(R"(method="GET",route="/healthz",status="200"} 2)"),
             std::string::npos)
       << metrics;

@@ -36,10 +36,9 @@ TEST(ThreadRunner, RunsEveryTaskOnceTheFirstOnTheCallersThread) {
   }
 }
 
-// Every task runs to its end before the lowest-numbered task's exception
-// comes back.
-TEST(ThreadRunner, RethrowsAfterEveryTaskIsDone) {
-  const TaskRunner run = ThreadRunner();
+// Five tasks through `run`, tasks 1 and 3 throwing: every other task runs
+// to its end before the lowest-numbered task's exception comes back.
+void ExpectTheLowestTasksExceptionAfterEveryTaskIsDone(const TaskRunner& run) {
   std::vector<std::atomic<int>> done(5);
   try {
     run(5, [&](std::size_t k) {
@@ -53,6 +52,10 @@ TEST(ThreadRunner, RethrowsAfterEveryTaskIsDone) {
     EXPECT_STREQ(e.what(), "task 1");
   }
   for (const std::size_t k : {0u, 2u, 4u}) EXPECT_EQ(done[k].load(), 1) << k;
+}
+
+TEST(ThreadRunner, RethrowsAfterEveryTaskIsDone) {
+  ExpectTheLowestTasksExceptionAfterEveryTaskIsDone(ThreadRunner());
 }
 
 // Every task once, task 0 on the caller's thread, the others on the
@@ -95,19 +98,7 @@ TEST(HelperPool, RunsEveryTaskOnceTheFirstOnTheCallersThread) {
 TEST(HelperPool, RethrowsTheLowestTasksExceptionAfterEveryTaskIsDone) {
   HelperPool pool(2);
   const Parallelism cores = pool.parallelism(3);
-  std::vector<std::atomic<int>> done(5);
-  try {
-    cores.run(5, [&](std::size_t k) {
-      if (k == 3) throw std::runtime_error("task 3");
-      if (k == 1) throw std::logic_error("task 1");
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      ++done[k];
-    });
-    FAIL() << "no exception";
-  } catch (const std::logic_error& e) {
-    EXPECT_STREQ(e.what(), "task 1");
-  }
-  for (const std::size_t k : {0u, 2u, 4u}) EXPECT_EQ(done[k].load(), 1) << k;
+  ExpectTheLowestTasksExceptionAfterEveryTaskIsDone(cores.run);
   // The pool still runs calls after one threw.
   std::atomic<int> sum = 0;
   cores.run(4, [&](std::size_t k) { sum += static_cast<int>(k); });
