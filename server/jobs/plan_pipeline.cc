@@ -543,6 +543,18 @@ SecondPass PairCheckAndEncode(JobContext& context, RasterSource& points,
   return pass;
 }
 
+/// What report.json's "motion" says of the programs as the controllers
+/// execute them at the cell's cycle.
+void AddExecution(const hw::ExecutedPrograms& x, double cycle_ms,
+                  nlohmann::json& motion) {
+  motion["max_movel_off_mm"] = x.max_line_off_mm;
+  motion["setpoints"] = x.waypoints.size();
+  motion["cycle_ms"] = cycle_ms;
+  motion["duration_s"] = x.duration_s;
+  motion["holds"] = x.holds;
+  motion["max_hold_s"] = x.max_hold_s;
+}
+
 /// report.json without its timings.
 nlohmann::json PlanReport(const ScanPlan& plan,
                           const planning::PostprocessSummary& summary,
@@ -760,12 +772,7 @@ void PlanOnProgramPoints(JobContext& context, ScanPlan& plan,
         InStage("planning", [&] { return master_path->Ratio(); });
     const std::uint64_t expected =
         motion.MarkRecords(x, increment, positioner_rad);
-    report["motion"]["max_movel_off_mm"] = x.max_line_off_mm;
-    report["motion"]["setpoints"] = x.waypoints.size();
-    report["motion"]["cycle_ms"] = plan.cell.cycle_ms;
-    report["motion"]["duration_s"] = x.duration_s;
-    report["motion"]["holds"] = x.holds;
-    report["motion"]["max_hold_s"] = x.max_hold_s;
+    AddExecution(x, plan.cell.cycle_ms, report["motion"]);
     report["motion"]["records_expected"] = expected;
     // The cell's checks at every trigger (between the programs' points):
     // reach, limits, singularities, collisions, obstacles; a joint's speed
@@ -921,12 +928,7 @@ ScanPlan PlanRasterScan(JobContext& context, const api::PlanJobSpec& spec,
           std::make_shared<const hw::ExecutedPrograms>(motion->Execute(
               plan.cell.cycle_ms / 1000.0, hw::MotionLimits{}.accel_mm_per_s2));
       const hw::ExecutedPrograms& x = *plan.executed;
-      report["motion"]["max_movel_off_mm"] = x.max_line_off_mm;
-      report["motion"]["setpoints"] = x.waypoints.size();
-      report["motion"]["cycle_ms"] = plan.cell.cycle_ms;
-      report["motion"]["duration_s"] = x.duration_s;
-      report["motion"]["holds"] = x.holds;
-      report["motion"]["max_hold_s"] = x.max_hold_s;
+      AddExecution(x, plan.cell.cycle_ms, report["motion"]);
     }
   }
   StorePlan(context, spill.file(), encoder, std::move(report), timer, pass,
