@@ -184,10 +184,25 @@ class CachingFrontEnd : public FrontEnd {
     req.set(http::field::host, "x");
     if (token != nullptr)
       req.set(http::field::authorization, std::string("Bearer ") + token);
+    return Send(stream, req);
+  }
+  // Ask's GET with If-None-Match: `etag`.
+  static std::string AskIfNoneMatch(boost::beast::tcp_stream& stream,
+                                    const char* target, const char* etag) {
+    namespace http = boost::beast::http;
+    http::request<http::empty_body> req(http::verb::get, target, 11);
+    req.set(http::field::host, "x");
+    req.set(http::field::if_none_match, etag);
+    return Send(stream, req);
+  }
+  static std::string Send(
+      boost::beast::tcp_stream& stream,
+      const boost::beast::http::request<boost::beast::http::empty_body>& req) {
+    namespace http = boost::beast::http;
     http::write(stream, req);
     boost::beast::flat_buffer buffer;
     http::response_parser<http::string_body> parser;
-    parser.skip(verb == http::verb::head);
+    parser.skip(req.method() == http::verb::head);
     http::read(stream, buffer, parser);
     const auto& res = parser.get();
     std::string text = std::to_string(res.result_int()) + " " +
@@ -206,18 +221,26 @@ class CachingFrontEnd : public FrontEnd {
     return stream;
   }
 
-  // The metrics once they hold `series` (a request is counted once its
-  // answer is written, after the client may have read it), or after 5 s.
-  std::string MetricsOnceThereIs(const std::string& series) {
+  // Expects the metrics to count `gets` GET and one HEAD 200 answers of
+  // `route`, once they have counted the HEAD (a request is counted once its
+  // answer is written, after the client may have read it; at most 5 s).
+  void ExpectGetsAndAHeadCounted(const std::string& route, int gets) {
+    const std::string head =
+        R"(method="HEAD",route=")" + route + R"(",status="200"} 1)";
+    const std::string get = R"(method="GET",route=")" + route +
+                            R"(",status="200"} )" + std::to_string(gets);
     std::string metrics;
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::seconds(5);
     do {
       metrics = metrics_.Serialize();
-      if (metrics.find(series) != std::string::npos) break;
+      if (metrics.find(head) != std::string::npos &&
+          metrics.find(get) != std::string::npos)
+        break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     } while (std::chrono::steady_clock::now() < deadline);
-    return metrics;
+    EXPECT_NE(metrics.find(get), std::string::npos) << metrics;
+    EXPECT_NE(metrics.find(head), std::string::npos) << metrics;
   }
 
   boost::asio::io_context ioc_;
@@ -237,22 +260,9 @@ TEST_F(CachingFrontEnd, AStoredResultIsAnsweredAgainFromMemoryAsItWas) {
             first.substr(0, first.find("\n\n") + 2));
   EXPECT_EQ(calls_, 1);
   // A conditional request goes to the handler (which decides on 304).
-  boost::beast::http::request<boost::beast::http::empty_body> req(
-      boost::beast::http::verb::get, "/stored", 11);
-  req.set(boost::beast::http::field::if_none_match, "\"e1\"");
-  boost::beast::http::write(stream, req);
-  boost::beast::flat_buffer buffer;
-  boost::beast::http::response<boost::beast::http::string_body> res;
-  boost::beast::http::read(stream, buffer, res);
+  AskIfNoneMatch(stream, "/stored", "\"e1\"");
   EXPECT_EQ(calls_, 2);
-  const std::string metrics =
-      MetricsOnceThereIs(R"(method="GET",route="/stored",status="200"} 3)");
-  EXPECT_NE(metrics.find(R"(method="GET",route="/stored",status="200"} 3)"),
-            std::string::npos)
-      << metrics;
-  EXPECT_NE(metrics.find(R"(method="HEAD",route="/stored",status="200"} 1)"),
-            std::string::npos)
-      << metrics;
+  ExpectGetsAndAHeadCounted("/stored", 3);
 }
 
 TEST_F(CachingFrontEnd, ACommittedWriteSendsTheNextRequestToTheHandler) {
@@ -346,14 +356,7 @@ TEST_F(LivenessFrontEnd, TheProbeAnswersWithTheRoutesFirstAnswerAsItWas) {
             first.substr(0, first.find("\n\n") + 2));
   EXPECT_EQ(calls_, 1);
   EXPECT_EQ(probes_, 2);
-  const std::string metrics =
-      MetricsOnceThereIs(R"(method="HEAD",route="/healthz",status="200"} 1)");
-  EXPECT_NE(metrics.find(R"(method="GET",route="/healthz",status="200"} 2)"),
-            std::string::npos)
-      << metrics;
-  EXPECT_NE(metrics.find(R"(method="HEAD",route="/healthz",status="200"} 1)"),
-            std::string::npos)
-      << metrics;
+  ExpectGetsAndAHeadCounted("/healthz", 2);
 }
 
 TEST_F(LivenessFrontEnd, AFailingProbeLeavesTheAnswerToTheRoute) {
@@ -402,13 +405,7 @@ TEST_F(LivenessFrontEnd, OtherRequestsOfTheTargetGoToTheRoute) {
       Ask(stream, boost::beast::http::verb::get, "/healthz?verbose=1");
   EXPECT_EQ(refused.rfind("422", 0), 0u) << refused;
   EXPECT_NE(refused.find("verbose"), std::string::npos) << refused;
-  boost::beast::http::request<boost::beast::http::empty_body> req(
-      boost::beast::http::verb::get, "/healthz", 11);
-  req.set(boost::beast::http::field::if_none_match, "\"x\"");
-  boost::beast::http::write(stream, req);
-  boost::beast::flat_buffer buffer;
-  boost::beast::http::response<boost::beast::http::string_body> res;
-  boost::beast::http::read(stream, buffer, res);
+  AskIfNoneMatch(stream, "/healthz", "\"x\"");
   EXPECT_EQ(calls_, 2);
   EXPECT_NE(Exchange("GET /healthz HTTP/1.0\r\nHost: x\r\n\r\n")
                 .find("{\"status\":\"ok\"}"),
