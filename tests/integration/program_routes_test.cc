@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -53,6 +54,30 @@ class ProgramRoutes : public ::testing::Test {
     plan_ = r.Json()["id"];
     ASSERT_EQ(WaitForJob(*client_, plan_, IsTerminal)["state"], "completed");
   }
+  // Plan job `job_id`'s val3.zip, saved as `name` in the test's folder.
+  std::filesystem::path SaveVal3Zip(const std::string& job_id,
+                                    const std::string& name) {
+    auto zip = client_->Get("/api/v1/jobs/" + job_id + "/programs/val3.zip");
+    EXPECT_EQ(zip.status, 200) << zip.body.substr(0, 300);
+    const auto path = dir_.path() / name;
+    std::ofstream(path, std::ios::binary) << zip.body;
+    return path;
+  }
+  // The zip that the python3 `script` (saved as `name`.py) writes from the
+  // zip `in` into `name`.zip, called with `in`, the output and `args`.
+  std::string RewriteZip(const std::string& name, const std::string& script,
+                         const std::filesystem::path& in,
+                         const std::string& args = "") {
+    const auto py = dir_.path() / (name + ".py");
+    const auto out = dir_.path() / (name + ".zip");
+    std::ofstream(py) << script;
+    const std::string cmd = "python3 " + py.string() + " " + in.string() + " " +
+                            out.string() + " " + args;
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::ifstream f(out, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(f)), {});
+  }
+
   TempDir dir_;
   std::optional<ServerProcess> server_;
   std::optional<HttpClient> client_;
@@ -468,14 +493,9 @@ TEST_F(ProgramRoutes, AScanFromTheUploadedExportIsTheDirectScan) {
 // programs agree point by point and upload, but the probes are not coaxial;
 // the scan fails in the cell stage naming the first point and the slave.
 TEST_F(ProgramRoutes, ProgramsWhoseProbesAreNotCoaxialFailTheScanAtTheirPoint) {
-  auto zip = client_->Get("/api/v1/jobs/" + plan_ + "/programs/val3.zip");
-  ASSERT_EQ(zip.status, 200);
-  const auto in = dir_.path() / "in.zip";
-  const auto out = dir_.path() / "out.zip";
-  std::ofstream(in, std::ios::binary) << zip.body;
+  const auto in = SaveVal3Zip(plan_, "in.zip");
   // pScan's values are the lines with a shoulder; the tool's x stays.
-  const auto script = dir_.path() / "move.py";
-  std::ofstream(script) << R"py(import sys, re, zipfile
+  const std::string moved = RewriteZip("moved", R"py(import sys, re, zipfile
 a = zipfile.ZipFile(sys.argv[1])
 b = zipfile.ZipFile(sys.argv[2], 'w', zipfile.ZIP_DEFLATED)
 def move(line):
@@ -489,12 +509,9 @@ for n in a.namelist():
         t = b'\n'.join(move(l) for l in t.split(b'\n'))
     b.writestr(n, t)
 b.close()
-)py";
-  const std::string cmd =
-      "python3 " + script.string() + " " + in.string() + " " + out.string();
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
-  std::ifstream f(out, std::ios::binary);
-  const std::string moved((std::istreambuf_iterator<char>(f)), {});
+)py",
+                                       in);
+  ASSERT_FALSE(moved.empty());
   auto up =
       client_->Request("POST", "/api/v1/programs", moved, "application/zip");
   ASSERT_EQ(up.status, 201) << up.body;
@@ -680,15 +697,10 @@ TEST_F(ProgramRoutes, AHandWrittenProjectScansOnItsOwnPoints) {
   ASSERT_EQ(r.status, 202) << r.body;
   const std::string plan_id = r.Json()["id"];
   ASSERT_EQ(WaitForJob(*client_, plan_id, IsTerminal)["state"], "completed");
-  auto zip = client_->Get("/api/v1/jobs/" + plan_id + "/programs/val3.zip");
-  ASSERT_EQ(zip.status, 200);
-  const auto in = dir_.path() / "plan.zip";
-  const auto out = dir_.path() / "hand.zip";
-  std::ofstream(in, std::ios::binary) << zip.body;
+  const auto in = SaveVal3Zip(plan_id, "plan.zip");
   // Reads the plan's points (pScan) and runs (nRunFirst, nRunLast,
   // nRunLine), tool and dio links, and writes a project of its own.
-  const auto script = dir_.path() / "hand.py";
-  std::ofstream(script) << R"py(import sys, re, zipfile
+  const std::string script = R"py(import sys, re, zipfile
 a = zipfile.ZipFile(sys.argv[1])
 b = zipfile.ZipFile(sys.argv[2], 'w', zipfile.ZIP_DEFLATED)
 def datas(text):
@@ -782,11 +794,7 @@ b.close()
 )py";
   // The project; with a factor, the slave's lines at that speed.
   const auto write = [&](const std::string& factor) {
-    const std::string cmd = "python3 " + script.string() + " " + in.string() +
-                            " " + out.string() + " " + factor;
-    EXPECT_EQ(std::system(cmd.c_str()), 0);
-    std::ifstream f(out, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(f)), {});
+    return RewriteZip("hand", script, in, factor);
   };
   const std::string hand = write("");
   auto up =
